@@ -1,0 +1,159 @@
+//! Plants: the five-bar advanced in time under zero-order-hold joint torques.
+//!
+//! Two formulations with one interface ([`Plant`]):
+//! * the unreduced DAE (2.1)-(2.2), index-reduced (GGL stabilised index 2, or index 1), solved by
+//!   SUNDIALS IDA;
+//! * the reduced ODE (2.8)-(2.10) in (q1, q2, q̇1, q̇2), solved by SUNDIALS CVODE.
+//!
+//! A plant's complete state is (t, y, ẏ) of its solver: every [`Plant::step`] re-initialises
+//! the integrator at the communication point (the torque input jumps there under zero-order
+//! hold), so restoring a [`PlantSnapshot`] and stepping on is bit-identical to never stopping.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+use crate::physics::{KinematicsError, ParamError, RobotParams, Vec2, Vec4};
+
+/// Which equations the plant integrates (the `formulation` parameter of the ParallelRobot FMU).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Formulation {
+    /// 1: Gear-Gupta-Leimkuhler stabilised index-2 DAE in q', v, λ, μ (IDA). Default.
+    Ggl = 1,
+    /// 2: index-1 DAE (acceleration-level constraint) in q', v, λ (IDA); drifts off φ = 0.
+    Index1 = 2,
+    /// 3: reduced ODE (2.8)-(2.10) in q, q̇ (CVODE); refuses to cross the singular set.
+    ReducedOde = 3,
+}
+
+impl Formulation {
+    pub fn from_code(code: i32) -> Option<Self> {
+        match code {
+            1 => Some(Formulation::Ggl),
+            2 => Some(Formulation::Index1),
+            3 => Some(Formulation::ReducedOde),
+            _ => None,
+        }
+    }
+}
+
+/// Plant settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantConfig {
+    pub params: RobotParams,
+    pub formulation: Formulation,
+    /// Relative tolerance of the integrator.
+    pub rtol: f64,
+    /// Absolute tolerance of the integrator.
+    pub atol: f64,
+    /// The reduced ODE stops with [`PlantError::Singular`] when |sin(q1+q3-q2-q4)| falls below this.
+    pub singularity_threshold: f64,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        PlantConfig {
+            params: RobotParams::thesis(),
+            formulation: Formulation::Ggl,
+            rtol: 1e-8,
+            atol: 1e-10,
+            singularity_threshold: 1e-2,
+        }
+    }
+}
+
+/// What a plant reports after each step.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlantOutput {
+    pub t: f64,
+    /// q1..q4 (rad).
+    pub q: Vec4,
+    /// q̇1..q̇4 (rad/s).
+    pub qd: Vec4,
+    /// End effector (x, y) (m), along arm 1.
+    pub ee: Vec2,
+    /// |φ(q')| (m).
+    pub phi_norm: f64,
+    /// |Φ_q' q̇'| (m/s).
+    pub phi_dot_norm: f64,
+    /// Mechanical energy T + V (J).
+    pub energy: f64,
+    /// sin(q1+q3-q2-q4).
+    pub singularity: f64,
+}
+
+/// Integrator statistics, cumulative since construction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct SolverStats {
+    pub steps: u64,
+    pub rhs_evals: u64,
+    pub jac_evals: u64,
+    pub error_test_failures: u64,
+    pub nonlinear_failures: u64,
+}
+
+/// A solver's complete state: time, y and ẏ (unused tail entries are zero).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantSnapshot {
+    pub formulation: Formulation,
+    pub t: f64,
+    pub len: usize,
+    pub y: [f64; 12],
+    pub yp: [f64; 12],
+}
+
+/// Plant failures.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlantError {
+    Param(ParamError),
+    Kinematics(KinematicsError),
+    /// A SUNDIALS function returned a negative flag; `flag_name` is e.g. "IDA_CONV_FAIL".
+    Solver { function: &'static str, flag: i32, flag_name: &'static str, t: f64 },
+    /// The reduced ODE reached the singular set, where ρ (2.14) does not exist.
+    Singular { t: f64, q: [f64; 4], measure: f64, threshold: f64 },
+    /// A non-finite input, a non-positive step, or a tolerance out of range.
+    BadInput { what: String },
+}
+
+impl fmt::Display for PlantError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlantError::Param(e) => write!(f, "{e}"),
+            PlantError::Kinematics(e) => write!(f, "{e}"),
+            PlantError::Solver { function, flag, flag_name, t } => {
+                write!(f, "SUNDIALS {function} failed at t = {t} s with {flag_name} ({flag})")
+            }
+            PlantError::Singular { t, q, measure, threshold } => write!(
+                f,
+                "reduced ODE stopped at t = {t:.6} s: singular configuration q' = ({:.3}°, {:.3}°, {:.3}°, {:.3}°), |sin(q1+q3-q2-q4)| = {:.3e} < {threshold:.1e}; use the DAE formulation to pass through singularities",
+                q[0].to_degrees(), q[1].to_degrees(), q[2].to_degrees(), q[3].to_degrees(), measure.abs()
+            ),
+            PlantError::BadInput { what } => write!(f, "{what}"),
+        }
+    }
+}
+impl std::error::Error for PlantError {}
+impl From<ParamError> for PlantError {
+    fn from(e: ParamError) -> Self {
+        PlantError::Param(e)
+    }
+}
+impl From<KinematicsError> for PlantError {
+    fn from(e: KinematicsError) -> Self {
+        PlantError::Kinematics(e)
+    }
+}
+
+/// The common interface of the DAE and ODE plants.
+pub trait Plant: Send {
+    fn config(&self) -> &PlantConfig;
+    /// Current outputs.
+    fn output(&self) -> PlantOutput;
+    /// Advances from t to t + h with the joint torques u = (u1, u2) (N·m) held constant.
+    fn step(&mut self, u: Vec2, h: f64) -> Result<(), PlantError>;
+    /// Restarts at time `t` from the independent coordinates (q1, q2) and rates (q̇1, q̇2);
+    /// q3, q4 = σ(q) and q̇3, q̇4 = ρ q̇ (consistent initial values).
+    fn reset(&mut self, t: f64, q: Vec2, qdot: Vec2) -> Result<(), PlantError>;
+    fn snapshot(&self) -> PlantSnapshot;
+    fn restore(&mut self, s: &PlantSnapshot) -> Result<(), PlantError>;
+    fn stats(&self) -> SolverStats;
+}
