@@ -1,0 +1,102 @@
+#!/usr/bin/env python3
+"""Closed-loop co-simulation controller -> DCMotors -> ParallelRobot through the
+FMUs in target/fmu, with fmpy at the 0.8 ms communication step.
+
+Example:
+  .venv/bin/python scripts/cosim.py --controller ABS --task circle --radius 0.15 \
+      --frequency 0.1 --load 100 --out out/
+
+Writes <out>/<stem>.csv (all signals), <stem>_path.png, <stem>_signals.png,
+<stem>_errors.png and prints the thesis's error norms and the time breakdown.
+See docs/python.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from fivebar.config import FORMULATIONS, TASKS, apply_param_args, base_params, nominal_duration  # noqa: E402
+from fivebar.fmu import CONTROLLERS, FMUError  # noqa: E402
+from fivebar.loop import H, ClosedLoop, time_breakdown_text  # noqa: E402
+from fivebar.metrics import norms_text, thesis_norms  # noqa: E402
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--controller", choices=list(CONTROLLERS), default="ABS")
+    ap.add_argument("--task", choices=list(TASKS), default="circle")
+    ap.add_argument("--radius", type=float, default=None, help="circle radius r (m); FMU default if omitted")
+    ap.add_argument("--frequency", type=float, default=None, help="circle frequency f (Hz); FMU default if omitted")
+    ap.add_argument("--load", type=float, default=0.0, help="load at the end effector (g)")
+    ap.add_argument("--formulation", choices=list(FORMULATIONS), default="ggl",
+                    help="plant formulation: GGL DAE, index-1 DAE, reduced ODE")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="simulated time (s); default one period of the task (circle 1/f, line 6 s, square 8 s)")
+    ap.add_argument("--step", type=float, default=H, help="communication step (s), default 0.8 ms")
+    ap.add_argument("--out", default="out", help="output folder")
+    ap.add_argument("--stem", default=None, help="file name stem (default from the options)")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="any FMU parameter by name (repeatable); FMU-qualified: robot.rtol=1e-9, "
+                         "motor.R=0.7, controller.tau=0.05")
+    ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--json", action="store_true", help="also print the norms and timings as JSON")
+    return ap
+
+
+def run(args) -> dict:
+    loop = ClosedLoop(args.controller)
+    params = base_params(loop, task=args.task, radius=args.radius, frequency=args.frequency,
+                         load_g=args.load, formulation=args.formulation)
+    apply_param_args(loop, params, args.param)
+    duration = args.duration if args.duration is not None else nominal_duration(args.task, args.radius,
+                                                                                  args.frequency, loop)
+    res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress)
+    desc = f"{args.controller} {args.task}"
+    if args.task == "circle":
+        r = args.radius if args.radius is not None else "default"
+        f = args.frequency if args.frequency is not None else "default"
+        desc += f" r={r} m f={f} Hz"
+    desc += f", load {args.load:g} g, plant {args.formulation}"
+    res.meta["title"] = desc
+    stem = args.stem or (f"{args.controller}_{args.task}"
+                         + (f"_r{args.radius:g}_f{args.frequency:g}" if args.task == "circle" and args.radius
+                            and args.frequency else "")
+                         + f"_load{args.load:g}_{args.formulation}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv = out / f"{stem}.csv"
+    res.write_csv(csv)
+    figs = []
+    if not args.no_plots:
+        from fivebar.plots import all_figures
+        figs = all_figures(res, out, stem)
+    nm = thesis_norms(res)
+    print(f"[cosim] {desc}: {res.meta['duration']:.3f} s simulated, {res.timing['steps']} steps of {args.step * 1e3:g} ms")
+    print(norms_text(nm))
+    print(time_breakdown_text(res.timing))
+    print(f"[cosim] wrote {csv}" + (f" and {', '.join(str(f) for f in figs)}" if figs else ""))
+    summary = {"norms": nm, "timing": res.timing, "csv": str(csv), "figures": [str(f) for f in figs],
+               "params": params, "duration": res.meta["duration"]}
+    if args.json:
+        print(json.dumps(summary, indent=1, default=str))
+    return summary
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        run(args)
+    except FMUError as e:
+        print(f"[cosim] error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

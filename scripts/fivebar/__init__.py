@@ -1,0 +1,1 @@
+"""Shared code of the Python scripts: FMU loading, the closed loop, norms, figures."""

@@ -1,0 +1,103 @@
+"""Mapping of the scripts' options (controller, task, radius, frequency, load,
+formulation, --param NAME=VALUE) onto the parameters that the FMUs declare.
+
+Names are read from each FMU's modelDescription; where the contract (issue 4)
+leaves the exact spelling open, a short list of candidate spellings is tried
+and a missing one is an error listing the declared parameters, never a
+silent default.
+"""
+
+from __future__ import annotations
+
+from .fmu import FMUError, ROLE_ALIASES
+
+TASKS = {"setpoint": 1, "circle": 2, "line": 3, "square": 4}
+FORMULATIONS = {"ggl": 1, "index1": 2, "ode": 3}
+
+CANDIDATES = {
+    ("controller", "task"): ["task"],
+    ("controller", "radius"): ["radius", "circle_r", "r", "circle_radius"],
+    ("controller", "frequency"): ["frequency", "circle_f", "f", "circle_frequency"],
+    ("plant", "load"): ["load_mass", "load"],
+    ("plant", "formulation"): ["formulation"],
+}
+
+
+def resolve(fmu, role: str, what: str, required: bool = True) -> str | None:
+    for n in CANDIDATES[(role, what)]:
+        if fmu.has(n):
+            return n
+    if required:
+        raise FMUError(f"{fmu.name} declares none of {CANDIDATES[(role, what)]} for '{what}' "
+                       f"(parameters: {', '.join(fmu.parameters)})")
+    return None
+
+
+def parse_param_args(items: list[str] | None) -> list[tuple[str | None, str, str]]:
+    """'NAME=VALUE' or 'ROLE.NAME=VALUE' -> (role or None, name, value)."""
+    out = []
+    for it in items or []:
+        if "=" not in it:
+            raise SystemExit(f"--param expects NAME=VALUE, got '{it}'")
+        k, v = it.split("=", 1)
+        k = k.strip()
+        role = None
+        if "." in k:
+            pre, rest = k.split(".", 1)
+            if pre.lower() in ROLE_ALIASES:
+                role, k = ROLE_ALIASES[pre.lower()], rest
+        out.append((role, k, v.strip()))
+    return out
+
+
+def apply_param_args(loop, params: dict, items) -> dict:
+    """Adds --param entries into params {role: {name: value}}. An unqualified
+    name goes to every FMU of the loop that declares it; one that no FMU
+    declares is an error."""
+    for role, name, val in parse_param_args(items) if items and isinstance(items[0], str) else (items or []):
+        targets = [role] if role else [r for r, f in loop.by_role.items() if f.has(name)]
+        if not targets:
+            raise FMUError(f"no FMU of this loop declares '{name}': plant {loop.plant.parameters}; "
+                           f"motor {loop.motor.parameters}; controller {loop.ctrl.parameters}")
+        for r in targets:
+            f = loop.by_role[r]
+            f.var(name)  # raises with the list of declared names
+            params.setdefault(r, {})[name] = val
+    return params
+
+
+def base_params(loop, task: str | None = None, radius: float | None = None, frequency: float | None = None,
+                load_g: float | None = None, formulation: str | None = None) -> dict:
+    """The parameters set by the high-level options (None = keep the FMU default)."""
+    p = {"plant": {}, "motor": {}, "controller": {}}
+    if task is not None:
+        p["controller"][resolve(loop.ctrl, "controller", "task")] = TASKS[task]
+    if radius is not None:
+        p["controller"][resolve(loop.ctrl, "controller", "radius")] = radius
+    if frequency is not None:
+        p["controller"][resolve(loop.ctrl, "controller", "frequency")] = frequency
+    if load_g is not None:
+        p["plant"][resolve(loop.plant, "plant", "load")] = load_g / 1000.0
+    if formulation is not None:
+        p["plant"][resolve(loop.plant, "plant", "formulation")] = FORMULATIONS[formulation]
+    return p
+
+
+def nominal_duration(task: str, radius: float | None, frequency: float | None, loop=None) -> float:
+    """One period of the circle (1/f), the line's travel 0.6 m / 0.1 m/s = 6 s, the square's
+    perimeter 0.8 m / 0.1 m/s = 8 s, the set point 2 x switch time (read from the FMU when it
+    declares it, else 5 s each way)."""
+    if task == "circle":
+        if frequency is None and loop is not None:
+            n = resolve(loop.ctrl, "controller", "frequency")
+            frequency = loop.ctrl.start_value(n)
+        return 1.0 / float(frequency)
+    if task == "line":
+        return 6.0
+    if task == "square":
+        return 8.0
+    if loop is not None:
+        for n in ("switch_time", "t_switch"):
+            if loop.ctrl.has(n) and loop.ctrl.start_value(n) is not None:
+                return 2.0 * float(loop.ctrl.start_value(n))
+    return 10.0

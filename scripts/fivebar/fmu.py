@@ -1,0 +1,279 @@
+"""FMU handling for the closed loop: locate, extract (cached), read the
+modelDescription, instantiate once, set parameters by name, and fast
+get/set/doStep through raw ctypes prototypes.
+
+Speed: fmpy's FMU2Slave.getReal/setReal allocate ctypes arrays and Python
+lists on every call. The closed loop instead calls the FMI functions of the
+shared library directly with ``c_void_p`` prototypes, pre-computed value
+reference arrays and plain integer addresses into preallocated numpy record
+buffers, so one get/set costs one ctypes call and no allocation.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+ROOT = Path(__file__).resolve().parents[2]
+FMU_DIR = Path(os.environ.get("FIVEBAR_FMU_DIR", ROOT / "target" / "fmu"))
+
+PLANT = "ParallelRobot"
+MOTOR = "DCMotors"
+CONTROLLERS = {
+    "ABS": "AdaptiveBackstepping",
+    "BS": "Backstepping",
+    "APD": "AdaptivePD",
+    "PD": "PD",
+}
+ALL_FMUS = [PLANT, MOTOR] + list(CONTROLLERS.values())
+
+# prefixes accepted in --param robot.rtol=1e-9 style names
+ROLE_ALIASES = {
+    "robot": "plant", "plant": "plant", "parallelrobot": "plant",
+    "motor": "motor", "motors": "motor", "dcmotors": "motor",
+    "controller": "controller", "ctrl": "controller",
+}
+
+
+class FMUError(RuntimeError):
+    pass
+
+
+def fmu_path(name: str) -> Path:
+    """Path of target/fmu/<name>.fmu; a clear error when it is missing."""
+    p = FMU_DIR / f"{name}.fmu"
+    if not p.is_file():
+        have = sorted(x.name for x in FMU_DIR.glob("*.fmu")) if FMU_DIR.is_dir() else []
+        raise FMUError(
+            f"FMU {p} not found (have: {have or 'nothing'}); build the FMUs first: scripts/build-fmus"
+        )
+    return p
+
+
+# -- extraction cache (per process) -------------------------------------------
+
+_EXTRACTED: dict[str, tuple[float, str]] = {}
+_CACHE_ROOT = None
+
+
+def extract(path: Path) -> str:
+    """Extract an FMU once per process (re-extract if the file changed)."""
+    global _CACHE_ROOT
+    path = Path(path).resolve()
+    key = str(path)
+    mtime = path.stat().st_mtime
+    hit = _EXTRACTED.get(key)
+    if hit and hit[0] == mtime and os.path.isdir(hit[1]):
+        return hit[1]
+    if _CACHE_ROOT is None:
+        _CACHE_ROOT = tempfile.mkdtemp(prefix="fivebar-fmu-")
+    d = os.path.join(_CACHE_ROOT, f"{path.stem}-{len(_EXTRACTED)}")
+    if os.path.isdir(d):
+        shutil.rmtree(d)
+    with zipfile.ZipFile(path) as z:
+        z.extractall(d)
+    _EXTRACTED[key] = (mtime, d)
+    return d
+
+
+# -- raw FMI prototypes ---------------------------------------------------------
+
+_VP = ctypes.c_void_p
+_PROTO = {
+    "fmi2GetReal": (ctypes.c_int, [_VP, _VP, ctypes.c_size_t, _VP]),
+    "fmi2SetReal": (ctypes.c_int, [_VP, _VP, ctypes.c_size_t, _VP]),
+    "fmi2GetInteger": (ctypes.c_int, [_VP, _VP, ctypes.c_size_t, _VP]),
+    "fmi2SetInteger": (ctypes.c_int, [_VP, _VP, ctypes.c_size_t, _VP]),
+    "fmi2DoStep": (ctypes.c_int, [_VP, ctypes.c_double, ctypes.c_double, ctypes.c_int]),
+}
+
+
+@dataclass
+class Var:
+    name: str
+    vr: int
+    type: str  # Real, Integer, Boolean, String, Enumeration
+    causality: str
+    variability: str
+    start: str | None
+    description: str | None
+    unit: str | None
+
+
+class FMU:
+    """One instantiated co-simulation FMU, reusable across runs (fmi2Reset)."""
+
+    def __init__(self, name: str, role: str, instance_name: str | None = None, path: Path | None = None):
+        self.name = name
+        self.role = role
+        self.path = Path(path) if path else fmu_path(name)
+        self.dir = extract(self.path)
+        self.md = read_model_description(self.dir)
+        if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
+            raise FMUError(f"{self.path}: not an FMI 2.0 co-simulation FMU")
+        self.vars: dict[str, Var] = {}
+        for v in self.md.modelVariables:
+            unit = None
+            if v.declaredType is not None and getattr(v.declaredType, "unit", None):
+                unit = v.declaredType.unit
+            if getattr(v, "unit", None):
+                unit = v.unit
+            self.vars[v.name] = Var(v.name, v.valueReference, v.type, v.causality,
+                                    v.variability, v.start, v.description, unit)
+        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
+        self.parameters = [v.name for v in self.md.modelVariables if v.causality == "parameter"]
+        self.slave = FMU2Slave(guid=self.md.guid,
+                               unzipDirectory=self.dir,
+                               modelIdentifier=self.md.coSimulation.modelIdentifier,
+                               instanceName=instance_name or name)
+        self.slave.instantiate(loggingOn=False)
+        lib = self.slave.dll
+        self._f = {}
+        for fname, (res, args) in _PROTO.items():
+            f = getattr(lib, fname)
+            # a private function object so fmpy's own prototypes stay intact
+            f = ctypes.CFUNCTYPE(res, *args)(ctypes.cast(f, ctypes.c_void_p).value)
+            self._f[fname] = f
+        self.comp = self.slave.component
+        self.state = "instantiated"
+
+    # ---- parameter handling ---------------------------------------------------
+    def has(self, name: str) -> bool:
+        return name in self.vars
+
+    def var(self, name: str) -> Var:
+        try:
+            return self.vars[name]
+        except KeyError:
+            raise FMUError(f"{self.name} declares no variable '{name}' "
+                           f"(parameters: {', '.join(self.parameters)})") from None
+
+    def set_value(self, name: str, value) -> None:
+        """Set a parameter / start value by name, typed from the modelDescription."""
+        v = self.var(name)
+        if v.causality not in ("parameter", "input") and not (v.causality == "output" and v.start is not None) \
+                and not (v.causality == "local" and v.start is not None):
+            raise FMUError(f"{self.name}.{name} (causality {v.causality}) cannot be set")
+        if v.type == "Real":
+            self.slave.setReal([v.vr], [float(value)])
+        elif v.type in ("Integer", "Enumeration"):
+            fv = float(value)
+            if fv != int(fv):
+                raise FMUError(f"{self.name}.{name} is an Integer, got {value}")
+            self.slave.setInteger([v.vr], [int(fv)])
+        elif v.type == "Boolean":
+            if isinstance(value, str):
+                value = value.strip().lower() in ("1", "true", "yes", "on")
+            self.slave.setBoolean([v.vr], [bool(value)])
+        elif v.type == "String":
+            self.slave.setString([v.vr], [str(value)])
+        else:
+            raise FMUError(f"{self.name}.{name}: unsupported type {v.type}")
+
+    def get_value(self, name: str):
+        v = self.var(name)
+        if v.type == "Real":
+            return self.slave.getReal([v.vr])[0]
+        if v.type in ("Integer", "Enumeration"):
+            return self.slave.getInteger([v.vr])[0]
+        if v.type == "Boolean":
+            return self.slave.getBoolean([v.vr])[0]
+        return self.slave.getString([v.vr])[0]
+
+    def start_value(self, name: str):
+        v = self.var(name)
+        if v.start is None:
+            return None
+        if v.type == "Real":
+            return float(v.start)
+        if v.type in ("Integer", "Enumeration"):
+            return int(v.start)
+        return v.start
+
+    # ---- life cycle -------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to the instantiated state with the default start values."""
+        if self.state != "instantiated":
+            if self.state == "running":
+                self.slave.terminate()
+            self.slave.reset()
+            self.state = "instantiated"
+
+    def initialize(self, params: dict, start: float, stop: float | None, tolerance: float | None = None):
+        for k, val in params.items():
+            self.set_value(k, val)
+        self.slave.setupExperiment(tolerance=tolerance, startTime=start, stopTime=stop)
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+        self.state = "running"
+
+    def free(self):
+        try:
+            if self.state == "running":
+                self.slave.terminate()
+        finally:
+            self.slave.freeInstance()
+            self.state = "freed"
+
+    # ---- fast path ------------------------------------------------------------------
+    def vr_array(self, names) -> ctypes.Array:
+        arr = (ctypes.c_uint32 * len(names))(*[self.var(n).vr for n in names])
+        for n in names:
+            if self.var(n).type != "Real":
+                raise FMUError(f"{self.name}.{n} is not Real")
+        return arr
+
+    @property
+    def raw(self):
+        return self._f
+
+
+def address(arr: np.ndarray, row: int = 0, col: int = 0) -> int:
+    """Integer address of arr[row, col] (C-contiguous float64 2-D array)."""
+    return arr.ctypes.data + (row * arr.shape[1] + col) * 8
+
+
+class FMUPool:
+    """Per-process cache of FMU instances by (role, name): instantiate once,
+    fmi2Reset between runs. Used by the Dask workers and the scripts."""
+
+    def __init__(self):
+        self._inst: dict[tuple[str, str], FMU] = {}
+
+    def get(self, name: str, role: str) -> FMU:
+        key = (role, name)
+        f = self._inst.get(key)
+        if f is None:
+            f = FMU(name, role)
+            self._inst[key] = f
+        else:
+            f.reset()
+        return f
+
+    def close(self):
+        for f in self._inst.values():
+            try:
+                f.free()
+            except Exception:
+                pass
+        self._inst.clear()
+
+
+_POOL: FMUPool | None = None
+
+
+def pool() -> FMUPool:
+    global _POOL
+    if _POOL is None:
+        _POOL = FMUPool()
+    return _POOL

@@ -1,0 +1,224 @@
+"""The closed loop controller -> DCMotors -> ParallelRobot through three FMUs.
+
+Order of calls at each communication point t_k = k*h (k = 0..N-1), the
+contract shared with the Rust closed loop (core/src/control/closed_loop.rs):
+
+  1. get plant outputs y_p(t_k)            (q1, q2, dq1, dq2, ...)
+  2. set controller inputs q1, q2 := y_p(t_k); doStep controller [t_k, t_k+h]
+  3. get controller outputs                 (Va1, Va2, q1d, q2d, ...)
+  4. set motor inputs Va1, Va2 := controller; w1, w2 := plant dq1, dq2(t_k);
+     doStep motor [t_k, t_k+h]
+  5. get motor outputs                      (tau1, tau2, i1, i2)
+  6. set plant inputs tau1, tau2 := motor;   doStep plant [t_k, t_k+h]
+
+t_k is computed as k*h (no accumulation). Row k of the record holds the
+plant outputs at t_k (before its step), the controller outputs computed in
+step k (from the sample at t_k) and the motor outputs after the motor's
+step k (the torque applied over [t_k, t_k+h]).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fmu import FMU, FMUError, address, pool, PLANT, MOTOR, CONTROLLERS
+
+H = 0.0008  # communication step = thesis sampling period (s)
+
+FIRST = {
+    "plant": ["q1", "q2", "dq1", "dq2"],
+    "controller": ["Va1", "Va2"],
+    "motor": ["tau1", "tau2"],
+}
+
+
+@dataclass
+class Result:
+    t: np.ndarray
+    columns: list[str]
+    data: np.ndarray  # (N, ncol)
+    timing: dict = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+
+    def col(self, name: str) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+    def has(self, name: str) -> bool:
+        return name in self.columns
+
+    def write_csv(self, path) -> None:
+        hdr = ",".join(["time"] + self.columns)
+        np.savetxt(path, np.column_stack([self.t, self.data]), delimiter=",", header=hdr,
+                   comments="", fmt="%.17g")
+
+
+def _order(fmu: FMU, role: str) -> list[str]:
+    first = FIRST[role]
+    for n in first:
+        if n not in fmu.outputs:
+            raise FMUError(f"{fmu.name} has no output '{n}' (outputs: {fmu.outputs})")
+    rest = [n for n in fmu.outputs if n not in first and fmu.var(n).type == "Real"]
+    return first + rest
+
+
+class ClosedLoop:
+    """Three FMU instances wired together; reusable across runs."""
+
+    def __init__(self, controller: str, fmu_pool=None):
+        if controller not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {list(CONTROLLERS)}")
+        p = fmu_pool or pool()
+        self.controller_key = controller
+        self.plant = p.get(PLANT, "plant")
+        self.motor = p.get(MOTOR, "motor")
+        self.ctrl = p.get(CONTROLLERS[controller], "controller")
+        self.by_role = {"plant": self.plant, "motor": self.motor, "controller": self.ctrl}
+        for f in self.by_role.values():
+            f.reset()
+        for n in ("tau1", "tau2"):
+            self.plant.var(n)
+        for n in ("Va1", "Va2", "w1", "w2"):
+            self.motor.var(n)
+        for n in ("q1", "q2"):
+            self.ctrl.var(n)
+
+    def run(self, params: dict | None = None, duration: float = 20.0, h: float = H,
+            progress: bool = False, tolerance: float | None = None) -> Result:
+        """params: {role: {name: value}} with role in plant/motor/controller."""
+        params = params or {}
+        for role in params:
+            if role not in self.by_role:
+                raise ValueError(f"unknown role {role}")
+        n = int(round(duration / h))
+        if n < 1:
+            raise ValueError("duration shorter than one step")
+        plant, motor, ctrl = self.plant, self.motor, self.ctrl
+        for f in (plant, motor, ctrl):
+            f.reset()
+        stop = n * h
+        t_init0 = time.perf_counter()
+        # -- initialization: plant, then controller (inputs = plant's initial q),
+        #    then motor (inputs = controller's initial Va and plant's dq)
+        plant.initialize(params.get("plant", {}), 0.0, stop, tolerance)
+        pcols = _order(plant, "plant")
+        ccols = _order(ctrl, "controller")
+        mcols = _order(motor, "motor")
+        y0 = plant.slave.getReal([plant.var(c).vr for c in pcols])
+        for k, val in params.get("controller", {}).items():
+            ctrl.set_value(k, val)
+        ctrl.slave.setupExperiment(tolerance=tolerance, startTime=0.0, stopTime=stop)
+        ctrl.slave.enterInitializationMode()
+        ctrl.slave.setReal([ctrl.var("q1").vr, ctrl.var("q2").vr], y0[0:2])
+        ctrl.slave.exitInitializationMode()
+        ctrl.state = "running"
+        va0 = ctrl.slave.getReal([ctrl.var("Va1").vr, ctrl.var("Va2").vr])
+        for k, val in params.get("motor", {}).items():
+            motor.set_value(k, val)
+        motor.slave.setupExperiment(tolerance=tolerance, startTime=0.0, stopTime=stop)
+        motor.slave.enterInitializationMode()
+        motor.slave.setReal([motor.var(x).vr for x in ("Va1", "Va2", "w1", "w2")],
+                            list(va0) + list(y0[2:4]))
+        motor.slave.exitInitializationMode()
+        motor.state = "running"
+        t_init = time.perf_counter() - t_init0
+
+        # -- preallocated records and value-reference arrays
+        P = np.empty((n, len(pcols)))
+        C = np.empty((n, len(ccols)))
+        M = np.empty((n, len(mcols)))
+        vr_p_out = plant.vr_array(pcols)
+        vr_c_out = ctrl.vr_array(ccols)
+        vr_m_out = motor.vr_array(mcols)
+        vr_c_in = ctrl.vr_array(["q1", "q2"])
+        vr_m_va = motor.vr_array(["Va1", "Va2"])
+        vr_m_w = motor.vr_array(["w1", "w2"])
+        vr_p_in = plant.vr_array(["tau1", "tau2"])
+        np_, nc, nm = len(pcols), len(ccols), len(mcols)
+        cp, cc, cm = plant.comp, ctrl.comp, motor.comp
+        get_p, set_p, step_p = plant.raw["fmi2GetReal"], plant.raw["fmi2SetReal"], plant.raw["fmi2DoStep"]
+        get_c, set_c, step_c = ctrl.raw["fmi2GetReal"], ctrl.raw["fmi2SetReal"], ctrl.raw["fmi2DoStep"]
+        get_m, set_m, step_m = motor.raw["fmi2GetReal"], motor.raw["fmi2SetReal"], motor.raw["fmi2DoStep"]
+        baseP, baseC, baseM = P.ctypes.data, C.ctypes.data, M.ctypes.data
+        sP, sC, sM = np_ * 8, nc * 8, nm * 8
+        pc = time.perf_counter
+
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=n, unit="step", unit_scale=True, leave=False, mininterval=0.5)
+        chunk = 2500
+        t_c = t_m = t_p = 0.0
+        t0 = pc()
+        k = 0
+        while k < n:
+            kend = min(n, k + chunk)
+            for k in range(k, kend):
+                t = k * h
+                aP = baseP + k * sP
+                aC = baseC + k * sC
+                aM = baseM + k * sM
+                s = get_p(cp, vr_p_out, np_, aP)
+                s |= set_c(cc, vr_c_in, 2, aP)
+                a = pc()
+                s |= step_c(cc, t, h, 1)
+                b = pc()
+                s |= get_c(cc, vr_c_out, nc, aC)
+                s |= set_m(cm, vr_m_va, 2, aC)
+                s |= set_m(cm, vr_m_w, 2, aP + 16)
+                c = pc()
+                s |= step_m(cm, t, h, 1)
+                d = pc()
+                s |= get_m(cm, vr_m_out, nm, aM)
+                s |= set_p(cp, vr_p_in, 2, aM)
+                e = pc()
+                s |= step_p(cp, t, h, 1)
+                f = pc()
+                t_c += b - a
+                t_m += d - c
+                t_p += f - e
+                if s > 1:
+                    raise FMUError(self._which_failed(k, t))
+            k = kend
+            if bar is not None:
+                bar.update(kend - bar.n)
+        wall = pc() - t0
+        if bar is not None:
+            bar.close()
+        tt = np.arange(n) * h
+        cols = [f"plant.{c}" for c in pcols] + [f"controller.{c}" for c in ccols] + [f"motor.{c}" for c in mcols]
+        data = np.hstack([P, C, M])
+        timing = {
+            "steps": n,
+            "init_s": t_init,
+            "loop_wall_s": wall,
+            "doStep_controller_s": t_c,
+            "doStep_motor_s": t_m,
+            "doStep_plant_s": t_p,
+        }
+        timing["doStep_total_s"] = t_c + t_m + t_p
+        timing["python_and_getset_s"] = wall - timing["doStep_total_s"]
+        meta = {"controller": self.controller_key, "h": h, "duration": n * h,
+                "params": {r: dict(v) for r, v in params.items()}}
+        return Result(tt, cols, data, timing, meta)
+
+    def _which_failed(self, k, t):
+        return (f"an FMI call failed at step {k} (t = {t:.6f} s); "
+                "run with the FMUs' logging to see the reason")
+
+
+def time_breakdown_text(tm: dict) -> str:
+    w = tm["loop_wall_s"]
+    n = tm["steps"]
+    def pct(x):
+        return 100.0 * x / w if w > 0 else 0.0
+    lines = [
+        f"loop wall time {w:.3f} s for {n} steps ({1e6 * w / n:.1f} us/step), init {tm['init_s'] * 1e3:.1f} ms",
+        f"  inside doStep: controller {tm['doStep_controller_s']:.3f} s ({pct(tm['doStep_controller_s']):.0f}%), "
+        f"motor {tm['doStep_motor_s']:.3f} s ({pct(tm['doStep_motor_s']):.0f}%), "
+        f"plant {tm['doStep_plant_s']:.3f} s ({pct(tm['doStep_plant_s']):.0f}%)",
+        f"  Python loop + get/set calls + timers: {tm['python_and_getset_s']:.3f} s ({pct(tm['python_and_getset_s']):.0f}%)",
+    ]
+    return "\n".join(lines)
