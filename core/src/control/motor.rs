@@ -1,0 +1,188 @@
+//! The DC gear-motor pair of section 5.1, equation (5.2), as a component with inputs armature
+//! voltages Va1, Va2 (V) and link speeds w1, w2 (rad/s) and outputs joint torques tau1, tau2 (N·m)
+//! and armature currents i1, i2 (A).
+//!
+//! Thesis model (the default): driver saturation |Va| ≤ Vmax, then
+//! i = (Va - Ke G ω)/R, tau = G Kt i, i.e. tau = (G Kt/R)(Va - Ke G ω) (5.2).
+//!
+//! Options beyond the thesis (its "future work" 6.2), all off by default:
+//! * armature inductance L: L di/dt = Va - R i - Ke G ω, integrated exactly over a step with Va, ω
+//!   held (zero-order hold): i(t+h) = i∞ + (i - i∞) e^{-Rh/L}, i∞ = (Va - Ke G ω)/R; the output
+//!   torque is that of the mean current over the next step of length `output_step` (s), so the
+//!   model tends to (5.2) as L → 0 and is stable for every step;
+//! * viscous friction b (N·m·s/rad, link side) and Coulomb friction Fc (N·m, smoothed by
+//!   tanh(ω/ω_c)): tau = G Kt i - b ω - Fc tanh(ω/ω_c);
+//! * gear backlash as a voltage dead zone [v_minus, v_plus] per motor: the armature sees
+//!   Va - v_plus above v_plus, Va - v_minus below v_minus and 0 in between. This is the model for
+//!   which the compensation of section 5.1 (+0.05 V / +0.35 V above, -0.65 V below) is the exact
+//!   inverse; a geometric gear-gap model would need the motor inertia and gear stiffness, which the
+//!   thesis does not give.
+
+use serde::{Deserialize, Serialize};
+
+use crate::physics::Vec2;
+
+/// Motor and driver constants of section 5.1.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MotorConstants {
+    /// Gear ratio G = 99.
+    pub g: f64,
+    /// Torque constant K_t = 0.02282 N·m/A.
+    pub kt: f64,
+    /// Back-EMF constant K_e = 0.02282 V/(rad/s).
+    pub ke: f64,
+    /// Armature resistance R = 0.640 Ω.
+    pub r: f64,
+    /// Driver limit V_max = 15 V.
+    pub vmax: f64,
+}
+
+impl Default for MotorConstants {
+    fn default() -> Self {
+        MotorConstants { g: 99.0, kt: 0.02282, ke: 0.02282, r: 0.640, vmax: 15.0 }
+    }
+}
+
+impl MotorConstants {
+    /// Armature voltage that produces torque u at link speed ω: the inverse of (5.2),
+    /// Va = R u/(G Kt) + Ke G ω (no saturation).
+    #[inline]
+    pub fn voltage_for_torque(&self, u: f64, omega: f64) -> f64 {
+        self.r * u / (self.g * self.kt) + self.ke * self.g * omega
+    }
+    /// Torque of (5.2) for an (already saturated) armature voltage.
+    #[inline]
+    pub fn torque_for_voltage(&self, va: f64, omega: f64) -> f64 {
+        self.g * self.kt / self.r * (va - self.ke * self.g * omega)
+    }
+}
+
+/// Motor-pair settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MotorConfig {
+    pub constants: MotorConstants,
+    /// Armature inductance L (H); 0 = the algebraic model (5.2).
+    pub inductance: f64,
+    /// Step length (s) over which the output torque averages the current when L > 0.
+    pub output_step: f64,
+    /// Viscous friction b per motor (N·m·s/rad at the link).
+    pub viscous: [f64; 2],
+    /// Coulomb friction Fc per motor (N·m at the link).
+    pub coulomb: [f64; 2],
+    /// Smoothing speed ω_c (rad/s) of the Coulomb term.
+    pub coulomb_smoothing: f64,
+    /// Backlash dead zone on/off.
+    pub backlash: bool,
+    /// Upper edge of the dead zone per motor (V).
+    pub backlash_v_plus: [f64; 2],
+    /// Lower edge of the dead zone per motor (V, negative).
+    pub backlash_v_minus: [f64; 2],
+}
+
+impl Default for MotorConfig {
+    fn default() -> Self {
+        MotorConfig {
+            constants: MotorConstants::default(),
+            inductance: 0.0,
+            output_step: 0.8e-3,
+            viscous: [0.0; 2],
+            coulomb: [0.0; 2],
+            coulomb_smoothing: 1e-3,
+            backlash: false,
+            backlash_v_plus: [0.05, 0.35],
+            backlash_v_minus: [-0.65, -0.65],
+        }
+    }
+}
+
+/// Outputs of the motor pair.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct MotorOutput {
+    /// Joint torques (N·m).
+    pub tau: Vec2,
+    /// Armature currents (A) (for L > 0: the mean over the next step).
+    pub i: Vec2,
+    /// Armature voltages after saturation and dead zone (V).
+    pub va_effective: Vec2,
+}
+
+/// The DC motor pair with its state (the armature currents, used when L > 0).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DcMotors {
+    pub config: MotorConfig,
+    /// Armature currents at the current time (A).
+    pub current: Vec2,
+}
+
+impl DcMotors {
+    pub fn new(config: MotorConfig) -> Self {
+        DcMotors { config, current: Vec2::zeros() }
+    }
+
+    /// Voltage reaching the armature: saturation at ±Vmax, then the optional dead zone.
+    #[inline]
+    pub fn effective_voltage(&self, va: f64, motor: usize) -> f64 {
+        let c = &self.config;
+        let v = va.clamp(-c.constants.vmax, c.constants.vmax);
+        if !c.backlash {
+            return v;
+        }
+        let (lo, hi) = (c.backlash_v_minus[motor], c.backlash_v_plus[motor]);
+        if v > hi {
+            v - hi
+        } else if v < lo {
+            v - lo
+        } else {
+            0.0
+        }
+    }
+
+    /// Sets the state consistently with (5.2) for inputs (va, w) (the algebraic current).
+    pub fn initialize(&mut self, va: Vec2, w: Vec2) {
+        let k = &self.config.constants;
+        for m in 0..2 {
+            self.current[m] = (self.effective_voltage(va[m], m) - k.ke * k.g * w[m]) / k.r;
+        }
+    }
+
+    /// Outputs for inputs (va, w) at the current state.
+    #[inline]
+    pub fn output(&self, va: Vec2, w: Vec2) -> MotorOutput {
+        let c = &self.config;
+        let k = &c.constants;
+        let mut out = MotorOutput::default();
+        for m in 0..2 {
+            let v = self.effective_voltage(va[m], m);
+            let i_inf = (v - k.ke * k.g * w[m]) / k.r;
+            let i = if c.inductance > 0.0 {
+                let x = k.r * c.output_step / c.inductance;
+                // Mean of i∞ + (i0 - i∞) e^{-R s/L} over s ∈ [0, h]; (1 - e^{-x})/x → 1 as x → 0.
+                let f = if x < 1e-8 { 1.0 - 0.5 * x } else { -(-x).exp_m1() / x };
+                i_inf + (self.current[m] - i_inf) * f
+            } else {
+                i_inf
+            };
+            let friction = c.viscous[m] * w[m] + c.coulomb[m] * (w[m] / c.coulomb_smoothing).tanh();
+            out.tau[m] = k.g * k.kt * i - friction;
+            out.i[m] = i;
+            out.va_effective[m] = v;
+        }
+        out
+    }
+
+    /// Advances the currents from t to t + h with (va, w) held (exact for L > 0).
+    #[inline]
+    pub fn step(&mut self, va: Vec2, w: Vec2, h: f64) {
+        let c = self.config;
+        let k = &c.constants;
+        for m in 0..2 {
+            let v = self.effective_voltage(va[m], m);
+            let i_inf = (v - k.ke * k.g * w[m]) / k.r;
+            self.current[m] = if c.inductance > 0.0 {
+                i_inf + (self.current[m] - i_inf) * (-k.r * h / c.inductance).exp()
+            } else {
+                i_inf
+            };
+        }
+    }
+}

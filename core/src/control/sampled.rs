@@ -1,0 +1,483 @@
+//! The chapter-5 controller: sampled at T_s = 0.8 ms with zero-order hold, encoder quantization,
+//! the velocity filter (5.1), the reference through the inverse kinematics, σ and ρ at the
+//! measured joints, the regressor, the control and update laws, torque → armature voltage by
+//! inverting (5.2), the backlash voltage compensation of section 5.1 and the 15 V limit.
+//!
+//! Per sample k (t_k = k T_s), [`SampledController::sample`]:
+//! 1. p_k = quantize(q_meas) (counts per link revolution N; 0 = off);
+//! 2. v_k = (p_k - p_{k-1} + τ v_{k-1})/(τ + T_s) (5.1), v_0 = 0 (the robot starts at rest);
+//! 3. reference q_d(t_k), q̇_d(t_k), q̈_d(t_k) ([`Trajectory::reference`]);
+//! 4. q' = σ(p_k), q̇' = ρ v_k, ρ̇, regressor D_o, C_o, g_o ([`Regressor::new`]);
+//! 5. law → u_k, V_k, Θ̂̇_k (uses Θ̂_k);
+//! 6. Va_k = R u_k/(G K_t) + K_e G v_k, + backlash compensation, clamp to ±V_max;
+//! 7. Θ̂_{k+1} = Θ̂_k + T_s Θ̂̇_k (explicit Euler, i.e. the update law integrated over the ZOH interval
+//!    with its integrand frozen at t_k, as a real-time loop does).
+//!
+//! [`SampledController::ideal`] is the continuous-time law on exact states (torque output).
+
+use serde::{Deserialize, Serialize};
+
+use super::laws::{self, BacksteppingGains, LawInput, LawKind, LawOutput, PdGains};
+use super::motor::MotorConstants;
+use super::trajectory::{Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
+use crate::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, CONFIG1_Q, CONFIG2_Q};
+
+/// Controller configuration (the parameters of the AdaptiveBackstepping / Backstepping /
+/// AdaptivePD / PD FMUs). `Default` is the section 5.3 experiment with the ABS on the circle
+/// r = 0.2 m, f = 0.2 Hz.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerConfig {
+    pub law: LawKind,
+    /// Task code: 1 set point, 2 circle, 3 line, 4 square.
+    pub task: i32,
+    /// Circle radius r (m), task 2.
+    pub circle_r: f64,
+    /// Circle tracking frequency f (Hz), task 2.
+    pub circle_f: f64,
+    /// Set point: first target (q1, q2) (rad), held for t < switch_time (default Configuration 2).
+    pub set_point_first: [f64; 2],
+    /// Set point: second target (default Configuration 1).
+    pub set_point_second: [f64; 2],
+    /// Set point: switching time (s).
+    pub switch_time: f64,
+    /// Line, task 3 (m, m/s).
+    pub line_from: [f64; 2],
+    pub line_to: [f64; 2],
+    pub line_speed: f64,
+    /// Square, task 4 (m, m/s).
+    pub square_apexes: [[f64; 2]; 4],
+    pub square_speed: f64,
+    /// Backstepping gains c1..c4 (ABS, BS).
+    pub c: [f64; 4],
+    /// PD gains (APD, PD).
+    pub kp: [f64; 2],
+    pub kv: [f64; 2],
+    /// γ of the ABS and of the tracking APD.
+    pub gamma: [f64; 10],
+    /// γ_pd of the set-point APD (slots θ3..θ10 used).
+    pub gamma_pd: [f64; 10],
+    /// Θ̂(0) of the adaptive laws.
+    pub theta0: [f64; 10],
+    /// Nominal Θ of the non-adaptive laws (BS, PD).
+    pub theta_nominal: [f64; 10],
+    /// Θ used in the reported Lyapunov value (only meaningful if it is the plant's Θ).
+    pub theta_lyapunov: [f64; 10],
+    /// Sampling period T_s (s).
+    pub ts: f64,
+    /// Time constant τ (s) of the velocity filter (5.1).
+    pub tau: f64,
+    /// Encoder counts per link revolution (0 = no quantization). Default 99 000 = 1000 pulses
+    /// per motor revolution × gear 99, without ×4 quadrature decoding.
+    pub counts_per_rev: f64,
+    /// Motor constants of (5.2) and the driver limit.
+    pub motor: MotorConstants,
+    /// Backlash voltage compensation of section 5.1 on/off.
+    pub backlash_compensation: bool,
+    /// Added above +threshold (V) per motor: (0.05, 0.35).
+    pub backlash_plus: [f64; 2],
+    /// Added below -threshold (V) per motor: (-0.65, -0.65).
+    pub backlash_minus: [f64; 2],
+    /// Threshold of the compensation (V): 0.01.
+    pub backlash_threshold: f64,
+    /// Link lengths a1..a4 and base distance c (m) used by the controller's kinematics.
+    pub a: [f64; 4],
+    pub base_c: f64,
+    /// Trajectories closer than this to a singular set are refused (|sin| measures).
+    pub singularity_threshold: f64,
+}
+
+fn arr(t: &Theta) -> [f64; 10] {
+    let mut a = [0.0; 10];
+    a.copy_from_slice(t.as_slice());
+    a
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        let robot = RobotParams::thesis();
+        let nominal = arr(&robot.theta());
+        ControllerConfig {
+            law: LawKind::AdaptiveBackstepping,
+            task: 2,
+            circle_r: 0.2,
+            circle_f: 0.2,
+            set_point_first: CONFIG2_Q,
+            set_point_second: CONFIG1_Q,
+            switch_time: 5.0,
+            line_from: [-0.312, 0.7],
+            line_to: [0.288, 0.7],
+            line_speed: 0.1,
+            square_apexes: [[-0.1, 0.6], [0.1, 0.6], [0.1, 0.8], [-0.1, 0.8]],
+            square_speed: 0.1,
+            c: BacksteppingGains::experiment_tracking().c,
+            kp: PdGains::experiment_tracking().kp,
+            kv: PdGains::experiment_tracking().kv,
+            gamma: laws::GAMMA,
+            gamma_pd: laws::GAMMA_PD_SET_POINT,
+            theta0: laws::THETA0_EXPERIMENT,
+            theta_nominal: nominal,
+            theta_lyapunov: nominal,
+            ts: 0.8e-3,
+            tau: 0.1,
+            counts_per_rev: 99_000.0,
+            motor: MotorConstants::default(),
+            backlash_compensation: true,
+            backlash_plus: [0.05, 0.35],
+            backlash_minus: [-0.65, -0.65],
+            backlash_threshold: 0.01,
+            a: robot.a,
+            base_c: robot.c,
+            singularity_threshold: DEFAULT_SINGULARITY_THRESHOLD,
+        }
+    }
+}
+
+/// Configuration errors.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControllerError {
+    BadParameter { what: String },
+    Trajectory(TrajectoryError),
+    Kinematics(KinematicsError),
+}
+impl std::fmt::Display for ControllerError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ControllerError::BadParameter { what } => write!(f, "bad controller parameter: {what}"),
+            ControllerError::Trajectory(e) => write!(f, "{e}"),
+            ControllerError::Kinematics(e) => write!(f, "{e}"),
+        }
+    }
+}
+impl std::error::Error for ControllerError {}
+impl From<TrajectoryError> for ControllerError {
+    fn from(e: TrajectoryError) -> Self {
+        ControllerError::Trajectory(e)
+    }
+}
+impl From<KinematicsError> for ControllerError {
+    fn from(e: KinematicsError) -> Self {
+        ControllerError::Kinematics(e)
+    }
+}
+
+impl ControllerConfig {
+    /// Section 5.2 set-point experiment for `law` (ABS/BS c = (3, 3, 10, 10), APD/PD kp = 35,
+    /// kv = 11, γ_pd = 10, Θ(0) experiment values), Configuration 1 → 2 → 1.
+    pub fn experiment_set_point(law: LawKind) -> Self {
+        ControllerConfig {
+            law,
+            task: 1,
+            c: BacksteppingGains::experiment_set_point().c,
+            kp: PdGains::experiment_set_point().kp,
+            kv: PdGains::experiment_set_point().kv,
+            ..Default::default()
+        }
+    }
+    /// Section 5.3 tracking experiment for `law` and `trajectory` (task 2, 3 or 4).
+    pub fn experiment_tracking(law: LawKind, trajectory: Trajectory) -> Self {
+        let mut c = ControllerConfig { law, ..Default::default() };
+        c.set_trajectory(trajectory);
+        c
+    }
+    /// Sets task code and geometry from a [`Trajectory`].
+    pub fn set_trajectory(&mut self, t: Trajectory) {
+        match t {
+            Trajectory::SetPoint { first, second, switch_time } => {
+                self.task = 1;
+                self.set_point_first = first;
+                self.set_point_second = second;
+                self.switch_time = switch_time;
+            }
+            Trajectory::Circle { r, f } => {
+                self.task = 2;
+                self.circle_r = r;
+                self.circle_f = f;
+            }
+            Trajectory::Line { from, to, speed } => {
+                self.task = 3;
+                self.line_from = from;
+                self.line_to = to;
+                self.line_speed = speed;
+            }
+            Trajectory::Square { apexes, speed } => {
+                self.task = 4;
+                self.square_apexes = apexes;
+                self.square_speed = speed;
+            }
+        }
+    }
+    /// The trajectory of the task code.
+    pub fn trajectory(&self) -> Result<Trajectory, ControllerError> {
+        Ok(match self.task {
+            1 => Trajectory::SetPoint { first: self.set_point_first, second: self.set_point_second, switch_time: self.switch_time },
+            2 => Trajectory::Circle { r: self.circle_r, f: self.circle_f },
+            3 => Trajectory::Line { from: self.line_from, to: self.line_to, speed: self.line_speed },
+            4 => Trajectory::Square { apexes: self.square_apexes, speed: self.square_speed },
+            t => return Err(ControllerError::BadParameter { what: format!("task = {t} (must be 1 set point, 2 circle, 3 line, 4 square)") }),
+        })
+    }
+    pub fn geometry(&self) -> Geometry {
+        Geometry { a: self.a, c: self.base_c }
+    }
+    fn check(&self) -> Result<(), ControllerError> {
+        let bad = |what: String| Err(ControllerError::BadParameter { what });
+        if !(self.ts.is_finite() && self.ts > 0.0) {
+            return bad(format!("ts = {} s must be > 0", self.ts));
+        }
+        if !(self.tau.is_finite() && self.tau >= 0.0) {
+            return bad(format!("tau = {} s must be >= 0", self.tau));
+        }
+        if !(self.counts_per_rev.is_finite() && self.counts_per_rev >= 0.0) {
+            return bad(format!("counts_per_rev = {} must be >= 0 (0 = off)", self.counts_per_rev));
+        }
+        let positive = |name: &str, v: &[f64]| -> Result<(), ControllerError> {
+            if v.iter().all(|x| x.is_finite() && *x > 0.0) {
+                Ok(())
+            } else {
+                Err(ControllerError::BadParameter { what: format!("{name} = {v:?} must all be > 0") })
+            }
+        };
+        positive("c", &self.c)?;
+        positive("kp", &self.kp)?;
+        positive("kv", &self.kv)?;
+        positive("gamma", &self.gamma)?;
+        positive("gamma_pd", &self.gamma_pd)?;
+        positive("motor (G, Kt, R, Vmax)", &[self.motor.g, self.motor.kt, self.motor.r, self.motor.vmax])?;
+        for (name, v) in [("theta0", &self.theta0), ("theta_nominal", &self.theta_nominal), ("theta_lyapunov", &self.theta_lyapunov)] {
+            if !v.iter().all(|x| x.is_finite()) {
+                return bad(format!("{name} = {v:?} must be finite"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one controller sample produces.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControllerOutput {
+    /// Sample time t_k (s).
+    pub t: f64,
+    /// Armature voltages (Va1, Va2) after compensation and saturation (V).
+    pub va: Vec2,
+    /// Torques the law asked for (u1, u2) (N·m).
+    pub u: Vec2,
+    /// Reference (q1d, q2d) (rad).
+    pub q_d: Vec2,
+    /// Desired end effector (xd, yd) (m).
+    pub ee_d: Vec2,
+    /// Quantized positions used (rad).
+    pub q_meas: Vec2,
+    /// Velocity estimates (5.1) (rad/s).
+    pub qdot_est: Vec2,
+    /// Θ̂ used at this sample (for the set-point APD θ1, θ2 stay at Θ(0)).
+    pub theta_hat: Theta,
+    /// Lyapunov value with `theta_lyapunov`.
+    pub v: f64,
+}
+
+/// The sampled-data controller with its complete state (serde: the FMU's get/set state).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SampledController {
+    pub config: ControllerConfig,
+    trajectory: Trajectory,
+    /// Next sample index k.
+    pub k: u64,
+    /// p_{k-1} (quantized).
+    p_prev: Vec2,
+    /// v_{k-1}.
+    v_prev: Vec2,
+    /// Θ̂_k (the nominal Θ for BS, PD).
+    theta_hat: Theta,
+    /// Last valid measured q' (fallback if σ fails on a measurement).
+    qp_prev: Vec4,
+    /// Last valid reference (fallback if the IK fails).
+    last_ref: Option<[f64; 12]>,
+    pub last: ControllerOutput,
+}
+
+/// Inputs of the law at one state, evaluated by [`SampledController::law_at`].
+#[derive(Clone, Copy, Debug)]
+pub struct LawEval {
+    pub out: LawOutput,
+    pub reference: Reference,
+}
+
+impl SampledController {
+    /// Validates the configuration and the trajectory (workspace and singularity margins).
+    pub fn new(config: ControllerConfig) -> Result<Self, ControllerError> {
+        config.check()?;
+        let trajectory = config.trajectory()?;
+        let geom = config.geometry();
+        trajectory.validate(&geom, Some(CONFIG1_Q), config.singularity_threshold)?;
+        let theta_hat = Self::initial_theta(&config);
+        let r0 = trajectory.reference(&geom, 0.0)?;
+        Ok(SampledController {
+            config,
+            trajectory,
+            k: 0,
+            p_prev: Vec2::zeros(),
+            v_prev: Vec2::zeros(),
+            theta_hat,
+            qp_prev: r0.qp,
+            last_ref: None,
+            last: ControllerOutput::default(),
+        })
+    }
+
+    fn initial_theta(config: &ControllerConfig) -> Theta {
+        if config.law.is_adaptive() {
+            Theta::from_column_slice(&config.theta0)
+        } else {
+            Theta::from_column_slice(&config.theta_nominal)
+        }
+    }
+
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+    pub fn theta_hat(&self) -> &Theta {
+        &self.theta_hat
+    }
+    /// Back to k = 0 with Θ̂ = Θ(0).
+    pub fn reset(&mut self) {
+        self.k = 0;
+        self.p_prev = Vec2::zeros();
+        self.v_prev = Vec2::zeros();
+        self.theta_hat = Self::initial_theta(&self.config);
+        self.last_ref = None;
+        self.last = ControllerOutput::default();
+    }
+
+    /// Encoder quantization to `counts_per_rev` counts per link revolution (round to nearest).
+    #[inline]
+    pub fn quantize(&self, q: f64) -> f64 {
+        let n = self.config.counts_per_rev;
+        if n <= 0.0 {
+            q
+        } else {
+            let step = 2.0 * std::f64::consts::PI / n;
+            (q / step).round() * step
+        }
+    }
+
+    #[inline]
+    fn reference(&mut self, t: f64) -> Reference {
+        let geom = self.config.geometry();
+        match self.trajectory.reference(&geom, t) {
+            Ok(r) => {
+                let mut a = [0.0; 12];
+                a[0..2].copy_from_slice(r.q.as_slice());
+                a[2..4].copy_from_slice(r.qd.as_slice());
+                a[4..6].copy_from_slice(r.qdd.as_slice());
+                a[6..10].copy_from_slice(r.qp.as_slice());
+                a[10..12].copy_from_slice(r.ee.as_slice());
+                self.last_ref = Some(a);
+                r
+            }
+            Err(_) => {
+                let a = self.last_ref.unwrap_or([0.0; 12]);
+                Reference {
+                    q: Vec2::new(a[0], a[1]),
+                    qd: Vec2::zeros(),
+                    qdd: Vec2::zeros(),
+                    qp: Vec4::new(a[6], a[7], a[8], a[9]),
+                    ee: Vec2::new(a[10], a[11]),
+                }
+            }
+        }
+    }
+
+    /// The law at state (q', q̇) with reference `r` and estimate Θ̂.
+    #[inline]
+    pub fn law_at(&self, qp: &Vec4, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
+        let geom = self.config.geometry();
+        let rho0 = geom.rho(qp);
+        let qpd = rho0 * qdot;
+        let (rho, rho_dot) = geom.rho_and_rho_dot(qp, &qpd);
+        let reg = Regressor::new(qp, &qpd, &rho, &rho_dot);
+        let q = Vec2::new(qp[0], qp[1]);
+        let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot: *qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg: &reg };
+        let c = &self.config;
+        let gamma = Theta::from_column_slice(&c.gamma);
+        let gamma_pd = Theta::from_column_slice(&c.gamma_pd);
+        let theta_ref = Theta::from_column_slice(&c.theta_lyapunov);
+        laws::evaluate(
+            c.law,
+            self.trajectory.is_set_point(),
+            &BacksteppingGains { c: c.c },
+            &PdGains { kp: c.kp, kv: c.kv },
+            &x,
+            theta_hat,
+            &gamma,
+            &gamma_pd,
+            &theta_ref,
+        )
+    }
+
+    /// Continuous-time ideal mode: the law on the exact state (q' from σ(q), exact q̇), torque
+    /// output. Returns (u, Θ̂̇, V, W). The caller integrates Θ̂.
+    #[inline]
+    pub fn ideal(&self, t: f64, q: &Vec2, qdot: &Vec2, theta_hat: &Theta) -> Result<(LawOutput, Reference), KinematicsError> {
+        let geom = self.config.geometry();
+        let qp = geom.sigma(q)?;
+        let r = self.trajectory.reference(&geom, t)?;
+        Ok((self.law_at(&qp, qdot, &r, theta_hat), r))
+    }
+
+    /// Backlash compensation (section 5.1) and the driver limit.
+    #[inline]
+    pub fn shape_voltage(&self, va: f64, motor: usize) -> f64 {
+        let c = &self.config;
+        let mut v = va;
+        if c.backlash_compensation {
+            if va > c.backlash_threshold {
+                v += c.backlash_plus[motor];
+            } else if va < -c.backlash_threshold {
+                v += c.backlash_minus[motor];
+            }
+        }
+        v.clamp(-c.motor.vmax, c.motor.vmax)
+    }
+
+    /// One sample at t_k = k T_s with the measured link angles (q1, q2).
+    #[inline]
+    pub fn sample(&mut self, q_meas: Vec2) -> ControllerOutput {
+        let c = &self.config;
+        let (ts, tau) = (c.ts, c.tau);
+        let t = self.k as f64 * ts;
+        let p = Vec2::new(self.quantize(q_meas[0]), self.quantize(q_meas[1]));
+        let v = if self.k == 0 { Vec2::zeros() } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
+        let r = self.reference(t);
+        let geom = self.config.geometry();
+        let qp = match geom.sigma(&p) {
+            Ok(qp) => qp,
+            Err(_) => self.qp_prev,
+        };
+        let out = self.law_at(&qp, &v, &r, &self.theta_hat);
+        let m = &self.config.motor;
+        let va = Vec2::new(
+            self.shape_voltage(m.voltage_for_torque(out.u[0], v[0]), 0),
+            self.shape_voltage(m.voltage_for_torque(out.u[1], v[1]), 1),
+        );
+        let result = ControllerOutput {
+            t,
+            va,
+            u: out.u,
+            q_d: r.q,
+            ee_d: r.ee,
+            q_meas: p,
+            qdot_est: v,
+            theta_hat: self.theta_hat,
+            v: out.v,
+        };
+        if self.config.law.is_adaptive() {
+            self.theta_hat += out.theta_hat_dot * ts;
+        }
+        self.p_prev = p;
+        self.v_prev = v;
+        self.qp_prev = qp;
+        self.k += 1;
+        self.last = result;
+        result
+    }
+}
