@@ -42,6 +42,9 @@ pub struct Row {
     pub theta_hat: Theta,
     /// Lyapunov value.
     pub v: f64,
+    /// Predicted dissipation W = -V̇ of the law (ideal loop; the sampled loop reports it too,
+    /// evaluated with the estimated velocities).
+    pub w: f64,
 }
 
 /// A closed-loop time series.
@@ -160,6 +163,7 @@ pub fn run_sampled(plant: &mut dyn Plant, controller: &mut SampledController, mo
             tau: m.tau,
             theta_hat: out.theta_hat,
             v: out.v,
+            w: out.w,
         });
         plant.step(m.tau, ts)?;
         motor.step(out.va, w, ts);
@@ -236,6 +240,7 @@ pub fn run_ideal(
                 tau: out.u,
                 theta_hat: Theta::from_column_slice(&x[4..14]),
                 v: out.v,
+                w: out.w,
             });
         }
         if k == steps {

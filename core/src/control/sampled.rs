@@ -273,6 +273,8 @@ pub struct ControllerOutput {
     pub theta_hat: Theta,
     /// Lyapunov value with `theta_lyapunov`.
     pub v: f64,
+    /// Dissipation W predicted by the law (V̇ = -W in continuous time).
+    pub w: f64,
 }
 
 /// The sampled-data controller with its complete state (serde: the FMU's get/set state).
@@ -469,6 +471,7 @@ impl SampledController {
             qdot_est: v,
             theta_hat: self.theta_hat,
             v: out.v,
+            w: out.w,
         };
         if self.config.law.is_adaptive() {
             self.theta_hat += out.theta_hat_dot * ts;

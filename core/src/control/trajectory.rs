@@ -112,7 +112,7 @@ pub struct SingularityMargin {
     pub constraint: f64,
     /// Where (s) it is attained.
     pub constraint_t: f64,
-    /// min over the path of min(|sin q3|, |sin q4|).
+    /// min over the path of min(|sin q3|, |sin q4|) (enforced for Cartesian paths only).
     pub arm: f64,
     /// Where (s) it is attained.
     pub arm_t: f64,
@@ -330,7 +330,10 @@ impl Trajectory {
                 ee: ee_at(m.constraint_t),
             });
         }
-        if m.arm < threshold {
+        // For set points the arm measure is informational: the reference is a joint target and the
+        // move from Configuration 1 to 2 passes q4 = 0 (arm 2 changes working mode), which is a
+        // singularity of the inverse kinematics only, not of ρ or of the dynamics.
+        if m.arm < threshold && !self.is_set_point() {
             return Err(TrajectoryError::TooCloseToSingularity {
                 t: m.arm_t,
                 kind: SingularityKind::ArmStretched,
