@@ -101,3 +101,94 @@ def nominal_duration(task: str, radius: float | None, frequency: float | None, l
             if loop.ctrl.has(n) and loop.ctrl.start_value(n) is not None:
                 return 2.0 * float(loop.ctrl.start_value(n))
     return 10.0
+
+
+# -- logical settings -> FMU parameter names ------------------------------------------------
+
+VECTOR_PATTERNS = ["{b}{i}", "{b}_{i}", "{b}[{i}]"]
+VECTOR_BASES = {
+    "c": ["c"],
+    "kp": ["kp", "k_p", "Kp"],
+    "kv": ["kv", "k_v", "Kv"],
+    "gamma": ["gamma"],
+    "gamma_pd": ["gamma_pd"],
+    "theta0": ["theta0", "theta_0", "theta_hat0", "theta_init"],
+    "theta_nominal": ["theta_nominal", "theta_n", "theta_nom"],
+}
+SCALAR_NAMES = {
+    "counts_per_rev": ["counts_per_rev", "encoder_counts", "counts"],
+    "tau": ["tau", "filter_tau", "tau_filter"],
+    "backlash_compensation": ["backlash_compensation", "backlash_comp"],
+    "Vmax": ["Vmax", "vmax", "V_max"],
+    "switch_time": ["switch_time", "t_switch"],
+    "Ts": ["Ts", "ts", "T_s"],
+}
+
+
+def vector_names(fmu, logical: str, n: int) -> list[str]:
+    for b in VECTOR_BASES[logical]:
+        for pat in VECTOR_PATTERNS:
+            names = [pat.format(b=b, i=i) for i in range(1, n + 1)]
+            if all(fmu.has(x) for x in names):
+                return names
+            # slots of a shorter vector (e.g. gamma_pd of the set-point APD) are allowed
+            # only when the FMU declares that spelling for at least the first slot
+    raise FMUError(f"{fmu.name} declares no vector '{logical}' of length {n} "
+                   f"(parameters: {', '.join(fmu.parameters)})")
+
+
+def scalar_name(fmu, logical: str) -> str:
+    for n in SCALAR_NAMES[logical]:
+        if fmu.has(n):
+            return n
+    raise FMUError(f"{fmu.name} declares none of {SCALAR_NAMES[logical]} "
+                   f"(parameters: {', '.join(fmu.parameters)})")
+
+
+IRRELEVANT = {
+    "ABS": ("kp", "kv", "gamma_pd", "theta_nominal"),
+    "BS": ("kp", "kv", "gamma", "gamma_pd", "theta0"),
+    "APD": ("c", "theta_nominal"),
+    "PD": ("c", "gamma", "gamma_pd", "theta0"),
+}
+
+
+def settings_params(loop, settings: dict) -> dict:
+    """Logical controller/motor settings of a case ({'c': [..4], 'kp': [..2], 'theta0': [..10],
+    'counts_per_rev': 0, 'Vmax': 1e3, ...}) -> {role: {fmu name: value}}. A setting whose
+    FMU parameter does not exist on the loop's controller is an error, except vectors that the
+    law does not use (IRRELEVANT: c for the PD laws, kp/kv for the backstepping laws, ...), which
+    are skipped when that FMU does not declare them."""
+    out = {"controller": {}, "motor": {}, "plant": {}}
+    for k, v in settings.items():
+        if k in VECTOR_BASES:
+            try:
+                names = vector_names(loop.ctrl, k, len(v))
+            except FMUError:
+                if k in IRRELEVANT.get(loop.controller_key, ()):
+                    continue  # the law has no such parameter (e.g. c for the PD laws)
+                raise
+            for n, x in zip(names, v):
+                out["controller"][n] = x
+        elif k in SCALAR_NAMES:
+            done = False
+            for role in ("controller", "motor"):
+                f = loop.by_role[role]
+                for n in SCALAR_NAMES[k]:
+                    if f.has(n) and f.var(n).causality == "parameter":
+                        out[role][n] = v
+                        done = True
+                        break
+            if not done:
+                raise FMUError(f"no FMU of the loop declares {SCALAR_NAMES[k]}")
+        else:
+            raise ValueError(f"unknown setting {k}")
+    return out
+
+
+def merge(*dicts) -> dict:
+    out = {"plant": {}, "motor": {}, "controller": {}}
+    for d in dicts:
+        for r, v in (d or {}).items():
+            out.setdefault(r, {}).update(v)
+    return out

@@ -1,20 +1,25 @@
 """The closed loop controller -> DCMotors -> ParallelRobot through three FMUs.
 
 Order of calls at each communication point t_k = k*h (k = 0..N-1), the
-contract shared with the Rust closed loop (core/src/control/closed_loop.rs):
+same as the Rust closed loop core/src/control/closed_loop.rs (run_sampled):
 
-  1. get plant outputs y_p(t_k)            (q1, q2, dq1, dq2, ...)
+  1. get plant outputs y_p(t_k)              (q1, q2, dq1, dq2, ...)
   2. set controller inputs q1, q2 := y_p(t_k); doStep controller [t_k, t_k+h]
-  3. get controller outputs                 (Va1, Va2, q1d, q2d, ...)
-  4. set motor inputs Va1, Va2 := controller; w1, w2 := plant dq1, dq2(t_k);
-     doStep motor [t_k, t_k+h]
-  5. get motor outputs                      (tau1, tau2, i1, i2)
-  6. set plant inputs tau1, tau2 := motor;   doStep plant [t_k, t_k+h]
+     (the controller samples at t_k: Va_k, q_d(t_k), ...)
+  3. get controller outputs                   (Va1, Va2, q1d, q2d, ...)
+  4. set motor inputs Va1, Va2 := Va_k; w1, w2 := dq1, dq2 of y_p(t_k)
+  5. get motor outputs tau_k, i_k              (direct feedthrough of the inputs just set,
+     which fmi2GetReal after fmi2SetReal returns in FMI 2.0's stepComplete state; this is
+     Rust's motor.output(Va_k, w_k) before motor.step)
+  6. doStep motor [t_k, t_k+h] (its state, e.g. the current with an inductance, advances with
+     Va_k, w_k held)
+  7. set plant inputs tau1, tau2 := tau_k;     doStep plant [t_k, t_k+h]
 
-t_k is computed as k*h (no accumulation). Row k of the record holds the
-plant outputs at t_k (before its step), the controller outputs computed in
-step k (from the sample at t_k) and the motor outputs after the motor's
-step k (the torque applied over [t_k, t_k+h]).
+For the thesis's algebraic motor (5.2) (inductance 0, the default) step 5 before or
+after step 6 gives the same numbers; with an inductance only this order matches the
+Rust loop. t_k is computed as k*h (no accumulation). Row k of the record holds the
+plant outputs at t_k (before its step), the controller outputs of sample k and the
+motor outputs applied over [t_k, t_k+h].
 """
 
 from __future__ import annotations
@@ -168,10 +173,10 @@ class ClosedLoop:
                 s |= get_c(cc, vr_c_out, nc, aC)
                 s |= set_m(cm, vr_m_va, 2, aC)
                 s |= set_m(cm, vr_m_w, 2, aP + 16)
+                s |= get_m(cm, vr_m_out, nm, aM)
                 c = pc()
                 s |= step_m(cm, t, h, 1)
                 d = pc()
-                s |= get_m(cm, vr_m_out, nm, aM)
                 s |= set_p(cp, vr_p_in, 2, aM)
                 e = pc()
                 s |= step_p(cp, t, h, 1)

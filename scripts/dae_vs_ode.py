@@ -1,0 +1,111 @@
+#!/usr/bin/env python3
+"""The same closed loop (controller -> DCMotors -> ParallelRobot through the
+FMUs) with the plant's three formulations: GGL index-2 DAE (IDA), index-1 DAE
+(IDA) and the reduced ODE. Prints max |dq| for q1..q4 between formulations,
+the constraint residual phi_norm of each, the run times; exits 1 when the
+GGL-vs-ODE difference exceeds --tol (default 1e-6 rad).
+
+Example:
+  .venv/bin/python scripts/dae_vs_ode.py --controller ABS --task circle --radius 0.15 \
+      --frequency 0.1 --load 100 --duration 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from fivebar.config import FORMULATIONS, TASKS, apply_param_args, base_params, nominal_duration  # noqa: E402
+from fivebar.fmu import CONTROLLERS, FMUError  # noqa: E402
+from fivebar.loop import H, ClosedLoop  # noqa: E402
+
+NAMES = {"ggl": "GGL index-2 DAE", "index1": "index-1 DAE", "ode": "reduced ODE"}
+
+
+def compare(controller="ABS", task="circle", radius=None, frequency=None, load=0.0, duration=None,
+            params=None, h=H, progress=False):
+    loop = ClosedLoop(controller)
+    runs = {}
+    for form in FORMULATIONS:
+        p = base_params(loop, task=task, radius=radius, frequency=frequency, load_g=load, formulation=form)
+        apply_param_args(loop, p, params or [])
+        dur = duration if duration is not None else nominal_duration(task, radius, frequency, loop)
+        t0 = time.perf_counter()
+        res = loop.run(p, duration=dur, h=h, progress=progress)
+        res.timing["total_s"] = time.perf_counter() - t0
+        runs[form] = res
+    qcols = [f"plant.q{i}" for i in range(1, 5)]
+    diffs = {}
+    forms = list(FORMULATIONS)
+    for i, a in enumerate(forms):
+        for b in forms[i + 1:]:
+            diffs[f"{a}-{b}"] = {c.split(".")[1]: float(np.max(np.abs(runs[a].col(c) - runs[b].col(c))))
+                                 for c in qcols}
+    report = {
+        "controller": controller, "task": task, "radius": radius, "frequency": frequency, "load_g": load,
+        "duration": runs["ggl"].meta["duration"], "steps": runs["ggl"].timing["steps"],
+        "max_abs_dq_rad": diffs,
+        "phi_norm_max": {f: float(np.max(np.abs(r.col("plant.phi_norm")))) for f, r in runs.items()},
+        "phi_norm_final": {f: float(abs(r.col("plant.phi_norm")[-1])) for f, r in runs.items()},
+        "wall_s": {f: r.timing["total_s"] for f, r in runs.items()},
+        "loop_s": {f: r.timing["loop_wall_s"] for f, r in runs.items()},
+        "plant_doStep_s": {f: r.timing["doStep_plant_s"] for f, r in runs.items()},
+    }
+    report["ggl_vs_ode_max"] = max(diffs["ggl-ode"].values())
+    return report, runs
+
+
+def print_report(rep, tol):
+    print(f"[dae_vs_ode] {rep['controller']} {rep['task']}"
+          + (f" r={rep['radius']} f={rep['frequency']}" if rep['task'] == 'circle' else "")
+          + f", load {rep['load_g']:g} g, {rep['duration']:.3f} s ({rep['steps']} steps)")
+    print("  max |dq| (rad)       q1          q2          q3          q4")
+    for k, d in rep["max_abs_dq_rad"].items():
+        a, b = k.split("-")
+        print(f"  {a:>6} vs {b:<7} " + " ".join(f"{d[q]:11.3e}" for q in ("q1", "q2", "q3", "q4")))
+    print("  constraint residual |phi| (max over run / final), wall time (loop, plant doStep):")
+    for f in FORMULATIONS:
+        print(f"    {NAMES[f]:<17} max {rep['phi_norm_max'][f]:.3e}  final {rep['phi_norm_final'][f]:.3e}  "
+              f"wall {rep['wall_s'][f]:.3f} s (loop {rep['loop_s'][f]:.3f} s, plant {rep['plant_doStep_s'][f]:.3f} s)")
+    ok = rep["ggl_vs_ode_max"] <= tol
+    print(f"  GGL vs ODE: max |dq| = {rep['ggl_vs_ode_max']:.3e} rad "
+          f"{'<=' if ok else '>'} {tol:g} rad: {'OK' if ok else 'FAIL'}")
+    return ok
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--controller", choices=list(CONTROLLERS), default="ABS")
+    ap.add_argument("--task", choices=list(TASKS), default="circle")
+    ap.add_argument("--radius", type=float, default=0.15)
+    ap.add_argument("--frequency", type=float, default=0.1)
+    ap.add_argument("--load", type=float, default=100.0, help="g")
+    ap.add_argument("--duration", type=float, default=None)
+    ap.add_argument("--tol", type=float, default=1e-6, help="GGL-vs-ODE limit (rad)")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--json", default=None, help="write the report as JSON to this file")
+    ap.add_argument("--progress", action="store_true")
+    a = ap.parse_args(argv)
+    try:
+        rep, _ = compare(a.controller, a.task, a.radius if a.task == "circle" else None,
+                         a.frequency if a.task == "circle" else None, a.load, a.duration, a.param,
+                         progress=a.progress)
+    except FMUError as e:
+        print(f"[dae_vs_ode] error: {e}", file=sys.stderr)
+        return 2
+    ok = print_report(rep, a.tol)
+    if a.json:
+        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.json).write_text(json.dumps(rep, indent=1))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

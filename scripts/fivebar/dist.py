@@ -1,0 +1,89 @@
+"""Running many cases: serially in this process, or as independent tasks on Dask
+(a LocalCluster of worker processes by default, or an existing scheduler). Each
+worker process keeps its extracted FMUs and FMU instances between tasks (the
+module-level pool in fivebar.fmu; fmi2Reset between runs)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from .runner import run_case
+
+SCRIPTS = Path(__file__).resolve().parents[1]
+
+
+def _bar(total, desc):
+    from tqdm import tqdm
+    return tqdm(total=total, desc=desc, unit="run", mininterval=0.5, file=sys.stderr)
+
+
+def run_serial(cases, progress=True, desc="runs"):
+    out = []
+    bar = _bar(len(cases), desc) if progress else None
+    for c in cases:
+        out.append(run_case(c))
+        if bar:
+            bar.update(1)
+    if bar:
+        bar.close()
+    return out
+
+
+def _package_zip() -> str:
+    d = tempfile.mkdtemp(prefix="fivebar-pkg-")
+    base = os.path.join(d, "fivebar")
+    shutil.make_archive(base, "zip", root_dir=str(SCRIPTS), base_dir="fivebar")
+    return base + ".zip"
+
+
+def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=True, desc="runs"):
+    """Returns (results in the order of cases, info dict)."""
+    # worker processes of a LocalCluster inherit the environment: make fivebar importable
+    os.environ["PYTHONPATH"] = os.pathsep.join([str(SCRIPTS)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    t0 = time.perf_counter()
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+        client.upload_file(_package_zip())  # the workers get this package; the FMUs must be at
+        # the same path on them (or FIVEBAR_FMU_DIR set there)
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    t_start = time.perf_counter() - t0
+    try:
+        futs = client.map(run_case, cases, pure=False)
+        index = {f.key: i for i, f in enumerate(futs)}
+        results = [None] * len(cases)
+        bar = _bar(len(cases), desc) if progress else None
+        for fut in as_completed(futs):
+            results[index[fut.key]] = fut.result()
+            if bar:
+                bar.update(1)
+        if bar:
+            bar.close()
+        nworkers = len(client.scheduler_info().get("workers", {}))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    info = {"wall_s": time.perf_counter() - t0, "startup_s": t_start, "workers": nworkers,
+            "scheduler": scheduler or f"LocalCluster({workers} processes)",
+            "pids": sorted({r["pid"] for r in results})}
+    return results, info
+
+
+def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, desc="runs"):
+    if serial:
+        t0 = time.perf_counter()
+        res = run_serial(cases, progress, desc)
+        return res, {"wall_s": time.perf_counter() - t0, "workers": 1, "scheduler": "serial (this process)",
+                     "pids": [os.getpid()]}
+    return run_dask(cases, scheduler, workers, progress, desc)

@@ -1,0 +1,49 @@
+"""Run one case (see cases.py) in this process, reusing the process's FMU instances
+(FMUPool: instantiate once, fmi2Reset between runs). This is the Dask task."""
+
+from __future__ import annotations
+
+import os
+import time
+
+from .config import apply_param_args, base_params, merge, nominal_duration, settings_params
+from .fmu import pool
+from .loop import H, ClosedLoop
+from .metrics import steady_state_error, thesis_norms
+
+_LOOPS: dict[str, ClosedLoop] = {}
+
+
+def get_loop(controller: str) -> ClosedLoop:
+    lp = _LOOPS.get(controller)
+    if lp is None:
+        lp = ClosedLoop(controller, pool())
+        _LOOPS[controller] = lp
+    return lp
+
+
+def case_params(loop, c: dict) -> dict:
+    p = base_params(loop, task=c["task"], radius=c.get("radius"), frequency=c.get("frequency"),
+                    load_g=c.get("load", 0), formulation=c.get("formulation", "ggl"))
+    p = merge(p, settings_params(loop, c.get("settings", {})))
+    apply_param_args(loop, p, c.get("param", []))
+    return p
+
+
+def run_case(c: dict, keep=False, h: float = H) -> dict:
+    """Returns {"id", "case", "norms" or "steady", "timing", "pid", "wall_s"} (and "result" if keep)."""
+    t0 = time.perf_counter()
+    loop = get_loop(c["controller"])
+    p = case_params(loop, c)
+    dur = c.get("duration") or nominal_duration(c["task"], c.get("radius"), c.get("frequency"), loop)
+    res = loop.run(p, duration=dur, h=h)
+    out = {"id": c["id"], "case": c, "timing": res.timing, "pid": os.getpid(), "duration": res.meta["duration"]}
+    out["norms"] = thesis_norms(res)
+    if c.get("kind") == "setpoint":
+        sw = c.get("settings", {}).get("switch_time", dur / 2)
+        out["steady"] = {"D": steady_state_error(res, sw), "U": steady_state_error(res, res.meta["duration"] + h)}
+    out["final_phi_norm"] = float(abs(res.col("plant.phi_norm")[-1]))
+    out["wall_s"] = time.perf_counter() - t0
+    if keep:
+        out["result"] = res
+    return out

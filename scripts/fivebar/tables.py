@@ -1,0 +1,180 @@
+"""Markdown tables in the thesis's layouts, each cell "ours (thesis)"."""
+
+from __future__ import annotations
+
+import math
+
+from .cases import FREQS, LAWS, LOADS, RADII
+from .thesis_tables import TABLES
+
+
+def _f(x, nd=4):
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    return f"{x:.{nd}f}"
+
+
+def _cell(ours, thesis, nd=4):
+    t = "—" if thesis is None else _f(thesis, nd)
+    return f"{_f(ours, nd)} ({t})"
+
+
+def _fmt_sci(x):
+    return "—" if x is None else f"{x:.3e}"
+
+
+def table_3_1(res: dict) -> str:
+    """res[id] for ch3/{ABS,APD}/case{n}: steady errors (q_d - q, degrees, signed)."""
+    lines = ["| Movement | Case | q1 ABS | q1 APD | q2 ABS | q2 APD |", "|---|---|---|---|---|---|"]
+    for mv in ("D", "U"):
+        for n in (1, 2, 3):
+            th = TABLES["3-1"][(mv, n)]
+            vals = []
+            for j in (0, 1):
+                for law in ("ABS", "APD"):
+                    r = res.get(f"ch3/{law}/case{n}")
+                    vals.append(None if r is None else r["steady"][mv][j])
+            cells = [_cell(vals[0], th[0], 3), _cell(vals[2], th[1], 3), _cell(vals[1], th[2], 3),
+                     _cell(vals[3], th[3], 3)]
+            lines.append(f"| {mv} | {n} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def table_4_1(res: dict) -> str:
+    lines = ["| Case | q1 ABS | q1 APD | q2 ABS | q2 APD |", "|---|---|---|---|---|"]
+    for n in (1, 2, 3):
+        th = TABLES["4-1"][n]
+        a = res.get(f"ch4/ABS/circle/case{n}")
+        p = res.get(f"ch4/APD/circle/case{n}")
+        def g(r, k):
+            return None if r is None else r["norms"][k]
+        cells = [f"{_fmt_sci(g(a, 'norm_q1_deg'))} / RMS {_fmt_sci(g(a, 'rms_q1_deg'))} ({_fmt_sci(th[0])})",
+                 f"{_fmt_sci(g(p, 'norm_q1_deg'))} / RMS {_fmt_sci(g(p, 'rms_q1_deg'))} ({_fmt_sci(th[1])})",
+                 f"{_fmt_sci(g(a, 'norm_q2_deg'))} / RMS {_fmt_sci(g(a, 'rms_q2_deg'))} ({_fmt_sci(th[2])})",
+                 f"{_fmt_sci(g(p, 'norm_q2_deg'))} / RMS {_fmt_sci(g(p, 'rms_q2_deg'))} ({_fmt_sci(th[3])})"]
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def table_ch4_paths(res: dict) -> str:
+    lines = ["| Trajectory | law | norm q1 (deg) | norm q2 (deg) | average | RMS q1 | RMS q2 | max abs q1 | max abs q2 |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for task in ("line", "square"):
+        for law in ("ABS", "APD"):
+            r = res.get(f"ch4/{law}/{task}")
+            if r is None:
+                continue
+            n = r["norms"]
+            lines.append(f"| {task} | {law} | {_f(n['norm_q1_deg'])} | {_f(n['norm_q2_deg'])} | {_f(n['norm_avg_deg'])} | "
+                         f"{_f(n['rms_q1_deg'])} | {_f(n['rms_q2_deg'])} | {_f(n['max_abs_q1_deg'])} | {_f(n['max_abs_q2_deg'])} |")
+    return "\n".join(lines)
+
+
+def table_5_1(res: dict) -> tuple[str, str]:
+    hdr = "| Movement / load (g) | " + " | ".join(f"q1 {l}" for l in LAWS) + " | " + " | ".join(f"q2 {l}" for l in LAWS) + " |"
+    t1 = [hdr, "|" + "---|" * 9]
+    t2 = ["| Movement / load (g) | " + " | ".join(LAWS) + " |", "|" + "---|" * 5]
+    for load in (0, 100):
+        for mv, name in (("D", "Downward"), ("U", "Upward")):
+            key = f"{name}/{load}"
+            th1 = TABLES["5-1"][key]
+            th2 = TABLES["5-2"][key]
+            q1, q2, av = [], [], []
+            for law in LAWS:
+                r = res.get(f"ch5/setpoint/{law}/load{load}")
+                if r is None:
+                    q1.append(None), q2.append(None), av.append(None)
+                    continue
+                e1, e2 = r["steady"][mv]
+                q1.append(abs(e1)), q2.append(abs(e2)), av.append(0.5 * (abs(e1) + abs(e2)))
+            t1.append(f"| {key} | " + " | ".join(_cell(q1[i], th1[i]) for i in range(4)) + " | "
+                      + " | ".join(_cell(q2[i], th1[4 + i]) for i in range(4)) + " |")
+            t2.append(f"| {key} | " + " | ".join(_cell(av[i], th2[i]) for i in range(4)) + " |")
+    return "\n".join(t1), "\n".join(t2)
+
+
+CIRCLE_TABLES = {0.05: ("5-3", "5-4"), 0.1: ("5-5", "5-6"), 0.2: ("5-7", "5-8")}
+
+
+def table_circle(res: dict, f: float) -> tuple[str, str]:
+    tn, ta = CIRCLE_TABLES[f]
+    hdr = "| r (m) / load (g) | " + " | ".join(f"q1 {l}" for l in LAWS) + " | " + " | ".join(f"q2 {l}" for l in LAWS) + " |"
+    t1 = [hdr, "|" + "---|" * 9]
+    t2 = ["| r (m) / load (g) | " + " | ".join(LAWS) + " |", "|" + "---|" * 5]
+    for r_ in RADII:
+        for load in LOADS:
+            key = f"{r_:g}/{load}"
+            th1 = TABLES[tn].get(key)
+            th2 = TABLES[ta].get(key)
+            q1, q2, av = [], [], []
+            for law in LAWS:
+                x = res.get(f"ch5/circle/{law}/f{f:g}/r{r_:g}/load{load}")
+                n = x["norms"] if x else None
+                q1.append(n and n["norm_q1_deg"]), q2.append(n and n["norm_q2_deg"]), av.append(n and n["norm_avg_deg"])
+            t1.append(f"| {key} | " + " | ".join(_cell(q1[i], th1 and th1[i]) for i in range(4)) + " | "
+                      + " | ".join(_cell(q2[i], th1 and th1[4 + i]) for i in range(4)) + " |")
+            t2.append(f"| {key} | " + " | ".join(_cell(av[i], th2 and th2[i]) for i in range(4)) + " |")
+    return "\n".join(t1), "\n".join(t2)
+
+
+def table_5_9(res: dict) -> tuple[str, str]:
+    hdr = "| Traj. / load (g) | " + " | ".join(f"q1 {l}" for l in LAWS) + " | " + " | ".join(f"q2 {l}" for l in LAWS) + " |"
+    t1 = [hdr, "|" + "---|" * 9]
+    t2 = ["| Traj. / load (g) | " + " | ".join(LAWS) + " |", "|" + "---|" * 5]
+    for task, name in (("line", "Line"), ("square", "Square")):
+        for load in (0, 100):
+            key = f"{name}/{load}"
+            th1, th2 = TABLES["5-9"][key], TABLES["5-10"][key]
+            q1, q2, av = [], [], []
+            for law in LAWS:
+                x = res.get(f"ch5/{task}/{law}/load{load}")
+                n = x["norms"] if x else None
+                q1.append(n and n["norm_q1_deg"]), q2.append(n and n["norm_q2_deg"]), av.append(n and n["norm_avg_deg"])
+            t1.append(f"| {key} | " + " | ".join(_cell(q1[i], th1[i]) for i in range(4)) + " | "
+                      + " | ".join(_cell(q2[i], th1[4 + i]) for i in range(4)) + " |")
+            t2.append(f"| {key} | " + " | ".join(_cell(av[i], th2[i]) for i in range(4)) + " |")
+    return "\n".join(t1), "\n".join(t2)
+
+
+def grid_stats(res: dict) -> dict:
+    """Aggregates used by the honest paragraph: ratio ours/thesis of the average norms,
+    how often the adaptive law beats its non-adaptive peer (here and in the thesis)."""
+    ratios = []
+    wins_ours = {"ABS<BS": [0, 0], "APD<PD": [0, 0]}
+    wins_thesis = {"ABS<BS": [0, 0], "APD<PD": [0, 0]}
+    load_growth = {law: [] for law in LAWS}
+    for f in FREQS:
+        _, ta = CIRCLE_TABLES[f]
+        for r_ in RADII:
+            for load in LOADS:
+                key = f"{r_:g}/{load}"
+                ours = {}
+                for law in LAWS:
+                    x = res.get(f"ch5/circle/{law}/f{f:g}/r{r_:g}/load{load}")
+                    if x:
+                        ours[law] = x["norms"]["norm_avg_deg"]
+                th = TABLES[ta].get(key)
+                for i, law in enumerate(LAWS):
+                    if th and law in ours:
+                        ratios.append(ours[law] / th[i])
+                for pair, (a, b) in (("ABS<BS", ("ABS", "BS")), ("APD<PD", ("APD", "PD"))):
+                    if a in ours and b in ours:
+                        wins_ours[pair][1] += 1
+                        wins_ours[pair][0] += ours[a] < ours[b]
+                    if th:
+                        wins_thesis[pair][1] += 1
+                        wins_thesis[pair][0] += th[LAWS.index(a)] < th[LAWS.index(b)]
+                if load == 261:
+                    for law in LAWS:
+                        x0 = res.get(f"ch5/circle/{law}/f{f:g}/r{r_:g}/load0")
+                        if x0 and law in ours:
+                            load_growth[law].append(ours[law] / x0["norms"]["norm_avg_deg"])
+    import statistics as st
+    return {
+        "ratio_median": st.median(ratios) if ratios else float("nan"),
+        "ratio_min": min(ratios) if ratios else float("nan"),
+        "ratio_max": max(ratios) if ratios else float("nan"),
+        "n_ratios": len(ratios),
+        "wins_ours": wins_ours, "wins_thesis": wins_thesis,
+        "load261_over_load0_median": {law: (st.median(v) if v else float("nan")) for law, v in load_growth.items()},
+    }
