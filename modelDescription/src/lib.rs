@@ -1,1 +1,564 @@
+//! The one source of truth of every FMU's interface: its variable table ([`ModelInfo`]), declared
+//! once in Rust and used by
+//! * the FMI 2.0 C layer (`fivebar-fmi2`: value references, causality/variability rules, start
+//!   values, min/max checks, the GUID checked by `fmi2Instantiate`), and
+//! * the `modelDescription.xml` writer ([`ModelInfo::to_xml`], serde + quick-xml) and the HTML
+//!   documentation ([`ModelInfo::to_html`]) written by the packaging tool.
+//!
+//! The GUID is a deterministic hash of the model name, the crate version and the whole variable
+//! table ([`ModelInfo::guid`]): any change of the interface or a new version gives a new GUID, and
+//! the binary and the XML can never disagree because both call the same function.
 
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+
+mod xml;
+
+/// FMI 2.0 base type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+/// FMI 2.0 causality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+/// FMI 2.0 variability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// FMI 2.0 `initial` attribute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// A start value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
+        }
+    }
+}
+impl Variability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+impl Initial {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Approx => "approx",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+impl VarType {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+        }
+    }
+}
+
+/// One scalar variable of an FMU.
+///
+/// Value references are numbered per type from 0 without gaps (Real 0..n_real, Integer
+/// 0..n_int, ...), so the C layer stores values in plain per-type arrays indexed by value reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub vr: u32,
+    pub ty: VarType,
+    pub description: String,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub unit: Option<&'static str>,
+    pub start: Option<Start>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// For a state derivative: the name of its state (FMI `derivative` attribute).
+    pub derivative_of: Option<String>,
+    /// ModelStructure/Outputs dependencies (names of inputs the output depends on directly at a
+    /// communication point). `None` omits the attribute (= depends on every known).
+    pub depends_on: Option<Vec<String>>,
+    /// ModelStructure/InitialUnknowns dependencies (names of parameters, inputs and exact start
+    /// values). `None` omits the attribute (= depends on every known).
+    pub initial_depends_on: Option<Vec<String>>,
+}
+
+impl Variable {
+    fn new(ty: VarType, name: &str, vr: u32, description: &str) -> Self {
+        Variable {
+            name: name.to_string(),
+            vr,
+            ty,
+            description: description.to_string(),
+            causality: Causality::Local,
+            variability: if ty == VarType::Real { Variability::Continuous } else { Variability::Discrete },
+            initial: Some(Initial::Calculated),
+            unit: None,
+            start: None,
+            min: None,
+            max: None,
+            derivative_of: None,
+            depends_on: None,
+            initial_depends_on: None,
+        }
+    }
+    /// A Real; by default a calculated continuous local.
+    pub fn real(name: &str, vr: u32, description: &str) -> Self {
+        Self::new(VarType::Real, name, vr, description)
+    }
+    pub fn integer(name: &str, vr: u32, description: &str) -> Self {
+        Self::new(VarType::Integer, name, vr, description)
+    }
+    pub fn boolean(name: &str, vr: u32, description: &str) -> Self {
+        Self::new(VarType::Boolean, name, vr, description)
+    }
+    pub fn string(name: &str, vr: u32, description: &str) -> Self {
+        Self::new(VarType::String, name, vr, description)
+    }
+    /// causality="parameter" variability="fixed" initial="exact" with a start value.
+    pub fn parameter(mut self, start: Start) -> Self {
+        self.causality = Causality::Parameter;
+        self.variability = Variability::Fixed;
+        self.initial = Some(Initial::Exact);
+        self.start = Some(start);
+        self
+    }
+    /// variability="tunable" (a parameter that may be changed between communication points).
+    pub fn tunable(mut self) -> Self {
+        self.variability = Variability::Tunable;
+        self
+    }
+    /// causality="input" (no initial attribute) with a start value.
+    pub fn input(mut self, start: Start) -> Self {
+        self.causality = Causality::Input;
+        self.variability = if self.ty == VarType::Real { Variability::Continuous } else { Variability::Discrete };
+        self.initial = None;
+        self.start = Some(start);
+        self
+    }
+    /// causality="output" initial="calculated".
+    pub fn output(mut self) -> Self {
+        self.causality = Causality::Output;
+        self.initial = Some(Initial::Calculated);
+        self.start = None;
+        self
+    }
+    /// causality="calculatedParameter" variability="fixed" initial="calculated".
+    pub fn calculated_parameter(mut self) -> Self {
+        self.causality = Causality::CalculatedParameter;
+        self.variability = Variability::Fixed;
+        self.initial = Some(Initial::Calculated);
+        self
+    }
+    /// initial="exact" with a start value (an output or local whose start value is set by the importer).
+    pub fn exact(mut self, start: Start) -> Self {
+        self.initial = Some(Initial::Exact);
+        self.start = Some(start);
+        self
+    }
+    pub fn discrete(mut self) -> Self {
+        self.variability = Variability::Discrete;
+        self
+    }
+    pub fn unit(mut self, unit: &'static str) -> Self {
+        self.unit = Some(unit);
+        self
+    }
+    pub fn min(mut self, v: f64) -> Self {
+        self.min = Some(v);
+        self
+    }
+    pub fn max(mut self, v: f64) -> Self {
+        self.max = Some(v);
+        self
+    }
+    pub fn derivative_of(mut self, state: &str) -> Self {
+        self.derivative_of = Some(state.to_string());
+        self
+    }
+    /// Direct dependencies of an output on inputs at a communication point (`&[]`: none).
+    pub fn depends_on(mut self, names: &[&str]) -> Self {
+        self.depends_on = Some(names.iter().map(|s| s.to_string()).collect());
+        self
+    }
+    /// Dependencies of an initial unknown on the knowns of initialization mode.
+    pub fn initial_depends_on(mut self, names: &[&str]) -> Self {
+        self.initial_depends_on = Some(names.iter().map(|s| s.to_string()).collect());
+        self
+    }
+
+    pub fn start_real(&self) -> f64 {
+        match self.start {
+            Some(Start::Real(v)) => v,
+            _ => 0.0,
+        }
+    }
+    pub fn start_integer(&self) -> i32 {
+        match self.start {
+            Some(Start::Integer(v)) => v,
+            _ => 0,
+        }
+    }
+    pub fn start_boolean(&self) -> bool {
+        matches!(self.start, Some(Start::Boolean(true)))
+    }
+    pub fn start_string(&self) -> String {
+        match &self.start {
+            Some(Start::String(s)) => s.clone(),
+            _ => String::new(),
+        }
+    }
+}
+
+/// DefaultExperiment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub tolerance: Option<f64>,
+    pub step_size: f64,
+}
+
+/// The CoSimulation capability flags, true to the implementation of `fivebar-fmi2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoSimFlags {
+    pub can_handle_variable_communication_step_size: bool,
+    pub can_interpolate_inputs: bool,
+    pub max_output_derivative_order: u32,
+    pub can_run_asynchronuously: bool,
+    pub can_be_instantiated_only_once_per_process: bool,
+    pub can_not_use_memory_management_functions: bool,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    pub provides_directional_derivative: bool,
+}
+
+impl Default for CoSimFlags {
+    /// What the `fivebar-fmi2` layer implements: variable step sizes, FMU state get/set and
+    /// serialization, several instances per process, Rust's allocator (the importer's memory
+    /// callbacks are never used); no input interpolation, no output derivatives, no asynchronous
+    /// steps, no directional derivatives.
+    fn default() -> Self {
+        CoSimFlags {
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        }
+    }
+}
+
+/// The log categories every FMU of this project declares (and `fmi2SetDebugLogging` accepts).
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    ("logEvents", "Life-cycle events: instantiation, initialization, resets, FMU state handling"),
+    ("logStatusWarning", "Messages returned with fmi2Warning"),
+    ("logStatusDiscard", "Messages returned with fmi2Discard"),
+    ("logStatusError", "Messages returned with fmi2Error"),
+    ("logStatusFatal", "Messages returned with fmi2Fatal"),
+    ("logAll", "Every message, including per-step debug output"),
+];
+
+/// A unit with its SI base-unit exponents (kg, m, s, A, K, mol, cd, rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnitDef {
+    pub name: &'static str,
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub a: i32,
+    pub rad: i32,
+}
+
+/// Every unit the FMUs of this project may use.
+pub const UNITS: &[UnitDef] = &[
+    UnitDef { name: "rad", kg: 0, m: 0, s: 0, a: 0, rad: 1 },
+    UnitDef { name: "rad/s", kg: 0, m: 0, s: -1, a: 0, rad: 1 },
+    UnitDef { name: "rad/s2", kg: 0, m: 0, s: -2, a: 0, rad: 1 },
+    UnitDef { name: "N.m", kg: 1, m: 2, s: -2, a: 0, rad: 0 },
+    UnitDef { name: "N", kg: 1, m: 1, s: -2, a: 0, rad: 0 },
+    UnitDef { name: "J", kg: 1, m: 2, s: -2, a: 0, rad: 0 },
+    UnitDef { name: "V", kg: 1, m: 2, s: -3, a: -1, rad: 0 },
+    UnitDef { name: "A", kg: 0, m: 0, s: 0, a: 1, rad: 0 },
+    UnitDef { name: "kg", kg: 1, m: 0, s: 0, a: 0, rad: 0 },
+    UnitDef { name: "m", kg: 0, m: 1, s: 0, a: 0, rad: 0 },
+    UnitDef { name: "m/s", kg: 0, m: 1, s: -1, a: 0, rad: 0 },
+    UnitDef { name: "m/s2", kg: 0, m: 1, s: -2, a: 0, rad: 0 },
+    UnitDef { name: "kg.m2", kg: 1, m: 2, s: 0, a: 0, rad: 0 },
+    UnitDef { name: "s", kg: 0, m: 0, s: 1, a: 0, rad: 0 },
+    UnitDef { name: "Hz", kg: 0, m: 0, s: -1, a: 0, rad: 0 },
+    UnitDef { name: "Ohm", kg: 1, m: 2, s: -3, a: -2, rad: 0 },
+    UnitDef { name: "H", kg: 1, m: 2, s: -2, a: -2, rad: 0 },
+    UnitDef { name: "V/(rad/s)", kg: 1, m: 2, s: -2, a: -1, rad: -1 },
+    UnitDef { name: "N.m/A", kg: 1, m: 2, s: -2, a: -1, rad: 0 },
+    UnitDef { name: "N.m.s/rad", kg: 1, m: 2, s: -1, a: 0, rad: -1 },
+    UnitDef { name: "1", kg: 0, m: 0, s: 0, a: 0, rad: 0 },
+];
+
+/// One FMU's complete interface.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelInfo {
+    /// modelName = modelIdentifier (the .so name and the FMU file name).
+    pub model_identifier: &'static str,
+    pub description: String,
+    /// Crate version, part of the GUID.
+    pub version: &'static str,
+    pub generation_tool: String,
+    pub variables: Vec<Variable>,
+    pub default_experiment: DefaultExperiment,
+    pub cosim: CoSimFlags,
+    /// HTML fragment for documentation/index.html: the model and its equations' sources in the thesis.
+    pub documentation_html: String,
+}
+
+/// FNV-1a, 64 bit, with a given offset basis.
+fn fnv1a64(bytes: &[u8], basis: u64) -> u64 {
+    let mut h = basis;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+impl ModelInfo {
+    /// Number of variables of one type (= 1 + the largest value reference of that type).
+    pub fn count(&self, ty: VarType) -> usize {
+        self.variables.iter().filter(|v| v.ty == ty).count()
+    }
+
+    /// The variable of type `ty` with value reference `vr`.
+    pub fn variable(&self, ty: VarType, vr: u32) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.ty == ty && v.vr == vr)
+    }
+
+    pub fn by_name(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// 1-based index in ModelVariables.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.variables.iter().position(|v| v.name == name).map(|i| i + 1)
+    }
+
+    /// The text the GUID is a hash of: model identifier, version and every attribute of every variable.
+    pub fn canonical_text(&self) -> String {
+        let mut s = format!("fivebar-fmi2|{}|{}|", self.model_identifier, self.version);
+        for v in &self.variables {
+            let _ = write!(
+                s,
+                "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?};",
+                v.name, v.vr, v.ty, v.causality, v.variability, v.initial, v.unit, v.start, v.min, v.max, v.derivative_of
+            );
+        }
+        s
+    }
+
+    /// Deterministic GUID `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`: two FNV-1a 64-bit hashes of
+    /// [`ModelInfo::canonical_text`] with different offset bases.
+    pub fn guid(&self) -> String {
+        let text = self.canonical_text();
+        let h1 = fnv1a64(text.as_bytes(), 0xcbf2_9ce4_8422_2325);
+        let h2 = fnv1a64(text.as_bytes(), 0x6c62_272e_07bb_0142);
+        let hex = format!("{h1:016x}{h2:016x}");
+        format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
+    }
+
+    /// Checks the table: unique names, per-type value references 0..n without gaps, legal
+    /// causality/variability/initial combinations (FMI 2.0 section 2.2.7), start values where
+    /// required and forbidden, start type matching the variable type, known units, derivative
+    /// and dependency names that exist.
+    pub fn check(&self) -> Result<(), String> {
+        let mut names = BTreeSet::new();
+        for v in &self.variables {
+            if !names.insert(v.name.as_str()) {
+                return Err(format!("variable name {} is not unique", v.name));
+            }
+        }
+        for ty in [VarType::Real, VarType::Integer, VarType::Boolean, VarType::String] {
+            let mut vrs: Vec<u32> = self.variables.iter().filter(|v| v.ty == ty).map(|v| v.vr).collect();
+            vrs.sort_unstable();
+            for (i, vr) in vrs.iter().enumerate() {
+                if *vr as usize != i {
+                    return Err(format!("{} value references must be 0..{} without gaps or duplicates", ty.as_str(), vrs.len()));
+                }
+            }
+        }
+        use Causality as C;
+        use Initial as I;
+        use Variability as V;
+        for v in &self.variables {
+            let legal = matches!(
+                (v.causality, v.variability, v.initial),
+                (C::Parameter, V::Fixed | V::Tunable, Some(I::Exact))
+                    | (C::CalculatedParameter, V::Fixed | V::Tunable, Some(I::Calculated | I::Approx))
+                    | (C::Input, V::Discrete | V::Continuous, None)
+                    | (C::Output, V::Constant, Some(I::Exact))
+                    | (C::Output, V::Discrete | V::Continuous, Some(_))
+                    | (C::Local, V::Constant, Some(I::Exact))
+                    | (C::Local, V::Fixed | V::Tunable, Some(I::Calculated | I::Approx))
+                    | (C::Local, V::Discrete | V::Continuous, Some(_))
+                    | (C::Independent, V::Continuous, None)
+            );
+            if !legal {
+                return Err(format!("{}: illegal causality/variability/initial combination", v.name));
+            }
+            if v.ty != VarType::Real && v.variability == V::Continuous {
+                return Err(format!("{}: only Real variables may be continuous", v.name));
+            }
+            let needs_start = matches!(v.initial, Some(I::Exact | I::Approx)) || v.causality == C::Input;
+            if needs_start != v.start.is_some() {
+                return Err(format!("{}: start value {}", v.name, if needs_start { "missing" } else { "not allowed" }));
+            }
+            let type_ok = match (&v.start, v.ty) {
+                (None, _) => true,
+                (Some(Start::Real(x)), VarType::Real) => x.is_finite(),
+                (Some(Start::Integer(_)), VarType::Integer) => true,
+                (Some(Start::Boolean(_)), VarType::Boolean) => true,
+                (Some(Start::String(_)), VarType::String) => true,
+                _ => false,
+            };
+            if !type_ok {
+                return Err(format!("{}: start value of the wrong type or not finite", v.name));
+            }
+            if let Some(u) = v.unit {
+                if !UNITS.iter().any(|d| d.name == u) {
+                    return Err(format!("{}: unit {u} has no definition", v.name));
+                }
+            }
+            if let Some(s) = &v.derivative_of {
+                if self.by_name(s).is_none() {
+                    return Err(format!("{}: derivative of unknown state {s}", v.name));
+                }
+            }
+            for d in v.depends_on.iter().chain(v.initial_depends_on.iter()).flatten() {
+                if self.by_name(d).is_none() {
+                    return Err(format!("{}: dependency on unknown variable {d}", v.name));
+                }
+            }
+            if let (Some(lo), Some(Start::Real(x))) = (v.min, &v.start) {
+                if *x < lo {
+                    return Err(format!("{}: start below min", v.name));
+                }
+            }
+            if let (Some(hi), Some(Start::Real(x))) = (v.max, &v.start) {
+                if *x > hi {
+                    return Err(format!("{}: start above max", v.name));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The modelDescription.xml text (FMI 2.0 co-simulation).
+    pub fn to_xml(&self) -> Result<String, String> {
+        self.check()?;
+        xml::write(self)
+    }
+
+    /// documentation/index.html: the description, the equations' sources and the variable table.
+    pub fn to_html(&self) -> String {
+        fn esc(s: &str) -> String {
+            s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+        }
+        let mut h = String::new();
+        let _ = write!(
+            h,
+            "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0}</title>\n<style>body{{font-family:sans-serif;max-width:70em;margin:2em auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px;text-align:left}}</style></head><body>\n<h1>{0}</h1>\n<p>{1}</p>\n<p>FMI 2.0 co-simulation, GUID <code>{2}</code>, version {3}, generated by {4}.</p>\n{5}\n<h2>Variables</h2>\n<table><tr><th>name</th><th>type</th><th>vr</th><th>causality</th><th>variability</th><th>initial</th><th>start</th><th>unit</th><th>min</th><th>max</th><th>description</th></tr>\n",
+            esc(self.model_identifier),
+            esc(&self.description),
+            self.guid(),
+            self.version,
+            esc(&self.generation_tool),
+            self.documentation_html
+        );
+        for v in &self.variables {
+            let start = match &v.start {
+                None => String::new(),
+                Some(Start::Real(x)) => format!("{x}"),
+                Some(Start::Integer(x)) => format!("{x}"),
+                Some(Start::Boolean(x)) => format!("{x}"),
+                Some(Start::String(x)) => esc(x),
+            };
+            let _ = writeln!(
+                h,
+                "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                esc(&v.name),
+                v.ty.as_str(),
+                v.vr,
+                v.causality.as_str(),
+                v.variability.as_str(),
+                v.initial.map(|i| i.as_str()).unwrap_or(""),
+                start,
+                v.unit.unwrap_or(""),
+                v.min.map(|x| x.to_string()).unwrap_or_default(),
+                v.max.map(|x| x.to_string()).unwrap_or_default(),
+                esc(&v.description)
+            );
+        }
+        h.push_str("</table>\n</body></html>\n");
+        h
+    }
+
+    /// The units used by the variables, in the order of [`UNITS`].
+    pub fn used_units(&self) -> Vec<UnitDef> {
+        UNITS.iter().filter(|u| self.variables.iter().any(|v| v.unit == Some(u.name))).copied().collect()
+    }
+}
+
+/// Formats a Real exactly (shortest round-trip representation).
+pub fn fmt_real(x: f64) -> String {
+    format!("{x:?}")
+}

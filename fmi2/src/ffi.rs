@@ -1,0 +1,416 @@
+//! The bodies of the exported fmi2* functions: pointer checks, `catch_unwind`, dispatch to the
+//! type-erased instance. [`crate::export_fmi2!`] wraps each in a `#[no_mangle] extern "C"` function.
+
+use std::any::Any;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::instance::{Erased, ModelEntry};
+use crate::logger::{emit_raw, Logger};
+use crate::types::*;
+
+const COMPONENT_MAGIC: u64 = 0x4642_4d55_3230_4332; // "FBMU20C2"
+
+/// What an fmi2Component points to.
+#[repr(C)]
+struct Component {
+    magic: u64,
+    inner: Box<dyn Erased>,
+}
+
+fn panic_text(p: &(dyn Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    }
+}
+
+unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
+    if c.is_null() {
+        return None;
+    }
+    let comp = &mut *(c as *mut Component);
+    if comp.magic != COMPONENT_MAGIC {
+        return None;
+    }
+    Some(comp)
+}
+
+/// Runs `body` on the instance behind `c`, catching panics (logged as fmi2Error, the instance
+/// goes to the error state). A NULL or foreign component returns fmi2Error (nothing to log to).
+unsafe fn with<F>(c: Fmi2Component, function: &str, body: F) -> Status
+where
+    F: FnOnce(&mut dyn Erased) -> Status,
+{
+    let Some(comp) = component(c) else {
+        eprintln!("{function}: the fmi2Component is NULL or not an instance of this FMU");
+        return Status::Error;
+    };
+    let r = catch_unwind(AssertUnwindSafe(|| body(comp.inner.as_mut())));
+    match r {
+        Ok(s) => s,
+        Err(p) => {
+            let msg = panic_text(p.as_ref());
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                comp.inner.poison();
+                comp.inner.logger().log(Status::Error, &format!("{function}: internal error (panic): {msg}"));
+            }));
+            Status::Error
+        }
+    }
+}
+
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        Some(std::slice::from_raw_parts(p, n))
+    }
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        Some(std::slice::from_raw_parts_mut(p, n))
+    }
+}
+
+fn null_arg(inst: &dyn Erased, function: &str, what: &str) -> Status {
+    inst.fail(Status::Error, function, &format!("argument {what} is NULL while its length is > 0"))
+}
+
+pub fn get_types_platform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+unsafe fn cstr(p: Fmi2String) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        Some(CStr::from_ptr(p).to_string_lossy().into_owned())
+    }
+}
+
+/// The file name (without extension) of the shared library this code is in: the FMU's
+/// modelIdentifier when loaded from an FMU.
+pub fn own_library_stem() -> Option<String> {
+    #[cfg(unix)]
+    unsafe {
+        let mut info: libc::Dl_info = std::mem::zeroed();
+        let addr = own_library_stem as *const c_void;
+        if libc::dladdr(addr, &mut info) != 0 && !info.dli_fname.is_null() {
+            let path = CStr::from_ptr(info.dli_fname).to_string_lossy().into_owned();
+            let file = path.rsplit('/').next().unwrap_or(&path).to_string();
+            return Some(file.split('.').next().unwrap_or(&file).to_string());
+        }
+    }
+    None
+}
+
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate(
+    models: &[ModelEntry],
+    name: Fmi2String,
+    fmu_type: c_int,
+    guid: Fmi2String,
+    _resource_location: Fmi2String,
+    functions: *const Fmi2CallbackFunctions,
+    _visible: Fmi2Boolean,
+    logging_on: Fmi2Boolean,
+) -> Fmi2Component {
+    const F: &str = "fmi2Instantiate";
+    let r = catch_unwind(AssertUnwindSafe(|| -> Fmi2Component {
+        if functions.is_null() {
+            eprintln!("{F}: functions (fmi2CallbackFunctions*) is NULL; no instance created");
+            return std::ptr::null_mut();
+        }
+        let f = &*functions;
+        let instance_name = cstr(name);
+        let iname = CString::new(instance_name.clone().unwrap_or_default()).unwrap_or_default();
+        if f.logger.is_none() {
+            eprintln!(
+                "{F}: instance \"{}\": functions->logger is NULL; FMI 2.0 requires a logger callback; no instance created",
+                iname.to_string_lossy()
+            );
+            return std::ptr::null_mut();
+        }
+        let fail = |msg: &str| -> Fmi2Component {
+            emit_raw(f.logger, f.component_environment, &iname, Status::Error, "logStatusError", &format!("{F}: {msg}"));
+            std::ptr::null_mut()
+        };
+        let Some(instance_name) = instance_name else {
+            return fail("instanceName is NULL");
+        };
+        if fmu_type != FMI2_CO_SIMULATION {
+            let t = if fmu_type == FMI2_MODEL_EXCHANGE { "fmi2ModelExchange".to_string() } else { format!("{fmu_type}") };
+            return fail(&format!("fmuType = {t} is not supported: this FMU implements fmi2CoSimulation only"));
+        }
+        let Some(guid) = cstr(guid) else {
+            return fail("fmuGUID is NULL");
+        };
+        let Some(entry) = models.iter().find(|m| (m.spec)().guid == guid) else {
+            let stem = own_library_stem();
+            let expected: Vec<String> = match models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref()) {
+                Some(m) => vec![format!("{} expects GUID {}", (m.spec)().info.model_identifier, (m.spec)().guid)],
+                None => models.iter().map(|m| format!("{}: {}", (m.spec)().info.model_identifier, (m.spec)().guid)).collect(),
+            };
+            return fail(&format!(
+                "fmuGUID {guid} does not match this binary ({}); the modelDescription.xml and the binary come from different builds",
+                expected.join("; ")
+            ));
+        };
+        let spec = (entry.spec)();
+        let log = Logger::new(f.logger, f.component_environment, &instance_name, logging_on != 0);
+        log.debug("logEvents", &format!("{F}: {} (GUID {})", spec.info.model_identifier, spec.guid));
+        let inner = (entry.create)(log, spec);
+        Box::into_raw(Box::new(Component { magic: COMPONENT_MAGIC, inner })) as Fmi2Component
+    }));
+    match r {
+        Ok(c) => c,
+        Err(p) => {
+            eprintln!("{F}: internal error (panic): {}", panic_text(p.as_ref()));
+            std::ptr::null_mut()
+        }
+    }
+}
+
+pub unsafe fn free_instance(c: Fmi2Component) {
+    if component(c).is_none() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let comp = c as *mut Component;
+        (*comp).magic = 0;
+        drop(Box::from_raw(comp));
+    }));
+}
+
+pub unsafe fn set_debug_logging(c: Fmi2Component, on: Fmi2Boolean, n: usize, cats: *const Fmi2String) -> Status {
+    const F: &str = "fmi2SetDebugLogging";
+    with(c, F, |inst| {
+        let Some(cats) = slice(cats, n) else { return null_arg(inst, F, "categories") };
+        let mut names = Vec::with_capacity(n);
+        for &p in cats {
+            match cstr(p) {
+                Some(s) => names.push(s),
+                None => return inst.fail(Status::Error, F, "a category name is NULL"),
+            }
+        }
+        inst.set_debug_logging(on != 0, &names)
+    })
+}
+
+pub unsafe fn setup_experiment(c: Fmi2Component, tol_def: Fmi2Boolean, tol: f64, start: f64, stop_def: Fmi2Boolean, stop: f64) -> Status {
+    with(c, "fmi2SetupExperiment", |inst| {
+        inst.setup_experiment((tol_def != 0).then_some(tol), start, (stop_def != 0).then_some(stop))
+    })
+}
+
+pub unsafe fn enter_initialization_mode(c: Fmi2Component) -> Status {
+    with(c, "fmi2EnterInitializationMode", |inst| inst.enter_initialization_mode())
+}
+
+pub unsafe fn exit_initialization_mode(c: Fmi2Component) -> Status {
+    with(c, "fmi2ExitInitializationMode", |inst| inst.exit_initialization_mode())
+}
+
+pub unsafe fn terminate(c: Fmi2Component) -> Status {
+    with(c, "fmi2Terminate", |inst| inst.terminate())
+}
+
+pub unsafe fn reset(c: Fmi2Component) -> Status {
+    with(c, "fmi2Reset", |inst| inst.reset())
+}
+
+macro_rules! getter {
+    ($fname:ident, $cname:expr, $t:ty, $method:ident) => {
+        pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *mut $t) -> Status {
+            with(c, $cname, |inst| {
+                let Some(vr) = slice(vr, n) else { return null_arg(inst, $cname, "vr") };
+                let Some(v) = slice_mut(v, n) else { return null_arg(inst, $cname, "value") };
+                inst.$method(vr, v)
+            })
+        }
+    };
+}
+getter!(get_real, "fmi2GetReal", f64, get_real);
+getter!(get_integer, "fmi2GetInteger", Fmi2Integer, get_integer);
+getter!(get_boolean, "fmi2GetBoolean", Fmi2Boolean, get_boolean);
+getter!(get_string, "fmi2GetString", Fmi2String, get_string);
+
+macro_rules! setter {
+    ($fname:ident, $cname:expr, $t:ty, $method:ident) => {
+        pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const $t) -> Status {
+            with(c, $cname, |inst| {
+                let Some(vr) = slice(vr, n) else { return null_arg(inst, $cname, "vr") };
+                let Some(v) = slice(v, n) else { return null_arg(inst, $cname, "value") };
+                inst.$method(vr, v)
+            })
+        }
+    };
+}
+setter!(set_real, "fmi2SetReal", f64, set_real);
+setter!(set_integer, "fmi2SetInteger", Fmi2Integer, set_integer);
+setter!(set_boolean, "fmi2SetBoolean", Fmi2Boolean, set_boolean);
+
+pub unsafe fn set_string(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2String) -> Status {
+    const F: &str = "fmi2SetString";
+    with(c, F, |inst| {
+        let Some(vr) = slice(vr, n) else { return null_arg(inst, F, "vr") };
+        let Some(v) = slice(v, n) else { return null_arg(inst, F, "value") };
+        let mut s = Vec::with_capacity(n);
+        for (k, &p) in v.iter().enumerate() {
+            match cstr(p) {
+                Some(x) => s.push(x),
+                None => return inst.fail(Status::Error, F, &format!("value[{k}] (valueReference {}) is NULL", vr[k])),
+            }
+        }
+        inst.set_string(vr, &s)
+    })
+}
+
+pub unsafe fn get_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
+    const F: &str = "fmi2GetFMUstate";
+    with(c, F, |inst| {
+        if s.is_null() {
+            return inst.fail(Status::Error, F, "argument FMUstate is NULL");
+        }
+        inst.get_fmu_state(&mut *s)
+    })
+}
+
+pub unsafe fn set_fmu_state(c: Fmi2Component, s: Fmi2FmuState) -> Status {
+    with(c, "fmi2SetFMUstate", |inst| inst.set_fmu_state(s))
+}
+
+pub unsafe fn free_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
+    const F: &str = "fmi2FreeFMUstate";
+    with(c, F, |inst| {
+        if s.is_null() {
+            return inst.fail(Status::Error, F, "argument FMUstate is NULL");
+        }
+        inst.free_fmu_state(&mut *s)
+    })
+}
+
+pub unsafe fn serialized_fmu_state_size(c: Fmi2Component, s: Fmi2FmuState, size: *mut usize) -> Status {
+    const F: &str = "fmi2SerializedFMUstateSize";
+    with(c, F, |inst| {
+        if size.is_null() {
+            return inst.fail(Status::Error, F, "argument size is NULL");
+        }
+        match inst.serialized_size(s) {
+            Ok(n) => {
+                *size = n;
+                Status::Ok
+            }
+            Err(st) => st,
+        }
+    })
+}
+
+pub unsafe fn serialize_fmu_state(c: Fmi2Component, s: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Status {
+    const F: &str = "fmi2SerializeFMUstate";
+    with(c, F, |inst| {
+        let Some(out) = slice_mut(bytes as *mut u8, size) else { return null_arg(inst, F, "serializedState") };
+        inst.serialize(s, out)
+    })
+}
+
+pub unsafe fn deserialize_fmu_state(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, s: *mut Fmi2FmuState) -> Status {
+    const F: &str = "fmi2DeSerializeFMUstate";
+    with(c, F, |inst| {
+        let Some(b) = slice(bytes as *const u8, size) else { return null_arg(inst, F, "serializedState") };
+        if s.is_null() {
+            return inst.fail(Status::Error, F, "argument FMUstate is NULL");
+        }
+        inst.deserialize(b, &mut *s)
+    })
+}
+
+pub unsafe fn unsupported(c: Fmi2Component, function: &str, why: &str) -> Status {
+    with(c, function, |inst| inst.fail(Status::Error, function, &format!("not supported: {why}")))
+}
+
+pub unsafe fn do_step(c: Fmi2Component, t: f64, h: f64, _no_prior: Fmi2Boolean) -> Status {
+    with(c, "fmi2DoStep", |inst| inst.do_step(t, h))
+}
+
+pub unsafe fn cancel_step(c: Fmi2Component) -> Status {
+    unsupported(c, "fmi2CancelStep", "steps are synchronous (canRunAsynchronuously=\"false\"), there is no step in progress to cancel")
+}
+
+pub unsafe fn get_status(c: Fmi2Component, kind: c_int, v: *mut Status) -> Status {
+    const F: &str = "fmi2GetStatus";
+    with(c, F, |inst| {
+        if v.is_null() {
+            return inst.fail(Status::Error, F, "argument value is NULL");
+        }
+        match kind {
+            FMI2_DO_STEP_STATUS => {
+                *v = inst.last_step_status();
+                Status::Ok
+            }
+            FMI2_PENDING_STATUS => inst.fail(Status::Discard, F, "fmi2PendingStatus: no asynchronous step is pending"),
+            _ => inst.fail(Status::Discard, F, &format!("status kind {kind} is not defined for fmi2GetStatus")),
+        }
+    })
+}
+
+pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Status {
+    const F: &str = "fmi2GetRealStatus";
+    with(c, F, |inst| {
+        if v.is_null() {
+            return inst.fail(Status::Error, F, "argument value is NULL");
+        }
+        if kind == FMI2_LAST_SUCCESSFUL_TIME {
+            *v = inst.last_successful_time();
+            Status::Ok
+        } else {
+            inst.fail(Status::Discard, F, &format!("status kind {kind} is not defined for fmi2GetRealStatus (only fmi2LastSuccessfulTime)"))
+        }
+    })
+}
+
+pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Integer) -> Status {
+    const F: &str = "fmi2GetIntegerStatus";
+    with(c, F, |inst| {
+        let _ = v;
+        inst.fail(Status::Discard, F, &format!("status kind {kind}: no integer status is defined by FMI 2.0"))
+    })
+}
+
+pub unsafe fn get_boolean_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Boolean) -> Status {
+    const F: &str = "fmi2GetBooleanStatus";
+    with(c, F, |inst| {
+        if v.is_null() {
+            return inst.fail(Status::Error, F, "argument value is NULL");
+        }
+        if kind == FMI2_TERMINATED {
+            *v = inst.terminated_requested() as Fmi2Boolean;
+            Status::Ok
+        } else {
+            inst.fail(Status::Discard, F, &format!("status kind {kind} is not defined for fmi2GetBooleanStatus (only fmi2Terminated)"))
+        }
+    })
+}
+
+pub unsafe fn get_string_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2String) -> Status {
+    const F: &str = "fmi2GetStringStatus";
+    with(c, F, |inst| {
+        let _ = v;
+        inst.fail(Status::Discard, F, &format!("status kind {kind}: no asynchronous step is pending, there is no string status"))
+    })
+}

@@ -1,0 +1,110 @@
+//! Logging through the importer's fmi2CallbackLogger, honouring fmi2SetDebugLogging.
+//!
+//! Policy: messages with status Warning, Discard, Error or Fatal are always passed to the
+//! importer's logger (a failing call must say why, whatever the debug setting); their category is
+//! logStatusWarning/Discard/Error/Fatal. Debug messages (status fmi2OK) of the categories
+//! logEvents and logAll are passed only while debug logging is on for that category
+//! (fmi2Instantiate's loggingOn, fmi2SetDebugLogging).
+
+use std::ffi::{c_int, CString};
+
+use model_description::LOG_CATEGORIES;
+
+use crate::types::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Status};
+
+pub struct Logger {
+    callback: Fmi2CallbackLogger,
+    env: Fmi2ComponentEnvironment,
+    instance_name: CString,
+    /// Debug logging enabled per category (index in LOG_CATEGORIES).
+    enabled: [bool; 6],
+}
+
+// The logger callback and its environment belong to the importer, which promises (FMI 2.0) to
+// call an instance from one thread at a time; moving the instance between threads is allowed.
+unsafe impl Send for Logger {}
+
+impl Logger {
+    pub fn new(callback: Fmi2CallbackLogger, env: Fmi2ComponentEnvironment, instance_name: &str, logging_on: bool) -> Self {
+        Logger {
+            callback,
+            env,
+            instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
+            enabled: [logging_on; 6],
+        }
+    }
+
+    pub fn instance_name(&self) -> &str {
+        self.instance_name.to_str().unwrap_or("")
+    }
+
+    /// Turns debug logging on or off for the given categories (all when empty). Unknown
+    /// categories are returned as an error naming them and the accepted ones.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
+        if categories.is_empty() {
+            self.enabled = [on; 6];
+            return Ok(());
+        }
+        let mut idx = Vec::with_capacity(categories.len());
+        for c in categories {
+            match LOG_CATEGORIES.iter().position(|(n, _)| n == c) {
+                Some(i) => idx.push(i),
+                None => {
+                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                    return Err(format!("unknown log category \"{c}\"; the categories are {}", known.join(", ")));
+                }
+            }
+        }
+        for i in idx {
+            self.enabled[i] = on;
+        }
+        Ok(())
+    }
+
+    /// Whether a debug message of this category would be passed on (to skip formatting).
+    pub fn debug_enabled(&self, category: &str) -> bool {
+        let all = self.enabled[5];
+        match LOG_CATEGORIES.iter().position(|(n, _)| *n == category) {
+            Some(i) => self.enabled[i] || all,
+            None => all,
+        }
+    }
+
+    /// Logs `message` with `status`; non-OK statuses always reach the importer.
+    pub fn log(&self, status: Status, message: &str) {
+        let category = status.category();
+        if matches!(status, Status::Ok | Status::Pending) && !self.debug_enabled(category) {
+            return;
+        }
+        self.emit(status, category, message);
+    }
+
+    /// Logs a debug message (status fmi2OK) of category `category` if enabled.
+    pub fn debug(&self, category: &str, message: &str) {
+        if self.debug_enabled(category) {
+            self.emit(Status::Ok, category, message);
+        }
+    }
+
+    fn emit(&self, status: Status, category: &str, message: &str) {
+        emit_raw(self.callback, self.env, &self.instance_name, status, category, message);
+    }
+}
+
+/// Calls an importer logger. The message is passed as the format string with '%' doubled, so a
+/// printf-style logger prints it verbatim and a logger that ignores the varargs sees plain text.
+pub fn emit_raw(
+    callback: Fmi2CallbackLogger,
+    env: Fmi2ComponentEnvironment,
+    instance_name: &CString,
+    status: Status,
+    category: &str,
+    message: &str,
+) {
+    let cat = CString::new(category).unwrap_or_default();
+    let msg = CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
+    match callback {
+        Some(f) => unsafe { f(env, instance_name.as_ptr(), status as c_int, cat.as_ptr(), msg.as_ptr()) },
+        None => eprintln!("[{}] {} {}: {}", instance_name.to_string_lossy(), status.name(), category, message),
+    }
+}

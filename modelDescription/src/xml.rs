@@ -1,0 +1,333 @@
+//! serde mirror of the FMI 2.0 modelDescription.xml schema subset we write, serialised by quick-xml.
+
+use serde::Serialize;
+
+use crate::{fmt_real, Causality, Initial, ModelInfo, Start, VarType, LOG_CATEGORIES};
+
+#[derive(Serialize)]
+#[serde(rename = "fmiModelDescription")]
+struct Fmd {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: &'static str,
+    #[serde(rename = "@modelName")]
+    model_name: String,
+    #[serde(rename = "@guid")]
+    guid: String,
+    #[serde(rename = "@description")]
+    description: String,
+    #[serde(rename = "@version")]
+    version: String,
+    #[serde(rename = "@license")]
+    license: &'static str,
+    #[serde(rename = "@generationTool")]
+    generation_tool: String,
+    #[serde(rename = "@variableNamingConvention")]
+    naming: &'static str,
+    #[serde(rename = "@numberOfEventIndicators")]
+    n_event_indicators: u32,
+    #[serde(rename = "CoSimulation")]
+    cosim: CoSim,
+    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
+    units: Option<Units>,
+    #[serde(rename = "LogCategories")]
+    log_categories: LogCategories,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: DefExp,
+    #[serde(rename = "ModelVariables")]
+    model_variables: ModelVariables,
+    #[serde(rename = "ModelStructure")]
+    model_structure: ModelStructure,
+}
+
+#[derive(Serialize)]
+struct CoSim {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: String,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    variable_step: bool,
+    #[serde(rename = "@canInterpolateInputs")]
+    interpolate: bool,
+    #[serde(rename = "@maxOutputDerivativeOrder")]
+    max_der: u32,
+    #[serde(rename = "@canRunAsynchronuously")]
+    asynchronous: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    no_mem: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    get_set: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    serialize: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    dir_der: bool,
+}
+
+#[derive(Serialize)]
+struct Units {
+    #[serde(rename = "Unit")]
+    units: Vec<Unit>,
+}
+#[derive(Serialize)]
+struct Unit {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "BaseUnit")]
+    base: BaseUnit,
+}
+#[derive(Serialize)]
+struct BaseUnit {
+    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
+    kg: i32,
+    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
+    m: i32,
+    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
+    s: i32,
+    #[serde(rename = "@A", skip_serializing_if = "is_zero")]
+    a: i32,
+    #[serde(rename = "@rad", skip_serializing_if = "is_zero")]
+    rad: i32,
+}
+fn is_zero(x: &i32) -> bool {
+    *x == 0
+}
+
+#[derive(Serialize)]
+struct LogCategories {
+    #[serde(rename = "Category")]
+    categories: Vec<Category>,
+}
+#[derive(Serialize)]
+struct Category {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description")]
+    description: &'static str,
+}
+
+#[derive(Serialize)]
+struct DefExp {
+    #[serde(rename = "@startTime")]
+    start: String,
+    #[serde(rename = "@stopTime")]
+    stop: String,
+    #[serde(rename = "@tolerance", skip_serializing_if = "Option::is_none")]
+    tolerance: Option<String>,
+    #[serde(rename = "@stepSize")]
+    step: String,
+}
+
+#[derive(Serialize)]
+struct ModelVariables {
+    #[serde(rename = "ScalarVariable")]
+    vars: Vec<ScalarVariable>,
+}
+
+#[derive(Serialize)]
+struct ScalarVariable {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@valueReference")]
+    vr: u32,
+    #[serde(rename = "@description")]
+    description: String,
+    #[serde(rename = "@causality")]
+    causality: &'static str,
+    #[serde(rename = "@variability")]
+    variability: &'static str,
+    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
+    initial: Option<&'static str>,
+    #[serde(rename = "$value")]
+    ty: TypeElem,
+}
+
+#[derive(Serialize)]
+enum TypeElem {
+    Real(RealAttrs),
+    Integer(OtherAttrs),
+    Boolean(OtherAttrs),
+    String(OtherAttrs),
+}
+
+#[derive(Serialize)]
+struct RealAttrs {
+    #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+    unit: Option<&'static str>,
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
+    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+    min: Option<String>,
+    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+    max: Option<String>,
+    #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
+    derivative: Option<usize>,
+}
+#[derive(Serialize)]
+struct OtherAttrs {
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
+    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+    min: Option<String>,
+    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+    max: Option<String>,
+}
+
+#[derive(Serialize)]
+struct ModelStructure {
+    #[serde(rename = "Outputs", skip_serializing_if = "Option::is_none")]
+    outputs: Option<Unknowns>,
+    #[serde(rename = "Derivatives", skip_serializing_if = "Option::is_none")]
+    derivatives: Option<Unknowns>,
+    #[serde(rename = "InitialUnknowns", skip_serializing_if = "Option::is_none")]
+    initial_unknowns: Option<Unknowns>,
+}
+#[derive(Serialize)]
+struct Unknowns {
+    #[serde(rename = "Unknown")]
+    unknowns: Vec<Unknown>,
+}
+#[derive(Serialize)]
+struct Unknown {
+    #[serde(rename = "@index")]
+    index: usize,
+    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
+    dependencies: Option<String>,
+}
+
+fn deps(info: &ModelInfo, names: &Option<Vec<String>>) -> Option<String> {
+    names.as_ref().map(|n| {
+        let mut idx: Vec<usize> = n.iter().filter_map(|s| info.index_of(s)).collect();
+        idx.sort_unstable();
+        idx.dedup();
+        idx.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
+    })
+}
+
+fn some_if_nonempty(v: Vec<Unknown>) -> Option<Unknowns> {
+    if v.is_empty() {
+        None
+    } else {
+        Some(Unknowns { unknowns: v })
+    }
+}
+
+pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
+    let c = info.cosim;
+    let used = info.used_units();
+    let vars = info
+        .variables
+        .iter()
+        .map(|v| {
+            let start = v.start.as_ref().map(|s| match s {
+                Start::Real(x) => fmt_real(*x),
+                Start::Integer(x) => x.to_string(),
+                Start::Boolean(x) => x.to_string(),
+                Start::String(x) => x.clone(),
+            });
+            let ty = match v.ty {
+                VarType::Real => TypeElem::Real(RealAttrs {
+                    unit: v.unit,
+                    start,
+                    min: v.min.map(fmt_real),
+                    max: v.max.map(fmt_real),
+                    derivative: v.derivative_of.as_ref().and_then(|s| info.index_of(s)),
+                }),
+                VarType::Integer => TypeElem::Integer(OtherAttrs {
+                    start,
+                    min: v.min.map(|x| (x as i64).to_string()),
+                    max: v.max.map(|x| (x as i64).to_string()),
+                }),
+                VarType::Boolean => TypeElem::Boolean(OtherAttrs { start, min: None, max: None }),
+                VarType::String => TypeElem::String(OtherAttrs { start, min: None, max: None }),
+            };
+            ScalarVariable {
+                name: v.name.clone(),
+                vr: v.vr,
+                description: v.description.clone(),
+                causality: v.causality.as_str(),
+                variability: v.variability.as_str(),
+                initial: v.initial.map(Initial::as_str),
+                ty,
+            }
+        })
+        .collect();
+
+    let mut outputs = Vec::new();
+    let mut derivatives = Vec::new();
+    let mut initial = Vec::new();
+    let states: Vec<&str> = info.variables.iter().filter_map(|v| v.derivative_of.as_deref()).collect();
+    for (i, v) in info.variables.iter().enumerate() {
+        let index = i + 1;
+        if v.causality == Causality::Output {
+            outputs.push(Unknown { index, dependencies: deps(info, &v.depends_on) });
+        }
+        if v.derivative_of.is_some() {
+            derivatives.push(Unknown { index, dependencies: None });
+        }
+        let calc = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
+        let is_state_or_der = v.derivative_of.is_some() || states.contains(&v.name.as_str());
+        if (v.causality == Causality::Output && calc)
+            || v.causality == Causality::CalculatedParameter
+            || (is_state_or_der && calc)
+        {
+            initial.push(Unknown { index, dependencies: deps(info, &v.initial_depends_on) });
+        }
+    }
+
+    let doc = Fmd {
+        fmi_version: "2.0",
+        model_name: info.model_identifier.to_string(),
+        guid: info.guid(),
+        description: info.description.clone(),
+        version: info.version.to_string(),
+        license: "MIT OR Apache-2.0",
+        generation_tool: info.generation_tool.clone(),
+        naming: "structured",
+        n_event_indicators: 0,
+        cosim: CoSim {
+            model_identifier: info.model_identifier.to_string(),
+            needs_execution_tool: false,
+            variable_step: c.can_handle_variable_communication_step_size,
+            interpolate: c.can_interpolate_inputs,
+            max_der: c.max_output_derivative_order,
+            asynchronous: c.can_run_asynchronuously,
+            once: c.can_be_instantiated_only_once_per_process,
+            no_mem: c.can_not_use_memory_management_functions,
+            get_set: c.can_get_and_set_fmu_state,
+            serialize: c.can_serialize_fmu_state,
+            dir_der: c.provides_directional_derivative,
+        },
+        units: if used.is_empty() {
+            None
+        } else {
+            Some(Units {
+                units: used
+                    .iter()
+                    .map(|u| Unit { name: u.name, base: BaseUnit { kg: u.kg, m: u.m, s: u.s, a: u.a, rad: u.rad } })
+                    .collect(),
+            })
+        },
+        log_categories: LogCategories {
+            categories: LOG_CATEGORIES.iter().map(|(n, d)| Category { name: n, description: d }).collect(),
+        },
+        default_experiment: DefExp {
+            start: fmt_real(info.default_experiment.start_time),
+            stop: fmt_real(info.default_experiment.stop_time),
+            tolerance: info.default_experiment.tolerance.map(fmt_real),
+            step: fmt_real(info.default_experiment.step_size),
+        },
+        model_variables: ModelVariables { vars },
+        model_structure: ModelStructure {
+            outputs: some_if_nonempty(outputs),
+            derivatives: some_if_nonempty(derivatives),
+            initial_unknowns: some_if_nonempty(initial),
+        },
+    };
+    let mut body = String::new();
+    let mut ser = quick_xml::se::Serializer::new(&mut body);
+    ser.indent(' ', 2);
+    doc.serialize(ser).map_err(|e| format!("XML serialisation failed: {e}"))?;
+    Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
+}
