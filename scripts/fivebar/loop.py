@@ -91,8 +91,13 @@ class ClosedLoop:
             self.ctrl.var(n)
 
     def run(self, params: dict | None = None, duration: float = 20.0, h: float = H,
-            progress: bool = False, tolerance: float | None = None) -> Result:
-        """params: {role: {name: value}} with role in plant/motor/controller."""
+            progress: bool = False, tolerance: float | None = None, start_on_reference: bool = True) -> Result:
+        """params: {role: {name: value}} with role in plant/motor/controller.
+
+        start_on_reference: for the tracking tasks (controller task 2-4) the robot starts at
+        rest at q_d(0) (as the Rust loop: Trajectory::initial_state, StartState::AtRest),
+        read from the controller FMU's q1d, q2d after its initialization, unless the plant's
+        q1/q2 are given in params. The set point starts at the plant's default (Configuration 1)."""
         params = params or {}
         for role in params:
             if role not in self.by_role:
@@ -105,9 +110,14 @@ class ClosedLoop:
             f.reset()
         stop = n * h
         t_init0 = time.perf_counter()
+        plant_params = dict(params.get("plant", {}))
+        if start_on_reference and not ("q1" in plant_params or "q2" in plant_params):
+            qd0 = self.reference_start(params.get("controller", {}), stop, tolerance)
+            if qd0 is not None:
+                plant_params["q1"], plant_params["q2"] = qd0
         # -- initialization: plant, then controller (inputs = plant's initial q),
         #    then motor (inputs = controller's initial Va and plant's dq)
-        plant.initialize(params.get("plant", {}), 0.0, stop, tolerance)
+        plant.initialize(plant_params, 0.0, stop, tolerance)
         pcols = _order(plant, "plant")
         ccols = _order(ctrl, "controller")
         mcols = _order(motor, "motor")
@@ -208,6 +218,18 @@ class ClosedLoop:
         meta = {"controller": self.controller_key, "h": h, "duration": n * h,
                 "params": {r: dict(v) for r, v in params.items()}}
         return Result(tt, cols, data, timing, meta)
+
+    def reference_start(self, cparams: dict, stop: float, tolerance=None):
+        """q_d(0) of a tracking task from the controller FMU (None for the set point)."""
+        ctrl = self.ctrl
+        task = cparams.get("task", ctrl.start_value("task") if ctrl.has("task") else None)
+        if task is None or int(float(task)) == 1:
+            return None
+        ctrl.reset()
+        ctrl.initialize(cparams, 0.0, stop, tolerance)
+        qd0 = ctrl.slave.getReal([ctrl.var("q1d").vr, ctrl.var("q2d").vr])
+        ctrl.reset()
+        return float(qd0[0]), float(qd0[1])
 
     def _which_failed(self, k, t):
         return (f"an FMI call failed at step {k} (t = {t:.6f} s); "
