@@ -1,0 +1,25 @@
+"""Shared fixtures. The FMUs must exist (scripts/test builds them first with scripts/build-fmus):
+a missing FMU fails the tests that need it with a clear message, it never skips them."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(SCRIPTS))
+
+from fivebar.fmu import ALL_FMUS, FMU_DIR  # noqa: E402
+
+
+def require_fmus(names=ALL_FMUS):
+    missing = [n for n in names if not (FMU_DIR / f"{n}.fmu").is_file()]
+    if missing:
+        pytest.fail(f"FMUs missing in {FMU_DIR}: {missing}; build them with scripts/build-fmus "
+                    f"(scripts/test does this before pytest)", pytrace=False)
+
+
+@pytest.fixture(scope="session")
+def fmus():
+    require_fmus()
+    return {n: FMU_DIR / f"{n}.fmu" for n in ALL_FMUS}
