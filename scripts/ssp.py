@@ -184,7 +184,9 @@ def run_libcosim(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008) -
         shutil.rmtree(d, ignore_errors=True)
     e1 = np.degrees(rows[:, 3] - rows[:, 0])
     e2 = np.degrees(rows[:, 4] - rows[:, 1])
-    return {"engine": "libcosim", "law": law, "case": case, "steps": n, "wall_s": wall,
+    exc = np.degrees(rows[:, 3:5] - rows[0, 3:5])
+    ratio = float(np.sqrt(np.mean(e1 ** 2 + e2 ** 2)) / max(np.sqrt(np.mean(np.sum(exc ** 2, axis=1))), 1e-300))
+    return {"engine": "libcosim", "law": law, "case": case, "steps": n, "wall_s": wall, "tracking_ratio": ratio,
             "norm_q1_deg": float(np.linalg.norm(e1)), "norm_q2_deg": float(np.linalg.norm(e2)),
             "max_phi_norm": float(np.max(np.abs(rows[:, 2]))), "final_q": rows[-1, 0:2].tolist(),
             "finite": bool(np.all(np.isfinite(rows)))}
