@@ -88,9 +88,10 @@ impl Series {
         [s[0].sqrt(), s[1].sqrt()]
     }
 
-    /// Joint error q_d - q (degrees) of the last row with t < `t`.
+    /// Joint error q_d - q (degrees) of the last row with t < `t` (rows within 1 µs of `t` count
+    /// as at `t`: plant times accumulate round-off).
     pub fn error_before_deg(&self, t: f64) -> [f64; 2] {
-        let r = self.rows.iter().rev().find(|r| r.t < t).expect("no row before t");
+        let r = self.rows.iter().rev().find(|r| r.t < t - 1e-6).expect("no row before t");
         [(r.q_d[0] - r.q[0]).to_degrees(), (r.q_d[1] - r.q[1]).to_degrees()]
     }
 
