@@ -27,6 +27,7 @@ pub mod ffi;
 mod instance;
 pub mod logger;
 pub mod types;
+mod vrs;
 
 pub use instance::{Instance, ModelEntry};
 pub use types::Status;
