@@ -174,15 +174,21 @@ fn circle_norms(law: LawKind, case: u8, load: f64, nominal_unloaded: bool) -> ([
 /// assertion: adaptive laws track (bounded small error after the start transient).
 #[test]
 fn circle_case1_norms_reported() {
-    for law in [LawKind::AdaptiveBackstepping, LawKind::AdaptivePd] {
-        let (n, s) = circle_norms(law, 1, 0.0, false);
-        let n_after = s.error_norms_deg(1.0, 5.0 + 1e-9);
-        let max_after = s.max_error_after_deg(1.0);
-        println!(
-            "circle r=0.2 f=0.2 case 1 {}: norms (deg) q1 {:.4e} q2 {:.4e}; after 1 s: q1 {:.4e} q2 {:.4e}; max |e| after 1 s {:.4e}°",
-            law.short(), n[0], n[1], n_after[0], n_after[1], max_after
-        );
-        assert!(max_after < 1.0, "{}: error {max_after}° after the transient", law.short());
+    for case in [1u8, 2, 3] {
+        for law in [LawKind::AdaptiveBackstepping, LawKind::AdaptivePd] {
+            let (n, s) = circle_norms(law, case, 0.0, false);
+            let n_after = s.error_norms_deg(1.0, 5.0 + 1e-9);
+            let max_after = s.max_error_after_deg(1.0);
+            let count = s.rows.iter().filter(|r| r.t < 5.0 + 1e-9).count() as f64;
+            println!(
+                "circle r=0.2 f=0.2 case {case} {}: 2-norm (deg) q1 {:.4e} q2 {:.4e}; RMS (deg) {:.4e} {:.4e}; RMS (rad) {:.4e} {:.4e}; after 1 s: q1 {:.4e} q2 {:.4e}; max |e| after 1 s {:.4e}°",
+                law.short(), n[0], n[1], n[0] / count.sqrt(), n[1] / count.sqrt(), n[0].to_radians() / count.sqrt(), n[1].to_radians() / count.sqrt(),
+                n_after[0], n_after[1], max_after
+            );
+            if case == 1 {
+                assert!(max_after < 1.0, "{}: error {max_after}° after the transient", law.short());
+            }
+        }
     }
 }
 
