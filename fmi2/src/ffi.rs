@@ -414,3 +414,32 @@ pub unsafe fn get_string_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Strin
         inst.fail(Status::Discard, F, &format!("status kind {kind}: no asynchronous step is pending, there is no string status"))
     })
 }
+
+/// Number of models (for `fivebar_fmi2_model_count`).
+pub fn model_count(models: &[ModelEntry]) -> c_int {
+    models.len() as c_int
+}
+
+/// Texts of the models served by this library (for `fivebar_fmi2_model_text`), built once.
+pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_char {
+    use std::sync::OnceLock;
+    static TEXTS: OnceLock<Vec<[CString; 4]>> = OnceLock::new();
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let texts = TEXTS.get_or_init(|| {
+            models
+                .iter()
+                .map(|m| {
+                    let s = (m.spec)();
+                    let xml = s.info.to_xml().unwrap_or_else(|e| format!("<!-- {e} -->"));
+                    let c = |x: String| CString::new(x.replace('\0', "")).unwrap_or_default();
+                    [c(s.info.model_identifier.to_string()), c(s.guid.clone()), c(xml), c(s.info.to_html())]
+                })
+                .collect()
+        });
+        match (usize::try_from(index).ok().and_then(|i| texts.get(i)), usize::try_from(what)) {
+            (Some(t), Ok(w)) if w < 4 => t[w].as_ptr(),
+            _ => std::ptr::null(),
+        }
+    }));
+    r.unwrap_or(std::ptr::null())
+}
