@@ -183,3 +183,28 @@ fn controller_state_clone_continues_identically() {
         assert_eq!(a.sample(q), b.sample(q));
     }
 }
+
+/// The controller's inlined ρ, ρ̇ give the same law output as Geometry::rho_and_rho_dot.
+#[test]
+fn law_at_matches_geometry_rho() {
+    use fivebar_core::control::laws::{backstepping, BacksteppingGains, LawInput, GAMMA};
+    use fivebar_core::physics::{Regressor, Theta};
+    let cfg = ControllerConfig::default();
+    let ctl = SampledController::new(cfg.clone()).unwrap();
+    let geom = cfg.geometry();
+    let r = Trajectory::circle(0.2, 0.2).reference(&geom, 0.7).unwrap();
+    let q = r.q + Vec2::new(0.01, -0.02);
+    let qdot = Vec2::new(0.4, -0.7);
+    let qp = geom.sigma(&q).unwrap();
+    let th = Theta::from_column_slice(&cfg.theta0);
+    let a = ctl.law_at(&qp, &qdot, &r, &th);
+    let rho0 = geom.rho(&qp);
+    let qpd = rho0 * qdot;
+    let (rho, rho_dot) = geom.rho_and_rho_dot(&qp, &qpd);
+    let reg = Regressor::new(&qp, &qpd, &rho, &rho_dot);
+    let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg: &reg };
+    let b = backstepping(&BacksteppingGains { c: cfg.c }, &x, &th, Some(&Theta::from_column_slice(&GAMMA)), &Theta::from_column_slice(&cfg.theta_lyapunov));
+    assert!((a.u - b.u).norm() < 1e-12 * b.u.norm());
+    assert!((a.theta_hat_dot - b.theta_hat_dot).norm() < 1e-12 * b.theta_hat_dot.norm());
+    assert!((a.v - b.v).abs() < 1e-12 * b.v);
+}

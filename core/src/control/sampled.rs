@@ -393,9 +393,17 @@ impl SampledController {
     #[inline]
     pub fn law_at(&self, qp: &Vec4, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
         let geom = self.config.geometry();
-        let rho0 = geom.rho(qp);
-        let qpd = rho0 * qdot;
-        let (rho, rho_dot) = geom.rho_and_rho_dot(qp, &qpd);
+        // ρ (2.14) and ρ̇ (2.16) from one evaluation of Φ_q' = [A B]: ρ = [I; -B⁻¹A],
+        // ρ̇ = [0; -B⁻¹ Φ̇_q' ρ] (same formulas as Geometry::rho_and_rho_dot, without
+        // recomputing Φ_q' for q̇' = ρ q̇).
+        let pq = geom.phi_q(qp);
+        let (b11, b12, b21, b22) = (pq[(0, 2)], pq[(0, 3)], pq[(1, 2)], pq[(1, 3)]);
+        let binv = nalgebra::Matrix2::new(b22, -b12, -b21, b11) / (b11 * b22 - b12 * b21);
+        let low = -(binv * pq.fixed_view::<2, 2>(0, 0));
+        let rho = nalgebra::Matrix4x2::new(1.0, 0.0, 0.0, 1.0, low[(0, 0)], low[(0, 1)], low[(1, 0)], low[(1, 1)]);
+        let qpd = rho * qdot;
+        let lowd = -(binv * (geom.phi_q_dot(qp, &qpd) * rho));
+        let rho_dot = nalgebra::Matrix4x2::new(0.0, 0.0, 0.0, 0.0, lowd[(0, 0)], lowd[(0, 1)], lowd[(1, 0)], lowd[(1, 1)]);
         let reg = Regressor::new(qp, &qpd, &rho, &rho_dot);
         let q = Vec2::new(qp[0], qp[1]);
         let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot: *qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg: &reg };
