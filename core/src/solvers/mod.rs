@@ -157,3 +157,53 @@ pub trait Plant: Send {
     fn restore(&mut self, s: &PlantSnapshot) -> Result<(), PlantError>;
     fn stats(&self) -> SolverStats;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Solvers (SUNDIALS IDA / CVODE) and the plant constructor.
+// ---------------------------------------------------------------------------------------------
+
+pub mod dae;
+pub mod ode;
+pub mod sundials;
+
+pub use dae::{DaeEquations, DaeForm, DaePlant, GglPlant, Index1Plant};
+pub use ode::{OdeEquations, OdePlant};
+
+/// Checks the parameters (RobotParams::validate), the tolerances and the singularity threshold.
+pub fn validate_config(cfg: &PlantConfig) -> Result<(), PlantError> {
+    cfg.params.validate()?;
+    if !(cfg.rtol.is_finite() && cfg.rtol > 0.0 && cfg.rtol < 1.0) {
+        return Err(PlantError::BadInput { what: format!("relative tolerance rtol = {} must lie in (0, 1)", cfg.rtol) });
+    }
+    if cfg.rtol < 1e-15 {
+        return Err(PlantError::BadInput { what: format!("relative tolerance rtol = {} is below 1e-15 (machine precision)", cfg.rtol) });
+    }
+    if !(cfg.atol.is_finite() && cfg.atol > 0.0) {
+        return Err(PlantError::BadInput { what: format!("absolute tolerance atol = {} must be positive and finite", cfg.atol) });
+    }
+    if !(cfg.singularity_threshold.is_finite() && (0.0..1.0).contains(&cfg.singularity_threshold)) {
+        return Err(PlantError::BadInput {
+            what: format!("singularity threshold = {} must lie in [0, 1)", cfg.singularity_threshold),
+        });
+    }
+    Ok(())
+}
+
+/// Checks that initial joint angles and rates are finite.
+pub fn validate_initial(q: Vec2, qdot: Vec2) -> Result<(), PlantError> {
+    if !(q.iter().chain(qdot.iter()).all(|x| x.is_finite())) {
+        return Err(PlantError::BadInput {
+            what: format!("initial state q = ({}, {}), q̇ = ({}, {}) is not finite", q[0], q[1], qdot[0], qdot[1]),
+        });
+    }
+    Ok(())
+}
+
+/// A plant of formulation `cfg.formulation` at t = 0 in state (q, q̇) of the actuated joints;
+/// q3, q4 = σ(q) (assembly mode of Configuration 1) and q̇3, q̇4 = ρ q̇.
+pub fn new_plant(cfg: PlantConfig, q0: Vec2, qdot0: Vec2) -> Result<Box<dyn Plant>, PlantError> {
+    Ok(match cfg.formulation {
+        Formulation::Ggl | Formulation::Index1 => Box::new(DaePlant::new(cfg, q0, qdot0)?),
+        Formulation::ReducedOde => Box::new(OdePlant::new(cfg, q0, qdot0)?),
+    })
+}

@@ -1,0 +1,586 @@
+//! The unreduced five-bar DAE (2.1)-(2.2), index-reduced, solved by SUNDIALS IDA.
+//!
+//! Two forms ([`DaeForm`]):
+//!
+//! * **GGL** (Gear-Gupta-Leimkuhler stabilised index 2), unknowns y = (q' [4], v [4], λ [2], μ [2]):
+//!   ```text
+//!   F1 = q̇' - v - Φ_q'ᵀ μ                       (4)
+//!   F2 = D'(q') v̇ + C'(q', v) v + g'(q') - u' - Φ_q'ᵀ λ   (4)
+//!   F3 = Φ_q'(q') v                             (2)
+//!   F4 = φ(q')                                  (2)
+//!   ```
+//!   with u' = (u1, u2, 0, 0). λ, μ are algebraic (IDASetId 0, error test suppressed); μ = 0
+//!   on the exact solution. Both the position and the velocity constraints hold to the Newton
+//!   tolerance at every step, for ever.
+//! * **Index 1**, unknowns y = (q', v, λ): F1 = q̇' - v, F2 as above, F3 = Φ_q' v̇ + Φ̇_q' v
+//!   (the acceleration-level constraint). φ and Φ_q' v are only invariants and drift.
+//!
+//! Both are regular through the singular set sin(q1+q3-q2-q4) = 0 of the reduced model: the
+//! saddle-point matrix [D' -Φ_q'ᵀ; Φ_q' 0] stays invertible because Φ_q' keeps rank 2.
+//!
+//! The Jacobian ∂F/∂y + c_j ∂F/∂ẏ is analytic ([`DaeEquations::jacobian`]); a test compares it
+//! with finite differences. Each [`Plant::step`] re-initialises IDA at the communication point
+//! with values made consistent for the new torque (λ, μ, v̇ from the index-1 saddle-point
+//! system), so a snapshot of (t, y, ẏ) restores bit-identically.
+
+use crate::physics::dynamics::{c_prime, d_prime, g_prime, mechanical_energy};
+use crate::physics::kinematics::Geometry;
+use crate::physics::{Mat2, Mat2x4, Mat4, Theta, Vec2, Vec4};
+
+use super::sundials::{DaeSystem, DenseMut, Ida, Tolerances};
+use super::{
+    validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
+    SolverStats,
+};
+
+/// Which index-reduced form of the DAE.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DaeForm {
+    /// Stabilised index 2, y = (q', v, λ, μ), 12 unknowns.
+    Ggl,
+    /// Index 1 (acceleration-level constraint), y = (q', v, λ), 10 unknowns.
+    Index1,
+}
+
+impl DaeForm {
+    /// Number of unknowns.
+    pub const fn len(self) -> usize {
+        match self {
+            DaeForm::Ggl => 12,
+            DaeForm::Index1 => 10,
+        }
+    }
+    pub const fn is_empty(self) -> bool {
+        false
+    }
+    pub fn formulation(self) -> Formulation {
+        match self {
+            DaeForm::Ggl => Formulation::Ggl,
+            DaeForm::Index1 => Formulation::Index1,
+        }
+    }
+    pub fn from_formulation(f: Formulation) -> Option<Self> {
+        match f {
+            Formulation::Ggl => Some(DaeForm::Ggl),
+            Formulation::Index1 => Some(DaeForm::Index1),
+            Formulation::ReducedOde => None,
+        }
+    }
+}
+
+#[inline]
+fn v4(s: &[f64], o: usize) -> Vec4 {
+    Vec4::new(s[o], s[o + 1], s[o + 2], s[o + 3])
+}
+#[inline]
+fn v2(s: &[f64], o: usize) -> Vec2 {
+    Vec2::new(s[o], s[o + 1])
+}
+#[inline]
+fn put4(s: &mut [f64], o: usize, v: &Vec4) {
+    s[o..o + 4].copy_from_slice(v.as_slice());
+}
+#[inline]
+fn put2(s: &mut [f64], o: usize, v: &Vec2) {
+    s[o..o + 2].copy_from_slice(v.as_slice());
+}
+
+/// Joint indices (actuated, passive) and Θ indices (inertia active, inertia passive, coupling,
+/// gravity active, gravity passive) of the two arms, 0-based (as in physics::dynamics).
+const ARMS: [(usize, usize, [usize; 5]); 2] = [(0, 2, [0, 2, 4, 6, 8]), (1, 3, [1, 3, 5, 7, 9])];
+
+/// The equations of both DAE forms: residual, analytic Jacobian, consistent initial values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DaeEquations {
+    pub theta: Theta,
+    pub geom: Geometry,
+    /// Joint torques (u1, u2) held over the current step (N·m).
+    pub u: Vec2,
+    pub form: DaeForm,
+}
+
+impl DaeEquations {
+    pub fn new(theta: Theta, geom: Geometry, form: DaeForm) -> Self {
+        DaeEquations { theta, geom, u: Vec2::zeros(), form }
+    }
+
+    #[inline]
+    fn u_prime(&self) -> Vec4 {
+        Vec4::new(self.u[0], self.u[1], 0.0, 0.0)
+    }
+
+    /// D'(q') v̇ + C'(q', v) v + g'(q') - u' - Φ_q'ᵀ λ.
+    #[inline]
+    fn dynamics_residual(&self, q: &Vec4, v: &Vec4, vd: &Vec4, lam: &Vec2, pq: &Mat2x4) -> Vec4 {
+        d_prime(&self.theta, q) * vd + c_prime(&self.theta, q, v) * v + g_prime(&self.theta, q)
+            - self.u_prime()
+            - pq.transpose() * lam
+    }
+
+    /// F(y, ẏ) of the selected form into `r` (all slices of length `form.len()`).
+    pub fn residual(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
+        let q = v4(y, 0);
+        let v = v4(y, 4);
+        let lam = v2(y, 8);
+        let qd = v4(yp, 0);
+        let vd = v4(yp, 4);
+        let pq = self.geom.phi_q(&q);
+        put4(r, 4, &self.dynamics_residual(&q, &v, &vd, &lam, &pq));
+        match self.form {
+            DaeForm::Ggl => {
+                let mu = v2(y, 10);
+                put4(r, 0, &(qd - v - pq.transpose() * mu));
+                put2(r, 8, &(pq * v));
+                put2(r, 10, &self.geom.phi(&q));
+            }
+            DaeForm::Index1 => {
+                put4(r, 0, &(qd - v));
+                put2(r, 8, &(pq * vd + self.geom.phi_q_dot(&q, &v) * v));
+            }
+        }
+    }
+
+    /// Hessian of wᵀφ(q') with respect to q' (= ∂(Φ_q'ᵀ w)/∂q'), symmetric.
+    #[inline]
+    fn constraint_hessian(&self, q: &Vec4, w: &Vec2) -> Mat4 {
+        let [a1, a2, a3, a4] = self.geom.a;
+        let (s1, c1) = q[0].sin_cos();
+        let (s2, c2) = q[1].sin_cos();
+        let (s13, c13) = (q[0] + q[2]).sin_cos();
+        let (s24, c24) = (q[1] + q[3]).sin_cos();
+        let p1 = -w[0] * (a1 * c1 + a3 * c13) - w[1] * (a1 * s1 + a3 * s13);
+        let p13 = -w[0] * a3 * c13 - w[1] * a3 * s13;
+        let q2 = w[0] * (a2 * c2 + a4 * c24) + w[1] * (a2 * s2 + a4 * s24);
+        let q24 = w[0] * a4 * c24 + w[1] * a4 * s24;
+        let mut h = Mat4::zeros();
+        h[(0, 0)] = p1;
+        h[(0, 2)] = p13;
+        h[(2, 0)] = p13;
+        h[(2, 2)] = p13;
+        h[(1, 1)] = q2;
+        h[(1, 3)] = q24;
+        h[(3, 1)] = q24;
+        h[(3, 3)] = q24;
+        h
+    }
+
+    /// ∂/∂q' of D'(q') w + C'(q', v) v + g'(q') for fixed w, v (4×4), and ∂(C'(q', v) v)/∂v.
+    #[inline]
+    fn dynamics_partials(&self, q: &Vec4, v: &Vec4, w: &Vec4) -> (Mat4, Mat4) {
+        let th = &self.theta;
+        let mut dq = Mat4::zeros();
+        let mut dv = Mat4::zeros();
+        for (ia, ip, t) in ARMS {
+            let (sp, cp) = q[ip].sin_cos();
+            let tc = th[t[2]];
+            let (va, vp) = (v[ia], v[ip]);
+            // D' w: rows a, p depend on q_p through cos q_p.
+            dq[(ia, ip)] += -tc * sp * (2.0 * w[ia] + w[ip]);
+            dq[(ip, ip)] += -tc * sp * w[ia];
+            // C' v v = (-h (2 va vp + vp²), h va²) with h = tc sin q_p.
+            dq[(ia, ip)] += -tc * cp * (2.0 * va * vp + vp * vp);
+            dq[(ip, ip)] += tc * cp * va * va;
+            let h = tc * sp;
+            dv[(ia, ia)] = -2.0 * h * vp;
+            dv[(ia, ip)] = -2.0 * h * (va + vp);
+            dv[(ip, ia)] = 2.0 * h * va;
+            dv[(ip, ip)] = 0.0;
+            // g'.
+            let sa = q[ia].sin();
+            let sap = (q[ia] + q[ip]).sin();
+            let (tga, tgp) = (th[t[3]], th[t[4]]);
+            dq[(ia, ia)] += -tga * sa - tgp * sap;
+            dq[(ia, ip)] += -tgp * sap;
+            dq[(ip, ia)] += -tgp * sap;
+            dq[(ip, ip)] += -tgp * sap;
+        }
+        (dq, dv)
+    }
+
+    /// ∂/∂q' of Φ̇_q'(q', v) v (2×4): third derivatives of φ.
+    #[inline]
+    fn accel_constraint_dq(&self, q: &Vec4, v: &Vec4) -> Mat2x4 {
+        let [a1, a2, a3, a4] = self.geom.a;
+        let (s1, c1) = q[0].sin_cos();
+        let (s2, c2) = q[1].sin_cos();
+        let (s13, c13) = (q[0] + q[2]).sin_cos();
+        let (s24, c24) = (q[1] + q[3]).sin_cos();
+        let (w1, w2) = (v[0] * v[0], v[1] * v[1]);
+        let w13 = (v[0] + v[2]) * (v[0] + v[2]);
+        let w24 = (v[1] + v[3]) * (v[1] + v[3]);
+        Mat2x4::new(
+            a1 * s1 * w1 + a3 * s13 * w13,
+            -a2 * s2 * w2 - a4 * s24 * w24,
+            a3 * s13 * w13,
+            -a4 * s24 * w24,
+            -a1 * c1 * w1 - a3 * c13 * w13,
+            a2 * c2 * w2 + a4 * c24 * w24,
+            -a3 * c13 * w13,
+            a4 * c24 * w24,
+        )
+    }
+
+    /// J = ∂F/∂y + cj ∂F/∂ẏ of the selected form into `jac` (n × n, fully overwritten).
+    pub fn jacobian(&self, cj: f64, y: &[f64], yp: &[f64], jac: &mut DenseMut<'_>) {
+        jac.zero();
+        let q = v4(y, 0);
+        let v = v4(y, 4);
+        let lam = v2(y, 8);
+        let vd = v4(yp, 4);
+        let pq = self.geom.phi_q(&q);
+        let dp = d_prime(&self.theta, &q);
+        let (dyn_dq, dyn_dv) = self.dynamics_partials(&q, &v, &vd);
+        let hl = self.constraint_hessian(&q, &lam);
+        // Rows 4..8: F2.
+        for i in 0..4 {
+            for j in 0..4 {
+                jac.set(4 + i, j, dyn_dq[(i, j)] - hl[(i, j)]);
+                jac.set(4 + i, 4 + j, dyn_dv[(i, j)] + cj * dp[(i, j)]);
+            }
+            for k in 0..2 {
+                jac.set(4 + i, 8 + k, -pq[(k, i)]);
+            }
+        }
+        match self.form {
+            DaeForm::Ggl => {
+                let mu = v2(y, 10);
+                let hm = self.constraint_hessian(&q, &mu);
+                let pqd = self.geom.phi_q_dot(&q, &v);
+                for i in 0..4 {
+                    // F1 = q̇' - v - Φᵀ μ.
+                    for j in 0..4 {
+                        jac.set(i, j, -hm[(i, j)]);
+                    }
+                    jac.add(i, i, cj);
+                    jac.set(i, 4 + i, -1.0);
+                    for k in 0..2 {
+                        jac.set(i, 10 + k, -pq[(k, i)]);
+                    }
+                }
+                for k in 0..2 {
+                    for j in 0..4 {
+                        // F3 = Φ v: ∂/∂q' = Φ̇(q', v), ∂/∂v = Φ.
+                        jac.set(8 + k, j, pqd[(k, j)]);
+                        jac.set(8 + k, 4 + j, pq[(k, j)]);
+                        // F4 = φ.
+                        jac.set(10 + k, j, pq[(k, j)]);
+                    }
+                }
+            }
+            DaeForm::Index1 => {
+                for i in 0..4 {
+                    jac.set(i, i, cj);
+                    jac.set(i, 4 + i, -1.0);
+                }
+                // F3 = Φ v̇ + Φ̇(q', v) v.
+                let d_vd = self.geom.phi_q_dot(&q, &vd);
+                let d_acc = self.accel_constraint_dq(&q, &v);
+                let pqd = self.geom.phi_q_dot(&q, &v);
+                for k in 0..2 {
+                    for j in 0..4 {
+                        jac.set(8 + k, j, d_vd[(k, j)] + d_acc[(k, j)]);
+                        jac.set(8 + k, 4 + j, 2.0 * pqd[(k, j)] + cj * pq[(k, j)]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Given q' and v in `y`, sets the algebraic unknowns (λ; μ for GGL) in `y` and the whole
+    /// of `yp` to values consistent with the current torque:
+    /// μ = -(Φ Φᵀ)⁻¹ Φ v (zero on the constraint manifold), q̇' = v + Φᵀ μ, and (v̇, λ) from
+    /// [D' -Φᵀ; Φ 0] (v̇, λ) = (u' - C' v - g', -Φ̇(q', q̇') v). Fails if D' is not positive
+    /// definite or Φ_q' is rank deficient.
+    pub fn make_consistent(&self, y: &mut [f64], yp: &mut [f64]) -> Result<(), &'static str> {
+        let q = v4(y, 0);
+        let v = v4(y, 4);
+        let pq = self.geom.phi_q(&q);
+        let pqt = pq.transpose();
+        let qd = match self.form {
+            DaeForm::Ggl => {
+                let ppt: Mat2 = pq * pqt;
+                let mu = -(ppt.try_inverse().ok_or("Φ_q' Φ_q'ᵀ is singular")? * (pq * v));
+                put2(y, 10, &mu);
+                v + pqt * mu
+            }
+            DaeForm::Index1 => v,
+        };
+        let dp = d_prime(&self.theta, &q);
+        let chol = dp.cholesky().ok_or("D' is not positive definite")?;
+        let f = self.u_prime() - c_prime(&self.theta, &q, &v) * v - g_prime(&self.theta, &q);
+        let dinv_f = chol.solve(&f);
+        let dinv_pt = chol.solve(&pqt);
+        let m: Mat2 = pq * dinv_pt;
+        let b = self.geom.phi_q_dot(&q, &qd) * v;
+        let lam = -(m.try_inverse().ok_or("Φ_q' D'⁻¹ Φ_q'ᵀ is singular")? * (b + pq * dinv_f));
+        let vd = dinv_f + dinv_pt * lam;
+        put2(y, 8, &lam);
+        yp.fill(0.0);
+        put4(yp, 0, &qd);
+        put4(yp, 4, &vd);
+        Ok(())
+    }
+}
+
+impl DaeSystem for DaeEquations {
+    #[inline]
+    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> i32 {
+        DaeEquations::residual(self, y, yp, r);
+        if r.iter().all(|x| x.is_finite()) {
+            0
+        } else {
+            1
+        }
+    }
+    #[inline]
+    fn jacobian(&mut self, _t: f64, cj: f64, y: &[f64], yp: &[f64], _r: &[f64], jac: &mut DenseMut<'_>) -> i32 {
+        DaeEquations::jacobian(self, cj, y, yp, jac);
+        0
+    }
+}
+
+/// Absolute tolerance of the algebraic unknowns λ, μ in IDA's Newton convergence test (they
+/// are excluded from the error test). In an index-2 system their Newton corrections carry
+/// round-off amplified by 1/h; weighting them like q', v makes the Newton iteration fail to
+/// converge at tight tolerances (IDA_CONV_FAIL).
+const ALG_ATOL: f64 = 1e-2;
+
+/// The five-bar as a DAE plant (GGL or index-1) on IDA.
+pub struct DaePlant {
+    cfg: PlantConfig,
+    form: DaeForm,
+    ida: Ida<DaeEquations>,
+    t: f64,
+    stats: SolverStats,
+    /// Counters of the last step alone.
+    last: SolverStats,
+}
+
+/// Alias: the GGL plant is a [`DaePlant`] with [`DaeForm::Ggl`].
+pub type GglPlant = DaePlant;
+/// Alias: the index-1 plant is a [`DaePlant`] with [`DaeForm::Index1`].
+pub type Index1Plant = DaePlant;
+
+impl DaePlant {
+    /// A DAE plant at rest-or-moving state (q, q̇) at t = 0: q' = σ(q), q̇' = ρ(q') q̇.
+    /// `cfg.formulation` must be `Ggl` or `Index1`.
+    pub fn new(cfg: PlantConfig, q0: Vec2, qdot0: Vec2) -> Result<Self, PlantError> {
+        validate_config(&cfg)?;
+        let form = DaeForm::from_formulation(cfg.formulation).ok_or_else(|| PlantError::BadInput {
+            what: "DaePlant needs formulation Ggl (1) or Index1 (2)".into(),
+        })?;
+        let (y, yp) = Self::initial_state(&cfg, form, q0, qdot0)?;
+        let n = form.len();
+        let eq = DaeEquations::new(cfg.params.theta(), cfg.params.geometry(), form);
+        let id: [f64; 12] = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+        let mut atol = [cfg.atol; 12];
+        for a in &mut atol[8..] {
+            *a = ALG_ATOL.max(cfg.atol);
+        }
+        let ida = Ida::new(
+            eq,
+            0.0,
+            &y[..n],
+            &yp[..n],
+            Tolerances::Vector { rtol: cfg.rtol, atol: &atol[..n] },
+            Some(&id[..n]),
+            true,
+        )?;
+        let mut plant = DaePlant { cfg, form, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
+        plant.ida.set_max_num_steps(20_000)?;
+        Ok(plant)
+    }
+
+    fn initial_state(cfg: &PlantConfig, form: DaeForm, q: Vec2, qdot: Vec2) -> Result<([f64; 12], [f64; 12]), PlantError> {
+        validate_initial(q, qdot)?;
+        let geom = cfg.params.geometry();
+        let qp = geom.sigma(&q)?;
+        let v = if qdot == Vec2::zeros() {
+            Vec4::zeros()
+        } else {
+            geom.check_regular(&qp, 1e-9)?;
+            geom.rho(&qp) * qdot
+        };
+        let mut y = [0.0; 12];
+        let mut yp = [0.0; 12];
+        put4(&mut y, 0, &qp);
+        put4(&mut y, 4, &v);
+        let eq = DaeEquations::new(cfg.params.theta(), geom, form);
+        let n = form.len();
+        eq.make_consistent(&mut y[..n], &mut yp[..n])
+            .map_err(|what| PlantError::BadInput { what: format!("inconsistent initial state: {what}") })?;
+        Ok((y, yp))
+    }
+
+    pub fn form(&self) -> DaeForm {
+        self.form
+    }
+
+    /// The equations (parameters, current torque) that IDA integrates.
+    pub fn equations(&self) -> &DaeEquations {
+        self.ida.system()
+    }
+
+    /// The current y = (q', v, λ[, μ]) and ẏ.
+    pub fn state(&self) -> (&[f64], &[f64]) {
+        (self.ida.y(), self.ida.yp())
+    }
+
+    /// Counters of the last step alone.
+    pub fn last_step_stats(&self) -> SolverStats {
+        self.last
+    }
+
+    /// Last message of SUNDIALS' error handler (empty if none).
+    pub fn last_solver_message(&self) -> String {
+        self.ida.context().last_error_message()
+    }
+
+    /// Initial step for IDA's first (order-1) step: the local error ½ h² |q̈'| of backward
+    /// Euler equal to a quarter of the tolerance, bounded by the step h.
+    fn initial_step(&self, h: f64) -> f64 {
+        let (y, yp) = (self.ida.y(), self.ida.yp());
+        let mut s = 0.0;
+        for i in 0..4 {
+            let w = self.cfg.rtol * y[i].abs() + self.cfg.atol;
+            let z = yp[4 + i] / w;
+            s += z * z;
+        }
+        let norm = (s / self.form.len() as f64).sqrt();
+        if norm > 0.0 && norm.is_finite() {
+            (0.5 / norm).sqrt().min(h)
+        } else {
+            h
+        }
+    }
+}
+
+impl Plant for DaePlant {
+    fn config(&self) -> &PlantConfig {
+        &self.cfg
+    }
+
+    fn output(&self) -> PlantOutput {
+        let y = self.ida.y();
+        let eq = self.ida.system();
+        let q = v4(y, 0);
+        let v = v4(y, 4);
+        let geom = &eq.geom;
+        PlantOutput {
+            t: self.t,
+            q,
+            qd: v,
+            ee: geom.end_effector(&q),
+            phi_norm: geom.phi(&q).norm(),
+            phi_dot_norm: (geom.phi_q(&q) * v).norm(),
+            energy: mechanical_energy(&eq.theta, &q, &v),
+            singularity: geom.singularity(&q),
+        }
+    }
+
+    fn step(&mut self, u: Vec2, h: f64) -> Result<(), PlantError> {
+        if !(u[0].is_finite() && u[1].is_finite()) {
+            return Err(PlantError::BadInput { what: format!("torque u = ({}, {}) is not finite", u[0], u[1]) });
+        }
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(PlantError::BadInput { what: format!("step h = {h} must be positive and finite") });
+        }
+        let t1 = self.t + h;
+        if t1 <= self.t {
+            return Err(PlantError::BadInput { what: format!("step h = {h} vanishes against t = {}", self.t) });
+        }
+        let n = self.form.len();
+        let mut y0 = [0.0; 12];
+        let mut yp0 = [0.0; 12];
+        {
+            let (y, yp, eq) = self.ida.parts_mut();
+            let prev_u = eq.u;
+            eq.u = u;
+            if let Err(what) = eq.make_consistent(y, yp) {
+                eq.u = prev_u;
+                return Err(PlantError::BadInput { what: format!("cannot make the state consistent at t = {}: {what}", self.t) });
+            }
+            y0[..n].copy_from_slice(y);
+            yp0[..n].copy_from_slice(yp);
+        }
+        let h0 = if std::env::var("DAE_H0").is_ok() { 0.0 } else { self.initial_step(h) * std::env::var("DAE_F").map(|s| s.parse::<f64>().unwrap()).unwrap_or(1.0) };
+        let result = (|| {
+            self.ida.reinit(self.t)?;
+            self.ida.set_stop_time(t1)?;
+            self.ida.set_init_step(h0)?;
+            self.ida.solve(t1)
+        })();
+        let c = self.ida.counters();
+        self.last = SolverStats {
+            steps: c.steps,
+            rhs_evals: c.rhs_evals,
+            jac_evals: c.jac_evals,
+            error_test_failures: c.error_test_failures,
+            nonlinear_failures: c.nonlinear_failures,
+        };
+        self.stats.steps += c.steps;
+        self.stats.rhs_evals += c.rhs_evals;
+        self.stats.jac_evals += c.jac_evals;
+        self.stats.error_test_failures += c.error_test_failures;
+        self.stats.nonlinear_failures += c.nonlinear_failures;
+        match result {
+            Ok(_) => {
+                self.t = t1;
+                Ok(())
+            }
+            Err(e) => {
+                // Roll back to the start of the step so that the plant stays usable.
+                let (y, yp, _) = self.ida.parts_mut();
+                y.copy_from_slice(&y0[..n]);
+                yp.copy_from_slice(&yp0[..n]);
+                Err(e)
+            }
+        }
+    }
+
+    fn reset(&mut self, t: f64, q: Vec2, qdot: Vec2) -> Result<(), PlantError> {
+        if !t.is_finite() {
+            return Err(PlantError::BadInput { what: format!("time t = {t} is not finite") });
+        }
+        let (y0, yp0) = Self::initial_state(&self.cfg, self.form, q, qdot)?;
+        let n = self.form.len();
+        let (y, yp, eq) = self.ida.parts_mut();
+        y.copy_from_slice(&y0[..n]);
+        yp.copy_from_slice(&yp0[..n]);
+        eq.u = Vec2::zeros();
+        self.t = t;
+        Ok(())
+    }
+
+    fn snapshot(&self) -> PlantSnapshot {
+        let n = self.form.len();
+        let mut s = PlantSnapshot { formulation: self.form.formulation(), t: self.t, len: n, y: [0.0; 12], yp: [0.0; 12] };
+        s.y[..n].copy_from_slice(self.ida.y());
+        s.yp[..n].copy_from_slice(self.ida.yp());
+        s
+    }
+
+    fn restore(&mut self, s: &PlantSnapshot) -> Result<(), PlantError> {
+        let n = self.form.len();
+        if s.formulation != self.form.formulation() || s.len != n {
+            return Err(PlantError::BadInput {
+                what: format!(
+                    "snapshot of formulation {:?} with {} unknowns does not fit a {:?} plant ({} unknowns)",
+                    s.formulation, s.len, self.form, n
+                ),
+            });
+        }
+        if !(s.t.is_finite() && s.y[..n].iter().chain(&s.yp[..n]).all(|x| x.is_finite())) {
+            return Err(PlantError::BadInput { what: "snapshot contains non-finite values".into() });
+        }
+        let (y, yp, _) = self.ida.parts_mut();
+        y.copy_from_slice(&s.y[..n]);
+        yp.copy_from_slice(&s.yp[..n]);
+        self.t = s.t;
+        Ok(())
+    }
+
+    fn stats(&self) -> SolverStats {
+        self.stats
+    }
+}

@@ -1,0 +1,336 @@
+//! The reduced model (2.8)-(2.10) as an ODE in x = (q1, q2, q̇1, q̇2), solved by SUNDIALS CVODE
+//! (BDF, Newton, dense direct linear solver with CVODE's difference-quotient Jacobian).
+//!
+//! At every right-hand side evaluation q3, q4 come from σ(q) (assembly mode of Configuration 1),
+//! then ρ, ρ̇ and D, C, g (2.11)-(2.16) give q̈ = D⁻¹ (u - C q̇ - g). The model does not exist on
+//! the singular set sin(q1+q3-q2-q4) = 0: a CVODE root function on
+//! |sin(q1+q3-q2-q4)| - threshold stops the integration there with [`PlantError::Singular`],
+//! before the solver diverges. σ failures (the loop cannot close) are recoverable right-hand
+//! side failures for CVODE (it retries with a smaller step) and become
+//! [`PlantError::Kinematics`] if they persist.
+
+use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration};
+use crate::physics::kinematics::Geometry;
+use crate::physics::{KinematicsError, Theta, Vec2, Vec4};
+
+use super::sundials::{Cvode, OdeSystem};
+use super::{
+    validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
+    SolverStats,
+};
+
+/// Below this |sin(q1+q3-q2-q4)| the right-hand side refuses to evaluate (ρ blows up); the root
+/// function stops the integration well before, at `PlantConfig::singularity_threshold`.
+const RHS_MIN_MEASURE: f64 = 1e-9;
+
+/// The reduced equations with the torque of the current step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OdeEquations {
+    pub theta: Theta,
+    pub geom: Geometry,
+    pub u: Vec2,
+    pub threshold: f64,
+    /// The last kinematic failure inside a callback (cleared at each step).
+    pub last_error: Option<KinematicsError>,
+}
+
+impl OdeEquations {
+    /// ẋ = f(x): (q̇, q̈) at x = (q, q̇); fails where σ does not exist or ρ is undefined.
+    pub fn derivative(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
+        let q = Vec2::new(x[0], x[1]);
+        let qd = Vec2::new(x[2], x[3]);
+        let qp = self.geom.sigma(&q)?;
+        self.geom.check_regular(&qp, RHS_MIN_MEASURE)?;
+        let r = reduced(&self.geom, &self.theta, &qp, &qd);
+        let qdd = reduced_acceleration(&r, &qd, &self.u);
+        Ok([qd[0], qd[1], qdd[0], qdd[1]])
+    }
+
+    /// q' = σ(q), q̇' = ρ q̇ at x.
+    pub fn dependent(&self, x: &[f64]) -> Result<(Vec4, Vec4), KinematicsError> {
+        let q = Vec2::new(x[0], x[1]);
+        let qd = Vec2::new(x[2], x[3]);
+        let qp = self.geom.sigma(&q)?;
+        self.geom.check_regular(&qp, RHS_MIN_MEASURE)?;
+        Ok((qp, self.geom.rho(&qp) * qd))
+    }
+}
+
+impl OdeSystem for OdeEquations {
+    fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) -> i32 {
+        match self.derivative(y) {
+            Ok(d) if d.iter().all(|v| v.is_finite()) => {
+                ydot.copy_from_slice(&d);
+                0
+            }
+            Ok(_) => 1,
+            Err(e) => {
+                self.last_error = Some(e);
+                1
+            }
+        }
+    }
+    fn num_roots(&self) -> usize {
+        1
+    }
+    fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> i32 {
+        match self.geom.sigma(&Vec2::new(y[0], y[1])) {
+            Ok(qp) => {
+                g[0] = self.geom.singularity(&qp).abs() - self.threshold;
+                0
+            }
+            Err(e) => {
+                self.last_error = Some(e);
+                1
+            }
+        }
+    }
+}
+
+/// The five-bar as the reduced ODE plant on CVODE.
+pub struct OdePlant {
+    cfg: PlantConfig,
+    cv: Cvode<OdeEquations>,
+    t: f64,
+    /// ẋ at t for the last torque (the snapshot's ẏ).
+    xdot: [f64; 4],
+    /// Set when the integration stopped at the singularity threshold.
+    singular: Option<PlantError>,
+    stats: SolverStats,
+    last: SolverStats,
+}
+
+impl OdePlant {
+    pub fn new(cfg: PlantConfig, q0: Vec2, qdot0: Vec2) -> Result<Self, PlantError> {
+        validate_config(&cfg)?;
+        if cfg.formulation != Formulation::ReducedOde {
+            return Err(PlantError::BadInput { what: "OdePlant needs formulation ReducedOde (3)".into() });
+        }
+        let eq = OdeEquations {
+            theta: cfg.params.theta(),
+            geom: cfg.params.geometry(),
+            u: Vec2::zeros(),
+            threshold: cfg.singularity_threshold,
+            last_error: None,
+        };
+        let x0 = [q0[0], q0[1], qdot0[0], qdot0[1]];
+        let cv = Cvode::new(eq, 0.0, &x0, cfg.rtol, cfg.atol)?;
+        let mut plant =
+            OdePlant { cfg, cv, t: 0.0, xdot: [0.0; 4], singular: None, stats: SolverStats::default(), last: SolverStats::default() };
+        plant.cv.set_root_direction(&[-1])?;
+        plant.cv.set_max_num_steps(20_000)?;
+        plant.reset(0.0, q0, qdot0)?;
+        Ok(plant)
+    }
+
+    pub fn equations(&self) -> &OdeEquations {
+        self.cv.system()
+    }
+
+    /// x = (q1, q2, q̇1, q̇2).
+    pub fn state(&self) -> [f64; 4] {
+        let y = self.cv.y();
+        [y[0], y[1], y[2], y[3]]
+    }
+
+    pub fn last_step_stats(&self) -> SolverStats {
+        self.last
+    }
+
+    pub fn last_solver_message(&self) -> String {
+        self.cv.context().last_error_message()
+    }
+
+    fn singular_error(&self) -> PlantError {
+        let eq = self.cv.system();
+        let y = self.cv.y();
+        let q = eq.geom.sigma(&Vec2::new(y[0], y[1])).unwrap_or(Vec4::new(y[0], y[1], f64::NAN, f64::NAN));
+        PlantError::Singular { t: self.t, q: [q[0], q[1], q[2], q[3]], measure: eq.geom.singularity(&q), threshold: eq.threshold }
+    }
+
+    /// Initial step: backward-Euler local error ½ h² |q̈| equal to a quarter of the tolerance.
+    fn initial_step(&self, h: f64, xdot: &[f64; 4]) -> f64 {
+        let y = self.cv.y();
+        let mut s = 0.0;
+        for i in 0..2 {
+            let w = self.cfg.rtol * y[i].abs() + self.cfg.atol;
+            let z = xdot[2 + i] / w;
+            s += z * z;
+        }
+        let norm = (s / 4.0).sqrt();
+        if norm > 0.0 && norm.is_finite() {
+            (0.5 / norm).sqrt().min(h)
+        } else {
+            h
+        }
+    }
+}
+
+impl Plant for OdePlant {
+    fn config(&self) -> &PlantConfig {
+        &self.cfg
+    }
+
+    fn output(&self) -> PlantOutput {
+        let eq = self.cv.system();
+        let y = self.cv.y();
+        let geom = &eq.geom;
+        let (q, qd) = match eq.dependent(y) {
+            Ok(d) => d,
+            Err(_) => {
+                let q = geom.sigma(&Vec2::new(y[0], y[1])).unwrap_or(Vec4::new(y[0], y[1], f64::NAN, f64::NAN));
+                (q, Vec4::new(y[2], y[3], f64::NAN, f64::NAN))
+            }
+        };
+        PlantOutput {
+            t: self.t,
+            q,
+            qd,
+            ee: geom.end_effector(&q),
+            phi_norm: geom.phi(&q).norm(),
+            phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
+            energy: mechanical_energy(&eq.theta, &q, &qd),
+            singularity: geom.singularity(&q),
+        }
+    }
+
+    fn step(&mut self, u: Vec2, h: f64) -> Result<(), PlantError> {
+        if !(u[0].is_finite() && u[1].is_finite()) {
+            return Err(PlantError::BadInput { what: format!("torque u = ({}, {}) is not finite", u[0], u[1]) });
+        }
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(PlantError::BadInput { what: format!("step h = {h} must be positive and finite") });
+        }
+        if let Some(e) = &self.singular {
+            return Err(e.clone());
+        }
+        let t1 = self.t + h;
+        if t1 <= self.t {
+            return Err(PlantError::BadInput { what: format!("step h = {h} vanishes against t = {}", self.t) });
+        }
+        let x0 = self.state();
+        let xdot = {
+            let eq = self.cv.system_mut();
+            eq.u = u;
+            eq.last_error = None;
+            eq.derivative(&x0)?
+        };
+        self.xdot = xdot;
+        let h0 = if std::env::var("ODE_H0").is_ok() { 0.0 } else { self.initial_step(h, &xdot) * std::env::var("ODE_F").map(|s| s.parse::<f64>().unwrap()).unwrap_or(1.0) };
+        let result = (|| {
+            self.cv.reinit(self.t)?;
+            self.cv.set_stop_time(t1)?;
+            self.cv.set_init_step(h0)?;
+            self.cv.solve(t1)
+        })();
+        let c = self.cv.counters();
+        self.last = SolverStats {
+            steps: c.steps,
+            rhs_evals: c.rhs_evals,
+            jac_evals: c.jac_evals,
+            error_test_failures: c.error_test_failures,
+            nonlinear_failures: c.nonlinear_failures,
+        };
+        self.stats.steps += c.steps;
+        self.stats.rhs_evals += c.rhs_evals;
+        self.stats.jac_evals += c.jac_evals;
+        self.stats.error_test_failures += c.error_test_failures;
+        self.stats.nonlinear_failures += c.nonlinear_failures;
+        match result {
+            Ok((tret, flag)) if flag == sundials_sys::CV_ROOT_RETURN => {
+                // Stopped at |sin(q1+q3-q2-q4)| = threshold: keep that state, refuse to go on.
+                self.t = tret;
+                let y = self.cv.y().to_vec();
+                self.xdot = self.cv.system().derivative(&y).unwrap_or([f64::NAN; 4]);
+                let e = self.singular_error();
+                self.singular = Some(e.clone());
+                Err(e)
+            }
+            Ok(_) => {
+                self.t = t1;
+                Ok(())
+            }
+            Err(e) => {
+                let kin = self.cv.system_mut().last_error.take();
+                let (y, _) = self.cv.parts_mut();
+                y.copy_from_slice(&x0);
+                match (e, kin) {
+                    (
+                        PlantError::Solver {
+                            flag_name: "CV_RHSFUNC_FAIL" | "CV_FIRST_RHSFUNC_ERR" | "CV_REPTD_RHSFUNC_ERR" | "CV_UNREC_RHSFUNC_ERR" | "CV_RTFUNC_FAIL",
+                            t,
+                            ..
+                        },
+                        Some(KinematicsError::NearSingular { q, measure, .. }),
+                    ) => Err(PlantError::Singular { t, q, measure, threshold: self.cfg.singularity_threshold }),
+                    (
+                        PlantError::Solver {
+                            flag_name: "CV_RHSFUNC_FAIL" | "CV_FIRST_RHSFUNC_ERR" | "CV_REPTD_RHSFUNC_ERR" | "CV_UNREC_RHSFUNC_ERR" | "CV_RTFUNC_FAIL",
+                            ..
+                        },
+                        Some(k),
+                    ) => Err(PlantError::Kinematics(k)),
+                    (e, _) => Err(e),
+                }
+            }
+        }
+    }
+
+    fn reset(&mut self, t: f64, q: Vec2, qdot: Vec2) -> Result<(), PlantError> {
+        if !t.is_finite() {
+            return Err(PlantError::BadInput { what: format!("time t = {t} is not finite") });
+        }
+        validate_initial(q, qdot)?;
+        let eq = self.cv.system();
+        let qp = eq.geom.sigma(&q)?;
+        let s = eq.geom.singularity(&qp);
+        if s.abs() <= eq.threshold {
+            return Err(PlantError::Singular { t, q: [qp[0], qp[1], qp[2], qp[3]], measure: s, threshold: eq.threshold });
+        }
+        let x = [q[0], q[1], qdot[0], qdot[1]];
+        let (y, eq) = self.cv.parts_mut();
+        y.copy_from_slice(&x);
+        eq.u = Vec2::zeros();
+        eq.last_error = None;
+        self.xdot = eq.derivative(&x)?;
+        self.t = t;
+        self.singular = None;
+        Ok(())
+    }
+
+    fn snapshot(&self) -> PlantSnapshot {
+        let mut s = PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y: [0.0; 12], yp: [0.0; 12] };
+        s.y[..4].copy_from_slice(self.cv.y());
+        s.yp[..4].copy_from_slice(&self.xdot);
+        s
+    }
+
+    fn restore(&mut self, s: &PlantSnapshot) -> Result<(), PlantError> {
+        if s.formulation != Formulation::ReducedOde || s.len != 4 {
+            return Err(PlantError::BadInput {
+                what: format!("snapshot of formulation {:?} with {} unknowns does not fit the reduced ODE plant", s.formulation, s.len),
+            });
+        }
+        if !(s.t.is_finite() && s.y[..4].iter().chain(&s.yp[..4]).all(|x| x.is_finite())) {
+            return Err(PlantError::BadInput { what: "snapshot contains non-finite values".into() });
+        }
+        let eq = self.cv.system();
+        let qp = eq.geom.sigma(&Vec2::new(s.y[0], s.y[1]))?;
+        let measure = eq.geom.singularity(&qp);
+        let threshold = eq.threshold;
+        let (y, _) = self.cv.parts_mut();
+        y.copy_from_slice(&s.y[..4]);
+        self.xdot.copy_from_slice(&s.yp[..4]);
+        self.t = s.t;
+        self.singular = if measure.abs() <= threshold {
+            Some(PlantError::Singular { t: s.t, q: [qp[0], qp[1], qp[2], qp[3]], measure, threshold })
+        } else {
+            None
+        };
+        Ok(())
+    }
+
+    fn stats(&self) -> SolverStats {
+        self.stats
+    }
+}
