@@ -19,7 +19,7 @@ THETA0_EXP = [0.08, 0.08, 0.02, 0.02, 0.03, 0.03, 1.8, 1.8, 0.6, 0.6]  # section
 GAMMA = [30.0] * 7 + [60.0, 150.0, 150.0]
 GAMMA_PD = [10.0] * 10                       # set-point APD: gamma_pd,i = 10 (slots 3..10 used)
 
-SIM_INTERFACE = {"counts_per_rev": 0, "backlash_compensation": 0, "Vmax": 1.0e6}
+SIM_INTERFACE = {"counts_per_rev": 0, "backlash_compensation": 0, "motor_backlash": 0, "Vmax": 1.0e6}
 
 SET_POINT_SIM = {  # section 3.2, Cases 1-3
     "ABS": {1: {"c": [3, 3, 10, 10]}, 2: {"c": [30, 30, 1, 1]}, 3: {"c": [2.1, 2.1, 7.2, 7.2]}},
@@ -31,10 +31,14 @@ TRACKING_SIM = {  # section 4.2.1, Cases 1-3
     "APD": {1: {"kp": [1600, 1600], "kv": [80, 80]}, 2: {"kp": [1600, 1600], "kv": [32, 32]},
             3: {"kp": [400, 400], "kv": [40, 40]}},
 }
+# Chapter-5 virtual experiment: the FMUs' defaults are the section-5.3 settings (sampling,
+# filter (5.1), quantization, (5.2), 15 V, backlash compensation); the motor gets the voltage
+# dead zone that the compensation of section 5.1 inverts (as in the Rust reproduce_ch5).
+EXP_INTERFACE = {"motor_backlash": 1, "backlash_compensation": 1}
 SET_POINT_EXP = {"c": [3, 3, 10, 10], "kp": [35, 35], "kv": [11, 11], "theta0": THETA0_EXP,
-                 "gamma": GAMMA, "gamma_pd": GAMMA_PD}
+                 "gamma": GAMMA, "gamma_pd": GAMMA_PD, **EXP_INTERFACE}
 TRACKING_EXP = {"c": [20, 20, 80, 80], "kp": [1600, 1600], "kv": [80, 80], "theta0": THETA0_EXP,
-                "gamma": GAMMA}
+                "gamma": GAMMA, **EXP_INTERFACE}
 
 LAWS = ["ABS", "BS", "APD", "PD"]
 LOADS = [0, 100, 161, 261]

@@ -122,6 +122,7 @@ SCALAR_NAMES = {
     "Vmax": ["Vmax", "vmax", "V_max"],
     "switch_time": ["switch_time", "t_switch"],
     "Ts": ["Ts", "ts", "T_s"],
+    "motor_backlash": ["backlash"],  # the motor's voltage dead zone (not the controller's compensation)
 }
 
 
@@ -172,7 +173,8 @@ def settings_params(loop, settings: dict) -> dict:
                 out["controller"][n] = x
         elif k in SCALAR_NAMES:
             done = False
-            for role in ("controller", "motor"):
+            roles = ("motor",) if k == "motor_backlash" else ("controller", "motor")
+            for role in roles:
                 f = loop.by_role[role]
                 for n in SCALAR_NAMES[k]:
                     if f.has(n) and f.var(n).causality == "parameter":

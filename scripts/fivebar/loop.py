@@ -1,25 +1,24 @@
 """The closed loop controller -> DCMotors -> ParallelRobot through three FMUs.
 
-Order of calls at each communication point t_k = k*h (k = 0..N-1), the
-same as the Rust closed loop core/src/control/closed_loop.rs (run_sampled):
+Order of calls at each communication point t_k = k*h (k = 0..N-1), the same
+as the Rust closed loop core/src/control/closed_loop.rs (run_sampled):
 
-  1. get plant outputs y_p(t_k)              (q1, q2, dq1, dq2, ...)
-  2. set controller inputs q1, q2 := y_p(t_k); doStep controller [t_k, t_k+h]
-     (the controller samples at t_k: Va_k, q_d(t_k), ...)
-  3. get controller outputs                   (Va1, Va2, q1d, q2d, ...)
+  1. get plant outputs y_p(t_k)                (q1, q2, dq1, dq2, ...)
+  2. set controller inputs q1, q2 := y_p(t_k)
+  3. get controller outputs: sample k           (Va1, Va2, q1d, q2d, ...; direct feedthrough,
+     the controller FMU evaluates the sample due at t_k with the inputs just set)
   4. set motor inputs Va1, Va2 := Va_k; w1, w2 := dq1, dq2 of y_p(t_k)
-  5. get motor outputs tau_k, i_k              (direct feedthrough of the inputs just set,
-     which fmi2GetReal after fmi2SetReal returns in FMI 2.0's stepComplete state; this is
-     Rust's motor.output(Va_k, w_k) before motor.step)
-  6. doStep motor [t_k, t_k+h] (its state, e.g. the current with an inductance, advances with
-     Va_k, w_k held)
-  7. set plant inputs tau1, tau2 := tau_k;     doStep plant [t_k, t_k+h]
+  5. get motor outputs tau_k, i_k               (direct feedthrough of (5.2))
+  6. set plant inputs tau1, tau2 := tau_k
+  7. doStep controller, motor, plant over [t_k, t_k+h] (the controller commits sample k, the
+     motor's state (inductance) and the plant advance with their inputs held)
 
-For the thesis's algebraic motor (5.2) (inductance 0, the default) step 5 before or
-after step 6 gives the same numbers; with an inductance only this order matches the
-Rust loop. t_k is computed as k*h (no accumulation). Row k of the record holds the
-plant outputs at t_k (before its step), the controller outputs of sample k and the
-motor outputs applied over [t_k, t_k+h].
+fmi2GetReal after fmi2SetReal in FMI 2.0's stepComplete state returns the outputs for
+the new inputs; both FMUs declare these dependencies in ModelStructure. This is Rust's
+y = plant.output(); out = controller.sample(q); m = motor.output(Va, w); plant.step(tau);
+motor.step(Va, w). t_k is computed as k*h (no accumulation). Row k of the record
+holds the plant outputs at t_k, the controller's sample k and the motor outputs applied
+over [t_k, t_k+h].
 """
 
 from __future__ import annotations
@@ -165,7 +164,7 @@ class ClosedLoop:
             from tqdm import tqdm
             bar = tqdm(total=n, unit="step", unit_scale=True, leave=False, mininterval=0.5)
         chunk = 2500
-        t_c = t_m = t_p = 0.0
+        t_c = t_m = t_p = t_g = 0.0
         t0 = pc()
         k = 0
         while k < n:
@@ -175,25 +174,25 @@ class ClosedLoop:
                 aP = baseP + k * sP
                 aC = baseC + k * sC
                 aM = baseM + k * sM
+                a = pc()
                 s = get_p(cp, vr_p_out, np_, aP)
                 s |= set_c(cc, vr_c_in, 2, aP)
-                a = pc()
-                s |= step_c(cc, t, h, 1)
-                b = pc()
                 s |= get_c(cc, vr_c_out, nc, aC)
                 s |= set_m(cm, vr_m_va, 2, aC)
                 s |= set_m(cm, vr_m_w, 2, aP + 16)
                 s |= get_m(cm, vr_m_out, nm, aM)
+                s |= set_p(cp, vr_p_in, 2, aM)
+                b = pc()
+                s |= step_c(cc, t, h, 1)
                 c = pc()
                 s |= step_m(cm, t, h, 1)
                 d = pc()
-                s |= set_p(cp, vr_p_in, 2, aM)
-                e = pc()
                 s |= step_p(cp, t, h, 1)
-                f = pc()
-                t_c += b - a
+                e = pc()
+                t_g += b - a
+                t_c += c - b
                 t_m += d - c
-                t_p += f - e
+                t_p += e - d
                 if s > 1:
                     raise FMUError(self._which_failed(k, t))
             k = kend
@@ -213,8 +212,9 @@ class ClosedLoop:
             "doStep_motor_s": t_m,
             "doStep_plant_s": t_p,
         }
+        timing["getset_s"] = t_g
         timing["doStep_total_s"] = t_c + t_m + t_p
-        timing["python_and_getset_s"] = wall - timing["doStep_total_s"]
+        timing["python_s"] = wall - timing["doStep_total_s"] - t_g
         meta = {"controller": self.controller_key, "h": h, "duration": n * h,
                 "params": {r: dict(v) for r, v in params.items()}}
         return Result(tt, cols, data, timing, meta)
@@ -246,6 +246,8 @@ def time_breakdown_text(tm: dict) -> str:
         f"  inside doStep: controller {tm['doStep_controller_s']:.3f} s ({pct(tm['doStep_controller_s']):.0f}%), "
         f"motor {tm['doStep_motor_s']:.3f} s ({pct(tm['doStep_motor_s']):.0f}%), "
         f"plant {tm['doStep_plant_s']:.3f} s ({pct(tm['doStep_plant_s']):.0f}%)",
-        f"  Python loop + get/set calls + timers: {tm['python_and_getset_s']:.3f} s ({pct(tm['python_and_getset_s']):.0f}%)",
+        f"  get/set calls (7 per step, incl. the controller's and motor's feedthrough evaluation): "
+        f"{tm['getset_s']:.3f} s ({pct(tm['getset_s']):.0f}%)",
+        f"  Python (loop, timers): {tm['python_s']:.3f} s ({pct(tm['python_s']):.0f}%)",
     ]
     return "\n".join(lines)
