@@ -223,10 +223,12 @@ def main():
     ap.add_argument("--frequency", type=float, default=0.2)
     ap.add_argument("--load", type=float, default=0.0, help="kg")
     ap.add_argument("--counts", type=float, default=99000.0, help="encoder counts per link revolution, 0 = off")
+    ap.add_argument("--rtol", type=float, default=1e-8)
+    ap.add_argument("--atol", type=float, default=1e-10)
     ap.add_argument("--csv")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    rows = run(args.duration, args.radius, args.frequency, args.load, counts=args.counts, progress=True)
+    rows = run(args.duration, args.radius, args.frequency, args.load, counts=args.counts, rtol=args.rtol, atol=args.atol, progress=True)
     wall = time.perf_counter() - t0
     err = np.degrees(rows[:, 5:7] - rows[:, 1:3])
     norms = np.linalg.norm(err, axis=0)
