@@ -5,9 +5,15 @@ FMUs) with the plant's three formulations: GGL index-2 DAE (IDA), index-1 DAE
 the constraint residual phi_norm of each, the run times; exits 1 when the
 GGL-vs-ODE difference exceeds --tol (default 1e-6 rad).
 
-Example:
-  .venv/bin/python scripts/dae_vs_ode.py --controller ABS --task circle --radius 0.15 \
-      --frequency 0.1 --load 100 --duration 10
+Two settings make the comparison one of the plant formulations (override either with
+--param; --as-is keeps the FMUs' defaults):
+* the controller's encoder quantization is off (counts_per_rev = 0): rounding to counts
+  (6.3e-5 rad) turns a 1e-9 rad difference between two solvers into a one-count difference
+  of the measurement whenever q is near a count boundary, and the loop then follows another,
+  equally valid, trajectory (about 5e-4 rad apart after 1 s);
+* the plant is solved tightly (rtol = 1e-10, atol = 1e-12): with the default rtol = 1e-8 the
+  solver differences (1e-7 rad) are amplified in the same way, more slowly, by the switching
+  of the backlash voltage compensation at +-0.01 V (6e-5 rad after 10 s).
 """
 
 from __future__ import annotations
@@ -26,16 +32,20 @@ from fivebar.config import FORMULATIONS, TASKS, apply_param_args, base_params, n
 from fivebar.fmu import CONTROLLERS, FMUError  # noqa: E402
 from fivebar.loop import H, ClosedLoop  # noqa: E402
 
+CHECK_SETTINGS = ("controller.counts_per_rev=0", "robot.rtol=1e-10", "robot.atol=1e-12")
 NAMES = {"ggl": "GGL index-2 DAE", "index1": "index-1 DAE", "ode": "reduced ODE"}
 
 
 def compare(controller="ABS", task="circle", radius=None, frequency=None, load=0.0, duration=None,
-            params=None, h=H, progress=False):
+            params=None, h=H, progress=False, keep_quantization=False):
     loop = ClosedLoop(controller)
+    params = list(params or [])
+    if not keep_quantization:
+        params = list(CHECK_SETTINGS) + params
     runs = {}
     for form in FORMULATIONS:
         p = base_params(loop, task=task, radius=radius, frequency=frequency, load_g=load, formulation=form)
-        apply_param_args(loop, p, params or [])
+        apply_param_args(loop, p, params)
         dur = duration if duration is not None else nominal_duration(task, radius, frequency, loop)
         t0 = time.perf_counter()
         res = loop.run(p, duration=dur, h=h, progress=progress)
@@ -59,6 +69,8 @@ def compare(controller="ABS", task="circle", radius=None, frequency=None, load=0
         "plant_doStep_s": {f: r.timing["doStep_plant_s"] for f, r in runs.items()},
     }
     report["ggl_vs_ode_max"] = max(diffs["ggl-ode"].values())
+    report["quantization"] = bool(keep_quantization)
+    report["params"] = params
     return report, runs
 
 
@@ -66,6 +78,7 @@ def print_report(rep, tol):
     print(f"[dae_vs_ode] {rep['controller']} {rep['task']}"
           + (f" r={rep['radius']} f={rep['frequency']}" if rep['task'] == 'circle' else "")
           + f", load {rep['load_g']:g} g, {rep['duration']:.3f} s ({rep['steps']} steps)")
+    print("  settings: " + (" ".join(rep["params"]) if rep["params"] else "the FMUs' defaults"))
     print("  max |dq| (rad)       q1          q2          q3          q4")
     for k, d in rep["max_abs_dq_rad"].items():
         a, b = k.split("-")
@@ -92,11 +105,13 @@ def main(argv=None) -> int:
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--json", default=None, help="write the report as JSON to this file")
     ap.add_argument("--progress", action="store_true")
+    ap.add_argument("--as-is", action="store_true",
+                    help="keep the FMUs' quantization and tolerances (see above)")
     a = ap.parse_args(argv)
     try:
         rep, _ = compare(a.controller, a.task, a.radius if a.task == "circle" else None,
                          a.frequency if a.task == "circle" else None, a.load, a.duration, a.param,
-                         progress=a.progress)
+                         progress=a.progress, keep_quantization=a.as_is)
     except FMUError as e:
         print(f"[dae_vs_ode] error: {e}", file=sys.stderr)
         return 2
