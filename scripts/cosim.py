@@ -49,6 +49,26 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def thesis_cell(args) -> str | None:
+    """The thesis's experimental norms for the same law, circle and load (Tables 5-3..5-10)."""
+    from fivebar.tables import CIRCLE_TABLES
+    from fivebar.thesis_tables import TABLES
+    laws = ["ABS", "BS", "APD", "PD"]
+    i = laws.index(args.controller)
+    if args.task == "circle" and args.frequency in CIRCLE_TABLES and args.radius is not None:
+        tn, _ = CIRCLE_TABLES[args.frequency]
+        key = f"{args.radius:g}/{args.load:g}"
+    elif args.task in ("line", "square"):
+        tn, key = "5-9", f"{args.task.capitalize()}/{args.load:g}"
+    else:
+        return None
+    row = TABLES[tn].get(key)
+    if not row:
+        return None
+    return (f"  thesis, Table {tn} row {key}, {args.controller} (experiment on the real robot, one period): "
+            f"||q1d - q1|| = {row[i]:.4f} deg, ||q2d - q2|| = {row[4 + i]:.4f} deg")
+
+
 def run(args) -> dict:
     loop = ClosedLoop(args.controller)
     params = base_params(loop, task=args.task, radius=args.radius, frequency=args.frequency,
@@ -79,6 +99,9 @@ def run(args) -> dict:
     nm = thesis_norms(res)
     print(f"[cosim] {desc}: {res.meta['duration']:.3f} s simulated, {res.timing['steps']} steps of {args.step * 1e3:g} ms")
     print(norms_text(nm))
+    th = thesis_cell(args)
+    if th:
+        print(th)
     print(time_breakdown_text(res.timing))
     print(f"[cosim] wrote {csv}" + (f" and {', '.join(str(f) for f in figs)}" if figs else ""))
     summary = {"norms": nm, "timing": res.timing, "csv": str(csv), "figures": [str(f) for f in figs],

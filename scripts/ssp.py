@@ -152,9 +152,23 @@ def _extract_for(ssp: Path, law: str, case: str) -> tuple[str, Path]:
     return d, target
 
 
-def run_libcosim(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008) -> dict:
+def quiet_libcosim(level="WARNING"):
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    log_output_level(getattr(CosimLogLevel, level))
+
+
+def _ssv_values(path: Path) -> dict:
+    from fmpy.ssp.ssd import read_ssv
+    return {p.name: p.value for p in read_ssv(str(path)).parameters}
+
+
+def run_libcosim(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008, log_level="ERROR") -> dict:
+    """libcosim applies a parameter set only to parameters and inputs; the robot's start angles
+    q1, q2 (outputs with initial="exact") of a tracking case are set with
+    cosim_execution_real_initial_value instead."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
+    quiet_libcosim(log_level)
     d, ssd = _extract_for(ssp, law, case)
     try:
         t0 = time.perf_counter()
@@ -169,6 +183,11 @@ def run_libcosim(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008) -
         vr = {}
         for n, i in idx.items():
             vr[n] = {v.name.decode(): v.reference for v in ex.slave_variables(i)}
+        robot_set = _ssv_values(Path(d) / "parameters" / f"{case}.robot.ssv")
+        for k in ("q1", "q2", "dq1", "dq2"):
+            if k in robot_set:
+                if not ex.real_initial_value(idx["robot"], vr["robot"][k], float(robot_set[k])):
+                    raise RuntimeError(f"libcosim refused the initial value of robot.{k}")
         pr = [vr["robot"][k] for k in ("q1", "q2", "phi_norm")]
         cr = [vr["controller"][k] for k in ("q1d", "q2d")]
         n = int(round(duration / h))
