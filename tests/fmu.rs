@@ -1,0 +1,391 @@
+//! Test support for the FMUs: where the built libraries are, .fmu files for importers, and a raw
+//! FMI 2.0 binding (libloading) whose logger records every message per instance.
+//!
+//! The libraries are the cdylibs `libfmu_plant.so` and `libfmu_controller.so` that cargo builds
+//! for the workspace members `fmu-plant` and `fmu-controller` (this crate depends on both so that
+//! they are built before the tests run, e.g. by `cargo test --workspace --release`). They are
+//! looked up in `$FIVEBAR_FMU_LIB_DIR`, else in the profile directory of the running test
+//! executable (`<target>/<profile>/`, which honours `CARGO_TARGET_DIR`).
+
+use std::collections::HashMap;
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
+
+pub use fmu_packaging::ModelTexts;
+
+pub const PLANT_LIB: &str = "libfmu_plant.so";
+pub const CONTROLLER_LIB: &str = "libfmu_controller.so";
+/// Every FMU of the project.
+pub const ALL: [&str; 6] = ["ParallelRobot", "DCMotors", "AdaptiveBackstepping", "Backstepping", "AdaptivePD", "PD"];
+pub const CONTROLLERS: [&str; 4] = ["AdaptiveBackstepping", "Backstepping", "AdaptivePD", "PD"];
+
+pub const OK: c_int = 0;
+pub const WARNING: c_int = 1;
+pub const DISCARD: c_int = 2;
+pub const ERROR: c_int = 3;
+pub const CO_SIMULATION: c_int = 1;
+pub const MODEL_EXCHANGE: c_int = 0;
+
+/// The library file of a model.
+pub fn lib_of(model: &str) -> &'static str {
+    match model {
+        "ParallelRobot" | "DCMotors" => PLANT_LIB,
+        _ => CONTROLLER_LIB,
+    }
+}
+
+/// The directory of the FMU libraries (see the module documentation).
+pub fn lib_dir() -> PathBuf {
+    if let Ok(d) = std::env::var("FIVEBAR_FMU_LIB_DIR") {
+        return PathBuf::from(d);
+    }
+    let exe = std::env::current_exe().expect("current_exe");
+    // <target>/<profile>/deps/<test binary>
+    let profile = exe.parent().and_then(|p| p.parent()).expect("profile directory").to_path_buf();
+    for lib in [PLANT_LIB, CONTROLLER_LIB] {
+        assert!(
+            profile.join(lib).exists(),
+            "{} not found in {}: build the workspace (cargo test --workspace [--release]) or set FIVEBAR_FMU_LIB_DIR",
+            lib,
+            profile.display()
+        );
+    }
+    profile
+}
+
+pub fn lib_path(model: &str) -> PathBuf {
+    lib_dir().join(lib_of(model))
+}
+
+fn texts() -> &'static HashMap<String, ModelTexts> {
+    static T: OnceLock<HashMap<String, ModelTexts>> = OnceLock::new();
+    T.get_or_init(|| {
+        let mut m = HashMap::new();
+        for lib in [PLANT_LIB, CONTROLLER_LIB] {
+            for t in fmu_packaging::models_of(&lib_dir().join(lib)).expect("model texts") {
+                m.insert(t.identifier.clone(), t);
+            }
+        }
+        m
+    })
+}
+
+/// modelIdentifier, GUID, modelDescription.xml and documentation of a model, asked from its library.
+pub fn texts_of(model: &str) -> &'static ModelTexts {
+    texts().get(model).unwrap_or_else(|| panic!("no model {model}"))
+}
+
+pub fn guid(model: &str) -> &'static str {
+    &texts_of(model).guid
+}
+
+/// The value reference of variable `name` of `model`, read from its modelDescription.xml.
+pub fn vr(model: &str, name: &str) -> u32 {
+    let xml = &texts_of(model).xml;
+    let key = format!("name=\"{}\" valueReference=\"", name.replace('&', "&amp;"));
+    let i = xml.find(&key).unwrap_or_else(|| panic!("{model} has no variable {name}")) + key.len();
+    let j = xml[i..].find('"').unwrap() + i;
+    xml[i..j].parse().unwrap()
+}
+
+/// The .fmu file of a model for importers, written once per test process into
+/// `<lib dir>/fmu-test/<pid>/`.
+pub fn fmu_file(model: &str) -> PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    static LOCK: Mutex<()> = Mutex::new(());
+    let dir = DIR.get_or_init(|| {
+        let d = lib_dir().join("fmu-test").join(std::process::id().to_string());
+        std::fs::create_dir_all(&d).expect("create fmu-test dir");
+        d
+    });
+    let _g = LOCK.lock().unwrap();
+    let path = dir.join(format!("{model}.fmu"));
+    if !path.exists() {
+        let so = std::fs::read(lib_path(model)).expect("read library");
+        fmu_packaging::write_fmu(dir, &so, texts_of(model)).expect("write fmu");
+    }
+    path
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raw binding.
+// ---------------------------------------------------------------------------------------------
+
+pub type Component = *mut c_void;
+type LoggerFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+#[repr(C)]
+pub struct CallbackFunctions {
+    pub logger: Option<LoggerFn>,
+    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    pub component_environment: *mut c_void,
+}
+
+/// One logged message.
+#[derive(Clone, Debug)]
+pub struct Entry {
+    pub instance: String,
+    pub status: c_int,
+    pub category: String,
+    pub message: String,
+}
+
+/// A message store, passed as the componentEnvironment.
+#[derive(Default)]
+pub struct Log {
+    pub entries: Mutex<Vec<Entry>>,
+}
+
+impl Log {
+    pub fn all(&self) -> String {
+        self.entries.lock().unwrap().iter().map(|e| format!("[{} {}] {}", e.status, e.category, e.message)).collect::<Vec<_>>().join("\n")
+    }
+    pub fn len(&self) -> usize {
+        self.entries.lock().unwrap().len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn clear(&self) {
+        self.entries.lock().unwrap().clear();
+    }
+}
+
+/// The FMU passes its message as the format string with '%' doubled and no varargs, so this
+/// logger reads the five fixed arguments only. (Called through the variadic fmi2CallbackLogger
+/// type: on the System V ABIs a non-variadic callee receives the fixed arguments unchanged.)
+unsafe extern "C" fn record(env: *mut c_void, name: *const c_char, status: c_int, category: *const c_char, message: *const c_char) {
+    let s = |p: *const c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
+    if env.is_null() {
+        return;
+    }
+    let log = &*(env as *const Log);
+    log.entries.lock().unwrap().push(Entry { instance: s(name), status, category: s(category), message: s(message).replace("%%", "%") });
+}
+
+pub fn recording_logger() -> LoggerFn {
+    unsafe { std::mem::transmute::<unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char), LoggerFn>(record) }
+}
+
+macro_rules! api {
+    ($($field:ident : $sym:literal : $ty:ty),* $(,)?) => {
+        /// The fmi2* functions of one library.
+        pub struct Api {
+            _lib: libloading::Library,
+            $(pub $field: $ty,)*
+        }
+        impl Api {
+            fn load(path: &std::path::Path) -> Api {
+                unsafe {
+                    let lib = libloading::Library::new(path).unwrap_or_else(|e| panic!("load {}: {e}", path.display()));
+                    $(let $field: $ty = *lib.get::<$ty>($sym).unwrap_or_else(|e| panic!("{}: {e}", stringify!($sym)));)*
+                    Api { _lib: lib, $($field,)* }
+                }
+            }
+        }
+    };
+}
+
+type Vr = c_uint;
+api! {
+    get_types_platform: b"fmi2GetTypesPlatform": unsafe extern "C" fn() -> *const c_char,
+    get_version: b"fmi2GetVersion": unsafe extern "C" fn() -> *const c_char,
+    set_debug_logging: b"fmi2SetDebugLogging": unsafe extern "C" fn(Component, c_int, usize, *const *const c_char) -> c_int,
+    instantiate: b"fmi2Instantiate": unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component,
+    free_instance: b"fmi2FreeInstance": unsafe extern "C" fn(Component),
+    setup_experiment: b"fmi2SetupExperiment": unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> c_int,
+    enter_initialization_mode: b"fmi2EnterInitializationMode": unsafe extern "C" fn(Component) -> c_int,
+    exit_initialization_mode: b"fmi2ExitInitializationMode": unsafe extern "C" fn(Component) -> c_int,
+    terminate: b"fmi2Terminate": unsafe extern "C" fn(Component) -> c_int,
+    reset: b"fmi2Reset": unsafe extern "C" fn(Component) -> c_int,
+    get_real: b"fmi2GetReal": unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> c_int,
+    get_integer: b"fmi2GetInteger": unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> c_int,
+    get_boolean: b"fmi2GetBoolean": unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> c_int,
+    get_string: b"fmi2GetString": unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> c_int,
+    set_real: b"fmi2SetReal": unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> c_int,
+    set_integer: b"fmi2SetInteger": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> c_int,
+    set_boolean: b"fmi2SetBoolean": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> c_int,
+    set_string: b"fmi2SetString": unsafe extern "C" fn(Component, *const Vr, usize, *const *const c_char) -> c_int,
+    get_fmu_state: b"fmi2GetFMUstate": unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
+    set_fmu_state: b"fmi2SetFMUstate": unsafe extern "C" fn(Component, *mut c_void) -> c_int,
+    free_fmu_state: b"fmi2FreeFMUstate": unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
+    serialized_fmu_state_size: b"fmi2SerializedFMUstateSize": unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> c_int,
+    serialize_fmu_state: b"fmi2SerializeFMUstate": unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> c_int,
+    deserialize_fmu_state: b"fmi2DeSerializeFMUstate": unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> c_int,
+    get_directional_derivative: b"fmi2GetDirectionalDerivative": unsafe extern "C" fn(Component, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> c_int,
+    set_real_input_derivatives: b"fmi2SetRealInputDerivatives": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *const f64) -> c_int,
+    get_real_output_derivatives: b"fmi2GetRealOutputDerivatives": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *mut f64) -> c_int,
+    do_step: b"fmi2DoStep": unsafe extern "C" fn(Component, f64, f64, c_int) -> c_int,
+    cancel_step: b"fmi2CancelStep": unsafe extern "C" fn(Component) -> c_int,
+    get_status: b"fmi2GetStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+    get_real_status: b"fmi2GetRealStatus": unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int,
+    get_integer_status: b"fmi2GetIntegerStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+    get_boolean_status: b"fmi2GetBooleanStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+    get_string_status: b"fmi2GetStringStatus": unsafe extern "C" fn(Component, c_int, *mut *const c_char) -> c_int,
+}
+
+/// The raw API of the library serving `model` (loaded once per process).
+pub fn api(model: &str) -> &'static Api {
+    static APIS: OnceLock<(Api, Api)> = OnceLock::new();
+    let (p, c) = APIS.get_or_init(|| (Api::load(&lib_dir().join(PLANT_LIB)), Api::load(&lib_dir().join(CONTROLLER_LIB))));
+    if lib_of(model) == PLANT_LIB {
+        p
+    } else {
+        c
+    }
+}
+
+/// An instance created through the raw API, with its own message log; freed on drop.
+pub struct Instance {
+    pub model: String,
+    pub api: &'static Api,
+    pub c: Component,
+    pub log: Box<Log>,
+    _callbacks: Box<CallbackFunctions>,
+}
+
+// FMI allows moving an instance between threads (one thread at a time).
+unsafe impl Send for Instance {}
+
+impl Instance {
+    /// Instantiates `model` with its GUID, co-simulation, a recording logger.
+    pub fn new(model: &str, name: &str) -> Instance {
+        Self::try_new(model, name, guid(model), CO_SIMULATION, false).unwrap_or_else(|(log, _)| panic!("instantiate {model}: {}", log.all()))
+    }
+
+    /// Instantiates with the given GUID and type; on NULL returns the log and the callbacks.
+    pub fn try_new(model: &str, name: &str, guid: &str, fmu_type: c_int, logging_on: bool) -> Result<Instance, (Box<Log>, ())> {
+        let api = api(model);
+        let log = Box::<Log>::default();
+        let callbacks = Box::new(CallbackFunctions {
+            logger: Some(recording_logger()),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: &*log as *const Log as *mut c_void,
+        });
+        let n = CString::new(name).unwrap();
+        let g = CString::new(guid).unwrap();
+        let c = unsafe { (api.instantiate)(n.as_ptr(), fmu_type, g.as_ptr(), std::ptr::null(), &*callbacks, 0, logging_on as c_int) };
+        if c.is_null() {
+            return Err((log, ()));
+        }
+        Ok(Instance { model: model.to_string(), api, c, log, _callbacks: callbacks })
+    }
+
+    pub fn vr(&self, name: &str) -> u32 {
+        vr(&self.model, name)
+    }
+
+    pub fn setup(&self, start: f64) -> c_int {
+        unsafe { (self.api.setup_experiment)(self.c, 0, 0.0, start, 0, 0.0) }
+    }
+    pub fn enter_init(&self) -> c_int {
+        unsafe { (self.api.enter_initialization_mode)(self.c) }
+    }
+    pub fn exit_init(&self) -> c_int {
+        unsafe { (self.api.exit_initialization_mode)(self.c) }
+    }
+    /// setup(0), enter and exit initialization; panics with the log if any fails.
+    pub fn init(&self) {
+        assert_eq!(self.setup(0.0), OK, "{}", self.log.all());
+        assert_eq!(self.enter_init(), OK, "{}", self.log.all());
+        assert_eq!(self.exit_init(), OK, "{}", self.log.all());
+    }
+    pub fn set_reals(&self, names: &[&str], values: &[f64]) -> c_int {
+        let vrs: Vec<u32> = names.iter().map(|n| self.vr(n)).collect();
+        unsafe { (self.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    pub fn set_real(&self, name: &str, value: f64) -> c_int {
+        self.set_reals(&[name], &[value])
+    }
+    pub fn set_integer(&self, name: &str, value: i32) -> c_int {
+        let vr = [self.vr(name)];
+        unsafe { (self.api.set_integer)(self.c, vr.as_ptr(), 1, &value) }
+    }
+    pub fn set_boolean(&self, name: &str, value: bool) -> c_int {
+        let vr = [self.vr(name)];
+        let v = value as c_int;
+        unsafe { (self.api.set_boolean)(self.c, vr.as_ptr(), 1, &v) }
+    }
+    pub fn get_reals(&self, names: &[&str]) -> (c_int, Vec<f64>) {
+        let vrs: Vec<u32> = names.iter().map(|n| self.vr(n)).collect();
+        let mut v = vec![f64::NAN; vrs.len()];
+        let s = unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    /// Gets Reals, panicking with the log unless fmi2OK.
+    pub fn reals(&self, names: &[&str]) -> Vec<f64> {
+        let (s, v) = self.get_reals(names);
+        assert_eq!(s, OK, "fmi2GetReal {names:?}: {}", self.log.all());
+        v
+    }
+    pub fn real(&self, name: &str) -> f64 {
+        self.reals(&[name])[0]
+    }
+    pub fn step(&self, t: f64, h: f64) -> c_int {
+        unsafe { (self.api.do_step)(self.c, t, h, 1) }
+    }
+    pub fn terminate(&self) -> c_int {
+        unsafe { (self.api.terminate)(self.c) }
+    }
+    pub fn reset(&self) -> c_int {
+        unsafe { (self.api.reset)(self.c) }
+    }
+    pub fn get_state(&self) -> *mut c_void {
+        let mut s = std::ptr::null_mut();
+        assert_eq!(unsafe { (self.api.get_fmu_state)(self.c, &mut s) }, OK, "{}", self.log.all());
+        s
+    }
+    pub fn set_state(&self, s: *mut c_void) -> c_int {
+        unsafe { (self.api.set_fmu_state)(self.c, s) }
+    }
+    pub fn free_state(&self, mut s: *mut c_void) -> c_int {
+        unsafe { (self.api.free_fmu_state)(self.c, &mut s) }
+    }
+    pub fn serialize(&self, s: *mut c_void) -> Vec<u8> {
+        let mut n = 0usize;
+        assert_eq!(unsafe { (self.api.serialized_fmu_state_size)(self.c, s, &mut n) }, OK, "{}", self.log.all());
+        let mut b = vec![0u8; n];
+        assert_eq!(unsafe { (self.api.serialize_fmu_state)(self.c, s, b.as_mut_ptr() as *mut c_char, n) }, OK, "{}", self.log.all());
+        b
+    }
+    pub fn deserialize(&self, b: &[u8]) -> (c_int, *mut c_void) {
+        let mut s = std::ptr::null_mut();
+        let st = unsafe { (self.api.deserialize_fmu_state)(self.c, b.as_ptr() as *const c_char, b.len(), &mut s) };
+        (st, s)
+    }
+    /// The messages logged with status >= fmi2Warning.
+    pub fn problems(&self) -> String {
+        self.log
+            .entries
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|e| e.status >= WARNING)
+            .map(|e| format!("[{}] {}", e.category, e.message))
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        unsafe { (self.api.free_instance)(self.c) };
+    }
+}
+
+/// Asserts that `status` is fmi2Error or fmi2Discard and that a message logged at >= fmi2Warning
+/// contains every one of `words`.
+#[track_caller]
+pub fn assert_fails(inst: &Instance, status: c_int, words: &[&str]) {
+    assert!(status == ERROR || status == DISCARD, "expected fmi2Error/fmi2Discard, got {status}; log:\n{}", inst.log.all());
+    let p = inst.problems();
+    eprintln!("[{}] status {status}: {p}", inst.model);
+    for w in words {
+        assert!(p.contains(w), "no logged message mentions {w:?}; log:\n{}", inst.log.all());
+    }
+}
