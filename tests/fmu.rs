@@ -4,8 +4,8 @@
 //! The libraries are the cdylibs `libfmu_plant.so` and `libfmu_controller.so` that cargo builds
 //! for the workspace members `fmu-plant` and `fmu-controller` (this crate depends on both so that
 //! they are built before the tests run, e.g. by `cargo test --workspace --release`). They are
-//! looked up in `$FIVEBAR_FMU_LIB_DIR`, else in the profile directory of the running test
-//! executable (`<target>/<profile>/`, which honours `CARGO_TARGET_DIR`).
+//! looked up in `$FIVEBAR_FMU_LIB_DIR`, else next to the running test executable
+//! (`<target>/<profile>/deps/`, then `<target>/<profile>/`; this honours `CARGO_TARGET_DIR`).
 
 use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
@@ -41,17 +41,21 @@ pub fn lib_dir() -> PathBuf {
         return PathBuf::from(d);
     }
     let exe = std::env::current_exe().expect("current_exe");
-    // <target>/<profile>/deps/<test binary>
-    let profile = exe.parent().and_then(|p| p.parent()).expect("profile directory").to_path_buf();
-    for lib in [PLANT_LIB, CONTROLLER_LIB] {
-        assert!(
-            profile.join(lib).exists(),
-            "{} not found in {}: build the workspace (cargo test --workspace [--release]) or set FIVEBAR_FMU_LIB_DIR",
-            lib,
-            profile.display()
-        );
+    // The test binary is <target>/<profile>/deps/<name>; cargo builds the cdylibs of this crate's
+    // dependencies fmu-plant and fmu-controller into the same deps/ directory (and uplifts them
+    // to <target>/<profile>/ when they are built as workspace members).
+    let deps = exe.parent().expect("deps directory").to_path_buf();
+    let candidates = [deps.clone(), deps.parent().expect("profile directory").to_path_buf()];
+    for d in &candidates {
+        if [PLANT_LIB, CONTROLLER_LIB].iter().all(|l| d.join(l).exists()) {
+            return d.clone();
+        }
     }
-    profile
+    panic!(
+        "{PLANT_LIB} and {CONTROLLER_LIB} not found in {} or {}: build the workspace (cargo test --workspace [--release]) or set FIVEBAR_FMU_LIB_DIR",
+        candidates[0].display(),
+        candidates[1].display()
+    );
 }
 
 pub fn lib_path(model: &str) -> PathBuf {
@@ -89,13 +93,18 @@ pub fn vr(model: &str, name: &str) -> u32 {
     xml[i..j].parse().unwrap()
 }
 
+/// Number of Real variables of a model (their value references are 0..n).
+pub fn n_reals(model: &str) -> usize {
+    texts_of(model).xml.matches("<Real").count()
+}
+
 /// The .fmu file of a model for importers, written once per test process into
-/// `<lib dir>/fmu-test/<pid>/`.
+/// `<temp dir>/fivebar-fmu-test-<pid>/`.
 pub fn fmu_file(model: &str) -> PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     static LOCK: Mutex<()> = Mutex::new(());
     let dir = DIR.get_or_init(|| {
-        let d = lib_dir().join("fmu-test").join(std::process::id().to_string());
+        let d = std::env::temp_dir().join(format!("fivebar-fmu-test-{}", std::process::id()));
         std::fs::create_dir_all(&d).expect("create fmu-test dir");
         d
     });
@@ -322,6 +331,15 @@ impl Instance {
         let (s, v) = self.get_reals(names);
         assert_eq!(s, OK, "fmi2GetReal {names:?}: {}", self.log.all());
         v
+    }
+    /// Every Real variable (value references 0..n), as bits for exact comparisons.
+    pub fn all_real_bits(&self) -> Vec<u64> {
+        let n = n_reals(&self.model);
+        let vrs: Vec<u32> = (0..n as u32).collect();
+        let mut v = vec![0.0; n];
+        let s = unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), n, v.as_mut_ptr()) };
+        assert_eq!(s, OK, "{}", self.log.all());
+        v.iter().map(|x| x.to_bits()).collect()
     }
     pub fn real(&self, name: &str) -> f64 {
         self.reals(&[name])[0]
