@@ -127,8 +127,10 @@ def main(argv=None) -> int:
         md.append("Steady-state error q_d - q (degrees, signed) at the end of the downward (D, t = 5 s) and upward "
                   "(U, t = 10 s) movements, mean over the last 50 ms. The thesis simulates a continuous-time "
                   "controller with exact states and torque input; through the FMUs the controller is the sampled "
-                  "chapter-5 one with quantization, backlash compensation and saturation switched off "
-                  "(velocities from the filter (5.1), Θ(0) and γ of section 3.2).\n")
+                  "chapter-5 one (0.8 ms, zero-order hold, voltage output through (5.2)) with "
+                  "quantization, backlash compensation and saturation switched off and the velocity filter (5.1) "
+                  "reduced to the backward difference (τ = 0), the closest sampled version of exact states; "
+                  "Θ(0) and γ of section 3.2.\n")
         md.append(T.table_3_1(res) + "\n")
     if "ch4" in parts:
         md.append("## Chapter 4: circle r = 0.2 m, f = 0.2 Hz, Cases 1-3 (Table 4-1)\n")
@@ -154,6 +156,12 @@ def main(argv=None) -> int:
         md.append("## Chapter 5: line and square (Tables 5-9, 5-10)\n\nTable 5-9\n\n" + t1 + "\n\nTable 5-10\n\n"
                   + t2 + "\n")
         md.append(honest(T.grid_stats(res), res))
+    fails = T.failures(res)
+    if fails:
+        md.append("## Runs that failed\n")
+        md.append("A failed run is a result: the FMU reported why (the cells show \"failed\" or —).\n")
+        md.extend(f"* {f}" for f in fails)
+        md.append("")
     md.append("\nThe thesis's own tables have three averages that are not the mean of their two joint columns "
               "(5-2 Upward/0 APD, 5-4 0.2/161 APD, 5-10 Line/0 ABS); they are shown as printed.\n")
     if figs:

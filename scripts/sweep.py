@@ -53,6 +53,8 @@ def main(argv=None) -> int:
     print(f"[sweep] {len(results)} runs, {sim:.0f} s simulated ({steps} steps of 0.8 ms) in {info['wall_s']:.1f} s wall "
           f"on {info['scheduler']} ({info['workers']} workers, cluster start {info.get('startup_s', 0):.1f} s); "
           f"worker processes {info['pids']}")
+    for f in tables.failures(res):
+        print(f"[sweep] failed: {f}")
     if not a.quiet and not a.limit:
         for f in FREQS:
             t1, t2 = tables.table_circle(res, f)

@@ -11,6 +11,7 @@ buffers, so one get/set costs one ctypes call and no allocation.
 
 from __future__ import annotations
 
+import collections
 import ctypes
 import os
 import shutil
@@ -97,6 +98,33 @@ _PROTO = {
 }
 
 
+_LOG: collections.deque = collections.deque(maxlen=200)  # every FMU's messages, this process
+_LABEL = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+def _callbacks(store):
+    """fmi2CallbackFunctions whose logger keeps the FMU's messages in `store` (the reason of a
+    failed call is then part of the Python exception)."""
+    from fmpy import fmi2
+
+    def logger(env, instance, status, category, message):
+        lab = _LABEL[status] if 0 <= status < len(_LABEL) else str(status)
+        store.append(f"[{lab}] {(instance or b'').decode(errors='replace')}: "
+                     f"{(message or b'').decode(errors='replace')}")
+
+    cb = fmi2.fmi2CallbackFunctions()
+    cb.logger = fmi2.fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+    cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+    try:
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(ctypes.byref(cb))
+    except Exception:
+        pass
+    cb._keep = logger  # keep the Python function alive with the struct
+    return cb
+
+
 @dataclass
 class Var:
     name: str
@@ -136,7 +164,8 @@ class FMU:
                                unzipDirectory=self.dir,
                                modelIdentifier=self.md.coSimulation.modelIdentifier,
                                instanceName=instance_name or name)
-        self.slave.instantiate(loggingOn=False)
+        self._callbacks = _callbacks(_LOG)
+        self.slave.instantiate(loggingOn=False, callbacks=self._callbacks)
         lib = self.slave.dll
         self._f = {}
         for fname, (res, args) in _PROTO.items():
@@ -224,6 +253,11 @@ class FMU:
         finally:
             self.slave.freeInstance()
             self.state = "freed"
+
+    def last_messages(self, n=5) -> str:
+        """This instance's last n log messages (the logger callback is shared by all instances)."""
+        mine = [m for m in _LOG if f"] {self.slave.instanceName}:" in m]
+        return " | ".join(mine[-n:])
 
     # ---- fast path ------------------------------------------------------------------
     def vr_array(self, names) -> ctypes.Array:

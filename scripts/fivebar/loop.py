@@ -232,8 +232,8 @@ class ClosedLoop:
         return float(qd0[0]), float(qd0[1])
 
     def _which_failed(self, k, t):
-        return (f"an FMI call failed at step {k} (t = {t:.6f} s); "
-                "run with the FMUs' logging to see the reason")
+        msgs = [m for m in (f.last_messages(3) for f in (self.ctrl, self.motor, self.plant)) if m]
+        return (f"an FMI call failed at step {k} (t = {t:.6f} s): " + ("; ".join(msgs) or "no message logged"))
 
 
 def time_breakdown_text(tm: dict) -> str:

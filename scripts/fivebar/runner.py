@@ -7,7 +7,7 @@ import os
 import time
 
 from .config import apply_param_args, base_params, merge, nominal_duration, settings_params
-from .fmu import pool
+from .fmu import FMUError, pool
 from .loop import H, ClosedLoop
 from .metrics import steady_state_error, thesis_norms
 
@@ -36,7 +36,13 @@ def run_case(c: dict, keep=False, h: float = H) -> dict:
     loop = get_loop(c["controller"])
     p = case_params(loop, c)
     dur = c.get("duration") or nominal_duration(c["task"], c.get("radius"), c.get("frequency"), loop)
-    res = loop.run(p, duration=dur, h=h)
+    try:
+        res = loop.run(p, duration=dur, h=h)
+    except FMUError as e:
+        # a run that fails (e.g. an unstable gain set drives the robot into a singularity) is a
+        # result, reported in the tables, not the end of a sweep
+        return {"id": c["id"], "case": c, "error": str(e), "pid": os.getpid(), "duration": 0.0,
+                "timing": {"steps": 0}, "wall_s": time.perf_counter() - t0}
     out = {"id": c["id"], "case": c, "timing": res.timing, "pid": os.getpid(), "duration": res.meta["duration"]}
     out["norms"] = thesis_norms(res)
     if c.get("kind") == "setpoint":

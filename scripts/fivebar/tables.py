@@ -14,13 +14,25 @@ def _f(x, nd=4):
     return f"{x:.{nd}f}"
 
 
+FAILED = "failed"
+
+
 def _cell(ours, thesis, nd=4):
     t = "—" if thesis is None else _f(thesis, nd)
-    return f"{_f(ours, nd)} ({t})"
+    o = ours if isinstance(ours, str) else _f(ours, nd)
+    return f"{o} ({t})"
+
+
+def _ok(r):
+    return r is not None and "error" not in r
 
 
 def _fmt_sci(x):
     return "—" if x is None else f"{x:.3e}"
+
+
+def failures(res: dict) -> list[str]:
+    return [f"{k}: {r['error']}" for k, r in sorted(res.items()) if "error" in r]
 
 
 def table_3_1(res: dict) -> str:
@@ -33,9 +45,8 @@ def table_3_1(res: dict) -> str:
             for j in (0, 1):
                 for law in ("ABS", "APD"):
                     r = res.get(f"ch3/{law}/case{n}")
-                    vals.append(None if r is None else r["steady"][mv][j])
-            cells = [_cell(vals[0], th[0], 3), _cell(vals[2], th[1], 3), _cell(vals[1], th[2], 3),
-                     _cell(vals[3], th[3], 3)]
+                    vals.append(FAILED if (r is not None and "error" in r) else (None if r is None else r["steady"][mv][j]))
+            cells = [_cell(vals[i], th[i], 3) for i in range(4)]
             lines.append(f"| {mv} | {n} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -47,7 +58,7 @@ def table_4_1(res: dict) -> str:
         a = res.get(f"ch4/ABS/circle/case{n}")
         p = res.get(f"ch4/APD/circle/case{n}")
         def g(r, k):
-            return None if r is None else r["norms"][k]
+            return None if not _ok(r) else r["norms"][k]
         cells = [f"{_fmt_sci(g(a, 'norm_q1_deg'))} / RMS {_fmt_sci(g(a, 'rms_q1_deg'))} ({_fmt_sci(th[0])})",
                  f"{_fmt_sci(g(p, 'norm_q1_deg'))} / RMS {_fmt_sci(g(p, 'rms_q1_deg'))} ({_fmt_sci(th[1])})",
                  f"{_fmt_sci(g(a, 'norm_q2_deg'))} / RMS {_fmt_sci(g(a, 'rms_q2_deg'))} ({_fmt_sci(th[2])})",
@@ -63,6 +74,9 @@ def table_ch4_paths(res: dict) -> str:
         for law in ("ABS", "APD"):
             r = res.get(f"ch4/{law}/{task}")
             if r is None:
+                continue
+            if "error" in r:
+                lines.append(f"| {task} | {law} | failed: {r['error'][:120]} |" + " |" * 7)
                 continue
             n = r["norms"]
             lines.append(f"| {task} | {law} | {_f(n['norm_q1_deg'])} | {_f(n['norm_q2_deg'])} | {_f(n['norm_avg_deg'])} | "
@@ -82,7 +96,7 @@ def table_5_1(res: dict) -> tuple[str, str]:
             q1, q2, av = [], [], []
             for law in LAWS:
                 r = res.get(f"ch5/setpoint/{law}/load{load}")
-                if r is None:
+                if not _ok(r):
                     q1.append(None), q2.append(None), av.append(None)
                     continue
                 e1, e2 = r["steady"][mv]
@@ -109,7 +123,7 @@ def table_circle(res: dict, f: float) -> tuple[str, str]:
             q1, q2, av = [], [], []
             for law in LAWS:
                 x = res.get(f"ch5/circle/{law}/f{f:g}/r{r_:g}/load{load}")
-                n = x["norms"] if x else None
+                n = x["norms"] if _ok(x) else None
                 q1.append(n and n["norm_q1_deg"]), q2.append(n and n["norm_q2_deg"]), av.append(n and n["norm_avg_deg"])
             t1.append(f"| {key} | " + " | ".join(_cell(q1[i], th1 and th1[i]) for i in range(4)) + " | "
                       + " | ".join(_cell(q2[i], th1 and th1[4 + i]) for i in range(4)) + " |")
@@ -128,7 +142,7 @@ def table_5_9(res: dict) -> tuple[str, str]:
             q1, q2, av = [], [], []
             for law in LAWS:
                 x = res.get(f"ch5/{task}/{law}/load{load}")
-                n = x["norms"] if x else None
+                n = x["norms"] if _ok(x) else None
                 q1.append(n and n["norm_q1_deg"]), q2.append(n and n["norm_q2_deg"]), av.append(n and n["norm_avg_deg"])
             t1.append(f"| {key} | " + " | ".join(_cell(q1[i], th1[i]) for i in range(4)) + " | "
                       + " | ".join(_cell(q2[i], th1[4 + i]) for i in range(4)) + " |")
@@ -151,7 +165,7 @@ def grid_stats(res: dict) -> dict:
                 ours = {}
                 for law in LAWS:
                     x = res.get(f"ch5/circle/{law}/f{f:g}/r{r_:g}/load{load}")
-                    if x:
+                    if _ok(x):
                         ours[law] = x["norms"]["norm_avg_deg"]
                 th = TABLES[ta].get(key)
                 for i, law in enumerate(LAWS):
@@ -167,7 +181,7 @@ def grid_stats(res: dict) -> dict:
                 if load == 261:
                     for law in LAWS:
                         x0 = res.get(f"ch5/circle/{law}/f{f:g}/r{r_:g}/load0")
-                        if x0 and law in ours:
+                        if _ok(x0) and law in ours:
                             load_growth[law].append(ours[law] / x0["norms"]["norm_avg_deg"])
     import statistics as st
     return {

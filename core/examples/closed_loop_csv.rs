@@ -1,0 +1,63 @@
+//! The Rust twin of the fmpy closed loop (scripts/cosim.py): the sampled chapter-5 controller,
+//! the DC motors and the SUNDIALS plant (the same code the FMUs wrap) in
+//! `closed_loop::run_sampled`, written as CSV. scripts/tests/test_rust_twin.py runs the same case
+//! through the FMUs and compares the two trajectories to 1e-9.
+//!
+//! Usage: cargo run --release -p fivebar-core --example closed_loop_csv -- [--law ABS|BS|APD|PD]
+//!        [--task circle|line|square|setpoint] [--radius R] [--frequency F] [--load GRAMS]
+//!        [--formulation 1|2|3] [--duration S] [--deadzone] [--out FILE]
+//! Defaults: ABS, circle r = 0.15 m, f = 0.1 Hz, 100 g, GGL (1), one period, no dead zone, stdout.
+//! The controller has the FMUs' defaults (section 5.3; section 5.2 gains for the set point), the
+//! plant the FMU's defaults (rtol 1e-8, atol 1e-10), the robot starts at rest at q_d(0).
+
+use fivebar_core::control::closed_loop::run_sampled;
+use fivebar_core::control::laws::LawKind;
+use fivebar_core::control::motor::{DcMotors, MotorConfig};
+use fivebar_core::control::sampled::{ControllerConfig, SampledController};
+use fivebar_core::control::trajectory::{StartState, Trajectory};
+use fivebar_core::physics::{RobotParams, CONFIG1_Q};
+use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
+
+fn main() {
+    let (mut law, mut task, mut r, mut f, mut load_g) = (LawKind::AdaptiveBackstepping, "circle".to_string(), 0.15, 0.1, 100.0);
+    let (mut formulation, mut duration, mut deadzone, mut out): (i32, Option<f64>, bool, Option<String>) = (1, None, false, None);
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
+        match a.as_str() {
+            "--law" => {
+                let v = val();
+                law = *LawKind::ALL.iter().find(|k| k.short() == v).unwrap_or_else(|| panic!("unknown law {v}"));
+            }
+            "--task" => task = val(),
+            "--radius" => r = val().parse().expect("radius"),
+            "--frequency" => f = val().parse().expect("frequency"),
+            "--load" => load_g = val().parse().expect("load"),
+            "--formulation" => formulation = val().parse().expect("formulation"),
+            "--duration" => duration = Some(val().parse().expect("duration")),
+            "--deadzone" => deadzone = true,
+            "--out" => out = Some(val()),
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    let traj = match task.as_str() {
+        "circle" => Trajectory::circle(r, f),
+        "line" => Trajectory::thesis_line(),
+        "square" => Trajectory::thesis_square(),
+        "setpoint" => Trajectory::set_point_1_2_1(5.0),
+        t => panic!("unknown task {t}"),
+    };
+    let cfg = if traj.is_set_point() { ControllerConfig::experiment_set_point(law) } else { ControllerConfig::experiment_tracking(law, traj) };
+    let mut ctl = SampledController::new(cfg).expect("controller");
+    let params = RobotParams::thesis().with_load(load_g * 1e-3);
+    let (q0, qd0) = traj.initial_state(&params.geometry(), StartState::AtRest, CONFIG1_Q).expect("initial state");
+    let pc = PlantConfig { params, formulation: Formulation::from_code(formulation).expect("formulation 1, 2 or 3"), ..Default::default() };
+    let mut plant = new_plant(pc, q0, qd0).expect("plant");
+    let mut motor = DcMotors::new(MotorConfig { backlash: deadzone, ..Default::default() });
+    let n = (duration.unwrap_or_else(|| traj.nominal_duration()) / ctl.config.ts).round() as usize;
+    let s = run_sampled(plant.as_mut(), &mut ctl, &mut motor, n).expect("closed loop");
+    match out {
+        Some(p) => std::fs::write(&p, s.to_csv()).expect("write csv"),
+        None => print!("{}", s.to_csv()),
+    }
+}
