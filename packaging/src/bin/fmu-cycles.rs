@@ -1,0 +1,133 @@
+//! `fmu-cycles [--lib-dir DIR] [--cycles N] [--only NAME,...]`: for each FMU, N times
+//! fmi2Instantiate, SetupExperiment, Enter/ExitInitializationMode, 20 DoSteps with inputs set,
+//! Get/Serialize/DeSerialize/Set/FreeFMUstate, Terminate, FreeInstance, through the shared
+//! libraries. Run under `valgrind --leak-check=full` by `scripts/valgrind-fmus` (every cycle must
+//! leave 0 bytes definitely lost).
+
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::path::PathBuf;
+
+use fmu_packaging::{models_of, LIBRARIES};
+
+type Comp = *mut c_void;
+type LoggerFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+#[repr(C)]
+struct Callbacks {
+    logger: Option<LoggerFn>,
+    allocate: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    free: Option<unsafe extern "C" fn(*mut c_void)>,
+    step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    env: *mut c_void,
+}
+
+/// Prints warnings and errors. The FMUs pass the message as the (escaped) format string without
+/// varargs, so a non-variadic callee is enough (System V ABI).
+unsafe extern "C" fn logger(_env: *mut c_void, name: *const c_char, status: c_int, _cat: *const c_char, msg: *const c_char) {
+    if status >= 1 {
+        eprintln!("[{}] status {status}: {}", CStr::from_ptr(name).to_string_lossy(), CStr::from_ptr(msg).to_string_lossy());
+    }
+}
+
+/// The value reference of the first input of a modelDescription.xml.
+fn first_input(xml: &str) -> Option<u32> {
+    let c = xml.find("causality=\"input\"")?;
+    let key = "valueReference=\"";
+    let i = xml[..c].rfind(key)? + key.len();
+    let j = xml[i..].find('"')? + i;
+    xml[i..j].parse().ok()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let mut lib_dir = PathBuf::from("target/release");
+    let mut cycles = 1000usize;
+    let mut only: Option<Vec<String>> = None;
+    let mut i = 1;
+    while i + 1 < args.len() {
+        match args[i].as_str() {
+            "--lib-dir" => lib_dir = PathBuf::from(&args[i + 1]),
+            "--cycles" => cycles = args[i + 1].parse().expect("--cycles N"),
+            "--only" => only = Some(args[i + 1].split(',').map(str::to_string).collect()),
+            a => panic!("unknown argument {a}"),
+        }
+        i += 2;
+    }
+    let log: LoggerFn = unsafe { std::mem::transmute(logger as unsafe extern "C" fn(_, _, _, _, _)) };
+    let cb = Callbacks { logger: Some(log), allocate: None, free: None, step_finished: None, env: std::ptr::null_mut() };
+    let mut failures = 0;
+    for lib in LIBRARIES {
+        let path = lib_dir.join(lib);
+        let models = models_of(&path).unwrap_or_else(|e| panic!("{e}"));
+        unsafe {
+            let l = libloading::Library::new(&path).expect("load");
+            macro_rules! f {
+                ($n:literal, $t:ty) => {
+                    *l.get::<$t>($n).expect(stringify!($n))
+                };
+            }
+            let inst = f!(b"fmi2Instantiate", unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp);
+            let free = f!(b"fmi2FreeInstance", unsafe extern "C" fn(Comp));
+            let setup = f!(b"fmi2SetupExperiment", unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int);
+            let enter = f!(b"fmi2EnterInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
+            let exit = f!(b"fmi2ExitInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
+            let step = f!(b"fmi2DoStep", unsafe extern "C" fn(Comp, f64, f64, c_int) -> c_int);
+            let term = f!(b"fmi2Terminate", unsafe extern "C" fn(Comp) -> c_int);
+            let set_real = f!(b"fmi2SetReal", unsafe extern "C" fn(Comp, *const c_uint, usize, *const f64) -> c_int);
+            let get_real = f!(b"fmi2GetReal", unsafe extern "C" fn(Comp, *const c_uint, usize, *mut f64) -> c_int);
+            let get_state = f!(b"fmi2GetFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
+            let set_state = f!(b"fmi2SetFMUstate", unsafe extern "C" fn(Comp, *mut c_void) -> c_int);
+            let free_state = f!(b"fmi2FreeFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
+            let ser_size = f!(b"fmi2SerializedFMUstateSize", unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int);
+            let ser = f!(b"fmi2SerializeFMUstate", unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int);
+            let deser = f!(b"fmi2DeSerializeFMUstate", unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int);
+            for m in &models {
+                if let Some(o) = &only {
+                    if !o.contains(&m.identifier) {
+                        continue;
+                    }
+                }
+                let input = [first_input(&m.xml).expect("an input")];
+                let guid = CString::new(m.guid.clone()).unwrap();
+                let name = CString::new("cycle").unwrap();
+                let t0 = std::time::Instant::now();
+                for _ in 0..cycles {
+                    let c = inst(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
+                    assert!(!c.is_null(), "{}: instantiate failed", m.identifier);
+                    let mut st = setup(c, 0, 0.0, 0.0, 0, 0.0) | enter(c) | exit(c);
+                    let h = 0.8e-3;
+                    let mut start = [0.0];
+                    st |= get_real(c, input.as_ptr(), 1, start.as_mut_ptr());
+                    for k in 0..20 {
+                        let v = start[0] + 1e-3 * k as f64;
+                        st |= set_real(c, input.as_ptr(), 1, &v);
+                        st |= step(c, k as f64 * h, h, 1);
+                        if k == 10 {
+                            let mut s = std::ptr::null_mut();
+                            st |= get_state(c, &mut s);
+                            let mut n = 0usize;
+                            st |= ser_size(c, s, &mut n);
+                            let mut b = vec![0 as c_char; n];
+                            st |= ser(c, s, b.as_mut_ptr(), n);
+                            let mut s2 = std::ptr::null_mut();
+                            st |= deser(c, b.as_ptr(), n, &mut s2);
+                            st |= set_state(c, s2);
+                            st |= free_state(c, &mut s);
+                            // s2 is left to fmi2FreeInstance, which frees every live state.
+                        }
+                    }
+                    st |= term(c);
+                    free(c);
+                    if st != 0 {
+                        failures += 1;
+                    }
+                }
+                println!("{}: {cycles} cycles in {:.2} s", m.identifier, t0.elapsed().as_secs_f64());
+            }
+        }
+    }
+    if failures > 0 {
+        eprintln!("{failures} cycles returned a status other than fmi2OK");
+        std::process::exit(1);
+    }
+}
