@@ -423,7 +423,7 @@ pub fn model_count(models: &[ModelEntry]) -> c_int {
 /// Texts of the models served by this library (for `fivebar_fmi2_model_text`), built once.
 pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_char {
     use std::sync::OnceLock;
-    static TEXTS: OnceLock<Vec<[CString; 4]>> = OnceLock::new();
+    static TEXTS: OnceLock<Vec<[CString; 5]>> = OnceLock::new();
     let r = catch_unwind(AssertUnwindSafe(|| {
         let texts = TEXTS.get_or_init(|| {
             models
@@ -432,12 +432,12 @@ pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_
                     let s = (m.spec)();
                     let xml = s.info.to_xml().unwrap_or_else(|e| format!("<!-- {e} -->"));
                     let c = |x: String| CString::new(x.replace('\0', "")).unwrap_or_default();
-                    [c(s.info.model_identifier.to_string()), c(s.guid.clone()), c(xml), c(s.info.to_html())]
+                    [c(s.info.model_identifier.to_string()), c(s.guid.clone()), c(xml), c(s.info.to_html()), c(s.info.to_markdown())]
                 })
                 .collect()
         });
         match (usize::try_from(index).ok().and_then(|i| texts.get(i)), usize::try_from(what)) {
-            (Some(t), Ok(w)) if w < 4 => t[w].as_ptr(),
+            (Some(t), Ok(w)) if w < 5 => t[w].as_ptr(),
             _ => std::ptr::null(),
         }
     }));

@@ -198,7 +198,7 @@ macro_rules! export_fmi2 {
             /// Not FMI: the number of models this library serves (for the packaging tool).
             #[no_mangle] pub extern "C" fn fivebar_fmi2_model_count() -> c_int { $crate::ffi::model_count(&super::fmi2_models()) }
             /// Not FMI: text `what` (0 modelIdentifier, 1 GUID, 2 modelDescription.xml, 3 documentation
-            /// HTML) of model `index`, from the same table the FMI functions use; NULL if out of range.
+            /// HTML, 4 Markdown variable table) of model `index`, from the same table the FMI functions use; NULL if out of range.
             #[no_mangle] pub extern "C" fn fivebar_fmi2_model_text(index: c_int, what: c_int) -> *const c_char { $crate::ffi::model_text(&super::fmi2_models(), index, what) }
             #[allow(dead_code)]
             fn _unused(_: *mut c_void) {}

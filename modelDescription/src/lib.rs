@@ -552,6 +552,37 @@ impl ModelInfo {
         h
     }
 
+    /// The variable table as Markdown (for docs/fmi.md).
+    pub fn to_markdown(&self) -> String {
+        let mut m = format!(
+            "### {}\n\n{}\n\n| name | type | vr | causality | variability | initial | start | unit | description |\n|---|---|---|---|---|---|---|---|---|\n",
+            self.model_identifier, self.description
+        );
+        for v in &self.variables {
+            let start = match &v.start {
+                None => String::new(),
+                Some(Start::Real(x)) => format!("{x}"),
+                Some(Start::Integer(x)) => format!("{x}"),
+                Some(Start::Boolean(x)) => format!("{x}"),
+                Some(Start::String(x)) => x.clone(),
+            };
+            let _ = writeln!(
+                m,
+                "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} |",
+                v.name,
+                v.ty.as_str(),
+                v.vr,
+                v.causality.as_str(),
+                v.variability.as_str(),
+                v.initial.map(|i| i.as_str()).unwrap_or(""),
+                start,
+                v.unit.unwrap_or(""),
+                v.description.replace('|', "/")
+            );
+        }
+        m
+    }
+
     /// The units used by the variables, in the order of [`UNITS`].
     pub fn used_units(&self) -> Vec<UnitDef> {
         UNITS.iter().filter(|u| self.variables.iter().any(|v| v.unit == Some(u.name))).copied().collect()
@@ -561,4 +592,100 @@ impl ModelInfo {
 /// Formats a Real exactly (shortest round-trip representation).
 pub fn fmt_real(x: f64) -> String {
     format!("{x:?}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_identifier: "Demo",
+            description: "demo".into(),
+            version: "1.2.3",
+            generation_tool: "test".into(),
+            variables: vec![
+                Variable::real("u", 0, "input").input(Start::Real(0.0)).unit("N.m"),
+                Variable::real("x", 1, "state").output().exact(Start::Real(1.0)).unit("rad").depends_on(&[]),
+                Variable::real("der(x)", 2, "rate").unit("rad/s").derivative_of("x"),
+                Variable::real("y", 3, "output").output().unit("rad").depends_on(&["u"]).initial_depends_on(&["u", "k"]),
+                Variable::real("k", 4, "gain").parameter(Start::Real(2.0)).min(0.0),
+                Variable::integer("mode", 0, "mode").parameter(Start::Integer(1)).min(1.0).max(3.0),
+            ],
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: 1e-3 },
+            cosim: CoSimFlags::default(),
+            documentation_html: String::new(),
+        }
+    }
+
+    #[test]
+    fn guid_is_deterministic_and_changes_with_the_table_and_the_version() {
+        let a = info();
+        assert_eq!(a.guid(), info().guid());
+        let g = a.guid();
+        assert_eq!(g.len(), 38);
+        assert!(g.starts_with('{') && g.ends_with('}'));
+        let mut b = info();
+        b.variables[4].start = Some(Start::Real(2.5));
+        assert_ne!(b.guid(), g, "a changed start value must change the GUID");
+        let mut c = info();
+        c.version = "1.2.4";
+        assert_ne!(c.guid(), g, "a new version must change the GUID");
+        let mut d = info();
+        d.variables[1].unit = Some("m");
+        assert_ne!(d.guid(), g);
+    }
+
+    #[test]
+    fn check_rejects_inconsistent_tables() {
+        info().check().unwrap();
+        let mut a = info();
+        a.variables[3].vr = 7;
+        assert!(a.check().unwrap_err().contains("without gaps"));
+        let mut b = info();
+        b.variables[0].start = None;
+        assert!(b.check().unwrap_err().contains("start value missing"));
+        let mut c = info();
+        c.variables[1].name = "u".into();
+        assert!(c.check().unwrap_err().contains("not unique"));
+        let mut d = info();
+        d.variables[4].variability = Variability::Continuous;
+        assert!(d.check().unwrap_err().contains("illegal"));
+        let mut e = info();
+        e.variables[0].unit = Some("furlong");
+        assert!(e.check().unwrap_err().contains("furlong"));
+        let mut f = info();
+        f.variables[3].depends_on = Some(vec!["nothing".into()]);
+        assert!(f.check().unwrap_err().contains("nothing"));
+    }
+
+    #[test]
+    fn xml_has_the_structure_fmi2_requires() {
+        let i = info();
+        let x = i.to_xml().unwrap();
+        assert!(x.starts_with("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\""));
+        assert!(x.contains(&format!("guid=\"{}\"", i.guid())));
+        // Element order of the schema.
+        let pos = |s: &str| x.find(s).unwrap_or_else(|| panic!("{s} missing"));
+        assert!(pos("<CoSimulation") < pos("<UnitDefinitions") && pos("<UnitDefinitions") < pos("<LogCategories"));
+        assert!(pos("<LogCategories") < pos("<DefaultExperiment") && pos("<DefaultExperiment") < pos("<ModelVariables"));
+        assert!(pos("<ModelVariables") < pos("<ModelStructure"));
+        // N.m = kg m2 s-2; only used units are defined.
+        assert!(x.contains("<Unit name=\"N.m\">") && x.contains("<BaseUnit kg=\"1\" m=\"2\" s=\"-2\"/>"));
+        assert!(!x.contains("name=\"Ohm\""));
+        // der(x) (index 3) is the derivative of x (index 2).
+        assert!(x.contains("derivative=\"2\""));
+        // Outputs: x (2) with no dependencies, y (4) depending on u (1).
+        assert!(x.contains("<Unknown index=\"2\" dependencies=\"\"/>"));
+        assert!(x.contains("<Unknown index=\"4\" dependencies=\"1\"/>"));
+        // Initial unknowns: der(x) (3, calculated derivative) and y (4, calculated output) but not x (exact).
+        let iu = &x[pos("<InitialUnknowns>")..];
+        assert!(iu.contains("index=\"3\"") && iu.contains("<Unknown index=\"4\" dependencies=\"1 5\"/>"));
+        assert!(!iu.contains("index=\"2\""));
+        // Integer min/max written as integers, inputs without initial.
+        assert!(x.contains("<Integer start=\"1\" min=\"1\" max=\"3\"/>"));
+        let u = &x[pos("name=\"u\"")..];
+        assert!(!u[..u.find('>').unwrap()].contains("initial="));
+        assert!(x.contains("canGetAndSetFMUstate=\"true\"") && x.contains("providesDirectionalDerivative=\"false\""));
+    }
 }

@@ -24,6 +24,7 @@ pub struct ModelTexts {
     pub guid: String,
     pub xml: String,
     pub html: String,
+    pub markdown: String,
 }
 
 /// The models a library serves, with their texts (from `fivebar_fmi2_model_text`).
@@ -47,7 +48,7 @@ pub fn models_of(lib: &Path) -> Result<Vec<ModelTexts>, String> {
             if xml.starts_with("<!--") {
                 return Err(format!("{}: model {i}: {xml}", lib.display()));
             }
-            out.push(ModelTexts { identifier: get(i, 0)?, guid: get(i, 1)?, xml, html: get(i, 3)? });
+            out.push(ModelTexts { identifier: get(i, 0)?, guid: get(i, 1)?, xml, html: get(i, 3)?, markdown: get(i, 4)? });
         }
         Ok(out)
     }

@@ -11,6 +11,7 @@ fn main() {
     let mut out = PathBuf::from("target/fmu");
     let mut only: Option<Vec<String>> = None;
     let mut list = false;
+    let mut markdown = false;
     let mut i = 1;
     while i < args.len() {
         match args[i].as_str() {
@@ -27,14 +28,15 @@ fn main() {
                 i += 1;
             }
             "--list" => list = true,
+            "--markdown" => markdown = true,
             a => {
-                eprintln!("usage: fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list] (unknown argument {a})");
+                eprintln!("usage: fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list] [--markdown] (unknown argument {a})");
                 std::process::exit(2);
             }
         }
         i += 1;
     }
-    if !list {
+    if !list && !markdown {
         if let Err(e) = fs::create_dir_all(&out) {
             eprintln!("cannot create {}: {e}", out.display());
             std::process::exit(1);
@@ -62,6 +64,10 @@ fn main() {
         for m in models {
             if list {
                 println!("{} {}", m.identifier, m.guid);
+                continue;
+            }
+            if markdown {
+                println!("{}", m.markdown);
                 continue;
             }
             if let Some(o) = &only {
