@@ -57,27 +57,74 @@ def figures():
     return made
 
 
-def honest(stats: dict, res: dict) -> str:
+def honest(res: dict) -> str:
+    stats = T.grid_stats(res)
+    marg = T.adaptive_margins(res)
+    tg = T.thesis_growth()
+    rust = T.compare_with_rust(res, T.parse_rust_results(ROOT / "docs" / "results.md"))
     wo, wt = stats["wins_ours"], stats["wins_thesis"]
-    g = stats["load261_over_load0_median"]
-    return f"""
-**What agrees and what does not.** Across the {stats['n_ratios']} circle cells with a thesis value, our
-average norm divided by the thesis's has median {stats['ratio_median']:.3f} (range {stats['ratio_min']:.3f} to
-{stats['ratio_max']:.3f}). In our runs ABS beats BS in {wo['ABS<BS'][0]} of {wo['ABS<BS'][1]} circle cells and
-APD beats PD in {wo['APD<PD'][0]} of {wo['APD<PD'][1]}; in the thesis's tables the counts are
-{wt['ABS<BS'][0]} of {wt['ABS<BS'][1]} and {wt['APD<PD'][0]} of {wt['APD<PD'][1]}. Going from no load to 261 g multiplies our
-average norm by (median over radius and frequency) ABS {g['ABS']:.3f}, BS {g['BS']:.3f}, APD {g['APD']:.3f},
-PD {g['PD']:.3f}.
+    g, gm = marg["grow"], marg["median"]
+    lg = stats["load261_over_load0_median"]
+    pct = lambda x: f"{100 * x:+.2f} %"  # noqa: E731
 
-Why they differ: the virtual experiment has the thesis's sampling (0.8 ms), velocity filter (5.1), encoder
-quantization, voltage conversion (5.2) with the 15 V limit and the backlash voltage compensation, but its
-plant has no backlash and no friction (the thesis names both as the reason for its errors, sections 5.1,
-6.1 and 6.2), and its load is a point mass at the end effector. The compensation of section 5.1 adds
-+0.05/+0.35 V and -0.65 V to the commanded voltage; on a plant without the dead zone it compensates for, it
-is a disturbance of its own (switch it off with --param controller.backlash_compensation=0 to see the
-difference). The thesis's numbers are "the best readings after many trials" (section 6.2) of a physical
-robot; ours are one deterministic run per cell. The trends the thesis draws (errors grow with radius,
-frequency and load) are checked by the numbers above, not assumed.
+    def nav(i):
+        x = res.get(i)
+        return x["norms"]["norm_avg_deg"] if x and "error" not in x else None
+    base = {law: nav(f"ch5/circle/{law}/f0.2/r0.2/load261") for law in ("ABS", "BS")}
+    tau = {law: nav(f"ch5s/{law}/tau0.01") for law in ("ABS", "BS")}
+    nq = {law: nav(f"ch5s/{law}/noquant") for law in ("ABS", "BS")}
+    if all(v is not None for v in list(base.values()) + list(tau.values()) + list(nq.values())):
+        sens = (f"What dominates the error in the sampled loop is the lag of the velocity filter (5.1): on the "
+                f"hardest circle (r = 0.2 m, f = 0.2 Hz, 261 g) the ABS average norm is {base['ABS']:.3f} deg with "
+                f"τ = 0.1 s and {tau['ABS']:.3f} deg with τ = 0.01 s (BS {base['BS']:.3f} and {tau['BS']:.3f}), while "
+                f"switching the quantization off changes it to {nq['ABS']:.3f} deg. No parameter estimate removes "
+                f"a filter lag, and with the high tracking gains (c = 20, 20, 80, 80) a 261 g point load is a small "
+                f"disturbance: even with τ = 0.01 s ABS and BS differ by "
+                f"{pct((tau['ABS'] - tau['BS']) / tau['BS'])}. The real robot's friction and backlash, which the "
+                "thesis names, are what the adaptive laws there had to absorb.")
+    else:
+        sens = "(the sensitivity runs are missing)"
+    rust_txt = (f"The Rust reproduction (docs/results.md: the same controller and motor code with an RK4 "
+                f"reduced-model plant instead of the FMU's IDA GGL DAE) agrees with these numbers to a median "
+                f"relative difference of {rust['median']:.1e} (largest {rust['max']:.1e}) over the {rust['n']} "
+                "circle, line and square averages both have: two integrators, one model. "
+                if rust else "")
+    return f"""
+### What agrees, what does not, and why
+
+{rust_txt}Against the thesis's experiments the picture is mixed:
+
+* **Size.** Our circle norms are {stats['ratio_median']:.2f} of the thesis's (median over {stats['n_ratios']}
+  cells; range {stats['ratio_min']:.2f} to {stats['ratio_max']:.2f}); line and square are smaller still. The
+  virtual experiment has the thesis's sampling (0.8 ms), velocity filter (5.1), encoder quantization,
+  voltage conversion (5.2) with the 15 V limit and the backlash voltage compensation acting on a motor
+  with the matching voltage dead zone, but no friction, no real gear backlash (play), no motor
+  dynamics beyond (5.2), no sensor noise and a point-mass load: the effects the thesis itself names as
+  the source of its errors (sections 5.1, 6.1, 6.2). Its numbers are "the best readings after many
+  trials" (section 6.2) of a physical robot; ours are one deterministic run per cell.
+* **Trends.** The error grows with the radius in {g['radius'][0]} of {g['radius'][1]} neighbouring pairs (thesis
+  {tg['radius'][0]} of {tg['radius'][1]}), with the load in {g['load'][0]} of {g['load'][1]} (thesis {tg['load'][0]} of {tg['load'][1]}) and with the
+  frequency in {g['frequency'][0]} of {g['frequency'][1]} (thesis {tg['frequency'][0]} of {tg['frequency'][1]}): one period at a higher frequency has
+  fewer samples, so the 2-norm over a run can fall while the per-sample error rises. From 0 to 261 g
+  our average norm grows by a factor (median over radius and frequency) ABS {lg['ABS']:.2f}, BS {lg['BS']:.2f},
+  APD {lg['APD']:.2f}, PD {lg['PD']:.2f}.
+* **Adaptive vs non-adaptive.** Here the adaptive laws are ahead of their non-adaptive peers by
+  almost nothing: median relative difference of the average norm ABS vs BS {pct(gm['ABS-BS'])}, APD vs PD
+  {pct(gm['APD-PD'])} (at 261 g and 0.2 Hz: {pct(gm['ABS-BS@261g,0.2Hz'])} and {pct(gm['APD-PD@261g,0.2Hz'])}); ABS is below BS in
+  {wo['ABS<BS'][0]} of {wo['ABS<BS'][1]} circle cells and APD below PD in {wo['APD<PD'][0]} of {wo['APD<PD'][1]} (the thesis: {wt['ABS<BS'][0]} of {wt['ABS<BS'][1]} and
+  {wt['APD<PD'][0]} of {wt['APD<PD'][1]}). The thesis's finding that adaptation pays at high speed with a load is
+  **not** reproduced. {sens}
+* **Chapter 3.** With the idealised interface the set-point quasi-equilibria reproduce Table 3-1 for
+  ABS Cases 1 and 3 to 1-3 % and all upward moves to 1 %; the APD downward errors differ by 5-20 %
+  (the thesis prints identical APD values for Cases 1 and 2, and for q1 and q2 in Case 3). ABS Case 2
+  (c1 = c2 = 30, c3 = c4 = 1) does not run: sampled at 0.8 ms without a voltage limit these gains make
+  the loop unstable; within 30 ms the voltages reach the 1e6 V cap, the link rates 1e4 rad/s and IDA
+  fails to converge (the plant's message is below). The Rust ideal continuous-time loop still
+  oscillates at 10 s with these gains (docs/control.md); only a continuous-time controller is stable.
+* **Chapter 4.** Table 4-1's values (1e-3 "degree") are below anything a 2-norm over 6250 samples can
+  give; they are of the size of our per-sample RMS error in radians (docs/control.md says the same for
+  the Rust ideal loop). The ordering agrees: Case 3 (smaller gains) is about 3.6 times worse than
+  Cases 1 and 2, which are equal to 1-2 %.
 """
 
 
@@ -90,6 +137,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(OUT))
     ap.add_argument("--json", default=str(ROOT / "out" / "reproduce.json"))
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--from-json", default=None, help="rebuild the markdown from a previous run's JSON")
     a = ap.parse_args(argv)
     parts = set(a.only.split(","))
     cases = []
@@ -100,15 +148,23 @@ def main(argv=None) -> int:
     if "ch5sp" in parts:
         cases += C.chapter5_setpoint()
     if "ch5" in parts:
-        cases += C.chapter5_grid()
-    results, info = run_cases(cases, scheduler=a.scheduler, workers=a.workers, serial=a.serial, desc="thesis runs")
+        cases += C.chapter5_grid() + C.chapter5_sensitivity()
+    if a.from_json:
+        d = json.loads(Path(a.from_json).read_text())
+        results, info = d["results"], d["info"]
+        ids = {c["id"] for c in cases}
+        results = [r for r in results if r["id"] in ids]
+    else:
+        results, info = run_cases(cases, scheduler=a.scheduler, workers=a.workers, serial=a.serial,
+                                  desc="thesis runs")
     res = {r["id"]: r for r in results}
     sim = sum(r["duration"] for r in results)
     steps = sum(r["timing"]["steps"] for r in results)
     print(f"[reproduce] {len(results)} runs, {sim:.0f} s simulated, {steps} steps, {info['wall_s']:.1f} s wall on "
           f"{info['scheduler']}")
-    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.json).write_text(json.dumps({"info": info, "results": results}, indent=1, default=str))
+    if not a.from_json:
+        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.json).write_text(json.dumps({"info": info, "results": results}, indent=1, default=str))
     figs = [] if a.no_figures else figures()
 
     md = []
@@ -155,7 +211,7 @@ def main(argv=None) -> int:
         t1, t2 = T.table_5_9(res)
         md.append("## Chapter 5: line and square (Tables 5-9, 5-10)\n\nTable 5-9\n\n" + t1 + "\n\nTable 5-10\n\n"
                   + t2 + "\n")
-        md.append(honest(T.grid_stats(res), res))
+        md.append(honest(res))
     fails = T.failures(res)
     if fails:
         md.append("## Runs that failed\n")

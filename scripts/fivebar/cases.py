@@ -98,5 +98,15 @@ def chapter5_grid():
     return out
 
 
+def chapter5_sensitivity():
+    """What dominates the chapter-5 error: ABS and BS on the hardest circle (r = 0.2 m, f = 0.2 Hz,
+    261 g) with the velocity filter's tau = 0.01 s instead of 0.1 s, and without quantization."""
+    out = []
+    for law in ("ABS", "BS"):
+        for tag, extra in (("tau0.01", {"tau": 0.01}), ("noquant", {"counts_per_rev": 0})):
+            out.append(case(f"ch5s/{law}/{tag}", law, "circle", 0.2, 0.2, 261, settings=dict(TRACKING_EXP, **extra)))
+    return out
+
+
 def all_cases():
-    return chapter3() + chapter4() + chapter5_setpoint() + chapter5_grid()
+    return chapter3() + chapter4() + chapter5_setpoint() + chapter5_grid() + chapter5_sensitivity()

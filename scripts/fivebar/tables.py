@@ -192,3 +192,124 @@ def grid_stats(res: dict) -> dict:
         "wins_ours": wins_ours, "wins_thesis": wins_thesis,
         "load261_over_load0_median": {law: (st.median(v) if v else float("nan")) for law, v in load_growth.items()},
     }
+
+
+def parse_rust_results(path) -> dict:
+    """The 'ours' numbers of the Rust reproduction (docs/results.md, reproduce_ch5 section):
+    {"5-3": {"0.05/0": [8 values]}, ...}; {} when the file or the section is absent."""
+    import re
+    from pathlib import Path
+    p = Path(path)
+    if not p.is_file():
+        return {}
+    out, cur = {}, None
+    for line in p.read_text().splitlines():
+        m = re.match(r"^\*\*Table (\d-\d+)\b", line)
+        if m:
+            cur = m.group(1)
+            out[cur] = {}
+            continue
+        if cur and line.startswith("| ") and not line.startswith("| row"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            try:
+                out[cur][cells[0]] = [float(c.split(" ")[0]) for c in cells[1:]]
+            except ValueError:
+                pass
+        elif cur and line.startswith("<!--"):
+            cur = None
+    return {k: v for k, v in out.items() if v}
+
+
+def compare_with_rust(res: dict, rust: dict) -> dict:
+    """Relative differences ours (FMUs, IDA GGL plant) vs the Rust reproduction (RK4 reduced
+    plant) over the circle, line and square average norms both have."""
+    import statistics as st
+    rel = []
+    for f, (_, ta) in CIRCLE_TABLES.items():
+        for key, vals in rust.get(ta, {}).items():
+            r_, load = key.split("/")
+            for i, law in enumerate(LAWS):
+                x = res.get(f"ch5/circle/{law}/f{f:g}/r{float(r_):g}/load{int(float(load))}")
+                if _ok(x) and i < len(vals) and vals[i] > 0:
+                    rel.append(abs(x["norms"]["norm_avg_deg"] / vals[i] - 1.0))
+    for key, vals in rust.get("5-10", {}).items():
+        task, load = key.split("/")
+        for i, law in enumerate(LAWS):
+            x = res.get(f"ch5/{task.lower()}/{law}/load{int(float(load))}")
+            if _ok(x) and i < len(vals) and vals[i] > 0:
+                rel.append(abs(x["norms"]["norm_avg_deg"] / vals[i] - 1.0))
+    if not rel:
+        return {}
+    return {"n": len(rel), "median": st.median(rel), "max": max(rel)}
+
+
+def adaptive_margins(res: dict) -> dict:
+    """Median relative difference (adaptive - non-adaptive)/non-adaptive of the circle average
+    norms, overall and for 261 g at f = 0.2 Hz; how often the norm grows with r, f and load."""
+    import statistics as st
+    m = {"ABS-BS": [], "APD-PD": [], "ABS-BS@261g,0.2Hz": [], "APD-PD@261g,0.2Hz": []}
+    grow = {"radius": [0, 0], "frequency": [0, 0], "load": [0, 0]}
+
+    def avg(law, f, r_, load):
+        x = res.get(f"ch5/circle/{law}/f{f:g}/r{r_:g}/load{load}")
+        return x["norms"]["norm_avg_deg"] if _ok(x) else None
+
+    for f in FREQS:
+        for r_ in RADII:
+            for load in LOADS:
+                for a, b in (("ABS", "BS"), ("APD", "PD")):
+                    va, vb = avg(a, f, r_, load), avg(b, f, r_, load)
+                    if va is not None and vb is not None:
+                        m[f"{a}-{b}"].append((va - vb) / vb)
+                        if load == 261 and f == 0.2:
+                            m[f"{a}-{b}@261g,0.2Hz"].append((va - vb) / vb)
+    for law in LAWS:
+        for f in FREQS:
+            for load in LOADS:
+                for r0, r1 in zip(RADII, RADII[1:]):
+                    a, b = avg(law, f, r0, load), avg(law, f, r1, load)
+                    if a is not None and b is not None:
+                        grow["radius"][1] += 1
+                        grow["radius"][0] += b > a
+        for r_ in RADII:
+            for load in LOADS:
+                for f0, f1 in zip(FREQS, FREQS[1:]):
+                    a, b = avg(law, f0, r_, load), avg(law, f1, r_, load)
+                    if a is not None and b is not None:
+                        grow["frequency"][1] += 1
+                        grow["frequency"][0] += b > a
+            for f in FREQS:
+                for l0, l1 in zip(LOADS, LOADS[1:]):
+                    a, b = avg(law, f, r_, l0), avg(law, f, r_, l1)
+                    if a is not None and b is not None:
+                        grow["load"][1] += 1
+                        grow["load"][0] += b > a
+    return {"median": {k: (st.median(v) if v else float("nan")) for k, v in m.items()}, "grow": grow}
+
+
+def thesis_growth() -> dict:
+    """The same growth counts in the thesis's average tables."""
+    grow = {"radius": [0, 0], "frequency": [0, 0], "load": [0, 0]}
+    tabs = {f: TABLES[CIRCLE_TABLES[f][1]] for f in FREQS}
+    for i, _law in enumerate(LAWS):
+        for f in FREQS:
+            for load in LOADS:
+                for r0, r1 in zip(RADII, RADII[1:]):
+                    a, b = tabs[f].get(f"{r0:g}/{load}"), tabs[f].get(f"{r1:g}/{load}")
+                    if a and b:
+                        grow["radius"][1] += 1
+                        grow["radius"][0] += b[i] > a[i]
+        for r_ in RADII:
+            for load in LOADS:
+                for f0, f1 in zip(FREQS, FREQS[1:]):
+                    a, b = tabs[f0].get(f"{r_:g}/{load}"), tabs[f1].get(f"{r_:g}/{load}")
+                    if a and b:
+                        grow["frequency"][1] += 1
+                        grow["frequency"][0] += b[i] > a[i]
+            for f in FREQS:
+                for l0, l1 in zip(LOADS, LOADS[1:]):
+                    a, b = tabs[f].get(f"{r_:g}/{l0}"), tabs[f].get(f"{r_:g}/{l1}")
+                    if a and b:
+                        grow["load"][1] += 1
+                        grow["load"][0] += b[i] > a[i]
+    return grow
