@@ -99,6 +99,42 @@ pub struct DaeEquations {
     pub form: DaeForm,
 }
 
+/// Sines and cosines of q1, q2, q3, q4, q1+q3, q2+q4 (4 sin_cos calls, sums by addition
+/// theorems), shared by every term of one residual or Jacobian evaluation.
+#[derive(Clone, Copy, Debug)]
+struct Trig {
+    /// (sin, cos) of the actuated angle of arm 1, 2 (q1, q2).
+    sa: [f64; 2],
+    ca: [f64; 2],
+    /// (sin, cos) of the passive angle of arm 1, 2 (q3, q4).
+    sp: [f64; 2],
+    cp: [f64; 2],
+    /// (sin, cos) of the absolute angle of the passive link of arm 1, 2 (q1+q3, q2+q4).
+    st: [f64; 2],
+    ct: [f64; 2],
+}
+
+impl Trig {
+    #[inline]
+    fn new(q: &Vec4) -> Self {
+        let (s1, c1) = q[0].sin_cos();
+        let (s2, c2) = q[1].sin_cos();
+        let (s3, c3) = q[2].sin_cos();
+        let (s4, c4) = q[3].sin_cos();
+        Trig {
+            sa: [s1, s2],
+            ca: [c1, c2],
+            sp: [s3, s4],
+            cp: [c3, c4],
+            st: [s1 * c3 + c1 * s3, s2 * c4 + c2 * s4],
+            ct: [c1 * c3 - s1 * s3, c2 * c4 - s2 * s4],
+        }
+    }
+}
+
+/// Lengths (a_actuated, a_passive) and the sign of each arm in φ = tip(arm 1) - tip(arm 2).
+const ARM_SIGN: [f64; 2] = [1.0, -1.0];
+
 impl DaeEquations {
     pub fn new(theta: Theta, geom: Geometry, form: DaeForm) -> Self {
         DaeEquations { theta, geom, u: Vec2::zeros(), form }
@@ -109,12 +145,82 @@ impl DaeEquations {
         Vec4::new(self.u[0], self.u[1], 0.0, 0.0)
     }
 
-    /// D'(q') v̇ + C'(q', v) v + g'(q') - u' - Φ_q'ᵀ λ.
     #[inline]
-    fn dynamics_residual(&self, q: &Vec4, v: &Vec4, vd: &Vec4, lam: &Vec2, pq: &Mat2x4) -> Vec4 {
-        d_prime(&self.theta, q) * vd + c_prime(&self.theta, q, v) * v + g_prime(&self.theta, q)
-            - self.u_prime()
-            - pq.transpose() * lam
+    fn arm_lengths(&self, arm: usize) -> (f64, f64) {
+        let a = self.geom.a;
+        if arm == 0 {
+            (a[0], a[2])
+        } else {
+            (a[1], a[3])
+        }
+    }
+
+    /// φ (2.6) and Φ_q' from shared trigonometry.
+    #[inline]
+    fn constraints(&self, tr: &Trig) -> (Vec2, Mat2x4) {
+        let mut phi = Vec2::new(-self.geom.c, 0.0);
+        let mut pq = Mat2x4::zeros();
+        for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
+            let (la, lp) = self.arm_lengths(arm);
+            let sg = ARM_SIGN[arm];
+            phi[0] += sg * (la * tr.ca[arm] + lp * tr.ct[arm]);
+            phi[1] += sg * (la * tr.sa[arm] + lp * tr.st[arm]);
+            pq[(0, ia)] = -sg * (la * tr.sa[arm] + lp * tr.st[arm]);
+            pq[(0, ip)] = -sg * lp * tr.st[arm];
+            pq[(1, ia)] = sg * (la * tr.ca[arm] + lp * tr.ct[arm]);
+            pq[(1, ip)] = sg * lp * tr.ct[arm];
+        }
+        (phi, pq)
+    }
+
+    /// Φ̇_q'(q', w) = Σ_i ∂Φ_q'/∂q_i w_i, which also equals ∂(Φ_q' w)/∂q'.
+    #[inline]
+    fn constraint_jacobian_rate(&self, tr: &Trig, w: &Vec4) -> Mat2x4 {
+        let mut m = Mat2x4::zeros();
+        for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
+            let (la, lp) = self.arm_lengths(arm);
+            let sg = ARM_SIGN[arm];
+            let (wa, wt) = (w[ia], w[ia] + w[ip]);
+            m[(0, ia)] = -sg * (la * tr.ca[arm] * wa + lp * tr.ct[arm] * wt);
+            m[(0, ip)] = -sg * lp * tr.ct[arm] * wt;
+            m[(1, ia)] = -sg * (la * tr.sa[arm] * wa + lp * tr.st[arm] * wt);
+            m[(1, ip)] = -sg * lp * tr.st[arm] * wt;
+        }
+        m
+    }
+
+    /// D'(q') w + C'(q', v) v + g'(q') of (2.1), (2.3)-(2.5), arm by arm.
+    #[inline]
+    fn dynamics(&self, tr: &Trig, v: &Vec4, w: &Vec4) -> Vec4 {
+        let th = &self.theta;
+        let mut f = Vec4::zeros();
+        for (arm, &(ia, ip, t)) in ARMS.iter().enumerate() {
+            let (ti, tp, tc, tga, tgp) = (th[t[0]], th[t[1]], th[t[2]], th[t[3]], th[t[4]]);
+            let cp = tr.cp[arm];
+            let h = tc * tr.sp[arm];
+            let (va, vp) = (v[ia], v[ip]);
+            let dap = tp + tc * cp;
+            let gt = tgp * tr.ct[arm];
+            f[ia] = (ti + tp + 2.0 * tc * cp) * w[ia] + dap * w[ip] - h * (2.0 * va * vp + vp * vp) + tga * tr.ca[arm] + gt;
+            f[ip] = dap * w[ia] + tp * w[ip] + h * va * va + gt;
+        }
+        f
+    }
+
+    /// D'(q') (4×4, block-diagonal per arm after permutation).
+    #[inline]
+    fn inertia(&self, tr: &Trig) -> Mat4 {
+        let th = &self.theta;
+        let mut d = Mat4::zeros();
+        for (arm, &(ia, ip, t)) in ARMS.iter().enumerate() {
+            let (ti, tp, tc) = (th[t[0]], th[t[1]], th[t[2]]);
+            let cp = tr.cp[arm];
+            d[(ia, ia)] = ti + tp + 2.0 * tc * cp;
+            d[(ia, ip)] = tp + tc * cp;
+            d[(ip, ia)] = tp + tc * cp;
+            d[(ip, ip)] = tp;
+        }
+        d
     }
 
     /// F(y, ẏ) of the selected form into `r` (all slices of length `form.len()`).
@@ -124,8 +230,36 @@ impl DaeEquations {
         let lam = v2(y, 8);
         let qd = v4(yp, 0);
         let vd = v4(yp, 4);
+        let tr = Trig::new(&q);
+        let (phi, pq) = self.constraints(&tr);
+        put4(r, 4, &(self.dynamics(&tr, &v, &vd) - self.u_prime() - pq.tr_mul(&lam)));
+        match self.form {
+            DaeForm::Ggl => {
+                let mu = v2(y, 10);
+                put4(r, 0, &(qd - v - pq.tr_mul(&mu)));
+                put2(r, 8, &(pq * v));
+                put2(r, 10, &phi);
+            }
+            DaeForm::Index1 => {
+                put4(r, 0, &(qd - v));
+                put2(r, 8, &(pq * vd + self.constraint_jacobian_rate(&tr, &v) * v));
+            }
+        }
+    }
+
+    /// The same residual assembled from the physics module's D', C', g', φ, Φ_q', Φ̇_q'
+    /// (a cross-check of the fused evaluation in [`DaeEquations::residual`]).
+    pub fn residual_reference(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
+        let q = v4(y, 0);
+        let v = v4(y, 4);
+        let lam = v2(y, 8);
+        let qd = v4(yp, 0);
+        let vd = v4(yp, 4);
         let pq = self.geom.phi_q(&q);
-        put4(r, 4, &self.dynamics_residual(&q, &v, &vd, &lam, &pq));
+        let f2 = d_prime(&self.theta, &q) * vd + c_prime(&self.theta, &q, &v) * v + g_prime(&self.theta, &q)
+            - self.u_prime()
+            - pq.transpose() * lam;
+        put4(r, 4, &f2);
         match self.form {
             DaeForm::Ggl => {
                 let mu = v2(y, 10);
@@ -142,82 +276,64 @@ impl DaeEquations {
 
     /// Hessian of wᵀφ(q') with respect to q' (= ∂(Φ_q'ᵀ w)/∂q'), symmetric.
     #[inline]
-    fn constraint_hessian(&self, q: &Vec4, w: &Vec2) -> Mat4 {
-        let [a1, a2, a3, a4] = self.geom.a;
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s13, c13) = (q[0] + q[2]).sin_cos();
-        let (s24, c24) = (q[1] + q[3]).sin_cos();
-        let p1 = -w[0] * (a1 * c1 + a3 * c13) - w[1] * (a1 * s1 + a3 * s13);
-        let p13 = -w[0] * a3 * c13 - w[1] * a3 * s13;
-        let q2 = w[0] * (a2 * c2 + a4 * c24) + w[1] * (a2 * s2 + a4 * s24);
-        let q24 = w[0] * a4 * c24 + w[1] * a4 * s24;
+    fn constraint_hessian(&self, tr: &Trig, w: &Vec2) -> Mat4 {
         let mut h = Mat4::zeros();
-        h[(0, 0)] = p1;
-        h[(0, 2)] = p13;
-        h[(2, 0)] = p13;
-        h[(2, 2)] = p13;
-        h[(1, 1)] = q2;
-        h[(1, 3)] = q24;
-        h[(3, 1)] = q24;
-        h[(3, 3)] = q24;
+        for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
+            let (la, lp) = self.arm_lengths(arm);
+            let sg = ARM_SIGN[arm];
+            let ht = -sg * lp * (w[0] * tr.ct[arm] + w[1] * tr.st[arm]);
+            let ha = -sg * la * (w[0] * tr.ca[arm] + w[1] * tr.sa[arm]) + ht;
+            h[(ia, ia)] = ha;
+            h[(ia, ip)] = ht;
+            h[(ip, ia)] = ht;
+            h[(ip, ip)] = ht;
+        }
         h
     }
 
     /// ∂/∂q' of D'(q') w + C'(q', v) v + g'(q') for fixed w, v (4×4), and ∂(C'(q', v) v)/∂v.
     #[inline]
-    fn dynamics_partials(&self, q: &Vec4, v: &Vec4, w: &Vec4) -> (Mat4, Mat4) {
+    fn dynamics_partials(&self, tr: &Trig, v: &Vec4, w: &Vec4) -> (Mat4, Mat4) {
         let th = &self.theta;
         let mut dq = Mat4::zeros();
         let mut dv = Mat4::zeros();
-        for (ia, ip, t) in ARMS {
-            let (sp, cp) = q[ip].sin_cos();
+        for (arm, &(ia, ip, t)) in ARMS.iter().enumerate() {
+            let (sp, cp) = (tr.sp[arm], tr.cp[arm]);
             let tc = th[t[2]];
             let (va, vp) = (v[ia], v[ip]);
-            // D' w: rows a, p depend on q_p through cos q_p.
-            dq[(ia, ip)] += -tc * sp * (2.0 * w[ia] + w[ip]);
-            dq[(ip, ip)] += -tc * sp * w[ia];
-            // C' v v = (-h (2 va vp + vp²), h va²) with h = tc sin q_p.
-            dq[(ia, ip)] += -tc * cp * (2.0 * va * vp + vp * vp);
-            dq[(ip, ip)] += tc * cp * va * va;
             let h = tc * sp;
+            // D' w (through cos q_p) and C' v v = (-h (2 va vp + vp²), h va²), h = tc sin q_p.
+            dq[(ia, ip)] = -h * (2.0 * w[ia] + w[ip]) - tc * cp * (2.0 * va * vp + vp * vp);
+            dq[(ip, ip)] = -h * w[ia] + tc * cp * va * va;
             dv[(ia, ia)] = -2.0 * h * vp;
             dv[(ia, ip)] = -2.0 * h * (va + vp);
             dv[(ip, ia)] = 2.0 * h * va;
-            dv[(ip, ip)] = 0.0;
             // g'.
-            let sa = q[ia].sin();
-            let sap = (q[ia] + q[ip]).sin();
             let (tga, tgp) = (th[t[3]], th[t[4]]);
-            dq[(ia, ia)] += -tga * sa - tgp * sap;
-            dq[(ia, ip)] += -tgp * sap;
-            dq[(ip, ia)] += -tgp * sap;
-            dq[(ip, ip)] += -tgp * sap;
+            let gt = -tgp * tr.st[arm];
+            dq[(ia, ia)] = -tga * tr.sa[arm] + gt;
+            dq[(ia, ip)] += gt;
+            dq[(ip, ia)] = gt;
+            dq[(ip, ip)] += gt;
         }
         (dq, dv)
     }
 
     /// ∂/∂q' of Φ̇_q'(q', v) v (2×4): third derivatives of φ.
     #[inline]
-    fn accel_constraint_dq(&self, q: &Vec4, v: &Vec4) -> Mat2x4 {
-        let [a1, a2, a3, a4] = self.geom.a;
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s13, c13) = (q[0] + q[2]).sin_cos();
-        let (s24, c24) = (q[1] + q[3]).sin_cos();
-        let (w1, w2) = (v[0] * v[0], v[1] * v[1]);
-        let w13 = (v[0] + v[2]) * (v[0] + v[2]);
-        let w24 = (v[1] + v[3]) * (v[1] + v[3]);
-        Mat2x4::new(
-            a1 * s1 * w1 + a3 * s13 * w13,
-            -a2 * s2 * w2 - a4 * s24 * w24,
-            a3 * s13 * w13,
-            -a4 * s24 * w24,
-            -a1 * c1 * w1 - a3 * c13 * w13,
-            a2 * c2 * w2 + a4 * c24 * w24,
-            -a3 * c13 * w13,
-            a4 * c24 * w24,
-        )
+    fn accel_constraint_dq(&self, tr: &Trig, v: &Vec4) -> Mat2x4 {
+        let mut m = Mat2x4::zeros();
+        for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
+            let (la, lp) = self.arm_lengths(arm);
+            let sg = ARM_SIGN[arm];
+            let wa = v[ia] * v[ia];
+            let wt = (v[ia] + v[ip]) * (v[ia] + v[ip]);
+            m[(0, ia)] = sg * (la * tr.sa[arm] * wa + lp * tr.st[arm] * wt);
+            m[(0, ip)] = sg * lp * tr.st[arm] * wt;
+            m[(1, ia)] = -sg * (la * tr.ca[arm] * wa + lp * tr.ct[arm] * wt);
+            m[(1, ip)] = -sg * lp * tr.ct[arm] * wt;
+        }
+        m
     }
 
     /// J = ∂F/∂y + cj ∂F/∂ẏ of the selected form into `jac` (n × n, fully overwritten).
@@ -227,25 +343,28 @@ impl DaeEquations {
         let v = v4(y, 4);
         let lam = v2(y, 8);
         let vd = v4(yp, 4);
-        let pq = self.geom.phi_q(&q);
-        let dp = d_prime(&self.theta, &q);
-        let (dyn_dq, dyn_dv) = self.dynamics_partials(&q, &v, &vd);
-        let hl = self.constraint_hessian(&q, &lam);
+        let tr = Trig::new(&q);
+        let (_, pq) = self.constraints(&tr);
+        let dp = self.inertia(&tr);
+        let (dyn_dq, dyn_dv) = self.dynamics_partials(&tr, &v, &vd);
+        let hl = self.constraint_hessian(&tr, &lam);
         // Rows 4..8: F2.
-        for i in 0..4 {
-            for j in 0..4 {
+        for j in 0..4 {
+            for i in 0..4 {
                 jac.set(4 + i, j, dyn_dq[(i, j)] - hl[(i, j)]);
                 jac.set(4 + i, 4 + j, dyn_dv[(i, j)] + cj * dp[(i, j)]);
             }
-            for k in 0..2 {
+        }
+        for k in 0..2 {
+            for i in 0..4 {
                 jac.set(4 + i, 8 + k, -pq[(k, i)]);
             }
         }
+        let pqd = self.constraint_jacobian_rate(&tr, &v);
         match self.form {
             DaeForm::Ggl => {
                 let mu = v2(y, 10);
-                let hm = self.constraint_hessian(&q, &mu);
-                let pqd = self.geom.phi_q_dot(&q, &v);
+                let hm = self.constraint_hessian(&tr, &mu);
                 for i in 0..4 {
                     // F1 = q̇' - v - Φᵀ μ.
                     for j in 0..4 {
@@ -273,9 +392,8 @@ impl DaeEquations {
                     jac.set(i, 4 + i, -1.0);
                 }
                 // F3 = Φ v̇ + Φ̇(q', v) v.
-                let d_vd = self.geom.phi_q_dot(&q, &vd);
-                let d_acc = self.accel_constraint_dq(&q, &v);
-                let pqd = self.geom.phi_q_dot(&q, &v);
+                let d_vd = self.constraint_jacobian_rate(&tr, &vd);
+                let d_acc = self.accel_constraint_dq(&tr, &v);
                 for k in 0..2 {
                     for j in 0..4 {
                         jac.set(8 + k, j, d_vd[(k, j)] + d_acc[(k, j)]);
@@ -294,7 +412,8 @@ impl DaeEquations {
     pub fn make_consistent(&self, y: &mut [f64], yp: &mut [f64]) -> Result<(), &'static str> {
         let q = v4(y, 0);
         let v = v4(y, 4);
-        let pq = self.geom.phi_q(&q);
+        let tr = Trig::new(&q);
+        let (_, pq) = self.constraints(&tr);
         let pqt = pq.transpose();
         let qd = match self.form {
             DaeForm::Ggl => {
@@ -305,13 +424,13 @@ impl DaeEquations {
             }
             DaeForm::Index1 => v,
         };
-        let dp = d_prime(&self.theta, &q);
-        let chol = dp.cholesky().ok_or("D' is not positive definite")?;
-        let f = self.u_prime() - c_prime(&self.theta, &q, &v) * v - g_prime(&self.theta, &q);
+        let chol = self.inertia(&tr).cholesky().ok_or("D' is not positive definite")?;
+        // f = u' - C' v - g' = u' - dynamics(w = 0).
+        let f = self.u_prime() - self.dynamics(&tr, &v, &Vec4::zeros());
         let dinv_f = chol.solve(&f);
         let dinv_pt = chol.solve(&pqt);
         let m: Mat2 = pq * dinv_pt;
-        let b = self.geom.phi_q_dot(&q, &qd) * v;
+        let b = self.constraint_jacobian_rate(&tr, &qd) * v;
         let lam = -(m.try_inverse().ok_or("Φ_q' D'⁻¹ Φ_q'ᵀ is singular")? * (b + pq * dinv_f));
         let vd = dinv_f + dinv_pt * lam;
         put2(y, 8, &lam);
@@ -388,6 +507,9 @@ impl DaePlant {
         )?;
         let mut plant = DaePlant { cfg, form, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
         plant.ida.set_max_num_steps(20_000)?;
+        if let Ok(v) = std::env::var("TUNE_DCJ") { plant.ida.set_delta_cj_lsetup(v.parse().unwrap())?; }
+        if let Ok(v) = std::env::var("TUNE_MAXORD") { plant.ida.set_max_order(v.parse().unwrap())?; }
+        if let Ok(v) = std::env::var("TUNE_FX") { plant.ida.set_eta_fixed_step_bounds(1.0, v.parse().unwrap())?; }
         Ok(plant)
     }
 
@@ -436,8 +558,13 @@ impl DaePlant {
         self.ida.context().last_error_message()
     }
 
-    /// Initial step for IDA's first (order-1) step: the local error ½ h² |q̈'| of backward
-    /// Euler equal to a quarter of the tolerance, bounded by the step h.
+    /// Initial step for IDA's first (order-1) step after the restart: a tenth of the step whose
+    /// backward-Euler local error ½ h² |q̈'| equals a quarter of the tolerance (weighted RMS),
+    /// bounded by h. IDA's own choice (0.001 (tout - t), cut by 0.5/|ẏ|) is far too small
+    /// here because ẏ includes v̇; a step at the error limit, on the other hand, leaves an
+    /// order-1 error of the full tolerance at every communication point, which dominates the
+    /// global error of a run of many short steps (measured: 10 to 100 times the error of
+    /// this choice, for the same number of IDA steps).
     fn initial_step(&self, h: f64) -> f64 {
         let (y, yp) = (self.ida.y(), self.ida.yp());
         let mut s = 0.0;
@@ -448,7 +575,7 @@ impl DaePlant {
         }
         let norm = (s / self.form.len() as f64).sqrt();
         if norm > 0.0 && norm.is_finite() {
-            (0.5 / norm).sqrt().min(h)
+            (0.1 * (0.5 / norm).sqrt()).min(h)
         } else {
             h
         }
@@ -503,7 +630,7 @@ impl Plant for DaePlant {
             y0[..n].copy_from_slice(y);
             yp0[..n].copy_from_slice(yp);
         }
-        let h0 = if std::env::var("DAE_H0").is_ok() { 0.0 } else { self.initial_step(h) * std::env::var("DAE_F").map(|s| s.parse::<f64>().unwrap()).unwrap_or(1.0) };
+        let h0 = self.initial_step(h);
         let result = (|| {
             self.ida.reinit(self.t)?;
             self.ida.set_stop_time(t1)?;

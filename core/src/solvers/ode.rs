@@ -22,6 +22,8 @@ use super::{
 /// Below this |sin(q1+q3-q2-q4)| the right-hand side refuses to evaluate (ρ blows up); the root
 /// function stops the integration well before, at `PlantConfig::singularity_threshold`.
 const RHS_MIN_MEASURE: f64 = 1e-9;
+/// Cap of the ρ-based error-weight factor (|ρ| grows without bound at the singularity).
+const MAX_WEIGHT_SCALE: f64 = 1e3;
 
 /// The reduced equations with the torque of the current step.
 #[derive(Clone, Debug, PartialEq)]
@@ -30,6 +32,9 @@ pub struct OdeEquations {
     pub geom: Geometry,
     pub u: Vec2,
     pub threshold: f64,
+    /// Relative and absolute tolerance of the error weights.
+    pub rtol: f64,
+    pub atol: f64,
     /// The last kinematic failure inside a callback (cleared at each step).
     pub last_error: Option<KinematicsError>,
 }
@@ -73,6 +78,29 @@ impl OdeSystem for OdeEquations {
     fn num_roots(&self) -> usize {
         1
     }
+    fn has_error_weights(&self) -> bool {
+        true
+    }
+    /// w_i = s_i / (rtol |x_i| + atol) with s_i = |column i of ρ| = (1 + ρ3i² + ρ4i²)^½: an
+    /// error in q_i (or q̇_i) moves all of q' (q̇') by ρ times as much, and the DAE plants
+    /// control the errors of all four joints. Without this factor the reduced ODE is up to
+    /// ten times less accurate than the DAE at the same tolerance.
+    fn error_weights(&mut self, y: &[f64], ewt: &mut [f64]) -> i32 {
+        let mut s = [1.0, 1.0];
+        if let Ok(qp) = self.geom.sigma(&Vec2::new(y[0], y[1])) {
+            if self.geom.singularity(&qp).abs() > RHS_MIN_MEASURE {
+                let rho = self.geom.rho(&qp);
+                for (i, si) in s.iter_mut().enumerate() {
+                    *si = (1.0 + rho[(2, i)] * rho[(2, i)] + rho[(3, i)] * rho[(3, i)]).sqrt().min(MAX_WEIGHT_SCALE);
+                }
+            }
+        }
+        for i in 0..4 {
+            ewt[i] = s[i % 2] / (self.rtol * y[i].abs() + self.atol);
+        }
+        0
+    }
+
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> i32 {
         match self.geom.sigma(&Vec2::new(y[0], y[1])) {
             Ok(qp) => {
@@ -111,6 +139,8 @@ impl OdePlant {
             geom: cfg.params.geometry(),
             u: Vec2::zeros(),
             threshold: cfg.singularity_threshold,
+            rtol: cfg.rtol,
+            atol: cfg.atol,
             last_error: None,
         };
         let x0 = [q0[0], q0[1], qdot0[0], qdot0[1]];
@@ -119,6 +149,8 @@ impl OdePlant {
             OdePlant { cfg, cv, t: 0.0, xdot: [0.0; 4], singular: None, stats: SolverStats::default(), last: SolverStats::default() };
         plant.cv.set_root_direction(&[-1])?;
         plant.cv.set_max_num_steps(20_000)?;
+        if let Ok(v) = std::env::var("TUNE_DG") { plant.cv.set_lsetup_policy(v.parse().unwrap(), 20)?; }
+        if let Ok(v) = std::env::var("TUNE_CVMAXORD") { plant.cv.set_max_order(v.parse().unwrap())?; }
         plant.reset(0.0, q0, qdot0)?;
         Ok(plant)
     }
@@ -148,7 +180,9 @@ impl OdePlant {
         PlantError::Singular { t: self.t, q: [q[0], q[1], q[2], q[3]], measure: eq.geom.singularity(&q), threshold: eq.threshold }
     }
 
-    /// Initial step: backward-Euler local error ½ h² |q̈| equal to a quarter of the tolerance.
+    /// Initial step after the restart: a tenth of the step whose backward-Euler local error
+    /// ½ h² |q̈| equals a quarter of the tolerance (see `DaePlant::initial_step`); it also
+    /// saves CVODE's own estimate, which costs extra right-hand side evaluations.
     fn initial_step(&self, h: f64, xdot: &[f64; 4]) -> f64 {
         let y = self.cv.y();
         let mut s = 0.0;
@@ -159,7 +193,7 @@ impl OdePlant {
         }
         let norm = (s / 4.0).sqrt();
         if norm > 0.0 && norm.is_finite() {
-            (0.5 / norm).sqrt().min(h)
+            (0.1 * (0.5 / norm).sqrt()).min(h)
         } else {
             h
         }
@@ -216,7 +250,7 @@ impl Plant for OdePlant {
             eq.derivative(&x0)?
         };
         self.xdot = xdot;
-        let h0 = if std::env::var("ODE_H0").is_ok() { 0.0 } else { self.initial_step(h, &xdot) * std::env::var("ODE_F").map(|s| s.parse::<f64>().unwrap()).unwrap_or(1.0) };
+        let h0 = self.initial_step(h, &xdot);
         let result = (|| {
             self.cv.reinit(self.t)?;
             self.cv.set_stop_time(t1)?;

@@ -386,20 +386,208 @@ impl<'a> DenseMut<'a> {
     }
 }
 
-/// A dense direct `SUNLinearSolver`.
+/// LU factorisation with partial pivoting of a fixed-size N × N matrix, on the stack.
+///
+/// Replaces SUNDIALS' generic dense LU (SUNLinSol_Dense) for the small systems here. All inner
+/// loops run over the full, constant length N (the factors are kept in zero-padded columns), so
+/// they unroll and vectorise; that costs a few redundant multiplications by zero but is several
+/// times faster than triangular loops of varying length at these sizes.
+#[derive(Clone, Debug)]
+pub struct FixedLu<const N: usize> {
+    /// Columns of L strictly below the diagonal (zero elsewhere; unit diagonal implied).
+    l: [[f64; N]; N],
+    /// Columns of U strictly above the diagonal (zero elsewhere).
+    u: [[f64; N]; N],
+    /// 1 / U_kk.
+    dinv: [f64; N],
+    piv: [usize; N],
+    ok: bool,
+}
+
+impl<const N: usize> Default for FixedLu<N> {
+    fn default() -> Self {
+        FixedLu { l: [[0.0; N]; N], u: [[0.0; N]; N], dinv: [0.0; N], piv: [0; N], ok: false }
+    }
+}
+
+impl<const N: usize> FixedLu<N> {
+    /// Factors the column-major matrix `data` (length N²); false if it is singular.
+    pub fn factor(&mut self, data: &[f64]) -> bool {
+        let mut a = [[0.0; N]; N];
+        for (j, col) in a.iter_mut().enumerate() {
+            col.copy_from_slice(&data[j * N..(j + 1) * N]);
+        }
+        self.ok = false;
+        for k in 0..N {
+            let mut p = k;
+            let mut m = a[k][k].abs();
+            for i in k + 1..N {
+                let v = a[k][i].abs();
+                if v > m {
+                    m = v;
+                    p = i;
+                }
+            }
+            self.piv[k] = p;
+            if m == 0.0 || !m.is_finite() {
+                return false;
+            }
+            if p != k {
+                for col in a.iter_mut() {
+                    col.swap(k, p);
+                }
+                for col in self.l[..k].iter_mut() {
+                    col.swap(k, p);
+                }
+            }
+            let inv = 1.0 / a[k][k];
+            self.dinv[k] = inv;
+            let mut lk = [0.0; N];
+            for i in k + 1..N {
+                lk[i] = a[k][i] * inv;
+            }
+            for col in a[k + 1..].iter_mut() {
+                let f = col[k];
+                if f != 0.0 {
+                    for i in 0..N {
+                        col[i] -= lk[i] * f;
+                    }
+                }
+            }
+            self.l[k] = lk;
+        }
+        for (j, col) in a.iter().enumerate() {
+            let uj = &mut self.u[j];
+            for i in 0..N {
+                uj[i] = if i < j { col[i] } else { 0.0 };
+            }
+        }
+        self.ok = true;
+        true
+    }
+
+    /// Solves A x = b in place with the last factorisation.
+    pub fn solve(&self, b: &mut [f64; N]) {
+        for k in 0..N {
+            let p = self.piv[k];
+            if p != k {
+                b.swap(k, p);
+            }
+        }
+        for k in 0..N {
+            let bk = b[k];
+            let col = &self.l[k];
+            for i in 0..N {
+                b[i] -= col[i] * bk;
+            }
+        }
+        for k in (0..N).rev() {
+            let bk = b[k] * self.dinv[k];
+            b[k] = bk;
+            let col = &self.u[k];
+            for i in 0..N {
+                b[i] -= col[i] * bk;
+            }
+        }
+    }
+}
+
+unsafe extern "C" fn lu_gettype(_s: sys::SUNLinearSolver) -> sys::SUNLinearSolver_Type {
+    sys::SUNLinearSolver_Type_SUNLINEARSOLVER_DIRECT
+}
+
+unsafe extern "C" fn lu_getid(_s: sys::SUNLinearSolver) -> sys::SUNLinearSolver_ID {
+    sys::SUNLinearSolver_ID_SUNLINEARSOLVER_CUSTOM
+}
+
+unsafe extern "C" fn lu_initialize(_s: sys::SUNLinearSolver) -> sys::SUNErrCode {
+    0
+}
+
+unsafe extern "C" fn lu_setup<const N: usize>(s: sys::SUNLinearSolver, a: sys::SUNMatrix) -> c_int {
+    guard(|| {
+        let lu = &mut *((*s).content as *mut FixedLu<N>);
+        let data = std::slice::from_raw_parts(sys::SUNDenseMatrix_Data(a), N * N);
+        if lu.factor(data) {
+            0
+        } else {
+            sys::SUNLS_LUFACT_FAIL as c_int
+        }
+    })
+}
+
+unsafe extern "C" fn lu_solve<const N: usize>(
+    s: sys::SUNLinearSolver,
+    _a: sys::SUNMatrix,
+    x: sys::N_Vector,
+    b: sys::N_Vector,
+    _tol: sys::sunrealtype,
+) -> c_int {
+    guard(|| {
+        let lu = &*((*s).content as *const FixedLu<N>);
+        if !lu.ok {
+            return sys::SUNLS_PACKAGE_FAIL_REC as c_int;
+        }
+        let mut v = [0.0; N];
+        v.copy_from_slice(std::slice::from_raw_parts(sys::N_VGetArrayPointer(b), N));
+        lu.solve(&mut v);
+        std::slice::from_raw_parts_mut(sys::N_VGetArrayPointer(x), N).copy_from_slice(&v);
+        0
+    })
+}
+
+unsafe fn drop_fixed_lu<const N: usize>(p: *mut c_void) {
+    drop(Box::from_raw(p as *mut FixedLu<N>));
+}
+
+/// A dense direct `SUNLinearSolver`: SUNDIALS' own (SUNLinSol_Dense) or a [`FixedLu`] behind
+/// SUNDIALS' custom linear solver interface.
 pub struct DenseLinearSolver {
     ptr: sys::SUNLinearSolver,
+    drop_content: Option<unsafe fn(*mut c_void)>,
     _ctx: Rc<Context>,
 }
 
 impl DenseLinearSolver {
+    /// SUNDIALS' dense LU (any size).
     pub fn new(ctx: &Rc<Context>, template: &NVector, a: &DenseMatrix) -> Result<Self, PlantError> {
         // SAFETY: FFI constructor with valid vector, matrix and context.
         let ptr = unsafe { sys::SUNLinSol_Dense(template.as_raw(), a.as_raw(), ctx.as_raw()) };
         if ptr.is_null() {
             return Err(null_error("SUNLinSol_Dense"));
         }
-        Ok(DenseLinearSolver { ptr, _ctx: ctx.clone() })
+        Ok(DenseLinearSolver { ptr, drop_content: None, _ctx: ctx.clone() })
+    }
+
+    /// A [`FixedLu<N>`] for N × N dense matrices.
+    pub fn new_fixed<const N: usize>(ctx: &Rc<Context>) -> Result<Self, PlantError> {
+        // SAFETY: FFI constructor; the ops table it allocates is filled before use.
+        let ptr = unsafe { sys::SUNLinSolNewEmpty(ctx.as_raw()) };
+        if ptr.is_null() {
+            return Err(null_error("SUNLinSolNewEmpty"));
+        }
+        // SAFETY: ptr and its ops table are valid; content is our boxed factorisation.
+        unsafe {
+            let ops = &mut *(*ptr).ops;
+            ops.gettype = Some(lu_gettype);
+            ops.getid = Some(lu_getid);
+            ops.initialize = Some(lu_initialize);
+            ops.setup = Some(lu_setup::<N>);
+            ops.solve = Some(lu_solve::<N>);
+            (*ptr).content = Box::into_raw(Box::<FixedLu<N>>::default()) as *mut c_void;
+        }
+        Ok(DenseLinearSolver { ptr, drop_content: Some(drop_fixed_lu::<N>), _ctx: ctx.clone() })
+    }
+
+    /// SUNDIALS' dense LU for other sizes, a [`FixedLu`] for n = 2, 4, 10 and 12.
+    pub fn for_size(ctx: &Rc<Context>, template: &NVector, a: &DenseMatrix, n: usize) -> Result<Self, PlantError> {
+        match n {
+            2 => Self::new_fixed::<2>(ctx),
+            4 => Self::new_fixed::<4>(ctx),
+            10 => Self::new_fixed::<10>(ctx),
+            12 => Self::new_fixed::<12>(ctx),
+            _ => Self::new(ctx, template, a),
+        }
     }
 
     #[inline]
@@ -410,8 +598,13 @@ impl DenseLinearSolver {
 
 impl Drop for DenseLinearSolver {
     fn drop(&mut self) {
-        // SAFETY: we own the solver.
+        // SAFETY: we own the solver; a custom content is freed here, then SUNLinSolFree
+        // (with no `free` op) releases the ops table and the object it malloc'ed.
         unsafe {
+            if let Some(d) = self.drop_content {
+                d((*self.ptr).content);
+                (*self.ptr).content = ptr::null_mut();
+            }
             sys::SUNLinSolFree(self.ptr);
         }
     }
@@ -440,6 +633,14 @@ pub trait OdeSystem {
     }
     fn roots(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) -> i32 {
         0
+    }
+    /// Whether [`OdeSystem::error_weights`] replaces the scalar tolerances (CVodeWFtolerances).
+    fn has_error_weights(&self) -> bool {
+        false
+    }
+    /// Error weights w_i > 0 (the local error test is ‖e w‖_RMS ≤ 1); 0 on success.
+    fn error_weights(&mut self, _y: &[f64], _ewt: &mut [f64]) -> i32 {
+        -1
     }
 }
 
@@ -521,6 +722,16 @@ unsafe extern "C" fn cv_root<S: OdeSystem>(
     })
 }
 
+unsafe extern "C" fn cv_ewt<S: OdeSystem>(y: sys::N_Vector, ewt: sys::N_Vector, user_data: *mut c_void) -> c_int {
+    guard(|| {
+        let sh = &mut *(user_data as *mut Shared<S>);
+        let n = sh.n;
+        let y = std::slice::from_raw_parts(sys::N_VGetArrayPointer(y), n);
+        let w = std::slice::from_raw_parts_mut(sys::N_VGetArrayPointer(ewt), n);
+        sh.sys.error_weights(y, w)
+    })
+}
+
 /// Per-call integrator counters (reset by every re-initialisation).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
@@ -577,7 +788,7 @@ impl<S: DaeSystem> Ida<S> {
         let y = NVector::from_slice(&ctx, y0)?;
         let yp = NVector::from_slice(&ctx, yp0)?;
         let mat = DenseMatrix::new(&ctx, n, n)?;
-        let ls = DenseLinearSolver::new(&ctx, &y, &mat)?;
+        let ls = DenseLinearSolver::for_size(&ctx, &y, &mat, n)?;
         // SAFETY: valid context.
         let mem = unsafe { sys::IDACreate(ctx.as_raw()) };
         if mem.is_null() {
@@ -812,7 +1023,7 @@ impl<S: OdeSystem> Cvode<S> {
         let ctx = Context::new()?;
         let y = NVector::from_slice(&ctx, y0)?;
         let mat = DenseMatrix::new(&ctx, n, n)?;
-        let ls = DenseLinearSolver::new(&ctx, &y, &mat)?;
+        let ls = DenseLinearSolver::for_size(&ctx, &y, &mat, n)?;
         // SAFETY: valid context.
         let mem = unsafe { sys::CVodeCreate(sys::CV_BDF, ctx.as_raw()) };
         if mem.is_null() {
@@ -824,7 +1035,11 @@ impl<S: OdeSystem> Cvode<S> {
         unsafe {
             check_cv("CVodeInit", sys::CVodeInit(mem, Some(cv_rhs::<S>), t0, cv.y.as_raw()), t0)?;
             check_cv("CVodeSetUserData", sys::CVodeSetUserData(mem, data as *mut c_void), t0)?;
-            check_cv("CVodeSStolerances", sys::CVodeSStolerances(mem, rtol, atol), t0)?;
+            if (*data).sys.has_error_weights() {
+                check_cv("CVodeWFtolerances", sys::CVodeWFtolerances(mem, Some(cv_ewt::<S>)), t0)?;
+            } else {
+                check_cv("CVodeSStolerances", sys::CVodeSStolerances(mem, rtol, atol), t0)?;
+            }
             check_ls("CVLS", "CVodeSetLinearSolver", sys::CVodeSetLinearSolver(mem, cv._ls.as_raw(), cv._mat.as_raw()))?;
             if nroots > 0 {
                 check_cv("CVodeRootInit", sys::CVodeRootInit(mem, nroots as c_int, Some(cv_root::<S>)), t0)?;
@@ -1035,6 +1250,52 @@ mod tests {
             e => panic!("unexpected {e:?}"),
         }
         assert!(!cv.context().last_error_message().is_empty());
+    }
+
+    #[test]
+    fn fixed_lu_solves() {
+        // A 4x4 matrix that needs pivoting.
+        let a = [0.0, 1.0, 2.0, 3.0, 4.0, 0.5, 1.0, 0.0, 1.0, 2.0, 0.0, 1.0, 3.0, 0.0, 1.0, 2.0]; // column-major
+        let x = [1.0, -2.0, 0.5, 3.0];
+        let mut b = [0.0; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                b[i] += a[j * 4 + i] * x[j];
+            }
+        }
+        let mut lu = FixedLu::<4>::default();
+        assert!(lu.factor(&a));
+        lu.solve(&mut b);
+        for i in 0..4 {
+            assert!((b[i] - x[i]).abs() < 1e-13, "{b:?}");
+        }
+        assert!(!lu.factor(&[1.0, 2.0, 0.0, 0.0, 2.0, 4.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]));
+        // 12 × 12 pseudo-random matrices with zero blocks (like the DAE Jacobian).
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..100 {
+            let mut a = [0.0; 144];
+            for (k, v) in a.iter_mut().enumerate() {
+                let (i, j) = (k % 12, k / 12);
+                *v = if (i >= 8 && j >= 8) || (i < 4 && j >= 4 && j < 8 && i + 4 != j) { 0.0 } else { rnd() };
+            }
+            let x: Vec<f64> = (0..12).map(|_| rnd()).collect();
+            let mut b = [0.0; 12];
+            for i in 0..12 {
+                for j in 0..12 {
+                    b[i] += a[j * 12 + i] * x[j];
+                }
+            }
+            let mut lu = FixedLu::<12>::default();
+            assert!(lu.factor(&a));
+            lu.solve(&mut b);
+            for i in 0..12 {
+                assert!((b[i] - x[i]).abs() < 1e-9, "{i}: {} vs {}", b[i], x[i]);
+            }
+        }
     }
 
     #[test]

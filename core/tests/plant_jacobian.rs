@@ -1,0 +1,86 @@
+//! The analytic IDA Jacobians ∂F/∂y + c_j ∂F/∂ẏ of both DAE forms against central finite
+//! differences of the residual, at random (not necessarily consistent) states.
+mod plant_common;
+
+use fivebar_core::physics::{RobotParams, Vec2};
+use fivebar_core::solvers::sundials::DenseMut;
+use fivebar_core::solvers::{DaeEquations, DaeForm};
+use plant_common::Lcg;
+
+fn check(form: DaeForm, params: RobotParams) -> f64 {
+    let n = form.len();
+    let mut eq = DaeEquations::new(params.theta(), params.geometry(), form);
+    let mut rng = Lcg(42 + n as u64);
+    let mut worst: f64 = 0.0;
+    for _ in 0..50 {
+        eq.u = Vec2::new(4.0 * rng.next_f64() - 2.0, 4.0 * rng.next_f64() - 2.0);
+        let mut y = vec![0.0; n];
+        let mut yp = vec![0.0; n];
+        for i in 0..n {
+            y[i] = 4.0 * rng.next_f64() - 2.0;
+            yp[i] = 6.0 * rng.next_f64() - 3.0;
+        }
+        let cj = 10f64.powf(1.0 + 4.0 * rng.next_f64());
+        let mut data = vec![0.0; n * n];
+        let mut jac = DenseMut::new(&mut data, n);
+        eq.jacobian(cj, &y, &yp, &mut jac);
+        let mut rp = vec![0.0; n];
+        let mut rm = vec![0.0; n];
+        for j in 0..n {
+            // Combined direction: perturb y_j by e and ẏ_j by cj e (F(y + e, ẏ + cj e)).
+            let e = 1e-6 * (1.0 + y[j].abs());
+            let (mut yy, mut yyp) = (y.clone(), yp.clone());
+            yy[j] += e;
+            yyp[j] += cj * e;
+            eq.residual(&yy, &yyp, &mut rp);
+            yy[j] -= 2.0 * e;
+            yyp[j] -= 2.0 * cj * e;
+            eq.residual(&yy, &yyp, &mut rm);
+            for i in 0..n {
+                let fd = (rp[i] - rm[i]) / (2.0 * e);
+                let an = jac.get(i, j);
+                let scale = 1.0 + an.abs().max(fd.abs());
+                let rel = (fd - an).abs() / scale;
+                assert!(rel < 1e-6, "{form:?}: J[{i}][{j}] analytic {an} vs finite difference {fd} (cj = {cj})");
+                worst = worst.max(rel);
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn ggl_jacobian_matches_finite_differences() {
+    let w = check(DaeForm::Ggl, RobotParams::thesis());
+    let wl = check(DaeForm::Ggl, RobotParams::thesis().with_load(0.1));
+    println!("GGL: worst relative difference {w:.2e} (with 100 g load {wl:.2e})");
+}
+
+#[test]
+fn index1_jacobian_matches_finite_differences() {
+    let w = check(DaeForm::Index1, RobotParams::thesis());
+    let wl = check(DaeForm::Index1, RobotParams::thesis().with_load(0.1));
+    println!("index 1: worst relative difference {w:.2e} (with 100 g load {wl:.2e})");
+}
+
+/// The fused residual (shared trigonometry) equals the one assembled from the physics module.
+#[test]
+fn fused_residual_matches_physics_module() {
+    for form in [DaeForm::Ggl, DaeForm::Index1] {
+        let params = RobotParams::thesis().with_load(0.161);
+        let n = form.len();
+        let mut eq = DaeEquations::new(params.theta(), params.geometry(), form);
+        let mut rng = Lcg(7);
+        for _ in 0..200 {
+            eq.u = Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5);
+            let y: Vec<f64> = (0..n).map(|_| 6.0 * rng.next_f64() - 3.0).collect();
+            let yp: Vec<f64> = (0..n).map(|_| 6.0 * rng.next_f64() - 3.0).collect();
+            let (mut r1, mut r2) = (vec![0.0; n], vec![0.0; n]);
+            eq.residual(&y, &yp, &mut r1);
+            eq.residual_reference(&y, &yp, &mut r2);
+            for i in 0..n {
+                assert!((r1[i] - r2[i]).abs() <= 1e-12 * (1.0 + r2[i].abs()), "{form:?} F[{i}]: {} vs {}", r1[i], r2[i]);
+            }
+        }
+    }
+}
