@@ -59,3 +59,14 @@ def test_ssp_other_laws_run_in_libcosim(ssp_file, law):
     import ssp
     rep = ssp.run_libcosim(ssp_file, law, "ch5_circle_case1_100g", duration=0.5)
     assert rep["finite"] and rep["steps"] == 625
+
+
+def test_ssp_runs_in_fmpy_simulate_ssp(ssp_file):
+    """fmpy's SSP support runs the package (SystemStructure.ssd, ABS); its Jacobi master starts
+    every connector at 0, so the first sample sees q = (0, 0): the run stays finite and assembled,
+    but it does not track like the other engines in the first second (docs/python.md)."""
+    import ssp
+    rep = ssp.run_fmpy(ssp_file, "ABS", "readme", duration=0.2)
+    assert rep["finite"]
+    assert rep["steps"] >= 250
+    assert rep["max_phi_norm"] < 1e-6
