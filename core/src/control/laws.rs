@@ -146,16 +146,63 @@ pub const THETA0_EXPERIMENT: [f64; 10] = [0.08, 0.08, 0.02, 0.02, 0.03, 0.03, 1.
 /// First slot (0-based) of Θ_pd = (θ3..θ10) in the 10-vector.
 pub const THETA_PD_FIRST: usize = 2;
 
+/// What the laws take from the regressors D_o, C_o, g_o of (2.17) (evaluated at q' and
+/// q̇' = ρ q̇). [`Regressor`] is the reference implementation (the full 2×2×10 arrays);
+/// [`crate::control::fast::Reduced2`] evaluates the same contractions from per-arm factors.
+pub trait RegressorOps {
+    /// Λ = -(D_o a + C_o v + g_o), row j = -Σ_k (a_k D_ojk + v_k C_ojk) - g_oj (2 × 10).
+    fn lambda(&self, acc: &Vec2, vel: &Vec2) -> [Theta; 2];
+    /// Λ Θ for a given Θ (what the non-adaptive laws need).
+    fn lambda_theta(&self, acc: &Vec2, vel: &Vec2, theta: &Theta) -> Vec2;
+    /// The set-point APD regressor [½q̇2(C_o21 - C_o12) - g_o1; ½q̇1(C_o12 - C_o21) - g_o2] with the
+    /// slots θ1, θ2 zero.
+    fn lambda_set_point(&self, qdot: &Vec2) -> [Theta; 2];
+    /// sᵀ D s with D = D_o Θ.
+    fn quad_d(&self, theta: &Theta, s: &Vec2) -> f64;
+}
+
+impl RegressorOps for Regressor {
+    #[inline]
+    fn lambda(&self, acc: &Vec2, vel: &Vec2) -> [Theta; 2] {
+        let r = self;
+        let mut lam = [Theta::zeros(); 2];
+        for (j, row) in lam.iter_mut().enumerate() {
+            *row = -(r.d[j][0] * acc[0] + r.d[j][1] * acc[1] + r.c[j][0] * vel[0] + r.c[j][1] * vel[1] + r.g[j]);
+        }
+        lam
+    }
+    #[inline]
+    fn lambda_theta(&self, acc: &Vec2, vel: &Vec2, theta: &Theta) -> Vec2 {
+        let lam = self.lambda(acc, vel);
+        Vec2::new(lam[0].dot(theta), lam[1].dot(theta))
+    }
+    #[inline]
+    fn lambda_set_point(&self, q: &Vec2) -> [Theta; 2] {
+        let r = self;
+        let skew = r.c[1][0] - r.c[0][1];
+        let mut lam = [skew * (0.5 * q[1]) - r.g[0], skew * (-0.5 * q[0]) - r.g[1]];
+        for row in lam.iter_mut() {
+            row[0] = 0.0;
+            row[1] = 0.0;
+        }
+        lam
+    }
+    #[inline]
+    fn quad_d(&self, theta: &Theta, s: &Vec2) -> f64 {
+        quad(&self.d_matrix(theta), s)
+    }
+}
+
 /// What the laws need at one instant. `e = q - q_d`, `edot = q̇ - q̇_d`, `qdot` the velocity used in
 /// C_o (the regressor must be evaluated at q' and q̇' = ρ q̇).
 #[derive(Clone, Copy, Debug)]
-pub struct LawInput<'a> {
+pub struct LawInput<'a, R = Regressor> {
     pub e: Vec2,
     pub edot: Vec2,
     pub qdot: Vec2,
     pub qd_dot: Vec2,
     pub qd_ddot: Vec2,
-    pub reg: &'a Regressor,
+    pub reg: &'a R,
 }
 
 /// Result of one law evaluation.
@@ -183,7 +230,7 @@ fn quad(d: &nalgebra::Matrix2<f64>, x: &Vec2) -> f64 {
 /// u = -diag(c3, c4) z - e - Λ_o Θ̂, Θ̂̇ = Γ⁻¹ Λ_oᵀ z (if `gamma` is given; BS otherwise),
 /// V2 = ½|e|² + ½ zᵀ D z + ½ Θ̃ᵀ Γ Θ̃ with D = D_o Θ_ref, Θ̃ = Θ_ref - Θ̂ (Γ term only if adaptive).
 #[inline]
-pub fn backstepping(gains: &BacksteppingGains, x: &LawInput, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
+pub fn backstepping<R: RegressorOps>(gains: &BacksteppingGains, x: &LawInput<R>, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
     let c = gains.c;
     let alpha = Vec2::new(-c[0] * x.e[0], -c[1] * x.e[1]);
     let alpha_dot = Vec2::new(-c[0] * x.edot[0], -c[1] * x.edot[1]);
@@ -191,16 +238,15 @@ pub fn backstepping(gains: &BacksteppingGains, x: &LawInput, theta_hat: &Theta, 
     let acc = x.qd_ddot + alpha_dot;
     let vel = x.qd_dot + alpha;
     let r = x.reg;
-    let mut lam = [Theta::zeros(); 2];
-    for (j, row) in lam.iter_mut().enumerate() {
-        *row = -(r.d[j][0] * acc[0] + r.d[j][1] * acc[1] + r.c[j][0] * vel[0] + r.c[j][1] * vel[1] + r.g[j]);
-    }
-    let lam_theta = Vec2::new(lam[0].dot(theta_hat), lam[1].dot(theta_hat));
+    let lam = gamma.map(|_| r.lambda(&acc, &vel));
+    let lam_theta = match &lam {
+        Some(lam) => Vec2::new(lam[0].dot(theta_hat), lam[1].dot(theta_hat)),
+        None => r.lambda_theta(&acc, &vel, theta_hat),
+    };
     let u = Vec2::new(-c[2] * z[0] - x.e[0], -c[3] * z[1] - x.e[1]) - lam_theta;
-    let d = r.d_matrix(theta_ref);
-    let mut v = 0.5 * x.e.norm_squared() + 0.5 * quad(&d, &z);
+    let mut v = 0.5 * x.e.norm_squared() + 0.5 * r.quad_d(theta_ref, &z);
     let mut theta_hat_dot = Theta::zeros();
-    if let Some(gamma) = gamma {
+    if let (Some(gamma), Some(lam)) = (gamma, lam) {
         let g = lam[0] * z[0] + lam[1] * z[1];
         theta_hat_dot = g.component_div(gamma);
         let err = theta_ref - theta_hat;
@@ -214,14 +260,17 @@ pub fn backstepping(gains: &BacksteppingGains, x: &LawInput, theta_hat: &Theta, 
 /// u = -K_v ė - K_p e - Λ_pdo Θ̂, Θ̂̇ = Γ_pd⁻¹ Λ_pdoᵀ ė (if `gamma` is given; PD otherwise),
 /// V = ½ eᵀK_p e + ½ ėᵀ D ė + ½ Θ̃ᵀ Γ_pd Θ̃ (4.14), V̇ = -ėᵀ K_v ė (4.20).
 #[inline]
-pub fn pd_tracking(gains: &PdGains, x: &LawInput, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
+pub fn pd_tracking<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
     let r = x.reg;
     let (a, w) = (x.qd_ddot, x.qd_dot);
-    let mut lam = [Theta::zeros(); 2];
-    for (j, row) in lam.iter_mut().enumerate() {
-        *row = -(r.d[j][0] * a[0] + r.d[j][1] * a[1] + r.c[j][0] * w[0] + r.c[j][1] * w[1] + r.g[j]);
+    match gamma {
+        Some(_) => {
+            let lam = r.lambda(&a, &w);
+            let lam_theta = Vec2::new(lam[0].dot(theta_hat), lam[1].dot(theta_hat));
+            pd_common(gains, x, theta_hat, gamma, theta_ref, lam_theta, Some(&lam), x.edot, 0)
+        }
+        None => pd_common(gains, x, theta_hat, None, theta_ref, r.lambda_theta(&a, &w, theta_hat), None, x.edot, 0),
     }
-    pd_common(gains, x, theta_hat, gamma, theta_ref, &lam, x.edot, 0)
 }
 
 /// Adaptive PD for set points (3.17)-(3.18) with Θ_pd = (θ3..θ10) in slots 3..10 of the 10-vector:
@@ -231,37 +280,30 @@ pub fn pd_tracking(gains: &PdGains, x: &LawInput, theta_hat: &Theta, gamma: Opti
 /// The columns θ3..θ6 of Λ_pdo are skew in q̇, so Λ_pdoᵀ q̇ vanishes there: θ̂3..θ̂6 never adapt.
 /// Slots θ1, θ2 of the result are zero (Λ_pdo has no θ1, θ2 column).
 #[inline]
-pub fn pd_set_point(gains: &PdGains, x: &LawInput, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
-    let r = x.reg;
-    let q = x.qdot;
-    let skew = r.c[1][0] - r.c[0][1];
-    let mut lam = [skew * (0.5 * q[1]) - r.g[0], skew * (-0.5 * q[0]) - r.g[1]];
-    for row in lam.iter_mut() {
-        row[0] = 0.0;
-        row[1] = 0.0;
-    }
-    pd_common(gains, x, theta_hat, gamma, theta_ref, &lam, x.qdot, THETA_PD_FIRST)
+pub fn pd_set_point<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
+    let lam = x.reg.lambda_set_point(&x.qdot);
+    let lam_theta = Vec2::new(lam[0].dot(theta_hat), lam[1].dot(theta_hat));
+    pd_common(gains, x, theta_hat, gamma, theta_ref, lam_theta, Some(&lam), x.qdot, THETA_PD_FIRST)
 }
 
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn pd_common(
+fn pd_common<R: RegressorOps>(
     gains: &PdGains,
-    x: &LawInput,
+    x: &LawInput<R>,
     theta_hat: &Theta,
     gamma: Option<&Theta>,
     theta_ref: &Theta,
-    lam: &[Theta; 2],
+    lam_theta: Vec2,
+    lam: Option<&[Theta; 2]>,
     s: Vec2,
     first: usize,
 ) -> LawOutput {
     let (kp, kv) = (gains.kp, gains.kv);
-    let lam_theta = Vec2::new(lam[0].dot(theta_hat), lam[1].dot(theta_hat));
     let u = Vec2::new(-kv[0] * x.edot[0] - kp[0] * x.e[0], -kv[1] * x.edot[1] - kp[1] * x.e[1]) - lam_theta;
-    let d = x.reg.d_matrix(theta_ref);
-    let mut v = 0.5 * (kp[0] * x.e[0] * x.e[0] + kp[1] * x.e[1] * x.e[1]) + 0.5 * quad(&d, &s);
+    let mut v = 0.5 * (kp[0] * x.e[0] * x.e[0] + kp[1] * x.e[1] * x.e[1]) + 0.5 * x.reg.quad_d(theta_ref, &s);
     let mut theta_hat_dot = Theta::zeros();
-    if let Some(gamma) = gamma {
+    if let (Some(gamma), Some(lam)) = (gamma, lam) {
         let g = lam[0] * s[0] + lam[1] * s[1];
         for n in first..10 {
             theta_hat_dot[n] = g[n] / gamma[n];
@@ -277,12 +319,12 @@ fn pd_common(
 /// For BS and PD, `theta_hat` is the nominal Θ and nothing adapts.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub fn evaluate(
+pub fn evaluate<R: RegressorOps>(
     kind: LawKind,
     set_point: bool,
     bs: &BacksteppingGains,
     pd: &PdGains,
-    x: &LawInput,
+    x: &LawInput<R>,
     theta_hat: &Theta,
     gamma: &Theta,
     gamma_pd_set_point: &Theta,

@@ -4,6 +4,7 @@
 //! saturation, the DC motor model (5.2), and the closed loops. Derivations: docs/control.md.
 pub mod trajectory;
 pub mod laws;
+pub mod fast;
 pub mod motor;
 pub mod sampled;
 pub mod closed_loop;

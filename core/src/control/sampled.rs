@@ -14,10 +14,16 @@
 //!    with its integrand frozen at t_k, as a real-time loop does).
 //!
 //! [`SampledController::ideal`] is the continuous-time law on exact states (torque output).
+//!
+//! Steps 3-5 run on the fast path of [`super::fast`] (link trigonometry from σ's construction,
+//! per-arm regressor factors, no 2×2×10 regressor); [`SampledController::sample_reference`] and
+//! [`SampledController::law_at_reference`] are the reference path it is tested against
+//! (core/tests/control_fast.rs).
 
 use serde::{Deserialize, Serialize};
 
-use super::laws::{self, BacksteppingGains, LawInput, LawKind, LawOutput, PdGains};
+use super::fast::{self, LinkTrig, Reduced2};
+use super::laws::{self, BacksteppingGains, LawInput, LawKind, LawOutput, PdGains, RegressorOps};
 use super::motor::MotorConstants;
 use super::trajectory::{Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, CONFIG1_Q, CONFIG2_Q};
@@ -290,8 +296,8 @@ pub struct SampledController {
     v_prev: Vec2,
     /// Θ̂_k (the nominal Θ for BS, PD).
     theta_hat: Theta,
-    /// Last valid measured q' (fallback if σ fails on a measurement).
-    qp_prev: Vec4,
+    /// Last measured (q1, q2) at which σ succeeded (fallback if σ fails on a measurement).
+    q_valid: Vec2,
     /// Last valid reference (fallback if the IK fails).
     last_ref: Option<[f64; 12]>,
     pub last: ControllerOutput,
@@ -320,7 +326,7 @@ impl SampledController {
             p_prev: Vec2::zeros(),
             v_prev: Vec2::zeros(),
             theta_hat,
-            qp_prev: r0.qp,
+            q_valid: r0.q,
             last_ref: None,
             last: ControllerOutput::default(),
         })
@@ -363,9 +369,10 @@ impl SampledController {
     }
 
     #[inline]
-    fn reference(&mut self, t: f64) -> Reference {
+    fn reference(&mut self, t: f64, fast_path: bool) -> Reference {
         let geom = self.config.geometry();
-        match self.trajectory.reference(&geom, t) {
+        let r = if fast_path { fast::reference(&self.trajectory, &geom, t) } else { self.trajectory.reference(&geom, t) };
+        match r {
             Ok(r) => {
                 let mut a = [0.0; 12];
                 a[0..2].copy_from_slice(r.q.as_slice());
@@ -389,24 +396,22 @@ impl SampledController {
         }
     }
 
-    /// The law at state (q', q̇) with reference `r` and estimate Θ̂.
+    /// The law at state (q', q̇) with reference `r` and estimate Θ̂ (fast path).
     #[inline]
     pub fn law_at(&self, qp: &Vec4, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
-        let geom = self.config.geometry();
-        // ρ (2.14) and ρ̇ (2.16) from one evaluation of Φ_q' = [A B]: ρ = [I; -B⁻¹A],
-        // ρ̇ = [0; -B⁻¹ Φ̇_q' ρ] (same formulas as Geometry::rho_and_rho_dot, without
-        // recomputing Φ_q' for q̇' = ρ q̇).
-        let pq = geom.phi_q(qp);
-        let (b11, b12, b21, b22) = (pq[(0, 2)], pq[(0, 3)], pq[(1, 2)], pq[(1, 3)]);
-        let binv = nalgebra::Matrix2::new(b22, -b12, -b21, b11) / (b11 * b22 - b12 * b21);
-        let low = -(binv * pq.fixed_view::<2, 2>(0, 0));
-        let rho = nalgebra::Matrix4x2::new(1.0, 0.0, 0.0, 1.0, low[(0, 0)], low[(0, 1)], low[(1, 0)], low[(1, 1)]);
-        let qpd = rho * qdot;
-        let lowd = -(binv * (geom.phi_q_dot(qp, &qpd) * rho));
-        let rho_dot = nalgebra::Matrix4x2::new(0.0, 0.0, 0.0, 0.0, lowd[(0, 0)], lowd[(0, 1)], lowd[(1, 0)], lowd[(1, 1)]);
-        let reg = Regressor::new(qp, &qpd, &rho, &rho_dot);
-        let q = Vec2::new(qp[0], qp[1]);
-        let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot: *qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg: &reg };
+        self.law_at_trig(&LinkTrig::from_angles(qp), &Vec2::new(qp[0], qp[1]), qdot, r, theta_hat)
+    }
+
+    /// The law at the configuration with link trigonometry `trig` and independent joints `q`.
+    #[inline]
+    pub fn law_at_trig(&self, trig: &LinkTrig, q: &Vec2, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
+        let red = Reduced2::new(&self.config.geometry(), trig, qdot);
+        self.law_with(&red, q, qdot, r, theta_hat)
+    }
+
+    #[inline]
+    fn law_with<R: RegressorOps>(&self, reg: &R, q: &Vec2, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
+        let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot: *qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg };
         let c = &self.config;
         let gamma = Theta::from_column_slice(&c.gamma);
         let gamma_pd = Theta::from_column_slice(&c.gamma_pd);
@@ -424,14 +429,34 @@ impl SampledController {
         )
     }
 
+    /// The reference path of [`SampledController::law_at`]: ρ, ρ̇ from Φ_q', the full regressor
+    /// [`Regressor::new`] and the laws on it.
+    #[inline]
+    pub fn law_at_reference(&self, qp: &Vec4, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
+        let geom = self.config.geometry();
+        // ρ (2.14) and ρ̇ (2.16) from one evaluation of Φ_q' = [A B]: ρ = [I; -B⁻¹A],
+        // ρ̇ = [0; -B⁻¹ Φ̇_q' ρ] (same formulas as Geometry::rho_and_rho_dot, without
+        // recomputing Φ_q' for q̇' = ρ q̇).
+        let pq = geom.phi_q(qp);
+        let (b11, b12, b21, b22) = (pq[(0, 2)], pq[(0, 3)], pq[(1, 2)], pq[(1, 3)]);
+        let binv = nalgebra::Matrix2::new(b22, -b12, -b21, b11) / (b11 * b22 - b12 * b21);
+        let low = -(binv * pq.fixed_view::<2, 2>(0, 0));
+        let rho = nalgebra::Matrix4x2::new(1.0, 0.0, 0.0, 1.0, low[(0, 0)], low[(0, 1)], low[(1, 0)], low[(1, 1)]);
+        let qpd = rho * qdot;
+        let lowd = -(binv * (geom.phi_q_dot(qp, &qpd) * rho));
+        let rho_dot = nalgebra::Matrix4x2::new(0.0, 0.0, 0.0, 0.0, lowd[(0, 0)], lowd[(0, 1)], lowd[(1, 0)], lowd[(1, 1)]);
+        let reg = Regressor::new(qp, &qpd, &rho, &rho_dot);
+        self.law_with(&reg, &Vec2::new(qp[0], qp[1]), qdot, r, theta_hat)
+    }
+
     /// Continuous-time ideal mode: the law on the exact state (q' from σ(q), exact q̇), torque
     /// output. Returns (u, Θ̂̇, V, W). The caller integrates Θ̂.
     #[inline]
     pub fn ideal(&self, t: f64, q: &Vec2, qdot: &Vec2, theta_hat: &Theta) -> Result<(LawOutput, Reference), KinematicsError> {
         let geom = self.config.geometry();
-        let qp = geom.sigma(q)?;
-        let r = self.trajectory.reference(&geom, t)?;
-        Ok((self.law_at(&qp, qdot, &r, theta_hat), r))
+        let trig = LinkTrig::sigma(&geom, q)?;
+        let r = fast::reference(&self.trajectory, &geom, t)?;
+        Ok((self.law_at_trig(&trig, q, qdot, &r, theta_hat), r))
     }
 
     /// Backlash compensation (section 5.1) and the driver limit.
@@ -452,18 +477,49 @@ impl SampledController {
     /// One sample at t_k = k T_s with the measured link angles (q1, q2).
     #[inline]
     pub fn sample(&mut self, q_meas: Vec2) -> ControllerOutput {
+        self.sample_impl(q_meas, true)
+    }
+
+    /// [`SampledController::sample`] on the reference path (IK through
+    /// [`Geometry::inverse_kinematics_motion`], σ through arctangents, full regressor), for tests.
+    pub fn sample_reference(&mut self, q_meas: Vec2) -> ControllerOutput {
+        self.sample_impl(q_meas, false)
+    }
+
+    #[inline]
+    fn sample_impl(&mut self, q_meas: Vec2, fast_path: bool) -> ControllerOutput {
         let c = &self.config;
         let (ts, tau) = (c.ts, c.tau);
         let t = self.k as f64 * ts;
         let p = Vec2::new(self.quantize(q_meas[0]), self.quantize(q_meas[1]));
         let v = if self.k == 0 { Vec2::zeros() } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
-        let r = self.reference(t);
+        let r = self.reference(t, fast_path);
         let geom = self.config.geometry();
-        let qp = match geom.sigma(&p) {
-            Ok(qp) => qp,
-            Err(_) => self.qp_prev,
+        // σ at the measurement; if it fails, σ at the last measurement where it succeeded (the
+        // initial one is the reference's start point), and as a last resort the reference pose.
+        let mut ok = true;
+        let out = if fast_path {
+            let (trig, q_used) = match LinkTrig::sigma(&geom, &p) {
+                Ok(trig) => (trig, p),
+                Err(_) => {
+                    ok = false;
+                    match LinkTrig::sigma(&geom, &self.q_valid) {
+                        Ok(trig) => (trig, self.q_valid),
+                        Err(_) => (LinkTrig::from_angles(&r.qp), Vec2::new(r.qp[0], r.qp[1])),
+                    }
+                }
+            };
+            self.law_at_trig(&trig, &q_used, &v, &r, &self.theta_hat)
+        } else {
+            let qp = match geom.sigma(&p) {
+                Ok(qp) => qp,
+                Err(_) => {
+                    ok = false;
+                    geom.sigma(&self.q_valid).unwrap_or(r.qp)
+                }
+            };
+            self.law_at_reference(&qp, &v, &r, &self.theta_hat)
         };
-        let out = self.law_at(&qp, &v, &r, &self.theta_hat);
         let m = &self.config.motor;
         let va = Vec2::new(
             self.shape_voltage(m.voltage_for_torque(out.u[0], v[0]), 0),
@@ -486,7 +542,9 @@ impl SampledController {
         }
         self.p_prev = p;
         self.v_prev = v;
-        self.qp_prev = qp;
+        if ok {
+            self.q_valid = p;
+        }
         self.k += 1;
         self.last = result;
         result

@@ -81,7 +81,9 @@ pub struct JointMotion {
 
 #[inline]
 fn wrap_angle(a: f64) -> f64 {
-    let mut x = a % (2.0 * std::f64::consts::PI);
+    // `a % 2π` is exact and returns `a` itself for |a| < 2π; skipping the (slow, software) fmod
+    // in that case gives bit-identical results.
+    let mut x = if a.abs() < 2.0 * std::f64::consts::PI { a } else { a % (2.0 * std::f64::consts::PI) };
     if x > std::f64::consts::PI {
         x -= 2.0 * std::f64::consts::PI;
     } else if x <= -std::f64::consts::PI {
@@ -248,11 +250,10 @@ impl Geometry {
         Ok(Vec4::new(wrap_angle(q1), wrap_angle(q2), q3, q4))
     }
 
-    /// Jacobian of the tip of one arm with respect to (actuated, passive) joint rates.
+    /// Jacobian of the tip of one arm with respect to (actuated, passive) joint rates, from
+    /// (sin, cos) of the actuated angle and of the absolute angle of the passive link.
     #[inline]
-    fn arm_jacobian(a_act: f64, a_pas: f64, q_act: f64, q_pas: f64) -> Mat2 {
-        let (s, c) = q_act.sin_cos();
-        let (s2, c2) = (q_act + q_pas).sin_cos();
+    fn arm_jacobian(a_act: f64, a_pas: f64, (s, c): (f64, f64), (s2, c2): (f64, f64)) -> Mat2 {
         Mat2::new(-a_act * s - a_pas * s2, -a_pas * s2, a_act * c + a_pas * c2, a_pas * c2)
     }
 
@@ -271,7 +272,9 @@ impl Geometry {
         let mut qd = Vec4::zeros();
         let mut qdd = Vec4::zeros();
         for (arm, (ia, ip, aa, ap)) in [(0usize, 2usize, a1, a3), (1, 3, a2, a4)].into_iter().enumerate() {
-            let j = Self::arm_jacobian(aa, ap, q[ia], q[ip]);
+            let (s, c) = q[ia].sin_cos();
+            let (s2, c2) = (q[ia] + q[ip]).sin_cos();
+            let j = Self::arm_jacobian(aa, ap, (s, c), (s2, c2));
             let det = j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)];
             if det.abs() < 1e-12 {
                 return Err(KinematicsError::Unreachable { x: p[0], y: p[1], arm: arm as u8 + 1, cos_value: 1.0 });
@@ -280,8 +283,6 @@ impl Geometry {
             let w = jinv * pd;
             let (wa, wp) = (w[0], w[1]);
             // J̇ w for the planar two-link arm.
-            let (s, c) = q[ia].sin_cos();
-            let (s2, c2) = (q[ia] + q[ip]).sin_cos();
             let w2 = wa + wp;
             let jdot_w = Vec2::new(-aa * c * wa * wa - ap * c2 * w2 * w2, -aa * s * wa * wa - ap * s2 * w2 * w2);
             let acc = jinv * (pdd - jdot_w);
