@@ -7,7 +7,7 @@
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::PathBuf;
 
-use fmu_packaging::{models_of, LIBRARIES};
+use fmu_packaging::LIBRARIES;
 
 type Comp = *mut c_void;
 type LoggerFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
@@ -58,9 +58,15 @@ fn main() {
     let mut failures = 0;
     for lib in LIBRARIES {
         let path = lib_dir.join(lib);
-        let models = models_of(&path).unwrap_or_else(|e| panic!("{e}"));
         unsafe {
+            // Loaded once and never unloaded: memory the libraries keep in statics (their
+            // variable tables) stays reachable, so valgrind's "definitely lost" counts only
+            // real leaks of the instances.
             let l = libloading::Library::new(&path).expect("load");
+            let count = *l.get::<unsafe extern "C" fn() -> c_int>(b"fivebar_fmi2_model_count").expect("count");
+            let text = *l.get::<unsafe extern "C" fn(c_int, c_int) -> *const c_char>(b"fivebar_fmi2_model_text").expect("text");
+            let get = |i: c_int, w: c_int| CStr::from_ptr(text(i, w)).to_string_lossy().into_owned();
+            let models: Vec<(String, String, String)> = (0..count()).map(|i| (get(i, 0), get(i, 1), get(i, 2))).collect();
             macro_rules! f {
                 ($n:literal, $t:ty) => {
                     *l.get::<$t>($n).expect(stringify!($n))
@@ -81,19 +87,19 @@ fn main() {
             let ser_size = f!(b"fmi2SerializedFMUstateSize", unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int);
             let ser = f!(b"fmi2SerializeFMUstate", unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int);
             let deser = f!(b"fmi2DeSerializeFMUstate", unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int);
-            for m in &models {
+            for (identifier, guid, xml) in &models {
                 if let Some(o) = &only {
-                    if !o.contains(&m.identifier) {
+                    if !o.contains(identifier) {
                         continue;
                     }
                 }
-                let input = [first_input(&m.xml).expect("an input")];
-                let guid = CString::new(m.guid.clone()).unwrap();
+                let input = [first_input(xml).expect("an input")];
+                let guid = CString::new(guid.clone()).unwrap();
                 let name = CString::new("cycle").unwrap();
                 let t0 = std::time::Instant::now();
                 for _ in 0..cycles {
                     let c = inst(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
-                    assert!(!c.is_null(), "{}: instantiate failed", m.identifier);
+                    assert!(!c.is_null(), "{identifier}: instantiate failed");
                     let mut st = setup(c, 0, 0.0, 0.0, 0, 0.0) | enter(c) | exit(c);
                     let h = 0.8e-3;
                     let mut start = [0.0];
@@ -122,8 +128,9 @@ fn main() {
                         failures += 1;
                     }
                 }
-                println!("{}: {cycles} cycles in {:.2} s", m.identifier, t0.elapsed().as_secs_f64());
+                println!("{identifier}: {cycles} cycles in {:.2} s", t0.elapsed().as_secs_f64());
             }
+            std::mem::forget(l);
         }
     }
     if failures > 0 {
