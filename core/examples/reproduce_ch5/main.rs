@@ -1,10 +1,14 @@
 //! Chapter-5 reproduction in simulation: the error tables 5-1 to 5-10 of the thesis computed with
 //! the sampled controller (0.8 ms, filter (5.1), quantization, (5.2) inverted, backlash
-//! compensation, 15 V), the DC motor model and the reduced-model plant, written side by side
-//! with the printed numbers into docs/results.md (between the markers of the chapter-5 section).
+//! compensation, 15 V), the DC motor model and the plant (by default the GGL DAE of the five-bar
+//! integrated by IDA), written side by side with the printed numbers into docs/results.md
+//! (between the markers of the chapter-5 section).
 //!
 //! Usage: cargo run --release -p fivebar-core --example reproduce_ch5 -- [--full] [--out FILE]
-//!        [--no-deadzone] [--csv-dir DIR]
+//!        [--no-deadzone] [--csv-dir DIR] [--plant ggl|ode|rk4]
+//! * `--plant`: `ggl` (default) the GGL-stabilised DAE (IDA, `solvers::new_plant`), `ode` the
+//!   reduced ODE (2.8) by CVODE, `rk4` the reduced ODE by fixed-step RK4 (2 steps per sample, the
+//!   plant of the tests; no SUNDIALS);
 //! * default: set point (Tables 5-1, 5-2), circles at f = 0.2 Hz (5-7, 5-8), line and square
 //!   (5-9, 5-10); `--full` adds f = 0.05 and 0.1 Hz (5-3 to 5-6);
 //! * the motor has the voltage dead zone that the section-5.1 compensation inverts, unless
@@ -20,6 +24,7 @@ use fivebar_core::control::motor::{DcMotors, MotorConfig};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
+use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig};
 
 const BEGIN: &str = "<!-- reproduce_ch5:begin -->";
 const END: &str = "<!-- reproduce_ch5:end -->";
@@ -30,6 +35,43 @@ struct Opts {
     out: Option<String>,
     deadzone: bool,
     csv_dir: Option<String>,
+    plant: PlantKind,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum PlantKind {
+    Ggl,
+    Ode,
+    Rk4,
+}
+
+impl PlantKind {
+    fn parse(s: &str) -> Self {
+        match s {
+            "ggl" => PlantKind::Ggl,
+            "ode" => PlantKind::Ode,
+            "rk4" => PlantKind::Rk4,
+            other => panic!("unknown plant {other} (ggl, ode, rk4)"),
+        }
+    }
+    fn describe(&self) -> String {
+        let d = PlantConfig::default();
+        match self {
+            PlantKind::Ggl => format!(
+                "the GGL-stabilised index-2 DAE of the five-bar in q', v, λ, μ integrated by IDA (rtol {:e}, atol {:e})",
+                d.rtol, d.atol
+            ),
+            PlantKind::Ode => format!("the reduced model (2.8) integrated by CVODE (rtol {:e}, atol {:e})", d.rtol, d.atol),
+            PlantKind::Rk4 => "the reduced model (2.8) integrated by RK4 (2 steps per sample)".into(),
+        }
+    }
+    fn flag(&self) -> &'static str {
+        match self {
+            PlantKind::Ggl => "",
+            PlantKind::Ode => "--plant ode ",
+            PlantKind::Rk4 => "--plant rk4 ",
+        }
+    }
 }
 
 fn simulate(law: LawKind, traj: Trajectory, load_g: f64, duration: f64, o: &Opts) -> Series {
@@ -38,10 +80,16 @@ fn simulate(law: LawKind, traj: Trajectory, load_g: f64, duration: f64, o: &Opts
     cfg.set_trajectory(traj);
     let mut ctl = SampledController::new(cfg).expect("controller");
     let (q0, qd0) = traj.initial_state(&params.geometry(), StartState::AtRest, CONFIG1_Q).expect("initial state");
-    let mut plant = Rk4ReducedPlant::new(params, q0, qd0, 2).expect("plant");
+    let mut plant: Box<dyn Plant> = match o.plant {
+        PlantKind::Rk4 => Box::new(Rk4ReducedPlant::new(params, q0, qd0, 2).expect("plant")),
+        PlantKind::Ggl | PlantKind::Ode => {
+            let formulation = if o.plant == PlantKind::Ggl { Formulation::Ggl } else { Formulation::ReducedOde };
+            new_plant(PlantConfig { params, formulation, ..Default::default() }, q0, qd0).expect("plant")
+        }
+    };
     let mut motor = DcMotors::new(MotorConfig { backlash: o.deadzone, ..Default::default() });
     let n = (duration / ctl.config.ts).round() as usize;
-    let s = run_sampled(&mut plant, &mut ctl, &mut motor, n).expect("closed loop");
+    let s = run_sampled(plant.as_mut(), &mut ctl, &mut motor, n).expect("closed loop");
     if let Some(dir) = &o.csv_dir {
         let name = format!("{dir}/{}_{}_{}g.csv", law.short(), label(&traj), load_g);
         std::fs::write(&name, s.to_csv()).expect("csv");
@@ -98,7 +146,7 @@ fn write_tables(md: &mut String, title8: &str, title4: &str, keys: &[String], re
 }
 
 fn main() {
-    let mut o = Opts { full: false, out: None, deadzone: true, csv_dir: None };
+    let mut o = Opts { full: false, out: None, deadzone: true, csv_dir: None, plant: PlantKind::Ggl };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -106,8 +154,9 @@ fn main() {
             "--out" => o.out = args.next(),
             "--no-deadzone" => o.deadzone = false,
             "--csv-dir" => o.csv_dir = args.next(),
+            "--plant" => o.plant = PlantKind::parse(&args.next().expect("--plant needs ggl, ode or rk4")),
             "-h" | "--help" => {
-                println!("reproduce_ch5 [--full] [--out docs/results.md] [--no-deadzone] [--csv-dir DIR]");
+                println!("reproduce_ch5 [--full] [--out docs/results.md] [--no-deadzone] [--csv-dir DIR] [--plant ggl|ode|rk4]");
                 return;
             }
             other => panic!("unknown argument {other}"),
@@ -120,16 +169,17 @@ fn main() {
         md,
         "Generated by `cargo run --release -p fivebar-core --example reproduce_ch5 -- {}--out docs/results.md`. \
 Sampled controller at T_s = 0.8 ms (velocity filter (5.1) with τ = 0.1 s, 99 000 counts per link revolution, \
-(5.2) inverted, backlash compensation on, 15 V limit), DC motors of (5.2) {}, plant: reduced model (2.8) \
-integrated by RK4 (2 steps per sample), loop order controller → motor → plant. Gains of sections 5.2/5.3, \
+(5.2) inverted, backlash compensation on, 15 V limit), DC motors of (5.2) {}, plant: {}, \
+loop order controller → motor → plant. Gains of sections 5.2/5.3, \
 Θ̂(0) = [0.08, 0.08, 0.02, 0.02, 0.03, 0.03, 1.8, 1.8, 0.6, 0.6], BS/PD with the no-load nominal Θ. \
 Each run starts at rest at q_d(0). Norm: 2-norm of the sampled (0.8 ms) joint-error sequence q_d - q in degrees over \
 one period of the circle (1/f), the line (6 s) and one lap of the square (8 s); average = mean over q1, q2. \
 Set point: |q_d - q| at the end of each 5 s phase (Configuration 1 → 2 at t = 0, back at 5 s). Each cell: ours (thesis). \
 The thesis's numbers are experiments on the real robot (backlash, friction, unmodelled motor dynamics); \
 this is an idealised simulation, so only trends are comparable.\n",
-        if o.full { "--full " } else { "" },
-        if o.deadzone { "with the voltage dead zone the compensation inverts" } else { "without dead zone" }
+        format!("{}{}{}", if o.full { "--full " } else { "" }, o.plant.flag(), if o.deadzone { "" } else { "--no-deadzone " }),
+        if o.deadzone { "with the voltage dead zone the compensation inverts" } else { "without dead zone" },
+        o.plant.describe()
     );
 
     // Tables 5-1 / 5-2: set point.
