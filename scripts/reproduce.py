@@ -73,6 +73,20 @@ def honest(res: dict) -> str:
     base = {law: nav(f"ch5/circle/{law}/f0.2/r0.2/load261") for law in ("ABS", "BS")}
     tau = {law: nav(f"ch5s/{law}/tau0.01") for law in ("ABS", "BS")}
     nq = {law: nav(f"ch5s/{law}/noquant") for law in ("ABS", "BS")}
+    def dev(pairs):
+        d = [abs(o / t - 1.0) for o, t in pairs if o is not None and t]
+        return (100 * min(d), 100 * max(d)) if d else (float("nan"), float("nan"))
+    th31 = T.TABLES["3-1"]
+
+    def ss(law, n, mv, j):
+        x = res.get(f"ch3/{law}/case{n}")
+        return x["steady"][mv][j] if x and "error" not in x else None
+    col = {"ABS": (0, 2), "APD": (1, 3)}
+    abs13 = dev([(ss("ABS", n, "D", j), th31[("D", n)][col["ABS"][j]]) for n in (1, 3) for j in (0, 1)])
+    up = dev([(ss(law, n, "U", j), th31[("U", n)][col[law][j]]) for law in ("ABS", "APD") for n in (1, 2, 3)
+              for j in (0, 1)])
+    apd_d = dev([(ss("APD", n, "D", j), th31[("D", n)][col["APD"][j]]) for n in (1, 2, 3) for j in (0, 1)])
+    ch3_failed = [k for k, r in res.items() if k.startswith("ch3/") and "error" in r]
     if all(v is not None for v in list(base.values()) + list(tau.values()) + list(nq.values())):
         sens = (f"What dominates the error in the sampled loop is the lag of the velocity filter (5.1): on the "
                 f"hardest circle (r = 0.2 m, f = 0.2 Hz, 261 g) the ABS average norm is {base['ABS']:.3f} deg with "
@@ -115,12 +129,13 @@ def honest(res: dict) -> str:
   {wt['APD<PD'][0]} of {wt['APD<PD'][1]}). The thesis's finding that adaptation pays at high speed with a load is
   **not** reproduced. {sens}
 * **Chapter 3.** With the idealised interface the set-point quasi-equilibria reproduce Table 3-1 for
-  ABS Cases 1 and 3 to 1-3 % and all upward moves to 1 %; the APD downward errors differ by 5-20 %
-  (the thesis prints identical APD values for Cases 1 and 2, and for q1 and q2 in Case 3). ABS Case 2
-  (c1 = c2 = 30, c3 = c4 = 1) does not run: sampled at 0.8 ms without a voltage limit these gains make
-  the loop unstable; within 30 ms the voltages reach the 1e6 V cap, the link rates 1e4 rad/s and IDA
-  fails to converge (the plant's message is below). The Rust ideal continuous-time loop still
-  oscillates at 10 s with these gains (docs/control.md); only a continuous-time controller is stable.
+  ABS Cases 1 and 3 downward within {abs13[0]:.1f}-{abs13[1]:.1f} % and the upward moves (that run) within
+  {up[1]:.1f} %; the APD downward errors differ by {apd_d[0]:.0f}-{apd_d[1]:.0f} % (the thesis prints identical APD values
+  for Cases 1 and 2, and for q1 and q2 in Case 3). Failed: {', '.join(ch3_failed) or 'none'}. ABS Case 2
+  (c1 = c2 = 30, c3 = c4 = 1), sampled at 0.8 ms without a voltage limit, is unstable: when we looked,
+  the voltages reached the 1e6 V cap and the link rates 1e4 rad/s within 30 ms before IDA failed to
+  converge (the plant's message is below). The Rust ideal continuous-time loop still oscillates at
+  10 s with these gains (docs/control.md).
 * **Chapter 4.** Table 4-1's values (1e-3 "degree") are below anything a 2-norm over 6250 samples can
   give; they are of the size of our per-sample RMS error in radians (docs/control.md says the same for
   the Rust ideal loop). The ordering agrees: Case 3 (smaller gains) is about 3.6 times worse than
