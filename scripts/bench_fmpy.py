@@ -66,7 +66,7 @@ def main(argv=None) -> int:
     for form in ("ggl", "index1", "ode"):
         p = base_params(loop, task="circle", radius=0.2, frequency=0.2, load_g=0, formulation=form)
         runs = [loop.run(p, duration=a.duration).timing for _ in range(a.repeat)]
-        med = {k: st.median(r[k]) for k in runs[0] if isinstance(runs[0][k], (int, float))}
+        med = {k: st.median([r[k] for r in runs]) for k in runs[0] if isinstance(runs[0][k], (int, float))}
         report["formulations"][form] = {"median": med, "loop_wall_s_all": [r["loop_wall_s"] for r in runs]}
         print(f"[bench] fmpy closed loop, {a.duration:g} s simulated, plant {form}, median of {a.repeat}:")
         print(time_breakdown_text(med))
