@@ -249,3 +249,27 @@ fn quad_d_matches_reduced_model() {
         close(red.quad_d(&theta, &s), s.dot(&(model.d * s)), "sᵀ D s");
     }
 }
+
+/// The quantizer's rounding (truncation by i64 conversion plus the half-way correction) is
+/// bit-identical to f64::round, including exact half counts, signed zeros and huge values.
+#[test]
+fn quantize_is_bit_identical_to_round() {
+    let mut rng = Rng(0x7777_1111_2222_3333);
+    for counts in [99_000.0, 396_000.0, 1000.0, 7.0] {
+        let mut cfg = ControllerConfig::default();
+        cfg.counts_per_rev = counts;
+        let ctl = SampledController::new(cfg).unwrap();
+        let step = 2.0 * std::f64::consts::PI / counts;
+        let reference = |q: f64| (q / step).round() * step;
+        let mut qs: Vec<f64> = (0..20_000).map(|_| rng.range(-20.0, 20.0)).collect();
+        for k in -50..50 {
+            qs.push((k as f64 + 0.5) * step);
+            qs.push(k as f64 * step);
+        }
+        qs.extend([0.0, -0.0, 0.3 * step, -0.3 * step, 0.5 * step, -0.5 * step, 1e300, -1e300, 5e15 * step, f64::INFINITY]);
+        for q in qs {
+            assert_eq!(ctl.quantize(q).to_bits(), reference(q).to_bits(), "q = {q:e}, counts {counts}");
+        }
+        assert!(ctl.quantize(f64::NAN).is_nan());
+    }
+}

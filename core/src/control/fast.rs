@@ -255,6 +255,7 @@ fn wrap_angle(a: f64) -> f64 {
 /// law of cosines cos q_p = (|p|² - a_a² - a_p²)/(2 a_a a_p), sin q_p = ±√((1 - cos)(1 + cos)),
 /// the actuated angle as one arctangent of the angle difference ∠p - ∠(a_a + a_p cos q_p,
 /// a_p sin q_p), and its sine and cosine from the same cross and dot products. Same errors.
+#[inline]
 pub fn inverse_kinematics_motion(geom: &Geometry, p: &Vec2, pd: &Vec2, pdd: &Vec2, mode: WorkingMode) -> Result<JointMotion, KinematicsError> {
     let (x, y) = (p[0], p[1]);
     if !(x.is_finite() && y.is_finite()) {

@@ -238,20 +238,26 @@ pub fn backstepping<R: RegressorOps>(gains: &BacksteppingGains, x: &LawInput<R>,
     let acc = x.qd_ddot + alpha_dot;
     let vel = x.qd_dot + alpha;
     let r = x.reg;
-    let lam = gamma.map(|_| r.lambda(&acc, &vel));
-    let lam_theta = match &lam {
-        Some(lam) => Vec2::new(lam[0].dot(theta_hat), lam[1].dot(theta_hat)),
+    let mut v = 0.5 * x.e.norm_squared() + 0.5 * r.quad_d(theta_ref, &z);
+    let mut theta_hat_dot = Theta::zeros();
+    let lam_theta = match gamma {
+        Some(gamma) => {
+            // One pass over the parameters: Λ Θ̂, Θ̂̇ = Γ⁻¹ Λᵀ z and ½ Θ̃ᵀ Γ Θ̃.
+            let lam = r.lambda(&acc, &vel);
+            let (mut l0, mut l1, mut vg) = (0.0, 0.0, 0.0);
+            for n in 0..10 {
+                l0 += lam[0][n] * theta_hat[n];
+                l1 += lam[1][n] * theta_hat[n];
+                theta_hat_dot[n] = (lam[0][n] * z[0] + lam[1][n] * z[1]) / gamma[n];
+                let err = theta_ref[n] - theta_hat[n];
+                vg += err * gamma[n] * err;
+            }
+            v += 0.5 * vg;
+            Vec2::new(l0, l1)
+        }
         None => r.lambda_theta(&acc, &vel, theta_hat),
     };
     let u = Vec2::new(-c[2] * z[0] - x.e[0], -c[3] * z[1] - x.e[1]) - lam_theta;
-    let mut v = 0.5 * x.e.norm_squared() + 0.5 * r.quad_d(theta_ref, &z);
-    let mut theta_hat_dot = Theta::zeros();
-    if let (Some(gamma), Some(lam)) = (gamma, lam) {
-        let g = lam[0] * z[0] + lam[1] * z[1];
-        theta_hat_dot = g.component_div(gamma);
-        let err = theta_ref - theta_hat;
-        v += 0.5 * err.component_mul(gamma).dot(&err);
-    }
     let w = c[0] * x.e[0] * x.e[0] + c[1] * x.e[1] * x.e[1] + c[2] * z[0] * z[0] + c[3] * z[1] * z[1];
     LawOutput { u, v, theta_hat_dot, w }
 }
@@ -266,10 +272,9 @@ pub fn pd_tracking<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat:
     match gamma {
         Some(_) => {
             let lam = r.lambda(&a, &w);
-            let lam_theta = Vec2::new(lam[0].dot(theta_hat), lam[1].dot(theta_hat));
-            pd_common(gains, x, theta_hat, gamma, theta_ref, lam_theta, Some(&lam), x.edot, 0)
+            pd_common(gains, x, theta_hat, gamma, theta_ref, None, Some(&lam), x.edot, 0)
         }
-        None => pd_common(gains, x, theta_hat, None, theta_ref, r.lambda_theta(&a, &w, theta_hat), None, x.edot, 0),
+        None => pd_common(gains, x, theta_hat, None, theta_ref, Some(r.lambda_theta(&a, &w, theta_hat)), None, x.edot, 0),
     }
 }
 
@@ -282,8 +287,7 @@ pub fn pd_tracking<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat:
 #[inline]
 pub fn pd_set_point<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
     let lam = x.reg.lambda_set_point(&x.qdot);
-    let lam_theta = Vec2::new(lam[0].dot(theta_hat), lam[1].dot(theta_hat));
-    pd_common(gains, x, theta_hat, gamma, theta_ref, lam_theta, Some(&lam), x.qdot, THETA_PD_FIRST)
+    pd_common(gains, x, theta_hat, gamma, theta_ref, None, Some(&lam), x.qdot, THETA_PD_FIRST)
 }
 
 #[inline]
@@ -294,23 +298,32 @@ fn pd_common<R: RegressorOps>(
     theta_hat: &Theta,
     gamma: Option<&Theta>,
     theta_ref: &Theta,
-    lam_theta: Vec2,
+    lam_theta: Option<Vec2>,
     lam: Option<&[Theta; 2]>,
     s: Vec2,
     first: usize,
 ) -> LawOutput {
+    // `lam_theta` given (non-adaptive, Λ Θ evaluated directly) or computed here from `lam`.
     let (kp, kv) = (gains.kp, gains.kv);
-    let u = Vec2::new(-kv[0] * x.edot[0] - kp[0] * x.e[0], -kv[1] * x.edot[1] - kp[1] * x.e[1]) - lam_theta;
     let mut v = 0.5 * (kp[0] * x.e[0] * x.e[0] + kp[1] * x.e[1] * x.e[1]) + 0.5 * x.reg.quad_d(theta_ref, &s);
     let mut theta_hat_dot = Theta::zeros();
-    if let (Some(gamma), Some(lam)) = (gamma, lam) {
-        let g = lam[0] * s[0] + lam[1] * s[1];
-        for n in first..10 {
-            theta_hat_dot[n] = g[n] / gamma[n];
-            let err = theta_ref[n] - theta_hat[n];
-            v += 0.5 * gamma[n] * err * err;
+    let (mut l0, mut l1) = (0.0, 0.0);
+    if let Some(lam) = lam {
+        // One pass: Λ Θ̂ and, if adaptive, Θ̂̇ = Γ⁻¹ Λᵀ s and ½ Θ̃ᵀ Γ Θ̃ over the adapted slots.
+        let mut vg = 0.0;
+        for n in 0..10 {
+            l0 += lam[0][n] * theta_hat[n];
+            l1 += lam[1][n] * theta_hat[n];
+            if let (Some(gamma), true) = (gamma, n >= first) {
+                theta_hat_dot[n] = (lam[0][n] * s[0] + lam[1][n] * s[1]) / gamma[n];
+                let err = theta_ref[n] - theta_hat[n];
+                vg += gamma[n] * err * err;
+            }
         }
+        v += 0.5 * vg;
     }
+    let lam_theta = lam_theta.unwrap_or(Vec2::new(l0, l1));
+    let u = Vec2::new(-kv[0] * x.edot[0] - kp[0] * x.e[0], -kv[1] * x.edot[1] - kp[1] * x.e[1]) - lam_theta;
     let w = kv[0] * s[0] * s[0] + kv[1] * s[1] * s[1];
     LawOutput { u, v, theta_hat_dot, w }
 }

@@ -303,6 +303,27 @@ pub struct SampledController {
     pub last: ControllerOutput,
 }
 
+/// `x.round()` (half away from zero) without the software `round` of the baseline x86-64 target:
+/// truncation by conversion to i64 (exact for |x| < 2^52, where x - trunc(x) is exact), then the
+/// half-way correction and the sign of x (so that -0.3 gives -0.0 as `round` does). Bit-identical.
+#[inline]
+fn round_half_away(x: f64) -> f64 {
+    if x.abs() < 4.0e15 {
+        let t = (x as i64) as f64;
+        let d = x - t;
+        let r = if d >= 0.5 {
+            t + 1.0
+        } else if d <= -0.5 {
+            t - 1.0
+        } else {
+            t
+        };
+        r.copysign(x)
+    } else {
+        x.round()
+    }
+}
+
 /// Inputs of the law at one state, evaluated by [`SampledController::law_at`].
 #[derive(Clone, Copy, Debug)]
 pub struct LawEval {
@@ -364,7 +385,7 @@ impl SampledController {
             q
         } else {
             let step = 2.0 * std::f64::consts::PI / n;
-            (q / step).round() * step
+            round_half_away(q / step) * step
         }
     }
 
@@ -413,20 +434,18 @@ impl SampledController {
     fn law_with<R: RegressorOps>(&self, reg: &R, q: &Vec2, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
         let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot: *qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg };
         let c = &self.config;
-        let gamma = Theta::from_column_slice(&c.gamma);
-        let gamma_pd = Theta::from_column_slice(&c.gamma_pd);
         let theta_ref = Theta::from_column_slice(&c.theta_lyapunov);
-        laws::evaluate(
-            c.law,
-            self.trajectory.is_set_point(),
-            &BacksteppingGains { c: c.c },
-            &PdGains { kp: c.kp, kv: c.kv },
-            &x,
-            theta_hat,
-            &gamma,
-            &gamma_pd,
-            &theta_ref,
-        )
+        // The same dispatch as laws::evaluate, building only the γ the law uses.
+        let (bs, pd) = (BacksteppingGains { c: c.c }, PdGains { kp: c.kp, kv: c.kv });
+        let set_point = self.trajectory.is_set_point();
+        match c.law {
+            LawKind::AdaptiveBackstepping => laws::backstepping(&bs, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma)), &theta_ref),
+            LawKind::Backstepping => laws::backstepping(&bs, &x, theta_hat, None, &theta_ref),
+            LawKind::AdaptivePd if set_point => laws::pd_set_point(&pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma_pd)), &theta_ref),
+            LawKind::AdaptivePd => laws::pd_tracking(&pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma)), &theta_ref),
+            LawKind::Pd if set_point => laws::pd_set_point(&pd, &x, theta_hat, None, &theta_ref),
+            LawKind::Pd => laws::pd_tracking(&pd, &x, theta_hat, None, &theta_ref),
+        }
     }
 
     /// The reference path of [`SampledController::law_at`]: ρ, ρ̇ from Φ_q', the full regressor
