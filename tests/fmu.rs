@@ -7,6 +7,9 @@
 //! looked up in `$FIVEBAR_FMU_LIB_DIR`, else next to the running test executable
 //! (`<target>/<profile>/deps/`, then `<target>/<profile>/`; this honours `CARGO_TARGET_DIR`).
 
+// The helpers pass FMU state pointers through to the FMU, which checks them.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
+
 use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::PathBuf;

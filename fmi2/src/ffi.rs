@@ -1,5 +1,11 @@
 //! The bodies of the exported fmi2* functions: pointer checks, `catch_unwind`, dispatch to the
 //! type-erased instance. [`crate::export_fmi2!`] wraps each in a `#[no_mangle] extern "C"` function.
+//!
+//! # Safety
+//! Every `unsafe fn` here has the contract of the FMI 2.0 function of the same name: pointer
+//! arguments are NULL or valid for the given lengths, and an `fmi2Component` is used by one
+//! thread at a time. NULL and foreign components are detected and refused.
+#![allow(clippy::missing_safety_doc)]
 
 use std::any::Any;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};

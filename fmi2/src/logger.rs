@@ -93,7 +93,7 @@ impl Logger {
 
 /// Calls an importer logger. The message is passed as the format string with '%' doubled, so a
 /// printf-style logger prints it verbatim and a logger that ignores the varargs sees plain text.
-pub fn emit_raw(
+pub(crate) fn emit_raw(
     callback: Fmi2CallbackLogger,
     env: Fmi2ComponentEnvironment,
     instance_name: &CString,

@@ -99,6 +99,7 @@ fn table() -> ModelInfo {
     let units = ["kg", "m", "m", "kg.m2"];
     let values = [p.m, p.a, p.l, p.inertia];
     let base = [M1, A1, L1, I1];
+    #[allow(clippy::needless_range_loop)]
     for k in 0..4 {
         for i in 0..4 {
             let name = format!("{}{}", names[k], i + 1);

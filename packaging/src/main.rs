@@ -71,7 +71,7 @@ fn main() {
                 continue;
             }
             if let Some(o) = &only {
-                if !o.iter().any(|n| *n == m.identifier) {
+                if !o.contains(&m.identifier) {
                     continue;
                 }
             }

@@ -2,6 +2,8 @@
 //! bit-identical to the uninterrupted run; two instances in one process and instances in 8
 //! threads do not influence each other.
 
+use std::f64::consts::FRAC_PI_2;
+
 use integration_tests::fmu::*;
 
 const H: f64 = 0.8e-3;
@@ -12,7 +14,7 @@ fn drive(i: &Instance, k: usize, amp: f64) {
     let st = match i.model.as_str() {
         "ParallelRobot" => i.set_reals(&["tau1", "tau2"], &[amp * s, -0.5 * amp * s]),
         "DCMotors" => i.set_reals(&["Va1", "Va2", "w1", "w2"], &[3.0 * amp * s, -2.0 * amp, 0.5 * s, 0.1]),
-        _ => i.set_reals(&["q1", "q2"], &[1.5708 + 0.01 * amp * s, 1.5708 - 0.02 * amp * s]),
+        _ => i.set_reals(&["q1", "q2"], &[FRAC_PI_2 + 0.01 * amp * s, FRAC_PI_2 - 0.02 * amp * s]),
     };
     assert_eq!(st, OK, "{}", i.log.all());
 }
