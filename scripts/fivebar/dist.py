@@ -5,6 +5,7 @@ module-level pool in fivebar.fmu; fmi2Reset between runs)."""
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
 import sys
@@ -55,7 +56,7 @@ def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=Tru
         # the same path on them (or FIVEBAR_FMU_DIR set there)
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
         client = Client(cluster)
     t_start = time.perf_counter() - t0
     try:
@@ -71,9 +72,19 @@ def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=Tru
             bar.close()
         nworkers = len(client.scheduler_info().get("workers", {}))
     finally:
-        client.close()
         if cluster is not None:
+            # quiet shutdown: workers first, then the scheduler (no heartbeat errors)
+            for name in list(logging.root.manager.loggerDict):
+                if name.startswith("distributed"):
+                    logging.getLogger(name).setLevel(logging.CRITICAL)
+            try:
+                client.retire_workers(close_workers=True)
+            except Exception:
+                pass
+            client.close()
             cluster.close()
+        else:
+            client.close()
     info = {"wall_s": time.perf_counter() - t0, "startup_s": t_start, "workers": nworkers,
             "scheduler": scheduler or f"LocalCluster({workers} processes)",
             "pids": sorted({r["pid"] for r in results})}
