@@ -77,10 +77,6 @@ def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=Tru
             for name in list(logging.root.manager.loggerDict):
                 if name.startswith("distributed"):
                     logging.getLogger(name).setLevel(logging.CRITICAL)
-            try:
-                client.retire_workers(close_workers=True)
-            except Exception:
-                pass
             client.close()
             cluster.close()
         else:
