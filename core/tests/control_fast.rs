@@ -64,7 +64,17 @@ fn sigma_trig_matches_sigma() {
         let q = Vec2::new(rng.range(0.3, 2.8), rng.range(0.3, 2.8));
         let (Ok(qp), Ok(t)) = (geom.sigma(&q), LinkTrig::sigma(&geom, &q)) else {
             assert_eq!(geom.sigma(&q).is_err(), LinkTrig::sigma(&geom, &q).is_err(), "q = {q:?}");
-            assert_eq!(geom.sigma(&q).unwrap_err(), LinkTrig::sigma(&geom, &q).unwrap_err());
+            // The same error; the elbow distance is computed from sines within 1 ulp of libm's.
+            match (geom.sigma(&q).unwrap_err(), LinkTrig::sigma(&geom, &q).unwrap_err()) {
+                (
+                    KinematicsError::NotAssemblable { q1, q2, elbow_distance, min, max },
+                    KinematicsError::NotAssemblable { q1: f1, q2: f2, elbow_distance: fd, min: fmin, max: fmax },
+                ) => {
+                    assert_eq!((q1, q2, min, max), (f1, f2, fmin, fmax));
+                    close(fd, elbow_distance, "elbow distance");
+                }
+                (r, f) => panic!("q = {q:?}: reference {r:?}, fast {f:?}"),
+            }
             continue;
         };
         let r = LinkTrig::from_angles(&qp);
@@ -120,7 +130,7 @@ fn fast_reference_matches_reference() {
             let (f, r) = (fast::reference(&traj, &geom, t).unwrap(), traj.reference(&geom, t).unwrap());
             close_v(&f.q, &r.q, &format!("{name} q_d at t = {t}"));
             close_v(&f.qp, &r.qp, &format!("{name} q'_d at t = {t}"));
-            assert_eq!(f.ee, r.ee);
+            close_v(&f.ee, &r.ee, &format!("{name} end effector at t = {t}"));
             if r.qd.norm() == 0.0 {
                 assert_eq!(f.qd.norm(), 0.0, "{name} t = {t}");
             } else {
@@ -228,7 +238,8 @@ fn fast_sample_matches_reference_sample() {
                 close_v(&oa.q_d, &ob.q_d, &format!("{what}: q_d"));
                 close(oa.v, ob.v, &format!("{what}: V"));
                 close_v(a.theta_hat(), b.theta_hat(), &format!("{what}: Θ̂ after the update"));
-                assert_eq!((oa.t, oa.q_meas, oa.qdot_est, oa.ee_d), (ob.t, ob.q_meas, ob.qdot_est, ob.ee_d));
+                assert_eq!((oa.t, oa.q_meas, oa.qdot_est), (ob.t, ob.q_meas, ob.qdot_est));
+                close_v(&oa.ee_d, &ob.ee_d, &format!("{what}: end effector"));
             }
         }
     }
@@ -271,5 +282,37 @@ fn quantize_is_bit_identical_to_round() {
             assert_eq!(ctl.quantize(q).to_bits(), reference(q).to_bits(), "q = {q:e}, counts {counts}");
         }
         assert!(ctl.quantize(f64::NAN).is_nan());
+    }
+}
+
+/// fast::sin_cos (fdlibm's reduction and kernels) is within 1 ulp of libm's sin_cos, over the
+/// angles a sample sees (joint angles, ωt of long runs) and the reduction's hard cases.
+#[test]
+fn sin_cos_within_one_ulp_of_libm() {
+    let ulp = |v: f64| if v == 0.0 { f64::MIN_POSITIVE } else { f64::from_bits(v.abs().to_bits() + 1) - v.abs() };
+    let mut rng = Rng(0x4242_4242_1357_9bdf);
+    let mut xs: Vec<f64> = (0..200_000).map(|_| rng.range(-8.0, 8.0)).collect();
+    xs.extend((0..50_000).map(|_| rng.range(-2.0e4, 2.0e4)));
+    xs.extend((0..20_000).map(|_| rng.range(-1.0e6, 1.0e6)));
+    for k in -2000i32..2000 {
+        let m = k as f64 * std::f64::consts::FRAC_PI_2;
+        if k != 0 {
+            xs.extend([m, f64::from_bits(m.to_bits() + 1), f64::from_bits(m.to_bits() - 1)]);
+        }
+    }
+    xs.extend([0.0, -0.0, 1e-300, -1e-300, 1e-9, std::f64::consts::FRAC_PI_4, -std::f64::consts::FRAC_PI_4, 355.0, 103993.0, 1e300]);
+    let mut worst: f64 = 0.0;
+    for x in xs {
+        let (s, c) = fast::sin_cos(x);
+        let (sr, cr) = x.sin_cos();
+        let es = (s - sr).abs() / ulp(sr);
+        let ec = (c - cr).abs() / ulp(cr);
+        worst = worst.max(es).max(ec);
+        assert!(es <= 1.0 && ec <= 1.0, "x = {x:e}: sin {s:e} vs {sr:e} ({es} ulp), cos {c:e} vs {cr:e} ({ec} ulp)");
+    }
+    println!("fast::sin_cos worst deviation from libm: {worst} ulp");
+    for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let (s, c) = fast::sin_cos(x);
+        assert!(s.is_nan() && c.is_nan());
     }
 }

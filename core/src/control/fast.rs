@@ -17,6 +17,11 @@
 //!   and takes sin, cos of the joint angles from the triangle (law of cosines) instead of
 //!   re-evaluating them ([`inverse_kinematics_motion`]).
 //!
+//! * sines and cosines come from [`sin_cos`] (fdlibm's algorithm, within 1 ulp of libm's) instead
+//!   of glibc's `sincos`, which saves and restores the rounding mode on every call: ≈ 10 % of the
+//!   sample's time on this machine (an fdlibm `atan2` in place of glibc's `atan2` and `acos` was
+//!   tried and gave nothing, so the IK keeps libm's).
+//!
 //! Nothing is cached across samples: every call starts from the configuration's current geometry,
 //! gains and Θ. The results equal those of the reference path up to rounding
 //! (core/tests/control_fast.rs checks 1e-12 relative at random states for every law).
@@ -38,10 +43,10 @@ impl LinkTrig {
     /// From the joint angles q' (four `sin_cos`).
     #[inline]
     pub fn from_angles(qp: &Vec4) -> Self {
-        let (s1, c1) = qp[0].sin_cos();
-        let (s2, c2) = qp[1].sin_cos();
-        let (s13, c13) = (qp[0] + qp[2]).sin_cos();
-        let (s24, c24) = (qp[1] + qp[3]).sin_cos();
+        let (s1, c1) = sin_cos(qp[0]);
+        let (s2, c2) = sin_cos(qp[1]);
+        let (s13, c13) = sin_cos(qp[0] + qp[2]);
+        let (s24, c24) = sin_cos(qp[1] + qp[3]);
         LinkTrig { s: [s1, s2, s13, s24], c: [c1, c2, c13, c24] }
     }
 
@@ -54,8 +59,8 @@ impl LinkTrig {
             return Err(KinematicsError::NotFinite { what: "joint angle q1 or q2" });
         }
         let [a1, a2, a3, a4] = geom.a;
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
+        let (s1, c1) = sin_cos(q[0]);
+        let (s2, c2) = sin_cos(q[1]);
         let (p1x, p1y) = (a1 * c1, a1 * s1);
         let (p2x, p2y) = (geom.c + a2 * c2, a2 * s2);
         let (dx, dy) = (p2x - p1x, p2y - p1y);
@@ -240,6 +245,107 @@ impl RegressorOps for Reduced2 {
     }
 }
 
+/// sin x and cos x to within 1 ulp of libm's, without glibc's rounding-mode save and restore:
+/// the fdlibm/FreeBSD algorithm, i.e. Cody-Waite
+/// reduction by π/2 in three parts (`__ieee754_rem_pio2`, medium case, exact to 118-151 bits)
+/// and the minimax kernels `__kernel_sin`, `__kernel_cos` on [-π/4, π/4]. Outside
+/// |x| < 2^19 π/2 (and for non-finite x) it calls `f64::sin_cos`.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    const PIO4: f64 = 7.853981633974483e-01;
+    const INVPIO2: f64 = 6.36619772367581382433e-01;
+    const PIO2_1: f64 = 1.57079632673412561417e+00;
+    const PIO2_1T: f64 = 6.07710050650619224932e-11;
+    const PIO2_2: f64 = 6.07710050630396597660e-11;
+    const PIO2_2T: f64 = 2.02226624879595063154e-21;
+    const PIO2_3: f64 = 2.02226624871116645580e-21;
+    const PIO2_3T: f64 = 8.47842766036889956997e-32;
+    const TOINT: f64 = 6755399441055744.0; // 1.5 · 2^52: (v + TOINT) - TOINT rounds v to an integer
+    let ax = x.abs();
+    if ax <= PIO4 {
+        return (k_sin(x, 0.0), k_cos(x, 0.0));
+    }
+    if !(ax < 823_549.6) {
+        return x.sin_cos();
+    }
+    let fnn = (x * INVPIO2 + TOINT) - TOINT;
+    let n = fnn as i64;
+    let exp = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
+    let j = exp(x);
+    let mut r = x - fnn * PIO2_1;
+    let mut w = fnn * PIO2_1T;
+    let mut y0 = r - w;
+    if j - exp(y0) > 16 {
+        let t = r;
+        w = fnn * PIO2_2;
+        r = t - w;
+        w = fnn * PIO2_2T - ((t - r) - w);
+        y0 = r - w;
+        if j - exp(y0) > 49 {
+            let t = r;
+            w = fnn * PIO2_3;
+            r = t - w;
+            w = fnn * PIO2_3T - ((t - r) - w);
+            y0 = r - w;
+        }
+    }
+    let y1 = (r - y0) - w;
+    let (s, c) = (k_sin(y0, y1), k_cos(y0, y1));
+    match n & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// fdlibm `__kernel_sin(x, y, 1)` on |x + y| ≤ π/4 (y the tail of the reduced argument).
+#[inline]
+fn k_sin(x: f64, y: f64) -> f64 {
+    const S1: f64 = -1.66666666666666324348e-01;
+    const S2: f64 = 8.33333333332248946124e-03;
+    const S3: f64 = -1.98412698298579493134e-04;
+    const S4: f64 = 2.75573137070700676789e-06;
+    const S5: f64 = -2.50507602534068634195e-08;
+    const S6: f64 = 1.58969099521155010221e-10;
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    x - ((z * (0.5 * y - v * r) - y) - v * S1)
+}
+
+/// FreeBSD `__kernel_cos(x, y)` on |x + y| ≤ π/4.
+#[inline]
+fn k_cos(x: f64, y: f64) -> f64 {
+    const C1: f64 = 4.16666666666666019037e-02;
+    const C2: f64 = -1.38888888888741095749e-03;
+    const C3: f64 = 2.48015872894767294178e-05;
+    const C4: f64 = -2.75573143513906633035e-07;
+    const C5: f64 = 2.08757232129817482790e-09;
+    const C6: f64 = -1.13596475577881948265e-11;
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    w + (((1.0 - w) - hz) + (z * r - x * y))
+}
+
+/// [`Trajectory::cartesian`] with the circle's sin ωt, cos ωt from [`sin_cos`].
+#[inline]
+pub fn cartesian(traj: &Trajectory, t: f64) -> Option<(Vec2, Vec2, Vec2)> {
+    match *traj {
+        Trajectory::Circle { r, f } => {
+            let w = 2.0 * PI * f;
+            let (s, c) = sin_cos(w * t);
+            let centre = Vec2::new(0.0, 0.85 - r);
+            Some((centre + Vec2::new(-r * s, r * c), Vec2::new(-r * w * c, -r * w * s), Vec2::new(r * w * w * s, -r * w * w * c)))
+        }
+        _ => traj.cartesian(t),
+    }
+}
+
 #[inline]
 fn wrap_angle(a: f64) -> f64 {
     let mut x = if a.abs() < 2.0 * PI { a } else { a % (2.0 * PI) };
@@ -314,7 +420,7 @@ pub fn inverse_kinematics_motion(geom: &Geometry, p: &Vec2, pd: &Vec2, pdd: &Vec
 /// the reference: they are constant and cheap).
 #[inline]
 pub fn reference(traj: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference, KinematicsError> {
-    match traj.cartesian(t) {
+    match cartesian(traj, t) {
         None => traj.reference(geom, t),
         Some((p, pd, pdd)) => {
             let JointMotion { q, qd, qdd } = inverse_kinematics_motion(geom, &p, &pd, &pdd, WorkingMode::CONFIG1)?;
