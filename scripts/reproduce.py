@@ -98,10 +98,12 @@ def honest(res: dict) -> str:
                 "thesis names, are what the adaptive laws there had to absorb.")
     else:
         sens = "(the sensitivity runs are missing)"
-    rust_txt = (f"The Rust reproduction (docs/results.md: the same controller and motor code with an RK4 "
-                f"reduced-model plant instead of the FMU's IDA GGL DAE) agrees with these numbers to a median "
-                f"relative difference of {rust['median']:.1e} (largest {rust['max']:.1e}) over the {rust['n']} "
-                "circle, line and square averages both have: two integrators, one model. "
+    rust_txt = (f"The Rust reproduction (docs/results.md, `reproduce_ch5`: core's closed loop without FMI, "
+                f"its plant as stated there) agrees with these numbers to a median relative difference of "
+                f"{rust['median']:.1e} (largest {rust['max']:.1e}) over the {rust['n']} circle, line and square "
+                "averages both have; differences at this level come from the encoder quantization, which turns "
+                "any last-bit difference (another integrator, another build of the sines) into a one-count "
+                "difference of a measurement. "
                 if rust else "")
     return f"""
 ### What agrees, what does not, and why
@@ -180,7 +182,7 @@ def main(argv=None) -> int:
     if not a.from_json:
         Path(a.json).parent.mkdir(parents=True, exist_ok=True)
         Path(a.json).write_text(json.dumps({"info": info, "results": results}, indent=1, default=str))
-    figs = [] if a.no_figures else figures()
+    figs = sorted(FIG.glob("*.png")) if a.no_figures else figures()  # --no-figures keeps the existing ones
 
     md = []
     md.append("# Thesis reproduction through the FMUs (fmpy closed loop on Dask)\n")
