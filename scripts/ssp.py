@@ -122,8 +122,10 @@ def law_ssd(text: str, law: str, case: str = "readme") -> str:
     return t
 
 
-def build(out: Path = SSP_OUT, regenerate=True) -> Path:
-    params_dir = SSP_SRC / "parameters"
+def build(out: Path = SSP_OUT, regenerate=True, params_dir: Path | None = None) -> Path:
+    """regenerate: write the parameter sets from the case definitions and the FMUs' names into
+    params_dir (default ssp/parameters, the package sources) before zipping."""
+    params_dir = Path(params_dir) if params_dir else SSP_SRC / "parameters"
     if regenerate:
         generate_parameter_sets(params_dir)
     ssd = (SSP_SRC / "SystemStructure.ssd").read_text()

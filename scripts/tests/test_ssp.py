@@ -15,8 +15,20 @@ sys.path.insert(0, str(SCRIPTS))
 def ssp_file(tmp_path_factory):
     require_fmus()
     import ssp
-    out = tmp_path_factory.mktemp("ssp") / "ClosedLoop.ssp"
-    return ssp.build(out, regenerate=True)
+    d = tmp_path_factory.mktemp("ssp")
+    # parameter sets regenerated from the FMUs into a temporary folder (not into ssp/parameters)
+    return ssp.build(d / "ClosedLoop.ssp", regenerate=True, params_dir=d / "parameters")
+
+
+def test_committed_parameter_sets_are_current(ssp_file):
+    """ssp/parameters (the package sources) equal what the current FMUs and cases produce."""
+    import ssp
+    fresh = ssp_file.parent / "parameters"
+    committed = ssp.SSP_SRC / "parameters"
+    names = sorted(p.name for p in fresh.glob("*.ssv"))
+    assert names == sorted(p.name for p in committed.glob("*.ssv"))
+    for n in names:
+        assert (fresh / n).read_text() == (committed / n).read_text(), n
 
 
 def test_ssp_is_valid_ssp_1_0(ssp_file):
