@@ -73,6 +73,13 @@ def run(args) -> dict:
     loop = ClosedLoop(args.controller)
     params = base_params(loop, task=args.task, radius=args.radius, frequency=args.frequency,
                          load_g=args.load, formulation=args.formulation)
+    if args.task == "setpoint":
+        # the FMUs' defaults are the tracking experiment (section 5.3); the set point uses the
+        # gains of section 5.2 (c = 3, 3, 10, 10; kp = 35, kv = 11) unless --param says otherwise
+        from fivebar.cases import SET_POINT_EXP
+        from fivebar.config import merge, settings_params
+        sp = {k: SET_POINT_EXP[k] for k in ("c", "kp", "kv")}
+        params = merge(params, settings_params(loop, sp))
     apply_param_args(loop, params, args.param)
     duration = args.duration if args.duration is not None else nominal_duration(args.task, args.radius,
                                                                                   args.frequency, loop)
@@ -102,6 +109,20 @@ def run(args) -> dict:
     th = thesis_cell(args)
     if th:
         print(th)
+    if args.task == "setpoint":
+        from fivebar.metrics import steady_state_error
+        from fivebar.thesis_tables import TABLES
+        sw = loop.ctrl.start_value("switch_time") if loop.ctrl.has("switch_time") else res.meta["duration"] / 2
+        sw = float(params["controller"].get("switch_time", sw))
+        i = ["ABS", "BS", "APD", "PD"].index(args.controller)
+        for mv, t_end, name in (("D", sw, "Downward"), ("U", res.meta["duration"] + args.step, "Upward")):
+            if t_end > res.meta["duration"] + args.step:
+                continue
+            e1, e2 = steady_state_error(res, t_end)
+            row = TABLES["5-1"].get(f"{name}/{args.load:g}")
+            ref = f"; thesis Table 5-1 {name}/{args.load:g}: {row[i]:.4f}, {row[4 + i]:.4f}" if row else ""
+            print(f"  steady-state error at the end of the {name.lower()} move (t = {min(t_end, res.meta["duration"]):.3f} s): "
+                  f"q1d - q1 = {e1:+.4f} deg, q2d - q2 = {e2:+.4f} deg{ref}")
     print(time_breakdown_text(res.timing))
     print(f"[cosim] wrote {csv}" + (f" and {', '.join(str(f) for f in figs)}" if figs else ""))
     summary = {"norms": nm, "timing": res.timing, "csv": str(csv), "figures": [str(f) for f in figs],
