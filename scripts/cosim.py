@@ -121,7 +121,7 @@ def run(args) -> dict:
             e1, e2 = steady_state_error(res, t_end)
             row = TABLES["5-1"].get(f"{name}/{args.load:g}")
             ref = f"; thesis Table 5-1 {name}/{args.load:g}: {row[i]:.4f}, {row[4 + i]:.4f}" if row else ""
-            print(f"  steady-state error at the end of the {name.lower()} move (t = {min(t_end, res.meta["duration"]):.3f} s): "
+            print(f"  steady-state error at the end of the {name.lower()} move (t = {min(t_end, res.meta['duration']):.3f} s): "
                   f"q1d - q1 = {e1:+.4f} deg, q2d - q2 = {e2:+.4f} deg{ref}")
     print(time_breakdown_text(res.timing))
     print(f"[cosim] wrote {csv}" + (f" and {', '.join(str(f) for f in figs)}" if figs else ""))
