@@ -43,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help="any FMU parameter by name (repeatable); FMU-qualified: robot.rtol=1e-9, "
                          "motor.R=0.7, controller.tau=0.05")
+    ap.add_argument("--deadzone", action="store_true",
+                    help="give the motor the backlash voltage dead zone that the controller's compensation "
+                         "(section 5.1) inverts (motor.backlash=1): the chapter-5 virtual experiment")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--json", action="store_true", help="also print the norms and timings as JSON")
@@ -80,6 +83,8 @@ def run(args) -> dict:
         from fivebar.config import merge, settings_params
         sp = {k: SET_POINT_EXP[k] for k in ("c", "kp", "kv")}
         params = merge(params, settings_params(loop, sp))
+    if args.deadzone:
+        params["motor"][loop.motor.var("backlash").name] = 1
     apply_param_args(loop, params, args.param)
     duration = args.duration if args.duration is not None else nominal_duration(args.task, args.radius,
                                                                                   args.frequency, loop)
@@ -89,7 +94,7 @@ def run(args) -> dict:
         r = args.radius if args.radius is not None else "default"
         f = args.frequency if args.frequency is not None else "default"
         desc += f" r={r} m f={f} Hz"
-    desc += f", load {args.load:g} g, plant {args.formulation}"
+    desc += f", load {args.load:g} g, plant {args.formulation}" + (", motor dead zone" if args.deadzone else "")
     res.meta["title"] = desc
     stem = args.stem or (f"{args.controller}_{args.task}"
                          + (f"_r{args.radius:g}_f{args.frequency:g}" if args.task == "circle" and args.radius
