@@ -59,6 +59,8 @@ def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=Tru
                                dashboard_address=":0", silence_logs=logging.CRITICAL)
         client = Client(cluster)
     t_start = time.perf_counter() - t0
+    from . import fmu
+    cases = [dict(c, fmu_dir=str(fmu.FMU_DIR)) for c in cases]
     try:
         futs = client.map(run_case, cases, pure=False)
         index = {f.key: i for i, f in enumerate(futs)}

@@ -51,9 +51,10 @@ class FMUError(RuntimeError):
 
 def fmu_path(name: str) -> Path:
     """Path of target/fmu/<name>.fmu; a clear error when it is missing."""
-    p = FMU_DIR / f"{name}.fmu"
+    d = globals()["FMU_DIR"]  # may be redirected at run time (runner.run_case on a Dask worker)
+    p = d / f"{name}.fmu"
     if not p.is_file():
-        have = sorted(x.name for x in FMU_DIR.glob("*.fmu")) if FMU_DIR.is_dir() else []
+        have = sorted(x.name for x in d.glob("*.fmu")) if d.is_dir() else []
         raise FMUError(
             f"FMU {p} not found (have: {have or 'nothing'}); build the FMUs first: scripts/build-fmus"
         )

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import os
 import time
+from pathlib import Path
+
+from . import fmu
 
 from .config import apply_param_args, base_params, merge, nominal_duration, settings_params
 from .fmu import FMUError, pool
@@ -33,6 +36,11 @@ def case_params(loop, c: dict) -> dict:
 def run_case(c: dict, keep=False, h: float = H) -> dict:
     """Returns {"id", "case", "norms" or "steady", "timing", "pid", "wall_s"} (and "result" if keep)."""
     t0 = time.perf_counter()
+    d = c.get("fmu_dir")
+    if d and fmu.FMU_DIR != Path(d) and Path(d).is_dir() and not os.environ.get("FIVEBAR_FMU_DIR"):
+        # a Dask worker that imported this package from an uploaded zip: use the client's FMU
+        # folder when it exists here (same machine or shared file system)
+        fmu.FMU_DIR = Path(d)
     loop = get_loop(c["controller"])
     p = case_params(loop, c)
     dur = c.get("duration") or nominal_duration(c["task"], c.get("radius"), c.get("frequency"), loop)
