@@ -64,14 +64,16 @@ impl LinkTrig {
         let (p1x, p1y) = (a1 * c1, a1 * s1);
         let (p2x, p2y) = (geom.c + a2 * c2, a2 * s2);
         let (dx, dy) = (p2x - p1x, p2y - p1y);
-        let dist = (dx * dx + dy * dy).sqrt();
+        let d2 = dx * dx + dy * dy;
+        let dist = d2.sqrt();
         let (min, max) = ((a3 - a4).abs(), a3 + a4);
         if !(dist > min && dist < max) {
             return Err(KinematicsError::NotAssemblable { q1: q[0], q2: q[1], elbow_distance: dist, min, max });
         }
-        let along = (a3 * a3 - a4 * a4 + dist * dist) / (2.0 * dist);
+        let inv_dist = 1.0 / dist;
+        let along = (a3 * a3 - a4 * a4 + d2) * (0.5 * inv_dist);
         let h = (a3 * a3 - along * along).max(0.0).sqrt();
-        let (ux, uy) = (dx / dist, dy / dist);
+        let (ux, uy) = (dx * inv_dist, dy * inv_dist);
         // End effector e = p1 + u along + left h, left = (-uy, ux).
         let (ex, ey) = (p1x + ux * along - uy * h, p1y + uy * along + ux * h);
         let (i3, i4) = (1.0 / a3, 1.0 / a4);
@@ -375,8 +377,10 @@ pub fn inverse_kinematics_motion(geom: &Geometry, p: &Vec2, pd: &Vec2, pdd: &Vec
     // Both cosines are checked before any arm is solved, in the order of the reference.
     let arms = [(0usize, 2usize, a1, a3, x + half, mode.q3_sign), (1, 3, a2, a4, x - half, mode.q4_sign)];
     let mut cosv = [0.0; 2];
+    let mut p2 = [0.0; 2];
     for (n, &(_, _, aa, ap, px, _)) in arms.iter().enumerate() {
-        let cv = (px * px + y * y - aa * aa - ap * ap) / (2.0 * aa * ap);
+        p2[n] = px * px + y * y;
+        let cv = (p2[n] - aa * aa - ap * ap) / (2.0 * aa * ap);
         if !(-1.0..=1.0).contains(&cv) {
             return Err(KinematicsError::Unreachable { x, y, arm: n as u8 + 1, cos_value: cv });
         }
@@ -387,20 +391,22 @@ pub fn inverse_kinematics_motion(geom: &Geometry, p: &Vec2, pd: &Vec2, pdd: &Vec
         let sg = sign.signum();
         let qp_rel = sg * cv.acos();
         let sp = sg * ((1.0 - cv) * (1.0 + cv)).sqrt();
-        let (bx, by) = (aa + ap * cv, ap * sp);
-        let (dot, cross) = (px * bx + y * by, y * bx - px * by);
-        let qa = wrap_angle(cross.atan2(dot));
-        let r2 = dot * dot + cross * cross;
-        let inv = 1.0 / r2.sqrt();
-        let (sa, ca) = (cross * inv, dot * inv);
-        let (s2, c2) = (sa * cv + ca * sp, ca * cv - sa * sp);
-        // Jacobian of the arm tip with respect to (q_a, q_p) and J̇ w (as the reference).
-        let (j11, j12, j21, j22) = (-aa * sa - ap * s2, -ap * s2, aa * ca + ap * c2, ap * c2);
-        let det = j11 * j22 - j12 * j21;
+        // det J = a_a a_p sin q_p (the Jacobian below), known before the angles: the divisions
+        // and the arctangent then run side by side instead of one after the other.
+        let det = aa * ap * sp;
         if det.abs() < 1e-12 {
             return Err(KinematicsError::Unreachable { x, y, arm: n as u8 + 1, cos_value: 1.0 });
         }
         let idet = 1.0 / det;
+        let (bx, by) = (aa + ap * cv, ap * sp);
+        let (dot, cross) = (px * bx + y * by, y * bx - px * by);
+        let qa = wrap_angle(cross.atan2(dot));
+        // |(dot, cross)| = |p| |b| = |p|² (|b| = |p| by the law of cosines).
+        let inv = 1.0 / p2[n];
+        let (sa, ca) = (cross * inv, dot * inv);
+        let (s2, c2) = (sa * cv + ca * sp, ca * cv - sa * sp);
+        // Jacobian of the arm tip with respect to (q_a, q_p) and J̇ w (as the reference).
+        let (j11, j12, j21, j22) = (-aa * sa - ap * s2, -ap * s2, aa * ca + ap * c2, ap * c2);
         let (k11, k12, k21, k22) = (j22 * idet, -j12 * idet, -j21 * idet, j11 * idet);
         let (wa, wp) = (k11 * pd[0] + k12 * pd[1], k21 * pd[0] + k22 * pd[1]);
         let w2 = wa + wp;

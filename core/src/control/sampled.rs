@@ -380,12 +380,18 @@ impl SampledController {
     /// Encoder quantization to `counts_per_rev` counts per link revolution (round to nearest).
     #[inline]
     pub fn quantize(&self, q: f64) -> f64 {
+        self.quantize2(Vec2::new(q, 0.0))[0]
+    }
+
+    /// [`SampledController::quantize`] of both joints (one division for the count step).
+    #[inline]
+    fn quantize2(&self, q: Vec2) -> Vec2 {
         let n = self.config.counts_per_rev;
         if n <= 0.0 {
             q
         } else {
             let step = 2.0 * std::f64::consts::PI / n;
-            round_half_away(q / step) * step
+            Vec2::new(round_half_away(q[0] / step) * step, round_half_away(q[1] / step) * step)
         }
     }
 
@@ -510,7 +516,7 @@ impl SampledController {
         let c = &self.config;
         let (ts, tau) = (c.ts, c.tau);
         let t = self.k as f64 * ts;
-        let p = Vec2::new(self.quantize(q_meas[0]), self.quantize(q_meas[1]));
+        let p = self.quantize2(q_meas);
         let v = if self.k == 0 { Vec2::zeros() } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
         let r = self.reference(t, fast_path);
         let geom = self.config.geometry();
