@@ -25,7 +25,16 @@ from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 ROOT = Path(__file__).resolve().parents[2]
-FMU_DIR = Path(os.environ.get("FIVEBAR_FMU_DIR", ROOT / "target" / "fmu"))
+def _target_dir() -> Path:
+    t = os.environ.get("CARGO_TARGET_DIR")
+    if not t:
+        return ROOT / "target"
+    return Path(t) if os.path.isabs(t) else ROOT / t
+
+
+TARGET = _target_dir()
+# where scripts/build-fmus writes the FMUs ($CARGO_TARGET_DIR/fmu, default target/fmu)
+FMU_DIR = Path(os.environ.get("FIVEBAR_FMU_DIR", TARGET / "fmu"))
 
 PLANT = "ParallelRobot"
 MOTOR = "DCMotors"

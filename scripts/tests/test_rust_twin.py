@@ -10,10 +10,10 @@ import pytest
 
 from conftest import require_fmus
 from fivebar.config import base_params, merge, settings_params
-from fivebar.fmu import ROOT
+from fivebar.fmu import ROOT, TARGET
 from fivebar.loop import ClosedLoop
 
-EXE = ROOT / "target" / "release" / "examples" / "closed_loop_csv"
+EXE = TARGET / "release" / "examples" / "closed_loop_csv"
 FORM = {"ggl": 1, "index1": 2, "ode": 3}
 COLUMNS = {  # Rust CSV column -> fmpy record column
     "q1": "plant.q1", "q2": "plant.q2", "q3": "plant.q3", "q4": "plant.q4", "dq1": "plant.dq1",
