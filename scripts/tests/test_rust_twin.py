@@ -65,6 +65,8 @@ def test_fmu_loop_equals_rust_loop(twin, tmp_path, law, task, r, f, load, form, 
     worst = {c: float(np.max(np.abs(R[c] - res.col(f)))) for c, f in COLUMNS.items()}
     for i in range(1, 11) if law in ("ABS", "APD") else ():
         worst[f"theta_hat{i}"] = float(np.max(np.abs(R[f"theta_hat{i}"] - res.col(f"controller.theta_hat_{i}"))))
-    assert max(worst.values()) <= 1e-9, worst
+    assert max(worst.values()) <= 1e-9, (
+        f"{worst}: if the sources changed since the FMUs were built, rebuild them (scripts/build-fmus); "
+        "the example is rebuilt by this test")
     # and the run is not trivial
     assert np.ptp(res.col("plant.q1")) > 1e-3
