@@ -162,7 +162,7 @@ class ClosedLoop:
         bar = None
         if progress:
             from tqdm import tqdm
-            bar = tqdm(total=n, unit="step", unit_scale=True, leave=False, mininterval=0.5)
+            bar = tqdm(total=n, unit="step", unit_scale=True, leave=False, mininterval=0.5, delay=2.0)
         chunk = 2500
         t_c = t_m = t_p = t_g = 0.0
         t0 = pc()
