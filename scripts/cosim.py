@@ -91,9 +91,11 @@ def run(args) -> dict:
     res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress)
     desc = f"{args.controller} {args.task}"
     if args.task == "circle":
-        r = args.radius if args.radius is not None else "default"
-        f = args.frequency if args.frequency is not None else "default"
-        desc += f" r={r} m f={f} Hz"
+        from fivebar.config import resolve
+        r = args.radius if args.radius is not None else loop.ctrl.start_value(resolve(loop.ctrl, "controller", "radius"))
+        f = args.frequency if args.frequency is not None else loop.ctrl.start_value(
+            resolve(loop.ctrl, "controller", "frequency"))
+        desc += f" r={r:g} m f={f:g} Hz"
     desc += f", load {args.load:g} g, plant {args.formulation}" + (", motor dead zone" if args.deadzone else "")
     res.meta["title"] = desc
     stem = args.stem or (f"{args.controller}_{args.task}"
