@@ -92,9 +92,9 @@ def run(args) -> dict:
     desc = f"{args.controller} {args.task}"
     if args.task == "circle":
         from fivebar.config import resolve
-        r = args.radius if args.radius is not None else loop.ctrl.start_value(resolve(loop.ctrl, "controller", "radius"))
-        f = args.frequency if args.frequency is not None else loop.ctrl.start_value(
-            resolve(loop.ctrl, "controller", "frequency"))
+        nr, nf = resolve(loop.ctrl, "controller", "radius"), resolve(loop.ctrl, "controller", "frequency")
+        r = float(params["controller"].get(nr, loop.ctrl.start_value(nr)))
+        f = float(params["controller"].get(nf, loop.ctrl.start_value(nf)))
         desc += f" r={r:g} m f={f:g} Hz"
     desc += f", load {args.load:g} g, plant {args.formulation}" + (", motor dead zone" if args.deadzone else "")
     res.meta["title"] = desc
