@@ -86,8 +86,13 @@ def run(args) -> dict:
     if args.deadzone:
         params["motor"][loop.motor.var("backlash").name] = 1
     apply_param_args(loop, params, args.param)
-    duration = args.duration if args.duration is not None else nominal_duration(args.task, args.radius,
-                                                                                  args.frequency, loop)
+    if args.duration is not None:
+        duration = args.duration
+    else:
+        from fivebar.config import resolve
+        fname = resolve(loop.ctrl, "controller", "frequency")
+        freq = float(params["controller"][fname]) if fname in params["controller"] else args.frequency
+        duration = nominal_duration(args.task, args.radius, freq, loop)
     res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress)
     desc = f"{args.controller} {args.task}"
     if args.task == "circle":
