@@ -92,7 +92,7 @@ def run(args) -> dict:
         from fivebar.config import resolve
         fname = resolve(loop.ctrl, "controller", "frequency")
         freq = float(params["controller"][fname]) if fname in params["controller"] else args.frequency
-        duration = nominal_duration(args.task, args.radius, freq, loop)
+        duration = nominal_duration(args.task, args.radius, freq, loop, params["controller"])
     res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress)
     desc = f"{args.controller} {args.task}"
     if args.task == "circle":

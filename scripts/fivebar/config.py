@@ -9,6 +9,8 @@ silent default.
 
 from __future__ import annotations
 
+import math
+
 from .fmu import FMUError, ROLE_ALIASES
 
 TASKS = {"setpoint": 1, "circle": 2, "line": 3, "square": 4}
@@ -83,15 +85,31 @@ def base_params(loop, task: str | None = None, radius: float | None = None, freq
     return p
 
 
-def nominal_duration(task: str, radius: float | None, frequency: float | None, loop=None) -> float:
+def nominal_duration(task: str, radius: float | None, frequency: float | None, loop=None,
+                     overrides: dict | None = None) -> float:
     """One period of the circle (1/f), the line's travel 0.6 m / 0.1 m/s = 6 s, the square's
-    perimeter 0.8 m / 0.1 m/s = 8 s, the set point 2 x switch time (read from the FMU when it
+    perimeter 0.8 m / 0.1 m/s = 8 s (both computed from the controller FMU's geometry and speed,
+    its start values or `overrides`), the set point 2 x switch time (read from the FMU when it
     declares it, else 5 s each way)."""
+    overrides = overrides or {}
     if task == "circle":
         if frequency is None and loop is not None:
             n = resolve(loop.ctrl, "controller", "frequency")
             frequency = loop.ctrl.start_value(n)
         return 1.0 / float(frequency)
+    if task in ("line", "square") and loop is not None:
+        c = loop.ctrl
+
+        def v(n):
+            return float(overrides.get(n, c.start_value(n)))
+        try:
+            if task == "line":
+                return math.hypot(v("line_x1") - v("line_x0"), v("line_y1") - v("line_y0")) / v("line_speed")
+            pts = [(v(f"square_x{i}"), v(f"square_y{i}")) for i in range(1, 5)]
+            per = sum(math.hypot(pts[(i + 1) % 4][0] - pts[i][0], pts[(i + 1) % 4][1] - pts[i][1]) for i in range(4))
+            return per / v("square_speed")
+        except FMUError:
+            pass  # an FMU without these names: the thesis's values below
     if task == "line":
         return 6.0
     if task == "square":

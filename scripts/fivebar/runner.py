@@ -43,7 +43,7 @@ def run_case(c: dict, keep=False, h: float = H) -> dict:
         fmu.FMU_DIR = Path(d)
     loop = get_loop(c["controller"])
     p = case_params(loop, c)
-    dur = c.get("duration") or nominal_duration(c["task"], c.get("radius"), c.get("frequency"), loop)
+    dur = c.get("duration") or nominal_duration(c["task"], c.get("radius"), c.get("frequency"), loop, p["controller"])
     try:
         res = loop.run(p, duration=dur, h=h)
     except FMUError as e:
