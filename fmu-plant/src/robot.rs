@@ -286,6 +286,18 @@ impl Model for ParallelRobot {
         let cfg = config_from(values)?;
         let q0 = Vec2::new(values.r[Q1 as usize], values.r[Q2 as usize]);
         let qd0 = Vec2::new(values.r[DQ1 as usize], values.r[DQ2 as usize]);
+        // Consistent initial values need q̇' = ρ q̇ (2.9), and ρ (2.14) does not exist on the
+        // singular set: refuse a start there for every formulation (the DAE could integrate
+        // through the set, but not start on it with defined passive rates).
+        if let Ok(qp) = cfg.params.geometry().sigma(&q0) {
+            let s = cfg.params.geometry().singularity(&qp);
+            if s.abs() < cfg.singularity_threshold {
+                return Err(ModelError::error(format!(
+                    "cannot initialize at q1 = {}, q2 = {} rad: the configuration is singular, |sin(q1+q3-q2-q4)| = {:.3e} < singularity_threshold = {:.1e}, so the passive joint rates dq3, dq4 = rho * (dq1, dq2) are undefined; start away from the singular set",
+                    q0[0], q0[1], s.abs(), cfg.singularity_threshold
+                )));
+            }
+        }
         let plant = new_plant(cfg, q0, qd0).map_err(|e| {
             ModelError::error(format!(
                 "cannot initialize at q1 = {}, q2 = {} rad, dq1 = {}, dq2 = {} rad/s: {e}",

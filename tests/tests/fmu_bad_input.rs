@@ -157,21 +157,18 @@ fn start_at_a_singular_configuration_is_rejected_by_the_reduced_ode() {
 }
 
 #[test]
-fn start_at_a_singular_configuration_with_the_dae_is_rejected_or_handled() {
-    // The DAE itself is regular there, but the initial passive rates rho * dq are not defined:
-    // with a nonzero initial rate the start must be refused with a reason.
+fn start_at_a_singular_configuration_is_rejected_by_the_dae_formulations() {
+    // The DAE itself is regular on the singular set, but the initial passive rates rho * dq are
+    // not defined there: the start is refused with a reason naming the measure.
     let q1 = singular_q1();
-    let p = plant();
-    assert_eq!(p.set_reals(&["q1", "q2", "dq1", "dq2"], &[q1, std::f64::consts::PI - q1, 0.3, -0.3]), OK);
-    p.setup(0.0);
-    p.enter_init();
-    let st = p.exit_init();
-    if st == OK {
-        // Accepted: then the outputs must be finite and consistent (|phi| small).
-        let v = p.reals(&["q3", "q4", "dq3", "dq4", "phi_norm"]);
-        assert!(v.iter().all(|x| x.is_finite()) && v[4] < 1e-8, "{v:?}");
-    } else {
-        assert_fails(&p, st, &["cannot initialize at q1"]);
+    for formulation in [1, 2] {
+        let p = plant();
+        assert_eq!(p.set_integer("formulation", formulation), OK);
+        assert_eq!(p.set_reals(&["q1", "q2", "dq1", "dq2"], &[q1, std::f64::consts::PI - q1, 0.3, -0.3]), OK);
+        p.setup(0.0);
+        p.enter_init();
+        let st = p.exit_init();
+        assert_fails(&p, st, &["cannot initialize at q1", "singular", "singularity_threshold"]);
     }
 }
 
