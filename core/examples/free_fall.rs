@@ -47,9 +47,9 @@ fn main() {
         dae.step(Vec2::zeros(), H).expect("the DAE must not fail");
         k += 1;
     };
-    let (a, b) = (dae.output(), ode.output());
+    let a = dae.output();
     match &stop {
-        PlantError::Singular { .. } => println!("\nODE stopped at t = {:.6} s: {stop}", b.t),
+        PlantError::Singular { .. } => println!("\n{stop}"),
         e => println!("\nODE failed unexpectedly: {e}"),
     }
     println!("max |q_DAE - q_ODE| up to there: {max_diff:.2e} rad (DAE at t = {:.4} s, |sin(q1+q3-q2-q4)| = {:.3})", a.t, a.singularity.abs());

@@ -1,7 +1,34 @@
-//! Fixed-work driver for profiling: `step_cost <ggl|index1|ode> <iterations>` performs that many
-//! restore + 0.8 ms steps from the benchmark state (see benches/plant_step.rs).
+//! Fixed-work driver for profiling (callgrind, perf): `step_cost <ggl|index1|ode> <iterations>
+//! [moderate|fast]` performs that many restore + 0.8 ms steps with constant torque from the state
+//! of the benchmark (benches/plant_step.rs) and prints the integrator work per step.
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
+use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig};
+
+const H: f64 = 0.8e-3;
+
+/// The benchmark states: "moderate" is Configuration 1 after 0.4 s of armature voltages
+/// (2 sin πt, 2 cos πt) V through the motor model (5.2) (joint rates up to 1.2 rad/s), with the
+/// torque of that instant; "fast" is 0.2 s of u = (1.6, -1.2) N·m from rest (passive joints at
+/// 11 rad/s).
+pub fn bench_state(p: &mut dyn Plant, which: &str) -> Vec2 {
+    if which == "fast" {
+        let u = Vec2::new(1.6, -1.2);
+        for _ in 0..250 {
+            p.step(u, H).unwrap();
+        }
+        return u;
+    }
+    let motor = |va: Vec2, w: Vec2| (va - w * (0.02282 * 99.0)) * (99.0 * 0.02282 / 0.640);
+    let mut u = Vec2::zeros();
+    for _ in 0..500 {
+        let o = p.output();
+        let th = std::f64::consts::PI * o.t;
+        u = motor(Vec2::new(2.0 * th.sin(), 2.0 * th.cos()), Vec2::new(o.qd[0], o.qd[1]));
+        p.step(u, H).unwrap();
+    }
+    u
+}
+
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let f = match a.get(1).map(|s| s.as_str()).unwrap_or("ggl") {
@@ -10,23 +37,21 @@ fn main() {
         _ => Formulation::Ggl,
     };
     let n: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(20000);
+    let which = a.get(3).map(|s| s.as_str()).unwrap_or("moderate");
     let cfg = PlantConfig { formulation: f, ..PlantConfig::default() };
     let mut p = new_plant(cfg, Vec2::new(CONFIG1_Q[0], CONFIG1_Q[1]), Vec2::zeros()).unwrap();
-    let u = Vec2::new(1.6, -1.2);
-    for _ in 0..250 {
-        p.step(u, 0.8e-3).unwrap();
-    }
+    let u = bench_state(p.as_mut(), which);
     let snap = p.snapshot();
     let s0 = p.stats();
     let t = std::time::Instant::now();
     for _ in 0..n {
         p.restore(&snap).unwrap();
-        p.step(u, 0.8e-3).unwrap();
+        p.step(u, H).unwrap();
     }
     let el = t.elapsed().as_secs_f64() * 1e6 / n as f64;
     let s1 = p.stats();
     println!(
-        "{f:?}: {el:.2} us/step (wall), steps {:.2} res {:.2} jac {:.2}",
+        "{f:?} ({which}): {el:.2} us/step (wall), steps {:.2} res {:.2} jac {:.2}",
         (s1.steps - s0.steps) as f64 / n as f64,
         (s1.rhs_evals - s0.rhs_evals) as f64 / n as f64,
         (s1.jac_evals - s0.jac_evals) as f64 / n as f64

@@ -84,3 +84,88 @@ fn fused_residual_matches_physics_module() {
         }
     }
 }
+
+/// The reduced ODE's fused right-hand side (σ without arctangents, shared trigonometry) equals
+/// σ + `dynamics::reduced` + `reduced_acceleration` of the physics module.
+#[test]
+fn fused_reduced_derivative_matches_physics_module() {
+    use fivebar_core::solvers::OdeEquations;
+    let params = RobotParams::thesis().with_load(0.1);
+    let mut eq = OdeEquations {
+        theta: params.theta(),
+        geom: params.geometry(),
+        u: Vec2::zeros(),
+        threshold: 0.01,
+        rtol: 1e-8,
+        atol: 1e-10,
+        weight_scale: [1.0, 1.0],
+        last_error: None,
+    };
+    let mut rng = Lcg(11);
+    let mut checked = 0;
+    for _ in 0..2000 {
+        eq.u = Vec2::new(4.0 * rng.next_f64() - 2.0, 4.0 * rng.next_f64() - 2.0);
+        let x = [
+            std::f64::consts::FRAC_PI_2 + 2.0 * rng.next_f64() - 1.0,
+            std::f64::consts::FRAC_PI_2 + 2.0 * rng.next_f64() - 1.0,
+            6.0 * rng.next_f64() - 3.0,
+            6.0 * rng.next_f64() - 3.0,
+        ];
+        match (eq.derivative(&x), eq.derivative_reference(&x)) {
+            (Ok(a), Ok(b)) => {
+                checked += 1;
+                for i in 0..4 {
+                    assert!((a[i] - b[i]).abs() <= 1e-10 * (1.0 + b[i].abs()), "x = {x:?}: {a:?} vs {b:?}");
+                }
+            }
+            (Err(_), Err(_)) => {}
+            (a, b) => panic!("x = {x:?}: fused {a:?} vs reference {b:?}"),
+        }
+    }
+    assert!(checked > 1000, "only {checked} regular samples");
+}
+
+/// The block-elimination linear solvers of the IDA Newton iteration solve systems with the
+/// actual DAE Jacobians exactly (compared with the dense LU), without falling back.
+#[test]
+fn block_solvers_match_dense_lu_on_dae_jacobians() {
+    use fivebar_core::solvers::sundials::{DirectSolver, FixedLu, GglBlockLu, Index1BlockLu};
+    fn check<B: DirectSolver, const N: usize>(form: DaeForm, block: &mut B, rng: &mut Lcg) -> f64 {
+        let params = RobotParams::thesis();
+        let mut eq = DaeEquations::new(params.theta(), params.geometry(), form);
+        eq.u = Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5);
+        // A consistent state near Configuration 1, moving.
+        let q = params.geometry().sigma(&Vec2::new(1.3 + 0.6 * rng.next_f64(), 1.3 + 0.6 * rng.next_f64())).unwrap();
+        let v = params.geometry().rho(&q) * Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5);
+        let mut y = vec![0.0; N];
+        let mut yp = vec![0.0; N];
+        y[..4].copy_from_slice(q.as_slice());
+        y[4..8].copy_from_slice(v.as_slice());
+        eq.make_consistent(&mut y, &mut yp).unwrap();
+        let cj = 10f64.powf(2.0 + 4.0 * rng.next_f64());
+        let mut data = vec![0.0; N * N];
+        eq.jacobian(cj, &y, &yp, &mut DenseMut::new(&mut data, N));
+        let b: Vec<f64> = (0..N).map(|_| rng.next_f64() - 0.5).collect();
+        let mut dense = FixedLu::<N>::default();
+        assert!(dense.factor(&data));
+        let mut xd = [0.0; N];
+        xd.copy_from_slice(&b);
+        dense.solve(&mut xd);
+        assert!(DirectSolver::factor(block, &data));
+        let mut xb = b.clone();
+        assert!(DirectSolver::solve(block, &mut xb));
+        let scale = xd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        xd.iter().zip(&xb).map(|(u, v)| (u - v).abs()).fold(0.0, f64::max) / scale
+    }
+    let mut rng = Lcg(3);
+    let (mut g, mut i) = (GglBlockLu::default(), Index1BlockLu::default());
+    let mut worst: f64 = 0.0;
+    for _ in 0..200 {
+        worst = worst.max(check::<_, 12>(DaeForm::Ggl, &mut g, &mut rng));
+        assert!(!g.used_dense());
+        worst = worst.max(check::<_, 10>(DaeForm::Index1, &mut i, &mut rng));
+        assert!(!i.used_dense());
+    }
+    println!("block elimination vs dense LU: worst relative difference {worst:.2e}");
+    assert!(worst < 1e-9);
+}

@@ -2,7 +2,7 @@
 //!
 //! Two forms ([`DaeForm`]):
 //!
-//! * **GGL** (Gear-Gupta-Leimkuhler stabilised index 2), unknowns y = (q' [4], v [4], λ [2], μ [2]):
+//! * **GGL** (Gear-Gupta-Leimkuhler stabilised index 2), unknowns y = (q' (4), v (4), λ (2), μ (2)):
 //!   ```text
 //!   F1 = q̇' - v - Φ_q'ᵀ μ                       (4)
 //!   F2 = D'(q') v̇ + C'(q', v) v + g'(q') - u' - Φ_q'ᵀ λ   (4)
@@ -10,24 +10,32 @@
 //!   F4 = φ(q')                                  (2)
 //!   ```
 //!   with u' = (u1, u2, 0, 0). λ, μ are algebraic (IDASetId 0, error test suppressed); μ = 0
-//!   on the exact solution. Both the position and the velocity constraints hold to the Newton
-//!   tolerance at every step, for ever.
+//!   on the exact solution. Position and velocity constraints are equations of the system, so
+//!   they hold to the accuracy of each Newton solve and do not drift.
 //! * **Index 1**, unknowns y = (q', v, λ): F1 = q̇' - v, F2 as above, F3 = Φ_q' v̇ + Φ̇_q' v
 //!   (the acceleration-level constraint). φ and Φ_q' v are only invariants and drift.
 //!
 //! Both are regular through the singular set sin(q1+q3-q2-q4) = 0 of the reduced model: the
 //! saddle-point matrix [D' -Φ_q'ᵀ; Φ_q' 0] stays invertible because Φ_q' keeps rank 2.
 //!
-//! The Jacobian ∂F/∂y + c_j ∂F/∂ẏ is analytic ([`DaeEquations::jacobian`]); a test compares it
-//! with finite differences. Each [`Plant::step`] re-initialises IDA at the communication point
+//! The Jacobian ∂F/∂y + c_j ∂F/∂ẏ is analytic ([`DaeEquations::jacobian`]; a test compares it
+//! with finite differences) and IDA's Newton systems with it are solved by block elimination
+//! ([`super::sundials::BlockLu`], falling back to a dense LU). Error weights: angles on a 1 rad
+//! scale ([`ANGLE_SCALE`]), λ and μ only in the Newton test ([`ALG_ATOL`]).
+//!
+//! Each [`Plant::step`] re-initialises IDA at the communication point
 //! with values made consistent for the new torque (λ, μ, v̇ from the index-1 saddle-point
-//! system), so a snapshot of (t, y, ẏ) restores bit-identically.
+//! system, [`DaeEquations::make_consistent`]; computed exactly, so IDACalcIC is not needed),
+//! so a snapshot of (t, y, ẏ) restores bit-identically.
 
 use crate::physics::dynamics::{c_prime, d_prime, g_prime, mechanical_energy};
 use crate::physics::kinematics::Geometry;
-use crate::physics::{Mat2, Mat2x4, Mat4, Theta, Vec2, Vec4};
+use crate::physics::{Mat2, Theta, Vec2, Vec4};
 
-use super::sundials::{DaeSystem, DenseMut, Ida, Tolerances};
+use super::fused::{
+    accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials, inertia, Trig,
+};
+use super::sundials::{DaeSystem, DenseMut, Ida, LinearSolverKind, Tolerances};
 use super::{
     validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
     SolverStats,
@@ -85,9 +93,6 @@ fn put2(s: &mut [f64], o: usize, v: &Vec2) {
     s[o..o + 2].copy_from_slice(v.as_slice());
 }
 
-/// Joint indices (actuated, passive) and Θ indices (inertia active, inertia passive, coupling,
-/// gravity active, gravity passive) of the two arms, 0-based (as in physics::dynamics).
-const ARMS: [(usize, usize, [usize; 5]); 2] = [(0, 2, [0, 2, 4, 6, 8]), (1, 3, [1, 3, 5, 7, 9])];
 
 /// The equations of both DAE forms: residual, analytic Jacobian, consistent initial values.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,41 +104,6 @@ pub struct DaeEquations {
     pub form: DaeForm,
 }
 
-/// Sines and cosines of q1, q2, q3, q4, q1+q3, q2+q4 (4 sin_cos calls, sums by addition
-/// theorems), shared by every term of one residual or Jacobian evaluation.
-#[derive(Clone, Copy, Debug)]
-struct Trig {
-    /// (sin, cos) of the actuated angle of arm 1, 2 (q1, q2).
-    sa: [f64; 2],
-    ca: [f64; 2],
-    /// (sin, cos) of the passive angle of arm 1, 2 (q3, q4).
-    sp: [f64; 2],
-    cp: [f64; 2],
-    /// (sin, cos) of the absolute angle of the passive link of arm 1, 2 (q1+q3, q2+q4).
-    st: [f64; 2],
-    ct: [f64; 2],
-}
-
-impl Trig {
-    #[inline]
-    fn new(q: &Vec4) -> Self {
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s3, c3) = q[2].sin_cos();
-        let (s4, c4) = q[3].sin_cos();
-        Trig {
-            sa: [s1, s2],
-            ca: [c1, c2],
-            sp: [s3, s4],
-            cp: [c3, c4],
-            st: [s1 * c3 + c1 * s3, s2 * c4 + c2 * s4],
-            ct: [c1 * c3 - s1 * s3, c2 * c4 - s2 * s4],
-        }
-    }
-}
-
-/// Lengths (a_actuated, a_passive) and the sign of each arm in φ = tip(arm 1) - tip(arm 2).
-const ARM_SIGN: [f64; 2] = [1.0, -1.0];
 
 impl DaeEquations {
     pub fn new(theta: Theta, geom: Geometry, form: DaeForm) -> Self {
@@ -145,83 +115,10 @@ impl DaeEquations {
         Vec4::new(self.u[0], self.u[1], 0.0, 0.0)
     }
 
-    #[inline]
-    fn arm_lengths(&self, arm: usize) -> (f64, f64) {
-        let a = self.geom.a;
-        if arm == 0 {
-            (a[0], a[2])
-        } else {
-            (a[1], a[3])
-        }
-    }
 
-    /// φ (2.6) and Φ_q' from shared trigonometry.
-    #[inline]
-    fn constraints(&self, tr: &Trig) -> (Vec2, Mat2x4) {
-        let mut phi = Vec2::new(-self.geom.c, 0.0);
-        let mut pq = Mat2x4::zeros();
-        for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-            let (la, lp) = self.arm_lengths(arm);
-            let sg = ARM_SIGN[arm];
-            phi[0] += sg * (la * tr.ca[arm] + lp * tr.ct[arm]);
-            phi[1] += sg * (la * tr.sa[arm] + lp * tr.st[arm]);
-            pq[(0, ia)] = -sg * (la * tr.sa[arm] + lp * tr.st[arm]);
-            pq[(0, ip)] = -sg * lp * tr.st[arm];
-            pq[(1, ia)] = sg * (la * tr.ca[arm] + lp * tr.ct[arm]);
-            pq[(1, ip)] = sg * lp * tr.ct[arm];
-        }
-        (phi, pq)
-    }
 
-    /// Φ̇_q'(q', w) = Σ_i ∂Φ_q'/∂q_i w_i, which also equals ∂(Φ_q' w)/∂q'.
-    #[inline]
-    fn constraint_jacobian_rate(&self, tr: &Trig, w: &Vec4) -> Mat2x4 {
-        let mut m = Mat2x4::zeros();
-        for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-            let (la, lp) = self.arm_lengths(arm);
-            let sg = ARM_SIGN[arm];
-            let (wa, wt) = (w[ia], w[ia] + w[ip]);
-            m[(0, ia)] = -sg * (la * tr.ca[arm] * wa + lp * tr.ct[arm] * wt);
-            m[(0, ip)] = -sg * lp * tr.ct[arm] * wt;
-            m[(1, ia)] = -sg * (la * tr.sa[arm] * wa + lp * tr.st[arm] * wt);
-            m[(1, ip)] = -sg * lp * tr.st[arm] * wt;
-        }
-        m
-    }
 
-    /// D'(q') w + C'(q', v) v + g'(q') of (2.1), (2.3)-(2.5), arm by arm.
-    #[inline]
-    fn dynamics(&self, tr: &Trig, v: &Vec4, w: &Vec4) -> Vec4 {
-        let th = &self.theta;
-        let mut f = Vec4::zeros();
-        for (arm, &(ia, ip, t)) in ARMS.iter().enumerate() {
-            let (ti, tp, tc, tga, tgp) = (th[t[0]], th[t[1]], th[t[2]], th[t[3]], th[t[4]]);
-            let cp = tr.cp[arm];
-            let h = tc * tr.sp[arm];
-            let (va, vp) = (v[ia], v[ip]);
-            let dap = tp + tc * cp;
-            let gt = tgp * tr.ct[arm];
-            f[ia] = (ti + tp + 2.0 * tc * cp) * w[ia] + dap * w[ip] - h * (2.0 * va * vp + vp * vp) + tga * tr.ca[arm] + gt;
-            f[ip] = dap * w[ia] + tp * w[ip] + h * va * va + gt;
-        }
-        f
-    }
 
-    /// D'(q') (4×4, block-diagonal per arm after permutation).
-    #[inline]
-    fn inertia(&self, tr: &Trig) -> Mat4 {
-        let th = &self.theta;
-        let mut d = Mat4::zeros();
-        for (arm, &(ia, ip, t)) in ARMS.iter().enumerate() {
-            let (ti, tp, tc) = (th[t[0]], th[t[1]], th[t[2]]);
-            let cp = tr.cp[arm];
-            d[(ia, ia)] = ti + tp + 2.0 * tc * cp;
-            d[(ia, ip)] = tp + tc * cp;
-            d[(ip, ia)] = tp + tc * cp;
-            d[(ip, ip)] = tp;
-        }
-        d
-    }
 
     /// F(y, ẏ) of the selected form into `r` (all slices of length `form.len()`).
     pub fn residual(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
@@ -231,8 +128,8 @@ impl DaeEquations {
         let qd = v4(yp, 0);
         let vd = v4(yp, 4);
         let tr = Trig::new(&q);
-        let (phi, pq) = self.constraints(&tr);
-        put4(r, 4, &(self.dynamics(&tr, &v, &vd) - self.u_prime() - pq.tr_mul(&lam)));
+        let (phi, pq) = constraints(&self.geom, &tr);
+        put4(r, 4, &(dynamics(&self.theta, &tr, &v, &vd) - self.u_prime() - pq.tr_mul(&lam)));
         match self.form {
             DaeForm::Ggl => {
                 let mu = v2(y, 10);
@@ -242,7 +139,7 @@ impl DaeEquations {
             }
             DaeForm::Index1 => {
                 put4(r, 0, &(qd - v));
-                put2(r, 8, &(pq * vd + self.constraint_jacobian_rate(&tr, &v) * v));
+                put2(r, 8, &(pq * vd + constraint_jacobian_rate(&self.geom, &tr, &v) * v));
             }
         }
     }
@@ -274,80 +171,27 @@ impl DaeEquations {
         }
     }
 
-    /// Hessian of wᵀφ(q') with respect to q' (= ∂(Φ_q'ᵀ w)/∂q'), symmetric.
-    #[inline]
-    fn constraint_hessian(&self, tr: &Trig, w: &Vec2) -> Mat4 {
-        let mut h = Mat4::zeros();
-        for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-            let (la, lp) = self.arm_lengths(arm);
-            let sg = ARM_SIGN[arm];
-            let ht = -sg * lp * (w[0] * tr.ct[arm] + w[1] * tr.st[arm]);
-            let ha = -sg * la * (w[0] * tr.ca[arm] + w[1] * tr.sa[arm]) + ht;
-            h[(ia, ia)] = ha;
-            h[(ia, ip)] = ht;
-            h[(ip, ia)] = ht;
-            h[(ip, ip)] = ht;
-        }
-        h
-    }
 
-    /// ∂/∂q' of D'(q') w + C'(q', v) v + g'(q') for fixed w, v (4×4), and ∂(C'(q', v) v)/∂v.
-    #[inline]
-    fn dynamics_partials(&self, tr: &Trig, v: &Vec4, w: &Vec4) -> (Mat4, Mat4) {
-        let th = &self.theta;
-        let mut dq = Mat4::zeros();
-        let mut dv = Mat4::zeros();
-        for (arm, &(ia, ip, t)) in ARMS.iter().enumerate() {
-            let (sp, cp) = (tr.sp[arm], tr.cp[arm]);
-            let tc = th[t[2]];
-            let (va, vp) = (v[ia], v[ip]);
-            let h = tc * sp;
-            // D' w (through cos q_p) and C' v v = (-h (2 va vp + vp²), h va²), h = tc sin q_p.
-            dq[(ia, ip)] = -h * (2.0 * w[ia] + w[ip]) - tc * cp * (2.0 * va * vp + vp * vp);
-            dq[(ip, ip)] = -h * w[ia] + tc * cp * va * va;
-            dv[(ia, ia)] = -2.0 * h * vp;
-            dv[(ia, ip)] = -2.0 * h * (va + vp);
-            dv[(ip, ia)] = 2.0 * h * va;
-            // g'.
-            let (tga, tgp) = (th[t[3]], th[t[4]]);
-            let gt = -tgp * tr.st[arm];
-            dq[(ia, ia)] = -tga * tr.sa[arm] + gt;
-            dq[(ia, ip)] += gt;
-            dq[(ip, ia)] = gt;
-            dq[(ip, ip)] += gt;
-        }
-        (dq, dv)
-    }
 
-    /// ∂/∂q' of Φ̇_q'(q', v) v (2×4): third derivatives of φ.
-    #[inline]
-    fn accel_constraint_dq(&self, tr: &Trig, v: &Vec4) -> Mat2x4 {
-        let mut m = Mat2x4::zeros();
-        for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-            let (la, lp) = self.arm_lengths(arm);
-            let sg = ARM_SIGN[arm];
-            let wa = v[ia] * v[ia];
-            let wt = (v[ia] + v[ip]) * (v[ia] + v[ip]);
-            m[(0, ia)] = sg * (la * tr.sa[arm] * wa + lp * tr.st[arm] * wt);
-            m[(0, ip)] = sg * lp * tr.st[arm] * wt;
-            m[(1, ia)] = -sg * (la * tr.ca[arm] * wa + lp * tr.ct[arm] * wt);
-            m[(1, ip)] = -sg * lp * tr.ct[arm] * wt;
-        }
-        m
-    }
 
     /// J = ∂F/∂y + cj ∂F/∂ẏ of the selected form into `jac` (n × n, fully overwritten).
     pub fn jacobian(&self, cj: f64, y: &[f64], yp: &[f64], jac: &mut DenseMut<'_>) {
         jac.zero();
+        self.jacobian_nonzeros(cj, y, yp, jac);
+    }
+
+    /// The entries of J that can be nonzero, into a zeroed `jac` (IDA zeroes the matrix before
+    /// it calls the Jacobian function).
+    fn jacobian_nonzeros(&self, cj: f64, y: &[f64], yp: &[f64], jac: &mut DenseMut<'_>) {
         let q = v4(y, 0);
         let v = v4(y, 4);
         let lam = v2(y, 8);
         let vd = v4(yp, 4);
         let tr = Trig::new(&q);
-        let (_, pq) = self.constraints(&tr);
-        let dp = self.inertia(&tr);
-        let (dyn_dq, dyn_dv) = self.dynamics_partials(&tr, &v, &vd);
-        let hl = self.constraint_hessian(&tr, &lam);
+        let (_, pq) = constraints(&self.geom, &tr);
+        let dp = inertia(&self.theta, &tr);
+        let (dyn_dq, dyn_dv) = dynamics_partials(&self.theta, &tr, &v, &vd);
+        let hl = constraint_hessian(&self.geom, &tr, &lam);
         // Rows 4..8: F2.
         for j in 0..4 {
             for i in 0..4 {
@@ -360,11 +204,11 @@ impl DaeEquations {
                 jac.set(4 + i, 8 + k, -pq[(k, i)]);
             }
         }
-        let pqd = self.constraint_jacobian_rate(&tr, &v);
+        let pqd = constraint_jacobian_rate(&self.geom, &tr, &v);
         match self.form {
             DaeForm::Ggl => {
                 let mu = v2(y, 10);
-                let hm = self.constraint_hessian(&tr, &mu);
+                let hm = constraint_hessian(&self.geom, &tr, &mu);
                 for i in 0..4 {
                     // F1 = q̇' - v - Φᵀ μ.
                     for j in 0..4 {
@@ -392,8 +236,8 @@ impl DaeEquations {
                     jac.set(i, 4 + i, -1.0);
                 }
                 // F3 = Φ v̇ + Φ̇(q', v) v.
-                let d_vd = self.constraint_jacobian_rate(&tr, &vd);
-                let d_acc = self.accel_constraint_dq(&tr, &v);
+                let d_vd = constraint_jacobian_rate(&self.geom, &tr, &vd);
+                let d_acc = accel_constraint_dq(&self.geom, &tr, &v);
                 for k in 0..2 {
                     for j in 0..4 {
                         jac.set(8 + k, j, d_vd[(k, j)] + d_acc[(k, j)]);
@@ -413,7 +257,7 @@ impl DaeEquations {
         let q = v4(y, 0);
         let v = v4(y, 4);
         let tr = Trig::new(&q);
-        let (_, pq) = self.constraints(&tr);
+        let (_, pq) = constraints(&self.geom, &tr);
         let pqt = pq.transpose();
         let qd = match self.form {
             DaeForm::Ggl => {
@@ -424,13 +268,13 @@ impl DaeEquations {
             }
             DaeForm::Index1 => v,
         };
-        let chol = self.inertia(&tr).cholesky().ok_or("D' is not positive definite")?;
+        let chol = inertia(&self.theta, &tr).cholesky().ok_or("D' is not positive definite")?;
         // f = u' - C' v - g' = u' - dynamics(w = 0).
-        let f = self.u_prime() - self.dynamics(&tr, &v, &Vec4::zeros());
+        let f = self.u_prime() - dynamics(&self.theta, &tr, &v, &Vec4::zeros());
         let dinv_f = chol.solve(&f);
         let dinv_pt = chol.solve(&pqt);
         let m: Mat2 = pq * dinv_pt;
-        let b = self.constraint_jacobian_rate(&tr, &qd) * v;
+        let b = constraint_jacobian_rate(&self.geom, &tr, &qd) * v;
         let lam = -(m.try_inverse().ok_or("Φ_q' D'⁻¹ Φ_q'ᵀ is singular")? * (b + pq * dinv_f));
         let vd = dinv_f + dinv_pt * lam;
         put2(y, 8, &lam);
@@ -453,7 +297,8 @@ impl DaeSystem for DaeEquations {
     }
     #[inline]
     fn jacobian(&mut self, _t: f64, cj: f64, y: &[f64], yp: &[f64], _r: &[f64], jac: &mut DenseMut<'_>) -> i32 {
-        DaeEquations::jacobian(self, cj, y, yp, jac);
+        // IDALS calls SUNMatZero on the matrix before the Jacobian function.
+        self.jacobian_nonzeros(cj, y, yp, jac);
         0
     }
 }
@@ -462,7 +307,14 @@ impl DaeSystem for DaeEquations {
 /// are excluded from the error test). In an index-2 system their Newton corrections carry
 /// round-off amplified by 1/h; weighting them like q', v makes the Newton iteration fail to
 /// converge at tight tolerances (IDA_CONV_FAIL).
-const ALG_ATOL: f64 = 1e-2;
+pub const ALG_ATOL: f64 = 1e-2;
+
+/// Angles are measured on this scale (rad) in the error test: their weight is
+/// 1 / (rtol (|q_i| + 1 rad) + atol). The origin of an angle is arbitrary, so a relative
+/// tolerance on |q_i| alone would demand 1e-12 rad absolute accuracy of a joint that swings
+/// through 0 at rtol 1e-10, atol 1e-12 (measured: 100 times the IDA steps while q1 crosses 0
+/// in the free fall, and IDA_TOO_MUCH_WORK at atol 1e-14).
+pub const ANGLE_SCALE: f64 = 1.0;
 
 /// The five-bar as a DAE plant (GGL or index-1) on IDA.
 pub struct DaePlant {
@@ -493,6 +345,9 @@ impl DaePlant {
         let eq = DaeEquations::new(cfg.params.theta(), cfg.params.geometry(), form);
         let id: [f64; 12] = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0];
         let mut atol = [cfg.atol; 12];
+        for a in &mut atol[..4] {
+            *a = cfg.atol + cfg.rtol * ANGLE_SCALE;
+        }
         for a in &mut atol[8..] {
             *a = ALG_ATOL.max(cfg.atol);
         }
@@ -504,12 +359,13 @@ impl DaePlant {
             Tolerances::Vector { rtol: cfg.rtol, atol: &atol[..n] },
             Some(&id[..n]),
             true,
+            match form {
+                DaeForm::Ggl => LinearSolverKind::GglBlocks,
+                DaeForm::Index1 => LinearSolverKind::Index1Blocks,
+            },
         )?;
         let mut plant = DaePlant { cfg, form, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
         plant.ida.set_max_num_steps(20_000)?;
-        if let Ok(v) = std::env::var("TUNE_DCJ") { plant.ida.set_delta_cj_lsetup(v.parse().unwrap())?; }
-        if let Ok(v) = std::env::var("TUNE_MAXORD") { plant.ida.set_max_order(v.parse().unwrap())?; }
-        if let Ok(v) = std::env::var("TUNE_FX") { plant.ida.set_eta_fixed_step_bounds(1.0, v.parse().unwrap())?; }
         Ok(plant)
     }
 
@@ -569,7 +425,7 @@ impl DaePlant {
         let (y, yp) = (self.ida.y(), self.ida.yp());
         let mut s = 0.0;
         for i in 0..4 {
-            let w = self.cfg.rtol * y[i].abs() + self.cfg.atol;
+            let w = self.cfg.rtol * (y[i].abs() + ANGLE_SCALE) + self.cfg.atol;
             let z = yp[4 + i] / w;
             s += z * z;
         }

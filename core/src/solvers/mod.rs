@@ -163,6 +163,7 @@ pub trait Plant: Send {
 // ---------------------------------------------------------------------------------------------
 
 pub mod dae;
+mod fused;
 pub mod ode;
 pub mod sundials;
 

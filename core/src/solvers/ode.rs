@@ -13,6 +13,8 @@ use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration}
 use crate::physics::kinematics::Geometry;
 use crate::physics::{KinematicsError, Theta, Vec2, Vec4};
 
+use super::dae::ANGLE_SCALE;
+use super::fused::{self, Trig};
 use super::sundials::{Cvode, OdeSystem};
 use super::{
     validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
@@ -35,6 +37,9 @@ pub struct OdeEquations {
     /// Relative and absolute tolerance of the error weights.
     pub rtol: f64,
     pub atol: f64,
+    /// Error-weight factors s_1, s_2 (see `error_weights`), set from the state at the start of
+    /// each step; 1 until then.
+    pub weight_scale: [f64; 2],
     /// The last kinematic failure inside a callback (cleared at each step).
     pub last_error: Option<KinematicsError>,
 }
@@ -44,11 +49,44 @@ impl OdeEquations {
     pub fn derivative(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
         let q = Vec2::new(x[0], x[1]);
         let qd = Vec2::new(x[2], x[3]);
+        let tr = Trig::from_sigma(&self.geom, &q)?;
+        let s = tr.singularity();
+        if s.abs() < RHS_MIN_MEASURE || s.is_nan() {
+            return Err(self.near_singular(&q, s));
+        }
+        let (qdd, _) = fused::reduced_acceleration(&self.theta, &self.geom, &tr, &qd, &self.u);
+        Ok([qd[0], qd[1], qdd[0], qdd[1]])
+    }
+
+    /// The same derivative through the physics module (σ, then `dynamics::reduced`), a
+    /// cross-check of the fused evaluation in [`OdeEquations::derivative`].
+    pub fn derivative_reference(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
+        let q = Vec2::new(x[0], x[1]);
+        let qd = Vec2::new(x[2], x[3]);
         let qp = self.geom.sigma(&q)?;
         self.geom.check_regular(&qp, RHS_MIN_MEASURE)?;
         let r = reduced(&self.geom, &self.theta, &qp, &qd);
         let qdd = reduced_acceleration(&r, &qd, &self.u);
         Ok([qd[0], qd[1], qdd[0], qdd[1]])
+    }
+
+    fn near_singular(&self, q: &Vec2, measure: f64) -> KinematicsError {
+        let qp = self.geom.sigma(q).unwrap_or(Vec4::new(q[0], q[1], f64::NAN, f64::NAN));
+        KinematicsError::NearSingular { q: [qp[0], qp[1], qp[2], qp[3]], measure, threshold: RHS_MIN_MEASURE }
+    }
+
+    /// Sets the error-weight factors from the state x (see `error_weights`).
+    pub fn update_weight_scale(&mut self, x: &[f64]) {
+        let mut s = [1.0, 1.0];
+        if let Ok(tr) = Trig::from_sigma(&self.geom, &Vec2::new(x[0], x[1])) {
+            if tr.singularity().abs() > RHS_MIN_MEASURE {
+                let (rl, _) = fused::rho_lower(&fused::constraints(&self.geom, &tr).1);
+                for (i, si) in s.iter_mut().enumerate() {
+                    *si = (1.0 + rl[(0, i)] * rl[(0, i)] + rl[(1, i)] * rl[(1, i)]).sqrt().min(MAX_WEIGHT_SCALE);
+                }
+            }
+        }
+        self.weight_scale = s;
     }
 
     /// q' = σ(q), q̇' = ρ q̇ at x.
@@ -81,30 +119,24 @@ impl OdeSystem for OdeEquations {
     fn has_error_weights(&self) -> bool {
         true
     }
-    /// w_i = s_i / (rtol |x_i| + atol) with s_i = |column i of ρ| = (1 + ρ3i² + ρ4i²)^½: an
-    /// error in q_i (or q̇_i) moves all of q' (q̇') by ρ times as much, and the DAE plants
-    /// control the errors of all four joints. Without this factor the reduced ODE is up to
-    /// ten times less accurate than the DAE at the same tolerance.
+    /// w_i = s_i / (rtol |x_i| + atol) (for the angles rtol (|q_i| + 1 rad) + atol, as in the DAE,
+    /// see [`super::dae::ANGLE_SCALE`]) with s_i = |column i of ρ| = (1 + ρ3i² + ρ4i²)^½ taken at
+    /// the start of the step ([`OdeEquations::update_weight_scale`]): an error in q_i (or q̇_i)
+    /// moves all of q' (q̇') by ρ times as much, and the DAE plants control the errors of all
+    /// four joints. Without this factor the reduced ODE is up to ten times less accurate than
+    /// the DAE at the same tolerance.
     fn error_weights(&mut self, y: &[f64], ewt: &mut [f64]) -> i32 {
-        let mut s = [1.0, 1.0];
-        if let Ok(qp) = self.geom.sigma(&Vec2::new(y[0], y[1])) {
-            if self.geom.singularity(&qp).abs() > RHS_MIN_MEASURE {
-                let rho = self.geom.rho(&qp);
-                for (i, si) in s.iter_mut().enumerate() {
-                    *si = (1.0 + rho[(2, i)] * rho[(2, i)] + rho[(3, i)] * rho[(3, i)]).sqrt().min(MAX_WEIGHT_SCALE);
-                }
-            }
-        }
         for i in 0..4 {
-            ewt[i] = s[i % 2] / (self.rtol * y[i].abs() + self.atol);
+            let scale = if i < 2 { y[i].abs() + ANGLE_SCALE } else { y[i].abs() };
+            ewt[i] = self.weight_scale[i % 2] / (self.rtol * scale + self.atol);
         }
         0
     }
 
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> i32 {
-        match self.geom.sigma(&Vec2::new(y[0], y[1])) {
-            Ok(qp) => {
-                g[0] = self.geom.singularity(&qp).abs() - self.threshold;
+        match Trig::from_sigma(&self.geom, &Vec2::new(y[0], y[1])) {
+            Ok(tr) => {
+                g[0] = tr.singularity().abs() - self.threshold;
                 0
             }
             Err(e) => {
@@ -141,6 +173,7 @@ impl OdePlant {
             threshold: cfg.singularity_threshold,
             rtol: cfg.rtol,
             atol: cfg.atol,
+            weight_scale: [1.0, 1.0],
             last_error: None,
         };
         let x0 = [q0[0], q0[1], qdot0[0], qdot0[1]];
@@ -149,8 +182,6 @@ impl OdePlant {
             OdePlant { cfg, cv, t: 0.0, xdot: [0.0; 4], singular: None, stats: SolverStats::default(), last: SolverStats::default() };
         plant.cv.set_root_direction(&[-1])?;
         plant.cv.set_max_num_steps(20_000)?;
-        if let Ok(v) = std::env::var("TUNE_DG") { plant.cv.set_lsetup_policy(v.parse().unwrap(), 20)?; }
-        if let Ok(v) = std::env::var("TUNE_CVMAXORD") { plant.cv.set_max_order(v.parse().unwrap())?; }
         plant.reset(0.0, q0, qdot0)?;
         Ok(plant)
     }
@@ -186,9 +217,10 @@ impl OdePlant {
     fn initial_step(&self, h: f64, xdot: &[f64; 4]) -> f64 {
         let y = self.cv.y();
         let mut s = 0.0;
+        let scale = self.cv.system().weight_scale;
         for i in 0..2 {
-            let w = self.cfg.rtol * y[i].abs() + self.cfg.atol;
-            let z = xdot[2 + i] / w;
+            let w = self.cfg.rtol * (y[i].abs() + ANGLE_SCALE) + self.cfg.atol;
+            let z = scale[i] * xdot[2 + i] / w;
             s += z * z;
         }
         let norm = (s / 4.0).sqrt();
@@ -247,6 +279,7 @@ impl Plant for OdePlant {
             let eq = self.cv.system_mut();
             eq.u = u;
             eq.last_error = None;
+            eq.update_weight_scale(&x0);
             eq.derivative(&x0)?
         };
         self.xdot = xdot;
@@ -366,5 +399,46 @@ impl Plant for OdePlant {
 
     fn stats(&self) -> SolverStats {
         self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::RobotParams;
+
+    fn eq() -> OdeEquations {
+        let p = RobotParams::thesis();
+        OdeEquations {
+            theta: p.theta(),
+            geom: p.geometry(),
+            u: Vec2::zeros(),
+            threshold: 0.01,
+            rtol: 1e-8,
+            atol: 1e-10,
+            weight_scale: [1.0, 1.0],
+            last_error: None,
+        }
+    }
+
+    #[test]
+    fn rhs_failures_are_recoverable_codes_not_panics() {
+        let mut e = eq();
+        let mut ydot = [0.0; 4];
+        // The loop cannot close: the elbows are 1.344 m apart (> a3 + a4).
+        assert_eq!(e.rhs(0.0, &[std::f64::consts::PI, 0.0, 0.0, 0.0], &mut ydot), 1);
+        assert!(matches!(e.last_error, Some(KinematicsError::NotAssemblable { .. })));
+        // Non-finite state.
+        assert_eq!(e.rhs(0.0, &[f64::NAN, 1.0, 0.0, 0.0], &mut ydot), 1);
+        assert!(matches!(e.last_error, Some(KinematicsError::NotFinite { .. })));
+        // The root function reports the failure as an error code too.
+        let mut g = [0.0];
+        assert_ne!(e.roots(0.0, &[std::f64::consts::PI, 0.0, 0.0, 0.0], &mut g), 0);
+        // A regular state evaluates.
+        let q = crate::physics::CONFIG1_Q;
+        assert_eq!(e.rhs(0.0, &[q[0], q[1], 0.1, -0.2], &mut ydot), 0);
+        assert!(ydot.iter().all(|v| v.is_finite()));
+        assert_eq!(e.roots(0.0, &[q[0], q[1], 0.0, 0.0], &mut g), 0);
+        assert!((g[0] - (0.818 - 0.01)).abs() < 1e-3, "{}", g[0]);
     }
 }

@@ -2,6 +2,10 @@
 //!
 //! * RAII owners of a `SUNContext`, serial `N_Vector`s, a dense `SUNMatrix`, a dense
 //!   `SUNLinearSolver`, and the IDA / CVODE memory blocks ([`Ida`], [`Cvode`]).
+//! * Direct linear solvers behind SUNDIALS' custom `SUNLinearSolver` interface
+//!   ([`DirectSolver`]): a stack-allocated dense LU of fixed size ([`FixedLu`], instead of the
+//!   generic SUNLinSol_Dense) and a block elimination for the five-bar's Newton matrices
+//!   ([`BlockLu`]); SUNLinSol_Dense stays available ([`LinearSolverKind::SundialsDense`]).
 //! * Flag-to-name mapping ([`ida_flag_name`], [`cv_flag_name`], [`ls_flag_name`]) so that failures
 //!   surface as [`PlantError::Solver`] carrying e.g. `"IDA_CONV_FAIL"`.
 //! * The residual / right-hand side / Jacobian / root callbacks are generic `extern "C"`
@@ -421,10 +425,9 @@ impl<const N: usize> FixedLu<N> {
         for k in 0..N {
             let mut p = k;
             let mut m = a[k][k].abs();
-            for i in k + 1..N {
-                let v = a[k][i].abs();
-                if v > m {
-                    m = v;
+            for (i, x) in a[k].iter().enumerate().skip(k + 1) {
+                if x.abs() > m {
+                    m = x.abs();
                     p = i;
                 }
             }
@@ -504,10 +507,10 @@ unsafe extern "C" fn lu_initialize(_s: sys::SUNLinearSolver) -> sys::SUNErrCode 
     0
 }
 
-unsafe extern "C" fn lu_setup<const N: usize>(s: sys::SUNLinearSolver, a: sys::SUNMatrix) -> c_int {
+unsafe extern "C" fn lu_setup<D: DirectSolver>(s: sys::SUNLinearSolver, a: sys::SUNMatrix) -> c_int {
     guard(|| {
-        let lu = &mut *((*s).content as *mut FixedLu<N>);
-        let data = std::slice::from_raw_parts(sys::SUNDenseMatrix_Data(a), N * N);
+        let lu = &mut *((*s).content as *mut D);
+        let data = std::slice::from_raw_parts(sys::SUNDenseMatrix_Data(a), D::N * D::N);
         if lu.factor(data) {
             0
         } else {
@@ -516,7 +519,7 @@ unsafe extern "C" fn lu_setup<const N: usize>(s: sys::SUNLinearSolver, a: sys::S
     })
 }
 
-unsafe extern "C" fn lu_solve<const N: usize>(
+unsafe extern "C" fn lu_solve<D: DirectSolver>(
     s: sys::SUNLinearSolver,
     _a: sys::SUNMatrix,
     x: sys::N_Vector,
@@ -524,20 +527,241 @@ unsafe extern "C" fn lu_solve<const N: usize>(
     _tol: sys::sunrealtype,
 ) -> c_int {
     guard(|| {
-        let lu = &*((*s).content as *const FixedLu<N>);
-        if !lu.ok {
-            return sys::SUNLS_PACKAGE_FAIL_REC as c_int;
+        let lu = &*((*s).content as *const D);
+        let (xp, bp) = (sys::N_VGetArrayPointer(x), sys::N_VGetArrayPointer(b));
+        if xp != bp {
+            std::ptr::copy_nonoverlapping(bp, xp, D::N);
         }
-        let mut v = [0.0; N];
-        v.copy_from_slice(std::slice::from_raw_parts(sys::N_VGetArrayPointer(b), N));
-        lu.solve(&mut v);
-        std::slice::from_raw_parts_mut(sys::N_VGetArrayPointer(x), N).copy_from_slice(&v);
-        0
+        if lu.solve(std::slice::from_raw_parts_mut(xp, D::N)) {
+            0
+        } else {
+            sys::SUNLS_PACKAGE_FAIL_REC as c_int
+        }
     })
 }
 
-unsafe fn drop_fixed_lu<const N: usize>(p: *mut c_void) {
-    drop(Box::from_raw(p as *mut FixedLu<N>));
+unsafe fn drop_content<D>(p: *mut c_void) {
+    drop(Box::from_raw(p as *mut D));
+}
+
+/// A direct solver of dense N × N systems, plugged into SUNDIALS as a custom SUNLinearSolver
+/// (setup = factor the matrix IDA/CVODE assembled, solve = back-substitute).
+pub trait DirectSolver: Default {
+    const N: usize;
+    /// Factors the column-major N × N matrix `data`; false if it is singular.
+    fn factor(&mut self, data: &[f64]) -> bool;
+    /// Overwrites `x` (length N, the right-hand side on entry) with the solution; false if no
+    /// factorisation is available.
+    fn solve(&self, x: &mut [f64]) -> bool;
+}
+
+impl<const N: usize> DirectSolver for FixedLu<N> {
+    const N: usize = N;
+    fn factor(&mut self, data: &[f64]) -> bool {
+        FixedLu::factor(self, data)
+    }
+    fn solve(&self, x: &mut [f64]) -> bool {
+        if !self.ok {
+            return false;
+        }
+        let mut v = [0.0; N];
+        v.copy_from_slice(x);
+        FixedLu::solve(self, &mut v);
+        x.copy_from_slice(&v);
+        true
+    }
+}
+
+/// Block elimination for the Newton matrices of the five-bar DAEs (N = 8 + NZ unknowns
+/// q' (4), v (4), multipliers z (NZ)):
+/// ```text
+///     [ A  -I  C1 ]   rows F1 (q̇' = v + ...)       A  = ∂F1/∂q' (c_j I - H_μ)
+/// J = [ K   M  C2 ]   rows F2 (dynamics)            M  = ∂F2/∂v + c_j D'
+///     [ R   S   0 ]   rows of the constraints       C1, C2, R, S: constraint blocks
+/// ```
+/// x_v = A x_q + C1 z - b1 eliminates v; N = K + M A (4 × 4), G = N⁻¹ (M C1 + C2) and the
+/// Schur complement S C1 - (R + S A) G (NZ × NZ, evaluated without its cancelling leading
+/// terms) leave three small LU factorisations instead of one of size N. The pattern (-I block, zero
+/// block) is checked at every setup; a matrix without it, or a singular N or Schur complement,
+/// is solved by the dense [`FixedLu`] instead. GGL: NZ = 4 (z = λ, μ), index 1: NZ = 2 (z = λ).
+#[derive(Clone, Debug)]
+pub struct BlockLu<const NZ: usize, const N: usize> {
+    a: nalgebra::Matrix4<f64>,
+    m: nalgebra::Matrix4<f64>,
+    c1: nalgebra::SMatrix<f64, 4, NZ>,
+    sc: nalgebra::SMatrix<f64, NZ, 4>,
+    k: nalgebra::Matrix4<f64>,
+    mk: nalgebra::Matrix4<f64>,
+    mc2: nalgebra::SMatrix<f64, 4, NZ>,
+    r: nalgebra::SMatrix<f64, NZ, 4>,
+    e: nalgebra::SMatrix<f64, NZ, 4>,
+    g: nalgebra::SMatrix<f64, 4, NZ>,
+    minv: nalgebra::Matrix4<f64>,
+    ninv: nalgebra::Matrix4<f64>,
+    s_lu: FixedLu<NZ>,
+    dense: FixedLu<N>,
+    use_dense: bool,
+    ok: bool,
+}
+
+/// [`BlockLu`] for the GGL DAE (12 unknowns).
+pub type GglBlockLu = BlockLu<4, 12>;
+/// [`BlockLu`] for the index-1 DAE (10 unknowns).
+pub type Index1BlockLu = BlockLu<2, 10>;
+
+impl<const NZ: usize, const N: usize> Default for BlockLu<NZ, N> {
+    fn default() -> Self {
+        assert_eq!(N, 8 + NZ, "BlockLu<NZ, N> needs N = 8 + NZ");
+        BlockLu {
+            a: nalgebra::Matrix4::zeros(),
+            m: nalgebra::Matrix4::zeros(),
+            c1: nalgebra::SMatrix::zeros(),
+            sc: nalgebra::SMatrix::zeros(),
+            k: nalgebra::Matrix4::zeros(),
+            mk: nalgebra::Matrix4::zeros(),
+            mc2: nalgebra::SMatrix::zeros(),
+            r: nalgebra::SMatrix::zeros(),
+            e: nalgebra::SMatrix::zeros(),
+            g: nalgebra::SMatrix::zeros(),
+            minv: nalgebra::Matrix4::zeros(),
+            ninv: nalgebra::Matrix4::zeros(),
+            s_lu: FixedLu::default(),
+            dense: FixedLu::default(),
+            use_dense: false,
+            ok: false,
+        }
+    }
+}
+
+/// Inverse of a 4 × 4 matrix. The five-bar's blocks couple only the joints of one arm,
+/// (q1, q3) and (q2, q4): when the entries between the arms are zero, two 2 × 2 inverses.
+#[inline]
+fn inverse4(m: &nalgebra::Matrix4<f64>) -> Option<nalgebra::Matrix4<f64>> {
+    const ARMS: [[usize; 2]; 2] = [[0, 2], [1, 3]];
+    let decoupled = ARMS[0].iter().all(|&i| ARMS[1].iter().all(|&j| m[(i, j)] == 0.0 && m[(j, i)] == 0.0));
+    if !decoupled {
+        return m.try_inverse();
+    }
+    let mut inv = nalgebra::Matrix4::zeros();
+    for [a, p] in ARMS {
+        let (m11, m12, m21, m22) = (m[(a, a)], m[(a, p)], m[(p, a)], m[(p, p)]);
+        let det = m11 * m22 - m12 * m21;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let r = 1.0 / det;
+        inv[(a, a)] = m22 * r;
+        inv[(a, p)] = -m12 * r;
+        inv[(p, a)] = -m21 * r;
+        inv[(p, p)] = m11 * r;
+    }
+    Some(inv)
+}
+
+impl<const NZ: usize, const N: usize> BlockLu<NZ, N> {
+    /// Whether the last factorisation fell back to the dense LU.
+    pub fn used_dense(&self) -> bool {
+        self.use_dense
+    }
+
+    fn factor_blocks(&mut self, data: &[f64]) -> bool {
+        let at = |i: usize, j: usize| data[j * N + i];
+        for j in 0..4 {
+            for i in 0..4 {
+                if at(i, 4 + j) != if i == j { -1.0 } else { 0.0 } {
+                    return false;
+                }
+            }
+        }
+        for j in 8..N {
+            for i in 8..N {
+                if at(i, j) != 0.0 {
+                    return false;
+                }
+            }
+        }
+        let mut c2 = nalgebra::SMatrix::<f64, 4, NZ>::zeros();
+        for j in 0..4 {
+            for i in 0..4 {
+                self.a[(i, j)] = at(i, j);
+                self.k[(i, j)] = at(4 + i, j);
+                self.m[(i, j)] = at(4 + i, 4 + j);
+            }
+            for c in 0..NZ {
+                self.c1[(j, c)] = at(j, 8 + c);
+                c2[(j, c)] = at(4 + j, 8 + c);
+                self.r[(c, j)] = at(8 + c, j);
+                self.sc[(c, j)] = at(8 + c, 4 + j);
+            }
+        }
+        // Eliminate v with the large pivot block M (as partial pivoting would):
+        // x_v = M⁻¹ (b2 - K x_q - C2 z). Then N = A + M⁻¹ K, W = C1 + M⁻¹ C2, E = R - Sc M⁻¹ K,
+        // G = N⁻¹ W and the Schur complement -(E G + Sc M⁻¹ C2).
+        // M = ∂F2/∂v + c_j D' and N = A + M⁻¹K ≈ c_j I are well conditioned: explicit 4 × 4
+        // inverses (cofactors) are accurate and cheaper than triangular solves.
+        let Some(minv) = inverse4(&self.m) else { return false };
+        let mk = minv * self.k;
+        let mc2 = minv * c2;
+        let Some(ninv) = inverse4(&(self.a + mk)) else { return false };
+        self.g = ninv * (self.c1 + mc2);
+        self.minv = minv;
+        self.ninv = ninv;
+        self.mk = mk;
+        self.mc2 = mc2;
+        self.e = self.r - self.sc * mk;
+        let schur = -(self.e * self.g + self.sc * mc2);
+        self.s_lu.factor(schur.as_slice())
+    }
+}
+
+impl<const NZ: usize, const N: usize> DirectSolver for BlockLu<NZ, N> {
+    const N: usize = N;
+
+    fn factor(&mut self, data: &[f64]) -> bool {
+        self.ok = false;
+        self.use_dense = !self.factor_blocks(data);
+        self.ok = if self.use_dense { self.dense.factor(data) } else { true };
+        self.ok
+    }
+
+    fn solve(&self, x: &mut [f64]) -> bool {
+        if !self.ok {
+            return false;
+        }
+        if self.use_dense {
+            return DirectSolver::solve(&self.dense, x);
+        }
+        let b1 = nalgebra::Vector4::from_column_slice(&x[0..4]);
+        let b2 = nalgebra::Vector4::from_column_slice(&x[4..8]);
+        let bc = nalgebra::SVector::<f64, NZ>::from_column_slice(&x[8..N]);
+        // x_q = N⁻¹ (b1 + M⁻¹ b2 - W z) = y - G z, E x_q - Sc M⁻¹ C2 z = bc - Sc M⁻¹ b2.
+        let mb2 = self.minv * b2;
+        let y = self.ninv * (b1 + mb2);
+        let mut z: [f64; NZ] = (bc - self.sc * mb2 - self.e * y).into();
+        self.s_lu.solve(&mut z);
+        let z = nalgebra::SVector::<f64, NZ>::from(z);
+        let xq = y - self.g * z;
+        // x_v from its pivot rows F2: x_v = M⁻¹ (b2 - K x_q - C2 z) = M⁻¹ b2 - M⁻¹K x_q - M⁻¹C2 z.
+        let xv = mb2 - self.mk * xq - self.mc2 * z;
+        x[0..4].copy_from_slice(xq.as_slice());
+        x[4..8].copy_from_slice(xv.as_slice());
+        x[8..N].copy_from_slice(z.as_slice());
+        true
+    }
+}
+
+/// Which direct linear solver an integrator uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LinearSolverKind {
+    /// [`FixedLu`] for n = 2, 4, 10, 12, SUNDIALS' dense LU otherwise.
+    #[default]
+    Auto,
+    /// SUNDIALS' SUNLinSol_Dense.
+    SundialsDense,
+    /// [`GglBlockLu`] (n = 12), else as `Auto`.
+    GglBlocks,
+    /// [`Index1BlockLu`] (n = 10), else as `Auto`.
+    Index1Blocks,
 }
 
 /// A dense direct `SUNLinearSolver`: SUNDIALS' own (SUNLinSol_Dense) or a [`FixedLu`] behind
@@ -561,6 +785,11 @@ impl DenseLinearSolver {
 
     /// A [`FixedLu<N>`] for N × N dense matrices.
     pub fn new_fixed<const N: usize>(ctx: &Rc<Context>) -> Result<Self, PlantError> {
+        Self::new_custom::<FixedLu<N>>(ctx)
+    }
+
+    /// Any [`DirectSolver`] behind SUNDIALS' custom linear solver interface.
+    pub fn new_custom<D: DirectSolver>(ctx: &Rc<Context>) -> Result<Self, PlantError> {
         // SAFETY: FFI constructor; the ops table it allocates is filled before use.
         let ptr = unsafe { sys::SUNLinSolNewEmpty(ctx.as_raw()) };
         if ptr.is_null() {
@@ -572,20 +801,29 @@ impl DenseLinearSolver {
             ops.gettype = Some(lu_gettype);
             ops.getid = Some(lu_getid);
             ops.initialize = Some(lu_initialize);
-            ops.setup = Some(lu_setup::<N>);
-            ops.solve = Some(lu_solve::<N>);
-            (*ptr).content = Box::into_raw(Box::<FixedLu<N>>::default()) as *mut c_void;
+            ops.setup = Some(lu_setup::<D>);
+            ops.solve = Some(lu_solve::<D>);
+            (*ptr).content = Box::into_raw(Box::<D>::default()) as *mut c_void;
         }
-        Ok(DenseLinearSolver { ptr, drop_content: Some(drop_fixed_lu::<N>), _ctx: ctx.clone() })
+        Ok(DenseLinearSolver { ptr, drop_content: Some(drop_content::<D>), _ctx: ctx.clone() })
     }
 
-    /// SUNDIALS' dense LU for other sizes, a [`FixedLu`] for n = 2, 4, 10 and 12.
-    pub fn for_size(ctx: &Rc<Context>, template: &NVector, a: &DenseMatrix, n: usize) -> Result<Self, PlantError> {
-        match n {
-            2 => Self::new_fixed::<2>(ctx),
-            4 => Self::new_fixed::<4>(ctx),
-            10 => Self::new_fixed::<10>(ctx),
-            12 => Self::new_fixed::<12>(ctx),
+    /// The solver of `kind` for n × n systems.
+    pub fn of_kind(
+        ctx: &Rc<Context>,
+        template: &NVector,
+        a: &DenseMatrix,
+        n: usize,
+        kind: LinearSolverKind,
+    ) -> Result<Self, PlantError> {
+        match (kind, n) {
+            (LinearSolverKind::GglBlocks, 12) => Self::new_custom::<GglBlockLu>(ctx),
+            (LinearSolverKind::Index1Blocks, 10) => Self::new_custom::<Index1BlockLu>(ctx),
+            (LinearSolverKind::SundialsDense, _) => Self::new(ctx, template, a),
+            (_, 2) => Self::new_fixed::<2>(ctx),
+            (_, 4) => Self::new_fixed::<4>(ctx),
+            (_, 10) => Self::new_fixed::<10>(ctx),
+            (_, 12) => Self::new_fixed::<12>(ctx),
             _ => Self::new(ctx, template, a),
         }
     }
@@ -620,7 +858,8 @@ impl Drop for DenseLinearSolver {
 /// < 0 unrecoverable.
 pub trait DaeSystem {
     fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> i32;
-    /// J = ∂F/∂y + cj ∂F/∂ẏ into `jac`, which the implementation must fill completely.
+    /// J = ∂F/∂y + cj ∂F/∂ẏ into `jac`; IDA zeroes the matrix before the call, so only the
+    /// nonzero entries need to be written.
     fn jacobian(&mut self, t: f64, cj: f64, y: &[f64], yp: &[f64], r: &[f64], jac: &mut DenseMut<'_>) -> i32;
 }
 
@@ -772,7 +1011,9 @@ unsafe impl<S: DaeSystem + Send> Send for Ida<S> {}
 
 impl<S: DaeSystem> Ida<S> {
     /// Creates IDA for `sys` with `n` unknowns at (t0, y0, ẏ0). `id[i]` = 1 for differential,
-    /// 0 for algebraic components; `suppress_alg` excludes the algebraic ones from the error test.
+    /// 0 for algebraic components; `suppress_alg` excludes the algebraic ones from the error test;
+    /// `solver` picks the direct linear solver of the Newton iteration.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         sys: S,
         t0: f64,
@@ -781,6 +1022,7 @@ impl<S: DaeSystem> Ida<S> {
         tol: Tolerances<'_>,
         id: Option<&[f64]>,
         suppress_alg: bool,
+        solver: LinearSolverKind,
     ) -> Result<Self, PlantError> {
         let n = y0.len();
         assert_eq!(yp0.len(), n);
@@ -788,7 +1030,7 @@ impl<S: DaeSystem> Ida<S> {
         let y = NVector::from_slice(&ctx, y0)?;
         let yp = NVector::from_slice(&ctx, yp0)?;
         let mat = DenseMatrix::new(&ctx, n, n)?;
-        let ls = DenseLinearSolver::for_size(&ctx, &y, &mat, n)?;
+        let ls = DenseLinearSolver::of_kind(&ctx, &y, &mat, n, solver)?;
         // SAFETY: valid context.
         let mem = unsafe { sys::IDACreate(ctx.as_raw()) };
         if mem.is_null() {
@@ -1017,13 +1259,15 @@ pub struct Cvode<S: OdeSystem> {
 unsafe impl<S: OdeSystem + Send> Send for Cvode<S> {}
 
 impl<S: OdeSystem> Cvode<S> {
+    /// CVODE for `sys` at (t0, y0). `rtol`, `atol` are CVODE's scalar tolerances unless the system
+    /// supplies its own error weights ([`OdeSystem::has_error_weights`], CVodeWFtolerances).
     pub fn new(sys: S, t0: f64, y0: &[f64], rtol: f64, atol: f64) -> Result<Self, PlantError> {
         let n = y0.len();
         let nroots = sys.num_roots();
         let ctx = Context::new()?;
         let y = NVector::from_slice(&ctx, y0)?;
         let mat = DenseMatrix::new(&ctx, n, n)?;
-        let ls = DenseLinearSolver::for_size(&ctx, &y, &mat, n)?;
+        let ls = DenseLinearSolver::of_kind(&ctx, &y, &mat, n, LinearSolverKind::Auto)?;
         // SAFETY: valid context.
         let mem = unsafe { sys::CVodeCreate(sys::CV_BDF, ctx.as_raw()) };
         if mem.is_null() {
@@ -1280,7 +1524,7 @@ mod tests {
             let mut a = [0.0; 144];
             for (k, v) in a.iter_mut().enumerate() {
                 let (i, j) = (k % 12, k / 12);
-                *v = if (i >= 8 && j >= 8) || (i < 4 && j >= 4 && j < 8 && i + 4 != j) { 0.0 } else { rnd() };
+                *v = if (i >= 8 && j >= 8) || (i < 4 && (4..8).contains(&j) && i + 4 != j) { 0.0 } else { rnd() };
             }
             let x: Vec<f64> = (0..12).map(|_| rnd()).collect();
             let mut b = [0.0; 12];
@@ -1295,6 +1539,89 @@ mod tests {
             for i in 0..12 {
                 assert!((b[i] - x[i]).abs() < 1e-9, "{i}: {} vs {}", b[i], x[i]);
             }
+        }
+    }
+
+    /// A matrix with the structure and scaling of the DAE Newton matrices: A = c_j I + O(1),
+    /// M = c_j (I + O(1)) + O(1), constraint blocks O(1) (-Pᵀ in F1 for the second half of z
+    /// when NZ = 4), zero multiplier block.
+    fn block_case<const NZ: usize, const N: usize>(seed: &mut u64, pattern: bool) -> (f64, bool) {
+        let mut rnd = || {
+            *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let cj = 1e3;
+        let mut a = vec![0.0; N * N];
+        for j in 0..N {
+            for i in 0..N {
+                a[j * N + i] = match (i, j) {
+                    (0..=3, 4..=7) => {
+                        if i + 4 == j {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                    }
+                    (8.., 8..) => 0.0,
+                    (0..=3, 8..) if NZ == 2 || j < 10 => 0.0,
+                    (0..=3, 0..=3) => rnd() * 1e-3 + if i == j { cj } else { 0.0 },
+                    (4..=7, 4..=7) => cj * (0.02 * rnd() + if i == j { 0.2 } else { 0.0 }) + rnd(),
+                    _ => rnd(),
+                };
+            }
+        }
+        if !pattern {
+            a[5 * N] = 0.3;
+        }
+        let x: Vec<f64> = (0..N).map(|_| rnd()).collect();
+        let mut b = vec![0.0; N];
+        for i in 0..N {
+            for j in 0..N {
+                b[i] += a[j * N + i] * x[j];
+            }
+        }
+        let b0 = b.clone();
+        let mut lu = BlockLu::<NZ, N>::default();
+        assert!(DirectSolver::factor(&mut lu, &a));
+        assert!(DirectSolver::solve(&lu, &mut b));
+        // Backward error ‖J x - b‖ / (‖J‖ ‖x‖) (max norms), the measure that matters to Newton.
+        let jn = (0..N).map(|i| (0..N).map(|j| a[j * N + i].abs()).sum::<f64>()).fold(0.0, f64::max);
+        let xn = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut res: f64 = 0.0;
+        for i in 0..N {
+            let r: f64 = (0..N).map(|j| a[j * N + i] * b[j]).sum::<f64>() - b0[i];
+            res = res.max(r.abs());
+        }
+        let _ = &x;
+        let mut dense = FixedLu::<N>::default();
+        assert!(DirectSolver::factor(&mut dense, &a));
+        let mut bd = b0.clone();
+        assert!(DirectSolver::solve(&dense, &mut bd));
+        let mut resd: f64 = 0.0;
+        for i in 0..N {
+            let r: f64 = (0..N).map(|j| a[j * N + i] * bd[j]).sum::<f64>() - b0[i];
+            resd = resd.max(r.abs());
+        }
+        // Never much worse than the dense LU's (both are ~1e-16 here).
+        assert!(res <= 4.0 * resd + 1e-15 * jn * xn, "block {res:e} vs dense {resd:e}");
+        (res / (jn * xn), lu.used_dense())
+    }
+
+    #[test]
+    fn block_lu_solves_structured_systems() {
+        let mut seed = 7u64;
+        for _ in 0..200 {
+            let (e, dense) = block_case::<4, 12>(&mut seed, true);
+            // Backward stable like the dense LU. (The forward error can be larger than the dense
+            // LU's: the Schur complement of the index-2 structure is a difference of O(1) terms
+            // that cancel to O(1/c_j). tests/plant_jacobian.rs compares both on the real DAE
+            // Jacobians.)
+            assert!(e < 1e-14 && !dense, "GGL blocks: backward error {e}, dense fallback {dense}");
+            let (e, dense) = block_case::<2, 10>(&mut seed, true);
+            assert!(e < 1e-14 && !dense, "index-1 blocks: backward error {e}, dense fallback {dense}");
+            // Without the -I / zero pattern the dense LU takes over.
+            let (e, dense) = block_case::<4, 12>(&mut seed, false);
+            assert!(e < 1e-14 && dense, "fallback: backward error {e}, dense {dense}");
         }
     }
 
