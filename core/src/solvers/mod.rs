@@ -91,6 +91,29 @@ pub struct SolverStats {
     pub nonlinear_failures: u64,
 }
 
+impl SolverStats {
+    /// Adds the work of one step to these running totals.
+    pub fn accumulate(&mut self, step: &SolverStats) {
+        self.steps += step.steps;
+        self.rhs_evals += step.rhs_evals;
+        self.jac_evals += step.jac_evals;
+        self.error_test_failures += step.error_test_failures;
+        self.nonlinear_failures += step.nonlinear_failures;
+    }
+}
+
+impl From<sundials::Counters> for SolverStats {
+    fn from(c: sundials::Counters) -> Self {
+        SolverStats {
+            steps: c.steps,
+            rhs_evals: c.rhs_evals,
+            jac_evals: c.jac_evals,
+            error_test_failures: c.error_test_failures,
+            nonlinear_failures: c.nonlinear_failures,
+        }
+    }
+}
+
 /// A solver's complete state: time, y and ẏ (unused tail entries are zero).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantSnapshot {

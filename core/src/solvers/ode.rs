@@ -291,18 +291,8 @@ impl Plant for OdePlant {
             self.cv.solve(t1)
         })();
         let c = self.cv.counters();
-        self.last = SolverStats {
-            steps: c.steps,
-            rhs_evals: c.rhs_evals,
-            jac_evals: c.jac_evals,
-            error_test_failures: c.error_test_failures,
-            nonlinear_failures: c.nonlinear_failures,
-        };
-        self.stats.steps += c.steps;
-        self.stats.rhs_evals += c.rhs_evals;
-        self.stats.jac_evals += c.jac_evals;
-        self.stats.error_test_failures += c.error_test_failures;
-        self.stats.nonlinear_failures += c.nonlinear_failures;
+        self.last = SolverStats::from(c);
+        self.stats.accumulate(&self.last);
         match result {
             Ok((tret, flag)) if flag == sundials_sys::CV_ROOT_RETURN => {
                 // Stopped at |sin(q1+q3-q2-q4)| = threshold: keep that state, refuse to go on.
