@@ -153,7 +153,13 @@ pub struct Log {
 
 impl Log {
     pub fn all(&self) -> String {
-        self.entries.lock().unwrap().iter().map(|e| format!("[{} {}] {}", e.status, e.category, e.message)).collect::<Vec<_>>().join("\n")
+        self.entries
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|e| format!("[{} {}] {}", e.status, e.category, e.message))
+            .collect::<Vec<_>>()
+            .join("\n")
     }
     pub fn len(&self) -> usize {
         self.entries.lock().unwrap().len()
@@ -169,17 +175,34 @@ impl Log {
 /// The FMU passes its message as the format string with '%' doubled and no varargs, so this
 /// logger reads the five fixed arguments only. (Called through the variadic fmi2CallbackLogger
 /// type: on the System V ABIs a non-variadic callee receives the fixed arguments unchanged.)
-unsafe extern "C" fn record(env: *mut c_void, name: *const c_char, status: c_int, category: *const c_char, message: *const c_char) {
-    let s = |p: *const c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
+unsafe extern "C" fn record(
+    env: *mut c_void,
+    name: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let s =
+        |p: *const c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
     if env.is_null() {
         return;
     }
     let log = &*(env as *const Log);
-    log.entries.lock().unwrap().push(Entry { instance: s(name), status, category: s(category), message: s(message).replace("%%", "%") });
+    log.entries.lock().unwrap().push(Entry {
+        instance: s(name),
+        status,
+        category: s(category),
+        message: s(message).replace("%%", "%"),
+    });
 }
 
 pub fn recording_logger() -> LoggerFn {
-    unsafe { std::mem::transmute::<unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char), LoggerFn>(record) }
+    unsafe {
+        std::mem::transmute::<
+            unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char),
+            LoggerFn,
+        >(record)
+    }
 }
 
 macro_rules! api {
@@ -242,7 +265,8 @@ api! {
 /// The raw API of the library serving `model` (loaded once per process).
 pub fn api(model: &str) -> &'static Api {
     static APIS: OnceLock<(Api, Api)> = OnceLock::new();
-    let (p, c) = APIS.get_or_init(|| (Api::load(&lib_dir().join(PLANT_LIB)), Api::load(&lib_dir().join(CONTROLLER_LIB))));
+    let (p, c) =
+        APIS.get_or_init(|| (Api::load(&lib_dir().join(PLANT_LIB)), Api::load(&lib_dir().join(CONTROLLER_LIB))));
     if lib_of(model) == PLANT_LIB {
         p
     } else {
@@ -265,11 +289,18 @@ unsafe impl Send for Instance {}
 impl Instance {
     /// Instantiates `model` with its GUID, co-simulation, a recording logger.
     pub fn new(model: &str, name: &str) -> Instance {
-        Self::try_new(model, name, guid(model), CO_SIMULATION, false).unwrap_or_else(|(log, _)| panic!("instantiate {model}: {}", log.all()))
+        Self::try_new(model, name, guid(model), CO_SIMULATION, false)
+            .unwrap_or_else(|(log, _)| panic!("instantiate {model}: {}", log.all()))
     }
 
     /// Instantiates with the given GUID and type; on NULL returns the log and the callbacks.
-    pub fn try_new(model: &str, name: &str, guid: &str, fmu_type: c_int, logging_on: bool) -> Result<Instance, (Box<Log>, ())> {
+    pub fn try_new(
+        model: &str,
+        name: &str,
+        guid: &str,
+        fmu_type: c_int,
+        logging_on: bool,
+    ) -> Result<Instance, (Box<Log>, ())> {
         let api = api(model);
         let log = Box::<Log>::default();
         let callbacks = Box::new(CallbackFunctions {
@@ -281,7 +312,9 @@ impl Instance {
         });
         let n = CString::new(name).unwrap();
         let g = CString::new(guid).unwrap();
-        let c = unsafe { (api.instantiate)(n.as_ptr(), fmu_type, g.as_ptr(), std::ptr::null(), &*callbacks, 0, logging_on as c_int) };
+        let c = unsafe {
+            (api.instantiate)(n.as_ptr(), fmu_type, g.as_ptr(), std::ptr::null(), &*callbacks, 0, logging_on as c_int)
+        };
         if c.is_null() {
             return Err((log, ()));
         }
@@ -371,7 +404,12 @@ impl Instance {
         let mut n = 0usize;
         assert_eq!(unsafe { (self.api.serialized_fmu_state_size)(self.c, s, &mut n) }, OK, "{}", self.log.all());
         let mut b = vec![0u8; n];
-        assert_eq!(unsafe { (self.api.serialize_fmu_state)(self.c, s, b.as_mut_ptr() as *mut c_char, n) }, OK, "{}", self.log.all());
+        assert_eq!(
+            unsafe { (self.api.serialize_fmu_state)(self.c, s, b.as_mut_ptr() as *mut c_char, n) },
+            OK,
+            "{}",
+            self.log.all()
+        );
         b
     }
     pub fn deserialize(&self, b: &[u8]) -> (c_int, *mut c_void) {
@@ -403,7 +441,11 @@ impl Drop for Instance {
 /// contains every one of `words`.
 #[track_caller]
 pub fn assert_fails(inst: &Instance, status: c_int, words: &[&str]) {
-    assert!(status == ERROR || status == DISCARD, "expected fmi2Error/fmi2Discard, got {status}; log:\n{}", inst.log.all());
+    assert!(
+        status == ERROR || status == DISCARD,
+        "expected fmi2Error/fmi2Discard, got {status}; log:\n{}",
+        inst.log.all()
+    );
     let p = inst.problems();
     eprintln!("[{}] status {status}: {p}", inst.model);
     for w in words {

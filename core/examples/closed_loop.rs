@@ -78,7 +78,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         "square" => Trajectory::thesis_square(),
         other => return Err(format!("unknown task {other}").into()),
     };
-    let mut cc = if task == "setpoint" { ControllerConfig::experiment_set_point(law) } else { ControllerConfig::experiment_tracking(law, trajectory) };
+    let mut cc = if task == "setpoint" {
+        ControllerConfig::experiment_set_point(law)
+    } else {
+        ControllerConfig::experiment_tracking(law, trajectory)
+    };
     cc.counts_per_rev = counts;
     let params = RobotParams::thesis().with_load(load);
     let pc = PlantConfig { params, formulation, rtol, atol, ..Default::default() };

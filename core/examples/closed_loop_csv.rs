@@ -19,8 +19,10 @@ use fivebar_core::physics::{RobotParams, CONFIG1_Q};
 use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
 
 fn main() {
-    let (mut law, mut task, mut r, mut f, mut load_g) = (LawKind::AdaptiveBackstepping, "circle".to_string(), 0.15, 0.1, 100.0);
-    let (mut formulation, mut duration, mut deadzone, mut out): (i32, Option<f64>, bool, Option<String>) = (1, None, false, None);
+    let (mut law, mut task, mut r, mut f, mut load_g) =
+        (LawKind::AdaptiveBackstepping, "circle".to_string(), 0.15, 0.1, 100.0);
+    let (mut formulation, mut duration, mut deadzone, mut out): (i32, Option<f64>, bool, Option<String>) =
+        (1, None, false, None);
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
@@ -47,11 +49,19 @@ fn main() {
         "setpoint" => Trajectory::set_point_1_2_1(5.0),
         t => panic!("unknown task {t}"),
     };
-    let cfg = if traj.is_set_point() { ControllerConfig::experiment_set_point(law) } else { ControllerConfig::experiment_tracking(law, traj) };
+    let cfg = if traj.is_set_point() {
+        ControllerConfig::experiment_set_point(law)
+    } else {
+        ControllerConfig::experiment_tracking(law, traj)
+    };
     let mut ctl = SampledController::new(cfg).expect("controller");
     let params = RobotParams::thesis().with_load(load_g * 1e-3);
     let (q0, qd0) = traj.initial_state(&params.geometry(), StartState::AtRest, CONFIG1_Q).expect("initial state");
-    let pc = PlantConfig { params, formulation: Formulation::from_code(formulation).expect("formulation 1, 2 or 3"), ..Default::default() };
+    let pc = PlantConfig {
+        params,
+        formulation: Formulation::from_code(formulation).expect("formulation 1, 2 or 3"),
+        ..Default::default()
+    };
     let mut plant = new_plant(pc, q0, qd0).expect("plant");
     let mut motor = DcMotors::new(MotorConfig { backlash: deadzone, ..Default::default() });
     let n = (duration.unwrap_or_else(|| traj.nominal_duration()) / ctl.config.ts).round() as usize;

@@ -89,5 +89,11 @@ fn main() {
     let reference = args.get(3).map(|a| a == "reference").unwrap_or(false);
     let (mut ctl, q0) = controller(law);
     let acc = run(&mut ctl, q0, n, reference);
-    println!("{} {} samples ({}), checksum {:.17e}", law.short(), n, if reference { "reference path" } else { "fast path" }, acc);
+    println!(
+        "{} {} samples ({}), checksum {:.17e}",
+        law.short(),
+        n,
+        if reference { "reference path" } else { "fast path" },
+        acc
+    );
 }

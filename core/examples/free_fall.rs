@@ -14,7 +14,8 @@ fn main() {
     let args: Vec<f64> = std::env::args().skip(1).filter_map(|s| s.parse().ok()).collect();
     let rtol = args.first().copied().unwrap_or(1e-10);
     let atol = args.get(1).copied().unwrap_or(1e-12);
-    let cfg = |formulation| PlantConfig { params: RobotParams::thesis(), formulation, rtol, atol, ..PlantConfig::default() };
+    let cfg =
+        |formulation| PlantConfig { params: RobotParams::thesis(), formulation, rtol, atol, ..PlantConfig::default() };
     let q0 = Vec2::new(CONFIG1_Q[0], CONFIG1_Q[1]);
     let mut dae = new_plant(cfg(Formulation::Ggl), q0, Vec2::zeros()).expect("GGL plant");
     let mut ode = new_plant(cfg(Formulation::ReducedOde), q0, Vec2::zeros()).expect("ODE plant");
@@ -22,7 +23,20 @@ fn main() {
     println!("GGL index-2 DAE (IDA) vs reduced ODE (CVODE); angles in degrees, Δ = max_i |q_i DAE - q_i ODE| in rad\n");
     println!(
         "{:>6} | {:>8} {:>8} {:>8} {:>8} | {:>8} {:>8} {:>8} {:>8} | {:>8} | {:>8} | {:>7} | {:>11} {:>11}",
-        "t (s)", "q1", "q2", "q3", "q4", "q1", "q2", "q3", "q4", "Δ (rad)", "|φ| (m)", "sin()", "E DAE (J)", "E ODE (J)"
+        "t (s)",
+        "q1",
+        "q2",
+        "q3",
+        "q4",
+        "q1",
+        "q2",
+        "q3",
+        "q4",
+        "Δ (rad)",
+        "|φ| (m)",
+        "sin()",
+        "E DAE (J)",
+        "E ODE (J)"
     );
     println!("{:>6} | {:^35} | {:^35} |", "", "DAE (GGL)", "ODE");
     let e0 = dae.output().energy;
@@ -52,7 +66,11 @@ fn main() {
         PlantError::Singular { .. } => println!("\n{stop}"),
         e => println!("\nODE failed unexpectedly: {e}"),
     }
-    println!("max |q_DAE - q_ODE| up to there: {max_diff:.2e} rad (DAE at t = {:.4} s, |sin(q1+q3-q2-q4)| = {:.3})", a.t, a.singularity.abs());
+    println!(
+        "max |q_DAE - q_ODE| up to there: {max_diff:.2e} rad (DAE at t = {:.4} s, |sin(q1+q3-q2-q4)| = {:.3})",
+        a.t,
+        a.singularity.abs()
+    );
     // The DAE falls on, through the singular set.
     let mut crossed = None;
     let mut max_phi: f64 = a.phi_norm;
@@ -76,5 +94,11 @@ fn main() {
         drift / e0.abs()
     );
     let st = dae.stats();
-    println!("IDA work for the DAE: {} steps, {} residual evaluations, {} Jacobians in {} plant steps", st.steps, st.rhs_evals, st.jac_evals, (o.t / H).round());
+    println!(
+        "IDA work for the DAE: {} steps, {} residual evaluations, {} Jacobians in {} plant steps",
+        st.steps,
+        st.rhs_evals,
+        st.jac_evals,
+        (o.t / H).round()
+    );
 }

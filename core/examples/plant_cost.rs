@@ -14,7 +14,11 @@ use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let get = |name: &str, default: f64| -> f64 {
-        args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(default)
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
     };
     let duration = get("--duration", 2.0);
     let repeat = get("--repeat", 5.0) as usize;

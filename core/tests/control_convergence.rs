@@ -45,7 +45,8 @@ fn set_point_run(law: LawKind, case: u8) -> (Series, SampledController) {
     let th = arr(&params.theta());
     let traj = Trajectory::SetPoint { first: CONFIG2_Q, second: CONFIG1_Q, switch_time: SWITCH };
     let ctl = SampledController::new(config(law, traj, case, th, th)).unwrap();
-    let s = run_ideal(&ctl, &params, Vec2::new(CONFIG1_Q[0], CONFIG1_Q[1]), Vec2::zeros(), 2.0 * SWITCH, 5e-4, 2).unwrap();
+    let s =
+        run_ideal(&ctl, &params, Vec2::new(CONFIG1_Q[0], CONFIG1_Q[1]), Vec2::zeros(), 2.0 * SWITCH, 5e-4, 2).unwrap();
     (s, ctl)
 }
 
@@ -110,7 +111,10 @@ fn set_point_abs_quasi_equilibrium_and_slow_drift() {
             // Precondition (the slow drift itself is ~1e-4 rad/s): the fast modes have died out.
             assert!(r.qdot.norm() < 1e-3, "case {case}: not quasi-static: q̇ = {:?}", r.qdot);
             assert!((e - pred).norm() < 2e-3 * e.norm(), "case {case}: e = {e:?}, predicted {pred:?}");
-            assert!((rate - rate_pred).norm() < 0.05 * rate_pred.norm(), "case {case}: drift {rate:?}, predicted {rate_pred:?}");
+            assert!(
+                (rate - rate_pred).norm() < 0.05 * rate_pred.norm(),
+                "case {case}: drift {rate:?}, predicted {rate_pred:?}"
+            );
             assert!(e.norm().to_degrees() > 0.01, "the analysis predicts a visible error here");
         }
     }
@@ -138,7 +142,11 @@ fn set_point_apd_settles_where_gravity_error_balances_kp_e() {
             let pred = Vec2::new(g[0].dot(&dth) / kp[0], g[1].dot(&dth) / kp[1]);
             println!(
                 "APD case {case} t = {:.1}: q_d - q = ({:.4}, {:.4})°, predicted -K_p⁻¹ g_o (Θ̂ - Θ) = ({:.4}, {:.4})°",
-                r.t, -e[0].to_degrees(), -e[1].to_degrees(), -pred[0].to_degrees(), -pred[1].to_degrees()
+                r.t,
+                -e[0].to_degrees(),
+                -e[1].to_degrees(),
+                -pred[0].to_degrees(),
+                -pred[1].to_degrees()
             );
             assert!((e - pred).norm() < 1e-3 * e.norm().max(1e-3), "case {case}: e = {e:?}, predicted {pred:?}");
             report.push(e);

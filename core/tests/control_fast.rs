@@ -27,7 +27,11 @@ impl Rng {
 const TOL: f64 = 1e-12;
 
 fn close(a: f64, b: f64, what: &str) {
-    assert!((a - b).abs() <= TOL * b.abs(), "{what}: fast {a:.17e} vs reference {b:.17e}, rel {:.2e}", (a - b).abs() / b.abs());
+    assert!(
+        (a - b).abs() <= TOL * b.abs(),
+        "{what}: fast {a:.17e} vs reference {b:.17e}, rel {:.2e}",
+        (a - b).abs() / b.abs()
+    );
 }
 fn close_v<const N: usize>(a: &nalgebra::SVector<f64, N>, b: &nalgebra::SVector<f64, N>, what: &str) {
     let d = (a - b).norm();
@@ -45,7 +49,11 @@ fn trajectories() -> Vec<(&'static str, Trajectory)> {
 }
 
 fn config(law: LawKind, traj: Trajectory) -> ControllerConfig {
-    let mut c = if traj.is_set_point() { ControllerConfig::experiment_set_point(law) } else { ControllerConfig::experiment_tracking(law, traj) };
+    let mut c = if traj.is_set_point() {
+        ControllerConfig::experiment_set_point(law)
+    } else {
+        ControllerConfig::experiment_tracking(law, traj)
+    };
     c.set_trajectory(traj);
     c
 }
@@ -99,7 +107,10 @@ fn reduced_factors_match_regressor() {
             continue;
         }
         let qdot = Vec2::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
-        let (acc, vel) = (Vec2::new(rng.range(-20.0, 20.0), rng.range(-20.0, 20.0)), Vec2::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)));
+        let (acc, vel) = (
+            Vec2::new(rng.range(-20.0, 20.0), rng.range(-20.0, 20.0)),
+            Vec2::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)),
+        );
         let red = Reduced2::new(&geom, &LinkTrig::from_angles(&qp), &qdot);
         let qpd = geom.rho(&qp) * qdot;
         let (rho, rho_dot) = geom.rho_and_rho_dot(&qp, &qpd);
@@ -109,8 +120,18 @@ fn reduced_factors_match_regressor() {
         for j in 0..2 {
             // Entry-wise against the row's scale (some entries are exact zeros in both).
             for k in 0..10 {
-                assert!((lf[j][k] - lr[j][k]).abs() <= TOL * lr[j].norm(), "Λ[{j}][{k}] at q = {q:?}: {} vs {}", lf[j][k], lr[j][k]);
-                assert!((sf[j][k] - sr[j][k]).abs() <= TOL * sr[j].norm(), "Λ_pd[{j}][{k}] at q = {q:?}: {} vs {}", sf[j][k], sr[j][k]);
+                assert!(
+                    (lf[j][k] - lr[j][k]).abs() <= TOL * lr[j].norm(),
+                    "Λ[{j}][{k}] at q = {q:?}: {} vs {}",
+                    lf[j][k],
+                    lr[j][k]
+                );
+                assert!(
+                    (sf[j][k] - sr[j][k]).abs() <= TOL * sr[j].norm(),
+                    "Λ_pd[{j}][{k}] at q = {q:?}: {} vs {}",
+                    sf[j][k],
+                    sr[j][k]
+                );
             }
         }
         close_v(&red.lambda_theta(&acc, &vel, &theta), &reg.lambda_theta(&acc, &vel, &theta), "Λ Θ");
@@ -146,9 +167,18 @@ fn fast_reference_matches_reference() {
     // Random reachable points, velocities and accelerations in both working modes of each arm.
     for _ in 0..2000 {
         let p = Vec2::new(rng.range(-0.4, 0.4), rng.range(0.3, 0.95));
-        let (pd, pdd) = (Vec2::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)), Vec2::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)));
-        let mode = WorkingMode { q3_sign: if rng.uniform() < 0.5 { -1.0 } else { 1.0 }, q4_sign: if rng.uniform() < 0.5 { -1.0 } else { 1.0 } };
-        match (fast::inverse_kinematics_motion(&geom, &p, &pd, &pdd, mode), geom.inverse_kinematics_motion(&p, &pd, &pdd, mode)) {
+        let (pd, pdd) = (
+            Vec2::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)),
+            Vec2::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)),
+        );
+        let mode = WorkingMode {
+            q3_sign: if rng.uniform() < 0.5 { -1.0 } else { 1.0 },
+            q4_sign: if rng.uniform() < 0.5 { -1.0 } else { 1.0 },
+        };
+        match (
+            fast::inverse_kinematics_motion(&geom, &p, &pd, &pdd, mode),
+            geom.inverse_kinematics_motion(&p, &pd, &pdd, mode),
+        ) {
             (Ok(f), Ok(r)) => {
                 if r.q[2].sin().abs() < 0.05 || r.q[3].sin().abs() < 0.05 {
                     continue; // arm nearly stretched: ill-conditioned in both
@@ -161,10 +191,25 @@ fn fast_reference_matches_reference() {
             (f, r) => panic!("p = {p:?}: fast {f:?} vs reference {r:?}"),
         }
     }
-    let far = fast::inverse_kinematics_motion(&geom, &Vec2::new(0.0, 2.0), &Vec2::zeros(), &Vec2::zeros(), WorkingMode::CONFIG1);
+    let far = fast::inverse_kinematics_motion(
+        &geom,
+        &Vec2::new(0.0, 2.0),
+        &Vec2::zeros(),
+        &Vec2::zeros(),
+        WorkingMode::CONFIG1,
+    );
     assert!(matches!(far, Err(KinematicsError::Unreachable { arm: 1, .. })), "{far:?}");
-    assert_eq!(far, geom.inverse_kinematics_motion(&Vec2::new(0.0, 2.0), &Vec2::zeros(), &Vec2::zeros(), WorkingMode::CONFIG1));
-    let nan = fast::inverse_kinematics_motion(&geom, &Vec2::new(f64::NAN, 0.5), &Vec2::zeros(), &Vec2::zeros(), WorkingMode::CONFIG1);
+    assert_eq!(
+        far,
+        geom.inverse_kinematics_motion(&Vec2::new(0.0, 2.0), &Vec2::zeros(), &Vec2::zeros(), WorkingMode::CONFIG1)
+    );
+    let nan = fast::inverse_kinematics_motion(
+        &geom,
+        &Vec2::new(f64::NAN, 0.5),
+        &Vec2::zeros(),
+        &Vec2::zeros(),
+        WorkingMode::CONFIG1,
+    );
     assert!(matches!(nan, Err(KinematicsError::NotFinite { .. })));
 }
 
@@ -197,7 +242,10 @@ fn fast_law_matches_reference_law() {
                 let th = random_theta(&mut rng, &cfg.theta0);
                 let what = format!("{name} {} t = {t:.3} q = {q:?} q̇ = {qdot:?}", law.short());
                 let b = ctl.law_at_reference(&qp, &qdot, &r, &th);
-                for a in [ctl.law_at(&qp, &qdot, &r, &th), ctl.law_at_trig(&LinkTrig::sigma(&geom, &q).unwrap(), &q, &qdot, &r, &th)] {
+                for a in [
+                    ctl.law_at(&qp, &qdot, &r, &th),
+                    ctl.law_at_trig(&LinkTrig::sigma(&geom, &q).unwrap(), &q, &qdot, &r, &th),
+                ] {
                     close_v(&a.u, &b.u, &format!("{what}: u"));
                     close(a.v, b.v, &format!("{what}: V"));
                     close(a.w, b.w, &format!("{what}: W"));
@@ -277,7 +325,18 @@ fn quantize_is_bit_identical_to_round() {
             qs.push((k as f64 + 0.5) * step);
             qs.push(k as f64 * step);
         }
-        qs.extend([0.0, -0.0, 0.3 * step, -0.3 * step, 0.5 * step, -0.5 * step, 1e300, -1e300, 5e15 * step, f64::INFINITY]);
+        qs.extend([
+            0.0,
+            -0.0,
+            0.3 * step,
+            -0.3 * step,
+            0.5 * step,
+            -0.5 * step,
+            1e300,
+            -1e300,
+            5e15 * step,
+            f64::INFINITY,
+        ]);
         for q in qs {
             assert_eq!(ctl.quantize(q).to_bits(), reference(q).to_bits(), "q = {q:e}, counts {counts}");
         }
@@ -300,7 +359,18 @@ fn sin_cos_within_one_ulp_of_libm() {
             xs.extend([m, f64::from_bits(m.to_bits() + 1), f64::from_bits(m.to_bits() - 1)]);
         }
     }
-    xs.extend([0.0, -0.0, 1e-300, -1e-300, 1e-9, std::f64::consts::FRAC_PI_4, -std::f64::consts::FRAC_PI_4, 355.0, 103993.0, 1e300]);
+    xs.extend([
+        0.0,
+        -0.0,
+        1e-300,
+        -1e-300,
+        1e-9,
+        std::f64::consts::FRAC_PI_4,
+        -std::f64::consts::FRAC_PI_4,
+        355.0,
+        103993.0,
+        1e300,
+    ]);
     let mut worst: f64 = 0.0;
     for x in xs {
         let (s, c) = fast::sin_cos(x);

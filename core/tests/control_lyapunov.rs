@@ -58,7 +58,16 @@ fn lyapunov_set_point_all_laws() {
     let h = 2e-4;
     for law in LawKind::ALL {
         let ctl = SampledController::new(config(law, traj, th)).unwrap();
-        let s = run_ideal(&ctl, &params, nalgebra::Vector2::new(CONFIG1_Q[0], CONFIG1_Q[1]), nalgebra::Vector2::zeros(), 2.0, h, 1).unwrap();
+        let s = run_ideal(
+            &ctl,
+            &params,
+            nalgebra::Vector2::new(CONFIG1_Q[0], CONFIG1_Q[1]),
+            nalgebra::Vector2::zeros(),
+            2.0,
+            h,
+            1,
+        )
+        .unwrap();
         check(&format!("set point {}", law.short()), &s, h);
     }
 }

@@ -36,7 +36,11 @@ fn run_with(law: LawKind, traj: Trajectory, load: f64, duration: f64, motor: Mot
 /// correspond to RMS errors of a fraction of a degree).
 #[test]
 fn all_laws_bounded_on_circle_line_square_with_loads() {
-    let trajs = [("circle r=0.2 f=0.2", Trajectory::circle(0.2, 0.2), 5.0), ("line", Trajectory::thesis_line(), 6.0), ("square", Trajectory::thesis_square(), 8.0)];
+    let trajs = [
+        ("circle r=0.2 f=0.2", Trajectory::circle(0.2, 0.2), 5.0),
+        ("line", Trajectory::thesis_line(), 6.0),
+        ("square", Trajectory::thesis_square(), 8.0),
+    ];
     for (name, traj, dur) in trajs {
         for load in [0.0, 0.1] {
             for law in LawKind::ALL {
@@ -65,7 +69,14 @@ fn set_point_sampled_all_laws_bounded() {
         let s = run_with(law, traj, 0.1, 10.0, MotorConfig { backlash: true, ..Default::default() });
         let d = s.error_before_deg(5.0);
         let u = s.error_before_deg(10.0);
-        println!("set point 100 g {}: q_d - q D ({:.4}, {:.4})°, U ({:.4}, {:.4})°", law.short(), d[0], d[1], u[0], u[1]);
+        println!(
+            "set point 100 g {}: q_d - q D ({:.4}, {:.4})°, U ({:.4}, {:.4})°",
+            law.short(),
+            d[0],
+            d[1],
+            u[0],
+            u[1]
+        );
         // Section 5.2: "no more than 1.5° steady state errors" (with a 100 g load).
         assert!(d.iter().chain(u.iter()).all(|e| e.abs() < 1.5));
     }
@@ -203,7 +214,13 @@ fn law_at_matches_geometry_rho() {
     let (rho, rho_dot) = geom.rho_and_rho_dot(&qp, &qpd);
     let reg = Regressor::new(&qp, &qpd, &rho, &rho_dot);
     let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg: &reg };
-    let b = backstepping(&BacksteppingGains { c: cfg.c }, &x, &th, Some(&Theta::from_column_slice(&GAMMA)), &Theta::from_column_slice(&cfg.theta_lyapunov));
+    let b = backstepping(
+        &BacksteppingGains { c: cfg.c },
+        &x,
+        &th,
+        Some(&Theta::from_column_slice(&GAMMA)),
+        &Theta::from_column_slice(&cfg.theta_lyapunov),
+    );
     assert!((a.u - b.u).norm() < 1e-12 * b.u.norm());
     assert!((a.theta_hat_dot - b.theta_hat_dot).norm() < 1e-12 * b.theta_hat_dot.norm());
     assert!((a.v - b.v).abs() < 1e-12 * b.v);

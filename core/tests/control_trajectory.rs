@@ -121,12 +121,21 @@ fn refuses_bad_trajectories() {
     let geom = RobotParams::thesis().geometry();
     // Circle of radius 1 m centred at (0, -0.15): its leftmost point is out of reach.
     let e = Trajectory::Circle { r: 1.0, f: 0.1 }.validate(&geom, None, 0.1).unwrap_err();
-    assert!(matches!(e, TrajectoryError::LeavesWorkspace { .. } | TrajectoryError::TooCloseToSingularity { .. }), "{e}");
+    assert!(
+        matches!(e, TrajectoryError::LeavesWorkspace { .. } | TrajectoryError::TooCloseToSingularity { .. }),
+        "{e}"
+    );
     println!("{e}");
     // A line close to the top of the workspace: arms nearly stretched.
-    let e = Trajectory::Line { from: [-0.05, 0.905], to: [0.05, 0.905], speed: 0.1 }.validate(&geom, None, 0.1).unwrap_err();
+    let e = Trajectory::Line { from: [-0.05, 0.905], to: [0.05, 0.905], speed: 0.1 }
+        .validate(&geom, None, 0.1)
+        .unwrap_err();
     println!("{e}");
-    assert!(matches!(e, TrajectoryError::TooCloseToSingularity { kind: SingularityKind::ArmStretched, .. } | TrajectoryError::LeavesWorkspace { .. }));
+    assert!(matches!(
+        e,
+        TrajectoryError::TooCloseToSingularity { kind: SingularityKind::ArmStretched, .. }
+            | TrajectoryError::LeavesWorkspace { .. }
+    ));
     // The circle r = 0.2 has min |sin(q1+q3-q2-q4)| ≈ 0.259 at its bottom (t = 2.5 s at f = 0.2):
     // a threshold of 0.3 must refuse it there with the constraint measure.
     let e = Trajectory::circle(0.2, 0.2).validate(&geom, None, 0.3).unwrap_err();
@@ -134,7 +143,10 @@ fn refuses_bad_trajectories() {
     match e {
         TrajectoryError::TooCloseToSingularity { kind, t, ee, .. } => {
             assert_eq!(kind, SingularityKind::Constraint);
-            assert!((t - 2.5).abs() < 0.01 && ee[0].abs() < 1e-3 && (ee[1] - 0.45).abs() < 1e-3, "t = {t}, ee = {ee:?}");
+            assert!(
+                (t - 2.5).abs() < 0.01 && ee[0].abs() < 1e-3 && (ee[1] - 0.45).abs() < 1e-3,
+                "t = {t}, ee = {ee:?}"
+            );
         }
         other => panic!("expected a singularity refusal, got {other}"),
     }

@@ -79,7 +79,12 @@ fn fused_residual_matches_physics_module() {
             eq.residual(&y, &yp, &mut r1);
             eq.residual_reference(&y, &yp, &mut r2);
             for i in 0..n {
-                assert!((r1[i] - r2[i]).abs() <= 1e-12 * (1.0 + r2[i].abs()), "{form:?} F[{i}]: {} vs {}", r1[i], r2[i]);
+                assert!(
+                    (r1[i] - r2[i]).abs() <= 1e-12 * (1.0 + r2[i].abs()),
+                    "{form:?} F[{i}]: {} vs {}",
+                    r1[i],
+                    r2[i]
+                );
             }
         }
     }

@@ -55,7 +55,11 @@ fn reduced_ode_refuses_with_typed_singularity_error() {
         PlantError::Singular { t, q, measure, threshold: th } => {
             println!("reduced ODE stopped: {err}");
             assert_eq!(th, threshold);
-            assert!((measure.abs() - threshold).abs() < 1e-6, "stopped at |measure| = {} instead of {threshold}", measure.abs());
+            assert!(
+                (measure.abs() - threshold).abs() < 1e-6,
+                "stopped at |measure| = {} instead of {threshold}",
+                measure.abs()
+            );
             assert!(t > 0.3 && t < 0.8, "t = {t}");
             // The plant stays at the stopping point and keeps refusing.
             let o = plant.output();

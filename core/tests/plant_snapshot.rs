@@ -67,9 +67,12 @@ fn snapshot_restore_is_bit_identical() {
 
 #[test]
 fn snapshots_do_not_cross_formulations() {
-    let a = new_plant(PlantConfig { formulation: Formulation::Ggl, ..PlantConfig::default() }, config1(), Vec2::zeros()).unwrap();
+    let a =
+        new_plant(PlantConfig { formulation: Formulation::Ggl, ..PlantConfig::default() }, config1(), Vec2::zeros())
+            .unwrap();
     for f in [Formulation::Index1, Formulation::ReducedOde] {
-        let mut b = new_plant(PlantConfig { formulation: f, ..PlantConfig::default() }, config1(), Vec2::zeros()).unwrap();
+        let mut b =
+            new_plant(PlantConfig { formulation: f, ..PlantConfig::default() }, config1(), Vec2::zeros()).unwrap();
         assert!(matches!(b.restore(&a.snapshot()), Err(PlantError::BadInput { .. })), "{f:?}");
     }
     let mut bad = a.snapshot();
@@ -83,9 +86,19 @@ fn reset_restarts_from_the_independent_coordinates() {
     for f in FORMS {
         let cfg = PlantConfig { formulation: f, ..PlantConfig::default() };
         let mut p = new_plant(cfg, config1(), Vec2::zeros()).unwrap();
-        let first: Vec<_> = (0..50).map(|_| { p.step(Vec2::new(0.3, -0.2), H).unwrap(); bits(&p.output()) }).collect();
+        let first: Vec<_> = (0..50)
+            .map(|_| {
+                p.step(Vec2::new(0.3, -0.2), H).unwrap();
+                bits(&p.output())
+            })
+            .collect();
         p.reset(0.0, config1(), Vec2::zeros()).unwrap();
-        let second: Vec<_> = (0..50).map(|_| { p.step(Vec2::new(0.3, -0.2), H).unwrap(); bits(&p.output()) }).collect();
+        let second: Vec<_> = (0..50)
+            .map(|_| {
+                p.step(Vec2::new(0.3, -0.2), H).unwrap();
+                bits(&p.output())
+            })
+            .collect();
         assert_eq!(first, second, "{f:?}");
         // A moving start: q̇' = ρ q̇ satisfies the velocity constraint.
         p.reset(1.5, config1(), Vec2::new(0.4, -0.3)).unwrap();
@@ -99,7 +112,8 @@ fn reset_restarts_from_the_independent_coordinates() {
 #[test]
 fn stats_count_integrator_work() {
     for f in FORMS {
-        let mut p = new_plant(PlantConfig { formulation: f, ..PlantConfig::default() }, config1(), Vec2::zeros()).unwrap();
+        let mut p =
+            new_plant(PlantConfig { formulation: f, ..PlantConfig::default() }, config1(), Vec2::zeros()).unwrap();
         assert_eq!(p.stats().steps, 0);
         for _ in 0..10 {
             p.step(Vec2::new(0.5, 0.5), H).unwrap();
@@ -146,7 +160,13 @@ fn invalid_inputs_are_typed_errors() {
     for f in FORMS {
         let mut p = new_plant(PlantConfig { formulation: f, ..good }, config1(), Vec2::zeros()).unwrap();
         let before = bits(&p.output());
-        for (u, h) in [(Vec2::zeros(), 0.0), (Vec2::zeros(), -1e-3), (Vec2::zeros(), f64::NAN), (Vec2::new(f64::NAN, 0.0), H), (Vec2::new(0.0, f64::INFINITY), H)] {
+        for (u, h) in [
+            (Vec2::zeros(), 0.0),
+            (Vec2::zeros(), -1e-3),
+            (Vec2::zeros(), f64::NAN),
+            (Vec2::new(f64::NAN, 0.0), H),
+            (Vec2::new(0.0, f64::INFINITY), H),
+        ] {
             assert!(matches!(p.step(u, h), Err(PlantError::BadInput { .. })), "{f:?} u = {u:?} h = {h}");
         }
         assert_eq!(before, bits(&p.output()), "{f:?}: a rejected step must not change the state");

@@ -153,14 +153,22 @@ pub unsafe fn instantiate(
             return std::ptr::null_mut();
         }
         let fail = |msg: &str| -> Fmi2Component {
-            emit_raw(f.logger, f.component_environment, &iname, Status::Error, "logStatusError", &format!("{F}: {msg}"));
+            emit_raw(
+                f.logger,
+                f.component_environment,
+                &iname,
+                Status::Error,
+                "logStatusError",
+                &format!("{F}: {msg}"),
+            );
             std::ptr::null_mut()
         };
         let Some(instance_name) = instance_name else {
             return fail("instanceName is NULL");
         };
         if fmu_type != FMI2_CO_SIMULATION {
-            let t = if fmu_type == FMI2_MODEL_EXCHANGE { "fmi2ModelExchange".to_string() } else { format!("{fmu_type}") };
+            let t =
+                if fmu_type == FMI2_MODEL_EXCHANGE { "fmi2ModelExchange".to_string() } else { format!("{fmu_type}") };
             return fail(&format!("fmuType = {t} is not supported: this FMU implements fmi2CoSimulation only"));
         }
         let Some(guid) = cstr(guid) else {
@@ -168,10 +176,14 @@ pub unsafe fn instantiate(
         };
         let Some(entry) = models.iter().find(|m| (m.spec)().guid == guid) else {
             let stem = own_library_stem();
-            let expected: Vec<String> = match models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref()) {
-                Some(m) => vec![format!("{} expects GUID {}", (m.spec)().info.model_identifier, (m.spec)().guid)],
-                None => models.iter().map(|m| format!("{}: {}", (m.spec)().info.model_identifier, (m.spec)().guid)).collect(),
-            };
+            let expected: Vec<String> =
+                match models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref()) {
+                    Some(m) => vec![format!("{} expects GUID {}", (m.spec)().info.model_identifier, (m.spec)().guid)],
+                    None => models
+                        .iter()
+                        .map(|m| format!("{}: {}", (m.spec)().info.model_identifier, (m.spec)().guid))
+                        .collect(),
+                };
             return fail(&format!(
                 "fmuGUID {guid} does not match this binary ({}); the modelDescription.xml and the binary come from different builds",
                 expected.join("; ")
@@ -218,7 +230,14 @@ pub unsafe fn set_debug_logging(c: Fmi2Component, on: Fmi2Boolean, n: usize, cat
     })
 }
 
-pub unsafe fn setup_experiment(c: Fmi2Component, tol_def: Fmi2Boolean, tol: f64, start: f64, stop_def: Fmi2Boolean, stop: f64) -> Status {
+pub unsafe fn setup_experiment(
+    c: Fmi2Component,
+    tol_def: Fmi2Boolean,
+    tol: f64,
+    start: f64,
+    stop_def: Fmi2Boolean,
+    stop: f64,
+) -> Status {
     with(c, "fmi2SetupExperiment", |inst| {
         inst.setup_experiment((tol_def != 0).then_some(tol), start, (stop_def != 0).then_some(stop))
     })
@@ -335,7 +354,12 @@ pub unsafe fn serialize_fmu_state(c: Fmi2Component, s: Fmi2FmuState, bytes: *mut
     })
 }
 
-pub unsafe fn deserialize_fmu_state(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, s: *mut Fmi2FmuState) -> Status {
+pub unsafe fn deserialize_fmu_state(
+    c: Fmi2Component,
+    bytes: *const Fmi2Byte,
+    size: usize,
+    s: *mut Fmi2FmuState,
+) -> Status {
     const F: &str = "fmi2DeSerializeFMUstate";
     with(c, F, |inst| {
         let Some(b) = slice(bytes as *const u8, size) else { return null_arg(inst, F, "serializedState") };
@@ -355,7 +379,11 @@ pub unsafe fn do_step(c: Fmi2Component, t: f64, h: f64, _no_prior: Fmi2Boolean) 
 }
 
 pub unsafe fn cancel_step(c: Fmi2Component) -> Status {
-    unsupported(c, "fmi2CancelStep", "steps are synchronous (canRunAsynchronuously=\"false\"), there is no step in progress to cancel")
+    unsupported(
+        c,
+        "fmi2CancelStep",
+        "steps are synchronous (canRunAsynchronuously=\"false\"), there is no step in progress to cancel",
+    )
 }
 
 pub unsafe fn get_status(c: Fmi2Component, kind: c_int, v: *mut Status) -> Status {
@@ -385,7 +413,11 @@ pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Sta
             *v = inst.last_successful_time();
             Status::Ok
         } else {
-            inst.fail(Status::Discard, F, &format!("status kind {kind} is not defined for fmi2GetRealStatus (only fmi2LastSuccessfulTime)"))
+            inst.fail(
+                Status::Discard,
+                F,
+                &format!("status kind {kind} is not defined for fmi2GetRealStatus (only fmi2LastSuccessfulTime)"),
+            )
         }
     })
 }
@@ -408,7 +440,11 @@ pub unsafe fn get_boolean_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Bool
             *v = inst.terminated_requested() as Fmi2Boolean;
             Status::Ok
         } else {
-            inst.fail(Status::Discard, F, &format!("status kind {kind} is not defined for fmi2GetBooleanStatus (only fmi2Terminated)"))
+            inst.fail(
+                Status::Discard,
+                F,
+                &format!("status kind {kind} is not defined for fmi2GetBooleanStatus (only fmi2Terminated)"),
+            )
         }
     })
 }
@@ -417,7 +453,11 @@ pub unsafe fn get_string_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Strin
     const F: &str = "fmi2GetStringStatus";
     with(c, F, |inst| {
         let _ = v;
-        inst.fail(Status::Discard, F, &format!("status kind {kind}: no asynchronous step is pending, there is no string status"))
+        inst.fail(
+            Status::Discard,
+            F,
+            &format!("status kind {kind}: no asynchronous step is pending, there is no string status"),
+        )
     })
 }
 
@@ -438,7 +478,13 @@ pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_
                     let s = (m.spec)();
                     let xml = s.info.to_xml().unwrap_or_else(|e| format!("<!-- {e} -->"));
                     let c = |x: String| CString::new(x.replace('\0', "")).unwrap_or_default();
-                    [c(s.info.model_identifier.to_string()), c(s.guid.clone()), c(xml), c(s.info.to_html()), c(s.info.to_markdown())]
+                    [
+                        c(s.info.model_identifier.to_string()),
+                        c(s.guid.clone()),
+                        c(xml),
+                        c(s.info.to_html()),
+                        c(s.info.to_markdown()),
+                    ]
                 })
                 .collect()
         });

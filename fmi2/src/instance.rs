@@ -2,7 +2,7 @@
 
 use std::ffi::{c_void, CString};
 
-use model_description::{Causality, Initial, Variability, VarType, Variable};
+use model_description::{Causality, Initial, VarType, Variability, Variable};
 use serde::{Deserialize, Serialize};
 
 use crate::logger::Logger;
@@ -430,7 +430,8 @@ impl<M: Model> Instance<M> {
         self.last_status = s.last_status;
         self.last_successful_time = s.last_successful_time;
         self.terminate_requested = s.terminate_requested;
-        self.log.debug("logEvents", &format!("fmi2SetFMUstate: restored state {} at t = {}", self.state.name(), self.time));
+        self.log
+            .debug("logEvents", &format!("fmi2SetFMUstate: restored state {} at t = {}", self.state.name(), self.time));
         Status::Ok
     }
 }
@@ -477,7 +478,11 @@ impl<M: Model> Erased for Instance<M> {
         }
         if let Some(s) = stop {
             if !s.is_finite() || s < start {
-                return self.fail(Status::Error, F, &format!("stopTime = {s} must be finite and >= startTime = {start}"));
+                return self.fail(
+                    Status::Error,
+                    F,
+                    &format!("stopTime = {s} must be finite and >= startTime = {start}"),
+                );
             }
         }
         if let Some(t) = tolerance {
@@ -489,7 +494,8 @@ impl<M: Model> Erased for Instance<M> {
         self.start_time = start;
         self.stop_time = stop;
         self.time = start;
-        self.log.debug("logEvents", &format!("{F}: startTime = {start}, stopTime = {stop:?}, tolerance = {tolerance:?}"));
+        self.log
+            .debug("logEvents", &format!("{F}: startTime = {start}, stopTime = {stop:?}, tolerance = {tolerance:?}"));
         Status::Ok
     }
 
@@ -525,7 +531,11 @@ impl<M: Model> Erased for Instance<M> {
     }
 
     fn reset(&mut self) -> Status {
-        require_state!(self, "fmi2Reset", [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+        require_state!(
+            self,
+            "fmi2Reset",
+            [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]
+        );
         self.state = FmuState::Instantiated;
         self.values = self.spec.start_values();
         self.init_values = None;

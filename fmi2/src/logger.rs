@@ -25,7 +25,12 @@ pub struct Logger {
 unsafe impl Send for Logger {}
 
 impl Logger {
-    pub fn new(callback: Fmi2CallbackLogger, env: Fmi2ComponentEnvironment, instance_name: &str, logging_on: bool) -> Self {
+    pub fn new(
+        callback: Fmi2CallbackLogger,
+        env: Fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
         Logger {
             callback,
             env,

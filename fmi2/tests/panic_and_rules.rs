@@ -70,7 +70,13 @@ impl Model for Gain {
 
 static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
 
-unsafe extern "C" fn record(_env: *mut c_void, _n: *const c_char, status: c_int, cat: *const c_char, msg: *const c_char) {
+unsafe extern "C" fn record(
+    _env: *mut c_void,
+    _n: *const c_char,
+    status: c_int,
+    cat: *const c_char,
+    msg: *const c_char,
+) {
     let s = |p: *const c_char| CStr::from_ptr(p).to_string_lossy().into_owned();
     LOG.lock().unwrap().push(format!("{status} {} {}", s(cat), s(msg)));
 }
@@ -95,7 +101,18 @@ fn instance() -> Fmi2Component {
     }));
     let name = CString::new("gain").unwrap();
     let guid = CString::new(spec().guid.clone()).unwrap();
-    let c = unsafe { ffi::instantiate(&[entry::<Gain>()], name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), std::ptr::null(), cb, 0, 0) };
+    let c = unsafe {
+        ffi::instantiate(
+            &[entry::<Gain>()],
+            name.as_ptr(),
+            FMI2_CO_SIMULATION,
+            guid.as_ptr(),
+            std::ptr::null(),
+            cb,
+            0,
+            0,
+        )
+    };
     assert!(!c.is_null(), "{}", logged());
     c
 }

@@ -80,10 +80,61 @@ law!(
 /// Real variables of every law, in value-reference order; the law-dependent vectors follow.
 mod vr {
     fivebar_fmi2::vrs!(
-        Q1, Q2, VA1, VA2, U1, U2, Q1D, Q2D, XD, YD, DQ1_EST, DQ2_EST, V, W, CIRCLE_R, CIRCLE_F, Q1_FIRST, Q2_FIRST,
-        Q1_SECOND, Q2_SECOND, SWITCH_TIME, LINE_X0, LINE_Y0, LINE_X1, LINE_Y1, LINE_SPEED, SQ_X1, SQ_Y1, SQ_X2, SQ_Y2,
-        SQ_X3, SQ_Y3, SQ_X4, SQ_Y4, SQUARE_SPEED, TS, TAU, COUNTS_PER_REV, G, KT, KE, R, VMAX, BL_PLUS1, BL_PLUS2,
-        BL_MINUS1, BL_MINUS2, BL_THRESHOLD, A1, A2, A3, A4, BASE_C, SINGULARITY_THRESHOLD, THETA_LYAP, /* 10 */
+        Q1,
+        Q2,
+        VA1,
+        VA2,
+        U1,
+        U2,
+        Q1D,
+        Q2D,
+        XD,
+        YD,
+        DQ1_EST,
+        DQ2_EST,
+        V,
+        W,
+        CIRCLE_R,
+        CIRCLE_F,
+        Q1_FIRST,
+        Q2_FIRST,
+        Q1_SECOND,
+        Q2_SECOND,
+        SWITCH_TIME,
+        LINE_X0,
+        LINE_Y0,
+        LINE_X1,
+        LINE_Y1,
+        LINE_SPEED,
+        SQ_X1,
+        SQ_Y1,
+        SQ_X2,
+        SQ_Y2,
+        SQ_X3,
+        SQ_Y3,
+        SQ_X4,
+        SQ_Y4,
+        SQUARE_SPEED,
+        TS,
+        TAU,
+        COUNTS_PER_REV,
+        G,
+        KT,
+        KE,
+        R,
+        VMAX,
+        BL_PLUS1,
+        BL_PLUS2,
+        BL_MINUS1,
+        BL_MINUS2,
+        BL_THRESHOLD,
+        A1,
+        A2,
+        A3,
+        A4,
+        BASE_C,
+        SINGULARITY_THRESHOLD,
+        THETA_LYAP, /* 10 */
     );
     /// First value reference after the fixed block (THETA_LYAP..THETA_LYAP+10).
     pub const DYN: u32 = THETA_LYAP + 10;
@@ -134,30 +185,60 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
     let d = ControllerConfig { law: kind, ..Default::default() };
     let lay = Layout::of(kind);
     let r = |name: &str, vr: u32, desc: &str| Variable::real(name, vr, desc);
-    let p = |name: &str, vr: u32, desc: &str, x: f64, unit: &'static str| r(name, vr, desc).parameter(Start::Real(x)).unit(unit);
+    let p = |name: &str, vr: u32, desc: &str, x: f64, unit: &'static str| {
+        r(name, vr, desc).parameter(Start::Real(x)).unit(unit)
+    };
     let fb: &[&str] = &["q1", "q2"];
     let mut v = vec![
         r("q1", Q1, "Measured angle of link 1 (the plant's q1)").input(Start::Real(d.set_point_second[0])).unit("rad"),
         r("q2", Q2, "Measured angle of link 2 (the plant's q2)").input(Start::Real(d.set_point_second[1])).unit("rad"),
-        r("Va1", VA1, "Armature voltage of motor 1: inverse of (5.2), backlash compensation, +-Vmax").output().unit("V").depends_on(fb),
-        r("Va2", VA2, "Armature voltage of motor 2: inverse of (5.2), backlash compensation, +-Vmax").output().unit("V").depends_on(fb),
+        r("Va1", VA1, "Armature voltage of motor 1: inverse of (5.2), backlash compensation, +-Vmax")
+            .output()
+            .unit("V")
+            .depends_on(fb),
+        r("Va2", VA2, "Armature voltage of motor 2: inverse of (5.2), backlash compensation, +-Vmax")
+            .output()
+            .unit("V")
+            .depends_on(fb),
         r("u1", U1, "Joint torque 1 asked by the control law").output().unit("N.m").depends_on(fb),
         r("u2", U2, "Joint torque 2 asked by the control law").output().unit("N.m").depends_on(fb),
-        r("q1d", Q1D, "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)").output().unit("rad").depends_on(&[]),
+        r("q1d", Q1D, "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)")
+            .output()
+            .unit("rad")
+            .depends_on(&[]),
         r("q2d", Q2D, "Reference angle of link 2").output().unit("rad").depends_on(&[]),
         r("xd", XD, "Desired end-effector x").output().unit("m").depends_on(&[]),
         r("yd", YD, "Desired end-effector y").output().unit("m").depends_on(&[]),
-        r("dq1_est", DQ1_EST, "Velocity estimate of link 1 by the digital filter (5.1)").output().unit("rad/s").depends_on(fb),
-        r("dq2_est", DQ2_EST, "Velocity estimate of link 2 by the digital filter (5.1)").output().unit("rad/s").depends_on(fb),
+        r("dq1_est", DQ1_EST, "Velocity estimate of link 1 by the digital filter (5.1)")
+            .output()
+            .unit("rad/s")
+            .depends_on(fb),
+        r("dq2_est", DQ2_EST, "Velocity estimate of link 2 by the digital filter (5.1)")
+            .output()
+            .unit("rad/s")
+            .depends_on(fb),
         r("V", V, "Lyapunov function value of the law (with theta_lyapunov as the true Theta)").output().depends_on(fb),
         r("W", W, "Dissipation W = -dV/dt predicted by the law at this sample"),
         p("circle_r", CIRCLE_R, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", d.circle_r, "m"),
         p("circle_f", CIRCLE_F, "Task 2: tracking frequency", d.circle_f, "Hz"),
-        p("q1_first", Q1_FIRST, "Task 1: first set point of q1, held until switch_time (Configuration 2)", d.set_point_first[0], "rad"),
+        p(
+            "q1_first",
+            Q1_FIRST,
+            "Task 1: first set point of q1, held until switch_time (Configuration 2)",
+            d.set_point_first[0],
+            "rad",
+        ),
         p("q2_first", Q2_FIRST, "Task 1: first set point of q2 (Configuration 2)", d.set_point_first[1], "rad"),
         p("q1_second", Q1_SECOND, "Task 1: second set point of q1 (Configuration 1)", d.set_point_second[0], "rad"),
         p("q2_second", Q2_SECOND, "Task 1: second set point of q2 (Configuration 1)", d.set_point_second[1], "rad"),
-        p("switch_time", SWITCH_TIME, "Task 1: time of the switch from the first to the second set point", d.switch_time, "s").min(0.0),
+        p(
+            "switch_time",
+            SWITCH_TIME,
+            "Task 1: time of the switch from the first to the second set point",
+            d.switch_time,
+            "s",
+        )
+        .min(0.0),
         p("line_x0", LINE_X0, "Task 3: start point x", d.line_from[0], "m"),
         p("line_y0", LINE_Y0, "Task 3: start point y", d.line_from[1], "m"),
         p("line_x1", LINE_X1, "Task 3: end point x", d.line_to[0], "m"),
@@ -174,22 +255,61 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
         p("square_speed", SQUARE_SPEED, "Task 4: speed along the square", d.square_speed, "m/s"),
         p("Ts", TS, "Sampling period (section 5.1: 0.8 ms)", d.ts, "s").min(0.0),
         p("tau", TAU, "Time constant of the velocity filter (5.1) (section 5.1: 0.1)", d.tau, "s").min(0.0),
-        p("counts_per_rev", COUNTS_PER_REV, "Encoder counts per link revolution (0 = no quantization)", d.counts_per_rev, "1").min(0.0),
+        p(
+            "counts_per_rev",
+            COUNTS_PER_REV,
+            "Encoder counts per link revolution (0 = no quantization)",
+            d.counts_per_rev,
+            "1",
+        )
+        .min(0.0),
         p("G", G, "Gear ratio used by the torque-to-voltage conversion (5.2)", k.g, "1").min(0.0),
         p("Kt", KT, "Torque constant (5.2)", k.kt, "N.m/A").min(0.0),
         p("Ke", KE, "Back-EMF constant (5.2)", k.ke, "V/(rad/s)").min(0.0),
         p("R", R, "Armature resistance (5.2)", k.r, "Ohm").min(0.0),
         p("Vmax", VMAX, "Voltage limit of the driver (15 V)", k.vmax, "V").min(0.0),
-        p("backlash_plus_1", BL_PLUS1, "Backlash compensation added to Va1 above the threshold (section 5.1)", d.backlash_plus[0], "V"),
-        p("backlash_plus_2", BL_PLUS2, "Backlash compensation added to Va2 above the threshold", d.backlash_plus[1], "V"),
-        p("backlash_minus_1", BL_MINUS1, "Backlash compensation added to Va1 below -threshold", d.backlash_minus[0], "V"),
-        p("backlash_minus_2", BL_MINUS2, "Backlash compensation added to Va2 below -threshold", d.backlash_minus[1], "V"),
-        p("backlash_threshold", BL_THRESHOLD, "Voltage threshold of the compensation (0.01 V)", d.backlash_threshold, "V").min(0.0),
+        p(
+            "backlash_plus_1",
+            BL_PLUS1,
+            "Backlash compensation added to Va1 above the threshold (section 5.1)",
+            d.backlash_plus[0],
+            "V",
+        ),
+        p(
+            "backlash_plus_2",
+            BL_PLUS2,
+            "Backlash compensation added to Va2 above the threshold",
+            d.backlash_plus[1],
+            "V",
+        ),
+        p(
+            "backlash_minus_1",
+            BL_MINUS1,
+            "Backlash compensation added to Va1 below -threshold",
+            d.backlash_minus[0],
+            "V",
+        ),
+        p(
+            "backlash_minus_2",
+            BL_MINUS2,
+            "Backlash compensation added to Va2 below -threshold",
+            d.backlash_minus[1],
+            "V",
+        ),
+        p(
+            "backlash_threshold",
+            BL_THRESHOLD,
+            "Voltage threshold of the compensation (0.01 V)",
+            d.backlash_threshold,
+            "V",
+        )
+        .min(0.0),
         p("a1", A1, "Link length a1 used by the controller's kinematics", d.a[0], "m").min(0.0),
         p("a2", A2, "Link length a2", d.a[1], "m").min(0.0),
         p("a3", A3, "Link length a3", d.a[2], "m").min(0.0),
         p("a4", A4, "Link length a4", d.a[3], "m").min(0.0),
-        p("base_c", BASE_C, "Distance between the motor shafts used by the controller's kinematics", d.base_c, "m").min(0.0),
+        p("base_c", BASE_C, "Distance between the motor shafts used by the controller's kinematics", d.base_c, "m")
+            .min(0.0),
         p(
             "singularity_threshold",
             SINGULARITY_THRESHOLD,
@@ -211,15 +331,28 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
     if let Some(b) = lay.theta_hat {
         for i in 0..10u32 {
             v.push(
-                r(&format!("theta_hat_{}", i + 1), b + i, &format!("Estimate of theta{} used at the current sample", i + 1))
-                    .output()
-                    .depends_on(&[]),
+                r(
+                    &format!("theta_hat_{}", i + 1),
+                    b + i,
+                    &format!("Estimate of theta{} used at the current sample", i + 1),
+                )
+                .output()
+                .depends_on(&[]),
             );
         }
     }
     if let Some(b) = lay.c {
         for i in 0..4u32 {
-            v.push(p(&format!("c{}", i + 1), b + i, &format!("Backstepping gain c{} (section 5.3: 20, 20, 80, 80)", i + 1), d.c[i as usize], "1").min(0.0));
+            v.push(
+                p(
+                    &format!("c{}", i + 1),
+                    b + i,
+                    &format!("Backstepping gain c{} (section 5.3: 20, 20, 80, 80)", i + 1),
+                    d.c[i as usize],
+                    "1",
+                )
+                .min(0.0),
+            );
         }
     }
     if let Some(b) = lay.kp {
@@ -230,24 +363,41 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
     }
     if let Some(b) = lay.gamma {
         for i in 0..10u32 {
-            v.push(p(&format!("gamma_{}", i + 1), b + i, &format!("Adaptation gain gamma{} (section 5.3)", i + 1), d.gamma[i as usize], "1").min(0.0));
+            v.push(
+                p(
+                    &format!("gamma_{}", i + 1),
+                    b + i,
+                    &format!("Adaptation gain gamma{} (section 5.3)", i + 1),
+                    d.gamma[i as usize],
+                    "1",
+                )
+                .min(0.0),
+            );
         }
     }
     if let Some(b) = lay.gamma_pd {
         for i in 0..10u32 {
-            v.push(p(
-                &format!("gamma_pd_{}", i + 1),
-                b + i,
-                &format!("Adaptation gain gamma_pd{} of the set-point APD (3.1.2; slots 3..10 used)", i + 1),
-                d.gamma_pd[i as usize],
-                "1",
-            )
-            .min(0.0));
+            v.push(
+                p(
+                    &format!("gamma_pd_{}", i + 1),
+                    b + i,
+                    &format!("Adaptation gain gamma_pd{} of the set-point APD (3.1.2; slots 3..10 used)", i + 1),
+                    d.gamma_pd[i as usize],
+                    "1",
+                )
+                .min(0.0),
+            );
         }
     }
     if let Some(b) = lay.theta0 {
         for i in 0..10u32 {
-            v.push(p(&format!("theta0_{}", i + 1), b + i, &format!("Initial estimate theta{}(0) (section 5.3)", i + 1), d.theta0[i as usize], "1"));
+            v.push(p(
+                &format!("theta0_{}", i + 1),
+                b + i,
+                &format!("Initial estimate theta{}(0) (section 5.3)", i + 1),
+                d.theta0[i as usize],
+                "1",
+            ));
         }
     }
     if let Some(b) = lay.theta_nominal {

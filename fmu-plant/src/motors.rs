@@ -10,8 +10,32 @@ use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variabl
 
 pub mod vr {
     fivebar_fmi2::vrs!(
-        VA1, VA2, W1, W2, TAU1, TAU2, I1, I2, G, KT, KE, R, L, VMAX, OUTPUT_STEP, B1, B2, FC1, FC2, W_C, V_PLUS1, V_PLUS2,
-        V_MINUS1, V_MINUS2, VA_EFF1, VA_EFF2,
+        VA1,
+        VA2,
+        W1,
+        W2,
+        TAU1,
+        TAU2,
+        I1,
+        I2,
+        G,
+        KT,
+        KE,
+        R,
+        L,
+        VMAX,
+        OUTPUT_STEP,
+        B1,
+        B2,
+        FC1,
+        FC2,
+        W_C,
+        V_PLUS1,
+        V_PLUS2,
+        V_MINUS1,
+        V_MINUS2,
+        VA_EFF1,
+        VA_EFF2,
     );
     /// Boolean value references.
     pub const BACKLASH: u32 = 0;
@@ -22,56 +46,169 @@ fn table() -> ModelInfo {
     let k = MotorConstants::default();
     let c = MotorConfig::default();
     let r = |name: &str, vr: u32, desc: &str| Variable::real(name, vr, desc);
-    let p = |name: &str, vr: u32, desc: &str, x: f64, unit: &'static str| r(name, vr, desc).parameter(Start::Real(x)).unit(unit);
+    let p = |name: &str, vr: u32, desc: &str, x: f64, unit: &'static str| {
+        r(name, vr, desc).parameter(Start::Real(x)).unit(unit)
+    };
     let variables = vec![
-        r("Va1", VA1, "Armature voltage command of motor 1 (saturated at +-Vmax inside)").input(Start::Real(0.0)).unit("V"),
-        r("Va2", VA2, "Armature voltage command of motor 2 (saturated at +-Vmax inside)").input(Start::Real(0.0)).unit("V"),
+        r("Va1", VA1, "Armature voltage command of motor 1 (saturated at +-Vmax inside)")
+            .input(Start::Real(0.0))
+            .unit("V"),
+        r("Va2", VA2, "Armature voltage command of motor 2 (saturated at +-Vmax inside)")
+            .input(Start::Real(0.0))
+            .unit("V"),
         r("w1", W1, "Angular velocity of link 1 (the gear output shaft)").input(Start::Real(0.0)).unit("rad/s"),
         r("w2", W2, "Angular velocity of link 2 (the gear output shaft)").input(Start::Real(0.0)).unit("rad/s"),
         r("tau1", TAU1, "Joint torque of motor 1, eq. (5.2): G Kt/R (Va1 - Ke G w1) (minus friction)")
             .output()
             .unit("N.m")
             .depends_on(&["Va1", "w1"])
-            .initial_depends_on(&["Va1", "w1", "G", "Kt", "Ke", "R", "L", "Vmax", "output_step", "b1", "Fc1", "w_c", "backlash", "v_plus1", "v_minus1"]),
+            .initial_depends_on(&[
+                "Va1",
+                "w1",
+                "G",
+                "Kt",
+                "Ke",
+                "R",
+                "L",
+                "Vmax",
+                "output_step",
+                "b1",
+                "Fc1",
+                "w_c",
+                "backlash",
+                "v_plus1",
+                "v_minus1",
+            ]),
         r("tau2", TAU2, "Joint torque of motor 2, eq. (5.2): G Kt/R (Va2 - Ke G w2) (minus friction)")
             .output()
             .unit("N.m")
             .depends_on(&["Va2", "w2"])
-            .initial_depends_on(&["Va2", "w2", "G", "Kt", "Ke", "R", "L", "Vmax", "output_step", "b2", "Fc2", "w_c", "backlash", "v_plus2", "v_minus2"]),
+            .initial_depends_on(&[
+                "Va2",
+                "w2",
+                "G",
+                "Kt",
+                "Ke",
+                "R",
+                "L",
+                "Vmax",
+                "output_step",
+                "b2",
+                "Fc2",
+                "w_c",
+                "backlash",
+                "v_plus2",
+                "v_minus2",
+            ]),
         r("i1", I1, "Armature current of motor 1 (for L > 0: the mean over the next output_step)")
             .output()
             .unit("A")
             .depends_on(&["Va1", "w1"])
-            .initial_depends_on(&["Va1", "w1", "G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus1", "v_minus1"]),
+            .initial_depends_on(&[
+                "Va1",
+                "w1",
+                "G",
+                "Ke",
+                "R",
+                "L",
+                "Vmax",
+                "output_step",
+                "backlash",
+                "v_plus1",
+                "v_minus1",
+            ]),
         r("i2", I2, "Armature current of motor 2 (for L > 0: the mean over the next output_step)")
             .output()
             .unit("A")
             .depends_on(&["Va2", "w2"])
-            .initial_depends_on(&["Va2", "w2", "G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus2", "v_minus2"]),
+            .initial_depends_on(&[
+                "Va2",
+                "w2",
+                "G",
+                "Ke",
+                "R",
+                "L",
+                "Vmax",
+                "output_step",
+                "backlash",
+                "v_plus2",
+                "v_minus2",
+            ]),
         p("G", G, "Gear ratio (section 5.1: 99)", k.g, "1").min(0.0),
         p("Kt", KT, "Torque constant (section 5.1)", k.kt, "N.m/A").min(0.0),
         p("Ke", KE, "Back-EMF constant (section 5.1)", k.ke, "V/(rad/s)").min(0.0),
         p("R", R, "Armature resistance (section 5.1)", k.r, "Ohm").min(0.0),
         p("L", L, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", c.inductance, "H").min(0.0),
         p("Vmax", VMAX, "Driver voltage limit (section 5.1: 15 V)", k.vmax, "V").min(0.0),
-        p("output_step", OUTPUT_STEP, "For L > 0: the interval over which the output current is averaged (the communication step)", c.output_step, "s").min(0.0),
+        p(
+            "output_step",
+            OUTPUT_STEP,
+            "For L > 0: the interval over which the output current is averaged (the communication step)",
+            c.output_step,
+            "s",
+        )
+        .min(0.0),
         p("b1", B1, "Viscous friction of joint 1 (not in the thesis; 0 = off)", c.viscous[0], "N.m.s/rad").min(0.0),
         p("b2", B2, "Viscous friction of joint 2 (not in the thesis; 0 = off)", c.viscous[1], "N.m.s/rad").min(0.0),
-        p("Fc1", FC1, "Coulomb friction of joint 1, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)", c.coulomb[0], "N.m").min(0.0),
-        p("Fc2", FC2, "Coulomb friction of joint 2, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)", c.coulomb[1], "N.m").min(0.0),
+        p(
+            "Fc1",
+            FC1,
+            "Coulomb friction of joint 1, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)",
+            c.coulomb[0],
+            "N.m",
+        )
+        .min(0.0),
+        p(
+            "Fc2",
+            FC2,
+            "Coulomb friction of joint 2, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)",
+            c.coulomb[1],
+            "N.m",
+        )
+        .min(0.0),
         p("w_c", W_C, "Smoothing speed of the Coulomb friction", c.coulomb_smoothing, "rad/s").min(0.0),
-        p("v_plus1", V_PLUS1, "Backlash dead zone of motor 1: upper edge (section 5.1 compensation: +0.05 V)", c.backlash_v_plus[0], "V"),
-        p("v_plus2", V_PLUS2, "Backlash dead zone of motor 2: upper edge (section 5.1 compensation: +0.35 V)", c.backlash_v_plus[1], "V"),
-        p("v_minus1", V_MINUS1, "Backlash dead zone of motor 1: lower edge (section 5.1 compensation: -0.65 V)", c.backlash_v_minus[0], "V"),
-        p("v_minus2", V_MINUS2, "Backlash dead zone of motor 2: lower edge (section 5.1 compensation: -0.65 V)", c.backlash_v_minus[1], "V"),
+        p(
+            "v_plus1",
+            V_PLUS1,
+            "Backlash dead zone of motor 1: upper edge (section 5.1 compensation: +0.05 V)",
+            c.backlash_v_plus[0],
+            "V",
+        ),
+        p(
+            "v_plus2",
+            V_PLUS2,
+            "Backlash dead zone of motor 2: upper edge (section 5.1 compensation: +0.35 V)",
+            c.backlash_v_plus[1],
+            "V",
+        ),
+        p(
+            "v_minus1",
+            V_MINUS1,
+            "Backlash dead zone of motor 1: lower edge (section 5.1 compensation: -0.65 V)",
+            c.backlash_v_minus[0],
+            "V",
+        ),
+        p(
+            "v_minus2",
+            V_MINUS2,
+            "Backlash dead zone of motor 2: lower edge (section 5.1 compensation: -0.65 V)",
+            c.backlash_v_minus[1],
+            "V",
+        ),
         r("Va_eff1", VA_EFF1, "Voltage reaching armature 1 after saturation and the dead zone").unit("V"),
         r("Va_eff2", VA_EFF2, "Voltage reaching armature 2 after saturation and the dead zone").unit("V"),
-        Variable::boolean("backlash", BACKLASH, "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)")
-            .parameter(Start::Boolean(c.backlash)),
+        Variable::boolean(
+            "backlash",
+            BACKLASH,
+            "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)",
+        )
+        .parameter(Start::Boolean(c.backlash)),
     ];
     ModelInfo {
         model_identifier: "DCMotors",
-        description: "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)".into(),
+        description:
+            "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)"
+                .into(),
         version: env!("CARGO_PKG_VERSION"),
         generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
         variables,
@@ -136,7 +273,10 @@ pub fn config_from(v: &Values) -> Result<MotorConfig, ModelError> {
     for m in 0..2u32 {
         let (lo, hi) = (r(V_MINUS1 + m), r(V_PLUS1 + m));
         if lo > hi {
-            return Err(ModelError::error(format!("parameters v_minus{0} = {lo} V > v_plus{0} = {hi} V: the dead zone is empty", m + 1)));
+            return Err(ModelError::error(format!(
+                "parameters v_minus{0} = {lo} V > v_plus{0} = {hi} V: the dead zone is empty",
+                m + 1
+            )));
         }
     }
     Ok(MotorConfig {

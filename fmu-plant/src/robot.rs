@@ -12,9 +12,57 @@ use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variabl
 /// Real value references.
 pub mod vr {
     fivebar_fmi2::vrs!(
-        TAU1, TAU2, Q1, Q2, Q3, Q4, DQ1, DQ2, DQ3, DQ4, X, Y, PHI_NORM, ENERGY, SINGULARITY, M1, M2, M3, M4, A1, A2, A3,
-        A4, L1, L2, L3, L4, I1, I2, I3, I4, C, G, LOAD_MASS, RTOL, ATOL, SINGULARITY_THRESHOLD, DER_Q1, DER_Q2, DER_Q3,
-        DER_Q4, DER_DQ1, DER_DQ2, DER_DQ3, DER_DQ4, LAMBDA1, LAMBDA2, MU1, MU2, PHI_DOT_NORM, TIME_PLANT,
+        TAU1,
+        TAU2,
+        Q1,
+        Q2,
+        Q3,
+        Q4,
+        DQ1,
+        DQ2,
+        DQ3,
+        DQ4,
+        X,
+        Y,
+        PHI_NORM,
+        ENERGY,
+        SINGULARITY,
+        M1,
+        M2,
+        M3,
+        M4,
+        A1,
+        A2,
+        A3,
+        A4,
+        L1,
+        L2,
+        L3,
+        L4,
+        I1,
+        I2,
+        I3,
+        I4,
+        C,
+        G,
+        LOAD_MASS,
+        RTOL,
+        ATOL,
+        SINGULARITY_THRESHOLD,
+        DER_Q1,
+        DER_Q2,
+        DER_Q3,
+        DER_Q4,
+        DER_DQ1,
+        DER_DQ2,
+        DER_DQ3,
+        DER_DQ4,
+        LAMBDA1,
+        LAMBDA2,
+        MU1,
+        MU2,
+        PHI_DOT_NORM,
+        TIME_PLANT,
     );
     /// Integer value references.
     pub const FORMULATION: u32 = 0;
@@ -29,8 +77,12 @@ fn table() -> ModelInfo {
     let d = PlantConfig::default();
     let r = |name: &str, vr: u32, desc: &str| Variable::real(name, vr, desc);
     let mut v = vec![
-        r("tau1", TAU1, "Joint torque of motor 1 on link 1, held over the step (N.m)").input(Start::Real(0.0)).unit("N.m"),
-        r("tau2", TAU2, "Joint torque of motor 2 on link 2, held over the step (N.m)").input(Start::Real(0.0)).unit("N.m"),
+        r("tau1", TAU1, "Joint torque of motor 1 on link 1, held over the step (N.m)")
+            .input(Start::Real(0.0))
+            .unit("N.m"),
+        r("tau2", TAU2, "Joint torque of motor 2 on link 2, held over the step (N.m)")
+            .input(Start::Real(0.0))
+            .unit("N.m"),
         r("q1", Q1, "Angle of link 1 from the x axis; its start value is the initial angle (Configuration 1: pi/2)")
             .output()
             .exact(Start::Real(FRAC_PI_2))
@@ -76,18 +128,26 @@ fn table() -> ModelInfo {
             .unit("m")
             .depends_on(&[])
             .initial_depends_on(GEOMETRY_DEPS),
-        r("y", Y, "End-effector y (up, against gravity)").output().unit("m").depends_on(&[]).initial_depends_on(GEOMETRY_DEPS),
+        r("y", Y, "End-effector y (up, against gravity)")
+            .output()
+            .unit("m")
+            .depends_on(&[])
+            .initial_depends_on(GEOMETRY_DEPS),
         r("phi_norm", PHI_NORM, "Constraint residual |phi(q')| of the loop-closure equations (2.6)")
             .output()
             .unit("m")
             .depends_on(&[])
             .initial_depends_on(GEOMETRY_DEPS),
         r("energy", ENERGY, "Mechanical energy T + V").output().unit("J").depends_on(&[]),
-        r("singularity", SINGULARITY, "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)")
-            .output()
-            .unit("1")
-            .depends_on(&[])
-            .initial_depends_on(GEOMETRY_DEPS),
+        r(
+            "singularity",
+            SINGULARITY,
+            "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)",
+        )
+        .output()
+        .unit("1")
+        .depends_on(&[])
+        .initial_depends_on(GEOMETRY_DEPS),
     ];
     let names = ["m", "a", "l", "I"];
     let descs = [
@@ -128,19 +188,37 @@ fn table() -> ModelInfo {
     ]);
     for i in 0..4 {
         let n = i + 1;
-        v.push(r(&format!("der(q{n})"), DER_Q1 + i as u32, &format!("Time derivative of q{n}")).unit("rad/s").derivative_of(&format!("q{n}")));
+        v.push(
+            r(&format!("der(q{n})"), DER_Q1 + i as u32, &format!("Time derivative of q{n}"))
+                .unit("rad/s")
+                .derivative_of(&format!("q{n}")),
+        );
     }
     for i in 0..4 {
         let n = i + 1;
         v.push(
-            r(&format!("der(dq{n})"), DER_DQ1 + i as u32, &format!("Angular acceleration of joint {n} (time derivative of dq{n})"))
-                .unit("rad/s2")
-                .derivative_of(&format!("dq{n}")),
+            r(
+                &format!("der(dq{n})"),
+                DER_DQ1 + i as u32,
+                &format!("Angular acceleration of joint {n} (time derivative of dq{n})"),
+            )
+            .unit("rad/s2")
+            .derivative_of(&format!("dq{n}")),
         );
     }
     v.extend([
-        r("lambda1", LAMBDA1, "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)").unit("N"),
-        r("lambda2", LAMBDA2, "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)").unit("N"),
+        r(
+            "lambda1",
+            LAMBDA1,
+            "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)",
+        )
+        .unit("N"),
+        r(
+            "lambda2",
+            LAMBDA2,
+            "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)",
+        )
+        .unit("N"),
         r("mu1", MU1, "GGL stabilisation multiplier 1 (formulation 1 only; 0 on the exact solution)"),
         r("mu2", MU2, "GGL stabilisation multiplier 2 (formulation 1 only; 0 on the exact solution)"),
         r("phi_dot_norm", PHI_DOT_NORM, "Velocity-constraint residual |Phi_q' dq'|").unit("m/s"),
@@ -158,10 +236,11 @@ fn table() -> ModelInfo {
     );
     ModelInfo {
         model_identifier: "ParallelRobot",
-        description: "Planar five-bar parallel robot (2 actuated, 2 passive joints): the DAE (2.1)-(2.2) of the thesis \
+        description:
+            "Planar five-bar parallel robot (2 actuated, 2 passive joints): the DAE (2.1)-(2.2) of the thesis \
                       'Adaptive Control of A Parallel Robot Via Backstepping Technique', solved by SUNDIALS IDA \
                       (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by CVODE."
-            .into(),
+                .into(),
         version: env!("CARGO_PKG_VERSION"),
         generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
         variables: v,
@@ -253,7 +332,9 @@ pub fn config_from(v: &Values) -> Result<PlantConfig, ModelError> {
     let r = &v.r;
     let code = v.i[FORMULATION as usize];
     let formulation = Formulation::from_code(code).ok_or_else(|| {
-        ModelError::error(format!("parameter formulation = {code} is not 1 (GGL DAE), 2 (index-1 DAE) or 3 (reduced ODE)"))
+        ModelError::error(format!(
+            "parameter formulation = {code} is not 1 (GGL DAE), 2 (index-1 DAE) or 3 (reduced ODE)"
+        ))
     })?;
     let a4 = |b: u32| [r[b as usize], r[b as usize + 1], r[b as usize + 2], r[b as usize + 3]];
     let params = RobotParams {

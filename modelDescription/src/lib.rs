@@ -400,7 +400,17 @@ impl ModelInfo {
             let _ = write!(
                 s,
                 "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?};",
-                v.name, v.vr, v.ty, v.causality, v.variability, v.initial, v.unit, v.start, v.min, v.max, v.derivative_of
+                v.name,
+                v.vr,
+                v.ty,
+                v.causality,
+                v.variability,
+                v.initial,
+                v.unit,
+                v.start,
+                v.min,
+                v.max,
+                v.derivative_of
             );
         }
         s
@@ -432,7 +442,11 @@ impl ModelInfo {
             vrs.sort_unstable();
             for (i, vr) in vrs.iter().enumerate() {
                 if *vr as usize != i {
-                    return Err(format!("{} value references must be 0..{} without gaps or duplicates", ty.as_str(), vrs.len()));
+                    return Err(format!(
+                        "{} value references must be 0..{} without gaps or duplicates",
+                        ty.as_str(),
+                        vrs.len()
+                    ));
                 }
             }
         }
@@ -608,7 +622,11 @@ mod tests {
                 Variable::real("u", 0, "input").input(Start::Real(0.0)).unit("N.m"),
                 Variable::real("x", 1, "state").output().exact(Start::Real(1.0)).unit("rad").depends_on(&[]),
                 Variable::real("der(x)", 2, "rate").unit("rad/s").derivative_of("x"),
-                Variable::real("y", 3, "output").output().unit("rad").depends_on(&["u"]).initial_depends_on(&["u", "k"]),
+                Variable::real("y", 3, "output")
+                    .output()
+                    .unit("rad")
+                    .depends_on(&["u"])
+                    .initial_depends_on(&["u", "k"]),
                 Variable::real("k", 4, "gain").parameter(Start::Real(2.0)).min(0.0),
                 Variable::integer("mode", 0, "mode").parameter(Start::Integer(1)).min(1.0).max(3.0),
             ],
@@ -668,7 +686,9 @@ mod tests {
         // Element order of the schema.
         let pos = |s: &str| x.find(s).unwrap_or_else(|| panic!("{s} missing"));
         assert!(pos("<CoSimulation") < pos("<UnitDefinitions") && pos("<UnitDefinitions") < pos("<LogCategories"));
-        assert!(pos("<LogCategories") < pos("<DefaultExperiment") && pos("<DefaultExperiment") < pos("<ModelVariables"));
+        assert!(
+            pos("<LogCategories") < pos("<DefaultExperiment") && pos("<DefaultExperiment") < pos("<ModelVariables")
+        );
         assert!(pos("<ModelVariables") < pos("<ModelStructure"));
         // N.m = kg m2 s-2; only used units are defined.
         assert!(x.contains("<Unit name=\"N.m\">") && x.contains("<BaseUnit kg=\"1\" m=\"2\" s=\"-2\"/>"));

@@ -48,7 +48,13 @@ pub fn models_of(lib: &Path) -> Result<Vec<ModelTexts>, String> {
             if xml.starts_with("<!--") {
                 return Err(format!("{}: model {i}: {xml}", lib.display()));
             }
-            out.push(ModelTexts { identifier: get(i, 0)?, guid: get(i, 1)?, xml, html: get(i, 3)?, markdown: get(i, 4)? });
+            out.push(ModelTexts {
+                identifier: get(i, 0)?,
+                guid: get(i, 1)?,
+                xml,
+                html: get(i, 3)?,
+                markdown: get(i, 4)?,
+            });
         }
         Ok(out)
     }
@@ -73,4 +79,3 @@ pub fn write_fmu(out: &Path, so: &[u8], m: &ModelTexts) -> Result<PathBuf, Strin
     z.finish().map_err(|e| format!("{name}: zip: {e}"))?;
     Ok(path)
 }
-

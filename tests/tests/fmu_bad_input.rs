@@ -28,7 +28,13 @@ fn nan_torque_input_is_rejected_naming_the_variable() {
 
 #[test]
 fn infinite_inputs_are_rejected_by_every_fmu() {
-    for (model, input) in [("ParallelRobot", "tau2"), ("DCMotors", "Va1"), ("DCMotors", "w2"), ("AdaptiveBackstepping", "q1"), ("PD", "q2")] {
+    for (model, input) in [
+        ("ParallelRobot", "tau2"),
+        ("DCMotors", "Va1"),
+        ("DCMotors", "w2"),
+        ("AdaptiveBackstepping", "q1"),
+        ("PD", "q2"),
+    ] {
         let i = initialized(model);
         assert_fails(&i, i.set_real(input, f64::INFINITY), &[input, "inf"]);
         assert_fails(&i, i.set_real(input, f64::NEG_INFINITY), &[input, "-inf"]);
@@ -200,7 +206,13 @@ fn null_callbacks_and_null_logger_return_null_without_crashing() {
     let g = CString::new(guid("ParallelRobot")).unwrap();
     let c = unsafe { (api.instantiate)(n.as_ptr(), CO_SIMULATION, g.as_ptr(), ptr::null(), ptr::null(), 0, 0) };
     assert!(c.is_null());
-    let cb = CallbackFunctions { logger: None, allocate_memory: None, free_memory: None, step_finished: None, component_environment: ptr::null_mut() };
+    let cb = CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: ptr::null_mut(),
+    };
     let c = unsafe { (api.instantiate)(n.as_ptr(), CO_SIMULATION, g.as_ptr(), ptr::null(), &cb, 0, 0) };
     assert!(c.is_null());
     // NULL instance name and NULL GUID: logged.
@@ -326,7 +338,11 @@ fn huge_step_sizes_are_refused() {
 fn skipping_or_repeating_time_is_an_error() {
     let m = initialized("DCMotors");
     assert_eq!(m.step(0.0, 1e-3), OK);
-    assert_fails(&m, m.step(5.0, 1e-3), &["currentCommunicationPoint = 5", "does not continue from the FMU time 0.001"]);
+    assert_fails(
+        &m,
+        m.step(5.0, 1e-3),
+        &["currentCommunicationPoint = 5", "does not continue from the FMU time 0.001"],
+    );
     assert_fails(&m, m.step(0.0, 1e-3), &["currentCommunicationPoint = 0"]);
     assert_eq!(m.step(1e-3, 1e-3), OK, "{}", m.log.all());
 }
@@ -338,7 +354,9 @@ fn unsupported_functions_return_error_with_reason() {
     let p = initialized("ParallelRobot");
     let vr = [0u32];
     let mut dz = [0.0];
-    let st = unsafe { (p.api.get_directional_derivative)(p.c, vr.as_ptr(), 1, vr.as_ptr(), 1, dz.as_ptr(), dz.as_mut_ptr()) };
+    let st = unsafe {
+        (p.api.get_directional_derivative)(p.c, vr.as_ptr(), 1, vr.as_ptr(), 1, dz.as_ptr(), dz.as_mut_ptr())
+    };
     assert_fails(&p, st, &["fmi2GetDirectionalDerivative", "not supported"]);
     let order = [1];
     let st = unsafe { (p.api.set_real_input_derivatives)(p.c, vr.as_ptr(), 1, order.as_ptr(), dz.as_ptr()) };

@@ -73,7 +73,19 @@ fn rust_loop(c: &Case) -> Vec<[f64; 9]> {
     let adaptive = c.law.is_adaptive();
     s.rows
         .iter()
-        .map(|r| [r.q[0], r.q[1], r.q[2], r.q[3], r.va[0], r.va[1], r.tau[0], r.tau[1], if adaptive { r.theta_hat[0] } else { 0.0 }])
+        .map(|r| {
+            [
+                r.q[0],
+                r.q[1],
+                r.q[2],
+                r.q[3],
+                r.va[0],
+                r.va[1],
+                r.tau[0],
+                r.tau[1],
+                if adaptive { r.theta_hat[0] } else { 0.0 },
+            ]
+        })
         .collect()
 }
 
@@ -85,14 +97,29 @@ fn compare(c: &Case) {
     for (k, (x, y)) in a.iter().zip(&b).enumerate() {
         for j in 0..9 {
             let d = (x[j] - y[j]).abs();
-            assert!(d <= 1e-9, "{} task {} formulation {}: sample {k}, signal {j}: FMU {} vs Rust {}", c.fmu, c.task, c.formulation, x[j], y[j]);
+            assert!(
+                d <= 1e-9,
+                "{} task {} formulation {}: sample {k}, signal {j}: FMU {} vs Rust {}",
+                c.fmu,
+                c.task,
+                c.formulation,
+                x[j],
+                y[j]
+            );
             worst = worst.max(d);
         }
     }
     // The loop must actually have moved (the comparison is not between two constant series).
     let moved = a.iter().map(|r| (r[0] - a[0][0]).abs()).fold(0.0, f64::max);
     assert!(moved > 1e-3, "{}: q1 barely moved ({moved})", c.fmu);
-    eprintln!("{} task {} load {} formulation {}: {} samples, max |FMU - Rust| = {worst:e}", c.fmu, c.task, c.load, c.formulation, a.len());
+    eprintln!(
+        "{} task {} load {} formulation {}: {} samples, max |FMU - Rust| = {worst:e}",
+        c.fmu,
+        c.task,
+        c.load,
+        c.formulation,
+        a.len()
+    );
 }
 
 #[test]
@@ -109,6 +136,13 @@ fn fmu_closed_loop_matches_the_rust_closed_loop_for_every_law() {
 
 #[test]
 fn fmu_closed_loop_matches_with_the_reduced_ode_and_the_square() {
-    compare(&Case { fmu: "AdaptiveBackstepping", law: LawKind::AdaptiveBackstepping, task: 4, load: 0.0, formulation: 3, steps: 1500 });
+    compare(&Case {
+        fmu: "AdaptiveBackstepping",
+        law: LawKind::AdaptiveBackstepping,
+        task: 4,
+        load: 0.0,
+        formulation: 3,
+        steps: 1500,
+    });
     compare(&Case { fmu: "PD", law: LawKind::Pd, task: 3, load: 0.161, formulation: 2, steps: 1500 });
 }

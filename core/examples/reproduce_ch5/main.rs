@@ -76,7 +76,11 @@ impl PlantKind {
 
 fn simulate(law: LawKind, traj: Trajectory, load_g: f64, duration: f64, o: &Opts) -> Series {
     let params = RobotParams::thesis().with_load(load_g * 1e-3);
-    let mut cfg = if traj.is_set_point() { ControllerConfig::experiment_set_point(law) } else { ControllerConfig::experiment_tracking(law, traj) };
+    let mut cfg = if traj.is_set_point() {
+        ControllerConfig::experiment_set_point(law)
+    } else {
+        ControllerConfig::experiment_tracking(law, traj)
+    };
     cfg.set_trajectory(traj);
     let mut ctl = SampledController::new(cfg).expect("controller");
     let (q0, qd0) = traj.initial_state(&params.geometry(), StartState::AtRest, CONFIG1_Q).expect("initial state");
@@ -118,7 +122,15 @@ fn cell(ours: f64, thesis: Option<f64>) -> String {
 }
 
 /// One 8-column table (q1: ABS BS APD PD, q2: ABS BS APD PD) and its 4-column average table.
-fn write_tables(md: &mut String, title8: &str, title4: &str, keys: &[String], results: &[[[f64; 2]; 4]], t8: &[(&str, &[f64])], t4: &[(&str, &[f64])]) {
+fn write_tables(
+    md: &mut String,
+    title8: &str,
+    title4: &str,
+    keys: &[String],
+    results: &[[[f64; 2]; 4]],
+    t8: &[(&str, &[f64])],
+    t4: &[(&str, &[f64])],
+) {
     let _ = writeln!(md, "\n**{title8}** — ours (thesis)\n");
     let _ = writeln!(md, "| row | q1 ABS | q1 BS | q1 APD | q1 PD | q2 ABS | q2 BS | q2 APD | q2 PD |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
@@ -201,17 +213,43 @@ this is an idealised simulation, so only trends are comparable.\n",
         res.push(up);
     }
     // Order as in the thesis: Downward/0, Upward/0, Downward/100, Upward/100.
-    write_tables(&mut md, "Table 5-1 Steady-state error, set point (degrees)", "Table 5-2 Average steady-state error (degrees)", &keys, &res, thesis_tables::T5_1, thesis_tables::T5_2);
+    write_tables(
+        &mut md,
+        "Table 5-1 Steady-state error, set point (degrees)",
+        "Table 5-2 Average steady-state error (degrees)",
+        &keys,
+        &res,
+        thesis_tables::T5_1,
+        thesis_tables::T5_2,
+    );
     eprintln!("set point done ({:.1} s)", start.elapsed().as_secs_f64());
 
     // Tables 5-3 .. 5-8: circles.
     let freqs: Vec<(f64, &str, &str, &[(&str, &[f64])], &[(&str, &[f64])])> = {
         let mut v: Vec<(f64, &str, &str, &[(&str, &[f64])], &[(&str, &[f64])])> = Vec::new();
         if o.full {
-            v.push((0.05, "Table 5-3 Norms of circle errors, f = 0.05 Hz (degrees)", "Table 5-4 Average norms, f = 0.05 Hz (degrees)", thesis_tables::T5_3, thesis_tables::T5_4));
-            v.push((0.1, "Table 5-5 Norms of circle errors, f = 0.1 Hz (degrees)", "Table 5-6 Average norms, f = 0.1 Hz (degrees)", thesis_tables::T5_5, thesis_tables::T5_6));
+            v.push((
+                0.05,
+                "Table 5-3 Norms of circle errors, f = 0.05 Hz (degrees)",
+                "Table 5-4 Average norms, f = 0.05 Hz (degrees)",
+                thesis_tables::T5_3,
+                thesis_tables::T5_4,
+            ));
+            v.push((
+                0.1,
+                "Table 5-5 Norms of circle errors, f = 0.1 Hz (degrees)",
+                "Table 5-6 Average norms, f = 0.1 Hz (degrees)",
+                thesis_tables::T5_5,
+                thesis_tables::T5_6,
+            ));
         }
-        v.push((0.2, "Table 5-7 Norms of circle errors, f = 0.2 Hz (degrees)", "Table 5-8 Average norms, f = 0.2 Hz (degrees)", thesis_tables::T5_7, thesis_tables::T5_8));
+        v.push((
+            0.2,
+            "Table 5-7 Norms of circle errors, f = 0.2 Hz (degrees)",
+            "Table 5-8 Average norms, f = 0.2 Hz (degrees)",
+            thesis_tables::T5_7,
+            thesis_tables::T5_8,
+        ));
         v
     };
     for (f, t8, t4, th8, th4) in freqs {
@@ -249,7 +287,15 @@ this is an idealised simulation, so only trends are comparable.\n",
             res.push(row);
         }
     }
-    write_tables(&mut md, "Table 5-9 Norms of line and square errors (degrees)", "Table 5-10 Average norms, line and square (degrees)", &keys, &res, thesis_tables::T5_9, thesis_tables::T5_10);
+    write_tables(
+        &mut md,
+        "Table 5-9 Norms of line and square errors (degrees)",
+        "Table 5-10 Average norms, line and square (degrees)",
+        &keys,
+        &res,
+        thesis_tables::T5_9,
+        thesis_tables::T5_10,
+    );
     let _ = writeln!(md, "\n(computed in {:.1} s)\n{END}", start.elapsed().as_secs_f64());
 
     match &o.out {
@@ -258,7 +304,13 @@ this is an idealised simulation, so only trends are comparable.\n",
             let new = match (old.find(BEGIN), old.find(END)) {
                 (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], md.trim_end(), &old[b + END.len()..]),
                 _ => {
-                    let sep = if old.is_empty() || old.ends_with("\n\n") { "" } else if old.ends_with('\n') { "\n" } else { "\n\n" };
+                    let sep = if old.is_empty() || old.ends_with("\n\n") {
+                        ""
+                    } else if old.ends_with('\n') {
+                        "\n"
+                    } else {
+                        "\n\n"
+                    };
                     format!("{old}{sep}{}\n", md.trim_end())
                 }
             };

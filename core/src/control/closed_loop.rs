@@ -65,8 +65,25 @@ impl Series {
             let _ = write!(
                 s,
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.t, r.q[0], r.q[1], r.q[2], r.q[3], r.qdot[0], r.qdot[1], r.q_d[0], r.q_d[1], r.ee[0], r.ee[1], r.ee_d[0],
-                r.ee_d[1], r.va[0], r.va[1], r.u[0], r.u[1], r.tau[0], r.tau[1]
+                r.t,
+                r.q[0],
+                r.q[1],
+                r.q[2],
+                r.q[3],
+                r.qdot[0],
+                r.qdot[1],
+                r.q_d[0],
+                r.q_d[1],
+                r.ee[0],
+                r.ee[1],
+                r.ee_d[0],
+                r.ee_d[1],
+                r.va[0],
+                r.va[1],
+                r.u[0],
+                r.u[1],
+                r.tau[0],
+                r.tau[1]
             );
             for i in 0..10 {
                 let _ = write!(s, ",{}", r.theta_hat[i]);
@@ -123,9 +140,14 @@ impl Series {
 #[derive(Clone, Debug, PartialEq)]
 pub enum LoopError {
     Plant(PlantError),
-    Kinematics { t: f64, source: KinematicsError },
+    Kinematics {
+        t: f64,
+        source: KinematicsError,
+    },
     /// The state became non-finite or left the assembled set.
-    Diverged { t: f64 },
+    Diverged {
+        t: f64,
+    },
 }
 impl std::fmt::Display for LoopError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -144,7 +166,12 @@ impl From<PlantError> for LoopError {
 }
 
 /// Runs the sampled loop for `n` samples (the plant must already be at the initial state).
-pub fn run_sampled(plant: &mut dyn Plant, controller: &mut SampledController, motor: &mut DcMotors, n: usize) -> Result<Series, LoopError> {
+pub fn run_sampled(
+    plant: &mut dyn Plant,
+    controller: &mut SampledController,
+    motor: &mut DcMotors,
+    n: usize,
+) -> Result<Series, LoopError> {
     let ts = controller.config.ts;
     let mut rows = Vec::with_capacity(n);
     for _ in 0..n {
@@ -281,14 +308,28 @@ impl Rk4ReducedPlant {
         let config = PlantConfig { params, formulation: Formulation::ReducedOde, ..Default::default() };
         let geom = params.geometry();
         geom.sigma(&q)?;
-        Ok(Rk4ReducedPlant { config, geom, theta: params.theta(), t: 0.0, q, qdot, substeps: substeps.max(1), steps: 0 })
+        Ok(Rk4ReducedPlant {
+            config,
+            geom,
+            theta: params.theta(),
+            t: 0.0,
+            q,
+            qdot,
+            substeps: substeps.max(1),
+            steps: 0,
+        })
     }
 
     fn deriv(&self, q: &Vec2, qdot: &Vec2, u: &Vec2) -> Result<(Vec2, Vec2), PlantError> {
         let qp = self.geom.sigma(q)?;
         let s = self.geom.singularity(&qp);
         if s.abs() < self.config.singularity_threshold {
-            return Err(PlantError::Singular { t: self.t, q: [qp[0], qp[1], qp[2], qp[3]], measure: s, threshold: self.config.singularity_threshold });
+            return Err(PlantError::Singular {
+                t: self.t,
+                q: [qp[0], qp[1], qp[2], qp[3]],
+                measure: s,
+                threshold: self.config.singularity_threshold,
+            });
         }
         let red = reduced(&self.geom, &self.theta, &qp, qdot);
         Ok((*qdot, reduced_acceleration(&red, qdot, u)))

@@ -133,7 +133,10 @@ impl Reduced2 {
         let g12 = f12 + f13 * rp[0][1] + f14 * rp[1][1];
         let g21 = f21 + f23 * rp[0][0] + f24 * rp[1][0];
         let g22 = f22 + f23 * rp[0][1] + f24 * rp[1][1];
-        let rpd = [[-(i11 * g11 + i12 * g21), -(i11 * g12 + i12 * g22)], [-(i21 * g11 + i22 * g21), -(i21 * g12 + i22 * g22)]];
+        let rpd = [
+            [-(i11 * g11 + i12 * g21), -(i11 * g12 + i12 * g22)],
+            [-(i21 * g11 + i22 * g21), -(i21 * g12 + i22 * g22)],
+        ];
         // Relative passive angles q3 = (q1+q3) - q1, q4 = (q2+q4) - q2.
         let cp = [c13 * c1 + s13 * s1, c24 * c2 + s24 * s2];
         let sp = [s13 * c1 - c13 * s1, s24 * c2 - c24 * s2];
@@ -175,7 +178,9 @@ impl Reduced2 {
             let si = s[i];
             let rs = r[0] * s[0] + r[1] * s[1];
             let ws = si + rs;
-            v += theta[i] * si * si + theta[2 + i] * ws * ws + theta[4 + i] * self.cp[i] * (2.0 * si * si + 2.0 * si * rs);
+            v += theta[i] * si * si
+                + theta[2 + i] * ws * ws
+                + theta[4 + i] * self.cp[i] * (2.0 * si * si + 2.0 * si * rs);
         }
         v
     }
@@ -227,7 +232,9 @@ impl RegressorOps for Reduced2 {
             ra[i] = 1.0;
             let w = [ra[0] + r[0], ra[1] + r[1]];
             let (cp, sp, wa, wp) = (self.cp[i], self.sp[i], self.wa[i], self.wp[i]);
-            let c_coupling = |j: usize, k: usize| sp * (-wp * ra[j] * ra[k] - (wa + wp) * ra[j] * r[k] + wa * r[j] * ra[k]) + cp * ra[j] * rd[k];
+            let c_coupling = |j: usize, k: usize| {
+                sp * (-wp * ra[j] * ra[k] - (wa + wp) * ra[j] * r[k] + wa * r[j] * ra[k]) + cp * ra[j] * rd[k]
+            };
             let skew_p = w[1] * rd[0] - w[0] * rd[1];
             let skew_c = c_coupling(1, 0) - c_coupling(0, 1);
             let half = [0.5 * qdot[1], -0.5 * qdot[0]];
@@ -342,7 +349,11 @@ pub fn cartesian(traj: &Trajectory, t: f64) -> Option<(Vec2, Vec2, Vec2)> {
             let w = 2.0 * PI * f;
             let (s, c) = sin_cos(w * t);
             let centre = Vec2::new(0.0, 0.85 - r);
-            Some((centre + Vec2::new(-r * s, r * c), Vec2::new(-r * w * c, -r * w * s), Vec2::new(r * w * w * s, -r * w * w * c)))
+            Some((
+                centre + Vec2::new(-r * s, r * c),
+                Vec2::new(-r * w * c, -r * w * s),
+                Vec2::new(r * w * w * s, -r * w * w * c),
+            ))
         }
         _ => traj.cartesian(t),
     }
@@ -364,7 +375,13 @@ fn wrap_angle(a: f64) -> f64 {
 /// the actuated angle as one arctangent of the angle difference ∠p - ∠(a_a + a_p cos q_p,
 /// a_p sin q_p), and its sine and cosine from the same cross and dot products. Same errors.
 #[inline]
-pub fn inverse_kinematics_motion(geom: &Geometry, p: &Vec2, pd: &Vec2, pdd: &Vec2, mode: WorkingMode) -> Result<JointMotion, KinematicsError> {
+pub fn inverse_kinematics_motion(
+    geom: &Geometry,
+    p: &Vec2,
+    pd: &Vec2,
+    pdd: &Vec2,
+    mode: WorkingMode,
+) -> Result<JointMotion, KinematicsError> {
     let (x, y) = (p[0], p[1]);
     if !(x.is_finite() && y.is_finite()) {
         return Err(KinematicsError::NotFinite { what: "end-effector position (x, y)" });
@@ -430,7 +447,13 @@ pub fn reference(traj: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference
         None => traj.reference(geom, t),
         Some((p, pd, pdd)) => {
             let JointMotion { q, qd, qdd } = inverse_kinematics_motion(geom, &p, &pd, &pdd, WorkingMode::CONFIG1)?;
-            Ok(Reference { q: Vec2::new(q[0], q[1]), qd: Vec2::new(qd[0], qd[1]), qdd: Vec2::new(qdd[0], qdd[1]), qp: q, ee: p })
+            Ok(Reference {
+                q: Vec2::new(q[0], q[1]),
+                qd: Vec2::new(qd[0], qd[1]),
+                qdd: Vec2::new(qdd[0], qdd[1]),
+                qp: q,
+                ee: p,
+            })
         }
     }
 }

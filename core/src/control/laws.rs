@@ -31,7 +31,8 @@ pub enum LawKind {
 }
 
 impl LawKind {
-    pub const ALL: [LawKind; 4] = [LawKind::AdaptiveBackstepping, LawKind::Backstepping, LawKind::AdaptivePd, LawKind::Pd];
+    pub const ALL: [LawKind; 4] =
+        [LawKind::AdaptiveBackstepping, LawKind::Backstepping, LawKind::AdaptivePd, LawKind::Pd];
     /// Short name used in the thesis tables.
     pub fn short(&self) -> &'static str {
         match self {
@@ -230,7 +231,13 @@ fn quad(d: &nalgebra::Matrix2<f64>, x: &Vec2) -> f64 {
 /// u = -diag(c3, c4) z - e - Λ_o Θ̂, Θ̂̇ = Γ⁻¹ Λ_oᵀ z (if `gamma` is given; BS otherwise),
 /// V2 = ½|e|² + ½ zᵀ D z + ½ Θ̃ᵀ Γ Θ̃ with D = D_o Θ_ref, Θ̃ = Θ_ref - Θ̂ (Γ term only if adaptive).
 #[inline]
-pub fn backstepping<R: RegressorOps>(gains: &BacksteppingGains, x: &LawInput<R>, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
+pub fn backstepping<R: RegressorOps>(
+    gains: &BacksteppingGains,
+    x: &LawInput<R>,
+    theta_hat: &Theta,
+    gamma: Option<&Theta>,
+    theta_ref: &Theta,
+) -> LawOutput {
     let c = gains.c;
     let alpha = Vec2::new(-c[0] * x.e[0], -c[1] * x.e[1]);
     let alpha_dot = Vec2::new(-c[0] * x.edot[0], -c[1] * x.edot[1]);
@@ -266,7 +273,13 @@ pub fn backstepping<R: RegressorOps>(gains: &BacksteppingGains, x: &LawInput<R>,
 /// u = -K_v ė - K_p e - Λ_pdo Θ̂, Θ̂̇ = Γ_pd⁻¹ Λ_pdoᵀ ė (if `gamma` is given; PD otherwise),
 /// V = ½ eᵀK_p e + ½ ėᵀ D ė + ½ Θ̃ᵀ Γ_pd Θ̃ (4.14), V̇ = -ėᵀ K_v ė (4.20).
 #[inline]
-pub fn pd_tracking<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
+pub fn pd_tracking<R: RegressorOps>(
+    gains: &PdGains,
+    x: &LawInput<R>,
+    theta_hat: &Theta,
+    gamma: Option<&Theta>,
+    theta_ref: &Theta,
+) -> LawOutput {
     let r = x.reg;
     let (a, w) = (x.qd_ddot, x.qd_dot);
     match gamma {
@@ -274,7 +287,9 @@ pub fn pd_tracking<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat:
             let lam = r.lambda(&a, &w);
             pd_common(gains, x, theta_hat, gamma, theta_ref, None, Some(&lam), x.edot, 0)
         }
-        None => pd_common(gains, x, theta_hat, None, theta_ref, Some(r.lambda_theta(&a, &w, theta_hat)), None, x.edot, 0),
+        None => {
+            pd_common(gains, x, theta_hat, None, theta_ref, Some(r.lambda_theta(&a, &w, theta_hat)), None, x.edot, 0)
+        }
     }
 }
 
@@ -285,7 +300,13 @@ pub fn pd_tracking<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat:
 /// The columns θ3..θ6 of Λ_pdo are skew in q̇, so Λ_pdoᵀ q̇ vanishes there: θ̂3..θ̂6 never adapt.
 /// Slots θ1, θ2 of the result are zero (Λ_pdo has no θ1, θ2 column).
 #[inline]
-pub fn pd_set_point<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, theta_hat: &Theta, gamma: Option<&Theta>, theta_ref: &Theta) -> LawOutput {
+pub fn pd_set_point<R: RegressorOps>(
+    gains: &PdGains,
+    x: &LawInput<R>,
+    theta_hat: &Theta,
+    gamma: Option<&Theta>,
+    theta_ref: &Theta,
+) -> LawOutput {
     let lam = x.reg.lambda_set_point(&x.qdot);
     pd_common(gains, x, theta_hat, gamma, theta_ref, None, Some(&lam), x.qdot, THETA_PD_FIRST)
 }

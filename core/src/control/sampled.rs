@@ -215,11 +215,19 @@ impl ControllerConfig {
     /// The trajectory of the task code.
     pub fn trajectory(&self) -> Result<Trajectory, ControllerError> {
         Ok(match self.task {
-            1 => Trajectory::SetPoint { first: self.set_point_first, second: self.set_point_second, switch_time: self.switch_time },
+            1 => Trajectory::SetPoint {
+                first: self.set_point_first,
+                second: self.set_point_second,
+                switch_time: self.switch_time,
+            },
             2 => Trajectory::Circle { r: self.circle_r, f: self.circle_f },
             3 => Trajectory::Line { from: self.line_from, to: self.line_to, speed: self.line_speed },
             4 => Trajectory::Square { apexes: self.square_apexes, speed: self.square_speed },
-            t => return Err(ControllerError::BadParameter { what: format!("task = {t} (must be 1 set point, 2 circle, 3 line, 4 square)") }),
+            t => {
+                return Err(ControllerError::BadParameter {
+                    what: format!("task = {t} (must be 1 set point, 2 circle, 3 line, 4 square)"),
+                })
+            }
         })
     }
     pub fn geometry(&self) -> Geometry {
@@ -249,7 +257,9 @@ impl ControllerConfig {
         positive("gamma", &self.gamma)?;
         positive("gamma_pd", &self.gamma_pd)?;
         positive("motor (G, Kt, R, Vmax)", &[self.motor.g, self.motor.kt, self.motor.r, self.motor.vmax])?;
-        for (name, v) in [("theta0", &self.theta0), ("theta_nominal", &self.theta_nominal), ("theta_lyapunov", &self.theta_lyapunov)] {
+        for (name, v) in
+            [("theta0", &self.theta0), ("theta_nominal", &self.theta_nominal), ("theta_lyapunov", &self.theta_lyapunov)]
+        {
             if !v.iter().all(|x| x.is_finite()) {
                 return bad(format!("{name} = {v:?} must be finite"));
             }
@@ -398,7 +408,8 @@ impl SampledController {
     #[inline]
     fn reference(&mut self, t: f64, fast_path: bool) -> Reference {
         let geom = self.config.geometry();
-        let r = if fast_path { fast::reference(&self.trajectory, &geom, t) } else { self.trajectory.reference(&geom, t) };
+        let r =
+            if fast_path { fast::reference(&self.trajectory, &geom, t) } else { self.trajectory.reference(&geom, t) };
         match r {
             Ok(r) => {
                 let mut a = [0.0; 12];
@@ -445,10 +456,16 @@ impl SampledController {
         let (bs, pd) = (BacksteppingGains { c: c.c }, PdGains { kp: c.kp, kv: c.kv });
         let set_point = self.trajectory.is_set_point();
         match c.law {
-            LawKind::AdaptiveBackstepping => laws::backstepping(&bs, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma)), &theta_ref),
+            LawKind::AdaptiveBackstepping => {
+                laws::backstepping(&bs, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma)), &theta_ref)
+            }
             LawKind::Backstepping => laws::backstepping(&bs, &x, theta_hat, None, &theta_ref),
-            LawKind::AdaptivePd if set_point => laws::pd_set_point(&pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma_pd)), &theta_ref),
-            LawKind::AdaptivePd => laws::pd_tracking(&pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma)), &theta_ref),
+            LawKind::AdaptivePd if set_point => {
+                laws::pd_set_point(&pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma_pd)), &theta_ref)
+            }
+            LawKind::AdaptivePd => {
+                laws::pd_tracking(&pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma)), &theta_ref)
+            }
             LawKind::Pd if set_point => laws::pd_set_point(&pd, &x, theta_hat, None, &theta_ref),
             LawKind::Pd => laws::pd_tracking(&pd, &x, theta_hat, None, &theta_ref),
         }
@@ -469,7 +486,8 @@ impl SampledController {
         let rho = nalgebra::Matrix4x2::new(1.0, 0.0, 0.0, 1.0, low[(0, 0)], low[(0, 1)], low[(1, 0)], low[(1, 1)]);
         let qpd = rho * qdot;
         let lowd = -(binv * (geom.phi_q_dot(qp, &qpd) * rho));
-        let rho_dot = nalgebra::Matrix4x2::new(0.0, 0.0, 0.0, 0.0, lowd[(0, 0)], lowd[(0, 1)], lowd[(1, 0)], lowd[(1, 1)]);
+        let rho_dot =
+            nalgebra::Matrix4x2::new(0.0, 0.0, 0.0, 0.0, lowd[(0, 0)], lowd[(0, 1)], lowd[(1, 0)], lowd[(1, 1)]);
         let reg = Regressor::new(qp, &qpd, &rho, &rho_dot);
         self.law_with(&reg, &Vec2::new(qp[0], qp[1]), qdot, r, theta_hat)
     }
@@ -477,7 +495,13 @@ impl SampledController {
     /// Continuous-time ideal mode: the law on the exact state (q' from σ(q), exact q̇), torque
     /// output. Returns (u, Θ̂̇, V, W). The caller integrates Θ̂.
     #[inline]
-    pub fn ideal(&self, t: f64, q: &Vec2, qdot: &Vec2, theta_hat: &Theta) -> Result<(LawOutput, Reference), KinematicsError> {
+    pub fn ideal(
+        &self,
+        t: f64,
+        q: &Vec2,
+        qdot: &Vec2,
+        theta_hat: &Theta,
+    ) -> Result<(LawOutput, Reference), KinematicsError> {
         let geom = self.config.geometry();
         let trig = LinkTrig::sigma(&geom, q)?;
         let r = fast::reference(&self.trajectory, &geom, t)?;

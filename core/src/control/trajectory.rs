@@ -225,7 +225,10 @@ impl Trajectory {
         let bad = |what: String| Err(TrajectoryError::BadParameter { what });
         match *self {
             Trajectory::SetPoint { first, second, switch_time } => {
-                if !(first.iter().chain(second.iter()).all(|v| v.is_finite()) && switch_time.is_finite() && switch_time >= 0.0) {
+                if !(first.iter().chain(second.iter()).all(|v| v.is_finite())
+                    && switch_time.is_finite()
+                    && switch_time >= 0.0)
+                {
                     return bad(format!("set point targets {first:?}, {second:?} and switch time {switch_time} must be finite, switch time >= 0"));
                 }
             }
@@ -237,7 +240,9 @@ impl Trajectory {
             Trajectory::Line { from, to, speed } => {
                 let len = (to[0] - from[0]).hypot(to[1] - from[1]);
                 if !(len.is_finite() && len > 0.0 && speed.is_finite() && speed > 0.0) {
-                    return bad(format!("line from {from:?} to {to:?} at {speed} m/s: length and speed must be positive"));
+                    return bad(format!(
+                        "line from {from:?} to {to:?} at {speed} m/s: length and speed must be positive"
+                    ));
                 }
             }
             Trajectory::Square { apexes, speed } => {
@@ -259,7 +264,12 @@ impl Trajectory {
     ///
     /// For the set point the path is the straight segment in (q1, q2) between the start
     /// `q_start` and the two targets (start → first → second), through σ.
-    pub fn singularity_margin(&self, geom: &Geometry, q_start: Option<[f64; 2]>, n: usize) -> Result<SingularityMargin, TrajectoryError> {
+    pub fn singularity_margin(
+        &self,
+        geom: &Geometry,
+        q_start: Option<[f64; 2]>,
+        n: usize,
+    ) -> Result<SingularityMargin, TrajectoryError> {
         self.check_parameters()?;
         let mut m = SingularityMargin { constraint: f64::INFINITY, constraint_t: 0.0, arm: f64::INFINITY, arm_t: 0.0 };
         let mut visit = |t: f64, qp: &Vec4| {
@@ -313,7 +323,12 @@ impl Trajectory {
 
     /// Refuses a trajectory that leaves the workspace or comes within `threshold` of a singular
     /// set (both measures of [`SingularityMargin`]); returns the margin otherwise.
-    pub fn validate(&self, geom: &Geometry, q_start: Option<[f64; 2]>, threshold: f64) -> Result<SingularityMargin, TrajectoryError> {
+    pub fn validate(
+        &self,
+        geom: &Geometry,
+        q_start: Option<[f64; 2]>,
+        threshold: f64,
+    ) -> Result<SingularityMargin, TrajectoryError> {
         let m = self.singularity_margin(geom, q_start, 2000)?;
         let ee_at = |t: f64| -> [f64; 2] {
             match self.reference(geom, t) {
@@ -346,7 +361,12 @@ impl Trajectory {
     }
 
     /// Initial plant state (q, q̇) for this task.
-    pub fn initial_state(&self, geom: &Geometry, start: StartState, set_point_start: [f64; 2]) -> Result<(Vec2, Vec2), KinematicsError> {
+    pub fn initial_state(
+        &self,
+        geom: &Geometry,
+        start: StartState,
+        set_point_start: [f64; 2],
+    ) -> Result<(Vec2, Vec2), KinematicsError> {
         match self {
             Trajectory::SetPoint { .. } => Ok((Vec2::new(set_point_start[0], set_point_start[1]), Vec2::zeros())),
             _ => {
@@ -358,7 +378,5 @@ impl Trajectory {
 }
 
 fn perimeter(apexes: &[[f64; 2]; 4]) -> f64 {
-    (0..4)
-        .map(|i| (apexes[(i + 1) % 4][0] - apexes[i][0]).hypot(apexes[(i + 1) % 4][1] - apexes[i][1]))
-        .sum()
+    (0..4).map(|i| (apexes[(i + 1) % 4][0] - apexes[i][0]).hypot(apexes[(i + 1) % 4][1] - apexes[i][1])).sum()
 }

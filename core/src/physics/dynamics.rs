@@ -58,9 +58,7 @@ pub fn g_prime(theta: &Theta, qp: &Vec4) -> Vec4 {
 /// Potential energy V(q') (J), zero with all links horizontal.
 #[inline]
 pub fn potential_energy(theta: &Theta, qp: &Vec4) -> f64 {
-    ARMS.iter()
-        .map(|&(ia, ip, t)| theta[t[3]] * qp[ia].sin() + theta[t[4]] * (qp[ia] + qp[ip]).sin())
-        .sum()
+    ARMS.iter().map(|&(ia, ip, t)| theta[t[3]] * qp[ia].sin() + theta[t[4]] * (qp[ia] + qp[ip]).sin()).sum()
 }
 
 /// Kinetic energy ½ q̇'ᵀ D' q̇' (J).

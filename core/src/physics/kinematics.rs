@@ -120,8 +120,14 @@ impl Geometry {
         let (s13, c13) = (qp[0] + qp[2]).sin_cos();
         let (s24, c24) = (qp[1] + qp[3]).sin_cos();
         Mat2x4::new(
-            -a1 * s1 - a3 * s13, a2 * s2 + a4 * s24, -a3 * s13, a4 * s24,
-            a1 * c1 + a3 * c13, -a2 * c2 - a4 * c24, a3 * c13, -a4 * c24,
+            -a1 * s1 - a3 * s13,
+            a2 * s2 + a4 * s24,
+            -a3 * s13,
+            a4 * s24,
+            a1 * c1 + a3 * c13,
+            -a2 * c2 - a4 * c24,
+            a3 * c13,
+            -a4 * c24,
         )
     }
 
@@ -135,8 +141,14 @@ impl Geometry {
         let (s24, c24) = (qp[1] + qp[3]).sin_cos();
         let (w1, w2, w13, w24) = (qpd[0], qpd[1], qpd[0] + qpd[2], qpd[1] + qpd[3]);
         Mat2x4::new(
-            -a1 * c1 * w1 - a3 * c13 * w13, a2 * c2 * w2 + a4 * c24 * w24, -a3 * c13 * w13, a4 * c24 * w24,
-            -a1 * s1 * w1 - a3 * s13 * w13, a2 * s2 * w2 + a4 * s24 * w24, -a3 * s13 * w13, a4 * s24 * w24,
+            -a1 * c1 * w1 - a3 * c13 * w13,
+            a2 * c2 * w2 + a4 * c24 * w24,
+            -a3 * c13 * w13,
+            a4 * c24 * w24,
+            -a1 * s1 * w1 - a3 * s13 * w13,
+            a2 * s2 * w2 + a4 * s24 * w24,
+            -a3 * s13 * w13,
+            a4 * s24 * w24,
         )
     }
 

@@ -46,11 +46,9 @@ impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ParamError::NotFinite { name, value } => write!(f, "parameter {name} = {value} is not a finite number"),
-            ParamError::NotPositive { name, value, allow_zero } => write!(
-                f,
-                "parameter {name} = {value} must be {}",
-                if *allow_zero { ">= 0" } else { "> 0" }
-            ),
+            ParamError::NotPositive { name, value, allow_zero } => {
+                write!(f, "parameter {name} = {value} must be {}", if *allow_zero { ">= 0" } else { "> 0" })
+            }
             ParamError::NotAssemblable { c, reach } => write!(
                 f,
                 "geometry cannot be assembled: base distance c = {c} m exceeds the total reach a1+a2+a3+a4 = {reach} m"

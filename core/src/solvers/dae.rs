@@ -33,7 +33,8 @@ use crate::physics::kinematics::Geometry;
 use crate::physics::{Mat2, Theta, Vec2, Vec4};
 
 use super::fused::{
-    accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials, inertia, Trig,
+    accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials,
+    inertia, Trig,
 };
 use super::sundials::{DaeSystem, DenseMut, Ida, LinearSolverKind, Tolerances};
 use super::{
@@ -93,7 +94,6 @@ fn put2(s: &mut [f64], o: usize, v: &Vec2) {
     s[o..o + 2].copy_from_slice(v.as_slice());
 }
 
-
 /// The equations of both DAE forms: residual, analytic Jacobian, consistent initial values.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DaeEquations {
@@ -104,7 +104,6 @@ pub struct DaeEquations {
     pub form: DaeForm,
 }
 
-
 impl DaeEquations {
     pub fn new(theta: Theta, geom: Geometry, form: DaeForm) -> Self {
         DaeEquations { theta, geom, u: Vec2::zeros(), form }
@@ -114,11 +113,6 @@ impl DaeEquations {
     fn u_prime(&self) -> Vec4 {
         Vec4::new(self.u[0], self.u[1], 0.0, 0.0)
     }
-
-
-
-
-
 
     /// F(y, ẏ) of the selected form into `r` (all slices of length `form.len()`).
     pub fn residual(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
@@ -170,9 +164,6 @@ impl DaeEquations {
             }
         }
     }
-
-
-
 
     /// J = ∂F/∂y + cj ∂F/∂ẏ of the selected form into `jac` (n × n, fully overwritten).
     pub fn jacobian(&self, cj: f64, y: &[f64], yp: &[f64], jac: &mut DenseMut<'_>) {
@@ -337,9 +328,8 @@ impl DaePlant {
     /// `cfg.formulation` must be `Ggl` or `Index1`.
     pub fn new(cfg: PlantConfig, q0: Vec2, qdot0: Vec2) -> Result<Self, PlantError> {
         validate_config(&cfg)?;
-        let form = DaeForm::from_formulation(cfg.formulation).ok_or_else(|| PlantError::BadInput {
-            what: "DaePlant needs formulation Ggl (1) or Index1 (2)".into(),
-        })?;
+        let form = DaeForm::from_formulation(cfg.formulation)
+            .ok_or_else(|| PlantError::BadInput { what: "DaePlant needs formulation Ggl (1) or Index1 (2)".into() })?;
         let (y, yp) = Self::initial_state(&cfg, form, q0, qdot0)?;
         let n = form.len();
         let eq = DaeEquations::new(cfg.params.theta(), cfg.params.geometry(), form);
@@ -364,12 +354,18 @@ impl DaePlant {
                 DaeForm::Index1 => LinearSolverKind::Index1Blocks,
             },
         )?;
-        let mut plant = DaePlant { cfg, form, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
+        let mut plant =
+            DaePlant { cfg, form, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
         plant.ida.set_max_num_steps(20_000)?;
         Ok(plant)
     }
 
-    fn initial_state(cfg: &PlantConfig, form: DaeForm, q: Vec2, qdot: Vec2) -> Result<([f64; 12], [f64; 12]), PlantError> {
+    fn initial_state(
+        cfg: &PlantConfig,
+        form: DaeForm,
+        q: Vec2,
+        qdot: Vec2,
+    ) -> Result<([f64; 12], [f64; 12]), PlantError> {
         validate_initial(q, qdot)?;
         let geom = cfg.params.geometry();
         let qp = geom.sigma(&q)?;
@@ -481,7 +477,9 @@ impl Plant for DaePlant {
             eq.u = u;
             if let Err(what) = eq.make_consistent(y, yp) {
                 eq.u = prev_u;
-                return Err(PlantError::BadInput { what: format!("cannot make the state consistent at t = {}: {what}", self.t) });
+                return Err(PlantError::BadInput {
+                    what: format!("cannot make the state consistent at t = {}: {what}", self.t),
+                });
             }
             y0[..n].copy_from_slice(y);
             yp0[..n].copy_from_slice(yp);
@@ -527,7 +525,8 @@ impl Plant for DaePlant {
 
     fn snapshot(&self) -> PlantSnapshot {
         let n = self.form.len();
-        let mut s = PlantSnapshot { formulation: self.form.formulation(), t: self.t, len: n, y: [0.0; 12], yp: [0.0; 12] };
+        let mut s =
+            PlantSnapshot { formulation: self.form.formulation(), t: self.t, len: n, y: [0.0; 12], yp: [0.0; 12] };
         s.y[..n].copy_from_slice(self.ida.y());
         s.yp[..n].copy_from_slice(self.ida.yp());
         s

@@ -130,11 +130,23 @@ pub enum PlantError {
     Param(ParamError),
     Kinematics(KinematicsError),
     /// A SUNDIALS function returned a negative flag; `flag_name` is e.g. "IDA_CONV_FAIL".
-    Solver { function: &'static str, flag: i32, flag_name: &'static str, t: f64 },
+    Solver {
+        function: &'static str,
+        flag: i32,
+        flag_name: &'static str,
+        t: f64,
+    },
     /// The reduced ODE reached the singular set, where ρ (2.14) does not exist.
-    Singular { t: f64, q: [f64; 4], measure: f64, threshold: f64 },
+    Singular {
+        t: f64,
+        q: [f64; 4],
+        measure: f64,
+        threshold: f64,
+    },
     /// A non-finite input, a non-positive step, or a tolerance out of range.
-    BadInput { what: String },
+    BadInput {
+        what: String,
+    },
 }
 
 impl fmt::Display for PlantError {
@@ -197,13 +209,19 @@ pub use ode::{OdeEquations, OdePlant};
 pub fn validate_config(cfg: &PlantConfig) -> Result<(), PlantError> {
     cfg.params.validate()?;
     if !(cfg.rtol.is_finite() && cfg.rtol > 0.0 && cfg.rtol < 1.0) {
-        return Err(PlantError::BadInput { what: format!("relative tolerance rtol = {} must lie in (0, 1)", cfg.rtol) });
+        return Err(PlantError::BadInput {
+            what: format!("relative tolerance rtol = {} must lie in (0, 1)", cfg.rtol),
+        });
     }
     if cfg.rtol < 1e-15 {
-        return Err(PlantError::BadInput { what: format!("relative tolerance rtol = {} is below 1e-15 (machine precision)", cfg.rtol) });
+        return Err(PlantError::BadInput {
+            what: format!("relative tolerance rtol = {} is below 1e-15 (machine precision)", cfg.rtol),
+        });
     }
     if !(cfg.atol.is_finite() && cfg.atol > 0.0) {
-        return Err(PlantError::BadInput { what: format!("absolute tolerance atol = {} must be positive and finite", cfg.atol) });
+        return Err(PlantError::BadInput {
+            what: format!("absolute tolerance atol = {} must be positive and finite", cfg.atol),
+        });
     }
     if !(cfg.singularity_threshold.is_finite() && (0.0..1.0).contains(&cfg.singularity_threshold)) {
         return Err(PlantError::BadInput {

@@ -178,8 +178,15 @@ impl OdePlant {
         };
         let x0 = [q0[0], q0[1], qdot0[0], qdot0[1]];
         let cv = Cvode::new(eq, 0.0, &x0, cfg.rtol, cfg.atol)?;
-        let mut plant =
-            OdePlant { cfg, cv, t: 0.0, xdot: [0.0; 4], singular: None, stats: SolverStats::default(), last: SolverStats::default() };
+        let mut plant = OdePlant {
+            cfg,
+            cv,
+            t: 0.0,
+            xdot: [0.0; 4],
+            singular: None,
+            stats: SolverStats::default(),
+            last: SolverStats::default(),
+        };
         plant.cv.set_root_direction(&[-1])?;
         plant.cv.set_max_num_steps(20_000)?;
         plant.reset(0.0, q0, qdot0)?;
@@ -208,7 +215,12 @@ impl OdePlant {
         let eq = self.cv.system();
         let y = self.cv.y();
         let q = eq.geom.sigma(&Vec2::new(y[0], y[1])).unwrap_or(Vec4::new(y[0], y[1], f64::NAN, f64::NAN));
-        PlantError::Singular { t: self.t, q: [q[0], q[1], q[2], q[3]], measure: eq.geom.singularity(&q), threshold: eq.threshold }
+        PlantError::Singular {
+            t: self.t,
+            q: [q[0], q[1], q[2], q[3]],
+            measure: eq.geom.singularity(&q),
+            threshold: eq.threshold,
+        }
     }
 
     /// Initial step after the restart: a tenth of the step whose backward-Euler local error
@@ -314,7 +326,12 @@ impl Plant for OdePlant {
                 match (e, kin) {
                     (
                         PlantError::Solver {
-                            flag_name: "CV_RHSFUNC_FAIL" | "CV_FIRST_RHSFUNC_ERR" | "CV_REPTD_RHSFUNC_ERR" | "CV_UNREC_RHSFUNC_ERR" | "CV_RTFUNC_FAIL",
+                            flag_name:
+                                "CV_RHSFUNC_FAIL"
+                                | "CV_FIRST_RHSFUNC_ERR"
+                                | "CV_REPTD_RHSFUNC_ERR"
+                                | "CV_UNREC_RHSFUNC_ERR"
+                                | "CV_RTFUNC_FAIL",
                             t,
                             ..
                         },
@@ -322,7 +339,12 @@ impl Plant for OdePlant {
                     ) => Err(PlantError::Singular { t, q, measure, threshold: self.cfg.singularity_threshold }),
                     (
                         PlantError::Solver {
-                            flag_name: "CV_RHSFUNC_FAIL" | "CV_FIRST_RHSFUNC_ERR" | "CV_REPTD_RHSFUNC_ERR" | "CV_UNREC_RHSFUNC_ERR" | "CV_RTFUNC_FAIL",
+                            flag_name:
+                                "CV_RHSFUNC_FAIL"
+                                | "CV_FIRST_RHSFUNC_ERR"
+                                | "CV_REPTD_RHSFUNC_ERR"
+                                | "CV_UNREC_RHSFUNC_ERR"
+                                | "CV_RTFUNC_FAIL",
                             ..
                         },
                         Some(k),
@@ -342,7 +364,12 @@ impl Plant for OdePlant {
         let qp = eq.geom.sigma(&q)?;
         let s = eq.geom.singularity(&qp);
         if s.abs() <= eq.threshold {
-            return Err(PlantError::Singular { t, q: [qp[0], qp[1], qp[2], qp[3]], measure: s, threshold: eq.threshold });
+            return Err(PlantError::Singular {
+                t,
+                q: [qp[0], qp[1], qp[2], qp[3]],
+                measure: s,
+                threshold: eq.threshold,
+            });
         }
         let x = [q[0], q[1], qdot[0], qdot[1]];
         let (y, eq) = self.cv.parts_mut();
@@ -356,7 +383,8 @@ impl Plant for OdePlant {
     }
 
     fn snapshot(&self) -> PlantSnapshot {
-        let mut s = PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y: [0.0; 12], yp: [0.0; 12] };
+        let mut s =
+            PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y: [0.0; 12], yp: [0.0; 12] };
         s.y[..4].copy_from_slice(self.cv.y());
         s.yp[..4].copy_from_slice(&self.xdot);
         s
@@ -365,7 +393,10 @@ impl Plant for OdePlant {
     fn restore(&mut self, s: &PlantSnapshot) -> Result<(), PlantError> {
         if s.formulation != Formulation::ReducedOde || s.len != 4 {
             return Err(PlantError::BadInput {
-                what: format!("snapshot of formulation {:?} with {} unknowns does not fit the reduced ODE plant", s.formulation, s.len),
+                what: format!(
+                    "snapshot of formulation {:?} with {} unknowns does not fit the reduced ODE plant",
+                    s.formulation, s.len
+                ),
             });
         }
         if !(s.t.is_finite() && s.y[..4].iter().chain(&s.yp[..4]).all(|x| x.is_finite())) {

@@ -211,7 +211,13 @@ unsafe extern "C" fn record_error(
             return;
         }
         let sink = &*(err_user_data as *const RefCell<String>);
-        let text = |p: *const c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
+        let text = |p: *const c_char| {
+            if p.is_null() {
+                String::new()
+            } else {
+                CStr::from_ptr(p).to_string_lossy().into_owned()
+            }
+        };
         if let Ok(mut s) = sink.try_borrow_mut() {
             *s = format!("{} (line {line}, code {err_code}): {}", text(func), text(msg));
         }
@@ -1140,7 +1146,8 @@ impl<S: DaeSystem> Ida<S> {
         let mut tret = 0.0;
         // SAFETY: valid memory and vectors; callbacks reach `data`, which nothing else borrows
         // during the call (we hold &mut self).
-        let flag = unsafe { sys::IDASolve(self.mem, tout, &mut tret, self.y.as_raw(), self.yp.as_raw(), sys::IDA_NORMAL) };
+        let flag =
+            unsafe { sys::IDASolve(self.mem, tout, &mut tret, self.y.as_raw(), self.yp.as_raw(), sys::IDA_NORMAL) };
         if flag < 0 {
             let mut tcur = f64::NAN;
             // SAFETY: valid memory.
@@ -1161,7 +1168,11 @@ impl<S: DaeSystem> Ida<S> {
     pub fn set_eta_fixed_step_bounds(&mut self, eta_min_fx: f64, eta_max_fx: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
         unsafe {
-            check_ida("IDASetEtaFixedStepBounds", sys::IDASetEtaFixedStepBounds(self.mem, eta_min_fx, eta_max_fx), f64::NAN)?
+            check_ida(
+                "IDASetEtaFixedStepBounds",
+                sys::IDASetEtaFixedStepBounds(self.mem, eta_min_fx, eta_max_fx),
+                f64::NAN,
+            )?
         };
         Ok(())
     }
@@ -1177,7 +1188,8 @@ impl<S: DaeSystem> Ida<S> {
     pub fn solve_one_step(&mut self, tout: f64) -> Result<(f64, i32), PlantError> {
         let mut tret = 0.0;
         // SAFETY: see solve.
-        let flag = unsafe { sys::IDASolve(self.mem, tout, &mut tret, self.y.as_raw(), self.yp.as_raw(), sys::IDA_ONE_STEP) };
+        let flag =
+            unsafe { sys::IDASolve(self.mem, tout, &mut tret, self.y.as_raw(), self.yp.as_raw(), sys::IDA_ONE_STEP) };
         check_ida("IDASolve", flag, tret)?;
         Ok((tret, flag))
     }
@@ -1284,7 +1296,11 @@ impl<S: OdeSystem> Cvode<S> {
             } else {
                 check_cv("CVodeSStolerances", sys::CVodeSStolerances(mem, rtol, atol), t0)?;
             }
-            check_ls("CVLS", "CVodeSetLinearSolver", sys::CVodeSetLinearSolver(mem, cv._ls.as_raw(), cv._mat.as_raw()))?;
+            check_ls(
+                "CVLS",
+                "CVodeSetLinearSolver",
+                sys::CVodeSetLinearSolver(mem, cv._ls.as_raw(), cv._mat.as_raw()),
+            )?;
             if nroots > 0 {
                 check_cv("CVodeRootInit", sys::CVodeRootInit(mem, nroots as c_int, Some(cv_root::<S>)), t0)?;
                 check_cv("CVodeSetNoInactiveRootWarn", sys::CVodeSetNoInactiveRootWarn(mem), t0)?;
@@ -1368,7 +1384,11 @@ impl<S: OdeSystem> Cvode<S> {
     pub fn set_eta_fixed_step_bounds(&mut self, eta_min_fx: f64, eta_max_fx: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
         unsafe {
-            check_cv("CVodeSetEtaFixedStepBounds", sys::CVodeSetEtaFixedStepBounds(self.mem, eta_min_fx, eta_max_fx), f64::NAN)?
+            check_cv(
+                "CVodeSetEtaFixedStepBounds",
+                sys::CVodeSetEtaFixedStepBounds(self.mem, eta_min_fx, eta_max_fx),
+                f64::NAN,
+            )?
         };
         Ok(())
     }
@@ -1419,8 +1439,14 @@ impl<S: OdeSystem> Cvode<S> {
     /// Counters since the last (re-)initialisation; `rhs_evals` includes those of the
     /// difference-quotient Jacobian.
     pub fn counters(&self) -> Counters {
-        let (mut nst, mut nfe, mut nfels, mut nje, mut netf, mut ncfn): (c_long, c_long, c_long, c_long, c_long, c_long) =
-            (0, 0, 0, 0, 0, 0);
+        let (mut nst, mut nfe, mut nfels, mut nje, mut netf, mut ncfn): (
+            c_long,
+            c_long,
+            c_long,
+            c_long,
+            c_long,
+            c_long,
+        ) = (0, 0, 0, 0, 0, 0);
         // SAFETY: valid memory; out-pointers to locals.
         unsafe {
             sys::CVodeGetNumSteps(self.mem, &mut nst);

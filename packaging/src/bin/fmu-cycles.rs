@@ -23,9 +23,19 @@ struct Callbacks {
 
 /// Prints warnings and errors. The FMUs pass the message as the (escaped) format string without
 /// varargs, so a non-variadic callee is enough (System V ABI).
-unsafe extern "C" fn logger(_env: *mut c_void, name: *const c_char, status: c_int, _cat: *const c_char, msg: *const c_char) {
+unsafe extern "C" fn logger(
+    _env: *mut c_void,
+    name: *const c_char,
+    status: c_int,
+    _cat: *const c_char,
+    msg: *const c_char,
+) {
     if status >= 1 {
-        eprintln!("[{}] status {status}: {}", CStr::from_ptr(name).to_string_lossy(), CStr::from_ptr(msg).to_string_lossy());
+        eprintln!(
+            "[{}] status {status}: {}",
+            CStr::from_ptr(name).to_string_lossy(),
+            CStr::from_ptr(msg).to_string_lossy()
+        );
     }
 }
 
@@ -54,7 +64,8 @@ fn main() {
         i += 2;
     }
     let log: LoggerFn = unsafe { std::mem::transmute(logger as unsafe extern "C" fn(_, _, _, _, _)) };
-    let cb = Callbacks { logger: Some(log), allocate: None, free: None, step_finished: None, env: std::ptr::null_mut() };
+    let cb =
+        Callbacks { logger: Some(log), allocate: None, free: None, step_finished: None, env: std::ptr::null_mut() };
     let mut failures = 0;
     for lib in LIBRARIES {
         let path = lib_dir.join(lib);
@@ -64,15 +75,29 @@ fn main() {
             // real leaks of the instances.
             let l = libloading::Library::new(&path).expect("load");
             let count = *l.get::<unsafe extern "C" fn() -> c_int>(b"fivebar_fmi2_model_count").expect("count");
-            let text = *l.get::<unsafe extern "C" fn(c_int, c_int) -> *const c_char>(b"fivebar_fmi2_model_text").expect("text");
+            let text = *l
+                .get::<unsafe extern "C" fn(c_int, c_int) -> *const c_char>(b"fivebar_fmi2_model_text")
+                .expect("text");
             let get = |i: c_int, w: c_int| CStr::from_ptr(text(i, w)).to_string_lossy().into_owned();
-            let models: Vec<(String, String, String)> = (0..count()).map(|i| (get(i, 0), get(i, 1), get(i, 2))).collect();
+            let models: Vec<(String, String, String)> =
+                (0..count()).map(|i| (get(i, 0), get(i, 1), get(i, 2))).collect();
             macro_rules! f {
                 ($n:literal, $t:ty) => {
                     *l.get::<$t>($n).expect(stringify!($n))
                 };
             }
-            let inst = f!(b"fmi2Instantiate", unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp);
+            let inst = f!(
+                b"fmi2Instantiate",
+                unsafe extern "C" fn(
+                    *const c_char,
+                    c_int,
+                    *const c_char,
+                    *const c_char,
+                    *const Callbacks,
+                    c_int,
+                    c_int,
+                ) -> Comp
+            );
             let free = f!(b"fmi2FreeInstance", unsafe extern "C" fn(Comp));
             let setup = f!(b"fmi2SetupExperiment", unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int);
             let enter = f!(b"fmi2EnterInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
@@ -84,9 +109,14 @@ fn main() {
             let get_state = f!(b"fmi2GetFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
             let set_state = f!(b"fmi2SetFMUstate", unsafe extern "C" fn(Comp, *mut c_void) -> c_int);
             let free_state = f!(b"fmi2FreeFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
-            let ser_size = f!(b"fmi2SerializedFMUstateSize", unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int);
-            let ser = f!(b"fmi2SerializeFMUstate", unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int);
-            let deser = f!(b"fmi2DeSerializeFMUstate", unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int);
+            let ser_size =
+                f!(b"fmi2SerializedFMUstateSize", unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int);
+            let ser =
+                f!(b"fmi2SerializeFMUstate", unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int);
+            let deser = f!(
+                b"fmi2DeSerializeFMUstate",
+                unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int
+            );
             for (identifier, guid, xml) in &models {
                 if let Some(o) = &only {
                     if !o.contains(identifier) {
