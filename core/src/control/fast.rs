@@ -30,6 +30,7 @@ use std::f64::consts::PI;
 
 use super::laws::RegressorOps;
 use super::trajectory::{Reference, Trajectory};
+use crate::physics::kinematics::Assembly;
 use crate::physics::{Geometry, JointMotion, KinematicsError, Theta, Vec2, Vec4, WorkingMode};
 
 /// Sines and cosines of the absolute link angles, index 0: q1, 1: q2, 2: q1+q3, 3: q2+q4.
@@ -58,26 +59,14 @@ impl LinkTrig {
         if !(q[0].is_finite() && q[1].is_finite()) {
             return Err(KinematicsError::NotFinite { what: "joint angle q1 or q2" });
         }
-        let [a1, a2, a3, a4] = geom.a;
         let (s1, c1) = sin_cos(q[0]);
         let (s2, c2) = sin_cos(q[1]);
-        let (p1x, p1y) = (a1 * c1, a1 * s1);
-        let (p2x, p2y) = (geom.c + a2 * c2, a2 * s2);
-        let (dx, dy) = (p2x - p1x, p2y - p1y);
-        let d2 = dx * dx + dy * dy;
-        let dist = d2.sqrt();
-        let (min, max) = ((a3 - a4).abs(), a3 + a4);
-        if !(dist > min && dist < max) {
-            return Err(KinematicsError::NotAssemblable { q1: q[0], q2: q[1], elbow_distance: dist, min, max });
-        }
-        let inv_dist = 1.0 / dist;
-        let along = (a3 * a3 - a4 * a4 + d2) * (0.5 * inv_dist);
-        let h = (a3 * a3 - along * along).max(0.0).sqrt();
-        let (ux, uy) = (dx * inv_dist, dy * inv_dist);
-        // End effector e = p1 + u along + left h, left = (-uy, ux).
-        let (ex, ey) = (p1x + ux * along - uy * h, p1y + uy * along + ux * h);
-        let (i3, i4) = (1.0 / a3, 1.0 / a4);
-        Ok(LinkTrig { s: [s1, s2, (ey - p1y) * i3, (ey - p2y) * i4], c: [c1, c2, (ex - p1x) * i3, (ex - p2x) * i4] })
+        let Assembly { p1, p2, e } = geom.assemble(q, (s1, c1), (s2, c2))?;
+        let (i3, i4) = (1.0 / geom.a[2], 1.0 / geom.a[3]);
+        Ok(LinkTrig {
+            s: [s1, s2, (e[1] - p1[1]) * i3, (e[1] - p2[1]) * i4],
+            c: [c1, c2, (e[0] - p1[0]) * i3, (e[0] - p2[0]) * i4],
+        })
     }
 }
 

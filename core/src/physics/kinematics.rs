@@ -71,6 +71,14 @@ impl fmt::Display for KinematicsError {
 }
 impl std::error::Error for KinematicsError {}
 
+/// Elbows p1, p2 and end effector e of an assembled configuration, in the frame of arm 1's base.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Assembly {
+    pub p1: [f64; 2],
+    pub p2: [f64; 2],
+    pub e: [f64; 2],
+}
+
 /// Joint positions, velocities and accelerations of all four joints (a reference point).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointMotion {
@@ -204,30 +212,40 @@ impl Geometry {
         Vec2::new(-a1 * s1 * qpd[0] - a3 * s13 * w13, a1 * c1 * qpd[0] + a3 * c13 * w13)
     }
 
-    /// Forward position kinematics q' = σ(q) of (2.10) for the assembly mode of Configuration 1:
-    /// the end effector lies to the left of the line from elbow 1 to elbow 2 (above it when the
-    /// elbows are level). Four-quadrant arctangents throughout (the printed σ3 uses tan⁻¹ of a
-    /// quotient, which loses the quadrant).
-    pub fn sigma(&self, q: &Vec2) -> Result<Vec4, KinematicsError> {
-        if !(q[0].is_finite() && q[1].is_finite()) {
-            return Err(KinematicsError::NotFinite { what: "joint angle q1 or q2" });
-        }
+    /// The construction behind σ (2.10), shared by every σ of the project: from (sin, cos) of
+    /// q1 and q2, the elbows p1, p2 and the end effector e (frame of arm 1's base), e being the
+    /// intersection of the circles of radii a3, a4 about the elbows to the left of p1 → p2 (the
+    /// assembly mode of Configuration 1). `q` only names the configuration in the error.
+    #[inline]
+    pub fn assemble(&self, q: &Vec2, (s1, c1): (f64, f64), (s2, c2): (f64, f64)) -> Result<Assembly, KinematicsError> {
         let [a1, a2, a3, a4] = self.a;
-        // Elbows, in the frame of arm 1's base (x to the right).
-        let p1 = Vec2::new(a1 * q[0].cos(), a1 * q[0].sin());
-        let p2 = Vec2::new(self.c + a2 * q[1].cos(), a2 * q[1].sin());
-        let d = p2 - p1;
-        let dist = d.norm();
+        let p1 = [a1 * c1, a1 * s1];
+        let p2 = [self.c + a2 * c2, a2 * s2];
+        let (dx, dy) = (p2[0] - p1[0], p2[1] - p1[1]);
+        let d2 = dx * dx + dy * dy;
+        let dist = d2.sqrt();
         let (min, max) = ((a3 - a4).abs(), a3 + a4);
         if !(dist > min && dist < max) {
             return Err(KinematicsError::NotAssemblable { q1: q[0], q2: q[1], elbow_distance: dist, min, max });
         }
-        // Distance from elbow 1 along d to the foot of the end effector, and the height above d.
-        let along = (a3 * a3 - a4 * a4 + dist * dist) / (2.0 * dist);
+        // Distance from elbow 1 along p1 → p2 to the foot of the end effector, and its height.
+        let inv_dist = 1.0 / dist;
+        let along = (a3 * a3 - a4 * a4 + d2) * (0.5 * inv_dist);
         let h = (a3 * a3 - along * along).max(0.0).sqrt();
-        let u = d / dist;
-        let left = Vec2::new(-u[1], u[0]);
-        let e = p1 + u * along + left * h;
+        let (ux, uy) = (dx * inv_dist, dy * inv_dist);
+        // e = p1 + u along + left h, left = (-uy, ux).
+        let e = [p1[0] + ux * along - uy * h, p1[1] + uy * along + ux * h];
+        Ok(Assembly { p1, p2, e })
+    }
+
+    /// Forward position kinematics q' = σ(q) of (2.10) for the assembly mode of Configuration 1
+    /// ([`Geometry::assemble`]). Four-quadrant arctangents throughout (the printed σ3 uses tan⁻¹
+    /// of a quotient, which loses the quadrant).
+    pub fn sigma(&self, q: &Vec2) -> Result<Vec4, KinematicsError> {
+        if !(q[0].is_finite() && q[1].is_finite()) {
+            return Err(KinematicsError::NotFinite { what: "joint angle q1 or q2" });
+        }
+        let Assembly { p1, p2, e } = self.assemble(q, q[0].sin_cos(), q[1].sin_cos())?;
         let q13 = (e[1] - p1[1]).atan2(e[0] - p1[0]);
         let q24 = (e[1] - p2[1]).atan2(e[0] - p2[0]);
         Ok(Vec4::new(q[0], q[1], wrap_angle(q13 - q[0]), wrap_angle(q24 - q[1])))

@@ -307,6 +307,23 @@ pub const ALG_ATOL: f64 = 1e-2;
 /// in the free fall, and IDA_TOO_MUCH_WORK at atol 1e-14).
 pub const ANGLE_SCALE: f64 = 1.0;
 
+/// Error-test weight of an angle: rtol·(|q| + [`ANGLE_SCALE`]) + atol.
+#[inline]
+pub(crate) fn angle_weight(rtol: f64, atol: f64, q: f64) -> f64 {
+    rtol * (q.abs() + ANGLE_SCALE) + atol
+}
+
+/// Initial step after a restart: a tenth of the step whose order-1 local error ½h²‖ÿ‖ (WRMS norm
+/// `accel_norm` of the second derivatives) equals 1, capped at the communication step `h`.
+#[inline]
+pub(crate) fn restart_step(accel_norm: f64, h: f64) -> f64 {
+    if accel_norm > 0.0 && accel_norm.is_finite() {
+        (0.1 * (0.5 / accel_norm).sqrt()).min(h)
+    } else {
+        h
+    }
+}
+
 /// The five-bar as a DAE plant (GGL or index-1) on IDA.
 pub struct DaePlant {
     cfg: PlantConfig,
@@ -421,16 +438,11 @@ impl DaePlant {
         let (y, yp) = (self.ida.y(), self.ida.yp());
         let mut s = 0.0;
         for i in 0..4 {
-            let w = self.cfg.rtol * (y[i].abs() + ANGLE_SCALE) + self.cfg.atol;
+            let w = angle_weight(self.cfg.rtol, self.cfg.atol, y[i]);
             let z = yp[4 + i] / w;
             s += z * z;
         }
-        let norm = (s / self.form.len() as f64).sqrt();
-        if norm > 0.0 && norm.is_finite() {
-            (0.1 * (0.5 / norm).sqrt()).min(h)
-        } else {
-            h
-        }
+        restart_step((s / self.form.len() as f64).sqrt(), h)
     }
 }
 

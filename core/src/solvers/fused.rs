@@ -5,7 +5,7 @@
 //! Sines and cosines come from `control::fast::sin_cos` (fdlibm's algorithm, within 1 ulp of
 //! libm, without glibc's rounding-mode save and restore: libm's sincos was 11% of a GGL step).
 
-use crate::control::fast::sin_cos;
+use crate::control::fast::{sin_cos, LinkTrig};
 use crate::physics::kinematics::{Geometry, KinematicsError};
 use crate::physics::{Mat2, Mat2x4, Mat4, Mat4x2, Theta, Vec2, Vec4};
 
@@ -53,27 +53,7 @@ impl Trig {
     /// subtraction theorems. Two sin_cos and a square root instead of σ's four arctangents and
     /// the four sin_cos of [`Trig::new`].
     pub fn from_sigma(geom: &Geometry, q: &Vec2) -> Result<Self, KinematicsError> {
-        if !(q[0].is_finite() && q[1].is_finite()) {
-            return Err(KinematicsError::NotFinite { what: "joint angle q1 or q2" });
-        }
-        let [a1, a2, a3, a4] = geom.a;
-        let (s1, c1) = sin_cos(q[0]);
-        let (s2, c2) = sin_cos(q[1]);
-        let p1 = Vec2::new(a1 * c1, a1 * s1);
-        let p2 = Vec2::new(geom.c + a2 * c2, a2 * s2);
-        let d = p2 - p1;
-        let dist = d.norm();
-        let (min, max) = ((a3 - a4).abs(), a3 + a4);
-        if !(dist > min && dist < max) {
-            return Err(KinematicsError::NotAssemblable { q1: q[0], q2: q[1], elbow_distance: dist, min, max });
-        }
-        let along = (a3 * a3 - a4 * a4 + dist * dist) / (2.0 * dist);
-        let h = (a3 * a3 - along * along).max(0.0).sqrt();
-        let u = d / dist;
-        let left = Vec2::new(-u[1], u[0]);
-        let e = p1 + u * along + left * h;
-        let (c13, s13) = ((e[0] - p1[0]) / a3, (e[1] - p1[1]) / a3);
-        let (c24, s24) = ((e[0] - p2[0]) / a4, (e[1] - p2[1]) / a4);
+        let LinkTrig { s: [s1, s2, s13, s24], c: [c1, c2, c13, c24] } = LinkTrig::sigma(geom, q)?;
         Ok(Trig {
             sa: [s1, s2],
             ca: [c1, c2],

@@ -13,7 +13,7 @@ use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration}
 use crate::physics::kinematics::Geometry;
 use crate::physics::{KinematicsError, Theta, Vec2, Vec4};
 
-use super::dae::ANGLE_SCALE;
+use super::dae::{angle_weight, restart_step, ANGLE_SCALE};
 use super::fused::{self, Trig};
 use super::sundials::{Cvode, OdeSystem};
 use super::{
@@ -231,17 +231,20 @@ impl OdePlant {
         let mut s = 0.0;
         let scale = self.cv.system().weight_scale;
         for i in 0..2 {
-            let w = self.cfg.rtol * (y[i].abs() + ANGLE_SCALE) + self.cfg.atol;
+            let w = angle_weight(self.cfg.rtol, self.cfg.atol, y[i]);
             let z = scale[i] * xdot[2 + i] / w;
             s += z * z;
         }
-        let norm = (s / 4.0).sqrt();
-        if norm > 0.0 && norm.is_finite() {
-            (0.1 * (0.5 / norm).sqrt()).min(h)
-        } else {
-            h
-        }
+        restart_step((s / 4.0).sqrt(), h)
     }
+}
+
+/// CVODE flags by which a failing right-hand side (σ or the singularity check) stops the solve.
+fn is_rhs_failure(flag_name: &str) -> bool {
+    matches!(
+        flag_name,
+        "CV_RHSFUNC_FAIL" | "CV_FIRST_RHSFUNC_ERR" | "CV_REPTD_RHSFUNC_ERR" | "CV_UNREC_RHSFUNC_ERR" | "CV_RTFUNC_FAIL"
+    )
 }
 
 impl Plant for OdePlant {
@@ -324,31 +327,12 @@ impl Plant for OdePlant {
                 let (y, _) = self.cv.parts_mut();
                 y.copy_from_slice(&x0);
                 match (e, kin) {
-                    (
-                        PlantError::Solver {
-                            flag_name:
-                                "CV_RHSFUNC_FAIL"
-                                | "CV_FIRST_RHSFUNC_ERR"
-                                | "CV_REPTD_RHSFUNC_ERR"
-                                | "CV_UNREC_RHSFUNC_ERR"
-                                | "CV_RTFUNC_FAIL",
-                            t,
-                            ..
-                        },
-                        Some(KinematicsError::NearSingular { q, measure, .. }),
-                    ) => Err(PlantError::Singular { t, q, measure, threshold: self.cfg.singularity_threshold }),
-                    (
-                        PlantError::Solver {
-                            flag_name:
-                                "CV_RHSFUNC_FAIL"
-                                | "CV_FIRST_RHSFUNC_ERR"
-                                | "CV_REPTD_RHSFUNC_ERR"
-                                | "CV_UNREC_RHSFUNC_ERR"
-                                | "CV_RTFUNC_FAIL",
-                            ..
-                        },
-                        Some(k),
-                    ) => Err(PlantError::Kinematics(k)),
+                    (PlantError::Solver { flag_name, t, .. }, Some(k)) if is_rhs_failure(flag_name) => match k {
+                        KinematicsError::NearSingular { q, measure, .. } => {
+                            Err(PlantError::Singular { t, q, measure, threshold: self.cfg.singularity_threshold })
+                        }
+                        k => Err(PlantError::Kinematics(k)),
+                    },
                     (e, _) => Err(e),
                 }
             }
