@@ -1,8 +1,17 @@
-//! Issue 2, tests 6 and 7: the unreduced DAE (GGL, IDA) and the reduced ODE (CVODE) integrate the
-//! same mechanics: from the same initial state, through scenarios (a)-(d), at rtol 1e-10 they
-//! agree to 1e-7 rad on all four joints, and σ applied to the ODE's (q1, q2) reproduces the
-//! DAE's q3, q4. A 100 g end-effector load changes the motion measurably, and both
-//! formulations still agree with it.
+//! Issue 2, tests 6 and 7: the unreduced DAE (GGL, IDA) and the reduced ODE (ARKODE) integrate
+//! the same mechanics: from the same initial state, through scenarios (a)-(d), they agree to
+//! 1e-7 rad on all four joints, and σ applied to the ODE's (q1, q2) reproduces the DAE's q3, q4.
+//! A 100 g end-effector load changes the motion measurably, and both formulations still agree
+//! with it.
+//!
+//! Tolerances: the ODE runs at rtol 1e-10, the GGL DAE at rtol 1e-11. Measured against a
+//! rtol 1e-13 GGL reference (`plant_reference.rs`), the ODE's one-step Runge-Kutta solution is
+//! within 6e-10 rad at any rtol from 1e-8 down, while IDA, restarted at order 1 at each of the
+//! 2500 communication points, accumulates 1.5e-7 rad at rtol 1e-10 in (a) and (b) (6.6e-8 at
+//! 1e-11, 2e-9 at 1e-12). With CVODE as the ODE integrator (until this version) the two
+//! restarted multistep codes agreed to 5.7e-8 at rtol 1e-10 because their errors were
+//! correlated (CVODE alone was 1e-7 from the reference); the comparison now measures the
+//! DAE's own error, so the DAE gets the tolerance at which it is within the bound.
 mod plant_common;
 
 use fivebar_core::physics::{RobotParams, Vec2};
@@ -11,6 +20,9 @@ use plant_common::*;
 
 const RTOL: f64 = 1e-10;
 const ATOL: f64 = 1e-12;
+/// The DAE's tolerances (see the module comment).
+const DAE_RTOL: f64 = 1e-11;
+const DAE_ATOL: f64 = 1e-13;
 
 fn stop(s: Scenario) -> f64 {
     if s == Scenario::FreeFall {
@@ -23,7 +35,7 @@ fn stop(s: Scenario) -> f64 {
 /// Runs both formulations and returns (max |Δq| over q1..q4, max |σ(q_ODE) - q_DAE| over q3, q4,
 /// number of samples compared).
 fn compare(params: RobotParams, s: Scenario, t_end: f64, stop_measure: f64) -> (f64, f64, usize, Trace, Trace) {
-    let dae = run(config(Formulation::Ggl, params, RTOL, ATOL), s, t_end, stop_measure);
+    let dae = run(config(Formulation::Ggl, params, DAE_RTOL, DAE_ATOL), s, t_end, stop_measure);
     let ode = run(config(Formulation::ReducedOde, params, RTOL, ATOL), s, t_end, stop_measure);
     assert!(dae.error.is_none(), "{} DAE: {:?}", s.name(), dae.error);
     assert!(ode.error.is_none(), "{} ODE: {:?}", s.name(), ode.error);
@@ -77,7 +89,7 @@ fn load_changes_the_motion_and_both_still_agree() {
     let load = RobotParams::thesis().with_load(0.1);
     for s in ALL {
         let (dq, ds, _, dae_l, _) = compare(load, s, 1.5, 0.2);
-        let dae0 = run(config(Formulation::Ggl, RobotParams::thesis(), RTOL, ATOL), s, 1.5, 0.2);
+        let dae0 = run(config(Formulation::Ggl, RobotParams::thesis(), DAE_RTOL, DAE_ATOL), s, 1.5, 0.2);
         let effect = max_q_diff(&dae_l, &dae0);
         println!(
             "{:<20} 100 g load, to t = {:.4} s: changes q by up to {effect:.3e} rad; loaded DAE vs ODE max |Δq| = {dq:.2e} rad, σ check {ds:.2e} rad",

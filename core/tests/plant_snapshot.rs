@@ -120,7 +120,14 @@ fn stats_count_integrator_work() {
         }
         let s = p.stats();
         println!("{f:?}: 10 steps of 0.8 ms: {s:?}");
-        assert!(s.steps >= 10 && s.rhs_evals >= s.steps && s.jac_evals >= 1, "{f:?}: {s:?}");
+        assert!(s.steps >= 10 && s.rhs_evals >= s.steps, "{f:?}: {s:?}");
+        if f == Formulation::ReducedOde {
+            // Explicit Runge-Kutta (Dormand-Prince, 7 stages, the first one recomputed after
+            // every restart): no Newton iteration, no Jacobian.
+            assert!(s.jac_evals == 0 && s.rhs_evals >= 7 * s.steps, "{f:?}: {s:?}");
+        } else {
+            assert!(s.jac_evals >= 1, "{f:?}: {s:?}");
+        }
     }
 }
 

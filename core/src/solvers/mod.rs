@@ -197,6 +197,7 @@ pub trait Plant: Send {
 // Solvers (SUNDIALS IDA / CVODE) and the plant constructor.
 // ---------------------------------------------------------------------------------------------
 
+pub mod arkode;
 pub mod dae;
 mod fused;
 pub mod ode;

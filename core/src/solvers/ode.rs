@@ -1,21 +1,31 @@
-//! The reduced model (2.8)-(2.10) as an ODE in x = (q1, q2, q̇1, q̇2), solved by SUNDIALS CVODE
-//! (BDF, Newton, dense direct linear solver with CVODE's difference-quotient Jacobian).
+//! The reduced model (2.8)-(2.10) as an ODE in x = (q1, q2, q̇1, q̇2), solved by SUNDIALS ARKODE
+//! (ERKStep, the Dormand-Prince 5(4) pair, adaptive steps, error weights below).
 //!
 //! At every right-hand side evaluation q3, q4 come from σ(q) (assembly mode of Configuration 1),
 //! then ρ, ρ̇ and D, C, g (2.11)-(2.16) give q̈ = D⁻¹ (u - C q̇ - g). The model does not exist on
-//! the singular set sin(q1+q3-q2-q4) = 0: a CVODE root function on
+//! the singular set sin(q1+q3-q2-q4) = 0: an ARKODE root function on
 //! |sin(q1+q3-q2-q4)| - threshold stops the integration there with [`PlantError::Singular`],
 //! before the solver diverges. σ failures (the loop cannot close) are recoverable right-hand
-//! side failures for CVODE (it retries with a smaller step) and become
+//! side failures for ARKODE (it retries with a smaller step) and become
 //! [`PlantError::Kinematics`] if they persist.
+//!
+//! Why a one-step method (see also [`super::arkode`]): the torque jumps at every communication
+//! point, so a multistep method restarts at order 1 there. CVODE (BDF), used until this
+//! version, took 10 steps and 20 right-hand sides per 0.8 ms step and, restarted 2500 times in
+//! 2 s, left a global error of about 1e-7 rad at rtol 1e-10 (3e-6 rad at the default 1e-8).
+//! The Dormand-Prince pair covers a 0.8 ms (and a 5 ms) communication step in one step of 7
+//! right-hand sides, and its solution agrees with a rtol 1e-13 reference to 6e-10 rad at
+//! rtol 1e-8 already (`tests/plant_reference.rs`). Each step starts with the communication
+//! step itself as the trial step; a rejected trial costs one step and is counted.
 
 use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration};
 use crate::physics::kinematics::Geometry;
 use crate::physics::{KinematicsError, Theta, Vec2, Vec4};
 
-use super::dae::{angle_weight, restart_step, ANGLE_SCALE};
+use super::arkode::{Erk, ErkTable, ARK_ROOT_RETURN};
+use super::dae::ANGLE_SCALE;
 use super::fused::{self, Trig};
-use super::sundials::{Cvode, OdeSystem};
+use super::sundials::OdeSystem;
 use super::{
     validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
     SolverStats,
@@ -147,10 +157,10 @@ impl OdeSystem for OdeEquations {
     }
 }
 
-/// The five-bar as the reduced ODE plant on CVODE.
+/// The five-bar as the reduced ODE plant on ARKODE's explicit Runge-Kutta stepper.
 pub struct OdePlant {
     cfg: PlantConfig,
-    cv: Cvode<OdeEquations>,
+    erk: Erk<OdeEquations>,
     t: f64,
     /// ẋ at t for the last torque (the snapshot's ẏ).
     xdot: [f64; 4],
@@ -177,29 +187,29 @@ impl OdePlant {
             last_error: None,
         };
         let x0 = [q0[0], q0[1], qdot0[0], qdot0[1]];
-        let cv = Cvode::new(eq, 0.0, &x0, cfg.rtol, cfg.atol)?;
+        let erk = Erk::new(eq, 0.0, &x0, cfg.rtol, cfg.atol, ErkTable::DormandPrince745)?;
         let mut plant = OdePlant {
             cfg,
-            cv,
+            erk,
             t: 0.0,
             xdot: [0.0; 4],
             singular: None,
             stats: SolverStats::default(),
             last: SolverStats::default(),
         };
-        plant.cv.set_root_direction(&[-1])?;
-        plant.cv.set_max_num_steps(20_000)?;
+        plant.erk.set_root_direction(&[-1])?;
+        plant.erk.set_max_num_steps(20_000)?;
         plant.reset(0.0, q0, qdot0)?;
         Ok(plant)
     }
 
     pub fn equations(&self) -> &OdeEquations {
-        self.cv.system()
+        self.erk.system()
     }
 
     /// x = (q1, q2, q̇1, q̇2).
     pub fn state(&self) -> [f64; 4] {
-        let y = self.cv.y();
+        let y = self.erk.y();
         [y[0], y[1], y[2], y[3]]
     }
 
@@ -208,12 +218,12 @@ impl OdePlant {
     }
 
     pub fn last_solver_message(&self) -> String {
-        self.cv.context().last_error_message()
+        self.erk.context().last_error_message()
     }
 
     fn singular_error(&self) -> PlantError {
-        let eq = self.cv.system();
-        let y = self.cv.y();
+        let eq = self.erk.system();
+        let y = self.erk.y();
         let q = eq.geom.sigma(&Vec2::new(y[0], y[1])).unwrap_or(Vec4::new(y[0], y[1], f64::NAN, f64::NAN));
         PlantError::Singular {
             t: self.t,
@@ -222,28 +232,17 @@ impl OdePlant {
             threshold: eq.threshold,
         }
     }
-
-    /// Initial step after the restart: a tenth of the step whose backward-Euler local error
-    /// ½ h² |q̈| equals a quarter of the tolerance (see `DaePlant::initial_step`); it also
-    /// saves CVODE's own estimate, which costs extra right-hand side evaluations.
-    fn initial_step(&self, h: f64, xdot: &[f64; 4]) -> f64 {
-        let y = self.cv.y();
-        let mut s = 0.0;
-        let scale = self.cv.system().weight_scale;
-        for i in 0..2 {
-            let w = angle_weight(self.cfg.rtol, self.cfg.atol, y[i]);
-            let z = scale[i] * xdot[2 + i] / w;
-            s += z * z;
-        }
-        restart_step((s / 4.0).sqrt(), h)
-    }
 }
 
-/// CVODE flags by which a failing right-hand side (σ or the singularity check) stops the solve.
+/// ARKODE flags by which a failing right-hand side (σ or the singularity check) stops the solve.
 fn is_rhs_failure(flag_name: &str) -> bool {
     matches!(
         flag_name,
-        "CV_RHSFUNC_FAIL" | "CV_FIRST_RHSFUNC_ERR" | "CV_REPTD_RHSFUNC_ERR" | "CV_UNREC_RHSFUNC_ERR" | "CV_RTFUNC_FAIL"
+        "ARK_RHSFUNC_FAIL"
+            | "ARK_FIRST_RHSFUNC_ERR"
+            | "ARK_REPTD_RHSFUNC_ERR"
+            | "ARK_UNREC_RHSFUNC_ERR"
+            | "ARK_RTFUNC_FAIL"
     )
 }
 
@@ -253,8 +252,8 @@ impl Plant for OdePlant {
     }
 
     fn output(&self) -> PlantOutput {
-        let eq = self.cv.system();
-        let y = self.cv.y();
+        let eq = self.erk.system();
+        let y = self.erk.y();
         let geom = &eq.geom;
         let (q, qd) = match eq.dependent(y) {
             Ok(d) => d,
@@ -291,29 +290,28 @@ impl Plant for OdePlant {
         }
         let x0 = self.state();
         let xdot = {
-            let eq = self.cv.system_mut();
+            let eq = self.erk.system_mut();
             eq.u = u;
             eq.last_error = None;
             eq.update_weight_scale(&x0);
             eq.derivative(&x0)?
         };
         self.xdot = xdot;
-        let h0 = self.initial_step(h, &xdot);
         let result = (|| {
-            self.cv.reinit(self.t)?;
-            self.cv.set_stop_time(t1)?;
-            self.cv.set_init_step(h0)?;
-            self.cv.solve(t1)
+            self.erk.reinit(self.t)?;
+            self.erk.set_stop_time(t1)?;
+            self.erk.set_init_step(h)?;
+            self.erk.solve(t1)
         })();
-        let c = self.cv.counters();
+        let c = self.erk.counters();
         self.last = SolverStats::from(c);
         self.stats.accumulate(&self.last);
         match result {
-            Ok((tret, flag)) if flag == sundials_sys::CV_ROOT_RETURN => {
+            Ok((tret, flag)) if flag == ARK_ROOT_RETURN => {
                 // Stopped at |sin(q1+q3-q2-q4)| = threshold: keep that state, refuse to go on.
                 self.t = tret;
-                let y = self.cv.y().to_vec();
-                self.xdot = self.cv.system().derivative(&y).unwrap_or([f64::NAN; 4]);
+                let y = self.erk.y().to_vec();
+                self.xdot = self.erk.system().derivative(&y).unwrap_or([f64::NAN; 4]);
                 let e = self.singular_error();
                 self.singular = Some(e.clone());
                 Err(e)
@@ -323,8 +321,8 @@ impl Plant for OdePlant {
                 Ok(())
             }
             Err(e) => {
-                let kin = self.cv.system_mut().last_error.take();
-                let (y, _) = self.cv.parts_mut();
+                let kin = self.erk.system_mut().last_error.take();
+                let (y, _) = self.erk.parts_mut();
                 y.copy_from_slice(&x0);
                 match (e, kin) {
                     (PlantError::Solver { flag_name, t, .. }, Some(k)) if is_rhs_failure(flag_name) => match k {
@@ -344,7 +342,7 @@ impl Plant for OdePlant {
             return Err(PlantError::BadInput { what: format!("time t = {t} is not finite") });
         }
         validate_initial(q, qdot)?;
-        let eq = self.cv.system();
+        let eq = self.erk.system();
         let qp = eq.geom.sigma(&q)?;
         let s = eq.geom.singularity(&qp);
         if s.abs() <= eq.threshold {
@@ -356,7 +354,7 @@ impl Plant for OdePlant {
             });
         }
         let x = [q[0], q[1], qdot[0], qdot[1]];
-        let (y, eq) = self.cv.parts_mut();
+        let (y, eq) = self.erk.parts_mut();
         y.copy_from_slice(&x);
         eq.u = Vec2::zeros();
         eq.last_error = None;
@@ -369,7 +367,7 @@ impl Plant for OdePlant {
     fn snapshot(&self) -> PlantSnapshot {
         let mut s =
             PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y: [0.0; 12], yp: [0.0; 12] };
-        s.y[..4].copy_from_slice(self.cv.y());
+        s.y[..4].copy_from_slice(self.erk.y());
         s.yp[..4].copy_from_slice(&self.xdot);
         s
     }
@@ -386,11 +384,11 @@ impl Plant for OdePlant {
         if !(s.t.is_finite() && s.y[..4].iter().chain(&s.yp[..4]).all(|x| x.is_finite())) {
             return Err(PlantError::BadInput { what: "snapshot contains non-finite values".into() });
         }
-        let eq = self.cv.system();
+        let eq = self.erk.system();
         let qp = eq.geom.sigma(&Vec2::new(s.y[0], s.y[1]))?;
         let measure = eq.geom.singularity(&qp);
         let threshold = eq.threshold;
-        let (y, _) = self.cv.parts_mut();
+        let (y, _) = self.erk.parts_mut();
         y.copy_from_slice(&s.y[..4]);
         self.xdot.copy_from_slice(&s.yp[..4]);
         self.t = s.t;

@@ -1,16 +1,16 @@
 //! A thin safe layer over `sundials-sys` 0.6 (SUNDIALS 7.1, vendored and statically linked).
 //!
 //! * RAII owners of a `SUNContext`, serial `N_Vector`s, a dense `SUNMatrix`, a dense
-//!   `SUNLinearSolver`, and the IDA / CVODE memory blocks ([`Ida`], [`Cvode`]).
+//!   `SUNLinearSolver`, and the IDA memory block ([`Ida`]; ARKODE's is in `super::arkode`).
 //! * Direct linear solvers behind SUNDIALS' custom `SUNLinearSolver` interface
 //!   ([`DirectSolver`]): a stack-allocated dense LU of fixed size ([`FixedLu`], instead of the
 //!   generic SUNLinSol_Dense) and a block elimination for the five-bar's Newton matrices
 //!   ([`BlockLu`]); SUNLinSol_Dense stays available ([`LinearSolverKind::SundialsDense`]).
-//! * Flag-to-name mapping ([`ida_flag_name`], [`cv_flag_name`], [`ls_flag_name`]) so that failures
+//! * Flag-to-name mapping ([`ida_flag_name`], [`ls_flag_name`]; `arkode::ark_flag_name`) so that failures
 //!   surface as [`PlantError::Solver`] carrying e.g. `"IDA_CONV_FAIL"`.
 //! * The residual / right-hand side / Jacobian / root callbacks are generic `extern "C"`
 //!   trampolines into a Rust trait object ([`DaeSystem`], [`OdeSystem`]) whose storage is
-//!   reached through IDA's / CVODE's `user_data`. A panic inside a callback is caught
+//!   reached through IDA's / ARKODE's `user_data`. A panic inside a callback is caught
 //!   (`catch_unwind`) and turned into an unrecoverable error code (-1); it never unwinds into C.
 //!
 //! SUNDIALS' default error handler prints to stderr; the [`Context`] replaces it with one that
@@ -19,7 +19,7 @@
 //!
 //! Ownership and drop order: every SUNDIALS object keeps a pointer to its context. Each wrapper
 //! therefore holds an `Rc<Context>`, so the context is freed last. The composite owners
-//! [`Ida`] and [`Cvode`] hold every `Rc` clone of their context and never hand one out, which
+//! [`Ida`] and `arkode::Erk` hold every `Rc` clone of their context and never hand one out, which
 //! makes moving the whole solver to another thread sound (`unsafe impl Send`).
 
 use std::cell::RefCell;
@@ -75,47 +75,6 @@ pub fn ida_flag_name(flag: i32) -> &'static str {
     }
 }
 
-/// Name of a CVODE return flag (`CVode`, `CVodeInit`, `CVodeSet*`, ...).
-pub fn cv_flag_name(flag: i32) -> &'static str {
-    match flag {
-        0 => "CV_SUCCESS",
-        1 => "CV_TSTOP_RETURN",
-        2 => "CV_ROOT_RETURN",
-        99 => "CV_WARNING",
-        -1 => "CV_TOO_MUCH_WORK",
-        -2 => "CV_TOO_MUCH_ACC",
-        -3 => "CV_ERR_FAILURE",
-        -4 => "CV_CONV_FAILURE",
-        -5 => "CV_LINIT_FAIL",
-        -6 => "CV_LSETUP_FAIL",
-        -7 => "CV_LSOLVE_FAIL",
-        -8 => "CV_RHSFUNC_FAIL",
-        -9 => "CV_FIRST_RHSFUNC_ERR",
-        -10 => "CV_REPTD_RHSFUNC_ERR",
-        -11 => "CV_UNREC_RHSFUNC_ERR",
-        -12 => "CV_RTFUNC_FAIL",
-        -13 => "CV_NLS_INIT_FAIL",
-        -14 => "CV_NLS_SETUP_FAIL",
-        -15 => "CV_CONSTR_FAIL",
-        -16 => "CV_NLS_FAIL",
-        -20 => "CV_MEM_FAIL",
-        -21 => "CV_MEM_NULL",
-        -22 => "CV_ILL_INPUT",
-        -23 => "CV_NO_MALLOC",
-        -24 => "CV_BAD_K",
-        -25 => "CV_BAD_T",
-        -26 => "CV_BAD_DKY",
-        -27 => "CV_TOO_CLOSE",
-        -28 => "CV_VECTOROP_ERR",
-        -29 => "CV_PROJ_MEM_NULL",
-        -30 => "CV_PROJFUNC_FAIL",
-        -31 => "CV_REPTD_PROJFUNC_ERR",
-        -32 => "CV_CONTEXT_ERR",
-        -99 => "CV_UNRECOGNIZED_ERR",
-        _ => "CV_UNKNOWN_FLAG",
-    }
-}
-
 /// Name of a linear-solver-interface flag (`IDASetLinearSolver`, `CVodeSetJacFn`, ...);
 /// `prefix` is `"IDALS"` or `"CVLS"`.
 pub fn ls_flag_name(prefix: &'static str, flag: i32) -> &'static str {
@@ -146,7 +105,7 @@ pub fn ls_flag_name(prefix: &'static str, flag: i32) -> &'static str {
     }
 }
 
-fn solver_error(function: &'static str, flag: i32, flag_name: &'static str, t: f64) -> PlantError {
+pub(crate) fn solver_error(function: &'static str, flag: i32, flag_name: &'static str, t: f64) -> PlantError {
     PlantError::Solver { function, flag, flag_name, t }
 }
 
@@ -154,15 +113,6 @@ fn solver_error(function: &'static str, flag: i32, flag_name: &'static str, t: f
 fn check_ida(function: &'static str, flag: c_int, t: f64) -> Result<c_int, PlantError> {
     if flag < 0 {
         Err(solver_error(function, flag, ida_flag_name(flag), t))
-    } else {
-        Ok(flag)
-    }
-}
-
-#[inline]
-fn check_cv(function: &'static str, flag: c_int, t: f64) -> Result<c_int, PlantError> {
-    if flag < 0 {
-        Err(solver_error(function, flag, cv_flag_name(flag), t))
     } else {
         Ok(flag)
     }
@@ -177,7 +127,7 @@ fn check_ls(prefix: &'static str, function: &'static str, flag: c_int) -> Result
     }
 }
 
-fn null_error(function: &'static str) -> PlantError {
+pub(crate) fn null_error(function: &'static str) -> PlantError {
     solver_error(function, -1, "NULL_RETURN", f64::NAN)
 }
 
@@ -551,7 +501,7 @@ unsafe fn drop_content<D>(p: *mut c_void) {
 }
 
 /// A direct solver of dense N × N systems, plugged into SUNDIALS as a custom SUNLinearSolver
-/// (setup = factor the matrix IDA/CVODE assembled, solve = back-substitute).
+/// (setup = factor the matrix IDA assembled, solve = back-substitute).
 pub trait DirectSolver: Default {
     const N: usize;
     /// Factors the column-major N × N matrix `data`; false if it is singular.
@@ -869,7 +819,7 @@ pub trait DaeSystem {
     fn jacobian(&mut self, t: f64, cj: f64, y: &[f64], yp: &[f64], r: &[f64], jac: &mut DenseMut<'_>) -> i32;
 }
 
-/// An explicit ODE ẏ = f(t, y) for CVODE, with optional root functions.
+/// An explicit ODE ẏ = f(t, y) for ARKODE (`arkode::Erk`), with optional root functions.
 pub trait OdeSystem {
     fn rhs(&mut self, t: f64, y: &[f64], ydot: &mut [f64]) -> i32;
     /// Number of root functions (0 for none).
@@ -879,7 +829,7 @@ pub trait OdeSystem {
     fn roots(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) -> i32 {
         0
     }
-    /// Whether [`OdeSystem::error_weights`] replaces the scalar tolerances (CVodeWFtolerances).
+    /// Whether [`OdeSystem::error_weights`] replaces the scalar tolerances (ARKodeWFtolerances).
     fn has_error_weights(&self) -> bool {
         false
     }
@@ -889,9 +839,9 @@ pub trait OdeSystem {
     }
 }
 
-struct Shared<S> {
-    sys: S,
-    n: usize,
+pub(crate) struct Shared<S> {
+    pub(crate) sys: S,
+    pub(crate) n: usize,
 }
 
 unsafe extern "C" fn ida_res<S: DaeSystem>(
@@ -936,7 +886,7 @@ unsafe extern "C" fn ida_jac<S: DaeSystem>(
     })
 }
 
-unsafe extern "C" fn cv_rhs<S: OdeSystem>(
+pub(crate) unsafe extern "C" fn cv_rhs<S: OdeSystem>(
     t: sys::sunrealtype,
     y: sys::N_Vector,
     ydot: sys::N_Vector,
@@ -951,7 +901,7 @@ unsafe extern "C" fn cv_rhs<S: OdeSystem>(
     })
 }
 
-unsafe extern "C" fn cv_root<S: OdeSystem>(
+pub(crate) unsafe extern "C" fn cv_root<S: OdeSystem>(
     t: sys::sunrealtype,
     y: sys::N_Vector,
     gout: *mut sys::sunrealtype,
@@ -967,7 +917,11 @@ unsafe extern "C" fn cv_root<S: OdeSystem>(
     })
 }
 
-unsafe extern "C" fn cv_ewt<S: OdeSystem>(y: sys::N_Vector, ewt: sys::N_Vector, user_data: *mut c_void) -> c_int {
+pub(crate) unsafe extern "C" fn cv_ewt<S: OdeSystem>(
+    y: sys::N_Vector,
+    ewt: sys::N_Vector,
+    user_data: *mut c_void,
+) -> c_int {
     guard(|| {
         let sh = &mut *(user_data as *mut Shared<S>);
         let n = sh.n;
@@ -991,7 +945,7 @@ pub struct Counters {
 // IDA
 // ---------------------------------------------------------------------------------------------
 
-/// Tolerances of [`Ida::new`] / [`Cvode::new`].
+/// Tolerances of [`Ida::new`].
 #[derive(Clone, Copy, Debug)]
 pub enum Tolerances<'a> {
     Scalar { rtol: f64, atol: f64 },
@@ -1251,231 +1205,6 @@ impl<S: DaeSystem> Drop for Ida<S> {
     }
 }
 
-// ---------------------------------------------------------------------------------------------
-// CVODE
-// ---------------------------------------------------------------------------------------------
-
-/// CVODE (BDF, Newton, dense direct linear solver with CVODE's difference-quotient Jacobian),
-/// owning its system `S`; root functions of `S` are registered when it has any.
-pub struct Cvode<S: OdeSystem> {
-    mem: *mut c_void,
-    data: *mut Shared<S>,
-    _ls: DenseLinearSolver,
-    _mat: DenseMatrix,
-    y: NVector,
-    roots_found: Vec<c_int>,
-    ctx: Rc<Context>,
-}
-
-// SAFETY: see Ida.
-unsafe impl<S: OdeSystem + Send> Send for Cvode<S> {}
-
-impl<S: OdeSystem> Cvode<S> {
-    /// CVODE for `sys` at (t0, y0). `rtol`, `atol` are CVODE's scalar tolerances unless the system
-    /// supplies its own error weights ([`OdeSystem::has_error_weights`], CVodeWFtolerances).
-    pub fn new(sys: S, t0: f64, y0: &[f64], rtol: f64, atol: f64) -> Result<Self, PlantError> {
-        let n = y0.len();
-        let nroots = sys.num_roots();
-        let ctx = Context::new()?;
-        let y = NVector::from_slice(&ctx, y0)?;
-        let mat = DenseMatrix::new(&ctx, n, n)?;
-        let ls = DenseLinearSolver::of_kind(&ctx, &y, &mat, n, LinearSolverKind::Auto)?;
-        // SAFETY: valid context.
-        let mem = unsafe { sys::CVodeCreate(sys::CV_BDF, ctx.as_raw()) };
-        if mem.is_null() {
-            return Err(null_error("CVodeCreate"));
-        }
-        let data = Box::into_raw(Box::new(Shared { sys, n }));
-        let cv = Cvode { mem, data, _ls: ls, _mat: mat, y, roots_found: vec![0; nroots], ctx };
-        // SAFETY: valid memory and objects owned by `cv`.
-        unsafe {
-            check_cv("CVodeInit", sys::CVodeInit(mem, Some(cv_rhs::<S>), t0, cv.y.as_raw()), t0)?;
-            check_cv("CVodeSetUserData", sys::CVodeSetUserData(mem, data as *mut c_void), t0)?;
-            if (*data).sys.has_error_weights() {
-                check_cv("CVodeWFtolerances", sys::CVodeWFtolerances(mem, Some(cv_ewt::<S>)), t0)?;
-            } else {
-                check_cv("CVodeSStolerances", sys::CVodeSStolerances(mem, rtol, atol), t0)?;
-            }
-            check_ls(
-                "CVLS",
-                "CVodeSetLinearSolver",
-                sys::CVodeSetLinearSolver(mem, cv._ls.as_raw(), cv._mat.as_raw()),
-            )?;
-            if nroots > 0 {
-                check_cv("CVodeRootInit", sys::CVodeRootInit(mem, nroots as c_int, Some(cv_root::<S>)), t0)?;
-                check_cv("CVodeSetNoInactiveRootWarn", sys::CVodeSetNoInactiveRootWarn(mem), t0)?;
-            }
-        }
-        Ok(cv)
-    }
-
-    /// Direction of each root crossing to report (-1 decreasing, +1 increasing, 0 both).
-    pub fn set_root_direction(&mut self, dir: &[i32]) -> Result<(), PlantError> {
-        let mut d: Vec<c_int> = dir.to_vec();
-        // SAFETY: valid memory; CVODE copies the array.
-        unsafe { check_cv("CVodeSetRootDirection", sys::CVodeSetRootDirection(self.mem, d.as_mut_ptr()), f64::NAN)? };
-        Ok(())
-    }
-
-    #[inline]
-    pub fn system(&self) -> &S {
-        // SAFETY: see Ida::system.
-        unsafe { &(*self.data).sys }
-    }
-    #[inline]
-    pub fn system_mut(&mut self) -> &mut S {
-        // SAFETY: see Ida::system_mut.
-        unsafe { &mut (*self.data).sys }
-    }
-    #[inline]
-    pub fn y(&self) -> &[f64] {
-        self.y.as_slice()
-    }
-    #[inline]
-    pub fn parts_mut(&mut self) -> (&mut [f64], &mut S) {
-        // SAFETY: disjoint objects.
-        let sys = unsafe { &mut (*self.data).sys };
-        (self.y.as_mut_slice(), sys)
-    }
-
-    pub fn context(&self) -> &Context {
-        &self.ctx
-    }
-
-    /// CVodeReInit at (t0, y) taken from the plant's vector.
-    pub fn reinit(&mut self, t0: f64) -> Result<(), PlantError> {
-        // SAFETY: valid memory and vector.
-        unsafe { check_cv("CVodeReInit", sys::CVodeReInit(self.mem, t0, self.y.as_raw()), t0)? };
-        Ok(())
-    }
-
-    pub fn set_stop_time(&mut self, tstop: f64) -> Result<(), PlantError> {
-        // SAFETY: valid memory.
-        unsafe { check_cv("CVodeSetStopTime", sys::CVodeSetStopTime(self.mem, tstop), tstop)? };
-        Ok(())
-    }
-
-    pub fn set_init_step(&mut self, h0: f64) -> Result<(), PlantError> {
-        // SAFETY: valid memory.
-        unsafe { check_cv("CVodeSetInitStep", sys::CVodeSetInitStep(self.mem, h0), f64::NAN)? };
-        Ok(())
-    }
-
-    pub fn set_max_order(&mut self, k: i32) -> Result<(), PlantError> {
-        // SAFETY: valid memory.
-        unsafe { check_cv("CVodeSetMaxOrd", sys::CVodeSetMaxOrd(self.mem, k), f64::NAN)? };
-        Ok(())
-    }
-
-    pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), PlantError> {
-        // SAFETY: valid memory.
-        unsafe { check_cv("CVodeSetMaxNumSteps", sys::CVodeSetMaxNumSteps(self.mem, n as c_long), f64::NAN)? };
-        Ok(())
-    }
-
-    /// CVodeSetEtaMax: maximum step growth factor in general steps (default 10).
-    pub fn set_eta_max(&mut self, eta: f64) -> Result<(), PlantError> {
-        // SAFETY: valid memory.
-        unsafe { check_cv("CVodeSetEtaMax", sys::CVodeSetEtaMax(self.mem, eta), f64::NAN)? };
-        Ok(())
-    }
-
-    /// CVodeSetEtaFixedStepBounds (default 0, 1.5).
-    pub fn set_eta_fixed_step_bounds(&mut self, eta_min_fx: f64, eta_max_fx: f64) -> Result<(), PlantError> {
-        // SAFETY: valid memory.
-        unsafe {
-            check_cv(
-                "CVodeSetEtaFixedStepBounds",
-                sys::CVodeSetEtaFixedStepBounds(self.mem, eta_min_fx, eta_max_fx),
-                f64::NAN,
-            )?
-        };
-        Ok(())
-    }
-
-    /// CVodeSetEtaMaxFirstStep (default 1e4) and CVodeSetEtaMaxEarlyStep (default 10).
-    pub fn set_eta_max_first_and_early(&mut self, first: f64, early: f64) -> Result<(), PlantError> {
-        // SAFETY: valid memory.
-        unsafe {
-            check_cv("CVodeSetEtaMaxFirstStep", sys::CVodeSetEtaMaxFirstStep(self.mem, first), f64::NAN)?;
-            check_cv("CVodeSetEtaMaxEarlyStep", sys::CVodeSetEtaMaxEarlyStep(self.mem, early), f64::NAN)?;
-        };
-        Ok(())
-    }
-
-    /// CVodeSetDeltaGammaMaxLSetup (default 0.3) and CVodeSetLSetupFrequency (default 20).
-    pub fn set_lsetup_policy(&mut self, dgmax: f64, msbp: i64) -> Result<(), PlantError> {
-        // SAFETY: valid memory.
-        unsafe {
-            check_cv("CVodeSetDeltaGammaMaxLSetup", sys::CVodeSetDeltaGammaMaxLSetup(self.mem, dgmax), f64::NAN)?;
-            check_cv("CVodeSetLSetupFrequency", sys::CVodeSetLSetupFrequency(self.mem, msbp as c_long), f64::NAN)?;
-        };
-        Ok(())
-    }
-
-    /// CVode in normal mode to `tout`; returns (t reached, flag ≥ 0, e.g. CV_ROOT_RETURN).
-    pub fn solve(&mut self, tout: f64) -> Result<(f64, i32), PlantError> {
-        let mut tret = 0.0;
-        // SAFETY: see Ida::solve.
-        let flag = unsafe { sys::CVode(self.mem, tout, self.y.as_raw(), &mut tret, sys::CV_NORMAL) };
-        if flag < 0 {
-            let mut tcur = f64::NAN;
-            // SAFETY: valid memory.
-            unsafe { sys::CVodeGetCurrentTime(self.mem, &mut tcur) };
-            return Err(solver_error("CVode", flag, cv_flag_name(flag), tcur));
-        }
-        Ok((tret, flag))
-    }
-
-    /// Which roots were found by the last CV_ROOT_RETURN (entries ±1 for found, 0 otherwise).
-    pub fn roots_found(&mut self) -> &[c_int] {
-        if !self.roots_found.is_empty() {
-            // SAFETY: the array has num_roots entries.
-            unsafe { sys::CVodeGetRootInfo(self.mem, self.roots_found.as_mut_ptr()) };
-        }
-        &self.roots_found
-    }
-
-    /// Counters since the last (re-)initialisation; `rhs_evals` includes those of the
-    /// difference-quotient Jacobian.
-    pub fn counters(&self) -> Counters {
-        let (mut nst, mut nfe, mut nfels, mut nje, mut netf, mut ncfn): (
-            c_long,
-            c_long,
-            c_long,
-            c_long,
-            c_long,
-            c_long,
-        ) = (0, 0, 0, 0, 0, 0);
-        // SAFETY: valid memory; out-pointers to locals.
-        unsafe {
-            sys::CVodeGetNumSteps(self.mem, &mut nst);
-            sys::CVodeGetNumRhsEvals(self.mem, &mut nfe);
-            sys::CVodeGetNumLinRhsEvals(self.mem, &mut nfels);
-            sys::CVodeGetNumJacEvals(self.mem, &mut nje);
-            sys::CVodeGetNumErrTestFails(self.mem, &mut netf);
-            sys::CVodeGetNumNonlinSolvConvFails(self.mem, &mut ncfn);
-        }
-        Counters {
-            steps: nst as u64,
-            rhs_evals: (nfe + nfels) as u64,
-            jac_evals: nje as u64,
-            error_test_failures: netf as u64,
-            nonlinear_failures: ncfn as u64,
-        }
-    }
-}
-
-impl<S: OdeSystem> Drop for Cvode<S> {
-    fn drop(&mut self) {
-        // SAFETY: we own mem and data.
-        unsafe {
-            sys::CVodeFree(&mut self.mem);
-            drop(Box::from_raw(self.data));
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1496,30 +1225,32 @@ mod tests {
     }
 
     #[test]
-    fn cvode_decay_and_root() {
-        let mut cv = Cvode::new(Decay, 0.0, &[1.0], 1e-10, 1e-12).unwrap();
-        let (t, flag) = cv.solve(1.0).unwrap();
-        assert_eq!(flag, sys::CV_ROOT_RETURN);
+    fn ode_callbacks_decay_and_root() {
+        use super::super::arkode::{Erk, ErkTable, ARK_ROOT_RETURN};
+        let mut erk = Erk::new(Decay, 0.0, &[1.0], 1e-10, 1e-12, ErkTable::DormandPrince745).unwrap();
+        let (t, flag) = erk.solve(1.0).unwrap();
+        assert_eq!(flag, ARK_ROOT_RETURN);
         assert!((t - 2f64.ln()).abs() < 1e-8, "root at {t}");
-        assert_eq!(cv.roots_found(), &[-1]);
+        assert_eq!(erk.roots_found(), &[-1]);
     }
 
     struct Panicky;
     impl OdeSystem for Panicky {
         fn rhs(&mut self, _t: f64, _y: &[f64], _ydot: &mut [f64]) -> i32 {
-            panic!("deliberate panic inside a CVODE callback")
+            panic!("deliberate panic inside an ODE callback")
         }
     }
 
     #[test]
     fn panic_in_callback_becomes_typed_error() {
-        let mut cv = Cvode::new(Panicky, 0.0, &[1.0], 1e-8, 1e-10).unwrap();
-        let err = cv.solve(1.0).unwrap_err();
+        use super::super::arkode::{Erk, ErkTable};
+        let mut erk = Erk::new(Panicky, 0.0, &[1.0], 1e-8, 1e-10, ErkTable::DormandPrince745).unwrap();
+        let err = erk.solve(1.0).unwrap_err();
         match err {
-            PlantError::Solver { flag_name, .. } => assert!(flag_name.starts_with("CV_"), "{flag_name}"),
+            PlantError::Solver { flag_name, .. } => assert!(flag_name.starts_with("ARK_"), "{flag_name}"),
             e => panic!("unexpected {e:?}"),
         }
-        assert!(!cv.context().last_error_message().is_empty());
+        assert!(!erk.context().last_error_message().is_empty());
     }
 
     #[test]
@@ -1654,8 +1385,7 @@ mod tests {
     #[test]
     fn flag_names() {
         assert_eq!(ida_flag_name(sys::IDA_CONV_FAIL), "IDA_CONV_FAIL");
-        assert_eq!(cv_flag_name(sys::CV_TOO_MUCH_WORK), "CV_TOO_MUCH_WORK");
         assert_eq!(ls_flag_name("IDALS", sys::IDALS_ILL_INPUT), "IDALS_ILL_INPUT");
-        assert_eq!(ls_flag_name("CVLS", sys::CVLS_SUNLS_FAIL), "CVLS_SUNLS_FAIL");
+        assert_eq!(ls_flag_name("CVLS", -9), "CVLS_SUNLS_FAIL");
     }
 }

@@ -1,0 +1,341 @@
+//! SUNDIALS ARKODE's explicit Runge-Kutta stepper (ERKStep) behind the same [`OdeSystem`]
+//! trait as CVODE.
+//!
+//! `sundials-sys` 0.6 builds and links ARKODE (feature `arkode`) but its bindgen header does not
+//! include ARKODE's headers, so the handful of functions used here are declared below, copied
+//! from `arkode/arkode.h` and `arkode/arkode_erkstep.h` of the vendored SUNDIALS 7.1.1 (the
+//! constants are the values printed there).
+//!
+//! Why an explicit one-step method for the reduced ODE: under zero-order hold the torque jumps
+//! at every communication point, so every multistep integrator (CVODE's BDF or Adams) has to be
+//! restarted there and climbs back from order 1 with small steps (10 steps and 20 right-hand
+//! sides per 0.8 ms step, measured). A Runge-Kutta method has no history: after a restart its
+//! first step is as accurate as any other, and one or two steps of an order-6 pair cover a
+//! 0.8 ms communication step at rtol 1e-8. The reduced ODE is not stiff away from the singular
+//! set, which the plant refuses to cross anyway.
+
+use std::ffi::{c_int, c_long, c_void};
+use std::rc::Rc;
+
+use sundials_sys as sys;
+
+use super::sundials::{
+    cv_ewt, cv_rhs, cv_root, null_error, solver_error, Context, Counters, NVector, OdeSystem, Shared,
+};
+use super::PlantError;
+
+type ArkRhsFn = Option<unsafe extern "C" fn(f64, sys::N_Vector, sys::N_Vector, *mut c_void) -> c_int>;
+type ArkRootFn = Option<unsafe extern "C" fn(f64, sys::N_Vector, *mut f64, *mut c_void) -> c_int>;
+type ArkEwtFn = Option<unsafe extern "C" fn(sys::N_Vector, sys::N_Vector, *mut c_void) -> c_int>;
+
+extern "C" {
+    fn ERKStepCreate(f: ArkRhsFn, t0: f64, y0: sys::N_Vector, ctx: sys::SUNContext) -> *mut c_void;
+    fn ERKStepReInit(mem: *mut c_void, f: ArkRhsFn, t0: f64, y0: sys::N_Vector) -> c_int;
+    fn ERKStepSetTableNum(mem: *mut c_void, table: c_int) -> c_int;
+    fn ERKStepGetNumRhsEvals(mem: *mut c_void, nfevals: *mut c_long) -> c_int;
+    fn ARKodeFree(mem: *mut *mut c_void);
+    fn ARKodeSetUserData(mem: *mut c_void, data: *mut c_void) -> c_int;
+    fn ARKodeSStolerances(mem: *mut c_void, rtol: f64, atol: f64) -> c_int;
+    fn ARKodeWFtolerances(mem: *mut c_void, efun: ArkEwtFn) -> c_int;
+    fn ARKodeRootInit(mem: *mut c_void, nrtfn: c_int, g: ArkRootFn) -> c_int;
+    fn ARKodeSetRootDirection(mem: *mut c_void, rootdir: *mut c_int) -> c_int;
+    fn ARKodeSetNoInactiveRootWarn(mem: *mut c_void) -> c_int;
+    fn ARKodeGetRootInfo(mem: *mut c_void, rootsfound: *mut c_int) -> c_int;
+    fn ARKodeSetStopTime(mem: *mut c_void, tstop: f64) -> c_int;
+    fn ARKodeSetInitStep(mem: *mut c_void, hin: f64) -> c_int;
+    fn ARKodeSetMaxNumSteps(mem: *mut c_void, mxsteps: c_long) -> c_int;
+    fn ARKodeEvolve(mem: *mut c_void, tout: f64, yout: sys::N_Vector, tret: *mut f64, itask: c_int) -> c_int;
+    fn ARKodeGetCurrentTime(mem: *mut c_void, tcur: *mut f64) -> c_int;
+    fn ARKodeGetLastStep(mem: *mut c_void, hlast: *mut f64) -> c_int;
+    fn ARKodeGetNumSteps(mem: *mut c_void, nsteps: *mut c_long) -> c_int;
+    fn ARKodeGetNumErrTestFails(mem: *mut c_void, netfails: *mut c_long) -> c_int;
+}
+
+/// `ARK_NORMAL` (arkode.h).
+const ARK_NORMAL: c_int = 1;
+/// `ARK_ROOT_RETURN` (arkode.h).
+pub const ARK_ROOT_RETURN: c_int = 2;
+
+/// Built-in ERK tables (`ARKODE_ERKTableID`, arkode_butcher_erk.h) offered here.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErkTable {
+    /// ARKODE_DORMAND_PRINCE_7_4_5: 7 stages (FSAL), order 5, embedding 4.
+    DormandPrince745 = 8,
+    /// ARKODE_VERNER_8_5_6: 8 stages, order 6, embedding 5.
+    Verner856 = 10,
+    /// ARKODE_VERNER_9_5_6: 9 stages, order 6, embedding 5 ("most efficient" Verner pair).
+    Verner956 = 18,
+    /// ARKODE_VERNER_10_6_7: 10 stages, order 7, embedding 6.
+    Verner1067 = 19,
+    /// ARKODE_VERNER_13_7_8: 13 stages, order 8, embedding 7.
+    Verner1378 = 20,
+}
+
+/// Name of an ARKODE return flag (arkode.h).
+pub fn ark_flag_name(flag: i32) -> &'static str {
+    match flag {
+        0 => "ARK_SUCCESS",
+        1 => "ARK_TSTOP_RETURN",
+        2 => "ARK_ROOT_RETURN",
+        99 => "ARK_WARNING",
+        -1 => "ARK_TOO_MUCH_WORK",
+        -2 => "ARK_TOO_MUCH_ACC",
+        -3 => "ARK_ERR_FAILURE",
+        -4 => "ARK_CONV_FAILURE",
+        -8 => "ARK_RHSFUNC_FAIL",
+        -9 => "ARK_FIRST_RHSFUNC_ERR",
+        -10 => "ARK_REPTD_RHSFUNC_ERR",
+        -11 => "ARK_UNREC_RHSFUNC_ERR",
+        -12 => "ARK_RTFUNC_FAIL",
+        -20 => "ARK_MEM_FAIL",
+        -21 => "ARK_MEM_NULL",
+        -22 => "ARK_ILL_INPUT",
+        -23 => "ARK_NO_MALLOC",
+        -25 => "ARK_BAD_T",
+        -27 => "ARK_TOO_CLOSE",
+        -28 => "ARK_VECTOROP_ERR",
+        _ => "ARK_UNKNOWN_FLAG",
+    }
+}
+
+#[inline]
+fn check_ark(function: &'static str, flag: c_int, t: f64) -> Result<c_int, PlantError> {
+    if flag < 0 {
+        Err(solver_error(function, flag, ark_flag_name(flag), t))
+    } else {
+        Ok(flag)
+    }
+}
+
+/// ARKODE ERKStep owning its system `S`; root functions of `S` are registered when it has any.
+pub struct Erk<S: OdeSystem> {
+    mem: *mut c_void,
+    data: *mut Shared<S>,
+    y: NVector,
+    roots_found: Vec<c_int>,
+    ctx: Rc<Context>,
+}
+
+// SAFETY: as for `Ida`: every Rc<Context> clone lives inside this struct and is never handed
+// out; serial vectors keep no thread-local state.
+unsafe impl<S: OdeSystem + Send> Send for Erk<S> {}
+
+impl<S: OdeSystem> Erk<S> {
+    /// ERKStep for `sys` at (t0, y0) with the Butcher pair `table`. `rtol`, `atol` are scalar
+    /// tolerances unless the system supplies its own error weights
+    /// ([`OdeSystem::has_error_weights`], ARKodeWFtolerances).
+    pub fn new(sys: S, t0: f64, y0: &[f64], rtol: f64, atol: f64, table: ErkTable) -> Result<Self, PlantError> {
+        let n = y0.len();
+        let nroots = sys.num_roots();
+        let ctx = Context::new()?;
+        let y = NVector::from_slice(&ctx, y0)?;
+        // SAFETY: valid context and vector; ERKStepCreate copies y0.
+        let mem = unsafe { ERKStepCreate(Some(cv_rhs::<S>), t0, y.as_raw(), ctx.as_raw()) };
+        if mem.is_null() {
+            return Err(null_error("ERKStepCreate"));
+        }
+        let data = Box::into_raw(Box::new(Shared { sys, n }));
+        // From here on, Drop frees mem and data.
+        let erk = Erk { mem, data, y, roots_found: vec![0; nroots], ctx };
+        // SAFETY: valid memory and objects owned by `erk`.
+        unsafe {
+            check_ark("ARKodeSetUserData", ARKodeSetUserData(mem, data as *mut c_void), t0)?;
+            check_ark("ERKStepSetTableNum", ERKStepSetTableNum(mem, table as c_int), t0)?;
+            if (*data).sys.has_error_weights() {
+                check_ark("ARKodeWFtolerances", ARKodeWFtolerances(mem, Some(cv_ewt::<S>)), t0)?;
+            } else {
+                check_ark("ARKodeSStolerances", ARKodeSStolerances(mem, rtol, atol), t0)?;
+            }
+            if nroots > 0 {
+                check_ark("ARKodeRootInit", ARKodeRootInit(mem, nroots as c_int, Some(cv_root::<S>)), t0)?;
+                check_ark("ARKodeSetNoInactiveRootWarn", ARKodeSetNoInactiveRootWarn(mem), t0)?;
+            }
+        }
+        Ok(erk)
+    }
+
+    /// Direction of each root crossing to report (-1 decreasing, +1 increasing, 0 both).
+    pub fn set_root_direction(&mut self, dir: &[i32]) -> Result<(), PlantError> {
+        let mut d: Vec<c_int> = dir.to_vec();
+        // SAFETY: valid memory; ARKODE copies the array.
+        unsafe { check_ark("ARKodeSetRootDirection", ARKodeSetRootDirection(self.mem, d.as_mut_ptr()), f64::NAN)? };
+        Ok(())
+    }
+
+    #[inline]
+    pub fn system(&self) -> &S {
+        // SAFETY: `data` is owned by self and only borrowed through self.
+        unsafe { &(*self.data).sys }
+    }
+    #[inline]
+    pub fn system_mut(&mut self) -> &mut S {
+        // SAFETY: as above, exclusive through &mut self.
+        unsafe { &mut (*self.data).sys }
+    }
+    #[inline]
+    pub fn y(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+    #[inline]
+    pub fn parts_mut(&mut self) -> (&mut [f64], &mut S) {
+        // SAFETY: disjoint objects.
+        let sys = unsafe { &mut (*self.data).sys };
+        (self.y.as_mut_slice(), sys)
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    /// ERKStepReInit at (t0, y) taken from the plant's vector: forgets the step-size history and
+    /// the counters (the stepper has no other history); no allocation.
+    pub fn reinit(&mut self, t0: f64) -> Result<(), PlantError> {
+        // SAFETY: valid memory and vector.
+        unsafe { check_ark("ERKStepReInit", ERKStepReInit(self.mem, Some(cv_rhs::<S>), t0, self.y.as_raw()), t0)? };
+        Ok(())
+    }
+
+    pub fn set_stop_time(&mut self, tstop: f64) -> Result<(), PlantError> {
+        // SAFETY: valid memory.
+        unsafe { check_ark("ARKodeSetStopTime", ARKodeSetStopTime(self.mem, tstop), tstop)? };
+        Ok(())
+    }
+
+    pub fn set_init_step(&mut self, h0: f64) -> Result<(), PlantError> {
+        // SAFETY: valid memory.
+        unsafe { check_ark("ARKodeSetInitStep", ARKodeSetInitStep(self.mem, h0), f64::NAN)? };
+        Ok(())
+    }
+
+    pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), PlantError> {
+        // SAFETY: valid memory.
+        unsafe { check_ark("ARKodeSetMaxNumSteps", ARKodeSetMaxNumSteps(self.mem, n as c_long), f64::NAN)? };
+        Ok(())
+    }
+
+    /// ARKodeEvolve in normal mode to `tout`; returns (t reached, flag ≥ 0, e.g. [`ARK_ROOT_RETURN`]).
+    pub fn solve(&mut self, tout: f64) -> Result<(f64, i32), PlantError> {
+        let mut tret = 0.0;
+        // SAFETY: valid memory; the output vector is ours.
+        let flag = unsafe { ARKodeEvolve(self.mem, tout, self.y.as_raw(), &mut tret, ARK_NORMAL) };
+        if flag < 0 {
+            let mut tcur = f64::NAN;
+            // SAFETY: valid memory.
+            unsafe { ARKodeGetCurrentTime(self.mem, &mut tcur) };
+            return Err(solver_error("ARKodeEvolve", flag, ark_flag_name(flag), tcur));
+        }
+        Ok((tret, flag))
+    }
+
+    /// Size of the last step taken.
+    pub fn last_step(&self) -> f64 {
+        let mut h = 0.0;
+        // SAFETY: valid memory.
+        unsafe { ARKodeGetLastStep(self.mem, &mut h) };
+        h
+    }
+
+    /// Which roots were found by the last ARK_ROOT_RETURN (entries ±1 for found, 0 otherwise).
+    pub fn roots_found(&mut self) -> &[c_int] {
+        if !self.roots_found.is_empty() {
+            // SAFETY: the array has num_roots entries.
+            unsafe { ARKodeGetRootInfo(self.mem, self.roots_found.as_mut_ptr()) };
+        }
+        &self.roots_found
+    }
+
+    /// Counters since the last (re-)initialisation (no Jacobians, no nonlinear solves).
+    pub fn counters(&self) -> Counters {
+        let (mut nst, mut nfe, mut netf): (c_long, c_long, c_long) = (0, 0, 0);
+        // SAFETY: valid memory; out-pointers to locals.
+        unsafe {
+            ARKodeGetNumSteps(self.mem, &mut nst);
+            ERKStepGetNumRhsEvals(self.mem, &mut nfe);
+            ARKodeGetNumErrTestFails(self.mem, &mut netf);
+        }
+        Counters {
+            steps: nst as u64,
+            rhs_evals: nfe as u64,
+            jac_evals: 0,
+            error_test_failures: netf as u64,
+            nonlinear_failures: 0,
+        }
+    }
+}
+
+impl<S: OdeSystem> Drop for Erk<S> {
+    fn drop(&mut self) {
+        // SAFETY: we own mem and data.
+        unsafe {
+            ARKodeFree(&mut self.mem);
+            drop(Box::from_raw(self.data));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ẏ = A y with A = [[0, 1], [-1, 0]]: y = (cos t, -sin t); root where y0 = 0.5 decreasing.
+    struct Oscillator;
+    impl OdeSystem for Oscillator {
+        fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) -> i32 {
+            ydot[0] = y[1];
+            ydot[1] = -y[0];
+            0
+        }
+        fn num_roots(&self) -> usize {
+            1
+        }
+        fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> i32 {
+            g[0] = y[0] - 0.5;
+            0
+        }
+    }
+
+    #[test]
+    fn integrates_an_oscillator_to_tolerance_and_finds_the_root() {
+        // The root is located on ARKODE's Hermite interpolant (degree ≤ 5); over the long steps
+        // of the order-8 pair (≈ 0.5 here) that interpolant is only good to ≈ 6e-8, so the root
+        // check covers the pairs whose steps the interpolant resolves.
+        for table in [ErkTable::DormandPrince745, ErkTable::Verner956] {
+            let mut erk = Erk::new(Oscillator, 0.0, &[1.0, 0.0], 1e-10, 1e-12, table).unwrap();
+            erk.set_stop_time(0.5).unwrap();
+            let (t, flag) = erk.solve(0.5).unwrap();
+            assert_eq!(flag, 1, "{table:?}: stop-time return");
+            assert_eq!(t, 0.5);
+            assert!((erk.y()[0] - 0.5f64.cos()).abs() < 1e-9, "{table:?}: {}", erk.y()[0]);
+            assert!((erk.y()[1] + 0.5f64.sin()).abs() < 1e-9, "{table:?}: {}", erk.y()[1]);
+            // Restart at t = 0.5 and run into the root cos t = 0.5 at t = π/3.
+            erk.reinit(0.5).unwrap();
+            erk.set_stop_time(2.0).unwrap();
+            let (t, flag) = erk.solve(2.0).unwrap();
+            assert_eq!(flag, ARK_ROOT_RETURN, "{table:?}");
+            assert!((t - std::f64::consts::FRAC_PI_3).abs() < 1e-8, "{table:?}: root at {t}");
+            assert_eq!(erk.roots_found(), &[-1]);
+            assert!(erk.counters().steps > 0);
+        }
+    }
+
+    /// A right-hand side that fails for good surfaces as a named ARKODE error, not a crash.
+    struct Failing;
+    impl OdeSystem for Failing {
+        fn rhs(&mut self, _t: f64, _y: &[f64], _ydot: &mut [f64]) -> i32 {
+            -1
+        }
+    }
+
+    #[test]
+    fn unrecoverable_rhs_failure_is_a_named_error() {
+        let mut erk = Erk::new(Failing, 0.0, &[1.0], 1e-8, 1e-10, ErkTable::Verner956).unwrap();
+        match erk.solve(1.0) {
+            Err(PlantError::Solver { function, flag_name, .. }) => {
+                assert_eq!(function, "ARKodeEvolve");
+                assert!(flag_name.contains("RHSFUNC"), "{flag_name}");
+            }
+            other => panic!("expected a solver error, got {other:?}"),
+        }
+        assert_eq!(ark_flag_name(-1), "ARK_TOO_MUCH_WORK");
+    }
+}

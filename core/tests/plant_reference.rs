@@ -1,0 +1,48 @@
+//! Each formulation against an independent tight reference: the GGL DAE at rtol 1e-13, over
+//! scenarios (a)-(d) of issue 2 (2 s, 0.8 ms zero-order-hold steps, (d) stopped at
+//! |sin(q1+q3-q2-q4)| = 0.2 as in `plant_dae_vs_ode.rs`).
+//!
+//! The reduced ODE (ARKODE, Dormand-Prince) must stay within its own relative tolerance of the
+//! reference at the default tolerances (rtol 1e-8): a one-step method loses nothing at the
+//! 2500 restarts. The errors of the DAE plants, which do, are printed for the record
+//! (docs/model.md quotes them).
+mod plant_common;
+
+use fivebar_core::physics::RobotParams;
+use fivebar_core::solvers::Formulation;
+use plant_common::*;
+
+fn stop(s: Scenario) -> f64 {
+    if s == Scenario::FreeFall {
+        0.2
+    } else {
+        0.0
+    }
+}
+
+#[test]
+fn reduced_ode_is_within_its_tolerance_of_a_tight_reference() {
+    let p = RobotParams::thesis();
+    for s in ALL {
+        let reference = run(config(Formulation::Ggl, p, 1e-13, 1e-15), s, 2.0, stop(s));
+        assert!(reference.error.is_none(), "{}: reference {:?}", s.name(), reference.error);
+        let mut line = String::new();
+        for (name, f, rtol) in [
+            ("ODE", Formulation::ReducedOde, 1e-8),
+            ("ODE", Formulation::ReducedOde, 1e-10),
+            ("GGL", Formulation::Ggl, 1e-8),
+            ("GGL", Formulation::Ggl, 1e-10),
+            ("index 1", Formulation::Index1, 1e-8),
+        ] {
+            let r = run(config(f, p, rtol, rtol * 1e-2), s, 2.0, stop(s));
+            assert!(r.error.is_none(), "{} {name} at rtol {rtol:e}: {:?}", s.name(), r.error);
+            assert_eq!(r.out.len(), reference.out.len(), "{} {name}: both must run equally long", s.name());
+            let d = max_q_diff(&r, &reference);
+            line += &format!("  {name} rtol {rtol:.0e}: {d:.2e}");
+            if f == Formulation::ReducedOde {
+                assert!(d <= rtol.max(1e-9), "{}: the ODE at rtol {rtol:e} is {d:e} rad off the reference", s.name());
+            }
+        }
+        println!("{:<20} max |q - q_ref| (rad):{line}", s.name());
+    }
+}
