@@ -1,5 +1,5 @@
 //! One 0.8 ms plant step with constant torque for the GGL DAE, the index-1 DAE (IDA) and the
-//! reduced ODE (CVODE), at the default tolerances of `PlantConfig` (rtol 1e-8, atol 1e-10).
+//! reduced ODE (ARKODE), at the default tolerances of `PlantConfig` (rtol 1e-8, atol 1e-10).
 //!
 //! Every iteration restores the same snapshot and performs one `step(u, 0.8 ms)`, so every
 //! iteration does the same work: re-initialisation, consistent ẏ for u, integration to t + h

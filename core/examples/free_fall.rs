@@ -1,6 +1,6 @@
 //! Demo (`scripts/run` until the FMUs exist): the five-bar falls from Configuration 1
 //! (q1 = q2 = 90°, at rest, no torque) under gravity. The unreduced DAE (GGL, SUNDIALS IDA) and
-//! the reduced ODE (2.8)-(2.10) (SUNDIALS CVODE) are stepped side by side in 0.8 ms steps until
+//! the reduced ODE (2.8)-(2.10) (SUNDIALS ARKODE) are stepped side by side in 0.8 ms steps until
 //! the ODE refuses to go on near the singular set sin(q1+q3-q2-q4) = 0; the DAE then falls on
 //! through it.
 //!
@@ -20,7 +20,7 @@ fn main() {
     let mut dae = new_plant(cfg(Formulation::Ggl), q0, Vec2::zeros()).expect("GGL plant");
     let mut ode = new_plant(cfg(Formulation::ReducedOde), q0, Vec2::zeros()).expect("ODE plant");
     println!("Five-bar free fall from Configuration 1, u = 0, steps of 0.8 ms, rtol {rtol:e}, atol {atol:e}");
-    println!("GGL index-2 DAE (IDA) vs reduced ODE (CVODE); angles in degrees, Δ = max_i |q_i DAE - q_i ODE| in rad\n");
+    println!("GGL index-2 DAE (IDA) vs reduced ODE (ARKODE); angles in degrees, Δ = max_i |q_i DAE - q_i ODE| in rad\n");
     println!(
         "{:>6} | {:>8} {:>8} {:>8} {:>8} | {:>8} {:>8} {:>8} {:>8} | {:>8} | {:>8} | {:>7} | {:>11} {:>11}",
         "t (s)",

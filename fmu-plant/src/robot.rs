@@ -1,5 +1,5 @@
 //! The `ParallelRobot` FMU: the five-bar plant of `fivebar_core::solvers` (GGL index-2 DAE or
-//! index-1 DAE by IDA, or the reduced ODE by CVODE) under zero-order-hold joint torques.
+//! index-1 DAE by IDA, or the reduced ODE by ARKODE (explicit Runge-Kutta)) under zero-order-hold joint torques.
 
 use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
@@ -174,8 +174,8 @@ fn table() -> ModelInfo {
             .parameter(Start::Real(p.load_mass))
             .unit("kg")
             .min(0.0),
-        r("rtol", RTOL, "Relative tolerance of IDA/CVODE").parameter(Start::Real(d.rtol)).unit("1").min(0.0).max(1.0),
-        r("atol", ATOL, "Absolute tolerance of IDA/CVODE").parameter(Start::Real(d.atol)).unit("1").min(0.0),
+        r("rtol", RTOL, "Relative tolerance of IDA/ARKODE").parameter(Start::Real(d.rtol)).unit("1").min(0.0).max(1.0),
+        r("atol", ATOL, "Absolute tolerance of IDA/ARKODE").parameter(Start::Real(d.atol)).unit("1").min(0.0),
         r(
             "singularity_threshold",
             SINGULARITY_THRESHOLD,
@@ -228,7 +228,7 @@ fn table() -> ModelInfo {
         Variable::integer(
             "formulation",
             vr::FORMULATION,
-            "1 = GGL stabilised index-2 DAE (IDA), 2 = index-1 DAE (IDA), 3 = reduced ODE (CVODE)",
+            "1 = GGL stabilised index-2 DAE (IDA), 2 = index-1 DAE (IDA), 3 = reduced ODE (ARKODE)",
         )
         .parameter(Start::Integer(1))
         .min(1.0)
@@ -239,7 +239,7 @@ fn table() -> ModelInfo {
         description:
             "Planar five-bar parallel robot (2 actuated, 2 passive joints): the DAE (2.1)-(2.2) of the thesis \
                       'Adaptive Control of A Parallel Robot Via Backstepping Technique', solved by SUNDIALS IDA \
-                      (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by CVODE."
+                      (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta)."
                 .into(),
         version: env!("CARGO_PKG_VERSION"),
         generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
@@ -256,7 +256,7 @@ const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 <li>Unreduced model: D'(q') q'' + C'(q', q'') q' + g'(q') = u' + Phi_q'^T lambda (2.1)-(2.2) with the loop-closure constraints phi(q') = 0 (2.6).</li>
 <li>formulation = 1: Gear-Gupta-Leimkuhler stabilised index-2 form (q', v, lambda, mu), SUNDIALS IDA. Default.</li>
 <li>formulation = 2: index-1 form (acceleration-level constraint), SUNDIALS IDA; phi drifts slowly.</li>
-<li>formulation = 3: the reduced ODE (2.8)-(2.17) in (q1, q2), SUNDIALS CVODE; q3, q4 = sigma(q) (2.10), dq3, dq4 = rho dq (2.14); it stops with fmi2Discard at the singular set sin(q1+q3-q2-q4) = 0.</li>
+<li>formulation = 3: the reduced ODE (2.8)-(2.17) in (q1, q2), SUNDIALS ARKODE (explicit Runge-Kutta, Dormand-Prince 5(4)); q3, q4 = sigma(q) (2.10), dq3, dq4 = rho dq (2.14); it stops with fmi2Discard at the singular set sin(q1+q3-q2-q4) = 0.</li>
 <li>Initial state: q1, q2, dq1, dq2 from the start values (default Configuration 1, Fig. 3-1, at rest); q3, q4 and their rates are computed at initialization in the assembly mode of Configuration 1.</li>
 </ul>
 <p>Inputs tau1, tau2 are held constant over each communication step (zero-order hold); the integrator is re-initialised at every communication point, so FMU states restore bit-identically. Outputs do not depend directly on the inputs at a communication point.</p>";

@@ -33,8 +33,9 @@ def _target_dir() -> Path:
 
 
 TARGET = _target_dir()
-# where scripts/build-fmus writes the FMUs ($CARGO_TARGET_DIR/fmu, default target/fmu)
-FMU_DIR = Path(os.environ.get("FIVEBAR_FMU_DIR", TARGET / "fmu"))
+# where scripts/build-fmus writes the FMUs: target/fmu of the repository whatever the cargo
+# target directory (the contract of scripts/build-fmus); FIVEBAR_FMU_DIR overrides
+FMU_DIR = Path(os.environ.get("FIVEBAR_FMU_DIR", ROOT / "target" / "fmu"))
 
 PLANT = "ParallelRobot"
 MOTOR = "DCMotors"

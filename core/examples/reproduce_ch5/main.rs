@@ -7,7 +7,7 @@
 //! Usage: cargo run --release -p fivebar-core --example reproduce_ch5 -- [--full] [--out FILE]
 //!        [--no-deadzone] [--csv-dir DIR] [--plant ggl|ode|rk4]
 //! * `--plant`: `ggl` (default) the GGL-stabilised DAE (IDA, `solvers::new_plant`), `ode` the
-//!   reduced ODE (2.8) by CVODE, `rk4` the reduced ODE by fixed-step RK4 (2 steps per sample, the
+//!   reduced ODE (2.8) by ARKODE, `rk4` the reduced ODE by fixed-step RK4 (2 steps per sample, the
 //!   plant of the tests; no SUNDIALS);
 //! * default: set point (Tables 5-1, 5-2), circles at f = 0.2 Hz (5-7, 5-8), line and square
 //!   (5-9, 5-10); `--full` adds f = 0.05 and 0.1 Hz (5-3 to 5-6);
@@ -61,7 +61,7 @@ impl PlantKind {
                 "the GGL-stabilised index-2 DAE of the five-bar in q', v, λ, μ integrated by IDA (rtol {:e}, atol {:e})",
                 d.rtol, d.atol
             ),
-            PlantKind::Ode => format!("the reduced model (2.8) integrated by CVODE (rtol {:e}, atol {:e})", d.rtol, d.atol),
+            PlantKind::Ode => format!("the reduced model (2.8) integrated by ARKODE (rtol {:e}, atol {:e})", d.rtol, d.atol),
             PlantKind::Rk4 => "the reduced model (2.8) integrated by RK4 (2 steps per sample)".into(),
         }
     }

@@ -3,7 +3,7 @@
 //! Two formulations with one interface ([`Plant`]):
 //! * the unreduced DAE (2.1)-(2.2), index-reduced (GGL stabilised index 2, or index 1), solved by
 //!   SUNDIALS IDA;
-//! * the reduced ODE (2.8)-(2.10) in (q1, q2, q̇1, q̇2), solved by SUNDIALS CVODE.
+//! * the reduced ODE (2.8)-(2.10) in (q1, q2, q̇1, q̇2), solved by SUNDIALS ARKODE (explicit Runge-Kutta).
 //!
 //! A plant's complete state is (t, y, ẏ) of its solver: every [`Plant::step`] re-initialises
 //! the integrator at the communication point (the torque input jumps there under zero-order
@@ -21,7 +21,7 @@ pub enum Formulation {
     Ggl = 1,
     /// 2: index-1 DAE (acceleration-level constraint) in q', v, λ (IDA); drifts off φ = 0.
     Index1 = 2,
-    /// 3: reduced ODE (2.8)-(2.10) in q, q̇ (CVODE); refuses to cross the singular set.
+    /// 3: reduced ODE (2.8)-(2.10) in q, q̇ (ARKODE); refuses to cross the singular set.
     ReducedOde = 3,
 }
 
@@ -194,7 +194,7 @@ pub trait Plant: Send {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Solvers (SUNDIALS IDA / CVODE) and the plant constructor.
+// Solvers (SUNDIALS IDA / ARKODE) and the plant constructor.
 // ---------------------------------------------------------------------------------------------
 
 pub mod arkode;
