@@ -67,6 +67,50 @@ def criterion_section(out: list[str]):
                "index-1 ≤ 10 µs, reduced ODE ≤ 5 µs.\n")
 
 
+def callgrind_ir(cmd) -> int:
+    """Instructions executed by `cmd` under valgrind's callgrind (load-independent)."""
+    p = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *map(str, cmd)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    m = re.search(r"Collected : ([0-9]+)", p.stderr)
+    if p.returncode != 0 or not m:
+        raise RuntimeError(f"callgrind of {cmd} failed ({p.returncode}): {p.stderr[-1500:]}")
+    return int(m.group(1))
+
+
+def instructions_section(out: list[str]):
+    sh(["cargo", "build", "--release", "-q", "-p", "fivebar-core", "--example", "step_cost",
+        "--example", "controller_sample_count"])
+    ex = TARGET / "release" / "examples"
+    out.append("## Instructions per plant step and per controller sample (callgrind, load-independent)\n")
+    out.append("Wall-clock figures depend on the CPU and on the load of the (shared) machine; instruction counts "
+               "do not. Each figure is the difference of two runs of different length divided by the difference "
+               "in steps, so the set-up cancels: `valgrind --tool=callgrind` on `core/examples/step_cost.rs` "
+               "(restore + one 0.8 ms step, the states of the criterion benchmark; 3000 - 1000 steps) and "
+               "`core/examples/controller_sample_count.rs` (12000 - 2000 samples).\n")
+    out.append("| workload | instructions |")
+    out.append("|---|---|")
+    for form in ("ggl", "index1", "ode"):
+        for which in ("moderate", "fast"):
+            a = callgrind_ir([ex / "step_cost", form, 1000, which])
+            b = callgrind_ir([ex / "step_cost", form, 3000, which])
+            out.append(f"| plant step 0.8 ms, {form}, {which} | {(b - a) / 2000:,.0f} |")
+    for law in ("ABS", "BS", "APD", "PD"):
+        a = callgrind_ir([ex / "controller_sample_count", law, 2000])
+        b = callgrind_ir([ex / "controller_sample_count", law, 12000])
+        out.append(f"| controller sample, {law} tracking | {(b - a) / 10000:,.0f} |")
+    out.append("")
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def rust_loop_section(out: list[str], repeat: int):
     out.append("## Rust closed loop, 20 s simulated (25,000 samples of 0.8 ms)\n")
     out.append("ABS on the circle r = 0.2 m, f = 0.2 Hz, chapter-5 interface (quantization, filter (5.1), "
@@ -177,15 +221,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="fewer repeats, short peer run, small sweep")
-    ap.add_argument("--only", default="criterion,rust,fmpy,peer,plant,sweep")
+    ap.add_argument("--only", default="criterion,instructions,rust,fmpy,peer,plant,sweep")
     a = ap.parse_args()
     repeat = 2 if a.quick else a.repeat
     only = set(a.only.split(","))
     out = [BEGIN, "",
            f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {platform.node()} "
-           f"({os.cpu_count()} cores, {platform.processor() or platform.machine()}), by `scripts/bench`.", ""]
+           f"({os.cpu_count()} cores, {cpu_model()}), by `scripts/bench`.", ""]
     fmpy_wall = None
     steps = [("criterion", lambda: criterion_section(out)),
+             ("instructions", lambda: instructions_section(out)),
              ("rust", lambda: rust_loop_section(out, repeat)),
              ("fmpy", None),
              ("peer", None),
