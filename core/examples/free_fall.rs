@@ -20,7 +20,9 @@ fn main() {
     let mut dae = new_plant(cfg(Formulation::Ggl), q0, Vec2::zeros()).expect("GGL plant");
     let mut ode = new_plant(cfg(Formulation::ReducedOde), q0, Vec2::zeros()).expect("ODE plant");
     println!("Five-bar free fall from Configuration 1, u = 0, steps of 0.8 ms, rtol {rtol:e}, atol {atol:e}");
-    println!("GGL index-2 DAE (IDA) vs reduced ODE (ARKODE); angles in degrees, Δ = max_i |q_i DAE - q_i ODE| in rad\n");
+    println!(
+        "GGL index-2 DAE (IDA) vs reduced ODE (ARKODE); angles in degrees, Δ = max_i |q_i DAE - q_i ODE| in rad\n"
+    );
     println!(
         "{:>6} | {:>8} {:>8} {:>8} {:>8} | {:>8} {:>8} {:>8} {:>8} | {:>8} | {:>8} | {:>7} | {:>11} {:>11}",
         "t (s)",

@@ -15,12 +15,12 @@
 //! set, which the plant refuses to cross anyway.
 
 use std::ffi::{c_int, c_long, c_void};
-use std::rc::Rc;
 
 use sundials_sys as sys;
 
 use super::sundials::{
-    cv_ewt, cv_rhs, cv_root, null_error, solver_error, Context, Counters, NVector, OdeSystem, Shared,
+    check_flag, cv_ewt, cv_rhs, cv_root, deref_to_core, null_error, solver_error, Context, Counters, NVector,
+    OdeSystem, SolverCore,
 };
 use super::PlantError;
 
@@ -100,21 +100,16 @@ pub fn ark_flag_name(flag: i32) -> &'static str {
 
 #[inline]
 fn check_ark(function: &'static str, flag: c_int, t: f64) -> Result<c_int, PlantError> {
-    if flag < 0 {
-        Err(solver_error(function, flag, ark_flag_name(flag), t))
-    } else {
-        Ok(flag)
-    }
+    check_flag(function, flag, t, ark_flag_name)
 }
 
 /// ARKODE ERKStep owning its system `S`; root functions of `S` are registered when it has any.
 pub struct Erk<S: OdeSystem> {
-    mem: *mut c_void,
-    data: *mut Shared<S>,
-    y: NVector,
+    core: SolverCore<S>,
     roots_found: Vec<c_int>,
-    ctx: Rc<Context>,
 }
+
+deref_to_core!(Erk, OdeSystem);
 
 // SAFETY: as for `Ida`: every Rc<Context> clone lives inside this struct and is never handed
 // out; serial vectors keep no thread-local state.
@@ -125,7 +120,6 @@ impl<S: OdeSystem> Erk<S> {
     /// tolerances unless the system supplies its own error weights
     /// ([`OdeSystem::has_error_weights`], ARKodeWFtolerances).
     pub fn new(sys: S, t0: f64, y0: &[f64], rtol: f64, atol: f64, table: ErkTable) -> Result<Self, PlantError> {
-        let n = y0.len();
         let nroots = sys.num_roots();
         let ctx = Context::new()?;
         let y = NVector::from_slice(&ctx, y0)?;
@@ -134,14 +128,14 @@ impl<S: OdeSystem> Erk<S> {
         if mem.is_null() {
             return Err(null_error("ERKStepCreate"));
         }
-        let data = Box::into_raw(Box::new(Shared { sys, n }));
-        // From here on, Drop frees mem and data.
-        let erk = Erk { mem, data, y, roots_found: vec![0; nroots], ctx };
+        let has_weights = sys.has_error_weights();
+        // From here on, dropping `core` frees mem and the system.
+        let erk = Erk { core: SolverCore::new(mem, ARKodeFree, sys, y), roots_found: vec![0; nroots] };
         // SAFETY: valid memory and objects owned by `erk`.
         unsafe {
-            check_ark("ARKodeSetUserData", ARKodeSetUserData(mem, data as *mut c_void), t0)?;
+            check_ark("ARKodeSetUserData", ARKodeSetUserData(mem, erk.core.user_data()), t0)?;
             check_ark("ERKStepSetTableNum", ERKStepSetTableNum(mem, table as c_int), t0)?;
-            if (*data).sys.has_error_weights() {
+            if has_weights {
                 check_ark("ARKodeWFtolerances", ARKodeWFtolerances(mem, Some(cv_ewt::<S>)), t0)?;
             } else {
                 check_ark("ARKodeSStolerances", ARKodeSStolerances(mem, rtol, atol), t0)?;
@@ -158,58 +152,43 @@ impl<S: OdeSystem> Erk<S> {
     pub fn set_root_direction(&mut self, dir: &[i32]) -> Result<(), PlantError> {
         let mut d: Vec<c_int> = dir.to_vec();
         // SAFETY: valid memory; ARKODE copies the array.
-        unsafe { check_ark("ARKodeSetRootDirection", ARKodeSetRootDirection(self.mem, d.as_mut_ptr()), f64::NAN)? };
+        unsafe {
+            check_ark("ARKodeSetRootDirection", ARKodeSetRootDirection(self.core.mem, d.as_mut_ptr()), f64::NAN)?
+        };
         Ok(())
     }
 
-    #[inline]
-    pub fn system(&self) -> &S {
-        // SAFETY: `data` is owned by self and only borrowed through self.
-        unsafe { &(*self.data).sys }
-    }
-    #[inline]
-    pub fn system_mut(&mut self) -> &mut S {
-        // SAFETY: as above, exclusive through &mut self.
-        unsafe { &mut (*self.data).sys }
-    }
-    #[inline]
-    pub fn y(&self) -> &[f64] {
-        self.y.as_slice()
-    }
+    /// y and the system, mutably.
     #[inline]
     pub fn parts_mut(&mut self) -> (&mut [f64], &mut S) {
-        // SAFETY: disjoint objects.
-        let sys = unsafe { &mut (*self.data).sys };
-        (self.y.as_mut_slice(), sys)
-    }
-
-    pub fn context(&self) -> &Context {
-        &self.ctx
+        self.core.y_and_system()
     }
 
     /// ERKStepReInit at (t0, y) taken from the plant's vector: forgets the step-size history and
     /// the counters (the stepper has no other history); no allocation.
     pub fn reinit(&mut self, t0: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory and vector.
-        unsafe { check_ark("ERKStepReInit", ERKStepReInit(self.mem, Some(cv_rhs::<S>), t0, self.y.as_raw()), t0)? };
+        unsafe {
+            check_ark("ERKStepReInit", ERKStepReInit(self.core.mem, Some(cv_rhs::<S>), t0, self.core.y.as_raw()), t0)?
+        };
         Ok(())
     }
 
     pub fn set_stop_time(&mut self, tstop: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ark("ARKodeSetStopTime", ARKodeSetStopTime(self.mem, tstop), tstop)? };
+        unsafe { check_ark("ARKodeSetStopTime", ARKodeSetStopTime(self.core.mem, tstop), tstop)? };
         Ok(())
     }
 
     pub fn set_init_step(&mut self, h0: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ark("ARKodeSetInitStep", ARKodeSetInitStep(self.mem, h0), f64::NAN)? };
+        unsafe { check_ark("ARKodeSetInitStep", ARKodeSetInitStep(self.core.mem, h0), f64::NAN)? };
         Ok(())
     }
 
     pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ark("ARKodeSetMaxNumSteps", ARKodeSetMaxNumSteps(self.mem, n as c_long), f64::NAN)? };
+        unsafe { check_ark("ARKodeSetMaxNumSteps", ARKodeSetMaxNumSteps(self.core.mem, n as c_long), f64::NAN)? };
         Ok(())
     }
 
@@ -217,11 +196,11 @@ impl<S: OdeSystem> Erk<S> {
     pub fn solve(&mut self, tout: f64) -> Result<(f64, i32), PlantError> {
         let mut tret = 0.0;
         // SAFETY: valid memory; the output vector is ours.
-        let flag = unsafe { ARKodeEvolve(self.mem, tout, self.y.as_raw(), &mut tret, ARK_NORMAL) };
+        let flag = unsafe { ARKodeEvolve(self.core.mem, tout, self.core.y.as_raw(), &mut tret, ARK_NORMAL) };
         if flag < 0 {
             let mut tcur = f64::NAN;
             // SAFETY: valid memory.
-            unsafe { ARKodeGetCurrentTime(self.mem, &mut tcur) };
+            unsafe { ARKodeGetCurrentTime(self.core.mem, &mut tcur) };
             return Err(solver_error("ARKodeEvolve", flag, ark_flag_name(flag), tcur));
         }
         Ok((tret, flag))
@@ -231,7 +210,7 @@ impl<S: OdeSystem> Erk<S> {
     pub fn last_step(&self) -> f64 {
         let mut h = 0.0;
         // SAFETY: valid memory.
-        unsafe { ARKodeGetLastStep(self.mem, &mut h) };
+        unsafe { ARKodeGetLastStep(self.core.mem, &mut h) };
         h
     }
 
@@ -239,7 +218,7 @@ impl<S: OdeSystem> Erk<S> {
     pub fn roots_found(&mut self) -> &[c_int] {
         if !self.roots_found.is_empty() {
             // SAFETY: the array has num_roots entries.
-            unsafe { ARKodeGetRootInfo(self.mem, self.roots_found.as_mut_ptr()) };
+            unsafe { ARKodeGetRootInfo(self.core.mem, self.roots_found.as_mut_ptr()) };
         }
         &self.roots_found
     }
@@ -249,9 +228,9 @@ impl<S: OdeSystem> Erk<S> {
         let (mut nst, mut nfe, mut netf): (c_long, c_long, c_long) = (0, 0, 0);
         // SAFETY: valid memory; out-pointers to locals.
         unsafe {
-            ARKodeGetNumSteps(self.mem, &mut nst);
-            ERKStepGetNumRhsEvals(self.mem, &mut nfe);
-            ARKodeGetNumErrTestFails(self.mem, &mut netf);
+            ARKodeGetNumSteps(self.core.mem, &mut nst);
+            ERKStepGetNumRhsEvals(self.core.mem, &mut nfe);
+            ARKodeGetNumErrTestFails(self.core.mem, &mut netf);
         }
         Counters {
             steps: nst as u64,
@@ -259,16 +238,6 @@ impl<S: OdeSystem> Erk<S> {
             jac_evals: 0,
             error_test_failures: netf as u64,
             nonlinear_failures: 0,
-        }
-    }
-}
-
-impl<S: OdeSystem> Drop for Erk<S> {
-    fn drop(&mut self) {
-        // SAFETY: we own mem and data.
-        unsafe {
-            ARKodeFree(&mut self.mem);
-            drop(Box::from_raw(self.data));
         }
     }
 }

@@ -109,13 +109,24 @@ pub(crate) fn solver_error(function: &'static str, flag: i32, flag_name: &'stati
     PlantError::Solver { function, flag, flag_name, t }
 }
 
+/// `Ok(flag)` for flag ≥ 0, else the typed error naming the flag by `name_of`.
 #[inline]
-fn check_ida(function: &'static str, flag: c_int, t: f64) -> Result<c_int, PlantError> {
+pub(crate) fn check_flag(
+    function: &'static str,
+    flag: c_int,
+    t: f64,
+    name_of: fn(i32) -> &'static str,
+) -> Result<c_int, PlantError> {
     if flag < 0 {
-        Err(solver_error(function, flag, ida_flag_name(flag), t))
+        Err(solver_error(function, flag, name_of(flag), t))
     } else {
         Ok(flag)
     }
+}
+
+#[inline]
+fn check_ida(function: &'static str, flag: c_int, t: f64) -> Result<c_int, PlantError> {
+    check_flag(function, flag, t, ida_flag_name)
 }
 
 #[inline]
@@ -844,6 +855,92 @@ pub(crate) struct Shared<S> {
     pub(crate) n: usize,
 }
 
+/// What the IDA and ARKODE owners share: the integrator memory, the system the callbacks reach
+/// through `user_data`, the state vector y and the context. Dropping it frees the integrator
+/// memory first (its free function does not call back), then the system. [`Ida`] and
+/// `arkode::Erk` dereference to it for [`SolverCore::system`], [`SolverCore::y`] and the rest.
+pub struct SolverCore<S> {
+    pub(crate) mem: *mut c_void,
+    free: unsafe extern "C" fn(*mut *mut c_void),
+    data: *mut Shared<S>,
+    pub(crate) y: NVector,
+    pub(crate) ctx: Rc<Context>,
+}
+
+impl<S> SolverCore<S> {
+    /// Takes `mem` (non-null, freed by `free`) and boxes `sys` for the callbacks; `y` is the
+    /// state vector the integrator reads and writes.
+    pub(crate) fn new(mem: *mut c_void, free: unsafe extern "C" fn(*mut *mut c_void), sys: S, y: NVector) -> Self {
+        let ctx = y._ctx.clone();
+        let data = Box::into_raw(Box::new(Shared { sys, n: y.len() }));
+        SolverCore { mem, free, data, y, ctx }
+    }
+
+    /// The pointer to pass as the integrator's `user_data`.
+    pub(crate) fn user_data(&self) -> *mut c_void {
+        self.data as *mut c_void
+    }
+
+    #[inline]
+    pub fn system(&self) -> &S {
+        // SAFETY: data is valid for the lifetime of self; no callback runs outside a solve, and
+        // a solve needs &mut self.
+        unsafe { &(*self.data).sys }
+    }
+
+    #[inline]
+    pub fn system_mut(&mut self) -> &mut S {
+        // SAFETY: as above, &mut self is exclusive.
+        unsafe { &mut (*self.data).sys }
+    }
+
+    #[inline]
+    pub fn y(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    /// y and the system, mutably (disjoint objects).
+    #[inline]
+    pub(crate) fn y_and_system(&mut self) -> (&mut [f64], &mut S) {
+        // SAFETY: data and y are disjoint; &mut self is exclusive.
+        let sys = unsafe { &mut (*self.data).sys };
+        (self.y.as_mut_slice(), sys)
+    }
+}
+
+/// `Deref`/`DerefMut` of an integrator owner `$owner<S: $bound>` to its `core: SolverCore<S>`.
+macro_rules! deref_to_core {
+    ($owner:ident, $bound:ident) => {
+        impl<S: $bound> std::ops::Deref for $owner<S> {
+            type Target = SolverCore<S>;
+            fn deref(&self) -> &SolverCore<S> {
+                &self.core
+            }
+        }
+
+        impl<S: $bound> std::ops::DerefMut for $owner<S> {
+            fn deref_mut(&mut self) -> &mut SolverCore<S> {
+                &mut self.core
+            }
+        }
+    };
+}
+pub(crate) use deref_to_core;
+
+impl<S> Drop for SolverCore<S> {
+    fn drop(&mut self) {
+        // SAFETY: we own mem and data.
+        unsafe {
+            (self.free)(&mut self.mem);
+            drop(Box::from_raw(self.data));
+        }
+    }
+}
+
 unsafe extern "C" fn ida_res<S: DaeSystem>(
     t: sys::sunrealtype,
     y: sys::N_Vector,
@@ -954,16 +1051,16 @@ pub enum Tolerances<'a> {
 
 /// IDA with a dense direct linear solver and a user Jacobian, owning its system `S`.
 pub struct Ida<S: DaeSystem> {
-    mem: *mut c_void,
-    data: *mut Shared<S>,
+    /// Declared first: dropped (IDAFree) before the linear solver, matrix and vectors below.
+    core: SolverCore<S>,
     _ls: DenseLinearSolver,
     _mat: DenseMatrix,
-    y: NVector,
     yp: NVector,
     _id: Option<NVector>,
     _atol: Option<NVector>,
-    ctx: Rc<Context>,
 }
+
+deref_to_core!(Ida, DaeSystem);
 
 // SAFETY: all Rc<Context> clones live inside this struct and are never handed out; SUNDIALS
 // (serial vectors, no MPI, no threads) keeps no thread-local state.
@@ -996,19 +1093,20 @@ impl<S: DaeSystem> Ida<S> {
         if mem.is_null() {
             return Err(null_error("IDACreate"));
         }
-        let data = Box::into_raw(Box::new(Shared { sys, n }));
-        // From here on, Drop frees mem and data.
-        let mut ida = Ida { mem, data, _ls: ls, _mat: mat, y, yp, _id: None, _atol: None, ctx };
+        // From here on, dropping `core` frees mem and the system.
+        let core = SolverCore::new(mem, sys::IDAFree, sys, y);
+        let data = core.user_data();
+        let mut ida = Ida { core, _ls: ls, _mat: mat, yp, _id: None, _atol: None };
         // SAFETY: mem, vectors, matrix and solver are valid and owned by `ida`.
         unsafe {
             check_ida("IDAInit", sys::IDAInit(mem, Some(ida_res::<S>), t0, ida.y.as_raw(), ida.yp.as_raw()), t0)?;
-            check_ida("IDASetUserData", sys::IDASetUserData(mem, data as *mut c_void), t0)?;
+            check_ida("IDASetUserData", sys::IDASetUserData(mem, data), t0)?;
             match tol {
                 Tolerances::Scalar { rtol, atol } => {
                     check_ida("IDASStolerances", sys::IDASStolerances(mem, rtol, atol), t0)?;
                 }
                 Tolerances::Vector { rtol, atol } => {
-                    let v = NVector::from_slice(&ida.ctx, atol)?;
+                    let v = NVector::from_slice(&ctx, atol)?;
                     check_ida("IDASVtolerances", sys::IDASVtolerances(mem, rtol, v.as_raw()), t0)?;
                     ida._atol = Some(v);
                 }
@@ -1016,7 +1114,7 @@ impl<S: DaeSystem> Ida<S> {
             check_ls("IDALS", "IDASetLinearSolver", sys::IDASetLinearSolver(mem, ida._ls.as_raw(), ida._mat.as_raw()))?;
             check_ls("IDALS", "IDASetJacFn", sys::IDASetJacFn(mem, Some(ida_jac::<S>)))?;
             if let Some(id) = id {
-                let v = NVector::from_slice(&ida.ctx, id)?;
+                let v = NVector::from_slice(&ctx, id)?;
                 check_ida("IDASetId", sys::IDASetId(mem, v.as_raw()), t0)?;
                 ida._id = Some(v);
                 check_ida("IDASetSuppressAlg", sys::IDASetSuppressAlg(mem, suppress_alg as c_int), t0)?;
@@ -1026,72 +1124,53 @@ impl<S: DaeSystem> Ida<S> {
     }
 
     #[inline]
-    pub fn system(&self) -> &S {
-        // SAFETY: data is valid for the lifetime of self; no callback runs outside IDASolve.
-        unsafe { &(*self.data).sys }
-    }
-
-    #[inline]
-    pub fn system_mut(&mut self) -> &mut S {
-        // SAFETY: as above, &mut self is exclusive.
-        unsafe { &mut (*self.data).sys }
-    }
-
-    #[inline]
-    pub fn y(&self) -> &[f64] {
-        self.y.as_slice()
-    }
-    #[inline]
     pub fn yp(&self) -> &[f64] {
         self.yp.as_slice()
     }
     /// Both state vectors and the system, mutably (to set consistent initial values).
     #[inline]
     pub fn parts_mut(&mut self) -> (&mut [f64], &mut [f64], &mut S) {
-        // SAFETY: three disjoint objects.
-        let sys = unsafe { &mut (*self.data).sys };
-        (self.y.as_mut_slice(), self.yp.as_mut_slice(), sys)
-    }
-
-    pub fn context(&self) -> &Context {
-        &self.ctx
+        let (y, sys) = self.core.y_and_system();
+        (y, self.yp.as_mut_slice(), sys)
     }
 
     /// IDAReInit at (t0, y, ẏ) taken from the plant's vectors ([`Ida::parts_mut`]).
     pub fn reinit(&mut self, t0: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory and vectors.
-        unsafe { check_ida("IDAReInit", sys::IDAReInit(self.mem, t0, self.y.as_raw(), self.yp.as_raw()), t0)? };
+        unsafe {
+            check_ida("IDAReInit", sys::IDAReInit(self.core.mem, t0, self.core.y.as_raw(), self.yp.as_raw()), t0)?
+        };
         Ok(())
     }
 
     pub fn set_stop_time(&mut self, tstop: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ida("IDASetStopTime", sys::IDASetStopTime(self.mem, tstop), tstop)? };
+        unsafe { check_ida("IDASetStopTime", sys::IDASetStopTime(self.core.mem, tstop), tstop)? };
         Ok(())
     }
 
     /// Initial step of the next integration (0: IDA's own estimate).
     pub fn set_init_step(&mut self, h0: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ida("IDASetInitStep", sys::IDASetInitStep(self.mem, h0), f64::NAN)? };
+        unsafe { check_ida("IDASetInitStep", sys::IDASetInitStep(self.core.mem, h0), f64::NAN)? };
         Ok(())
     }
 
     pub fn set_max_order(&mut self, k: i32) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ida("IDASetMaxOrd", sys::IDASetMaxOrd(self.mem, k), f64::NAN)? };
+        unsafe { check_ida("IDASetMaxOrd", sys::IDASetMaxOrd(self.core.mem, k), f64::NAN)? };
         Ok(())
     }
 
     pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ida("IDASetMaxNumSteps", sys::IDASetMaxNumSteps(self.mem, n as c_long), f64::NAN)? };
+        unsafe { check_ida("IDASetMaxNumSteps", sys::IDASetMaxNumSteps(self.core.mem, n as c_long), f64::NAN)? };
         Ok(())
     }
 
     pub fn set_nonlin_conv_coef(&mut self, epcon: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ida("IDASetNonlinConvCoef", sys::IDASetNonlinConvCoef(self.mem, epcon), f64::NAN)? };
+        unsafe { check_ida("IDASetNonlinConvCoef", sys::IDASetNonlinConvCoef(self.core.mem, epcon), f64::NAN)? };
         Ok(())
     }
 
@@ -1100,12 +1179,13 @@ impl<S: DaeSystem> Ida<S> {
         let mut tret = 0.0;
         // SAFETY: valid memory and vectors; callbacks reach `data`, which nothing else borrows
         // during the call (we hold &mut self).
-        let flag =
-            unsafe { sys::IDASolve(self.mem, tout, &mut tret, self.y.as_raw(), self.yp.as_raw(), sys::IDA_NORMAL) };
+        let flag = unsafe {
+            sys::IDASolve(self.core.mem, tout, &mut tret, self.core.y.as_raw(), self.yp.as_raw(), sys::IDA_NORMAL)
+        };
         if flag < 0 {
             let mut tcur = f64::NAN;
             // SAFETY: valid memory.
-            unsafe { sys::IDAGetCurrentTime(self.mem, &mut tcur) };
+            unsafe { sys::IDAGetCurrentTime(self.core.mem, &mut tcur) };
             return Err(solver_error("IDASolve", flag, ida_flag_name(flag), tcur));
         }
         Ok((tret, flag))
@@ -1114,7 +1194,7 @@ impl<S: DaeSystem> Ida<S> {
     /// IDASetEtaMax: maximum step growth factor (default 2).
     pub fn set_eta_max(&mut self, eta: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ida("IDASetEtaMax", sys::IDASetEtaMax(self.mem, eta), f64::NAN)? };
+        unsafe { check_ida("IDASetEtaMax", sys::IDASetEtaMax(self.core.mem, eta), f64::NAN)? };
         Ok(())
     }
 
@@ -1124,7 +1204,7 @@ impl<S: DaeSystem> Ida<S> {
         unsafe {
             check_ida(
                 "IDASetEtaFixedStepBounds",
-                sys::IDASetEtaFixedStepBounds(self.mem, eta_min_fx, eta_max_fx),
+                sys::IDASetEtaFixedStepBounds(self.core.mem, eta_min_fx, eta_max_fx),
                 f64::NAN,
             )?
         };
@@ -1134,7 +1214,7 @@ impl<S: DaeSystem> Ida<S> {
     /// IDASetDeltaCjLSetup: relative change of c_j that triggers a new Jacobian (default 0.25).
     pub fn set_delta_cj_lsetup(&mut self, dcj: f64) -> Result<(), PlantError> {
         // SAFETY: valid memory.
-        unsafe { check_ida("IDASetDeltaCjLSetup", sys::IDASetDeltaCjLSetup(self.mem, dcj), f64::NAN)? };
+        unsafe { check_ida("IDASetDeltaCjLSetup", sys::IDASetDeltaCjLSetup(self.core.mem, dcj), f64::NAN)? };
         Ok(())
     }
 
@@ -1142,8 +1222,9 @@ impl<S: DaeSystem> Ida<S> {
     pub fn solve_one_step(&mut self, tout: f64) -> Result<(f64, i32), PlantError> {
         let mut tret = 0.0;
         // SAFETY: see solve.
-        let flag =
-            unsafe { sys::IDASolve(self.mem, tout, &mut tret, self.y.as_raw(), self.yp.as_raw(), sys::IDA_ONE_STEP) };
+        let flag = unsafe {
+            sys::IDASolve(self.core.mem, tout, &mut tret, self.core.y.as_raw(), self.yp.as_raw(), sys::IDA_ONE_STEP)
+        };
         check_ida("IDASolve", flag, tret)?;
         Ok((tret, flag))
     }
@@ -1151,13 +1232,13 @@ impl<S: DaeSystem> Ida<S> {
     /// Weighted local error estimate of the last step, component by component (|e_i| w_i);
     /// a diagnostic (allocates).
     pub fn weighted_local_errors(&self) -> Vec<f64> {
-        let n = self.y.len();
-        let ctx = self.ctx.clone();
+        let n = self.core.y.len();
+        let ctx = self.core.ctx.clone();
         let (Ok(mut e), Ok(mut w)) = (NVector::new(&ctx, n), NVector::new(&ctx, n)) else { return vec![] };
         // SAFETY: valid memory and vectors of the right length.
         unsafe {
-            sys::IDAGetEstLocalErrors(self.mem, e.as_raw());
-            sys::IDAGetErrWeights(self.mem, w.as_raw());
+            sys::IDAGetEstLocalErrors(self.core.mem, e.as_raw());
+            sys::IDAGetErrWeights(self.core.mem, w.as_raw());
         }
         let (e, w) = (e.as_mut_slice().to_vec(), w.as_mut_slice().to_vec());
         e.iter().zip(&w).map(|(a, b)| (a * b).abs()).collect()
@@ -1168,8 +1249,8 @@ impl<S: DaeSystem> Ida<S> {
         let (mut h, mut k) = (0.0, 0);
         // SAFETY: valid memory; out-pointers to locals.
         unsafe {
-            sys::IDAGetLastStep(self.mem, &mut h);
-            sys::IDAGetLastOrder(self.mem, &mut k);
+            sys::IDAGetLastStep(self.core.mem, &mut h);
+            sys::IDAGetLastOrder(self.core.mem, &mut k);
         }
         (h, k)
     }
@@ -1179,11 +1260,11 @@ impl<S: DaeSystem> Ida<S> {
         let (mut nst, mut nre, mut nje, mut netf, mut ncfn): (c_long, c_long, c_long, c_long, c_long) = (0, 0, 0, 0, 0);
         // SAFETY: valid memory; out-pointers to locals.
         unsafe {
-            sys::IDAGetNumSteps(self.mem, &mut nst);
-            sys::IDAGetNumResEvals(self.mem, &mut nre);
-            sys::IDAGetNumJacEvals(self.mem, &mut nje);
-            sys::IDAGetNumErrTestFails(self.mem, &mut netf);
-            sys::IDAGetNumNonlinSolvConvFails(self.mem, &mut ncfn);
+            sys::IDAGetNumSteps(self.core.mem, &mut nst);
+            sys::IDAGetNumResEvals(self.core.mem, &mut nre);
+            sys::IDAGetNumJacEvals(self.core.mem, &mut nje);
+            sys::IDAGetNumErrTestFails(self.core.mem, &mut netf);
+            sys::IDAGetNumNonlinSolvConvFails(self.core.mem, &mut ncfn);
         }
         Counters {
             steps: nst as u64,
@@ -1195,44 +1276,9 @@ impl<S: DaeSystem> Ida<S> {
     }
 }
 
-impl<S: DaeSystem> Drop for Ida<S> {
-    fn drop(&mut self) {
-        // SAFETY: we own mem and data; IDAFree does not call back into the system.
-        unsafe {
-            sys::IDAFree(&mut self.mem);
-            drop(Box::from_raw(self.data));
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    struct Decay;
-    impl OdeSystem for Decay {
-        fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) -> i32 {
-            ydot[0] = -y[0];
-            0
-        }
-        fn num_roots(&self) -> usize {
-            1
-        }
-        fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> i32 {
-            g[0] = y[0] - 0.5;
-            0
-        }
-    }
-
-    #[test]
-    fn ode_callbacks_decay_and_root() {
-        use super::super::arkode::{Erk, ErkTable, ARK_ROOT_RETURN};
-        let mut erk = Erk::new(Decay, 0.0, &[1.0], 1e-10, 1e-12, ErkTable::DormandPrince745).unwrap();
-        let (t, flag) = erk.solve(1.0).unwrap();
-        assert_eq!(flag, ARK_ROOT_RETURN);
-        assert!((t - 2f64.ln()).abs() < 1e-8, "root at {t}");
-        assert_eq!(erk.roots_found(), &[-1]);
-    }
 
     struct Panicky;
     impl OdeSystem for Panicky {
