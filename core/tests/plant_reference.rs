@@ -46,3 +46,38 @@ fn reduced_ode_is_within_its_tolerance_of_a_tight_reference() {
         println!("{:<20} max |q - q_ref| (rad):{line}", s.name());
     }
 }
+
+/// With a constant torque the motion does not depend on the communication step, so a plant
+/// stepped in 40 ms steps must land where the same plant stepped in 0.8 ms steps is at the same
+/// instants (free fall from Configuration 1 for 0.4 s, before the singular set at 0.437 s). For
+/// the ODE this also covers the rejected first trial steps: its trial step is the whole 40 ms.
+#[test]
+fn the_communication_step_does_not_change_a_constant_torque_motion() {
+    use fivebar_core::physics::Vec2;
+    use fivebar_core::solvers::new_plant;
+    let p = RobotParams::thesis();
+    for f in [Formulation::ReducedOde, Formulation::Ggl, Formulation::Index1] {
+        let cfg = config(f, p, 1e-10, 1e-12);
+        let mut fine = new_plant(cfg, config1(), Vec2::zeros()).unwrap();
+        let mut coarse = new_plant(cfg, config1(), Vec2::zeros()).unwrap();
+        let mut d: f64 = 0.0;
+        let mut moved: f64 = 0.0;
+        for _ in 0..10 {
+            for _ in 0..50 {
+                fine.step(Vec2::zeros(), H).unwrap();
+            }
+            coarse.step(Vec2::zeros(), 50.0 * H).unwrap();
+            let (a, b) = (fine.output(), coarse.output());
+            assert!((a.t - b.t).abs() < 1e-12, "{f:?}: t {} vs {}", a.t, b.t);
+            d = d.max((a.q - b.q).abs().max());
+            moved = moved.max((a.q - q_of(&new_plant(cfg, config1(), Vec2::zeros()).unwrap().output())).abs().max());
+        }
+        let s = coarse.stats();
+        println!(
+            "{f:?}: 40 ms vs 0.8 ms steps over 0.4 s: max |Δq| = {d:.2e} rad (moved {moved:.2} rad); 40 ms run: {} steps, {} error-test failures",
+            s.steps, s.error_test_failures
+        );
+        assert!(moved > 0.1, "{f:?}: the robot barely moved");
+        assert!(d <= 1e-7, "{f:?}: the communication step changed the motion by {d:e} rad");
+    }
+}
