@@ -81,9 +81,9 @@ fn index1_and_ode_agree_too() {
 
 /// With the load, the sine voltages (b) drive the robot towards the singular set
 /// (|sin(q1+q3-q2-q4)| = 0.2 at 1.8 s, 0.01 at 1.88 s); near it the motion is so sensitive that
-/// both formulations at rtol 1e-10 leave a rtol 1e-13 reference by 2e-6 rad, together (their
-/// mutual difference grows to 2.4e-7 rad). The loaded runs therefore last 1.5 s
-/// (|sin| ≥ 0.45), and (d) stops at 0.2 as before.
+/// the DAE at rtol 1e-11 leaves a rtol 1e-13 GGL reference by 4.3e-7 rad by 1.88 s, while the ODE
+/// at rtol 1e-10 stays within 3e-9 of it. The loaded runs therefore last 1.5 s (|sin| ≥ 0.45),
+/// and (d) stops at 0.2 as before.
 #[test]
 fn load_changes_the_motion_and_both_still_agree() {
     let load = RobotParams::thesis().with_load(0.1);
