@@ -48,7 +48,7 @@ fn main() {
         let (a, b) = (dae.output(), ode.output());
         let diff = (a.q - b.q).abs().max();
         max_diff = max_diff.max(diff);
-        if k % 50 == 0 {
+        if k.is_multiple_of(50) {
             println!(
                 "{:>6.3} | {:>8.3} {:>8.3} {:>8.3} {:>8.3} | {:>8.3} {:>8.3} {:>8.3} {:>8.3} | {:>8.1e} | {:>8.1e} | {:>7.3} | {:>11.8} {:>11.8}",
                 a.t,

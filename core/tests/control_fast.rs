@@ -315,8 +315,7 @@ fn quad_d_matches_reduced_model() {
 fn quantize_is_bit_identical_to_round() {
     let mut rng = Rng(0x7777_1111_2222_3333);
     for counts in [99_000.0, 396_000.0, 1000.0, 7.0] {
-        let mut cfg = ControllerConfig::default();
-        cfg.counts_per_rev = counts;
+        let cfg = ControllerConfig { counts_per_rev: counts, ..ControllerConfig::default() };
         let ctl = SampledController::new(cfg).unwrap();
         let step = 2.0 * std::f64::consts::PI / counts;
         let reference = |q: f64| (q / step).round() * step;

@@ -30,7 +30,7 @@ fn config(law: LawKind, traj: Trajectory, theta: [f64; 10]) -> ControllerConfig 
 fn check(name: &str, s: &Series, h: f64) {
     let v0 = s.rows[0].v;
     let n = s.rows.len() - 1;
-    assert!(n % 2 == 0, "Simpson needs an even number of intervals");
+    assert!(n.is_multiple_of(2), "Simpson needs an even number of intervals");
     // ∫W by Simpson's rule (O(h⁴)); the trapezoid rule's O(h²) error is ~1e-4 here.
     let mut integral = 0.0;
     for i in (0..n).step_by(2) {

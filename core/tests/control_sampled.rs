@@ -145,13 +145,13 @@ fn motor_model_thesis_default_inductance_and_deadzone() {
     let mut i = [0.0f64; 2];
     let n = 100_000;
     for _ in 0..n {
-        for j in 0..2 {
+        for (j, ij) in i.iter_mut().enumerate() {
             let v = va[j].clamp(-15.0, 15.0);
-            i[j] += h / n as f64 * (v - k.r * i[j] - k.ke * k.g * w[j]) / l;
+            *ij += h / n as f64 * (v - k.r * *ij - k.ke * k.g * w[j]) / l;
         }
     }
-    for j in 0..2 {
-        assert!((ml.current[j] - i[j]).abs() < 1e-4 * i[j].abs(), "{} vs {}", ml.current[j], i[j]);
+    for (c, ij) in ml.current.iter().zip(&i) {
+        assert!((c - ij).abs() < 1e-4 * ij.abs(), "{c} vs {ij}");
     }
     // L → 0 recovers (5.2): from i(0) = 0 the step-mean current misses i∞ by the fraction
     // (1 - e^{-x})/x ≈ 1/x, x = R h/L = 5.1e8.

@@ -98,8 +98,8 @@ impl Series {
     pub fn error_norms_deg(&self, t0: f64, t1: f64) -> [f64; 2] {
         let mut s = [0.0; 2];
         for r in self.rows.iter().filter(|r| r.t >= t0 && r.t < t1) {
-            for j in 0..2 {
-                s[j] += (r.q_d[j] - r.q[j]).to_degrees().powi(2);
+            for (j, sj) in s.iter_mut().enumerate() {
+                *sj += (r.q_d[j] - r.q[j]).to_degrees().powi(2);
             }
         }
         [s[0].sqrt(), s[1].sqrt()]

@@ -249,9 +249,11 @@ impl RegressorOps for Reduced2 {
 /// and the minimax kernels `__kernel_sin`, `__kernel_cos` on [-π/4, π/4]. Outside
 /// |x| < 2^19 π/2 (and for non-finite x) it calls `f64::sin_cos`.
 #[inline]
+#[allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    const PIO4: f64 = 7.853981633974483e-01;
-    const INVPIO2: f64 = 6.36619772367581382433e-01;
+    // fdlibm's pio4 and invpio2 are exactly these constants (same bits).
+    const PIO4: f64 = std::f64::consts::FRAC_PI_4;
+    const INVPIO2: f64 = std::f64::consts::FRAC_2_PI;
     const PIO2_1: f64 = 1.57079632673412561417e+00;
     const PIO2_1T: f64 = 6.07710050650619224932e-11;
     const PIO2_2: f64 = 6.07710050630396597660e-11;
@@ -263,6 +265,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if ax <= PIO4 {
         return (k_sin(x, 0.0), k_cos(x, 0.0));
     }
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must take this branch
     if !(ax < 823_549.6) {
         return x.sin_cos();
     }
@@ -299,6 +302,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 
 /// fdlibm `__kernel_sin(x, y, 1)` on |x + y| ≤ π/4 (y the tail of the reduced argument).
 #[inline]
+#[allow(clippy::excessive_precision)] // fdlibm's coefficients, digit for digit
 fn k_sin(x: f64, y: f64) -> f64 {
     const S1: f64 = -1.66666666666666324348e-01;
     const S2: f64 = 8.33333333332248946124e-03;
@@ -315,6 +319,7 @@ fn k_sin(x: f64, y: f64) -> f64 {
 
 /// FreeBSD `__kernel_cos(x, y)` on |x + y| ≤ π/4.
 #[inline]
+#[allow(clippy::excessive_precision)] // FreeBSD's coefficients, digit for digit
 fn k_cos(x: f64, y: f64) -> f64 {
     const C1: f64 = 4.16666666666666019037e-02;
     const C2: f64 = -1.38888888888741095749e-03;
