@@ -1,5 +1,4 @@
-//! SUNDIALS ARKODE's explicit Runge-Kutta stepper (ERKStep) behind the same [`OdeSystem`]
-//! trait as CVODE.
+//! SUNDIALS ARKODE's explicit Runge-Kutta stepper (ERKStep) behind the [`OdeSystem`] trait.
 //!
 //! `sundials-sys` 0.6 builds and links ARKODE (feature `arkode`) but its bindgen header does not
 //! include ARKODE's headers, so the handful of functions used here are declared below, copied
@@ -10,8 +9,8 @@
 //! at every communication point, so every multistep integrator (CVODE's BDF or Adams) has to be
 //! restarted there and climbs back from order 1 with small steps (10 steps and 20 right-hand
 //! sides per 0.8 ms step, measured). A Runge-Kutta method has no history: after a restart its
-//! first step is as accurate as any other, and one or two steps of an order-6 pair cover a
-//! 0.8 ms communication step at rtol 1e-8. The reduced ODE is not stiff away from the singular
+//! first step is as accurate as any other, and one step of the Dormand-Prince 5(4) pair covers a
+//! 0.8 ms communication step at rtol 1e-8 (measured: 7 right-hand sides). The reduced ODE is not stiff away from the singular
 //! set, which the plant refuses to cross anyway.
 
 use std::ffi::{c_int, c_long, c_void};
@@ -56,19 +55,13 @@ const ARK_NORMAL: c_int = 1;
 /// `ARK_ROOT_RETURN` (arkode.h).
 pub const ARK_ROOT_RETURN: c_int = 2;
 
-/// Built-in ERK tables (`ARKODE_ERKTableID`, arkode_butcher_erk.h) offered here.
+/// The built-in ERK tables used here (`ARKODE_ERKTableID`, arkode_butcher_erk.h).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ErkTable {
-    /// ARKODE_DORMAND_PRINCE_7_4_5: 7 stages (FSAL), order 5, embedding 4.
+    /// ARKODE_DORMAND_PRINCE_7_4_5: 7 stages (FSAL), order 5, embedding 4 (the plant's).
     DormandPrince745 = 8,
-    /// ARKODE_VERNER_8_5_6: 8 stages, order 6, embedding 5.
-    Verner856 = 10,
-    /// ARKODE_VERNER_9_5_6: 9 stages, order 6, embedding 5 ("most efficient" Verner pair).
+    /// ARKODE_VERNER_9_5_6: 9 stages, order 6, embedding 5 (a second pair for the tests).
     Verner956 = 18,
-    /// ARKODE_VERNER_10_6_7: 10 stages, order 7, embedding 6.
-    Verner1067 = 19,
-    /// ARKODE_VERNER_13_7_8: 13 stages, order 8, embedding 7.
-    Verner1378 = 20,
 }
 
 /// Name of an ARKODE return flag (arkode.h).

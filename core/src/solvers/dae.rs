@@ -309,14 +309,14 @@ pub const ANGLE_SCALE: f64 = 1.0;
 
 /// Error-test weight of an angle: rtol·(|q| + [`ANGLE_SCALE`]) + atol.
 #[inline]
-pub(crate) fn angle_weight(rtol: f64, atol: f64, q: f64) -> f64 {
+fn angle_weight(rtol: f64, atol: f64, q: f64) -> f64 {
     rtol * (q.abs() + ANGLE_SCALE) + atol
 }
 
 /// Initial step after a restart: a tenth of the step whose order-1 local error ½h²‖ÿ‖ (WRMS norm
 /// `accel_norm` of the second derivatives) equals 1, capped at the communication step `h`.
 #[inline]
-pub(crate) fn restart_step(accel_norm: f64, h: f64) -> f64 {
+fn restart_step(accel_norm: f64, h: f64) -> f64 {
     if accel_norm > 0.0 && accel_norm.is_finite() {
         (0.1 * (0.5 / accel_norm).sqrt()).min(h)
     } else {
