@@ -26,14 +26,13 @@ fn config(law: LawKind, traj: Trajectory, case: u8, nominal: [f64; 10], truth: [
     };
     let mut c = ControllerConfig {
         law,
-        c: bs.c,
-        kp: pd.kp,
-        kv: pd.kv,
-        theta0: THETA0_SIMULATION,
+        backstepping: bs,
+        pd,
         theta_nominal: nominal,
         theta_lyapunov: truth,
         ..Default::default()
     };
+    c.adaptation.theta0 = THETA0_SIMULATION;
     c.set_trajectory(traj);
     c
 }
@@ -90,7 +89,7 @@ fn set_point_abs_quasi_equilibrium_and_slow_drift() {
     // Case 2 (c3 = c4 = 1) is strongly underdamped and still oscillating at t = 10 s: not quasi-static.
     for case in [1u8, 3] {
         let (s, ctl) = set_point_run(LawKind::AdaptiveBackstepping, case);
-        let c = ctl.config.c;
+        let c = ctl.config.backstepping.c;
         for t_end in [SWITCH, 2.0 * SWITCH + 1.0] {
             let i = s.rows.iter().rposition(|r| r.t < t_end).unwrap();
             let (r, r0) = (&s.rows[i], &s.rows[i - 500]); // 0.5 s earlier
@@ -129,7 +128,7 @@ fn set_point_apd_settles_where_gravity_error_balances_kp_e() {
     let theta = params.theta();
     for case in [1u8, 2, 3] {
         let (s, ctl) = set_point_run(LawKind::AdaptivePd, case);
-        let kp = ctl.config.kp;
+        let kp = ctl.config.pd.kp;
         let mut report = Vec::new();
         for t_end in [SWITCH, 2.0 * SWITCH + 1.0] {
             let r = s.rows.iter().rev().find(|r| r.t < t_end).unwrap();

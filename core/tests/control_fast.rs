@@ -223,11 +223,11 @@ fn fast_law_matches_reference_law() {
             let mut checked = 0;
             while checked < 300 {
                 // Random gains and Lyapunov Θ too: nothing in the fast path may depend on presets.
-                for c in cfg.c.iter_mut() {
+                for c in cfg.backstepping.c.iter_mut() {
                     *c = rng.range(1.0, 100.0);
                 }
-                cfg.kp = [rng.range(10.0, 2000.0), rng.range(10.0, 2000.0)];
-                cfg.kv = [rng.range(1.0, 100.0), rng.range(1.0, 100.0)];
+                cfg.pd.kp = [rng.range(10.0, 2000.0), rng.range(10.0, 2000.0)];
+                cfg.pd.kv = [rng.range(1.0, 100.0), rng.range(1.0, 100.0)];
                 cfg.theta_lyapunov = random_theta(&mut rng, &ControllerConfig::default().theta_nominal).into();
                 let ctl = SampledController::new(cfg.clone()).unwrap();
                 let geom: Geometry = cfg.geometry();
@@ -239,7 +239,7 @@ fn fast_law_matches_reference_law() {
                     continue;
                 }
                 let qdot = Vec2::new(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0));
-                let th = random_theta(&mut rng, &cfg.theta0);
+                let th = random_theta(&mut rng, &cfg.adaptation.theta0);
                 let what = format!("{name} {} t = {t:.3} q = {q:?} q̇ = {qdot:?}", law.short());
                 let b = ctl.law_at_reference(&qp, &qdot, &r, &th);
                 for a in [

@@ -15,14 +15,13 @@ fn config(law: LawKind, traj: Trajectory, theta: [f64; 10]) -> ControllerConfig 
     let set_point = traj.is_set_point();
     let mut c = ControllerConfig {
         law,
-        c: if set_point { BacksteppingGains::set_point_case(1).c } else { BacksteppingGains::tracking_case(1).c },
-        kp: if set_point { PdGains::set_point_case(1).kp } else { PdGains::tracking_case(1).kp },
-        kv: if set_point { PdGains::set_point_case(1).kv } else { PdGains::tracking_case(1).kv },
-        theta0: THETA0_SIMULATION,
+        backstepping: if set_point { BacksteppingGains::set_point_case(1) } else { BacksteppingGains::tracking_case(1) },
+        pd: if set_point { PdGains::set_point_case(1) } else { PdGains::tracking_case(1) },
         theta_nominal: theta,
         theta_lyapunov: theta,
         ..Default::default()
     };
+    c.adaptation.theta0 = THETA0_SIMULATION;
     c.set_trajectory(traj);
     c
 }

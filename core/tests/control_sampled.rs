@@ -84,7 +84,8 @@ fn set_point_sampled_all_laws_bounded() {
 
 #[test]
 fn velocity_filter_is_5_1_and_quantization_rounds_to_counts() {
-    let cfg = ControllerConfig { counts_per_rev: 0.0, backlash_compensation: false, ..ControllerConfig::default() };
+    let mut cfg = ControllerConfig { counts_per_rev: 0.0, ..ControllerConfig::default() };
+    cfg.backlash.on = false;
     let mut ctl = SampledController::new(cfg.clone()).unwrap();
     let r0 = Trajectory::circle(0.2, 0.2).reference(&cfg.geometry(), 0.0).unwrap();
     // Positions p_k = q0 + w k T (ramp): v_k follows (5.1) exactly and tends to w.
@@ -198,7 +199,7 @@ fn controller_state_clone_continues_identically() {
 /// The controller's inlined ρ, ρ̇ give the same law output as Geometry::rho_and_rho_dot.
 #[test]
 fn law_at_matches_geometry_rho() {
-    use fivebar_core::control::laws::{backstepping, BacksteppingGains, LawInput, GAMMA};
+    use fivebar_core::control::laws::{backstepping, LawInput, GAMMA};
     use fivebar_core::physics::{Regressor, Theta};
     let cfg = ControllerConfig::default();
     let ctl = SampledController::new(cfg.clone()).unwrap();
@@ -207,7 +208,7 @@ fn law_at_matches_geometry_rho() {
     let q = r.q + Vec2::new(0.01, -0.02);
     let qdot = Vec2::new(0.4, -0.7);
     let qp = geom.sigma(&q).unwrap();
-    let th = Theta::from_column_slice(&cfg.theta0);
+    let th = Theta::from_column_slice(&cfg.adaptation.theta0);
     let a = ctl.law_at(&qp, &qdot, &r, &th);
     let rho0 = geom.rho(&qp);
     let qpd = rho0 * qdot;
@@ -215,7 +216,7 @@ fn law_at_matches_geometry_rho() {
     let reg = Regressor::new(&qp, &qpd, &rho, &rho_dot);
     let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg: &reg };
     let b = backstepping(
-        &BacksteppingGains { c: cfg.c },
+        &cfg.backstepping,
         &x,
         &th,
         Some(&Theta::from_column_slice(&GAMMA)),

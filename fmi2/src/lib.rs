@@ -23,11 +23,11 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub use model_description::{self as md, ModelInfo, VarType};
 
+pub mod declare;
 pub mod ffi;
 mod instance;
 pub mod logger;
 pub mod types;
-mod vrs;
 
 pub use instance::{Instance, ModelEntry};
 pub use types::Status;

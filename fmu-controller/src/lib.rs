@@ -22,20 +22,32 @@ use std::marker::PhantomData;
 use std::sync::OnceLock;
 
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::sampled::{ControllerConfig, ControllerOutput, SampledController};
-use fivebar_core::physics::Vec2;
+use fivebar_core::control::sampled::{ControllerConfig, ControllerOutput, SampledController, Task};
+use fivebar_core::physics::{Vec2, CONFIG1_Q};
+use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
-use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variable};
+use model_description::{CoSimFlags, DefaultExperiment, ModelInfo};
 
 /// Most samples one communication step may take.
 pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
+
+/// The measured link angles q1, q2 (rad), held over a communication step.
+#[derive(Clone, Debug)]
+pub struct Measured {
+    pub q: Vec2,
+}
+
+type Decl = Declaration<ControllerConfig, Measured, ControllerOutput>;
 
 /// A control law as a type (one FMU each).
 pub trait Law: Send + 'static {
     const KIND: LawKind;
     const IDENTIFIER: &'static str;
     const DESCRIPTION: &'static str;
-    fn spec() -> &'static ModelSpec;
+    fn declared() -> &'static (Decl, ModelSpec);
+    fn spec() -> &'static ModelSpec {
+        &Self::declared().1
+    }
 }
 
 macro_rules! law {
@@ -45,9 +57,9 @@ macro_rules! law {
             const KIND: LawKind = $kind;
             const IDENTIFIER: &'static str = $id;
             const DESCRIPTION: &'static str = $desc;
-            fn spec() -> &'static ModelSpec {
-                static SPEC: OnceLock<ModelSpec> = OnceLock::new();
-                SPEC.get_or_init(|| ModelSpec::new(table(Self::KIND, Self::IDENTIFIER, Self::DESCRIPTION)))
+            fn declared() -> &'static (Decl, ModelSpec) {
+                static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
+                D.get_or_init(|| finish(Self::KIND, Self::IDENTIFIER, Self::DESCRIPTION))
             }
         }
     };
@@ -77,364 +89,108 @@ law!(
     "PD controller with gravity, Coriolis and centrifugal compensation from a nominal Theta (chapter 5), sampled as in chapter 5"
 );
 
-/// Real variables of every law, in value-reference order; the law-dependent vectors follow.
-mod vr {
-    fivebar_fmi2::vrs!(
-        Q1,
-        Q2,
-        VA1,
-        VA2,
-        U1,
-        U2,
-        Q1D,
-        Q2D,
-        XD,
-        YD,
-        DQ1_EST,
-        DQ2_EST,
-        V,
-        W,
-        CIRCLE_R,
-        CIRCLE_F,
-        Q1_FIRST,
-        Q2_FIRST,
-        Q1_SECOND,
-        Q2_SECOND,
-        SWITCH_TIME,
-        LINE_X0,
-        LINE_Y0,
-        LINE_X1,
-        LINE_Y1,
-        LINE_SPEED,
-        SQ_X1,
-        SQ_Y1,
-        SQ_X2,
-        SQ_Y2,
-        SQ_X3,
-        SQ_Y3,
-        SQ_X4,
-        SQ_Y4,
-        SQUARE_SPEED,
-        TS,
-        TAU,
-        COUNTS_PER_REV,
-        G,
-        KT,
-        KE,
-        R,
-        VMAX,
-        BL_PLUS1,
-        BL_PLUS2,
-        BL_MINUS1,
-        BL_MINUS2,
-        BL_THRESHOLD,
-        A1,
-        A2,
-        A3,
-        A4,
-        BASE_C,
-        SINGULARITY_THRESHOLD,
-        THETA_LYAP, /* 10 */
-    );
-    /// First value reference after the fixed block (THETA_LYAP..THETA_LYAP+10).
-    pub const DYN: u32 = THETA_LYAP + 10;
-    pub const TASK: u32 = 0;
-    pub const BACKLASH_COMPENSATION: u32 = 0;
+const FB: &[&str] = &["q1", "q2"];
+const TASKS: &[(i32, Task, &str)] = &[
+    (1, Task::SetPoint, "set point (Configuration 2 then 1)"),
+    (2, Task::Circle, "circle"),
+    (3, Task::Line, "line"),
+    (4, Task::Square, "square"),
+];
+const SQUARE: &[(&str, &str)] = &[
+    ("square_x1", "Task 4: apex 1 x"), ("square_y1", "Task 4: apex 1 y"),
+    ("square_x2", "Task 4: apex 2 x"), ("square_y2", "Task 4: apex 2 y"),
+    ("square_x3", "Task 4: apex 3 x"), ("square_y3", "Task 4: apex 3 y"),
+    ("square_x4", "Task 4: apex 4 x"), ("square_y4", "Task 4: apex 4 y"),
+];
+
+/// The variables of the controller FMU of `kind`: the common block, then the law's own gains.
+#[rustfmt::skip]
+fn declare(kind: LawKind) -> Decl {
+    let mut d: Decl = Declaration::new(ControllerConfig { law: kind, ..Default::default() }, Measured { q: Vec2::from(CONFIG1_Q) });
+    d.input("q{i}", 2, "Measured angle of link {i} (the plant's q{i})", |u, i| &mut u.q[i]).unit("rad");
+    d.output("Va{i}", 2, "Armature voltage of motor {i}: inverse of (5.2), backlash compensation, +-Vmax", |y, i| y.va[i]).unit("V").depends_on(FB);
+    d.output("u{i}", 2, "Joint torque {i} asked by the control law", |y, i| y.u[i]).unit("N.m").depends_on(FB);
+    d.output("q1d", 1, "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)", |y, _| y.q_d[0]).unit("rad").depends_on(&[]);
+    d.output("q2d", 1, "Reference angle of link 2", |y, _| y.q_d[1]).unit("rad").depends_on(&[]);
+    d.output("xd", 1, "Desired end-effector x", |y, _| y.ee_d[0]).unit("m").depends_on(&[]);
+    d.output("yd", 1, "Desired end-effector y", |y, _| y.ee_d[1]).unit("m").depends_on(&[]);
+    d.output("dq{i}_est", 2, "Velocity estimate of link {i} by the digital filter (5.1)", |y, i| y.qdot_est[i]).unit("rad/s").depends_on(FB);
+    d.output("V", 1, "Lyapunov function value of the law (with theta_lyapunov as the true Theta)", |y, _| y.v).depends_on(FB);
+    d.local("W", 1, "Dissipation W = -dV/dt predicted by the law at this sample", |y, _| y.w);
+    d.param("circle_r", 1, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", |c, _| &mut c.circle.r).unit("m");
+    d.param("circle_f", 1, "Task 2: tracking frequency", |c, _| &mut c.circle.f).unit("Hz");
+    d.param("q1_first", 1, "Task 1: first set point of q1, held until switch_time (Configuration 2)", |c, _| &mut c.set_point.first[0]).unit("rad");
+    d.param("q2_first", 1, "Task 1: first set point of q2 (Configuration 2)", |c, _| &mut c.set_point.first[1]).unit("rad");
+    d.param("q{i}_second", 2, "Task 1: second set point of q{i} (Configuration 1)", |c, i| &mut c.set_point.second[i]).unit("rad");
+    d.param("switch_time", 1, "Task 1: time of the switch from the first to the second set point", |c, _| &mut c.set_point.switch_time).unit("s").min(0.0);
+    d.param("line_x0", 1, "Task 3: start point x", |c, _| &mut c.line.from[0]).unit("m");
+    d.param("line_y0", 1, "Task 3: start point y", |c, _| &mut c.line.from[1]).unit("m");
+    d.param("line_x1", 1, "Task 3: end point x", |c, _| &mut c.line.to[0]).unit("m");
+    d.param("line_y1", 1, "Task 3: end point y", |c, _| &mut c.line.to[1]).unit("m");
+    d.param("line_speed", 1, "Task 3: speed along the line", |c, _| &mut c.line.speed).unit("m/s");
+    d.param_list(SQUARE, |c, i| &mut c.square.apexes[i / 2][i % 2]).unit("m");
+    d.param("square_speed", 1, "Task 4: speed along the square", |c, _| &mut c.square.speed).unit("m/s");
+    d.param("Ts", 1, "Sampling period (section 5.1: 0.8 ms)", |c, _| &mut c.ts).unit("s").min(0.0);
+    d.param("tau", 1, "Time constant of the velocity filter (5.1) (section 5.1: 0.1)", |c, _| &mut c.tau).unit("s").min(0.0);
+    d.param("counts_per_rev", 1, "Encoder counts per link revolution (0 = no quantization)", |c, _| &mut c.counts_per_rev).unit("1").min(0.0);
+    d.param("G", 1, "Gear ratio used by the torque-to-voltage conversion (5.2)", |c, _| &mut c.motor.g).unit("1").min(0.0);
+    d.param("Kt", 1, "Torque constant (5.2)", |c, _| &mut c.motor.kt).unit("N.m/A").min(0.0);
+    d.param("Ke", 1, "Back-EMF constant (5.2)", |c, _| &mut c.motor.ke).unit("V/(rad/s)").min(0.0);
+    d.param("R", 1, "Armature resistance (5.2)", |c, _| &mut c.motor.r).unit("Ohm").min(0.0);
+    d.param("Vmax", 1, "Voltage limit of the driver (15 V)", |c, _| &mut c.motor.vmax).unit("V").min(0.0);
+    d.param("backlash_plus_1", 1, "Backlash compensation added to Va1 above the threshold (section 5.1)", |c, _| &mut c.backlash.plus[0]).unit("V");
+    d.param("backlash_plus_2", 1, "Backlash compensation added to Va2 above the threshold", |c, _| &mut c.backlash.plus[1]).unit("V");
+    d.param("backlash_minus_{i}", 2, "Backlash compensation added to Va{i} below -threshold", |c, i| &mut c.backlash.minus[i]).unit("V");
+    d.param("backlash_threshold", 1, "Voltage threshold of the compensation (0.01 V)", |c, _| &mut c.backlash.threshold).unit("V").min(0.0);
+    d.param("a1", 1, "Link length a1 used by the controller's kinematics", |c, _| &mut c.a[0]).unit("m").min(0.0);
+    d.param("a{i}", 2..=4, "Link length a{i}", |c, i| &mut c.a[i]).unit("m").min(0.0);
+    d.param("base_c", 1, "Distance between the motor shafts used by the controller's kinematics", |c, _| &mut c.base_c).unit("m").min(0.0);
+    d.param("singularity_threshold", 1, "Trajectories coming closer than this to a singular set are refused at initialization", |c, _| &mut c.singularity_threshold).unit("1").min(0.0);
+    d.param("theta_lyapunov_{i}", 10, "theta{i} used in the reported Lyapunov value V (default: the plant's Theta, section 2.1)", |c, i| &mut c.theta_lyapunov[i]).unit("1");
+    let (adaptive, bs) = (kind.is_adaptive(), kind.is_backstepping());
+    if adaptive {
+        d.output("theta_hat_{i}", 10, "Estimate of theta{i} used at the current sample", |y, i| y.theta_hat[i]).depends_on(&[]);
+    }
+    if bs {
+        d.param("c{i}", 4, "Backstepping gain c{i} (section 5.3: 20, 20, 80, 80)", |c, i| &mut c.backstepping.c[i]).unit("1").min(0.0);
+    } else {
+        d.param("kp{i}", 2, "Proportional gain kp{i} (section 5.3: 1600)", |c, i| &mut c.pd.kp[i]).unit("1").min(0.0);
+        d.param("kv{i}", 2, "Derivative gain kv{i} (section 5.3: 80)", |c, i| &mut c.pd.kv[i]).unit("1").min(0.0);
+    }
+    if adaptive {
+        d.param("gamma_{i}", 10, "Adaptation gain gamma{i} (section 5.3)", |c, i| &mut c.adaptation.gamma[i]).unit("1").min(0.0);
+    }
+    if kind == LawKind::AdaptivePd {
+        d.param("gamma_pd_{i}", 10, "Adaptation gain gamma_pd{i} of the set-point APD (3.1.2; slots 3..10 used)", |c, i| &mut c.adaptation.gamma_pd[i]).unit("1").min(0.0);
+    }
+    if adaptive {
+        d.param("theta0_{i}", 10, "Initial estimate theta{i}(0) (section 5.3)", |c, i| &mut c.adaptation.theta0[i]).unit("1");
+    } else {
+        d.param("theta_nominal_{i}", 10, "Nominal theta{i} of the non-adaptive law (default: Table 2-1 without load)", |c, i| &mut c.theta_nominal[i]).unit("1");
+    }
+    d.param_enum("task", "", |c| &mut c.task, TASKS);
+    d.param("backlash_compensation", 1, "Voltage compensation of the gear backlash (section 5.1) on/off", |c, _| &mut c.backlash.on);
+    d
 }
 
-/// Where the law-dependent vectors sit (value references), from [`Layout::of`].
-#[derive(Clone, Copy, Debug)]
-struct Layout {
-    theta_hat: Option<u32>,
-    c: Option<u32>,
-    kp: Option<u32>,
-    gamma: Option<u32>,
-    gamma_pd: Option<u32>,
-    theta0: Option<u32>,
-    theta_nominal: Option<u32>,
-}
-
-impl Layout {
-    fn of(kind: LawKind) -> Self {
-        let mut next = vr::DYN;
-        let mut take = |yes: bool, n: u32| {
-            if yes {
-                let s = next;
-                next += n;
-                Some(s)
-            } else {
-                None
-            }
-        };
-        let adaptive = kind.is_adaptive();
-        let bs = kind.is_backstepping();
-        Layout {
-            theta_hat: take(adaptive, 10),
-            c: take(bs, 4),
-            kp: take(!bs, 4),
-            gamma: take(adaptive, 10),
-            gamma_pd: take(kind == LawKind::AdaptivePd, 10),
-            theta0: take(adaptive, 10),
-            theta_nominal: take(!adaptive, 10),
-        }
-    }
-}
-
-fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
-    use vr::*;
-    let d = ControllerConfig { law: kind, ..Default::default() };
-    let lay = Layout::of(kind);
-    let r = |name: &str, vr: u32, desc: &str| Variable::real(name, vr, desc);
-    let p = |name: &str, vr: u32, desc: &str, x: f64, unit: &'static str| {
-        r(name, vr, desc).parameter(Start::Real(x)).unit(unit)
-    };
-    let fb: &[&str] = &["q1", "q2"];
-    let mut v = vec![
-        r("q1", Q1, "Measured angle of link 1 (the plant's q1)").input(Start::Real(d.set_point_second[0])).unit("rad"),
-        r("q2", Q2, "Measured angle of link 2 (the plant's q2)").input(Start::Real(d.set_point_second[1])).unit("rad"),
-        r("Va1", VA1, "Armature voltage of motor 1: inverse of (5.2), backlash compensation, +-Vmax")
-            .output()
-            .unit("V")
-            .depends_on(fb),
-        r("Va2", VA2, "Armature voltage of motor 2: inverse of (5.2), backlash compensation, +-Vmax")
-            .output()
-            .unit("V")
-            .depends_on(fb),
-        r("u1", U1, "Joint torque 1 asked by the control law").output().unit("N.m").depends_on(fb),
-        r("u2", U2, "Joint torque 2 asked by the control law").output().unit("N.m").depends_on(fb),
-        r("q1d", Q1D, "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)")
-            .output()
-            .unit("rad")
-            .depends_on(&[]),
-        r("q2d", Q2D, "Reference angle of link 2").output().unit("rad").depends_on(&[]),
-        r("xd", XD, "Desired end-effector x").output().unit("m").depends_on(&[]),
-        r("yd", YD, "Desired end-effector y").output().unit("m").depends_on(&[]),
-        r("dq1_est", DQ1_EST, "Velocity estimate of link 1 by the digital filter (5.1)")
-            .output()
-            .unit("rad/s")
-            .depends_on(fb),
-        r("dq2_est", DQ2_EST, "Velocity estimate of link 2 by the digital filter (5.1)")
-            .output()
-            .unit("rad/s")
-            .depends_on(fb),
-        r("V", V, "Lyapunov function value of the law (with theta_lyapunov as the true Theta)").output().depends_on(fb),
-        r("W", W, "Dissipation W = -dV/dt predicted by the law at this sample"),
-        p("circle_r", CIRCLE_R, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", d.circle_r, "m"),
-        p("circle_f", CIRCLE_F, "Task 2: tracking frequency", d.circle_f, "Hz"),
-        p(
-            "q1_first",
-            Q1_FIRST,
-            "Task 1: first set point of q1, held until switch_time (Configuration 2)",
-            d.set_point_first[0],
-            "rad",
-        ),
-        p("q2_first", Q2_FIRST, "Task 1: first set point of q2 (Configuration 2)", d.set_point_first[1], "rad"),
-        p("q1_second", Q1_SECOND, "Task 1: second set point of q1 (Configuration 1)", d.set_point_second[0], "rad"),
-        p("q2_second", Q2_SECOND, "Task 1: second set point of q2 (Configuration 1)", d.set_point_second[1], "rad"),
-        p(
-            "switch_time",
-            SWITCH_TIME,
-            "Task 1: time of the switch from the first to the second set point",
-            d.switch_time,
-            "s",
-        )
-        .min(0.0),
-        p("line_x0", LINE_X0, "Task 3: start point x", d.line_from[0], "m"),
-        p("line_y0", LINE_Y0, "Task 3: start point y", d.line_from[1], "m"),
-        p("line_x1", LINE_X1, "Task 3: end point x", d.line_to[0], "m"),
-        p("line_y1", LINE_Y1, "Task 3: end point y", d.line_to[1], "m"),
-        p("line_speed", LINE_SPEED, "Task 3: speed along the line", d.line_speed, "m/s"),
-    ];
-    for i in 0..4u32 {
-        let a = d.square_apexes[i as usize];
-        v.push(p(&format!("square_x{}", i + 1), SQ_X1 + 2 * i, &format!("Task 4: apex {} x", i + 1), a[0], "m"));
-        v.push(p(&format!("square_y{}", i + 1), SQ_Y1 + 2 * i, &format!("Task 4: apex {} y", i + 1), a[1], "m"));
-    }
-    let k = d.motor;
-    v.extend([
-        p("square_speed", SQUARE_SPEED, "Task 4: speed along the square", d.square_speed, "m/s"),
-        p("Ts", TS, "Sampling period (section 5.1: 0.8 ms)", d.ts, "s").min(0.0),
-        p("tau", TAU, "Time constant of the velocity filter (5.1) (section 5.1: 0.1)", d.tau, "s").min(0.0),
-        p(
-            "counts_per_rev",
-            COUNTS_PER_REV,
-            "Encoder counts per link revolution (0 = no quantization)",
-            d.counts_per_rev,
-            "1",
-        )
-        .min(0.0),
-        p("G", G, "Gear ratio used by the torque-to-voltage conversion (5.2)", k.g, "1").min(0.0),
-        p("Kt", KT, "Torque constant (5.2)", k.kt, "N.m/A").min(0.0),
-        p("Ke", KE, "Back-EMF constant (5.2)", k.ke, "V/(rad/s)").min(0.0),
-        p("R", R, "Armature resistance (5.2)", k.r, "Ohm").min(0.0),
-        p("Vmax", VMAX, "Voltage limit of the driver (15 V)", k.vmax, "V").min(0.0),
-        p(
-            "backlash_plus_1",
-            BL_PLUS1,
-            "Backlash compensation added to Va1 above the threshold (section 5.1)",
-            d.backlash_plus[0],
-            "V",
-        ),
-        p(
-            "backlash_plus_2",
-            BL_PLUS2,
-            "Backlash compensation added to Va2 above the threshold",
-            d.backlash_plus[1],
-            "V",
-        ),
-        p(
-            "backlash_minus_1",
-            BL_MINUS1,
-            "Backlash compensation added to Va1 below -threshold",
-            d.backlash_minus[0],
-            "V",
-        ),
-        p(
-            "backlash_minus_2",
-            BL_MINUS2,
-            "Backlash compensation added to Va2 below -threshold",
-            d.backlash_minus[1],
-            "V",
-        ),
-        p(
-            "backlash_threshold",
-            BL_THRESHOLD,
-            "Voltage threshold of the compensation (0.01 V)",
-            d.backlash_threshold,
-            "V",
-        )
-        .min(0.0),
-        p("a1", A1, "Link length a1 used by the controller's kinematics", d.a[0], "m").min(0.0),
-        p("a2", A2, "Link length a2", d.a[1], "m").min(0.0),
-        p("a3", A3, "Link length a3", d.a[2], "m").min(0.0),
-        p("a4", A4, "Link length a4", d.a[3], "m").min(0.0),
-        p("base_c", BASE_C, "Distance between the motor shafts used by the controller's kinematics", d.base_c, "m")
-            .min(0.0),
-        p(
-            "singularity_threshold",
-            SINGULARITY_THRESHOLD,
-            "Trajectories coming closer than this to a singular set are refused at initialization",
-            d.singularity_threshold,
-            "1",
-        )
-        .min(0.0),
-    ]);
-    for i in 0..10u32 {
-        v.push(p(
-            &format!("theta_lyapunov_{}", i + 1),
-            THETA_LYAP + i,
-            &format!("theta{} used in the reported Lyapunov value V (default: the plant's Theta, section 2.1)", i + 1),
-            d.theta_lyapunov[i as usize],
-            "1",
-        ));
-    }
-    if let Some(b) = lay.theta_hat {
-        for i in 0..10u32 {
-            v.push(
-                r(
-                    &format!("theta_hat_{}", i + 1),
-                    b + i,
-                    &format!("Estimate of theta{} used at the current sample", i + 1),
-                )
-                .output()
-                .depends_on(&[]),
-            );
-        }
-    }
-    if let Some(b) = lay.c {
-        for i in 0..4u32 {
-            v.push(
-                p(
-                    &format!("c{}", i + 1),
-                    b + i,
-                    &format!("Backstepping gain c{} (section 5.3: 20, 20, 80, 80)", i + 1),
-                    d.c[i as usize],
-                    "1",
-                )
-                .min(0.0),
-            );
-        }
-    }
-    if let Some(b) = lay.kp {
-        v.push(p("kp1", b, "Proportional gain kp1 (section 5.3: 1600)", d.kp[0], "1").min(0.0));
-        v.push(p("kp2", b + 1, "Proportional gain kp2 (section 5.3: 1600)", d.kp[1], "1").min(0.0));
-        v.push(p("kv1", b + 2, "Derivative gain kv1 (section 5.3: 80)", d.kv[0], "1").min(0.0));
-        v.push(p("kv2", b + 3, "Derivative gain kv2 (section 5.3: 80)", d.kv[1], "1").min(0.0));
-    }
-    if let Some(b) = lay.gamma {
-        for i in 0..10u32 {
-            v.push(
-                p(
-                    &format!("gamma_{}", i + 1),
-                    b + i,
-                    &format!("Adaptation gain gamma{} (section 5.3)", i + 1),
-                    d.gamma[i as usize],
-                    "1",
-                )
-                .min(0.0),
-            );
-        }
-    }
-    if let Some(b) = lay.gamma_pd {
-        for i in 0..10u32 {
-            v.push(
-                p(
-                    &format!("gamma_pd_{}", i + 1),
-                    b + i,
-                    &format!("Adaptation gain gamma_pd{} of the set-point APD (3.1.2; slots 3..10 used)", i + 1),
-                    d.gamma_pd[i as usize],
-                    "1",
-                )
-                .min(0.0),
-            );
-        }
-    }
-    if let Some(b) = lay.theta0 {
-        for i in 0..10u32 {
-            v.push(p(
-                &format!("theta0_{}", i + 1),
-                b + i,
-                &format!("Initial estimate theta{}(0) (section 5.3)", i + 1),
-                d.theta0[i as usize],
-                "1",
-            ));
-        }
-    }
-    if let Some(b) = lay.theta_nominal {
-        for i in 0..10u32 {
-            v.push(p(
-                &format!("theta_nominal_{}", i + 1),
-                b + i,
-                &format!("Nominal theta{} of the non-adaptive law (default: Table 2-1 without load)", i + 1),
-                d.theta_nominal[i as usize],
-                "1",
-            ));
-        }
-    }
-    v.push(
-        Variable::integer("task", vr::TASK, "1 = set point (Configuration 2 then 1), 2 = circle, 3 = line, 4 = square")
-            .parameter(Start::Integer(d.task))
-            .min(1.0)
-            .max(4.0),
-    );
-    v.push(
-        Variable::boolean(
-            "backlash_compensation",
-            vr::BACKLASH_COMPENSATION,
-            "Voltage compensation of the gear backlash (section 5.1) on/off",
-        )
-        .parameter(Start::Boolean(d.backlash_compensation)),
-    );
-    ModelInfo {
+fn finish(kind: LawKind, id: &'static str, description: &str) -> (Decl, ModelSpec) {
+    let d = declare(kind);
+    let info = ModelInfo {
         model_identifier: id,
         description: description.to_string(),
         version: env!("CARGO_PKG_VERSION"),
         generation_tool: format!("fivebar fmu-controller {}", env!("CARGO_PKG_VERSION")),
-        variables: v,
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 5.0, tolerance: None, step_size: d.ts },
+        variables: d.variables().to_vec(),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 5.0,
+            tolerance: None,
+            step_size: ControllerConfig::default().ts,
+        },
         cosim: CoSimFlags::default(),
         documentation_html: doc(kind),
-    }
+    };
+    (d, ModelSpec::new(info))
 }
 
 fn doc(kind: LawKind) -> String {
@@ -465,70 +221,10 @@ pub struct ControllerFmu<L: Law> {
     _law: PhantomData<L>,
 }
 
-fn config_from(kind: LawKind, v: &Values) -> ControllerConfig {
-    use vr::*;
-    let lay = Layout::of(kind);
-    let r = |k: u32| v.r[k as usize];
-    let mut c = ControllerConfig { law: kind, ..Default::default() };
-    c.task = v.i[TASK as usize];
-    c.circle_r = r(CIRCLE_R);
-    c.circle_f = r(CIRCLE_F);
-    c.set_point_first = [r(Q1_FIRST), r(Q2_FIRST)];
-    c.set_point_second = [r(Q1_SECOND), r(Q2_SECOND)];
-    c.switch_time = r(SWITCH_TIME);
-    c.line_from = [r(LINE_X0), r(LINE_Y0)];
-    c.line_to = [r(LINE_X1), r(LINE_Y1)];
-    c.line_speed = r(LINE_SPEED);
-    for i in 0..4u32 {
-        c.square_apexes[i as usize] = [r(SQ_X1 + 2 * i), r(SQ_Y1 + 2 * i)];
-    }
-    c.square_speed = r(SQUARE_SPEED);
-    c.ts = r(TS);
-    c.tau = r(TAU);
-    c.counts_per_rev = r(COUNTS_PER_REV);
-    c.motor.g = r(G);
-    c.motor.kt = r(KT);
-    c.motor.ke = r(KE);
-    c.motor.r = r(R);
-    c.motor.vmax = r(VMAX);
-    c.backlash_compensation = v.b[BACKLASH_COMPENSATION as usize];
-    c.backlash_plus = [r(BL_PLUS1), r(BL_PLUS2)];
-    c.backlash_minus = [r(BL_MINUS1), r(BL_MINUS2)];
-    c.backlash_threshold = r(BL_THRESHOLD);
-    c.a = [r(A1), r(A2), r(A3), r(A4)];
-    c.base_c = r(BASE_C);
-    c.singularity_threshold = r(SINGULARITY_THRESHOLD);
-    let vec10 = |b: u32| {
-        let mut a = [0.0; 10];
-        for (i, x) in a.iter_mut().enumerate() {
-            *x = r(b + i as u32);
-        }
-        a
-    };
-    c.theta_lyapunov = vec10(THETA_LYAP);
-    if let Some(b) = lay.c {
-        c.c = [r(b), r(b + 1), r(b + 2), r(b + 3)];
-    }
-    if let Some(b) = lay.kp {
-        c.kp = [r(b), r(b + 1)];
-        c.kv = [r(b + 2), r(b + 3)];
-    }
-    if let Some(b) = lay.gamma {
-        c.gamma = vec10(b);
-    }
-    if let Some(b) = lay.gamma_pd {
-        c.gamma_pd = vec10(b);
-    }
-    if let Some(b) = lay.theta0 {
-        c.theta0 = vec10(b);
-    }
-    if let Some(b) = lay.theta_nominal {
-        c.theta_nominal = vec10(b);
-    }
-    c
-}
-
 impl<L: Law> ControllerFmu<L> {
+    fn decl() -> &'static Decl {
+        &L::declared().0
+    }
     fn ts(&self) -> f64 {
         self.ctl.config.ts
     }
@@ -538,36 +234,12 @@ impl<L: Law> ControllerFmu<L> {
     fn tol(&self, t: f64) -> f64 {
         1e-6 * self.ts() + 16.0 * f64::EPSILON * t.abs()
     }
-    fn q(v: &Values) -> Vec2 {
-        Vec2::new(v.r[vr::Q1 as usize], v.r[vr::Q2 as usize])
-    }
-    fn write(v: &mut Values, o: &ControllerOutput) {
-        use vr::*;
-        let r = &mut v.r;
-        r[VA1 as usize] = o.va[0];
-        r[VA2 as usize] = o.va[1];
-        r[U1 as usize] = o.u[0];
-        r[U2 as usize] = o.u[1];
-        r[Q1D as usize] = o.q_d[0];
-        r[Q2D as usize] = o.q_d[1];
-        r[XD as usize] = o.ee_d[0];
-        r[YD as usize] = o.ee_d[1];
-        r[DQ1_EST as usize] = o.qdot_est[0];
-        r[DQ2_EST as usize] = o.qdot_est[1];
-        r[V as usize] = o.v;
-        r[W as usize] = o.w;
-        if let Some(b) = Layout::of(L::KIND).theta_hat {
-            for i in 0..10 {
-                r[b as usize + i] = o.theta_hat[i];
-            }
-        }
-    }
     /// If a sample is due at `t`, writes the outputs it would produce with the current inputs.
     fn preview(&self, v: &mut Values, t: f64) {
         if (self.t_k(self.ctl.k) - t).abs() <= self.tol(t) {
             let mut c = self.ctl.clone();
-            let o = c.sample(Self::q(v));
-            Self::write(v, &o);
+            let o = c.sample(Self::decl().inputs(v).q);
+            Self::decl().write(&o, v);
         }
     }
 }
@@ -580,7 +252,7 @@ impl<L: Law> Model for ControllerFmu<L> {
     }
 
     fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
-        let cfg = config_from(L::KIND, values);
+        let cfg = Self::decl().config(values)?;
         let ctl = SampledController::new(cfg).map_err(|e| ModelError::error(format!("{}: {e}", L::IDENTIFIER)))?;
         let m = ControllerFmu::<L> { ctl, t0: exp.start_time, _law: PhantomData };
         m.preview(values, exp.start_time);
@@ -602,9 +274,9 @@ impl<L: Law> Model for ControllerFmu<L> {
                 self.ts()
             )));
         }
-        let q = Self::q(values);
+        let q = Self::decl().inputs(values).q;
         while self.t_k(self.ctl.k) < end - tol {
-            let o = self.ctl.sample(q);
+            let o: ControllerOutput = self.ctl.sample(q);
             if !(o.va.iter().chain(o.u.iter()).all(|x| x.is_finite())) {
                 return Err(ModelError::error(format!(
                     "the control law produced a non-finite output at t = {} s (q1 = {}, q2 = {} rad): check gains and Theta",
@@ -613,7 +285,7 @@ impl<L: Law> Model for ControllerFmu<L> {
                     q[1]
                 )));
             }
-            Self::write(values, &o);
+            Self::decl().write(&o, values);
         }
         self.preview(values, end);
         Ok(())
@@ -639,6 +311,17 @@ fivebar_fmi2::export_fmi2!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The typed configuration of the FMU of `kind` from variable values.
+    fn config_from(kind: LawKind, v: &Values) -> ControllerConfig {
+        let d = match kind {
+            LawKind::AdaptiveBackstepping => Abs::declared(),
+            LawKind::Backstepping => Bs::declared(),
+            LawKind::AdaptivePd => Apd::declared(),
+            LawKind::Pd => Pd::declared(),
+        };
+        d.0.config(v).unwrap()
+    }
 
     #[test]
     fn tables_are_consistent_and_defaults_are_section_5_3() {

@@ -3,219 +3,47 @@
 
 use std::sync::OnceLock;
 
-use fivebar_core::control::motor::{DcMotors as Motors, MotorConfig, MotorConstants};
+use fivebar_core::control::motor::{DcMotors as Motors, MotorConfig, MotorOutput};
 use fivebar_core::physics::Vec2;
+use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
-use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variable};
+use model_description::{CoSimFlags, DefaultExperiment, ModelInfo};
 
-pub mod vr {
-    fivebar_fmi2::vrs!(
-        VA1,
-        VA2,
-        W1,
-        W2,
-        TAU1,
-        TAU2,
-        I1,
-        I2,
-        G,
-        KT,
-        KE,
-        R,
-        L,
-        VMAX,
-        OUTPUT_STEP,
-        B1,
-        B2,
-        FC1,
-        FC2,
-        W_C,
-        V_PLUS1,
-        V_PLUS2,
-        V_MINUS1,
-        V_MINUS2,
-        VA_EFF1,
-        VA_EFF2,
-    );
-    /// Boolean value references.
-    pub const BACKLASH: u32 = 0;
+/// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
+#[derive(Clone, Debug, Default)]
+pub struct MotorInputs {
+    pub va: Vec2,
+    pub w: Vec2,
 }
 
-fn table() -> ModelInfo {
-    use vr::*;
-    let k = MotorConstants::default();
-    let c = MotorConfig::default();
-    let r = |name: &str, vr: u32, desc: &str| Variable::real(name, vr, desc);
-    let p = |name: &str, vr: u32, desc: &str, x: f64, unit: &'static str| {
-        r(name, vr, desc).parameter(Start::Real(x)).unit(unit)
-    };
-    let variables = vec![
-        r("Va1", VA1, "Armature voltage command of motor 1 (saturated at +-Vmax inside)")
-            .input(Start::Real(0.0))
-            .unit("V"),
-        r("Va2", VA2, "Armature voltage command of motor 2 (saturated at +-Vmax inside)")
-            .input(Start::Real(0.0))
-            .unit("V"),
-        r("w1", W1, "Angular velocity of link 1 (the gear output shaft)").input(Start::Real(0.0)).unit("rad/s"),
-        r("w2", W2, "Angular velocity of link 2 (the gear output shaft)").input(Start::Real(0.0)).unit("rad/s"),
-        r("tau1", TAU1, "Joint torque of motor 1, eq. (5.2): G Kt/R (Va1 - Ke G w1) (minus friction)")
-            .output()
-            .unit("N.m")
-            .depends_on(&["Va1", "w1"])
-            .initial_depends_on(&[
-                "Va1",
-                "w1",
-                "G",
-                "Kt",
-                "Ke",
-                "R",
-                "L",
-                "Vmax",
-                "output_step",
-                "b1",
-                "Fc1",
-                "w_c",
-                "backlash",
-                "v_plus1",
-                "v_minus1",
-            ]),
-        r("tau2", TAU2, "Joint torque of motor 2, eq. (5.2): G Kt/R (Va2 - Ke G w2) (minus friction)")
-            .output()
-            .unit("N.m")
-            .depends_on(&["Va2", "w2"])
-            .initial_depends_on(&[
-                "Va2",
-                "w2",
-                "G",
-                "Kt",
-                "Ke",
-                "R",
-                "L",
-                "Vmax",
-                "output_step",
-                "b2",
-                "Fc2",
-                "w_c",
-                "backlash",
-                "v_plus2",
-                "v_minus2",
-            ]),
-        r("i1", I1, "Armature current of motor 1 (for L > 0: the mean over the next output_step)")
-            .output()
-            .unit("A")
-            .depends_on(&["Va1", "w1"])
-            .initial_depends_on(&[
-                "Va1",
-                "w1",
-                "G",
-                "Ke",
-                "R",
-                "L",
-                "Vmax",
-                "output_step",
-                "backlash",
-                "v_plus1",
-                "v_minus1",
-            ]),
-        r("i2", I2, "Armature current of motor 2 (for L > 0: the mean over the next output_step)")
-            .output()
-            .unit("A")
-            .depends_on(&["Va2", "w2"])
-            .initial_depends_on(&[
-                "Va2",
-                "w2",
-                "G",
-                "Ke",
-                "R",
-                "L",
-                "Vmax",
-                "output_step",
-                "backlash",
-                "v_plus2",
-                "v_minus2",
-            ]),
-        p("G", G, "Gear ratio (section 5.1: 99)", k.g, "1").min(0.0),
-        p("Kt", KT, "Torque constant (section 5.1)", k.kt, "N.m/A").min(0.0),
-        p("Ke", KE, "Back-EMF constant (section 5.1)", k.ke, "V/(rad/s)").min(0.0),
-        p("R", R, "Armature resistance (section 5.1)", k.r, "Ohm").min(0.0),
-        p("L", L, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", c.inductance, "H").min(0.0),
-        p("Vmax", VMAX, "Driver voltage limit (section 5.1: 15 V)", k.vmax, "V").min(0.0),
-        p(
-            "output_step",
-            OUTPUT_STEP,
-            "For L > 0: the interval over which the output current is averaged (the communication step)",
-            c.output_step,
-            "s",
-        )
-        .min(0.0),
-        p("b1", B1, "Viscous friction of joint 1 (not in the thesis; 0 = off)", c.viscous[0], "N.m.s/rad").min(0.0),
-        p("b2", B2, "Viscous friction of joint 2 (not in the thesis; 0 = off)", c.viscous[1], "N.m.s/rad").min(0.0),
-        p(
-            "Fc1",
-            FC1,
-            "Coulomb friction of joint 1, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)",
-            c.coulomb[0],
-            "N.m",
-        )
-        .min(0.0),
-        p(
-            "Fc2",
-            FC2,
-            "Coulomb friction of joint 2, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)",
-            c.coulomb[1],
-            "N.m",
-        )
-        .min(0.0),
-        p("w_c", W_C, "Smoothing speed of the Coulomb friction", c.coulomb_smoothing, "rad/s").min(0.0),
-        p(
-            "v_plus1",
-            V_PLUS1,
-            "Backlash dead zone of motor 1: upper edge (section 5.1 compensation: +0.05 V)",
-            c.backlash_v_plus[0],
-            "V",
-        ),
-        p(
-            "v_plus2",
-            V_PLUS2,
-            "Backlash dead zone of motor 2: upper edge (section 5.1 compensation: +0.35 V)",
-            c.backlash_v_plus[1],
-            "V",
-        ),
-        p(
-            "v_minus1",
-            V_MINUS1,
-            "Backlash dead zone of motor 1: lower edge (section 5.1 compensation: -0.65 V)",
-            c.backlash_v_minus[0],
-            "V",
-        ),
-        p(
-            "v_minus2",
-            V_MINUS2,
-            "Backlash dead zone of motor 2: lower edge (section 5.1 compensation: -0.65 V)",
-            c.backlash_v_minus[1],
-            "V",
-        ),
-        r("Va_eff1", VA_EFF1, "Voltage reaching armature 1 after saturation and the dead zone").unit("V"),
-        r("Va_eff2", VA_EFF2, "Voltage reaching armature 2 after saturation and the dead zone").unit("V"),
-        Variable::boolean(
-            "backlash",
-            BACKLASH,
-            "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)",
-        )
-        .parameter(Start::Boolean(c.backlash)),
-    ];
-    ModelInfo {
-        model_identifier: "DCMotors",
-        description:
-            "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)"
-                .into(),
-        version: env!("CARGO_PKG_VERSION"),
-        generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
-        variables,
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: None, step_size: 0.8e-3 },
-        cosim: CoSimFlags::default(),
-        documentation_html: DOC.into(),
-    }
+type Decl = Declaration<MotorConfig, MotorInputs, MotorOutput>;
+
+const TAU_INITIAL: &[&str] = &["Va{i}", "w{i}", "G", "Kt", "Ke", "R", "L", "Vmax", "output_step", "b{i}", "Fc{i}", "w_c", "backlash", "v_plus{i}", "v_minus{i}"];
+const I_INITIAL: &[&str] = &["Va{i}", "w{i}", "G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus{i}", "v_minus{i}"];
+
+#[rustfmt::skip]
+fn declare() -> Decl {
+    let mut d: Decl = Declaration::new(MotorConfig::default(), MotorInputs::default());
+    d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V");
+    d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s");
+    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(&["Va{i}", "w{i}"]).initial_depends_on(TAU_INITIAL);
+    d.output("i{i}", 2, "Armature current of motor {i} (for L > 0: the mean over the next output_step)", |y, i| y.i[i]).unit("A").depends_on(&["Va{i}", "w{i}"]).initial_depends_on(I_INITIAL);
+    d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").min(0.0);
+    d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").min(0.0);
+    d.param("Ke", 1, "Back-EMF constant (section 5.1)", |c, _| &mut c.constants.ke).unit("V/(rad/s)").min(0.0);
+    d.param("R", 1, "Armature resistance (section 5.1)", |c, _| &mut c.constants.r).unit("Ohm").min(0.0);
+    d.param("L", 1, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", |c, _| &mut c.inductance).unit("H").min(0.0);
+    d.param("Vmax", 1, "Driver voltage limit (section 5.1: 15 V)", |c, _| &mut c.constants.vmax).unit("V").min(0.0);
+    d.param("output_step", 1, "For L > 0: the interval over which the output current is averaged (the communication step)", |c, _| &mut c.output_step).unit("s").min(0.0);
+    d.param("b{i}", 2, "Viscous friction of joint {i} (not in the thesis; 0 = off)", |c, i| &mut c.viscous[i]).unit("N.m.s/rad").min(0.0);
+    d.param("Fc{i}", 2, "Coulomb friction of joint {i}, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)", |c, i| &mut c.coulomb[i]).unit("N.m").min(0.0);
+    d.param("w_c", 1, "Smoothing speed of the Coulomb friction", |c, _| &mut c.coulomb_smoothing).unit("rad/s").min(0.0);
+    d.param("v_plus1", 1, "Backlash dead zone of motor 1: upper edge (section 5.1 compensation: +0.05 V)", |c, _| &mut c.backlash_v_plus[0]).unit("V");
+    d.param("v_plus2", 1, "Backlash dead zone of motor 2: upper edge (section 5.1 compensation: +0.35 V)", |c, _| &mut c.backlash_v_plus[1]).unit("V");
+    d.param("v_minus{i}", 2, "Backlash dead zone of motor {i}: lower edge (section 5.1 compensation: -0.65 V)", |c, i| &mut c.backlash_v_minus[i]).unit("V");
+    d.local("Va_eff{i}", 2, "Voltage reaching armature {i} after saturation and the dead zone", |y, i| y.va_effective[i]).unit("V");
+    d.param("backlash", 1, "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)", |c, _| &mut c.backlash);
+    d
 }
 
 const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
@@ -225,53 +53,62 @@ const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 </ul>
 <p>The outputs depend directly on the inputs (direct feedthrough): set Va and w at a communication point, then read tau. For L = 0 the model is algebraic.</p>";
 
+fn declared() -> &'static (Decl, ModelSpec) {
+    static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
+    D.get_or_init(|| {
+        let d = declare();
+        let info = ModelInfo {
+            model_identifier: "DCMotors",
+            description:
+                "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)"
+                    .into(),
+            version: env!("CARGO_PKG_VERSION"),
+            generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
+            variables: d.variables().to_vec(),
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: None, step_size: 0.8e-3 },
+            cosim: CoSimFlags::default(),
+            documentation_html: DOC.into(),
+        };
+        (d, ModelSpec::new(info))
+    })
+}
+
 pub fn spec() -> &'static ModelSpec {
-    static SPEC: OnceLock<ModelSpec> = OnceLock::new();
-    SPEC.get_or_init(|| ModelSpec::new(table()))
+    &declared().1
 }
 
 pub struct DcMotorsFmu {
     motors: Motors,
 }
 
-fn inputs(v: &Values) -> (Vec2, Vec2) {
-    use vr::*;
-    let r = &v.r;
-    (Vec2::new(r[VA1 as usize], r[VA2 as usize]), Vec2::new(r[W1 as usize], r[W2 as usize]))
-}
-
 impl DcMotorsFmu {
     fn write_outputs(&self, v: &mut Values) {
-        use vr::*;
-        let (va, w) = inputs(v);
-        let o = self.motors.output(va, w);
-        let r = &mut v.r;
-        r[TAU1 as usize] = o.tau[0];
-        r[TAU2 as usize] = o.tau[1];
-        r[I1 as usize] = o.i[0];
-        r[I2 as usize] = o.i[1];
-        r[VA_EFF1 as usize] = o.va_effective[0];
-        r[VA_EFF2 as usize] = o.va_effective[1];
+        let d = &declared().0;
+        let u = d.inputs(v);
+        d.write(&self.motors.output(u.va, u.w), v);
     }
 }
 
 /// The motor configuration from the parameter values; every constant of (5.2) must be > 0.
 pub fn config_from(v: &Values) -> Result<MotorConfig, ModelError> {
-    use vr::*;
-    let r = |k: u32| v.r[k as usize];
-    for (name, k) in [("G", G), ("Kt", KT), ("Ke", KE), ("R", R), ("Vmax", VMAX)] {
-        if r(k) <= 0.0 {
-            return Err(ModelError::error(format!("parameter {name} = {} must be > 0", r(k))));
+    let c = declared().0.config(v)?;
+    let k = &c.constants;
+    for (name, x) in [("G", k.g), ("Kt", k.kt), ("Ke", k.ke), ("R", k.r), ("Vmax", k.vmax)] {
+        if x <= 0.0 {
+            return Err(ModelError::error(format!("parameter {name} = {x} must be > 0")));
         }
     }
-    if r(L) > 0.0 && r(OUTPUT_STEP) <= 0.0 {
-        return Err(ModelError::error(format!("parameter output_step = {} s must be > 0 when L > 0", r(OUTPUT_STEP))));
+    if c.inductance > 0.0 && c.output_step <= 0.0 {
+        return Err(ModelError::error(format!("parameter output_step = {} s must be > 0 when L > 0", c.output_step)));
     }
-    if r(FC1) + r(FC2) > 0.0 && r(W_C) <= 0.0 {
-        return Err(ModelError::error(format!("parameter w_c = {} rad/s must be > 0 with Coulomb friction", r(W_C))));
+    if c.coulomb[0] + c.coulomb[1] > 0.0 && c.coulomb_smoothing <= 0.0 {
+        return Err(ModelError::error(format!(
+            "parameter w_c = {} rad/s must be > 0 with Coulomb friction",
+            c.coulomb_smoothing
+        )));
     }
-    for m in 0..2u32 {
-        let (lo, hi) = (r(V_MINUS1 + m), r(V_PLUS1 + m));
+    for m in 0..2 {
+        let (lo, hi) = (c.backlash_v_minus[m], c.backlash_v_plus[m]);
         if lo > hi {
             return Err(ModelError::error(format!(
                 "parameters v_minus{0} = {lo} V > v_plus{0} = {hi} V: the dead zone is empty",
@@ -279,17 +116,7 @@ pub fn config_from(v: &Values) -> Result<MotorConfig, ModelError> {
             )));
         }
     }
-    Ok(MotorConfig {
-        constants: MotorConstants { g: r(G), kt: r(KT), ke: r(KE), r: r(R), vmax: r(VMAX) },
-        inductance: r(L),
-        output_step: r(OUTPUT_STEP),
-        viscous: [r(B1), r(B2)],
-        coulomb: [r(FC1), r(FC2)],
-        coulomb_smoothing: r(W_C),
-        backlash: v.b[BACKLASH as usize],
-        backlash_v_plus: [r(V_PLUS1), r(V_PLUS2)],
-        backlash_v_minus: [r(V_MINUS1), r(V_MINUS2)],
-    })
+    Ok(c)
 }
 
 impl Model for DcMotorsFmu {
@@ -301,8 +128,8 @@ impl Model for DcMotorsFmu {
 
     fn initialize(values: &mut Values, _exp: &Experiment) -> Result<Self, ModelError> {
         let mut motors = Motors::new(config_from(values)?);
-        let (va, w) = inputs(values);
-        motors.initialize(va, w);
+        let u = declared().0.inputs(values);
+        motors.initialize(u.va, u.w);
         let m = DcMotorsFmu { motors };
         m.write_outputs(values);
         Ok(m)
@@ -314,8 +141,8 @@ impl Model for DcMotorsFmu {
     }
 
     fn do_step(&mut self, values: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
-        let (va, w) = inputs(values);
-        self.motors.step(va, w, h);
+        let u = declared().0.inputs(values);
+        self.motors.step(u.va, u.w, h);
         self.write_outputs(values);
         Ok(())
     }

@@ -4,250 +4,72 @@
 use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
-use fivebar_core::physics::{Geometry, RobotParams, Vec2, Vec4};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantSnapshot};
+use fivebar_core::physics::Vec2;
+use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot};
+use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
-use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variable};
+use model_description::{CoSimFlags, DefaultExperiment, ModelInfo};
 
-/// Real value references.
-pub mod vr {
-    fivebar_fmi2::vrs!(
-        TAU1,
-        TAU2,
-        Q1,
-        Q2,
-        Q3,
-        Q4,
-        DQ1,
-        DQ2,
-        DQ3,
-        DQ4,
-        X,
-        Y,
-        PHI_NORM,
-        ENERGY,
-        SINGULARITY,
-        M1,
-        M2,
-        M3,
-        M4,
-        A1,
-        A2,
-        A3,
-        A4,
-        L1,
-        L2,
-        L3,
-        L4,
-        I1,
-        I2,
-        I3,
-        I4,
-        C,
-        G,
-        LOAD_MASS,
-        RTOL,
-        ATOL,
-        SINGULARITY_THRESHOLD,
-        DER_Q1,
-        DER_Q2,
-        DER_Q3,
-        DER_Q4,
-        DER_DQ1,
-        DER_DQ2,
-        DER_DQ3,
-        DER_DQ4,
-        LAMBDA1,
-        LAMBDA2,
-        MU1,
-        MU2,
-        PHI_DOT_NORM,
-        TIME_PLANT,
-    );
-    /// Integer value references.
-    pub const FORMULATION: u32 = 0;
+/// What the importer configures: the plant and its initial actuated state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotStart {
+    pub plant: PlantConfig,
+    /// q1, q2 (rad) and q̇1, q̇2 (rad/s) at the start; default Configuration 1 (Fig. 3-1) at rest.
+    pub q0: Vec2,
+    pub qd0: Vec2,
 }
 
-const GEOMETRY_DEPS: &[&str] = &["q1", "q2", "a1", "a2", "a3", "a4", "c"];
-const VELOCITY_DEPS: &[&str] = &["q1", "q2", "dq1", "dq2", "a1", "a2", "a3", "a4", "c"];
+/// The joint torques held over a communication step (N·m).
+#[derive(Clone, Debug, Default)]
+pub struct Torques {
+    pub tau: Vec2,
+}
 
-fn table() -> ModelInfo {
-    use vr::*;
-    let p = RobotParams::thesis();
-    let d = PlantConfig::default();
-    let r = |name: &str, vr: u32, desc: &str| Variable::real(name, vr, desc);
-    let mut v = vec![
-        r("tau1", TAU1, "Joint torque of motor 1 on link 1, held over the step (N.m)")
-            .input(Start::Real(0.0))
-            .unit("N.m"),
-        r("tau2", TAU2, "Joint torque of motor 2 on link 2, held over the step (N.m)")
-            .input(Start::Real(0.0))
-            .unit("N.m"),
-        r("q1", Q1, "Angle of link 1 from the x axis; its start value is the initial angle (Configuration 1: pi/2)")
-            .output()
-            .exact(Start::Real(FRAC_PI_2))
-            .unit("rad")
-            .depends_on(&[]),
-        r("q2", Q2, "Angle of link 2 from the x axis; its start value is the initial angle (Configuration 1: pi/2)")
-            .output()
-            .exact(Start::Real(FRAC_PI_2))
-            .unit("rad")
-            .depends_on(&[]),
-        r("q3", Q3, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)")
-            .output()
-            .unit("rad")
-            .depends_on(&[])
-            .initial_depends_on(GEOMETRY_DEPS),
-        r("q4", Q4, "Angle of link 4 relative to link 2 (passive; initially sigma(q1, q2), eq. 2.10)")
-            .output()
-            .unit("rad")
-            .depends_on(&[])
-            .initial_depends_on(GEOMETRY_DEPS),
-        r("dq1", DQ1, "Angular velocity of link 1; its start value is the initial rate")
-            .output()
-            .exact(Start::Real(0.0))
-            .unit("rad/s")
-            .depends_on(&[]),
-        r("dq2", DQ2, "Angular velocity of link 2; its start value is the initial rate")
-            .output()
-            .exact(Start::Real(0.0))
-            .unit("rad/s")
-            .depends_on(&[]),
-        r("dq3", DQ3, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)")
-            .output()
-            .unit("rad/s")
-            .depends_on(&[])
-            .initial_depends_on(VELOCITY_DEPS),
-        r("dq4", DQ4, "Relative angular velocity of link 4 (initially rho * dq, eq. 2.14)")
-            .output()
-            .unit("rad/s")
-            .depends_on(&[])
-            .initial_depends_on(VELOCITY_DEPS),
-        r("x", X, "End-effector x (tip of link 3; base joints at (-c/2, 0) and (c/2, 0))")
-            .output()
-            .unit("m")
-            .depends_on(&[])
-            .initial_depends_on(GEOMETRY_DEPS),
-        r("y", Y, "End-effector y (up, against gravity)")
-            .output()
-            .unit("m")
-            .depends_on(&[])
-            .initial_depends_on(GEOMETRY_DEPS),
-        r("phi_norm", PHI_NORM, "Constraint residual |phi(q')| of the loop-closure equations (2.6)")
-            .output()
-            .unit("m")
-            .depends_on(&[])
-            .initial_depends_on(GEOMETRY_DEPS),
-        r("energy", ENERGY, "Mechanical energy T + V").output().unit("J").depends_on(&[]),
-        r(
-            "singularity",
-            SINGULARITY,
-            "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)",
-        )
-        .output()
-        .unit("1")
-        .depends_on(&[])
-        .initial_depends_on(GEOMETRY_DEPS),
-    ];
-    let names = ["m", "a", "l", "I"];
-    let descs = [
-        "Mass of link {i} (Table 2-1)",
-        "Length of link {i} (Table 2-1)",
-        "Distance from the lower joint of link {i} to its centre of mass (Table 2-1)",
-        "Moment of inertia of link {i} about its centre of mass (Table 2-1)",
-    ];
-    let units = ["kg", "m", "m", "kg.m2"];
-    let values = [p.m, p.a, p.l, p.inertia];
-    let base = [M1, A1, L1, I1];
-    #[allow(clippy::needless_range_loop)]
-    for k in 0..4 {
-        for i in 0..4 {
-            let name = format!("{}{}", names[k], i + 1);
-            let desc = descs[k].replace("{i}", &(i + 1).to_string());
-            v.push(r(&name, base[k] + i as u32, &desc).parameter(Start::Real(values[k][i])).unit(units[k]).min(0.0));
-        }
-    }
-    v.extend([
-        r("c", C, "Distance between the two motor shafts (section 2.1)").parameter(Start::Real(p.c)).unit("m").min(0.0),
-        r("g", G, "Gravitational acceleration").parameter(Start::Real(p.g)).unit("m/s2").min(0.0),
-        r("load_mass", LOAD_MASS, "Point mass at the end effector (chapter 5: 0.1, 0.161, 0.261 kg)")
-            .parameter(Start::Real(p.load_mass))
-            .unit("kg")
-            .min(0.0),
-        r("rtol", RTOL, "Relative tolerance of IDA/ARKODE").parameter(Start::Real(d.rtol)).unit("1").min(0.0).max(1.0),
-        r("atol", ATOL, "Absolute tolerance of IDA/ARKODE").parameter(Start::Real(d.atol)).unit("1").min(0.0),
-        r(
-            "singularity_threshold",
-            SINGULARITY_THRESHOLD,
-            "The reduced ODE (formulation 3) stops with fmi2Discard when |sin(q1+q3-q2-q4)| falls below this",
-        )
-        .parameter(Start::Real(d.singularity_threshold))
-        .unit("1")
-        .min(0.0)
-        .max(1.0),
-    ]);
-    for i in 0..4 {
-        let n = i + 1;
-        v.push(
-            r(&format!("der(q{n})"), DER_Q1 + i as u32, &format!("Time derivative of q{n}"))
-                .unit("rad/s")
-                .derivative_of(&format!("q{n}")),
-        );
-    }
-    for i in 0..4 {
-        let n = i + 1;
-        v.push(
-            r(
-                &format!("der(dq{n})"),
-                DER_DQ1 + i as u32,
-                &format!("Angular acceleration of joint {n} (time derivative of dq{n})"),
-            )
-            .unit("rad/s2")
-            .derivative_of(&format!("dq{n}")),
-        );
-    }
-    v.extend([
-        r(
-            "lambda1",
-            LAMBDA1,
-            "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)",
-        )
-        .unit("N"),
-        r(
-            "lambda2",
-            LAMBDA2,
-            "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)",
-        )
-        .unit("N"),
-        r("mu1", MU1, "GGL stabilisation multiplier 1 (formulation 1 only; 0 on the exact solution)"),
-        r("mu2", MU2, "GGL stabilisation multiplier 2 (formulation 1 only; 0 on the exact solution)"),
-        r("phi_dot_norm", PHI_DOT_NORM, "Velocity-constraint residual |Phi_q' dq'|").unit("m/s"),
-        r("plant_time", TIME_PLANT, "The integrator's own time (starts at 0 at initialization)").unit("s"),
-    ]);
-    v.push(
-        Variable::integer(
-            "formulation",
-            vr::FORMULATION,
-            "1 = GGL stabilised index-2 DAE (IDA), 2 = index-1 DAE (IDA), 3 = reduced ODE (ARKODE)",
-        )
-        .parameter(Start::Integer(1))
-        .min(1.0)
-        .max(3.0),
-    );
-    ModelInfo {
-        model_identifier: "ParallelRobot",
-        description:
-            "Planar five-bar parallel robot (2 actuated, 2 passive joints): the DAE (2.1)-(2.2) of the thesis \
-                      'Adaptive Control of A Parallel Robot Via Backstepping Technique', solved by SUNDIALS IDA \
-                      (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta)."
-                .into(),
-        version: env!("CARGO_PKG_VERSION"),
-        generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
-        variables: v,
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: None, step_size: 0.8e-3 },
-        cosim: CoSimFlags::default(),
-        documentation_html: DOC.into(),
-    }
+const GEOMETRY: &[&str] = &["q1", "q2", "a1", "a2", "a3", "a4", "c"];
+const VELOCITY: &[&str] = &["q1", "q2", "dq1", "dq2", "a1", "a2", "a3", "a4", "c"];
+const FORMULATIONS: &[(i32, Formulation, &str)] = &[
+    (1, Formulation::Ggl, "GGL stabilised index-2 DAE (IDA)"),
+    (2, Formulation::Index1, "index-1 DAE (IDA)"),
+    (3, Formulation::ReducedOde, "reduced ODE (ARKODE)"),
+];
+
+type Decl = Declaration<RobotStart, Torques, PlantOutput>;
+
+#[rustfmt::skip]
+fn declare() -> Decl {
+    let start = RobotStart { plant: PlantConfig::default(), q0: Vec2::new(FRAC_PI_2, FRAC_PI_2), qd0: Vec2::zeros() };
+    let mut d: Decl = Declaration::new(start, Torques::default());
+    d.input("tau{i}", 2, "Joint torque of motor {i} on link {i}, held over the step (N.m)", |u, i| &mut u.tau[i]).unit("N.m");
+    d.output("q{i}", 2, "Angle of link {i} from the x axis; its start value is the initial angle (Configuration 1: pi/2)", |y, i| y.q[i]).exact(|c, i| &mut c.q0[i]).unit("rad").depends_on(&[]);
+    d.output("q3", 1, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[2]).unit("rad").depends_on(&[]).initial_depends_on(GEOMETRY);
+    d.output("q4", 1, "Angle of link 4 relative to link 2 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[3]).unit("rad").depends_on(&[]).initial_depends_on(GEOMETRY);
+    d.output("dq{i}", 2, "Angular velocity of link {i}; its start value is the initial rate", |y, i| y.qd[i]).exact(|c, i| &mut c.qd0[i]).unit("rad/s").depends_on(&[]);
+    d.output("dq3", 1, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)", |y, _| y.qd[2]).unit("rad/s").depends_on(&[]).initial_depends_on(VELOCITY);
+    d.output("dq4", 1, "Relative angular velocity of link 4 (initially rho * dq, eq. 2.14)", |y, _| y.qd[3]).unit("rad/s").depends_on(&[]).initial_depends_on(VELOCITY);
+    d.output("x", 1, "End-effector x (tip of link 3; base joints at (-c/2, 0) and (c/2, 0))", |y, _| y.ee[0]).unit("m").depends_on(&[]).initial_depends_on(GEOMETRY);
+    d.output("y", 1, "End-effector y (up, against gravity)", |y, _| y.ee[1]).unit("m").depends_on(&[]).initial_depends_on(GEOMETRY);
+    d.output("phi_norm", 1, "Constraint residual |phi(q')| of the loop-closure equations (2.6)", |y, _| y.phi_norm).unit("m").depends_on(&[]).initial_depends_on(GEOMETRY);
+    d.output("energy", 1, "Mechanical energy T + V", |y, _| y.energy).unit("J").depends_on(&[]);
+    d.output("singularity", 1, "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)", |y, _| y.singularity).unit("1").depends_on(&[]).initial_depends_on(GEOMETRY);
+    d.param("m{i}", 4, "Mass of link {i} (Table 2-1)", |c, i| &mut c.plant.params.m[i]).unit("kg").min(0.0);
+    d.param("a{i}", 4, "Length of link {i} (Table 2-1)", |c, i| &mut c.plant.params.a[i]).unit("m").min(0.0);
+    d.param("l{i}", 4, "Distance from the lower joint of link {i} to its centre of mass (Table 2-1)", |c, i| &mut c.plant.params.l[i]).unit("m").min(0.0);
+    d.param("I{i}", 4, "Moment of inertia of link {i} about its centre of mass (Table 2-1)", |c, i| &mut c.plant.params.inertia[i]).unit("kg.m2").min(0.0);
+    d.param("c", 1, "Distance between the two motor shafts (section 2.1)", |c, _| &mut c.plant.params.c).unit("m").min(0.0);
+    d.param("g", 1, "Gravitational acceleration", |c, _| &mut c.plant.params.g).unit("m/s2").min(0.0);
+    d.param("load_mass", 1, "Point mass at the end effector (chapter 5: 0.1, 0.161, 0.261 kg)", |c, _| &mut c.plant.params.load_mass).unit("kg").min(0.0);
+    d.param("rtol", 1, "Relative tolerance of IDA/ARKODE", |c, _| &mut c.plant.rtol).unit("1").range(0.0, 1.0);
+    d.param("atol", 1, "Absolute tolerance of IDA/ARKODE", |c, _| &mut c.plant.atol).unit("1").min(0.0);
+    d.param("singularity_threshold", 1, "The reduced ODE (formulation 3) stops with fmi2Discard when |sin(q1+q3-q2-q4)| falls below this", |c, _| &mut c.plant.singularity_threshold).unit("1").range(0.0, 1.0);
+    d.local("der(q{i})", 4, "Time derivative of q{i}", |y, i| y.qd[i]).unit("rad/s").derivative_of("q{i}");
+    d.local("der(dq{i})", 4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}");
+    d.local("lambda1", 1, "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[0]).unit("N");
+    d.local("lambda2", 1, "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[1]).unit("N");
+    d.local("mu{i}", 2, "GGL stabilisation multiplier {i} (formulation 1 only; 0 on the exact solution)", |y, i| y.mu[i]);
+    d.local("phi_dot_norm", 1, "Velocity-constraint residual |Phi_q' dq'|", |y, _| y.phi_dot_norm).unit("m/s");
+    d.local("plant_time", 1, "The integrator's own time (starts at 0 at initialization)", |y, _| y.t).unit("s");
+    d.param_enum("formulation", "", |c| &mut c.plant.formulation, FORMULATIONS);
+    d
 }
 
 const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
@@ -261,14 +83,38 @@ const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 </ul>
 <p>Inputs tau1, tau2 are held constant over each communication step (zero-order hold); the integrator is re-initialised at every communication point, so FMU states restore bit-identically. Outputs do not depend directly on the inputs at a communication point.</p>";
 
+fn declared() -> &'static (Decl, ModelSpec) {
+    static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
+    D.get_or_init(|| {
+        let d = declare();
+        let info = ModelInfo {
+            model_identifier: "ParallelRobot",
+            description: "Planar five-bar parallel robot (2 actuated, 2 passive joints): the DAE (2.1)-(2.2) of the thesis \
+                          'Adaptive Control of A Parallel Robot Via Backstepping Technique', solved by SUNDIALS IDA \
+                          (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta)."
+                .into(),
+            version: env!("CARGO_PKG_VERSION"),
+            generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
+            variables: d.variables().to_vec(),
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: None, step_size: 0.8e-3 },
+            cosim: CoSimFlags::default(),
+            documentation_html: DOC.into(),
+        };
+        (d, ModelSpec::new(info))
+    })
+}
+
 pub fn spec() -> &'static ModelSpec {
-    static SPEC: OnceLock<ModelSpec> = OnceLock::new();
-    SPEC.get_or_init(|| ModelSpec::new(table()))
+    &declared().1
+}
+
+/// The typed configuration from the variable values.
+pub fn config_from(v: &Values) -> Result<RobotStart, ModelError> {
+    declared().0.config(v)
 }
 
 pub struct ParallelRobot {
     plant: Box<dyn Plant>,
-    geom: Geometry,
 }
 
 fn plant_error(e: PlantError) -> ModelError {
@@ -276,83 +122,6 @@ fn plant_error(e: PlantError) -> ModelError {
         PlantError::Singular { .. } | PlantError::Solver { .. } => ModelError::discard(e.to_string()),
         _ => ModelError::error(e.to_string()),
     }
-}
-
-impl ParallelRobot {
-    fn write_outputs(&self, v: &mut Values) {
-        use vr::*;
-        let y = self.plant.output();
-        let s: PlantSnapshot = self.plant.snapshot();
-        let r = &mut v.r;
-        for i in 0..4 {
-            r[(Q1 + i as u32) as usize] = y.q[i];
-            r[(DQ1 + i as u32) as usize] = y.qd[i];
-        }
-        r[X as usize] = y.ee[0];
-        r[Y as usize] = y.ee[1];
-        r[PHI_NORM as usize] = y.phi_norm;
-        r[PHI_DOT_NORM as usize] = y.phi_dot_norm;
-        r[ENERGY as usize] = y.energy;
-        r[SINGULARITY as usize] = y.singularity;
-        r[TIME_PLANT as usize] = y.t;
-        match s.formulation {
-            Formulation::Ggl | Formulation::Index1 => {
-                for i in 0..4 {
-                    r[(DER_Q1 + i as u32) as usize] = s.yp[i];
-                    r[(DER_DQ1 + i as u32) as usize] = s.yp[4 + i];
-                }
-                r[LAMBDA1 as usize] = s.y[8];
-                r[LAMBDA2 as usize] = s.y[9];
-                let ggl = s.formulation == Formulation::Ggl;
-                r[MU1 as usize] = if ggl { s.y[10] } else { 0.0 };
-                r[MU2 as usize] = if ggl { s.y[11] } else { 0.0 };
-            }
-            Formulation::ReducedOde => {
-                // x = (q1, q2, dq1, dq2); q'' = rho q2dd + rho_dot q2d for all four joints.
-                let qdd2 = Vec2::new(s.yp[2], s.yp[3]);
-                let qd2 = Vec2::new(y.qd[0], y.qd[1]);
-                let (rho, rho_dot) = self.geom.rho_and_rho_dot(&y.q, &y.qd);
-                let qdd: Vec4 = rho * qdd2 + rho_dot * qd2;
-                for i in 0..4 {
-                    r[(DER_Q1 + i as u32) as usize] = y.qd[i];
-                    r[(DER_DQ1 + i as u32) as usize] = qdd[i];
-                }
-                r[LAMBDA1 as usize] = 0.0;
-                r[LAMBDA2 as usize] = 0.0;
-                r[MU1 as usize] = 0.0;
-                r[MU2 as usize] = 0.0;
-            }
-        }
-    }
-}
-
-/// The plant configuration from the parameter values.
-pub fn config_from(v: &Values) -> Result<PlantConfig, ModelError> {
-    use vr::*;
-    let r = &v.r;
-    let code = v.i[FORMULATION as usize];
-    let formulation = Formulation::from_code(code).ok_or_else(|| {
-        ModelError::error(format!(
-            "parameter formulation = {code} is not 1 (GGL DAE), 2 (index-1 DAE) or 3 (reduced ODE)"
-        ))
-    })?;
-    let a4 = |b: u32| [r[b as usize], r[b as usize + 1], r[b as usize + 2], r[b as usize + 3]];
-    let params = RobotParams {
-        m: a4(M1),
-        a: a4(A1),
-        l: a4(L1),
-        inertia: a4(I1),
-        c: r[C as usize],
-        g: r[G as usize],
-        load_mass: r[LOAD_MASS as usize],
-    };
-    Ok(PlantConfig {
-        params,
-        formulation,
-        rtol: r[RTOL as usize],
-        atol: r[ATOL as usize],
-        singularity_threshold: r[SINGULARITY_THRESHOLD as usize],
-    })
 }
 
 impl Model for ParallelRobot {
@@ -363,10 +132,7 @@ impl Model for ParallelRobot {
     }
 
     fn initialize(values: &mut Values, _exp: &Experiment) -> Result<Self, ModelError> {
-        use vr::*;
-        let cfg = config_from(values)?;
-        let q0 = Vec2::new(values.r[Q1 as usize], values.r[Q2 as usize]);
-        let qd0 = Vec2::new(values.r[DQ1 as usize], values.r[DQ2 as usize]);
+        let RobotStart { plant: cfg, q0, qd0 } = config_from(values)?;
         // Consistent initial values need q̇' = ρ q̇ (2.9), and ρ (2.14) does not exist on the
         // singular set: refuse a start there for every formulation (the DAE could integrate
         // through the set, but not start on it with defined passive rates).
@@ -385,16 +151,14 @@ impl Model for ParallelRobot {
                 q0[0], q0[1], qd0[0], qd0[1]
             ))
         })?;
-        let m = ParallelRobot { plant, geom: cfg.params.geometry() };
-        m.write_outputs(values);
-        Ok(m)
+        declared().0.write(&plant.output(), values);
+        Ok(ParallelRobot { plant })
     }
 
     fn do_step(&mut self, values: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
-        use vr::*;
-        let u = Vec2::new(values.r[TAU1 as usize], values.r[TAU2 as usize]);
-        self.plant.step(u, h).map_err(plant_error)?;
-        self.write_outputs(values);
+        let d = &declared().0;
+        self.plant.step(d.inputs(values).tau, h).map_err(plant_error)?;
+        d.write(&self.plant.output(), values);
         Ok(())
     }
 

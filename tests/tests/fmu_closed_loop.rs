@@ -5,7 +5,7 @@
 use fivebar_core::control::closed_loop::run_sampled;
 use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::motor::{DcMotors, MotorConfig};
-use fivebar_core::control::sampled::{ControllerConfig, SampledController};
+use fivebar_core::control::sampled::{ControllerConfig, SampledController, Task};
 use fivebar_core::physics::{RobotParams, Vec2};
 use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
 use integration_tests::fmu::*;
@@ -59,7 +59,7 @@ fn fmu_loop(c: &Case) -> Vec<[f64; 9]> {
 
 fn rust_loop(c: &Case) -> Vec<[f64; 9]> {
     let mut cfg = ControllerConfig { law: c.law, ..Default::default() };
-    cfg.task = c.task;
+    cfg.task = [Task::SetPoint, Task::Circle, Task::Line, Task::Square][c.task as usize - 1];
     let mut ctl = SampledController::new(cfg).expect("controller");
     let q0 = ctl.trajectory().reference(&ctl.config.geometry(), 0.0).expect("reference").q;
     let pc = PlantConfig {

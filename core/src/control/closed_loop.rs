@@ -353,6 +353,9 @@ impl Plant for Rk4ReducedPlant {
             phi_dot_norm: (self.geom.phi_q(&qp) * qpd).norm(),
             energy: crate::physics::dynamics::mechanical_energy(&self.theta, &qp, &qpd),
             singularity: self.geom.singularity(&qp),
+            qdd: Vec4::repeat(f64::NAN),
+            lambda: Vec2::zeros(),
+            mu: Vec2::zeros(),
         }
     }
     fn step(&mut self, u: Vec2, h: f64) -> Result<(), PlantError> {

@@ -28,42 +28,86 @@ use super::motor::MotorConstants;
 use super::trajectory::{Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, CONFIG1_Q, CONFIG2_Q};
 
+/// The reference task (the controller FMUs' `task` codes 1..4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Task {
+    /// Configuration 2, then Configuration 1 (section 3.2, Fig. 3-1).
+    SetPoint,
+    /// Circle (section 4.2.1).
+    Circle,
+    /// Line (section 4.2.2).
+    Line,
+    /// Square (section 4.2.3).
+    Square,
+}
+
+/// Set point: the first target (q1, q2) (rad), held for t < `switch_time` (s), then the second.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SetPointTask {
+    pub first: [f64; 2],
+    pub second: [f64; 2],
+    pub switch_time: f64,
+}
+
+/// Circle of radius `r` (m) centred at (0, 0.85 - r), tracked at `f` (Hz).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CircleTask {
+    pub r: f64,
+    pub f: f64,
+}
+
+/// Straight line from `from` to `to` (m) at `speed` (m/s).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LineTask {
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    pub speed: f64,
+}
+
+/// Square through four apexes (m) at `speed` (m/s).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SquareTask {
+    pub apexes: [[f64; 2]; 4],
+    pub speed: f64,
+}
+
+/// The adaptation of the adaptive laws: γ (ABS, tracking APD), γ_pd (set-point APD, slots
+/// θ3..θ10 used) and the initial estimate Θ̂(0).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Adaptation {
+    pub gamma: [f64; 10],
+    pub gamma_pd: [f64; 10],
+    pub theta0: [f64; 10],
+}
+
+/// The backlash voltage compensation of section 5.1: `plus` (V) is added per motor above
+/// +`threshold`, `minus` below -`threshold`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BacklashCompensation {
+    pub on: bool,
+    pub plus: [f64; 2],
+    pub minus: [f64; 2],
+    pub threshold: f64,
+}
+
 /// Controller configuration (the parameters of the AdaptiveBackstepping / Backstepping /
 /// AdaptivePD / PD FMUs). `Default` is the section 5.3 experiment with the ABS on the circle
 /// r = 0.2 m, f = 0.2 Hz.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ControllerConfig {
     pub law: LawKind,
-    /// Task code: 1 set point, 2 circle, 3 line, 4 square.
-    pub task: i32,
-    /// Circle radius r (m), task 2.
-    pub circle_r: f64,
-    /// Circle tracking frequency f (Hz), task 2.
-    pub circle_f: f64,
-    /// Set point: first target (q1, q2) (rad), held for t < switch_time (default Configuration 2).
-    pub set_point_first: [f64; 2],
-    /// Set point: second target (default Configuration 1).
-    pub set_point_second: [f64; 2],
-    /// Set point: switching time (s).
-    pub switch_time: f64,
-    /// Line, task 3 (m, m/s).
-    pub line_from: [f64; 2],
-    pub line_to: [f64; 2],
-    pub line_speed: f64,
-    /// Square, task 4 (m, m/s).
-    pub square_apexes: [[f64; 2]; 4],
-    pub square_speed: f64,
+    /// The task followed; the parameters of the other tasks are kept but unused.
+    pub task: Task,
+    pub set_point: SetPointTask,
+    pub circle: CircleTask,
+    pub line: LineTask,
+    pub square: SquareTask,
     /// Backstepping gains c1..c4 (ABS, BS).
-    pub c: [f64; 4],
+    pub backstepping: BacksteppingGains,
     /// PD gains (APD, PD).
-    pub kp: [f64; 2],
-    pub kv: [f64; 2],
-    /// γ of the ABS and of the tracking APD.
-    pub gamma: [f64; 10],
-    /// γ_pd of the set-point APD (slots θ3..θ10 used).
-    pub gamma_pd: [f64; 10],
-    /// Θ̂(0) of the adaptive laws.
-    pub theta0: [f64; 10],
+    pub pd: PdGains,
+    /// Adaptation gains and Θ̂(0) (ABS, APD).
+    pub adaptation: Adaptation,
     /// Nominal Θ of the non-adaptive laws (BS, PD).
     pub theta_nominal: [f64; 10],
     /// Θ used in the reported Lyapunov value (only meaningful if it is the plant's Θ).
@@ -77,14 +121,8 @@ pub struct ControllerConfig {
     pub counts_per_rev: f64,
     /// Motor constants of (5.2) and the driver limit.
     pub motor: MotorConstants,
-    /// Backlash voltage compensation of section 5.1 on/off.
-    pub backlash_compensation: bool,
-    /// Added above +threshold (V) per motor: (0.05, 0.35).
-    pub backlash_plus: [f64; 2],
-    /// Added below -threshold (V) per motor: (-0.65, -0.65).
-    pub backlash_minus: [f64; 2],
-    /// Threshold of the compensation (V): 0.01.
-    pub backlash_threshold: f64,
+    /// Backlash voltage compensation of section 5.1.
+    pub backlash: BacklashCompensation,
     /// Link lengths a1..a4 and base distance c (m) used by the controller's kinematics.
     pub a: [f64; 4],
     pub base_c: f64,
@@ -104,33 +142,25 @@ impl Default for ControllerConfig {
         let nominal = arr(&robot.theta());
         ControllerConfig {
             law: LawKind::AdaptiveBackstepping,
-            task: 2,
-            circle_r: 0.2,
-            circle_f: 0.2,
-            set_point_first: CONFIG2_Q,
-            set_point_second: CONFIG1_Q,
-            switch_time: 5.0,
-            line_from: [-0.312, 0.7],
-            line_to: [0.288, 0.7],
-            line_speed: 0.1,
-            square_apexes: [[-0.1, 0.6], [0.1, 0.6], [0.1, 0.8], [-0.1, 0.8]],
-            square_speed: 0.1,
-            c: BacksteppingGains::experiment_tracking().c,
-            kp: PdGains::experiment_tracking().kp,
-            kv: PdGains::experiment_tracking().kv,
-            gamma: laws::GAMMA,
-            gamma_pd: laws::GAMMA_PD_SET_POINT,
-            theta0: laws::THETA0_EXPERIMENT,
+            task: Task::Circle,
+            set_point: SetPointTask { first: CONFIG2_Q, second: CONFIG1_Q, switch_time: 5.0 },
+            circle: CircleTask { r: 0.2, f: 0.2 },
+            line: LineTask { from: [-0.312, 0.7], to: [0.288, 0.7], speed: 0.1 },
+            square: SquareTask { apexes: [[-0.1, 0.6], [0.1, 0.6], [0.1, 0.8], [-0.1, 0.8]], speed: 0.1 },
+            backstepping: BacksteppingGains::experiment_tracking(),
+            pd: PdGains::experiment_tracking(),
+            adaptation: Adaptation {
+                gamma: laws::GAMMA,
+                gamma_pd: laws::GAMMA_PD_SET_POINT,
+                theta0: laws::THETA0_EXPERIMENT,
+            },
             theta_nominal: nominal,
             theta_lyapunov: nominal,
             ts: 0.8e-3,
             tau: 0.1,
             counts_per_rev: 99_000.0,
             motor: MotorConstants::default(),
-            backlash_compensation: true,
-            backlash_plus: [0.05, 0.35],
-            backlash_minus: [-0.65, -0.65],
-            backlash_threshold: 0.01,
+            backlash: BacklashCompensation { on: true, plus: [0.05, 0.35], minus: [-0.65, -0.65], threshold: 0.01 },
             a: robot.a,
             base_c: robot.c,
             singularity_threshold: DEFAULT_SINGULARITY_THRESHOLD,
@@ -172,10 +202,9 @@ impl ControllerConfig {
     pub fn experiment_set_point(law: LawKind) -> Self {
         ControllerConfig {
             law,
-            task: 1,
-            c: BacksteppingGains::experiment_set_point().c,
-            kp: PdGains::experiment_set_point().kp,
-            kv: PdGains::experiment_set_point().kv,
+            task: Task::SetPoint,
+            backstepping: BacksteppingGains::experiment_set_point(),
+            pd: PdGains::experiment_set_point(),
             ..Default::default()
         }
     }
@@ -185,50 +214,38 @@ impl ControllerConfig {
         c.set_trajectory(trajectory);
         c
     }
-    /// Sets task code and geometry from a [`Trajectory`].
+    /// Sets the task and its parameters from a [`Trajectory`].
     pub fn set_trajectory(&mut self, t: Trajectory) {
         match t {
             Trajectory::SetPoint { first, second, switch_time } => {
-                self.task = 1;
-                self.set_point_first = first;
-                self.set_point_second = second;
-                self.switch_time = switch_time;
+                self.task = Task::SetPoint;
+                self.set_point = SetPointTask { first, second, switch_time };
             }
             Trajectory::Circle { r, f } => {
-                self.task = 2;
-                self.circle_r = r;
-                self.circle_f = f;
+                self.task = Task::Circle;
+                self.circle = CircleTask { r, f };
             }
             Trajectory::Line { from, to, speed } => {
-                self.task = 3;
-                self.line_from = from;
-                self.line_to = to;
-                self.line_speed = speed;
+                self.task = Task::Line;
+                self.line = LineTask { from, to, speed };
             }
             Trajectory::Square { apexes, speed } => {
-                self.task = 4;
-                self.square_apexes = apexes;
-                self.square_speed = speed;
+                self.task = Task::Square;
+                self.square = SquareTask { apexes, speed };
             }
         }
     }
-    /// The trajectory of the task code.
-    pub fn trajectory(&self) -> Result<Trajectory, ControllerError> {
-        Ok(match self.task {
-            1 => Trajectory::SetPoint {
-                first: self.set_point_first,
-                second: self.set_point_second,
-                switch_time: self.switch_time,
-            },
-            2 => Trajectory::Circle { r: self.circle_r, f: self.circle_f },
-            3 => Trajectory::Line { from: self.line_from, to: self.line_to, speed: self.line_speed },
-            4 => Trajectory::Square { apexes: self.square_apexes, speed: self.square_speed },
-            t => {
-                return Err(ControllerError::BadParameter {
-                    what: format!("task = {t} (must be 1 set point, 2 circle, 3 line, 4 square)"),
-                })
+    /// The trajectory of the task.
+    pub fn trajectory(&self) -> Trajectory {
+        match self.task {
+            Task::SetPoint => {
+                let s = &self.set_point;
+                Trajectory::SetPoint { first: s.first, second: s.second, switch_time: s.switch_time }
             }
-        })
+            Task::Circle => Trajectory::Circle { r: self.circle.r, f: self.circle.f },
+            Task::Line => Trajectory::Line { from: self.line.from, to: self.line.to, speed: self.line.speed },
+            Task::Square => Trajectory::Square { apexes: self.square.apexes, speed: self.square.speed },
+        }
     }
     pub fn geometry(&self) -> Geometry {
         Geometry { a: self.a, c: self.base_c }
@@ -251,14 +268,14 @@ impl ControllerConfig {
                 Err(ControllerError::BadParameter { what: format!("{name} = {v:?} must all be > 0") })
             }
         };
-        positive("c", &self.c)?;
-        positive("kp", &self.kp)?;
-        positive("kv", &self.kv)?;
-        positive("gamma", &self.gamma)?;
-        positive("gamma_pd", &self.gamma_pd)?;
+        positive("c", &self.backstepping.c)?;
+        positive("kp", &self.pd.kp)?;
+        positive("kv", &self.pd.kv)?;
+        positive("gamma", &self.adaptation.gamma)?;
+        positive("gamma_pd", &self.adaptation.gamma_pd)?;
         positive("motor (G, Kt, R, Vmax)", &[self.motor.g, self.motor.kt, self.motor.r, self.motor.vmax])?;
         for (name, v) in
-            [("theta0", &self.theta0), ("theta_nominal", &self.theta_nominal), ("theta_lyapunov", &self.theta_lyapunov)]
+            [("theta0", &self.adaptation.theta0), ("theta_nominal", &self.theta_nominal), ("theta_lyapunov", &self.theta_lyapunov)]
         {
             if !v.iter().all(|x| x.is_finite()) {
                 return bad(format!("{name} = {v:?} must be finite"));
@@ -345,7 +362,7 @@ impl SampledController {
     /// Validates the configuration and the trajectory (workspace and singularity margins).
     pub fn new(config: ControllerConfig) -> Result<Self, ControllerError> {
         config.check()?;
-        let trajectory = config.trajectory()?;
+        let trajectory = config.trajectory();
         let geom = config.geometry();
         trajectory.validate(&geom, Some(CONFIG1_Q), config.singularity_threshold)?;
         let theta_hat = Self::initial_theta(&config);
@@ -365,7 +382,7 @@ impl SampledController {
 
     fn initial_theta(config: &ControllerConfig) -> Theta {
         if config.law.is_adaptive() {
-            Theta::from_column_slice(&config.theta0)
+            Theta::from_column_slice(&config.adaptation.theta0)
         } else {
             Theta::from_column_slice(&config.theta_nominal)
         }
@@ -453,21 +470,21 @@ impl SampledController {
         let c = &self.config;
         let theta_ref = Theta::from_column_slice(&c.theta_lyapunov);
         // The same dispatch as laws::evaluate, building only the γ the law uses.
-        let (bs, pd) = (BacksteppingGains { c: c.c }, PdGains { kp: c.kp, kv: c.kv });
+        let (bs, pd) = (&c.backstepping, &c.pd);
         let set_point = self.trajectory.is_set_point();
         match c.law {
             LawKind::AdaptiveBackstepping => {
-                laws::backstepping(&bs, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma)), &theta_ref)
+                laws::backstepping(bs, &x, theta_hat, Some(&Theta::from_column_slice(&c.adaptation.gamma)), &theta_ref)
             }
-            LawKind::Backstepping => laws::backstepping(&bs, &x, theta_hat, None, &theta_ref),
+            LawKind::Backstepping => laws::backstepping(bs, &x, theta_hat, None, &theta_ref),
             LawKind::AdaptivePd if set_point => {
-                laws::pd_set_point(&pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma_pd)), &theta_ref)
+                laws::pd_set_point(pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.adaptation.gamma_pd)), &theta_ref)
             }
             LawKind::AdaptivePd => {
-                laws::pd_tracking(&pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.gamma)), &theta_ref)
+                laws::pd_tracking(pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.adaptation.gamma)), &theta_ref)
             }
-            LawKind::Pd if set_point => laws::pd_set_point(&pd, &x, theta_hat, None, &theta_ref),
-            LawKind::Pd => laws::pd_tracking(&pd, &x, theta_hat, None, &theta_ref),
+            LawKind::Pd if set_point => laws::pd_set_point(pd, &x, theta_hat, None, &theta_ref),
+            LawKind::Pd => laws::pd_tracking(pd, &x, theta_hat, None, &theta_ref),
         }
     }
 
@@ -513,11 +530,12 @@ impl SampledController {
     pub fn shape_voltage(&self, va: f64, motor: usize) -> f64 {
         let c = &self.config;
         let mut v = va;
-        if c.backlash_compensation {
-            if va > c.backlash_threshold {
-                v += c.backlash_plus[motor];
-            } else if va < -c.backlash_threshold {
-                v += c.backlash_minus[motor];
+        let b = &c.backlash;
+        if b.on {
+            if va > b.threshold {
+                v += b.plus[motor];
+            } else if va < -b.threshold {
+                v += b.minus[motor];
             }
         }
         v.clamp(-c.motor.vmax, c.motor.vmax)

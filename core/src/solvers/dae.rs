@@ -453,10 +453,12 @@ impl Plant for DaePlant {
 
     fn output(&self) -> PlantOutput {
         let y = self.ida.y();
+        let yp = self.ida.yp();
         let eq = self.ida.system();
         let q = v4(y, 0);
         let v = v4(y, 4);
         let geom = &eq.geom;
+        let ggl = self.form.formulation() == Formulation::Ggl;
         PlantOutput {
             t: self.t,
             q,
@@ -466,6 +468,9 @@ impl Plant for DaePlant {
             phi_dot_norm: (geom.phi_q(&q) * v).norm(),
             energy: mechanical_energy(&eq.theta, &q, &v),
             singularity: geom.singularity(&q),
+            qdd: v4(yp, 4),
+            lambda: Vec2::new(y[8], y[9]),
+            mu: if ggl { Vec2::new(y[10], y[11]) } else { Vec2::zeros() },
         }
     }
 

@@ -79,6 +79,12 @@ pub struct PlantOutput {
     pub energy: f64,
     /// sin(q1+q3-q2-q4).
     pub singularity: f64,
+    /// q̈1..q̈4 (rad/s²).
+    pub qdd: Vec4,
+    /// Lagrange multipliers λ of the loop-closure constraints (2.1) (N; 0 for the reduced ODE).
+    pub lambda: Vec2,
+    /// GGL stabilisation multipliers μ (0 for the index-1 DAE and the reduced ODE; 0 on the exact solution).
+    pub mu: Vec2,
 }
 
 /// Integrator statistics, cumulative since construction.

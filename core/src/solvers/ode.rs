@@ -271,6 +271,13 @@ impl Plant for OdePlant {
             phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
             energy: mechanical_energy(&eq.theta, &q, &qd),
             singularity: geom.singularity(&q),
+            // q̈' = ρ q̈ + ρ̇ q̇ for all four joints (2.9) from the reduced state's derivative.
+            qdd: {
+                let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
+                rho * Vec2::new(self.xdot[2], self.xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1])
+            },
+            lambda: Vec2::zeros(),
+            mu: Vec2::zeros(),
         }
     }
 
