@@ -15,7 +15,11 @@ fn config(law: LawKind, traj: Trajectory, theta: [f64; 10]) -> ControllerConfig 
     let set_point = traj.is_set_point();
     let mut c = ControllerConfig {
         law,
-        backstepping: if set_point { BacksteppingGains::set_point_case(1) } else { BacksteppingGains::tracking_case(1) },
+        backstepping: if set_point {
+            BacksteppingGains::set_point_case(1)
+        } else {
+            BacksteppingGains::tracking_case(1)
+        },
         pd: if set_point { PdGains::set_point_case(1) } else { PdGains::tracking_case(1) },
         theta_nominal: theta,
         theta_lyapunov: theta,

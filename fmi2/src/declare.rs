@@ -220,7 +220,8 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         codes: &'static [(i32, E, &'static str)],
     ) -> Vars<'_, C, U, Y> {
         let listed: Vec<String> = codes.iter().map(|(k, _, m)| format!("{k} = {m}")).collect();
-        let desc = if description.is_empty() { listed.join(", ") } else { format!("{description}: {}", listed.join(", ")) };
+        let desc =
+            if description.is_empty() { listed.join(", ") } else { format!("{description}: {}", listed.join(", ")) };
         let (first, vr0, idx) = self.push::<i32>(name, 1, &desc);
         let default = *at(&mut self.defaults.clone());
         let start = codes.iter().find(|(_, e, _)| *e == default).map(|(k, _, _)| *k).unwrap_or_else(|| {
@@ -442,7 +443,8 @@ mod tests {
     }
 
     fn decl() -> Declaration<Cfg, In, Out> {
-        let mut d: Declaration<Cfg, In, Out> = Declaration::new(Cfg { k: [2.0, 3.0], on: true, mode: Mode::B, x0: 0.5 }, In { u: 1.5 });
+        let mut d: Declaration<Cfg, In, Out> =
+            Declaration::new(Cfg { k: [2.0, 3.0], on: true, mode: Mode::B, x0: 0.5 }, In { u: 1.5 });
         d.input("u", 1, "input", |u, _| &mut u.u).unit("N.m");
         d.output("y{i}", 2, "output {i}", |y, i| y.y[i]).depends_on(&["u"]);
         d.output("x", 1, "state", |y, _| y.x).exact(|c, _| &mut c.x0).depends_on(&[]);

@@ -97,10 +97,14 @@ const TASKS: &[(i32, Task, &str)] = &[
     (4, Task::Square, "square"),
 ];
 const SQUARE: &[(&str, &str)] = &[
-    ("square_x1", "Task 4: apex 1 x"), ("square_y1", "Task 4: apex 1 y"),
-    ("square_x2", "Task 4: apex 2 x"), ("square_y2", "Task 4: apex 2 y"),
-    ("square_x3", "Task 4: apex 3 x"), ("square_y3", "Task 4: apex 3 y"),
-    ("square_x4", "Task 4: apex 4 x"), ("square_y4", "Task 4: apex 4 y"),
+    ("square_x1", "Task 4: apex 1 x"),
+    ("square_y1", "Task 4: apex 1 y"),
+    ("square_x2", "Task 4: apex 2 x"),
+    ("square_y2", "Task 4: apex 2 y"),
+    ("square_x3", "Task 4: apex 3 x"),
+    ("square_y3", "Task 4: apex 3 y"),
+    ("square_x4", "Task 4: apex 4 x"),
+    ("square_y4", "Task 4: apex 4 y"),
 ];
 
 /// The variables of the controller FMU of `kind`: the common block, then the law's own gains.

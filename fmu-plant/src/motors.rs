@@ -18,8 +18,25 @@ pub struct MotorInputs {
 
 type Decl = Declaration<MotorConfig, MotorInputs, MotorOutput>;
 
-const TAU_INITIAL: &[&str] = &["Va{i}", "w{i}", "G", "Kt", "Ke", "R", "L", "Vmax", "output_step", "b{i}", "Fc{i}", "w_c", "backlash", "v_plus{i}", "v_minus{i}"];
-const I_INITIAL: &[&str] = &["Va{i}", "w{i}", "G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus{i}", "v_minus{i}"];
+const TAU_INITIAL: &[&str] = &[
+    "Va{i}",
+    "w{i}",
+    "G",
+    "Kt",
+    "Ke",
+    "R",
+    "L",
+    "Vmax",
+    "output_step",
+    "b{i}",
+    "Fc{i}",
+    "w_c",
+    "backlash",
+    "v_plus{i}",
+    "v_minus{i}",
+];
+const I_INITIAL: &[&str] =
+    &["Va{i}", "w{i}", "G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus{i}", "v_minus{i}"];
 
 #[rustfmt::skip]
 fn declare() -> Decl {
@@ -65,7 +82,12 @@ fn declared() -> &'static (Decl, ModelSpec) {
             version: env!("CARGO_PKG_VERSION"),
             generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
             variables: d.variables().to_vec(),
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: None, step_size: 0.8e-3 },
+            default_experiment: DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 10.0,
+                tolerance: None,
+                step_size: 0.8e-3,
+            },
             cosim: CoSimFlags::default(),
             documentation_html: DOC.into(),
         };

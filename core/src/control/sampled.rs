@@ -274,9 +274,11 @@ impl ControllerConfig {
         positive("gamma", &self.adaptation.gamma)?;
         positive("gamma_pd", &self.adaptation.gamma_pd)?;
         positive("motor (G, Kt, R, Vmax)", &[self.motor.g, self.motor.kt, self.motor.r, self.motor.vmax])?;
-        for (name, v) in
-            [("theta0", &self.adaptation.theta0), ("theta_nominal", &self.theta_nominal), ("theta_lyapunov", &self.theta_lyapunov)]
-        {
+        for (name, v) in [
+            ("theta0", &self.adaptation.theta0),
+            ("theta_nominal", &self.theta_nominal),
+            ("theta_lyapunov", &self.theta_lyapunov),
+        ] {
             if !v.iter().all(|x| x.is_finite()) {
                 return bad(format!("{name} = {v:?} must be finite"));
             }
@@ -477,9 +479,13 @@ impl SampledController {
                 laws::backstepping(bs, &x, theta_hat, Some(&Theta::from_column_slice(&c.adaptation.gamma)), &theta_ref)
             }
             LawKind::Backstepping => laws::backstepping(bs, &x, theta_hat, None, &theta_ref),
-            LawKind::AdaptivePd if set_point => {
-                laws::pd_set_point(pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.adaptation.gamma_pd)), &theta_ref)
-            }
+            LawKind::AdaptivePd if set_point => laws::pd_set_point(
+                pd,
+                &x,
+                theta_hat,
+                Some(&Theta::from_column_slice(&c.adaptation.gamma_pd)),
+                &theta_ref,
+            ),
             LawKind::AdaptivePd => {
                 laws::pd_tracking(pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.adaptation.gamma)), &theta_ref)
             }
