@@ -1,4 +1,4 @@
-"""Regenerates docs/performance.md (issue 6): every figure measured on this machine, median of
+"""Regenerates docs/performance.md: every figure measured on this machine, median of
 several runs, by one command (`scripts/bench`).
 
 Sections: criterion benchmarks (controller sample, one 0.8 ms plant step per formulation), the
@@ -163,14 +163,13 @@ def find_number(obj, keys):
 
 
 def peer_section(out: list[str], fmpy_wall: float | None, duration: float):
-    sys.path.insert(0, str(ROOT / "bench"))
-    import python_peer  # noqa: E402
+    from fivebar import peer as python_peer
     t0 = time.perf_counter()
     rows = python_peer.run(duration=duration)
     wall = time.perf_counter() - t0
     per20 = wall * 20.0 / duration
     out.append("## Peer: pure Python (numpy + scipy `solve_ivp`), the same closed loop\n")
-    out.append("`bench/python_peer.py`: reduced ODE by RK45 over each 0.8 ms hold interval (rtol 1e-8, "
+    out.append("`bench/python_peer.py` (`fivebar.peer`): reduced ODE by RK45 over each 0.8 ms hold interval (rtol 1e-8, "
                "atol 1e-10), the same chapter-5 ABS controller and motors, written independently from the "
                "thesis (it agrees with the Rust GGL loop to 2e-10 rad at tight tolerances: "
                "`scripts/tests/test_python_peer.py`).\n")
@@ -186,7 +185,7 @@ def plant_cost_section(out: list[str], repeat: int):
     txt, _ = sh(["cargo", "run", "--release", "-q", "-p", "fivebar-core", "--example", "plant_cost", "--",
                  "--duration", "2", "--repeat", str(repeat)])
     out.append("## Plant cost per simulated second against the communication step\n")
-    out.append("Scenario (b) of issue 2 (Va = (2 sin πt, 2 cos πt) V through (5.2), torque held per step), 2 s, "
+    out.append("The motor-driven scenario (Va = (2 sin πt, 2 cos πt) V through (5.2), torque held per step), 2 s, "
                f"median of {repeat}; `cargo run --release -p fivebar-core --example plant_cost`. Each "
                "communication point re-initialises the integrator (the held torque jumps there).\n")
     out.append("| plant | h | wall per simulated s | µs per step | solver steps / s | residuals / s | Jacobians / s |")

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmark of the fmpy closed loop (issue 6): 20 s simulated = 25,000 communication steps of
+"""Benchmark of the fmpy closed loop: 20 s simulated = 25,000 communication steps of
 0.8 ms through the three FMUs (ABS, circle r = 0.2 m, f = 0.2 Hz, the chapter-5 interface),
 median of --repeat runs, with the breakdown of the loop's wall time: inside each FMU's doStep,
 inside the seven get/set calls per step, and in Python. Also the same loop written with fmpy's
@@ -18,10 +18,8 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from fivebar.config import base_params  # noqa: E402
-from fivebar.loop import H, ClosedLoop, time_breakdown_text  # noqa: E402
+from fivebar.config import base_params
+from fivebar.loop import H, ClosedLoop, time_breakdown_text
 
 
 def plain_fmpy_loop(loop: ClosedLoop, params: dict, duration: float) -> float:

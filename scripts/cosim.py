@@ -18,12 +18,10 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from fivebar.config import FORMULATIONS, TASKS, apply_param_args, base_params, nominal_duration  # noqa: E402
-from fivebar.fmu import CONTROLLERS, FMUError  # noqa: E402
-from fivebar.loop import H, ClosedLoop, time_breakdown_text  # noqa: E402
-from fivebar.metrics import norms_text, thesis_norms  # noqa: E402
+from fivebar.config import FORMULATIONS, TASKS, apply_param_args, base_params, nominal_duration
+from fivebar.fmu import CONTROLLERS, FMUError
+from fivebar.loop import H, ClosedLoop, time_breakdown_text
+from fivebar.metrics import norms_text, thesis_norms
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -21,57 +21,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from fivebar.config import FORMULATIONS, TASKS, apply_param_args, base_params, nominal_duration  # noqa: E402
-from fivebar.fmu import CONTROLLERS, FMUError  # noqa: E402
-from fivebar.loop import H, ClosedLoop  # noqa: E402
-
-CHECK_SETTINGS = ("controller.counts_per_rev=0", "robot.rtol=1e-10", "robot.atol=1e-12")
-NAMES = {"ggl": "GGL index-2 DAE", "index1": "index-1 DAE", "ode": "reduced ODE"}
-
-
-def compare(controller="ABS", task="circle", radius=None, frequency=None, load=0.0, duration=None,
-            params=None, h=H, progress=False, keep_quantization=False):
-    loop = ClosedLoop(controller)
-    params = list(params or [])
-    if not keep_quantization:
-        params = list(CHECK_SETTINGS) + params
-    runs = {}
-    for form in FORMULATIONS:
-        p = base_params(loop, task=task, radius=radius, frequency=frequency, load_g=load, formulation=form)
-        apply_param_args(loop, p, params)
-        dur = duration if duration is not None else nominal_duration(task, radius, frequency, loop)
-        t0 = time.perf_counter()
-        res = loop.run(p, duration=dur, h=h, progress=progress)
-        res.timing["total_s"] = time.perf_counter() - t0
-        runs[form] = res
-    qcols = [f"plant.q{i}" for i in range(1, 5)]
-    diffs = {}
-    forms = list(FORMULATIONS)
-    for i, a in enumerate(forms):
-        for b in forms[i + 1:]:
-            diffs[f"{a}-{b}"] = {c.split(".")[1]: float(np.max(np.abs(runs[a].col(c) - runs[b].col(c))))
-                                 for c in qcols}
-    report = {
-        "controller": controller, "task": task, "radius": radius, "frequency": frequency, "load_g": load,
-        "duration": runs["ggl"].meta["duration"], "steps": runs["ggl"].timing["steps"],
-        "max_abs_dq_rad": diffs,
-        "phi_norm_max": {f: float(np.max(np.abs(r.col("plant.phi_norm")))) for f, r in runs.items()},
-        "phi_norm_final": {f: float(abs(r.col("plant.phi_norm")[-1])) for f, r in runs.items()},
-        "wall_s": {f: r.timing["total_s"] for f, r in runs.items()},
-        "loop_s": {f: r.timing["loop_wall_s"] for f, r in runs.items()},
-        "plant_doStep_s": {f: r.timing["doStep_plant_s"] for f, r in runs.items()},
-    }
-    report["ggl_vs_ode_max"] = max(diffs["ggl-ode"].values())
-    report["quantization"] = bool(keep_quantization)
-    report["params"] = params
-    return report, runs
+from fivebar.config import FORMULATIONS, TASKS
+from fivebar.fmu import CONTROLLERS, FMUError
+from fivebar.formulations import NAMES, compare
 
 
 def print_report(rep, tol):

@@ -19,12 +19,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from fivebar import cases as C  # noqa: E402
-from fivebar import tables as T  # noqa: E402
-from fivebar.dist import run_cases  # noqa: E402
-from fivebar.fmu import ROOT  # noqa: E402
+from fivebar import cases as C
+from fivebar import tables as T
+from fivebar.dist import run_cases
+from fivebar.fmu import ROOT
 
 OUT = ROOT / "docs" / "results_fmu.md"
 FIG = ROOT / "docs" / "figures" / "fmu"

@@ -21,11 +21,9 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from fivebar.cases import FREQS, chapter5_grid  # noqa: E402
-from fivebar.dist import run_cases  # noqa: E402
-from fivebar import tables  # noqa: E402
+from fivebar.cases import FREQS, chapter5_grid
+from fivebar.dist import run_cases
+from fivebar import tables
 
 
 def strip(r):

@@ -1,11 +1,12 @@
 //! Test support for the FMUs: where the built libraries are, .fmu files for importers, and a raw
 //! FMI 2.0 binding (libloading) whose logger records every message per instance.
 //!
-//! The libraries are the cdylibs `libfmu_plant.so` and `libfmu_controller.so` that cargo builds
-//! for the workspace members `fmu-plant` and `fmu-controller` (this crate depends on both so that
-//! they are built before the tests run, e.g. by `cargo test --workspace --release`). They are
-//! looked up in `$FIVEBAR_FMU_LIB_DIR`, else next to the running test executable
-//! (`<target>/<profile>/deps/`, then `<target>/<profile>/`; this honours `CARGO_TARGET_DIR`).
+//! The FMUs and the libraries that serve them are those of the workspace manifest `fmus.toml`
+//! (read through `fmu_packaging::Manifest`): cdylibs that cargo builds for the workspace members
+//! `fmu-plant` and `fmu-controller` (this crate depends on both so that they are built before the
+//! tests run, e.g. by `cargo test --workspace --release`). They are looked up in
+//! `$FIVEBAR_FMU_LIB_DIR`, else next to the running test executable (`<target>/<profile>/deps/`,
+//! then `<target>/<profile>/`; this honours `CARGO_TARGET_DIR`).
 
 // The helpers pass FMU state pointers through to the FMU, which checks them.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
@@ -15,13 +16,32 @@ use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
-pub use fmu_packaging::ModelTexts;
+pub use fmu_packaging::{Manifest, ModelTexts, Role};
 
-pub const PLANT_LIB: &str = "libfmu_plant.so";
-pub const CONTROLLER_LIB: &str = "libfmu_controller.so";
-/// Every FMU of the project.
-pub const ALL: [&str; 6] = ["ParallelRobot", "DCMotors", "AdaptiveBackstepping", "Backstepping", "AdaptivePD", "PD"];
-pub const CONTROLLERS: [&str; 4] = ["AdaptiveBackstepping", "Backstepping", "AdaptivePD", "PD"];
+/// The workspace manifest `fmus.toml`.
+pub fn manifest() -> &'static Manifest {
+    Manifest::workspace().unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Every FMU of the project, in manifest order.
+pub fn all() -> Vec<&'static str> {
+    manifest().names()
+}
+
+/// The controller FMUs, in manifest order.
+pub fn controllers() -> Vec<&'static str> {
+    manifest().with_role(Role::Controller).into_iter().map(|f| f.name.as_str()).collect()
+}
+
+/// The library file of a model.
+pub fn lib_of(model: &str) -> &'static str {
+    &manifest().get(model).unwrap_or_else(|| panic!("{model} is not in fmus.toml (have {:?})", all())).library
+}
+
+/// The library files of the manifest, in order of first appearance.
+fn libraries() -> Vec<&'static str> {
+    manifest().libraries().into_iter().map(|(l, _)| l).collect()
+}
 
 pub const OK: c_int = 0;
 pub const WARNING: c_int = 1;
@@ -29,14 +49,6 @@ pub const DISCARD: c_int = 2;
 pub const ERROR: c_int = 3;
 pub const CO_SIMULATION: c_int = 1;
 pub const MODEL_EXCHANGE: c_int = 0;
-
-/// The library file of a model.
-pub fn lib_of(model: &str) -> &'static str {
-    match model {
-        "ParallelRobot" | "DCMotors" => PLANT_LIB,
-        _ => CONTROLLER_LIB,
-    }
-}
 
 /// The directory of the FMU libraries (see the module documentation).
 pub fn lib_dir() -> PathBuf {
@@ -50,12 +62,13 @@ pub fn lib_dir() -> PathBuf {
     let deps = exe.parent().expect("deps directory").to_path_buf();
     let candidates = [deps.clone(), deps.parent().expect("profile directory").to_path_buf()];
     for d in &candidates {
-        if [PLANT_LIB, CONTROLLER_LIB].iter().all(|l| d.join(l).exists()) {
+        if libraries().iter().all(|l| d.join(l).exists()) {
             return d.clone();
         }
     }
     panic!(
-        "{PLANT_LIB} and {CONTROLLER_LIB} not found in {} or {}: build the workspace (cargo test --workspace [--release]) or set FIVEBAR_FMU_LIB_DIR",
+        "{:?} not found in {} or {}: build the workspace (cargo test --workspace [--release]) or set FIVEBAR_FMU_LIB_DIR",
+        libraries(),
         candidates[0].display(),
         candidates[1].display()
     );
@@ -69,8 +82,8 @@ fn texts() -> &'static HashMap<String, ModelTexts> {
     static T: OnceLock<HashMap<String, ModelTexts>> = OnceLock::new();
     T.get_or_init(|| {
         let mut m = HashMap::new();
-        for lib in [PLANT_LIB, CONTROLLER_LIB] {
-            for t in fmu_packaging::models_of(&lib_dir().join(lib)).expect("model texts") {
+        for (lib, names) in manifest().libraries() {
+            for t in fmu_packaging::models_as_listed(&lib_dir().join(lib), &names).unwrap_or_else(|e| panic!("{e}")) {
                 m.insert(t.identifier.clone(), t);
             }
         }
@@ -262,16 +275,11 @@ api! {
     get_string_status: b"fmi2GetStringStatus": unsafe extern "C" fn(Component, c_int, *mut *const c_char) -> c_int,
 }
 
-/// The raw API of the library serving `model` (loaded once per process).
+/// The raw API of the library serving `model` (each library loaded once per process).
 pub fn api(model: &str) -> &'static Api {
-    static APIS: OnceLock<(Api, Api)> = OnceLock::new();
-    let (p, c) =
-        APIS.get_or_init(|| (Api::load(&lib_dir().join(PLANT_LIB)), Api::load(&lib_dir().join(CONTROLLER_LIB))));
-    if lib_of(model) == PLANT_LIB {
-        p
-    } else {
-        c
-    }
+    static APIS: OnceLock<HashMap<&'static str, Api>> = OnceLock::new();
+    let apis = APIS.get_or_init(|| libraries().into_iter().map(|l| (l, Api::load(&lib_dir().join(l)))).collect());
+    &apis[lib_of(model)]
 }
 
 /// An instance created through the raw API, with its own message log; freed on drop.

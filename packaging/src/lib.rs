@@ -1,8 +1,7 @@
 //! `fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list]`: writes one
-//! `<Name>.fmu` per model served by the FMU libraries (`libfmu_plant.so`: ParallelRobot,
-//! DCMotors; `libfmu_controller.so`: AdaptiveBackstepping, Backstepping, AdaptivePD, PD):
-//! `modelDescription.xml`, `binaries/linux64/<Name>.so` (the library, which serves all models of
-//! its crate and picks one by GUID) and `documentation/index.html`.
+//! `<Name>.fmu` per FMU of the workspace manifest `fmus.toml` ([`manifest`]):
+//! `modelDescription.xml`, `binaries/linux64/<Name>.so` (the manifest's library, which serves all
+//! models of its crate and picks one by GUID) and `documentation/index.html`.
 //!
 //! The XML and the HTML are asked from the very library that goes into the FMU
 //! (`fivebar_fmi2_model_text`, generated from the variable table the FMI functions use), so the
@@ -16,8 +15,9 @@ use std::path::{Path, PathBuf};
 
 use zip::write::SimpleFileOptions;
 
-/// The FMU libraries of the workspace.
-pub const LIBRARIES: &[&str] = &["libfmu_plant.so", "libfmu_controller.so"];
+pub mod manifest;
+
+pub use manifest::{FmuEntry, Manifest, Role};
 
 pub struct ModelTexts {
     pub identifier: String,
@@ -58,6 +58,29 @@ pub fn models_of(lib: &Path) -> Result<Vec<ModelTexts>, String> {
         }
         Ok(out)
     }
+}
+
+/// The texts of the models `expected` (manifest order) from library `lib`, which must serve
+/// exactly these models: one the library serves but the manifest does not list, or one the
+/// manifest lists but the library does not serve, is an error naming both lists.
+pub fn models_as_listed(lib: &Path, expected: &[&str]) -> Result<Vec<ModelTexts>, String> {
+    let mut served = models_of(lib)?;
+    let mut have: Vec<String> = served.iter().map(|m| m.identifier.clone()).collect();
+    let mut want: Vec<String> = expected.iter().map(|s| s.to_string()).collect();
+    have.sort();
+    want.sort();
+    if have != want {
+        return Err(format!(
+            "{} serves the models {have:?} but fmus.toml lists {want:?} for it; make fmus.toml and the crate agree",
+            lib.display()
+        ));
+    }
+    let mut out = Vec::with_capacity(expected.len());
+    for name in expected {
+        let i = served.iter().position(|m| m.identifier == *name).expect("checked above");
+        out.push(served.swap_remove(i));
+    }
+    Ok(out)
 }
 
 /// Writes `<out>/<identifier>.fmu` with the library bytes `so`.

@@ -3,7 +3,7 @@
 use std::fs;
 use std::path::PathBuf;
 
-use fmu_packaging::{models_of, write_fmu, LIBRARIES};
+use fmu_packaging::{models_as_listed, write_fmu, Manifest};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -42,10 +42,23 @@ fn main() {
             std::process::exit(1);
         }
     }
+    let manifest = match Manifest::workspace() {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("[build-fmus] {e}");
+            std::process::exit(1);
+        }
+    };
+    if let Some(o) = &only {
+        if let Some(bad) = o.iter().find(|n| manifest.get(n).is_none()) {
+            eprintln!("[build-fmus] --only {bad}: no such FMU in fmus.toml (have {:?})", manifest.names());
+            std::process::exit(2);
+        }
+    }
     let mut failed = false;
-    for lib in LIBRARIES {
+    for (lib, names) in manifest.libraries() {
         let lib_path = lib_dir.join(lib);
-        let models = match models_of(&lib_path) {
+        let models = match models_as_listed(&lib_path, &names) {
             Ok(m) => m,
             Err(e) => {
                 eprintln!("[build-fmus] {e}");

@@ -1,36 +1,42 @@
 """Mapping of the scripts' options (controller, task, radius, frequency, load,
 formulation, --param NAME=VALUE) onto the parameters that the FMUs declare.
 
-Names are read from each FMU's modelDescription; where the contract (issue 4)
-leaves the exact spelling open, a short list of candidate spellings is tried
-and a missing one is an error listing the declared parameters, never a
-silent default.
+Each option maps to one variable name; whether the FMU declares it, and its type, start value,
+unit and [min, max], are read from that FMU's modelDescription (fivebar.fmu.FMU). A name the
+FMU does not declare is an error listing the declared parameters, never a silent default.
 """
 
 from __future__ import annotations
 
 import math
+import re
 
-from .fmu import FMUError, ROLE_ALIASES
+from .fmu import FMUError, role_of_prefix
 
+# the codes of the controller's `task` and the plant's `formulation` (their descriptions in the
+# modelDescriptions); the FMU's declared [min, max] checks them when they are set
 TASKS = {"setpoint": 1, "circle": 2, "line": 3, "square": 4}
 FORMULATIONS = {"ggl": 1, "index1": 2, "ode": 3}
 
-CANDIDATES = {
-    ("controller", "task"): ["task"],
-    ("controller", "radius"): ["radius", "circle_r", "r", "circle_radius"],
-    ("controller", "frequency"): ["frequency", "circle_f", "f", "circle_frequency"],
-    ("plant", "load"): ["load_mass", "load"],
-    ("plant", "formulation"): ["formulation"],
+# option -> (role, FMU variable)
+OPTIONS = {
+    "task": ("controller", "task"),
+    "radius": ("controller", "circle_r"),
+    "frequency": ("controller", "circle_f"),
+    "load": ("plant", "load_mass"),
+    "formulation": ("plant", "formulation"),
 }
 
 
 def resolve(fmu, role: str, what: str, required: bool = True) -> str | None:
-    for n in CANDIDATES[(role, what)]:
-        if fmu.has(n):
-            return n
+    """The FMU variable of option `what` (OPTIONS), checked against the FMU's modelDescription."""
+    r, name = OPTIONS[what]
+    if r != role:
+        raise ValueError(f"option '{what}' belongs to the {r}, not the {role}")
+    if fmu.has(name):
+        return name
     if required:
-        raise FMUError(f"{fmu.name} declares none of {CANDIDATES[(role, what)]} for '{what}' "
+        raise FMUError(f"{fmu.name} declares no parameter '{name}' for the option '{what}' "
                        f"(parameters: {', '.join(fmu.parameters)})")
     return None
 
@@ -46,8 +52,9 @@ def parse_param_args(items: list[str] | None) -> list[tuple[str | None, str, str
         role = None
         if "." in k:
             pre, rest = k.split(".", 1)
-            if pre.lower() in ROLE_ALIASES:
-                role, k = ROLE_ALIASES[pre.lower()], rest
+            r = role_of_prefix(pre)
+            if r is not None:
+                role, k = r, rest
         out.append((role, k, v.strip()))
     return out
 
@@ -89,8 +96,8 @@ def nominal_duration(task: str, radius: float | None, frequency: float | None, l
                      overrides: dict | None = None) -> float:
     """One period of the circle (1/f), the line's travel 0.6 m / 0.1 m/s = 6 s, the square's
     perimeter 0.8 m / 0.1 m/s = 8 s (both computed from the controller FMU's geometry and speed,
-    its start values or `overrides`), the set point 2 x switch time (read from the FMU when it
-    declares it, else 5 s each way)."""
+    its start values or `overrides`), the set point 2 x the controller FMU's switch_time start
+    value. Without a loop: the thesis's 6 s, 8 s and 2 x 5 s."""
     overrides = overrides or {}
     if task == "circle":
         if frequency is None and loop is not None:
@@ -102,66 +109,50 @@ def nominal_duration(task: str, radius: float | None, frequency: float | None, l
 
         def v(n):
             return float(overrides.get(n, c.start_value(n)))
-        try:
-            if task == "line":
-                return math.hypot(v("line_x1") - v("line_x0"), v("line_y1") - v("line_y0")) / v("line_speed")
-            pts = [(v(f"square_x{i}"), v(f"square_y{i}")) for i in range(1, 5)]
-            per = sum(math.hypot(pts[(i + 1) % 4][0] - pts[i][0], pts[(i + 1) % 4][1] - pts[i][1]) for i in range(4))
-            return per / v("square_speed")
-        except FMUError:
-            pass  # an FMU without these names: the thesis's values below
+        if task == "line":
+            return math.hypot(v("line_x1") - v("line_x0"), v("line_y1") - v("line_y0")) / v("line_speed")
+        pts = [(v(f"square_x{i}"), v(f"square_y{i}")) for i in range(1, 5)]
+        per = sum(math.hypot(pts[(i + 1) % 4][0] - pts[i][0], pts[(i + 1) % 4][1] - pts[i][1]) for i in range(4))
+        return per / v("square_speed")
     if task == "line":
         return 6.0
     if task == "square":
         return 8.0
     if loop is not None:
-        for n in ("switch_time", "t_switch"):
-            if loop.ctrl.has(n) and loop.ctrl.start_value(n) is not None:
-                return 2.0 * float(loop.ctrl.start_value(n))
+        return 2.0 * float(loop.ctrl.start_value("switch_time"))
     return 10.0
 
 
 # -- logical settings -> FMU parameter names ------------------------------------------------
 
-VECTOR_PATTERNS = ["{b}{i}", "{b}_{i}", "{b}[{i}]"]
-VECTOR_BASES = {
-    "c": ["c"],
-    "kp": ["kp", "k_p", "Kp"],
-    "kv": ["kv", "k_v", "Kv"],
-    "gamma": ["gamma"],
-    "gamma_pd": ["gamma_pd"],
-    "theta0": ["theta0", "theta_0", "theta_hat0", "theta_init"],
-    "theta_nominal": ["theta_nominal", "theta_n", "theta_nom"],
-}
-SCALAR_NAMES = {
-    "counts_per_rev": ["counts_per_rev", "encoder_counts", "counts"],
-    "tau": ["tau", "filter_tau", "tau_filter"],
-    "backlash_compensation": ["backlash_compensation", "backlash_comp"],
-    "Vmax": ["Vmax", "vmax", "V_max"],
-    "switch_time": ["switch_time", "t_switch"],
-    "Ts": ["Ts", "ts", "T_s"],
-    "motor_backlash": ["backlash"],  # the motor's voltage dead zone (not the controller's compensation)
+# vector settings: the controller's parameters <base><i> or <base>_<i>, i = 1..n (c1..c4,
+# gamma_1..gamma_10, ...), found among the names its modelDescription declares
+VECTORS = ("c", "kp", "kv", "gamma", "gamma_pd", "theta0", "theta_nominal")
+# scalar settings: (FMU variable, roles searched; the parameter is set on each that declares it)
+SCALARS = {
+    "counts_per_rev": ("counts_per_rev", ("controller", "motor")),
+    "tau": ("tau", ("controller", "motor")),
+    "backlash_compensation": ("backlash_compensation", ("controller", "motor")),
+    "Vmax": ("Vmax", ("controller", "motor")),
+    "switch_time": ("switch_time", ("controller", "motor")),
+    "Ts": ("Ts", ("controller", "motor")),
+    "motor_backlash": ("backlash", ("motor",)),  # the motor's voltage dead zone (not the controller's compensation)
 }
 
 
 def vector_names(fmu, logical: str, n: int) -> list[str]:
-    for b in VECTOR_BASES[logical]:
-        for pat in VECTOR_PATTERNS:
-            names = [pat.format(b=b, i=i) for i in range(1, n + 1)]
-            if all(fmu.has(x) for x in names):
-                return names
-            # slots of a shorter vector (e.g. gamma_pd of the set-point APD) are allowed
-            # only when the FMU declares that spelling for at least the first slot
-    raise FMUError(f"{fmu.name} declares no vector '{logical}' of length {n} "
-                   f"(parameters: {', '.join(fmu.parameters)})")
-
-
-def scalar_name(fmu, logical: str) -> str:
-    for n in SCALAR_NAMES[logical]:
-        if fmu.has(n):
-            return n
-    raise FMUError(f"{fmu.name} declares none of {SCALAR_NAMES[logical]} "
-                   f"(parameters: {', '.join(fmu.parameters)})")
+    """The n parameter names of vector `logical` in index order, as the FMU declares them."""
+    pat = re.compile(rf"{re.escape(logical)}_?([1-9][0-9]*)")
+    found = {}
+    for name in fmu.parameters:
+        m = pat.fullmatch(name)
+        if m:
+            found.setdefault(int(m.group(1)), []).append(name)
+    if sorted(found) != list(range(1, n + 1)) or any(len(v) > 1 for v in found.values()):
+        raise FMUError(f"{fmu.name} declares no vector '{logical}' of length {n} "
+                       f"(its parameters {logical}<i>: {sorted(sum(found.values(), []))}; "
+                       f"all parameters: {', '.join(fmu.parameters)})")
+    return [found[i][0] for i in range(1, n + 1)]
 
 
 IRRELEVANT = {
@@ -180,7 +171,7 @@ def settings_params(loop, settings: dict) -> dict:
     are skipped when that FMU does not declare them."""
     out = {"controller": {}, "motor": {}, "plant": {}}
     for k, v in settings.items():
-        if k in VECTOR_BASES:
+        if k in VECTORS:
             try:
                 names = vector_names(loop.ctrl, k, len(v))
             except FMUError:
@@ -189,18 +180,17 @@ def settings_params(loop, settings: dict) -> dict:
                 raise
             for n, x in zip(names, v):
                 out["controller"][n] = x
-        elif k in SCALAR_NAMES:
+        elif k in SCALARS:
+            n, roles = SCALARS[k]
             done = False
-            roles = ("motor",) if k == "motor_backlash" else ("controller", "motor")
             for role in roles:
                 f = loop.by_role[role]
-                for n in SCALAR_NAMES[k]:
-                    if f.has(n) and f.var(n).causality == "parameter":
-                        out[role][n] = v
-                        done = True
-                        break
+                if f.has(n) and f.var(n).causality == "parameter":
+                    out[role][n] = v
+                    done = True
             if not done:
-                raise FMUError(f"no FMU of the loop declares {SCALAR_NAMES[k]}")
+                raise FMUError(f"no FMU of the loop ({', '.join(roles)}) declares the parameter '{n}' "
+                               f"for the setting '{k}'")
         else:
             raise ValueError(f"unknown setting {k}")
     return out

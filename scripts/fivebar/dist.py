@@ -13,9 +13,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from . import manifest
 from .runner import run_case
 
-SCRIPTS = Path(__file__).resolve().parents[1]
+PACKAGE = Path(__file__).resolve().parent
 
 
 def _bar(total, desc):
@@ -36,16 +37,19 @@ def run_serial(cases, progress=True, desc="runs"):
 
 
 def _package_zip() -> str:
+    """This package as a zip for remote workers, with a copy of the workspace's fmus.toml inside
+    (where fivebar.manifest looks when the package is not in the repository)."""
     d = tempfile.mkdtemp(prefix="fivebar-pkg-")
+    shutil.copytree(PACKAGE, os.path.join(d, "fivebar"), ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copyfile(manifest.manifest_path(), os.path.join(d, "fivebar", "fmus.toml"))
     base = os.path.join(d, "fivebar")
-    shutil.make_archive(base, "zip", root_dir=str(SCRIPTS), base_dir="fivebar")
-    return base + ".zip"
+    return shutil.make_archive(base, "zip", root_dir=d, base_dir="fivebar")
 
 
 def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=True, desc="runs"):
     """Returns (results in the order of cases, info dict)."""
-    # worker processes of a LocalCluster inherit the environment: make fivebar importable
-    os.environ["PYTHONPATH"] = os.pathsep.join([str(SCRIPTS)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
+    # the worker processes of a LocalCluster run this interpreter, which has this package
+    # installed (scripts/setup); remote workers get it uploaded (_package_zip)
     from dask.distributed import Client, LocalCluster, as_completed
 
     t0 = time.perf_counter()

@@ -24,7 +24,12 @@ import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-ROOT = Path(__file__).resolve().parents[2]
+from . import manifest as _manifest
+
+# the repository (fivebar.manifest.workspace_root); outside of one, the current folder
+ROOT = _manifest.workspace_root() or Path.cwd()
+
+
 def _target_dir() -> Path:
     t = os.environ.get("CARGO_TARGET_DIR")
     if not t:
@@ -37,22 +42,35 @@ TARGET = _target_dir()
 # target directory (the contract of scripts/build-fmus); FIVEBAR_FMU_DIR overrides
 FMU_DIR = Path(os.environ.get("FIVEBAR_FMU_DIR", ROOT / "target" / "fmu"))
 
-PLANT = "ParallelRobot"
-MOTOR = "DCMotors"
-CONTROLLERS = {
-    "ABS": "AdaptiveBackstepping",
-    "BS": "Backstepping",
-    "APD": "AdaptivePD",
-    "PD": "PD",
-}
-ALL_FMUS = [PLANT, MOTOR] + list(CONTROLLERS.values())
-
-# prefixes accepted in --param robot.rtol=1e-9 style names
+# prefixes accepted in --param robot.rtol=1e-9 style names (besides the lowercased model
+# identifiers of the manifest, e.g. parallelrobot.rtol)
 ROLE_ALIASES = {
-    "robot": "plant", "plant": "plant", "parallelrobot": "plant",
-    "motor": "motor", "motors": "motor", "dcmotors": "motor",
+    "robot": "plant", "plant": "plant",
+    "motor": "motor", "motors": "motor",
     "controller": "controller", "ctrl": "controller",
 }
+
+
+def role_of_prefix(prefix: str) -> str | None:
+    """The role a --param prefix names (ROLE_ALIASES or a model identifier of the manifest)."""
+    p = prefix.lower()
+    if p in ROLE_ALIASES:
+        return ROLE_ALIASES[p]
+    try:
+        m = _manifest.load()
+    except _manifest.ManifestError:
+        return None
+    return next((e.role for e in m.entries if e.name.lower() == p), None)
+
+
+def __getattr__(name: str):
+    """The workspace's FMUs from fmus.toml, read when first asked for (so that the package also
+    serves FMUs of one's own outside of this repository): PLANT and MOTOR (model identifiers),
+    CONTROLLERS (law key -> model identifier) and ALL_FMUS (every model, manifest order)."""
+    if name in ("PLANT", "MOTOR", "CONTROLLERS", "ALL_FMUS"):
+        m = _manifest.load()
+        return {"PLANT": m.plant, "MOTOR": m.motor, "CONTROLLERS": m.controllers, "ALL_FMUS": m.names()}[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class FMUError(RuntimeError):
@@ -136,6 +154,14 @@ def _callbacks(store):
     return cb
 
 
+def _bound(v, key: str) -> float | None:
+    """min or max of a scalar variable (its own, else its declared type's), as a float."""
+    b = getattr(v, key, None)
+    if b is None and v.declaredType is not None:
+        b = getattr(v.declaredType, key, None)
+    return None if b is None else float(b)
+
+
 @dataclass
 class Var:
     name: str
@@ -146,6 +172,8 @@ class Var:
     start: str | None
     description: str | None
     unit: str | None
+    min: float | None = None
+    max: float | None = None
 
 
 class FMU:
@@ -166,8 +194,9 @@ class FMU:
                 unit = v.declaredType.unit
             if getattr(v, "unit", None):
                 unit = v.unit
+            lo, hi = (_bound(v, k) for k in ("min", "max"))
             self.vars[v.name] = Var(v.name, v.valueReference, v.type, v.causality,
-                                    v.variability, v.start, v.description, unit)
+                                    v.variability, v.start, v.description, unit, lo, hi)
         self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
         self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
         self.parameters = [v.name for v in self.md.modelVariables if v.causality == "parameter"]
@@ -199,15 +228,25 @@ class FMU:
                            f"(parameters: {', '.join(self.parameters)})") from None
 
     def set_value(self, name: str, value) -> None:
-        """Set a parameter / start value by name, typed from the modelDescription."""
+        """Set a parameter / start value by name, typed from the modelDescription; a value outside
+        the declared [min, max] is refused before it reaches the FMU."""
         v = self.var(name)
         if v.causality not in ("parameter", "input") and not (v.causality == "output" and v.start is not None) \
                 and not (v.causality == "local" and v.start is not None):
             raise FMUError(f"{self.name}.{name} (causality {v.causality}) cannot be set")
+        if v.type in ("Real", "Integer", "Enumeration"):
+            try:
+                fv = float(value)
+            except (TypeError, ValueError):
+                raise FMUError(f"{self.name}.{name} is {v.type}, got {value!r}") from None
+            if (v.min is not None and fv < v.min) or (v.max is not None and fv > v.max):
+                unit = f" {v.unit}" if v.unit else ""
+                raise FMUError(f"{self.name}.{name} = {value}{unit} is outside the declared range "
+                               f"[{'-inf' if v.min is None else v.min}, {'inf' if v.max is None else v.max}]"
+                               f"{unit} of its modelDescription; give a value in that range")
         if v.type == "Real":
-            self.slave.setReal([v.vr], [float(value)])
+            self.slave.setReal([v.vr], [fv])
         elif v.type in ("Integer", "Enumeration"):
-            fv = float(value)
             if fv != int(fv):
                 raise FMUError(f"{self.name}.{name} is an Integer, got {value}")
             self.slave.setInteger([v.vr], [int(fv)])

@@ -1,4 +1,7 @@
-"""The closed loop controller -> DCMotors -> ParallelRobot through three FMUs.
+"""The closed loop controller -> motor -> plant through three co-simulation FMUs, driven by
+raw ctypes calls (fivebar.fmu's fast path). The FMUs are the workspace's (ClosedLoop(law key),
+from fmus.toml) or any FMI 2.0 co-simulation FMUs with the interface INTERFACE
+(ClosedLoop.from_fmus); docs/python.md describes the API.
 
 Order of calls at each communication point t_k = k*h (k = 0..N-1), the same
 as the Rust closed loop core/src/control/closed_loop.rs (run_sampled):
@@ -28,14 +31,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fmu import FMU, FMUError, address, pool, PLANT, MOTOR, CONTROLLERS
+from . import manifest
+from .fmu import FMU, FMUError, pool
 
 H = 0.0008  # communication step = thesis sampling period (s)
 
-FIRST = {
-    "plant": ["q1", "q2", "dq1", "dq2"],
-    "controller": ["Va1", "Va2"],
-    "motor": ["tau1", "tau2"],
+# What each FMU of the loop must declare (all Real): the wiring of the module documentation.
+# The record of a role holds these outputs first, then the role's other Real outputs.
+INTERFACE = {
+    "plant": {"inputs": ["tau1", "tau2"], "outputs": ["q1", "q2", "dq1", "dq2"]},
+    "controller": {"inputs": ["q1", "q2"], "outputs": ["Va1", "Va2"]},
+    "motor": {"inputs": ["Va1", "Va2", "w1", "w2"], "outputs": ["tau1", "tau2"]},
 }
 
 
@@ -59,35 +65,57 @@ class Result:
                    comments="", fmt="%.17g")
 
 
+def check_interface(fmu: FMU, role: str) -> None:
+    """Raises FMUError naming what `fmu` lacks to serve as `role` (INTERFACE)."""
+    want = INTERFACE[role]
+    for causality, names in (("input", want["inputs"]), ("output", want["outputs"])):
+        for n in names:
+            if not fmu.has(n):
+                raise FMUError(f"{fmu.name} cannot be the {role} of the loop: it declares no {causality} '{n}' "
+                               f"(the {role} needs inputs {want['inputs']} and outputs {want['outputs']}; "
+                               f"it has inputs {fmu.inputs}, outputs {fmu.outputs})")
+            v = fmu.var(n)
+            if v.causality != causality or v.type != "Real":
+                raise FMUError(f"{fmu.name}.{n} is a {v.type} {v.causality}; the {role} of the loop needs a "
+                               f"Real {causality} '{n}'")
+
+
 def _order(fmu: FMU, role: str) -> list[str]:
-    first = FIRST[role]
-    for n in first:
-        if n not in fmu.outputs:
-            raise FMUError(f"{fmu.name} has no output '{n}' (outputs: {fmu.outputs})")
+    first = INTERFACE[role]["outputs"]
     rest = [n for n in fmu.outputs if n not in first and fmu.var(n).type == "Real"]
     return first + rest
 
 
 class ClosedLoop:
-    """Three FMU instances wired together; reusable across runs."""
+    """Three FMU instances wired together (INTERFACE); reusable across runs.
+
+    ClosedLoop(law) takes the workspace's FMUs of fmus.toml (law: ABS, BS, APD, PD) from a pool
+    (one instance per process, fmi2Reset between runs); ClosedLoop.from_fmus takes any three."""
 
     def __init__(self, controller: str, fmu_pool=None):
-        if controller not in CONTROLLERS:
-            raise ValueError(f"controller must be one of {list(CONTROLLERS)}")
+        m = manifest.load()
+        if controller not in m.controllers:
+            raise ValueError(f"controller must be one of {list(m.controllers)} (fmus.toml), got {controller!r}")
         p = fmu_pool or pool()
-        self.controller_key = controller
-        self.plant = p.get(PLANT, "plant")
-        self.motor = p.get(MOTOR, "motor")
-        self.ctrl = p.get(CONTROLLERS[controller], "controller")
+        self._wire(p.get(m.plant, "plant"), p.get(m.motor, "motor"), p.get(m.controllers[controller], "controller"),
+                   controller)
+
+    @classmethod
+    def from_fmus(cls, plant: FMU, motor: FMU, controller: FMU, key: str | None = None) -> "ClosedLoop":
+        """The loop over three instantiated FMUs (fivebar.fmu.FMU), e.g. of one's own. Each must
+        declare its role's INTERFACE; `key` labels the controller in Result.meta (default: its
+        model name). The caller owns the instances (FMU.free when done)."""
+        self = cls.__new__(cls)
+        self._wire(plant, motor, controller, key or controller.name)
+        return self
+
+    def _wire(self, plant: FMU, motor: FMU, ctrl: FMU, key: str) -> None:
+        self.controller_key = key
+        self.plant, self.motor, self.ctrl = plant, motor, ctrl
         self.by_role = {"plant": self.plant, "motor": self.motor, "controller": self.ctrl}
-        for f in self.by_role.values():
+        for role, f in self.by_role.items():
+            check_interface(f, role)
             f.reset()
-        for n in ("tau1", "tau2"):
-            self.plant.var(n)
-        for n in ("Va1", "Va2", "w1", "w2"):
-            self.motor.var(n)
-        for n in ("q1", "q2"):
-            self.ctrl.var(n)
 
     def run(self, params: dict | None = None, duration: float = 20.0, h: float = H,
             progress: bool = False, tolerance: float | None = None, start_on_reference: bool = True) -> Result:

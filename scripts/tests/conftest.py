@@ -1,15 +1,13 @@
 """Shared fixtures. The FMUs must exist (scripts/test builds them first with scripts/build-fmus):
 a missing FMU fails the tests that need it with a clear message, it never skips them."""
 
-import sys
 from pathlib import Path
 
 import pytest
 
-SCRIPTS = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(SCRIPTS))
+from fivebar.fmu import ALL_FMUS, FMU_DIR
 
-from fivebar.fmu import ALL_FMUS, FMU_DIR  # noqa: E402
+SCRIPTS = Path(__file__).resolve().parents[1]
 
 
 def require_fmus(names=ALL_FMUS):

@@ -16,8 +16,7 @@ def test_dae_vs_ode_script_passes_on_a_short_horizon():
 
 def test_dae_vs_ode_differences_and_residuals():
     require_fmus()
-    sys.path.insert(0, str(SCRIPTS))
-    from dae_vs_ode import compare
+    from fivebar.formulations import compare
     rep, runs = compare("ABS", "circle", 0.15, 0.1, 100.0, duration=1.0)
     assert rep["ggl_vs_ode_max"] <= 1e-6
     assert max(rep["max_abs_dq_rad"]["ggl-index1"].values()) <= 1e-6

@@ -1,4 +1,4 @@
-"""Cross-check of two independent implementations: the pure-Python peer (bench/python_peer.py:
+"""Cross-check of two independent implementations: the pure-Python peer (fivebar.peer:
 numpy + scipy, reduced ODE, written from the thesis) and the Rust closed loop (core: GGL DAE by
 IDA, the chapter-5 controller, the DC motors), ABS on the circle r = 0.2 m, f = 0.2 Hz.
 
@@ -7,15 +7,13 @@ fails on any disagreement in the physics, the controller or the loop order."""
 
 import os
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "bench"))
+from fivebar import peer as python_peer
+from fivebar.manifest import workspace_root
 
-import python_peer  # noqa: E402
+ROOT = workspace_root()
 
 
 def rust_loop(tmp_path, duration, rtol, atol, counts):

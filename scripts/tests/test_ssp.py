@@ -1,20 +1,17 @@
 """The SSP package builds, validates against the SSP 1.0 schema and runs in libcosim."""
 
-import sys
 import zipfile
 
 import numpy as np
 import pytest
 
-from conftest import SCRIPTS, require_fmus
-
-sys.path.insert(0, str(SCRIPTS))
+from conftest import require_fmus
+from fivebar import manifest, ssp
 
 
 @pytest.fixture(scope="module")
 def ssp_file(tmp_path_factory):
     require_fmus()
-    import ssp
     d = tmp_path_factory.mktemp("ssp")
     # parameter sets regenerated from the FMUs into a temporary folder (not into ssp/parameters)
     return ssp.build(d / "ClosedLoop.ssp", regenerate=True, params_dir=d / "parameters")
@@ -22,7 +19,6 @@ def ssp_file(tmp_path_factory):
 
 def test_committed_parameter_sets_are_current(ssp_file):
     """ssp/parameters (the package sources) equal what the current FMUs and cases produce."""
-    import ssp
     fresh = ssp_file.parent / "parameters"
     committed = ssp.SSP_SRC / "parameters"
     names = sorted(p.name for p in fresh.glob("*.ssv"))
@@ -42,13 +38,11 @@ def test_ssp_is_valid_ssp_1_0(ssp_file):
             elif n.endswith(".ssv"):
                 validate_tree(etree.fromstring(z.read(n)), "SystemStructureParameterValues.xsd")
     assert "SystemStructure.ssd" in names
-    assert {f"resources/{n}.fmu" for n in ("ParallelRobot", "DCMotors", "AdaptiveBackstepping", "Backstepping",
-                                          "AdaptivePD", "PD")} <= set(names)
+    assert {f"resources/{n}.fmu" for n in manifest.load().names()} <= set(names)
     assert sum(n.endswith(".ssv") for n in names) >= 10 * 6
 
 
 def test_ssp_runs_in_libcosim_and_tracks(ssp_file):
-    import ssp
     from fivebar.config import base_params
     from fivebar.loop import ClosedLoop
     rep = ssp.run_libcosim(ssp_file, "ABS", "readme", duration=2.0)
@@ -68,7 +62,6 @@ def test_ssp_runs_in_libcosim_and_tracks(ssp_file):
 
 @pytest.mark.parametrize("law", ["BS", "APD", "PD"])
 def test_ssp_other_laws_run_in_libcosim(ssp_file, law):
-    import ssp
     rep = ssp.run_libcosim(ssp_file, law, "ch5_circle_case1_100g", duration=0.5)
     assert rep["finite"] and rep["steps"] == 625
 
@@ -77,7 +70,6 @@ def test_ssp_runs_in_fmpy_simulate_ssp(ssp_file):
     """fmpy's SSP support runs the package (SystemStructure.ssd, ABS); its Jacobi master starts
     every connector at 0, so the first sample sees q = (0, 0): the run stays finite and assembled,
     but it does not track like the other engines in the first second (docs/python.md)."""
-    import ssp
     rep = ssp.run_fmpy(ssp_file, "ABS", "readme", duration=0.2)
     assert rep["finite"]
     assert rep["steps"] >= 250

@@ -306,7 +306,7 @@ fn unknown_value_reference_is_an_error() {
 
 #[test]
 fn zero_and_negative_step_sizes_are_errors() {
-    for model in ALL {
+    for model in all() {
         let i = initialized(model);
         assert_fails(&i, i.step(0.0, 0.0), &["communicationStepSize = 0"]);
         assert_fails(&i, i.step(0.0, -1e-3), &["communicationStepSize = -0.001"]);
@@ -321,7 +321,7 @@ fn huge_step_sizes_are_refused() {
     let p = initialized("ParallelRobot");
     let st = p.step(0.0, 1e10);
     assert_fails(&p, st, &["fmi2DoStep"]);
-    for model in CONTROLLERS {
+    for model in controllers() {
         let c = initialized(model);
         assert_fails(&c, c.step(0.0, 1e10), &["communicationStepSize = 10000000000", "samples"]);
     }

@@ -124,13 +124,14 @@ fn compare(c: &Case) {
 
 #[test]
 fn fmu_closed_loop_matches_the_rust_closed_loop_for_every_law() {
-    for (fmu, law) in [
-        ("AdaptiveBackstepping", LawKind::AdaptiveBackstepping),
-        ("Backstepping", LawKind::Backstepping),
-        ("AdaptivePD", LawKind::AdaptivePd),
-        ("PD", LawKind::Pd),
-    ] {
-        compare(&Case { fmu, law, task: 2, load: 0.1, formulation: 1, steps: 1500 });
+    // the controllers of fmus.toml, each with the Rust law of its law key
+    for f in manifest().with_role(Role::Controller) {
+        let key = f.law.as_deref().expect("fmus.toml gives every controller a law key");
+        let law = LawKind::ALL
+            .into_iter()
+            .find(|l| l.short() == key)
+            .unwrap_or_else(|| panic!("{}: fmus.toml's law = \"{key}\" is not a LawKind", f.name));
+        compare(&Case { fmu: &f.name, law, task: 2, load: 0.1, formulation: 1, steps: 1500 });
     }
 }
 

@@ -13,7 +13,7 @@ fn import(model: &str) -> Fmi2Import {
 
 #[test]
 fn every_fmu_runs_in_the_fmi_crate() {
-    for model in ALL {
+    for model in all() {
         let imp = import(model);
         assert_eq!(imp.model_description().guid, guid(model));
         let mut inst = imp.instantiate_cs("fmi-crate", false, true).unwrap_or_else(|e| panic!("{model}: {e}"));

@@ -84,7 +84,7 @@ fn motor_state_roundtrip_is_bit_identical() {
 
 #[test]
 fn controller_state_roundtrip_is_bit_identical() {
-    for m in CONTROLLERS {
+    for m in controllers() {
         check_state_roundtrip(m, 0);
     }
 }
@@ -107,7 +107,7 @@ fn state_saved_before_initialization_restores_the_instantiated_state() {
 
 #[test]
 fn reset_then_rerun_is_bit_identical() {
-    for model in ALL {
+    for model in all() {
         let i = Instance::new(model, "i");
         i.init();
         let first = run(&i, 0, 100, 0.7);
@@ -120,7 +120,7 @@ fn reset_then_rerun_is_bit_identical() {
 
 #[test]
 fn two_instances_in_one_process_are_independent() {
-    for model in ALL {
+    for model in all() {
         let alone_a = {
             let a = Instance::new(model, "a");
             a.init();

@@ -7,7 +7,7 @@
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::PathBuf;
 
-use fmu_packaging::LIBRARIES;
+use fmu_packaging::Manifest;
 
 type Comp = *mut c_void;
 type LoggerFn = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
@@ -67,7 +67,11 @@ fn main() {
     let cb =
         Callbacks { logger: Some(log), allocate: None, free: None, step_finished: None, env: std::ptr::null_mut() };
     let mut failures = 0;
-    for lib in LIBRARIES {
+    let manifest = Manifest::workspace().unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2)
+    });
+    for (lib, _) in manifest.libraries() {
         let path = lib_dir.join(lib);
         unsafe {
             // Loaded once and never unloaded: memory the libraries keep in statics (their

@@ -1,0 +1,171 @@
+//! The FMU manifest `fmus.toml` at the workspace root: the one list of the workspace's FMUs (model
+//! identifier, the crate and cdylib that serve it, its role in the closed loop and, for
+//! controllers, the law key). The text is compiled in, so a change to the file rebuilds its users.
+
+use std::collections::BTreeSet;
+use std::sync::OnceLock;
+
+use serde::Deserialize;
+
+/// The text of the workspace's `fmus.toml`.
+pub const WORKSPACE_MANIFEST: &str = include_str!("../../fmus.toml");
+
+/// What an FMU is in the closed loop controller → motor → plant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    Plant,
+    Motor,
+    Controller,
+}
+
+/// One `[[fmu]]` entry.
+#[derive(Clone, Debug, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FmuEntry {
+    /// The FMI modelIdentifier (`<name>.fmu`, `binaries/linux64/<name>.so`).
+    pub name: String,
+    /// The cargo package whose cdylib serves the model.
+    #[serde(rename = "crate")]
+    pub krate: String,
+    /// The cdylib's file name in `target/<profile>/`.
+    pub library: String,
+    pub role: Role,
+    /// The control-law key (`--controller`), controllers only.
+    #[serde(default)]
+    pub law: Option<String>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    pub fmu: Vec<FmuEntry>,
+}
+
+impl Manifest {
+    /// Parses and checks a manifest: unique names and law keys, a law for every controller and
+    /// for nothing else, one library per crate, exactly one plant and one motor.
+    pub fn parse(text: &str) -> Result<Manifest, String> {
+        let m: Manifest = toml::from_str(text).map_err(|e| format!("fmus.toml: {e}"))?;
+        let mut names = BTreeSet::new();
+        let mut laws = BTreeSet::new();
+        for f in &m.fmu {
+            let ident_ok = f.name.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+                && f.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+            if !ident_ok {
+                return Err(format!(
+                    "fmus.toml: name = \"{}\" is not a C identifier (letters, digits, _), which a modelIdentifier must be",
+                    f.name
+                ));
+            }
+            if !names.insert(f.name.as_str()) {
+                return Err(format!("fmus.toml: FMU \"{}\" is listed twice; list each FMU once", f.name));
+            }
+            match (&f.role, &f.law) {
+                (Role::Controller, None) => {
+                    return Err(format!("fmus.toml: controller \"{}\" has no law key; add law = \"...\"", f.name))
+                }
+                (Role::Controller, Some(l)) => {
+                    if !laws.insert(l.as_str()) {
+                        return Err(format!(
+                            "fmus.toml: law = \"{l}\" of \"{}\" is used twice; law keys are unique",
+                            f.name
+                        ));
+                    }
+                }
+                (r, Some(l)) => {
+                    return Err(format!(
+                        "fmus.toml: \"{}\" has role {r:?} and law = \"{l}\"; only controllers have a law key",
+                        f.name
+                    ))
+                }
+                (_, None) => {}
+            }
+            if let Some(o) = m.fmu.iter().find(|o| o.krate == f.krate && o.library != f.library) {
+                return Err(format!(
+                    "fmus.toml: crate \"{}\" has library \"{}\" for \"{}\" and \"{}\" for \"{}\"; a crate builds one cdylib",
+                    f.krate, f.library, f.name, o.library, o.name
+                ));
+            }
+        }
+        for role in [Role::Plant, Role::Motor] {
+            let n = m.fmu.iter().filter(|f| f.role == role).count();
+            if n != 1 {
+                return Err(format!("fmus.toml: {n} FMUs with role {role:?}; the closed loop needs exactly one"));
+            }
+        }
+        Ok(m)
+    }
+
+    /// The workspace's manifest (parsed once).
+    pub fn workspace() -> Result<&'static Manifest, String> {
+        static M: OnceLock<Result<Manifest, String>> = OnceLock::new();
+        M.get_or_init(|| Manifest::parse(WORKSPACE_MANIFEST)).as_ref().map_err(Clone::clone)
+    }
+
+    /// The model identifiers in manifest order.
+    pub fn names(&self) -> Vec<&str> {
+        self.fmu.iter().map(|f| f.name.as_str()).collect()
+    }
+
+    /// The FMUs of one role in manifest order.
+    pub fn with_role(&self, role: Role) -> Vec<&FmuEntry> {
+        self.fmu.iter().filter(|f| f.role == role).collect()
+    }
+
+    /// The entry of a model identifier.
+    pub fn get(&self, name: &str) -> Option<&FmuEntry> {
+        self.fmu.iter().find(|f| f.name == name)
+    }
+
+    /// The libraries in order of first appearance, each with the models the manifest says it serves.
+    pub fn libraries(&self) -> Vec<(&str, Vec<&str>)> {
+        let mut out: Vec<(&str, Vec<&str>)> = Vec::new();
+        for f in &self.fmu {
+            match out.iter_mut().find(|(l, _)| *l == f.library) {
+                Some((_, v)) => v.push(&f.name),
+                None => out.push((&f.library, vec![&f.name])),
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ONE: &str = "[[fmu]]\nname = \"P\"\ncrate = \"a\"\nlibrary = \"liba.so\"\nrole = \"plant\"\n\
+                       [[fmu]]\nname = \"M\"\ncrate = \"a\"\nlibrary = \"liba.so\"\nrole = \"motor\"\n";
+
+    #[test]
+    fn the_workspace_manifest_parses() {
+        let m = Manifest::workspace().unwrap();
+        assert_eq!(m.with_role(Role::Plant).len(), 1);
+        assert!(m.with_role(Role::Controller).iter().all(|f| f.law.is_some()));
+    }
+
+    #[test]
+    fn bad_manifests_are_refused_with_the_reason() {
+        assert!(Manifest::parse(ONE).is_ok());
+        let twice = format!(
+            "{ONE}[[fmu]]\nname = \"P\"\ncrate = \"b\"\nlibrary = \"libb.so\"\nrole = \"controller\"\nlaw = \"X\"\n"
+        );
+        assert!(Manifest::parse(&twice).unwrap_err().contains("listed twice"));
+        let no_law =
+            format!("{ONE}[[fmu]]\nname = \"C\"\ncrate = \"b\"\nlibrary = \"libb.so\"\nrole = \"controller\"\n");
+        assert!(Manifest::parse(&no_law).unwrap_err().contains("no law key"));
+        let two_libs = format!(
+            "{ONE}[[fmu]]\nname = \"C\"\ncrate = \"a\"\nlibrary = \"libz.so\"\nrole = \"controller\"\nlaw = \"X\"\n"
+        );
+        assert!(Manifest::parse(&two_libs).unwrap_err().contains("one cdylib"));
+        let plant_law = ONE.replace("role = \"plant\"\n", "role = \"plant\"\nlaw = \"X\"\n");
+        assert!(Manifest::parse(&plant_law).unwrap_err().contains("only controllers"));
+        assert!(Manifest::parse(&ONE.replace("\"motor\"", "\"plant\"")).unwrap_err().contains("exactly one"));
+        assert!(Manifest::parse(&ONE.replace("\"P\"", "\"9P\"")).unwrap_err().contains("C identifier"));
+        assert!(Manifest::parse(&ONE.replace("role = \"motor\"", "role = \"motr\""))
+            .unwrap_err()
+            .contains("fmus.toml"));
+        assert!(Manifest::parse(&format!("{ONE}colour = 1\n")).is_err());
+    }
+}

@@ -1,0 +1,274 @@
+"""The closed loop as an SSP 1.0 package: build target/fmu/ClosedLoop.ssp from
+ssp/SystemStructure.ssd, the parameter sets of the thesis's cases and the FMUs,
+and run it in libcosim (libcosimpy) or with fmpy's SSP support.
+
+  .venv/bin/python scripts/ssp.py build                 # parameter sets + ClosedLoop.ssp
+  .venv/bin/python scripts/ssp.py run --engine libcosim --case readme --duration 10
+  .venv/bin/python scripts/ssp.py run --engine fmpy --case readme --duration 2
+  .venv/bin/python scripts/ssp.py list
+
+Package layout: SystemStructure.ssd (AdaptiveBackstepping), ClosedLoop_{BS,APD,PD}.ssd
+(the other laws), resources/*.fmu, parameters/<case>.{controller_<LAW>,motor,robot}.ssv.
+The parameter sets are written from the case definitions (scripts/fivebar/cases.py) with the
+parameter names that the FMUs declare; for a tracking case the robot's start values q1, q2 are
+q_d(0) read from the controller FMU. See docs/python.md for what runs where.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import shutil
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from . import cases as C
+from .fmu import CONTROLLERS, FMU_DIR, MOTOR, PLANT, ROOT, fmu_path
+
+SSP_SRC = ROOT / "ssp"
+SSP_OUT = FMU_DIR / "ClosedLoop.ssp"
+LAW_SSD = {"ABS": "SystemStructure.ssd", "BS": "ClosedLoop_BS.ssd", "APD": "ClosedLoop_APD.ssd", "PD": "ClosedLoop_PD.ssd"}
+COMPONENT_ROLE = {"controller": "controller", "motor": "motor", "robot": "plant"}
+
+
+def ssp_cases() -> dict:
+    """Parameter sets shipped in the package: name -> case (law-independent settings are
+    given for both gain families; each law's file keeps the ones its FMU declares)."""
+    both_exp = dict(C.TRACKING_EXP)
+    out = {
+        "readme": C.case("readme", "ABS", "circle", 0.15, 0.1, 100, settings=both_exp),
+        "ch5_circle_case1_100g": C.case("c1", "ABS", "circle", 0.05, 0.05, 100, settings=both_exp),
+        "ch5_circle_case2_100g": C.case("c2", "ABS", "circle", 0.2, 0.05, 100, settings=both_exp),
+        "ch5_circle_case3_100g": C.case("c3", "ABS", "circle", 0.05, 0.2, 100, settings=both_exp),
+        "ch5_circle_case4_100g": C.case("c4", "ABS", "circle", 0.2, 0.2, 100, settings=both_exp),
+        "ch5_line_100g": C.case("l", "ABS", "line", load=100, settings=both_exp),
+        "ch5_square_100g": C.case("s", "ABS", "square", load=100, settings=both_exp),
+        "ch5_setpoint_100g": C.case("sp", "ABS", "setpoint", load=100,
+                                    settings=dict(C.SET_POINT_EXP, switch_time=C.SWITCH)),
+        "ch3_setpoint_case1": C.case("ch3", "ABS", "setpoint",
+                                     settings=dict(C.SIM_INTERFACE, theta0=C.THETA0_SIM, gamma=C.GAMMA,
+                                                   gamma_pd=C.GAMMA_PD, switch_time=C.SWITCH,
+                                                   c=[3, 3, 10, 10], kp=[31, 31], kv=[10, 10])),
+        "ch4_circle_case1": C.case("ch4", "ABS", "circle", 0.2, 0.2,
+                                   settings=dict(C.SIM_INTERFACE, theta0=C.THETA0_SIM, gamma=C.GAMMA,
+                                                 c=[20, 20, 80, 80], kp=[1600, 1600], kv=[80, 80])),
+    }
+    return out
+
+
+def _ssv(name: str, values: dict, fmu) -> str:
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             '<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+             f'version="1.0" name={quoteattr(name)}>', "  <ssv:Parameters>"]
+    for k, v in values.items():
+        t = fmu.var(k).type
+        if t == "Real":
+            val = repr(float(v))
+            el = f'<ssv:Real value="{val}"/>'
+        elif t in ("Integer", "Enumeration"):
+            el = f'<ssv:Integer value="{int(float(v))}"/>'
+        elif t == "Boolean":
+            b = v if isinstance(v, bool) else str(v).strip().lower() in ("1", "true", "yes", "on", "1.0")
+            el = f'<ssv:Boolean value="{"true" if b else "false"}"/>'
+        else:
+            el = f"<ssv:String value={quoteattr(str(v))}/>"
+        lines.append(f"    <ssv:Parameter name={quoteattr(k)}>{el}</ssv:Parameter>")
+    lines += ["  </ssv:Parameters>", "</ssv:ParameterSet>", ""]
+    return "\n".join(lines)
+
+
+def generate_parameter_sets(outdir: Path) -> list[Path]:
+    from fivebar.runner import case_params, get_loop
+    outdir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, case in ssp_cases().items():
+        for law in CONTROLLERS:
+            c = dict(case, controller=law)
+            loop = get_loop(law)
+            p = case_params(loop, c)
+            if c["task"] != "setpoint":
+                qd0 = loop.reference_start(p["controller"], 1.0)
+                p["plant"]["q1"], p["plant"]["q2"] = qd0
+            f = outdir / f"{name}.controller_{law}.ssv"
+            f.write_text(_ssv(f"{name}.controller_{law}", p["controller"], loop.ctrl))
+            written.append(f)
+            if law == "ABS":
+                for comp, role in (("motor", "motor"), ("robot", "plant")):
+                    f = outdir / f"{name}.{comp}.ssv"
+                    f.write_text(_ssv(f"{name}.{comp}", p[role], loop.by_role[role]))
+                    written.append(f)
+    return written
+
+
+def law_ssd(text: str, law: str, case: str = "readme") -> str:
+    """The SSD of `law` with the parameter sets of `case` bound first."""
+    t = text.replace("resources/AdaptiveBackstepping.fmu", f"resources/{CONTROLLERS[law]}.fmu")
+    t = re.sub(r'parameters/[A-Za-z0-9_]+\.controller_[A-Z]+\.ssv', f"parameters/{case}.controller_{law}.ssv", t)
+    t = re.sub(r'parameters/[A-Za-z0-9_]+\.motor\.ssv', f"parameters/{case}.motor.ssv", t)
+    t = re.sub(r'parameters/[A-Za-z0-9_]+\.robot\.ssv', f"parameters/{case}.robot.ssv", t)
+    if law != "ABS":
+        t = t.replace("The controller here is AdaptiveBackstepping", f"The controller here is {CONTROLLERS[law]}")
+    return t
+
+
+def build(out: Path = SSP_OUT, regenerate=True, params_dir: Path | None = None) -> Path:
+    """regenerate: write the parameter sets from the case definitions and the FMUs' names into
+    params_dir (default ssp/parameters, the package sources) before zipping."""
+    params_dir = Path(params_dir) if params_dir else SSP_SRC / "parameters"
+    if regenerate:
+        generate_parameter_sets(params_dir)
+    ssd = (SSP_SRC / "SystemStructure.ssd").read_text()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".ssp.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        for law, fname in LAW_SSD.items():
+            z.writestr(fname, law_ssd(ssd, law))
+        for n in [PLANT, MOTOR] + list(CONTROLLERS.values()):
+            z.write(fmu_path(n), f"resources/{n}.fmu")
+        for f in sorted(params_dir.glob("*.ssv")):
+            z.write(f, f"parameters/{f.name}")
+    os.replace(tmp, out)
+    return out
+
+
+def _extract_for(ssp: Path, law: str, case: str) -> tuple[str, Path]:
+    d = tempfile.mkdtemp(prefix="fivebar-ssp-")
+    with zipfile.ZipFile(ssp) as z:
+        z.extractall(d)
+    text = law_ssd((Path(d) / "SystemStructure.ssd").read_text(), law, case)
+    if not (Path(d) / "parameters" / f"{case}.robot.ssv").is_file():
+        raise SystemExit(f"no parameter set '{case}' in {ssp}")
+    target = Path(d) / f"run_{law}_{case}.ssd"
+    target.write_text(text)
+    return d, target
+
+
+def quiet_libcosim(level="WARNING"):
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    log_output_level(getattr(CosimLogLevel, level))
+
+
+def _ssv_values(path: Path) -> dict:
+    from fmpy.ssp.ssd import read_ssv
+    return {p.name: p.value for p in read_ssv(str(path)).parameters}
+
+
+def run_libcosim(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008, log_level="ERROR") -> dict:
+    """libcosim applies a parameter set only to parameters and inputs; the robot's start angles
+    q1, q2 (outputs with initial="exact") of a tracking case are set with
+    cosim_execution_real_initial_value instead."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    quiet_libcosim(log_level)
+    d, ssd = _extract_for(ssp, law, case)
+    try:
+        t0 = time.perf_counter()
+        ex = CosimExecution.from_ssp_file(str(ssd), step_size=int(round(h * 1e9)))
+        if ex is None:
+            raise RuntimeError("libcosim could not load the SSP")
+        obs = CosimObserver.create_last_value()
+        ex.add_observer(obs)
+        idx = {n: ex.slave_index_from_instance_name(n) for n in ("controller", "motor", "robot")}
+        if any(v is None for v in idx.values()):
+            raise RuntimeError(f"libcosim slaves missing: {idx}")
+        vr = {}
+        for n, i in idx.items():
+            vr[n] = {v.name.decode(): v.reference for v in ex.slave_variables(i)}
+        robot_set = _ssv_values(Path(d) / "parameters" / f"{case}.robot.ssv")
+        for k in ("q1", "q2", "dq1", "dq2"):
+            if k in robot_set:
+                if not ex.real_initial_value(idx["robot"], vr["robot"][k], float(robot_set[k])):
+                    raise RuntimeError(f"libcosim refused the initial value of robot.{k}")
+        pr = [vr["robot"][k] for k in ("q1", "q2", "phi_norm")]
+        cr = [vr["controller"][k] for k in ("q1d", "q2d")]
+        n = int(round(duration / h))
+        rows = np.empty((n, 5))
+        for k in range(n):
+            if not ex.step(1):
+                raise RuntimeError(f"libcosim step {k} failed")
+            rows[k, 0:3] = obs.last_real_values(idx["robot"], pr)
+            rows[k, 3:5] = obs.last_real_values(idx["controller"], cr)
+        wall = time.perf_counter() - t0
+        del ex
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+    e1 = np.degrees(rows[:, 3] - rows[:, 0])
+    e2 = np.degrees(rows[:, 4] - rows[:, 1])
+    exc = np.degrees(rows[:, 3:5] - rows[0, 3:5])
+    ratio = float(np.sqrt(np.mean(e1 ** 2 + e2 ** 2)) / max(np.sqrt(np.mean(np.sum(exc ** 2, axis=1))), 1e-300))
+    return {"engine": "libcosim", "law": law, "case": case, "steps": n, "wall_s": wall, "tracking_ratio": ratio,
+            "norm_q1_deg": float(np.linalg.norm(e1)), "norm_q2_deg": float(np.linalg.norm(e2)),
+            "max_phi_norm": float(np.max(np.abs(rows[:, 2]))), "final_q": rows[-1, 0:2].tolist(),
+            "finite": bool(np.all(np.isfinite(rows)))}
+
+
+def run_fmpy(ssp: Path, law="ABS", case="readme", duration=2.0, h=0.0008) -> dict:
+    """fmpy.ssp.simulate_ssp: reads SystemStructure.ssd only (so the ABS law), takes one
+    component-prefixed parameter set, and starts every connector at 0 (Jacobi steps)."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssv
+    if law != "ABS":
+        raise SystemExit("fmpy's simulate_ssp reads SystemStructure.ssd only: --law ABS")
+    ps = ParameterSet(name=case)
+    with zipfile.ZipFile(ssp) as z:
+        names = z.namelist()
+    for comp, fname in (("controller", f"parameters/{case}.controller_ABS.ssv"),
+                        ("motor", f"parameters/{case}.motor.ssv"), ("robot", f"parameters/{case}.robot.ssv")):
+        if fname not in names:
+            raise SystemExit(f"no parameter set {fname} in {ssp}")
+        for p in read_ssv(str(ssp), resource=fname).parameters:
+            q = Parameter(name=f"{comp}.{p.name}")
+            q.type, q.value = p.type, p.value
+            ps.parameters.append(q)
+    t0 = time.perf_counter()
+    res = simulate_ssp(str(ssp), stop_time=duration, step_size=h, parameter_set=ps)
+    wall = time.perf_counter() - t0
+    e1 = np.degrees(res["controller.q1d"] - res["robot.q1"])
+    e2 = np.degrees(res["controller.q2d"] - res["robot.q2"])
+    return {"engine": "fmpy.ssp", "law": law, "case": case, "steps": int(res.size), "wall_s": wall,
+            "norm_q1_deg": float(np.linalg.norm(e1)), "norm_q2_deg": float(np.linalg.norm(e2)),
+            "max_phi_norm": float(np.max(np.abs(res["robot.phi_norm"]))),
+            "final_q": [float(res["robot.q1"][-1]), float(res["robot.q2"][-1])],
+            "finite": bool(all(np.all(np.isfinite(res[n])) for n in res.dtype.names))}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("build")
+    b.add_argument("--out", default=str(SSP_OUT))
+    b.add_argument("--no-regenerate", action="store_true", help="use ssp/parameters as they are")
+    r = sub.add_parser("run")
+    r.add_argument("--ssp", default=str(SSP_OUT))
+    r.add_argument("--engine", choices=["libcosim", "fmpy"], default="libcosim")
+    r.add_argument("--law", choices=list(CONTROLLERS), default="ABS")
+    r.add_argument("--case", default="readme")
+    r.add_argument("--duration", type=float, default=None)
+    sub.add_parser("list")
+    a = ap.parse_args(argv)
+    if a.cmd == "build":
+        out = build(Path(a.out), regenerate=not a.no_regenerate)
+        print(f"[ssp] wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
+        return 0
+    if a.cmd == "list":
+        for k, c in ssp_cases().items():
+            print(f"{k}: {c['task']} r={c['radius']} f={c['frequency']} load={c['load']} g")
+        return 0
+    ssp = Path(a.ssp)
+    if not ssp.is_file():
+        print(f"[ssp] {ssp} not found: run scripts/ssp.py build first", file=sys.stderr)
+        return 2
+    dur = a.duration if a.duration is not None else (10.0 if a.engine == "libcosim" else 2.0)
+    rep = (run_libcosim if a.engine == "libcosim" else run_fmpy)(ssp, a.law, a.case, dur)
+    print(f"[ssp] {rep['engine']}: {rep['law']} case {rep['case']}, {rep['steps']} steps in {rep['wall_s']:.2f} s; "
+          f"||q1d-q1|| = {rep['norm_q1_deg']:.4f} deg, ||q2d-q2|| = {rep['norm_q2_deg']:.4f} deg, "
+          f"max |phi| = {rep['max_phi_norm']:.2e}, finite: {rep['finite']}")
+    return 0 if rep["finite"] and math.isfinite(rep["norm_q1_deg"]) else 1

@@ -1,0 +1,131 @@
+"""fmus.toml is the one list of the FMUs: the package reads it, the built FMUs are exactly its
+entries, and no .py, .rs or bash file of the repository hard-codes the list again."""
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+from conftest import require_fmus
+from fivebar import manifest
+from fivebar.fmu import FMU_DIR, FMU
+
+ROOT = manifest.workspace_root()
+M = manifest.load()
+# where the names are declared or described, not listed for use: the manifest, the
+# documentation and the model crates that serve the FMUs
+EXEMPT = ("fmus.toml", "docs/", "fmu-plant/", "fmu-controller/")
+WINDOW = 8  # lines
+
+
+def _is_bash(path) -> bool:
+    head = path.read_bytes()[:64]
+    return head.startswith(b"#!") and b"bash" in head.split(b"\n", 1)[0]
+
+
+def hard_coded_lists(text: str, bash: bool, names=None) -> list[int]:
+    """1-based lines that complete, within WINDOW lines, a naming of every controller of the manifest:
+    as string literals in Python and Rust, as words outside comments in bash. Naming the plant,
+    the motor or one or two controllers (a test of one model) is not a list."""
+    ctrl = list(M.controllers.values()) if names is None else names
+    alt = "|".join(re.escape(n) for n in ctrl)
+    pat = re.compile(rf"(?<![\w-])({alt})(?![\w-])" if bash else rf"[\"']({alt})[\"']")
+    lines = text.splitlines()
+    if bash:
+        lines = [ln.split("#", 1)[0] for ln in lines]
+    found = [set(pat.findall(ln)) for ln in lines]
+    hits = []
+    for j in range(len(lines)):
+        if found[j] and set().union(*found[max(0, j - WINDOW + 1):j + 1]) >= set(ctrl):
+            hits.append(j + 1)  # the line that completes the list
+    return hits
+
+
+def repo_sources():
+    out = subprocess.run(["git", "-C", str(ROOT), "ls-files", "--cached", "--others", "--exclude-standard"],
+                         capture_output=True, text=True, check=True).stdout.split("\n")
+    for rel in out:
+        p = ROOT / rel
+        if not rel or rel.startswith(EXEMPT) or not p.is_file():
+            continue
+        if p.suffix in (".py", ".rs"):
+            yield rel, p, False
+        elif p.suffix in ("", ".sh") and _is_bash(p):
+            yield rel, p, True
+
+
+def test_no_file_hard_codes_the_list_of_the_fmus():
+    offenders = {}
+    for rel, p, bash in repo_sources():
+        hits = hard_coded_lists(p.read_text(errors="replace"), bash)
+        if hits:
+            offenders[rel] = hits[0]
+    assert not offenders, ("these files list the FMUs again instead of reading fmus.toml "
+                           f"(fivebar.manifest, fmu_packaging::Manifest): {offenders}")
+
+
+def test_the_detector_finds_the_lists_it_is_meant_to_find():
+    """The scan above can fail: the lists that existed before the manifest are found (built here
+    from the manifest's names, so that this file does not hold such a list itself)."""
+    names = M.names()
+    rust = "pub const ALL: [&str; 6] = [" + ", ".join(f'"{n}"' for n in names) + "];"
+    bash = "FMUS=(" + " ".join(names) + ")"
+    python = "CONTROLLERS = {\n" + "".join(f'    "{k}": "{v}",\n' for k, v in M.controllers.items()) + "}\n"
+    n = len(M.controllers)
+    for text, is_bash, line in ((rust, False, 1), (bash, True, 1), (python, False, 1 + n)):
+        assert hard_coded_lists(text, is_bash)[:1] == [line], text
+    # not a list: one test case per model spread over the file, a comment in bash, identifiers
+    spread = "\n".join(f'let x = "{n}";' + "\n" * WINDOW for n in names)
+    assert hard_coded_lists(spread, False) == []
+    assert hard_coded_lists("# " + " ".join(names), True) == []
+    assert hard_coded_lists(" ".join(names), False) == []
+
+
+def test_the_built_fmus_are_the_manifest():
+    require_fmus(M.names())
+    assert sorted(p.stem for p in FMU_DIR.glob("*.fmu")) >= sorted(M.names())
+    for e in M.entries:
+        f = FMU(e.name, e.role, instance_name=f"manifest-{e.name}")
+        try:
+            assert f.md.coSimulation.modelIdentifier == e.name
+        finally:
+            f.free()
+
+
+def test_the_shell_scripts_read_the_manifest():
+    r = subprocess.run([sys.executable, "-m", "fivebar.manifest", "names"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.split() == M.names(), r.stderr
+    r = subprocess.run([sys.executable, "-m", "fivebar.manifest", "crates"], capture_output=True, text=True)
+    assert r.stdout.split() == M.crates()
+    r = subprocess.run([sys.executable, "-m", "fivebar.manifest", "everything"], capture_output=True, text=True)
+    assert r.returncode == 2 and "usage" in r.stderr
+
+
+GOOD = """
+[[fmu]]
+name = "P"
+crate = "a"
+library = "liba.so"
+role = "plant"
+[[fmu]]
+name = "M"
+crate = "a"
+library = "liba.so"
+role = "motor"
+"""
+
+
+@pytest.mark.parametrize("extra, message", [
+    ('[[fmu]]\nname = "P"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\n', "more than once"),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\n', "needs a law key"),
+    ('[[fmu]]\nname = "C"\ncrate = "a"\nlibrary = "libz.so"\nrole = "controller"\nlaw = "X"\n', "one cdylib"),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "observer"\n', "role = 'observer'"),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\ncolour = 1\n',
+     "unknown keys ['colour']"),
+    ('[[fmu]]\nname = "M2"\ncrate = "a"\nlibrary = "liba.so"\nrole = "motor"\n', "exactly one"),
+])
+def test_a_bad_manifest_is_refused_with_the_reason(extra, message):
+    assert manifest.parse(GOOD).names() == ["P", "M"]
+    with pytest.raises(manifest.ManifestError, match=re.escape(message)):
+        manifest.parse(GOOD + extra)
