@@ -123,3 +123,15 @@ def test_options_and_vectors_map_to_the_declared_names_and_ranges_are_checked():
             loop.plant.set_value("load_mass", -0.1)
     finally:
         pool.close()
+
+
+def test_no_script_edits_the_import_path():
+    """Scripts, tests and benchmarks import the installed package; none edits sys.path or
+    PYTHONPATH to find it."""
+    root = manifest.workspace_root()
+    edit = re.compile(r"sys\.path\.(insert|append|extend)|sys\.path\s*\+?=|PYTHONPATH")
+    files = sorted(root.glob("scripts/**/*.py")) + sorted(root.glob("bench/*.py"))
+    assert len(files) > 20
+    bad = [str(p.relative_to(root)) for p in files if edit.search(p.read_text())]
+    assert not bad, f"these files edit the import path instead of importing the installed package fivebar: {bad}"
+    assert edit.search('sys.path.insert(0, str(SCRIPTS))')  # the pattern finds what it is meant to find
