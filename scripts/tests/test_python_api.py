@@ -5,6 +5,7 @@ the workspace's loop bit for bit, FMUs without the loop's interface are refused,
 import re
 import zipfile
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -132,6 +133,9 @@ def test_no_script_edits_the_import_path():
     edit = re.compile(r"sys\.path\.(insert|append|extend)|sys\.path\s*\+?=|PYTHONPATH")
     files = sorted(root.glob("scripts/**/*.py")) + sorted(root.glob("bench/*.py"))
     assert len(files) > 20
-    bad = [str(p.relative_to(root)) for p in files if edit.search(p.read_text())]
+    this = Path(__file__).resolve()  # holds the pattern itself
+    bad = [str(p.relative_to(root)) for p in files if p.resolve() != this and edit.search(p.read_text())]
     assert not bad, f"these files edit the import path instead of importing the installed package fivebar: {bad}"
-    assert edit.search('sys.path.insert(0, str(SCRIPTS))')  # the pattern finds what it is meant to find
+    # the pattern finds the edits the scripts made before the package was installable
+    for line in ("sys.path.insert(0, str(Path(__file__).resolve().parent))", 'os.environ["PYTHONPATH"] = x'):
+        assert edit.search(line), line
