@@ -1,129 +1,17 @@
 #!/usr/bin/env python3
-"""Bit-level fingerprint of the README closed loop and the DAE-vs-ODE loop through the FMUs.
-
-Runs the two loops of scripts/run (the README loop: ABS, circle r = 0.15 m, f = 0.1 Hz, 100 g,
-GGL plant, motor dead zone; the DAE-vs-ODE loop: the same with each plant formulation and the
-check settings of scripts/dae_vs_ode.py) and records, for every communication step, a 64-bit
-BLAKE2b digest of the IEEE-754 bytes of every Real output of each FMU (plant, controller,
-motor). `--write FILE` writes the fingerprint (gzip CSV); `--check FILE` recomputes it and
-reports the first step and FMU whose outputs differ by a single bit.
+"""Bit-level fingerprint of the closed loops through the FMUs (fivebar.fingerprint).
 
   .venv/bin/python scripts/reference_signals.py --write tests/reference/closed_loop_bits.csv.gz
+  .venv/bin/python scripts/reference_signals.py --check tests/reference/closed_loop_bits.csv.gz
 """
 
 from __future__ import annotations
 
 import argparse
-import gzip
-import hashlib
 import sys
-import tempfile
 from pathlib import Path
 
-import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import cosim  # noqa: E402
-import dae_vs_ode  # noqa: E402
-
-ROLES = ("plant", "controller", "motor")
-README_ARGS = ["--controller", "ABS", "--task", "circle", "--radius", "0.15", "--frequency", "0.1",
-               "--load", "100", "--formulation", "ggl", "--deadzone", "--no-plots", "--no-progress"]
-
-
-def readme_run():
-    """(columns, time, data) of the README loop, read back from the CSV cosim writes (%.17g is exact)."""
-    with tempfile.TemporaryDirectory() as d:
-        summary = cosim.run(cosim.build_parser().parse_args(README_ARGS + ["--out", d, "--stem", "readme"]))
-        path = Path(summary["csv"])
-        cols = path.read_text().split("\n", 1)[0].split(",")[1:]
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return cols, data[:, 0], data[:, 1:]
-
-
-def dae_vs_ode_runs():
-    _, runs = dae_vs_ode.compare("ABS", "circle", 0.15, 0.1, 100.0, None, ["motor.backlash=1"])
-    return {form: (res.columns, res.t, res.data) for form, res in runs.items()}
-
-
-def all_runs():
-    runs = {"readme": readme_run()}
-    for form, r in dae_vs_ode_runs().items():
-        runs[f"dae_vs_ode_{form}"] = r
-    return runs
-
-
-def digests(cols, data):
-    """Per row, per FMU role: BLAKE2b-64 of the row's little-endian float64 bytes, in `cols` order."""
-    out = {}
-    for role in ROLES:
-        idx = [k for k, c in enumerate(cols) if c.startswith(role + ".")]
-        block = np.ascontiguousarray(data[:, idx], dtype="<f8")
-        out[role] = [hashlib.blake2b(row.tobytes(), digest_size=8).hexdigest() for row in block]
-    return out
-
-
-def write(path: Path, runs) -> None:
-    lines = ["# fingerprint of every Real output at every step: scripts/reference_signals.py"]
-    for name, (cols, t, data) in runs.items():
-        lines.append(f"# columns {name}: {' '.join(cols)}")
-    lines.append("run,step,time," + ",".join(ROLES))
-    for name, (cols, t, data) in runs.items():
-        d = digests(cols, data)
-        for k in range(len(t)):
-            lines.append(f"{name},{k},{float(t[k]).hex()}," + ",".join(d[r][k] for r in ROLES))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with gzip.open(path, "wt") as f:
-        f.write("\n".join(lines) + "\n")
-
-
-def read(path: Path):
-    cols, rows = {}, {}
-    with gzip.open(path, "rt") as f:
-        for line in f:
-            line = line.rstrip("\n")
-            if line.startswith("# columns "):
-                name, c = line[len("# columns "):].split(": ", 1)
-                cols[name] = c.split(" ")
-            elif line.startswith("#") or line.startswith("run,"):
-                continue
-            else:
-                name, k, t, *d = line.split(",")
-                rows.setdefault(name, []).append((int(k), float.fromhex(t), d))
-    return cols, rows
-
-
-def check(path: Path, runs=None) -> list[str]:
-    """Differences between the FMUs' outputs now and the fingerprint in `path` (empty: bit-identical)."""
-    ref_cols, ref_rows = read(path)
-    runs = runs or all_runs()
-    problems = []
-    for name, rows in ref_rows.items():
-        if name not in runs:
-            problems.append(f"{name}: run missing")
-            continue
-        cols, t, data = runs[name]
-        want = ref_cols[name]
-        missing = [c for c in want if c not in cols]
-        if missing:
-            problems.append(f"{name}: outputs missing now: {missing}")
-            continue
-        # the reference's columns, in its order (outputs added later do not enter the fingerprint)
-        sel = [cols.index(c) for c in want]
-        d = digests(want, data[:, sel])
-        if len(t) != len(rows):
-            problems.append(f"{name}: {len(t)} steps now, {len(rows)} in the reference")
-            continue
-        for k, tk, ref in rows:
-            if float(t[k]) != tk:
-                problems.append(f"{name}: step {k} time {float(t[k])!r} != {tk!r}")
-                break
-            bad = [r for r, a in zip(ROLES, ref) if d[r][k] != a]
-            if bad:
-                problems.append(f"{name}: first difference at step {k} (t = {tk:.4f} s) in the outputs of {bad}")
-                break
-    return problems
+from fivebar.fingerprint import check, all_runs, write
 
 
 def main(argv=None) -> int:

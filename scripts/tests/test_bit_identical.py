@@ -7,9 +7,11 @@ import gzip
 
 import numpy as np
 
-import reference_signals as rs
+from pathlib import Path
 
-REF = rs.Path(__file__).resolve().parents[2] / "tests" / "reference" / "closed_loop_bits.csv.gz"
+from fivebar import fingerprint as rs
+
+REF = Path(__file__).resolve().parents[2] / "tests" / "reference" / "closed_loop_bits.csv.gz"
 
 
 def test_every_output_at_every_step_is_bit_identical_to_the_reference(fmus):
