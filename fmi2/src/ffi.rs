@@ -13,7 +13,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::instance::{Erased, ModelEntry};
 use crate::logger::{emit_raw, Logger};
+use crate::state_table::Call;
 use crate::types::*;
+use model_description::{VarType, LOG_CATEGORIES};
 
 const COMPONENT_MAGIC: u64 = 0x4642_4d55_3230_4332; // "FBMU20C2"
 
@@ -45,17 +47,36 @@ unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
     Some(comp)
 }
 
-/// Runs `body` on the instance behind `c`, catching panics (logged as fmi2Error, the instance
-/// goes to the error state). A NULL or foreign component returns fmi2Error (nothing to log to).
-unsafe fn with<F>(c: Fmi2Component, function: &str, body: F) -> Status
+/// Runs `body` on the instance behind `c` if the state table allows `call` in its state,
+/// catching panics (logged as fmi2Error, the instance goes to the error state). A NULL or foreign
+/// component returns fmi2Error (nothing to log to).
+unsafe fn with<F>(c: Fmi2Component, call: Call, body: F) -> Status
 where
     F: FnOnce(&mut dyn Erased) -> Status,
 {
+    with_checked(c, call, true, body)
+}
+
+/// [`with`], with the state-table check left to `body` when `check` is false (the fmi2SetXXX
+/// functions, whose refusal names the variable that could not be set).
+unsafe fn with_checked<F>(c: Fmi2Component, call: Call, check: bool, body: F) -> Status
+where
+    F: FnOnce(&mut dyn Erased) -> Status,
+{
+    let function = call.name();
     let Some(comp) = component(c) else {
         eprintln!("{function}: the fmi2Component is NULL or not an instance of this FMU");
         return Status::Error;
     };
-    let r = catch_unwind(AssertUnwindSafe(|| body(comp.inner.as_mut())));
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let inst = comp.inner.as_mut();
+        if check {
+            if let Err(s) = inst.check_call(call) {
+                return s;
+            }
+        }
+        body(inst)
+    }));
     match r {
         Ok(s) => s,
         Err(p) => {
@@ -174,8 +195,20 @@ pub unsafe fn instantiate(
         let Some(guid) = cstr(guid) else {
             return fail("fmuGUID is NULL");
         };
+        // Loaded as <modelIdentifier>.so (from an FMU), the binary instantiates that model only;
+        // loaded under another name (the cargo build's lib*.so) it serves all of its models.
+        let stem = own_library_stem();
+        let own = models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref());
+        if let (Some(own), Some(other)) = (own, models.iter().find(|m| (m.spec)().guid == guid)) {
+            let (o, x) = ((own.spec)(), (other.spec)());
+            if o.guid != x.guid {
+                return fail(&format!(
+                    "fmuGUID {guid} is the GUID of {}, but this binary was loaded as {} and instantiates only {} (GUID {}); use the {}.fmu",
+                    x.info.model_identifier, o.info.model_identifier, o.info.model_identifier, o.guid, x.info.model_identifier
+                ));
+            }
+        }
         let Some(entry) = models.iter().find(|m| (m.spec)().guid == guid) else {
-            let stem = own_library_stem();
             let expected: Vec<String> =
                 match models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref()) {
                     Some(m) => vec![format!("{} expects GUID {}", (m.spec)().info.model_identifier, (m.spec)().guid)],
@@ -217,7 +250,14 @@ pub unsafe fn free_instance(c: Fmi2Component) {
 
 pub unsafe fn set_debug_logging(c: Fmi2Component, on: Fmi2Boolean, n: usize, cats: *const Fmi2String) -> Status {
     const F: &str = "fmi2SetDebugLogging";
-    with(c, F, |inst| {
+    with(c, Call::SetDebugLogging, |inst| {
+        if n > LOG_CATEGORIES.len() {
+            return inst.fail(
+                Status::Error,
+                F,
+                &format!("nCategories = {n} exceeds the number of log categories ({}); pass the length of the categories array", LOG_CATEGORIES.len()),
+            );
+        }
         let Some(cats) = slice(cats, n) else { return null_arg(inst, F, "categories") };
         let mut names = Vec::with_capacity(n);
         for &p in cats {
@@ -238,61 +278,72 @@ pub unsafe fn setup_experiment(
     stop_def: Fmi2Boolean,
     stop: f64,
 ) -> Status {
-    with(c, "fmi2SetupExperiment", |inst| {
+    with(c, Call::SetupExperiment, |inst| {
         inst.setup_experiment((tol_def != 0).then_some(tol), start, (stop_def != 0).then_some(stop))
     })
 }
 
 pub unsafe fn enter_initialization_mode(c: Fmi2Component) -> Status {
-    with(c, "fmi2EnterInitializationMode", |inst| inst.enter_initialization_mode())
+    with(c, Call::EnterInitializationMode, |inst| inst.enter_initialization_mode())
 }
 
 pub unsafe fn exit_initialization_mode(c: Fmi2Component) -> Status {
-    with(c, "fmi2ExitInitializationMode", |inst| inst.exit_initialization_mode())
+    with(c, Call::ExitInitializationMode, |inst| inst.exit_initialization_mode())
 }
 
 pub unsafe fn terminate(c: Fmi2Component) -> Status {
-    with(c, "fmi2Terminate", |inst| inst.terminate())
+    with(c, Call::Terminate, |inst| inst.terminate())
 }
 
 pub unsafe fn reset(c: Fmi2Component) -> Status {
-    with(c, "fmi2Reset", |inst| inst.reset())
+    with(c, Call::Reset, |inst| inst.reset())
 }
 
 macro_rules! getter {
-    ($fname:ident, $cname:expr, $t:ty, $method:ident) => {
+    ($fname:ident, $call:expr, $ty:expr, $t:ty, $method:ident) => {
         pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *mut $t) -> Status {
-            with(c, $cname, |inst| {
-                let Some(vr) = slice(vr, n) else { return null_arg(inst, $cname, "vr") };
-                let Some(v) = slice_mut(v, n) else { return null_arg(inst, $cname, "value") };
+            let call: Call = $call;
+            with(c, call, |inst| {
+                if let Err(s) = inst.check_count(call.name(), $ty, n) {
+                    return s;
+                }
+                let Some(vr) = slice(vr, n) else { return null_arg(inst, call.name(), "vr") };
+                let Some(v) = slice_mut(v, n) else { return null_arg(inst, call.name(), "value") };
                 inst.$method(vr, v)
             })
         }
     };
 }
-getter!(get_real, "fmi2GetReal", f64, get_real);
-getter!(get_integer, "fmi2GetInteger", Fmi2Integer, get_integer);
-getter!(get_boolean, "fmi2GetBoolean", Fmi2Boolean, get_boolean);
-getter!(get_string, "fmi2GetString", Fmi2String, get_string);
+getter!(get_real, Call::GetReal, VarType::Real, f64, get_real);
+getter!(get_integer, Call::GetInteger, VarType::Integer, Fmi2Integer, get_integer);
+getter!(get_boolean, Call::GetBoolean, VarType::Boolean, Fmi2Boolean, get_boolean);
+getter!(get_string, Call::GetString, VarType::String, Fmi2String, get_string);
 
 macro_rules! setter {
-    ($fname:ident, $cname:expr, $t:ty, $method:ident) => {
+    ($fname:ident, $call:expr, $ty:expr, $t:ty, $method:ident) => {
         pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const $t) -> Status {
-            with(c, $cname, |inst| {
-                let Some(vr) = slice(vr, n) else { return null_arg(inst, $cname, "vr") };
-                let Some(v) = slice(v, n) else { return null_arg(inst, $cname, "value") };
+            let call: Call = $call;
+            with_checked(c, call, false, |inst| {
+                if let Err(s) = inst.check_count(call.name(), $ty, n) {
+                    return s;
+                }
+                let Some(vr) = slice(vr, n) else { return null_arg(inst, call.name(), "vr") };
+                let Some(v) = slice(v, n) else { return null_arg(inst, call.name(), "value") };
                 inst.$method(vr, v)
             })
         }
     };
 }
-setter!(set_real, "fmi2SetReal", f64, set_real);
-setter!(set_integer, "fmi2SetInteger", Fmi2Integer, set_integer);
-setter!(set_boolean, "fmi2SetBoolean", Fmi2Boolean, set_boolean);
+setter!(set_real, Call::SetReal, VarType::Real, f64, set_real);
+setter!(set_integer, Call::SetInteger, VarType::Integer, Fmi2Integer, set_integer);
+setter!(set_boolean, Call::SetBoolean, VarType::Boolean, Fmi2Boolean, set_boolean);
 
 pub unsafe fn set_string(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2String) -> Status {
     const F: &str = "fmi2SetString";
-    with(c, F, |inst| {
+    with_checked(c, Call::SetString, false, |inst| {
+        if let Err(s) = inst.check_count(F, VarType::String, n) {
+            return s;
+        }
         let Some(vr) = slice(vr, n) else { return null_arg(inst, F, "vr") };
         let Some(v) = slice(v, n) else { return null_arg(inst, F, "value") };
         let mut s = Vec::with_capacity(n);
@@ -308,7 +359,7 @@ pub unsafe fn set_string(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usi
 
 pub unsafe fn get_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
     const F: &str = "fmi2GetFMUstate";
-    with(c, F, |inst| {
+    with(c, Call::GetFmuState, |inst| {
         if s.is_null() {
             return inst.fail(Status::Error, F, "argument FMUstate is NULL");
         }
@@ -317,12 +368,12 @@ pub unsafe fn get_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
 }
 
 pub unsafe fn set_fmu_state(c: Fmi2Component, s: Fmi2FmuState) -> Status {
-    with(c, "fmi2SetFMUstate", |inst| inst.set_fmu_state(s))
+    with(c, Call::SetFmuState, |inst| inst.set_fmu_state(s))
 }
 
 pub unsafe fn free_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
     const F: &str = "fmi2FreeFMUstate";
-    with(c, F, |inst| {
+    with(c, Call::FreeFmuState, |inst| {
         if s.is_null() {
             return inst.fail(Status::Error, F, "argument FMUstate is NULL");
         }
@@ -332,7 +383,7 @@ pub unsafe fn free_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
 
 pub unsafe fn serialized_fmu_state_size(c: Fmi2Component, s: Fmi2FmuState, size: *mut usize) -> Status {
     const F: &str = "fmi2SerializedFMUstateSize";
-    with(c, F, |inst| {
+    with(c, Call::SerializedFmuStateSize, |inst| {
         if size.is_null() {
             return inst.fail(Status::Error, F, "argument size is NULL");
         }
@@ -348,7 +399,7 @@ pub unsafe fn serialized_fmu_state_size(c: Fmi2Component, s: Fmi2FmuState, size:
 
 pub unsafe fn serialize_fmu_state(c: Fmi2Component, s: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Status {
     const F: &str = "fmi2SerializeFMUstate";
-    with(c, F, |inst| {
+    with(c, Call::SerializeFmuState, |inst| {
         let Some(out) = slice_mut(bytes as *mut u8, size) else { return null_arg(inst, F, "serializedState") };
         inst.serialize(s, out)
     })
@@ -361,7 +412,7 @@ pub unsafe fn deserialize_fmu_state(
     s: *mut Fmi2FmuState,
 ) -> Status {
     const F: &str = "fmi2DeSerializeFMUstate";
-    with(c, F, |inst| {
+    with(c, Call::DeSerializeFmuState, |inst| {
         let Some(b) = slice(bytes as *const u8, size) else { return null_arg(inst, F, "serializedState") };
         if s.is_null() {
             return inst.fail(Status::Error, F, "argument FMUstate is NULL");
@@ -370,25 +421,26 @@ pub unsafe fn deserialize_fmu_state(
     })
 }
 
-pub unsafe fn unsupported(c: Fmi2Component, function: &str, why: &str) -> Status {
-    with(c, function, |inst| inst.fail(Status::Error, function, &format!("not supported: {why}")))
+/// A function this FMU does not provide: fmi2Error with the reason (or the state-table refusal).
+pub unsafe fn unsupported(c: Fmi2Component, call: Call, why: &str) -> Status {
+    with(c, call, |inst| inst.fail(Status::Error, call.name(), &format!("not supported: {why}")))
 }
 
 pub unsafe fn do_step(c: Fmi2Component, t: f64, h: f64, _no_prior: Fmi2Boolean) -> Status {
-    with(c, "fmi2DoStep", |inst| inst.do_step(t, h))
+    with(c, Call::DoStep, |inst| inst.do_step(t, h))
 }
 
 pub unsafe fn cancel_step(c: Fmi2Component) -> Status {
     unsupported(
         c,
-        "fmi2CancelStep",
+        Call::CancelStep,
         "steps are synchronous (canRunAsynchronuously=\"false\"), there is no step in progress to cancel",
     )
 }
 
 pub unsafe fn get_status(c: Fmi2Component, kind: c_int, v: *mut Status) -> Status {
     const F: &str = "fmi2GetStatus";
-    with(c, F, |inst| {
+    with(c, Call::GetStatus, |inst| {
         if v.is_null() {
             return inst.fail(Status::Error, F, "argument value is NULL");
         }
@@ -405,7 +457,7 @@ pub unsafe fn get_status(c: Fmi2Component, kind: c_int, v: *mut Status) -> Statu
 
 pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Status {
     const F: &str = "fmi2GetRealStatus";
-    with(c, F, |inst| {
+    with(c, Call::GetRealStatus, |inst| {
         if v.is_null() {
             return inst.fail(Status::Error, F, "argument value is NULL");
         }
@@ -422,17 +474,16 @@ pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Sta
     })
 }
 
-pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Integer) -> Status {
+pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2Integer) -> Status {
     const F: &str = "fmi2GetIntegerStatus";
-    with(c, F, |inst| {
-        let _ = v;
-        inst.fail(Status::Discard, F, &format!("status kind {kind}: no integer status is defined by FMI 2.0"))
+    with(c, Call::GetIntegerStatus, |inst| {
+        inst.fail(Status::Discard, F, &format!("status kind {kind}: FMI 2.0 defines no integer status"))
     })
 }
 
 pub unsafe fn get_boolean_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Boolean) -> Status {
     const F: &str = "fmi2GetBooleanStatus";
-    with(c, F, |inst| {
+    with(c, Call::GetBooleanStatus, |inst| {
         if v.is_null() {
             return inst.fail(Status::Error, F, "argument value is NULL");
         }
@@ -449,10 +500,9 @@ pub unsafe fn get_boolean_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Bool
     })
 }
 
-pub unsafe fn get_string_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2String) -> Status {
+pub unsafe fn get_string_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2String) -> Status {
     const F: &str = "fmi2GetStringStatus";
-    with(c, F, |inst| {
-        let _ = v;
+    with(c, Call::GetStringStatus, |inst| {
         inst.fail(
             Status::Discard,
             F,

@@ -1,4 +1,6 @@
-//! The generic FMU instance: state machine, variable access rules, time bookkeeping, FMU state.
+//! The generic FMU instance: variable access rules, time bookkeeping, finite-output checks, FMU
+//! state (get/set/serialize, validated before use). Which call is allowed in which state is the
+//! table of [`crate::state_table`].
 
 use std::ffi::{c_void, CString};
 
@@ -6,32 +8,8 @@ use model_description::{Causality, Initial, VarType, Variability, Variable};
 use serde::{Deserialize, Serialize};
 
 use crate::logger::Logger;
+pub use crate::state_table::{Call, FmuState};
 use crate::{Experiment, Model, ModelError, ModelSpec, Status, Values};
-
-/// The FMI 2.0 co-simulation states this implementation can be in (steps are synchronous, so
-/// stepInProgress and stepCanceled never occur).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum FmuState {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-}
-
-impl FmuState {
-    pub fn name(self) -> &'static str {
-        match self {
-            FmuState::Instantiated => "instantiated",
-            FmuState::InitializationMode => "initializationMode",
-            FmuState::StepComplete => "stepComplete",
-            FmuState::StepFailed => "stepFailed",
-            FmuState::Terminated => "terminated",
-            FmuState::Error => "error",
-        }
-    }
-}
 
 /// A model a library serves: its table and a constructor of type-erased instances.
 #[derive(Clone, Copy)]
@@ -81,53 +59,50 @@ pub trait Erased: Send {
         self.logger().log(status, &format!("{function}: {message}"));
         status
     }
+    /// Consults the state table: `Err(fmi2Error)`, logged with the state and what to do, when
+    /// `call` is not allowed in the current state. A refused call changes nothing.
+    fn check_call(&self, call: Call) -> Result<(), Status> {
+        if call.allowed_in(self.state()) {
+            Ok(())
+        } else {
+            self.logger().log(Status::Error, &call.refusal(self.state()));
+            Err(Status::Error)
+        }
+    }
+    /// Refuses a count `n` larger than the number of items of kind `ty` the model has (before
+    /// anything is allocated or read from the caller's arrays).
+    fn check_count(&self, function: &str, ty: VarType, n: usize) -> Result<(), Status> {
+        let max = self.spec().info.count(ty);
+        if n > max {
+            return Err(self.fail(
+                Status::Error,
+                function,
+                &format!(
+                    "nvr = {n} exceeds the number of {} variables of {} ({max}); pass the length of the value-reference array",
+                    ty.as_str(),
+                    self.spec().info.model_identifier
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 const STATE_MAGIC: u64 = 0x4642_5354_4154_4532; // "FBSTATE2"
 const SER_MAGIC: &[u8; 8] = b"FIVEBAR2";
-const SER_VERSION: u32 = 1;
+/// Version 2: the body carries its length and an FNV-1a 64 checksum.
+const SER_VERSION: u32 = 2;
+/// Longest GUID accepted in a serialized state header (ours are 35 characters).
+const MAX_GUID_LEN: usize = 256;
 
-/// What an FMU state holds: everything needed to continue bit-identically.
-#[derive(Clone, Serialize, Deserialize)]
-struct Saved<S> {
+/// Everything of an instance that an FMU state saves and fmi2Reset starts again: declared once,
+/// so a field cannot be forgotten by the state copy, the restore or the reset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Run {
     state: FmuState,
     values: Values,
     /// The values the model was initialised from (to rebuild it on fmi2SetFMUstate).
     init_values: Option<Values>,
-    model: Option<S>,
-    exp: (Option<f64>, f64, Option<f64>),
-    time: f64,
-    last_h: f64,
-    dirty: bool,
-    last_status: Status,
-    last_successful_time: f64,
-    terminate_requested: bool,
-}
-
-/// An fmi2FMUstate: a header checked before the cast, then the saved state.
-#[repr(C)]
-struct StateBox<S> {
-    magic: u64,
-    guid_hash: u64,
-    saved: Saved<S>,
-}
-
-fn hash_str(s: &str) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for b in s.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-pub struct Instance<M: Model> {
-    spec: &'static ModelSpec,
-    log: Logger,
-    state: FmuState,
-    values: Values,
-    init_values: Option<Values>,
-    model: Option<M>,
     /// Inputs or parameters changed since the model last computed its outputs.
     dirty: bool,
     tolerance: Option<f64>,
@@ -139,6 +114,62 @@ pub struct Instance<M: Model> {
     last_status: Status,
     last_successful_time: f64,
     terminate_requested: bool,
+}
+
+impl Run {
+    /// The state after fmi2Instantiate and after fmi2Reset.
+    fn start(spec: &ModelSpec) -> Self {
+        Run {
+            state: FmuState::Instantiated,
+            values: spec.start_values(),
+            init_values: None,
+            dirty: true,
+            tolerance: None,
+            start_time: 0.0,
+            stop_time: None,
+            time: 0.0,
+            last_h: 0.0,
+            last_status: Status::Ok,
+            last_successful_time: 0.0,
+            terminate_requested: false,
+        }
+    }
+
+    fn experiment(&self) -> Experiment {
+        Experiment { start_time: self.start_time, stop_time: self.stop_time, tolerance: self.tolerance }
+    }
+}
+
+/// What an FMU state holds: the run and the model's snapshot.
+#[derive(Clone, Serialize, Deserialize)]
+struct Saved<S> {
+    run: Run,
+    model: Option<S>,
+}
+
+/// An fmi2FMUstate: a header checked before the cast, then the saved state.
+#[repr(C)]
+struct StateBox<S> {
+    magic: u64,
+    guid_hash: u64,
+    saved: Saved<S>,
+}
+
+/// FNV-1a 64-bit hash (GUID tag of in-memory states, checksum of serialized ones).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+pub struct Instance<M: Model> {
+    spec: &'static ModelSpec,
+    log: Logger,
+    run: Run,
+    model: Option<M>,
     string_cache: Vec<CString>,
     /// FMU states handed out and not yet freed (freed with the instance).
     live_states: Vec<*mut StateBox<M::Snapshot>>,
@@ -165,36 +196,76 @@ fn describe(v: &Variable) -> String {
     )
 }
 
-impl<M: Model> Instance<M> {
-    pub fn new(log: Logger, spec: &'static ModelSpec) -> Self {
-        Instance {
-            spec,
-            log,
-            state: FmuState::Instantiated,
-            values: spec.start_values(),
-            init_values: None,
-            model: None,
-            dirty: true,
-            tolerance: None,
-            start_time: 0.0,
-            stop_time: None,
-            time: 0.0,
-            last_h: 0.0,
-            last_status: Status::Ok,
-            last_successful_time: 0.0,
-            terminate_requested: false,
-            string_cache: Vec::new(),
-            live_states: Vec::new(),
+fn unit_suffix(v: &Variable) -> String {
+    v.unit.map(|u| format!(" {u}")).unwrap_or_default()
+}
+
+fn fmt_bound(b: Option<f64>, neg: bool) -> String {
+    match b {
+        Some(x) => format!("{x}"),
+        None if neg => "-inf".into(),
+        None => "inf".into(),
+    }
+}
+
+/// The range check of a value: `Err(message)` naming the variable, the value and its range.
+fn range_error(v: &Variable, x: f64) -> Option<String> {
+    let below = v.min.is_some_and(|lo| x < lo);
+    let above = v.max.is_some_and(|hi| x > hi);
+    if !(below || above) {
+        return None;
+    }
+    let (side, bound) = if below { ("below its min", v.min) } else { ("above its max", v.max) };
+    Some(format!(
+        "value {x} of variable {} is {side} = {}{u} (allowed range [{}, {}]{u})",
+        v.name,
+        fmt_bound(bound, below),
+        fmt_bound(v.min, true),
+        fmt_bound(v.max, false),
+        u = unit_suffix(v)
+    ))
+}
+
+/// Variables whose values the importer sets (so their ranges hold in every valid state).
+fn importer_set(v: &Variable) -> bool {
+    matches!(v.causality, Causality::Parameter | Causality::Input)
+}
+
+/// The first variable of `spec` whose value in `values` violates its declared type range, if
+/// `which` selects it; `Err(message)`.
+fn check_values(spec: &ModelSpec, values: &Values, which: impl Fn(&Variable) -> bool) -> Result<(), String> {
+    for v in spec.info.variables.iter().filter(|v| which(v)) {
+        let x = match v.ty {
+            VarType::Real => values.r[v.vr as usize],
+            VarType::Integer => values.i[v.vr as usize] as f64,
+            _ => continue,
+        };
+        if !x.is_finite() {
+            return Err(format!("{} = {x} is not finite", describe(v)));
+        }
+        if let Some(e) = range_error(v, x) {
+            return Err(e);
         }
     }
+    Ok(())
+}
 
-    fn experiment(&self) -> Experiment {
-        Experiment { start_time: self.start_time, stop_time: self.stop_time, tolerance: self.tolerance }
+fn same_shape(spec: &ModelSpec, v: &Values) -> bool {
+    let info = &spec.info;
+    v.r.len() == info.count(VarType::Real)
+        && v.i.len() == info.count(VarType::Integer)
+        && v.b.len() == info.count(VarType::Boolean)
+        && v.s.len() == info.count(VarType::String)
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(log: Logger, spec: &'static ModelSpec) -> Self {
+        Instance { spec, log, run: Run::start(spec), model: None, string_cache: Vec::new(), live_states: Vec::new() }
     }
 
     fn model_failed(&mut self, function: &str, e: ModelError) -> Status {
         let status = if e.status <= Status::Warning { Status::Error } else { e.status };
-        self.state = match status {
+        self.run.state = match status {
             Status::Discard => FmuState::StepFailed,
             _ => FmuState::Error,
         };
@@ -202,19 +273,42 @@ impl<M: Model> Instance<M> {
         status
     }
 
+    /// `Err` naming the first output or local Real that is not finite after `what`: the FMU
+    /// never hands out NaN or Inf under fmi2OK.
+    fn check_finite(&self, what: &str) -> Result<(), ModelError> {
+        let bad = self.spec.info.variables.iter().find(|v| {
+            v.ty == VarType::Real
+                && matches!(v.causality, Causality::Output | Causality::Local)
+                && !self.run.values.r[v.vr as usize].is_finite()
+        });
+        match bad {
+            None => Ok(()),
+            Some(v) => Err(ModelError::error(format!(
+                "{what} produced a non-finite value: {} = {}{}; the parameters or inputs are outside what the model can compute (see the ranges in modelDescription.xml); the instance is now in the error state",
+                v.name,
+                self.run.values.r[v.vr as usize],
+                unit_suffix(v)
+            ))),
+        }
+    }
+
     /// In initialization mode: (re)builds the model when parameters or start values changed.
     fn ensure_initialized(&mut self, function: &str) -> Status {
-        if self.model.is_some() && !self.dirty {
+        if self.model.is_some() && !self.run.dirty {
             return Status::Ok;
         }
-        let mut vals = self.values.clone();
-        let init_snapshot = self.values.clone();
-        match M::initialize(&mut vals, &self.experiment()) {
+        let mut vals = self.run.values.clone();
+        let init_snapshot = self.run.values.clone();
+        match M::initialize(&mut vals, &self.run.experiment()) {
             Ok(m) => {
                 self.model = Some(m);
-                self.values = vals;
-                self.init_values = Some(init_snapshot);
-                self.dirty = false;
+                self.run.values = vals;
+                self.run.init_values = Some(init_snapshot);
+                self.run.dirty = false;
+                if let Err(e) = self.check_finite("initialization") {
+                    self.model = None;
+                    return self.model_failed(function, e);
+                }
                 Status::Ok
             }
             Err(e) => {
@@ -226,30 +320,22 @@ impl<M: Model> Instance<M> {
 
     /// Before a get: make outputs consistent with the inputs set since the last computation.
     fn refresh(&mut self, function: &str) -> Status {
-        match self.state {
+        match self.run.state {
             FmuState::InitializationMode => self.ensure_initialized(function),
-            FmuState::StepComplete if self.dirty => {
-                let t = self.time;
+            FmuState::StepComplete if self.run.dirty => {
+                let t = self.run.time;
                 if let Some(m) = self.model.as_mut() {
-                    if let Err(e) = m.calculate(&mut self.values, t) {
+                    if let Err(e) = m.calculate(&mut self.run.values, t) {
                         return self.model_failed(function, e);
                     }
                 }
-                self.dirty = false;
+                self.run.dirty = false;
+                if let Err(e) = self.check_finite(&format!("the outputs at t = {t} with the inputs set")) {
+                    return self.model_failed(function, e);
+                }
                 Status::Ok
             }
             _ => Status::Ok,
-        }
-    }
-
-    fn check_get_state(&self, function: &str) -> Result<(), Status> {
-        match self.state {
-            FmuState::Instantiated => Err(self.fail(
-                Status::Error,
-                function,
-                "values can be read only after fmi2EnterInitializationMode (state is instantiated)",
-            )),
-            _ => Ok(()),
         }
     }
 
@@ -272,9 +358,10 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// The FMI 2.0 rules on which variables fmi2SetXXX may change in which state.
+    /// The FMI 2.0 rules on which variables fmi2SetXXX may change in which state (section 4.2.4);
+    /// the state table has already allowed the call itself.
     fn check_settable(&self, function: &str, v: &Variable) -> Result<(), Status> {
-        let ok = match self.state {
+        let ok = match self.run.state {
             FmuState::Instantiated => {
                 v.variability != Variability::Constant
                     && (matches!(v.initial, Some(Initial::Exact | Initial::Approx)) || v.causality == Causality::Input)
@@ -292,54 +379,48 @@ impl<M: Model> Instance<M> {
         if ok {
             return Ok(());
         }
-        let why = match self.state {
+        let why = match self.run.state {
             FmuState::Instantiated | FmuState::InitializationMode => {
                 "only inputs, parameters and variables with initial=\"exact\" may be set before initialization ends"
             }
             FmuState::StepComplete => {
                 "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need fmi2Reset"
             }
-            FmuState::Terminated => "the instance is terminated; call fmi2Reset to simulate again",
-            FmuState::Error => "the instance is in the error state; call fmi2Reset or fmi2SetFMUstate",
-            FmuState::StepFailed => "the last step failed; call fmi2SetFMUstate, fmi2Terminate or fmi2Reset",
+            s => s.hint(),
         };
         Err(self.fail(
             Status::Error,
             function,
-            &format!("cannot set {} in state {}: {why}", describe(v), self.state.name()),
+            &format!("cannot set {} in state {}: {why}", describe(v), self.run.state.name()),
         ))
     }
 
     fn check_range(&self, function: &str, v: &Variable, x: f64) -> Result<(), Status> {
-        if let Some(lo) = v.min {
-            if x < lo {
-                return Err(self.fail(
-                    Status::Error,
-                    function,
-                    &format!("value {x} of variable {} is below its min = {lo}{}", v.name, unit_suffix(v)),
-                ));
-            }
+        match range_error(v, x) {
+            Some(e) => Err(self.fail(Status::Error, function, &e)),
+            None => Ok(()),
         }
-        if let Some(hi) = v.max {
-            if x > hi {
-                return Err(self.fail(
-                    Status::Error,
-                    function,
-                    &format!("value {x} of variable {} is above its max = {hi}{}", v.name, unit_suffix(v)),
-                ));
-            }
-        }
-        Ok(())
     }
 
+    /// Checks a whole fmi2SetXXX call (state table, each value reference, settable, value) before
+    /// anything is stored, so a refused call changes nothing.
     fn validate_set<T: Copy>(
         &self,
-        function: &str,
+        call: Call,
         ty: VarType,
         vr: &[u32],
         values: &[T],
         check: impl Fn(&Self, &Variable, T) -> Result<(), Status>,
     ) -> Result<(), Status> {
+        let function = call.name();
+        self.check_count(function, ty, vr.len())?;
+        if !call.allowed_in(self.run.state) {
+            // Name the first variable, so the message says what could not be set.
+            if let Some(&r) = vr.first() {
+                self.check_settable(function, self.lookup(function, ty, r)?)?;
+            }
+            return self.check_call(call);
+        }
         for (k, &r) in vr.iter().enumerate() {
             let v = self.lookup(function, ty, r)?;
             self.check_settable(function, v)?;
@@ -348,27 +429,26 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    fn after_set(&mut self) {
-        self.dirty = true;
+    /// Reads with the state table, value references and the refresh of direct feedthrough.
+    fn prepare_get(&mut self, call: Call, ty: VarType, vr: &[u32]) -> Result<(), Status> {
+        let function = call.name();
+        self.check_call(call)?;
+        self.check_count(function, ty, vr.len())?;
+        for &r in vr {
+            self.lookup(function, ty, r)?;
+        }
+        let st = self.refresh(function);
+        if st > Status::Warning {
+            return Err(st);
+        }
+        Ok(())
     }
 
     fn to_box(&self) -> Box<StateBox<M::Snapshot>> {
         Box::new(StateBox {
             magic: STATE_MAGIC,
-            guid_hash: hash_str(&self.spec.guid),
-            saved: Saved {
-                state: self.state,
-                values: self.values.clone(),
-                init_values: self.init_values.clone(),
-                model: self.model.as_ref().map(|m| m.snapshot()),
-                exp: (self.tolerance, self.start_time, self.stop_time),
-                time: self.time,
-                last_h: self.last_h,
-                dirty: self.dirty,
-                last_status: self.last_status,
-                last_successful_time: self.last_successful_time,
-                terminate_requested: self.terminate_requested,
-            },
+            guid_hash: fnv1a(self.spec.guid.as_bytes()),
+            saved: Saved { run: self.run.clone(), model: self.model.as_ref().map(|m| m.snapshot()) },
         })
     }
 
@@ -386,23 +466,86 @@ impl<M: Model> Instance<M> {
             ));
         }
         let b = unsafe { &*sp };
-        if b.magic != STATE_MAGIC || b.guid_hash != hash_str(&self.spec.guid) {
+        if b.magic != STATE_MAGIC || b.guid_hash != fnv1a(self.spec.guid.as_bytes()) {
             return Err(self.fail(Status::Error, function, "the FMU state is corrupt"));
         }
         Ok(sp)
     }
 
+    /// Everything a saved state must satisfy before it is used: shapes of the value vectors,
+    /// finite values, parameters and inputs within their ranges, a phase consistent with the
+    /// presence of a model, a finite time bookkeeping, and the model's own checks.
+    fn validate_saved(&self, s: &Saved<M::Snapshot>) -> Result<(), String> {
+        let r = &s.run;
+        let spec = self.spec;
+        if !same_shape(spec, &r.values) || !r.init_values.as_ref().is_none_or(|v| same_shape(spec, v)) {
+            return Err(format!(
+                "the state's value vectors do not match the variable table of {} (Real {}, Integer {}, Boolean {}, String {})",
+                spec.info.model_identifier,
+                spec.info.count(VarType::Real),
+                spec.info.count(VarType::Integer),
+                spec.info.count(VarType::Boolean),
+                spec.info.count(VarType::String)
+            ));
+        }
+        let with_model = matches!(r.state, FmuState::StepComplete | FmuState::StepFailed | FmuState::Terminated);
+        if with_model && s.model.is_none() {
+            return Err(format!("the state is in phase {} but holds no model", r.state.name()));
+        }
+        if s.model.is_some() && (r.init_values.is_none() || r.state == FmuState::Instantiated) {
+            return Err(format!(
+                "the state holds a model but {}",
+                if r.state == FmuState::Instantiated {
+                    "is in phase instantiated".to_string()
+                } else {
+                    "not the values it was initialised from".to_string()
+                }
+            ));
+        }
+        let times = [("time", r.time), ("startTime", r.start_time), ("last step size", r.last_h)];
+        for (name, x) in times.into_iter().chain([("last successful time", r.last_successful_time)]) {
+            if !x.is_finite() {
+                return Err(format!("the state's {name} = {x} is not finite"));
+            }
+        }
+        if r.last_h < 0.0 || r.stop_time.is_some_and(|t| !(t.is_finite() && t >= r.start_time)) {
+            return Err(format!("the state's step size {} or stopTime {:?} is invalid", r.last_h, r.stop_time));
+        }
+        if r.tolerance.is_some_and(|t| !(t.is_finite() && t > 0.0)) {
+            return Err(format!("the state's tolerance {:?} is invalid", r.tolerance));
+        }
+        // Every Real must be finite (outputs included: a restored state is read under fmi2OK).
+        if let Some(k) = r.values.r.iter().position(|x| !x.is_finite()) {
+            let name = spec.info.variable(VarType::Real, k as u32).map_or("?", |v| v.name.as_str());
+            return Err(format!("{name} = {} in the state is not finite", r.values.r[k]));
+        }
+        check_values(spec, &r.values, importer_set)?;
+        if let Some(init) = &r.init_values {
+            // Parameters, inputs and the exact start values the model was built from.
+            check_values(spec, init, |v| importer_set(v) || v.initial == Some(Initial::Exact))?;
+        }
+        if let (Some(snap), Some(init)) = (&s.model, &r.init_values) {
+            M::validate(init, snap).map_err(|e| e.message)?;
+        }
+        Ok(())
+    }
+
+    /// Restores `s`; a state that fails validation, or whose model cannot be rebuilt or restored,
+    /// is refused with the instance left exactly as it was.
     fn apply_saved(&mut self, s: &Saved<M::Snapshot>) -> Status {
         const F: &str = "fmi2SetFMUstate";
+        if let Err(e) = self.validate_saved(s) {
+            return self.fail(Status::Error, F, &format!("the FMU state is refused: {e}"));
+        }
         // Rebuild the model unless the current one was initialised from the same values.
-        match (&s.model, &s.init_values) {
+        let model = match (&s.model, &s.run.init_values) {
             (Some(snap), Some(init)) => {
-                let same = self.model.is_some() && self.init_values.as_ref() == Some(init);
+                let same = self.model.is_some() && self.run.init_values.as_ref() == Some(init);
+                let mut fresh = None;
                 if !same {
                     let mut vals = init.clone();
-                    let exp = Experiment { tolerance: s.exp.0, start_time: s.exp.1, stop_time: s.exp.2 };
-                    match M::initialize(&mut vals, &exp) {
-                        Ok(m) => self.model = Some(m),
+                    match M::initialize(&mut vals, &s.run.experiment()) {
+                        Ok(m) => fresh = Some(m),
                         Err(e) => {
                             return self.fail(
                                 Status::Error,
@@ -412,41 +555,33 @@ impl<M: Model> Instance<M> {
                         }
                     }
                 }
-                if let Err(e) = self.model.as_mut().expect("model").restore(snap) {
+                let target = match fresh.as_mut() {
+                    Some(m) => m,
+                    None => self.model.as_mut().expect("same initial values imply a model"),
+                };
+                let backup = target.snapshot();
+                if let Err(e) = target.restore(snap) {
+                    // Restores validate before they change anything; put back the old snapshot
+                    // anyway so a refused state leaves the instance as it was.
+                    let _ = target.restore(&backup);
                     return self.fail(Status::Error, F, &format!("cannot restore the saved state: {}", e.message));
                 }
+                fresh.or_else(|| self.model.take())
             }
-            _ => self.model = None,
-        }
-        self.state = s.state;
-        self.values = s.values.clone();
-        self.init_values = s.init_values.clone();
-        self.tolerance = s.exp.0;
-        self.start_time = s.exp.1;
-        self.stop_time = s.exp.2;
-        self.time = s.time;
-        self.last_h = s.last_h;
-        self.dirty = s.dirty;
-        self.last_status = s.last_status;
-        self.last_successful_time = s.last_successful_time;
-        self.terminate_requested = s.terminate_requested;
-        self.log
-            .debug("logEvents", &format!("fmi2SetFMUstate: restored state {} at t = {}", self.state.name(), self.time));
+            _ => None,
+        };
+        self.model = model;
+        self.run = s.run.clone();
+        self.log.debug(
+            "logEvents",
+            &format!("fmi2SetFMUstate: restored state {} at t = {}", self.run.state.name(), self.run.time),
+        );
         Status::Ok
     }
-}
 
-fn unit_suffix(v: &Variable) -> String {
-    v.unit.map(|u| format!(" {u}")).unwrap_or_default()
-}
-
-macro_rules! require_state {
-    ($self:ident, $f:expr, [$($s:ident),+]) => {
-        if !matches!($self.state, $(FmuState::$s)|+) {
-            let allowed: &[&str] = &[$(FmuState::$s.name()),+];
-            return $self.fail(Status::Error, $f, &format!("not allowed in state {} (allowed in: {})", $self.state.name(), allowed.join(", ")));
-        }
-    };
+    fn decode(&self, b: &[u8]) -> Result<Saved<M::Snapshot>, String> {
+        decode(&self.spec.guid, self.spec.info.model_identifier, b)
+    }
 }
 
 impl<M: Model> Erased for Instance<M> {
@@ -457,22 +592,21 @@ impl<M: Model> Erased for Instance<M> {
         self.spec
     }
     fn state(&self) -> FmuState {
-        self.state
+        self.run.state
     }
     fn poison(&mut self) {
-        self.state = FmuState::Error;
+        self.run.state = FmuState::Error;
     }
 
     fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
         match self.log.set_debug_logging(on, categories) {
             Ok(()) => Status::Ok,
-            Err(e) => self.fail(Status::Error, "fmi2SetDebugLogging", &e),
+            Err(e) => self.fail(Status::Error, Call::SetDebugLogging.name(), &e),
         }
     }
 
     fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
         const F: &str = "fmi2SetupExperiment";
-        require_state!(self, F, [Instantiated]);
         if !start.is_finite() {
             return self.fail(Status::Error, F, &format!("startTime = {start} is not finite"));
         }
@@ -490,147 +624,103 @@ impl<M: Model> Erased for Instance<M> {
                 return self.fail(Status::Error, F, &format!("tolerance = {t} must be finite and > 0"));
             }
         }
-        self.tolerance = tolerance;
-        self.start_time = start;
-        self.stop_time = stop;
-        self.time = start;
+        self.run.tolerance = tolerance;
+        self.run.start_time = start;
+        self.run.stop_time = stop;
+        self.run.time = start;
         self.log
             .debug("logEvents", &format!("{F}: startTime = {start}, stopTime = {stop:?}, tolerance = {tolerance:?}"));
         Status::Ok
     }
 
     fn enter_initialization_mode(&mut self) -> Status {
-        require_state!(self, "fmi2EnterInitializationMode", [Instantiated]);
-        self.state = FmuState::InitializationMode;
-        self.time = self.start_time;
-        self.dirty = true;
+        self.run.state = FmuState::InitializationMode;
+        self.run.time = self.run.start_time;
+        self.run.dirty = true;
         self.log.debug("logEvents", "fmi2EnterInitializationMode");
         Status::Ok
     }
 
     fn exit_initialization_mode(&mut self) -> Status {
         const F: &str = "fmi2ExitInitializationMode";
-        require_state!(self, F, [InitializationMode]);
         let st = self.ensure_initialized(F);
         if st != Status::Ok {
             return st;
         }
-        self.state = FmuState::StepComplete;
-        self.time = self.start_time;
-        self.last_successful_time = self.start_time;
-        self.last_status = Status::Ok;
-        self.log.debug("logEvents", &format!("{F}: initialized at t = {}", self.time));
+        let r = &mut self.run;
+        r.state = FmuState::StepComplete;
+        r.time = r.start_time;
+        r.last_successful_time = r.start_time;
+        r.last_status = Status::Ok;
+        self.log.debug("logEvents", &format!("{F}: initialized at t = {}", self.run.time));
         Status::Ok
     }
 
     fn terminate(&mut self) -> Status {
-        require_state!(self, "fmi2Terminate", [StepComplete, StepFailed]);
-        self.state = FmuState::Terminated;
+        self.run.state = FmuState::Terminated;
         self.log.debug("logEvents", "fmi2Terminate");
         Status::Ok
     }
 
     fn reset(&mut self) -> Status {
-        require_state!(
-            self,
-            "fmi2Reset",
-            [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]
-        );
-        self.state = FmuState::Instantiated;
-        self.values = self.spec.start_values();
-        self.init_values = None;
+        self.run = Run::start(self.spec);
         self.model = None;
-        self.dirty = true;
-        self.tolerance = None;
-        self.start_time = 0.0;
-        self.stop_time = None;
-        self.time = 0.0;
-        self.last_h = 0.0;
-        self.last_status = Status::Ok;
-        self.last_successful_time = 0.0;
-        self.terminate_requested = false;
         self.log.debug("logEvents", "fmi2Reset: back to the instantiated state with start values");
         Status::Ok
     }
 
     fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetReal";
-        if let Err(s) = self.check_get_state(F) {
+        if let Err(s) = self.prepare_get(Call::GetReal, VarType::Real, vr) {
             return s;
         }
-        for &r in vr {
-            if let Err(s) = self.lookup(F, VarType::Real, r) {
-                return s;
-            }
-        }
-        let st = self.refresh(F);
-        if st > Status::Warning {
-            return st;
-        }
         for (k, &r) in vr.iter().enumerate() {
-            out[k] = self.values.r[r as usize];
+            out[k] = self.run.values.r[r as usize];
+        }
+        // Only the error state can hold non-finite values (for diagnosis): never under fmi2OK.
+        if let Some(k) = out.iter().position(|x| !x.is_finite()) {
+            let name = self.spec.info.variable(VarType::Real, vr[k]).map_or("?", |v| v.name.as_str());
+            return self.fail(
+                Status::Error,
+                Call::GetReal.name(),
+                &format!(
+                    "{name} = {} is not finite (state {}): {}",
+                    out[k],
+                    self.run.state.name(),
+                    self.run.state.hint()
+                ),
+            );
         }
         Status::Ok
     }
 
     fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetInteger";
-        if let Err(s) = self.check_get_state(F) {
+        if let Err(s) = self.prepare_get(Call::GetInteger, VarType::Integer, vr) {
             return s;
         }
-        for &r in vr {
-            if let Err(s) = self.lookup(F, VarType::Integer, r) {
-                return s;
-            }
-        }
-        let st = self.refresh(F);
-        if st > Status::Warning {
-            return st;
-        }
         for (k, &r) in vr.iter().enumerate() {
-            out[k] = self.values.i[r as usize];
+            out[k] = self.run.values.i[r as usize];
         }
         Status::Ok
     }
 
     fn get_boolean(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
-        const F: &str = "fmi2GetBoolean";
-        if let Err(s) = self.check_get_state(F) {
+        if let Err(s) = self.prepare_get(Call::GetBoolean, VarType::Boolean, vr) {
             return s;
         }
-        for &r in vr {
-            if let Err(s) = self.lookup(F, VarType::Boolean, r) {
-                return s;
-            }
-        }
-        let st = self.refresh(F);
-        if st > Status::Warning {
-            return st;
-        }
         for (k, &r) in vr.iter().enumerate() {
-            out[k] = self.values.b[r as usize] as i32;
+            out[k] = self.run.values.b[r as usize] as i32;
         }
         Status::Ok
     }
 
     fn get_string(&mut self, vr: &[u32], out: &mut [*const std::ffi::c_char]) -> Status {
-        const F: &str = "fmi2GetString";
-        if let Err(s) = self.check_get_state(F) {
+        if let Err(s) = self.prepare_get(Call::GetString, VarType::String, vr) {
             return s;
-        }
-        for &r in vr {
-            if let Err(s) = self.lookup(F, VarType::String, r) {
-                return s;
-            }
-        }
-        let st = self.refresh(F);
-        if st > Status::Warning {
-            return st;
         }
         // The returned pointers stay valid until the next fmi2GetString call.
         self.string_cache.clear();
         for &r in vr {
-            self.string_cache.push(CString::new(self.values.s[r as usize].replace('\0', "")).unwrap_or_default());
+            self.string_cache.push(CString::new(self.run.values.s[r as usize].replace('\0', "")).unwrap_or_default());
         }
         for (k, c) in self.string_cache.iter().enumerate() {
             out[k] = c.as_ptr();
@@ -640,7 +730,7 @@ impl<M: Model> Erased for Instance<M> {
 
     fn set_real(&mut self, vr: &[u32], v: &[f64]) -> Status {
         const F: &str = "fmi2SetReal";
-        let r = self.validate_set(F, VarType::Real, vr, v, |s, var, x| {
+        let r = self.validate_set(Call::SetReal, VarType::Real, vr, v, |s, var, x| {
             if !x.is_finite() {
                 return Err(s.fail(
                     Status::Error,
@@ -654,46 +744,46 @@ impl<M: Model> Erased for Instance<M> {
             return s;
         }
         for (k, &r) in vr.iter().enumerate() {
-            self.values.r[r as usize] = v[k];
+            self.run.values.r[r as usize] = v[k];
         }
-        self.after_set();
+        self.run.dirty = true;
         Status::Ok
     }
 
     fn set_integer(&mut self, vr: &[u32], v: &[i32]) -> Status {
         const F: &str = "fmi2SetInteger";
-        if let Err(s) = self.validate_set(F, VarType::Integer, vr, v, |s, var, x| s.check_range(F, var, x as f64)) {
+        if let Err(s) =
+            self.validate_set(Call::SetInteger, VarType::Integer, vr, v, |s, var, x| s.check_range(F, var, x as f64))
+        {
             return s;
         }
         for (k, &r) in vr.iter().enumerate() {
-            self.values.i[r as usize] = v[k];
+            self.run.values.i[r as usize] = v[k];
         }
-        self.after_set();
+        self.run.dirty = true;
         Status::Ok
     }
 
     fn set_boolean(&mut self, vr: &[u32], v: &[i32]) -> Status {
-        const F: &str = "fmi2SetBoolean";
-        if let Err(s) = self.validate_set(F, VarType::Boolean, vr, v, |_, _, _| Ok(())) {
+        if let Err(s) = self.validate_set(Call::SetBoolean, VarType::Boolean, vr, v, |_, _, _| Ok(())) {
             return s;
         }
         for (k, &r) in vr.iter().enumerate() {
-            self.values.b[r as usize] = v[k] != 0;
+            self.run.values.b[r as usize] = v[k] != 0;
         }
-        self.after_set();
+        self.run.dirty = true;
         Status::Ok
     }
 
     fn set_string(&mut self, vr: &[u32], v: &[String]) -> Status {
-        const F: &str = "fmi2SetString";
         let idx: Vec<usize> = (0..vr.len()).collect();
-        if let Err(s) = self.validate_set(F, VarType::String, vr, &idx, |_, _, _| Ok(())) {
+        if let Err(s) = self.validate_set(Call::SetString, VarType::String, vr, &idx, |_, _, _| Ok(())) {
             return s;
         }
         for (k, &r) in vr.iter().enumerate() {
-            self.values.s[r as usize] = v[k].clone();
+            self.run.values.s[r as usize] = v[k].clone();
         }
-        self.after_set();
+        self.run.dirty = true;
         Status::Ok
     }
 
@@ -712,7 +802,7 @@ impl<M: Model> Erased for Instance<M> {
         let p = Box::into_raw(self.to_box());
         self.live_states.push(p);
         *state = p as *mut c_void;
-        self.log.debug("logEvents", &format!("{F}: saved state {} at t = {}", self.state.name(), self.time));
+        self.log.debug("logEvents", &format!("{F}: saved state {} at t = {}", self.run.state.name(), self.run.time));
         Status::Ok
     }
 
@@ -771,25 +861,22 @@ impl<M: Model> Erased for Instance<M> {
 
     fn deserialize(&mut self, bytes: &[u8], state: &mut *mut c_void) -> Status {
         const F: &str = "fmi2DeSerializeFMUstate";
-        let saved: Saved<M::Snapshot> = match decode(&self.spec.guid, self.spec.info.model_identifier, bytes) {
+        let saved = match self.decode(bytes) {
             Ok(s) => s,
             Err(e) => return self.fail(Status::Error, F, &e),
         };
-        if saved.values.r.len() != self.values.r.len()
-            || saved.values.i.len() != self.values.i.len()
-            || saved.values.b.len() != self.values.b.len()
-            || saved.values.s.len() != self.values.s.len()
-        {
-            return self.fail(Status::Error, F, "the serialized state has a different variable table");
+        if let Err(e) = self.validate_saved(&saved) {
+            return self.fail(Status::Error, F, &format!("the serialized state is refused: {e}"));
         }
         if !state.is_null() {
-            if let Ok(sp) = self.check_state_ptr(F, *state) {
-                unsafe { (*sp).saved = saved };
-                return Status::Ok;
-            }
-            return Status::Error;
+            let sp = match self.check_state_ptr(F, *state) {
+                Ok(p) => p,
+                Err(s) => return s,
+            };
+            unsafe { (*sp).saved = saved };
+            return Status::Ok;
         }
-        let b = Box::new(StateBox { magic: STATE_MAGIC, guid_hash: hash_str(&self.spec.guid), saved });
+        let b = Box::new(StateBox { magic: STATE_MAGIC, guid_hash: fnv1a(self.spec.guid.as_bytes()), saved });
         let p = Box::into_raw(b);
         self.live_states.push(p);
         *state = p as *mut c_void;
@@ -798,17 +885,6 @@ impl<M: Model> Erased for Instance<M> {
 
     fn do_step(&mut self, t: f64, h: f64) -> Status {
         const F: &str = "fmi2DoStep";
-        if self.state != FmuState::StepComplete {
-            let hint = match self.state {
-                FmuState::Instantiated | FmuState::InitializationMode => {
-                    "call fmi2EnterInitializationMode and fmi2ExitInitializationMode first"
-                }
-                FmuState::StepFailed => "the last step failed; restore a state with fmi2SetFMUstate or terminate",
-                FmuState::Terminated => "the instance is terminated; call fmi2Reset to simulate again",
-                _ => "the instance is in the error state; call fmi2Reset or fmi2SetFMUstate",
-            };
-            return self.fail(Status::Error, F, &format!("not allowed in state {}: {hint}", self.state.name()));
-        }
         if !t.is_finite() {
             return self.fail(Status::Error, F, &format!("currentCommunicationPoint = {t} is not finite"));
         }
@@ -823,19 +899,19 @@ impl<M: Model> Erased for Instance<M> {
             );
         }
         // Consecutive steps: t must be the end of the previous step (or the start time).
-        let tol = 1e-6 * h.max(self.last_h) + 16.0 * f64::EPSILON * t.abs().max(self.time.abs());
-        if (t - self.time).abs() > tol {
+        let now = self.run.time;
+        let tol = 1e-6 * h.max(self.run.last_h) + 16.0 * f64::EPSILON * t.abs().max(now.abs());
+        if (t - now).abs() > tol {
             return self.fail(
                 Status::Error,
                 F,
                 &format!(
-                    "currentCommunicationPoint = {t} does not continue from the FMU time {} (difference {:e} > tolerance {tol:e}): the importer skipped or repeated time; restore an FMU state to go back",
-                    self.time,
-                    t - self.time
+                    "currentCommunicationPoint = {t} does not continue from the FMU time {now} (difference {:e} > tolerance {tol:e}): the importer skipped or repeated time; restore an FMU state to go back",
+                    t - now
                 ),
             );
         }
-        if let Some(stop) = self.stop_time {
+        if let Some(stop) = self.run.stop_time {
             let end = t + h;
             if end > stop + 1e-6 * h + 16.0 * f64::EPSILON * stop.abs() {
                 return self.fail(
@@ -845,24 +921,34 @@ impl<M: Model> Erased for Instance<M> {
                 );
             }
         }
-        let model = self.model.as_mut().expect("a model exists in stepComplete");
-        match model.do_step(&mut self.values, t, h) {
+        let Some(model) = self.model.as_mut() else {
+            // Unreachable through the state table and validated FMU states; refuse, never panic.
+            return self.fail(Status::Error, F, "no model is initialised; call fmi2Reset and initialize again");
+        };
+        let warning = model.step_warning(t, h);
+        if let Some(w) = &warning {
+            self.log.log(Status::Warning, &format!("{F}: {w}"));
+        }
+        let result = model.do_step(&mut self.run.values, t, h);
+        let result = result.and_then(|()| self.check_finite(&format!("the step from t = {t} to {}", t + h)));
+        match result {
             Ok(()) => {
-                self.time = t + h;
-                self.last_h = h;
-                self.dirty = false;
-                self.last_status = Status::Ok;
-                self.last_successful_time = self.time;
+                let r = &mut self.run;
+                r.time = t + h;
+                r.last_h = h;
+                r.dirty = false;
+                r.last_status = if warning.is_some() { Status::Warning } else { Status::Ok };
+                r.last_successful_time = r.time;
                 if self.log.debug_enabled("logAll") {
-                    self.log.debug("logAll", &format!("{F}: t = {t} -> {}", self.time));
+                    self.log.debug("logAll", &format!("{F}: t = {t} -> {}", self.run.time));
                 }
-                Status::Ok
+                self.run.last_status
             }
             Err(e) => {
                 let st = self.model_failed(F, e);
-                self.last_status = st;
+                self.run.last_status = st;
                 if st == Status::Discard {
-                    self.terminate_requested = true;
+                    self.run.terminate_requested = true;
                 }
                 st
             }
@@ -870,42 +956,81 @@ impl<M: Model> Erased for Instance<M> {
     }
 
     fn last_step_status(&self) -> Status {
-        self.last_status
+        self.run.last_status
     }
     fn last_successful_time(&self) -> f64 {
-        self.last_successful_time
+        self.run.last_successful_time
     }
     fn terminated_requested(&self) -> bool {
-        self.terminate_requested
+        self.run.terminate_requested
     }
 }
 
+/// Serialized layout: magic `FIVEBAR2` | format version (u32 LE) | GUID length (u32 LE) | GUID |
+/// body length (u64 LE) | FNV-1a 64 checksum of the body (u64 LE) | body (serde + postcard).
 fn encode<S: Serialize>(guid: &str, s: &Saved<S>) -> Result<Vec<u8>, String> {
     let body = postcard::to_allocvec(s).map_err(|e| format!("serialisation failed: {e}"))?;
-    let mut out = Vec::with_capacity(body.len() + 64);
+    let mut out = Vec::with_capacity(body.len() + 32 + guid.len());
     out.extend_from_slice(SER_MAGIC);
     out.extend_from_slice(&SER_VERSION.to_le_bytes());
     out.extend_from_slice(&(guid.len() as u32).to_le_bytes());
     out.extend_from_slice(guid.as_bytes());
+    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    out.extend_from_slice(&fnv1a(&body).to_le_bytes());
     out.extend_from_slice(&body);
     Ok(out)
 }
 
+fn le_u32(b: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+}
+
+fn le_u64(b: &[u8], at: usize) -> u64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(&b[at..at + 8]);
+    u64::from_le_bytes(a)
+}
+
+/// Checks header, version, GUID, length and checksum (every length before it is used to index),
+/// then decodes the body, refusing bytes left over.
 fn decode<S: for<'de> Deserialize<'de>>(guid: &str, model: &str, b: &[u8]) -> Result<Saved<S>, String> {
     if b.len() < 16 || &b[0..8] != SER_MAGIC {
         return Err(format!("the {} bytes are not a serialized FMU state of this project (bad header)", b.len()));
     }
-    let version = u32::from_le_bytes(b[8..12].try_into().unwrap());
+    let version = le_u32(b, 8);
     if version != SER_VERSION {
         return Err(format!("serialized state format version {version} is not supported (expected {SER_VERSION})"));
     }
-    let n = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
-    if b.len() < 16 + n {
-        return Err("the serialized state is truncated".into());
+    let n = le_u32(b, 12) as usize;
+    if n > MAX_GUID_LEN || b.len() < 16 + n + 16 {
+        return Err(format!(
+            "the serialized state is truncated or its header is corrupt ({} bytes, GUID length {n})",
+            b.len()
+        ));
     }
     let g = std::str::from_utf8(&b[16..16 + n]).unwrap_or("?");
     if g != guid {
         return Err(format!("the serialized state belongs to GUID {g}, not to this {model} FMU (GUID {guid})"));
     }
-    postcard::from_bytes(&b[16 + n..]).map_err(|e| format!("the serialized state is corrupt: {e}"))
+    let at = 16 + n;
+    let body_len = le_u64(b, at);
+    let body = &b[at + 16..];
+    if body_len != body.len() as u64 {
+        return Err(format!(
+            "the serialized state's body has {} bytes but its header says {body_len} (truncated, or bytes appended)",
+            body.len()
+        ));
+    }
+    let sum = le_u64(b, at + 8);
+    if fnv1a(body) != sum {
+        return Err(format!(
+            "the serialized state is corrupt: checksum {:016x} of the body does not match {sum:016x} in the header",
+            fnv1a(body)
+        ));
+    }
+    match postcard::take_from_bytes(body) {
+        Ok((s, [])) => Ok(s),
+        Ok((_, rest)) => Err(format!("the serialized state is corrupt: {} bytes after its end", rest.len())),
+        Err(e) => Err(format!("the serialized state is corrupt: {e}")),
+    }
 }

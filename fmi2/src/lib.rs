@@ -9,14 +9,17 @@
 //!
 //! The layer owns everything FMI-specific, so no model repeats it:
 //! * the state machine (instantiated, initializationMode, stepComplete, stepFailed, terminated,
-//!   error) with a logged reason for every call out of order;
+//!   error) as one table of allowed calls ([`state_table`]) with a logged reason for every call
+//!   out of order;
 //! * value-reference, type, causality/variability and min/max checks, NaN/Inf rejection, each
 //!   error message naming the variable;
 //! * logging through the importer's callback ([`logger`]);
 //! * communication-time bookkeeping: the FMU's time after a step is the importer's
 //!   `currentCommunicationPoint + communicationStepSize` (never an accumulated `t += h`) and each
 //!   step must start where the previous one ended, within a tolerance relative to the step;
-//! * FMU state get/set/free and serialisation (serde + postcard, with a header and the GUID);
+//! * the check that no output or local Real is NaN or infinite after a computation;
+//! * FMU state get/set/free and serialisation (serde + postcard, with a header, the GUID, the
+//!   body length and a checksum), every state validated before it is used;
 //! * `catch_unwind` around every exported function: a panic becomes fmi2Error with a logged message.
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
@@ -26,10 +29,12 @@ pub use model_description::{self as md, ModelInfo, VarType};
 pub mod ffi;
 mod instance;
 pub mod logger;
+pub mod state_table;
 pub mod types;
 mod vrs;
 
 pub use instance::{Instance, ModelEntry};
+pub use state_table::{Call, FmuState};
 pub use types::Status;
 
 /// A model's variable table plus its GUID, computed once.
@@ -136,6 +141,22 @@ pub trait Model: Sized + Send + 'static {
 
     /// Restores a snapshot taken from a model initialised with the same values.
     fn restore(&mut self, s: &Self::Snapshot) -> Result<(), ModelError>;
+
+    /// Checks a snapshot from an FMU state before it is restored: `init` are the values the model
+    /// is rebuilt from (already checked by the layer: shapes, finite, within min/max). A snapshot
+    /// that is not one this model can have produced from `init` (non-finite or wrongly sized
+    /// vectors, a configuration that differs from `init`, a violated invariant) is an error naming
+    /// what is wrong. The default accepts every snapshot.
+    fn validate(_init: &Values, _snapshot: &Self::Snapshot) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// A warning to log before the step from `t` to `t + h` is taken (the step still runs and
+    /// returns fmi2Warning), e.g. a step spanning an implausible number of samples. The default
+    /// has none.
+    fn step_warning(&self, _t: f64, _h: f64) -> Option<String> {
+        None
+    }
 }
 
 /// The `ModelEntry` of a model type, for [`export_fmi2!`].
@@ -185,9 +206,9 @@ macro_rules! export_fmi2 {
             #[no_mangle] pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, s: Fmi2FmuState, size: *mut usize) -> Status { $crate::ffi::serialized_fmu_state_size(c, s, size) }
             #[no_mangle] pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, s: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Status { $crate::ffi::serialize_fmu_state(c, s, bytes, size) }
             #[no_mangle] pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, s: *mut Fmi2FmuState) -> Status { $crate::ffi::deserialize_fmu_state(c, bytes, size, s) }
-            #[no_mangle] pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, _u: *const Fmi2ValueReference, _nu: usize, _z: *const Fmi2ValueReference, _nz: usize, _dv: *const f64, _dz: *mut f64) -> Status { $crate::ffi::unsupported(c, "fmi2GetDirectionalDerivative", "directional derivatives are not provided (providesDirectionalDerivative=\"false\")") }
-            #[no_mangle] pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: Fmi2Component, _vr: *const Fmi2ValueReference, _n: usize, _order: *const Fmi2Integer, _v: *const f64) -> Status { $crate::ffi::unsupported(c, "fmi2SetRealInputDerivatives", "inputs are held constant over a communication step (canInterpolateInputs=\"false\")") }
-            #[no_mangle] pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: Fmi2Component, _vr: *const Fmi2ValueReference, _n: usize, _order: *const Fmi2Integer, _v: *mut f64) -> Status { $crate::ffi::unsupported(c, "fmi2GetRealOutputDerivatives", "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, _u: *const Fmi2ValueReference, _nu: usize, _z: *const Fmi2ValueReference, _nz: usize, _dv: *const f64, _dz: *mut f64) -> Status { $crate::ffi::unsupported(c, $crate::Call::GetDirectionalDerivative, "directional derivatives are not provided (providesDirectionalDerivative=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: Fmi2Component, _vr: *const Fmi2ValueReference, _n: usize, _order: *const Fmi2Integer, _v: *const f64) -> Status { $crate::ffi::unsupported(c, $crate::Call::SetRealInputDerivatives, "inputs are held constant over a communication step (canInterpolateInputs=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: Fmi2Component, _vr: *const Fmi2ValueReference, _n: usize, _order: *const Fmi2Integer, _v: *mut f64) -> Status { $crate::ffi::unsupported(c, $crate::Call::GetRealOutputDerivatives, "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")") }
             #[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f64, no_prior: Fmi2Boolean) -> Status { $crate::ffi::do_step(c, t, h, no_prior) }
             #[no_mangle] pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Status { $crate::ffi::cancel_step(c) }
             #[no_mangle] pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, k: c_int, v: *mut Status) -> Status { $crate::ffi::get_status(c, k, v) }

@@ -29,6 +29,13 @@ use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variabl
 
 /// Most samples one communication step may take.
 pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
+/// A step spanning more samples than this is taken with a logged warning (and fmi2Warning).
+pub const LONG_STEP_SAMPLES: f64 = 1e5;
+/// |gain| bound of c, kp, kv, gamma, gamma_pd (section 5.3 uses at most 1600).
+pub const GAIN_BOUND: f64 = 1e6;
+/// |theta| bound of the lumped parameters Theta (section 2.1; each is a sum of m l^2 and I terms,
+/// at most about 4 x 100 kg x (10 m)^2 with the mass and length ranges of ParallelRobot).
+pub const THETA_BOUND: f64 = 1e5;
 
 /// A control law as a type (one FMU each).
 pub trait Law: Send + 'static {
@@ -190,8 +197,16 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
     };
     let fb: &[&str] = &["q1", "q2"];
     let mut v = vec![
-        r("q1", Q1, "Measured angle of link 1 (the plant's q1)").input(Start::Real(d.set_point_second[0])).unit("rad"),
-        r("q2", Q2, "Measured angle of link 2 (the plant's q2)").input(Start::Real(d.set_point_second[1])).unit("rad"),
+        r("q1", Q1, "Measured angle of link 1 (the plant's q1)")
+            .input(Start::Real(d.set_point_second[0]))
+            .unit("rad")
+            .min(-1e3)
+            .max(1e3),
+        r("q2", Q2, "Measured angle of link 2 (the plant's q2)")
+            .input(Start::Real(d.set_point_second[1]))
+            .unit("rad")
+            .min(-1e3)
+            .max(1e3),
         r("Va1", VA1, "Armature voltage of motor 1: inverse of (5.2), backlash compensation, +-Vmax")
             .output()
             .unit("V")
@@ -219,18 +234,28 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
             .depends_on(fb),
         r("V", V, "Lyapunov function value of the law (with theta_lyapunov as the true Theta)").output().depends_on(fb),
         r("W", W, "Dissipation W = -dV/dt predicted by the law at this sample"),
-        p("circle_r", CIRCLE_R, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", d.circle_r, "m"),
-        p("circle_f", CIRCLE_F, "Task 2: tracking frequency", d.circle_f, "Hz"),
+        p("circle_r", CIRCLE_R, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", d.circle_r, "m")
+            .min(0.0)
+            .max(10.0),
+        p("circle_f", CIRCLE_F, "Task 2: tracking frequency", d.circle_f, "Hz").min(0.0).max(100.0),
         p(
             "q1_first",
             Q1_FIRST,
             "Task 1: first set point of q1, held until switch_time (Configuration 2)",
             d.set_point_first[0],
             "rad",
-        ),
-        p("q2_first", Q2_FIRST, "Task 1: first set point of q2 (Configuration 2)", d.set_point_first[1], "rad"),
-        p("q1_second", Q1_SECOND, "Task 1: second set point of q1 (Configuration 1)", d.set_point_second[0], "rad"),
-        p("q2_second", Q2_SECOND, "Task 1: second set point of q2 (Configuration 1)", d.set_point_second[1], "rad"),
+        )
+        .min(-1e3)
+        .max(1e3),
+        p("q2_first", Q2_FIRST, "Task 1: first set point of q2 (Configuration 2)", d.set_point_first[1], "rad")
+            .min(-1e3)
+            .max(1e3),
+        p("q1_second", Q1_SECOND, "Task 1: second set point of q1 (Configuration 1)", d.set_point_second[0], "rad")
+            .min(-1e3)
+            .max(1e3),
+        p("q2_second", Q2_SECOND, "Task 1: second set point of q2 (Configuration 1)", d.set_point_second[1], "rad")
+            .min(-1e3)
+            .max(1e3),
         p(
             "switch_time",
             SWITCH_TIME,
@@ -238,23 +263,32 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
             d.switch_time,
             "s",
         )
-        .min(0.0),
-        p("line_x0", LINE_X0, "Task 3: start point x", d.line_from[0], "m"),
-        p("line_y0", LINE_Y0, "Task 3: start point y", d.line_from[1], "m"),
-        p("line_x1", LINE_X1, "Task 3: end point x", d.line_to[0], "m"),
-        p("line_y1", LINE_Y1, "Task 3: end point y", d.line_to[1], "m"),
-        p("line_speed", LINE_SPEED, "Task 3: speed along the line", d.line_speed, "m/s"),
+        .min(0.0)
+        .max(1e6),
+        p("line_x0", LINE_X0, "Task 3: start point x", d.line_from[0], "m").min(-10.0).max(10.0),
+        p("line_y0", LINE_Y0, "Task 3: start point y", d.line_from[1], "m").min(-10.0).max(10.0),
+        p("line_x1", LINE_X1, "Task 3: end point x", d.line_to[0], "m").min(-10.0).max(10.0),
+        p("line_y1", LINE_Y1, "Task 3: end point y", d.line_to[1], "m").min(-10.0).max(10.0),
+        p("line_speed", LINE_SPEED, "Task 3: speed along the line", d.line_speed, "m/s").min(0.0).max(100.0),
     ];
     for i in 0..4u32 {
         let a = d.square_apexes[i as usize];
-        v.push(p(&format!("square_x{}", i + 1), SQ_X1 + 2 * i, &format!("Task 4: apex {} x", i + 1), a[0], "m"));
-        v.push(p(&format!("square_y{}", i + 1), SQ_Y1 + 2 * i, &format!("Task 4: apex {} y", i + 1), a[1], "m"));
+        v.push(
+            p(&format!("square_x{}", i + 1), SQ_X1 + 2 * i, &format!("Task 4: apex {} x", i + 1), a[0], "m")
+                .min(-10.0)
+                .max(10.0),
+        );
+        v.push(
+            p(&format!("square_y{}", i + 1), SQ_Y1 + 2 * i, &format!("Task 4: apex {} y", i + 1), a[1], "m")
+                .min(-10.0)
+                .max(10.0),
+        );
     }
     let k = d.motor;
     v.extend([
-        p("square_speed", SQUARE_SPEED, "Task 4: speed along the square", d.square_speed, "m/s"),
-        p("Ts", TS, "Sampling period (section 5.1: 0.8 ms)", d.ts, "s").min(0.0),
-        p("tau", TAU, "Time constant of the velocity filter (5.1) (section 5.1: 0.1)", d.tau, "s").min(0.0),
+        p("square_speed", SQUARE_SPEED, "Task 4: speed along the square", d.square_speed, "m/s").min(0.0).max(100.0),
+        p("Ts", TS, "Sampling period (section 5.1: 0.8 ms)", d.ts, "s").min(0.0).max(1.0),
+        p("tau", TAU, "Time constant of the velocity filter (5.1) (section 5.1: 0.1)", d.tau, "s").min(0.0).max(100.0),
         p(
             "counts_per_rev",
             COUNTS_PER_REV,
@@ -262,40 +296,49 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
             d.counts_per_rev,
             "1",
         )
-        .min(0.0),
-        p("G", G, "Gear ratio used by the torque-to-voltage conversion (5.2)", k.g, "1").min(0.0),
-        p("Kt", KT, "Torque constant (5.2)", k.kt, "N.m/A").min(0.0),
-        p("Ke", KE, "Back-EMF constant (5.2)", k.ke, "V/(rad/s)").min(0.0),
-        p("R", R, "Armature resistance (5.2)", k.r, "Ohm").min(0.0),
-        p("Vmax", VMAX, "Voltage limit of the driver (15 V)", k.vmax, "V").min(0.0),
+        .min(0.0)
+        .max(1e9),
+        p("G", G, "Gear ratio used by the torque-to-voltage conversion (5.2)", k.g, "1").min(0.0).max(1e4),
+        p("Kt", KT, "Torque constant (5.2)", k.kt, "N.m/A").min(0.0).max(10.0),
+        p("Ke", KE, "Back-EMF constant (5.2)", k.ke, "V/(rad/s)").min(0.0).max(10.0),
+        p("R", R, "Armature resistance (5.2)", k.r, "Ohm").min(0.0).max(1e3),
+        p("Vmax", VMAX, "Voltage limit of the driver (15 V)", k.vmax, "V").min(0.0).max(1e3),
         p(
             "backlash_plus_1",
             BL_PLUS1,
             "Backlash compensation added to Va1 above the threshold (section 5.1)",
             d.backlash_plus[0],
             "V",
-        ),
+        )
+        .min(-100.0)
+        .max(100.0),
         p(
             "backlash_plus_2",
             BL_PLUS2,
             "Backlash compensation added to Va2 above the threshold",
             d.backlash_plus[1],
             "V",
-        ),
+        )
+        .min(-100.0)
+        .max(100.0),
         p(
             "backlash_minus_1",
             BL_MINUS1,
             "Backlash compensation added to Va1 below -threshold",
             d.backlash_minus[0],
             "V",
-        ),
+        )
+        .min(-100.0)
+        .max(100.0),
         p(
             "backlash_minus_2",
             BL_MINUS2,
             "Backlash compensation added to Va2 below -threshold",
             d.backlash_minus[1],
             "V",
-        ),
+        )
+        .min(-100.0)
+        .max(100.0),
         p(
             "backlash_threshold",
             BL_THRESHOLD,
@@ -303,13 +346,15 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
             d.backlash_threshold,
             "V",
         )
-        .min(0.0),
-        p("a1", A1, "Link length a1 used by the controller's kinematics", d.a[0], "m").min(0.0),
-        p("a2", A2, "Link length a2", d.a[1], "m").min(0.0),
-        p("a3", A3, "Link length a3", d.a[2], "m").min(0.0),
-        p("a4", A4, "Link length a4", d.a[3], "m").min(0.0),
+        .min(0.0)
+        .max(100.0),
+        p("a1", A1, "Link length a1 used by the controller's kinematics", d.a[0], "m").min(0.0).max(10.0),
+        p("a2", A2, "Link length a2", d.a[1], "m").min(0.0).max(10.0),
+        p("a3", A3, "Link length a3", d.a[2], "m").min(0.0).max(10.0),
+        p("a4", A4, "Link length a4", d.a[3], "m").min(0.0).max(10.0),
         p("base_c", BASE_C, "Distance between the motor shafts used by the controller's kinematics", d.base_c, "m")
-            .min(0.0),
+            .min(0.0)
+            .max(10.0),
         p(
             "singularity_threshold",
             SINGULARITY_THRESHOLD,
@@ -317,16 +362,24 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
             d.singularity_threshold,
             "1",
         )
-        .min(0.0),
+        .min(0.0)
+        .max(1.0),
     ]);
     for i in 0..10u32 {
-        v.push(p(
-            &format!("theta_lyapunov_{}", i + 1),
-            THETA_LYAP + i,
-            &format!("theta{} used in the reported Lyapunov value V (default: the plant's Theta, section 2.1)", i + 1),
-            d.theta_lyapunov[i as usize],
-            "1",
-        ));
+        v.push(
+            p(
+                &format!("theta_lyapunov_{}", i + 1),
+                THETA_LYAP + i,
+                &format!(
+                    "theta{} used in the reported Lyapunov value V (default: the plant's Theta, section 2.1)",
+                    i + 1
+                ),
+                d.theta_lyapunov[i as usize],
+                "1",
+            )
+            .min(-THETA_BOUND)
+            .max(THETA_BOUND),
+        );
     }
     if let Some(b) = lay.theta_hat {
         for i in 0..10u32 {
@@ -351,15 +404,16 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
                     d.c[i as usize],
                     "1",
                 )
-                .min(0.0),
+                .min(0.0)
+                .max(GAIN_BOUND),
             );
         }
     }
     if let Some(b) = lay.kp {
-        v.push(p("kp1", b, "Proportional gain kp1 (section 5.3: 1600)", d.kp[0], "1").min(0.0));
-        v.push(p("kp2", b + 1, "Proportional gain kp2 (section 5.3: 1600)", d.kp[1], "1").min(0.0));
-        v.push(p("kv1", b + 2, "Derivative gain kv1 (section 5.3: 80)", d.kv[0], "1").min(0.0));
-        v.push(p("kv2", b + 3, "Derivative gain kv2 (section 5.3: 80)", d.kv[1], "1").min(0.0));
+        v.push(p("kp1", b, "Proportional gain kp1 (section 5.3: 1600)", d.kp[0], "1").min(0.0).max(GAIN_BOUND));
+        v.push(p("kp2", b + 1, "Proportional gain kp2 (section 5.3: 1600)", d.kp[1], "1").min(0.0).max(GAIN_BOUND));
+        v.push(p("kv1", b + 2, "Derivative gain kv1 (section 5.3: 80)", d.kv[0], "1").min(0.0).max(GAIN_BOUND));
+        v.push(p("kv2", b + 3, "Derivative gain kv2 (section 5.3: 80)", d.kv[1], "1").min(0.0).max(GAIN_BOUND));
     }
     if let Some(b) = lay.gamma {
         for i in 0..10u32 {
@@ -371,7 +425,8 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
                     d.gamma[i as usize],
                     "1",
                 )
-                .min(0.0),
+                .min(0.0)
+                .max(GAIN_BOUND),
             );
         }
     }
@@ -385,30 +440,39 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
                     d.gamma_pd[i as usize],
                     "1",
                 )
-                .min(0.0),
+                .min(0.0)
+                .max(GAIN_BOUND),
             );
         }
     }
     if let Some(b) = lay.theta0 {
         for i in 0..10u32 {
-            v.push(p(
-                &format!("theta0_{}", i + 1),
-                b + i,
-                &format!("Initial estimate theta{}(0) (section 5.3)", i + 1),
-                d.theta0[i as usize],
-                "1",
-            ));
+            v.push(
+                p(
+                    &format!("theta0_{}", i + 1),
+                    b + i,
+                    &format!("Initial estimate theta{}(0) (section 5.3)", i + 1),
+                    d.theta0[i as usize],
+                    "1",
+                )
+                .min(-THETA_BOUND)
+                .max(THETA_BOUND),
+            );
         }
     }
     if let Some(b) = lay.theta_nominal {
         for i in 0..10u32 {
-            v.push(p(
-                &format!("theta_nominal_{}", i + 1),
-                b + i,
-                &format!("Nominal theta{} of the non-adaptive law (default: Table 2-1 without load)", i + 1),
-                d.theta_nominal[i as usize],
-                "1",
-            ));
+            v.push(
+                p(
+                    &format!("theta_nominal_{}", i + 1),
+                    b + i,
+                    &format!("Nominal theta{} of the non-adaptive law (default: Table 2-1 without load)", i + 1),
+                    d.theta_nominal[i as usize],
+                    "1",
+                )
+                .min(-THETA_BOUND)
+                .max(THETA_BOUND),
+            );
         }
     }
     v.push(
@@ -626,6 +690,41 @@ impl<L: Law> Model for ControllerFmu<L> {
     fn restore(&mut self, s: &SampledController) -> Result<(), ModelError> {
         self.ctl = s.clone();
         Ok(())
+    }
+
+    /// The snapshot's configuration is the one the parameters give (so Vmax > 0, Ts > 0, the
+    /// gains as set) and its last outputs are finite.
+    fn validate(init: &Values, s: &SampledController) -> Result<(), ModelError> {
+        let cfg = config_from(L::KIND, init);
+        if s.config != cfg {
+            return Err(ModelError::error(format!(
+                "{}: the controller snapshot's configuration (Vmax = {} V, Ts = {} s, ...) differs from the parameters (Vmax = {} V, Ts = {} s, ...)",
+                L::IDENTIFIER,
+                s.config.motor.vmax,
+                s.config.ts,
+                cfg.motor.vmax,
+                cfg.ts
+            )));
+        }
+        let o = &s.last;
+        let finite = o.va.iter().chain(&o.u).chain(&o.qdot_est).chain(&o.theta_hat).chain([&o.v, &o.w]);
+        if !finite.into_iter().all(|x| x.is_finite()) {
+            return Err(ModelError::error(format!(
+                "{}: the controller snapshot's last outputs are not finite",
+                L::IDENTIFIER
+            )));
+        }
+        Ok(())
+    }
+
+    fn step_warning(&self, t: f64, h: f64) -> Option<String> {
+        let n = ((t + h - self.t_k(self.ctl.k)) / self.ts()).ceil();
+        (n > LONG_STEP_SAMPLES && n <= MAX_SAMPLES_PER_STEP).then(|| {
+            format!(
+                "communicationStepSize = {h} s spans {n:e} samples of Ts = {} s (more than {LONG_STEP_SAMPLES:e}): for a sampled controller this is most likely a unit mistake; the step is taken",
+                self.ts()
+            )
+        })
     }
 }
 

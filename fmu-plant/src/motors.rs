@@ -52,12 +52,24 @@ fn table() -> ModelInfo {
     let variables = vec![
         r("Va1", VA1, "Armature voltage command of motor 1 (saturated at +-Vmax inside)")
             .input(Start::Real(0.0))
-            .unit("V"),
+            .unit("V")
+            .min(-1e3)
+            .max(1e3),
         r("Va2", VA2, "Armature voltage command of motor 2 (saturated at +-Vmax inside)")
             .input(Start::Real(0.0))
-            .unit("V"),
-        r("w1", W1, "Angular velocity of link 1 (the gear output shaft)").input(Start::Real(0.0)).unit("rad/s"),
-        r("w2", W2, "Angular velocity of link 2 (the gear output shaft)").input(Start::Real(0.0)).unit("rad/s"),
+            .unit("V")
+            .min(-1e3)
+            .max(1e3),
+        r("w1", W1, "Angular velocity of link 1 (the gear output shaft)")
+            .input(Start::Real(0.0))
+            .unit("rad/s")
+            .min(-1e3)
+            .max(1e3),
+        r("w2", W2, "Angular velocity of link 2 (the gear output shaft)")
+            .input(Start::Real(0.0))
+            .unit("rad/s")
+            .min(-1e3)
+            .max(1e3),
         r("tau1", TAU1, "Joint torque of motor 1, eq. (5.2): G Kt/R (Va1 - Ke G w1) (minus friction)")
             .output()
             .unit("N.m")
@@ -134,12 +146,14 @@ fn table() -> ModelInfo {
                 "v_plus2",
                 "v_minus2",
             ]),
-        p("G", G, "Gear ratio (section 5.1: 99)", k.g, "1").min(0.0),
-        p("Kt", KT, "Torque constant (section 5.1)", k.kt, "N.m/A").min(0.0),
-        p("Ke", KE, "Back-EMF constant (section 5.1)", k.ke, "V/(rad/s)").min(0.0),
-        p("R", R, "Armature resistance (section 5.1)", k.r, "Ohm").min(0.0),
-        p("L", L, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", c.inductance, "H").min(0.0),
-        p("Vmax", VMAX, "Driver voltage limit (section 5.1: 15 V)", k.vmax, "V").min(0.0),
+        p("G", G, "Gear ratio (section 5.1: 99)", k.g, "1").min(0.0).max(1e4),
+        p("Kt", KT, "Torque constant (section 5.1)", k.kt, "N.m/A").min(0.0).max(10.0),
+        p("Ke", KE, "Back-EMF constant (section 5.1)", k.ke, "V/(rad/s)").min(0.0).max(10.0),
+        p("R", R, "Armature resistance (section 5.1)", k.r, "Ohm").min(0.0).max(1e3),
+        p("L", L, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", c.inductance, "H")
+            .min(0.0)
+            .max(10.0),
+        p("Vmax", VMAX, "Driver voltage limit (section 5.1: 15 V)", k.vmax, "V").min(0.0).max(1e3),
         p(
             "output_step",
             OUTPUT_STEP,
@@ -147,9 +161,14 @@ fn table() -> ModelInfo {
             c.output_step,
             "s",
         )
-        .min(0.0),
-        p("b1", B1, "Viscous friction of joint 1 (not in the thesis; 0 = off)", c.viscous[0], "N.m.s/rad").min(0.0),
-        p("b2", B2, "Viscous friction of joint 2 (not in the thesis; 0 = off)", c.viscous[1], "N.m.s/rad").min(0.0),
+        .min(0.0)
+        .max(10.0),
+        p("b1", B1, "Viscous friction of joint 1 (not in the thesis; 0 = off)", c.viscous[0], "N.m.s/rad")
+            .min(0.0)
+            .max(1e3),
+        p("b2", B2, "Viscous friction of joint 2 (not in the thesis; 0 = off)", c.viscous[1], "N.m.s/rad")
+            .min(0.0)
+            .max(1e3),
         p(
             "Fc1",
             FC1,
@@ -157,7 +176,8 @@ fn table() -> ModelInfo {
             c.coulomb[0],
             "N.m",
         )
-        .min(0.0),
+        .min(0.0)
+        .max(1e3),
         p(
             "Fc2",
             FC2,
@@ -165,36 +185,45 @@ fn table() -> ModelInfo {
             c.coulomb[1],
             "N.m",
         )
-        .min(0.0),
-        p("w_c", W_C, "Smoothing speed of the Coulomb friction", c.coulomb_smoothing, "rad/s").min(0.0),
+        .min(0.0)
+        .max(1e3),
+        p("w_c", W_C, "Smoothing speed of the Coulomb friction", c.coulomb_smoothing, "rad/s").min(0.0).max(1e3),
         p(
             "v_plus1",
             V_PLUS1,
             "Backlash dead zone of motor 1: upper edge (section 5.1 compensation: +0.05 V)",
             c.backlash_v_plus[0],
             "V",
-        ),
+        )
+        .min(-100.0)
+        .max(100.0),
         p(
             "v_plus2",
             V_PLUS2,
             "Backlash dead zone of motor 2: upper edge (section 5.1 compensation: +0.35 V)",
             c.backlash_v_plus[1],
             "V",
-        ),
+        )
+        .min(-100.0)
+        .max(100.0),
         p(
             "v_minus1",
             V_MINUS1,
             "Backlash dead zone of motor 1: lower edge (section 5.1 compensation: -0.65 V)",
             c.backlash_v_minus[0],
             "V",
-        ),
+        )
+        .min(-100.0)
+        .max(100.0),
         p(
             "v_minus2",
             V_MINUS2,
             "Backlash dead zone of motor 2: lower edge (section 5.1 compensation: -0.65 V)",
             c.backlash_v_minus[1],
             "V",
-        ),
+        )
+        .min(-100.0)
+        .max(100.0),
         r("Va_eff1", VA_EFF1, "Voltage reaching armature 1 after saturation and the dead zone").unit("V"),
         r("Va_eff2", VA_EFF2, "Voltage reaching armature 2 after saturation and the dead zone").unit("V"),
         Variable::boolean(
@@ -326,6 +355,25 @@ impl Model for DcMotorsFmu {
 
     fn restore(&mut self, s: &Motors) -> Result<(), ModelError> {
         self.motors = *s;
+        Ok(())
+    }
+
+    /// The snapshot's motor configuration is the one the parameters give (so Vmax > 0 and the
+    /// saturation is well defined) and its armature currents are finite.
+    fn validate(init: &Values, s: &Motors) -> Result<(), ModelError> {
+        let cfg = config_from(init)?;
+        if s.config != cfg {
+            return Err(ModelError::error(format!(
+                "the motor snapshot's configuration (Vmax = {} V, G = {}, R = {} Ohm, ...) differs from the parameters (Vmax = {} V, G = {}, R = {} Ohm, ...)",
+                s.config.constants.vmax, s.config.constants.g, s.config.constants.r, cfg.constants.vmax, cfg.constants.g, cfg.constants.r
+            )));
+        }
+        if !s.current.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::error(format!(
+                "the motor snapshot's currents ({}, {}) A are not finite",
+                s.current[0], s.current[1]
+            )));
+        }
         Ok(())
     }
 }

@@ -79,19 +79,27 @@ fn table() -> ModelInfo {
     let mut v = vec![
         r("tau1", TAU1, "Joint torque of motor 1 on link 1, held over the step (N.m)")
             .input(Start::Real(0.0))
-            .unit("N.m"),
+            .unit("N.m")
+            .min(-1e4)
+            .max(1e4),
         r("tau2", TAU2, "Joint torque of motor 2 on link 2, held over the step (N.m)")
             .input(Start::Real(0.0))
-            .unit("N.m"),
+            .unit("N.m")
+            .min(-1e4)
+            .max(1e4),
         r("q1", Q1, "Angle of link 1 from the x axis; its start value is the initial angle (Configuration 1: pi/2)")
             .output()
             .exact(Start::Real(FRAC_PI_2))
             .unit("rad")
+            .min(-1e3)
+            .max(1e3)
             .depends_on(&[]),
         r("q2", Q2, "Angle of link 2 from the x axis; its start value is the initial angle (Configuration 1: pi/2)")
             .output()
             .exact(Start::Real(FRAC_PI_2))
             .unit("rad")
+            .min(-1e3)
+            .max(1e3)
             .depends_on(&[]),
         r("q3", Q3, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)")
             .output()
@@ -107,11 +115,15 @@ fn table() -> ModelInfo {
             .output()
             .exact(Start::Real(0.0))
             .unit("rad/s")
+            .min(-1e3)
+            .max(1e3)
             .depends_on(&[]),
         r("dq2", DQ2, "Angular velocity of link 2; its start value is the initial rate")
             .output()
             .exact(Start::Real(0.0))
             .unit("rad/s")
+            .min(-1e3)
+            .max(1e3)
             .depends_on(&[]),
         r("dq3", DQ3, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)")
             .output()
@@ -159,23 +171,36 @@ fn table() -> ModelInfo {
     let units = ["kg", "m", "m", "kg.m2"];
     let values = [p.m, p.a, p.l, p.inertia];
     let base = [M1, A1, L1, I1];
+    // Upper bounds: 100 kg, 10 m, 10 m, 1000 kg.m2 (a 100 kg, 10 m rod has m a^2 / 12 = 833 kg.m2).
+    let maxes = [100.0, 10.0, 10.0, 1000.0];
     #[allow(clippy::needless_range_loop)]
     for k in 0..4 {
         for i in 0..4 {
             let name = format!("{}{}", names[k], i + 1);
             let desc = descs[k].replace("{i}", &(i + 1).to_string());
-            v.push(r(&name, base[k] + i as u32, &desc).parameter(Start::Real(values[k][i])).unit(units[k]).min(0.0));
+            v.push(
+                r(&name, base[k] + i as u32, &desc)
+                    .parameter(Start::Real(values[k][i]))
+                    .unit(units[k])
+                    .min(0.0)
+                    .max(maxes[k]),
+            );
         }
     }
     v.extend([
-        r("c", C, "Distance between the two motor shafts (section 2.1)").parameter(Start::Real(p.c)).unit("m").min(0.0),
-        r("g", G, "Gravitational acceleration").parameter(Start::Real(p.g)).unit("m/s2").min(0.0),
+        r("c", C, "Distance between the two motor shafts (section 2.1)")
+            .parameter(Start::Real(p.c))
+            .unit("m")
+            .min(0.0)
+            .max(10.0),
+        r("g", G, "Gravitational acceleration").parameter(Start::Real(p.g)).unit("m/s2").min(0.0).max(100.0),
         r("load_mass", LOAD_MASS, "Point mass at the end effector (chapter 5: 0.1, 0.161, 0.261 kg)")
             .parameter(Start::Real(p.load_mass))
             .unit("kg")
-            .min(0.0),
+            .min(0.0)
+            .max(100.0),
         r("rtol", RTOL, "Relative tolerance of IDA/ARKODE").parameter(Start::Real(d.rtol)).unit("1").min(0.0).max(1.0),
-        r("atol", ATOL, "Absolute tolerance of IDA/ARKODE").parameter(Start::Real(d.atol)).unit("1").min(0.0),
+        r("atol", ATOL, "Absolute tolerance of IDA/ARKODE").parameter(Start::Real(d.atol)).unit("1").min(0.0).max(1.0),
         r(
             "singularity_threshold",
             SINGULARITY_THRESHOLD,
@@ -265,6 +290,9 @@ pub fn spec() -> &'static ModelSpec {
     static SPEC: OnceLock<ModelSpec> = OnceLock::new();
     SPEC.get_or_init(|| ModelSpec::new(table()))
 }
+
+/// Loop-closure residual a restored DAE state may have, relative to a1 + a2 + a3 + a4.
+pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-3;
 
 pub struct ParallelRobot {
     plant: Box<dyn Plant>,
@@ -404,5 +432,38 @@ impl Model for ParallelRobot {
 
     fn restore(&mut self, s: &PlantSnapshot) -> Result<(), ModelError> {
         self.plant.restore(s).map_err(|e| ModelError::error(e.to_string()))
+    }
+
+    /// The snapshot's formulation and size match the parameters, its vectors are finite, and a
+    /// DAE state satisfies the loop closure (2.6) to `LOOP_CLOSURE_TOLERANCE` times the total
+    /// link length (the reduced ODE computes q3, q4 from (2.10), so it cannot violate it).
+    fn validate(init: &Values, s: &PlantSnapshot) -> Result<(), ModelError> {
+        let cfg = config_from(init)?;
+        // Unknowns: GGL (q', v, lambda, mu) 12, index 1 (q', v, lambda) 10, reduced ODE (q, dq) 4.
+        let n = match cfg.formulation {
+            Formulation::Ggl => 12,
+            Formulation::Index1 => 10,
+            Formulation::ReducedOde => 4,
+        };
+        if s.formulation != cfg.formulation || s.len != n {
+            return Err(ModelError::error(format!(
+                "the plant snapshot is of formulation {:?} with {} unknowns, the parameter formulation says {:?} with {n}",
+                s.formulation, s.len, cfg.formulation
+            )));
+        }
+        if !(s.t.is_finite() && s.y.iter().chain(&s.yp).all(|x| x.is_finite())) {
+            return Err(ModelError::error("the plant snapshot holds non-finite values"));
+        }
+        if cfg.formulation != Formulation::ReducedOde {
+            let phi = cfg.params.geometry().phi(&Vec4::new(s.y[0], s.y[1], s.y[2], s.y[3])).norm();
+            let tol = LOOP_CLOSURE_TOLERANCE * cfg.params.a.iter().sum::<f64>();
+            if phi.is_nan() || phi > tol {
+                return Err(ModelError::error(format!(
+                    "the plant snapshot violates the loop closure (2.6): |phi(q')| = {phi:e} m > {tol:e} m at q' = ({}, {}, {}, {}) rad",
+                    s.y[0], s.y[1], s.y[2], s.y[3]
+                )));
+            }
+        }
+        Ok(())
     }
 }
