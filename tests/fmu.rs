@@ -213,7 +213,8 @@ macro_rules! api {
             $(pub $field: $ty,)*
         }
         impl Api {
-            fn load(path: &std::path::Path) -> Api {
+            /// Loads the fmi2* functions of the library at `path`.
+            pub fn load(path: &std::path::Path) -> Api {
                 unsafe {
                     let lib = libloading::Library::new(path).unwrap_or_else(|e| panic!("load {}: {e}", path.display()));
                     $(let $field: $ty = *lib.get::<$ty>($sym).unwrap_or_else(|e| panic!("{}: {e}", stringify!($sym)));)*

@@ -200,9 +200,19 @@ fn unit_suffix(v: &Variable) -> String {
     v.unit.map(|u| format!(" {u}")).unwrap_or_default()
 }
 
+/// A number as written in messages: plain for everyday magnitudes, with an exponent otherwise
+/// (1e308, not 309 digits).
+fn fmt_num(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e15).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 fn fmt_bound(b: Option<f64>, neg: bool) -> String {
     match b {
-        Some(x) => format!("{x}"),
+        Some(x) => fmt_num(x),
         None if neg => "-inf".into(),
         None => "inf".into(),
     }
@@ -217,7 +227,8 @@ fn range_error(v: &Variable, x: f64) -> Option<String> {
     }
     let (side, bound) = if below { ("below its min", v.min) } else { ("above its max", v.max) };
     Some(format!(
-        "value {x} of variable {} is {side} = {}{u} (allowed range [{}, {}]{u})",
+        "value {} of variable {} is {side} = {}{u} (allowed range [{}, {}]{u})",
+        fmt_num(x),
         v.name,
         fmt_bound(bound, below),
         fmt_bound(v.min, true),

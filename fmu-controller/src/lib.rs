@@ -302,7 +302,7 @@ fn table(kind: LawKind, id: &'static str, description: &str) -> ModelInfo {
         p("Kt", KT, "Torque constant (5.2)", k.kt, "N.m/A").min(0.0).max(10.0),
         p("Ke", KE, "Back-EMF constant (5.2)", k.ke, "V/(rad/s)").min(0.0).max(10.0),
         p("R", R, "Armature resistance (5.2)", k.r, "Ohm").min(0.0).max(1e3),
-        p("Vmax", VMAX, "Voltage limit of the driver (15 V)", k.vmax, "V").min(0.0).max(1e3),
+        p("Vmax", VMAX, "Voltage limit of the driver (15 V)", k.vmax, "V").min(0.0).max(1e9),
         p(
             "backlash_plus_1",
             BL_PLUS1,

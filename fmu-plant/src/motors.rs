@@ -53,13 +53,13 @@ fn table() -> ModelInfo {
         r("Va1", VA1, "Armature voltage command of motor 1 (saturated at +-Vmax inside)")
             .input(Start::Real(0.0))
             .unit("V")
-            .min(-1e3)
-            .max(1e3),
+            .min(-1e9)
+            .max(1e9),
         r("Va2", VA2, "Armature voltage command of motor 2 (saturated at +-Vmax inside)")
             .input(Start::Real(0.0))
             .unit("V")
-            .min(-1e3)
-            .max(1e3),
+            .min(-1e9)
+            .max(1e9),
         r("w1", W1, "Angular velocity of link 1 (the gear output shaft)")
             .input(Start::Real(0.0))
             .unit("rad/s")
@@ -153,7 +153,7 @@ fn table() -> ModelInfo {
         p("L", L, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", c.inductance, "H")
             .min(0.0)
             .max(10.0),
-        p("Vmax", VMAX, "Driver voltage limit (section 5.1: 15 V)", k.vmax, "V").min(0.0).max(1e3),
+        p("Vmax", VMAX, "Driver voltage limit (section 5.1: 15 V)", k.vmax, "V").min(0.0).max(1e9),
         p(
             "output_step",
             OUTPUT_STEP,

@@ -80,13 +80,13 @@ fn table() -> ModelInfo {
         r("tau1", TAU1, "Joint torque of motor 1 on link 1, held over the step (N.m)")
             .input(Start::Real(0.0))
             .unit("N.m")
-            .min(-1e4)
-            .max(1e4),
+            .min(-1e9)
+            .max(1e9),
         r("tau2", TAU2, "Joint torque of motor 2 on link 2, held over the step (N.m)")
             .input(Start::Real(0.0))
             .unit("N.m")
-            .min(-1e4)
-            .max(1e4),
+            .min(-1e9)
+            .max(1e9),
         r("q1", Q1, "Angle of link 1 from the x axis; its start value is the initial angle (Configuration 1: pi/2)")
             .output()
             .exact(Start::Real(FRAC_PI_2))
