@@ -30,6 +30,13 @@ use model_description::{CoSimFlags, DefaultExperiment, ModelInfo};
 
 /// Most samples one communication step may take.
 pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
+/// A step spanning more samples than this is taken with a logged warning (and fmi2Warning).
+pub const LONG_STEP_SAMPLES: f64 = 1e5;
+/// |gain| bound of c, kp, kv, gamma, gamma_pd (section 5.3 uses at most 1600).
+pub const GAIN_BOUND: f64 = 1e6;
+/// |theta| bound of the lumped parameters Theta (section 2.1; each is a sum of m l^2 and I terms,
+/// at most about 4 x 100 kg x (10 m)^2 with the mass and length ranges of ParallelRobot).
+pub const THETA_BOUND: f64 = 1e5;
 
 /// The measured link angles q1, q2 (rad), held over a communication step.
 #[derive(Clone, Debug)]
@@ -111,7 +118,7 @@ const SQUARE: &[(&str, &str)] = &[
 #[rustfmt::skip]
 fn declare(kind: LawKind) -> Decl {
     let mut d: Decl = Declaration::new(ControllerConfig { law: kind, ..Default::default() }, Measured { q: Vec2::from(CONFIG1_Q) });
-    d.input("q{i}", 2, "Measured angle of link {i} (the plant's q{i})", |u, i| &mut u.q[i]).unit("rad");
+    d.input("q{i}", 2, "Measured angle of link {i} (the plant's q{i})", |u, i| &mut u.q[i]).unit("rad").range(-1e3, 1e3);
     d.output("Va{i}", 2, "Armature voltage of motor {i}: inverse of (5.2), backlash compensation, +-Vmax", |y, i| y.va[i]).unit("V").depends_on(FB);
     d.output("u{i}", 2, "Joint torque {i} asked by the control law", |y, i| y.u[i]).unit("N.m").depends_on(FB);
     d.output("q1d", 1, "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)", |y, _| y.q_d[0]).unit("rad").depends_on(&[]);
@@ -121,56 +128,56 @@ fn declare(kind: LawKind) -> Decl {
     d.output("dq{i}_est", 2, "Velocity estimate of link {i} by the digital filter (5.1)", |y, i| y.qdot_est[i]).unit("rad/s").depends_on(FB);
     d.output("V", 1, "Lyapunov function value of the law (with theta_lyapunov as the true Theta)", |y, _| y.v).depends_on(FB);
     d.local("W", 1, "Dissipation W = -dV/dt predicted by the law at this sample", |y, _| y.w);
-    d.param("circle_r", 1, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", |c, _| &mut c.circle.r).unit("m");
-    d.param("circle_f", 1, "Task 2: tracking frequency", |c, _| &mut c.circle.f).unit("Hz");
-    d.param("q1_first", 1, "Task 1: first set point of q1, held until switch_time (Configuration 2)", |c, _| &mut c.set_point.first[0]).unit("rad");
-    d.param("q2_first", 1, "Task 1: first set point of q2 (Configuration 2)", |c, _| &mut c.set_point.first[1]).unit("rad");
-    d.param("q{i}_second", 2, "Task 1: second set point of q{i} (Configuration 1)", |c, i| &mut c.set_point.second[i]).unit("rad");
-    d.param("switch_time", 1, "Task 1: time of the switch from the first to the second set point", |c, _| &mut c.set_point.switch_time).unit("s").min(0.0);
-    d.param("line_x0", 1, "Task 3: start point x", |c, _| &mut c.line.from[0]).unit("m");
-    d.param("line_y0", 1, "Task 3: start point y", |c, _| &mut c.line.from[1]).unit("m");
-    d.param("line_x1", 1, "Task 3: end point x", |c, _| &mut c.line.to[0]).unit("m");
-    d.param("line_y1", 1, "Task 3: end point y", |c, _| &mut c.line.to[1]).unit("m");
-    d.param("line_speed", 1, "Task 3: speed along the line", |c, _| &mut c.line.speed).unit("m/s");
-    d.param_list(SQUARE, |c, i| &mut c.square.apexes[i / 2][i % 2]).unit("m");
-    d.param("square_speed", 1, "Task 4: speed along the square", |c, _| &mut c.square.speed).unit("m/s");
-    d.param("Ts", 1, "Sampling period (section 5.1: 0.8 ms)", |c, _| &mut c.ts).unit("s").min(0.0);
-    d.param("tau", 1, "Time constant of the velocity filter (5.1) (section 5.1: 0.1)", |c, _| &mut c.tau).unit("s").min(0.0);
-    d.param("counts_per_rev", 1, "Encoder counts per link revolution (0 = no quantization)", |c, _| &mut c.counts_per_rev).unit("1").min(0.0);
-    d.param("G", 1, "Gear ratio used by the torque-to-voltage conversion (5.2)", |c, _| &mut c.motor.g).unit("1").min(0.0);
-    d.param("Kt", 1, "Torque constant (5.2)", |c, _| &mut c.motor.kt).unit("N.m/A").min(0.0);
-    d.param("Ke", 1, "Back-EMF constant (5.2)", |c, _| &mut c.motor.ke).unit("V/(rad/s)").min(0.0);
-    d.param("R", 1, "Armature resistance (5.2)", |c, _| &mut c.motor.r).unit("Ohm").min(0.0);
-    d.param("Vmax", 1, "Voltage limit of the driver (15 V)", |c, _| &mut c.motor.vmax).unit("V").min(0.0);
-    d.param("backlash_plus_1", 1, "Backlash compensation added to Va1 above the threshold (section 5.1)", |c, _| &mut c.backlash.plus[0]).unit("V");
-    d.param("backlash_plus_2", 1, "Backlash compensation added to Va2 above the threshold", |c, _| &mut c.backlash.plus[1]).unit("V");
-    d.param("backlash_minus_{i}", 2, "Backlash compensation added to Va{i} below -threshold", |c, i| &mut c.backlash.minus[i]).unit("V");
-    d.param("backlash_threshold", 1, "Voltage threshold of the compensation (0.01 V)", |c, _| &mut c.backlash.threshold).unit("V").min(0.0);
-    d.param("a1", 1, "Link length a1 used by the controller's kinematics", |c, _| &mut c.a[0]).unit("m").min(0.0);
-    d.param("a{i}", 2..=4, "Link length a{i}", |c, i| &mut c.a[i]).unit("m").min(0.0);
-    d.param("base_c", 1, "Distance between the motor shafts used by the controller's kinematics", |c, _| &mut c.base_c).unit("m").min(0.0);
-    d.param("singularity_threshold", 1, "Trajectories coming closer than this to a singular set are refused at initialization", |c, _| &mut c.singularity_threshold).unit("1").min(0.0);
-    d.param("theta_lyapunov_{i}", 10, "theta{i} used in the reported Lyapunov value V (default: the plant's Theta, section 2.1)", |c, i| &mut c.theta_lyapunov[i]).unit("1");
+    d.param("circle_r", 1, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", |c, _| &mut c.circle.r).unit("m").range(0.0, 10.0);
+    d.param("circle_f", 1, "Task 2: tracking frequency", |c, _| &mut c.circle.f).unit("Hz").range(0.0, 100.0);
+    d.param("q1_first", 1, "Task 1: first set point of q1, held until switch_time (Configuration 2)", |c, _| &mut c.set_point.first[0]).unit("rad").range(-1e3, 1e3);
+    d.param("q2_first", 1, "Task 1: first set point of q2 (Configuration 2)", |c, _| &mut c.set_point.first[1]).unit("rad").range(-1e3, 1e3);
+    d.param("q{i}_second", 2, "Task 1: second set point of q{i} (Configuration 1)", |c, i| &mut c.set_point.second[i]).unit("rad").range(-1e3, 1e3);
+    d.param("switch_time", 1, "Task 1: time of the switch from the first to the second set point", |c, _| &mut c.set_point.switch_time).unit("s").range(0.0, 1e6);
+    d.param("line_x0", 1, "Task 3: start point x", |c, _| &mut c.line.from[0]).unit("m").range(-10.0, 10.0);
+    d.param("line_y0", 1, "Task 3: start point y", |c, _| &mut c.line.from[1]).unit("m").range(-10.0, 10.0);
+    d.param("line_x1", 1, "Task 3: end point x", |c, _| &mut c.line.to[0]).unit("m").range(-10.0, 10.0);
+    d.param("line_y1", 1, "Task 3: end point y", |c, _| &mut c.line.to[1]).unit("m").range(-10.0, 10.0);
+    d.param("line_speed", 1, "Task 3: speed along the line", |c, _| &mut c.line.speed).unit("m/s").range(0.0, 100.0);
+    d.param_list(SQUARE, |c, i| &mut c.square.apexes[i / 2][i % 2]).unit("m").range(-10.0, 10.0);
+    d.param("square_speed", 1, "Task 4: speed along the square", |c, _| &mut c.square.speed).unit("m/s").range(0.0, 100.0);
+    d.param("Ts", 1, "Sampling period (section 5.1: 0.8 ms)", |c, _| &mut c.ts).unit("s").range(0.0, 1.0);
+    d.param("tau", 1, "Time constant of the velocity filter (5.1) (section 5.1: 0.1)", |c, _| &mut c.tau).unit("s").range(0.0, 100.0);
+    d.param("counts_per_rev", 1, "Encoder counts per link revolution (0 = no quantization)", |c, _| &mut c.counts_per_rev).unit("1").range(0.0, 1e9);
+    d.param("G", 1, "Gear ratio used by the torque-to-voltage conversion (5.2)", |c, _| &mut c.motor.g).unit("1").range(0.0, 1e4);
+    d.param("Kt", 1, "Torque constant (5.2)", |c, _| &mut c.motor.kt).unit("N.m/A").range(0.0, 10.0);
+    d.param("Ke", 1, "Back-EMF constant (5.2)", |c, _| &mut c.motor.ke).unit("V/(rad/s)").range(0.0, 10.0);
+    d.param("R", 1, "Armature resistance (5.2)", |c, _| &mut c.motor.r).unit("Ohm").range(0.0, 1e3);
+    d.param("Vmax", 1, "Voltage limit of the driver (15 V)", |c, _| &mut c.motor.vmax).unit("V").range(0.0, 1e9);
+    d.param("backlash_plus_1", 1, "Backlash compensation added to Va1 above the threshold (section 5.1)", |c, _| &mut c.backlash.plus[0]).unit("V").range(-100.0, 100.0);
+    d.param("backlash_plus_2", 1, "Backlash compensation added to Va2 above the threshold", |c, _| &mut c.backlash.plus[1]).unit("V").range(-100.0, 100.0);
+    d.param("backlash_minus_{i}", 2, "Backlash compensation added to Va{i} below -threshold", |c, i| &mut c.backlash.minus[i]).unit("V").range(-100.0, 100.0);
+    d.param("backlash_threshold", 1, "Voltage threshold of the compensation (0.01 V)", |c, _| &mut c.backlash.threshold).unit("V").range(0.0, 100.0);
+    d.param("a1", 1, "Link length a1 used by the controller's kinematics", |c, _| &mut c.a[0]).unit("m").range(0.0, 10.0);
+    d.param("a{i}", 2..=4, "Link length a{i}", |c, i| &mut c.a[i]).unit("m").range(0.0, 10.0);
+    d.param("base_c", 1, "Distance between the motor shafts used by the controller's kinematics", |c, _| &mut c.base_c).unit("m").range(0.0, 10.0);
+    d.param("singularity_threshold", 1, "Trajectories coming closer than this to a singular set are refused at initialization", |c, _| &mut c.singularity_threshold).unit("1").range(0.0, 1.0);
+    d.param("theta_lyapunov_{i}", 10, "theta{i} used in the reported Lyapunov value V (default: the plant's Theta, section 2.1)", |c, i| &mut c.theta_lyapunov[i]).unit("1").range(-THETA_BOUND, THETA_BOUND);
     let (adaptive, bs) = (kind.is_adaptive(), kind.is_backstepping());
     if adaptive {
         d.output("theta_hat_{i}", 10, "Estimate of theta{i} used at the current sample", |y, i| y.theta_hat[i]).depends_on(&[]);
     }
     if bs {
-        d.param("c{i}", 4, "Backstepping gain c{i} (section 5.3: 20, 20, 80, 80)", |c, i| &mut c.backstepping.c[i]).unit("1").min(0.0);
+        d.param("c{i}", 4, "Backstepping gain c{i} (section 5.3: 20, 20, 80, 80)", |c, i| &mut c.backstepping.c[i]).unit("1").range(0.0, GAIN_BOUND);
     } else {
-        d.param("kp{i}", 2, "Proportional gain kp{i} (section 5.3: 1600)", |c, i| &mut c.pd.kp[i]).unit("1").min(0.0);
-        d.param("kv{i}", 2, "Derivative gain kv{i} (section 5.3: 80)", |c, i| &mut c.pd.kv[i]).unit("1").min(0.0);
+        d.param("kp{i}", 2, "Proportional gain kp{i} (section 5.3: 1600)", |c, i| &mut c.pd.kp[i]).unit("1").range(0.0, GAIN_BOUND);
+        d.param("kv{i}", 2, "Derivative gain kv{i} (section 5.3: 80)", |c, i| &mut c.pd.kv[i]).unit("1").range(0.0, GAIN_BOUND);
     }
     if adaptive {
-        d.param("gamma_{i}", 10, "Adaptation gain gamma{i} (section 5.3)", |c, i| &mut c.adaptation.gamma[i]).unit("1").min(0.0);
+        d.param("gamma_{i}", 10, "Adaptation gain gamma{i} (section 5.3)", |c, i| &mut c.adaptation.gamma[i]).unit("1").range(0.0, GAIN_BOUND);
     }
     if kind == LawKind::AdaptivePd {
-        d.param("gamma_pd_{i}", 10, "Adaptation gain gamma_pd{i} of the set-point APD (3.1.2; slots 3..10 used)", |c, i| &mut c.adaptation.gamma_pd[i]).unit("1").min(0.0);
+        d.param("gamma_pd_{i}", 10, "Adaptation gain gamma_pd{i} of the set-point APD (3.1.2; slots 3..10 used)", |c, i| &mut c.adaptation.gamma_pd[i]).unit("1").range(0.0, GAIN_BOUND);
     }
     if adaptive {
-        d.param("theta0_{i}", 10, "Initial estimate theta{i}(0) (section 5.3)", |c, i| &mut c.adaptation.theta0[i]).unit("1");
+        d.param("theta0_{i}", 10, "Initial estimate theta{i}(0) (section 5.3)", |c, i| &mut c.adaptation.theta0[i]).unit("1").range(-THETA_BOUND, THETA_BOUND);
     } else {
-        d.param("theta_nominal_{i}", 10, "Nominal theta{i} of the non-adaptive law (default: Table 2-1 without load)", |c, i| &mut c.theta_nominal[i]).unit("1");
+        d.param("theta_nominal_{i}", 10, "Nominal theta{i} of the non-adaptive law (default: Table 2-1 without load)", |c, i| &mut c.theta_nominal[i]).unit("1").range(-THETA_BOUND, THETA_BOUND);
     }
     d.param_enum("task", "", |c| &mut c.task, TASKS);
     d.param("backlash_compensation", 1, "Voltage compensation of the gear backlash (section 5.1) on/off", |c, _| &mut c.backlash.on);
@@ -302,6 +309,39 @@ impl<L: Law> Model for ControllerFmu<L> {
     fn restore(&mut self, s: &SampledController) -> Result<(), ModelError> {
         self.ctl = s.clone();
         Ok(())
+    }
+
+    fn validate(init: &Values, s: &SampledController) -> Result<(), ModelError> {
+        let cfg = Self::decl().config(init)?;
+        if s.config != cfg {
+            return Err(ModelError::error(format!(
+                "{}: the controller snapshot's configuration (Vmax = {} V, Ts = {} s, ...) differs from the parameters (Vmax = {} V, Ts = {} s, ...)",
+                L::IDENTIFIER,
+                s.config.motor.vmax,
+                s.config.ts,
+                cfg.motor.vmax,
+                cfg.ts
+            )));
+        }
+        let o = &s.last;
+        let finite = o.va.iter().chain(&o.u).chain(&o.qdot_est).chain(&o.theta_hat).chain([&o.v, &o.w]);
+        if !finite.into_iter().all(|x| x.is_finite()) {
+            return Err(ModelError::error(format!(
+                "{}: the controller snapshot's last outputs are not finite",
+                L::IDENTIFIER
+            )));
+        }
+        Ok(())
+    }
+
+    fn step_warning(&self, t: f64, h: f64) -> Option<String> {
+        let n = ((t + h - self.t_k(self.ctl.k)) / self.ts()).ceil();
+        (n > LONG_STEP_SAMPLES && n <= MAX_SAMPLES_PER_STEP).then(|| {
+            format!(
+                "communicationStepSize = {h} s spans {n:e} samples of Ts = {} s (more than {LONG_STEP_SAMPLES:e}): for a sampled controller this is most likely a unit mistake; the step is taken",
+                self.ts()
+            )
+        })
     }
 }
 

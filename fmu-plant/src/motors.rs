@@ -41,23 +41,23 @@ const I_INITIAL: &[&str] =
 #[rustfmt::skip]
 fn declare() -> Decl {
     let mut d: Decl = Declaration::new(MotorConfig::default(), MotorInputs::default());
-    d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V");
-    d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s");
+    d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V").range(-1e9, 1e9);
+    d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s").range(-1e3, 1e3);
     d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(&["Va{i}", "w{i}"]).initial_depends_on(TAU_INITIAL);
     d.output("i{i}", 2, "Armature current of motor {i} (for L > 0: the mean over the next output_step)", |y, i| y.i[i]).unit("A").depends_on(&["Va{i}", "w{i}"]).initial_depends_on(I_INITIAL);
-    d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").min(0.0);
-    d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").min(0.0);
-    d.param("Ke", 1, "Back-EMF constant (section 5.1)", |c, _| &mut c.constants.ke).unit("V/(rad/s)").min(0.0);
-    d.param("R", 1, "Armature resistance (section 5.1)", |c, _| &mut c.constants.r).unit("Ohm").min(0.0);
-    d.param("L", 1, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", |c, _| &mut c.inductance).unit("H").min(0.0);
-    d.param("Vmax", 1, "Driver voltage limit (section 5.1: 15 V)", |c, _| &mut c.constants.vmax).unit("V").min(0.0);
-    d.param("output_step", 1, "For L > 0: the interval over which the output current is averaged (the communication step)", |c, _| &mut c.output_step).unit("s").min(0.0);
-    d.param("b{i}", 2, "Viscous friction of joint {i} (not in the thesis; 0 = off)", |c, i| &mut c.viscous[i]).unit("N.m.s/rad").min(0.0);
-    d.param("Fc{i}", 2, "Coulomb friction of joint {i}, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)", |c, i| &mut c.coulomb[i]).unit("N.m").min(0.0);
-    d.param("w_c", 1, "Smoothing speed of the Coulomb friction", |c, _| &mut c.coulomb_smoothing).unit("rad/s").min(0.0);
-    d.param("v_plus1", 1, "Backlash dead zone of motor 1: upper edge (section 5.1 compensation: +0.05 V)", |c, _| &mut c.backlash_v_plus[0]).unit("V");
-    d.param("v_plus2", 1, "Backlash dead zone of motor 2: upper edge (section 5.1 compensation: +0.35 V)", |c, _| &mut c.backlash_v_plus[1]).unit("V");
-    d.param("v_minus{i}", 2, "Backlash dead zone of motor {i}: lower edge (section 5.1 compensation: -0.65 V)", |c, i| &mut c.backlash_v_minus[i]).unit("V");
+    d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").range(0.0, 1e4);
+    d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").range(0.0, 10.0);
+    d.param("Ke", 1, "Back-EMF constant (section 5.1)", |c, _| &mut c.constants.ke).unit("V/(rad/s)").range(0.0, 10.0);
+    d.param("R", 1, "Armature resistance (section 5.1)", |c, _| &mut c.constants.r).unit("Ohm").range(0.0, 1e3);
+    d.param("L", 1, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", |c, _| &mut c.inductance).unit("H").range(0.0, 10.0);
+    d.param("Vmax", 1, "Driver voltage limit (section 5.1: 15 V)", |c, _| &mut c.constants.vmax).unit("V").range(0.0, 1e9);
+    d.param("output_step", 1, "For L > 0: the interval over which the output current is averaged (the communication step)", |c, _| &mut c.output_step).unit("s").range(0.0, 10.0);
+    d.param("b{i}", 2, "Viscous friction of joint {i} (not in the thesis; 0 = off)", |c, i| &mut c.viscous[i]).unit("N.m.s/rad").range(0.0, 1e3);
+    d.param("Fc{i}", 2, "Coulomb friction of joint {i}, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)", |c, i| &mut c.coulomb[i]).unit("N.m").range(0.0, 1e3);
+    d.param("w_c", 1, "Smoothing speed of the Coulomb friction", |c, _| &mut c.coulomb_smoothing).unit("rad/s").range(0.0, 1e3);
+    d.param("v_plus1", 1, "Backlash dead zone of motor 1: upper edge (section 5.1 compensation: +0.05 V)", |c, _| &mut c.backlash_v_plus[0]).unit("V").range(-100.0, 100.0);
+    d.param("v_plus2", 1, "Backlash dead zone of motor 2: upper edge (section 5.1 compensation: +0.35 V)", |c, _| &mut c.backlash_v_plus[1]).unit("V").range(-100.0, 100.0);
+    d.param("v_minus{i}", 2, "Backlash dead zone of motor {i}: lower edge (section 5.1 compensation: -0.65 V)", |c, i| &mut c.backlash_v_minus[i]).unit("V").range(-100.0, 100.0);
     d.local("Va_eff{i}", 2, "Voltage reaching armature {i} after saturation and the dead zone", |y, i| y.va_effective[i]).unit("V");
     d.param("backlash", 1, "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)", |c, _| &mut c.backlash);
     d
@@ -175,6 +175,25 @@ impl Model for DcMotorsFmu {
 
     fn restore(&mut self, s: &Motors) -> Result<(), ModelError> {
         self.motors = *s;
+        Ok(())
+    }
+
+    /// The snapshot's motor configuration is the one the parameters give (so Vmax > 0 and the
+    /// saturation is well defined) and its armature currents are finite.
+    fn validate(init: &Values, s: &Motors) -> Result<(), ModelError> {
+        let cfg = config_from(init)?;
+        if s.config != cfg {
+            return Err(ModelError::error(format!(
+                "the motor snapshot's configuration (Vmax = {} V, G = {}, R = {} Ohm, ...) differs from the parameters (Vmax = {} V, G = {}, R = {} Ohm, ...)",
+                s.config.constants.vmax, s.config.constants.g, s.config.constants.r, cfg.constants.vmax, cfg.constants.g, cfg.constants.r
+            )));
+        }
+        if !s.current.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::error(format!(
+                "the motor snapshot's currents ({}, {}) A are not finite",
+                s.current[0], s.current[1]
+            )));
+        }
         Ok(())
     }
 }

@@ -4,7 +4,7 @@
 use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
-use fivebar_core::physics::Vec2;
+use fivebar_core::physics::{Vec2, Vec4};
 use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot};
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
@@ -39,11 +39,11 @@ type Decl = Declaration<RobotStart, Torques, PlantOutput>;
 fn declare() -> Decl {
     let start = RobotStart { plant: PlantConfig::default(), q0: Vec2::new(FRAC_PI_2, FRAC_PI_2), qd0: Vec2::zeros() };
     let mut d: Decl = Declaration::new(start, Torques::default());
-    d.input("tau{i}", 2, "Joint torque of motor {i} on link {i}, held over the step (N.m)", |u, i| &mut u.tau[i]).unit("N.m");
-    d.output("q{i}", 2, "Angle of link {i} from the x axis; its start value is the initial angle (Configuration 1: pi/2)", |y, i| y.q[i]).exact(|c, i| &mut c.q0[i]).unit("rad").depends_on(&[]);
+    d.input("tau{i}", 2, "Joint torque of motor {i} on link {i}, held over the step (N.m)", |u, i| &mut u.tau[i]).unit("N.m").range(-1e9, 1e9);
+    d.output("q{i}", 2, "Angle of link {i} from the x axis; its start value is the initial angle (Configuration 1: pi/2)", |y, i| y.q[i]).exact(|c, i| &mut c.q0[i]).unit("rad").range(-1e3, 1e3).depends_on(&[]);
     d.output("q3", 1, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[2]).unit("rad").depends_on(&[]).initial_depends_on(GEOMETRY);
     d.output("q4", 1, "Angle of link 4 relative to link 2 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[3]).unit("rad").depends_on(&[]).initial_depends_on(GEOMETRY);
-    d.output("dq{i}", 2, "Angular velocity of link {i}; its start value is the initial rate", |y, i| y.qd[i]).exact(|c, i| &mut c.qd0[i]).unit("rad/s").depends_on(&[]);
+    d.output("dq{i}", 2, "Angular velocity of link {i}; its start value is the initial rate", |y, i| y.qd[i]).exact(|c, i| &mut c.qd0[i]).unit("rad/s").range(-1e3, 1e3).depends_on(&[]);
     d.output("dq3", 1, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)", |y, _| y.qd[2]).unit("rad/s").depends_on(&[]).initial_depends_on(VELOCITY);
     d.output("dq4", 1, "Relative angular velocity of link 4 (initially rho * dq, eq. 2.14)", |y, _| y.qd[3]).unit("rad/s").depends_on(&[]).initial_depends_on(VELOCITY);
     d.output("x", 1, "End-effector x (tip of link 3; base joints at (-c/2, 0) and (c/2, 0))", |y, _| y.ee[0]).unit("m").depends_on(&[]).initial_depends_on(GEOMETRY);
@@ -51,15 +51,15 @@ fn declare() -> Decl {
     d.output("phi_norm", 1, "Constraint residual |phi(q')| of the loop-closure equations (2.6)", |y, _| y.phi_norm).unit("m").depends_on(&[]).initial_depends_on(GEOMETRY);
     d.output("energy", 1, "Mechanical energy T + V", |y, _| y.energy).unit("J").depends_on(&[]);
     d.output("singularity", 1, "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)", |y, _| y.singularity).unit("1").depends_on(&[]).initial_depends_on(GEOMETRY);
-    d.param("m{i}", 4, "Mass of link {i} (Table 2-1)", |c, i| &mut c.plant.params.m[i]).unit("kg").min(0.0);
-    d.param("a{i}", 4, "Length of link {i} (Table 2-1)", |c, i| &mut c.plant.params.a[i]).unit("m").min(0.0);
-    d.param("l{i}", 4, "Distance from the lower joint of link {i} to its centre of mass (Table 2-1)", |c, i| &mut c.plant.params.l[i]).unit("m").min(0.0);
-    d.param("I{i}", 4, "Moment of inertia of link {i} about its centre of mass (Table 2-1)", |c, i| &mut c.plant.params.inertia[i]).unit("kg.m2").min(0.0);
-    d.param("c", 1, "Distance between the two motor shafts (section 2.1)", |c, _| &mut c.plant.params.c).unit("m").min(0.0);
-    d.param("g", 1, "Gravitational acceleration", |c, _| &mut c.plant.params.g).unit("m/s2").min(0.0);
-    d.param("load_mass", 1, "Point mass at the end effector (chapter 5: 0.1, 0.161, 0.261 kg)", |c, _| &mut c.plant.params.load_mass).unit("kg").min(0.0);
+    d.param("m{i}", 4, "Mass of link {i} (Table 2-1)", |c, i| &mut c.plant.params.m[i]).unit("kg").range(0.0, 100.0);
+    d.param("a{i}", 4, "Length of link {i} (Table 2-1)", |c, i| &mut c.plant.params.a[i]).unit("m").range(0.0, 10.0);
+    d.param("l{i}", 4, "Distance from the lower joint of link {i} to its centre of mass (Table 2-1)", |c, i| &mut c.plant.params.l[i]).unit("m").range(0.0, 10.0);
+    d.param("I{i}", 4, "Moment of inertia of link {i} about its centre of mass (Table 2-1)", |c, i| &mut c.plant.params.inertia[i]).unit("kg.m2").range(0.0, 1000.0);
+    d.param("c", 1, "Distance between the two motor shafts (section 2.1)", |c, _| &mut c.plant.params.c).unit("m").range(0.0, 10.0);
+    d.param("g", 1, "Gravitational acceleration", |c, _| &mut c.plant.params.g).unit("m/s2").range(0.0, 100.0);
+    d.param("load_mass", 1, "Point mass at the end effector (chapter 5: 0.1, 0.161, 0.261 kg)", |c, _| &mut c.plant.params.load_mass).unit("kg").range(0.0, 100.0);
     d.param("rtol", 1, "Relative tolerance of IDA/ARKODE", |c, _| &mut c.plant.rtol).unit("1").range(0.0, 1.0);
-    d.param("atol", 1, "Absolute tolerance of IDA/ARKODE", |c, _| &mut c.plant.atol).unit("1").min(0.0);
+    d.param("atol", 1, "Absolute tolerance of IDA/ARKODE", |c, _| &mut c.plant.atol).unit("1").range(0.0, 1.0);
     d.param("singularity_threshold", 1, "The reduced ODE (formulation 3) stops with fmi2Discard when |sin(q1+q3-q2-q4)| falls below this", |c, _| &mut c.plant.singularity_threshold).unit("1").range(0.0, 1.0);
     d.local("der(q{i})", 4, "Time derivative of q{i}", |y, i| y.qd[i]).unit("rad/s").derivative_of("q{i}");
     d.local("der(dq{i})", 4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}");
@@ -112,6 +112,9 @@ pub fn spec() -> &'static ModelSpec {
 pub fn config_from(v: &Values) -> Result<RobotStart, ModelError> {
     declared().0.config(v)
 }
+
+/// Loop-closure residual a restored DAE state may have, relative to a1 + a2 + a3 + a4.
+pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-3;
 
 pub struct ParallelRobot {
     plant: Box<dyn Plant>,
@@ -168,5 +171,35 @@ impl Model for ParallelRobot {
 
     fn restore(&mut self, s: &PlantSnapshot) -> Result<(), ModelError> {
         self.plant.restore(s).map_err(|e| ModelError::error(e.to_string()))
+    }
+
+    fn validate(init: &Values, s: &PlantSnapshot) -> Result<(), ModelError> {
+        let cfg = config_from(init)?.plant;
+        // Unknowns: GGL (q', v, lambda, mu) 12, index 1 (q', v, lambda) 10, reduced ODE (q, dq) 4.
+        let n = match cfg.formulation {
+            Formulation::Ggl => 12,
+            Formulation::Index1 => 10,
+            Formulation::ReducedOde => 4,
+        };
+        if s.formulation != cfg.formulation || s.len != n {
+            return Err(ModelError::error(format!(
+                "the plant snapshot is of formulation {:?} with {} unknowns, the parameter formulation says {:?} with {n}",
+                s.formulation, s.len, cfg.formulation
+            )));
+        }
+        if !(s.t.is_finite() && s.y.iter().chain(&s.yp).all(|x| x.is_finite())) {
+            return Err(ModelError::error("the plant snapshot holds non-finite values"));
+        }
+        if cfg.formulation != Formulation::ReducedOde {
+            let phi = cfg.params.geometry().phi(&Vec4::new(s.y[0], s.y[1], s.y[2], s.y[3])).norm();
+            let tol = LOOP_CLOSURE_TOLERANCE * cfg.params.a.iter().sum::<f64>();
+            if phi.is_nan() || phi > tol {
+                return Err(ModelError::error(format!(
+                    "the plant snapshot violates the loop closure (2.6): |phi(q')| = {phi:e} m > {tol:e} m at q' = ({}, {}, {}, {}) rad",
+                    s.y[0], s.y[1], s.y[2], s.y[3]
+                )));
+            }
+        }
+        Ok(())
     }
 }
