@@ -16,9 +16,9 @@
 //! In names, descriptions, dependency lists and `derivative_of`, `{i}` stands for the 1-based
 //! index of the family member; accessors get the 0-based index.
 
-use model_description::{Start, VarType, Variable};
+use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, VarType, Variable};
 
-use crate::{ModelError, Values};
+use crate::{ModelError, ModelSpec, Values};
 
 /// A Rust scalar type that is an FMI 2.0 base type.
 pub trait Scalar: Copy + Send + Sync + 'static {
@@ -28,43 +28,57 @@ pub trait Scalar: Copy + Send + Sync + 'static {
     fn store(self, v: &mut Values, vr: usize);
 }
 
-impl Scalar for f64 {
-    const TYPE: VarType = VarType::Real;
-    fn start(self) -> Start {
-        Start::Real(self)
-    }
-    fn load(v: &Values, vr: usize) -> Self {
-        v.r[vr]
-    }
-    fn store(self, v: &mut Values, vr: usize) {
-        v.r[vr] = self;
-    }
+/// `Scalar` for a Rust type stored in the `Values` field `$slot` with the start-value variant `$start`.
+macro_rules! scalar {
+    ($t:ty, $ty:ident, $start:ident, $slot:ident) => {
+        impl Scalar for $t {
+            const TYPE: VarType = VarType::$ty;
+            fn start(self) -> Start {
+                Start::$start(self)
+            }
+            fn load(v: &Values, vr: usize) -> Self {
+                v.$slot[vr]
+            }
+            fn store(self, v: &mut Values, vr: usize) {
+                v.$slot[vr] = self;
+            }
+        }
+    };
+}
+scalar!(f64, Real, Real, r);
+scalar!(i32, Integer, Integer, i);
+scalar!(bool, Boolean, Boolean, b);
+
+/// A [`Header`] for the calling model crate (its name and version) with the default experiment
+/// of 10 s at the 0.8 ms sampling period of section 5.1:
+/// `header!("ParallelRobot", DESCRIPTION, DOC)`.
+#[macro_export]
+macro_rules! header {
+    ($id:expr, $description:expr, $doc:expr) => {
+        $crate::declare::Header {
+            model_identifier: $id,
+            description: ::std::string::String::from($description),
+            crate_name: env!("CARGO_PKG_NAME"),
+            version: env!("CARGO_PKG_VERSION"),
+            stop_time: 10.0,
+            step_size: 0.8e-3,
+            documentation_html: ::std::string::String::from($doc),
+        }
+    };
 }
 
-impl Scalar for i32 {
-    const TYPE: VarType = VarType::Integer;
-    fn start(self) -> Start {
-        Start::Integer(self)
-    }
-    fn load(v: &Values, vr: usize) -> Self {
-        v.i[vr]
-    }
-    fn store(self, v: &mut Values, vr: usize) {
-        v.i[vr] = self;
-    }
-}
-
-impl Scalar for bool {
-    const TYPE: VarType = VarType::Boolean;
-    fn start(self) -> Start {
-        Start::Boolean(self)
-    }
-    fn load(v: &Values, vr: usize) -> Self {
-        v.b[vr]
-    }
-    fn store(self, v: &mut Values, vr: usize) {
-        v.b[vr] = self;
-    }
+/// What a model says about itself besides its variables (the rest of modelDescription.xml).
+pub struct Header {
+    pub model_identifier: &'static str,
+    pub description: String,
+    /// The model crate's name and version (`env!("CARGO_PKG_NAME")`, `env!("CARGO_PKG_VERSION")`).
+    pub crate_name: &'static str,
+    pub version: &'static str,
+    /// DefaultExperiment stopTime and stepSize (s).
+    pub stop_time: f64,
+    pub step_size: f64,
+    /// HTML fragment for documentation/index.html.
+    pub documentation_html: String,
 }
 
 /// The members of a family: `n` (indices 1..=n) or `a..=b` (1-based). Accessors get the
@@ -87,6 +101,11 @@ impl Indices for std::ops::RangeInclusive<usize> {
         (a - 1, b + 1 - a)
     }
 }
+
+/// An accessor of a family member's field: `|c, i| &mut c.m[i]`.
+pub type At<S, T> = fn(&mut S, usize) -> &mut T;
+/// A getter of a family member's value: `|y, i| y.q[i]`.
+pub type Get<Y, T> = fn(&Y, usize) -> T;
 
 type ApplyCfg<C> = Box<dyn Fn(&Values, &mut C) -> Result<(), String> + Send + Sync>;
 type ApplyIn<U> = Box<dyn Fn(&Values, &mut U) + Send + Sync>;
@@ -166,36 +185,20 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
 
     /// A parameter (causality="parameter", variability="fixed", initial="exact") bound to the
     /// configuration field `at(c, i)`; its start value is that field of the defaults.
-    pub fn param<T: Scalar>(
-        &mut self,
-        name: &str,
-        n: impl Indices,
-        description: &str,
-        at: fn(&mut C, usize) -> &mut T,
-    ) -> Vars<'_, C, U, Y> {
-        let (first, vr0, idx) = self.push::<T>(name, n, description);
+    pub fn param<T: Scalar>(&mut self, name: &str, n: impl Indices, desc: &str, at: At<C, T>) -> Vars<'_, C, U, Y> {
+        let (first, vr0, idx) = self.push::<T>(name, n, desc);
         self.bind_params(first, vr0, idx, at)
     }
 
     /// Parameters with the (name, description) pairs of `names`, bound to `at(c, i)` for the
     /// i-th pair: for families whose names do not follow one `{i}` pattern.
-    pub fn param_list<T: Scalar>(
-        &mut self,
-        names: &[(&str, &str)],
-        at: fn(&mut C, usize) -> &mut T,
-    ) -> Vars<'_, C, U, Y> {
+    pub fn param_list<T: Scalar>(&mut self, names: &[(&str, &str)], at: At<C, T>) -> Vars<'_, C, U, Y> {
         let owned: Vec<(String, String)> = names.iter().map(|(n, d)| (n.to_string(), d.to_string())).collect();
         let (first, vr0) = self.push_named::<T>(&owned);
         self.bind_params(first, vr0, (0..names.len()).collect(), at)
     }
 
-    fn bind_params<T: Scalar>(
-        &mut self,
-        first: usize,
-        vr0: u32,
-        idx: Vec<usize>,
-        at: fn(&mut C, usize) -> &mut T,
-    ) -> Vars<'_, C, U, Y> {
+    fn bind_params<T: Scalar>(&mut self, first: usize, vr0: u32, idx: Vec<usize>, at: At<C, T>) -> Vars<'_, C, U, Y> {
         for (k, &i) in idx.iter().enumerate() {
             let start = *at(&mut self.defaults.clone(), i);
             self.variables[first + k] = self.variables[first + k].clone().parameter(start.start());
@@ -215,13 +218,12 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
     pub fn param_enum<E: Copy + PartialEq + Send + Sync + 'static>(
         &mut self,
         name: &str,
-        description: &str,
+        desc: &str,
         at: fn(&mut C) -> &mut E,
         codes: &'static [(i32, E, &'static str)],
     ) -> Vars<'_, C, U, Y> {
         let listed: Vec<String> = codes.iter().map(|(k, _, m)| format!("{k} = {m}")).collect();
-        let desc =
-            if description.is_empty() { listed.join(", ") } else { format!("{description}: {}", listed.join(", ")) };
+        let desc = if desc.is_empty() { listed.join(", ") } else { format!("{desc}: {}", listed.join(", ")) };
         let (first, vr0, idx) = self.push::<i32>(name, 1, &desc);
         let default = *at(&mut self.defaults.clone());
         let start = codes.iter().find(|(_, e, _)| *e == default).map(|(k, _, _)| *k).unwrap_or_else(|| {
@@ -250,14 +252,8 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
 
     /// An input (causality="input") bound to the input field `at(u, i)`; its start value is that
     /// field of the input defaults.
-    pub fn input<T: Scalar>(
-        &mut self,
-        name: &str,
-        n: impl Indices,
-        description: &str,
-        at: fn(&mut U, usize) -> &mut T,
-    ) -> Vars<'_, C, U, Y> {
-        let (first, vr0, idx) = self.push::<T>(name, n, description);
+    pub fn input<T: Scalar>(&mut self, name: &str, n: impl Indices, desc: &str, at: At<U, T>) -> Vars<'_, C, U, Y> {
+        let (first, vr0, idx) = self.push::<T>(name, n, desc);
         for (k, &i) in idx.iter().enumerate() {
             let start = *at(&mut self.input_defaults.clone(), i);
             self.variables[first + k] = self.variables[first + k].clone().input(start.start());
@@ -271,11 +267,11 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         &mut self,
         name: &str,
         n: impl Indices,
-        description: &str,
-        get: fn(&Y, usize) -> T,
+        desc: &str,
+        get: Get<Y, T>,
         output: bool,
     ) -> Vars<'_, C, U, Y> {
-        let (first, vr0, idx) = self.push::<T>(name, n, description);
+        let (first, vr0, idx) = self.push::<T>(name, n, desc);
         for (k, &i) in idx.iter().enumerate() {
             if output {
                 self.variables[first + k] = self.variables[first + k].clone().output();
@@ -287,30 +283,38 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
     }
 
     /// An output (causality="output", initial="calculated") with the value `get(y, i)`.
-    pub fn output<T: Scalar>(
-        &mut self,
-        name: &str,
-        n: impl Indices,
-        description: &str,
-        get: fn(&Y, usize) -> T,
-    ) -> Vars<'_, C, U, Y> {
-        self.computed(name, n, description, get, true)
+    pub fn output<T: Scalar>(&mut self, name: &str, n: impl Indices, desc: &str, get: Get<Y, T>) -> Vars<'_, C, U, Y> {
+        self.computed(name, n, desc, get, true)
     }
 
     /// A calculated local (causality="local") with the value `get(y, i)`.
-    pub fn local<T: Scalar>(
-        &mut self,
-        name: &str,
-        n: impl Indices,
-        description: &str,
-        get: fn(&Y, usize) -> T,
-    ) -> Vars<'_, C, U, Y> {
-        self.computed(name, n, description, get, false)
+    pub fn local<T: Scalar>(&mut self, name: &str, n: impl Indices, desc: &str, get: Get<Y, T>) -> Vars<'_, C, U, Y> {
+        self.computed(name, n, desc, get, false)
     }
 
     /// The variable table, in declaration order.
     pub fn variables(&self) -> &[Variable] {
         &self.variables
+    }
+
+    /// The declaration with its checked model description (variables, header, GUID).
+    pub fn finish(self, h: Header) -> (Self, ModelSpec) {
+        let info = ModelInfo {
+            model_identifier: h.model_identifier,
+            description: h.description,
+            version: h.version,
+            generation_tool: format!("fivebar {} {}", h.crate_name, h.version),
+            variables: self.variables.clone(),
+            default_experiment: DefaultExperiment {
+                start_time: 0.0,
+                stop_time: h.stop_time,
+                tolerance: None,
+                step_size: h.step_size,
+            },
+            cosim: CoSimFlags::default(),
+            documentation_html: h.documentation_html,
+        };
+        (self, ModelSpec::new(info))
     }
 
     /// The typed configuration: the defaults with every parameter (and exact start value) set

@@ -24,9 +24,8 @@ use std::sync::OnceLock;
 use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::sampled::{ControllerConfig, ControllerOutput, SampledController, Task};
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
-use fivebar_fmi2::declare::Declaration;
+use fivebar_fmi2::declare::{Declaration, Header};
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
-use model_description::{CoSimFlags, DefaultExperiment, ModelInfo};
 
 /// Most samples one communication step may take.
 pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
@@ -185,23 +184,8 @@ fn declare(kind: LawKind) -> Decl {
 }
 
 fn finish(kind: LawKind, id: &'static str, description: &str) -> (Decl, ModelSpec) {
-    let d = declare(kind);
-    let info = ModelInfo {
-        model_identifier: id,
-        description: description.to_string(),
-        version: env!("CARGO_PKG_VERSION"),
-        generation_tool: format!("fivebar fmu-controller {}", env!("CARGO_PKG_VERSION")),
-        variables: d.variables().to_vec(),
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 5.0,
-            tolerance: None,
-            step_size: ControllerConfig::default().ts,
-        },
-        cosim: CoSimFlags::default(),
-        documentation_html: doc(kind),
-    };
-    (d, ModelSpec::new(info))
+    let step_size = ControllerConfig::default().ts;
+    declare(kind).finish(Header { stop_time: 5.0, step_size, ..fivebar_fmi2::header!(id, description, doc(kind)) })
 }
 
 fn doc(kind: LawKind) -> String {

@@ -7,7 +7,6 @@ use fivebar_core::control::motor::{DcMotors as Motors, MotorConfig, MotorOutput}
 use fivebar_core::physics::Vec2;
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
-use model_description::{CoSimFlags, DefaultExperiment, ModelInfo};
 
 /// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
 #[derive(Clone, Debug, Default)]
@@ -63,6 +62,9 @@ fn declare() -> Decl {
     d
 }
 
+const DESCRIPTION: &str =
+    "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)";
+
 const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 <ul>
 <li>Torque of each motor, eq. (5.2): u_i = (G Kt / R) (Va_i - Ke G w_i), with G = 99, Kt = 0.02282 N.m/A, Ke = 0.02282 V/(rad/s), R = 0.640 Ohm (section 5.1). The driver limits |Va| to Vmax = 15 V (section 5.1).</li>
@@ -72,27 +74,7 @@ const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| {
-        let d = declare();
-        let info = ModelInfo {
-            model_identifier: "DCMotors",
-            description:
-                "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)"
-                    .into(),
-            version: env!("CARGO_PKG_VERSION"),
-            generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
-            variables: d.variables().to_vec(),
-            default_experiment: DefaultExperiment {
-                start_time: 0.0,
-                stop_time: 10.0,
-                tolerance: None,
-                step_size: 0.8e-3,
-            },
-            cosim: CoSimFlags::default(),
-            documentation_html: DOC.into(),
-        };
-        (d, ModelSpec::new(info))
-    })
+    D.get_or_init(|| declare().finish(fivebar_fmi2::header!("DCMotors", DESCRIPTION, DOC)))
 }
 
 pub fn spec() -> &'static ModelSpec {

@@ -8,7 +8,6 @@ use fivebar_core::physics::{Vec2, Vec4};
 use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot};
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
-use model_description::{CoSimFlags, DefaultExperiment, ModelInfo};
 
 /// What the importer configures: the plant and its initial actuated state.
 #[derive(Clone, Debug, PartialEq)]
@@ -72,6 +71,10 @@ fn declare() -> Decl {
     d
 }
 
+const DESCRIPTION: &str = "Planar five-bar parallel robot (2 actuated, 2 passive joints): the DAE (2.1)-(2.2) of the thesis \
+                          'Adaptive Control of A Parallel Robot Via Backstepping Technique', solved by SUNDIALS IDA \
+                          (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta).";
+
 const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 <ul>
 <li>Link parameters: Table 2-1; base distance c = 0.4240 m (sections 2.1, 5.1); lumped parameters Theta (section 2.1), with the end-effector load added to theta1, theta3, theta5, theta7, theta9.</li>
@@ -85,23 +88,7 @@ const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| {
-        let d = declare();
-        let info = ModelInfo {
-            model_identifier: "ParallelRobot",
-            description: "Planar five-bar parallel robot (2 actuated, 2 passive joints): the DAE (2.1)-(2.2) of the thesis \
-                          'Adaptive Control of A Parallel Robot Via Backstepping Technique', solved by SUNDIALS IDA \
-                          (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta)."
-                .into(),
-            version: env!("CARGO_PKG_VERSION"),
-            generation_tool: format!("fivebar fmu-plant {}", env!("CARGO_PKG_VERSION")),
-            variables: d.variables().to_vec(),
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: None, step_size: 0.8e-3 },
-            cosim: CoSimFlags::default(),
-            documentation_html: DOC.into(),
-        };
-        (d, ModelSpec::new(info))
-    })
+    D.get_or_init(|| declare().finish(fivebar_fmi2::header!("ParallelRobot", DESCRIPTION, DOC)))
 }
 
 pub fn spec() -> &'static ModelSpec {
