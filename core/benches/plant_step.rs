@@ -15,7 +15,7 @@
 //! for profilers.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig};
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig};
 use std::time::Duration;
 
 const H: f64 = 0.8e-3;

@@ -12,13 +12,13 @@
 
 use std::time::Instant;
 
-use fivebar_core::control::closed_loop::run_sampled;
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::motor::{DcMotors, MotorConfig};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
+use fivebar_core::plant::motor::{DcMotors, MotorConfig};
+use fivebar_core::plant::{new_plant, Formulation, PlantConfig};
+use fivebar_core::sim::closed_loop::run_sampled;
 
 fn main() {
     if let Err(e) = run() {

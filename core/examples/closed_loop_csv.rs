@@ -10,13 +10,13 @@
 //! The controller has the FMUs' defaults (section 5.3; section 5.2 gains for the set point), the
 //! plant the FMU's defaults (rtol 1e-8, atol 1e-10), the robot starts at rest at q_d(0).
 
-use fivebar_core::control::closed_loop::run_sampled;
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::motor::{DcMotors, MotorConfig};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
+use fivebar_core::plant::motor::{DcMotors, MotorConfig};
+use fivebar_core::plant::{new_plant, Formulation, PlantConfig};
+use fivebar_core::sim::closed_loop::run_sampled;
 
 fn main() {
     let (mut law, mut task, mut r, mut f, mut load_g) =

@@ -6,7 +6,7 @@
 //!
 //! Usage: `cargo run --release --example free_fall [rtol] [atol]` (default 1e-10, 1e-12).
 use fivebar_core::physics::{RobotParams, Vec2, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, PlantConfig, PlantError};
+use fivebar_core::plant::{new_plant, Formulation, PlantConfig, PlantError};
 
 const H: f64 = 0.8e-3;
 

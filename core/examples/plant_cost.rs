@@ -9,7 +9,7 @@
 use std::time::Instant;
 
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
+use fivebar_core::plant::{new_plant, Formulation, PlantConfig};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -2,7 +2,7 @@
 //! [moderate|fast]` performs that many restore + 0.8 ms steps with constant torque from the state
 //! of the benchmark (benches/plant_step.rs) and prints the integrator work per step.
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig};
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig};
 
 const H: f64 = 0.8e-3;
 

@@ -1,10 +1,18 @@
 //! Physics core of the planar five-bar parallel robot of the thesis
 //! "Adaptive Control of A Parallel Robot Via Backstepping Technique" (chapters 2 to 5).
 //!
-//! * [`physics`]: Table 2-1 parameters, lumped parameters Θ, kinematics, the DAE model
-//!   (2.1)-(2.6) and its reduction (2.8)-(2.17).
-//! * [`solvers`]: SUNDIALS IDA (GGL index-2 and index-1 DAE) and ARKODE (reduced ODE) plants.
-//! * [`control`]: set-point and tracking control laws, trajectories, the chapter-5 interface.
+//! Five floors, each using only the floors below it (core/tests/floors.rs enforces the order):
+//!
+//! 1. [`sundials`]: a safe layer over SUNDIALS (IDA, ARKODE, linear solvers); numerics only.
+//! 2. [`physics`]: Table 2-1 parameters, lumped parameters Θ, kinematics, the DAE model
+//!    (2.1)-(2.6), its reduction (2.8)-(2.17), and the fast trigonometry every floor above shares.
+//! 3. [`plant`]: the plants: the GGL and index-1 DAEs (IDA), the reduced ODE (ARKODE), a
+//!    fixed-step RK4 reduced plant, and the DC motor model (5.2).
+//! 4. [`control`]: set-point and tracking control laws, trajectories, the chapter-5 sampled
+//!    controller.
+//! 5. [`sim`]: the closed loops (controller → motors → plant).
 pub mod control;
 pub mod physics;
-pub mod solvers;
+pub mod plant;
+pub mod sim;
+pub mod sundials;

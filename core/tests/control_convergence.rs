@@ -5,11 +5,11 @@
 //! * circle r = 0.2 m, f = 0.2 Hz, tracking Case 1: joint error norms (reported next to Table 4-1);
 //! * adaptation with a 261 g load unknown to the nominal Θ of BS/PD.
 
-use fivebar_core::control::closed_loop::{run_ideal, Series};
 use fivebar_core::control::laws::{BacksteppingGains, LawKind, PdGains, THETA0_SIMULATION};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{Regressor, RobotParams, Theta, Vec2, CONFIG1_Q, CONFIG2_Q};
+use fivebar_core::sim::closed_loop::{run_ideal, Series};
 
 fn arr(t: &Theta) -> [f64; 10] {
     let mut a = [0.0; 10];

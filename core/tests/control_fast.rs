@@ -4,10 +4,11 @@
 //! Regressor::new, Trajectory::reference) to 1e-12 relative, at random states, for every law,
 //! set point and tracking.
 
-use fivebar_core::control::fast::{self, LinkTrig, Reduced2};
+use fivebar_core::control::fast::{self, Reduced2};
 use fivebar_core::control::laws::{LawKind, RegressorOps};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::Trajectory;
+use fivebar_core::physics::fast::{self as physics_fast, LinkTrig};
 use fivebar_core::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, WorkingMode};
 
 /// xorshift64*: deterministic, no dependency.
@@ -372,7 +373,7 @@ fn sin_cos_within_one_ulp_of_libm() {
     ]);
     let mut worst: f64 = 0.0;
     for x in xs {
-        let (s, c) = fast::sin_cos(x);
+        let (s, c) = physics_fast::sin_cos(x);
         let (sr, cr) = x.sin_cos();
         let es = (s - sr).abs() / ulp(sr);
         let ec = (c - cr).abs() / ulp(cr);
@@ -381,7 +382,7 @@ fn sin_cos_within_one_ulp_of_libm() {
     }
     println!("fast::sin_cos worst deviation from libm: {worst} ulp");
     for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        let (s, c) = fast::sin_cos(x);
+        let (s, c) = physics_fast::sin_cos(x);
         assert!(s.is_nan() && c.is_nan());
     }
 }

@@ -5,11 +5,11 @@
 //! predicts ((3.12), (3.19), (4.13), (4.20)). Adaptive laws start from Θ̂(0) = [0.1 ×6, 1 ×4] ≠ Θ;
 //! BS and PD use the exact Θ (the theory's Θ̂ = Θ).
 
-use fivebar_core::control::closed_loop::{run_ideal, Series};
 use fivebar_core::control::laws::{BacksteppingGains, LawKind, PdGains, THETA0_SIMULATION};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
+use fivebar_core::sim::closed_loop::{run_ideal, Series};
 
 fn config(law: LawKind, traj: Trajectory, theta: [f64; 10]) -> ControllerConfig {
     let set_point = traj.is_set_point();

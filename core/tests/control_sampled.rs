@@ -3,12 +3,13 @@
 //! all four laws stay bounded on circle, line and square with loads 0 and 100 g in the sampled
 //! loop (controller → motor → plant at 0.8 ms).
 
-use fivebar_core::control::closed_loop::{run_sampled, Rk4ReducedPlant, Series};
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::motor::{DcMotors, MotorConfig, MotorConstants};
 use fivebar_core::control::sampled::{ControllerConfig, ControllerOutput, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, Vec2, CONFIG1_Q};
+use fivebar_core::plant::motor::{DcMotors, MotorConfig, MotorConstants};
+use fivebar_core::plant::Rk4ReducedPlant;
+use fivebar_core::sim::closed_loop::{run_sampled, Series};
 
 fn run(law: LawKind, traj: Trajectory, load: f64, duration: f64) -> Series {
     run_with(law, traj, load, duration, MotorConfig::default())

@@ -5,7 +5,7 @@
 mod plant_common;
 
 use fivebar_core::physics::RobotParams;
-use fivebar_core::solvers::{Formulation, PlantConfig};
+use fivebar_core::plant::{Formulation, PlantConfig};
 use plant_common::*;
 
 #[test]

@@ -15,7 +15,7 @@
 mod plant_common;
 
 use fivebar_core::physics::{RobotParams, Vec2};
-use fivebar_core::solvers::Formulation;
+use fivebar_core::plant::Formulation;
 use plant_common::*;
 
 const RTOL: f64 = 1e-10;

@@ -6,7 +6,7 @@ mod plant_common;
 
 use fivebar_core::physics::dynamics::kinetic_energy;
 use fivebar_core::physics::RobotParams;
-use fivebar_core::solvers::Formulation;
+use fivebar_core::plant::Formulation;
 use plant_common::*;
 
 /// Tight tolerances (rtol, atol). atol must be small against the velocities of the damped runs

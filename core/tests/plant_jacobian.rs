@@ -3,8 +3,8 @@
 mod plant_common;
 
 use fivebar_core::physics::{RobotParams, Vec2};
-use fivebar_core::solvers::sundials::DenseMut;
-use fivebar_core::solvers::{DaeEquations, DaeForm};
+use fivebar_core::plant::{DaeEquations, DaeForm};
+use fivebar_core::sundials::DenseMut;
 use plant_common::Lcg;
 
 fn check(form: DaeForm, params: RobotParams) -> f64 {
@@ -94,7 +94,7 @@ fn fused_residual_matches_physics_module() {
 /// σ + `dynamics::reduced` + `reduced_acceleration` of the physics module.
 #[test]
 fn fused_reduced_derivative_matches_physics_module() {
-    use fivebar_core::solvers::OdeEquations;
+    use fivebar_core::plant::OdeEquations;
     let params = RobotParams::thesis().with_load(0.1);
     let mut eq = OdeEquations {
         theta: params.theta(),
@@ -134,7 +134,8 @@ fn fused_reduced_derivative_matches_physics_module() {
 /// actual DAE Jacobians exactly (compared with the dense LU), without falling back.
 #[test]
 fn block_solvers_match_dense_lu_on_dae_jacobians() {
-    use fivebar_core::solvers::sundials::{DirectSolver, FixedLu, GglBlockLu, Index1BlockLu};
+    use fivebar_core::plant::{GglBlockLu, Index1BlockLu};
+    use fivebar_core::sundials::{DirectSolver, FixedLu};
     fn check<B: DirectSolver, const N: usize>(form: DaeForm, block: &mut B, rng: &mut Lcg) -> f64 {
         let params = RobotParams::thesis();
         let mut eq = DaeEquations::new(params.theta(), params.geometry(), form);

@@ -9,7 +9,7 @@
 mod plant_common;
 
 use fivebar_core::physics::RobotParams;
-use fivebar_core::solvers::Formulation;
+use fivebar_core::plant::Formulation;
 use plant_common::*;
 
 fn stop(s: Scenario) -> f64 {
@@ -54,7 +54,7 @@ fn reduced_ode_is_within_its_tolerance_of_a_tight_reference() {
 #[test]
 fn the_communication_step_does_not_change_a_constant_torque_motion() {
     use fivebar_core::physics::Vec2;
-    use fivebar_core::solvers::new_plant;
+    use fivebar_core::plant::new_plant;
     let p = RobotParams::thesis();
     for f in [Formulation::ReducedOde, Formulation::Ggl, Formulation::Index1] {
         let cfg = config(f, p, 1e-10, 1e-12);

@@ -5,7 +5,7 @@ mod plant_common;
 
 use fivebar_core::physics::dynamics::kinetic_energy;
 use fivebar_core::physics::{RobotParams, Vec2};
-use fivebar_core::solvers::{new_plant, Formulation, PlantError};
+use fivebar_core::plant::{new_plant, Formulation, PlantError};
 use plant_common::*;
 
 #[test]

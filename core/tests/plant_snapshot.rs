@@ -6,7 +6,7 @@
 mod plant_common;
 
 use fivebar_core::physics::{RobotParams, Vec2};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput};
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput};
 use plant_common::*;
 
 const FORMS: [Formulation; 3] = [Formulation::Ggl, Formulation::Index1, Formulation::ReducedOde];

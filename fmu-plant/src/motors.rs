@@ -1,10 +1,10 @@
 //! The `DCMotors` FMU: the DC gear-motor pair of section 5.1, eq. (5.2), from
-//! `fivebar_core::control::motor`, with its optional inductance, friction and backlash dead zone.
+//! `fivebar_core::plant::motor`, with its optional inductance, friction and backlash dead zone.
 
 use std::sync::OnceLock;
 
-use fivebar_core::control::motor::{DcMotors as Motors, MotorConfig, MotorConstants};
 use fivebar_core::physics::Vec2;
+use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorConstants};
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
 use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variable};
 
@@ -259,27 +259,7 @@ impl DcMotorsFmu {
 pub fn config_from(v: &Values) -> Result<MotorConfig, ModelError> {
     use vr::*;
     let r = |k: u32| v.r[k as usize];
-    for (name, k) in [("G", G), ("Kt", KT), ("Ke", KE), ("R", R), ("Vmax", VMAX)] {
-        if r(k) <= 0.0 {
-            return Err(ModelError::error(format!("parameter {name} = {} must be > 0", r(k))));
-        }
-    }
-    if r(L) > 0.0 && r(OUTPUT_STEP) <= 0.0 {
-        return Err(ModelError::error(format!("parameter output_step = {} s must be > 0 when L > 0", r(OUTPUT_STEP))));
-    }
-    if r(FC1) + r(FC2) > 0.0 && r(W_C) <= 0.0 {
-        return Err(ModelError::error(format!("parameter w_c = {} rad/s must be > 0 with Coulomb friction", r(W_C))));
-    }
-    for m in 0..2u32 {
-        let (lo, hi) = (r(V_MINUS1 + m), r(V_PLUS1 + m));
-        if lo > hi {
-            return Err(ModelError::error(format!(
-                "parameters v_minus{0} = {lo} V > v_plus{0} = {hi} V: the dead zone is empty",
-                m + 1
-            )));
-        }
-    }
-    Ok(MotorConfig {
+    let cfg = MotorConfig {
         constants: MotorConstants { g: r(G), kt: r(KT), ke: r(KE), r: r(R), vmax: r(VMAX) },
         inductance: r(L),
         output_step: r(OUTPUT_STEP),
@@ -289,7 +269,9 @@ pub fn config_from(v: &Values) -> Result<MotorConfig, ModelError> {
         backlash: v.b[BACKLASH as usize],
         backlash_v_plus: [r(V_PLUS1), r(V_PLUS2)],
         backlash_v_minus: [r(V_MINUS1), r(V_MINUS2)],
-    })
+    };
+    cfg.validate().map_err(|e| ModelError::error(e.to_string()))?;
+    Ok(cfg)
 }
 
 impl Model for DcMotorsFmu {

@@ -1,11 +1,11 @@
-//! The `ParallelRobot` FMU: the five-bar plant of `fivebar_core::solvers` (GGL index-2 DAE or
+//! The `ParallelRobot` FMU: the five-bar plant of `fivebar_core::plant` (GGL index-2 DAE or
 //! index-1 DAE by IDA, or the reduced ODE by ARKODE (explicit Runge-Kutta)) under zero-order-hold joint torques.
 
 use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
-use fivebar_core::physics::{Geometry, RobotParams, Vec2, Vec4};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantSnapshot};
+use fivebar_core::physics::{RobotParams, Vec2};
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantSnapshot};
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
 use model_description::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variable};
 
@@ -268,7 +268,6 @@ pub fn spec() -> &'static ModelSpec {
 
 pub struct ParallelRobot {
     plant: Box<dyn Plant>,
-    geom: Geometry,
 }
 
 fn plant_error(e: PlantError) -> ModelError {
@@ -282,7 +281,6 @@ impl ParallelRobot {
     fn write_outputs(&self, v: &mut Values) {
         use vr::*;
         let y = self.plant.output();
-        let s: PlantSnapshot = self.plant.snapshot();
         let r = &mut v.r;
         for i in 0..4 {
             r[(Q1 + i as u32) as usize] = y.q[i];
@@ -295,34 +293,14 @@ impl ParallelRobot {
         r[ENERGY as usize] = y.energy;
         r[SINGULARITY as usize] = y.singularity;
         r[TIME_PLANT as usize] = y.t;
-        match s.formulation {
-            Formulation::Ggl | Formulation::Index1 => {
-                for i in 0..4 {
-                    r[(DER_Q1 + i as u32) as usize] = s.yp[i];
-                    r[(DER_DQ1 + i as u32) as usize] = s.yp[4 + i];
-                }
-                r[LAMBDA1 as usize] = s.y[8];
-                r[LAMBDA2 as usize] = s.y[9];
-                let ggl = s.formulation == Formulation::Ggl;
-                r[MU1 as usize] = if ggl { s.y[10] } else { 0.0 };
-                r[MU2 as usize] = if ggl { s.y[11] } else { 0.0 };
-            }
-            Formulation::ReducedOde => {
-                // x = (q1, q2, dq1, dq2); q'' = rho q2dd + rho_dot q2d for all four joints.
-                let qdd2 = Vec2::new(s.yp[2], s.yp[3]);
-                let qd2 = Vec2::new(y.qd[0], y.qd[1]);
-                let (rho, rho_dot) = self.geom.rho_and_rho_dot(&y.q, &y.qd);
-                let qdd: Vec4 = rho * qdd2 + rho_dot * qd2;
-                for i in 0..4 {
-                    r[(DER_Q1 + i as u32) as usize] = y.qd[i];
-                    r[(DER_DQ1 + i as u32) as usize] = qdd[i];
-                }
-                r[LAMBDA1 as usize] = 0.0;
-                r[LAMBDA2 as usize] = 0.0;
-                r[MU1 as usize] = 0.0;
-                r[MU2 as usize] = 0.0;
-            }
+        for i in 0..4 {
+            r[(DER_Q1 + i as u32) as usize] = y.der_q[i];
+            r[(DER_DQ1 + i as u32) as usize] = y.qdd[i];
         }
+        r[LAMBDA1 as usize] = y.lambda[0];
+        r[LAMBDA2 as usize] = y.lambda[1];
+        r[MU1 as usize] = y.mu[0];
+        r[MU2 as usize] = y.mu[1];
     }
 }
 
@@ -385,7 +363,7 @@ impl Model for ParallelRobot {
                 q0[0], q0[1], qd0[0], qd0[1]
             ))
         })?;
-        let m = ParallelRobot { plant, geom: cfg.params.geometry() };
+        let m = ParallelRobot { plant };
         m.write_outputs(values);
         Ok(m)
     }

@@ -1,13 +1,13 @@
 //! The closed loop through the FMUs (controller -> DCMotors -> ParallelRobot at Ts = 0.8 ms)
-//! gives the trajectory of the Rust closed loop `fivebar_core::control::closed_loop::run_sampled`
+//! gives the trajectory of the Rust closed loop `fivebar_core::sim::closed_loop::run_sampled`
 //! with the same settings, to 1e-9.
 
-use fivebar_core::control::closed_loop::run_sampled;
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::motor::{DcMotors, MotorConfig};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::physics::{RobotParams, Vec2};
-use fivebar_core::solvers::{new_plant, Formulation, PlantConfig};
+use fivebar_core::plant::motor::{DcMotors, MotorConfig};
+use fivebar_core::plant::{new_plant, Formulation, PlantConfig};
+use fivebar_core::sim::closed_loop::run_sampled;
 use integration_tests::fmu::*;
 
 struct Case {

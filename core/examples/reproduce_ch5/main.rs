@@ -18,13 +18,14 @@ mod thesis_tables;
 
 use std::fmt::Write as _;
 
-use fivebar_core::control::closed_loop::{run_sampled, Rk4ReducedPlant, Series};
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::motor::{DcMotors, MotorConfig};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig};
+use fivebar_core::plant::motor::{DcMotors, MotorConfig};
+use fivebar_core::plant::Rk4ReducedPlant;
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig};
+use fivebar_core::sim::closed_loop::{run_sampled, Series};
 
 const BEGIN: &str = "<!-- reproduce_ch5:begin -->";
 const END: &str = "<!-- reproduce_ch5:end -->";

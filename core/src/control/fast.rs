@@ -30,45 +30,8 @@ use std::f64::consts::PI;
 
 use super::laws::RegressorOps;
 use super::trajectory::{Reference, Trajectory};
-use crate::physics::kinematics::Assembly;
+use crate::physics::fast::{sin_cos, LinkTrig};
 use crate::physics::{Geometry, JointMotion, KinematicsError, Theta, Vec2, Vec4, WorkingMode};
-
-/// Sines and cosines of the absolute link angles, index 0: q1, 1: q2, 2: q1+q3, 3: q2+q4.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LinkTrig {
-    pub s: [f64; 4],
-    pub c: [f64; 4],
-}
-
-impl LinkTrig {
-    /// From the joint angles q' (four `sin_cos`).
-    #[inline]
-    pub fn from_angles(qp: &Vec4) -> Self {
-        let (s1, c1) = sin_cos(qp[0]);
-        let (s2, c2) = sin_cos(qp[1]);
-        let (s13, c13) = sin_cos(qp[0] + qp[2]);
-        let (s24, c24) = sin_cos(qp[1] + qp[3]);
-        LinkTrig { s: [s1, s2, s13, s24], c: [c1, c2, c13, c24] }
-    }
-
-    /// σ(q) of (2.10) as link trigonometry: the same construction and the same errors as
-    /// [`Geometry::sigma`] (assembly mode of Configuration 1), with the directions of links 3
-    /// and 4 read off the constructed end effector instead of through arctangents.
-    #[inline]
-    pub fn sigma(geom: &Geometry, q: &Vec2) -> Result<Self, KinematicsError> {
-        if !(q[0].is_finite() && q[1].is_finite()) {
-            return Err(KinematicsError::NotFinite { what: "joint angle q1 or q2" });
-        }
-        let (s1, c1) = sin_cos(q[0]);
-        let (s2, c2) = sin_cos(q[1]);
-        let Assembly { p1, p2, e } = geom.assemble(q, (s1, c1), (s2, c2))?;
-        let (i3, i4) = (1.0 / geom.a[2], 1.0 / geom.a[3]);
-        Ok(LinkTrig {
-            s: [s1, s2, (e[1] - p1[1]) * i3, (e[1] - p2[1]) * i4],
-            c: [c1, c2, (e[0] - p1[0]) * i3, (e[0] - p2[0]) * i4],
-        })
-    }
-}
 
 /// The reduced-model factors at one measured state (q', q̇) that the laws need: rows 3, 4 of ρ
 /// and ρ̇ and, per arm i (actuated joint i, passive joint i+2), cos, sin of the relative passive
@@ -126,10 +89,7 @@ impl Reduced2 {
             [-(i11 * g11 + i12 * g21), -(i11 * g12 + i12 * g22)],
             [-(i21 * g11 + i22 * g21), -(i21 * g12 + i22 * g22)],
         ];
-        // Relative passive angles q3 = (q1+q3) - q1, q4 = (q2+q4) - q2.
-        let cp = [c13 * c1 + s13 * s1, c24 * c2 + s24 * s2];
-        let sp = [s13 * c1 - c13 * s1, s24 * c2 - c24 * s2];
-        Reduced2 { rp, rpd, cp, sp, ca: [c1, c2], cap: [c13, c24], wa, wp }
+        Reduced2 { rp, rpd, cp: t.cp, sp: t.sp, ca: [c1, c2], cap: [c13, c24], wa, wp }
     }
 
     /// Per-arm factors of Λ = -(D_o a + C_o v + g_o): for arm i with ρ rows e_i (actuated) and
@@ -241,98 +201,6 @@ impl RegressorOps for Reduced2 {
     fn quad_d(&self, theta: &Theta, s: &Vec2) -> f64 {
         self.quad_d_fast(theta, s)
     }
-}
-
-/// sin x and cos x to within 1 ulp of libm's, without glibc's rounding-mode save and restore:
-/// the fdlibm/FreeBSD algorithm, i.e. Cody-Waite
-/// reduction by π/2 in three parts (`__ieee754_rem_pio2`, medium case, exact to 118-151 bits)
-/// and the minimax kernels `__kernel_sin`, `__kernel_cos` on [-π/4, π/4]. Outside
-/// |x| < 2^19 π/2 (and for non-finite x) it calls `f64::sin_cos`.
-#[inline]
-#[allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit
-pub fn sin_cos(x: f64) -> (f64, f64) {
-    // fdlibm's pio4 and invpio2 are exactly these constants (same bits).
-    const PIO4: f64 = std::f64::consts::FRAC_PI_4;
-    const INVPIO2: f64 = std::f64::consts::FRAC_2_PI;
-    const PIO2_1: f64 = 1.57079632673412561417e+00;
-    const PIO2_1T: f64 = 6.07710050650619224932e-11;
-    const PIO2_2: f64 = 6.07710050630396597660e-11;
-    const PIO2_2T: f64 = 2.02226624879595063154e-21;
-    const PIO2_3: f64 = 2.02226624871116645580e-21;
-    const PIO2_3T: f64 = 8.47842766036889956997e-32;
-    const TOINT: f64 = 6755399441055744.0; // 1.5 · 2^52: (v + TOINT) - TOINT rounds v to an integer
-    let ax = x.abs();
-    if ax <= PIO4 {
-        return (k_sin(x, 0.0), k_cos(x, 0.0));
-    }
-    #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must take this branch
-    if !(ax < 823_549.6) {
-        return x.sin_cos();
-    }
-    let fnn = (x * INVPIO2 + TOINT) - TOINT;
-    let n = fnn as i64;
-    let exp = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
-    let j = exp(x);
-    let mut r = x - fnn * PIO2_1;
-    let mut w = fnn * PIO2_1T;
-    let mut y0 = r - w;
-    if j - exp(y0) > 16 {
-        let t = r;
-        w = fnn * PIO2_2;
-        r = t - w;
-        w = fnn * PIO2_2T - ((t - r) - w);
-        y0 = r - w;
-        if j - exp(y0) > 49 {
-            let t = r;
-            w = fnn * PIO2_3;
-            r = t - w;
-            w = fnn * PIO2_3T - ((t - r) - w);
-            y0 = r - w;
-        }
-    }
-    let y1 = (r - y0) - w;
-    let (s, c) = (k_sin(y0, y1), k_cos(y0, y1));
-    match n & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
-}
-
-/// fdlibm `__kernel_sin(x, y, 1)` on |x + y| ≤ π/4 (y the tail of the reduced argument).
-#[inline]
-#[allow(clippy::excessive_precision)] // fdlibm's coefficients, digit for digit
-fn k_sin(x: f64, y: f64) -> f64 {
-    const S1: f64 = -1.66666666666666324348e-01;
-    const S2: f64 = 8.33333333332248946124e-03;
-    const S3: f64 = -1.98412698298579493134e-04;
-    const S4: f64 = 2.75573137070700676789e-06;
-    const S5: f64 = -2.50507602534068634195e-08;
-    const S6: f64 = 1.58969099521155010221e-10;
-    let z = x * x;
-    let w = z * z;
-    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-    let v = z * x;
-    x - ((z * (0.5 * y - v * r) - y) - v * S1)
-}
-
-/// FreeBSD `__kernel_cos(x, y)` on |x + y| ≤ π/4.
-#[inline]
-#[allow(clippy::excessive_precision)] // FreeBSD's coefficients, digit for digit
-fn k_cos(x: f64, y: f64) -> f64 {
-    const C1: f64 = 4.16666666666666019037e-02;
-    const C2: f64 = -1.38888888888741095749e-03;
-    const C3: f64 = 2.48015872894767294178e-05;
-    const C4: f64 = -2.75573143513906633035e-07;
-    const C5: f64 = 2.08757232129817482790e-09;
-    const C6: f64 = -1.13596475577881948265e-11;
-    let z = x * x;
-    let w = z * z;
-    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    w + (((1.0 - w) - hz) + (z * r - x * y))
 }
 
 /// [`Trajectory::cartesian`] with the circle's sin ωt, cos ωt from [`sin_cos`].

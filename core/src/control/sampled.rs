@@ -22,11 +22,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::fast::{self, LinkTrig, Reduced2};
+use super::fast::{self, Reduced2};
 use super::laws::{self, BacksteppingGains, LawInput, LawKind, LawOutput, PdGains, RegressorOps};
-use super::motor::MotorConstants;
 use super::trajectory::{Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
+use crate::physics::fast::LinkTrig;
 use crate::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, CONFIG1_Q, CONFIG2_Q};
+use crate::plant::motor::MotorConstants;
 
 /// Controller configuration (the parameters of the AdaptiveBackstepping / Backstepping /
 /// AdaptivePD / PD FMUs). `Default` is the section 5.3 experiment with the ABS on the circle

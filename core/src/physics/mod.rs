@@ -1,5 +1,6 @@
 //! Physics of the five-bar: parameters, kinematics, dynamics (chapter 2 of the thesis).
 pub mod dynamics;
+pub mod fast;
 pub mod kinematics;
 pub mod params;
 

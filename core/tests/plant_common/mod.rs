@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use fivebar_core::physics::{RobotParams, Vec2, Vec4, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput};
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput};
 
 /// Sampling period of the experiments (section 5.1): 0.8 ms.
 pub const H: f64 = 0.8e-3;

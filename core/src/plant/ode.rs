@@ -9,7 +9,7 @@
 //! side failures for ARKODE (it retries with a smaller step) and become
 //! [`PlantError::Kinematics`] if they persist.
 //!
-//! Why a one-step method (see also [`super::arkode`]): the torque jumps at every communication
+//! Why a one-step method (see also [`crate::sundials::arkode`]): the torque jumps at every communication
 //! point, so a multistep method restarts at order 1 there. CVODE (BDF), used until this
 //! version, took 10 steps and 20 right-hand sides per 0.8 ms step and, restarted 2500 times in
 //! 2 s, left a global error of about 1e-7 rad at rtol 1e-10 (3e-6 rad at the default 1e-8).
@@ -22,10 +22,10 @@ use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration}
 use crate::physics::kinematics::Geometry;
 use crate::physics::{KinematicsError, Theta, Vec2, Vec4};
 
-use super::arkode::{Erk, ErkTable, ARK_ROOT_RETURN};
+use crate::physics::fast::{self, LinkTrig};
+use crate::sundials::{Erk, ErkTable, OdeSystem, SolverError, ARK_ROOT_RETURN};
+
 use super::dae::ANGLE_SCALE;
-use super::fused::{self, Trig};
-use super::sundials::OdeSystem;
 use super::{
     validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
     SolverStats,
@@ -59,12 +59,12 @@ impl OdeEquations {
     pub fn derivative(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
         let q = Vec2::new(x[0], x[1]);
         let qd = Vec2::new(x[2], x[3]);
-        let tr = Trig::from_sigma(&self.geom, &q)?;
+        let tr = LinkTrig::sigma(&self.geom, &q)?;
         let s = tr.singularity();
         if s.abs() < RHS_MIN_MEASURE || s.is_nan() {
             return Err(self.near_singular(&q, s));
         }
-        let (qdd, _) = fused::reduced_acceleration(&self.theta, &self.geom, &tr, &qd, &self.u);
+        let (qdd, _) = fast::reduced_acceleration(&self.theta, &self.geom, &tr, &qd, &self.u);
         Ok([qd[0], qd[1], qdd[0], qdd[1]])
     }
 
@@ -88,9 +88,9 @@ impl OdeEquations {
     /// Sets the error-weight factors from the state x (see `error_weights`).
     pub fn update_weight_scale(&mut self, x: &[f64]) {
         let mut s = [1.0, 1.0];
-        if let Ok(tr) = Trig::from_sigma(&self.geom, &Vec2::new(x[0], x[1])) {
+        if let Ok(tr) = LinkTrig::sigma(&self.geom, &Vec2::new(x[0], x[1])) {
             if tr.singularity().abs() > RHS_MIN_MEASURE {
-                let (rl, _) = fused::rho_lower(&fused::constraints(&self.geom, &tr).1);
+                let (rl, _) = fast::rho_lower(&fast::constraints(&self.geom, &tr).1);
                 for (i, si) in s.iter_mut().enumerate() {
                     *si = (1.0 + rl[(0, i)] * rl[(0, i)] + rl[(1, i)] * rl[(1, i)]).sqrt().min(MAX_WEIGHT_SCALE);
                 }
@@ -144,7 +144,7 @@ impl OdeSystem for OdeEquations {
     }
 
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> i32 {
-        match Trig::from_sigma(&self.geom, &Vec2::new(y[0], y[1])) {
+        match LinkTrig::sigma(&self.geom, &Vec2::new(y[0], y[1])) {
             Ok(tr) => {
                 g[0] = tr.singularity().abs() - self.threshold;
                 0
@@ -262,6 +262,8 @@ impl Plant for OdePlant {
                 (q, Vec4::new(y[2], y[3], f64::NAN, f64::NAN))
             }
         };
+        // q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16), with q̈ of the snapshot's ẋ.
+        let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
         PlantOutput {
             t: self.t,
             q,
@@ -271,6 +273,10 @@ impl Plant for OdePlant {
             phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
             energy: mechanical_energy(&eq.theta, &q, &qd),
             singularity: geom.singularity(&q),
+            lambda: Vec2::zeros(),
+            mu: Vec2::zeros(),
+            qdd: rho * Vec2::new(self.xdot[2], self.xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1]),
+            der_q: qd,
         }
     }
 
@@ -325,13 +331,13 @@ impl Plant for OdePlant {
                 let (y, _) = self.erk.parts_mut();
                 y.copy_from_slice(&x0);
                 match (e, kin) {
-                    (PlantError::Solver { flag_name, t, .. }, Some(k)) if is_rhs_failure(flag_name) => match k {
+                    (SolverError { flag_name, t, .. }, Some(k)) if is_rhs_failure(flag_name) => match k {
                         KinematicsError::NearSingular { q, measure, .. } => {
                             Err(PlantError::Singular { t, q, measure, threshold: self.cfg.singularity_threshold })
                         }
                         k => Err(PlantError::Kinematics(k)),
                     },
-                    (e, _) => Err(e),
+                    (e, _) => Err(e.into()),
                 }
             }
         }

@@ -19,6 +19,7 @@
 //!   thesis does not give.
 
 use serde::{Deserialize, Serialize};
+use std::fmt;
 
 use crate::physics::Vec2;
 
@@ -92,6 +93,55 @@ impl Default for MotorConfig {
             backlash_v_plus: [0.05, 0.35],
             backlash_v_minus: [-0.65, -0.65],
         }
+    }
+}
+
+/// A motor configuration that [`MotorConfig::validate`] rejects; the message names the parameter
+/// (by its name in the DcMotors FMU), its value and the rule it breaks.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MotorConfigError(pub String);
+
+impl fmt::Display for MotorConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for MotorConfigError {}
+
+impl MotorConfig {
+    /// Checks that every constant of (5.2) is > 0, that the output step is > 0 when L > 0, that
+    /// the Coulomb smoothing speed is > 0 with Coulomb friction, and that each dead zone
+    /// [v_minus, v_plus] is not empty.
+    pub fn validate(&self) -> Result<(), MotorConfigError> {
+        let k = &self.constants;
+        for (name, x) in [("G", k.g), ("Kt", k.kt), ("Ke", k.ke), ("R", k.r), ("Vmax", k.vmax)] {
+            if x <= 0.0 {
+                return Err(MotorConfigError(format!("parameter {name} = {x} must be > 0")));
+            }
+        }
+        if self.inductance > 0.0 && self.output_step <= 0.0 {
+            return Err(MotorConfigError(format!(
+                "parameter output_step = {} s must be > 0 when L > 0",
+                self.output_step
+            )));
+        }
+        if self.coulomb[0] + self.coulomb[1] > 0.0 && self.coulomb_smoothing <= 0.0 {
+            return Err(MotorConfigError(format!(
+                "parameter w_c = {} rad/s must be > 0 with Coulomb friction",
+                self.coulomb_smoothing
+            )));
+        }
+        for m in 0..2 {
+            let (lo, hi) = (self.backlash_v_minus[m], self.backlash_v_plus[m]);
+            if lo > hi {
+                return Err(MotorConfigError(format!(
+                    "parameters v_minus{0} = {lo} V > v_plus{0} = {hi} V: the dead zone is empty",
+                    m + 1
+                )));
+            }
+        }
+        Ok(())
     }
 }
 

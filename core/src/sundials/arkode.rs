@@ -17,11 +17,9 @@ use std::ffi::{c_int, c_long, c_void};
 
 use sundials_sys as sys;
 
-use super::sundials::{
-    check_flag, cv_ewt, cv_rhs, cv_root, deref_to_core, null_error, solver_error, Context, Counters, NVector,
-    OdeSystem, SolverCore,
-};
-use super::PlantError;
+use super::callbacks::{cv_ewt, cv_rhs, cv_root, deref_to_core, Counters, OdeSystem, SolverCore};
+use super::context::{Context, NVector};
+use super::flags::{check_flag, null_error, solver_error, SolverError};
 
 type ArkRhsFn = Option<unsafe extern "C" fn(f64, sys::N_Vector, sys::N_Vector, *mut c_void) -> c_int>;
 type ArkRootFn = Option<unsafe extern "C" fn(f64, sys::N_Vector, *mut f64, *mut c_void) -> c_int>;
@@ -45,7 +43,6 @@ extern "C" {
     fn ARKodeSetMaxNumSteps(mem: *mut c_void, mxsteps: c_long) -> c_int;
     fn ARKodeEvolve(mem: *mut c_void, tout: f64, yout: sys::N_Vector, tret: *mut f64, itask: c_int) -> c_int;
     fn ARKodeGetCurrentTime(mem: *mut c_void, tcur: *mut f64) -> c_int;
-    fn ARKodeGetLastStep(mem: *mut c_void, hlast: *mut f64) -> c_int;
     fn ARKodeGetNumSteps(mem: *mut c_void, nsteps: *mut c_long) -> c_int;
     fn ARKodeGetNumErrTestFails(mem: *mut c_void, netfails: *mut c_long) -> c_int;
 }
@@ -92,7 +89,7 @@ pub fn ark_flag_name(flag: i32) -> &'static str {
 }
 
 #[inline]
-fn check_ark(function: &'static str, flag: c_int, t: f64) -> Result<c_int, PlantError> {
+fn check_ark(function: &'static str, flag: c_int, t: f64) -> Result<c_int, SolverError> {
     check_flag(function, flag, t, ark_flag_name)
 }
 
@@ -112,7 +109,7 @@ impl<S: OdeSystem> Erk<S> {
     /// ERKStep for `sys` at (t0, y0) with the Butcher pair `table`. `rtol`, `atol` are scalar
     /// tolerances unless the system supplies its own error weights
     /// ([`OdeSystem::has_error_weights`], ARKodeWFtolerances).
-    pub fn new(sys: S, t0: f64, y0: &[f64], rtol: f64, atol: f64, table: ErkTable) -> Result<Self, PlantError> {
+    pub fn new(sys: S, t0: f64, y0: &[f64], rtol: f64, atol: f64, table: ErkTable) -> Result<Self, SolverError> {
         let nroots = sys.num_roots();
         let ctx = Context::new()?;
         let y = NVector::from_slice(&ctx, y0)?;
@@ -142,7 +139,7 @@ impl<S: OdeSystem> Erk<S> {
     }
 
     /// Direction of each root crossing to report (-1 decreasing, +1 increasing, 0 both).
-    pub fn set_root_direction(&mut self, dir: &[i32]) -> Result<(), PlantError> {
+    pub fn set_root_direction(&mut self, dir: &[i32]) -> Result<(), SolverError> {
         let mut d: Vec<c_int> = dir.to_vec();
         // SAFETY: valid memory; ARKODE copies the array.
         unsafe {
@@ -159,7 +156,7 @@ impl<S: OdeSystem> Erk<S> {
 
     /// ERKStepReInit at (t0, y) taken from the plant's vector: forgets the step-size history and
     /// the counters (the stepper has no other history); no allocation.
-    pub fn reinit(&mut self, t0: f64) -> Result<(), PlantError> {
+    pub fn reinit(&mut self, t0: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory and vector.
         unsafe {
             check_ark("ERKStepReInit", ERKStepReInit(self.core.mem, Some(cv_rhs::<S>), t0, self.core.y.as_raw()), t0)?
@@ -167,26 +164,26 @@ impl<S: OdeSystem> Erk<S> {
         Ok(())
     }
 
-    pub fn set_stop_time(&mut self, tstop: f64) -> Result<(), PlantError> {
+    pub fn set_stop_time(&mut self, tstop: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory.
         unsafe { check_ark("ARKodeSetStopTime", ARKodeSetStopTime(self.core.mem, tstop), tstop)? };
         Ok(())
     }
 
-    pub fn set_init_step(&mut self, h0: f64) -> Result<(), PlantError> {
+    pub fn set_init_step(&mut self, h0: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory.
         unsafe { check_ark("ARKodeSetInitStep", ARKodeSetInitStep(self.core.mem, h0), f64::NAN)? };
         Ok(())
     }
 
-    pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), PlantError> {
+    pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), SolverError> {
         // SAFETY: valid memory.
         unsafe { check_ark("ARKodeSetMaxNumSteps", ARKodeSetMaxNumSteps(self.core.mem, n as c_long), f64::NAN)? };
         Ok(())
     }
 
     /// ARKodeEvolve in normal mode to `tout`; returns (t reached, flag ≥ 0, e.g. [`ARK_ROOT_RETURN`]).
-    pub fn solve(&mut self, tout: f64) -> Result<(f64, i32), PlantError> {
+    pub fn solve(&mut self, tout: f64) -> Result<(f64, i32), SolverError> {
         let mut tret = 0.0;
         // SAFETY: valid memory; the output vector is ours.
         let flag = unsafe { ARKodeEvolve(self.core.mem, tout, self.core.y.as_raw(), &mut tret, ARK_NORMAL) };
@@ -197,14 +194,6 @@ impl<S: OdeSystem> Erk<S> {
             return Err(solver_error("ARKodeEvolve", flag, ark_flag_name(flag), tcur));
         }
         Ok((tret, flag))
-    }
-
-    /// Size of the last step taken.
-    pub fn last_step(&self) -> f64 {
-        let mut h = 0.0;
-        // SAFETY: valid memory.
-        unsafe { ARKodeGetLastStep(self.core.mem, &mut h) };
-        h
     }
 
     /// Which roots were found by the last ARK_ROOT_RETURN (entries ±1 for found, 0 otherwise).
@@ -280,6 +269,22 @@ mod tests {
         }
     }
 
+    struct Panicky;
+    impl OdeSystem for Panicky {
+        fn rhs(&mut self, _t: f64, _y: &[f64], _ydot: &mut [f64]) -> i32 {
+            panic!("deliberate panic inside an ODE callback")
+        }
+    }
+
+    #[test]
+    fn panic_in_callback_becomes_typed_error() {
+        let mut erk = Erk::new(Panicky, 0.0, &[1.0], 1e-8, 1e-10, ErkTable::DormandPrince745).unwrap();
+        let err = erk.solve(1.0).unwrap_err();
+        let SolverError { flag_name, .. } = err;
+        assert!(flag_name.starts_with("ARK_"), "{flag_name}");
+        assert!(!erk.context().last_error_message().is_empty());
+    }
+
     /// A right-hand side that fails for good surfaces as a named ARKODE error, not a crash.
     struct Failing;
     impl OdeSystem for Failing {
@@ -292,7 +297,7 @@ mod tests {
     fn unrecoverable_rhs_failure_is_a_named_error() {
         let mut erk = Erk::new(Failing, 0.0, &[1.0], 1e-8, 1e-10, ErkTable::Verner956).unwrap();
         match erk.solve(1.0) {
-            Err(PlantError::Solver { function, flag_name, .. }) => {
+            Err(SolverError { function, flag_name, .. }) => {
                 assert_eq!(function, "ARKodeEvolve");
                 assert!(flag_name.contains("RHSFUNC"), "{flag_name}");
             }

@@ -20,7 +20,7 @@
 //!
 //! The Jacobian ∂F/∂y + c_j ∂F/∂ẏ is analytic ([`DaeEquations::jacobian`]; a test compares it
 //! with finite differences) and IDA's Newton systems with it are solved by block elimination
-//! ([`super::sundials::BlockLu`], falling back to a dense LU). Error weights: angles on a 1 rad
+//! ([`super::block_lu::BlockLu`], falling back to a dense LU). Error weights: angles on a 1 rad
 //! scale ([`ANGLE_SCALE`]), λ and μ only in the Newton test ([`ALG_ATOL`]).
 //!
 //! Each [`Plant::step`] re-initialises IDA at the communication point
@@ -32,11 +32,13 @@ use crate::physics::dynamics::{c_prime, d_prime, g_prime, mechanical_energy};
 use crate::physics::kinematics::Geometry;
 use crate::physics::{Mat2, Theta, Vec2, Vec4};
 
-use super::fused::{
+use crate::physics::fast::{
     accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials,
-    inertia, Trig,
+    inertia, LinkTrig,
 };
-use super::sundials::{DaeSystem, DenseMut, Ida, LinearSolverKind, Tolerances};
+use crate::sundials::{DaeSystem, DenseMut, Ida, Tolerances};
+
+use super::block_lu::{GglBlockLu, Index1BlockLu};
 use super::{
     validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
     SolverStats,
@@ -121,7 +123,7 @@ impl DaeEquations {
         let lam = v2(y, 8);
         let qd = v4(yp, 0);
         let vd = v4(yp, 4);
-        let tr = Trig::new(&q);
+        let tr = LinkTrig::from_joint_angles(&q);
         let (phi, pq) = constraints(&self.geom, &tr);
         put4(r, 4, &(dynamics(&self.theta, &tr, &v, &vd) - self.u_prime() - pq.tr_mul(&lam)));
         match self.form {
@@ -178,7 +180,7 @@ impl DaeEquations {
         let v = v4(y, 4);
         let lam = v2(y, 8);
         let vd = v4(yp, 4);
-        let tr = Trig::new(&q);
+        let tr = LinkTrig::from_joint_angles(&q);
         let (_, pq) = constraints(&self.geom, &tr);
         let dp = inertia(&self.theta, &tr);
         let (dyn_dq, dyn_dv) = dynamics_partials(&self.theta, &tr, &v, &vd);
@@ -247,7 +249,7 @@ impl DaeEquations {
     pub fn make_consistent(&self, y: &mut [f64], yp: &mut [f64]) -> Result<(), &'static str> {
         let q = v4(y, 0);
         let v = v4(y, 4);
-        let tr = Trig::new(&q);
+        let tr = LinkTrig::from_joint_angles(&q);
         let (_, pq) = constraints(&self.geom, &tr);
         let pqt = pq.transpose();
         let qd = match self.form {
@@ -358,19 +360,11 @@ impl DaePlant {
         for a in &mut atol[8..] {
             *a = ALG_ATOL.max(cfg.atol);
         }
-        let ida = Ida::new(
-            eq,
-            0.0,
-            &y[..n],
-            &yp[..n],
-            Tolerances::Vector { rtol: cfg.rtol, atol: &atol[..n] },
-            Some(&id[..n]),
-            true,
-            match form {
-                DaeForm::Ggl => LinearSolverKind::GglBlocks,
-                DaeForm::Index1 => LinearSolverKind::Index1Blocks,
-            },
-        )?;
+        let tol = Tolerances::Vector { rtol: cfg.rtol, atol: &atol[..n] };
+        let ida = match form {
+            DaeForm::Ggl => Ida::new::<GglBlockLu>(eq, 0.0, &y[..n], &yp[..n], tol, Some(&id[..n]), true)?,
+            DaeForm::Index1 => Ida::new::<Index1BlockLu>(eq, 0.0, &y[..n], &yp[..n], tol, Some(&id[..n]), true)?,
+        };
         let mut plant =
             DaePlant { cfg, form, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
         plant.ida.set_max_num_steps(20_000)?;
@@ -466,6 +460,10 @@ impl Plant for DaePlant {
             phi_dot_norm: (geom.phi_q(&q) * v).norm(),
             energy: mechanical_energy(&eq.theta, &q, &v),
             singularity: geom.singularity(&q),
+            lambda: v2(y, 8),
+            mu: if self.form == DaeForm::Ggl { v2(y, 10) } else { Vec2::zeros() },
+            qdd: v4(self.ida.yp(), 4),
+            der_q: v4(self.ida.yp(), 0),
         }
     }
 
@@ -516,7 +514,7 @@ impl Plant for DaePlant {
                 let (y, yp, _) = self.ida.parts_mut();
                 y.copy_from_slice(&y0[..n]);
                 yp.copy_from_slice(&yp0[..n]);
-                Err(e)
+                Err(e.into())
             }
         }
     }

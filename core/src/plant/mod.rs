@@ -1,9 +1,14 @@
-//! Plants: the five-bar advanced in time under zero-order-hold joint torques.
+//! Plants: the five-bar advanced in time under zero-order-hold joint torques, and the DC motors
+//! that drive it.
 //!
-//! Two formulations with one interface ([`Plant`]):
+//! Formulations with one interface ([`Plant`]):
 //! * the unreduced DAE (2.1)-(2.2), index-reduced (GGL stabilised index 2, or index 1), solved by
-//!   SUNDIALS IDA;
-//! * the reduced ODE (2.8)-(2.10) in (q1, q2, q̇1, q̇2), solved by SUNDIALS ARKODE (explicit Runge-Kutta).
+//!   SUNDIALS IDA ([`dae`], its Newton matrices by [`block_lu`]);
+//! * the reduced ODE (2.8)-(2.10) in (q1, q2, q̇1, q̇2), solved by SUNDIALS ARKODE (explicit
+//!   Runge-Kutta) ([`ode`]);
+//! * the reduced ODE by fixed-step RK4, without SUNDIALS, for the control tests ([`rk4`]).
+//!
+//! [`motor`] is the DC motor model (5.2) between the armature voltages and the joint torques.
 //!
 //! A plant's complete state is (t, y, ẏ) of its solver: every [`Plant::step`] re-initialises
 //! the integrator at the communication point (the torque input jumps there under zero-order
@@ -13,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 use crate::physics::{KinematicsError, ParamError, RobotParams, Vec2, Vec4};
+use crate::sundials::{Counters, SolverError};
 
 /// Which equations the plant integrates (the `formulation` parameter of the ParallelRobot FMU).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -79,6 +85,17 @@ pub struct PlantOutput {
     pub energy: f64,
     /// sin(q1+q3-q2-q4).
     pub singularity: f64,
+    /// Lagrange multipliers λ of (2.1) (N·m); 0 for the reduced ODE.
+    pub lambda: Vec2,
+    /// GGL stabilisation multipliers μ (0 on the exact solution); 0 for index 1 and the ODE.
+    pub mu: Vec2,
+    /// Joint accelerations q̈1..q̈4 (rad/s²): the integrator's v̇ for the DAE; for the reduced
+    /// ODE ρ q̈ + ρ̇ q̇ at the current state, with q̈ of the snapshot's ẋ (evaluated with the
+    /// torque of the last step at its start).
+    pub qdd: Vec4,
+    /// der(q1..q4) as the integrator has it (rad/s): the DAE's q̇' (= v + Φ_q'ᵀ μ for GGL, v to
+    /// the Newton tolerance for index 1), [`PlantOutput::qd`] for the reduced ODE.
+    pub der_q: Vec4,
 }
 
 /// Integrator statistics, cumulative since construction.
@@ -102,8 +119,8 @@ impl SolverStats {
     }
 }
 
-impl From<sundials::Counters> for SolverStats {
-    fn from(c: sundials::Counters) -> Self {
+impl From<Counters> for SolverStats {
+    fn from(c: Counters) -> Self {
         SolverStats {
             steps: c.steps,
             rhs_evals: c.rhs_evals,
@@ -154,8 +171,8 @@ impl fmt::Display for PlantError {
         match self {
             PlantError::Param(e) => write!(f, "{e}"),
             PlantError::Kinematics(e) => write!(f, "{e}"),
-            PlantError::Solver { function, flag, flag_name, t } => {
-                write!(f, "SUNDIALS {function} failed at t = {t} s with {flag_name} ({flag})")
+            &PlantError::Solver { function, flag, flag_name, t } => {
+                write!(f, "{}", SolverError { function, flag, flag_name, t })
             }
             PlantError::Singular { t, q, measure, threshold } => write!(
                 f,
@@ -170,6 +187,12 @@ impl std::error::Error for PlantError {}
 impl From<ParamError> for PlantError {
     fn from(e: ParamError) -> Self {
         PlantError::Param(e)
+    }
+}
+impl From<SolverError> for PlantError {
+    fn from(e: SolverError) -> Self {
+        let SolverError { function, flag, flag_name, t } = e;
+        PlantError::Solver { function, flag, flag_name, t }
     }
 }
 impl From<KinematicsError> for PlantError {
@@ -194,17 +217,19 @@ pub trait Plant: Send {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Solvers (SUNDIALS IDA / ARKODE) and the plant constructor.
+// The plants and the plant constructor.
 // ---------------------------------------------------------------------------------------------
 
-pub mod arkode;
+pub mod block_lu;
 pub mod dae;
-mod fused;
+pub mod motor;
 pub mod ode;
-pub mod sundials;
+pub mod rk4;
 
+pub use block_lu::{BlockLu, GglBlockLu, Index1BlockLu};
 pub use dae::{DaeEquations, DaeForm, DaePlant, GglPlant, Index1Plant};
 pub use ode::{OdeEquations, OdePlant};
+pub use rk4::Rk4ReducedPlant;
 
 /// Checks the parameters (RobotParams::validate), the tolerances and the singularity threshold.
 pub fn validate_config(cfg: &PlantConfig) -> Result<(), PlantError> {

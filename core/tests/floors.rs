@@ -1,0 +1,186 @@
+//! The floors of `fivebar-core`: every module under core/src lives on one floor, and code on a
+//! floor uses only its own floor and the floors below it. From the bottom up:
+//!
+//! 1. `sundials` (the SUNDIALS layer, numerics only),
+//! 2. `physics` (parameters, kinematics, dynamics, the fast trigonometry),
+//! 3. `plant` (the DAE, ODE and RK4 plants, the DC motors),
+//! 4. `control` (laws, trajectories, the sampled controller),
+//! 5. `sim` (the closed loops).
+//!
+//! The test reads the paths in the code of every file under core/src (`crate::floor::...`, and
+//! `super::...` resolved against the file's module), so an arrow running back up fails it.
+
+use std::path::{Path, PathBuf};
+
+/// The floors, lowest first.
+const FLOORS: [&str; 5] = ["sundials", "physics", "plant", "control", "sim"];
+
+fn floor_of(name: &str) -> Option<usize> {
+    FLOORS.iter().position(|f| *f == name)
+}
+
+/// The module path of a file relative to src/ ("plant/dae.rs" → [plant, dae], "plant/mod.rs" →
+/// [plant], "lib.rs" → []).
+fn module_path(rel: &str) -> Vec<String> {
+    let mut parts: Vec<String> = rel.trim_end_matches(".rs").split('/').map(str::to_string).collect();
+    if matches!(parts.last().map(String::as_str), Some("mod") | Some("lib")) {
+        parts.pop();
+    }
+    parts
+}
+
+/// The code of a line without its `//` comment (doc comments included).
+fn code_of(line: &str) -> &str {
+    match line.find("//") {
+        Some(i) => &line[..i],
+        None => line,
+    }
+}
+
+fn is_ident_char(c: char) -> bool {
+    c.is_alphanumeric() || c == '_'
+}
+
+/// The floors that the paths of one line of code in the module `module` name, with the path as
+/// written: `crate::x::...` names x; `super::...` is resolved against `module`; a group
+/// `crate::{x::..., y::...}` names each of x, y.
+fn named_floors(module: &[String], code: &str) -> Vec<(String, String)> {
+    let c: Vec<char> = code.chars().collect();
+    let at = |i: usize, kw: &str| c[i..].iter().take(kw.len()).copied().eq(kw.chars());
+    let ident_at = |i: usize| -> String { c[i..].iter().take_while(|ch| is_ident_char(**ch)).collect() };
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < c.len() {
+        let starts_word = i == 0 || !(is_ident_char(c[i - 1]) || c[i - 1] == ':');
+        let mut base: Vec<String> = if starts_word && at(i, "crate::") {
+            Vec::new()
+        } else if starts_word && at(i, "super::") {
+            module.to_vec()
+        } else {
+            i += 1;
+            continue;
+        };
+        let start = i;
+        // Leading `super::` segments pop the base; then one segment or a `{...}` group.
+        let mut j = if at(i, "crate::") { i + "crate::".len() } else { i };
+        while at(j, "super::") {
+            base.pop();
+            j += "super::".len();
+        }
+        let mut firsts = Vec::new();
+        if c.get(j) == Some(&'{') {
+            let (mut depth, mut item_start) = (0usize, true);
+            let mut k = j;
+            while k < c.len() {
+                match c[k] {
+                    '{' => {
+                        depth += 1;
+                        item_start = depth == 1;
+                    }
+                    '}' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            break;
+                        }
+                    }
+                    ',' if depth == 1 => item_start = true,
+                    ch if item_start && is_ident_char(ch) => {
+                        firsts.push(ident_at(k));
+                        item_start = false;
+                    }
+                    _ => {}
+                }
+                k += 1;
+            }
+            j = k;
+        } else {
+            let id = ident_at(j);
+            j += id.chars().count();
+            firsts.push(id);
+        }
+        for id in firsts {
+            let mut target = base.clone();
+            target.push(id);
+            if floor_of(&target[0]).is_some() {
+                out.push((target[0].clone(), c[start..j.min(c.len())].iter().collect()));
+            }
+        }
+        i = j.max(i + 1);
+    }
+    out
+}
+
+/// Every use of a higher floor in `files` (path relative to src/, text), as readable lines.
+fn violations(files: &[(String, String)]) -> Vec<String> {
+    let mut found = Vec::new();
+    for (rel, text) in files {
+        let module = module_path(rel);
+        let Some(own) = module.first().and_then(|m| floor_of(m)) else {
+            continue; // lib.rs: the crate root declares the floors
+        };
+        for (n, line) in text.lines().enumerate() {
+            for (target, path) in named_floors(&module, code_of(line)) {
+                let to = floor_of(&target).unwrap();
+                if to > own {
+                    found.push(format!(
+                        "src/{rel}:{}: `{path}` runs from floor {} ({}) up to floor {} ({})",
+                        n + 1,
+                        own + 1,
+                        FLOORS[own],
+                        to + 1,
+                        FLOORS[to]
+                    ));
+                }
+            }
+        }
+    }
+    found
+}
+
+fn rust_files(dir: &Path, root: &Path, out: &mut Vec<(String, String)>) {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            rust_files(&p, root, out);
+        } else if p.extension().is_some_and(|e| e == "rs") {
+            let rel = p.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/");
+            out.push((rel, std::fs::read_to_string(&p).unwrap()));
+        }
+    }
+}
+
+#[test]
+fn no_import_runs_from_a_lower_floor_to_a_higher_one() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &src, &mut files);
+    // Every module lives on a floor (the crate root only declares them).
+    for (rel, _) in &files {
+        let m = module_path(rel);
+        assert!(m.is_empty() || floor_of(&m[0]).is_some(), "src/{rel} is on no floor; put it under one of {FLOORS:?}");
+    }
+    assert!(files.len() > 20, "read only {} files under {}", files.len(), src.display());
+    let v = violations(&files);
+    assert!(v.is_empty(), "arrows running back up:\n{}", v.join("\n"));
+}
+
+#[test]
+fn the_check_detects_arrows_running_up() {
+    let file = |rel: &str, text: &str| vec![(rel.to_string(), text.to_string())];
+    // The arrow this layout removed: the fused physics importing the controller's trigonometry.
+    let v = violations(&file("physics/fast.rs", "use crate::control::fast::{sin_cos, LinkTrig};\n"));
+    assert_eq!(v.len(), 1, "{v:?}");
+    assert!(v[0].contains("floor 2 (physics) up to floor 4 (control)"), "{v:?}");
+    // `super::super::` out of a floor, a path inside an expression, a nested group.
+    assert_eq!(violations(&file("sundials/ida.rs", "use super::super::plant::PlantError;")).len(), 1);
+    assert_eq!(violations(&file("plant/dae.rs", "    let x = crate::sim::closed_loop::run(1);")).len(), 1);
+    assert_eq!(violations(&file("control/laws.rs", "use crate::{physics::Vec2, sim::Series};")).len(), 1);
+    // Downward and sideways arrows, comments and other crates pass.
+    let ok = "use crate::physics::fast::LinkTrig;\nuse super::dae::ANGLE_SCALE;\n\
+              // see crate::sim::closed_loop\nuse other::sim::X; let y = my_crate::sim::z;\n";
+    assert!(violations(&file("plant/ode.rs", ok)).is_empty());
+    // `super::` from a floor's mod.rs leaves the floor: super::sim from plant/mod.rs is upward.
+    assert_eq!(violations(&file("plant/mod.rs", "use super::sim::closed_loop;")).len(), 1);
+    assert_eq!(violations(&file("plant/mod.rs", "use super::physics::Vec2;")).len(), 0);
+}
