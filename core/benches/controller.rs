@@ -1,5 +1,5 @@
 //! One controller sample (quantize, filter (5.1), reference through the IK, σ, ρ, ρ̇, regressor,
-//! law, update law, torque → voltage): issue 3 targets ABS tracking ≤ 1 µs, PD ≤ 0.3 µs.
+//! law, update law, torque → voltage); targets: ABS tracking ≤ 1 µs, PD ≤ 0.3 µs.
 //!
 //! `sample_tracking_<law>` is the controller's `sample` (the fast path of control/fast.rs);
 //! `sample_tracking_<law>_reference_path` is `sample_reference` (IK through

@@ -1,5 +1,5 @@
 //! The sampled closed loop in Rust (controller → DC motors → plant at T_s = 0.8 ms), for the
-//! performance figures of issue 6 and for cross-checks against the fmpy loop and the Python peer.
+//! performance figures of docs/performance.md and for cross-checks against the fmpy loop and the Python peer.
 //!
 //! ```text
 //! cargo run --release -p fivebar-core --example closed_loop -- \

@@ -1,4 +1,4 @@
-//! How the plant's cost grows with the communication step (issue 6): scenario (b) of issue 2
+//! How the plant's cost grows with the communication step: scenario (b) of the plant tests
 //! (armature voltages Va = (2 sin πt, 2 cos πt) V through the motor model (5.2), torque computed
 //! at each communication point and held) for `--duration` simulated seconds, per formulation and
 //! communication step h ∈ {0.1, 0.8, 5} ms. Prints wall time per simulated second (median of

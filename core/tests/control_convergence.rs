@@ -1,4 +1,4 @@
-//! Issue 3, tests 2 and 3 in the continuous-time ideal loop:
+//! Convergence in the continuous-time ideal loop:
 //! * set point Configuration 1 → 2 → 1 (section 3.2 Case 1 gains, Θ̂(0) = [0.1 ×6, 1 ×4]):
 //!   ABS, BS and PD (exact compensation) end within 0.01°; APD ends at rest with
 //!   K_p e = g_o(q)(Θ̂ - Θ) (its equilibrium condition), i.e. a steady-state error;
@@ -200,7 +200,7 @@ fn circle_case1_norms_reported() {
     }
 }
 
-/// Issue 3, test 3: 261 g load, BS/PD with the no-load nominal Θ, ABS/APD from Θ̂(0) (no-load
+/// 261 g load, BS/PD with the no-load nominal Θ, ABS/APD from Θ̂(0) (no-load
 /// experiment values are irrelevant in the ideal loop; we use the simulation Θ̂(0)).
 #[test]
 fn adaptation_with_261g_load() {

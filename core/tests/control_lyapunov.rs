@@ -1,4 +1,4 @@
-//! Issue 3, test 1: in the continuous-time ideal loop (exact state feedback, RK4 with a small step
+//! In the continuous-time ideal loop (exact state feedback, RK4 with a small step
 //! on the combined state (q, q̇, Θ̂)), the Lyapunov functions V2 of (3.5)/(4.6) and V of
 //! (3.13)/(4.14) never increase beyond the integration tolerance, for ABS, BS, APD and PD, set
 //! point and tracking; and V(t) - V(0) equals -∫W dt with W the dissipation the derivation

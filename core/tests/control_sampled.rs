@@ -1,5 +1,5 @@
 //! The chapter-5 interface: velocity filter (5.1), quantization, torque → voltage (5.2) with
-//! backlash compensation and saturation, the DC motor model, controller state, and issue 3 test 5:
+//! backlash compensation and saturation, the DC motor model, controller state, and boundedness:
 //! all four laws stay bounded on circle, line and square with loads 0 and 100 g in the sampled
 //! loop (controller → motor → plant at 0.8 ms).
 
@@ -32,7 +32,7 @@ fn run_with(law: LawKind, traj: Trajectory, load: f64, duration: f64, motor: Mot
     run_sampled(&mut plant, &mut ctl, &mut motor, n).unwrap()
 }
 
-/// Issue 3, test 5. Bounded means: the loop runs to the end (no singularity, finite state), the
+/// Bounded means: the loop runs to the end (no singularity, finite state), the
 /// voltages respect ±15 V, and the joint error stays below 5° (the thesis's experimental norms
 /// correspond to RMS errors of a fraction of a degree).
 #[test]

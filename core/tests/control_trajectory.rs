@@ -1,4 +1,4 @@
-//! Reference trajectories: analytic q̇_d, q̈_d against finite differences of q_d (issue 3, test 4),
+//! Reference trajectories: analytic q̇_d, q̈_d against finite differences of q_d,
 //! the IK working mode against σ, singularity margins and refusals.
 
 use fivebar_core::control::trajectory::{SingularityKind, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};

@@ -1,4 +1,4 @@
-//! Physics tests of issue 2 (1-3): Θ_n, the load mapping, the structure of D', C', g' and of the
+//! Physics tests: Θ_n, the load mapping, the structure of D', C', g' and of the
 //! reduced D, C, g, the regressors (2.17), and inverse/forward kinematics.
 
 use fivebar_core::physics::dynamics::*;

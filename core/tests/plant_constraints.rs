@@ -1,4 +1,4 @@
-//! Issue 2, test 5: the GGL DAE keeps the position and velocity constraints, |φ| ≤ 1e-10 m and
+//! The GGL DAE keeps the position and velocity constraints, |φ| ≤ 1e-10 m and
 //! |Φ_q' v| ≤ 1e-10 m/s, over 2 s of scenario (b); the index-1 DAE, which only enforces the
 //! acceleration-level constraint, drifts off both (printed next to it, and required to be
 //! visibly larger, since that is the point of GGL).

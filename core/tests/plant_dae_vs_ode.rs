@@ -1,4 +1,4 @@
-//! Issue 2, tests 6 and 7: the unreduced DAE (GGL, IDA) and the reduced ODE (ARKODE) integrate
+//! The unreduced DAE (GGL, IDA) and the reduced ODE (ARKODE) integrate
 //! the same mechanics: from the same initial state, through scenarios (a)-(d), they agree to
 //! 1e-7 rad on all four joints, and σ applied to the ODE's (q1, q2) reproduces the DAE's q3, q4.
 //! A 100 g end-effector load changes the motion measurably, and both formulations still agree

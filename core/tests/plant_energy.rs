@@ -1,4 +1,4 @@
-//! Issue 2, test 4: energy. In free fall (d) the mechanical energy is conserved to a relative
+//! Energy. In free fall (d) the mechanical energy is conserved to a relative
 //! 1e-8 by every formulation at tight tolerance; in (a)-(c) the change of energy equals the work
 //! of the joint torques, ∫ (q̇1 u1 + q̇2 u2) dt, to the same order. Under zero-order hold the work
 //! of one step is exactly u·(q(t+h) - q(t)), so it is integrated without quadrature error.

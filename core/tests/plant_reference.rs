@@ -1,5 +1,5 @@
 //! Each formulation against an independent tight reference: the GGL DAE at rtol 1e-13, over
-//! scenarios (a)-(d) of issue 2 (2 s, 0.8 ms zero-order-hold steps, (d) stopped at
+//! scenarios (a)-(d) of `plant_common` (2 s, 0.8 ms zero-order-hold steps, (d) stopped at
 //! |sin(q1+q3-q2-q4)| = 0.2 as in `plant_dae_vs_ode.rs`).
 //!
 //! The reduced ODE (ARKODE, Dormand-Prince) must stay within its own relative tolerance of the

@@ -1,4 +1,4 @@
-//! Issue 2, test 8: left falling from Configuration 1 for 1 s, the DAE passes through the
+//! Left falling from Configuration 1 for 1 s, the DAE passes through the
 //! singular set sin(q1+q3-q2-q4) = 0 without error, conserving energy, and reports the
 //! singularity measure; the reduced ODE refuses with the typed singularity error.
 mod plant_common;

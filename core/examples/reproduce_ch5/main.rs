@@ -6,7 +6,7 @@
 //!
 //! Usage: cargo run --release -p fivebar-core --example reproduce_ch5 -- [--full] [--out FILE]
 //!        [--no-deadzone] [--csv-dir DIR] [--plant ggl|ode|rk4]
-//! * `--plant`: `ggl` (default) the GGL-stabilised DAE (IDA, `solvers::new_plant`), `ode` the
+//! * `--plant`: `ggl` (default) the GGL-stabilised DAE (IDA, `plant::new_plant`), `ode` the
 //!   reduced ODE (2.8) by ARKODE, `rk4` the reduced ODE by fixed-step RK4 (2 steps per sample, the
 //!   plant of the tests; no SUNDIALS);
 //! * default: set point (Tables 5-1, 5-2), circles at f = 0.2 Hz (5-7, 5-8), line and square

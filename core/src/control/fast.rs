@@ -4,7 +4,7 @@
 //! on the full regressor), reorganised so that nothing is computed twice:
 //!
 //! * every quantity of the measured configuration is a polynomial in the sines and cosines of the
-//!   four absolute link angles q1, q2, q1+q3, q2+q4 ([`LinkTrig`]). σ (2.10) constructs the end
+//!   four absolute link angles q1, q2, q1+q3, q2+q4 ([`LinkTrig`] of `crate::physics::fast`). σ (2.10) constructs the end
 //!   effector as a point, so these come straight from its geometry ([`LinkTrig::sigma`]): two
 //!   `sin_cos` and two square roots, no arctangent, and the angles q3, q4 are never formed;
 //! * Φ_q', Φ̇_q' (2.15), ρ (2.14), ρ̇ (2.16) and the per-arm factors of the regressor share those
@@ -17,10 +17,9 @@
 //!   and takes sin, cos of the joint angles from the triangle (law of cosines) instead of
 //!   re-evaluating them ([`inverse_kinematics_motion`]).
 //!
-//! * sines and cosines come from [`sin_cos`] (fdlibm's algorithm, within 1 ulp of libm's) instead
-//!   of glibc's `sincos`, which saves and restores the rounding mode on every call: ≈ 10 % of the
-//!   sample's time on this machine (an fdlibm `atan2` in place of glibc's `atan2` and `acos` was
-//!   tried and gave nothing, so the IK keeps libm's).
+//! * sines and cosines come from [`sin_cos`] (`crate::physics::fast`: fdlibm's algorithm, within
+//!   1 ulp of libm's) instead of glibc's `sincos`, which saves and restores the rounding mode on
+//!   every call; the IK keeps libm's `atan2` and `acos` (docs/performance.md, "Controller sample").
 //!
 //! Nothing is cached across samples: every call starts from the configuration's current geometry,
 //! gains and Θ. The results equal those of the reference path up to rounding
@@ -308,14 +307,7 @@ pub fn reference(traj: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference
     match cartesian(traj, t) {
         None => traj.reference(geom, t),
         Some((p, pd, pdd)) => {
-            let JointMotion { q, qd, qdd } = inverse_kinematics_motion(geom, &p, &pd, &pdd, WorkingMode::CONFIG1)?;
-            Ok(Reference {
-                q: Vec2::new(q[0], q[1]),
-                qd: Vec2::new(qd[0], qd[1]),
-                qdd: Vec2::new(qdd[0], qdd[1]),
-                qp: q,
-                ee: p,
-            })
+            Ok(Reference::from_motion(inverse_kinematics_motion(geom, &p, &pd, &pdd, WorkingMode::CONFIG1)?, p))
         }
     }
 }

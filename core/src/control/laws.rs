@@ -348,28 +348,3 @@ fn pd_common<R: RegressorOps>(
     let w = kv[0] * s[0] * s[0] + kv[1] * s[1] * s[1];
     LawOutput { u, v, theta_hat_dot, w }
 }
-
-/// Dispatches to the law of `kind` for a set-point (`set_point = true`) or tracking task.
-/// For BS and PD, `theta_hat` is the nominal Θ and nothing adapts.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-pub fn evaluate<R: RegressorOps>(
-    kind: LawKind,
-    set_point: bool,
-    bs: &BacksteppingGains,
-    pd: &PdGains,
-    x: &LawInput<R>,
-    theta_hat: &Theta,
-    gamma: &Theta,
-    gamma_pd_set_point: &Theta,
-    theta_ref: &Theta,
-) -> LawOutput {
-    match kind {
-        LawKind::AdaptiveBackstepping => backstepping(bs, x, theta_hat, Some(gamma), theta_ref),
-        LawKind::Backstepping => backstepping(bs, x, theta_hat, None, theta_ref),
-        LawKind::AdaptivePd if set_point => pd_set_point(pd, x, theta_hat, Some(gamma_pd_set_point), theta_ref),
-        LawKind::AdaptivePd => pd_tracking(pd, x, theta_hat, Some(gamma), theta_ref),
-        LawKind::Pd if set_point => pd_set_point(pd, x, theta_hat, None, theta_ref),
-        LawKind::Pd => pd_tracking(pd, x, theta_hat, None, theta_ref),
-    }
-}

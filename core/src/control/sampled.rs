@@ -453,7 +453,7 @@ impl SampledController {
         let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot: *qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg };
         let c = &self.config;
         let theta_ref = Theta::from_column_slice(&c.theta_lyapunov);
-        // The same dispatch as laws::evaluate, building only the γ the law uses.
+        // The law of `c.law` for the set point or the tracking task, building only the γ it uses.
         let (bs, pd) = (BacksteppingGains { c: c.c }, PdGains { kp: c.kp, kv: c.kv });
         let set_point = self.trajectory.is_set_point();
         match c.law {

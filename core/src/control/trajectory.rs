@@ -38,6 +38,15 @@ pub struct Reference {
     pub ee: Vec2,
 }
 
+impl Reference {
+    /// The reference of the joint motion `m` that moves the end effector along `ee`.
+    #[inline(always)]
+    pub fn from_motion(m: JointMotion, ee: Vec2) -> Self {
+        let JointMotion { q, qd, qdd } = m;
+        Reference { q: Vec2::new(q[0], q[1]), qd: Vec2::new(qd[0], qd[1]), qdd: Vec2::new(qdd[0], qdd[1]), qp: q, ee }
+    }
+}
+
 /// Path of the end effector or joint targets.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Trajectory {
@@ -209,14 +218,7 @@ impl Trajectory {
             }
             _ => {
                 let (p, pd, pdd) = self.cartesian(t).expect("Cartesian trajectory");
-                let JointMotion { q, qd, qdd } = geom.inverse_kinematics_motion(&p, &pd, &pdd, WorkingMode::CONFIG1)?;
-                Ok(Reference {
-                    q: Vec2::new(q[0], q[1]),
-                    qd: Vec2::new(qd[0], qd[1]),
-                    qdd: Vec2::new(qdd[0], qdd[1]),
-                    qp: q,
-                    ee: p,
-                })
+                Ok(Reference::from_motion(geom.inverse_kinematics_motion(&p, &pd, &pdd, WorkingMode::CONFIG1)?, p))
             }
         }
     }

@@ -36,7 +36,7 @@ pub struct LinkTrig {
 
 impl LinkTrig {
     /// From the absolute link angles; q3, q4 by the subtraction theorems.
-    #[inline]
+    #[inline(always)]
     fn from_absolute(s: [f64; 4], c: [f64; 4]) -> Self {
         let [s1, s2, s13, s24] = s;
         let [c1, c2, c13, c24] = c;
@@ -78,8 +78,9 @@ impl LinkTrig {
     /// σ(q) of (2.10) as link trigonometry: the same construction and the same errors as
     /// [`Geometry::sigma`] (assembly mode of Configuration 1), with the directions of links 3
     /// and 4 read off the constructed end effector (unit vectors from the elbows) instead of
-    /// through arctangents.
-    #[inline]
+    /// through arctangents. Always inlined: its callers are the controller sample and the ODE
+    /// right-hand side, which use a few of its twelve values each.
+    #[inline(always)]
     pub fn sigma(geom: &Geometry, q: &Vec2) -> Result<Self, KinematicsError> {
         if !(q[0].is_finite() && q[1].is_finite()) {
             return Err(KinematicsError::NotFinite { what: "joint angle q1 or q2" });

@@ -69,13 +69,13 @@ impl<const NZ: usize, const N: usize> Default for BlockLu<NZ, N> {
 /// (q1, q3) and (q2, q4): when the entries between the arms are zero, two 2 × 2 inverses.
 #[inline]
 fn inverse4(m: &nalgebra::Matrix4<f64>) -> Option<nalgebra::Matrix4<f64>> {
-    let [(a1, p1, _), (a2, p2, _)] = ARMS;
-    let decoupled = [a1, p1].iter().all(|&i| [a2, p2].iter().all(|&j| m[(i, j)] == 0.0 && m[(j, i)] == 0.0));
+    const PAIRS: [[usize; 2]; 2] = [[ARMS[0].0, ARMS[0].1], [ARMS[1].0, ARMS[1].1]];
+    let decoupled = PAIRS[0].iter().all(|&i| PAIRS[1].iter().all(|&j| m[(i, j)] == 0.0 && m[(j, i)] == 0.0));
     if !decoupled {
         return m.try_inverse();
     }
     let mut inv = nalgebra::Matrix4::zeros();
-    for (a, p, _) in ARMS {
+    for [a, p] in PAIRS {
         let (m11, m12, m21, m22) = (m[(a, a)], m[(a, p)], m[(p, a)], m[(p, p)]);
         let det = m11 * m22 - m12 * m21;
         if det == 0.0 || !det.is_finite() {
@@ -96,6 +96,7 @@ impl<const NZ: usize, const N: usize> BlockLu<NZ, N> {
         self.use_dense
     }
 
+    #[inline]
     fn factor_blocks(&mut self, data: &[f64]) -> bool {
         let at = |i: usize, j: usize| data[j * N + i];
         for j in 0..4 {
@@ -149,6 +150,7 @@ impl<const NZ: usize, const N: usize> BlockLu<NZ, N> {
 impl<const NZ: usize, const N: usize> DirectSolver for BlockLu<NZ, N> {
     const N: usize = N;
 
+    #[inline]
     fn factor(&mut self, data: &[f64]) -> bool {
         self.ok = false;
         self.use_dense = !self.factor_blocks(data);
@@ -156,6 +158,7 @@ impl<const NZ: usize, const N: usize> DirectSolver for BlockLu<NZ, N> {
         self.ok
     }
 
+    #[inline]
     fn solve(&self, x: &mut [f64]) -> bool {
         if !self.ok {
             return false;

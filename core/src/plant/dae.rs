@@ -304,9 +304,8 @@ pub const ALG_ATOL: f64 = 1e-2;
 
 /// Angles are measured on this scale (rad) in the error test: their weight is
 /// 1 / (rtol (|q_i| + 1 rad) + atol). The origin of an angle is arbitrary, so a relative
-/// tolerance on |q_i| alone would demand 1e-12 rad absolute accuracy of a joint that swings
-/// through 0 at rtol 1e-10, atol 1e-12 (measured: 100 times the IDA steps while q1 crosses 0
-/// in the free fall, and IDA_TOO_MUCH_WORK at atol 1e-14).
+/// tolerance on |q_i| alone would demand an absolute accuracy of atol from a joint that swings
+/// through 0 (docs/performance.md has what that costs in the free fall).
 pub const ANGLE_SCALE: f64 = 1.0;
 
 /// Error-test weight of an angle: rtol·(|q| + [`ANGLE_SCALE`]) + atol.
@@ -315,8 +314,11 @@ fn angle_weight(rtol: f64, atol: f64, q: f64) -> f64 {
     rtol * (q.abs() + ANGLE_SCALE) + atol
 }
 
-/// Initial step after a restart: a tenth of the step whose order-1 local error ½h²‖ÿ‖ (WRMS norm
-/// `accel_norm` of the second derivatives) equals 1, capped at the communication step `h`.
+/// The initial step of IDA's first (order-1) step after a restart:
+/// h0 = min(h, 0.1 √(0.5 / a)), a tenth of the step at which the order-1 local error ½ h0² a
+/// equals a quarter of the tolerance, where a = `accel_norm` is the weighted RMS norm of the
+/// second derivatives (1 = the tolerance) and `h` the communication step. h0 = h when a is 0 or
+/// not finite.
 #[inline]
 fn restart_step(accel_norm: f64, h: f64) -> f64 {
     if accel_norm > 0.0 && accel_norm.is_finite() {
@@ -421,13 +423,13 @@ impl DaePlant {
         self.ida.context().last_error_message()
     }
 
-    /// Initial step for IDA's first (order-1) step after the restart: a tenth of the step whose
-    /// backward-Euler local error ½ h² |q̈'| equals a quarter of the tolerance (weighted RMS),
-    /// bounded by h. IDA's own choice (0.001 (tout - t), cut by 0.5/|ẏ|) is far too small
-    /// here because ẏ includes v̇; a step at the error limit, on the other hand, leaves an
-    /// order-1 error of the full tolerance at every communication point, which dominates the
-    /// global error of a run of many short steps (measured: 10 to 100 times the error of
-    /// this choice, for the same number of IDA steps).
+    /// The initial step after the restart for the communication step `h`: [`restart_step`] of
+    /// the weighted RMS norm of q̈' = v̇ (the angles' error weights [`angle_weight`], over all
+    /// unknowns of the form, the others counting 0). IDA's own choice (0.001 (tout - t), cut by
+    /// 0.5/|ẏ|) is far too small here because ẏ includes v̇; a step at the error limit, on the
+    /// other hand, leaves an order-1 error of the full tolerance at every communication point,
+    /// which dominates the global error of a run of many short steps (docs/performance.md
+    /// compares the fractions of the limit).
     fn initial_step(&self, h: f64) -> f64 {
         let (y, yp) = (self.ida.y(), self.ida.yp());
         let mut s = 0.0;

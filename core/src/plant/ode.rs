@@ -9,14 +9,14 @@
 //! side failures for ARKODE (it retries with a smaller step) and become
 //! [`PlantError::Kinematics`] if they persist.
 //!
-//! Why a one-step method (see also [`crate::sundials::arkode`]): the torque jumps at every communication
-//! point, so a multistep method restarts at order 1 there. CVODE (BDF), used until this
-//! version, took 10 steps and 20 right-hand sides per 0.8 ms step and, restarted 2500 times in
-//! 2 s, left a global error of about 1e-7 rad at rtol 1e-10 (3e-6 rad at the default 1e-8).
-//! The Dormand-Prince pair covers a 0.8 ms (and a 5 ms) communication step in one step of 7
-//! right-hand sides, and its solution agrees with a rtol 1e-13 reference to 6e-10 rad at
-//! rtol 1e-8 already (`tests/plant_reference.rs`). Each step starts with the communication
-//! step itself as the trial step; a rejected trial costs one step and is counted.
+//! Why an explicit one-step method: under zero-order hold the torque jumps at every
+//! communication point, so a multistep method (BDF, Adams) restarts at order 1 there and climbs
+//! back with small steps. A Runge-Kutta method has no history: after a restart its first step is
+//! as accurate as any other, and one step of the Dormand-Prince 5(4) pair covers a 0.8 ms (and a
+//! 5 ms) communication step (docs/performance.md has the costs, `tests/plant_reference.rs`
+//! checks the accuracy against a tight reference). The reduced ODE is not stiff away from the
+//! singular set, which the plant refuses to cross anyway. Each step starts with the
+//! communication step itself as the trial step; a rejected trial costs one step and is counted.
 
 use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration};
 use crate::physics::kinematics::Geometry;

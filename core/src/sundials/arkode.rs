@@ -4,20 +4,12 @@
 //! include ARKODE's headers, so the handful of functions used here are declared below, copied
 //! from `arkode/arkode.h` and `arkode/arkode_erkstep.h` of the vendored SUNDIALS 7.1.1 (the
 //! constants are the values printed there).
-//!
-//! Why an explicit one-step method for the reduced ODE: under zero-order hold the torque jumps
-//! at every communication point, so every multistep integrator (CVODE's BDF or Adams) has to be
-//! restarted there and climbs back from order 1 with small steps (10 steps and 20 right-hand
-//! sides per 0.8 ms step, measured). A Runge-Kutta method has no history: after a restart its
-//! first step is as accurate as any other, and one step of the Dormand-Prince 5(4) pair covers a
-//! 0.8 ms communication step at rtol 1e-8 (measured: 7 right-hand sides). The reduced ODE is not stiff away from the singular
-//! set, which the plant refuses to cross anyway.
 
 use std::ffi::{c_int, c_long, c_void};
 
 use sundials_sys as sys;
 
-use super::callbacks::{cv_ewt, cv_rhs, cv_root, deref_to_core, Counters, OdeSystem, SolverCore};
+use super::callbacks::{deref_to_core, ode_ewt, ode_rhs, ode_root, Counters, OdeSystem, SolverCore};
 use super::context::{Context, NVector};
 use super::flags::{check_flag, null_error, solver_error, SolverError};
 
@@ -114,7 +106,7 @@ impl<S: OdeSystem> Erk<S> {
         let ctx = Context::new()?;
         let y = NVector::from_slice(&ctx, y0)?;
         // SAFETY: valid context and vector; ERKStepCreate copies y0.
-        let mem = unsafe { ERKStepCreate(Some(cv_rhs::<S>), t0, y.as_raw(), ctx.as_raw()) };
+        let mem = unsafe { ERKStepCreate(Some(ode_rhs::<S>), t0, y.as_raw(), ctx.as_raw()) };
         if mem.is_null() {
             return Err(null_error("ERKStepCreate"));
         }
@@ -126,12 +118,12 @@ impl<S: OdeSystem> Erk<S> {
             check_ark("ARKodeSetUserData", ARKodeSetUserData(mem, erk.core.user_data()), t0)?;
             check_ark("ERKStepSetTableNum", ERKStepSetTableNum(mem, table as c_int), t0)?;
             if has_weights {
-                check_ark("ARKodeWFtolerances", ARKodeWFtolerances(mem, Some(cv_ewt::<S>)), t0)?;
+                check_ark("ARKodeWFtolerances", ARKodeWFtolerances(mem, Some(ode_ewt::<S>)), t0)?;
             } else {
                 check_ark("ARKodeSStolerances", ARKodeSStolerances(mem, rtol, atol), t0)?;
             }
             if nroots > 0 {
-                check_ark("ARKodeRootInit", ARKodeRootInit(mem, nroots as c_int, Some(cv_root::<S>)), t0)?;
+                check_ark("ARKodeRootInit", ARKodeRootInit(mem, nroots as c_int, Some(ode_root::<S>)), t0)?;
                 check_ark("ARKodeSetNoInactiveRootWarn", ARKodeSetNoInactiveRootWarn(mem), t0)?;
             }
         }
@@ -159,7 +151,7 @@ impl<S: OdeSystem> Erk<S> {
     pub fn reinit(&mut self, t0: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory and vector.
         unsafe {
-            check_ark("ERKStepReInit", ERKStepReInit(self.core.mem, Some(cv_rhs::<S>), t0, self.core.y.as_raw()), t0)?
+            check_ark("ERKStepReInit", ERKStepReInit(self.core.mem, Some(ode_rhs::<S>), t0, self.core.y.as_raw()), t0)?
         };
         Ok(())
     }

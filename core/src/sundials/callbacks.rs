@@ -139,6 +139,34 @@ impl<S> Drop for SolverCore<S> {
     }
 }
 
+/// The system behind `user_data` and its number of unknowns.
+///
+/// # Safety
+/// `user_data` is the pointer of [`SolverCore::user_data`] of a live `SolverCore<S>`.
+#[inline]
+unsafe fn shared<'a, S>(user_data: *mut c_void) -> (&'a mut S, usize) {
+    let sh = &mut *(user_data as *mut Shared<S>);
+    (&mut sh.sys, sh.n)
+}
+
+/// The `n` values of a serial vector.
+///
+/// # Safety
+/// `v` is a serial `N_Vector` of length `n` that nothing else borrows mutably meanwhile.
+#[inline]
+unsafe fn values<'a>(v: sys::N_Vector, n: usize) -> &'a [f64] {
+    std::slice::from_raw_parts(sys::N_VGetArrayPointer(v), n)
+}
+
+/// The `n` values of a serial vector, mutably.
+///
+/// # Safety
+/// As [`values`], and nothing else borrows `v` meanwhile.
+#[inline]
+unsafe fn values_mut<'a>(v: sys::N_Vector, n: usize) -> &'a mut [f64] {
+    std::slice::from_raw_parts_mut(sys::N_VGetArrayPointer(v), n)
+}
+
 pub(crate) unsafe extern "C" fn ida_res<S: DaeSystem>(
     t: sys::sunrealtype,
     y: sys::N_Vector,
@@ -147,12 +175,8 @@ pub(crate) unsafe extern "C" fn ida_res<S: DaeSystem>(
     user_data: *mut c_void,
 ) -> c_int {
     guard(|| {
-        let sh = &mut *(user_data as *mut Shared<S>);
-        let n = sh.n;
-        let y = std::slice::from_raw_parts(sys::N_VGetArrayPointer(y), n);
-        let yp = std::slice::from_raw_parts(sys::N_VGetArrayPointer(yp), n);
-        let r = std::slice::from_raw_parts_mut(sys::N_VGetArrayPointer(r), n);
-        sh.sys.residual(t, y, yp, r)
+        let (sys, n) = shared::<S>(user_data);
+        sys.residual(t, values(y, n), values(yp, n), values_mut(r, n))
     })
 }
 
@@ -170,59 +194,46 @@ pub(crate) unsafe extern "C" fn ida_jac<S: DaeSystem>(
     _tmp3: sys::N_Vector,
 ) -> c_int {
     guard(|| {
-        let sh = &mut *(user_data as *mut Shared<S>);
-        let n = sh.n;
-        let y = std::slice::from_raw_parts(sys::N_VGetArrayPointer(y), n);
-        let yp = std::slice::from_raw_parts(sys::N_VGetArrayPointer(yp), n);
-        let r = std::slice::from_raw_parts(sys::N_VGetArrayPointer(r), n);
-        let data = std::slice::from_raw_parts_mut(sys::SUNDenseMatrix_Data(jac), n * n);
-        let mut view = DenseMut::new(data, n);
-        sh.sys.jacobian(t, cj, y, yp, r, &mut view)
+        let (sys, n) = shared::<S>(user_data);
+        let (y, yp, r) = (values(y, n), values(yp, n), values(r, n));
+        let mut view = DenseMut::new(std::slice::from_raw_parts_mut(sys::SUNDenseMatrix_Data(jac), n * n), n);
+        sys.jacobian(t, cj, y, yp, r, &mut view)
     })
 }
 
-pub(crate) unsafe extern "C" fn cv_rhs<S: OdeSystem>(
+pub(crate) unsafe extern "C" fn ode_rhs<S: OdeSystem>(
     t: sys::sunrealtype,
     y: sys::N_Vector,
     ydot: sys::N_Vector,
     user_data: *mut c_void,
 ) -> c_int {
     guard(|| {
-        let sh = &mut *(user_data as *mut Shared<S>);
-        let n = sh.n;
-        let y = std::slice::from_raw_parts(sys::N_VGetArrayPointer(y), n);
-        let ydot = std::slice::from_raw_parts_mut(sys::N_VGetArrayPointer(ydot), n);
-        sh.sys.rhs(t, y, ydot)
+        let (sys, n) = shared::<S>(user_data);
+        sys.rhs(t, values(y, n), values_mut(ydot, n))
     })
 }
 
-pub(crate) unsafe extern "C" fn cv_root<S: OdeSystem>(
+pub(crate) unsafe extern "C" fn ode_root<S: OdeSystem>(
     t: sys::sunrealtype,
     y: sys::N_Vector,
     gout: *mut sys::sunrealtype,
     user_data: *mut c_void,
 ) -> c_int {
     guard(|| {
-        let sh = &mut *(user_data as *mut Shared<S>);
-        let n = sh.n;
-        let m = sh.sys.num_roots();
-        let y = std::slice::from_raw_parts(sys::N_VGetArrayPointer(y), n);
-        let g = std::slice::from_raw_parts_mut(gout, m);
-        sh.sys.roots(t, y, g)
+        let (sys, n) = shared::<S>(user_data);
+        let g = std::slice::from_raw_parts_mut(gout, sys.num_roots());
+        sys.roots(t, values(y, n), g)
     })
 }
 
-pub(crate) unsafe extern "C" fn cv_ewt<S: OdeSystem>(
+pub(crate) unsafe extern "C" fn ode_ewt<S: OdeSystem>(
     y: sys::N_Vector,
     ewt: sys::N_Vector,
     user_data: *mut c_void,
 ) -> c_int {
     guard(|| {
-        let sh = &mut *(user_data as *mut Shared<S>);
-        let n = sh.n;
-        let y = std::slice::from_raw_parts(sys::N_VGetArrayPointer(y), n);
-        let w = std::slice::from_raw_parts_mut(sys::N_VGetArrayPointer(ewt), n);
-        sh.sys.error_weights(y, w)
+        let (sys, n) = shared::<S>(user_data);
+        sys.error_weights(values(y, n), values_mut(ewt, n))
     })
 }
 

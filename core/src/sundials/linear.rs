@@ -16,8 +16,7 @@ use super::flags::{null_error, SolverError};
 ///
 /// Replaces SUNDIALS' generic dense LU (SUNLinSol_Dense) for the small systems here. All inner
 /// loops run over the full, constant length N (the factors are kept in zero-padded columns), so
-/// they unroll and vectorise; that costs a few redundant multiplications by zero but is several
-/// times faster than triangular loops of varying length at these sizes.
+/// they unroll and vectorise, at the cost of a few redundant multiplications by zero.
 #[derive(Clone, Debug)]
 pub struct FixedLu<const N: usize> {
     /// Columns of L strictly below the diagonal (zero elsewhere; unit diagonal implied).

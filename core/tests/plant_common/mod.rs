@@ -1,4 +1,4 @@
-//! Shared scenarios of the plant tests (issue 2): motor model (5.2), input sequences, a runner
+//! Shared scenarios (a)-(d) of the plant tests: motor model (5.2), input sequences, a runner
 //! that records the trajectory, the work done by the motors and the constraint residuals.
 #![allow(dead_code)]
 
