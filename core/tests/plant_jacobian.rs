@@ -96,16 +96,7 @@ fn fused_residual_matches_physics_module() {
 fn fused_reduced_derivative_matches_physics_module() {
     use fivebar_core::plant::OdeEquations;
     let params = RobotParams::thesis().with_load(0.1);
-    let mut eq = OdeEquations {
-        theta: params.theta(),
-        geom: params.geometry(),
-        u: Vec2::zeros(),
-        threshold: 0.01,
-        rtol: 1e-8,
-        atol: 1e-10,
-        weight_scale: [1.0, 1.0],
-        last_error: None,
-    };
+    let mut eq = OdeEquations::new(&params, 0.01, 1e-8, 1e-10);
     let mut rng = Lcg(11);
     let mut checked = 0;
     for _ in 0..2000 {

@@ -20,7 +20,7 @@
 
 use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration};
 use crate::physics::kinematics::Geometry;
-use crate::physics::{KinematicsError, Theta, Vec2, Vec4};
+use crate::physics::{KinematicsError, RobotParams, Theta, Vec2, Vec4};
 
 use crate::physics::fast::{self, LinkTrig};
 use crate::sundials::{Erk, ErkTable, OdeSystem, SolverError, ARK_ROOT_RETURN};
@@ -55,6 +55,20 @@ pub struct OdeEquations {
 }
 
 impl OdeEquations {
+    /// The equations of `params` with zero torque and unit error-weight factors.
+    pub fn new(params: &RobotParams, threshold: f64, rtol: f64, atol: f64) -> Self {
+        OdeEquations {
+            theta: params.theta(),
+            geom: params.geometry(),
+            u: Vec2::zeros(),
+            threshold,
+            rtol,
+            atol,
+            weight_scale: [1.0, 1.0],
+            last_error: None,
+        }
+    }
+
     /// ẋ = f(x): (q̇, q̈) at x = (q, q̇); fails where σ does not exist or ρ is undefined.
     pub fn derivative(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
         let q = Vec2::new(x[0], x[1]);
@@ -176,16 +190,7 @@ impl OdePlant {
         if cfg.formulation != Formulation::ReducedOde {
             return Err(PlantError::BadInput { what: "OdePlant needs formulation ReducedOde (3)".into() });
         }
-        let eq = OdeEquations {
-            theta: cfg.params.theta(),
-            geom: cfg.params.geometry(),
-            u: Vec2::zeros(),
-            threshold: cfg.singularity_threshold,
-            rtol: cfg.rtol,
-            atol: cfg.atol,
-            weight_scale: [1.0, 1.0],
-            last_error: None,
-        };
+        let eq = OdeEquations::new(&cfg.params, cfg.singularity_threshold, cfg.rtol, cfg.atol);
         let x0 = [q0[0], q0[1], qdot0[0], qdot0[1]];
         let erk = Erk::new(eq, 0.0, &x0, cfg.rtol, cfg.atol, ErkTable::DormandPrince745)?;
         let mut plant = OdePlant {
@@ -414,20 +419,9 @@ impl Plant for OdePlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::RobotParams;
 
     fn eq() -> OdeEquations {
-        let p = RobotParams::thesis();
-        OdeEquations {
-            theta: p.theta(),
-            geom: p.geometry(),
-            u: Vec2::zeros(),
-            threshold: 0.01,
-            rtol: 1e-8,
-            atol: 1e-10,
-            weight_scale: [1.0, 1.0],
-            last_error: None,
-        }
+        OdeEquations::new(&RobotParams::thesis(), 0.01, 1e-8, 1e-10)
     }
 
     #[test]
