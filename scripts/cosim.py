@@ -45,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="give the motor the backlash voltage dead zone that the controller's compensation "
                          "(section 5.1) inverts (motor.backlash=1): the chapter-5 virtual experiment")
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--locals", action="store_true",
+                    help="also record every Real local of the FMUs (der(...), lambda, mu, W, Va_eff) in the CSV")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--json", action="store_true", help="also print the norms and timings as JSON")
     return ap
@@ -91,7 +93,8 @@ def run(args) -> dict:
         fname = resolve(loop.ctrl, "controller", "frequency")
         freq = float(params["controller"][fname]) if fname in params["controller"] else args.frequency
         duration = nominal_duration(args.task, args.radius, freq, loop, params["controller"])
-    res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress)
+    res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress,
+                   record_locals=args.locals)
     desc = f"{args.controller} {args.task}"
     if args.task == "circle":
         from fivebar.config import resolve

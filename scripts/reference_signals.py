@@ -19,12 +19,13 @@ def main(argv=None) -> int:
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument("--write", type=Path)
     g.add_argument("--check", type=Path)
+    ap.add_argument("--outputs-only", action="store_true", help="leave out the Real locals of the FMUs")
     a = ap.parse_args(argv)
     if a.write:
-        write(a.write, all_runs())
+        write(a.write, all_runs(not a.outputs_only))
         print(f"[reference_signals] wrote {a.write}")
         return 0
-    problems = check(a.check)
+    problems = check(a.check, record_locals=not a.outputs_only)
     for p in problems:
         print(f"[reference_signals] {p}")
     print(f"[reference_signals] {'bit-identical' if not problems else 'DIFFERENT'}")

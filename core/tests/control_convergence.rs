@@ -1,15 +1,15 @@
-//! Issue 3, tests 2 and 3 in the continuous-time ideal loop:
+//! Convergence in the continuous-time ideal loop:
 //! * set point Configuration 1 → 2 → 1 (section 3.2 Case 1 gains, Θ̂(0) = [0.1 ×6, 1 ×4]):
 //!   ABS, BS and PD (exact compensation) end within 0.01°; APD ends at rest with
 //!   K_p e = g_o(q)(Θ̂ - Θ) (its equilibrium condition), i.e. a steady-state error;
 //! * circle r = 0.2 m, f = 0.2 Hz, tracking Case 1: joint error norms (reported next to Table 4-1);
 //! * adaptation with a 261 g load unknown to the nominal Θ of BS/PD.
 
-use fivebar_core::control::closed_loop::{run_ideal, Series};
 use fivebar_core::control::laws::{BacksteppingGains, LawKind, PdGains, THETA0_SIMULATION};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{Regressor, RobotParams, Theta, Vec2, CONFIG1_Q, CONFIG2_Q};
+use fivebar_core::sim::closed_loop::{run_ideal, Series};
 
 fn arr(t: &Theta) -> [f64; 10] {
     let mut a = [0.0; 10];
@@ -199,7 +199,7 @@ fn circle_case1_norms_reported() {
     }
 }
 
-/// Issue 3, test 3: 261 g load, BS/PD with the no-load nominal Θ, ABS/APD from Θ̂(0) (no-load
+/// 261 g load, BS/PD with the no-load nominal Θ, ABS/APD from Θ̂(0) (no-load
 /// experiment values are irrelevant in the ideal loop; we use the simulation Θ̂(0)).
 #[test]
 fn adaptation_with_261g_load() {

@@ -1,15 +1,15 @@
-//! Issue 3, test 1: in the continuous-time ideal loop (exact state feedback, RK4 with a small step
+//! In the continuous-time ideal loop (exact state feedback, RK4 with a small step
 //! on the combined state (q, q̇, Θ̂)), the Lyapunov functions V2 of (3.5)/(4.6) and V of
 //! (3.13)/(4.14) never increase beyond the integration tolerance, for ABS, BS, APD and PD, set
 //! point and tracking; and V(t) - V(0) equals -∫W dt with W the dissipation the derivation
 //! predicts ((3.12), (3.19), (4.13), (4.20)). Adaptive laws start from Θ̂(0) = [0.1 ×6, 1 ×4] ≠ Θ;
 //! BS and PD use the exact Θ (the theory's Θ̂ = Θ).
 
-use fivebar_core::control::closed_loop::{run_ideal, Series};
 use fivebar_core::control::laws::{BacksteppingGains, LawKind, PdGains, THETA0_SIMULATION};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
+use fivebar_core::sim::closed_loop::{run_ideal, Series};
 
 fn config(law: LawKind, traj: Trajectory, theta: [f64; 10]) -> ControllerConfig {
     let set_point = traj.is_set_point();

@@ -1,5 +1,5 @@
 //! Each formulation against an independent tight reference: the GGL DAE at rtol 1e-13, over
-//! scenarios (a)-(d) of issue 2 (2 s, 0.8 ms zero-order-hold steps, (d) stopped at
+//! scenarios (a)-(d) of `plant_common` (2 s, 0.8 ms zero-order-hold steps, (d) stopped at
 //! |sin(q1+q3-q2-q4)| = 0.2 as in `plant_dae_vs_ode.rs`).
 //!
 //! The reduced ODE (ARKODE, Dormand-Prince) must stay within its own relative tolerance of the
@@ -9,7 +9,7 @@
 mod plant_common;
 
 use fivebar_core::physics::RobotParams;
-use fivebar_core::solvers::Formulation;
+use fivebar_core::plant::Formulation;
 use plant_common::*;
 
 fn stop(s: Scenario) -> f64 {
@@ -54,7 +54,7 @@ fn reduced_ode_is_within_its_tolerance_of_a_tight_reference() {
 #[test]
 fn the_communication_step_does_not_change_a_constant_torque_motion() {
     use fivebar_core::physics::Vec2;
-    use fivebar_core::solvers::new_plant;
+    use fivebar_core::plant::new_plant;
     let p = RobotParams::thesis();
     for f in [Formulation::ReducedOde, Formulation::Ggl, Formulation::Index1] {
         let cfg = config(f, p, 1e-10, 1e-12);

@@ -1,10 +1,10 @@
 //! The `DCMotors` FMU: the DC gear-motor pair of section 5.1, eq. (5.2), from
-//! `fivebar_core::control::motor`, with its optional inductance, friction and backlash dead zone.
+//! `fivebar_core::plant::motor`, with its optional inductance, friction and backlash dead zone.
 
 use std::sync::OnceLock;
 
-use fivebar_core::control::motor::{DcMotors as Motors, MotorConfig, MotorOutput};
 use fivebar_core::physics::Vec2;
+use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput};
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
 
@@ -93,34 +93,12 @@ impl DcMotorsFmu {
     }
 }
 
-/// The motor configuration from the parameter values; every constant of (5.2) must be > 0.
+/// The motor configuration from the parameter values, checked by [`MotorConfig::validate`]
+/// (every constant of (5.2) > 0, a non-empty dead zone, ...).
 pub fn config_from(v: &Values) -> Result<MotorConfig, ModelError> {
-    let c = declared().0.config(v)?;
-    let k = &c.constants;
-    for (name, x) in [("G", k.g), ("Kt", k.kt), ("Ke", k.ke), ("R", k.r), ("Vmax", k.vmax)] {
-        if x <= 0.0 {
-            return Err(ModelError::error(format!("parameter {name} = {x} must be > 0")));
-        }
-    }
-    if c.inductance > 0.0 && c.output_step <= 0.0 {
-        return Err(ModelError::error(format!("parameter output_step = {} s must be > 0 when L > 0", c.output_step)));
-    }
-    if c.coulomb[0] + c.coulomb[1] > 0.0 && c.coulomb_smoothing <= 0.0 {
-        return Err(ModelError::error(format!(
-            "parameter w_c = {} rad/s must be > 0 with Coulomb friction",
-            c.coulomb_smoothing
-        )));
-    }
-    for m in 0..2 {
-        let (lo, hi) = (c.backlash_v_minus[m], c.backlash_v_plus[m]);
-        if lo > hi {
-            return Err(ModelError::error(format!(
-                "parameters v_minus{0} = {lo} V > v_plus{0} = {hi} V: the dead zone is empty",
-                m + 1
-            )));
-        }
-    }
-    Ok(c)
+    let cfg = declared().0.config(v)?;
+    cfg.validate().map_err(|e| ModelError::error(e.to_string()))?;
+    Ok(cfg)
 }
 
 impl Model for DcMotorsFmu {

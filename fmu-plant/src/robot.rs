@@ -5,7 +5,7 @@ use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
 use fivebar_core::physics::{Vec2, Vec4};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot};
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot};
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
 
@@ -60,7 +60,7 @@ fn declare() -> Decl {
     d.param("rtol", 1, "Relative tolerance of IDA/ARKODE", |c, _| &mut c.plant.rtol).unit("1").range(0.0, 1.0);
     d.param("atol", 1, "Absolute tolerance of IDA/ARKODE", |c, _| &mut c.plant.atol).unit("1").range(0.0, 1.0);
     d.param("singularity_threshold", 1, "The reduced ODE (formulation 3) stops with fmi2Discard when |sin(q1+q3-q2-q4)| falls below this", |c, _| &mut c.plant.singularity_threshold).unit("1").range(0.0, 1.0);
-    d.local("der(q{i})", 4, "Time derivative of q{i}", |y, i| y.qd[i]).unit("rad/s").derivative_of("q{i}");
+    d.local("der(q{i})", 4, "Time derivative of q{i}", |y, i| y.der_q[i]).unit("rad/s").derivative_of("q{i}");
     d.local("der(dq{i})", 4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}");
     d.local("lambda1", 1, "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[0]).unit("N");
     d.local("lambda2", 1, "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[1]).unit("N");

@@ -3,11 +3,15 @@
 Runs the two loops of scripts/run (the README loop: ABS, circle r = 0.15 m, f = 0.1 Hz, 100 g,
 GGL plant, motor dead zone; the DAE-vs-ODE loop: the same with each plant formulation and the
 check settings of scripts/dae_vs_ode.py) and records, for every communication step, a 64-bit
-BLAKE2b digest of the IEEE-754 bytes of every Real output of each FMU (plant, controller,
+BLAKE2b digest of the IEEE-754 bytes of every Real output and local of each FMU (plant, controller,
 motor). `--write FILE` writes the fingerprint (gzip CSV); `--check FILE` recomputes it and
 reports the first step and FMU whose outputs differ by a single bit.
 
-  .venv/bin/python scripts/reference_signals.py --write tests/reference/closed_loop_bits.csv.gz
+  FIVEBAR_FMU_DIR=<the FMUs of the reference code> \
+      .venv/bin/python scripts/reference_signals.py --write tests/reference/closed_loop_bits.csv.gz
+
+The committed fingerprint was made so from the FMUs of commit 0fa7a3d (before the
+single-declaration refactor and the core floors).
 
 The README loop is run as the README runs it (scripts/cosim.py in a subprocess, whose CSV holds
 every value at %.17g, which reads back exactly).
@@ -34,10 +38,11 @@ README_ARGS = ["--controller", "ABS", "--task", "circle", "--radius", "0.15", "-
                "--load", "100", "--formulation", "ggl", "--deadzone", "--no-plots", "--no-progress"]
 
 
-def readme_run():
+def readme_run(record_locals=False):
     """(columns, time, data) of the README loop, read back from the CSV cosim writes (%.17g is exact)."""
     with tempfile.TemporaryDirectory() as d:
-        subprocess.run([sys.executable, str(SCRIPTS / "cosim.py"), *README_ARGS, "--out", d, "--stem", "readme"],
+        extra = ["--locals"] if record_locals else []
+        subprocess.run([sys.executable, str(SCRIPTS / "cosim.py"), *README_ARGS, *extra, "--out", d, "--stem", "readme"],
                        check=True, stdout=subprocess.DEVNULL)
         path = Path(d) / "readme.csv"
         cols = path.read_text().split("\n", 1)[0].split(",")[1:]
@@ -45,14 +50,16 @@ def readme_run():
     return cols, data[:, 0], data[:, 1:]
 
 
-def dae_vs_ode_runs():
-    _, runs = compare("ABS", "circle", 0.15, 0.1, 100.0, None, ["motor.backlash=1"])
+def dae_vs_ode_runs(record_locals=False):
+    _, runs = compare("ABS", "circle", 0.15, 0.1, 100.0, None, ["motor.backlash=1"], record_locals=record_locals)
     return {form: (res.columns, res.t, res.data) for form, res in runs.items()}
 
 
-def all_runs():
-    runs = {"readme": readme_run()}
-    for form, r in dae_vs_ode_runs().items():
+def all_runs(record_locals=True):
+    """The README loop and the three DAE-vs-ODE loops, with every Real output and (by default)
+    every Real local of the FMUs (der(q), der(dq), lambda, mu, phi_dot_norm, plant_time, Va_eff, W)."""
+    runs = {"readme": readme_run(record_locals)}
+    for form, r in dae_vs_ode_runs(record_locals).items():
         runs[f"dae_vs_ode_{form}"] = r
     return runs
 
@@ -97,10 +104,10 @@ def read(path: Path):
     return cols, rows
 
 
-def check(path: Path, runs=None) -> list[str]:
+def check(path: Path, runs=None, record_locals=True) -> list[str]:
     """Differences between the FMUs' outputs now and the fingerprint in `path` (empty: bit-identical)."""
     ref_cols, ref_rows = read(path)
-    runs = runs or all_runs()
+    runs = runs or all_runs(record_locals)
     problems = []
     for name, rows in ref_rows.items():
         if name not in runs:

@@ -16,7 +16,7 @@ NAMES = {"ggl": "GGL index-2 DAE", "index1": "index-1 DAE", "ode": "reduced ODE"
 
 
 def compare(controller="ABS", task="circle", radius=None, frequency=None, load=0.0, duration=None,
-            params=None, h=H, progress=False, keep_quantization=False):
+            params=None, h=H, progress=False, keep_quantization=False, record_locals=False):
     loop = ClosedLoop(controller)
     params = list(params or [])
     if not keep_quantization:
@@ -27,7 +27,7 @@ def compare(controller="ABS", task="circle", radius=None, frequency=None, load=0
         apply_param_args(loop, p, params)
         dur = duration if duration is not None else nominal_duration(task, radius, frequency, loop)
         t0 = time.perf_counter()
-        res = loop.run(p, duration=dur, h=h, progress=progress)
+        res = loop.run(p, duration=dur, h=h, progress=progress, record_locals=record_locals)
         res.timing["total_s"] = time.perf_counter() - t0
         runs[form] = res
     qcols = [f"plant.q{i}" for i in range(1, 5)]

@@ -80,9 +80,11 @@ def check_interface(fmu: FMU, role: str) -> None:
                                f"Real {causality} '{n}'")
 
 
-def _order(fmu: FMU, role: str) -> list[str]:
+def _order(fmu: FMU, role: str, locals_too: bool = False) -> list[str]:
     first = INTERFACE[role]["outputs"]
     rest = [n for n in fmu.outputs if n not in first and fmu.var(n).type == "Real"]
+    if locals_too:
+        rest += [v.name for v in fmu.vars.values() if v.causality == "local" and v.type == "Real"]
     return first + rest
 
 
@@ -118,8 +120,12 @@ class ClosedLoop:
             f.reset()
 
     def run(self, params: dict | None = None, duration: float = 20.0, h: float = H,
-            progress: bool = False, tolerance: float | None = None, start_on_reference: bool = True) -> Result:
+            progress: bool = False, tolerance: float | None = None, start_on_reference: bool = True,
+            record_locals: bool = False) -> Result:
         """params: {role: {name: value}} with role in plant/motor/controller.
+
+        record_locals: also record every Real local (der(...), lambda, mu, W, Va_eff, ...) at
+        every step, after the outputs.
 
         start_on_reference: for the tracking tasks (controller task 2-4) the robot starts at
         rest at q_d(0) (as the Rust loop: Trajectory::initial_state, StartState::AtRest),
@@ -145,9 +151,9 @@ class ClosedLoop:
         # -- initialization: plant, then controller (inputs = plant's initial q),
         #    then motor (inputs = controller's initial Va and plant's dq)
         plant.initialize(plant_params, 0.0, stop, tolerance)
-        pcols = _order(plant, "plant")
-        ccols = _order(ctrl, "controller")
-        mcols = _order(motor, "motor")
+        pcols = _order(plant, "plant", record_locals)
+        ccols = _order(ctrl, "controller", record_locals)
+        mcols = _order(motor, "motor", record_locals)
         y0 = plant.slave.getReal([plant.var(c).vr for c in pcols])
         for k, val in params.get("controller", {}).items():
             ctrl.set_value(k, val)

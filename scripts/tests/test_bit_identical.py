@@ -1,5 +1,5 @@
 """The README closed loop and the DAE-vs-ODE loop through the built FMUs give, at every step, the
-same bits in every Real output as the code that made tests/reference/closed_loop_bits.csv.gz
+same bits in every Real output and local as the code that made tests/reference/closed_loop_bits.csv.gz
 (scripts/reference_signals.py --write). A refactor must keep this test green; a change of
 behaviour must regenerate the fingerprint in the same commit and say why."""
 

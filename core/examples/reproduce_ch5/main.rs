@@ -6,7 +6,7 @@
 //!
 //! Usage: cargo run --release -p fivebar-core --example reproduce_ch5 -- [--full] [--out FILE]
 //!        [--no-deadzone] [--csv-dir DIR] [--plant ggl|ode|rk4]
-//! * `--plant`: `ggl` (default) the GGL-stabilised DAE (IDA, `solvers::new_plant`), `ode` the
+//! * `--plant`: `ggl` (default) the GGL-stabilised DAE (IDA, `plant::new_plant`), `ode` the
 //!   reduced ODE (2.8) by ARKODE, `rk4` the reduced ODE by fixed-step RK4 (2 steps per sample, the
 //!   plant of the tests; no SUNDIALS);
 //! * default: set point (Tables 5-1, 5-2), circles at f = 0.2 Hz (5-7, 5-8), line and square
@@ -18,13 +18,14 @@ mod thesis_tables;
 
 use std::fmt::Write as _;
 
-use fivebar_core::control::closed_loop::{run_sampled, Rk4ReducedPlant, Series};
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::motor::{DcMotors, MotorConfig};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig};
+use fivebar_core::plant::motor::{DcMotors, MotorConfig};
+use fivebar_core::plant::Rk4ReducedPlant;
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig};
+use fivebar_core::sim::closed_loop::{run_sampled, Series};
 
 const BEGIN: &str = "<!-- reproduce_ch5:begin -->";
 const END: &str = "<!-- reproduce_ch5:end -->";

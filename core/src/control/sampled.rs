@@ -22,11 +22,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::fast::{self, LinkTrig, Reduced2};
+use super::fast::{self, Reduced2};
 use super::laws::{self, BacksteppingGains, LawInput, LawKind, LawOutput, PdGains, RegressorOps};
-use super::motor::MotorConstants;
 use super::trajectory::{Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
+use crate::physics::fast::LinkTrig;
 use crate::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, CONFIG1_Q, CONFIG2_Q};
+use crate::plant::motor::MotorConstants;
 
 /// The reference task (the controller FMUs' `task` codes 1..4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -471,7 +472,7 @@ impl SampledController {
         let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot: *qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg };
         let c = &self.config;
         let theta_ref = Theta::from_column_slice(&c.theta_lyapunov);
-        // The same dispatch as laws::evaluate, building only the γ the law uses.
+        // The law of `c.law` for the set point or the tracking task, building only the γ it uses.
         let (bs, pd) = (&c.backstepping, &c.pd);
         let set_point = self.trajectory.is_set_point();
         match c.law {

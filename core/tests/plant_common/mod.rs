@@ -1,9 +1,9 @@
-//! Shared scenarios of the plant tests (issue 2): motor model (5.2), input sequences, a runner
+//! Shared scenarios (a)-(d) of the plant tests: motor model (5.2), input sequences, a runner
 //! that records the trajectory, the work done by the motors and the constraint residuals.
 #![allow(dead_code)]
 
 use fivebar_core::physics::{RobotParams, Vec2, Vec4, CONFIG1_Q};
-use fivebar_core::solvers::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput};
+use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput};
 
 /// Sampling period of the experiments (section 5.1): 0.8 ms.
 pub const H: f64 = 0.8e-3;

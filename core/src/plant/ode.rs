@@ -9,23 +9,23 @@
 //! side failures for ARKODE (it retries with a smaller step) and become
 //! [`PlantError::Kinematics`] if they persist.
 //!
-//! Why a one-step method (see also [`super::arkode`]): the torque jumps at every communication
-//! point, so a multistep method restarts at order 1 there. CVODE (BDF), used until this
-//! version, took 10 steps and 20 right-hand sides per 0.8 ms step and, restarted 2500 times in
-//! 2 s, left a global error of about 1e-7 rad at rtol 1e-10 (3e-6 rad at the default 1e-8).
-//! The Dormand-Prince pair covers a 0.8 ms (and a 5 ms) communication step in one step of 7
-//! right-hand sides, and its solution agrees with a rtol 1e-13 reference to 6e-10 rad at
-//! rtol 1e-8 already (`tests/plant_reference.rs`). Each step starts with the communication
-//! step itself as the trial step; a rejected trial costs one step and is counted.
+//! Why an explicit one-step method: under zero-order hold the torque jumps at every
+//! communication point, so a multistep method (BDF, Adams) restarts at order 1 there and climbs
+//! back with small steps. A Runge-Kutta method has no history: after a restart its first step is
+//! as accurate as any other, and one step of the Dormand-Prince 5(4) pair covers a 0.8 ms (and a
+//! 5 ms) communication step (docs/performance.md has the costs, `tests/plant_reference.rs`
+//! checks the accuracy against a tight reference). The reduced ODE is not stiff away from the
+//! singular set, which the plant refuses to cross anyway. Each step starts with the
+//! communication step itself as the trial step; a rejected trial costs one step and is counted.
 
 use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration};
 use crate::physics::kinematics::Geometry;
-use crate::physics::{KinematicsError, Theta, Vec2, Vec4};
+use crate::physics::{KinematicsError, RobotParams, Theta, Vec2, Vec4};
 
-use super::arkode::{Erk, ErkTable, ARK_ROOT_RETURN};
+use crate::physics::fast::{self, LinkTrig};
+use crate::sundials::{Erk, ErkTable, OdeSystem, SolverError, ARK_ROOT_RETURN};
+
 use super::dae::ANGLE_SCALE;
-use super::fused::{self, Trig};
-use super::sundials::OdeSystem;
 use super::{
     validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
     SolverStats,
@@ -55,16 +55,30 @@ pub struct OdeEquations {
 }
 
 impl OdeEquations {
+    /// The equations of `params` with zero torque and unit error-weight factors.
+    pub fn new(params: &RobotParams, threshold: f64, rtol: f64, atol: f64) -> Self {
+        OdeEquations {
+            theta: params.theta(),
+            geom: params.geometry(),
+            u: Vec2::zeros(),
+            threshold,
+            rtol,
+            atol,
+            weight_scale: [1.0, 1.0],
+            last_error: None,
+        }
+    }
+
     /// ẋ = f(x): (q̇, q̈) at x = (q, q̇); fails where σ does not exist or ρ is undefined.
     pub fn derivative(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
         let q = Vec2::new(x[0], x[1]);
         let qd = Vec2::new(x[2], x[3]);
-        let tr = Trig::from_sigma(&self.geom, &q)?;
+        let tr = LinkTrig::sigma(&self.geom, &q)?;
         let s = tr.singularity();
         if s.abs() < RHS_MIN_MEASURE || s.is_nan() {
             return Err(self.near_singular(&q, s));
         }
-        let (qdd, _) = fused::reduced_acceleration(&self.theta, &self.geom, &tr, &qd, &self.u);
+        let (qdd, _) = fast::reduced_acceleration(&self.theta, &self.geom, &tr, &qd, &self.u);
         Ok([qd[0], qd[1], qdd[0], qdd[1]])
     }
 
@@ -88,9 +102,9 @@ impl OdeEquations {
     /// Sets the error-weight factors from the state x (see `error_weights`).
     pub fn update_weight_scale(&mut self, x: &[f64]) {
         let mut s = [1.0, 1.0];
-        if let Ok(tr) = Trig::from_sigma(&self.geom, &Vec2::new(x[0], x[1])) {
+        if let Ok(tr) = LinkTrig::sigma(&self.geom, &Vec2::new(x[0], x[1])) {
             if tr.singularity().abs() > RHS_MIN_MEASURE {
-                let (rl, _) = fused::rho_lower(&fused::constraints(&self.geom, &tr).1);
+                let (rl, _) = fast::rho_lower(&fast::constraints(&self.geom, &tr).1);
                 for (i, si) in s.iter_mut().enumerate() {
                     *si = (1.0 + rl[(0, i)] * rl[(0, i)] + rl[(1, i)] * rl[(1, i)]).sqrt().min(MAX_WEIGHT_SCALE);
                 }
@@ -144,7 +158,7 @@ impl OdeSystem for OdeEquations {
     }
 
     fn roots(&mut self, _t: f64, y: &[f64], g: &mut [f64]) -> i32 {
-        match Trig::from_sigma(&self.geom, &Vec2::new(y[0], y[1])) {
+        match LinkTrig::sigma(&self.geom, &Vec2::new(y[0], y[1])) {
             Ok(tr) => {
                 g[0] = tr.singularity().abs() - self.threshold;
                 0
@@ -176,16 +190,7 @@ impl OdePlant {
         if cfg.formulation != Formulation::ReducedOde {
             return Err(PlantError::BadInput { what: "OdePlant needs formulation ReducedOde (3)".into() });
         }
-        let eq = OdeEquations {
-            theta: cfg.params.theta(),
-            geom: cfg.params.geometry(),
-            u: Vec2::zeros(),
-            threshold: cfg.singularity_threshold,
-            rtol: cfg.rtol,
-            atol: cfg.atol,
-            weight_scale: [1.0, 1.0],
-            last_error: None,
-        };
+        let eq = OdeEquations::new(&cfg.params, cfg.singularity_threshold, cfg.rtol, cfg.atol);
         let x0 = [q0[0], q0[1], qdot0[0], qdot0[1]];
         let erk = Erk::new(eq, 0.0, &x0, cfg.rtol, cfg.atol, ErkTable::DormandPrince745)?;
         let mut plant = OdePlant {
@@ -262,6 +267,8 @@ impl Plant for OdePlant {
                 (q, Vec4::new(y[2], y[3], f64::NAN, f64::NAN))
             }
         };
+        // q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16), with q̈ of the snapshot's ẋ.
+        let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
         PlantOutput {
             t: self.t,
             q,
@@ -271,13 +278,10 @@ impl Plant for OdePlant {
             phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
             energy: mechanical_energy(&eq.theta, &q, &qd),
             singularity: geom.singularity(&q),
-            // q̈' = ρ q̈ + ρ̇ q̇ for all four joints (2.9) from the reduced state's derivative.
-            qdd: {
-                let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
-                rho * Vec2::new(self.xdot[2], self.xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1])
-            },
             lambda: Vec2::zeros(),
             mu: Vec2::zeros(),
+            qdd: rho * Vec2::new(self.xdot[2], self.xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1]),
+            der_q: qd,
         }
     }
 
@@ -332,13 +336,13 @@ impl Plant for OdePlant {
                 let (y, _) = self.erk.parts_mut();
                 y.copy_from_slice(&x0);
                 match (e, kin) {
-                    (PlantError::Solver { flag_name, t, .. }, Some(k)) if is_rhs_failure(flag_name) => match k {
+                    (SolverError { flag_name, t, .. }, Some(k)) if is_rhs_failure(flag_name) => match k {
                         KinematicsError::NearSingular { q, measure, .. } => {
                             Err(PlantError::Singular { t, q, measure, threshold: self.cfg.singularity_threshold })
                         }
                         k => Err(PlantError::Kinematics(k)),
                     },
-                    (e, _) => Err(e),
+                    (e, _) => Err(e.into()),
                 }
             }
         }
@@ -415,20 +419,9 @@ impl Plant for OdePlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::RobotParams;
 
     fn eq() -> OdeEquations {
-        let p = RobotParams::thesis();
-        OdeEquations {
-            theta: p.theta(),
-            geom: p.geometry(),
-            u: Vec2::zeros(),
-            threshold: 0.01,
-            rtol: 1e-8,
-            atol: 1e-10,
-            weight_scale: [1.0, 1.0],
-            last_error: None,
-        }
+        OdeEquations::new(&RobotParams::thesis(), 0.01, 1e-8, 1e-10)
     }
 
     #[test]

@@ -20,7 +20,7 @@
 //!
 //! The Jacobian ∂F/∂y + c_j ∂F/∂ẏ is analytic ([`DaeEquations::jacobian`]; a test compares it
 //! with finite differences) and IDA's Newton systems with it are solved by block elimination
-//! ([`super::sundials::BlockLu`], falling back to a dense LU). Error weights: angles on a 1 rad
+//! ([`super::block_lu::BlockLu`], falling back to a dense LU). Error weights: angles on a 1 rad
 //! scale ([`ANGLE_SCALE`]), λ and μ only in the Newton test ([`ALG_ATOL`]).
 //!
 //! Each [`Plant::step`] re-initialises IDA at the communication point
@@ -32,11 +32,13 @@ use crate::physics::dynamics::{c_prime, d_prime, g_prime, mechanical_energy};
 use crate::physics::kinematics::Geometry;
 use crate::physics::{Mat2, Theta, Vec2, Vec4};
 
-use super::fused::{
+use crate::physics::fast::{
     accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials,
-    inertia, Trig,
+    inertia, LinkTrig,
 };
-use super::sundials::{DaeSystem, DenseMut, Ida, LinearSolverKind, Tolerances};
+use crate::sundials::{DaeSystem, DenseMut, Ida, Tolerances};
+
+use super::block_lu::{GglBlockLu, Index1BlockLu};
 use super::{
     validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
     SolverStats,
@@ -121,7 +123,7 @@ impl DaeEquations {
         let lam = v2(y, 8);
         let qd = v4(yp, 0);
         let vd = v4(yp, 4);
-        let tr = Trig::new(&q);
+        let tr = LinkTrig::from_joint_angles(&q);
         let (phi, pq) = constraints(&self.geom, &tr);
         put4(r, 4, &(dynamics(&self.theta, &tr, &v, &vd) - self.u_prime() - pq.tr_mul(&lam)));
         match self.form {
@@ -178,7 +180,7 @@ impl DaeEquations {
         let v = v4(y, 4);
         let lam = v2(y, 8);
         let vd = v4(yp, 4);
-        let tr = Trig::new(&q);
+        let tr = LinkTrig::from_joint_angles(&q);
         let (_, pq) = constraints(&self.geom, &tr);
         let dp = inertia(&self.theta, &tr);
         let (dyn_dq, dyn_dv) = dynamics_partials(&self.theta, &tr, &v, &vd);
@@ -247,7 +249,7 @@ impl DaeEquations {
     pub fn make_consistent(&self, y: &mut [f64], yp: &mut [f64]) -> Result<(), &'static str> {
         let q = v4(y, 0);
         let v = v4(y, 4);
-        let tr = Trig::new(&q);
+        let tr = LinkTrig::from_joint_angles(&q);
         let (_, pq) = constraints(&self.geom, &tr);
         let pqt = pq.transpose();
         let qd = match self.form {
@@ -302,9 +304,8 @@ pub const ALG_ATOL: f64 = 1e-2;
 
 /// Angles are measured on this scale (rad) in the error test: their weight is
 /// 1 / (rtol (|q_i| + 1 rad) + atol). The origin of an angle is arbitrary, so a relative
-/// tolerance on |q_i| alone would demand 1e-12 rad absolute accuracy of a joint that swings
-/// through 0 at rtol 1e-10, atol 1e-12 (measured: 100 times the IDA steps while q1 crosses 0
-/// in the free fall, and IDA_TOO_MUCH_WORK at atol 1e-14).
+/// tolerance on |q_i| alone would demand an absolute accuracy of atol from a joint that swings
+/// through 0 (docs/performance.md has what that costs in the free fall).
 pub const ANGLE_SCALE: f64 = 1.0;
 
 /// Error-test weight of an angle: rtol·(|q| + [`ANGLE_SCALE`]) + atol.
@@ -313,8 +314,11 @@ fn angle_weight(rtol: f64, atol: f64, q: f64) -> f64 {
     rtol * (q.abs() + ANGLE_SCALE) + atol
 }
 
-/// Initial step after a restart: a tenth of the step whose order-1 local error ½h²‖ÿ‖ (WRMS norm
-/// `accel_norm` of the second derivatives) equals 1, capped at the communication step `h`.
+/// The initial step of IDA's first (order-1) step after a restart:
+/// h0 = min(h, 0.1 √(0.5 / a)), a tenth of the step at which the order-1 local error ½ h0² a
+/// equals a quarter of the tolerance, where a = `accel_norm` is the weighted RMS norm of the
+/// second derivatives (1 = the tolerance) and `h` the communication step. h0 = h when a is 0 or
+/// not finite.
 #[inline]
 fn restart_step(accel_norm: f64, h: f64) -> f64 {
     if accel_norm > 0.0 && accel_norm.is_finite() {
@@ -358,19 +362,11 @@ impl DaePlant {
         for a in &mut atol[8..] {
             *a = ALG_ATOL.max(cfg.atol);
         }
-        let ida = Ida::new(
-            eq,
-            0.0,
-            &y[..n],
-            &yp[..n],
-            Tolerances::Vector { rtol: cfg.rtol, atol: &atol[..n] },
-            Some(&id[..n]),
-            true,
-            match form {
-                DaeForm::Ggl => LinearSolverKind::GglBlocks,
-                DaeForm::Index1 => LinearSolverKind::Index1Blocks,
-            },
-        )?;
+        let tol = Tolerances::Vector { rtol: cfg.rtol, atol: &atol[..n] };
+        let ida = match form {
+            DaeForm::Ggl => Ida::new::<GglBlockLu>(eq, 0.0, &y[..n], &yp[..n], tol, Some(&id[..n]), true)?,
+            DaeForm::Index1 => Ida::new::<Index1BlockLu>(eq, 0.0, &y[..n], &yp[..n], tol, Some(&id[..n]), true)?,
+        };
         let mut plant =
             DaePlant { cfg, form, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
         plant.ida.set_max_num_steps(20_000)?;
@@ -427,13 +423,13 @@ impl DaePlant {
         self.ida.context().last_error_message()
     }
 
-    /// Initial step for IDA's first (order-1) step after the restart: a tenth of the step whose
-    /// backward-Euler local error ½ h² |q̈'| equals a quarter of the tolerance (weighted RMS),
-    /// bounded by h. IDA's own choice (0.001 (tout - t), cut by 0.5/|ẏ|) is far too small
-    /// here because ẏ includes v̇; a step at the error limit, on the other hand, leaves an
-    /// order-1 error of the full tolerance at every communication point, which dominates the
-    /// global error of a run of many short steps (measured: 10 to 100 times the error of
-    /// this choice, for the same number of IDA steps).
+    /// The initial step after the restart for the communication step `h`: [`restart_step`] of
+    /// the weighted RMS norm of q̈' = v̇ (the angles' error weights [`angle_weight`], over all
+    /// unknowns of the form, the others counting 0). IDA's own choice (0.001 (tout - t), cut by
+    /// 0.5/|ẏ|) is far too small here because ẏ includes v̇; a step at the error limit, on the
+    /// other hand, leaves an order-1 error of the full tolerance at every communication point,
+    /// which dominates the global error of a run of many short steps (docs/performance.md
+    /// compares the fractions of the limit).
     fn initial_step(&self, h: f64) -> f64 {
         let (y, yp) = (self.ida.y(), self.ida.yp());
         let mut s = 0.0;
@@ -453,12 +449,10 @@ impl Plant for DaePlant {
 
     fn output(&self) -> PlantOutput {
         let y = self.ida.y();
-        let yp = self.ida.yp();
         let eq = self.ida.system();
         let q = v4(y, 0);
         let v = v4(y, 4);
         let geom = &eq.geom;
-        let ggl = self.form.formulation() == Formulation::Ggl;
         PlantOutput {
             t: self.t,
             q,
@@ -468,9 +462,10 @@ impl Plant for DaePlant {
             phi_dot_norm: (geom.phi_q(&q) * v).norm(),
             energy: mechanical_energy(&eq.theta, &q, &v),
             singularity: geom.singularity(&q),
-            qdd: v4(yp, 4),
-            lambda: Vec2::new(y[8], y[9]),
-            mu: if ggl { Vec2::new(y[10], y[11]) } else { Vec2::zeros() },
+            lambda: v2(y, 8),
+            mu: if self.form == DaeForm::Ggl { v2(y, 10) } else { Vec2::zeros() },
+            qdd: v4(self.ida.yp(), 4),
+            der_q: v4(self.ida.yp(), 0),
         }
     }
 
@@ -521,7 +516,7 @@ impl Plant for DaePlant {
                 let (y, yp, _) = self.ida.parts_mut();
                 y.copy_from_slice(&y0[..n]);
                 yp.copy_from_slice(&yp0[..n]);
-                Err(e)
+                Err(e.into())
             }
         }
     }
