@@ -101,6 +101,26 @@ def instructions_section(out: list[str]):
     out.append("")
 
 
+def fmu_step_section(out: list[str]):
+    """Instructions per communication step of each FMU (set inputs, get outputs, doStep)."""
+    from fivebar import manifest
+    sh([str(ROOT / "scripts" / "build-fmus")])
+    py, drv = str(ROOT / ".venv" / "bin" / "python"), str(ROOT / "bench" / "fmu_step.py")
+    out.append("## Instructions per FMU communication step (FMI 2.0 CS, callgrind, load-independent)\n")
+    out.append("`bench/fmu_step.py` drives one FMU of `target/fmu` through ctypes with the call pattern of the "
+               "closed loop (fmi2SetReal of the inputs, fmi2GetReal of the outputs, fmi2DoStep of 0.8 ms); "
+               "the figure is the difference of 2500 and 500 steps over 2000, so set-up cancels. It includes "
+               "the ctypes calls (the same for every build of the FMUs).\n")
+    out.append("| FMU | instructions per step |")
+    out.append("|---|---|")
+    fmu_dir = ROOT / "target" / "fmu"
+    for name in manifest.load().names():
+        a = callgrind_ir([py, drv, fmu_dir / f"{name}.fmu", 500])
+        b = callgrind_ir([py, drv, fmu_dir / f"{name}.fmu", 2500])
+        out.append(f"| {name} | {(b - a) / 2000:,.0f} |")
+    out.append("")
+
+
 def cpu_model() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -220,7 +240,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="fewer repeats, short peer run, small sweep")
-    ap.add_argument("--only", default="criterion,instructions,rust,fmpy,peer,plant,sweep")
+    ap.add_argument("--only", default="criterion,instructions,fmu,rust,fmpy,peer,plant,sweep")
     a = ap.parse_args()
     repeat = 2 if a.quick else a.repeat
     only = set(a.only.split(","))
@@ -230,6 +250,7 @@ def main():
     fmpy_wall = None
     steps = [("criterion", lambda: criterion_section(out)),
              ("instructions", lambda: instructions_section(out)),
+             ("fmu", lambda: fmu_step_section(out)),
              ("rust", lambda: rust_loop_section(out, repeat)),
              ("fmpy", None),
              ("peer", None),

@@ -72,7 +72,7 @@ pub trait Erased: Send {
     /// Refuses a count `n` larger than the number of items of kind `ty` the model has (before
     /// anything is allocated or read from the caller's arrays).
     fn check_count(&self, function: &str, ty: VarType, n: usize) -> Result<(), Status> {
-        let max = self.spec().info.count(ty);
+        let max = self.spec().count(ty);
         if n > max {
             return Err(self.fail(
                 Status::Error,
@@ -262,11 +262,10 @@ fn check_values(spec: &ModelSpec, values: &Values, which: impl Fn(&Variable) -> 
 }
 
 fn same_shape(spec: &ModelSpec, v: &Values) -> bool {
-    let info = &spec.info;
-    v.r.len() == info.count(VarType::Real)
-        && v.i.len() == info.count(VarType::Integer)
-        && v.b.len() == info.count(VarType::Boolean)
-        && v.s.len() == info.count(VarType::String)
+    v.r.len() == spec.count(VarType::Real)
+        && v.i.len() == spec.count(VarType::Integer)
+        && v.b.len() == spec.count(VarType::Boolean)
+        && v.s.len() == spec.count(VarType::String)
 }
 
 impl<M: Model> Instance<M> {
@@ -286,16 +285,14 @@ impl<M: Model> Instance<M> {
 
     /// `Err` naming the first output or local Real that is not finite after `what`: the FMU
     /// never hands out NaN or Inf under fmi2OK.
-    fn check_finite(&self, what: &str) -> Result<(), ModelError> {
-        let bad = self.spec.info.variables.iter().find(|v| {
-            v.ty == VarType::Real
-                && matches!(v.causality, Causality::Output | Causality::Local)
-                && !self.run.values.r[v.vr as usize].is_finite()
-        });
-        match bad {
+    fn check_finite(&self, what: impl FnOnce() -> String) -> Result<(), ModelError> {
+        let r = &self.run.values.r;
+        let bad = self.spec.computed_reals().iter().find(|&&vr| !r[vr as usize].is_finite());
+        match bad.and_then(|&vr| self.spec.variable(VarType::Real, vr)) {
             None => Ok(()),
             Some(v) => Err(ModelError::error(format!(
-                "{what} produced a non-finite value: {} = {}{}; the parameters or inputs are outside what the model can compute (see the ranges in modelDescription.xml); the instance is now in the error state",
+                "{} produced a non-finite value: {} = {}{}; the parameters or inputs are outside what the model can compute (see the ranges in modelDescription.xml); the instance is now in the error state",
+                what(),
                 v.name,
                 self.run.values.r[v.vr as usize],
                 unit_suffix(v)
@@ -316,7 +313,7 @@ impl<M: Model> Instance<M> {
                 self.run.values = vals;
                 self.run.init_values = Some(init_snapshot);
                 self.run.dirty = false;
-                if let Err(e) = self.check_finite("initialization") {
+                if let Err(e) = self.check_finite(|| "initialization".to_string()) {
                     self.model = None;
                     return self.model_failed(function, e);
                 }
@@ -341,7 +338,7 @@ impl<M: Model> Instance<M> {
                     }
                 }
                 self.run.dirty = false;
-                if let Err(e) = self.check_finite(&format!("the outputs at t = {t} with the inputs set")) {
+                if let Err(e) = self.check_finite(|| format!("the outputs at t = {t} with the inputs set")) {
                     return self.model_failed(function, e);
                 }
                 Status::Ok
@@ -351,10 +348,10 @@ impl<M: Model> Instance<M> {
     }
 
     fn lookup(&self, function: &str, ty: VarType, vr: u32) -> Result<&'static Variable, Status> {
-        match self.spec.info.variable(ty, vr) {
+        match self.spec.variable(ty, vr) {
             Some(v) => Ok(v),
             None => {
-                let n = self.spec.info.count(ty);
+                let n = self.spec.count(ty);
                 Err(self.fail(
                     Status::Error,
                     function,
@@ -493,10 +490,10 @@ impl<M: Model> Instance<M> {
             return Err(format!(
                 "the state's value vectors do not match the variable table of {} (Real {}, Integer {}, Boolean {}, String {})",
                 spec.info.model_identifier,
-                spec.info.count(VarType::Real),
-                spec.info.count(VarType::Integer),
-                spec.info.count(VarType::Boolean),
-                spec.info.count(VarType::String)
+                spec.count(VarType::Real),
+                spec.count(VarType::Integer),
+                spec.count(VarType::Boolean),
+                spec.count(VarType::String)
             ));
         }
         let with_model = matches!(r.state, FmuState::StepComplete | FmuState::StepFailed | FmuState::Terminated);
@@ -527,7 +524,7 @@ impl<M: Model> Instance<M> {
         }
         // Every Real must be finite (outputs included: a restored state is read under fmi2OK).
         if let Some(k) = r.values.r.iter().position(|x| !x.is_finite()) {
-            let name = spec.info.variable(VarType::Real, k as u32).map_or("?", |v| v.name.as_str());
+            let name = spec.variable(VarType::Real, k as u32).map_or("?", |v| v.name.as_str());
             return Err(format!("{name} = {} in the state is not finite", r.values.r[k]));
         }
         check_values(spec, &r.values, importer_set)?;
@@ -689,7 +686,7 @@ impl<M: Model> Erased for Instance<M> {
         }
         // Only the error state can hold non-finite values (for diagnosis): never under fmi2OK.
         if let Some(k) = out.iter().position(|x| !x.is_finite()) {
-            let name = self.spec.info.variable(VarType::Real, vr[k]).map_or("?", |v| v.name.as_str());
+            let name = self.spec.variable(VarType::Real, vr[k]).map_or("?", |v| v.name.as_str());
             return self.fail(
                 Status::Error,
                 Call::GetReal.name(),
@@ -941,7 +938,7 @@ impl<M: Model> Erased for Instance<M> {
             self.log.log(Status::Warning, &format!("{F}: {w}"));
         }
         let result = model.do_step(&mut self.run.values, t, h);
-        let result = result.and_then(|()| self.check_finite(&format!("the step from t = {t} to {}", t + h)));
+        let result = result.and_then(|()| self.check_finite(|| format!("the step from t = {t} to {}", t + h)));
         match result {
             Ok(()) => {
                 let r = &mut self.run;

@@ -37,10 +37,25 @@ pub use instance::{Instance, ModelEntry};
 pub use state_table::{Call, FmuState};
 pub use types::Status;
 
-/// A model's variable table plus its GUID, computed once.
+/// A model's variable table plus its GUID and the lookups the C layer needs at every call,
+/// computed once.
 pub struct ModelSpec {
     pub info: ModelInfo,
     pub guid: String,
+    /// Per type (Real, Integer, Boolean, String): the index in `info.variables` of each value
+    /// reference.
+    by_vr: [Vec<usize>; 4],
+    /// The value references of the Real outputs and locals (checked finite after each computation).
+    computed_reals: Vec<u32>,
+}
+
+fn type_slot(ty: VarType) -> usize {
+    match ty {
+        VarType::Real => 0,
+        VarType::Integer => 1,
+        VarType::Boolean => 2,
+        VarType::String => 3,
+    }
 }
 
 impl ModelSpec {
@@ -51,17 +66,45 @@ impl ModelSpec {
             panic!("variable table of {} is inconsistent: {e}", info.model_identifier);
         }
         let guid = info.guid();
-        ModelSpec { info, guid }
+        let mut by_vr: [Vec<usize>; 4] = Default::default();
+        for ty in [VarType::Real, VarType::Integer, VarType::Boolean, VarType::String] {
+            by_vr[type_slot(ty)] = vec![0; info.count(ty)];
+        }
+        for (k, v) in info.variables.iter().enumerate() {
+            by_vr[type_slot(v.ty)][v.vr as usize] = k;
+        }
+        let computed_reals = info
+            .variables
+            .iter()
+            .filter(|v| v.ty == VarType::Real && matches!(v.causality, md::Causality::Output | md::Causality::Local))
+            .map(|v| v.vr)
+            .collect();
+        ModelSpec { info, guid, by_vr, computed_reals }
+    }
+
+    /// The variable of type `ty` with value reference `vr` (constant time).
+    pub fn variable(&self, ty: VarType, vr: u32) -> Option<&md::Variable> {
+        self.by_vr[type_slot(ty)].get(vr as usize).map(|&k| &self.info.variables[k])
+    }
+
+    /// Number of variables of type `ty`.
+    pub fn count(&self, ty: VarType) -> usize {
+        self.by_vr[type_slot(ty)].len()
+    }
+
+    /// The value references of the Real outputs and locals.
+    pub fn computed_reals(&self) -> &[u32] {
+        &self.computed_reals
     }
 
     /// Values holding every start value.
     pub fn start_values(&self) -> Values {
         let info = &self.info;
         let mut v = Values {
-            r: vec![0.0; info.count(VarType::Real)],
-            i: vec![0; info.count(VarType::Integer)],
-            b: vec![false; info.count(VarType::Boolean)],
-            s: vec![String::new(); info.count(VarType::String)],
+            r: vec![0.0; self.count(VarType::Real)],
+            i: vec![0; self.count(VarType::Integer)],
+            b: vec![false; self.count(VarType::Boolean)],
+            s: vec![String::new(); self.count(VarType::String)],
         };
         for var in &info.variables {
             let k = var.vr as usize;
