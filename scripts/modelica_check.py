@@ -51,6 +51,8 @@ BOUND_XY = 1e-7
 BOUND_ENERGY = 1e-8
 # A perturbed model must miss the reference by far more than the bound.
 PERTURBED_MIN = 1e-4
+# Repetitions of the integrations timed for the report (the minimum is reported).
+REPEATS = 3
 # Length of the perturbed model's free fall (s).
 PERTURBED_WINDOW = 0.3
 # Tolerances of the Rust reference: GGL at rtol 1e-12 is within 2e-9 rad of a rtol 1e-13 run over
@@ -68,6 +70,27 @@ EXAMPLES = {
 # The term whose sign the perturbed copy flips: the centrifugal term C'_31 q̇1 of row 3 of (2.4).
 PERTURB_FROM = "d13 * der(w1) + d33 * der(w3) + h1w1 * w1 + g3 ="
 PERTURB_TO = "d13 * der(w1) + d33 * der(w3) - h1w1 * w1 + g3 ="
+# The DCMotor options against the DCMotors FMU: inductance, viscous and Coulomb friction and the
+# backlash dead zone of section 5.1, on the sine-voltage scenario (motor 1, motor 2).
+MOTOR_OPTIONS = (
+    {"L": 1e-3, "b": 0.05, "Fc": 0.02, "w_c": 0.01, "backlash": True, "v_plus": 0.05, "v_minus": -0.65},
+    {"L": 1e-3, "b": 0.03, "Fc": 0.01, "w_c": 0.01, "backlash": True, "v_plus": 0.35, "v_minus": -0.65},
+)
+# The continuous motors (Ts = 0) short-circuited, motor 1 with inductance, motor 2 without: the
+# mechanical energy plus the magnetic energy 1/2 L i² plus the resistive losses ∫ R i² dt is
+# constant (Kt = Ke, so the back-EMF power equals the mechanical power of the motor).
+CONTINUOUS_ENERGY = """
+model ContinuousShortCircuitEnergy
+  extends FiveBar.Examples.ShortCircuit(motor1(Ts = 0, L = 1e-3), motor2(Ts = 0, L = 0));
+  Real loss(start = 0, fixed = true) "Energy dissipated in the armature resistances";
+  Real balance "Mechanical and magnetic energy plus losses";
+equation
+  der(loss) = motor1.R * motor1.i ^ 2 + motor2.R * motor2.i ^ 2;
+  balance = robot.energy + 0.5 * motor1.L * motor1.i ^ 2 + 0.5 * motor2.L * motor2.i ^ 2 + loss;
+end ContinuousShortCircuitEnergy;
+"""
+# Energy balance required of the continuous short circuit (J).
+BOUND_BALANCE = 1e-8
 # The equation the unbalanced copy deletes: the x loop-closure constraint of (2.6).
 DELETE = "  p.a1 * cos(q1) + p.a3 * cos(q1 + q3) - p.c - p.a2 * cos(q2) - p.a4 * cos(q2 + q4) = 0;\n"
 
@@ -196,10 +219,80 @@ def fmu_free_fall(times: np.ndarray) -> Trajectory | None:
     return Trajectory(columns, wall)
 
 
+class _Slave:
+    """One co-simulation FMU through FMPy's FMU2Slave, its variables by name."""
+
+    def __init__(self, path: Path, name: str) -> None:
+        from fmpy import extract, read_model_description  # noqa: PLC0415
+        from fmpy.fmi2 import FMU2Slave  # noqa: PLC0415
+
+        md = read_model_description(str(path))
+        self.vars = {v.name: v for v in md.modelVariables}
+        self.slave = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=extract(str(path)),
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.slave.instantiate(loggingOn=False)
+
+    def set(self, values: dict[str, float | bool]) -> None:
+        for name, value in values.items():
+            v = self.vars[name]
+            if v.type == "Boolean":
+                self.slave.setBoolean([v.valueReference], [bool(value)])
+            elif v.type == "Integer":
+                self.slave.setInteger([v.valueReference], [int(value)])
+            else:
+                self.slave.setReal([v.valueReference], [float(value)])
+
+    def get(self, names: list[str]) -> list[float]:
+        return self.slave.getReal([self.vars[n].valueReference for n in names])
+
+
+def fmu_sine_voltages(motor_options: tuple[dict[str, float | bool], dict[str, float | bool]], t_end: float) -> Trajectory:
+    """The ParallelRobot and DCMotors FMUs in a co-simulation loop at the 0.8 ms communication
+    step with Va1 = 2 sin(pi t), Va2 = 2 cos(pi t): at t_k the motors get Va(t_k) and the link
+    speeds, their torques go to the robot, then both step."""
+    robot = _Slave(FMU, "robot")
+    motors = _Slave(FMU.with_name("DCMotors.fmu"), "motors")
+    robot.set({"formulation": 1, "rtol": REFERENCE_RTOL, "atol": REFERENCE_ATOL})
+    motor_params: dict[str, float | bool] = {}
+    for m, options in enumerate(motor_options, start=1):
+        for name, value in options.items():
+            motor_params[name if name in ("L", "w_c", "backlash", "output_step") else f"{name}{m}"] = value
+    motors.set(motor_params)
+    va = lambda t: (2.0 * np.sin(np.pi * t), 2.0 * np.cos(np.pi * t))  # noqa: E731
+    for fmu in (robot, motors):
+        fmu.slave.setupExperiment(startTime=0.0)
+        fmu.slave.enterInitializationMode()
+    robot.slave.exitInitializationMode()
+    w = robot.get(["dq1", "dq2"])
+    motors.set(dict(zip(["Va1", "Va2", "w1", "w2"], [*va(0.0), *w], strict=True)))
+    motors.slave.exitInitializationMode()
+    n = round(t_end / H)
+    rows = [[0.0, *robot.get(["q1", "q2", "q3", "q4"])]]
+    for k in range(n):
+        t = k * H
+        w = robot.get(["dq1", "dq2"])
+        motors.set(dict(zip(["Va1", "Va2", "w1", "w2"], [*va(t), *w], strict=True)))
+        robot.set(dict(zip(["tau1", "tau2"], motors.get(["tau1", "tau2"]), strict=True)))
+        robot.slave.doStep(currentCommunicationPoint=t, communicationStepSize=H)
+        motors.slave.doStep(currentCommunicationPoint=t, communicationStepSize=H)
+        rows.append([(k + 1) * H, *robot.get(["q1", "q2", "q3", "q4"])])
+    for fmu in (robot, motors):
+        fmu.slave.terminate()
+        fmu.slave.freeInstance()
+    data = np.array(rows)
+    return Trajectory({n: data[:, i] for i, n in enumerate(["t", "q1", "q2", "q3", "q4"])}, 0.0)
+
+
 # --- the Modelica side ------------------------------------------------------------------------
 
 
-def modelica_run(source: str, model: str, times: np.ndarray, tolerance: float) -> Trajectory:
+def modelica_run(
+    source: str, model: str, times: np.ndarray, tolerance: float, extra: tuple[str, ...] = (), repeats: int = 1
+) -> Trajectory:
     """Parse, flatten, causalize (index reduction), generate and compile Rust, integrate `model`
     with the `modelica` toolchain's Rust backend; outputs at `times`."""
     from modelica.lang import parse  # noqa: PLC0415
@@ -216,24 +309,27 @@ def modelica_run(source: str, model: str, times: np.ndarray, tolerance: float) -
     rustsim.build = lambda _system, cache=None: library
     try:
         rustsim.build_kernel(system)
-        t3 = time.perf_counter()
-        run = rustsim.simulate(system, stop=float(times[-1]), tolerance=tolerance, times=times)
-        t4 = time.perf_counter()
+        integrate = []
+        for _ in range(repeats):
+            t3 = time.perf_counter()
+            run = rustsim.simulate(system, stop=float(times[-1]), tolerance=tolerance, times=times)
+            integrate.append(time.perf_counter() - t3)
     finally:
         rustsim.build = real_build
     r = run.result
     names = ["q1", "q2", "q3", "q4", "x", "y", "energy", "singularity"]
     columns = {n: np.asarray(r[f"robot.{n}"], dtype=float) for n in names}
     columns["t"] = np.asarray(r.time, dtype=float)
+    columns.update({n: np.asarray(r[n], dtype=float) for n in extra})
     notes = {
         "translate_s": t1 - t0,
         "generate_compile_s": t2 - t1,
-        "integrate_s": t4 - t3,
+        "integrate_s": min(integrate),
         "steps": float(run.steps),
         "events": float(run.events),
         "states": float(len(system.states)),
     }
-    return Trajectory(columns, t4 - t3, notes)
+    return Trajectory(columns, min(integrate), notes)
 
 
 def rumoca_check() -> dict[str, str]:
@@ -270,6 +366,10 @@ def rumoca_check() -> dict[str, str]:
     return summary
 
 
+def motor_modifier(options: dict[str, float | bool]) -> str:
+    return ", ".join(f"{k} = {str(v).lower() if isinstance(v, bool) else repr(v)}" for k, v in options.items())
+
+
 # --- comparison ---------------------------------------------------------------------------------
 
 
@@ -284,8 +384,10 @@ def deviations(run: Trajectory, ref: Trajectory) -> dict[str, float]:
     return {"dq": dq, "dxy": dxy, "dsing": ds, "energy_drift": drift, "denergy": denergy}
 
 
-def check_example(source: str, model: str, ref: Trajectory, tolerance: float) -> tuple[Trajectory, dict[str, float]]:
-    run = modelica_run(source, model, ref["t"], tolerance)
+def check_example(
+    source: str, model: str, ref: Trajectory, tolerance: float, repeats: int = 1
+) -> tuple[Trajectory, dict[str, float]]:
+    run = modelica_run(source, model, ref["t"], tolerance, repeats=repeats)
     d = deviations(run, ref)
     if not np.all(np.isfinite(run["q1"])):
         raise CheckError(f"{model}: the Modelica run has non-finite joint angles")
@@ -311,7 +413,9 @@ def main() -> int:
     for model, (scenario, stop_measure) in EXAMPLES.items():
         stop_time, tolerance = experiment(LIBRARY, model)
         ref = reference(scenario, stop_measure, stop_time)
-        run, d = check_example(source, model, ref, tolerance)
+        run, d = check_example(source, model, ref, tolerance, repeats=REPEATS if args.report else 1)
+        if args.report is not None:
+            ref.wall_s = min(ref.wall_s, *(reference(scenario, stop_measure, stop_time).wall_s for _ in range(REPEATS - 1)))
         results[model] = (ref, run, d)
         t_end = float(ref["t"][-1])
         print(
@@ -352,9 +456,50 @@ def main() -> int:
     if not caught:
         failures.append(f"the perturbed model passes the comparison (max |Δq| = {d_wrong['dq']:.3e} rad)")
 
+    # The DCMotor options against the DCMotors FMU (co-simulated with the ParallelRobot FMU).
+    model = "FiveBar.Examples.SineVoltages"
+    if FMU.is_file() and FMU.with_name("DCMotors.fmu").is_file():
+        stop_time, tolerance = experiment(LIBRARY, model)
+        fmu = fmu_sine_voltages(MOTOR_OPTIONS, stop_time)
+        wrapper = (
+            "model SineVoltagesMotorOptions\n"
+            f"  extends {model}(motor1({motor_modifier(MOTOR_OPTIONS[0])}), motor2({motor_modifier(MOTOR_OPTIONS[1])}));\n"
+            "end SineVoltagesMotorOptions;\n"
+        )
+        run = modelica_run(source + wrapper, "SineVoltagesMotorOptions", fmu["t"], tolerance)
+        d_opt = max(float(np.max(np.abs(run[f"q{i}"] - fmu[f"q{i}"]))) for i in range(1, 5))
+        effect = max(float(np.max(np.abs(fmu[f"q{i}"] - results[model][0][f"q{i}"]))) for i in range(1, 5))
+        print(
+            f"[modelica] DCMotor options (L = 1 mH, friction, backlash dead zone) on {model}: Modelica vs "
+            f"the ParallelRobot + DCMotors FMUs max |Δq| = {d_opt:.2e} rad (the options change q by {effect:.2e} rad)"
+        )
+        report["motor_options"] = {"dq": d_opt, "effect": effect}
+        if d_opt > BOUND_Q:
+            failures.append(f"DCMotor options: max |q_Modelica - q_FMU| = {d_opt:.3e} rad > {BOUND_Q:g} rad")
+        if effect < 1e-3:
+            failures.append(f"DCMotor options: they change the motion by only {effect:.3e} rad; the comparison would prove nothing")
+    else:
+        print(f"[modelica] {FMU.parent} lacks ParallelRobot.fmu or DCMotors.fmu (scripts/build-fmus): DCMotor options vs FMU skipped")
+
+    # The continuous motors: energy balance.
+    stop_time, tolerance = experiment(LIBRARY, "FiveBar.Examples.ShortCircuit")
+    times = np.arange(round(stop_time / H) + 1) * H
+    run = modelica_run(source + CONTINUOUS_ENERGY, "ContinuousShortCircuitEnergy", times, tolerance, ("balance", "loss"))
+    drift = float(np.max(np.abs(run["balance"] - run["balance"][0])))
+    print(
+        f"[modelica] continuous motors (Ts = 0; motor 1 with L = 1 mH), short circuit to t = {stop_time:g} s: "
+        f"energy + magnetic energy + losses constant to {drift:.2e} J (losses {run['loss'][-1]:.3f} J)"
+    )
+    report["continuous_balance"] = {"drift": drift, "loss": float(run["loss"][-1])}
+    if drift > BOUND_BALANCE:
+        failures.append(f"continuous short circuit: energy balance off by {drift:.3e} J > {BOUND_BALANCE:g} J")
+
     if args.report is not None:
         ff_ref, ff_run, ff_d = results["FiveBar.Examples.FreeFall"]
         ode = reference("free-fall", 0.2, experiment(LIBRARY, "FiveBar.Examples.FreeFall")[0], formulation="ode")
+        report["modelica_vs_rust_ode_free_fall_dq"] = max(
+            float(np.max(np.abs(ff_run[f"q{i}"] - ode[f"q{i}"]))) for i in range(1, 5)
+        )
         fmu = fmu_free_fall(ff_ref["t"])
         rows = []
         for t in (0.1, 0.2, 0.3, 0.4):
@@ -378,6 +523,10 @@ def main() -> int:
         for rtol in (1e-10, 1e-8):
             for m, (scenario, stop_measure) in EXAMPLES.items():
                 tr = reference(scenario, stop_measure, experiment(LIBRARY, m)[0], rtol=rtol)
+                tr.wall_s = min(
+                    tr.wall_s,
+                    *(reference(scenario, stop_measure, experiment(LIBRARY, m)[0], rtol=rtol).wall_s for _ in range(REPEATS - 1)),
+                )
                 report["timing"][m][f"rust_dae_rtol_{rtol:g}_s"] = tr.wall_s
                 report["timing"][m][f"rust_dae_rtol_{rtol:g}_dq"] = max(
                     float(np.max(np.abs(tr[f"q{i}"] - results[m][0][f"q{i}"]))) for i in range(1, 5)
