@@ -15,8 +15,12 @@ Run by `scripts/test` with the interpreter of `.venv-modelica` (Python >= 3.12, 
    max |q_i Modelica - q_i Rust| <= 1e-7 rad over the windows of the plant tests (2 s; free fall
    until |sin(q1+q3-q2-q4)| = 0.2, the singular set's neighbourhood), the end effector to 1e-7 m,
    and the free fall's mechanical energy constant to 1e-8 J in the Modelica run.
-4. A copy of the library with the sign of one Coriolis term of (2.4) flipped, generated here, must
-   fail the same comparison.
+4. A copy of the library with the sign of one centrifugal term of (2.4) flipped, generated here,
+   must fail the same comparison.
+5. The DCMotor options (inductance, friction, backlash dead zone) on the sine-voltage scenario
+   agree with the ParallelRobot and DCMotors FMUs co-simulated through FMPy (when target/fmu has
+   them; scripts/test builds them first).
+6. The continuous motors (Ts = 0) conserve mechanical + magnetic energy + resistive losses.
 
 `--report FILE` also writes the numbers behind docs/modelica.md: the free-fall trajectory at
 0.1/0.2/0.3/0.4 s from the Modelica run, the Rust DAE, the Rust ODE and the ParallelRobot FMU

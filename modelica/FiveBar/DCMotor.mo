@@ -1,7 +1,7 @@
 within FiveBar;
 model DCMotor "DC gear motor of section 5.1, equation (5.2), with the driver limit and the options of the DCMotors FMU"
   import SI = FiveBar.Units.SI;
-  parameter Real G = 99 "Gear ratio (section 5.1)";
+  parameter Real G(unit = "1") = 99 "Gear ratio (section 5.1)";
   parameter SI.ElectricalTorqueConstant Kt = 0.02282 "Torque constant (section 5.1)";
   parameter SI.ElectricalBackEMFConstant Ke = 0.02282 "Back-EMF constant (section 5.1)";
   parameter SI.Resistance R = 0.640 "Armature resistance (section 5.1)";
@@ -13,6 +13,7 @@ model DCMotor "DC gear motor of section 5.1, equation (5.2), with the driver lim
   parameter Boolean backlash = false "Gear backlash as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)";
   parameter SI.Voltage v_plus = 0.05 "Upper edge of the dead zone (section 5.1 compensation: +0.05 V motor 1, +0.35 V motor 2)";
   parameter SI.Voltage v_minus = -0.65 "Lower edge of the dead zone (section 5.1 compensation: -0.65 V)";
+  parameter SI.Current i_start = 0 "Initial armature current of the continuous motor with L > 0 (0: the current of (5.2) at rest with no voltage)";
   parameter SI.Time Ts = 0 "0: continuous motor; > 0: torque computed at t = k Ts and held (zero-order hold, as the DCMotors FMU under a master with communication step Ts)";
 
   input SI.Voltage v "Armature voltage command (saturated at +-Vmax inside)";
@@ -20,7 +21,7 @@ model DCMotor "DC gear motor of section 5.1, equation (5.2), with the driver lim
   SI.AngularVelocity w "Link speed (gear output shaft)";
   SI.Voltage v_sat "Command after the driver limit +-Vmax";
   SI.Voltage v_eff "Voltage reaching the armature after the driver limit and the dead zone";
-  SI.Current i "Armature current (sampled motor with L > 0: the mean over the next Ts)";
+  SI.Current i(start = i_start) "Armature current (sampled motor with L > 0: the mean over the next Ts)";
   SI.Torque tau "Torque exerted on the joint";
   SI.Current iSteady "Current of the algebraic model (5.2) at the present voltage and speed";
   SI.Current iStart "Armature current at a sampling instant: the last one advanced over Ts (L > 0), else iSteady";
@@ -79,7 +80,9 @@ v_minus and 0 in between (the model whose exact inverse is the compensation of s
 <p><code>Ts &gt; 0</code> reproduces the FMU under a co-simulation master with communication step Ts: the
 torque is computed from the voltage and speed at t = k Ts and held until the next instant (for L &gt; 0 the
 current is integrated exactly over each interval and the held torque is that of its mean over the next
-interval). <code>Ts = 0</code> is the continuous motor.</p>
+interval). <code>Ts = 0</code> is the continuous motor; with L &gt; 0 its current starts at
+<code>i_start</code> (the FMU starts from the current of (5.2) at its initial inputs, which is 0 at rest
+with no voltage).</p>
 <p>The flange is a <code>Flange_b</code>: connect it to <code>ParallelRobot.flange_1</code> or
 <code>flange_2</code>; the motor housing is the robot's base.</p>
 </html>"));
