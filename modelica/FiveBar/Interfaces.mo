@@ -25,11 +25,12 @@ through a gear and add bearing friction,</p>
   Modelica.Mechanics.Rotational.Sources.Torque torque1;
   Modelica.Mechanics.Rotational.Components.Damper bearing1(d = 0.01);
   Modelica.Mechanics.Rotational.Components.Fixed fixed;
+  Modelica.Blocks.Sources.Sine command(amplitude = 0.5, f = 1);
 equation
+  connect(command.y, torque1.tau);
   connect(torque1.flange, robot.flange_1);
   connect(bearing1.flange_a, robot.flange_1);
   connect(bearing1.flange_b, fixed.flange);
-  connect(controller.y, torque1.tau);
 </pre>
 <p><code>robot.flange_1.tau</code> is the joint torque u1 applied to link 1 (positive in the direction of
 increasing q1); the robot's flanges rotate with the links (<code>flange_1.phi = q1</code>), so a motor stator
