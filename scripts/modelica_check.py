@@ -301,6 +301,7 @@ def modelica_run(
     with the `modelica` toolchain's Rust backend; outputs at `times`."""
     from modelica.lang import parse  # noqa: PLC0415
     from modelica.sim import causalize, flatten, rustsim  # noqa: PLC0415
+    from modelica.sim.solve import SimulationError  # noqa: PLC0415
 
     t0 = time.perf_counter()
     system = causalize(flatten([parse(source)], model))
@@ -316,7 +317,10 @@ def modelica_run(
         integrate = []
         for _ in range(repeats):
             t3 = time.perf_counter()
-            run = rustsim.simulate(system, stop=float(times[-1]), tolerance=tolerance, times=times)
+            try:
+                run = rustsim.simulate(system, stop=float(times[-1]), tolerance=tolerance, times=times)
+            except SimulationError as error:
+                raise CheckError(f"{model}: the Modelica run failed: {error}") from error
             integrate.append(time.perf_counter() - t3)
     finally:
         rustsim.build = real_build
@@ -392,10 +396,10 @@ def check_example(
     source: str, model: str, ref: Trajectory, tolerance: float, repeats: int = 1
 ) -> tuple[Trajectory, dict[str, float]]:
     run = modelica_run(source, model, ref["t"], tolerance, repeats=repeats)
-    d = deviations(run, ref)
-    if not np.all(np.isfinite(run["q1"])):
-        raise CheckError(f"{model}: the Modelica run has non-finite joint angles")
-    return run, d
+    for name, values in run.columns.items():
+        if not np.all(np.isfinite(values)):
+            raise CheckError(f"{model}: the Modelica run reports non-finite values of {name}")
+    return run, deviations(run, ref)
 
 
 def main() -> int:
