@@ -97,6 +97,22 @@ fn put2(s: &mut [f64], o: usize, v: &Vec2) {
 }
 
 /// The equations of both DAE forms: residual, analytic Jacobian, consistent initial values.
+/// The unknowns shared by both forms: y = (q', v, λ, ...), ẏ = (q̇', v̇, ...).
+struct Unknowns {
+    q: Vec4,
+    v: Vec4,
+    lam: Vec2,
+    qd: Vec4,
+    vd: Vec4,
+}
+
+impl Unknowns {
+    #[inline]
+    fn of(y: &[f64], yp: &[f64]) -> Self {
+        Unknowns { q: v4(y, 0), v: v4(y, 4), lam: v2(y, 8), qd: v4(yp, 0), vd: v4(yp, 4) }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DaeEquations {
     pub theta: Theta,
@@ -118,11 +134,7 @@ impl DaeEquations {
 
     /// F(y, ẏ) of the selected form into `r` (all slices of length `form.len()`).
     pub fn residual(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
-        let q = v4(y, 0);
-        let v = v4(y, 4);
-        let lam = v2(y, 8);
-        let qd = v4(yp, 0);
-        let vd = v4(yp, 4);
+        let Unknowns { q, v, lam, qd, vd } = Unknowns::of(y, yp);
         let tr = LinkTrig::from_joint_angles(&q);
         let (phi, pq) = constraints(&self.geom, &tr);
         put4(r, 4, &(dynamics(&self.theta, &tr, &v, &vd) - self.u_prime() - pq.tr_mul(&lam)));
@@ -143,11 +155,7 @@ impl DaeEquations {
     /// The same residual assembled from the physics module's D', C', g', φ, Φ_q', Φ̇_q'
     /// (a cross-check of the fused evaluation in [`DaeEquations::residual`]).
     pub fn residual_reference(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
-        let q = v4(y, 0);
-        let v = v4(y, 4);
-        let lam = v2(y, 8);
-        let qd = v4(yp, 0);
-        let vd = v4(yp, 4);
+        let Unknowns { q, v, lam, qd, vd } = Unknowns::of(y, yp);
         let pq = self.geom.phi_q(&q);
         let f2 = d_prime(&self.theta, &q) * vd + c_prime(&self.theta, &q, &v) * v + g_prime(&self.theta, &q)
             - self.u_prime()

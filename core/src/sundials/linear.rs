@@ -244,17 +244,18 @@ impl Drop for DenseLinearSolver {
 mod tests {
     use super::*;
 
+    /// A x for a column-major n × n matrix.
+    fn mat_vec(a: &[f64], x: &[f64]) -> Vec<f64> {
+        let n = x.len();
+        (0..n).map(|i| (0..n).map(|j| a[j * n + i] * x[j]).fold(0.0, |s, t| s + t)).collect()
+    }
+
     #[test]
     fn fixed_lu_solves() {
         // A 4x4 matrix that needs pivoting.
         let a = [0.0, 1.0, 2.0, 3.0, 4.0, 0.5, 1.0, 0.0, 1.0, 2.0, 0.0, 1.0, 3.0, 0.0, 1.0, 2.0]; // column-major
         let x = [1.0, -2.0, 0.5, 3.0];
-        let mut b = [0.0; 4];
-        for i in 0..4 {
-            for j in 0..4 {
-                b[i] += a[j * 4 + i] * x[j];
-            }
-        }
+        let mut b: [f64; 4] = mat_vec(&a, &x).try_into().unwrap();
         let mut lu = FixedLu::<4>::default();
         assert!(lu.factor(&a));
         lu.solve(&mut b);
@@ -275,12 +276,7 @@ mod tests {
                 *v = if (i >= 8 && j >= 8) || (i < 4 && (4..8).contains(&j) && i + 4 != j) { 0.0 } else { rnd() };
             }
             let x: Vec<f64> = (0..12).map(|_| rnd()).collect();
-            let mut b = [0.0; 12];
-            for i in 0..12 {
-                for j in 0..12 {
-                    b[i] += a[j * 12 + i] * x[j];
-                }
-            }
+            let mut b: [f64; 12] = mat_vec(&a, &x).try_into().unwrap();
             let mut lu = FixedLu::<12>::default();
             assert!(lu.factor(&a));
             lu.solve(&mut b);
