@@ -215,14 +215,18 @@ fn law_at_matches_geometry_rho() {
     let qpd = rho0 * qdot;
     let (rho, rho_dot) = geom.rho_and_rho_dot(&qp, &qpd);
     let reg = Regressor::new(&qp, &qpd, &rho, &rho_dot);
-    let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg: &reg };
-    let b = backstepping(
-        &cfg.backstepping,
-        &x,
-        &th,
-        Some(&Theta::from_column_slice(&GAMMA)),
-        &Theta::from_column_slice(&cfg.theta_lyapunov),
-    );
+    let theta_ref = Theta::from_column_slice(&cfg.theta_lyapunov);
+    let x = LawInput {
+        e: q - r.q,
+        edot: qdot - r.qd,
+        qdot,
+        qd_dot: r.qd,
+        qd_ddot: r.qdd,
+        reg: &reg,
+        theta_hat: &th,
+        theta_ref: &theta_ref,
+    };
+    let b = backstepping(&cfg.backstepping, &x, Some(&Theta::from_column_slice(&GAMMA)));
     assert!((a.u - b.u).norm() < 1e-12 * b.u.norm());
     assert!((a.theta_hat_dot - b.theta_hat_dot).norm() < 1e-12 * b.theta_hat_dot.norm());
     assert!((a.v - b.v).abs() < 1e-12 * b.v);

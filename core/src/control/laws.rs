@@ -195,7 +195,8 @@ impl RegressorOps for Regressor {
 }
 
 /// What the laws need at one instant. `e = q - q_d`, `edot = q̇ - q̇_d`, `qdot` the velocity used in
-/// C_o (the regressor must be evaluated at q' and q̇' = ρ q̇).
+/// C_o (the regressor must be evaluated at q' and q̇' = ρ q̇), the estimate Θ̂ the law uses and the
+/// Θ its reported Lyapunov value is taken with (`theta_ref`).
 #[derive(Clone, Copy, Debug)]
 pub struct LawInput<'a, R = Regressor> {
     pub e: Vec2,
@@ -204,6 +205,8 @@ pub struct LawInput<'a, R = Regressor> {
     pub qd_dot: Vec2,
     pub qd_ddot: Vec2,
     pub reg: &'a R,
+    pub theta_hat: &'a Theta,
+    pub theta_ref: &'a Theta,
 }
 
 /// Result of one law evaluation.
@@ -231,13 +234,8 @@ fn quad(d: &nalgebra::Matrix2<f64>, x: &Vec2) -> f64 {
 /// u = -diag(c3, c4) z - e - Λ_o Θ̂, Θ̂̇ = Γ⁻¹ Λ_oᵀ z (if `gamma` is given; BS otherwise),
 /// V2 = ½|e|² + ½ zᵀ D z + ½ Θ̃ᵀ Γ Θ̃ with D = D_o Θ_ref, Θ̃ = Θ_ref - Θ̂ (Γ term only if adaptive).
 #[inline]
-pub fn backstepping<R: RegressorOps>(
-    gains: &BacksteppingGains,
-    x: &LawInput<R>,
-    theta_hat: &Theta,
-    gamma: Option<&Theta>,
-    theta_ref: &Theta,
-) -> LawOutput {
+pub fn backstepping<R: RegressorOps>(gains: &BacksteppingGains, x: &LawInput<R>, gamma: Option<&Theta>) -> LawOutput {
+    let (theta_hat, theta_ref) = (x.theta_hat, x.theta_ref);
     let c = gains.c;
     let alpha = Vec2::new(-c[0] * x.e[0], -c[1] * x.e[1]);
     let alpha_dot = Vec2::new(-c[0] * x.edot[0], -c[1] * x.edot[1]);
@@ -273,23 +271,15 @@ pub fn backstepping<R: RegressorOps>(
 /// u = -K_v ė - K_p e - Λ_pdo Θ̂, Θ̂̇ = Γ_pd⁻¹ Λ_pdoᵀ ė (if `gamma` is given; PD otherwise),
 /// V = ½ eᵀK_p e + ½ ėᵀ D ė + ½ Θ̃ᵀ Γ_pd Θ̃ (4.14), V̇ = -ėᵀ K_v ė (4.20).
 #[inline]
-pub fn pd_tracking<R: RegressorOps>(
-    gains: &PdGains,
-    x: &LawInput<R>,
-    theta_hat: &Theta,
-    gamma: Option<&Theta>,
-    theta_ref: &Theta,
-) -> LawOutput {
+pub fn pd_tracking<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, gamma: Option<&Theta>) -> LawOutput {
     let r = x.reg;
     let (a, w) = (x.qd_ddot, x.qd_dot);
     match gamma {
         Some(_) => {
             let lam = r.lambda(&a, &w);
-            pd_common(gains, x, theta_hat, gamma, theta_ref, None, Some(&lam), x.edot, 0)
+            pd_common(gains, x, gamma, None, Some(&lam), x.edot, 0)
         }
-        None => {
-            pd_common(gains, x, theta_hat, None, theta_ref, Some(r.lambda_theta(&a, &w, theta_hat)), None, x.edot, 0)
-        }
+        None => pd_common(gains, x, None, Some(r.lambda_theta(&a, &w, x.theta_hat)), None, x.edot, 0),
     }
 }
 
@@ -300,15 +290,9 @@ pub fn pd_tracking<R: RegressorOps>(
 /// The columns θ3..θ6 of Λ_pdo are skew in q̇, so Λ_pdoᵀ q̇ vanishes there: θ̂3..θ̂6 never adapt.
 /// Slots θ1, θ2 of the result are zero (Λ_pdo has no θ1, θ2 column).
 #[inline]
-pub fn pd_set_point<R: RegressorOps>(
-    gains: &PdGains,
-    x: &LawInput<R>,
-    theta_hat: &Theta,
-    gamma: Option<&Theta>,
-    theta_ref: &Theta,
-) -> LawOutput {
+pub fn pd_set_point<R: RegressorOps>(gains: &PdGains, x: &LawInput<R>, gamma: Option<&Theta>) -> LawOutput {
     let lam = x.reg.lambda_set_point(&x.qdot);
-    pd_common(gains, x, theta_hat, gamma, theta_ref, None, Some(&lam), x.qdot, THETA_PD_FIRST)
+    pd_common(gains, x, gamma, None, Some(&lam), x.qdot, THETA_PD_FIRST)
 }
 
 #[inline]
@@ -316,15 +300,14 @@ pub fn pd_set_point<R: RegressorOps>(
 fn pd_common<R: RegressorOps>(
     gains: &PdGains,
     x: &LawInput<R>,
-    theta_hat: &Theta,
     gamma: Option<&Theta>,
-    theta_ref: &Theta,
     lam_theta: Option<Vec2>,
     lam: Option<&[Theta; 2]>,
     s: Vec2,
     first: usize,
 ) -> LawOutput {
     // `lam_theta` given (non-adaptive, Λ Θ evaluated directly) or computed here from `lam`.
+    let (theta_hat, theta_ref) = (x.theta_hat, x.theta_ref);
     let (kp, kv) = (gains.kp, gains.kv);
     let mut v = 0.5 * (kp[0] * x.e[0] * x.e[0] + kp[1] * x.e[1] * x.e[1]) + 0.5 * x.reg.quad_d(theta_ref, &s);
     let mut theta_hat_dot = Theta::zeros();

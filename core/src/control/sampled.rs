@@ -469,29 +469,29 @@ impl SampledController {
 
     #[inline]
     fn law_with<R: RegressorOps>(&self, reg: &R, q: &Vec2, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
-        let x = LawInput { e: q - r.q, edot: qdot - r.qd, qdot: *qdot, qd_dot: r.qd, qd_ddot: r.qdd, reg };
         let c = &self.config;
         let theta_ref = Theta::from_column_slice(&c.theta_lyapunov);
+        let x = LawInput {
+            e: q - r.q,
+            edot: qdot - r.qd,
+            qdot: *qdot,
+            qd_dot: r.qd,
+            qd_ddot: r.qdd,
+            reg,
+            theta_hat,
+            theta_ref: &theta_ref,
+        };
         // The law of `c.law` for the set point or the tracking task, building only the γ it uses.
         let (bs, pd) = (&c.backstepping, &c.pd);
+        let gamma = |g: &[f64; 10]| Theta::from_column_slice(g);
         let set_point = self.trajectory.is_set_point();
         match c.law {
-            LawKind::AdaptiveBackstepping => {
-                laws::backstepping(bs, &x, theta_hat, Some(&Theta::from_column_slice(&c.adaptation.gamma)), &theta_ref)
-            }
-            LawKind::Backstepping => laws::backstepping(bs, &x, theta_hat, None, &theta_ref),
-            LawKind::AdaptivePd if set_point => laws::pd_set_point(
-                pd,
-                &x,
-                theta_hat,
-                Some(&Theta::from_column_slice(&c.adaptation.gamma_pd)),
-                &theta_ref,
-            ),
-            LawKind::AdaptivePd => {
-                laws::pd_tracking(pd, &x, theta_hat, Some(&Theta::from_column_slice(&c.adaptation.gamma)), &theta_ref)
-            }
-            LawKind::Pd if set_point => laws::pd_set_point(pd, &x, theta_hat, None, &theta_ref),
-            LawKind::Pd => laws::pd_tracking(pd, &x, theta_hat, None, &theta_ref),
+            LawKind::AdaptiveBackstepping => laws::backstepping(bs, &x, Some(&gamma(&c.adaptation.gamma))),
+            LawKind::Backstepping => laws::backstepping(bs, &x, None),
+            LawKind::AdaptivePd if set_point => laws::pd_set_point(pd, &x, Some(&gamma(&c.adaptation.gamma_pd))),
+            LawKind::AdaptivePd => laws::pd_tracking(pd, &x, Some(&gamma(&c.adaptation.gamma))),
+            LawKind::Pd if set_point => laws::pd_set_point(pd, &x, None),
+            LawKind::Pd => laws::pd_tracking(pd, &x, None),
         }
     }
 

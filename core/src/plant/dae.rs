@@ -107,7 +107,7 @@ struct Unknowns {
 }
 
 impl Unknowns {
-    #[inline]
+    #[inline(always)]
     fn of(y: &[f64], yp: &[f64]) -> Self {
         Unknowns { q: v4(y, 0), v: v4(y, 4), lam: v2(y, 8), qd: v4(yp, 0), vd: v4(yp, 4) }
     }
