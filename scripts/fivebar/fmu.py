@@ -154,6 +154,19 @@ def _callbacks(store):
     return cb
 
 
+_CALLBACKS = None
+
+
+def _shared_callbacks():
+    """The one callbacks struct of this process, never freed: fmpy's native logger proxy keeps the
+    logger of the last struct it wrapped in a process-wide pointer, so a struct freed with its
+    instance would leave every other instance logging through a dangling pointer."""
+    global _CALLBACKS
+    if _CALLBACKS is None:
+        _CALLBACKS = _callbacks(_LOG)
+    return _CALLBACKS
+
+
 def _bound(v, key: str) -> float | None:
     """min or max of a scalar variable (its own, else its declared type's), as a float."""
     b = getattr(v, key, None)
@@ -204,7 +217,7 @@ class FMU:
                                unzipDirectory=self.dir,
                                modelIdentifier=self.md.coSimulation.modelIdentifier,
                                instanceName=instance_name or name)
-        self._callbacks = _callbacks(_LOG)
+        self._callbacks = _shared_callbacks()
         self.slave.instantiate(loggingOn=False, callbacks=self._callbacks)
         lib = self.slave.dll
         self._f = {}
