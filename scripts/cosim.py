@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--deadzone", action="store_true",
                     help="give the motor the backlash voltage dead zone that the controller's compensation "
                          "(section 5.1) inverts (motor.backlash=1): the chapter-5 virtual experiment")
+    ap.add_argument("--start", choices=["rest", "trajectory"], default="rest",
+                    help="tracking tasks: the robot starts at rest at q_d(0) (default) or exactly on the "
+                         "trajectory (q_d(0) and dq_d(0) from the controller FMU)")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--locals", action="store_true",
                     help="also record every Real local of the FMUs (der(...), lambda, mu, W, Va_eff) in the CSV")
@@ -94,7 +97,7 @@ def run(args) -> dict:
         freq = float(params["controller"][fname]) if fname in params["controller"] else args.frequency
         duration = nominal_duration(args.task, args.radius, freq, loop, params["controller"])
     res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress,
-                   record_locals=args.locals)
+                   record_locals=args.locals, start_on_trajectory=args.start == "trajectory")
     desc = f"{args.controller} {args.task}"
     if args.task == "circle":
         from fivebar.config import resolve

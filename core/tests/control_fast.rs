@@ -56,6 +56,10 @@ fn config(law: LawKind, traj: Trajectory) -> ControllerConfig {
         ControllerConfig::experiment_tracking(law, traj)
     };
     c.set_trajectory(traj);
+    // The filter (5.1) starts at 0: the first samples then see the velocity error of a robot at
+    // rest while the reference moves, so V stays far from 0 and its relative comparison measures
+    // the two paths, not the cancellation in a V near 0.
+    c.filter_start.on_reference = false;
     c
 }
 

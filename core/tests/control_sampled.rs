@@ -92,7 +92,8 @@ fn velocity_filter_is_5_1_and_quantization_rounds_to_counts() {
     // Positions p_k = q0 + w k T (ramp): v_k follows (5.1) exactly and tends to w.
     let (tau, t) = (cfg.tau, cfg.ts);
     let w = Vec2::new(0.3, -0.2);
-    let mut v = Vec2::zeros();
+    // v_0 is the filter's initial estimate: by default the reference's q̇_d(0).
+    let mut v = r0.qd;
     let mut p_prev = r0.q;
     for k in 0..2000 {
         let p = r0.q + w * (k as f64 * t);

@@ -1,7 +1,10 @@
 //! Reference trajectories: analytic q̇_d, q̈_d against finite differences of q_d,
 //! the IK working mode against σ, singularity margins and refusals.
 
-use fivebar_core::control::trajectory::{SingularityKind, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
+use fivebar_core::control::sampled::{ControllerConfig, SampledController};
+use fivebar_core::control::trajectory::{
+    Direction, SingularityKind, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD,
+};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
 
 fn all_tracking() -> Vec<(String, Trajectory)> {
@@ -10,6 +13,12 @@ fn all_tracking() -> Vec<(String, Trajectory)> {
         for f in [0.05, 0.1, 0.2] {
             v.push((format!("circle r={r} f={f}"), Trajectory::circle(r, f)));
         }
+    }
+    for (phase, direction) in [(1.0, Direction::Clockwise), (-2.5, Direction::CounterClockwise)] {
+        v.push((
+            format!("circle r=0.15 f=0.1 phase={phase} {direction:?}"),
+            Trajectory::Circle { r: 0.15, f: 0.1, phase, direction },
+        ));
     }
     v.push(("line".into(), Trajectory::thesis_line()));
     v.push(("square".into(), Trajectory::thesis_square()));
@@ -120,7 +129,7 @@ fn thesis_paths_are_regular_and_margins_reported() {
 fn refuses_bad_trajectories() {
     let geom = RobotParams::thesis().geometry();
     // Circle of radius 1 m centred at (0, -0.15): its leftmost point is out of reach.
-    let e = Trajectory::Circle { r: 1.0, f: 0.1 }.validate(&geom, None, 0.1).unwrap_err();
+    let e = Trajectory::circle(1.0, 0.1).validate(&geom, None, 0.1).unwrap_err();
     assert!(
         matches!(e, TrajectoryError::LeavesWorkspace { .. } | TrajectoryError::TooCloseToSingularity { .. }),
         "{e}"
@@ -150,7 +159,7 @@ fn refuses_bad_trajectories() {
         }
         other => panic!("expected a singularity refusal, got {other}"),
     }
-    let e = Trajectory::Circle { r: -0.1, f: 0.1 }.validate(&geom, None, 0.1).unwrap_err();
+    let e = Trajectory::circle(-0.1, 0.1).validate(&geom, None, 0.1).unwrap_err();
     assert!(matches!(e, TrajectoryError::BadParameter { .. }));
     let e = Trajectory::Line { from: [0.0, 0.7], to: [0.0, 0.7], speed: 0.1 }.validate(&geom, None, 0.1).unwrap_err();
     assert!(matches!(e, TrajectoryError::BadParameter { .. }));
@@ -159,4 +168,65 @@ fn refuses_bad_trajectories() {
         .validate(&geom, Some(CONFIG1_Q), 0.1)
         .unwrap_err();
     println!("{e}");
+}
+
+/// The circle's start phase and direction: θ(t) = φ0 + s ω t, p = c + r(-sin θ, cos θ). The start
+/// point is where φ0 puts it; a phase shift is a time shift; clockwise with φ0 is the mirror image
+/// x → -x of counter-clockwise with -φ0; the default is φ0 = 0, counter-clockwise (the top point).
+#[test]
+fn circle_start_phase_and_direction() {
+    let geom = RobotParams::thesis().geometry();
+    let (r, f) = (0.15, 0.1);
+    let w = 2.0 * std::f64::consts::PI * f;
+    let circle = |phase, direction| Trajectory::Circle { r, f, phase, direction };
+    assert_eq!(Trajectory::circle(r, f), circle(0.0, Direction::CounterClockwise));
+    let top = Trajectory::circle(r, f).reference(&geom, 0.0).unwrap().ee;
+    assert_eq!((top[0], top[1]), (0.0, 0.85));
+    for phase in [0.3, 1.2, -2.0, 3.0] {
+        let p0 = circle(phase, Direction::Clockwise).reference(&geom, 0.0).unwrap().ee;
+        assert!((p0[0] + r * phase.sin()).abs() < 1e-15 && (p0[1] - (0.85 - r + r * phase.cos())).abs() < 1e-15);
+        for t in [0.0, 0.7, 3.1, 8.9] {
+            let shifted = circle(phase, Direction::CounterClockwise).reference(&geom, t).unwrap();
+            let later = circle(0.0, Direction::CounterClockwise).reference(&geom, t + phase / w).unwrap();
+            assert!(
+                (shifted.q - later.q).norm() < 1e-12 && (shifted.qd - later.qd).norm() < 1e-12,
+                "phase {phase} t {t}"
+            );
+            let cw = circle(phase, Direction::Clockwise).cartesian(t).unwrap();
+            let ccw = circle(-phase, Direction::CounterClockwise).cartesian(t).unwrap();
+            for (a, b) in [(cw.0, ccw.0), (cw.1, ccw.1), (cw.2, ccw.2)] {
+                assert!((a[0] + b[0]).abs() < 1e-14 && (a[1] - b[1]).abs() < 1e-14, "mirror at phase {phase} t {t}");
+            }
+        }
+    }
+}
+
+/// A circle whose start point is out of reach is refused by name before anything else is checked.
+#[test]
+fn refuses_an_unreachable_start() {
+    let geom = RobotParams::thesis().geometry();
+    let bad =
+        Trajectory::Circle { r: 1.0, f: 0.1, phase: std::f64::consts::PI, direction: Direction::CounterClockwise };
+    let e = bad.check_start(&geom).unwrap_err();
+    assert!(matches!(e, TrajectoryError::StartUnreachable { .. }), "{e}");
+    // the controller refuses it at initialization with that error
+    let mut cfg = ControllerConfig::default();
+    cfg.set_trajectory(bad);
+    assert_eq!(SampledController::new(cfg).unwrap_err().to_string(), e.to_string());
+    let msg = e.to_string();
+    println!("{msg}");
+    assert!(
+        msg.contains("circle_phase = 3.14159") && msg.contains("circle_r = 1 m") && msg.contains("0.0000, -1.1500) m"),
+        "{msg}"
+    );
+    let line = Trajectory::Line { from: [0.0, 1.5], to: [0.0, 0.7], speed: 0.1 };
+    let e = line.check_start(&geom).unwrap_err();
+    assert!(
+        matches!(e, TrajectoryError::StartUnreachable { .. })
+            && e.to_string().contains("line_x0 = 0 m, line_y0 = 1.5 m"),
+        "{e}"
+    );
+    assert!(Trajectory::Circle { r: 0.2, f: 0.2, phase: 2.0, direction: Direction::Clockwise }
+        .validate(&geom, None, 0.1)
+        .is_ok());
 }

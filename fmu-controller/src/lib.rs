@@ -23,6 +23,7 @@ use std::sync::OnceLock;
 
 use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::sampled::{ControllerConfig, ControllerOutput, SampledController, Task};
+use fivebar_core::control::trajectory::Direction;
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
 use fivebar_fmi2::declare::{Declaration, Header};
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
@@ -96,6 +97,8 @@ law!(
 );
 
 const FB: &[&str] = &["q1", "q2"];
+const DIRECTIONS: &[(i32, Direction, &str)] =
+    &[(1, Direction::CounterClockwise, "counter-clockwise"), (-1, Direction::Clockwise, "clockwise")];
 const TASKS: &[(i32, Task, &str)] = &[
     (1, Task::SetPoint, "set point (Configuration 2 then 1)"),
     (2, Task::Circle, "circle"),
@@ -180,6 +183,11 @@ fn declare(kind: LawKind) -> Decl {
     }
     d.param_enum("task", "", |c| &mut c.task, TASKS);
     d.param("backlash_compensation", 1, "Voltage compensation of the gear backlash (section 5.1) on/off", |c, _| &mut c.backlash.on);
+    d.param("filter_start_on_reference", 1, "The velocity filter (5.1) starts from the reference's dq_d(0) (0 for the set point); false: from dq1_est0, dq2_est0", |c, _| &mut c.filter_start.on_reference);
+    d.output("dq{i}d", 2, "Reference rate of link {i} (the time derivative of q{i}d)", |y, i| y.qd_d[i]).unit("rad/s").depends_on(&[]);
+    d.param("circle_phase", 1, "Task 2: start angle of the circle from its top point, counter-clockwise (0 = the thesis's start at (0, 0.85))", |c, _| &mut c.circle.phase).unit("rad").range(-1e3, 1e3);
+    d.param_enum("direction", "Task 2: sense of the circle", |c| &mut c.circle.direction, DIRECTIONS);
+    d.param("dq{i}_est0", 2, "Initial velocity estimate v0 of link {i} for the filter (5.1), used when filter_start_on_reference is false", |c, i| &mut c.filter_start.v0[i]).unit("rad/s").range(-1e3, 1e3);
     d
 }
 
@@ -199,7 +207,7 @@ fn doc(kind: LawKind) -> String {
         "<h2>Equations and their sources in the thesis</h2>
 <ul>
 <li>Control law: {law}; reference trajectories of section 4.2 (circle centred at (0, 0.85 - r), line, square) through the inverse kinematics (2.19)-(2.31), or the set points of Fig. 3-1.</li>
-<li>Sampling (section 5.1): period Ts = 0.8 ms, encoder quantization, velocity filter v(k+1) = (p(k+1) - p(k) + tau v(k)) / (tau + Ts) (5.1), tau = 0.1.</li>
+<li>Sampling (section 5.1): period Ts = 0.8 ms, encoder quantization, velocity filter v(k+1) = (p(k+1) - p(k) + tau v(k)) / (tau + Ts) (5.1), tau = 0.1, started from v(0) = dq_d(0) of the reference (0 for the set point; filter_start_on_reference = false: dq1_est0, dq2_est0).</li>
 <li>Torque to voltage by inverting (5.2): Va = R u / (G Kt) + Ke G w, then the backlash compensation of section 5.1 (+0.05 V / +0.35 V above 0.01 V, -0.65 V below -0.01 V) and the 15 V limit.</li>
 <li>The update law of the adaptive laws is integrated by explicit Euler over each sample.</li>
 <li>Defaults: section 5.3 (c = 20, 20, 80, 80; kp = 1600, kv = 80; gamma; Theta(0) = 0.08 0.08 0.02 0.02 0.03 0.03 1.8 1.8 0.6 0.6), task 2 circle r = 0.2 m, f = 0.2 Hz.</li>

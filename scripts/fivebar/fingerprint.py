@@ -34,8 +34,12 @@ from .formulations import compare
 SCRIPTS = Path(__file__).resolve().parents[1]
 
 ROLES = ("plant", "controller", "motor")
+# The fingerprint checks the behaviour it was made from: the controller without computation delay
+# and with the velocity filter (5.1) started at 0 (both are the FMUs' defaults no longer).
+LEGACY_TIMING = ["controller.filter_start_on_reference=0"]
 README_ARGS = ["--controller", "ABS", "--task", "circle", "--radius", "0.15", "--frequency", "0.1",
-               "--load", "100", "--formulation", "ggl", "--deadzone", "--no-plots", "--no-progress"]
+               "--load", "100", "--formulation", "ggl", "--deadzone", "--no-plots", "--no-progress",
+               *[a for p in LEGACY_TIMING for a in ("--param", p)]]
 
 
 def readme_run(record_locals=False):
@@ -51,7 +55,8 @@ def readme_run(record_locals=False):
 
 
 def dae_vs_ode_runs(record_locals=False):
-    _, runs = compare("ABS", "circle", 0.15, 0.1, 100.0, None, ["motor.backlash=1"], record_locals=record_locals)
+    _, runs = compare("ABS", "circle", 0.15, 0.1, 100.0, None, ["motor.backlash=1", *LEGACY_TIMING],
+                      record_locals=record_locals)
     return {form: (res.columns, res.t, res.data) for form, res in runs.items()}
 
 

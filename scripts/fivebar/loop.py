@@ -121,7 +121,7 @@ class ClosedLoop:
 
     def run(self, params: dict | None = None, duration: float = 20.0, h: float = H,
             progress: bool = False, tolerance: float | None = None, start_on_reference: bool = True,
-            record_locals: bool = False) -> Result:
+            record_locals: bool = False, start_on_trajectory: bool = False) -> Result:
         """params: {role: {name: value}} with role in plant/motor/controller.
 
         record_locals: also record every Real local (der(...), lambda, mu, W, Va_eff, ...) at
@@ -130,7 +130,11 @@ class ClosedLoop:
         start_on_reference: for the tracking tasks (controller task 2-4) the robot starts at
         rest at q_d(0) (as the Rust loop: Trajectory::initial_state, StartState::AtRest),
         read from the controller FMU's q1d, q2d after its initialization, unless the plant's
-        q1/q2 are given in params. The set point starts at the plant's default (Configuration 1)."""
+        q1/q2 are given in params. The set point starts at the plant's default (Configuration 1).
+
+        start_on_trajectory: the robot starts exactly on the trajectory of a tracking task:
+        q = q_d(0) and q' = q'_d(0), read from the controller FMU's reference outputs q1d, q2d,
+        dq1d, dq2d at t = 0 (each unless given in params; implies start_on_reference)."""
         params = params or {}
         for role in params:
             if role not in self.by_role:
@@ -144,10 +148,15 @@ class ClosedLoop:
         stop = n * h
         t_init0 = time.perf_counter()
         plant_params = dict(params.get("plant", {}))
-        if start_on_reference and not ("q1" in plant_params or "q2" in plant_params):
-            qd0 = self.reference_start(params.get("controller", {}), stop, tolerance)
-            if qd0 is not None:
-                plant_params["q1"], plant_params["q2"] = qd0
+        want_q = (start_on_reference or start_on_trajectory) and not ("q1" in plant_params or "q2" in plant_params)
+        want_dq = start_on_trajectory and not ("dq1" in plant_params or "dq2" in plant_params)
+        if want_q or want_dq:
+            ref = self.reference_start(params.get("controller", {}), stop, tolerance, rates=want_dq)
+            if ref is not None:
+                if want_q:
+                    plant_params["q1"], plant_params["q2"] = ref[0], ref[1]
+                if want_dq:
+                    plant_params["dq1"], plant_params["dq2"] = ref[2], ref[3]
         # -- initialization: plant, then controller (inputs = plant's initial q),
         #    then motor (inputs = controller's initial Va and plant's dq)
         plant.initialize(plant_params, 0.0, stop, tolerance)
@@ -253,17 +262,23 @@ class ClosedLoop:
                 "params": {r: dict(v) for r, v in params.items()}}
         return Result(tt, cols, data, timing, meta)
 
-    def reference_start(self, cparams: dict, stop: float, tolerance=None):
-        """q_d(0) of a tracking task from the controller FMU (None for the set point)."""
+    def reference_start(self, cparams: dict, stop: float, tolerance=None, rates: bool = False):
+        """q_d(0) of a tracking task from the controller FMU's outputs q1d, q2d (None for the set
+        point); rates: (q1d, q2d, dq1d, dq2d) at t = 0."""
         ctrl = self.ctrl
         task = cparams.get("task", ctrl.start_value("task") if ctrl.has("task") else None)
         if task is None or int(float(task)) == 1:
             return None
+        names = ["q1d", "q2d"] + (["dq1d", "dq2d"] if rates else [])
+        missing = [n for n in names if not ctrl.has(n)]
+        if missing:
+            raise FMUError(f"{ctrl.name} declares no output {missing}: start_on_trajectory needs the reference "
+                           f"and its rate at t = 0 (outputs {names}); use start_on_reference (q1d, q2d only)")
         ctrl.reset()
         ctrl.initialize(cparams, 0.0, stop, tolerance)
-        qd0 = ctrl.slave.getReal([ctrl.var("q1d").vr, ctrl.var("q2d").vr])
+        ref = ctrl.slave.getReal([ctrl.var(n).vr for n in names])
         ctrl.reset()
-        return float(qd0[0]), float(qd0[1])
+        return tuple(float(x) for x in ref)
 
     def _which_failed(self, k, t):
         msgs = [m for m in (f.last_messages(3) for f in (self.ctrl, self.motor, self.plant)) if m]

@@ -183,10 +183,11 @@ def run(duration=20.0, r=0.2, f=0.2, load=0.0, ts=0.8e-3, tau=0.1, counts=99000.
         t = k * ts
         # Controller sample: quantize, filter (5.1), reference, law, voltage.
         p = np.round(x[:2] / step) * step if step else x[:2].copy()
-        v = np.zeros(2) if k == 0 else (p - p_prev + tau * v_prev) / (tau + ts)
         pr, prd, prdd = circle(t, r, f)
         qd_ref, qdd_ref, qddd_ref = ik_motion(pr, prd, prdd)
         qref, qref_d, qref_dd = qd_ref[:2], qdd_ref[:2], qddd_ref[:2]
+        # The filter (5.1) starts from the reference's rate at t = 0 (docs/control.md).
+        v = qref_d.copy() if k == 0 else (p - p_prev + tau * v_prev) / (tau + ts)
         qp = sigma(p[0], p[1])
         rho, rho_dot, qpd = rho_rhodot(qp, v)
         d, cm, g = regressor(qp, qpd, rho, rho_dot)

@@ -105,7 +105,7 @@ fn simulate(law: LawKind, traj: Trajectory, load_g: f64, duration: f64, o: &Opts
 fn label(t: &Trajectory) -> String {
     match t {
         Trajectory::SetPoint { .. } => "setpoint".into(),
-        Trajectory::Circle { r, f } => format!("circle_r{r}_f{f}"),
+        Trajectory::Circle { r, f, .. } => format!("circle_r{r}_f{f}"),
         Trajectory::Line { .. } => "line".into(),
         Trajectory::Square { .. } => "square".into(),
     }

@@ -206,13 +206,14 @@ impl RegressorOps for Reduced2 {
 #[inline]
 pub fn cartesian(traj: &Trajectory, t: f64) -> Option<(Vec2, Vec2, Vec2)> {
     match *traj {
-        Trajectory::Circle { r, f } => {
+        Trajectory::Circle { r, f, phase, direction } => {
             let w = 2.0 * PI * f;
-            let (s, c) = sin_cos(w * t);
+            let ws = direction.sign() * w;
+            let (s, c) = sin_cos(phase + ws * t);
             let centre = Vec2::new(0.0, 0.85 - r);
             Some((
                 centre + Vec2::new(-r * s, r * c),
-                Vec2::new(-r * w * c, -r * w * s),
+                Vec2::new(-r * ws * c, -r * ws * s),
                 Vec2::new(r * w * w * s, -r * w * w * c),
             ))
         }

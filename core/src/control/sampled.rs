@@ -5,7 +5,9 @@
 //!
 //! Per sample k (t_k = k T_s), [`SampledController::sample`]:
 //! 1. p_k = quantize(q_meas) (counts per link revolution N; 0 = off);
-//! 2. v_k = (p_k - p_{k-1} + τ v_{k-1})/(τ + T_s) (5.1), v_0 = 0 (the robot starts at rest);
+//! 2. v_k = (p_k - p_{k-1} + τ v_{k-1})/(τ + T_s) (5.1) for k ≥ 1; v_0 is the filter's initial
+//!    estimate ([`FilterStart`]): by default the reference's q̇_d(0) (0 for the set point), so that
+//!    a robot started on a moving trajectory is not commanded against a zero velocity estimate;
 //! 3. reference q_d(t_k), q̇_d(t_k), q̈_d(t_k) ([`Trajectory::reference`]);
 //! 4. q' = σ(p_k), q̇' = ρ v_k, ρ̇, regressor D_o, C_o, g_o ([`Regressor::new`]);
 //! 5. law → u_k, V_k, Θ̂̇_k (uses Θ̂_k);
@@ -24,7 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use super::fast::{self, Reduced2};
 use super::laws::{self, BacksteppingGains, LawInput, LawKind, LawOutput, PdGains, RegressorOps};
-use super::trajectory::{Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
+use super::trajectory::{Direction, Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::physics::fast::LinkTrig;
 use crate::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, CONFIG1_Q, CONFIG2_Q};
 use crate::plant::motor::MotorConstants;
@@ -50,11 +52,14 @@ pub struct SetPointTask {
     pub switch_time: f64,
 }
 
-/// Circle of radius `r` (m) centred at (0, 0.85 - r), tracked at `f` (Hz).
+/// Circle of radius `r` (m) centred at (0, 0.85 - r), tracked at `f` (Hz), from the start angle
+/// `phase` (rad, from the top point, counter-clockwise) in `direction` ([`Trajectory::Circle`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CircleTask {
     pub r: f64,
     pub f: f64,
+    pub phase: f64,
+    pub direction: Direction,
 }
 
 /// Straight line from `from` to `to` (m) at `speed` (m/s).
@@ -91,6 +96,14 @@ pub struct BacklashCompensation {
     pub threshold: f64,
 }
 
+/// The initial state v_0 of the velocity filter (5.1): the reference's q̇_d(0) (`on_reference`,
+/// the default; 0 for the set point), or `v0` (rad/s).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilterStart {
+    pub on_reference: bool,
+    pub v0: [f64; 2],
+}
+
 /// Controller configuration (the parameters of the AdaptiveBackstepping / Backstepping /
 /// AdaptivePD / PD FMUs). `Default` is the section 5.3 experiment with the ABS on the circle
 /// r = 0.2 m, f = 0.2 Hz.
@@ -117,6 +130,8 @@ pub struct ControllerConfig {
     pub ts: f64,
     /// Time constant τ (s) of the velocity filter (5.1).
     pub tau: f64,
+    /// Initial estimate v_0 of the velocity filter (5.1).
+    pub filter_start: FilterStart,
     /// Encoder counts per link revolution (0 = no quantization). Default 99 000 = 1000 pulses
     /// per motor revolution × gear 99, without ×4 quadrature decoding.
     pub counts_per_rev: f64,
@@ -145,7 +160,7 @@ impl Default for ControllerConfig {
             law: LawKind::AdaptiveBackstepping,
             task: Task::Circle,
             set_point: SetPointTask { first: CONFIG2_Q, second: CONFIG1_Q, switch_time: 5.0 },
-            circle: CircleTask { r: 0.2, f: 0.2 },
+            circle: CircleTask { r: 0.2, f: 0.2, phase: 0.0, direction: Direction::CounterClockwise },
             line: LineTask { from: [-0.312, 0.7], to: [0.288, 0.7], speed: 0.1 },
             square: SquareTask { apexes: [[-0.1, 0.6], [0.1, 0.6], [0.1, 0.8], [-0.1, 0.8]], speed: 0.1 },
             backstepping: BacksteppingGains::experiment_tracking(),
@@ -159,6 +174,7 @@ impl Default for ControllerConfig {
             theta_lyapunov: nominal,
             ts: 0.8e-3,
             tau: 0.1,
+            filter_start: FilterStart { on_reference: true, v0: [0.0; 2] },
             counts_per_rev: 99_000.0,
             motor: MotorConstants::default(),
             backlash: BacklashCompensation { on: true, plus: [0.05, 0.35], minus: [-0.65, -0.65], threshold: 0.01 },
@@ -222,9 +238,9 @@ impl ControllerConfig {
                 self.task = Task::SetPoint;
                 self.set_point = SetPointTask { first, second, switch_time };
             }
-            Trajectory::Circle { r, f } => {
+            Trajectory::Circle { r, f, phase, direction } => {
                 self.task = Task::Circle;
-                self.circle = CircleTask { r, f };
+                self.circle = CircleTask { r, f, phase, direction };
             }
             Trajectory::Line { from, to, speed } => {
                 self.task = Task::Line;
@@ -243,7 +259,10 @@ impl ControllerConfig {
                 let s = &self.set_point;
                 Trajectory::SetPoint { first: s.first, second: s.second, switch_time: s.switch_time }
             }
-            Task::Circle => Trajectory::Circle { r: self.circle.r, f: self.circle.f },
+            Task::Circle => {
+                let c = &self.circle;
+                Trajectory::Circle { r: c.r, f: c.f, phase: c.phase, direction: c.direction }
+            }
             Task::Line => Trajectory::Line { from: self.line.from, to: self.line.to, speed: self.line.speed },
             Task::Square => Trajectory::Square { apexes: self.square.apexes, speed: self.square.speed },
         }
@@ -258,6 +277,9 @@ impl ControllerConfig {
         }
         if !(self.tau.is_finite() && self.tau >= 0.0) {
             return bad(format!("tau = {} s must be >= 0", self.tau));
+        }
+        if !self.filter_start.v0.iter().all(|v| v.is_finite()) {
+            return bad(format!("dq_est0 = {:?} rad/s must be finite", self.filter_start.v0));
         }
         if !(self.counts_per_rev.is_finite() && self.counts_per_rev >= 0.0) {
             return bad(format!("counts_per_rev = {} must be >= 0 (0 = off)", self.counts_per_rev));
@@ -299,6 +321,8 @@ pub struct ControllerOutput {
     pub u: Vec2,
     /// Reference (q1d, q2d) (rad).
     pub q_d: Vec2,
+    /// Reference rates (q̇1d, q̇2d) (rad/s).
+    pub qd_d: Vec2,
     /// Desired end effector (xd, yd) (m).
     pub ee_d: Vec2,
     /// Quantized positions used (rad).
@@ -324,6 +348,8 @@ pub struct SampledController {
     p_prev: Vec2,
     /// v_{k-1}.
     v_prev: Vec2,
+    /// v_0, the filter's initial estimate ([`FilterStart`]).
+    v_init: Vec2,
     /// Θ̂_k (the nominal Θ for BS, PD).
     theta_hat: Theta,
     /// Last measured (q1, q2) at which σ succeeded (fallback if σ fails on a measurement).
@@ -367,15 +393,24 @@ impl SampledController {
         config.check()?;
         let trajectory = config.trajectory();
         let geom = config.geometry();
+        trajectory.check_start(&geom)?;
         trajectory.validate(&geom, Some(CONFIG1_Q), config.singularity_threshold)?;
         let theta_hat = Self::initial_theta(&config);
         let r0 = trajectory.reference(&geom, 0.0)?;
+        // v_0 from the reference the samples use (the fast path), so that a robot started on the
+        // trajectory sees zero velocity error at the first sample.
+        let v_init = if config.filter_start.on_reference {
+            fast::reference(&trajectory, &geom, 0.0)?.qd
+        } else {
+            Vec2::from(config.filter_start.v0)
+        };
         Ok(SampledController {
             config,
             trajectory,
             k: 0,
             p_prev: Vec2::zeros(),
             v_prev: Vec2::zeros(),
+            v_init,
             theta_hat,
             q_valid: r0.q,
             last_ref: None,
@@ -566,7 +601,7 @@ impl SampledController {
         let (ts, tau) = (c.ts, c.tau);
         let t = self.k as f64 * ts;
         let p = self.quantize2(q_meas);
-        let v = if self.k == 0 { Vec2::zeros() } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
+        let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
         let r = self.reference(t, fast_path);
         let geom = self.config.geometry();
         // σ at the measurement; if it fails, σ at the last measurement where it succeeded (the
@@ -604,6 +639,7 @@ impl SampledController {
             va,
             u: out.u,
             q_d: r.q,
+            qd_d: r.qd,
             ee_d: r.ee,
             q_meas: p,
             qdot_est: v,

@@ -3,8 +3,10 @@
 //! through the inverse kinematics ([`Geometry::inverse_kinematics_motion`]).
 //!
 //! Conventions (documented in docs/control.md):
-//! * circle: centre (0, 0.85 - r), radius r, angular rate ω = 2πf, **starting at the top point
-//!   (0, 0.85) and running counter-clockwise**: p(t) = c + r(-sin ωt, cos ωt);
+//! * circle: centre (0, 0.85 - r), radius r, angular rate ω = 2πf, start phase φ0 (the angle of the
+//!   start point from the top of the circle, counter-clockwise) and direction s = +1
+//!   (counter-clockwise) or -1 (clockwise): θ(t) = φ0 + s ω t, p(t) = c + r(-sin θ, cos θ). The
+//!   default φ0 = 0, s = +1 is the thesis's start at the top point (0, 0.85), counter-clockwise;
 //! * line: from (-0.312, 0.7) to (0.288, 0.7) at constant speed 0.1 m/s (6 s), then holding the
 //!   end point (velocity jumps 0.1 → 0 m/s there);
 //! * square: apexes (-0.1, 0.6) → (0.1, 0.6) → (0.1, 0.8) → (-0.1, 0.8) → back, counter-clockwise
@@ -53,12 +55,32 @@ pub enum Trajectory {
     /// Set point (section 3.2): joint targets (q1, q2) in rad, `first` until `switch_time` (s),
     /// then `second`.
     SetPoint { first: [f64; 2], second: [f64; 2], switch_time: f64 },
-    /// Circle of radius `r` (m) centred at (0, 0.85 - r) at tracking frequency `f` (Hz).
-    Circle { r: f64, f: f64 },
+    /// Circle of radius `r` (m) centred at (0, 0.85 - r) at tracking frequency `f` (Hz), starting
+    /// at the angle `phase` (rad) from the top point, counter-clockwise, running in `direction`.
+    Circle { r: f64, f: f64, phase: f64, direction: Direction },
     /// Straight line from `from` to `to` (m) at `speed` (m/s), then holding `to`.
     Line { from: [f64; 2], to: [f64; 2], speed: f64 },
     /// Closed polygon through the four apexes at `speed` (m/s), periodic.
     Square { apexes: [[f64; 2]; 4], speed: f64 },
+}
+
+/// The sense in which the circle is run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Direction {
+    /// Counter-clockwise (the thesis's circle, Fig. 4-1).
+    CounterClockwise,
+    Clockwise,
+}
+
+impl Direction {
+    /// +1 counter-clockwise, -1 clockwise.
+    #[inline]
+    pub fn sign(self) -> f64 {
+        match self {
+            Direction::CounterClockwise => 1.0,
+            Direction::Clockwise => -1.0,
+        }
+    }
 }
 
 /// How the plant is initialised for a task.
@@ -77,6 +99,9 @@ pub enum TrajectoryError {
     BadParameter { what: String },
     /// A point of the path is outside the workspace (the IK or σ fails there).
     LeavesWorkspace { t: f64, source: KinematicsError },
+    /// The start point p(0) of a Cartesian path is outside the workspace; `parameters` names the
+    /// parameters that place it (with their values).
+    StartUnreachable { ee: [f64; 2], parameters: String, source: KinematicsError },
     /// The path comes closer to a singular configuration than allowed.
     TooCloseToSingularity { t: f64, kind: SingularityKind, measure: f64, threshold: f64, ee: [f64; 2] },
 }
@@ -99,6 +124,11 @@ impl fmt::Display for TrajectoryError {
             TrajectoryError::LeavesWorkspace { t, source } => {
                 write!(f, "trajectory leaves the workspace at t = {t:.4} s: {source}")
             }
+            TrajectoryError::StartUnreachable { ee, parameters, source } => write!(
+                f,
+                "the start point ({:.4}, {:.4}) m of the trajectory ({parameters}) is not reachable: {source}; move the start point into the workspace",
+                ee[0], ee[1]
+            ),
             TrajectoryError::TooCloseToSingularity { t, kind, measure, threshold, ee } => write!(
                 f,
                 "trajectory comes too close to a singularity at t = {t:.4} s, end effector ({:.4}, {:.4}) m: {} = {measure:.4e} < {threshold:.4e}",
@@ -136,9 +166,9 @@ impl Trajectory {
     pub fn set_point_1_2_1(switch_time: f64) -> Self {
         Trajectory::SetPoint { first: CONFIG2_Q, second: CONFIG1_Q, switch_time }
     }
-    /// Circle of section 4.2.1.
+    /// Circle of section 4.2.1: from the top point, counter-clockwise.
     pub fn circle(r: f64, f: f64) -> Self {
-        Trajectory::Circle { r, f }
+        Trajectory::Circle { r, f, phase: 0.0, direction: Direction::CounterClockwise }
     }
     /// Line of section 4.2.2.
     pub fn thesis_line() -> Self {
@@ -170,13 +200,15 @@ impl Trajectory {
     pub fn cartesian(&self, t: f64) -> Option<(Vec2, Vec2, Vec2)> {
         match *self {
             Trajectory::SetPoint { .. } => None,
-            Trajectory::Circle { r, f } => {
+            Trajectory::Circle { r, f, phase, direction } => {
+                // θ = φ0 + s ω t; with φ0 = 0, s = +1 exactly ω t (0 + x and 1·x are exact).
                 let w = 2.0 * PI * f;
-                let (s, c) = (w * t).sin_cos();
+                let ws = direction.sign() * w;
+                let (s, c) = (phase + ws * t).sin_cos();
                 let centre = Vec2::new(0.0, 0.85 - r);
                 Some((
                     centre + Vec2::new(-r * s, r * c),
-                    Vec2::new(-r * w * c, -r * w * s),
+                    Vec2::new(-r * ws * c, -r * ws * s),
                     Vec2::new(r * w * w * s, -r * w * w * c),
                 ))
             }
@@ -234,9 +266,12 @@ impl Trajectory {
                     return bad(format!("set point targets {first:?}, {second:?} and switch time {switch_time} must be finite, switch time >= 0"));
                 }
             }
-            Trajectory::Circle { r, f } => {
+            Trajectory::Circle { r, f, phase, .. } => {
                 if !(r.is_finite() && r > 0.0 && f.is_finite() && f > 0.0) {
                     return bad(format!("circle radius r = {r} m and frequency f = {f} Hz must be positive"));
+                }
+                if !phase.is_finite() {
+                    return bad(format!("circle start phase = {phase} rad must be finite"));
                 }
             }
             Trajectory::Line { from, to, speed } => {
@@ -360,6 +395,28 @@ impl Trajectory {
             });
         }
         Ok(m)
+    }
+
+    /// The start point p(0) of a Cartesian path must be reachable in the working mode of
+    /// Configuration 1 (the error names the parameters that place it). The controller checks it
+    /// at initialization before [`Trajectory::validate`].
+    pub fn check_start(&self, geom: &Geometry) -> Result<(), TrajectoryError> {
+        self.check_parameters()?;
+        let parameters = match *self {
+            Trajectory::SetPoint { .. } => return Ok(()),
+            Trajectory::Circle { r, phase, direction, .. } => {
+                format!("circle_r = {r} m, circle_phase = {phase} rad, direction = {direction:?}")
+            }
+            Trajectory::Line { from, .. } => format!("line_x0 = {} m, line_y0 = {} m", from[0], from[1]),
+            Trajectory::Square { apexes, .. } => {
+                format!("square_x1 = {} m, square_y1 = {} m", apexes[0][0], apexes[0][1])
+            }
+        };
+        let (p, _, _) = self.cartesian(0.0).expect("Cartesian trajectory");
+        match geom.inverse_kinematics(p[0], p[1], WorkingMode::CONFIG1) {
+            Ok(_) => Ok(()),
+            Err(source) => Err(TrajectoryError::StartUnreachable { ee: [p[0], p[1]], parameters, source }),
+        }
     }
 
     /// Initial plant state (q, q̇) for this task.
