@@ -1,6 +1,7 @@
 //! The velocity filter (5.1) starts from the reference's q̇_d(0): in the chapter-4 circle
 //! (section 4.2.1 Case 1: ABS, r = 0.2 m, f = 0.2 Hz, c = 20, 20, 80, 80, Θ̂(0) of the simulations,
-//! no quantization, no backlash compensation, no driver limit, τ = 0) with the robot started on
+//! no quantization, no backlash compensation, no driver limit, τ = 0, and no computation delay:
+//! the thesis's chapter-4 runs are continuous-time simulations) with the robot started on
 //! the trajectory (q(0) = q_d(0), q̇(0) = q̇_d(0)), the torque of the first sample is within 10 %
 //! of the steady-state peak torque (the largest |u| over the second period), whereas a filter
 //! started at 0 commands a multiple of it.
@@ -23,6 +24,7 @@ fn chapter4_circle(filter_start: FilterStart, periods: f64) -> Series {
     cfg.backlash.on = false;
     cfg.motor.vmax = 1e6;
     cfg.tau = 0.0;
+    cfg.computation_delay = 0;
     cfg.filter_start = filter_start;
     let mut ctl = SampledController::new(cfg).unwrap();
     let params = RobotParams::thesis();

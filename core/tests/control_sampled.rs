@@ -85,7 +85,9 @@ fn set_point_sampled_all_laws_bounded() {
 
 #[test]
 fn velocity_filter_is_5_1_and_quantization_rounds_to_counts() {
-    let mut cfg = ControllerConfig { counts_per_rev: 0.0, ..ControllerConfig::default() };
+    // computation_delay = 0: the output of each sample carries that sample's estimate
+    // (core/tests/control_delay.rs tests the delayed outputs).
+    let mut cfg = ControllerConfig { counts_per_rev: 0.0, computation_delay: 0, ..ControllerConfig::default() };
     cfg.backlash.on = false;
     let mut ctl = SampledController::new(cfg.clone()).unwrap();
     let r0 = Trajectory::circle(0.2, 0.2).reference(&cfg.geometry(), 0.0).unwrap();

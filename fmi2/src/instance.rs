@@ -658,13 +658,18 @@ impl<M: Model> Erased for Instance<M> {
         if st != Status::Ok {
             return st;
         }
+        let warning = self.model.as_ref().and_then(|m| m.init_warning());
+        if let Some(w) = &warning {
+            self.log.log(Status::Warning, &format!("{F}: {w}"));
+        }
+        let status = if warning.is_some() { Status::Warning } else { Status::Ok };
         let r = &mut self.run;
         r.state = FmuState::StepComplete;
         r.time = r.start_time;
         r.last_successful_time = r.start_time;
         r.last_status = Status::Ok;
         self.log.debug("logEvents", &format!("{F}: initialized at t = {}", self.run.time));
-        Status::Ok
+        status
     }
 
     fn terminate(&mut self) -> Status {

@@ -157,6 +157,13 @@ pub trait Model: Sized + Send + 'static {
     fn step_warning(&self, _t: f64, _h: f64) -> Option<String> {
         None
     }
+
+    /// A warning to log at the end of initialization (fmi2ExitInitializationMode then returns
+    /// fmi2Warning), e.g. a parameter combination that the static ModelStructure does not
+    /// describe. The default has none.
+    fn init_warning(&self) -> Option<String> {
+        None
+    }
 }
 
 /// The `ModelEntry` of a model type, for [`export_fmi2!`].

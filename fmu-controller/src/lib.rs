@@ -8,8 +8,11 @@
 //!
 //! Sampling and communication steps: sample k happens at t_k = t_start + k Ts (computed by
 //! multiplication, never accumulated). At a communication point t with a sample due (|t_k - t| ≤
-//! 1e-6 Ts), the outputs are those of sample k computed from the inputs q1, q2 present at t
-//! (direct feedthrough: set q1, q2, then read Va1, Va2). `fmi2DoStep(t, h)` commits every sample
+//! 1e-6 Ts), the outputs are those of sample k: with `computation_delay` = d ≥ 1 (the default,
+//! d = 1) the output computed from the measurement of sample k - d (a function of the controller's
+//! state: no direct feedthrough, as the ModelStructure declares); with d = 0 the one computed from
+//! the inputs q1, q2 present at t (direct feedthrough: set q1, q2, then read Va1, Va2), which the
+//! static ModelStructure does not declare, so the FMU warns at initialization. `fmi2DoStep(t, h)` commits every sample
 //! with t_k in [t, t + h) using the inputs held over the step (zero-order hold of the
 //! measurement); a sample falling on t + h is left to the next communication point, where new
 //! inputs arrive. With h = Ts (the intended use) each step commits exactly one sample. With
@@ -22,7 +25,9 @@ use std::marker::PhantomData;
 use std::sync::OnceLock;
 
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::sampled::{ControllerConfig, ControllerOutput, SampledController, Task};
+use fivebar_core::control::sampled::{
+    ControllerConfig, ControllerOutput, SampledController, Task, MAX_COMPUTATION_DELAY,
+};
 use fivebar_core::control::trajectory::Direction;
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
 use fivebar_fmi2::declare::{Declaration, Header};
@@ -96,7 +101,10 @@ law!(
     "PD controller with gravity, Coriolis and centrifugal compensation from a nominal Theta (chapter 5), sampled as in chapter 5"
 );
 
-const FB: &[&str] = &["q1", "q2"];
+/// The dependencies of the outputs computed from the measurement in the default timing mode
+/// (computation_delay ≥ 1): none on the inputs. (FMI 2.0 has no structural parameters, so the
+/// ModelStructure describes the default; computation_delay = 0 warns at initialization.)
+const DELAYED: &[&str] = &[];
 const DIRECTIONS: &[(i32, Direction, &str)] =
     &[(1, Direction::CounterClockwise, "counter-clockwise"), (-1, Direction::Clockwise, "clockwise")];
 const TASKS: &[(i32, Task, &str)] = &[
@@ -121,14 +129,14 @@ const SQUARE: &[(&str, &str)] = &[
 fn declare(kind: LawKind) -> Decl {
     let mut d: Decl = Declaration::new(ControllerConfig { law: kind, ..Default::default() }, Measured { q: Vec2::from(CONFIG1_Q) });
     d.input("q{i}", 2, "Measured angle of link {i} (the plant's q{i})", |u, i| &mut u.q[i]).unit("rad").range(-1e3, 1e3);
-    d.output("Va{i}", 2, "Armature voltage of motor {i}: inverse of (5.2), backlash compensation, +-Vmax", |y, i| y.va[i]).unit("V").depends_on(FB);
-    d.output("u{i}", 2, "Joint torque {i} asked by the control law", |y, i| y.u[i]).unit("N.m").depends_on(FB);
+    d.output("Va{i}", 2, "Armature voltage of motor {i}: inverse of (5.2), backlash compensation, +-Vmax; computed from the measurement computation_delay samples earlier", |y, i| y.va[i]).unit("V").depends_on(DELAYED);
+    d.output("u{i}", 2, "Joint torque {i} asked by the control law (applied with Va{i})", |y, i| y.u[i]).unit("N.m").depends_on(DELAYED);
     d.output("q1d", 1, "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)", |y, _| y.q_d[0]).unit("rad").depends_on(&[]);
     d.output("q2d", 1, "Reference angle of link 2", |y, _| y.q_d[1]).unit("rad").depends_on(&[]);
     d.output("xd", 1, "Desired end-effector x", |y, _| y.ee_d[0]).unit("m").depends_on(&[]);
     d.output("yd", 1, "Desired end-effector y", |y, _| y.ee_d[1]).unit("m").depends_on(&[]);
-    d.output("dq{i}_est", 2, "Velocity estimate of link {i} by the digital filter (5.1)", |y, i| y.qdot_est[i]).unit("rad/s").depends_on(FB);
-    d.output("V", 1, "Lyapunov function value of the law (with theta_lyapunov as the true Theta)", |y, _| y.v).depends_on(FB);
+    d.output("dq{i}_est", 2, "Velocity estimate of link {i} by the digital filter (5.1), of the computation applied now", |y, i| y.qdot_est[i]).unit("rad/s").depends_on(DELAYED);
+    d.output("V", 1, "Lyapunov function value of the law (with theta_lyapunov as the true Theta), of the computation applied now", |y, _| y.v).depends_on(DELAYED);
     d.local("W", 1, "Dissipation W = -dV/dt predicted by the law at this sample", |y, _| y.w);
     d.param("circle_r", 1, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", |c, _| &mut c.circle.r).unit("m").range(0.0, 10.0);
     d.param("circle_f", 1, "Task 2: tracking frequency", |c, _| &mut c.circle.f).unit("Hz").range(0.0, 100.0);
@@ -187,6 +195,7 @@ fn declare(kind: LawKind) -> Decl {
     d.output("dq{i}d", 2, "Reference rate of link {i} (the time derivative of q{i}d)", |y, i| y.qd_d[i]).unit("rad/s").depends_on(&[]);
     d.param("circle_phase", 1, "Task 2: start angle of the circle from its top point, counter-clockwise (0 = the thesis's start at (0, 0.85))", |c, _| &mut c.circle.phase).unit("rad").range(-1e3, 1e3);
     d.param_enum("direction", "Task 2: sense of the circle", |c| &mut c.circle.direction, DIRECTIONS);
+    d.param("computation_delay", 1, "Samples between a measurement and the application of the output computed from it (1 = the real robot: computed at t_k, applied at t_k+1; 0 = direct feedthrough, not declared in ModelStructure, see docs/fmi.md)", |c, _| &mut c.computation_delay).range(0.0, MAX_COMPUTATION_DELAY as f64);
     d.param("dq{i}_est0", 2, "Initial velocity estimate v0 of link {i} for the filter (5.1), used when filter_start_on_reference is false", |c, i| &mut c.filter_start.v0[i]).unit("rad/s").range(-1e3, 1e3);
     d
 }
@@ -212,8 +221,10 @@ fn doc(kind: LawKind) -> String {
 <li>The update law of the adaptive laws is integrated by explicit Euler over each sample.</li>
 <li>Defaults: section 5.3 (c = 20, 20, 80, 80; kp = 1600, kv = 80; gamma; Theta(0) = 0.08 0.08 0.02 0.02 0.03 0.03 1.8 1.8 0.6 0.6), task 2 circle r = 0.2 m, f = 0.2 Hz.</li>
 </ul>
+<h2>Timing: computation_delay</h2>
+<p>The output applied over [t_k, t_k+1) (Va, u, and the velocity estimate, Theta-hat, V of that computation) is the one computed from the measurement at t_(k-d), d = computation_delay (default 1: the controller samples q at t_k and applies the voltage it computed at t_k+1, as on the real robot, whose adaptive laws need time to compute). The reference outputs (q1d, q2d, dq1d, dq2d, xd, yd) are those of t_k. Before the first computation completes (k &lt; d) Va = u = 0, V = 0, and the velocity estimate and Theta-hat are the initial ones. With d &gt;= 1 the outputs at a communication point depend only on the controller's state (no direct feedthrough, as the ModelStructure declares), so every co-simulation master (Gauss-Seidel or Jacobi) gives the same signals. With d = 0 the outputs are direct feedthrough of q1, q2, which the static ModelStructure does not declare: the FMU then logs a warning at initialization, and only a Gauss-Seidel master (set q1, q2, then get Va1, Va2) gives the intended result.</p>
 <h2>Sampling and communication steps</h2>
-<p>Sample k is taken at t_k = t_start + k Ts. At a communication point with a sample due, the outputs are those of that sample computed from the inputs q1, q2 present there (direct feedthrough: set q1, q2, then read Va1, Va2). fmi2DoStep(t, h) commits every sample with t_k in [t, t + h) with the inputs held over the step; a sample at t + h waits for the next communication point. With h = Ts each step commits one sample; with other step sizes the inner samples see the held measurement and the outputs are held between samples. The trajectory time of sample k is k Ts.</p>"
+<p>Sample k is taken at t_k = t_start + k Ts. At a communication point with a sample due, the outputs are those of that sample (with computation_delay = 0 computed from the inputs q1, q2 present there: set q1, q2, then read Va1, Va2). fmi2DoStep(t, h) commits every sample with t_k in [t, t + h) with the inputs held over the step; a sample at t + h waits for the next communication point. With h = Ts each step commits one sample; with other step sizes the inner samples see the held measurement and the outputs are held between samples. The trajectory time of sample k is k Ts.</p>"
     )
 }
 
@@ -315,15 +326,25 @@ impl<L: Law> Model for ControllerFmu<L> {
                 cfg.ts
             )));
         }
-        let o = &s.last;
-        let finite = o.va.iter().chain(&o.u).chain(&o.qdot_est).chain(&o.theta_hat).chain([&o.v, &o.w]);
-        if !finite.into_iter().all(|x| x.is_finite()) {
-            return Err(ModelError::error(format!(
-                "{}: the controller snapshot's last outputs are not finite",
-                L::IDENTIFIER
-            )));
+        for o in std::iter::once(&s.last).chain(s.pending()) {
+            let finite = o.va.iter().chain(&o.u).chain(&o.qdot_est).chain(&o.theta_hat).chain([&o.v, &o.w]);
+            if !finite.into_iter().all(|x| x.is_finite()) {
+                return Err(ModelError::error(format!(
+                    "{}: the controller snapshot's last or pending outputs are not finite",
+                    L::IDENTIFIER
+                )));
+            }
         }
         Ok(())
+    }
+
+    fn init_warning(&self) -> Option<String> {
+        (self.ctl.config.computation_delay == 0).then(|| {
+            format!(
+                "{}: computation_delay = 0: the outputs Va1, Va2, u1, u2, dq1_est, dq2_est, V are then direct feedthrough of the inputs q1, q2, which the ModelStructure of modelDescription.xml does not declare (it describes the default computation_delay >= 1); only a Gauss-Seidel master (set q1, q2, then get Va1, Va2) gives the intended result, a Jacobi master delays them by one communication step; set computation_delay >= 1 for results that do not depend on the master",
+                L::IDENTIFIER
+            )
+        })
     }
 
     fn step_warning(&self, t: f64, h: f64) -> Option<String> {

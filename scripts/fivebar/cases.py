@@ -19,7 +19,10 @@ THETA0_EXP = [0.08, 0.08, 0.02, 0.02, 0.03, 0.03, 1.8, 1.8, 0.6, 0.6]  # section
 GAMMA = [30.0] * 7 + [60.0, 150.0, 150.0]
 GAMMA_PD = [10.0] * 10                       # set-point APD: gamma_pd,i = 10 (slots 3..10 used)
 
-SIM_INTERFACE = {"counts_per_rev": 0, "backlash_compensation": 0, "motor_backlash": 0, "Vmax": 1.0e6, "tau": 0.0}
+# The chapters 3-4 simulations are continuous-time in the thesis: no computation delay either
+# (with tau = 0 the one-sample delay destabilises the chapter-4 gains; docs/control.md, "Timing").
+SIM_INTERFACE = {"counts_per_rev": 0, "backlash_compensation": 0, "motor_backlash": 0, "Vmax": 1.0e6, "tau": 0.0,
+                 "computation_delay": 0}
 
 SET_POINT_SIM = {  # section 3.2, Cases 1-3
     "ABS": {1: {"c": [3, 3, 10, 10]}, 2: {"c": [30, 30, 1, 1]}, 3: {"c": [2.1, 2.1, 7.2, 7.2]}},

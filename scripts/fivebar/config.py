@@ -137,6 +137,8 @@ SCALARS = {
     "switch_time": ("switch_time", ("controller", "motor")),
     "Ts": ("Ts", ("controller", "motor")),
     "motor_backlash": ("backlash", ("motor",)),  # the motor's voltage dead zone (not the controller's compensation)
+    "computation_delay": ("computation_delay", ("controller",)),
+    "motor_output_mode": ("output_mode", ("motor",)),  # 1 direct (feedthrough), 2 state (no feedthrough)
 }
 
 

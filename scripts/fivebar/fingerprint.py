@@ -36,7 +36,7 @@ SCRIPTS = Path(__file__).resolve().parents[1]
 ROLES = ("plant", "controller", "motor")
 # The fingerprint checks the behaviour it was made from: the controller without computation delay
 # and with the velocity filter (5.1) started at 0 (both are the FMUs' defaults no longer).
-LEGACY_TIMING = ["controller.filter_start_on_reference=0"]
+LEGACY_TIMING = ["controller.computation_delay=0", "controller.filter_start_on_reference=0"]
 README_ARGS = ["--controller", "ABS", "--task", "circle", "--radius", "0.15", "--frequency", "0.1",
                "--load", "100", "--formulation", "ggl", "--deadzone", "--no-plots", "--no-progress",
                *[a for p in LEGACY_TIMING for a in ("--param", p)]]

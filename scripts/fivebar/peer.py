@@ -166,7 +166,9 @@ def circle(t, r, f):
 
 
 def run(duration=20.0, r=0.2, f=0.2, load=0.0, ts=0.8e-3, tau=0.1, counts=99000.0, backlash=True,
-        rtol=1e-8, atol=1e-10, progress=False):
+        rtol=1e-8, atol=1e-10, progress=False, delay=1):
+    """delay: samples between a measurement and the application of the voltage computed from it
+    (before the first computation completes the voltage is 0)."""
     theta = theta_of(load)
     c_gain = np.array([20.0, 20.0, 80.0, 80.0])
     gamma = np.array([30.0] * 7 + [60.0, 150.0, 150.0])
@@ -178,6 +180,7 @@ def run(duration=20.0, r=0.2, f=0.2, load=0.0, ts=0.8e-3, tau=0.1, counts=99000.
     step = 2 * math.pi / counts if counts > 0 else 0.0
     p_prev = np.zeros(2)
     v_prev = np.zeros(2)
+    computed = []  # the voltages computed so far, applied `delay` samples later
     rows = []
     for k in range(n):
         t = k * ts
@@ -204,6 +207,8 @@ def run(duration=20.0, r=0.2, f=0.2, load=0.0, ts=0.8e-3, tau=0.1, counts=99000.
         if backlash:
             va = np.where(va > 0.01, va + np.array([0.05, 0.35]), np.where(va < -0.01, va - 0.65, va))
         va = np.clip(va, -VMAX, VMAX)
+        computed.append(va)
+        va = computed[k - delay] if k >= delay else np.zeros(2)
         theta_hat = theta_hat + ts * (lam.T @ z) / gamma
         p_prev, v_prev = p, v
         # DC motors (5.2) with the plant's link speeds at t_k, torque held over the step.

@@ -10,7 +10,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from fivebar.config import base_params
-from fivebar.fmu import FMUError
+from fivebar.fmu import CONTROLLERS, FMUError
 from fivebar.loop import H, ClosedLoop
 
 
@@ -55,3 +55,57 @@ def test_unreachable_start_is_refused_by_name(fmus):
         loop.run(p, duration=0.1)
     msg = str(e.value) + " " + loop.ctrl.last_messages(5)
     assert "circle_phase = 3.14159" in msg and "not reachable" in msg, msg
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS.values()))
+def test_modelstructure_is_the_default_delay_and_zero_delay_warns(fmus, name):
+    """The controller's ModelStructure declares no dependency of its outputs on q1, q2 (the default
+    computation_delay = 1); with computation_delay = 0 fmi2ExitInitializationMode returns
+    fmi2Warning and logs why (the outputs are then direct feedthrough, which it does not declare)."""
+    from fmpy import read_model_description
+    from fivebar.fmu import FMU
+    md = read_model_description(str(fmus[name]))
+    assert next(v for v in md.modelVariables if v.name == "computation_delay").start == "1"
+    outs = {u.variable.name: u for u in md.outputs}
+    for n in ("Va1", "Va2", "u1", "u2", "dq1_est", "dq2_est", "V", "q1d", "dq1d"):
+        assert outs[n].dependencies == [], (n, outs[n].dependencies)
+    f = FMU(name, "controller", instance_name=f"warn_{name}")
+    try:
+        for d, want in ((1, 0), (0, 1)):
+            f.reset()
+            f.set_value("computation_delay", d)
+            f.slave.setupExperiment(startTime=0.0)
+            f.slave.enterInitializationMode()
+            assert f.slave.exitInitializationMode() == want
+            f.state = "running"
+        msg = f.last_messages(1)
+        assert "[Warning]" in msg and "computation_delay = 0" in msg and "Gauss-Seidel" in msg, msg
+    finally:
+        f.free()
+
+
+def test_delay_shifts_the_applied_voltage_by_one_sample(fmus):
+    """Through the FMU: with the same measurements, the voltage applied at sample k with
+    computation_delay = 1 is the one applied at sample k - 1 with computation_delay = 0, and 0 at
+    the first sample; the reference is not delayed."""
+    from fivebar.fmu import FMU
+    f = FMU("AdaptiveBackstepping", "controller", instance_name="delay_shift")
+    try:
+        q0 = np.array([1.6367562157026367, 1.5048364378871564])  # q_d(0) of the README circle
+        out = {}
+        for d in (0, 1):
+            f.reset()
+            f.initialize({"circle_r": 0.15, "circle_f": 0.1, "computation_delay": d}, 0.0, None)
+            vr_in = [f.var("q1").vr, f.var("q2").vr]
+            vr_out = [f.var(n).vr for n in ("Va1", "Va2", "q1d", "q2d")]
+            rows = []
+            for k in range(50):
+                f.slave.setReal(vr_in, list(q0 + 1e-3 * np.array([math.sin(0.3 * k), math.cos(0.2 * k)])))
+                rows.append(f.slave.getReal(vr_out))
+                f.slave.doStep(k * H, H)
+            out[d] = np.array(rows)
+        assert np.array_equal(out[1][1:, :2], out[0][:-1, :2])
+        assert np.array_equal(out[1][0, :2], [0.0, 0.0]) and np.abs(out[0][0, :2]).max() > 0
+        assert np.array_equal(out[1][:, 2:], out[0][:, 2:])
+    finally:
+        f.free()

@@ -15,6 +15,14 @@
 //! 7. Θ̂_{k+1} = Θ̂_k + T_s Θ̂̇_k (explicit Euler, i.e. the update law integrated over the ZOH interval
 //!    with its integrand frozen at t_k, as a real-time loop does).
 //!
+//! Timing ([`ControllerConfig::computation_delay`] = d samples): the output applied over
+//! [t_k, t_{k+1}) (Va, u, and the velocity estimate, Θ̂, V, W of that computation) is the one
+//! computed from the measurement at t_{k-d}; the reference outputs (q_d, q̇_d, end effector) are
+//! those of t_k. Before the first computation completes (k < d) the applied voltage and torque are
+//! 0, V = W = 0, and the velocity estimate and Θ̂ are the controller's initial v_0 and Θ̂(0). d = 0
+//! applies the output of the measurement at t_k itself (direct feedthrough); d ≥ 1 makes the
+//! output at t_k a function of the controller's state only.
+//!
 //! [`SampledController::ideal`] is the continuous-time law on exact states (torque output).
 //!
 //! Steps 3-5 run on the fast path of [`super::fast`] (link trigonometry from σ's construction,
@@ -104,6 +112,9 @@ pub struct FilterStart {
     pub v0: [f64; 2],
 }
 
+/// Largest [`ControllerConfig::computation_delay`] (samples).
+pub const MAX_COMPUTATION_DELAY: i32 = 10;
+
 /// Controller configuration (the parameters of the AdaptiveBackstepping / Backstepping /
 /// AdaptivePD / PD FMUs). `Default` is the section 5.3 experiment with the ABS on the circle
 /// r = 0.2 m, f = 0.2 Hz.
@@ -128,6 +139,10 @@ pub struct ControllerConfig {
     pub theta_lyapunov: [f64; 10],
     /// Sampling period T_s (s).
     pub ts: f64,
+    /// Samples d between a measurement and the application of the output computed from it
+    /// (0..=[`MAX_COMPUTATION_DELAY`]; default 1: the real robot's controller applies at t_{k+1}
+    /// what it computed from the measurement at t_k).
+    pub computation_delay: i32,
     /// Time constant τ (s) of the velocity filter (5.1).
     pub tau: f64,
     /// Initial estimate v_0 of the velocity filter (5.1).
@@ -173,6 +188,7 @@ impl Default for ControllerConfig {
             theta_nominal: nominal,
             theta_lyapunov: nominal,
             ts: 0.8e-3,
+            computation_delay: 1,
             tau: 0.1,
             filter_start: FilterStart { on_reference: true, v0: [0.0; 2] },
             counts_per_rev: 99_000.0,
@@ -275,6 +291,12 @@ impl ControllerConfig {
         if !(self.ts.is_finite() && self.ts > 0.0) {
             return bad(format!("ts = {} s must be > 0", self.ts));
         }
+        if !(0..=MAX_COMPUTATION_DELAY).contains(&self.computation_delay) {
+            return bad(format!(
+                "computation_delay = {} samples must be in 0..={MAX_COMPUTATION_DELAY}",
+                self.computation_delay
+            ));
+        }
         if !(self.tau.is_finite() && self.tau >= 0.0) {
             return bad(format!("tau = {} s must be >= 0", self.tau));
         }
@@ -356,6 +378,9 @@ pub struct SampledController {
     q_valid: Vec2,
     /// Last valid reference (fallback if the IK fails).
     last_ref: Option<[f64; 12]>,
+    /// The computed outputs not yet applied: the computation of sample j sits in slot j mod d
+    /// until sample j + d (d = `computation_delay`).
+    pending: [ControllerOutput; MAX_COMPUTATION_DELAY as usize],
     pub last: ControllerOutput,
 }
 
@@ -414,6 +439,7 @@ impl SampledController {
             theta_hat,
             q_valid: r0.q,
             last_ref: None,
+            pending: Default::default(),
             last: ControllerOutput::default(),
         })
     }
@@ -439,6 +465,7 @@ impl SampledController {
         self.v_prev = Vec2::zeros();
         self.theta_hat = Self::initial_theta(&self.config);
         self.last_ref = None;
+        self.pending = Default::default();
         self.last = ControllerOutput::default();
     }
 
@@ -567,6 +594,38 @@ impl SampledController {
         Ok((self.law_at_trig(&trig, q, qdot, &r, theta_hat), r))
     }
 
+    /// The output applied at this sample for the one just `computed`: itself for d = 0, else the
+    /// computation of d samples ago (with this sample's time and reference), or before the first
+    /// computation completes the initial state's (Va = u = 0, V = W = 0, v_0, Θ̂(0)).
+    #[inline]
+    fn apply_delayed(&mut self, computed: ControllerOutput) -> ControllerOutput {
+        let d = self.config.computation_delay as u64;
+        if d == 0 {
+            return computed;
+        }
+        let slot = (self.k % d) as usize;
+        let applied = if self.k >= d {
+            self.pending[slot]
+        } else {
+            ControllerOutput {
+                va: Vec2::zeros(),
+                u: Vec2::zeros(),
+                qdot_est: self.v_init,
+                theta_hat: Self::initial_theta(&self.config),
+                v: 0.0,
+                w: 0.0,
+                ..computed
+            }
+        };
+        self.pending[slot] = computed;
+        ControllerOutput { t: computed.t, q_d: computed.q_d, qd_d: computed.qd_d, ee_d: computed.ee_d, ..applied }
+    }
+
+    /// The computed outputs waiting to be applied (for the FMU's state checks).
+    pub fn pending(&self) -> &[ControllerOutput] {
+        &self.pending[..self.config.computation_delay as usize]
+    }
+
     /// Backlash compensation (section 5.1) and the driver limit.
     #[inline]
     pub fn shape_voltage(&self, va: f64, motor: usize) -> f64 {
@@ -634,7 +693,7 @@ impl SampledController {
             self.shape_voltage(m.voltage_for_torque(out.u[0], v[0]), 0),
             self.shape_voltage(m.voltage_for_torque(out.u[1], v[1]), 1),
         );
-        let result = ControllerOutput {
+        let computed = ControllerOutput {
             t,
             va,
             u: out.u,
@@ -647,6 +706,7 @@ impl SampledController {
             v: out.v,
             w: out.w,
         };
+        let result = self.apply_delayed(computed);
         if self.config.law.is_adaptive() {
             self.theta_hat += out.theta_hat_dot * ts;
         }
