@@ -20,7 +20,7 @@ from pathlib import Path
 
 from fivebar.config import FORMULATIONS, TASKS, apply_param_args, base_params, nominal_duration
 from fivebar.fmu import CONTROLLERS, FMUError
-from fivebar.loop import H, ClosedLoop, time_breakdown_text
+from fivebar.loop import H, ORDERS, ClosedLoop, time_breakdown_text
 from fivebar.metrics import norms_text, thesis_norms
 
 
@@ -47,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--start", choices=["rest", "trajectory"], default="rest",
                     help="tracking tasks: the robot starts at rest at q_d(0) (default) or exactly on the "
                          "trajectory (q_d(0) and dq_d(0) from the controller FMU)")
+    ap.add_argument("--order", choices=list(ORDERS), default="gauss-seidel",
+                    help="master algorithm: gauss-seidel (controller -> motor -> plant within each step) or "
+                         "jacobi (step all FMUs, then pass the outputs on, as libcosim does)")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--locals", action="store_true",
                     help="also record every Real local of the FMUs (der(...), lambda, mu, W, Va_eff) in the CSV")
@@ -97,7 +100,7 @@ def run(args) -> dict:
         freq = float(params["controller"][fname]) if fname in params["controller"] else args.frequency
         duration = nominal_duration(args.task, args.radius, freq, loop, params["controller"])
     res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress,
-                   record_locals=args.locals, start_on_trajectory=args.start == "trajectory")
+                   record_locals=args.locals, start_on_trajectory=args.start == "trajectory", order=args.order)
     desc = f"{args.controller} {args.task}"
     if args.task == "circle":
         from fivebar.config import resolve

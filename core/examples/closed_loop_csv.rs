@@ -5,8 +5,11 @@
 //!
 //! Usage: cargo run --release -p fivebar-core --example closed_loop_csv -- [--law ABS|BS|APD|PD]
 //!        [--task circle|line|square|setpoint] [--radius R] [--frequency F] [--load GRAMS]
-//!        [--formulation 1|2|3] [--duration S] [--deadzone] [--out FILE]
-//! Defaults: ABS, circle r = 0.15 m, f = 0.1 Hz, 100 g, GGL (1), one period, no dead zone, stdout.
+//!        [--formulation 1|2|3] [--duration S] [--deadzone] [--delay D] [--motor-state] [--out FILE]
+//! Defaults: ABS, circle r = 0.15 m, f = 0.1 Hz, 100 g, GGL (1), one period, no dead zone, the
+//! controller's default computation delay, the motor's direct output mode, stdout.
+//! `--delay D` sets the controller's computation_delay; `--motor-state` the motor's
+//! MotorOutputMode::State (the master-independent loop of docs/control.md).
 //! The controller has the FMUs' defaults (section 5.3; section 5.2 gains for the set point), the
 //! plant the FMU's defaults (rtol 1e-8, atol 1e-10), the robot starts at rest at q_d(0).
 
@@ -14,7 +17,7 @@ use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{RobotParams, CONFIG1_Q};
-use fivebar_core::plant::motor::{DcMotors, MotorConfig};
+use fivebar_core::plant::motor::{DcMotors, MotorConfig, MotorOutputMode};
 use fivebar_core::plant::{new_plant, Formulation, PlantConfig};
 use fivebar_core::sim::closed_loop::run_sampled;
 
@@ -23,6 +26,7 @@ fn main() {
         (LawKind::AdaptiveBackstepping, "circle".to_string(), 0.15, 0.1, 100.0);
     let (mut formulation, mut duration, mut deadzone, mut out): (i32, Option<f64>, bool, Option<String>) =
         (1, None, false, None);
+    let (mut delay, mut motor_state): (Option<i32>, bool) = (None, false);
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
@@ -38,6 +42,8 @@ fn main() {
             "--formulation" => formulation = val().parse().expect("formulation"),
             "--duration" => duration = Some(val().parse().expect("duration")),
             "--deadzone" => deadzone = true,
+            "--delay" => delay = Some(val().parse().expect("delay")),
+            "--motor-state" => motor_state = true,
             "--out" => out = Some(val()),
             other => panic!("unknown argument {other}"),
         }
@@ -49,11 +55,14 @@ fn main() {
         "setpoint" => Trajectory::set_point_1_2_1(5.0),
         t => panic!("unknown task {t}"),
     };
-    let cfg = if traj.is_set_point() {
+    let mut cfg = if traj.is_set_point() {
         ControllerConfig::experiment_set_point(law)
     } else {
         ControllerConfig::experiment_tracking(law, traj)
     };
+    if let Some(d) = delay {
+        cfg.computation_delay = d;
+    }
     let mut ctl = SampledController::new(cfg).expect("controller");
     let params = RobotParams::thesis().with_load(load_g * 1e-3);
     let (q0, qd0) = traj.initial_state(&params.geometry(), StartState::AtRest, CONFIG1_Q).expect("initial state");
@@ -63,7 +72,11 @@ fn main() {
         ..Default::default()
     };
     let mut plant = new_plant(pc, q0, qd0).expect("plant");
-    let mut motor = DcMotors::new(MotorConfig { backlash: deadzone, ..Default::default() });
+    let output_mode = if motor_state { MotorOutputMode::State } else { MotorOutputMode::Direct };
+    let mut motor = DcMotors::new(MotorConfig { backlash: deadzone, output_mode, ..Default::default() });
+    // the motor starts from the controller's first output and the plant's start speed, as the
+    // FMU loops initialize it
+    motor.initialize(ctl.clone().sample(q0).va, qd0);
     let n = (duration.unwrap_or_else(|| traj.nominal_duration()) / ctl.config.ts).round() as usize;
     let s = run_sampled(plant.as_mut(), &mut ctl, &mut motor, n).expect("closed loop");
     match out {

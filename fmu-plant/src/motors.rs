@@ -4,7 +4,7 @@
 use std::sync::OnceLock;
 
 use fivebar_core::physics::Vec2;
-use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput};
+use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorOutputMode};
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
 
@@ -34,6 +34,10 @@ const TAU_INITIAL: &[&str] = &[
     "v_plus{i}",
     "v_minus{i}",
 ];
+const OUTPUT_MODES: &[(i32, MotorOutputMode, &str)] = &[
+    (1, MotorOutputMode::Direct, "direct: from the inputs Va, w present at the communication point (direct feedthrough; eq. (5.2) for L = 0)"),
+    (2, MotorOutputMode::State, "state: the armature current at the communication point (no direct feedthrough; for L = 0 the (5.2) current of the inputs held over the previous step)"),
+];
 const I_INITIAL: &[&str] =
     &["Va{i}", "w{i}", "G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus{i}", "v_minus{i}"];
 
@@ -59,6 +63,7 @@ fn declare() -> Decl {
     d.param("v_minus{i}", 2, "Backlash dead zone of motor {i}: lower edge (section 5.1 compensation: -0.65 V)", |c, i| &mut c.backlash_v_minus[i]).unit("V").range(-100.0, 100.0);
     d.local("Va_eff{i}", 2, "Voltage reaching armature {i} after saturation and the dead zone", |y, i| y.va_effective[i]).unit("V");
     d.param("backlash", 1, "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)", |c, _| &mut c.backlash);
+    d.param_enum("output_mode", "What tau and i report at a communication point (ModelStructure declares the dependencies of mode 1)", |c| &mut c.output_mode, OUTPUT_MODES);
     d
 }
 
@@ -70,7 +75,7 @@ const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 <li>Torque of each motor, eq. (5.2): u_i = (G Kt / R) (Va_i - Ke G w_i), with G = 99, Kt = 0.02282 N.m/A, Ke = 0.02282 V/(rad/s), R = 0.640 Ohm (section 5.1). The driver limits |Va| to Vmax = 15 V (section 5.1).</li>
 <li>Options beyond the thesis (its future work, section 6.2), all off by default: armature inductance L (L di/dt = Va - R i - Ke G w, integrated exactly over each step), viscous and Coulomb friction, gear backlash as a voltage dead zone, the model whose exact inverse is the compensation of section 5.1.</li>
 </ul>
-<p>The outputs depend directly on the inputs (direct feedthrough): set Va and w at a communication point, then read tau. For L = 0 the model is algebraic.</p>";
+<p>output_mode = 1 (the default): the outputs depend directly on the inputs (direct feedthrough): set Va and w at a communication point, then read tau. For L = 0 the model is algebraic. output_mode = 2: tau = G Kt i(t_k) - friction, the armature current of the state at the communication point t_k (integrated exactly over each step with Va and w held; for L = 0 it is the (5.2) current of the inputs of the previous step): the outputs do not depend on the inputs set at t_k, so Gauss-Seidel and Jacobi masters give the same signals (the master-independent loop of docs/control.md). The ModelStructure declares the dependencies of mode 1 (FMI 2.0 has no structural parameters); in mode 2 they are absent, which is safe.</p>";
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
@@ -152,6 +157,12 @@ impl Model for DcMotorsFmu {
             return Err(ModelError::error(format!(
                 "the motor snapshot's currents ({}, {}) A are not finite",
                 s.current[0], s.current[1]
+            )));
+        }
+        if !s.held.iter().all(|v| v.iter().all(|x| x.is_finite())) {
+            return Err(ModelError::error(format!(
+                "the motor snapshot's held inputs (Va = {:?} V, w = {:?} rad/s) are not finite",
+                s.held[0], s.held[1]
             )));
         }
         Ok(())

@@ -43,6 +43,12 @@ SET_POINT_EXP = {"c": [3, 3, 10, 10], "kp": [35, 35], "kv": [11, 11], "theta0": 
 TRACKING_EXP = {"c": [20, 20, 80, 80], "kp": [1600, 1600], "kv": [80, 80], "theta0": THETA0_EXP,
                 "gamma": GAMMA, **EXP_INTERFACE}
 
+# The master-independent loop (docs/control.md, "Timing"): the controller applies what it
+# computed one sample earlier and the motor reports its armature current at the communication
+# point, so no FMU's outputs depend on inputs set at the same point and every co-simulation master
+# (Gauss-Seidel, Jacobi/libcosim) gives the same signals. The committed SSP uses it.
+MASTER_INDEPENDENT = {"computation_delay": 1, "motor_output_mode": 2}
+
 LAWS = ["ABS", "BS", "APD", "PD"]
 LOADS = [0, 100, 161, 261]
 RADII = [0.05, 0.1, 0.15, 0.2]

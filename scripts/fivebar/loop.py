@@ -17,7 +17,14 @@ as the Rust closed loop core/src/control/closed_loop.rs (run_sampled):
      motor's state (inductance) and the plant advance with their inputs held)
 
 fmi2GetReal after fmi2SetReal in FMI 2.0's stepComplete state returns the outputs for
-the new inputs; both FMUs declare these dependencies in ModelStructure. This is Rust's
+the new inputs (the controller with computation_delay = 0 and the motor in output_mode 1 are
+direct feedthrough).
+
+order="jacobi" is the other classical master (libcosim's fixed-step algorithm): at t_k get the
+outputs of all three FMUs (computed with the inputs of the previous exchange), then set every
+input from them, then doStep all three. The two orders give the same signals exactly when no
+FMU's outputs depend on inputs set at the same communication point: the controller with
+computation_delay >= 1 and the motor with output_mode = 2 (docs/control.md, "Timing"). This is Rust's
 y = plant.output(); out = controller.sample(q); m = motor.output(Va, w); plant.step(tau);
 motor.step(Va, w). t_k is computed as k*h (no accumulation). Row k of the record
 holds the plant outputs at t_k, the controller's sample k and the motor outputs applied
@@ -35,6 +42,7 @@ from . import manifest
 from .fmu import FMU, FMUError, pool
 
 H = 0.0008  # communication step = thesis sampling period (s)
+ORDERS = ("gauss-seidel", "jacobi")
 
 # What each FMU of the loop must declare (all Real): the wiring of the module documentation.
 # The record of a role holds these outputs first, then the role's other Real outputs.
@@ -121,7 +129,8 @@ class ClosedLoop:
 
     def run(self, params: dict | None = None, duration: float = 20.0, h: float = H,
             progress: bool = False, tolerance: float | None = None, start_on_reference: bool = True,
-            record_locals: bool = False, start_on_trajectory: bool = False) -> Result:
+            record_locals: bool = False, start_on_trajectory: bool = False,
+            order: str = "gauss-seidel") -> Result:
         """params: {role: {name: value}} with role in plant/motor/controller.
 
         record_locals: also record every Real local (der(...), lambda, mu, W, Va_eff, ...) at
@@ -132,10 +141,16 @@ class ClosedLoop:
         read from the controller FMU's q1d, q2d after its initialization, unless the plant's
         q1/q2 are given in params. The set point starts at the plant's default (Configuration 1).
 
+        order: "gauss-seidel" (the module documentation's sequence) or "jacobi" (get all
+        outputs, then set all inputs, then step all).
+
         start_on_trajectory: the robot starts exactly on the trajectory of a tracking task:
         q = q_d(0) and q' = q'_d(0), read from the controller FMU's reference outputs q1d, q2d,
         dq1d, dq2d at t = 0 (each unless given in params; implies start_on_reference)."""
         params = params or {}
+        if order not in ORDERS:
+            raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
+        jacobi = order == "jacobi"
         for role in params:
             if role not in self.by_role:
                 raise ValueError(f"unknown role {role}")
@@ -218,13 +233,22 @@ class ClosedLoop:
                 aC = baseC + k * sC
                 aM = baseM + k * sM
                 a = pc()
-                s = get_p(cp, vr_p_out, np_, aP)
-                s |= set_c(cc, vr_c_in, 2, aP)
-                s |= get_c(cc, vr_c_out, nc, aC)
-                s |= set_m(cm, vr_m_va, 2, aC)
-                s |= set_m(cm, vr_m_w, 2, aP + 16)
-                s |= get_m(cm, vr_m_out, nm, aM)
-                s |= set_p(cp, vr_p_in, 2, aM)
+                if jacobi:
+                    s = get_p(cp, vr_p_out, np_, aP)
+                    s |= get_c(cc, vr_c_out, nc, aC)
+                    s |= get_m(cm, vr_m_out, nm, aM)
+                    s |= set_c(cc, vr_c_in, 2, aP)
+                    s |= set_m(cm, vr_m_va, 2, aC)
+                    s |= set_m(cm, vr_m_w, 2, aP + 16)
+                    s |= set_p(cp, vr_p_in, 2, aM)
+                else:
+                    s = get_p(cp, vr_p_out, np_, aP)
+                    s |= set_c(cc, vr_c_in, 2, aP)
+                    s |= get_c(cc, vr_c_out, nc, aC)
+                    s |= set_m(cm, vr_m_va, 2, aC)
+                    s |= set_m(cm, vr_m_w, 2, aP + 16)
+                    s |= get_m(cm, vr_m_out, nm, aM)
+                    s |= set_p(cp, vr_p_in, 2, aM)
                 b = pc()
                 s |= step_c(cc, t, h, 1)
                 c = pc()
@@ -258,7 +282,7 @@ class ClosedLoop:
         timing["getset_s"] = t_g
         timing["doStep_total_s"] = t_c + t_m + t_p
         timing["python_s"] = wall - timing["doStep_total_s"] - t_g
-        meta = {"controller": self.controller_key, "h": h, "duration": n * h,
+        meta = {"controller": self.controller_key, "h": h, "duration": n * h, "order": order,
                 "params": {r: dict(v) for r, v in params.items()}}
         return Result(tt, cols, data, timing, meta)
 

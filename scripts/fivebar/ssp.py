@@ -1,10 +1,11 @@
 """The closed loop as an SSP 1.0 package: build target/fmu/ClosedLoop.ssp from
 ssp/SystemStructure.ssd, the parameter sets of the thesis's cases and the FMUs,
-and run it in libcosim (libcosimpy) or with fmpy's SSP support.
+and run it in libcosim (libcosimpy) or through fmpy's FMU2Slave with our own Jacobi master
+(run_fmpy; fmpy's simulate_ssp starts every connection at 0).
 
   .venv/bin/python scripts/ssp.py build                 # parameter sets + ClosedLoop.ssp
   .venv/bin/python scripts/ssp.py run --engine libcosim --case readme --duration 10
-  .venv/bin/python scripts/ssp.py run --engine fmpy --case readme --duration 2
+  .venv/bin/python scripts/ssp.py run --engine fmpy --law PD --case readme --duration 2
   .venv/bin/python scripts/ssp.py list
 
 Package layout: SystemStructure.ssd (AdaptiveBackstepping), ClosedLoop_{BS,APD,PD}.ssd
@@ -37,12 +38,20 @@ SSP_SRC = ROOT / "ssp"
 SSP_OUT = FMU_DIR / "ClosedLoop.ssp"
 LAW_SSD = {"ABS": "SystemStructure.ssd", "BS": "ClosedLoop_BS.ssd", "APD": "ClosedLoop_APD.ssd", "PD": "ClosedLoop_PD.ssd"}
 COMPONENT_ROLE = {"controller": "controller", "motor": "motor", "robot": "plant"}
+# the signals the runners record, per SSD component
+SIGNALS = {"robot": ("q1", "q2", "dq1", "dq2", "phi_norm"), "controller": ("q1d", "q2d", "Va1", "Va2"),
+           "motor": ("tau1", "tau2")}
 
 
 def ssp_cases() -> dict:
     """Parameter sets shipped in the package: name -> case (law-independent settings are
-    given for both gain families; each law's file keeps the ones its FMU declares)."""
-    both_exp = dict(C.TRACKING_EXP)
+    given for both gain families; each law's file keeps the ones its FMU declares).
+
+    Every set is master-independent (cases.MASTER_INDEPENDENT: computation_delay = 1, motor
+    output_mode = 2) except ch4_circle_case1, the idealised chapter-4 simulation (tau = 0, no
+    voltage limit), which diverges with any computation delay and so keeps the thesis's zero
+    delay and the direct motor: it is correct only in a Gauss-Seidel master."""
+    both_exp = dict(C.TRACKING_EXP, **C.MASTER_INDEPENDENT)
     out = {
         "readme": C.case("readme", "ABS", "circle", 0.15, 0.1, 100, settings=both_exp),
         "ch5_circle_case1_100g": C.case("c1", "ABS", "circle", 0.05, 0.05, 100, settings=both_exp),
@@ -52,14 +61,16 @@ def ssp_cases() -> dict:
         "ch5_line_100g": C.case("l", "ABS", "line", load=100, settings=both_exp),
         "ch5_square_100g": C.case("s", "ABS", "square", load=100, settings=both_exp),
         "ch5_setpoint_100g": C.case("sp", "ABS", "setpoint", load=100,
-                                    settings=dict(C.SET_POINT_EXP, switch_time=C.SWITCH)),
+                                    settings=dict(C.SET_POINT_EXP, switch_time=C.SWITCH, **C.MASTER_INDEPENDENT)),
         "ch3_setpoint_case1": C.case("ch3", "ABS", "setpoint",
                                      settings=dict(C.SIM_INTERFACE, theta0=C.THETA0_SIM, gamma=C.GAMMA,
                                                    gamma_pd=C.GAMMA_PD, switch_time=C.SWITCH,
-                                                   c=[3, 3, 10, 10], kp=[31, 31], kv=[10, 10])),
+                                                   c=[3, 3, 10, 10], kp=[31, 31], kv=[10, 10],
+                                                   **C.MASTER_INDEPENDENT)),
         "ch4_circle_case1": C.case("ch4", "ABS", "circle", 0.2, 0.2,
                                    settings=dict(C.SIM_INTERFACE, theta0=C.THETA0_SIM, gamma=C.GAMMA,
-                                                 c=[20, 20, 80, 80], kp=[1600, 1600], kv=[80, 80])),
+                                                 c=[20, 20, 80, 80], kp=[1600, 1600], kv=[80, 80],
+                                                 motor_output_mode=1)),
     }
     return out
 
@@ -187,57 +198,135 @@ def run_libcosim(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008, l
             if k in robot_set:
                 if not ex.real_initial_value(idx["robot"], vr["robot"][k], float(robot_set[k])):
                     raise RuntimeError(f"libcosim refused the initial value of robot.{k}")
-        pr = [vr["robot"][k] for k in ("q1", "q2", "phi_norm")]
-        cr = [vr["controller"][k] for k in ("q1d", "q2d")]
+        cols = [(comp, k) for comp, names in SIGNALS.items() for k in names]
+        sel = {comp: [vr[comp][k] for k in names] for comp, names in SIGNALS.items()}
         n = int(round(duration / h))
-        rows = np.empty((n, 5))
+        # row k: the values after step k, at t_(k+1) = (k + 1) h
+        rec = np.empty((n, len(cols)))
         for k in range(n):
             if not ex.step(1):
                 raise RuntimeError(f"libcosim step {k} failed")
-            rows[k, 0:3] = obs.last_real_values(idx["robot"], pr)
-            rows[k, 3:5] = obs.last_real_values(idx["controller"], cr)
+            j = 0
+            for comp, refs in sel.items():
+                rec[k, j:j + len(refs)] = obs.last_real_values(idx[comp], refs)
+                j += len(refs)
         wall = time.perf_counter() - t0
         del ex
     finally:
         shutil.rmtree(d, ignore_errors=True)
-    e1 = np.degrees(rows[:, 3] - rows[:, 0])
-    e2 = np.degrees(rows[:, 4] - rows[:, 1])
-    exc = np.degrees(rows[:, 3:5] - rows[0, 3:5])
+    sig = {f"{comp}.{k}": rec[:, j] for j, (comp, k) in enumerate(cols)}
+    return _report("libcosim", law, case, n, wall, (np.arange(n) + 1) * h, sig)
+
+
+def _report(engine, law, case, n, wall, t, sig) -> dict:
+    """The summary of a run whose signals `sig` ({component.name: array}) are sampled at `t`."""
+    e1 = np.degrees(sig["controller.q1d"] - sig["robot.q1"])
+    e2 = np.degrees(sig["controller.q2d"] - sig["robot.q2"])
+    exc = np.degrees(np.column_stack([sig["controller.q1d"], sig["controller.q2d"]])
+                     - [sig["controller.q1d"][0], sig["controller.q2d"][0]])
     ratio = float(np.sqrt(np.mean(e1 ** 2 + e2 ** 2)) / max(np.sqrt(np.mean(np.sum(exc ** 2, axis=1))), 1e-300))
-    return {"engine": "libcosim", "law": law, "case": case, "steps": n, "wall_s": wall, "tracking_ratio": ratio,
+    return {"engine": engine, "law": law, "case": case, "steps": n, "wall_s": wall, "tracking_ratio": ratio,
             "norm_q1_deg": float(np.linalg.norm(e1)), "norm_q2_deg": float(np.linalg.norm(e2)),
-            "max_phi_norm": float(np.max(np.abs(rows[:, 2]))), "final_q": rows[-1, 0:2].tolist(),
-            "finite": bool(np.all(np.isfinite(rows)))}
+            "max_phi_norm": float(np.max(np.abs(sig["robot.phi_norm"]))),
+            "final_q": [float(sig["robot.q1"][-1]), float(sig["robot.q2"][-1])],
+            "finite": bool(all(np.all(np.isfinite(v)) for v in sig.values())), "t": t, "signals": sig}
 
 
-def run_fmpy(ssp: Path, law="ABS", case="readme", duration=2.0, h=0.0008) -> dict:
-    """fmpy.ssp.simulate_ssp: reads SystemStructure.ssd only (so the ABS law), takes one
-    component-prefixed parameter set, and starts every connector at 0 (Jacobi steps)."""
-    from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssv
-    if law != "ABS":
-        raise SystemExit("fmpy's simulate_ssp reads SystemStructure.ssd only: --law ABS")
-    ps = ParameterSet(name=case)
-    with zipfile.ZipFile(ssp) as z:
-        names = z.namelist()
-    for comp, fname in (("controller", f"parameters/{case}.controller_ABS.ssv"),
-                        ("motor", f"parameters/{case}.motor.ssv"), ("robot", f"parameters/{case}.robot.ssv")):
-        if fname not in names:
-            raise SystemExit(f"no parameter set {fname} in {ssp}")
-        for p in read_ssv(str(ssp), resource=fname).parameters:
-            q = Parameter(name=f"{comp}.{p.name}")
-            q.type, q.value = p.type, p.value
-            ps.parameters.append(q)
-    t0 = time.perf_counter()
-    res = simulate_ssp(str(ssp), stop_time=duration, step_size=h, parameter_set=ps)
-    wall = time.perf_counter() - t0
-    e1 = np.degrees(res["controller.q1d"] - res["robot.q1"])
-    e2 = np.degrees(res["controller.q2d"] - res["robot.q2"])
-    return {"engine": "fmpy.ssp", "law": law, "case": case, "steps": int(res.size), "wall_s": wall,
-            "norm_q1_deg": float(np.linalg.norm(e1)), "norm_q2_deg": float(np.linalg.norm(e2)),
-            "max_phi_norm": float(np.max(np.abs(res["robot.phi_norm"]))),
-            "final_q": [float(res["robot.q1"][-1]), float(res["robot.q2"][-1])],
-            "finite": bool(all(np.all(np.isfinite(res[n])) for n in res.dtype.names))}
+def _read_ssd(path: Path):
+    """Components {name: (source, [parameter-set sources])} and connections [(start component,
+    start connector, end component, end connector)] of an SSD (the subset this package uses:
+    one flat system of FMU components)."""
+    from lxml import etree
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription"}
+    root = etree.parse(str(path)).getroot()
+    comps = {c.get("name"): (c.get("source"), [b.get("source") for b in c.findall("ssd:ParameterBindings/ssd:ParameterBinding", ns)])
+             for c in root.findall("ssd:System/ssd:Elements/ssd:Component", ns)}
+    conns = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+             for c in root.findall("ssd:System/ssd:Connections/ssd:Connection", ns)]
+    return comps, conns
+
+
+def _set(fmu, var, value) -> None:
+    if var.type == "Real":
+        fmu.setReal([var.valueReference], [float(value)])
+    elif var.type in ("Integer", "Enumeration"):
+        fmu.setInteger([var.valueReference], [int(float(value))])
+    elif var.type == "Boolean":
+        fmu.setBoolean([var.valueReference], [value in (True, 1, "1", "true")])
+    else:
+        raise SystemExit(f"parameter {var.name}: type {var.type} is not supported by this runner")
+
+
+def run_fmpy(ssp: Path, law="ABS", case="readme", duration=2.0, h=0.0008, libcosim_time=False) -> dict:
+    """The package through fmpy's FMU2Slave with our own fixed-step Jacobi master, the algorithm
+    of libcosim: read the law's SSD and the case's parameter sets, set the parameters (and the
+    robot's start values), then in initialization mode pass every connected output to its input
+    (one pass per component, so that values settle along a chain), then per step: doStep every
+    component, read every connected output, set the inputs. fmpy's own simulate_ssp is not used:
+    it starts every connection at 0 (the controller's first sample would see q = (0, 0)), reads
+    SystemStructure.ssd only and labels the values after a step with the time before it
+    (docs/python.md).
+
+    The communication points are t_k = k h; libcosim_time: libcosim's instead, integer
+    nanoseconds converted to seconds (t_k = k h_ns / 1e9, step t_(k+1) - t_k), with which this
+    runner reproduces libcosim bit for bit."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.ssp.ssd import read_ssv
+    d, ssd = _extract_for(ssp, law, case)
+    inst, dirs = {}, []
+    try:
+        comps, conns = _read_ssd(ssd)
+        n = int(round(duration / h))
+        t0 = time.perf_counter()
+        variables = {}
+        for name, (source, bindings) in comps.items():
+            md = read_model_description(str(Path(d) / source), validate=False)
+            unz = extract(str(Path(d) / source))
+            dirs.append(unz)
+            f = FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier=md.coSimulation.modelIdentifier,
+                          instanceName=name)
+            f.instantiate()
+            inst[name] = f
+            variables[name] = {v.name: v for v in md.modelVariables}
+            f.setupExperiment(startTime=0.0, stopTime=n * h)
+            for b in bindings:
+                for p in read_ssv(str(Path(d) / b)).parameters:
+                    if p.name not in variables[name]:
+                        raise SystemExit(f"parameter set {b}: {name} has no variable {p.name}")
+                    _set(f, variables[name][p.name], p.value)
+            f.enterInitializationMode()
+        link = [(inst[a], variables[a][ao].valueReference, inst[b], variables[b][bi].valueReference)
+                for a, ao, b, bi in conns]
+        for _ in comps:
+            for fa, ra, fb, rb in link:
+                fb.setReal([rb], fa.getReal([ra]))
+        for f in inst.values():
+            f.exitInitializationMode()
+        refs = {comp: [variables[comp][k].valueReference for k in names] for comp, names in SIGNALS.items()}
+        rec = {comp: np.empty((n, len(names))) for comp, names in SIGNALS.items()}
+        h_ns = int(round(h * 1e9))
+        for k in range(n):
+            t, dt = ((k * h_ns) / 1e9, ((k + 1) * h_ns) / 1e9 - (k * h_ns) / 1e9) if libcosim_time else (k * h, h)
+            for f in inst.values():
+                f.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+            values = [fa.getReal([ra])[0] for fa, ra, _, _ in link]
+            for (_, _, fb, rb), v in zip(link, values):
+                fb.setReal([rb], [v])
+            for comp, r in refs.items():
+                rec[comp][k] = inst[comp].getReal(r)
+        wall = time.perf_counter() - t0
+    finally:
+        for f in inst.values():
+            try:
+                f.terminate()
+                f.freeInstance()
+            except Exception:
+                pass
+        for x in dirs + [d]:
+            shutil.rmtree(x, ignore_errors=True)
+    sig = {f"{comp}.{k}": rec[comp][:, j] for comp, names in SIGNALS.items() for j, k in enumerate(names)}
+    return _report("fmpy", law, case, n, wall, (np.arange(n) + 1) * h, sig)
 
 
 def main(argv=None) -> int:

@@ -21,3 +21,13 @@ def require_fmus(names=ALL_FMUS):
 def fmus():
     require_fmus()
     return {n: FMU_DIR / f"{n}.fmu" for n in ALL_FMUS}
+
+
+def rust_example(name: str):
+    """Builds the fivebar-core example `name` (release) and returns the path of its binary."""
+    import subprocess
+    from fivebar.fmu import ROOT, TARGET
+    r = subprocess.run(["cargo", "build", "--release", "-q", "-p", "fivebar-core", "--example", name],
+                       cwd=ROOT, capture_output=True, text=True, timeout=3000)
+    assert r.returncode == 0, r.stderr
+    return TARGET / "release" / "examples" / name

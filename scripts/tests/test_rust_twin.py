@@ -8,12 +8,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import require_fmus
+from conftest import require_fmus, rust_example
 from fivebar.config import base_params, merge, settings_params
-from fivebar.fmu import ROOT, TARGET
 from fivebar.loop import ClosedLoop
 
-EXE = TARGET / "release" / "examples" / "closed_loop_csv"
 FORM = {"ggl": 1, "index1": 2, "ode": 3}
 COLUMNS = {  # Rust CSV column -> fmpy record column
     "q1": "plant.q1", "q2": "plant.q2", "q3": "plant.q3", "q4": "plant.q4", "dq1": "plant.dq1",
@@ -26,10 +24,7 @@ COLUMNS = {  # Rust CSV column -> fmpy record column
 
 @pytest.fixture(scope="module")
 def twin():
-    r = subprocess.run(["cargo", "build", "--release", "-q", "-p", "fivebar-core", "--example", "closed_loop_csv"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=3000)
-    assert r.returncode == 0, r.stderr
-    return EXE
+    return rust_example("closed_loop_csv")
 
 
 CASES = [

@@ -67,10 +67,25 @@ def test_ssp_other_laws_run_in_libcosim(ssp_file, law):
 
 
 def test_ssp_runs_in_fmpy_simulate_ssp(ssp_file):
-    """fmpy's SSP support runs the package (SystemStructure.ssd, ABS); its Jacobi master starts
-    every connector at 0, so the first sample sees q = (0, 0): the run stays finite and assembled,
-    but it does not track like the other engines in the first second (docs/python.md)."""
+    """scripts/ssp.py run --engine fmpy: the package through fmpy's FMU2Slave with our Jacobi master
+    that applies the initial values (fmpy's own simulate_ssp starts every connector at 0,
+    docs/python.md): the run stays finite and assembled."""
     rep = ssp.run_fmpy(ssp_file, "ABS", "readme", duration=0.2)
     assert rep["finite"]
     assert rep["steps"] >= 250
     assert rep["max_phi_norm"] < 1e-6
+
+
+@pytest.mark.parametrize("law", ["ABS", "PD"])
+def test_fmpy_runner_is_libcosim_bit_for_bit_with_libcosim_time_points(ssp_file, law):
+    """The fmpy runner and libcosim run the same algorithm: with libcosim's communication points
+    (integer nanoseconds converted to seconds) every recorded signal is bit-identical; with
+    t_k = k h they differ only by the plant integrator's rounding (<= 1e-12 rad in the delay mode
+    of the package, tests/test_master_independence.py)."""
+    a = ssp.run_libcosim(ssp_file, law, "readme", duration=0.5)
+    b = ssp.run_fmpy(ssp_file, law, "readme", duration=0.5, libcosim_time=True)
+    c = ssp.run_fmpy(ssp_file, law, "readme", duration=0.5)
+    for k in a["signals"]:
+        assert np.array_equal(a["signals"][k], b["signals"][k]), k
+    d = max(float(np.max(np.abs(a["signals"][k] - c["signals"][k]))) for k in ("robot.q1", "robot.q2"))
+    assert 0.0 < d <= 1e-12, d

@@ -12,6 +12,14 @@
 //!   model tends to (5.2) as L → 0 and is stable for every step;
 //! * viscous friction b (N·m·s/rad, link side) and Coulomb friction Fc (N·m, smoothed by
 //!   tanh(ω/ω_c)): tau = G Kt i - b ω - Fc tanh(ω/ω_c);
+//! * the output mode ([`MotorOutputMode`]): `Direct` (the default) evaluates the torque at a
+//!   communication point from the inputs present there (direct feedthrough, as (5.2) is
+//!   algebraic); `State` reports the armature current of the state at the communication point,
+//!   τ(t_k) = G K_t i(t_k) (minus friction at the speed held over the previous step), i.e. the
+//!   electrical circuit as a state-space system without direct feedthrough. For L = 0 the current
+//!   at t_k is the (5.2) current of the inputs held over [t_{k-1}, t_k). In `State` mode the torque
+//!   applied over [t_k, t_{k+1}) does not depend on the inputs set at t_k, so a Jacobi master and a
+//!   Gauss-Seidel master give the same signals (docs/control.md, "Timing");
 //! * gear backlash as a voltage dead zone [v_minus, v_plus] per motor: the armature sees
 //!   Va - v_plus above v_plus, Va - v_minus below v_minus and 0 in between. This is the model for
 //!   which the compensation of section 5.1 (+0.05 V / +0.35 V above, -0.65 V below) is the exact
@@ -58,10 +66,22 @@ impl MotorConstants {
     }
 }
 
+/// What the motor outputs at a communication point t_k.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MotorOutputMode {
+    /// From the inputs (Va, ω) present at t_k: (5.2) for L = 0, the mean current over the next
+    /// `output_step` for L > 0 (direct feedthrough; the thesis's model).
+    Direct,
+    /// From the state: the armature current i(t_k) (no direct feedthrough).
+    State,
+}
+
 /// Motor-pair settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MotorConfig {
     pub constants: MotorConstants,
+    /// Output mode (default [`MotorOutputMode::Direct`]).
+    pub output_mode: MotorOutputMode,
     /// Armature inductance L (H); 0 = the algebraic model (5.2).
     pub inductance: f64,
     /// Step length (s) over which the output torque averages the current when L > 0.
@@ -84,6 +104,7 @@ impl Default for MotorConfig {
     fn default() -> Self {
         MotorConfig {
             constants: MotorConstants::default(),
+            output_mode: MotorOutputMode::Direct,
             inductance: 0.0,
             output_step: 0.8e-3,
             viscous: [0.0; 2],
@@ -156,17 +177,21 @@ pub struct MotorOutput {
     pub va_effective: Vec2,
 }
 
-/// The DC motor pair with its state (the armature currents, used when L > 0).
+/// The DC motor pair with its state (the armature currents, used when L > 0 or in
+/// [`MotorOutputMode::State`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DcMotors {
     pub config: MotorConfig,
     /// Armature currents at the current time (A).
     pub current: Vec2,
+    /// The inputs (Va, ω) held over the last step (or those of the initialization): the voltage
+    /// and the friction speed of [`MotorOutputMode::State`].
+    pub held: [Vec2; 2],
 }
 
 impl DcMotors {
     pub fn new(config: MotorConfig) -> Self {
-        DcMotors { config, current: Vec2::zeros() }
+        DcMotors { config, current: Vec2::zeros(), held: [Vec2::zeros(); 2] }
     }
 
     /// Voltage reaching the armature: saturation at ±Vmax, then the optional dead zone.
@@ -193,14 +218,26 @@ impl DcMotors {
         for m in 0..2 {
             self.current[m] = (self.effective_voltage(va[m], m) - k.ke * k.g * w[m]) / k.r;
         }
+        self.held = [va, w];
     }
 
-    /// Outputs for inputs (va, w) at the current state.
+    /// Outputs for inputs (va, w) at the current state (in [`MotorOutputMode::State`] the inputs
+    /// are not used: the current state and the inputs held over the last step).
     #[inline]
     pub fn output(&self, va: Vec2, w: Vec2) -> MotorOutput {
         let c = &self.config;
         let k = &c.constants;
         let mut out = MotorOutput::default();
+        if c.output_mode == MotorOutputMode::State {
+            let [va, w] = self.held;
+            for m in 0..2 {
+                let friction = c.viscous[m] * w[m] + c.coulomb[m] * (w[m] / c.coulomb_smoothing).tanh();
+                out.tau[m] = k.g * k.kt * self.current[m] - friction;
+                out.i[m] = self.current[m];
+                out.va_effective[m] = self.effective_voltage(va[m], m);
+            }
+            return out;
+        }
         for m in 0..2 {
             let v = self.effective_voltage(va[m], m);
             let i_inf = (v - k.ke * k.g * w[m]) / k.r;
@@ -234,5 +271,6 @@ impl DcMotors {
                 i_inf
             };
         }
+        self.held = [va, w];
     }
 }
