@@ -71,6 +71,23 @@ def honest(res: dict) -> str:
     base = {law: nav(f"ch5/circle/{law}/f0.2/r0.2/load261") for law in ("ABS", "BS")}
     tau = {law: nav(f"ch5s/{law}/tau0.01") for law in ("ABS", "BS")}
     nq = {law: nav(f"ch5s/{law}/noquant") for law in ("ABS", "BS")}
+    hard = {law: nav(f"ch5/circle/{law}/f0.2/r0.2/load261") for law in C.LAWS}
+    d0 = {law: nav(f"ch5s/{law}/delay0") for law in C.LAWS}
+    if all(v is not None for v in list(hard.values()) + list(d0.values())):
+        rel = lambda a, b: (a - b) / b  # noqa: E731
+        timing = ("* **Timing.** Chapter 5 runs with the one-sample computation delay (`computation_delay` = 1, "
+                  "the FMUs' default: the voltage computed from the measurement at t_k is applied from t_k+1; "
+                  "docs/control.md section 8a). On the hardest circle (r = 0.2 m, f = 0.2 Hz, 261 g) the average "
+                  "norms with the delay / with zero delay are "
+                  + ", ".join(f"{law} {hard[law]:.4f} / {d0[law]:.4f}" for law in C.LAWS)
+                  + f" deg (the delay changes them by {pct(min(rel(hard[x], d0[x]) for x in C.LAWS))} to "
+                  f"{pct(max(rel(hard[x], d0[x]) for x in C.LAWS))}). Adaptive vs non-adaptive there: ABS vs BS "
+                  f"{pct(rel(hard['ABS'], hard['BS']))} with the delay, {pct(rel(d0['ABS'], d0['BS']))} without; "
+                  f"APD vs PD {pct(rel(hard['APD'], hard['PD']))} and {pct(rel(d0['APD'], d0['PD']))}. The tables "
+                  "before this timing model (zero delay, the velocity filter started at 0) are in the git history "
+                  "of this file.")
+    else:
+        timing = "* **Timing.** (the zero-delay sensitivity runs are missing)"
     def dev(pairs):
         d = [abs(o / t - 1.0) for o, t in pairs if o is not None and t]
         return (100 * min(d), 100 * max(d)) if d else (float("nan"), float("nan"))
@@ -128,6 +145,7 @@ def honest(res: dict) -> str:
   {wo['ABS<BS'][0]} of {wo['ABS<BS'][1]} circle cells and APD below PD in {wo['APD<PD'][0]} of {wo['APD<PD'][1]} (the thesis: {wt['ABS<BS'][0]} of {wt['ABS<BS'][1]} and
   {wt['APD<PD'][0]} of {wt['APD<PD'][1]}). The thesis's finding that adaptation pays at high speed with a load is
   **not** reproduced. {sens}
+{timing}
 * **Chapter 3.** With the idealised interface the set-point quasi-equilibria reproduce Table 3-1 for
   ABS Cases 1 and 3 downward within {abs13[0]:.1f}-{abs13[1]:.1f} % and the upward moves (that run) within
   {up[1]:.1f} %; the APD downward errors differ by {apd_d[0]:.0f}-{apd_d[1]:.0f} % (the thesis prints identical APD values
@@ -192,7 +210,12 @@ def main(argv=None) -> int:
               "(checked against thesis.md by scripts/tests/test_thesis_tables.py). Norms are the thesis's: "
               "the 2-norm of the sampled joint-error sequence q_d - q in degrees over one run "
               "(circle: one period 1/f; line 6 s; square 8 s), and the average of q1 and q2. "
-              "The Rust reproduction of the same tables is in docs/results.md.\n")
+              "The Rust reproduction of the same tables is in docs/results.md. "
+              "**Timing mode:** chapter 5 in the FMUs' default mode (controller `computation_delay` = 1, "
+              "velocity filter (5.1) started from the reference's rate, DCMotors `output_mode` = 1 (direct), "
+              "Gauss-Seidel order, docs/control.md section 8a); chapters 3 and 4 with `computation_delay` = 0, "
+              "as the thesis's continuous-time simulations (with tau = 0 a delay destabilises the chapter-4 "
+              "gains).\n")
     if "ch3" in parts:
         md.append("## Chapter 3: set point, Configuration 1 -> 2 -> 1 (Table 3-1)\n")
         md.append("Steady-state error q_d - q (degrees, signed) at the end of the downward (D, t = 5 s) and upward "

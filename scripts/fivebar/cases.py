@@ -109,11 +109,15 @@ def chapter5_grid():
 
 def chapter5_sensitivity():
     """What dominates the chapter-5 error: ABS and BS on the hardest circle (r = 0.2 m, f = 0.2 Hz,
-    261 g) with the velocity filter's tau = 0.01 s instead of 0.1 s, and without quantization."""
+    261 g) with the velocity filter's tau = 0.01 s instead of 0.1 s, and without quantization; and
+    the effect of the timing model: all four laws there with zero computation delay."""
     out = []
     for law in ("ABS", "BS"):
         for tag, extra in (("tau0.01", {"tau": 0.01}), ("noquant", {"counts_per_rev": 0})):
             out.append(case(f"ch5s/{law}/{tag}", law, "circle", 0.2, 0.2, 261, settings=dict(TRACKING_EXP, **extra)))
+    for law in LAWS:
+        out.append(case(f"ch5s/{law}/delay0", law, "circle", 0.2, 0.2, 261,
+                        settings=dict(TRACKING_EXP, computation_delay=0)))
     return out
 
 
