@@ -109,6 +109,10 @@ def run(args) -> dict:
         f = float(params["controller"].get(nf, loop.ctrl.start_value(nf)))
         desc += f" r={r:g} m f={f:g} Hz"
     desc += f", load {args.load:g} g, plant {args.formulation}" + (", motor dead zone" if args.deadzone else "")
+    # the timing mode (docs/control.md section 8a): the values the FMUs ran with
+    timing = [f"{n} {params[r].get(n, f.start_value(n))}" for r, f, n in
+              (("controller", loop.ctrl, "computation_delay"), ("motor", loop.motor, "output_mode")) if f.has(n)]
+    desc += (", " + ", ".join(timing) if timing else "") + f", {args.order}"
     res.meta["title"] = desc
     stem = args.stem or (f"{args.controller}_{args.task}"
                          + (f"_r{args.radius:g}_f{args.frequency:g}" if args.task == "circle" and args.radius
