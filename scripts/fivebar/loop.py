@@ -8,10 +8,12 @@ as the Rust closed loop core/src/control/closed_loop.rs (run_sampled):
 
   1. get plant outputs y_p(t_k)                (q1, q2, dq1, dq2, ...)
   2. set controller inputs q1, q2 := y_p(t_k)
-  3. get controller outputs: sample k           (Va1, Va2, q1d, q2d, ...; direct feedthrough,
-     the controller FMU evaluates the sample due at t_k with the inputs just set)
+  3. get controller outputs: sample k           (Va1, Va2, q1d, q2d, ...; with computation_delay
+     d >= 1, the default, the voltage computed from the measurement of sample k - d; with d = 0
+     the sample due at t_k evaluated from the inputs just set, direct feedthrough)
   4. set motor inputs Va1, Va2 := Va_k; w1, w2 := dq1, dq2 of y_p(t_k)
-  5. get motor outputs tau_k, i_k               (direct feedthrough of (5.2))
+  5. get motor outputs tau_k, i_k               ((5.2) of the inputs just set in output_mode 1, the
+     default; the armature current of the state in output_mode 2)
   6. set plant inputs tau1, tau2 := tau_k
   7. doStep controller, motor, plant over [t_k, t_k+h] (the controller commits sample k, the
      motor's state (inductance) and the plant advance with their inputs held)

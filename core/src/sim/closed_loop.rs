@@ -3,8 +3,10 @@
 //!
 //! Sampled loop, per sample k (the order an FMU master uses, documented in docs/control.md):
 //! 1. y_k = plant.output() at t_k;
-//! 2. controller.sample(q1, q2 of y_k) → Va_k;
-//! 3. motor.output(Va_k, (q̇1, q̇2) of y_k) → tau_k;
+//! 2. controller.sample(q1, q2 of y_k) → Va_k (the voltage applied at t_k: with the controller's
+//!    computation delay d the one computed from the measurement of sample k - d);
+//! 3. motor.output(Va_k, (q̇1, q̇2) of y_k) → tau_k (in the motor's state output mode the torque of
+//!    its armature current at t_k, independent of these inputs);
 //! 4. plant.step(tau_k, T_s) and motor.step(Va_k, w_k, T_s): t_k → t_{k+1}.
 //!
 //! Ideal loop: classical RK4 with step h on the combined state (q, q̇, Θ̂) of the reduced model
