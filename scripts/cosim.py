@@ -20,7 +20,7 @@ from pathlib import Path
 
 from fivebar.config import FORMULATIONS, TASKS, apply_param_args, base_params, nominal_duration
 from fivebar.fmu import CONTROLLERS, FMUError
-from fivebar.loop import H, ClosedLoop, time_breakdown_text
+from fivebar.loop import H, ORDERS, ClosedLoop, time_breakdown_text
 from fivebar.metrics import norms_text, thesis_norms
 
 
@@ -44,6 +44,12 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--deadzone", action="store_true",
                     help="give the motor the backlash voltage dead zone that the controller's compensation "
                          "(section 5.1) inverts (motor.backlash=1): the chapter-5 virtual experiment")
+    ap.add_argument("--start", choices=["rest", "trajectory"], default="rest",
+                    help="tracking tasks: the robot starts at rest at q_d(0) (default) or exactly on the "
+                         "trajectory (q_d(0) and dq_d(0) from the controller FMU)")
+    ap.add_argument("--order", choices=list(ORDERS), default="gauss-seidel",
+                    help="master algorithm: gauss-seidel (controller -> motor -> plant within each step) or "
+                         "jacobi (step all FMUs, then pass the outputs on, as libcosim does)")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--locals", action="store_true",
                     help="also record every Real local of the FMUs (der(...), lambda, mu, W, Va_eff) in the CSV")
@@ -94,7 +100,7 @@ def run(args) -> dict:
         freq = float(params["controller"][fname]) if fname in params["controller"] else args.frequency
         duration = nominal_duration(args.task, args.radius, freq, loop, params["controller"])
     res = loop.run(params, duration=duration, h=args.step, progress=not args.no_progress,
-                   record_locals=args.locals)
+                   record_locals=args.locals, start_on_trajectory=args.start == "trajectory", order=args.order)
     desc = f"{args.controller} {args.task}"
     if args.task == "circle":
         from fivebar.config import resolve
@@ -103,6 +109,10 @@ def run(args) -> dict:
         f = float(params["controller"].get(nf, loop.ctrl.start_value(nf)))
         desc += f" r={r:g} m f={f:g} Hz"
     desc += f", load {args.load:g} g, plant {args.formulation}" + (", motor dead zone" if args.deadzone else "")
+    # the timing mode (docs/control.md section 8a): the values the FMUs ran with
+    timing = [f"{n} {params[r].get(n, f.start_value(n))}" for r, f, n in
+              (("controller", loop.ctrl, "computation_delay"), ("motor", loop.motor, "output_mode")) if f.has(n)]
+    desc += (", " + ", ".join(timing) if timing else "") + f", {args.order}"
     res.meta["title"] = desc
     stem = args.stem or (f"{args.controller}_{args.task}"
                          + (f"_r{args.radius:g}_f{args.frequency:g}" if args.task == "circle" and args.radius

@@ -85,14 +85,17 @@ fn set_point_sampled_all_laws_bounded() {
 
 #[test]
 fn velocity_filter_is_5_1_and_quantization_rounds_to_counts() {
-    let mut cfg = ControllerConfig { counts_per_rev: 0.0, ..ControllerConfig::default() };
+    // computation_delay = 0: the output of each sample carries that sample's estimate
+    // (core/tests/control_delay.rs tests the delayed outputs).
+    let mut cfg = ControllerConfig { counts_per_rev: 0.0, computation_delay: 0, ..ControllerConfig::default() };
     cfg.backlash.on = false;
     let mut ctl = SampledController::new(cfg.clone()).unwrap();
     let r0 = Trajectory::circle(0.2, 0.2).reference(&cfg.geometry(), 0.0).unwrap();
     // Positions p_k = q0 + w k T (ramp): v_k follows (5.1) exactly and tends to w.
     let (tau, t) = (cfg.tau, cfg.ts);
     let w = Vec2::new(0.3, -0.2);
-    let mut v = Vec2::zeros();
+    // v_0 is the filter's initial estimate: by default the reference's q̇_d(0).
+    let mut v = r0.qd;
     let mut p_prev = r0.q;
     for k in 0..2000 {
         let p = r0.q + w * (k as f64 * t);

@@ -19,7 +19,10 @@ THETA0_EXP = [0.08, 0.08, 0.02, 0.02, 0.03, 0.03, 1.8, 1.8, 0.6, 0.6]  # section
 GAMMA = [30.0] * 7 + [60.0, 150.0, 150.0]
 GAMMA_PD = [10.0] * 10                       # set-point APD: gamma_pd,i = 10 (slots 3..10 used)
 
-SIM_INTERFACE = {"counts_per_rev": 0, "backlash_compensation": 0, "motor_backlash": 0, "Vmax": 1.0e6, "tau": 0.0}
+# The chapters 3-4 simulations are continuous-time in the thesis: no computation delay either
+# (with tau = 0 the one-sample delay destabilises the chapter-4 gains; docs/control.md, "Timing").
+SIM_INTERFACE = {"counts_per_rev": 0, "backlash_compensation": 0, "motor_backlash": 0, "Vmax": 1.0e6, "tau": 0.0,
+                 "computation_delay": 0}
 
 SET_POINT_SIM = {  # section 3.2, Cases 1-3
     "ABS": {1: {"c": [3, 3, 10, 10]}, 2: {"c": [30, 30, 1, 1]}, 3: {"c": [2.1, 2.1, 7.2, 7.2]}},
@@ -39,6 +42,12 @@ SET_POINT_EXP = {"c": [3, 3, 10, 10], "kp": [35, 35], "kv": [11, 11], "theta0": 
                  "gamma": GAMMA, "gamma_pd": GAMMA_PD, **EXP_INTERFACE}
 TRACKING_EXP = {"c": [20, 20, 80, 80], "kp": [1600, 1600], "kv": [80, 80], "theta0": THETA0_EXP,
                 "gamma": GAMMA, **EXP_INTERFACE}
+
+# The master-independent loop (docs/control.md, "Timing"): the controller applies what it
+# computed one sample earlier and the motor reports its armature current at the communication
+# point, so no FMU's outputs depend on inputs set at the same point and every co-simulation master
+# (Gauss-Seidel, Jacobi/libcosim) gives the same signals. The committed SSP uses it.
+MASTER_INDEPENDENT = {"computation_delay": 1, "motor_output_mode": 2}
 
 LAWS = ["ABS", "BS", "APD", "PD"]
 LOADS = [0, 100, 161, 261]
@@ -100,11 +109,15 @@ def chapter5_grid():
 
 def chapter5_sensitivity():
     """What dominates the chapter-5 error: ABS and BS on the hardest circle (r = 0.2 m, f = 0.2 Hz,
-    261 g) with the velocity filter's tau = 0.01 s instead of 0.1 s, and without quantization."""
+    261 g) with the velocity filter's tau = 0.01 s instead of 0.1 s, and without quantization; and
+    the effect of the timing model: all four laws there with zero computation delay."""
     out = []
     for law in ("ABS", "BS"):
         for tag, extra in (("tau0.01", {"tau": 0.01}), ("noquant", {"counts_per_rev": 0})):
             out.append(case(f"ch5s/{law}/{tag}", law, "circle", 0.2, 0.2, 261, settings=dict(TRACKING_EXP, **extra)))
+    for law in LAWS:
+        out.append(case(f"ch5s/{law}/delay0", law, "circle", 0.2, 0.2, 261,
+                        settings=dict(TRACKING_EXP, computation_delay=0)))
     return out
 
 

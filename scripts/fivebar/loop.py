@@ -8,16 +8,25 @@ as the Rust closed loop core/src/control/closed_loop.rs (run_sampled):
 
   1. get plant outputs y_p(t_k)                (q1, q2, dq1, dq2, ...)
   2. set controller inputs q1, q2 := y_p(t_k)
-  3. get controller outputs: sample k           (Va1, Va2, q1d, q2d, ...; direct feedthrough,
-     the controller FMU evaluates the sample due at t_k with the inputs just set)
+  3. get controller outputs: sample k           (Va1, Va2, q1d, q2d, ...; with computation_delay
+     d >= 1, the default, the voltage computed from the measurement of sample k - d; with d = 0
+     the sample due at t_k evaluated from the inputs just set, direct feedthrough)
   4. set motor inputs Va1, Va2 := Va_k; w1, w2 := dq1, dq2 of y_p(t_k)
-  5. get motor outputs tau_k, i_k               (direct feedthrough of (5.2))
+  5. get motor outputs tau_k, i_k               ((5.2) of the inputs just set in output_mode 1, the
+     default; the armature current of the state in output_mode 2)
   6. set plant inputs tau1, tau2 := tau_k
   7. doStep controller, motor, plant over [t_k, t_k+h] (the controller commits sample k, the
      motor's state (inductance) and the plant advance with their inputs held)
 
 fmi2GetReal after fmi2SetReal in FMI 2.0's stepComplete state returns the outputs for
-the new inputs; both FMUs declare these dependencies in ModelStructure. This is Rust's
+the new inputs (the controller with computation_delay = 0 and the motor in output_mode 1 are
+direct feedthrough).
+
+order="jacobi" is the other classical master (libcosim's fixed-step algorithm): at t_k get the
+outputs of all three FMUs (computed with the inputs of the previous exchange), then set every
+input from them, then doStep all three. The two orders give the same signals exactly when no
+FMU's outputs depend on inputs set at the same communication point: the controller with
+computation_delay >= 1 and the motor with output_mode = 2 (docs/control.md, "Timing"). This is Rust's
 y = plant.output(); out = controller.sample(q); m = motor.output(Va, w); plant.step(tau);
 motor.step(Va, w). t_k is computed as k*h (no accumulation). Row k of the record
 holds the plant outputs at t_k, the controller's sample k and the motor outputs applied
@@ -35,6 +44,7 @@ from . import manifest
 from .fmu import FMU, FMUError, pool
 
 H = 0.0008  # communication step = thesis sampling period (s)
+ORDERS = ("gauss-seidel", "jacobi")
 
 # What each FMU of the loop must declare (all Real): the wiring of the module documentation.
 # The record of a role holds these outputs first, then the role's other Real outputs.
@@ -121,7 +131,8 @@ class ClosedLoop:
 
     def run(self, params: dict | None = None, duration: float = 20.0, h: float = H,
             progress: bool = False, tolerance: float | None = None, start_on_reference: bool = True,
-            record_locals: bool = False) -> Result:
+            record_locals: bool = False, start_on_trajectory: bool = False,
+            order: str = "gauss-seidel") -> Result:
         """params: {role: {name: value}} with role in plant/motor/controller.
 
         record_locals: also record every Real local (der(...), lambda, mu, W, Va_eff, ...) at
@@ -130,8 +141,18 @@ class ClosedLoop:
         start_on_reference: for the tracking tasks (controller task 2-4) the robot starts at
         rest at q_d(0) (as the Rust loop: Trajectory::initial_state, StartState::AtRest),
         read from the controller FMU's q1d, q2d after its initialization, unless the plant's
-        q1/q2 are given in params. The set point starts at the plant's default (Configuration 1)."""
+        q1/q2 are given in params. The set point starts at the plant's default (Configuration 1).
+
+        order: "gauss-seidel" (the module documentation's sequence) or "jacobi" (get all
+        outputs, then set all inputs, then step all).
+
+        start_on_trajectory: the robot starts exactly on the trajectory of a tracking task:
+        q = q_d(0) and q' = q'_d(0), read from the controller FMU's reference outputs q1d, q2d,
+        dq1d, dq2d at t = 0 (each unless given in params; implies start_on_reference)."""
         params = params or {}
+        if order not in ORDERS:
+            raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
+        jacobi = order == "jacobi"
         for role in params:
             if role not in self.by_role:
                 raise ValueError(f"unknown role {role}")
@@ -144,10 +165,15 @@ class ClosedLoop:
         stop = n * h
         t_init0 = time.perf_counter()
         plant_params = dict(params.get("plant", {}))
-        if start_on_reference and not ("q1" in plant_params or "q2" in plant_params):
-            qd0 = self.reference_start(params.get("controller", {}), stop, tolerance)
-            if qd0 is not None:
-                plant_params["q1"], plant_params["q2"] = qd0
+        want_q = (start_on_reference or start_on_trajectory) and not ("q1" in plant_params or "q2" in plant_params)
+        want_dq = start_on_trajectory and not ("dq1" in plant_params or "dq2" in plant_params)
+        if want_q or want_dq:
+            ref = self.reference_start(params.get("controller", {}), stop, tolerance, rates=want_dq)
+            if ref is not None:
+                if want_q:
+                    plant_params["q1"], plant_params["q2"] = ref[0], ref[1]
+                if want_dq:
+                    plant_params["dq1"], plant_params["dq2"] = ref[2], ref[3]
         # -- initialization: plant, then controller (inputs = plant's initial q),
         #    then motor (inputs = controller's initial Va and plant's dq)
         plant.initialize(plant_params, 0.0, stop, tolerance)
@@ -209,13 +235,22 @@ class ClosedLoop:
                 aC = baseC + k * sC
                 aM = baseM + k * sM
                 a = pc()
-                s = get_p(cp, vr_p_out, np_, aP)
-                s |= set_c(cc, vr_c_in, 2, aP)
-                s |= get_c(cc, vr_c_out, nc, aC)
-                s |= set_m(cm, vr_m_va, 2, aC)
-                s |= set_m(cm, vr_m_w, 2, aP + 16)
-                s |= get_m(cm, vr_m_out, nm, aM)
-                s |= set_p(cp, vr_p_in, 2, aM)
+                if jacobi:
+                    s = get_p(cp, vr_p_out, np_, aP)
+                    s |= get_c(cc, vr_c_out, nc, aC)
+                    s |= get_m(cm, vr_m_out, nm, aM)
+                    s |= set_c(cc, vr_c_in, 2, aP)
+                    s |= set_m(cm, vr_m_va, 2, aC)
+                    s |= set_m(cm, vr_m_w, 2, aP + 16)
+                    s |= set_p(cp, vr_p_in, 2, aM)
+                else:
+                    s = get_p(cp, vr_p_out, np_, aP)
+                    s |= set_c(cc, vr_c_in, 2, aP)
+                    s |= get_c(cc, vr_c_out, nc, aC)
+                    s |= set_m(cm, vr_m_va, 2, aC)
+                    s |= set_m(cm, vr_m_w, 2, aP + 16)
+                    s |= get_m(cm, vr_m_out, nm, aM)
+                    s |= set_p(cp, vr_p_in, 2, aM)
                 b = pc()
                 s |= step_c(cc, t, h, 1)
                 c = pc()
@@ -249,21 +284,27 @@ class ClosedLoop:
         timing["getset_s"] = t_g
         timing["doStep_total_s"] = t_c + t_m + t_p
         timing["python_s"] = wall - timing["doStep_total_s"] - t_g
-        meta = {"controller": self.controller_key, "h": h, "duration": n * h,
+        meta = {"controller": self.controller_key, "h": h, "duration": n * h, "order": order,
                 "params": {r: dict(v) for r, v in params.items()}}
         return Result(tt, cols, data, timing, meta)
 
-    def reference_start(self, cparams: dict, stop: float, tolerance=None):
-        """q_d(0) of a tracking task from the controller FMU (None for the set point)."""
+    def reference_start(self, cparams: dict, stop: float, tolerance=None, rates: bool = False):
+        """q_d(0) of a tracking task from the controller FMU's outputs q1d, q2d (None for the set
+        point); rates: (q1d, q2d, dq1d, dq2d) at t = 0."""
         ctrl = self.ctrl
         task = cparams.get("task", ctrl.start_value("task") if ctrl.has("task") else None)
         if task is None or int(float(task)) == 1:
             return None
+        names = ["q1d", "q2d"] + (["dq1d", "dq2d"] if rates else [])
+        missing = [n for n in names if not ctrl.has(n)]
+        if missing:
+            raise FMUError(f"{ctrl.name} declares no output {missing}: start_on_trajectory needs the reference "
+                           f"and its rate at t = 0 (outputs {names}); use start_on_reference (q1d, q2d only)")
         ctrl.reset()
         ctrl.initialize(cparams, 0.0, stop, tolerance)
-        qd0 = ctrl.slave.getReal([ctrl.var("q1d").vr, ctrl.var("q2d").vr])
+        ref = ctrl.slave.getReal([ctrl.var(n).vr for n in names])
         ctrl.reset()
-        return float(qd0[0]), float(qd0[1])
+        return tuple(float(x) for x in ref)
 
     def _which_failed(self, k, t):
         msgs = [m for m in (f.last_messages(3) for f in (self.ctrl, self.motor, self.plant)) if m]
