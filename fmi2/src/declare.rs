@@ -16,7 +16,7 @@
 //! In names, descriptions, dependency lists and `derivative_of`, `{i}` stands for the 1-based
 //! index of the family member; accessors get the 0-based index.
 
-use model_description::{Start, VarType, Variable};
+use model_description::{EnumItem, Enumeration, Start, VarType, Variable};
 
 use crate::{ModelError, Values};
 
@@ -211,8 +211,10 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
     /// An Integer parameter that selects a variant of the enumeration `E`: `codes` lists
     /// (code, variant, meaning). The description lists the codes (after `description`, if not
     /// empty), min/max are the code range, and the setter refuses a code outside the list with a
-    /// message that names them.
-    pub fn param_enum<E: Copy + PartialEq + Send + Sync + 'static>(
+    /// message that names them. The same list is the FMI 3.0 enumeration type of the parameter:
+    /// its name is the parameter's name capitalised, its items are named after the variants
+    /// (their `Debug` text) and described by the meanings.
+    pub fn param_enum<E: Copy + PartialEq + std::fmt::Debug + Send + Sync + 'static>(
         &mut self,
         name: &str,
         description: &str,
@@ -228,7 +230,19 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
             panic!("{name}: the default variant has no code");
         });
         let (lo, hi) = (codes.iter().map(|c| c.0).min().unwrap_or(0), codes.iter().map(|c| c.0).max().unwrap_or(0));
-        let var = self.variables[first].clone().parameter(Start::Integer(start)).min(lo as f64).max(hi as f64);
+        let enumeration = Enumeration {
+            type_name: capitalised(name),
+            items: codes
+                .iter()
+                .map(|(k, e, m)| EnumItem { name: format!("{e:?}"), value: *k, description: m.to_string() })
+                .collect(),
+        };
+        let var = self.variables[first]
+            .clone()
+            .parameter(Start::Integer(start))
+            .min(lo as f64)
+            .max(hi as f64)
+            .enumeration(enumeration);
         self.variables[first] = var;
         let owned = name.to_string();
         let vr = vr0 as usize;
@@ -411,6 +425,11 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
     }
 }
 
+fn capitalised(name: &str) -> String {
+    let mut c = name.chars();
+    c.next().map(|f| f.to_uppercase().chain(c).collect()).unwrap_or_default()
+}
+
 fn expand_all(names: &[&str], i: usize) -> Vec<String> {
     names.iter().map(|s| expand(s, i)).collect()
 }
@@ -484,6 +503,11 @@ mod tests {
         assert_eq!(v[7].start, Some(Start::Integer(2)));
         assert_eq!((v[7].min, v[7].max), (Some(1.0), Some(2.0)));
         assert_eq!(v[7].description, "mode: 1 = first, 2 = second");
+        let e = v[7].enumeration.as_ref().unwrap();
+        assert_eq!(e.type_name, "Mode");
+        let items: Vec<(&str, i32, &str)> =
+            e.items.iter().map(|i| (i.name.as_str(), i.value, i.description.as_str())).collect();
+        assert_eq!(items, [("A", 1, "first"), ("B", 2, "second")]);
     }
 
     #[test]

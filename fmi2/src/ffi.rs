@@ -12,21 +12,28 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::instance::{Erased, ModelEntry};
-use crate::logger::{emit_raw, Logger};
-use crate::state_table::Call;
+use crate::logger::{emit_raw, Callback, Logger};
+use crate::state_table::{Api, Call};
 use crate::types::*;
 use model_description::{VarType, LOG_CATEGORIES};
 
 const COMPONENT_MAGIC: u64 = 0x4642_4d55_3230_4332; // "FBMU20C2"
 
-/// What an fmi2Component points to.
+/// What an fmi2Component (and an fmi3Instance) points to.
 #[repr(C)]
-struct Component {
-    magic: u64,
-    inner: Box<dyn Erased>,
+pub(crate) struct Component {
+    pub(crate) magic: u64,
+    pub(crate) inner: Box<dyn Erased>,
 }
 
-fn panic_text(p: &(dyn Any + Send)) -> String {
+impl Component {
+    /// A new instance behind a C pointer, freed by [`free_instance`].
+    pub(crate) fn into_raw(inner: Box<dyn Erased>) -> *mut c_void {
+        Box::into_raw(Box::new(Component { magic: COMPONENT_MAGIC, inner })) as *mut c_void
+    }
+}
+
+pub(crate) fn panic_text(p: &(dyn Any + Send)) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = p.downcast_ref::<String>() {
@@ -36,7 +43,7 @@ fn panic_text(p: &(dyn Any + Send)) -> String {
     }
 }
 
-unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
+pub(crate) unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
     if c.is_null() {
         return None;
     }
@@ -63,9 +70,18 @@ unsafe fn with_checked<F>(c: Fmi2Component, call: Call, check: bool, body: F) ->
 where
     F: FnOnce(&mut dyn Erased) -> Status,
 {
-    let function = call.name();
+    with_api(Api::Fmi2, c, call, check, body)
+}
+
+/// [`with_checked`] for the functions of `api` (the name in the messages without an instance).
+pub(crate) unsafe fn with_api<F>(api: Api, c: *mut c_void, call: Call, check: bool, body: F) -> Status
+where
+    F: FnOnce(&mut dyn Erased) -> Status,
+{
+    let function = call.name_in(api);
     let Some(comp) = component(c) else {
-        eprintln!("{function}: the fmi2Component is NULL or not an instance of this FMU");
+        let what = if api == Api::Fmi2 { "fmi2Component" } else { "fmi3Instance" };
+        eprintln!("{function}: the {what} is NULL or not an instance of this FMU");
         return Status::Error;
     };
     let r = catch_unwind(AssertUnwindSafe(|| {
@@ -90,7 +106,7 @@ where
     }
 }
 
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -100,7 +116,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -110,7 +126,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-fn null_arg(inst: &dyn Erased, function: &str, what: &str) -> Status {
+pub(crate) fn null_arg(inst: &dyn Erased, function: &str, what: &str) -> Status {
     inst.fail(Status::Error, function, &format!("argument {what} is NULL while its length is > 0"))
 }
 
@@ -122,7 +138,7 @@ pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-unsafe fn cstr(p: Fmi2String) -> Option<String> {
+pub(crate) unsafe fn cstr(p: Fmi2String) -> Option<String> {
     if p.is_null() {
         None
     } else {
@@ -175,7 +191,7 @@ pub unsafe fn instantiate(
         }
         let fail = |msg: &str| -> Fmi2Component {
             emit_raw(
-                f.logger,
+                Callback::Fmi2(f.logger),
                 f.component_environment,
                 &iname,
                 Status::Error,
@@ -195,38 +211,15 @@ pub unsafe fn instantiate(
         let Some(guid) = cstr(guid) else {
             return fail("fmuGUID is NULL");
         };
-        // Loaded as <modelIdentifier>.so (from an FMU), the binary instantiates that model only;
-        // loaded under another name (the cargo build's lib*.so) it serves all of its models.
-        let stem = own_library_stem();
-        let own = models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref());
-        if let (Some(own), Some(other)) = (own, models.iter().find(|m| (m.spec)().guid == guid)) {
-            let (o, x) = ((own.spec)(), (other.spec)());
-            if o.guid != x.guid {
-                return fail(&format!(
-                    "fmuGUID {guid} is the GUID of {}, but this binary was loaded as {} and instantiates only {} (GUID {}); use the {}.fmu",
-                    x.info.model_identifier, o.info.model_identifier, o.info.model_identifier, o.guid, x.info.model_identifier
-                ));
-            }
-        }
-        let Some(entry) = models.iter().find(|m| (m.spec)().guid == guid) else {
-            let expected: Vec<String> =
-                match models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref()) {
-                    Some(m) => vec![format!("{} expects GUID {}", (m.spec)().info.model_identifier, (m.spec)().guid)],
-                    None => models
-                        .iter()
-                        .map(|m| format!("{}: {}", (m.spec)().info.model_identifier, (m.spec)().guid))
-                        .collect(),
-                };
-            return fail(&format!(
-                "fmuGUID {guid} does not match this binary ({}); the modelDescription.xml and the binary come from different builds",
-                expected.join("; ")
-            ));
+        let entry = match select_model(models, &guid, "fmuGUID") {
+            Ok(e) => e,
+            Err(msg) => return fail(&msg),
         };
         let spec = (entry.spec)();
         let log = Logger::new(f.logger, f.component_environment, &instance_name, logging_on != 0);
         log.debug("logEvents", &format!("{F}: {} (GUID {})", spec.info.model_identifier, spec.guid));
         let inner = (entry.create)(log, spec);
-        Box::into_raw(Box::new(Component { magic: COMPONENT_MAGIC, inner })) as Fmi2Component
+        Component::into_raw(inner)
     }));
     match r {
         Ok(c) => c,
@@ -235,6 +228,39 @@ pub unsafe fn instantiate(
             std::ptr::null_mut()
         }
     }
+}
+
+/// The model of `models` whose GUID is `guid` (`what` names the argument in messages: fmuGUID,
+/// instantiationToken), or why there is none.
+pub(crate) fn select_model<'a>(models: &'a [ModelEntry], guid: &str, what: &str) -> Result<&'a ModelEntry, String> {
+    // Loaded as <modelIdentifier>.so (from an FMU), the binary instantiates that model only;
+    // loaded under another name (the cargo build's lib*.so) it serves all of its models.
+    let stem = own_library_stem();
+    let own = models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref());
+    if let (Some(own), Some(other)) = (own, models.iter().find(|m| (m.spec)().guid == guid)) {
+        let (o, x) = ((own.spec)(), (other.spec)());
+        if o.guid != x.guid {
+            return Err(format!(
+                "{what} {guid} is the GUID of {}, but this binary was loaded as {} and instantiates only {} (GUID {}); use the {}.fmu",
+                x.info.model_identifier, o.info.model_identifier, o.info.model_identifier, o.guid, x.info.model_identifier
+            ));
+        }
+    }
+    let Some(entry) = models.iter().find(|m| (m.spec)().guid == guid) else {
+        let expected: Vec<String> =
+            match models.iter().find(|m| Some((m.spec)().info.model_identifier) == stem.as_deref()) {
+                Some(m) => vec![format!("{} expects GUID {}", (m.spec)().info.model_identifier, (m.spec)().guid)],
+                None => models
+                    .iter()
+                    .map(|m| format!("{}: {}", (m.spec)().info.model_identifier, (m.spec)().guid))
+                    .collect(),
+            };
+        return Err(format!(
+            "{what} {guid} does not match this binary ({}); the modelDescription.xml and the binary come from different builds",
+            expected.join("; ")
+        ));
+    };
+    Ok(entry)
 }
 
 pub unsafe fn free_instance(c: Fmi2Component) {
@@ -249,24 +275,35 @@ pub unsafe fn free_instance(c: Fmi2Component) {
 }
 
 pub unsafe fn set_debug_logging(c: Fmi2Component, on: Fmi2Boolean, n: usize, cats: *const Fmi2String) -> Status {
-    const F: &str = "fmi2SetDebugLogging";
-    with(c, Call::SetDebugLogging, |inst| {
+    set_debug_logging_in(Api::Fmi2, c, on != 0, n, cats)
+}
+
+/// The body of the function of `api`.
+pub(crate) unsafe fn set_debug_logging_in(
+    api: Api,
+    c: *mut c_void,
+    on: bool,
+    n: usize,
+    cats: *const Fmi2String,
+) -> Status {
+    let f = Call::SetDebugLogging.name_in(api);
+    with_api(api, c, Call::SetDebugLogging, true, |inst| {
         if n > LOG_CATEGORIES.len() {
             return inst.fail(
                 Status::Error,
-                F,
+                f,
                 &format!("nCategories = {n} exceeds the number of log categories ({}); pass the length of the categories array", LOG_CATEGORIES.len()),
             );
         }
-        let Some(cats) = slice(cats, n) else { return null_arg(inst, F, "categories") };
+        let Some(cats) = slice(cats, n) else { return null_arg(inst, f, "categories") };
         let mut names = Vec::with_capacity(n);
         for &p in cats {
             match cstr(p) {
                 Some(s) => names.push(s),
-                None => return inst.fail(Status::Error, F, "a category name is NULL"),
+                None => return inst.fail(Status::Error, f, "a category name is NULL"),
             }
         }
-        inst.set_debug_logging(on != 0, &names)
+        inst.set_debug_logging(on, &names)
     })
 }
 
@@ -358,34 +395,59 @@ pub unsafe fn set_string(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usi
 }
 
 pub unsafe fn get_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
-    const F: &str = "fmi2GetFMUstate";
-    with(c, Call::GetFmuState, |inst| {
+    get_fmu_state_in(Api::Fmi2, c, s)
+}
+
+/// The body of the function of `api`.
+pub(crate) unsafe fn get_fmu_state_in(api: Api, c: *mut c_void, s: *mut Fmi2FmuState) -> Status {
+    let f = Call::GetFmuState.name_in(api);
+    with_api(api, c, Call::GetFmuState, true, |inst| {
         if s.is_null() {
-            return inst.fail(Status::Error, F, "argument FMUstate is NULL");
+            return inst.fail(Status::Error, f, "argument FMUstate is NULL");
         }
         inst.get_fmu_state(&mut *s)
     })
 }
 
 pub unsafe fn set_fmu_state(c: Fmi2Component, s: Fmi2FmuState) -> Status {
-    with(c, Call::SetFmuState, |inst| inst.set_fmu_state(s))
+    set_fmu_state_in(Api::Fmi2, c, s)
+}
+
+/// The body of the function of `api`.
+pub(crate) unsafe fn set_fmu_state_in(api: Api, c: *mut c_void, s: Fmi2FmuState) -> Status {
+    with_api(api, c, Call::SetFmuState, true, |inst| inst.set_fmu_state(s))
 }
 
 pub unsafe fn free_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
-    const F: &str = "fmi2FreeFMUstate";
-    with(c, Call::FreeFmuState, |inst| {
+    free_fmu_state_in(Api::Fmi2, c, s)
+}
+
+/// The body of the function of `api`.
+pub(crate) unsafe fn free_fmu_state_in(api: Api, c: *mut c_void, s: *mut Fmi2FmuState) -> Status {
+    let f = Call::FreeFmuState.name_in(api);
+    with_api(api, c, Call::FreeFmuState, true, |inst| {
         if s.is_null() {
-            return inst.fail(Status::Error, F, "argument FMUstate is NULL");
+            return inst.fail(Status::Error, f, "argument FMUstate is NULL");
         }
         inst.free_fmu_state(&mut *s)
     })
 }
 
 pub unsafe fn serialized_fmu_state_size(c: Fmi2Component, s: Fmi2FmuState, size: *mut usize) -> Status {
-    const F: &str = "fmi2SerializedFMUstateSize";
-    with(c, Call::SerializedFmuStateSize, |inst| {
+    serialized_fmu_state_size_in(Api::Fmi2, c, s, size)
+}
+
+/// The body of the function of `api`.
+pub(crate) unsafe fn serialized_fmu_state_size_in(
+    api: Api,
+    c: *mut c_void,
+    s: Fmi2FmuState,
+    size: *mut usize,
+) -> Status {
+    let f = Call::SerializedFmuStateSize.name_in(api);
+    with_api(api, c, Call::SerializedFmuStateSize, true, |inst| {
         if size.is_null() {
-            return inst.fail(Status::Error, F, "argument size is NULL");
+            return inst.fail(Status::Error, f, "argument size is NULL");
         }
         match inst.serialized_size(s) {
             Ok(n) => {
@@ -398,9 +460,20 @@ pub unsafe fn serialized_fmu_state_size(c: Fmi2Component, s: Fmi2FmuState, size:
 }
 
 pub unsafe fn serialize_fmu_state(c: Fmi2Component, s: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Status {
-    const F: &str = "fmi2SerializeFMUstate";
-    with(c, Call::SerializeFmuState, |inst| {
-        let Some(out) = slice_mut(bytes as *mut u8, size) else { return null_arg(inst, F, "serializedState") };
+    serialize_fmu_state_in(Api::Fmi2, c, s, bytes as *mut u8, size)
+}
+
+/// The body of the function of `api`.
+pub(crate) unsafe fn serialize_fmu_state_in(
+    api: Api,
+    c: *mut c_void,
+    s: Fmi2FmuState,
+    bytes: *mut u8,
+    size: usize,
+) -> Status {
+    let f = Call::SerializeFmuState.name_in(api);
+    with_api(api, c, Call::SerializeFmuState, true, |inst| {
+        let Some(out) = slice_mut(bytes, size) else { return null_arg(inst, f, "serializedState") };
         inst.serialize(s, out)
     })
 }
@@ -411,11 +484,22 @@ pub unsafe fn deserialize_fmu_state(
     size: usize,
     s: *mut Fmi2FmuState,
 ) -> Status {
-    const F: &str = "fmi2DeSerializeFMUstate";
-    with(c, Call::DeSerializeFmuState, |inst| {
-        let Some(b) = slice(bytes as *const u8, size) else { return null_arg(inst, F, "serializedState") };
+    deserialize_fmu_state_in(Api::Fmi2, c, bytes as *const u8, size, s)
+}
+
+/// The body of the function of `api`.
+pub(crate) unsafe fn deserialize_fmu_state_in(
+    api: Api,
+    c: *mut c_void,
+    bytes: *const u8,
+    size: usize,
+    s: *mut Fmi2FmuState,
+) -> Status {
+    let f = Call::DeSerializeFmuState.name_in(api);
+    with_api(api, c, Call::DeSerializeFmuState, true, |inst| {
+        let Some(b) = slice(bytes, size) else { return null_arg(inst, f, "serializedState") };
         if s.is_null() {
-            return inst.fail(Status::Error, F, "argument FMUstate is NULL");
+            return inst.fail(Status::Error, f, "argument FMUstate is NULL");
         }
         inst.deserialize(b, &mut *s)
     })
@@ -423,7 +507,12 @@ pub unsafe fn deserialize_fmu_state(
 
 /// A function this FMU does not provide: fmi2Error with the reason (or the state-table refusal).
 pub unsafe fn unsupported(c: Fmi2Component, call: Call, why: &str) -> Status {
-    with(c, call, |inst| inst.fail(Status::Error, call.name(), &format!("not supported: {why}")))
+    unsupported_in(Api::Fmi2, c, call, why)
+}
+
+/// [`unsupported`] for the functions of `api`.
+pub(crate) unsafe fn unsupported_in(api: Api, c: *mut c_void, call: Call, why: &str) -> Status {
+    with_api(api, c, call, true, |inst| inst.fail(Status::Error, call.name_in(api), &format!("not supported: {why}")))
 }
 
 pub unsafe fn do_step(c: Fmi2Component, t: f64, h: f64, _no_prior: Fmi2Boolean) -> Status {

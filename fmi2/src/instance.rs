@@ -8,7 +8,7 @@ use model_description::{Causality, Initial, VarType, Variability, Variable};
 use serde::{Deserialize, Serialize};
 
 use crate::logger::Logger;
-pub use crate::state_table::{Call, FmuState};
+pub use crate::state_table::{Api, Call, FmuState};
 use crate::{Experiment, Model, ModelError, ModelSpec, Status, Values};
 
 /// A model a library serves: its table and a constructor of type-erased instances.
@@ -37,11 +37,20 @@ pub trait Erased: Send {
     fn terminate(&mut self) -> Status;
     fn reset(&mut self) -> Status;
     fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status;
-    fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status;
+    fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
+        self.get_integer_as(Call::GetInteger, vr, out)
+    }
+    /// fmi2GetInteger under the name (and state-table row) of `call` (fmi3GetInt64 reads the
+    /// enumerations).
+    fn get_integer_as(&mut self, call: Call, vr: &[u32], out: &mut [i32]) -> Status;
     fn get_boolean(&mut self, vr: &[u32], out: &mut [i32]) -> Status;
     fn get_string(&mut self, vr: &[u32], out: &mut [*const std::ffi::c_char]) -> Status;
     fn set_real(&mut self, vr: &[u32], v: &[f64]) -> Status;
-    fn set_integer(&mut self, vr: &[u32], v: &[i32]) -> Status;
+    fn set_integer(&mut self, vr: &[u32], v: &[i32]) -> Status {
+        self.set_integer_as(Call::SetInteger, vr, v)
+    }
+    /// fmi2SetInteger under the name (and state-table row) of `call`.
+    fn set_integer_as(&mut self, call: Call, vr: &[u32], v: &[i32]) -> Status;
     fn set_boolean(&mut self, vr: &[u32], v: &[i32]) -> Status;
     fn set_string(&mut self, vr: &[u32], v: &[String]) -> Status;
     fn get_fmu_state(&mut self, state: &mut *mut c_void) -> Status;
@@ -52,8 +61,14 @@ pub trait Erased: Send {
     fn deserialize(&mut self, bytes: &[u8], state: &mut *mut c_void) -> Status;
     fn do_step(&mut self, t: f64, h: f64) -> Status;
     fn last_step_status(&self) -> Status;
+    /// The current communication point (the independent variable).
+    fn time(&self) -> f64;
     fn last_successful_time(&self) -> f64;
     fn terminated_requested(&self) -> bool;
+    /// The FMI version the instance is driven through.
+    fn api(&self) -> Api {
+        self.logger().api()
+    }
     /// Logs and returns `status` for `function`.
     fn fail(&self, status: Status, function: &str, message: &str) -> Status {
         self.logger().log(status, &format!("{function}: {message}"));
@@ -65,7 +80,7 @@ pub trait Erased: Send {
         if call.allowed_in(self.state()) {
             Ok(())
         } else {
-            self.logger().log(Status::Error, &call.refusal(self.state()));
+            self.logger().log(Status::Error, &call.refusal_in(self.api(), self.state()));
             Err(Status::Error)
         }
     }
@@ -79,7 +94,7 @@ pub trait Erased: Send {
                 function,
                 &format!(
                     "nvr = {n} exceeds the number of {} variables of {} ({max}); pass the length of the value-reference array",
-                    ty.as_str(),
+                    type_name(self.api(), ty),
                     self.spec().info.model_identifier
                 ),
             ));
@@ -186,11 +201,29 @@ impl<M: Model> Drop for Instance<M> {
     }
 }
 
-fn describe(v: &Variable) -> String {
+/// The name of a variable type in the messages of `api`.
+pub(crate) fn type_name(api: Api, ty: VarType) -> &'static str {
+    match (api, ty) {
+        (Api::Fmi2, t) => t.as_str(),
+        (Api::Fmi3, VarType::Real) => "Float64",
+        (Api::Fmi3, VarType::Integer) => "Int32/Enumeration",
+        (Api::Fmi3, t) => t.as_str(),
+    }
+}
+
+/// The value reference of a variable as the importer of `api` knows it.
+pub(crate) fn api_vr(api: Api, v: &Variable) -> u32 {
+    match api {
+        Api::Fmi2 => v.vr,
+        Api::Fmi3 => model_description::fmi3::vr(v),
+    }
+}
+
+fn describe(api: Api, v: &Variable) -> String {
     format!(
         "variable {} (valueReference {}, causality={}, variability={})",
         v.name,
-        v.vr,
+        api_vr(api, v),
         v.causality.as_str(),
         v.variability.as_str()
     )
@@ -244,7 +277,7 @@ fn importer_set(v: &Variable) -> bool {
 
 /// The first variable of `spec` whose value in `values` violates its declared type range, if
 /// `which` selects it; `Err(message)`.
-fn check_values(spec: &ModelSpec, values: &Values, which: impl Fn(&Variable) -> bool) -> Result<(), String> {
+fn check_values(api: Api, spec: &ModelSpec, values: &Values, which: impl Fn(&Variable) -> bool) -> Result<(), String> {
     for v in spec.info.variables.iter().filter(|v| which(v)) {
         let x = match v.ty {
             VarType::Real => values.r[v.vr as usize],
@@ -252,7 +285,7 @@ fn check_values(spec: &ModelSpec, values: &Values, which: impl Fn(&Variable) -> 
             _ => continue,
         };
         if !x.is_finite() {
-            return Err(format!("{} = {x} is not finite", describe(v)));
+            return Err(format!("{} = {x} is not finite", describe(api, v)));
         }
         if let Some(e) = range_error(v, x) {
             return Err(e);
@@ -272,6 +305,11 @@ fn same_shape(spec: &ModelSpec, v: &Values) -> bool {
 impl<M: Model> Instance<M> {
     pub fn new(log: Logger, spec: &'static ModelSpec) -> Self {
         Instance { spec, log, run: Run::start(spec), model: None, string_cache: Vec::new(), live_states: Vec::new() }
+    }
+
+    /// The C name of `call` in the FMI version of this instance.
+    fn name(&self, call: Call) -> &'static str {
+        call.name_in(self.log.api())
     }
 
     fn model_failed(&mut self, function: &str, e: ModelError) -> Status {
@@ -360,7 +398,7 @@ impl<M: Model> Instance<M> {
                     function,
                     &format!(
                         "valueReference {vr} is not a {} variable of {} (valid: 0..{})",
-                        ty.as_str(),
+                        type_name(self.api(), ty),
                         self.spec.info.model_identifier,
                         n.saturating_sub(1)
                     ),
@@ -395,14 +433,17 @@ impl<M: Model> Instance<M> {
                 "only inputs, parameters and variables with initial=\"exact\" may be set before initialization ends"
             }
             FmuState::StepComplete => {
-                "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need fmi2Reset"
+                match self.api() {
+                    Api::Fmi2 => "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need fmi2Reset",
+                    Api::Fmi3 => "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need fmi3Reset",
+                }
             }
-            s => s.hint(),
+            s => s.hint_in(self.api()),
         };
         Err(self.fail(
             Status::Error,
             function,
-            &format!("cannot set {} in state {}: {why}", describe(v), self.run.state.name()),
+            &format!("cannot set {} in state {}: {why}", describe(self.api(), v), self.run.state.name_in(self.api())),
         ))
     }
 
@@ -423,7 +464,7 @@ impl<M: Model> Instance<M> {
         values: &[T],
         check: impl Fn(&Self, &Variable, T) -> Result<(), Status>,
     ) -> Result<(), Status> {
-        let function = call.name();
+        let function = self.name(call);
         self.check_count(function, ty, vr.len())?;
         if !call.allowed_in(self.run.state) {
             // Name the first variable, so the message says what could not be set.
@@ -442,7 +483,7 @@ impl<M: Model> Instance<M> {
 
     /// Reads with the state table, value references and the refresh of direct feedthrough.
     fn prepare_get(&mut self, call: Call, ty: VarType, vr: &[u32]) -> Result<(), Status> {
-        let function = call.name();
+        let function = self.name(call);
         self.check_call(call)?;
         self.check_count(function, ty, vr.len())?;
         for &r in vr {
@@ -473,7 +514,11 @@ impl<M: Model> Instance<M> {
             return Err(self.fail(
                 Status::Error,
                 function,
-                "the FMU state was not created by fmi2GetFMUstate/fmi2DeSerializeFMUstate of this instance, or was already freed",
+                &format!(
+                    "the FMU state was not created by {}/{} of this instance, or was already freed",
+                    self.name(Call::GetFmuState),
+                    self.name(Call::DeSerializeFmuState)
+                ),
             ));
         }
         let b = unsafe { &*sp };
@@ -501,7 +546,7 @@ impl<M: Model> Instance<M> {
         }
         let with_model = matches!(r.state, FmuState::StepComplete | FmuState::StepFailed | FmuState::Terminated);
         if with_model && s.model.is_none() {
-            return Err(format!("the state is in phase {} but holds no model", r.state.name()));
+            return Err(format!("the state is in phase {} but holds no model", r.state.name_in(self.api())));
         }
         if s.model.is_some() && (r.init_values.is_none() || r.state == FmuState::Instantiated) {
             return Err(format!(
@@ -530,10 +575,10 @@ impl<M: Model> Instance<M> {
             let name = spec.info.variable(VarType::Real, k as u32).map_or("?", |v| v.name.as_str());
             return Err(format!("{name} = {} in the state is not finite", r.values.r[k]));
         }
-        check_values(spec, &r.values, importer_set)?;
+        check_values(self.api(), spec, &r.values, importer_set)?;
         if let Some(init) = &r.init_values {
             // Parameters, inputs and the exact start values the model was built from.
-            check_values(spec, init, |v| importer_set(v) || v.initial == Some(Initial::Exact))?;
+            check_values(self.api(), spec, init, |v| importer_set(v) || v.initial == Some(Initial::Exact))?;
         }
         if let (Some(snap), Some(init)) = (&s.model, &r.init_values) {
             M::validate(init, snap).map_err(|e| e.message)?;
@@ -544,9 +589,9 @@ impl<M: Model> Instance<M> {
     /// Restores `s`; a state that fails validation, or whose model cannot be rebuilt or restored,
     /// is refused with the instance left exactly as it was.
     fn apply_saved(&mut self, s: &Saved<M::Snapshot>) -> Status {
-        const F: &str = "fmi2SetFMUstate";
+        let f = self.name(Call::SetFmuState);
         if let Err(e) = self.validate_saved(s) {
-            return self.fail(Status::Error, F, &format!("the FMU state is refused: {e}"));
+            return self.fail(Status::Error, f, &format!("the FMU state is refused: {e}"));
         }
         // Rebuild the model unless the current one was initialised from the same values.
         let model = match (&s.model, &s.run.init_values) {
@@ -560,7 +605,7 @@ impl<M: Model> Instance<M> {
                         Err(e) => {
                             return self.fail(
                                 Status::Error,
-                                F,
+                                f,
                                 &format!("cannot rebuild the model of the saved state: {}", e.message),
                             )
                         }
@@ -575,7 +620,7 @@ impl<M: Model> Instance<M> {
                     // Restores validate before they change anything; put back the old snapshot
                     // anyway so a refused state leaves the instance as it was.
                     let _ = target.restore(&backup);
-                    return self.fail(Status::Error, F, &format!("cannot restore the saved state: {}", e.message));
+                    return self.fail(Status::Error, f, &format!("cannot restore the saved state: {}", e.message));
                 }
                 fresh.or_else(|| self.model.take())
             }
@@ -585,7 +630,7 @@ impl<M: Model> Instance<M> {
         self.run = s.run.clone();
         self.log.debug(
             "logEvents",
-            &format!("fmi2SetFMUstate: restored state {} at t = {}", self.run.state.name(), self.run.time),
+            &format!("{f}: restored state {} at t = {}", self.run.state.name_in(self.api()), self.run.time),
         );
         Status::Ok
     }
@@ -612,27 +657,27 @@ impl<M: Model> Erased for Instance<M> {
     fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
         match self.log.set_debug_logging(on, categories) {
             Ok(()) => Status::Ok,
-            Err(e) => self.fail(Status::Error, Call::SetDebugLogging.name(), &e),
+            Err(e) => self.fail(Status::Error, self.name(Call::SetDebugLogging), &e),
         }
     }
 
     fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
-        const F: &str = "fmi2SetupExperiment";
+        let f = self.name(Call::SetupExperiment);
         if !start.is_finite() {
-            return self.fail(Status::Error, F, &format!("startTime = {start} is not finite"));
+            return self.fail(Status::Error, f, &format!("startTime = {start} is not finite"));
         }
         if let Some(s) = stop {
             if !s.is_finite() || s < start {
                 return self.fail(
                     Status::Error,
-                    F,
+                    f,
                     &format!("stopTime = {s} must be finite and >= startTime = {start}"),
                 );
             }
         }
         if let Some(t) = tolerance {
             if !(t.is_finite() && t > 0.0) {
-                return self.fail(Status::Error, F, &format!("tolerance = {t} must be finite and > 0"));
+                return self.fail(Status::Error, f, &format!("tolerance = {t} must be finite and > 0"));
             }
         }
         self.run.tolerance = tolerance;
@@ -640,7 +685,7 @@ impl<M: Model> Erased for Instance<M> {
         self.run.stop_time = stop;
         self.run.time = start;
         self.log
-            .debug("logEvents", &format!("{F}: startTime = {start}, stopTime = {stop:?}, tolerance = {tolerance:?}"));
+            .debug("logEvents", &format!("{f}: startTime = {start}, stopTime = {stop:?}, tolerance = {tolerance:?}"));
         Status::Ok
     }
 
@@ -648,13 +693,13 @@ impl<M: Model> Erased for Instance<M> {
         self.run.state = FmuState::InitializationMode;
         self.run.time = self.run.start_time;
         self.run.dirty = true;
-        self.log.debug("logEvents", "fmi2EnterInitializationMode");
+        self.log.debug("logEvents", self.name(Call::EnterInitializationMode));
         Status::Ok
     }
 
     fn exit_initialization_mode(&mut self) -> Status {
-        const F: &str = "fmi2ExitInitializationMode";
-        let st = self.ensure_initialized(F);
+        let f = self.name(Call::ExitInitializationMode);
+        let st = self.ensure_initialized(f);
         if st != Status::Ok {
             return st;
         }
@@ -663,20 +708,23 @@ impl<M: Model> Erased for Instance<M> {
         r.time = r.start_time;
         r.last_successful_time = r.start_time;
         r.last_status = Status::Ok;
-        self.log.debug("logEvents", &format!("{F}: initialized at t = {}", self.run.time));
+        self.log.debug("logEvents", &format!("{f}: initialized at t = {}", self.run.time));
         Status::Ok
     }
 
     fn terminate(&mut self) -> Status {
         self.run.state = FmuState::Terminated;
-        self.log.debug("logEvents", "fmi2Terminate");
+        self.log.debug("logEvents", self.name(Call::Terminate));
         Status::Ok
     }
 
     fn reset(&mut self) -> Status {
         self.run = Run::start(self.spec);
         self.model = None;
-        self.log.debug("logEvents", "fmi2Reset: back to the instantiated state with start values");
+        self.log.debug(
+            "logEvents",
+            &format!("{}: back to the instantiated state with start values", self.name(Call::Reset)),
+        );
         Status::Ok
     }
 
@@ -692,20 +740,20 @@ impl<M: Model> Erased for Instance<M> {
             let name = self.spec.info.variable(VarType::Real, vr[k]).map_or("?", |v| v.name.as_str());
             return self.fail(
                 Status::Error,
-                Call::GetReal.name(),
+                self.name(Call::GetReal),
                 &format!(
                     "{name} = {} is not finite (state {}): {}",
                     out[k],
-                    self.run.state.name(),
-                    self.run.state.hint()
+                    self.run.state.name_in(self.api()),
+                    self.run.state.hint_in(self.api())
                 ),
             );
         }
         Status::Ok
     }
 
-    fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
-        if let Err(s) = self.prepare_get(Call::GetInteger, VarType::Integer, vr) {
+    fn get_integer_as(&mut self, call: Call, vr: &[u32], out: &mut [i32]) -> Status {
+        if let Err(s) = self.prepare_get(call, VarType::Integer, vr) {
             return s;
         }
         for (k, &r) in vr.iter().enumerate() {
@@ -740,16 +788,20 @@ impl<M: Model> Erased for Instance<M> {
     }
 
     fn set_real(&mut self, vr: &[u32], v: &[f64]) -> Status {
-        const F: &str = "fmi2SetReal";
+        let f = self.name(Call::SetReal);
         let r = self.validate_set(Call::SetReal, VarType::Real, vr, v, |s, var, x| {
             if !x.is_finite() {
                 return Err(s.fail(
                     Status::Error,
-                    F,
-                    &format!("value {x} for variable {} (valueReference {}) is not a finite number", var.name, var.vr),
+                    f,
+                    &format!(
+                        "value {x} for variable {} (valueReference {}) is not a finite number",
+                        var.name,
+                        api_vr(s.api(), var)
+                    ),
                 ));
             }
-            s.check_range(F, var, x)
+            s.check_range(f, var, x)
         });
         if let Err(s) = r {
             return s;
@@ -761,11 +813,9 @@ impl<M: Model> Erased for Instance<M> {
         Status::Ok
     }
 
-    fn set_integer(&mut self, vr: &[u32], v: &[i32]) -> Status {
-        const F: &str = "fmi2SetInteger";
-        if let Err(s) =
-            self.validate_set(Call::SetInteger, VarType::Integer, vr, v, |s, var, x| s.check_range(F, var, x as f64))
-        {
+    fn set_integer_as(&mut self, call: Call, vr: &[u32], v: &[i32]) -> Status {
+        let f = self.name(call);
+        if let Err(s) = self.validate_set(call, VarType::Integer, vr, v, |s, var, x| s.check_range(f, var, x as f64)) {
             return s;
         }
         for (k, &r) in vr.iter().enumerate() {
@@ -799,10 +849,10 @@ impl<M: Model> Erased for Instance<M> {
     }
 
     fn get_fmu_state(&mut self, state: &mut *mut c_void) -> Status {
-        const F: &str = "fmi2GetFMUstate";
+        let f = self.name(Call::GetFmuState);
         if !state.is_null() {
             // Overwrite an existing state of this instance in place (FMI 2.0 allows reuse).
-            let sp = match self.check_state_ptr(F, *state) {
+            let sp = match self.check_state_ptr(f, *state) {
                 Ok(p) => p,
                 Err(s) => return s,
             };
@@ -813,12 +863,15 @@ impl<M: Model> Erased for Instance<M> {
         let p = Box::into_raw(self.to_box());
         self.live_states.push(p);
         *state = p as *mut c_void;
-        self.log.debug("logEvents", &format!("{F}: saved state {} at t = {}", self.run.state.name(), self.run.time));
+        self.log.debug(
+            "logEvents",
+            &format!("{f}: saved state {} at t = {}", self.run.state.name_in(self.api()), self.run.time),
+        );
         Status::Ok
     }
 
     fn set_fmu_state(&mut self, state: *mut c_void) -> Status {
-        let sp = match self.check_state_ptr("fmi2SetFMUstate", state) {
+        let sp = match self.check_state_ptr(self.name(Call::SetFmuState), state) {
             Ok(p) => p,
             Err(s) => return s,
         };
@@ -830,7 +883,7 @@ impl<M: Model> Erased for Instance<M> {
         if state.is_null() {
             return Status::Ok;
         }
-        let sp = match self.check_state_ptr("fmi2FreeFMUstate", *state) {
+        let sp = match self.check_state_ptr(self.name(Call::FreeFmuState), *state) {
             Ok(p) => p,
             Err(s) => return s,
         };
@@ -841,29 +894,35 @@ impl<M: Model> Erased for Instance<M> {
     }
 
     fn serialized_size(&mut self, state: *mut c_void) -> Result<usize, Status> {
-        let sp = self.check_state_ptr("fmi2SerializedFMUstateSize", state)?;
+        let f = self.name(Call::SerializedFmuStateSize);
+        let sp = self.check_state_ptr(f, state)?;
         let bytes = encode(&self.spec.guid, unsafe { &(*sp).saved });
         match bytes {
             Ok(b) => Ok(b.len()),
-            Err(e) => Err(self.fail(Status::Error, "fmi2SerializedFMUstateSize", &e)),
+            Err(e) => Err(self.fail(Status::Error, f, &e)),
         }
     }
 
     fn serialize(&mut self, state: *mut c_void, out: &mut [u8]) -> Status {
-        const F: &str = "fmi2SerializeFMUstate";
-        let sp = match self.check_state_ptr(F, state) {
+        let f = self.name(Call::SerializeFmuState);
+        let sp = match self.check_state_ptr(f, state) {
             Ok(p) => p,
             Err(s) => return s,
         };
         let bytes = match encode(&self.spec.guid, unsafe { &(*sp).saved }) {
             Ok(b) => b,
-            Err(e) => return self.fail(Status::Error, F, &e),
+            Err(e) => return self.fail(Status::Error, f, &e),
         };
         if out.len() != bytes.len() {
             return self.fail(
                 Status::Error,
-                F,
-                &format!("size = {} does not match fmi2SerializedFMUstateSize = {}", out.len(), bytes.len()),
+                f,
+                &format!(
+                    "size = {} does not match {} = {}",
+                    out.len(),
+                    self.name(Call::SerializedFmuStateSize),
+                    bytes.len()
+                ),
             );
         }
         out.copy_from_slice(&bytes);
@@ -871,16 +930,16 @@ impl<M: Model> Erased for Instance<M> {
     }
 
     fn deserialize(&mut self, bytes: &[u8], state: &mut *mut c_void) -> Status {
-        const F: &str = "fmi2DeSerializeFMUstate";
+        let f = self.name(Call::DeSerializeFmuState);
         let saved = match self.decode(bytes) {
             Ok(s) => s,
-            Err(e) => return self.fail(Status::Error, F, &e),
+            Err(e) => return self.fail(Status::Error, f, &e),
         };
         if let Err(e) = self.validate_saved(&saved) {
-            return self.fail(Status::Error, F, &format!("the serialized state is refused: {e}"));
+            return self.fail(Status::Error, f, &format!("the serialized state is refused: {e}"));
         }
         if !state.is_null() {
-            let sp = match self.check_state_ptr(F, *state) {
+            let sp = match self.check_state_ptr(f, *state) {
                 Ok(p) => p,
                 Err(s) => return s,
             };
@@ -895,17 +954,17 @@ impl<M: Model> Erased for Instance<M> {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Status {
-        const F: &str = "fmi2DoStep";
+        let f = self.name(Call::DoStep);
         if !t.is_finite() {
-            return self.fail(Status::Error, F, &format!("currentCommunicationPoint = {t} is not finite"));
+            return self.fail(Status::Error, f, &format!("currentCommunicationPoint = {t} is not finite"));
         }
         if !(h.is_finite() && h > 0.0) {
-            return self.fail(Status::Error, F, &format!("communicationStepSize = {h} must be finite and > 0"));
+            return self.fail(Status::Error, f, &format!("communicationStepSize = {h} must be finite and > 0"));
         }
         if t + h <= t {
             return self.fail(
                 Status::Error,
-                F,
+                f,
                 &format!("communicationStepSize = {h:e} is below the resolution of the time t = {t}"),
             );
         }
@@ -915,7 +974,7 @@ impl<M: Model> Erased for Instance<M> {
         if (t - now).abs() > tol {
             return self.fail(
                 Status::Error,
-                F,
+                f,
                 &format!(
                     "currentCommunicationPoint = {t} does not continue from the FMU time {now} (difference {:e} > tolerance {tol:e}): the importer skipped or repeated time; restore an FMU state to go back",
                     t - now
@@ -927,18 +986,25 @@ impl<M: Model> Erased for Instance<M> {
             if end > stop + 1e-6 * h + 16.0 * f64::EPSILON * stop.abs() {
                 return self.fail(
                     Status::Error,
-                    F,
-                    &format!("the step to t = {end} goes beyond stopTime = {stop} set by fmi2SetupExperiment"),
+                    f,
+                    &format!(
+                        "the step to t = {end} goes beyond stopTime = {stop} set by {}",
+                        self.name(Call::SetupExperiment)
+                    ),
                 );
             }
         }
         let Some(model) = self.model.as_mut() else {
             // Unreachable through the state table and validated FMU states; refuse, never panic.
-            return self.fail(Status::Error, F, "no model is initialised; call fmi2Reset and initialize again");
+            return self.fail(
+                Status::Error,
+                f,
+                &format!("no model is initialised; call {} and initialize again", self.name(Call::Reset)),
+            );
         };
         let warning = model.step_warning(t, h);
         if let Some(w) = &warning {
-            self.log.log(Status::Warning, &format!("{F}: {w}"));
+            self.log.log(Status::Warning, &format!("{f}: {w}"));
         }
         let result = model.do_step(&mut self.run.values, t, h);
         let result = result.and_then(|()| self.check_finite(&format!("the step from t = {t} to {}", t + h)));
@@ -951,12 +1017,12 @@ impl<M: Model> Erased for Instance<M> {
                 r.last_status = if warning.is_some() { Status::Warning } else { Status::Ok };
                 r.last_successful_time = r.time;
                 if self.log.debug_enabled("logAll") {
-                    self.log.debug("logAll", &format!("{F}: t = {t} -> {}", self.run.time));
+                    self.log.debug("logAll", &format!("{f}: t = {t} -> {}", self.run.time));
                 }
                 self.run.last_status
             }
             Err(e) => {
-                let st = self.model_failed(F, e);
+                let st = self.model_failed(f, e);
                 self.run.last_status = st;
                 if st == Status::Discard {
                     self.run.terminate_requested = true;
@@ -968,6 +1034,9 @@ impl<M: Model> Erased for Instance<M> {
 
     fn last_step_status(&self) -> Status {
         self.run.last_status
+    }
+    fn time(&self) -> f64 {
+        self.run.time
     }
     fn last_successful_time(&self) -> f64 {
         self.run.last_successful_time

@@ -1,4 +1,7 @@
-//! One generic FMI 2.0 co-simulation layer (the Reference-FMUs idea: the API once, each model small).
+//! One generic co-simulation layer for FMI 2.0 and FMI 3.0 (the Reference-FMUs idea: the API once,
+//! each model small). [`export_fmi2!`] emits the FMI 2.0 functions, [`export_fmi3!`] the FMI 3.0
+//! ones ([`fmi3`]); both drive the same [`Model`] implementations through the same instance, state
+//! table, checks and FMU states, and differ only in signatures and names ([`Api`]).
 //!
 //! A model implements [`Model`]: its variable table ([`ModelSpec`], from the `model-description`
 //! crate, the same table the modelDescription.xml is written from), how it initialises from the
@@ -28,13 +31,15 @@ pub use model_description::{self as md, ModelInfo, VarType};
 
 pub mod declare;
 pub mod ffi;
+pub mod fmi3;
 mod instance;
 pub mod logger;
 pub mod state_table;
 pub mod types;
+pub mod types3;
 
 pub use instance::{Instance, ModelEntry};
-pub use state_table::{Call, FmuState};
+pub use state_table::{Api, Call, FmuState};
 pub use types::Status;
 
 /// A model's variable table plus its GUID, computed once.
@@ -224,5 +229,130 @@ macro_rules! export_fmi2 {
             #[allow(dead_code)]
             fn _unused(_: *mut c_void) {}
         }
+    };
+}
+
+/// Emits every FMI 3.0 function for the given models (co-simulation; Model Exchange and Scheduled
+/// Execution instantiation are refused with the reason); `fmi3InstantiateCoSimulation` selects
+/// the model by instantiation token. The same library may also call [`export_fmi2!`]: the two
+/// versions share the models, the instances and the state table.
+///
+/// ```ignore
+/// fivebar_fmi2::export_fmi3!(ParallelRobot, DcMotors);
+/// ```
+#[macro_export]
+macro_rules! export_fmi3 {
+    ($($model:ty),+ $(,)?) => {
+        /// The models this library serves through FMI 3.0 (selected by instantiation token).
+        pub fn fmi3_models() -> ::std::vec::Vec<$crate::ModelEntry> {
+            ::std::vec![$($crate::entry::<$model>()),+]
+        }
+        mod __fmi3_exports {
+            use $crate::fmi3 as f3;
+            use $crate::types3::*;
+            use $crate::{Call, Status};
+            use ::std::ffi::{c_char, c_int, c_void};
+            type I = Fmi3Instance;
+            type Vr = *const Fmi3ValueReference;
+            #[no_mangle] pub extern "C" fn fmi3GetVersion() -> *const c_char { f3::get_version() }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetDebugLogging(c: I, on: bool, n: usize, cats: *const Fmi3String) -> Status { f3::set_debug_logging(c, on, n, cats) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3InstantiateModelExchange(name: Fmi3String, _token: Fmi3String, _res: Fmi3String, _visible: bool, _logging_on: bool, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback) -> I {
+                f3::instantiate_refused("fmi3InstantiateModelExchange", "ModelExchange", name, env, log)
+            }
+            #[no_mangle] pub unsafe extern "C" fn fmi3InstantiateCoSimulation(name: Fmi3String, token: Fmi3String, res: Fmi3String, visible: bool, logging_on: bool, event_mode_used: bool, early_return_allowed: bool, required: Vr, n_required: usize, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback, update: Fmi3IntermediateUpdateCallback) -> I {
+                f3::instantiate_co_simulation(&super::fmi3_models(), name, token, res, visible, logging_on, event_mode_used, early_return_allowed, required, n_required, env, log, update)
+            }
+            #[no_mangle] pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(name: Fmi3String, _token: Fmi3String, _res: Fmi3String, _visible: bool, _logging_on: bool, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback, _clock: Fmi3ClockUpdateCallback, _lock: Fmi3PreemptionCallback, _unlock: Fmi3PreemptionCallback) -> I {
+                f3::instantiate_refused("fmi3InstantiateScheduledExecution", "ScheduledExecution", name, env, log)
+            }
+            #[no_mangle] pub unsafe extern "C" fn fmi3FreeInstance(c: I) { f3::free_instance(c) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3EnterInitializationMode(c: I, tol_def: bool, tol: f64, start: f64, stop_def: bool, stop: f64) -> Status { f3::enter_initialization_mode(c, tol_def, tol, start, stop_def, stop) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3ExitInitializationMode(c: I) -> Status { f3::exit_initialization_mode(c) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3EnterEventMode(c: I) -> Status { f3::refused(c, Call::EnterEventMode) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3Terminate(c: I) -> Status { f3::terminate(c) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3Reset(c: I) -> Status { f3::reset(c) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetFloat64(c: I, vr: Vr, n: usize, v: *mut f64, nv: usize) -> Status { f3::get_float64(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetFloat64(c: I, vr: Vr, n: usize, v: *const f64, nv: usize) -> Status { f3::set_float64(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt32(c: I, vr: Vr, n: usize, v: *mut i32, nv: usize) -> Status { f3::get_int32(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt32(c: I, vr: Vr, n: usize, v: *const i32, nv: usize) -> Status { f3::set_int32(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt64(c: I, vr: Vr, n: usize, v: *mut i64, nv: usize) -> Status { f3::get_int64(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt64(c: I, vr: Vr, n: usize, v: *const i64, nv: usize) -> Status { f3::set_int64(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetBoolean(c: I, vr: Vr, n: usize, v: *mut bool, nv: usize) -> Status { f3::get_boolean(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetBoolean(c: I, vr: Vr, n: usize, v: *const bool, nv: usize) -> Status { f3::set_boolean(c, vr, n, v as *const u8, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetString(c: I, vr: Vr, n: usize, v: *mut Fmi3String, nv: usize) -> Status { f3::get_string(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetString(c: I, vr: Vr, n: usize, v: *const Fmi3String, nv: usize) -> Status { f3::set_string(c, vr, n, v, nv) }
+            $crate::__fmi3_no_such_type! {
+                fmi3GetFloat32 Get "Float32" f32, fmi3SetFloat32 Set "Float32" f32,
+                fmi3GetInt8 Get "Int8" i8, fmi3SetInt8 Set "Int8" i8,
+                fmi3GetUInt8 Get "UInt8" u8, fmi3SetUInt8 Set "UInt8" u8,
+                fmi3GetInt16 Get "Int16" i16, fmi3SetInt16 Set "Int16" i16,
+                fmi3GetUInt16 Get "UInt16" u16, fmi3SetUInt16 Set "UInt16" u16,
+                fmi3GetUInt32 Get "UInt32" u32, fmi3SetUInt32 Set "UInt32" u32,
+                fmi3GetUInt64 Get "UInt64" u64, fmi3SetUInt64 Set "UInt64" u64,
+            }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetBinary(c: I, vr: Vr, n: usize, _sizes: *mut usize, _v: *mut *const u8, _nv: usize) -> Status { f3::no_such_type(c, Call::GetOtherType, "fmi3GetBinary", "Binary", vr, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetBinary(c: I, vr: Vr, n: usize, _sizes: *const usize, _v: *const *const u8, _nv: usize) -> Status { f3::no_such_type(c, Call::SetOtherType, "fmi3SetBinary", "Binary", vr, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetClock(c: I, vr: Vr, n: usize, _v: *mut bool) -> Status { f3::no_such_type(c, Call::GetOtherType, "fmi3GetClock", "Clock", vr, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetClock(c: I, vr: Vr, n: usize, _v: *const bool) -> Status { f3::no_such_type(c, Call::SetOtherType, "fmi3SetClock", "Clock", vr, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(c: I, _vr: Fmi3ValueReference, _n: *mut usize) -> Status { f3::unsupported(c, Call::GetVariableDependencies, "the dependencies are those of ModelStructure in modelDescription.xml (providesPerElementDependencies=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetVariableDependencies(c: I, _dep: Fmi3ValueReference, _ei: *mut usize, _ind: *mut Fmi3ValueReference, _eii: *mut usize, _kinds: *mut c_int, _n: usize) -> Status { f3::unsupported(c, Call::GetVariableDependencies, "the dependencies are those of ModelStructure in modelDescription.xml (providesPerElementDependencies=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetFMUState(c: I, s: *mut Fmi3FmuState) -> Status { f3::get_fmu_state(c, s) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetFMUState(c: I, s: Fmi3FmuState) -> Status { f3::set_fmu_state(c, s) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3FreeFMUState(c: I, s: *mut Fmi3FmuState) -> Status { f3::free_fmu_state(c, s) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: I, s: Fmi3FmuState, size: *mut usize) -> Status { f3::serialized_fmu_state_size(c, s, size) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SerializeFMUState(c: I, s: Fmi3FmuState, bytes: *mut u8, size: usize) -> Status { f3::serialize_fmu_state(c, s, bytes, size) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3DeserializeFMUState(c: I, bytes: *const u8, size: usize, s: *mut Fmi3FmuState) -> Status { f3::deserialize_fmu_state(c, bytes, size, s) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetDirectionalDerivative(c: I, _u: Vr, _nu: usize, _k: Vr, _nk: usize, _seed: *const f64, _ns: usize, _sens: *mut f64, _nsens: usize) -> Status { f3::unsupported(c, Call::GetDirectionalDerivative, "directional derivatives are not provided (providesDirectionalDerivatives=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetAdjointDerivative(c: I, _u: Vr, _nu: usize, _k: Vr, _nk: usize, _seed: *const f64, _ns: usize, _sens: *mut f64, _nsens: usize) -> Status { f3::unsupported(c, Call::GetAdjointDerivative, "adjoint derivatives are not provided (providesAdjointDerivatives=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: I) -> Status { f3::refused(c, Call::EnterConfigurationMode) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: I) -> Status { f3::refused(c, Call::ExitConfigurationMode) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: I, _vr: Vr, _n: usize, _i: *mut f64, _q: *mut c_int) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3GetIntervalDecimal") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetIntervalFraction(c: I, _vr: Vr, _n: usize, _cn: *mut u64, _r: *mut u64, _q: *mut c_int) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3GetIntervalFraction") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetShiftDecimal(c: I, _vr: Vr, _n: usize, _s: *mut f64) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3GetShiftDecimal") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetShiftFraction(c: I, _vr: Vr, _n: usize, _cn: *mut u64, _r: *mut u64) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3GetShiftFraction") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: I, _vr: Vr, _n: usize, _i: *const f64) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3SetIntervalDecimal") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetIntervalFraction(c: I, _vr: Vr, _n: usize, _cn: *const u64, _r: *const u64) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3SetIntervalFraction") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetShiftDecimal(c: I, _vr: Vr, _n: usize, _s: *const f64) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3SetShiftDecimal") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetShiftFraction(c: I, _vr: Vr, _n: usize, _cn: *const u64, _r: *const u64) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3SetShiftFraction") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: I) -> Status { f3::refused(c, Call::EvaluateDiscreteStates) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: I, _a: *mut bool, _b: *mut bool, _cc: *mut bool, _d: *mut bool, _e: *mut bool, _t: *mut f64) -> Status { f3::refused(c, Call::UpdateDiscreteStates) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: I) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3EnterContinuousTimeMode") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: I, _np: bool, _e: *mut bool, _t: *mut bool) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3CompletedIntegratorStep") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetTime(c: I, _t: f64) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3SetTime") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetContinuousStates(c: I, _x: *const f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3SetContinuousStates") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: I, _x: *mut f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetContinuousStateDerivatives") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetEventIndicators(c: I, _x: *mut f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetEventIndicators") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetContinuousStates(c: I, _x: *mut f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetContinuousStates") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: I, _x: *mut f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetNominalsOfContinuousStates") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: I, _n: *mut usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetNumberOfEventIndicators") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: I, _n: *mut usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetNumberOfContinuousStates") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3EnterStepMode(c: I) -> Status { f3::refused(c, Call::EnterStepMode) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetOutputDerivatives(c: I, _vr: Vr, _n: usize, _o: *const i32, _v: *mut f64, _nv: usize) -> Status { f3::unsupported(c, Call::GetRealOutputDerivatives, "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3DoStep(c: I, t: f64, h: f64, no_prior: bool, ev: *mut bool, term: *mut bool, early: *mut bool, last: *mut f64) -> Status { f3::do_step(c, t, h, no_prior, ev, term, early, last) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3ActivateModelPartition(c: I, _clock: Fmi3ValueReference, _t: f64) -> Status { f3::refused(c, Call::ActivateModelPartition) }
+            /// Not FMI: the number of models this library serves through FMI 3.0.
+            #[no_mangle] pub extern "C" fn fivebar_fmi3_model_count() -> c_int { super::fmi3_models().len() as c_int }
+            /// Not FMI: texts of model `index` (what: 0 modelIdentifier, 1 instantiationToken,
+            /// 2 FMI 3.0 modelDescription.xml, 3 documentation/index.html), from the same table the FMI functions use; NULL
+            /// if out of range.
+            #[no_mangle] pub extern "C" fn fivebar_fmi3_model_text(index: c_int, what: c_int) -> *const c_char { f3::model_text(&super::fmi3_models(), index, what) }
+            #[allow(dead_code)]
+            fn _unused(_: *mut c_void) {}
+        }
+    };
+}
+
+/// The fmi3Get/SetXXX functions of the types no variable has (one line each in [`export_fmi3!`]).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi3_no_such_type {
+    ($($name:ident $dir:ident $ty:literal $t:ty),* $(,)?) => {
+        $($crate::__fmi3_no_such_type!(@one $name $dir $ty $t);)*
+    };
+    (@one $name:ident Get $ty:literal $t:ty) => {
+        #[no_mangle] pub unsafe extern "C" fn $name(c: I, vr: Vr, n: usize, _v: *mut $t, _nv: usize) -> Status { f3::no_such_type(c, Call::GetOtherType, stringify!($name), $ty, vr, n) }
+    };
+    (@one $name:ident Set $ty:literal $t:ty) => {
+        #[no_mangle] pub unsafe extern "C" fn $name(c: I, vr: Vr, n: usize, _v: *const $t, _nv: usize) -> Status { f3::no_such_type(c, Call::SetOtherType, stringify!($name), $ty, vr, n) }
     };
 }

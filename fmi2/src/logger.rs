@@ -1,4 +1,6 @@
-//! Logging through the importer's fmi2CallbackLogger, honouring fmi2SetDebugLogging.
+//! Logging through the importer's callback (FMI 2.0 fmi2CallbackLogger, FMI 3.0
+//! fmi3LogMessageCallback with the instanceEnvironment given to fmi3Instantiate*), honouring
+//! fmi2SetDebugLogging/fmi3SetDebugLogging.
 //!
 //! Policy: messages with status Warning, Discard, Error or Fatal are always passed to the
 //! importer's logger (a failing call must say why, whatever the debug setting); their category is
@@ -10,10 +12,28 @@ use std::ffi::{c_int, CString};
 
 use model_description::LOG_CATEGORIES;
 
+use crate::state_table::Api;
 use crate::types::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Status};
+use crate::types3::Fmi3LogMessageCallback;
+
+/// The importer's logger of either version.
+#[derive(Clone, Copy)]
+pub enum Callback {
+    Fmi2(Fmi2CallbackLogger),
+    Fmi3(Fmi3LogMessageCallback),
+}
+
+impl Callback {
+    pub fn api(self) -> Api {
+        match self {
+            Callback::Fmi2(_) => Api::Fmi2,
+            Callback::Fmi3(_) => Api::Fmi3,
+        }
+    }
+}
 
 pub struct Logger {
-    callback: Fmi2CallbackLogger,
+    callback: Callback,
     env: Fmi2ComponentEnvironment,
     instance_name: CString,
     /// Debug logging enabled per category (index in LOG_CATEGORIES).
@@ -31,12 +51,28 @@ impl Logger {
         instance_name: &str,
         logging_on: bool,
     ) -> Self {
+        Self::with_callback(Callback::Fmi2(callback), env, instance_name, logging_on)
+    }
+
+    /// A logger calling `callback` with `env` (the FMI 2.0 componentEnvironment or the FMI 3.0
+    /// instanceEnvironment).
+    pub fn with_callback(
+        callback: Callback,
+        env: *mut std::ffi::c_void,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
         Logger {
             callback,
             env,
             instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
             enabled: [logging_on; 6],
         }
+    }
+
+    /// The FMI version of the importer's callback (the names in the messages).
+    pub fn api(&self) -> Api {
+        self.callback.api()
     }
 
     pub fn instance_name(&self) -> &str {
@@ -96,10 +132,11 @@ impl Logger {
     }
 }
 
-/// Calls an importer logger. The message is passed as the format string with '%' doubled, so a
-/// printf-style logger prints it verbatim and a logger that ignores the varargs sees plain text.
+/// Calls an importer logger. FMI 2.0: the message is passed as the format string with '%'
+/// doubled, so a printf-style logger prints it verbatim and a logger that ignores the varargs sees
+/// plain text. FMI 3.0: the message is plain text, passed as it is.
 pub(crate) fn emit_raw(
-    callback: Fmi2CallbackLogger,
+    callback: Callback,
     env: Fmi2ComponentEnvironment,
     instance_name: &CString,
     status: Status,
@@ -107,9 +144,21 @@ pub(crate) fn emit_raw(
     message: &str,
 ) {
     let cat = CString::new(category).unwrap_or_default();
-    let msg = CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
     match callback {
-        Some(f) => unsafe { f(env, instance_name.as_ptr(), status as c_int, cat.as_ptr(), msg.as_ptr()) },
-        None => eprintln!("[{}] {} {}: {}", instance_name.to_string_lossy(), status.name(), category, message),
+        Callback::Fmi2(Some(f)) => {
+            let msg = CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
+            unsafe { f(env, instance_name.as_ptr(), status as c_int, cat.as_ptr(), msg.as_ptr()) }
+        }
+        Callback::Fmi3(Some(f)) => {
+            let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
+            unsafe { f(env, status as c_int, cat.as_ptr(), msg.as_ptr()) }
+        }
+        Callback::Fmi2(None) | Callback::Fmi3(None) => eprintln!(
+            "[{}] {} {}: {}",
+            instance_name.to_string_lossy(),
+            status.name_in(callback.api()),
+            category,
+            message
+        ),
     }
 }

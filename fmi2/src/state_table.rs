@@ -1,14 +1,28 @@
-//! The FMI 2.0 co-simulation state machine, written once as a table of the calls allowed in each
-//! state (in the style of the Reference-FMUs' `MASK_fmi2*` masks). Every exported function consults
-//! [`Call::allowed_in`] before it does anything else.
+//! The co-simulation state machine of FMI 2.0 and FMI 3.0, written once as a table of the calls
+//! allowed in each state (in the style of the Reference-FMUs' `MASK_fmi2*`/`MASK_fmi3*` masks).
+//! Every exported function consults [`Call::allowed_in`] before it does anything else.
 //!
-//! The table is that of the FMI 2.0 standard, section 4.2.4, for the states this implementation can
-//! be in. Steps are synchronous, so stepInProgress and stepCanceled never occur, and
-//! `fmi2CancelStep` (allowed only in stepInProgress) is never allowed.
+//! The states are those of the FMI 2.0 standard, section 4.2.4, and of the FMI 3.0 standard,
+//! section 4.2.1 (co-simulation without event mode), for the states this implementation can be
+//! in; the two standards differ only in names ([`Api`]): FMI 2.0's stepComplete is FMI 3.0's Step
+//! Mode, fmi2SetupExperiment's arguments are fmi3EnterInitializationMode's. Steps are synchronous,
+//! so stepInProgress and stepCanceled never occur, and `fmi2CancelStep` (allowed only in
+//! stepInProgress) is never allowed. The functions FMI 3.0 adds (event mode, configuration mode,
+//! clocks, the other integer and float types, Model Exchange) have their rows here too; a Model
+//! Exchange interface adds its states (event mode, continuous-time mode) to [`FmuState`] and its
+//! masks to these rows.
 
 use serde::{Deserialize, Serialize};
 
-/// The FMI 2.0 co-simulation states of an instance.
+/// Which FMI version an instance is driven through: the names of functions, states and types in
+/// its messages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Api {
+    Fmi2,
+    Fmi3,
+}
+
+/// The co-simulation states of an instance (FMI 2.0 names; [`FmuState::name_in`] for FMI 3.0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FmuState {
     Instantiated,
@@ -42,8 +56,37 @@ impl FmuState {
         }
     }
 
+    /// The state's name in the messages of `api`.
+    pub fn name_in(self, api: Api) -> &'static str {
+        match (api, self) {
+            (Api::Fmi2, s) => s.name(),
+            (Api::Fmi3, FmuState::StepComplete) => "stepMode",
+            (Api::Fmi3, FmuState::StepFailed) => "stepDiscarded",
+            (Api::Fmi3, s) => s.name(),
+        }
+    }
+
     const fn bit(self) -> u8 {
         1 << self as u8
+    }
+
+    /// What the importer can do in this state, in the function names of `api`.
+    pub fn hint_in(self, api: Api) -> &'static str {
+        match api {
+            Api::Fmi2 => self.hint(),
+            Api::Fmi3 => match self {
+                FmuState::Instantiated => "call fmi3EnterInitializationMode and fmi3ExitInitializationMode first",
+                FmuState::InitializationMode => "call fmi3ExitInitializationMode first",
+                FmuState::StepComplete => "initialization is over; call fmi3Reset to start a new run",
+                FmuState::StepFailed => {
+                    "the last step was discarded; restore a state with fmi3SetFMUState, or call fmi3Terminate or fmi3Reset"
+                }
+                FmuState::Terminated => "the instance is terminated; call fmi3Reset to simulate again",
+                FmuState::Error => {
+                    "the instance is in the error state after a failed computation; call fmi3Reset, restore a state saved earlier with fmi3SetFMUState, or fmi3FreeInstance"
+                }
+            },
+        }
     }
 
     /// What the importer can do in this state (appended to a refused call's message).
@@ -78,15 +121,23 @@ const SET: u8 = I | IM | SC;
 const STATUS: u8 = SC | SF | T;
 
 macro_rules! calls {
-    ($($call:ident = $name:literal : $mask:expr),* $(,)?) => {
-        /// An FMI 2.0 co-simulation function that runs on an instance.
+    ($($call:ident = $name:literal, $name3:literal : $mask:expr),* $(,)?) => {
+        /// A function of FMI 2.0 or FMI 3.0 that runs on an instance (one row per function, or
+        /// per pair of functions that do the same in both versions).
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub enum Call { $($call),* }
         impl Call {
             pub const ALL: &'static [Call] = &[$(Call::$call),*];
-            /// The C name of the function.
+            /// The C name of the FMI 2.0 function ("" for a function only FMI 3.0 has).
             pub fn name(self) -> &'static str {
                 match self { $(Call::$call => $name),* }
+            }
+            /// The C name of the function in `api` ("" where that version has none).
+            pub fn name_in(self, api: Api) -> &'static str {
+                match api {
+                    Api::Fmi2 => self.name(),
+                    Api::Fmi3 => match self { $(Call::$call => $name3),* },
+                }
             }
             fn mask(self) -> u8 {
                 match self { $(Call::$call => $mask),* }
@@ -96,37 +147,58 @@ macro_rules! calls {
 }
 
 calls! {
-    SetDebugLogging = "fmi2SetDebugLogging": ANY,
-    FreeInstance = "fmi2FreeInstance": ANY,
-    SetupExperiment = "fmi2SetupExperiment": I,
-    EnterInitializationMode = "fmi2EnterInitializationMode": I,
-    ExitInitializationMode = "fmi2ExitInitializationMode": IM,
-    Terminate = "fmi2Terminate": SC | SF,
-    Reset = "fmi2Reset": ANY,
-    GetReal = "fmi2GetReal": GET,
-    GetInteger = "fmi2GetInteger": GET,
-    GetBoolean = "fmi2GetBoolean": GET,
-    GetString = "fmi2GetString": GET,
-    SetReal = "fmi2SetReal": SET,
-    SetInteger = "fmi2SetInteger": SET,
-    SetBoolean = "fmi2SetBoolean": SET,
-    SetString = "fmi2SetString": SET,
-    GetFmuState = "fmi2GetFMUstate": ANY,
-    SetFmuState = "fmi2SetFMUstate": ANY,
-    FreeFmuState = "fmi2FreeFMUstate": ANY,
-    SerializedFmuStateSize = "fmi2SerializedFMUstateSize": ANY,
-    SerializeFmuState = "fmi2SerializeFMUstate": ANY,
-    DeSerializeFmuState = "fmi2DeSerializeFMUstate": ANY,
-    GetDirectionalDerivative = "fmi2GetDirectionalDerivative": GET,
-    SetRealInputDerivatives = "fmi2SetRealInputDerivatives": SET,
-    GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives": SC | SF | T | E,
-    DoStep = "fmi2DoStep": SC,
-    CancelStep = "fmi2CancelStep": 0,
-    GetStatus = "fmi2GetStatus": STATUS,
-    GetRealStatus = "fmi2GetRealStatus": STATUS,
-    GetIntegerStatus = "fmi2GetIntegerStatus": STATUS,
-    GetBooleanStatus = "fmi2GetBooleanStatus": STATUS,
-    GetStringStatus = "fmi2GetStringStatus": STATUS,
+    SetDebugLogging = "fmi2SetDebugLogging", "fmi3SetDebugLogging": ANY,
+    FreeInstance = "fmi2FreeInstance", "fmi3FreeInstance": ANY,
+    SetupExperiment = "fmi2SetupExperiment", "fmi3EnterInitializationMode": I,
+    EnterInitializationMode = "fmi2EnterInitializationMode", "fmi3EnterInitializationMode": I,
+    ExitInitializationMode = "fmi2ExitInitializationMode", "fmi3ExitInitializationMode": IM,
+    Terminate = "fmi2Terminate", "fmi3Terminate": SC | SF,
+    Reset = "fmi2Reset", "fmi3Reset": ANY,
+    GetReal = "fmi2GetReal", "fmi3GetFloat64": GET,
+    GetInteger = "fmi2GetInteger", "fmi3GetInt32": GET,
+    GetBoolean = "fmi2GetBoolean", "fmi3GetBoolean": GET,
+    GetString = "fmi2GetString", "fmi3GetString": GET,
+    SetReal = "fmi2SetReal", "fmi3SetFloat64": SET,
+    SetInteger = "fmi2SetInteger", "fmi3SetInt32": SET,
+    SetBoolean = "fmi2SetBoolean", "fmi3SetBoolean": SET,
+    SetString = "fmi2SetString", "fmi3SetString": SET,
+    GetFmuState = "fmi2GetFMUstate", "fmi3GetFMUState": ANY,
+    SetFmuState = "fmi2SetFMUstate", "fmi3SetFMUState": ANY,
+    FreeFmuState = "fmi2FreeFMUstate", "fmi3FreeFMUState": ANY,
+    SerializedFmuStateSize = "fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize": ANY,
+    SerializeFmuState = "fmi2SerializeFMUstate", "fmi3SerializeFMUState": ANY,
+    DeSerializeFmuState = "fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState": ANY,
+    GetDirectionalDerivative = "fmi2GetDirectionalDerivative", "fmi3GetDirectionalDerivative": GET,
+    SetRealInputDerivatives = "fmi2SetRealInputDerivatives", "": SET,
+    GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives": SC | SF | T | E,
+    DoStep = "fmi2DoStep", "fmi3DoStep": SC,
+    CancelStep = "fmi2CancelStep", "": 0,
+    GetStatus = "fmi2GetStatus", "": STATUS,
+    GetRealStatus = "fmi2GetRealStatus", "": STATUS,
+    GetIntegerStatus = "fmi2GetIntegerStatus", "": STATUS,
+    GetBooleanStatus = "fmi2GetBooleanStatus", "": STATUS,
+    GetStringStatus = "fmi2GetStringStatus", "": STATUS,
+    // FMI 3.0 only. The enumerations are read and written as Int64.
+    GetInt64 = "", "fmi3GetInt64": GET,
+    SetInt64 = "", "fmi3SetInt64": SET,
+    // The types no variable of these FMUs has: a call names its value references as unknown.
+    GetOtherType = "", "fmi3Get<Float32|Int8|UInt8|Int16|UInt16|UInt32|UInt64|Binary|Clock>": GET,
+    SetOtherType = "", "fmi3Set<Float32|Int8|UInt8|Int16|UInt16|UInt32|UInt64|Binary|Clock>": SET,
+    GetAdjointDerivative = "", "fmi3GetAdjointDerivative": GET,
+    GetVariableDependencies = "", "fmi3GetNumberOfVariableDependencies/fmi3GetVariableDependencies": GET,
+    // Event mode (hasEventMode="false"), configuration mode (no structural parameters), clocks and
+    // discrete-state evaluation (none): never allowed.
+    EnterEventMode = "", "fmi3EnterEventMode": 0,
+    EnterStepMode = "", "fmi3EnterStepMode": 0,
+    UpdateDiscreteStates = "", "fmi3UpdateDiscreteStates": 0,
+    EvaluateDiscreteStates = "", "fmi3EvaluateDiscreteStates": 0,
+    EnterConfigurationMode = "", "fmi3EnterConfigurationMode": 0,
+    ExitConfigurationMode = "", "fmi3ExitConfigurationMode": 0,
+    ClockIntervals = "", "fmi3<Get|Set><Interval|Shift><Decimal|Fraction>": 0,
+    ActivateModelPartition = "", "fmi3ActivateModelPartition": 0,
+    // Model Exchange functions on a co-simulation instance: never allowed (the instance is
+    // co-simulation; fmi3InstantiateModelExchange refuses to create a Model Exchange one).
+    ModelExchange = "", "fmi3<EnterContinuousTimeMode|CompletedIntegratorStep|SetTime|...>": 0,
 }
 
 impl Call {
@@ -143,13 +215,36 @@ impl Call {
     /// The message of a call refused in `state`: the function, the state, where it is allowed, and
     /// what to do instead.
     pub fn refusal(self, state: FmuState) -> String {
-        let allowed: Vec<&str> = self.allowed_states().iter().map(|s| s.name()).collect();
+        self.refusal_in(Api::Fmi2, state)
+    }
+
+    /// [`Call::refusal`] in the names of `api`.
+    pub fn refusal_in(self, api: Api, state: FmuState) -> String {
+        let allowed: Vec<&str> = self.allowed_states().iter().map(|s| s.name_in(api)).collect();
         let allowed = if allowed.is_empty() {
-            "in no state of this FMU: steps are synchronous, no step is ever in progress".to_string()
+            match self {
+                Call::CancelStep => "in no state of this FMU: steps are synchronous, no step is ever in progress",
+                Call::EnterEventMode | Call::EnterStepMode | Call::UpdateDiscreteStates => {
+                    "in no state of this FMU: it has no event mode (hasEventMode=\"false\")"
+                }
+                Call::EnterConfigurationMode | Call::ExitConfigurationMode => {
+                    "in no state of this FMU: it has no structural parameters"
+                }
+                Call::EvaluateDiscreteStates | Call::ClockIntervals | Call::ActivateModelPartition => {
+                    "in no state of this FMU: it has no clocks and no discrete states"
+                }
+                _ => "in no state of this instance: it is a co-simulation instance",
+            }
+            .to_string()
         } else {
             format!("in: {}", allowed.join(", "))
         };
-        format!("{}: not allowed in state {} (allowed {allowed}); {}", self.name(), state.name(), state.hint())
+        format!(
+            "{}: not allowed in state {} (allowed {allowed}); {}",
+            self.name_in(api),
+            state.name_in(api),
+            state.hint_in(api)
+        )
     }
 }
 
@@ -159,8 +254,12 @@ mod tests {
 
     #[test]
     fn error_state_allows_only_reading_restoring_reset_and_free() {
-        let in_error: Vec<&str> =
-            Call::ALL.iter().filter(|c| c.allowed_in(FmuState::Error)).map(|c| c.name()).collect();
+        let in_error: Vec<&str> = Call::ALL
+            .iter()
+            .filter(|c| c.allowed_in(FmuState::Error))
+            .map(|c| c.name())
+            .filter(|n| !n.is_empty())
+            .collect();
         assert_eq!(
             in_error,
             [
@@ -185,5 +284,21 @@ mod tests {
         assert!(!Call::GetStatus.allowed_in(FmuState::InitializationMode));
         assert!(Call::GetBooleanStatus.allowed_in(FmuState::StepFailed));
         assert!(Call::CancelStep.allowed_states().is_empty());
+    }
+
+    #[test]
+    fn fmi3_rows_name_fmi3_functions_and_states() {
+        assert_eq!(Call::GetReal.name_in(Api::Fmi3), "fmi3GetFloat64");
+        assert_eq!(FmuState::StepComplete.name_in(Api::Fmi3), "stepMode");
+        let m = Call::DoStep.refusal_in(Api::Fmi3, FmuState::Instantiated);
+        assert!(m.starts_with("fmi3DoStep: not allowed in state instantiated (allowed in: stepMode)"), "{m}");
+        assert!(!m.contains("fmi2"), "{m}");
+        let e = Call::EnterEventMode.refusal_in(Api::Fmi3, FmuState::StepComplete);
+        assert!(e.contains("hasEventMode"), "{e}");
+        // Every FMI 3.0 name is an FMI 3.0 function, every FMI 2.0 name an FMI 2.0 one.
+        for c in Call::ALL {
+            assert!(c.name().is_empty() || c.name().starts_with("fmi2"));
+            assert!(c.name_in(Api::Fmi3).is_empty() || c.name_in(Api::Fmi3).starts_with("fmi3"));
+        }
     }
 }

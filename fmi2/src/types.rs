@@ -39,6 +39,19 @@ impl Status {
             Status::Pending => "fmi2Pending",
         }
     }
+    /// The status's C name in `api` (fmi3OK, ...).
+    pub fn name_in(self, api: crate::state_table::Api) -> &'static str {
+        match api {
+            crate::state_table::Api::Fmi2 => self.name(),
+            crate::state_table::Api::Fmi3 => match self {
+                Status::Ok => "fmi3OK",
+                Status::Warning => "fmi3Warning",
+                Status::Discard => "fmi3Discard",
+                Status::Error => "fmi3Error",
+                Status::Fatal | Status::Pending => "fmi3Fatal",
+            },
+        }
+    }
     /// The log category a message of this status belongs to.
     pub fn category(self) -> &'static str {
         match self {

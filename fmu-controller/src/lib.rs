@@ -351,6 +351,7 @@ pub type AdaptivePD = ControllerFmu<Apd>;
 pub type PD = ControllerFmu<Pd>;
 
 fivebar_fmi2::export_fmi2!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
+fivebar_fmi2::export_fmi3!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
 
 #[cfg(test)]
 mod tests {

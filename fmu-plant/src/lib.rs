@@ -10,6 +10,7 @@ pub use motors::DcMotorsFmu;
 pub use robot::ParallelRobot;
 
 fivebar_fmi2::export_fmi2!(ParallelRobot, DcMotorsFmu);
+fivebar_fmi2::export_fmi3!(ParallelRobot, DcMotorsFmu);
 
 #[cfg(test)]
 mod tests {

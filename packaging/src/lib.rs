@@ -1,11 +1,14 @@
 //! `fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list]`: writes one
-//! `<Name>.fmu` per FMU of the workspace manifest `fmus.toml` ([`manifest`]):
-//! `modelDescription.xml`, `binaries/linux64/<Name>.so` (the manifest's library, which serves all
-//! models of its crate and picks one by GUID) and `documentation/index.html`.
+//! `<Name>.fmu` per FMU of the workspace manifest `fmus.toml` ([`manifest`]) and FMI version:
+//! FMI 2.0 `<out>/<Name>.fmu` with `binaries/linux64/<Name>.so`, FMI 3.0 `<out>/fmi3/<Name>.fmu`
+//! with `binaries/x86_64-linux/<Name>.so` (the manifest's library, which serves all models of its
+//! crate in both versions and picks one by GUID/instantiation token), each with its version's
+//! `modelDescription.xml` and `documentation/index.html`.
 //!
 //! The XML and the HTML are asked from the very library that goes into the FMU
-//! (`fivebar_fmi2_model_text`, generated from the variable table the FMI functions use), so the
-//! GUID in modelDescription.xml is by construction the one the binary checks.
+//! (`fivebar_fmi2_model_text`, `fivebar_fmi3_model_text`, generated from the variable table the
+//! FMI functions use), so the GUID in modelDescription.xml is by construction the one the binary
+//! checks.
 //! `scripts/build-fmus` builds the libraries in release mode and calls the binary.
 
 use std::ffi::{c_char, c_int, CStr};
@@ -20,6 +23,8 @@ pub mod manifest;
 pub use manifest::{FmuEntry, Manifest, Role};
 
 pub struct ModelTexts {
+    /// The FMI version (2 or 3) of the texts.
+    pub fmi: u8,
     pub identifier: String,
     pub guid: String,
     pub xml: String,
@@ -27,14 +32,25 @@ pub struct ModelTexts {
     pub markdown: String,
 }
 
-/// The models a library serves, with their texts (from `fivebar_fmi2_model_text`).
+/// The models a library serves through FMI 2.0, with their texts (from `fivebar_fmi2_model_text`).
 pub fn models_of(lib: &Path) -> Result<Vec<ModelTexts>, String> {
+    models_of_version(lib, 2)
+}
+
+/// The models a library serves through FMI `fmi` (2 or 3), with their texts (from
+/// `fivebar_fmi<fmi>_model_text`).
+pub fn models_of_version(lib: &Path, fmi: u8) -> Result<Vec<ModelTexts>, String> {
+    let (count_sym, text_sym): (&[u8], &[u8]) = match fmi {
+        2 => (b"fivebar_fmi2_model_count", b"fivebar_fmi2_model_text"),
+        3 => (b"fivebar_fmi3_model_count", b"fivebar_fmi3_model_text"),
+        v => return Err(format!("FMI version {v} is not built; use 2 or 3")),
+    };
     unsafe {
         let l = libloading::Library::new(lib).map_err(|e| format!("cannot load {}: {e}", lib.display()))?;
         let count: libloading::Symbol<unsafe extern "C" fn() -> c_int> =
-            l.get(b"fivebar_fmi2_model_count").map_err(|e| format!("{}: {e}", lib.display()))?;
+            l.get(count_sym).map_err(|e| format!("{}: {e}", lib.display()))?;
         let text: libloading::Symbol<unsafe extern "C" fn(c_int, c_int) -> *const c_char> =
-            l.get(b"fivebar_fmi2_model_text").map_err(|e| format!("{}: {e}", lib.display()))?;
+            l.get(text_sym).map_err(|e| format!("{}: {e}", lib.display()))?;
         let get = |i: c_int, w: c_int| -> Result<String, String> {
             let p = text(i, w);
             if p.is_null() {
@@ -49,11 +65,13 @@ pub fn models_of(lib: &Path) -> Result<Vec<ModelTexts>, String> {
                 return Err(format!("{}: model {i}: {xml}", lib.display()));
             }
             out.push(ModelTexts {
+                fmi,
                 identifier: get(i, 0)?,
                 guid: get(i, 1)?,
                 xml,
                 html: get(i, 3)?,
-                markdown: get(i, 4)?,
+                // The variable table of docs/fmi.md is the FMI 2.0 one.
+                markdown: if fmi == 2 { get(i, 4)? } else { String::new() },
             });
         }
         Ok(out)
@@ -64,14 +82,22 @@ pub fn models_of(lib: &Path) -> Result<Vec<ModelTexts>, String> {
 /// exactly these models: one the library serves but the manifest does not list, or one the
 /// manifest lists but the library does not serve, is an error naming both lists.
 pub fn models_as_listed(lib: &Path, expected: &[&str]) -> Result<Vec<ModelTexts>, String> {
-    let mut served = models_of(lib)?;
+    models_as_listed_for(lib, expected, 2)
+}
+
+/// [`models_as_listed`] for FMI version `fmi`. An empty `expected` asks nothing of the library.
+pub fn models_as_listed_for(lib: &Path, expected: &[&str], fmi: u8) -> Result<Vec<ModelTexts>, String> {
+    if expected.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut served = models_of_version(lib, fmi)?;
     let mut have: Vec<String> = served.iter().map(|m| m.identifier.clone()).collect();
     let mut want: Vec<String> = expected.iter().map(|s| s.to_string()).collect();
     have.sort();
     want.sort();
     if have != want {
         return Err(format!(
-            "{} serves the models {have:?} but fmus.toml lists {want:?} for it; make fmus.toml and the crate agree",
+            "{} serves the models {have:?} through FMI {fmi} but fmus.toml lists {want:?} for it; make fmus.toml and the crate agree",
             lib.display()
         ));
     }
@@ -83,17 +109,23 @@ pub fn models_as_listed(lib: &Path, expected: &[&str]) -> Result<Vec<ModelTexts>
     Ok(out)
 }
 
-/// Writes `<out>/<identifier>.fmu` with the library bytes `so`.
+/// Writes `<out>/<identifier>.fmu` (FMI 2.0) or `<out>/fmi3/<identifier>.fmu` (FMI 3.0) with the
+/// library bytes `so`.
 pub fn write_fmu(out: &Path, so: &[u8], m: &ModelTexts) -> Result<PathBuf, String> {
     let name = &m.identifier;
-    let path = out.join(format!("{name}.fmu"));
+    let (dir, platform) = match m.fmi {
+        3 => (out.join("fmi3"), "x86_64-linux"),
+        _ => (out.to_path_buf(), "linux64"),
+    };
+    fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let path = dir.join(format!("{name}.fmu"));
     let file = fs::File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
     let mut z = zip::ZipWriter::new(file);
     let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let exec = opts.unix_permissions(0o755);
     for (n, b, o) in [
         ("modelDescription.xml".to_string(), m.xml.as_bytes(), opts),
-        (format!("binaries/linux64/{name}.so"), so, exec),
+        (format!("binaries/{platform}/{name}.so"), so, exec),
         ("documentation/index.html".to_string(), m.html.as_bytes(), opts),
     ] {
         z.start_file(n.as_str(), o).map_err(|e| format!("{name}: zip: {e}"))?;

@@ -3,7 +3,7 @@
 use std::fs;
 use std::path::PathBuf;
 
-use fmu_packaging::{models_as_listed, write_fmu, Manifest};
+use fmu_packaging::{models_as_listed_for, write_fmu, Manifest};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -58,14 +58,22 @@ fn main() {
     let mut failed = false;
     for (lib, names) in manifest.libraries() {
         let lib_path = lib_dir.join(lib);
-        let models = match models_as_listed(&lib_path, &names) {
-            Ok(m) => m,
-            Err(e) => {
-                eprintln!("[build-fmus] {e}");
-                failed = true;
+        let mut models = Vec::new();
+        for fmi in [2u8, 3] {
+            let listed: Vec<&str> =
+                names.iter().copied().filter(|n| manifest.get(n).is_some_and(|f| f.has_fmi(fmi))).collect();
+            // --list and --markdown describe the FMI 2.0 interface (the GUIDs are the same in both).
+            if (list || markdown) && fmi == 3 {
                 continue;
             }
-        };
+            match models_as_listed_for(&lib_path, &listed, fmi) {
+                Ok(m) => models.extend(m),
+                Err(e) => {
+                    eprintln!("[build-fmus] {e}");
+                    failed = true;
+                }
+            }
+        }
         let so = match fs::read(&lib_path) {
             Ok(b) => b,
             Err(e) => {
@@ -89,7 +97,7 @@ fn main() {
                 }
             }
             match write_fmu(&out, &so, &m) {
-                Ok(p) => println!("[build-fmus] wrote {} (GUID {})", p.display(), m.guid),
+                Ok(p) => println!("[build-fmus] wrote {} (FMI {}.0, GUID {})", p.display(), m.fmi, m.guid),
                 Err(e) => {
                     eprintln!("[build-fmus] {e}");
                     failed = true;

@@ -34,6 +34,20 @@ pub struct FmuEntry {
     /// The control-law key (`--controller`), controllers only.
     #[serde(default)]
     pub law: Option<String>,
+    /// The FMI versions the FMU is built for (2, 3 or both; default FMI 2.0 only).
+    #[serde(default = "fmi2_only")]
+    pub fmi: Vec<u8>,
+}
+
+fn fmi2_only() -> Vec<u8> {
+    vec![2]
+}
+
+impl FmuEntry {
+    /// Whether the FMU is built for FMI version `v` (2 or 3).
+    pub fn has_fmi(&self, v: u8) -> bool {
+        self.fmi.contains(&v)
+    }
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -56,6 +70,15 @@ impl Manifest {
                 return Err(format!(
                     "fmus.toml: name = \"{}\" is not a C identifier (letters, digits, _), which a modelIdentifier must be",
                     f.name
+                ));
+            }
+            let mut versions = f.fmi.clone();
+            versions.sort_unstable();
+            versions.dedup();
+            if versions.is_empty() || versions.len() != f.fmi.len() || versions.iter().any(|v| !matches!(v, 2 | 3)) {
+                return Err(format!(
+                    "fmus.toml: \"{}\" has fmi = {:?}; use [2], [3] or [2, 3] (the FMI versions to build it for)",
+                    f.name, f.fmi
                 ));
             }
             if !names.insert(f.name.as_str()) {
@@ -101,6 +124,11 @@ impl Manifest {
     pub fn workspace() -> Result<&'static Manifest, String> {
         static M: OnceLock<Result<Manifest, String>> = OnceLock::new();
         M.get_or_init(|| Manifest::parse(WORKSPACE_MANIFEST)).as_ref().map_err(Clone::clone)
+    }
+
+    /// The model identifiers built for FMI version `v`, in manifest order.
+    pub fn names_for(&self, v: u8) -> Vec<&str> {
+        self.fmu.iter().filter(|f| f.has_fmi(v)).map(|f| f.name.as_str()).collect()
     }
 
     /// The model identifiers in manifest order.

@@ -29,7 +29,7 @@ from functools import lru_cache
 from pathlib import Path
 
 ROLES = ("plant", "motor", "controller")
-_KEYS = {"name", "crate", "library", "role", "law"}
+_KEYS = {"name", "crate", "library", "role", "law", "fmi"}
 
 
 class ManifestError(RuntimeError):
@@ -43,6 +43,8 @@ class Entry:
     library: str
     role: str
     law: str | None = None
+    #: the FMI versions the FMU is built for (target/fmu/<name>.fmu for 2, target/fmu/fmi3/ for 3)
+    fmi: tuple[int, ...] = (2,)
 
 
 @dataclass(frozen=True)
@@ -106,7 +108,12 @@ def parse(text: str, path: Path = Path("fmus.toml")) -> Manifest:
             raise ManifestError(f"{path}: {t['name']}: role {t['role']} "
                                 f"{'needs a law key' if t['role'] == 'controller' else 'has a law key'}; "
                                 "exactly the controllers have law = \"...\"")
-        entries.append(Entry(t["name"], t["crate"], t["library"], t["role"], t.get("law")))
+        fmi = t.get("fmi", [2])
+        if (not isinstance(fmi, list) or not fmi or len(set(fmi)) != len(fmi)
+                or any(v not in (2, 3) for v in fmi)):
+            raise ManifestError(f"{path}: {t['name']}: fmi = {fmi!r}; use [2], [3] or [2, 3] "
+                                "(the FMI versions to build it for)")
+        entries.append(Entry(t["name"], t["crate"], t["library"], t["role"], t.get("law"), tuple(fmi)))
     for attr in ("name", "law"):
         vals = [getattr(e, attr) for e in entries if getattr(e, attr) is not None]
         dup = sorted({v for v in vals if vals.count(v) > 1})

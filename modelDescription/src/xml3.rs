@@ -1,0 +1,440 @@
+//! serde mirror of the FMI 3.0 modelDescription.xml schema subset we write (co-simulation),
+//! serialised by quick-xml. The variable table is the one of the FMI 2.0 description; only the
+//! FMI 3.0 spelling differs: one value-reference space ([`crate::fmi3`]), typed elements
+//! (`<Float64>`, `<Enumeration>`, ...), `<TypeDefinitions>` with one `Float64Type` per unit and one
+//! `EnumerationType` per enumeration, the independent variable `time`, and a ModelStructure whose
+//! dependencies are value references.
+
+use serde::Serialize;
+
+use crate::fmi3::{self, Fmi3Type};
+use crate::{fmt_real, Causality, Initial, ModelInfo, Start, LOG_CATEGORIES};
+
+#[derive(Serialize)]
+#[serde(rename = "fmiModelDescription")]
+struct Fmd {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: &'static str,
+    #[serde(rename = "@modelName")]
+    model_name: String,
+    #[serde(rename = "@instantiationToken")]
+    token: String,
+    #[serde(rename = "@description")]
+    description: String,
+    #[serde(rename = "@version")]
+    version: String,
+    #[serde(rename = "@license")]
+    license: &'static str,
+    #[serde(rename = "@generationTool")]
+    generation_tool: String,
+    #[serde(rename = "@variableNamingConvention")]
+    naming: &'static str,
+    #[serde(rename = "CoSimulation")]
+    cosim: CoSim,
+    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
+    units: Option<Units>,
+    #[serde(rename = "TypeDefinitions", skip_serializing_if = "Option::is_none")]
+    types: Option<TypeDefinitions>,
+    #[serde(rename = "LogCategories")]
+    log_categories: LogCategories,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: DefExp,
+    #[serde(rename = "ModelVariables")]
+    model_variables: ModelVariables,
+    #[serde(rename = "ModelStructure")]
+    model_structure: ModelStructure,
+}
+
+#[derive(Serialize)]
+struct CoSim {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: String,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once: bool,
+    #[serde(rename = "@canGetAndSetFMUState")]
+    get_set: bool,
+    #[serde(rename = "@canSerializeFMUState")]
+    serialize: bool,
+    #[serde(rename = "@providesDirectionalDerivatives")]
+    dir_der: bool,
+    #[serde(rename = "@providesAdjointDerivatives")]
+    adj_der: bool,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    variable_step: bool,
+    #[serde(rename = "@maxOutputDerivativeOrder")]
+    max_der: u32,
+    #[serde(rename = "@providesIntermediateUpdate")]
+    intermediate_update: bool,
+    #[serde(rename = "@mightReturnEarlyFromDoStep")]
+    might_return_early: bool,
+    #[serde(rename = "@canReturnEarlyAfterIntermediateUpdate")]
+    return_early: bool,
+    #[serde(rename = "@hasEventMode")]
+    event_mode: bool,
+    #[serde(rename = "@providesEvaluateDiscreteStates")]
+    evaluate_discrete: bool,
+}
+
+#[derive(Serialize)]
+struct Units {
+    #[serde(rename = "Unit")]
+    units: Vec<Unit>,
+}
+#[derive(Serialize)]
+struct Unit {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "BaseUnit")]
+    base: BaseUnit,
+}
+#[derive(Serialize)]
+struct BaseUnit {
+    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
+    kg: i32,
+    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
+    m: i32,
+    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
+    s: i32,
+    #[serde(rename = "@A", skip_serializing_if = "is_zero")]
+    a: i32,
+    #[serde(rename = "@rad", skip_serializing_if = "is_zero")]
+    rad: i32,
+}
+fn is_zero(x: &i32) -> bool {
+    *x == 0
+}
+
+#[derive(Serialize)]
+struct TypeDefinitions {
+    #[serde(rename = "$value")]
+    types: Vec<TypeDef>,
+}
+#[derive(Serialize)]
+enum TypeDef {
+    Float64Type(Float64Type),
+    EnumerationType(EnumerationType),
+}
+#[derive(Serialize)]
+struct Float64Type {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@quantity")]
+    quantity: &'static str,
+    #[serde(rename = "@unit")]
+    unit: &'static str,
+}
+#[derive(Serialize)]
+struct EnumerationType {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "Item")]
+    items: Vec<Item>,
+}
+#[derive(Serialize)]
+struct Item {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@value")]
+    value: i32,
+    #[serde(rename = "@description")]
+    description: String,
+}
+
+#[derive(Serialize)]
+struct LogCategories {
+    #[serde(rename = "Category")]
+    categories: Vec<Category>,
+}
+#[derive(Serialize)]
+struct Category {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description")]
+    description: &'static str,
+}
+
+#[derive(Serialize)]
+struct DefExp {
+    #[serde(rename = "@startTime")]
+    start: String,
+    #[serde(rename = "@stopTime")]
+    stop: String,
+    #[serde(rename = "@tolerance", skip_serializing_if = "Option::is_none")]
+    tolerance: Option<String>,
+    #[serde(rename = "@stepSize")]
+    step: String,
+}
+
+#[derive(Serialize)]
+struct ModelVariables {
+    #[serde(rename = "$value")]
+    vars: Vec<Var>,
+}
+
+#[derive(Serialize)]
+enum Var {
+    Float64(Attrs),
+    Int32(Attrs),
+    Enumeration(Attrs),
+    Boolean(Attrs),
+    String(StringVar),
+}
+
+/// The attributes of a typed variable element (FMI 3.0 puts them all on the element).
+#[derive(Serialize)]
+struct Attrs {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@valueReference")]
+    vr: u32,
+    #[serde(rename = "@description", skip_serializing_if = "Option::is_none")]
+    description: Option<String>,
+    #[serde(rename = "@causality")]
+    causality: &'static str,
+    #[serde(rename = "@variability")]
+    variability: &'static str,
+    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
+    initial: Option<&'static str>,
+    #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none")]
+    declared_type: Option<String>,
+    #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+    unit: Option<&'static str>,
+    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+    min: Option<String>,
+    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+    max: Option<String>,
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
+    #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
+    derivative: Option<u32>,
+}
+
+#[derive(Serialize)]
+struct StringVar {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@valueReference")]
+    vr: u32,
+    #[serde(rename = "@description")]
+    description: String,
+    #[serde(rename = "@causality")]
+    causality: &'static str,
+    #[serde(rename = "@variability")]
+    variability: &'static str,
+    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
+    initial: Option<&'static str>,
+    #[serde(rename = "Start", skip_serializing_if = "Option::is_none")]
+    start: Option<StringStart>,
+}
+#[derive(Serialize)]
+struct StringStart {
+    #[serde(rename = "@value")]
+    value: String,
+}
+
+#[derive(Serialize)]
+struct ModelStructure {
+    #[serde(rename = "$value")]
+    unknowns: Vec<Element>,
+}
+#[derive(Serialize)]
+enum Element {
+    Output(UnknownAttrs),
+    ContinuousStateDerivative(UnknownAttrs),
+    InitialUnknown(UnknownAttrs),
+}
+#[derive(Serialize)]
+struct UnknownAttrs {
+    #[serde(rename = "@valueReference")]
+    vr: u32,
+    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
+    dependencies: Option<String>,
+}
+
+/// Dependencies as FMI 3.0 value references, ascending.
+fn deps(info: &ModelInfo, names: &Option<Vec<String>>) -> Option<String> {
+    names.as_ref().map(|n| {
+        let mut vrs: Vec<u32> = n.iter().filter_map(|s| info.by_name(s)).map(fmi3::vr).collect();
+        vrs.sort_unstable();
+        vrs.dedup();
+        vrs.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
+    })
+}
+
+pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
+    let c = info.cosim;
+    let used = info.used_units();
+    let mut types: Vec<TypeDef> = used
+        .iter()
+        .map(|u| {
+            let (name, quantity) = fmi3::float64_type(u.name);
+            TypeDef::Float64Type(Float64Type { name, quantity, unit: u.name })
+        })
+        .collect();
+    let mut enums_seen: Vec<&str> = Vec::new();
+    for e in info.variables.iter().filter_map(|v| v.enumeration.as_ref()) {
+        if enums_seen.contains(&e.type_name.as_str()) {
+            continue;
+        }
+        enums_seen.push(&e.type_name);
+        types.push(TypeDef::EnumerationType(EnumerationType {
+            name: e.type_name.clone(),
+            items: e
+                .items
+                .iter()
+                .map(|i| Item { name: i.name.clone(), value: i.value, description: i.description.clone() })
+                .collect(),
+        }));
+    }
+
+    let mut vars = vec![Var::Float64(Attrs {
+        name: "time".into(),
+        vr: fmi3::TIME_VR,
+        description: Some("Simulation time".into()),
+        causality: "independent",
+        variability: "continuous",
+        initial: None,
+        declared_type: None,
+        unit: None,
+        min: None,
+        max: None,
+        start: None,
+        derivative: None,
+    })];
+    for v in &info.variables {
+        let start = v.start.as_ref().map(|s| match s {
+            Start::Real(x) => fmt_real(*x),
+            Start::Integer(x) => x.to_string(),
+            Start::Boolean(x) => x.to_string(),
+            Start::String(x) => x.clone(),
+        });
+        let ty = fmi3::type_of(v);
+        if ty == Fmi3Type::String {
+            vars.push(Var::String(StringVar {
+                name: v.name.clone(),
+                vr: fmi3::vr(v),
+                description: v.description.clone(),
+                causality: v.causality.as_str(),
+                variability: v.variability.as_str(),
+                initial: v.initial.map(Initial::as_str),
+                start: start.map(|value| StringStart { value }),
+            }));
+            continue;
+        }
+        let integer = |x: f64| (x as i64).to_string();
+        let (declared_type, min, max) = match ty {
+            Fmi3Type::Float64 => {
+                (v.unit.map(|u| fmi3::float64_type(u).0.to_string()), v.min.map(fmt_real), v.max.map(fmt_real))
+            }
+            Fmi3Type::Enumeration => {
+                (v.enumeration.as_ref().map(|e| e.type_name.clone()), v.min.map(integer), v.max.map(integer))
+            }
+            _ => (None, v.min.map(integer), v.max.map(integer)),
+        };
+        let a = Attrs {
+            name: v.name.clone(),
+            vr: fmi3::vr(v),
+            description: Some(v.description.clone()),
+            causality: v.causality.as_str(),
+            variability: v.variability.as_str(),
+            initial: v.initial.map(Initial::as_str),
+            declared_type,
+            // The unit comes with the declared type (its Float64Type): FMI 3.0 inherits it.
+            unit: None,
+            min,
+            max,
+            start,
+            derivative: v.derivative_of.as_ref().and_then(|s| info.by_name(s)).map(fmi3::vr),
+        };
+        vars.push(match ty {
+            Fmi3Type::Float64 => Var::Float64(a),
+            Fmi3Type::Int32 => Var::Int32(a),
+            Fmi3Type::Enumeration => Var::Enumeration(a),
+            Fmi3Type::Boolean => Var::Boolean(a),
+            Fmi3Type::String => unreachable!("handled above"),
+        });
+    }
+
+    // The order of the schema: Output*, ContinuousStateDerivative*, InitialUnknown*. The rules of
+    // membership are those of FMI 2.0 (section 2.2.8), which FMI 3.0 (section 2.4.8) keeps.
+    let mut outputs = Vec::new();
+    let mut derivatives = Vec::new();
+    let mut initial = Vec::new();
+    let states: Vec<&str> = info.variables.iter().filter_map(|v| v.derivative_of.as_deref()).collect();
+    for v in &info.variables {
+        let vr = fmi3::vr(v);
+        if v.causality == Causality::Output {
+            outputs.push(Element::Output(UnknownAttrs { vr, dependencies: deps(info, &v.depends_on) }));
+        }
+        if v.derivative_of.is_some() {
+            derivatives.push(Element::ContinuousStateDerivative(UnknownAttrs { vr, dependencies: None }));
+        }
+        let calc = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
+        let is_state_or_der = v.derivative_of.is_some() || states.contains(&v.name.as_str());
+        if (v.causality == Causality::Output && calc)
+            || v.causality == Causality::CalculatedParameter
+            || (is_state_or_der && calc)
+        {
+            initial.push(Element::InitialUnknown(UnknownAttrs { vr, dependencies: deps(info, &v.initial_depends_on) }));
+        }
+    }
+    let mut unknowns = outputs;
+    unknowns.extend(derivatives);
+    unknowns.extend(initial);
+
+    let doc = Fmd {
+        fmi_version: "3.0",
+        model_name: info.model_identifier.to_string(),
+        token: info.guid(),
+        description: info.description.clone(),
+        version: info.version.to_string(),
+        license: "MIT OR Apache-2.0",
+        generation_tool: info.generation_tool.clone(),
+        naming: "structured",
+        cosim: CoSim {
+            model_identifier: info.model_identifier.to_string(),
+            needs_execution_tool: false,
+            once: c.can_be_instantiated_only_once_per_process,
+            get_set: c.can_get_and_set_fmu_state,
+            serialize: c.can_serialize_fmu_state,
+            dir_der: c.provides_directional_derivative,
+            adj_der: false,
+            variable_step: c.can_handle_variable_communication_step_size,
+            max_der: c.max_output_derivative_order,
+            intermediate_update: false,
+            might_return_early: false,
+            return_early: false,
+            event_mode: false,
+            evaluate_discrete: false,
+        },
+        units: if used.is_empty() {
+            None
+        } else {
+            Some(Units {
+                units: used
+                    .iter()
+                    .map(|u| Unit { name: u.name, base: BaseUnit { kg: u.kg, m: u.m, s: u.s, a: u.a, rad: u.rad } })
+                    .collect(),
+            })
+        },
+        types: if types.is_empty() { None } else { Some(TypeDefinitions { types }) },
+        log_categories: LogCategories {
+            categories: LOG_CATEGORIES.iter().map(|(n, d)| Category { name: n, description: d }).collect(),
+        },
+        default_experiment: DefExp {
+            start: fmt_real(info.default_experiment.start_time),
+            stop: fmt_real(info.default_experiment.stop_time),
+            tolerance: info.default_experiment.tolerance.map(fmt_real),
+            step: fmt_real(info.default_experiment.step_size),
+        },
+        model_variables: ModelVariables { vars },
+        model_structure: ModelStructure { unknowns },
+    };
+    let mut body = String::new();
+    let mut ser = quick_xml::se::Serializer::new(&mut body);
+    ser.indent(' ', 2);
+    doc.serialize(ser).map_err(|e| format!("XML serialisation failed: {e}"))?;
+    Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
+}

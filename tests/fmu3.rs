@@ -1,0 +1,381 @@
+//! Test support for the FMI 3.0 interface of the FMUs: the FMI 3.0 texts of each model (asked from
+//! its library, as packaging does), .fmu files in the FMI 3.0 layout, and a raw FMI 3.0 binding
+//! (libloading) whose fmi3LogMessageCallback records every message in the Log passed as the
+//! instanceEnvironment.
+
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
+
+use std::collections::HashMap;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
+
+use crate::fmu::{lib_dir, lib_of, lib_path, manifest, Log, ModelTexts, OK};
+
+/// The models built for FMI 3.0, in manifest order.
+pub fn all3() -> Vec<&'static str> {
+    manifest().names_for(3)
+}
+
+fn texts3() -> &'static HashMap<String, ModelTexts> {
+    static T: OnceLock<HashMap<String, ModelTexts>> = OnceLock::new();
+    T.get_or_init(|| {
+        let mut m = HashMap::new();
+        for (lib, names) in manifest().libraries() {
+            let names: Vec<&str> =
+                names.into_iter().filter(|n| manifest().get(n).is_some_and(|f| f.has_fmi(3))).collect();
+            for t in
+                fmu_packaging::models_as_listed_for(&lib_dir().join(lib), &names, 3).unwrap_or_else(|e| panic!("{e}"))
+            {
+                m.insert(t.identifier.clone(), t);
+            }
+        }
+        m
+    })
+}
+
+/// The FMI 3.0 texts of a model (modelDescription.xml, instantiation token, documentation).
+pub fn texts3_of(model: &str) -> &'static ModelTexts {
+    texts3().get(model).unwrap_or_else(|| panic!("no FMI 3.0 model {model}"))
+}
+
+pub fn token(model: &str) -> &'static str {
+    &texts3_of(model).guid
+}
+
+/// The FMI 3.0 value reference of variable `name`, read from the FMI 3.0 modelDescription.xml.
+pub fn vr3(model: &str, name: &str) -> u32 {
+    let xml = &texts3_of(model).xml;
+    let key = format!("name=\"{}\" valueReference=\"", name.replace('&', "&amp;"));
+    let i = xml.find(&key).unwrap_or_else(|| panic!("{model} has no variable {name}")) + key.len();
+    let j = xml[i..].find('"').unwrap() + i;
+    xml[i..j].parse().unwrap()
+}
+
+/// The value references of the `<Float64>` variables of a model other than `time`, in order.
+pub fn float64_vrs(model: &str) -> Vec<u32> {
+    let xml = &texts3_of(model).xml;
+    let mut out = Vec::new();
+    for part in xml.split("<Float64 name=\"").skip(1) {
+        if part.starts_with("time\"") {
+            continue;
+        }
+        let key = "valueReference=\"";
+        let i = part.find(key).unwrap() + key.len();
+        let j = part[i..].find('"').unwrap() + i;
+        out.push(part[i..j].parse().unwrap());
+    }
+    out
+}
+
+/// The FMI 3.0 .fmu of a model, written once per test process into
+/// `<temp dir>/fivebar-fmu3-test-<pid>/fmi3/`.
+pub fn fmu3_file(model: &str) -> PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    static LOCK: Mutex<()> = Mutex::new(());
+    let dir = DIR.get_or_init(|| {
+        let d = std::env::temp_dir().join(format!("fivebar-fmu3-test-{}", std::process::id()));
+        std::fs::create_dir_all(&d).expect("create fmu3-test dir");
+        d
+    });
+    let _g = LOCK.lock().unwrap();
+    let path = dir.join("fmi3").join(format!("{model}.fmu"));
+    if !path.exists() {
+        let so = std::fs::read(lib_path(model)).expect("read library");
+        fmu_packaging::write_fmu(dir, &so, texts3_of(model)).expect("write fmu");
+    }
+    path
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raw binding.
+// ---------------------------------------------------------------------------------------------
+
+pub type Inst = *mut c_void;
+type LogFn = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
+
+/// fmi3LogMessageCallback: records into the Log behind `env` (the instanceEnvironment).
+unsafe extern "C" fn record3(env: *mut c_void, status: c_int, category: *const c_char, message: *const c_char) {
+    let s =
+        |p: *const c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
+    if env.is_null() {
+        return;
+    }
+    let log = &*(env as *const Log);
+    log.entries.lock().unwrap().push(crate::fmu::Entry {
+        instance: String::new(),
+        status,
+        category: s(category),
+        message: s(message),
+    });
+}
+
+macro_rules! api3 {
+    ($($field:ident : $sym:literal : $ty:ty),* $(,)?) => {
+        /// The fmi3* functions of one library.
+        pub struct Api3 {
+            _lib: libloading::Library,
+            $(pub $field: $ty,)*
+        }
+        impl Api3 {
+            pub fn load(path: &std::path::Path) -> Api3 {
+                unsafe {
+                    let lib = libloading::Library::new(path).unwrap_or_else(|e| panic!("load {}: {e}", path.display()));
+                    $(let $field: $ty = *lib.get::<$ty>($sym).unwrap_or_else(|e| panic!("{}: {e}", stringify!($sym)));)*
+                    Api3 { _lib: lib, $($field,)* }
+                }
+            }
+        }
+    };
+}
+
+type Vr = u32;
+api3! {
+    get_version: b"fmi3GetVersion": unsafe extern "C" fn() -> *const c_char,
+    set_debug_logging: b"fmi3SetDebugLogging": unsafe extern "C" fn(Inst, bool, usize, *const *const c_char) -> c_int,
+    instantiate_me: b"fmi3InstantiateModelExchange": unsafe extern "C" fn(*const c_char, *const c_char, *const c_char, bool, bool, *mut c_void, Option<LogFn>) -> Inst,
+    instantiate_cs: b"fmi3InstantiateCoSimulation": unsafe extern "C" fn(*const c_char, *const c_char, *const c_char, bool, bool, bool, bool, *const Vr, usize, *mut c_void, Option<LogFn>, *const c_void) -> Inst,
+    free_instance: b"fmi3FreeInstance": unsafe extern "C" fn(Inst),
+    enter_initialization_mode: b"fmi3EnterInitializationMode": unsafe extern "C" fn(Inst, bool, f64, f64, bool, f64) -> c_int,
+    exit_initialization_mode: b"fmi3ExitInitializationMode": unsafe extern "C" fn(Inst) -> c_int,
+    enter_event_mode: b"fmi3EnterEventMode": unsafe extern "C" fn(Inst) -> c_int,
+    enter_step_mode: b"fmi3EnterStepMode": unsafe extern "C" fn(Inst) -> c_int,
+    terminate: b"fmi3Terminate": unsafe extern "C" fn(Inst) -> c_int,
+    reset: b"fmi3Reset": unsafe extern "C" fn(Inst) -> c_int,
+    get_float64: b"fmi3GetFloat64": unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64, usize) -> c_int,
+    set_float64: b"fmi3SetFloat64": unsafe extern "C" fn(Inst, *const Vr, usize, *const f64, usize) -> c_int,
+    get_int32: b"fmi3GetInt32": unsafe extern "C" fn(Inst, *const Vr, usize, *mut i32, usize) -> c_int,
+    get_int64: b"fmi3GetInt64": unsafe extern "C" fn(Inst, *const Vr, usize, *mut i64, usize) -> c_int,
+    set_int64: b"fmi3SetInt64": unsafe extern "C" fn(Inst, *const Vr, usize, *const i64, usize) -> c_int,
+    get_boolean: b"fmi3GetBoolean": unsafe extern "C" fn(Inst, *const Vr, usize, *mut bool, usize) -> c_int,
+    set_boolean: b"fmi3SetBoolean": unsafe extern "C" fn(Inst, *const Vr, usize, *const bool, usize) -> c_int,
+    get_uint16: b"fmi3GetUInt16": unsafe extern "C" fn(Inst, *const Vr, usize, *mut u16, usize) -> c_int,
+    get_fmu_state: b"fmi3GetFMUState": unsafe extern "C" fn(Inst, *mut *mut c_void) -> c_int,
+    set_fmu_state: b"fmi3SetFMUState": unsafe extern "C" fn(Inst, *mut c_void) -> c_int,
+    free_fmu_state: b"fmi3FreeFMUState": unsafe extern "C" fn(Inst, *mut *mut c_void) -> c_int,
+    serialized_fmu_state_size: b"fmi3SerializedFMUStateSize": unsafe extern "C" fn(Inst, *mut c_void, *mut usize) -> c_int,
+    serialize_fmu_state: b"fmi3SerializeFMUState": unsafe extern "C" fn(Inst, *mut c_void, *mut u8, usize) -> c_int,
+    deserialize_fmu_state: b"fmi3DeserializeFMUState": unsafe extern "C" fn(Inst, *const u8, usize, *mut *mut c_void) -> c_int,
+    do_step: b"fmi3DoStep": unsafe extern "C" fn(Inst, f64, f64, bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
+    set_time: b"fmi3SetTime": unsafe extern "C" fn(Inst, f64) -> c_int,
+    get_clock: b"fmi3GetClock": unsafe extern "C" fn(Inst, *const Vr, usize, *mut bool) -> c_int,
+}
+
+/// The raw FMI 3.0 API of the library serving `model` (each library loaded once per process).
+pub fn api3(model: &str) -> &'static Api3 {
+    static APIS: OnceLock<HashMap<&'static str, Api3>> = OnceLock::new();
+    let apis = APIS
+        .get_or_init(|| manifest().libraries().into_iter().map(|(l, _)| (l, Api3::load(&lib_dir().join(l)))).collect());
+    &apis[lib_of(model)]
+}
+
+/// The outputs of fmi3DoStep besides its status.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    pub event_handling_needed: bool,
+    pub terminate_simulation: bool,
+    pub early_return: bool,
+    pub last_successful_time: f64,
+}
+
+/// An FMI 3.0 co-simulation instance created through the raw API, with its own message log
+/// (the instanceEnvironment); freed on drop.
+pub struct Instance3 {
+    pub model: String,
+    pub api: &'static Api3,
+    pub c: Inst,
+    pub log: Box<Log>,
+}
+
+unsafe impl Send for Instance3 {}
+
+impl Instance3 {
+    /// Instantiates `model` for co-simulation with its token and a recording logger.
+    pub fn new(model: &str, name: &str) -> Instance3 {
+        Self::try_new(model, name, token(model), false, false)
+            .unwrap_or_else(|log| panic!("instantiate {model}: {}", log.all()))
+    }
+
+    /// fmi3InstantiateCoSimulation with the given token; on NULL returns the log.
+    pub fn try_new(
+        model: &str,
+        name: &str,
+        token: &str,
+        logging_on: bool,
+        event_mode_used: bool,
+    ) -> Result<Instance3, Box<Log>> {
+        let api = api3(model);
+        let log = Box::<Log>::default();
+        let n = CString::new(name).unwrap();
+        let t = CString::new(token).unwrap();
+        let env = &*log as *const Log as *mut c_void;
+        let c = unsafe {
+            (api.instantiate_cs)(
+                n.as_ptr(),
+                t.as_ptr(),
+                std::ptr::null(),
+                false,
+                logging_on,
+                event_mode_used,
+                false,
+                std::ptr::null(),
+                0,
+                env,
+                Some(record3),
+                std::ptr::null(),
+            )
+        };
+        if c.is_null() {
+            return Err(log);
+        }
+        Ok(Instance3 { model: model.to_string(), api, c, log })
+    }
+
+    /// fmi3InstantiateModelExchange with the model's token and a recording logger: the instance
+    /// (NULL for a co-simulation-only FMU) and the log.
+    pub fn try_model_exchange(model: &str) -> (Inst, Box<Log>) {
+        let api = api3(model);
+        let log = Box::<Log>::default();
+        let n = CString::new("me").unwrap();
+        let t = CString::new(token(model)).unwrap();
+        let env = &*log as *const Log as *mut c_void;
+        let c =
+            unsafe { (api.instantiate_me)(n.as_ptr(), t.as_ptr(), std::ptr::null(), false, false, env, Some(record3)) };
+        (c, log)
+    }
+
+    pub fn vr(&self, name: &str) -> u32 {
+        vr3(&self.model, name)
+    }
+    pub fn enter_init(&self, start: f64) -> c_int {
+        unsafe { (self.api.enter_initialization_mode)(self.c, false, 0.0, start, false, 0.0) }
+    }
+    pub fn exit_init(&self) -> c_int {
+        unsafe { (self.api.exit_initialization_mode)(self.c) }
+    }
+    /// Enter and exit initialization at t = 0; panics with the log if either fails.
+    pub fn init(&self) {
+        assert_eq!(self.enter_init(0.0), OK, "{}", self.log.all());
+        assert_eq!(self.exit_init(), OK, "{}", self.log.all());
+    }
+    pub fn set_reals(&self, names: &[&str], values: &[f64]) -> c_int {
+        let vrs: Vec<u32> = names.iter().map(|n| self.vr(n)).collect();
+        unsafe { (self.api.set_float64)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len()) }
+    }
+    pub fn set_real(&self, name: &str, value: f64) -> c_int {
+        self.set_reals(&[name], &[value])
+    }
+    pub fn set_enum(&self, name: &str, value: i64) -> c_int {
+        let vr = [self.vr(name)];
+        unsafe { (self.api.set_int64)(self.c, vr.as_ptr(), 1, &value, 1) }
+    }
+    pub fn get_enum(&self, name: &str) -> (c_int, i64) {
+        let vr = [self.vr(name)];
+        let mut v = -1i64;
+        let s = unsafe { (self.api.get_int64)(self.c, vr.as_ptr(), 1, &mut v, 1) };
+        (s, v)
+    }
+    pub fn set_boolean(&self, name: &str, value: bool) -> c_int {
+        let vr = [self.vr(name)];
+        unsafe { (self.api.set_boolean)(self.c, vr.as_ptr(), 1, &value, 1) }
+    }
+    pub fn get_vrs(&self, vrs: &[u32]) -> (c_int, Vec<f64>) {
+        let mut v = vec![f64::NAN; vrs.len()];
+        let s = unsafe { (self.api.get_float64)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr(), v.len()) };
+        (s, v)
+    }
+    /// Gets Float64 values by name, panicking with the log unless fmi3OK.
+    pub fn reals(&self, names: &[&str]) -> Vec<f64> {
+        let vrs: Vec<u32> = names.iter().map(|n| self.vr(n)).collect();
+        let (s, v) = self.get_vrs(&vrs);
+        assert_eq!(s, OK, "fmi3GetFloat64 {names:?}: {}", self.log.all());
+        v
+    }
+    pub fn real(&self, name: &str) -> f64 {
+        self.reals(&[name])[0]
+    }
+    /// Every Float64 variable but time (value references 0..n: the FMI 2.0 Real ones), as bits.
+    pub fn all_real_bits(&self) -> Vec<u64> {
+        let vrs = float64_vrs(&self.model);
+        let (s, v) = self.get_vrs(&vrs);
+        assert_eq!(s, OK, "{}", self.log.all());
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+    pub fn step_info(&self, t: f64, h: f64) -> (c_int, StepInfo) {
+        let mut i = StepInfo { last_successful_time: f64::NAN, ..Default::default() };
+        let s = unsafe {
+            (self.api.do_step)(
+                self.c,
+                t,
+                h,
+                true,
+                &mut i.event_handling_needed,
+                &mut i.terminate_simulation,
+                &mut i.early_return,
+                &mut i.last_successful_time,
+            )
+        };
+        (s, i)
+    }
+    pub fn step(&self, t: f64, h: f64) -> c_int {
+        self.step_info(t, h).0
+    }
+    pub fn terminate(&self) -> c_int {
+        unsafe { (self.api.terminate)(self.c) }
+    }
+    pub fn reset(&self) -> c_int {
+        unsafe { (self.api.reset)(self.c) }
+    }
+    pub fn get_state(&self) -> (c_int, *mut c_void) {
+        let mut s = std::ptr::null_mut();
+        let st = unsafe { (self.api.get_fmu_state)(self.c, &mut s) };
+        (st, s)
+    }
+    pub fn set_state(&self, s: *mut c_void) -> c_int {
+        unsafe { (self.api.set_fmu_state)(self.c, s) }
+    }
+    pub fn free_state(&self, s: &mut *mut c_void) -> c_int {
+        unsafe { (self.api.free_fmu_state)(self.c, s) }
+    }
+    /// The serialized bytes of FMU state `s`.
+    pub fn serialize(&self, s: *mut c_void) -> Vec<u8> {
+        let mut n = 0usize;
+        assert_eq!(unsafe { (self.api.serialized_fmu_state_size)(self.c, s, &mut n) }, OK, "{}", self.log.all());
+        let mut b = vec![0u8; n];
+        assert_eq!(unsafe { (self.api.serialize_fmu_state)(self.c, s, b.as_mut_ptr(), n) }, OK, "{}", self.log.all());
+        b
+    }
+    pub fn deserialize(&self, bytes: &[u8]) -> (c_int, *mut c_void) {
+        let mut s = std::ptr::null_mut();
+        let st = unsafe { (self.api.deserialize_fmu_state)(self.c, bytes.as_ptr(), bytes.len(), &mut s) };
+        (st, s)
+    }
+    /// The messages logged with status Warning or worse.
+    pub fn problems(&self) -> String {
+        self.log
+            .entries
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|e| e.status > OK)
+            .map(|e| e.message.clone())
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
+
+impl Drop for Instance3 {
+    fn drop(&mut self) {
+        unsafe { (self.api.free_instance)(self.c) }
+    }
+}
+
+/// Asserts that `status` is fmi3Error or fmi3Discard and that the log says every word of `words`.
+pub fn assert_fails3(i: &Instance3, status: c_int, words: &[&str]) {
+    assert!(status > crate::fmu::WARNING, "expected a failure, got {status}: {}", i.log.all());
+    let p = i.problems();
+    for w in words {
+        assert!(p.contains(w), "log lacks {w:?}:\n{p}");
+    }
+    assert!(!p.contains("fmi2"), "an FMI 3.0 message names an FMI 2.0 function:\n{p}");
+}
