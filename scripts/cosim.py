@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--deadzone", action="store_true",
                     help="give the motor the backlash voltage dead zone that the controller's compensation "
                          "(section 5.1) inverts (motor.backlash=1): the chapter-5 virtual experiment")
+    ap.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                    help="FMI version of the FMUs: 2 (target/fmu/*.fmu) or 3 (target/fmu/fmi3/*.fmu); "
+                         "both give the same signals bit for bit")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--json", action="store_true", help="also print the norms and timings as JSON")
@@ -71,7 +74,7 @@ def thesis_cell(args) -> str | None:
 
 
 def run(args) -> dict:
-    loop = ClosedLoop(args.controller)
+    loop = ClosedLoop(args.controller, fmi=args.fmi)
     params = base_params(loop, task=args.task, radius=args.radius, frequency=args.frequency,
                          load_g=args.load, formulation=args.formulation)
     if args.task == "setpoint":
@@ -100,6 +103,8 @@ def run(args) -> dict:
         f = float(params["controller"].get(nf, loop.ctrl.start_value(nf)))
         desc += f" r={r:g} m f={f:g} Hz"
     desc += f", load {args.load:g} g, plant {args.formulation}" + (", motor dead zone" if args.deadzone else "")
+    if args.fmi == 3:
+        desc += ", FMI 3.0"
     res.meta["title"] = desc
     stem = args.stem or (f"{args.controller}_{args.task}"
                          + (f"_r{args.radius:g}_f{args.frequency:g}" if args.task == "circle" and args.radius

@@ -1,6 +1,9 @@
 """FMU handling for the closed loop: locate, extract (cached), read the
 modelDescription, instantiate once, set parameters by name, and fast
-get/set/doStep through raw ctypes prototypes.
+get/set/doStep through raw ctypes prototypes -- through FMI 2.0
+(target/fmu/<name>.fmu, fmpy's FMU2Slave) or FMI 3.0 (target/fmu/fmi3/<name>.fmu,
+FMU3Slave; same model names and variable names, Float64 value references equal
+to the FMI 2.0 Real ones, the enumerations set as Int64).
 
 Speed: fmpy's FMU2Slave.getReal/setReal allocate ctypes arrays and Python
 lists on every call. The closed loop instead calls the FMI functions of the
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import collections
 import ctypes
+import functools
 import os
 import shutil
 import tempfile
@@ -23,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
 
 from . import manifest as _manifest
 
@@ -77,9 +82,14 @@ class FMUError(RuntimeError):
     pass
 
 
-def fmu_path(name: str) -> Path:
-    """Path of target/fmu/<name>.fmu; a clear error when it is missing."""
+def fmu_path(name: str, fmi: int = 2) -> Path:
+    """Path of target/fmu/<name>.fmu (FMI 2.0) or target/fmu/fmi3/<name>.fmu (FMI 3.0); a clear
+    error when it is missing."""
+    if fmi not in (2, 3):
+        raise FMUError(f"FMI version {fmi} is not built; use 2 or 3")
     d = globals()["FMU_DIR"]  # may be redirected at run time (runner.run_case on a Dask worker)
+    if fmi == 3:
+        d = d / "fmi3"
     p = d / f"{name}.fmu"
     if not p.is_file():
         have = sorted(x.name for x in d.glob("*.fmu")) if d.is_dir() else []
@@ -124,6 +134,13 @@ _PROTO = {
     "fmi2GetInteger": (ctypes.c_int, [_VP, _VP, ctypes.c_size_t, _VP]),
     "fmi2SetInteger": (ctypes.c_int, [_VP, _VP, ctypes.c_size_t, _VP]),
     "fmi2DoStep": (ctypes.c_int, [_VP, ctypes.c_double, ctypes.c_double, ctypes.c_int]),
+}
+# FMI 3.0: get/set take nValues after the values; fmi3DoStep returns four flags through pointers
+_PROTO3 = {
+    "fmi3GetFloat64": (ctypes.c_int, [_VP, _VP, ctypes.c_size_t, _VP, ctypes.c_size_t]),
+    "fmi3SetFloat64": (ctypes.c_int, [_VP, _VP, ctypes.c_size_t, _VP, ctypes.c_size_t]),
+    "fmi3DoStep": (ctypes.c_int, [_VP, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+                                  _VP, _VP, _VP, _VP]),
 }
 
 
@@ -176,17 +193,32 @@ class Var:
     max: float | None = None
 
 
-class FMU:
-    """One instantiated co-simulation FMU, reusable across runs (fmi2Reset)."""
+def _log_message3(store, instance_name: str):
+    """An fmi3LogMessageCallback keeping the FMU's messages in `store`, labelled like the FMI 2.0
+    ones (FMI 3.0 passes no instance name: the callback knows it)."""
+    def log(env, status, category, message):
+        lab = _LABEL[status] if 0 <= status < len(_LABEL) else str(status)
+        store.append(f"[{lab}] {instance_name}: {(message or b'').decode(errors='replace')}")
+    return log
 
-    def __init__(self, name: str, role: str, instance_name: str | None = None, path: Path | None = None):
+
+class FMU:
+    """One instantiated co-simulation FMU, reusable across runs (fmi2Reset / fmi3Reset).
+
+    fmi = 2 or 3: the version it is driven through (the FMU file of that version). The methods
+    below (set_value, get_reals, enter_initialization, ..., fast_get/fast_set/fast_step) are the
+    same for both."""
+
+    def __init__(self, name: str, role: str, instance_name: str | None = None, path: Path | None = None,
+                 fmi: int = 2):
         self.name = name
         self.role = role
-        self.path = Path(path) if path else fmu_path(name)
+        self.fmi = fmi
+        self.path = Path(path) if path else fmu_path(name, fmi)
         self.dir = extract(self.path)
         self.md = read_model_description(self.dir)
-        if self.md.fmiVersion != "2.0" or self.md.coSimulation is None:
-            raise FMUError(f"{self.path}: not an FMI 2.0 co-simulation FMU")
+        if self.md.fmiVersion != f"{fmi}.0" or self.md.coSimulation is None:
+            raise FMUError(f"{self.path}: not an FMI {fmi}.0 co-simulation FMU")
         self.vars: dict[str, Var] = {}
         for v in self.md.modelVariables:
             unit = None
@@ -195,20 +227,27 @@ class FMU:
             if getattr(v, "unit", None):
                 unit = v.unit
             lo, hi = (_bound(v, k) for k in ("min", "max"))
-            self.vars[v.name] = Var(v.name, v.valueReference, v.type, v.causality,
+            # one type vocabulary for both versions: FMI 3.0's Float64 and Int32 are FMI 2.0's
+            # Real and Integer (the enumerations are Enumeration in both)
+            vtype = {"Float64": "Real", "Int32": "Integer"}.get(v.type, v.type)
+            self.vars[v.name] = Var(v.name, v.valueReference, vtype, v.causality,
                                     v.variability, v.start, v.description, unit, lo, hi)
         self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
         self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
         self.parameters = [v.name for v in self.md.modelVariables if v.causality == "parameter"]
-        self.slave = FMU2Slave(guid=self.md.guid,
-                               unzipDirectory=self.dir,
-                               modelIdentifier=self.md.coSimulation.modelIdentifier,
-                               instanceName=instance_name or name)
-        self._callbacks = _callbacks(_LOG)
-        self.slave.instantiate(loggingOn=False, callbacks=self._callbacks)
+        slave = FMU2Slave if fmi == 2 else FMU3Slave
+        self.slave = slave(guid=self.md.guid,
+                           unzipDirectory=self.dir,
+                           modelIdentifier=self.md.coSimulation.modelIdentifier,
+                           instanceName=instance_name or name)
+        if fmi == 2:
+            self._callbacks = _callbacks(_LOG)
+            self.slave.instantiate(loggingOn=False, callbacks=self._callbacks)
+        else:
+            self.slave.instantiate(loggingOn=False, logMessage=_log_message3(_LOG, self.slave.instanceName))
         lib = self.slave.dll
         self._f = {}
-        for fname, (res, args) in _PROTO.items():
+        for fname, (res, args) in (_PROTO if fmi == 2 else _PROTO3).items():
             f = getattr(lib, fname)
             # a private function object so fmpy's own prototypes stay intact
             f = ctypes.CFUNCTYPE(res, *args)(ctypes.cast(f, ctypes.c_void_p).value)
@@ -245,11 +284,14 @@ class FMU:
                                f"[{'-inf' if v.min is None else v.min}, {'inf' if v.max is None else v.max}]"
                                f"{unit} of its modelDescription; give a value in that range")
         if v.type == "Real":
-            self.slave.setReal([v.vr], [fv])
+            self.set_reals([v.vr], [fv])
         elif v.type in ("Integer", "Enumeration"):
             if fv != int(fv):
                 raise FMUError(f"{self.name}.{name} is an Integer, got {value}")
-            self.slave.setInteger([v.vr], [int(fv)])
+            if self.fmi == 2:
+                self.slave.setInteger([v.vr], [int(fv)])
+            else:
+                self.slave.setInt64([v.vr], [int(fv)])
         elif v.type == "Boolean":
             if isinstance(value, str):
                 value = value.strip().lower() in ("1", "true", "yes", "on")
@@ -262,9 +304,9 @@ class FMU:
     def get_value(self, name: str):
         v = self.var(name)
         if v.type == "Real":
-            return self.slave.getReal([v.vr])[0]
+            return self.get_reals([v.vr])[0]
         if v.type in ("Integer", "Enumeration"):
-            return self.slave.getInteger([v.vr])[0]
+            return (self.slave.getInteger if self.fmi == 2 else self.slave.getInt64)([v.vr])[0]
         if v.type == "Boolean":
             return self.slave.getBoolean([v.vr])[0]
         return self.slave.getString([v.vr])[0]
@@ -279,6 +321,27 @@ class FMU:
             return int(v.start)
         return v.start
 
+    # ---- version-independent calls ---------------------------------------------------
+    def get_reals(self, vrs) -> list:
+        """fmi2GetReal / fmi3GetFloat64."""
+        return list(self.slave.getReal(vrs) if self.fmi == 2 else self.slave.getFloat64(vrs))
+
+    def set_reals(self, vrs, values) -> None:
+        """fmi2SetReal / fmi3SetFloat64."""
+        (self.slave.setReal if self.fmi == 2 else self.slave.setFloat64)(list(vrs), list(values))
+
+    def enter_initialization(self, start: float, stop: float | None, tolerance: float | None = None) -> None:
+        """fmi2SetupExperiment + fmi2EnterInitializationMode / fmi3EnterInitializationMode."""
+        if self.fmi == 2:
+            self.slave.setupExperiment(tolerance=tolerance, startTime=start, stopTime=stop)
+            self.slave.enterInitializationMode()
+        else:
+            self.slave.enterInitializationMode(tolerance=tolerance, startTime=start, stopTime=stop)
+
+    def exit_initialization(self) -> None:
+        self.slave.exitInitializationMode()
+        self.state = "running"
+
     # ---- life cycle -------------------------------------------------------------
     def reset(self) -> None:
         """Back to the instantiated state with the default start values."""
@@ -291,10 +354,8 @@ class FMU:
     def initialize(self, params: dict, start: float, stop: float | None, tolerance: float | None = None):
         for k, val in params.items():
             self.set_value(k, val)
-        self.slave.setupExperiment(tolerance=tolerance, startTime=start, stopTime=stop)
-        self.slave.enterInitializationMode()
-        self.slave.exitInitializationMode()
-        self.state = "running"
+        self.enter_initialization(start, stop, tolerance)
+        self.exit_initialization()
 
     def free(self):
         try:
@@ -321,6 +382,37 @@ class FMU:
     def raw(self):
         return self._f
 
+    def fast_get(self):
+        """get(vrs, n, address): fmi2GetReal / fmi3GetFloat64 of this instance into memory."""
+        c = self.comp
+        if self.fmi == 2:
+            return functools.partial(self._f["fmi2GetReal"], c)
+        f = self._f["fmi3GetFloat64"]
+        return lambda vrs, n, a: f(c, vrs, n, a, n)
+
+    def fast_set(self):
+        """set(vrs, n, address): fmi2SetReal / fmi3SetFloat64 of this instance from memory."""
+        c = self.comp
+        if self.fmi == 2:
+            return functools.partial(self._f["fmi2SetReal"], c)
+        f = self._f["fmi3SetFloat64"]
+        return lambda vrs, n, a: f(c, vrs, n, a, n)
+
+    def fast_step(self):
+        """step(t, h): fmi2DoStep / fmi3DoStep (its flags into buffers of this instance; the FMUs
+        never request event handling or return early, terminateSimulation comes with fmi3Discard)."""
+        c = self.comp
+        if self.fmi == 2:
+            f2 = self._f["fmi2DoStep"]
+            return lambda t, h: f2(c, t, h, 1)
+        f3 = self._f["fmi3DoStep"]
+        flags = (ctypes.c_bool * 3)()
+        last = ctypes.c_double()
+        self._step_out = (flags, last)
+        a = ctypes.addressof(flags)
+        p = (a, a + 1, a + 2, ctypes.addressof(last))
+        return lambda t, h: f3(c, t, h, True, *p)
+
 
 def address(arr: np.ndarray, row: int = 0, col: int = 0) -> int:
     """Integer address of arr[row, col] (C-contiguous float64 2-D array)."""
@@ -332,13 +424,13 @@ class FMUPool:
     fmi2Reset between runs. Used by the Dask workers and the scripts."""
 
     def __init__(self):
-        self._inst: dict[tuple[str, str], FMU] = {}
+        self._inst: dict[tuple[str, str, int], FMU] = {}
 
-    def get(self, name: str, role: str) -> FMU:
-        key = (role, name)
+    def get(self, name: str, role: str, fmi: int = 2) -> FMU:
+        key = (role, name, fmi)
         f = self._inst.get(key)
         if f is None:
-            f = FMU(name, role)
+            f = FMU(name, role, fmi=fmi)
             self._inst[key] = f
         else:
             f.reset()

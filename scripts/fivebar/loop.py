@@ -90,15 +90,17 @@ class ClosedLoop:
     """Three FMU instances wired together (INTERFACE); reusable across runs.
 
     ClosedLoop(law) takes the workspace's FMUs of fmus.toml (law: ABS, BS, APD, PD) from a pool
-    (one instance per process, fmi2Reset between runs); ClosedLoop.from_fmus takes any three."""
+    (one instance per process, fmi2Reset between runs); fmi=3 takes their FMI 3.0 FMUs
+    (target/fmu/fmi3/), which give the same signals bit for bit. ClosedLoop.from_fmus takes any
+    three."""
 
-    def __init__(self, controller: str, fmu_pool=None):
+    def __init__(self, controller: str, fmu_pool=None, fmi: int = 2):
         m = manifest.load()
         if controller not in m.controllers:
             raise ValueError(f"controller must be one of {list(m.controllers)} (fmus.toml), got {controller!r}")
         p = fmu_pool or pool()
-        self._wire(p.get(m.plant, "plant"), p.get(m.motor, "motor"), p.get(m.controllers[controller], "controller"),
-                   controller)
+        self._wire(p.get(m.plant, "plant", fmi), p.get(m.motor, "motor", fmi),
+                   p.get(m.controllers[controller], "controller", fmi), controller)
 
     @classmethod
     def from_fmus(cls, plant: FMU, motor: FMU, controller: FMU, key: str | None = None) -> "ClosedLoop":
@@ -148,23 +150,18 @@ class ClosedLoop:
         pcols = _order(plant, "plant")
         ccols = _order(ctrl, "controller")
         mcols = _order(motor, "motor")
-        y0 = plant.slave.getReal([plant.var(c).vr for c in pcols])
+        y0 = plant.get_reals([plant.var(c).vr for c in pcols])
         for k, val in params.get("controller", {}).items():
             ctrl.set_value(k, val)
-        ctrl.slave.setupExperiment(tolerance=tolerance, startTime=0.0, stopTime=stop)
-        ctrl.slave.enterInitializationMode()
-        ctrl.slave.setReal([ctrl.var("q1").vr, ctrl.var("q2").vr], y0[0:2])
-        ctrl.slave.exitInitializationMode()
-        ctrl.state = "running"
-        va0 = ctrl.slave.getReal([ctrl.var("Va1").vr, ctrl.var("Va2").vr])
+        ctrl.enter_initialization(0.0, stop, tolerance)
+        ctrl.set_reals([ctrl.var("q1").vr, ctrl.var("q2").vr], y0[0:2])
+        ctrl.exit_initialization()
+        va0 = ctrl.get_reals([ctrl.var("Va1").vr, ctrl.var("Va2").vr])
         for k, val in params.get("motor", {}).items():
             motor.set_value(k, val)
-        motor.slave.setupExperiment(tolerance=tolerance, startTime=0.0, stopTime=stop)
-        motor.slave.enterInitializationMode()
-        motor.slave.setReal([motor.var(x).vr for x in ("Va1", "Va2", "w1", "w2")],
-                            list(va0) + list(y0[2:4]))
-        motor.slave.exitInitializationMode()
-        motor.state = "running"
+        motor.enter_initialization(0.0, stop, tolerance)
+        motor.set_reals([motor.var(x).vr for x in ("Va1", "Va2", "w1", "w2")], list(va0) + list(y0[2:4]))
+        motor.exit_initialization()
         t_init = time.perf_counter() - t_init0
 
         # -- preallocated records and value-reference arrays
@@ -179,10 +176,11 @@ class ClosedLoop:
         vr_m_w = motor.vr_array(["w1", "w2"])
         vr_p_in = plant.vr_array(["tau1", "tau2"])
         np_, nc, nm = len(pcols), len(ccols), len(mcols)
-        cp, cc, cm = plant.comp, ctrl.comp, motor.comp
-        get_p, set_p, step_p = plant.raw["fmi2GetReal"], plant.raw["fmi2SetReal"], plant.raw["fmi2DoStep"]
-        get_c, set_c, step_c = ctrl.raw["fmi2GetReal"], ctrl.raw["fmi2SetReal"], ctrl.raw["fmi2DoStep"]
-        get_m, set_m, step_m = motor.raw["fmi2GetReal"], motor.raw["fmi2SetReal"], motor.raw["fmi2DoStep"]
+        # get(vrs, n, address), set(vrs, n, address), step(t, h) of each instance, through the
+        # version's ctypes prototypes (FMU.fast_get/fast_set/fast_step)
+        get_p, set_p, step_p = plant.fast_get(), plant.fast_set(), plant.fast_step()
+        get_c, set_c, step_c = ctrl.fast_get(), ctrl.fast_set(), ctrl.fast_step()
+        get_m, set_m, step_m = motor.fast_get(), motor.fast_set(), motor.fast_step()
         baseP, baseC, baseM = P.ctypes.data, C.ctypes.data, M.ctypes.data
         sP, sC, sM = np_ * 8, nc * 8, nm * 8
         pc = time.perf_counter
@@ -203,19 +201,19 @@ class ClosedLoop:
                 aC = baseC + k * sC
                 aM = baseM + k * sM
                 a = pc()
-                s = get_p(cp, vr_p_out, np_, aP)
-                s |= set_c(cc, vr_c_in, 2, aP)
-                s |= get_c(cc, vr_c_out, nc, aC)
-                s |= set_m(cm, vr_m_va, 2, aC)
-                s |= set_m(cm, vr_m_w, 2, aP + 16)
-                s |= get_m(cm, vr_m_out, nm, aM)
-                s |= set_p(cp, vr_p_in, 2, aM)
+                s = get_p(vr_p_out, np_, aP)
+                s |= set_c(vr_c_in, 2, aP)
+                s |= get_c(vr_c_out, nc, aC)
+                s |= set_m(vr_m_va, 2, aC)
+                s |= set_m(vr_m_w, 2, aP + 16)
+                s |= get_m(vr_m_out, nm, aM)
+                s |= set_p(vr_p_in, 2, aM)
                 b = pc()
-                s |= step_c(cc, t, h, 1)
+                s |= step_c(t, h)
                 c = pc()
-                s |= step_m(cm, t, h, 1)
+                s |= step_m(t, h)
                 d = pc()
-                s |= step_p(cp, t, h, 1)
+                s |= step_p(t, h)
                 e = pc()
                 t_g += b - a
                 t_c += c - b
@@ -243,7 +241,7 @@ class ClosedLoop:
         timing["getset_s"] = t_g
         timing["doStep_total_s"] = t_c + t_m + t_p
         timing["python_s"] = wall - timing["doStep_total_s"] - t_g
-        meta = {"controller": self.controller_key, "h": h, "duration": n * h,
+        meta = {"controller": self.controller_key, "h": h, "duration": n * h, "fmi": plant.fmi,
                 "params": {r: dict(v) for r, v in params.items()}}
         return Result(tt, cols, data, timing, meta)
 
@@ -255,7 +253,7 @@ class ClosedLoop:
             return None
         ctrl.reset()
         ctrl.initialize(cparams, 0.0, stop, tolerance)
-        qd0 = ctrl.slave.getReal([ctrl.var("q1d").vr, ctrl.var("q2d").vr])
+        qd0 = ctrl.get_reals([ctrl.var("q1d").vr, ctrl.var("q2d").vr])
         ctrl.reset()
         return float(qd0[0]), float(qd0[1])
 

@@ -84,13 +84,12 @@ fn loop3(controller: &str, task: i32, formulation: i32, load: f64, steps: usize)
 
 #[test]
 fn closed_loop_through_fmi3_is_bit_identical_to_fmi2_for_every_controller() {
-    // (controller, task, formulation, load): the four laws, the four tasks, the three formulations.
-    let cases = [
-        ("AdaptiveBackstepping", 2, 1, 0.1),
-        ("Backstepping", 1, 2, 0.161),
-        ("AdaptivePD", 3, 3, 0.261),
-        ("PD", 4, 1, 0.1),
-    ];
+    // Each controller of the manifest with another (task, formulation, load): the four tasks and
+    // the three formulations are all covered.
+    let settings = [(2, 1, 0.1), (1, 2, 0.161), (3, 3, 0.261), (4, 1, 0.1)];
+    let cases: Vec<(&str, i32, i32, f64)> =
+        controllers().into_iter().zip(settings.iter().cycle()).map(|(c, &(t, f, l))| (c, t, f, l)).collect();
+    assert_eq!(cases.len(), 4, "the four control laws");
     for (ctl, task, form, load) in cases {
         let a = loop2(ctl, task, form, load, 400);
         let b = loop3(ctl, task, form, load, 400);
