@@ -1,8 +1,14 @@
-//! `fmu-cycles [--lib-dir DIR] [--cycles N] [--only NAME,...]`: for each FMU, N times
-//! fmi2Instantiate, SetupExperiment, Enter/ExitInitializationMode, 20 DoSteps with inputs set,
-//! Get/Serialize/DeSerialize/Set/FreeFMUstate, Terminate, FreeInstance, through the shared
-//! libraries. Run under `valgrind --leak-check=full` by `scripts/valgrind-fmus` (every cycle must
-//! leave 0 bytes definitely lost).
+//! `fmu-cycles [--lib-dir DIR] [--cycles N] [--only NAME,...] [--fmi 2|3] [--steps N]`: for each
+//! FMU, N times fmi2Instantiate, SetupExperiment, Enter/ExitInitializationMode, 20 DoSteps with
+//! inputs set, Get/Serialize/DeSerialize/Set/FreeFMUstate, Terminate, FreeInstance, through the
+//! shared libraries; with `--fmi 3` the same cycle through the FMI 3.0 functions
+//! (fmi3InstantiateCoSimulation, fmi3EnterInitializationMode, fmi3SetFloat64, fmi3DoStep,
+//! fmi3GetFMUState, ...). Run under `valgrind --leak-check=full` by `scripts/valgrind-fmus` (every
+//! cycle must leave 0 bytes definitely lost).
+//!
+//! `--steps N` instead runs one instance of each FMU for N communication steps (set the first
+//! input, step, get every output), for the per-step instruction counts of docs/fmi.md
+//! (`valgrind --tool=callgrind` at two N; the difference cancels the set-up).
 
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::PathBuf;
@@ -39,6 +45,38 @@ unsafe extern "C" fn logger(
     }
 }
 
+/// The library at `path` and its models' (identifier, GUID, modelDescription.xml) of FMI
+/// version `fmi`, from `fivebar_fmi<fmi>_model_text`.
+///
+/// # Safety
+/// Loads and calls into the library.
+unsafe fn load(path: &std::path::Path, fmi: u8) -> (libloading::Library, Vec<(String, String, String)>) {
+    let l = libloading::Library::new(path).expect("load");
+    let (count_sym, text_sym) = match fmi {
+        2 => (&b"fivebar_fmi2_model_count"[..], &b"fivebar_fmi2_model_text"[..]),
+        _ => (&b"fivebar_fmi3_model_count"[..], &b"fivebar_fmi3_model_text"[..]),
+    };
+    let count = *l.get::<unsafe extern "C" fn() -> c_int>(count_sym).expect("count");
+    let text = *l.get::<unsafe extern "C" fn(c_int, c_int) -> *const c_char>(text_sym).expect("text");
+    let get = |i: c_int, w: c_int| CStr::from_ptr(text(i, w)).to_string_lossy().into_owned();
+    let models = (0..count()).map(|i| (get(i, 0), get(i, 1), get(i, 2))).collect();
+    (l, models)
+}
+
+/// The value references of the outputs of a modelDescription.xml (of either version: the
+/// valueReference attribute precedes causality in the element).
+fn outputs(xml: &str) -> Vec<u32> {
+    let key = "valueReference=\"";
+    xml.split('<')
+        .filter(|tag| tag.contains("causality=\"output\""))
+        .filter_map(|tag| {
+            let i = tag.find(key)? + key.len();
+            let j = tag[i..].find('"')? + i;
+            tag[i..j].parse().ok()
+        })
+        .collect()
+}
+
 /// The value reference of the first input of a modelDescription.xml.
 fn first_input(xml: &str) -> Option<u32> {
     let c = xml.find("causality=\"input\"")?;
@@ -48,20 +86,29 @@ fn first_input(xml: &str) -> Option<u32> {
     xml[i..j].parse().ok()
 }
 
+mod fmi3;
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let mut lib_dir = PathBuf::from("target/release");
     let mut cycles = 1000usize;
     let mut only: Option<Vec<String>> = None;
+    let mut fmi = 2u8;
+    let mut steps: Option<usize> = None;
     let mut i = 1;
     while i + 1 < args.len() {
         match args[i].as_str() {
             "--lib-dir" => lib_dir = PathBuf::from(&args[i + 1]),
             "--cycles" => cycles = args[i + 1].parse().expect("--cycles N"),
             "--only" => only = Some(args[i + 1].split(',').map(str::to_string).collect()),
+            "--fmi" => fmi = args[i + 1].parse().expect("--fmi 2|3"),
+            "--steps" => steps = Some(args[i + 1].parse().expect("--steps N")),
             a => panic!("unknown argument {a}"),
         }
         i += 2;
+    }
+    if fmi == 3 {
+        std::process::exit(fmi3::run(&lib_dir, cycles, only.as_deref(), steps));
     }
     let log: LoggerFn = unsafe { std::mem::transmute(logger as unsafe extern "C" fn(_, _, _, _, _)) };
     let cb =
@@ -77,14 +124,7 @@ fn main() {
             // Loaded once and never unloaded: memory the libraries keep in statics (their
             // variable tables) stays reachable, so valgrind's "definitely lost" counts only
             // real leaks of the instances.
-            let l = libloading::Library::new(&path).expect("load");
-            let count = *l.get::<unsafe extern "C" fn() -> c_int>(b"fivebar_fmi2_model_count").expect("count");
-            let text = *l
-                .get::<unsafe extern "C" fn(c_int, c_int) -> *const c_char>(b"fivebar_fmi2_model_text")
-                .expect("text");
-            let get = |i: c_int, w: c_int| CStr::from_ptr(text(i, w)).to_string_lossy().into_owned();
-            let models: Vec<(String, String, String)> =
-                (0..count()).map(|i| (get(i, 0), get(i, 1), get(i, 2))).collect();
+            let (l, models) = load(&path, 2);
             macro_rules! f {
                 ($n:literal, $t:ty) => {
                     *l.get::<$t>($n).expect(stringify!($n))
@@ -130,6 +170,27 @@ fn main() {
                 let input = [first_input(xml).expect("an input")];
                 let guid = CString::new(guid.clone()).unwrap();
                 let name = CString::new("cycle").unwrap();
+                if let Some(n) = steps {
+                    let outs = outputs(xml);
+                    let mut y = vec![0.0; outs.len()];
+                    let c = inst(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
+                    assert!(!c.is_null(), "{identifier}: instantiate failed");
+                    let mut st = setup(c, 0, 0.0, 0.0, 0, 0.0) | enter(c) | exit(c);
+                    let mut start = [0.0];
+                    st |= get_real(c, input.as_ptr(), 1, start.as_mut_ptr());
+                    let h = 0.8e-3;
+                    for k in 0..n {
+                        let v = start[0] + 1e-6 * (k % 100) as f64;
+                        st |= set_real(c, input.as_ptr(), 1, &v);
+                        st |= step(c, k as f64 * h, h, 1);
+                        st |= get_real(c, outs.as_ptr(), outs.len(), y.as_mut_ptr());
+                    }
+                    st |= term(c);
+                    free(c);
+                    failures += (st != 0) as usize;
+                    println!("{identifier}: {n} steps (FMI 2.0)");
+                    continue;
+                }
                 let t0 = std::time::Instant::now();
                 for _ in 0..cycles {
                     let c = inst(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
