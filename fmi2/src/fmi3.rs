@@ -20,7 +20,7 @@
 //! at a time. NULL and foreign instances are detected and refused.
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use std::ffi::{c_char, c_int, c_void, CString};
+use std::ffi::{c_char, c_int, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use model_description::fmi3::{self as map, Fmi3Type};
@@ -220,7 +220,7 @@ fn translate(inst: &dyn Erased, function: &str, want: Fmi3Type, vr: &[u32]) -> R
                     Status::Error,
                     function,
                     &format!(
-                        "valueReference {r} is {what} of {}, not a {} variable; the {} value references are listed in modelDescription.xml",
+                        "valueReference {r} is {what} of {}, not of type {}; the {} value references are listed in modelDescription.xml",
                         info.model_identifier,
                         want.as_str(),
                         want.as_str()
@@ -568,6 +568,3 @@ pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_
     }));
     r.unwrap_or(std::ptr::null())
 }
-
-/// Keeps the parameter types of the exported signatures in one place for the macro.
-pub type Ptr = *mut c_void;

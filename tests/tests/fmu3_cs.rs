@@ -145,9 +145,9 @@ fn enumerations_are_int64_with_their_items_and_refuse_other_codes() {
     let vr = [q.vr("formulation")];
     let mut x = 0i32;
     let st = unsafe { (q.api.get_int32)(q.c, vr.as_ptr(), 1, &mut x, 1) };
-    assert_fails3(&q, st, &["valueReference 10000 is the Enumeration variable formulation", "not a Int32"]);
+    assert_fails3(&q, st, &["valueReference 10000 is the Enumeration variable formulation", "not of type Int32"]);
     let (st, _) = q.get_vrs(&vr);
-    assert_fails3(&q, st, &["Enumeration variable formulation", "not a Float64"]);
+    assert_fails3(&q, st, &["Enumeration variable formulation", "not of type Float64"]);
     let c = Instance3::new("AdaptiveBackstepping", "c");
     assert!(texts3_of("AdaptiveBackstepping").xml.contains("<EnumerationType name=\"Task\">"));
     assert_eq!(c.set_enum("task", 3), OK);
