@@ -140,6 +140,8 @@ api3! {
     exit_initialization_mode: b"fmi3ExitInitializationMode": unsafe extern "C" fn(Inst) -> c_int,
     enter_event_mode: b"fmi3EnterEventMode": unsafe extern "C" fn(Inst) -> c_int,
     enter_step_mode: b"fmi3EnterStepMode": unsafe extern "C" fn(Inst) -> c_int,
+    enter_configuration_mode: b"fmi3EnterConfigurationMode": unsafe extern "C" fn(Inst) -> c_int,
+    get_directional_derivative: b"fmi3GetDirectionalDerivative": unsafe extern "C" fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> c_int,
     terminate: b"fmi3Terminate": unsafe extern "C" fn(Inst) -> c_int,
     reset: b"fmi3Reset": unsafe extern "C" fn(Inst) -> c_int,
     get_float64: b"fmi3GetFloat64": unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64, usize) -> c_int,

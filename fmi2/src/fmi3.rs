@@ -174,7 +174,7 @@ pub unsafe fn refused(c: Fmi3Instance, call: Call) -> Status {
 /// names `function`.
 pub unsafe fn refused_as(c: Fmi3Instance, call: Call, function: &str) -> Status {
     with_api(API, c, call, false, |inst| {
-        if call.allowed_in(inst.state()) {
+        if call.allowed_in_api(API, inst.state()) {
             return inst.fail(Status::Error, function, "not supported");
         }
         let msg = call.refusal_in(API, inst.state());

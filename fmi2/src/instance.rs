@@ -77,7 +77,7 @@ pub trait Erased: Send {
     /// Consults the state table: `Err(fmi2Error)`, logged with the state and what to do, when
     /// `call` is not allowed in the current state. A refused call changes nothing.
     fn check_call(&self, call: Call) -> Result<(), Status> {
-        if call.allowed_in(self.state()) {
+        if call.allowed_in_api(self.api(), self.state()) {
             Ok(())
         } else {
             self.logger().log(Status::Error, &call.refusal_in(self.api(), self.state()));
@@ -466,7 +466,7 @@ impl<M: Model> Instance<M> {
     ) -> Result<(), Status> {
         let function = self.name(call);
         self.check_count(function, ty, vr.len())?;
-        if !call.allowed_in(self.run.state) {
+        if !call.allowed_in_api(self.api(), self.run.state) {
             // Name the first variable, so the message says what could not be set.
             if let Some(&r) = vr.first() {
                 self.check_settable(function, self.lookup(function, ty, r)?)?;
@@ -487,7 +487,20 @@ impl<M: Model> Instance<M> {
         self.check_call(call)?;
         self.check_count(function, ty, vr.len())?;
         for &r in vr {
-            self.lookup(function, ty, r)?;
+            let v = self.lookup(function, ty, r)?;
+            // Before initialization only start values exist (FMI 3.0 allows reading them).
+            if self.run.state == FmuState::Instantiated && v.start.is_none() {
+                return Err(self.fail(
+                    Status::Error,
+                    function,
+                    &format!(
+                        "{} has no value before initialization (initial=\"{}\", no start value); call {} first",
+                        describe(self.api(), v),
+                        v.initial.map_or("", |i| i.as_str()),
+                        self.name(Call::EnterInitializationMode)
+                    ),
+                ));
+            }
         }
         let st = self.refresh(function);
         if st > Status::Warning {

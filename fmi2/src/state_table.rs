@@ -202,14 +202,42 @@ calls! {
 }
 
 impl Call {
-    /// Whether the standard allows this call in `state`.
+    /// Whether the FMI 2.0 standard allows this call in `state`.
     pub fn allowed_in(self, state: FmuState) -> bool {
-        self.mask() & state.bit() != 0
+        self.allowed_in_api(Api::Fmi2, state)
     }
 
-    /// The states this call is allowed in, for messages and tests.
+    /// The row of this call for `api`: the FMI 2.0 mask, except that FMI 3.0 reads values in
+    /// instantiated too (the start values; section 3.2 of FMI 3.0, as the Reference-FMUs'
+    /// `MASK_fmi3GetFloat64`). Which variables may be read there is [`crate::Instance`]'s rule.
+    fn mask_in(self, api: Api) -> u8 {
+        match (api, self) {
+            (
+                Api::Fmi3,
+                Call::GetReal
+                | Call::GetInteger
+                | Call::GetBoolean
+                | Call::GetString
+                | Call::GetInt64
+                | Call::GetOtherType,
+            ) => GET | I,
+            _ => self.mask(),
+        }
+    }
+
+    /// Whether `api`'s standard allows this call in `state`.
+    pub fn allowed_in_api(self, api: Api, state: FmuState) -> bool {
+        self.mask_in(api) & state.bit() != 0
+    }
+
+    /// The states this call is allowed in (FMI 2.0), for messages and tests.
     pub fn allowed_states(self) -> Vec<FmuState> {
-        FmuState::ALL.iter().copied().filter(|&s| self.allowed_in(s)).collect()
+        self.allowed_states_in(Api::Fmi2)
+    }
+
+    /// The states this call is allowed in under `api`.
+    pub fn allowed_states_in(self, api: Api) -> Vec<FmuState> {
+        FmuState::ALL.iter().copied().filter(|&s| self.allowed_in_api(api, s)).collect()
     }
 
     /// The message of a call refused in `state`: the function, the state, where it is allowed, and
@@ -220,7 +248,7 @@ impl Call {
 
     /// [`Call::refusal`] in the names of `api`.
     pub fn refusal_in(self, api: Api, state: FmuState) -> String {
-        let allowed: Vec<&str> = self.allowed_states().iter().map(|s| s.name_in(api)).collect();
+        let allowed: Vec<&str> = self.allowed_states_in(api).iter().map(|s| s.name_in(api)).collect();
         let allowed = if allowed.is_empty() {
             match self {
                 Call::CancelStep => "in no state of this FMU: steps are synchronous, no step is ever in progress",
@@ -293,6 +321,9 @@ mod tests {
         let m = Call::DoStep.refusal_in(Api::Fmi3, FmuState::Instantiated);
         assert!(m.starts_with("fmi3DoStep: not allowed in state instantiated (allowed in: stepMode)"), "{m}");
         assert!(!m.contains("fmi2"), "{m}");
+        // FMI 3.0 reads start values in instantiated, FMI 2.0 does not.
+        assert!(Call::GetReal.allowed_in_api(Api::Fmi3, FmuState::Instantiated));
+        assert!(!Call::GetReal.allowed_in(FmuState::Instantiated));
         let e = Call::EnterEventMode.refusal_in(Api::Fmi3, FmuState::StepComplete);
         assert!(e.contains("hasEventMode"), "{e}");
         // Every FMI 3.0 name is an FMI 3.0 function, every FMI 2.0 name an FMI 2.0 one.
