@@ -213,7 +213,7 @@ fn translate(inst: &dyn Erased, function: &str, want: Fmi3Type, vr: &[u32]) -> R
             found => {
                 let what = match found {
                     Some(v) => format!("the {} variable {}", map::type_of(v).as_str(), v.name),
-                    None if r == map::TIME_VR => "the independent variable time".to_string(),
+                    None if r == map::TIME_VR => "the independent variable time (read-only)".to_string(),
                     None => "no variable".to_string(),
                 };
                 return Err(inst.fail(

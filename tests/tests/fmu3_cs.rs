@@ -335,16 +335,11 @@ fn nan_inputs_and_bad_value_references_are_refused_naming_them() {
     for (vr, words) in [
         (9_999u32, &["valueReference 9999 is not a Float64 variable of ParallelRobot"][..]),
         (10_050, &["valueReference 10050 is no variable"][..]),
-        (40_000, &["fmi3SetFloat64", "cannot set", "time"][..]),
+        (40_000, &["fmi3SetFloat64", "independent variable time (read-only)"][..]),
         (u32::MAX, &["valueReference 4294967295 is no variable"][..]),
     ] {
         let st = unsafe { (i.api.set_float64)(i.c, &vr, 1, &1.0, 1) };
-        if vr == 40_000 {
-            assert!(st > WARNING, "time must not be settable");
-            assert!(i.problems().contains("independent variable time"), "{}", i.problems());
-        } else {
-            assert_fails3(&i, st, words);
-        }
+        assert_fails3(&i, st, words);
     }
     // time is readable and is the communication point.
     assert_eq!(i.step(0.0, 0.5e-3), OK);
