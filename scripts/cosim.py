@@ -50,6 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--order", choices=list(ORDERS), default="gauss-seidel",
                     help="master algorithm: gauss-seidel (controller -> motor -> plant within each step) or "
                          "jacobi (step all FMUs, then pass the outputs on, as libcosim does)")
+    ap.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                    help="FMI version of the FMUs: 2 (target/fmu/*.fmu) or 3 (target/fmu/fmi3/*.fmu); "
+                         "both give the same signals bit for bit")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--locals", action="store_true",
                     help="also record every Real local of the FMUs (der(...), lambda, mu, W, Va_eff) in the CSV")
@@ -79,7 +82,7 @@ def thesis_cell(args) -> str | None:
 
 
 def run(args) -> dict:
-    loop = ClosedLoop(args.controller)
+    loop = ClosedLoop(args.controller, fmi=args.fmi)
     params = base_params(loop, task=args.task, radius=args.radius, frequency=args.frequency,
                          load_g=args.load, formulation=args.formulation)
     if args.task == "setpoint":
@@ -113,6 +116,8 @@ def run(args) -> dict:
     timing = [f"{n} {params[r].get(n, f.start_value(n))}" for r, f, n in
               (("controller", loop.ctrl, "computation_delay"), ("motor", loop.motor, "output_mode")) if f.has(n)]
     desc += (", " + ", ".join(timing) if timing else "") + f", {args.order}"
+    if args.fmi == 3:
+        desc += ", FMI 3.0"
     res.meta["title"] = desc
     stem = args.stem or (f"{args.controller}_{args.task}"
                          + (f"_r{args.radius:g}_f{args.frequency:g}" if args.task == "circle" and args.radius
