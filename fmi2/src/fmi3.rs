@@ -204,7 +204,9 @@ pub unsafe fn no_such_type(c: Fmi3Instance, call: Call, function: &str, ty: &str
 
 /// The internal (per-type) value references of `vr`, each checked to be a variable of FMI 3.0
 /// type `want`; `Err` logs the first that is not, naming what it is.
-fn translate(inst: &dyn Erased, function: &str, want: Fmi3Type, vr: &[u32]) -> Result<Vec<u32>, Status> {
+/// The layer's per-type value references of the FMI 3.0 ones of type `want`; `None` after logging
+/// the first that is of another type or of no variable (the call then returns fmi3Error).
+fn translate(inst: &dyn Erased, function: &str, want: Fmi3Type, vr: &[u32]) -> Option<Vec<u32>> {
     let info = &inst.spec().info;
     let mut out = Vec::with_capacity(vr.len());
     for &r in vr {
@@ -216,7 +218,7 @@ fn translate(inst: &dyn Erased, function: &str, want: Fmi3Type, vr: &[u32]) -> R
                     None if r == map::TIME_VR => "the independent variable time (read-only)".to_string(),
                     None => "no variable".to_string(),
                 };
-                return Err(inst.fail(
+                inst.fail(
                     Status::Error,
                     function,
                     &format!(
@@ -225,11 +227,12 @@ fn translate(inst: &dyn Erased, function: &str, want: Fmi3Type, vr: &[u32]) -> R
                         want.as_str(),
                         want.as_str()
                     ),
-                ));
+                );
+                return None;
             }
         }
     }
-    Ok(out)
+    Some(out)
 }
 
 /// nValues must equal nValueReferences: every variable of these FMUs is a scalar.
@@ -245,6 +248,19 @@ fn check_scalar(inst: &dyn Erased, function: &str, nvr: usize, nvalues: usize) -
 }
 
 /// Refuses more value references than the model has variables (before anything is read).
+/// The checks every get and set starts with: the counts (no more value references than
+/// variables, one value per scalar) and a non-NULL value-reference array.
+unsafe fn value_refs<'a>(
+    inst: &dyn Erased,
+    f: &str,
+    vr: *const u32,
+    nvr: usize,
+    nv: usize,
+) -> Result<&'a [u32], Status> {
+    check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv))?;
+    slice(vr, nvr).ok_or_else(|| null_arg(inst, f, "valueReferences"))
+}
+
 fn check_count3(inst: &dyn Erased, function: &str, n: usize) -> Result<(), Status> {
     let max = inst.spec().info.variables.len() + 1;
     if n > max {
@@ -264,10 +280,10 @@ pub unsafe fn get_float64(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut f
     let call = Call::GetReal;
     let f = call.name_in(API);
     with(c, call, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
-            return s;
-        }
-        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
+        let vr = match value_refs(inst, f, vr, nvr, nv) {
+            Ok(vr) => vr,
+            Err(s) => return s,
+        };
         let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
         // A Float64 value reference is the Real one: no translation unless `time` is asked for.
         if vr.iter().all(|&r| r < map::INTEGER_BASE) {
@@ -275,10 +291,7 @@ pub unsafe fn get_float64(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut f
         }
         let time_at: Vec<usize> = (0..vr.len()).filter(|&k| vr[k] == map::TIME_VR).collect();
         let rest: Vec<u32> = vr.iter().copied().filter(|&r| r != map::TIME_VR).collect();
-        let internal = match translate(inst, f, Fmi3Type::Float64, &rest) {
-            Ok(x) => x,
-            Err(s) => return s,
-        };
+        let Some(internal) = translate(inst, f, Fmi3Type::Float64, &rest) else { return Status::Error };
         let mut vals = vec![0.0; internal.len()];
         let st = inst.get_real(&internal, &mut vals);
         if st > Status::Warning {
@@ -296,17 +309,17 @@ pub unsafe fn set_float64(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const
     let call = Call::SetReal;
     let f = call.name_in(API);
     with_api(API, c, call, false, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
-            return s;
-        }
-        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
+        let vr = match value_refs(inst, f, vr, nvr, nv) {
+            Ok(vr) => vr,
+            Err(s) => return s,
+        };
         let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
         if vr.iter().all(|&r| r < map::INTEGER_BASE) {
             return inst.set_real(vr, v);
         }
         match translate(inst, f, Fmi3Type::Float64, vr) {
-            Ok(internal) => inst.set_real(&internal, v),
-            Err(s) => s,
+            Some(internal) => inst.set_real(&internal, v),
+            None => Status::Error,
         }
     })
 }
@@ -323,15 +336,12 @@ unsafe fn get_ints<T: From<i32>>(
 ) -> Status {
     let f = call.name_in(API);
     with(c, call, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
-            return s;
-        }
-        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
-        let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
-        let internal = match translate(inst, f, want, vr) {
-            Ok(x) => x,
+        let vr = match value_refs(inst, f, vr, nvr, nv) {
+            Ok(vr) => vr,
             Err(s) => return s,
         };
+        let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
+        let Some(internal) = translate(inst, f, want, vr) else { return Status::Error };
         let mut vals = vec![0i32; internal.len()];
         let st = inst.get_integer_as(call, &internal, &mut vals);
         if st <= Status::Warning {
@@ -362,15 +372,12 @@ unsafe fn set_ints<T: Copy + Into<i64>>(
 ) -> Status {
     let f = call.name_in(API);
     with_api(API, c, call, false, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
-            return s;
-        }
-        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
-        let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
-        let internal = match translate(inst, f, want, vr) {
-            Ok(x) => x,
+        let vr = match value_refs(inst, f, vr, nvr, nv) {
+            Ok(vr) => vr,
             Err(s) => return s,
         };
+        let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
+        let Some(internal) = translate(inst, f, want, vr) else { return Status::Error };
         let mut vals = Vec::with_capacity(v.len());
         for (k, &x) in v.iter().enumerate() {
             let x: i64 = x.into();
@@ -402,15 +409,12 @@ pub unsafe fn get_boolean(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut F
     let call = Call::GetBoolean;
     let f = call.name_in(API);
     with(c, call, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
-            return s;
-        }
-        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
-        let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
-        let internal = match translate(inst, f, Fmi3Type::Boolean, vr) {
-            Ok(x) => x,
+        let vr = match value_refs(inst, f, vr, nvr, nv) {
+            Ok(vr) => vr,
             Err(s) => return s,
         };
+        let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
+        let Some(internal) = translate(inst, f, Fmi3Type::Boolean, vr) else { return Status::Error };
         let mut vals = vec![0i32; internal.len()];
         let st = inst.get_boolean(&internal, &mut vals);
         if st <= Status::Warning {
@@ -426,18 +430,18 @@ pub unsafe fn set_boolean(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const
     let call = Call::SetBoolean;
     let f = call.name_in(API);
     with_api(API, c, call, false, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
-            return s;
-        }
-        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
+        let vr = match value_refs(inst, f, vr, nvr, nv) {
+            Ok(vr) => vr,
+            Err(s) => return s,
+        };
         // Read as bytes: any non-zero byte is true (a C bool holding another value is not UB here).
         let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
         match translate(inst, f, Fmi3Type::Boolean, vr) {
-            Ok(internal) => {
+            Some(internal) => {
                 let vals: Vec<i32> = v.iter().map(|&b| (b != 0) as i32).collect();
                 inst.set_boolean(&internal, &vals)
             }
-            Err(s) => s,
+            None => Status::Error,
         }
     })
 }
@@ -446,14 +450,14 @@ pub unsafe fn get_string(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut Fm
     let call = Call::GetString;
     let f = call.name_in(API);
     with(c, call, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
-            return s;
-        }
-        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
+        let vr = match value_refs(inst, f, vr, nvr, nv) {
+            Ok(vr) => vr,
+            Err(s) => return s,
+        };
         let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
         match translate(inst, f, Fmi3Type::String, vr) {
-            Ok(internal) => inst.get_string(&internal, out),
-            Err(s) => s,
+            Some(internal) => inst.get_string(&internal, out),
+            None => Status::Error,
         }
     })
 }
@@ -462,15 +466,12 @@ pub unsafe fn set_string(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const 
     let call = Call::SetString;
     let f = call.name_in(API);
     with_api(API, c, call, false, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
-            return s;
-        }
-        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
-        let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
-        let internal = match translate(inst, f, Fmi3Type::String, vr) {
-            Ok(x) => x,
+        let vr = match value_refs(inst, f, vr, nvr, nv) {
+            Ok(vr) => vr,
             Err(s) => return s,
         };
+        let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
+        let Some(internal) = translate(inst, f, Fmi3Type::String, vr) else { return Status::Error };
         let mut s = Vec::with_capacity(nvr);
         for (k, &p) in v.iter().enumerate() {
             match cstr(p) {
