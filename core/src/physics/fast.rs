@@ -364,3 +364,112 @@ pub(crate) fn reduced_acceleration(theta: &Theta, geom: &Geometry, tr: &LinkTrig
     let qdd = Vec2::new(d[(1, 1)] * rhs[0] - d[(0, 1)] * rhs[1], -d[(1, 0)] * rhs[0] + d[(0, 0)] * rhs[1]) / det;
     (qdd, qpd)
 }
+
+/// The reduced model (2.8)-(2.16) at one state with its exact first derivatives: the output of
+/// [`reduced_jacobian`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReducedJacobian {
+    /// q̈, bit-identical to [`reduced_acceleration`].
+    pub qdd: Vec2,
+    /// q̇' = ρ q̇ (2.9).
+    pub qpd: Vec4,
+    /// ρ (2.14) = ∂σ/∂q (4×2, upper block I₂).
+    pub rho: Mat4x2,
+    /// ρ̇ (2.16) = ∂(ρ q̇)/∂q = ∂q̇'/∂q (4×2, upper block 0).
+    pub rho_dot: Mat4x2,
+    /// D'(q') (2.3).
+    pub d_prime: Mat4,
+    /// ∂q̈/∂q, ∂q̈/∂q̇ and ∂q̈/∂u = D⁻¹ (2×2 each, entry (i, j) = ∂q̈_i/∂(·)_j).
+    pub dqdd_dq: Mat2,
+    pub dqdd_dqd: Mat2,
+    pub dqdd_du: Mat2,
+}
+
+/// q̈ of [`reduced_acceleration`] and its exact partial derivatives with respect to q, q̇ and u.
+///
+/// q̈ is the independent part of the acceleration a = q̈' = ρ q̈ + ρ̇ q̇ of the index-1 form of
+/// (2.1)-(2.2): with λ the constraint forces,
+///   E1 = D'(q') a + C'(q', v) v + g'(q') - (u, 0) - Φ_q'ᵀ λ = 0,
+///   E2 = Φ_q' a + Φ̇_q'(q', v) v = 0,
+/// at q' = σ(q), v = q̇' = ρ q̇ (ρᵀ E1 = 0 is (2.8); E2 is the second derivative of φ = 0).
+/// Implicit differentiation along a direction (δq', δv, δu) gives the same saddle-point system
+/// for (δa, δλ),
+///   D' δa - Φ_q'ᵀ δλ = r1,   Φ_q' δa = r2,   with
+///   r1 = (δu, 0) - (∂(D'a + C'v v + g')/∂q' - ∂(Φ_q'ᵀ λ)/∂q') δq' - ∂(C'v v)/∂v δv,
+///   r2 = -(∂(Φ_q' a)/∂q' + ∂(Φ̇_q' v)/∂q'|_v) δq' - 2 Φ̇_q'(q', v) δv,
+/// where δq' = ρ δq (the loop closure, differentiated: Φ_q' ∂σ/∂q = 0 with upper block I₂) and
+/// δv = ρ̇ δq + ρ δq̇ (differentiating Φ_q' ρ = 0 and using the symmetry of the second derivatives
+/// of φ gives ∂(ρ q̇)/∂q = -[0; B⁻¹ Φ̇_q'(q', v) ρ] = ρ̇ of (2.16)). With Φ_q' = [A B], any
+/// solution is δa = ρ α + (0, B⁻¹ r2), and ρᵀ of the first equation gives the independent part
+/// δq̈ = α = D⁻¹ ρᵀ (r1 - D' (0, B⁻¹ r2)), D = ρᵀ D' ρ (2.11). λ itself is B⁻ᵀ times the lower
+/// rows of D'a + C'v v + g' - (u, 0). No finite differences: every term is an analytic partial
+/// derivative of the fused terms above (the same ones the DAE's IDA Jacobian uses).
+#[inline]
+pub fn reduced_jacobian(theta: &Theta, geom: &Geometry, tr: &LinkTrig, qd: &Vec2, u: &Vec2) -> ReducedJacobian {
+    let (qdd, qpd) = reduced_acceleration(theta, geom, tr, qd, u);
+    let (_, pq) = constraints(geom, tr);
+    let (rl, binv) = rho_lower(&pq);
+    let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
+    let rv = constraint_jacobian_rate(geom, tr, &qpd);
+    let rd_low = -(binv * (rv * rho));
+    let rho_dot = Mat4x2::new(0.0, 0.0, 0.0, 0.0, rd_low[(0, 0)], rd_low[(0, 1)], rd_low[(1, 0)], rd_low[(1, 1)]);
+    // a = ρ q̈ + ρ̇ q̇ and λ = B⁻ᵀ (D'a + C'v v + g' - (u, 0))_lower.
+    let a = rho * qdd + rho_dot * qd;
+    let f = dynamics(theta, tr, &qpd, &a);
+    let lam = binv.transpose() * Vec2::new(f[2], f[3]);
+    let dp = inertia(theta, tr);
+    let (dyn_dq, dyn_dv) = dynamics_partials(theta, tr, &qpd, &a);
+    let e1_dq = dyn_dq - constraint_hessian(geom, tr, &lam);
+    let e2_dq = constraint_jacobian_rate(geom, tr, &a) + accel_constraint_dq(geom, tr, &qpd);
+    // Right-hand sides for the directions δq (δq' = ρ, δv = ρ̇) and δq̇ (δq' = 0, δv = ρ).
+    let r1_q = -(e1_dq * rho) - dyn_dv * rho_dot;
+    let r2_q = -(e2_dq * rho) - 2.0 * (rv * rho_dot);
+    let r1_qd = -(dyn_dv * rho);
+    let r2_qd = -2.0 * (rv * rho);
+    let d = rho.transpose() * dp * rho;
+    let det = d[(0, 0)] * d[(1, 1)] - d[(0, 1)] * d[(1, 0)];
+    let dinv = Mat2::new(d[(1, 1)], -d[(0, 1)], -d[(1, 0)], d[(0, 0)]) / det;
+    let solve = |r1: Mat4x2, r2: Mat2| -> Mat2 {
+        let p = binv * r2;
+        let dpp = dp * Mat4x2::new(0.0, 0.0, 0.0, 0.0, p[(0, 0)], p[(0, 1)], p[(1, 0)], p[(1, 1)]);
+        dinv * (rho.transpose() * (r1 - dpp))
+    };
+    ReducedJacobian {
+        qdd,
+        qpd,
+        rho,
+        rho_dot,
+        d_prime: dp,
+        dqdd_dq: solve(r1_q, r2_q),
+        dqdd_dqd: solve(r1_qd, r2_qd),
+        dqdd_du: dinv,
+    }
+}
+
+/// ∂(x, y)/∂q' of the end effector along arm 1 ([`Geometry::end_effector`], (2.19)-(2.20)).
+#[inline]
+pub fn end_effector_gradient(geom: &Geometry, tr: &LinkTrig) -> Mat2x4 {
+    let [a1, _, a3, _] = geom.a;
+    Mat2x4::new(
+        -a1 * tr.s[0] - a3 * tr.s[2],
+        0.0,
+        -a3 * tr.s[2],
+        0.0,
+        a1 * tr.c[0] + a3 * tr.c[2],
+        0.0,
+        a3 * tr.c[2],
+        0.0,
+    )
+}
+
+/// ∂E/∂q' (at fixed q̇') and ∂E/∂q̇' = D' q̇' of the mechanical energy
+/// E = ½ q̇'ᵀ D'(q') q̇' + V(q') ([`super::dynamics::mechanical_energy`]): per arm,
+/// ∂E/∂q_a = g'_a, ∂E/∂q_p = -θ_coupling sin q_p q̇_a (q̇_a + q̇_p) + g'_p (∂V/∂q' = g', (2.5)).
+#[inline]
+pub fn energy_gradient(theta: &Theta, tr: &LinkTrig, v: &Vec4) -> (Vec4, Vec4) {
+    let mut dq = dynamics(theta, tr, &Vec4::zeros(), &Vec4::zeros());
+    for (arm, &(ia, ip, t)) in ARMS.iter().enumerate() {
+        dq[ip] -= theta[t[2]] * tr.sp[arm] * v[ia] * (v[ia] + v[ip]);
+    }
+    (dq, inertia(theta, tr) * v)
+}

@@ -228,7 +228,7 @@ pub mod rk4;
 
 pub use block_lu::{BlockLu, GglBlockLu, Index1BlockLu};
 pub use dae::{DaeEquations, DaeForm, DaePlant, GglPlant, Index1Plant};
-pub use ode::{OdeEquations, OdePlant};
+pub use ode::{OdeEquations, OdePlant, ReducedSensitivity};
 pub use rk4::Rk4ReducedPlant;
 
 /// Checks the parameters (RobotParams::validate), the tolerances and the singularity threshold.

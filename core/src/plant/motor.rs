@@ -212,6 +212,26 @@ impl DcMotors {
         }
     }
 
+    /// d[`DcMotors::effective_voltage`]/d va: 1 on its linear pieces, 0 where the driver saturates
+    /// and inside the dead zone. At a kink (|va| = Vmax, v = v_plus, v = v_minus) the two one-sided
+    /// derivatives are 1 and 0; this returns 0, the derivative of the flat piece, which is also
+    /// the branch `effective_voltage` evaluates there (the clamp returns ±Vmax, the dead zone 0
+    /// at its edges). NaN for NaN va.
+    #[inline]
+    pub fn effective_voltage_slope(&self, va: f64, motor: usize) -> f64 {
+        let c = &self.config;
+        if va.is_nan() {
+            return f64::NAN;
+        }
+        if va.abs() >= c.constants.vmax {
+            return 0.0;
+        }
+        if c.backlash && (c.backlash_v_minus[motor]..=c.backlash_v_plus[motor]).contains(&va) {
+            return 0.0;
+        }
+        1.0
+    }
+
     /// Sets the state consistently with (5.2) for inputs (va, w) (the algebraic current).
     pub fn initialize(&mut self, va: Vec2, w: Vec2) {
         let k = &self.config.constants;
@@ -272,5 +292,78 @@ impl DcMotors {
             };
         }
         self.held = [va, w];
+    }
+}
+
+/// The motor pair as a Model Exchange component at one instant: the state derivative of the
+/// armature circuit L di/dt = Va_eff - R i - Ke G ω (L > 0), the outputs τ and i, and their exact
+/// Jacobians ([`DcMotors::sensitivity`]). The two motors are decoupled, so every Jacobian is
+/// diagonal; entry m of each array is the derivative of motor m's quantity with respect to
+/// motor m's variable (the off-diagonal entries are zero). The kinks of the saturation and the
+/// dead zone follow [`DcMotors::effective_voltage_slope`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorSensitivity {
+    /// di/dt (A/s) for L > 0; zero for L = 0, where the motors have no states.
+    pub didt: [f64; 2],
+    /// Its partials: -R/L by i, slope/L by Va, -Ke G/L by ω (all zero for L = 0).
+    pub d_didt: MotorPartials,
+    /// Current output i (A): the state for L > 0, the (5.2) current (Va_eff - Ke G ω)/R for L = 0.
+    pub current: [f64; 2],
+    pub d_current: MotorPartials,
+    /// Torque output τ = G Kt i - b ω - Fc tanh(ω/ω_c) (N·m) with the current output i.
+    pub tau: [f64; 2],
+    pub d_tau: MotorPartials,
+}
+
+/// The diagonals of the partial derivatives of one quantity of [`MotorSensitivity`]: entry m is
+/// ∂(quantity of motor m)/∂(variable of motor m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorPartials {
+    /// By the armature current i_m (the state, L > 0).
+    pub di: [f64; 2],
+    /// By the voltage command Va_m.
+    pub dva: [f64; 2],
+    /// By the link speed ω_m.
+    pub dw: [f64; 2],
+}
+
+impl DcMotors {
+    /// The Model Exchange view at the state `self.current` (used for L > 0) and inputs (va, w).
+    /// For L = 0 the values equal those of [`DcMotors::output`] in [`MotorOutputMode::Direct`];
+    /// for L > 0 the torque is that of the state current, as [`DcMotors::output`] reports it in
+    /// [`MotorOutputMode::State`] with the inputs held.
+    pub fn sensitivity(&self, va: Vec2, w: Vec2) -> MotorSensitivity {
+        let c = &self.config;
+        let k = &c.constants;
+        let mut s = MotorSensitivity::default();
+        for m in 0..2 {
+            let v = self.effective_voltage(va[m], m);
+            let slope = self.effective_voltage_slope(va[m], m);
+            let emf = k.ke * k.g;
+            if c.inductance > 0.0 {
+                let l = c.inductance;
+                s.didt[m] = (v - emf * w[m] - k.r * self.current[m]) / l;
+                s.d_didt.di[m] = -k.r / l;
+                s.d_didt.dva[m] = slope / l;
+                s.d_didt.dw[m] = -emf / l;
+                s.current[m] = self.current[m];
+                s.d_current.di[m] = 1.0;
+            } else {
+                s.current[m] = (v - emf * w[m]) / k.r;
+                s.d_current.dva[m] = slope / k.r;
+                s.d_current.dw[m] = -emf / k.r;
+            }
+            let th = (w[m] / c.coulomb_smoothing).tanh();
+            let friction = c.viscous[m] * w[m] + c.coulomb[m] * th;
+            // d tanh(ω/ω_c)/dω = (1 - tanh²)/ω_c; ω_c may be 0 when there is no Coulomb friction.
+            let dcoulomb = if c.coulomb[m] == 0.0 { 0.0 } else { c.coulomb[m] * (1.0 - th * th) / c.coulomb_smoothing };
+            let dfriction_dw = c.viscous[m] + dcoulomb;
+            let gain = k.g * k.kt;
+            s.tau[m] = gain * s.current[m] - friction;
+            s.d_tau.di[m] = gain * s.d_current.di[m];
+            s.d_tau.dva[m] = gain * s.d_current.dva[m];
+            s.d_tau.dw[m] = gain * s.d_current.dw[m] - dfriction_dw;
+        }
+        s
     }
 }
