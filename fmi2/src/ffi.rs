@@ -336,58 +336,90 @@ pub unsafe fn reset(c: Fmi2Component) -> Status {
     with(c, Call::Reset, |inst| inst.reset())
 }
 
-macro_rules! getter {
-    ($fname:ident, $call:expr, $ty:expr, $t:ty, $method:ident) => {
-        pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *mut $t) -> Status {
-            let call: Call = $call;
-            with(c, call, |inst| {
-                if let Err(s) = inst.check_count(call.name(), $ty, n) {
-                    return s;
-                }
-                let Some(vr) = slice(vr, n) else { return null_arg(inst, call.name(), "vr") };
-                let Some(v) = slice_mut(v, n) else { return null_arg(inst, call.name(), "value") };
-                inst.$method(vr, v)
-            })
-        }
-    };
+/// The values argument of a get (`*mut T`, written) or of a set (`*const T`, read).
+pub(crate) trait ValuesArg: Copy {
+    type View<'a>
+    where
+        Self: 'a;
+    /// A get is checked against the state table first; a set leaves that to the layer, whose
+    /// refusal names the variable that could not be set.
+    const GET: bool;
+    /// The `n` values, `None` for a NULL pointer with `n > 0`.
+    unsafe fn view<'a>(self, n: usize) -> Option<Self::View<'a>>;
 }
-getter!(get_real, Call::GetReal, VarType::Real, f64, get_real);
-getter!(get_integer, Call::GetInteger, VarType::Integer, Fmi2Integer, get_integer);
-getter!(get_boolean, Call::GetBoolean, VarType::Boolean, Fmi2Boolean, get_boolean);
-getter!(get_string, Call::GetString, VarType::String, Fmi2String, get_string);
 
-macro_rules! setter {
-    ($fname:ident, $call:expr, $ty:expr, $t:ty, $method:ident) => {
-        pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const $t) -> Status {
-            let call: Call = $call;
-            with_checked(c, call, false, |inst| {
-                if let Err(s) = inst.check_count(call.name(), $ty, n) {
-                    return s;
-                }
-                let Some(vr) = slice(vr, n) else { return null_arg(inst, call.name(), "vr") };
-                let Some(v) = slice(v, n) else { return null_arg(inst, call.name(), "value") };
-                inst.$method(vr, v)
-            })
-        }
-    };
+impl<T> ValuesArg for *mut T {
+    type View<'a>
+        = &'a mut [T]
+    where
+        T: 'a;
+    const GET: bool = true;
+    unsafe fn view<'a>(self, n: usize) -> Option<&'a mut [T]> {
+        slice_mut(self, n)
+    }
 }
-setter!(set_real, Call::SetReal, VarType::Real, f64, set_real);
-setter!(set_integer, Call::SetInteger, VarType::Integer, Fmi2Integer, set_integer);
-setter!(set_boolean, Call::SetBoolean, VarType::Boolean, Fmi2Boolean, set_boolean);
 
-pub unsafe fn set_string(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2String) -> Status {
-    const F: &str = "fmi2SetString";
-    with_checked(c, Call::SetString, false, |inst| {
-        if let Err(s) = inst.check_count(F, VarType::String, n) {
+impl<T> ValuesArg for *const T {
+    type View<'a>
+        = &'a [T]
+    where
+        T: 'a;
+    const GET: bool = false;
+    unsafe fn view<'a>(self, n: usize) -> Option<&'a [T]> {
+        slice(self, n)
+    }
+}
+
+/// The body of every fmi2Get/SetXXX: the state table, no more value references than `ty` has
+/// variables, the arrays; then `body`.
+unsafe fn access<'v, A: ValuesArg + 'v>(
+    c: Fmi2Component,
+    call: Call,
+    ty: VarType,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    v: A,
+    body: impl FnOnce(&mut dyn Erased, &[u32], A::View<'v>) -> Status,
+) -> Status {
+    with_checked(c, call, A::GET, |inst| {
+        if let Err(s) = inst.check_count(call.name(), ty, n) {
             return s;
         }
-        let Some(vr) = slice(vr, n) else { return null_arg(inst, F, "vr") };
-        let Some(v) = slice(v, n) else { return null_arg(inst, F, "value") };
+        let Some(vr) = slice(vr, n) else { return null_arg(inst, call.name(), "vr") };
+        let Some(v) = v.view(n) else { return null_arg(inst, call.name(), "value") };
+        body(inst, vr, v)
+    })
+}
+
+/// One line per fmi2Get/SetXXX: `function(state-table row, type, values argument) => layer call`.
+macro_rules! accessors {
+    ($($fname:ident($call:ident, $ty:ident, $arg:ty) => $method:ident;)*) => {$(
+        pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: $arg) -> Status {
+            access(c, Call::$call, VarType::$ty, vr, n, v, |inst, vr, v| inst.$method(vr, v))
+        }
+    )*};
+}
+
+accessors! {
+    get_real(GetReal, Real, *mut f64) => get_real;
+    get_integer(GetInteger, Integer, *mut Fmi2Integer) => get_integer;
+    get_boolean(GetBoolean, Boolean, *mut Fmi2Boolean) => get_boolean;
+    get_string(GetString, String, *mut Fmi2String) => get_string;
+    set_real(SetReal, Real, *const f64) => set_real;
+    set_integer(SetInteger, Integer, *const Fmi2Integer) => set_integer;
+    set_boolean(SetBoolean, Boolean, *const Fmi2Boolean) => set_boolean;
+}
+
+pub unsafe fn set_string(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2String) -> Status {
+    access(c, Call::SetString, VarType::String, vr, n, v, |inst, vr, v| {
         let mut s = Vec::with_capacity(n);
         for (k, &p) in v.iter().enumerate() {
             match cstr(p) {
                 Some(x) => s.push(x),
-                None => return inst.fail(Status::Error, F, &format!("value[{k}] (valueReference {}) is NULL", vr[k])),
+                None => {
+                    let msg = format!("value[{k}] (valueReference {}) is NULL", vr[k]);
+                    return inst.fail(Status::Error, Call::SetString.name(), &msg);
+                }
             }
         }
         inst.set_string(vr, &s)

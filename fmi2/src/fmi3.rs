@@ -20,16 +20,17 @@
 //! at a time. NULL and foreign instances are detected and refused.
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
+use std::borrow::Cow;
+use std::convert::identity;
 use std::ffi::{c_char, c_int, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use model_description::fmi3::{self as map, Fmi3Type};
-use model_description::VarType;
 
 use crate::ffi::{
     cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, null_arg, panic_text, select_model,
-    serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in, set_fmu_state_in, slice, slice_mut,
-    unsupported_in, with_api, Component,
+    serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in, set_fmu_state_in, slice,
+    unsupported_in, with_api, Component, ValuesArg,
 };
 use crate::instance::{Erased, ModelEntry};
 use crate::logger::{emit_raw, Callback, Logger};
@@ -202,16 +203,27 @@ pub unsafe fn no_such_type(c: Fmi3Instance, call: Call, function: &str, ty: &str
     })
 }
 
-/// The internal (per-type) value references of `vr`, each checked to be a variable of FMI 3.0
-/// type `want`; `Err` logs the first that is not, naming what it is.
 /// The layer's per-type value references of the FMI 3.0 ones of type `want`; `None` after logging
-/// the first that is of another type or of no variable (the call then returns fmi3Error).
-fn translate(inst: &dyn Erased, function: &str, want: Fmi3Type, vr: &[u32]) -> Option<Vec<u32>> {
+/// the first that is of another type or of no variable (the call then returns fmi3Error). With
+/// `time`, the independent variable `time` is accepted and left out (a Float64 get reads it from
+/// the instance). A Float64 value reference is the Real one: below the Integer block, `vr` is
+/// returned as it is and the layer checks it.
+fn translate<'a>(
+    inst: &dyn Erased,
+    function: &str,
+    want: Fmi3Type,
+    time: bool,
+    vr: &'a [u32],
+) -> Option<Cow<'a, [u32]>> {
+    if want == Fmi3Type::Float64 && vr.iter().all(|&r| r < map::INTEGER_BASE) {
+        return Some(Cow::Borrowed(vr));
+    }
     let info = &inst.spec().info;
     let mut out = Vec::with_capacity(vr.len());
     for &r in vr {
         match map::variable(info, r) {
             Some(v) if map::type_of(v) == want => out.push(v.vr),
+            None if time && r == map::TIME_VR => {}
             found => {
                 let what = match found {
                     Some(v) => format!("the {} variable {}", map::type_of(v).as_str(), v.name),
@@ -232,7 +244,7 @@ fn translate(inst: &dyn Erased, function: &str, want: Fmi3Type, vr: &[u32]) -> O
             }
         }
     }
-    Some(out)
+    Some(Cow::Owned(out))
 }
 
 /// nValues must equal nValueReferences: every variable of these FMUs is a scalar.
@@ -248,19 +260,6 @@ fn check_scalar(inst: &dyn Erased, function: &str, nvr: usize, nvalues: usize) -
 }
 
 /// Refuses more value references than the model has variables (before anything is read).
-/// The checks every get and set starts with: the counts (no more value references than
-/// variables, one value per scalar) and a non-NULL value-reference array.
-unsafe fn value_refs<'a>(
-    inst: &dyn Erased,
-    f: &str,
-    vr: *const u32,
-    nvr: usize,
-    nv: usize,
-) -> Result<&'a [u32], Status> {
-    check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv))?;
-    slice(vr, nvr).ok_or_else(|| null_arg(inst, f, "valueReferences"))
-}
-
 fn check_count3(inst: &dyn Erased, function: &str, n: usize) -> Result<(), Status> {
     let max = inst.spec().info.variables.len() + 1;
     if n > max {
@@ -276,210 +275,146 @@ fn check_count3(inst: &dyn Erased, function: &str, n: usize) -> Result<(), Statu
     Ok(())
 }
 
-pub unsafe fn get_float64(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut f64, nv: usize) -> Status {
-    let call = Call::GetReal;
-    let f = call.name_in(API);
-    with(c, call, |inst| {
-        let vr = match value_refs(inst, f, vr, nvr, nv) {
-            Ok(vr) => vr,
-            Err(s) => return s,
-        };
-        let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
-        // A Float64 value reference is the Real one: no translation unless `time` is asked for.
-        if vr.iter().all(|&r| r < map::INTEGER_BASE) {
-            return inst.get_real(vr, out);
+/// An FMI 3.0 type of the variables of these FMUs, as the C type of its values: the variables it
+/// reaches, the state-table rows of its get and set, and how its values pass to and from the
+/// layer's per-type calls. [`get`] and [`set`] serve every type; each is one line of
+/// `value_types!`.
+pub trait Value3: Copy {
+    const TYPE: Fmi3Type;
+    const GET: Call;
+    const SET: Call;
+    /// `time` as a value of this type, for the one type it can be read as (Float64).
+    const TIME: Option<fn(f64) -> Self>;
+    /// The element an fmi3SetXXX reads: the type itself, except Boolean, read as bytes (any
+    /// non-zero byte is true: a C bool holding another value is not undefined behaviour here).
+    type In: Copy;
+    /// What the layer's set takes (Real f64; Integer, enumeration and Boolean i32; String).
+    type Layer;
+    /// Reads the layer's variables `vr` (per-type value references) into `out`.
+    fn read(inst: &mut dyn Erased, call: Call, vr: &[u32], out: &mut [Self]) -> Status;
+    /// Sets the layer's variables `vr` to `v`.
+    fn write(inst: &mut dyn Erased, call: Call, vr: &[u32], v: &[Self::Layer]) -> Status;
+    /// The value as the layer takes it, or what is wrong with it.
+    unsafe fn to_layer(x: Self::In) -> Result<Self::Layer, String>;
+}
+
+/// Reads the layer's i32 values into `out` through `conv` (the types the layer stores as i32).
+fn read_i32<T>(out: &mut [T], read: impl FnOnce(&mut [i32]) -> Status, conv: fn(i32) -> T) -> Status {
+    let mut vals = vec![0i32; out.len()];
+    let st = read(&mut vals);
+    if st <= Status::Warning {
+        for (o, x) in out.iter_mut().zip(vals) {
+            *o = conv(x);
         }
-        let time_at: Vec<usize> = (0..vr.len()).filter(|&k| vr[k] == map::TIME_VR).collect();
-        let rest: Vec<u32> = vr.iter().copied().filter(|&r| r != map::TIME_VR).collect();
-        let Some(internal) = translate(inst, f, Fmi3Type::Float64, &rest) else { return Status::Error };
-        let mut vals = vec![0.0; internal.len()];
-        let st = inst.get_real(&internal, &mut vals);
+    }
+    st
+}
+
+/// One line per FMI 3.0 type: `C type: FMI 3.0 type, get/set rows, time, set element => layer
+/// type, read, write, to_layer`.
+macro_rules! value_types {
+    ($($t:ty: $ty:ident, $get:ident/$set:ident, $time:expr, $in:ty => $layer:ty,
+       |$i:ident, $c:tt, $vr:ident, $o:ident| $read:expr, |$v:ident| $write:expr, |$x:ident| $to:expr;)*) => {$(
+        impl Value3 for $t {
+            const TYPE: Fmi3Type = Fmi3Type::$ty;
+            const GET: Call = Call::$get;
+            const SET: Call = Call::$set;
+            const TIME: Option<fn(f64) -> Self> = $time;
+            type In = $in;
+            type Layer = $layer;
+            fn read($i: &mut dyn Erased, $c: Call, $vr: &[u32], $o: &mut [Self]) -> Status {
+                $read
+            }
+            fn write($i: &mut dyn Erased, $c: Call, $vr: &[u32], $v: &[$layer]) -> Status {
+                $write
+            }
+            unsafe fn to_layer($x: $in) -> Result<$layer, String> {
+                $to
+            }
+        }
+    )*};
+}
+
+value_types! {
+    f64: Float64, GetReal/SetReal, Some(identity), f64 => f64,
+        |i, _, vr, o| i.get_real(vr, o), |v| i.set_real(vr, v), |x| Ok(x);
+    i32: Int32, GetInteger/SetInteger, None, i32 => i32,
+        |i, c, vr, o| i.get_integer_as(c, vr, o), |v| i.set_integer_as(c, vr, v), |x| Ok(x);
+    i64: Enumeration, GetInt64/SetInt64, None, i64 => i32,
+        |i, c, vr, o| read_i32(o, |b| i.get_integer_as(c, vr, b), i64::from), |v| i.set_integer_as(c, vr, v),
+        |x| i32::try_from(x).map_err(|_| format!("= {x} is not one of its items"));
+    bool: Boolean, GetBoolean/SetBoolean, None, u8 => i32,
+        |i, _, vr, o| read_i32(o, |b| i.get_boolean(vr, b), |x| x != 0), |v| i.set_boolean(vr, v), |x| Ok((x != 0) as i32);
+    Fmi3String: String, GetString/SetString, None, Fmi3String => String,
+        |i, _, vr, o| i.get_string(vr, o), |v| i.set_string(vr, v), |x| cstr(x).ok_or_else(|| "is NULL".to_string());
+}
+
+/// The prologue of every get and set: the state table (for a set left to the layer, whose refusal
+/// names the variable), the counts (no more value references than variables, one value per
+/// scalar), the arrays, and the value references translated to the layer's; then `body` with the
+/// FMI 3.0 value references, the translated ones and the values.
+unsafe fn access<'v, T: Value3, A: ValuesArg + 'v>(
+    c: Fmi3Instance,
+    call: Call,
+    vr: *const u32,
+    nvr: usize,
+    v: A,
+    nv: usize,
+    body: impl FnOnce(&mut dyn Erased, &str, &[u32], &[u32], A::View<'v>) -> Status,
+) -> Status {
+    let f = call.name_in(API);
+    with_api(API, c, call, A::GET, |inst| {
+        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
+            return s;
+        }
+        let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
+        let Some(v) = v.view(nvr) else { return null_arg(inst, f, "values") };
+        let time = A::GET && T::TIME.is_some();
+        match translate(inst, f, T::TYPE, time, vr) {
+            Some(refs) => body(inst, f, vr, &refs, v),
+            None => Status::Error,
+        }
+    })
+}
+
+/// fmi3GetXXX of every type with variables.
+pub unsafe fn get<T: Value3>(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut T, nv: usize) -> Status {
+    access::<T, _>(c, T::GET, vr, nvr, v, nv, |inst, _, vr, refs, out| {
+        let (Some(time), true) = (T::TIME, refs.len() < vr.len()) else { return T::read(inst, T::GET, refs, out) };
+        // `time` asked for: the variables go to the first slots of `out`, then out to their own
+        // from the back (each slot's variable stands at or before it), `time` into the rest.
+        let st = T::read(inst, T::GET, refs, &mut out[..refs.len()]);
         if st > Status::Warning {
             return st;
         }
-        let mut it = vals.into_iter();
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = if time_at.contains(&k) { inst.time() } else { it.next().unwrap_or(f64::NAN) };
-        }
-        st
-    })
-}
-
-pub unsafe fn set_float64(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const f64, nv: usize) -> Status {
-    let call = Call::SetReal;
-    let f = call.name_in(API);
-    with_api(API, c, call, false, |inst| {
-        let vr = match value_refs(inst, f, vr, nvr, nv) {
-            Ok(vr) => vr,
-            Err(s) => return s,
-        };
-        let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
-        if vr.iter().all(|&r| r < map::INTEGER_BASE) {
-            return inst.set_real(vr, v);
-        }
-        match translate(inst, f, Fmi3Type::Float64, vr) {
-            Some(internal) => inst.set_real(&internal, v),
-            None => Status::Error,
-        }
-    })
-}
-
-/// Reads Int32 (`Fmi3Type::Int32`) or enumeration (`Fmi3Type::Enumeration`, as Int64) values.
-unsafe fn get_ints<T: From<i32>>(
-    c: Fmi3Instance,
-    call: Call,
-    want: Fmi3Type,
-    vr: *const u32,
-    nvr: usize,
-    v: *mut T,
-    nv: usize,
-) -> Status {
-    let f = call.name_in(API);
-    with(c, call, |inst| {
-        let vr = match value_refs(inst, f, vr, nvr, nv) {
-            Ok(vr) => vr,
-            Err(s) => return s,
-        };
-        let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
-        let Some(internal) = translate(inst, f, want, vr) else { return Status::Error };
-        let mut vals = vec![0i32; internal.len()];
-        let st = inst.get_integer_as(call, &internal, &mut vals);
-        if st <= Status::Warning {
-            for (o, x) in out.iter_mut().zip(vals) {
-                *o = T::from(x);
+        let mut j = refs.len();
+        for k in (0..vr.len()).rev() {
+            if vr[k] == map::TIME_VR {
+                out[k] = time(inst.time());
+            } else {
+                j -= 1;
+                out[k] = out[j];
             }
         }
         st
     })
 }
 
-pub unsafe fn get_int32(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut i32, nv: usize) -> Status {
-    get_ints(c, Call::GetInteger, Fmi3Type::Int32, vr, nvr, v, nv)
-}
-
-pub unsafe fn get_int64(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut i64, nv: usize) -> Status {
-    get_ints(c, Call::GetInt64, Fmi3Type::Enumeration, vr, nvr, v, nv)
-}
-
-unsafe fn set_ints<T: Copy + Into<i64>>(
-    c: Fmi3Instance,
-    call: Call,
-    want: Fmi3Type,
-    vr: *const u32,
-    nvr: usize,
-    v: *const T,
-    nv: usize,
-) -> Status {
-    let f = call.name_in(API);
-    with_api(API, c, call, false, |inst| {
-        let vr = match value_refs(inst, f, vr, nvr, nv) {
-            Ok(vr) => vr,
-            Err(s) => return s,
-        };
-        let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
-        let Some(internal) = translate(inst, f, want, vr) else { return Status::Error };
+/// fmi3SetXXX of every type with variables.
+pub unsafe fn set<T: Value3>(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const T::In, nv: usize) -> Status {
+    access::<T, _>(c, T::SET, vr, nvr, v, nv, |inst, f, vr, refs, v| {
         let mut vals = Vec::with_capacity(v.len());
         for (k, &x) in v.iter().enumerate() {
-            let x: i64 = x.into();
-            match i32::try_from(x) {
+            match T::to_layer(x) {
                 Ok(y) => vals.push(y),
-                Err(_) => {
-                    let name = inst.spec().variable(VarType::Integer, internal[k]).map_or("?", |v| v.name.as_str());
-                    return inst.fail(
-                        Status::Error,
-                        f,
-                        &format!("value {x} for variable {name} (valueReference {}) is not one of its items", vr[k]),
-                    );
+                Err(why) => {
+                    let name = map::variable(&inst.spec().info, vr[k]).map_or("?", |v| v.name.as_str());
+                    let msg = format!("values[{k}] for variable {name} (valueReference {}) {why}", vr[k]);
+                    return inst.fail(Status::Error, f, &msg);
                 }
             }
         }
-        inst.set_integer_as(call, &internal, &vals)
-    })
-}
-
-pub unsafe fn set_int32(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const i32, nv: usize) -> Status {
-    set_ints(c, Call::SetInteger, Fmi3Type::Int32, vr, nvr, v, nv)
-}
-
-pub unsafe fn set_int64(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const i64, nv: usize) -> Status {
-    set_ints(c, Call::SetInt64, Fmi3Type::Enumeration, vr, nvr, v, nv)
-}
-
-pub unsafe fn get_boolean(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut Fmi3Boolean, nv: usize) -> Status {
-    let call = Call::GetBoolean;
-    let f = call.name_in(API);
-    with(c, call, |inst| {
-        let vr = match value_refs(inst, f, vr, nvr, nv) {
-            Ok(vr) => vr,
-            Err(s) => return s,
-        };
-        let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
-        let Some(internal) = translate(inst, f, Fmi3Type::Boolean, vr) else { return Status::Error };
-        let mut vals = vec![0i32; internal.len()];
-        let st = inst.get_boolean(&internal, &mut vals);
-        if st <= Status::Warning {
-            for (o, x) in out.iter_mut().zip(vals) {
-                *o = x != 0;
-            }
-        }
-        st
-    })
-}
-
-pub unsafe fn set_boolean(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const u8, nv: usize) -> Status {
-    let call = Call::SetBoolean;
-    let f = call.name_in(API);
-    with_api(API, c, call, false, |inst| {
-        let vr = match value_refs(inst, f, vr, nvr, nv) {
-            Ok(vr) => vr,
-            Err(s) => return s,
-        };
-        // Read as bytes: any non-zero byte is true (a C bool holding another value is not UB here).
-        let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
-        match translate(inst, f, Fmi3Type::Boolean, vr) {
-            Some(internal) => {
-                let vals: Vec<i32> = v.iter().map(|&b| (b != 0) as i32).collect();
-                inst.set_boolean(&internal, &vals)
-            }
-            None => Status::Error,
-        }
-    })
-}
-
-pub unsafe fn get_string(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mut Fmi3String, nv: usize) -> Status {
-    let call = Call::GetString;
-    let f = call.name_in(API);
-    with(c, call, |inst| {
-        let vr = match value_refs(inst, f, vr, nvr, nv) {
-            Ok(vr) => vr,
-            Err(s) => return s,
-        };
-        let Some(out) = slice_mut(v, nvr) else { return null_arg(inst, f, "values") };
-        match translate(inst, f, Fmi3Type::String, vr) {
-            Some(internal) => inst.get_string(&internal, out),
-            None => Status::Error,
-        }
-    })
-}
-
-pub unsafe fn set_string(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const Fmi3String, nv: usize) -> Status {
-    let call = Call::SetString;
-    let f = call.name_in(API);
-    with_api(API, c, call, false, |inst| {
-        let vr = match value_refs(inst, f, vr, nvr, nv) {
-            Ok(vr) => vr,
-            Err(s) => return s,
-        };
-        let Some(v) = slice(v, nvr) else { return null_arg(inst, f, "values") };
-        let Some(internal) = translate(inst, f, Fmi3Type::String, vr) else { return Status::Error };
-        let mut s = Vec::with_capacity(nvr);
-        for (k, &p) in v.iter().enumerate() {
-            match cstr(p) {
-                Some(x) => s.push(x),
-                None => return inst.fail(Status::Error, f, &format!("values[{k}] (valueReference {}) is NULL", vr[k])),
-            }
-        }
-        inst.set_string(&internal, &s)
+        T::write(inst, T::SET, refs, &vals)
     })
 }
 

@@ -321,16 +321,16 @@ macro_rules! export_fmi3 {
             #[no_mangle] pub unsafe extern "C" fn fmi3EnterEventMode(c: I) -> Status { f3::refused(c, Call::EnterEventMode) }
             #[no_mangle] pub unsafe extern "C" fn fmi3Terminate(c: I) -> Status { f3::terminate(c) }
             #[no_mangle] pub unsafe extern "C" fn fmi3Reset(c: I) -> Status { f3::reset(c) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetFloat64(c: I, vr: Vr, n: usize, v: *mut f64, nv: usize) -> Status { f3::get_float64(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetFloat64(c: I, vr: Vr, n: usize, v: *const f64, nv: usize) -> Status { f3::set_float64(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt32(c: I, vr: Vr, n: usize, v: *mut i32, nv: usize) -> Status { f3::get_int32(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt32(c: I, vr: Vr, n: usize, v: *const i32, nv: usize) -> Status { f3::set_int32(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt64(c: I, vr: Vr, n: usize, v: *mut i64, nv: usize) -> Status { f3::get_int64(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt64(c: I, vr: Vr, n: usize, v: *const i64, nv: usize) -> Status { f3::set_int64(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetBoolean(c: I, vr: Vr, n: usize, v: *mut bool, nv: usize) -> Status { f3::get_boolean(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetBoolean(c: I, vr: Vr, n: usize, v: *const bool, nv: usize) -> Status { f3::set_boolean(c, vr, n, v as *const u8, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetString(c: I, vr: Vr, n: usize, v: *mut Fmi3String, nv: usize) -> Status { f3::get_string(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetString(c: I, vr: Vr, n: usize, v: *const Fmi3String, nv: usize) -> Status { f3::set_string(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetFloat64(c: I, vr: Vr, n: usize, v: *mut f64, nv: usize) -> Status { f3::get::<f64>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetFloat64(c: I, vr: Vr, n: usize, v: *const f64, nv: usize) -> Status { f3::set::<f64>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt32(c: I, vr: Vr, n: usize, v: *mut i32, nv: usize) -> Status { f3::get::<i32>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt32(c: I, vr: Vr, n: usize, v: *const i32, nv: usize) -> Status { f3::set::<i32>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt64(c: I, vr: Vr, n: usize, v: *mut i64, nv: usize) -> Status { f3::get::<i64>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt64(c: I, vr: Vr, n: usize, v: *const i64, nv: usize) -> Status { f3::set::<i64>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetBoolean(c: I, vr: Vr, n: usize, v: *mut bool, nv: usize) -> Status { f3::get::<bool>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetBoolean(c: I, vr: Vr, n: usize, v: *const bool, nv: usize) -> Status { f3::set::<bool>(c, vr, n, v as *const u8, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetString(c: I, vr: Vr, n: usize, v: *mut Fmi3String, nv: usize) -> Status { f3::get::<Fmi3String>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetString(c: I, vr: Vr, n: usize, v: *const Fmi3String, nv: usize) -> Status { f3::set::<Fmi3String>(c, vr, n, v, nv) }
             $crate::__fmi3_no_such_type! {
                 fmi3GetFloat32 Get "Float32" f32, fmi3SetFloat32 Set "Float32" f32,
                 fmi3GetInt8 Get "Int8" i8, fmi3SetInt8 Set "Int8" i8,
