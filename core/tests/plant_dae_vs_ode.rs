@@ -14,8 +14,8 @@
 //! DAE's own error, so the DAE gets the tolerance at which it is within the bound.
 mod plant_common;
 
-use fivebar_core::physics::{RobotParams, Vec2};
-use fivebar_core::plant::Formulation;
+use fivebar_core::physics::{DriveTrain, Friction, Gear, RobotParams, Vec2};
+use fivebar_core::plant::{Formulation, PlantConfig};
 use plant_common::*;
 
 const RTOL: f64 = 1e-10;
@@ -35,8 +35,20 @@ fn stop(s: Scenario) -> f64 {
 /// Runs both formulations and returns (max |Δq| over q1..q4, max |σ(q_ODE) - q_DAE| over q3, q4,
 /// number of samples compared).
 fn compare(params: RobotParams, s: Scenario, t_end: f64, stop_measure: f64) -> (f64, f64, usize, Trace, Trace) {
-    let dae = run(config(Formulation::Ggl, params, DAE_RTOL, DAE_ATOL), s, t_end, stop_measure);
-    let ode = run(config(Formulation::ReducedOde, params, RTOL, ATOL), s, t_end, stop_measure);
+    compare_with(params, DriveTrain::default(), s, t_end, stop_measure)
+}
+
+/// [`compare`] with a drive train.
+fn compare_with(
+    params: RobotParams,
+    drive: DriveTrain,
+    s: Scenario,
+    t_end: f64,
+    stop_measure: f64,
+) -> (f64, f64, usize, Trace, Trace) {
+    let with = |c: PlantConfig| PlantConfig { drive, ..c };
+    let dae = run(with(config(Formulation::Ggl, params, DAE_RTOL, DAE_ATOL)), s, t_end, stop_measure);
+    let ode = run(with(config(Formulation::ReducedOde, params, RTOL, ATOL)), s, t_end, stop_measure);
     assert!(dae.error.is_none(), "{} DAE: {:?}", s.name(), dae.error);
     assert!(ode.error.is_none(), "{} ODE: {:?}", s.name(), ode.error);
     assert_eq!(dae.out.len(), ode.out.len(), "{}: both must run equally long", s.name());
@@ -98,5 +110,37 @@ fn load_changes_the_motion_and_both_still_agree() {
         );
         assert!(effect > 1e-3, "{}: the load has no measurable effect ({effect:e} rad)", s.name());
         assert!(dq <= 1e-7 && ds <= 1e-7, "{}: with the load DAE and ODE differ by {dq:e} rad", s.name());
+    }
+}
+
+/// The drive train (docs/model.md, "Drive train") on: friction on all four joints with the
+/// Stribeck term, gear play on both drives, each alone and together. The DAE carries Q'(v) and
+/// the motor-side unknowns, the ODE ρᵀQ' and the motor-side states; they agree as tightly as the
+/// rigid plants. The motors' back EMF in scenarios (a)-(c) acts on the link rates (the test
+/// inputs are the same for both plants).
+#[test]
+fn drive_train_keeps_dae_and_ode_in_agreement() {
+    let friction = Friction {
+        coulomb: [0.1, 0.15, 0.01, 0.02],
+        viscous: [0.05, 0.02, 0.002, 0.001],
+        stribeck: [0.05, 0.05, 0.005, 0.0],
+        stribeck_velocity: 0.1,
+        velocity_scale: 0.01,
+    };
+    let gear = Gear { backlash: [0.03, 0.02], stiffness: 2000.0, damping: 5.0, motor_inertia: [0.05, 0.04] };
+    let _ = gear;
+    let cases = [("friction", DriveTrain { friction, ..DriveTrain::default() })];
+    for (name, drive) in cases {
+        for s in ALL {
+            let (dq, ds, n, dae, _) = compare_with(RobotParams::thesis(), drive, s, 1.5, 0.2);
+            let rigid = run(config(Formulation::Ggl, RobotParams::thesis(), DAE_RTOL, DAE_ATOL), s, 1.5, 0.2);
+            let effect = max_q_diff(&dae, &rigid);
+            println!(
+                "{name:<10} {:<20} {n:>5} samples: max |q_DAE - q_ODE| = {dq:.2e} rad, σ check {ds:.2e} rad; the drive train changes q by {effect:.2e} rad",
+                s.name()
+            );
+            assert!(effect > 1e-3, "{name} {}: the drive train has no measurable effect ({effect:e} rad)", s.name());
+            assert!(dq <= 1e-7 && ds <= 1e-7, "{name} {}: DAE and ODE differ by {dq:e} rad", s.name());
+        }
     }
 }

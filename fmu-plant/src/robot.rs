@@ -68,6 +68,17 @@ fn declare() -> Decl {
     d.local("phi_dot_norm", 1, "Velocity-constraint residual |Phi_q' dq'|", |y, _| y.phi_dot_norm).unit("m/s");
     d.local("plant_time", 1, "The integrator's own time (starts at 0 at initialization)", |y, _| y.t).unit("s");
     d.param_enum("formulation", "", |c| &mut c.plant.formulation, FORMULATIONS);
+    d.param("friction_coulomb{i}", 4, "Coulomb friction torque of joint {i} (1, 2: at the gear output shaft; 3, 4: elbow bearings, on the relative angle); 0 = off", |c, i| &mut c.plant.drive.friction.coulomb[i]).unit("N.m").range(0.0, 100.0);
+    d.param("friction_viscous{i}", 4, "Viscous friction coefficient of joint {i}; 0 = off", |c, i| &mut c.plant.drive.friction.viscous[i]).unit("N.m.s/rad").range(0.0, 100.0);
+    d.param("friction_stribeck{i}", 4, "Stribeck (static excess) friction torque of joint {i}: breakaway torque = friction_coulomb{i} + friction_stribeck{i}; 0 = off", |c, i| &mut c.plant.drive.friction.stribeck[i]).unit("N.m").range(0.0, 100.0);
+    d.param("friction_stribeck_velocity", 1, "Stribeck velocity: the static excess decays as exp(-(w/friction_stribeck_velocity)^2)", |c, _| &mut c.plant.drive.friction.stribeck_velocity).unit("rad/s").range(1e-6, 100.0);
+    d.param("friction_velocity_scale", 1, "Regularisation width w_s of the Coulomb law, sgn(w) ~ w/sqrt(w^2 + w_s^2) (event free)", |c, _| &mut c.plant.drive.friction.velocity_scale).unit("rad/s").range(1e-6, 10.0);
+    d.param("backlash{i}", 2, "Total gear play between motor {i} and link {i}, at the link; > 0 adds the motor-side states (co-simulation only: Model Exchange refuses it); 0 = rigid gear", |c, i| &mut c.plant.drive.gear.backlash[i]).unit("rad").range(0.0, 0.5);
+    d.param("gear_stiffness", 1, "Tooth contact stiffness of the gears outside the play (used when a backlash is > 0)", |c, _| &mut c.plant.drive.gear.stiffness).unit("N.m/rad").range(0.0, 1e7);
+    d.param("gear_damping", 1, "Tooth contact damping of the gears (never pulls at separation; used when a backlash is > 0)", |c, _| &mut c.plant.drive.gear.damping).unit("N.m.s/rad").range(0.0, 1e5);
+    d.param("motor_inertia{i}", 2, "Motor-side inertia of drive {i} reflected to the link side, G^2 J_rotor (used when a backlash is > 0)", |c, i| &mut c.plant.drive.gear.motor_inertia[i]).unit("kg.m2").range(0.0, 100.0);
+    d.local("motor_angle{i}", 2, "Motor-side angle of drive {i} at the link side (the link angle q{i} without backlash)", |y, i| y.motor_q[i]).unit("rad");
+    d.local("motor_rate{i}", 2, "Motor-side angular velocity of drive {i} at the link side (dq{i} without backlash)", |y, i| y.motor_qd[i]).unit("rad/s");
     d
 }
 
@@ -163,11 +174,12 @@ impl Model for ParallelRobot {
     fn validate(init: &Values, s: &PlantSnapshot) -> Result<(), ModelError> {
         let cfg = config_from(init)?.plant;
         // Unknowns: GGL (q', v, lambda, mu) 12, index 1 (q', v, lambda) 10, reduced ODE (q, dq) 4.
+        // Gear play adds the motor-side (theta_m1, theta_m2, omega_m1, omega_m2).
         let n = match cfg.formulation {
             Formulation::Ggl => 12,
             Formulation::Index1 => 10,
             Formulation::ReducedOde => 4,
-        };
+        } + if cfg.drive.gear.is_active() { 4 } else { 0 };
         if s.formulation != cfg.formulation || s.len != n {
             return Err(ModelError::error(format!(
                 "the plant snapshot is of formulation {:?} with {} unknowns, the parameter formulation says {:?} with {n}",

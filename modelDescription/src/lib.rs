@@ -369,6 +369,7 @@ pub const UNITS: &[UnitDef] = &[
     UnitDef { name: "V/(rad/s)", kg: 1, m: 2, s: -2, a: -1, rad: -1 },
     UnitDef { name: "N.m/A", kg: 1, m: 2, s: -2, a: -1, rad: 0 },
     UnitDef { name: "N.m.s/rad", kg: 1, m: 2, s: -1, a: 0, rad: -1 },
+    UnitDef { name: "N.m/rad", kg: 1, m: 2, s: -2, a: 0, rad: -1 },
     UnitDef { name: "1", kg: 0, m: 0, s: 0, a: 0, rad: 0 },
 ];
 
@@ -780,6 +781,7 @@ pub mod fmi3 {
             "V/(rad/s)" => ("BackEmfConstant", "BackEmfConstant"),
             "N.m/A" => ("TorqueConstant", "TorqueConstant"),
             "N.m.s/rad" => ("RotationalDamping", "RotationalDampingConstant"),
+            "N.m/rad" => ("RotationalStiffness", "RotationalSpringConstant"),
             "1" => ("Dimensionless", "Dimensionless"),
             _ => ("Float64", "Float64"),
         }

@@ -13,6 +13,7 @@
 //!   against (`DaeEquations::residual_reference`, `OdeEquations::derivative_reference`,
 //!   core/tests/control_fast.rs).
 
+use super::drivetrain::Friction;
 use super::kinematics::{Assembly, Geometry, KinematicsError};
 use super::{Mat2, Mat2x4, Mat4, Mat4x2, Theta, Vec2, Vec4};
 
@@ -347,16 +348,27 @@ pub(crate) fn rho_lower(pq: &Mat2x4) -> (Mat2, Mat2) {
     (-(binv * a), binv)
 }
 
-/// q̈ = D⁻¹ (u - C q̇ - g) of the reduced model (2.8)-(2.16), with C q̇ = ρᵀ (C' q̇' + D' ρ̇ q̇),
-/// q̇' = ρ q̇ and ρ̇ q̇ = -B⁻¹ Φ̇_q' q̇'. Returns q̈ and q̇'.
+/// q̈ = D⁻¹ (u + ρᵀQ' - C q̇ - g) of the reduced model (2.8)-(2.16) with the joint friction
+/// Q'(q̇') of (DT.1) if `friction` is given, with C q̇ = ρᵀ (C' q̇' + D' ρ̇ q̇), q̇' = ρ q̇ and
+/// ρ̇ q̇ = -B⁻¹ Φ̇_q' q̇'. Returns q̈ and q̇'.
 #[inline]
-pub(crate) fn reduced_acceleration(theta: &Theta, geom: &Geometry, tr: &LinkTrig, qd: &Vec2, u: &Vec2) -> (Vec2, Vec4) {
+pub(crate) fn reduced_acceleration(
+    theta: &Theta,
+    geom: &Geometry,
+    tr: &LinkTrig,
+    qd: &Vec2,
+    u: &Vec2,
+    friction: Option<&Friction>,
+) -> (Vec2, Vec4) {
     let (_, pq) = constraints(geom, tr);
     let (rl, binv) = rho_lower(&pq);
     let low = rl * qd;
     let qpd = Vec4::new(qd[0], qd[1], low[0], low[1]);
     let acc = -(binv * (constraint_jacobian_rate(geom, tr, &qpd) * qpd));
-    let f = dynamics(theta, tr, &qpd, &Vec4::new(0.0, 0.0, acc[0], acc[1]));
+    let mut f = dynamics(theta, tr, &qpd, &Vec4::new(0.0, 0.0, acc[0], acc[1]));
+    if let Some(fr) = friction {
+        f -= fr.generalized_force(&qpd).0;
+    }
     let rhs = u - Vec2::new(f[0], f[1]) - rl.transpose() * Vec2::new(f[2], f[3]);
     let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
     let d = rho.transpose() * inertia(theta, tr) * rho;

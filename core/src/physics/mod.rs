@@ -1,9 +1,11 @@
 //! Physics of the five-bar: parameters, kinematics, dynamics (chapter 2 of the thesis).
+pub mod drivetrain;
 pub mod dynamics;
 pub mod fast;
 pub mod kinematics;
 pub mod params;
 
+pub use drivetrain::{DriveTrain, Friction, Gear};
 pub use dynamics::{Reduced, Regressor};
 pub use kinematics::{Geometry, JointMotion, KinematicsError, WorkingMode};
 pub use params::{ParamError, RobotParams, GRAVITY};

@@ -15,6 +15,12 @@
 //! * **Index 1**, unknowns y = (q', v, λ): F1 = q̇' - v, F2 as above, F3 = Φ_q' v̇ + Φ̇_q' v
 //!   (the acceleration-level constraint). φ and Φ_q' v are only invariants and drift.
 //!
+//! Drive train (docs/model.md, "Drive train"): joint friction adds Q'(v) to the right-hand side
+//! of F2 (DT.1); gear play appends the motor-side unknowns (θm1, θm2, ωm1, ωm2) with
+//! F5 = θ̇m - ωm, F6 = J_m ω̇m - u + τ_c and replaces u' in F2 by the contact torques
+//! (τ_c1, τ_c2, 0, 0) (DT.3)-(DT.6); their Newton matrices (16 or 14 unknowns) are solved by the
+//! dense LU.
+//!
 //! Both are regular through the singular set sin(q1+q3-q2-q4) = 0 of the reduced model: the
 //! saddle-point matrix [D' -Φ_q'ᵀ; Φ_q' 0] stays invertible because Φ_q' keeps rank 2.
 //!
@@ -30,18 +36,18 @@
 
 use crate::physics::dynamics::{c_prime, d_prime, g_prime, mechanical_energy};
 use crate::physics::kinematics::Geometry;
-use crate::physics::{Mat2, Theta, Vec2, Vec4};
+use crate::physics::{DriveTrain, Friction, Gear, Mat2, Theta, Vec2, Vec4};
 
 use crate::physics::fast::{
     accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials,
     inertia, LinkTrig,
 };
-use crate::sundials::{DaeSystem, DenseMut, Ida, Tolerances};
+use crate::sundials::{DaeSystem, DenseMut, FixedLu, Ida, Tolerances};
 
 use super::block_lu::{GglBlockLu, Index1BlockLu};
 use super::{
-    validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
-    SolverStats,
+    validate_config, validate_initial, DriveOutputs, Formulation, Plant, PlantConfig, PlantError, PlantOutput,
+    PlantSnapshot, SolverStats, MAX_UNKNOWNS,
 };
 
 /// Which index-reduced form of the DAE.
@@ -120,11 +126,31 @@ pub struct DaeEquations {
     /// Joint torques (u1, u2) held over the current step (N·m).
     pub u: Vec2,
     pub form: DaeForm,
+    /// Joint friction (DT.1), if active.
+    pub friction: Option<Friction>,
+    /// Gear play with motor-side unknowns after the form's own (DT.3)-(DT.6), if active.
+    pub gear: Option<Gear>,
 }
 
 impl DaeEquations {
     pub fn new(theta: Theta, geom: Geometry, form: DaeForm) -> Self {
-        DaeEquations { theta, geom, u: Vec2::zeros(), form }
+        DaeEquations { theta, geom, u: Vec2::zeros(), form, friction: None, gear: None }
+    }
+
+    /// The same equations with the active parts of the drive train.
+    pub fn with_drive(mut self, drive: &DriveTrain) -> Self {
+        self.friction = drive.active_friction();
+        self.gear = drive.active_gear();
+        self
+    }
+
+    /// Number of unknowns: the form's, and 4 motor-side ones with gear play.
+    pub fn len(&self) -> usize {
+        self.form.len() + if self.gear.is_some() { 4 } else { 0 }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        false
     }
 
     #[inline]
@@ -132,12 +158,51 @@ impl DaeEquations {
         Vec4::new(self.u[0], self.u[1], 0.0, 0.0)
     }
 
-    /// F(y, ẏ) of the selected form into `r` (all slices of length `form.len()`).
+    /// The contact torques of the gears at y (motor-side unknowns from `form.len()`).
+    #[inline]
+    fn contacts(&self, g: &Gear, y: &[f64]) -> [crate::physics::drivetrain::Contact; 2] {
+        let m = self.form.len();
+        g.contacts(&v2(y, m), &v2(y, m + 2), &v2(y, 0), &v2(y, 4))
+    }
+
+    /// The generalized input forces on q' at y: u' = (u1, u2, 0, 0) of the held torques for the
+    /// rigid drive, the contact torques (τ_c1, τ_c2, 0, 0) with gear play; plus the friction
+    /// Q'(v) if active.
+    #[inline]
+    fn input_forces(&self, y: &[f64], v: &Vec4) -> Vec4 {
+        let mut f = match &self.gear {
+            None => self.u_prime(),
+            Some(g) => {
+                let c = self.contacts(g, y);
+                Vec4::new(c[0].torque, c[1].torque, 0.0, 0.0)
+            }
+        };
+        if let Some(fr) = &self.friction {
+            f += fr.generalized_force(v).0;
+        }
+        f
+    }
+
+    /// The motor rows F5 = θ̇m - ωm, F6 = J_m ω̇m - u + τ_c (DT.6) into `r`, if the gear has play.
+    #[inline]
+    fn motor_residual(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
+        if let Some(g) = &self.gear {
+            let m = self.form.len();
+            let c = self.contacts(g, y);
+            for i in 0..2 {
+                r[m + i] = yp[m + i] - y[m + 2 + i];
+                r[m + 2 + i] = g.motor_inertia[i] * yp[m + 2 + i] - self.u[i] + c[i].torque;
+            }
+        }
+    }
+
+    /// F(y, ẏ) of the selected form into `r` (all slices of length [`DaeEquations::len`]).
     pub fn residual(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
         let Unknowns { q, v, lam, qd, vd } = Unknowns::of(y, yp);
         let tr = LinkTrig::from_joint_angles(&q);
         let (phi, pq) = constraints(&self.geom, &tr);
-        put4(r, 4, &(dynamics(&self.theta, &tr, &v, &vd) - self.u_prime() - pq.tr_mul(&lam)));
+        put4(r, 4, &(dynamics(&self.theta, &tr, &v, &vd) - self.input_forces(y, &v) - pq.tr_mul(&lam)));
+        self.motor_residual(y, yp, r);
         match self.form {
             DaeForm::Ggl => {
                 let mu = v2(y, 10);
@@ -158,9 +223,10 @@ impl DaeEquations {
         let Unknowns { q, v, lam, qd, vd } = Unknowns::of(y, yp);
         let pq = self.geom.phi_q(&q);
         let f2 = d_prime(&self.theta, &q) * vd + c_prime(&self.theta, &q, &v) * v + g_prime(&self.theta, &q)
-            - self.u_prime()
+            - self.input_forces(y, &v)
             - pq.transpose() * lam;
         put4(r, 4, &f2);
+        self.motor_residual(y, yp, r);
         match self.form {
             DaeForm::Ggl => {
                 let mu = v2(y, 10);
@@ -205,6 +271,7 @@ impl DaeEquations {
                 jac.set(4 + i, 8 + k, -pq[(k, i)]);
             }
         }
+        self.drive_jacobian(cj, y, &v, jac);
         let pqd = constraint_jacobian_rate(&self.geom, &tr, &v);
         match self.form {
             DaeForm::Ggl => {
@@ -249,6 +316,38 @@ impl DaeEquations {
         }
     }
 
+    /// The drive train's entries of J, added to the rigid ones: -∂Q'/∂v on the diagonal of the
+    /// F2 rows, and the contact and motor rows and columns of the gear play.
+    #[inline]
+    fn drive_jacobian(&self, cj: f64, y: &[f64], v: &Vec4, jac: &mut DenseMut<'_>) {
+        if let Some(fr) = &self.friction {
+            let (_, dq) = fr.generalized_force(v);
+            for i in 0..4 {
+                jac.add(4 + i, 4 + i, -dq[i]);
+            }
+        }
+        if let Some(g) = &self.gear {
+            let m = self.form.len();
+            let c = self.contacts(g, y);
+            for (i, c) in c.iter().enumerate() {
+                let (th, om) = (m + i, m + 2 + i);
+                // F2: -τ_c(θm - q_i, ωm - v_i).
+                jac.add(4 + i, i, c.d_angle);
+                jac.add(4 + i, 4 + i, c.d_rate);
+                jac.set(4 + i, th, -c.d_angle);
+                jac.set(4 + i, om, -c.d_rate);
+                // F5 = θ̇m - ωm.
+                jac.set(th, th, cj);
+                jac.set(th, om, -1.0);
+                // F6 = J_m ω̇m - u + τ_c.
+                jac.set(om, om, cj * g.motor_inertia[i] + c.d_rate);
+                jac.set(om, th, c.d_angle);
+                jac.set(om, i, -c.d_angle);
+                jac.set(om, 4 + i, -c.d_rate);
+            }
+        }
+    }
+
     /// Given q' and v in `y`, sets the algebraic unknowns (λ; μ for GGL) in `y` and the whole
     /// of `yp` to values consistent with the current torque:
     /// μ = -(Φ Φᵀ)⁻¹ Φ v (zero on the constraint manifold), q̇' = v + Φᵀ μ, and (v̇, λ) from
@@ -270,8 +369,8 @@ impl DaeEquations {
             DaeForm::Index1 => v,
         };
         let chol = inertia(&self.theta, &tr).cholesky().ok_or("D' is not positive definite")?;
-        // f = u' - C' v - g' = u' - dynamics(w = 0).
-        let f = self.u_prime() - dynamics(&self.theta, &tr, &v, &Vec4::zeros());
+        // f = u' - C' v - g' = u' - dynamics(w = 0) (u' + Q' with the drive train).
+        let f = self.input_forces(y, &v) - dynamics(&self.theta, &tr, &v, &Vec4::zeros());
         let dinv_f = chol.solve(&f);
         let dinv_pt = chol.solve(&pqt);
         let m: Mat2 = pq * dinv_pt;
@@ -282,6 +381,15 @@ impl DaeEquations {
         yp.fill(0.0);
         put4(yp, 0, &qd);
         put4(yp, 4, &vd);
+        if let Some(g) = &self.gear {
+            // θ̇m = ωm, ω̇m = (u - τ_c) / J_m.
+            let m = self.form.len();
+            let c = self.contacts(g, y);
+            for i in 0..2 {
+                yp[m + i] = y[m + 2 + i];
+                yp[m + 2 + i] = (self.u[i] - c[i].torque) / g.motor_inertia[i];
+            }
+        }
         Ok(())
     }
 }
@@ -340,6 +448,8 @@ fn restart_step(accel_norm: f64, h: f64) -> f64 {
 pub struct DaePlant {
     cfg: PlantConfig,
     form: DaeForm,
+    /// Number of unknowns (the form's, + 4 with gear play).
+    n: usize,
     ida: Ida<DaeEquations>,
     t: f64,
     stats: SolverStats,
@@ -360,23 +470,31 @@ impl DaePlant {
         let form = DaeForm::from_formulation(cfg.formulation)
             .ok_or_else(|| PlantError::BadInput { what: "DaePlant needs formulation Ggl (1) or Index1 (2)".into() })?;
         let (y, yp) = Self::initial_state(&cfg, form, q0, qdot0)?;
-        let n = form.len();
-        let eq = DaeEquations::new(cfg.params.theta(), cfg.params.geometry(), form);
-        let id: [f64; 12] = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0];
-        let mut atol = [cfg.atol; 12];
+        let eq = DaeEquations::new(cfg.params.theta(), cfg.params.geometry(), form).with_drive(&cfg.drive);
+        let (m, n) = (form.len(), eq.len());
+        let mut id = [1.0; MAX_UNKNOWNS];
+        id[8..m].fill(0.0);
+        let mut atol = [cfg.atol; MAX_UNKNOWNS];
         for a in &mut atol[..4] {
             *a = cfg.atol + cfg.rtol * ANGLE_SCALE;
         }
-        for a in &mut atol[8..] {
+        for a in &mut atol[8..m] {
             *a = ALG_ATOL.max(cfg.atol);
         }
+        // Motor-side angles on the angle scale, their rates like v.
+        for a in &mut atol[m..(m + 2).min(n)] {
+            *a = cfg.atol + cfg.rtol * ANGLE_SCALE;
+        }
         let tol = Tolerances::Vector { rtol: cfg.rtol, atol: &atol[..n] };
-        let ida = match form {
-            DaeForm::Ggl => Ida::new::<GglBlockLu>(eq, 0.0, &y[..n], &yp[..n], tol, Some(&id[..n]), true)?,
-            DaeForm::Index1 => Ida::new::<Index1BlockLu>(eq, 0.0, &y[..n], &yp[..n], tol, Some(&id[..n]), true)?,
+        let (y, yp, id) = (&y[..n], &yp[..n], Some(&id[..n]));
+        let ida = match (form, eq.gear.is_some()) {
+            (DaeForm::Ggl, false) => Ida::new::<GglBlockLu>(eq, 0.0, y, yp, tol, id, true)?,
+            (DaeForm::Index1, false) => Ida::new::<Index1BlockLu>(eq, 0.0, y, yp, tol, id, true)?,
+            (DaeForm::Ggl, true) => Ida::new::<FixedLu<16>>(eq, 0.0, y, yp, tol, id, true)?,
+            (DaeForm::Index1, true) => Ida::new::<FixedLu<14>>(eq, 0.0, y, yp, tol, id, true)?,
         };
         let mut plant =
-            DaePlant { cfg, form, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
+            DaePlant { cfg, form, n, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };
         plant.ida.set_max_num_steps(20_000)?;
         Ok(plant)
     }
@@ -386,7 +504,7 @@ impl DaePlant {
         form: DaeForm,
         q: Vec2,
         qdot: Vec2,
-    ) -> Result<([f64; 12], [f64; 12]), PlantError> {
+    ) -> Result<([f64; MAX_UNKNOWNS], [f64; MAX_UNKNOWNS]), PlantError> {
         validate_initial(q, qdot)?;
         let geom = cfg.params.geometry();
         let qp = geom.sigma(&q)?;
@@ -396,12 +514,18 @@ impl DaePlant {
             geom.check_regular(&qp, 1e-9)?;
             geom.rho(&qp) * qdot
         };
-        let mut y = [0.0; 12];
-        let mut yp = [0.0; 12];
+        let mut y = [0.0; MAX_UNKNOWNS];
+        let mut yp = [0.0; MAX_UNKNOWNS];
         put4(&mut y, 0, &qp);
         put4(&mut y, 4, &v);
-        let eq = DaeEquations::new(cfg.params.theta(), geom, form);
-        let n = form.len();
+        let eq = DaeEquations::new(cfg.params.theta(), geom, form).with_drive(&cfg.drive);
+        let n = eq.len();
+        if eq.gear.is_some() {
+            // The motor sides start at the links, in the middle of the play: θm = q, ωm = q̇.
+            let m = form.len();
+            put2(&mut y, m, &q);
+            put2(&mut y, m + 2, &qdot);
+        }
         eq.make_consistent(&mut y[..n], &mut yp[..n])
             .map_err(|what| PlantError::BadInput { what: format!("inconsistent initial state: {what}") })?;
         Ok((y, yp))
@@ -446,7 +570,13 @@ impl DaePlant {
             let z = yp[4 + i] / w;
             s += z * z;
         }
-        restart_step((s / self.form.len() as f64).sqrt(), h)
+        // With gear play also the motor-side accelerations ω̇m on the weights of θm.
+        let m = self.form.len();
+        for i in m..self.n.min(m + 2) {
+            let z = yp[i + 2] / angle_weight(self.cfg.rtol, self.cfg.atol, y[i]);
+            s += z * z;
+        }
+        restart_step((s / self.n as f64).sqrt(), h)
     }
 }
 
@@ -461,6 +591,8 @@ impl Plant for DaePlant {
         let q = v4(y, 0);
         let v = v4(y, 4);
         let geom = &eq.geom;
+        let m = self.form.len();
+        let motor = DriveOutputs::of(eq.gear.as_ref(), y.get(m..m + 4), &q, &v);
         PlantOutput {
             t: self.t,
             q,
@@ -468,12 +600,14 @@ impl Plant for DaePlant {
             ee: geom.end_effector(&q),
             phi_norm: geom.phi(&q).norm(),
             phi_dot_norm: (geom.phi_q(&q) * v).norm(),
-            energy: mechanical_energy(&eq.theta, &q, &v),
+            energy: motor.add_energy(mechanical_energy(&eq.theta, &q, &v)),
             singularity: geom.singularity(&q),
             lambda: v2(y, 8),
             mu: if self.form == DaeForm::Ggl { v2(y, 10) } else { Vec2::zeros() },
             qdd: v4(self.ida.yp(), 4),
             der_q: v4(self.ida.yp(), 0),
+            motor_q: motor.angle,
+            motor_qd: motor.rate,
         }
     }
 
@@ -488,9 +622,9 @@ impl Plant for DaePlant {
         if t1 <= self.t {
             return Err(PlantError::BadInput { what: format!("step h = {h} vanishes against t = {}", self.t) });
         }
-        let n = self.form.len();
-        let mut y0 = [0.0; 12];
-        let mut yp0 = [0.0; 12];
+        let n = self.n;
+        let mut y0 = [0.0; MAX_UNKNOWNS];
+        let mut yp0 = [0.0; MAX_UNKNOWNS];
         {
             let (y, yp, eq) = self.ida.parts_mut();
             let prev_u = eq.u;
@@ -534,7 +668,7 @@ impl Plant for DaePlant {
             return Err(PlantError::BadInput { what: format!("time t = {t} is not finite") });
         }
         let (y0, yp0) = Self::initial_state(&self.cfg, self.form, q, qdot)?;
-        let n = self.form.len();
+        let n = self.n;
         let (y, yp, eq) = self.ida.parts_mut();
         y.copy_from_slice(&y0[..n]);
         yp.copy_from_slice(&yp0[..n]);
@@ -544,16 +678,21 @@ impl Plant for DaePlant {
     }
 
     fn snapshot(&self) -> PlantSnapshot {
-        let n = self.form.len();
-        let mut s =
-            PlantSnapshot { formulation: self.form.formulation(), t: self.t, len: n, y: [0.0; 12], yp: [0.0; 12] };
+        let n = self.n;
+        let mut s = PlantSnapshot {
+            formulation: self.form.formulation(),
+            t: self.t,
+            len: n,
+            y: [0.0; MAX_UNKNOWNS],
+            yp: [0.0; MAX_UNKNOWNS],
+        };
         s.y[..n].copy_from_slice(self.ida.y());
         s.yp[..n].copy_from_slice(self.ida.yp());
         s
     }
 
     fn restore(&mut self, s: &PlantSnapshot) -> Result<(), PlantError> {
-        let n = self.form.len();
+        let n = self.n;
         if s.formulation != self.form.formulation() || s.len != n {
             return Err(PlantError::BadInput {
                 what: format!(

@@ -17,7 +17,7 @@
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-use crate::physics::{KinematicsError, ParamError, RobotParams, Vec2, Vec4};
+use crate::physics::{DriveTrain, Gear, KinematicsError, ParamError, RobotParams, Vec2, Vec4};
 use crate::sundials::{Counters, SolverError};
 
 /// Which equations the plant integrates (the `formulation` parameter of the ParallelRobot FMU).
@@ -53,6 +53,8 @@ pub struct PlantConfig {
     pub atol: f64,
     /// The reduced ODE stops with [`PlantError::Singular`] when |sin(q1+q3-q2-q4)| falls below this.
     pub singularity_threshold: f64,
+    /// Joint friction and gear play (docs/model.md, "Drive train"); off by default.
+    pub drive: DriveTrain,
 }
 
 impl Default for PlantConfig {
@@ -63,6 +65,7 @@ impl Default for PlantConfig {
             rtol: 1e-8,
             atol: 1e-10,
             singularity_threshold: 1e-2,
+            drive: DriveTrain::default(),
         }
     }
 }
@@ -96,6 +99,40 @@ pub struct PlantOutput {
     /// der(q1..q4) as the integrator has it (rad/s): the DAE's q̇' (= v + Φ_q'ᵀ μ for GGL, v to
     /// the Newton tolerance for index 1), [`PlantOutput::qd`] for the reduced ODE.
     pub der_q: Vec4,
+    /// Motor-side angles θm1, θm2 at the link side (rad): with gear play the motor-side
+    /// states, without it the link angles q1, q2 (a rigid gear).
+    pub motor_q: Vec2,
+    /// Motor-side rates ωm1, ωm2 (rad/s); q̇1, q̇2 without gear play.
+    pub motor_qd: Vec2,
+}
+
+/// The motor-side outputs of a plant and the drive train's share of the energy.
+pub(crate) struct DriveOutputs {
+    pub angle: Vec2,
+    pub rate: Vec2,
+    /// ½ Σ J_m ω_m² + the energy stored in the gear contacts (J); `None` without gear play.
+    pub energy: Option<f64>,
+}
+
+impl DriveOutputs {
+    /// From the motor-side states (θm1, θm2, ωm1, ωm2) if the plant has gear play, else the links'.
+    pub fn of(gear: Option<&Gear>, motor: Option<&[f64]>, q: &Vec4, qd: &Vec4) -> Self {
+        match (gear, motor) {
+            (Some(g), Some(m)) => {
+                let (angle, rate) = (Vec2::new(m[0], m[1]), Vec2::new(m[2], m[3]));
+                DriveOutputs { angle, rate, energy: Some(g.energy(&angle, &rate, &Vec2::new(q[0], q[1]))) }
+            }
+            _ => DriveOutputs { angle: Vec2::new(q[0], q[1]), rate: Vec2::new(qd[0], qd[1]), energy: None },
+        }
+    }
+
+    /// The total mechanical energy: that of the links plus the drive train's.
+    pub fn add_energy(&self, links: f64) -> f64 {
+        match self.energy {
+            Some(e) => links + e,
+            None => links,
+        }
+    }
 }
 
 /// Integrator statistics, cumulative since construction.
@@ -131,14 +168,17 @@ impl From<Counters> for SolverStats {
     }
 }
 
+/// The largest number of unknowns of a plant: the GGL DAE with gear play (12 + 4).
+pub const MAX_UNKNOWNS: usize = 16;
+
 /// A solver's complete state: time, y and ẏ (unused tail entries are zero).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantSnapshot {
     pub formulation: Formulation,
     pub t: f64,
     pub len: usize,
-    pub y: [f64; 12],
-    pub yp: [f64; 12],
+    pub y: [f64; MAX_UNKNOWNS],
+    pub yp: [f64; MAX_UNKNOWNS],
 }
 
 /// Plant failures.
@@ -231,9 +271,11 @@ pub use dae::{DaeEquations, DaeForm, DaePlant, GglPlant, Index1Plant};
 pub use ode::{OdeEquations, OdePlant};
 pub use rk4::Rk4ReducedPlant;
 
-/// Checks the parameters (RobotParams::validate), the tolerances and the singularity threshold.
+/// Checks the parameters (RobotParams::validate, DriveTrain::validate), the tolerances and the
+/// singularity threshold.
 pub fn validate_config(cfg: &PlantConfig) -> Result<(), PlantError> {
     cfg.params.validate()?;
+    cfg.drive.validate()?;
     if !(cfg.rtol.is_finite() && cfg.rtol > 0.0 && cfg.rtol < 1.0) {
         return Err(PlantError::BadInput {
             what: format!("relative tolerance rtol = {} must lie in (0, 1)", cfg.rtol),

@@ -17,18 +17,22 @@
 //! checks the accuracy against a tight reference). The reduced ODE is not stiff away from the
 //! singular set, which the plant refuses to cross anyway. Each step starts with the
 //! communication step itself as the trial step; a rejected trial costs one step and is counted.
+//!
+//! Drive train (docs/model.md, "Drive train"): joint friction enters as ρᵀQ'(q̇') (DT.2); with
+//! gear play the state grows to x = (q1, q2, q̇1, q̇2, θm1, θm2, ωm1, ωm2), the links are driven by
+//! the contact torques τ_c and the input torques act on the motor-side inertias (DT.6).
 
 use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration};
 use crate::physics::kinematics::Geometry;
-use crate::physics::{KinematicsError, RobotParams, Theta, Vec2, Vec4};
+use crate::physics::{DriveTrain, Friction, Gear, KinematicsError, RobotParams, Theta, Vec2, Vec4};
 
 use crate::physics::fast::{self, LinkTrig};
 use crate::sundials::{Erk, ErkTable, OdeSystem, SolverError, ARK_ROOT_RETURN};
 
 use super::dae::ANGLE_SCALE;
 use super::{
-    validate_config, validate_initial, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot,
-    SolverStats,
+    validate_config, validate_initial, DriveOutputs, Formulation, Plant, PlantConfig, PlantError, PlantOutput,
+    PlantSnapshot, SolverStats, MAX_UNKNOWNS,
 };
 
 /// Below this |sin(q1+q3-q2-q4)| the right-hand side refuses to evaluate (ρ blows up); the root
@@ -52,6 +56,19 @@ pub struct OdeEquations {
     pub weight_scale: [f64; 2],
     /// The last kinematic failure inside a callback (cleared at each step).
     pub last_error: Option<KinematicsError>,
+    /// Joint friction (DT.1), if active.
+    pub friction: Option<Friction>,
+    /// Gear play with motor-side states (DT.3)-(DT.6), if active.
+    pub gear: Option<Gear>,
+}
+
+/// Number of unknowns of the reduced ODE: 4, and 4 motor-side states with gear play.
+pub const fn ode_len(gear: bool) -> usize {
+    if gear {
+        8
+    } else {
+        4
+    }
 }
 
 impl OdeEquations {
@@ -66,11 +83,75 @@ impl OdeEquations {
             atol,
             weight_scale: [1.0, 1.0],
             last_error: None,
+            friction: None,
+            gear: None,
         }
     }
 
-    /// ẋ = f(x): (q̇, q̈) at x = (q, q̇); fails where σ does not exist or ρ is undefined.
+    /// The same equations with the active parts of the drive train.
+    pub fn with_drive(mut self, drive: &DriveTrain) -> Self {
+        self.friction = drive.active_friction();
+        self.gear = drive.active_gear();
+        self
+    }
+
+    /// Number of unknowns.
+    pub fn len(&self) -> usize {
+        ode_len(self.gear.is_some())
+    }
+
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// ẋ = f(x) of the links: (q̇, q̈) at x = (q, q̇) under the held torque u; fails where σ does
+    /// not exist or ρ is undefined. With gear play the links are driven by the contact torques
+    /// instead ([`OdeEquations::derivative_into`]).
     pub fn derivative(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
+        self.link_derivative(x, &self.u)
+    }
+
+    /// The contact torques (τ_c1, τ_c2) of the gears (DT.5) at x; zero without gear play.
+    pub fn contact_torques(&self, x: &[f64]) -> Vec2 {
+        match &self.gear {
+            Some(g) => {
+                let c = g.contacts(
+                    &Vec2::new(x[4], x[5]),
+                    &Vec2::new(x[6], x[7]),
+                    &Vec2::new(x[0], x[1]),
+                    &Vec2::new(x[2], x[3]),
+                );
+                Vec2::new(c[0].torque, c[1].torque)
+            }
+            None => Vec2::zeros(),
+        }
+    }
+
+    /// The whole ẋ = f(x) into `out` (length [`OdeEquations::len`]): the links' (q̇, q̈) and,
+    /// with gear play, θ̇m = ωm, J_m ω̇m = u - τ_c (DT.6), the links driven by τ_c.
+    pub fn derivative_into(&self, x: &[f64], out: &mut [f64]) -> Result<(), KinematicsError> {
+        match &self.gear {
+            None => out.copy_from_slice(&self.derivative(x)?),
+            Some(g) => {
+                let tc = self.contact_torques(x);
+                out[..4].copy_from_slice(&self.link_derivative(x, &tc)?);
+                out[4] = x[6];
+                out[5] = x[7];
+                out[6] = (self.u[0] - tc[0]) / g.motor_inertia[0];
+                out[7] = (self.u[1] - tc[1]) / g.motor_inertia[1];
+            }
+        }
+        Ok(())
+    }
+
+    /// [`OdeEquations::derivative_into`] as an array (unused tail entries zero).
+    pub fn full_derivative(&self, x: &[f64]) -> Result<[f64; 8], KinematicsError> {
+        let mut d = [0.0; 8];
+        self.derivative_into(x, &mut d[..self.len()])?;
+        Ok(d)
+    }
+
+    fn link_derivative(&self, x: &[f64], u: &Vec2) -> Result<[f64; 4], KinematicsError> {
         let q = Vec2::new(x[0], x[1]);
         let qd = Vec2::new(x[2], x[3]);
         let tr = LinkTrig::sigma(&self.geom, &q)?;
@@ -78,19 +159,25 @@ impl OdeEquations {
         if s.abs() < RHS_MIN_MEASURE || s.is_nan() {
             return Err(self.near_singular(&q, s));
         }
-        let (qdd, _) = fast::reduced_acceleration(&self.theta, &self.geom, &tr, &qd, &self.u);
+        let (qdd, _) = fast::reduced_acceleration(&self.theta, &self.geom, &tr, &qd, u, self.friction.as_ref());
         Ok([qd[0], qd[1], qdd[0], qdd[1]])
     }
 
-    /// The same derivative through the physics module (σ, then `dynamics::reduced`), a
-    /// cross-check of the fused evaluation in [`OdeEquations::derivative`].
+    /// The same derivative through the physics module (σ, then `dynamics::reduced`, the
+    /// friction as ρᵀQ'(ρ q̇)), a cross-check of the fused evaluation in
+    /// [`OdeEquations::derivative`].
     pub fn derivative_reference(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
         let q = Vec2::new(x[0], x[1]);
         let qd = Vec2::new(x[2], x[3]);
         let qp = self.geom.sigma(&q)?;
         self.geom.check_regular(&qp, RHS_MIN_MEASURE)?;
         let r = reduced(&self.geom, &self.theta, &qp, &qd);
-        let qdd = reduced_acceleration(&r, &qd, &self.u);
+        let mut u = self.u;
+        if let Some(fr) = &self.friction {
+            let rho = self.geom.rho(&qp);
+            u += rho.transpose() * fr.generalized_force(&(rho * qd)).0;
+        }
+        let qdd = reduced_acceleration(&r, &qd, &u);
         Ok([qd[0], qd[1], qdd[0], qdd[1]])
     }
 
@@ -125,12 +212,9 @@ impl OdeEquations {
 
 impl OdeSystem for OdeEquations {
     fn rhs(&mut self, _t: f64, y: &[f64], ydot: &mut [f64]) -> i32 {
-        match self.derivative(y) {
-            Ok(d) if d.iter().all(|v| v.is_finite()) => {
-                ydot.copy_from_slice(&d);
-                0
-            }
-            Ok(_) => 1,
+        match self.derivative_into(y, ydot) {
+            Ok(()) if ydot.iter().all(|v| v.is_finite()) => 0,
+            Ok(()) => 1,
             Err(e) => {
                 self.last_error = Some(e);
                 1
@@ -148,11 +232,16 @@ impl OdeSystem for OdeEquations {
     /// the start of the step ([`OdeEquations::update_weight_scale`]): an error in q_i (or q̇_i)
     /// moves all of q' (q̇') by ρ times as much, and the DAE plants control the errors of all
     /// four joints. Without this factor the reduced ODE is up to ten times less accurate than
-    /// the DAE at the same tolerance.
+    /// the DAE at the same tolerance. The motor-side states (gear play) have the plain weights
+    /// of an angle and a rate, as in the DAE.
     fn error_weights(&mut self, y: &[f64], ewt: &mut [f64]) -> i32 {
         for i in 0..4 {
             let scale = if i < 2 { y[i].abs() + ANGLE_SCALE } else { y[i].abs() };
             ewt[i] = self.weight_scale[i % 2] / (self.rtol * scale + self.atol);
+        }
+        for i in 4..y.len() {
+            let scale = if i < 6 { y[i].abs() + ANGLE_SCALE } else { y[i].abs() };
+            ewt[i] = 1.0 / (self.rtol * scale + self.atol);
         }
         0
     }
@@ -176,8 +265,8 @@ pub struct OdePlant {
     cfg: PlantConfig,
     erk: Erk<OdeEquations>,
     t: f64,
-    /// ẋ at t for the last torque (the snapshot's ẏ).
-    xdot: [f64; 4],
+    /// ẋ at t for the last torque (the snapshot's ẏ; unused tail entries zero).
+    xdot: [f64; 8],
     /// Set when the integration stopped at the singularity threshold.
     singular: Option<PlantError>,
     stats: SolverStats,
@@ -190,14 +279,15 @@ impl OdePlant {
         if cfg.formulation != Formulation::ReducedOde {
             return Err(PlantError::BadInput { what: "OdePlant needs formulation ReducedOde (3)".into() });
         }
-        let eq = OdeEquations::new(&cfg.params, cfg.singularity_threshold, cfg.rtol, cfg.atol);
-        let x0 = [q0[0], q0[1], qdot0[0], qdot0[1]];
-        let erk = Erk::new(eq, 0.0, &x0, cfg.rtol, cfg.atol, ErkTable::DormandPrince745)?;
+        let eq = OdeEquations::new(&cfg.params, cfg.singularity_threshold, cfg.rtol, cfg.atol).with_drive(&cfg.drive);
+        let n = eq.len();
+        let x0 = initial_ode_state(q0, qdot0);
+        let erk = Erk::new(eq, 0.0, &x0[..n], cfg.rtol, cfg.atol, ErkTable::DormandPrince745)?;
         let mut plant = OdePlant {
             cfg,
             erk,
             t: 0.0,
-            xdot: [0.0; 4],
+            xdot: [0.0; 8],
             singular: None,
             stats: SolverStats::default(),
             last: SolverStats::default(),
@@ -212,10 +302,12 @@ impl OdePlant {
         self.erk.system()
     }
 
-    /// x = (q1, q2, q̇1, q̇2).
-    pub fn state(&self) -> [f64; 4] {
+    /// x = (q1, q2, q̇1, q̇2) (and θm1, θm2, ωm1, ωm2 with gear play; unused entries zero).
+    pub fn state(&self) -> [f64; 8] {
+        let mut x = [0.0; 8];
         let y = self.erk.y();
-        [y[0], y[1], y[2], y[3]]
+        x[..y.len()].copy_from_slice(y);
+        x
     }
 
     pub fn last_step_stats(&self) -> SolverStats {
@@ -237,6 +329,12 @@ impl OdePlant {
             threshold: eq.threshold,
         }
     }
+}
+
+/// The ODE state of a start at (q, q̇) with the motor sides at the links: θm = q, ωm = q̇ (the
+/// tail is used only with gear play).
+fn initial_ode_state(q: Vec2, qdot: Vec2) -> [f64; 8] {
+    [q[0], q[1], qdot[0], qdot[1], q[0], q[1], qdot[0], qdot[1]]
 }
 
 /// ARKODE flags by which a failing right-hand side (σ or the singularity check) stops the solve.
@@ -269,6 +367,7 @@ impl Plant for OdePlant {
         };
         // q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16), with q̈ of the snapshot's ẋ.
         let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
+        let motor = DriveOutputs::of(eq.gear.as_ref(), y.get(4..8), &q, &qd);
         PlantOutput {
             t: self.t,
             q,
@@ -276,12 +375,14 @@ impl Plant for OdePlant {
             ee: geom.end_effector(&q),
             phi_norm: geom.phi(&q).norm(),
             phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
-            energy: mechanical_energy(&eq.theta, &q, &qd),
+            energy: motor.add_energy(mechanical_energy(&eq.theta, &q, &qd)),
             singularity: geom.singularity(&q),
             lambda: Vec2::zeros(),
             mu: Vec2::zeros(),
             qdd: rho * Vec2::new(self.xdot[2], self.xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1]),
             der_q: qd,
+            motor_q: motor.angle,
+            motor_qd: motor.rate,
         }
     }
 
@@ -300,12 +401,13 @@ impl Plant for OdePlant {
             return Err(PlantError::BadInput { what: format!("step h = {h} vanishes against t = {}", self.t) });
         }
         let x0 = self.state();
+        let n = self.erk.y().len();
         let xdot = {
             let eq = self.erk.system_mut();
             eq.u = u;
             eq.last_error = None;
             eq.update_weight_scale(&x0);
-            eq.derivative(&x0)?
+            eq.full_derivative(&x0[..n])?
         };
         self.xdot = xdot;
         let result = (|| {
@@ -322,7 +424,7 @@ impl Plant for OdePlant {
                 // Stopped at |sin(q1+q3-q2-q4)| = threshold: keep that state, refuse to go on.
                 self.t = tret;
                 let y = self.erk.y().to_vec();
-                self.xdot = self.erk.system().derivative(&y).unwrap_or([f64::NAN; 4]);
+                self.xdot = self.erk.system().full_derivative(&y).unwrap_or([f64::NAN; 8]);
                 let e = self.singular_error();
                 self.singular = Some(e.clone());
                 Err(e)
@@ -334,7 +436,7 @@ impl Plant for OdePlant {
             Err(e) => {
                 let kin = self.erk.system_mut().last_error.take();
                 let (y, _) = self.erk.parts_mut();
-                y.copy_from_slice(&x0);
+                y.copy_from_slice(&x0[..n]);
                 match (e, kin) {
                     (SolverError { flag_name, t, .. }, Some(k)) if is_rhs_failure(flag_name) => match k {
                         KinematicsError::NearSingular { q, measure, .. } => {
@@ -364,27 +466,35 @@ impl Plant for OdePlant {
                 threshold: eq.threshold,
             });
         }
-        let x = [q[0], q[1], qdot[0], qdot[1]];
+        let x = initial_ode_state(q, qdot);
         let (y, eq) = self.erk.parts_mut();
-        y.copy_from_slice(&x);
+        let n = y.len();
+        y.copy_from_slice(&x[..n]);
         eq.u = Vec2::zeros();
         eq.last_error = None;
-        self.xdot = eq.derivative(&x)?;
+        self.xdot = eq.full_derivative(&x[..n])?;
         self.t = t;
         self.singular = None;
         Ok(())
     }
 
     fn snapshot(&self) -> PlantSnapshot {
-        let mut s =
-            PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y: [0.0; 12], yp: [0.0; 12] };
-        s.y[..4].copy_from_slice(self.erk.y());
-        s.yp[..4].copy_from_slice(&self.xdot);
+        let n = self.erk.y().len();
+        let mut s = PlantSnapshot {
+            formulation: Formulation::ReducedOde,
+            t: self.t,
+            len: n,
+            y: [0.0; MAX_UNKNOWNS],
+            yp: [0.0; MAX_UNKNOWNS],
+        };
+        s.y[..n].copy_from_slice(self.erk.y());
+        s.yp[..n].copy_from_slice(&self.xdot[..n]);
         s
     }
 
     fn restore(&mut self, s: &PlantSnapshot) -> Result<(), PlantError> {
-        if s.formulation != Formulation::ReducedOde || s.len != 4 {
+        let n = self.erk.y().len();
+        if s.formulation != Formulation::ReducedOde || s.len != n {
             return Err(PlantError::BadInput {
                 what: format!(
                     "snapshot of formulation {:?} with {} unknowns does not fit the reduced ODE plant",
@@ -392,7 +502,7 @@ impl Plant for OdePlant {
                 ),
             });
         }
-        if !(s.t.is_finite() && s.y[..4].iter().chain(&s.yp[..4]).all(|x| x.is_finite())) {
+        if !(s.t.is_finite() && s.y[..n].iter().chain(&s.yp[..n]).all(|x| x.is_finite())) {
             return Err(PlantError::BadInput { what: "snapshot contains non-finite values".into() });
         }
         let eq = self.erk.system();
@@ -400,8 +510,9 @@ impl Plant for OdePlant {
         let measure = eq.geom.singularity(&qp);
         let threshold = eq.threshold;
         let (y, _) = self.erk.parts_mut();
-        y.copy_from_slice(&s.y[..4]);
-        self.xdot.copy_from_slice(&s.yp[..4]);
+        y.copy_from_slice(&s.y[..n]);
+        self.xdot = [0.0; 8];
+        self.xdot[..n].copy_from_slice(&s.yp[..n]);
         self.t = s.t;
         self.singular = if measure.abs() <= threshold {
             Some(PlantError::Singular { t: s.t, q: [qp[0], qp[1], qp[2], qp[3]], measure, threshold })

@@ -1,6 +1,6 @@
 //! A fixed-step RK4 plant of the reduced model (2.8)-(2.10), without SUNDIALS.
 
-use super::{Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot, SolverStats};
+use super::{Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot, SolverStats, MAX_UNKNOWNS};
 use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration};
 use crate::physics::{Geometry, RobotParams, Theta, Vec2, Vec4};
 
@@ -79,6 +79,8 @@ impl Plant for Rk4ReducedPlant {
             mu: Vec2::zeros(),
             qdd: rho * qdd + rho_dot * self.qdot,
             der_q: qpd,
+            motor_q: self.q,
+            motor_qd: self.qdot,
         }
     }
     fn step(&mut self, u: Vec2, h: f64) -> Result<(), PlantError> {
@@ -109,12 +111,12 @@ impl Plant for Rk4ReducedPlant {
         Ok(())
     }
     fn snapshot(&self) -> PlantSnapshot {
-        let mut y = [0.0; 12];
+        let mut y = [0.0; MAX_UNKNOWNS];
         y[0] = self.q[0];
         y[1] = self.q[1];
         y[2] = self.qdot[0];
         y[3] = self.qdot[1];
-        PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y, yp: [0.0; 12] }
+        PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y, yp: [0.0; MAX_UNKNOWNS] }
     }
     fn restore(&mut self, s: &PlantSnapshot) -> Result<(), PlantError> {
         self.reset(s.t, Vec2::new(s.y[0], s.y[1]), Vec2::new(s.y[2], s.y[3]))
