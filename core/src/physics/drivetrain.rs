@@ -166,53 +166,63 @@ impl Gear {
         check("gear_damping".into(), self.damping, true)
     }
 
-    /// Penetration p(δ) beyond the play, its slope p'(δ) ∈ [0, 1] and the stored energy
-    /// P(δ) = ∫ p dδ of gear `i` (DT.4): with x = |δ| - b/2 and the onset width ε = 0.1 b,
-    /// p = 0 for x ≤ 0, sgn(δ) x²/(2ε) for 0 < x < ε, sgn(δ)(x - ε/2) beyond; p is C¹. Without
-    /// play (b = 0) p = δ.
+    /// Penetration p(δ) beyond the play, its slope p'(δ) ∈ [0, 1], the curvature d²|p|/dx²
+    /// and the stored energy P(δ) = ∫ p dδ of gear `i` (DT.4): with x = |δ| - b/2, the onset
+    /// width ε = 0.1 b and s = x/ε, p = 0 for x ≤ 0; in the onset 0 < x < ε the slope rises as the
+    /// smooth step p' = 3s² - 2s³, p = sgn(δ) ε (s³ - s⁴/2); beyond p = sgn(δ)(x - ε/2). p is C²,
+    /// so the contact torque is C¹ in δ, also its damping part. Without play (b = 0) p = δ.
     #[inline]
-    fn penetration(&self, i: usize, delta: f64) -> (f64, f64, f64) {
+    fn penetration(&self, i: usize, delta: f64) -> (f64, f64, f64, f64) {
         let b = self.backlash[i];
         if b == 0.0 {
-            return (delta, 1.0, 0.5 * delta * delta);
+            return (delta, 1.0, 0.0, 0.5 * delta * delta);
         }
         let eps = CONTACT_ONSET_FRACTION * b;
         let x = delta.abs() - 0.5 * b;
-        let s = delta.signum();
+        let sg = delta.signum();
         if x <= 0.0 {
-            (0.0, 0.0, 0.0)
+            (0.0, 0.0, 0.0, 0.0)
         } else if x < eps {
-            (s * x * x / (2.0 * eps), x / eps, x * x * x / (6.0 * eps))
+            let s = x / eps;
+            let (s2, s3) = (s * s, s * s * s);
+            let p = eps * (s3 - 0.5 * s3 * s);
+            (sg * p, 3.0 * s2 - 2.0 * s3, 6.0 * (s - s2) / eps, eps * eps * (0.25 * s3 * s - 0.1 * s3 * s2))
         } else {
             let y = x - eps;
-            (s * (x - 0.5 * eps), 1.0, eps * eps / 6.0 + 0.5 * y * y + 0.5 * eps * y)
+            (sg * (x - 0.5 * eps), 1.0, 0.0, 0.15 * eps * eps + 0.5 * y * y + 0.5 * eps * y)
         }
     }
 
-    /// The contact torque of gear `i` at δ = θ_m - q_i, δ̇ = ω_m - q̇_i (DT.5):
-    /// N = k |p| + d p' sgn(δ) δ̇ (the damping fades in with the contact slope p'), clamped at
-    /// N ≥ 0 so that a separating tooth never pulls, and τ_c = sgn(δ) N. Without play the gear is a
-    /// two-sided spring-damper, τ_c = k δ + d δ̇.
+    /// The contact torque of gear `i` at δ = θ_m - q_i, δ̇ = ω_m - q̇_i (DT.5). The spring part
+    /// is w = k |p|, the damping part D = d p' sgn(δ) δ̇ (it fades in with the contact slope p'),
+    /// N = w + D. A separating tooth must not pull (N ≥ 0), and a hard clamp max(N, 0) would
+    /// make the torque only C⁰ where it engages, which costs the adaptive solvers accuracy; so
+    /// N⁺ = N for N ≥ w and N⁺ = w exp(N/w - 1) below (C¹ at N = w, positive, → 0 as w → 0).
+    /// τ_c = sgn(δ) N⁺. The damping then only ever dissipates: N⁺ - w has the sign of D.
+    /// Without play the gear is a two-sided spring-damper, τ_c = k δ + d δ̇.
     #[inline]
     pub fn contact(&self, i: usize, delta: f64, rate: f64) -> Contact {
         let (k, d) = (self.stiffness, self.damping);
-        let (p, dp, _) = self.penetration(i, delta);
         if self.backlash[i] == 0.0 {
             return Contact { torque: k * delta + d * rate, d_angle: k, d_rate: d };
         }
-        if dp == 0.0 {
+        let (p, dp, ddp, _) = self.penetration(i, delta);
+        let w = k * p.abs();
+        if w == 0.0 {
             return Contact::default();
         }
         let s = delta.signum();
-        let normal = k * p.abs() + d * dp * s * rate;
-        if normal <= 0.0 {
-            return Contact::default();
-        }
-        // ∂N/∂δ = s (k p' + d p'' s δ̇) with p'' = 1/ε in the onset band and 0 beyond.
-        let b = self.backlash[i];
-        let eps = CONTACT_ONSET_FRACTION * b;
-        let ddp = if dp < 1.0 { 1.0 / eps } else { 0.0 };
-        Contact { torque: s * normal, d_angle: k * dp + d * ddp * s * rate, d_rate: d * dp }
+        let normal = w + d * dp * s * rate;
+        // ∂w/∂δ = s k p', ∂N/∂δ = s k p' + d δ̇ d²|p|/dx², ∂N/∂δ̇ = s d p'.
+        let (w_d, n_d, n_r) = (s * k * dp, s * k * dp + d * rate * ddp, s * d * dp);
+        let (torque, dn_d, dn_r) = if normal >= w {
+            (normal, n_d, n_r)
+        } else {
+            let z = normal / w;
+            let e = (z - 1.0).exp();
+            (w * e, e * n_d + e * (1.0 - z) * w_d, e * n_r)
+        };
+        Contact { torque: s * torque, d_angle: s * dn_d, d_rate: s * dn_r }
     }
 
     /// Both contact torques for the motor-side angles and rates and the link rates (q1, q2), (q̇1, q̇2).
@@ -225,7 +235,7 @@ impl Gear {
     pub fn energy(&self, theta_m: &Vec2, omega_m: &Vec2, q: &Vec2) -> f64 {
         (0..2)
             .map(|i| {
-                let (_, _, pot) = self.penetration(i, theta_m[i] - q[i]);
+                let (_, _, _, pot) = self.penetration(i, theta_m[i] - q[i]);
                 0.5 * self.motor_inertia[i] * omega_m[i] * omega_m[i] + self.stiffness * pot
             })
             .sum()
@@ -293,12 +303,18 @@ mod tests {
         // Continuity of p and p' at both ends of the onset band, and the energy's derivative is p.
         for &d in &[0.01, 0.012, 0.0125, 0.02, -0.011, -0.013] {
             let h = 1e-9;
-            let (p0, dp0, _) = g.penetration(0, d - h);
-            let (p1, dp1, _) = g.penetration(0, d + h);
-            assert!((p1 - p0).abs() < 1e-8 && (dp1 - dp0).abs() < 1e-6, "at {d}");
-            let (p, _, _) = g.penetration(0, d);
-            let fd = (g.penetration(0, d + 1e-7).2 - g.penetration(0, d - 1e-7).2) / 2e-7;
+            let (p0, dp0, ddp0, _) = g.penetration(0, d - h);
+            let (p1, dp1, ddp1, _) = g.penetration(0, d + h);
+            // p'' is at most 1.5/ε = 750 here, so p' changes by up to 1.5e-6 across 2h, and p'' by
+            // up to 2h·6/ε² = 3e-3; a jump would be O(1) and O(1/ε).
+            assert!((p1 - p0).abs() < 1e-8 && (dp1 - dp0).abs() < 1e-5 && (ddp1 - ddp0).abs() < 1e-2, "at {d}");
+            let (p, dp, ddp, _) = g.penetration(0, d);
+            let fd = (g.penetration(0, d + 1e-7).3 - g.penetration(0, d - 1e-7).3) / 2e-7;
             assert!((fd - p).abs() < 1e-8, "P' = {fd} vs p = {p} at {d}");
+            let fd = (g.penetration(0, d + 1e-7).0 - g.penetration(0, d - 1e-7).0) / 2e-7;
+            assert!((fd - dp).abs() < 1e-6, "p' = {fd} vs {dp} at {d}");
+            let fd = (g.penetration(0, d + 1e-9).1 - g.penetration(0, d - 1e-9).1) / 2e-9 * d.signum();
+            assert!((fd - ddp).abs() < 1e-3 * (1.0 + ddp.abs()), "p'' = {fd} vs {ddp} at {d}");
         }
         // Pushing when the motor leads, never pulling at separation.
         for &(d, r) in &[(0.015, 0.0), (0.015, -100.0), (-0.015, 100.0), (0.0105, -1.0), (0.02, 1.0)] {
