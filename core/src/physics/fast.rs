@@ -13,6 +13,7 @@
 //!   against (`DaeEquations::residual_reference`, `OdeEquations::derivative_reference`,
 //!   core/tests/control_fast.rs).
 
+use super::drivetrain::Friction;
 use super::kinematics::{Assembly, Geometry, KinematicsError};
 use super::{Mat2, Mat2x4, Mat4, Mat4x2, Theta, Vec2, Vec4};
 
@@ -347,16 +348,27 @@ pub(crate) fn rho_lower(pq: &Mat2x4) -> (Mat2, Mat2) {
     (-(binv * a), binv)
 }
 
-/// q̈ = D⁻¹ (u - C q̇ - g) of the reduced model (2.8)-(2.16), with C q̇ = ρᵀ (C' q̇' + D' ρ̇ q̇),
-/// q̇' = ρ q̇ and ρ̇ q̇ = -B⁻¹ Φ̇_q' q̇'. Returns q̈ and q̇'.
+/// q̈ = D⁻¹ (u + ρᵀQ' - C q̇ - g) of the reduced model (2.8)-(2.16) with the joint friction
+/// Q'(q̇') of (DT.1) if `friction` is given, with C q̇ = ρᵀ (C' q̇' + D' ρ̇ q̇), q̇' = ρ q̇ and
+/// ρ̇ q̇ = -B⁻¹ Φ̇_q' q̇'. Returns q̈ and q̇'.
 #[inline]
-pub(crate) fn reduced_acceleration(theta: &Theta, geom: &Geometry, tr: &LinkTrig, qd: &Vec2, u: &Vec2) -> (Vec2, Vec4) {
+pub(crate) fn reduced_acceleration(
+    theta: &Theta,
+    geom: &Geometry,
+    tr: &LinkTrig,
+    qd: &Vec2,
+    u: &Vec2,
+    friction: Option<&Friction>,
+) -> (Vec2, Vec4) {
     let (_, pq) = constraints(geom, tr);
     let (rl, binv) = rho_lower(&pq);
     let low = rl * qd;
     let qpd = Vec4::new(qd[0], qd[1], low[0], low[1]);
     let acc = -(binv * (constraint_jacobian_rate(geom, tr, &qpd) * qpd));
-    let f = dynamics(theta, tr, &qpd, &Vec4::new(0.0, 0.0, acc[0], acc[1]));
+    let mut f = dynamics(theta, tr, &qpd, &Vec4::new(0.0, 0.0, acc[0], acc[1]));
+    if let Some(fr) = friction {
+        f -= fr.generalized_force(&qpd).0;
+    }
     let rhs = u - Vec2::new(f[0], f[1]) - rl.transpose() * Vec2::new(f[2], f[3]);
     let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
     let d = rho.transpose() * inertia(theta, tr) * rho;
@@ -403,10 +415,19 @@ pub struct ReducedJacobian {
 /// solution is δa = ρ α + (0, B⁻¹ r2), and ρᵀ of the first equation gives the independent part
 /// δq̈ = α = D⁻¹ ρᵀ (r1 - D' (0, B⁻¹ r2)), D = ρᵀ D' ρ (2.11). λ itself is B⁻ᵀ times the lower
 /// rows of D'a + C'v v + g' - (u, 0). No finite differences: every term is an analytic partial
-/// derivative of the fused terms above (the same ones the DAE's IDA Jacobian uses).
+/// derivative of the fused terms above (the same ones the DAE's IDA Jacobian uses). With joint
+/// friction Q'(v) (DT.1), E1 has -Q'(v) on its left side: it enters λ and, through the diagonal
+/// ∂Q'/∂v, the partials by v.
 #[inline]
-pub fn reduced_jacobian(theta: &Theta, geom: &Geometry, tr: &LinkTrig, qd: &Vec2, u: &Vec2) -> ReducedJacobian {
-    let (qdd, qpd) = reduced_acceleration(theta, geom, tr, qd, u);
+pub fn reduced_jacobian(
+    theta: &Theta,
+    geom: &Geometry,
+    tr: &LinkTrig,
+    qd: &Vec2,
+    u: &Vec2,
+    friction: Option<&Friction>,
+) -> ReducedJacobian {
+    let (qdd, qpd) = reduced_acceleration(theta, geom, tr, qd, u, friction);
     let (_, pq) = constraints(geom, tr);
     let (rl, binv) = rho_lower(&pq);
     let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
@@ -415,10 +436,17 @@ pub fn reduced_jacobian(theta: &Theta, geom: &Geometry, tr: &LinkTrig, qd: &Vec2
     let rho_dot = Mat4x2::new(0.0, 0.0, 0.0, 0.0, rd_low[(0, 0)], rd_low[(0, 1)], rd_low[(1, 0)], rd_low[(1, 1)]);
     // a = ρ q̈ + ρ̇ q̇ and λ = B⁻ᵀ (D'a + C'v v + g' - (u, 0))_lower.
     let a = rho * qdd + rho_dot * qd;
-    let f = dynamics(theta, tr, &qpd, &a);
+    let mut f = dynamics(theta, tr, &qpd, &a);
+    let (dyn_dq, mut dyn_dv) = dynamics_partials(theta, tr, &qpd, &a);
+    if let Some(fr) = friction {
+        let (q_f, dq_f) = fr.generalized_force(&qpd);
+        f -= q_f;
+        for i in 0..4 {
+            dyn_dv[(i, i)] -= dq_f[i];
+        }
+    }
     let lam = binv.transpose() * Vec2::new(f[2], f[3]);
     let dp = inertia(theta, tr);
-    let (dyn_dq, dyn_dv) = dynamics_partials(theta, tr, &qpd, &a);
     let e1_dq = dyn_dq - constraint_hessian(geom, tr, &lam);
     let e2_dq = constraint_jacobian_rate(geom, tr, &a) + accel_constraint_dq(geom, tr, &qpd);
     // Right-hand sides for the directions δq (δq' = ρ, δv = ρ̇) and δq̇ (δq' = 0, δv = ρ).
