@@ -1,7 +1,11 @@
 //! Fixed-work driver for profiling (callgrind, perf): `step_cost <ggl|index1|ode> <iterations>
-//! [moderate|fast]` performs that many restore + 0.8 ms steps with constant torque from the state
-//! of the benchmark (benches/plant_step.rs) and prints the integrator work per step.
-use fivebar_core::physics::{Vec2, CONFIG1_Q};
+//! [moderate|fast] [rigid|friction|backlash|both] [ω_s]` performs that many restore + 0.8 ms steps with
+//! constant torque from the state of the benchmark (benches/plant_step.rs) and prints the
+//! integrator work per step. The drive train (docs/model.md, "Drive train"): friction on all
+//! four joints (Coulomb 0.1 / 0.01 N·m, viscous 0.05 / 0.001 N·m·s/rad, Stribeck 0.05 N·m on
+//! joints 1, 2; regularisation width ω_s, default 0.01 rad/s), gear play of 1.5° and 1° with the
+//! default stiffness, damping and motor inertias.
+use fivebar_core::physics::{DriveTrain, Vec2, CONFIG1_Q};
 use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig};
 
 const H: f64 = 0.8e-3;
@@ -38,7 +42,21 @@ fn main() {
     };
     let n: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(20000);
     let which = a.get(3).map(|s| s.as_str()).unwrap_or("moderate");
-    let cfg = PlantConfig { formulation: f, ..PlantConfig::default() };
+    let mut drive = DriveTrain::default();
+    let which_drive = a.get(4).map(|s| s.as_str()).unwrap_or("rigid");
+    if matches!(which_drive, "friction" | "both") {
+        let fr = &mut drive.friction;
+        fr.coulomb = [0.1, 0.1, 0.01, 0.01];
+        fr.viscous = [0.05, 0.05, 0.001, 0.001];
+        fr.stribeck = [0.05, 0.05, 0.0, 0.0];
+    }
+    if matches!(which_drive, "backlash" | "both") {
+        drive.gear.backlash = [1.5f64.to_radians(), 1.0f64.to_radians()];
+    }
+    if let Some(ws) = a.get(5).and_then(|s| s.parse().ok()) {
+        drive.friction.velocity_scale = ws;
+    }
+    let cfg = PlantConfig { formulation: f, drive, ..PlantConfig::default() };
     let mut p = new_plant(cfg, Vec2::new(CONFIG1_Q[0], CONFIG1_Q[1]), Vec2::zeros()).unwrap();
     let u = bench_state(p.as_mut(), which);
     let snap = p.snapshot();
@@ -51,7 +69,7 @@ fn main() {
     let el = t.elapsed().as_secs_f64() * 1e6 / n as f64;
     let s1 = p.stats();
     println!(
-        "{f:?} ({which}): {el:.2} us/step (wall), steps {:.2} res {:.2} jac {:.2}",
+        "{f:?} ({which}, {which_drive}): {el:.2} us/step (wall), steps {:.2} res {:.2} jac {:.2}",
         (s1.steps - s0.steps) as f64 / n as f64,
         (s1.rhs_evals - s0.rhs_evals) as f64 / n as f64,
         (s1.jac_evals - s0.jac_evals) as f64 / n as f64

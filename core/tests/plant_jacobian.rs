@@ -2,14 +2,18 @@
 //! differences of the residual, at random (not necessarily consistent) states.
 mod plant_common;
 
-use fivebar_core::physics::{RobotParams, Vec2};
+use fivebar_core::physics::{DriveTrain, Friction, Gear, RobotParams, Vec2};
 use fivebar_core::plant::{DaeEquations, DaeForm};
 use fivebar_core::sundials::DenseMut;
 use plant_common::Lcg;
 
 fn check(form: DaeForm, params: RobotParams) -> f64 {
-    let n = form.len();
-    let mut eq = DaeEquations::new(params.theta(), params.geometry(), form);
+    check_with(form, params, DriveTrain::default())
+}
+
+fn check_with(form: DaeForm, params: RobotParams, drive: DriveTrain) -> f64 {
+    let mut eq = DaeEquations::new(params.theta(), params.geometry(), form).with_drive(&drive);
+    let n = eq.len();
     let mut rng = Lcg(42 + n as u64);
     let mut worst: f64 = 0.0;
     for _ in 0..50 {
@@ -61,6 +65,30 @@ fn index1_jacobian_matches_finite_differences() {
     let w = check(DaeForm::Index1, RobotParams::thesis());
     let wl = check(DaeForm::Index1, RobotParams::thesis().with_load(0.1));
     println!("index 1: worst relative difference {w:.2e} (with 100 g load {wl:.2e})");
+}
+
+/// With the drive train (friction on all joints with the Stribeck term; gear play wide enough
+/// that the random motor-side states fall inside the play, into the contact onset and beyond).
+#[test]
+fn drive_train_jacobians_match_finite_differences() {
+    let friction = Friction {
+        coulomb: [0.1, 0.2, 0.01, 0.02],
+        viscous: [0.05, 0.0, 0.002, 0.001],
+        stribeck: [0.05, 0.1, 0.0, 0.01],
+        stribeck_velocity: 0.5,
+        velocity_scale: 0.2,
+    };
+    let gear = Gear { backlash: [1.0, 0.6], stiffness: 2000.0, damping: 5.0, motor_inertia: [0.05, 0.04] };
+    for form in [DaeForm::Ggl, DaeForm::Index1] {
+        for (name, drive) in [
+            ("friction", DriveTrain { friction, ..DriveTrain::default() }),
+            ("gear play", DriveTrain { gear, ..DriveTrain::default() }),
+            ("both", DriveTrain { friction, gear }),
+        ] {
+            let w = check_with(form, RobotParams::thesis(), drive);
+            println!("{form:?} with {name}: worst relative difference {w:.2e}");
+        }
+    }
 }
 
 /// The fused residual (shared trigonometry) equals the one assembled from the physics module.

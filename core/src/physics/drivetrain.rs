@@ -272,12 +272,8 @@ mod tests {
 
     #[test]
     fn friction_derivative_matches_differences_and_opposes_motion() {
-        let f = Friction {
-            coulomb: [0.3, 0.2, 0.01, 0.02],
-            viscous: [0.05, 0.0, 0.001, 0.0],
-            stribeck: [0.1, 0.0, 0.0, 0.05],
-            ..Friction::default()
-        };
+        let (coulomb, viscous, stribeck) = ([0.3, 0.2, 0.01, 0.02], [0.05, 0.0, 0.001, 0.0], [0.1, 0.0, 0.0, 0.05]);
+        let f = Friction { coulomb, viscous, stribeck, ..Friction::default() };
         for i in 0..4 {
             for &w in &[-1.0, -0.05, -0.003, 0.0, 0.002, 0.03, 0.2, 3.0] {
                 let (q, dq) = f.joint(i, w);
