@@ -10,11 +10,13 @@
 use std::any::Any;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::OnceLock;
 
 use crate::instance::{Erased, ModelEntry};
 use crate::logger::{emit_raw, Callback, Logger};
 use crate::state_table::{Api, Call};
 use crate::types::*;
+use crate::ModelSpec;
 use model_description::{VarType, LOG_CATEGORIES};
 
 const COMPONENT_MAGIC: u64 = 0x4642_4d55_3230_4332; // "FBMU20C2"
@@ -320,20 +322,22 @@ pub unsafe fn setup_experiment(
     })
 }
 
-pub unsafe fn enter_initialization_mode(c: Fmi2Component) -> Status {
-    with(c, Call::EnterInitializationMode, |inst| inst.enter_initialization_mode())
+/// The functions that are the same call of the instance in FMI 2.0 and 3.0 (`api`): one line
+/// each, `function: state-table row`.
+macro_rules! plain_calls {
+    ($api:expr; $($fname:ident: $call:ident;)*) => {$(
+        pub unsafe fn $fname(c: *mut std::ffi::c_void) -> Status {
+            $crate::ffi::with_api($api, c, Call::$call, true, |inst| inst.$fname())
+        }
+    )*};
 }
+pub(crate) use plain_calls;
 
-pub unsafe fn exit_initialization_mode(c: Fmi2Component) -> Status {
-    with(c, Call::ExitInitializationMode, |inst| inst.exit_initialization_mode())
-}
-
-pub unsafe fn terminate(c: Fmi2Component) -> Status {
-    with(c, Call::Terminate, |inst| inst.terminate())
-}
-
-pub unsafe fn reset(c: Fmi2Component) -> Status {
-    with(c, Call::Reset, |inst| inst.reset())
+plain_calls! { Api::Fmi2;
+    enter_initialization_mode: EnterInitializationMode;
+    exit_initialization_mode: ExitInitializationMode;
+    terminate: Terminate;
+    reset: Reset;
 }
 
 /// The values argument of a get (`*mut T`, written) or of a set (`*const T`, read).
@@ -432,12 +436,24 @@ pub unsafe fn get_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
 
 /// The body of the function of `api`.
 pub(crate) unsafe fn get_fmu_state_in(api: Api, c: *mut c_void, s: *mut Fmi2FmuState) -> Status {
-    let f = Call::GetFmuState.name_in(api);
-    with_api(api, c, Call::GetFmuState, true, |inst| {
+    state_arg_in(api, c, Call::GetFmuState, s, |inst, s| inst.get_fmu_state(s))
+}
+
+/// GetFMUstate, FreeFMUstate and DeSerializeFMUstate of `api`: `body` on the state behind the
+/// non-NULL `s`.
+unsafe fn state_arg_in(
+    api: Api,
+    c: *mut c_void,
+    call: Call,
+    s: *mut Fmi2FmuState,
+    body: impl FnOnce(&mut dyn Erased, &mut Fmi2FmuState) -> Status,
+) -> Status {
+    let f = call.name_in(api);
+    with_api(api, c, call, true, |inst| {
         if s.is_null() {
             return inst.fail(Status::Error, f, "argument FMUstate is NULL");
         }
-        inst.get_fmu_state(&mut *s)
+        body(inst, &mut *s)
     })
 }
 
@@ -456,13 +472,7 @@ pub unsafe fn free_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
 
 /// The body of the function of `api`.
 pub(crate) unsafe fn free_fmu_state_in(api: Api, c: *mut c_void, s: *mut Fmi2FmuState) -> Status {
-    let f = Call::FreeFmuState.name_in(api);
-    with_api(api, c, Call::FreeFmuState, true, |inst| {
-        if s.is_null() {
-            return inst.fail(Status::Error, f, "argument FMUstate is NULL");
-        }
-        inst.free_fmu_state(&mut *s)
-    })
+    state_arg_in(api, c, Call::FreeFmuState, s, |inst, s| inst.free_fmu_state(s))
 }
 
 pub unsafe fn serialized_fmu_state_size(c: Fmi2Component, s: Fmi2FmuState, size: *mut usize) -> Status {
@@ -528,12 +538,9 @@ pub(crate) unsafe fn deserialize_fmu_state_in(
     s: *mut Fmi2FmuState,
 ) -> Status {
     let f = Call::DeSerializeFmuState.name_in(api);
-    with_api(api, c, Call::DeSerializeFmuState, true, |inst| {
-        let Some(b) = slice(bytes, size) else { return null_arg(inst, f, "serializedState") };
-        if s.is_null() {
-            return inst.fail(Status::Error, f, "argument FMUstate is NULL");
-        }
-        inst.deserialize(b, &mut *s)
+    state_arg_in(api, c, Call::DeSerializeFmuState, s, |inst, s| match slice(bytes, size) {
+        Some(b) => inst.deserialize(b, s),
+        None => null_arg(inst, f, "serializedState"),
     })
 }
 
@@ -576,23 +583,33 @@ pub unsafe fn get_status(c: Fmi2Component, kind: c_int, v: *mut Status) -> Statu
     })
 }
 
-pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Status {
-    const F: &str = "fmi2GetRealStatus";
-    with(c, Call::GetRealStatus, |inst| {
+/// fmi2GetRealStatus and fmi2GetBooleanStatus: the one status kind `known` (named `known_name`)
+/// FMI 2.0 defines for the type, read by `read`.
+unsafe fn status_of<T>(
+    c: Fmi2Component,
+    call: Call,
+    kind: c_int,
+    v: *mut T,
+    (known, known_name): (c_int, &str),
+    read: fn(&dyn Erased) -> T,
+) -> Status {
+    let f = call.name();
+    with(c, call, |inst| {
         if v.is_null() {
-            return inst.fail(Status::Error, F, "argument value is NULL");
+            return inst.fail(Status::Error, f, "argument value is NULL");
         }
-        if kind == FMI2_LAST_SUCCESSFUL_TIME {
-            *v = inst.last_successful_time();
-            Status::Ok
-        } else {
-            inst.fail(
-                Status::Discard,
-                F,
-                &format!("status kind {kind} is not defined for fmi2GetRealStatus (only fmi2LastSuccessfulTime)"),
-            )
+        if kind != known {
+            let msg = format!("status kind {kind} is not defined for {f} (only {known_name})");
+            return inst.fail(Status::Discard, f, &msg);
         }
+        *v = read(inst);
+        Status::Ok
     })
+}
+
+pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Status {
+    let known = (FMI2_LAST_SUCCESSFUL_TIME, "fmi2LastSuccessfulTime");
+    status_of(c, Call::GetRealStatus, kind, v, known, |inst| inst.last_successful_time())
 }
 
 pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2Integer) -> Status {
@@ -603,22 +620,8 @@ pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2Int
 }
 
 pub unsafe fn get_boolean_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Boolean) -> Status {
-    const F: &str = "fmi2GetBooleanStatus";
-    with(c, Call::GetBooleanStatus, |inst| {
-        if v.is_null() {
-            return inst.fail(Status::Error, F, "argument value is NULL");
-        }
-        if kind == FMI2_TERMINATED {
-            *v = inst.terminated_requested() as Fmi2Boolean;
-            Status::Ok
-        } else {
-            inst.fail(
-                Status::Discard,
-                F,
-                &format!("status kind {kind} is not defined for fmi2GetBooleanStatus (only fmi2Terminated)"),
-            )
-        }
-    })
+    let known = (FMI2_TERMINATED, "fmi2Terminated");
+    status_of(c, Call::GetBooleanStatus, kind, v, known, |inst| inst.terminated_requested() as Fmi2Boolean)
 }
 
 pub unsafe fn get_string_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2String) -> Status {
@@ -637,32 +640,33 @@ pub fn model_count(models: &[ModelEntry]) -> c_int {
     models.len() as c_int
 }
 
-/// Texts of the models served by this library (for `fivebar_fmi2_model_text`), built once.
+/// Texts of the models served by this library (for `fivebar_fmi2_model_text`): 0 the model
+/// identifier, 1 the GUID, 2 modelDescription.xml, 3 documentation HTML, 4 the Markdown variable
+/// table.
 pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_char {
-    use std::sync::OnceLock;
-    static TEXTS: OnceLock<Vec<[CString; 5]>> = OnceLock::new();
+    static TEXTS: OnceLock<Vec<Vec<CString>>> = OnceLock::new();
+    model_text_of(&TEXTS, models, index, what, |s| {
+        let xml = s.info.to_xml().unwrap_or_else(|e| format!("<!-- {e} -->"));
+        vec![s.info.model_identifier.to_string(), s.guid.clone(), xml, s.info.to_html(), s.info.to_markdown()]
+    })
+}
+
+/// Text `what` of model `index`, from the texts `texts` makes of each model, made once into
+/// `cache` (the functions fivebar_fmi2_model_text, fivebar_fmi3_model_text); NULL if out of range.
+pub(crate) fn model_text_of(
+    cache: &'static OnceLock<Vec<Vec<CString>>>,
+    models: &[ModelEntry],
+    index: c_int,
+    what: c_int,
+    texts: fn(&ModelSpec) -> Vec<String>,
+) -> *const c_char {
     let r = catch_unwind(AssertUnwindSafe(|| {
-        let texts = TEXTS.get_or_init(|| {
-            models
-                .iter()
-                .map(|m| {
-                    let s = (m.spec)();
-                    let xml = s.info.to_xml().unwrap_or_else(|e| format!("<!-- {e} -->"));
-                    let c = |x: String| CString::new(x.replace('\0', "")).unwrap_or_default();
-                    [
-                        c(s.info.model_identifier.to_string()),
-                        c(s.guid.clone()),
-                        c(xml),
-                        c(s.info.to_html()),
-                        c(s.info.to_markdown()),
-                    ]
-                })
-                .collect()
+        let all = cache.get_or_init(|| {
+            let c = |x: String| CString::new(x.replace('\0', "")).unwrap_or_default();
+            models.iter().map(|m| texts((m.spec)()).into_iter().map(c).collect()).collect()
         });
-        match (usize::try_from(index).ok().and_then(|i| texts.get(i)), usize::try_from(what)) {
-            (Some(t), Ok(w)) if w < 5 => t[w].as_ptr(),
-            _ => std::ptr::null(),
-        }
+        let text = usize::try_from(index).ok().and_then(|i| all.get(i)).zip(usize::try_from(what).ok());
+        text.and_then(|(t, w)| t.get(w)).map_or(std::ptr::null(), |c| c.as_ptr())
     }));
     r.unwrap_or(std::ptr::null())
 }

@@ -24,13 +24,14 @@ use std::borrow::Cow;
 use std::convert::identity;
 use std::ffi::{c_char, c_int, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::OnceLock;
 
 use model_description::fmi3::{self as map, Fmi3Type};
 
 use crate::ffi::{
-    cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, null_arg, panic_text, select_model,
-    serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in, set_fmu_state_in, slice,
-    unsupported_in, with_api, Component, ValuesArg,
+    cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, model_text_of, null_arg, panic_text,
+    plain_calls, select_model, serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in,
+    set_fmu_state_in, slice, unsupported_in, with_api, Component, ValuesArg,
 };
 use crate::instance::{Erased, ModelEntry};
 use crate::logger::{emit_raw, Callback, Logger};
@@ -154,16 +155,10 @@ pub unsafe fn enter_initialization_mode(
     })
 }
 
-pub unsafe fn exit_initialization_mode(c: Fmi3Instance) -> Status {
-    with(c, Call::ExitInitializationMode, |inst| inst.exit_initialization_mode())
-}
-
-pub unsafe fn terminate(c: Fmi3Instance) -> Status {
-    with(c, Call::Terminate, |inst| inst.terminate())
-}
-
-pub unsafe fn reset(c: Fmi3Instance) -> Status {
-    with(c, Call::Reset, |inst| inst.reset())
+plain_calls! { API;
+    exit_initialization_mode: ExitInitializationMode;
+    terminate: Terminate;
+    reset: Reset;
 }
 
 /// A function the state table never allows (its row says why).
@@ -259,22 +254,6 @@ fn check_scalar(inst: &dyn Erased, function: &str, nvr: usize, nvalues: usize) -
     ))
 }
 
-/// Refuses more value references than the model has variables (before anything is read).
-fn check_count3(inst: &dyn Erased, function: &str, n: usize) -> Result<(), Status> {
-    let max = inst.spec().info.variables.len() + 1;
-    if n > max {
-        return Err(inst.fail(
-            Status::Error,
-            function,
-            &format!(
-                "nValueReferences = {n} exceeds the number of variables of {} ({max}); pass the length of the value-reference array",
-                inst.spec().info.model_identifier
-            ),
-        ));
-    }
-    Ok(())
-}
-
 /// An FMI 3.0 type of the variables of these FMUs, as the C type of its values: the variables it
 /// reaches, the state-table rows of its get and set, and how its values pass to and from the
 /// layer's per-type calls. [`get`] and [`set`] serve every type; each is one line of
@@ -364,7 +343,10 @@ unsafe fn access<'v, T: Value3, A: ValuesArg + 'v>(
 ) -> Status {
     let f = call.name_in(API);
     with_api(API, c, call, A::GET, |inst| {
-        if let Err(s) = check_count3(inst, f, nvr).and_then(|()| check_scalar(inst, f, nvr, nv)) {
+        // `time` is a variable too
+        let max = inst.spec().info.variables.len() + 1;
+        let counts = inst.check_len(f, ("nValueReferences", None), nvr, max);
+        if let Err(s) = counts.and_then(|()| check_scalar(inst, f, nvr, nv)) {
             return s;
         }
         let Some(vr) = slice(vr, nvr) else { return null_arg(inst, f, "valueReferences") };
@@ -480,26 +462,11 @@ pub unsafe fn do_step(
 
 /// Texts of the models served by this library (for `fivebar_fmi3_model_text`): 0 the model
 /// identifier, 1 the instantiation token, 2 the FMI 3.0 modelDescription.xml, 3 the
-/// documentation/index.html of the FMI 3.0 FMU; built once.
+/// documentation/index.html of the FMI 3.0 FMU.
 pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_char {
-    use std::sync::OnceLock;
-    static TEXTS: OnceLock<Vec<[CString; 4]>> = OnceLock::new();
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        let texts = TEXTS.get_or_init(|| {
-            models
-                .iter()
-                .map(|m| {
-                    let s = (m.spec)();
-                    let xml = s.info.to_xml3().unwrap_or_else(|e| format!("<!-- {e} -->"));
-                    let c = |x: String| CString::new(x.replace('\0', "")).unwrap_or_default();
-                    [c(s.info.model_identifier.to_string()), c(s.guid.clone()), c(xml), c(s.info.to_html_for(3))]
-                })
-                .collect()
-        });
-        match (usize::try_from(index).ok().and_then(|i| texts.get(i)), usize::try_from(what)) {
-            (Some(t), Ok(w)) if w < 4 => t[w].as_ptr(),
-            _ => std::ptr::null(),
-        }
-    }));
-    r.unwrap_or(std::ptr::null())
+    static TEXTS: OnceLock<Vec<Vec<CString>>> = OnceLock::new();
+    model_text_of(&TEXTS, models, index, what, |s| {
+        let xml = s.info.to_xml3().unwrap_or_else(|e| format!("<!-- {e} -->"));
+        vec![s.info.model_identifier.to_string(), s.guid.clone(), xml, s.info.to_html_for(3)]
+    })
 }

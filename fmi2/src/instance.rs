@@ -87,19 +87,20 @@ pub trait Erased: Send {
     /// Refuses a count `n` larger than the number of items of kind `ty` the model has (before
     /// anything is allocated or read from the caller's arrays).
     fn check_count(&self, function: &str, ty: VarType, n: usize) -> Result<(), Status> {
-        let max = self.spec().count(ty);
-        if n > max {
-            return Err(self.fail(
-                Status::Error,
-                function,
-                &format!(
-                    "nvr = {n} exceeds the number of {} variables of {} ({max}); pass the length of the value-reference array",
-                    type_name(self.api(), ty),
-                    self.spec().info.model_identifier
-                ),
-            ));
+        self.check_len(function, ("nvr", Some(type_name(self.api(), ty))), n, self.spec().count(ty))
+    }
+    /// Refuses a length `n` (the argument `arg`) larger than `max`, the number of the model's
+    /// variables of `kind` (`None`: of all kinds).
+    fn check_len(&self, function: &str, (arg, kind): (&str, Option<&str>), n: usize, max: usize) -> Result<(), Status> {
+        if n <= max {
+            return Ok(());
         }
-        Ok(())
+        let kind = kind.map_or(String::new(), |k| format!("{k} "));
+        let model = self.spec().info.model_identifier;
+        let msg = format!(
+            "{arg} = {n} exceeds the number of {kind}variables of {model} ({max}); pass the length of the value-reference array"
+        );
+        Err(self.fail(Status::Error, function, &msg))
     }
 }
 

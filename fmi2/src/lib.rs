@@ -228,10 +228,7 @@ pub fn entry<M: Model>() -> ModelEntry {
 #[macro_export]
 macro_rules! export_fmi2 {
     ($($model:ty),+ $(,)?) => {
-        /// The models this library serves (selected by GUID in fmi2Instantiate).
-        pub fn fmi2_models() -> ::std::vec::Vec<$crate::ModelEntry> {
-            ::std::vec![$($crate::entry::<$model>()),+]
-        }
+        $crate::__model_list!(fmi2_models, "The models this library serves (selected by GUID in fmi2Instantiate).", $($model),+);
         mod __fmi2_exports {
             use $crate::types::*;
             use ::std::ffi::{c_char, c_int, c_void};
@@ -293,10 +290,7 @@ macro_rules! export_fmi2 {
 #[macro_export]
 macro_rules! export_fmi3 {
     ($($model:ty),+ $(,)?) => {
-        /// The models this library serves through FMI 3.0 (selected by instantiation token).
-        pub fn fmi3_models() -> ::std::vec::Vec<$crate::ModelEntry> {
-            ::std::vec![$($crate::entry::<$model>()),+]
-        }
+        $crate::__model_list!(fmi3_models, "The models this library serves through FMI 3.0 (selected by instantiation token).", $($model),+);
         mod __fmi3_exports {
             use $crate::fmi3 as f3;
             use $crate::types3::*;
@@ -388,6 +382,18 @@ macro_rules! export_fmi3 {
             #[no_mangle] pub extern "C" fn fivebar_fmi3_model_text(index: c_int, what: c_int) -> *const c_char { f3::model_text(&super::fmi3_models(), index, what) }
             #[allow(dead_code)]
             fn _unused(_: *mut c_void) {}
+        }
+    };
+}
+
+/// The function `$name` (documented `$doc`) that lists the models of [`export_fmi2!`] or [`export_fmi3!`].
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __model_list {
+    ($name:ident, $doc:literal, $($model:ty),+) => {
+        #[doc = $doc]
+        pub fn $name() -> ::std::vec::Vec<$crate::ModelEntry> {
+            ::std::vec![$($crate::entry::<$model>()),+]
         }
     };
 }
