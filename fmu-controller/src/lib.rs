@@ -1,237 +1,59 @@
 //! The four controller FMUs, one per control law, in one shared library (fmi2Instantiate picks
 //! the law by GUID; the packaging copies the library under each modelIdentifier):
-//! `AdaptiveBackstepping`, `Backstepping`, `AdaptivePD`, `PD`.
-//!
-//! Each wraps `fivebar_core::control::sampled::SampledController`, the chapter-5 controller
-//! (sampling at Ts, encoder quantization, velocity filter (5.1), torque → voltage by inverting
-//! (5.2), backlash compensation, the ±Vmax limit).
-//!
-//! Sampling and communication steps: sample k happens at t_k = t_start + k Ts (computed by
-//! multiplication, never accumulated). At a communication point t with a sample due (|t_k - t| ≤
-//! 1e-6 Ts), the outputs are those of sample k: with `computation_delay` = d ≥ 1 (the default,
-//! d = 1) the output computed from the measurement of sample k - d (a function of the controller's
-//! state: no direct feedthrough, as the ModelStructure declares); with d = 0 the one computed from
-//! the inputs q1, q2 present at t (direct feedthrough: set q1, q2, then read Va1, Va2), which the
-//! static ModelStructure does not declare, so the FMU warns at initialization. `fmi2DoStep(t, h)` commits every sample
-//! with t_k in [t, t + h) using the inputs held over the step (zero-order hold of the
-//! measurement); a sample falling on t + h is left to the next communication point, where new
-//! inputs arrive. With h = Ts (the intended use) each step commits exactly one sample. With
-//! h = n Ts the n - 1 inner samples see the held measurement (the velocity filter then decays);
-//! with a non-multiple h the samples inside the step are taken at their own times t_k and the
-//! outputs after the step are those of the last committed sample (held), unless a sample is due
-//! exactly at t + h. A step that would need more than 10^7 samples is refused.
+//! `AdaptiveBackstepping`, `Backstepping`, `AdaptivePD`, `PD`. Each is
+//! `fivebar_core::control::sampled::SampledController`, the chapter-5 controller with its sampling
+//! schedule under communication steps, behind the variables of [`variables`].
 
 use std::marker::PhantomData;
 use std::sync::OnceLock;
 
 use fivebar_core::control::laws::LawKind;
-use fivebar_core::control::sampled::{
-    ControllerConfig, ControllerOutput, SampledController, Task, MAX_COMPUTATION_DELAY,
-};
-use fivebar_core::control::trajectory::Direction;
-use fivebar_core::physics::{Vec2, CONFIG1_Q};
-use fivebar_fmi2::declare::{Declaration, Header};
+use fivebar_core::control::sampled::{ControllerConfig, SampledController};
+use fivebar_fmi2::declare::Header;
 use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
 
-/// Most samples one communication step may take.
-pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
-/// A step spanning more samples than this is taken with a logged warning (and fmi2Warning).
-pub const LONG_STEP_SAMPLES: f64 = 1e5;
-/// |gain| bound of c, kp, kv, gamma, gamma_pd (section 5.3 uses at most 1600).
-pub const GAIN_BOUND: f64 = 1e6;
-/// |theta| bound of the lumped parameters Theta (section 2.1; each is a sum of m l^2 and I terms,
-/// at most about 4 x 100 kg x (10 m)^2 with the mass and length ranges of ParallelRobot).
-pub const THETA_BOUND: f64 = 1e5;
-
-/// The measured link angles q1, q2 (rad), held over a communication step.
-#[derive(Clone, Debug)]
-pub struct Measured {
-    pub q: Vec2,
-}
-
-type Decl = Declaration<ControllerConfig, Measured, ControllerOutput>;
+pub mod variables;
+pub use variables::{Decl, Measured, GAIN_BOUND, THETA_BOUND};
 
 /// A control law as a type (one FMU each).
 pub trait Law: Send + 'static {
     const KIND: LawKind;
-    const IDENTIFIER: &'static str;
-    const DESCRIPTION: &'static str;
     fn declared() -> &'static (Decl, ModelSpec);
     fn spec() -> &'static ModelSpec {
         &Self::declared().1
     }
 }
 
-macro_rules! law {
-    ($t:ident, $kind:expr, $id:expr, $desc:expr) => {
+/// One line per law: `type: LawKind, modelIdentifier, description, the law in the documentation`.
+macro_rules! laws {
+    ($($t:ident: $kind:ident, $id:literal, $description:literal, $law:literal;)*) => {$(
         pub struct $t;
         impl Law for $t {
-            const KIND: LawKind = $kind;
-            const IDENTIFIER: &'static str = $id;
-            const DESCRIPTION: &'static str = $desc;
+            const KIND: LawKind = LawKind::$kind;
             fn declared() -> &'static (Decl, ModelSpec) {
                 static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-                D.get_or_init(|| finish(Self::KIND, Self::IDENTIFIER, Self::DESCRIPTION))
+                D.get_or_init(|| finish(Self::KIND, $id, $description, $law))
             }
         }
-    };
-}
-law!(
-    Abs,
-    LawKind::AdaptiveBackstepping,
-    "AdaptiveBackstepping",
-    "Adaptive backstepping (ABS) controller of the five-bar robot: set point (3.1.1) and tracking (4.1.1) laws, sampled as in chapter 5"
-);
-law!(
-    Bs,
-    LawKind::Backstepping,
-    "Backstepping",
-    "Backstepping (BS) controller with a nominal Theta (the non-adaptive law of chapter 5), sampled as in chapter 5"
-);
-law!(
-    Apd,
-    LawKind::AdaptivePd,
-    "AdaptivePD",
-    "Adaptive PD (APD) controller with compensation terms: set point (3.1.2) and tracking (4.1.2) laws, sampled as in chapter 5"
-);
-law!(
-    Pd,
-    LawKind::Pd,
-    "PD",
-    "PD controller with gravity, Coriolis and centrifugal compensation from a nominal Theta (chapter 5), sampled as in chapter 5"
-);
-
-/// The dependencies of the outputs computed from the measurement in the default timing mode
-/// (computation_delay ≥ 1): none on the inputs. (FMI 2.0 has no structural parameters, so the
-/// ModelStructure describes the default; computation_delay = 0 warns at initialization.)
-const DELAYED: &[&str] = &[];
-const DIRECTIONS: &[(i32, Direction, &str)] =
-    &[(1, Direction::CounterClockwise, "counter-clockwise"), (-1, Direction::Clockwise, "clockwise")];
-const TASKS: &[(i32, Task, &str)] = &[
-    (1, Task::SetPoint, "set point (Configuration 2 then 1)"),
-    (2, Task::Circle, "circle"),
-    (3, Task::Line, "line"),
-    (4, Task::Square, "square"),
-];
-const SQUARE: &[(&str, &str)] = &[
-    ("square_x1", "Task 4: apex 1 x"),
-    ("square_y1", "Task 4: apex 1 y"),
-    ("square_x2", "Task 4: apex 2 x"),
-    ("square_y2", "Task 4: apex 2 y"),
-    ("square_x3", "Task 4: apex 3 x"),
-    ("square_y3", "Task 4: apex 3 y"),
-    ("square_x4", "Task 4: apex 4 x"),
-    ("square_y4", "Task 4: apex 4 y"),
-];
-
-/// The variables of the controller FMU of `kind`: the common block, then the law's own gains.
-#[rustfmt::skip]
-fn declare(kind: LawKind) -> Decl {
-    let mut d: Decl = Declaration::new(ControllerConfig { law: kind, ..Default::default() }, Measured { q: Vec2::from(CONFIG1_Q) });
-    d.input("q{i}", 2, "Measured angle of link {i} (the plant's q{i})", |u, i| &mut u.q[i]).unit("rad").range(-1e3, 1e3);
-    d.output("Va{i}", 2, "Armature voltage of motor {i}: inverse of (5.2), backlash compensation, +-Vmax; computed from the measurement computation_delay samples earlier", |y, i| y.va[i]).unit("V").depends_on(DELAYED);
-    d.output("u{i}", 2, "Joint torque {i} asked by the control law (applied with Va{i})", |y, i| y.u[i]).unit("N.m").depends_on(DELAYED);
-    d.output("q1d", 1, "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)", |y, _| y.q_d[0]).unit("rad").depends_on(&[]);
-    d.output("q2d", 1, "Reference angle of link 2", |y, _| y.q_d[1]).unit("rad").depends_on(&[]);
-    d.output("xd", 1, "Desired end-effector x", |y, _| y.ee_d[0]).unit("m").depends_on(&[]);
-    d.output("yd", 1, "Desired end-effector y", |y, _| y.ee_d[1]).unit("m").depends_on(&[]);
-    d.output("dq{i}_est", 2, "Velocity estimate of link {i} by the digital filter (5.1), of the computation applied now", |y, i| y.qdot_est[i]).unit("rad/s").depends_on(DELAYED);
-    d.output("V", 1, "Lyapunov function value of the law (with theta_lyapunov as the true Theta), of the computation applied now", |y, _| y.v).depends_on(DELAYED);
-    d.local("W", 1, "Dissipation W = -dV/dt predicted by the law at this sample", |y, _| y.w);
-    d.param("circle_r", 1, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", |c, _| &mut c.circle.r).unit("m").range(0.0, 10.0);
-    d.param("circle_f", 1, "Task 2: tracking frequency", |c, _| &mut c.circle.f).unit("Hz").range(0.0, 100.0);
-    d.param("q1_first", 1, "Task 1: first set point of q1, held until switch_time (Configuration 2)", |c, _| &mut c.set_point.first[0]).unit("rad").range(-1e3, 1e3);
-    d.param("q2_first", 1, "Task 1: first set point of q2 (Configuration 2)", |c, _| &mut c.set_point.first[1]).unit("rad").range(-1e3, 1e3);
-    d.param("q{i}_second", 2, "Task 1: second set point of q{i} (Configuration 1)", |c, i| &mut c.set_point.second[i]).unit("rad").range(-1e3, 1e3);
-    d.param("switch_time", 1, "Task 1: time of the switch from the first to the second set point", |c, _| &mut c.set_point.switch_time).unit("s").range(0.0, 1e6);
-    d.param("line_x0", 1, "Task 3: start point x", |c, _| &mut c.line.from[0]).unit("m").range(-10.0, 10.0);
-    d.param("line_y0", 1, "Task 3: start point y", |c, _| &mut c.line.from[1]).unit("m").range(-10.0, 10.0);
-    d.param("line_x1", 1, "Task 3: end point x", |c, _| &mut c.line.to[0]).unit("m").range(-10.0, 10.0);
-    d.param("line_y1", 1, "Task 3: end point y", |c, _| &mut c.line.to[1]).unit("m").range(-10.0, 10.0);
-    d.param("line_speed", 1, "Task 3: speed along the line", |c, _| &mut c.line.speed).unit("m/s").range(0.0, 100.0);
-    d.param_list(SQUARE, |c, i| &mut c.square.apexes[i / 2][i % 2]).unit("m").range(-10.0, 10.0);
-    d.param("square_speed", 1, "Task 4: speed along the square", |c, _| &mut c.square.speed).unit("m/s").range(0.0, 100.0);
-    d.param("Ts", 1, "Sampling period (section 5.1: 0.8 ms)", |c, _| &mut c.ts).unit("s").range(0.0, 1.0);
-    d.param("tau", 1, "Time constant of the velocity filter (5.1) (section 5.1: 0.1)", |c, _| &mut c.tau).unit("s").range(0.0, 100.0);
-    d.param("counts_per_rev", 1, "Encoder counts per link revolution (0 = no quantization)", |c, _| &mut c.counts_per_rev).unit("1").range(0.0, 1e9);
-    d.param("G", 1, "Gear ratio used by the torque-to-voltage conversion (5.2)", |c, _| &mut c.motor.g).unit("1").range(0.0, 1e4);
-    d.param("Kt", 1, "Torque constant (5.2)", |c, _| &mut c.motor.kt).unit("N.m/A").range(0.0, 10.0);
-    d.param("Ke", 1, "Back-EMF constant (5.2)", |c, _| &mut c.motor.ke).unit("V/(rad/s)").range(0.0, 10.0);
-    d.param("R", 1, "Armature resistance (5.2)", |c, _| &mut c.motor.r).unit("Ohm").range(0.0, 1e3);
-    d.param("Vmax", 1, "Voltage limit of the driver (15 V)", |c, _| &mut c.motor.vmax).unit("V").range(0.0, 1e9);
-    d.param("backlash_plus_1", 1, "Backlash compensation added to Va1 above the threshold (section 5.1)", |c, _| &mut c.backlash.plus[0]).unit("V").range(-100.0, 100.0);
-    d.param("backlash_plus_2", 1, "Backlash compensation added to Va2 above the threshold", |c, _| &mut c.backlash.plus[1]).unit("V").range(-100.0, 100.0);
-    d.param("backlash_minus_{i}", 2, "Backlash compensation added to Va{i} below -threshold", |c, i| &mut c.backlash.minus[i]).unit("V").range(-100.0, 100.0);
-    d.param("backlash_threshold", 1, "Voltage threshold of the compensation (0.01 V)", |c, _| &mut c.backlash.threshold).unit("V").range(0.0, 100.0);
-    d.param("a1", 1, "Link length a1 used by the controller's kinematics", |c, _| &mut c.a[0]).unit("m").range(0.0, 10.0);
-    d.param("a{i}", 2..=4, "Link length a{i}", |c, i| &mut c.a[i]).unit("m").range(0.0, 10.0);
-    d.param("base_c", 1, "Distance between the motor shafts used by the controller's kinematics", |c, _| &mut c.base_c).unit("m").range(0.0, 10.0);
-    d.param("singularity_threshold", 1, "Trajectories coming closer than this to a singular set are refused at initialization", |c, _| &mut c.singularity_threshold).unit("1").range(0.0, 1.0);
-    d.param("theta_lyapunov_{i}", 10, "theta{i} used in the reported Lyapunov value V (default: the plant's Theta, section 2.1)", |c, i| &mut c.theta_lyapunov[i]).unit("1").range(-THETA_BOUND, THETA_BOUND);
-    let (adaptive, bs) = (kind.is_adaptive(), kind.is_backstepping());
-    if adaptive {
-        d.output("theta_hat_{i}", 10, "Estimate of theta{i} used at the current sample", |y, i| y.theta_hat[i]).depends_on(&[]);
-    }
-    if bs {
-        d.param("c{i}", 4, "Backstepping gain c{i} (section 5.3: 20, 20, 80, 80)", |c, i| &mut c.backstepping.c[i]).unit("1").range(0.0, GAIN_BOUND);
-    } else {
-        d.param("kp{i}", 2, "Proportional gain kp{i} (section 5.3: 1600)", |c, i| &mut c.pd.kp[i]).unit("1").range(0.0, GAIN_BOUND);
-        d.param("kv{i}", 2, "Derivative gain kv{i} (section 5.3: 80)", |c, i| &mut c.pd.kv[i]).unit("1").range(0.0, GAIN_BOUND);
-    }
-    if adaptive {
-        d.param("gamma_{i}", 10, "Adaptation gain gamma{i} (section 5.3)", |c, i| &mut c.adaptation.gamma[i]).unit("1").range(0.0, GAIN_BOUND);
-    }
-    if kind == LawKind::AdaptivePd {
-        d.param("gamma_pd_{i}", 10, "Adaptation gain gamma_pd{i} of the set-point APD (3.1.2; slots 3..10 used)", |c, i| &mut c.adaptation.gamma_pd[i]).unit("1").range(0.0, GAIN_BOUND);
-    }
-    if adaptive {
-        d.param("theta0_{i}", 10, "Initial estimate theta{i}(0) (section 5.3)", |c, i| &mut c.adaptation.theta0[i]).unit("1").range(-THETA_BOUND, THETA_BOUND);
-    } else {
-        d.param("theta_nominal_{i}", 10, "Nominal theta{i} of the non-adaptive law (default: Table 2-1 without load)", |c, i| &mut c.theta_nominal[i]).unit("1").range(-THETA_BOUND, THETA_BOUND);
-    }
-    d.param_enum("task", "", |c| &mut c.task, TASKS);
-    d.param("backlash_compensation", 1, "Voltage compensation of the gear backlash (section 5.1) on/off", |c, _| &mut c.backlash.on);
-    d.param("filter_start_on_reference", 1, "The velocity filter (5.1) starts from the reference's dq_d(0) (0 for the set point); false: from dq1_est0, dq2_est0", |c, _| &mut c.filter_start.on_reference);
-    d.output("dq{i}d", 2, "Reference rate of link {i} (the time derivative of q{i}d)", |y, i| y.qd_d[i]).unit("rad/s").depends_on(&[]);
-    d.param("circle_phase", 1, "Task 2: start angle of the circle from its top point, counter-clockwise (0 = the thesis's start at (0, 0.85))", |c, _| &mut c.circle.phase).unit("rad").range(-1e3, 1e3);
-    d.param_enum("direction", "Task 2: sense of the circle", |c| &mut c.circle.direction, DIRECTIONS);
-    d.param("computation_delay", 1, "Samples between a measurement and the application of the output computed from it (1 = the real robot: computed at t_k, applied at t_k+1; 0 = direct feedthrough, not declared in ModelStructure, see docs/fmi.md)", |c, _| &mut c.computation_delay).range(0.0, MAX_COMPUTATION_DELAY as f64);
-    d.param("dq{i}_est0", 2, "Initial velocity estimate v0 of link {i} for the filter (5.1), used when filter_start_on_reference is false", |c, i| &mut c.filter_start.v0[i]).unit("rad/s").range(-1e3, 1e3);
-    d
+    )*};
 }
 
-fn finish(kind: LawKind, id: &'static str, description: &str) -> (Decl, ModelSpec) {
+laws! {
+    Abs: AdaptiveBackstepping, "AdaptiveBackstepping", "Adaptive backstepping (ABS) controller of the five-bar robot: set point (3.1.1) and tracking (4.1.1) laws, sampled as in chapter 5", "the adaptive backstepping laws of sections 3.1.1 (set point) and 4.1.1 (tracking), with the update law of Theta-hat";
+    Bs: Backstepping, "Backstepping", "Backstepping (BS) controller with a nominal Theta (the non-adaptive law of chapter 5), sampled as in chapter 5", "the backstepping laws of sections 3.1.1 and 4.1.1 with Theta fixed at its nominal value (the BS of chapter 5)";
+    Apd: AdaptivePd, "AdaptivePD", "Adaptive PD (APD) controller with compensation terms: set point (3.1.2) and tracking (4.1.2) laws, sampled as in chapter 5", "the adaptive PD laws of sections 3.1.2 (set point) and 4.1.2 (tracking), with the update law of Theta-hat";
+    Pd: Pd, "PD", "PD controller with gravity, Coriolis and centrifugal compensation from a nominal Theta (chapter 5), sampled as in chapter 5", "PD with gravity, Coriolis and centrifugal compensation from a nominal Theta (the PD of chapter 5)";
+}
+
+fn finish(kind: LawKind, id: &'static str, description: &str, law: &str) -> (Decl, ModelSpec) {
     let step_size = ControllerConfig::default().ts;
-    declare(kind).finish(Header { stop_time: 5.0, step_size, ..fivebar_fmi2::header!(id, description, doc(kind)) })
-}
-
-fn doc(kind: LawKind) -> String {
-    let law = match kind {
-        LawKind::AdaptiveBackstepping => "the adaptive backstepping laws of sections 3.1.1 (set point) and 4.1.1 (tracking), with the update law of Theta-hat",
-        LawKind::Backstepping => "the backstepping laws of sections 3.1.1 and 4.1.1 with Theta fixed at its nominal value (the BS of chapter 5)",
-        LawKind::AdaptivePd => "the adaptive PD laws of sections 3.1.2 (set point) and 4.1.2 (tracking), with the update law of Theta-hat",
-        LawKind::Pd => "PD with gravity, Coriolis and centrifugal compensation from a nominal Theta (the PD of chapter 5)",
-    };
-    format!(
-        "<h2>Equations and their sources in the thesis</h2>
-<ul>
-<li>Control law: {law}; reference trajectories of section 4.2 (circle centred at (0, 0.85 - r), line, square) through the inverse kinematics (2.19)-(2.31), or the set points of Fig. 3-1.</li>
-<li>Sampling (section 5.1): period Ts = 0.8 ms, encoder quantization, velocity filter v(k+1) = (p(k+1) - p(k) + tau v(k)) / (tau + Ts) (5.1), tau = 0.1, started from v(0) = dq_d(0) of the reference (0 for the set point; filter_start_on_reference = false: dq1_est0, dq2_est0).</li>
-<li>Torque to voltage by inverting (5.2): Va = R u / (G Kt) + Ke G w, then the backlash compensation of section 5.1 (+0.05 V / +0.35 V above 0.01 V, -0.65 V below -0.01 V) and the 15 V limit.</li>
-<li>The update law of the adaptive laws is integrated by explicit Euler over each sample.</li>
-<li>Defaults: section 5.3 (c = 20, 20, 80, 80; kp = 1600, kv = 80; gamma; Theta(0) = 0.08 0.08 0.02 0.02 0.03 0.03 1.8 1.8 0.6 0.6), task 2 circle r = 0.2 m, f = 0.2 Hz.</li>
-</ul>
-<h2>Timing: computation_delay</h2>
-<p>The output applied over [t_k, t_k+1) (Va, u, and the velocity estimate, Theta-hat, V of that computation) is the one computed from the measurement at t_(k-d), d = computation_delay (default 1: the controller samples q at t_k and applies the voltage it computed at t_k+1, as on the real robot, whose adaptive laws need time to compute). The reference outputs (q1d, q2d, dq1d, dq2d, xd, yd) are those of t_k. Before the first computation completes (k &lt; d) Va = u = 0, V = 0, and the velocity estimate and Theta-hat are the initial ones. With d &gt;= 1 the outputs at a communication point depend only on the controller's state (no direct feedthrough, as the ModelStructure declares), so every co-simulation master (Gauss-Seidel or Jacobi) gives the same signals. With d = 0 the outputs are direct feedthrough of q1, q2, which the static ModelStructure does not declare: the FMU then logs a warning at initialization, and only a Gauss-Seidel master (set q1, q2, then get Va1, Va2) gives the intended result.</p>
-<h2>Sampling and communication steps</h2>
-<p>Sample k is taken at t_k = t_start + k Ts. At a communication point with a sample due, the outputs are those of that sample (with computation_delay = 0 computed from the inputs q1, q2 present there: set q1, q2, then read Va1, Va2). fmi2DoStep(t, h) commits every sample with t_k in [t, t + h) with the inputs held over the step; a sample at t + h waits for the next communication point. With h = Ts each step commits one sample; with other step sizes the inner samples see the held measurement and the outputs are held between samples. The trajectory time of sample k is k Ts.</p>"
-    )
+    let doc = include_str!("doc.html").trim_end().replace("{LAW}", law);
+    variables::declare(kind).finish(Header { stop_time: 5.0, step_size, ..fivebar_fmi2::header!(id, description, doc) })
 }
 
 /// One controller FMU instance.
 pub struct ControllerFmu<L: Law> {
     ctl: SampledController,
-    t0: f64,
     _law: PhantomData<L>,
 }
 
@@ -239,20 +61,12 @@ impl<L: Law> ControllerFmu<L> {
     fn decl() -> &'static Decl {
         &L::declared().0
     }
-    fn ts(&self) -> f64 {
-        self.ctl.config.ts
-    }
-    fn t_k(&self, k: u64) -> f64 {
-        self.t0 + k as f64 * self.ts()
-    }
-    fn tol(&self, t: f64) -> f64 {
-        1e-6 * self.ts() + 16.0 * f64::EPSILON * t.abs()
+    fn fail(e: impl std::fmt::Display) -> ModelError {
+        ModelError::error(format!("{}: {e}", L::spec().info.model_identifier))
     }
     /// If a sample is due at `t`, writes the outputs it would produce with the current inputs.
     fn preview(&self, v: &mut Values, t: f64) {
-        if (self.t_k(self.ctl.k) - t).abs() <= self.tol(t) {
-            let mut c = self.ctl.clone();
-            let o = c.sample(Self::decl().inputs(v).q);
+        if let Some(o) = self.ctl.preview(t, Self::decl().inputs(v).q) {
             Self::decl().write(&o, v);
         }
     }
@@ -266,9 +80,9 @@ impl<L: Law> Model for ControllerFmu<L> {
     }
 
     fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
-        let cfg = Self::decl().config(values)?;
-        let ctl = SampledController::new(cfg).map_err(|e| ModelError::error(format!("{}: {e}", L::IDENTIFIER)))?;
-        let m = ControllerFmu::<L> { ctl, t0: exp.start_time, _law: PhantomData };
+        let mut ctl = SampledController::new(Self::decl().config(values)?).map_err(Self::fail)?;
+        ctl.set_start_time(exp.start_time);
+        let m = ControllerFmu::<L> { ctl, _law: PhantomData };
         m.preview(values, exp.start_time);
         Ok(m)
     }
@@ -279,29 +93,9 @@ impl<L: Law> Model for ControllerFmu<L> {
     }
 
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        let end = t + h;
-        let tol = self.tol(end);
-        let n = ((end - self.t_k(self.ctl.k)) / self.ts()).ceil();
-        if n > MAX_SAMPLES_PER_STEP {
-            return Err(ModelError::error(format!(
-                "communicationStepSize = {h} s would take {n:e} samples of Ts = {} s (at most {MAX_SAMPLES_PER_STEP:e} per step)",
-                self.ts()
-            )));
-        }
         let q = Self::decl().inputs(values).q;
-        while self.t_k(self.ctl.k) < end - tol {
-            let o: ControllerOutput = self.ctl.sample(q);
-            if !(o.va.iter().chain(o.u.iter()).all(|x| x.is_finite())) {
-                return Err(ModelError::error(format!(
-                    "the control law produced a non-finite output at t = {} s (q1 = {}, q2 = {} rad): check gains and Theta",
-                    self.t_k(self.ctl.k - 1),
-                    q[0],
-                    q[1]
-                )));
-            }
-            Self::decl().write(&o, values);
-        }
-        self.preview(values, end);
+        self.ctl.advance(t, h, q, |o| Self::decl().write(o, values)).map_err(|e| ModelError::error(e.to_string()))?;
+        self.preview(values, t + h);
         Ok(())
     }
 
@@ -317,44 +111,23 @@ impl<L: Law> Model for ControllerFmu<L> {
     fn validate(init: &Values, s: &SampledController) -> Result<(), ModelError> {
         let cfg = Self::decl().config(init)?;
         if s.config != cfg {
-            return Err(ModelError::error(format!(
-                "{}: the controller snapshot's configuration (Vmax = {} V, Ts = {} s, ...) differs from the parameters (Vmax = {} V, Ts = {} s, ...)",
-                L::IDENTIFIER,
-                s.config.motor.vmax,
-                s.config.ts,
-                cfg.motor.vmax,
-                cfg.ts
-            )));
+            let (got, want) = (&s.config, &cfg);
+            return Err(Self::fail(format!("the controller snapshot's configuration (Vmax = {} V, Ts = {} s, ...) differs from the parameters (Vmax = {} V, Ts = {} s, ...)", got.motor.vmax, got.ts, want.motor.vmax, want.ts)));
         }
-        for o in std::iter::once(&s.last).chain(s.pending()) {
-            let finite = o.va.iter().chain(&o.u).chain(&o.qdot_est).chain(&o.theta_hat).chain([&o.v, &o.w]);
-            if !finite.into_iter().all(|x| x.is_finite()) {
-                return Err(ModelError::error(format!(
-                    "{}: the controller snapshot's last or pending outputs are not finite",
-                    L::IDENTIFIER
-                )));
-            }
+        if !s.state_finite() {
+            return Err(Self::fail("the controller snapshot's start time, last or pending outputs are not finite"));
         }
         Ok(())
     }
 
     fn init_warning(&self) -> Option<String> {
         (self.ctl.config.computation_delay == 0).then(|| {
-            format!(
-                "{}: computation_delay = 0: the outputs Va1, Va2, u1, u2, dq1_est, dq2_est, V are then direct feedthrough of the inputs q1, q2, which the ModelStructure of modelDescription.xml does not declare (it describes the default computation_delay >= 1); only a Gauss-Seidel master (set q1, q2, then get Va1, Va2) gives the intended result, a Jacobi master delays them by one communication step; set computation_delay >= 1 for results that do not depend on the master",
-                L::IDENTIFIER
-            )
+            format!("{}: {}", L::spec().info.model_identifier, include_str!("direct_feedthrough.txt").trim_end())
         })
     }
 
     fn step_warning(&self, t: f64, h: f64) -> Option<String> {
-        let n = ((t + h - self.t_k(self.ctl.k)) / self.ts()).ceil();
-        (n > LONG_STEP_SAMPLES && n <= MAX_SAMPLES_PER_STEP).then(|| {
-            format!(
-                "communicationStepSize = {h} s spans {n:e} samples of Ts = {} s (more than {LONG_STEP_SAMPLES:e}): for a sampled controller this is most likely a unit mistake; the step is taken",
-                self.ts()
-            )
-        })
+        self.ctl.step_warning(t, h)
     }
 }
 
@@ -365,40 +138,3 @@ pub type PD = ControllerFmu<Pd>;
 
 fivebar_fmi2::export_fmi2!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
 fivebar_fmi2::export_fmi3!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The typed configuration of the FMU of `kind` from variable values.
-    fn config_from(kind: LawKind, v: &Values) -> ControllerConfig {
-        let d = match kind {
-            LawKind::AdaptiveBackstepping => Abs::declared(),
-            LawKind::Backstepping => Bs::declared(),
-            LawKind::AdaptivePd => Apd::declared(),
-            LawKind::Pd => Pd::declared(),
-        };
-        d.0.config(v).unwrap()
-    }
-
-    #[test]
-    fn tables_are_consistent_and_defaults_are_section_5_3() {
-        let specs = [Abs::spec(), Bs::spec(), Apd::spec(), Pd::spec()];
-        for s in specs {
-            s.info.check().unwrap();
-            s.info.to_xml().unwrap();
-        }
-        let mut guids: Vec<&str> = specs.iter().map(|s| s.guid.as_str()).collect();
-        guids.sort();
-        guids.dedup();
-        assert_eq!(guids.len(), 4);
-        // The configuration read back from the start values is ControllerConfig's default.
-        for (kind, s) in [(LawKind::AdaptiveBackstepping, specs[0]), (LawKind::Pd, specs[3])] {
-            let c = config_from(kind, &s.start_values());
-            assert_eq!(c, ControllerConfig { law: kind, ..Default::default() });
-        }
-        assert!(Abs::spec().info.by_name("theta_hat_10").is_some());
-        assert!(Pd::spec().info.by_name("theta_hat_1").is_none());
-        assert!(Apd::spec().info.by_name("gamma_pd_3").is_some());
-    }
-}
