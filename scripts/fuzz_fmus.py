@@ -1,27 +1,38 @@
 #!/usr/bin/env python3
-"""Seeded call-sequence fuzzer of the six FMI 2.0 FMUs in target/fmu (ctypes; the list of FMUs from the manifest fmus.toml).
+"""Seeded call-sequence fuzzer of the FMUs in target/fmu, FMI 2.0 (target/fmu/<Name>.fmu) and FMI 3.0
+(target/fmu/fmi3/<Name>.fmu), through ctypes; the list of FMUs and their versions from the manifest
+fmus.toml.
 
-Each case is one seed and one FMU, run in its own process (so a crash or a hang is seen as such):
-a random sequence of FMI calls in any order, with valid, wrong and extreme arguments (unknown value
-references, NaN/Inf, 1e308, huge counts with short arrays, negative and huge step sizes, skipped
-time) and with FMU states that are saved, serialized, corrupted (a changed byte, an inserted byte,
-truncation, appended bytes) and restored. A case fails when
+Each case is one seed, one FMU and one FMI version, run in its own process (so a crash or a hang is
+seen as such): a random sequence of FMI calls in any order, with valid, wrong and extreme arguments
+(unknown value references and references of the wrong type, NaN/Inf, 1e308, huge counts with short
+arrays, negative and huge step sizes, skipped time, NULL output pointers, calls of interfaces the
+FMU does not have) and with FMU states that are saved, serialized, corrupted (a changed byte, an
+inserted byte, truncation, appended bytes) and restored; FMI 3.0 cases also try wrong
+instantiations first (a wrong instantiation token, event mode, intermediate variables). A case fails
+when
 
 * the process crashes (signal or non-zero exit) or exceeds its timeout (a hang),
-* fmi2GetReal returns fmi2OK with a NaN or infinite value,
-* a corrupted serialized state is accepted by fmi2DeSerializeFMUstate,
+* fmi2GetReal / fmi3GetFloat64 returns OK with a NaN or infinite value (fmi3DoStep: OK with a
+  non-finite lastSuccessfulTime),
+* a call returns Warning, Discard, Error or Fatal without logging a message with that status (or
+  returns a status that is none of these), or a refused instantiation logs nothing,
+* a wrong instantiation gives an instance,
+* a corrupted serialized state is accepted by fmi2DeSerializeFMUstate / fmi3DeserializeFMUState,
 * a logged message reports a caught panic ("internal error (panic)").
 
 Usage:
-  scripts/fuzz_fmus.py [--cases N] [--seed S] [--steps K] [--timeout T] [--jobs J] [--fmu-dir DIR]
-  scripts/fuzz_fmus.py --case SEED MODEL      (one case in this process; used by the driver)
-The driver prints the counts per FMU and every failing case with the command that reproduces it.
+  scripts/fuzz_fmus.py [--cases N] [--seed S] [--steps K] [--timeout T] [--jobs J] [--fmi 2|3|both] [--fmu-dir DIR]
+  scripts/fuzz_fmus.py --case SEED MODEL [--fmi 2|3]     (one case in this process; used by the driver)
+The driver spreads the cases over the versions and the FMUs, prints the counts per version and FMU
+and every failing case with the command that reproduces it.
 """
 from __future__ import annotations
 
 import argparse
 import ctypes as C
 import json
+import math
 import os
 import random
 import re
@@ -37,8 +48,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 from fivebar.manifest import load as load_manifest  # noqa: E402
 
-MODELS = load_manifest().names()
-OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
+MANIFEST = load_manifest()
+MODELS = MANIFEST.names()
+OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
+
+
+def models_for(fmi: int) -> list[str]:
+    """The FMUs of the manifest built for FMI version `fmi`."""
+    return [e.name for e in MANIFEST.entries if fmi in e.fmi]
 
 # ---------------------------------------------------------------------------------------------
 # One FMU through ctypes
@@ -52,15 +69,14 @@ class Callbacks(C.Structure):
                 ("stepFinished", C.c_void_p), ("componentEnvironment", C.c_void_p)]
 
 
-def unpack(fmu_dir: Path, cache: Path, model: str) -> tuple[Path, dict]:
-    """Extracts binaries/linux64/<model>.so and reads GUID and variables from the .fmu."""
+def unpack(fmu_dir: Path, cache: Path, model: str, fmi: int = 2) -> tuple[Path, dict]:
+    """Extracts the binary (FMI 2.0: binaries/linux64/<model>.so, FMI 3.0:
+    binaries/x86_64-linux/<model>.so) and reads the GUID / instantiation token and the variables."""
+    if fmi == 3:
+        return unpack3(fmu_dir, cache, model)
     with zipfile.ZipFile(fmu_dir / f"{model}.fmu") as z:
         xml = z.read("modelDescription.xml").decode()
-        so = cache / f"{model}.so"
-        if not so.exists():
-            tmp = cache / f".{model}.{os.getpid()}.so"
-            tmp.write_bytes(z.read(f"binaries/linux64/{model}.so"))
-            tmp.rename(so)
+        so = extract_binary(z, cache, model, f"binaries/linux64/{model}.so", "fmi2")
     guid = re.search(r'guid="([^"]+)"', xml).group(1)
     variables = []
     for m in re.finditer(r'<ScalarVariable\s([^>]*)>\s*<(Real|Integer|Boolean|String)\s*([^>]*?)/?>', xml):
@@ -70,6 +86,34 @@ def unpack(fmu_dir: Path, cache: Path, model: str) -> tuple[Path, dict]:
                           "min": float(attrs["min"]) if "min" in attrs else None,
                           "max": float(attrs["max"]) if "max" in attrs else None})
     return so, {"guid": guid, "variables": variables}
+
+
+def extract_binary(z: zipfile.ZipFile, cache: Path, model: str, member: str, tag: str) -> Path:
+    """`member` of the open .fmu `z` as <cache>/<model>.<tag>.so (written once, atomically)."""
+    so = cache / f"{model}.{tag}.so"
+    if not so.exists():
+        tmp = cache / f".{model}.{tag}.{os.getpid()}.so"
+        tmp.write_bytes(z.read(member))
+        tmp.rename(so)
+    return so
+
+
+def unpack3(fmu_dir: Path, cache: Path, model: str) -> tuple[Path, dict]:
+    """The FMI 3.0 .fmu: binary, instantiation token, the variables by FMI 3.0 type (Float64,
+    Int32, Enumeration, Boolean, ...) and whether it declares <ModelExchange>."""
+    with zipfile.ZipFile(fmu_dir / "fmi3" / f"{model}.fmu") as z:
+        xml = z.read("modelDescription.xml").decode()
+        so = extract_binary(z, cache, model, f"binaries/x86_64-linux/{model}.so", "fmi3")
+    token = re.search(r'instantiationToken="([^"]+)"', xml).group(1)
+    body = xml[xml.index("<ModelVariables>"):xml.index("</ModelVariables>")]
+    variables = []
+    for m in re.finditer(r'<(Float64|Float32|Int64|Int32|Int16|Int8|UInt64|UInt32|UInt16|UInt8|Boolean|String|'
+                         r'Binary|Clock|Enumeration)\s([^>]*?)/?>', body):
+        attrs = dict(re.findall(r'(\w+)="([^"]*)"', m.group(2)))
+        num = (lambda k: float(attrs[k]) if k in attrs else None)
+        variables.append({"name": attrs["name"], "vr": int(attrs["valueReference"]), "type": m.group(1),
+                          "causality": attrs.get("causality", "local"), "min": num("min"), "max": num("max")})
+    return so, {"guid": token, "variables": variables, "model_exchange": "<ModelExchange" in xml}
 
 
 class Fmu:
@@ -110,18 +154,20 @@ class Fmu:
         return bool(self.c)
 
 
-class Case:
-    """One seeded call sequence on one FMU."""
+class Base:
+    """What the cases of both versions share: the seeded generators, the checks of every status
+    and message, the mutations of serialized states and the run loop."""
 
-    def __init__(self, fmu: Fmu, info: dict, seed: int, steps: int):
+    WEIGHTS: dict[str, int] = {}
+
+    def __init__(self, fmu, info: dict, seed: int, steps: int):
         self.f, self.info, self.rng, self.steps = fmu, info, random.Random(seed), steps
-        self.reals = [v for v in info["variables"] if v["type"] == "Real"]
-        self.n_real = len(self.reals)
         self.t = 0.0
         self.states: list[C.c_void_p] = []
         self.blobs: list[bytes] = []
         self.failures: list[str] = []
         self.calls = 0
+        self.mark = 0
 
     # -- argument generators --------------------------------------------------------------
     def value(self, v: dict | None) -> float:
@@ -140,101 +186,25 @@ class Case:
             return lo + self.rng.random() * span
         return self.rng.uniform(-10, 10)
 
-    def vrs(self, count: int) -> list[int]:
-        out = []
-        for _ in range(count):
-            if self.rng.random() < 0.05:
-                out.append(self.rng.choice([self.n_real, 9999, 2 ** 32 - 1]))
-            else:
-                out.append(self.rng.randrange(self.n_real))
-        return out
-
     # -- checks -----------------------------------------------------------------------------
-    def check_reals(self):
-        vr = (C.c_uint * self.n_real)(*range(self.n_real))
-        v = (C.c_double * self.n_real)()
-        st = self.f.lib.fmi2GetReal(self.f.c, vr, self.n_real, v)
-        if st == OK:
-            bad = [(self.reals[k]["name"], v[k]) for k in range(self.n_real) if v[k] != v[k] or abs(v[k]) == float("inf")]
-            if bad:
-                self.failures.append(f"fmi2GetReal returned fmi2OK with non-finite values {bad[:3]}")
+    def st(self, function: str, status: int) -> int:
+        """Checks the status of one call against the messages logged since the previous one: a
+        known status, and a message of that status for every status but OK."""
+        new = self.f.messages[self.mark:]
+        self.mark = len(self.f.messages)
+        if status not in (OK, WARNING, DISCARD, ERROR, FATAL):
+            self.failures.append(f"{function} returned the unknown status {status}")
+        elif status != OK and not any(s == status for s, _ in new):
+            got = "; ".join(m for _, m in new)[:200] or "nothing"
+            self.failures.append(f"{function} returned status {status} without a message of that status (logged: {got})")
+        return status
 
     def check_messages(self):
         for st, m in self.f.messages:
             if "internal error (panic)" in m:
                 self.failures.append(f"panic caught: {m}")
         self.f.messages.clear()
-
-    # -- the calls ----------------------------------------------------------------------------
-    def do(self, name: str):
-        L, c, rng = self.f.lib, self.f.c, self.rng
-        self.calls += 1
-        if name == "setReal":
-            n = rng.choice([1, 1, 2, 3])
-            vr = self.vrs(n)
-            vals = [self.value(self.reals[r] if r < self.n_real else None) for r in vr]
-            nvr = n if rng.random() > 0.03 else rng.choice([2 ** 40, 2 ** 63])
-            L.fmi2SetReal(c, (C.c_uint * n)(*vr), nvr, (C.c_double * n)(*vals))
-        elif name == "setInteger":
-            v = rng.choice([0, 1, 2, 3, 4, 9, -1, 2 ** 31 - 1])
-            L.fmi2SetInteger(c, (C.c_uint * 1)(rng.choice([0, 0, 5])), 1, (C.c_int * 1)(v))
-        elif name == "setBoolean":
-            L.fmi2SetBoolean(c, (C.c_uint * 1)(rng.choice([0, 0, 3])), 1, (C.c_int * 1)(rng.choice([0, 1, 7])))
-        elif name == "setString":
-            L.fmi2SetString(c, (C.c_uint * 1)(0), rng.choice([1, 2 ** 40]), (C.c_char_p * 1)(b"x"))
-        elif name == "setDebugLogging":
-            cats = (C.c_char_p * 1)(rng.choice([b"logAll", b"logEvents", b"nonsense"]))
-            L.fmi2SetDebugLogging(c, rng.choice([0, 1]), rng.choice([0, 1, 2 ** 40]), cats)
-        elif name == "setup":
-            L.fmi2SetupExperiment(c, 0, 0.0, rng.choice([0.0, 0.0, 1.0, float("nan")]), rng.choice([0, 1]),
-                                  rng.choice([10.0, 0.5, -1.0]))
-        elif name in ("enter", "exit", "terminate", "reset", "cancel"):
-            f = {"enter": L.fmi2EnterInitializationMode, "exit": L.fmi2ExitInitializationMode,
-                 "terminate": L.fmi2Terminate, "reset": L.fmi2Reset, "cancel": L.fmi2CancelStep}[name]
-            if f(c) == OK and name in ("exit", "reset"):
-                self.t = 0.0
-        elif name == "step":
-            h = rng.choice([0.8e-3, 0.8e-3, 1e-3, 4e-3, 0.05, -1e-3, 0.0, float("nan"), 1e10, 7999.0])
-            t = self.t if rng.random() > 0.1 else rng.choice([self.t + 1.0, -1.0, float("inf")])
-            if h == 7999.0 or (h > 1.0 and rng.random() < 0.9):
-                h = 0.8e-3  # long steps are rare: they take seconds on a controller
-            st = L.fmi2DoStep(c, t, h, 1)
-            if st in (OK, WARNING):
-                self.t = t + h
-        elif name == "getReal":
-            self.check_reals()
-        elif name == "getState":
-            s = C.c_void_p()
-            if L.fmi2GetFMUstate(c, C.byref(s)) == OK:
-                self.states.append(s)
-                size = C.c_size_t()
-                if L.fmi2SerializedFMUstateSize(c, s, C.byref(size)) == OK:
-                    b = C.create_string_buffer(size.value)
-                    if L.fmi2SerializeFMUstate(c, s, b, size.value) == OK:
-                        self.blobs.append(b.raw)
-        elif name == "setState" and self.states:
-            L.fmi2SetFMUstate(c, rng.choice(self.states))
-        elif name == "freeState" and self.states:
-            s = self.states.pop(rng.randrange(len(self.states)))
-            L.fmi2FreeFMUstate(c, C.byref(s))
-        elif name == "deserialize" and self.blobs:
-            b = rng.choice(self.blobs)
-            corrupt = rng.random() < 0.7
-            if corrupt:
-                b = self.mutate(b)
-            s = C.c_void_p()
-            st = L.fmi2DeSerializeFMUstate(c, b, len(b), C.byref(s))
-            if st == OK:
-                if corrupt:
-                    self.failures.append(f"a corrupted serialized state ({len(b)} bytes) was accepted")
-                self.states.append(s)
-        elif name == "status":
-            kind = rng.choice([0, 1, 2, 3, 7])
-            which = rng.choice(["fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
-                                "fmi2GetStringStatus"])
-            ct = {"fmi2GetRealStatus": C.c_double, "fmi2GetStringStatus": C.c_char_p}.get(which, C.c_int)
-            getattr(L, which)(c, kind, C.byref(ct()))
-        self.check_messages()
+        self.mark = 0
 
     def mutate(self, b: bytes) -> bytes:
         rng = self.rng
@@ -258,40 +228,540 @@ class Case:
         return bytes(a)
 
     def run(self) -> dict:
-        if not self.f.instantiate():
-            return {"failures": ["fmi2Instantiate returned NULL with the model's own GUID"], "calls": 0}
-        weights = {"setReal": 10, "setInteger": 2, "setBoolean": 1, "setString": 1, "setDebugLogging": 1,
-                   "setup": 2, "enter": 4, "exit": 4, "terminate": 1, "reset": 1, "cancel": 1, "step": 14,
-                   "getReal": 8, "getState": 3, "setState": 3, "freeState": 1, "deserialize": 4, "status": 2}
-        names, w = list(weights), list(weights.values())
+        if not self.start():
+            return {"failures": self.failures, "calls": self.calls}
+        names, w = list(self.WEIGHTS), list(self.WEIGHTS.values())
         for _ in range(self.steps):
+            self.mark = len(self.f.messages)
             self.do(self.rng.choices(names, w)[0])
+            self.check_messages()
         self.check_reals()
         self.check_messages()
+        self.finish()
+        return {"failures": self.failures, "calls": self.calls}
+
+
+class Case2(Base):
+    """One seeded FMI 2.0 call sequence on one FMU."""
+
+    WEIGHTS = {"setReal": 10, "setInteger": 2, "setBoolean": 1, "setString": 1, "setDebugLogging": 1,
+               "setup": 2, "enter": 4, "exit": 4, "terminate": 1, "reset": 1, "cancel": 1, "step": 14,
+               "getReal": 8, "getState": 3, "setState": 3, "freeState": 1, "deserialize": 4, "status": 2}
+
+    def __init__(self, fmu, info: dict, seed: int, steps: int):
+        super().__init__(fmu, info, seed, steps)
+        self.reals = [v for v in info["variables"] if v["type"] == "Real"]
+        self.n_real = len(self.reals)
+
+    def vrs(self, count: int) -> list[int]:
+        out = []
+        for _ in range(count):
+            if self.rng.random() < 0.05:
+                out.append(self.rng.choice([self.n_real, 9999, 2 ** 32 - 1]))
+            else:
+                out.append(self.rng.randrange(self.n_real))
+        return out
+
+    def check_reals(self):
+        vr = (C.c_uint * self.n_real)(*range(self.n_real))
+        v = (C.c_double * self.n_real)()
+        st = self.st("fmi2GetReal", self.f.lib.fmi2GetReal(self.f.c, vr, self.n_real, v))
+        if st == OK:
+            bad = [(self.reals[k]["name"], v[k]) for k in range(self.n_real) if v[k] != v[k] or abs(v[k]) == float("inf")]
+            if bad:
+                self.failures.append(f"fmi2GetReal returned fmi2OK with non-finite values {bad[:3]}")
+
+    # -- the calls ----------------------------------------------------------------------------
+    def do(self, name: str):
+        L, c, rng, st = self.f.lib, self.f.c, self.rng, self.st
+        self.calls += 1
+        if name == "setReal":
+            n = rng.choice([1, 1, 2, 3])
+            vr = self.vrs(n)
+            vals = [self.value(self.reals[r] if r < self.n_real else None) for r in vr]
+            nvr = n if rng.random() > 0.03 else rng.choice([2 ** 40, 2 ** 63])
+            st("fmi2SetReal", L.fmi2SetReal(c, (C.c_uint * n)(*vr), nvr, (C.c_double * n)(*vals)))
+        elif name == "setInteger":
+            v = rng.choice([0, 1, 2, 3, 4, 9, -1, 2 ** 31 - 1])
+            st("fmi2SetInteger", L.fmi2SetInteger(c, (C.c_uint * 1)(rng.choice([0, 0, 5])), 1, (C.c_int * 1)(v)))
+        elif name == "setBoolean":
+            st("fmi2SetBoolean", L.fmi2SetBoolean(c, (C.c_uint * 1)(rng.choice([0, 0, 3])), 1,
+                                                  (C.c_int * 1)(rng.choice([0, 1, 7]))))
+        elif name == "setString":
+            st("fmi2SetString", L.fmi2SetString(c, (C.c_uint * 1)(0), rng.choice([1, 2 ** 40]), (C.c_char_p * 1)(b"x")))
+        elif name == "setDebugLogging":
+            cats = (C.c_char_p * 1)(rng.choice([b"logAll", b"logEvents", b"nonsense"]))
+            st("fmi2SetDebugLogging", L.fmi2SetDebugLogging(c, rng.choice([0, 1]), rng.choice([0, 1, 2 ** 40]), cats))
+        elif name == "setup":
+            st("fmi2SetupExperiment", L.fmi2SetupExperiment(c, 0, 0.0, rng.choice([0.0, 0.0, 1.0, float("nan")]),
+                                                            rng.choice([0, 1]), rng.choice([10.0, 0.5, -1.0])))
+        elif name in ("enter", "exit", "terminate", "reset", "cancel"):
+            f = {"enter": "fmi2EnterInitializationMode", "exit": "fmi2ExitInitializationMode",
+                 "terminate": "fmi2Terminate", "reset": "fmi2Reset", "cancel": "fmi2CancelStep"}[name]
+            if st(f, getattr(L, f)(c)) == OK and name in ("exit", "reset"):
+                self.t = 0.0
+        elif name == "step":
+            h = rng.choice([0.8e-3, 0.8e-3, 1e-3, 4e-3, 0.05, -1e-3, 0.0, float("nan"), 1e10, 7999.0])
+            t = self.t if rng.random() > 0.1 else rng.choice([self.t + 1.0, -1.0, float("inf")])
+            if h == 7999.0 or (h > 1.0 and rng.random() < 0.9):
+                h = 0.8e-3  # long steps are rare: they take seconds on a controller
+            if st("fmi2DoStep", L.fmi2DoStep(c, t, h, 1)) in (OK, WARNING):
+                self.t = t + h
+        elif name == "getReal":
+            self.check_reals()
+        elif name == "getState":
+            s = C.c_void_p()
+            if st("fmi2GetFMUstate", L.fmi2GetFMUstate(c, C.byref(s))) == OK:
+                self.states.append(s)
+                size = C.c_size_t()
+                if st("fmi2SerializedFMUstateSize", L.fmi2SerializedFMUstateSize(c, s, C.byref(size))) == OK:
+                    b = C.create_string_buffer(size.value)
+                    if st("fmi2SerializeFMUstate", L.fmi2SerializeFMUstate(c, s, b, size.value)) == OK:
+                        self.blobs.append(b.raw)
+        elif name == "setState" and self.states:
+            st("fmi2SetFMUstate", L.fmi2SetFMUstate(c, rng.choice(self.states)))
+        elif name == "freeState" and self.states:
+            s = self.states.pop(rng.randrange(len(self.states)))
+            st("fmi2FreeFMUstate", L.fmi2FreeFMUstate(c, C.byref(s)))
+        elif name == "deserialize" and self.blobs:
+            b = rng.choice(self.blobs)
+            corrupt = rng.random() < 0.7
+            if corrupt:
+                b = self.mutate(b)
+            s = C.c_void_p()
+            if st("fmi2DeSerializeFMUstate", L.fmi2DeSerializeFMUstate(c, b, len(b), C.byref(s))) == OK:
+                if corrupt:
+                    self.failures.append(f"a corrupted serialized state ({len(b)} bytes) was accepted")
+                self.states.append(s)
+        elif name == "status":
+            kind = rng.choice([0, 1, 2, 3, 7])
+            which = rng.choice(["fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
+                                "fmi2GetStringStatus"])
+            ct = {"fmi2GetRealStatus": C.c_double, "fmi2GetStringStatus": C.c_char_p}.get(which, C.c_int)
+            st(which, getattr(L, which)(c, kind, C.byref(ct())))
+
+    def start(self) -> bool:
+        if not self.f.instantiate():
+            self.failures.append("fmi2Instantiate returned NULL with the model's own GUID")
+            return False
+        return True
+
+    def finish(self):
         for s in self.states:
             self.f.lib.fmi2FreeFMUstate(self.f.c, C.byref(s))
         self.f.lib.fmi2FreeInstance(self.f.c)
-        return {"failures": self.failures, "calls": self.calls}
+
+
+# ---------------------------------------------------------------------------------------------
+# FMI 3.0
+# ---------------------------------------------------------------------------------------------
+
+LOG3 = C.CFUNCTYPE(None, C.c_void_p, C.c_int, C.c_char_p, C.c_char_p)
+VP, SZ, D, B = C.c_void_p, C.c_size_t, C.c_double, C.c_bool
+PVR = C.POINTER(C.c_uint)
+# The FMI 3.0 types these FMUs have no variables of (each has its own get/set function).
+OTHER_TYPES = [("Float32", C.c_float), ("Int8", C.c_int8), ("UInt8", C.c_uint8), ("Int16", C.c_int16),
+               ("UInt16", C.c_uint16), ("UInt32", C.c_uint32), ("UInt64", C.c_uint64)]
+# Functions of event mode, configuration mode, clocks and Model Exchange, each with arguments the
+# call cannot misuse (arrays of FOUR elements, counts up to FOUR).
+FOUR = 4
+ARGTYPES3 = {
+    "fmi3InstantiateCoSimulation": [C.c_char_p, C.c_char_p, C.c_char_p, B, B, B, B, PVR, SZ, VP, LOG3, VP],
+    "fmi3InstantiateModelExchange": [C.c_char_p, C.c_char_p, C.c_char_p, B, B, VP, LOG3],
+    "fmi3InstantiateScheduledExecution": [C.c_char_p, C.c_char_p, C.c_char_p, B, B, VP, LOG3, VP, VP, VP],
+    "fmi3FreeInstance": [VP],
+    "fmi3SetDebugLogging": [VP, B, SZ, C.POINTER(C.c_char_p)],
+    "fmi3EnterInitializationMode": [VP, B, D, D, B, D],
+    "fmi3GetFloat64": [VP, PVR, SZ, C.POINTER(D), SZ], "fmi3SetFloat64": [VP, PVR, SZ, C.POINTER(D), SZ],
+    "fmi3GetInt32": [VP, PVR, SZ, C.POINTER(C.c_int32), SZ], "fmi3SetInt32": [VP, PVR, SZ, C.POINTER(C.c_int32), SZ],
+    "fmi3GetInt64": [VP, PVR, SZ, C.POINTER(C.c_int64), SZ], "fmi3SetInt64": [VP, PVR, SZ, C.POINTER(C.c_int64), SZ],
+    "fmi3GetBoolean": [VP, PVR, SZ, C.POINTER(C.c_uint8), SZ], "fmi3SetBoolean": [VP, PVR, SZ, C.POINTER(C.c_uint8), SZ],
+    "fmi3GetString": [VP, PVR, SZ, C.POINTER(C.c_char_p), SZ], "fmi3SetString": [VP, PVR, SZ, C.POINTER(C.c_char_p), SZ],
+    "fmi3GetBinary": [VP, PVR, SZ, C.POINTER(SZ), C.POINTER(VP), SZ],
+    "fmi3SetBinary": [VP, PVR, SZ, C.POINTER(SZ), C.POINTER(VP), SZ],
+    "fmi3GetClock": [VP, PVR, SZ, C.POINTER(C.c_uint8)], "fmi3SetClock": [VP, PVR, SZ, C.POINTER(C.c_uint8)],
+    "fmi3DoStep": [VP, D, D, B, C.POINTER(B), C.POINTER(B), C.POINTER(B), C.POINTER(D)],
+    "fmi3GetFMUState": [VP, C.POINTER(VP)], "fmi3SetFMUState": [VP, VP], "fmi3FreeFMUState": [VP, C.POINTER(VP)],
+    "fmi3SerializedFMUStateSize": [VP, VP, C.POINTER(SZ)],
+    "fmi3SerializeFMUState": [VP, VP, C.c_char_p, SZ],
+    "fmi3DeserializeFMUState": [VP, C.c_char_p, SZ, C.POINTER(VP)],
+    "fmi3GetDirectionalDerivative": [VP, PVR, SZ, PVR, SZ, C.POINTER(D), SZ, C.POINTER(D), SZ],
+    "fmi3GetAdjointDerivative": [VP, PVR, SZ, PVR, SZ, C.POINTER(D), SZ, C.POINTER(D), SZ],
+    "fmi3GetOutputDerivatives": [VP, PVR, SZ, C.POINTER(C.c_int32), C.POINTER(D), SZ],
+    "fmi3UpdateDiscreteStates": [VP] + [C.POINTER(B)] * 5 + [C.POINTER(D)],
+    "fmi3CompletedIntegratorStep": [VP, B, C.POINTER(B), C.POINTER(B)],
+    "fmi3SetTime": [VP, D],
+    "fmi3SetContinuousStates": [VP, C.POINTER(D), SZ],
+    "fmi3GetContinuousStates": [VP, C.POINTER(D), SZ],
+    "fmi3GetContinuousStateDerivatives": [VP, C.POINTER(D), SZ],
+    "fmi3GetEventIndicators": [VP, C.POINTER(D), SZ],
+    "fmi3GetNominalsOfContinuousStates": [VP, C.POINTER(D), SZ],
+    "fmi3GetNumberOfContinuousStates": [VP, C.POINTER(SZ)],
+    "fmi3GetNumberOfEventIndicators": [VP, C.POINTER(SZ)],
+    "fmi3GetIntervalDecimal": [VP, PVR, SZ, C.POINTER(D), C.POINTER(C.c_int)],
+    "fmi3SetIntervalDecimal": [VP, PVR, SZ, C.POINTER(D)],
+    "fmi3ActivateModelPartition": [VP, C.c_uint, D],
+}
+for _t, _ct in OTHER_TYPES:
+    ARGTYPES3[f"fmi3Get{_t}"] = [VP, PVR, SZ, C.POINTER(_ct), SZ]
+    ARGTYPES3[f"fmi3Set{_t}"] = [VP, PVR, SZ, C.POINTER(_ct), SZ]
+# Functions of one instance argument.
+PLAIN3 = ["fmi3ExitInitializationMode", "fmi3EnterEventMode", "fmi3EnterStepMode", "fmi3EnterConfigurationMode",
+          "fmi3ExitConfigurationMode", "fmi3EnterContinuousTimeMode", "fmi3EvaluateDiscreteStates", "fmi3Terminate",
+          "fmi3Reset"]
+for _f in PLAIN3:
+    ARGTYPES3[_f] = [VP]
+
+
+class Fmu3:
+    def __init__(self, so: Path, token: str):
+        self.lib = C.CDLL(str(so))
+        self.messages: list[tuple[int, str]] = []
+        self._cb = LOG3(lambda env, status, cat, msg: self.messages.append((status, msg.decode(errors="replace"))))
+        for f, args in ARGTYPES3.items():
+            fn = getattr(self.lib, f)
+            fn.argtypes = args
+            fn.restype = VP if f.startswith("fmi3Instantiate") else C.c_int
+        self.lib.fmi3FreeInstance.restype = None
+        self.token = token
+        self.c = None
+
+    def instantiate(self, token: str | None = None, name: bytes | None = b"fuzz", event_mode: bool = False,
+                    n_required: int = 0) -> int | None:
+        required = (C.c_uint * 1)(0)
+        return self.lib.fmi3InstantiateCoSimulation(name, (token or self.token).encode(), None, False, False, event_mode,
+                                                    False, required, n_required, None, self._cb, None)
+
+
+class Case3(Base):
+    """One seeded FMI 3.0 call sequence on one FMU."""
+
+    WEIGHTS = {"setFloat64": 10, "getFloat64": 8, "setInt64": 2, "getInt64": 1, "int32": 1, "setBoolean": 1,
+               "getBoolean": 1, "string": 1, "otherType": 2, "setDebugLogging": 1, "enter": 4, "exit": 4,
+               "terminate": 1, "reset": 1, "step": 14, "getState": 3, "setState": 3, "freeState": 1,
+               "deserialize": 4, "serializeShort": 1, "refusedMode": 2, "derivatives": 1, "recover": 4, "nullArgs": 1}
+
+    def __init__(self, fmu: Fmu3, info: dict, seed: int, steps: int):
+        super().__init__(fmu, info, seed, steps)
+        by = {}
+        for v in info["variables"]:
+            by.setdefault(v["type"], []).append(v)
+        self.floats = [v for v in by.get("Float64", []) if v["name"] != "time"]
+        self.enums = by.get("Enumeration", [])
+        self.ints = by.get("Int32", [])
+        self.bools = by.get("Boolean", [])
+        self.all_vrs = [v["vr"] for v in info["variables"]]
+        self.n_vars = len(info["variables"])
+
+    # -- argument generators ------------------------------------------------------------------
+    def pick(self, pool: list[dict], count: int) -> list[int]:
+        """Value references: mostly of `pool`, sometimes of another type, of no variable or time."""
+        out = []
+        for _ in range(count):
+            r = self.rng.random()
+            if r < 0.06 or not pool:
+                out.append(self.rng.choice([9999, 10050, 20050, 30000, 40000, 2 ** 32 - 1]))
+            elif r < 0.12:
+                out.append(self.rng.choice(self.all_vrs))
+            else:
+                out.append(self.rng.choice(pool)["vr"])
+        return out
+
+    def counts(self, n: int) -> tuple[int, int]:
+        """(nValueReferences, nValues) for arrays of n elements: mostly n and n, sometimes a
+        mismatch or a huge count (which the FMU must refuse before it reads)."""
+        r = self.rng.random()
+        if r < 0.03:
+            big = self.rng.choice([self.n_vars + 2, 2 ** 40, 2 ** 63, 2 ** 64 - 1])
+            return big, self.rng.choice([n, big])
+        if r < 0.06:
+            return n, n + self.rng.choice([1, -1 if n > 0 else 2])
+        return n, n
+
+    def float_by_vr(self, vr: int) -> dict | None:
+        return next((v for v in self.floats if v["vr"] == vr), None)
+
+    # -- checks --------------------------------------------------------------------------------
+    def check_reals(self):
+        vrs = [v["vr"] for v in self.floats] + [40000]
+        n = len(vrs)
+        v = (C.c_double * n)()
+        st = self.st("fmi3GetFloat64", self.f.lib.fmi3GetFloat64(self.f.c, (C.c_uint * n)(*vrs), n, v, n))
+        if st == OK:
+            names = [x["name"] for x in self.floats] + ["time"]
+            bad = [(names[k], v[k]) for k in range(n) if not math.isfinite(v[k])]
+            if bad:
+                self.failures.append(f"fmi3GetFloat64 returned fmi3OK with non-finite values {bad[:3]}")
+
+    # -- the calls ---------------------------------------------------------------------------------
+    def do(self, name: str):
+        L, c, rng, st = self.f.lib, self.f.c, self.rng, self.st
+        self.calls += 1
+        if name == "setFloat64":
+            n = rng.choice([1, 1, 2, 3])
+            vr = self.pick(self.floats, n)
+            vals = [self.value(self.float_by_vr(r)) for r in vr]
+            nvr, nv = self.counts(n)
+            st("fmi3SetFloat64", L.fmi3SetFloat64(c, (C.c_uint * n)(*vr), nvr, (C.c_double * n)(*vals), nv))
+        elif name == "getFloat64":
+            if rng.random() < 0.5:
+                self.check_reals()
+            else:
+                n = rng.choice([1, 2, 3])
+                vr = self.pick(self.floats, n)
+                nvr, nv = self.counts(n)
+                out = (C.c_double * n)()
+                s = st("fmi3GetFloat64", L.fmi3GetFloat64(c, (C.c_uint * n)(*vr), nvr, out, nv))
+                if s == OK and not all(math.isfinite(x) for x in out):
+                    self.failures.append(f"fmi3GetFloat64 of {vr} returned fmi3OK with {list(out)}")
+        elif name in ("setInt64", "getInt64"):
+            n = rng.choice([1, 1, 2])
+            vr = self.pick(self.enums, n)
+            nvr, nv = self.counts(n)
+            if name == "setInt64":
+                vals = [rng.choice([0, 1, 2, 3, 4, 5, 9, -1, 2 ** 31, 2 ** 40, -2 ** 63, 2 ** 63 - 1]) for _ in range(n)]
+                st("fmi3SetInt64", L.fmi3SetInt64(c, (C.c_uint * n)(*vr), nvr, (C.c_int64 * n)(*vals), nv))
+            else:
+                st("fmi3GetInt64", L.fmi3GetInt64(c, (C.c_uint * n)(*vr), nvr, (C.c_int64 * n)(), nv))
+        elif name == "int32":
+            vr = self.pick(self.ints, 1)
+            nvr, nv = self.counts(1)
+            if rng.random() < 0.5:
+                v = (C.c_int32 * 1)(rng.choice([0, 1, 3, 10, 11, -1, 2 ** 31 - 1]))
+                st("fmi3SetInt32", L.fmi3SetInt32(c, (C.c_uint * 1)(*vr), nvr, v, nv))
+            else:
+                st("fmi3GetInt32", L.fmi3GetInt32(c, (C.c_uint * 1)(*vr), nvr, (C.c_int32 * 1)(), nv))
+        elif name in ("setBoolean", "getBoolean"):
+            vr = self.pick(self.bools, 1)
+            nvr, nv = self.counts(1)
+            if name == "setBoolean":
+                v = (C.c_uint8 * 1)(rng.choice([0, 1, 7, 255]))
+                st("fmi3SetBoolean", L.fmi3SetBoolean(c, (C.c_uint * 1)(*vr), nvr, v, nv))
+            else:
+                st("fmi3GetBoolean", L.fmi3GetBoolean(c, (C.c_uint * 1)(*vr), nvr, (C.c_uint8 * 1)(), nv))
+        elif name == "string":
+            vr = (C.c_uint * 1)(*self.pick([], 1)) if rng.random() < 0.5 else (C.c_uint * 1)(0)
+            nvr, nv = self.counts(1)
+            if rng.random() < 0.5:
+                st("fmi3SetString", L.fmi3SetString(c, vr, nvr, (C.c_char_p * 1)(rng.choice([b"x", None])), nv))
+            else:
+                st("fmi3GetString", L.fmi3GetString(c, vr, nvr, (C.c_char_p * 1)(), nv))
+        elif name == "otherType":
+            vr = (C.c_uint * 1)(rng.choice(self.all_vrs + [9999]))
+            nvr = rng.choice([0, 1, 1, 1, 2 ** 40, 2 ** 64 - 1])
+            kind = rng.choice(["scalar", "scalar", "binary", "clock"])
+            d = rng.choice(["Get", "Set"])
+            if kind == "scalar":
+                t, ct = rng.choice(OTHER_TYPES)
+                f = f"fmi3{d}{t}"
+                st(f, getattr(L, f)(c, vr, nvr, (ct * 1)(), min(nvr, 1)))
+            elif kind == "binary":
+                f = f"fmi3{d}Binary"
+                st(f, getattr(L, f)(c, vr, nvr, (SZ * 1)(), (VP * 1)(), min(nvr, 1)))
+            else:
+                f = f"fmi3{d}Clock"
+                st(f, getattr(L, f)(c, vr, nvr, (C.c_uint8 * 1)()))
+        elif name == "setDebugLogging":
+            cats = (C.c_char_p * 1)(rng.choice([b"logAll", b"logEvents", b"logStatusError", b"nonsense", None]))
+            st("fmi3SetDebugLogging", L.fmi3SetDebugLogging(c, rng.choice([False, True]), rng.choice([0, 1, 2 ** 40]),
+                                                            cats))
+        elif name == "enter":
+            tol = rng.choice([1e-6, 0.0, -1.0, float("nan")])
+            stop = rng.choice([10.0, 0.5, -1.0, float("nan"), float("inf")])
+            start = rng.choice([0.0, 0.0, 0.0, 1.0, float("nan"), -1e308])
+            if st("fmi3EnterInitializationMode", L.fmi3EnterInitializationMode(
+                    c, rng.choice([False, True]), tol, start, rng.choice([False, True]), stop)) == OK:
+                self.t = start
+        elif name in ("exit", "terminate", "reset"):
+            f = {"exit": "fmi3ExitInitializationMode", "terminate": "fmi3Terminate", "reset": "fmi3Reset"}[name]
+            if st(f, getattr(L, f)(c)) == OK and name == "reset":
+                self.t = 0.0
+        elif name == "step":
+            h = rng.choice([0.8e-3, 0.8e-3, 1e-3, 4e-3, 0.05, -1e-3, 0.0, float("nan"), 1e10, 7999.0])
+            t = self.t if rng.random() > 0.1 else rng.choice([self.t + 1.0, -1.0, float("inf")])
+            if h == 7999.0 or (h > 1.0 and rng.random() < 0.9):
+                h = 0.8e-3  # long steps are rare: they take seconds on a controller
+            flags = [C.c_bool(), C.c_bool(), C.c_bool()]
+            last = C.c_double(-12345.0)
+            ptrs = [C.byref(x) for x in flags] + [C.byref(last)]
+            if rng.random() < 0.04:
+                ptrs[rng.randrange(4)] = None
+            s = st("fmi3DoStep", L.fmi3DoStep(c, t, h, rng.choice([False, True]), *ptrs))
+            if s in (OK, WARNING):
+                self.t = t + h
+                if not math.isfinite(last.value):
+                    self.failures.append(f"fmi3DoStep returned {s} with lastSuccessfulTime = {last.value}")
+        elif name == "getState":
+            s = C.c_void_p()
+            if st("fmi3GetFMUState", L.fmi3GetFMUState(c, C.byref(s))) == OK:
+                self.states.append(s)
+                size = C.c_size_t()
+                if st("fmi3SerializedFMUStateSize", L.fmi3SerializedFMUStateSize(c, s, C.byref(size))) == OK:
+                    b = C.create_string_buffer(size.value)
+                    if st("fmi3SerializeFMUState", L.fmi3SerializeFMUState(c, s, b, size.value)) == OK:
+                        self.blobs.append(b.raw)
+        elif name == "serializeShort" and self.states:
+            # A buffer shorter than the serialized size: refused, nothing written beyond it.
+            s = rng.choice(self.states)
+            size = C.c_size_t()
+            if st("fmi3SerializedFMUStateSize", L.fmi3SerializedFMUStateSize(c, s, C.byref(size))) == OK:
+                short = rng.randrange(size.value)
+                b = C.create_string_buffer(short + 1)
+                st("fmi3SerializeFMUState", L.fmi3SerializeFMUState(c, s, b, short))
+        elif name == "setState" and self.states:
+            st("fmi3SetFMUState", L.fmi3SetFMUState(c, rng.choice(self.states + [None])))
+        elif name == "freeState" and self.states:
+            s = self.states.pop(rng.randrange(len(self.states)))
+            st("fmi3FreeFMUState", L.fmi3FreeFMUState(c, C.byref(s)))
+        elif name == "deserialize" and self.blobs:
+            b = rng.choice(self.blobs)
+            corrupt = rng.random() < 0.7
+            if corrupt:
+                b = self.mutate(b)
+            s = C.c_void_p()
+            if st("fmi3DeserializeFMUState", L.fmi3DeserializeFMUState(c, b, len(b), C.byref(s))) == OK:
+                if corrupt:
+                    self.failures.append(f"a corrupted serialized state ({len(b)} bytes) was accepted")
+                self.states.append(s)
+        elif name == "refusedMode":
+            f = rng.choice(PLAIN3[1:7] + ["fmi3SetTime", "fmi3GetContinuousStates", "fmi3GetNumberOfContinuousStates",
+                                          "fmi3UpdateDiscreteStates", "fmi3GetIntervalDecimal",
+                                          "fmi3ActivateModelPartition"])
+            if f in PLAIN3:
+                st(f, getattr(L, f)(c))
+            elif f == "fmi3SetTime":
+                st(f, L.fmi3SetTime(c, rng.choice([0.0, self.t, float("nan")])))
+            elif f == "fmi3GetContinuousStates":
+                st(f, L.fmi3GetContinuousStates(c, (C.c_double * FOUR)(), rng.randrange(FOUR + 1)))
+            elif f == "fmi3GetNumberOfContinuousStates":
+                st(f, L.fmi3GetNumberOfContinuousStates(c, C.byref(C.c_size_t())))
+            elif f == "fmi3UpdateDiscreteStates":
+                st(f, L.fmi3UpdateDiscreteStates(c, *[C.byref(C.c_bool()) for _ in range(5)], C.byref(C.c_double())))
+            elif f == "fmi3GetIntervalDecimal":
+                st(f, L.fmi3GetIntervalDecimal(c, (C.c_uint * 1)(0), 1, (C.c_double * 1)(), (C.c_int * 1)()))
+            else:
+                st(f, L.fmi3ActivateModelPartition(c, 0, 0.0))
+        elif name == "nullArgs":
+            # A NULL where the function writes or reads, with a length that says there is data.
+            s0 = rng.choice(self.states) if self.states else C.c_void_p()
+            f = rng.choice(["fmi3GetFMUState", "fmi3FreeFMUState", "fmi3SerializedFMUStateSize",
+                            "fmi3SerializeFMUState", "fmi3DeserializeFMUState", "fmi3GetFloat64", "fmi3SetFloat64",
+                            "fmi3SetDebugLogging", "fmi3GetInt64"])
+            if f in ("fmi3GetFMUState", "fmi3FreeFMUState"):
+                st(f, getattr(L, f)(c, None))
+            elif f == "fmi3SerializedFMUStateSize":
+                st(f, L.fmi3SerializedFMUStateSize(c, s0, None))
+            elif f == "fmi3SerializeFMUState":
+                st(f, L.fmi3SerializeFMUState(c, s0, None, rng.choice([0, 16, 4096])))
+            elif f == "fmi3DeserializeFMUState":
+                out = C.c_void_p()
+                if st(f, L.fmi3DeserializeFMUState(c, None, rng.choice([0, 16]), rng.choice([C.byref(out), None]))) == OK:
+                    self.failures.append("fmi3DeserializeFMUState accepted NULL bytes")
+                    self.states.append(out)
+            elif f in ("fmi3GetFloat64", "fmi3SetFloat64"):
+                vr = (C.c_uint * 1)(0)
+                st(f, getattr(L, f)(c, rng.choice([vr, None]), 1, None, 1))
+            elif f == "fmi3GetInt64":
+                st(f, L.fmi3GetInt64(c, None, 1, (C.c_int64 * 1)(), 1))
+            else:
+                st(f, L.fmi3SetDebugLogging(c, True, 1, None))
+        elif name == "recover":
+            # Back to stepping (most refusals leave the instance where it was, an fmi3Error of
+            # the model puts it into the error state): reset, initialize with the start values
+            # and the parameters set since, so that the sequence reaches stepMode often.
+            if rng.random() < 0.5:
+                st("fmi3Reset", L.fmi3Reset(c))
+            if st("fmi3EnterInitializationMode", L.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0)) == OK:
+                self.t = 0.0
+            st("fmi3ExitInitializationMode", L.fmi3ExitInitializationMode(c))
+        elif name == "derivatives":
+            nu, nk = rng.choice([(1, 1), (2, 1), (0, 0), (1, 2)])
+            unk = (C.c_uint * 2)(*self.pick(self.floats, 2))
+            kn = (C.c_uint * 2)(*self.pick(self.floats, 2))
+            seed = (C.c_double * 2)(*[self.value(None) for _ in range(2)])
+            sens = (C.c_double * 2)()
+            if rng.random() < 0.1:
+                nu = rng.choice([self.n_vars + 2, 2 ** 40])
+            f = rng.choice(["fmi3GetDirectionalDerivative", "fmi3GetAdjointDerivative"])
+            n_seed, n_sens = (nk, nu) if f == "fmi3GetDirectionalDerivative" else (nu, nk)
+            st(f, getattr(L, f)(c, unk, nu, kn, nk, seed, min(n_seed, 2), sens, min(n_sens, 2)))
+
+    def start(self) -> bool:
+        """Wrong instantiations first (each refused with a message), then the right one."""
+        rng, f = self.rng, self.f
+        wrong = []
+        if rng.random() < 0.3:
+            wrong.append(("a wrong instantiation token", dict(token="{00000000-0000-0000-0000-000000000000}")))
+        if rng.random() < 0.1:
+            wrong.append(("another model's token", dict(token=rng.choice(self.info["other_tokens"] or ["x"]))))
+        if rng.random() < 0.1:
+            wrong.append(("eventModeUsed = true", dict(event_mode=True)))
+        if rng.random() < 0.1:
+            wrong.append(("nRequiredIntermediateVariables = 1", dict(n_required=1)))
+        if rng.random() < 0.1:
+            wrong.append(("instanceName = NULL", dict(name=None)))
+        for what, kw in wrong:
+            self.calls += 1
+            before = len(f.messages)
+            c = f.instantiate(**kw)
+            if c:
+                self.failures.append(f"fmi3InstantiateCoSimulation with {what} gave an instance")
+                f.lib.fmi3FreeInstance(c)
+            elif len(f.messages) == before:
+                self.failures.append(f"fmi3InstantiateCoSimulation refused {what} without a message")
+        for fn, has in [("fmi3InstantiateModelExchange", self.info["model_exchange"]),
+                        ("fmi3InstantiateScheduledExecution", False)]:
+            if has or rng.random() > 0.1:
+                continue
+            self.calls += 1
+            before = len(f.messages)
+            tok = self.f.token.encode()
+            if fn == "fmi3InstantiateModelExchange":
+                c = f.lib.fmi3InstantiateModelExchange(b"fuzz", tok, None, False, False, None, f._cb)
+            else:
+                c = f.lib.fmi3InstantiateScheduledExecution(b"fuzz", tok, None, False, False, None, f._cb, None, None,
+                                                             None)
+            if c:
+                self.failures.append(f"{fn} gave an instance of an FMU without that interface")
+                f.lib.fmi3FreeInstance(c)
+            elif len(f.messages) == before:
+                self.failures.append(f"{fn} refused without a message")
+        self.check_messages()
+        f.c = f.instantiate()
+        if not f.c:
+            self.failures.append("fmi3InstantiateCoSimulation returned NULL with the model's own token")
+            return False
+        return True
+
+    def finish(self):
+        for s in self.states:
+            self.f.lib.fmi3FreeFMUState(self.f.c, C.byref(s))
+        self.f.lib.fmi3FreeInstance(self.f.c)
 
 
 # ---------------------------------------------------------------------------------------------
 # Driver: one process per case
 # ---------------------------------------------------------------------------------------------
 
-def run_case(seed: int, model: str, steps: int, fmu_dir: Path, cache: Path) -> dict:
-    so, info = unpack(fmu_dir, cache, model)
-    return Case(Fmu(so, info["guid"]), info, seed, steps).run()
+def run_case(seed: int, model: str, steps: int, fmu_dir: Path, cache: Path, fmi: int = 2) -> dict:
+    so, info = unpack(fmu_dir, cache, model, fmi)
+    if fmi == 2:
+        return Case2(Fmu(so, info["guid"]), info, seed, steps).run()
+    # the tokens of the other FMI 3.0 models (the plant's library serves the motors too)
+    info["other_tokens"] = [unpack(fmu_dir, cache, m, 3)[1]["guid"] for m in models_for(3) if m != model]
+    return Case3(Fmu3(so, info["guid"]), info, seed, steps).run()
 
 
-def child(args, seed: int, model: str, cache: Path) -> dict:
-    cmd = [sys.executable, __file__, "--case", str(seed), model, "--steps", str(args.steps),
+def child(args, seed: int, model: str, fmi: int, cache: Path) -> dict:
+    cmd = [sys.executable, __file__, "--case", str(seed), model, "--fmi", str(fmi), "--steps", str(args.steps),
            "--fmu-dir", str(args.fmu_dir), "--cache", str(cache)]
     t0 = time.time()
+    out = {"seed": seed, "model": model, "fmi": fmi}
     try:
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
     except subprocess.TimeoutExpired:
-        return {"seed": seed, "model": model, "result": "hang", "failures": [f"no result within {args.timeout} s"]}
-    out = {"seed": seed, "model": model, "seconds": time.time() - t0}
+        return {**out, "result": "hang", "failures": [f"no result within {args.timeout} s"]}
+    out["seconds"] = time.time() - t0
     if p.returncode != 0:
         lines = p.stderr.strip().splitlines() or [""]
         why = next((ln for ln in lines if re.search(r"memory allocation|panicked|fatal|Segmentation|abort", ln, re.I)),
@@ -306,43 +776,56 @@ def child(args, seed: int, model: str, cache: Path) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", nargs=2, metavar=("SEED", "MODEL"))
-    ap.add_argument("--cases", type=int, default=120, help="number of cases (spread over the six FMUs)")
+    ap.add_argument("--cases", type=int, default=120, help="number of cases (spread over the versions and the FMUs)")
     ap.add_argument("--seed", type=int, default=1, help="first seed")
     ap.add_argument("--steps", type=int, default=60, help="calls per case")
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds per case before it counts as a hang")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--fmi", choices=["2", "3", "both"], default="both",
+                    help="FMI version of the cases (--case: 2 or 3; default both, alternating)")
     ap.add_argument("--fmu-dir", type=Path, default=ROOT / "target" / "fmu")
     ap.add_argument("--cache", type=Path, default=None)
     args = ap.parse_args()
     if args.case:
+        if args.fmi == "both":
+            ap.error("--case needs --fmi 2 or --fmi 3")
         cache = args.cache or Path(tempfile.mkdtemp(prefix="fivebar-fuzz-"))
-        print(json.dumps(run_case(int(args.case[0]), args.case[1], args.steps, args.fmu_dir, cache)))
+        print(json.dumps(run_case(int(args.case[0]), args.case[1], args.steps, args.fmu_dir, cache, int(args.fmi))))
         return 0
-    missing = [m for m in MODELS if not (args.fmu_dir / f"{m}.fmu").exists()]
+    versions = [2, 3] if args.fmi == "both" else [int(args.fmi)]
+    targets = [(v, m) for v in versions for m in models_for(v)]
+    path = {2: lambda m: args.fmu_dir / f"{m}.fmu", 3: lambda m: args.fmu_dir / "fmi3" / f"{m}.fmu"}
+    missing = [str(path[v](m)) for v, m in targets if not path[v](m).exists()]
     if missing:
-        print(f"[fuzz] missing {', '.join(missing)} in {args.fmu_dir}: run scripts/build-fmus", file=sys.stderr)
+        print(f"[fuzz] missing {', '.join(missing)}: run scripts/build-fmus", file=sys.stderr)
         return 2
     cache = Path(tempfile.mkdtemp(prefix="fivebar-fuzz-"))
-    for m in MODELS:
-        unpack(args.fmu_dir, cache, m)
-    jobs = [(args.seed + k, MODELS[k % len(MODELS)]) for k in range(args.cases)]
+    for v, m in targets:
+        unpack(args.fmu_dir, cache, m, v)
+    # case k: version k mod #versions, its FMUs in turn
+    jobs = []
+    for k in range(args.cases):
+        v = versions[k % len(versions)]
+        ms = models_for(v)
+        jobs.append((args.seed + k, ms[(k // len(versions)) % len(ms)], v))
     t0 = time.time()
     with ThreadPoolExecutor(args.jobs) as ex:
-        results = list(ex.map(lambda j: child(args, j[0], j[1], cache), jobs))
-    per = {m: {"cases": 0, "calls": 0, "bad": 0} for m in MODELS}
+        results = list(ex.map(lambda j: child(args, j[0], j[1], j[2], cache), jobs))
+    per = {(v, m): {"cases": 0, "calls": 0, "bad": 0} for v, m in targets}
     for r in results:
-        d = per[r["model"]]
+        d = per[(r["fmi"], r["model"])]
         d["cases"] += 1
         d["calls"] += r.get("calls", 0)
         d["bad"] += r["result"] != "ok"
-    print(f"[fuzz] {len(results)} cases, seeds {args.seed}..{args.seed + args.cases - 1}, {args.steps} calls each, "
-          f"{time.time() - t0:.0f} s")
-    for m, d in per.items():
-        print(f"[fuzz]   {m:22s} {d['cases']:5d} cases {d['calls']:7d} calls {d['bad']:3d} failing")
+    total_calls = sum(d["calls"] for d in per.values())
+    print(f"[fuzz] {len(results)} cases, seeds {args.seed}..{args.seed + args.cases - 1}, {args.steps} calls each "
+          f"({total_calls} calls), {time.time() - t0:.0f} s")
+    for (v, m), d in per.items():
+        print(f"[fuzz]   FMI {v}.0 {m:22s} {d['cases']:5d} cases {d['calls']:7d} calls {d['bad']:3d} failing")
     bad = [r for r in results if r["result"] != "ok"]
     for r in bad:
-        print(f"[fuzz] {r['result'].upper()} {r['model']} seed {r['seed']}: {'; '.join(r['failures'][:3])}")
-        print(f"[fuzz]   reproduce: scripts/fuzz_fmus.py --case {r['seed']} {r['model']} --steps {args.steps}")
+        print(f"[fuzz] {r['result'].upper()} FMI {r['fmi']}.0 {r['model']} seed {r['seed']}: {'; '.join(r['failures'][:3])}")
+        print(f"[fuzz]   reproduce: scripts/fuzz_fmus.py --case {r['seed']} {r['model']} --fmi {r['fmi']} --steps {args.steps}")
     return 1 if bad else 0
 
 

@@ -95,7 +95,11 @@ pub type Inst = *mut c_void;
 type LogFn = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
 
 /// fmi3LogMessageCallback: records into the Log behind `env` (the instanceEnvironment).
-unsafe extern "C" fn record3(env: *mut c_void, status: c_int, category: *const c_char, message: *const c_char) {
+///
+/// # Safety
+/// `env` is NULL or a `Log` that outlives the instance; `category` and `message` are NULL or
+/// NUL-terminated strings (the FMU calls it so).
+pub unsafe extern "C" fn record3(env: *mut c_void, status: c_int, category: *const c_char, message: *const c_char) {
     let s =
         |p: *const c_char| if p.is_null() { String::new() } else { CStr::from_ptr(p).to_string_lossy().into_owned() };
     if env.is_null() {
@@ -161,6 +165,8 @@ api3! {
     do_step: b"fmi3DoStep": unsafe extern "C" fn(Inst, f64, f64, bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
     set_time: b"fmi3SetTime": unsafe extern "C" fn(Inst, f64) -> c_int,
     get_clock: b"fmi3GetClock": unsafe extern "C" fn(Inst, *const Vr, usize, *mut bool) -> c_int,
+    set_string: b"fmi3SetString": unsafe extern "C" fn(Inst, *const Vr, usize, *const *const c_char, usize) -> c_int,
+    get_binary: b"fmi3GetBinary": unsafe extern "C" fn(Inst, *const Vr, usize, *mut usize, *mut *const u8, usize) -> c_int,
 }
 
 /// The raw FMI 3.0 API of the library serving `model` (each library loaded once per process).

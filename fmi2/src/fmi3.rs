@@ -184,9 +184,13 @@ pub unsafe fn refused_as(c: Fmi3Instance, call: Call, function: &str) -> Status 
     })
 }
 
-/// fmi3Get/SetXXX of a type no variable of these FMUs has.
+/// fmi3Get/SetXXX of a type no variable of these FMUs has. The count is checked first, as in
+/// every get and set: a slice of more elements than fit the address space is undefined behaviour.
 pub unsafe fn no_such_type(c: Fmi3Instance, call: Call, function: &str, ty: &str, vr: *const u32, n: usize) -> Status {
     with(c, call, |inst| {
+        if let Err(s) = check_count3(inst, function, n) {
+            return s;
+        }
         let Some(vr) = slice(vr, n) else { return null_arg(inst, function, "valueReferences") };
         match vr.first() {
             None => Status::Ok,

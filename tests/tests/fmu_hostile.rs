@@ -1,12 +1,14 @@
 //! Hostile input, each case named after the defect it guards against: extreme values that used to
 //! give NaN outputs under fmi2OK, corrupted and crafted FMU states, the FMI 2.0 state table in
 //! every state of every FMU, huge counts, long steps, and a binary asked to instantiate another
-//! model. Nothing may panic: no logged message may contain "panic".
+//! model. Nothing may panic: no logged message may contain "panic". Each class is checked through
+//! FMI 2.0 and, in the second half, through FMI 3.0.
 
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::ptr;
 
 use integration_tests::fmu::*;
+use integration_tests::fmu3::*;
 
 fn initialized(model: &str) -> Instance {
     let i = Instance::new(model, "inst");
@@ -602,4 +604,329 @@ fn every_call_in_every_state_follows_the_fmi2_table_for_all_six_fmus() {
     }
     // 6 FMUs x 5 states x 30 calls, plus stepFailed for the plant.
     assert_eq!(checked, 6 * 5 * 30 + 30);
+}
+
+// ---- the same classes through FMI 3.0 ---------------------------------------------------------------
+//
+// One counterpart per class above, on the FMI 3.0 interface of the same libraries (the FMI 3.0
+// state table in every state is tests/fmu3_state_table.rs). Every refusal is fmi3Error (or
+// fmi3Discard) with a logged reason that names FMI 3.0 functions only (`assert_fails3`).
+
+fn no_panic3(i: &Instance3) {
+    let all = i.log.all();
+    assert!(!all.contains("panic"), "[{}] a panic was caught:\n{all}", i.model);
+}
+
+/// The FMU's communication time: the independent variable `time` (value reference 40000).
+fn time_now3(i: &Instance3) -> f64 {
+    let (st, t) = i.get_vrs(&[40_000]);
+    assert_eq!(st, OK, "{}", i.log.all());
+    t[0]
+}
+
+fn initialized3(model: &str) -> Instance3 {
+    let i = Instance3::new(model, "inst");
+    i.init();
+    i
+}
+
+/// An instance stepped three times and the serialized bytes of its state.
+fn stepped3(model: &str) -> (Instance3, Vec<u8>) {
+    let i = initialized3(model);
+    for k in 0..3 {
+        assert_eq!(i.step(k as f64 * 0.8e-3, 0.8e-3), OK, "{}", i.log.all());
+    }
+    let (st, mut s) = i.get_state();
+    assert_eq!(st, OK, "{}", i.log.all());
+    let b = i.serialize(s);
+    assert_eq!(i.free_state(&mut s), OK);
+    (i, b)
+}
+
+#[test]
+fn fmi3_extreme_parameters_that_gave_nan_outputs_are_refused_with_their_range() {
+    let mut cases: Vec<(&str, &str, f64)> = vec![
+        ("ParallelRobot", "m1", 1e308),
+        ("ParallelRobot", "l1", 1e300),
+        ("ParallelRobot", "g", 1e308),
+        ("ParallelRobot", "load_mass", 1e308),
+        ("DCMotors", "G", 1e308),
+    ];
+    for model in controllers() {
+        cases.push((model, "theta_lyapunov_1", 1e308));
+        cases.push((model, "theta_lyapunov_1", -1e308));
+        for gain in ["c1", "kp1", "gamma_1"] {
+            if texts3_of(model).xml.contains(&format!("name=\"{gain}\"")) {
+                cases.push((model, gain, 1e308));
+            }
+        }
+    }
+    for (model, name, x) in cases {
+        let i = Instance3::new(model, "x");
+        let shown = format!("{x:e}");
+        assert_fails3(&i, i.set_real(name, x), &["fmi3SetFloat64", name, &shown, "allowed range ["]);
+        no_panic3(&i);
+    }
+}
+
+#[test]
+fn fmi3_extreme_input_in_initialization_mode_is_refused() {
+    for model in ["AdaptiveBackstepping", "PD", "ParallelRobot"] {
+        let i = Instance3::new(model, "x");
+        assert_eq!(i.enter_init(0.0), OK);
+        assert_fails3(&i, i.set_real("q1", 1e308), &["q1", "1e308", "max = 1000 rad"]);
+        assert_eq!(i.exit_init(), OK, "{}", i.log.all());
+    }
+}
+
+#[test]
+fn fmi3_in_range_values_whose_result_overflows_give_error_not_ok_with_inf() {
+    let m = Instance3::new("DCMotors", "m");
+    assert_eq!(m.set_reals(&["R", "Ke", "G"], &[f64::MIN_POSITIVE, 10.0, 1e4]), OK, "{}", m.log.all());
+    m.init();
+    assert_eq!(m.set_real("w1", 1e3), OK);
+    let (st, v) = m.get_vrs(&[m.vr("tau1")]);
+    assert_fails3(&m, st, &["non-finite", "tau1"]);
+    assert!(!v[0].is_finite());
+    assert_fails3(&m, m.step(0.0, 1e-3), &["fmi3DoStep", "not allowed in state error"]);
+    assert_eq!(m.reset(), OK);
+    m.init();
+    assert_eq!(m.step(0.0, 1e-3), OK, "{}", m.log.all());
+    no_panic3(&m);
+}
+
+#[test]
+fn fmi3_a_changed_byte_an_inserted_byte_or_trailing_bytes_are_refused_by_every_fmu() {
+    for model in all3() {
+        let (i, b) = stepped3(model);
+        let at = body_at(&b);
+        for pos in [at, at + 1, (at + b.len()) / 2, b.len() - 9, b.len() - 1] {
+            let mut c = b.clone();
+            c[pos] ^= 0x40;
+            i.log.clear();
+            let (st, s) = i.deserialize(&c);
+            assert!(s.is_null());
+            assert_fails3(&i, st, &["fmi3DeserializeFMUState", "checksum"]);
+        }
+        let mut c = b.clone();
+        c.insert((at + b.len()) / 2, 0x11);
+        i.log.clear();
+        let (st, _) = i.deserialize(&c);
+        assert_fails3(&i, st, &["fmi3DeserializeFMUState", "header says"]);
+        let mut c = b.clone();
+        c.extend_from_slice(&[0, 0, 0]);
+        i.log.clear();
+        let (st, _) = i.deserialize(&c);
+        assert_fails3(&i, st, &["bytes appended"]);
+        // Truncated anywhere, down to nothing: refused, nothing read beyond the given size.
+        for len in [0, 1, 8, at - 1, at, b.len() - 1] {
+            i.log.clear();
+            let (st, s) = i.deserialize(&b[..len]);
+            assert!(s.is_null());
+            assert_fails3(&i, st, &["fmi3DeserializeFMUState"]);
+        }
+        let (st, mut s) = i.deserialize(&b);
+        assert_eq!(st, OK, "{}", i.log.all());
+        assert_eq!(i.set_state(s), OK, "{}", i.log.all());
+        assert_eq!(i.free_state(&mut s), OK);
+        no_panic3(&i);
+    }
+}
+
+#[test]
+fn fmi3_a_restored_vmax_of_minus_15_or_nan_is_refused_before_it_reaches_clamp() {
+    let models: Vec<&str> = std::iter::once("DCMotors").chain(controllers()).collect();
+    for model in models {
+        for bad in [-15.0, f64::NAN] {
+            let (i, b) = stepped3(model);
+            let mut refused = 0;
+            for k in occurrences(&b, 15.0) {
+                let mut c = b.clone();
+                c[k..k + 8].copy_from_slice(&bad.to_le_bytes());
+                reseal(&mut c);
+                i.log.clear();
+                let (st, mut s) = i.deserialize(&c);
+                if st == OK {
+                    assert!(bad.is_finite(), "{model}: NaN at byte {k} accepted");
+                    assert_eq!(i.free_state(&mut s), OK);
+                } else if i.problems().contains("Vmax") {
+                    assert!(!i.problems().contains("fmi2"), "{}", i.problems());
+                    refused += 1;
+                }
+            }
+            assert_eq!(refused, 3, "{model}: Vmax = {bad}: {refused} copies refused");
+            assert_eq!(i.step(3.0 * 0.8e-3, 0.8e-3), OK, "{model}: {}", i.log.all());
+            no_panic3(&i);
+        }
+    }
+}
+
+#[test]
+fn fmi3_a_restored_phase_step_mode_without_a_model_is_refused() {
+    for model in all3() {
+        let i = Instance3::new(model, "x");
+        let (st, mut s) = i.get_state();
+        assert_eq!(st, OK, "{}", i.log.all());
+        let mut b = i.serialize(s);
+        assert_eq!(i.free_state(&mut s), OK);
+        let at = body_at(&b);
+        assert_eq!(b[at], 0, "the body starts with the phase (instantiated = 0)");
+        b[at] = 2; // stepMode (FMI 2.0's stepComplete)
+        reseal(&mut b);
+        let (st, p) = i.deserialize(&b);
+        assert!(p.is_null());
+        assert_fails3(&i, st, &["fmi3DeserializeFMUState", "no model"]);
+        no_panic3(&i);
+    }
+}
+
+#[test]
+fn fmi3_a_plant_state_off_the_loop_closure_is_refused() {
+    for formulation in [1, 2] {
+        let i = Instance3::new("ParallelRobot", "p");
+        assert_eq!(i.set_enum("formulation", formulation), OK);
+        i.init();
+        assert_eq!(i.step(0.0, 1e-3), OK);
+        let q3 = i.real("q3");
+        let (_, mut s) = i.get_state();
+        let mut b = i.serialize(s);
+        assert_eq!(i.free_state(&mut s), OK);
+        replace_last(&mut b, q3, q3 + 0.1);
+        reseal(&mut b);
+        let (st, p) = i.deserialize(&b);
+        assert!(p.is_null());
+        assert_fails3(&i, st, &["fmi3DeserializeFMUState", "loop closure", "phi"]);
+        no_panic3(&i);
+    }
+}
+
+#[test]
+fn fmi3_no_crafted_single_byte_state_reaches_a_panic_or_nan_under_ok() {
+    for model in all3() {
+        let (i, b) = stepped3(model);
+        let at = body_at(&b);
+        let vrs = float64_vrs(model);
+        let (mut refused, mut accepted) = (0, 0);
+        for pos in at..b.len() {
+            for x in [0xffu8, 0x01] {
+                let mut c = b.clone();
+                c[pos] ^= x;
+                reseal(&mut c);
+                let (st, mut s) = i.deserialize(&c);
+                if st != OK {
+                    refused += 1;
+                    continue;
+                }
+                accepted += 1;
+                if i.set_state(s) == OK {
+                    let st = i.step(time_now3(&i), 0.8e-3);
+                    let (g, v) = i.get_vrs(&vrs);
+                    if st == OK && g == OK {
+                        assert!(v.iter().all(|x| x.is_finite()), "{model}: byte {pos} ^ {x:#x}: NaN under fmi3OK");
+                    }
+                }
+                assert_eq!(i.free_state(&mut s), OK);
+                i.log.clear();
+                assert_eq!(i.reset(), OK);
+                i.init();
+            }
+        }
+        eprintln!("{model}: {refused} crafted states refused, {accepted} accepted");
+        assert!(refused > 0);
+        no_panic3(&i);
+    }
+}
+
+#[test]
+fn fmi3_a_binary_loaded_as_a_model_refuses_the_tokens_of_its_other_models() {
+    let dir = std::env::temp_dir().join(format!("fivebar-token-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (own, other) in [("ParallelRobot", "DCMotors"), ("DCMotors", "ParallelRobot"), ("PD", "AdaptivePD")] {
+        let so = dir.join(format!("{own}.so"));
+        std::fs::copy(lib_path(own), &so).unwrap();
+        let api = Box::leak(Box::new(Api3::load(&so)));
+        let log = Box::<Log>::default();
+        let name = CString::new("x").unwrap();
+        let env = &*log as *const Log as *mut c_void;
+        let inst = |t: &str| {
+            let t = CString::new(t).unwrap();
+            unsafe {
+                (api.instantiate_cs)(
+                    name.as_ptr(),
+                    t.as_ptr(),
+                    ptr::null(),
+                    false,
+                    false,
+                    false,
+                    false,
+                    ptr::null(),
+                    0,
+                    env,
+                    Some(record3),
+                    ptr::null(),
+                )
+            }
+        };
+        assert!(inst(token(other)).is_null(), "{own}.so instantiated {other}");
+        let msg = log.all();
+        assert!(msg.contains("fmi3InstantiateCoSimulation"), "{msg}");
+        assert!(msg.contains(&format!("loaded as {own}")) && msg.contains(token(own)), "{msg}");
+        let c = inst(token(own));
+        assert!(!c.is_null(), "{}", log.all());
+        unsafe { (api.free_instance)(c) };
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn fmi3_huge_counts_are_refused_before_anything_is_read() {
+    const N: usize = 1 << 40;
+    let i = initialized3("ParallelRobot");
+    let cat = CString::new("logAll").unwrap();
+    let cats = [cat.as_ptr()];
+    let st = unsafe { (i.api.set_debug_logging)(i.c, true, N, cats.as_ptr()) };
+    assert_fails3(&i, st, &["fmi3SetDebugLogging", "nCategories = 1099511627776"]);
+    let vr = [0u32];
+    i.log.clear();
+    let st = unsafe { (i.api.set_string)(i.c, vr.as_ptr(), N, cats.as_ptr(), N) };
+    assert_fails3(&i, st, &["fmi3SetString", "nValueReferences = 1099511627776", "exceeds the number of variables"]);
+    let mut v = [0.0];
+    i.log.clear();
+    let st = unsafe { (i.api.get_float64)(i.c, vr.as_ptr(), N, v.as_mut_ptr(), N) };
+    assert_fails3(&i, st, &["fmi3GetFloat64", "nValueReferences = 1099511627776"]);
+    i.log.clear();
+    let st = unsafe { (i.api.set_float64)(i.c, vr.as_ptr(), N, v.as_ptr(), N) };
+    assert_fails3(&i, st, &["fmi3SetFloat64", "nValueReferences = 1099511627776"]);
+    // The functions of the types no variable has: the count is refused before the array is
+    // taken as a slice (usize::MAX elements would not even fit the address space).
+    for n in [N, usize::MAX] {
+        let mut u = 0u16;
+        i.log.clear();
+        let st = unsafe { (i.api.get_uint16)(i.c, vr.as_ptr(), n, &mut u, 1) };
+        assert_fails3(&i, st, &["fmi3GetUInt16", &format!("nValueReferences = {n} exceeds")]);
+        let mut b = false;
+        i.log.clear();
+        let st = unsafe { (i.api.get_clock)(i.c, vr.as_ptr(), n, &mut b) };
+        assert_fails3(&i, st, &["fmi3GetClock", &format!("nValueReferences = {n} exceeds")]);
+        let (mut size, mut p) = (0usize, ptr::null::<u8>());
+        i.log.clear();
+        let st = unsafe { (i.api.get_binary)(i.c, vr.as_ptr(), n, &mut size, &mut p, 1) };
+        assert_fails3(&i, st, &["fmi3GetBinary", &format!("nValueReferences = {n} exceeds")]);
+    }
+    // Refused calls change nothing.
+    assert_eq!(i.step(0.0, 1e-3), OK, "{}", i.log.all());
+    no_panic3(&i);
+}
+
+#[test]
+fn fmi3_a_controller_step_of_more_than_1e5_samples_warns() {
+    let c = initialized3("PD");
+    let st = c.step(0.0, 100.0);
+    assert_eq!(st, WARNING, "{}", c.log.all());
+    let p = c.problems();
+    assert!(p.contains("1.25e5 samples") && p.contains("unit mistake") && !p.contains("fmi2"), "{p}");
+    assert!(c.real("Va1").is_finite());
+    c.log.clear();
+    assert_eq!(c.step(100.0, 0.8e-3), OK);
+    assert!(c.problems().is_empty(), "{}", c.problems());
 }
