@@ -11,7 +11,8 @@ use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig};
 const H: f64 = 0.8e-3;
 
 /// The benchmark states: "moderate" is Configuration 1 after 0.4 s of armature voltages
-/// (2 sin πt, 2 cos πt) V through the motor model (5.2) (joint rates up to 1.2 rad/s), with the
+/// (2 sin πt, 2 cos πt) V through the motor model (5.2) (joint rates up to 1.2 rad/s; the back EMF
+/// of the motor-side rate, which is the joint rate without gear play), with the
 /// torque of that instant; "fast" is 0.2 s of u = (1.6, -1.2) N·m from rest (passive joints at
 /// 11 rad/s).
 pub fn bench_state(p: &mut dyn Plant, which: &str) -> Vec2 {
@@ -27,7 +28,7 @@ pub fn bench_state(p: &mut dyn Plant, which: &str) -> Vec2 {
     for _ in 0..500 {
         let o = p.output();
         let th = std::f64::consts::PI * o.t;
-        u = motor(Vec2::new(2.0 * th.sin(), 2.0 * th.cos()), Vec2::new(o.qd[0], o.qd[1]));
+        u = motor(Vec2::new(2.0 * th.sin(), 2.0 * th.cos()), o.motor_qd);
         p.step(u, H).unwrap();
     }
     u

@@ -35,20 +35,19 @@ fn stop(s: Scenario) -> f64 {
 /// Runs both formulations and returns (max |Δq| over q1..q4, max |σ(q_ODE) - q_DAE| over q3, q4,
 /// number of samples compared).
 fn compare(params: RobotParams, s: Scenario, t_end: f64, stop_measure: f64) -> (f64, f64, usize, Trace, Trace) {
-    compare_with(params, DriveTrain::default(), DAE_RTOL, s, t_end, stop_measure)
+    compare_with(params, DriveTrain::default(), s, t_end, stop_measure)
 }
 
 /// [`compare`] with a drive train.
 fn compare_with(
     params: RobotParams,
     drive: DriveTrain,
-    dae_rtol: f64,
     s: Scenario,
     t_end: f64,
     stop_measure: f64,
 ) -> (f64, f64, usize, Trace, Trace) {
     let with = |c: PlantConfig| PlantConfig { drive, ..c };
-    let dae = run(with(config(Formulation::Ggl, params, dae_rtol, dae_rtol * 1e-2)), s, t_end, stop_measure);
+    let dae = run(with(config(Formulation::Ggl, params, DAE_RTOL, DAE_ATOL)), s, t_end, stop_measure);
     let ode = run(with(config(Formulation::ReducedOde, params, RTOL, ATOL)), s, t_end, stop_measure);
     assert!(dae.error.is_none(), "{} DAE: {:?}", s.name(), dae.error);
     assert!(ode.error.is_none(), "{} ODE: {:?}", s.name(), ode.error);
@@ -114,18 +113,13 @@ fn load_changes_the_motion_and_both_still_agree() {
     }
 }
 
-/// The DAE's tolerance with gear play. Each contact is an impact that amplifies the error IDA
-/// leaves at every restart (about 0.6 rtol per 0.8 ms step, see the module comment): against a
-/// rtol 1e-13 GGL reference, in scenario (b) with gear play, the DAE at rtol 1e-11 is 7.6e-8 rad
-/// off by 1.5 s, at 1e-12 7.9e-9 (part of it the reference's own error), the ODE at rtol 1e-10
-/// 2.0e-8.
-const GEAR_DAE_RTOL: f64 = 1e-12;
-
 /// The drive train (docs/model.md, "Drive train") on: friction on all four joints with the
 /// Stribeck term, gear play on both drives, each alone and together. The DAE carries Q'(v) and
 /// the motor-side unknowns, the ODE ρᵀQ' and the motor-side states; they agree as tightly as the
-/// rigid plants (the DAE with gear play at [`GEAR_DAE_RTOL`]). The motors' back EMF in scenarios
-/// (a)-(c) acts on the link rates (the test inputs are the same for both plants).
+/// rigid plants, at the same tolerances. The motors' back EMF in scenarios (a)-(c) is that of the
+/// motor-side rate (with the link rate instead, the short-circuit damping of 8 N·m·s/rad acts
+/// across the gear play, a non-collocated feedback that rattles the drive and amplified the two
+/// plants' difference to 2e-7 rad).
 #[test]
 fn drive_train_keeps_dae_and_ode_in_agreement() {
     let friction = Friction {
@@ -137,13 +131,13 @@ fn drive_train_keeps_dae_and_ode_in_agreement() {
     };
     let gear = Gear { backlash: [0.03, 0.02], stiffness: 2000.0, damping: 5.0, motor_inertia: [0.05, 0.04] };
     let cases = [
-        ("friction", DriveTrain { friction, ..DriveTrain::default() }, DAE_RTOL),
-        ("gear play", DriveTrain { gear, ..DriveTrain::default() }, GEAR_DAE_RTOL),
-        ("both", DriveTrain { friction, gear }, GEAR_DAE_RTOL),
+        ("friction", DriveTrain { friction, ..DriveTrain::default() }),
+        ("gear play", DriveTrain { gear, ..DriveTrain::default() }),
+        ("both", DriveTrain { friction, gear }),
     ];
-    for (name, drive, dae_rtol) in cases {
+    for (name, drive) in cases {
         for s in ALL {
-            let (dq, ds, n, dae, _) = compare_with(RobotParams::thesis(), drive, dae_rtol, s, 1.5, 0.2);
+            let (dq, ds, n, dae, _) = compare_with(RobotParams::thesis(), drive, s, 1.5, 0.2);
             let rigid = run(config(Formulation::Ggl, RobotParams::thesis(), DAE_RTOL, DAE_ATOL), s, 1.5, 0.2);
             let effect = max_q_diff(&dae, &rigid);
             println!(

@@ -149,48 +149,87 @@ fn fused_reduced_derivative_matches_physics_module() {
     assert!(checked > 1000, "only {checked} regular samples");
 }
 
+/// The relative difference between `solver` and the dense LU on the DAE Jacobian of `form` with
+/// `drive` at a random consistent state near Configuration 1 (moving; with gear play the motor
+/// sides across the play, its onset and the contact: |δ| up to 0.03 rad) and a random right-hand
+/// side.
+fn solver_vs_dense<B: fivebar_core::sundials::DirectSolver, const N: usize>(
+    form: DaeForm,
+    drive: DriveTrain,
+    solver: &mut B,
+    rng: &mut Lcg,
+) -> f64 {
+    use fivebar_core::sundials::{DirectSolver, FixedLu};
+    let params = RobotParams::thesis();
+    let mut eq = DaeEquations::new(params.theta(), params.geometry(), form).with_drive(&drive);
+    eq.u = Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5);
+    // A consistent state near Configuration 1, moving.
+    let q = params.geometry().sigma(&Vec2::new(1.3 + 0.6 * rng.next_f64(), 1.3 + 0.6 * rng.next_f64())).unwrap();
+    let v = params.geometry().rho(&q) * Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5);
+    let mut y = vec![0.0; N];
+    let mut yp = vec![0.0; N];
+    y[..4].copy_from_slice(q.as_slice());
+    y[4..8].copy_from_slice(v.as_slice());
+    if eq.gear.is_some() {
+        let m = form.len();
+        for i in 0..2 {
+            y[m + i] = q[i] + 0.06 * (rng.next_f64() - 0.5);
+            y[m + 2 + i] = v[i] + rng.next_f64() - 0.5;
+        }
+    }
+    eq.make_consistent(&mut y, &mut yp).unwrap();
+    let cj = 10f64.powf(2.0 + 4.0 * rng.next_f64());
+    let mut data = vec![0.0; N * N];
+    eq.jacobian(cj, &y, &yp, &mut DenseMut::new(&mut data, N));
+    let b: Vec<f64> = (0..N).map(|_| rng.next_f64() - 0.5).collect();
+    let mut dense = FixedLu::<N>::default();
+    assert!(dense.factor(&data));
+    let mut xd = [0.0; N];
+    xd.copy_from_slice(&b);
+    dense.solve(&mut xd);
+    assert!(DirectSolver::factor(solver, &data));
+    let mut xb = b.clone();
+    assert!(DirectSolver::solve(solver, &mut xb));
+    let scale = xd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    xd.iter().zip(&xb).map(|(u, v)| (u - v).abs()).fold(0.0, f64::max) / scale
+}
+
 /// The block-elimination linear solvers of the IDA Newton iteration solve systems with the
 /// actual DAE Jacobians exactly (compared with the dense LU), without falling back.
 #[test]
 fn block_solvers_match_dense_lu_on_dae_jacobians() {
     use fivebar_core::plant::{GglBlockLu, Index1BlockLu};
-    use fivebar_core::sundials::{DirectSolver, FixedLu};
-    fn check<B: DirectSolver, const N: usize>(form: DaeForm, block: &mut B, rng: &mut Lcg) -> f64 {
-        let params = RobotParams::thesis();
-        let mut eq = DaeEquations::new(params.theta(), params.geometry(), form);
-        eq.u = Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5);
-        // A consistent state near Configuration 1, moving.
-        let q = params.geometry().sigma(&Vec2::new(1.3 + 0.6 * rng.next_f64(), 1.3 + 0.6 * rng.next_f64())).unwrap();
-        let v = params.geometry().rho(&q) * Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5);
-        let mut y = vec![0.0; N];
-        let mut yp = vec![0.0; N];
-        y[..4].copy_from_slice(q.as_slice());
-        y[4..8].copy_from_slice(v.as_slice());
-        eq.make_consistent(&mut y, &mut yp).unwrap();
-        let cj = 10f64.powf(2.0 + 4.0 * rng.next_f64());
-        let mut data = vec![0.0; N * N];
-        eq.jacobian(cj, &y, &yp, &mut DenseMut::new(&mut data, N));
-        let b: Vec<f64> = (0..N).map(|_| rng.next_f64() - 0.5).collect();
-        let mut dense = FixedLu::<N>::default();
-        assert!(dense.factor(&data));
-        let mut xd = [0.0; N];
-        xd.copy_from_slice(&b);
-        dense.solve(&mut xd);
-        assert!(DirectSolver::factor(block, &data));
-        let mut xb = b.clone();
-        assert!(DirectSolver::solve(block, &mut xb));
-        let scale = xd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        xd.iter().zip(&xb).map(|(u, v)| (u - v).abs()).fold(0.0, f64::max) / scale
-    }
     let mut rng = Lcg(3);
     let (mut g, mut i) = (GglBlockLu::default(), Index1BlockLu::default());
+    let rigid = DriveTrain::default();
     let mut worst: f64 = 0.0;
     for _ in 0..200 {
-        worst = worst.max(check::<_, 12>(DaeForm::Ggl, &mut g, &mut rng));
+        worst = worst.max(solver_vs_dense::<_, 12>(DaeForm::Ggl, rigid, &mut g, &mut rng));
         assert!(!g.used_dense());
-        worst = worst.max(check::<_, 10>(DaeForm::Index1, &mut i, &mut rng));
+        worst = worst.max(solver_vs_dense::<_, 10>(DaeForm::Index1, rigid, &mut i, &mut rng));
         assert!(!i.used_dense());
     }
     println!("block elimination vs dense LU: worst relative difference {worst:.2e}");
     assert!(worst < 1e-9);
+}
+
+/// With gear play the Newton matrices (16 / 14 unknowns) are solved by eliminating the motor-side
+/// unknowns first and the rigid block elimination on the condensed matrix; against the dense LU
+/// on the real Jacobians at consistent states (motor sides in contact, in the onset, in the play).
+#[test]
+fn gear_block_solvers_match_dense_lu_on_dae_jacobians() {
+    use fivebar_core::plant::{GglGearLu, Index1GearLu};
+    let gear = Gear { backlash: [0.03, 0.02], stiffness: 2000.0, damping: 5.0, motor_inertia: [0.05, 0.04] };
+    let drive = DriveTrain { gear, ..DriveTrain::default() };
+    let mut rng = Lcg(5);
+    let (mut g, mut i) = (GglGearLu::default(), Index1GearLu::default());
+    let mut worst: f64 = 0.0;
+    for _ in 0..200 {
+        worst = worst.max(solver_vs_dense::<_, 16>(DaeForm::Ggl, drive, &mut g, &mut rng));
+        assert!(!g.rigid().used_dense(), "the condensed GGL matrix lost the block pattern");
+        worst = worst.max(solver_vs_dense::<_, 14>(DaeForm::Index1, drive, &mut i, &mut rng));
+        assert!(!i.rigid().used_dense(), "the condensed index-1 matrix lost the block pattern");
+    }
+    println!("gear play: motor elimination + block elimination vs dense LU: worst relative difference {worst:.2e}");
+    assert!(worst < 1e-9, "{worst:e}");
 }

@@ -77,8 +77,8 @@ fn declare() -> Decl {
     d.param("gear_stiffness", 1, "Tooth contact stiffness of the gears outside the play (used when a backlash is > 0)", |c, _| &mut c.plant.drive.gear.stiffness).unit("N.m/rad").range(0.0, 1e7);
     d.param("gear_damping", 1, "Tooth contact damping of the gears (never pulls at separation; used when a backlash is > 0)", |c, _| &mut c.plant.drive.gear.damping).unit("N.m.s/rad").range(0.0, 1e5);
     d.param("motor_inertia{i}", 2, "Motor-side inertia of drive {i} reflected to the link side, G^2 J_rotor (used when a backlash is > 0)", |c, i| &mut c.plant.drive.gear.motor_inertia[i]).unit("kg.m2").range(0.0, 100.0);
-    d.local("motor_angle{i}", 2, "Motor-side angle of drive {i} at the link side (the link angle q{i} without backlash)", |y, i| y.motor_q[i]).unit("rad");
-    d.local("motor_rate{i}", 2, "Motor-side angular velocity of drive {i} at the link side (dq{i} without backlash)", |y, i| y.motor_qd[i]).unit("rad/s");
+    d.output("motor_angle{i}", 2, "Motor-side angle of drive {i} at the link side, what a motor-shaft encoder measures (the link angle q{i} without backlash)", |y, i| y.motor_q[i]).unit("rad").depends_on(&[]).initial_depends_on(&["q{i}"]);
+    d.output("motor_rate{i}", 2, "Motor-side angular velocity of drive {i} at the link side, the rate of the back EMF (5.2) (dq{i} without backlash)", |y, i| y.motor_qd[i]).unit("rad/s").depends_on(&[]).initial_depends_on(&["dq{i}"]);
     d
 }
 

@@ -56,7 +56,7 @@ def test_parameters_are_declared_with_unit_range_and_off_by_default():
             assert float(v.start) == start, (name, v.start)
         assert "Model Exchange refuses" in f.var("backlash1").description
         for name in ["motor_angle1", "motor_angle2", "motor_rate1", "motor_rate2"]:
-            assert f.var(name).causality == "local", name
+            assert f.var(name).causality == "output", name
     finally:
         f.free()
 

@@ -185,6 +185,98 @@ impl<const NZ: usize, const N: usize> DirectSolver for BlockLu<NZ, N> {
     }
 }
 
+/// The Newton matrices of the DAEs with gear play: the rigid unknowns (NR, solved by the block
+/// elimination `B`) and the four motor-side ones (θm1, θm2, ωm1, ωm2) last:
+/// ```text
+/// J = [ J_rr  J_rm ]   J_rm: the contact torques in F2 (columns θm, ωm)
+///     [ J_mr  J_mm ]   J_mr: the contact torques in F6 (columns q_i, v_i), J_mm the motor rows
+/// ```
+/// The motor unknowns are eliminated first, x_m = J_mm⁻¹ (b_m - J_mr x_r), leaving the
+/// condensed rigid matrix J_rr - J_rm J_mm⁻¹ J_mr for `B`. The correction only touches the F2
+/// rows in the columns of q_i and v_i, so the rigid pattern (-I block, zero block) survives and
+/// `B` keeps its block elimination (or falls back to its dense LU as for the rigid matrix).
+/// J_mm = [c_j I, -I; ∂τ_c/∂δ, c_j J_m + ∂τ_c/∂δ̇] is invertible for c_j > 0 (its 2 × 2 blocks
+/// per drive have determinant c_j² J_m + c_j ∂τ_c/∂δ̇ + ∂τ_c/∂δ > 0).
+#[derive(Clone, Debug)]
+pub struct GearBlockLu<B, const NR: usize, const N: usize> {
+    rigid: B,
+    jrr: nalgebra::SMatrix<f64, NR, NR>,
+    jrm: nalgebra::SMatrix<f64, NR, 4>,
+    /// J_mm⁻¹ J_mr.
+    g: nalgebra::SMatrix<f64, 4, NR>,
+    mm_inv: nalgebra::Matrix4<f64>,
+    ok: bool,
+}
+
+/// [`GearBlockLu`] for the GGL DAE with gear play (16 unknowns).
+pub type GglGearLu = GearBlockLu<GglBlockLu, 12, 16>;
+/// [`GearBlockLu`] for the index-1 DAE with gear play (14 unknowns).
+pub type Index1GearLu = GearBlockLu<Index1BlockLu, 10, 14>;
+
+impl<B: DirectSolver, const NR: usize, const N: usize> Default for GearBlockLu<B, NR, N> {
+    fn default() -> Self {
+        assert!(N == NR + 4 && B::N == NR, "GearBlockLu<B, NR, N> needs N = NR + 4 = B::N + 4");
+        GearBlockLu {
+            rigid: B::default(),
+            jrr: nalgebra::SMatrix::zeros(),
+            jrm: nalgebra::SMatrix::zeros(),
+            g: nalgebra::SMatrix::zeros(),
+            mm_inv: nalgebra::Matrix4::zeros(),
+            ok: false,
+        }
+    }
+}
+
+impl<B: DirectSolver, const NR: usize, const N: usize> GearBlockLu<B, NR, N> {
+    /// The solver of the condensed rigid matrix.
+    pub fn rigid(&self) -> &B {
+        &self.rigid
+    }
+}
+
+impl<B: DirectSolver, const NR: usize, const N: usize> DirectSolver for GearBlockLu<B, NR, N> {
+    const N: usize = N;
+
+    fn factor(&mut self, data: &[f64]) -> bool {
+        let at = |i: usize, j: usize| data[j * N + i];
+        let mut jmr = nalgebra::SMatrix::<f64, 4, NR>::zeros();
+        let mut jmm = nalgebra::Matrix4::zeros();
+        for j in 0..N {
+            for i in 0..N {
+                match (i < NR, j < NR) {
+                    (true, true) => self.jrr[(i, j)] = at(i, j),
+                    (true, false) => self.jrm[(i, j - NR)] = at(i, j),
+                    (false, true) => jmr[(i - NR, j)] = at(i, j),
+                    (false, false) => jmm[(i - NR, j - NR)] = at(i, j),
+                }
+            }
+        }
+        self.ok = false;
+        let Some(mm_inv) = jmm.try_inverse() else { return false };
+        self.mm_inv = mm_inv;
+        self.g = mm_inv * jmr;
+        self.jrr -= self.jrm * self.g;
+        self.ok = self.rigid.factor(self.jrr.as_slice());
+        self.ok
+    }
+
+    fn solve(&self, x: &mut [f64]) -> bool {
+        if !self.ok {
+            return false;
+        }
+        let bm = nalgebra::Vector4::from_column_slice(&x[NR..N]);
+        let mb = self.mm_inv * bm;
+        let br = nalgebra::SVector::<f64, NR>::from_column_slice(&x[..NR]) - self.jrm * mb;
+        x[..NR].copy_from_slice(br.as_slice());
+        if !self.rigid.solve(&mut x[..NR]) {
+            return false;
+        }
+        let xm = mb - self.g * nalgebra::SVector::<f64, NR>::from_column_slice(&x[..NR]);
+        x[NR..N].copy_from_slice(xm.as_slice());
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -18,8 +18,8 @@
 //! Drive train (docs/model.md, "Drive train"): joint friction adds Q'(v) to the right-hand side
 //! of F2 (DT.1); gear play appends the motor-side unknowns (θm1, θm2, ωm1, ωm2) with
 //! F5 = θ̇m - ωm, F6 = J_m ω̇m - u + τ_c and replaces u' in F2 by the contact torques
-//! (τ_c1, τ_c2, 0, 0) (DT.3)-(DT.6); their Newton matrices (16 or 14 unknowns) are solved by the
-//! dense LU.
+//! (τ_c1, τ_c2, 0, 0) (DT.3)-(DT.6); their Newton matrices (16 or 14 unknowns) are solved by
+//! eliminating the motor-side unknowns first ([`super::block_lu::GearBlockLu`]).
 //!
 //! Both are regular through the singular set sin(q1+q3-q2-q4) = 0 of the reduced model: the
 //! saddle-point matrix [D' -Φ_q'ᵀ; Φ_q' 0] stays invertible because Φ_q' keeps rank 2.
@@ -42,9 +42,9 @@ use crate::physics::fast::{
     accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials,
     inertia, LinkTrig,
 };
-use crate::sundials::{DaeSystem, DenseMut, FixedLu, Ida, Tolerances};
+use crate::sundials::{DaeSystem, DenseMut, Ida, Tolerances};
 
-use super::block_lu::{GglBlockLu, Index1BlockLu};
+use super::block_lu::{GglBlockLu, GglGearLu, Index1BlockLu, Index1GearLu};
 use super::{
     validate_config, validate_initial, DriveOutputs, Formulation, Plant, PlantConfig, PlantError, PlantOutput,
     PlantSnapshot, SolverStats, MAX_UNKNOWNS,
@@ -490,8 +490,8 @@ impl DaePlant {
         let ida = match (form, eq.gear.is_some()) {
             (DaeForm::Ggl, false) => Ida::new::<GglBlockLu>(eq, 0.0, y, yp, tol, id, true)?,
             (DaeForm::Index1, false) => Ida::new::<Index1BlockLu>(eq, 0.0, y, yp, tol, id, true)?,
-            (DaeForm::Ggl, true) => Ida::new::<FixedLu<16>>(eq, 0.0, y, yp, tol, id, true)?,
-            (DaeForm::Index1, true) => Ida::new::<FixedLu<14>>(eq, 0.0, y, yp, tol, id, true)?,
+            (DaeForm::Ggl, true) => Ida::new::<GglGearLu>(eq, 0.0, y, yp, tol, id, true)?,
+            (DaeForm::Index1, true) => Ida::new::<Index1GearLu>(eq, 0.0, y, yp, tol, id, true)?,
         };
         let mut plant =
             DaePlant { cfg, form, n, ida, t: 0.0, stats: SolverStats::default(), last: SolverStats::default() };

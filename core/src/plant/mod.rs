@@ -266,7 +266,7 @@ pub mod motor;
 pub mod ode;
 pub mod rk4;
 
-pub use block_lu::{BlockLu, GglBlockLu, Index1BlockLu};
+pub use block_lu::{BlockLu, GearBlockLu, GglBlockLu, GglGearLu, Index1BlockLu, Index1GearLu};
 pub use dae::{DaeEquations, DaeForm, DaePlant, GglPlant, Index1Plant};
 pub use ode::{OdeEquations, OdePlant};
 pub use rk4::Rk4ReducedPlant;

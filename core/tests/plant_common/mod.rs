@@ -69,7 +69,8 @@ impl Inputs {
         Inputs { scenario, rng: Lcg(seed) }
     }
     pub fn torque(&mut self, out: &PlantOutput) -> Vec2 {
-        let omega = Vec2::new(out.qd[0], out.qd[1]);
+        // The back EMF of (5.2) is the motor's: the motor-side rate (= q̇1, q̇2 without gear play).
+        let omega = out.motor_qd;
         let t = out.t;
         match self.scenario {
             Scenario::ShortCircuit => motor_torque(Vec2::zeros(), omega),
