@@ -143,6 +143,58 @@ fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
     }
 }
 
+/// The same stop with gear play (damped contacts): the motor sides, which have no friction of
+/// their own, bounce in the play and lose speed at each contact; the solvers resolve each contact
+/// and take one step per communication step in between.
+#[test]
+fn coming_to_rest_with_gear_play_does_not_chatter() {
+    let fr = Friction {
+        coulomb: [0.3, 0.3, 0.05, 0.05],
+        viscous: [0.0; 4],
+        stribeck: [0.1, 0.1, 0.02, 0.02],
+        stribeck_velocity: 0.1,
+        velocity_scale: 0.01,
+    };
+    let mut params = RobotParams::thesis();
+    params.g = 0.0;
+    let drive = DriveTrain { friction: fr, gear: gear(5.0) };
+    let (h, n) = (0.8e-3, 5000); // 4 s
+    let per_s = 1250;
+    for f in FORMULATIONS {
+        let (out, steps) = run(cfg(f, params, drive, 1e-8), config1(), Vec2::new(2.0, -1.5), Vec2::zeros(), h, n);
+        let window = |k: usize| steps[k * per_s..(k + 1) * per_s].iter().sum::<u64>();
+        let w: Vec<u64> = (0..4).map(window).collect();
+        let g = gear(5.0);
+        let in_contact = |o: &PlantOutput| {
+            (0..2).map(|i| ((o.motor_q[i] - o.q[i]).abs() > 0.5 * g.backlash[i]) as usize).sum::<usize>()
+        };
+        let contact_steps =
+            |k: usize| out[k * per_s + 1..(k + 1) * per_s + 1].iter().filter(|o| in_contact(o) > 0).count();
+        let c: Vec<usize> = (0..4).map(contact_steps).collect();
+        let last = &out[n];
+        println!(
+            "{f:?}: solver steps in s 1..4: {w:?}, communication steps in contact {c:?}; at 4 s |q̇'| = {:.1e} rad/s, |ωm| = {:.1e} rad/s",
+            last.qd.abs().max(),
+            last.motor_qd.abs().max()
+        );
+        let free: Vec<usize> =
+            (0..n).filter(|&k| k > per_s && in_contact(&out[k]) == 0 && in_contact(&out[k + 1]) == 0).collect();
+        let free_steps: u64 = free.iter().map(|&k| steps[k]).sum();
+        println!("   {} communication steps after 1 s free of contact take {free_steps} solver steps", free.len());
+        assert!(last.qd.abs().max() < 1e-2 && last.motor_qd.abs().max() < 0.1, "{f:?}: not at rest: {last:?}");
+        // Between contacts nothing accelerates (IDA's restart step is the whole communication
+        // step, the Runge-Kutta trial step is accepted): at most 1.25 solver steps per
+        // communication step, where a chattering solver would take many.
+        assert!(
+            free_steps as f64 <= 1.25 * free.len() as f64,
+            "{f:?}: {free_steps} solver steps for {} contact-free communication steps",
+            free.len()
+        );
+        // The contacts die out as the motor sides lose speed.
+        assert!(c[3] < c[1], "{f:?}: the motors keep rattling: {c:?} steps in contact");
+    }
+}
+
 fn gear(d: f64) -> Gear {
     Gear { backlash: [0.03, 0.02], stiffness: 2000.0, damping: d, motor_inertia: [0.05, 0.04] }
 }
