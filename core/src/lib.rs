@@ -11,6 +11,20 @@
 //! 4. [`control`]: set-point and tracking control laws, trajectories, the chapter-5 sampled
 //!    controller.
 //! 5. [`sim`]: the closed loops (controller → motors → plant).
+
+/// `impl From<Source> for Error` for each error variant that wraps a source error of another
+/// floor: `error_from!(PlantError: Param(ParamError), Kinematics(KinematicsError))`.
+macro_rules! error_from {
+    ($error:ty: $($variant:ident($source:ty)),+ $(,)?) => {$(
+        impl From<$source> for $error {
+            fn from(e: $source) -> Self {
+                Self::$variant(e)
+            }
+        }
+    )+};
+}
+pub(crate) use error_from;
+
 pub mod control;
 pub mod physics;
 pub mod plant;

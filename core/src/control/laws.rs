@@ -76,23 +76,18 @@ pub struct PdGains {
 impl BacksteppingGains {
     /// Section 3.2, set-point ABS Cases 1-3: (3, 3, 10, 10), (30, 30, 1, 1), (2.1, 2.1, 7.2, 7.2).
     pub fn set_point_case(case: u8) -> Self {
-        let (a, b) = match case {
-            1 => (3.0, 10.0),
-            2 => (30.0, 1.0),
-            3 => (2.1, 7.2),
-            _ => panic!("set-point ABS case {case} does not exist (1..3)"),
-        };
-        BacksteppingGains { c: [a, a, b, b] }
+        Self::case("set-point", &[(3.0, 10.0), (30.0, 1.0), (2.1, 7.2)], case)
     }
     /// Section 4.2.1, tracking ABS Cases 1-3: (20, 20, 80, 80), (50, 50, 32, 32), (10, 10, 40, 40).
     pub fn tracking_case(case: u8) -> Self {
-        let (a, b) = match case {
-            1 => (20.0, 80.0),
-            2 => (50.0, 32.0),
-            3 => (10.0, 40.0),
-            _ => panic!("tracking ABS case {case} does not exist (1..3)"),
-        };
-        BacksteppingGains { c: [a, a, b, b] }
+        Self::case("tracking", &[(20.0, 80.0), (50.0, 32.0), (10.0, 40.0)], case)
+    }
+    /// Case `case` (1-based) of a table of (c1 = c2, c3 = c4).
+    fn case(task: &str, cases: &[(f64, f64); 3], case: u8) -> Self {
+        match (case as usize).checked_sub(1).and_then(|i| cases.get(i)) {
+            Some(&(a, b)) => BacksteppingGains { c: [a, a, b, b] },
+            None => panic!("{task} ABS case {case} does not exist (1..3)"),
+        }
     }
     /// Section 5.2 experiments (set point): c = (3, 3, 10, 10).
     pub fn experiment_set_point() -> Self {

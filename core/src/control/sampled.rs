@@ -218,16 +218,7 @@ impl std::fmt::Display for ControllerError {
     }
 }
 impl std::error::Error for ControllerError {}
-impl From<TrajectoryError> for ControllerError {
-    fn from(e: TrajectoryError) -> Self {
-        ControllerError::Trajectory(e)
-    }
-}
-impl From<KinematicsError> for ControllerError {
-    fn from(e: KinematicsError) -> Self {
-        ControllerError::Kinematics(e)
-    }
-}
+crate::error_from!(ControllerError: Trajectory(TrajectoryError), Kinematics(KinematicsError));
 
 impl ControllerConfig {
     /// Section 5.2 set-point experiment for `law` (ABS/BS c = (3, 3, 10, 10), APD/PD kp = 35,

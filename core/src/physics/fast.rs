@@ -135,19 +135,17 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let mut r = x - fnn * PIO2_1;
     let mut w = fnn * PIO2_1T;
     let mut y0 = r - w;
-    if j - exp(y0) > 16 {
-        let t = r;
-        w = fnn * PIO2_2;
-        r = t - w;
-        w = fnn * PIO2_2T - ((t - r) - w);
-        y0 = r - w;
-        if j - exp(y0) > 49 {
-            let t = r;
-            w = fnn * PIO2_3;
-            r = t - w;
-            w = fnn * PIO2_3T - ((t - r) - w);
-            y0 = r - w;
+    // Up to two more rounds of the reduction, each with the next 33 bits of pi/2, while the
+    // cancellation lost more than 16 (then 49) bits.
+    for (p, pt, lost) in [(PIO2_2, PIO2_2T, 16), (PIO2_3, PIO2_3T, 49)] {
+        if j - exp(y0) <= lost {
+            break;
         }
+        let t = r;
+        w = fnn * p;
+        r = t - w;
+        w = fnn * pt - ((t - r) - w);
+        y0 = r - w;
     }
     let y1 = (r - y0) - w;
     let (s, c) = (k_sin(y0, y1), k_cos(y0, y1));
@@ -207,20 +205,41 @@ pub(crate) fn arm_lengths(geom: &Geometry, arm: usize) -> (f64, f64) {
     }
 }
 
+/// The terms of arm `arm` in the rows of φ's derivatives, signed by [`ARM_SIGN`], with the
+/// weights `wa` of the actuated and `wt` of the total (actuated + passive) angle:
+/// [x, x_p, y, y_p] = ±[a_a cos q_a wa + a_p cos q_t wt, a_p cos q_t wt, the same with sin].
+#[inline]
+fn arm_terms(geom: &Geometry, tr: &LinkTrig, arm: usize, wa: f64, wt: f64) -> [f64; 4] {
+    let (la, lp) = arm_lengths(geom, arm);
+    let sg = ARM_SIGN[arm];
+    [
+        sg * (la * tr.c[arm] * wa + lp * tr.c[2 + arm] * wt),
+        sg * (lp * tr.c[2 + arm] * wt),
+        sg * (la * tr.s[arm] * wa + lp * tr.s[2 + arm] * wt),
+        sg * (lp * tr.s[2 + arm] * wt),
+    ]
+}
+
+/// Sets the columns (`ia`, `ip`) of an arm in a 2×4 row pair: [row 0 at ia, row 0 at ip, row 1
+/// at ia, row 1 at ip].
+#[inline]
+fn set_arm(m: &mut Mat2x4, ia: usize, ip: usize, [r0a, r0p, r1a, r1p]: [f64; 4]) {
+    m[(0, ia)] = r0a;
+    m[(0, ip)] = r0p;
+    m[(1, ia)] = r1a;
+    m[(1, ip)] = r1p;
+}
+
 /// φ (2.6) and Φ_q' from shared trigonometry.
 #[inline]
 pub(crate) fn constraints(geom: &Geometry, tr: &LinkTrig) -> (Vec2, Mat2x4) {
     let mut phi = Vec2::new(-geom.c, 0.0);
     let mut pq = Mat2x4::zeros();
     for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-        let (la, lp) = arm_lengths(geom, arm);
-        let sg = ARM_SIGN[arm];
-        phi[0] += sg * (la * tr.c[arm] + lp * tr.c[2 + arm]);
-        phi[1] += sg * (la * tr.s[arm] + lp * tr.s[2 + arm]);
-        pq[(0, ia)] = -sg * (la * tr.s[arm] + lp * tr.s[2 + arm]);
-        pq[(0, ip)] = -sg * lp * tr.s[2 + arm];
-        pq[(1, ia)] = sg * (la * tr.c[arm] + lp * tr.c[2 + arm]);
-        pq[(1, ip)] = sg * lp * tr.c[2 + arm];
+        let [x, xp, y, yp] = arm_terms(geom, tr, arm, 1.0, 1.0);
+        phi[0] += x;
+        phi[1] += y;
+        set_arm(&mut pq, ia, ip, [-y, -yp, x, xp]);
     }
     (phi, pq)
 }
@@ -230,13 +249,8 @@ pub(crate) fn constraints(geom: &Geometry, tr: &LinkTrig) -> (Vec2, Mat2x4) {
 pub(crate) fn constraint_jacobian_rate(geom: &Geometry, tr: &LinkTrig, w: &Vec4) -> Mat2x4 {
     let mut m = Mat2x4::zeros();
     for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-        let (la, lp) = arm_lengths(geom, arm);
-        let sg = ARM_SIGN[arm];
-        let (wa, wt) = (w[ia], w[ia] + w[ip]);
-        m[(0, ia)] = -sg * (la * tr.c[arm] * wa + lp * tr.c[2 + arm] * wt);
-        m[(0, ip)] = -sg * lp * tr.c[2 + arm] * wt;
-        m[(1, ia)] = -sg * (la * tr.s[arm] * wa + lp * tr.s[2 + arm] * wt);
-        m[(1, ip)] = -sg * lp * tr.s[2 + arm] * wt;
+        let [x, xp, y, yp] = arm_terms(geom, tr, arm, w[ia], w[ia] + w[ip]);
+        set_arm(&mut m, ia, ip, [-x, -xp, -y, -yp]);
     }
     m
 }
@@ -325,14 +339,9 @@ pub(crate) fn dynamics_partials(theta: &Theta, tr: &LinkTrig, v: &Vec4, w: &Vec4
 pub(crate) fn accel_constraint_dq(geom: &Geometry, tr: &LinkTrig, v: &Vec4) -> Mat2x4 {
     let mut m = Mat2x4::zeros();
     for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-        let (la, lp) = arm_lengths(geom, arm);
-        let sg = ARM_SIGN[arm];
-        let wa = v[ia] * v[ia];
-        let wt = (v[ia] + v[ip]) * (v[ia] + v[ip]);
-        m[(0, ia)] = sg * (la * tr.s[arm] * wa + lp * tr.s[2 + arm] * wt);
-        m[(0, ip)] = sg * lp * tr.s[2 + arm] * wt;
-        m[(1, ia)] = -sg * (la * tr.c[arm] * wa + lp * tr.c[2 + arm] * wt);
-        m[(1, ip)] = -sg * lp * tr.c[2 + arm] * wt;
+        let vt = v[ia] + v[ip];
+        let [x, xp, y, yp] = arm_terms(geom, tr, arm, v[ia] * v[ia], vt * vt);
+        set_arm(&mut m, ia, ip, [y, yp, -x, -xp]);
     }
     m
 }

@@ -184,20 +184,11 @@ impl fmt::Display for PlantError {
     }
 }
 impl std::error::Error for PlantError {}
-impl From<ParamError> for PlantError {
-    fn from(e: ParamError) -> Self {
-        PlantError::Param(e)
-    }
-}
+crate::error_from!(PlantError: Param(ParamError), Kinematics(KinematicsError));
 impl From<SolverError> for PlantError {
     fn from(e: SolverError) -> Self {
         let SolverError { function, flag, flag_name, t } = e;
         PlantError::Solver { function, flag, flag_name, t }
-    }
-}
-impl From<KinematicsError> for PlantError {
-    fn from(e: KinematicsError) -> Self {
-        PlantError::Kinematics(e)
     }
 }
 

@@ -161,11 +161,7 @@ impl std::fmt::Display for LoopError {
     }
 }
 impl std::error::Error for LoopError {}
-impl From<PlantError> for LoopError {
-    fn from(e: PlantError) -> Self {
-        LoopError::Plant(e)
-    }
-}
+crate::error_from!(LoopError: Plant(PlantError));
 
 /// Runs the sampled loop for `n` samples (the plant must already be at the initial state).
 pub fn run_sampled(
