@@ -87,7 +87,11 @@ pub trait Erased: Send {
     /// Refuses a count `n` larger than the number of items of kind `ty` the model has (before
     /// anything is allocated or read from the caller's arrays).
     fn check_count(&self, function: &str, ty: VarType, n: usize) -> Result<(), Status> {
-        self.check_len(function, ("nvr", Some(type_name(self.api(), ty))), n, self.spec().count(ty))
+        let max = self.spec().count(ty);
+        if n <= max {
+            return Ok(());
+        }
+        self.check_len(function, ("nvr", Some(type_name(self.api(), ty))), n, max)
     }
     /// Refuses a length `n` (the argument `arg`) larger than `max`, the number of the model's
     /// variables of `kind` (`None`: of all kinds).

@@ -767,19 +767,23 @@ impl SampledController {
         self.t0 = t0;
     }
     /// t_k of sample `k` (s).
+    #[inline]
     pub fn sample_time(&self, k: u64) -> f64 {
         self.t0 + k as f64 * self.config.ts
     }
     /// How far from a communication point `t` a sample still counts as due there.
+    #[inline]
     fn tolerance(&self, t: f64) -> f64 {
         1e-6 * self.config.ts + 16.0 * f64::EPSILON * t.abs()
     }
     /// The samples a step to `end` takes (rounded up).
+    #[inline]
     pub fn samples_until(&self, end: f64) -> f64 {
         ((end - self.sample_time(self.k)) / self.config.ts).ceil()
     }
     /// The outputs of the sample due at `t` with the measurement `q`, computed on a copy, if one
     /// is due there (the outputs at a communication point before the step that commits it).
+    #[inline]
     pub fn preview(&self, t: f64, q: Vec2) -> Option<ControllerOutput> {
         ((self.sample_time(self.k) - t).abs() <= self.tolerance(t)).then(|| self.clone().sample(q))
     }
