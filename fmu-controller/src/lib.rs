@@ -109,15 +109,7 @@ impl<L: Law> Model for ControllerFmu<L> {
     }
 
     fn validate(init: &Values, s: &SampledController) -> Result<(), ModelError> {
-        let cfg = Self::decl().config(init)?;
-        if s.config != cfg {
-            let (got, want) = (&s.config, &cfg);
-            return Err(Self::fail(format!("the controller snapshot's configuration (Vmax = {} V, Ts = {} s, ...) differs from the parameters (Vmax = {} V, Ts = {} s, ...)", got.motor.vmax, got.ts, want.motor.vmax, want.ts)));
-        }
-        if !s.state_finite() {
-            return Err(Self::fail("the controller snapshot's start time, last or pending outputs are not finite"));
-        }
-        Ok(())
+        s.check_saved(&Self::decl().config(init)?).map_err(Self::fail)
     }
 
     fn init_warning(&self) -> Option<String> {

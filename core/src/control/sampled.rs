@@ -52,37 +52,51 @@ pub enum Task {
     Square,
 }
 
-/// Set point: the first target (q1, q2) (rad), held for t < `switch_time` (s), then the second.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SetPointTask {
-    pub first: [f64; 2],
-    pub second: [f64; 2],
-    pub switch_time: f64,
+/// The parameters of each task, one struct per [`Trajectory`] variant with its fields (the FMU
+/// keeps those of every task; [`ControllerConfig::task`] selects one), and the conversions:
+/// `struct: Task, ControllerConfig field => Trajectory variant { fields }`.
+macro_rules! tasks {
+    ($($(#[$doc:meta])* $name:ident: $task:ident, $field:ident => $variant:ident { $($f:ident: $t:ty),+ };)*) => {
+        $(
+            $(#[$doc])*
+            #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+            pub struct $name {
+                $(pub $f: $t),+
+            }
+        )*
+        impl ControllerConfig {
+            /// Sets the task and its parameters from a [`Trajectory`].
+            pub fn set_trajectory(&mut self, t: Trajectory) {
+                match t {
+                    $(Trajectory::$variant { $($f),+ } => {
+                        self.task = Task::$task;
+                        self.$field = $name { $($f),+ };
+                    })*
+                }
+            }
+            /// The trajectory of the task.
+            pub fn trajectory(&self) -> Trajectory {
+                match self.task {
+                    $(Task::$task => {
+                        let $name { $($f),+ } = self.$field;
+                        Trajectory::$variant { $($f),+ }
+                    })*
+                }
+            }
+        }
+    };
 }
 
-/// Circle of radius `r` (m) centred at (0, 0.85 - r), tracked at `f` (Hz), from the start angle
-/// `phase` (rad, from the top point, counter-clockwise) in `direction` ([`Trajectory::Circle`]).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CircleTask {
-    pub r: f64,
-    pub f: f64,
-    pub phase: f64,
-    pub direction: Direction,
-}
-
-/// Straight line from `from` to `to` (m) at `speed` (m/s).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LineTask {
-    pub from: [f64; 2],
-    pub to: [f64; 2],
-    pub speed: f64,
-}
-
-/// Square through four apexes (m) at `speed` (m/s).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SquareTask {
-    pub apexes: [[f64; 2]; 4],
-    pub speed: f64,
+tasks! {
+    /// Set point: the first target (q1, q2) (rad), held for t < `switch_time` (s), then the second.
+    SetPointTask: SetPoint, set_point => SetPoint { first: [f64; 2], second: [f64; 2], switch_time: f64 };
+    /// Circle of radius `r` (m) centred at (0, 0.85 - r), tracked at `f` (Hz), from the start angle
+    /// `phase` (rad, from the top point, counter-clockwise) in `direction` ([`Trajectory::Circle`]).
+    CircleTask: Circle, circle => Circle { r: f64, f: f64, phase: f64, direction: Direction };
+    /// Straight line from `from` to `to` (m) at `speed` (m/s).
+    LineTask: Line, line => Line { from: [f64; 2], to: [f64; 2], speed: f64 };
+    /// Square through four apexes (m) at `speed` (m/s).
+    SquareTask: Square, square => Square { apexes: [[f64; 2]; 4], speed: f64 };
 }
 
 /// The adaptation of the adaptive laws: γ (ABS, tracking APD), γ_pd (set-point APD, slots
@@ -237,42 +251,6 @@ impl ControllerConfig {
         let mut c = ControllerConfig { law, ..Default::default() };
         c.set_trajectory(trajectory);
         c
-    }
-    /// Sets the task and its parameters from a [`Trajectory`].
-    pub fn set_trajectory(&mut self, t: Trajectory) {
-        match t {
-            Trajectory::SetPoint { first, second, switch_time } => {
-                self.task = Task::SetPoint;
-                self.set_point = SetPointTask { first, second, switch_time };
-            }
-            Trajectory::Circle { r, f, phase, direction } => {
-                self.task = Task::Circle;
-                self.circle = CircleTask { r, f, phase, direction };
-            }
-            Trajectory::Line { from, to, speed } => {
-                self.task = Task::Line;
-                self.line = LineTask { from, to, speed };
-            }
-            Trajectory::Square { apexes, speed } => {
-                self.task = Task::Square;
-                self.square = SquareTask { apexes, speed };
-            }
-        }
-    }
-    /// The trajectory of the task.
-    pub fn trajectory(&self) -> Trajectory {
-        match self.task {
-            Task::SetPoint => {
-                let s = &self.set_point;
-                Trajectory::SetPoint { first: s.first, second: s.second, switch_time: s.switch_time }
-            }
-            Task::Circle => {
-                let c = &self.circle;
-                Trajectory::Circle { r: c.r, f: c.f, phase: c.phase, direction: c.direction }
-            }
-            Task::Line => Trajectory::Line { from: self.line.from, to: self.line.to, speed: self.line.speed },
-            Task::Square => Trajectory::Square { apexes: self.square.apexes, speed: self.square.speed },
-        }
     }
     pub fn geometry(&self) -> Geometry {
         Geometry { a: self.a, c: self.base_c }
@@ -830,5 +808,20 @@ impl SampledController {
                 let values = o.va.iter().chain(&o.u).chain(&o.qdot_est).chain(&o.theta_hat).chain([&o.v, &o.w]);
                 values.into_iter().all(|x| x.is_finite())
             })
+    }
+    /// Refuses a saved state (an FMU state) that this controller with configuration `config`
+    /// cannot have reached: another configuration, or non-finite values.
+    pub fn check_saved(&self, config: &ControllerConfig) -> Result<(), String> {
+        let (got, want) = (&self.config, config);
+        if got != want {
+            return Err(format!(
+                "the controller snapshot's configuration (Vmax = {} V, Ts = {} s, ...) differs from the parameters (Vmax = {} V, Ts = {} s, ...)",
+                got.motor.vmax, got.ts, want.motor.vmax, want.ts
+            ));
+        }
+        if !self.state_finite() {
+            return Err("the controller snapshot's start time, last or pending outputs are not finite".to_string());
+        }
+        Ok(())
     }
 }
