@@ -197,6 +197,8 @@ fn declare(kind: LawKind) -> Decl {
     d.param_enum("direction", "Task 2: sense of the circle", |c| &mut c.circle.direction, DIRECTIONS);
     d.param("computation_delay", 1, "Samples between a measurement and the application of the output computed from it (1 = the real robot: computed at t_k, applied at t_k+1; 0 = direct feedthrough, not declared in ModelStructure, see docs/fmi.md)", |c, _| &mut c.computation_delay).range(0.0, MAX_COMPUTATION_DELAY as f64);
     d.param("dq{i}_est0", 2, "Initial velocity estimate v0 of link {i} for the filter (5.1), used when filter_start_on_reference is false", |c, i| &mut c.filter_start.v0[i]).unit("rad/s").range(-1e3, 1e3);
+    d.param("encoder_noise", 1, "Standard deviation of the Gaussian white noise added to each measured angle before the quantization, per joint and sample (0 = off)", |c, _| &mut c.encoder_noise.std).unit("rad").range(0.0, 0.1);
+    d.param("noise_seed", 1, "Seed of the encoder-noise generator (SplitMix64); the same seed gives the same noise sequence", |c, _| &mut c.encoder_noise.seed).range(0.0, 2147483647.0);
     d
 }
 

@@ -30,14 +30,23 @@ fn run(i: &Instance, k0: usize, k1: usize, amp: f64) -> Vec<Vec<u64>> {
     out
 }
 
+/// `formulation`: the plant's; for the controllers [`NOISY`] switches the encoder noise on.
 fn configure(i: &Instance, formulation: i32) {
     match i.model.as_str() {
         "ParallelRobot" => assert_eq!(i.set_integer("formulation", formulation), OK),
         // An inductance gives the motor model a state.
         "DCMotors" => assert_eq!(i.set_real("L", 2e-3), OK),
+        // The noise generator's state is part of the controller's state.
+        _ if formulation == NOISY => {
+            assert_eq!(i.set_real("encoder_noise", 2e-4), OK);
+            assert_eq!(i.set_integer("noise_seed", 11), OK);
+        }
         _ => {}
     }
 }
+
+/// The controllers' `configure` variant with encoder noise.
+const NOISY: i32 = 1;
 
 fn check_state_roundtrip(model: &str, formulation: i32) {
     let (n1, n2) = (150, 250);
@@ -86,6 +95,19 @@ fn motor_state_roundtrip_is_bit_identical() {
 fn controller_state_roundtrip_is_bit_identical() {
     for m in controllers() {
         check_state_roundtrip(m, 0);
+    }
+}
+
+#[test]
+fn controller_state_roundtrip_with_encoder_noise_is_bit_identical() {
+    for m in controllers() {
+        check_state_roundtrip(m, NOISY);
+        // the noise is on: the signals differ from the noise-free ones
+        let (quiet, noisy) = (Instance::new(m, "quiet"), Instance::new(m, "noisy"));
+        configure(&noisy, NOISY);
+        quiet.init();
+        noisy.init();
+        assert!(run(&quiet, 0, 50, 1.0) != run(&noisy, 0, 50, 1.0), "{m}: encoder_noise changed nothing");
     }
 }
 

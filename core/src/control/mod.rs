@@ -4,5 +4,6 @@
 //! compensation and saturation. Derivations: docs/control.md.
 pub mod fast;
 pub mod laws;
+pub mod noise;
 pub mod sampled;
 pub mod trajectory;

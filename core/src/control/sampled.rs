@@ -4,7 +4,8 @@
 //! inverting (5.2), the backlash voltage compensation of section 5.1 and the 15 V limit.
 //!
 //! Per sample k (t_k = k T_s), [`SampledController::sample`]:
-//! 1. p_k = quantize(q_meas) (counts per link revolution N; 0 = off);
+//! 1. p_k = quantize(q_meas + n_k) (counts per link revolution N; 0 = off; n_k the encoder noise of
+//!    [`super::noise`], 0 when off);
 //! 2. v_k = (p_k - p_{k-1} + τ v_{k-1})/(τ + T_s) (5.1) for k ≥ 1; v_0 is the filter's initial
 //!    estimate ([`FilterStart`]): by default the reference's q̇_d(0) (0 for the set point), so that
 //!    a robot started on a moving trajectory is not commanded against a zero velocity estimate;
@@ -34,6 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use super::fast::{self, Reduced2};
 use super::laws::{self, BacksteppingGains, LawInput, LawKind, LawOutput, PdGains, RegressorOps};
+use super::noise::{EncoderNoise, NoiseState};
 use super::trajectory::{Direction, Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::physics::fast::LinkTrig;
 use crate::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, CONFIG1_Q, CONFIG2_Q};
@@ -150,6 +152,8 @@ pub struct ControllerConfig {
     /// Encoder counts per link revolution (0 = no quantization). Default 99 000 = 1000 pulses
     /// per motor revolution × gear 99, without ×4 quadrature decoding.
     pub counts_per_rev: f64,
+    /// Gaussian encoder noise added to the measured angles before the quantization (off by default).
+    pub encoder_noise: EncoderNoise,
     /// Motor constants of (5.2) and the driver limit.
     pub motor: MotorConstants,
     /// Backlash voltage compensation of section 5.1.
@@ -192,6 +196,7 @@ impl Default for ControllerConfig {
             tau: 0.1,
             filter_start: FilterStart { on_reference: true, v0: [0.0; 2] },
             counts_per_rev: 99_000.0,
+            encoder_noise: EncoderNoise::default(),
             motor: MotorConstants::default(),
             backlash: BacklashCompensation { on: true, plus: [0.05, 0.35], minus: [-0.65, -0.65], threshold: 0.01 },
             a: robot.a,
@@ -306,6 +311,12 @@ impl ControllerConfig {
         if !(self.counts_per_rev.is_finite() && self.counts_per_rev >= 0.0) {
             return bad(format!("counts_per_rev = {} must be >= 0 (0 = off)", self.counts_per_rev));
         }
+        if !(self.encoder_noise.std.is_finite() && self.encoder_noise.std >= 0.0) {
+            return bad(format!("encoder_noise = {} rad must be >= 0 (0 = off)", self.encoder_noise.std));
+        }
+        if self.encoder_noise.seed < 0 {
+            return bad(format!("noise_seed = {} must be >= 0", self.encoder_noise.seed));
+        }
         let positive = |name: &str, v: &[f64]| -> Result<(), ControllerError> {
             if v.iter().all(|x| x.is_finite() && *x > 0.0) {
                 Ok(())
@@ -378,6 +389,8 @@ pub struct SampledController {
     q_valid: Vec2,
     /// Last valid reference (fallback if the IK fails).
     last_ref: Option<[f64; 12]>,
+    /// The encoder-noise generator (advanced only when the noise is on).
+    noise: NoiseState,
     /// The computed outputs not yet applied: the computation of sample j sits in slot j mod d
     /// until sample j + d (d = `computation_delay`).
     pending: [ControllerOutput; MAX_COMPUTATION_DELAY as usize],
@@ -430,6 +443,7 @@ impl SampledController {
             Vec2::from(config.filter_start.v0)
         };
         Ok(SampledController {
+            noise: NoiseState::new(config.encoder_noise.seed),
             config,
             trajectory,
             k: 0,
@@ -465,6 +479,7 @@ impl SampledController {
         self.v_prev = Vec2::zeros();
         self.theta_hat = Self::initial_theta(&self.config);
         self.last_ref = None;
+        self.noise = NoiseState::new(self.config.encoder_noise.seed);
         self.pending = Default::default();
         self.last = ControllerOutput::default();
     }
@@ -485,6 +500,17 @@ impl SampledController {
             let step = 2.0 * std::f64::consts::PI / n;
             Vec2::new(round_half_away(q[0] / step) * step, round_half_away(q[1] / step) * step)
         }
+    }
+
+    /// The measurement with this sample's encoder noise (unchanged when the noise is off).
+    #[inline]
+    fn add_noise(&mut self, q: Vec2) -> Vec2 {
+        let n = self.config.encoder_noise;
+        if !n.is_on() {
+            return q;
+        }
+        let (z1, z2) = self.noise.normal_pair();
+        Vec2::new(q[0] + n.std * z1, q[1] + n.std * z2)
     }
 
     #[inline]
@@ -659,7 +685,8 @@ impl SampledController {
         let c = &self.config;
         let (ts, tau) = (c.ts, c.tau);
         let t = self.k as f64 * ts;
-        let p = self.quantize2(q_meas);
+        let q_noisy = self.add_noise(q_meas);
+        let p = self.quantize2(q_noisy);
         let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
         let r = self.reference(t, fast_path);
         let geom = self.config.geometry();
