@@ -31,8 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--radius", type=float, default=None, help="circle radius r (m); FMU default if omitted")
     ap.add_argument("--frequency", type=float, default=None, help="circle frequency f (Hz); FMU default if omitted")
     ap.add_argument("--load", type=float, default=0.0, help="load at the end effector (g)")
-    ap.add_argument("--formulation", choices=list(FORMULATIONS), default="ggl",
-                    help="plant formulation: GGL DAE, index-1 DAE, reduced ODE")
+    ap.add_argument("--formulation", choices=list(FORMULATIONS), default=None,
+                    help="plant formulation: GGL DAE, index-1 DAE, reduced ODE (default ggl; with --twin the "
+                         "calibration's)")
     ap.add_argument("--duration", type=float, default=None,
                     help="simulated time (s); default one period of the task (circle 1/f, line 6 s, square 8 s)")
     ap.add_argument("--step", type=float, default=H, help="communication step (s), default 0.8 ms")
@@ -44,6 +45,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--deadzone", action="store_true",
                     help="give the motor the backlash voltage dead zone that the controller's compensation "
                          "(section 5.1) inverts (motor.backlash=1): the chapter-5 virtual experiment")
+    ap.add_argument("--twin", action="store_true",
+                    help="the calibrated robot (docs/calibration.md): the preset of fivebar.twin (drive-train "
+                         "friction and play, encoder noise and its seed, computation delay, the calibration's plant "
+                         "formulation) on top of the chapter-5 experiment with the motor dead zone (--deadzone); "
+                         "--param entries override it")
     ap.add_argument("--start", choices=["rest", "trajectory"], default="rest",
                     help="tracking tasks: the robot starts at rest at q_d(0) (default) or exactly on the "
                          "trajectory (q_d(0) and dq_d(0) from the controller FMU)")
@@ -82,6 +88,9 @@ def thesis_cell(args) -> str | None:
 
 
 def run(args) -> dict:
+    if args.formulation is None:
+        from fivebar.twin import formulation as twin_formulation
+        args.formulation = twin_formulation() if args.twin else "ggl"
     loop = ClosedLoop(args.controller, fmi=args.fmi)
     params = base_params(loop, task=args.task, radius=args.radius, frequency=args.frequency,
                          load_g=args.load, formulation=args.formulation)
@@ -92,8 +101,11 @@ def run(args) -> dict:
         from fivebar.config import merge, settings_params
         sp = {k: SET_POINT_EXP[k] for k in ("c", "kp", "kv")}
         params = merge(params, settings_params(loop, sp))
-    if args.deadzone:
+    if args.deadzone or args.twin:
         params["motor"][loop.motor.var("backlash").name] = 1
+    if args.twin:
+        from fivebar.twin import preset_param_args
+        apply_param_args(loop, params, preset_param_args())
     apply_param_args(loop, params, args.param)
     if args.duration is not None:
         duration = args.duration
@@ -112,6 +124,8 @@ def run(args) -> dict:
         f = float(params["controller"].get(nf, loop.ctrl.start_value(nf)))
         desc += f" r={r:g} m f={f:g} Hz"
     desc += f", load {args.load:g} g, plant {args.formulation}" + (", motor dead zone" if args.deadzone else "")
+    if args.twin:
+        desc += ", calibrated twin (docs/calibration.md)"
     # the timing mode (docs/control.md section 8a): the values the FMUs ran with
     timing = [f"{n} {params[r].get(n, f.start_value(n))}" for r, f, n in
               (("controller", loop.ctrl, "computation_delay"), ("motor", loop.motor, "output_mode")) if f.has(n)]

@@ -46,19 +46,21 @@ def _package_zip() -> str:
     return shutil.make_archive(base, "zip", root_dir=d, base_dir="fivebar")
 
 
-def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=True, desc="runs"):
-    """Returns (results in the order of cases, info dict)."""
+def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=True, desc="runs", client=None):
+    """Returns (results in the order of cases, info dict). client: an open dask.distributed Client
+    to reuse (many batches on one cluster, e.g. an optimizer's evaluations); it stays open."""
     # the worker processes of a LocalCluster run this interpreter, which has this package
     # installed (scripts/setup); remote workers get it uploaded (_package_zip)
     from dask.distributed import Client, LocalCluster, as_completed
 
     t0 = time.perf_counter()
     cluster = None
-    if scheduler:
+    own = client is None
+    if own and scheduler:
         client = Client(scheduler)
         client.upload_file(_package_zip())  # the workers get this package; the FMUs must be at
         # the same path on them (or FIVEBAR_FMU_DIR set there)
-    else:
+    elif own:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=logging.CRITICAL)
         client = Client(cluster)
@@ -85,18 +87,18 @@ def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=Tru
                     logging.getLogger(name).setLevel(logging.CRITICAL)
             client.close()
             cluster.close()
-        else:
+        elif own:
             client.close()
     info = {"wall_s": time.perf_counter() - t0, "startup_s": t_start, "workers": nworkers,
-            "scheduler": scheduler or f"LocalCluster({workers} processes)",
+            "scheduler": scheduler or (f"LocalCluster({workers} processes)" if own else str(client.scheduler.address)),
             "pids": sorted({r["pid"] for r in results})}
     return results, info
 
 
-def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, desc="runs"):
+def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, desc="runs", client=None):
     if serial:
         t0 = time.perf_counter()
         res = run_serial(cases, progress, desc)
         return res, {"wall_s": time.perf_counter() - t0, "workers": 1, "scheduler": "serial (this process)",
                      "pids": [os.getpid()]}
-    return run_dask(cases, scheduler, workers, progress, desc)
+    return run_dask(cases, scheduler, workers, progress, desc, client)

@@ -50,7 +50,8 @@ def ssp_cases() -> dict:
     Every set is master-independent (cases.MASTER_INDEPENDENT: computation_delay = 1, motor
     output_mode = 2) except ch4_circle_case1, the idealised chapter-4 simulation (tau = 0, no
     voltage limit), which diverges with any computation delay and so keeps the thesis's zero
-    delay and the direct motor: it is correct only in a Gauss-Seidel master."""
+    delay and the direct motor: it is correct only in a Gauss-Seidel master; and twin, the calibrated
+    robot of docs/calibration.md (fivebar.twin), which keeps the calibration's direct motor."""
     both_exp = dict(C.TRACKING_EXP, **C.MASTER_INDEPENDENT)
     out = {
         "readme": C.case("readme", "ABS", "circle", 0.15, 0.1, 100, settings=both_exp),
@@ -72,6 +73,12 @@ def ssp_cases() -> dict:
                                                  c=[20, 20, 80, 80], kp=[1600, 1600], kv=[80, 80],
                                                  motor_output_mode=1)),
     }
+    # the calibrated robot (docs/calibration.md): the calibration's own loop, Gauss-Seidel with the
+    # direct motor, so not master-independent (in libcosim the torque lags one more step)
+    from .twin import twin_case
+    tw = twin_case()
+    if tw is not None:
+        out["twin"] = tw
     return out
 
 
@@ -96,11 +103,14 @@ def _ssv(name: str, values: dict, fmu) -> str:
     return "\n".join(lines)
 
 
-def generate_parameter_sets(outdir: Path) -> list[Path]:
+def generate_parameter_sets(outdir: Path, only: list[str] | None = None) -> list[Path]:
+    """The parameter sets of ssp_cases() (or of the names in `only`) into outdir."""
     from fivebar.runner import case_params, get_loop
     outdir.mkdir(parents=True, exist_ok=True)
     written = []
     for name, case in ssp_cases().items():
+        if only is not None and name not in only:
+            continue
         for law in CONTROLLERS:
             c = dict(case, controller=law)
             loop = get_loop(law)

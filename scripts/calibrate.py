@@ -1,0 +1,206 @@
+#!/usr/bin/env python3
+"""Calibrates the virtual robot against the thesis's measured tables and predicts the held-out ones.
+
+Fits at most 8 global parameters (drive-train friction and play per joint, the encoder noise, the
+controller's computation delay) to the per-joint error norms of Table 5-5 (circle, f = 0.1 Hz, all
+radii, loads and laws), then predicts Tables 5-1 (set point), 5-3 (f = 0.05 Hz), 5-7 (f = 0.2 Hz)
+and 5-9 (line, square) without refitting. The method is in fivebar/calibration.py; the results go
+to docs/calibration.json (everything the document needs) and are rendered into docs/calibration.md
+and docs/figures/calibration/*.png.
+
+  .venv/bin/python scripts/calibrate.py                    # full calibration on 2 Dask workers
+  .venv/bin/python scripts/calibrate.py --quick --serial   # a reduced grid, a few minutes
+  .venv/bin/python scripts/calibrate.py --render           # docs/calibration.md from the JSON only
+  .venv/bin/python scripts/calibrate.py --synthetic coulomb1=0.5,coulomb2=1.0,noise=1e-4 --quick --serial
+                                                           # recovery of known parameters
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from fivebar import calibration as K
+from fivebar import cases as C
+from fivebar.calibration_report import render, write_twin_ssv
+from fivebar.fmu import ROOT
+
+JSON = ROOT / "docs" / "calibration.json"
+DOC = ROOT / "docs" / "calibration.md"
+FIGS = ROOT / "docs" / "figures" / "calibration"
+
+QUICK = {"laws": ["ABS", "PD"], "radii": [0.05, 0.2], "loads": [0, 261], "n_screen": 4, "n_starts": 1,
+         "max_nfev": 5, "delays": [1, 2], "n_boot": 100}
+FULL = {"laws": C.LAWS, "radii": C.RADII, "loads": C.LOADS, "n_screen": 8, "n_starts": 2, "max_nfev": 10,
+        "delays": list(K.DELAYS), "n_boot": 400}
+
+
+def parse_synthetic(text: str, params: list[K.Param]) -> tuple[dict, int]:
+    """'key=value,...' (keys of the fitted parameters, and 'delay') -> ({Param: value}, delay)."""
+    by = {p.key: p for p in params}
+    vals, delay = {}, K.DELAY_START
+    for item in text.split(","):
+        k, _, v = item.partition("=")
+        k = k.strip()
+        if k == "delay":
+            delay = int(v)
+        elif k in by:
+            vals[by[k]] = float(v)
+        else:
+            raise SystemExit(f"--synthetic: '{k}' is not a fitted parameter (fitted: {', '.join(by)}, delay)")
+    missing = [p.key for p in params if p not in vals]
+    if missing:
+        raise SystemExit(f"--synthetic: give a value for every fitted parameter, missing {missing}")
+    return vals, delay
+
+
+def calibrate(a, log=print) -> dict:
+    """The whole calibration in one dict (the JSON): fit, predictions, baseline, statistics."""
+    from fivebar.loop import ClosedLoop
+    grid = dict(QUICK if a.quick else FULL)
+    t_all = time.perf_counter()
+    plant = ClosedLoop("ABS").plant
+    params = K.params_by_keys(a.params.split(",")) if a.params else K.default_param_set(plant)
+    if len(params) + 1 > 8:
+        raise SystemExit(f"--params: {len(params)} parameters and the delay exceed the 8 global parameters")
+    g = {k: grid[k] for k in ("laws", "radii", "loads")}
+    fit_cells = K.table_cells(K.FIT_TABLE, **g)
+    held = [c for t in K.HELD_OUT for c in K.table_cells(t, **g)]
+    ctx = K.local_client(a.workers, a.scheduler) if not a.serial else _null()
+    with ctx as client:
+        ev = K.Evaluator(params, formulation=a.formulation, seed=a.seed, serial=a.serial, client=client,
+                         progress=not a.no_progress, log=log)
+        synthetic = None
+        if a.synthetic:
+            truth, d_true = parse_synthetic(a.synthetic, params)
+            # the "measured" tables of a robot with known parameters; its noise realisation is another
+            # one than the fit's (seed + 1), as the real robot's would be
+            gen = K.Evaluator(params, formulation=a.formulation, seed=a.seed + 1, serial=a.serial, client=client,
+                              progress=not a.no_progress, log=log)
+            meas = K.synthetic_values(gen, fit_cells + held, truth, d_true, a.scatter, a.seed + 2)
+            synthetic = {"truth": {p.key: v for p, v in truth.items()}, "delay": d_true, "seed": a.seed + 1,
+                         "scatter": a.scatter}
+        else:
+            meas = K.thesis_values(fit_cells + held)
+        log(f"[calibrate] fitting {[p.key for p in params]} and the delay to {len(fit_cells)} cells of Table "
+            f"{K.FIT_TABLE} ({2 * len(fit_cells)} values), plant formulation {a.formulation}, "
+            f"{'serial' if a.serial else f'{a.workers} Dask workers'}, seed {a.seed}")
+        res = K.fit(ev, fit_cells, meas, n_screen=grid["n_screen"], n_starts=grid["n_starts"],
+                    max_nfev=grid["max_nfev"], delays=grid["delays"], n_boot=grid["n_boot"], log=log)
+        fit_wall = res["fit_wall_s"]
+        log(f"[calibrate] fit done in {fit_wall:.0f} s wall ({ev.runs} runs, {ev.sim_s:.0f} s simulated)")
+        values = {p: q["value"] for p, q in zip(params, res["params"])}
+        delay = res["delay"]["value"]
+        runs_fit, sim_fit = ev.runs, ev.sim_s
+        pred = K.predictions(ev, fit_cells + held, values, delay, meas, desc="prediction")
+        base = K.predictions(ev, fit_cells + held, {}, K.DELAY_START, meas, desc="baseline")
+        # the plant formulation: the same optimum with the GGL DAE on a corner subset of the fit table
+        sub = [c for c in fit_cells if c.law in ("ABS", "PD") and c.radius in (0.05, 0.2) and c.load in (0, 261)]
+        ev.formulation = "ggl"
+        ggl = K.predictions(ev, sub, values, delay, meas, desc="GGL check")[K.FIT_TABLE]
+        ev.formulation = a.formulation
+    rel = []
+    for cid, v in ggl.items():
+        o = pred[K.FIT_TABLE][cid]["ours"]
+        if v["ours"] is not None and o is not None:
+            rel += [abs(x / y - 1.0) for x, y in zip(o, v["ours"])]
+    tables = [K.FIT_TABLE] + list(K.HELD_OUT)
+    out = {
+        "provenance": K.provenance(),
+        "settings": {"quick": bool(a.quick), "formulation": a.formulation, "seed": a.seed,
+                     "workers": 1 if a.serial else a.workers, "serial": bool(a.serial), **grid,
+                     "fit_table": K.FIT_TABLE, "held_out": list(K.HELD_OUT), "fd_step": 0.05,
+                     "noise_seed": K.noise_seed(a.seed)},
+        "synthetic": synthetic,
+        "fit": res,
+        "predictions": pred, "baseline": base,
+        "stats": {t: K.table_stats(t, pred[t]) for t in tables if t in pred},
+        "baseline_stats": {t: K.table_stats(t, base[t]) for t in tables if t in base},
+        "qualitative": K.qualitative(pred), "baseline_qualitative": K.qualitative(base),
+        "formulation_check": {"cells": len(ggl), "values": len(rel),
+                              "median_rel": (sorted(rel)[len(rel) // 2] if rel else None),
+                              "max_rel": (max(rel) if rel else None)},
+        "timing": {"fit_wall_s": fit_wall, "total_wall_s": time.perf_counter() - t_all, "runs_fit": runs_fit,
+                   "sim_s_fit": sim_fit, "runs_total": ev.runs, "sim_s_total": ev.sim_s},
+        "failures": ev.failures[:50],
+        "twin": twin_preset(params, res, a),
+    }
+    return out
+
+
+def twin_preset(params, res, a) -> dict:
+    """The calibrated robot as FMU parameters (the named preset 'twin')."""
+    tw = {"plant": {}, "motor": {}, "controller": {}}
+    for p, q in zip(params, res["params"]):
+        tw[p.role][p.var] = q["value"]
+    tw["controller"][K.DELAY_VAR] = res["delay"]["value"]
+    tw["controller"]["noise_seed"] = K.noise_seed(a.seed)
+    return {"values": tw, "formulation": a.formulation, "settings": "cases.TRACKING_EXP (motor dead zone and "
+            "controller compensation of section 5.1 on)"}
+
+
+class _null:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="reduced grid and optimizer budget (tests, smoke runs)")
+    ap.add_argument("--serial", action="store_true", help="run in this process without Dask")
+    ap.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
+    ap.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
+    ap.add_argument("--seed", type=int, default=1, help="seed of the Sobol screening, the bootstrap and the noise")
+    ap.add_argument("--formulation", choices=["ggl", "index1", "ode"], default="ode",
+                    help="plant formulation of the fit (default the reduced ODE, about 8x cheaper than the DAE)")
+    ap.add_argument("--params", default=None,
+                    help=f"comma-separated fitted parameters (default: the plant's drive train if it has one); "
+                         f"known: {', '.join(K.ALL_PARAMS)}")
+    ap.add_argument("--synthetic", default=None, metavar="KEY=VALUE,...",
+                    help="fit tables generated by the model with these parameter values instead of the thesis's")
+    ap.add_argument("--scatter", type=float, default=0.05,
+                    help="--synthetic: log-normal scatter of the generated values (trial-to-trial, default 0.05)")
+    ap.add_argument("--json", default=None, help=f"output JSON (default {JSON.relative_to(ROOT)}; quick and "
+                                                 f"synthetic runs: out/calibration_quick.json)")
+    ap.add_argument("--doc", default=None, help=f"output document (default {DOC.relative_to(ROOT)} for a full fit "
+                                                f"against the thesis, else next to the JSON)")
+    ap.add_argument("--render", action="store_true", help="only render the document from the JSON")
+    ap.add_argument("--no-progress", action="store_true")
+    a = ap.parse_args(argv)
+    official = not (a.quick or a.synthetic)
+    jpath = Path(a.json) if a.json else (JSON if official else ROOT / "out" / "calibration_quick.json")
+    doc = Path(a.doc) if a.doc else (DOC if official else jpath.with_suffix(".md"))
+    figs = FIGS if doc == DOC else doc.parent / (doc.stem + "_figures")
+    if not a.render:
+        data = calibrate(a)
+        jpath.parent.mkdir(parents=True, exist_ok=True)
+        jpath.write_text(json.dumps(data, indent=1, sort_keys=True, default=_json_default) + "\n")
+        print(f"[calibrate] wrote {jpath}")
+        if official:
+            for f in write_twin_ssv(data):
+                print(f"[calibrate] wrote {f}")
+    data = json.loads(jpath.read_text())
+    text = render(data, doc, figs)
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    doc.write_text(text)
+    print(f"[calibrate] wrote {doc} and the figures in {figs}")
+    return 0
+
+
+def _json_default(o):
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    if hasattr(o, "item"):
+        return o.item()
+    return str(o)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,593 @@
+"""Identification of the virtual robot's unmodelled physics against the thesis's measured tables.
+
+A handful of global parameters (drive-train friction and play per joint, the encoder noise, the
+controller's computation delay) is fitted to the measured error norms of one table and then used,
+unchanged, to predict the others. The model is the FMU closed loop of fivebar.loop (controller ->
+DCMotors -> ParallelRobot at 0.8 ms, the chapter-5 virtual experiment of docs/results_fmu.md);
+every evaluation is a batch of independent runs on fivebar.dist.run_cases (Dask or serial).
+
+Fit: residuals r_i = ln(ours_i / thesis_i) of the per-joint norms of the fit table (a relative
+error, symmetric in over- and under-prediction), parameters in log space inside bounds, scipy's
+least_squares (trust-region reflective) with a forward-difference Jacobian whose columns are run as
+one parallel batch, started from the best points of a seeded Sobol screening. The computation delay
+is an integer number of samples: it is profiled (every admissible value at the continuous optimum)
+instead of being differentiated. Intervals: from the Jacobian at the optimum (s^2 (J^T J)^-1 with
+s^2 the residual variance), and a linearised bootstrap over the table's cells (cells resampled with
+replacement, one Gauss-Newton step from the optimum per resample).
+
+Every run of a calibration uses the same noise seed (common random numbers), so the objective is a
+deterministic function of the parameters and the twin preset with that seed reproduces every cell.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import statistics as st
+import sys
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import cases as C
+from .thesis_tables import TABLES
+
+
+# -- the parameters -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Param:
+    """One fitted parameter: its FMU variable, unit, fit bounds, the range a data sheet or textbook
+    makes plausible (with the source), and the documented start value."""
+    key: str
+    role: str
+    var: str
+    unit: str
+    lo: float
+    hi: float
+    plausible: tuple
+    start: float
+    source: str
+
+    @property
+    def arg(self) -> str:
+        return f"{self.role}.{self.var}"
+
+
+# Link-side values: the motor's (5.2) constants are G = 99, Kt = Ke = 0.02282, R = 0.64 Ohm.
+_SRC_COULOMB = ("small DC gearmotor with a 99:1 planetary gear: a no-load current of 0.1-0.3 A gives "
+                "G Kt I0 = 0.2-0.7 N.m at the link; the thesis's own backlash compensation voltages of section "
+                "5.1 (0.05-0.65 V) correspond to G Kt V / R = 0.18-2.3 N.m")
+_SRC_VISCOUS = ("gearmotor data-sheet class: motor viscous damping 1e-6-1e-5 N.m.s/rad times G^2 = 9801, plus "
+                "gear churning losses; the back-EMF damping G^2 Kt Ke / R = 8.0 N.m.s/rad of (5.2) is already "
+                "in the model")
+_SRC_PLAY = ("backlash of planetary gearheads on gearmotor data sheets: 0.3-3 deg (precision to low-cost classes), "
+             "at most 3 deg = 0.052 rad")
+_SRC_NOISE = ("an incremental optical encoder has no analogue noise; electrical and mechanical jitter of "
+              "at most about one count of the 99 000 counts per revolution, 2 pi / 99 000 = 6.3e-5 rad")
+
+# The drive train of the ParallelRobot FMU (friction and play at each actuated joint), when the
+# FMU declares it; the motor-side friction terms of DCMotors otherwise.
+PLANT_PARAMS = [
+    Param("coulomb1", "plant", "friction_coulomb1", "N.m", 1e-3, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
+    Param("coulomb2", "plant", "friction_coulomb2", "N.m", 1e-3, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
+    Param("viscous1", "plant", "friction_viscous1", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
+    Param("viscous2", "plant", "friction_viscous2", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
+    Param("play1", "plant", "backlash1", "rad", 1e-5, 0.1, (0.0, 0.052), 0.005, _SRC_PLAY),
+    Param("play2", "plant", "backlash2", "rad", 1e-5, 0.1, (0.0, 0.052), 0.005, _SRC_PLAY),
+]
+MOTOR_PARAMS = [
+    Param("coulomb1", "motor", "Fc1", "N.m", 1e-3, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
+    Param("coulomb2", "motor", "Fc2", "N.m", 1e-3, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
+    Param("viscous1", "motor", "b1", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
+    Param("viscous2", "motor", "b2", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
+]
+NOISE = Param("noise", "controller", "encoder_noise", "rad", 1e-6, 1e-2, (0.0, 6.3e-5), 2e-5, _SRC_NOISE)
+ALL_PARAMS = {p.key + ("@plant" if p.role == "plant" else ""): p for p in PLANT_PARAMS}
+ALL_PARAMS.update({p.key + ("@motor" if p.role == "motor" else ""): p for p in MOTOR_PARAMS})
+ALL_PARAMS["noise"] = NOISE
+
+DELAY_VAR = "computation_delay"
+DELAYS = (0, 1, 2, 3, 4)     # samples of 0.8 ms: 0-3.2 ms of computation time
+DELAY_START = 1              # the FMUs' default (docs/control.md section 8a)
+SRC_DELAY = ("the thesis: the adaptive laws 'need much more time to calculate'; the FMUs' default is one "
+             "sample (0.8 ms), the controller's data path allows 0..10")
+
+
+def default_param_set(plant_fmu) -> list[Param]:
+    """The drive train of the plant FMU when it declares friction and play, else the motor's friction."""
+    if plant_fmu.has("friction_coulomb1") and plant_fmu.has("backlash1"):
+        return PLANT_PARAMS + [NOISE]
+    if plant_fmu.has("friction_coulomb1"):
+        return PLANT_PARAMS[:4] + [NOISE]
+    return MOTOR_PARAMS + [NOISE]
+
+
+def params_by_keys(keys: list[str]) -> list[Param]:
+    out = []
+    for k in keys:
+        if k not in ALL_PARAMS:
+            raise SystemExit(f"--params: unknown parameter '{k}' (known: {', '.join(ALL_PARAMS)})")
+        out.append(ALL_PARAMS[k])
+    return out
+
+
+# -- the cells ------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Cell:
+    """One run of the closed loop and the thesis's values it is compared with."""
+    id: str
+    table: str          # the per-joint table: 5-1, 5-3, 5-5, 5-7, 5-9
+    row: str            # the thesis's row key ("0.15/100", "Line/0", "Downward/100")
+    law: str
+    task: str
+    radius: float | None = None
+    frequency: float | None = None
+    load: int = 0
+
+    def measured(self) -> list[float]:
+        """The thesis's values compared with this run: (q1, q2) norms, or for the set point
+        (q1 D, q2 D) of the row's movement."""
+        i = C.LAWS.index(self.law)
+        row = TABLES[self.table][self.row]
+        return [row[i], row[4 + i]]
+
+
+CIRCLE_TABLE = {0.05: "5-3", 0.1: "5-5", 0.2: "5-7"}
+HELD_OUT = ("5-1", "5-3", "5-7", "5-9")
+FIT_TABLE = "5-5"
+
+
+def table_cells(table: str, laws=C.LAWS, radii=C.RADII, loads=C.LOADS) -> list[Cell]:
+    """The runs behind one of the thesis's per-joint tables (rows the thesis lacks are skipped)."""
+    out = []
+    if table in ("5-3", "5-5", "5-7"):
+        f = {v: k for k, v in CIRCLE_TABLE.items()}[table]
+        for law in laws:
+            for r in radii:
+                for load in loads:
+                    row = f"{r:g}/{load}"
+                    if row in TABLES[table]:
+                        out.append(Cell(f"{table}/{law}/{row}", table, row, law, "circle", r, f, load))
+    elif table == "5-9":
+        for law in laws:
+            for task in ("line", "square"):
+                for load in (0, 100):
+                    row = f"{task.capitalize()}/{load}"
+                    out.append(Cell(f"5-9/{law}/{row}", "5-9", row, law, task, None, None, load))
+    elif table == "5-1":
+        # one set-point run gives both rows (Downward and Upward) of its load
+        for law in laws:
+            for load in (0, 100):
+                for mv in ("Downward", "Upward"):
+                    out.append(Cell(f"5-1/{law}/{mv}/{load}", "5-1", f"{mv}/{load}", law, "setpoint", None, None, load))
+    else:
+        raise ValueError(f"no cells for table {table}")
+    return out
+
+
+def run_id(cell: Cell) -> str:
+    """Cells sharing one simulation (the set point's two movements) share the run id."""
+    if cell.task == "setpoint":
+        return f"5-1/{cell.law}/setpoint/{cell.load}"
+    return cell.id
+
+
+def noise_seed(seed: int) -> int:
+    """The noise seed of every run of a calibration with `seed`: one noise sequence for all runs and
+    evaluations (common random numbers), so that the twin preset with this seed reproduces every
+    cell."""
+    return int(seed) % 2_147_483_647
+
+
+def case_for(cell: Cell, values: dict, delay: int, seed: int, formulation: str, base_param=()) -> dict:
+    """The case dictionary (fivebar.cases) of a cell with the parameter values {Param: value}."""
+    param = list(base_param) + [f"{p.arg}={v!r}" for p, v in values.items()]
+    param += [f"controller.{DELAY_VAR}={int(delay)}", f"controller.noise_seed={noise_seed(seed)}"]
+    if cell.task == "setpoint":
+        return C.case(run_id(cell), cell.law, "setpoint", load=cell.load,
+                      settings=dict(C.SET_POINT_EXP, switch_time=C.SWITCH), duration=2 * C.SWITCH,
+                      formulation=formulation, param=param, kind="setpoint")
+    return C.case(run_id(cell), cell.law, cell.task, cell.radius, cell.frequency, cell.load,
+                  settings=C.TRACKING_EXP, formulation=formulation, param=param)
+
+
+def values_of(cell: Cell, result: dict) -> list[float] | None:
+    """Our values of a cell from its run's result (None when the run failed)."""
+    if "error" in result:
+        return None
+    if cell.task == "setpoint":
+        mv = "D" if cell.row.startswith("Downward") else "U"
+        return [abs(x) for x in result["steady"][mv]]
+    n = result["norms"]
+    return [n["norm_q1_deg"], n["norm_q2_deg"]]
+
+
+# -- the model evaluations ------------------------------------------------------------------------
+
+class Evaluator:
+    """Runs batches of (cells, parameter values, delay) through fivebar.dist.run_cases and keeps
+    count of runs, simulated seconds and wall time."""
+
+    def __init__(self, params: list[Param], formulation="ode", seed=0, serial=False, client=None,
+                 progress=True, log=print):
+        self.params, self.formulation, self.seed = params, formulation, seed
+        self.serial, self.client, self.progress, self.log = serial, client, progress, log
+        self.runs = 0
+        self.sim_s = 0.0
+        self.wall_s = 0.0
+        self.failures = []
+
+    def values(self, x_log: np.ndarray) -> dict:
+        return {p: float(math.exp(v)) for p, v in zip(self.params, x_log)}
+
+    def batch(self, jobs: list[tuple[list[Cell], dict, int]], desc="runs") -> list[dict]:
+        """jobs: [(cells, {Param: value}, delay)] -> per job {cell id: [our values] or None}."""
+        from .dist import run_cases
+        cases, index = [], []
+        for j, (cells, vals, delay) in enumerate(jobs):
+            seen = {}
+            for c in cells:
+                rid = run_id(c)
+                if rid not in seen:
+                    seen[rid] = len(cases)
+                    cases.append(dict(case_for(c, vals, delay, self.seed, self.formulation), id=f"{j}:{rid}"))
+                index.append((j, c, seen[rid]))
+        t0 = time.perf_counter()
+        results, _info = run_cases(cases, serial=self.serial, progress=self.progress, desc=desc, client=self.client)
+        self.wall_s += time.perf_counter() - t0
+        self.runs += len(cases)
+        self.sim_s += sum(r["duration"] for r in results)
+        out = [dict() for _ in jobs]
+        for j, c, k in index:
+            v = values_of(c, results[k])
+            if v is None:
+                self.failures.append(f"{c.id} ({results[k]['error'][:300]})")
+            out[j][c.id] = v
+        return out
+
+
+# A failed run (the robot driven into a singularity by an unstable parameter set) is a residual of
+# this size per value: ln(20), twenty times off, larger than any residual of a run that works.
+FAILED_RESIDUAL = math.log(20.0)
+
+
+def thesis_values(cells: list[Cell]) -> dict:
+    """{cell id: the thesis's values} (the "measured" values of a fit against the thesis)."""
+    return {c.id: c.measured() for c in cells}
+
+
+def synthetic_values(ev: Evaluator, cells: list[Cell], truth: dict, delay: int, scatter: float, seed: int) -> dict:
+    """"Measured" values of a robot with known parameters: the model's own with `truth` and `delay`
+    (its noise realisation is ev's seed, another one than the fit's), each value multiplied by
+    exp(N(0, scatter^2)) (the trial-to-trial scatter of an experiment; seeded)."""
+    out = ev.batch([(cells, truth, delay)], desc="synthetic tables")[0]
+    bad = [k for k, v in out.items() if v is None]
+    if bad:
+        raise ValueError(f"synthetic tables: the runs of {bad[:3]} failed with the true parameters: {ev.failures[:2]}")
+    rng = np.random.default_rng(seed)
+    return {c.id: [float(x * math.exp(scatter * rng.standard_normal())) for x in out[c.id]] for c in cells}
+
+
+def residuals(cells: list[Cell], ours: dict, meas: dict) -> np.ndarray:
+    r = []
+    for c in cells:
+        v = ours.get(c.id)
+        for k, m in enumerate(meas[c.id]):
+            r.append(FAILED_RESIDUAL if v is None or not (v[k] > 0) else math.log(v[k] / m))
+    return np.array(r)
+
+
+class Objective:
+    """The residual vector of the fit cells as a function of x = ln(parameters), at a fixed delay,
+    with a cache (least_squares asks for f and J at the same points)."""
+
+    def __init__(self, ev: Evaluator, cells: list[Cell], meas: dict, delay: int, fd_step=0.05, log=print):
+        self.ev, self.cells, self.meas, self.delay, self.h, self.log = ev, cells, meas, delay, fd_step, log
+        self.cache: dict[tuple, np.ndarray] = {}
+        self.history: list[dict] = []
+        self.lo = np.array([math.log(p.lo) for p in ev.params])
+        self.hi = np.array([math.log(p.hi) for p in ev.params])
+
+    def _key(self, x):
+        return tuple(np.round(np.asarray(x, dtype=float), 12))
+
+    def many(self, xs: list[np.ndarray], desc="evaluations") -> list[np.ndarray]:
+        todo = [x for x in xs if self._key(x) not in self.cache]
+        uniq = {self._key(x): x for x in todo}
+        if uniq:
+            outs = self.ev.batch([(self.cells, self.ev.values(x), self.delay) for x in uniq.values()], desc=desc)
+            for (k, x), o in zip(uniq.items(), outs):
+                r = residuals(self.cells, o, self.meas)
+                self.cache[k] = r
+                self.history.append({"x": [float(v) for v in x], "delay": self.delay, "cost": float(0.5 * r @ r)})
+        return [self.cache[self._key(x)] for x in xs]
+
+    def fun(self, x):
+        r = self.many([x], desc="f")[0]
+        self.log(f"[calibrate]   d = {self.delay}, cost {0.5 * r @ r:.4f}, rms log error {np.sqrt(np.mean(r * r)):.4f}: "
+                 + ", ".join(f"{p.key} {math.exp(v):.4g}" for p, v in zip(self.ev.params, x)))
+        return r
+
+    def steps(self, x):
+        """Forward steps of h in each log parameter, backward where the upper bound is near."""
+        out = []
+        for i in range(len(x)):
+            h = self.h if x[i] + self.h <= self.hi[i] else -self.h
+            xi = np.array(x, dtype=float)
+            xi[i] += h
+            out.append((xi, h))
+        return out
+
+    def jac(self, x):
+        f0 = self.many([x])[0]
+        st_ = self.steps(x)
+        fs = self.many([xi for xi, _ in st_], desc="J")
+        return np.column_stack([(f - f0) / h for f, (_, h) in zip(fs, st_)])
+
+
+def covariance(J: np.ndarray, r: np.ndarray, n_params: int):
+    """s^2 (J^T J)^-1 with s^2 = |r|^2 / (m - n); the pseudo-inverse with the directions the data
+    do not determine (singular values below 1e-8 of the largest) reported."""
+    m = len(r)
+    s2 = float(r @ r) / max(m - n_params, 1)
+    U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    keep = sv > 1e-8 * sv.max() if sv.size and sv.max() > 0 else np.zeros_like(sv, dtype=bool)
+    inv = (Vt[keep].T / sv[keep] ** 2) @ Vt[keep]
+    return s2 * inv, s2, [float(s) for s in sv], int((~keep).sum())
+
+
+def linearised_bootstrap(J: np.ndarray, r: np.ndarray, rows_per_cell: int, n_boot: int, seed: int):
+    """Parameter deviations dx of the resamples: cells drawn with replacement, one Gauss-Newton step
+    dx = -lstsq(J_b, r_b) from the optimum each, less the step of the full data."""
+    rng = np.random.default_rng(seed)
+    ncell = len(r) // rows_per_cell
+    # the full data's own step (not 0 when the optimizer stopped on its budget or at a bound) is
+    # subtracted: the resamples measure the spread, not the distance to a better optimum
+    full, *_ = np.linalg.lstsq(J, r, rcond=None)
+    out = []
+    for _ in range(n_boot):
+        pick = rng.integers(0, ncell, ncell)
+        rows = (pick[:, None] * rows_per_cell + np.arange(rows_per_cell)).ravel()
+        dx, *_ = np.linalg.lstsq(J[rows], r[rows], rcond=None)
+        out.append(full - dx)
+    return np.array(out)
+
+
+@contextlib.contextmanager
+def local_client(workers: int, scheduler: str | None = None):
+    """One Dask client for all evaluations of a calibration: a LocalCluster of `workers`
+    processes, or an existing scheduler."""
+    import logging
+    from dask.distributed import Client, LocalCluster
+    if scheduler:
+        from .dist import _package_zip
+        client = Client(scheduler)
+        client.upload_file(_package_zip())
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           silence_logs=logging.CRITICAL)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        for name in list(logging.root.manager.loggerDict):
+            if name.startswith("distributed"):
+                logging.getLogger(name).setLevel(logging.CRITICAL)
+        client.close()
+        cluster.close()
+
+
+def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2, max_nfev=12, delays=DELAYS,
+        fd_step=0.05, n_boot=400, log=print) -> dict:
+    """The calibration: Sobol screening at the start delay, least_squares from the best n_starts
+    points, the delay profile at the optimum (and a refit at the best delay when it differs),
+    intervals. Returns a JSON-able dict."""
+    from scipy.optimize import least_squares
+    from scipy.stats import qmc
+
+    t0 = time.perf_counter()
+    params = ev.params
+    n = len(params)
+    obj = Objective(ev, cells, meas, DELAY_START, fd_step, log)
+    # the documented start point and a seeded Sobol sample of the log box
+    x_doc = np.log([p.start for p in params])
+    sob = qmc.Sobol(n, scramble=True, seed=ev.seed).random(max(n_screen, 1))
+    xs = [x_doc] + [obj.lo + u * (obj.hi - obj.lo) for u in sob[:n_screen]]
+    log(f"[calibrate] screening {len(xs)} points ({len(xs) * len(cells)} values) at delay {DELAY_START}")
+    rs = obj.many(xs, desc="screening")
+    costs = [float(0.5 * r @ r) for r in rs]
+    order = list(np.argsort(costs))
+    screening = [{"x": [float(v) for v in xs[i]], "cost": costs[i]} for i in range(len(xs))]
+    starts = [xs[i] for i in order[:n_starts]]
+    runs = []
+    for k, x0 in enumerate(starts):
+        log(f"[calibrate] start {k + 1}/{len(starts)} (screening cost {costs[order[k]]:.4f})")
+        res = least_squares(obj.fun, x0, jac=obj.jac, bounds=(obj.lo, obj.hi), method="trf", x_scale=1.0,
+                            max_nfev=max_nfev, xtol=1e-3, ftol=1e-4, gtol=1e-6)
+        runs.append({"start": [float(v) for v in x0], "x": [float(v) for v in res.x], "cost": float(res.cost),
+                     "nfev": int(res.nfev), "njev": int(res.njev or 0), "status": int(res.status),
+                     "message": str(res.message), "delay": DELAY_START})
+        log(f"[calibrate]   -> cost {res.cost:.4f} after {res.nfev} f / {res.njev} J evaluations ({res.message})")
+    best = min(runs, key=lambda r: r["cost"])
+    x_best, d_best = np.array(best["x"]), DELAY_START
+    # the delay profile at the continuous optimum
+    log(f"[calibrate] delay profile d = {list(delays)} at the optimum")
+    prof_out = ev.batch([(cells, ev.values(x_best), d) for d in delays], desc="delay profile")
+    profile = {int(d): float(0.5 * np.sum(residuals(cells, o, meas) ** 2)) for d, o in zip(delays, prof_out)}
+    d_min = min(profile, key=profile.get)
+    if d_min != DELAY_START and profile[d_min] < best["cost"] - 1e-9:
+        log(f"[calibrate] delay {d_min} fits better ({profile[d_min]:.4f} < {best['cost']:.4f}): refit there")
+        obj2 = Objective(ev, cells, meas, d_min, fd_step, log)
+        res = least_squares(obj2.fun, x_best, jac=obj2.jac, bounds=(obj2.lo, obj2.hi), method="trf", x_scale=1.0,
+                            max_nfev=max_nfev, xtol=1e-3, ftol=1e-4, gtol=1e-6)
+        runs.append({"start": [float(v) for v in x_best], "x": [float(v) for v in res.x], "cost": float(res.cost),
+                     "nfev": int(res.nfev), "njev": int(res.njev or 0), "status": int(res.status),
+                     "message": str(res.message), "delay": d_min})
+        if res.cost < best["cost"]:
+            best, x_best, d_best, obj = runs[-1], np.array(res.x), d_min, obj2
+    # intervals at the optimum
+    r = obj.many([x_best])[0]
+    J = obj.jac(x_best)
+    cov, s2, sv, n_null = covariance(J, r, n)
+    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    boot = linearised_bootstrap(J, r, 2, n_boot, ev.seed)
+    z = 1.959964
+    fitted = []
+    for i, p in enumerate(params):
+        b = x_best[i] + boot[:, i]
+        at_bound = bool(x_best[i] <= obj.lo[i] + 1e-3 or x_best[i] >= obj.hi[i] - 1e-3)
+        fitted.append({
+            "key": p.key, "role": p.role, "var": p.var, "unit": p.unit, "value": float(math.exp(x_best[i])),
+            "ci_jacobian": [float(math.exp(x_best[i] - z * sd[i])), float(math.exp(x_best[i] + z * sd[i]))],
+            "sd_log": float(sd[i]),
+            "ci_bootstrap": [float(math.exp(np.percentile(b, 2.5))), float(math.exp(np.percentile(b, 97.5)))],
+            "bounds": [p.lo, p.hi], "plausible": list(p.plausible), "start": p.start, "source": p.source,
+            "at_bound": at_bound,
+            "plausible_ok": bool(p.plausible[0] <= math.exp(x_best[i]) <= p.plausible[1]),
+        })
+    # delay "interval": the delays whose profile cost is within the chi-square(1) 95 % threshold
+    thr = profile[d_best] + 0.5 * 3.841 * s2
+    return {
+        "params": fitted,
+        "delay": {"value": int(d_best), "profile": {str(k): v for k, v in profile.items()},
+                  "ci": [int(d) for d in sorted(profile) if profile[d] <= thr], "source": SRC_DELAY},
+        "cost": float(0.5 * r @ r), "rms_log_error": float(np.sqrt(np.mean(r * r))), "s2": s2,
+        "n_residuals": int(len(r)), "n_params": n + 1, "singular_values": sv, "n_unidentified": n_null,
+        "screening": screening, "starts": runs, "x_log": [float(v) for v in x_best],
+        "history": obj.history if obj is not None else [],
+        "fit_wall_s": time.perf_counter() - t0,
+    }
+
+
+# -- predictions and their statistics -------------------------------------------------------------
+
+def predictions(ev: Evaluator, cells: list[Cell], values: dict, delay: int, meas: dict | None = None,
+                desc="predictions") -> dict:
+    """{table: {cell id: {"row", "law", "ours": [q1, q2] or None, "thesis": [q1, q2]}}} (meas: the
+    "measured" values, default the thesis's)."""
+    meas = meas or thesis_values(cells)
+    out = ev.batch([(cells, values, delay)], desc=desc)[0]
+    res = {}
+    for c in cells:
+        res.setdefault(c.table, {})[c.id] = {"row": c.row, "law": c.law, "ours": out[c.id], "thesis": meas[c.id]}
+    return res
+
+
+def table_stats(table: str, cells: dict) -> dict:
+    """Median and worst relative error |ours/thesis - 1|, ratio median, and the ordering of
+    neighbouring radii and loads reproduced (per law and joint)."""
+    rel, ratio = [], []
+    for v in cells.values():
+        if v["ours"] is None:
+            continue
+        for o, m in zip(v["ours"], v["thesis"]):
+            rel.append(abs(o / m - 1.0))
+            ratio.append(o / m)
+    by = {(v["law"], v["row"]): v for v in cells.values()}
+    rows = sorted({v["row"] for v in cells.values()})
+    agree = total = 0
+    for (law, row), v in by.items():
+        for nb in _neighbours(table, row, rows):
+            w = by.get((law, nb))
+            if w is None or v["ours"] is None or w["ours"] is None:
+                continue
+            for j in (0, 1):
+                dt = w["thesis"][j] - v["thesis"][j]
+                do = w["ours"][j] - v["ours"][j]
+                if dt == 0:
+                    continue
+                total += 1
+                agree += (dt > 0) == (do > 0)
+    return {"n": len(rel), "median_rel_error": st.median(rel) if rel else float("nan"),
+            "worst_rel_error": max(rel) if rel else float("nan"),
+            "median_ratio": st.median(ratio) if ratio else float("nan"),
+            "order_agree": agree, "order_pairs": total,
+            "order_fraction": agree / total if total else float("nan"),
+            "failed": sum(v["ours"] is None for v in cells.values())}
+
+
+def _neighbours(table: str, row: str, rows: list[str]) -> list[str]:
+    """The next radius (same load) and the next load (same radius, trajectory or movement) among
+    the rows present."""
+    a, b = row.split("/")
+    if table in ("5-3", "5-5", "5-7"):
+        radii = sorted({float(x.split("/")[0]) for x in rows if x.split("/")[1] == b})
+        loads = sorted({int(x.split("/")[1]) for x in rows if x.split("/")[0] == a})
+        r, load = float(a), int(b)
+        out = []
+        i, j = radii.index(r), loads.index(load)
+        if i + 1 < len(radii):
+            out.append(f"{radii[i + 1]:g}/{load}")
+        if j + 1 < len(loads):
+            out.append(f"{r:g}/{loads[j + 1]}")
+        return out
+    return [f"{a}/100"] if b == "0" and f"{a}/100" in rows else []
+
+
+def averages(cells: dict) -> dict:
+    """{row: {law: (ours average or None, thesis average of the two joints)}}."""
+    out = {}
+    for v in cells.values():
+        o = None if v["ours"] is None else 0.5 * (v["ours"][0] + v["ours"][1])
+        out.setdefault(v["row"], {})[v["law"]] = (o, 0.5 * (v["thesis"][0] + v["thesis"][1]))
+    return out
+
+
+def qualitative(pred: dict) -> dict:
+    """Adaptive vs non-adaptive at r = 0.2 m, f = 0.2 Hz, 100 g (Table 5-7/5-8), and how often the
+    average norm grows from one load to the next (circle tables), ours and the thesis's."""
+    out = {}
+    t = pred.get("5-7", {})
+    av = averages(t).get("0.2/100", {})
+    for a, b in (("ABS", "BS"), ("APD", "PD")):
+        if a in av and b in av and av[a][0] is not None and av[b][0] is not None:
+            out[f"{a}<{b}@0.2/100,0.2Hz"] = {"ours": [av[a][0], av[b][0]], "thesis": [av[a][1], av[b][1]],
+                                            "ours_adaptive_better": av[a][0] < av[b][0],
+                                            "thesis_adaptive_better": av[a][1] < av[b][1]}
+    grow = {}
+    for tab in ("5-3", "5-5", "5-7"):
+        if tab not in pred:
+            continue
+        avg = averages(pred[tab])
+        go = gt = n = 0
+        for row, laws in avg.items():
+            r, load = row.split("/")
+            loads = sorted({int(x.split("/")[1]) for x in avg if x.split("/")[0] == r})
+            j = loads.index(int(load))
+            if j + 1 >= len(loads):
+                continue
+            nxt = avg.get(f"{r}/{loads[j + 1]}")
+            if not nxt:
+                continue
+            for law, (o, m) in laws.items():
+                if law in nxt and o is not None and nxt[law][0] is not None:
+                    n += 1
+                    go += nxt[law][0] > o
+                    gt += nxt[law][1] > m
+        grow[tab] = {"ours": go, "thesis": gt, "pairs": n}
+    out["load_growth"] = grow
+    return out
+
+
+def provenance() -> dict:
+    import platform
+    import subprocess
+    from .fmu import ROOT
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                                check=True).stdout.strip()
+    except Exception:
+        commit = "unknown"
+    return {"commit": commit, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "machine": platform.node(), "python": sys.version.split()[0]}
+
+
+def asdict_param(p: Param) -> dict:
+    return asdict(p)
