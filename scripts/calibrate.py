@@ -35,7 +35,7 @@ FIGS = ROOT / "docs" / "figures" / "calibration"
 
 QUICK = {"laws": ["ABS", "PD"], "radii": [0.05, 0.2], "loads": [0, 261], "n_screen": 4, "n_starts": 1,
          "max_nfev": 5, "delays": [1, 2], "n_boot": 100}
-FULL = {"laws": C.LAWS, "radii": C.RADII, "loads": C.LOADS, "n_screen": 8, "n_starts": 2, "max_nfev": 10,
+FULL = {"laws": C.LAWS, "radii": C.RADII, "loads": C.LOADS, "n_screen": 8, "n_starts": 2, "max_nfev": 8,
         "delays": list(K.DELAYS), "n_boot": 400}
 
 
@@ -183,7 +183,7 @@ def main(argv=None) -> int:
         jpath.parent.mkdir(parents=True, exist_ok=True)
         jpath.write_text(json.dumps(data, indent=1, sort_keys=True, default=_json_default) + "\n")
         print(f"[calibrate] wrote {jpath}")
-        if official:
+        if official and jpath == JSON:
             for f in write_twin_ssv(data):
                 print(f"[calibrate] wrote {f}")
     data = json.loads(jpath.read_text())

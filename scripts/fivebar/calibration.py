@@ -70,16 +70,16 @@ _SRC_NOISE = ("an incremental optical encoder has no analogue noise; electrical 
 # The drive train of the ParallelRobot FMU (friction and play at each actuated joint), when the
 # FMU declares it; the motor-side friction terms of DCMotors otherwise.
 PLANT_PARAMS = [
-    Param("coulomb1", "plant", "friction_coulomb1", "N.m", 1e-3, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
-    Param("coulomb2", "plant", "friction_coulomb2", "N.m", 1e-3, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
+    Param("coulomb1", "plant", "friction_coulomb1", "N.m", 1e-2, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
+    Param("coulomb2", "plant", "friction_coulomb2", "N.m", 1e-2, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
     Param("viscous1", "plant", "friction_viscous1", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
     Param("viscous2", "plant", "friction_viscous2", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
     Param("play1", "plant", "backlash1", "rad", 1e-5, 0.1, (0.0, 0.052), 0.005, _SRC_PLAY),
     Param("play2", "plant", "backlash2", "rad", 1e-5, 0.1, (0.0, 0.052), 0.005, _SRC_PLAY),
 ]
 MOTOR_PARAMS = [
-    Param("coulomb1", "motor", "Fc1", "N.m", 1e-3, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
-    Param("coulomb2", "motor", "Fc2", "N.m", 1e-3, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
+    Param("coulomb1", "motor", "Fc1", "N.m", 1e-2, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
+    Param("coulomb2", "motor", "Fc2", "N.m", 1e-2, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
     Param("viscous1", "motor", "b1", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
     Param("viscous2", "motor", "b2", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
 ]
@@ -282,10 +282,18 @@ def residuals(cells: list[Cell], ours: dict, meas: dict) -> np.ndarray:
 
 class Objective:
     """The residual vector of the fit cells as a function of x = ln(parameters), at a fixed delay,
-    with a cache (least_squares asks for f and J at the same points)."""
+    with a cache (least_squares asks for f and J at the same points).
 
-    def __init__(self, ev: Evaluator, cells: list[Cell], meas: dict, delay: int, fd_step=0.05, log=print):
+    The Jacobian is a forward-difference one (all columns as one parallel batch) at the start and
+    then every `refresh`-th request; in between it is Broyden's rank-one update of the previous one
+    along the step just taken (J += (df - J dx) dx^T / dx^T dx), which costs no run. The intervals
+    use a fresh forward-difference Jacobian (Objective.fd_jac)."""
+
+    def __init__(self, ev: Evaluator, cells: list[Cell], meas: dict, delay: int, fd_step=0.05, log=print,
+                 refresh=3):
         self.ev, self.cells, self.meas, self.delay, self.h, self.log = ev, cells, meas, delay, fd_step, log
+        self.refresh = refresh
+        self._last = None   # (x, f, J, requests since the last full Jacobian)
         self.cache: dict[tuple, np.ndarray] = {}
         self.history: list[dict] = []
         self.lo = np.array([math.log(p.lo) for p in ev.params])
@@ -321,11 +329,25 @@ class Objective:
             out.append((xi, h))
         return out
 
-    def jac(self, x):
+    def fd_jac(self, x):
         f0 = self.many([x])[0]
         st_ = self.steps(x)
         fs = self.many([xi for xi, _ in st_], desc="J")
         return np.column_stack([(f - f0) / h for f, (_, h) in zip(fs, st_)])
+
+    def jac(self, x):
+        x = np.asarray(x, dtype=float)
+        f = self.many([x])[0]
+        if self._last is not None and self._last[3] + 1 < self.refresh:
+            x0, f0, J0, n = self._last
+            dx = x - x0
+            if dx @ dx > 0:
+                J = J0 + np.outer(f - f0 - J0 @ dx, dx) / (dx @ dx)
+                self._last = (x, f, J, n + 1)
+                return J
+        J = self.fd_jac(x)
+        self._last = (x, f, J, 0)
+        return J
 
 
 def covariance(J: np.ndarray, r: np.ndarray, n_params: int):
@@ -426,7 +448,7 @@ def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2,
         log(f"[calibrate] delay {d_min} fits better ({profile[d_min]:.4f} < {best['cost']:.4f}): refit there")
         obj2 = Objective(ev, cells, meas, d_min, fd_step, log)
         res = least_squares(obj2.fun, x_best, jac=obj2.jac, bounds=(obj2.lo, obj2.hi), method="trf", x_scale=1.0,
-                            max_nfev=max_nfev, xtol=1e-3, ftol=1e-4, gtol=1e-6)
+                            max_nfev=max(3, max_nfev // 2), xtol=1e-3, ftol=1e-4, gtol=1e-6)
         runs.append({"start": [float(v) for v in x_best], "x": [float(v) for v in res.x], "cost": float(res.cost),
                      "nfev": int(res.nfev), "njev": int(res.njev or 0), "status": int(res.status),
                      "message": str(res.message), "delay": d_min})
@@ -434,7 +456,7 @@ def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2,
             best, x_best, d_best, obj = runs[-1], np.array(res.x), d_min, obj2
     # intervals at the optimum
     r = obj.many([x_best])[0]
-    J = obj.jac(x_best)
+    J = obj.fd_jac(x_best)
     cov, s2, sv, n_null = covariance(J, r, n)
     sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     boot = linearised_bootstrap(J, r, 2, n_boot, ev.seed)

@@ -1,0 +1,101 @@
+"""The calibration (scripts/calibrate.py, fivebar.calibration): it recovers known parameters from
+synthetic tables within its reported intervals; docs/calibration.md is what the committed JSON
+renders to; the twin preset reproduces the documented numbers."""
+
+import json
+import math
+import sys
+
+import pytest
+
+from conftest import SCRIPTS, require_fmus
+from fivebar import calibration as K
+from fivebar.fmu import ROOT
+from fivebar.loop import ClosedLoop
+
+DOC = ROOT / "docs" / "calibration.md"
+JSON = ROOT / "docs" / "calibration.json"
+
+
+def _recovery_params():
+    """Friction per joint of the plant's drive train, and its play when the plant has one (the
+    motor's friction when the plant has no drive train)."""
+    plant = ClosedLoop("ABS").plant
+    if plant.has("friction_coulomb1") and plant.has("backlash1"):
+        return (K.params_by_keys(["coulomb1@plant", "coulomb2@plant", "play1@plant"]),
+                {"coulomb1": 1.5, "coulomb2": 2.5, "play1": 0.01})
+    if plant.has("friction_coulomb1"):
+        return K.params_by_keys(["coulomb1@plant", "coulomb2@plant"]), {"coulomb1": 1.5, "coulomb2": 2.5}
+    return K.params_by_keys(["coulomb1@motor", "coulomb2@motor"]), {"coulomb1": 1.5, "coulomb2": 2.5}
+
+
+def test_fit_recovers_known_parameters_within_its_intervals():
+    """Synthetic "measured" norms of a robot with known friction (and play) and a computation delay
+    of 2 samples, with another noise realisation and a 3 % trial-to-trial scatter; the fit from the
+    Sobol screening recovers every parameter inside its 95 % interval, and the intervals are narrow
+    enough to mean something."""
+    require_fmus()
+    params, truth_by_key = _recovery_params()
+    truth = {p: truth_by_key[p.key] for p in params}
+    cells = K.table_cells("5-5", laws=["ABS"], radii=[0.05], loads=[0, 261])
+    gen = K.Evaluator(params, seed=5, serial=True, progress=False, log=lambda *_: None)
+    meas = K.synthetic_values(gen, cells, truth, 2, 0.03, seed=6)
+    ev = K.Evaluator(params, seed=4, serial=True, progress=False, log=lambda *_: None)
+    res = K.fit(ev, cells, meas, n_screen=8, n_starts=1, max_nfev=6, delays=(1, 2), n_boot=50,
+                log=lambda *_: None)
+    assert res["cost"] < min(x["cost"] for x in res["screening"]), "the optimizer did not improve on the screening"
+    for p in res["params"]:
+        lo, hi = p["ci_jacobian"]
+        t = truth_by_key[p["key"]]
+        assert lo <= t <= hi, f"{p['key']}: true {t} outside the fitted interval [{lo}, {hi}] (fit {p['value']})"
+        assert hi / lo < 5.0, f"{p['key']}: interval [{lo}, {hi}] too wide to test anything"
+    assert 2 in res["delay"]["ci"], res["delay"]
+
+
+def test_document_is_the_rendering_of_the_committed_json(tmp_path):
+    """docs/calibration.md regenerates from docs/calibration.json byte for byte."""
+    from fivebar.calibration_report import render
+    data = json.loads(JSON.read_text())
+    doc = tmp_path / "docs" / "calibration.md"
+    text = render(data, doc, tmp_path / "docs" / "figures" / "calibration")
+    assert text == DOC.read_text(), "docs/calibration.md is not the rendering of docs/calibration.json: " \
+                                    "run scripts/calibrate.py --render"
+    for t in data["predictions"]:
+        assert (tmp_path / "docs" / "figures" / "calibration" / f"calibration_{t}.png").stat().st_size > 1000
+
+
+def _cosim(argv):
+    sys.path.insert(0, str(SCRIPTS))
+    try:
+        import cosim
+    finally:
+        sys.path.remove(str(SCRIPTS))
+    return cosim.run(cosim.build_parser().parse_args(argv))
+
+
+@pytest.mark.parametrize("table,law,row", [("5-5", "ABS", "0.15/100"), ("5-7", "PD", "0.05/0")])
+def test_twin_preset_reproduces_the_documented_cells(tmp_path, table, law, row):
+    """scripts/cosim.py --twin gives the norms docs/calibration.json (and so docs/calibration.md)
+    reports for the calibrated robot, bit for bit."""
+    require_fmus()
+    data = json.loads(JSON.read_text())
+    cell = data["predictions"][table][f"{table}/{law}/{row}"]
+    r, load = row.split("/")
+    f = {"5-3": 0.05, "5-5": 0.1, "5-7": 0.2}[table]
+    out = _cosim(["--twin", "--controller", law, "--task", "circle", "--radius", r, "--frequency", str(f),
+                  "--load", load, "--out", str(tmp_path), "--no-plots", "--no-progress"])
+    got = [out["norms"]["norm_q1_deg"], out["norms"]["norm_q2_deg"]]
+    assert got == cell["ours"], f"{table} {law} {row}: twin {got}, documented {cell['ours']}"
+    # and the document shows these numbers
+    assert f"{cell['ours'][0]:.3f}" in DOC.read_text()
+
+
+def test_twin_parameter_set_carries_the_fitted_values():
+    """ssp/parameters/twin.*.ssv hold the preset's values (test_ssp checks they are regenerated)."""
+    from fivebar.ssp import SSP_SRC, _ssv_values
+    data = json.loads(JSON.read_text())
+    files = {"plant": "twin.robot.ssv", "motor": "twin.motor.ssv", "controller": "twin.controller_ABS.ssv"}
+    for role, vals in data["twin"]["values"].items():
+        got = _ssv_values(SSP_SRC / "parameters" / files[role]) if vals else {}
+        for k, v in vals.items():
+            assert math.isclose(float(got[k]), float(v), rel_tol=0, abs_tol=0), (role, k, got.get(k), v)
