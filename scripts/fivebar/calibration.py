@@ -104,6 +104,12 @@ def default_param_set(plant_fmu) -> list[Param]:
     return MOTOR_PARAMS + [NOISE]
 
 
+def plausible_bounds(p: Param) -> Param:
+    """p with its fit bounds narrowed to the plausible range (a zero lower end keeps p.lo: ln 0)."""
+    from dataclasses import replace
+    return replace(p, lo=max(p.lo, p.plausible[0]), hi=min(p.hi, p.plausible[1]))
+
+
 def params_by_keys(keys: list[str]) -> list[Param]:
     out = []
     for k in keys:

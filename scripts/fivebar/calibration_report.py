@@ -112,9 +112,10 @@ def render(data: dict, doc: Path, figs: Path) -> str:
     w("## Summary\n")
     w(f"* Fitted: {', '.join(p['key'] for p in fit['params'])} and the computation delay "
       f"({fit['n_params']} global parameters, no per-cell parameters) to the {fit['n_residuals']} per-joint norms "
-      f"of Table {s['fit_table']} ({TABLE_WHAT.get(s['fit_table'])}, laws {', '.join(s['laws'])}). "
+      f"of Table {s['fit_table']} ({TABLE_WHAT.get(s['fit_table'])}, laws {', '.join(s.get('fit_laws', s['laws']))}). "
       f"RMS of ln(ours/thesis) at the optimum: {fit['rms_log_error']:.3f} "
-      f"(uncalibrated: {_rms_log(data['baseline'][s['fit_table']]):.3f}).")
+      f"(uncalibrated: {_rms_log(data['baseline'][s['fit_table']]):.3f})"
+      + ("; fit bounds: the plausible ranges of the data sheets" if s.get("bounds") == "plausible" else "") + ".")
     w(f"* Held-out tables {', '.join(held)}, predicted without refitting: median relative error "
       + ", ".join(f"{t} {_pct(stats[t]['median_rel_error'])}" for t in held if t in stats)
       + f" (target ≤ {_pct(TARGET_MEDIAN, 0)}: met by {len(met_med)} of {len(med_held)}); ordering of "
