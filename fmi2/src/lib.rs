@@ -228,10 +228,7 @@ pub fn entry<M: Model>() -> ModelEntry {
 #[macro_export]
 macro_rules! export_fmi2 {
     ($($model:ty),+ $(,)?) => {
-        /// The models this library serves (selected by GUID in fmi2Instantiate).
-        pub fn fmi2_models() -> ::std::vec::Vec<$crate::ModelEntry> {
-            ::std::vec![$($crate::entry::<$model>()),+]
-        }
+        $crate::__model_list!(fmi2_models, "The models this library serves (selected by GUID in fmi2Instantiate).", $($model),+);
         mod __fmi2_exports {
             use $crate::types::*;
             use ::std::ffi::{c_char, c_int, c_void};
@@ -293,10 +290,7 @@ macro_rules! export_fmi2 {
 #[macro_export]
 macro_rules! export_fmi3 {
     ($($model:ty),+ $(,)?) => {
-        /// The models this library serves through FMI 3.0 (selected by instantiation token).
-        pub fn fmi3_models() -> ::std::vec::Vec<$crate::ModelEntry> {
-            ::std::vec![$($crate::entry::<$model>()),+]
-        }
+        $crate::__model_list!(fmi3_models, "The models this library serves through FMI 3.0 (selected by instantiation token).", $($model),+);
         mod __fmi3_exports {
             use $crate::fmi3 as f3;
             use $crate::types3::*;
@@ -321,16 +315,16 @@ macro_rules! export_fmi3 {
             #[no_mangle] pub unsafe extern "C" fn fmi3EnterEventMode(c: I) -> Status { f3::refused(c, Call::EnterEventMode) }
             #[no_mangle] pub unsafe extern "C" fn fmi3Terminate(c: I) -> Status { f3::terminate(c) }
             #[no_mangle] pub unsafe extern "C" fn fmi3Reset(c: I) -> Status { f3::reset(c) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetFloat64(c: I, vr: Vr, n: usize, v: *mut f64, nv: usize) -> Status { f3::get_float64(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetFloat64(c: I, vr: Vr, n: usize, v: *const f64, nv: usize) -> Status { f3::set_float64(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt32(c: I, vr: Vr, n: usize, v: *mut i32, nv: usize) -> Status { f3::get_int32(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt32(c: I, vr: Vr, n: usize, v: *const i32, nv: usize) -> Status { f3::set_int32(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt64(c: I, vr: Vr, n: usize, v: *mut i64, nv: usize) -> Status { f3::get_int64(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt64(c: I, vr: Vr, n: usize, v: *const i64, nv: usize) -> Status { f3::set_int64(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetBoolean(c: I, vr: Vr, n: usize, v: *mut bool, nv: usize) -> Status { f3::get_boolean(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetBoolean(c: I, vr: Vr, n: usize, v: *const bool, nv: usize) -> Status { f3::set_boolean(c, vr, n, v as *const u8, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetString(c: I, vr: Vr, n: usize, v: *mut Fmi3String, nv: usize) -> Status { f3::get_string(c, vr, n, v, nv) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetString(c: I, vr: Vr, n: usize, v: *const Fmi3String, nv: usize) -> Status { f3::set_string(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetFloat64(c: I, vr: Vr, n: usize, v: *mut f64, nv: usize) -> Status { f3::get::<f64>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetFloat64(c: I, vr: Vr, n: usize, v: *const f64, nv: usize) -> Status { f3::set::<f64>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt32(c: I, vr: Vr, n: usize, v: *mut i32, nv: usize) -> Status { f3::get::<i32>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt32(c: I, vr: Vr, n: usize, v: *const i32, nv: usize) -> Status { f3::set::<i32>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetInt64(c: I, vr: Vr, n: usize, v: *mut i64, nv: usize) -> Status { f3::get::<i64>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetInt64(c: I, vr: Vr, n: usize, v: *const i64, nv: usize) -> Status { f3::set::<i64>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetBoolean(c: I, vr: Vr, n: usize, v: *mut bool, nv: usize) -> Status { f3::get::<bool>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetBoolean(c: I, vr: Vr, n: usize, v: *const bool, nv: usize) -> Status { f3::set::<bool>(c, vr, n, v as *const u8, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetString(c: I, vr: Vr, n: usize, v: *mut Fmi3String, nv: usize) -> Status { f3::get::<Fmi3String>(c, vr, n, v, nv) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetString(c: I, vr: Vr, n: usize, v: *const Fmi3String, nv: usize) -> Status { f3::set::<Fmi3String>(c, vr, n, v, nv) }
             $crate::__fmi3_no_such_type! {
                 fmi3GetFloat32 Get "Float32" f32, fmi3SetFloat32 Set "Float32" f32,
                 fmi3GetInt8 Get "Int8" i8, fmi3SetInt8 Set "Int8" i8,
@@ -388,6 +382,18 @@ macro_rules! export_fmi3 {
             #[no_mangle] pub extern "C" fn fivebar_fmi3_model_text(index: c_int, what: c_int) -> *const c_char { f3::model_text(&super::fmi3_models(), index, what) }
             #[allow(dead_code)]
             fn _unused(_: *mut c_void) {}
+        }
+    };
+}
+
+/// The function `$name` (documented `$doc`) that lists the models of [`export_fmi2!`] or [`export_fmi3!`].
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __model_list {
+    ($name:ident, $doc:literal, $($model:ty),+) => {
+        #[doc = $doc]
+        pub fn $name() -> ::std::vec::Vec<$crate::ModelEntry> {
+            ::std::vec![$($crate::entry::<$model>()),+]
         }
     };
 }
