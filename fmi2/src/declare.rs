@@ -16,7 +16,9 @@
 //! In names, descriptions, dependency lists and `derivative_of`, `{i}` stands for the 1-based
 //! index of the family member; accessors get the 0-based index.
 
-use model_description::{CoSimFlags, DefaultExperiment, EnumItem, Enumeration, ModelInfo, Start, VarType, Variable};
+use model_description::{
+    CoSimFlags, DefaultExperiment, EnumItem, Enumeration, ModelExchange, ModelInfo, Start, VarType, Variable,
+};
 
 use crate::{ModelError, ModelSpec, Values};
 
@@ -63,6 +65,7 @@ macro_rules! header {
             stop_time: 10.0,
             step_size: 0.8e-3,
             documentation_html: ::std::string::String::from($doc),
+            model_exchange: None,
         }
     };
 }
@@ -79,6 +82,9 @@ pub struct Header {
     pub step_size: f64,
     /// HTML fragment for documentation/index.html.
     pub documentation_html: String,
+    /// The Model Exchange interface (states, event indicators), for a model that implements
+    /// [`crate::ContinuousModel`]; `None`: co-simulation only.
+    pub model_exchange: Option<ModelExchange>,
 }
 
 /// The members of a family: `n` (indices 1..=n) or `a..=b` (1-based). Accessors get the
@@ -326,6 +332,7 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
                 step_size: h.step_size,
             },
             cosim: CoSimFlags::default(),
+            model_exchange: h.model_exchange,
             documentation_html: h.documentation_html,
         };
         (self, ModelSpec::new(info))

@@ -203,22 +203,27 @@ pub unsafe fn instantiate(
         let Some(instance_name) = instance_name else {
             return fail("instanceName is NULL");
         };
-        if fmu_type != FMI2_CO_SIMULATION {
-            let t =
-                if fmu_type == FMI2_MODEL_EXCHANGE { "fmi2ModelExchange".to_string() } else { format!("{fmu_type}") };
-            return fail(&format!("fmuType = {t} is not supported: this FMU implements fmi2CoSimulation only"));
-        }
+        let me = match crate::me_ffi::fmi2_interface(fmu_type) {
+            Ok(me) => me,
+            Err(msg) => return fail(&msg),
+        };
         let Some(guid) = cstr(guid) else {
             return fail("fmuGUID is NULL");
         };
-        let entry = match select_model(models, &guid, "fmuGUID") {
+        let entry = if me {
+            crate::me_ffi::select_me(models, &guid, "fmuGUID", "fmuType = fmi2CoSimulation")
+                .map_err(|m| format!("fmuType = fmi2ModelExchange: {m}"))
+        } else {
+            select_model(models, &guid, "fmuGUID")
+        };
+        let entry = match entry {
             Ok(e) => e,
             Err(msg) => return fail(&msg),
         };
         let spec = (entry.spec)();
         let log = Logger::new(f.logger, f.component_environment, &instance_name, logging_on != 0);
         log.debug("logEvents", &format!("{F}: {} (GUID {})", spec.info.model_identifier, spec.guid));
-        let inner = (entry.create)(log, spec);
+        let inner = if me { (entry.create_me)(log, spec) } else { (entry.create)(log, spec) };
         Component::into_raw(inner)
     }));
     match r {

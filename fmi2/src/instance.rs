@@ -16,10 +16,18 @@ use crate::{Experiment, Model, ModelError, ModelSpec, Status, Values};
 pub struct ModelEntry {
     pub spec: fn() -> &'static ModelSpec,
     pub create: fn(Logger, &'static ModelSpec) -> Box<dyn Erased>,
+    /// A Model Exchange instance (only for a model whose description has `<ModelExchange>`).
+    pub create_me: fn(Logger, &'static ModelSpec) -> Box<dyn Erased>,
 }
 
 pub(crate) fn create<M: Model>(log: Logger, spec: &'static ModelSpec) -> Box<dyn Erased> {
     Box::new(Instance::<M>::new(log, spec))
+}
+
+pub(crate) fn create_me<M: Model>(log: Logger, spec: &'static ModelSpec) -> Box<dyn Erased> {
+    let mut i = Instance::<M>::new(log, spec);
+    i.me = true;
+    Box::new(i)
 }
 
 /// Object-safe interface the C functions call; implemented by [`Instance<M>`].
@@ -65,6 +73,10 @@ pub trait Erased: Send {
     fn time(&self) -> f64;
     fn last_successful_time(&self) -> f64;
     fn terminated_requested(&self) -> bool;
+    /// The Model Exchange functions of a Model Exchange instance; `None` for a co-simulation one.
+    fn model_exchange(&mut self) -> Option<&mut dyn crate::me::ErasedMe> {
+        None
+    }
     /// The FMI version the instance is driven through.
     fn api(&self) -> Api {
         self.logger().api()
@@ -113,22 +125,24 @@ const MAX_GUID_LEN: usize = 256;
 /// Everything of an instance that an FMU state saves and fmi2Reset starts again: declared once,
 /// so a field cannot be forgotten by the state copy, the restore or the reset.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct Run {
-    state: FmuState,
-    values: Values,
+pub(crate) struct Run {
+    pub(crate) state: FmuState,
+    pub(crate) values: Values,
     /// The values the model was initialised from (to rebuild it on fmi2SetFMUstate).
     init_values: Option<Values>,
-    /// Inputs or parameters changed since the model last computed its outputs.
-    dirty: bool,
+    /// Inputs or parameters (or, in Model Exchange, the time or the states) changed since the
+    /// model last computed its outputs.
+    pub(crate) dirty: bool,
     tolerance: Option<f64>,
-    start_time: f64,
+    pub(crate) start_time: f64,
     stop_time: Option<f64>,
-    /// The current communication point: start time, then t_c + h of the last successful step.
-    time: f64,
+    /// The current communication point: start time, then t_c + h of the last successful step
+    /// (Model Exchange: the time of fmi2SetTime).
+    pub(crate) time: f64,
     last_h: f64,
     last_status: Status,
     last_successful_time: f64,
-    terminate_requested: bool,
+    pub(crate) terminate_requested: bool,
 }
 
 impl Run {
@@ -150,8 +164,8 @@ impl Run {
         }
     }
 
-    fn experiment(&self) -> Experiment {
-        Experiment { start_time: self.start_time, stop_time: self.stop_time, tolerance: self.tolerance }
+    fn experiment(&self, model_exchange: bool) -> Experiment {
+        Experiment { start_time: self.start_time, stop_time: self.stop_time, tolerance: self.tolerance, model_exchange }
     }
 }
 
@@ -181,10 +195,13 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 pub struct Instance<M: Model> {
-    spec: &'static ModelSpec,
-    log: Logger,
-    run: Run,
-    model: Option<M>,
+    pub(crate) spec: &'static ModelSpec,
+    pub(crate) log: Logger,
+    pub(crate) run: Run,
+    pub(crate) model: Option<M>,
+    /// A Model Exchange instance (its states after initialization are eventMode and
+    /// continuousTimeMode instead of stepComplete).
+    pub(crate) me: bool,
     string_cache: Vec<CString>,
     /// FMU states handed out and not yet freed (freed with the instance).
     live_states: Vec<*mut StateBox<M::Snapshot>>,
@@ -303,7 +320,15 @@ fn same_shape(spec: &ModelSpec, v: &Values) -> bool {
 
 impl<M: Model> Instance<M> {
     pub fn new(log: Logger, spec: &'static ModelSpec) -> Self {
-        Instance { spec, log, run: Run::start(spec), model: None, string_cache: Vec::new(), live_states: Vec::new() }
+        Instance {
+            spec,
+            log,
+            run: Run::start(spec),
+            model: None,
+            me: false,
+            string_cache: Vec::new(),
+            live_states: Vec::new(),
+        }
     }
 
     /// The C name of `call` in the FMI version of this instance.
@@ -311,7 +336,7 @@ impl<M: Model> Instance<M> {
         call.name_in(self.log.api())
     }
 
-    fn model_failed(&mut self, function: &str, e: ModelError) -> Status {
+    pub(crate) fn model_failed(&mut self, function: &str, e: ModelError) -> Status {
         let status = if e.status <= Status::Warning { Status::Error } else { e.status };
         self.run.state = match status {
             Status::Discard => FmuState::StepFailed,
@@ -323,7 +348,7 @@ impl<M: Model> Instance<M> {
 
     /// `Err` naming the first output or local Real that is not finite after `what`: the FMU
     /// never hands out NaN or Inf under fmi2OK.
-    fn check_finite(&self, what: impl FnOnce() -> String) -> Result<(), ModelError> {
+    pub(crate) fn check_finite(&self, what: impl FnOnce() -> String) -> Result<(), ModelError> {
         let r = &self.run.values.r;
         let bad = self.spec.computed_reals().iter().find(|&&vr| !r[vr as usize].is_finite());
         match bad.and_then(|&vr| self.spec.variable(VarType::Real, vr)) {
@@ -345,7 +370,7 @@ impl<M: Model> Instance<M> {
         }
         let mut vals = self.run.values.clone();
         let init_snapshot = self.run.values.clone();
-        match M::initialize(&mut vals, &self.run.experiment()) {
+        match M::initialize(&mut vals, &self.run.experiment(self.me)) {
             Ok(m) => {
                 self.model = Some(m);
                 self.run.values = vals;
@@ -365,10 +390,10 @@ impl<M: Model> Instance<M> {
     }
 
     /// Before a get: make outputs consistent with the inputs set since the last computation.
-    fn refresh(&mut self, function: &str) -> Status {
+    pub(crate) fn refresh(&mut self, function: &str) -> Status {
         match self.run.state {
             FmuState::InitializationMode => self.ensure_initialized(function),
-            FmuState::StepComplete if self.run.dirty => {
+            FmuState::StepComplete | FmuState::EventMode | FmuState::ContinuousTimeMode if self.run.dirty => {
                 let t = self.run.time;
                 if let Some(m) = self.model.as_mut() {
                     if let Err(e) = m.calculate(&mut self.run.values, t) {
@@ -416,10 +441,11 @@ impl<M: Model> Instance<M> {
                 v.variability != Variability::Constant
                     && (v.initial == Some(Initial::Exact) || v.causality == Causality::Input)
             }
-            FmuState::StepComplete => {
+            FmuState::StepComplete | FmuState::EventMode => {
                 v.causality == Causality::Input
                     || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
             }
+            FmuState::ContinuousTimeMode => v.causality == Causality::Input && v.variability == Variability::Continuous,
             _ => false,
         };
         if ok {
@@ -429,7 +455,10 @@ impl<M: Model> Instance<M> {
             FmuState::Instantiated | FmuState::InitializationMode => {
                 "only inputs, parameters and variables with initial=\"exact\" may be set before initialization ends"
             }
-            FmuState::StepComplete => {
+            FmuState::ContinuousTimeMode => {
+                "in continuous-time mode only continuous inputs may be set; tunable parameters in event mode"
+            }
+            FmuState::StepComplete | FmuState::EventMode => {
                 match self.api() {
                     Api::Fmi2 => "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need fmi2Reset",
                     Api::Fmi3 => "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need fmi3Reset",
@@ -554,7 +583,21 @@ impl<M: Model> Instance<M> {
                 spec.count(VarType::String)
             ));
         }
-        let with_model = matches!(r.state, FmuState::StepComplete | FmuState::StepFailed | FmuState::Terminated);
+        if (self.me && r.state.is_co_simulation()) || (!self.me && r.state.is_model_exchange()) {
+            return Err(format!(
+                "the state is in phase {}, which a {} instance cannot be in; restore it into an instance of the interface it was saved from",
+                r.state.name_in(self.api()),
+                if self.me { "Model Exchange" } else { "co-simulation" }
+            ));
+        }
+        let with_model = matches!(
+            r.state,
+            FmuState::StepComplete
+                | FmuState::StepFailed
+                | FmuState::Terminated
+                | FmuState::EventMode
+                | FmuState::ContinuousTimeMode
+        );
         if with_model && s.model.is_none() {
             return Err(format!("the state is in phase {} but holds no model", r.state.name_in(self.api())));
         }
@@ -610,7 +653,7 @@ impl<M: Model> Instance<M> {
                 let mut fresh = None;
                 if !same {
                     let mut vals = init.clone();
-                    match M::initialize(&mut vals, &s.run.experiment()) {
+                    match M::initialize(&mut vals, &s.run.experiment(self.me)) {
                         Ok(m) => fresh = Some(m),
                         Err(e) => {
                             return self.fail(
@@ -719,7 +762,8 @@ impl<M: Model> Erased for Instance<M> {
         }
         let status = if warning.is_some() { Status::Warning } else { Status::Ok };
         let r = &mut self.run;
-        r.state = FmuState::StepComplete;
+        // Model Exchange leaves initialization into event mode (FMI 2.0 section 3.2.3).
+        r.state = if self.me { FmuState::EventMode } else { FmuState::StepComplete };
         r.time = r.start_time;
         r.last_successful_time = r.start_time;
         r.last_status = Status::Ok;
@@ -1058,6 +1102,13 @@ impl<M: Model> Erased for Instance<M> {
     }
     fn terminated_requested(&self) -> bool {
         self.run.terminate_requested
+    }
+    fn model_exchange(&mut self) -> Option<&mut dyn crate::me::ErasedMe> {
+        if self.me {
+            Some(self)
+        } else {
+            None
+        }
     }
 }
 

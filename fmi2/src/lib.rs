@@ -34,6 +34,8 @@ pub mod ffi;
 pub mod fmi3;
 mod instance;
 pub mod logger;
+pub mod me;
+pub mod me_ffi;
 pub mod state_table;
 pub mod types;
 pub mod types3;
@@ -158,6 +160,10 @@ pub struct Experiment {
     pub start_time: f64,
     pub stop_time: Option<f64>,
     pub tolerance: Option<f64>,
+    /// The instance is a Model Exchange one (fmi2Instantiate with fmi2ModelExchange,
+    /// fmi3InstantiateModelExchange): the model must be one whose [`Model::continuous`] is `Some`,
+    /// or refuse with the reason.
+    pub model_exchange: bool,
 }
 
 /// One FMU model. The layer has already checked every value a model reads: value references,
@@ -212,11 +218,19 @@ pub trait Model: Sized + Send + 'static {
     fn init_warning(&self) -> Option<String> {
         None
     }
+
+    /// The Model Exchange view of a model initialised for a Model Exchange instance
+    /// ([`Experiment::model_exchange`]); `None` (the default) for a co-simulation-only model.
+    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
+        None
+    }
 }
+
+pub use me::{ContinuousModel, EventUpdate};
 
 /// The `ModelEntry` of a model type, for [`export_fmi2!`].
 pub fn entry<M: Model>() -> ModelEntry {
-    ModelEntry { spec: M::spec, create: instance::create::<M> }
+    ModelEntry { spec: M::spec, create: instance::create::<M>, create_me: instance::create_me::<M> }
 }
 
 /// Emits every FMI 2.0 co-simulation function for the given models; `fmi2Instantiate` selects
@@ -261,7 +275,17 @@ macro_rules! export_fmi2 {
             #[no_mangle] pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, s: Fmi2FmuState, size: *mut usize) -> Status { $crate::ffi::serialized_fmu_state_size(c, s, size) }
             #[no_mangle] pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, s: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Status { $crate::ffi::serialize_fmu_state(c, s, bytes, size) }
             #[no_mangle] pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, s: *mut Fmi2FmuState) -> Status { $crate::ffi::deserialize_fmu_state(c, bytes, size, s) }
-            #[no_mangle] pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, _u: *const Fmi2ValueReference, _nu: usize, _z: *const Fmi2ValueReference, _nz: usize, _dv: *const f64, _dz: *mut f64) -> Status { $crate::ffi::unsupported(c, $crate::Call::GetDirectionalDerivative, "directional derivatives are not provided (providesDirectionalDerivative=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, u: *const Fmi2ValueReference, nu: usize, z: *const Fmi2ValueReference, nz: usize, dv: *const f64, dz: *mut f64) -> Status { $crate::me_ffi::directional_derivative($crate::Api::Fmi2, c, u, nu, z, nz, dv, nz, dz, nu, "directional derivatives are not provided (providesDirectionalDerivative=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Status { $crate::me_ffi::enter_event_mode($crate::Api::Fmi2, c) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Fmi2Component, info: *mut $crate::me_ffi::Fmi2EventInfo) -> Status { $crate::me_ffi::new_discrete_states2(c, info) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Status { $crate::me_ffi::enter_continuous_time_mode($crate::Api::Fmi2, c) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Fmi2Component, _no_prior: Fmi2Boolean, e: *mut Fmi2Boolean, t: *mut Fmi2Boolean) -> Status { $crate::me_ffi::completed_integrator_step2(c, e, t) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: f64) -> Status { $crate::me_ffi::set_time($crate::Api::Fmi2, c, t) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, x: *const f64, n: usize) -> Status { $crate::me_ffi::vector($crate::Api::Fmi2, c, $crate::me_ffi::Vector::SetStates, x as *mut f64, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetDerivatives(c: Fmi2Component, x: *mut f64, n: usize) -> Status { $crate::me_ffi::vector($crate::Api::Fmi2, c, $crate::me_ffi::Vector::Derivatives, x, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetEventIndicators(c: Fmi2Component, x: *mut f64, n: usize) -> Status { $crate::me_ffi::vector($crate::Api::Fmi2, c, $crate::me_ffi::Vector::EventIndicators, x, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetContinuousStates(c: Fmi2Component, x: *mut f64, n: usize) -> Status { $crate::me_ffi::vector($crate::Api::Fmi2, c, $crate::me_ffi::Vector::GetStates, x, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Fmi2Component, x: *mut f64, n: usize) -> Status { $crate::me_ffi::vector($crate::Api::Fmi2, c, $crate::me_ffi::Vector::Nominals, x, n) }
             #[no_mangle] pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: Fmi2Component, _vr: *const Fmi2ValueReference, _n: usize, _order: *const Fmi2Integer, _v: *const f64) -> Status { $crate::ffi::unsupported(c, $crate::Call::SetRealInputDerivatives, "inputs are held constant over a communication step (canInterpolateInputs=\"false\")") }
             #[no_mangle] pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: Fmi2Component, _vr: *const Fmi2ValueReference, _n: usize, _order: *const Fmi2Integer, _v: *mut f64) -> Status { $crate::ffi::unsupported(c, $crate::Call::GetRealOutputDerivatives, "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")") }
             #[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: f64, h: f64, no_prior: Fmi2Boolean) -> Status { $crate::ffi::do_step(c, t, h, no_prior) }
@@ -282,8 +306,8 @@ macro_rules! export_fmi2 {
     };
 }
 
-/// Emits every FMI 3.0 function for the given models (co-simulation; Model Exchange and Scheduled
-/// Execution instantiation are refused with the reason); `fmi3InstantiateCoSimulation` selects
+/// Emits every FMI 3.0 function for the given models (co-simulation, and Model Exchange for the
+/// models whose description has `<ModelExchange>`; Scheduled Execution is refused with the reason); `fmi3InstantiateCoSimulation` selects
 /// the model by instantiation token. The same library may also call [`export_fmi2!`]: the two
 /// versions share the models, the instances and the state table.
 ///
@@ -299,15 +323,16 @@ macro_rules! export_fmi3 {
         }
         mod __fmi3_exports {
             use $crate::fmi3 as f3;
+            use $crate::me_ffi as me;
             use $crate::types3::*;
-            use $crate::{Call, Status};
+            use $crate::{Api, Call, Status};
             use ::std::ffi::{c_char, c_int, c_void};
             type I = Fmi3Instance;
             type Vr = *const Fmi3ValueReference;
             #[no_mangle] pub extern "C" fn fmi3GetVersion() -> *const c_char { f3::get_version() }
             #[no_mangle] pub unsafe extern "C" fn fmi3SetDebugLogging(c: I, on: bool, n: usize, cats: *const Fmi3String) -> Status { f3::set_debug_logging(c, on, n, cats) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3InstantiateModelExchange(name: Fmi3String, _token: Fmi3String, _res: Fmi3String, _visible: bool, _logging_on: bool, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback) -> I {
-                f3::instantiate_refused("fmi3InstantiateModelExchange", "ModelExchange", name, env, log)
+            #[no_mangle] pub unsafe extern "C" fn fmi3InstantiateModelExchange(name: Fmi3String, token: Fmi3String, _res: Fmi3String, _visible: bool, logging_on: bool, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback) -> I {
+                $crate::me_ffi::instantiate_model_exchange3(&super::fmi3_models(), name, token, logging_on, env, log)
             }
             #[no_mangle] pub unsafe extern "C" fn fmi3InstantiateCoSimulation(name: Fmi3String, token: Fmi3String, res: Fmi3String, visible: bool, logging_on: bool, event_mode_used: bool, early_return_allowed: bool, required: Vr, n_required: usize, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback, update: Fmi3IntermediateUpdateCallback) -> I {
                 f3::instantiate_co_simulation(&super::fmi3_models(), name, token, res, visible, logging_on, event_mode_used, early_return_allowed, required, n_required, env, log, update)
@@ -318,7 +343,7 @@ macro_rules! export_fmi3 {
             #[no_mangle] pub unsafe extern "C" fn fmi3FreeInstance(c: I) { f3::free_instance(c) }
             #[no_mangle] pub unsafe extern "C" fn fmi3EnterInitializationMode(c: I, tol_def: bool, tol: f64, start: f64, stop_def: bool, stop: f64) -> Status { f3::enter_initialization_mode(c, tol_def, tol, start, stop_def, stop) }
             #[no_mangle] pub unsafe extern "C" fn fmi3ExitInitializationMode(c: I) -> Status { f3::exit_initialization_mode(c) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3EnterEventMode(c: I) -> Status { f3::refused(c, Call::EnterEventMode) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3EnterEventMode(c: I) -> Status { me::enter_event_mode(Api::Fmi3, c) }
             #[no_mangle] pub unsafe extern "C" fn fmi3Terminate(c: I) -> Status { f3::terminate(c) }
             #[no_mangle] pub unsafe extern "C" fn fmi3Reset(c: I) -> Status { f3::reset(c) }
             #[no_mangle] pub unsafe extern "C" fn fmi3GetFloat64(c: I, vr: Vr, n: usize, v: *mut f64, nv: usize) -> Status { f3::get_float64(c, vr, n, v, nv) }
@@ -352,7 +377,7 @@ macro_rules! export_fmi3 {
             #[no_mangle] pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: I, s: Fmi3FmuState, size: *mut usize) -> Status { f3::serialized_fmu_state_size(c, s, size) }
             #[no_mangle] pub unsafe extern "C" fn fmi3SerializeFMUState(c: I, s: Fmi3FmuState, bytes: *mut u8, size: usize) -> Status { f3::serialize_fmu_state(c, s, bytes, size) }
             #[no_mangle] pub unsafe extern "C" fn fmi3DeserializeFMUState(c: I, bytes: *const u8, size: usize, s: *mut Fmi3FmuState) -> Status { f3::deserialize_fmu_state(c, bytes, size, s) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetDirectionalDerivative(c: I, _u: Vr, _nu: usize, _k: Vr, _nk: usize, _seed: *const f64, _ns: usize, _sens: *mut f64, _nsens: usize) -> Status { f3::unsupported(c, Call::GetDirectionalDerivative, "directional derivatives are not provided (providesDirectionalDerivatives=\"false\")") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetDirectionalDerivative(c: I, u: Vr, nu: usize, k: Vr, nk: usize, seed: *const f64, ns: usize, sens: *mut f64, nsens: usize) -> Status { me::directional_derivative(Api::Fmi3, c, u, nu, k, nk, seed, ns, sens, nsens, "directional derivatives are not provided (providesDirectionalDerivatives=\"false\")") }
             #[no_mangle] pub unsafe extern "C" fn fmi3GetAdjointDerivative(c: I, _u: Vr, _nu: usize, _k: Vr, _nk: usize, _seed: *const f64, _ns: usize, _sens: *mut f64, _nsens: usize) -> Status { f3::unsupported(c, Call::GetAdjointDerivative, "adjoint derivatives are not provided (providesAdjointDerivatives=\"false\")") }
             #[no_mangle] pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: I) -> Status { f3::refused(c, Call::EnterConfigurationMode) }
             #[no_mangle] pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: I) -> Status { f3::refused(c, Call::ExitConfigurationMode) }
@@ -365,17 +390,17 @@ macro_rules! export_fmi3 {
             #[no_mangle] pub unsafe extern "C" fn fmi3SetShiftDecimal(c: I, _vr: Vr, _n: usize, _s: *const f64) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3SetShiftDecimal") }
             #[no_mangle] pub unsafe extern "C" fn fmi3SetShiftFraction(c: I, _vr: Vr, _n: usize, _cn: *const u64, _r: *const u64) -> Status { f3::refused_as(c, Call::ClockIntervals, "fmi3SetShiftFraction") }
             #[no_mangle] pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: I) -> Status { f3::refused(c, Call::EvaluateDiscreteStates) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: I, _a: *mut bool, _b: *mut bool, _cc: *mut bool, _d: *mut bool, _e: *mut bool, _t: *mut f64) -> Status { f3::refused(c, Call::UpdateDiscreteStates) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: I) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3EnterContinuousTimeMode") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: I, _np: bool, _e: *mut bool, _t: *mut bool) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3CompletedIntegratorStep") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetTime(c: I, _t: f64) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3SetTime") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetContinuousStates(c: I, _x: *const f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3SetContinuousStates") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: I, _x: *mut f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetContinuousStateDerivatives") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetEventIndicators(c: I, _x: *mut f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetEventIndicators") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetContinuousStates(c: I, _x: *mut f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetContinuousStates") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: I, _x: *mut f64, _n: usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetNominalsOfContinuousStates") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: I, _n: *mut usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetNumberOfEventIndicators") }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: I, _n: *mut usize) -> Status { f3::refused_as(c, Call::ModelExchange, "fmi3GetNumberOfContinuousStates") }
+            #[no_mangle] pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: I, a: *mut bool, b: *mut bool, cc: *mut bool, d: *mut bool, e: *mut bool, t: *mut f64) -> Status { me::update_discrete_states3(c, a, b, cc, d, e, t) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: I) -> Status { me::enter_continuous_time_mode(Api::Fmi3, c) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: I, _np: bool, e: *mut bool, t: *mut bool) -> Status { me::completed_integrator_step3(c, e, t) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetTime(c: I, t: f64) -> Status { me::set_time(Api::Fmi3, c, t) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetContinuousStates(c: I, x: *const f64, n: usize) -> Status { me::vector(Api::Fmi3, c, me::Vector::SetStates, x as *mut f64, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: I, x: *mut f64, n: usize) -> Status { me::vector(Api::Fmi3, c, me::Vector::Derivatives, x, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetEventIndicators(c: I, x: *mut f64, n: usize) -> Status { me::vector(Api::Fmi3, c, me::Vector::EventIndicators, x, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetContinuousStates(c: I, x: *mut f64, n: usize) -> Status { me::vector(Api::Fmi3, c, me::Vector::GetStates, x, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: I, x: *mut f64, n: usize) -> Status { me::vector(Api::Fmi3, c, me::Vector::Nominals, x, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: I, n: *mut usize) -> Status { me::number_of(c, false, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: I, n: *mut usize) -> Status { me::number_of(c, true, n) }
             #[no_mangle] pub unsafe extern "C" fn fmi3EnterStepMode(c: I) -> Status { f3::refused(c, Call::EnterStepMode) }
             #[no_mangle] pub unsafe extern "C" fn fmi3GetOutputDerivatives(c: I, _vr: Vr, _n: usize, _o: *const i32, _v: *mut f64, _nv: usize) -> Status { f3::unsupported(c, Call::GetRealOutputDerivatives, "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")") }
             #[no_mangle] pub unsafe extern "C" fn fmi3DoStep(c: I, t: f64, h: f64, no_prior: bool, ev: *mut bool, term: *mut bool, early: *mut bool, last: *mut f64) -> Status { f3::do_step(c, t, h, no_prior, ev, term, early, last) }

@@ -33,17 +33,33 @@ pub enum FmuState {
     /// After a computation failed with fmi2Error (or a panic was caught): only reading values (for
     /// diagnosis), restoring an FMU state, fmi2Reset and fmi2FreeInstance are allowed.
     Error,
+    /// Model Exchange: event mode (after initialization and at every event).
+    EventMode,
+    /// Model Exchange: continuous-time mode (the importer's solver integrates the states).
+    ContinuousTimeMode,
 }
 
 impl FmuState {
-    pub const ALL: [FmuState; 6] = [
+    pub const ALL: [FmuState; 8] = [
         FmuState::Instantiated,
         FmuState::InitializationMode,
         FmuState::StepComplete,
         FmuState::StepFailed,
         FmuState::Terminated,
         FmuState::Error,
+        FmuState::EventMode,
+        FmuState::ContinuousTimeMode,
     ];
+
+    /// The states only a Model Exchange instance has.
+    pub fn is_model_exchange(self) -> bool {
+        matches!(self, FmuState::EventMode | FmuState::ContinuousTimeMode)
+    }
+
+    /// The states only a co-simulation instance has.
+    pub fn is_co_simulation(self) -> bool {
+        matches!(self, FmuState::StepComplete | FmuState::StepFailed)
+    }
 
     pub fn name(self) -> &'static str {
         match self {
@@ -53,6 +69,8 @@ impl FmuState {
             FmuState::StepFailed => "stepFailed",
             FmuState::Terminated => "terminated",
             FmuState::Error => "error",
+            FmuState::EventMode => "eventMode",
+            FmuState::ContinuousTimeMode => "continuousTimeMode",
         }
     }
 
@@ -85,6 +103,10 @@ impl FmuState {
                 FmuState::Error => {
                     "the instance is in the error state after a failed computation; call fmi3Reset, restore a state saved earlier with fmi3SetFMUState, or fmi3FreeInstance"
                 }
+                FmuState::EventMode => "in event mode call fmi3UpdateDiscreteStates, then fmi3EnterContinuousTimeMode",
+                FmuState::ContinuousTimeMode => {
+                    "in continuous-time mode call fmi3SetTime, fmi3SetContinuousStates, fmi3GetContinuousStateDerivatives, fmi3GetEventIndicators, fmi3CompletedIntegratorStep, or fmi3EnterEventMode"
+                }
             },
         }
     }
@@ -102,6 +124,10 @@ impl FmuState {
             FmuState::Error => {
                 "the instance is in the error state after a failed computation; call fmi2Reset, restore a state saved earlier with fmi2SetFMUstate, or fmi2FreeInstance"
             }
+            FmuState::EventMode => "in event mode call fmi2NewDiscreteStates, then fmi2EnterContinuousTimeMode",
+            FmuState::ContinuousTimeMode => {
+                "in continuous-time mode call fmi2SetTime, fmi2SetContinuousStates, fmi2GetDerivatives, fmi2GetEventIndicators, fmi2CompletedIntegratorStep, or fmi2EnterEventMode"
+            }
         }
     }
 }
@@ -112,11 +138,17 @@ const SC: u8 = FmuState::StepComplete.bit();
 const SF: u8 = FmuState::StepFailed.bit();
 const T: u8 = FmuState::Terminated.bit();
 const E: u8 = FmuState::Error.bit();
-const ANY: u8 = I | IM | SC | SF | T | E;
+const EM: u8 = FmuState::EventMode.bit();
+const CT: u8 = FmuState::ContinuousTimeMode.bit();
+const ANY: u8 = I | IM | SC | SF | T | E | EM | CT;
 /// Reading values: from initialization mode on; after a failure for diagnosis only.
-const GET: u8 = IM | SC | SF | T | E;
-/// Setting values (which variables: [`crate::Instance`]'s per-variable rules, section 4.2.4).
-const SET: u8 = I | IM | SC;
+const GET: u8 = IM | SC | SF | T | E | EM | CT;
+/// Setting values (which variables: [`crate::Instance`]'s per-variable rules, FMI 2.0 sections
+/// 3.2.3 and 4.2.4).
+const SET: u8 = I | IM | SC | EM | CT;
+/// Reading the continuous states and event indicators (Model Exchange, section 3.2.3; not in the
+/// error state, where only values are read for diagnosis).
+const ME_GET: u8 = IM | EM | CT | T;
 /// The status functions: after a step (stepComplete, stepFailed, terminated).
 const STATUS: u8 = SC | SF | T;
 
@@ -152,7 +184,7 @@ calls! {
     SetupExperiment = "fmi2SetupExperiment", "fmi3EnterInitializationMode": I,
     EnterInitializationMode = "fmi2EnterInitializationMode", "fmi3EnterInitializationMode": I,
     ExitInitializationMode = "fmi2ExitInitializationMode", "fmi3ExitInitializationMode": IM,
-    Terminate = "fmi2Terminate", "fmi3Terminate": SC | SF,
+    Terminate = "fmi2Terminate", "fmi3Terminate": SC | SF | EM | CT,
     Reset = "fmi2Reset", "fmi3Reset": ANY,
     GetReal = "fmi2GetReal", "fmi3GetFloat64": GET,
     GetInteger = "fmi2GetInteger", "fmi3GetInt32": GET,
@@ -169,7 +201,7 @@ calls! {
     SerializeFmuState = "fmi2SerializeFMUstate", "fmi3SerializeFMUState": ANY,
     DeSerializeFmuState = "fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState": ANY,
     GetDirectionalDerivative = "fmi2GetDirectionalDerivative", "fmi3GetDirectionalDerivative": GET,
-    SetRealInputDerivatives = "fmi2SetRealInputDerivatives", "": SET,
+    SetRealInputDerivatives = "fmi2SetRealInputDerivatives", "": I | IM | SC,
     GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives": SC | SF | T | E,
     DoStep = "fmi2DoStep", "fmi3DoStep": SC,
     CancelStep = "fmi2CancelStep", "": 0,
@@ -186,19 +218,28 @@ calls! {
     SetOtherType = "", "fmi3Set<Float32|Int8|UInt8|Int16|UInt16|UInt32|UInt64|Binary|Clock>": SET,
     GetAdjointDerivative = "", "fmi3GetAdjointDerivative": GET,
     GetVariableDependencies = "", "fmi3GetNumberOfVariableDependencies/fmi3GetVariableDependencies": GET,
-    // Event mode (hasEventMode="false"), configuration mode (no structural parameters), clocks and
-    // discrete-state evaluation (none): never allowed.
-    EnterEventMode = "", "fmi3EnterEventMode": 0,
+    // Model Exchange (FMI 2.0 section 3.2.3, FMI 3.0 section 3.2; the Reference-FMUs' masks except
+    // the error state): event mode and continuous-time mode exist only in a Model Exchange
+    // instance, so a co-simulation instance (hasEventMode="false") never reaches them.
+    EnterEventMode = "fmi2EnterEventMode", "fmi3EnterEventMode": EM | CT,
+    UpdateDiscreteStates = "fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates": EM,
+    EnterContinuousTimeMode = "fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode": EM,
+    CompletedIntegratorStep = "fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep": CT,
+    SetTime = "fmi2SetTime", "fmi3SetTime": EM | CT,
+    SetContinuousStates = "fmi2SetContinuousStates", "fmi3SetContinuousStates": CT,
+    GetDerivatives = "fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives": EM | CT | T,
+    GetEventIndicators = "fmi2GetEventIndicators", "fmi3GetEventIndicators": ME_GET,
+    GetContinuousStates = "fmi2GetContinuousStates", "fmi3GetContinuousStates": ME_GET,
+    GetNominals = "fmi2GetNominalsOfContinuousStates", "fmi3GetNominalsOfContinuousStates": I | EM | CT | T,
+    GetNumberOf = "", "fmi3GetNumberOfContinuousStates/fmi3GetNumberOfEventIndicators": I | IM | EM | CT | T | E,
+    // Step mode of an event-mode co-simulation, configuration mode (no structural parameters),
+    // clocks and discrete-state evaluation (none): never allowed.
     EnterStepMode = "", "fmi3EnterStepMode": 0,
-    UpdateDiscreteStates = "", "fmi3UpdateDiscreteStates": 0,
     EvaluateDiscreteStates = "", "fmi3EvaluateDiscreteStates": 0,
     EnterConfigurationMode = "", "fmi3EnterConfigurationMode": 0,
     ExitConfigurationMode = "", "fmi3ExitConfigurationMode": 0,
     ClockIntervals = "", "fmi3<Get|Set><Interval|Shift><Decimal|Fraction>": 0,
     ActivateModelPartition = "", "fmi3ActivateModelPartition": 0,
-    // Model Exchange functions on a co-simulation instance: never allowed (the instance is
-    // co-simulation; fmi3InstantiateModelExchange refuses to create a Model Exchange one).
-    ModelExchange = "", "fmi3<EnterContinuousTimeMode|CompletedIntegratorStep|SetTime|...>": 0,
 }
 
 impl Call {
@@ -212,6 +253,8 @@ impl Call {
     /// `MASK_fmi3GetFloat64`). Which variables may be read there is [`crate::Instance`]'s rule.
     fn mask_in(self, api: Api) -> u8 {
         match (api, self) {
+            // FMI 3.0 reads the derivatives in initialization mode too (MASK_fmi3GetContinuousStateDerivatives).
+            (Api::Fmi3, Call::GetDerivatives) => ME_GET,
             (
                 Api::Fmi3,
                 Call::GetReal
@@ -252,8 +295,8 @@ impl Call {
         let allowed = if allowed.is_empty() {
             match self {
                 Call::CancelStep => "in no state of this FMU: steps are synchronous, no step is ever in progress",
-                Call::EnterEventMode | Call::EnterStepMode | Call::UpdateDiscreteStates => {
-                    "in no state of this FMU: it has no event mode (hasEventMode=\"false\")"
+                Call::EnterStepMode => {
+                    "in no state of this FMU: its co-simulation has no event mode (hasEventMode=\"false\"), so there is no step mode to return to, and Model Exchange has no step mode"
                 }
                 Call::EnterConfigurationMode | Call::ExitConfigurationMode => {
                     "in no state of this FMU: it has no structural parameters"
@@ -261,11 +304,24 @@ impl Call {
                 Call::EvaluateDiscreteStates | Call::ClockIntervals | Call::ActivateModelPartition => {
                     "in no state of this FMU: it has no clocks and no discrete states"
                 }
-                _ => "in no state of this instance: it is a co-simulation instance",
+                _ => "in no state of this instance",
             }
             .to_string()
         } else {
             format!("in: {}", allowed.join(", "))
+        };
+        // A Model Exchange function called in a state only a co-simulation instance has.
+        let only_me = self.allowed_states_in(api).iter().any(|s| s.is_model_exchange())
+            && !self.allowed_states_in(api).iter().any(|s| s.is_co_simulation());
+        let allowed = if only_me && state.is_co_simulation() {
+            match self {
+                Call::EnterEventMode | Call::UpdateDiscreteStates => format!(
+                    "{allowed}: a Model Exchange function; this co-simulation instance has no event mode (hasEventMode=\"false\")"
+                ),
+                _ => format!("{allowed}: a Model Exchange function; this is a co-simulation instance"),
+            }
+        } else {
+            allowed
         };
         format!(
             "{}: not allowed in state {} (allowed {allowed}); {}",

@@ -31,6 +31,7 @@ fn spec() -> &'static ModelSpec {
             ],
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: 0.1 },
             cosim: CoSimFlags::default(),
+            model_exchange: None,
             documentation_html: String::new(),
         })
     })

@@ -5,6 +5,7 @@
 //! * `DCMotors` ([`motors`]): the DC motor pair of eq. (5.2).
 pub mod motors;
 pub mod robot;
+pub mod robot_me;
 
 pub use motors::DcMotorsFmu;
 pub use robot::ParallelRobot;

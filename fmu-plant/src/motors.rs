@@ -6,7 +6,8 @@ use std::sync::OnceLock;
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorOutputMode};
 use fivebar_fmi2::declare::Declaration;
-use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi2::md::ModelExchange;
+use fivebar_fmi2::{ContinuousModel, EventUpdate, Experiment, Model, ModelError, ModelSpec, Values};
 
 /// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
 #[derive(Clone, Debug, Default)]
@@ -15,7 +16,23 @@ pub struct MotorInputs {
     pub w: Vec2,
 }
 
-type Decl = Declaration<MotorConfig, MotorInputs, MotorOutput>;
+/// What the declaration writes: the motor outputs and the current derivatives (the state
+/// derivatives of Model Exchange).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MotorReport {
+    pub out: MotorOutput,
+    /// di/dt (A/s) at the current state and inputs; 0 for L = 0.
+    pub di: Vec2,
+}
+
+impl std::ops::Deref for MotorReport {
+    type Target = MotorOutput;
+    fn deref(&self) -> &MotorOutput {
+        &self.out
+    }
+}
+
+type Decl = Declaration<MotorConfig, MotorInputs, MotorReport>;
 
 const TAU_INITIAL: &[&str] = &[
     "Va{i}",
@@ -64,6 +81,7 @@ fn declare() -> Decl {
     d.local("Va_eff{i}", 2, "Voltage reaching armature {i} after saturation and the dead zone", |y, i| y.va_effective[i]).unit("V");
     d.param("backlash", 1, "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)", |c, _| &mut c.backlash);
     d.param_enum("output_mode", "What tau and i report at a communication point (ModelStructure declares the dependencies of mode 1)", |c| &mut c.output_mode, OUTPUT_MODES);
+    d.local("der(i{i})", 2, "Time derivative of the armature current i{i}, (Va_eff{i} - R i{i} - Ke G w{i})/L (0 for L = 0): the state derivative of Model Exchange", |y, i| y.di[i]).unit("A/s").derivative_of("i{i}").depends_on(&["i{i}", "Va{i}", "w{i}"]);
     d
 }
 
@@ -75,11 +93,20 @@ const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 <li>Torque of each motor, eq. (5.2): u_i = (G Kt / R) (Va_i - Ke G w_i), with G = 99, Kt = 0.02282 N.m/A, Ke = 0.02282 V/(rad/s), R = 0.640 Ohm (section 5.1). The driver limits |Va| to Vmax = 15 V (section 5.1).</li>
 <li>Options beyond the thesis (its future work, section 6.2), all off by default: armature inductance L (L di/dt = Va - R i - Ke G w, integrated exactly over each step), viscous and Coulomb friction, gear backlash as a voltage dead zone, the model whose exact inverse is the compensation of section 5.1.</li>
 </ul>
-<p>output_mode = 1 (the default): the outputs depend directly on the inputs (direct feedthrough): set Va and w at a communication point, then read tau. For L = 0 the model is algebraic. output_mode = 2: tau = G Kt i(t_k) - friction, the armature current of the state at the communication point t_k (integrated exactly over each step with Va and w held; for L = 0 it is the (5.2) current of the inputs of the previous step): the outputs do not depend on the inputs set at t_k, so Gauss-Seidel and Jacobi masters give the same signals (the master-independent loop of docs/control.md). The ModelStructure declares the dependencies of mode 1 (FMI 2.0 has no structural parameters); in mode 2 they are absent, which is safe.</p>";
+<p>output_mode = 1 (the default): the outputs depend directly on the inputs (direct feedthrough): set Va and w at a communication point, then read tau. For L = 0 the model is algebraic. output_mode = 2: tau = G Kt i(t_k) - friction, the armature current of the state at the communication point t_k (integrated exactly over each step with Va and w held; for L = 0 it is the (5.2) current of the inputs of the previous step): the outputs do not depend on the inputs set at t_k, so Gauss-Seidel and Jacobi masters give the same signals (the master-independent loop of docs/control.md). The ModelStructure declares the dependencies of mode 1 (FMI 2.0 has no structural parameters); in mode 2 they are absent, which is safe.</p>
+<p>Model Exchange (needs L > 0): the continuous states are the armature currents i1, i2 with derivatives der(i1), der(i2) = (Va_eff - R i - Ke G w)/L; the outputs are those of the state at every instant, tau = G Kt i - b w - Fc tanh(w/w_c), so output_mode and output_step (communication-point conventions) do not apply. With L = 0 the model (5.2) is algebraic, has no state and its outputs are direct feedthrough of Va, w: a Model Exchange instance refuses L = 0 at initialization (use co-simulation, or L > 0).</p>";
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| declare().finish(fivebar_fmi2::header!("DCMotors", DESCRIPTION, DOC)))
+    D.get_or_init(|| {
+        let mut h = fivebar_fmi2::header!("DCMotors", DESCRIPTION, DOC);
+        h.model_exchange = Some(ModelExchange {
+            states: vec!["i1".into(), "i2".into()],
+            event_indicators: Vec::new(),
+            provides_directional_derivative: false,
+        });
+        declare().finish(h)
+    })
 }
 
 pub fn spec() -> &'static ModelSpec {
@@ -88,13 +115,25 @@ pub fn spec() -> &'static ModelSpec {
 
 pub struct DcMotorsFmu {
     motors: Motors,
+    /// A Model Exchange instance: the currents are the importer's states.
+    me: bool,
 }
 
 impl DcMotorsFmu {
     fn write_outputs(&self, v: &mut Values) {
         let d = &declared().0;
         let u = d.inputs(v);
-        d.write(&self.motors.output(u.va, u.w), v);
+        let out = if self.me { self.state_output(u.va, u.w) } else { self.motors.output(u.va, u.w) };
+        d.write(&MotorReport { out, di: self.motors.current_derivative(u.va, u.w) }, v);
+    }
+
+    /// The outputs of the state at this instant (Model Exchange).
+    fn state_output(&self, va: Vec2, w: Vec2) -> MotorOutput {
+        MotorOutput {
+            tau: self.motors.torque_at_state(w),
+            i: self.motors.current,
+            va_effective: Vec2::from_fn(|m, _| self.motors.effective_voltage(va[m], m)),
+        }
     }
 }
 
@@ -113,11 +152,18 @@ impl Model for DcMotorsFmu {
         spec()
     }
 
-    fn initialize(values: &mut Values, _exp: &Experiment) -> Result<Self, ModelError> {
-        let mut motors = Motors::new(config_from(values)?);
+    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
+        let cfg = config_from(values)?;
+        if exp.model_exchange && cfg.inductance <= 0.0 {
+            return Err(ModelError::error(format!(
+                "L = {} H: Model Exchange needs L > 0, where the armature currents i1, i2 are the continuous states (L di/dt = Va - R i - Ke G w); with L = 0 the motor (5.2) is algebraic, has no state and its outputs are direct feedthrough of Va, w. Set L > 0, or instantiate as co-simulation for L = 0",
+                cfg.inductance
+            )));
+        }
+        let mut motors = Motors::new(cfg);
         let u = declared().0.inputs(values);
         motors.initialize(u.va, u.w);
-        let m = DcMotorsFmu { motors };
+        let m = DcMotorsFmu { motors, me: exp.model_exchange };
         m.write_outputs(values);
         Ok(m)
     }
@@ -128,6 +174,9 @@ impl Model for DcMotorsFmu {
     }
 
     fn do_step(&mut self, values: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
+        if self.me {
+            return Err(ModelError::error("a Model Exchange instance does not step: the importer integrates its states"));
+        }
         let u = declared().0.inputs(values);
         self.motors.step(u.va, u.w, h);
         self.write_outputs(values);
@@ -141,6 +190,14 @@ impl Model for DcMotorsFmu {
     fn restore(&mut self, s: &Motors) -> Result<(), ModelError> {
         self.motors = *s;
         Ok(())
+    }
+
+    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
+        if self.me {
+            Some(self)
+        } else {
+            None
+        }
     }
 
     /// The snapshot's motor configuration is the one the parameters give (so Vmax > 0 and the
@@ -166,5 +223,50 @@ impl Model for DcMotorsFmu {
             )));
         }
         Ok(())
+    }
+}
+
+impl ContinuousModel for DcMotorsFmu {
+    fn continuous_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(self.motors.current.as_slice());
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        self.motors.current = Vec2::new(x[0], x[1]);
+        Ok(())
+    }
+
+    /// 1 A.
+    fn nominals(&self, nominals: &mut [f64]) {
+        nominals.fill(1.0);
+    }
+
+    fn derivatives(&mut self, values: &Values, _t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
+        let u = declared().0.inputs(values);
+        dx.copy_from_slice(self.motors.current_derivative(u.va, u.w).as_slice());
+        Ok(())
+    }
+
+    /// None: the motors have no events.
+    fn event_indicators(&mut self, _values: &Values, _t: f64, _z: &mut [f64]) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    fn event_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
+        EventUpdate::default()
+    }
+
+    fn directional_derivative(
+        &mut self,
+        _values: &Values,
+        _t: f64,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _seed: &[f64],
+        _out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        Err(ModelError::error(
+            "directional derivatives are not provided (providesDirectionalDerivative=\"false\" in <ModelExchange>)",
+        ))
     }
 }

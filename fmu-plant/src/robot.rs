@@ -7,7 +7,10 @@ use std::sync::OnceLock;
 use fivebar_core::physics::{Vec2, Vec4};
 use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot};
 use fivebar_fmi2::declare::Declaration;
-use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi2::md::ModelExchange;
+use fivebar_fmi2::{ContinuousModel, Experiment, Model, ModelError, ModelSpec, Values};
+
+use crate::robot_me::ContinuousRobot;
 
 /// What the importer configures: the plant and its initial actuated state.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,7 +35,34 @@ const FORMULATIONS: &[(i32, Formulation, &str)] = &[
     (3, Formulation::ReducedOde, "reduced ODE (ARKODE)"),
 ];
 
-type Decl = Declaration<RobotStart, Torques, PlantOutput>;
+/// What the declaration writes: the plant's outputs and the event indicator of Model Exchange.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RobotReport {
+    pub out: PlantOutput,
+    /// |sin(q1+q3-q2-q4)| - singularity_threshold: the event indicator (zero at the set where
+    /// the reduced ODE stops).
+    pub margin: f64,
+}
+
+impl RobotReport {
+    pub fn new(out: PlantOutput, threshold: f64) -> Self {
+        RobotReport { out, margin: out.singularity.abs() - threshold }
+    }
+}
+
+impl std::ops::Deref for RobotReport {
+    type Target = PlantOutput;
+    fn deref(&self) -> &PlantOutput {
+        &self.out
+    }
+}
+
+type Decl = Declaration<RobotStart, Torques, RobotReport>;
+
+/// The Model Exchange states (the reduced ODE's x, in the order of `OdeEquations::derivative`)
+/// and the inputs their derivatives depend on.
+pub const STATES: [&str; 4] = ["q1", "q2", "dq1", "dq2"];
+const DERIVATIVE_DEPS: &[&str] = &["q1", "q2", "dq1", "dq2", "tau1", "tau2"];
 
 #[rustfmt::skip]
 fn declare() -> Decl {
@@ -60,14 +90,19 @@ fn declare() -> Decl {
     d.param("rtol", 1, "Relative tolerance of IDA/ARKODE", |c, _| &mut c.plant.rtol).unit("1").range(0.0, 1.0);
     d.param("atol", 1, "Absolute tolerance of IDA/ARKODE", |c, _| &mut c.plant.atol).unit("1").range(0.0, 1.0);
     d.param("singularity_threshold", 1, "The reduced ODE (formulation 3) stops with fmi2Discard when |sin(q1+q3-q2-q4)| falls below this", |c, _| &mut c.plant.singularity_threshold).unit("1").range(0.0, 1.0);
-    d.local("der(q{i})", 4, "Time derivative of q{i}", |y, i| y.der_q[i]).unit("rad/s").derivative_of("q{i}");
-    d.local("der(dq{i})", 4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}");
+    // The derivatives of the Model Exchange states carry the derivative attribute; those of the
+    // passive joints (functions of the states, not states) are plain locals.
+    d.local("der(q{i})", 1..=2, "Time derivative of q{i} (a state derivative of Model Exchange)", |y, i| y.der_q[i]).unit("rad/s").derivative_of("q{i}").depends_on(&["dq{i}"]);
+    d.local("der(q{i})", 3..=4, "Time derivative of q{i}", |y, i| y.der_q[i]).unit("rad/s");
+    d.local("der(dq{i})", 1..=2, "Angular acceleration of joint {i} (time derivative of dq{i}; a state derivative of Model Exchange)", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}").depends_on(DERIVATIVE_DEPS);
+    d.local("der(dq{i})", 3..=4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2");
     d.local("lambda1", 1, "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[0]).unit("N");
     d.local("lambda2", 1, "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[1]).unit("N");
     d.local("mu{i}", 2, "GGL stabilisation multiplier {i} (formulation 1 only; 0 on the exact solution)", |y, i| y.mu[i]);
     d.local("phi_dot_norm", 1, "Velocity-constraint residual |Phi_q' dq'|", |y, _| y.phi_dot_norm).unit("m/s");
     d.local("plant_time", 1, "The integrator's own time (starts at 0 at initialization)", |y, _| y.t).unit("s");
-    d.param_enum("formulation", "", |c| &mut c.plant.formulation, FORMULATIONS);
+    d.param_enum("formulation", "Model Exchange integrates the reduced ODE: it needs formulation = 3; the DAE formulations 1 and 2 are co-simulation only", |c| &mut c.plant.formulation, FORMULATIONS);
+    d.local("singularity_margin", 1, "|sin(q1+q3-q2-q4)| - singularity_threshold: the event indicator of Model Exchange (the reduced ODE stops where it reaches 0)", |y, _| y.margin).unit("1");
     d
 }
 
@@ -84,11 +119,20 @@ const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
 <li>formulation = 3: the reduced ODE (2.8)-(2.17) in (q1, q2), SUNDIALS ARKODE (explicit Runge-Kutta, Dormand-Prince 5(4)); q3, q4 = sigma(q) (2.10), dq3, dq4 = rho dq (2.14); it stops with fmi2Discard at the singular set sin(q1+q3-q2-q4) = 0.</li>
 <li>Initial state: q1, q2, dq1, dq2 from the start values (default Configuration 1, Fig. 3-1, at rest); q3, q4 and their rates are computed at initialization in the assembly mode of Configuration 1.</li>
 </ul>
+<p>Model Exchange: the continuous states are those of the reduced ODE, x = (q1, q2, dq1, dq2), with derivatives der(q1), der(q2), der(dq1), der(dq2); it needs formulation = 3 (the DAE formulations 1 and 2 are co-simulation only, and a Model Exchange instance refuses them at initialization with the reason). The event indicator is singularity_margin = |sin(q1+q3-q2-q4)| - singularity_threshold: at its zero the importer's solver stops and the FMU requests terminateSimulation, because only the DAE formulations (co-simulation) can pass through the singular set. rtol and atol are the co-simulation integrator's; in Model Exchange the importer's solver sets the tolerance.</p>
 <p>Inputs tau1, tau2 are held constant over each communication step (zero-order hold); the integrator is re-initialised at every communication point, so FMU states restore bit-identically. Outputs do not depend directly on the inputs at a communication point.</p>";
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| declare().finish(fivebar_fmi2::header!("ParallelRobot", DESCRIPTION, DOC)))
+    D.get_or_init(|| {
+        let mut h = fivebar_fmi2::header!("ParallelRobot", DESCRIPTION, DOC);
+        h.model_exchange = Some(ModelExchange {
+            states: STATES.iter().map(|s| s.to_string()).collect(),
+            event_indicators: vec!["singularity_margin".into()],
+            provides_directional_derivative: false,
+        });
+        declare().finish(h)
+    })
 }
 
 pub fn spec() -> &'static ModelSpec {
@@ -103,8 +147,25 @@ pub fn config_from(v: &Values) -> Result<RobotStart, ModelError> {
 /// Loop-closure residual a restored DAE state may have, relative to a1 + a2 + a3 + a4.
 pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-3;
 
+/// The plant of a co-simulation instance (any formulation, its own integrator) or of a Model
+/// Exchange one (the reduced ODE's equations; the importer integrates).
 pub struct ParallelRobot {
-    plant: Box<dyn Plant>,
+    engine: Engine,
+}
+
+enum Engine {
+    Cs(Box<dyn Plant>),
+    Me(ContinuousRobot),
+}
+
+/// Writes the outputs of `out` with the event indicator of `cfg`'s threshold.
+pub(crate) fn write_report(out: PlantOutput, threshold: f64, values: &mut Values) {
+    declared().0.write(&RobotReport::new(out, threshold), values);
+}
+
+/// The joint torques of the inputs in `values`.
+pub(crate) fn torques(values: &Values) -> Vec2 {
+    declared().0.inputs(values).tau
 }
 
 fn plant_error(e: PlantError) -> ModelError {
@@ -121,7 +182,7 @@ impl Model for ParallelRobot {
         spec()
     }
 
-    fn initialize(values: &mut Values, _exp: &Experiment) -> Result<Self, ModelError> {
+    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
         let RobotStart { plant: cfg, q0, qd0 } = config_from(values)?;
         // Consistent initial values need q̇' = ρ q̇ (2.9), and ρ (2.14) does not exist on the
         // singular set: refuse a start there for every formulation (the DAE could integrate
@@ -135,29 +196,66 @@ impl Model for ParallelRobot {
                 )));
             }
         }
-        let plant = new_plant(cfg, q0, qd0).map_err(|e| {
+        let failed = |e: &dyn std::fmt::Display| {
             ModelError::error(format!(
                 "cannot initialize at q1 = {}, q2 = {} rad, dq1 = {}, dq2 = {} rad/s: {e}",
                 q0[0], q0[1], qd0[0], qd0[1]
             ))
-        })?;
-        declared().0.write(&plant.output(), values);
-        Ok(ParallelRobot { plant })
+        };
+        if exp.model_exchange {
+            let robot = ContinuousRobot::new(cfg, q0, qd0, torques(values), exp.start_time).map_err(|e| match e {
+                crate::robot_me::InitError::Refused(m) => m,
+                crate::robot_me::InitError::Plant(e) => failed(&e),
+            })?;
+            let mut m = ParallelRobot { engine: Engine::Me(robot) };
+            m.calculate(values, exp.start_time)?;
+            return Ok(m);
+        }
+        let plant = new_plant(cfg, q0, qd0).map_err(|e| failed(&e))?;
+        write_report(plant.output(), cfg.singularity_threshold, values);
+        Ok(ParallelRobot { engine: Engine::Cs(plant) })
+    }
+
+    /// Model Exchange: the outputs at the importer's (t, x) and the inputs; co-simulation: none
+    /// (no output depends directly on the inputs).
+    fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
+        match &mut self.engine {
+            Engine::Cs(_) => Ok(()),
+            Engine::Me(r) => r.write_outputs(values, t),
+        }
     }
 
     fn do_step(&mut self, values: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
-        let d = &declared().0;
-        self.plant.step(d.inputs(values).tau, h).map_err(plant_error)?;
-        d.write(&self.plant.output(), values);
+        let plant = match &mut self.engine {
+            Engine::Cs(p) => p,
+            Engine::Me(_) => {
+                return Err(ModelError::error("a Model Exchange instance does not step: the importer integrates its states"))
+            }
+        };
+        plant.step(torques(values), h).map_err(plant_error)?;
+        write_report(plant.output(), plant.config().singularity_threshold, values);
         Ok(())
     }
 
     fn snapshot(&self) -> PlantSnapshot {
-        self.plant.snapshot()
+        match &self.engine {
+            Engine::Cs(p) => p.snapshot(),
+            Engine::Me(r) => r.snapshot(),
+        }
     }
 
     fn restore(&mut self, s: &PlantSnapshot) -> Result<(), ModelError> {
-        self.plant.restore(s).map_err(|e| ModelError::error(e.to_string()))
+        match &mut self.engine {
+            Engine::Cs(p) => p.restore(s).map_err(|e| ModelError::error(e.to_string())),
+            Engine::Me(r) => r.restore(s),
+        }
+    }
+
+    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
+        match &mut self.engine {
+            Engine::Cs(_) => None,
+            Engine::Me(r) => Some(r),
+        }
     }
 
     fn validate(init: &Values, s: &PlantSnapshot) -> Result<(), ModelError> {

@@ -326,6 +326,52 @@ impl Default for CoSimFlags {
     }
 }
 
+/// The Model Exchange interface of an FMU (`<ModelExchange>` beside `<CoSimulation>`): which
+/// variables are its continuous states and its event indicators. The state derivatives are the
+/// variables whose `derivative_of` names a state; ModelStructure lists them (`<Derivatives>`,
+/// `<ContinuousStateDerivative>`) in the order of `states`, which is the order of the state vector
+/// of fmi2GetContinuousStates / fmi3GetContinuousStates. A `derivative_of` that names a variable
+/// which is not a state (e.g. der(q3) of an output q3) stays a plain derivative attribute.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelExchange {
+    /// Names of the continuous-state variables, in state-vector order.
+    pub states: Vec<String>,
+    /// Names of the variables whose values are the event indicators, in order.
+    pub event_indicators: Vec<String>,
+    /// providesDirectionalDerivative(s) of the Model Exchange interface.
+    pub provides_directional_derivative: bool,
+}
+
+impl ModelInfo {
+    /// The state derivatives in state-vector order: (derivative, state) for each state of the
+    /// Model Exchange interface; without one, every variable with a `derivative_of` (the
+    /// co-simulation-only description).
+    pub fn state_derivatives(&self) -> Vec<(&Variable, &Variable)> {
+        let with_state = |d: &'_ Variable| d.derivative_of.as_deref().and_then(|s| self.by_name(s));
+        match &self.model_exchange {
+            Some(me) => me
+                .states
+                .iter()
+                .filter_map(|s| {
+                    self.variables.iter().find(|d| d.derivative_of.as_deref() == Some(s.as_str())).map(|d| (d, with_state(d)))
+                })
+                .filter_map(|(d, s)| s.map(|s| (d, s)))
+                .collect(),
+            None => self.variables.iter().filter_map(|d| with_state(d).map(|s| (d, s))).collect(),
+        }
+    }
+
+    /// Whether `v` is a continuous state or a state derivative (for the InitialUnknowns rule).
+    pub fn is_state_or_derivative(&self, v: &Variable) -> bool {
+        self.state_derivatives().iter().any(|(d, s)| d.name == v.name || s.name == v.name)
+    }
+
+    /// Number of event indicators (0 without Model Exchange).
+    pub fn number_of_event_indicators(&self) -> usize {
+        self.model_exchange.as_ref().map_or(0, |m| m.event_indicators.len())
+    }
+}
+
 /// The log categories every FMU of this project declares (and `fmi2SetDebugLogging` accepts).
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logEvents", "Life-cycle events: instantiation, initialization, resets, FMU state handling"),
@@ -357,6 +403,7 @@ pub const UNITS: &[UnitDef] = &[
     UnitDef { name: "J", kg: 1, m: 2, s: -2, a: 0, rad: 0 },
     UnitDef { name: "V", kg: 1, m: 2, s: -3, a: -1, rad: 0 },
     UnitDef { name: "A", kg: 0, m: 0, s: 0, a: 1, rad: 0 },
+    UnitDef { name: "A/s", kg: 0, m: 0, s: -1, a: 1, rad: 0 },
     UnitDef { name: "kg", kg: 1, m: 0, s: 0, a: 0, rad: 0 },
     UnitDef { name: "m", kg: 0, m: 1, s: 0, a: 0, rad: 0 },
     UnitDef { name: "m/s", kg: 0, m: 1, s: -1, a: 0, rad: 0 },
@@ -384,6 +431,8 @@ pub struct ModelInfo {
     pub variables: Vec<Variable>,
     pub default_experiment: DefaultExperiment,
     pub cosim: CoSimFlags,
+    /// The Model Exchange interface, if the FMU has one.
+    pub model_exchange: Option<ModelExchange>,
     /// HTML fragment for documentation/index.html: the model and its equations' sources in the thesis.
     pub documentation_html: String,
 }
@@ -437,6 +486,9 @@ impl ModelInfo {
                 v.max,
                 v.derivative_of
             );
+        }
+        if let Some(me) = &self.model_exchange {
+            let _ = write!(s, "me|{:?}|{:?}|{}", me.states, me.event_indicators, me.provides_directional_derivative);
         }
         s
     }
@@ -538,6 +590,24 @@ impl ModelInfo {
                 }
             }
         }
+        if let Some(me) = &self.model_exchange {
+            for s in &me.states {
+                let state = self.by_name(s).ok_or_else(|| format!("Model Exchange state {s} is no variable"))?;
+                if state.ty != VarType::Real || state.variability != Variability::Continuous {
+                    return Err(format!("Model Exchange state {s} must be a continuous Real"));
+                }
+                let n = self.variables.iter().filter(|d| d.derivative_of.as_deref() == Some(s.as_str())).count();
+                if n != 1 {
+                    return Err(format!("Model Exchange state {s} has {n} derivative variables (needs exactly one)"));
+                }
+            }
+            for z in &me.event_indicators {
+                let v = self.by_name(z).ok_or_else(|| format!("event indicator {z} is no variable"))?;
+                if v.ty != VarType::Real || v.variability != Variability::Continuous {
+                    return Err(format!("event indicator {z} must be a continuous Real"));
+                }
+            }
+        }
         Ok(())
     }
 
@@ -601,7 +671,12 @@ impl ModelInfo {
             self.version,
             esc(&self.generation_tool),
             self.documentation_html,
-            if version == 3 { "FMI 3.0 co-simulation, instantiationToken" } else { "FMI 2.0 co-simulation, GUID" }
+            match (version == 3, self.model_exchange.is_some()) {
+                (true, false) => "FMI 3.0 co-simulation, instantiationToken",
+                (true, true) => "FMI 3.0 co-simulation and model exchange, instantiationToken",
+                (false, false) => "FMI 2.0 co-simulation, GUID",
+                (false, true) => "FMI 2.0 co-simulation and model exchange, GUID",
+            }
         );
         for v in &self.variables {
             let start = match &v.start {
@@ -768,6 +843,7 @@ pub mod fmi3 {
             "J" => ("Energy", "Energy"),
             "V" => ("Voltage", "ElectricPotential"),
             "A" => ("Current", "ElectricCurrent"),
+            "A/s" => ("CurrentRate", "ElectricCurrentRate"),
             "kg" => ("Mass", "Mass"),
             "m" => ("Length", "Length"),
             "m/s" => ("Velocity", "Velocity"),
@@ -815,6 +891,7 @@ mod tests {
             ],
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: 1e-3 },
             cosim: CoSimFlags::default(),
+            model_exchange: None,
             documentation_html: String::new(),
         }
     }

@@ -25,6 +25,8 @@ struct Fmd {
     naming: &'static str,
     #[serde(rename = "@numberOfEventIndicators")]
     n_event_indicators: u32,
+    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
+    model_exchange: Option<Me>,
     #[serde(rename = "CoSimulation")]
     cosim: CoSim,
     #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
@@ -53,6 +55,27 @@ struct CoSim {
     max_der: u32,
     #[serde(rename = "@canRunAsynchronuously")]
     asynchronous: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    no_mem: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    get_set: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    serialize: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    dir_der: bool,
+}
+
+/// `<ModelExchange>`: the flags of the Model Exchange interface of `fivebar-fmi2`.
+#[derive(Serialize)]
+struct Me {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: String,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    completed_step_not_needed: bool,
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
     once: bool,
     #[serde(rename = "@canNotUseMemoryManagementFunctions")]
@@ -257,17 +280,18 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
     let mut outputs = Vec::new();
     let mut derivatives = Vec::new();
     let mut initial = Vec::new();
-    let states: Vec<&str> = info.variables.iter().filter_map(|v| v.derivative_of.as_deref()).collect();
+    // In state-vector order; with Model Exchange each lists the states and inputs it depends on.
+    for (d, _) in info.state_derivatives() {
+        let deps = if info.model_exchange.is_some() { deps(info, &d.depends_on) } else { None };
+        derivatives.push(Unknown { index: info.index_of(&d.name).unwrap_or(0), dependencies: deps });
+    }
     for (i, v) in info.variables.iter().enumerate() {
         let index = i + 1;
         if v.causality == Causality::Output {
             outputs.push(Unknown { index, dependencies: deps(info, &v.depends_on) });
         }
-        if v.derivative_of.is_some() {
-            derivatives.push(Unknown { index, dependencies: None });
-        }
         let calc = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
-        let is_state_or_der = v.derivative_of.is_some() || states.contains(&v.name.as_str());
+        let is_state_or_der = info.is_state_or_derivative(v);
         if (v.causality == Causality::Output && calc)
             || v.causality == Causality::CalculatedParameter
             || (is_state_or_der && calc)
@@ -285,7 +309,17 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
         license: "MIT OR Apache-2.0",
         generation_tool: info.generation_tool.clone(),
         naming: "structured",
-        n_event_indicators: 0,
+        n_event_indicators: info.number_of_event_indicators() as u32,
+        model_exchange: info.model_exchange.as_ref().map(|me| Me {
+            model_identifier: info.model_identifier.to_string(),
+            needs_execution_tool: false,
+            completed_step_not_needed: true,
+            once: c.can_be_instantiated_only_once_per_process,
+            no_mem: c.can_not_use_memory_management_functions,
+            get_set: c.can_get_and_set_fmu_state,
+            serialize: c.can_serialize_fmu_state,
+            dir_der: me.provides_directional_derivative,
+        }),
         cosim: CoSim {
             model_identifier: info.model_identifier.to_string(),
             needs_execution_tool: false,

@@ -29,6 +29,8 @@ struct Fmd {
     generation_tool: String,
     #[serde(rename = "@variableNamingConvention")]
     naming: &'static str,
+    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
+    model_exchange: Option<Me>,
     #[serde(rename = "CoSimulation")]
     cosim: CoSim,
     #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
@@ -73,6 +75,31 @@ struct CoSim {
     return_early: bool,
     #[serde(rename = "@hasEventMode")]
     event_mode: bool,
+    #[serde(rename = "@providesEvaluateDiscreteStates")]
+    evaluate_discrete: bool,
+}
+
+/// `<ModelExchange>` of FMI 3.0.
+#[derive(Serialize)]
+struct Me {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: String,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once: bool,
+    #[serde(rename = "@canGetAndSetFMUState")]
+    get_set: bool,
+    #[serde(rename = "@canSerializeFMUState")]
+    serialize: bool,
+    #[serde(rename = "@providesDirectionalDerivatives")]
+    dir_der: bool,
+    #[serde(rename = "@providesAdjointDerivatives")]
+    adj_der: bool,
+    #[serde(rename = "@providesPerElementDependencies")]
+    per_element: bool,
+    #[serde(rename = "@needsCompletedIntegratorStep")]
+    needs_completed_step: bool,
     #[serde(rename = "@providesEvaluateDiscreteStates")]
     evaluate_discrete: bool,
 }
@@ -244,6 +271,7 @@ enum Element {
     Output(UnknownAttrs),
     ContinuousStateDerivative(UnknownAttrs),
     InitialUnknown(UnknownAttrs),
+    EventIndicator(UnknownAttrs),
 }
 #[derive(Serialize)]
 struct UnknownAttrs {
@@ -362,17 +390,18 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
     let mut outputs = Vec::new();
     let mut derivatives = Vec::new();
     let mut initial = Vec::new();
-    let states: Vec<&str> = info.variables.iter().filter_map(|v| v.derivative_of.as_deref()).collect();
+    // In state-vector order; with Model Exchange each lists the states and inputs it depends on.
+    for (d, _) in info.state_derivatives() {
+        let dependencies = if info.model_exchange.is_some() { deps(info, &d.depends_on) } else { None };
+        derivatives.push(Element::ContinuousStateDerivative(UnknownAttrs { vr: fmi3::vr(d), dependencies }));
+    }
     for v in &info.variables {
         let vr = fmi3::vr(v);
         if v.causality == Causality::Output {
             outputs.push(Element::Output(UnknownAttrs { vr, dependencies: deps(info, &v.depends_on) }));
         }
-        if v.derivative_of.is_some() {
-            derivatives.push(Element::ContinuousStateDerivative(UnknownAttrs { vr, dependencies: None }));
-        }
         let calc = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
-        let is_state_or_der = v.derivative_of.is_some() || states.contains(&v.name.as_str());
+        let is_state_or_der = info.is_state_or_derivative(v);
         if (v.causality == Causality::Output && calc)
             || v.causality == Causality::CalculatedParameter
             || (is_state_or_der && calc)
@@ -383,6 +412,11 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
     let mut unknowns = outputs;
     unknowns.extend(derivatives);
     unknowns.extend(initial);
+    for z in info.model_exchange.iter().flat_map(|me| &me.event_indicators) {
+        if let Some(v) = info.by_name(z) {
+            unknowns.push(Element::EventIndicator(UnknownAttrs { vr: fmi3::vr(v), dependencies: None }));
+        }
+    }
 
     let doc = Fmd {
         fmi_version: "3.0",
@@ -393,6 +427,18 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
         license: "MIT OR Apache-2.0",
         generation_tool: info.generation_tool.clone(),
         naming: "structured",
+        model_exchange: info.model_exchange.as_ref().map(|me| Me {
+            model_identifier: info.model_identifier.to_string(),
+            needs_execution_tool: false,
+            once: c.can_be_instantiated_only_once_per_process,
+            get_set: c.can_get_and_set_fmu_state,
+            serialize: c.can_serialize_fmu_state,
+            dir_der: me.provides_directional_derivative,
+            adj_der: false,
+            per_element: false,
+            needs_completed_step: false,
+            evaluate_discrete: false,
+        }),
         cosim: CoSim {
             model_identifier: info.model_identifier.to_string(),
             needs_execution_tool: false,

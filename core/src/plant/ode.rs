@@ -113,6 +113,36 @@ impl OdeEquations {
         self.weight_scale = s;
     }
 
+    /// The plant outputs at time `t` and state x = `y` (q1, q2, q̇1, q̇2), with ẋ = `xdot` for
+    /// the accelerations: q', q̇' (2.9), end effector, residuals, energy, singularity measure, and
+    /// q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16).
+    pub fn output_at(&self, t: f64, y: &[f64], xdot: &[f64; 4]) -> PlantOutput {
+        let geom = &self.geom;
+        let (q, qd) = match self.dependent(y) {
+            Ok(d) => d,
+            Err(_) => {
+                let q = geom.sigma(&Vec2::new(y[0], y[1])).unwrap_or(Vec4::new(y[0], y[1], f64::NAN, f64::NAN));
+                (q, Vec4::new(y[2], y[3], f64::NAN, f64::NAN))
+            }
+        };
+        // q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16), with q̈ of `xdot`.
+        let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
+        PlantOutput {
+            t,
+            q,
+            qd,
+            ee: geom.end_effector(&q),
+            phi_norm: geom.phi(&q).norm(),
+            phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
+            energy: mechanical_energy(&self.theta, &q, &qd),
+            singularity: geom.singularity(&q),
+            lambda: Vec2::zeros(),
+            mu: Vec2::zeros(),
+            qdd: rho * Vec2::new(xdot[2], xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1]),
+            der_q: qd,
+        }
+    }
+
     /// q' = σ(q), q̇' = ρ q̇ at x.
     pub fn dependent(&self, x: &[f64]) -> Result<(Vec4, Vec4), KinematicsError> {
         let q = Vec2::new(x[0], x[1]);
@@ -257,32 +287,7 @@ impl Plant for OdePlant {
     }
 
     fn output(&self) -> PlantOutput {
-        let eq = self.erk.system();
-        let y = self.erk.y();
-        let geom = &eq.geom;
-        let (q, qd) = match eq.dependent(y) {
-            Ok(d) => d,
-            Err(_) => {
-                let q = geom.sigma(&Vec2::new(y[0], y[1])).unwrap_or(Vec4::new(y[0], y[1], f64::NAN, f64::NAN));
-                (q, Vec4::new(y[2], y[3], f64::NAN, f64::NAN))
-            }
-        };
-        // q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16), with q̈ of the snapshot's ẋ.
-        let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
-        PlantOutput {
-            t: self.t,
-            q,
-            qd,
-            ee: geom.end_effector(&q),
-            phi_norm: geom.phi(&q).norm(),
-            phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
-            energy: mechanical_energy(&eq.theta, &q, &qd),
-            singularity: geom.singularity(&q),
-            lambda: Vec2::zeros(),
-            mu: Vec2::zeros(),
-            qdd: rho * Vec2::new(self.xdot[2], self.xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1]),
-            der_q: qd,
-        }
+        self.erk.system().output_at(self.t, self.erk.y(), &self.xdot)
     }
 
     fn step(&mut self, u: Vec2, h: f64) -> Result<(), PlantError> {

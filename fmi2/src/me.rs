@@ -1,0 +1,333 @@
+//! Model Exchange, written once for FMI 2.0 and FMI 3.0: the model side ([`ContinuousModel`]) and
+//! the instance side ([`ErasedMe`], implemented by every [`Instance`] created as a Model Exchange
+//! one). The C entry points are [`crate::me_ffi`].
+//!
+//! The importer's solver owns the continuous states x and the time t: it sets them
+//! (fmi2SetTime/fmi2SetContinuousStates), reads ẋ (fmi2GetDerivatives) and the event indicators
+//! z, and calls event mode at each zero crossing of z. The FMU keeps x and t in its model, so FMU
+//! states (get/set/serialize, the co-simulation machinery) save and restore them bit-identically.
+//! Which call is allowed in which state is the one table of [`crate::state_table`]: eventMode and
+//! continuousTimeMode are rows of it like stepComplete.
+
+use crate::instance::{Erased, Instance};
+use crate::state_table::{Call, FmuState};
+use crate::{Model, ModelError, Status, Values};
+
+/// What happens at an event (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, and
+/// fmi2CompletedIntegratorStep): these models have no discrete states; an event can only end the
+/// simulation.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// `Some(reason)`: the simulation cannot go on (terminateSimulation = true, the reason logged).
+    pub terminate: Option<String>,
+}
+
+/// The Model Exchange extension of a [`Model`]: the continuous states, their derivatives, the
+/// event indicators and the Jacobian. Implemented by the models whose description has a
+/// `<ModelExchange>` ([`crate::declare::Header::model_exchange`]); [`Model::continuous`] returns it
+/// for a model initialised with [`crate::Experiment::model_exchange`]. The layer has checked the
+/// lengths (the number of states and event indicators of the description), the finiteness of x
+/// and t, and the state machine. Outputs and locals at (t, x, inputs) are [`Model::calculate`].
+pub trait ContinuousModel {
+    /// x, in the order of the description's states.
+    fn continuous_states(&self, x: &mut [f64]);
+    /// Sets x (finite, checked by the layer). An error names the state and why it is refused.
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError>;
+    /// Nominal magnitudes of the states (for the importer's error weights).
+    fn nominals(&self, nominals: &mut [f64]);
+    /// ẋ at time `t`, the current x and the inputs in `values`.
+    fn derivatives(&mut self, values: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError>;
+    /// The event indicators z at `t`, x, the inputs in `values`.
+    fn event_indicators(&mut self, values: &Values, t: f64, z: &mut [f64]) -> Result<(), ModelError>;
+    /// At an event, or after an accepted integrator step: whether the simulation can go on.
+    fn event_update(&mut self, values: &Values, t: f64) -> EventUpdate;
+    /// Σ_j ∂unknown_i/∂known_j seed_j into `out[i]`, with the unknowns and knowns as Real value
+    /// references (state derivatives and outputs; states and inputs), from the analytic Jacobian.
+    /// An unknown or known the model has no derivative for is an error naming it.
+    fn directional_derivative(
+        &mut self,
+        values: &Values,
+        t: f64,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ModelError>;
+}
+
+/// The event information of fmi2NewDiscreteStates / fmi3UpdateDiscreteStates.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: bool,
+    pub terminate_simulation: bool,
+    pub nominals_changed: bool,
+    pub values_changed: bool,
+    pub next_event_time: Option<f64>,
+}
+
+/// The Model Exchange functions of an instance (object-safe; [`Erased::model_exchange`]).
+pub trait ErasedMe: Erased {
+    fn n_states(&self) -> usize;
+    fn n_event_indicators(&self) -> usize;
+    fn enter_event_mode(&mut self) -> Status;
+    fn new_discrete_states(&mut self, info: &mut EventInfo) -> Status;
+    fn enter_continuous_time_mode(&mut self) -> Status;
+    /// (enterEventMode, terminateSimulation).
+    fn completed_integrator_step(&mut self) -> (Status, bool, bool);
+    fn set_time(&mut self, t: f64) -> Status;
+    fn set_continuous_states(&mut self, x: &[f64]) -> Status;
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Status;
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Status;
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Status;
+    fn get_nominals(&mut self, x: &mut [f64]) -> Status;
+    fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Status;
+}
+
+impl<M: Model> Instance<M> {
+    fn fname(&self, call: Call) -> &'static str {
+        call.name_in(self.log.api())
+    }
+
+    fn me_counts(&self) -> (usize, usize) {
+        let me = self.spec.info.model_exchange.as_ref();
+        (me.map_or(0, |m| m.states.len()), me.map_or(0, |m| m.event_indicators.len()))
+    }
+
+    /// `n` must be the number of states (`what` = "continuous states") or event indicators.
+    fn check_len(&self, call: Call, what: &str, n: usize, want: usize) -> Result<(), Status> {
+        if n == want {
+            return Ok(());
+        }
+        Err(self.fail(
+            Status::Error,
+            self.fname(call),
+            &format!(
+                "the array length {n} differs from the number of {what} of {} ({want}, modelDescription.xml); pass {want}",
+                self.spec.info.model_identifier
+            ),
+        ))
+    }
+
+    /// The model's Model Exchange view, building the model in initialization mode first.
+    fn continuous_model(&mut self, call: Call) -> Result<(), Status> {
+        let f = self.fname(call);
+        let st = self.refresh(f);
+        if st > Status::Warning {
+            return Err(st);
+        }
+        let ok = self.model.as_mut().is_some_and(|m| m.continuous().is_some());
+        if ok {
+            return Ok(());
+        }
+        Err(self.fail(
+            Status::Error,
+            f,
+            &format!(
+                "{} has no Model Exchange model in state {} (instantiate it with fmi2ModelExchange / fmi3InstantiateModelExchange and initialize it first)",
+                self.spec.info.model_identifier,
+                self.run.state.name_in(self.api())
+            ),
+        ))
+    }
+
+    /// Runs `body` on the model's Model Exchange view with the current values and time. A failed
+    /// computation puts the instance into the error state (`computation`), a refused argument
+    /// does not; both log the message.
+    fn with_continuous<T>(
+        &mut self,
+        call: Call,
+        computation: bool,
+        body: impl FnOnce(&mut dyn crate::ContinuousModel, &Values, f64) -> Result<T, ModelError>,
+    ) -> Result<T, Status> {
+        self.continuous_model(call)?;
+        let t = self.run.time;
+        let Some(cm) = self.model.as_mut().and_then(|m| m.continuous()) else { return Err(Status::Error) };
+        match body(cm, &self.run.values, t) {
+            Ok(v) => Ok(v),
+            Err(e) if computation => Err(self.model_failed(self.fname(call), e)),
+            Err(e) => Err(self.fail(e.status.max(Status::Error), self.fname(call), &e.message)),
+        }
+    }
+
+    fn not_finite(&self, call: Call, what: &str, k: usize, x: f64) -> Status {
+        self.fail(Status::Error, self.fname(call), &format!("{what}[{k}] = {x} is not a finite number"))
+    }
+
+    /// Logs the reason the simulation must end (once) and remembers it.
+    fn request_termination(&mut self, call: Call, why: &str) {
+        if !self.run.terminate_requested {
+            self.log.log(Status::Warning, &format!("{}: terminateSimulation = true: {why}", self.fname(call)));
+        }
+        self.run.terminate_requested = true;
+    }
+
+    fn event(&mut self, call: Call) -> Result<bool, Status> {
+        let update = self.with_continuous(call, true, |m, v, t| Ok(m.event_update(v, t)))?;
+        if let Some(why) = &update.terminate {
+            self.request_termination(call, why);
+        }
+        Ok(update.terminate.is_some())
+    }
+}
+
+impl<M: Model> ErasedMe for Instance<M> {
+    fn n_states(&self) -> usize {
+        self.me_counts().0
+    }
+
+    fn n_event_indicators(&self) -> usize {
+        self.me_counts().1
+    }
+
+    fn enter_event_mode(&mut self) -> Status {
+        self.run.state = FmuState::EventMode;
+        self.log.debug("logEvents", &format!("{}: t = {}", self.fname(Call::EnterEventMode), self.run.time));
+        Status::Ok
+    }
+
+    fn new_discrete_states(&mut self, info: &mut EventInfo) -> Status {
+        *info = EventInfo::default();
+        match self.event(Call::UpdateDiscreteStates) {
+            Ok(terminate) => {
+                info.terminate_simulation = terminate || self.run.terminate_requested;
+                if info.terminate_simulation {
+                    Status::Warning
+                } else {
+                    Status::Ok
+                }
+            }
+            Err(s) => s,
+        }
+    }
+
+    fn enter_continuous_time_mode(&mut self) -> Status {
+        if self.run.terminate_requested {
+            return self.fail(
+                Status::Error,
+                self.fname(Call::EnterContinuousTimeMode),
+                &format!(
+                    "the simulation was asked to terminate at t = {} (terminateSimulation = true, reason logged before); call {} (or {} to start again)",
+                    self.run.time,
+                    self.fname(Call::Terminate),
+                    self.fname(Call::Reset)
+                ),
+            );
+        }
+        self.run.state = FmuState::ContinuousTimeMode;
+        Status::Ok
+    }
+
+    fn completed_integrator_step(&mut self) -> (Status, bool, bool) {
+        match self.event(Call::CompletedIntegratorStep) {
+            Ok(terminate) => (if terminate { Status::Warning } else { Status::Ok }, false, terminate),
+            Err(s) => (s, false, false),
+        }
+    }
+
+    fn set_time(&mut self, t: f64) -> Status {
+        if !t.is_finite() {
+            return self.fail(Status::Error, self.fname(Call::SetTime), &format!("time = {t} is not finite"));
+        }
+        self.run.time = t;
+        self.run.dirty = true;
+        Status::Ok
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Status {
+        let call = Call::SetContinuousStates;
+        if let Err(s) = self.check_len(call, "continuous states", x.len(), self.n_states()) {
+            return s;
+        }
+        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+            return self.not_finite(call, "x", k, x[k]);
+        }
+        match self.with_continuous(call, false, |m, _, _| m.set_continuous_states(x)) {
+            Ok(()) => {
+                self.run.dirty = true;
+                Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
+        let call = Call::GetDerivatives;
+        if let Err(s) = self.check_len(call, "continuous states", dx.len(), self.n_states()) {
+            return s;
+        }
+        if let Err(s) = self.with_continuous(call, true, |m, v, t| m.derivatives(v, t, dx)) {
+            return s;
+        }
+        match dx.iter().position(|v| !v.is_finite()) {
+            None => Status::Ok,
+            Some(k) => {
+                let e = ModelError::error(format!("the derivative dx[{k}] = {} at t = {} is not finite", dx[k], self.run.time));
+                self.model_failed(self.fname(call), e)
+            }
+        }
+    }
+
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Status {
+        let call = Call::GetEventIndicators;
+        if let Err(s) = self.check_len(call, "event indicators", z.len(), self.n_event_indicators()) {
+            return s;
+        }
+        match self.with_continuous(call, true, |m, v, t| m.event_indicators(v, t, z)) {
+            Ok(()) => Status::Ok,
+            Err(s) => s,
+        }
+    }
+
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
+        let call = Call::GetContinuousStates;
+        if let Err(s) = self.check_len(call, "continuous states", x.len(), self.n_states()) {
+            return s;
+        }
+        match self.with_continuous(call, false, |m, _, _| {
+            m.continuous_states(x);
+            Ok(())
+        }) {
+            Ok(()) => Status::Ok,
+            Err(s) => s,
+        }
+    }
+
+    fn get_nominals(&mut self, x: &mut [f64]) -> Status {
+        let call = Call::GetNominals;
+        if let Err(s) = self.check_len(call, "continuous states", x.len(), self.n_states()) {
+            return s;
+        }
+        // Before initialization there is no model: the FMI default nominal 1.
+        if self.run.state == FmuState::Instantiated {
+            x.fill(1.0);
+            return Status::Ok;
+        }
+        match self.with_continuous(call, false, |m, _, _| {
+            m.nominals(x);
+            Ok(())
+        }) {
+            Ok(()) => Status::Ok,
+            Err(s) => s,
+        }
+    }
+
+    fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Status {
+        let call = Call::GetDirectionalDerivative;
+        for (what, list) in [("unknown", unknowns), ("known", knowns)] {
+            if let Some(&r) = list.iter().find(|&&r| self.spec.variable(model_description::VarType::Real, r).is_none()) {
+                return self.fail(
+                    Status::Error,
+                    self.fname(call),
+                    &format!(
+                        "{what} valueReference {r} is not a Real (Float64) variable of {}; directional derivatives are of state derivatives and outputs with respect to states and inputs",
+                        self.spec.info.model_identifier
+                    ),
+                );
+            }
+        }
+        match self.with_continuous(call, false, |m, v, t| m.directional_derivative(v, t, unknowns, knowns, seed, out)) {
+            Ok(()) => Status::Ok,
+            Err(s) => s,
+        }
+    }
+}

@@ -1,0 +1,327 @@
+//! The bodies of the exported Model Exchange functions of FMI 2.0 and FMI 3.0: pointer checks,
+//! `catch_unwind` and the state table (through [`crate::ffi::with_api`]), dispatch to the
+//! instance's [`ErasedMe`]. [`crate::export_fmi2!`] and [`crate::export_fmi3!`] wrap each in a
+//! `#[no_mangle] extern "C"` function; the two versions differ only in names and pointer types.
+//!
+//! # Safety
+//! Every `unsafe fn` here has the contract of the FMI function of the same name: pointer
+//! arguments are NULL or valid for the given lengths, and an instance is used by one thread at a
+//! time. NULL and foreign instances are detected and refused.
+#![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
+
+use std::ffi::{c_int, c_void, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::ffi::{cstr, null_arg, panic_text, select_model, slice, slice_mut, with_api, Component};
+use crate::instance::ModelEntry;
+use crate::logger::{emit_raw, Callback, Logger};
+use crate::me::{ErasedMe, EventInfo};
+use crate::state_table::{Api, Call};
+use crate::types::Fmi2Boolean;
+use crate::types3::{Fmi3InstanceEnvironment, Fmi3LogMessageCallback, Fmi3String};
+use crate::Status;
+
+/// Runs `body` on the Model Exchange view of the instance behind `c` after the state table
+/// allowed `call`; a co-simulation instance is refused with the remedy.
+unsafe fn with_me<F>(api: Api, c: *mut c_void, call: Call, body: F) -> Status
+where
+    F: FnOnce(&mut dyn ErasedMe) -> Status,
+{
+    with_api(api, c, call, true, |inst| {
+        let f = call.name_in(api);
+        let model = inst.spec().info.model_identifier;
+        match inst.model_exchange() {
+            Some(me) => body(me),
+            None => inst.fail(
+                Status::Error,
+                f,
+                &format!(
+                    "a Model Exchange function, but this {model} instance is a co-simulation one; instantiate it with {}",
+                    match api {
+                        Api::Fmi2 => "fmi2Instantiate(..., fmi2ModelExchange, ...)",
+                        Api::Fmi3 => "fmi3InstantiateModelExchange",
+                    }
+                ),
+            ),
+        }
+    })
+}
+
+pub unsafe fn enter_event_mode(api: Api, c: *mut c_void) -> Status {
+    with_me(api, c, Call::EnterEventMode, |me| me.enter_event_mode())
+}
+
+pub unsafe fn enter_continuous_time_mode(api: Api, c: *mut c_void) -> Status {
+    with_me(api, c, Call::EnterContinuousTimeMode, |me| me.enter_continuous_time_mode())
+}
+
+pub unsafe fn set_time(api: Api, c: *mut c_void, t: f64) -> Status {
+    with_me(api, c, Call::SetTime, |me| me.set_time(t))
+}
+
+/// fmi2NewDiscreteStates / fmi3UpdateDiscreteStates: the event information, or `None` on failure.
+pub unsafe fn update_discrete_states(api: Api, c: *mut c_void, out: impl FnOnce(&EventInfo)) -> Status {
+    with_me(api, c, Call::UpdateDiscreteStates, |me| {
+        let mut info = EventInfo::default();
+        let st = me.new_discrete_states(&mut info);
+        if st <= Status::Warning {
+            out(&info);
+        }
+        st
+    })
+}
+
+/// The fmi2EventInfo struct of fmi2NewDiscreteStates.
+#[repr(C)]
+pub struct Fmi2EventInfo {
+    pub new_discrete_states_needed: Fmi2Boolean,
+    pub terminate_simulation: Fmi2Boolean,
+    pub nominals_of_continuous_states_changed: Fmi2Boolean,
+    pub values_of_continuous_states_changed: Fmi2Boolean,
+    pub next_event_time_defined: Fmi2Boolean,
+    pub next_event_time: f64,
+}
+
+pub unsafe fn new_discrete_states2(c: *mut c_void, info: *mut Fmi2EventInfo) -> Status {
+    if info.is_null() {
+        return with_me(Api::Fmi2, c, Call::UpdateDiscreteStates, |me| {
+            me.fail(Status::Error, "fmi2NewDiscreteStates", "argument fmi2EventInfo* is NULL")
+        });
+    }
+    update_discrete_states(Api::Fmi2, c, |e| {
+        *info = Fmi2EventInfo {
+            new_discrete_states_needed: e.new_discrete_states_needed as Fmi2Boolean,
+            terminate_simulation: e.terminate_simulation as Fmi2Boolean,
+            nominals_of_continuous_states_changed: e.nominals_changed as Fmi2Boolean,
+            values_of_continuous_states_changed: e.values_changed as Fmi2Boolean,
+            next_event_time_defined: e.next_event_time.is_some() as Fmi2Boolean,
+            next_event_time: e.next_event_time.unwrap_or(0.0),
+        }
+    })
+}
+
+pub unsafe fn update_discrete_states3(
+    c: *mut c_void,
+    need_update: *mut bool,
+    terminate: *mut bool,
+    nominals_changed: *mut bool,
+    values_changed: *mut bool,
+    next_defined: *mut bool,
+    next_time: *mut f64,
+) -> Status {
+    let f = "fmi3UpdateDiscreteStates";
+    let ptrs = [
+        (need_update.is_null(), "discreteStatesNeedUpdate"),
+        (terminate.is_null(), "terminateSimulation"),
+        (nominals_changed.is_null(), "nominalsOfContinuousStatesChanged"),
+        (values_changed.is_null(), "valuesOfContinuousStatesChanged"),
+        (next_defined.is_null(), "nextEventTimeDefined"),
+        (next_time.is_null(), "nextEventTime"),
+    ];
+    if let Some((_, what)) = ptrs.iter().find(|(null, _)| *null) {
+        return with_me(Api::Fmi3, c, Call::UpdateDiscreteStates, |me| {
+            me.fail(Status::Error, f, &format!("argument {what} is NULL"))
+        });
+    }
+    update_discrete_states(Api::Fmi3, c, |e| {
+        *need_update = e.new_discrete_states_needed;
+        *terminate = e.terminate_simulation;
+        *nominals_changed = e.nominals_changed;
+        *values_changed = e.values_changed;
+        *next_defined = e.next_event_time.is_some();
+        *next_time = e.next_event_time.unwrap_or(0.0);
+    })
+}
+
+/// fmi2CompletedIntegratorStep / fmi3CompletedIntegratorStep; `write(enterEventMode,
+/// terminateSimulation)` stores the flags after the pointers were checked by the caller.
+pub unsafe fn completed_integrator_step(api: Api, c: *mut c_void, write: impl FnOnce(bool, bool)) -> Status {
+    with_me(api, c, Call::CompletedIntegratorStep, |me| {
+        let (st, enter, terminate) = me.completed_integrator_step();
+        if st <= Status::Warning {
+            write(enter, terminate);
+        }
+        st
+    })
+}
+
+pub unsafe fn completed_integrator_step2(c: *mut c_void, enter: *mut Fmi2Boolean, terminate: *mut Fmi2Boolean) -> Status {
+    if enter.is_null() || terminate.is_null() {
+        return with_me(Api::Fmi2, c, Call::CompletedIntegratorStep, |me| {
+            me.fail(Status::Error, "fmi2CompletedIntegratorStep", "argument enterEventMode or terminateSimulation is NULL")
+        });
+    }
+    completed_integrator_step(Api::Fmi2, c, |e, t| {
+        *enter = e as Fmi2Boolean;
+        *terminate = t as Fmi2Boolean;
+    })
+}
+
+pub unsafe fn completed_integrator_step3(c: *mut c_void, enter: *mut bool, terminate: *mut bool) -> Status {
+    if enter.is_null() || terminate.is_null() {
+        return with_me(Api::Fmi3, c, Call::CompletedIntegratorStep, |me| {
+            me.fail(Status::Error, "fmi3CompletedIntegratorStep", "argument enterEventMode or terminateSimulation is NULL")
+        });
+    }
+    completed_integrator_step(Api::Fmi3, c, |e, t| {
+        *enter = e;
+        *terminate = t;
+    })
+}
+
+/// The array functions of Model Exchange (states, derivatives, event indicators, nominals).
+#[derive(Clone, Copy)]
+pub enum Vector {
+    SetStates,
+    GetStates,
+    Derivatives,
+    EventIndicators,
+    Nominals,
+}
+
+impl Vector {
+    fn call(self) -> Call {
+        match self {
+            Vector::SetStates => Call::SetContinuousStates,
+            Vector::GetStates => Call::GetContinuousStates,
+            Vector::Derivatives => Call::GetDerivatives,
+            Vector::EventIndicators => Call::GetEventIndicators,
+            Vector::Nominals => Call::GetNominals,
+        }
+    }
+}
+
+/// fmi2SetContinuousStates (`x` read) and the getters (`x` written) of `which`, `n` values.
+pub unsafe fn vector(api: Api, c: *mut c_void, which: Vector, x: *mut f64, n: usize) -> Status {
+    let call = which.call();
+    with_me(api, c, call, |me| {
+        let f = call.name_in(api);
+        if n > 1 << 20 {
+            return me.fail(Status::Error, f, &format!("the array length {n} is implausible; pass the number of states or event indicators"));
+        }
+        if let Vector::SetStates = which {
+            let Some(v) = slice(x as *const f64, n) else { return null_arg(me, f, "x") };
+            return me.set_continuous_states(v);
+        }
+        let Some(v) = slice_mut(x, n) else { return null_arg(me, f, "the output array") };
+        match which {
+            Vector::GetStates => me.get_continuous_states(v),
+            Vector::Derivatives => me.get_derivatives(v),
+            Vector::EventIndicators => me.get_event_indicators(v),
+            _ => me.get_nominals(v),
+        }
+    })
+}
+
+/// fmi3GetNumberOfContinuousStates (`states`) / fmi3GetNumberOfEventIndicators.
+pub unsafe fn number_of(c: *mut c_void, states: bool, n: *mut usize) -> Status {
+    with_me(Api::Fmi3, c, Call::GetNumberOf, |me| {
+        if n.is_null() {
+            return me.fail(Status::Error, Call::GetNumberOf.name_in(Api::Fmi3), "argument n is NULL");
+        }
+        *n = if states { me.n_states() } else { me.n_event_indicators() };
+        Status::Ok
+    })
+}
+
+/// fmi2GetDirectionalDerivative / fmi3GetDirectionalDerivative. A co-simulation instance refuses
+/// with `cs_reason` (its `<CoSimulation>` declares providesDirectionalDerivative="false").
+pub unsafe fn directional_derivative(
+    api: Api,
+    c: *mut c_void,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+    cs_reason: &str,
+) -> Status {
+    let call = Call::GetDirectionalDerivative;
+    let f = call.name_in(api);
+    with_api(api, c, call, true, |inst| {
+        let Some(me) = inst.model_exchange() else {
+            return inst.fail(Status::Error, f, &format!("not supported: {cs_reason}"));
+        };
+        let nv = me.spec().info.variables.len();
+        if n_unknowns > nv || n_knowns > nv || n_seed != n_knowns || n_sensitivity != n_unknowns {
+            return me.fail(
+                Status::Error,
+                f,
+                &format!(
+                    "nUnknown = {n_unknowns}, nKnown = {n_knowns}, nSeed = {n_seed}, nSensitivity = {n_sensitivity}: the seed must have one value per known and the sensitivity one per unknown, each at most the {nv} variables"
+                ),
+            );
+        }
+        let (Some(u), Some(k), Some(s)) = (slice(unknowns, n_unknowns), slice(knowns, n_knowns), slice(seed, n_seed))
+        else {
+            return null_arg(me, f, "unknowns, knowns or seed");
+        };
+        let Some(out) = slice_mut(sensitivity, n_sensitivity) else { return null_arg(me, f, "sensitivity") };
+        if let Some(j) = s.iter().position(|x| !x.is_finite()) {
+            return me.fail(Status::Error, f, &format!("seed[{j}] = {} is not a finite number", s[j]));
+        }
+        me.directional_derivative(u, k, s, out)
+    })
+}
+
+/// fmi3InstantiateModelExchange: the model of `token` if its description has `<ModelExchange>`.
+pub unsafe fn instantiate_model_exchange3(
+    models: &[ModelEntry],
+    name: Fmi3String,
+    token: Fmi3String,
+    logging_on: bool,
+    env: Fmi3InstanceEnvironment,
+    log_message: Fmi3LogMessageCallback,
+) -> *mut c_void {
+    const F: &str = "fmi3InstantiateModelExchange";
+    let r = catch_unwind(AssertUnwindSafe(|| -> *mut c_void {
+        let instance_name = cstr(name);
+        let iname = CString::new(instance_name.clone().unwrap_or_default()).unwrap_or_default();
+        let fail = |msg: &str| -> *mut c_void {
+            emit_raw(Callback::Fmi3(log_message), env, &iname, Status::Error, "logStatusError", &format!("{F}: {msg}"));
+            std::ptr::null_mut()
+        };
+        let (Some(instance_name), Some(token)) = (instance_name, cstr(token)) else {
+            return fail("instanceName or instantiationToken is NULL");
+        };
+        let entry = match select_me(models, &token, "instantiationToken", "fmi3InstantiateCoSimulation") {
+            Ok(e) => e,
+            Err(msg) => return fail(&msg),
+        };
+        let spec = (entry.spec)();
+        let log = Logger::with_callback(Callback::Fmi3(log_message), env, &instance_name, logging_on);
+        log.debug("logEvents", &format!("{F}: {} (Model Exchange, instantiationToken {})", spec.info.model_identifier, spec.guid));
+        Component::into_raw((entry.create_me)(log, spec))
+    }));
+    r.unwrap_or_else(|p| {
+        eprintln!("{F}: internal error (panic): {}", panic_text(p.as_ref()));
+        std::ptr::null_mut()
+    })
+}
+
+/// The model of `guid` for a Model Exchange instance, or why it cannot be one (`cs` names the
+/// co-simulation instantiation to use instead).
+pub(crate) fn select_me<'a>(models: &'a [ModelEntry], guid: &str, what: &str, cs: &str) -> Result<&'a ModelEntry, String> {
+    let entry = select_model(models, guid, what)?;
+    let spec = (entry.spec)();
+    if spec.info.model_exchange.is_none() {
+        return Err(format!(
+            "{} implements Co-Simulation only (its modelDescription.xml has no <ModelExchange>); use {cs}",
+            spec.info.model_identifier
+        ));
+    }
+    Ok(entry)
+}
+
+/// Whether fmi2Instantiate's fmuType asks for Model Exchange (0) or co-simulation (1); `Err`
+/// names a value that is neither.
+pub fn fmi2_interface(fmu_type: c_int) -> Result<bool, String> {
+    match fmu_type {
+        crate::types::FMI2_MODEL_EXCHANGE => Ok(true),
+        crate::types::FMI2_CO_SIMULATION => Ok(false),
+        t => Err(format!("fmuType = {t} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)")),
+    }
+}
