@@ -296,7 +296,8 @@ fn a_wrong_instantiation_token_or_event_mode_or_model_exchange_is_refused_with_a
     assert!(log.all().contains(token("ParallelRobot")) && log.all().contains("different builds"), "{}", log.all());
     let log = Instance3::try_new("ParallelRobot", "x", token("ParallelRobot"), false, true).err().expect("event mode");
     assert!(log.all().contains("hasEventMode=\"false\""), "{}", log.all());
-    let (c, log) = Instance3::try_model_exchange("ParallelRobot");
+    // Model Exchange is the plant side's (tests/tests/fmu_me.rs); a controller is co-simulation only.
+    let (c, log) = Instance3::try_model_exchange("PD");
     assert!(c.is_null());
     assert!(log.all().contains("Co-Simulation only"), "{}", log.all());
 }

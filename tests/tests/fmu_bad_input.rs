@@ -193,7 +193,8 @@ fn wrong_guid_returns_null_and_names_the_expected_guid() {
 
 #[test]
 fn model_exchange_is_refused() {
-    let Err((log, ())) = Instance::try_new("DCMotors", "x", guid("DCMotors"), MODEL_EXCHANGE, false) else {
+    // A controller is co-simulation only (the plant side's Model Exchange: tests/tests/fmu_me.rs).
+    let Err((log, ())) = Instance::try_new("PD", "x", guid("PD"), MODEL_EXCHANGE, false) else {
         panic!("instantiated as model exchange")
     };
     assert!(log.all().contains("fmi2ModelExchange") && log.all().contains("fmi2CoSimulation"), "{}", log.all());

@@ -322,7 +322,7 @@ fn huge_counts_are_refused_before_anything_is_allocated() {
     assert_fails(&i, st, &["fmi2SetString", "nvr = 1099511627776"]);
     let mut v = [0.0];
     let st = unsafe { (i.api.get_real)(i.c, vr.as_ptr(), N, v.as_mut_ptr()) };
-    assert_fails(&i, st, &["fmi2GetReal", "nvr = 1099511627776", "Real variables of ParallelRobot (51)"]);
+    assert_fails(&i, st, &["fmi2GetReal", "nvr = 1099511627776", "Real variables of ParallelRobot (52)"]);
     let st = unsafe { (i.api.set_real)(i.c, vr.as_ptr(), N, v.as_ptr()) };
     assert_fails(&i, st, &["fmi2SetReal", "nvr"]);
     // Refused calls change nothing.
