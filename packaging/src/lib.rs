@@ -20,7 +20,7 @@ use zip::write::SimpleFileOptions;
 
 pub mod manifest;
 
-pub use manifest::{FmuEntry, Manifest, Role};
+pub use manifest::{FmuEntry, Interface, Manifest, Role};
 
 pub struct ModelTexts {
     /// The FMI version (2 or 3) of the texts.

@@ -96,8 +96,19 @@ fn main() {
                     continue;
                 }
             }
+            if let Err(e) = manifest.get(&m.identifier).map_or(Ok(()), |f| f.check_interfaces(&m.xml)) {
+                eprintln!("[build-fmus] {e}");
+                failed = true;
+                continue;
+            }
             match write_fmu(&out, &so, &m) {
-                Ok(p) => println!("[build-fmus] wrote {} (FMI {}.0, GUID {})", p.display(), m.fmi, m.guid),
+                Ok(p) => println!(
+                    "[build-fmus] wrote {} (FMI {}.0{}, GUID {})",
+                    p.display(),
+                    m.fmi,
+                    if m.xml.contains("<ModelExchange ") { ", co-simulation and model exchange" } else { "" },
+                    m.guid
+                ),
                 Err(e) => {
                     eprintln!("[build-fmus] {e}");
                     failed = true;

@@ -37,16 +37,60 @@ pub struct FmuEntry {
     /// The FMI versions the FMU is built for (2, 3 or both; default FMI 2.0 only).
     #[serde(default = "fmi2_only")]
     pub fmi: Vec<u8>,
+    /// The FMI interfaces (default co-simulation only); the modelDescription.xml the library
+    /// reports must have exactly these.
+    #[serde(default = "co_simulation_only")]
+    pub interfaces: Vec<Interface>,
+}
+
+/// An FMI interface of an FMU (the element of modelDescription.xml that declares it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    /// The element name in modelDescription.xml.
+    pub fn element(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "CoSimulation",
+            Interface::ModelExchange => "ModelExchange",
+        }
+    }
 }
 
 fn fmi2_only() -> Vec<u8> {
     vec![2]
 }
 
+fn co_simulation_only() -> Vec<Interface> {
+    vec![Interface::CoSimulation]
+}
+
 impl FmuEntry {
     /// Whether the FMU is built for FMI version `v` (2 or 3).
     pub fn has_fmi(&self, v: u8) -> bool {
         self.fmi.contains(&v)
+    }
+
+    /// Checks that a modelDescription.xml declares exactly this entry's interfaces.
+    pub fn check_interfaces(&self, xml: &str) -> Result<(), String> {
+        for i in [Interface::CoSimulation, Interface::ModelExchange] {
+            let listed = self.interfaces.contains(&i);
+            let has = xml.contains(&format!("<{} ", i.element()));
+            if listed != has {
+                return Err(format!(
+                    "{}: fmus.toml {} {} in interfaces, but the library's modelDescription.xml {} <{}>; make fmus.toml and the model agree",
+                    self.name,
+                    if listed { "lists" } else { "does not list" },
+                    i.element(),
+                    if has { "has" } else { "has no" },
+                    i.element()
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -79,6 +123,12 @@ impl Manifest {
                 return Err(format!(
                     "fmus.toml: \"{}\" has fmi = {:?}; use [2], [3] or [2, 3] (the FMI versions to build it for)",
                     f.name, f.fmi
+                ));
+            }
+            if !f.interfaces.contains(&Interface::CoSimulation) || (f.interfaces.len() == 2 && f.interfaces[0] == f.interfaces[1]) {
+                return Err(format!(
+                    "fmus.toml: \"{}\" has interfaces = {:?}; use [\"CoSimulation\"] or [\"CoSimulation\", \"ModelExchange\"]",
+                    f.name, f.interfaces
                 ));
             }
             if !names.insert(f.name.as_str()) {

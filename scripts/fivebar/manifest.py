@@ -29,7 +29,8 @@ from functools import lru_cache
 from pathlib import Path
 
 ROLES = ("plant", "motor", "controller")
-_KEYS = {"name", "crate", "library", "role", "law", "fmi"}
+_KEYS = {"name", "crate", "library", "role", "law", "fmi", "interfaces"}
+INTERFACES = ("CoSimulation", "ModelExchange")
 
 
 class ManifestError(RuntimeError):
@@ -45,6 +46,12 @@ class Entry:
     law: str | None = None
     #: the FMI versions the FMU is built for (target/fmu/<name>.fmu for 2, target/fmu/fmi3/ for 3)
     fmi: tuple[int, ...] = (2,)
+    #: the FMI interfaces: ("CoSimulation",) or ("CoSimulation", "ModelExchange")
+    interfaces: tuple[str, ...] = ("CoSimulation",)
+
+    @property
+    def model_exchange(self) -> bool:
+        return "ModelExchange" in self.interfaces
 
 
 @dataclass(frozen=True)
@@ -77,11 +84,18 @@ class Manifest:
     def libraries(self) -> list[str]:
         return list(dict.fromkeys(e.library for e in self.entries))
 
-    def role_of(self, name: str) -> str:
+    def entry(self, name: str) -> Entry:
         for e in self.entries:
             if e.name == name:
-                return e.role
+                return e
         raise ManifestError(f"{name} is not listed in {self.path} (have {self.names()})")
+
+    def role_of(self, name: str) -> str:
+        return self.entry(name).role
+
+    def model_exchange(self) -> list[str]:
+        """The FMUs that also have the Model Exchange interface, in manifest order."""
+        return [e.name for e in self.entries if e.model_exchange]
 
 
 def parse(text: str, path: Path = Path("fmus.toml")) -> Manifest:
@@ -113,7 +127,13 @@ def parse(text: str, path: Path = Path("fmus.toml")) -> Manifest:
                 or any(v not in (2, 3) for v in fmi)):
             raise ManifestError(f"{path}: {t['name']}: fmi = {fmi!r}; use [2], [3] or [2, 3] "
                                 "(the FMI versions to build it for)")
-        entries.append(Entry(t["name"], t["crate"], t["library"], t["role"], t.get("law"), tuple(fmi)))
+        interfaces = t.get("interfaces", ["CoSimulation"])
+        if (not isinstance(interfaces, list) or "CoSimulation" not in interfaces
+                or len(set(interfaces)) != len(interfaces) or any(i not in INTERFACES for i in interfaces)):
+            raise ManifestError(f"{path}: {t['name']}: interfaces = {interfaces!r}; use [\"CoSimulation\"] or "
+                                "[\"CoSimulation\", \"ModelExchange\"]")
+        entries.append(Entry(t["name"], t["crate"], t["library"], t["role"], t.get("law"), tuple(fmi),
+                             tuple(interfaces)))
     for attr in ("name", "law"):
         vals = [getattr(e, attr) for e in entries if getattr(e, attr) is not None]
         dup = sorted({v for v in vals if vals.count(v) > 1})

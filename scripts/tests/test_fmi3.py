@@ -36,7 +36,10 @@ def test_fmpy_validate_fmi3_no_problems(name):
     path = FMU_DIR / "fmi3" / f"{name}.fmu"
     assert validate_fmu(str(path)) == [], name
     md = read_model_description(str(path))
-    assert md.fmiVersion == "3.0" and md.coSimulation is not None and md.modelExchange is None
+    # Model Exchange exactly where the manifest says (the plant and the motors)
+    me = manifest.load().entry(name).model_exchange
+    assert md.fmiVersion == "3.0" and md.coSimulation is not None
+    assert (md.modelExchange is not None) == me, name
     # units come with the declared Float64Types, the enumerations are Enumeration variables
     units = {v.name: v.declaredType.unit for v in md.modelVariables if v.declaredType is not None
              and getattr(v.declaredType, "unit", None)}
