@@ -226,7 +226,7 @@ pub trait Model: Sized + Send + 'static {
     }
 }
 
-pub use me::{ContinuousModel, EventUpdate};
+pub use me::{contract, ContinuousModel, EventUpdate};
 
 /// The `ModelEntry` of a model type, for [`export_fmi2!`].
 pub fn entry<M: Model>() -> ModelEntry {

@@ -55,6 +55,37 @@ pub trait ContinuousModel {
     ) -> Result<(), ModelError>;
 }
 
+/// A directional derivative from a model's partial derivatives: `out[i]` = Σ_j
+/// partial(unknown_i, known_j) seed_j, with the variables named as in the description.
+/// `partial` returns `None` for a pair the model has no analytic derivative for: the error names
+/// it. For [`ContinuousModel::directional_derivative`].
+pub fn contract(
+    spec: &crate::ModelSpec,
+    unknowns: &[u32],
+    knowns: &[u32],
+    seed: &[f64],
+    out: &mut [f64],
+    partial: impl Fn(&str, &str) -> Option<f64>,
+) -> Result<(), ModelError> {
+    let name = |vr: u32| spec.variable(model_description::VarType::Real, vr).map_or("?", |v| v.name.as_str());
+    for (o, &u) in out.iter_mut().zip(unknowns) {
+        let mut sum = 0.0;
+        for (&k, &s) in knowns.iter().zip(seed) {
+            let (un, kn) = (name(u), name(k));
+            match partial(un, kn) {
+                Some(d) => sum += d * s,
+                None => {
+                    return Err(ModelError::error(format!(
+                        "no analytic derivative of {un} (valueReference {u}) with respect to {kn} (valueReference {k}): the knowns are the continuous states and the inputs, the unknowns the state derivatives and the outputs (docs/fmi.md lists them)"
+                    )))
+                }
+            }
+        }
+        *o = sum;
+    }
+    Ok(())
+}
+
 /// The event information of fmi2NewDiscreteStates / fmi3UpdateDiscreteStates.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EventInfo {

@@ -103,7 +103,7 @@ fn declared() -> &'static (Decl, ModelSpec) {
         h.model_exchange = Some(ModelExchange {
             states: vec!["i1".into(), "i2".into()],
             event_indicators: Vec::new(),
-            provides_directional_derivative: false,
+            provides_directional_derivative: true,
         });
         declare().finish(h)
     })
@@ -120,20 +120,22 @@ pub struct DcMotorsFmu {
 }
 
 impl DcMotorsFmu {
+    /// Co-simulation: the outputs of the output mode at the communication point; Model Exchange:
+    /// those of the state at this instant (τ = G Kt i - friction). Both with di/dt.
     fn write_outputs(&self, v: &mut Values) {
         let d = &declared().0;
         let u = d.inputs(v);
-        let out = if self.me { self.state_output(u.va, u.w) } else { self.motors.output(u.va, u.w) };
-        d.write(&MotorReport { out, di: self.motors.current_derivative(u.va, u.w) }, v);
-    }
-
-    /// The outputs of the state at this instant (Model Exchange).
-    fn state_output(&self, va: Vec2, w: Vec2) -> MotorOutput {
-        MotorOutput {
-            tau: self.motors.torque_at_state(w),
-            i: self.motors.current,
-            va_effective: Vec2::from_fn(|m, _| self.motors.effective_voltage(va[m], m)),
-        }
+        let s = self.motors.sensitivity(u.va, u.w);
+        let out = if self.me {
+            MotorOutput {
+                tau: Vec2::from(s.tau),
+                i: Vec2::from(s.current),
+                va_effective: Vec2::from_fn(|m, _| self.motors.effective_voltage(u.va[m], m)),
+            }
+        } else {
+            self.motors.output(u.va, u.w)
+        };
+        d.write(&MotorReport { out, di: Vec2::from(s.didt) }, v);
     }
 }
 
@@ -243,7 +245,7 @@ impl ContinuousModel for DcMotorsFmu {
 
     fn derivatives(&mut self, values: &Values, _t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
         let u = declared().0.inputs(values);
-        dx.copy_from_slice(self.motors.current_derivative(u.va, u.w).as_slice());
+        dx.copy_from_slice(&self.motors.sensitivity(u.va, u.w).didt);
         Ok(())
     }
 
@@ -256,17 +258,40 @@ impl ContinuousModel for DcMotorsFmu {
         EventUpdate::default()
     }
 
+    /// From [`Motors::sensitivity`]: di/dt, τ and i of each motor by its own current, voltage
+    /// and speed (the motors are decoupled: the cross terms are 0).
     fn directional_derivative(
         &mut self,
-        _values: &Values,
+        values: &Values,
         _t: f64,
-        _unknowns: &[u32],
-        _knowns: &[u32],
-        _seed: &[f64],
-        _out: &mut [f64],
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
     ) -> Result<(), ModelError> {
-        Err(ModelError::error(
-            "directional derivatives are not provided (providesDirectionalDerivative=\"false\" in <ModelExchange>)",
-        ))
+        let u = declared().0.inputs(values);
+        let s = self.motors.sensitivity(u.va, u.w);
+        let motor_of = |name: &str, prefixes: &[&str]| {
+            prefixes.iter().find_map(|p| match name.strip_prefix(p)?.trim_end_matches(')') {
+                "1" => Some((p.to_string(), 0)),
+                "2" => Some((p.to_string(), 1)),
+                _ => None,
+            })
+        };
+        fivebar_fmi2::contract(spec(), unknowns, knowns, seed, out, |un, kn| {
+            let (quantity, m) = motor_of(un, &["der(i", "tau", "i"])?;
+            let (variable, n) = motor_of(kn, &["i", "Va", "w"])?;
+            let p = match quantity.as_str() {
+                "der(i" => &s.d_didt,
+                "tau" => &s.d_tau,
+                _ => &s.d_current,
+            };
+            let d = match variable.as_str() {
+                "i" => p.di[m],
+                "Va" => p.dva[m],
+                _ => p.dw[m],
+            };
+            Some(if m == n { d } else { 0.0 })
+        })
     }
 }

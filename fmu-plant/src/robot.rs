@@ -129,7 +129,7 @@ fn declared() -> &'static (Decl, ModelSpec) {
         h.model_exchange = Some(ModelExchange {
             states: STATES.iter().map(|s| s.to_string()).collect(),
             event_indicators: vec!["singularity_margin".into()],
-            provides_directional_derivative: false,
+            provides_directional_derivative: true,
         });
         declare().finish(h)
     })

@@ -7,10 +7,11 @@
 //! co-simulation only and refused here with the reason.
 
 use fivebar_core::physics::Vec2;
+use fivebar_core::plant::ode::ReducedSensitivity;
 use fivebar_core::plant::{validate_config, Formulation, OdeEquations, PlantConfig, PlantError, PlantSnapshot};
 use fivebar_fmi2::{ContinuousModel, EventUpdate, ModelError, Values};
 
-use crate::robot::{torques, write_report};
+use crate::robot::{torques, write_report, STATES};
 
 /// |sin(q1+q3-q2-q4)| - threshold at or below which an event ends the simulation: the importer's
 /// root finder stops within its time tolerance of the zero, which moves the measure by far less.
@@ -157,17 +158,55 @@ impl ContinuousModel for ContinuousRobot {
         }
     }
 
+    /// From the analytic Jacobian of the reduced ODE ([`OdeEquations::sensitivity`]): the state
+    /// derivatives by the states and the torques, the outputs by the states (they do not depend
+    /// on the torques). The outputs that are identically zero or time alone on the reduced model
+    /// (lambda, mu, the constraint residuals, plant_time) have zero derivatives; der(dq3),
+    /// der(dq4) (which would need the derivatives of ρ̇) have none.
     fn directional_derivative(
         &mut self,
-        _values: &Values,
-        _t: f64,
-        _unknowns: &[u32],
-        _knowns: &[u32],
-        _seed: &[f64],
-        _out: &mut [f64],
+        values: &Values,
+        t: f64,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
     ) -> Result<(), ModelError> {
-        Err(ModelError::error(
-            "directional derivatives are not provided (providesDirectionalDerivative=\"false\" in <ModelExchange>)",
-        ))
+        self.eq.u = torques(values);
+        let sens = self.eq.sensitivity(&self.x).map_err(|e| {
+            ModelError::error(format!("the Jacobian of the reduced ODE does not exist at t = {t}, x = {:?}: {e}", self.x))
+        })?;
+        let margin_sign = sens.outputs[7].signum();
+        fivebar_fmi2::contract(crate::robot::spec(), unknowns, knowns, seed, out, |un, kn| {
+            // Column: a state (0..4) or a torque.
+            let state = STATES.iter().position(|s| *s == kn);
+            let input = ["tau1", "tau2"].iter().position(|s| *s == kn);
+            if state.is_none() && input.is_none() {
+                return None;
+            }
+            let by_state = |row: &[f64; 4]| state.map_or(0.0, |c| row[c]);
+            let unknown = match un {
+                "der(q3)" => "dq3",
+                "der(q4)" => "dq4",
+                u => u,
+            };
+            if let Some(r) = ["der(q1)", "der(q2)", "der(dq1)", "der(dq2)"].iter().position(|d| *d == unknown) {
+                return Some(match input {
+                    Some(j) => sens.dxdot_du[r][j],
+                    None => by_state(&sens.dxdot_dx[r]),
+                });
+            }
+            if let Some(r) = STATES.iter().position(|s| *s == unknown) {
+                return Some(if state == Some(r) { 1.0 } else { 0.0 });
+            }
+            if let Some(k) = ReducedSensitivity::output_index(unknown) {
+                return Some(by_state(&sens.doutputs_dx[k]));
+            }
+            match unknown {
+                "singularity_margin" => Some(margin_sign * by_state(&sens.doutputs_dx[7])),
+                "lambda1" | "lambda2" | "mu1" | "mu2" | "phi_norm" | "phi_dot_norm" | "plant_time" => Some(0.0),
+                _ => None,
+            }
+        })
     }
 }

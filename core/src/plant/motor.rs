@@ -277,30 +277,6 @@ impl DcMotors {
         out
     }
 
-    /// The armature circuit as an ODE (for L > 0): di/dt = (Va_eff - R i - Ke G ω)/L at the
-    /// current state, the voltage after saturation and dead zone; zero for L = 0 (no state).
-    #[inline]
-    pub fn current_derivative(&self, va: Vec2, w: Vec2) -> Vec2 {
-        let c = &self.config;
-        let k = &c.constants;
-        if c.inductance <= 0.0 {
-            return Vec2::zeros();
-        }
-        Vec2::from_fn(|m, _| (self.effective_voltage(va[m], m) - k.r * self.current[m] - k.ke * k.g * w[m]) / c.inductance)
-    }
-
-    /// The torque at the current state for link speeds `w`: τ = G Kt i - b ω - Fc tanh(ω/ω_c)
-    /// (what [`MotorOutputMode::State`] reports, here with the speeds present now).
-    #[inline]
-    pub fn torque_at_state(&self, w: Vec2) -> Vec2 {
-        let c = &self.config;
-        let k = &c.constants;
-        Vec2::from_fn(|m, _| {
-            let coulomb = if c.coulomb[m] == 0.0 { 0.0 } else { c.coulomb[m] * (w[m] / c.coulomb_smoothing).tanh() };
-            k.g * k.kt * self.current[m] - c.viscous[m] * w[m] - coulomb
-        })
-    }
-
     /// Advances the currents from t to t + h with (va, w) held (exact for L > 0).
     #[inline]
     pub fn step(&mut self, va: Vec2, w: Vec2, h: f64) {

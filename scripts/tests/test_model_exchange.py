@@ -1,0 +1,350 @@
+"""Model Exchange of ParallelRobot and DCMotors (FMI 2.0 and 3.0) through fmpy, against the
+co-simulation FMUs:
+
+* fmpy's CVode integrating the plant through Model Exchange follows the co-simulation reduced ODE
+  (formulation 3, ARKODE at rtol 1e-12) to <= 1e-8 rad over the physics scenarios (a)-(d) of
+  core/tests/plant_common (short-circuited motors, sine voltages, random voltages, free fall):
+  (d) through fmpy.simulate_fmu at rtol 1e-10, (a)-(c) in closed loop with the (5.2) torques held
+  over 0.8 ms through fivebar.me.MePlant (fmpy's CVodeSolver, restarted at each jump, rtol 1e-13:
+  see ZOH_RTOL; why not simulate_fmu's input tables for a zero-order hold: fivebar/me.py);
+* in free fall from Configuration 1 the event indicator stops fmpy's integration within 1e-6 s of
+  the time the co-simulation ODE refuses to pass (found by bisection on the step size);
+* the directional derivatives (fmpy's getDirectionalDerivative) match central finite
+  differences of the FMU's own derivatives and outputs to 1e-6 relative;
+* fmpy validates both FMUs of both versions with both interfaces without a problem.
+"""
+
+from ctypes import c_double
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi3 import FMU3Model
+from fmpy.validation import validate_fmu
+
+from conftest import require_fmus
+from fivebar.fmu import FMU_DIR
+from fivebar.me import MePlant
+
+H = 0.8e-3
+# (5.2) with the constants of section 5.1: tau = G Kt / R (Va - Ke G w)
+G, KT, KE, R = 99.0, 0.02282, 0.02282, 0.640
+CONFIG1 = (np.pi / 2, np.pi / 2)
+
+
+def path(name, version):
+    require_fmus([name])
+    return str(FMU_DIR / f"{name}.fmu") if version == 2 else str(FMU_DIR / "fmi3" / f"{name}.fmu")
+
+
+def torque(va, w):
+    return G * KT / R * (np.asarray(va) - KE * G * np.asarray(w))
+
+
+def voltages(scenario, n):
+    """The armature voltages of the n steps of a scenario (None: the torque is zero)."""
+    t = np.arange(n) * H
+    if scenario == "a":
+        return np.zeros((n, 2))
+    if scenario == "b":
+        return np.column_stack([2 * np.sin(np.pi * t), 2 * np.cos(np.pi * t)])
+    if scenario == "c":
+        return np.random.default_rng(0x5EED).uniform(-3.0, 3.0, (n, 2))
+    return None
+
+
+class CsPlant:
+    """The co-simulation ParallelRobot (FMI 2.0) on the reduced ODE at tight tolerances."""
+
+    def __init__(self, rtol=1e-12, atol=1e-14):
+        p = path("ParallelRobot", 2)
+        self.md = read_model_description(p)
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=extract(p),
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="cs")
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        self.fmu.setInteger([self.vr["formulation"]], [3])
+        self.fmu.setReal([self.vr["rtol"], self.vr["atol"]], [rtol, atol])
+        self.fmu.exitInitializationMode()
+        self.t = 0.0
+
+    def get(self, *names):
+        return self.fmu.getReal([self.vr[n] for n in names])
+
+    def step(self, tau, h=H):
+        """fmi2DoStep from self.t: its status (fmpy raises on fmi2Discard and above)."""
+        self.fmu.setReal([self.vr["tau1"], self.vr["tau2"]], list(tau))
+        try:
+            self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
+            return 0
+        except FMICallException as e:
+            return e.status
+
+    def free(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def cs_run(scenario, duration):
+    """The co-simulation run of a scenario: the torques held over each step and q1, q2 at the
+    communication points."""
+    n = int(round(duration / H))
+    va = voltages(scenario, n)
+    cs = CsPlant()
+    taus, qs = [], [cs.get("q1", "q2")]
+    for k in range(n):
+        w = cs.get("dq1", "dq2")
+        tau = np.zeros(2) if va is None else torque(va[k], w)
+        assert cs.step(tau) == 0, f"({scenario}) co-simulation step {k} failed"
+        cs.t += H
+        taus.append(tau)
+        qs.append(cs.get("q1", "q2"))
+    cs.free()
+    return np.array(taus), np.array(qs)
+
+
+def me_simulate(version, duration, **kw):
+    """fmpy.simulate_fmu of the plant through Model Exchange (CVode, rtol 1e-10), zero torques."""
+    return simulate_fmu(path("ParallelRobot", version), fmi_type="ModelExchange", solver="CVode",
+                        relative_tolerance=1e-10, stop_time=duration, output_interval=H,
+                        start_values={"formulation": 3}, output=["q1", "q2", "singularity_margin"], **kw)
+
+
+def at_grid(res, n):
+    """q1, q2 of an fmpy result at the communication points 0, H, ..., n H (the last sample of
+    each time, i.e. after an event)."""
+    out = np.full((n + 1, 2), np.nan)
+    for row in res:
+        k = int(round(row["time"] / H))
+        if abs(row["time"] - k * H) < 1e-9 and k <= n:
+            out[k] = (row["q1"], row["q2"])
+    return out
+
+
+# CVode (a multistep method) restarts at order 1 at every jump of the held torques, 1250 times a
+# second, and its global error grows with the restarts: over 1 s of scenario (b) 1.1e-7 rad at
+# rtol 1e-10, 1.8e-8 at 1e-11, 1.6e-9 at 1e-12; over 2 s of (a) 1.6e-8 at 1e-12 and 9e-10 at 1e-13,
+# against the co-simulation ODE at rtol 1e-12, which itself agrees with rtol 1e-14 to 9e-16
+# (docs/fmi.md). Without restarts (free fall, simulate_fmu) rtol 1e-10 agrees to 4.4e-9 rad.
+ZOH_RTOL = 1e-13
+
+
+def me_run(version, scenario, duration):
+    """The scenario's closed loop (the torque of (5.2) from the rates at each communication point)
+    with the Model Exchange plant under fmpy's CVode; (d) (zero torque, no input events) through
+    fmpy.simulate_fmu itself."""
+    n = int(round(duration / H))
+    if scenario == "d":
+        return at_grid(me_simulate(version, duration), n)
+    va = voltages(scenario, n)
+    p = MePlant(version=version, rtol=ZOH_RTOL)
+    out = p.outputs()
+    qs = [(out["q1"], out["q2"])]
+    for k in range(n):
+        out = p.step(torque(va[k], (out["dq1"], out["dq2"])), H)
+        qs.append((out["q1"], out["q2"]))
+    p.free()
+    return np.array(qs)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("scenario,duration", [("a", 2.0), ("b", 1.0), ("c", 1.0), ("d", 0.4)])
+def test_model_exchange_under_cvode_matches_the_co_simulation_reduced_ode(version, scenario, duration):
+    _, q_cs = cs_run(scenario, duration)
+    q_me = me_run(version, scenario, duration)
+    assert not np.isnan(q_me).any(), "fmpy's result misses communication points"
+    diff = np.abs(q_me - q_cs).max()
+    moved = np.abs(q_cs - q_cs[0]).max()
+    print(f"({scenario}) FMI {version}.0: max |q_ME - q_CS| = {diff:.2e} rad over {duration} s (moved {moved:.2f} rad)")
+    assert moved > 0.05, "the robot barely moved: the comparison would prove nothing"
+    assert diff <= 1e-8
+
+
+def cs_refusal_time():
+    """The time at which the co-simulation reduced ODE refuses to go on in free fall: steps of H
+    until one is discarded, then bisection on the step from the last good communication point
+    (restored from an FMU state), to 1e-12 s."""
+    cs = CsPlant()
+    while True:
+        s = cs.fmu.getFMUstate()
+        st = cs.step((0.0, 0.0))
+        if st != 0:
+            break
+        cs.fmu.freeFMUstate(s)
+        cs.t += H
+        assert cs.t < 2.0, "free fall never reached the singular set"
+    lo, hi = 0.0, H
+    while hi - lo > 1e-12:
+        mid = 0.5 * (lo + hi)
+        cs.fmu.setFMUstate(s)
+        if cs.step((0.0, 0.0), mid) == 0:
+            lo = mid
+        else:
+            hi = mid
+    t = cs.t + 0.5 * (lo + hi)
+    cs.fmu.freeFMUstate(s)
+    cs.free()
+    return t
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_free_fall_event_stops_where_the_co_simulation_ode_refuses(version):
+    t_cs = cs_refusal_time()
+    messages = []
+    res = me_simulate(version, 2.0, logger=lambda *a: messages.append(a[-1].decode() if isinstance(a[-1], bytes) else str(a[-1])),
+                      debug_logging=False)
+    t_me = res["time"][-1]
+    print(f"FMI {version}.0: Model Exchange stops at t = {t_me:.9f} s, the co-simulation ODE refuses at {t_cs:.9f} s")
+    assert abs(t_me - t_cs) <= 1e-6
+    assert abs(res["singularity_margin"][-1]) < 1e-6
+    text = " ".join(messages)
+    assert "terminateSimulation = true" in text and "only the DAE formulations".lower() in text.lower(), text
+
+
+def me_instance(name, version):
+    p = path(name, version)
+    md = read_model_description(p)
+    cls = FMU2Model if version == 2 else FMU3Model
+    fmu = cls(guid=md.guid, unzipDirectory=extract(p), modelIdentifier=md.modelExchange.modelIdentifier, instanceName="jac")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    if version == 2:
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+    else:
+        fmu.instantiate()
+        fmu.enterInitializationMode(startTime=0.0)
+    return fmu, md, vr
+
+
+def set_enum(fmu, version, vr, value):
+    if version == 2:
+        fmu.setInteger([vr], [value])
+    else:
+        fmu.setInt64([vr], [value])
+
+
+def to_ct(fmu, version):
+    fmu.exitInitializationMode()
+    if version == 2:
+        fmu.newDiscreteStates()
+    else:
+        fmu.updateDiscreteStates()
+    fmu.enterContinuousTimeMode()
+
+
+def check_jacobian(fmu, version, md, vr, unknowns, knowns, x0, inputs):
+    """J by getDirectionalDerivative against central differences of getDerivatives/getReal."""
+    nx = md.numberOfContinuousStates
+    get_dx = fmu.getContinuousStateDerivatives if version == 3 else fmu.getDerivatives
+    states = [d.variable.derivative.name for d in md.derivatives]
+    ders = [d.variable.name for d in md.derivatives]
+
+    def evaluate(x, u):
+        fmu.setContinuousStates((c_double * nx)(*x), nx)
+        (fmu.setReal if version == 2 else fmu.setFloat64)([vr[k] for k in inputs], list(u))
+        buf = (c_double * nx)()
+        get_dx(buf, nx)
+        dx = np.array(list(buf))
+        vals = {d: dx[i] for i, d in enumerate(ders)}
+        others = [n for n in unknowns if n not in vals]
+        if others:
+            got = fmu.getReal([vr[n] for n in others]) if version == 2 else fmu.getFloat64([vr[n] for n in others])
+            vals.update(dict(zip(others, got)))
+        return np.array([vals[n] for n in unknowns])
+
+    u0 = np.array([inputs[k] for k in inputs])
+    evaluate(x0, u0)
+    for j, known in enumerate(knowns):
+        seed = [1.0]
+        col = np.array(fmu.getDirectionalDerivative([vr[n] for n in unknowns], [vr[known]], seed))
+        x, u = np.array(x0, float), u0.copy()
+        if known in states:
+            base, idx = x, states.index(known)
+        else:
+            base, idx = u, list(inputs).index(known)
+        h = 1e-6 * max(1.0, abs(base[idx]))
+        base[idx] += h
+        plus = evaluate(x, u)
+        base[idx] -= 2 * h
+        minus = evaluate(x, u)
+        fd = (plus - minus) / (2 * h)
+        evaluate(x0, u0)
+        scale = max(np.abs(fd).max(), 1e-300)
+        err = np.abs(col - fd).max() / scale
+        print(f"d/d{known}: max relative difference {err:.1e} (scale {scale:.3g})")
+        assert err <= 1e-6, (known, dict(zip(unknowns, col)), dict(zip(unknowns, fd)))
+        assert np.abs(col).max() > 0, f"the column of {known} is zero: nothing was compared"
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_plant_directional_derivatives_match_central_differences(version):
+    fmu, md, vr = me_instance("ParallelRobot", version)
+    set_enum(fmu, version, vr["formulation"], 3)
+    to_ct(fmu, version)
+    unknowns = ["der(q1)", "der(q2)", "der(dq1)", "der(dq2)", "q3", "q4", "dq3", "dq4", "x", "y", "energy",
+                "singularity", "singularity_margin"]
+    knowns = ["q1", "q2", "dq1", "dq2", "tau1", "tau2"]
+    # away from the rest state: every partial is exercised
+    x0 = [1.7, 1.45, 0.6, -0.9]
+    check_jacobian(fmu, version, md, vr, unknowns, knowns, x0, {"tau1": 0.7, "tau2": -0.4})
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_motor_directional_derivatives_match_central_differences(version):
+    fmu, md, vr = me_instance("DCMotors", version)
+    (fmu.setReal if version == 2 else fmu.setFloat64)([vr["L"], vr["b1"], vr["Fc2"], vr["w_c"]], [2e-3, 0.05, 0.2, 0.5])
+    to_ct(fmu, version)
+    unknowns = ["der(i1)", "der(i2)", "tau1", "tau2", "i1", "i2"]
+    knowns = ["i1", "i2", "Va1", "Va2", "w1", "w2"]
+    check_jacobian(fmu, version, md, vr, unknowns, knowns, [1.5, -2.0],
+                   {"Va1": 4.0, "Va2": -3.0, "w1": 0.3, "w2": -0.2})
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("name", ["ParallelRobot", "DCMotors"])
+def test_fmpy_validates_both_interfaces(name, version):
+    p = path(name, version)
+    assert validate_fmu(p) == []
+    md = read_model_description(p)
+    assert md.coSimulation is not None and md.modelExchange is not None
+    if version == 2:
+        assert md.modelExchange.providesDirectionalDerivative
+    else:
+        # fmpy reads FMI 3.0's attribute under its FMI 2.0 name: check the element itself
+        import zipfile
+        xml = zipfile.ZipFile(p).read("modelDescription.xml").decode()
+        me = xml[xml.index("<ModelExchange"):]
+        assert 'providesDirectionalDerivatives="true"' in me[:me.index(">")], me[:400]
+    want = {"ParallelRobot": (["q1", "q2", "dq1", "dq2"], 1), "DCMotors": (["i1", "i2"], 0)}[name]
+    assert [d.variable.derivative.name for d in md.derivatives] == want[0]
+    assert md.numberOfContinuousStates == len(want[0]) and md.numberOfEventIndicators == want[1]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_dae_formulations_and_motors_without_inductance_are_refused_in_model_exchange(version):
+    with pytest.raises(Exception):
+        simulate_fmu(path("ParallelRobot", version), fmi_type="ModelExchange", stop_time=0.01,
+                     start_values={"formulation": 1})
+    with pytest.raises(Exception):
+        simulate_fmu(path("DCMotors", version), fmi_type="ModelExchange", stop_time=0.01)
+    # With L > 0 the currents are integrated: a 3 V step at t0 = 0.01 s at rest relaxes as
+    # i(t) = i_inf (1 - exp(-R (t - t0) / L)), i_inf = 3 V / R, the solution of L di/dt = Va - R i.
+    L, t0 = 1e-3, 0.01
+    sig = np.array([(0.0, 0.0), (t0, 0.0), (t0, 3.0), (0.03, 3.0)], dtype=[("time", np.float64), ("Va1", np.float64)])
+    res = simulate_fmu(path("DCMotors", version), fmi_type="ModelExchange", stop_time=0.03, relative_tolerance=1e-10,
+                       output_interval=1e-4, start_values={"L": L}, input=sig, output=["i1", "tau1"])
+    i_inf = 3.0 / R
+    after = res["time"] > t0 + 1e-9
+    exact = i_inf * (1.0 - np.exp(-R * (res["time"][after] - t0) / L))
+    assert np.abs(res["i1"][after] - exact).max() < 1e-6 * i_inf
+    assert np.abs(res["tau1"][after] - G * KT * res["i1"][after]).max() < 1e-9
+    assert res["i1"][after][-1] > 0.999 * i_inf
