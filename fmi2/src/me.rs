@@ -139,12 +139,16 @@ impl<M: Model> Instance<M> {
         ))
     }
 
-    /// The model's Model Exchange view, building the model in initialization mode first.
+    /// Checks that the model has a Model Exchange view, building it in initialization mode first.
     fn continuous_model(&mut self, call: Call) -> Result<(), Status> {
         let f = self.fname(call);
-        let st = self.refresh(f);
-        if st > Status::Warning {
-            return Err(st);
+        // In initialization mode the model is built from the values set so far; afterwards the
+        // outputs are recomputed only when they are read (the solver's calls need x and u only).
+        if self.run.state == FmuState::InitializationMode {
+            let st = self.refresh(f);
+            if st > Status::Warning {
+                return Err(st);
+            }
         }
         let ok = self.model.as_mut().is_some_and(|m| m.continuous().is_some());
         if ok {

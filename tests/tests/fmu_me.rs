@@ -1,0 +1,494 @@
+//! Model Exchange of ParallelRobot and DCMotors through the raw C API of both FMI versions: the
+//! state machine of the one table, the states round trip and their derivatives (the reduced ODE
+//! of fivebar-core, computed here independently), the event indicator's sign change at the
+//! singularity threshold, the refusals (DAE formulations, L = 0, co-simulation instances, FMU
+//! states of the other interface), bit-identical FMU state save/restore and serialization.
+
+use std::ffi::{c_int, c_void};
+
+use fivebar_core::physics::{RobotParams, Vec2};
+use fivebar_core::plant::OdeEquations;
+use integration_tests::fmu::*;
+use integration_tests::fmu3::*;
+
+type F2Vec = unsafe extern "C" fn(Component, *mut f64, usize) -> c_int;
+type F2Set = unsafe extern "C" fn(Component, *const f64, usize) -> c_int;
+
+/// The Model Exchange functions, loaded from the model's library.
+struct MeFns {
+    _lib: libloading::Library,
+    enter_event: unsafe extern "C" fn(Component) -> c_int,
+    enter_ct: unsafe extern "C" fn(Component) -> c_int,
+    set_time: unsafe extern "C" fn(Component, f64) -> c_int,
+    set_x: F2Set,
+    get_x: F2Vec,
+    get_dx: F2Vec,
+    get_z: F2Vec,
+    nominals: F2Vec,
+    // FMI 2.0: fmi2NewDiscreteStates(c, fmi2EventInfo*); FMI 3.0: six pointers.
+    update2: Option<unsafe extern "C" fn(Component, *mut EventInfo2) -> c_int>,
+    update3: Option<unsafe extern "C" fn(Component, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int>,
+    n_states3: Option<unsafe extern "C" fn(Component, *mut usize) -> c_int>,
+}
+
+#[repr(C)]
+#[derive(Default)]
+struct EventInfo2 {
+    new_discrete_states_needed: c_int,
+    terminate_simulation: c_int,
+    nominals_changed: c_int,
+    values_changed: c_int,
+    next_event_time_defined: c_int,
+    next_event_time: f64,
+}
+
+impl MeFns {
+    fn load(model: &str, version: u8) -> MeFns {
+        unsafe {
+            let lib = libloading::Library::new(lib_dir().join(lib_of(model))).expect("library");
+            macro_rules! sym {
+                ($n:literal) => {
+                    *lib.get($n).unwrap_or_else(|e| panic!("{}: {e}", String::from_utf8_lossy($n)))
+                };
+            }
+            if version == 2 {
+                MeFns {
+                    enter_event: sym!(b"fmi2EnterEventMode"),
+                    enter_ct: sym!(b"fmi2EnterContinuousTimeMode"),
+                    set_time: sym!(b"fmi2SetTime"),
+                    set_x: sym!(b"fmi2SetContinuousStates"),
+                    get_x: sym!(b"fmi2GetContinuousStates"),
+                    get_dx: sym!(b"fmi2GetDerivatives"),
+                    get_z: sym!(b"fmi2GetEventIndicators"),
+                    nominals: sym!(b"fmi2GetNominalsOfContinuousStates"),
+                    update2: Some(sym!(b"fmi2NewDiscreteStates")),
+                    update3: None,
+                    n_states3: None,
+                    _lib: lib,
+                }
+            } else {
+                MeFns {
+                    enter_event: sym!(b"fmi3EnterEventMode"),
+                    enter_ct: sym!(b"fmi3EnterContinuousTimeMode"),
+                    set_time: sym!(b"fmi3SetTime"),
+                    set_x: sym!(b"fmi3SetContinuousStates"),
+                    get_x: sym!(b"fmi3GetContinuousStates"),
+                    get_dx: sym!(b"fmi3GetContinuousStateDerivatives"),
+                    get_z: sym!(b"fmi3GetEventIndicators"),
+                    nominals: sym!(b"fmi3GetNominalsOfContinuousStates"),
+                    update2: None,
+                    update3: Some(sym!(b"fmi3UpdateDiscreteStates")),
+                    n_states3: Some(sym!(b"fmi3GetNumberOfContinuousStates")),
+                    _lib: lib,
+                }
+            }
+        }
+    }
+}
+
+/// A Model Exchange instance of either version with the calls the tests need.
+enum Inst {
+    V2(Instance),
+    V3(Instance3),
+}
+
+struct Me {
+    inst: Inst,
+    f: MeFns,
+    version: u8,
+}
+
+impl Me {
+    fn new(model: &str, version: u8) -> Me {
+        let inst = if version == 2 {
+            Inst::V2(
+                Instance::try_new(model, "me", guid(model), MODEL_EXCHANGE, true)
+                    .unwrap_or_else(|(log, _)| panic!("instantiate {model} as ME: {}", log.all())),
+            )
+        } else {
+            let (c, log) = Instance3::try_model_exchange(model);
+            assert!(!c.is_null(), "fmi3InstantiateModelExchange {model}: {}", log.all());
+            Inst::V3(Instance3 { model: model.to_string(), api: api3(model), c, log })
+        };
+        Me { inst, f: MeFns::load(model, version), version }
+    }
+    fn c(&self) -> Component {
+        match &self.inst {
+            Inst::V2(i) => i.c,
+            Inst::V3(i) => i.c,
+        }
+    }
+    fn log(&self) -> String {
+        match &self.inst {
+            Inst::V2(i) => i.log.all(),
+            Inst::V3(i) => i.log.all(),
+        }
+    }
+    fn clear(&self) {
+        match &self.inst {
+            Inst::V2(i) => i.log.clear(),
+            Inst::V3(i) => i.log.clear(),
+        }
+    }
+    fn set_real(&self, name: &str, v: f64) -> c_int {
+        match &self.inst {
+            Inst::V2(i) => i.set_real(name, v),
+            Inst::V3(i) => i.set_real(name, v),
+        }
+    }
+    fn set_formulation(&self, v: i32) -> c_int {
+        match &self.inst {
+            Inst::V2(i) => i.set_integer("formulation", v),
+            Inst::V3(i) => i.set_enum("formulation", v as i64),
+        }
+    }
+    fn enter_init(&self) -> c_int {
+        match &self.inst {
+            Inst::V2(i) => {
+                assert_eq!(i.setup(0.0), OK);
+                i.enter_init()
+            }
+            Inst::V3(i) => i.enter_init(0.0),
+        }
+    }
+    fn exit_init(&self) -> c_int {
+        match &self.inst {
+            Inst::V2(i) => i.exit_init(),
+            Inst::V3(i) => i.exit_init(),
+        }
+    }
+    fn reals(&self, names: &[&str]) -> Vec<f64> {
+        match &self.inst {
+            Inst::V2(i) => i.reals(names),
+            Inst::V3(i) => i.reals(names),
+        }
+    }
+    fn all_real_bits(&self) -> Vec<u64> {
+        match &self.inst {
+            Inst::V2(i) => i.all_real_bits(),
+            Inst::V3(i) => i.all_real_bits(),
+        }
+    }
+    fn terminate(&self) -> c_int {
+        match &self.inst {
+            Inst::V2(i) => i.terminate(),
+            Inst::V3(i) => i.terminate(),
+        }
+    }
+    fn do_step(&self) -> c_int {
+        match &self.inst {
+            Inst::V2(i) => i.step(0.0, 1e-3),
+            Inst::V3(i) => i.step(0.0, 1e-3),
+        }
+    }
+    fn get_state(&self) -> *mut c_void {
+        match &self.inst {
+            Inst::V2(i) => i.get_state(),
+            Inst::V3(i) => {
+                let (st, s) = i.get_state();
+                assert_eq!(st, OK, "{}", i.log.all());
+                s
+            }
+        }
+    }
+    fn set_state(&self, s: *mut c_void) -> c_int {
+        match &self.inst {
+            Inst::V2(i) => i.set_state(s),
+            Inst::V3(i) => i.set_state(s),
+        }
+    }
+    fn serialize(&self, s: *mut c_void) -> Vec<u8> {
+        match &self.inst {
+            Inst::V2(i) => i.serialize(s),
+            Inst::V3(i) => i.serialize(s),
+        }
+    }
+    fn deserialize(&self, b: &[u8]) -> (c_int, *mut c_void) {
+        match &self.inst {
+            Inst::V2(i) => {
+                let mut s = std::ptr::null_mut();
+                let st = unsafe {
+                    (i.api.deserialize_fmu_state)(i.c, b.as_ptr() as *const std::ffi::c_char, b.len(), &mut s)
+                };
+                (st, s)
+            }
+            Inst::V3(i) => i.deserialize(b),
+        }
+    }
+    /// The event iteration: (status, terminateSimulation).
+    fn update(&self) -> (c_int, bool) {
+        unsafe {
+            if let Some(u) = self.f.update2 {
+                let mut e = EventInfo2::default();
+                let st = u(self.c(), &mut e);
+                (st, e.terminate_simulation != 0)
+            } else {
+                let (mut a, mut t, mut b, mut d, mut e, mut x) = (false, false, false, false, false, 0.0);
+                let st = (self.f.update3.unwrap())(self.c(), &mut a, &mut t, &mut b, &mut d, &mut e, &mut x);
+                (st, t)
+            }
+        }
+    }
+    fn enter_ct(&self) -> c_int {
+        unsafe { (self.f.enter_ct)(self.c()) }
+    }
+    fn enter_event(&self) -> c_int {
+        unsafe { (self.f.enter_event)(self.c()) }
+    }
+    fn set_time(&self, t: f64) -> c_int {
+        unsafe { (self.f.set_time)(self.c(), t) }
+    }
+    fn set_x(&self, x: &[f64]) -> c_int {
+        unsafe { (self.f.set_x)(self.c(), x.as_ptr(), x.len()) }
+    }
+    fn vector(&self, f: F2Vec, n: usize) -> (c_int, Vec<f64>) {
+        let mut v = vec![f64::NAN; n];
+        let st = unsafe { f(self.c(), v.as_mut_ptr(), n) };
+        (st, v)
+    }
+    fn x(&self, n: usize) -> (c_int, Vec<f64>) {
+        self.vector(self.f.get_x, n)
+    }
+    fn dx(&self, n: usize) -> (c_int, Vec<f64>) {
+        self.vector(self.f.get_dx, n)
+    }
+    fn z(&self, n: usize) -> (c_int, Vec<f64>) {
+        self.vector(self.f.get_z, n)
+    }
+    fn name(&self, f: &str) -> String {
+        format!("fmi{}{f}", self.version)
+    }
+    /// Initialized (plant: formulation 3) and in continuous-time mode.
+    fn ready(model: &str, version: u8) -> Me {
+        let m = Me::new(model, version);
+        assert_eq!(m.enter_init(), OK);
+        if model == "ParallelRobot" {
+            assert_eq!(m.set_formulation(3), OK, "{}", m.log());
+        } else {
+            assert_eq!(m.set_real("L", 1e-3), OK);
+        }
+        assert_eq!(m.exit_init(), OK, "{}", m.log());
+        assert_eq!(m.update(), (OK, false), "{}", m.log());
+        assert_eq!(m.enter_ct(), OK, "{}", m.log());
+        m
+    }
+}
+
+fn refused(m: &Me, st: c_int, words: &[&str]) {
+    assert_eq!(st, ERROR, "expected an error: {}", m.log());
+    let log = m.log();
+    for w in words {
+        assert!(log.contains(w), "log lacks {w:?}:\n{log}");
+    }
+    m.clear();
+}
+
+fn equations(u: Vec2) -> OdeEquations {
+    let p = RobotParams::thesis();
+    let mut eq = OdeEquations::new(&p, 1e-2, 1e-8, 1e-10);
+    eq.u = u;
+    eq
+}
+
+#[test]
+fn the_state_machine_of_model_exchange_is_the_table_in_both_versions() {
+    for v in [2u8, 3] {
+        let m = Me::new("ParallelRobot", v);
+        refused(&m, m.set_time(0.1), &[&format!("{}: not allowed in state instantiated", m.name("SetTime"))]);
+        assert_eq!(m.enter_init(), OK);
+        assert_eq!(m.set_formulation(3), OK);
+        refused(&m, m.enter_ct(), &["not allowed in state initializationMode"]);
+        let (st, x) = m.x(4);
+        assert_eq!(st, OK, "{}", m.log());
+        assert_eq!(x, [std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2, 0.0, 0.0]);
+        assert_eq!(m.exit_init(), OK, "{}", m.log());
+        // Initialization ends in event mode.
+        refused(&m, m.set_x(&[1.6, 1.5, 0.0, 0.0]), &["not allowed in state eventMode", "continuousTimeMode"]);
+        refused(&m, m.do_step(), &["DoStep", "not allowed in state eventMode"]);
+        assert_eq!(m.update(), (OK, false));
+        assert_eq!(m.enter_ct(), OK, "{}", m.log());
+        refused(&m, m.enter_ct(), &["not allowed in state continuousTimeMode"]);
+        refused(&m, m.update().0, &["not allowed in state continuousTimeMode"]);
+        assert_eq!(m.set_time(0.01), OK);
+        assert_eq!(m.set_x(&[1.6, 1.5, 0.1, 0.0]), OK);
+        assert_eq!(m.dx(4).0, OK);
+        // Only continuous inputs are set in continuous-time mode.
+        refused(&m, m.set_real("m1", 0.3), &["cannot set variable m1", "continuousTimeMode"]);
+        assert_eq!(m.set_real("tau1", 0.2), OK);
+        assert_eq!(m.enter_event(), OK);
+        assert_eq!(m.terminate(), OK);
+        assert_eq!(m.dx(4).0, OK, "derivatives stay readable after terminate: {}", m.log());
+        refused(&m, m.set_time(0.02), &["not allowed in state terminated"]);
+        // Wrong lengths are refused with the number of states.
+        let m = Me::ready("ParallelRobot", v);
+        refused(&m, m.dx(3).0, &["array length 3", "(4, modelDescription.xml)"]);
+        refused(&m, m.set_x(&[1.0, f64::NAN, 0.0, 0.0]), &["x[1] = NaN is not a finite number"]);
+        if let Some(n) = m.f.n_states3 {
+            let mut k = 0usize;
+            assert_eq!(unsafe { n(m.c(), &mut k) }, OK);
+            assert_eq!(k, 4);
+        }
+    }
+}
+
+#[test]
+fn states_round_trip_and_derivatives_are_the_reduced_ode() {
+    for v in [2u8, 3] {
+        let m = Me::ready("ParallelRobot", v);
+        let x = [1.7, 1.45, 0.6, -0.9];
+        let u = Vec2::new(0.7, -0.4);
+        assert_eq!(m.set_real("tau1", u[0]) | m.set_real("tau2", u[1]), OK);
+        assert_eq!(m.set_x(&x), OK);
+        let (_, back) = m.x(4);
+        assert_eq!(back.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), x.map(f64::to_bits));
+        let (st, dx) = m.dx(4);
+        assert_eq!(st, OK, "{}", m.log());
+        let want = equations(u).derivative(&x).unwrap();
+        assert_eq!(dx.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want.map(f64::to_bits), "FMI {v}.0");
+        // Outputs follow the states: q1 is the state, der(dq1) the second component of q̈.
+        let r = m.reals(&["q1", "dq2", "der(q1)", "der(dq1)", "der(dq2)"]);
+        assert_eq!(r, [x[0], x[3], x[2], want[2], want[3]]);
+        let (_, nom) = m.vector(m.f.nominals, 4);
+        assert_eq!(nom, [1.0; 4]);
+    }
+}
+
+#[test]
+fn the_event_indicator_changes_sign_where_the_measure_crosses_the_threshold() {
+    let eq = equations(Vec2::zeros());
+    for v in [2u8, 3] {
+        let m = Me::ready("ParallelRobot", v);
+        let mut signs = Vec::new();
+        // Towards the singular set of the free fall (q1 = 2.1402, q2 = 1.0014, where the loop is
+        // almost stretched), as far as the loop closes.
+        for k in 0..=200 {
+            let q1 = 2.13 + k as f64 * 1e-4;
+            let x = [q1, 1.0014, 0.0, 0.0];
+            let Ok(qp) = eq.geom.sigma(&Vec2::new(x[0], x[1])) else { break };
+            assert_eq!(m.set_x(&x), OK);
+            let (st, z) = m.z(1);
+            assert_eq!(st, OK, "{}", m.log());
+            let want = eq.geom.singularity(&qp).abs() - 1e-2;
+            assert_eq!(z[0].to_bits(), want.to_bits(), "q1 = {q1}");
+            assert_eq!(m.reals(&["singularity_margin"])[0].to_bits(), want.to_bits());
+            signs.push(z[0] > 0.0);
+        }
+        let changes = signs.windows(2).filter(|w| w[0] != w[1]).count();
+        assert!(signs[0] && !signs[signs.len() - 1] && changes == 1, "FMI {v}.0: {signs:?}");
+    }
+}
+
+#[test]
+fn at_the_singular_set_the_event_terminates_with_the_reason() {
+    for v in [2u8, 3] {
+        let m = Me::ready("ParallelRobot", v);
+        // |sin(q1+q3-q2-q4)| just below the threshold (the free fall's stop, q1 = 2.1402, q2 = 1.0014).
+        assert_eq!(m.set_x(&[2.1402, 1.0014, 1.0, -1.0]), OK);
+        assert!(m.z(1).1[0] < 0.0);
+        assert_eq!(m.enter_event(), OK);
+        let (st, terminate) = m.update();
+        assert!(terminate && st == WARNING, "FMI {v}.0: {st} {terminate}: {}", m.log());
+        let log = m.log();
+        assert!(log.contains("terminateSimulation = true") && log.contains("Only the DAE formulations"), "{log}");
+        refused(&m, m.enter_ct(), &["asked to terminate", "Terminate"]);
+        assert_eq!(m.terminate(), OK);
+    }
+}
+
+#[test]
+fn dae_formulations_and_motors_without_inductance_are_refused_with_the_reason() {
+    for v in [2u8, 3] {
+        for f in [1, 2] {
+            let m = Me::new("ParallelRobot", v);
+            assert_eq!(m.enter_init(), OK);
+            assert_eq!(m.set_formulation(f), OK);
+            let st = m.exit_init();
+            refused(&m, st, &["is co-simulation only", "set formulation = 3", "Model Exchange"]);
+        }
+        let m = Me::new("DCMotors", v);
+        assert_eq!(m.enter_init(), OK);
+        let st = m.exit_init();
+        refused(&m, st, &["L = 0 H", "Model Exchange needs L > 0", "instantiate as co-simulation"]);
+        // With L > 0 the currents are the states and their derivative is L di/dt = Va - R i - Ke G w.
+        let m = Me::ready("DCMotors", v);
+        assert_eq!(m.set_real("Va1", 3.0) | m.set_real("w2", 0.5), OK);
+        assert_eq!(m.set_x(&[1.0, -2.0]), OK);
+        let (st, dx) = m.dx(2);
+        assert_eq!(st, OK);
+        let (r, ke, g, l) = (0.640, 0.02282, 99.0, 1e-3);
+        assert!((dx[0] - (3.0 - r * 1.0) / l).abs() < 1e-9 * dx[0].abs(), "{dx:?}");
+        assert!((dx[1] - (0.0 - r * -2.0 - ke * g * 0.5) / l).abs() < 1e-9 * dx[1].abs(), "{dx:?}");
+        assert_eq!(m.reals(&["i1", "der(i2)"]), [1.0, dx[1]]);
+    }
+}
+
+#[test]
+fn co_simulation_instances_refuse_model_exchange_calls_and_controllers_refuse_model_exchange() {
+    let i = Instance::new("ParallelRobot", "cs");
+    assert_eq!(i.setup(0.0), OK);
+    assert_eq!(i.enter_init(), OK);
+    let f = MeFns::load("ParallelRobot", 2);
+    let mut x = [0.0; 4];
+    let st = unsafe { (f.get_x)(i.c, x.as_mut_ptr(), 4) };
+    assert_fails(&i, st, &["fmi2GetContinuousStates", "co-simulation one", "fmi2ModelExchange"]);
+    let r = Instance::try_new("AdaptiveBackstepping", "x", guid("AdaptiveBackstepping"), MODEL_EXCHANGE, false);
+    let Err((log, ())) = r else { panic!("a controller instantiated as Model Exchange") };
+    assert!(log.all().contains("Co-Simulation only"), "{}", log.all());
+}
+
+#[test]
+fn fmu_states_save_and_restore_model_exchange_bit_identically() {
+    for v in [2u8, 3] {
+        for model in ["ParallelRobot", "DCMotors"] {
+            let m = Me::ready(model, v);
+            let n = if model == "ParallelRobot" { 4 } else { 2 };
+            let x: Vec<f64> = [1.7, 1.45, 0.6, -0.9][..n].to_vec();
+            let input = if model == "ParallelRobot" { "tau1" } else { "Va1" };
+            assert_eq!(m.set_time(0.25) | m.set_real(input, 0.3) | m.set_x(&x), OK);
+            let (_, dx0) = m.dx(n);
+            let bits0 = m.all_real_bits();
+            let s = m.get_state();
+            let bytes = m.serialize(s);
+            // Move everything, then restore.
+            assert_eq!(m.set_time(0.5) | m.set_real(input, -1.0) | m.set_x(&vec![0.1; n]), OK);
+            assert_ne!(m.all_real_bits(), bits0);
+            assert_eq!(m.set_state(s), OK, "{}", m.log());
+            assert_eq!(m.x(n).1, x);
+            assert_eq!(m.dx(n).1.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), dx0.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+            assert_eq!(m.all_real_bits(), bits0, "{model} FMI {v}.0");
+            // Through serialization, into a fresh Model Exchange instance.
+            let other = Me::ready(model, v);
+            let (st, s2) = other.deserialize(&bytes);
+            assert_eq!(st, OK, "{}", other.log());
+            assert_eq!(other.set_state(s2), OK, "{}", other.log());
+            assert_eq!(other.all_real_bits(), bits0);
+            assert_eq!(other.x(n).1, x);
+        }
+        // A co-simulation state is refused by a Model Exchange instance, naming the phase.
+        let cs = Instance::new("ParallelRobot", "cs");
+        assert_eq!(cs.set_integer("formulation", 3), OK);
+        cs.init();
+        let cs_bytes = cs.serialize(cs.get_state());
+        if v == 2 {
+            let m = Me::ready("ParallelRobot", 2);
+            let (st, _) = m.deserialize(&cs_bytes);
+            refused(&m, st, &["stepComplete", "Model Exchange instance cannot be in"]);
+        }
+    }
+}
+
+#[test]
+fn the_me_description_lists_the_reduced_states_and_the_event_indicator() {
+    let xml = &texts_of("ParallelRobot").xml;
+    assert!(xml.contains("numberOfEventIndicators=\"1\""), "{}", &xml[..600]);
+    assert!(xml.contains("<ModelExchange modelIdentifier=\"ParallelRobot\"") && xml.contains("providesDirectionalDerivative=\"true\""));
+    let ms = &xml[xml.find("<Derivatives>").unwrap()..xml.find("</Derivatives>").unwrap()];
+    assert_eq!(ms.matches("<Unknown").count(), 4, "{ms}");
+    let xml3 = &texts3_of("DCMotors").xml;
+    let tail = &xml3[xml3.find("<ModelStructure>").unwrap()..];
+    assert_eq!(tail.matches("<ContinuousStateDerivative").count(), 2, "{tail}");
+    assert!(!tail.contains("<EventIndicator"));
+    let xml3 = &texts3_of("ParallelRobot").xml;
+    let margin = vr3("ParallelRobot", "singularity_margin");
+    assert!(xml3.contains(&format!("<EventIndicator valueReference=\"{margin}\"/>")));
+}
