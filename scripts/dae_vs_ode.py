@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The same closed loop (controller -> DCMotors -> ParallelRobot through the
 FMUs) with the plant's three formulations: GGL index-2 DAE (IDA), index-1 DAE
-(IDA) and the reduced ODE. Prints max |dq| for q1..q4 between formulations,
+(IDA) and the reduced ODE (ARKODE), and fourth the reduced ODE through Model
+Exchange integrated by fmpy's own CVode (at the plant's rtol). Prints max |dq| for q1..q4 between formulations,
 the constraint residual phi_norm of each, the run times; exits 1 when the
 GGL-vs-ODE difference exceeds --tol (default 1e-6 rad).
 
@@ -25,7 +26,7 @@ from pathlib import Path
 
 from fivebar.config import FORMULATIONS, TASKS
 from fivebar.fmu import CONTROLLERS, FMUError
-from fivebar.formulations import NAMES, compare
+from fivebar.formulations import NAMES, RUNS, compare
 
 
 def print_report(rep, tol):
@@ -38,10 +39,11 @@ def print_report(rep, tol):
         a, b = k.split("-")
         print(f"  {a:>6} vs {b:<7} " + " ".join(f"{d[q]:11.3e}" for q in ("q1", "q2", "q3", "q4")))
     print("  constraint residual |phi| (max over run / final), wall time (loop, plant doStep):")
-    for f in FORMULATIONS:
+    for f in RUNS:
         print(f"    {NAMES[f]:<17} max {rep['phi_norm_max'][f]:.3e}  final {rep['phi_norm_final'][f]:.3e}  "
               f"wall {rep['wall_s'][f]:.3f} s (loop {rep['loop_s'][f]:.3f} s, plant {rep['plant_doStep_s'][f]:.3f} s)")
     ok = rep["ggl_vs_ode_max"] <= tol
+    print(f"  ODE (co-simulation, ARKODE) vs ODE (Model Exchange, fmpy CVode): max |dq| = {rep['ode_vs_me_max']:.3e} rad")
     print(f"  GGL vs ODE: max |dq| = {rep['ggl_vs_ode_max']:.3e} rad "
           f"{'<=' if ok else '>'} {tol:g} rad: {'OK' if ok else 'FAIL'}")
     return ok

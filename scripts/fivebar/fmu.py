@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from . import manifest as _manifest
 
@@ -220,7 +220,10 @@ class FMU:
 
     fmi = 2 or 3: the version it is driven through (the FMU file of that version). The methods
     below (set_value, get_reals, enter_initialization, ..., fast_get/fast_set/fast_step) are the
-    same for both."""
+    same for both. A subclass with MODEL_EXCHANGE = True instantiates the Model Exchange
+    interface instead (fivebar.me.MeFMU)."""
+
+    MODEL_EXCHANGE = False
 
     def __init__(self, name: str, role: str, instance_name: str | None = None, path: Path | None = None,
                  fmi: int = 2):
@@ -230,8 +233,10 @@ class FMU:
         self.path = Path(path) if path else fmu_path(name, fmi)
         self.dir = extract(self.path)
         self.md = read_model_description(self.dir)
-        if self.md.fmiVersion != f"{fmi}.0" or self.md.coSimulation is None:
-            raise FMUError(f"{self.path}: not an FMI {fmi}.0 co-simulation FMU")
+        interface = self.md.modelExchange if self.MODEL_EXCHANGE else self.md.coSimulation
+        if self.md.fmiVersion != f"{fmi}.0" or interface is None:
+            kind = "model exchange" if self.MODEL_EXCHANGE else "co-simulation"
+            raise FMUError(f"{self.path}: not an FMI {fmi}.0 {kind} FMU")
         self.vars: dict[str, Var] = {}
         for v in self.md.modelVariables:
             unit = None
@@ -248,10 +253,11 @@ class FMU:
         self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
         self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
         self.parameters = [v.name for v in self.md.modelVariables if v.causality == "parameter"]
-        slave = FMU2Slave if fmi == 2 else FMU3Slave
+        slave = {(2, False): FMU2Slave, (3, False): FMU3Slave, (2, True): FMU2Model, (3, True): FMU3Model}[
+            (fmi, self.MODEL_EXCHANGE)]
         self.slave = slave(guid=self.md.guid,
                            unzipDirectory=self.dir,
-                           modelIdentifier=self.md.coSimulation.modelIdentifier,
+                           modelIdentifier=interface.modelIdentifier,
                            instanceName=instance_name or name)
         if fmi == 2:
             self._callbacks = _shared_callbacks()

@@ -23,7 +23,7 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 from fmpy.sundials import CVodeSolver
 
-from .fmu import FMU_DIR
+from .fmu import FMU, FMU_DIR, FMUError
 
 
 class SingularStop(RuntimeError):
@@ -129,3 +129,79 @@ class MePlant:
     def free(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
+
+
+class MeFMU(FMU):
+    """A Model Exchange FMU (the plant or the motors) behind the co-simulation interface of
+    fivebar.fmu.FMU, so that fivebar.loop.ClosedLoop drives it like the other FMUs: its step(t, h)
+    (fast_step) holds the inputs set at t, restarts fmpy's CVode there and integrates to t + h.
+    The CVode relative tolerance is ``rtol``, or the FMU's own ``rtol`` parameter when None (the
+    tolerance the co-simulation plant would use)."""
+
+    MODEL_EXCHANGE = True
+
+    def __init__(self, name: str, role: str, instance_name: str | None = None, fmi: int = 2,
+                 rtol: float | None = None):
+        super().__init__(name, role, instance_name=instance_name or f"{name}_me", fmi=fmi)
+        self.rtol = rtol
+        self.solver = None
+        self.t = 0.0
+
+    def exit_initialization(self) -> None:
+        s = self.slave
+        s.exitInitializationMode()
+        if self._event_update():
+            raise FMUError(f"{self.name} (Model Exchange) asked to terminate at initialization: {self.last_messages(2)}")
+        s.enterContinuousTimeMode()
+        md = self.md
+        rtol = self.rtol if self.rtol is not None else float(self.get_value("rtol") if self.has("rtol") else 1e-8)
+        get_dx = s.getContinuousStateDerivatives if self.fmi == 3 else s.getDerivatives
+        self.solver = CVodeSolver(nx=md.numberOfContinuousStates, nz=md.numberOfEventIndicators,
+                                  get_x=s.getContinuousStates, set_x=s.setContinuousStates, get_dx=get_dx,
+                                  get_z=s.getEventIndicators, get_nominals=s.getNominalsOfContinuousStates,
+                                  set_time=s.setTime, input=_NoInput(), startTime=self.t0,
+                                  relativeTolerance=rtol, maxNumSteps=100_000)
+        self.t = self.t0
+        self.state = "running"
+
+    def enter_initialization(self, start: float, stop: float | None, tolerance: float | None = None) -> None:
+        self.t0 = start
+        super().enter_initialization(start, stop, tolerance)
+
+    def _event_update(self) -> bool:
+        while True:
+            r = self.slave.newDiscreteStates() if self.fmi == 2 else self.slave.updateDiscreteStates()
+            if r[1] or not r[0]:
+                return bool(r[1])
+
+    def reset(self) -> None:
+        self.solver = None
+        super().reset()
+
+    def _advance(self, t: float, h: float) -> int:
+        """fmi2DoStep's status for the interval [t, t + h] integrated by CVode (2: the FMU asked
+        to terminate at an event, 3: CVode failed)."""
+        s = self.slave
+        t_end = t + h
+        self.t = t
+        try:
+            while self.t < t_end:
+                self.solver.reset(self.t)
+                state_event, _, tr = self.solver.step(self.t, t_end)
+                s.setTime(tr)
+                self.t = tr
+                if state_event:
+                    s.enterEventMode()
+                    if self._event_update():
+                        return 2
+                    s.enterContinuousTimeMode()
+        except Exception as e:  # CVode's failure or an FMU call raising
+            _LOG_ME.append(f"{self.name}: {e}")
+            return 3
+        return 0
+
+    def fast_step(self):
+        return self._advance
+
+
+_LOG_ME: list[str] = []
