@@ -195,14 +195,19 @@ def cs_refusal_time():
 def test_free_fall_event_stops_where_the_co_simulation_ode_refuses(version):
     t_cs = cs_refusal_time()
     messages = []
-    res = me_simulate(version, 2.0, logger=lambda *a: messages.append(a[-1].decode() if isinstance(a[-1], bytes) else str(a[-1])),
-                      debug_logging=False)
+    # The FMU's message is read through FMI 3.0's logMessage callback only: for FMI 2.0 fmpy's
+    # native logger proxy keeps the ctypes thunk of simulate_fmu's logger in a global after the
+    # run, and the next FMI 2.0 FMU of the process calls the freed thunk (measured: SIGILL in
+    # fmpy/logging's logMessage). tests/tests/fmu_me.rs checks the message of both versions.
+    kw = {"logger": lambda env, status, category, m: messages.append(m.decode())} if version == 3 else {}
+    res = me_simulate(version, 2.0, debug_logging=False, **kw)
     t_me = res["time"][-1]
     print(f"FMI {version}.0: Model Exchange stops at t = {t_me:.9f} s, the co-simulation ODE refuses at {t_cs:.9f} s")
     assert abs(t_me - t_cs) <= 1e-6
     assert abs(res["singularity_margin"][-1]) < 1e-6
-    text = " ".join(messages)
-    assert "terminateSimulation = true" in text and "only the DAE formulations".lower() in text.lower(), text
+    if version == 3:
+        text = " ".join(messages)
+        assert "terminateSimulation = true" in text and "Only the DAE formulations" in text, text
 
 
 def me_instance(name, version):
