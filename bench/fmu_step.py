@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Drives one FMI 2.0 co-simulation FMU for N communication steps through ctypes, with the call
-pattern of the closed loop of fivebar.loop: set the inputs, get the outputs, doStep (0.8 ms).
+"""Drives one FMI 2.0 or FMI 3.0 co-simulation FMU for N communication steps through ctypes, with
+the call pattern of the closed loop of fivebar.loop: set the inputs, get the outputs, doStep
+(0.8 ms). The FMI version is read from the FMU's modelDescription.xml.
 bench/performance.py runs it under callgrind at two N: the difference of the instruction counts
 over the difference of N is the FMU's cost of one communication step (with the same few ctypes
 calls for every build of the FMU). Only ctypes, zipfile and ElementTree, so that nothing else
@@ -37,6 +38,8 @@ def main(argv=None) -> int:
     n = int(n)
     with zipfile.ZipFile(fmu) as z, tempfile.TemporaryDirectory() as d:
         root = ET.fromstring(z.read("modelDescription.xml"))
+        if root.get("fmiVersion", "").startswith("3"):
+            return run_fmi3(z, root, Path(d), n)
         ident = root.find("CoSimulation").get("modelIdentifier")
         so = Path(d) / f"{ident}.so"
         so.write_bytes(z.read(f"binaries/linux64/{ident}.so"))
@@ -65,6 +68,53 @@ def main(argv=None) -> int:
                 return 1
         lib.fmi2Terminate(c)
         lib.fmi2FreeInstance(c)
+    return 0
+
+
+LOG3 = C.CFUNCTYPE(None, C.c_void_p, C.c_int, C.c_char_p, C.c_char_p)
+
+
+def _log3(env, status, category, message):
+    if status > 1:
+        print(f"[fmi3] {message.decode()}", file=sys.stderr)
+
+
+def run_fmi3(z: zipfile.ZipFile, root: ET.Element, d: Path, n: int) -> int:
+    """The same call pattern through fmi3SetFloat64, fmi3GetFloat64 and fmi3DoStep."""
+    ident = root.find("CoSimulation").get("modelIdentifier")
+    so = d / f"{ident}.so"
+    so.write_bytes(z.read(f"binaries/x86_64-linux/{ident}.so"))
+    lib = C.CDLL(str(so))
+    mvs = root.find("ModelVariables")
+    ins = [v for v in mvs if v.tag == "Float64" and v.get("causality") == "input"]
+    outs = [v for v in mvs if v.tag == "Float64" and v.get("causality") == "output"]
+    vi = (C.c_uint * len(ins))(*[int(v.get("valueReference")) for v in ins])
+    vo = (C.c_uint * len(outs))(*[int(v.get("valueReference")) for v in outs])
+    u = (C.c_double * len(ins))(*[float(v.get("start", "0")) for v in ins])
+    y = (C.c_double * len(outs))()
+    log = LOG3(_log3)
+    lib.fmi3InstantiateCoSimulation.restype = C.c_void_p
+    lib.fmi3InstantiateCoSimulation.argtypes = [C.c_char_p, C.c_char_p, C.c_char_p, C.c_bool, C.c_bool, C.c_bool,
+                                                C.c_bool, C.c_void_p, C.c_size_t, C.c_void_p, LOG3, C.c_void_p]
+    c = C.c_void_p(lib.fmi3InstantiateCoSimulation(b"bench", root.get("instantiationToken").encode(), b"", False,
+                                                   False, False, False, None, 0, None, log, None))
+    lib.fmi3EnterInitializationMode.argtypes = [C.c_void_p, C.c_bool, C.c_double, C.c_double, C.c_bool, C.c_double]
+    lib.fmi3DoStep.argtypes = [C.c_void_p, C.c_double, C.c_double, C.c_bool] + [C.c_void_p] * 4
+    lib.fmi3SetFloat64.argtypes = [C.c_void_p, C.c_void_p, C.c_size_t, C.c_void_p, C.c_size_t]
+    lib.fmi3GetFloat64.argtypes = [C.c_void_p, C.c_void_p, C.c_size_t, C.c_void_p, C.c_size_t]
+    flags = (C.c_bool * 4)()
+    last = C.c_double()
+    s = lib.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0) | lib.fmi3ExitInitializationMode(c)
+    for k in range(n):
+        s |= lib.fmi3SetFloat64(c, vi, len(ins), u, len(ins))
+        s |= lib.fmi3GetFloat64(c, vo, len(outs), y, len(outs))
+        s |= lib.fmi3DoStep(c, k * H, H, True, C.byref(flags, 0), C.byref(flags, 1), C.byref(flags, 2),
+                            C.byref(last))
+        if s > 1:
+            print(f"{ident}: an FMI 3.0 call failed at step {k}", file=sys.stderr)
+            return 1
+    lib.fmi3Terminate(c)
+    lib.fmi3FreeInstance(c)
     return 0
 
 

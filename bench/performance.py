@@ -106,18 +106,24 @@ def fmu_step_section(out: list[str]):
     from fivebar import manifest
     sh([str(ROOT / "scripts" / "build-fmus")])
     py, drv = str(ROOT / ".venv" / "bin" / "python"), str(ROOT / "bench" / "fmu_step.py")
-    out.append("## Instructions per FMU communication step (FMI 2.0 CS, callgrind, load-independent)\n")
+    out.append("## Instructions per FMU communication step (FMI 2.0 and FMI 3.0 CS, callgrind, load-independent)\n")
     out.append("`bench/fmu_step.py` drives one FMU of `target/fmu` through ctypes with the call pattern of the "
                "closed loop (fmi2SetReal of the inputs, fmi2GetReal of the outputs, fmi2DoStep of 0.8 ms); "
                "the figure is the difference of 2500 and 500 steps over 2000, so set-up cancels. It includes "
-               "the ctypes calls (the same for every build of the FMUs).\n")
-    out.append("| FMU | instructions per step |")
-    out.append("|---|---|")
+               "the ctypes calls (the same for every build of the FMUs). The FMI 3.0 column runs the same pattern "
+               "through fmi3SetFloat64, fmi3GetFloat64 and fmi3DoStep on `target/fmu/fmi3`.\n")
+    out.append("| FMU | FMI 2.0 instructions per step | FMI 3.0 instructions per step |")
+    out.append("|---|---|---|")
     fmu_dir = ROOT / "target" / "fmu"
+
+    def per_step(path: Path) -> str:
+        a = callgrind_ir([py, drv, path, 500])
+        b = callgrind_ir([py, drv, path, 2500])
+        return f"{(b - a) / 2000:,.0f}"
+
     for name in manifest.load().names():
-        a = callgrind_ir([py, drv, fmu_dir / f"{name}.fmu", 500])
-        b = callgrind_ir([py, drv, fmu_dir / f"{name}.fmu", 2500])
-        out.append(f"| {name} | {(b - a) / 2000:,.0f} |")
+        fmi3 = fmu_dir / "fmi3" / f"{name}.fmu"
+        out.append(f"| {name} | {per_step(fmu_dir / f'{name}.fmu')} | {per_step(fmi3) if fmi3.exists() else 'n/a'} |")
     out.append("")
 
 

@@ -7,11 +7,11 @@ Order of calls at each communication point t_k = k*h (k = 0..N-1), the same
 as the Rust closed loop core/src/control/closed_loop.rs (run_sampled):
 
   1. get plant outputs y_p(t_k)                (q1, q2, dq1, dq2, ...)
-  2. set controller inputs q1, q2 := y_p(t_k)
+  2. set controller inputs q1, q2 := the encoder angles of y_p(t_k) (SENSORS)
   3. get controller outputs: sample k           (Va1, Va2, q1d, q2d, ...; with computation_delay
      d >= 1, the default, the voltage computed from the measurement of sample k - d; with d = 0
      the sample due at t_k evaluated from the inputs just set, direct feedthrough)
-  4. set motor inputs Va1, Va2 := Va_k; w1, w2 := dq1, dq2 of y_p(t_k)
+  4. set motor inputs Va1, Va2 := Va_k; w1, w2 := the motor-shaft rates of y_p(t_k) (SENSORS)
   5. get motor outputs tau_k, i_k               ((5.2) of the inputs just set in output_mode 1, the
      default; the armature current of the state in output_mode 2)
   6. set plant inputs tau1, tau2 := tau_k
@@ -53,6 +53,25 @@ INTERFACE = {
     "controller": {"inputs": ["q1", "q2"], "outputs": ["Va1", "Va2"]},
     "motor": {"inputs": ["Va1", "Va2", "w1", "w2"], "outputs": ["tau1", "tau2"]},
 }
+
+# Where the controller's encoders and the motors' back EMF read the plant: the motor-side angle
+# and rate (the thesis's encoders sit on the motor shafts, and the back EMF (5.2) is that of the
+# rotor). A plant that declares motor_angle{i} and motor_rate{i} (ParallelRobot) is read there;
+# without gear play they are the link's q{i}, dq{i} bit for bit, with it they differ by the play.
+# Any other plant is read at q{i}, dq{i}.
+SENSORS = {"angle": (("motor_angle1", "motor_angle2"), ("q1", "q2")),
+           "rate": (("motor_rate1", "motor_rate2"), ("dq1", "dq2"))}
+
+
+def sensor_columns(columns: list[str], which: str) -> int:
+    """Index in the plant record `columns` of the pair SENSORS[which] the loop reads (the two
+    are adjacent: a declared family, or the interface's first outputs)."""
+    for pair in SENSORS[which]:
+        if pair[0] in columns:
+            i = columns.index(pair[0])
+            if columns[i + 1:i + 2] == [pair[1]]:
+                return i
+    raise FMUError(f"the plant declares neither {' nor '.join('/'.join(p) for p in SENSORS[which])} as adjacent Real outputs")
 
 
 @dataclass
@@ -183,16 +202,17 @@ class ClosedLoop:
         ccols = _order(ctrl, "controller", record_locals)
         mcols = _order(motor, "motor", record_locals)
         y0 = plant.get_reals([plant.var(c).vr for c in pcols])
+        iq, iw = sensor_columns(pcols, "angle"), sensor_columns(pcols, "rate")
         for k, val in params.get("controller", {}).items():
             ctrl.set_value(k, val)
         ctrl.enter_initialization(0.0, stop, tolerance)
-        ctrl.set_reals([ctrl.var("q1").vr, ctrl.var("q2").vr], y0[0:2])
+        ctrl.set_reals([ctrl.var("q1").vr, ctrl.var("q2").vr], y0[iq:iq + 2])
         ctrl.exit_initialization()
         va0 = ctrl.get_reals([ctrl.var("Va1").vr, ctrl.var("Va2").vr])
         for k, val in params.get("motor", {}).items():
             motor.set_value(k, val)
         motor.enter_initialization(0.0, stop, tolerance)
-        motor.set_reals([motor.var(x).vr for x in ("Va1", "Va2", "w1", "w2")], list(va0) + list(y0[2:4]))
+        motor.set_reals([motor.var(x).vr for x in ("Va1", "Va2", "w1", "w2")], list(va0) + list(y0[iw:iw + 2]))
         motor.exit_initialization()
         t_init = time.perf_counter() - t_init0
 
@@ -215,6 +235,7 @@ class ClosedLoop:
         get_m, set_m, step_m = motor.fast_get(), motor.fast_set(), motor.fast_step()
         baseP, baseC, baseM = P.ctypes.data, C.ctypes.data, M.ctypes.data
         sP, sC, sM = np_ * 8, nc * 8, nm * 8
+        oq, ow = iq * 8, iw * 8
         pc = time.perf_counter
 
         bar = None
@@ -237,16 +258,16 @@ class ClosedLoop:
                     s = get_p(vr_p_out, np_, aP)
                     s |= get_c(vr_c_out, nc, aC)
                     s |= get_m(vr_m_out, nm, aM)
-                    s |= set_c(vr_c_in, 2, aP)
+                    s |= set_c(vr_c_in, 2, aP + oq)
                     s |= set_m(vr_m_va, 2, aC)
-                    s |= set_m(vr_m_w, 2, aP + 16)
+                    s |= set_m(vr_m_w, 2, aP + ow)
                     s |= set_p(vr_p_in, 2, aM)
                 else:
                     s = get_p(vr_p_out, np_, aP)
-                    s |= set_c(vr_c_in, 2, aP)
+                    s |= set_c(vr_c_in, 2, aP + oq)
                     s |= get_c(vr_c_out, nc, aC)
                     s |= set_m(vr_m_va, 2, aC)
-                    s |= set_m(vr_m_w, 2, aP + 16)
+                    s |= set_m(vr_m_w, 2, aP + ow)
                     s |= get_m(vr_m_out, nm, aM)
                     s |= set_p(vr_p_in, 2, aM)
                 b = pc()

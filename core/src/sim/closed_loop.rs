@@ -174,13 +174,15 @@ pub fn run_sampled(
     let mut rows = Vec::with_capacity(n);
     for _ in 0..n {
         let y = plant.output();
-        let out = controller.sample(Vec2::new(y.q[0], y.q[1]));
-        let w = Vec2::new(y.qd[0], y.qd[1]);
+        // The encoders and the back EMF (5.2) are on the motor shafts: the motor-side angle and
+        // rate, which are the link's q, q̇ unless the plant has gear play.
+        let out = controller.sample(y.motor_q);
+        let w = y.motor_qd;
         let m = motor.output(out.va, w);
         rows.push(Row {
             t: y.t,
             q: y.q,
-            qdot: w,
+            qdot: Vec2::new(y.qd[0], y.qd[1]),
             q_d: out.q_d,
             ee: y.ee,
             ee_d: out.ee_d,
