@@ -100,3 +100,32 @@ def test_inconsistent_values_are_refused_with_the_parameter_name(params, named):
         assert named in f.last_messages(10), f.last_messages(10)
     finally:
         f.free()
+
+
+def test_closed_loop_with_gear_play_reads_the_motor_shafts_and_tracks():
+    """With gear play the loop's encoders and back EMF read the motor shafts (fivebar.loop.SENSORS).
+    ABS, circle r = 0.15 m, f = 0.1 Hz, 1.5 and 1 degrees of play, 10 s on the reduced ODE: the
+    loop stays bounded, each link stays within its play (plus the mesh deflection under the
+    largest torque, and the smooth onset of 10 % of the play) of its motor shaft, and the link
+    tracks the reference to within the play (RMS)."""
+    require_fmus()
+    from fivebar.config import base_params, merge
+    from fivebar.loop import ClosedLoop
+    import numpy as np
+
+    loop = ClosedLoop("ABS")
+    play = (math.radians(1.5), math.radians(1.0))
+    stiffness = PARAMS["gear_stiffness"][1]
+    p = merge(base_params(loop, task="circle", radius=0.15, frequency=0.1, formulation="ode"),
+              {"plant": {"backlash1": play[0], "backlash2": play[1]}})
+    res = loop.run(p, duration=10.0)
+    assert np.all(np.isfinite(res.data))
+    for i in (1, 2):
+        q, qm = res.col(f"plant.q{i}"), res.col(f"plant.motor_angle{i}")
+        tau = np.max(np.abs(res.col(f"motor.tau{i}")))
+        bound = 0.6 * play[i - 1] + tau / stiffness
+        assert np.max(np.abs(q - qm)) <= bound, f"link {i} leaves its play: {np.max(np.abs(q - qm))} > {bound}"
+        assert np.max(np.abs(q - qm)) > 0.1 * play[i - 1], f"link {i} never uses its play: the play is not on"
+        err = np.degrees(res.col(f"controller.q{i}d") - q)
+        rms = float(np.sqrt(np.mean(err[len(err) // 10:] ** 2)))
+        assert rms < math.degrees(play[i - 1]), f"link {i}: RMS tracking error {rms:.3f} deg"
