@@ -226,7 +226,7 @@ pub trait Model: Sized + Send + 'static {
     }
 }
 
-pub use me::{contract, ContinuousModel, EventUpdate};
+pub use me::{contract, ContinuousModel, Directional, EventUpdate};
 
 /// The `ModelEntry` of a model type, for [`export_fmi2!`].
 pub fn entry<M: Model>() -> ModelEntry {
@@ -279,7 +279,7 @@ macro_rules! export_fmi2 {
             #[no_mangle] pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Status { $crate::me_ffi::enter_event_mode($crate::Api::Fmi2, c) }
             #[no_mangle] pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Fmi2Component, info: *mut $crate::me_ffi::Fmi2EventInfo) -> Status { $crate::me_ffi::new_discrete_states2(c, info) }
             #[no_mangle] pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Status { $crate::me_ffi::enter_continuous_time_mode($crate::Api::Fmi2, c) }
-            #[no_mangle] pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Fmi2Component, _no_prior: Fmi2Boolean, e: *mut Fmi2Boolean, t: *mut Fmi2Boolean) -> Status { $crate::me_ffi::completed_integrator_step2(c, e, t) }
+            #[no_mangle] pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Fmi2Component, _no_prior: Fmi2Boolean, e: *mut Fmi2Boolean, t: *mut Fmi2Boolean) -> Status { $crate::me_ffi::completed_integrator_step($crate::Api::Fmi2, c, e, t) }
             #[no_mangle] pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: f64) -> Status { $crate::me_ffi::set_time($crate::Api::Fmi2, c, t) }
             #[no_mangle] pub unsafe extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, x: *const f64, n: usize) -> Status { $crate::me_ffi::vector($crate::Api::Fmi2, c, $crate::me_ffi::Vector::SetStates, x as *mut f64, n) }
             #[no_mangle] pub unsafe extern "C" fn fmi2GetDerivatives(c: Fmi2Component, x: *mut f64, n: usize) -> Status { $crate::me_ffi::vector($crate::Api::Fmi2, c, $crate::me_ffi::Vector::Derivatives, x, n) }
@@ -392,7 +392,7 @@ macro_rules! export_fmi3 {
             #[no_mangle] pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: I) -> Status { f3::refused(c, Call::EvaluateDiscreteStates) }
             #[no_mangle] pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: I, a: *mut bool, b: *mut bool, cc: *mut bool, d: *mut bool, e: *mut bool, t: *mut f64) -> Status { me::update_discrete_states3(c, a, b, cc, d, e, t) }
             #[no_mangle] pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: I) -> Status { me::enter_continuous_time_mode(Api::Fmi3, c) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: I, _np: bool, e: *mut bool, t: *mut bool) -> Status { me::completed_integrator_step3(c, e, t) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: I, _np: bool, e: *mut bool, t: *mut bool) -> Status { me::completed_integrator_step(Api::Fmi3, c, e, t) }
             #[no_mangle] pub unsafe extern "C" fn fmi3SetTime(c: I, t: f64) -> Status { me::set_time(Api::Fmi3, c, t) }
             #[no_mangle] pub unsafe extern "C" fn fmi3SetContinuousStates(c: I, x: *const f64, n: usize) -> Status { me::vector(Api::Fmi3, c, me::Vector::SetStates, x as *mut f64, n) }
             #[no_mangle] pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: I, x: *mut f64, n: usize) -> Status { me::vector(Api::Fmi3, c, me::Vector::Derivatives, x, n) }

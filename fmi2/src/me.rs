@@ -41,18 +41,19 @@ pub trait ContinuousModel {
     fn event_indicators(&mut self, values: &Values, t: f64, z: &mut [f64]) -> Result<(), ModelError>;
     /// At an event, or after an accepted integrator step: whether the simulation can go on.
     fn event_update(&mut self, values: &Values, t: f64) -> EventUpdate;
-    /// Σ_j ∂unknown_i/∂known_j seed_j into `out[i]`, with the unknowns and knowns as Real value
-    /// references (state derivatives and outputs; states and inputs), from the analytic Jacobian.
-    /// An unknown or known the model has no derivative for is an error naming it.
-    fn directional_derivative(
-        &mut self,
-        values: &Values,
-        t: f64,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), ModelError>;
+    /// `d.out[i]` = Σ_j ∂unknown_i/∂known_j `d.seed[j]` from the analytic Jacobian at `t`, the
+    /// current x and the inputs in `values` (usually through [`contract`]). An unknown or known
+    /// the model has no derivative for is an error naming it.
+    fn directional_derivative(&mut self, values: &Values, t: f64, d: Directional) -> Result<(), ModelError>;
+}
+
+/// The arguments of a directional derivative: the unknowns and knowns as Real value references
+/// (state derivatives and outputs; states and inputs), one seed per known, one result per unknown.
+pub struct Directional<'a> {
+    pub unknowns: &'a [u32],
+    pub knowns: &'a [u32],
+    pub seed: &'a [f64],
+    pub out: &'a mut [f64],
 }
 
 /// A directional derivative from a model's partial derivatives: `out[i]` = Σ_j
@@ -61,16 +62,13 @@ pub trait ContinuousModel {
 /// it. For [`ContinuousModel::directional_derivative`].
 pub fn contract(
     spec: &crate::ModelSpec,
-    unknowns: &[u32],
-    knowns: &[u32],
-    seed: &[f64],
-    out: &mut [f64],
+    d: Directional,
     partial: impl Fn(&str, &str) -> Option<f64>,
 ) -> Result<(), ModelError> {
     let name = |vr: u32| spec.variable(model_description::VarType::Real, vr).map_or("?", |v| v.name.as_str());
-    for (o, &u) in out.iter_mut().zip(unknowns) {
+    for (o, &u) in d.out.iter_mut().zip(d.unknowns) {
         let mut sum = 0.0;
-        for (&k, &s) in knowns.iter().zip(seed) {
+        for (&k, &s) in d.knowns.iter().zip(d.seed) {
             let (un, kn) = (name(u), name(k));
             match partial(un, kn) {
                 Some(d) => sum += d * s,
@@ -196,6 +194,25 @@ impl<M: Model> Instance<M> {
         self.run.terminate_requested = true;
     }
 
+    /// A per-state read (the states, the nominals) of `x.len()` values.
+    fn read_states(
+        &mut self,
+        call: Call,
+        x: &mut [f64],
+        read: impl FnOnce(&dyn crate::ContinuousModel, &mut [f64]),
+    ) -> Status {
+        if let Err(s) = self.check_len(call, "continuous states", x.len(), self.n_states()) {
+            return s;
+        }
+        match self.with_continuous(call, false, |m, _, _| {
+            read(m, x);
+            Ok(())
+        }) {
+            Ok(()) => Status::Ok,
+            Err(s) => s,
+        }
+    }
+
     fn event(&mut self, call: Call) -> Result<bool, Status> {
         let update = self.with_continuous(call, true, |m, v, t| Ok(m.event_update(v, t)))?;
         if let Some(why) = &update.terminate {
@@ -296,7 +313,10 @@ impl<M: Model> ErasedMe for Instance<M> {
         match dx.iter().position(|v| !v.is_finite()) {
             None => Status::Ok,
             Some(k) => {
-                let e = ModelError::error(format!("the derivative dx[{k}] = {} at t = {} is not finite", dx[k], self.run.time));
+                let e = ModelError::error(format!(
+                    "the derivative dx[{k}] = {} at t = {} is not finite",
+                    dx[k], self.run.time
+                ));
                 self.model_failed(self.fname(call), e)
             }
         }
@@ -314,42 +334,23 @@ impl<M: Model> ErasedMe for Instance<M> {
     }
 
     fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
-        let call = Call::GetContinuousStates;
-        if let Err(s) = self.check_len(call, "continuous states", x.len(), self.n_states()) {
-            return s;
-        }
-        match self.with_continuous(call, false, |m, _, _| {
-            m.continuous_states(x);
-            Ok(())
-        }) {
-            Ok(()) => Status::Ok,
-            Err(s) => s,
-        }
+        self.read_states(Call::GetContinuousStates, x, |m, x| m.continuous_states(x))
     }
 
     fn get_nominals(&mut self, x: &mut [f64]) -> Status {
-        let call = Call::GetNominals;
-        if let Err(s) = self.check_len(call, "continuous states", x.len(), self.n_states()) {
-            return s;
-        }
         // Before initialization there is no model: the FMI default nominal 1.
-        if self.run.state == FmuState::Instantiated {
+        if self.run.state == FmuState::Instantiated && x.len() == self.n_states() {
             x.fill(1.0);
             return Status::Ok;
         }
-        match self.with_continuous(call, false, |m, _, _| {
-            m.nominals(x);
-            Ok(())
-        }) {
-            Ok(()) => Status::Ok,
-            Err(s) => s,
-        }
+        self.read_states(Call::GetNominals, x, |m, x| m.nominals(x))
     }
 
     fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Status {
         let call = Call::GetDirectionalDerivative;
         for (what, list) in [("unknown", unknowns), ("known", knowns)] {
-            if let Some(&r) = list.iter().find(|&&r| self.spec.variable(model_description::VarType::Real, r).is_none()) {
+            if let Some(&r) = list.iter().find(|&&r| self.spec.variable(model_description::VarType::Real, r).is_none())
+            {
                 return self.fail(
                     Status::Error,
                     self.fname(call),
@@ -360,7 +361,9 @@ impl<M: Model> ErasedMe for Instance<M> {
                 );
             }
         }
-        match self.with_continuous(call, false, |m, v, t| m.directional_derivative(v, t, unknowns, knowns, seed, out)) {
+        match self.with_continuous(call, false, |m, v, t| {
+            m.directional_derivative(v, t, Directional { unknowns, knowns, seed, out })
+        }) {
             Ok(()) => Status::Ok,
             Err(s) => s,
         }

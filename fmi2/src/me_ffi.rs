@@ -133,39 +133,25 @@ pub unsafe fn update_discrete_states3(
     })
 }
 
-/// fmi2CompletedIntegratorStep / fmi3CompletedIntegratorStep; `write(enterEventMode,
-/// terminateSimulation)` stores the flags after the pointers were checked by the caller.
-pub unsafe fn completed_integrator_step(api: Api, c: *mut c_void, write: impl FnOnce(bool, bool)) -> Status {
+/// fmi2CompletedIntegratorStep (`B` = fmi2Boolean) / fmi3CompletedIntegratorStep (`B` = bool):
+/// enterEventMode and terminateSimulation.
+pub unsafe fn completed_integrator_step<B: From<bool>>(
+    api: Api,
+    c: *mut c_void,
+    enter: *mut B,
+    terminate: *mut B,
+) -> Status {
     with_me(api, c, Call::CompletedIntegratorStep, |me| {
-        let (st, enter, terminate) = me.completed_integrator_step();
+        if enter.is_null() || terminate.is_null() {
+            let f = Call::CompletedIntegratorStep.name_in(api);
+            return me.fail(Status::Error, f, "argument enterEventMode or terminateSimulation is NULL");
+        }
+        let (st, e, t) = me.completed_integrator_step();
         if st <= Status::Warning {
-            write(enter, terminate);
+            *enter = B::from(e);
+            *terminate = B::from(t);
         }
         st
-    })
-}
-
-pub unsafe fn completed_integrator_step2(c: *mut c_void, enter: *mut Fmi2Boolean, terminate: *mut Fmi2Boolean) -> Status {
-    if enter.is_null() || terminate.is_null() {
-        return with_me(Api::Fmi2, c, Call::CompletedIntegratorStep, |me| {
-            me.fail(Status::Error, "fmi2CompletedIntegratorStep", "argument enterEventMode or terminateSimulation is NULL")
-        });
-    }
-    completed_integrator_step(Api::Fmi2, c, |e, t| {
-        *enter = e as Fmi2Boolean;
-        *terminate = t as Fmi2Boolean;
-    })
-}
-
-pub unsafe fn completed_integrator_step3(c: *mut c_void, enter: *mut bool, terminate: *mut bool) -> Status {
-    if enter.is_null() || terminate.is_null() {
-        return with_me(Api::Fmi3, c, Call::CompletedIntegratorStep, |me| {
-            me.fail(Status::Error, "fmi3CompletedIntegratorStep", "argument enterEventMode or terminateSimulation is NULL")
-        });
-    }
-    completed_integrator_step(Api::Fmi3, c, |e, t| {
-        *enter = e;
-        *terminate = t;
     })
 }
 
@@ -197,7 +183,11 @@ pub unsafe fn vector(api: Api, c: *mut c_void, which: Vector, x: *mut f64, n: us
     with_me(api, c, call, |me| {
         let f = call.name_in(api);
         if n > 1 << 20 {
-            return me.fail(Status::Error, f, &format!("the array length {n} is implausible; pass the number of states or event indicators"));
+            return me.fail(
+                Status::Error,
+                f,
+                &format!("the array length {n} is implausible; pass the number of states or event indicators"),
+            );
         }
         if let Vector::SetStates = which {
             let Some(v) = slice(x as *const f64, n) else { return null_arg(me, f, "x") };
@@ -293,7 +283,10 @@ pub unsafe fn instantiate_model_exchange3(
         };
         let spec = (entry.spec)();
         let log = Logger::with_callback(Callback::Fmi3(log_message), env, &instance_name, logging_on);
-        log.debug("logEvents", &format!("{F}: {} (Model Exchange, instantiationToken {})", spec.info.model_identifier, spec.guid));
+        log.debug(
+            "logEvents",
+            &format!("{F}: {} (Model Exchange, instantiationToken {})", spec.info.model_identifier, spec.guid),
+        );
         Component::into_raw((entry.create_me)(log, spec))
     }));
     r.unwrap_or_else(|p| {
@@ -304,7 +297,12 @@ pub unsafe fn instantiate_model_exchange3(
 
 /// The model of `guid` for a Model Exchange instance, or why it cannot be one (`cs` names the
 /// co-simulation instantiation to use instead).
-pub(crate) fn select_me<'a>(models: &'a [ModelEntry], guid: &str, what: &str, cs: &str) -> Result<&'a ModelEntry, String> {
+pub(crate) fn select_me<'a>(
+    models: &'a [ModelEntry],
+    guid: &str,
+    what: &str,
+    cs: &str,
+) -> Result<&'a ModelEntry, String> {
     let entry = select_model(models, guid, what)?;
     let spec = (entry.spec)();
     if spec.info.model_exchange.is_none() {

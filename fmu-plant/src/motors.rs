@@ -7,7 +7,7 @@ use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorOutputMode};
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::md::ModelExchange;
-use fivebar_fmi2::{ContinuousModel, EventUpdate, Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, Experiment, Model, ModelError, ModelSpec, Values};
 
 /// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
 #[derive(Clone, Debug, Default)]
@@ -177,7 +177,9 @@ impl Model for DcMotorsFmu {
 
     fn do_step(&mut self, values: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
         if self.me {
-            return Err(ModelError::error("a Model Exchange instance does not step: the importer integrates its states"));
+            return Err(ModelError::error(
+                "a Model Exchange instance does not step: the importer integrates its states",
+            ));
         }
         let u = declared().0.inputs(values);
         self.motors.step(u.va, u.w, h);
@@ -260,15 +262,7 @@ impl ContinuousModel for DcMotorsFmu {
 
     /// From [`Motors::sensitivity`]: di/dt, τ and i of each motor by its own current, voltage
     /// and speed (the motors are decoupled: the cross terms are 0).
-    fn directional_derivative(
-        &mut self,
-        values: &Values,
-        _t: f64,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), ModelError> {
+    fn directional_derivative(&mut self, values: &Values, _t: f64, d: Directional) -> Result<(), ModelError> {
         let u = declared().0.inputs(values);
         let s = self.motors.sensitivity(u.va, u.w);
         let motor_of = |name: &str, prefixes: &[&str]| {
@@ -278,7 +272,7 @@ impl ContinuousModel for DcMotorsFmu {
                 _ => None,
             })
         };
-        fivebar_fmi2::contract(spec(), unknowns, knowns, seed, out, |un, kn| {
+        fivebar_fmi2::contract(spec(), d, |un, kn| {
             let (quantity, m) = motor_of(un, &["der(i", "tau", "i"])?;
             let (variable, n) = motor_of(kn, &["i", "Va", "w"])?;
             let p = match quantity.as_str() {

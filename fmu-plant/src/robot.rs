@@ -155,7 +155,7 @@ pub struct ParallelRobot {
 
 enum Engine {
     Cs(Box<dyn Plant>),
-    Me(ContinuousRobot),
+    Me(Box<ContinuousRobot>),
 }
 
 /// Writes the outputs of `out` with the event indicator of `cfg`'s threshold.
@@ -207,7 +207,7 @@ impl Model for ParallelRobot {
                 crate::robot_me::InitError::Refused(m) => m,
                 crate::robot_me::InitError::Plant(e) => failed(&e),
             })?;
-            let mut m = ParallelRobot { engine: Engine::Me(robot) };
+            let mut m = ParallelRobot { engine: Engine::Me(Box::new(robot)) };
             m.calculate(values, exp.start_time)?;
             return Ok(m);
         }
@@ -229,7 +229,9 @@ impl Model for ParallelRobot {
         let plant = match &mut self.engine {
             Engine::Cs(p) => p,
             Engine::Me(_) => {
-                return Err(ModelError::error("a Model Exchange instance does not step: the importer integrates its states"))
+                return Err(ModelError::error(
+                    "a Model Exchange instance does not step: the importer integrates its states",
+                ))
             }
         };
         plant.step(torques(values), h).map_err(plant_error)?;
@@ -254,7 +256,7 @@ impl Model for ParallelRobot {
     fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
         match &mut self.engine {
             Engine::Cs(_) => None,
-            Engine::Me(r) => Some(r),
+            Engine::Me(r) => Some(r.as_mut()),
         }
     }
 

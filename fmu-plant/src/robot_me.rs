@@ -9,7 +9,7 @@
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::ode::ReducedSensitivity;
 use fivebar_core::plant::{validate_config, Formulation, OdeEquations, PlantConfig, PlantError, PlantSnapshot};
-use fivebar_fmi2::{ContinuousModel, EventUpdate, ModelError, Values};
+use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, ModelError, Values};
 
 use crate::robot::{torques, write_report, STATES};
 
@@ -88,12 +88,17 @@ impl ContinuousRobot {
     /// |sin(q1+q3-q2-q4)| at x, or the reason it does not exist.
     fn measure(&self) -> Result<f64, ModelError> {
         let q = Vec2::new(self.x[0], self.x[1]);
-        let qp = self.eq.geom.sigma(&q).map_err(|e| ModelError::error(format!("at q1 = {}, q2 = {} rad: {e}", q[0], q[1])))?;
+        let qp = self
+            .eq
+            .geom
+            .sigma(&q)
+            .map_err(|e| ModelError::error(format!("at q1 = {}, q2 = {} rad: {e}", q[0], q[1])))?;
         Ok(self.eq.geom.singularity(&qp).abs())
     }
 
     pub fn snapshot(&self) -> PlantSnapshot {
-        let mut s = PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y: [0.0; 12], yp: [0.0; 12] };
+        let mut s =
+            PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y: [0.0; 12], yp: [0.0; 12] };
         s.y[..4].copy_from_slice(&self.x);
         s.yp[..4].copy_from_slice(&self.xdot);
         s
@@ -163,21 +168,16 @@ impl ContinuousModel for ContinuousRobot {
     /// on the torques). The outputs that are identically zero or time alone on the reduced model
     /// (lambda, mu, the constraint residuals, plant_time) have zero derivatives; der(dq3),
     /// der(dq4) (which would need the derivatives of ρ̇) have none.
-    fn directional_derivative(
-        &mut self,
-        values: &Values,
-        t: f64,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), ModelError> {
+    fn directional_derivative(&mut self, values: &Values, t: f64, d: Directional) -> Result<(), ModelError> {
         self.eq.u = torques(values);
         let sens = self.eq.sensitivity(&self.x).map_err(|e| {
-            ModelError::error(format!("the Jacobian of the reduced ODE does not exist at t = {t}, x = {:?}: {e}", self.x))
+            ModelError::error(format!(
+                "the Jacobian of the reduced ODE does not exist at t = {t}, x = {:?}: {e}",
+                self.x
+            ))
         })?;
         let margin_sign = sens.outputs[7].signum();
-        fivebar_fmi2::contract(crate::robot::spec(), unknowns, knowns, seed, out, |un, kn| {
+        fivebar_fmi2::contract(crate::robot::spec(), d, |un, kn| {
             // Column: a state (0..4) or a torque.
             let state = STATES.iter().position(|s| *s == kn);
             let input = ["tau1", "tau2"].iter().position(|s| *s == kn);

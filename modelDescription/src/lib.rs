@@ -353,7 +353,10 @@ impl ModelInfo {
                 .states
                 .iter()
                 .filter_map(|s| {
-                    self.variables.iter().find(|d| d.derivative_of.as_deref() == Some(s.as_str())).map(|d| (d, with_state(d)))
+                    self.variables
+                        .iter()
+                        .find(|d| d.derivative_of.as_deref() == Some(s.as_str()))
+                        .map(|d| (d, with_state(d)))
                 })
                 .filter_map(|(d, s)| s.map(|s| (d, s)))
                 .collect(),

@@ -125,7 +125,9 @@ impl Manifest {
                     f.name, f.fmi
                 ));
             }
-            if !f.interfaces.contains(&Interface::CoSimulation) || (f.interfaces.len() == 2 && f.interfaces[0] == f.interfaces[1]) {
+            if !f.interfaces.contains(&Interface::CoSimulation)
+                || (f.interfaces.len() == 2 && f.interfaces[0] == f.interfaces[1])
+            {
                 return Err(format!(
                     "fmus.toml: \"{}\" has interfaces = {:?}; use [\"CoSimulation\"] or [\"CoSimulation\", \"ModelExchange\"]",
                     f.name, f.interfaces

@@ -27,7 +27,9 @@ struct MeFns {
     nominals: F2Vec,
     // FMI 2.0: fmi2NewDiscreteStates(c, fmi2EventInfo*); FMI 3.0: six pointers.
     update2: Option<unsafe extern "C" fn(Component, *mut EventInfo2) -> c_int>,
-    update3: Option<unsafe extern "C" fn(Component, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int>,
+    update3: Option<
+        unsafe extern "C" fn(Component, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
+    >,
     n_states3: Option<unsafe extern "C" fn(Component, *mut usize) -> c_int>,
 }
 
@@ -454,7 +456,10 @@ fn fmu_states_save_and_restore_model_exchange_bit_identically() {
             assert_ne!(m.all_real_bits(), bits0);
             assert_eq!(m.set_state(s), OK, "{}", m.log());
             assert_eq!(m.x(n).1, x);
-            assert_eq!(m.dx(n).1.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), dx0.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+            assert_eq!(
+                m.dx(n).1.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                dx0.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
             assert_eq!(m.all_real_bits(), bits0, "{model} FMI {v}.0");
             // Through serialization, into a fresh Model Exchange instance.
             let other = Me::ready(model, v);
@@ -481,7 +486,10 @@ fn fmu_states_save_and_restore_model_exchange_bit_identically() {
 fn the_me_description_lists_the_reduced_states_and_the_event_indicator() {
     let xml = &texts_of("ParallelRobot").xml;
     assert!(xml.contains("numberOfEventIndicators=\"1\""), "{}", &xml[..600]);
-    assert!(xml.contains("<ModelExchange modelIdentifier=\"ParallelRobot\"") && xml.contains("providesDirectionalDerivative=\"true\""));
+    assert!(
+        xml.contains("<ModelExchange modelIdentifier=\"ParallelRobot\"")
+            && xml.contains("providesDirectionalDerivative=\"true\"")
+    );
     let ms = &xml[xml.find("<Derivatives>").unwrap()..xml.find("</Derivatives>").unwrap()];
     assert_eq!(ms.matches("<Unknown").count(), 4, "{ms}");
     let xml3 = &texts3_of("DCMotors").xml;
