@@ -3,8 +3,11 @@
 //! inputs set, Get/Serialize/DeSerialize/Set/FreeFMUstate, Terminate, FreeInstance, through the
 //! shared libraries; with `--fmi 3` the same cycle through the FMI 3.0 functions
 //! (fmi3InstantiateCoSimulation, fmi3EnterInitializationMode, fmi3SetFloat64, fmi3DoStep,
-//! fmi3GetFMUState, ...). Run under `valgrind --leak-check=full` by `scripts/valgrind-fmus` (every
-//! cycle must leave 0 bytes definitely lost).
+//! fmi3GetFMUState, ...). An FMU with `<ModelExchange>` then runs as many Model Exchange cycles
+//! through FMI 2.0 (fmi2Instantiate(fmi2ModelExchange), event mode, continuous-time mode, SetTime,
+//! SetContinuousStates, GetDerivatives, GetEventIndicators, FMU states; [`me_cycles`]). Run under
+//! `valgrind --leak-check=full` by `scripts/valgrind-fmus` (every cycle must leave 0 bytes
+//! definitely lost).
 //!
 //! `--steps N` instead runs one instance of each FMU for N communication steps (set the first
 //! input, step, get every output), for the per-step instruction counts of docs/fmi.md
@@ -84,6 +87,13 @@ fn first_input(xml: &str) -> Option<u32> {
     let i = xml[..c].rfind(key)? + key.len();
     let j = xml[i..].find('"')? + i;
     xml[i..j].parse().ok()
+}
+
+/// The value reference of the variable `name` of an FMI 2.0 modelDescription.xml.
+fn vr_of(xml: &str, name: &str) -> Option<u32> {
+    let at = xml.find(&format!("name=\"{name}\" valueReference=\""))? + name.len() + 24;
+    let j = xml[at..].find('"')? + at;
+    xml[at..j].parse().ok()
 }
 
 mod fmi3;
@@ -224,6 +234,9 @@ fn main() {
                     }
                 }
                 println!("{identifier}: {cycles} cycles in {:.2} s", t0.elapsed().as_secs_f64());
+                if xml.contains("<ModelExchange ") {
+                    failures += me_cycles(&l, identifier, &guid, xml, cycles, &cb);
+                }
             }
             std::mem::forget(l);
         }
@@ -232,4 +245,99 @@ fn main() {
         eprintln!("{failures} cycles returned a status other than fmi2OK");
         std::process::exit(1);
     }
+}
+
+/// The Model Exchange cycle of an FMU with `<ModelExchange>` (FMI 2.0): instantiate as
+/// fmi2ModelExchange, initialize (the plant on the reduced ODE, the motors with L > 0), event
+/// mode, 20 integrator steps of explicit Euler through SetTime/SetContinuousStates/GetDerivatives/
+/// GetEventIndicators, an FMU state saved, serialized, deserialized and restored, terminate, free.
+/// Returns the number of cycles with a status other than fmi2OK.
+unsafe fn me_cycles(
+    l: &libloading::Library,
+    identifier: &str,
+    guid: &CString,
+    xml: &str,
+    cycles: usize,
+    cb: &Callbacks,
+) -> usize {
+    macro_rules! f {
+        ($n:literal, $t:ty) => {
+            *l.get::<$t>($n).expect(stringify!($n))
+        };
+    }
+    type V = unsafe extern "C" fn(Comp, *mut f64, usize) -> c_int;
+    let inst = f!(
+        b"fmi2Instantiate",
+        unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp
+    );
+    let free = f!(b"fmi2FreeInstance", unsafe extern "C" fn(Comp));
+    let setup = f!(b"fmi2SetupExperiment", unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int);
+    let enter = f!(b"fmi2EnterInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
+    let exit = f!(b"fmi2ExitInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
+    let set_int = f!(b"fmi2SetInteger", unsafe extern "C" fn(Comp, *const c_uint, usize, *const c_int) -> c_int);
+    let set_real = f!(b"fmi2SetReal", unsafe extern "C" fn(Comp, *const c_uint, usize, *const f64) -> c_int);
+    let new_states = f!(b"fmi2NewDiscreteStates", unsafe extern "C" fn(Comp, *mut [f64; 4]) -> c_int);
+    let ct = f!(b"fmi2EnterContinuousTimeMode", unsafe extern "C" fn(Comp) -> c_int);
+    let set_time = f!(b"fmi2SetTime", unsafe extern "C" fn(Comp, f64) -> c_int);
+    let set_x = f!(b"fmi2SetContinuousStates", unsafe extern "C" fn(Comp, *const f64, usize) -> c_int);
+    let get_x: V = f!(b"fmi2GetContinuousStates", V);
+    let get_dx: V = f!(b"fmi2GetDerivatives", V);
+    let get_z: V = f!(b"fmi2GetEventIndicators", V);
+    let get_state = f!(b"fmi2GetFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
+    let set_state = f!(b"fmi2SetFMUstate", unsafe extern "C" fn(Comp, *mut c_void) -> c_int);
+    let free_state = f!(b"fmi2FreeFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
+    let ser_size = f!(b"fmi2SerializedFMUstateSize", unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int);
+    let ser = f!(b"fmi2SerializeFMUstate", unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int);
+    let deser =
+        f!(b"fmi2DeSerializeFMUstate", unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int);
+    let term = f!(b"fmi2Terminate", unsafe extern "C" fn(Comp) -> c_int);
+    let nx = xml.matches("derivative=\"").count();
+    let nz: usize = xml
+        .split("numberOfEventIndicators=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    let name = CString::new("me_cycle").unwrap();
+    let mut failures = 0;
+    let t0 = std::time::Instant::now();
+    for _ in 0..cycles {
+        let c = inst(name.as_ptr(), 0, guid.as_ptr(), std::ptr::null(), cb, 0, 0);
+        assert!(!c.is_null(), "{identifier}: fmi2Instantiate(fmi2ModelExchange) failed");
+        let mut st = setup(c, 0, 0.0, 0.0, 0, 0.0) | enter(c);
+        if let Some(vr) = vr_of(xml, "formulation") {
+            st |= set_int(c, &vr, 1, &3);
+        }
+        if let Some(vr) = vr_of(xml, "L") {
+            st |= set_real(c, &vr, 1, &1e-3);
+        }
+        // fmi2EventInfo: five fmi2Booleans and a double, 32 bytes.
+        let mut info = [0.0f64; 4];
+        st |= exit(c) | new_states(c, &mut info) | ct(c);
+        let (mut x, mut dx, mut z) = (vec![0.0; nx], vec![0.0; nx], vec![0.0; nz]);
+        st |= get_x(c, x.as_mut_ptr(), nx);
+        let h = 1e-4;
+        for k in 0..20 {
+            st |= set_time(c, k as f64 * h) | set_x(c, x.as_ptr(), nx);
+            st |= get_dx(c, dx.as_mut_ptr(), nx) | get_z(c, z.as_mut_ptr(), nz);
+            for (xi, di) in x.iter_mut().zip(&dx) {
+                *xi += h * di;
+            }
+            if k == 10 {
+                let mut s = std::ptr::null_mut();
+                st |= get_state(c, &mut s);
+                let mut n = 0usize;
+                st |= ser_size(c, s, &mut n);
+                let mut b = vec![0 as c_char; n];
+                st |= ser(c, s, b.as_mut_ptr(), n);
+                let mut s2 = std::ptr::null_mut();
+                st |= deser(c, b.as_ptr(), n, &mut s2) | set_state(c, s2) | free_state(c, &mut s);
+            }
+        }
+        st |= term(c);
+        free(c);
+        failures += (st != 0) as usize;
+    }
+    println!("{identifier}: {cycles} Model Exchange cycles in {:.2} s", t0.elapsed().as_secs_f64());
+    failures
 }
