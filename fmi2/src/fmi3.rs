@@ -11,8 +11,8 @@
 //! * fmi3DoStep reports eventHandlingNeeded, terminateSimulation, earlyReturn and
 //!   lastSuccessfulTime through pointers instead of fmi2GetStatus;
 //! * the logger is fmi3LogMessageCallback with the instanceEnvironment of fmi3Instantiate*;
-//! * the functions of event mode, configuration mode, clocks and Model Exchange are refused by the
-//!   state table with the reason.
+//! * the functions of configuration mode and clocks are refused by the state table with the
+//!   reason; those of Model Exchange are [`crate::me_ffi`]'s, shared with FMI 2.0.
 //!
 //! # Safety
 //! Every `unsafe fn` here has the contract of the FMI 3.0 function of the same name: pointer

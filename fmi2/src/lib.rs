@@ -8,7 +8,9 @@
 //! variable values, how it advances one communication step, and its serialisable internal state.
 //! A cdylib crate then calls [`export_fmi2!`] with one or more models: the macro emits every FMI 2.0
 //! co-simulation function as `#[no_mangle] extern "C"`, and `fmi2Instantiate` picks the model by
-//! GUID.
+//! GUID. A model that also implements [`ContinuousModel`] (and declares
+//! [`declare::Header::model_exchange`]) is served through Model Exchange too, by the same
+//! instances and state table ([`me`], [`me_ffi`]).
 //!
 //! The layer owns everything FMI-specific, so no model repeats it:
 //! * the state machine (instantiated, initializationMode, stepComplete, stepFailed, terminated,

@@ -7,10 +7,11 @@
 //! in; the two standards differ only in names ([`Api`]): FMI 2.0's stepComplete is FMI 3.0's Step
 //! Mode, fmi2SetupExperiment's arguments are fmi3EnterInitializationMode's. Steps are synchronous,
 //! so stepInProgress and stepCanceled never occur, and `fmi2CancelStep` (allowed only in
-//! stepInProgress) is never allowed. The functions FMI 3.0 adds (event mode, configuration mode,
-//! clocks, the other integer and float types, Model Exchange) have their rows here too; a Model
-//! Exchange interface adds its states (event mode, continuous-time mode) to [`FmuState`] and its
-//! masks to these rows.
+//! stepInProgress) is never allowed. The functions FMI 3.0 adds (configuration mode, clocks, the
+//! other integer and float types) have their rows here too. Model Exchange (FMI 2.0 section
+//! 3.2.3, FMI 3.0 section 3.2) adds its states, eventMode and continuousTimeMode, and its rows:
+//! a Model Exchange instance leaves initialization into eventMode and never reaches stepComplete,
+//! a co-simulation instance never reaches the Model Exchange states.
 
 use serde::{Deserialize, Serialize};
 
