@@ -8,7 +8,9 @@
 
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::ode::ReducedSensitivity;
-use fivebar_core::plant::{validate_config, Formulation, OdeEquations, PlantConfig, PlantError, PlantSnapshot};
+use fivebar_core::plant::{
+    validate_config, Formulation, OdeEquations, PlantConfig, PlantError, PlantSnapshot, MAX_UNKNOWNS,
+};
 use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, ModelError, Values};
 
 use crate::robot::{torques, write_report, STATES};
@@ -58,7 +60,15 @@ impl ContinuousRobot {
             ))));
         }
         validate_config(&cfg)?;
-        let mut eq = OdeEquations::new(&cfg.params, cfg.singularity_threshold, cfg.rtol, cfg.atol);
+        if let Some(g) = cfg.drive.active_gear() {
+            return Err(InitError::Refused(ModelError::error(format!(
+                "backlash1 = {}, backlash2 = {} rad: gear play is co-simulation only: it adds the motor-side angles and rates (DT.6) as states, which the four Model Exchange states (q1, q2, dq1, dq2) do not have; set backlash1 = backlash2 = 0 (joint friction is supported), or instantiate as co-simulation",
+                g.backlash[0], g.backlash[1]
+            ))));
+        }
+        // Joint friction (DT.1) enters the reduced ODE and its Jacobians; gear play is refused above.
+        let mut eq =
+            OdeEquations::new(&cfg.params, cfg.singularity_threshold, cfg.rtol, cfg.atol).with_drive(&cfg.drive);
         eq.u = u;
         let x = [q0[0], q0[1], qd0[0], qd0[1]];
         let xdot = eq.derivative(&x).map_err(PlantError::from)?;
@@ -97,8 +107,13 @@ impl ContinuousRobot {
     }
 
     pub fn snapshot(&self) -> PlantSnapshot {
-        let mut s =
-            PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y: [0.0; 12], yp: [0.0; 12] };
+        let mut s = PlantSnapshot {
+            formulation: Formulation::ReducedOde,
+            t: self.t,
+            len: 4,
+            y: [0.0; MAX_UNKNOWNS],
+            yp: [0.0; MAX_UNKNOWNS],
+        };
         s.y[..4].copy_from_slice(&self.x);
         s.yp[..4].copy_from_slice(&self.xdot);
         s

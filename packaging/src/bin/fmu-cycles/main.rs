@@ -268,7 +268,15 @@ unsafe fn me_cycles(
     type V = unsafe extern "C" fn(Comp, *mut f64, usize) -> c_int;
     let inst = f!(
         b"fmi2Instantiate",
-        unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp
+        unsafe extern "C" fn(
+            *const c_char,
+            c_int,
+            *const c_char,
+            *const c_char,
+            *const Callbacks,
+            c_int,
+            c_int,
+        ) -> Comp
     );
     let free = f!(b"fmi2FreeInstance", unsafe extern "C" fn(Comp));
     let setup = f!(b"fmi2SetupExperiment", unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int);
