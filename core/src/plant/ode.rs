@@ -90,7 +90,9 @@ impl OdeEquations {
 
     /// ẋ at x for the torque `self.u` with the exact Jacobians of ẋ and of the plant's outputs
     /// (see [`ReducedSensitivity`] for the layout and [`fast::reduced_jacobian`] for the
-    /// derivation). Fails where [`OdeEquations::derivative`] fails.
+    /// derivation). Fails where [`OdeEquations::derivative`] fails (and, within rounding of its
+    /// refusal threshold |sin(q1+q3-q2-q4)| = 1e-9, where the arctangent σ of the output values
+    /// refuses).
     pub fn sensitivity(&self, x: &[f64]) -> Result<ReducedSensitivity, KinematicsError> {
         let (qd, tr) = self.regular_trig(x)?;
         let j = fast::reduced_jacobian(&self.theta, &self.geom, &tr, &qd, &self.u);
