@@ -5,7 +5,7 @@
 //! deliberately wrong entry makes the comparison fail.
 mod plant_common;
 
-use fivebar_core::physics::{RobotParams, Vec2, CONFIG1_Q, CONFIG2_Q};
+use fivebar_core::physics::{DriveTrain, Friction, RobotParams, Vec2, CONFIG1_Q, CONFIG2_Q};
 use fivebar_core::plant::{Formulation, OdeEquations, OdePlant, Plant, PlantConfig, ReducedSensitivity};
 use plant_common::Lcg;
 
@@ -192,6 +192,37 @@ fn jacobians_match_finite_differences() {
             worst = worst.max(w);
         }
         println!("{name}: worst relative difference of the analytic Jacobians {worst:.2e}");
+    }
+}
+
+/// With joint friction (DT.1) on all four joints, Stribeck term included and a regularisation
+/// width that the random rates of `cases` cross, the Jacobians still match the differences, and
+/// friction changes them (so the comparison sees the friction terms).
+#[test]
+fn jacobians_with_friction_match_finite_differences() {
+    let drive = DriveTrain {
+        friction: Friction {
+            coulomb: [0.05, 0.04, 0.02, 0.03],
+            viscous: [0.02, 0.03, 0.01, 0.01],
+            stribeck: [0.03, 0.02, 0.01, 0.01],
+            stribeck_velocity: 0.3,
+            velocity_scale: 0.2,
+        },
+        ..DriveTrain::default()
+    };
+    for (name, params) in params_sets() {
+        for (x, u, h) in cases(&params) {
+            let rigid = equations(&params, u);
+            let eq = rigid.clone().with_drive(&drive);
+            let s = eq.sensitivity(&x).unwrap();
+            assert_eq!(s.xdot, eq.derivative(&x).unwrap(), "{name}: ẋ with friction at {x:?}");
+            let (jx, ju) = analytic(&s);
+            let w = worst_error(&eq, &x, &jx, &ju, h);
+            assert!(w < TOL, "{name}: friction, x = {x:?}, u = {u:?}: worst relative difference {w:.2e}");
+            let (jx0, _) = analytic(&rigid.sensitivity(&x).unwrap());
+            let changed = (0..jx.len()).any(|r| (0..4).any(|c| (jx[r][c] - jx0[r][c]).abs() > 1e-9));
+            assert!(changed, "{name}: friction must change the Jacobian at {x:?}");
+        }
     }
 }
 

@@ -10,11 +10,13 @@
 use std::any::Any;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::OnceLock;
 
 use crate::instance::{Erased, ModelEntry};
 use crate::logger::{emit_raw, Callback, Logger};
 use crate::state_table::{Api, Call};
 use crate::types::*;
+use crate::ModelSpec;
 use model_description::{VarType, LOG_CATEGORIES};
 
 const COMPONENT_MAGIC: u64 = 0x4642_4d55_3230_4332; // "FBMU20C2"
@@ -203,22 +205,27 @@ pub unsafe fn instantiate(
         let Some(instance_name) = instance_name else {
             return fail("instanceName is NULL");
         };
-        if fmu_type != FMI2_CO_SIMULATION {
-            let t =
-                if fmu_type == FMI2_MODEL_EXCHANGE { "fmi2ModelExchange".to_string() } else { format!("{fmu_type}") };
-            return fail(&format!("fmuType = {t} is not supported: this FMU implements fmi2CoSimulation only"));
-        }
+        let me = match crate::me_ffi::fmi2_interface(fmu_type) {
+            Ok(me) => me,
+            Err(msg) => return fail(&msg),
+        };
         let Some(guid) = cstr(guid) else {
             return fail("fmuGUID is NULL");
         };
-        let entry = match select_model(models, &guid, "fmuGUID") {
+        let entry = if me {
+            crate::me_ffi::select_me(models, &guid, "fmuGUID", "fmuType = fmi2CoSimulation")
+                .map_err(|m| format!("fmuType = fmi2ModelExchange: {m}"))
+        } else {
+            select_model(models, &guid, "fmuGUID")
+        };
+        let entry = match entry {
             Ok(e) => e,
             Err(msg) => return fail(&msg),
         };
         let spec = (entry.spec)();
         let log = Logger::new(f.logger, f.component_environment, &instance_name, logging_on != 0);
         log.debug("logEvents", &format!("{F}: {} (GUID {})", spec.info.model_identifier, spec.guid));
-        let inner = (entry.create)(log, spec);
+        let inner = if me { (entry.create_me)(log, spec) } else { (entry.create)(log, spec) };
         Component::into_raw(inner)
     }));
     match r {
@@ -320,74 +327,108 @@ pub unsafe fn setup_experiment(
     })
 }
 
-pub unsafe fn enter_initialization_mode(c: Fmi2Component) -> Status {
-    with(c, Call::EnterInitializationMode, |inst| inst.enter_initialization_mode())
-}
-
-pub unsafe fn exit_initialization_mode(c: Fmi2Component) -> Status {
-    with(c, Call::ExitInitializationMode, |inst| inst.exit_initialization_mode())
-}
-
-pub unsafe fn terminate(c: Fmi2Component) -> Status {
-    with(c, Call::Terminate, |inst| inst.terminate())
-}
-
-pub unsafe fn reset(c: Fmi2Component) -> Status {
-    with(c, Call::Reset, |inst| inst.reset())
-}
-
-macro_rules! getter {
-    ($fname:ident, $call:expr, $ty:expr, $t:ty, $method:ident) => {
-        pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *mut $t) -> Status {
-            let call: Call = $call;
-            with(c, call, |inst| {
-                if let Err(s) = inst.check_count(call.name(), $ty, n) {
-                    return s;
-                }
-                let Some(vr) = slice(vr, n) else { return null_arg(inst, call.name(), "vr") };
-                let Some(v) = slice_mut(v, n) else { return null_arg(inst, call.name(), "value") };
-                inst.$method(vr, v)
-            })
+/// The functions that are the same call of the instance in FMI 2.0 and 3.0 (`api`): one line
+/// each, `function: state-table row`.
+macro_rules! plain_calls {
+    ($api:expr; $($fname:ident: $call:ident;)*) => {$(
+        pub unsafe fn $fname(c: *mut std::ffi::c_void) -> Status {
+            $crate::ffi::with_api($api, c, Call::$call, true, |inst| inst.$fname())
         }
-    };
+    )*};
 }
-getter!(get_real, Call::GetReal, VarType::Real, f64, get_real);
-getter!(get_integer, Call::GetInteger, VarType::Integer, Fmi2Integer, get_integer);
-getter!(get_boolean, Call::GetBoolean, VarType::Boolean, Fmi2Boolean, get_boolean);
-getter!(get_string, Call::GetString, VarType::String, Fmi2String, get_string);
+pub(crate) use plain_calls;
 
-macro_rules! setter {
-    ($fname:ident, $call:expr, $ty:expr, $t:ty, $method:ident) => {
-        pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const $t) -> Status {
-            let call: Call = $call;
-            with_checked(c, call, false, |inst| {
-                if let Err(s) = inst.check_count(call.name(), $ty, n) {
-                    return s;
-                }
-                let Some(vr) = slice(vr, n) else { return null_arg(inst, call.name(), "vr") };
-                let Some(v) = slice(v, n) else { return null_arg(inst, call.name(), "value") };
-                inst.$method(vr, v)
-            })
-        }
-    };
+plain_calls! { Api::Fmi2;
+    enter_initialization_mode: EnterInitializationMode;
+    exit_initialization_mode: ExitInitializationMode;
+    terminate: Terminate;
+    reset: Reset;
 }
-setter!(set_real, Call::SetReal, VarType::Real, f64, set_real);
-setter!(set_integer, Call::SetInteger, VarType::Integer, Fmi2Integer, set_integer);
-setter!(set_boolean, Call::SetBoolean, VarType::Boolean, Fmi2Boolean, set_boolean);
 
-pub unsafe fn set_string(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2String) -> Status {
-    const F: &str = "fmi2SetString";
-    with_checked(c, Call::SetString, false, |inst| {
-        if let Err(s) = inst.check_count(F, VarType::String, n) {
+/// The values argument of a get (`*mut T`, written) or of a set (`*const T`, read).
+pub(crate) trait ValuesArg: Copy {
+    type View<'a>
+    where
+        Self: 'a;
+    /// A get is checked against the state table first; a set leaves that to the layer, whose
+    /// refusal names the variable that could not be set.
+    const GET: bool;
+    /// The `n` values, `None` for a NULL pointer with `n > 0`.
+    unsafe fn view<'a>(self, n: usize) -> Option<Self::View<'a>>;
+}
+
+impl<T> ValuesArg for *mut T {
+    type View<'a>
+        = &'a mut [T]
+    where
+        T: 'a;
+    const GET: bool = true;
+    unsafe fn view<'a>(self, n: usize) -> Option<&'a mut [T]> {
+        slice_mut(self, n)
+    }
+}
+
+impl<T> ValuesArg for *const T {
+    type View<'a>
+        = &'a [T]
+    where
+        T: 'a;
+    const GET: bool = false;
+    unsafe fn view<'a>(self, n: usize) -> Option<&'a [T]> {
+        slice(self, n)
+    }
+}
+
+/// The body of every fmi2Get/SetXXX: the state table, no more value references than `ty` has
+/// variables, the arrays; then `body`.
+unsafe fn access<'v, A: ValuesArg + 'v>(
+    c: Fmi2Component,
+    call: Call,
+    ty: VarType,
+    vr: *const Fmi2ValueReference,
+    n: usize,
+    v: A,
+    body: impl FnOnce(&mut dyn Erased, &[u32], A::View<'v>) -> Status,
+) -> Status {
+    with_checked(c, call, A::GET, |inst| {
+        if let Err(s) = inst.check_count(call.name(), ty, n) {
             return s;
         }
-        let Some(vr) = slice(vr, n) else { return null_arg(inst, F, "vr") };
-        let Some(v) = slice(v, n) else { return null_arg(inst, F, "value") };
+        let Some(vr) = slice(vr, n) else { return null_arg(inst, call.name(), "vr") };
+        let Some(v) = v.view(n) else { return null_arg(inst, call.name(), "value") };
+        body(inst, vr, v)
+    })
+}
+
+/// One line per fmi2Get/SetXXX: `function(state-table row, type, values argument) => layer call`.
+macro_rules! accessors {
+    ($($fname:ident($call:ident, $ty:ident, $arg:ty) => $method:ident;)*) => {$(
+        pub unsafe fn $fname(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: $arg) -> Status {
+            access(c, Call::$call, VarType::$ty, vr, n, v, |inst, vr, v| inst.$method(vr, v))
+        }
+    )*};
+}
+
+accessors! {
+    get_real(GetReal, Real, *mut f64) => get_real;
+    get_integer(GetInteger, Integer, *mut Fmi2Integer) => get_integer;
+    get_boolean(GetBoolean, Boolean, *mut Fmi2Boolean) => get_boolean;
+    get_string(GetString, String, *mut Fmi2String) => get_string;
+    set_real(SetReal, Real, *const f64) => set_real;
+    set_integer(SetInteger, Integer, *const Fmi2Integer) => set_integer;
+    set_boolean(SetBoolean, Boolean, *const Fmi2Boolean) => set_boolean;
+}
+
+pub unsafe fn set_string(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2String) -> Status {
+    access(c, Call::SetString, VarType::String, vr, n, v, |inst, vr, v| {
         let mut s = Vec::with_capacity(n);
         for (k, &p) in v.iter().enumerate() {
             match cstr(p) {
                 Some(x) => s.push(x),
-                None => return inst.fail(Status::Error, F, &format!("value[{k}] (valueReference {}) is NULL", vr[k])),
+                None => {
+                    let msg = format!("value[{k}] (valueReference {}) is NULL", vr[k]);
+                    return inst.fail(Status::Error, Call::SetString.name(), &msg);
+                }
             }
         }
         inst.set_string(vr, &s)
@@ -400,12 +441,24 @@ pub unsafe fn get_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
 
 /// The body of the function of `api`.
 pub(crate) unsafe fn get_fmu_state_in(api: Api, c: *mut c_void, s: *mut Fmi2FmuState) -> Status {
-    let f = Call::GetFmuState.name_in(api);
-    with_api(api, c, Call::GetFmuState, true, |inst| {
+    state_arg_in(api, c, Call::GetFmuState, s, |inst, s| inst.get_fmu_state(s))
+}
+
+/// GetFMUstate, FreeFMUstate and DeSerializeFMUstate of `api`: `body` on the state behind the
+/// non-NULL `s`.
+unsafe fn state_arg_in(
+    api: Api,
+    c: *mut c_void,
+    call: Call,
+    s: *mut Fmi2FmuState,
+    body: impl FnOnce(&mut dyn Erased, &mut Fmi2FmuState) -> Status,
+) -> Status {
+    let f = call.name_in(api);
+    with_api(api, c, call, true, |inst| {
         if s.is_null() {
             return inst.fail(Status::Error, f, "argument FMUstate is NULL");
         }
-        inst.get_fmu_state(&mut *s)
+        body(inst, &mut *s)
     })
 }
 
@@ -424,13 +477,7 @@ pub unsafe fn free_fmu_state(c: Fmi2Component, s: *mut Fmi2FmuState) -> Status {
 
 /// The body of the function of `api`.
 pub(crate) unsafe fn free_fmu_state_in(api: Api, c: *mut c_void, s: *mut Fmi2FmuState) -> Status {
-    let f = Call::FreeFmuState.name_in(api);
-    with_api(api, c, Call::FreeFmuState, true, |inst| {
-        if s.is_null() {
-            return inst.fail(Status::Error, f, "argument FMUstate is NULL");
-        }
-        inst.free_fmu_state(&mut *s)
-    })
+    state_arg_in(api, c, Call::FreeFmuState, s, |inst, s| inst.free_fmu_state(s))
 }
 
 pub unsafe fn serialized_fmu_state_size(c: Fmi2Component, s: Fmi2FmuState, size: *mut usize) -> Status {
@@ -496,12 +543,9 @@ pub(crate) unsafe fn deserialize_fmu_state_in(
     s: *mut Fmi2FmuState,
 ) -> Status {
     let f = Call::DeSerializeFmuState.name_in(api);
-    with_api(api, c, Call::DeSerializeFmuState, true, |inst| {
-        let Some(b) = slice(bytes, size) else { return null_arg(inst, f, "serializedState") };
-        if s.is_null() {
-            return inst.fail(Status::Error, f, "argument FMUstate is NULL");
-        }
-        inst.deserialize(b, &mut *s)
+    state_arg_in(api, c, Call::DeSerializeFmuState, s, |inst, s| match slice(bytes, size) {
+        Some(b) => inst.deserialize(b, s),
+        None => null_arg(inst, f, "serializedState"),
     })
 }
 
@@ -544,23 +588,33 @@ pub unsafe fn get_status(c: Fmi2Component, kind: c_int, v: *mut Status) -> Statu
     })
 }
 
-pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Status {
-    const F: &str = "fmi2GetRealStatus";
-    with(c, Call::GetRealStatus, |inst| {
+/// fmi2GetRealStatus and fmi2GetBooleanStatus: the one status kind `known` (named `known_name`)
+/// FMI 2.0 defines for the type, read by `read`.
+unsafe fn status_of<T>(
+    c: Fmi2Component,
+    call: Call,
+    kind: c_int,
+    v: *mut T,
+    (known, known_name): (c_int, &str),
+    read: fn(&dyn Erased) -> T,
+) -> Status {
+    let f = call.name();
+    with(c, call, |inst| {
         if v.is_null() {
-            return inst.fail(Status::Error, F, "argument value is NULL");
+            return inst.fail(Status::Error, f, "argument value is NULL");
         }
-        if kind == FMI2_LAST_SUCCESSFUL_TIME {
-            *v = inst.last_successful_time();
-            Status::Ok
-        } else {
-            inst.fail(
-                Status::Discard,
-                F,
-                &format!("status kind {kind} is not defined for fmi2GetRealStatus (only fmi2LastSuccessfulTime)"),
-            )
+        if kind != known {
+            let msg = format!("status kind {kind} is not defined for {f} (only {known_name})");
+            return inst.fail(Status::Discard, f, &msg);
         }
+        *v = read(inst);
+        Status::Ok
     })
+}
+
+pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Status {
+    let known = (FMI2_LAST_SUCCESSFUL_TIME, "fmi2LastSuccessfulTime");
+    status_of(c, Call::GetRealStatus, kind, v, known, |inst| inst.last_successful_time())
 }
 
 pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2Integer) -> Status {
@@ -571,22 +625,8 @@ pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2Int
 }
 
 pub unsafe fn get_boolean_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Boolean) -> Status {
-    const F: &str = "fmi2GetBooleanStatus";
-    with(c, Call::GetBooleanStatus, |inst| {
-        if v.is_null() {
-            return inst.fail(Status::Error, F, "argument value is NULL");
-        }
-        if kind == FMI2_TERMINATED {
-            *v = inst.terminated_requested() as Fmi2Boolean;
-            Status::Ok
-        } else {
-            inst.fail(
-                Status::Discard,
-                F,
-                &format!("status kind {kind} is not defined for fmi2GetBooleanStatus (only fmi2Terminated)"),
-            )
-        }
-    })
+    let known = (FMI2_TERMINATED, "fmi2Terminated");
+    status_of(c, Call::GetBooleanStatus, kind, v, known, |inst| inst.terminated_requested() as Fmi2Boolean)
 }
 
 pub unsafe fn get_string_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2String) -> Status {
@@ -605,32 +645,33 @@ pub fn model_count(models: &[ModelEntry]) -> c_int {
     models.len() as c_int
 }
 
-/// Texts of the models served by this library (for `fivebar_fmi2_model_text`), built once.
+/// Texts of the models served by this library (for `fivebar_fmi2_model_text`): 0 the model
+/// identifier, 1 the GUID, 2 modelDescription.xml, 3 documentation HTML, 4 the Markdown variable
+/// table.
 pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_char {
-    use std::sync::OnceLock;
-    static TEXTS: OnceLock<Vec<[CString; 5]>> = OnceLock::new();
+    static TEXTS: OnceLock<Vec<Vec<CString>>> = OnceLock::new();
+    model_text_of(&TEXTS, models, index, what, |s| {
+        let xml = s.info.to_xml().unwrap_or_else(|e| format!("<!-- {e} -->"));
+        vec![s.info.model_identifier.to_string(), s.guid.clone(), xml, s.info.to_html(), s.info.to_markdown()]
+    })
+}
+
+/// Text `what` of model `index`, from the texts `texts` makes of each model, made once into
+/// `cache` (the functions fivebar_fmi2_model_text, fivebar_fmi3_model_text); NULL if out of range.
+pub(crate) fn model_text_of(
+    cache: &'static OnceLock<Vec<Vec<CString>>>,
+    models: &[ModelEntry],
+    index: c_int,
+    what: c_int,
+    texts: fn(&ModelSpec) -> Vec<String>,
+) -> *const c_char {
     let r = catch_unwind(AssertUnwindSafe(|| {
-        let texts = TEXTS.get_or_init(|| {
-            models
-                .iter()
-                .map(|m| {
-                    let s = (m.spec)();
-                    let xml = s.info.to_xml().unwrap_or_else(|e| format!("<!-- {e} -->"));
-                    let c = |x: String| CString::new(x.replace('\0', "")).unwrap_or_default();
-                    [
-                        c(s.info.model_identifier.to_string()),
-                        c(s.guid.clone()),
-                        c(xml),
-                        c(s.info.to_html()),
-                        c(s.info.to_markdown()),
-                    ]
-                })
-                .collect()
+        let all = cache.get_or_init(|| {
+            let c = |x: String| CString::new(x.replace('\0', "")).unwrap_or_default();
+            models.iter().map(|m| texts((m.spec)()).into_iter().map(c).collect()).collect()
         });
-        match (usize::try_from(index).ok().and_then(|i| texts.get(i)), usize::try_from(what)) {
-            (Some(t), Ok(w)) if w < 5 => t[w].as_ptr(),
-            _ => std::ptr::null(),
-        }
+        let text = usize::try_from(index).ok().and_then(|i| all.get(i)).zip(usize::try_from(what).ok());
+        text.and_then(|(t, w)| t.get(w)).map_or(std::ptr::null(), |c| c.as_ptr())
     }));
     r.unwrap_or(std::ptr::null())
 }

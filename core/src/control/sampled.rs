@@ -4,7 +4,8 @@
 //! inverting (5.2), the backlash voltage compensation of section 5.1 and the 15 V limit.
 //!
 //! Per sample k (t_k = k T_s), [`SampledController::sample`]:
-//! 1. p_k = quantize(q_meas) (counts per link revolution N; 0 = off);
+//! 1. p_k = quantize(q_meas + n_k) (counts per link revolution N; 0 = off; n_k the encoder noise of
+//!    [`super::noise`], 0 when off);
 //! 2. v_k = (p_k - p_{k-1} + τ v_{k-1})/(τ + T_s) (5.1) for k ≥ 1; v_0 is the filter's initial
 //!    estimate ([`FilterStart`]): by default the reference's q̇_d(0) (0 for the set point), so that
 //!    a robot started on a moving trajectory is not commanded against a zero velocity estimate;
@@ -34,6 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use super::fast::{self, Reduced2};
 use super::laws::{self, BacksteppingGains, LawInput, LawKind, LawOutput, PdGains, RegressorOps};
+use super::noise::{EncoderNoise, NoiseState};
 use super::trajectory::{Direction, Reference, Trajectory, TrajectoryError, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::physics::fast::LinkTrig;
 use crate::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, CONFIG1_Q, CONFIG2_Q};
@@ -52,37 +54,51 @@ pub enum Task {
     Square,
 }
 
-/// Set point: the first target (q1, q2) (rad), held for t < `switch_time` (s), then the second.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SetPointTask {
-    pub first: [f64; 2],
-    pub second: [f64; 2],
-    pub switch_time: f64,
+/// The parameters of each task, one struct per [`Trajectory`] variant with its fields (the FMU
+/// keeps those of every task; [`ControllerConfig::task`] selects one), and the conversions:
+/// `struct: Task, ControllerConfig field => Trajectory variant { fields }`.
+macro_rules! tasks {
+    ($($(#[$doc:meta])* $name:ident: $task:ident, $field:ident => $variant:ident { $($f:ident: $t:ty),+ };)*) => {
+        $(
+            $(#[$doc])*
+            #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+            pub struct $name {
+                $(pub $f: $t),+
+            }
+        )*
+        impl ControllerConfig {
+            /// Sets the task and its parameters from a [`Trajectory`].
+            pub fn set_trajectory(&mut self, t: Trajectory) {
+                match t {
+                    $(Trajectory::$variant { $($f),+ } => {
+                        self.task = Task::$task;
+                        self.$field = $name { $($f),+ };
+                    })*
+                }
+            }
+            /// The trajectory of the task.
+            pub fn trajectory(&self) -> Trajectory {
+                match self.task {
+                    $(Task::$task => {
+                        let $name { $($f),+ } = self.$field;
+                        Trajectory::$variant { $($f),+ }
+                    })*
+                }
+            }
+        }
+    };
 }
 
-/// Circle of radius `r` (m) centred at (0, 0.85 - r), tracked at `f` (Hz), from the start angle
-/// `phase` (rad, from the top point, counter-clockwise) in `direction` ([`Trajectory::Circle`]).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CircleTask {
-    pub r: f64,
-    pub f: f64,
-    pub phase: f64,
-    pub direction: Direction,
-}
-
-/// Straight line from `from` to `to` (m) at `speed` (m/s).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LineTask {
-    pub from: [f64; 2],
-    pub to: [f64; 2],
-    pub speed: f64,
-}
-
-/// Square through four apexes (m) at `speed` (m/s).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SquareTask {
-    pub apexes: [[f64; 2]; 4],
-    pub speed: f64,
+tasks! {
+    /// Set point: the first target (q1, q2) (rad), held for t < `switch_time` (s), then the second.
+    SetPointTask: SetPoint, set_point => SetPoint { first: [f64; 2], second: [f64; 2], switch_time: f64 };
+    /// Circle of radius `r` (m) centred at (0, 0.85 - r), tracked at `f` (Hz), from the start angle
+    /// `phase` (rad, from the top point, counter-clockwise) in `direction` ([`Trajectory::Circle`]).
+    CircleTask: Circle, circle => Circle { r: f64, f: f64, phase: f64, direction: Direction };
+    /// Straight line from `from` to `to` (m) at `speed` (m/s).
+    LineTask: Line, line => Line { from: [f64; 2], to: [f64; 2], speed: f64 };
+    /// Square through four apexes (m) at `speed` (m/s).
+    SquareTask: Square, square => Square { apexes: [[f64; 2]; 4], speed: f64 };
 }
 
 /// The adaptation of the adaptive laws: γ (ABS, tracking APD), γ_pd (set-point APD, slots
@@ -150,6 +166,8 @@ pub struct ControllerConfig {
     /// Encoder counts per link revolution (0 = no quantization). Default 99 000 = 1000 pulses
     /// per motor revolution × gear 99, without ×4 quadrature decoding.
     pub counts_per_rev: f64,
+    /// Gaussian encoder noise added to the measured angles before the quantization (off by default).
+    pub encoder_noise: EncoderNoise,
     /// Motor constants of (5.2) and the driver limit.
     pub motor: MotorConstants,
     /// Backlash voltage compensation of section 5.1.
@@ -192,6 +210,7 @@ impl Default for ControllerConfig {
             tau: 0.1,
             filter_start: FilterStart { on_reference: true, v0: [0.0; 2] },
             counts_per_rev: 99_000.0,
+            encoder_noise: EncoderNoise::default(),
             motor: MotorConstants::default(),
             backlash: BacklashCompensation { on: true, plus: [0.05, 0.35], minus: [-0.65, -0.65], threshold: 0.01 },
             a: robot.a,
@@ -218,16 +237,7 @@ impl std::fmt::Display for ControllerError {
     }
 }
 impl std::error::Error for ControllerError {}
-impl From<TrajectoryError> for ControllerError {
-    fn from(e: TrajectoryError) -> Self {
-        ControllerError::Trajectory(e)
-    }
-}
-impl From<KinematicsError> for ControllerError {
-    fn from(e: KinematicsError) -> Self {
-        ControllerError::Kinematics(e)
-    }
-}
+crate::error_from!(ControllerError: Trajectory(TrajectoryError), Kinematics(KinematicsError));
 
 impl ControllerConfig {
     /// Section 5.2 set-point experiment for `law` (ABS/BS c = (3, 3, 10, 10), APD/PD kp = 35,
@@ -246,42 +256,6 @@ impl ControllerConfig {
         let mut c = ControllerConfig { law, ..Default::default() };
         c.set_trajectory(trajectory);
         c
-    }
-    /// Sets the task and its parameters from a [`Trajectory`].
-    pub fn set_trajectory(&mut self, t: Trajectory) {
-        match t {
-            Trajectory::SetPoint { first, second, switch_time } => {
-                self.task = Task::SetPoint;
-                self.set_point = SetPointTask { first, second, switch_time };
-            }
-            Trajectory::Circle { r, f, phase, direction } => {
-                self.task = Task::Circle;
-                self.circle = CircleTask { r, f, phase, direction };
-            }
-            Trajectory::Line { from, to, speed } => {
-                self.task = Task::Line;
-                self.line = LineTask { from, to, speed };
-            }
-            Trajectory::Square { apexes, speed } => {
-                self.task = Task::Square;
-                self.square = SquareTask { apexes, speed };
-            }
-        }
-    }
-    /// The trajectory of the task.
-    pub fn trajectory(&self) -> Trajectory {
-        match self.task {
-            Task::SetPoint => {
-                let s = &self.set_point;
-                Trajectory::SetPoint { first: s.first, second: s.second, switch_time: s.switch_time }
-            }
-            Task::Circle => {
-                let c = &self.circle;
-                Trajectory::Circle { r: c.r, f: c.f, phase: c.phase, direction: c.direction }
-            }
-            Task::Line => Trajectory::Line { from: self.line.from, to: self.line.to, speed: self.line.speed },
-            Task::Square => Trajectory::Square { apexes: self.square.apexes, speed: self.square.speed },
-        }
     }
     pub fn geometry(&self) -> Geometry {
         Geometry { a: self.a, c: self.base_c }
@@ -305,6 +279,12 @@ impl ControllerConfig {
         }
         if !(self.counts_per_rev.is_finite() && self.counts_per_rev >= 0.0) {
             return bad(format!("counts_per_rev = {} must be >= 0 (0 = off)", self.counts_per_rev));
+        }
+        if !(self.encoder_noise.std.is_finite() && self.encoder_noise.std >= 0.0) {
+            return bad(format!("encoder_noise = {} rad must be >= 0 (0 = off)", self.encoder_noise.std));
+        }
+        if self.encoder_noise.seed < 0 {
+            return bad(format!("noise_seed = {} must be >= 0", self.encoder_noise.seed));
         }
         let positive = |name: &str, v: &[f64]| -> Result<(), ControllerError> {
             if v.iter().all(|x| x.is_finite() && *x > 0.0) {
@@ -378,10 +358,14 @@ pub struct SampledController {
     q_valid: Vec2,
     /// Last valid reference (fallback if the IK fails).
     last_ref: Option<[f64; 12]>,
+    /// The encoder-noise generator (advanced only when the noise is on).
+    noise: NoiseState,
     /// The computed outputs not yet applied: the computation of sample j sits in slot j mod d
     /// until sample j + d (d = `computation_delay`).
     pending: [ControllerOutput; MAX_COMPUTATION_DELAY as usize],
     pub last: ControllerOutput,
+    /// t_0 of the sampling schedule of [`SampledController::advance`] (s).
+    t0: f64,
 }
 
 /// `x.round()` (half away from zero) without the software `round` of the baseline x86-64 target:
@@ -430,6 +414,7 @@ impl SampledController {
             Vec2::from(config.filter_start.v0)
         };
         Ok(SampledController {
+            noise: NoiseState::new(config.encoder_noise.seed),
             config,
             trajectory,
             k: 0,
@@ -441,6 +426,7 @@ impl SampledController {
             last_ref: None,
             pending: Default::default(),
             last: ControllerOutput::default(),
+            t0: 0.0,
         })
     }
 
@@ -465,6 +451,7 @@ impl SampledController {
         self.v_prev = Vec2::zeros();
         self.theta_hat = Self::initial_theta(&self.config);
         self.last_ref = None;
+        self.noise = NoiseState::new(self.config.encoder_noise.seed);
         self.pending = Default::default();
         self.last = ControllerOutput::default();
     }
@@ -485,6 +472,17 @@ impl SampledController {
             let step = 2.0 * std::f64::consts::PI / n;
             Vec2::new(round_half_away(q[0] / step) * step, round_half_away(q[1] / step) * step)
         }
+    }
+
+    /// The measurement with this sample's encoder noise (unchanged when the noise is off).
+    #[inline]
+    fn add_noise(&mut self, q: Vec2) -> Vec2 {
+        let n = self.config.encoder_noise;
+        if !n.is_on() {
+            return q;
+        }
+        let (z1, z2) = self.noise.normal_pair();
+        Vec2::new(q[0] + n.std * z1, q[1] + n.std * z2)
     }
 
     #[inline]
@@ -659,7 +657,8 @@ impl SampledController {
         let c = &self.config;
         let (ts, tau) = (c.ts, c.tau);
         let t = self.k as f64 * ts;
-        let p = self.quantize2(q_meas);
+        let q_noisy = self.add_noise(q_meas);
+        let p = self.quantize2(q_noisy);
         let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
         let r = self.reference(t, fast_path);
         let geom = self.config.geometry();
@@ -718,5 +717,138 @@ impl SampledController {
         self.k += 1;
         self.last = result;
         result
+    }
+}
+
+/// Most samples one step of [`SampledController::advance`] may take.
+pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
+/// A step spanning more samples than this has a [`SampledController::step_warning`].
+pub const LONG_STEP_SAMPLES: f64 = 1e5;
+
+/// Why [`SampledController::advance`] refused or stopped a step.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepError {
+    /// The step of `h` (s) would take `n` > [`MAX_SAMPLES_PER_STEP`] samples of `ts`.
+    TooManySamples { h: f64, n: f64, ts: f64 },
+    /// The law produced a non-finite voltage or torque at the sample at `t` from the measurement `q`.
+    NonFinite { t: f64, q: Vec2 },
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepError::TooManySamples { h, n, ts } => write!(
+                f,
+                "communicationStepSize = {h} s would take {n:e} samples of Ts = {ts} s (at most {MAX_SAMPLES_PER_STEP:e} per step)"
+            ),
+            StepError::NonFinite { t, q } => write!(
+                f,
+                "the control law produced a non-finite output at t = {t} s (q1 = {}, q2 = {} rad): check gains and Theta",
+                q[0], q[1]
+            ),
+        }
+    }
+}
+impl std::error::Error for StepError {}
+
+/// The sampling schedule under communication steps (a co-simulation master's doStep). Sample k is
+/// due at t_k = t_0 + k T_s (by multiplication, never accumulated); its trajectory time is k T_s.
+///
+/// At a communication point t with a sample due (|t_k - t| ≤ 1e-6 T_s), the outputs are those of
+/// sample k ([`SampledController::preview`]): with `computation_delay` d ≥ 1 the output computed
+/// from the measurement of sample k - d (a function of the controller's state: no direct
+/// feedthrough); with d = 0 the one computed from the measurement present at t (direct
+/// feedthrough). The step from t to t + h ([`SampledController::advance`]) commits every sample
+/// with t_k in [t, t + h) with the measurement held over the step (zero-order hold); a sample on
+/// t + h is left to the next communication point, where a new measurement arrives. With h = T_s
+/// each step commits exactly one sample; with h = n T_s the n - 1 inner samples see the held
+/// measurement (the velocity filter then decays); with a non-multiple h the samples inside the step
+/// are taken at their own t_k and the outputs after the step are those of the last committed sample
+/// (held), unless a sample is due exactly at t + h. A step of more than [`MAX_SAMPLES_PER_STEP`]
+/// samples is refused.
+impl SampledController {
+    /// Starts the schedule at `t0` (the experiment's start time; 0 unless set).
+    pub fn set_start_time(&mut self, t0: f64) {
+        self.t0 = t0;
+    }
+    /// t_k of sample `k` (s).
+    #[inline]
+    pub fn sample_time(&self, k: u64) -> f64 {
+        self.t0 + k as f64 * self.config.ts
+    }
+    /// How far from a communication point `t` a sample still counts as due there.
+    #[inline]
+    fn tolerance(&self, t: f64) -> f64 {
+        1e-6 * self.config.ts + 16.0 * f64::EPSILON * t.abs()
+    }
+    /// The samples a step to `end` takes (rounded up).
+    #[inline]
+    pub fn samples_until(&self, end: f64) -> f64 {
+        ((end - self.sample_time(self.k)) / self.config.ts).ceil()
+    }
+    /// The outputs of the sample due at `t` with the measurement `q`, computed on a copy, if one
+    /// is due there (the outputs at a communication point before the step that commits it).
+    #[inline]
+    pub fn preview(&self, t: f64, q: Vec2) -> Option<ControllerOutput> {
+        ((self.sample_time(self.k) - t).abs() <= self.tolerance(t)).then(|| self.clone().sample(q))
+    }
+    /// The step from `t` to `t + h` with the measurement `q` held: commits every sample with t_k in
+    /// [t, t + h), each passed to `commit`.
+    pub fn advance(
+        &mut self,
+        t: f64,
+        h: f64,
+        q: Vec2,
+        mut commit: impl FnMut(&ControllerOutput),
+    ) -> Result<(), StepError> {
+        let end = t + h;
+        let tol = self.tolerance(end);
+        let n = self.samples_until(end);
+        if n > MAX_SAMPLES_PER_STEP {
+            return Err(StepError::TooManySamples { h, n, ts: self.config.ts });
+        }
+        while self.sample_time(self.k) < end - tol {
+            let o = self.sample(q);
+            if !(o.va.iter().chain(o.u.iter()).all(|x| x.is_finite())) {
+                return Err(StepError::NonFinite { t: self.sample_time(self.k - 1), q });
+            }
+            commit(&o);
+        }
+        Ok(())
+    }
+    /// A warning for a step from `t` to `t + h` of more than [`LONG_STEP_SAMPLES`] samples (most
+    /// likely a unit mistake), which is still taken.
+    pub fn step_warning(&self, t: f64, h: f64) -> Option<String> {
+        let n = self.samples_until(t + h);
+        (n > LONG_STEP_SAMPLES && n <= MAX_SAMPLES_PER_STEP).then(|| {
+            format!(
+                "communicationStepSize = {h} s spans {n:e} samples of Ts = {} s (more than {LONG_STEP_SAMPLES:e}): for a sampled controller this is most likely a unit mistake; the step is taken",
+                self.config.ts
+            )
+        })
+    }
+    /// Whether t_0 and the outputs the state holds (the last applied one and those pending) are
+    /// finite, as those of a state this controller can have reached are.
+    pub fn state_finite(&self) -> bool {
+        self.t0.is_finite()
+            && std::iter::once(&self.last).chain(self.pending()).all(|o| {
+                let values = o.va.iter().chain(&o.u).chain(&o.qdot_est).chain(&o.theta_hat).chain([&o.v, &o.w]);
+                values.into_iter().all(|x| x.is_finite())
+            })
+    }
+    /// Refuses a saved state (an FMU state) that this controller with configuration `config`
+    /// cannot have reached: another configuration, or non-finite values.
+    pub fn check_saved(&self, config: &ControllerConfig) -> Result<(), String> {
+        let (got, want) = (&self.config, config);
+        if got != want {
+            return Err(format!(
+                "the controller snapshot's configuration (Vmax = {} V, Ts = {} s, ...) differs from the parameters (Vmax = {} V, Ts = {} s, ...)",
+                got.motor.vmax, got.ts, want.motor.vmax, want.ts
+            ));
+        }
+        if !self.state_finite() {
+            return Err("the controller snapshot's start time, last or pending outputs are not finite".to_string());
+        }
+        Ok(())
     }
 }

@@ -13,6 +13,7 @@
 //!   against (`DaeEquations::residual_reference`, `OdeEquations::derivative_reference`,
 //!   core/tests/control_fast.rs).
 
+use super::drivetrain::Friction;
 use super::kinematics::{Assembly, Geometry, KinematicsError};
 use super::{Mat2, Mat2x4, Mat4, Mat4x2, Theta, Vec2, Vec4};
 
@@ -135,19 +136,17 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let mut r = x - fnn * PIO2_1;
     let mut w = fnn * PIO2_1T;
     let mut y0 = r - w;
-    if j - exp(y0) > 16 {
-        let t = r;
-        w = fnn * PIO2_2;
-        r = t - w;
-        w = fnn * PIO2_2T - ((t - r) - w);
-        y0 = r - w;
-        if j - exp(y0) > 49 {
-            let t = r;
-            w = fnn * PIO2_3;
-            r = t - w;
-            w = fnn * PIO2_3T - ((t - r) - w);
-            y0 = r - w;
+    // Up to two more rounds of the reduction, each with the next 33 bits of pi/2, while the
+    // cancellation lost more than 16 (then 49) bits.
+    for (p, pt, lost) in [(PIO2_2, PIO2_2T, 16), (PIO2_3, PIO2_3T, 49)] {
+        if j - exp(y0) <= lost {
+            break;
         }
+        let t = r;
+        w = fnn * p;
+        r = t - w;
+        w = fnn * pt - ((t - r) - w);
+        y0 = r - w;
     }
     let y1 = (r - y0) - w;
     let (s, c) = (k_sin(y0, y1), k_cos(y0, y1));
@@ -207,20 +206,41 @@ pub(crate) fn arm_lengths(geom: &Geometry, arm: usize) -> (f64, f64) {
     }
 }
 
+/// The terms of arm `arm` in the rows of φ's derivatives, signed by [`ARM_SIGN`], with the
+/// weights `wa` of the actuated and `wt` of the total (actuated + passive) angle:
+/// [x, x_p, y, y_p] = ±[a_a cos q_a wa + a_p cos q_t wt, a_p cos q_t wt, the same with sin].
+#[inline]
+fn arm_terms(geom: &Geometry, tr: &LinkTrig, arm: usize, wa: f64, wt: f64) -> [f64; 4] {
+    let (la, lp) = arm_lengths(geom, arm);
+    let sg = ARM_SIGN[arm];
+    [
+        sg * (la * tr.c[arm] * wa + lp * tr.c[2 + arm] * wt),
+        sg * (lp * tr.c[2 + arm] * wt),
+        sg * (la * tr.s[arm] * wa + lp * tr.s[2 + arm] * wt),
+        sg * (lp * tr.s[2 + arm] * wt),
+    ]
+}
+
+/// Sets the columns (`ia`, `ip`) of an arm in a 2×4 row pair: [row 0 at ia, row 0 at ip, row 1
+/// at ia, row 1 at ip].
+#[inline]
+fn set_arm(m: &mut Mat2x4, ia: usize, ip: usize, [r0a, r0p, r1a, r1p]: [f64; 4]) {
+    m[(0, ia)] = r0a;
+    m[(0, ip)] = r0p;
+    m[(1, ia)] = r1a;
+    m[(1, ip)] = r1p;
+}
+
 /// φ (2.6) and Φ_q' from shared trigonometry.
 #[inline]
 pub(crate) fn constraints(geom: &Geometry, tr: &LinkTrig) -> (Vec2, Mat2x4) {
     let mut phi = Vec2::new(-geom.c, 0.0);
     let mut pq = Mat2x4::zeros();
     for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-        let (la, lp) = arm_lengths(geom, arm);
-        let sg = ARM_SIGN[arm];
-        phi[0] += sg * (la * tr.c[arm] + lp * tr.c[2 + arm]);
-        phi[1] += sg * (la * tr.s[arm] + lp * tr.s[2 + arm]);
-        pq[(0, ia)] = -sg * (la * tr.s[arm] + lp * tr.s[2 + arm]);
-        pq[(0, ip)] = -sg * lp * tr.s[2 + arm];
-        pq[(1, ia)] = sg * (la * tr.c[arm] + lp * tr.c[2 + arm]);
-        pq[(1, ip)] = sg * lp * tr.c[2 + arm];
+        let [x, xp, y, yp] = arm_terms(geom, tr, arm, 1.0, 1.0);
+        phi[0] += x;
+        phi[1] += y;
+        set_arm(&mut pq, ia, ip, [-y, -yp, x, xp]);
     }
     (phi, pq)
 }
@@ -230,13 +250,8 @@ pub(crate) fn constraints(geom: &Geometry, tr: &LinkTrig) -> (Vec2, Mat2x4) {
 pub(crate) fn constraint_jacobian_rate(geom: &Geometry, tr: &LinkTrig, w: &Vec4) -> Mat2x4 {
     let mut m = Mat2x4::zeros();
     for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-        let (la, lp) = arm_lengths(geom, arm);
-        let sg = ARM_SIGN[arm];
-        let (wa, wt) = (w[ia], w[ia] + w[ip]);
-        m[(0, ia)] = -sg * (la * tr.c[arm] * wa + lp * tr.c[2 + arm] * wt);
-        m[(0, ip)] = -sg * lp * tr.c[2 + arm] * wt;
-        m[(1, ia)] = -sg * (la * tr.s[arm] * wa + lp * tr.s[2 + arm] * wt);
-        m[(1, ip)] = -sg * lp * tr.s[2 + arm] * wt;
+        let [x, xp, y, yp] = arm_terms(geom, tr, arm, w[ia], w[ia] + w[ip]);
+        set_arm(&mut m, ia, ip, [-x, -xp, -y, -yp]);
     }
     m
 }
@@ -325,14 +340,9 @@ pub(crate) fn dynamics_partials(theta: &Theta, tr: &LinkTrig, v: &Vec4, w: &Vec4
 pub(crate) fn accel_constraint_dq(geom: &Geometry, tr: &LinkTrig, v: &Vec4) -> Mat2x4 {
     let mut m = Mat2x4::zeros();
     for (arm, &(ia, ip, _)) in ARMS.iter().enumerate() {
-        let (la, lp) = arm_lengths(geom, arm);
-        let sg = ARM_SIGN[arm];
-        let wa = v[ia] * v[ia];
-        let wt = (v[ia] + v[ip]) * (v[ia] + v[ip]);
-        m[(0, ia)] = sg * (la * tr.s[arm] * wa + lp * tr.s[2 + arm] * wt);
-        m[(0, ip)] = sg * lp * tr.s[2 + arm] * wt;
-        m[(1, ia)] = -sg * (la * tr.c[arm] * wa + lp * tr.c[2 + arm] * wt);
-        m[(1, ip)] = -sg * lp * tr.c[2 + arm] * wt;
+        let vt = v[ia] + v[ip];
+        let [x, xp, y, yp] = arm_terms(geom, tr, arm, v[ia] * v[ia], vt * vt);
+        set_arm(&mut m, ia, ip, [y, yp, -x, -xp]);
     }
     m
 }
@@ -347,16 +357,27 @@ pub(crate) fn rho_lower(pq: &Mat2x4) -> (Mat2, Mat2) {
     (-(binv * a), binv)
 }
 
-/// q̈ = D⁻¹ (u - C q̇ - g) of the reduced model (2.8)-(2.16), with C q̇ = ρᵀ (C' q̇' + D' ρ̇ q̇),
-/// q̇' = ρ q̇ and ρ̇ q̇ = -B⁻¹ Φ̇_q' q̇'. Returns q̈ and q̇'.
+/// q̈ = D⁻¹ (u + ρᵀQ' - C q̇ - g) of the reduced model (2.8)-(2.16) with the joint friction
+/// Q'(q̇') of (DT.1) if `friction` is given, with C q̇ = ρᵀ (C' q̇' + D' ρ̇ q̇), q̇' = ρ q̇ and
+/// ρ̇ q̇ = -B⁻¹ Φ̇_q' q̇'. Returns q̈ and q̇'.
 #[inline]
-pub(crate) fn reduced_acceleration(theta: &Theta, geom: &Geometry, tr: &LinkTrig, qd: &Vec2, u: &Vec2) -> (Vec2, Vec4) {
+pub(crate) fn reduced_acceleration(
+    theta: &Theta,
+    geom: &Geometry,
+    tr: &LinkTrig,
+    qd: &Vec2,
+    u: &Vec2,
+    friction: Option<&Friction>,
+) -> (Vec2, Vec4) {
     let (_, pq) = constraints(geom, tr);
     let (rl, binv) = rho_lower(&pq);
     let low = rl * qd;
     let qpd = Vec4::new(qd[0], qd[1], low[0], low[1]);
     let acc = -(binv * (constraint_jacobian_rate(geom, tr, &qpd) * qpd));
-    let f = dynamics(theta, tr, &qpd, &Vec4::new(0.0, 0.0, acc[0], acc[1]));
+    let mut f = dynamics(theta, tr, &qpd, &Vec4::new(0.0, 0.0, acc[0], acc[1]));
+    if let Some(fr) = friction {
+        f -= fr.generalized_force(&qpd).0;
+    }
     let rhs = u - Vec2::new(f[0], f[1]) - rl.transpose() * Vec2::new(f[2], f[3]);
     let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
     let d = rho.transpose() * inertia(theta, tr) * rho;
@@ -403,10 +424,19 @@ pub struct ReducedJacobian {
 /// solution is δa = ρ α + (0, B⁻¹ r2), and ρᵀ of the first equation gives the independent part
 /// δq̈ = α = D⁻¹ ρᵀ (r1 - D' (0, B⁻¹ r2)), D = ρᵀ D' ρ (2.11). λ itself is B⁻ᵀ times the lower
 /// rows of D'a + C'v v + g' - (u, 0). No finite differences: every term is an analytic partial
-/// derivative of the fused terms above (the same ones the DAE's IDA Jacobian uses).
+/// derivative of the fused terms above (the same ones the DAE's IDA Jacobian uses). With joint
+/// friction Q'(v) (DT.1), E1 has -Q'(v) on its left side: it enters λ and, through the diagonal
+/// ∂Q'/∂v, the partials by v.
 #[inline]
-pub fn reduced_jacobian(theta: &Theta, geom: &Geometry, tr: &LinkTrig, qd: &Vec2, u: &Vec2) -> ReducedJacobian {
-    let (qdd, qpd) = reduced_acceleration(theta, geom, tr, qd, u);
+pub fn reduced_jacobian(
+    theta: &Theta,
+    geom: &Geometry,
+    tr: &LinkTrig,
+    qd: &Vec2,
+    u: &Vec2,
+    friction: Option<&Friction>,
+) -> ReducedJacobian {
+    let (qdd, qpd) = reduced_acceleration(theta, geom, tr, qd, u, friction);
     let (_, pq) = constraints(geom, tr);
     let (rl, binv) = rho_lower(&pq);
     let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
@@ -415,10 +445,17 @@ pub fn reduced_jacobian(theta: &Theta, geom: &Geometry, tr: &LinkTrig, qd: &Vec2
     let rho_dot = Mat4x2::new(0.0, 0.0, 0.0, 0.0, rd_low[(0, 0)], rd_low[(0, 1)], rd_low[(1, 0)], rd_low[(1, 1)]);
     // a = ρ q̈ + ρ̇ q̇ and λ = B⁻ᵀ (D'a + C'v v + g' - (u, 0))_lower.
     let a = rho * qdd + rho_dot * qd;
-    let f = dynamics(theta, tr, &qpd, &a);
+    let mut f = dynamics(theta, tr, &qpd, &a);
+    let (dyn_dq, mut dyn_dv) = dynamics_partials(theta, tr, &qpd, &a);
+    if let Some(fr) = friction {
+        let (q_f, dq_f) = fr.generalized_force(&qpd);
+        f -= q_f;
+        for i in 0..4 {
+            dyn_dv[(i, i)] -= dq_f[i];
+        }
+    }
     let lam = binv.transpose() * Vec2::new(f[2], f[3]);
     let dp = inertia(theta, tr);
-    let (dyn_dq, dyn_dv) = dynamics_partials(theta, tr, &qpd, &a);
     let e1_dq = dyn_dq - constraint_hessian(geom, tr, &lam);
     let e2_dq = constraint_jacobian_rate(geom, tr, &a) + accel_constraint_dq(geom, tr, &qpd);
     // Right-hand sides for the directions δq (δq' = ρ, δv = ρ̇) and δq̇ (δq' = 0, δv = ρ).
