@@ -180,7 +180,8 @@ impl OdeEquations {
     /// derivation), joint friction included. These are the link equations driven by `self.u`:
     /// with gear play the links are driven by the contact torques and the state has the four
     /// motor-side entries as well, which this does not cover. Fails where
-    /// [`OdeEquations::derivative`] fails.
+    /// [`OdeEquations::derivative`] fails (and, within rounding of its refusal threshold
+    /// |sin(q1+q3-q2-q4)| = 1e-9, where the arctangent σ of the output values refuses).
     pub fn sensitivity(&self, x: &[f64]) -> Result<ReducedSensitivity, KinematicsError> {
         let (qd, tr) = self.regular_trig(x)?;
         let j = fast::reduced_jacobian(&self.theta, &self.geom, &tr, &qd, &self.u, self.friction.as_ref());
