@@ -184,7 +184,7 @@ pub unsafe fn refused_as(c: Fmi3Instance, call: Call, function: &str) -> Status 
 /// every get and set: a slice of more elements than fit the address space is undefined behaviour.
 pub unsafe fn no_such_type(c: Fmi3Instance, call: Call, function: &str, ty: &str, vr: *const u32, n: usize) -> Status {
     with(c, call, |inst| {
-        if let Err(s) = check_count3(inst, function, n) {
+        if let Err(s) = inst.check_len(function, ("nValueReferences", None), n, inst.spec().info.variables.len() + 1) {
             return s;
         }
         let Some(vr) = slice(vr, n) else { return null_arg(inst, function, "valueReferences") };
