@@ -64,6 +64,10 @@ _SRC_VISCOUS = ("gearmotor data-sheet class: motor viscous damping 1e-6-1e-5 N.m
                 "in the model")
 _SRC_PLAY = ("backlash of planetary gearheads on gearmotor data sheets: 0.3-3 deg (precision to low-cost classes), "
              "at most 3 deg = 0.052 rad")
+_SRC_DAMPING = ("tooth-contact damping of a gear mesh: damping ratio 0.01-0.15 of the contact mode, "
+                "2 zeta sqrt(k J_m) = 0.1-2 N.m.s/rad with the plant's gear_stiffness 1000 N.m/rad and motor_inertia "
+                "0.05 kg.m2; in this loop it also stands in for the motor's electrical damping G^2 Kt Ke / R = 8.0 "
+                "N.m.s/rad, which DCMotors applies at the link rate it is wired to, not at the motor side")
 _SRC_NOISE = ("an incremental optical encoder has no analogue noise; electrical and mechanical jitter of "
               "at most about one count of the 99 000 counts per revolution, 2 pi / 99 000 = 6.3e-5 rad")
 
@@ -74,8 +78,9 @@ PLANT_PARAMS = [
     Param("coulomb2", "plant", "friction_coulomb2", "N.m", 1e-2, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
     Param("viscous1", "plant", "friction_viscous1", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
     Param("viscous2", "plant", "friction_viscous2", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
-    Param("play1", "plant", "backlash1", "rad", 1e-5, 0.1, (0.0, 0.052), 0.005, _SRC_PLAY),
-    Param("play2", "plant", "backlash2", "rad", 1e-5, 0.1, (0.0, 0.052), 0.005, _SRC_PLAY),
+    Param("play1", "plant", "backlash1", "rad", 1e-5, 0.05, (0.0, 0.052), 0.001, _SRC_PLAY),
+    Param("play2", "plant", "backlash2", "rad", 1e-5, 0.05, (0.0, 0.052), 0.001, _SRC_PLAY),
+    Param("damping", "plant", "gear_damping", "N.m.s/rad", 1.0, 200.0, (0.1, 2.0), 20.0, _SRC_DAMPING),
 ]
 MOTOR_PARAMS = [
     Param("coulomb1", "motor", "Fc1", "N.m", 1e-2, 10.0, (0.03, 2.5), 0.2, _SRC_COULOMB),
@@ -84,8 +89,8 @@ MOTOR_PARAMS = [
     Param("viscous2", "motor", "b2", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
 ]
 NOISE = Param("noise", "controller", "encoder_noise", "rad", 1e-6, 1e-2, (0.0, 6.3e-5), 2e-5, _SRC_NOISE)
-ALL_PARAMS = {p.key + ("@plant" if p.role == "plant" else ""): p for p in PLANT_PARAMS}
-ALL_PARAMS.update({p.key + ("@motor" if p.role == "motor" else ""): p for p in MOTOR_PARAMS})
+ALL_PARAMS = {p.key + "@plant": p for p in PLANT_PARAMS}
+ALL_PARAMS.update({p.key + "@motor": p for p in MOTOR_PARAMS})
 ALL_PARAMS["noise"] = NOISE
 
 DELAY_VAR = "computation_delay"
@@ -98,7 +103,10 @@ SRC_DELAY = ("the thesis: the adaptive laws 'need much more time to calculate'; 
 def default_param_set(plant_fmu) -> list[Param]:
     """The drive train of the plant FMU when it declares friction and play, else the motor's friction."""
     if plant_fmu.has("friction_coulomb1") and plant_fmu.has("backlash1"):
-        return PLANT_PARAMS + [NOISE]
+        # Coulomb friction and play per joint, the contact damping of the play (without it the loop
+        # with play is unstable: docs/calibration.md), the noise; viscous friction on request
+        return [ALL_PARAMS[k] for k in ("coulomb1@plant", "coulomb2@plant", "play1@plant", "play2@plant",
+                                        "damping@plant")] + [NOISE]
     if plant_fmu.has("friction_coulomb1"):
         return PLANT_PARAMS[:4] + [NOISE]
     return MOTOR_PARAMS + [NOISE]
@@ -218,8 +226,9 @@ class Evaluator:
     count of runs, simulated seconds and wall time."""
 
     def __init__(self, params: list[Param], formulation="ode", seed=0, serial=False, client=None,
-                 progress=True, log=print):
-        self.params, self.formulation, self.seed = params, formulation, seed
+                 progress=True, log=print, fixed=()):
+        """fixed: "role.variable=value" items set in every run (parameters held, not fitted)."""
+        self.params, self.formulation, self.seed, self.fixed = params, formulation, seed, list(fixed)
         self.serial, self.client, self.progress, self.log = serial, client, progress, log
         self.runs = 0
         self.sim_s = 0.0
@@ -239,7 +248,8 @@ class Evaluator:
                 rid = run_id(c)
                 if rid not in seen:
                     seen[rid] = len(cases)
-                    cases.append(dict(case_for(c, vals, delay, self.seed, self.formulation), id=f"{j}:{rid}"))
+                    cases.append(dict(case_for(c, vals, delay, self.seed, self.formulation, self.fixed),
+                                      id=f"{j}:{rid}"))
                 index.append((j, c, seen[rid]))
         t0 = time.perf_counter()
         results, _info = run_cases(cases, serial=self.serial, progress=self.progress, desc=desc, client=self.client)

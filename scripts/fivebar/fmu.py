@@ -364,7 +364,13 @@ class FMU:
         """Back to the instantiated state with the default start values."""
         if self.state != "instantiated":
             if self.state == "running":
-                self.slave.terminate()
+                from fmpy.fmi1 import FMICallException
+                try:
+                    self.slave.terminate()
+                except FMICallException:
+                    # an instance whose step failed is in FMI's error state, where fmi2Terminate is
+                    # not allowed and fmi2Reset is (a failed run is followed by the next one)
+                    pass
             self.slave.reset()
             self.state = "instantiated"
 

@@ -18,15 +18,16 @@ JSON = ROOT / "docs" / "calibration.json"
 
 
 def _recovery_params():
-    """Friction per joint of the plant's drive train, and its play when the plant has one (the
-    motor's friction when the plant has no drive train)."""
+    """Friction per joint of the plant's drive train, and its play when the plant has one, with the
+    contact damping held at 20 N.m.s/rad (the loop with play needs it to be stable); the motor's
+    friction when the plant has no drive train. Returns (params, truth, fixed)."""
     plant = ClosedLoop("ABS").plant
     if plant.has("friction_coulomb1") and plant.has("backlash1"):
         return (K.params_by_keys(["coulomb1@plant", "coulomb2@plant", "play1@plant"]),
-                {"coulomb1": 1.5, "coulomb2": 2.5, "play1": 0.01})
+                {"coulomb1": 1.5, "coulomb2": 2.5, "play1": 0.001}, ["plant.gear_damping=20.0"])
     if plant.has("friction_coulomb1"):
-        return K.params_by_keys(["coulomb1@plant", "coulomb2@plant"]), {"coulomb1": 1.5, "coulomb2": 2.5}
-    return K.params_by_keys(["coulomb1@motor", "coulomb2@motor"]), {"coulomb1": 1.5, "coulomb2": 2.5}
+        return K.params_by_keys(["coulomb1@plant", "coulomb2@plant"]), {"coulomb1": 1.5, "coulomb2": 2.5}, []
+    return K.params_by_keys(["coulomb1@motor", "coulomb2@motor"]), {"coulomb1": 1.5, "coulomb2": 2.5}, []
 
 
 def test_fit_recovers_known_parameters_within_its_intervals():
@@ -35,12 +36,12 @@ def test_fit_recovers_known_parameters_within_its_intervals():
     Sobol screening recovers every parameter inside its 95 % interval, and the intervals are narrow
     enough to mean something."""
     require_fmus()
-    params, truth_by_key = _recovery_params()
+    params, truth_by_key, fixed = _recovery_params()
     truth = {p: truth_by_key[p.key] for p in params}
     cells = K.table_cells("5-5", laws=["ABS"], radii=[0.05], loads=[0, 261])
-    gen = K.Evaluator(params, seed=5, serial=True, progress=False, log=lambda *_: None)
+    gen = K.Evaluator(params, seed=5, serial=True, progress=False, log=lambda *_: None, fixed=fixed)
     meas = K.synthetic_values(gen, cells, truth, 2, 0.03, seed=6)
-    ev = K.Evaluator(params, seed=4, serial=True, progress=False, log=lambda *_: None)
+    ev = K.Evaluator(params, seed=4, serial=True, progress=False, log=lambda *_: None, fixed=fixed)
     res = K.fit(ev, cells, meas, n_screen=8, n_starts=1, max_nfev=6, delays=(1, 2), n_boot=50,
                 log=lambda *_: None)
     assert res["cost"] < min(x["cost"] for x in res["screening"]), "the optimizer did not improve on the screening"
