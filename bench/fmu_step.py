@@ -100,16 +100,17 @@ def run_fmi3(z: zipfile.ZipFile, root: ET.Element, d: Path, n: int) -> int:
                                                    False, False, False, None, 0, None, log, None))
     lib.fmi3EnterInitializationMode.argtypes = [C.c_void_p, C.c_bool, C.c_double, C.c_double, C.c_bool, C.c_double]
     lib.fmi3DoStep.argtypes = [C.c_void_p, C.c_double, C.c_double, C.c_bool] + [C.c_void_p] * 4
-    lib.fmi3SetFloat64.argtypes = [C.c_void_p, C.c_void_p, C.c_size_t, C.c_void_p, C.c_size_t]
-    lib.fmi3GetFloat64.argtypes = [C.c_void_p, C.c_void_p, C.c_size_t, C.c_void_p, C.c_size_t]
-    flags = (C.c_bool * 4)()
+    # Everything but the time is converted once, so that the Python side of a step costs what the
+    # FMI 2.0 loop's does (fmi2SetReal and fmi2GetReal have no argtypes there either).
+    flags = [C.c_bool() for _ in range(3)]
     last = C.c_double()
+    refs = [C.byref(f) for f in flags] + [C.byref(last)]
+    ni, no = C.c_size_t(len(ins)), C.c_size_t(len(outs))
     s = lib.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0) | lib.fmi3ExitInitializationMode(c)
     for k in range(n):
-        s |= lib.fmi3SetFloat64(c, vi, len(ins), u, len(ins))
-        s |= lib.fmi3GetFloat64(c, vo, len(outs), y, len(outs))
-        s |= lib.fmi3DoStep(c, k * H, H, True, C.byref(flags, 0), C.byref(flags, 1), C.byref(flags, 2),
-                            C.byref(last))
+        s |= lib.fmi3SetFloat64(c, vi, ni, u, ni)
+        s |= lib.fmi3GetFloat64(c, vo, no, y, no)
+        s |= lib.fmi3DoStep(c, k * H, H, True, *refs)
         if s > 1:
             print(f"{ident}: an FMI 3.0 call failed at step {k}", file=sys.stderr)
             return 1

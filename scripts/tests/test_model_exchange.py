@@ -58,7 +58,7 @@ def voltages(scenario, n):
 class CsPlant:
     """The co-simulation ParallelRobot (FMI 2.0) on the reduced ODE at tight tolerances."""
 
-    def __init__(self, rtol=1e-12, atol=1e-14):
+    def __init__(self, rtol=1e-12, atol=1e-14, params=None):
         p = path("ParallelRobot", 2)
         self.md = read_model_description(p)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
@@ -69,6 +69,8 @@ class CsPlant:
         self.fmu.enterInitializationMode()
         self.fmu.setInteger([self.vr["formulation"]], [3])
         self.fmu.setReal([self.vr["rtol"], self.vr["atol"]], [rtol, atol])
+        for name, value in (params or {}).items():
+            self.fmu.setReal([self.vr[name]], [value])
         self.fmu.exitInitializationMode()
         self.t = 0.0
 
@@ -89,12 +91,12 @@ class CsPlant:
         self.fmu.freeInstance()
 
 
-def cs_run(scenario, duration):
+def cs_run(scenario, duration, params=None):
     """The co-simulation run of a scenario: the torques held over each step and q1, q2 at the
     communication points."""
     n = int(round(duration / H))
     va = voltages(scenario, n)
-    cs = CsPlant()
+    cs = CsPlant(params=params)
     taus, qs = [], [cs.get("q1", "q2")]
     for k in range(n):
         w = cs.get("dq1", "dq2")
@@ -107,11 +109,12 @@ def cs_run(scenario, duration):
     return np.array(taus), np.array(qs)
 
 
-def me_simulate(version, duration, **kw):
+def me_simulate(version, duration, params=None, **kw):
     """fmpy.simulate_fmu of the plant through Model Exchange (CVode, rtol 1e-10), zero torques."""
     return simulate_fmu(path("ParallelRobot", version), fmi_type="ModelExchange", solver="CVode",
                         relative_tolerance=1e-10, stop_time=duration, output_interval=H,
-                        start_values={"formulation": 3}, output=["q1", "q2", "singularity_margin"], **kw)
+                        start_values={"formulation": 3, **(params or {})},
+                        output=["q1", "q2", "singularity_margin"], **kw)
 
 
 def at_grid(res, n):
@@ -161,6 +164,31 @@ def test_model_exchange_under_cvode_matches_the_co_simulation_reduced_ode(versio
     moved = np.abs(q_cs - q_cs[0]).max()
     print(f"({scenario}) FMI {version}.0: max |q_ME - q_CS| = {diff:.2e} rad over {duration} s (moved {moved:.2f} rad)")
     assert moved > 0.05, "the robot barely moved: the comparison would prove nothing"
+    assert diff <= 1e-8
+
+
+# Joint friction (docs/model.md, (DT.1)) on all four joints, Stribeck term included, with a
+# regularisation width the falling links cross.
+FRICTION = {"friction_coulomb1": 0.05, "friction_coulomb2": 0.04, "friction_coulomb3": 0.02,
+            "friction_coulomb4": 0.03, "friction_viscous1": 0.02, "friction_viscous2": 0.03,
+            "friction_viscous3": 0.01, "friction_viscous4": 0.01, "friction_stribeck1": 0.03,
+            "friction_stribeck2": 0.02, "friction_velocity_scale": 0.05}
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_model_exchange_with_joint_friction_matches_the_co_simulation_reduced_ode(version):
+    """Free fall (d) with joint friction: the Model Exchange plant carries the friction of the
+    co-simulation ODE (the same equations), and the friction changes the motion."""
+    duration = 0.4
+    n = int(round(duration / H))
+    _, q_cs = cs_run("d", duration, FRICTION)
+    _, q_free = cs_run("d", duration)
+    q_me = at_grid(me_simulate(version, duration, FRICTION), n)
+    assert not np.isnan(q_me).any(), "fmpy's result misses communication points"
+    diff = np.abs(q_me - q_cs).max()
+    effect = np.abs(q_cs - q_free).max()
+    print(f"friction, FMI {version}.0: max |q_ME - q_CS| = {diff:.2e} rad; friction moves q by {effect:.2e} rad")
+    assert effect > 1e-3, "friction barely changed the motion: the comparison would prove nothing"
     assert diff <= 1e-8
 
 
