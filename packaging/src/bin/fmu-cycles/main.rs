@@ -89,6 +89,70 @@ fn first_input(xml: &str) -> Option<u32> {
     xml[i..j].parse().ok()
 }
 
+/// The FMI 2.0 functions both cycles (co-simulation and Model Exchange) call.
+#[derive(Clone, Copy)]
+struct Fmi2 {
+    inst: unsafe extern "C" fn(
+        *const c_char,
+        c_int,
+        *const c_char,
+        *const c_char,
+        *const Callbacks,
+        c_int,
+        c_int,
+    ) -> Comp,
+    free: unsafe extern "C" fn(Comp),
+    setup: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int,
+    enter: unsafe extern "C" fn(Comp) -> c_int,
+    exit: unsafe extern "C" fn(Comp) -> c_int,
+    term: unsafe extern "C" fn(Comp) -> c_int,
+    set_real: unsafe extern "C" fn(Comp, *const c_uint, usize, *const f64) -> c_int,
+    get_state: unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int,
+    set_state: unsafe extern "C" fn(Comp, *mut c_void) -> c_int,
+    free_state: unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int,
+    ser_size: unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int,
+    ser: unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int,
+    deser: unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int,
+}
+
+impl Fmi2 {
+    /// Get, serialize, deserialize and set an FMU state; the deserialized one is left to
+    /// fmi2FreeInstance, which frees every live state. The statuses or-ed.
+    unsafe fn state_round_trip(&self, c: Comp) -> c_int {
+        let mut s = std::ptr::null_mut();
+        let mut st = (self.get_state)(c, &mut s);
+        let mut n = 0usize;
+        st |= (self.ser_size)(c, s, &mut n);
+        let mut b = vec![0 as c_char; n];
+        st |= (self.ser)(c, s, b.as_mut_ptr(), n);
+        let mut s2 = std::ptr::null_mut();
+        st | (self.deser)(c, b.as_ptr(), n, &mut s2) | (self.set_state)(c, s2) | (self.free_state)(c, &mut s)
+    }
+
+    unsafe fn load(l: &libloading::Library) -> Fmi2 {
+        macro_rules! f {
+            ($n:literal) => {
+                *l.get($n).expect(stringify!($n))
+            };
+        }
+        Fmi2 {
+            inst: f!(b"fmi2Instantiate"),
+            free: f!(b"fmi2FreeInstance"),
+            setup: f!(b"fmi2SetupExperiment"),
+            enter: f!(b"fmi2EnterInitializationMode"),
+            exit: f!(b"fmi2ExitInitializationMode"),
+            term: f!(b"fmi2Terminate"),
+            set_real: f!(b"fmi2SetReal"),
+            get_state: f!(b"fmi2GetFMUstate"),
+            set_state: f!(b"fmi2SetFMUstate"),
+            free_state: f!(b"fmi2FreeFMUstate"),
+            ser_size: f!(b"fmi2SerializedFMUstateSize"),
+            ser: f!(b"fmi2SerializeFMUstate"),
+            deser: f!(b"fmi2DeSerializeFMUstate"),
+        }
+    }
+}
+
 /// The value reference of the variable `name` of an FMI 2.0 modelDescription.xml.
 fn vr_of(xml: &str, name: &str) -> Option<u32> {
     let at = xml.find(&format!("name=\"{name}\" valueReference=\""))? + name.len() + 24;
@@ -140,37 +204,10 @@ fn main() {
                     *l.get::<$t>($n).expect(stringify!($n))
                 };
             }
-            let inst = f!(
-                b"fmi2Instantiate",
-                unsafe extern "C" fn(
-                    *const c_char,
-                    c_int,
-                    *const c_char,
-                    *const c_char,
-                    *const Callbacks,
-                    c_int,
-                    c_int,
-                ) -> Comp
-            );
-            let free = f!(b"fmi2FreeInstance", unsafe extern "C" fn(Comp));
-            let setup = f!(b"fmi2SetupExperiment", unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int);
-            let enter = f!(b"fmi2EnterInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
-            let exit = f!(b"fmi2ExitInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
+            let fns = Fmi2::load(&l);
+            let Fmi2 { inst, free, setup, enter, exit, term, set_real, .. } = fns;
             let step = f!(b"fmi2DoStep", unsafe extern "C" fn(Comp, f64, f64, c_int) -> c_int);
-            let term = f!(b"fmi2Terminate", unsafe extern "C" fn(Comp) -> c_int);
-            let set_real = f!(b"fmi2SetReal", unsafe extern "C" fn(Comp, *const c_uint, usize, *const f64) -> c_int);
             let get_real = f!(b"fmi2GetReal", unsafe extern "C" fn(Comp, *const c_uint, usize, *mut f64) -> c_int);
-            let get_state = f!(b"fmi2GetFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
-            let set_state = f!(b"fmi2SetFMUstate", unsafe extern "C" fn(Comp, *mut c_void) -> c_int);
-            let free_state = f!(b"fmi2FreeFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
-            let ser_size =
-                f!(b"fmi2SerializedFMUstateSize", unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int);
-            let ser =
-                f!(b"fmi2SerializeFMUstate", unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int);
-            let deser = f!(
-                b"fmi2DeSerializeFMUstate",
-                unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int
-            );
             for (identifier, guid, xml) in &models {
                 if let Some(o) = &only {
                     if !o.contains(identifier) {
@@ -214,17 +251,7 @@ fn main() {
                         st |= set_real(c, input.as_ptr(), 1, &v);
                         st |= step(c, k as f64 * h, h, 1);
                         if k == 10 {
-                            let mut s = std::ptr::null_mut();
-                            st |= get_state(c, &mut s);
-                            let mut n = 0usize;
-                            st |= ser_size(c, s, &mut n);
-                            let mut b = vec![0 as c_char; n];
-                            st |= ser(c, s, b.as_mut_ptr(), n);
-                            let mut s2 = std::ptr::null_mut();
-                            st |= deser(c, b.as_ptr(), n, &mut s2);
-                            st |= set_state(c, s2);
-                            st |= free_state(c, &mut s);
-                            // s2 is left to fmi2FreeInstance, which frees every live state.
+                            st |= fns.state_round_trip(c);
                         }
                     }
                     st |= term(c);
@@ -266,24 +293,9 @@ unsafe fn me_cycles(
         };
     }
     type V = unsafe extern "C" fn(Comp, *mut f64, usize) -> c_int;
-    let inst = f!(
-        b"fmi2Instantiate",
-        unsafe extern "C" fn(
-            *const c_char,
-            c_int,
-            *const c_char,
-            *const c_char,
-            *const Callbacks,
-            c_int,
-            c_int,
-        ) -> Comp
-    );
-    let free = f!(b"fmi2FreeInstance", unsafe extern "C" fn(Comp));
-    let setup = f!(b"fmi2SetupExperiment", unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int);
-    let enter = f!(b"fmi2EnterInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
-    let exit = f!(b"fmi2ExitInitializationMode", unsafe extern "C" fn(Comp) -> c_int);
+    let fns = Fmi2::load(l);
+    let Fmi2 { inst, free, setup, enter, exit, term, set_real, .. } = fns;
     let set_int = f!(b"fmi2SetInteger", unsafe extern "C" fn(Comp, *const c_uint, usize, *const c_int) -> c_int);
-    let set_real = f!(b"fmi2SetReal", unsafe extern "C" fn(Comp, *const c_uint, usize, *const f64) -> c_int);
     let new_states = f!(b"fmi2NewDiscreteStates", unsafe extern "C" fn(Comp, *mut [f64; 4]) -> c_int);
     let ct = f!(b"fmi2EnterContinuousTimeMode", unsafe extern "C" fn(Comp) -> c_int);
     let set_time = f!(b"fmi2SetTime", unsafe extern "C" fn(Comp, f64) -> c_int);
@@ -291,14 +303,6 @@ unsafe fn me_cycles(
     let get_x: V = f!(b"fmi2GetContinuousStates", V);
     let get_dx: V = f!(b"fmi2GetDerivatives", V);
     let get_z: V = f!(b"fmi2GetEventIndicators", V);
-    let get_state = f!(b"fmi2GetFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
-    let set_state = f!(b"fmi2SetFMUstate", unsafe extern "C" fn(Comp, *mut c_void) -> c_int);
-    let free_state = f!(b"fmi2FreeFMUstate", unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int);
-    let ser_size = f!(b"fmi2SerializedFMUstateSize", unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int);
-    let ser = f!(b"fmi2SerializeFMUstate", unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int);
-    let deser =
-        f!(b"fmi2DeSerializeFMUstate", unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int);
-    let term = f!(b"fmi2Terminate", unsafe extern "C" fn(Comp) -> c_int);
     let nx = xml.matches("derivative=\"").count();
     let nz: usize = xml
         .split("numberOfEventIndicators=\"")
@@ -332,14 +336,7 @@ unsafe fn me_cycles(
                 *xi += h * di;
             }
             if k == 10 {
-                let mut s = std::ptr::null_mut();
-                st |= get_state(c, &mut s);
-                let mut n = 0usize;
-                st |= ser_size(c, s, &mut n);
-                let mut b = vec![0 as c_char; n];
-                st |= ser(c, s, b.as_mut_ptr(), n);
-                let mut s2 = std::ptr::null_mut();
-                st |= deser(c, b.as_ptr(), n, &mut s2) | set_state(c, s2) | free_state(c, &mut s);
+                st |= fns.state_round_trip(c);
             }
         }
         st |= term(c);
