@@ -113,7 +113,15 @@ def unpack3(fmu_dir: Path, cache: Path, model: str) -> tuple[Path, dict]:
         num = (lambda k: float(attrs[k]) if k in attrs else None)
         variables.append({"name": attrs["name"], "vr": int(attrs["valueReference"]), "type": m.group(1),
                           "causality": attrs.get("causality", "local"), "min": num("min"), "max": num("max")})
-    return so, {"guid": token, "variables": variables, "model_exchange": "<ModelExchange" in xml}
+    ms = xml[xml.index("<ModelStructure"):] if "<ModelStructure" in xml else ""
+    derivatives = [int(v) for v in re.findall(r'<ContinuousStateDerivative valueReference="(\d+)"', ms)]
+    states = [int(v) for v in re.findall(r'derivative="(\d+)"', body)]
+    floats = [v for v in variables if v["type"] == "Float64"]
+    return so, {"guid": token, "variables": variables, "model_exchange": "<ModelExchange" in xml,
+                "derivatives": derivatives, "states": states, "n_states": len(derivatives),
+                "n_event_indicators": len(re.findall(r"<EventIndicator ", ms)),
+                "outputs": [v["vr"] for v in floats if v["causality"] == "output"],
+                "inputs": [v["vr"] for v in floats if v["causality"] == "input"]}
 
 
 class Fmu:
@@ -739,24 +747,184 @@ class Case3(Base):
         self.f.lib.fmi3FreeInstance(self.f.c)
 
 
+class Case3Me(Case3):
+    """One seeded FMI 3.0 call sequence on a Model Exchange instance (the FMUs whose description
+    has <ModelExchange>): the co-simulation sequence's get/set/state calls plus the solver's calls
+    (time, states, derivatives, event indicators, nominals, event mode, directional derivatives),
+    with NaN/Inf/huge and unassemblable states, wrong array lengths and value references. Also
+    checked: OK never comes with a non-finite derivative, event indicator, state or sensitivity."""
+
+    WEIGHTS = {**Case3.WEIGHTS, "step": 1, "recover": 3, "setTime": 6, "setStates": 8, "getDerivatives": 8,
+               "getEventIndicators": 4, "getStates": 2, "getNominals": 1, "getNumberOf": 1, "completedStep": 3,
+               "enterEventMode": 2, "updateDiscrete": 2, "enterContinuous": 4, "directional": 6}
+
+    # Parameters without which the default model has no continuous states (the plant's DAE
+    # formulations are co-simulation only, the motors with L = 0 have no states): set after
+    # instantiation and after fmi3Reset, so that most sequences reach continuousTimeMode.
+    ME_SETUP = {"ParallelRobot": [("Enumeration", "formulation", 3)], "DCMotors": [("Float64", "L", 2e-3)]}
+
+    def __init__(self, fmu: Fmu3, info: dict, seed: int, steps: int, model: str = ""):
+        super().__init__(fmu, info, seed, steps)
+        self.n_x, self.n_z = info["n_states"], info["n_event_indicators"]
+        self.x = [0.0] * self.n_x
+        vr = {v["name"]: v["vr"] for v in info["variables"]}
+        self.setup = [(t, vr[n], x) for t, n, x in self.ME_SETUP.get(model, []) if n in vr]
+
+    def me_setup(self):
+        L, c = self.f.lib, self.f.c
+        for t, vr, x in self.setup:
+            if t == "Enumeration":
+                self.st("fmi3SetInt64", L.fmi3SetInt64(c, (C.c_uint * 1)(vr), 1, (C.c_int64 * 1)(x), 1))
+            else:
+                self.st("fmi3SetFloat64", L.fmi3SetFloat64(c, (C.c_uint * 1)(vr), 1, (C.c_double * 1)(x), 1))
+
+    def array(self, n: int) -> tuple[C.Array, int]:
+        """An output array of n doubles and the length passed: mostly n, sometimes another."""
+        k = n if self.rng.random() > 0.08 else self.rng.choice([0, 1, n + 1, max(n - 1, 0)])
+        return (C.c_double * max(n + 1, 1))(), k
+
+    def finite_or_fail(self, function: str, status: int, values, k: int):
+        if status == OK and not all(math.isfinite(values[i]) for i in range(k)):
+            self.failures.append(f"{function} returned fmi3OK with {[values[i] for i in range(k)]}")
+
+    def do(self, name: str):
+        L, c, rng, st = self.f.lib, self.f.c, self.rng, self.st
+        if name in Case3.WEIGHTS and name != "recover":
+            return super().do(name)
+        self.calls += 1
+        if name == "recover":
+            if rng.random() < 0.5:
+                st("fmi3Reset", L.fmi3Reset(c))
+            if rng.random() < 0.9:
+                self.me_setup()
+            if st("fmi3EnterInitializationMode", L.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0)) == OK:
+                self.t = 0.0
+            st("fmi3ExitInitializationMode", L.fmi3ExitInitializationMode(c))
+            flags = [C.c_bool() for _ in range(5)]
+            st("fmi3UpdateDiscreteStates", L.fmi3UpdateDiscreteStates(c, *[C.byref(b) for b in flags],
+                                                                      C.byref(C.c_double())))
+            st("fmi3EnterContinuousTimeMode", L.fmi3EnterContinuousTimeMode(c))
+        elif name == "setTime":
+            t = rng.choice([self.t + 1e-3, self.t + 1e-3, self.t + 0.1, self.t - 1e-3, 1e9, float("nan"),
+                            float("inf"), -1e308])
+            if st("fmi3SetTime", L.fmi3SetTime(c, t)) == OK:
+                self.t = t
+        elif name == "setStates":
+            r = rng.random()
+            if r < 0.6:
+                # a small move of the last states (mostly regular and assemblable)
+                x = [v + rng.gauss(0.0, 0.05) for v in self.x]
+            elif r < 0.8:
+                x = [rng.uniform(-4.0, 4.0) for _ in self.x]
+            else:
+                x = [self.value(None) for _ in self.x]
+            n = self.n_x if rng.random() > 0.08 else rng.choice([0, self.n_x + 1, max(self.n_x - 1, 0), 2 ** 40])
+            buf = (C.c_double * max(len(x), 1))(*x)
+            if st("fmi3SetContinuousStates", L.fmi3SetContinuousStates(c, buf, n)) == OK:
+                self.x = x
+        elif name in ("getDerivatives", "getEventIndicators", "getStates", "getNominals"):
+            f, n = {"getDerivatives": ("fmi3GetContinuousStateDerivatives", self.n_x),
+                    "getEventIndicators": ("fmi3GetEventIndicators", self.n_z),
+                    "getStates": ("fmi3GetContinuousStates", self.n_x),
+                    "getNominals": ("fmi3GetNominalsOfContinuousStates", self.n_x)}[name]
+            out, k = self.array(n)
+            s = st(f, getattr(L, f)(c, out, k))
+            self.finite_or_fail(f, s, out, k)
+            if s == OK and name == "getStates":
+                self.x = [out[i] for i in range(self.n_x)]
+        elif name == "getNumberOf":
+            n = C.c_size_t(12345)
+            f, want = rng.choice([("fmi3GetNumberOfContinuousStates", self.n_x),
+                                  ("fmi3GetNumberOfEventIndicators", self.n_z)])
+            if st(f, getattr(L, f)(c, C.byref(n) if rng.random() > 0.05 else None)) == OK and n.value != want:
+                self.failures.append(f"{f} returned {n.value}, the description says {want}")
+        elif name == "completedStep":
+            a, b = C.c_bool(), C.c_bool()
+            ptrs = [C.byref(a), C.byref(b)]
+            if rng.random() < 0.05:
+                ptrs[rng.randrange(2)] = None
+            st("fmi3CompletedIntegratorStep", L.fmi3CompletedIntegratorStep(c, rng.choice([False, True]), *ptrs))
+        elif name == "enterEventMode":
+            st("fmi3EnterEventMode", L.fmi3EnterEventMode(c))
+        elif name == "updateDiscrete":
+            flags = [C.c_bool() for _ in range(5)]
+            nxt = C.c_double()
+            ptrs = [C.byref(b) for b in flags] + [C.byref(nxt)]
+            if rng.random() < 0.05:
+                ptrs[rng.randrange(6)] = None
+            st("fmi3UpdateDiscreteStates", L.fmi3UpdateDiscreteStates(c, *ptrs))
+        elif name == "enterContinuous":
+            st("fmi3EnterContinuousTimeMode", L.fmi3EnterContinuousTimeMode(c))
+        elif name == "directional":
+            info = self.info
+            nu, nk = rng.choice([(1, 1), (2, 2), (len(info["derivatives"]), self.n_x), (1, 3), (0, 0)])
+            unk = [rng.choice(info["derivatives"] + info["outputs"]) for _ in range(nu)]
+            kn = [rng.choice(info["states"] + info["inputs"]) for _ in range(nk)]
+            if rng.random() < 0.15 and nu:
+                unk[rng.randrange(nu)] = rng.choice(self.pick([], 1) + [v["vr"] for v in self.floats])
+            if rng.random() < 0.15 and nk:
+                kn[rng.randrange(nk)] = rng.choice(self.pick([], 1) + [v["vr"] for v in self.floats])
+            seed = [self.value(None) if rng.random() < 0.1 else rng.uniform(-1, 1) for _ in range(nk)]
+            n_u, n_k, n_s, n_o = nu, nk, nk, nu
+            r = rng.random()
+            if r < 0.05:
+                n_u = rng.choice([self.n_vars + 1, 2 ** 40, 2 ** 64 - 1])
+            elif r < 0.1:
+                n_s = nk + 1
+            out = (C.c_double * max(nu, 1))()
+            s = st("fmi3GetDirectionalDerivative", L.fmi3GetDirectionalDerivative(
+                c, (C.c_uint * max(nu, 1))(*unk), n_u, (C.c_uint * max(nk, 1))(*kn), n_k,
+                (C.c_double * max(nk, 1))(*seed), n_s, out, n_o))
+            self.finite_or_fail("fmi3GetDirectionalDerivative", s, out, nu)
+
+    def start(self) -> bool:
+        f = self.f
+        if self.rng.random() < 0.2:
+            self.calls += 1
+            before = len(f.messages)
+            bad = f.lib.fmi3InstantiateModelExchange(b"fuzz", b"{00000000-0000-0000-0000-000000000000}", None, False,
+                                                     False, None, f._cb)
+            if bad:
+                self.failures.append("fmi3InstantiateModelExchange with a wrong token gave an instance")
+                f.lib.fmi3FreeInstance(bad)
+            elif len(f.messages) == before:
+                self.failures.append("fmi3InstantiateModelExchange refused a wrong token without a message")
+        self.check_messages()
+        f.c = f.lib.fmi3InstantiateModelExchange(b"fuzz", f.token.encode(), None, False, False, None, f._cb)
+        if not f.c:
+            self.failures.append("fmi3InstantiateModelExchange returned NULL with the model's own token")
+            return False
+        if self.rng.random() < 0.9:
+            self.me_setup()
+            self.check_messages()
+        return True
+
+
 # ---------------------------------------------------------------------------------------------
 # Driver: one process per case
 # ---------------------------------------------------------------------------------------------
 
-def run_case(seed: int, model: str, steps: int, fmu_dir: Path, cache: Path, fmi: int = 2) -> dict:
+def run_case(seed: int, model: str, steps: int, fmu_dir: Path, cache: Path, fmi: int = 2, me: bool = False) -> dict:
     so, info = unpack(fmu_dir, cache, model, fmi)
     if fmi == 2:
         return Case2(Fmu(so, info["guid"]), info, seed, steps).run()
     # the tokens of the other FMI 3.0 models (the plant's library serves the motors too)
     info["other_tokens"] = [unpack(fmu_dir, cache, m, 3)[1]["guid"] for m in models_for(3) if m != model]
+    if me:
+        return Case3Me(Fmu3(so, info["guid"]), info, seed, steps, model).run()
     return Case3(Fmu3(so, info["guid"]), info, seed, steps).run()
 
 
-def child(args, seed: int, model: str, fmi: int, cache: Path) -> dict:
+# The kinds of case: FMI 2.0 co-simulation, FMI 3.0 co-simulation, FMI 3.0 Model Exchange.
+KINDS = {"2": (2, False), "3": (3, False), "3-ME": (3, True)}
+
+
+def child(args, seed: int, model: str, kind: str, cache: Path) -> dict:
+    fmi, me = KINDS[kind]
     cmd = [sys.executable, __file__, "--case", str(seed), model, "--fmi", str(fmi), "--steps", str(args.steps),
-           "--fmu-dir", str(args.fmu_dir), "--cache", str(cache)]
+           "--fmu-dir", str(args.fmu_dir), "--cache", str(cache)] + (["--me"] if me else [])
     t0 = time.time()
-    out = {"seed": seed, "model": model, "fmi": fmi}
+    out = {"seed": seed, "model": model, "kind": kind}
     try:
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
     except subprocess.TimeoutExpired:
@@ -783,49 +951,61 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--fmi", choices=["2", "3", "both"], default="both",
                     help="FMI version of the cases (--case: 2 or 3; default both, alternating)")
+    ap.add_argument("--me", action="store_true", help="with --case: a Model Exchange instance (FMI 3.0)")
     ap.add_argument("--fmu-dir", type=Path, default=ROOT / "target" / "fmu")
     ap.add_argument("--cache", type=Path, default=None)
     args = ap.parse_args()
     if args.case:
-        if args.fmi == "both":
-            ap.error("--case needs --fmi 2 or --fmi 3")
+        if args.fmi == "both" or (args.me and args.fmi != "3"):
+            ap.error("--case needs --fmi 2 or --fmi 3 (--me: --fmi 3)")
         cache = args.cache or Path(tempfile.mkdtemp(prefix="fivebar-fuzz-"))
-        print(json.dumps(run_case(int(args.case[0]), args.case[1], args.steps, args.fmu_dir, cache, int(args.fmi))))
+        r = run_case(int(args.case[0]), args.case[1], args.steps, args.fmu_dir, cache, int(args.fmi), args.me)
+        print(json.dumps(r))
         return 0
     versions = [2, 3] if args.fmi == "both" else [int(args.fmi)]
-    targets = [(v, m) for v in versions for m in models_for(v)]
     path = {2: lambda m: args.fmu_dir / f"{m}.fmu", 3: lambda m: args.fmu_dir / "fmi3" / f"{m}.fmu"}
-    missing = [str(path[v](m)) for v, m in targets if not path[v](m).exists()]
+    missing = [str(path[v](m)) for v in versions for m in models_for(v) if not path[v](m).exists()]
     if missing:
         print(f"[fuzz] missing {', '.join(missing)}: run scripts/build-fmus", file=sys.stderr)
         return 2
     cache = Path(tempfile.mkdtemp(prefix="fivebar-fuzz-"))
-    for v, m in targets:
-        unpack(args.fmu_dir, cache, m, v)
-    # case k: version k mod #versions, its FMUs in turn
+    # (kind, model) in turn: each version's co-simulation FMUs, and for FMI 3.0 the Model Exchange
+    # interface of the FMUs that have one; case k takes version k mod #versions, then its targets
+    # in turn.
+    per_version: dict[int, list[tuple[str, str]]] = {}
+    for v in versions:
+        per_version[v] = [(str(v), m) for m in models_for(v)]
+        if v == 3:
+            per_version[v] += [("3-ME", m) for m in models_for(3) if unpack(args.fmu_dir, cache, m, 3)[1]["model_exchange"]]
+        for _, m in per_version[v]:
+            unpack(args.fmu_dir, cache, m, v)
     jobs = []
     for k in range(args.cases):
-        v = versions[k % len(versions)]
-        ms = models_for(v)
-        jobs.append((args.seed + k, ms[(k // len(versions)) % len(ms)], v))
+        ts = per_version[versions[k % len(versions)]]
+        kind, m = ts[(k // len(versions)) % len(ts)]
+        jobs.append((args.seed + k, m, kind))
     t0 = time.time()
     with ThreadPoolExecutor(args.jobs) as ex:
         results = list(ex.map(lambda j: child(args, j[0], j[1], j[2], cache), jobs))
-    per = {(v, m): {"cases": 0, "calls": 0, "bad": 0} for v, m in targets}
+    per = {t: {"cases": 0, "calls": 0, "bad": 0} for v in versions for t in per_version[v]}
     for r in results:
-        d = per[(r["fmi"], r["model"])]
+        d = per[(r["kind"], r["model"])]
         d["cases"] += 1
         d["calls"] += r.get("calls", 0)
         d["bad"] += r["result"] != "ok"
     total_calls = sum(d["calls"] for d in per.values())
     print(f"[fuzz] {len(results)} cases, seeds {args.seed}..{args.seed + args.cases - 1}, {args.steps} calls each "
           f"({total_calls} calls), {time.time() - t0:.0f} s")
-    for (v, m), d in per.items():
-        print(f"[fuzz]   FMI {v}.0 {m:22s} {d['cases']:5d} cases {d['calls']:7d} calls {d['bad']:3d} failing")
+    label = {"2": "FMI 2.0 CS", "3": "FMI 3.0 CS", "3-ME": "FMI 3.0 ME"}
+    for (kind, m), d in per.items():
+        print(f"[fuzz]   {label[kind]} {m:22s} {d['cases']:5d} cases {d['calls']:7d} calls {d['bad']:3d} failing")
     bad = [r for r in results if r["result"] != "ok"]
     for r in bad:
-        print(f"[fuzz] {r['result'].upper()} FMI {r['fmi']}.0 {r['model']} seed {r['seed']}: {'; '.join(r['failures'][:3])}")
-        print(f"[fuzz]   reproduce: scripts/fuzz_fmus.py --case {r['seed']} {r['model']} --fmi {r['fmi']} --steps {args.steps}")
+        fmi, me = KINDS[r["kind"]]
+        print(f"[fuzz] {r['result'].upper()} {label[r['kind']]} {r['model']} seed {r['seed']}: "
+              f"{'; '.join(r['failures'][:3])}")
+        print(f"[fuzz]   reproduce: scripts/fuzz_fmus.py --case {r['seed']} {r['model']} --fmi {fmi}"
+              f"{' --me' if me else ''} --steps {args.steps}")
     return 1 if bad else 0
 
 

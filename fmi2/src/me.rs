@@ -364,9 +364,23 @@ impl<M: Model> ErasedMe for Instance<M> {
                 );
             }
         }
-        match self.with_continuous(call, false, |m, v, t| m.directional_derivative(v, t, unknowns, knowns, seed, out)) {
-            Ok(()) => Status::Ok,
-            Err(s) => s,
+        if let Err(s) =
+            self.with_continuous(call, false, |m, v, t| m.directional_derivative(v, t, unknowns, knowns, seed, out))
+        {
+            return s;
+        }
+        // A finite seed times a finite Jacobian can still overflow (a seed of 1e308, or a state
+        // so large that the Jacobian itself is not finite): never fmi3OK with inf or NaN.
+        match out.iter().position(|v| !v.is_finite()) {
+            None => Status::Ok,
+            Some(i) => self.fail(
+                Status::Error,
+                self.fname(call),
+                &format!(
+                    "sensitivity[{i}] (unknown valueReference {}) = {} is not finite at t = {} for the seed {seed:?}: the seed or the state is too large; scale the seed down",
+                    unknowns[i], out[i], self.run.time
+                ),
+            ),
         }
     }
 }

@@ -930,3 +930,49 @@ fn fmi3_a_controller_step_of_more_than_1e5_samples_warns() {
     assert_eq!(c.step(100.0, 0.8e-3), OK);
     assert!(c.problems().is_empty(), "{}", c.problems());
 }
+
+/// A Model Exchange instance (through the FMI 3.0 binding of the co-simulation tests) with the
+/// parameters that give the model continuous states: the reduced ODE for the plant, L > 0 for
+/// the motors.
+fn model_exchange3(model: &str) -> Instance3 {
+    let (c, log) = Instance3::try_model_exchange(model);
+    assert!(!c.is_null(), "{model}: {}", log.all());
+    let i = Instance3 { model: model.to_string(), api: api3(model), c, log };
+    let st = match model {
+        "ParallelRobot" => i.set_enum("formulation", 3),
+        _ => i.set_real("L", 2e-3),
+    };
+    assert_eq!(st, OK, "{}", i.log.all());
+    i
+}
+
+#[test]
+fn fmi3_directional_derivatives_that_overflow_are_errors_not_ok_with_inf() {
+    for (model, unknown, known) in [("ParallelRobot", "der(dq1)", "q1"), ("DCMotors", "der(i1)", "i1")] {
+        let i = model_exchange3(model);
+        assert_eq!(i.enter_init(0.0), OK, "{}", i.log.all());
+        let (u, k) = ([i.vr(unknown)], [i.vr(known)]);
+        let derivative = |seed: f64| {
+            let mut out = [0.0];
+            let st = unsafe {
+                (i.api.get_directional_derivative)(i.c, u.as_ptr(), 1, k.as_ptr(), 1, &seed, 1, out.as_mut_ptr(), 1)
+            };
+            (st, out[0])
+        };
+        // A finite seed: a finite, nonzero sensitivity (∂der(dq1)/∂q1: the gravity stiffness of
+        // the reduced ODE at Configuration 1; ∂der(i1)/∂i1 = -R/L).
+        let (st, d) = derivative(1.0);
+        assert_eq!(st, OK, "{model}: {}", i.log.all());
+        assert!(d.is_finite() && d != 0.0, "{model}: {d}");
+        if model == "DCMotors" {
+            assert_eq!(d, -0.64 / 2e-3);
+        }
+        // 1e308 times that overflows: refused with the reason, not fmi3OK with inf.
+        i.log.clear();
+        let (st, _) = derivative(1e308);
+        assert_fails3(&i, st, &["fmi3GetDirectionalDerivative", "sensitivity[0]", "is not finite", "scale the seed"]);
+        // The instance is still usable.
+        assert_eq!(derivative(1.0).0, OK, "{model}: {}", i.log.all());
+        no_panic3(&i);
+    }
+}
