@@ -85,7 +85,19 @@ def unpack(fmu_dir: Path, cache: Path, model: str, fmi: int = 2) -> tuple[Path, 
                           "causality": attrs.get("causality", "local"),
                           "min": float(attrs["min"]) if "min" in attrs else None,
                           "max": float(attrs["max"]) if "max" in attrs else None})
-    return so, {"guid": guid, "variables": variables}
+    # Model Exchange: the state derivatives (ModelStructure/Derivatives, 1-based indices of the
+    # variables), the states they are the derivatives of, the number of event indicators.
+    der_idx = [int(k) for k in re.findall(r'<Unknown index="(\d+)"',
+                                          (re.search(r"<Derivatives>(.*?)</Derivatives>", xml, re.S) or [None, ""])[1])]
+    state_idx = [int(k) for k in re.findall(r'derivative="(\d+)"', xml)]
+    nz = re.search(r'numberOfEventIndicators="(\d+)"', xml)
+    reals = [v for v in variables if v["type"] == "Real"]
+    return so, {"guid": guid, "variables": variables, "model_exchange": "<ModelExchange" in xml,
+                "derivatives": [variables[k - 1]["vr"] for k in der_idx],
+                "states": [variables[k - 1]["vr"] for k in state_idx], "n_states": len(der_idx),
+                "n_event_indicators": int(nz.group(1)) if nz else 0,
+                "outputs": [v["vr"] for v in reals if v["causality"] == "output"],
+                "inputs": [v["vr"] for v in reals if v["causality"] == "input"]}
 
 
 def extract_binary(z: zipfile.ZipFile, cache: Path, model: str, member: str, tag: str) -> Path:
@@ -747,36 +759,27 @@ class Case3(Base):
         self.f.lib.fmi3FreeInstance(self.f.c)
 
 
-class Case3Me(Case3):
-    """One seeded FMI 3.0 call sequence on a Model Exchange instance (the FMUs whose description
-    has <ModelExchange>): the co-simulation sequence's get/set/state calls plus the solver's calls
-    (time, states, derivatives, event indicators, nominals, event mode, directional derivatives),
-    with NaN/Inf/huge and unassemblable states, wrong array lengths and value references. Also
-    checked: OK never comes with a non-finite derivative, event indicator, state or sensitivity."""
+class MeCase:
+    """The Model Exchange part of a case, for both versions (mixed into Case2Me and Case3Me, which
+    supply the calls of their version): the solver's calls (time, states, derivatives, event
+    indicators, nominals, event and continuous-time mode, directional derivatives) with NaN/Inf/
+    huge and unassemblable states, wrong array lengths and value references, NULL pointers, and
+    the co-simulation sequence's get/set/state calls. Also checked: OK never comes with a
+    non-finite derivative, event indicator, state or sensitivity."""
 
-    WEIGHTS = {**Case3.WEIGHTS, "step": 1, "recover": 3, "setTime": 6, "setStates": 8, "getDerivatives": 8,
-               "getEventIndicators": 4, "getStates": 2, "getNominals": 1, "getNumberOf": 1, "completedStep": 3,
-               "enterEventMode": 2, "updateDiscrete": 2, "enterContinuous": 4, "directional": 6}
-
+    ME_WEIGHTS = {"step": 1, "recover": 3, "setTime": 6, "setStates": 8, "getDerivatives": 8,
+                  "getEventIndicators": 4, "getStates": 2, "getNominals": 1, "getNumberOf": 1, "completedStep": 3,
+                  "enterEventMode": 2, "updateDiscrete": 2, "enterContinuous": 4, "directional": 6}
     # Parameters without which the default model has no continuous states (the plant's DAE
     # formulations are co-simulation only, the motors with L = 0 have no states): set after
-    # instantiation and after fmi3Reset, so that most sequences reach continuousTimeMode.
-    ME_SETUP = {"ParallelRobot": [("Enumeration", "formulation", 3)], "DCMotors": [("Float64", "L", 2e-3)]}
+    # instantiation and after reset, so that most sequences reach continuousTimeMode.
+    ME_SETUP = {"ParallelRobot": [("formulation", 3)], "DCMotors": [("L", 2e-3)]}
 
-    def __init__(self, fmu: Fmu3, info: dict, seed: int, steps: int, model: str = ""):
-        super().__init__(fmu, info, seed, steps)
+    def me_init(self, info: dict, model: str):
         self.n_x, self.n_z = info["n_states"], info["n_event_indicators"]
         self.x = [0.0] * self.n_x
         vr = {v["name"]: v["vr"] for v in info["variables"]}
-        self.setup = [(t, vr[n], x) for t, n, x in self.ME_SETUP.get(model, []) if n in vr]
-
-    def me_setup(self):
-        L, c = self.f.lib, self.f.c
-        for t, vr, x in self.setup:
-            if t == "Enumeration":
-                self.st("fmi3SetInt64", L.fmi3SetInt64(c, (C.c_uint * 1)(vr), 1, (C.c_int64 * 1)(x), 1))
-            else:
-                self.st("fmi3SetFloat64", L.fmi3SetFloat64(c, (C.c_uint * 1)(vr), 1, (C.c_double * 1)(x), 1))
+        self.setup = [(vr[n], x) for n, x in self.ME_SETUP.get(model, []) if n in vr]
 
     def array(self, n: int) -> tuple[C.Array, int]:
         """An output array of n doubles and the length passed: mostly n, sometimes another."""
@@ -785,29 +788,25 @@ class Case3Me(Case3):
 
     def finite_or_fail(self, function: str, status: int, values, k: int):
         if status == OK and not all(math.isfinite(values[i]) for i in range(k)):
-            self.failures.append(f"{function} returned fmi3OK with {[values[i] for i in range(k)]}")
+            self.failures.append(f"{function} returned OK with {[values[i] for i in range(k)]}")
 
-    def do(self, name: str):
-        L, c, rng, st = self.f.lib, self.f.c, self.rng, self.st
-        if name in Case3.WEIGHTS and name != "recover":
-            return super().do(name)
+    def me_do(self, name: str):
+        rng = self.rng
         self.calls += 1
         if name == "recover":
             if rng.random() < 0.5:
-                st("fmi3Reset", L.fmi3Reset(c))
+                self.me_reset()
             if rng.random() < 0.9:
                 self.me_setup()
-            if st("fmi3EnterInitializationMode", L.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0)) == OK:
+            if self.me_enter_init() == OK:
                 self.t = 0.0
-            st("fmi3ExitInitializationMode", L.fmi3ExitInitializationMode(c))
-            flags = [C.c_bool() for _ in range(5)]
-            st("fmi3UpdateDiscreteStates", L.fmi3UpdateDiscreteStates(c, *[C.byref(b) for b in flags],
-                                                                      C.byref(C.c_double())))
-            st("fmi3EnterContinuousTimeMode", L.fmi3EnterContinuousTimeMode(c))
+            self.me_exit_init()
+            self.me_update(None)
+            self.me_enter_ct()
         elif name == "setTime":
             t = rng.choice([self.t + 1e-3, self.t + 1e-3, self.t + 0.1, self.t - 1e-3, 1e9, float("nan"),
                             float("inf"), -1e308])
-            if st("fmi3SetTime", L.fmi3SetTime(c, t)) == OK:
+            if self.me_set_time(t) == OK:
                 self.t = t
         elif name == "setStates":
             r = rng.random()
@@ -819,85 +818,258 @@ class Case3Me(Case3):
             else:
                 x = [self.value(None) for _ in self.x]
             n = self.n_x if rng.random() > 0.08 else rng.choice([0, self.n_x + 1, max(self.n_x - 1, 0), 2 ** 40])
-            buf = (C.c_double * max(len(x), 1))(*x)
-            if st("fmi3SetContinuousStates", L.fmi3SetContinuousStates(c, buf, n)) == OK:
+            if self.me_vector("set", (C.c_double * max(len(x), 1))(*x), n) == OK:
                 self.x = x
         elif name in ("getDerivatives", "getEventIndicators", "getStates", "getNominals"):
-            f, n = {"getDerivatives": ("fmi3GetContinuousStateDerivatives", self.n_x),
-                    "getEventIndicators": ("fmi3GetEventIndicators", self.n_z),
-                    "getStates": ("fmi3GetContinuousStates", self.n_x),
-                    "getNominals": ("fmi3GetNominalsOfContinuousStates", self.n_x)}[name]
+            op, n = {"getDerivatives": ("der", self.n_x), "getEventIndicators": ("z", self.n_z),
+                     "getStates": ("x", self.n_x), "getNominals": ("nominal", self.n_x)}[name]
             out, k = self.array(n)
-            s = st(f, getattr(L, f)(c, out, k))
-            self.finite_or_fail(f, s, out, k)
-            if s == OK and name == "getStates":
+            s = self.me_vector(op, out, k)
+            self.finite_or_fail(self.ME_NAMES[op], s, out, k)
+            if s == OK and op == "x":
                 self.x = [out[i] for i in range(self.n_x)]
         elif name == "getNumberOf":
-            n = C.c_size_t(12345)
-            f, want = rng.choice([("fmi3GetNumberOfContinuousStates", self.n_x),
-                                  ("fmi3GetNumberOfEventIndicators", self.n_z)])
-            if st(f, getattr(L, f)(c, C.byref(n) if rng.random() > 0.05 else None)) == OK and n.value != want:
-                self.failures.append(f"{f} returned {n.value}, the description says {want}")
+            self.me_number_of()
         elif name == "completedStep":
-            a, b = C.c_bool(), C.c_bool()
-            ptrs = [C.byref(a), C.byref(b)]
-            if rng.random() < 0.05:
-                ptrs[rng.randrange(2)] = None
-            st("fmi3CompletedIntegratorStep", L.fmi3CompletedIntegratorStep(c, rng.choice([False, True]), *ptrs))
+            self.me_completed(rng.randrange(2) if rng.random() < 0.05 else None)
         elif name == "enterEventMode":
-            st("fmi3EnterEventMode", L.fmi3EnterEventMode(c))
+            self.me_enter_event()
         elif name == "updateDiscrete":
-            flags = [C.c_bool() for _ in range(5)]
-            nxt = C.c_double()
-            ptrs = [C.byref(b) for b in flags] + [C.byref(nxt)]
-            if rng.random() < 0.05:
-                ptrs[rng.randrange(6)] = None
-            st("fmi3UpdateDiscreteStates", L.fmi3UpdateDiscreteStates(c, *ptrs))
+            self.me_update(rng.randrange(6) if rng.random() < 0.05 else None)
         elif name == "enterContinuous":
-            st("fmi3EnterContinuousTimeMode", L.fmi3EnterContinuousTimeMode(c))
+            self.me_enter_ct()
         elif name == "directional":
             info = self.info
             nu, nk = rng.choice([(1, 1), (2, 2), (len(info["derivatives"]), self.n_x), (1, 3), (0, 0)])
             unk = [rng.choice(info["derivatives"] + info["outputs"]) for _ in range(nu)]
             kn = [rng.choice(info["states"] + info["inputs"]) for _ in range(nk)]
+            wrong = [9999, 2 ** 32 - 1] + [v["vr"] for v in info["variables"]]
             if rng.random() < 0.15 and nu:
-                unk[rng.randrange(nu)] = rng.choice(self.pick([], 1) + [v["vr"] for v in self.floats])
+                unk[rng.randrange(nu)] = rng.choice(wrong)
             if rng.random() < 0.15 and nk:
-                kn[rng.randrange(nk)] = rng.choice(self.pick([], 1) + [v["vr"] for v in self.floats])
+                kn[rng.randrange(nk)] = rng.choice(wrong)
             seed = [self.value(None) if rng.random() < 0.1 else rng.uniform(-1, 1) for _ in range(nk)]
-            n_u, n_k, n_s, n_o = nu, nk, nk, nu
+            n_u, n_s = nu, nk
             r = rng.random()
             if r < 0.05:
-                n_u = rng.choice([self.n_vars + 1, 2 ** 40, 2 ** 64 - 1])
+                n_u = rng.choice([len(info["variables"]) + 1, 2 ** 40, 2 ** 64 - 1])
             elif r < 0.1:
                 n_s = nk + 1
             out = (C.c_double * max(nu, 1))()
-            s = st("fmi3GetDirectionalDerivative", L.fmi3GetDirectionalDerivative(
-                c, (C.c_uint * max(nu, 1))(*unk), n_u, (C.c_uint * max(nk, 1))(*kn), n_k,
-                (C.c_double * max(nk, 1))(*seed), n_s, out, n_o))
-            self.finite_or_fail("fmi3GetDirectionalDerivative", s, out, nu)
+            s = self.me_directional((C.c_uint * max(nu, 1))(*unk), n_u, (C.c_uint * max(nk, 1))(*kn), nk,
+                                    (C.c_double * max(nk, 1))(*seed), n_s, out, nu)
+            self.finite_or_fail(self.ME_NAMES["directional"], s, out, nu)
 
     def start(self) -> bool:
         f = self.f
         if self.rng.random() < 0.2:
             self.calls += 1
             before = len(f.messages)
-            bad = f.lib.fmi3InstantiateModelExchange(b"fuzz", b"{00000000-0000-0000-0000-000000000000}", None, False,
-                                                     False, None, f._cb)
+            bad = self.me_instantiate("{00000000-0000-0000-0000-000000000000}")
             if bad:
-                self.failures.append("fmi3InstantiateModelExchange with a wrong token gave an instance")
-                f.lib.fmi3FreeInstance(bad)
+                self.failures.append(f"{self.ME_NAMES['instantiate']} with a wrong token gave an instance")
+                self.me_free(bad)
             elif len(f.messages) == before:
-                self.failures.append("fmi3InstantiateModelExchange refused a wrong token without a message")
+                self.failures.append(f"{self.ME_NAMES['instantiate']} refused a wrong token without a message")
         self.check_messages()
-        f.c = f.lib.fmi3InstantiateModelExchange(b"fuzz", f.token.encode(), None, False, False, None, f._cb)
+        f.c = self.me_instantiate(f.guid if hasattr(f, "guid") else f.token)
         if not f.c:
-            self.failures.append("fmi3InstantiateModelExchange returned NULL with the model's own token")
+            self.failures.append(f"{self.ME_NAMES['instantiate']} (Model Exchange) returned NULL with the model's own token")
             return False
         if self.rng.random() < 0.9:
             self.me_setup()
             self.check_messages()
         return True
+
+
+class Case3Me(MeCase, Case3):
+    """One seeded FMI 3.0 call sequence on a Model Exchange instance (the FMUs whose description
+    has <ModelExchange>)."""
+
+    WEIGHTS = {**Case3.WEIGHTS, **MeCase.ME_WEIGHTS}
+    ME_NAMES = {"set": "fmi3SetContinuousStates", "der": "fmi3GetContinuousStateDerivatives",
+                "z": "fmi3GetEventIndicators", "x": "fmi3GetContinuousStates",
+                "nominal": "fmi3GetNominalsOfContinuousStates", "directional": "fmi3GetDirectionalDerivative",
+                "instantiate": "fmi3InstantiateModelExchange"}
+
+    def __init__(self, fmu: Fmu3, info: dict, seed: int, steps: int, model: str = ""):
+        super().__init__(fmu, info, seed, steps)
+        self.me_init(info, model)
+
+    def do(self, name: str):
+        if name in Case3.WEIGHTS and name != "recover":
+            return super().do(name)
+        return self.me_do(name)
+
+    # -- the calls of FMI 3.0 --------------------------------------------------------------------
+    def me_instantiate(self, token: str):
+        return self.f.lib.fmi3InstantiateModelExchange(b"fuzz", token.encode(), None, False, False, None, self.f._cb)
+
+    def me_free(self, c):
+        self.f.lib.fmi3FreeInstance(c)
+
+    def me_setup(self):
+        L, c = self.f.lib, self.f.c
+        for vr, x in self.setup:
+            if isinstance(x, int):
+                self.st("fmi3SetInt64", L.fmi3SetInt64(c, (C.c_uint * 1)(vr), 1, (C.c_int64 * 1)(x), 1))
+            else:
+                self.st("fmi3SetFloat64", L.fmi3SetFloat64(c, (C.c_uint * 1)(vr), 1, (C.c_double * 1)(x), 1))
+
+    def me_reset(self):
+        return self.st("fmi3Reset", self.f.lib.fmi3Reset(self.f.c))
+
+    def me_enter_init(self):
+        return self.st("fmi3EnterInitializationMode",
+                       self.f.lib.fmi3EnterInitializationMode(self.f.c, False, 0.0, 0.0, False, 0.0))
+
+    def me_exit_init(self):
+        return self.st("fmi3ExitInitializationMode", self.f.lib.fmi3ExitInitializationMode(self.f.c))
+
+    def me_enter_ct(self):
+        return self.st("fmi3EnterContinuousTimeMode", self.f.lib.fmi3EnterContinuousTimeMode(self.f.c))
+
+    def me_enter_event(self):
+        return self.st("fmi3EnterEventMode", self.f.lib.fmi3EnterEventMode(self.f.c))
+
+    def me_set_time(self, t: float):
+        return self.st("fmi3SetTime", self.f.lib.fmi3SetTime(self.f.c, t))
+
+    def me_vector(self, op: str, arr, n: int):
+        f = self.ME_NAMES[op]
+        return self.st(f, getattr(self.f.lib, f)(self.f.c, arr, n))
+
+    def me_number_of(self):
+        n = C.c_size_t(12345)
+        f, want = self.rng.choice([("fmi3GetNumberOfContinuousStates", self.n_x),
+                                   ("fmi3GetNumberOfEventIndicators", self.n_z)])
+        ptr = C.byref(n) if self.rng.random() > 0.05 else None
+        if self.st(f, getattr(self.f.lib, f)(self.f.c, ptr)) == OK and n.value != want:
+            self.failures.append(f"{f} returned {n.value}, the description says {want}")
+
+    def me_completed(self, null: int | None):
+        a, b = C.c_bool(), C.c_bool()
+        ptrs = [C.byref(a), C.byref(b)]
+        if null is not None:
+            ptrs[null] = None
+        return self.st("fmi3CompletedIntegratorStep",
+                       self.f.lib.fmi3CompletedIntegratorStep(self.f.c, self.rng.choice([False, True]), *ptrs))
+
+    def me_update(self, null: int | None):
+        flags = [C.c_bool() for _ in range(5)]
+        ptrs = [C.byref(b) for b in flags] + [C.byref(C.c_double())]
+        if null is not None:
+            ptrs[null] = None
+        return self.st("fmi3UpdateDiscreteStates", self.f.lib.fmi3UpdateDiscreteStates(self.f.c, *ptrs))
+
+    def me_directional(self, unk, n_u, kn, n_k, seed, n_s, out, n_o):
+        return self.st("fmi3GetDirectionalDerivative",
+                       self.f.lib.fmi3GetDirectionalDerivative(self.f.c, unk, n_u, kn, n_k, seed, n_s, out, n_o))
+
+
+class EventInfo2(C.Structure):
+    _fields_ = [("newDiscreteStatesNeeded", C.c_int), ("terminateSimulation", C.c_int),
+                ("nominalsOfContinuousStatesChanged", C.c_int), ("valuesOfContinuousStatesChanged", C.c_int),
+                ("nextEventTimeDefined", C.c_int), ("nextEventTime", C.c_double)]
+
+
+ME_ARGTYPES2 = {
+    "fmi2SetTime": [C.c_void_p, C.c_double],
+    "fmi2SetContinuousStates": [C.c_void_p, C.POINTER(C.c_double), C.c_size_t],
+    "fmi2GetDerivatives": [C.c_void_p, C.POINTER(C.c_double), C.c_size_t],
+    "fmi2GetEventIndicators": [C.c_void_p, C.POINTER(C.c_double), C.c_size_t],
+    "fmi2GetContinuousStates": [C.c_void_p, C.POINTER(C.c_double), C.c_size_t],
+    "fmi2GetNominalsOfContinuousStates": [C.c_void_p, C.POINTER(C.c_double), C.c_size_t],
+    "fmi2CompletedIntegratorStep": [C.c_void_p, C.c_int, C.POINTER(C.c_int), C.POINTER(C.c_int)],
+    "fmi2NewDiscreteStates": [C.c_void_p, C.POINTER(EventInfo2)],
+    "fmi2EnterEventMode": [C.c_void_p],
+    "fmi2EnterContinuousTimeMode": [C.c_void_p],
+    "fmi2GetDirectionalDerivative": [C.c_void_p, C.POINTER(C.c_uint), C.c_size_t, C.POINTER(C.c_uint), C.c_size_t,
+                                     C.POINTER(C.c_double), C.POINTER(C.c_double)],
+}
+
+
+class Case2Me(MeCase, Case2):
+    """One seeded FMI 2.0 call sequence on a Model Exchange instance (fmi2Instantiate with
+    fmi2ModelExchange) of the FMUs whose description has <ModelExchange>."""
+
+    WEIGHTS = {**Case2.WEIGHTS, **MeCase.ME_WEIGHTS}
+    ME_NAMES = {"set": "fmi2SetContinuousStates", "der": "fmi2GetDerivatives", "z": "fmi2GetEventIndicators",
+                "x": "fmi2GetContinuousStates", "nominal": "fmi2GetNominalsOfContinuousStates",
+                "directional": "fmi2GetDirectionalDerivative", "instantiate": "fmi2Instantiate"}
+
+    def __init__(self, fmu: Fmu, info: dict, seed: int, steps: int, model: str = ""):
+        super().__init__(fmu, info, seed, steps)
+        self.me_init(info, model)
+        for f, args in ME_ARGTYPES2.items():
+            getattr(fmu.lib, f).argtypes = args
+
+    def do(self, name: str):
+        if name in Case2.WEIGHTS and name != "recover":
+            return super().do(name)
+        return self.me_do(name)
+
+    # -- the calls of FMI 2.0 ----------------------------------------------------------------------
+    def me_instantiate(self, guid: str):
+        return self.f.lib.fmi2Instantiate(b"fuzz", 0, guid.encode(), None, C.byref(self.f.callbacks), 0, 0)
+
+    def me_free(self, c):
+        self.f.lib.fmi2FreeInstance(c)
+
+    def me_setup(self):
+        L, c = self.f.lib, self.f.c
+        for vr, x in self.setup:
+            if isinstance(x, int):
+                self.st("fmi2SetInteger", L.fmi2SetInteger(c, (C.c_uint * 1)(vr), 1, (C.c_int * 1)(x)))
+            else:
+                self.st("fmi2SetReal", L.fmi2SetReal(c, (C.c_uint * 1)(vr), 1, (C.c_double * 1)(x)))
+
+    def me_reset(self):
+        return self.st("fmi2Reset", self.f.lib.fmi2Reset(self.f.c))
+
+    def me_enter_init(self):
+        L, c = self.f.lib, self.f.c
+        self.st("fmi2SetupExperiment", L.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0))
+        return self.st("fmi2EnterInitializationMode", L.fmi2EnterInitializationMode(c))
+
+    def me_exit_init(self):
+        return self.st("fmi2ExitInitializationMode", self.f.lib.fmi2ExitInitializationMode(self.f.c))
+
+    def me_enter_ct(self):
+        return self.st("fmi2EnterContinuousTimeMode", self.f.lib.fmi2EnterContinuousTimeMode(self.f.c))
+
+    def me_enter_event(self):
+        return self.st("fmi2EnterEventMode", self.f.lib.fmi2EnterEventMode(self.f.c))
+
+    def me_set_time(self, t: float):
+        return self.st("fmi2SetTime", self.f.lib.fmi2SetTime(self.f.c, t))
+
+    def me_vector(self, op: str, arr, n: int):
+        f = self.ME_NAMES[op]
+        return self.st(f, getattr(self.f.lib, f)(self.f.c, arr, n))
+
+    def me_number_of(self):
+        # FMI 2.0 has no such functions: the counts are in the description; read the states.
+        out, _ = self.array(self.n_x)
+        self.finite_or_fail("fmi2GetContinuousStates", self.me_vector("x", out, self.n_x), out, self.n_x)
+
+    def me_completed(self, null: int | None):
+        a, b = C.c_int(), C.c_int()
+        ptrs = [C.byref(a), C.byref(b)]
+        if null is not None:
+            ptrs[null] = None
+        return self.st("fmi2CompletedIntegratorStep",
+                       self.f.lib.fmi2CompletedIntegratorStep(self.f.c, self.rng.choice([0, 1]), *ptrs))
+
+    def me_update(self, null: int | None):
+        info = EventInfo2()
+        return self.st("fmi2NewDiscreteStates",
+                       self.f.lib.fmi2NewDiscreteStates(self.f.c, None if null is not None else C.byref(info)))
+
+    def me_directional(self, unk, n_u, kn, n_k, seed, n_s, out, n_o):
+        # fmi2GetDirectionalDerivative has no separate lengths of seed and sensitivity
+        return self.st("fmi2GetDirectionalDerivative",
+                       self.f.lib.fmi2GetDirectionalDerivative(self.f.c, unk, n_u, kn, n_k, seed, out))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -907,6 +1079,8 @@ class Case3Me(Case3):
 def run_case(seed: int, model: str, steps: int, fmu_dir: Path, cache: Path, fmi: int = 2, me: bool = False) -> dict:
     so, info = unpack(fmu_dir, cache, model, fmi)
     if fmi == 2:
+        if me:
+            return Case2Me(Fmu(so, info["guid"]), info, seed, steps, model).run()
         return Case2(Fmu(so, info["guid"]), info, seed, steps).run()
     # the tokens of the other FMI 3.0 models (the plant's library serves the motors too)
     info["other_tokens"] = [unpack(fmu_dir, cache, m, 3)[1]["guid"] for m in models_for(3) if m != model]
@@ -915,8 +1089,8 @@ def run_case(seed: int, model: str, steps: int, fmu_dir: Path, cache: Path, fmi:
     return Case3(Fmu3(so, info["guid"]), info, seed, steps).run()
 
 
-# The kinds of case: FMI 2.0 co-simulation, FMI 3.0 co-simulation, FMI 3.0 Model Exchange.
-KINDS = {"2": (2, False), "3": (3, False), "3-ME": (3, True)}
+# The kinds of case: co-simulation and Model Exchange of each version.
+KINDS = {"2": (2, False), "2-ME": (2, True), "3": (3, False), "3-ME": (3, True)}
 
 
 def child(args, seed: int, model: str, kind: str, cache: Path) -> dict:
@@ -951,13 +1125,13 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--fmi", choices=["2", "3", "both"], default="both",
                     help="FMI version of the cases (--case: 2 or 3; default both, alternating)")
-    ap.add_argument("--me", action="store_true", help="with --case: a Model Exchange instance (FMI 3.0)")
+    ap.add_argument("--me", action="store_true", help="with --case: a Model Exchange instance")
     ap.add_argument("--fmu-dir", type=Path, default=ROOT / "target" / "fmu")
     ap.add_argument("--cache", type=Path, default=None)
     args = ap.parse_args()
     if args.case:
-        if args.fmi == "both" or (args.me and args.fmi != "3"):
-            ap.error("--case needs --fmi 2 or --fmi 3 (--me: --fmi 3)")
+        if args.fmi == "both":
+            ap.error("--case needs --fmi 2 or --fmi 3")
         cache = args.cache or Path(tempfile.mkdtemp(prefix="fivebar-fuzz-"))
         r = run_case(int(args.case[0]), args.case[1], args.steps, args.fmu_dir, cache, int(args.fmi), args.me)
         print(json.dumps(r))
@@ -975,8 +1149,7 @@ def main() -> int:
     per_version: dict[int, list[tuple[str, str]]] = {}
     for v in versions:
         per_version[v] = [(str(v), m) for m in models_for(v)]
-        if v == 3:
-            per_version[v] += [("3-ME", m) for m in models_for(3) if unpack(args.fmu_dir, cache, m, 3)[1]["model_exchange"]]
+        per_version[v] += [(f"{v}-ME", m) for m in models_for(v) if unpack(args.fmu_dir, cache, m, v)[1]["model_exchange"]]
         for _, m in per_version[v]:
             unpack(args.fmu_dir, cache, m, v)
     jobs = []
@@ -996,7 +1169,7 @@ def main() -> int:
     total_calls = sum(d["calls"] for d in per.values())
     print(f"[fuzz] {len(results)} cases, seeds {args.seed}..{args.seed + args.cases - 1}, {args.steps} calls each "
           f"({total_calls} calls), {time.time() - t0:.0f} s")
-    label = {"2": "FMI 2.0 CS", "3": "FMI 3.0 CS", "3-ME": "FMI 3.0 ME"}
+    label = {"2": "FMI 2.0 CS", "2-ME": "FMI 2.0 ME", "3": "FMI 3.0 CS", "3-ME": "FMI 3.0 ME"}
     for (kind, m), d in per.items():
         print(f"[fuzz]   {label[kind]} {m:22s} {d['cases']:5d} cases {d['calls']:7d} calls {d['bad']:3d} failing")
     bad = [r for r in results if r["result"] != "ok"]

@@ -976,3 +976,36 @@ fn fmi3_directional_derivatives_that_overflow_are_errors_not_ok_with_inf() {
         no_panic3(&i);
     }
 }
+
+/// The same through fmi2GetDirectionalDerivative of an fmi2ModelExchange instance (the check is
+/// in the layer both versions share).
+#[test]
+fn fmi2_directional_derivatives_that_overflow_are_errors_not_ok_with_inf() {
+    for (model, unknown, known) in [("ParallelRobot", "der(dq1)", "q1"), ("DCMotors", "der(i1)", "i1")] {
+        let i = Instance::try_new(model, "me", guid(model), MODEL_EXCHANGE, false)
+            .unwrap_or_else(|(log, _)| panic!("{model}: {}", log.all()));
+        let st = match model {
+            "ParallelRobot" => i.set_integer("formulation", 3),
+            _ => i.set_real("L", 2e-3),
+        };
+        assert_eq!(st, OK, "{}", i.log.all());
+        assert_eq!(i.setup(0.0), OK);
+        assert_eq!(i.enter_init(), OK, "{}", i.log.all());
+        let (u, k) = ([i.vr(unknown)], [i.vr(known)]);
+        let derivative = |seed: f64| {
+            let mut out = [0.0];
+            let st = unsafe {
+                (i.api.get_directional_derivative)(i.c, u.as_ptr(), 1, k.as_ptr(), 1, &seed, out.as_mut_ptr())
+            };
+            (st, out[0])
+        };
+        let (st, d) = derivative(1.0);
+        assert_eq!(st, OK, "{model}: {}", i.log.all());
+        assert!(d.is_finite() && d != 0.0, "{model}: {d}");
+        i.log.clear();
+        let (st, _) = derivative(1e308);
+        assert_fails(&i, st, &["fmi2GetDirectionalDerivative", "sensitivity[0]", "is not finite", "scale the seed"]);
+        assert_eq!(derivative(1.0).0, OK, "{model}: {}", i.log.all());
+        no_panic(&i);
+    }
+}
