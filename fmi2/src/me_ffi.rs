@@ -133,51 +133,25 @@ pub unsafe fn update_discrete_states3(
     })
 }
 
-/// fmi2CompletedIntegratorStep / fmi3CompletedIntegratorStep; `write(enterEventMode,
-/// terminateSimulation)` stores the flags after the pointers were checked by the caller.
-pub unsafe fn completed_integrator_step(api: Api, c: *mut c_void, write: impl FnOnce(bool, bool)) -> Status {
+/// fmi2CompletedIntegratorStep (`B` = fmi2Boolean) / fmi3CompletedIntegratorStep (`B` = bool):
+/// enterEventMode and terminateSimulation.
+pub unsafe fn completed_integrator_step<B: From<bool>>(
+    api: Api,
+    c: *mut c_void,
+    enter: *mut B,
+    terminate: *mut B,
+) -> Status {
     with_me(api, c, Call::CompletedIntegratorStep, |me| {
-        let (st, enter, terminate) = me.completed_integrator_step();
+        if enter.is_null() || terminate.is_null() {
+            let f = Call::CompletedIntegratorStep.name_in(api);
+            return me.fail(Status::Error, f, "argument enterEventMode or terminateSimulation is NULL");
+        }
+        let (st, e, t) = me.completed_integrator_step();
         if st <= Status::Warning {
-            write(enter, terminate);
+            *enter = B::from(e);
+            *terminate = B::from(t);
         }
         st
-    })
-}
-
-pub unsafe fn completed_integrator_step2(
-    c: *mut c_void,
-    enter: *mut Fmi2Boolean,
-    terminate: *mut Fmi2Boolean,
-) -> Status {
-    if enter.is_null() || terminate.is_null() {
-        return with_me(Api::Fmi2, c, Call::CompletedIntegratorStep, |me| {
-            me.fail(
-                Status::Error,
-                "fmi2CompletedIntegratorStep",
-                "argument enterEventMode or terminateSimulation is NULL",
-            )
-        });
-    }
-    completed_integrator_step(Api::Fmi2, c, |e, t| {
-        *enter = e as Fmi2Boolean;
-        *terminate = t as Fmi2Boolean;
-    })
-}
-
-pub unsafe fn completed_integrator_step3(c: *mut c_void, enter: *mut bool, terminate: *mut bool) -> Status {
-    if enter.is_null() || terminate.is_null() {
-        return with_me(Api::Fmi3, c, Call::CompletedIntegratorStep, |me| {
-            me.fail(
-                Status::Error,
-                "fmi3CompletedIntegratorStep",
-                "argument enterEventMode or terminateSimulation is NULL",
-            )
-        });
-    }
-    completed_integrator_step(Api::Fmi3, c, |e, t| {
-        *enter = e;
-        *terminate = t;
     })
 }
 

@@ -11,7 +11,7 @@ use fivebar_core::plant::ode::ReducedSensitivity;
 use fivebar_core::plant::{
     validate_config, Formulation, OdeEquations, PlantConfig, PlantError, PlantSnapshot, MAX_UNKNOWNS,
 };
-use fivebar_fmi2::{ContinuousModel, EventUpdate, ModelError, Values};
+use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, ModelError, Values};
 
 use crate::robot::{torques, write_report, STATES};
 
@@ -183,15 +183,7 @@ impl ContinuousModel for ContinuousRobot {
     /// on the torques). The outputs that are identically zero or time alone on the reduced model
     /// (lambda, mu, the constraint residuals, plant_time) have zero derivatives; der(dq3),
     /// der(dq4) (which would need the derivatives of ρ̇) have none.
-    fn directional_derivative(
-        &mut self,
-        values: &Values,
-        t: f64,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), ModelError> {
+    fn directional_derivative(&mut self, values: &Values, t: f64, d: Directional) -> Result<(), ModelError> {
         self.eq.u = torques(values);
         let sens = self.eq.sensitivity(&self.x).map_err(|e| {
             ModelError::error(format!(
@@ -200,7 +192,7 @@ impl ContinuousModel for ContinuousRobot {
             ))
         })?;
         let margin_sign = sens.outputs[7].signum();
-        fivebar_fmi2::contract(crate::robot::spec(), unknowns, knowns, seed, out, |un, kn| {
+        fivebar_fmi2::contract(crate::robot::spec(), d, |un, kn| {
             // Column: a state (0..4) or a torque.
             let state = STATES.iter().position(|s| *s == kn);
             let input = ["tau1", "tau2"].iter().position(|s| *s == kn);
