@@ -11,8 +11,8 @@
 //! * fmi3DoStep reports eventHandlingNeeded, terminateSimulation, earlyReturn and
 //!   lastSuccessfulTime through pointers instead of fmi2GetStatus;
 //! * the logger is fmi3LogMessageCallback with the instanceEnvironment of fmi3Instantiate*;
-//! * the functions of event mode, configuration mode, clocks and Model Exchange are refused by the
-//!   state table with the reason.
+//! * the functions of configuration mode and clocks are refused by the state table with the
+//!   reason; those of Model Exchange are [`crate::me_ffi`]'s, shared with FMI 2.0.
 //!
 //! # Safety
 //! Every `unsafe fn` here has the contract of the FMI 3.0 function of the same name: pointer
@@ -180,9 +180,13 @@ pub unsafe fn refused_as(c: Fmi3Instance, call: Call, function: &str) -> Status 
     })
 }
 
-/// fmi3Get/SetXXX of a type no variable of these FMUs has.
+/// fmi3Get/SetXXX of a type no variable of these FMUs has. The count is checked first, as in
+/// every get and set: a slice of more elements than fit the address space is undefined behaviour.
 pub unsafe fn no_such_type(c: Fmi3Instance, call: Call, function: &str, ty: &str, vr: *const u32, n: usize) -> Status {
     with(c, call, |inst| {
+        if let Err(s) = inst.check_len(function, ("nValueReferences", None), n, inst.spec().info.variables.len() + 1) {
+            return s;
+        }
         let Some(vr) = slice(vr, n) else { return null_arg(inst, function, "valueReferences") };
         match vr.first() {
             None => Status::Ok,
