@@ -100,15 +100,9 @@ fn friction_dissipates_exactly_its_work() {
     }
 }
 
-/// From q̇ = (2, -1.5) rad/s without gravity the Coulomb (and Stribeck) torques stop the robot;
-/// the regularised law then leaves an exponential decay of time constant D/(F_c/ω_s) (a few
-/// ms), which no solver needs to resolve by chattering. After rest (t ≥ 1 s) every
-/// communication step of the ODE takes one Runge-Kutta step (the at-rest system is linear with
-/// |h λ| = 0.8 ms · (F_c/ω_s) / D ≈ 0.05, deep in the stability region of DP5), and IDA takes
-/// as many steps in the last second as in the second (a chattering solver would take more the
-/// longer it stays at rest, with error-test failures).
-#[test]
-fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
+/// Coulomb and Stribeck friction on all joints (breakaway 0.4 N·m on joints 1, 2, 0.07 N·m on
+/// 3, 4) and the robot without gravity.
+fn stopping_friction() -> (Friction, RobotParams) {
     let fr = Friction {
         coulomb: [0.3, 0.3, 0.05, 0.05],
         viscous: [0.0; 4],
@@ -118,6 +112,20 @@ fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
     };
     let mut params = RobotParams::thesis();
     params.g = 0.0;
+    (fr, params)
+}
+
+/// From q̇ = (2, -1.5) rad/s without gravity the Coulomb (and Stribeck) torques stop the robot;
+/// the regularised law then leaves an exponential decay of time constant D/(F_c/ω_s) (a few
+/// ms), which no solver needs to resolve by chattering. After rest (t ≥ 1 s) every
+/// communication step of the ODE takes one Runge-Kutta step (the at-rest system is linear,
+/// q̈ = -D⁻¹ ρᵀ diag((F_c+F_s)/ω_s) ρ q̇, whose largest eigenvalue at Configuration 1 is
+/// 1330 1/s: |h λ| = 1.1, inside DP5's stability interval of about 3.3), and IDA takes as many
+/// steps in the last second as in the second (a chattering solver would take more the longer it
+/// stays at rest, with error-test failures).
+#[test]
+fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
+    let (fr, params) = stopping_friction();
     let drive = DriveTrain { friction: fr, ..DriveTrain::default() };
     let (h, n) = (0.8e-3, 3750); // 3 s
     let per_s = 1250;
@@ -148,15 +156,7 @@ fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
 /// and take one step per communication step in between.
 #[test]
 fn coming_to_rest_with_gear_play_does_not_chatter() {
-    let fr = Friction {
-        coulomb: [0.3, 0.3, 0.05, 0.05],
-        viscous: [0.0; 4],
-        stribeck: [0.1, 0.1, 0.02, 0.02],
-        stribeck_velocity: 0.1,
-        velocity_scale: 0.01,
-    };
-    let mut params = RobotParams::thesis();
-    params.g = 0.0;
+    let (fr, params) = stopping_friction();
     let drive = DriveTrain { friction: fr, gear: gear(5.0) };
     let (h, n) = (0.8e-3, 5000); // 4 s
     let per_s = 1250;
