@@ -51,6 +51,11 @@ const TAU_INITIAL: &[&str] = &[
     "v_plus{i}",
     "v_minus{i}",
 ];
+/// The knowns tau{i} and i{i} depend on: the inputs (co-simulation, and (5.2) for L = 0) and,
+/// for Model Exchange, the state i{i} (tau = G Kt i - friction(w)). One ModelStructure serves
+/// both interfaces and the Model Exchange knowns include the continuous states (FMI 2.0 section
+/// 2.2.8, FMI 3.0 section 2.4.8), so the list is the union.
+const OUTPUT_DEPS: &[&str] = &["i{i}", "Va{i}", "w{i}"];
 const OUTPUT_MODES: &[(i32, MotorOutputMode, &str)] = &[
     (1, MotorOutputMode::Direct, "direct: from the inputs Va, w present at the communication point (direct feedthrough; eq. (5.2) for L = 0)"),
     (2, MotorOutputMode::State, "state: the armature current at the communication point (no direct feedthrough; for L = 0 the (5.2) current of the inputs held over the previous step)"),
@@ -63,8 +68,8 @@ fn declare() -> Decl {
     let mut d: Decl = Declaration::new(MotorConfig::default(), MotorInputs::default());
     d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V").range(-1e9, 1e9);
     d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s").range(-1e3, 1e3);
-    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(&["Va{i}", "w{i}"]).initial_depends_on(TAU_INITIAL);
-    d.output("i{i}", 2, "Armature current of motor {i} (for L > 0: the mean over the next output_step)", |y, i| y.i[i]).unit("A").depends_on(&["Va{i}", "w{i}"]).initial_depends_on(I_INITIAL);
+    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).initial_depends_on(TAU_INITIAL);
+    d.output("i{i}", 2, "Armature current of motor {i} (for L > 0: the mean over the next output_step)", |y, i| y.i[i]).unit("A").depends_on(OUTPUT_DEPS).initial_depends_on(I_INITIAL);
     d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").range(0.0, 1e4);
     d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").range(0.0, 10.0);
     d.param("Ke", 1, "Back-EMF constant (section 5.1)", |c, _| &mut c.constants.ke).unit("V/(rad/s)").range(0.0, 10.0);

@@ -63,23 +63,30 @@ type Decl = Declaration<RobotStart, Torques, RobotReport>;
 /// and the inputs their derivatives depend on.
 pub const STATES: [&str; 4] = ["q1", "q2", "dq1", "dq2"];
 const DERIVATIVE_DEPS: &[&str] = &["q1", "q2", "dq1", "dq2", "tau1", "tau2"];
+/// The states the position-level outputs are functions of (sigma(q1, q2), eq. 2.10).
+///
+/// The `dependencies` of an output list the knowns it depends on, and for Model Exchange the
+/// knowns are the inputs and the continuous states (FMI 2.0 section 2.2.8, FMI 3.0 section
+/// 2.4.8); one ModelStructure serves both interfaces, so every output names the states it is a
+/// function of (itself, for a state) and no input: none is direct feedthrough.
+const ANGLES: &[&str] = &["q1", "q2"];
 
 #[rustfmt::skip]
 fn declare() -> Decl {
     let start = RobotStart { plant: PlantConfig::default(), q0: Vec2::new(FRAC_PI_2, FRAC_PI_2), qd0: Vec2::zeros() };
     let mut d: Decl = Declaration::new(start, Torques::default());
     d.input("tau{i}", 2, "Joint torque of motor {i} on link {i}, held over the step (N.m)", |u, i| &mut u.tau[i]).unit("N.m").range(-1e9, 1e9);
-    d.output("q{i}", 2, "Angle of link {i} from the x axis; its start value is the initial angle (Configuration 1: pi/2)", |y, i| y.q[i]).exact(|c, i| &mut c.q0[i]).unit("rad").range(-1e3, 1e3).depends_on(&[]);
-    d.output("q3", 1, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[2]).unit("rad").depends_on(&[]).initial_depends_on(GEOMETRY);
-    d.output("q4", 1, "Angle of link 4 relative to link 2 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[3]).unit("rad").depends_on(&[]).initial_depends_on(GEOMETRY);
-    d.output("dq{i}", 2, "Angular velocity of link {i}; its start value is the initial rate", |y, i| y.qd[i]).exact(|c, i| &mut c.qd0[i]).unit("rad/s").range(-1e3, 1e3).depends_on(&[]);
-    d.output("dq3", 1, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)", |y, _| y.qd[2]).unit("rad/s").depends_on(&[]).initial_depends_on(VELOCITY);
-    d.output("dq4", 1, "Relative angular velocity of link 4 (initially rho * dq, eq. 2.14)", |y, _| y.qd[3]).unit("rad/s").depends_on(&[]).initial_depends_on(VELOCITY);
-    d.output("x", 1, "End-effector x (tip of link 3; base joints at (-c/2, 0) and (c/2, 0))", |y, _| y.ee[0]).unit("m").depends_on(&[]).initial_depends_on(GEOMETRY);
-    d.output("y", 1, "End-effector y (up, against gravity)", |y, _| y.ee[1]).unit("m").depends_on(&[]).initial_depends_on(GEOMETRY);
-    d.output("phi_norm", 1, "Constraint residual |phi(q')| of the loop-closure equations (2.6)", |y, _| y.phi_norm).unit("m").depends_on(&[]).initial_depends_on(GEOMETRY);
-    d.output("energy", 1, "Mechanical energy T + V", |y, _| y.energy).unit("J").depends_on(&[]);
-    d.output("singularity", 1, "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)", |y, _| y.singularity).unit("1").depends_on(&[]).initial_depends_on(GEOMETRY);
+    d.output("q{i}", 2, "Angle of link {i} from the x axis; its start value is the initial angle (Configuration 1: pi/2)", |y, i| y.q[i]).exact(|c, i| &mut c.q0[i]).unit("rad").range(-1e3, 1e3).depends_on(&["q{i}"]);
+    d.output("q3", 1, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[2]).unit("rad").depends_on(ANGLES).initial_depends_on(GEOMETRY);
+    d.output("q4", 1, "Angle of link 4 relative to link 2 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[3]).unit("rad").depends_on(ANGLES).initial_depends_on(GEOMETRY);
+    d.output("dq{i}", 2, "Angular velocity of link {i}; its start value is the initial rate", |y, i| y.qd[i]).exact(|c, i| &mut c.qd0[i]).unit("rad/s").range(-1e3, 1e3).depends_on(&["dq{i}"]);
+    d.output("dq3", 1, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)", |y, _| y.qd[2]).unit("rad/s").depends_on(&STATES).initial_depends_on(VELOCITY);
+    d.output("dq4", 1, "Relative angular velocity of link 4 (initially rho * dq, eq. 2.14)", |y, _| y.qd[3]).unit("rad/s").depends_on(&STATES).initial_depends_on(VELOCITY);
+    d.output("x", 1, "End-effector x (tip of link 3; base joints at (-c/2, 0) and (c/2, 0))", |y, _| y.ee[0]).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
+    d.output("y", 1, "End-effector y (up, against gravity)", |y, _| y.ee[1]).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
+    d.output("phi_norm", 1, "Constraint residual |phi(q')| of the loop-closure equations (2.6)", |y, _| y.phi_norm).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
+    d.output("energy", 1, "Mechanical energy T + V", |y, _| y.energy).unit("J").depends_on(&STATES);
+    d.output("singularity", 1, "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)", |y, _| y.singularity).unit("1").depends_on(ANGLES).initial_depends_on(GEOMETRY);
     d.param("m{i}", 4, "Mass of link {i} (Table 2-1)", |c, i| &mut c.plant.params.m[i]).unit("kg").range(0.0, 100.0);
     d.param("a{i}", 4, "Length of link {i} (Table 2-1)", |c, i| &mut c.plant.params.a[i]).unit("m").range(0.0, 10.0);
     d.param("l{i}", 4, "Distance from the lower joint of link {i} to its centre of mass (Table 2-1)", |c, i| &mut c.plant.params.l[i]).unit("m").range(0.0, 10.0);
@@ -111,8 +118,8 @@ fn declare() -> Decl {
     d.param("gear_stiffness", 1, "Tooth contact stiffness of the gears outside the play (used when a backlash is > 0)", |c, _| &mut c.plant.drive.gear.stiffness).unit("N.m/rad").range(0.0, 1e7);
     d.param("gear_damping", 1, "Tooth contact damping of the gears (never pulls at separation; used when a backlash is > 0)", |c, _| &mut c.plant.drive.gear.damping).unit("N.m.s/rad").range(0.0, 1e5);
     d.param("motor_inertia{i}", 2, "Motor-side inertia of drive {i} reflected to the link side, G^2 J_rotor (used when a backlash is > 0)", |c, i| &mut c.plant.drive.gear.motor_inertia[i]).unit("kg.m2").range(0.0, 100.0);
-    d.output("motor_angle{i}", 2, "Motor-side angle of drive {i} at the link side, what a motor-shaft encoder measures (the link angle q{i} without backlash)", |y, i| y.motor_q[i]).unit("rad").depends_on(&[]).initial_depends_on(&["q{i}"]);
-    d.output("motor_rate{i}", 2, "Motor-side angular velocity of drive {i} at the link side, the rate of the back EMF (5.2) (dq{i} without backlash)", |y, i| y.motor_qd[i]).unit("rad/s").depends_on(&[]).initial_depends_on(&["dq{i}"]);
+    d.output("motor_angle{i}", 2, "Motor-side angle of drive {i} at the link side, what a motor-shaft encoder measures (the link angle q{i} without backlash)", |y, i| y.motor_q[i]).unit("rad").depends_on(&["q{i}"]).initial_depends_on(&["q{i}"]);
+    d.output("motor_rate{i}", 2, "Motor-side angular velocity of drive {i} at the link side, the rate of the back EMF (5.2) (dq{i} without backlash)", |y, i| y.motor_qd[i]).unit("rad/s").depends_on(&["dq{i}"]).initial_depends_on(&["dq{i}"]);
     d.local("singularity_margin", 1, "|sin(q1+q3-q2-q4)| - singularity_threshold: the event indicator of Model Exchange (the reduced ODE stops where it reaches 0)", |y, _| y.margin).unit("1");
     d
 }

@@ -612,6 +612,25 @@ impl ModelInfo {
                 }
             }
         }
+        // The knowns of ModelStructure Outputs and Derivatives: inputs, the continuous states
+        // (Model Exchange) and the independent variable (FMI 2.0 section 2.2.8, FMI 3.0 section
+        // 2.4.8); a parameter or another output is no known there.
+        let states = self.model_exchange.iter().flat_map(|me| &me.states).collect::<Vec<_>>();
+        for v in &self.variables {
+            for d in v.depends_on.iter().flatten() {
+                let known = self.by_name(d).is_some_and(|k| {
+                    matches!(k.causality, Causality::Input | Causality::Independent) || states.contains(&d)
+                });
+                if !known {
+                    return Err(format!(
+                        "{}: dependency on {d}, which is neither an input nor a Model Exchange state \
+                         (the knowns of ModelStructure Outputs and Derivatives); move it to \
+                         initial_depends_on or declare {d} a state",
+                        v.name
+                    ));
+                }
+            }
+        }
         Ok(())
     }
 
@@ -940,6 +959,11 @@ mod tests {
         let mut f = info();
         f.variables[3].depends_on = Some(vec!["nothing".into()]);
         assert!(f.check().unwrap_err().contains("nothing"));
+        // A parameter is a known of InitialUnknowns only, not of Outputs (FMI 2.0 section 2.2.8).
+        let mut g = info();
+        g.variables[3].depends_on = Some(vec!["k".into()]);
+        let e = g.check().unwrap_err();
+        assert!(e.contains("y: dependency on k") && e.contains("neither an input"), "{e}");
     }
 
     #[test]

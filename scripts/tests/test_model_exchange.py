@@ -381,3 +381,92 @@ def test_dae_formulations_and_motors_without_inductance_are_refused_in_model_exc
     assert np.abs(res["i1"][after] - exact).max() < 1e-6 * i_inf
     assert np.abs(res["tau1"][after] - G * KT * res["i1"][after]).max() < 1e-9
     assert res["i1"][after][-1] > 0.999 * i_inf
+
+
+def detected_dependencies(fmu, version, md, vr, unknowns, x0, inputs):
+    """For each unknown, the knowns (states, inputs) whose central difference moves it.
+
+    An unknown moves when |f(k + h) - f(k - h)| exceeds 1e-9 of its magnitude (at least 1e-12):
+    far above the rounding of a function the known does not enter."""
+    nx = md.numberOfContinuousStates
+    get_dx = fmu.getContinuousStateDerivatives if version == 3 else fmu.getDerivatives
+    set_real = fmu.setReal if version == 2 else fmu.setFloat64
+    get_real = fmu.getReal if version == 2 else fmu.getFloat64
+    states = [d.variable.derivative.name for d in md.derivatives]
+    ders = [d.variable.name for d in md.derivatives]
+
+    def evaluate(x, u):
+        fmu.setContinuousStates((c_double * nx)(*x), nx)
+        set_real([vr[k] for k in u], list(u.values()))
+        buf = (c_double * nx)()
+        get_dx(buf, nx)
+        vals = dict(zip(ders, list(buf)))
+        others = [n for n in unknowns if n not in vals]
+        vals.update(dict(zip(others, get_real([vr[n] for n in others]))))
+        return np.array([vals[n] for n in unknowns])
+
+    base = evaluate(x0, inputs)
+    found = {n: set() for n in unknowns}
+    for known in states + list(inputs):
+        moved = []
+        for sign in (1.0, -1.0):
+            x, u = list(x0), dict(inputs)
+            if known in states:
+                i = states.index(known)
+                x[i] += sign * 1e-6 * max(1.0, abs(x[i]))
+            else:
+                u[known] += sign * 1e-6 * max(1.0, abs(u[known]))
+            moved.append(evaluate(x, u))
+        diff = np.abs(moved[0] - moved[1])
+        for n, d, b in zip(unknowns, diff, base):
+            if d > max(1e-9 * abs(b), 1e-12):
+                found[n].add(known)
+    evaluate(x0, inputs)
+    return found
+
+
+def declared_dependencies(md):
+    out = {}
+    for u in list(md.outputs) + list(md.derivatives):
+        assert u.dependencies is not None, f"{u.variable.name} declares no dependencies"
+        out[u.variable.name] = {d.name for d in u.dependencies}
+    return out
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_model_structure_lists_the_states_and_inputs_the_outputs_depend_on(version):
+    """The Outputs and Derivatives dependencies of ModelStructure name every known that moves the
+    unknown under Model Exchange. The knowns of Model Exchange include the continuous states (FMI
+    2.0 section 2.2.8, FMI 3.0 section 2.4.8), and a known that is not listed has an identically
+    zero partial derivative: an output that is a function of the states must list them. For the
+    plant the lists are exact (phi_norm, the loop-closure residual of sigma(q1, q2), is zero up
+    to rounding at every state and moves with nothing); for the motors they are the union over
+    the interfaces (tau, i depend on Va directly in co-simulation and for L = 0, on the state i
+    in Model Exchange)."""
+    fmu, md, vr = me_instance("ParallelRobot", version)
+    set_enum(fmu, version, vr["formulation"], 3)
+    to_ct(fmu, version)
+    declared = declared_dependencies(md)
+    found = detected_dependencies(fmu, version, md, vr, list(declared), [1.7, 1.45, 0.6, -0.9],
+                                  {"tau1": 0.7, "tau2": -0.4})
+    fmu.terminate()
+    fmu.freeInstance()
+    for n in declared:
+        assert found[n] <= declared[n], (n, found[n], declared[n])
+        if n != "phi_norm":
+            assert found[n] == declared[n], (n, found[n], declared[n])
+    assert declared["q3"] == {"q1", "q2"} and declared["energy"] == {"q1", "q2", "dq1", "dq2"}
+
+    fmu, md, vr = me_instance("DCMotors", version)
+    (fmu.setReal if version == 2 else fmu.setFloat64)([vr["L"], vr["b1"], vr["Fc2"], vr["w_c"]], [2e-3, 0.05, 0.2, 0.5])
+    to_ct(fmu, version)
+    declared = declared_dependencies(md)
+    found = detected_dependencies(fmu, version, md, vr, list(declared), [1.5, -2.0],
+                                  {"Va1": 4.0, "Va2": -3.0, "w1": 0.3, "w2": -0.2})
+    fmu.terminate()
+    fmu.freeInstance()
+    for n in declared:
+        assert found[n] <= declared[n], (n, found[n], declared[n])
+    for i in (1, 2):
+        assert found[f"tau{i}"] == {f"i{i}", f"w{i}"} and found[f"i{i}"] == {f"i{i}"}
+        assert declared[f"tau{i}"] == declared[f"i{i}"] == {f"i{i}", f"Va{i}", f"w{i}"}

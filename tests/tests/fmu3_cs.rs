@@ -168,11 +168,19 @@ fn units_type_definitions_log_categories_and_model_structure_are_declared() {
         assert!(xml.contains(s), "ParallelRobot FMI 3.0 description lacks {s}");
     }
     // Every output is an <Output>, q3 (calculated) an InitialUnknown with its geometry
-    // dependencies as value references, q1 (exact start value) none.
+    // dependencies as value references, q1 (exact start value) none. The Output dependencies are
+    // the knowns of Model Exchange, which include the continuous states (FMI 3.0 section 2.4.8:
+    // "Knowns ... in Event Mode and Continuous-Time Mode (ME) and at communication points (CS
+    // and SE) for Output and ContinuousStateDerivative elements are: inputs, continuous states
+    // ...", and a known not listed has an identically zero partial derivative): the state q1 is
+    // its own dependency, q3 = sigma(q1, q2) (2.10) depends on q1 and q2.
     let ms = &xml[xml.find("<ModelStructure>").unwrap()..];
     let q1 = vr3("ParallelRobot", "q1");
+    let q2 = vr3("ParallelRobot", "q2");
     let q3 = vr3("ParallelRobot", "q3");
-    assert!(ms.contains(&format!("<Output valueReference=\"{q1}\" dependencies=\"\"/>")));
+    assert!(ms.contains(&format!("<Output valueReference=\"{q1}\" dependencies=\"{q1}\"/>")), "{ms}");
+    let (lo, hi) = (q1.min(q2), q1.max(q2));
+    assert!(ms.contains(&format!("<Output valueReference=\"{q3}\" dependencies=\"{lo} {hi}\"/>")), "{ms}");
     assert!(!ms.contains(&format!("<InitialUnknown valueReference=\"{q1}\"")));
     let c = vr3("ParallelRobot", "c");
     let a1 = vr3("ParallelRobot", "a1");
