@@ -42,7 +42,7 @@ use crate::physics::fast::{
     accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials,
     inertia, LinkTrig,
 };
-use crate::sundials::{DaeSystem, DenseMut, Ida, Tolerances};
+use crate::sundials::{DaeSystem, DenseMut, Ida, Integrator, Tolerances};
 
 use super::block_lu::{GglBlockLu, GglGearLu, Index1BlockLu, Index1GearLu};
 use super::{
@@ -639,12 +639,7 @@ impl Plant for DaePlant {
             yp0[..n].copy_from_slice(yp);
         }
         let h0 = self.initial_step(h);
-        let result = (|| {
-            self.ida.reinit(self.t)?;
-            self.ida.set_stop_time(t1)?;
-            self.ida.set_init_step(h0)?;
-            self.ida.solve(t1)
-        })();
+        let result = self.ida.restart_to(self.t, t1, h0);
         let c = self.ida.counters();
         self.last = SolverStats::from(c);
         self.stats.accumulate(&self.last);

@@ -27,7 +27,7 @@ use crate::physics::kinematics::Geometry;
 use crate::physics::{DriveTrain, Friction, Gear, KinematicsError, RobotParams, Theta, Vec2, Vec4};
 
 use crate::physics::fast::{self, LinkTrig};
-use crate::sundials::{Erk, ErkTable, OdeSystem, SolverError, ARK_ROOT_RETURN};
+use crate::sundials::{Erk, ErkTable, Integrator, OdeSystem, SolverError, ARK_ROOT_RETURN};
 
 use super::dae::ANGLE_SCALE;
 use super::{
@@ -513,12 +513,7 @@ impl Plant for OdePlant {
             eq.full_derivative(&x0[..n])?
         };
         self.xdot = xdot;
-        let result = (|| {
-            self.erk.reinit(self.t)?;
-            self.erk.set_stop_time(t1)?;
-            self.erk.set_init_step(h)?;
-            self.erk.solve(t1)
-        })();
+        let result = self.erk.restart_to(self.t, t1, h);
         let c = self.erk.counters();
         self.last = SolverStats::from(c);
         self.stats.accumulate(&self.last);

@@ -9,7 +9,7 @@ use std::ffi::{c_int, c_long, c_void};
 
 use sundials_sys as sys;
 
-use super::callbacks::{deref_to_core, ode_ewt, ode_rhs, ode_root, Counters, OdeSystem, SolverCore};
+use super::callbacks::{deref_to_core, ode_ewt, ode_rhs, ode_root, Counters, Integrator, OdeSystem, SolverCore};
 use super::context::{Context, NVector};
 use super::flags::{check_flag, null_error, solver_error, SolverError};
 
@@ -146,9 +146,26 @@ impl<S: OdeSystem> Erk<S> {
         self.core.y_and_system()
     }
 
+    pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), SolverError> {
+        // SAFETY: valid memory.
+        unsafe { check_ark("ARKodeSetMaxNumSteps", ARKodeSetMaxNumSteps(self.core.mem, n as c_long), f64::NAN)? };
+        Ok(())
+    }
+
+    /// Which roots were found by the last ARK_ROOT_RETURN (entries ±1 for found, 0 otherwise).
+    pub fn roots_found(&mut self) -> &[c_int] {
+        if !self.roots_found.is_empty() {
+            // SAFETY: the array has num_roots entries.
+            unsafe { ARKodeGetRootInfo(self.core.mem, self.roots_found.as_mut_ptr()) };
+        }
+        &self.roots_found
+    }
+}
+
+impl<S: OdeSystem> Integrator for Erk<S> {
     /// ERKStepReInit at (t0, y) taken from the plant's vector: forgets the step-size history and
     /// the counters (the stepper has no other history); no allocation.
-    pub fn reinit(&mut self, t0: f64) -> Result<(), SolverError> {
+    fn reinit(&mut self, t0: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory and vector.
         unsafe {
             check_ark("ERKStepReInit", ERKStepReInit(self.core.mem, Some(ode_rhs::<S>), t0, self.core.y.as_raw()), t0)?
@@ -156,26 +173,20 @@ impl<S: OdeSystem> Erk<S> {
         Ok(())
     }
 
-    pub fn set_stop_time(&mut self, tstop: f64) -> Result<(), SolverError> {
+    fn set_stop_time(&mut self, tstop: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory.
         unsafe { check_ark("ARKodeSetStopTime", ARKodeSetStopTime(self.core.mem, tstop), tstop)? };
         Ok(())
     }
 
-    pub fn set_init_step(&mut self, h0: f64) -> Result<(), SolverError> {
+    fn set_init_step(&mut self, h0: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory.
         unsafe { check_ark("ARKodeSetInitStep", ARKodeSetInitStep(self.core.mem, h0), f64::NAN)? };
         Ok(())
     }
 
-    pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), SolverError> {
-        // SAFETY: valid memory.
-        unsafe { check_ark("ARKodeSetMaxNumSteps", ARKodeSetMaxNumSteps(self.core.mem, n as c_long), f64::NAN)? };
-        Ok(())
-    }
-
     /// ARKodeEvolve in normal mode to `tout`; returns (t reached, flag ≥ 0, e.g. [`ARK_ROOT_RETURN`]).
-    pub fn solve(&mut self, tout: f64) -> Result<(f64, i32), SolverError> {
+    fn solve(&mut self, tout: f64) -> Result<(f64, i32), SolverError> {
         let mut tret = 0.0;
         // SAFETY: valid memory; the output vector is ours.
         let flag = unsafe { ARKodeEvolve(self.core.mem, tout, self.core.y.as_raw(), &mut tret, ARK_NORMAL) };
@@ -188,17 +199,8 @@ impl<S: OdeSystem> Erk<S> {
         Ok((tret, flag))
     }
 
-    /// Which roots were found by the last ARK_ROOT_RETURN (entries ±1 for found, 0 otherwise).
-    pub fn roots_found(&mut self) -> &[c_int] {
-        if !self.roots_found.is_empty() {
-            // SAFETY: the array has num_roots entries.
-            unsafe { ARKodeGetRootInfo(self.core.mem, self.roots_found.as_mut_ptr()) };
-        }
-        &self.roots_found
-    }
-
     /// Counters since the last (re-)initialisation (no Jacobians, no nonlinear solves).
-    pub fn counters(&self) -> Counters {
+    fn counters(&self) -> Counters {
         let (mut nst, mut nfe, mut netf): (c_long, c_long, c_long) = (0, 0, 0);
         // SAFETY: valid memory; out-pointers to locals.
         unsafe {

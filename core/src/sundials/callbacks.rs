@@ -10,6 +10,7 @@ use std::rc::Rc;
 use sundials_sys as sys;
 
 use super::context::{Context, DenseMut, NVector};
+use super::flags::SolverError;
 
 /// Runs a callback body, turning a panic into the unrecoverable code -1.
 #[inline]
@@ -245,4 +246,31 @@ pub struct Counters {
     pub jac_evals: u64,
     pub error_test_failures: u64,
     pub nonlinear_failures: u64,
+}
+
+/// What IDA ([`super::Ida`]) and ARKODE's ERKStep ([`super::Erk`]) share: re-initialisation
+/// from the solver's own state vectors, the stop time, the initial step, one solve, and the
+/// counters since the last re-initialisation.
+pub trait Integrator {
+    /// Re-initialises at `t0` from the state vectors the plant has written; forgets the step-size
+    /// history and the counters.
+    fn reinit(&mut self, t0: f64) -> Result<(), SolverError>;
+    fn set_stop_time(&mut self, tstop: f64) -> Result<(), SolverError>;
+    /// Initial step of the next integration (0: the solver's own estimate).
+    fn set_init_step(&mut self, h0: f64) -> Result<(), SolverError>;
+    /// Integrates in normal mode to `tout`; returns (t reached, flag ≥ 0).
+    fn solve(&mut self, tout: f64) -> Result<(f64, i32), SolverError>;
+    /// Counters since the last (re-)initialisation.
+    fn counters(&self) -> Counters;
+
+    /// One plant step: re-initialises at `t0`, stops exactly at `t1`, starts with the step `h0`
+    /// and solves to `t1`. Returns the outcome of the first call that failed, or of the solve;
+    /// [`Integrator::counters`] then tells what this integration cost either way.
+    #[inline]
+    fn restart_to(&mut self, t0: f64, t1: f64, h0: f64) -> Result<(f64, i32), SolverError> {
+        self.reinit(t0)?;
+        self.set_stop_time(t1)?;
+        self.set_init_step(h0)?;
+        self.solve(t1)
+    }
 }

@@ -5,7 +5,7 @@ use std::ffi::{c_int, c_long};
 
 use sundials_sys as sys;
 
-use super::callbacks::{deref_to_core, ida_jac, ida_res, Counters, DaeSystem, SolverCore};
+use super::callbacks::{deref_to_core, ida_jac, ida_res, Counters, DaeSystem, Integrator, SolverCore};
 use super::context::{Context, DenseMatrix, NVector};
 use super::flags::{check_ida, check_ls, ida_flag_name, null_error, solver_error, SolverError};
 use super::linear::{DenseLinearSolver, DirectSolver};
@@ -101,8 +101,16 @@ impl<S: DaeSystem> Ida<S> {
         (y, self.yp.as_mut_slice(), sys)
     }
 
+    pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), SolverError> {
+        // SAFETY: valid memory.
+        unsafe { check_ida("IDASetMaxNumSteps", sys::IDASetMaxNumSteps(self.core.mem, n as c_long), f64::NAN)? };
+        Ok(())
+    }
+}
+
+impl<S: DaeSystem> Integrator for Ida<S> {
     /// IDAReInit at (t0, y, ẏ) taken from the plant's vectors ([`Ida::parts_mut`]).
-    pub fn reinit(&mut self, t0: f64) -> Result<(), SolverError> {
+    fn reinit(&mut self, t0: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory and vectors.
         unsafe {
             check_ida("IDAReInit", sys::IDAReInit(self.core.mem, t0, self.core.y.as_raw(), self.yp.as_raw()), t0)?
@@ -110,27 +118,21 @@ impl<S: DaeSystem> Ida<S> {
         Ok(())
     }
 
-    pub fn set_stop_time(&mut self, tstop: f64) -> Result<(), SolverError> {
+    fn set_stop_time(&mut self, tstop: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory.
         unsafe { check_ida("IDASetStopTime", sys::IDASetStopTime(self.core.mem, tstop), tstop)? };
         Ok(())
     }
 
     /// Initial step of the next integration (0: IDA's own estimate).
-    pub fn set_init_step(&mut self, h0: f64) -> Result<(), SolverError> {
+    fn set_init_step(&mut self, h0: f64) -> Result<(), SolverError> {
         // SAFETY: valid memory.
         unsafe { check_ida("IDASetInitStep", sys::IDASetInitStep(self.core.mem, h0), f64::NAN)? };
         Ok(())
     }
 
-    pub fn set_max_num_steps(&mut self, n: i64) -> Result<(), SolverError> {
-        // SAFETY: valid memory.
-        unsafe { check_ida("IDASetMaxNumSteps", sys::IDASetMaxNumSteps(self.core.mem, n as c_long), f64::NAN)? };
-        Ok(())
-    }
-
     /// IDASolve in normal mode to `tout`; returns (t reached, flag ≥ 0).
-    pub fn solve(&mut self, tout: f64) -> Result<(f64, i32), SolverError> {
+    fn solve(&mut self, tout: f64) -> Result<(f64, i32), SolverError> {
         let mut tret = 0.0;
         // SAFETY: valid memory and vectors; callbacks reach `data`, which nothing else borrows
         // during the call (we hold &mut self).
@@ -147,7 +149,7 @@ impl<S: DaeSystem> Ida<S> {
     }
 
     /// Counters since the last (re-)initialisation.
-    pub fn counters(&self) -> Counters {
+    fn counters(&self) -> Counters {
         let (mut nst, mut nre, mut nje, mut netf, mut ncfn): (c_long, c_long, c_long, c_long, c_long) = (0, 0, 0, 0, 0);
         // SAFETY: valid memory; out-pointers to locals.
         unsafe {

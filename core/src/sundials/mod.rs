@@ -25,7 +25,7 @@ pub mod ida;
 pub mod linear;
 
 pub use arkode::{ark_flag_name, Erk, ErkTable, ARK_ROOT_RETURN};
-pub use callbacks::{Counters, DaeSystem, OdeSystem, SolverCore};
+pub use callbacks::{Counters, DaeSystem, Integrator, OdeSystem, SolverCore};
 pub use context::{Context, DenseMatrix, DenseMut, NVector};
 pub use flags::{ida_flag_name, ls_flag_name, SolverError};
 pub use ida::{Ida, Tolerances};
