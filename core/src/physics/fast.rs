@@ -357,40 +357,117 @@ pub(crate) fn rho_lower(pq: &Mat2x4) -> (Mat2, Mat2) {
     (-(binv * a), binv)
 }
 
-/// q̈ = D⁻¹ (u + ρᵀQ' - C q̇ - g) of the reduced model (2.8)-(2.16) with the joint friction
-/// Q'(q̇') of (DT.1) if `friction` is given, with C q̇ = ρᵀ (C' q̇' + D' ρ̇ q̇), q̇' = ρ q̇ and
-/// ρ̇ q̇ = -B⁻¹ Φ̇_q' q̇'. Returns q̈ and q̇'.
-#[inline]
-pub(crate) fn reduced_acceleration(
-    theta: &Theta,
-    geom: &Geometry,
-    tr: &LinkTrig,
-    qd: &Vec2,
-    u: &Vec2,
-    friction: Option<&Friction>,
-) -> (Vec2, Vec4) {
-    let (_, pq) = constraints(geom, tr);
-    let (rl, binv) = rho_lower(&pq);
-    let low = rl * qd;
-    let qpd = Vec4::new(qd[0], qd[1], low[0], low[1]);
-    let acc = -(binv * (constraint_jacobian_rate(geom, tr, &qpd) * qpd));
-    let mut f = dynamics(theta, tr, &qpd, &Vec4::new(0.0, 0.0, acc[0], acc[1]));
-    if let Some(fr) = friction {
-        f -= fr.generalized_force(&qpd).0;
+/// The reduced model (2.8)-(2.16) of one robot, borrowed from its owner: the parameters Θ, the
+/// geometry and, if the robot has it, the joint friction Q'(q̇') of (DT.1). Its methods evaluate
+/// the model at one state from the shared trigonometry of q' ([`LinkTrig`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ReducedModel<'a> {
+    pub theta: &'a Theta,
+    pub geom: &'a Geometry,
+    pub friction: Option<&'a Friction>,
+}
+
+impl ReducedModel<'_> {
+    /// q̈ = D⁻¹ (u + ρᵀQ' - C q̇ - g) of the reduced model (2.8)-(2.16), with C q̇ = ρᵀ (C' q̇' +
+    /// D' ρ̇ q̇), q̇' = ρ q̇ and ρ̇ q̇ = -B⁻¹ Φ̇_q' q̇' (Q' = 0 without friction). Returns q̈ and q̇'.
+    #[inline(always)]
+    pub fn acceleration(&self, tr: &LinkTrig, qd: &Vec2, u: &Vec2) -> (Vec2, Vec4) {
+        let ReducedModel { theta, geom, friction } = *self;
+        let (_, pq) = constraints(geom, tr);
+        let (rl, binv) = rho_lower(&pq);
+        let low = rl * qd;
+        let qpd = Vec4::new(qd[0], qd[1], low[0], low[1]);
+        let acc = -(binv * (constraint_jacobian_rate(geom, tr, &qpd) * qpd));
+        let mut f = dynamics(theta, tr, &qpd, &Vec4::new(0.0, 0.0, acc[0], acc[1]));
+        if let Some(fr) = friction {
+            f -= fr.generalized_force(&qpd).0;
+        }
+        let rhs = u - Vec2::new(f[0], f[1]) - rl.transpose() * Vec2::new(f[2], f[3]);
+        let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
+        let d = rho.transpose() * inertia(theta, tr) * rho;
+        let det = d[(0, 0)] * d[(1, 1)] - d[(0, 1)] * d[(1, 0)];
+        let qdd = Vec2::new(d[(1, 1)] * rhs[0] - d[(0, 1)] * rhs[1], -d[(1, 0)] * rhs[0] + d[(0, 0)] * rhs[1]) / det;
+        (qdd, qpd)
     }
-    let rhs = u - Vec2::new(f[0], f[1]) - rl.transpose() * Vec2::new(f[2], f[3]);
-    let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
-    let d = rho.transpose() * inertia(theta, tr) * rho;
-    let det = d[(0, 0)] * d[(1, 1)] - d[(0, 1)] * d[(1, 0)];
-    let qdd = Vec2::new(d[(1, 1)] * rhs[0] - d[(0, 1)] * rhs[1], -d[(1, 0)] * rhs[0] + d[(0, 0)] * rhs[1]) / det;
-    (qdd, qpd)
+
+    /// q̈ of [`ReducedModel::acceleration`] and its exact partial derivatives with respect to q,
+    /// q̇ and u.
+    ///
+    /// q̈ is the independent part of the acceleration a = q̈' = ρ q̈ + ρ̇ q̇ of the index-1 form of
+    /// (2.1)-(2.2): with λ the constraint forces,
+    ///   E1 = D'(q') a + C'(q', v) v + g'(q') - (u, 0) - Φ_q'ᵀ λ = 0,
+    ///   E2 = Φ_q' a + Φ̇_q'(q', v) v = 0,
+    /// at q' = σ(q), v = q̇' = ρ q̇ (ρᵀ E1 = 0 is (2.8); E2 is the second derivative of φ = 0).
+    /// Implicit differentiation along a direction (δq', δv, δu) gives the same saddle-point system
+    /// for (δa, δλ),
+    ///   D' δa - Φ_q'ᵀ δλ = r1,   Φ_q' δa = r2,   with
+    ///   r1 = (δu, 0) - (∂(D'a + C'v v + g')/∂q' - ∂(Φ_q'ᵀ λ)/∂q') δq' - ∂(C'v v)/∂v δv,
+    ///   r2 = -(∂(Φ_q' a)/∂q' + ∂(Φ̇_q' v)/∂q'|_v) δq' - 2 Φ̇_q'(q', v) δv,
+    /// where δq' = ρ δq (the loop closure, differentiated: Φ_q' ∂σ/∂q = 0 with upper block I₂) and
+    /// δv = ρ̇ δq + ρ δq̇ (differentiating Φ_q' ρ = 0 and using the symmetry of the second derivatives
+    /// of φ gives ∂(ρ q̇)/∂q = -[0; B⁻¹ Φ̇_q'(q', v) ρ] = ρ̇ of (2.16)). With Φ_q' = [A B], any
+    /// solution is δa = ρ α + (0, B⁻¹ r2), and ρᵀ of the first equation gives the independent part
+    /// δq̈ = α = D⁻¹ ρᵀ (r1 - D' (0, B⁻¹ r2)), D = ρᵀ D' ρ (2.11). λ itself is B⁻ᵀ times the lower
+    /// rows of D'a + C'v v + g' - (u, 0). No finite differences: every term is an analytic partial
+    /// derivative of the fused terms above (the same ones the DAE's IDA Jacobian uses). With joint
+    /// friction Q'(v) (DT.1), E1 has -Q'(v) on its left side: it enters λ and, through the diagonal
+    /// ∂Q'/∂v, the partials by v.
+    #[inline]
+    pub fn jacobian(&self, tr: &LinkTrig, qd: &Vec2, u: &Vec2) -> ReducedJacobian {
+        let ReducedModel { theta, geom, friction } = *self;
+        let (qdd, qpd) = self.acceleration(tr, qd, u);
+        let (_, pq) = constraints(geom, tr);
+        let (rl, binv) = rho_lower(&pq);
+        let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
+        let rv = constraint_jacobian_rate(geom, tr, &qpd);
+        let rd_low = -(binv * (rv * rho));
+        let rho_dot = Mat4x2::new(0.0, 0.0, 0.0, 0.0, rd_low[(0, 0)], rd_low[(0, 1)], rd_low[(1, 0)], rd_low[(1, 1)]);
+        // a = ρ q̈ + ρ̇ q̇ and λ = B⁻ᵀ (D'a + C'v v + g' - (u, 0))_lower.
+        let a = rho * qdd + rho_dot * qd;
+        let mut f = dynamics(theta, tr, &qpd, &a);
+        let (dyn_dq, mut dyn_dv) = dynamics_partials(theta, tr, &qpd, &a);
+        if let Some(fr) = friction {
+            let (q_f, dq_f) = fr.generalized_force(&qpd);
+            f -= q_f;
+            for i in 0..4 {
+                dyn_dv[(i, i)] -= dq_f[i];
+            }
+        }
+        let lam = binv.transpose() * Vec2::new(f[2], f[3]);
+        let dp = inertia(theta, tr);
+        let e1_dq = dyn_dq - constraint_hessian(geom, tr, &lam);
+        let e2_dq = constraint_jacobian_rate(geom, tr, &a) + accel_constraint_dq(geom, tr, &qpd);
+        // Right-hand sides for the directions δq (δq' = ρ, δv = ρ̇) and δq̇ (δq' = 0, δv = ρ).
+        let r1_q = -(e1_dq * rho) - dyn_dv * rho_dot;
+        let r2_q = -(e2_dq * rho) - 2.0 * (rv * rho_dot);
+        let r1_qd = -(dyn_dv * rho);
+        let r2_qd = -2.0 * (rv * rho);
+        let d = rho.transpose() * dp * rho;
+        let det = d[(0, 0)] * d[(1, 1)] - d[(0, 1)] * d[(1, 0)];
+        let dinv = Mat2::new(d[(1, 1)], -d[(0, 1)], -d[(1, 0)], d[(0, 0)]) / det;
+        let solve = |r1: Mat4x2, r2: Mat2| -> Mat2 {
+            let p = binv * r2;
+            let dpp = dp * Mat4x2::new(0.0, 0.0, 0.0, 0.0, p[(0, 0)], p[(0, 1)], p[(1, 0)], p[(1, 1)]);
+            dinv * (rho.transpose() * (r1 - dpp))
+        };
+        ReducedJacobian {
+            qdd,
+            qpd,
+            rho,
+            rho_dot,
+            d_prime: dp,
+            dqdd_dq: solve(r1_q, r2_q),
+            dqdd_dqd: solve(r1_qd, r2_qd),
+            dqdd_du: dinv,
+        }
+    }
 }
 
 /// The reduced model (2.8)-(2.16) at one state with its exact first derivatives: the output of
-/// [`reduced_jacobian`].
+/// [`ReducedModel::jacobian`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReducedJacobian {
-    /// q̈, bit-identical to [`reduced_acceleration`].
+    /// q̈, bit-identical to [`ReducedModel::acceleration`].
     pub qdd: Vec2,
     /// q̇' = ρ q̇ (2.9).
     pub qpd: Vec4,
@@ -404,83 +481,6 @@ pub struct ReducedJacobian {
     pub dqdd_dq: Mat2,
     pub dqdd_dqd: Mat2,
     pub dqdd_du: Mat2,
-}
-
-/// q̈ of [`reduced_acceleration`] and its exact partial derivatives with respect to q, q̇ and u.
-///
-/// q̈ is the independent part of the acceleration a = q̈' = ρ q̈ + ρ̇ q̇ of the index-1 form of
-/// (2.1)-(2.2): with λ the constraint forces,
-///   E1 = D'(q') a + C'(q', v) v + g'(q') - (u, 0) - Φ_q'ᵀ λ = 0,
-///   E2 = Φ_q' a + Φ̇_q'(q', v) v = 0,
-/// at q' = σ(q), v = q̇' = ρ q̇ (ρᵀ E1 = 0 is (2.8); E2 is the second derivative of φ = 0).
-/// Implicit differentiation along a direction (δq', δv, δu) gives the same saddle-point system
-/// for (δa, δλ),
-///   D' δa - Φ_q'ᵀ δλ = r1,   Φ_q' δa = r2,   with
-///   r1 = (δu, 0) - (∂(D'a + C'v v + g')/∂q' - ∂(Φ_q'ᵀ λ)/∂q') δq' - ∂(C'v v)/∂v δv,
-///   r2 = -(∂(Φ_q' a)/∂q' + ∂(Φ̇_q' v)/∂q'|_v) δq' - 2 Φ̇_q'(q', v) δv,
-/// where δq' = ρ δq (the loop closure, differentiated: Φ_q' ∂σ/∂q = 0 with upper block I₂) and
-/// δv = ρ̇ δq + ρ δq̇ (differentiating Φ_q' ρ = 0 and using the symmetry of the second derivatives
-/// of φ gives ∂(ρ q̇)/∂q = -[0; B⁻¹ Φ̇_q'(q', v) ρ] = ρ̇ of (2.16)). With Φ_q' = [A B], any
-/// solution is δa = ρ α + (0, B⁻¹ r2), and ρᵀ of the first equation gives the independent part
-/// δq̈ = α = D⁻¹ ρᵀ (r1 - D' (0, B⁻¹ r2)), D = ρᵀ D' ρ (2.11). λ itself is B⁻ᵀ times the lower
-/// rows of D'a + C'v v + g' - (u, 0). No finite differences: every term is an analytic partial
-/// derivative of the fused terms above (the same ones the DAE's IDA Jacobian uses). With joint
-/// friction Q'(v) (DT.1), E1 has -Q'(v) on its left side: it enters λ and, through the diagonal
-/// ∂Q'/∂v, the partials by v.
-#[inline]
-pub fn reduced_jacobian(
-    theta: &Theta,
-    geom: &Geometry,
-    tr: &LinkTrig,
-    qd: &Vec2,
-    u: &Vec2,
-    friction: Option<&Friction>,
-) -> ReducedJacobian {
-    let (qdd, qpd) = reduced_acceleration(theta, geom, tr, qd, u, friction);
-    let (_, pq) = constraints(geom, tr);
-    let (rl, binv) = rho_lower(&pq);
-    let rho = Mat4x2::new(1.0, 0.0, 0.0, 1.0, rl[(0, 0)], rl[(0, 1)], rl[(1, 0)], rl[(1, 1)]);
-    let rv = constraint_jacobian_rate(geom, tr, &qpd);
-    let rd_low = -(binv * (rv * rho));
-    let rho_dot = Mat4x2::new(0.0, 0.0, 0.0, 0.0, rd_low[(0, 0)], rd_low[(0, 1)], rd_low[(1, 0)], rd_low[(1, 1)]);
-    // a = ρ q̈ + ρ̇ q̇ and λ = B⁻ᵀ (D'a + C'v v + g' - (u, 0))_lower.
-    let a = rho * qdd + rho_dot * qd;
-    let mut f = dynamics(theta, tr, &qpd, &a);
-    let (dyn_dq, mut dyn_dv) = dynamics_partials(theta, tr, &qpd, &a);
-    if let Some(fr) = friction {
-        let (q_f, dq_f) = fr.generalized_force(&qpd);
-        f -= q_f;
-        for i in 0..4 {
-            dyn_dv[(i, i)] -= dq_f[i];
-        }
-    }
-    let lam = binv.transpose() * Vec2::new(f[2], f[3]);
-    let dp = inertia(theta, tr);
-    let e1_dq = dyn_dq - constraint_hessian(geom, tr, &lam);
-    let e2_dq = constraint_jacobian_rate(geom, tr, &a) + accel_constraint_dq(geom, tr, &qpd);
-    // Right-hand sides for the directions δq (δq' = ρ, δv = ρ̇) and δq̇ (δq' = 0, δv = ρ).
-    let r1_q = -(e1_dq * rho) - dyn_dv * rho_dot;
-    let r2_q = -(e2_dq * rho) - 2.0 * (rv * rho_dot);
-    let r1_qd = -(dyn_dv * rho);
-    let r2_qd = -2.0 * (rv * rho);
-    let d = rho.transpose() * dp * rho;
-    let det = d[(0, 0)] * d[(1, 1)] - d[(0, 1)] * d[(1, 0)];
-    let dinv = Mat2::new(d[(1, 1)], -d[(0, 1)], -d[(1, 0)], d[(0, 0)]) / det;
-    let solve = |r1: Mat4x2, r2: Mat2| -> Mat2 {
-        let p = binv * r2;
-        let dpp = dp * Mat4x2::new(0.0, 0.0, 0.0, 0.0, p[(0, 0)], p[(0, 1)], p[(1, 0)], p[(1, 1)]);
-        dinv * (rho.transpose() * (r1 - dpp))
-    };
-    ReducedJacobian {
-        qdd,
-        qpd,
-        rho,
-        rho_dot,
-        d_prime: dp,
-        dqdd_dq: solve(r1_q, r2_q),
-        dqdd_dqd: solve(r1_qd, r2_qd),
-        dqdd_du: dinv,
-    }
 }
 
 /// ∂(x, y)/∂q' of the end effector along arm 1 ([`Geometry::end_effector`], (2.19)-(2.20)).

@@ -26,7 +26,7 @@ use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration}
 use crate::physics::kinematics::Geometry;
 use crate::physics::{DriveTrain, Friction, Gear, KinematicsError, RobotParams, Theta, Vec2, Vec4};
 
-use crate::physics::fast::{self, LinkTrig};
+use crate::physics::fast::{self, LinkTrig, ReducedModel};
 use crate::sundials::{Erk, ErkTable, Integrator, OdeSystem, SolverError, ARK_ROOT_RETURN};
 
 use super::dae::ANGLE_SCALE;
@@ -151,9 +151,15 @@ impl OdeEquations {
         Ok(d)
     }
 
+    /// The reduced model of these equations, borrowed for one evaluation.
+    #[inline]
+    fn model(&self) -> ReducedModel<'_> {
+        ReducedModel { theta: &self.theta, geom: &self.geom, friction: self.friction.as_ref() }
+    }
+
     fn link_derivative(&self, x: &[f64], u: &Vec2) -> Result<[f64; 4], KinematicsError> {
         let (qd, tr) = self.regular_trig(x)?;
-        let (qdd, _) = fast::reduced_acceleration(&self.theta, &self.geom, &tr, &qd, u, self.friction.as_ref());
+        let (qdd, _) = self.model().acceleration(&tr, &qd, u);
         Ok([qd[0], qd[1], qdd[0], qdd[1]])
     }
 
@@ -176,7 +182,7 @@ impl OdeEquations {
     }
 
     /// ẋ at x for the torque `self.u` with the exact Jacobians of ẋ and of the plant's outputs
-    /// (see [`ReducedSensitivity`] for the layout and [`fast::reduced_jacobian`] for the
+    /// (see [`ReducedSensitivity`] for the layout and [`ReducedModel::jacobian`] for the
     /// derivation), joint friction included. These are the link equations driven by `self.u`:
     /// with gear play the links are driven by the contact torques and the state has the four
     /// motor-side entries as well, which this does not cover. Fails where
@@ -184,7 +190,7 @@ impl OdeEquations {
     /// |sin(q1+q3-q2-q4)| = 1e-9, where the arctangent σ of the output values refuses).
     pub fn sensitivity(&self, x: &[f64]) -> Result<ReducedSensitivity, KinematicsError> {
         let (qd, tr) = self.regular_trig(x)?;
-        let j = fast::reduced_jacobian(&self.theta, &self.geom, &tr, &qd, &self.u, self.friction.as_ref());
+        let j = self.model().jacobian(&tr, &qd, &self.u);
         let mut sens = ReducedSensitivity {
             xdot: [qd[0], qd[1], j.qdd[0], j.qdd[1]],
             dxdot_dx: [[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0; 4], [0.0; 4]],
