@@ -88,18 +88,13 @@ fn declare() -> Decl {
 const DESCRIPTION: &str =
     "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)";
 
-const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
-<ul>
-<li>Torque of each motor, eq. (5.2): u_i = (G Kt / R) (Va_i - Ke G w_i), with G = 99, Kt = 0.02282 N.m/A, Ke = 0.02282 V/(rad/s), R = 0.640 Ohm (section 5.1). The driver limits |Va| to Vmax = 15 V (section 5.1).</li>
-<li>Options beyond the thesis (its future work, section 6.2), all off by default: armature inductance L (L di/dt = Va - R i - Ke G w, integrated exactly over each step), viscous and Coulomb friction, gear backlash as a voltage dead zone, the model whose exact inverse is the compensation of section 5.1.</li>
-</ul>
-<p>output_mode = 1 (the default): the outputs depend directly on the inputs (direct feedthrough): set Va and w at a communication point, then read tau. For L = 0 the model is algebraic. output_mode = 2: tau = G Kt i(t_k) - friction, the armature current of the state at the communication point t_k (integrated exactly over each step with Va and w held; for L = 0 it is the (5.2) current of the inputs of the previous step): the outputs do not depend on the inputs set at t_k, so Gauss-Seidel and Jacobi masters give the same signals (the master-independent loop of docs/control.md). The ModelStructure declares the dependencies of mode 1 (FMI 2.0 has no structural parameters); in mode 2 they are absent, which is safe.</p>
-<p>Model Exchange (needs L > 0): the continuous states are the armature currents i1, i2 with derivatives der(i1), der(i2) = (Va_eff - R i - Ke G w)/L; the outputs are those of the state at every instant, tau = G Kt i - b w - Fc tanh(w/w_c), so output_mode and output_step (communication-point conventions) do not apply. With L = 0 the model (5.2) is algebraic, has no state and its outputs are direct feedthrough of Va, w: a Model Exchange instance refuses L = 0 at initialization (use co-simulation, or L > 0).</p>";
+/// The HTML of documentation/index.html (without its final newline).
+const DOC: &str = include_str!("motors_doc.html");
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
     D.get_or_init(|| {
-        let mut h = fivebar_fmi2::header!("DCMotors", DESCRIPTION, DOC);
+        let mut h = fivebar_fmi2::header!("DCMotors", DESCRIPTION, DOC.trim_end());
         h.model_exchange = Some(ModelExchange {
             states: vec!["i1".into(), "i2".into()],
             event_indicators: Vec::new(),

@@ -4,7 +4,7 @@
 use std::f64::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
-use fivebar_core::physics::{Vec2, Vec4};
+use fivebar_core::physics::Vec2;
 use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot};
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::md::ModelExchange;
@@ -121,22 +121,13 @@ const DESCRIPTION: &str = "Planar five-bar parallel robot (2 actuated, 2 passive
                           'Adaptive Control of A Parallel Robot Via Backstepping Technique', solved by SUNDIALS IDA \
                           (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta).";
 
-const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
-<ul>
-<li>Link parameters: Table 2-1; base distance c = 0.4240 m (sections 2.1, 5.1); lumped parameters Theta (section 2.1), with the end-effector load added to theta1, theta3, theta5, theta7, theta9.</li>
-<li>Unreduced model: D'(q') q'' + C'(q', q'') q' + g'(q') = u' + Phi_q'^T lambda (2.1)-(2.2) with the loop-closure constraints phi(q') = 0 (2.6).</li>
-<li>formulation = 1: Gear-Gupta-Leimkuhler stabilised index-2 form (q', v, lambda, mu), SUNDIALS IDA. Default.</li>
-<li>formulation = 2: index-1 form (acceleration-level constraint), SUNDIALS IDA; phi drifts slowly.</li>
-<li>formulation = 3: the reduced ODE (2.8)-(2.17) in (q1, q2), SUNDIALS ARKODE (explicit Runge-Kutta, Dormand-Prince 5(4)); q3, q4 = sigma(q) (2.10), dq3, dq4 = rho dq (2.14); it stops with fmi2Discard at the singular set sin(q1+q3-q2-q4) = 0.</li>
-<li>Initial state: q1, q2, dq1, dq2 from the start values (default Configuration 1, Fig. 3-1, at rest); q3, q4 and their rates are computed at initialization in the assembly mode of Configuration 1.</li>
-</ul>
-<p>Model Exchange: the continuous states are those of the reduced ODE, x = (q1, q2, dq1, dq2), with derivatives der(q1), der(q2), der(dq1), der(dq2); it needs formulation = 3 (the DAE formulations 1 and 2 are co-simulation only, and a Model Exchange instance refuses them at initialization with the reason). The event indicator is singularity_margin = |sin(q1+q3-q2-q4)| - singularity_threshold: at its zero the importer's solver stops and the FMU requests terminateSimulation, because only the DAE formulations (co-simulation) can pass through the singular set. rtol and atol are the co-simulation integrator's; in Model Exchange the importer's solver sets the tolerance.</p>
-<p>Inputs tau1, tau2 are held constant over each communication step (zero-order hold); the integrator is re-initialised at every communication point, so FMU states restore bit-identically. Outputs do not depend directly on the inputs at a communication point.</p>";
+/// The HTML of documentation/index.html (without its final newline).
+const DOC: &str = include_str!("robot_doc.html");
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
     D.get_or_init(|| {
-        let mut h = fivebar_fmi2::header!("ParallelRobot", DESCRIPTION, DOC);
+        let mut h = fivebar_fmi2::header!("ParallelRobot", DESCRIPTION, DOC.trim_end());
         h.model_exchange = Some(ModelExchange {
             states: STATES.iter().map(|s| s.to_string()).collect(),
             event_indicators: vec!["singularity_margin".into()],
@@ -154,9 +145,6 @@ pub fn spec() -> &'static ModelSpec {
 pub fn config_from(v: &Values) -> Result<RobotStart, ModelError> {
     declared().0.config(v)
 }
-
-/// Loop-closure residual a restored DAE state may have, relative to a1 + a2 + a3 + a4.
-pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-3;
 
 /// The plant of a co-simulation instance (any formulation, its own integrator) or of a Model
 /// Exchange one (the reduced ODE's equations; the importer integrates).
@@ -195,18 +183,7 @@ impl Model for ParallelRobot {
 
     fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
         let RobotStart { plant: cfg, q0, qd0 } = config_from(values)?;
-        // Consistent initial values need q̇' = ρ q̇ (2.9), and ρ (2.14) does not exist on the
-        // singular set: refuse a start there for every formulation (the DAE could integrate
-        // through the set, but not start on it with defined passive rates).
-        if let Ok(qp) = cfg.params.geometry().sigma(&q0) {
-            let s = cfg.params.geometry().singularity(&qp);
-            if s.abs() < cfg.singularity_threshold {
-                return Err(ModelError::error(format!(
-                    "cannot initialize at q1 = {}, q2 = {} rad: the configuration is singular, |sin(q1+q3-q2-q4)| = {:.3e} < singularity_threshold = {:.1e}, so the passive joint rates dq3, dq4 = rho * (dq1, dq2) are undefined; start away from the singular set",
-                    q0[0], q0[1], s.abs(), cfg.singularity_threshold
-                )));
-            }
-        }
+        cfg.check_start(q0).map_err(|e| ModelError::error(e.to_string()))?;
         let failed = |e: &dyn std::fmt::Display| {
             ModelError::error(format!(
                 "cannot initialize at q1 = {}, q2 = {} rad, dq1 = {}, dq2 = {} rad/s: {e}",
@@ -272,33 +249,6 @@ impl Model for ParallelRobot {
     }
 
     fn validate(init: &Values, s: &PlantSnapshot) -> Result<(), ModelError> {
-        let cfg = config_from(init)?.plant;
-        // Unknowns: GGL (q', v, lambda, mu) 12, index 1 (q', v, lambda) 10, reduced ODE (q, dq) 4.
-        // Gear play adds the motor-side (theta_m1, theta_m2, omega_m1, omega_m2).
-        let n = match cfg.formulation {
-            Formulation::Ggl => 12,
-            Formulation::Index1 => 10,
-            Formulation::ReducedOde => 4,
-        } + if cfg.drive.gear.is_active() { 4 } else { 0 };
-        if s.formulation != cfg.formulation || s.len != n {
-            return Err(ModelError::error(format!(
-                "the plant snapshot is of formulation {:?} with {} unknowns, the parameter formulation says {:?} with {n}",
-                s.formulation, s.len, cfg.formulation
-            )));
-        }
-        if !(s.t.is_finite() && s.y.iter().chain(&s.yp).all(|x| x.is_finite())) {
-            return Err(ModelError::error("the plant snapshot holds non-finite values"));
-        }
-        if cfg.formulation != Formulation::ReducedOde {
-            let phi = cfg.params.geometry().phi(&Vec4::new(s.y[0], s.y[1], s.y[2], s.y[3])).norm();
-            let tol = LOOP_CLOSURE_TOLERANCE * cfg.params.a.iter().sum::<f64>();
-            if phi.is_nan() || phi > tol {
-                return Err(ModelError::error(format!(
-                    "the plant snapshot violates the loop closure (2.6): |phi(q')| = {phi:e} m > {tol:e} m at q' = ({}, {}, {}, {}) rad",
-                    s.y[0], s.y[1], s.y[2], s.y[3]
-                )));
-            }
-        }
-        Ok(())
+        s.validate(&config_from(init)?.plant).map_err(|e| ModelError::error(e.to_string()))
     }
 }

@@ -70,6 +70,39 @@ impl Default for PlantConfig {
     }
 }
 
+impl PlantConfig {
+    /// The number of unknowns of this configuration's solver: GGL (q', v, λ, μ) 12, index 1
+    /// (q', v, λ) 10, reduced ODE (q, q̇) 4; gear play adds the motor side (θm1, θm2, ωm1, ωm2).
+    pub fn unknowns(&self) -> usize {
+        let n = match self.formulation {
+            Formulation::Ggl => 12,
+            Formulation::Index1 => 10,
+            Formulation::ReducedOde => 4,
+        };
+        n + if self.drive.gear.is_active() { 4 } else { 0 }
+    }
+
+    /// Refuses to start at q = (q1, q2) on the singular set: consistent initial values need
+    /// q̇' = ρ q̇ (2.9), and ρ (2.14) does not exist there. The DAE could integrate through the set,
+    /// but not start on it with defined passive rates, so this holds for every formulation.
+    /// A q outside the workspace passes here; the plant's construction refuses it with its reason.
+    pub fn check_start(&self, q: Vec2) -> Result<(), PlantError> {
+        let geom = self.params.geometry();
+        if let Ok(qp) = geom.sigma(&q) {
+            let s = geom.singularity(&qp);
+            if s.abs() < self.singularity_threshold {
+                return Err(PlantError::BadInput {
+                    what: format!(
+                        "cannot initialize at q1 = {}, q2 = {} rad: the configuration is singular, |sin(q1+q3-q2-q4)| = {:.3e} < singularity_threshold = {:.1e}, so the passive joint rates dq3, dq4 = rho * (dq1, dq2) are undefined; start away from the singular set",
+                        q[0], q[1], s.abs(), self.singularity_threshold
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// What a plant reports after each step.
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct PlantOutput {
@@ -179,6 +212,40 @@ pub struct PlantSnapshot {
     pub len: usize,
     pub y: [f64; MAX_UNKNOWNS],
     pub yp: [f64; MAX_UNKNOWNS],
+}
+
+/// Loop-closure residual |φ(q')| (2.6) a restored DAE state may have, relative to a1 + a2 + a3 + a4.
+pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-3;
+
+impl PlantSnapshot {
+    /// Refuses a snapshot that `cfg`'s plant cannot restore: another formulation or number of
+    /// unknowns ([`PlantConfig::unknowns`]), a non-finite value, or (DAE) a state off the loop
+    /// closure (2.6) by more than [`LOOP_CLOSURE_TOLERANCE`].
+    pub fn validate(&self, cfg: &PlantConfig) -> Result<(), PlantError> {
+        let bad = |what: String| Err(PlantError::BadInput { what });
+        let n = cfg.unknowns();
+        if self.formulation != cfg.formulation || self.len != n {
+            return bad(format!(
+                "the plant snapshot is of formulation {:?} with {} unknowns, the parameter formulation says {:?} with {n}",
+                self.formulation, self.len, cfg.formulation
+            ));
+        }
+        if !(self.t.is_finite() && self.y.iter().chain(&self.yp).all(|x| x.is_finite())) {
+            return bad("the plant snapshot holds non-finite values".into());
+        }
+        if cfg.formulation != Formulation::ReducedOde {
+            let y = &self.y;
+            let phi = cfg.params.geometry().phi(&Vec4::new(y[0], y[1], y[2], y[3])).norm();
+            let tol = LOOP_CLOSURE_TOLERANCE * cfg.params.a.iter().sum::<f64>();
+            if phi.is_nan() || phi > tol {
+                return bad(format!(
+                    "the plant snapshot violates the loop closure (2.6): |phi(q')| = {phi:e} m > {tol:e} m at q' = ({}, {}, {}, {}) rad",
+                    y[0], y[1], y[2], y[3]
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Plant failures.
