@@ -33,14 +33,23 @@ pub trait ContinuousModel {
     fn continuous_states(&self, x: &mut [f64]);
     /// Sets x (finite, checked by the layer). An error names the state and why it is refused.
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError>;
-    /// Nominal magnitudes of the states (for the importer's error weights).
-    fn nominals(&self, nominals: &mut [f64]);
+    /// Nominal magnitudes of the states (for the importer's error weights); by default 1 for
+    /// every state (states of order one in their units).
+    fn nominals(&self, nominals: &mut [f64]) {
+        nominals.fill(1.0);
+    }
     /// ẋ at time `t`, the current x and the inputs in `values`.
     fn derivatives(&mut self, values: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError>;
-    /// The event indicators z at `t`, x, the inputs in `values`.
-    fn event_indicators(&mut self, values: &Values, t: f64, z: &mut [f64]) -> Result<(), ModelError>;
-    /// At an event, or after an accepted integrator step: whether the simulation can go on.
-    fn event_update(&mut self, values: &Values, t: f64) -> EventUpdate;
+    /// The event indicators z at `t`, x, the inputs in `values`; by default none (a model without
+    /// event indicators in its description).
+    fn event_indicators(&mut self, _values: &Values, _t: f64, _z: &mut [f64]) -> Result<(), ModelError> {
+        Ok(())
+    }
+    /// At an event, or after an accepted integrator step: whether the simulation can go on; by
+    /// default it always can (a model without events).
+    fn event_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
+        EventUpdate::default()
+    }
     /// `d.out[i]` = Σ_j ∂unknown_i/∂known_j `d.seed[j]` from the analytic Jacobian at `t`, the
     /// current x and the inputs in `values` (usually through [`contract`]). An unknown or known
     /// the model has no derivative for is an error naming it.

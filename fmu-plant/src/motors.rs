@@ -7,7 +7,7 @@ use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorOutputMode};
 use fivebar_fmi2::declare::Declaration;
 use fivebar_fmi2::md::ModelExchange;
-use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi2::{ContinuousModel, Directional, Experiment, Model, ModelError, ModelSpec, Values};
 
 /// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
 #[derive(Clone, Debug, Default)]
@@ -199,32 +199,14 @@ impl Model for DcMotorsFmu {
         }
     }
 
-    /// The snapshot's motor configuration is the one the parameters give (so Vmax > 0 and the
-    /// saturation is well defined) and its armature currents are finite.
+    /// The snapshot's motor configuration is the one the parameters give, its currents and
+    /// held inputs are finite ([`Motors::validate`]).
     fn validate(init: &Values, s: &Motors) -> Result<(), ModelError> {
-        let cfg = config_from(init)?;
-        if s.config != cfg {
-            return Err(ModelError::error(format!(
-                "the motor snapshot's configuration (Vmax = {} V, G = {}, R = {} Ohm, ...) differs from the parameters (Vmax = {} V, G = {}, R = {} Ohm, ...)",
-                s.config.constants.vmax, s.config.constants.g, s.config.constants.r, cfg.constants.vmax, cfg.constants.g, cfg.constants.r
-            )));
-        }
-        if !s.current.iter().all(|x| x.is_finite()) {
-            return Err(ModelError::error(format!(
-                "the motor snapshot's currents ({}, {}) A are not finite",
-                s.current[0], s.current[1]
-            )));
-        }
-        if !s.held.iter().all(|v| v.iter().all(|x| x.is_finite())) {
-            return Err(ModelError::error(format!(
-                "the motor snapshot's held inputs (Va = {:?} V, w = {:?} rad/s) are not finite",
-                s.held[0], s.held[1]
-            )));
-        }
-        Ok(())
+        s.validate(&config_from(init)?).map_err(|e| ModelError::error(e.to_string()))
     }
 }
 
+/// The armature currents (nominal 1 A) are the states; the motors have no events.
 impl ContinuousModel for DcMotorsFmu {
     fn continuous_states(&self, x: &mut [f64]) {
         x.copy_from_slice(self.motors.current.as_slice());
@@ -235,24 +217,10 @@ impl ContinuousModel for DcMotorsFmu {
         Ok(())
     }
 
-    /// 1 A.
-    fn nominals(&self, nominals: &mut [f64]) {
-        nominals.fill(1.0);
-    }
-
     fn derivatives(&mut self, values: &Values, _t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
         let u = declared().0.inputs(values);
         dx.copy_from_slice(&self.motors.sensitivity(u.va, u.w).didt);
         Ok(())
-    }
-
-    /// None: the motors have no events.
-    fn event_indicators(&mut self, _values: &Values, _t: f64, _z: &mut [f64]) -> Result<(), ModelError> {
-        Ok(())
-    }
-
-    fn event_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
-        EventUpdate::default()
     }
 
     /// From [`Motors::sensitivity`]: di/dt, τ and i of each motor by its own current, voltage

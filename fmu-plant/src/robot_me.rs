@@ -134,6 +134,7 @@ impl ContinuousRobot {
     }
 }
 
+/// The states' nominals are the default 1 rad and 1 rad/s: the joint angles and rates are of order one.
 impl ContinuousModel for ContinuousRobot {
     fn continuous_states(&self, x: &mut [f64]) {
         x.copy_from_slice(&self.x);
@@ -142,11 +143,6 @@ impl ContinuousModel for ContinuousRobot {
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
         self.x.copy_from_slice(x);
         Ok(())
-    }
-
-    /// 1 rad and 1 rad/s: the joint angles and rates are of order one.
-    fn nominals(&self, nominals: &mut [f64]) {
-        nominals.fill(1.0);
     }
 
     fn derivatives(&mut self, values: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError> {

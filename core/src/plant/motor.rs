@@ -117,8 +117,9 @@ impl Default for MotorConfig {
     }
 }
 
-/// A motor configuration that [`MotorConfig::validate`] rejects; the message names the parameter
-/// (by its name in the DcMotors FMU), its value and the rule it breaks.
+/// A motor configuration that [`MotorConfig::validate`] rejects, or a saved motor state that
+/// [`DcMotors::validate`] rejects; the message names the parameter (by its name in the DcMotors
+/// FMU) or the state, its value and the rule it breaks.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct MotorConfigError(pub String);
 
@@ -192,6 +193,32 @@ pub struct DcMotors {
 impl DcMotors {
     pub fn new(config: MotorConfig) -> Self {
         DcMotors { config, current: Vec2::zeros(), held: [Vec2::zeros(); 2] }
+    }
+
+    /// Refuses a saved motor state that does not belong to `cfg` (a validated configuration, so
+    /// Vmax > 0 and the saturation is well defined) or whose armature currents or held inputs are
+    /// not finite; the message says which.
+    pub fn validate(&self, cfg: &MotorConfig) -> Result<(), MotorConfigError> {
+        let (mine, k) = (&self.config.constants, &cfg.constants);
+        if self.config != *cfg {
+            return Err(MotorConfigError(format!(
+                "the motor snapshot's configuration (Vmax = {} V, G = {}, R = {} Ohm, ...) differs from the parameters (Vmax = {} V, G = {}, R = {} Ohm, ...)",
+                mine.vmax, mine.g, mine.r, k.vmax, k.g, k.r
+            )));
+        }
+        if !self.current.iter().all(|x| x.is_finite()) {
+            return Err(MotorConfigError(format!(
+                "the motor snapshot's currents ({}, {}) A are not finite",
+                self.current[0], self.current[1]
+            )));
+        }
+        if !self.held.iter().all(|v| v.iter().all(|x| x.is_finite())) {
+            return Err(MotorConfigError(format!(
+                "the motor snapshot's held inputs (Va = {:?} V, w = {:?} rad/s) are not finite",
+                self.held[0], self.held[1]
+            )));
+        }
+        Ok(())
     }
 
     /// Voltage reaching the armature: saturation at ±Vmax, then the optional dead zone.
