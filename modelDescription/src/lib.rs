@@ -14,6 +14,7 @@ use std::fmt::Write as _;
 
 mod xml;
 mod xml3;
+mod xml_common;
 
 /// FMI 2.0 base type of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -2,7 +2,10 @@
 
 use serde::Serialize;
 
-use crate::{fmt_real, Causality, Initial, ModelInfo, Start, VarType, LOG_CATEGORIES};
+use crate::xml_common::{
+    default_experiment, dependency_list, log_categories, to_xml, units, DefExp, LogCategories, Units,
+};
+use crate::{fmt_real, Causality, Initial, ModelInfo, Start, VarType};
 
 #[derive(Serialize)]
 #[serde(rename = "fmiModelDescription")]
@@ -89,60 +92,6 @@ struct Me {
 }
 
 #[derive(Serialize)]
-struct Units {
-    #[serde(rename = "Unit")]
-    units: Vec<Unit>,
-}
-#[derive(Serialize)]
-struct Unit {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "BaseUnit")]
-    base: BaseUnit,
-}
-#[derive(Serialize)]
-struct BaseUnit {
-    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
-    kg: i32,
-    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
-    m: i32,
-    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
-    s: i32,
-    #[serde(rename = "@A", skip_serializing_if = "is_zero")]
-    a: i32,
-    #[serde(rename = "@rad", skip_serializing_if = "is_zero")]
-    rad: i32,
-}
-fn is_zero(x: &i32) -> bool {
-    *x == 0
-}
-
-#[derive(Serialize)]
-struct LogCategories {
-    #[serde(rename = "Category")]
-    categories: Vec<Category>,
-}
-#[derive(Serialize)]
-struct Category {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "@description")]
-    description: &'static str,
-}
-
-#[derive(Serialize)]
-struct DefExp {
-    #[serde(rename = "@startTime")]
-    start: String,
-    #[serde(rename = "@stopTime")]
-    stop: String,
-    #[serde(rename = "@tolerance", skip_serializing_if = "Option::is_none")]
-    tolerance: Option<String>,
-    #[serde(rename = "@stepSize")]
-    step: String,
-}
-
-#[derive(Serialize)]
 struct ModelVariables {
     #[serde(rename = "ScalarVariable")]
     vars: Vec<ScalarVariable>,
@@ -220,12 +169,7 @@ struct Unknown {
 }
 
 fn deps(info: &ModelInfo, names: &Option<Vec<String>>) -> Option<String> {
-    names.as_ref().map(|n| {
-        let mut idx: Vec<usize> = n.iter().filter_map(|s| info.index_of(s)).collect();
-        idx.sort_unstable();
-        idx.dedup();
-        idx.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
-    })
+    dependency_list(names, |s| info.index_of(s))
 }
 
 fn some_if_nonempty(v: Vec<Unknown>) -> Option<Unknowns> {
@@ -238,7 +182,6 @@ fn some_if_nonempty(v: Vec<Unknown>) -> Option<Unknowns> {
 
 pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
     let c = info.cosim;
-    let used = info.used_units();
     let vars = info
         .variables
         .iter()
@@ -333,25 +276,9 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
             serialize: c.can_serialize_fmu_state,
             dir_der: c.provides_directional_derivative,
         },
-        units: if used.is_empty() {
-            None
-        } else {
-            Some(Units {
-                units: used
-                    .iter()
-                    .map(|u| Unit { name: u.name, base: BaseUnit { kg: u.kg, m: u.m, s: u.s, a: u.a, rad: u.rad } })
-                    .collect(),
-            })
-        },
-        log_categories: LogCategories {
-            categories: LOG_CATEGORIES.iter().map(|(n, d)| Category { name: n, description: d }).collect(),
-        },
-        default_experiment: DefExp {
-            start: fmt_real(info.default_experiment.start_time),
-            stop: fmt_real(info.default_experiment.stop_time),
-            tolerance: info.default_experiment.tolerance.map(fmt_real),
-            step: fmt_real(info.default_experiment.step_size),
-        },
+        units: units(info),
+        log_categories: log_categories(),
+        default_experiment: default_experiment(info),
         model_variables: ModelVariables { vars },
         model_structure: ModelStructure {
             outputs: some_if_nonempty(outputs),
@@ -359,9 +286,5 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
             initial_unknowns: some_if_nonempty(initial),
         },
     };
-    let mut body = String::new();
-    let mut ser = quick_xml::se::Serializer::new(&mut body);
-    ser.indent(' ', 2);
-    doc.serialize(ser).map_err(|e| format!("XML serialisation failed: {e}"))?;
-    Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
+    to_xml(&doc)
 }

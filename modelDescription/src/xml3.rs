@@ -8,7 +8,10 @@
 use serde::Serialize;
 
 use crate::fmi3::{self, Fmi3Type};
-use crate::{fmt_real, Causality, Initial, ModelInfo, Start, LOG_CATEGORIES};
+use crate::xml_common::{
+    default_experiment, dependency_list, log_categories, to_xml, units, DefExp, LogCategories, Units,
+};
+use crate::{fmt_real, Causality, Initial, ModelInfo, Start};
 
 #[derive(Serialize)]
 #[serde(rename = "fmiModelDescription")]
@@ -105,35 +108,6 @@ struct Me {
 }
 
 #[derive(Serialize)]
-struct Units {
-    #[serde(rename = "Unit")]
-    units: Vec<Unit>,
-}
-#[derive(Serialize)]
-struct Unit {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "BaseUnit")]
-    base: BaseUnit,
-}
-#[derive(Serialize)]
-struct BaseUnit {
-    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
-    kg: i32,
-    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
-    m: i32,
-    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
-    s: i32,
-    #[serde(rename = "@A", skip_serializing_if = "is_zero")]
-    a: i32,
-    #[serde(rename = "@rad", skip_serializing_if = "is_zero")]
-    rad: i32,
-}
-fn is_zero(x: &i32) -> bool {
-    *x == 0
-}
-
-#[derive(Serialize)]
 struct TypeDefinitions {
     #[serde(rename = "$value")]
     types: Vec<TypeDef>,
@@ -167,31 +141,6 @@ struct Item {
     value: i32,
     #[serde(rename = "@description")]
     description: String,
-}
-
-#[derive(Serialize)]
-struct LogCategories {
-    #[serde(rename = "Category")]
-    categories: Vec<Category>,
-}
-#[derive(Serialize)]
-struct Category {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "@description")]
-    description: &'static str,
-}
-
-#[derive(Serialize)]
-struct DefExp {
-    #[serde(rename = "@startTime")]
-    start: String,
-    #[serde(rename = "@stopTime")]
-    stop: String,
-    #[serde(rename = "@tolerance", skip_serializing_if = "Option::is_none")]
-    tolerance: Option<String>,
-    #[serde(rename = "@stepSize")]
-    step: String,
 }
 
 #[derive(Serialize)]
@@ -283,18 +232,13 @@ struct UnknownAttrs {
 
 /// Dependencies as FMI 3.0 value references, ascending.
 fn deps(info: &ModelInfo, names: &Option<Vec<String>>) -> Option<String> {
-    names.as_ref().map(|n| {
-        let mut vrs: Vec<u32> = n.iter().filter_map(|s| info.by_name(s)).map(fmi3::vr).collect();
-        vrs.sort_unstable();
-        vrs.dedup();
-        vrs.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
-    })
+    dependency_list(names, |s| info.by_name(s).map(fmi3::vr))
 }
 
 pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
     let c = info.cosim;
-    let used = info.used_units();
-    let mut types: Vec<TypeDef> = used
+    let mut types: Vec<TypeDef> = info
+        .used_units()
         .iter()
         .map(|u| {
             let (name, quantity) = fmi3::float64_type(u.name);
@@ -455,32 +399,12 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
             event_mode: false,
             evaluate_discrete: false,
         },
-        units: if used.is_empty() {
-            None
-        } else {
-            Some(Units {
-                units: used
-                    .iter()
-                    .map(|u| Unit { name: u.name, base: BaseUnit { kg: u.kg, m: u.m, s: u.s, a: u.a, rad: u.rad } })
-                    .collect(),
-            })
-        },
+        units: units(info),
         types: if types.is_empty() { None } else { Some(TypeDefinitions { types }) },
-        log_categories: LogCategories {
-            categories: LOG_CATEGORIES.iter().map(|(n, d)| Category { name: n, description: d }).collect(),
-        },
-        default_experiment: DefExp {
-            start: fmt_real(info.default_experiment.start_time),
-            stop: fmt_real(info.default_experiment.stop_time),
-            tolerance: info.default_experiment.tolerance.map(fmt_real),
-            step: fmt_real(info.default_experiment.step_size),
-        },
+        log_categories: log_categories(),
+        default_experiment: default_experiment(info),
         model_variables: ModelVariables { vars },
         model_structure: ModelStructure { unknowns },
     };
-    let mut body = String::new();
-    let mut ser = quick_xml::se::Serializer::new(&mut body);
-    ser.indent(' ', 2);
-    doc.serialize(ser).map_err(|e| format!("XML serialisation failed: {e}"))?;
-    Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
+    to_xml(&doc)
 }
