@@ -6,7 +6,6 @@ use std::sync::OnceLock;
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorOutputMode};
 use fivebar_fmi2::declare::Declaration;
-use fivebar_fmi2::md::ModelExchange;
 use fivebar_fmi2::{ContinuousModel, Directional, Experiment, Model, ModelError, ModelSpec, Values};
 
 /// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
@@ -88,20 +87,10 @@ fn declare() -> Decl {
 const DESCRIPTION: &str =
     "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)";
 
-/// The HTML of documentation/index.html (without its final newline).
-const DOC: &str = include_str!("motors_doc.html");
-
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| {
-        let mut h = fivebar_fmi2::header!("DCMotors", DESCRIPTION, DOC.trim_end());
-        h.model_exchange = Some(ModelExchange {
-            states: vec!["i1".into(), "i2".into()],
-            event_indicators: Vec::new(),
-            provides_directional_derivative: true,
-        });
-        declare().finish(h)
-    })
+    let header = || crate::header("DCMotors", DESCRIPTION, include_str!("motors_doc.html"), &["i1", "i2"], &[]);
+    D.get_or_init(|| declare().finish(header()))
 }
 
 pub fn spec() -> &'static ModelSpec {

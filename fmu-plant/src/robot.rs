@@ -7,7 +7,6 @@ use std::sync::OnceLock;
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput, PlantSnapshot};
 use fivebar_fmi2::declare::Declaration;
-use fivebar_fmi2::md::ModelExchange;
 use fivebar_fmi2::{ContinuousModel, Experiment, Model, ModelError, ModelSpec, Values};
 
 use crate::robot_me::ContinuousRobot;
@@ -121,20 +120,12 @@ const DESCRIPTION: &str = "Planar five-bar parallel robot (2 actuated, 2 passive
                           'Adaptive Control of A Parallel Robot Via Backstepping Technique', solved by SUNDIALS IDA \
                           (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta).";
 
-/// The HTML of documentation/index.html (without its final newline).
-const DOC: &str = include_str!("robot_doc.html");
-
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| {
-        let mut h = fivebar_fmi2::header!("ParallelRobot", DESCRIPTION, DOC.trim_end());
-        h.model_exchange = Some(ModelExchange {
-            states: STATES.iter().map(|s| s.to_string()).collect(),
-            event_indicators: vec!["singularity_margin".into()],
-            provides_directional_derivative: true,
-        });
-        declare().finish(h)
-    })
+    let header = || {
+        crate::header("ParallelRobot", DESCRIPTION, include_str!("robot_doc.html"), &STATES, &["singularity_margin"])
+    };
+    D.get_or_init(|| declare().finish(header()))
 }
 
 pub fn spec() -> &'static ModelSpec {
