@@ -6,8 +6,7 @@ use std::sync::OnceLock;
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorOutputMode};
 use fivebar_fmi2::declare::Declaration;
-use fivebar_fmi2::md::ModelExchange;
-use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi2::{ContinuousModel, Directional, Experiment, Model, ModelError, ModelSpec, Values};
 
 /// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
 #[derive(Clone, Debug, Default)]
@@ -93,25 +92,10 @@ fn declare() -> Decl {
 const DESCRIPTION: &str =
     "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)";
 
-const DOC: &str = "<h2>Equations and their sources in the thesis</h2>
-<ul>
-<li>Torque of each motor, eq. (5.2): u_i = (G Kt / R) (Va_i - Ke G w_i), with G = 99, Kt = 0.02282 N.m/A, Ke = 0.02282 V/(rad/s), R = 0.640 Ohm (section 5.1). The driver limits |Va| to Vmax = 15 V (section 5.1).</li>
-<li>Options beyond the thesis (its future work, section 6.2), all off by default: armature inductance L (L di/dt = Va - R i - Ke G w, integrated exactly over each step), viscous and Coulomb friction, gear backlash as a voltage dead zone, the model whose exact inverse is the compensation of section 5.1.</li>
-</ul>
-<p>output_mode = 1 (the default): the outputs depend directly on the inputs (direct feedthrough): set Va and w at a communication point, then read tau. For L = 0 the model is algebraic. output_mode = 2: tau = G Kt i(t_k) - friction, the armature current of the state at the communication point t_k (integrated exactly over each step with Va and w held; for L = 0 it is the (5.2) current of the inputs of the previous step): the outputs do not depend on the inputs set at t_k, so Gauss-Seidel and Jacobi masters give the same signals (the master-independent loop of docs/control.md). The ModelStructure declares the dependencies of mode 1 (FMI 2.0 has no structural parameters); in mode 2 they are absent, which is safe.</p>
-<p>Model Exchange (needs L > 0): the continuous states are the armature currents i1, i2 with derivatives der(i1), der(i2) = (Va_eff - R i - Ke G w)/L; the outputs are those of the state at every instant, tau = G Kt i - b w - Fc tanh(w/w_c), so output_mode and output_step (communication-point conventions) do not apply. With L = 0 the model (5.2) is algebraic, has no state and its outputs are direct feedthrough of Va, w: a Model Exchange instance refuses L = 0 at initialization (use co-simulation, or L > 0).</p>";
-
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| {
-        let mut h = fivebar_fmi2::header!("DCMotors", DESCRIPTION, DOC);
-        h.model_exchange = Some(ModelExchange {
-            states: vec!["i1".into(), "i2".into()],
-            event_indicators: Vec::new(),
-            provides_directional_derivative: true,
-        });
-        declare().finish(h)
-    })
+    let header = || crate::header("DCMotors", DESCRIPTION, include_str!("motors_doc.html"), &["i1", "i2"], &[]);
+    D.get_or_init(|| declare().finish(header()))
 }
 
 pub fn spec() -> &'static ModelSpec {
@@ -209,32 +193,14 @@ impl Model for DcMotorsFmu {
         }
     }
 
-    /// The snapshot's motor configuration is the one the parameters give (so Vmax > 0 and the
-    /// saturation is well defined) and its armature currents are finite.
+    /// The snapshot's motor configuration is the one the parameters give, its currents and
+    /// held inputs are finite ([`Motors::validate`]).
     fn validate(init: &Values, s: &Motors) -> Result<(), ModelError> {
-        let cfg = config_from(init)?;
-        if s.config != cfg {
-            return Err(ModelError::error(format!(
-                "the motor snapshot's configuration (Vmax = {} V, G = {}, R = {} Ohm, ...) differs from the parameters (Vmax = {} V, G = {}, R = {} Ohm, ...)",
-                s.config.constants.vmax, s.config.constants.g, s.config.constants.r, cfg.constants.vmax, cfg.constants.g, cfg.constants.r
-            )));
-        }
-        if !s.current.iter().all(|x| x.is_finite()) {
-            return Err(ModelError::error(format!(
-                "the motor snapshot's currents ({}, {}) A are not finite",
-                s.current[0], s.current[1]
-            )));
-        }
-        if !s.held.iter().all(|v| v.iter().all(|x| x.is_finite())) {
-            return Err(ModelError::error(format!(
-                "the motor snapshot's held inputs (Va = {:?} V, w = {:?} rad/s) are not finite",
-                s.held[0], s.held[1]
-            )));
-        }
-        Ok(())
+        s.validate(&config_from(init)?).map_err(|e| ModelError::error(e.to_string()))
     }
 }
 
+/// The armature currents (nominal 1 A) are the states; the motors have no events.
 impl ContinuousModel for DcMotorsFmu {
     fn continuous_states(&self, x: &mut [f64]) {
         x.copy_from_slice(self.motors.current.as_slice());
@@ -245,24 +211,10 @@ impl ContinuousModel for DcMotorsFmu {
         Ok(())
     }
 
-    /// 1 A.
-    fn nominals(&self, nominals: &mut [f64]) {
-        nominals.fill(1.0);
-    }
-
     fn derivatives(&mut self, values: &Values, _t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
         let u = declared().0.inputs(values);
         dx.copy_from_slice(&self.motors.sensitivity(u.va, u.w).didt);
         Ok(())
-    }
-
-    /// None: the motors have no events.
-    fn event_indicators(&mut self, _values: &Values, _t: f64, _z: &mut [f64]) -> Result<(), ModelError> {
-        Ok(())
-    }
-
-    fn event_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
-        EventUpdate::default()
     }
 
     /// From [`Motors::sensitivity`]: di/dt, τ and i of each motor by its own current, voltage
