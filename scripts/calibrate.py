@@ -113,6 +113,7 @@ def calibrate(a, log=print) -> dict:
         ev.formulation = "ggl"
         ggl = K.predictions(ev, sub, values, delay, meas, desc="GGL check")[K.FIT_TABLE]
         ev.formulation = a.formulation
+        probe = K.stability_probe(ev) if plant.has("backlash1") and not a.quick else None
     rel = []
     for cid, v in ggl.items():
         o = pred[K.FIT_TABLE][cid]["ours"]
@@ -137,6 +138,7 @@ def calibrate(a, log=print) -> dict:
         "timing": {"fit_wall_s": fit_wall, "total_wall_s": time.perf_counter() - t_all, "runs_fit": runs_fit,
                    "sim_s_fit": sim_fit, "runs_total": ev.runs, "sim_s_total": ev.sim_s},
         "failures": ev.failures[:50],
+        "probe": probe,
         "twin": twin_preset(params, res, a),
     }
     return out
@@ -188,13 +190,26 @@ def main(argv=None) -> int:
     ap.add_argument("--doc", default=None, help=f"output document (default {DOC.relative_to(ROOT)} for a full fit "
                                                 f"against the thesis, else next to the JSON)")
     ap.add_argument("--render", action="store_true", help="only render the document from the JSON")
+    ap.add_argument("--add-probe", action="store_true",
+                    help="run the gear-play stability probe, add it to the JSON and render")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
     official = not (a.quick or a.synthetic)
     jpath = Path(a.json) if a.json else (JSON if official else ROOT / "out" / "calibration_quick.json")
     doc = Path(a.doc) if a.doc else (DOC if official else jpath.with_suffix(".md"))
     figs = FIGS if doc == DOC else doc.parent / (doc.stem + "_figures")
-    if not a.render:
+    if a.add_probe:
+        data = json.loads(jpath.read_text())
+        ev = K.Evaluator([], formulation=data["settings"]["formulation"], seed=data["settings"]["seed"],
+                         serial=a.serial, progress=not a.no_progress)
+        if a.serial:
+            data["probe"] = K.stability_probe(ev)
+        else:
+            with K.local_client(a.workers, a.scheduler) as client:
+                ev.client = client
+                data["probe"] = K.stability_probe(ev)
+        jpath.write_text(json.dumps(data, indent=1, sort_keys=True, default=_json_default) + "\n")
+    elif not a.render:
         data = calibrate(a)
         jpath.parent.mkdir(parents=True, exist_ok=True)
         jpath.write_text(json.dumps(data, indent=1, sort_keys=True, default=_json_default) + "\n")

@@ -614,6 +614,42 @@ def qualitative(pred: dict) -> dict:
     return out
 
 
+# The stability probe: the README cell (ABS, r = 0.15 m, f = 0.1 Hz, 100 g) and the 0 g / 261 g
+# cells at r = 0.05 m with gear play, for several contact dampings (the FMU default is 2 N.m.s/rad).
+PROBE = [  # (row, play (rad), gear_damping (N.m.s/rad), Coulomb friction (N.m))
+    ("0.15/100", 0.0, 2.0, 0.0), ("0.15/100", 2e-4, 2.0, 0.0), ("0.15/100", 1e-3, 2.0, 0.0),
+    ("0.15/100", 1e-3, 5.0, 0.0), ("0.15/100", 1e-3, 20.0, 0.0), ("0.15/100", 1e-3, 50.0, 0.0),
+    ("0.05/0", 1e-3, 20.0, 0.2), ("0.05/261", 1e-3, 20.0, 0.2), ("0.05/0", 2e-3, 20.0, 0.2),
+    ("0.05/261", 2e-3, 20.0, 0.2), ("0.05/0", 1e-3, 20.0, 1.5), ("0.05/261", 1e-3, 20.0, 1.5),
+]
+
+
+def stability_probe(ev: Evaluator) -> list[dict]:
+    """The closed loop with gear play (both joints) at the probe's dampings and frictions: norms, or
+    the failure and its time. Needs the plant's drive train."""
+    from .dist import run_cases
+    cases = []
+    for k, (row, play, damp, fc) in enumerate(PROBE):
+        r, load = row.split("/")
+        cell = Cell(f"probe{k}", FIT_TABLE, row, "ABS", "circle", float(r), 0.1, int(load))
+        extra = [f"plant.backlash{i}={play!r}" for i in (1, 2)] + [f"plant.friction_coulomb{i}={fc!r}" for i in (1, 2)]
+        extra.append(f"plant.gear_damping={damp!r}")
+        cases.append(dict(case_for(cell, {}, DELAY_START, ev.seed, ev.formulation, extra), id=f"probe{k}"))
+    results, _ = run_cases(cases, serial=ev.serial, progress=ev.progress, desc="probe", client=ev.client)
+    out = []
+    for (row, play, damp, fc), r in zip(PROBE, results):
+        o = {"row": row, "play": play, "damping": damp, "coulomb": fc}
+        if "error" in r:
+            import re
+            m = re.search(r"t = ([0-9.]+) s", r["error"])
+            o["failed_at"] = float(m.group(1)) if m else None
+            o["error"] = r["error"][:240]
+        else:
+            o["norms"] = [r["norms"]["norm_q1_deg"], r["norms"]["norm_q2_deg"]]
+        out.append(o)
+    return out
+
+
 def provenance() -> dict:
     import platform
     import subprocess

@@ -145,6 +145,8 @@ def render(data: dict, doc: Path, figs: Path) -> str:
     w("## What the fit says\n")
     w(_verdict(data))
     w("")
+    if data.get("probe"):
+        _probe(w, data["probe"])
     # -- parameters
     w("## Fitted parameters\n")
     w("| parameter | FMU variable | value | 95 % interval (Jacobian) | 95 % interval (cell bootstrap) | fit bounds | "
@@ -193,7 +195,11 @@ def render(data: dict, doc: Path, figs: Path) -> str:
             continue
         x, b = stats[t], bstats[t]
         failed = f" ({x['failed']} failed)" if x["failed"] else ""
-        w(f"| {t} | {TABLE_WHAT.get(t, '')} | {x['n']}{failed} | "
+        what = TABLE_WHAT.get(t, "")
+        fl = s.get("fit_laws", s["laws"])
+        if t == s["fit_table"] and list(fl) != list(s["laws"]):
+            what += f"; fitted: {', '.join(fl)}, the other laws predicted"
+        w(f"| {t} | {what} | {x['n']}{failed} | "
           f"{_pct(x['median_rel_error'])} | {_pct(x['worst_rel_error'])} | {_g(x['median_ratio'], 3)} | "
           f"{x['order_agree']}/{x['order_pairs']} ({_pct(x['order_fraction'], 0)}) | {_pct(b['median_rel_error'])} / "
           f"{_g(b['median_ratio'], 3)} / {b['order_agree']}/{b['order_pairs']} |")
@@ -202,9 +208,10 @@ def render(data: dict, doc: Path, figs: Path) -> str:
     w(f"Plant formulation: the fit runs the reduced ODE (formulation 3, ARKODE explicit Runge-Kutta), about 8 times "
       f"cheaper per step than the GGL DAE (docs/performance.md). At the optimum, the GGL DAE gives the same norms to a "
       f"median relative difference of {_g(fc['median_rel'], 2)} (largest {_g(fc['max_rel'], 2)}) over {fc['values']} "
-      f"values of {fc['cells']} cells of Table {s['fit_table']} (r = 0.05 and 0.2 m, 0 and 261 g, ABS and PD); "
-      f"differences at this level come from the encoder quantization turning last-bit differences into one-count "
-      f"differences of a measurement.\n")
+      f"values of {fc['cells']} cells of Table {s['fit_table']} (r = 0.05 and 0.2 m, 0 and 261 g, ABS and PD), "
+      f"against the fit's residual scatter s = {math.sqrt(fit['s2']):.2f} in ln(ours/thesis). The difference comes from the encoder "
+      f"quantization, which turns last-bit differences between the integrators into one-count differences of a "
+      f"measurement, and the play's limit cycle, which grows them.\n")
     # -- per-table values
     w("## The cells\n")
     for t in [s["fit_table"]] + held:
@@ -270,6 +277,46 @@ def _rms_log(cells: dict) -> float:
             continue
         r += [math.log(o / m) for o, m in zip(v["ours"], v["thesis"]) if o > 0]
     return math.sqrt(sum(x * x for x in r) / len(r)) if r else float("nan")
+
+
+def _probe(w, probe):
+    w("## Gear play in this loop: stability and load\n")
+    w("The ABS loop with play in both gears (ParallelRobot `backlash1`, `backlash2`), measured: the README cell and "
+      "the r = 0.05 m circle without and with the heaviest load, f = 0.1 Hz, for several contact dampings "
+      "(`gear_damping`; the FMU's default is 2 N.m.s/rad) and Coulomb frictions.\n")
+    w("| cell | play (rad) | gear_damping (N.m.s/rad) | friction_coulomb1,2 (N.m) | norms q1, q2 (deg) |")
+    w("|---|---|---|---|---|")
+    for o in probe:
+        res = (f"{o['norms'][0]:.3f}, {o['norms'][1]:.3f}" if "norms" in o
+               else f"failed at t = {_g(o.get('failed_at'), 4)} s")
+        w(f"| {o['row']} | {_g(o['play'], 3)} | {_g(o['damping'], 3)} | {_g(o['coulomb'], 3)} | {res} |")
+    w("")
+    fails = [o for o in probe if "norms" not in o and o["play"] > 0]
+    ok = [o for o in probe if "norms" in o and o["play"] > 0]
+    if fails:
+        dmax = max(o["damping"] for o in fails)
+        w(f"With play and a contact damping of at most {_g(dmax, 3)} N.m.s/rad the loop does not survive one period "
+          "(the robot is thrown out of its workspace). The controller measures the link angles (the plant's q1, q2), "
+          "so the play sits between the actuator and the sensor, and the motor side has no damping of its own: "
+          "DCMotors computes (5.2) with the link rate it is wired to, so the back-EMF damping G² Kt Ke / R = 8.0 "
+          "N.m.s/rad acts on the link, not on the motor inertia. Only a contact damping of the size of that "
+          "electrical damping keeps the loop stable; this is why the contact damping is a fitted parameter, and why "
+          "its value is no gear's. The real robot's encoders count the motor shafts (1000 pulses per motor revolution, "
+          "section 5.1), which puts its play outside the measured loop; a motor-side measurement (the plant's "
+          "motor_angle locals as outputs wired to the controller) and the motor's back-EMF at the motor rate "
+          "are what this loop lacks to carry play faithfully.\n")
+    if ok:
+        by = {}
+        for o in ok:
+            by.setdefault((o["play"], o["damping"], o["coulomb"]), {})[o["row"]] = o["norms"]
+        for (pl, dm, fc), rows in sorted(by.items()):
+            if "0.05/0" in rows and "0.05/261" in rows:
+                a, b = rows["0.05/0"], rows["0.05/261"]
+                w(f"* play {_g(pl, 3)} rad, damping {_g(dm, 3)}, friction {_g(fc, 3)} N.m: r = 0.05 m norms "
+                  f"{a[0]:.2f}/{a[1]:.2f} deg at 0 g, {b[0]:.2f}/{b[1]:.2f} deg at 261 g.")
+        w("\nWhere the load's weight keeps the teeth in contact the play has no effect; without that preload it drives "
+          "a limit cycle whose size grows with the play. The thesis's errors grow with the load (the load counts of the "
+          "summary); a play that a preload switches off works against that.\n")
 
 
 def _synthetic(w, data):

@@ -18,30 +18,27 @@ JSON = ROOT / "docs" / "calibration.json"
 
 
 def _recovery_params():
-    """Friction per joint of the plant's drive train, and its play when the plant has one, with the
-    contact damping held at 20 N.m.s/rad (the loop with play needs it to be stable); the motor's
-    friction when the plant has no drive train. Returns (params, truth, fixed)."""
+    """Coulomb friction per joint of the plant's drive train (rigid gears), or of the motors when the
+    plant has no drive train. Returns (params, truth). The play is not in it: with friction and a
+    load its effect switches on and off (the teeth stay in contact under a preload, a limit cycle
+    appears without one), and a few cells do not determine it (docs/calibration.md)."""
     plant = ClosedLoop("ABS").plant
-    if plant.has("friction_coulomb1") and plant.has("backlash1"):
-        return (K.params_by_keys(["coulomb1@plant", "coulomb2@plant", "play1@plant"]),
-                {"coulomb1": 1.5, "coulomb2": 2.5, "play1": 0.001}, ["plant.gear_damping=20.0"])
-    if plant.has("friction_coulomb1"):
-        return K.params_by_keys(["coulomb1@plant", "coulomb2@plant"]), {"coulomb1": 1.5, "coulomb2": 2.5}, []
-    return K.params_by_keys(["coulomb1@motor", "coulomb2@motor"]), {"coulomb1": 1.5, "coulomb2": 2.5}, []
+    where = "plant" if plant.has("friction_coulomb1") else "motor"
+    return K.params_by_keys([f"coulomb1@{where}", f"coulomb2@{where}"]), {"coulomb1": 1.5, "coulomb2": 2.5}
 
 
 def test_fit_recovers_known_parameters_within_its_intervals():
-    """Synthetic "measured" norms of a robot with known friction (and play) and a computation delay
+    """Synthetic "measured" norms of a robot with known friction and a computation delay
     of 2 samples, with another noise realisation and a 3 % trial-to-trial scatter; the fit from the
     Sobol screening recovers every parameter inside its 95 % interval, and the intervals are narrow
     enough to mean something."""
     require_fmus()
-    params, truth_by_key, fixed = _recovery_params()
+    params, truth_by_key = _recovery_params()
     truth = {p: truth_by_key[p.key] for p in params}
     cells = K.table_cells("5-5", laws=["ABS"], radii=[0.05], loads=[0, 261])
-    gen = K.Evaluator(params, seed=5, serial=True, progress=False, log=lambda *_: None, fixed=fixed)
+    gen = K.Evaluator(params, seed=5, serial=True, progress=False, log=lambda *_: None)
     meas = K.synthetic_values(gen, cells, truth, 2, 0.03, seed=6)
-    ev = K.Evaluator(params, seed=4, serial=True, progress=False, log=lambda *_: None, fixed=fixed)
+    ev = K.Evaluator(params, seed=4, serial=True, progress=False, log=lambda *_: None)
     res = K.fit(ev, cells, meas, n_screen=8, n_starts=1, max_nfev=6, delays=(1, 2), n_boot=50,
                 log=lambda *_: None)
     assert res["cost"] < min(x["cost"] for x in res["screening"]), "the optimizer did not improve on the screening"
