@@ -100,15 +100,9 @@ fn friction_dissipates_exactly_its_work() {
     }
 }
 
-/// From q̇ = (2, -1.5) rad/s without gravity the Coulomb (and Stribeck) torques stop the robot;
-/// the regularised law then leaves an exponential decay of time constant D/(F_c/ω_s) (a few
-/// ms), which no solver needs to resolve by chattering. After rest (t ≥ 1 s) every
-/// communication step of the ODE takes one Runge-Kutta step (the at-rest system is linear with
-/// |h λ| = 0.8 ms · (F_c/ω_s) / D ≈ 0.05, deep in the stability region of DP5), and IDA takes
-/// as many steps in the last second as in the second (a chattering solver would take more the
-/// longer it stays at rest, with error-test failures).
-#[test]
-fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
+/// Coulomb and Stribeck friction on all joints (breakaway 0.4 N·m on joints 1, 2, 0.07 N·m on
+/// 3, 4) and the robot without gravity.
+fn stopping_friction() -> (Friction, RobotParams) {
     let fr = Friction {
         coulomb: [0.3, 0.3, 0.05, 0.05],
         viscous: [0.0; 4],
@@ -118,6 +112,20 @@ fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
     };
     let mut params = RobotParams::thesis();
     params.g = 0.0;
+    (fr, params)
+}
+
+/// From q̇ = (2, -1.5) rad/s without gravity the Coulomb (and Stribeck) torques stop the robot;
+/// the regularised law then leaves an exponential decay of time constant D/(F_c/ω_s) (a few
+/// ms), which no solver needs to resolve by chattering. After rest (t ≥ 1 s) every
+/// communication step of the ODE takes one Runge-Kutta step (the at-rest system is linear,
+/// q̈ = -D⁻¹ ρᵀ diag((F_c+F_s)/ω_s) ρ q̇, whose largest eigenvalue at Configuration 1 is
+/// 1330 1/s: |h λ| = 1.1, inside DP5's stability interval of about 3.3), and IDA takes as many
+/// steps in the last second as in the second (a chattering solver would take more the longer it
+/// stays at rest, with error-test failures).
+#[test]
+fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
+    let (fr, params) = stopping_friction();
     let drive = DriveTrain { friction: fr, ..DriveTrain::default() };
     let (h, n) = (0.8e-3, 3750); // 3 s
     let per_s = 1250;
@@ -140,6 +148,50 @@ fn coming_to_rest_under_coulomb_friction_does_not_chatter() {
             // most what it costs in the motion (the first second).
             assert!(s1 <= s0, "{f:?}: at rest {s1} steps per second, in motion {s0}");
         }
+    }
+}
+
+/// The same stop with gear play (damped contacts): the motor sides, which have no friction of
+/// their own, bounce in the play and lose speed at each contact; the solvers resolve each contact
+/// and take one step per communication step in between.
+#[test]
+fn coming_to_rest_with_gear_play_does_not_chatter() {
+    let (fr, params) = stopping_friction();
+    let drive = DriveTrain { friction: fr, gear: gear(5.0) };
+    let (h, n) = (0.8e-3, 5000); // 4 s
+    let per_s = 1250;
+    for f in FORMULATIONS {
+        let (out, steps) = run(cfg(f, params, drive, 1e-8), config1(), Vec2::new(2.0, -1.5), Vec2::zeros(), h, n);
+        let window = |k: usize| steps[k * per_s..(k + 1) * per_s].iter().sum::<u64>();
+        let w: Vec<u64> = (0..4).map(window).collect();
+        let g = gear(5.0);
+        let in_contact = |o: &PlantOutput| {
+            (0..2).map(|i| ((o.motor_q[i] - o.q[i]).abs() > 0.5 * g.backlash[i]) as usize).sum::<usize>()
+        };
+        let contact_steps =
+            |k: usize| out[k * per_s + 1..(k + 1) * per_s + 1].iter().filter(|o| in_contact(o) > 0).count();
+        let c: Vec<usize> = (0..4).map(contact_steps).collect();
+        let last = &out[n];
+        println!(
+            "{f:?}: solver steps in s 1..4: {w:?}, communication steps in contact {c:?}; at 4 s |q̇'| = {:.1e} rad/s, |ωm| = {:.1e} rad/s",
+            last.qd.abs().max(),
+            last.motor_qd.abs().max()
+        );
+        let free: Vec<usize> =
+            (0..n).filter(|&k| k > per_s && in_contact(&out[k]) == 0 && in_contact(&out[k + 1]) == 0).collect();
+        let free_steps: u64 = free.iter().map(|&k| steps[k]).sum();
+        println!("   {} communication steps after 1 s free of contact take {free_steps} solver steps", free.len());
+        assert!(last.qd.abs().max() < 1e-2 && last.motor_qd.abs().max() < 0.1, "{f:?}: not at rest: {last:?}");
+        // Between contacts nothing accelerates (IDA's restart step is the whole communication
+        // step, the Runge-Kutta trial step is accepted): at most 1.25 solver steps per
+        // communication step, where a chattering solver would take many.
+        assert!(
+            free_steps as f64 <= 1.25 * free.len() as f64,
+            "{f:?}: {free_steps} solver steps for {} contact-free communication steps",
+            free.len()
+        );
+        // The contacts die out as the motor sides lose speed.
+        assert!(c[3] < c[1], "{f:?}: the motors keep rattling: {c:?} steps in contact");
     }
 }
 

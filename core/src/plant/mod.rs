@@ -224,20 +224,11 @@ impl fmt::Display for PlantError {
     }
 }
 impl std::error::Error for PlantError {}
-impl From<ParamError> for PlantError {
-    fn from(e: ParamError) -> Self {
-        PlantError::Param(e)
-    }
-}
+crate::error_from!(PlantError: Param(ParamError), Kinematics(KinematicsError));
 impl From<SolverError> for PlantError {
     fn from(e: SolverError) -> Self {
         let SolverError { function, flag, flag_name, t } = e;
         PlantError::Solver { function, flag, flag_name, t }
-    }
-}
-impl From<KinematicsError> for PlantError {
-    fn from(e: KinematicsError) -> Self {
-        PlantError::Kinematics(e)
     }
 }
 
@@ -266,7 +257,7 @@ pub mod motor;
 pub mod ode;
 pub mod rk4;
 
-pub use block_lu::{BlockLu, GglBlockLu, Index1BlockLu};
+pub use block_lu::{BlockLu, GearBlockLu, GglBlockLu, GglGearLu, Index1BlockLu, Index1GearLu};
 pub use dae::{DaeEquations, DaeForm, DaePlant, GglPlant, Index1Plant};
 pub use ode::{OdeEquations, OdePlant, ReducedSensitivity};
 pub use rk4::Rk4ReducedPlant;

@@ -180,7 +180,8 @@ impl OdeEquations {
     /// derivation), joint friction included. These are the link equations driven by `self.u`:
     /// with gear play the links are driven by the contact torques and the state has the four
     /// motor-side entries as well, which this does not cover. Fails where
-    /// [`OdeEquations::derivative`] fails.
+    /// [`OdeEquations::derivative`] fails (and, within rounding of its refusal threshold
+    /// |sin(q1+q3-q2-q4)| = 1e-9, where the arctangent σ of the output values refuses).
     pub fn sensitivity(&self, x: &[f64]) -> Result<ReducedSensitivity, KinematicsError> {
         let (qd, tr) = self.regular_trig(x)?;
         let j = fast::reduced_jacobian(&self.theta, &self.geom, &tr, &qd, &self.u, self.friction.as_ref());
@@ -262,6 +263,40 @@ impl OdeEquations {
             }
         }
         self.weight_scale = s;
+    }
+
+    /// The plant outputs at time `t` and state x = `y` (q1, q2, q̇1, q̇2, and with gear play
+    /// θm1, θm2, ωm1, ωm2), with ẋ = `xdot` for
+    /// the accelerations: q', q̇' (2.9), end effector, residuals, energy, singularity measure, and
+    /// q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16).
+    pub fn output_at(&self, t: f64, y: &[f64], xdot: &[f64]) -> PlantOutput {
+        let geom = &self.geom;
+        let (q, qd) = match self.dependent(y) {
+            Ok(d) => d,
+            Err(_) => {
+                let q = geom.sigma(&Vec2::new(y[0], y[1])).unwrap_or(Vec4::new(y[0], y[1], f64::NAN, f64::NAN));
+                (q, Vec4::new(y[2], y[3], f64::NAN, f64::NAN))
+            }
+        };
+        // q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16), with q̈ of `xdot`.
+        let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
+        let motor = DriveOutputs::of(self.gear.as_ref(), y.get(4..8), &q, &qd);
+        PlantOutput {
+            t,
+            q,
+            qd,
+            ee: geom.end_effector(&q),
+            phi_norm: geom.phi(&q).norm(),
+            phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
+            energy: motor.add_energy(mechanical_energy(&self.theta, &q, &qd)),
+            singularity: geom.singularity(&q),
+            lambda: Vec2::zeros(),
+            mu: Vec2::zeros(),
+            qdd: rho * Vec2::new(xdot[2], xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1]),
+            der_q: qd,
+            motor_q: motor.angle,
+            motor_qd: motor.rate,
+        }
     }
 
     /// q' = σ(q), q̇' = ρ q̇ at x.
@@ -451,35 +486,7 @@ impl Plant for OdePlant {
     }
 
     fn output(&self) -> PlantOutput {
-        let eq = self.erk.system();
-        let y = self.erk.y();
-        let geom = &eq.geom;
-        let (q, qd) = match eq.dependent(y) {
-            Ok(d) => d,
-            Err(_) => {
-                let q = geom.sigma(&Vec2::new(y[0], y[1])).unwrap_or(Vec4::new(y[0], y[1], f64::NAN, f64::NAN));
-                (q, Vec4::new(y[2], y[3], f64::NAN, f64::NAN))
-            }
-        };
-        // q̈' = ρ q̈ + ρ̇ q̇ (2.14), (2.16), with q̈ of the snapshot's ẋ.
-        let (rho, rho_dot) = geom.rho_and_rho_dot(&q, &qd);
-        let motor = DriveOutputs::of(eq.gear.as_ref(), y.get(4..8), &q, &qd);
-        PlantOutput {
-            t: self.t,
-            q,
-            qd,
-            ee: geom.end_effector(&q),
-            phi_norm: geom.phi(&q).norm(),
-            phi_dot_norm: (geom.phi_q(&q) * qd).norm(),
-            energy: motor.add_energy(mechanical_energy(&eq.theta, &q, &qd)),
-            singularity: geom.singularity(&q),
-            lambda: Vec2::zeros(),
-            mu: Vec2::zeros(),
-            qdd: rho * Vec2::new(self.xdot[2], self.xdot[3]) + rho_dot * Vec2::new(qd[0], qd[1]),
-            der_q: qd,
-            motor_q: motor.angle,
-            motor_qd: motor.rate,
-        }
+        self.erk.system().output_at(self.t, self.erk.y(), &self.xdot)
     }
 
     fn step(&mut self, u: Vec2, h: f64) -> Result<(), PlantError> {
