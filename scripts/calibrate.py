@@ -63,6 +63,12 @@ def calibrate(a, log=print) -> dict:
     """The whole calibration in one dict (the JSON): fit, predictions, baseline, statistics."""
     from fivebar.loop import ClosedLoop
     grid = dict(QUICK if a.quick else FULL)
+    if a.starts:
+        grid["n_starts"] = a.starts
+    if a.max_nfev:
+        grid["max_nfev"] = a.max_nfev
+    if a.delays:
+        grid["delays"] = [int(x) for x in a.delays.split(",")]
     t_all = time.perf_counter()
     plant = ClosedLoop("ABS").plant
     params = K.params_by_keys(a.params.split(",")) if a.params else K.default_param_set(plant)
@@ -125,7 +131,8 @@ def calibrate(a, log=print) -> dict:
         "settings": {"quick": bool(a.quick), "formulation": a.formulation, "seed": a.seed,
                      "workers": 1 if a.serial else a.workers, "serial": bool(a.serial), **grid,
                      "fit_table": K.FIT_TABLE, "held_out": list(K.HELD_OUT), "fd_step": 0.05,
-                     "noise_seed": K.noise_seed(a.seed), "bounds": a.bounds},
+                     "noise_seed": K.noise_seed(a.seed), "bounds": a.bounds,
+                     "sensors": "motor side" if plant.has("motor_angle1") else "link side"},
         "synthetic": synthetic,
         "fit": res,
         "predictions": pred, "baseline": base,
@@ -175,6 +182,9 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default=None,
                     help=f"comma-separated fitted parameters (default: the plant's drive train if it has one); "
                          f"known: {', '.join(K.ALL_PARAMS)}")
+    ap.add_argument("--starts", type=int, default=None, help="least_squares starts (default: 2; quick 1)")
+    ap.add_argument("--max-nfev", type=int, default=None, help="evaluations per start (default: 7; quick 5)")
+    ap.add_argument("--delays", default=None, help="comma-separated delays of the profile (default 0,1,2,3,4)")
     ap.add_argument("--bounds", choices=["wide", "plausible"], default="wide",
                     help="fit bounds: wide (what the data ask for, to the physical limits) or the plausible ranges "
                          "of the data sheets (the best physically plausible fit)")

@@ -103,10 +103,13 @@ SRC_DELAY = ("the thesis: the adaptive laws 'need much more time to calculate'; 
 def default_param_set(plant_fmu) -> list[Param]:
     """The drive train of the plant FMU when it declares friction and play, else the motor's friction."""
     if plant_fmu.has("friction_coulomb1") and plant_fmu.has("backlash1"):
-        # Coulomb friction and play per joint, the contact damping of the play (without it the loop
-        # with play is unstable: docs/calibration.md), the noise; viscous friction on request
-        return [ALL_PARAMS[k] for k in ("coulomb1@plant", "coulomb2@plant", "play1@plant", "play2@plant",
-                                        "damping@plant")] + [NOISE]
+        # Coulomb friction and play per joint and the noise (viscous friction on request); the contact
+        # damping too when the loop reads the link side (without motor_angle outputs the loop with
+        # play needs a contact damping far above a gear's to be stable: docs/calibration.md)
+        keys = ["coulomb1@plant", "coulomb2@plant", "play1@plant", "play2@plant"]
+        if not plant_fmu.has("motor_angle1"):
+            keys.append("damping@plant")
+        return [ALL_PARAMS[k] for k in keys] + [NOISE]
     if plant_fmu.has("friction_coulomb1"):
         return PLANT_PARAMS[:4] + [NOISE]
     return MOTOR_PARAMS + [NOISE]

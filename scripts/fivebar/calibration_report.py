@@ -146,7 +146,7 @@ def render(data: dict, doc: Path, figs: Path) -> str:
     w(_verdict(data))
     w("")
     if data.get("probe"):
-        _probe(w, data["probe"])
+        _probe(w, data["probe"], s.get("sensors", "link side"))
     # -- parameters
     w("## Fitted parameters\n")
     w("| parameter | FMU variable | value | 95 % interval (Jacobian) | 95 % interval (cell bootstrap) | fit bounds | "
@@ -279,7 +279,7 @@ def _rms_log(cells: dict) -> float:
     return math.sqrt(sum(x * x for x in r) / len(r)) if r else float("nan")
 
 
-def _probe(w, probe):
+def _probe(w, probe, sensors):
     w("## Gear play in this loop: stability and load\n")
     w("The ABS loop with play in both gears (ParallelRobot `backlash1`, `backlash2`), measured: the README cell and "
       "the r = 0.05 m circle without and with the heaviest load, f = 0.1 Hz, for several contact dampings "
@@ -293,7 +293,15 @@ def _probe(w, probe):
     w("")
     fails = [o for o in probe if "norms" not in o and o["play"] > 0]
     ok = [o for o in probe if "norms" in o and o["play"] > 0]
-    if fails:
+    if not fails:
+        w("Every probed loop with play runs (the loop reads the encoders and the motors' back EMF at the motor side, "
+          "fivebar.loop.SENSORS, as on the real robot, whose encoders count the motor shafts: 1000 pulses per motor "
+          "revolution, section 5.1).\n")
+    if fails and sensors == "motor side":
+        dmax = max(o["damping"] for o in fails)
+        w(f"With play and a contact damping of at most {_g(dmax, 3)} N.m.s/rad the loop does not survive one period, "
+          "although it reads the motor side.\n")
+    if fails and sensors != "motor side":
         dmax = max(o["damping"] for o in fails)
         w(f"With play and a contact damping of at most {_g(dmax, 3)} N.m.s/rad the loop does not survive one period "
           "(the robot is thrown out of its workspace). The controller measures the link angles (the plant's q1, q2), "
