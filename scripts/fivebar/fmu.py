@@ -116,6 +116,10 @@ def extract(path: Path) -> str:
         return hit[1]
     if _CACHE_ROOT is None:
         _CACHE_ROOT = tempfile.mkdtemp(prefix="fivebar-fmu-")
+        # the extracted FMUs (about 74 MB per process) go when the process exits: a sweep or a
+        # calibration starts many worker processes
+        import atexit
+        atexit.register(shutil.rmtree, _CACHE_ROOT, True)
     d = os.path.join(_CACHE_ROOT, f"{path.stem}-{len(_EXTRACTED)}")
     if os.path.isdir(d):
         shutil.rmtree(d)
