@@ -63,6 +63,12 @@ def calibrate(a, log=print) -> dict:
     """The whole calibration in one dict (the JSON): fit, predictions, baseline, statistics."""
     from fivebar.loop import ClosedLoop
     grid = dict(QUICK if a.quick else FULL)
+    if a.starts:
+        grid["n_starts"] = a.starts
+    if a.max_nfev:
+        grid["max_nfev"] = a.max_nfev
+    if a.delays:
+        grid["delays"] = [int(x) for x in a.delays.split(",")]
     t_all = time.perf_counter()
     plant = ClosedLoop("ABS").plant
     params = K.params_by_keys(a.params.split(",")) if a.params else K.default_param_set(plant)
@@ -113,6 +119,7 @@ def calibrate(a, log=print) -> dict:
         ev.formulation = "ggl"
         ggl = K.predictions(ev, sub, values, delay, meas, desc="GGL check")[K.FIT_TABLE]
         ev.formulation = a.formulation
+        probe = K.stability_probe(ev) if plant.has("backlash1") and not a.quick else None
     rel = []
     for cid, v in ggl.items():
         o = pred[K.FIT_TABLE][cid]["ours"]
@@ -124,7 +131,8 @@ def calibrate(a, log=print) -> dict:
         "settings": {"quick": bool(a.quick), "formulation": a.formulation, "seed": a.seed,
                      "workers": 1 if a.serial else a.workers, "serial": bool(a.serial), **grid,
                      "fit_table": K.FIT_TABLE, "held_out": list(K.HELD_OUT), "fd_step": 0.05,
-                     "noise_seed": K.noise_seed(a.seed), "bounds": a.bounds},
+                     "noise_seed": K.noise_seed(a.seed), "bounds": a.bounds,
+                     "sensors": "motor side" if plant.has("motor_angle1") else "link side"},
         "synthetic": synthetic,
         "fit": res,
         "predictions": pred, "baseline": base,
@@ -137,6 +145,7 @@ def calibrate(a, log=print) -> dict:
         "timing": {"fit_wall_s": fit_wall, "total_wall_s": time.perf_counter() - t_all, "runs_fit": runs_fit,
                    "sim_s_fit": sim_fit, "runs_total": ev.runs, "sim_s_total": ev.sim_s},
         "failures": ev.failures[:50],
+        "probe": probe,
         "twin": twin_preset(params, res, a),
     }
     return out
@@ -173,6 +182,9 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default=None,
                     help=f"comma-separated fitted parameters (default: the plant's drive train if it has one); "
                          f"known: {', '.join(K.ALL_PARAMS)}")
+    ap.add_argument("--starts", type=int, default=None, help="least_squares starts (default: 2; quick 1)")
+    ap.add_argument("--max-nfev", type=int, default=None, help="evaluations per start (default: 7; quick 5)")
+    ap.add_argument("--delays", default=None, help="comma-separated delays of the profile (default 0,1,2,3,4)")
     ap.add_argument("--bounds", choices=["wide", "plausible"], default="wide",
                     help="fit bounds: wide (what the data ask for, to the physical limits) or the plausible ranges "
                          "of the data sheets (the best physically plausible fit)")
@@ -188,13 +200,26 @@ def main(argv=None) -> int:
     ap.add_argument("--doc", default=None, help=f"output document (default {DOC.relative_to(ROOT)} for a full fit "
                                                 f"against the thesis, else next to the JSON)")
     ap.add_argument("--render", action="store_true", help="only render the document from the JSON")
+    ap.add_argument("--add-probe", action="store_true",
+                    help="run the gear-play stability probe, add it to the JSON and render")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
     official = not (a.quick or a.synthetic)
     jpath = Path(a.json) if a.json else (JSON if official else ROOT / "out" / "calibration_quick.json")
     doc = Path(a.doc) if a.doc else (DOC if official else jpath.with_suffix(".md"))
     figs = FIGS if doc == DOC else doc.parent / (doc.stem + "_figures")
-    if not a.render:
+    if a.add_probe:
+        data = json.loads(jpath.read_text())
+        ev = K.Evaluator([], formulation=data["settings"]["formulation"], seed=data["settings"]["seed"],
+                         serial=a.serial, progress=not a.no_progress)
+        if a.serial:
+            data["probe"] = K.stability_probe(ev)
+        else:
+            with K.local_client(a.workers, a.scheduler) as client:
+                ev.client = client
+                data["probe"] = K.stability_probe(ev)
+        jpath.write_text(json.dumps(data, indent=1, sort_keys=True, default=_json_default) + "\n")
+    elif not a.render:
         data = calibrate(a)
         jpath.parent.mkdir(parents=True, exist_ok=True)
         jpath.write_text(json.dumps(data, indent=1, sort_keys=True, default=_json_default) + "\n")

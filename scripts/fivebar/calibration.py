@@ -103,10 +103,13 @@ SRC_DELAY = ("the thesis: the adaptive laws 'need much more time to calculate'; 
 def default_param_set(plant_fmu) -> list[Param]:
     """The drive train of the plant FMU when it declares friction and play, else the motor's friction."""
     if plant_fmu.has("friction_coulomb1") and plant_fmu.has("backlash1"):
-        # Coulomb friction and play per joint, the contact damping of the play (without it the loop
-        # with play is unstable: docs/calibration.md), the noise; viscous friction on request
-        return [ALL_PARAMS[k] for k in ("coulomb1@plant", "coulomb2@plant", "play1@plant", "play2@plant",
-                                        "damping@plant")] + [NOISE]
+        # Coulomb friction and play per joint and the noise (viscous friction on request); the contact
+        # damping too when the loop reads the link side (without motor_angle outputs the loop with
+        # play needs a contact damping far above a gear's to be stable: docs/calibration.md)
+        keys = ["coulomb1@plant", "coulomb2@plant", "play1@plant", "play2@plant"]
+        if not plant_fmu.has("motor_angle1"):
+            keys.append("damping@plant")
+        return [ALL_PARAMS[k] for k in keys] + [NOISE]
     if plant_fmu.has("friction_coulomb1"):
         return PLANT_PARAMS[:4] + [NOISE]
     return MOTOR_PARAMS + [NOISE]
@@ -611,6 +614,42 @@ def qualitative(pred: dict) -> dict:
                     gt += nxt[law][1] > m
         grow[tab] = {"ours": go, "thesis": gt, "pairs": n}
     out["load_growth"] = grow
+    return out
+
+
+# The stability probe: the README cell (ABS, r = 0.15 m, f = 0.1 Hz, 100 g) and the 0 g / 261 g
+# cells at r = 0.05 m with gear play, for several contact dampings (the FMU default is 2 N.m.s/rad).
+PROBE = [  # (row, play (rad), gear_damping (N.m.s/rad), Coulomb friction (N.m))
+    ("0.15/100", 0.0, 2.0, 0.0), ("0.15/100", 2e-4, 2.0, 0.0), ("0.15/100", 1e-3, 2.0, 0.0),
+    ("0.15/100", 1e-3, 5.0, 0.0), ("0.15/100", 1e-3, 20.0, 0.0), ("0.15/100", 1e-3, 50.0, 0.0),
+    ("0.05/0", 1e-3, 20.0, 0.2), ("0.05/261", 1e-3, 20.0, 0.2), ("0.05/0", 2e-3, 20.0, 0.2),
+    ("0.05/261", 2e-3, 20.0, 0.2), ("0.05/0", 1e-3, 20.0, 1.5), ("0.05/261", 1e-3, 20.0, 1.5),
+]
+
+
+def stability_probe(ev: Evaluator) -> list[dict]:
+    """The closed loop with gear play (both joints) at the probe's dampings and frictions: norms, or
+    the failure and its time. Needs the plant's drive train."""
+    from .dist import run_cases
+    cases = []
+    for k, (row, play, damp, fc) in enumerate(PROBE):
+        r, load = row.split("/")
+        cell = Cell(f"probe{k}", FIT_TABLE, row, "ABS", "circle", float(r), 0.1, int(load))
+        extra = [f"plant.backlash{i}={play!r}" for i in (1, 2)] + [f"plant.friction_coulomb{i}={fc!r}" for i in (1, 2)]
+        extra.append(f"plant.gear_damping={damp!r}")
+        cases.append(dict(case_for(cell, {}, DELAY_START, ev.seed, ev.formulation, extra), id=f"probe{k}"))
+    results, _ = run_cases(cases, serial=ev.serial, progress=ev.progress, desc="probe", client=ev.client)
+    out = []
+    for (row, play, damp, fc), r in zip(PROBE, results):
+        o = {"row": row, "play": play, "damping": damp, "coulomb": fc}
+        if "error" in r:
+            import re
+            m = re.search(r"t = ([0-9.]+) s", r["error"])
+            o["failed_at"] = float(m.group(1)) if m else None
+            o["error"] = r["error"][:240]
+        else:
+            o["norms"] = [r["norms"]["norm_q1_deg"], r["norms"]["norm_q2_deg"]]
+        out.append(o)
     return out
 
 
