@@ -5,6 +5,11 @@ sequence e_k = q_d(t_k) - q(t_k) in degrees, ||e||_2 = sqrt(sum_k e_k^2), over
 all 0.8 ms samples of a run, and the "average" is the mean of the q1 and q2
 norms. The set-point tables report the steady-state error (the error at the
 end of each movement) in degrees.
+
+q is what the robot's encoders measure: the thesis's encoders are built into the
+motors (section 5.1), so with a drive train whose play separates the motor shaft
+from the link, q_i is the plant's motor_angle{i}. A plant without that output, or
+with a rigid drive train (motor_angle{i} is then q{i} exactly), gives the link angle.
 """
 
 from __future__ import annotations
@@ -17,10 +22,11 @@ DEG = 180.0 / math.pi
 
 
 def joint_errors_deg(res, window: tuple[float, float] | None = None):
-    """(t, e1, e2) with e_i = q_id - q_i in degrees, optionally in a time window."""
+    """(t, e1, e2) with e_i = q_id - q_i (the encoder angle) in degrees, optionally in a time window."""
     t = res.t
-    e1 = (res.col("controller.q1d") - res.col("plant.q1")) * DEG
-    e2 = (res.col("controller.q2d") - res.col("plant.q2")) * DEG
+    q = "motor_angle" if "plant.motor_angle1" in res.columns else "q"
+    e1 = (res.col("controller.q1d") - res.col(f"plant.{q}1")) * DEG
+    e2 = (res.col("controller.q2d") - res.col(f"plant.{q}2")) * DEG
     if window is not None:
         m = (t >= window[0]) & (t < window[1])
         return t[m], e1[m], e2[m]
