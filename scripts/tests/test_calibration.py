@@ -62,13 +62,21 @@ def test_document_is_the_rendering_of_the_committed_json(tmp_path):
         assert (tmp_path / "docs" / "figures" / "calibration" / f"calibration_{t}.png").stat().st_size > 1000
 
 
-def _cosim(argv):
-    sys.path.insert(0, str(SCRIPTS))
-    try:
-        import cosim
-    finally:
-        sys.path.remove(str(SCRIPTS))
-    return cosim.run(cosim.build_parser().parse_args(argv))
+def _cosim_norms(tmp_path, argv) -> dict:
+    """Runs scripts/cosim.py as a user does and computes the thesis's norms from the CSV it writes
+    (17 significant digits: the doubles of the run)."""
+    import subprocess
+
+    import numpy as np
+
+    from fivebar.loop import Result
+    from fivebar.metrics import thesis_norms
+    subprocess.run([sys.executable, str(SCRIPTS / "cosim.py"), *argv, "--out", str(tmp_path), "--stem", "twin",
+                    "--no-plots", "--no-progress"], check=True, stdout=subprocess.DEVNULL)
+    path = tmp_path / "twin.csv"
+    cols = path.read_text().split("\n", 1)[0].split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return thesis_norms(Result(t=data[:, 0], columns=cols[1:], data=data[:, 1:]))
 
 
 @pytest.mark.parametrize("table,law,row", [("5-5", "ABS", "0.15/100"), ("5-7", "PD", "0.05/0")])
@@ -80,9 +88,9 @@ def test_twin_preset_reproduces_the_documented_cells(tmp_path, table, law, row):
     cell = data["predictions"][table][f"{table}/{law}/{row}"]
     r, load = row.split("/")
     f = {"5-3": 0.05, "5-5": 0.1, "5-7": 0.2}[table]
-    out = _cosim(["--twin", "--controller", law, "--task", "circle", "--radius", r, "--frequency", str(f),
-                  "--load", load, "--out", str(tmp_path), "--no-plots", "--no-progress"])
-    got = [out["norms"]["norm_q1_deg"], out["norms"]["norm_q2_deg"]]
+    norms = _cosim_norms(tmp_path, ["--twin", "--controller", law, "--task", "circle", "--radius", r,
+                                    "--frequency", str(f), "--load", load])
+    got = [norms["norm_q1_deg"], norms["norm_q2_deg"]]
     assert got == cell["ours"], f"{table} {law} {row}: twin {got}, documented {cell['ours']}"
     # and the document shows these numbers
     assert f"{cell['ours'][0]:.3f}" in DOC.read_text()
