@@ -1,39 +1,401 @@
 //! Hostile input, each case named after the defect it guards against: extreme values that used to
 //! give NaN outputs under fmi2OK, corrupted and crafted FMU states, the FMI 2.0 state table in
 //! every state of every FMU, huge counts, long steps, and a binary asked to instantiate another
-//! model. Nothing may panic: no logged message may contain "panic". Each class is checked through
-//! FMI 2.0 and, in the second half, through FMI 3.0.
+//! model. Nothing may panic: no logged message may contain "panic".
+//!
+//! Each class is one generic body over `Fmi`, run by two tests (`both_versions!`): through FMI 2.0
+//! (`Instance`) and through FMI 3.0 (`Instance3`, the test name with `fmi3_`). Refusals name the
+//! function of their own version; an FMI 3.0 refusal names no FMI 2.0 function (`assert_fails3`).
+//! The FMI 2.0 state table is FMI 2.0 only (the FMI 3.0 one is tests/fmu3_state_table.rs).
 
 use std::ffi::{c_char, c_int, c_void, CString};
+use std::path::Path;
 use std::ptr;
 
 use integration_tests::fmu::*;
 use integration_tests::fmu3::*;
 
-fn initialized(model: &str) -> Instance {
-    let i = Instance::new(model, "inst");
+/// The names and message texts that differ between the versions: `[FMI 2.0, FMI 3.0]`, taken by
+/// `Fmi::V`.
+type Both = [&'static str; 2];
+/// The prefix of function and status names ("fmi2OK"); no message of one version may contain the
+/// other's.
+const FMI: Both = ["fmi2", "fmi3"];
+const SET_REAL: Both = ["fmi2SetReal", "fmi3SetFloat64"];
+const GET_REAL: Both = ["fmi2GetReal", "fmi3GetFloat64"];
+const SET_STRING: Both = ["fmi2SetString", "fmi3SetString"];
+const SET_DEBUG_LOGGING: Both = ["fmi2SetDebugLogging", "fmi3SetDebugLogging"];
+const DO_STEP: Both = ["fmi2DoStep", "fmi3DoStep"];
+const DESERIALIZE: Both = ["fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"];
+const GET_DIRECTIONAL_DERIVATIVE: Both = ["fmi2GetDirectionalDerivative", "fmi3GetDirectionalDerivative"];
+const INSTANTIATE: Both = ["fmi2Instantiate", "fmi3InstantiateCoSimulation"];
+/// The name of the value-reference count argument.
+const NVR: Both = ["nvr", "nValueReferences"];
+/// The phase a state saved after a step is in.
+const STEP_PHASE: Both = ["stepComplete", "stepMode"];
+/// What the refusals of a huge count in set string and get real compare the count with (FMI 2.0
+/// counts the variables of the type, FMI 3.0 all variables).
+const STRING_LIMIT: Both = ["exceeds the number of String variables", "exceeds the number of variables"];
+const REAL_LIMIT: Both = ["Real variables of ParallelRobot (76)", "exceeds the number of variables"];
+
+/// An instance of either FMI version, as the tests use it: the calls (by the instance types' own
+/// functions) and the raw calls with huge counts.
+trait Fmi: Sized {
+    /// 0 for FMI 2.0, 1 for FMI 3.0: the column of `Both`.
+    const V: usize;
+    /// The other version's prefix of names, which no message of this version may contain.
+    const OTHER: &'static str = FMI[1 - Self::V];
+
+    /// A co-simulation instance with a recording logger.
+    fn new(model: &str, name: &str) -> Self;
+    /// A Model Exchange instance with a recording logger (`with_continuous_states` applied).
+    fn model_exchange(model: &str) -> Self;
+    fn model(&self) -> &str;
+    fn log(&self) -> &Log;
+    /// Into initialization mode with start time `start` (FMI 2.0: fmi2SetupExperiment, then
+    /// fmi2EnterInitializationMode; the first status that is not OK, or OK).
+    fn enter_init_at(&self, start: f64) -> c_int;
+    fn exit_init(&self) -> c_int;
+    fn init(&self);
+    fn set_real(&self, name: &str, value: f64) -> c_int;
+    fn set_reals(&self, names: &[&str], values: &[f64]) -> c_int;
+    /// Sets the plant's parameter `formulation` (an FMI 2.0 Integer, an FMI 3.0 Enumeration).
+    fn set_formulation(&self, value: i64) -> c_int;
+    fn get_reals(&self, names: &[&str]) -> (c_int, Vec<f64>);
+    fn real(&self, name: &str) -> f64;
+    /// The status of the version's get function over every Real/Float64 variable but time, and
+    /// the values.
+    fn all_reals(&self) -> (c_int, Vec<f64>);
+    /// The FMU's communication time.
+    fn time_now(&self) -> f64;
+    fn step(&self, t: f64, h: f64) -> c_int;
+    fn reset(&self) -> c_int;
+    /// The FMU state now; panics with the log unless OK.
+    fn get_state(&self) -> *mut c_void;
+    fn set_state(&self, s: *mut c_void) -> c_int;
+    fn free_state(&self, s: *mut c_void) -> c_int;
+    fn serialize(&self, s: *mut c_void) -> Vec<u8>;
+    fn deserialize(&self, b: &[u8]) -> (c_int, *mut c_void);
+    fn problems(&self) -> String;
+    /// The version's assertion of a refusal (`assert_fails`, `assert_fails3`).
+    fn assert_fails(&self, status: c_int, words: &[&str]);
+    fn vr(&self, name: &str) -> u32;
+    /// The version's get directional derivative of one unknown `u` with respect to one known `k`.
+    fn raw_directional_derivative(&self, u: &[u32; 1], k: &[u32; 1], seed: &f64, out: &mut [f64; 1]) -> c_int;
+    /// Calls `function` (SET_DEBUG_LOGGING with the categories `cats`, SET_STRING with the
+    /// strings `cats`, GET_REAL or SET_REAL) with the count `n` for arrays of one element.
+    fn raw_with_count(&self, function: &str, n: usize, cats: &[*const c_char; 1]) -> c_int;
+    /// Asserts the refusal of huge counts by the get functions of the FMI 3.0 types no variable
+    /// has (UInt16, Clock, Binary); FMI 2.0 has no such types.
+    fn huge_counts_of_unused_types(&self);
+    /// Loads the library at `so` (leaked: instances outlive the call) and returns its instantiate
+    /// (co-simulation, with a token, logging into `log`) and free functions.
+    #[allow(clippy::type_complexity)]
+    fn raw_binding<'a>(so: &Path, log: &'a Log) -> (Box<dyn Fn(&str) -> *mut c_void + 'a>, Box<dyn Fn(*mut c_void)>);
+
+    /// Sets the parameters that give the model continuous states in Model Exchange: the reduced
+    /// ODE for the plant, L > 0 for the motors.
+    fn with_continuous_states(self) -> Self {
+        let st = match self.model() {
+            "ParallelRobot" => self.set_formulation(3),
+            _ => self.set_real("L", 2e-3),
+        };
+        assert_eq!(st, OK, "{}", self.log().all());
+        self
+    }
+
+    /// The directional derivative of the variable `unknown` with respect to `known` for `seed`.
+    fn directional_derivative(&self, unknown: &str, known: &str, seed: f64) -> (c_int, f64) {
+        let mut out = [0.0];
+        let st = self.raw_directional_derivative(&[self.vr(unknown)], &[self.vr(known)], &seed, &mut out);
+        (st, out[0])
+    }
+
+    /// Calls `function` (SET_DEBUG_LOGGING, SET_STRING, GET_REAL or SET_REAL) with `n` value
+    /// references (categories for debug logging) on arrays of one element.
+    fn with_count(&self, function: &str, n: usize) -> c_int {
+        let cat = CString::new("logAll").unwrap();
+        self.raw_with_count(function, n, &[cat.as_ptr()])
+    }
+}
+
+/// The methods of `Fmi` that `Instance` and `Instance3` have under the same name and signature.
+macro_rules! same_named {
+    ($t:ty) => {
+        fn new(model: &str, name: &str) -> Self {
+            <$t>::new(model, name)
+        }
+        fn model(&self) -> &str {
+            &self.model
+        }
+        fn log(&self) -> &Log {
+            &self.log
+        }
+        fn exit_init(&self) -> c_int {
+            <$t>::exit_init(self)
+        }
+        fn init(&self) {
+            <$t>::init(self)
+        }
+        fn set_real(&self, name: &str, value: f64) -> c_int {
+            <$t>::set_real(self, name, value)
+        }
+        fn set_reals(&self, names: &[&str], values: &[f64]) -> c_int {
+            <$t>::set_reals(self, names, values)
+        }
+        fn real(&self, name: &str) -> f64 {
+            <$t>::real(self, name)
+        }
+        fn step(&self, t: f64, h: f64) -> c_int {
+            <$t>::step(self, t, h)
+        }
+        fn reset(&self) -> c_int {
+            <$t>::reset(self)
+        }
+        fn set_state(&self, s: *mut c_void) -> c_int {
+            <$t>::set_state(self, s)
+        }
+        fn serialize(&self, s: *mut c_void) -> Vec<u8> {
+            <$t>::serialize(self, s)
+        }
+        fn deserialize(&self, b: &[u8]) -> (c_int, *mut c_void) {
+            <$t>::deserialize(self, b)
+        }
+        fn problems(&self) -> String {
+            <$t>::problems(self)
+        }
+    };
+}
+
+impl Fmi for Instance {
+    const V: usize = 0;
+    same_named!(Instance);
+
+    fn model_exchange(model: &str) -> Self {
+        Instance::try_new(model, "me", guid(model), MODEL_EXCHANGE, false)
+            .unwrap_or_else(|(log, _)| panic!("{model}: {}", log.all()))
+            .with_continuous_states()
+    }
+    fn enter_init_at(&self, start: f64) -> c_int {
+        match self.setup(start) {
+            OK => self.enter_init(),
+            st => st,
+        }
+    }
+    fn set_formulation(&self, value: i64) -> c_int {
+        self.set_integer("formulation", value as i32)
+    }
+    fn get_reals(&self, names: &[&str]) -> (c_int, Vec<f64>) {
+        Instance::get_reals(self, names)
+    }
+    fn all_reals(&self) -> (c_int, Vec<f64>) {
+        let n = n_reals(&self.model);
+        let vrs: Vec<u32> = (0..n as u32).collect();
+        let mut v = vec![0.0; n];
+        let st = unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), n, v.as_mut_ptr()) };
+        (st, v)
+    }
+    /// fmi2LastSuccessfulTime; 0 where the status is not allowed.
+    fn time_now(&self) -> f64 {
+        let mut t = 0.0;
+        unsafe { (self.api.get_real_status)(self.c, 2, &mut t) };
+        t
+    }
+    fn get_state(&self) -> *mut c_void {
+        Instance::get_state(self)
+    }
+    fn free_state(&self, s: *mut c_void) -> c_int {
+        Instance::free_state(self, s)
+    }
+    fn assert_fails(&self, status: c_int, words: &[&str]) {
+        assert_fails(self, status, words)
+    }
+    fn vr(&self, name: &str) -> u32 {
+        Instance::vr(self, name)
+    }
+    fn raw_directional_derivative(&self, u: &[u32; 1], k: &[u32; 1], seed: &f64, out: &mut [f64; 1]) -> c_int {
+        unsafe { (self.api.get_directional_derivative)(self.c, u.as_ptr(), 1, k.as_ptr(), 1, seed, out.as_mut_ptr()) }
+    }
+    fn raw_with_count(&self, function: &str, n: usize, cats: &[*const c_char; 1]) -> c_int {
+        let (a, c, vr, mut v) = (self.api, self.c, [0u32], [0.0]);
+        unsafe {
+            match function {
+                "fmi2SetDebugLogging" => (a.set_debug_logging)(c, 1, n, cats.as_ptr()),
+                "fmi2SetString" => (a.set_string)(c, vr.as_ptr(), n, cats.as_ptr()),
+                "fmi2GetReal" => (a.get_real)(c, vr.as_ptr(), n, v.as_mut_ptr()),
+                "fmi2SetReal" => (a.set_real)(c, vr.as_ptr(), n, v.as_ptr()),
+                _ => panic!("unknown call {function}"),
+            }
+        }
+    }
+    fn huge_counts_of_unused_types(&self) {}
+    fn raw_binding<'a>(so: &Path, log: &'a Log) -> (Box<dyn Fn(&str) -> *mut c_void + 'a>, Box<dyn Fn(*mut c_void)>) {
+        let api: &'static Api = Box::leak(Box::new(Api::load(so)));
+        let cb = CallbackFunctions {
+            logger: Some(recording_logger()),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: log as *const Log as *mut c_void,
+        };
+        let name = CString::new("x").unwrap();
+        let inst = move |g: &str| {
+            let g = CString::new(g).unwrap();
+            unsafe { (api.instantiate)(name.as_ptr(), CO_SIMULATION, g.as_ptr(), ptr::null(), &cb, 0, 0) }
+        };
+        (Box::new(inst), Box::new(move |c| unsafe { (api.free_instance)(c) }))
+    }
+}
+
+impl Fmi for Instance3 {
+    const V: usize = 1;
+    same_named!(Instance3);
+
+    fn model_exchange(model: &str) -> Self {
+        let (c, log) = Instance3::try_model_exchange(model);
+        assert!(!c.is_null(), "{model}: {}", log.all());
+        Instance3 { model: model.to_string(), api: api3(model), c, log }.with_continuous_states()
+    }
+    fn enter_init_at(&self, start: f64) -> c_int {
+        self.enter_init(start)
+    }
+    fn set_formulation(&self, value: i64) -> c_int {
+        self.set_enum("formulation", value)
+    }
+    fn get_reals(&self, names: &[&str]) -> (c_int, Vec<f64>) {
+        let vrs: Vec<u32> = names.iter().map(|n| self.vr(n)).collect();
+        self.get_vrs(&vrs)
+    }
+    fn all_reals(&self) -> (c_int, Vec<f64>) {
+        self.get_vrs(&float64_vrs(&self.model))
+    }
+    /// The independent variable `time` (value reference 40000).
+    fn time_now(&self) -> f64 {
+        let (st, t) = self.get_vrs(&[40_000]);
+        assert_eq!(st, OK, "{}", self.log.all());
+        t[0]
+    }
+    fn get_state(&self) -> *mut c_void {
+        let (st, s) = Instance3::get_state(self);
+        assert_eq!(st, OK, "{}", self.log.all());
+        s
+    }
+    fn free_state(&self, mut s: *mut c_void) -> c_int {
+        Instance3::free_state(self, &mut s)
+    }
+    fn assert_fails(&self, status: c_int, words: &[&str]) {
+        assert_fails3(self, status, words)
+    }
+    fn vr(&self, name: &str) -> u32 {
+        Instance3::vr(self, name)
+    }
+    fn raw_directional_derivative(&self, u: &[u32; 1], k: &[u32; 1], seed: &f64, out: &mut [f64; 1]) -> c_int {
+        unsafe {
+            (self.api.get_directional_derivative)(self.c, u.as_ptr(), 1, k.as_ptr(), 1, seed, 1, out.as_mut_ptr(), 1)
+        }
+    }
+    fn raw_with_count(&self, function: &str, n: usize, cats: &[*const c_char; 1]) -> c_int {
+        let (a, c, vr, mut v) = (self.api, self.c, [0u32], [0.0]);
+        unsafe {
+            match function {
+                "fmi3SetDebugLogging" => (a.set_debug_logging)(c, true, n, cats.as_ptr()),
+                "fmi3SetString" => (a.set_string)(c, vr.as_ptr(), n, cats.as_ptr(), n),
+                "fmi3GetFloat64" => (a.get_float64)(c, vr.as_ptr(), n, v.as_mut_ptr(), n),
+                "fmi3SetFloat64" => (a.set_float64)(c, vr.as_ptr(), n, v.as_ptr(), n),
+                _ => panic!("unknown call {function}"),
+            }
+        }
+    }
+    /// UInt16, Clock and Binary: the count is refused before the array is taken as a slice
+    /// (usize::MAX elements would not even fit the address space).
+    fn huge_counts_of_unused_types(&self) {
+        let vr = [0u32];
+        for n in [1usize << 40, usize::MAX] {
+            let mut u = 0u16;
+            self.log.clear();
+            let st = unsafe { (self.api.get_uint16)(self.c, vr.as_ptr(), n, &mut u, 1) };
+            assert_fails3(self, st, &["fmi3GetUInt16", &format!("nValueReferences = {n} exceeds")]);
+            let mut b = false;
+            self.log.clear();
+            let st = unsafe { (self.api.get_clock)(self.c, vr.as_ptr(), n, &mut b) };
+            assert_fails3(self, st, &["fmi3GetClock", &format!("nValueReferences = {n} exceeds")]);
+            let (mut size, mut p) = (0usize, ptr::null::<u8>());
+            self.log.clear();
+            let st = unsafe { (self.api.get_binary)(self.c, vr.as_ptr(), n, &mut size, &mut p, 1) };
+            assert_fails3(self, st, &["fmi3GetBinary", &format!("nValueReferences = {n} exceeds")]);
+        }
+    }
+    fn raw_binding<'a>(so: &Path, log: &'a Log) -> (Box<dyn Fn(&str) -> *mut c_void + 'a>, Box<dyn Fn(*mut c_void)>) {
+        let api: &'static Api3 = Box::leak(Box::new(Api3::load(so)));
+        let name = CString::new("x").unwrap();
+        let env = log as *const Log as *mut c_void;
+        let inst = move |t: &str| {
+            let t = CString::new(t).unwrap();
+            unsafe {
+                (api.instantiate_cs)(
+                    name.as_ptr(),
+                    t.as_ptr(),
+                    ptr::null(),
+                    false,
+                    false,
+                    false,
+                    false,
+                    ptr::null(),
+                    0,
+                    env,
+                    Some(record3),
+                    ptr::null(),
+                )
+            }
+        };
+        (Box::new(inst), Box::new(move |c| unsafe { (api.free_instance)(c) }))
+    }
+}
+
+/// Two tests per generic body: `body: fmi2_test, fmi3_test;` runs `body` through FMI 2.0 in the
+/// first test and through FMI 3.0 in the second.
+macro_rules! both_versions {
+    ($($body:ident: $fmi2:ident, $fmi3:ident;)*) => {
+        $(
+            #[test]
+            fn $fmi2() {
+                $body::<Instance>();
+            }
+            #[test]
+            fn $fmi3() {
+                $body::<Instance3>();
+            }
+        )*
+    };
+}
+
+/// The models of the version, in manifest order.
+fn models<I: Fmi>() -> Vec<&'static str> {
+    [all, all3][I::V]()
+}
+
+/// The texts of a model for the version: modelDescription.xml, GUID (FMI 2.0) or instantiation
+/// token (FMI 3.0).
+fn texts<I: Fmi>(model: &str) -> &'static ModelTexts {
+    [texts_of, texts3_of][I::V](model)
+}
+
+fn no_panic<I: Fmi>(i: &I) {
+    let all = i.log().all();
+    assert!(!all.contains("panic"), "[{}] a panic was caught:\n{all}", i.model());
+}
+
+fn initialized<I: Fmi>(model: &str) -> I {
+    let i = I::new(model, "inst");
     i.init();
     i
 }
 
-/// The FMU's communication time (fmi2LastSuccessfulTime; 0 where the status is not allowed).
-fn time_now(i: &Instance) -> f64 {
-    let mut t = 0.0;
-    unsafe { (i.api.get_real_status)(i.c, 2, &mut t) };
-    t
-}
-
-fn no_panic(i: &Instance) {
-    let all = i.log.all();
-    assert!(!all.contains("panic"), "[{}] a panic was caught:\n{all}", i.model);
-}
-
 // ---- extreme values: refused at set time, naming variable, value and range ---------------------
 
-#[test]
-fn extreme_parameters_that_gave_nan_outputs_are_refused_with_their_range() {
-    // The reported plant and motor cases, and for every controller of the manifest its
-    // theta_lyapunov_1 = +-1e308 and 1e308 on each gain it has (c1, kp1, gamma_1).
+/// The reported plant and motor cases, and for every controller of the manifest its
+/// theta_lyapunov_1 = +-1e308 and 1e308 on each gain it has (c1, kp1, gamma_1).
+fn extreme_parameters<I: Fmi>() {
     let mut cases: Vec<(&str, &str, f64)> = vec![
         ("ParallelRobot", "m1", 1e308),
         ("ParallelRobot", "l1", 1e300),
@@ -45,47 +407,44 @@ fn extreme_parameters_that_gave_nan_outputs_are_refused_with_their_range() {
         cases.push((model, "theta_lyapunov_1", 1e308));
         cases.push((model, "theta_lyapunov_1", -1e308));
         for gain in ["c1", "kp1", "gamma_1"] {
-            if texts_of(model).xml.contains(&format!("name=\"{gain}\"")) {
+            if texts::<I>(model).xml.contains(&format!("name=\"{gain}\"")) {
                 cases.push((model, gain, 1e308));
             }
         }
     }
     for (model, name, x) in cases {
-        let i = Instance::new(model, "x");
+        let i = I::new(model, "x");
         let shown = format!("{x:e}");
-        assert_fails(&i, i.set_real(name, x), &[name, &shown, "allowed range ["]);
+        i.assert_fails(i.set_real(name, x), &[SET_REAL[I::V], name, &shown, "allowed range ["]);
         no_panic(&i);
     }
 }
 
-#[test]
-fn extreme_input_in_initialization_mode_is_refused() {
+fn extreme_input_in_initialization_mode<I: Fmi>() {
     for model in ["AdaptiveBackstepping", "PD", "ParallelRobot"] {
-        let i = Instance::new(model, "x");
-        i.setup(0.0);
-        i.enter_init();
-        assert_fails(&i, i.set_real("q1", 1e308), &["q1", "1e308", "max = 1000 rad"]);
+        let i = I::new(model, "x");
+        assert_eq!(i.enter_init_at(0.0), OK, "{}", i.log().all());
+        i.assert_fails(i.set_real("q1", 1e308), &["q1", "1e308", "max = 1000 rad"]);
         // The refused value was not stored: the model initialises from the start values.
-        assert_eq!(i.exit_init(), OK, "{}", i.log.all());
+        assert_eq!(i.exit_init(), OK, "{}", i.log().all());
     }
 }
 
-#[test]
-fn in_range_values_whose_result_overflows_give_error_not_ok_with_inf() {
-    // R at its smallest positive double: G Kt / R overflows the torque; the layer's finite check
-    // turns the would-be -inf output into fmi2Error naming tau1 (never fmi2OK with -inf).
-    let m = Instance::new("DCMotors", "m");
-    assert_eq!(m.set_reals(&["R", "Ke", "G"], &[f64::MIN_POSITIVE, 10.0, 1e4]), OK, "{}", m.log.all());
+/// R at its smallest positive double: G Kt / R overflows the torque; the layer's finite check
+/// turns the would-be -inf output into an error naming tau1 (never OK with -inf).
+fn in_range_values_whose_result_overflows<I: Fmi>() {
+    let m = I::new("DCMotors", "m");
+    assert_eq!(m.set_reals(&["R", "Ke", "G"], &[f64::MIN_POSITIVE, 10.0, 1e4]), OK, "{}", m.log().all());
     m.init();
     assert_eq!(m.set_real("w1", 1e3), OK);
     let (st, v) = m.get_reals(&["tau1"]);
-    assert_fails(&m, st, &["non-finite", "tau1"]);
+    m.assert_fails(st, &["non-finite", "tau1"]);
     assert!(!v[0].is_finite());
     // The instance is in the error state: a step is refused by the state table, reset recovers.
-    assert_fails(&m, m.step(0.0, 1e-3), &["fmi2DoStep", "not allowed in state error"]);
+    m.assert_fails(m.step(0.0, 1e-3), &[DO_STEP[I::V], "not allowed in state error"]);
     assert_eq!(m.reset(), OK);
     m.init();
-    assert_eq!(m.step(0.0, 1e-3), OK, "{}", m.log.all());
+    assert_eq!(m.step(0.0, 1e-3), OK, "{}", m.log().all());
     no_panic(&m);
 }
 
@@ -115,10 +474,11 @@ fn reseal(b: &mut [u8]) {
     b[at - 8..at].copy_from_slice(&sum.to_le_bytes());
 }
 
-fn stepped(model: &str) -> (Instance, Vec<u8>) {
-    let i = initialized(model);
+/// An instance stepped three times and the serialized bytes of its state.
+fn stepped<I: Fmi>(model: &str) -> (I, Vec<u8>) {
+    let i = initialized::<I>(model);
     for k in 0..3 {
-        assert_eq!(i.step(k as f64 * 0.8e-3, 0.8e-3), OK, "{}", i.log.all());
+        assert_eq!(i.step(k as f64 * 0.8e-3, 0.8e-3), OK, "{}", i.log().all());
     }
     let s = i.get_state();
     let b = i.serialize(s);
@@ -126,30 +486,40 @@ fn stepped(model: &str) -> (Instance, Vec<u8>) {
     (i, b)
 }
 
-#[test]
-fn a_changed_byte_an_inserted_byte_or_trailing_bytes_are_refused_by_every_fmu() {
-    for model in all() {
-        let (i, b) = stepped(model);
+fn changed_inserted_or_trailing_bytes<I: Fmi>() {
+    for model in models::<I>() {
+        let (i, b) = stepped::<I>(model);
         let at = body_at(&b);
         for pos in [at, at + 1, (at + b.len()) / 2, b.len() - 9, b.len() - 1] {
             let mut c = b.clone();
             c[pos] ^= 0x40;
+            i.log().clear();
             let (st, s) = i.deserialize(&c);
             assert!(s.is_null());
-            assert_fails(&i, st, &["fmi2DeSerializeFMUstate", "checksum"]);
+            i.assert_fails(st, &[DESERIALIZE[I::V], "checksum"]);
         }
         let mut c = b.clone();
         c.insert((at + b.len()) / 2, 0x11);
+        i.log().clear();
         let (st, _) = i.deserialize(&c);
-        assert_fails(&i, st, &["fmi2DeSerializeFMUstate", "header says"]);
+        i.assert_fails(st, &[DESERIALIZE[I::V], "header says"]);
         let mut c = b.clone();
         c.extend_from_slice(&[0, 0, 0]);
+        i.log().clear();
         let (st, _) = i.deserialize(&c);
-        assert_fails(&i, st, &["bytes appended"]);
+        i.assert_fails(st, &["bytes appended"]);
+        // Truncated anywhere, down to nothing: refused, nothing read beyond the given size.
+        for len in [0, 1, 8, at - 1, at, b.len() - 1] {
+            i.log().clear();
+            let (st, s) = i.deserialize(&b[..len]);
+            assert!(s.is_null());
+            i.assert_fails(st, &[DESERIALIZE[I::V]]);
+        }
         // The untouched bytes still restore.
         let (st, s) = i.deserialize(&b);
-        assert_eq!(st, OK, "{}", i.log.all());
-        assert_eq!(i.set_state(s), OK, "{}", i.log.all());
+        assert_eq!(st, OK, "{}", i.log().all());
+        assert_eq!(i.set_state(s), OK, "{}", i.log().all());
+        assert_eq!(i.free_state(s), OK);
         no_panic(&i);
     }
 }
@@ -166,12 +536,11 @@ fn replace_last(b: &mut [u8], from: f64, to: f64) {
     b[k..k + 8].copy_from_slice(&to.to_le_bytes());
 }
 
-#[test]
-fn a_restored_vmax_of_minus_15_or_nan_is_refused_before_it_reaches_clamp() {
+fn restored_vmax_of_minus_15_or_nan<I: Fmi>() {
     let models: Vec<&str> = std::iter::once("DCMotors").chain(controllers()).collect();
     for model in models {
         for bad in [-15.0, f64::NAN] {
-            let (i, b) = stepped(model);
+            let (i, b) = stepped::<I>(model);
             // Vmax = 15 V is in the values, the initial values and the model snapshot's own
             // configuration; each copy changed alone must be refused. (A controller's saturated
             // output Va = 15 V is another 15.0: changing that output alone is a finite value
@@ -181,68 +550,68 @@ fn a_restored_vmax_of_minus_15_or_nan_is_refused_before_it_reaches_clamp() {
                 let mut c = b.clone();
                 c[k..k + 8].copy_from_slice(&bad.to_le_bytes());
                 reseal(&mut c);
-                i.log.clear();
+                i.log().clear();
                 let (st, s) = i.deserialize(&c);
                 if st == OK {
                     assert!(bad.is_finite(), "{model}: NaN at byte {k} accepted");
                     assert_eq!(i.free_state(s), OK);
                 } else if i.problems().contains("Vmax") {
+                    assert!(!i.problems().contains(I::OTHER), "{}", i.problems());
                     refused += 1;
                 }
             }
             assert_eq!(refused, 3, "{model}: Vmax = {bad}: {refused} copies refused");
-            assert_eq!(i.step(3.0 * 0.8e-3, 0.8e-3), OK, "{model}: {}", i.log.all());
+            assert_eq!(i.step(3.0 * 0.8e-3, 0.8e-3), OK, "{model}: {}", i.log().all());
             no_panic(&i);
         }
     }
 }
 
-#[test]
-fn a_restored_phase_step_complete_without_a_model_is_refused() {
-    for model in all() {
-        let i = Instance::new(model, "x");
+/// A state saved right after instantiation, its phase byte changed to the phase after a step
+/// (FMI 2.0 stepComplete, FMI 3.0 stepMode): the state holds no model.
+fn restored_step_phase_without_a_model<I: Fmi>() {
+    for model in models::<I>() {
+        let i = I::new(model, "x");
         let s = i.get_state();
         let mut b = i.serialize(s);
+        assert_eq!(i.free_state(s), OK);
         let at = body_at(&b);
         assert_eq!(b[at], 0, "the body starts with the phase (instantiated = 0)");
-        b[at] = 2; // stepComplete
+        b[at] = 2;
         reseal(&mut b);
         let (st, p) = i.deserialize(&b);
         assert!(p.is_null());
-        assert_fails(&i, st, &["phase stepComplete", "no model"]);
+        i.assert_fails(st, &[DESERIALIZE[I::V], &format!("phase {}", STEP_PHASE[I::V]), "no model"]);
         no_panic(&i);
     }
 }
 
-#[test]
-fn a_plant_state_off_the_loop_closure_is_refused() {
+fn plant_state_off_the_loop_closure<I: Fmi>() {
     for formulation in [1, 2] {
-        let i = Instance::new("ParallelRobot", "p");
-        assert_eq!(i.set_integer("formulation", formulation), OK);
+        let i = I::new("ParallelRobot", "p");
+        assert_eq!(i.set_formulation(formulation), OK);
         i.init();
         assert_eq!(i.step(0.0, 1e-3), OK);
         let q3 = i.real("q3");
         let s = i.get_state();
         let mut b = i.serialize(s);
+        assert_eq!(i.free_state(s), OK);
         replace_last(&mut b, q3, q3 + 0.1);
         reseal(&mut b);
         let (st, p) = i.deserialize(&b);
         assert!(p.is_null());
-        assert_fails(&i, st, &["loop closure", "phi"]);
+        i.assert_fails(st, &[DESERIALIZE[I::V], "loop closure", "phi"]);
         no_panic(&i);
     }
 }
 
 /// Every single-byte change of a state, resealed so that only the content checks stand between it
 /// and the model: refused, or accepted and then stepping without a panic and without a
-/// non-finite value under fmi2OK.
-#[test]
-fn no_crafted_single_byte_state_reaches_a_panic_or_nan_under_ok() {
-    for model in all() {
-        let (i, b) = stepped(model);
+/// non-finite value under OK.
+fn no_crafted_single_byte_state_reaches_a_panic_or_nan<I: Fmi>() {
+    for model in models::<I>() {
+        let (i, b) = stepped::<I>(model);
         let at = body_at(&b);
-        let n = n_reals(model);
-        let vrs: Vec<u32> = (0..n as u32).collect();
         let (mut refused, mut accepted) = (0, 0);
         for pos in at..b.len() {
             for x in [0xffu8, 0x01] {
@@ -256,15 +625,18 @@ fn no_crafted_single_byte_state_reaches_a_panic_or_nan_under_ok() {
                 }
                 accepted += 1;
                 if i.set_state(s) == OK {
-                    let st = i.step(time_now(&i), 0.8e-3);
-                    let mut v = vec![0.0; n];
-                    let g = unsafe { (i.api.get_real)(i.c, vrs.as_ptr(), n, v.as_mut_ptr()) };
+                    let st = i.step(i.time_now(), 0.8e-3);
+                    let (g, v) = i.all_reals();
                     if st == OK && g == OK {
-                        assert!(v.iter().all(|x| x.is_finite()), "{model}: byte {pos} ^ {x:#x}: NaN under fmi2OK");
+                        assert!(
+                            v.iter().all(|x| x.is_finite()),
+                            "{model}: byte {pos} ^ {x:#x}: NaN under {}OK",
+                            FMI[I::V]
+                        );
                     }
                 }
                 assert_eq!(i.free_state(s), OK);
-                i.log.clear();
+                i.log().clear();
                 assert_eq!(i.reset(), OK);
                 i.init();
             }
@@ -277,73 +649,127 @@ fn no_crafted_single_byte_state_reaches_a_panic_or_nan_under_ok() {
 
 // ---- the binary instantiates only its own model ---------------------------------------------------
 
-#[test]
-fn a_binary_loaded_as_a_model_refuses_the_guids_of_its_other_models() {
-    let dir = std::env::temp_dir().join(format!("fivebar-guid-test-{}", std::process::id()));
+/// A model's library copied alone (as an FMU's binary is): it refuses the GUID/token of the other
+/// models it was built with, naming the model it was loaded as, and accepts its own.
+fn binary_refuses_the_tokens_of_its_other_models<I: Fmi>() {
+    let dir = std::env::temp_dir().join(format!("fivebar-{}-token-test-{}", FMI[I::V], std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for (own, other) in [("ParallelRobot", "DCMotors"), ("DCMotors", "ParallelRobot"), ("PD", "AdaptivePD")] {
         let so = dir.join(format!("{own}.so"));
         std::fs::copy(lib_path(own), &so).unwrap();
-        let api = Box::leak(Box::new(Api::load(&so)));
         let log = Box::<Log>::default();
-        let cb = CallbackFunctions {
-            logger: Some(recording_logger()),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Log as *mut c_void,
-        };
-        let name = CString::new("x").unwrap();
-        let inst = |g: &str| {
-            let g = CString::new(g).unwrap();
-            unsafe { (api.instantiate)(name.as_ptr(), CO_SIMULATION, g.as_ptr(), ptr::null(), &cb, 0, 0) }
-        };
-        assert!(inst(guid(other)).is_null(), "{own}.so instantiated {other}");
+        let (inst, free) = I::raw_binding(&so, &log);
+        assert!(inst(&texts::<I>(other).guid).is_null(), "{own}.so instantiated {other}");
         let msg = log.all();
-        assert!(msg.contains(&format!("loaded as {own}")) && msg.contains(guid(own)), "{msg}");
-        let c = inst(guid(own));
+        assert!(msg.contains(INSTANTIATE[I::V]), "{msg}");
+        assert!(msg.contains(&format!("loaded as {own}")) && msg.contains(&texts::<I>(own).guid), "{msg}");
+        let c = inst(&texts::<I>(own).guid);
         assert!(!c.is_null(), "{}", log.all());
-        unsafe { (api.free_instance)(c) };
+        free(c);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 // ---- huge counts and long steps -----------------------------------------------------------------------
 
-#[test]
-fn huge_counts_are_refused_before_anything_is_allocated() {
-    const N: usize = 1 << 40;
-    let i = initialized("ParallelRobot");
-    let cat = CString::new("logAll").unwrap();
-    let cats = [cat.as_ptr()];
-    let st = unsafe { (i.api.set_debug_logging)(i.c, 1, N, cats.as_ptr()) };
-    assert_fails(&i, st, &["nCategories = 1099511627776"]);
-    let vr = [0u32];
-    let s = [cat.as_ptr()];
-    let st = unsafe { (i.api.set_string)(i.c, vr.as_ptr(), N, s.as_ptr()) };
-    assert_fails(&i, st, &["fmi2SetString", "nvr = 1099511627776"]);
-    let mut v = [0.0];
-    let st = unsafe { (i.api.get_real)(i.c, vr.as_ptr(), N, v.as_mut_ptr()) };
-    assert_fails(&i, st, &["fmi2GetReal", "nvr = 1099511627776", "Real variables of ParallelRobot (76)"]);
-    let st = unsafe { (i.api.set_real)(i.c, vr.as_ptr(), N, v.as_ptr()) };
-    assert_fails(&i, st, &["fmi2SetReal", "nvr"]);
+/// A count of 2^40 in set debug logging, set string, get real and set real is refused before
+/// anything is allocated or read, each refusal naming its function, the count and the limit.
+fn huge_counts_are_refused<I: Fmi>() {
+    let i = initialized::<I>("ParallelRobot");
+    let nvr = format!("{} = 1099511627776", NVR[I::V]);
+    for (function, words) in [
+        (SET_DEBUG_LOGGING[I::V], vec!["nCategories = 1099511627776"]),
+        (SET_STRING[I::V], vec![&nvr, STRING_LIMIT[I::V]]),
+        (GET_REAL[I::V], vec![&nvr, REAL_LIMIT[I::V]]),
+        (SET_REAL[I::V], vec![&nvr]),
+    ] {
+        i.log().clear();
+        i.assert_fails(i.with_count(function, 1 << 40), &[&[function][..], &words].concat());
+    }
+    i.huge_counts_of_unused_types();
     // Refused calls change nothing.
-    assert_eq!(i.step(0.0, 1e-3), OK, "{}", i.log.all());
+    assert_eq!(i.step(0.0, 1e-3), OK, "{}", i.log().all());
+    no_panic(&i);
 }
 
-#[test]
-fn a_controller_step_of_more_than_1e5_samples_warns() {
-    let c = initialized("PD");
+fn controller_step_of_more_than_1e5_samples<I: Fmi>() {
+    let c = initialized::<I>("PD");
     // 100 s of Ts = 0.8 ms: 125 000 samples.
     let st = c.step(0.0, 100.0);
-    assert_eq!(st, WARNING, "{}", c.log.all());
+    assert_eq!(st, WARNING, "{}", c.log().all());
     let p = c.problems();
-    assert!(p.contains("1.25e5 samples") && p.contains("unit mistake"), "{p}");
+    assert!(p.contains("1.25e5 samples") && p.contains("unit mistake") && !p.contains(I::OTHER), "{p}");
     assert!(c.real("Va1").is_finite());
     // One sample per step: no warning.
-    c.log.clear();
+    c.log().clear();
     assert_eq!(c.step(100.0, 0.8e-3), OK);
     assert!(c.problems().is_empty(), "{}", c.problems());
+}
+
+// ---- directional derivatives (Model Exchange; the check is in the layer both versions share) -----
+
+fn directional_derivatives_that_overflow<I: Fmi>() {
+    for (model, unknown, known) in [("ParallelRobot", "der(dq1)", "q1"), ("DCMotors", "der(i1)", "i1")] {
+        let i = I::model_exchange(model);
+        assert_eq!(i.enter_init_at(0.0), OK, "{}", i.log().all());
+        let derivative = |seed: f64| i.directional_derivative(unknown, known, seed);
+        // A finite seed: a finite, nonzero sensitivity (∂der(dq1)/∂q1: the gravity stiffness of
+        // the reduced ODE at Configuration 1; ∂der(i1)/∂i1 = -R/L).
+        let (st, d) = derivative(1.0);
+        assert_eq!(st, OK, "{model}: {}", i.log().all());
+        assert!(d.is_finite() && d != 0.0, "{model}: {d}");
+        if model == "DCMotors" {
+            assert_eq!(d, -0.64 / 2e-3);
+        }
+        // 1e308 times that overflows: refused with the reason, not OK with inf.
+        i.log().clear();
+        let (st, _) = derivative(1e308);
+        i.assert_fails(st, &[GET_DIRECTIONAL_DERIVATIVE[I::V], "sensitivity[0]", "is not finite", "scale the seed"]);
+        // The instance is still usable.
+        assert_eq!(derivative(1.0).0, OK, "{model}: {}", i.log().all());
+        no_panic(&i);
+    }
+}
+
+// ---- the tests ------------------------------------------------------------------------------------
+
+both_versions! {
+    extreme_parameters:
+        extreme_parameters_that_gave_nan_outputs_are_refused_with_their_range,
+        fmi3_extreme_parameters_that_gave_nan_outputs_are_refused_with_their_range;
+    extreme_input_in_initialization_mode:
+        extreme_input_in_initialization_mode_is_refused,
+        fmi3_extreme_input_in_initialization_mode_is_refused;
+    in_range_values_whose_result_overflows:
+        in_range_values_whose_result_overflows_give_error_not_ok_with_inf,
+        fmi3_in_range_values_whose_result_overflows_give_error_not_ok_with_inf;
+    changed_inserted_or_trailing_bytes:
+        a_changed_byte_an_inserted_byte_or_trailing_bytes_are_refused_by_every_fmu,
+        fmi3_a_changed_byte_an_inserted_byte_or_trailing_bytes_are_refused_by_every_fmu;
+    restored_vmax_of_minus_15_or_nan:
+        a_restored_vmax_of_minus_15_or_nan_is_refused_before_it_reaches_clamp,
+        fmi3_a_restored_vmax_of_minus_15_or_nan_is_refused_before_it_reaches_clamp;
+    restored_step_phase_without_a_model:
+        a_restored_phase_step_complete_without_a_model_is_refused,
+        fmi3_a_restored_phase_step_mode_without_a_model_is_refused;
+    plant_state_off_the_loop_closure:
+        a_plant_state_off_the_loop_closure_is_refused,
+        fmi3_a_plant_state_off_the_loop_closure_is_refused;
+    no_crafted_single_byte_state_reaches_a_panic_or_nan:
+        no_crafted_single_byte_state_reaches_a_panic_or_nan_under_ok,
+        fmi3_no_crafted_single_byte_state_reaches_a_panic_or_nan_under_ok;
+    binary_refuses_the_tokens_of_its_other_models:
+        a_binary_loaded_as_a_model_refuses_the_guids_of_its_other_models,
+        fmi3_a_binary_loaded_as_a_model_refuses_the_tokens_of_its_other_models;
+    huge_counts_are_refused:
+        huge_counts_are_refused_before_anything_is_allocated,
+        fmi3_huge_counts_are_refused_before_anything_is_read;
+    controller_step_of_more_than_1e5_samples:
+        a_controller_step_of_more_than_1e5_samples_warns,
+        fmi3_a_controller_step_of_more_than_1e5_samples_warns;
+    directional_derivatives_that_overflow:
+        fmi2_directional_derivatives_that_overflow_are_errors_not_ok_with_inf,
+        fmi3_directional_derivatives_that_overflow_are_errors_not_ok_with_inf;
 }
 
 // ---- the FMI 2.0 state table in every state, for all six FMUs ----------------------------------------
@@ -533,7 +959,7 @@ fn call(i: &Instance, call: &str) -> c_int {
             "fmi2GetRealOutputDerivatives" => {
                 (a.get_real_output_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_mut_ptr())
             }
-            "fmi2DoStep" => (a.do_step)(c, time_now(i), 1e-3, 1),
+            "fmi2DoStep" => (a.do_step)(c, i.time_now(), 1e-3, 1),
             "fmi2CancelStep" => (a.cancel_step)(c),
             "fmi2GetStatus" => (a.get_status)(c, 0, &mut k),
             "fmi2GetRealStatus" => (a.get_real_status)(c, 2, r.as_mut_ptr()),
@@ -604,408 +1030,4 @@ fn every_call_in_every_state_follows_the_fmi2_table_for_all_six_fmus() {
     }
     // 6 FMUs x 5 states x 30 calls, plus stepFailed for the plant.
     assert_eq!(checked, 6 * 5 * 30 + 30);
-}
-
-// ---- the same classes through FMI 3.0 ---------------------------------------------------------------
-//
-// One counterpart per class above, on the FMI 3.0 interface of the same libraries (the FMI 3.0
-// state table in every state is tests/fmu3_state_table.rs). Every refusal is fmi3Error (or
-// fmi3Discard) with a logged reason that names FMI 3.0 functions only (`assert_fails3`).
-
-fn no_panic3(i: &Instance3) {
-    let all = i.log.all();
-    assert!(!all.contains("panic"), "[{}] a panic was caught:\n{all}", i.model);
-}
-
-/// The FMU's communication time: the independent variable `time` (value reference 40000).
-fn time_now3(i: &Instance3) -> f64 {
-    let (st, t) = i.get_vrs(&[40_000]);
-    assert_eq!(st, OK, "{}", i.log.all());
-    t[0]
-}
-
-fn initialized3(model: &str) -> Instance3 {
-    let i = Instance3::new(model, "inst");
-    i.init();
-    i
-}
-
-/// An instance stepped three times and the serialized bytes of its state.
-fn stepped3(model: &str) -> (Instance3, Vec<u8>) {
-    let i = initialized3(model);
-    for k in 0..3 {
-        assert_eq!(i.step(k as f64 * 0.8e-3, 0.8e-3), OK, "{}", i.log.all());
-    }
-    let (st, mut s) = i.get_state();
-    assert_eq!(st, OK, "{}", i.log.all());
-    let b = i.serialize(s);
-    assert_eq!(i.free_state(&mut s), OK);
-    (i, b)
-}
-
-#[test]
-fn fmi3_extreme_parameters_that_gave_nan_outputs_are_refused_with_their_range() {
-    let mut cases: Vec<(&str, &str, f64)> = vec![
-        ("ParallelRobot", "m1", 1e308),
-        ("ParallelRobot", "l1", 1e300),
-        ("ParallelRobot", "g", 1e308),
-        ("ParallelRobot", "load_mass", 1e308),
-        ("DCMotors", "G", 1e308),
-    ];
-    for model in controllers() {
-        cases.push((model, "theta_lyapunov_1", 1e308));
-        cases.push((model, "theta_lyapunov_1", -1e308));
-        for gain in ["c1", "kp1", "gamma_1"] {
-            if texts3_of(model).xml.contains(&format!("name=\"{gain}\"")) {
-                cases.push((model, gain, 1e308));
-            }
-        }
-    }
-    for (model, name, x) in cases {
-        let i = Instance3::new(model, "x");
-        let shown = format!("{x:e}");
-        assert_fails3(&i, i.set_real(name, x), &["fmi3SetFloat64", name, &shown, "allowed range ["]);
-        no_panic3(&i);
-    }
-}
-
-#[test]
-fn fmi3_extreme_input_in_initialization_mode_is_refused() {
-    for model in ["AdaptiveBackstepping", "PD", "ParallelRobot"] {
-        let i = Instance3::new(model, "x");
-        assert_eq!(i.enter_init(0.0), OK);
-        assert_fails3(&i, i.set_real("q1", 1e308), &["q1", "1e308", "max = 1000 rad"]);
-        assert_eq!(i.exit_init(), OK, "{}", i.log.all());
-    }
-}
-
-#[test]
-fn fmi3_in_range_values_whose_result_overflows_give_error_not_ok_with_inf() {
-    let m = Instance3::new("DCMotors", "m");
-    assert_eq!(m.set_reals(&["R", "Ke", "G"], &[f64::MIN_POSITIVE, 10.0, 1e4]), OK, "{}", m.log.all());
-    m.init();
-    assert_eq!(m.set_real("w1", 1e3), OK);
-    let (st, v) = m.get_vrs(&[m.vr("tau1")]);
-    assert_fails3(&m, st, &["non-finite", "tau1"]);
-    assert!(!v[0].is_finite());
-    assert_fails3(&m, m.step(0.0, 1e-3), &["fmi3DoStep", "not allowed in state error"]);
-    assert_eq!(m.reset(), OK);
-    m.init();
-    assert_eq!(m.step(0.0, 1e-3), OK, "{}", m.log.all());
-    no_panic3(&m);
-}
-
-#[test]
-fn fmi3_a_changed_byte_an_inserted_byte_or_trailing_bytes_are_refused_by_every_fmu() {
-    for model in all3() {
-        let (i, b) = stepped3(model);
-        let at = body_at(&b);
-        for pos in [at, at + 1, (at + b.len()) / 2, b.len() - 9, b.len() - 1] {
-            let mut c = b.clone();
-            c[pos] ^= 0x40;
-            i.log.clear();
-            let (st, s) = i.deserialize(&c);
-            assert!(s.is_null());
-            assert_fails3(&i, st, &["fmi3DeserializeFMUState", "checksum"]);
-        }
-        let mut c = b.clone();
-        c.insert((at + b.len()) / 2, 0x11);
-        i.log.clear();
-        let (st, _) = i.deserialize(&c);
-        assert_fails3(&i, st, &["fmi3DeserializeFMUState", "header says"]);
-        let mut c = b.clone();
-        c.extend_from_slice(&[0, 0, 0]);
-        i.log.clear();
-        let (st, _) = i.deserialize(&c);
-        assert_fails3(&i, st, &["bytes appended"]);
-        // Truncated anywhere, down to nothing: refused, nothing read beyond the given size.
-        for len in [0, 1, 8, at - 1, at, b.len() - 1] {
-            i.log.clear();
-            let (st, s) = i.deserialize(&b[..len]);
-            assert!(s.is_null());
-            assert_fails3(&i, st, &["fmi3DeserializeFMUState"]);
-        }
-        let (st, mut s) = i.deserialize(&b);
-        assert_eq!(st, OK, "{}", i.log.all());
-        assert_eq!(i.set_state(s), OK, "{}", i.log.all());
-        assert_eq!(i.free_state(&mut s), OK);
-        no_panic3(&i);
-    }
-}
-
-#[test]
-fn fmi3_a_restored_vmax_of_minus_15_or_nan_is_refused_before_it_reaches_clamp() {
-    let models: Vec<&str> = std::iter::once("DCMotors").chain(controllers()).collect();
-    for model in models {
-        for bad in [-15.0, f64::NAN] {
-            let (i, b) = stepped3(model);
-            let mut refused = 0;
-            for k in occurrences(&b, 15.0) {
-                let mut c = b.clone();
-                c[k..k + 8].copy_from_slice(&bad.to_le_bytes());
-                reseal(&mut c);
-                i.log.clear();
-                let (st, mut s) = i.deserialize(&c);
-                if st == OK {
-                    assert!(bad.is_finite(), "{model}: NaN at byte {k} accepted");
-                    assert_eq!(i.free_state(&mut s), OK);
-                } else if i.problems().contains("Vmax") {
-                    assert!(!i.problems().contains("fmi2"), "{}", i.problems());
-                    refused += 1;
-                }
-            }
-            assert_eq!(refused, 3, "{model}: Vmax = {bad}: {refused} copies refused");
-            assert_eq!(i.step(3.0 * 0.8e-3, 0.8e-3), OK, "{model}: {}", i.log.all());
-            no_panic3(&i);
-        }
-    }
-}
-
-#[test]
-fn fmi3_a_restored_phase_step_mode_without_a_model_is_refused() {
-    for model in all3() {
-        let i = Instance3::new(model, "x");
-        let (st, mut s) = i.get_state();
-        assert_eq!(st, OK, "{}", i.log.all());
-        let mut b = i.serialize(s);
-        assert_eq!(i.free_state(&mut s), OK);
-        let at = body_at(&b);
-        assert_eq!(b[at], 0, "the body starts with the phase (instantiated = 0)");
-        b[at] = 2; // stepMode (FMI 2.0's stepComplete)
-        reseal(&mut b);
-        let (st, p) = i.deserialize(&b);
-        assert!(p.is_null());
-        assert_fails3(&i, st, &["fmi3DeserializeFMUState", "no model"]);
-        no_panic3(&i);
-    }
-}
-
-#[test]
-fn fmi3_a_plant_state_off_the_loop_closure_is_refused() {
-    for formulation in [1, 2] {
-        let i = Instance3::new("ParallelRobot", "p");
-        assert_eq!(i.set_enum("formulation", formulation), OK);
-        i.init();
-        assert_eq!(i.step(0.0, 1e-3), OK);
-        let q3 = i.real("q3");
-        let (_, mut s) = i.get_state();
-        let mut b = i.serialize(s);
-        assert_eq!(i.free_state(&mut s), OK);
-        replace_last(&mut b, q3, q3 + 0.1);
-        reseal(&mut b);
-        let (st, p) = i.deserialize(&b);
-        assert!(p.is_null());
-        assert_fails3(&i, st, &["fmi3DeserializeFMUState", "loop closure", "phi"]);
-        no_panic3(&i);
-    }
-}
-
-#[test]
-fn fmi3_no_crafted_single_byte_state_reaches_a_panic_or_nan_under_ok() {
-    for model in all3() {
-        let (i, b) = stepped3(model);
-        let at = body_at(&b);
-        let vrs = float64_vrs(model);
-        let (mut refused, mut accepted) = (0, 0);
-        for pos in at..b.len() {
-            for x in [0xffu8, 0x01] {
-                let mut c = b.clone();
-                c[pos] ^= x;
-                reseal(&mut c);
-                let (st, mut s) = i.deserialize(&c);
-                if st != OK {
-                    refused += 1;
-                    continue;
-                }
-                accepted += 1;
-                if i.set_state(s) == OK {
-                    let st = i.step(time_now3(&i), 0.8e-3);
-                    let (g, v) = i.get_vrs(&vrs);
-                    if st == OK && g == OK {
-                        assert!(v.iter().all(|x| x.is_finite()), "{model}: byte {pos} ^ {x:#x}: NaN under fmi3OK");
-                    }
-                }
-                assert_eq!(i.free_state(&mut s), OK);
-                i.log.clear();
-                assert_eq!(i.reset(), OK);
-                i.init();
-            }
-        }
-        eprintln!("{model}: {refused} crafted states refused, {accepted} accepted");
-        assert!(refused > 0);
-        no_panic3(&i);
-    }
-}
-
-#[test]
-fn fmi3_a_binary_loaded_as_a_model_refuses_the_tokens_of_its_other_models() {
-    let dir = std::env::temp_dir().join(format!("fivebar-token-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    for (own, other) in [("ParallelRobot", "DCMotors"), ("DCMotors", "ParallelRobot"), ("PD", "AdaptivePD")] {
-        let so = dir.join(format!("{own}.so"));
-        std::fs::copy(lib_path(own), &so).unwrap();
-        let api = Box::leak(Box::new(Api3::load(&so)));
-        let log = Box::<Log>::default();
-        let name = CString::new("x").unwrap();
-        let env = &*log as *const Log as *mut c_void;
-        let inst = |t: &str| {
-            let t = CString::new(t).unwrap();
-            unsafe {
-                (api.instantiate_cs)(
-                    name.as_ptr(),
-                    t.as_ptr(),
-                    ptr::null(),
-                    false,
-                    false,
-                    false,
-                    false,
-                    ptr::null(),
-                    0,
-                    env,
-                    Some(record3),
-                    ptr::null(),
-                )
-            }
-        };
-        assert!(inst(token(other)).is_null(), "{own}.so instantiated {other}");
-        let msg = log.all();
-        assert!(msg.contains("fmi3InstantiateCoSimulation"), "{msg}");
-        assert!(msg.contains(&format!("loaded as {own}")) && msg.contains(token(own)), "{msg}");
-        let c = inst(token(own));
-        assert!(!c.is_null(), "{}", log.all());
-        unsafe { (api.free_instance)(c) };
-    }
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
-fn fmi3_huge_counts_are_refused_before_anything_is_read() {
-    const N: usize = 1 << 40;
-    let i = initialized3("ParallelRobot");
-    let cat = CString::new("logAll").unwrap();
-    let cats = [cat.as_ptr()];
-    let st = unsafe { (i.api.set_debug_logging)(i.c, true, N, cats.as_ptr()) };
-    assert_fails3(&i, st, &["fmi3SetDebugLogging", "nCategories = 1099511627776"]);
-    let vr = [0u32];
-    i.log.clear();
-    let st = unsafe { (i.api.set_string)(i.c, vr.as_ptr(), N, cats.as_ptr(), N) };
-    assert_fails3(&i, st, &["fmi3SetString", "nValueReferences = 1099511627776", "exceeds the number of variables"]);
-    let mut v = [0.0];
-    i.log.clear();
-    let st = unsafe { (i.api.get_float64)(i.c, vr.as_ptr(), N, v.as_mut_ptr(), N) };
-    assert_fails3(&i, st, &["fmi3GetFloat64", "nValueReferences = 1099511627776"]);
-    i.log.clear();
-    let st = unsafe { (i.api.set_float64)(i.c, vr.as_ptr(), N, v.as_ptr(), N) };
-    assert_fails3(&i, st, &["fmi3SetFloat64", "nValueReferences = 1099511627776"]);
-    // The functions of the types no variable has: the count is refused before the array is
-    // taken as a slice (usize::MAX elements would not even fit the address space).
-    for n in [N, usize::MAX] {
-        let mut u = 0u16;
-        i.log.clear();
-        let st = unsafe { (i.api.get_uint16)(i.c, vr.as_ptr(), n, &mut u, 1) };
-        assert_fails3(&i, st, &["fmi3GetUInt16", &format!("nValueReferences = {n} exceeds")]);
-        let mut b = false;
-        i.log.clear();
-        let st = unsafe { (i.api.get_clock)(i.c, vr.as_ptr(), n, &mut b) };
-        assert_fails3(&i, st, &["fmi3GetClock", &format!("nValueReferences = {n} exceeds")]);
-        let (mut size, mut p) = (0usize, ptr::null::<u8>());
-        i.log.clear();
-        let st = unsafe { (i.api.get_binary)(i.c, vr.as_ptr(), n, &mut size, &mut p, 1) };
-        assert_fails3(&i, st, &["fmi3GetBinary", &format!("nValueReferences = {n} exceeds")]);
-    }
-    // Refused calls change nothing.
-    assert_eq!(i.step(0.0, 1e-3), OK, "{}", i.log.all());
-    no_panic3(&i);
-}
-
-#[test]
-fn fmi3_a_controller_step_of_more_than_1e5_samples_warns() {
-    let c = initialized3("PD");
-    let st = c.step(0.0, 100.0);
-    assert_eq!(st, WARNING, "{}", c.log.all());
-    let p = c.problems();
-    assert!(p.contains("1.25e5 samples") && p.contains("unit mistake") && !p.contains("fmi2"), "{p}");
-    assert!(c.real("Va1").is_finite());
-    c.log.clear();
-    assert_eq!(c.step(100.0, 0.8e-3), OK);
-    assert!(c.problems().is_empty(), "{}", c.problems());
-}
-
-/// A Model Exchange instance (through the FMI 3.0 binding of the co-simulation tests) with the
-/// parameters that give the model continuous states: the reduced ODE for the plant, L > 0 for
-/// the motors.
-fn model_exchange3(model: &str) -> Instance3 {
-    let (c, log) = Instance3::try_model_exchange(model);
-    assert!(!c.is_null(), "{model}: {}", log.all());
-    let i = Instance3 { model: model.to_string(), api: api3(model), c, log };
-    let st = match model {
-        "ParallelRobot" => i.set_enum("formulation", 3),
-        _ => i.set_real("L", 2e-3),
-    };
-    assert_eq!(st, OK, "{}", i.log.all());
-    i
-}
-
-#[test]
-fn fmi3_directional_derivatives_that_overflow_are_errors_not_ok_with_inf() {
-    for (model, unknown, known) in [("ParallelRobot", "der(dq1)", "q1"), ("DCMotors", "der(i1)", "i1")] {
-        let i = model_exchange3(model);
-        assert_eq!(i.enter_init(0.0), OK, "{}", i.log.all());
-        let (u, k) = ([i.vr(unknown)], [i.vr(known)]);
-        let derivative = |seed: f64| {
-            let mut out = [0.0];
-            let st = unsafe {
-                (i.api.get_directional_derivative)(i.c, u.as_ptr(), 1, k.as_ptr(), 1, &seed, 1, out.as_mut_ptr(), 1)
-            };
-            (st, out[0])
-        };
-        // A finite seed: a finite, nonzero sensitivity (∂der(dq1)/∂q1: the gravity stiffness of
-        // the reduced ODE at Configuration 1; ∂der(i1)/∂i1 = -R/L).
-        let (st, d) = derivative(1.0);
-        assert_eq!(st, OK, "{model}: {}", i.log.all());
-        assert!(d.is_finite() && d != 0.0, "{model}: {d}");
-        if model == "DCMotors" {
-            assert_eq!(d, -0.64 / 2e-3);
-        }
-        // 1e308 times that overflows: refused with the reason, not fmi3OK with inf.
-        i.log.clear();
-        let (st, _) = derivative(1e308);
-        assert_fails3(&i, st, &["fmi3GetDirectionalDerivative", "sensitivity[0]", "is not finite", "scale the seed"]);
-        // The instance is still usable.
-        assert_eq!(derivative(1.0).0, OK, "{model}: {}", i.log.all());
-        no_panic3(&i);
-    }
-}
-
-/// The same through fmi2GetDirectionalDerivative of an fmi2ModelExchange instance (the check is
-/// in the layer both versions share).
-#[test]
-fn fmi2_directional_derivatives_that_overflow_are_errors_not_ok_with_inf() {
-    for (model, unknown, known) in [("ParallelRobot", "der(dq1)", "q1"), ("DCMotors", "der(i1)", "i1")] {
-        let i = Instance::try_new(model, "me", guid(model), MODEL_EXCHANGE, false)
-            .unwrap_or_else(|(log, _)| panic!("{model}: {}", log.all()));
-        let st = match model {
-            "ParallelRobot" => i.set_integer("formulation", 3),
-            _ => i.set_real("L", 2e-3),
-        };
-        assert_eq!(st, OK, "{}", i.log.all());
-        assert_eq!(i.setup(0.0), OK);
-        assert_eq!(i.enter_init(), OK, "{}", i.log.all());
-        let (u, k) = ([i.vr(unknown)], [i.vr(known)]);
-        let derivative = |seed: f64| {
-            let mut out = [0.0];
-            let st = unsafe {
-                (i.api.get_directional_derivative)(i.c, u.as_ptr(), 1, k.as_ptr(), 1, &seed, out.as_mut_ptr())
-            };
-            (st, out[0])
-        };
-        let (st, d) = derivative(1.0);
-        assert_eq!(st, OK, "{model}: {}", i.log.all());
-        assert!(d.is_finite() && d != 0.0, "{model}: {d}");
-        i.log.clear();
-        let (st, _) = derivative(1e308);
-        assert_fails(&i, st, &["fmi2GetDirectionalDerivative", "sensitivity[0]", "is not finite", "scale the seed"]);
-        assert_eq!(derivative(1.0).0, OK, "{model}: {}", i.log.all());
-        no_panic(&i);
-    }
 }
