@@ -179,6 +179,8 @@ class Base:
     and message, the mutations of serialized states and the run loop."""
 
     WEIGHTS: dict[str, int] = {}
+    # The version's functions of the FMU state calls: get, size, serialize, free, deserialize.
+    STATE_NAMES: dict[str, str] = {}
 
     def __init__(self, fmu, info: dict, seed: int, steps: int):
         self.f, self.info, self.rng, self.steps = fmu, info, random.Random(seed), steps
@@ -247,6 +249,49 @@ class Base:
                 a[k] ^= 1
         return bytes(a)
 
+    # -- the calls both versions make alike (STATE_NAMES: the version's functions) ---------------
+    def call(self, function: str, *args) -> int:
+        """`function` of the version on the instance with `args`, its status checked (st)."""
+        return self.st(function, getattr(self.f.lib, function)(self.f.c, *args))
+
+    def step_times(self) -> tuple[float, float]:
+        """The communication point and step size of a step: mostly the next sample, sometimes a
+        wrong time or a wrong, long or non-finite size."""
+        rng = self.rng
+        h = rng.choice([0.8e-3, 0.8e-3, 1e-3, 4e-3, 0.05, -1e-3, 0.0, float("nan"), 1e10, 7999.0])
+        t = self.t if rng.random() > 0.1 else rng.choice([self.t + 1.0, -1.0, float("inf")])
+        if h == 7999.0 or (h > 1.0 and rng.random() < 0.9):
+            h = 0.8e-3  # long steps are rare: they take seconds on a controller
+        return t, h
+
+    def get_state(self):
+        """Gets the FMU state and, when that works, its serialized bytes."""
+        get, size_of, serialize = (self.STATE_NAMES[k] for k in ("get", "size", "serialize"))
+        s = C.c_void_p()
+        if self.call(get, C.byref(s)) == OK:
+            self.states.append(s)
+            size = C.c_size_t()
+            if self.call(size_of, s, C.byref(size)) == OK:
+                b = C.create_string_buffer(size.value)
+                if self.call(serialize, s, b, size.value) == OK:
+                    self.blobs.append(b.raw)
+
+    def free_state(self):
+        s = self.states.pop(self.rng.randrange(len(self.states)))
+        self.call(self.STATE_NAMES["free"], C.byref(s))
+
+    def deserialize(self):
+        """Restores saved bytes, mostly mutated (mutate): a corrupted state must be refused."""
+        b = self.rng.choice(self.blobs)
+        corrupt = self.rng.random() < 0.7
+        if corrupt:
+            b = self.mutate(b)
+        s = C.c_void_p()
+        if self.call(self.STATE_NAMES["deserialize"], b, len(b), C.byref(s)) == OK:
+            if corrupt:
+                self.failures.append(f"a corrupted serialized state ({len(b)} bytes) was accepted")
+            self.states.append(s)
+
     def run(self) -> dict:
         if not self.start():
             return {"failures": self.failures, "calls": self.calls}
@@ -267,6 +312,8 @@ class Case2(Base):
     WEIGHTS = {"setReal": 10, "setInteger": 2, "setBoolean": 1, "setString": 1, "setDebugLogging": 1,
                "setup": 2, "enter": 4, "exit": 4, "terminate": 1, "reset": 1, "cancel": 1, "step": 14,
                "getReal": 8, "getState": 3, "setState": 3, "freeState": 1, "deserialize": 4, "status": 2}
+    STATE_NAMES = {"get": "fmi2GetFMUstate", "size": "fmi2SerializedFMUstateSize", "serialize": "fmi2SerializeFMUstate",
+                   "free": "fmi2FreeFMUstate", "deserialize": "fmi2DeSerializeFMUstate"}
 
     def __init__(self, fmu, info: dict, seed: int, steps: int):
         super().__init__(fmu, info, seed, steps)
@@ -321,38 +368,19 @@ class Case2(Base):
             if st(f, getattr(L, f)(c)) == OK and name in ("exit", "reset"):
                 self.t = 0.0
         elif name == "step":
-            h = rng.choice([0.8e-3, 0.8e-3, 1e-3, 4e-3, 0.05, -1e-3, 0.0, float("nan"), 1e10, 7999.0])
-            t = self.t if rng.random() > 0.1 else rng.choice([self.t + 1.0, -1.0, float("inf")])
-            if h == 7999.0 or (h > 1.0 and rng.random() < 0.9):
-                h = 0.8e-3  # long steps are rare: they take seconds on a controller
+            t, h = self.step_times()
             if st("fmi2DoStep", L.fmi2DoStep(c, t, h, 1)) in (OK, WARNING):
                 self.t = t + h
         elif name == "getReal":
             self.check_reals()
         elif name == "getState":
-            s = C.c_void_p()
-            if st("fmi2GetFMUstate", L.fmi2GetFMUstate(c, C.byref(s))) == OK:
-                self.states.append(s)
-                size = C.c_size_t()
-                if st("fmi2SerializedFMUstateSize", L.fmi2SerializedFMUstateSize(c, s, C.byref(size))) == OK:
-                    b = C.create_string_buffer(size.value)
-                    if st("fmi2SerializeFMUstate", L.fmi2SerializeFMUstate(c, s, b, size.value)) == OK:
-                        self.blobs.append(b.raw)
+            self.get_state()
         elif name == "setState" and self.states:
             st("fmi2SetFMUstate", L.fmi2SetFMUstate(c, rng.choice(self.states)))
         elif name == "freeState" and self.states:
-            s = self.states.pop(rng.randrange(len(self.states)))
-            st("fmi2FreeFMUstate", L.fmi2FreeFMUstate(c, C.byref(s)))
+            self.free_state()
         elif name == "deserialize" and self.blobs:
-            b = rng.choice(self.blobs)
-            corrupt = rng.random() < 0.7
-            if corrupt:
-                b = self.mutate(b)
-            s = C.c_void_p()
-            if st("fmi2DeSerializeFMUstate", L.fmi2DeSerializeFMUstate(c, b, len(b), C.byref(s))) == OK:
-                if corrupt:
-                    self.failures.append(f"a corrupted serialized state ({len(b)} bytes) was accepted")
-                self.states.append(s)
+            self.deserialize()
         elif name == "status":
             kind = rng.choice([0, 1, 2, 3, 7])
             which = rng.choice(["fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
@@ -460,6 +488,8 @@ class Case3(Base):
                "getBoolean": 1, "string": 1, "otherType": 2, "setDebugLogging": 1, "enter": 4, "exit": 4,
                "terminate": 1, "reset": 1, "step": 14, "getState": 3, "setState": 3, "freeState": 1,
                "deserialize": 4, "serializeShort": 1, "refusedMode": 2, "derivatives": 1, "recover": 4, "nullArgs": 1}
+    STATE_NAMES = {"get": "fmi3GetFMUState", "size": "fmi3SerializedFMUStateSize", "serialize": "fmi3SerializeFMUState",
+                   "free": "fmi3FreeFMUState", "deserialize": "fmi3DeserializeFMUState"}
 
     def __init__(self, fmu: Fmu3, info: dict, seed: int, steps: int):
         super().__init__(fmu, info, seed, steps)
@@ -597,10 +627,7 @@ class Case3(Base):
             if st(f, getattr(L, f)(c)) == OK and name == "reset":
                 self.t = 0.0
         elif name == "step":
-            h = rng.choice([0.8e-3, 0.8e-3, 1e-3, 4e-3, 0.05, -1e-3, 0.0, float("nan"), 1e10, 7999.0])
-            t = self.t if rng.random() > 0.1 else rng.choice([self.t + 1.0, -1.0, float("inf")])
-            if h == 7999.0 or (h > 1.0 and rng.random() < 0.9):
-                h = 0.8e-3  # long steps are rare: they take seconds on a controller
+            t, h = self.step_times()
             flags = [C.c_bool(), C.c_bool(), C.c_bool()]
             last = C.c_double(-12345.0)
             ptrs = [C.byref(x) for x in flags] + [C.byref(last)]
@@ -612,14 +639,7 @@ class Case3(Base):
                 if not math.isfinite(last.value):
                     self.failures.append(f"fmi3DoStep returned {s} with lastSuccessfulTime = {last.value}")
         elif name == "getState":
-            s = C.c_void_p()
-            if st("fmi3GetFMUState", L.fmi3GetFMUState(c, C.byref(s))) == OK:
-                self.states.append(s)
-                size = C.c_size_t()
-                if st("fmi3SerializedFMUStateSize", L.fmi3SerializedFMUStateSize(c, s, C.byref(size))) == OK:
-                    b = C.create_string_buffer(size.value)
-                    if st("fmi3SerializeFMUState", L.fmi3SerializeFMUState(c, s, b, size.value)) == OK:
-                        self.blobs.append(b.raw)
+            self.get_state()
         elif name == "serializeShort" and self.states:
             # A buffer shorter than the serialized size: refused, nothing written beyond it.
             s = rng.choice(self.states)
@@ -631,18 +651,9 @@ class Case3(Base):
         elif name == "setState" and self.states:
             st("fmi3SetFMUState", L.fmi3SetFMUState(c, rng.choice(self.states + [None])))
         elif name == "freeState" and self.states:
-            s = self.states.pop(rng.randrange(len(self.states)))
-            st("fmi3FreeFMUState", L.fmi3FreeFMUState(c, C.byref(s)))
+            self.free_state()
         elif name == "deserialize" and self.blobs:
-            b = rng.choice(self.blobs)
-            corrupt = rng.random() < 0.7
-            if corrupt:
-                b = self.mutate(b)
-            s = C.c_void_p()
-            if st("fmi3DeserializeFMUState", L.fmi3DeserializeFMUState(c, b, len(b), C.byref(s))) == OK:
-                if corrupt:
-                    self.failures.append(f"a corrupted serialized state ({len(b)} bytes) was accepted")
-                self.states.append(s)
+            self.deserialize()
         elif name == "refusedMode":
             f = rng.choice(PLAIN3[1:7] + ["fmi3SetTime", "fmi3GetContinuousStates", "fmi3GetNumberOfContinuousStates",
                                           "fmi3UpdateDiscreteStates", "fmi3GetIntervalDecimal",
@@ -775,6 +786,22 @@ class MeCase:
     # instantiation and after reset, so that most sequences reach continuousTimeMode.
     ME_SETUP = {"ParallelRobot": [("formulation", 3)], "DCMotors": [("L", 2e-3)]}
 
+    # Supplied by Case2Me and Case3Me: ME_NAMES, the version's function of each call below;
+    # ME_INT and ME_BOOL, the C types of its integer setter and of its flags; ME_N_VALUES, the
+    # nValues argument of its setters (FMI 3.0 only); me_instantiate, me_enter_init, me_number_of,
+    # me_update and me_directional, the calls whose arguments differ between the versions.
+    ME_NAMES: dict[str, str] = {}
+
+    def __init__(self, fmu, info: dict, seed: int, steps: int, model: str = ""):
+        super().__init__(fmu, info, seed, steps)
+        self.me_init(info, model)
+
+    def do(self, name: str):
+        # the version's co-simulation calls (its WEIGHTS, but recover), the solver's otherwise
+        if name in super().WEIGHTS and name != "recover":
+            return super().do(name)
+        return self.me_do(name)
+
     def me_init(self, info: dict, model: str):
         self.n_x, self.n_z = info["n_states"], info["n_event_indicators"]
         self.x = [0.0] * self.n_x
@@ -789,6 +816,43 @@ class MeCase:
     def finite_or_fail(self, function: str, status: int, values, k: int):
         if status == OK and not all(math.isfinite(values[i]) for i in range(k)):
             self.failures.append(f"{function} returned OK with {[values[i] for i in range(k)]}")
+
+    # -- the calls both versions make alike ----------------------------------------------------------
+    def me_call(self, op: str, *args) -> int:
+        """The version's function ME_NAMES[op] on the instance with `args`, its status checked."""
+        return self.call(self.ME_NAMES[op], *args)
+
+    def me_free(self, c):
+        getattr(self.f.lib, self.ME_NAMES["free"])(c)
+
+    def me_setup(self):
+        for vr, x in self.setup:
+            op, ct = ("setInt", self.ME_INT) if isinstance(x, int) else ("setFloat", C.c_double)
+            self.me_call(op, (C.c_uint * 1)(vr), 1, (ct * 1)(x), *self.ME_N_VALUES)
+
+    def me_reset(self):
+        return self.me_call("reset")
+
+    def me_exit_init(self):
+        return self.me_call("exit")
+
+    def me_enter_ct(self):
+        return self.me_call("ct")
+
+    def me_enter_event(self):
+        return self.me_call("event")
+
+    def me_set_time(self, t: float):
+        return self.me_call("time", t)
+
+    def me_vector(self, op: str, arr, n: int):
+        return self.me_call(op, arr, n)
+
+    def me_completed(self, null: int | None):
+        ptrs = [C.byref(self.ME_BOOL()), C.byref(self.ME_BOOL())]
+        if null is not None:
+            ptrs[null] = None
+        return self.me_call("completed", self.rng.choice([False, True]), *ptrs)
 
     def me_do(self, name: str):
         rng = self.rng
@@ -890,54 +954,19 @@ class Case3Me(MeCase, Case3):
     ME_NAMES = {"set": "fmi3SetContinuousStates", "der": "fmi3GetContinuousStateDerivatives",
                 "z": "fmi3GetEventIndicators", "x": "fmi3GetContinuousStates",
                 "nominal": "fmi3GetNominalsOfContinuousStates", "directional": "fmi3GetDirectionalDerivative",
-                "instantiate": "fmi3InstantiateModelExchange"}
-
-    def __init__(self, fmu: Fmu3, info: dict, seed: int, steps: int, model: str = ""):
-        super().__init__(fmu, info, seed, steps)
-        self.me_init(info, model)
-
-    def do(self, name: str):
-        if name in Case3.WEIGHTS and name != "recover":
-            return super().do(name)
-        return self.me_do(name)
+                "instantiate": "fmi3InstantiateModelExchange", "free": "fmi3FreeInstance", "reset": "fmi3Reset",
+                "exit": "fmi3ExitInitializationMode", "ct": "fmi3EnterContinuousTimeMode",
+                "event": "fmi3EnterEventMode", "time": "fmi3SetTime", "completed": "fmi3CompletedIntegratorStep",
+                "setInt": "fmi3SetInt64", "setFloat": "fmi3SetFloat64"}
+    ME_INT, ME_BOOL, ME_N_VALUES = C.c_int64, C.c_bool, (1,)
 
     # -- the calls of FMI 3.0 --------------------------------------------------------------------
     def me_instantiate(self, token: str):
         return self.f.lib.fmi3InstantiateModelExchange(b"fuzz", token.encode(), None, False, False, None, self.f._cb)
 
-    def me_free(self, c):
-        self.f.lib.fmi3FreeInstance(c)
-
-    def me_setup(self):
-        L, c = self.f.lib, self.f.c
-        for vr, x in self.setup:
-            if isinstance(x, int):
-                self.st("fmi3SetInt64", L.fmi3SetInt64(c, (C.c_uint * 1)(vr), 1, (C.c_int64 * 1)(x), 1))
-            else:
-                self.st("fmi3SetFloat64", L.fmi3SetFloat64(c, (C.c_uint * 1)(vr), 1, (C.c_double * 1)(x), 1))
-
-    def me_reset(self):
-        return self.st("fmi3Reset", self.f.lib.fmi3Reset(self.f.c))
-
     def me_enter_init(self):
         return self.st("fmi3EnterInitializationMode",
                        self.f.lib.fmi3EnterInitializationMode(self.f.c, False, 0.0, 0.0, False, 0.0))
-
-    def me_exit_init(self):
-        return self.st("fmi3ExitInitializationMode", self.f.lib.fmi3ExitInitializationMode(self.f.c))
-
-    def me_enter_ct(self):
-        return self.st("fmi3EnterContinuousTimeMode", self.f.lib.fmi3EnterContinuousTimeMode(self.f.c))
-
-    def me_enter_event(self):
-        return self.st("fmi3EnterEventMode", self.f.lib.fmi3EnterEventMode(self.f.c))
-
-    def me_set_time(self, t: float):
-        return self.st("fmi3SetTime", self.f.lib.fmi3SetTime(self.f.c, t))
-
-    def me_vector(self, op: str, arr, n: int):
-        f = self.ME_NAMES[op]
-        return self.st(f, getattr(self.f.lib, f)(self.f.c, arr, n))
 
     def me_number_of(self):
         n = C.c_size_t(12345)
@@ -947,14 +976,6 @@ class Case3Me(MeCase, Case3):
         if self.st(f, getattr(self.f.lib, f)(self.f.c, ptr)) == OK and n.value != want:
             self.failures.append(f"{f} returned {n.value}, the description says {want}")
 
-    def me_completed(self, null: int | None):
-        a, b = C.c_bool(), C.c_bool()
-        ptrs = [C.byref(a), C.byref(b)]
-        if null is not None:
-            ptrs[null] = None
-        return self.st("fmi3CompletedIntegratorStep",
-                       self.f.lib.fmi3CompletedIntegratorStep(self.f.c, self.rng.choice([False, True]), *ptrs))
-
     def me_update(self, null: int | None):
         flags = [C.c_bool() for _ in range(5)]
         ptrs = [C.byref(b) for b in flags] + [C.byref(C.c_double())]
@@ -963,8 +984,7 @@ class Case3Me(MeCase, Case3):
         return self.st("fmi3UpdateDiscreteStates", self.f.lib.fmi3UpdateDiscreteStates(self.f.c, *ptrs))
 
     def me_directional(self, unk, n_u, kn, n_k, seed, n_s, out, n_o):
-        return self.st("fmi3GetDirectionalDerivative",
-                       self.f.lib.fmi3GetDirectionalDerivative(self.f.c, unk, n_u, kn, n_k, seed, n_s, out, n_o))
+        return self.me_call("directional", unk, n_u, kn, n_k, seed, n_s, out, n_o)
 
 
 class EventInfo2(C.Structure):
@@ -996,70 +1016,31 @@ class Case2Me(MeCase, Case2):
     WEIGHTS = {**Case2.WEIGHTS, **MeCase.ME_WEIGHTS}
     ME_NAMES = {"set": "fmi2SetContinuousStates", "der": "fmi2GetDerivatives", "z": "fmi2GetEventIndicators",
                 "x": "fmi2GetContinuousStates", "nominal": "fmi2GetNominalsOfContinuousStates",
-                "directional": "fmi2GetDirectionalDerivative", "instantiate": "fmi2Instantiate"}
+                "directional": "fmi2GetDirectionalDerivative", "instantiate": "fmi2Instantiate",
+                "free": "fmi2FreeInstance", "reset": "fmi2Reset", "exit": "fmi2ExitInitializationMode",
+                "ct": "fmi2EnterContinuousTimeMode", "event": "fmi2EnterEventMode", "time": "fmi2SetTime",
+                "completed": "fmi2CompletedIntegratorStep", "setInt": "fmi2SetInteger", "setFloat": "fmi2SetReal"}
+    # FMI 2.0's setters have no nValues argument; its fmi2Integer and fmi2Boolean are C ints
+    ME_INT, ME_BOOL, ME_N_VALUES = C.c_int, C.c_int, ()
 
     def __init__(self, fmu: Fmu, info: dict, seed: int, steps: int, model: str = ""):
-        super().__init__(fmu, info, seed, steps)
-        self.me_init(info, model)
+        super().__init__(fmu, info, seed, steps, model)
         for f, args in ME_ARGTYPES2.items():
             getattr(fmu.lib, f).argtypes = args
-
-    def do(self, name: str):
-        if name in Case2.WEIGHTS and name != "recover":
-            return super().do(name)
-        return self.me_do(name)
 
     # -- the calls of FMI 2.0 ----------------------------------------------------------------------
     def me_instantiate(self, guid: str):
         return self.f.lib.fmi2Instantiate(b"fuzz", 0, guid.encode(), None, C.byref(self.f.callbacks), 0, 0)
-
-    def me_free(self, c):
-        self.f.lib.fmi2FreeInstance(c)
-
-    def me_setup(self):
-        L, c = self.f.lib, self.f.c
-        for vr, x in self.setup:
-            if isinstance(x, int):
-                self.st("fmi2SetInteger", L.fmi2SetInteger(c, (C.c_uint * 1)(vr), 1, (C.c_int * 1)(x)))
-            else:
-                self.st("fmi2SetReal", L.fmi2SetReal(c, (C.c_uint * 1)(vr), 1, (C.c_double * 1)(x)))
-
-    def me_reset(self):
-        return self.st("fmi2Reset", self.f.lib.fmi2Reset(self.f.c))
 
     def me_enter_init(self):
         L, c = self.f.lib, self.f.c
         self.st("fmi2SetupExperiment", L.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0))
         return self.st("fmi2EnterInitializationMode", L.fmi2EnterInitializationMode(c))
 
-    def me_exit_init(self):
-        return self.st("fmi2ExitInitializationMode", self.f.lib.fmi2ExitInitializationMode(self.f.c))
-
-    def me_enter_ct(self):
-        return self.st("fmi2EnterContinuousTimeMode", self.f.lib.fmi2EnterContinuousTimeMode(self.f.c))
-
-    def me_enter_event(self):
-        return self.st("fmi2EnterEventMode", self.f.lib.fmi2EnterEventMode(self.f.c))
-
-    def me_set_time(self, t: float):
-        return self.st("fmi2SetTime", self.f.lib.fmi2SetTime(self.f.c, t))
-
-    def me_vector(self, op: str, arr, n: int):
-        f = self.ME_NAMES[op]
-        return self.st(f, getattr(self.f.lib, f)(self.f.c, arr, n))
-
     def me_number_of(self):
         # FMI 2.0 has no such functions: the counts are in the description; read the states.
         out, _ = self.array(self.n_x)
         self.finite_or_fail("fmi2GetContinuousStates", self.me_vector("x", out, self.n_x), out, self.n_x)
-
-    def me_completed(self, null: int | None):
-        a, b = C.c_int(), C.c_int()
-        ptrs = [C.byref(a), C.byref(b)]
-        if null is not None:
-            ptrs[null] = None
-        return self.st("fmi2CompletedIntegratorStep",
-                       self.f.lib.fmi2CompletedIntegratorStep(self.f.c, self.rng.choice([0, 1]), *ptrs))
 
     def me_update(self, null: int | None):
         info = EventInfo2()
@@ -1068,8 +1049,7 @@ class Case2Me(MeCase, Case2):
 
     def me_directional(self, unk, n_u, kn, n_k, seed, n_s, out, n_o):
         # fmi2GetDirectionalDerivative has no separate lengths of seed and sensitivity
-        return self.st("fmi2GetDirectionalDerivative",
-                       self.f.lib.fmi2GetDirectionalDerivative(self.f.c, unk, n_u, kn, n_k, seed, out))
+        return self.me_call("directional", unk, n_u, kn, n_k, seed, out)
 
 
 # ---------------------------------------------------------------------------------------------
