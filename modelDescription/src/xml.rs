@@ -29,9 +29,9 @@ struct Fmd {
     #[serde(rename = "@numberOfEventIndicators")]
     n_event_indicators: u32,
     #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
-    model_exchange: Option<Me>,
+    model_exchange: Option<Interface<MeOwn>>,
     #[serde(rename = "CoSimulation")]
-    cosim: CoSim,
+    cosim: Interface<CoSimOwn>,
     #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
     units: Option<Units>,
     #[serde(rename = "LogCategories")]
@@ -44,20 +44,16 @@ struct Fmd {
     model_structure: ModelStructure,
 }
 
+/// `<ModelExchange>` or `<CoSimulation>`: modelIdentifier and needsExecutionTool, `own`, the flags
+/// of the interface (`MeOwn`, `CoSimOwn`), then the capability flags both have.
 #[derive(Serialize)]
-struct CoSim {
+struct Interface<T> {
     #[serde(rename = "@modelIdentifier")]
     model_identifier: String,
     #[serde(rename = "@needsExecutionTool")]
     needs_execution_tool: bool,
-    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
-    variable_step: bool,
-    #[serde(rename = "@canInterpolateInputs")]
-    interpolate: bool,
-    #[serde(rename = "@maxOutputDerivativeOrder")]
-    max_der: u32,
-    #[serde(rename = "@canRunAsynchronuously")]
-    asynchronous: bool,
+    #[serde(flatten)]
+    own: T,
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
     once: bool,
     #[serde(rename = "@canNotUseMemoryManagementFunctions")]
@@ -70,25 +66,40 @@ struct CoSim {
     dir_der: bool,
 }
 
-/// `<ModelExchange>`: the flags of the Model Exchange interface of `fivebar-fmi2`.
+impl<T> Interface<T> {
+    /// The interface of `info` with its capabilities, directional derivatives as `dir_der`.
+    fn new(info: &ModelInfo, dir_der: bool, own: T) -> Self {
+        let c = info.cosim;
+        Interface {
+            model_identifier: info.model_identifier.to_string(),
+            needs_execution_tool: false,
+            own,
+            once: c.can_be_instantiated_only_once_per_process,
+            no_mem: c.can_not_use_memory_management_functions,
+            get_set: c.can_get_and_set_fmu_state,
+            serialize: c.can_serialize_fmu_state,
+            dir_der,
+        }
+    }
+}
+
 #[derive(Serialize)]
-struct Me {
-    #[serde(rename = "@modelIdentifier")]
-    model_identifier: String,
-    #[serde(rename = "@needsExecutionTool")]
-    needs_execution_tool: bool,
+struct CoSimOwn {
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    variable_step: bool,
+    #[serde(rename = "@canInterpolateInputs")]
+    interpolate: bool,
+    #[serde(rename = "@maxOutputDerivativeOrder")]
+    max_der: u32,
+    #[serde(rename = "@canRunAsynchronuously")]
+    asynchronous: bool,
+}
+
+/// The flag of the Model Exchange interface of `fivebar-fmi2` that co-simulation does not have.
+#[derive(Serialize)]
+struct MeOwn {
     #[serde(rename = "@completedIntegratorStepNotNeeded")]
     completed_step_not_needed: bool,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
-    once: bool,
-    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
-    no_mem: bool,
-    #[serde(rename = "@canGetAndSetFMUstate")]
-    get_set: bool,
-    #[serde(rename = "@canSerializeFMUstate")]
-    serialize: bool,
-    #[serde(rename = "@providesDirectionalDerivative")]
-    dir_der: bool,
 }
 
 #[derive(Serialize)]
@@ -253,29 +264,19 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
         generation_tool: info.generation_tool.clone(),
         naming: "structured",
         n_event_indicators: info.number_of_event_indicators() as u32,
-        model_exchange: info.model_exchange.as_ref().map(|me| Me {
-            model_identifier: info.model_identifier.to_string(),
-            needs_execution_tool: false,
-            completed_step_not_needed: true,
-            once: c.can_be_instantiated_only_once_per_process,
-            no_mem: c.can_not_use_memory_management_functions,
-            get_set: c.can_get_and_set_fmu_state,
-            serialize: c.can_serialize_fmu_state,
-            dir_der: me.provides_directional_derivative,
+        model_exchange: info.model_exchange.as_ref().map(|me| {
+            Interface::new(info, me.provides_directional_derivative, MeOwn { completed_step_not_needed: true })
         }),
-        cosim: CoSim {
-            model_identifier: info.model_identifier.to_string(),
-            needs_execution_tool: false,
-            variable_step: c.can_handle_variable_communication_step_size,
-            interpolate: c.can_interpolate_inputs,
-            max_der: c.max_output_derivative_order,
-            asynchronous: c.can_run_asynchronuously,
-            once: c.can_be_instantiated_only_once_per_process,
-            no_mem: c.can_not_use_memory_management_functions,
-            get_set: c.can_get_and_set_fmu_state,
-            serialize: c.can_serialize_fmu_state,
-            dir_der: c.provides_directional_derivative,
-        },
+        cosim: Interface::new(
+            info,
+            c.provides_directional_derivative,
+            CoSimOwn {
+                variable_step: c.can_handle_variable_communication_step_size,
+                interpolate: c.can_interpolate_inputs,
+                max_der: c.max_output_derivative_order,
+                asynchronous: c.can_run_asynchronuously,
+            },
+        ),
         units: units(info),
         log_categories: log_categories(),
         default_experiment: default_experiment(info),

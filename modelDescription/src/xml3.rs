@@ -33,9 +33,9 @@ struct Fmd {
     #[serde(rename = "@variableNamingConvention")]
     naming: &'static str,
     #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
-    model_exchange: Option<Me>,
+    model_exchange: Option<Interface<MeOwn>>,
     #[serde(rename = "CoSimulation")]
-    cosim: CoSim,
+    cosim: Interface<CoSimOwn>,
     #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
     units: Option<Units>,
     #[serde(rename = "TypeDefinitions", skip_serializing_if = "Option::is_none")]
@@ -50,8 +50,10 @@ struct Fmd {
     model_structure: ModelStructure,
 }
 
+/// `<ModelExchange>` or `<CoSimulation>` of FMI 3.0: the attributes both have, then `own`, those of
+/// the interface (`MeOwn`, `CoSimOwn`).
 #[derive(Serialize)]
-struct CoSim {
+struct Interface<T> {
     #[serde(rename = "@modelIdentifier")]
     model_identifier: String,
     #[serde(rename = "@needsExecutionTool")]
@@ -66,6 +68,29 @@ struct CoSim {
     dir_der: bool,
     #[serde(rename = "@providesAdjointDerivatives")]
     adj_der: bool,
+    #[serde(flatten)]
+    own: T,
+}
+
+impl<T> Interface<T> {
+    /// The interface of `info` with its capabilities, directional derivatives as `dir_der`.
+    fn new(info: &ModelInfo, dir_der: bool, own: T) -> Self {
+        let c = info.cosim;
+        Interface {
+            model_identifier: info.model_identifier.to_string(),
+            needs_execution_tool: false,
+            once: c.can_be_instantiated_only_once_per_process,
+            get_set: c.can_get_and_set_fmu_state,
+            serialize: c.can_serialize_fmu_state,
+            dir_der,
+            adj_der: false,
+            own,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct CoSimOwn {
     #[serde(rename = "@canHandleVariableCommunicationStepSize")]
     variable_step: bool,
     #[serde(rename = "@maxOutputDerivativeOrder")]
@@ -82,23 +107,8 @@ struct CoSim {
     evaluate_discrete: bool,
 }
 
-/// `<ModelExchange>` of FMI 3.0.
 #[derive(Serialize)]
-struct Me {
-    #[serde(rename = "@modelIdentifier")]
-    model_identifier: String,
-    #[serde(rename = "@needsExecutionTool")]
-    needs_execution_tool: bool,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
-    once: bool,
-    #[serde(rename = "@canGetAndSetFMUState")]
-    get_set: bool,
-    #[serde(rename = "@canSerializeFMUState")]
-    serialize: bool,
-    #[serde(rename = "@providesDirectionalDerivatives")]
-    dir_der: bool,
-    #[serde(rename = "@providesAdjointDerivatives")]
-    adj_der: bool,
+struct MeOwn {
     #[serde(rename = "@providesPerElementDependencies")]
     per_element: bool,
     #[serde(rename = "@needsCompletedIntegratorStep")]
@@ -371,34 +381,23 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
         license: "MIT OR Apache-2.0",
         generation_tool: info.generation_tool.clone(),
         naming: "structured",
-        model_exchange: info.model_exchange.as_ref().map(|me| Me {
-            model_identifier: info.model_identifier.to_string(),
-            needs_execution_tool: false,
-            once: c.can_be_instantiated_only_once_per_process,
-            get_set: c.can_get_and_set_fmu_state,
-            serialize: c.can_serialize_fmu_state,
-            dir_der: me.provides_directional_derivative,
-            adj_der: false,
-            per_element: false,
-            needs_completed_step: false,
-            evaluate_discrete: false,
+        model_exchange: info.model_exchange.as_ref().map(|me| {
+            let own = MeOwn { per_element: false, needs_completed_step: false, evaluate_discrete: false };
+            Interface::new(info, me.provides_directional_derivative, own)
         }),
-        cosim: CoSim {
-            model_identifier: info.model_identifier.to_string(),
-            needs_execution_tool: false,
-            once: c.can_be_instantiated_only_once_per_process,
-            get_set: c.can_get_and_set_fmu_state,
-            serialize: c.can_serialize_fmu_state,
-            dir_der: c.provides_directional_derivative,
-            adj_der: false,
-            variable_step: c.can_handle_variable_communication_step_size,
-            max_der: c.max_output_derivative_order,
-            intermediate_update: false,
-            might_return_early: false,
-            return_early: false,
-            event_mode: false,
-            evaluate_discrete: false,
-        },
+        cosim: Interface::new(
+            info,
+            c.provides_directional_derivative,
+            CoSimOwn {
+                variable_step: c.can_handle_variable_communication_step_size,
+                max_der: c.max_output_derivative_order,
+                intermediate_update: false,
+                might_return_early: false,
+                return_early: false,
+                event_mode: false,
+                evaluate_discrete: false,
+            },
+        ),
         units: units(info),
         types: if types.is_empty() { None } else { Some(TypeDefinitions { types }) },
         log_categories: log_categories(),
