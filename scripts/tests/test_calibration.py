@@ -50,16 +50,18 @@ def test_fit_recovers_known_parameters_within_its_intervals():
     assert 2 in res["delay"]["ci"], res["delay"]
 
 
-def test_document_is_the_rendering_of_the_committed_json(tmp_path):
-    """docs/calibration.md regenerates from docs/calibration.json byte for byte."""
+@pytest.mark.parametrize("stem", ["calibration", "calibration_wide"])
+def test_document_is_the_rendering_of_the_committed_json(tmp_path, stem):
+    """docs/calibration.md (the plausible-bounds fit, the twin) and docs/calibration_wide.md (the
+    same fit to the physical limits) regenerate from their JSON byte for byte."""
     from fivebar.calibration_report import render
-    data = json.loads(JSON.read_text())
-    doc = tmp_path / "docs" / "calibration.md"
-    text = render(data, doc, tmp_path / "docs" / "figures" / "calibration")
-    assert text == DOC.read_text(), "docs/calibration.md is not the rendering of docs/calibration.json: " \
-                                    "run scripts/calibrate.py --render"
+    data = json.loads((ROOT / "docs" / f"{stem}.json").read_text())
+    doc = tmp_path / "docs" / f"{stem}.md"
+    text = render(data, doc, tmp_path / "docs" / "figures" / stem)
+    assert text == (ROOT / "docs" / f"{stem}.md").read_text(), \
+        f"docs/{stem}.md is not the rendering of docs/{stem}.json: run scripts/calibrate.py --render"
     for t in data["predictions"]:
-        assert (tmp_path / "docs" / "figures" / "calibration" / f"calibration_{t}.png").stat().st_size > 1000
+        assert (tmp_path / "docs" / "figures" / stem / f"calibration_{t}.png").stat().st_size > 1000
 
 
 def _cosim_norms(tmp_path, argv) -> dict:
