@@ -35,8 +35,8 @@ FIGS = ROOT / "docs" / "figures" / "calibration"
 
 QUICK = {"laws": ["ABS", "PD"], "radii": [0.05, 0.2], "loads": [0, 261], "n_screen": 4, "n_starts": 1,
          "max_nfev": 5, "delays": [1, 2], "n_boot": 100}
-FULL = {"laws": C.LAWS, "fit_laws": ["ABS", "PD"], "radii": C.RADII, "loads": C.LOADS, "n_screen": 8, "n_starts": 2,
-        "max_nfev": 7,
+FULL = {"laws": C.LAWS, "fit_laws": ["ABS", "PD"], "radii": C.RADII, "loads": C.LOADS, "n_screen": 8, "n_starts": 3,
+        "max_nfev": 10,
         "delays": list(K.DELAYS), "n_boot": 400}
 
 
@@ -74,6 +74,8 @@ def calibrate(a, log=print) -> dict:
     params = K.params_by_keys(a.params.split(",")) if a.params else K.default_param_set(plant)
     if a.bounds == "plausible":
         params = [K.plausible_bounds(p) for p in params]
+        lo, hi = K.DELAY_PLAUSIBLE
+        grid["delays"] = [d for d in grid["delays"] if lo <= d <= hi]
     if len(params) + 1 > 8:
         raise SystemExit(f"--params: {len(params)} parameters and the delay exceed the 8 global parameters")
     g = {k: grid[k] for k in ("laws", "radii", "loads")}
@@ -182,12 +184,12 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default=None,
                     help=f"comma-separated fitted parameters (default: the plant's drive train if it has one); "
                          f"known: {', '.join(K.ALL_PARAMS)}")
-    ap.add_argument("--starts", type=int, default=None, help="least_squares starts (default: 2; quick 1)")
-    ap.add_argument("--max-nfev", type=int, default=None, help="evaluations per start (default: 7; quick 5)")
+    ap.add_argument("--starts", type=int, default=None, help="least_squares starts (default: 3; quick 1)")
+    ap.add_argument("--max-nfev", type=int, default=None, help="evaluations per start (default: 10; quick 5)")
     ap.add_argument("--delays", default=None, help="comma-separated delays of the profile (default 0,1,2,3,4)")
-    ap.add_argument("--bounds", choices=["wide", "plausible"], default="wide",
-                    help="fit bounds: wide (what the data ask for, to the physical limits) or the plausible ranges "
-                         "of the data sheets (the best physically plausible fit)")
+    ap.add_argument("--bounds", choices=["wide", "plausible"], default="plausible",
+                    help="fit bounds: the plausible ranges of the data sheets (default: the best physically "
+                         "plausible fit, the twin) or wide (what the data ask for, to the physical limits)")
     ap.add_argument("--fit-laws", default=None,
                     help="comma-separated laws of the fit table (default ABS and PD, the quick grid: ABS and PD; the "
                          "predictions always use all four)")
@@ -207,7 +209,9 @@ def main(argv=None) -> int:
     official = not (a.quick or a.synthetic)
     jpath = Path(a.json) if a.json else (JSON if official else ROOT / "out" / "calibration_quick.json")
     doc = Path(a.doc) if a.doc else (DOC if official else jpath.with_suffix(".md"))
-    figs = FIGS if doc == DOC else doc.parent / (doc.stem + "_figures")
+    # another document in docs/ (the wide-bounds fit) gets docs/figures/<its stem>/
+    figs = FIGS if doc == DOC else (FIGS.parent / doc.stem if doc.parent == DOC.parent
+                                    else doc.parent / (doc.stem + "_figures"))
     if a.add_probe:
         data = json.loads(jpath.read_text())
         ev = K.Evaluator([], formulation=data["settings"]["formulation"], seed=data["settings"]["seed"],

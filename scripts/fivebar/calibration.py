@@ -9,9 +9,9 @@ every evaluation is a batch of independent runs on fivebar.dist.run_cases (Dask 
 Fit: residuals r_i = ln(ours_i / thesis_i) of the per-joint norms of the fit table (a relative
 error, symmetric in over- and under-prediction), parameters in log space inside bounds, scipy's
 least_squares (trust-region reflective) with a forward-difference Jacobian whose columns are run as
-one parallel batch, started from the best points of a seeded Sobol screening. The computation delay
-is an integer number of samples: it is profiled (every admissible value at the continuous optimum)
-instead of being differentiated. Intervals: from the Jacobian at the optimum (s^2 (J^T J)^-1 with
+one parallel batch, started from the best points of a seeded Sobol screening at every admissible
+delay. The computation delay is an integer number of samples: it is screened and then profiled (every
+admissible value at the continuous optimum) instead of being differentiated. Intervals: from the Jacobian at the optimum (s^2 (J^T J)^-1 with
 s^2 the residual variance), and a linearised bootstrap over the table's cells (cells resampled with
 replacement, one Gauss-Newton step from the optimum per resample).
 
@@ -96,6 +96,7 @@ ALL_PARAMS["noise"] = NOISE
 DELAY_VAR = "computation_delay"
 DELAYS = (0, 1, 2, 3, 4)     # samples of 0.8 ms: 0-3.2 ms of computation time
 DELAY_START = 1              # the FMUs' default (docs/control.md section 8a)
+DELAY_PLAUSIBLE = (1, 4)     # the thesis's adaptive laws need computation time: at least one sample
 SRC_DELAY = ("the thesis: the adaptive laws 'need much more time to calculate'; the FMUs' default is one "
              "sample (0.8 ms), the controller's data path allows 0..10")
 
@@ -427,8 +428,8 @@ def local_client(workers: int, scheduler: str | None = None):
 
 def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2, max_nfev=12, delays=DELAYS,
         fd_step=0.05, n_boot=400, log=print) -> dict:
-    """The calibration: Sobol screening at the start delay, least_squares from the best n_starts
-    points, the delay profile at the optimum (and a refit at the best delay when it differs),
+    """The calibration: Sobol screening at every delay, least_squares from the best n_starts
+    (point, delay) pairs, the delay profile at the optimum (and a refit at the best delay when it differs),
     intervals. Returns a JSON-able dict."""
     from scipy.optimize import least_squares
     from scipy.stats import qmc
@@ -436,34 +437,38 @@ def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2,
     t0 = time.perf_counter()
     params = ev.params
     n = len(params)
-    obj = Objective(ev, cells, meas, DELAY_START, fd_step, log)
-    # the documented start point and a seeded Sobol sample of the log box
+    # the documented start point and a seeded Sobol sample of the log box, at every admissible delay
+    # (the delay changes the norms more than any continuous parameter: it is screened, not only profiled)
+    objs = {int(d): Objective(ev, cells, meas, int(d), fd_step, log) for d in delays}
+    obj = objs.get(DELAY_START) or next(iter(objs.values()))
     x_doc = np.log([p.start for p in params])
     sob = qmc.Sobol(n, scramble=True, seed=ev.seed).random(max(n_screen, 1))
     xs = [x_doc] + [obj.lo + u * (obj.hi - obj.lo) for u in sob[:n_screen]]
-    log(f"[calibrate] screening {len(xs)} points ({len(xs) * len(cells)} values) at delay {DELAY_START}")
-    rs = obj.many(xs, desc="screening")
-    costs = [float(0.5 * r @ r) for r in rs]
+    log(f"[calibrate] screening {len(xs)} points at delays {list(objs)} ({len(xs) * len(objs) * len(cells)} values)")
+    points = [(x, d) for d in objs for x in xs]
+    costs = [float(0.5 * r @ r) for d in objs for r in objs[d].many(xs, desc=f"screening d = {d}")]
     order = list(np.argsort(costs))
-    screening = [{"x": [float(v) for v in xs[i]], "cost": costs[i]} for i in range(len(xs))]
-    starts = [xs[i] for i in order[:n_starts]]
+    screening = [{"x": [float(v) for v in x], "delay": int(d), "cost": c} for (x, d), c in zip(points, costs)]
     runs = []
-    for k, x0 in enumerate(starts):
-        log(f"[calibrate] start {k + 1}/{len(starts)} (screening cost {costs[order[k]]:.4f})")
-        res = least_squares(obj.fun, x0, jac=obj.jac, bounds=(obj.lo, obj.hi), method="trf", x_scale=1.0,
+    for k, i in enumerate(order[:n_starts]):
+        x0, d0 = points[i]
+        log(f"[calibrate] start {k + 1}/{n_starts} at delay {d0} (screening cost {costs[i]:.4f})")
+        o = objs[d0]
+        res = least_squares(o.fun, x0, jac=o.jac, bounds=(o.lo, o.hi), method="trf", x_scale=1.0,
                             max_nfev=max_nfev, xtol=1e-3, ftol=1e-4, gtol=1e-6)
         runs.append({"start": [float(v) for v in x0], "x": [float(v) for v in res.x], "cost": float(res.cost),
                      "nfev": int(res.nfev), "njev": int(res.njev or 0), "status": int(res.status),
-                     "message": str(res.message), "delay": DELAY_START})
+                     "message": str(res.message), "delay": int(d0)})
         log(f"[calibrate]   -> cost {res.cost:.4f} after {res.nfev} f / {res.njev} J evaluations ({res.message})")
     best = min(runs, key=lambda r: r["cost"])
-    x_best, d_best = np.array(best["x"]), DELAY_START
+    x_best, d_best = np.array(best["x"]), best["delay"]
+    obj = objs[d_best]
     # the delay profile at the continuous optimum
     log(f"[calibrate] delay profile d = {list(delays)} at the optimum")
     prof_out = ev.batch([(cells, ev.values(x_best), d) for d in delays], desc="delay profile")
     profile = {int(d): float(0.5 * np.sum(residuals(cells, o, meas) ** 2)) for d, o in zip(delays, prof_out)}
     d_min = min(profile, key=profile.get)
-    if d_min != DELAY_START and profile[d_min] < best["cost"] - 1e-9:
+    if d_min != d_best and profile[d_min] < best["cost"] - 1e-9:
         log(f"[calibrate] delay {d_min} fits better ({profile[d_min]:.4f} < {best['cost']:.4f}): refit there")
         obj2 = Objective(ev, cells, meas, d_min, fd_step, log)
         res = least_squares(obj2.fun, x_best, jac=obj2.jac, bounds=(obj2.lo, obj2.hi), method="trf", x_scale=1.0,

@@ -327,6 +327,8 @@ class ClosedLoop:
 
     def _which_failed(self, k, t):
         msgs = [m for m in (f.last_messages(3) for f in (self.ctrl, self.motor, self.plant)) if m]
+        # the FMU that refused the call first: its message is the reason, a warning of another is not
+        msgs.sort(key=lambda m: 0 if any(s in m for s in ("[Error]", "[Discard]", "[Fatal]")) else 1)
         return (f"an FMI call failed at step {k} (t = {t:.6f} s): " + ("; ".join(msgs) or "no message logged"))
 
 
