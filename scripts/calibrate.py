@@ -207,8 +207,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
     official = not (a.quick or a.synthetic)
-    jpath = Path(a.json) if a.json else (JSON if official else ROOT / "out" / "calibration_quick.json")
-    doc = Path(a.doc) if a.doc else (DOC if official else jpath.with_suffix(".md"))
+    jpath = Path(a.json).resolve() if a.json else (JSON if official else ROOT / "out" / "calibration_quick.json")
+    doc = Path(a.doc).resolve() if a.doc else (DOC if official else jpath.with_suffix(".md"))
     # another document in docs/ (the wide-bounds fit) gets docs/figures/<its stem>/
     figs = FIGS if doc == DOC else (FIGS.parent / doc.stem if doc.parent == DOC.parent
                                     else doc.parent / (doc.stem + "_figures"))

@@ -135,6 +135,15 @@ def render(data: dict, doc: Path, figs: Path) -> str:
             w(f"* {a} vs {b} at r = 0.2 m, f = 0.2 Hz, 100 g (average norm): ours {o[0]:.3f} vs {o[1]:.3f} deg "
               f"({'adaptive better' if q[k]['ours_adaptive_better'] else 'adaptive not better'}), thesis "
               f"{t[0]:.3f} vs {t[1]:.3f} deg ({'adaptive better' if q[k]['thesis_adaptive_better'] else 'adaptive not better'}).")
+        else:
+            a, b = k.split("@")[0].split("<")
+            why = [f for f in data.get("failures") or [] if f.startswith(f"5-7/{a}/0.2/100 ") or f.startswith(f"5-7/{b}/0.2/100 ")]
+            ode = s.get("formulation") == "ode" and s.get("bounds") == "plausible"
+            w(f"* {a} vs {b} at r = 0.2 m, f = 0.2 Hz, 100 g: not evaluated, the calibrated loop fails in this cell"
+              + (f": {why[0][:400]}" if why else "")
+              + (" (the reduced ODE of the fit stops where a run nears the singular set; the DAE passes through it: "
+                 f"`scripts/cosim.py --twin --formulation ggl --controller {a} --task circle --radius 0.2 "
+                 "--frequency 0.2 --load 100`)" if ode else "") + ".")
     gr = q.get("load_growth", {})
     if gr:
         w("* The average norm grows from one load to the next in "
@@ -345,9 +354,23 @@ def _probe(w, probe, sensors):
                 a, b = rows["0.05/0"], rows["0.05/261"]
                 w(f"* play {_g(pl, 3)} rad, damping {_g(dm, 3)}, friction {_g(fc, 3)} N.m: r = 0.05 m norms "
                   f"{a[0]:.2f}/{a[1]:.2f} deg at 0 g, {b[0]:.2f}/{b[1]:.2f} deg at 261 g.")
-        w("\nWhere the load's weight keeps the teeth in contact the play has no effect; without that preload it drives "
-          "a limit cycle whose size grows with the play. The thesis's errors grow with the load (the load counts of the "
-          "summary); a play that a preload switches off works against that.\n")
+        # how much the play itself moves the norms: cells probed at two plays, same damping and friction
+        pairs = []
+        for (pl, dm, fc), rows in by.items():
+            for (pl2, dm2, fc2), rows2 in by.items():
+                if (dm2, fc2) == (dm, fc) and pl2 > pl:
+                    for row in set(rows) & set(rows2):
+                        for a, b in zip(rows[row], rows2[row]):
+                            pairs.append((pl, pl2, abs(b / a - 1.0)))
+        if pairs:
+            lo, hi = min(p[0] for p in pairs), max(p[1] for p in pairs)
+            ch = max(p[2] for p in pairs)
+            w(f"\nBetween the probed plays ({_g(lo, 3)} – {_g(hi, 3)} rad), at the same damping and friction, the "
+              f"norms differ by at most {_pct(ch)}"
+              + (": with the encoders at the motor side the play lies outside the measured loop, and the error they "
+                 "see is set by the friction and the load, not by the play. A fit to the encoders' errors therefore "
+                 "determines the play poorly (its interval below)." if sensors == "motor side" and ch < 0.1 else ".")
+              + "\n")
 
 
 def _synthetic(w, data):
