@@ -107,7 +107,8 @@ def render(data: dict, doc: Path, figs: Path) -> str:
       f"`{src}`; `scripts/calibrate.py --render{opts}` regenerates this page and the figures from the "
       f"JSON alone. {'Quick mode (reduced grid and optimizer budget). ' if s['quick'] else ''}"
       f"Norms are the thesis's: the 2-norm of the sampled joint-error sequence in degrees over one run "
-      f"(docs/results_fmu.md).\n")
+      f"(docs/results_fmu.md), of the angle the encoders measure: the thesis's encoders are in the motors, so with "
+      f"play it is the plant's motor_angle, not the link angle (fivebar.metrics).\n")
 
     # -- summary
     med_held = [stats[t]["median_rel_error"] for t in held if t in stats]
