@@ -125,7 +125,8 @@ def calibrate(a, log=print) -> dict:
     rel = []
     for cid, v in ggl.items():
         o = pred[K.FIT_TABLE][cid]["ours"]
-        if v["ours"] is not None and o is not None:
+        # (a cell the reduced ODE fails is predicted by the DAE: nothing to compare)
+        if v["ours"] is not None and o is not None and pred[K.FIT_TABLE][cid].get("formulation") != "ggl":
             rel += [abs(x / y - 1.0) for x, y in zip(o, v["ours"])]
     tables = [K.FIT_TABLE] + list(K.HELD_OUT)
     out = {

@@ -242,8 +242,9 @@ class Evaluator:
     def values(self, x_log: np.ndarray) -> dict:
         return {p: float(math.exp(v)) for p, v in zip(self.params, x_log)}
 
-    def batch(self, jobs: list[tuple[list[Cell], dict, int]], desc="runs") -> list[dict]:
-        """jobs: [(cells, {Param: value}, delay)] -> per job {cell id: [our values] or None}."""
+    def batch(self, jobs: list[tuple[list[Cell], dict, int]], desc="runs", formulation: str | None = None) -> list[dict]:
+        """jobs: [(cells, {Param: value}, delay)] -> per job {cell id: [our values] or None}, in the
+        evaluator's plant formulation or `formulation`."""
         from .dist import run_cases
         cases, index = [], []
         for j, (cells, vals, delay) in enumerate(jobs):
@@ -252,7 +253,7 @@ class Evaluator:
                 rid = run_id(c)
                 if rid not in seen:
                     seen[rid] = len(cases)
-                    cases.append(dict(case_for(c, vals, delay, self.seed, self.formulation, self.fixed),
+                    cases.append(dict(case_for(c, vals, delay, self.seed, formulation or self.formulation, self.fixed),
                                       id=f"{j}:{rid}"))
                 index.append((j, c, seen[rid]))
         t0 = time.perf_counter()
@@ -520,9 +521,18 @@ def predictions(ev: Evaluator, cells: list[Cell], values: dict, delay: int, meas
     "measured" values, default the thesis's)."""
     meas = meas or thesis_values(cells)
     out = ev.batch([(cells, values, delay)], desc=desc)[0]
+    # a cell whose run fails in the reduced ODE (it stops near the singular set, where the DAE passes
+    # through) is predicted by the GGL DAE, and marked so
+    failed = [c for c in cells if out[c.id] is None]
+    dae = {}
+    if failed and ev.formulation != "ggl":
+        dae = ev.batch([(failed, values, delay)], desc=desc + " (GGL DAE)", formulation="ggl")[0]
     res = {}
     for c in cells:
-        res.setdefault(c.table, {})[c.id] = {"row": c.row, "law": c.law, "ours": out[c.id], "thesis": meas[c.id]}
+        v = {"row": c.row, "law": c.law, "ours": out[c.id], "thesis": meas[c.id]}
+        if out[c.id] is None and dae.get(c.id) is not None:
+            v.update(ours=dae[c.id], formulation="ggl")
+        res.setdefault(c.table, {})[c.id] = v
     return res
 
 
@@ -556,7 +566,8 @@ def table_stats(table: str, cells: dict) -> dict:
             "median_ratio": st.median(ratio) if ratio else float("nan"),
             "order_agree": agree, "order_pairs": total,
             "order_fraction": agree / total if total else float("nan"),
-            "failed": sum(v["ours"] is None for v in cells.values())}
+            "failed": sum(v["ours"] is None for v in cells.values()),
+            "dae": sum(v.get("formulation") == "ggl" for v in cells.values())}
 
 
 def _neighbours(table: str, row: str, rows: list[str]) -> list[str]:

@@ -133,7 +133,11 @@ def render(data: dict, doc: Path, figs: Path) -> str:
         if k in q:
             a, b = k.split("@")[0].split("<")
             o, t = q[k]["ours"], q[k]["thesis"]
-            w(f"* {a} vs {b} at r = 0.2 m, f = 0.2 Hz, 100 g (average norm): ours {o[0]:.3f} vs {o[1]:.3f} deg "
+            by_dae = [x for x in (a, b) if data["predictions"].get("5-7", {}).get(f"5-7/{x}/0.2/100", {})
+                      .get("formulation") == "ggl"]
+            w(f"* {a} vs {b} at r = 0.2 m, f = 0.2 Hz, 100 g (average norm"
+              + (f"; {' and '.join(by_dae)} by the GGL DAE, the reduced ODE stops near the singular set" if by_dae else "")
+              + f"): ours {o[0]:.3f} vs {o[1]:.3f} deg "
               f"({'adaptive better' if q[k]['ours_adaptive_better'] else 'adaptive not better'}), thesis "
               f"{t[0]:.3f} vs {t[1]:.3f} deg ({'adaptive better' if q[k]['thesis_adaptive_better'] else 'adaptive not better'}).")
         else:
@@ -214,7 +218,9 @@ def render(data: dict, doc: Path, figs: Path) -> str:
         if t not in stats:
             continue
         x, b = stats[t], bstats[t]
-        failed = f" ({x['failed']} failed)" if x["failed"] else ""
+        failed = ", ".join(([f"{x['failed']} failed"] if x["failed"] else [])
+                           + ([f"{x['dae']} by the DAE"] if x.get("dae") else []))
+        failed = f" ({failed})" if failed else ""
         what = TABLE_WHAT.get(t, "")
         fl = s.get("fit_laws", s["laws"])
         if t == s["fit_table"] and list(fl) != list(s["laws"]):
@@ -238,14 +244,17 @@ def render(data: dict, doc: Path, figs: Path) -> str:
         cells = data["predictions"].get(t)
         if not cells:
             continue
-        w(f"Table {t} ({TABLE_WHAT.get(t, '')}): calibrated / uncalibrated (thesis), q1 and q2.\n")
+        dae = any(v.get("formulation") == "ggl" for v in cells.values())
+        w(f"Table {t} ({TABLE_WHAT.get(t, '')}): calibrated / uncalibrated (thesis), q1 and q2"
+          + ("; † the calibrated run fails in the reduced ODE (it stops near the singular set) and the value is the "
+             "GGL DAE's" if dae else "") + ".\n")
         w("| row | law | q1 | q2 |")
         w("|---|---|---|---|")
         for cid, v in cells.items():
             b = data["baseline"][t][cid]
             cols = []
             for j in (0, 1):
-                o = "failed" if v["ours"] is None else f"{v['ours'][j]:.3f}"
+                o = "failed" if v["ours"] is None else f"{v['ours'][j]:.3f}" + ("†" if v.get("formulation") == "ggl" else "")
                 ob = "failed" if b["ours"] is None else f"{b['ours'][j]:.3f}"
                 cols.append(f"{o} / {ob} ({v['thesis'][j]:.3f})")
             w(f"| {v['row']} | {v['law']} | {cols[0]} | {cols[1]} |")
