@@ -196,12 +196,19 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         self.bind_params(first, vr0, idx, at)
     }
 
+    /// Appends one variable of type `T` per (name, description) pair of `names`: a family whose
+    /// names or descriptions do not follow one `{i}` pattern; returns what [`Self::push`] does.
+    fn push_list<T: Scalar>(&mut self, names: &[(&str, &str)]) -> (usize, u32, Vec<usize>) {
+        let owned: Vec<(String, String)> = names.iter().map(|(n, d)| (n.to_string(), d.to_string())).collect();
+        let (first, vr0) = self.push_named::<T>(&owned);
+        (first, vr0, (0..names.len()).collect())
+    }
+
     /// Parameters with the (name, description) pairs of `names`, bound to `at(c, i)` for the
     /// i-th pair: for families whose names do not follow one `{i}` pattern.
     pub fn param_list<T: Scalar>(&mut self, names: &[(&str, &str)], at: At<C, T>) -> Vars<'_, C, U, Y> {
-        let owned: Vec<(String, String)> = names.iter().map(|(n, d)| (n.to_string(), d.to_string())).collect();
-        let (first, vr0) = self.push_named::<T>(&owned);
-        self.bind_params(first, vr0, (0..names.len()).collect(), at)
+        let (first, vr0, idx) = self.push_list::<T>(names);
+        self.bind_params(first, vr0, idx, at)
     }
 
     fn bind_params<T: Scalar>(&mut self, first: usize, vr0: u32, idx: Vec<usize>, at: At<C, T>) -> Vars<'_, C, U, Y> {
@@ -283,15 +290,14 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         self.vars(first, idx)
     }
 
+    /// Binds the computed variables appended at `first` (vr `vr0` on) to `get(y, i)`; marks them
+    /// outputs if `output`.
     fn computed<T: Scalar>(
         &mut self,
-        name: &str,
-        n: impl Indices,
-        desc: &str,
+        (first, vr0, idx): (usize, u32, Vec<usize>),
         get: Get<Y, T>,
         output: bool,
     ) -> Vars<'_, C, U, Y> {
-        let (first, vr0, idx) = self.push::<T>(name, n, desc);
         for (k, &i) in idx.iter().enumerate() {
             if output {
                 self.variables[first + k] = self.variables[first + k].clone().output();
@@ -304,12 +310,21 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
 
     /// An output (causality="output", initial="calculated") with the value `get(y, i)`.
     pub fn output<T: Scalar>(&mut self, name: &str, n: impl Indices, desc: &str, get: Get<Y, T>) -> Vars<'_, C, U, Y> {
-        self.computed(name, n, desc, get, true)
+        let pushed = self.push::<T>(name, n, desc);
+        self.computed(pushed, get, true)
+    }
+
+    /// Outputs with the (name, description) pairs of `names`, the i-th with the value `get(y, i)`:
+    /// the [`Self::param_list`] of outputs.
+    pub fn output_list<T: Scalar>(&mut self, names: &[(&str, &str)], get: Get<Y, T>) -> Vars<'_, C, U, Y> {
+        let pushed = self.push_list::<T>(names);
+        self.computed(pushed, get, true)
     }
 
     /// A calculated local (causality="local") with the value `get(y, i)`.
     pub fn local<T: Scalar>(&mut self, name: &str, n: impl Indices, desc: &str, get: Get<Y, T>) -> Vars<'_, C, U, Y> {
-        self.computed(name, n, desc, get, false)
+        let pushed = self.push::<T>(name, n, desc);
+        self.computed(pushed, get, false)
     }
 
     /// The variable table, in declaration order.

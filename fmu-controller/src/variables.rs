@@ -34,6 +34,12 @@ const TASKS: &[(i32, Task, &str)] = &[
     (3, Task::Line, "line"),
     (4, Task::Square, "square"),
 ];
+const LINE: &[(&str, &str)] = &[
+    ("line_x0", "Task 3: start point x"),
+    ("line_y0", "Task 3: start point y"),
+    ("line_x1", "Task 3: end point x"),
+    ("line_y1", "Task 3: end point y"),
+];
 const SQUARE: &[(&str, &str)] = &[
     ("square_x1", "Task 4: apex 1 x"),
     ("square_y1", "Task 4: apex 1 y"),
@@ -52,23 +58,17 @@ pub fn declare(kind: LawKind) -> Decl {
     d.input("q{i}", 2, "Measured angle of link {i} (the plant's q{i})", |u, i| &mut u.q[i]).unit("rad").range(-1e3, 1e3);
     d.output("Va{i}", 2, "Armature voltage of motor {i}: inverse of (5.2), backlash compensation, +-Vmax; computed from the measurement computation_delay samples earlier", |y, i| y.va[i]).unit("V").depends_on(DELAYED);
     d.output("u{i}", 2, "Joint torque {i} asked by the control law (applied with Va{i})", |y, i| y.u[i]).unit("N.m").depends_on(DELAYED);
-    d.output("q1d", 1, "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)", |y, _| y.q_d[0]).unit("rad").depends_on(&[]);
-    d.output("q2d", 1, "Reference angle of link 2", |y, _| y.q_d[1]).unit("rad").depends_on(&[]);
-    d.output("xd", 1, "Desired end-effector x", |y, _| y.ee_d[0]).unit("m").depends_on(&[]);
-    d.output("yd", 1, "Desired end-effector y", |y, _| y.ee_d[1]).unit("m").depends_on(&[]);
+    d.output_list(&[("q1d", "Reference angle of link 1 (inverse kinematics (2.19)-(2.31) of the task)"), ("q2d", "Reference angle of link 2")], |y, i| y.q_d[i]).unit("rad").depends_on(&[]);
+    d.output_list(&[("xd", "Desired end-effector x"), ("yd", "Desired end-effector y")], |y, i| y.ee_d[i]).unit("m").depends_on(&[]);
     d.output("dq{i}_est", 2, "Velocity estimate of link {i} by the digital filter (5.1), of the computation applied now", |y, i| y.qdot_est[i]).unit("rad/s").depends_on(DELAYED);
     d.output("V", 1, "Lyapunov function value of the law (with theta_lyapunov as the true Theta), of the computation applied now", |y, _| y.v).depends_on(DELAYED);
     d.local("W", 1, "Dissipation W = -dV/dt predicted by the law at this sample", |y, _| y.w);
     d.param("circle_r", 1, "Task 2: circle radius (centre (0, 0.85 - r), section 4.2.1)", |c, _| &mut c.circle.r).unit("m").range(0.0, 10.0);
     d.param("circle_f", 1, "Task 2: tracking frequency", |c, _| &mut c.circle.f).unit("Hz").range(0.0, 100.0);
-    d.param("q1_first", 1, "Task 1: first set point of q1, held until switch_time (Configuration 2)", |c, _| &mut c.set_point.first[0]).unit("rad").range(-1e3, 1e3);
-    d.param("q2_first", 1, "Task 1: first set point of q2 (Configuration 2)", |c, _| &mut c.set_point.first[1]).unit("rad").range(-1e3, 1e3);
+    d.param_list(&[("q1_first", "Task 1: first set point of q1, held until switch_time (Configuration 2)"), ("q2_first", "Task 1: first set point of q2 (Configuration 2)")], |c, i| &mut c.set_point.first[i]).unit("rad").range(-1e3, 1e3);
     d.param("q{i}_second", 2, "Task 1: second set point of q{i} (Configuration 1)", |c, i| &mut c.set_point.second[i]).unit("rad").range(-1e3, 1e3);
     d.param("switch_time", 1, "Task 1: time of the switch from the first to the second set point", |c, _| &mut c.set_point.switch_time).unit("s").range(0.0, 1e6);
-    d.param("line_x0", 1, "Task 3: start point x", |c, _| &mut c.line.from[0]).unit("m").range(-10.0, 10.0);
-    d.param("line_y0", 1, "Task 3: start point y", |c, _| &mut c.line.from[1]).unit("m").range(-10.0, 10.0);
-    d.param("line_x1", 1, "Task 3: end point x", |c, _| &mut c.line.to[0]).unit("m").range(-10.0, 10.0);
-    d.param("line_y1", 1, "Task 3: end point y", |c, _| &mut c.line.to[1]).unit("m").range(-10.0, 10.0);
+    d.param_list(LINE, |c, i| &mut [&mut c.line.from, &mut c.line.to][i / 2][i % 2]).unit("m").range(-10.0, 10.0);
     d.param("line_speed", 1, "Task 3: speed along the line", |c, _| &mut c.line.speed).unit("m/s").range(0.0, 100.0);
     d.param_list(SQUARE, |c, i| &mut c.square.apexes[i / 2][i % 2]).unit("m").range(-10.0, 10.0);
     d.param("square_speed", 1, "Task 4: speed along the square", |c, _| &mut c.square.speed).unit("m/s").range(0.0, 100.0);
@@ -80,8 +80,7 @@ pub fn declare(kind: LawKind) -> Decl {
     d.param("Ke", 1, "Back-EMF constant (5.2)", |c, _| &mut c.motor.ke).unit("V/(rad/s)").range(0.0, 10.0);
     d.param("R", 1, "Armature resistance (5.2)", |c, _| &mut c.motor.r).unit("Ohm").range(0.0, 1e3);
     d.param("Vmax", 1, "Voltage limit of the driver (15 V)", |c, _| &mut c.motor.vmax).unit("V").range(0.0, 1e9);
-    d.param("backlash_plus_1", 1, "Backlash compensation added to Va1 above the threshold (section 5.1)", |c, _| &mut c.backlash.plus[0]).unit("V").range(-100.0, 100.0);
-    d.param("backlash_plus_2", 1, "Backlash compensation added to Va2 above the threshold", |c, _| &mut c.backlash.plus[1]).unit("V").range(-100.0, 100.0);
+    d.param_list(&[("backlash_plus_1", "Backlash compensation added to Va1 above the threshold (section 5.1)"), ("backlash_plus_2", "Backlash compensation added to Va2 above the threshold")], |c, i| &mut c.backlash.plus[i]).unit("V").range(-100.0, 100.0);
     d.param("backlash_minus_{i}", 2, "Backlash compensation added to Va{i} below -threshold", |c, i| &mut c.backlash.minus[i]).unit("V").range(-100.0, 100.0);
     d.param("backlash_threshold", 1, "Voltage threshold of the compensation (0.01 V)", |c, _| &mut c.backlash.threshold).unit("V").range(0.0, 100.0);
     d.param("a1", 1, "Link length a1 used by the controller's kinematics", |c, _| &mut c.a[0]).unit("m").range(0.0, 10.0);
