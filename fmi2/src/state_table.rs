@@ -345,26 +345,19 @@ mod tests {
             .map(|c| c.name())
             .filter(|n| !n.is_empty())
             .collect();
-        assert_eq!(
-            in_error,
-            [
-                "fmi2SetDebugLogging",
-                "fmi2FreeInstance",
-                "fmi2Reset",
-                "fmi2GetReal",
-                "fmi2GetInteger",
-                "fmi2GetBoolean",
-                "fmi2GetString",
-                "fmi2GetFMUstate",
-                "fmi2SetFMUstate",
-                "fmi2FreeFMUstate",
-                "fmi2SerializedFMUstateSize",
-                "fmi2SerializeFMUstate",
-                "fmi2DeSerializeFMUstate",
-                "fmi2GetDirectionalDerivative",
-                "fmi2GetRealOutputDerivatives",
-            ]
-        );
+        // The rule of FmuState::Error, one group a line, in the table's order.
+        #[rustfmt::skip]
+        let rule = [
+            // Logging and leaving the instance.
+            "fmi2SetDebugLogging", "fmi2FreeInstance", "fmi2Reset",
+            // Reading values (for diagnosis).
+            "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString",
+            // Restoring an FMU state.
+            "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+            // Reading derivatives (for diagnosis).
+            "fmi2GetDirectionalDerivative", "fmi2GetRealOutputDerivatives",
+        ];
+        assert_eq!(in_error, rule);
         assert!(!Call::GetStatus.allowed_in(FmuState::Instantiated));
         assert!(!Call::GetStatus.allowed_in(FmuState::InitializationMode));
         assert!(Call::GetBooleanStatus.allowed_in(FmuState::StepFailed));

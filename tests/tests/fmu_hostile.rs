@@ -774,29 +774,9 @@ both_versions! {
 
 // ---- the FMI 2.0 state table in every state, for all six FMUs ----------------------------------------
 
-/// States the test drives an instance into.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum S {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-}
-
-impl S {
-    fn name(self) -> &'static str {
-        match self {
-            S::Instantiated => "instantiated",
-            S::InitializationMode => "initializationMode",
-            S::StepComplete => "stepComplete",
-            S::StepFailed => "stepFailed",
-            S::Terminated => "terminated",
-            S::Error => "error",
-        }
-    }
-}
+/// The states the test drives an instance into, by their names in the standard (section 4.2.4),
+/// which are also the names the refusals give.
+const STATES: [&str; 6] = ["instantiated", "initializationMode", "stepComplete", "stepFailed", "terminated", "error"];
 
 /// Parameter values within their ranges that make initialization fail (the way into the error state).
 fn failing_init(model: &str) -> (&'static str, f64) {
@@ -830,36 +810,36 @@ fn plant_step_failed() -> Instance {
     panic!("no torque drove the plant towards the singular set");
 }
 
-fn in_state(model: &str, s: S) -> Option<Instance> {
+fn in_state(model: &str, s: &str) -> Option<Instance> {
     let i = Instance::new(model, "table");
     match s {
-        S::Instantiated => {}
-        S::InitializationMode => {
+        "instantiated" => {}
+        "initializationMode" => {
             i.setup(0.0);
             i.enter_init();
         }
-        S::StepComplete => i.init(),
-        S::Terminated => {
+        "stepComplete" => i.init(),
+        "terminated" => {
             i.init();
             assert_eq!(i.terminate(), OK);
         }
-        S::Error => {
+        "error" => {
             let (name, x) = failing_init(model);
             assert_eq!(i.set_real(name, x), OK);
             i.setup(0.0);
             i.enter_init();
             assert!(i.exit_init() >= ERROR);
         }
-        S::StepFailed => return (model == "ParallelRobot").then(plant_step_failed),
+        "stepFailed" => return (model == "ParallelRobot").then(plant_step_failed),
+        _ => panic!("unknown state {s}"),
     }
     i.log.clear();
     Some(i)
 }
 
 /// The standard's table (FMI 2.0, section 4.2.4) for the states above: the functions allowed in `s`.
-fn allowed(call: &str, s: S) -> bool {
-    use S::*;
-    let get = !matches!(s, Instantiated);
+fn allowed(call: &str, s: &str) -> bool {
+    let get = s != "instantiated";
     match call {
         "fmi2SetDebugLogging"
         | "fmi2Reset"
@@ -869,21 +849,21 @@ fn allowed(call: &str, s: S) -> bool {
         | "fmi2SerializedFMUstateSize"
         | "fmi2SerializeFMUstate"
         | "fmi2DeSerializeFMUstate" => true,
-        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == Instantiated,
-        "fmi2ExitInitializationMode" => s == InitializationMode,
-        "fmi2Terminate" => matches!(s, StepComplete | StepFailed),
+        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == "instantiated",
+        "fmi2ExitInitializationMode" => s == "initializationMode",
+        "fmi2Terminate" => matches!(s, "stepComplete" | "stepFailed"),
         "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" | "fmi2GetDirectionalDerivative" => get,
         "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" | "fmi2SetRealInputDerivatives" => {
-            matches!(s, Instantiated | InitializationMode | StepComplete)
+            matches!(s, "instantiated" | "initializationMode" | "stepComplete")
         }
-        "fmi2GetRealOutputDerivatives" => matches!(s, StepComplete | StepFailed | Terminated | Error),
-        "fmi2DoStep" => s == StepComplete,
+        "fmi2GetRealOutputDerivatives" => matches!(s, "stepComplete" | "stepFailed" | "terminated" | "error"),
+        "fmi2DoStep" => s == "stepComplete",
         "fmi2CancelStep" => false,
         "fmi2GetStatus"
         | "fmi2GetRealStatus"
         | "fmi2GetIntegerStatus"
         | "fmi2GetBooleanStatus"
-        | "fmi2GetStringStatus" => matches!(s, StepComplete | StepFailed | Terminated),
+        | "fmi2GetStringStatus" => matches!(s, "stepComplete" | "stepFailed" | "terminated"),
         _ => panic!("unknown call {call}"),
     }
 }
@@ -1006,22 +986,21 @@ const CALLS: [&str; 30] = [
 
 #[test]
 fn every_call_in_every_state_follows_the_fmi2_table_for_all_six_fmus() {
-    let states = [S::Instantiated, S::InitializationMode, S::StepComplete, S::StepFailed, S::Terminated, S::Error];
     let mut checked = 0;
     for model in all() {
-        for s in states {
+        for s in STATES {
             for name in CALLS {
                 let Some(i) = in_state(model, s) else { continue };
                 let st = call(&i, name);
-                let refusal = format!("{name}: not allowed in state {}", s.name());
+                let refusal = format!("{name}: not allowed in state {s}");
                 let log = i.log.all();
                 if allowed(name, s) {
-                    assert!(!log.contains("not allowed in state"), "{model} {name} in {}: refused\n{log}", s.name());
+                    assert!(!log.contains("not allowed in state"), "{model} {name} in {s}: refused\n{log}");
                 } else {
-                    assert_eq!(st, ERROR, "{model} {name} in {}: status {st}\n{log}", s.name());
+                    assert_eq!(st, ERROR, "{model} {name} in {s}: status {st}\n{log}");
                     let named = log.contains(&refusal)
-                        || (name.starts_with("fmi2Set") && log.contains(&format!("in state {}", s.name())));
-                    assert!(named, "{model} {name} in {}: no refusal naming the state\n{log}", s.name());
+                        || (name.starts_with("fmi2Set") && log.contains(&format!("in state {s}")));
+                    assert!(named, "{model} {name} in {s}: no refusal naming the state\n{log}");
                 }
                 no_panic(&i);
                 checked += 1;
