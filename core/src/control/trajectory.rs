@@ -160,6 +160,9 @@ pub struct SingularityMargin {
 /// Default threshold for both singularity measures (|sin| ≥ 0.1, i.e. at least ≈ 5.7° away).
 pub const DEFAULT_SINGULARITY_THRESHOLD: f64 = 0.1;
 
+/// Points per nominal duration at which [`Trajectory::singularity_margin`] samples a path.
+pub const MARGIN_SAMPLES: usize = 2000;
+
 impl Trajectory {
     /// The set point of section 3.2: Configuration 1 → Configuration 2 at t = 0, back to
     /// Configuration 1 at `switch_time` (the robot starts in Configuration 1).
@@ -296,8 +299,9 @@ impl Trajectory {
         Ok(())
     }
 
-    /// Minimum distance from the singular sets along the path (sampled at `n` points of one
-    /// nominal duration, plus every corner), or the first point outside the workspace.
+    /// Minimum distance from the singular sets along the path (sampled at [`MARGIN_SAMPLES`]
+    /// points of one nominal duration, plus every corner), or the first point outside the
+    /// workspace.
     ///
     /// For the set point the path is the straight segment in (q1, q2) between the start
     /// `q_start` and the two targets (start → first → second), through σ.
@@ -305,7 +309,6 @@ impl Trajectory {
         &self,
         geom: &Geometry,
         q_start: Option<[f64; 2]>,
-        n: usize,
     ) -> Result<SingularityMargin, TrajectoryError> {
         self.check_parameters()?;
         let mut m = SingularityMargin { constraint: f64::INFINITY, constraint_t: 0.0, arm: f64::INFINITY, arm_t: 0.0 };
@@ -321,7 +324,7 @@ impl Trajectory {
                 m.arm_t = t;
             }
         };
-        let n = n.max(2);
+        let n = MARGIN_SAMPLES;
         match *self {
             Trajectory::SetPoint { first, second, switch_time } => {
                 let start = q_start.unwrap_or(CONFIG1_Q);
@@ -366,7 +369,7 @@ impl Trajectory {
         q_start: Option<[f64; 2]>,
         threshold: f64,
     ) -> Result<SingularityMargin, TrajectoryError> {
-        let m = self.singularity_margin(geom, q_start, 2000)?;
+        let m = self.singularity_margin(geom, q_start)?;
         let ee_at = |t: f64| -> [f64; 2] {
             match self.reference(geom, t) {
                 Ok(r) => [r.ee[0], r.ee[1]],
