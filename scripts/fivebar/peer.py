@@ -35,18 +35,22 @@ GEAR, KT, KE, RES, VMAX = 99.0, 0.02282, 0.02282, 0.640, 15.0
 
 def theta_of(load: float) -> np.ndarray:
     """Θ of section 2.1 with a point load at the tip of link 3 (docs/model.md)."""
-    m, a, l, i = M, A, L, INERTIA
+    m1, m2, m3, m4 = M
+    a1, a2, a3, _ = A
+    l1, l2, l3, l4 = L
+    i1, i2, i3, i4 = INERTIA
+    g, ml = G_ACC, load
     return np.array([
-        m[0] * l[0] ** 2 + m[2] * a[0] ** 2 + i[0] + load * a[0] ** 2,
-        m[1] * l[1] ** 2 + m[3] * a[1] ** 2 + i[1],
-        m[2] * l[2] ** 2 + i[2] + load * a[2] ** 2,
-        m[3] * l[3] ** 2 + i[3],
-        m[2] * a[0] * l[2] + load * a[0] * a[2],
-        m[3] * a[1] * l[3],
-        (m[0] * l[0] + m[2] * a[0] + load * a[0]) * G_ACC,
-        (m[1] * l[1] + m[3] * a[1]) * G_ACC,
-        (m[2] * l[2] + load * a[2]) * G_ACC,
-        m[3] * l[3] * G_ACC,
+        m1 * l1 ** 2 + m3 * a1 ** 2 + i1 + ml * a1 ** 2,
+        m2 * l2 ** 2 + m4 * a2 ** 2 + i2,
+        m3 * l3 ** 2 + i3 + ml * a3 ** 2,
+        m4 * l4 ** 2 + i4,
+        m3 * a1 * l3 + ml * a1 * a3,
+        m4 * a2 * l4,
+        (m1 * l1 + m3 * a1 + ml * a1) * g,
+        (m2 * l2 + m4 * a2) * g,
+        (m3 * l3 + ml * a3) * g,
+        m4 * l4 * g,
     ])
 
 
