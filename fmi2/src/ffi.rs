@@ -577,25 +577,27 @@ pub unsafe fn get_status(c: Fmi2Component, kind: c_int, v: *mut Status) -> Statu
         if v.is_null() {
             return inst.fail(Status::Error, F, "argument value is NULL");
         }
-        match kind {
-            FMI2_DO_STEP_STATUS => {
+        match StatusKind::of(kind) {
+            Some(StatusKind::DoStepStatus) => {
                 *v = inst.last_step_status();
                 Status::Ok
             }
-            FMI2_PENDING_STATUS => inst.fail(Status::Discard, F, "fmi2PendingStatus: no asynchronous step is pending"),
+            Some(StatusKind::PendingStatus) => {
+                inst.fail(Status::Discard, F, "fmi2PendingStatus: no asynchronous step is pending")
+            }
             _ => inst.fail(Status::Discard, F, &format!("status kind {kind} is not defined for fmi2GetStatus")),
         }
     })
 }
 
-/// fmi2GetRealStatus and fmi2GetBooleanStatus: the one status kind `known` (named `known_name`)
-/// FMI 2.0 defines for the type, read by `read`.
+/// fmi2GetRealStatus and fmi2GetBooleanStatus: the one status kind `known` FMI 2.0 defines for
+/// the type, read by `read`.
 unsafe fn status_of<T>(
     c: Fmi2Component,
     call: Call,
     kind: c_int,
     v: *mut T,
-    (known, known_name): (c_int, &str),
+    known: StatusKind,
     read: fn(&dyn Erased) -> T,
 ) -> Status {
     let f = call.name();
@@ -603,8 +605,8 @@ unsafe fn status_of<T>(
         if v.is_null() {
             return inst.fail(Status::Error, f, "argument value is NULL");
         }
-        if kind != known {
-            let msg = format!("status kind {kind} is not defined for {f} (only {known_name})");
+        if StatusKind::of(kind) != Some(known) {
+            let msg = format!("status kind {kind} is not defined for {f} (only {})", known.name());
             return inst.fail(Status::Discard, f, &msg);
         }
         *v = read(inst);
@@ -613,8 +615,7 @@ unsafe fn status_of<T>(
 }
 
 pub unsafe fn get_real_status(c: Fmi2Component, kind: c_int, v: *mut f64) -> Status {
-    let known = (FMI2_LAST_SUCCESSFUL_TIME, "fmi2LastSuccessfulTime");
-    status_of(c, Call::GetRealStatus, kind, v, known, |inst| inst.last_successful_time())
+    status_of(c, Call::GetRealStatus, kind, v, StatusKind::LastSuccessfulTime, |inst| inst.last_successful_time())
 }
 
 pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2Integer) -> Status {
@@ -625,8 +626,8 @@ pub unsafe fn get_integer_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2Int
 }
 
 pub unsafe fn get_boolean_status(c: Fmi2Component, kind: c_int, v: *mut Fmi2Boolean) -> Status {
-    let known = (FMI2_TERMINATED, "fmi2Terminated");
-    status_of(c, Call::GetBooleanStatus, kind, v, known, |inst| inst.terminated_requested() as Fmi2Boolean)
+    let read = |inst: &dyn Erased| inst.terminated_requested() as Fmi2Boolean;
+    status_of(c, Call::GetBooleanStatus, kind, v, StatusKind::Terminated, read)
 }
 
 pub unsafe fn get_string_status(c: Fmi2Component, kind: c_int, _v: *mut Fmi2String) -> Status {

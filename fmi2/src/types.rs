@@ -68,11 +68,36 @@ impl Status {
 pub const FMI2_MODEL_EXCHANGE: c_int = 0;
 pub const FMI2_CO_SIMULATION: c_int = 1;
 
-/// fmi2StatusKind.
-pub const FMI2_DO_STEP_STATUS: c_int = 0;
-pub const FMI2_PENDING_STATUS: c_int = 1;
-pub const FMI2_LAST_SUCCESSFUL_TIME: c_int = 2;
-pub const FMI2_TERMINATED: c_int = 3;
+/// fmi2StatusKind: what fmi2GetStatus, fmi2GetRealStatus, ... are asked for. The importer passes
+/// a C int, which may be any value; [`StatusKind::of`] is the kind of the code, if any.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StatusKind {
+    DoStepStatus = 0,
+    PendingStatus = 1,
+    LastSuccessfulTime = 2,
+    Terminated = 3,
+}
+
+impl StatusKind {
+    /// The kinds in the order of their codes 0, 1, 2, 3.
+    const BY_CODE: [StatusKind; 4] =
+        [StatusKind::DoStepStatus, StatusKind::PendingStatus, StatusKind::LastSuccessfulTime, StatusKind::Terminated];
+
+    /// The kind whose code is `kind` (None for a code FMI 2.0 does not define).
+    pub fn of(kind: c_int) -> Option<StatusKind> {
+        usize::try_from(kind).ok().and_then(|k| StatusKind::BY_CODE.get(k)).copied()
+    }
+
+    /// The kind's C name (fmi2DoStepStatus, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            StatusKind::DoStepStatus => "fmi2DoStepStatus",
+            StatusKind::PendingStatus => "fmi2PendingStatus",
+            StatusKind::LastSuccessfulTime => "fmi2LastSuccessfulTime",
+            StatusKind::Terminated => "fmi2Terminated",
+        }
+    }
+}
 
 /// fmi2CallbackLogger: `void logger(env, instanceName, status, category, message, ...)`.
 pub type Fmi2CallbackLogger =
@@ -89,4 +114,17 @@ pub struct Fmi2CallbackFunctions {
     pub free_memory: Fmi2CallbackFreeMemory,
     pub step_finished: Fmi2StepFinished,
     pub component_environment: Fmi2ComponentEnvironment,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_status_kind_is_found_by_its_code_and_only_by_it() {
+        for code in [-1, 0, 1, 2, 3, 4, c_int::MIN, c_int::MAX] {
+            assert_eq!(StatusKind::of(code).map(|k| k as c_int), (0..=3).contains(&code).then_some(code));
+        }
+        assert_eq!(StatusKind::of(2).map(StatusKind::name), Some("fmi2LastSuccessfulTime"));
+    }
 }
