@@ -537,6 +537,23 @@ mod tests {
     }
 
     #[test]
+    fn list_families_have_a_description_each_and_bind_in_declaration_order() {
+        let mut d: Declaration<Cfg, In, Out> =
+            Declaration::new(Cfg { k: [2.0, 3.0], ..Default::default() }, In::default());
+        d.output_list(&[("ya", "first output"), ("yb", "second")], |y, i| y.y[i]).depends_on(&[]);
+        d.param_list(&[("ka", "gain a"), ("kb", "gain b")], |c, i| &mut c.k[i]);
+        let v = d.variables();
+        let got: Vec<(&str, u32, &str)> = v.iter().map(|x| (x.name.as_str(), x.vr, x.description.as_str())).collect();
+        assert_eq!(got, [("ya", 0, "first output"), ("yb", 1, "second"), ("ka", 2, "gain a"), ("kb", 3, "gain b")]);
+        assert_eq!(v[1].causality, Causality::Output);
+        assert_eq!(v[3].start, Some(Start::Real(3.0)));
+        let mut vals = Values { r: vec![0.0, 0.0, 4.0, 5.0], i: vec![], b: vec![], s: vec![] };
+        d.write(&Out { y: [8.0, 9.0], x: 10.0 }, &mut vals);
+        assert_eq!(vals.r, [8.0, 9.0, 4.0, 5.0]);
+        assert_eq!(d.config(&vals).unwrap().k, [4.0, 5.0]);
+    }
+
+    #[test]
     fn setters_and_writer_move_values_between_the_table_and_the_typed_structs() {
         let d = decl();
         let mut vals = Values { r: vec![0.0; 6], i: vec![1], b: vec![false], s: vec![] };
