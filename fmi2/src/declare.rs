@@ -87,6 +87,36 @@ pub struct Header {
     pub model_exchange: Option<ModelExchange>,
 }
 
+impl Header {
+    /// The header with a Model Exchange interface: the states, the event indicators and the
+    /// analytic directional derivative.
+    pub fn with_model_exchange(self, states: &[&str], event_indicators: &[&str]) -> Self {
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect();
+        let me = ModelExchange {
+            states: names(states),
+            event_indicators: names(event_indicators),
+            provides_directional_derivative: true,
+        };
+        Header { model_exchange: Some(me), ..self }
+    }
+}
+
+/// The output struct `Y` of a model's computation with the values `extra` the FMU reports
+/// besides it (an event indicator, state derivatives): the `Y` of a [`Declaration`] whose
+/// getters read `out`'s fields through `Deref` and `extra` by name.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Report<T, X> {
+    pub out: T,
+    pub extra: X,
+}
+
+impl<T, X> std::ops::Deref for Report<T, X> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.out
+    }
+}
+
 /// The members of a family: `n` (indices 1..=n) or `a..=b` (1-based). Accessors get the
 /// 0-based index, `{i}` in names the 1-based one.
 pub trait Indices {
@@ -122,6 +152,8 @@ pub struct Declaration<C, U, Y> {
     defaults: C,
     input_defaults: U,
     variables: Vec<Variable>,
+    /// Per variable: its family's name (with `{i}`) and its 0-based index ([`ModelSpec::member`]).
+    members: Vec<(String, usize)>,
     next_vr: [u32; 4],
     cfg_ops: Vec<ApplyCfg<C>>,
     in_ops: Vec<ApplyIn<U>>,
@@ -149,6 +181,7 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
             defaults,
             input_defaults,
             variables: Vec::new(),
+            members: Vec::new(),
             next_vr: [0; 4],
             cfg_ops: Vec::new(),
             in_ops: Vec::new(),
@@ -162,12 +195,13 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         let (base, count) = n.span();
         let idx: Vec<usize> = (base..base + count).collect();
         let names: Vec<(String, String)> = idx.iter().map(|&i| (expand(name, i), expand(description, i))).collect();
-        let (first, vr0) = self.push_named::<T>(&names);
+        let (first, vr0) = self.push_named::<T>(&names, Some((name, base)));
         (first, vr0, idx)
     }
 
-    /// Appends one variable of type `T` per (name, description); returns (first index, first vr).
-    fn push_named<T: Scalar>(&mut self, names: &[(String, String)]) -> (usize, u32) {
+    /// Appends one variable of type `T` per (name, description), the members from the 0-based
+    /// index `base` on of the family `family` (`None`: each its own); returns (first index, first vr).
+    fn push_named<T: Scalar>(&mut self, names: &[(String, String)], family: Option<(&str, usize)>) -> (usize, u32) {
         let first = self.variables.len();
         let t = type_index(T::TYPE);
         let vr0 = self.next_vr[t];
@@ -180,6 +214,7 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
                 VarType::Boolean => Variable::boolean(nm, vr, desc),
                 VarType::String => Variable::string(nm, vr, desc),
             });
+            self.members.push(family.map_or((nm.clone(), 0), |(f, base)| (f.to_string(), base + i)));
         }
         self.next_vr[t] += n as u32;
         (first, vr0)
@@ -200,7 +235,7 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
     /// i-th pair: for families whose names do not follow one `{i}` pattern.
     pub fn param_list<T: Scalar>(&mut self, names: &[(&str, &str)], at: At<C, T>) -> Vars<'_, C, U, Y> {
         let owned: Vec<(String, String)> = names.iter().map(|(n, d)| (n.to_string(), d.to_string())).collect();
-        let (first, vr0) = self.push_named::<T>(&owned);
+        let (first, vr0) = self.push_named::<T>(&owned, None);
         self.bind_params(first, vr0, (0..names.len()).collect(), at)
     }
 
@@ -335,7 +370,9 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
             model_exchange: h.model_exchange,
             documentation_html: h.documentation_html,
         };
-        (self, ModelSpec::new(info))
+        let mut spec = ModelSpec::new(info);
+        spec.members = self.members.clone();
+        (self, spec)
     }
 
     /// The typed configuration: the defaults with every parameter (and exact start value) set

@@ -56,6 +56,9 @@ pub struct ModelSpec {
     by_vr: [Vec<usize>; 4],
     /// The value references of the Real outputs and locals (checked finite after each computation).
     computed_reals: Vec<u32>,
+    /// Per index in `info.variables`: the declared family name (with `{i}`) and the member's
+    /// 0-based index ([`declare::Declaration`]; the name and 0 for a table not declared there).
+    members: Vec<(String, usize)>,
 }
 
 fn type_slot(ty: VarType) -> usize {
@@ -88,12 +91,19 @@ impl ModelSpec {
             .filter(|v| v.ty == VarType::Real && matches!(v.causality, md::Causality::Output | md::Causality::Local))
             .map(|v| v.vr)
             .collect();
-        ModelSpec { info, guid, by_vr, computed_reals }
+        let members = info.variables.iter().map(|v| (v.name.clone(), 0)).collect();
+        ModelSpec { info, guid, by_vr, computed_reals, members }
     }
 
     /// The variable of type `ty` with value reference `vr` (constant time).
     pub fn variable(&self, ty: VarType, vr: u32) -> Option<&md::Variable> {
         self.by_vr[type_slot(ty)].get(vr as usize).map(|&k| &self.info.variables[k])
+    }
+
+    /// The declared family (its name with `{i}`, e.g. `"tau{i}"`) and the 0-based index in it of
+    /// the variable of type `ty` with value reference `vr`: what a model matches instead of names.
+    pub fn member(&self, ty: VarType, vr: u32) -> Option<(&str, usize)> {
+        self.by_vr[type_slot(ty)].get(vr as usize).map(|&k| (self.members[k].0.as_str(), self.members[k].1))
     }
 
     /// Number of variables of type `ty`.
@@ -228,7 +238,7 @@ pub trait Model: Sized + Send + 'static {
     }
 }
 
-pub use me::{contract, ContinuousModel, Directional, EventUpdate};
+pub use me::{contract, ContinuousModel, CsOrMe, Directional, EventUpdate, MeModel};
 
 /// The `ModelEntry` of a model type, for [`export_fmi2!`].
 pub fn entry<M: Model>() -> ModelEntry {

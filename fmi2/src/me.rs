@@ -11,7 +11,7 @@
 
 use crate::instance::{Erased, Instance};
 use crate::state_table::{Call, FmuState};
-use crate::{Model, ModelError, Status, Values};
+use crate::{Experiment, Model, ModelError, ModelSpec, Status, Values};
 
 /// What happens at an event (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, and
 /// fmi2CompletedIntegratorStep): these models have no discrete states; an event can only end the
@@ -29,10 +29,9 @@ pub struct EventUpdate {
 /// lengths (the number of states and event indicators of the description), the finiteness of x
 /// and t, and the state machine. Outputs and locals at (t, x, inputs) are [`Model::calculate`].
 pub trait ContinuousModel {
-    /// x, in the order of the description's states.
-    fn continuous_states(&self, x: &mut [f64]);
-    /// Sets x (finite, checked by the layer). An error names the state and why it is refused.
-    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError>;
+    /// x, in the order of the description's states: the layer reads it and writes the
+    /// importer's x into it (of the description's length, finite).
+    fn states(&mut self) -> &mut [f64];
     /// Nominal magnitudes of the states (for the importer's error weights); by default 1 for
     /// every state (states of order one in their units).
     fn nominals(&self, nominals: &mut [f64]) {
@@ -66,20 +65,23 @@ pub struct Directional<'a> {
 }
 
 /// A directional derivative from a model's partial derivatives: `out[i]` = Σ_j
-/// partial(unknown_i, known_j) seed_j, with the variables named as in the description.
-/// `partial` returns `None` for a pair the model has no analytic derivative for: the error names
-/// it. For [`ContinuousModel::directional_derivative`].
+/// partial(unknown_i, known_j) seed_j, each variable given as its declared family and 0-based
+/// index ([`ModelSpec::member`], e.g. `("tau{i}", 0)` for tau1). `partial` returns `None` for a
+/// pair the model has no analytic derivative for: the error names it. For
+/// [`ContinuousModel::directional_derivative`].
 pub fn contract(
-    spec: &crate::ModelSpec,
+    spec: &ModelSpec,
     d: Directional,
-    partial: impl Fn(&str, &str) -> Option<f64>,
+    partial: impl Fn((&str, usize), (&str, usize)) -> Option<f64>,
 ) -> Result<(), ModelError> {
-    let name = |vr: u32| spec.variable(model_description::VarType::Real, vr).map_or("?", |v| v.name.as_str());
+    let real = model_description::VarType::Real;
+    let name = |vr: u32| spec.variable(real, vr).map_or("?", |v| v.name.as_str());
+    let member = |vr: u32| spec.member(real, vr).unwrap_or(("?", 0));
     for (o, &u) in d.out.iter_mut().zip(d.unknowns) {
         let mut sum = 0.0;
         for (&k, &s) in d.knowns.iter().zip(d.seed) {
             let (un, kn) = (name(u), name(k));
-            match partial(un, kn) {
+            match partial(member(u), member(k)) {
                 Some(d) => sum += d * s,
                 None => {
                     return Err(ModelError::error(format!(
@@ -91,6 +93,99 @@ pub fn contract(
         *o = sum;
     }
     Ok(())
+}
+
+/// The Model Exchange variant of a model whose co-simulation variant is [`MeModel::Cs`]: the two
+/// share the variable table, the snapshot type and its validation, and [`CsOrMe`] serves both.
+pub trait MeModel: ContinuousModel + Sized + Send + 'static {
+    type Cs: Model;
+    /// As [`Model::initialize`], for a Model Exchange instance.
+    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError>;
+    /// The outputs and locals at `t`, the current x and the inputs in `values`.
+    fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError>;
+    fn snapshot(&self) -> <Self::Cs as Model>::Snapshot;
+    /// Restores a snapshot that [`Model::validate`] of [`MeModel::Cs`] has accepted.
+    fn restore(&mut self, s: &<Self::Cs as Model>::Snapshot) -> Result<(), ModelError>;
+}
+
+/// A model with a co-simulation variant `C` and a Model Exchange variant `E`: the instance holds
+/// the one of the interface it was instantiated with ([`Experiment::model_exchange`]), so neither
+/// variant handles the other's calls.
+pub enum CsOrMe<C, E> {
+    Cs(C),
+    Me(E),
+}
+
+impl<C: Model, E: MeModel<Cs = C>> Model for CsOrMe<C, E> {
+    type Snapshot = C::Snapshot;
+
+    fn spec() -> &'static ModelSpec {
+        C::spec()
+    }
+
+    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
+        match exp.model_exchange {
+            true => E::initialize(values, exp).map(CsOrMe::Me),
+            false => C::initialize(values, exp).map(CsOrMe::Cs),
+        }
+    }
+
+    fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
+        match self {
+            CsOrMe::Cs(c) => c.calculate(values, t),
+            CsOrMe::Me(e) => e.calculate(values, t),
+        }
+    }
+
+    /// A Model Exchange instance never reaches stepComplete, the only state the state table
+    /// allows fmi2DoStep/fmi3DoStep in; refused all the same, never a panic.
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
+        match self {
+            CsOrMe::Cs(c) => c.do_step(values, t, h),
+            CsOrMe::Me(_) => {
+                Err(ModelError::error("a Model Exchange instance does not step: the importer integrates its states"))
+            }
+        }
+    }
+
+    fn snapshot(&self) -> C::Snapshot {
+        match self {
+            CsOrMe::Cs(c) => c.snapshot(),
+            CsOrMe::Me(e) => e.snapshot(),
+        }
+    }
+
+    fn restore(&mut self, s: &C::Snapshot) -> Result<(), ModelError> {
+        match self {
+            CsOrMe::Cs(c) => c.restore(s),
+            CsOrMe::Me(e) => e.restore(s),
+        }
+    }
+
+    fn validate(init: &Values, s: &C::Snapshot) -> Result<(), ModelError> {
+        C::validate(init, s)
+    }
+
+    fn step_warning(&self, t: f64, h: f64) -> Option<String> {
+        match self {
+            CsOrMe::Cs(c) => c.step_warning(t, h),
+            CsOrMe::Me(_) => None,
+        }
+    }
+
+    fn init_warning(&self) -> Option<String> {
+        match self {
+            CsOrMe::Cs(c) => c.init_warning(),
+            CsOrMe::Me(_) => None,
+        }
+    }
+
+    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
+        match self {
+            CsOrMe::Cs(_) => None,
+            CsOrMe::Me(e) => Some(e),
+        }
+    }
 }
 
 /// The event information of fmi2NewDiscreteStates / fmi3UpdateDiscreteStates.
@@ -208,7 +303,7 @@ impl<M: Model> Instance<M> {
         &mut self,
         call: Call,
         x: &mut [f64],
-        read: impl FnOnce(&dyn crate::ContinuousModel, &mut [f64]),
+        read: impl FnOnce(&mut dyn crate::ContinuousModel, &mut [f64]),
     ) -> Status {
         if let Err(s) = self.check_len(call, "continuous states", x.len(), self.n_states()) {
             return s;
@@ -302,7 +397,10 @@ impl<M: Model> ErasedMe for Instance<M> {
         if let Some(k) = x.iter().position(|v| !v.is_finite()) {
             return self.not_finite(call, "x", k, x[k]);
         }
-        match self.with_continuous(call, false, |m, _, _| m.set_continuous_states(x)) {
+        match self.with_continuous(call, false, |m, _, _| {
+            m.states().copy_from_slice(x);
+            Ok(())
+        }) {
             Ok(()) => {
                 self.run.dirty = true;
                 Status::Ok
@@ -343,7 +441,7 @@ impl<M: Model> ErasedMe for Instance<M> {
     }
 
     fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
-        self.read_states(Call::GetContinuousStates, x, |m, x| m.continuous_states(x))
+        self.read_states(Call::GetContinuousStates, x, |m, x| x.copy_from_slice(m.states()))
     }
 
     fn get_nominals(&mut self, x: &mut [f64]) -> Status {

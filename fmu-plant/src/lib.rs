@@ -5,30 +5,9 @@
 //! * `DCMotors` ([`motors`]): the DC motor pair of eq. (5.2).
 pub mod motors;
 pub mod robot;
-pub mod robot_me;
 
 pub use motors::DcMotorsFmu;
 pub use robot::ParallelRobot;
-
-/// The header of one of this library's models with its Model Exchange interface: the states,
-/// the event indicators and the analytic directional derivative; `doc` is the HTML of
-/// documentation/index.html (its final newline dropped).
-fn header(
-    id: &'static str,
-    description: &str,
-    doc: &str,
-    states: &[&str],
-    event_indicators: &[&str],
-) -> fivebar_fmi2::declare::Header {
-    let mut h = fivebar_fmi2::header!(id, description, doc.trim_end());
-    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect();
-    h.model_exchange = Some(fivebar_fmi2::md::ModelExchange {
-        states: names(states),
-        event_indicators: names(event_indicators),
-        provides_directional_derivative: true,
-    });
-    h
-}
 
 fivebar_fmi2::export_fmi2!(ParallelRobot, DcMotorsFmu);
 fivebar_fmi2::export_fmi3!(ParallelRobot, DcMotorsFmu);

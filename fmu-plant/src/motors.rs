@@ -1,142 +1,41 @@
 //! The `DCMotors` FMU: the DC gear-motor pair of section 5.1, eq. (5.2), from
 //! `fivebar_core::plant::motor`, with its optional inductance, friction and backlash dead zone.
 
-use std::sync::OnceLock;
+mod variables;
 
 use fivebar_core::physics::Vec2;
-use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorOutputMode};
-use fivebar_fmi2::declare::Declaration;
-use fivebar_fmi2::{ContinuousModel, Directional, Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorSensitivity};
+use fivebar_fmi2::declare::Report;
+use fivebar_fmi2::{ContinuousModel, CsOrMe, Directional, Experiment, MeModel, Model, ModelError, ModelSpec, Values};
 
-/// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
-#[derive(Clone, Debug, Default)]
-pub struct MotorInputs {
-    pub va: Vec2,
-    pub w: Vec2,
+pub use variables::{config_from, spec, MotorInputs, MotorReport};
+use variables::{inputs, write};
+
+/// The FMU: the co-simulation or the Model Exchange variant, chosen at instantiation.
+pub type DcMotorsFmu = CsOrMe<MotorsCs, MotorsMe>;
+
+/// Co-simulation: the outputs of the output mode at each communication point.
+pub struct MotorsCs(Motors);
+
+/// Model Exchange: the armature currents are the importer's states.
+pub struct MotorsMe(Motors);
+
+/// The motors of `cfg` initialised with the inputs in `values`.
+fn start(cfg: MotorConfig, values: &Values) -> Motors {
+    let mut motors = Motors::new(cfg);
+    let u = inputs(values);
+    motors.initialize(u.va, u.w);
+    motors
 }
 
-/// What the declaration writes: the motor outputs and the current derivatives (the state
-/// derivatives of Model Exchange).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct MotorReport {
-    pub out: MotorOutput,
-    /// di/dt (A/s) at the current state and inputs; 0 for L = 0.
-    pub di: Vec2,
+/// Writes the outputs `out(u, s)` of the inputs `u` in `v` and the sensitivity `s` at them, with di/dt.
+fn write_outputs(m: &Motors, v: &mut Values, out: impl FnOnce(&MotorInputs, &MotorSensitivity) -> MotorOutput) {
+    let u = inputs(v);
+    let s = m.sensitivity(u.va, u.w);
+    write(&Report { out: out(&u, &s), extra: Vec2::from(s.didt) }, v);
 }
 
-impl std::ops::Deref for MotorReport {
-    type Target = MotorOutput;
-    fn deref(&self) -> &MotorOutput {
-        &self.out
-    }
-}
-
-type Decl = Declaration<MotorConfig, MotorInputs, MotorReport>;
-
-const TAU_INITIAL: &[&str] = &[
-    "Va{i}",
-    "w{i}",
-    "G",
-    "Kt",
-    "Ke",
-    "R",
-    "L",
-    "Vmax",
-    "output_step",
-    "b{i}",
-    "Fc{i}",
-    "w_c",
-    "backlash",
-    "v_plus{i}",
-    "v_minus{i}",
-];
-/// The knowns tau{i} and i{i} depend on: the inputs (co-simulation, and (5.2) for L = 0) and,
-/// for Model Exchange, the state i{i} (tau = G Kt i - friction(w)). One ModelStructure serves
-/// both interfaces and the Model Exchange knowns include the continuous states (FMI 2.0 section
-/// 2.2.8, FMI 3.0 section 2.4.8), so the list is the union.
-const OUTPUT_DEPS: &[&str] = &["i{i}", "Va{i}", "w{i}"];
-const OUTPUT_MODES: &[(i32, MotorOutputMode, &str)] = &[
-    (1, MotorOutputMode::Direct, "direct: from the inputs Va, w present at the communication point (direct feedthrough; eq. (5.2) for L = 0)"),
-    (2, MotorOutputMode::State, "state: the armature current at the communication point (no direct feedthrough; for L = 0 the (5.2) current of the inputs held over the previous step)"),
-];
-const I_INITIAL: &[&str] =
-    &["Va{i}", "w{i}", "G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus{i}", "v_minus{i}"];
-
-#[rustfmt::skip]
-fn declare() -> Decl {
-    let mut d: Decl = Declaration::new(MotorConfig::default(), MotorInputs::default());
-    d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V").range(-1e9, 1e9);
-    d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s").range(-1e3, 1e3);
-    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).initial_depends_on(TAU_INITIAL);
-    d.output("i{i}", 2, "Armature current of motor {i} (for L > 0: the mean over the next output_step)", |y, i| y.i[i]).unit("A").depends_on(OUTPUT_DEPS).initial_depends_on(I_INITIAL);
-    d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").range(0.0, 1e4);
-    d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").range(0.0, 10.0);
-    d.param("Ke", 1, "Back-EMF constant (section 5.1)", |c, _| &mut c.constants.ke).unit("V/(rad/s)").range(0.0, 10.0);
-    d.param("R", 1, "Armature resistance (section 5.1)", |c, _| &mut c.constants.r).unit("Ohm").range(0.0, 1e3);
-    d.param("L", 1, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", |c, _| &mut c.inductance).unit("H").range(0.0, 10.0);
-    d.param("Vmax", 1, "Driver voltage limit (section 5.1: 15 V)", |c, _| &mut c.constants.vmax).unit("V").range(0.0, 1e9);
-    d.param("output_step", 1, "For L > 0: the interval over which the output current is averaged (the communication step)", |c, _| &mut c.output_step).unit("s").range(0.0, 10.0);
-    d.param("b{i}", 2, "Viscous friction of joint {i} (not in the thesis; 0 = off)", |c, i| &mut c.viscous[i]).unit("N.m.s/rad").range(0.0, 1e3);
-    d.param("Fc{i}", 2, "Coulomb friction of joint {i}, smoothed by tanh(w/w_c) (not in the thesis; 0 = off)", |c, i| &mut c.coulomb[i]).unit("N.m").range(0.0, 1e3);
-    d.param("w_c", 1, "Smoothing speed of the Coulomb friction", |c, _| &mut c.coulomb_smoothing).unit("rad/s").range(0.0, 1e3);
-    d.param("v_plus1", 1, "Backlash dead zone of motor 1: upper edge (section 5.1 compensation: +0.05 V)", |c, _| &mut c.backlash_v_plus[0]).unit("V").range(-100.0, 100.0);
-    d.param("v_plus2", 1, "Backlash dead zone of motor 2: upper edge (section 5.1 compensation: +0.35 V)", |c, _| &mut c.backlash_v_plus[1]).unit("V").range(-100.0, 100.0);
-    d.param("v_minus{i}", 2, "Backlash dead zone of motor {i}: lower edge (section 5.1 compensation: -0.65 V)", |c, i| &mut c.backlash_v_minus[i]).unit("V").range(-100.0, 100.0);
-    d.local("Va_eff{i}", 2, "Voltage reaching armature {i} after saturation and the dead zone", |y, i| y.va_effective[i]).unit("V");
-    d.param("backlash", 1, "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)", |c, _| &mut c.backlash);
-    d.param_enum("output_mode", "What tau and i report at a communication point (ModelStructure declares the dependencies of mode 1)", |c| &mut c.output_mode, OUTPUT_MODES);
-    d.local("der(i{i})", 2, "Time derivative of the armature current i{i}, (Va_eff{i} - R i{i} - Ke G w{i})/L (0 for L = 0): the state derivative of Model Exchange", |y, i| y.di[i]).unit("A/s").derivative_of("i{i}").depends_on(&["i{i}", "Va{i}", "w{i}"]);
-    d
-}
-
-const DESCRIPTION: &str =
-    "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)";
-
-fn declared() -> &'static (Decl, ModelSpec) {
-    static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    let header = || crate::header("DCMotors", DESCRIPTION, include_str!("motors_doc.html"), &["i1", "i2"], &[]);
-    D.get_or_init(|| declare().finish(header()))
-}
-
-pub fn spec() -> &'static ModelSpec {
-    &declared().1
-}
-
-pub struct DcMotorsFmu {
-    motors: Motors,
-    /// A Model Exchange instance: the currents are the importer's states.
-    me: bool,
-}
-
-impl DcMotorsFmu {
-    /// Co-simulation: the outputs of the output mode at the communication point; Model Exchange:
-    /// those of the state at this instant (τ = G Kt i - friction). Both with di/dt.
-    fn write_outputs(&self, v: &mut Values) {
-        let d = &declared().0;
-        let u = d.inputs(v);
-        let s = self.motors.sensitivity(u.va, u.w);
-        let out = if self.me {
-            MotorOutput {
-                tau: Vec2::from(s.tau),
-                i: Vec2::from(s.current),
-                va_effective: Vec2::from_fn(|m, _| self.motors.effective_voltage(u.va[m], m)),
-            }
-        } else {
-            self.motors.output(u.va, u.w)
-        };
-        d.write(&MotorReport { out, di: Vec2::from(s.didt) }, v);
-    }
-}
-
-/// The motor configuration from the parameter values, checked by [`MotorConfig::validate`]
-/// (every constant of (5.2) > 0, a non-empty dead zone, ...).
-pub fn config_from(v: &Values) -> Result<MotorConfig, ModelError> {
-    let cfg = declared().0.config(v)?;
-    cfg.validate().map_err(|e| ModelError::error(e.to_string()))?;
-    Ok(cfg)
-}
-
-impl Model for DcMotorsFmu {
+impl Model for MotorsCs {
     type Snapshot = Motors;
 
     fn spec() -> &'static ModelSpec {
@@ -144,53 +43,29 @@ impl Model for DcMotorsFmu {
     }
 
     fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
-        let cfg = config_from(values)?;
-        if exp.model_exchange && cfg.inductance <= 0.0 {
-            return Err(ModelError::error(format!(
-                "L = {} H: Model Exchange needs L > 0, where the armature currents i1, i2 are the continuous states (L di/dt = Va - R i - Ke G w); with L = 0 the motor (5.2) is algebraic, has no state and its outputs are direct feedthrough of Va, w. Set L > 0, or instantiate as co-simulation for L = 0",
-                cfg.inductance
-            )));
-        }
-        let mut motors = Motors::new(cfg);
-        let u = declared().0.inputs(values);
-        motors.initialize(u.va, u.w);
-        let m = DcMotorsFmu { motors, me: exp.model_exchange };
-        m.write_outputs(values);
+        let mut m = MotorsCs(start(config_from(values)?, values));
+        m.calculate(values, exp.start_time)?;
         Ok(m)
     }
 
     fn calculate(&mut self, values: &mut Values, _t: f64) -> Result<(), ModelError> {
-        self.write_outputs(values);
+        write_outputs(&self.0, values, |u, _| self.0.output(u.va, u.w));
         Ok(())
     }
 
-    fn do_step(&mut self, values: &mut Values, _t: f64, h: f64) -> Result<(), ModelError> {
-        if self.me {
-            return Err(ModelError::error(
-                "a Model Exchange instance does not step: the importer integrates its states",
-            ));
-        }
-        let u = declared().0.inputs(values);
-        self.motors.step(u.va, u.w, h);
-        self.write_outputs(values);
-        Ok(())
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
+        let u = inputs(values);
+        self.0.step(u.va, u.w, h);
+        self.calculate(values, t + h)
     }
 
     fn snapshot(&self) -> Motors {
-        self.motors
+        self.0
     }
 
     fn restore(&mut self, s: &Motors) -> Result<(), ModelError> {
-        self.motors = *s;
+        self.0 = *s;
         Ok(())
-    }
-
-    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
-        if self.me {
-            Some(self)
-        } else {
-            None
-        }
     }
 
     /// The snapshot's motor configuration is the one the parameters give, its currents and
@@ -200,47 +75,71 @@ impl Model for DcMotorsFmu {
     }
 }
 
-/// The armature currents (nominal 1 A) are the states; the motors have no events.
-impl ContinuousModel for DcMotorsFmu {
-    fn continuous_states(&self, x: &mut [f64]) {
-        x.copy_from_slice(self.motors.current.as_slice());
+impl MeModel for MotorsMe {
+    type Cs = MotorsCs;
+
+    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
+        let cfg = config_from(values)?;
+        if cfg.inductance <= 0.0 {
+            return Err(ModelError::error(format!(
+                "L = {} H: Model Exchange needs L > 0, where the armature currents i1, i2 are the continuous states (L di/dt = Va - R i - Ke G w); with L = 0 the motor (5.2) is algebraic, has no state and its outputs are direct feedthrough of Va, w. Set L > 0, or instantiate as co-simulation for L = 0",
+                cfg.inductance
+            )));
+        }
+        let mut m = MotorsMe(start(cfg, values));
+        m.calculate(values, exp.start_time)?;
+        Ok(m)
     }
 
-    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
-        self.motors.current = Vec2::new(x[0], x[1]);
+    /// The outputs of the state at this instant (τ = G Kt i - friction).
+    fn calculate(&mut self, values: &mut Values, _t: f64) -> Result<(), ModelError> {
+        write_outputs(&self.0, values, |u, s| MotorOutput {
+            tau: Vec2::from(s.tau),
+            i: Vec2::from(s.current),
+            va_effective: Vec2::from_fn(|m, _| self.0.effective_voltage(u.va[m], m)),
+        });
         Ok(())
     }
 
+    fn snapshot(&self) -> Motors {
+        self.0
+    }
+
+    fn restore(&mut self, s: &Motors) -> Result<(), ModelError> {
+        self.0 = *s;
+        Ok(())
+    }
+}
+
+/// The armature currents (nominal 1 A) are the states; the motors have no events.
+impl ContinuousModel for MotorsMe {
+    fn states(&mut self) -> &mut [f64] {
+        self.0.current.as_mut_slice()
+    }
+
     fn derivatives(&mut self, values: &Values, _t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
-        let u = declared().0.inputs(values);
-        dx.copy_from_slice(&self.motors.sensitivity(u.va, u.w).didt);
+        let u = inputs(values);
+        dx.copy_from_slice(&self.0.sensitivity(u.va, u.w).didt);
         Ok(())
     }
 
     /// From [`Motors::sensitivity`]: di/dt, τ and i of each motor by its own current, voltage
     /// and speed (the motors are decoupled: the cross terms are 0).
     fn directional_derivative(&mut self, values: &Values, _t: f64, d: Directional) -> Result<(), ModelError> {
-        let u = declared().0.inputs(values);
-        let s = self.motors.sensitivity(u.va, u.w);
-        let motor_of = |name: &str, prefixes: &[&str]| {
-            prefixes.iter().find_map(|p| match name.strip_prefix(p)?.trim_end_matches(')') {
-                "1" => Some((p.to_string(), 0)),
-                "2" => Some((p.to_string(), 1)),
-                _ => None,
-            })
-        };
-        fivebar_fmi2::contract(spec(), d, |un, kn| {
-            let (quantity, m) = motor_of(un, &["der(i", "tau", "i"])?;
-            let (variable, n) = motor_of(kn, &["i", "Va", "w"])?;
-            let p = match quantity.as_str() {
-                "der(i" => &s.d_didt,
-                "tau" => &s.d_tau,
-                _ => &s.d_current,
+        let u = inputs(values);
+        let s = self.0.sensitivity(u.va, u.w);
+        fivebar_fmi2::contract(spec(), d, |(un, m), (kn, n)| {
+            let p = match un {
+                "der(i{i})" => &s.d_didt,
+                "tau{i}" => &s.d_tau,
+                "i{i}" => &s.d_current,
+                _ => return None,
             };
-            let d = match variable.as_str() {
-                "i" => p.di[m],
-                "Va" => p.dva[m],
-                _ => p.dw[m],
+            let d = match kn {
+                "i{i}" => p.di[m],
+                "Va{i}" => p.dva[m],
+                "w{i}" => p.dw[m],
+                _ => return None,
             };
             Some(if m == n { d } else { 0.0 })
         })
