@@ -238,7 +238,7 @@ pub trait Model: Sized + Send + 'static {
     }
 }
 
-pub use me::{contract, ContinuousModel, CsOrMe, Directional, EventUpdate, MeModel};
+pub use me::{contract, ContinuousModel, CsOrMe, Directional, EventUpdate, Known, MeModel};
 
 /// The `ModelEntry` of a model type, for [`export_fmi2!`].
 pub fn entry<M: Model>() -> ModelEntry {

@@ -64,24 +64,47 @@ pub struct Directional<'a> {
     pub out: &'a mut [f64],
 }
 
+/// A known of a directional derivative: a continuous state (its index in x) or an input (its
+/// declared family and 0-based index, [`ModelSpec::member`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Known<'a> {
+    State(usize),
+    Input(&'a str, usize),
+}
+
 /// A directional derivative from a model's partial derivatives: `out[i]` = Σ_j
-/// partial(unknown_i, known_j) seed_j, each variable given as its declared family and 0-based
-/// index ([`ModelSpec::member`], e.g. `("tau{i}", 0)` for tau1). `partial` returns `None` for a
-/// pair the model has no analytic derivative for: the error names it. For
+/// partial(unknown_i, known_j) seed_j, the unknown given as its declared family and 0-based
+/// index ([`ModelSpec::member`], e.g. `("der(i{i})", 0)` for der(i1)). The rows of the unknowns
+/// that are continuous states are the layer's (∂x_i/∂x_j = δ_ij, ∂x/∂u = 0); `partial` gives the
+/// others, and `None` for a pair the model has no analytic derivative for, as a known that is
+/// neither a state nor an input has none: the error names it. For
 /// [`ContinuousModel::directional_derivative`].
 pub fn contract(
     spec: &ModelSpec,
     d: Directional,
-    partial: impl Fn((&str, usize), (&str, usize)) -> Option<f64>,
+    partial: impl Fn((&str, usize), Known) -> Option<f64>,
 ) -> Result<(), ModelError> {
     let real = model_description::VarType::Real;
     let name = |vr: u32| spec.variable(real, vr).map_or("?", |v| v.name.as_str());
     let member = |vr: u32| spec.member(real, vr).unwrap_or(("?", 0));
+    let states = spec.info.model_exchange.as_ref().map_or(&[][..], |m| &m.states[..]);
+    let state = |vr: u32| states.iter().position(|s| s == name(vr));
+    let input = |vr: u32| spec.variable(real, vr).is_some_and(|v| v.causality == model_description::Causality::Input);
+    let known = |vr: u32| match state(vr) {
+        Some(j) => Some(Known::State(j)),
+        None if input(vr) => Some(Known::Input(member(vr).0, member(vr).1)),
+        None => None,
+    };
     for (o, &u) in d.out.iter_mut().zip(d.unknowns) {
         let mut sum = 0.0;
         for (&k, &s) in d.knowns.iter().zip(d.seed) {
             let (un, kn) = (name(u), name(k));
-            match partial(member(u), member(k)) {
+            let p = match (known(k), state(u)) {
+                (None, _) => None,
+                (Some(kn), Some(i)) => Some(if kn == Known::State(i) { 1.0 } else { 0.0 }),
+                (Some(kn), None) => partial(member(u), kn),
+            };
+            match p {
                 Some(d) => sum += d * s,
                 None => {
                     return Err(ModelError::error(format!(

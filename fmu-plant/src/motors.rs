@@ -6,7 +6,9 @@ mod variables;
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorSensitivity};
 use fivebar_fmi2::declare::Report;
-use fivebar_fmi2::{ContinuousModel, CsOrMe, Directional, Experiment, MeModel, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi2::{
+    ContinuousModel, CsOrMe, Directional, Experiment, Known, MeModel, Model, ModelError, ModelSpec, Values,
+};
 
 pub use variables::{config_from, spec, MotorInputs, MotorReport};
 use variables::{inputs, write};
@@ -123,23 +125,22 @@ impl ContinuousModel for MotorsMe {
         Ok(())
     }
 
-    /// From [`Motors::sensitivity`]: di/dt, τ and i of each motor by its own current, voltage
-    /// and speed (the motors are decoupled: the cross terms are 0).
+    /// From [`Motors::sensitivity`]: di/dt and τ of each motor by its own current, voltage and
+    /// speed (the motors are decoupled: the cross terms are 0; the rows of the states i are the
+    /// layer's).
     fn directional_derivative(&mut self, values: &Values, _t: f64, d: Directional) -> Result<(), ModelError> {
         let u = inputs(values);
         let s = self.0.sensitivity(u.va, u.w);
-        fivebar_fmi2::contract(spec(), d, |(un, m), (kn, n)| {
+        fivebar_fmi2::contract(spec(), d, |(un, m), kn| {
             let p = match un {
                 "der(i{i})" => &s.d_didt,
                 "tau{i}" => &s.d_tau,
-                "i{i}" => &s.d_current,
                 _ => return None,
             };
-            let d = match kn {
-                "i{i}" => p.di[m],
-                "Va{i}" => p.dva[m],
-                "w{i}" => p.dw[m],
-                _ => return None,
+            let (d, n) = match kn {
+                Known::State(n) => (p.di[m], n),
+                Known::Input("Va{i}", n) => (p.dva[m], n),
+                Known::Input(_, n) => (p.dw[m], n), // w{i}, the other input
             };
             Some(if m == n { d } else { 0.0 })
         })

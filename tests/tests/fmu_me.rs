@@ -333,6 +333,33 @@ fn the_state_machine_of_model_exchange_is_the_table_in_both_versions() {
     }
 }
 
+/// fmi2DoStep / fmi3DoStep on a Model Exchange instance: refused by the state table (the call is
+/// allowed only in stepComplete / stepMode, which a Model Exchange instance never reaches) with
+/// the state named, in every phase the instance goes through, before any model is asked to step.
+#[test]
+fn model_exchange_instances_never_step_the_state_table_refuses_it() {
+    for v in [2u8, 3] {
+        let allowed = if v == 2 { "(allowed in: stepComplete)" } else { "(allowed in: stepMode)" };
+        for model in ["ParallelRobot", "DCMotors"] {
+            let step_refused = |m: &Me, state: &str| {
+                let st = m.do_step();
+                assert!(!m.log().contains("does not step"), "the model was asked to step: {}", m.log());
+                refused(m, st, &[&format!("{}: not allowed in state {state} {allowed}", m.name("DoStep"))]);
+            };
+            let m = Me::new(model, v);
+            step_refused(&m, "instantiated");
+            assert_eq!(m.enter_init(), OK);
+            step_refused(&m, "initializationMode");
+            let m = Me::ready(model, v);
+            step_refused(&m, "continuousTimeMode");
+            assert_eq!(m.enter_event(), OK);
+            step_refused(&m, "eventMode");
+            assert_eq!(m.terminate(), OK);
+            step_refused(&m, "terminated");
+        }
+    }
+}
+
 #[test]
 fn states_round_trip_and_derivatives_are_the_reduced_ode() {
     for v in [2u8, 3] {

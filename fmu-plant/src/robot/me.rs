@@ -9,7 +9,7 @@
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::ode::ReducedSensitivity;
 use fivebar_core::plant::{validate_config, Formulation, OdeEquations, PlantError, PlantSnapshot, MAX_UNKNOWNS};
-use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, Experiment, MeModel, ModelError, Values};
+use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, Experiment, Known, MeModel, ModelError, Values};
 
 use super::{init_failed, spec, start, torques, write_report, RobotCs};
 
@@ -145,7 +145,8 @@ impl ContinuousModel for ContinuousRobot {
 
     /// From the analytic Jacobian of the reduced ODE ([`OdeEquations::sensitivity`]): the state
     /// derivatives by the states and the torques, the outputs by the states (they do not depend
-    /// on the torques). The outputs that are identically zero or time alone on the reduced model
+    /// on the torques; the states' own rows are the layer's). The outputs that are identically
+    /// zero or time alone on the reduced model
     /// (lambda, mu, the constraint residuals, plant_time) have zero derivatives; der(dq3),
     /// der(dq4) (which would need the derivatives of ρ̇) and the motor-side outputs have none.
     fn directional_derivative(&mut self, values: &Values, t: f64, d: Directional) -> Result<(), ModelError> {
@@ -158,23 +159,16 @@ impl ContinuousModel for ContinuousRobot {
         })?;
         let margin_sign = sens.outputs[7].signum();
         fivebar_fmi2::contract(spec(), d, |un, kn| {
-            // Column: a state (x = (q1, q2, dq1, dq2)) or a torque.
-            let (state, input) = match kn {
-                ("q{i}", c) => (Some(c), None),
-                ("dq{i}", c) => (Some(2 + c), None),
-                ("tau{i}", j) => (None, Some(j)),
-                _ => return None,
+            let by_state = |row: &[f64; 4]| if let Known::State(c) = kn { row[c] } else { 0.0 };
+            let xdot = |r: usize| match kn {
+                Known::State(c) => sens.dxdot_dx[r][c],
+                Known::Input(_, j) => sens.dxdot_du[r][j],
             };
-            let by_state = |row: &[f64; 4]| state.map_or(0.0, |c| row[c]);
-            let xdot = |r: usize| input.map_or_else(|| by_state(&sens.dxdot_dx[r]), |j| sens.dxdot_du[r][j]);
-            let identity = |r: usize| if state == Some(r) { 1.0 } else { 0.0 };
             match un {
                 ("der(q{i})", r @ 0..2) => Some(xdot(r)),
                 ("der(dq{i})", r @ 0..2) => Some(xdot(2 + r)),
                 // der(q3), der(q4) are the outputs dq3, dq4 (2 and 3 of ReducedSensitivity::OUTPUTS).
                 ("der(q{i})", r) => Some(by_state(&sens.doutputs_dx[r])),
-                ("q{i}", r) => Some(identity(r)),
-                ("dq{i}", r) => Some(identity(2 + r)),
                 ("singularity_margin", _) => Some(margin_sign * by_state(&sens.doutputs_dx[7])),
                 ("lambda1" | "lambda2" | "mu{i}" | "phi_norm" | "phi_dot_norm" | "plant_time", _) => Some(0.0),
                 (name, _) => ReducedSensitivity::output_index(name).map(|k| by_state(&sens.doutputs_dx[k])),
