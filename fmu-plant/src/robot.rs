@@ -1,8 +1,10 @@
 //! The `ParallelRobot` FMU: the five-bar plant of `fivebar_core::solvers` (GGL index-2 DAE or
 //! index-1 DAE by IDA, or the reduced ODE by ARKODE (explicit Runge-Kutta)) under zero-order-hold
 //! joint torques. A co-simulation instance steps the plant on its own integrator ([`RobotCs`]); a
-//! Model Exchange one hands the importer the reduced ODE ([`ContinuousRobot`], in `me.rs`).
+//! Model Exchange one hands the importer the reduced ODE ([`ContinuousRobot`], in `me.rs` and
+//! `continuous.rs`).
 
+mod continuous;
 mod me;
 mod variables;
 
