@@ -556,6 +556,26 @@ mod tests {
         let items: Vec<(&str, i32, &str)> =
             e.items.iter().map(|i| (i.name.as_str(), i.value, i.description.as_str())).collect();
         assert_eq!(items, [("A", 1, "first"), ("B", 2, "second")]);
+        // Each variable's family and 0-based index in it (what ModelSpec::member returns).
+        let members: Vec<(&str, usize)> = d.members.iter().map(|(f, i)| (f.as_str(), *i)).collect();
+        assert_eq!(
+            members,
+            [("u", 0), ("y{i}", 0), ("y{i}", 1), ("x", 0), ("k{i}", 0), ("k{i}", 1), ("on", 0), ("mode", 0)]
+        );
+    }
+
+    #[test]
+    fn a_family_of_a_range_keeps_its_indices_and_the_spec_gives_them_by_value_reference() {
+        let mut d: Declaration<Cfg, In, Out> = Declaration::new(Cfg::default(), In::default());
+        d.output("y{i}", 2..=2, "second", |y, i| y.y[i]);
+        d.output("y{i}", 1..=1, "first", |y, i| y.y[i]);
+        assert_eq!(d.members, [("y{i}".to_string(), 1), ("y{i}".to_string(), 0)]);
+        let (_, spec) = d.finish(crate::header!("T", "test", "<p>test</p>"));
+        assert_eq!(spec.member(VarType::Real, 0), Some(("y{i}", 1)));
+        assert_eq!(spec.member(VarType::Real, 1), Some(("y{i}", 0)));
+        assert_eq!(spec.member(VarType::Real, 2), None);
+        let plain = ModelSpec::new(spec.info.clone());
+        assert_eq!(plain.member(VarType::Real, 0), Some(("y2", 0)), "a table not declared here: the name");
     }
 
     #[test]

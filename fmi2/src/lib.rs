@@ -8,9 +8,9 @@
 //! variable values, how it advances one communication step, and its serialisable internal state.
 //! A cdylib crate then calls [`export_fmi2!`] with one or more models: the macro emits every FMI 2.0
 //! co-simulation function as `#[no_mangle] extern "C"`, and `fmi2Instantiate` picks the model by
-//! GUID. A model that also implements [`ContinuousModel`] (and declares
-//! [`declare::Header::model_exchange`]) is served through Model Exchange too, by the same
-//! instances and state table ([`me`], [`me_ffi`]).
+//! GUID. A model with a Model Exchange variant ([`MeModel`] and [`ContinuousModel`], declared by
+//! [`declare::Header::with_model_exchange`]) is exported as [`CsOrMe`] of its two variants and
+//! served through Model Exchange too, by the same instances and state table ([`me`], [`me_ffi`]).
 //!
 //! The layer owns everything FMI-specific, so no model repeats it:
 //! * the state machine (instantiated, initializationMode, stepComplete, stepFailed, terminated,
@@ -173,8 +173,8 @@ pub struct Experiment {
     pub stop_time: Option<f64>,
     pub tolerance: Option<f64>,
     /// The instance is a Model Exchange one (fmi2Instantiate with fmi2ModelExchange,
-    /// fmi3InstantiateModelExchange): the model must be one whose [`Model::continuous`] is `Some`,
-    /// or refuse with the reason.
+    /// fmi3InstantiateModelExchange): the model must be one whose [`Model::continuous`] is `Some`
+    /// ([`CsOrMe`] builds its Model Exchange variant then), or refuse with the reason.
     pub model_exchange: bool,
 }
 

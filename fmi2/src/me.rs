@@ -23,11 +23,12 @@ pub struct EventUpdate {
 }
 
 /// The Model Exchange extension of a [`Model`]: the continuous states, their derivatives, the
-/// event indicators and the Jacobian. Implemented by the models whose description has a
-/// `<ModelExchange>` ([`crate::declare::Header::model_exchange`]); [`Model::continuous`] returns it
-/// for a model initialised with [`crate::Experiment::model_exchange`]. The layer has checked the
-/// lengths (the number of states and event indicators of the description), the finiteness of x
-/// and t, and the state machine. Outputs and locals at (t, x, inputs) are [`Model::calculate`].
+/// event indicators and the Jacobian. Implemented by the Model Exchange variant ([`MeModel`]) of
+/// the models whose description has a `<ModelExchange>` ([`crate::declare::Header::model_exchange`]);
+/// [`Model::continuous`] of [`CsOrMe`] returns it for a Model Exchange instance
+/// ([`crate::Experiment::model_exchange`]). The layer has checked the lengths (the number of
+/// states and event indicators of the description), the finiteness of x and t, and the state
+/// machine. Outputs and locals at (t, x, inputs) are [`MeModel::calculate`].
 pub trait ContinuousModel {
     /// x, in the order of the description's states: the layer reads it and writes the
     /// importer's x into it (of the description's length, finite).
