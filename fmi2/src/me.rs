@@ -91,10 +91,10 @@ pub fn contract(
     let states = spec.info.model_exchange.as_ref().map_or(&[][..], |m| &m.states[..]);
     let state = |vr: u32| states.iter().position(|s| s == name(vr));
     let input = |vr: u32| spec.variable(real, vr).is_some_and(|v| v.causality == model_description::Causality::Input);
-    let known = |vr: u32| match state(vr) {
-        Some(j) => Some(Known::State(j)),
-        None if input(vr) => Some(Known::Input(member(vr).0, member(vr).1)),
-        None => None,
+    let known = |vr: u32| match (state(vr), member(vr)) {
+        (Some(j), _) => Some(Known::State(j)),
+        (None, (family, i)) if input(vr) => Some(Known::Input(family, i)),
+        _ => None,
     };
     for (o, &u) in d.out.iter_mut().zip(d.unknowns) {
         let mut sum = 0.0;
