@@ -1,0 +1,77 @@
+//! The `ParallelRobot` of a Model Exchange instance: the reduced ODE (2.8)-(2.10) in
+//! x = (q1, q2, q̇1, q̇2) ([`OdeEquations::derivative`]) integrated by the importer's solver, the
+//! event indicator |sin(q1+q3-q2-q4)| - singularity_threshold, and the analytic Jacobian (the
+//! solver's view, [`fivebar_fmi2::ContinuousModel`], is `continuous.rs`).
+//!
+//! Only the reduced ODE has an explicit state-space form ẋ = f(x, u); the DAE formulations 1
+//! and 2 (index-2 GGL and index-1, with the Lagrange multipliers as algebraic unknowns) are
+//! co-simulation only and refused here with the reason.
+
+use fivebar_core::plant::{validate_config, Formulation, OdeEquations, PlantError, PlantSnapshot, MAX_UNKNOWNS};
+use fivebar_fmi2::{Experiment, MeModel, ModelError, Values};
+
+use super::{init_failed, start, torques, write_report, RobotCs};
+
+/// The reduced ODE (its `threshold` the singularity threshold) with the importer's state.
+pub struct ContinuousRobot {
+    pub(super) eq: OdeEquations,
+    pub(super) x: [f64; 4],
+    /// Time and ẋ of the last evaluation (the FMU state's t and ẏ).
+    pub(super) t: f64,
+    pub(super) xdot: [f64; 4],
+}
+
+impl MeModel for ContinuousRobot {
+    type Cs = RobotCs;
+
+    /// The reduced ODE at the start values with the torques of the inputs; refuses the DAE
+    /// formulations and gear play (joint friction (DT.1) enters the reduced ODE and its Jacobians).
+    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
+        let s = start(values)?;
+        let cfg = s.plant;
+        if cfg.formulation != Formulation::ReducedOde {
+            let f =
+                if cfg.formulation == Formulation::Ggl { "1 (GGL stabilised index-2 DAE)" } else { "2 (index-1 DAE)" };
+            return Err(ModelError::error(format!(
+                "formulation = {f} is co-simulation only: Model Exchange hands the importer's solver the explicit ODE x' = f(x, u) of the reduced model (2.8)-(2.10) in x = (q1, q2, dq1, dq2), which the DAE formulations (with the Lagrange multipliers as algebraic unknowns) do not have; set formulation = 3, or instantiate as co-simulation to use the DAE (which also passes through the singular set)"
+            )));
+        }
+        validate_config(&cfg).map_err(|e| init_failed(&s, &e))?;
+        if let Some(g) = cfg.drive.active_gear() {
+            return Err(ModelError::error(format!(
+                "backlash1 = {}, backlash2 = {} rad: gear play is co-simulation only: it adds the motor-side angles and rates (DT.6) as states, which the four Model Exchange states (q1, q2, dq1, dq2) do not have; set backlash1 = backlash2 = 0 (joint friction is supported), or instantiate as co-simulation",
+                g.backlash[0], g.backlash[1]
+            )));
+        }
+        let mut eq =
+            OdeEquations::new(&cfg.params, cfg.singularity_threshold, cfg.rtol, cfg.atol).with_drive(&cfg.drive);
+        eq.u = torques(values);
+        let x = [s.q0[0], s.q0[1], s.qd0[0], s.qd0[1]];
+        let xdot = eq.derivative(&x).map_err(|e| init_failed(&s, &PlantError::from(e)))?;
+        let mut robot = ContinuousRobot { eq, x, t: exp.start_time, xdot };
+        robot.calculate(values, exp.start_time)?;
+        Ok(robot)
+    }
+
+    fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
+        let xdot = self.evaluate(values, t)?;
+        write_report(self.eq.output_at(t, &self.x, &xdot), self.eq.threshold, values);
+        Ok(())
+    }
+
+    fn snapshot(&self) -> PlantSnapshot {
+        let (mut y, mut yp) = ([0.0; MAX_UNKNOWNS], [0.0; MAX_UNKNOWNS]);
+        y[..4].copy_from_slice(&self.x);
+        yp[..4].copy_from_slice(&self.xdot);
+        PlantSnapshot { formulation: Formulation::ReducedOde, t: self.t, len: 4, y, yp }
+    }
+
+    /// A snapshot [`RobotCs`]'s validation accepted for the configuration of this Model Exchange
+    /// instance is of the reduced ODE without gear play: 4 finite unknowns.
+    fn restore(&mut self, s: &PlantSnapshot) -> Result<(), ModelError> {
+        self.x.copy_from_slice(&s.y[..4]);
+        self.xdot.copy_from_slice(&s.yp[..4]);
+        self.t = s.t;
+        Ok(())
+    }
+}
