@@ -69,8 +69,10 @@ def criterion_section(out: list[str]):
 
 def callgrind_ir(cmd) -> int:
     """Instructions executed by `cmd` under valgrind's callgrind (load-independent)."""
+    # A fixed hash seed makes the Python drivers' own instruction count reproducible.
     p = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *map(str, cmd)],
-                       cwd=ROOT, capture_output=True, text=True, timeout=1800)
+                       cwd=ROOT, capture_output=True, text=True, timeout=1800,
+                       env=dict(os.environ, PYTHONHASHSEED="0"))
     m = re.search(r"Collected : ([0-9]+)", p.stderr)
     if p.returncode != 0 or not m:
         raise RuntimeError(f"callgrind of {cmd} failed ({p.returncode}): {p.stderr[-1500:]}")
