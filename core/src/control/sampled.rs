@@ -389,6 +389,18 @@ fn round_half_away(x: f64) -> f64 {
     }
 }
 
+/// One sample computed from the controller's state ([`SampledController::compute`]): the output
+/// applied, the output computed (stored for sample k + d), Θ̂̇_k and the state after the sample
+/// that is not in those (the noise generator, the last valid reference, whether σ succeeded).
+struct SampleStep {
+    applied: ControllerOutput,
+    computed: ControllerOutput,
+    theta_hat_dot: Theta,
+    noise: NoiseState,
+    last_ref: Option<[f64; 12]>,
+    ok: bool,
+}
+
 /// Inputs of the law at one state, evaluated by [`SampledController::law_at`].
 #[derive(Clone, Copy, Debug)]
 pub struct LawEval {
@@ -474,19 +486,22 @@ impl SampledController {
         }
     }
 
-    /// The measurement with this sample's encoder noise (unchanged when the noise is off).
+    /// The measurement with this sample's encoder noise (unchanged when the noise is off) and the
+    /// generator's state after the draw.
     #[inline]
-    fn add_noise(&mut self, q: Vec2) -> Vec2 {
+    fn add_noise(&self, q: Vec2) -> (Vec2, NoiseState) {
         let n = self.config.encoder_noise;
+        let mut noise = self.noise;
         if !n.is_on() {
-            return q;
+            return (q, noise);
         }
-        let (z1, z2) = self.noise.normal_pair();
-        Vec2::new(q[0] + n.std * z1, q[1] + n.std * z2)
+        let (z1, z2) = noise.normal_pair();
+        (Vec2::new(q[0] + n.std * z1, q[1] + n.std * z2), noise)
     }
 
+    /// The reference at `t` and the last valid reference after it (the fallback if the IK fails).
     #[inline]
-    fn reference(&mut self, t: f64, fast_path: bool) -> Reference {
+    fn reference(&self, t: f64, fast_path: bool) -> (Reference, Option<[f64; 12]>) {
         let geom = self.config.geometry();
         let r =
             if fast_path { fast::reference(&self.trajectory, &geom, t) } else { self.trajectory.reference(&geom, t) };
@@ -498,18 +513,18 @@ impl SampledController {
                 a[4..6].copy_from_slice(r.qdd.as_slice());
                 a[6..10].copy_from_slice(r.qp.as_slice());
                 a[10..12].copy_from_slice(r.ee.as_slice());
-                self.last_ref = Some(a);
-                r
+                (r, Some(a))
             }
             Err(_) => {
                 let a = self.last_ref.unwrap_or([0.0; 12]);
-                Reference {
+                let r = Reference {
                     q: Vec2::new(a[0], a[1]),
                     qd: Vec2::zeros(),
                     qdd: Vec2::zeros(),
                     qp: Vec4::new(a[6], a[7], a[8], a[9]),
                     ee: Vec2::new(a[10], a[11]),
-                }
+                };
+                (r, self.last_ref)
             }
         }
     }
@@ -595,11 +610,12 @@ impl SampledController {
     /// The output applied at this sample for the one just `computed`: itself for d = 0, else the
     /// computation of d samples ago (with this sample's time and reference), or before the first
     /// computation completes the initial state's (Va = u = 0, V = W = 0, v_0, Θ̂(0)).
+    /// The computation itself is stored for later samples by [`SampledController::commit`].
     #[inline]
-    fn apply_delayed(&mut self, computed: ControllerOutput) -> ControllerOutput {
+    fn apply_delayed(&self, computed: &ControllerOutput) -> ControllerOutput {
         let d = self.config.computation_delay as u64;
         if d == 0 {
-            return computed;
+            return *computed;
         }
         let slot = (self.k % d) as usize;
         let applied = if self.k >= d {
@@ -612,10 +628,9 @@ impl SampledController {
                 theta_hat: Self::initial_theta(&self.config),
                 v: 0.0,
                 w: 0.0,
-                ..computed
+                ..*computed
             }
         };
-        self.pending[slot] = computed;
         ControllerOutput { t: computed.t, q_d: computed.q_d, qd_d: computed.qd_d, ee_d: computed.ee_d, ..applied }
     }
 
@@ -654,13 +669,22 @@ impl SampledController {
 
     #[inline]
     fn sample_impl(&mut self, q_meas: Vec2, fast_path: bool) -> ControllerOutput {
+        let s = self.compute(q_meas, fast_path);
+        self.commit(&s);
+        s.applied
+    }
+
+    /// Sample k's outputs and the state change it makes, from the state alone (the controller
+    /// is not changed: [`SampledController::preview`] uses this without a copy of the controller).
+    #[inline]
+    fn compute(&self, q_meas: Vec2, fast_path: bool) -> SampleStep {
         let c = &self.config;
         let (ts, tau) = (c.ts, c.tau);
         let t = self.k as f64 * ts;
-        let q_noisy = self.add_noise(q_meas);
+        let (q_noisy, noise) = self.add_noise(q_meas);
         let p = self.quantize2(q_noisy);
         let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
-        let r = self.reference(t, fast_path);
+        let (r, last_ref) = self.reference(t, fast_path);
         let geom = self.config.geometry();
         // σ at the measurement; if it fails, σ at the last measurement where it succeeded (the
         // initial one is the reference's start point), and as a last resort the reference pose.
@@ -705,18 +729,31 @@ impl SampledController {
             v: out.v,
             w: out.w,
         };
-        let result = self.apply_delayed(computed);
-        if self.config.law.is_adaptive() {
-            self.theta_hat += out.theta_hat_dot * ts;
+        let applied = self.apply_delayed(&computed);
+        SampleStep { applied, computed, theta_hat_dot: out.theta_hat_dot, noise, last_ref, ok }
+    }
+
+    /// Stores the state change of the sample `s` computed from this state: Θ̂_{k+1}, p_k, v_k,
+    /// the computation's delay slot, the fallbacks and the noise generator; then k + 1.
+    #[inline]
+    fn commit(&mut self, s: &SampleStep) {
+        let d = self.config.computation_delay as u64;
+        if d != 0 {
+            self.pending[(self.k % d) as usize] = s.computed;
         }
+        if self.config.law.is_adaptive() {
+            self.theta_hat += s.theta_hat_dot * self.config.ts;
+        }
+        self.noise = s.noise;
+        self.last_ref = s.last_ref;
+        let p = s.computed.q_meas;
         self.p_prev = p;
-        self.v_prev = v;
-        if ok {
+        self.v_prev = s.computed.qdot_est;
+        if s.ok {
             self.q_valid = p;
         }
         self.k += 1;
-        self.last = result;
-        result
+        self.last = s.applied;
     }
 }
 
@@ -786,11 +823,12 @@ impl SampledController {
     pub fn samples_until(&self, end: f64) -> f64 {
         ((end - self.sample_time(self.k)) / self.config.ts).ceil()
     }
-    /// The outputs of the sample due at `t` with the measurement `q`, computed on a copy, if one
-    /// is due there (the outputs at a communication point before the step that commits it).
+    /// The outputs of the sample due at `t` with the measurement `q`, if one is due there (the
+    /// outputs at a communication point before the step that commits it), computed without
+    /// changing the controller (those [`SampledController::sample`] would return).
     #[inline]
     pub fn preview(&self, t: f64, q: Vec2) -> Option<ControllerOutput> {
-        ((self.sample_time(self.k) - t).abs() <= self.tolerance(t)).then(|| self.clone().sample(q))
+        ((self.sample_time(self.k) - t).abs() <= self.tolerance(t)).then(|| self.compute(q, true).applied)
     }
     /// The step from `t` to `t + h` with the measurement `q` held: commits every sample with t_k in
     /// [t, t + h), each passed to `commit`.
