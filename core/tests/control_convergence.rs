@@ -11,13 +11,7 @@ use fivebar_core::control::trajectory::{StartState, Trajectory};
 use fivebar_core::physics::{Regressor, RobotParams, Theta, Vec2, CONFIG1_Q, CONFIG2_Q};
 use fivebar_core::sim::closed_loop::{run_ideal, Series};
 
-fn arr(t: &Theta) -> [f64; 10] {
-    let mut a = [0.0; 10];
-    a.copy_from_slice(t.as_slice());
-    a
-}
-
-fn config(law: LawKind, traj: Trajectory, case: u8, nominal: [f64; 10], truth: [f64; 10]) -> ControllerConfig {
+fn config(law: LawKind, traj: Trajectory, case: u8, nominal: Theta, truth: Theta) -> ControllerConfig {
     let sp = traj.is_set_point();
     let (bs, pd) = if sp {
         (BacksteppingGains::set_point_case(case), PdGains::set_point_case(case))
@@ -41,7 +35,7 @@ const SWITCH: f64 = 10.0;
 
 fn set_point_run(law: LawKind, case: u8) -> (Series, SampledController) {
     let params = RobotParams::thesis();
-    let th = arr(&params.theta());
+    let th = params.theta();
     let traj = Trajectory::SetPoint { first: CONFIG2_Q, second: CONFIG1_Q, switch_time: SWITCH };
     let ctl = SampledController::new(config(law, traj, case, th, th)).unwrap();
     let s =
@@ -163,8 +157,8 @@ fn set_point_apd_settles_where_gravity_error_balances_kp_e() {
 
 fn circle_norms(law: LawKind, case: u8, load: f64, nominal_unloaded: bool) -> ([f64; 2], Series) {
     let plant = RobotParams::thesis().with_load(load);
-    let truth = arr(&plant.theta());
-    let nominal = if nominal_unloaded { arr(&RobotParams::thesis().theta()) } else { truth };
+    let truth = plant.theta();
+    let nominal = if nominal_unloaded { RobotParams::thesis().theta() } else { truth };
     let traj = Trajectory::circle(0.2, 0.2);
     let ctl = SampledController::new(config(law, traj, case, nominal, truth)).unwrap();
     let (q0, qd0) = traj.initial_state(&plant.geometry(), StartState::AtRest, CONFIG1_Q).unwrap();

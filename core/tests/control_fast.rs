@@ -63,7 +63,7 @@ fn config(law: LawKind, traj: Trajectory) -> ControllerConfig {
     c
 }
 
-fn random_theta(rng: &mut Rng, base: &[f64; 10]) -> Theta {
+fn random_theta(rng: &mut Rng, base: &[f64]) -> Theta {
     Theta::from_iterator(base.iter().map(|x| x * rng.range(0.5, 1.5)))
 }
 
@@ -233,7 +233,7 @@ fn fast_law_matches_reference_law() {
                 }
                 cfg.pd.kp = [rng.range(10.0, 2000.0), rng.range(10.0, 2000.0)];
                 cfg.pd.kv = [rng.range(1.0, 100.0), rng.range(1.0, 100.0)];
-                cfg.theta_lyapunov = random_theta(&mut rng, &ControllerConfig::default().theta_nominal).into();
+                cfg.theta_lyapunov = random_theta(&mut rng, ControllerConfig::default().theta_nominal.as_slice());
                 let ctl = SampledController::new(cfg.clone()).unwrap();
                 let geom: Geometry = cfg.geometry();
                 let t = rng.range(0.0, traj.nominal_duration());

@@ -8,10 +8,10 @@
 use fivebar_core::control::laws::{BacksteppingGains, LawKind, PdGains, THETA0_SIMULATION};
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::{StartState, Trajectory};
-use fivebar_core::physics::{RobotParams, CONFIG1_Q};
+use fivebar_core::physics::{RobotParams, Theta, CONFIG1_Q};
 use fivebar_core::sim::closed_loop::{run_ideal, Series};
 
-fn config(law: LawKind, traj: Trajectory, theta: [f64; 10]) -> ControllerConfig {
+fn config(law: LawKind, traj: Trajectory, theta: Theta) -> ControllerConfig {
     let set_point = traj.is_set_point();
     let mut c = ControllerConfig {
         law,
@@ -54,9 +54,7 @@ fn check(name: &str, s: &Series, h: f64) {
 #[test]
 fn lyapunov_set_point_all_laws() {
     let params = RobotParams::thesis();
-    let theta = params.theta();
-    let mut th = [0.0; 10];
-    th.copy_from_slice(theta.as_slice());
+    let th = params.theta();
     let traj = Trajectory::SetPoint { first: fivebar_core::physics::CONFIG2_Q, second: CONFIG1_Q, switch_time: 10.0 };
     let h = 2e-4;
     for law in LawKind::ALL {
@@ -78,9 +76,7 @@ fn lyapunov_set_point_all_laws() {
 #[test]
 fn lyapunov_tracking_circle_all_laws() {
     let params = RobotParams::thesis();
-    let theta = params.theta();
-    let mut th = [0.0; 10];
-    th.copy_from_slice(theta.as_slice());
+    let th = params.theta();
     let traj = Trajectory::circle(0.2, 0.2);
     let geom = params.geometry();
     let (q0, qd0) = traj.initial_state(&geom, StartState::AtRest, CONFIG1_Q).unwrap();
@@ -98,9 +94,7 @@ fn lyapunov_tracking_square_abs_apd_with_load() {
     // Square with a 100 g load unknown to Θ̂(0), up to just before the first corner at t = 2 s
     // (there q̇_d jumps, so ė and V jump: V is only piecewise continuous on the square).
     let params = RobotParams::thesis().with_load(0.1);
-    let theta = params.theta();
-    let mut th = [0.0; 10];
-    th.copy_from_slice(theta.as_slice());
+    let th = params.theta();
     let traj = Trajectory::thesis_square();
     let geom = params.geometry();
     let (q0, qd0) = traj.initial_state(&geom, StartState::OnTrajectory, CONFIG1_Q).unwrap();

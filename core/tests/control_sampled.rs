@@ -218,7 +218,7 @@ fn law_at_matches_geometry_rho() {
     let qpd = rho0 * qdot;
     let (rho, rho_dot) = geom.rho_and_rho_dot(&qp, &qpd);
     let reg = Regressor::new(&qp, &qpd, &rho, &rho_dot);
-    let theta_ref = Theta::from_column_slice(&cfg.theta_lyapunov);
+    let theta_ref = cfg.theta_lyapunov;
     let x = LawInput {
         e: q - r.q,
         edot: qdot - r.qd,

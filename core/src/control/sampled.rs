@@ -150,9 +150,9 @@ pub struct ControllerConfig {
     /// Adaptation gains and Θ̂(0) (ABS, APD).
     pub adaptation: Adaptation,
     /// Nominal Θ of the non-adaptive laws (BS, PD).
-    pub theta_nominal: [f64; 10],
+    pub theta_nominal: Theta,
     /// Θ used in the reported Lyapunov value (only meaningful if it is the plant's Θ).
-    pub theta_lyapunov: [f64; 10],
+    pub theta_lyapunov: Theta,
     /// Sampling period T_s (s).
     pub ts: f64,
     /// Samples d between a measurement and the application of the output computed from it
@@ -179,16 +179,10 @@ pub struct ControllerConfig {
     pub singularity_threshold: f64,
 }
 
-fn arr(t: &Theta) -> [f64; 10] {
-    let mut a = [0.0; 10];
-    a.copy_from_slice(t.as_slice());
-    a
-}
-
 impl Default for ControllerConfig {
     fn default() -> Self {
         let robot = RobotParams::thesis();
-        let nominal = arr(&robot.theta());
+        let nominal = robot.theta();
         ControllerConfig {
             law: LawKind::AdaptiveBackstepping,
             task: Task::Circle,
@@ -300,9 +294,9 @@ impl ControllerConfig {
         positive("gamma_pd", &self.adaptation.gamma_pd)?;
         positive("motor (G, Kt, R, Vmax)", &[self.motor.g, self.motor.kt, self.motor.r, self.motor.vmax])?;
         for (name, v) in [
-            ("theta0", &self.adaptation.theta0),
-            ("theta_nominal", &self.theta_nominal),
-            ("theta_lyapunov", &self.theta_lyapunov),
+            ("theta0", &self.adaptation.theta0[..]),
+            ("theta_nominal", self.theta_nominal.as_slice()),
+            ("theta_lyapunov", self.theta_lyapunov.as_slice()),
         ] {
             if !v.iter().all(|x| x.is_finite()) {
                 return bad(format!("{name} = {v:?} must be finite"));
@@ -446,7 +440,7 @@ impl SampledController {
         if config.law.is_adaptive() {
             Theta::from_column_slice(&config.adaptation.theta0)
         } else {
-            Theta::from_column_slice(&config.theta_nominal)
+            config.theta_nominal
         }
     }
 
@@ -545,7 +539,7 @@ impl SampledController {
     #[inline]
     fn law_with<R: RegressorOps>(&self, reg: &R, q: &Vec2, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
         let c = &self.config;
-        let theta_ref = Theta::from_column_slice(&c.theta_lyapunov);
+        let theta_ref = c.theta_lyapunov;
         let x = LawInput {
             e: q - r.q,
             edot: qdot - r.qd,
