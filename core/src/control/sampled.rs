@@ -384,14 +384,15 @@ fn round_half_away(x: f64) -> f64 {
 }
 
 /// One sample computed from the controller's state ([`SampledController::compute`]): the output
-/// applied, the output computed (stored for sample k + d), Θ̂̇_k and the state after the sample
-/// that is not in those (the noise generator, the last valid reference, whether σ succeeded).
+/// applied, the output computed (stored for sample k + d), Θ̂̇_k and what else the sample changes
+/// (the noise generator; the reference, kept as the fallback if it is valid; whether σ succeeded).
 struct SampleStep {
     applied: ControllerOutput,
     computed: ControllerOutput,
     theta_hat_dot: Theta,
     noise: NoiseState,
-    last_ref: Option<[f64; 12]>,
+    reference: Reference,
+    reference_valid: bool,
     ok: bool,
 }
 
@@ -493,22 +494,15 @@ impl SampledController {
         (Vec2::new(q[0] + n.std * z1, q[1] + n.std * z2), noise)
     }
 
-    /// The reference at `t` and the last valid reference after it (the fallback if the IK fails).
+    /// The reference at `t` and whether it is valid (else it is the fallback: the last valid one
+    /// held at rest).
     #[inline]
-    fn reference(&self, t: f64, fast_path: bool) -> (Reference, Option<[f64; 12]>) {
+    fn reference(&self, t: f64, fast_path: bool) -> (Reference, bool) {
         let geom = self.config.geometry();
         let r =
             if fast_path { fast::reference(&self.trajectory, &geom, t) } else { self.trajectory.reference(&geom, t) };
         match r {
-            Ok(r) => {
-                let mut a = [0.0; 12];
-                a[0..2].copy_from_slice(r.q.as_slice());
-                a[2..4].copy_from_slice(r.qd.as_slice());
-                a[4..6].copy_from_slice(r.qdd.as_slice());
-                a[6..10].copy_from_slice(r.qp.as_slice());
-                a[10..12].copy_from_slice(r.ee.as_slice());
-                (r, Some(a))
-            }
+            Ok(r) => (r, true),
             Err(_) => {
                 let a = self.last_ref.unwrap_or([0.0; 12]);
                 let r = Reference {
@@ -518,7 +512,7 @@ impl SampledController {
                     qp: Vec4::new(a[6], a[7], a[8], a[9]),
                     ee: Vec2::new(a[10], a[11]),
                 };
-                (r, self.last_ref)
+                (r, false)
             }
         }
     }
@@ -678,7 +672,7 @@ impl SampledController {
         let (q_noisy, noise) = self.add_noise(q_meas);
         let p = self.quantize2(q_noisy);
         let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
-        let (r, last_ref) = self.reference(t, fast_path);
+        let (r, reference_valid) = self.reference(t, fast_path);
         let geom = self.config.geometry();
         // σ at the measurement; if it fails, σ at the last measurement where it succeeded (the
         // initial one is the reference's start point), and as a last resort the reference pose.
@@ -724,7 +718,7 @@ impl SampledController {
             w: out.w,
         };
         let applied = self.apply_delayed(&computed);
-        SampleStep { applied, computed, theta_hat_dot: out.theta_hat_dot, noise, last_ref, ok }
+        SampleStep { applied, computed, theta_hat_dot: out.theta_hat_dot, noise, reference: r, reference_valid, ok }
     }
 
     /// Stores the state change of the sample `s` computed from this state: Θ̂_{k+1}, p_k, v_k,
@@ -739,7 +733,16 @@ impl SampledController {
             self.theta_hat += s.theta_hat_dot * self.config.ts;
         }
         self.noise = s.noise;
-        self.last_ref = s.last_ref;
+        if s.reference_valid {
+            let r = &s.reference;
+            let mut a = [0.0; 12];
+            a[0..2].copy_from_slice(r.q.as_slice());
+            a[2..4].copy_from_slice(r.qd.as_slice());
+            a[4..6].copy_from_slice(r.qdd.as_slice());
+            a[6..10].copy_from_slice(r.qp.as_slice());
+            a[10..12].copy_from_slice(r.ee.as_slice());
+            self.last_ref = Some(a);
+        }
         let p = s.computed.q_meas;
         self.p_prev = p;
         self.v_prev = s.computed.qdot_est;
