@@ -150,9 +150,9 @@ pub struct ControllerConfig {
     /// Adaptation gains and Θ̂(0) (ABS, APD).
     pub adaptation: Adaptation,
     /// Nominal Θ of the non-adaptive laws (BS, PD).
-    pub theta_nominal: [f64; 10],
+    pub theta_nominal: Theta,
     /// Θ used in the reported Lyapunov value (only meaningful if it is the plant's Θ).
-    pub theta_lyapunov: [f64; 10],
+    pub theta_lyapunov: Theta,
     /// Sampling period T_s (s).
     pub ts: f64,
     /// Samples d between a measurement and the application of the output computed from it
@@ -179,16 +179,10 @@ pub struct ControllerConfig {
     pub singularity_threshold: f64,
 }
 
-fn arr(t: &Theta) -> [f64; 10] {
-    let mut a = [0.0; 10];
-    a.copy_from_slice(t.as_slice());
-    a
-}
-
 impl Default for ControllerConfig {
     fn default() -> Self {
         let robot = RobotParams::thesis();
-        let nominal = arr(&robot.theta());
+        let nominal = robot.theta();
         ControllerConfig {
             law: LawKind::AdaptiveBackstepping,
             task: Task::Circle,
@@ -300,9 +294,9 @@ impl ControllerConfig {
         positive("gamma_pd", &self.adaptation.gamma_pd)?;
         positive("motor (G, Kt, R, Vmax)", &[self.motor.g, self.motor.kt, self.motor.r, self.motor.vmax])?;
         for (name, v) in [
-            ("theta0", &self.adaptation.theta0),
-            ("theta_nominal", &self.theta_nominal),
-            ("theta_lyapunov", &self.theta_lyapunov),
+            ("theta0", &self.adaptation.theta0[..]),
+            ("theta_nominal", self.theta_nominal.as_slice()),
+            ("theta_lyapunov", self.theta_lyapunov.as_slice()),
         ] {
             if !v.iter().all(|x| x.is_finite()) {
                 return bad(format!("{name} = {v:?} must be finite"));
@@ -389,6 +383,19 @@ fn round_half_away(x: f64) -> f64 {
     }
 }
 
+/// One sample computed from the controller's state ([`SampledController::compute`]): the output
+/// applied, the output computed (stored for sample k + d), Θ̂̇_k and what else the sample changes
+/// (the noise generator; the reference, kept as the fallback if it is valid; whether σ succeeded).
+struct SampleStep {
+    applied: ControllerOutput,
+    computed: ControllerOutput,
+    theta_hat_dot: Theta,
+    noise: NoiseState,
+    reference: Reference,
+    reference_valid: bool,
+    ok: bool,
+}
+
 /// Inputs of the law at one state, evaluated by [`SampledController::law_at`].
 #[derive(Clone, Copy, Debug)]
 pub struct LawEval {
@@ -434,7 +441,7 @@ impl SampledController {
         if config.law.is_adaptive() {
             Theta::from_column_slice(&config.adaptation.theta0)
         } else {
-            Theta::from_column_slice(&config.theta_nominal)
+            config.theta_nominal
         }
     }
 
@@ -474,42 +481,38 @@ impl SampledController {
         }
     }
 
-    /// The measurement with this sample's encoder noise (unchanged when the noise is off).
+    /// The measurement with this sample's encoder noise (unchanged when the noise is off) and the
+    /// generator's state after the draw.
     #[inline]
-    fn add_noise(&mut self, q: Vec2) -> Vec2 {
+    fn add_noise(&self, q: Vec2) -> (Vec2, NoiseState) {
         let n = self.config.encoder_noise;
+        let mut noise = self.noise;
         if !n.is_on() {
-            return q;
+            return (q, noise);
         }
-        let (z1, z2) = self.noise.normal_pair();
-        Vec2::new(q[0] + n.std * z1, q[1] + n.std * z2)
+        let (z1, z2) = noise.normal_pair();
+        (Vec2::new(q[0] + n.std * z1, q[1] + n.std * z2), noise)
     }
 
+    /// The reference at `t` and whether it is valid (else it is the fallback: the last valid one
+    /// held at rest).
     #[inline]
-    fn reference(&mut self, t: f64, fast_path: bool) -> Reference {
+    fn reference(&self, t: f64, fast_path: bool) -> (Reference, bool) {
         let geom = self.config.geometry();
         let r =
             if fast_path { fast::reference(&self.trajectory, &geom, t) } else { self.trajectory.reference(&geom, t) };
         match r {
-            Ok(r) => {
-                let mut a = [0.0; 12];
-                a[0..2].copy_from_slice(r.q.as_slice());
-                a[2..4].copy_from_slice(r.qd.as_slice());
-                a[4..6].copy_from_slice(r.qdd.as_slice());
-                a[6..10].copy_from_slice(r.qp.as_slice());
-                a[10..12].copy_from_slice(r.ee.as_slice());
-                self.last_ref = Some(a);
-                r
-            }
+            Ok(r) => (r, true),
             Err(_) => {
                 let a = self.last_ref.unwrap_or([0.0; 12]);
-                Reference {
+                let r = Reference {
                     q: Vec2::new(a[0], a[1]),
                     qd: Vec2::zeros(),
                     qdd: Vec2::zeros(),
                     qp: Vec4::new(a[6], a[7], a[8], a[9]),
                     ee: Vec2::new(a[10], a[11]),
-                }
+                };
+                (r, false)
             }
         }
     }
@@ -530,7 +533,7 @@ impl SampledController {
     #[inline]
     fn law_with<R: RegressorOps>(&self, reg: &R, q: &Vec2, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
         let c = &self.config;
-        let theta_ref = Theta::from_column_slice(&c.theta_lyapunov);
+        let theta_ref = c.theta_lyapunov;
         let x = LawInput {
             e: q - r.q,
             edot: qdot - r.qd,
@@ -595,11 +598,12 @@ impl SampledController {
     /// The output applied at this sample for the one just `computed`: itself for d = 0, else the
     /// computation of d samples ago (with this sample's time and reference), or before the first
     /// computation completes the initial state's (Va = u = 0, V = W = 0, v_0, Θ̂(0)).
+    /// The computation itself is stored for later samples by [`SampledController::commit`].
     #[inline]
-    fn apply_delayed(&mut self, computed: ControllerOutput) -> ControllerOutput {
+    fn apply_delayed(&self, computed: &ControllerOutput) -> ControllerOutput {
         let d = self.config.computation_delay as u64;
         if d == 0 {
-            return computed;
+            return *computed;
         }
         let slot = (self.k % d) as usize;
         let applied = if self.k >= d {
@@ -612,10 +616,9 @@ impl SampledController {
                 theta_hat: Self::initial_theta(&self.config),
                 v: 0.0,
                 w: 0.0,
-                ..computed
+                ..*computed
             }
         };
-        self.pending[slot] = computed;
         ControllerOutput { t: computed.t, q_d: computed.q_d, qd_d: computed.qd_d, ee_d: computed.ee_d, ..applied }
     }
 
@@ -654,13 +657,22 @@ impl SampledController {
 
     #[inline]
     fn sample_impl(&mut self, q_meas: Vec2, fast_path: bool) -> ControllerOutput {
+        let s = self.compute(q_meas, fast_path);
+        self.commit(&s);
+        s.applied
+    }
+
+    /// Sample k's outputs and the state change it makes, from the state alone (the controller
+    /// is not changed: [`SampledController::preview`] uses this without a copy of the controller).
+    #[inline]
+    fn compute(&self, q_meas: Vec2, fast_path: bool) -> SampleStep {
         let c = &self.config;
         let (ts, tau) = (c.ts, c.tau);
         let t = self.k as f64 * ts;
-        let q_noisy = self.add_noise(q_meas);
+        let (q_noisy, noise) = self.add_noise(q_meas);
         let p = self.quantize2(q_noisy);
         let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
-        let r = self.reference(t, fast_path);
+        let (r, reference_valid) = self.reference(t, fast_path);
         let geom = self.config.geometry();
         // σ at the measurement; if it fails, σ at the last measurement where it succeeded (the
         // initial one is the reference's start point), and as a last resort the reference pose.
@@ -705,18 +717,40 @@ impl SampledController {
             v: out.v,
             w: out.w,
         };
-        let result = self.apply_delayed(computed);
-        if self.config.law.is_adaptive() {
-            self.theta_hat += out.theta_hat_dot * ts;
+        let applied = self.apply_delayed(&computed);
+        SampleStep { applied, computed, theta_hat_dot: out.theta_hat_dot, noise, reference: r, reference_valid, ok }
+    }
+
+    /// Stores the state change of the sample `s` computed from this state: Θ̂_{k+1}, p_k, v_k,
+    /// the computation's delay slot, the fallbacks and the noise generator; then k + 1.
+    #[inline]
+    fn commit(&mut self, s: &SampleStep) {
+        let d = self.config.computation_delay as u64;
+        if d != 0 {
+            self.pending[(self.k % d) as usize] = s.computed;
         }
+        if self.config.law.is_adaptive() {
+            self.theta_hat += s.theta_hat_dot * self.config.ts;
+        }
+        self.noise = s.noise;
+        if s.reference_valid {
+            let r = &s.reference;
+            let mut a = [0.0; 12];
+            a[0..2].copy_from_slice(r.q.as_slice());
+            a[2..4].copy_from_slice(r.qd.as_slice());
+            a[4..6].copy_from_slice(r.qdd.as_slice());
+            a[6..10].copy_from_slice(r.qp.as_slice());
+            a[10..12].copy_from_slice(r.ee.as_slice());
+            self.last_ref = Some(a);
+        }
+        let p = s.computed.q_meas;
         self.p_prev = p;
-        self.v_prev = v;
-        if ok {
+        self.v_prev = s.computed.qdot_est;
+        if s.ok {
             self.q_valid = p;
         }
         self.k += 1;
-        self.last = result;
-        result
+        self.last = s.applied;
     }
 }
 
@@ -786,11 +820,12 @@ impl SampledController {
     pub fn samples_until(&self, end: f64) -> f64 {
         ((end - self.sample_time(self.k)) / self.config.ts).ceil()
     }
-    /// The outputs of the sample due at `t` with the measurement `q`, computed on a copy, if one
-    /// is due there (the outputs at a communication point before the step that commits it).
+    /// The outputs of the sample due at `t` with the measurement `q`, if one is due there (the
+    /// outputs at a communication point before the step that commits it), computed without
+    /// changing the controller (those [`SampledController::sample`] would return).
     #[inline]
     pub fn preview(&self, t: f64, q: Vec2) -> Option<ControllerOutput> {
-        ((self.sample_time(self.k) - t).abs() <= self.tolerance(t)).then(|| self.clone().sample(q))
+        ((self.sample_time(self.k) - t).abs() <= self.tolerance(t)).then(|| self.compute(q, true).applied)
     }
     /// The step from `t` to `t + h` with the measurement `q` held: commits every sample with t_k in
     /// [t, t + h), each passed to `commit`.
