@@ -119,6 +119,9 @@ pub fn declare(kind: LawKind) -> Decl {
     d.param("dq{i}_est0", 2, "Initial velocity estimate v0 of link {i} for the filter (5.1), used when filter_start_on_reference is false", |c, i| &mut c.filter_start.v0[i]).unit("rad/s").range(-1e3, 1e3);
     d.param("encoder_noise", 1, "Standard deviation of the Gaussian white noise added to each measured angle before the quantization, per joint and sample (0 = off)", |c, _| &mut c.encoder_noise.std).unit("rad").range(0.0, 0.1);
     d.param("noise_seed", 1, "Seed of the encoder-noise generator (SplitMix64); the same seed gives the same noise sequence", |c, _| &mut c.encoder_noise.seed).range(0.0, 2147483647.0);
+    d.param("Ts_code", 1, "Sample period the controller's code assumes in the velocity filter (5.1) and in the update law's Euler step (0 = Ts, the ideal implementation); a real loop period Ts longer than Ts_code scales the velocity estimate by Ts/Ts_code (docs/calibration.md)", |c, _| &mut c.implementation.ts_code).unit("s").range(0.0, 1.0);
+    d.param("reference_on_code_clock", 1, "The reference is evaluated at the code's clock k*Ts_code (true) or at the real sample time k*Ts (false, the default)", |c, _| &mut c.implementation.reference_on_code_clock);
+    d.param("measurement_tau", 1, "Time constant of a first-order low-pass on the measured angles before the quantization (section 5.1: the encoders are read through analog low-pass filters; 0 = off)", |c, _| &mut c.implementation.measurement_tau).unit("s").range(0.0, 10.0);
     d
 }
 

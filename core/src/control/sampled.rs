@@ -128,6 +128,54 @@ pub struct FilterStart {
     pub v0: [f64; 2],
 }
 
+/// The real-time loop as the controller's code runs it, against the ideal implementation of
+/// chapter 5 (off by default: the ideal one). Two imperfections of the thesis's DAQ loop
+/// (section 5.1, section 6.2: "the limitation of ... the data acquisition system"):
+/// * the sample period T_code the code assumes in the velocity filter (5.1) and in the update
+///   law's Euler step against the real period T_s at which the loop runs: a loop slower than
+///   assumed (T_s > T_code) scales the velocity estimate by T_s/T_code;
+/// * an analog first-order low-pass (time constant τ_m) on the measured angles before the
+///   quantization (section 5.1: the encoders are read "through two analog low pass filters").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LoopImplementation {
+    /// T_code (s); 0 = T_s.
+    pub ts_code: f64,
+    /// The reference's clock: true = the code's clock k T_code, false (default) = the real time
+    /// k T_s of the sample.
+    pub reference_on_code_clock: bool,
+    /// τ_m (s) of the measurement low-pass; 0 = off.
+    pub measurement_tau: f64,
+}
+
+impl Default for LoopImplementation {
+    fn default() -> Self {
+        LoopImplementation { ts_code: 0.0, reference_on_code_clock: false, measurement_tau: 0.0 }
+    }
+}
+
+impl LoopImplementation {
+    /// T_code of a loop whose real period is `ts`.
+    #[inline]
+    pub fn code_period(&self, ts: f64) -> f64 {
+        if self.ts_code > 0.0 {
+            self.ts_code
+        } else {
+            ts
+        }
+    }
+    /// The gain a = 1 - exp(-T_s/τ_m) of the measurement low-pass sampled at T_s: y_k = y_{k-1} +
+    /// a (q_k - y_{k-1}), the exact response of τ_m ẏ + y = q to an input held over each sample
+    /// (0 when the filter is off).
+    #[inline]
+    pub fn measurement_gain(&self, ts: f64) -> f64 {
+        if self.measurement_tau > 0.0 {
+            -(-ts / self.measurement_tau).exp_m1()
+        } else {
+            0.0
+        }
+    }
+}
+
 /// Largest [`ControllerConfig::computation_delay`] (samples).
 pub const MAX_COMPUTATION_DELAY: i32 = 10;
 
@@ -177,6 +225,8 @@ pub struct ControllerConfig {
     pub base_c: f64,
     /// Trajectories closer than this to a singular set are refused (|sin| measures).
     pub singularity_threshold: f64,
+    /// The real-time loop's implementation (clock, measurement low-pass); ideal by default.
+    pub implementation: LoopImplementation,
 }
 
 impl Default for ControllerConfig {
@@ -210,6 +260,7 @@ impl Default for ControllerConfig {
             a: robot.a,
             base_c: robot.c,
             singularity_threshold: DEFAULT_SINGULARITY_THRESHOLD,
+            implementation: LoopImplementation::default(),
         }
     }
 }
@@ -276,6 +327,13 @@ impl ControllerConfig {
         }
         if !(self.encoder_noise.std.is_finite() && self.encoder_noise.std >= 0.0) {
             return bad(format!("encoder_noise = {} rad must be >= 0 (0 = off)", self.encoder_noise.std));
+        }
+        let imp = &self.implementation;
+        if !(imp.ts_code.is_finite() && imp.ts_code >= 0.0) {
+            return bad(format!("Ts_code = {} s must be >= 0 (0 = Ts)", imp.ts_code));
+        }
+        if !(imp.measurement_tau.is_finite() && imp.measurement_tau >= 0.0) {
+            return bad(format!("measurement_tau = {} s must be >= 0 (0 = off)", imp.measurement_tau));
         }
         if self.encoder_noise.seed < 0 {
             return bad(format!("noise_seed = {} must be >= 0", self.encoder_noise.seed));
@@ -344,6 +402,8 @@ pub struct SampledController {
     p_prev: Vec2,
     /// v_{k-1}.
     v_prev: Vec2,
+    /// y_{k-1}, the measurement low-pass's output at the previous sample ([`LoopImplementation`]).
+    y_prev: Vec2,
     /// v_0, the filter's initial estimate ([`FilterStart`]).
     v_init: Vec2,
     /// Θ̂_k (the nominal Θ for BS, PD).
@@ -394,6 +454,8 @@ struct SampleStep {
     reference: Reference,
     reference_valid: bool,
     ok: bool,
+    /// The measurement low-pass's output y_k (the measurement itself when the filter is off).
+    y: Vec2,
 }
 
 /// Inputs of the law at one state, evaluated by [`SampledController::law_at`].
@@ -427,6 +489,7 @@ impl SampledController {
             k: 0,
             p_prev: Vec2::zeros(),
             v_prev: Vec2::zeros(),
+            y_prev: Vec2::zeros(),
             v_init,
             theta_hat,
             q_valid: r0.q,
@@ -456,6 +519,7 @@ impl SampledController {
         self.k = 0;
         self.p_prev = Vec2::zeros();
         self.v_prev = Vec2::zeros();
+        self.y_prev = Vec2::zeros();
         self.theta_hat = Self::initial_theta(&self.config);
         self.last_ref = None;
         self.noise = NoiseState::new(self.config.encoder_noise.seed);
@@ -667,12 +731,18 @@ impl SampledController {
     #[inline]
     fn compute(&self, q_meas: Vec2, fast_path: bool) -> SampleStep {
         let c = &self.config;
+        let imp = &c.implementation;
+        // the real sample time t_k = k T_s, and the period T_code the code divides by
         let (ts, tau) = (c.ts, c.tau);
+        let t_code = imp.code_period(ts);
         let t = self.k as f64 * ts;
-        let (q_noisy, noise) = self.add_noise(q_meas);
+        let t_ref = if imp.reference_on_code_clock { self.k as f64 * t_code } else { t };
+        let a = imp.measurement_gain(ts);
+        let y = if a == 0.0 || self.k == 0 { q_meas } else { self.y_prev + (q_meas - self.y_prev) * a };
+        let (q_noisy, noise) = self.add_noise(y);
         let p = self.quantize2(q_noisy);
-        let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + ts) };
-        let (r, reference_valid) = self.reference(t, fast_path);
+        let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + t_code) };
+        let (r, reference_valid) = self.reference(t_ref, fast_path);
         let geom = self.config.geometry();
         // σ at the measurement; if it fails, σ at the last measurement where it succeeded (the
         // initial one is the reference's start point), and as a last resort the reference pose.
@@ -718,7 +788,7 @@ impl SampledController {
             w: out.w,
         };
         let applied = self.apply_delayed(&computed);
-        SampleStep { applied, computed, theta_hat_dot: out.theta_hat_dot, noise, reference: r, reference_valid, ok }
+        SampleStep { applied, computed, theta_hat_dot: out.theta_hat_dot, noise, reference: r, reference_valid, ok, y }
     }
 
     /// Stores the state change of the sample `s` computed from this state: Θ̂_{k+1}, p_k, v_k,
@@ -730,8 +800,9 @@ impl SampledController {
             self.pending[(self.k % d) as usize] = s.computed;
         }
         if self.config.law.is_adaptive() {
-            self.theta_hat += s.theta_hat_dot * self.config.ts;
+            self.theta_hat += s.theta_hat_dot * self.config.implementation.code_period(self.config.ts);
         }
+        self.y_prev = s.y;
         self.noise = s.noise;
         if s.reference_valid {
             let r = &s.reference;
