@@ -81,13 +81,15 @@ def calibrate(a, log=print) -> dict:
     g = {k: grid[k] for k in ("laws", "radii", "loads")}
     fit_laws = a.fit_laws.split(",") if a.fit_laws else grid.get("fit_laws", g["laws"])
     grid["fit_laws"] = fit_laws
-    fit_cells = K.table_cells(K.FIT_TABLE, **dict(g, laws=fit_laws))
+    fit_table = a.fit_table
+    held_out = [t for t in (K.FIT_TABLE,) + K.HELD_OUT if t != fit_table]
+    fit_cells = K.table_cells(fit_table, **dict(g, laws=fit_laws))
     if fit_laws != g["laws"]:
         # the fit table's other laws are predicted with the held-out tables
-        held_fit = [c for c in K.table_cells(K.FIT_TABLE, **g) if c.law not in fit_laws]
+        held_fit = [c for c in K.table_cells(fit_table, **g) if c.law not in fit_laws]
     else:
         held_fit = []
-    held = held_fit + [c for t in K.HELD_OUT for c in K.table_cells(t, **g)]
+    held = held_fit + [c for t in held_out for c in K.table_cells(t, **g)]
     ctx = K.local_client(a.workers, a.scheduler) if not a.serial else _null()
     with ctx as client:
         ev = K.Evaluator(params, formulation=a.formulation, seed=a.seed, serial=a.serial, client=client,
@@ -105,7 +107,7 @@ def calibrate(a, log=print) -> dict:
         else:
             meas = K.thesis_values(fit_cells + held)
         log(f"[calibrate] fitting {[p.key for p in params]} and the delay to {len(fit_cells)} cells of Table "
-            f"{K.FIT_TABLE} ({2 * len(fit_cells)} values), plant formulation {a.formulation}, "
+            f"{fit_table} ({2 * len(fit_cells)} values), plant formulation {a.formulation}, "
             f"{'serial' if a.serial else f'{a.workers} Dask workers'}, seed {a.seed}")
         res = K.fit(ev, fit_cells, meas, n_screen=grid["n_screen"], n_starts=grid["n_starts"],
                     max_nfev=grid["max_nfev"], delays=grid["delays"], n_boot=grid["n_boot"], log=log)
@@ -119,21 +121,21 @@ def calibrate(a, log=print) -> dict:
         # the plant formulation: the same optimum with the GGL DAE on a corner subset of the fit table
         sub = [c for c in fit_cells if c.law in ("ABS", "PD") and c.radius in (0.05, 0.2) and c.load in (0, 261)]
         ev.formulation = "ggl"
-        ggl = K.predictions(ev, sub, values, delay, meas, desc="GGL check")[K.FIT_TABLE]
+        ggl = K.predictions(ev, sub, values, delay, meas, desc="GGL check")[fit_table]
         ev.formulation = a.formulation
         probe = K.stability_probe(ev) if plant.has("backlash1") and not a.quick else None
     rel = []
     for cid, v in ggl.items():
-        o = pred[K.FIT_TABLE][cid]["ours"]
+        o = pred[fit_table][cid]["ours"]
         # (a cell the reduced ODE fails is predicted by the DAE: nothing to compare)
-        if v["ours"] is not None and o is not None and pred[K.FIT_TABLE][cid].get("formulation") != "ggl":
+        if v["ours"] is not None and o is not None and pred[fit_table][cid].get("formulation") != "ggl":
             rel += [abs(x / y - 1.0) for x, y in zip(o, v["ours"])]
-    tables = [K.FIT_TABLE] + list(K.HELD_OUT)
+    tables = [fit_table] + held_out
     out = {
         "provenance": K.provenance(),
         "settings": {"quick": bool(a.quick), "formulation": a.formulation, "seed": a.seed,
                      "workers": 1 if a.serial else a.workers, "serial": bool(a.serial), **grid,
-                     "fit_table": K.FIT_TABLE, "held_out": list(K.HELD_OUT), "fd_step": 0.05,
+                     "fit_table": fit_table, "held_out": held_out, "fd_step": 0.05,
                      "noise_seed": K.noise_seed(a.seed), "bounds": a.bounds,
                      "sensors": "motor side" if plant.has("motor_angle1") else "link side"},
         "synthetic": synthetic,
@@ -177,6 +179,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="reduced grid and optimizer budget (tests, smoke runs)")
     ap.add_argument("--serial", action="store_true", help="run in this process without Dask")
+    ap.add_argument("--fit-table", choices=["5-3", "5-5", "5-7"], default=K.FIT_TABLE,
+                    help="the circle table fitted (default 5-5, f = 0.1 Hz); the others are predicted "
+                         "(cross-validation: fit one table, predict the rest)")
     ap.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
     ap.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     ap.add_argument("--seed", type=int, default=1, help="seed of the Sobol screening, the bootstrap and the noise")

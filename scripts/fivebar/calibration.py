@@ -89,9 +89,25 @@ MOTOR_PARAMS = [
     Param("viscous2", "motor", "b2", "N.m.s/rad", 1e-3, 20.0, (0.0, 0.5), 0.05, _SRC_VISCOUS),
 ]
 NOISE = Param("noise", "controller", "encoder_noise", "rad", 1e-6, 1e-2, (0.0, 6.3e-5), 2e-5, _SRC_NOISE)
+# The period the controller's code assumes in the velocity filter (5.1) and the update law, against
+# the real loop period of 0.8 ms (docs/mechanisms.md: the one candidate that makes the error
+# proportional to the joint rate with plausible values). Ts / Ts_code scales the velocity estimate;
+# the norms see |1 - Ts/Ts_code|, so a loop slower than the code assumes (Ts_code < 0.8 ms here) and
+# one faster (Ts_code > 0.8 ms) are two branches, fitted as two candidates.
+_SRC_CLOCK = ("the DAQ loop of a Pentium III PC with two PCI DAQ boards under a general-purpose OS: between a "
+              "free-running loop (a few register accesses per channel, about 0.3 ms) and one paced by a 1 ms OS "
+              "timer tick (1-2 ms), against the 0.8 ms of section 5.1; section 6.2 names the DAQ as what limits "
+              "the sampling period: a real period 0.4-2.5 times the assumed one, Ts_code = 0.32-2.0 ms on the "
+              "0.8 ms loop")
+CLOCK_SLOW = Param("clock_slow", "controller", "Ts_code", "s", 3.2e-4, 8e-4, (3.2e-4, 8e-4), 5.2e-4,
+                   _SRC_CLOCK + "; this branch: the real loop slower than assumed (Ts/Ts_code 1-2.5)")
+CLOCK_FAST = Param("clock_fast", "controller", "Ts_code", "s", 8e-4, 2e-3, (8e-4, 2e-3), 1.2e-3,
+                   _SRC_CLOCK + "; this branch: the real loop faster than assumed (Ts/Ts_code 0.4-1)")
 ALL_PARAMS = {p.key + "@plant": p for p in PLANT_PARAMS}
 ALL_PARAMS.update({p.key + "@motor": p for p in MOTOR_PARAMS})
 ALL_PARAMS["noise"] = NOISE
+ALL_PARAMS["clock_slow"] = CLOCK_SLOW
+ALL_PARAMS["clock_fast"] = CLOCK_FAST
 
 DELAY_VAR = "computation_delay"
 DELAYS = (0, 1, 2, 3, 4)     # samples of 0.8 ms: 0-3.2 ms of computation time
@@ -427,6 +443,14 @@ def local_client(workers: int, scheduler: str | None = None):
         cluster.close()
 
 
+def _exp_or_bound(x: float) -> float:
+    """exp of an interval end in ln-parameter units: 0 or inf where an unidentified parameter's
+    interval leaves the range of floats (an unbounded interval, not an overflow)."""
+    if not math.isfinite(x):
+        return 0.0 if x < 0 else math.inf
+    return math.inf if x > 709.0 else float(math.exp(x))
+
+
 def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2, max_nfev=12, delays=DELAYS,
         fd_step=0.05, n_boot=400, log=print) -> dict:
     """The calibration: Sobol screening at every delay, least_squares from the best n_starts
@@ -492,9 +516,9 @@ def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2,
         at_bound = bool(x_best[i] <= obj.lo[i] + 1e-3 or x_best[i] >= obj.hi[i] - 1e-3)
         fitted.append({
             "key": p.key, "role": p.role, "var": p.var, "unit": p.unit, "value": float(math.exp(x_best[i])),
-            "ci_jacobian": [float(math.exp(x_best[i] - z * sd[i])), float(math.exp(x_best[i] + z * sd[i]))],
+            "ci_jacobian": [_exp_or_bound(x_best[i] - z * sd[i]), _exp_or_bound(x_best[i] + z * sd[i])],
             "sd_log": float(sd[i]),
-            "ci_bootstrap": [float(math.exp(np.percentile(b, 2.5))), float(math.exp(np.percentile(b, 97.5)))],
+            "ci_bootstrap": [_exp_or_bound(np.percentile(b, 2.5)), _exp_or_bound(np.percentile(b, 97.5))],
             "bounds": [p.lo, p.hi], "plausible": list(p.plausible), "start": p.start, "source": p.source,
             "at_bound": at_bound,
             "plausible_ok": bool(p.plausible[0] <= math.exp(x_best[i]) <= p.plausible[1]),
