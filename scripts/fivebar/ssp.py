@@ -119,12 +119,12 @@ def generate_parameter_sets(outdir: Path, only: list[str] | None = None) -> list
                 qd0 = loop.reference_start(p["controller"], 1.0)
                 p["plant"]["q1"], p["plant"]["q2"] = qd0
             f = outdir / f"{name}.controller_{law}.ssv"
-            f.write_text(_ssv(f"{name}.controller_{law}", p["controller"], loop.ctrl))
+            f.write_text(_ssv(name, p["controller"], loop.ctrl))
             written.append(f)
             if law == "ABS":
                 for comp, role in (("motor", "motor"), ("robot", "plant")):
                     f = outdir / f"{name}.{comp}.ssv"
-                    f.write_text(_ssv(f"{name}.{comp}", p[role], loop.by_role[role]))
+                    f.write_text(_ssv(name, p[role], loop.by_role[role]))
                     written.append(f)
     return written
 
@@ -160,13 +160,35 @@ def build(out: Path = SSP_OUT, regenerate=True, params_dir: Path | None = None) 
     return out
 
 
+def package_cases(ssp: Path) -> list[str]:
+    """The cases whose parameter sets the package holds (parameters/<case>.robot.ssv)."""
+    with zipfile.ZipFile(ssp) as z:
+        return sorted(m.group(1) for n in z.namelist() if (m := re.fullmatch(r"parameters/(.+)\.robot\.ssv", n)))
+
+
+def _default_case(ssp: Path) -> str | None:
+    """The case that the package's SystemStructure.ssd binds (its robot's parameter set)."""
+    with zipfile.ZipFile(ssp) as z:
+        m = re.search(r'parameters/([A-Za-z0-9_]+)\.robot\.ssv', z.read("SystemStructure.ssd").decode())
+    return m.group(1) if m else None
+
+
+def unknown_case_message(ssp: Path, case: str) -> str | None:
+    """None when the package holds the case, else the error that lists the valid ones."""
+    valid = package_cases(ssp)
+    if case in valid:
+        return None
+    return f"case '{case}' is not in {ssp}: the valid cases are {', '.join(valid)} (scripts/ssp.py list)"
+
+
 def _extract_for(ssp: Path, law: str, case: str) -> tuple[str, Path]:
+    msg = unknown_case_message(ssp, case)
+    if msg:
+        raise SystemExit(msg)
     d = tempfile.mkdtemp(prefix="fivebar-ssp-")
     with zipfile.ZipFile(ssp) as z:
         z.extractall(d)
     text = law_ssd((Path(d) / "SystemStructure.ssd").read_text(), law, case)
-    if not (Path(d) / "parameters" / f"{case}.robot.ssv").is_file():
-        raise SystemExit(f"no parameter set '{case}' in {ssp}")
     target = Path(d) / f"run_{law}_{case}.ssd"
     target.write_text(text)
     return d, target
@@ -226,6 +248,127 @@ def run_libcosim(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008, l
         shutil.rmtree(d, ignore_errors=True)
     sig = {f"{comp}.{k}": rec[:, j] for j, (comp, k) in enumerate(cols)}
     return _report("libcosim", law, case, n, wall, (np.arange(n) + 1) * h, sig)
+
+
+# The loop's connections (fivebar.loop's wiring, the SSD's Connections): (start component, start
+# connector, end component, end connector). The encoders and the back EMF read the motor shafts.
+WIRING = (("robot", "motor_angle1", "controller", "q1"), ("robot", "motor_angle2", "controller", "q2"),
+          ("controller", "Va1", "motor", "Va1"), ("controller", "Va2", "motor", "Va2"),
+          ("robot", "motor_rate1", "motor", "w1"), ("robot", "motor_rate2", "motor", "w2"),
+          ("motor", "tau1", "robot", "tau1"), ("motor", "tau2", "robot", "tau2"))
+
+
+def _ecos():
+    """ecospy with its log at warnings; a clear error when it or its shared library's dependency
+    (Debian's libtbb12) is missing."""
+    try:
+        from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
+    except ImportError as e:
+        raise SystemExit(f"the ecos engine needs the Python package ecospy (scripts/requirements.txt) and the apt "
+                         f"package libtbb12: run scripts/setup ({e})") from e
+    EcosLib.set_log_level("warn")
+    return EcosLib, EcosSimulation, EcosSimulationStructure
+
+
+def _run_ecos_sim(sim, EcosLib, case: str, duration: float, h: float):
+    """init(parameter_set=case) and the steps of an Ecos simulation; row k holds the values after
+    step k, at t_(k+1)."""
+    if not sim.init(parameter_set=case):
+        raise RuntimeError(f"Ecos could not initialize with parameter set '{case}': {EcosLib.get_last_error()}")
+    n = int(round(duration / h))
+    ids = [f"{comp}::{k}" for comp, names in SIGNALS.items() for k in names]
+    rec = np.empty((n, len(ids)))
+    get = sim.get_real
+    for k in range(n):
+        sim.step(1)
+        rec[k] = [get(i) for i in ids]
+    return n, {f"{comp}.{k}": rec[:, j] for j, (comp, k) in
+               enumerate((comp, k) for comp, names in SIGNALS.items() for k in names)}
+
+
+def run_ecos(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008) -> dict:
+    """The package in Ecos (ecospy), which applies at initialization the parameter set named in
+    init(parameter_set=...) to every component that binds a set of that name: here the case, the
+    name shared by the case's three files. Ecos reads the SSD SystemStructure.ssd only, so the
+    package file itself runs for its own law and case (AdaptiveBackstepping, readme); for another
+    law or case the package is extracted and SystemStructure.ssd replaced by the law's SSD bound
+    to the case (as the other runners do). Ecos sets the robot's start values q1, q2 from the set
+    (in initialization mode, where FMI 2.0 allows initial="exact" variables to be set). Its
+    fixed-step algorithm steps every component from the same inputs, then passes the outputs
+    (Jacobi, as libcosim), with t_(k+1) = t_k + h accumulated in floating point."""
+    EcosLib, EcosSimulation, _ = _ecos()
+    ssp = Path(ssp)
+    own = law == "ABS" and case == _default_case(ssp)
+    d = None
+    try:
+        t0 = time.perf_counter()
+        if own:
+            source = str(ssp)
+        else:
+            d, ssd = _extract_for(ssp, law, case)
+            shutil.copyfile(ssd, Path(d) / "SystemStructure.ssd")
+            source = d
+        sim = EcosSimulation(step_size=h, ssp_path=source)
+        try:
+            n, sig = _run_ecos_sim(sim, EcosLib, case, duration, h)
+        finally:
+            sim.free()
+        wall = time.perf_counter() - t0
+    finally:
+        if d is not None:
+            shutil.rmtree(d, ignore_errors=True)
+    rep = _report("ecos", law, case, n, wall, (np.arange(n) + 1) * h, sig)
+    rep["source"] = "package file" if own else "extracted package, SystemStructure.ssd = the law's SSD bound to the case"
+    return rep
+
+
+def run_ecos_wired(law: str, params: dict, duration=2.0, h=0.0008, case="case") -> dict:
+    """The three FMUs of target/fmu wired directly in Ecos (no SSP): the connections WIRING and
+    one parameter set `case` made of params ({role: {name: value}} with role plant, motor,
+    controller, as fivebar.loop.ClosedLoop.run takes; each value typed as its FMU declares it).
+    For a tracking task the robot starts at q_d(0), read from the controller FMU, unless the
+    plant's q1, q2 are given (ClosedLoop.run's start_on_reference)."""
+    from .loop import ClosedLoop
+    EcosLib, EcosSimulation, EcosSimulationStructure = _ecos()
+    loop = ClosedLoop(law)
+    plant = dict(params.get("plant", {}))
+    if "q1" not in plant and "q2" not in plant:
+        ref = loop.reference_start(params.get("controller", {}), int(round(duration / h)) * h)
+        if ref is not None:
+            plant["q1"], plant["q2"] = ref
+    comp = {"robot": ("plant", PLANT), "motor": ("motor", MOTOR), "controller": ("controller", CONTROLLERS[law])}
+    values = {}
+    for name, (role, _) in comp.items():
+        fmu = loop.by_role[role]
+        for k, v in (plant if role == "plant" else params.get(role, {})).items():
+            t = fmu.var(k).type
+            if t == "Real":
+                v = float(v)
+            elif t in ("Integer", "Enumeration"):
+                v = int(float(v))
+            elif t == "Boolean":
+                v = v if isinstance(v, bool) else str(v).strip().lower() in ("1", "true", "yes", "on", "1.0")
+            else:
+                raise SystemExit(f"parameter {role}.{k}: type {t} is not supported by this runner")
+            values[f"{name}::{k}"] = v
+    t0 = time.perf_counter()
+    ss = EcosSimulationStructure()
+    try:
+        for name, (_, fmu_name) in comp.items():
+            ss.add_model(name, str(fmu_path(fmu_name)))
+        for a, ao, b, bi in WIRING:
+            ss.make_real_connection(f"{a}::{ao}", f"{b}::{bi}")
+        if not ss.add_parameter_set(case, values):
+            raise RuntimeError(f"Ecos refused the parameter set: {EcosLib.get_last_error()}")
+        sim = EcosSimulation(step_size=h, structure=ss)
+        try:
+            n, sig = _run_ecos_sim(sim, EcosLib, case, duration, h)
+        finally:
+            sim.free()
+    finally:
+        ss.free()
+    wall = time.perf_counter() - t0
+    return _report("ecos (wired)", law, case, n, wall, (np.arange(n) + 1) * h, sig)
 
 
 def _report(engine, law, case, n, wall, t, sig) -> dict:
@@ -347,7 +490,8 @@ def main(argv=None) -> int:
     b.add_argument("--no-regenerate", action="store_true", help="use ssp/parameters as they are")
     r = sub.add_parser("run")
     r.add_argument("--ssp", default=str(SSP_OUT))
-    r.add_argument("--engine", choices=["libcosim", "fmpy"], default="libcosim")
+    r.add_argument("--engine", choices=["libcosim", "fmpy", "ecos"], default="libcosim",
+                   help="libcosim (libcosimpy), fmpy (our Jacobi master on fmpy's FMU2Slave) or ecos (ecospy)")
     r.add_argument("--law", choices=list(CONTROLLERS), default="ABS")
     r.add_argument("--case", default="readme")
     r.add_argument("--duration", type=float, default=None)
@@ -365,8 +509,12 @@ def main(argv=None) -> int:
     if not ssp.is_file():
         print(f"[ssp] {ssp} not found: run scripts/ssp.py build first", file=sys.stderr)
         return 2
-    dur = a.duration if a.duration is not None else (10.0 if a.engine == "libcosim" else 2.0)
-    rep = (run_libcosim if a.engine == "libcosim" else run_fmpy)(ssp, a.law, a.case, dur)
+    msg = unknown_case_message(ssp, a.case)
+    if msg:
+        print(f"[ssp] {msg}", file=sys.stderr)
+        return 2
+    dur = a.duration if a.duration is not None else (2.0 if a.engine == "fmpy" else 10.0)
+    rep = {"libcosim": run_libcosim, "fmpy": run_fmpy, "ecos": run_ecos}[a.engine](ssp, a.law, a.case, dur)
     print(f"[ssp] {rep['engine']}: {rep['law']} case {rep['case']}, {rep['steps']} steps in {rep['wall_s']:.2f} s; "
           f"||q1d-q1|| = {rep['norm_q1_deg']:.4f} deg, ||q2d-q2|| = {rep['norm_q2_deg']:.4f} deg, "
           f"max |phi| = {rep['max_phi_norm']:.2e}, finite: {rep['finite']}")

@@ -2,8 +2,8 @@
 loop has direct feedthrough: the controller with computation_delay = 1 and the motor with
 output_mode = 2 (fivebar.cases.MASTER_INDEPENDENT, the committed SSP's settings). Over 2 s of the
 README run (circle r = 0.15 m, f = 0.1 Hz, 100 g, GGL, motor dead zone), for all four laws:
-fmpy Gauss-Seidel = fmpy Jacobi = libcosim from the SSP = our fmpy SSP runner = the Rust closed
-loop, to 1e-12 rad. In zero-delay mode (controller and motor direct feedthrough) Jacobi and
+fmpy Gauss-Seidel = fmpy Jacobi = libcosim from the SSP = our fmpy SSP runner = Ecos from the SSP =
+Ecos with the three FMUs wired directly = the Rust closed loop, to 1e-12 rad. In zero-delay mode (controller and motor direct feedthrough) Jacobi and
 Gauss-Seidel differ, by an amount asserted here (docs/control.md, "Timing")."""
 
 import subprocess
@@ -62,8 +62,17 @@ def test_every_master_gives_the_same_signals_in_delay_mode(ssp_package, rust_exe
     worst = {}
     worst["fmpy Jacobi"] = max(float(np.max(np.abs(gs.col(c) - jac.col(c)))) for c in SIGNALS.values())
     # the SSP runners record after each step: their row k is the loop's row k + 1
-    for name, run in (("libcosim", ssp.run_libcosim), ("fmpy SSP runner", ssp.run_fmpy)):
-        rep = run(ssp_package, law, "readme", DURATION)
+    # Ecos from the SSP applies the parameter set named "readme" to the components that bind one
+    # of that name (for ABS straight from the package file; for the other laws from the package
+    # with SystemStructure.ssd replaced by the law's SSD, since Ecos reads only that one); wired,
+    # Ecos gets the FMUs of target/fmu, the loop's connections and the case's parameters as one
+    # set, with no SSP at all
+    reps = {name: run(ssp_package, law, "readme", DURATION) for name, run in
+            (("libcosim", ssp.run_libcosim), ("fmpy SSP runner", ssp.run_fmpy), ("Ecos SSP", ssp.run_ecos))}
+    reps["Ecos wired"] = ssp.run_ecos_wired(law, p, DURATION)
+    assert reps["Ecos SSP"]["source"] == ("package file" if law == "ABS" else
+                                          "extracted package, SystemStructure.ssd = the law's SSD bound to the case")
+    for name, rep in reps.items():
         assert rep["steps"] == n
         worst[name] = max(float(np.max(np.abs(rep["signals"][k][:-1] - gs.col(c)[1:]))) for k, c in SIGNALS.items()
                           if k.startswith("robot.q"))
@@ -74,7 +83,7 @@ def test_every_master_gives_the_same_signals_in_delay_mode(ssp_package, rust_exe
     R = np.genfromtxt(csv, delimiter=",", names=True)
     assert len(R) == n
     worst["Rust"] = max(float(np.max(np.abs(R[k] - gs.col(c)))) for k, c in RUST.items() if k in ("q1", "q2"))
-    print(f"{law}: max |q - q_Gauss-Seidel| (rad) over {DURATION} s: {worst}")
+    print(f"{law}: max |q - q_Gauss-Seidel| (rad) over {DURATION} s: " + ", ".join(f"{k} {v:.2g}" for k, v in worst.items()))
     assert max(worst.values()) <= 1e-12, worst
     # and the run is not trivial: the robot moves and the voltages act
     assert np.ptp(gs.col("plant.q1")) > 1e-2 and np.max(np.abs(gs.col("controller.Va1"))) > 0.1
