@@ -3,6 +3,7 @@
 
   .venv/bin/python scripts/ssp.py build
   .venv/bin/python scripts/ssp.py run --engine libcosim --case readme --duration 10
+  .venv/bin/python scripts/ssp.py run --engine ecos --case readme --duration 10
 """
 
 import sys

@@ -1,10 +1,11 @@
 """The closed loop as an SSP 1.0 package: build target/fmu/ClosedLoop.ssp from
 ssp/SystemStructure.ssd, the parameter sets of the thesis's cases and the FMUs,
-and run it in libcosim (libcosimpy) or through fmpy's FMU2Slave with our own Jacobi master
-(run_fmpy; fmpy's simulate_ssp starts every connection at 0).
+and run it in libcosim (libcosimpy), in Ecos (ecospy) or through fmpy's FMU2Slave with our own
+Jacobi master (run_fmpy; fmpy's simulate_ssp starts every connection at 0).
 
   .venv/bin/python scripts/ssp.py build                 # parameter sets + ClosedLoop.ssp
   .venv/bin/python scripts/ssp.py run --engine libcosim --case readme --duration 10
+  .venv/bin/python scripts/ssp.py run --engine ecos --law BS --case ch5_square_100g --duration 2
   .venv/bin/python scripts/ssp.py run --engine fmpy --law PD --case readme --duration 2
   .venv/bin/python scripts/ssp.py list
 
@@ -12,8 +13,12 @@ Package layout: SystemStructure.ssd (AdaptiveBackstepping), ClosedLoop_{BS,APD,P
 (the other laws), resources/*.fmu, parameters/<case>.{controller_<LAW>,motor,robot}.ssv.
 The parameter sets are written from the case definitions (scripts/fivebar/cases.py) with the
 parameter names that the FMUs declare; for a tracking case the robot's start values q1, q2 are
-q_d(0) read from the controller FMU. See docs/python.md for what runs where.
-"""
+q_d(0) read from the controller FMU. Every set is named after its case (name="<case>", the same
+in the case's three files), and each SSD binds to each component one set, the README case's:
+libcosim applies each component's first binding, Ecos the sets of the name it is given
+(init(parameter_set="readme")), so both apply the whole case. See docs/python.md for what runs
+where.
+""""""
 
 from __future__ import annotations
 
@@ -104,7 +109,9 @@ def _ssv(name: str, values: dict, fmu) -> str:
 
 
 def generate_parameter_sets(outdir: Path, only: list[str] | None = None) -> list[Path]:
-    """The parameter sets of ssp_cases() (or of the names in `only`) into outdir."""
+    """The parameter sets of ssp_cases() (or of the names in `only`) into outdir: per case
+    <case>.controller_<LAW>.ssv (each law), <case>.motor.ssv and <case>.robot.ssv, all named
+    <case>, so that a master applying one named set (Ecos) reaches the three components."""
     from fivebar.runner import case_params, get_loop
     outdir.mkdir(parents=True, exist_ok=True)
     written = []
@@ -259,15 +266,59 @@ WIRING = (("robot", "motor_angle1", "controller", "q1"), ("robot", "motor_angle2
 
 
 def _ecos():
-    """ecospy with its log at warnings; a clear error when it or its shared library's dependency
-    (Debian's libtbb12) is missing."""
+    """ecospy; a clear error when it or its shared library's dependency (Debian's libtbb12) is
+    missing."""
     try:
         from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
-    except ImportError as e:
+    except (ImportError, OSError) as e:
         raise SystemExit(f"the ecos engine needs the Python package ecospy (scripts/requirements.txt) and the apt "
                          f"package libtbb12: run scripts/setup ({e})") from e
-    EcosLib.set_log_level("warn")
     return EcosLib, EcosSimulation, EcosSimulationStructure
+
+
+class _EcosLog:
+    """Ecos (ecospy 0.7.2) passes no FMI status on: it ignores what fmi2SetReal, fmi2DoStep, ...
+    return and writes the FMUs' messages into its log at debug level only (to file descriptor 1).
+    So around a run the log is set to debug and captured, and check() refuses the run when an FMU
+    reported an error, and when the named parameter set did not reach all three components."""
+
+    def __init__(self, EcosLib):
+        self.lib = EcosLib
+        self.lines: list[str] = []
+
+    def __enter__(self):
+        sys.stdout.flush()
+        self.file = tempfile.TemporaryFile()
+        self.saved = os.dup(1)
+        os.dup2(self.file.fileno(), 1)
+        self.lib.set_log_level("debug")
+        return self
+
+    def __exit__(self, *exc):
+        import ctypes
+        ctypes.CDLL(None).fflush(None)
+        self.lib.set_log_level("warn")
+        os.dup2(self.saved, 1)
+        os.close(self.saved)
+        self.file.seek(0)
+        text = self.file.read().decode(errors="replace")
+        self.file.close()
+        self.lines = [ln.split("] [debug] ", 1)[-1] for ln in text.splitlines() if ln.strip()]
+        return False
+
+    def check(self, case: str, where: str) -> None:
+        for ln in self.lines:
+            if " fmi2Warning " in ln:
+                print(f"[ssp] ecos: {ln}", file=sys.stderr)
+        bad = [ln for ln in self.lines if re.search(r" fmi2(Error|Fatal|Discard) ", ln)]
+        if bad:
+            raise RuntimeError(f"Ecos ({where}): an FMU refused a call (Ecos does not check FMI statuses), so the "
+                               f"run is invalid: " + " | ".join(bad[:3]))
+        applied = [int(m.group(1)) for ln in self.lines
+                   if (m := re.fullmatch(rf"Parameterset '{re.escape(case)}' applied to (\d+) instances", ln))]
+        if applied != [3]:
+            raise RuntimeError(f"Ecos ({where}) applied the parameter set '{case}' to {applied[0] if applied else 0} "
+                               f"of the 3 components: every component must bind a set of that name")
 
 
 def _run_ecos_sim(sim, EcosLib, case: str, duration: float, h: float):
@@ -308,11 +359,13 @@ def run_ecos(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008) -> di
             d, ssd = _extract_for(ssp, law, case)
             shutil.copyfile(ssd, Path(d) / "SystemStructure.ssd")
             source = d
-        sim = EcosSimulation(step_size=h, ssp_path=source)
-        try:
-            n, sig = _run_ecos_sim(sim, EcosLib, case, duration, h)
-        finally:
-            sim.free()
+        with _EcosLog(EcosLib) as log:
+            sim = EcosSimulation(step_size=h, ssp_path=source)
+            try:
+                n, sig = _run_ecos_sim(sim, EcosLib, case, duration, h)
+            finally:
+                sim.free()
+        log.check(case, f"{law}, case {case}")
         wall = time.perf_counter() - t0
     finally:
         if d is not None:
@@ -352,21 +405,23 @@ def run_ecos_wired(law: str, params: dict, duration=2.0, h=0.0008, case="case") 
                 raise SystemExit(f"parameter {role}.{k}: type {t} is not supported by this runner")
             values[f"{name}::{k}"] = v
     t0 = time.perf_counter()
-    ss = EcosSimulationStructure()
-    try:
-        for name, (_, fmu_name) in comp.items():
-            ss.add_model(name, str(fmu_path(fmu_name)))
-        for a, ao, b, bi in WIRING:
-            ss.make_real_connection(f"{a}::{ao}", f"{b}::{bi}")
-        if not ss.add_parameter_set(case, values):
-            raise RuntimeError(f"Ecos refused the parameter set: {EcosLib.get_last_error()}")
-        sim = EcosSimulation(step_size=h, structure=ss)
+    with _EcosLog(EcosLib) as log:
+        ss = EcosSimulationStructure()
         try:
-            n, sig = _run_ecos_sim(sim, EcosLib, case, duration, h)
+            for name, (_, fmu_name) in comp.items():
+                ss.add_model(name, str(fmu_path(fmu_name)))
+            for a, ao, b, bi in WIRING:
+                ss.make_real_connection(f"{a}::{ao}", f"{b}::{bi}")
+            if not ss.add_parameter_set(case, values):
+                raise RuntimeError(f"Ecos refused the parameter set: {EcosLib.get_last_error()}")
+            sim = EcosSimulation(step_size=h, structure=ss)
+            try:
+                n, sig = _run_ecos_sim(sim, EcosLib, case, duration, h)
+            finally:
+                sim.free()
         finally:
-            sim.free()
-    finally:
-        ss.free()
+            ss.free()
+    log.check(case, f"{law}, FMUs wired directly")
     wall = time.perf_counter() - t0
     return _report("ecos (wired)", law, case, n, wall, (np.arange(n) + 1) * h, sig)
 

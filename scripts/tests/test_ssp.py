@@ -89,3 +89,89 @@ def test_fmpy_runner_is_libcosim_bit_for_bit_with_libcosim_time_points(ssp_file,
         assert np.array_equal(a["signals"][k], b["signals"][k]), k
     d = max(float(np.max(np.abs(a["signals"][k] - c["signals"][k]))) for k in ("robot.q1", "robot.q2"))
     assert 0.0 < d <= 1e-12, d
+
+
+def test_parameter_sets_are_named_per_case(ssp_file):
+    """Every parameter set is named after its case (the file parameters/<case>.<component>.ssv has
+    name="<case>"), and each of the package's SSDs binds to its three components sets of one
+    name: a master that applies one named set at initialization (Ecos) then applies the whole
+    case, while libcosim applies each component's first binding whatever its name."""
+    from lxml import etree
+    ssv = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
+    with zipfile.ZipFile(ssp_file) as z:
+        names = {}
+        for n in z.namelist():
+            if n.startswith("parameters/") and n.endswith(".ssv"):
+                root = etree.fromstring(z.read(n))
+                assert root.tag == f"{ssv}ParameterSet"
+                names[n] = root.get("name")
+                assert names[n] == n[len("parameters/"):].split(".")[0], (n, names[n])
+        d = ssp_file.parent / "extracted"
+        z.extractall(d)
+    for law, fname in ssp.LAW_SSD.items():
+        comps, _ = ssp._read_ssd(d / fname)
+        assert set(comps) == {"controller", "motor", "robot"}
+        bound = {c: [names[b] for b in bindings] for c, (_, bindings) in comps.items()}
+        assert all(len(b) == 1 for b in bound.values()), bound
+        assert {b[0] for b in bound.values()} == {"readme"}, (law, bound)
+        assert comps["controller"][1] == [f"parameters/readme.controller_{law}.ssv"]
+
+
+def test_ssp_runs_in_ecos_for_another_case_as_our_jacobi_runner(ssp_file):
+    """scripts/ssp.py run --engine ecos with a case other than the one SystemStructure.ssd binds:
+    Ecos gets the package with SystemStructure.ssd bound to that case and applies the set of that
+    name. It runs the algorithm of our fmpy SSP runner (Jacobi, t_k accumulated or k h: the same
+    doubles at these 625 steps), so the two agree to 1e-12 rad (measured: bit for bit), and it
+    tracks the case's own reference (the radius 0.05 m of ch5_circle_case1_100g, not the README's
+    0.15 m)."""
+    a = ssp.run_ecos(ssp_file, "ABS", "ch5_circle_case1_100g", duration=0.5)
+    b = ssp.run_fmpy(ssp_file, "ABS", "ch5_circle_case1_100g", duration=0.5)
+    assert a["steps"] == b["steps"] == 625 and a["finite"]
+    assert a["source"].startswith("extracted package")
+    d = max(float(np.max(np.abs(a["signals"][k] - b["signals"][k]))) for k in ("robot.q1", "robot.q2"))
+    assert d <= 1e-12, d
+    for k in ("controller.q1d", "controller.q2d"):
+        assert np.array_equal(a["signals"][k], b["signals"][k]), k
+    r = ssp.run_ecos(ssp_file, "ABS", "readme", duration=0.5)
+    assert r["source"] == "package file"
+    assert not np.array_equal(r["signals"]["controller.q1d"], a["signals"]["controller.q1d"])
+
+
+def test_ssp_cli_runs_ecos_and_lists_the_valid_cases_for_an_unknown_one(ssp_file, capsys):
+    assert ssp.main(["run", "--ssp", str(ssp_file), "--engine", "ecos", "--duration", "0.1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("[ssp] ecos: ABS case readme, 125 steps") and "finite: True" in out
+    assert ssp.main(["run", "--ssp", str(ssp_file), "--case", "foo"]) == 2
+    err = capsys.readouterr().err
+    assert "case 'foo' is not in" in err
+    listed = err.split("the valid cases are ")[1].split(" (")[0].split(", ")
+    assert listed == ssp.package_cases(ssp_file)
+    assert {"readme", "ch5_square_100g", "ch4_circle_case1"} <= set(listed)
+
+
+def test_ecos_runner_refuses_a_case_that_does_not_reach_every_component(ssp_file, tmp_path):
+    """The package as it was before the sets were named per case: the controller's set named
+    readme.controller_ABS. Ecos then applies the set "readme" to the motor and the robot only
+    (the controller would run on its defaults); the runner reads Ecos's
+    count of the components it applied the set to and refuses the run."""
+    bad = tmp_path / "per_component.ssp"
+    with zipfile.ZipFile(ssp_file) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item)
+            if item.filename == "parameters/readme.controller_ABS.ssv":
+                data = data.replace(b'name="readme"', b'name="readme.controller_ABS"')
+            zout.writestr(item, data)
+    with pytest.raises(RuntimeError, match="applied the parameter set 'readme' to 2 of the 3 components"):
+        ssp.run_ecos(bad, "ABS", "readme", duration=0.01)
+
+
+def test_ecos_wired_runner_reports_an_fmu_error_that_ecos_ignores():
+    """Ecos does not check FMI statuses: a parameter the FMU refuses (L = -1 H, below its min)
+    would leave a plausible run on the FMU's default. The runner finds the FMU's message in Ecos's
+    log and raises it, naming the variable."""
+    from fivebar.loop import ClosedLoop
+    from fivebar.runner import case_params
+    p = case_params(ClosedLoop("ABS"), dict(ssp.ssp_cases()["readme"], controller="ABS"))
+    p["motor"]["L"] = -1.0
+    with pytest.raises(RuntimeError, match=r"FMUs wired directly.*fmi2Error.*variable L is below its min"):
+        ssp.run_ecos_wired("ABS", p, duration=0.01)
