@@ -18,7 +18,7 @@ in the case's three files), and each SSD binds to each component one set, the RE
 libcosim applies each component's first binding, Ecos the sets of the name it is given
 (init(parameter_set="readme")), so both apply the whole case. See docs/python.md for what runs
 where.
-""""""
+"""
 
 from __future__ import annotations
 
@@ -548,8 +548,9 @@ def main(argv=None) -> int:
     r.add_argument("--engine", choices=["libcosim", "fmpy", "ecos"], default="libcosim",
                    help="libcosim (libcosimpy), fmpy (our Jacobi master on fmpy's FMU2Slave) or ecos (ecospy)")
     r.add_argument("--law", choices=list(CONTROLLERS), default="ABS")
-    r.add_argument("--case", default="readme")
-    r.add_argument("--duration", type=float, default=None)
+    r.add_argument("--case", default="readme", help="a parameter set of the package (scripts/ssp.py list)")
+    r.add_argument("--duration", type=float, default=None,
+                   help="simulated seconds (default 10 for libcosim and ecos, 2 for fmpy)")
     sub.add_parser("list")
     a = ap.parse_args(argv)
     if a.cmd == "build":
