@@ -321,6 +321,26 @@ class _EcosLog:
                                f"of the 3 components: every component must bind a set of that name")
 
 
+class _EcosTmp:
+    """A private TMPDIR for an Ecos run, removed afterwards: Ecos (ecospy 0.7.2) unzips a .ssp
+    file into the temporary directory (std::filesystem::temp_directory_path, which reads TMPDIR)
+    and leaves it there after the simulation is freed (19 MB per run of this package)."""
+
+    def __enter__(self):
+        self.dir = tempfile.mkdtemp(prefix="fivebar-ecos-")
+        self.saved = os.environ.get("TMPDIR")
+        os.environ["TMPDIR"] = self.dir
+        return self
+
+    def __exit__(self, *exc):
+        if self.saved is None:
+            os.environ.pop("TMPDIR", None)
+        else:
+            os.environ["TMPDIR"] = self.saved
+        shutil.rmtree(self.dir, ignore_errors=True)
+        return False
+
+
 def _run_ecos_sim(sim, EcosLib, case: str, duration: float, h: float):
     """init(parameter_set=case) and the steps of an Ecos simulation; row k holds the values after
     step k, at t_(k+1)."""
@@ -359,7 +379,7 @@ def run_ecos(ssp: Path, law="ABS", case="readme", duration=10.0, h=0.0008) -> di
             d, ssd = _extract_for(ssp, law, case)
             shutil.copyfile(ssd, Path(d) / "SystemStructure.ssd")
             source = d
-        with _EcosLog(EcosLib) as log:
+        with _EcosTmp(), _EcosLog(EcosLib) as log:
             sim = EcosSimulation(step_size=h, ssp_path=source)
             try:
                 n, sig = _run_ecos_sim(sim, EcosLib, case, duration, h)
@@ -405,7 +425,7 @@ def run_ecos_wired(law: str, params: dict, duration=2.0, h=0.0008, case="case") 
                 raise SystemExit(f"parameter {role}.{k}: type {t} is not supported by this runner")
             values[f"{name}::{k}"] = v
     t0 = time.perf_counter()
-    with _EcosLog(EcosLib) as log:
+    with _EcosTmp(), _EcosLog(EcosLib) as log:
         ss = EcosSimulationStructure()
         try:
             for name, (_, fmu_name) in comp.items():

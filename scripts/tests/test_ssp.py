@@ -1,5 +1,7 @@
 """The SSP package builds, validates against the SSP 1.0 schema and runs in libcosim."""
 
+import glob
+import tempfile
 import zipfile
 
 import numpy as np
@@ -132,8 +134,12 @@ def test_ssp_runs_in_ecos_for_another_case_as_our_jacobi_runner(ssp_file):
     assert d <= 1e-12, d
     for k in ("controller.q1d", "controller.q2d"):
         assert np.array_equal(a["signals"][k], b["signals"][k]), k
+    # straight from the package file; Ecos's unzipped copy of it goes with the run (ecospy 0.7.2
+    # leaves it in the temporary directory, so the runner gives Ecos a TMPDIR of its own)
+    before = set(glob.glob(f"{tempfile.gettempdir()}/ecos_*"))
     r = ssp.run_ecos(ssp_file, "ABS", "readme", duration=0.5)
     assert r["source"] == "package file"
+    assert set(glob.glob(f"{tempfile.gettempdir()}/ecos_*")) <= before
     assert not np.array_equal(r["signals"]["controller.q1d"], a["signals"]["controller.q1d"])
 
 
