@@ -17,7 +17,7 @@ use crate::logger::{emit_raw, Callback, Logger};
 use crate::state_table::{Api, Call};
 use crate::types::*;
 use crate::ModelSpec;
-use model_description::{VarType, LOG_CATEGORIES};
+use model_description::VarType;
 
 const COMPONENT_MAGIC: u64 = 0x4642_4d55_3230_4332; // "FBMU20C2"
 
@@ -57,8 +57,9 @@ pub(crate) unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component
 }
 
 /// Runs `body` on the instance behind `c` if the state table allows `call` in its state,
-/// catching panics (logged as fmi2Error, the instance goes to the error state). A NULL or foreign
-/// component returns fmi2Error (nothing to log to).
+/// catching panics (logged as fmi2Error). A call that returns fmi2Error (a refusal of the state
+/// table, a bad argument, a failed computation, a caught panic) moves the instance to the error
+/// state (FMI 3.0: Terminated). A NULL or foreign component returns fmi2Error (nothing to log to).
 unsafe fn with<F>(c: Fmi2Component, call: Call, body: F) -> Status
 where
     F: FnOnce(&mut dyn Erased) -> Status,
@@ -88,24 +89,49 @@ where
     };
     let r = catch_unwind(AssertUnwindSafe(|| {
         let inst = comp.inner.as_mut();
-        if check {
-            if let Err(s) = inst.check_call(call) {
-                return s;
-            }
-        }
-        body(inst)
+        inst.logger().begin_call();
+        let status = match check.then(|| inst.check_call(call)) {
+            Some(Err(s)) => s,
+            _ => body(inst),
+        };
+        end_call(inst, function, status);
+        status
     }));
     match r {
         Ok(s) => s,
         Err(p) => {
             let msg = panic_text(p.as_ref());
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                comp.inner.poison();
                 comp.inner.logger().log(Status::Error, &format!("{function}: internal error (panic): {msg}"));
+                end_call(comp.inner.as_mut(), function, Status::Error);
             }));
             Status::Error
         }
     }
+}
+
+/// After a call of `function` that returns `status`: an error ends the instance (FMI 2.0 section
+/// 2.1.3, the error state; FMI 3.0 section 2.3.1, Terminated), and the reason of a non-OK status
+/// becomes the instance's last message.
+fn end_call(inst: &mut dyn Erased, function: &str, status: Status) {
+    if status >= Status::Error {
+        inst.poison();
+    }
+    inst.logger().end_call(function, status);
+}
+
+/// `fivebar_fmi2_last_message` / `fivebar_fmi3_last_message`: the reason of the last call on the
+/// instance behind `c` that did not return OK, and its status into `*status` (if not NULL).
+pub unsafe fn last_message(c: *mut c_void, status: *mut c_int) -> *const c_char {
+    let Some(comp) = component(c) else { return std::ptr::null() };
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let (st, msg) = comp.inner.logger().last_message();
+        if !status.is_null() {
+            *status = st as c_int;
+        }
+        msg
+    }));
+    r.unwrap_or(std::ptr::null())
 }
 
 pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
@@ -205,6 +231,9 @@ pub unsafe fn instantiate(
         let Some(instance_name) = instance_name else {
             return fail("instanceName is NULL");
         };
+        if let Err(msg) = check_instance_name(&instance_name) {
+            return fail(&msg);
+        }
         let me = match crate::me_ffi::fmi2_interface(fmu_type) {
             Ok(me) => me,
             Err(msg) => return fail(&msg),
@@ -235,6 +264,17 @@ pub unsafe fn instantiate(
             std::ptr::null_mut()
         }
     }
+}
+
+/// `instanceName` "must be non-empty (in other words, must have at least one character that is no
+/// white space)" (FMI 2.0 section 2.1.5; FMI 3.0 section 2.3.1 alike).
+pub(crate) fn check_instance_name(name: &str) -> Result<(), String> {
+    if name.trim().is_empty() {
+        return Err(format!(
+            "instanceName = \"{name}\" is empty or only white space; it must have at least one character that is not white space"
+        ));
+    }
+    Ok(())
 }
 
 /// The model of `models` whose GUID is `guid` (`what` names the argument in messages: fmuGUID,
@@ -295,19 +335,23 @@ pub(crate) unsafe fn set_debug_logging_in(
 ) -> Status {
     let f = Call::SetDebugLogging.name_in(api);
     with_api(api, c, Call::SetDebugLogging, true, |inst| {
-        if n > LOG_CATEGORIES.len() {
-            return inst.fail(
-                Status::Error,
-                f,
-                &format!("nCategories = {n} exceeds the number of log categories ({}); pass the length of the categories array", LOG_CATEGORIES.len()),
-            );
+        if let Err(s) = inst.check_len(f, "nCategories", n) {
+            return s;
         }
         let Some(cats) = slice(cats, n) else { return null_arg(inst, f, "categories") };
-        let mut names = Vec::with_capacity(n);
-        for &p in cats {
-            match cstr(p) {
-                Some(s) => names.push(s),
-                None => return inst.fail(Status::Error, f, "a category name is NULL"),
+        // Each category once (a category may be named repeatedly): no more than the six names
+        // are kept, whatever the count.
+        let mut names: Vec<String> = Vec::new();
+        for (k, &p) in cats.iter().enumerate() {
+            if p.is_null() {
+                return inst.fail(Status::Error, f, &format!("categories[{k}] is NULL"));
+            }
+            let name = CStr::from_ptr(p).to_string_lossy();
+            if let Err(e) = crate::logger::category_index(&name) {
+                return inst.fail(Status::Error, f, &e);
+            }
+            if !names.iter().any(|x| *x == name) {
+                names.push(name.into_owned());
             }
         }
         inst.set_debug_logging(on, &names)

@@ -29,7 +29,7 @@ use std::sync::OnceLock;
 use model_description::fmi3::{self as map, Fmi3Type};
 
 use crate::ffi::{
-    cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, model_text_of, null_arg, panic_text,
+    check_instance_name, cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, model_text_of, null_arg, panic_text,
     plain_calls, select_model, serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in,
     set_fmu_state_in, slice, unsupported_in, with_api, Component, ValuesArg,
 };
@@ -78,6 +78,9 @@ pub unsafe fn instantiate_co_simulation(
         let Some(instance_name) = instance_name else {
             return fail("instanceName is NULL");
         };
+        if let Err(msg) = check_instance_name(&instance_name) {
+            return fail(&msg);
+        }
         let Some(token) = cstr(token) else {
             return fail("instantiationToken is NULL");
         };
@@ -161,30 +164,60 @@ plain_calls! { API;
     reset: Reset;
 }
 
-/// A function the state table never allows (its row says why).
+/// A function of a capability these FMUs do not have: refused by the state table where the
+/// standard does not allow it, and with the missing capability where it does.
 pub unsafe fn refused(c: Fmi3Instance, call: Call) -> Status {
     refused_as(c, call, call.name_in(API))
+}
+
+/// Why these FMUs do not provide `call` (in the states where the standard allows it).
+fn missing_capability(call: Call) -> &'static str {
+    match call {
+        Call::EnterConfigurationMode | Call::ExitConfigurationMode => {
+            "the FMU has no structural parameters, and then fmi3EnterConfigurationMode must not be called"
+        }
+        Call::ClockIntervals | Call::ActivateModelPartition => "the FMU has no clocks",
+        Call::EvaluateDiscreteStates => "the FMU has no discrete states (providesEvaluateDiscreteStates=\"false\")",
+        Call::EnterStepMode => "the FMU has no event mode (hasEventMode=\"false\")",
+        _ => "not provided by this FMU",
+    }
 }
 
 /// [`refused`] for `function`, one of several functions sharing the row `call`: the refusal
 /// names `function`.
 pub unsafe fn refused_as(c: Fmi3Instance, call: Call, function: &str) -> Status {
     with_api(API, c, call, false, |inst| {
-        if call.allowed_in_api(API, inst.state()) {
-            return inst.fail(Status::Error, function, "not supported");
+        let (interface, state) = (inst.interface(), inst.state());
+        if call.allowed(API, interface, state) {
+            return inst.fail(Status::Error, function, &format!("not supported: {}", missing_capability(call)));
         }
-        let msg = call.refusal_in(API, inst.state());
+        let msg = call.refusal_for(API, interface, state);
         let msg = msg.replacen(call.name_in(API), function, 1);
         inst.logger().log(Status::Error, &msg);
         Status::Error
     })
 }
 
+/// A buffer of `n` elements for the translation of a call's arrays, or the error that the memory
+/// is not there (never an abort of the importer's process).
+pub(crate) fn buffer<T: Clone>(inst: &dyn Erased, function: &str, n: usize, fill: T) -> Result<Vec<T>, Status> {
+    let mut v = Vec::new();
+    if v.try_reserve_exact(n).is_err() {
+        return Err(inst.fail(
+            Status::Error,
+            function,
+            &format!("cannot allocate the {n} elements this call needs; split the call"),
+        ));
+    }
+    v.resize(n, fill);
+    Ok(v)
+}
+
 /// fmi3Get/SetXXX of a type no variable of these FMUs has. The count is checked first, as in
 /// every get and set: a slice of more elements than fit the address space is undefined behaviour.
 pub unsafe fn no_such_type(c: Fmi3Instance, call: Call, function: &str, ty: &str, vr: *const u32, n: usize) -> Status {
     with(c, call, |inst| {
-        if let Err(s) = inst.check_len(function, ("nValueReferences", None), n, inst.spec().info.variables.len() + 1) {
+        if let Err(s) = inst.check_len(function, "nValueReferences", n) {
             return s;
         }
         let Some(vr) = slice(vr, n) else { return null_arg(inst, function, "valueReferences") };
@@ -218,7 +251,8 @@ fn translate<'a>(
         return Some(Cow::Borrowed(vr));
     }
     let info = &inst.spec().info;
-    let mut out = Vec::with_capacity(vr.len());
+    let mut out = buffer(inst, function, vr.len(), 0u32).ok()?;
+    out.clear();
     for &r in vr {
         match map::variable(info, r) {
             Some(v) if map::type_of(v) == want => out.push(v.vr),
@@ -282,9 +316,18 @@ pub trait Value3: Copy {
 }
 
 /// Reads the layer's i32 values into `out` through `conv` (the types the layer stores as i32).
-fn read_i32<T>(out: &mut [T], read: impl FnOnce(&mut [i32]) -> Status, conv: fn(i32) -> T) -> Status {
-    let mut vals = vec![0i32; out.len()];
-    let st = read(&mut vals);
+fn read_i32<T>(
+    inst: &mut dyn Erased,
+    call: Call,
+    out: &mut [T],
+    read: impl FnOnce(&mut dyn Erased, &mut [i32]) -> Status,
+    conv: fn(i32) -> T,
+) -> Status {
+    let mut vals = match buffer(inst, call.name_in(API), out.len(), 0i32) {
+        Ok(v) => v,
+        Err(s) => return s,
+    };
+    let st = read(inst, &mut vals);
     if st <= Status::Warning {
         for (o, x) in out.iter_mut().zip(vals) {
             *o = conv(x);
@@ -324,10 +367,10 @@ value_types! {
     i32: Int32, GetInteger/SetInteger, None, i32 => i32,
         |i, c, vr, o| i.get_integer_as(c, vr, o), |v| i.set_integer_as(c, vr, v), |x| Ok(x);
     i64: Enumeration, GetInt64/SetInt64, None, i64 => i32,
-        |i, c, vr, o| read_i32(o, |b| i.get_integer_as(c, vr, b), i64::from), |v| i.set_integer_as(c, vr, v),
+        |i, c, vr, o| read_i32(i, c, o, |i, b| i.get_integer_as(c, vr, b), i64::from), |v| i.set_integer_as(c, vr, v),
         |x| i32::try_from(x).map_err(|_| format!("= {x} is not one of its items"));
     bool: Boolean, GetBoolean/SetBoolean, None, u8 => i32,
-        |i, _, vr, o| read_i32(o, |b| i.get_boolean(vr, b), |x| x != 0), |v| i.set_boolean(vr, v), |x| Ok((x != 0) as i32);
+        |i, _, vr, o| read_i32(i, Call::GetBoolean, o, |i, b| i.get_boolean(vr, b), |x| x != 0), |v| i.set_boolean(vr, v), |x| Ok((x != 0) as i32);
     Fmi3String: String, GetString/SetString, None, Fmi3String => String,
         |i, _, vr, o| i.get_string(vr, o), |v| i.set_string(vr, v), |x| cstr(x).ok_or_else(|| "is NULL".to_string());
 }
@@ -347,9 +390,7 @@ unsafe fn access<'v, T: Value3, A: ValuesArg + 'v>(
 ) -> Status {
     let f = call.name_in(API);
     with_api(API, c, call, A::GET, |inst| {
-        // `time` is a variable too
-        let max = inst.spec().info.variables.len() + 1;
-        let counts = inst.check_len(f, ("nValueReferences", None), nvr, max);
+        let counts = inst.check_len(f, "nValueReferences", nvr);
         if let Err(s) = counts.and_then(|()| check_scalar(inst, f, nvr, nv)) {
             return s;
         }
@@ -389,7 +430,10 @@ pub unsafe fn get<T: Value3>(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *mu
 /// fmi3SetXXX of every type with variables.
 pub unsafe fn set<T: Value3>(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *const T::In, nv: usize) -> Status {
     access::<T, _>(c, T::SET, vr, nvr, v, nv, |inst, f, vr, refs, v| {
-        let mut vals = Vec::with_capacity(v.len());
+        let mut vals = Vec::new();
+        if vals.try_reserve_exact(v.len()).is_err() {
+            return inst.fail(Status::Error, f, &format!("cannot allocate the {} values of this call; split the call", v.len()));
+        }
         for (k, &x) in v.iter().enumerate() {
             match T::to_layer(x) {
                 Ok(y) => vals.push(y),

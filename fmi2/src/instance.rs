@@ -8,7 +8,8 @@ use model_description::{Causality, Initial, VarType, Variability, Variable};
 use serde::{Deserialize, Serialize};
 
 use crate::logger::Logger;
-pub use crate::state_table::{Api, Call, FmuState};
+use crate::state_table::reachable;
+pub use crate::state_table::{Api, Call, FmuState, Interface};
 use crate::{Experiment, Model, ModelError, ModelSpec, Status, Values};
 
 /// A model a library serves: its table and a constructor of type-erased instances.
@@ -36,7 +37,10 @@ pub trait Erased: Send {
     fn logger(&self) -> &Logger;
     fn spec(&self) -> &'static ModelSpec;
     fn state(&self) -> FmuState;
-    /// Puts the instance into the error state after a panic was caught.
+    /// The interface the instance was created for (its column of the state table).
+    fn interface(&self) -> Interface;
+    /// Puts the instance into the state a call that returned fmi2Error / fmi3Error (or a caught
+    /// panic) leaves it in: FMI 2.0's error state, FMI 3.0's Terminated ([`FmuState::after_error`]).
     fn poison(&mut self);
     fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status;
     fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status;
@@ -87,43 +91,47 @@ pub trait Erased: Send {
         status
     }
     /// Consults the state table: `Err(fmi2Error)`, logged with the state and what to do, when
-    /// `call` is not allowed in the current state. A refused call changes nothing.
+    /// `call` is not allowed in the current state (the caller then moves the instance to the
+    /// error state, [`Erased::poison`]).
     fn check_call(&self, call: Call) -> Result<(), Status> {
-        if call.allowed_in_api(self.api(), self.state()) {
+        let (api, interface, state) = (self.api(), self.interface(), self.state());
+        if call.allowed(api, interface, state) {
             Ok(())
         } else {
-            self.logger().log(Status::Error, &call.refusal_in(self.api(), self.state()));
+            self.logger().log(Status::Error, &call.refusal_for(api, interface, state));
             Err(Status::Error)
         }
     }
-    /// Refuses a count `n` larger than the number of items of kind `ty` the model has (before
-    /// anything is allocated or read from the caller's arrays).
+    /// Refuses a count `n` of value references (of variables of type `ty`) larger than
+    /// [`MAX_COUNT`], before anything is allocated or read from the caller's arrays. A value
+    /// reference may be repeated (neither standard forbids it), so the count is not bounded by
+    /// the number of variables; the bound guards the work and the memory of one call.
     fn check_count(&self, function: &str, ty: VarType, n: usize) -> Result<(), Status> {
-        let max = self.spec().count(ty);
-        if n <= max {
-            return Ok(());
-        }
-        self.check_len(function, ("nvr", Some(type_name(self.api(), ty))), n, max)
+        let _ = ty;
+        self.check_len(function, "nvr", n)
     }
-    /// Refuses a length `n` (the argument `arg`) larger than `max`, the number of the model's
-    /// variables of `kind` (`None`: of all kinds).
-    fn check_len(&self, function: &str, (arg, kind): (&str, Option<&str>), n: usize, max: usize) -> Result<(), Status> {
-        if n <= max {
+    /// Refuses a length `n` (the argument `arg`) larger than [`MAX_COUNT`].
+    fn check_len(&self, function: &str, arg: &str, n: usize) -> Result<(), Status> {
+        if n <= MAX_COUNT {
             return Ok(());
         }
-        let kind = kind.map_or(String::new(), |k| format!("{k} "));
-        let model = self.spec().info.model_identifier;
         let msg = format!(
-            "{arg} = {n} exceeds the number of {kind}variables of {model} ({max}); pass the length of the value-reference array"
+            "{arg} = {n} exceeds {MAX_COUNT}, the most elements one call of this FMU takes (a bound on the work and memory of a call; value references may repeat); pass the length of the array, or split the call"
         );
         Err(self.fail(Status::Error, function, &msg))
     }
 }
 
+/// The most elements (value references, values, log categories, the products of directional
+/// derivatives) one call takes: 2^24. Bounds the work and the memory of a call; the arrays are
+/// not read before the count is checked.
+pub const MAX_COUNT: usize = 1 << 24;
+
 const STATE_MAGIC: u64 = 0x4642_5354_4154_4532; // "FBSTATE2"
 const SER_MAGIC: &[u8; 8] = b"FIVEBAR2";
-/// Version 2: the body carries its length and an FNV-1a 64 checksum.
-const SER_VERSION: u32 = 2;
+/// Version 2: the body carries its length and an FNV-1a 64 checksum. Version 3: the run carries
+/// the time bounds of Model Exchange ([`Run::event_time`], [`Run::completed`]).
+const SER_VERSION: u32 = 3;
 /// Longest GUID accepted in a serialized state header (ours are 35 characters).
 const MAX_GUID_LEN: usize = 256;
 
@@ -148,6 +156,12 @@ pub(crate) struct Run {
     last_status: Status,
     last_successful_time: f64,
     pub(crate) terminate_requested: bool,
+    /// Model Exchange: the time of the last fmi2EnterEventMode / fmi3EnterEventMode (and of the
+    /// event mode after initialization); fmi2SetTime / fmi3SetTime may not go before it.
+    pub(crate) event_time: f64,
+    /// Model Exchange: the times of the last two CompletedIntegratorStep calls (the last first);
+    /// the time may not go back before the second last (FMI 2.0 section 3.2.2, FMI 3.0 section 3.2.1).
+    pub(crate) completed: [Option<f64>; 2],
 }
 
 impl Run {
@@ -166,6 +180,8 @@ impl Run {
             last_status: Status::Ok,
             last_successful_time: 0.0,
             terminate_requested: false,
+            event_time: 0.0,
+            completed: [None, None],
         }
     }
 
@@ -341,12 +357,27 @@ impl<M: Model> Instance<M> {
         call.name_in(self.log.api())
     }
 
+    /// The interface of this instance.
+    pub(crate) fn iface(&self) -> Interface {
+        if self.me {
+            Interface::ModelExchange
+        } else {
+            Interface::CoSimulation
+        }
+    }
+
+    /// A failed computation: logged, and the state it leaves. fmi2Discard of an FMI 2.0
+    /// co-simulation step is stepFailed (section 4.2.4); any other discard leaves the state as it
+    /// was (FMI 3.0 section 2.2.3: "the FMU is in the same state as before the call"; FMI 2.0
+    /// Model Exchange: the importer retries with other arguments). An error: [`FmuState::after_error`]
+    /// (the C wrapper does that for every call returning fmi2Error / fmi3Error).
     pub(crate) fn model_failed(&mut self, function: &str, e: ModelError) -> Status {
         let status = if e.status <= Status::Warning { Status::Error } else { e.status };
-        self.run.state = match status {
-            Status::Discard => FmuState::StepFailed,
-            _ => FmuState::Error,
-        };
+        match status {
+            Status::Discard if self.api() == Api::Fmi2 && !self.me => self.run.state = FmuState::StepFailed,
+            Status::Discard => {}
+            _ => self.run.state = FmuState::after_error(self.api()),
+        }
         self.log.log(status, &format!("{function}: {}", e.message));
         status
     }
@@ -434,9 +465,19 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// The FMI 2.0 rules on which variables fmi2SetXXX may change in which state (section 4.2.4);
-    /// the state table has already allowed the call itself.
+    /// The index in the state vector of the continuous-time state `v` (Model Exchange), if it is one.
+    pub(crate) fn state_index(&self, v: &Variable) -> Option<usize> {
+        let me = self.spec.info.model_exchange.as_ref()?;
+        (v.ty == VarType::Real).then(|| me.states.iter().position(|s| *s == v.name)).flatten()
+    }
+
+    /// The rules on which variables fmi2SetXXX / fmi3SetXXX may change in which state (FMI 2.0
+    /// sections 3.2.3 and 4.2.4 with their footnotes, FMI 3.0 sections 2.3, 3.2 and 4.2); the
+    /// state table has already allowed the call itself. Continuous-time states of a Model
+    /// Exchange instance: in continuous-time mode in both versions (FMI 2.0 footnote 5), in event
+    /// mode in FMI 3.0 ("continuous-time states with reinit = false": these FMUs declare no reinit).
     fn check_settable(&self, function: &str, v: &Variable) -> Result<(), Status> {
+        let state_var = self.me && self.state_index(v).is_some();
         let ok = match self.run.state {
             FmuState::Instantiated => {
                 v.variability != Variability::Constant
@@ -449,8 +490,11 @@ impl<M: Model> Instance<M> {
             FmuState::StepComplete | FmuState::EventMode => {
                 v.causality == Causality::Input
                     || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
+                    || (self.run.state == FmuState::EventMode && self.api() == Api::Fmi3 && state_var)
             }
-            FmuState::ContinuousTimeMode => v.causality == Causality::Input && v.variability == Variability::Continuous,
+            FmuState::ContinuousTimeMode => {
+                (v.causality == Causality::Input && v.variability == Variability::Continuous) || state_var
+            }
             _ => false,
         };
         if ok {
@@ -461,7 +505,7 @@ impl<M: Model> Instance<M> {
                 "only inputs, parameters and variables with initial=\"exact\" may be set before initialization ends"
             }
             FmuState::ContinuousTimeMode => {
-                "in continuous-time mode only continuous inputs may be set; tunable parameters in event mode"
+                "in continuous-time mode only continuous inputs and continuous-time states may be set; tunable parameters in event mode"
             }
             FmuState::StepComplete | FmuState::EventMode => {
                 match self.api() {
@@ -475,6 +519,28 @@ impl<M: Model> Instance<M> {
             Status::Error,
             function,
             &format!("cannot set {} in state {}: {why}", describe(self.api(), v), self.run.state.name_in(self.api())),
+        ))
+    }
+
+    /// An enumeration's value must be one of its items (FMI 3.0 section 2.4.4, min/max of an
+    /// Enumeration: of the items, those within [min, max] "are allowed"). FMI 2.0 keeps the
+    /// variable an Integer with min/max; the model accepts the same codes only, so the value is
+    /// refused when it is set, with the items, rather than at initialization.
+    fn check_item(&self, function: &str, v: &Variable, x: i32) -> Result<(), Status> {
+        let Some(e) = v.enumeration.as_ref() else { return Ok(()) };
+        if e.items.iter().any(|it| it.value == x) {
+            return Ok(());
+        }
+        let items: Vec<String> = e.items.iter().map(|it| format!("{} = {}", it.value, it.name)).collect();
+        Err(self.fail(
+            Status::Error,
+            function,
+            &format!(
+                "value {x} of variable {} is not an item of its enumeration {} ({}); set one of these values",
+                v.name,
+                e.type_name,
+                items.join(", ")
+            ),
         ))
     }
 
@@ -497,7 +563,7 @@ impl<M: Model> Instance<M> {
     ) -> Result<(), Status> {
         let function = self.name(call);
         self.check_count(function, ty, vr.len())?;
-        if !call.allowed_in_api(self.api(), self.run.state) {
+        if !call.allowed(self.api(), self.iface(), self.run.state) {
             // Name the first variable, so the message says what could not be set.
             if let Some(&r) = vr.first() {
                 self.check_settable(function, self.lookup(function, ty, r)?)?;
@@ -519,8 +585,9 @@ impl<M: Model> Instance<M> {
         self.check_count(function, ty, vr.len())?;
         for &r in vr {
             let v = self.lookup(function, ty, r)?;
-            // Before initialization only start values exist (FMI 3.0 allows reading them).
-            if self.run.state == FmuState::Instantiated && v.start.is_none() {
+            // Without a model only start values exist (FMI 3.0 reads them in instantiated; after
+            // an error before initialization ended the others have no value).
+            if self.model.is_none() && v.start.is_none() && self.run.state != FmuState::InitializationMode {
                 return Err(self.fail(
                     Status::Error,
                     function,
@@ -588,21 +655,20 @@ impl<M: Model> Instance<M> {
                 spec.count(VarType::String)
             ));
         }
-        if (self.me && r.state.is_co_simulation()) || (!self.me && r.state.is_model_exchange()) {
+        if reachable(self.api(), self.iface()) & (1 << r.state as u8) == 0 {
             return Err(format!(
-                "the state is in phase {}, which a {} instance cannot be in; restore it into an instance of the interface it was saved from",
+                "the state is in phase {}, which an FMI {} {} instance cannot be in; restore it into an instance of the interface (and, for the error and stepFailed phases, of the FMI version) it was saved from",
                 r.state.name_in(self.api()),
-                if self.me { "Model Exchange" } else { "co-simulation" }
+                if self.api() == Api::Fmi2 { "2.0" } else { "3.0" },
+                self.iface().name()
             ));
         }
-        let with_model = matches!(
-            r.state,
-            FmuState::StepComplete
-                | FmuState::StepFailed
-                | FmuState::Terminated
-                | FmuState::EventMode
-                | FmuState::ContinuousTimeMode
-        );
+        // FMI 3.0 also terminates an instance without a model (an error before initialization).
+        let with_model = match r.state {
+            FmuState::StepComplete | FmuState::StepFailed | FmuState::EventMode | FmuState::ContinuousTimeMode => true,
+            FmuState::Terminated => self.api() == Api::Fmi2,
+            _ => false,
+        };
         if with_model && s.model.is_none() {
             return Err(format!("the state is in phase {} but holds no model", r.state.name_in(self.api())));
         }
@@ -617,7 +683,9 @@ impl<M: Model> Instance<M> {
             ));
         }
         let times = [("time", r.time), ("startTime", r.start_time), ("last step size", r.last_h)];
-        for (name, x) in times.into_iter().chain([("last successful time", r.last_successful_time)]) {
+        let more = [("last successful time", r.last_successful_time), ("event time", r.event_time)];
+        let completed = r.completed.iter().flatten().map(|&t| ("time of a completed integrator step", t));
+        for (name, x) in times.into_iter().chain(more).chain(completed) {
             if !x.is_finite() {
                 return Err(format!("the state's {name} = {x} is not finite"));
             }
@@ -693,6 +761,34 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
+    /// An FMI 3.0 step the model discarded: the model is put back to `before` (its snapshot at
+    /// the start of the step), the values and the time were not changed, the instance stays in
+    /// stepMode and reports terminateSimulation (the reduced ODE cannot pass the singular set
+    /// the step reached: the only discard of these FMUs). A model that cannot be put back is an
+    /// error.
+    fn discarded(&mut self, f: &str, e: ModelError, before: Option<M::Snapshot>, t: f64) -> Status {
+        let restored = match (before, self.model.as_mut()) {
+            (Some(snap), Some(m)) => m.restore(&snap).map_err(|r| r.message),
+            _ => Err("the model keeps no snapshot of the step's start".to_string()),
+        };
+        if let Err(why) = restored {
+            return self.model_failed(
+                f,
+                ModelError::error(format!("{}; the step could not be undone ({why})", e.message)),
+            );
+        }
+        self.run.terminate_requested = true;
+        self.run.last_status = Status::Discard;
+        self.log.log(
+            Status::Discard,
+            &format!(
+                "{f}: {}; the step is discarded and the FMU is as before the call (stepMode at t = {t}), terminateSimulation = true",
+                e.message
+            ),
+        );
+        Status::Discard
+    }
+
     fn decode(&self, b: &[u8]) -> Result<Saved<M::Snapshot>, String> {
         decode(&self.spec.guid, self.spec.info.model_identifier, b)
     }
@@ -708,8 +804,11 @@ impl<M: Model> Erased for Instance<M> {
     fn state(&self) -> FmuState {
         self.run.state
     }
+    fn interface(&self) -> Interface {
+        self.iface()
+    }
     fn poison(&mut self) {
-        self.run.state = FmuState::Error;
+        self.run.state = FmuState::after_error(self.api());
     }
 
     fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
@@ -772,6 +871,8 @@ impl<M: Model> Erased for Instance<M> {
         r.time = r.start_time;
         r.last_successful_time = r.start_time;
         r.last_status = Status::Ok;
+        r.event_time = r.start_time;
+        r.completed = [None, None];
         self.log.debug("logEvents", &format!("{f}: initialized at t = {}", self.run.time));
         status
     }
@@ -865,6 +966,11 @@ impl<M: Model> Erased for Instance<M> {
                     ),
                 ));
             }
+            // A continuous-time state set after initialization is checked as fmi2SetContinuousStates
+            // checks it (finite); its start value has the declared range.
+            if s.model.is_some() && s.state_index(var).is_some() {
+                return Ok(());
+            }
             s.check_range(f, var, x)
         });
         if let Err(s) = r {
@@ -873,13 +979,27 @@ impl<M: Model> Erased for Instance<M> {
         for (k, &r) in vr.iter().enumerate() {
             self.run.values.r[r as usize] = v[k];
         }
+        // Model Exchange after initialization: a state is set in the model's state vector (the
+        // importer's x), from which the outputs are computed.
+        if self.me && matches!(self.run.state, FmuState::EventMode | FmuState::ContinuousTimeMode) {
+            for (k, &r) in vr.iter().enumerate() {
+                let j = self.spec.variable(VarType::Real, r).and_then(|var| self.state_index(var));
+                if let (Some(j), Some(cm)) = (j, self.model.as_mut().and_then(|m| m.continuous())) {
+                    cm.states()[j] = v[k];
+                }
+            }
+        }
         self.run.dirty = true;
         Status::Ok
     }
 
     fn set_integer_as(&mut self, call: Call, vr: &[u32], v: &[i32]) -> Status {
         let f = self.name(call);
-        if let Err(s) = self.validate_set(call, VarType::Integer, vr, v, |s, var, x| s.check_range(f, var, x as f64)) {
+        let check = |s: &Self, var: &Variable, x: i32| {
+            s.check_range(f, var, x as f64)?;
+            s.check_item(f, var, x)
+        };
+        if let Err(s) = self.validate_set(call, VarType::Integer, vr, v, check) {
             return s;
         }
         for (k, &r) in vr.iter().enumerate() {
@@ -1070,6 +1190,12 @@ impl<M: Model> Erased for Instance<M> {
         if let Some(w) = &warning {
             self.log.log(Status::Warning, &format!("{f}: {w}"));
         }
+        // FMI 3.0: a discarded step leaves the FMU as before the call (section 2.2.3).
+        let fmi3 = self.log.api() == Api::Fmi3;
+        let before = (fmi3 && model.may_discard()).then(|| model.snapshot());
+        if fmi3 {
+            self.run.terminate_requested = false;
+        }
         let result = model.do_step(&mut self.run.values, t, h);
         let result = result.and_then(|()| self.check_finite(|| format!("the step from t = {t} to {}", t + h)));
         match result {
@@ -1085,6 +1211,7 @@ impl<M: Model> Erased for Instance<M> {
                 }
                 self.run.last_status
             }
+            Err(e) if fmi3 && e.status == Status::Discard => self.discarded(f, e, before, t),
             Err(e) => {
                 let st = self.model_failed(f, e);
                 self.run.last_status = st;

@@ -42,8 +42,8 @@ pub mod state_table;
 pub mod types;
 pub mod types3;
 
-pub use instance::{Instance, ModelEntry};
-pub use state_table::{Api, Call, FmuState};
+pub use instance::{Instance, ModelEntry, MAX_COUNT};
+pub use state_table::{Api, Call, FmuState, Interface};
 pub use types::Status;
 
 /// A model's variable table plus its GUID and the lookups the C layer needs at every call,
@@ -203,6 +203,14 @@ pub trait Model: Sized + Send + 'static {
     /// outputs at `t + h` into `values`. `h > 0` and finite, `t + h > t` (checked by the layer).
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError>;
 
+    /// Whether [`Model::do_step`] can fail with fmi2Discard. FMI 3.0 requires a discarded call
+    /// to leave the FMU "in the same state as before the call" (section 2.2.3), so for such a
+    /// model the layer keeps the snapshot from before each FMI 3.0 step and restores it on a
+    /// discard; `do_step` must leave `values` unchanged when it fails. The default: never.
+    fn may_discard(&self) -> bool {
+        false
+    }
+
     fn snapshot(&self) -> Self::Snapshot;
 
     /// Restores a snapshot taken from a model initialised with the same values.
@@ -309,6 +317,11 @@ macro_rules! export_fmi2 {
             /// Not FMI: text `what` (0 modelIdentifier, 1 GUID, 2 modelDescription.xml, 3 documentation
             /// HTML, 4 Markdown variable table) of model `index`, from the same table the FMI functions use; NULL if out of range.
             #[no_mangle] pub extern "C" fn fivebar_fmi2_model_text(index: c_int, what: c_int) -> *const c_char { $crate::ffi::model_text(&super::fmi2_models(), index, what) }
+            /// Not FMI: the reason of the last call on the instance that did not return fmi2OK
+            /// (logged or not, whatever the log categories; "" if none), its status into `*status`
+            /// when `status` is not NULL; NULL for a NULL or foreign instance. Valid until the
+            /// next call on the instance.
+            #[no_mangle] pub unsafe extern "C" fn fivebar_fmi2_last_message(c: Fmi2Component, status: *mut c_int) -> *const c_char { $crate::ffi::last_message(c, status) }
             #[allow(dead_code)]
             fn _unused(_: *mut c_void) {}
         }
@@ -373,8 +386,8 @@ macro_rules! export_fmi3 {
             }
             #[no_mangle] pub unsafe extern "C" fn fmi3GetBinary(c: I, vr: Vr, n: usize, _sizes: *mut usize, _v: *mut *const u8, _nv: usize) -> Status { f3::no_such_type(c, Call::GetOtherType, "fmi3GetBinary", "Binary", vr, n) }
             #[no_mangle] pub unsafe extern "C" fn fmi3SetBinary(c: I, vr: Vr, n: usize, _sizes: *const usize, _v: *const *const u8, _nv: usize) -> Status { f3::no_such_type(c, Call::SetOtherType, "fmi3SetBinary", "Binary", vr, n) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3GetClock(c: I, vr: Vr, n: usize, _v: *mut bool) -> Status { f3::no_such_type(c, Call::GetOtherType, "fmi3GetClock", "Clock", vr, n) }
-            #[no_mangle] pub unsafe extern "C" fn fmi3SetClock(c: I, vr: Vr, n: usize, _v: *const bool) -> Status { f3::no_such_type(c, Call::SetOtherType, "fmi3SetClock", "Clock", vr, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3GetClock(c: I, vr: Vr, n: usize, _v: *mut bool) -> Status { f3::no_such_type(c, Call::GetClock, "fmi3GetClock", "Clock", vr, n) }
+            #[no_mangle] pub unsafe extern "C" fn fmi3SetClock(c: I, vr: Vr, n: usize, _v: *const bool) -> Status { f3::no_such_type(c, Call::SetClock, "fmi3SetClock", "Clock", vr, n) }
             #[no_mangle] pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(c: I, _vr: Fmi3ValueReference, _n: *mut usize) -> Status { f3::unsupported(c, Call::GetVariableDependencies, "the dependencies are those of ModelStructure in modelDescription.xml (providesPerElementDependencies=\"false\")") }
             #[no_mangle] pub unsafe extern "C" fn fmi3GetVariableDependencies(c: I, _dep: Fmi3ValueReference, _ei: *mut usize, _ind: *mut Fmi3ValueReference, _eii: *mut usize, _kinds: *mut c_int, _n: usize) -> Status { f3::unsupported(c, Call::GetVariableDependencies, "the dependencies are those of ModelStructure in modelDescription.xml (providesPerElementDependencies=\"false\")") }
             #[no_mangle] pub unsafe extern "C" fn fmi3GetFMUState(c: I, s: *mut Fmi3FmuState) -> Status { f3::get_fmu_state(c, s) }
@@ -417,6 +430,11 @@ macro_rules! export_fmi3 {
             /// 2 FMI 3.0 modelDescription.xml, 3 documentation/index.html), from the same table the FMI functions use; NULL
             /// if out of range.
             #[no_mangle] pub extern "C" fn fivebar_fmi3_model_text(index: c_int, what: c_int) -> *const c_char { f3::model_text(&super::fmi3_models(), index, what) }
+            /// Not FMI: the reason of the last call on the instance that did not return fmi3OK
+            /// (logged or not, whatever the log categories; "" if none), its status into `*status`
+            /// when `status` is not NULL; NULL for a NULL or foreign instance. Valid until the
+            /// next call on the instance.
+            #[no_mangle] pub unsafe extern "C" fn fivebar_fmi3_last_message(c: I, status: *mut c_int) -> *const c_char { $crate::ffi::last_message(c, status) }
             #[allow(dead_code)]
             fn _unused(_: *mut c_void) {}
         }

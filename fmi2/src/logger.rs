@@ -1,13 +1,27 @@
 //! Logging through the importer's callback (FMI 2.0 fmi2CallbackLogger, FMI 3.0
-//! fmi3LogMessageCallback with the instanceEnvironment given to fmi3Instantiate*), honouring
-//! fmi2SetDebugLogging/fmi3SetDebugLogging.
+//! fmi3LogMessageCallback with the instanceEnvironment given to fmi3Instantiate*), honouring the
+//! log categories switched by instantiation's loggingOn and by fmi2SetDebugLogging /
+//! fmi3SetDebugLogging.
 //!
-//! Policy: messages with status Warning, Discard, Error or Fatal are always passed to the
-//! importer's logger (a failing call must say why, whatever the debug setting); their category is
-//! logStatusWarning/Discard/Error/Fatal. Debug messages (status fmi2OK) of the categories
-//! logEvents and logAll are passed only while debug logging is on for that category
-//! (fmi2Instantiate's loggingOn, fmi2SetDebugLogging).
+//! Policy (FMI 3.0 section 2.3.1, `loggingOn` and `logMessage`: "If loggingOn = fmi3False, then
+//! any logging is disabled and the logMessage callback function must not be called by the FMU",
+//! "logMessage must only be called for log categories that were enabled by calls to
+//! fmi3SetDebugLogging or via loggingOn = fmi3True"; FMI 2.0 section 2.1.5: "logger should only be
+//! called for log categories that were enabled by a call to fmi2SetDebugLogging or via loggingOn =
+//! fmi2True"): a message is passed to the importer only while its category is enabled, or
+//! `logAll` ("every message"). A message of status Warning, Discard, Error or Fatal has the
+//! category logStatusWarning/Discard/Error/Fatal, a debug message (status OK) logEvents or logAll.
+//! Instantiation's loggingOn switches all six categories, fmiXSetDebugLogging the named ones (all
+//! when nCategories = 0).
+//!
+//! Whatever the categories, the reason of every call that does not return OK is kept: the last
+//! message of the returned status logged (or suppressed) during the call becomes the instance's
+//! last message ([`Logger::last_message`], exported as the non-FMI functions
+//! `fivebar_fmi2_last_message` / `fivebar_fmi3_last_message`), so an importer that runs with
+//! logging off can still ask why a call failed. A call that returns a status without having given
+//! its reason gets a message saying so ([`Logger::end_call`]): the standards require one.
 
+use std::cell::RefCell;
 use std::ffi::{c_int, CString};
 
 use model_description::LOG_CATEGORIES;
@@ -32,12 +46,30 @@ impl Callback {
     }
 }
 
+/// Index of `logAll` in [`LOG_CATEGORIES`] (every message).
+const LOG_ALL: usize = 5;
+
+/// The slot of a non-OK status in the per-call record (Warning, Discard, Error, Fatal).
+fn slot(status: Status) -> Option<usize> {
+    match status {
+        Status::Warning => Some(0),
+        Status::Discard => Some(1),
+        Status::Error => Some(2),
+        Status::Fatal => Some(3),
+        Status::Ok | Status::Pending => None,
+    }
+}
+
 pub struct Logger {
     callback: Callback,
     env: Fmi2ComponentEnvironment,
     instance_name: CString,
-    /// Debug logging enabled per category (index in LOG_CATEGORIES).
+    /// Logging enabled per category (index in LOG_CATEGORIES).
     enabled: [bool; 6],
+    /// During a call: the last message of each non-OK status, logged or not.
+    call: RefCell<[Option<String>; 4]>,
+    /// The reason of the last call that did not return OK: its status and message.
+    last: RefCell<(Status, CString)>,
 }
 
 // The logger callback and its environment belong to the importer, which promises (FMI 2.0) to
@@ -55,7 +87,7 @@ impl Logger {
     }
 
     /// A logger calling `callback` with `env` (the FMI 2.0 componentEnvironment or the FMI 3.0
-    /// instanceEnvironment).
+    /// instanceEnvironment); `logging_on` enables all categories or none.
     pub fn with_callback(
         callback: Callback,
         env: *mut std::ffi::c_void,
@@ -67,6 +99,8 @@ impl Logger {
             env,
             instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
             enabled: [logging_on; 6],
+            call: RefCell::new(Default::default()),
+            last: RefCell::new((Status::Ok, CString::default())),
         }
     }
 
@@ -79,45 +113,51 @@ impl Logger {
         self.instance_name.to_str().unwrap_or("")
     }
 
-    /// Turns debug logging on or off for the given categories (all when empty). Unknown
-    /// categories are returned as an error naming them and the accepted ones.
+    /// Turns logging on or off for the given categories (all when empty). Unknown categories are
+    /// returned as an error naming them and the accepted ones, and nothing is changed. A
+    /// category may be named more than once.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<(), String> {
-        if categories.is_empty() {
-            self.enabled = [on; 6];
-            return Ok(());
-        }
-        let mut idx = Vec::with_capacity(categories.len());
+        let mut which = [categories.is_empty(); 6];
         for c in categories {
-            match LOG_CATEGORIES.iter().position(|(n, _)| n == c) {
-                Some(i) => idx.push(i),
-                None => {
-                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
-                    return Err(format!("unknown log category \"{c}\"; the categories are {}", known.join(", ")));
-                }
-            }
+            which[category_index(c)?] = true;
         }
-        for i in idx {
-            self.enabled[i] = on;
-        }
+        self.set_categories(on, which);
         Ok(())
     }
 
-    /// Whether a debug message of this category would be passed on (to skip formatting).
+    /// Turns logging on or off for the categories `which` marks (indices of LOG_CATEGORIES).
+    pub fn set_categories(&mut self, on: bool, which: [bool; 6]) {
+        for (e, w) in self.enabled.iter_mut().zip(which) {
+            if w {
+                *e = on;
+            }
+        }
+    }
+
+    /// Whether a message of this category would be passed on (to skip formatting debug output).
     pub fn debug_enabled(&self, category: &str) -> bool {
-        let all = self.enabled[5];
+        let all = self.enabled[LOG_ALL];
         match LOG_CATEGORIES.iter().position(|(n, _)| *n == category) {
             Some(i) => self.enabled[i] || all,
             None => all,
         }
     }
 
-    /// Logs `message` with `status`; non-OK statuses always reach the importer.
+    /// Whether the importer's callback is called for anything at all.
+    pub fn any_enabled(&self) -> bool {
+        self.enabled.iter().any(|&e| e)
+    }
+
+    /// Logs `message` with `status` in the category of the status, if that category is enabled;
+    /// a non-OK message is kept for [`Logger::end_call`] either way.
     pub fn log(&self, status: Status, message: &str) {
-        let category = status.category();
-        if matches!(status, Status::Ok | Status::Pending) && !self.debug_enabled(category) {
-            return;
+        if let Some(k) = slot(status) {
+            self.call.borrow_mut()[k] = Some(message.to_string());
         }
-        self.emit(status, category, message);
+        let category = status.category();
+        if self.debug_enabled(category) {
+            self.emit(status, category, message);
+        }
     }
 
     /// Logs a debug message (status fmi2OK) of category `category` if enabled.
@@ -127,14 +167,56 @@ impl Logger {
         }
     }
 
+    /// The start of a call on the instance: forgets the messages of the previous call.
+    pub fn begin_call(&self) {
+        *self.call.borrow_mut() = Default::default();
+    }
+
+    /// The end of a call of `function` that returns `status`: a non-OK status makes the last
+    /// message of that status the instance's last message. A call that logged none gets one that
+    /// says so (the standards require a reason for every non-OK status).
+    pub fn end_call(&self, function: &str, status: Status) {
+        let Some(k) = slot(status) else { return };
+        let recorded = self.call.borrow()[k].clone();
+        let message = match recorded {
+            Some(m) => m,
+            None => {
+                let m = format!(
+                    "{function} returned {} without logging its reason (a defect of this FMU; please report it)",
+                    status.name_in(self.api())
+                );
+                self.log(status, &m);
+                m
+            }
+        };
+        *self.last.borrow_mut() = (status, CString::new(message.replace('\0', " ")).unwrap_or_default());
+    }
+
+    /// The status and reason of the last call that did not return OK (fmi2OK and "" if none did).
+    /// The pointer stays valid until the next call on the instance.
+    pub fn last_message(&self) -> (Status, *const std::ffi::c_char) {
+        let last = self.last.borrow();
+        (last.0, last.1.as_ptr())
+    }
+
     fn emit(&self, status: Status, category: &str, message: &str) {
         emit_raw(self.callback, self.env, &self.instance_name, status, category, message);
     }
 }
 
-/// Calls an importer logger. FMI 2.0: the message is passed as the format string with '%'
-/// doubled, so a printf-style logger prints it verbatim and a logger that ignores the varargs sees
-/// plain text. FMI 3.0: the message is plain text, passed as it is.
+/// The index in [`LOG_CATEGORIES`] of category `c`, or the message naming it and the known ones.
+pub fn category_index(c: &str) -> Result<usize, String> {
+    LOG_CATEGORIES.iter().position(|(n, _)| *n == c).ok_or_else(|| {
+        let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+        format!("unknown log category \"{c}\"; the categories are {}", known.join(", "))
+    })
+}
+
+/// Calls an importer logger. Both versions: '#' is the escape character of variable references
+/// (FMI 2.0 section 2.1.5, FMI 3.0 section 2.3.1: "If the character # shall be included in the
+/// message, it has to be prefixed with #"), so every '#' is doubled. FMI 2.0: the message is
+/// passed as the format string with '%' doubled, so a printf-style logger prints it verbatim and a
+/// logger that ignores the varargs sees plain text. FMI 3.0: no format string.
 pub(crate) fn emit_raw(
     callback: Callback,
     env: Fmi2ComponentEnvironment,
@@ -144,13 +226,14 @@ pub(crate) fn emit_raw(
     message: &str,
 ) {
     let cat = CString::new(category).unwrap_or_default();
+    let message = message.replace('\0', " ").replace('#', "##");
     match callback {
         Callback::Fmi2(Some(f)) => {
-            let msg = CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
+            let msg = CString::new(message.replace('%', "%%")).unwrap_or_default();
             unsafe { f(env, instance_name.as_ptr(), status as c_int, cat.as_ptr(), msg.as_ptr()) }
         }
         Callback::Fmi3(Some(f)) => {
-            let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
+            let msg = CString::new(message).unwrap_or_default();
             unsafe { f(env, status as c_int, cat.as_ptr(), msg.as_ptr()) }
         }
         Callback::Fmi2(None) | Callback::Fmi3(None) => eprintln!(

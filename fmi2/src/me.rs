@@ -172,6 +172,13 @@ impl<C: Model, E: MeModel<Cs = C>> Model for CsOrMe<C, E> {
         }
     }
 
+    fn may_discard(&self) -> bool {
+        match self {
+            CsOrMe::Cs(c) => c.may_discard(),
+            CsOrMe::Me(_) => false,
+        }
+    }
+
     fn snapshot(&self) -> C::Snapshot {
         match self {
             CsOrMe::Cs(c) => c.snapshot(),
@@ -314,11 +321,11 @@ impl<M: Model> Instance<M> {
         self.fail(Status::Error, self.fname(call), &format!("{what}[{k}] = {x} is not a finite number"))
     }
 
-    /// Logs the reason the simulation must end (once) and remembers it.
+    /// Logs the reason the simulation must end and remembers it. Every call that returns the
+    /// request (with fmi2Warning / fmi3Warning) logs it: a status other than OK comes with its
+    /// reason (FMI 3.0 section 2.3.1, logMessage).
     fn request_termination(&mut self, call: Call, why: &str) {
-        if !self.run.terminate_requested {
-            self.log.log(Status::Warning, &format!("{}: terminateSimulation = true: {why}", self.fname(call)));
-        }
+        self.log.log(Status::Warning, &format!("{}: terminateSimulation = true: {why}", self.fname(call)));
         self.run.terminate_requested = true;
     }
 
@@ -361,6 +368,8 @@ impl<M: Model> ErasedMe for Instance<M> {
 
     fn enter_event_mode(&mut self) -> Status {
         self.run.state = FmuState::EventMode;
+        // The time cannot go back before an event (FMI 2.0 section 3.2.3, FMI 3.0 section 3.2.1).
+        self.run.event_time = self.run.time;
         self.log.debug("logEvents", &format!("{}: t = {}", self.fname(Call::EnterEventMode), self.run.time));
         Status::Ok
     }
@@ -370,11 +379,20 @@ impl<M: Model> ErasedMe for Instance<M> {
         match self.event(Call::UpdateDiscreteStates) {
             Ok(terminate) => {
                 info.terminate_simulation = terminate || self.run.terminate_requested;
-                if info.terminate_simulation {
-                    Status::Warning
-                } else {
-                    Status::Ok
+                if !info.terminate_simulation {
+                    return Status::Ok;
                 }
+                if !terminate {
+                    // Asked for earlier (the model's event update no longer says why): the reason
+                    // of this call's warning all the same.
+                    let msg = format!(
+                        "{}: terminateSimulation = true: the simulation was asked to terminate before (reason logged then); call {}",
+                        self.fname(Call::UpdateDiscreteStates),
+                        self.fname(Call::Terminate)
+                    );
+                    self.log.log(Status::Warning, &msg);
+                }
+                Status::Warning
             }
             Err(s) => s,
         }
@@ -398,6 +416,8 @@ impl<M: Model> ErasedMe for Instance<M> {
     }
 
     fn completed_integrator_step(&mut self) -> (Status, bool, bool) {
+        // The time may later go back to this step's start, not before it.
+        self.run.completed = [Some(self.run.time), self.run.completed[0]];
         match self.event(Call::CompletedIntegratorStep) {
             Ok(terminate) => (if terminate { Status::Warning } else { Status::Ok }, false, terminate),
             Err(s) => (s, false, false),
@@ -405,8 +425,25 @@ impl<M: Model> ErasedMe for Instance<M> {
     }
 
     fn set_time(&mut self, t: f64) -> Status {
+        let f = self.fname(Call::SetTime);
         if !t.is_finite() {
-            return self.fail(Status::Error, self.fname(Call::SetTime), &format!("time = {t} is not finite"));
+            return self.fail(Status::Error, f, &format!("time = {t} is not finite"));
+        }
+        // FMI 3.0 section 3.2.1 (fmi3SetTime): the time "must be larger or equal to startTime, the
+        // time at the second last call to fmi3CompletedIntegratorStep, the time at the last call
+        // to fmi3EnterEventMode"; FMI 2.0 section 3.2.2: "it is not allowed to go back in time over
+        // the previous fmi2CompletedIntegratorStep or the previous fmi2EnterEventMode call".
+        let r = &self.run;
+        let bounds = [
+            (r.start_time, "the start time"),
+            (r.event_time, "the time of the last event mode"),
+            (r.completed[1].unwrap_or(f64::NEG_INFINITY), "the time of the second last completed integrator step"),
+        ];
+        if let Some((floor, what)) = bounds.iter().filter(|(b, _)| t < *b).max_by(|a, b| a.0.total_cmp(&b.0)) {
+            let msg = format!(
+                "time = {t} is before {what} ({floor}): the time may go back over the last completed integrator step only, never before an event; restore an FMU state to go back further"
+            );
+            return self.fail(Status::Error, f, &msg);
         }
         self.run.time = t;
         self.run.dirty = true;

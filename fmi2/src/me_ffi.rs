@@ -12,8 +12,8 @@
 use std::ffi::{c_int, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use crate::ffi::{cstr, null_arg, panic_text, select_model, slice, slice_mut, with_api, Component};
-use crate::instance::ModelEntry;
+use crate::ffi::{check_instance_name, cstr, null_arg, panic_text, select_model, slice, slice_mut, with_api, Component};
+use crate::instance::{ModelEntry, MAX_COUNT};
 use crate::logger::{emit_raw, Callback, Logger};
 use crate::me::{ErasedMe, EventInfo};
 use crate::state_table::{Api, Call};
@@ -32,6 +32,13 @@ where
         let model = inst.spec().info.model_identifier;
         match inst.model_exchange() {
             Some(me) => body(me),
+            // FMI 3.0 lists fmi3EnterEventMode in Step Mode, for importers that instantiated with
+            // eventModeUsed = true, which these FMUs refuse.
+            None if call == Call::EnterEventMode && api == Api::Fmi3 => inst.fail(
+                Status::Error,
+                f,
+                "not supported: this co-simulation FMU has no event mode (hasEventMode=\"false\", so eventModeUsed is false, and then fmi3EnterEventMode must not be called)",
+            ),
             None => inst.fail(
                 Status::Error,
                 f,
@@ -235,13 +242,24 @@ pub unsafe fn directional_derivative(
         let Some(me) = inst.model_exchange() else {
             return inst.fail(Status::Error, f, &format!("not supported: {cs_reason}"));
         };
-        let nv = me.spec().info.variables.len();
-        if n_unknowns > nv || n_knowns > nv || n_seed != n_knowns || n_sensitivity != n_unknowns {
+        if n_seed != n_knowns || n_sensitivity != n_unknowns {
             return me.fail(
                 Status::Error,
                 f,
                 &format!(
-                    "nUnknown = {n_unknowns}, nKnown = {n_knowns}, nSeed = {n_seed}, nSensitivity = {n_sensitivity}: the seed must have one value per known and the sensitivity one per unknown, each at most the {nv} variables"
+                    "nUnknown = {n_unknowns}, nKnown = {n_knowns}, nSeed = {n_seed}, nSensitivity = {n_sensitivity}: the seed must have one value per known and the sensitivity one per unknown"
+                ),
+            );
+        }
+        // The work is nUnknown x nKnown products: bounded, not the counts (value references may
+        // repeat).
+        let work = n_unknowns.checked_mul(n_knowns.max(1));
+        if work.is_none_or(|w| w > MAX_COUNT) {
+            return me.fail(
+                Status::Error,
+                f,
+                &format!(
+                    "nUnknown x nKnown = {n_unknowns} x {n_knowns} exceeds {MAX_COUNT}, the most products one call computes; split the call"
                 ),
             );
         }
@@ -277,6 +295,9 @@ pub unsafe fn instantiate_model_exchange3(
         let (Some(instance_name), Some(token)) = (instance_name, cstr(token)) else {
             return fail("instanceName or instantiationToken is NULL");
         };
+        if let Err(msg) = check_instance_name(&instance_name) {
+            return fail(&msg);
+        }
         let entry = match select_me(models, &token, "instantiationToken", "fmi3InstantiateCoSimulation") {
             Ok(e) => e,
             Err(msg) => return fail(&msg),

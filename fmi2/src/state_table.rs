@@ -1,17 +1,39 @@
-//! The co-simulation state machine of FMI 2.0 and FMI 3.0, written once as a table of the calls
-//! allowed in each state (in the style of the Reference-FMUs' `MASK_fmi2*`/`MASK_fmi3*` masks).
-//! Every exported function consults [`Call::allowed_in`] before it does anything else.
+//! The state machines of FMI 2.0 and FMI 3.0, co-simulation and Model Exchange, written once as
+//! four tables of the calls allowed in each state (one column per version and interface, in the
+//! style of the Reference-FMUs' `MASK_fmi2*`/`MASK_fmi3*` masks). Every exported function consults
+//! [`Call::allowed`] before it does anything else.
 //!
-//! The states are those of the FMI 2.0 standard, section 4.2.4, and of the FMI 3.0 standard,
-//! section 4.2.1 (co-simulation without event mode), for the states this implementation can be
-//! in; the two standards differ only in names ([`Api`]): FMI 2.0's stepComplete is FMI 3.0's Step
-//! Mode, fmi2SetupExperiment's arguments are fmi3EnterInitializationMode's. Steps are synchronous,
-//! so stepInProgress and stepCanceled never occur, and `fmi2CancelStep` (allowed only in
-//! stepInProgress) is never allowed. The functions FMI 3.0 adds (configuration mode, clocks, the
-//! other integer and float types) have their rows here too. Model Exchange (FMI 2.0 section
-//! 3.2.3, FMI 3.0 section 3.2) adds its states, eventMode and continuousTimeMode, and its rows:
-//! a Model Exchange instance leaves initialization into eventMode and never reaches stepComplete,
-//! a co-simulation instance never reaches the Model Exchange states.
+//! The columns follow the standards' text:
+//! * FMI 2.0 co-simulation: the table of section 4.2.4 ("State Machine of Calling Sequence from
+//!   Master to Slave");
+//! * FMI 2.0 Model Exchange: the table of section 3.2.3 ("State Machine of Calling Sequence"),
+//!   with its footnotes: fmi2SetReal in continuous-time mode for continuous inputs and
+//!   continuous-time states (5), fmi2SetTime in event mode only for a pure discrete-time FMU (8;
+//!   these FMUs have continuous states), fmi2GetDerivatives and fmi2GetEventIndicators in
+//!   initialization mode (the FMI 2.0.1 clarification);
+//! * FMI 3.0 (both interfaces): the "Allowed Function Calls" lists of the states of section 2.3
+//!   (super states FMUStateSettable and Initialized, Instantiated, Initialization Mode, Event
+//!   Mode, Terminated), 3.2 (Continuous-Time Mode) and 4.2 (Step Mode). A function is allowed in a
+//!   state when the list of the state or of a super state containing it names it. Two places
+//!   where the lists are silent: fmi3Get{VariableType} in Instantiated is in that state's table of
+//!   equations ("Get variable start values ..."), not in its list, and is allowed;
+//!   fmi3GetNumberOfVariableDependencies / fmi3GetVariableDependencies are placed in no state and
+//!   answered in every state (with "not provided").
+//!
+//! The FMI 2.0 states are those of the standard's tables; steps are synchronous, so stepInProgress
+//! and stepCanceled never occur and `fmi2CancelStep` (allowed only in stepInProgress) is never
+//! allowed. An fmi2Error moves an instance to the error state (FMI 2.0 section 2.1.3: "the
+//! simulation cannot be continued with this FMU instance"). FMI 3.0 has no error state: "If any
+//! function called in super state FMUStateSettable returns fmi3Error, the FMU enters state
+//! Terminated" (section 2.3.1), and no stepDiscarded state: a discarded call leaves "the FMU in the
+//! same state as before the call" (section 2.2.3, fmi3Discard). [`FmuState::after_error`] is the
+//! state an error leads to, [`reachable`] the states each version and interface has.
+//!
+//! A call that one interface has and the other does not (fmi2DoStep, the status functions, the
+//! Model Exchange functions) is never allowed in an instance of the other interface. Where the
+//! standard allows a call that needs a capability these FMUs do not have (clocks, structural
+//! parameters, event mode in co-simulation, adjoint derivatives, ...), the table allows it and the
+//! function itself refuses with the reason ("not supported: ...").
 
 use serde::{Deserialize, Serialize};
 
@@ -23,7 +45,24 @@ pub enum Api {
     Fmi3,
 }
 
-/// The co-simulation states of an instance (FMI 2.0 names; [`FmuState::name_in`] for FMI 3.0).
+/// The interface an instance was created for: its own column of the table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+/// The states an instance of `api` and `interface` can be in (bits of [`FmuState`]).
+pub const fn reachable(api: Api, interface: Interface) -> u8 {
+    match (api, interface) {
+        (Api::Fmi2, Interface::CoSimulation) => I | IM | SC | SF | T | E,
+        (Api::Fmi2, Interface::ModelExchange) => I | IM | EM | CT | T | E,
+        (Api::Fmi3, Interface::CoSimulation) => I | IM | SC | T,
+        (Api::Fmi3, Interface::ModelExchange) => I | IM | EM | CT | T,
+    }
+}
+
+/// The states of an instance (FMI 2.0 names; [`FmuState::name_in`] for FMI 3.0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FmuState {
     Instantiated,
@@ -31,8 +70,9 @@ pub enum FmuState {
     StepComplete,
     StepFailed,
     Terminated,
-    /// After a computation failed with fmi2Error (or a panic was caught): only reading values (for
-    /// diagnosis), restoring an FMU state, fmi2Reset and fmi2FreeInstance are allowed.
+    /// FMI 2.0, after a call returned fmi2Error (or a panic was caught): only reading values (for
+    /// diagnosis), restoring an FMU state, fmi2Reset and fmi2FreeInstance are allowed. FMI 3.0
+    /// has no such state: an error ends in Terminated.
     Error,
     /// Model Exchange: event mode (after initialization and at every event).
     EventMode,
@@ -89,6 +129,15 @@ impl FmuState {
         1 << self as u8
     }
 
+    /// The state a call returning fmi2Error / fmi3Error leaves the instance in: FMI 2.0's error
+    /// state, FMI 3.0's Terminated (section 2.3.1).
+    pub fn after_error(api: Api) -> FmuState {
+        match api {
+            Api::Fmi2 => FmuState::Error,
+            Api::Fmi3 => FmuState::Terminated,
+        }
+    }
+
     /// What the importer can do in this state, in the function names of `api`.
     pub fn hint_in(self, api: Api) -> &'static str {
         match api {
@@ -100,9 +149,11 @@ impl FmuState {
                 FmuState::StepFailed => {
                     "the last step was discarded; restore a state with fmi3SetFMUState, or call fmi3Terminate or fmi3Reset"
                 }
-                FmuState::Terminated => "the instance is terminated; call fmi3Reset to simulate again",
+                FmuState::Terminated => {
+                    "the instance is terminated (by fmi3Terminate, or by a call that returned fmi3Error); call fmi3Reset to simulate again, or restore a state saved earlier with fmi3SetFMUState"
+                }
                 FmuState::Error => {
-                    "the instance is in the error state after a failed computation; call fmi3Reset, restore a state saved earlier with fmi3SetFMUState, or fmi3FreeInstance"
+                    "the instance is in the error state; call fmi3Reset, restore a state saved earlier with fmi3SetFMUState, or fmi3FreeInstance"
                 }
                 FmuState::EventMode => "in event mode call fmi3UpdateDiscreteStates, then fmi3EnterContinuousTimeMode",
                 FmuState::ContinuousTimeMode => {
@@ -123,7 +174,7 @@ impl FmuState {
             }
             FmuState::Terminated => "the instance is terminated; call fmi2Reset to simulate again",
             FmuState::Error => {
-                "the instance is in the error state after a failed computation; call fmi2Reset, restore a state saved earlier with fmi2SetFMUstate, or fmi2FreeInstance"
+                "the instance is in the error state after a call returned fmi2Error; call fmi2Reset, restore a state saved earlier with fmi2SetFMUstate, or fmi2FreeInstance"
             }
             FmuState::EventMode => "in event mode call fmi2NewDiscreteStates, then fmi2EnterContinuousTimeMode",
             FmuState::ContinuousTimeMode => {
@@ -141,20 +192,16 @@ const T: u8 = FmuState::Terminated.bit();
 const E: u8 = FmuState::Error.bit();
 const EM: u8 = FmuState::EventMode.bit();
 const CT: u8 = FmuState::ContinuousTimeMode.bit();
+/// Every state (FMI 3.0: the super state FMUStateSettable).
 const ANY: u8 = I | IM | SC | SF | T | E | EM | CT;
-/// Reading values: from initialization mode on; after a failure for diagnosis only.
-const GET: u8 = IM | SC | SF | T | E | EM | CT;
-/// Setting values (which variables: [`crate::Instance`]'s per-variable rules, FMI 2.0 sections
-/// 3.2.3 and 4.2.4).
-const SET: u8 = I | IM | SC | EM | CT;
-/// Reading the continuous states and event indicators (Model Exchange, section 3.2.3; not in the
-/// error state, where only values are read for diagnosis).
-const ME_GET: u8 = IM | EM | CT | T;
-/// The status functions: after a step (stepComplete, stepFailed, terminated).
-const STATUS: u8 = SC | SF | T;
+/// FMI 3.0, super state Initialized (section 2.3): Step Mode, Event Mode, Continuous-Time Mode.
+const INITIALIZED: u8 = SC | EM | CT;
 
+/// One row: `Call = "FMI 2.0 name", "FMI 3.0 name": [FMI 2.0 co-simulation, FMI 2.0 Model
+/// Exchange, FMI 3.0 co-simulation, FMI 3.0 Model Exchange]`, each the states of the standard's
+/// table or lists (bits outside [`reachable`] do not matter).
 macro_rules! calls {
-    ($($call:ident = $name:literal, $name3:literal : $mask:expr),* $(,)?) => {
+    ($($call:ident = $name:literal, $name3:literal : [$cs2:expr, $me2:expr, $cs3:expr, $me3:expr]),* $(,)?) => {
         /// A function of FMI 2.0 or FMI 3.0 that runs on an instance (one row per function, or
         /// per pair of functions that do the same in both versions).
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -172,157 +219,201 @@ macro_rules! calls {
                     Api::Fmi3 => match self { $(Call::$call => $name3),* },
                 }
             }
-            fn mask(self) -> u8 {
-                match self { $(Call::$call => $mask),* }
+            /// The row: the states of each column.
+            fn masks(self) -> [u8; 4] {
+                match self { $(Call::$call => [$cs2, $me2, $cs3, $me3]),* }
             }
         }
     };
 }
 
 calls! {
-    SetDebugLogging = "fmi2SetDebugLogging", "fmi3SetDebugLogging": ANY,
-    FreeInstance = "fmi2FreeInstance", "fmi3FreeInstance": ANY,
-    SetupExperiment = "fmi2SetupExperiment", "fmi3EnterInitializationMode": I,
-    EnterInitializationMode = "fmi2EnterInitializationMode", "fmi3EnterInitializationMode": I,
-    ExitInitializationMode = "fmi2ExitInitializationMode", "fmi3ExitInitializationMode": IM,
-    Terminate = "fmi2Terminate", "fmi3Terminate": SC | SF | EM | CT,
-    Reset = "fmi2Reset", "fmi3Reset": ANY,
-    GetReal = "fmi2GetReal", "fmi3GetFloat64": GET,
-    GetInteger = "fmi2GetInteger", "fmi3GetInt32": GET,
-    GetBoolean = "fmi2GetBoolean", "fmi3GetBoolean": GET,
-    GetString = "fmi2GetString", "fmi3GetString": GET,
-    SetReal = "fmi2SetReal", "fmi3SetFloat64": SET,
-    SetInteger = "fmi2SetInteger", "fmi3SetInt32": SET,
-    SetBoolean = "fmi2SetBoolean", "fmi3SetBoolean": SET,
-    SetString = "fmi2SetString", "fmi3SetString": SET,
-    GetFmuState = "fmi2GetFMUstate", "fmi3GetFMUState": ANY,
-    SetFmuState = "fmi2SetFMUstate", "fmi3SetFMUState": ANY,
-    FreeFmuState = "fmi2FreeFMUstate", "fmi3FreeFMUState": ANY,
-    SerializedFmuStateSize = "fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize": ANY,
-    SerializeFmuState = "fmi2SerializeFMUstate", "fmi3SerializeFMUState": ANY,
-    DeSerializeFmuState = "fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState": ANY,
-    GetDirectionalDerivative = "fmi2GetDirectionalDerivative", "fmi3GetDirectionalDerivative": GET,
-    SetRealInputDerivatives = "fmi2SetRealInputDerivatives", "": I | IM | SC,
-    GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives": SC | SF | T | E,
-    DoStep = "fmi2DoStep", "fmi3DoStep": SC,
-    CancelStep = "fmi2CancelStep", "": 0,
-    GetStatus = "fmi2GetStatus", "": STATUS,
-    GetRealStatus = "fmi2GetRealStatus", "": STATUS,
-    GetIntegerStatus = "fmi2GetIntegerStatus", "": STATUS,
-    GetBooleanStatus = "fmi2GetBooleanStatus", "": STATUS,
-    GetStringStatus = "fmi2GetStringStatus", "": STATUS,
+    // Every state: FMI 2.0 tables; FMI 3.0 super state FMUStateSettable.
+    SetDebugLogging = "fmi2SetDebugLogging", "fmi3SetDebugLogging": [ANY, ANY, ANY, ANY],
+    FreeInstance = "fmi2FreeInstance", "fmi3FreeInstance": [ANY, ANY, ANY, ANY],
+    Reset = "fmi2Reset", "fmi3Reset": [ANY, ANY, ANY, ANY],
+    GetFmuState = "fmi2GetFMUstate", "fmi3GetFMUState": [ANY, ANY, ANY, ANY],
+    SetFmuState = "fmi2SetFMUstate", "fmi3SetFMUState": [ANY, ANY, ANY, ANY],
+    FreeFmuState = "fmi2FreeFMUstate", "fmi3FreeFMUState": [ANY, ANY, ANY, ANY],
+    SerializedFmuStateSize = "fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize": [ANY, ANY, ANY, ANY],
+    SerializeFmuState = "fmi2SerializeFMUstate", "fmi3SerializeFMUState": [ANY, ANY, ANY, ANY],
+    DeSerializeFmuState = "fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState": [ANY, ANY, ANY, ANY],
+    // FMI 3.0 carries fmi2SetupExperiment's arguments in fmi3EnterInitializationMode.
+    SetupExperiment = "fmi2SetupExperiment", "fmi3EnterInitializationMode": [I, I, I, I],
+    EnterInitializationMode = "fmi2EnterInitializationMode", "fmi3EnterInitializationMode": [I, I, I, I],
+    ExitInitializationMode = "fmi2ExitInitializationMode", "fmi3ExitInitializationMode": [IM, IM, IM, IM],
+    // FMI 3.0: super state Initialized.
+    Terminate = "fmi2Terminate", "fmi3Terminate": [SC | SF, EM | CT, INITIALIZED, INITIALIZED],
+    // Which variables may be set or read in which state is [`crate::Instance`]'s per-variable
+    // rule (the footnotes of the FMI 2.0 tables, the FMI 3.0 lists' conditions).
+    GetReal = "fmi2GetReal", "fmi3GetFloat64": [IM | SC | SF | T | E, IM | EM | CT | T | E, I | IM | INITIALIZED | T, I | IM | INITIALIZED | T],
+    GetInteger = "fmi2GetInteger", "fmi3GetInt32": [IM | SC | SF | T | E, IM | EM | CT | T | E, I | IM | INITIALIZED | T, I | IM | INITIALIZED | T],
+    GetBoolean = "fmi2GetBoolean", "fmi3GetBoolean": [IM | SC | SF | T | E, IM | EM | CT | T | E, I | IM | INITIALIZED | T, I | IM | INITIALIZED | T],
+    GetString = "fmi2GetString", "fmi3GetString": [IM | SC | SF | T | E, IM | EM | CT | T | E, I | IM | INITIALIZED | T, I | IM | INITIALIZED | T],
+    // FMI 2.0 Model Exchange: fmi2SetReal also in continuous-time mode (footnote 5), the other
+    // types not; FMI 3.0: in continuous-time mode for continuous inputs and states, which only
+    // Float64 variables are (the per-variable rule).
+    SetReal = "fmi2SetReal", "fmi3SetFloat64": [I | IM | SC, I | IM | EM | CT, I | IM | INITIALIZED, I | IM | INITIALIZED],
+    SetInteger = "fmi2SetInteger", "fmi3SetInt32": [I | IM | SC, I | IM | EM, I | IM | INITIALIZED, I | IM | INITIALIZED],
+    SetBoolean = "fmi2SetBoolean", "fmi3SetBoolean": [I | IM | SC, I | IM | EM, I | IM | INITIALIZED, I | IM | INITIALIZED],
+    SetString = "fmi2SetString", "fmi3SetString": [I | IM | SC, I | IM | EM, I | IM | INITIALIZED, I | IM | INITIALIZED],
+    GetDirectionalDerivative = "fmi2GetDirectionalDerivative", "fmi3GetDirectionalDerivative": [IM | SC | SF | T | E, IM | EM | CT | T | E, IM | INITIALIZED | T, IM | INITIALIZED | T],
+    // Co-simulation only.
+    SetRealInputDerivatives = "fmi2SetRealInputDerivatives", "": [I | IM | SC, 0, 0, 0],
+    GetRealOutputDerivatives = "fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives": [SC | SF | T | E, 0, SC | T, 0],
+    DoStep = "fmi2DoStep", "fmi3DoStep": [SC, 0, SC, 0],
+    CancelStep = "fmi2CancelStep", "": [0, 0, 0, 0],
+    GetStatus = "fmi2GetStatus", "": [SC | SF | T, 0, 0, 0],
+    GetRealStatus = "fmi2GetRealStatus", "": [SC | SF | T, 0, 0, 0],
+    GetIntegerStatus = "fmi2GetIntegerStatus", "": [SC | SF | T, 0, 0, 0],
+    GetBooleanStatus = "fmi2GetBooleanStatus", "": [SC | SF | T, 0, 0, 0],
+    GetStringStatus = "fmi2GetStringStatus", "": [SC | SF | T, 0, 0, 0],
     // FMI 3.0 only. The enumerations are read and written as Int64.
-    GetInt64 = "", "fmi3GetInt64": GET,
-    SetInt64 = "", "fmi3SetInt64": SET,
+    GetInt64 = "", "fmi3GetInt64": [0, 0, I | IM | INITIALIZED | T, I | IM | INITIALIZED | T],
+    SetInt64 = "", "fmi3SetInt64": [0, 0, I | IM | INITIALIZED, I | IM | INITIALIZED],
     // The types no variable of these FMUs has: a call names its value references as unknown.
-    GetOtherType = "", "fmi3Get<Float32|Int8|UInt8|Int16|UInt16|UInt32|UInt64|Binary|Clock>": GET,
-    SetOtherType = "", "fmi3Set<Float32|Int8|UInt8|Int16|UInt16|UInt32|UInt64|Binary|Clock>": SET,
-    GetAdjointDerivative = "", "fmi3GetAdjointDerivative": GET,
-    GetVariableDependencies = "", "fmi3GetNumberOfVariableDependencies/fmi3GetVariableDependencies": GET,
-    // Model Exchange (FMI 2.0 section 3.2.3, FMI 3.0 section 3.2; the Reference-FMUs' masks except
-    // the error state): event mode and continuous-time mode exist only in a Model Exchange
-    // instance, so a co-simulation instance (hasEventMode="false") never reaches them.
-    EnterEventMode = "fmi2EnterEventMode", "fmi3EnterEventMode": EM | CT,
-    UpdateDiscreteStates = "fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates": EM,
-    EnterContinuousTimeMode = "fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode": EM,
-    CompletedIntegratorStep = "fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep": CT,
-    SetTime = "fmi2SetTime", "fmi3SetTime": EM | CT,
-    SetContinuousStates = "fmi2SetContinuousStates", "fmi3SetContinuousStates": CT,
-    GetDerivatives = "fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives": EM | CT | T,
-    GetEventIndicators = "fmi2GetEventIndicators", "fmi3GetEventIndicators": ME_GET,
-    GetContinuousStates = "fmi2GetContinuousStates", "fmi3GetContinuousStates": ME_GET,
-    GetNominals = "fmi2GetNominalsOfContinuousStates", "fmi3GetNominalsOfContinuousStates": I | EM | CT | T,
-    GetNumberOf = "", "fmi3GetNumberOfContinuousStates/fmi3GetNumberOfEventIndicators": I | IM | EM | CT | T | E,
-    // Step mode of an event-mode co-simulation, configuration mode (no structural parameters),
-    // clocks and discrete-state evaluation (none): never allowed.
-    EnterStepMode = "", "fmi3EnterStepMode": 0,
-    EvaluateDiscreteStates = "", "fmi3EvaluateDiscreteStates": 0,
-    EnterConfigurationMode = "", "fmi3EnterConfigurationMode": 0,
-    ExitConfigurationMode = "", "fmi3ExitConfigurationMode": 0,
-    ClockIntervals = "", "fmi3<Get|Set><Interval|Shift><Decimal|Fraction>": 0,
-    ActivateModelPartition = "", "fmi3ActivateModelPartition": 0,
+    GetOtherType = "", "fmi3Get<Float32|Int8|UInt8|Int16|UInt16|UInt32|UInt64|Binary>": [0, 0, I | IM | INITIALIZED | T, I | IM | INITIALIZED | T],
+    SetOtherType = "", "fmi3Set<Float32|Int8|UInt8|Int16|UInt16|UInt32|UInt64|Binary>": [0, 0, I | IM | INITIALIZED, I | IM | INITIALIZED],
+    // Clocks: fmi3GetClock and fmi3SetClock in Event Mode (the FMUs have no Clock variables).
+    GetClock = "", "fmi3GetClock": [0, 0, EM, EM],
+    SetClock = "", "fmi3SetClock": [0, 0, EM, EM],
+    GetAdjointDerivative = "", "fmi3GetAdjointDerivative": [0, 0, IM | INITIALIZED | T, IM | INITIALIZED | T],
+    GetVariableDependencies = "", "fmi3GetNumberOfVariableDependencies/fmi3GetVariableDependencies": [0, 0, ANY, ANY],
+    // Model Exchange (FMI 2.0 section 3.2.3, FMI 3.0 sections 2.3 and 3.2). FMI 2.0 enters event
+    // mode from event mode too, FMI 3.0 from Continuous-Time Mode only (and in co-simulation from
+    // Step Mode, when eventModeUsed, which these FMUs never allow).
+    EnterEventMode = "fmi2EnterEventMode", "fmi3EnterEventMode": [0, EM | CT, SC, CT],
+    UpdateDiscreteStates = "fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates": [0, EM, EM, EM],
+    EnterContinuousTimeMode = "fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode": [0, EM, 0, EM],
+    CompletedIntegratorStep = "fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep": [0, CT, 0, CT],
+    SetTime = "fmi2SetTime", "fmi3SetTime": [0, CT, 0, CT],
+    SetContinuousStates = "fmi2SetContinuousStates", "fmi3SetContinuousStates": [0, CT, 0, CT],
+    GetDerivatives = "fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives": [0, IM | EM | CT | T | E, 0, IM | EM | CT | T],
+    GetEventIndicators = "fmi2GetEventIndicators", "fmi3GetEventIndicators": [0, IM | EM | CT | T | E, 0, IM | EM | CT | T],
+    GetContinuousStates = "fmi2GetContinuousStates", "fmi3GetContinuousStates": [0, IM | EM | CT | T | E, 0, IM | EM | CT | T],
+    // FMI 3.0: the lists of Initialization Mode, the super state Initialized and Terminated.
+    GetNominals = "fmi2GetNominalsOfContinuousStates", "fmi3GetNominalsOfContinuousStates": [0, I | IM | EM | CT | T | E, 0, IM | INITIALIZED | T],
+    // FMI 3.0: the lists of Instantiated and Event Mode ("Not allowed in Co-Simulation").
+    GetNumberOf = "", "fmi3GetNumberOfContinuousStates/fmi3GetNumberOfEventIndicators": [0, 0, 0, I | EM],
+    // Step mode of an event-mode co-simulation (from Event Mode, which a co-simulation instance of
+    // these FMUs never reaches).
+    EnterStepMode = "", "fmi3EnterStepMode": [0, 0, EM, 0],
+    // Capabilities these FMUs do not have: providesEvaluateDiscreteStates="false", no structural
+    // parameters, no clocks, no Scheduled Execution.
+    EvaluateDiscreteStates = "", "fmi3EvaluateDiscreteStates": [0, 0, EM, EM],
+    EnterConfigurationMode = "", "fmi3EnterConfigurationMode": [0, 0, I | SC | EM, I | EM],
+    ExitConfigurationMode = "", "fmi3ExitConfigurationMode": [0, 0, 0, 0],
+    // Initialization Mode lists fmi3Get/SetShift and fmi3Get/SetInterval, Event Mode fmi3GetInterval.
+    ClockIntervals = "", "fmi3<Get|Set><Interval|Shift><Decimal|Fraction>": [0, 0, IM | EM, IM | EM],
+    ActivateModelPartition = "", "fmi3ActivateModelPartition": [0, 0, 0, 0],
 }
 
-impl Call {
-    /// Whether the FMI 2.0 standard allows this call in `state`.
-    pub fn allowed_in(self, state: FmuState) -> bool {
-        self.allowed_in_api(Api::Fmi2, state)
+fn column(api: Api, interface: Interface) -> usize {
+    match (api, interface) {
+        (Api::Fmi2, Interface::CoSimulation) => 0,
+        (Api::Fmi2, Interface::ModelExchange) => 1,
+        (Api::Fmi3, Interface::CoSimulation) => 2,
+        (Api::Fmi3, Interface::ModelExchange) => 3,
     }
+}
 
-    /// The row of this call for `api`: the FMI 2.0 mask, except that FMI 3.0 reads values in
-    /// instantiated too (the start values; section 3.2 of FMI 3.0, as the Reference-FMUs'
-    /// `MASK_fmi3GetFloat64`). Which variables may be read there is [`crate::Instance`]'s rule.
-    fn mask_in(self, api: Api) -> u8 {
-        match (api, self) {
-            // FMI 3.0 reads the derivatives in initialization mode too (MASK_fmi3GetContinuousStateDerivatives).
-            (Api::Fmi3, Call::GetDerivatives) => ME_GET,
-            (
-                Api::Fmi3,
-                Call::GetReal
-                | Call::GetInteger
-                | Call::GetBoolean
-                | Call::GetString
-                | Call::GetInt64
-                | Call::GetOtherType,
-            ) => GET | I,
-            _ => self.mask(),
+impl Interface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "co-simulation",
+            Interface::ModelExchange => "Model Exchange",
         }
     }
 
-    /// Whether `api`'s standard allows this call in `state`.
+    fn other(self) -> Interface {
+        match self {
+            Interface::CoSimulation => Interface::ModelExchange,
+            Interface::ModelExchange => Interface::CoSimulation,
+        }
+    }
+}
+
+impl Call {
+    /// The states of `api` and `interface` this call is allowed in (bits of [`FmuState`]).
+    pub fn mask(self, api: Api, interface: Interface) -> u8 {
+        self.masks()[column(api, interface)] & reachable(api, interface)
+    }
+
+    /// Whether the standard of `api` allows this call in `state` of an instance of `interface`.
+    pub fn allowed(self, api: Api, interface: Interface, state: FmuState) -> bool {
+        self.mask(api, interface) & state.bit() != 0
+    }
+
+    /// Whether FMI 2.0 co-simulation allows this call in `state`.
+    pub fn allowed_in(self, state: FmuState) -> bool {
+        self.allowed(Api::Fmi2, Interface::CoSimulation, state)
+    }
+
+    /// Whether `api`'s standard allows this call in `state` of a co-simulation instance, or of a
+    /// Model Exchange instance for the states only Model Exchange has.
     pub fn allowed_in_api(self, api: Api, state: FmuState) -> bool {
-        self.mask_in(api) & state.bit() != 0
+        let interface = if state.is_model_exchange() { Interface::ModelExchange } else { Interface::CoSimulation };
+        self.allowed(api, interface, state)
     }
 
-    /// The states this call is allowed in (FMI 2.0), for messages and tests.
+    /// The states this call is allowed in (FMI 2.0 co-simulation), for messages and tests.
     pub fn allowed_states(self) -> Vec<FmuState> {
-        self.allowed_states_in(Api::Fmi2)
+        self.allowed_states_for(Api::Fmi2, Interface::CoSimulation)
     }
 
-    /// The states this call is allowed in under `api`.
+    /// The states of a co-simulation instance of `api` this call is allowed in.
     pub fn allowed_states_in(self, api: Api) -> Vec<FmuState> {
-        FmuState::ALL.iter().copied().filter(|&s| self.allowed_in_api(api, s)).collect()
+        self.allowed_states_for(api, Interface::CoSimulation)
     }
 
-    /// The message of a call refused in `state`: the function, the state, where it is allowed, and
-    /// what to do instead.
+    /// The states of an instance of `api` and `interface` this call is allowed in.
+    pub fn allowed_states_for(self, api: Api, interface: Interface) -> Vec<FmuState> {
+        FmuState::ALL.iter().copied().filter(|&s| self.allowed(api, interface, s)).collect()
+    }
+
+    /// The message of a call refused in `state` (FMI 2.0 co-simulation).
     pub fn refusal(self, state: FmuState) -> String {
-        self.refusal_in(Api::Fmi2, state)
+        self.refusal_for(Api::Fmi2, Interface::CoSimulation, state)
     }
 
-    /// [`Call::refusal`] in the names of `api`.
+    /// [`Call::refusal`] in the names of `api` (co-simulation, or Model Exchange for its states).
     pub fn refusal_in(self, api: Api, state: FmuState) -> String {
-        let allowed: Vec<&str> = self.allowed_states_in(api).iter().map(|s| s.name_in(api)).collect();
-        let allowed = if allowed.is_empty() {
+        let interface = if state.is_model_exchange() { Interface::ModelExchange } else { Interface::CoSimulation };
+        self.refusal_for(api, interface, state)
+    }
+
+    /// The message of a call refused in `state` of an instance of `api` and `interface`: the
+    /// function, the state, where it is allowed, and what to do instead.
+    pub fn refusal_for(self, api: Api, interface: Interface, state: FmuState) -> String {
+        let allowed: Vec<&str> =
+            self.allowed_states_for(api, interface).iter().map(|s| s.name_in(api)).collect();
+        let other = self.mask(api, interface.other()) != 0;
+        let allowed = if !allowed.is_empty() {
+            format!("in: {}", allowed.join(", "))
+        } else if other {
+            // A function of the other interface.
+            match (self, interface) {
+                (Call::EnterEventMode | Call::UpdateDiscreteStates, Interface::CoSimulation) => {
+                    "in no state of a co-simulation instance: a Model Exchange function; this co-simulation instance has no event mode (hasEventMode=\"false\")".to_string()
+                }
+                _ => format!(
+                    "in no state of a {} instance: a {} function; this is a {} instance",
+                    interface.name(),
+                    interface.other().name(),
+                    interface.name()
+                ),
+            }
+        } else {
             match self {
                 Call::CancelStep => "in no state of this FMU: steps are synchronous, no step is ever in progress",
                 Call::EnterStepMode => {
                     "in no state of this FMU: its co-simulation has no event mode (hasEventMode=\"false\"), so there is no step mode to return to, and Model Exchange has no step mode"
                 }
-                Call::EnterConfigurationMode | Call::ExitConfigurationMode => {
-                    "in no state of this FMU: it has no structural parameters"
-                }
-                Call::EvaluateDiscreteStates | Call::ClockIntervals | Call::ActivateModelPartition => {
-                    "in no state of this FMU: it has no clocks and no discrete states"
-                }
+                Call::ExitConfigurationMode => "in no state of this FMU: it has no structural parameters",
+                Call::ActivateModelPartition => "in no state of this FMU: it has no clocks (no Scheduled Execution)",
                 _ => "in no state of this instance",
             }
             .to_string()
-        } else {
-            format!("in: {}", allowed.join(", "))
-        };
-        // A Model Exchange function called in a state only a co-simulation instance has.
-        let only_me = self.allowed_states_in(api).iter().any(|s| s.is_model_exchange())
-            && !self.allowed_states_in(api).iter().any(|s| s.is_co_simulation());
-        let allowed = if only_me && state.is_co_simulation() {
-            match self {
-                Call::EnterEventMode | Call::UpdateDiscreteStates => format!(
-                    "{allowed}: a Model Exchange function; this co-simulation instance has no event mode (hasEventMode=\"false\")"
-                ),
-                _ => format!("{allowed}: a Model Exchange function; this is a co-simulation instance"),
-            }
-        } else {
-            allowed
         };
         format!(
             "{}: not allowed in state {} (allowed {allowed}); {}",
@@ -350,11 +441,10 @@ mod tests {
         let rule = [
             // Logging and leaving the instance.
             "fmi2SetDebugLogging", "fmi2FreeInstance", "fmi2Reset",
-            // Reading values (for diagnosis).
-            "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString",
             // Restoring an FMU state.
             "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
-            // Reading derivatives (for diagnosis).
+            // Reading values and derivatives (for diagnosis).
+            "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString",
             "fmi2GetDirectionalDerivative", "fmi2GetRealOutputDerivatives",
         ];
         assert_eq!(in_error, rule);
@@ -362,6 +452,32 @@ mod tests {
         assert!(!Call::GetStatus.allowed_in(FmuState::InitializationMode));
         assert!(Call::GetBooleanStatus.allowed_in(FmuState::StepFailed));
         assert!(Call::CancelStep.allowed_states().is_empty());
+    }
+
+    #[test]
+    fn an_error_ends_the_instance_in_each_version_and_each_interface_has_its_own_states() {
+        assert_eq!(FmuState::after_error(Api::Fmi2), FmuState::Error);
+        assert_eq!(FmuState::after_error(Api::Fmi3), FmuState::Terminated);
+        for interface in [Interface::CoSimulation, Interface::ModelExchange] {
+            // FMI 3.0 has neither an error state nor stepDiscarded.
+            let r = reachable(Api::Fmi3, interface);
+            assert_eq!(r & (FmuState::Error.bit() | FmuState::StepFailed.bit()), 0);
+            // Every call's row stays within the states of its column.
+            for c in Call::ALL {
+                for api in [Api::Fmi2, Api::Fmi3] {
+                    assert_eq!(c.mask(api, interface) & !reachable(api, interface), 0, "{c:?}");
+                }
+            }
+        }
+        // A function of the other interface says so.
+        let m = Call::GetStatus.refusal_for(Api::Fmi2, Interface::ModelExchange, FmuState::Terminated);
+        assert!(m.contains("allowed in no state of a Model Exchange instance: a co-simulation function"), "{m}");
+        let m = Call::DoStep.refusal_for(Api::Fmi3, Interface::ModelExchange, FmuState::EventMode);
+        assert!(m.starts_with("fmi3DoStep: not allowed in state eventMode"), "{m}");
+        // FMI 3.0 Model Exchange enters event mode from continuous-time mode only, FMI 2.0 from
+        // event mode too.
+        assert!(!Call::EnterEventMode.allowed(Api::Fmi3, Interface::ModelExchange, FmuState::EventMode));
+        assert!(Call::EnterEventMode.allowed(Api::Fmi2, Interface::ModelExchange, FmuState::EventMode));
     }
 
     #[test]
@@ -374,7 +490,7 @@ mod tests {
         // FMI 3.0 reads start values in instantiated, FMI 2.0 does not.
         assert!(Call::GetReal.allowed_in_api(Api::Fmi3, FmuState::Instantiated));
         assert!(!Call::GetReal.allowed_in(FmuState::Instantiated));
-        let e = Call::EnterEventMode.refusal_in(Api::Fmi3, FmuState::StepComplete);
+        let e = Call::EnterEventMode.refusal_in(Api::Fmi2, FmuState::StepComplete);
         assert!(e.contains("hasEventMode"), "{e}");
         // Every FMI 3.0 name is an FMI 3.0 function, every FMI 2.0 name an FMI 2.0 one.
         for c in Call::ALL {

@@ -65,6 +65,12 @@ impl Model for RobotCs {
         Ok(())
     }
 
+    /// A step that meets the singular set (reduced ODE) or that the integrator cannot complete is
+    /// discarded (`plant_error`); `values` are written only after a successful step.
+    fn may_discard(&self) -> bool {
+        true
+    }
+
     fn snapshot(&self) -> PlantSnapshot {
         self.0.snapshot()
     }
