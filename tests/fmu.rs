@@ -155,7 +155,10 @@ pub struct Entry {
     pub instance: String,
     pub status: c_int,
     pub category: String,
+    /// The message as plain text ('%%' and '##' unescaped).
     pub message: String,
+    /// The message as the FMU passed it.
+    pub raw: String,
 }
 
 /// A message store, passed as the componentEnvironment.
@@ -205,7 +208,8 @@ unsafe extern "C" fn record(
         instance: s(name),
         status,
         category: s(category),
-        message: s(message).replace("%%", "%"),
+        message: s(message).replace("%%", "%").replace("##", "#"),
+        raw: s(message),
     });
 }
 
@@ -276,6 +280,30 @@ api! {
     get_string_status: b"fmi2GetStringStatus": unsafe extern "C" fn(Component, c_int, *mut *const c_char) -> c_int,
 }
 
+/// `fivebar_fmiN_last_message` (`symbol`) of the library at `path` for instance `c`.
+pub fn last_message_of(path: &std::path::Path, symbol: &[u8], c: *mut c_void) -> (c_int, String) {
+    type F = unsafe extern "C" fn(*mut c_void, *mut c_int) -> *const c_char;
+    static LIBS: Mutex<Vec<(PathBuf, &'static libloading::Library)>> = Mutex::new(Vec::new());
+    let lib = {
+        let mut libs = LIBS.lock().unwrap();
+        match libs.iter().find(|(p, _)| p == path) {
+            Some((_, l)) => *l,
+            None => {
+                let l: &'static libloading::Library = Box::leak(Box::new(unsafe { libloading::Library::new(path).unwrap() }));
+                libs.push((path.to_path_buf(), l));
+                l
+            }
+        }
+    };
+    unsafe {
+        let f: libloading::Symbol<F> = lib.get(symbol).expect("fivebar_fmiN_last_message");
+        let mut st: c_int = -1;
+        let p = f(c, &mut st);
+        assert!(!p.is_null(), "no last message for a live instance");
+        (st, CStr::from_ptr(p).to_string_lossy().into_owned())
+    }
+}
+
 /// The raw API of the library serving `model` (each library loaded once per process).
 pub fn api(model: &str) -> &'static Api {
     static APIS: OnceLock<HashMap<&'static str, Api>> = OnceLock::new();
@@ -302,8 +330,28 @@ impl Instance {
             .unwrap_or_else(|(log, _)| panic!("instantiate {model}: {}", log.all()))
     }
 
-    /// Instantiates with the given GUID and type; on NULL returns the log and the callbacks.
+    /// Instantiates with the given GUID and type, with the status categories (warnings, discards,
+    /// errors) logged and the debug categories (logEvents, logAll) only with `debug`: instantiated
+    /// with loggingOn = true, then logEvents and logAll switched off unless `debug`. On NULL
+    /// returns the log and the callbacks.
     pub fn try_new(
+        model: &str,
+        name: &str,
+        guid: &str,
+        fmu_type: c_int,
+        debug: bool,
+    ) -> Result<Instance, (Box<Log>, ())> {
+        let i = Self::try_new_logging(model, name, guid, fmu_type, true)?;
+        if !debug {
+            let cats = [c"logEvents".as_ptr(), c"logAll".as_ptr()];
+            assert_eq!(unsafe { (i.api.set_debug_logging)(i.c, 0, 2, cats.as_ptr()) }, OK);
+            i.log.clear();
+        }
+        Ok(i)
+    }
+
+    /// fmi2Instantiate with `logging_on` as the FMI loggingOn (false: no message at all).
+    pub fn try_new_logging(
         model: &str,
         name: &str,
         guid: &str,
@@ -398,6 +446,10 @@ impl Instance {
     pub fn reset(&self) -> c_int {
         unsafe { (self.api.reset)(self.c) }
     }
+    /// `fivebar_fmi2_last_message`: the status and reason of the last call that did not return OK.
+    pub fn last_message(&self) -> (c_int, String) {
+        last_message_of(&lib_path(&self.model), b"fivebar_fmi2_last_message", self.c)
+    }
     pub fn get_state(&self) -> *mut c_void {
         let mut s = std::ptr::null_mut();
         assert_eq!(unsafe { (self.api.get_fmu_state)(self.c, &mut s) }, OK, "{}", self.log.all());
@@ -460,4 +512,23 @@ pub fn assert_fails(inst: &Instance, status: c_int, words: &[&str]) {
     for w in words {
         assert!(p.contains(w), "no logged message mentions {w:?}; log:\n{}", inst.log.all());
     }
+    if status == ERROR {
+        assert_error_state(inst);
+    }
+}
+
+/// Asserts that the instance is in the error state (FMI 2.0 section 2.1.3: after fmi2Error "the
+/// simulation cannot be continued with this FMU instance"): fmi2EnterInitializationMode, allowed
+/// in instantiated only, is refused naming the state error. The probe's messages are removed
+/// from the log.
+#[track_caller]
+pub fn assert_error_state(inst: &Instance) {
+    let n = inst.log.len();
+    let st = inst.enter_init();
+    let log = inst.log.all();
+    inst.log.entries.lock().unwrap().truncate(n);
+    assert!(
+        st == ERROR && log.contains("fmi2EnterInitializationMode: not allowed in state error"),
+        "after fmi2Error the instance is not in the error state (probe: status {st}):\n{log}"
+    );
 }

@@ -110,7 +110,8 @@ pub unsafe extern "C" fn record3(env: *mut c_void, status: c_int, category: *con
         instance: String::new(),
         status,
         category: s(category),
-        message: s(message),
+        message: s(message).replace("##", "#"),
+        raw: s(message),
     });
 }
 
@@ -204,8 +205,32 @@ impl Instance3 {
             .unwrap_or_else(|log| panic!("instantiate {model}: {}", log.all()))
     }
 
-    /// fmi3InstantiateCoSimulation with the given token; on NULL returns the log.
+    /// fmi3InstantiateCoSimulation with the given token, the status categories logged and the
+    /// debug categories (logEvents, logAll) only with `debug` (instantiated with loggingOn =
+    /// true, then logEvents and logAll switched off unless `debug`); on NULL returns the log.
     pub fn try_new(
+        model: &str,
+        name: &str,
+        token: &str,
+        debug: bool,
+        event_mode_used: bool,
+    ) -> Result<Instance3, Box<Log>> {
+        let i = Self::try_new_logging(model, name, token, true, event_mode_used)?;
+        if !debug {
+            i.quiet_debug();
+        }
+        Ok(i)
+    }
+
+    /// Switches the debug categories logEvents and logAll off and clears the log.
+    pub fn quiet_debug(&self) {
+        let cats = [c"logEvents".as_ptr(), c"logAll".as_ptr()];
+        assert_eq!(unsafe { (self.api.set_debug_logging)(self.c, false, 2, cats.as_ptr()) }, OK);
+        self.log.clear();
+    }
+
+    /// fmi3InstantiateCoSimulation with `logging_on` as the FMI loggingOn (false: no message).
+    pub fn try_new_logging(
         model: &str,
         name: &str,
         token: &str,
@@ -239,16 +264,28 @@ impl Instance3 {
         Ok(Instance3 { model: model.to_string(), api, c, log })
     }
 
-    /// fmi3InstantiateModelExchange with the model's token and a recording logger: the instance
-    /// (NULL for a co-simulation-only FMU) and the log.
+    /// fmi3InstantiateModelExchange with the model's token and a recording logger, the status
+    /// categories on and the debug ones off: the instance (NULL for a co-simulation-only FMU) and
+    /// the log.
     pub fn try_model_exchange(model: &str) -> (Inst, Box<Log>) {
+        let (c, log) = Self::try_model_exchange_logging(model, true);
+        if !c.is_null() {
+            let cats = [c"logEvents".as_ptr(), c"logAll".as_ptr()];
+            assert_eq!(unsafe { (api3(model).set_debug_logging)(c, false, 2, cats.as_ptr()) }, OK);
+            log.clear();
+        }
+        (c, log)
+    }
+
+    /// fmi3InstantiateModelExchange with `logging_on` as the FMI loggingOn.
+    pub fn try_model_exchange_logging(model: &str, logging_on: bool) -> (Inst, Box<Log>) {
         let api = api3(model);
         let log = Box::<Log>::default();
         let n = CString::new("me").unwrap();
         let t = CString::new(token(model)).unwrap();
         let env = &*log as *const Log as *mut c_void;
         let c =
-            unsafe { (api.instantiate_me)(n.as_ptr(), t.as_ptr(), std::ptr::null(), false, false, env, Some(record3)) };
+            unsafe { (api.instantiate_me)(n.as_ptr(), t.as_ptr(), std::ptr::null(), false, logging_on, env, Some(record3)) };
         (c, log)
     }
 
@@ -334,6 +371,10 @@ impl Instance3 {
     pub fn reset(&self) -> c_int {
         unsafe { (self.api.reset)(self.c) }
     }
+    /// `fivebar_fmi3_last_message`: the status and reason of the last call that did not return OK.
+    pub fn last_message(&self) -> (c_int, String) {
+        crate::fmu::last_message_of(&lib_path(&self.model), b"fivebar_fmi3_last_message", self.c)
+    }
     pub fn get_state(&self) -> (c_int, *mut c_void) {
         let mut s = std::ptr::null_mut();
         let st = unsafe { (self.api.get_fmu_state)(self.c, &mut s) };
@@ -386,4 +427,23 @@ pub fn assert_fails3(i: &Instance3, status: c_int, words: &[&str]) {
         assert!(p.contains(w), "log lacks {w:?}:\n{p}");
     }
     assert!(!p.contains("fmi2"), "an FMI 3.0 message names an FMI 2.0 function:\n{p}");
+    if status == crate::fmu::ERROR {
+        assert_terminated(i);
+    }
+}
+
+/// Asserts that the instance is in Terminated (FMI 3.0 section 2.3.1: "If any function called in
+/// super state FMUStateSettable returns fmi3Error, the FMU enters state Terminated"):
+/// fmi3ExitInitializationMode, allowed in initializationMode only, is refused naming the state.
+/// The probe's messages are removed from the log.
+#[track_caller]
+pub fn assert_terminated(i: &Instance3) {
+    let n = i.log.len();
+    let st = i.exit_init();
+    let log = i.log.all();
+    i.log.entries.lock().unwrap().truncate(n);
+    assert!(
+        st == crate::fmu::ERROR && log.contains("fmi3ExitInitializationMode: not allowed in state terminated"),
+        "after fmi3Error the instance is not in Terminated (probe: status {st}):\n{log}"
+    );
 }

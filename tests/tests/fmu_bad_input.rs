@@ -1,5 +1,7 @@
 //! Bad input never crashes an FMU: each case returns fmi2Error/fmi2Discard (or NULL from
 //! fmi2Instantiate) and logs, through the importer's logger, a reason naming the variable or value.
+//! An fmi2Error ends the instance: `assert_fails` checks that it is then in the error state (FMI
+//! 2.0 section 2.1.3), from which fmi2Reset starts again.
 
 use std::ffi::{c_char, CString};
 use std::ptr;
@@ -22,7 +24,11 @@ fn initialized(model: &str) -> Instance {
 fn nan_torque_input_is_rejected_naming_the_variable() {
     let p = initialized("ParallelRobot");
     assert_fails(&p, p.set_real("tau1", f64::NAN), &["tau1", "NaN", "not a finite number"]);
-    // The instance is still usable: the rejected value was not stored.
+    // The rejected value was not stored (the error state reads values for diagnosis), and
+    // fmi2Reset starts a new run.
+    assert_eq!(p.real("tau1"), 0.0);
+    assert_eq!(p.reset(), OK);
+    p.init();
     assert_eq!(p.step(0.0, 1e-3), OK, "{}", p.log.all());
 }
 
@@ -35,9 +41,10 @@ fn infinite_inputs_are_rejected_by_every_fmu() {
         ("AdaptiveBackstepping", "q1"),
         ("PD", "q2"),
     ] {
-        let i = initialized(model);
-        assert_fails(&i, i.set_real(input, f64::INFINITY), &[input, "inf"]);
-        assert_fails(&i, i.set_real(input, f64::NEG_INFINITY), &[input, "-inf"]);
+        for x in [f64::INFINITY, f64::NEG_INFINITY] {
+            let i = initialized(model);
+            assert_fails(&i, i.set_real(input, x), &[input, &format!("value {x} ")]);
+        }
     }
 }
 
@@ -70,6 +77,7 @@ fn zero_mass_is_rejected_at_initialization() {
 fn negative_and_zero_lengths_are_rejected() {
     let p = plant();
     assert_fails(&p, p.set_real("a4", -0.46), &["a4", "-0.46"]);
+    let p = plant();
     assert_eq!(p.set_real("a1", 0.0), OK);
     p.setup(0.0);
     p.enter_init();
@@ -89,6 +97,7 @@ fn unassemblable_geometry_is_rejected() {
 fn negative_motor_resistance_and_zero_gear_ratio_are_rejected() {
     let m = Instance::new("DCMotors", "m");
     assert_fails(&m, m.set_real("R", -0.64), &["R", "-0.64"]);
+    let m = Instance::new("DCMotors", "m");
     assert_eq!(m.set_real("G", 0.0), OK);
     m.setup(0.0);
     m.enter_init();
@@ -100,6 +109,7 @@ fn controller_rejects_bad_task_and_a_circle_outside_the_workspace() {
     let c = Instance::new("AdaptiveBackstepping", "c");
     let st = c.set_integer("task", 9);
     assert_fails(&c, st, &["task", "9", "max"]);
+    let c = Instance::new("AdaptiveBackstepping", "c");
     assert_eq!(c.set_real("circle_r", 0.6), OK);
     c.setup(0.0);
     c.enter_init();
@@ -252,6 +262,7 @@ fn null_component_and_null_arrays_are_errors() {
 fn do_step_before_initialization_is_an_error() {
     let p = plant();
     assert_fails(&p, p.step(0.0, 1e-3), &["fmi2DoStep", "instantiated", "fmi2EnterInitializationMode"]);
+    let p = plant();
     p.setup(0.0);
     p.enter_init();
     assert_fails(&p, p.step(0.0, 1e-3), &["fmi2DoStep", "initializationMode"]);
@@ -273,20 +284,25 @@ fn set_after_terminate_is_an_error() {
 
 #[test]
 fn other_calls_out_of_order_are_errors() {
-    let m = Instance::new("DCMotors", "m");
-    assert_fails(&m, m.exit_init(), &["fmi2ExitInitializationMode", "instantiated"]);
-    assert_fails(&m, m.terminate(), &["fmi2Terminate", "instantiated"]);
-    let (st, _) = m.get_reals(&["tau1"]);
-    assert_fails(&m, st, &["fmi2GetReal", "instantiated"]);
-    m.init();
-    assert_fails(&m, m.setup(0.0), &["fmi2SetupExperiment", "stepComplete"]);
-    assert_fails(&m, m.enter_init(), &["fmi2EnterInitializationMode", "stepComplete"]);
+    let m = || Instance::new("DCMotors", "m");
+    let i = m();
+    assert_fails(&i, i.exit_init(), &["fmi2ExitInitializationMode", "instantiated"]);
+    let i = m();
+    assert_fails(&i, i.terminate(), &["fmi2Terminate", "instantiated"]);
+    let i = m();
+    let (st, _) = i.get_reals(&["tau1"]);
+    assert_fails(&i, st, &["fmi2GetReal", "instantiated"]);
+    let i = initialized("DCMotors");
+    assert_fails(&i, i.setup(0.0), &["fmi2SetupExperiment", "stepComplete"]);
+    let i = initialized("DCMotors");
+    assert_fails(&i, i.enter_init(), &["fmi2EnterInitializationMode", "stepComplete"]);
 }
 
 #[test]
 fn fixed_parameter_after_initialization_is_an_error() {
     let p = initialized("ParallelRobot");
     assert_fails(&p, p.set_real("m1", 0.3), &["m1", "fixed", "stepComplete"]);
+    let p = initialized("ParallelRobot");
     assert_fails(&p, p.set_real("q1", 1.0), &["q1", "output"]);
     let c = initialized("Backstepping");
     assert_fails(&c, c.set_real("c1", 5.0), &["c1", "fixed"]);
@@ -299,6 +315,7 @@ fn unknown_value_reference_is_an_error() {
     let mut v = [0.0];
     let st = unsafe { (p.api.get_real)(p.c, vr.as_ptr(), 1, v.as_mut_ptr()) };
     assert_fails(&p, st, &["valueReference 9999", "Real"]);
+    let p = initialized("ParallelRobot");
     let st = unsafe { (p.api.set_real)(p.c, vr.as_ptr(), 1, v.as_ptr()) };
     assert_fails(&p, st, &["valueReference 9999"]);
 }
@@ -308,12 +325,18 @@ fn unknown_value_reference_is_an_error() {
 #[test]
 fn zero_and_negative_step_sizes_are_errors() {
     for model in all() {
-        let i = initialized(model);
-        assert_fails(&i, i.step(0.0, 0.0), &["communicationStepSize = 0"]);
-        assert_fails(&i, i.step(0.0, -1e-3), &["communicationStepSize = -0.001"]);
-        assert_fails(&i, i.step(0.0, f64::NAN), &["communicationStepSize = NaN"]);
-        // Still usable afterwards.
-        assert_eq!(i.step(0.0, 0.8e-3), OK, "{model}: {}", i.log.all());
+        for (h, words) in [
+            (0.0, "communicationStepSize = 0"),
+            (-1e-3, "communicationStepSize = -0.001"),
+            (f64::NAN, "communicationStepSize = NaN"),
+        ] {
+            let i = initialized(model);
+            assert_fails(&i, i.step(0.0, h), &[words]);
+            // fmi2Reset starts again.
+            assert_eq!(i.reset(), OK);
+            i.init();
+            assert_eq!(i.step(0.0, 0.8e-3), OK, "{model}: {}", i.log.all());
+        }
     }
 }
 
@@ -332,6 +355,11 @@ fn huge_step_sizes_are_refused() {
     m.enter_init();
     m.exit_init();
     assert_fails(&m, m.step(0.0, 1e10), &["stopTime = 10"]);
+    // Restarted, the step to the stop time is taken.
+    assert_eq!(m.reset(), OK);
+    unsafe { (m.api.setup_experiment)(m.c, 0, 0.0, 0.0, 1, 10.0) };
+    m.enter_init();
+    m.exit_init();
     assert_eq!(m.step(0.0, 10.0), OK, "{}", m.log.all());
 }
 
@@ -339,34 +367,46 @@ fn huge_step_sizes_are_refused() {
 fn skipping_or_repeating_time_is_an_error() {
     let m = initialized("DCMotors");
     assert_eq!(m.step(0.0, 1e-3), OK);
+    // An FMU state to go back to.
+    let s = m.get_state();
     assert_fails(
         &m,
         m.step(5.0, 1e-3),
         &["currentCommunicationPoint = 5", "does not continue from the FMU time 0.001"],
     );
+    assert_eq!(m.set_state(s), OK, "{}", m.log.all());
     assert_fails(&m, m.step(0.0, 1e-3), &["currentCommunicationPoint = 0"]);
+    // Restoring the state saved at t = 0.001 leaves the error state and continues from there.
+    assert_eq!(m.set_state(s), OK, "{}", m.log.all());
     assert_eq!(m.step(1e-3, 1e-3), OK, "{}", m.log.all());
+    assert_eq!(m.free_state(s), OK);
 }
 
 // ---- unsupported functions and FMU states ----------------------------------------------------------
 
 #[test]
 fn unsupported_functions_return_error_with_reason() {
-    let p = initialized("ParallelRobot");
     let vr = [0u32];
     let mut dz = [0.0];
+    let p = initialized("ParallelRobot");
     let st = unsafe {
         (p.api.get_directional_derivative)(p.c, vr.as_ptr(), 1, vr.as_ptr(), 1, dz.as_ptr(), dz.as_mut_ptr())
     };
     assert_fails(&p, st, &["fmi2GetDirectionalDerivative", "not supported"]);
     let order = [1];
+    let p = initialized("ParallelRobot");
     let st = unsafe { (p.api.set_real_input_derivatives)(p.c, vr.as_ptr(), 1, order.as_ptr(), dz.as_ptr()) };
     assert_fails(&p, st, &["fmi2SetRealInputDerivatives", "canInterpolateInputs"]);
+    let p = initialized("ParallelRobot");
     let st = unsafe { (p.api.get_real_output_derivatives)(p.c, vr.as_ptr(), 1, order.as_ptr(), dz.as_mut_ptr()) };
     assert_fails(&p, st, &["fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder"]);
+    let p = initialized("ParallelRobot");
     assert_fails(&p, unsafe { (p.api.cancel_step)(p.c) }, &["fmi2CancelStep"]);
+    // A status the FMU cannot give: fmi2Discard, the instance stays in stepComplete.
+    let p = initialized("ParallelRobot");
     let mut s: *const c_char = ptr::null();
     assert_fails(&p, unsafe { (p.api.get_string_status)(p.c, 1, &mut s) }, &["fmi2GetStringStatus"]);
+    assert_eq!(p.step(0.0, 1e-3), OK, "{}", p.log.all());
 }
 
 #[test]

@@ -1,13 +1,25 @@
-//! Logging honours fmi2SetDebugLogging and the declared categories; errors are always logged.
+//! Logging honours instantiation's loggingOn and fmi2SetDebugLogging / fmi3SetDebugLogging per
+//! declared category: with logging off the importer's callback is never called (FMI 3.0 section
+//! 2.3.1: "If loggingOn = fmi3False, then any logging is disabled and the logMessage callback
+//! function must not be called by the FMU"; FMI 2.0 section 2.1.5: "logger should only be called
+//! for log categories that were enabled"), and the reason of a failed call stays available through
+//! the non-FMI function fivebar_fmi2_last_message / fivebar_fmi3_last_message.
 
-use std::ffi::CString;
+use std::ffi::{c_int, CString};
 
 use integration_tests::fmu::*;
+use integration_tests::fmu3::*;
 
 fn set_logging(i: &Instance, on: bool, cats: &[&str]) -> i32 {
     let c: Vec<CString> = cats.iter().map(|s| CString::new(*s).unwrap()).collect();
     let p: Vec<_> = c.iter().map(|s| s.as_ptr()).collect();
     unsafe { (i.api.set_debug_logging)(i.c, on as i32, p.len(), p.as_ptr()) }
+}
+
+fn set_logging3(i: &Instance3, on: bool, cats: &[&str]) -> i32 {
+    let c: Vec<CString> = cats.iter().map(|s| CString::new(*s).unwrap()).collect();
+    let p: Vec<_> = c.iter().map(|s| s.as_ptr()).collect();
+    unsafe { (i.api.set_debug_logging)(i.c, on, p.len(), if p.is_empty() { std::ptr::null() } else { p.as_ptr() }) }
 }
 
 fn categories(i: &Instance) -> Vec<String> {
@@ -16,10 +28,11 @@ fn categories(i: &Instance) -> Vec<String> {
 
 #[test]
 fn debug_messages_only_when_enabled_per_category() {
+    // Instance::new: loggingOn = true, then logEvents and logAll off.
     let i = Instance::new("DCMotors", "quiet");
     i.init();
     assert_eq!(i.step(0.0, 1e-3), OK);
-    assert!(i.log.is_empty(), "logging off: nothing expected, got {}", i.log.all());
+    assert!(i.log.is_empty(), "debug categories off: nothing expected, got {}", i.log.all());
 
     assert_eq!(set_logging(&i, true, &["logEvents"]), OK);
     assert_eq!(i.step(1e-3, 1e-3), OK);
@@ -34,14 +47,32 @@ fn debug_messages_only_when_enabled_per_category() {
     assert_eq!(i.step(0.0, 1e-3), OK);
     assert!(i.log.all().contains("fmi2DoStep: t = 0 -> 0.001"), "{}", i.log.all());
 
+    // Errors are logged in logStatusError, with the instance name, while that category is on.
     i.log.clear();
-    assert_eq!(set_logging(&i, false, &[]), OK);
+    assert_eq!(set_logging(&i, false, &["logAll", "logEvents"]), OK);
     assert_eq!(i.step(1e-3, 1e-3), OK);
     assert!(i.log.is_empty(), "{}", i.log.all());
-    // Errors are logged with debug logging off, in logStatusError, with the instance name.
     assert_fails(&i, i.step(1.0, 1e-3), &["currentCommunicationPoint = 1"]);
     let e = i.log.entries.lock().unwrap()[0].clone();
     assert_eq!((e.status, e.category.as_str(), e.instance.as_str()), (ERROR, "logStatusError", "quiet"));
+
+    // Everything off (nCategories = 0): not even an error reaches the callback; its reason is the
+    // instance's last message.
+    assert_eq!(i.reset(), OK);
+    i.init();
+    i.log.clear();
+    assert_eq!(set_logging(&i, false, &[]), OK);
+    assert_eq!(i.step(1.0, 1e-3), ERROR);
+    assert!(i.log.is_empty(), "logging off: {}", i.log.all());
+    let (st, m) = i.last_message();
+    assert_eq!(st, ERROR);
+    assert!(m.starts_with("fmi2DoStep: currentCommunicationPoint = 1 does not continue"), "{m}");
+    // Only logStatusError on again (the standard's example of two calls).
+    assert_eq!(i.reset(), OK);
+    assert_eq!(set_logging(&i, true, &["logStatusError", "logStatusError"]), OK);
+    i.init();
+    assert_eq!(i.step(1.0, 1e-3), ERROR);
+    assert_eq!(categories(&i), ["logStatusError"]);
 }
 
 #[test]
@@ -53,4 +84,116 @@ fn logging_on_at_instantiation_logs_events_and_percent_signs_survive() {
     let all = i.log.all();
     assert!(all.contains("fmi2Instantiate: ParallelRobot") && all.contains("fmi2ExitInitializationMode"), "{all}");
     assert_eq!(i.log.entries.lock().unwrap()[0].instance, "100% loud");
+}
+
+/// A sequence of calls that fail on a fresh instance of `model`, each refused or failed for
+/// another reason: out of order, a bad value, a failed initialization. Returns the statuses.
+fn failing_calls2(model: &str, logging_on: bool) -> Vec<(c_int, Instance)> {
+    let new = || Instance::try_new_logging(model, "off", guid(model), CO_SIMULATION, logging_on).unwrap_or_else(|_| panic!("instantiate"));
+    let mut out = Vec::new();
+    let i = new();
+    out.push((i.step(0.0, 1e-3), i));
+    let i = new();
+    let input = if model == "ParallelRobot" { "tau1" } else if model == "DCMotors" { "Va1" } else { "q1" };
+    out.push((i.set_real(input, f64::NAN), i));
+    let i = new();
+    let (name, x) = match model {
+        "ParallelRobot" => ("c", 2.0),
+        "DCMotors" => ("v_minus1", 1.0),
+        _ => ("circle_r", 0.6),
+    };
+    assert_eq!(i.set_real(name, x), OK);
+    i.setup(0.0);
+    i.enter_init();
+    out.push((i.exit_init(), i));
+    let i = new();
+    let cat = CString::new("#nonsense").unwrap_or_else(|_| panic!("instantiate"));
+    out.push((unsafe { (i.api.set_debug_logging)(i.c, 1, 1, [cat.as_ptr()].as_ptr()) }, i));
+    out
+}
+
+fn failing_calls3(model: &str, logging_on: bool) -> Vec<(c_int, Instance3)> {
+    let new = || Instance3::try_new_logging(model, "off", token(model), logging_on, false).unwrap_or_else(|_| panic!("instantiate"));
+    let mut out = Vec::new();
+    let i = new();
+    out.push((i.step(0.0, 1e-3), i));
+    let i = new();
+    let input = if model == "ParallelRobot" { "tau1" } else if model == "DCMotors" { "Va1" } else { "q1" };
+    out.push((i.set_real(input, f64::NAN), i));
+    let i = new();
+    let (name, x) = match model {
+        "ParallelRobot" => ("c", 2.0),
+        "DCMotors" => ("v_minus1", 1.0),
+        _ => ("circle_r", 0.6),
+    };
+    assert_eq!(i.set_real(name, x), OK);
+    i.enter_init(0.0);
+    out.push((i.exit_init(), i));
+    let i = new();
+    out.push((set_logging3(&i, true, &["#nonsense"]), i));
+    out
+}
+
+#[test]
+fn logging_off_calls_no_callback_in_any_refused_or_failed_call_for_every_fmu_and_both_versions() {
+    for model in all() {
+        for (k, (st, i)) in failing_calls2(model, false).into_iter().enumerate() {
+            assert_eq!(st, ERROR, "{model} call {k}");
+            assert!(i.log.is_empty(), "{model} FMI 2.0, loggingOn = false, call {k}: {}", i.log.all());
+            let (last, m) = i.last_message();
+            assert_eq!(last, ERROR, "{model}: {m}");
+            assert!(m.starts_with("fmi2"), "{model}: the reason names the function: {m}");
+        }
+        // The same calls with logging on log the same reasons.
+        for (st, i) in failing_calls2(model, true) {
+            assert_eq!(st, ERROR);
+            let (_, m) = i.last_message();
+            assert!(i.problems().contains(&m), "{model}: {m} not logged:\n{}", i.log.all());
+        }
+    }
+    for model in all3() {
+        for (k, (st, i)) in failing_calls3(model, false).into_iter().enumerate() {
+            assert_eq!(st, ERROR, "{model} call {k}");
+            assert!(i.log.is_empty(), "{model} FMI 3.0, loggingOn = false, call {k}: {}", i.log.all());
+            let (last, m) = i.last_message();
+            assert_eq!(last, ERROR, "{model}: {m}");
+            assert!(m.starts_with("fmi3"), "{model}: {m}");
+        }
+        // Logging on at instantiation, then off with fmi3SetDebugLogging(false, 0, NULL).
+        let i = Instance3::try_new_logging(model, "on-off", token(model), true, false).unwrap_or_else(|_| panic!("instantiate"));
+        assert_eq!(set_logging3(&i, false, &[]), OK);
+        i.log.clear();
+        assert_eq!(i.step(0.0, 1e-3), ERROR);
+        assert!(i.log.is_empty(), "{model}: {}", i.log.all());
+        assert!(i.last_message().1.contains("fmi3DoStep: not allowed in state instantiated"));
+    }
+    // Model Exchange, both versions: a refused solver call with logging off.
+    for model in ["ParallelRobot", "DCMotors"] {
+        let i = Instance::try_new_logging(model, "me", guid(model), MODEL_EXCHANGE, false).unwrap_or_else(|_| panic!("instantiate"));
+        assert_eq!(i.exit_init(), ERROR);
+        assert!(i.log.is_empty(), "{}", i.log.all());
+        let (c, log) = Instance3::try_model_exchange_logging(model, false);
+        let i = Instance3 { model: model.to_string(), api: api3(model), c, log };
+        assert_eq!(i.exit_init(), ERROR);
+        assert!(i.log.is_empty(), "{}", i.log.all());
+        assert_eq!(i.last_message().0, ERROR);
+    }
+}
+
+/// FMI 2.0 section 2.1.5, FMI 3.0 section 2.3.1: "#" is the escape character of variable
+/// references in messages, so a "#" of the text is passed as "##".
+#[test]
+fn a_hash_in_a_message_is_escaped_as_two() {
+    let i = Instance::new("PD", "hash");
+    let cat = CString::new("#5#").unwrap_or_else(|_| panic!("instantiate"));
+    let st = unsafe { (i.api.set_debug_logging)(i.c, 1, 1, [cat.as_ptr()].as_ptr()) };
+    assert_eq!(st, ERROR);
+    let e = i.log.entries.lock().unwrap()[0].clone();
+    assert!(e.raw.contains("\"##5##\"") && !e.raw.replace("##", "").contains('#'), "{}", e.raw);
+    let i = Instance3::new("PD", "hash");
+    assert_eq!(set_logging3(&i, true, &["#5#"]), ERROR);
+    let e = i.log.entries.lock().unwrap()[0].clone();
+    assert!(e.raw.contains("\"##5##\"") && !e.raw.replace("##", "").contains('#'), "{}", e.raw);
+    // The last message is plain text.
+    assert!(i.last_message().1.contains("\"#5#\""));
 }

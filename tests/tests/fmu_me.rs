@@ -260,6 +260,36 @@ impl Me {
     fn name(&self, f: &str) -> String {
         format!("fmi{}{f}", self.version)
     }
+    /// In `state` (one of [`STATES`]): initialized as [`Me::ready`] for the states after
+    /// initialization, terminated from continuous-time mode.
+    fn at(model: &str, version: u8, state: &str) -> Me {
+        match state {
+            "instantiated" => Me::new(model, version),
+            "initializationMode" => {
+                let m = Me::new(model, version);
+                assert_eq!(m.enter_init(), OK);
+                if model == "ParallelRobot" {
+                    assert_eq!(m.set_formulation(3), OK, "{}", m.log());
+                } else {
+                    assert_eq!(m.set_real("L", 1e-3), OK);
+                }
+                m
+            }
+            "eventMode" => {
+                let m = Me::at(model, version, "initializationMode");
+                assert_eq!(m.exit_init(), OK, "{}", m.log());
+                m
+            }
+            "continuousTimeMode" => Me::ready(model, version),
+            "terminated" => {
+                let m = Me::ready(model, version);
+                assert_eq!(m.terminate(), OK);
+                m
+            }
+            _ => panic!("unknown state {state}"),
+        }
+    }
+
     /// Initialized (plant: formulation 3) and in continuous-time mode.
     fn ready(model: &str, version: u8) -> Me {
         let m = Me::new(model, version);
@@ -275,6 +305,9 @@ impl Me {
         m
     }
 }
+
+/// The states of a Model Exchange instance the tests drive it into (besides the error state).
+const STATES: [&str; 5] = ["instantiated", "initializationMode", "eventMode", "continuousTimeMode", "terminated"];
 
 fn refused(m: &Me, st: c_int, words: &[&str]) {
     assert_eq!(st, ERROR, "expected an error: {}", m.log());
@@ -297,34 +330,41 @@ fn the_state_machine_of_model_exchange_is_the_table_in_both_versions() {
     for v in [2u8, 3] {
         let m = Me::new("ParallelRobot", v);
         refused(&m, m.set_time(0.1), &[&format!("{}: not allowed in state instantiated", m.name("SetTime"))]);
-        assert_eq!(m.enter_init(), OK);
-        assert_eq!(m.set_formulation(3), OK);
+        let m = Me::at("ParallelRobot", v, "initializationMode");
         refused(&m, m.enter_ct(), &["not allowed in state initializationMode"]);
+        let m = Me::at("ParallelRobot", v, "initializationMode");
         let (st, x) = m.x(4);
         assert_eq!(st, OK, "{}", m.log());
         assert_eq!(x, [std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2, 0.0, 0.0]);
         assert_eq!(m.exit_init(), OK, "{}", m.log());
-        // Initialization ends in event mode.
+        // Initialization ends in event mode, where the solver's calls are refused.
         refused(&m, m.set_x(&[1.6, 1.5, 0.0, 0.0]), &["not allowed in state eventMode", "continuousTimeMode"]);
-        refused(&m, m.do_step(), &["DoStep", "not allowed in state eventMode"]);
+        let m = Me::at("ParallelRobot", v, "eventMode");
+        refused(&m, m.set_time(0.01), &["not allowed in state eventMode", "continuousTimeMode"]);
+        let m = Me::at("ParallelRobot", v, "eventMode");
         assert_eq!(m.update(), (OK, false));
         assert_eq!(m.enter_ct(), OK, "{}", m.log());
         refused(&m, m.enter_ct(), &["not allowed in state continuousTimeMode"]);
+        let m = Me::ready("ParallelRobot", v);
         refused(&m, m.update().0, &["not allowed in state continuousTimeMode"]);
+        let m = Me::ready("ParallelRobot", v);
         assert_eq!(m.set_time(0.01), OK);
         assert_eq!(m.set_x(&[1.6, 1.5, 0.1, 0.0]), OK);
         assert_eq!(m.dx(4).0, OK);
-        // Only continuous inputs are set in continuous-time mode.
-        refused(&m, m.set_real("m1", 0.3), &["cannot set variable m1", "continuousTimeMode"]);
         assert_eq!(m.set_real("tau1", 0.2), OK);
         assert_eq!(m.enter_event(), OK);
         assert_eq!(m.terminate(), OK);
         assert_eq!(m.dx(4).0, OK, "derivatives stay readable after terminate: {}", m.log());
         refused(&m, m.set_time(0.02), &["not allowed in state terminated"]);
+        // Only continuous inputs and states are set in continuous-time mode.
+        let m = Me::ready("ParallelRobot", v);
+        refused(&m, m.set_real("m1", 0.3), &["cannot set variable m1", "continuousTimeMode"]);
         // Wrong lengths are refused with the number of states.
         let m = Me::ready("ParallelRobot", v);
         refused(&m, m.dx(3).0, &["array length 3", "(4, modelDescription.xml)"]);
+        let m = Me::ready("ParallelRobot", v);
         refused(&m, m.set_x(&[1.0, f64::NAN, 0.0, 0.0]), &["x[1] = NaN is not a finite number"]);
+        let m = Me::at("ParallelRobot", v, "eventMode");
         if let Some(n) = m.f.n_states3 {
             let mut k = 0usize;
             assert_eq!(unsafe { n(m.c(), &mut k) }, OK);
@@ -339,23 +379,14 @@ fn the_state_machine_of_model_exchange_is_the_table_in_both_versions() {
 #[test]
 fn model_exchange_instances_never_step_the_state_table_refuses_it() {
     for v in [2u8, 3] {
-        let allowed = if v == 2 { "(allowed in: stepComplete)" } else { "(allowed in: stepMode)" };
+        let allowed = "(allowed in no state of a Model Exchange instance: a co-simulation function";
         for model in ["ParallelRobot", "DCMotors"] {
-            let step_refused = |m: &Me, state: &str| {
+            for state in STATES {
+                let m = Me::at(model, v, state);
                 let st = m.do_step();
                 assert!(!m.log().contains("does not step"), "the model was asked to step: {}", m.log());
-                refused(m, st, &[&format!("{}: not allowed in state {state} {allowed}", m.name("DoStep"))]);
-            };
-            let m = Me::new(model, v);
-            step_refused(&m, "instantiated");
-            assert_eq!(m.enter_init(), OK);
-            step_refused(&m, "initializationMode");
-            let m = Me::ready(model, v);
-            step_refused(&m, "continuousTimeMode");
-            assert_eq!(m.enter_event(), OK);
-            step_refused(&m, "eventMode");
-            assert_eq!(m.terminate(), OK);
-            step_refused(&m, "terminated");
+                refused(&m, st, &[&format!("{}: not allowed in state {state} {allowed}", m.name("DoStep"))]);
+            }
         }
     }
 }
@@ -419,8 +450,17 @@ fn at_the_singular_set_the_event_terminates_with_the_reason() {
         assert!(terminate && st == WARNING, "FMI {v}.0: {st} {terminate}: {}", m.log());
         let log = m.log();
         assert!(log.contains("terminateSimulation = true") && log.contains("Only the DAE formulations"), "{log}");
-        refused(&m, m.enter_ct(), &["asked to terminate", "Terminate"]);
+        // Asked again, the request and its reason are logged again (finding 10 of issue 23).
+        m.clear();
+        let (st, terminate) = m.update();
+        assert!(terminate && st == WARNING && m.log().contains("terminateSimulation = true"), "{}", m.log());
         assert_eq!(m.terminate(), OK);
+        // Continuous-time mode is refused after the request.
+        let m = Me::ready("ParallelRobot", v);
+        assert_eq!(m.set_x(&[2.1402, 1.0014, 1.0, -1.0]), OK);
+        assert_eq!(m.enter_event(), OK);
+        assert_eq!(m.update().0, WARNING);
+        refused(&m, m.enter_ct(), &["asked to terminate", "Terminate"]);
     }
 }
 
@@ -459,7 +499,7 @@ fn co_simulation_instances_refuse_model_exchange_calls_and_controllers_refuse_mo
     let f = MeFns::load("ParallelRobot", 2);
     let mut x = [0.0; 4];
     let st = unsafe { (f.get_x)(i.c, x.as_mut_ptr(), 4) };
-    assert_fails(&i, st, &["fmi2GetContinuousStates", "co-simulation one", "fmi2ModelExchange"]);
+    assert_fails(&i, st, &["fmi2GetContinuousStates", "a Model Exchange function; this is a co-simulation instance"]);
     let r = Instance::try_new("AdaptiveBackstepping", "x", guid("AdaptiveBackstepping"), MODEL_EXCHANGE, false);
     let Err((log, ())) = r else { panic!("a controller instantiated as Model Exchange") };
     assert!(log.all().contains("Co-Simulation only"), "{}", log.all());

@@ -118,8 +118,10 @@ fn state_saved_before_initialization_restores_the_instantiated_state() {
     p.init();
     run(&p, 0, 10, 1.0);
     assert_eq!(p.set_state(s0), OK, "{}", p.log.all());
-    // Back in the instantiated state: stepping is refused, initialization works again.
+    // Back in the instantiated state: stepping is refused there (and ends the instance in the
+    // error state), restoring s0 again leaves it, initialization works again.
     assert_fails(&p, p.step(0.0, H), &["instantiated"]);
+    assert_eq!(p.set_state(s0), OK, "{}", p.log.all());
     p.init();
     let fresh = Instance::new("ParallelRobot", "q");
     fresh.init();
