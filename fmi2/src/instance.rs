@@ -390,11 +390,12 @@ impl<M: Model> Instance<M> {
         match bad.and_then(|&vr| self.spec.variable(VarType::Real, vr)) {
             None => Ok(()),
             Some(v) => Err(ModelError::error(format!(
-                "{} produced a non-finite value: {} = {}{}; the parameters or inputs are outside what the model can compute (see the ranges in modelDescription.xml); the instance is now in the error state",
+                "{} produced a non-finite value: {} = {}{}; the parameters or inputs are outside what the model can compute (see the ranges in modelDescription.xml); the instance is now in state {}",
                 what(),
                 v.name,
                 self.run.values.r[v.vr as usize],
-                unit_suffix(v)
+                unit_suffix(v),
+                FmuState::after_error(self.api()).name_in(self.api())
             ))),
         }
     }

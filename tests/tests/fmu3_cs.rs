@@ -139,13 +139,17 @@ fn enumerations_are_int64_with_their_items_and_refuse_other_codes() {
     assert_eq!(p.get_enum("formulation"), (OK, 3));
     let q = Instance3::new("ParallelRobot", "plant2");
     assert_fails3(&q, q.set_enum("formulation", 7), &["formulation", "7", "max = 3", "fmi3SetInt64"]);
+    let q = Instance3::new("ParallelRobot", "plant2");
     assert_fails3(&q, q.set_enum("formulation", 1 << 40), &["formulation", "1099511627776"]);
     // An enumeration is not an Int32 and not a Float64.
+    let q = Instance3::new("ParallelRobot", "plant2");
     q.init();
     let vr = [q.vr("formulation")];
     let mut x = 0i32;
     let st = unsafe { (q.api.get_int32)(q.c, vr.as_ptr(), 1, &mut x, 1) };
     assert_fails3(&q, st, &["valueReference 10000 is the Enumeration variable formulation", "not of type Int32"]);
+    let q = Instance3::new("ParallelRobot", "plant2");
+    q.init();
     let (st, _) = q.get_vrs(&vr);
     assert_fails3(&q, st, &["Enumeration variable formulation", "not of type Float64"]);
     let c = Instance3::new("AdaptiveBackstepping", "c");
@@ -271,6 +275,7 @@ fn corrupt_serialized_states_are_refused_with_a_reason() {
     bad[last] ^= 0x55;
     let (st, _) = i.deserialize(&bad);
     assert_fails3(&i, st, &["fmi3DeserializeFMUState", "checksum"]);
+    // The FMU state functions stay allowed in Terminated, where the refusal left the instance.
     let (st, _) = i.deserialize(&bytes[..bytes.len() - 3]);
     assert_fails3(&i, st, &["fmi3DeserializeFMUState"]);
     // A state of another model (the motors) is refused by its GUID.
@@ -310,35 +315,93 @@ fn a_wrong_instantiation_token_or_event_mode_or_model_exchange_is_refused_with_a
     assert!(log.all().contains("Co-Simulation only"), "{}", log.all());
 }
 
+/// A co-simulation instance in `state` ("instantiated", "initializationMode", "stepMode",
+/// "terminated"), initialized at t = 0.
+fn in_state(model: &str, state: &str) -> Instance3 {
+    let i = Instance3::new(model, "x");
+    match state {
+        "instantiated" => {}
+        "initializationMode" => assert_eq!(i.enter_init(0.0), OK),
+        "stepMode" => i.init(),
+        "terminated" => {
+            i.init();
+            assert_eq!(i.terminate(), OK);
+        }
+        _ => panic!("unknown state {state}"),
+    }
+    i
+}
+
 #[test]
 fn calls_in_the_wrong_state_are_refused_with_the_state_and_the_remedy() {
-    let i = Instance3::new("ParallelRobot", "x");
+    let at = |s| in_state("ParallelRobot", s);
+    let i = at("instantiated");
     assert_fails3(&i, i.step(0.0, 1e-3), &["fmi3DoStep: not allowed in state instantiated", "allowed in: stepMode"]);
+    let i = at("instantiated");
     assert_fails3(&i, i.exit_init(), &["fmi3ExitInitializationMode", "instantiated"]);
+    let i = at("instantiated");
     assert_fails3(&i, i.terminate(), &["fmi3Terminate"]);
-    assert_eq!(i.enter_init(0.0), OK);
+    let i = at("initializationMode");
     assert_fails3(&i, i.enter_init(0.0), &["fmi3EnterInitializationMode", "initializationMode"]);
-    assert_eq!(i.exit_init(), OK);
+    let i = at("stepMode");
     assert_fails3(&i, unsafe { (i.api.enter_event_mode)(i.c) }, &["fmi3EnterEventMode", "hasEventMode"]);
+    let i = at("stepMode");
     assert_fails3(&i, unsafe { (i.api.enter_step_mode)(i.c) }, &["fmi3EnterStepMode", "no event mode"]);
+    let i = at("stepMode");
     assert_fails3(&i, unsafe { (i.api.set_time)(i.c, 0.0) }, &["fmi3SetTime", "co-simulation instance"]);
+    let i = at("stepMode");
     assert_fails3(&i, i.set_real("m1", 0.3), &["cannot set variable m1", "stepMode", "fmi3Reset"]);
+    let i = at("stepMode");
     assert_eq!(i.step(0.0, 1e-3), OK);
     assert_fails3(&i, i.step(0.5, 1e-3), &["currentCommunicationPoint = 0.5 does not continue"]);
-    assert_eq!(i.terminate(), OK);
+    let i = at("terminated");
     assert_fails3(&i, i.step(1e-3, 1e-3), &["terminated", "fmi3Reset"]);
+    // Terminated (by fmi3Terminate or by the error): fmi3Reset starts again.
     assert_eq!(i.reset(), OK);
     i.init();
     assert_eq!(i.step(0.0, 1e-3), OK, "{}", i.log.all());
 }
 
+/// FMI 3.0 section 2.3.1: "If any function called in super state FMUStateSettable returns
+/// fmi3Error, the FMU enters state Terminated" (finding 1 of issue 23): the reproducer, a wrong
+/// call in instantiated, then the calls that used to succeed.
+#[test]
+fn an_fmi3_error_ends_the_instance_in_terminated_for_all_six_fmus() {
+    for model in all3() {
+        let i = Instance3::new(model, "x");
+        assert_fails3(&i, i.exit_init(), &["fmi3ExitInitializationMode: not allowed in state instantiated"]);
+        assert_fails3(&i, i.enter_init(0.0), &["fmi3EnterInitializationMode: not allowed in state terminated"]);
+        let input = if model == "ParallelRobot" { "tau1" } else if model == "DCMotors" { "Va1" } else { "q1" };
+        assert_fails3(&i, i.set_real(input, 0.0), &["in state terminated"]);
+        assert_fails3(&i, i.step(0.0, 1e-3), &["fmi3DoStep: not allowed in state terminated"]);
+        // Reading (start values) and fmi3Reset stay allowed.
+        assert_eq!(i.get_vrs(&[40_000]).0, OK, "{}", i.log.all());
+        assert_eq!(i.reset(), OK);
+        i.init();
+        assert_eq!(i.step(0.0, 1e-3), OK, "{model}: {}", i.log.all());
+        // A failed computation ends it too (an initialization the model refuses).
+        let i = Instance3::new(model, "x");
+        let (name, x) = match model {
+            "ParallelRobot" => ("c", 2.0),
+            "DCMotors" => ("v_minus1", 1.0),
+            _ => ("circle_r", 0.6),
+        };
+        assert_eq!(i.set_real(name, x), OK);
+        assert_eq!(i.enter_init(0.0), OK);
+        assert_fails3(&i, i.exit_init(), &[]);
+    }
+}
+
 #[test]
 fn nan_inputs_and_bad_value_references_are_refused_naming_them() {
-    let i = Instance3::new("ParallelRobot", "x");
-    i.init();
+    let stepping = |model| {
+        let i = Instance3::new(model, "x");
+        i.init();
+        i
+    };
+    let i = stepping("ParallelRobot");
     assert_fails3(&i, i.set_real("tau1", f64::NAN), &["tau1", "valueReference 0", "NaN", "not a finite number"]);
-    let m = Instance3::new("DCMotors", "m");
-    m.init();
+    let m = stepping("DCMotors");
     assert_fails3(&m, m.set_real("Va2", f64::INFINITY), &["Va2", "inf"]);
     // Unknown value references of each block, and time, which is read-only.
     for (vr, words) in [
@@ -347,10 +410,12 @@ fn nan_inputs_and_bad_value_references_are_refused_naming_them() {
         (40_000, &["fmi3SetFloat64", "independent variable time (read-only)"][..]),
         (u32::MAX, &["valueReference 4294967295 is no variable"][..]),
     ] {
+        let i = stepping("ParallelRobot");
         let st = unsafe { (i.api.set_float64)(i.c, &vr, 1, &1.0, 1) };
         assert_fails3(&i, st, words);
     }
     // time is readable and is the communication point.
+    let i = stepping("ParallelRobot");
     assert_eq!(i.step(0.0, 0.5e-3), OK);
     let (st, t) = i.get_vrs(&[40_000, 0]);
     assert_eq!(st, OK, "{}", i.log.all());
@@ -361,25 +426,33 @@ fn nan_inputs_and_bad_value_references_are_refused_naming_them() {
     let st = unsafe { (i.api.get_float64)(i.c, vrs.as_ptr(), 2, out.as_mut_ptr(), 3) };
     assert_fails3(&i, st, &["nValues = 3 differs from nValueReferences = 2"]);
     // A type no variable has.
+    let i = stepping("ParallelRobot");
     let mut u = 0u16;
     let st = unsafe { (i.api.get_uint16)(i.c, vrs.as_ptr(), 1, &mut u, 1) };
     assert_fails3(&i, st, &["fmi3GetUInt16", "no UInt16 variables"]);
+    // Clocks: fmi3GetClock is an Event Mode function.
+    let i = stepping("ParallelRobot");
     let mut b = false;
     let st = unsafe { (i.api.get_clock)(i.c, vrs.as_ptr(), 1, &mut b) };
-    assert_fails3(&i, st, &["fmi3GetClock", "no Clock variables"]);
+    assert_fails3(&i, st, &["fmi3GetClock: not allowed in state stepMode"]);
     // NULL arrays with a nonzero length, and a NULL instance.
+    let i = stepping("ParallelRobot");
     let st = unsafe { (i.api.get_float64)(i.c, std::ptr::null(), 2, out.as_mut_ptr(), 2) };
     assert_fails3(&i, st, &["valueReferences is NULL"]);
     assert_eq!(unsafe { (i.api.get_float64)(std::ptr::null_mut(), vrs.as_ptr(), 2, out.as_mut_ptr(), 2) }, ERROR);
     // A huge count is refused before anything is read.
+    let i = stepping("ParallelRobot");
     let st = unsafe { (i.api.get_float64)(i.c, vrs.as_ptr(), usize::MAX / 16, out.as_mut_ptr(), usize::MAX / 16) };
-    assert_fails3(&i, st, &["exceeds the number of variables"]);
-    // Still usable.
-    assert_eq!(i.step(0.5e-3, 0.5e-3), OK, "{}", i.log.all());
+    assert_fails3(&i, st, &["exceeds 16777216"]);
 }
 
+/// FMI 3.0 has no stepDiscarded state: fmi3Discard means "the FMU is in the same state as before
+/// the call ... the computation may continue" (section 2.2.3; fmi3DoStep, section 4.2.1: "the
+/// function can return with fmi3Discard, if the FMU is in the same state as before the call")
+/// (finding 4 of issue 23). The reproducer: fmi3DoStep discarded, then fmi3DoStep and
+/// fmi3SetFloat64, which used to be refused in "stepDiscarded".
 #[test]
-fn a_discarded_step_sets_terminate_simulation_and_allows_restoring_a_state() {
+fn after_fmi3_discard_the_fmu_is_as_before_the_call_and_stays_in_step_mode() {
     // The reduced ODE stops at the singular set: free fall from Configuration 1 reaches it.
     let p = Instance3::new("ParallelRobot", "x");
     assert_eq!(p.set_enum("formulation", 3), OK);
@@ -387,20 +460,42 @@ fn a_discarded_step_sets_terminate_simulation_and_allows_restoring_a_state() {
     let (_, s) = p.get_state();
     let h = 1e-2;
     let mut k = 0;
-    let (st, info) = loop {
+    let (st, info, before) = loop {
+        let before = p.all_real_bits();
         let (st, info) = p.step_info(k as f64 * h, h);
         if st != OK || k > 2000 {
-            break (st, info);
+            break (st, info, before);
         }
         k += 1;
     };
+    let t = k as f64 * h;
     assert_eq!(st, DISCARD, "{}", p.log.all());
     assert!(info.terminate_simulation);
-    assert_eq!(info.last_successful_time, k as f64 * h);
+    assert_eq!(info.last_successful_time, t);
     assert!(p.problems().contains("singular"), "{}", p.problems());
-    assert_fails3(&p, p.step(k as f64 * h, h), &["stepDiscarded", "fmi3SetFMUState"]);
+    // As before the call: the same values and time, still in stepMode.
+    assert_eq!(p.all_real_bits(), before);
+    assert_eq!(p.get_vrs(&[40_000]).1[0], t);
+    // The same step again is discarded again, for the same reason; a shorter one that stops
+    // before the singular set (t = 0.4393826 s) is taken, and the inputs can be set.
+    p.log.clear();
+    assert_eq!(p.step(t, h), DISCARD, "{}", p.log.all());
+    assert!(p.problems().contains("singular"), "{}", p.problems());
+    assert_eq!(p.set_real("tau1", 0.0), OK, "{}", p.log.all());
+    let (st, info) = p.step_info(t, 0.5 * (0.4393 - t));
+    assert_eq!(st, OK, "{}", p.log.all());
+    assert!(!info.terminate_simulation);
+    // A state saved earlier restores as before.
     assert_eq!(p.set_state(s), OK, "{}", p.log.all());
     assert_eq!(p.step(0.0, h), OK, "{}", p.log.all());
+    // The same run after restoring reaches the same discard at the same time, bit for bit.
+    let q = Instance3::new("ParallelRobot", "y");
+    assert_eq!(q.set_enum("formulation", 3), OK);
+    q.init();
+    for j in 0..k {
+        assert_eq!(q.step(j as f64 * h, h), OK);
+    }
+    assert_eq!(q.all_real_bits(), before);
 }
 
 #[test]

@@ -33,10 +33,8 @@ const INSTANTIATE: Both = ["fmi2Instantiate", "fmi3InstantiateCoSimulation"];
 const NVR: Both = ["nvr", "nValueReferences"];
 /// The phase a state saved after a step is in.
 const STEP_PHASE: Both = ["stepComplete", "stepMode"];
-/// What the refusals of a huge count in set string and get real compare the count with (FMI 2.0
-/// counts the variables of the type, FMI 3.0 all variables).
-const STRING_LIMIT: Both = ["exceeds the number of String variables", "exceeds the number of variables"];
-const REAL_LIMIT: Both = ["Real variables of ParallelRobot (76)", "exceeds the number of variables"];
+/// The state a call returning an error leaves an instance in (FMI 2.0 error, FMI 3.0 Terminated).
+const AFTER_ERROR: Both = ["error", "terminated"];
 
 /// An instance of either FMI version, as the tests use it: the calls (by the instance types' own
 /// functions) and the raw calls with huge counts.
@@ -306,7 +304,7 @@ impl Fmi for Instance3 {
             }
         }
     }
-    /// UInt16, Clock and Binary: the count is refused before the array is taken as a slice
+    /// UInt16, Clock and Binary: the count (or the call) is refused before the array is taken as a slice
     /// (usize::MAX elements would not even fit the address space).
     fn huge_counts_of_unused_types(&self) {
         let vr = [0u32];
@@ -318,7 +316,9 @@ impl Fmi for Instance3 {
             let mut b = false;
             self.log.clear();
             let st = unsafe { (self.api.get_clock)(self.c, vr.as_ptr(), n, &mut b) };
-            assert_fails3(self, st, &["fmi3GetClock", &format!("nValueReferences = {n} exceeds")]);
+            // fmi3GetClock is allowed in Event Mode only: refused by the state table before the
+            // count is looked at.
+            assert_fails3(self, st, &["fmi3GetClock: not allowed in state"]);
             let (mut size, mut p) = (0usize, ptr::null::<u8>());
             self.log.clear();
             let st = unsafe { (self.api.get_binary)(self.c, vr.as_ptr(), n, &mut size, &mut p, 1) };
@@ -425,7 +425,11 @@ fn extreme_input_in_initialization_mode<I: Fmi>() {
         let i = I::new(model, "x");
         assert_eq!(i.enter_init_at(0.0), OK, "{}", i.log().all());
         i.assert_fails(i.set_real("q1", 1e308), &["q1", "1e308", "max = 1000 rad"]);
-        // The refused value was not stored: the model initialises from the start values.
+        // The refused value was not stored (values stay readable after the error), and after a
+        // reset the model initialises from the start values.
+        assert_eq!(i.real("q1"), std::f64::consts::FRAC_PI_2);
+        assert_eq!(i.reset(), OK);
+        assert_eq!(i.enter_init_at(0.0), OK, "{}", i.log().all());
         assert_eq!(i.exit_init(), OK, "{}", i.log().all());
     }
 }
@@ -440,8 +444,10 @@ fn in_range_values_whose_result_overflows<I: Fmi>() {
     let (st, v) = m.get_reals(&["tau1"]);
     m.assert_fails(st, &["non-finite", "tau1"]);
     assert!(!v[0].is_finite());
-    // The instance is in the error state: a step is refused by the state table, reset recovers.
-    m.assert_fails(m.step(0.0, 1e-3), &[DO_STEP[I::V], "not allowed in state error"]);
+    // The instance is in the error state (FMI 3.0: Terminated): a step is refused by the state
+    // table, reset recovers.
+    let state = format!("not allowed in state {}", AFTER_ERROR[I::V]);
+    m.assert_fails(m.step(0.0, 1e-3), &[DO_STEP[I::V], &state]);
     assert_eq!(m.reset(), OK);
     m.init();
     assert_eq!(m.step(0.0, 1e-3), OK, "{}", m.log().all());
@@ -561,6 +567,11 @@ fn restored_vmax_of_minus_15_or_nan<I: Fmi>() {
                 }
             }
             assert_eq!(refused, 3, "{model}: Vmax = {bad}: {refused} copies refused");
+            // The refusals ended the instance; the intact state restores it and it goes on.
+            let (st, s) = i.deserialize(&b);
+            assert_eq!(st, OK, "{model}: {}", i.log().all());
+            assert_eq!(i.set_state(s), OK, "{model}: {}", i.log().all());
+            assert_eq!(i.free_state(s), OK);
             assert_eq!(i.step(3.0 * 0.8e-3, 0.8e-3), OK, "{model}: {}", i.log().all());
             no_panic(&i);
         }
@@ -675,21 +686,19 @@ fn binary_refuses_the_tokens_of_its_other_models<I: Fmi>() {
 /// A count of 2^40 in set debug logging, set string, get real and set real is refused before
 /// anything is allocated or read, each refusal naming its function, the count and the limit.
 fn huge_counts_are_refused<I: Fmi>() {
-    let i = initialized::<I>("ParallelRobot");
     let nvr = format!("{} = 1099511627776", NVR[I::V]);
+    let limit = "exceeds 16777216, the most elements one call of this FMU takes";
     for (function, words) in [
-        (SET_DEBUG_LOGGING[I::V], vec!["nCategories = 1099511627776"]),
-        (SET_STRING[I::V], vec![&nvr, STRING_LIMIT[I::V]]),
-        (GET_REAL[I::V], vec![&nvr, REAL_LIMIT[I::V]]),
-        (SET_REAL[I::V], vec![&nvr]),
+        (SET_DEBUG_LOGGING[I::V], vec!["nCategories = 1099511627776", limit]),
+        (SET_STRING[I::V], vec![&nvr, limit]),
+        (GET_REAL[I::V], vec![&nvr, limit]),
+        (SET_REAL[I::V], vec![&nvr, limit]),
     ] {
-        i.log().clear();
+        let i = initialized::<I>("ParallelRobot");
         i.assert_fails(i.with_count(function, 1 << 40), &[&[function][..], &words].concat());
+        no_panic(&i);
     }
-    i.huge_counts_of_unused_types();
-    // Refused calls change nothing.
-    assert_eq!(i.step(0.0, 1e-3), OK, "{}", i.log().all());
-    no_panic(&i);
+    initialized::<I>("ParallelRobot").huge_counts_of_unused_types();
 }
 
 fn controller_step_of_more_than_1e5_samples<I: Fmi>() {
@@ -939,7 +948,8 @@ fn call(i: &Instance, call: &str) -> c_int {
             "fmi2GetRealOutputDerivatives" => {
                 (a.get_real_output_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_mut_ptr())
             }
-            "fmi2DoStep" => (a.do_step)(c, i.time_now(), 1e-3, 1),
+            // Every state reached through initialization is at t = 0.
+            "fmi2DoStep" => (a.do_step)(c, 0.0, 1e-3, 1),
             "fmi2CancelStep" => (a.cancel_step)(c),
             "fmi2GetStatus" => (a.get_status)(c, 0, &mut k),
             "fmi2GetRealStatus" => (a.get_real_status)(c, 2, r.as_mut_ptr()),
