@@ -278,6 +278,28 @@ api! {
     get_integer_status: b"fmi2GetIntegerStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
     get_boolean_status: b"fmi2GetBooleanStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
     get_string_status: b"fmi2GetStringStatus": unsafe extern "C" fn(Component, c_int, *mut *const c_char) -> c_int,
+    enter_event_mode: b"fmi2EnterEventMode": unsafe extern "C" fn(Component) -> c_int,
+    new_discrete_states: b"fmi2NewDiscreteStates": unsafe extern "C" fn(Component, *mut EventInfo2) -> c_int,
+    enter_continuous_time_mode: b"fmi2EnterContinuousTimeMode": unsafe extern "C" fn(Component) -> c_int,
+    completed_integrator_step: b"fmi2CompletedIntegratorStep": unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int,
+    set_time: b"fmi2SetTime": unsafe extern "C" fn(Component, f64) -> c_int,
+    set_continuous_states: b"fmi2SetContinuousStates": unsafe extern "C" fn(Component, *const f64, usize) -> c_int,
+    get_derivatives: b"fmi2GetDerivatives": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+    get_event_indicators: b"fmi2GetEventIndicators": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+    get_continuous_states: b"fmi2GetContinuousStates": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+    get_nominals_of_continuous_states: b"fmi2GetNominalsOfContinuousStates": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+}
+
+/// fmi2EventInfo.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EventInfo2 {
+    pub new_discrete_states_needed: c_int,
+    pub terminate_simulation: c_int,
+    pub nominals_of_continuous_states_changed: c_int,
+    pub values_of_continuous_states_changed: c_int,
+    pub next_event_time_defined: c_int,
+    pub next_event_time: f64,
 }
 
 /// `fivebar_fmiN_last_message` (`symbol`) of the library at `path` for instance `c`.

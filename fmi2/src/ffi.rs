@@ -81,7 +81,15 @@ pub(crate) unsafe fn with_api<F>(api: Api, c: *mut c_void, call: Call, check: bo
 where
     F: FnOnce(&mut dyn Erased) -> Status,
 {
-    let function = call.name_in(api);
+    with_api_as(api, c, call, call.name_in(api), check, body)
+}
+
+/// [`with_api`] for `function`, one of several functions sharing the row `call` (the messages
+/// name `function`).
+pub(crate) unsafe fn with_api_as<F>(api: Api, c: *mut c_void, call: Call, function: &str, check: bool, body: F) -> Status
+where
+    F: FnOnce(&mut dyn Erased) -> Status,
+{
     let Some(comp) = component(c) else {
         let what = if api == Api::Fmi2 { "fmi2Component" } else { "fmi3Instance" };
         eprintln!("{function}: the {what} is NULL or not an instance of this FMU");
@@ -90,7 +98,7 @@ where
     let r = catch_unwind(AssertUnwindSafe(|| {
         let inst = comp.inner.as_mut();
         inst.logger().begin_call();
-        let status = match check.then(|| inst.check_call(call)) {
+        let status = match check.then(|| inst.check_call_as(call, function)) {
             Some(Err(s)) => s,
             _ => body(inst),
         };

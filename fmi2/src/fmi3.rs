@@ -31,7 +31,7 @@ use model_description::fmi3::{self as map, Fmi3Type};
 use crate::ffi::{
     check_instance_name, cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, model_text_of, null_arg, panic_text,
     plain_calls, select_model, serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in,
-    set_fmu_state_in, slice, unsupported_in, with_api, Component, ValuesArg,
+    set_fmu_state_in, slice, unsupported_in, with_api, with_api_as, Component, ValuesArg,
 };
 use crate::instance::{Erased, ModelEntry};
 use crate::logger::{emit_raw, Callback, Logger};
@@ -176,7 +176,7 @@ fn missing_capability(call: Call) -> &'static str {
         Call::EnterConfigurationMode | Call::ExitConfigurationMode => {
             "the FMU has no structural parameters, and then fmi3EnterConfigurationMode must not be called"
         }
-        Call::ClockIntervals | Call::ActivateModelPartition => "the FMU has no clocks",
+        Call::GetInterval | Call::ClockIntervals | Call::ActivateModelPartition => "the FMU has no clocks",
         Call::EvaluateDiscreteStates => "the FMU has no discrete states (providesEvaluateDiscreteStates=\"false\")",
         Call::EnterStepMode => "the FMU has no event mode (hasEventMode=\"false\")",
         _ => "not provided by this FMU",
@@ -216,7 +216,7 @@ pub(crate) fn buffer<T: Clone>(inst: &dyn Erased, function: &str, n: usize, fill
 /// fmi3Get/SetXXX of a type no variable of these FMUs has. The count is checked first, as in
 /// every get and set: a slice of more elements than fit the address space is undefined behaviour.
 pub unsafe fn no_such_type(c: Fmi3Instance, call: Call, function: &str, ty: &str, vr: *const u32, n: usize) -> Status {
-    with(c, call, |inst| {
+    with_api_as(API, c, call, function, true, |inst| {
         if let Err(s) = inst.check_len(function, "nValueReferences", n) {
             return s;
         }
@@ -475,6 +475,11 @@ pub unsafe fn deserialize_fmu_state(c: Fmi3Instance, bytes: *const u8, size: usi
 /// A function whose row allows it, but which these FMUs do not provide: fmi3Error with the reason.
 pub unsafe fn unsupported(c: Fmi3Instance, call: Call, why: &str) -> Status {
     unsupported_in(API, c, call, why)
+}
+
+/// [`unsupported`] for `function`, one of several functions sharing the row `call`.
+pub unsafe fn unsupported_as(c: Fmi3Instance, call: Call, function: &str, why: &str) -> Status {
+    with_api_as(API, c, call, function, true, |inst| inst.fail(Status::Error, function, &format!("not supported: {why}")))
 }
 
 pub unsafe fn do_step(

@@ -94,11 +94,16 @@ pub trait Erased: Send {
     /// `call` is not allowed in the current state (the caller then moves the instance to the
     /// error state, [`Erased::poison`]).
     fn check_call(&self, call: Call) -> Result<(), Status> {
+        self.check_call_as(call, call.name_in(self.api()))
+    }
+    /// [`Erased::check_call`] for `function`, one of several functions sharing the row `call`.
+    fn check_call_as(&self, call: Call, function: &str) -> Result<(), Status> {
         let (api, interface, state) = (self.api(), self.interface(), self.state());
         if call.allowed(api, interface, state) {
             Ok(())
         } else {
-            self.logger().log(Status::Error, &call.refusal_for(api, interface, state));
+            let msg = call.refusal_for(api, interface, state).replacen(call.name_in(api), function, 1);
+            self.logger().log(Status::Error, &msg);
             Err(Status::Error)
         }
     }

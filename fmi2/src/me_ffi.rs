@@ -12,7 +12,9 @@
 use std::ffi::{c_int, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use crate::ffi::{check_instance_name, cstr, null_arg, panic_text, select_model, slice, slice_mut, with_api, Component};
+use crate::ffi::{
+    check_instance_name, cstr, null_arg, panic_text, select_model, slice, slice_mut, with_api, with_api_as, Component,
+};
 use crate::instance::{ModelEntry, MAX_COUNT};
 use crate::logger::{emit_raw, Callback, Logger};
 use crate::me::{ErasedMe, EventInfo};
@@ -212,9 +214,13 @@ pub unsafe fn vector(api: Api, c: *mut c_void, which: Vector, x: *mut f64, n: us
 
 /// fmi3GetNumberOfContinuousStates (`states`) / fmi3GetNumberOfEventIndicators.
 pub unsafe fn number_of(c: *mut c_void, states: bool, n: *mut usize) -> Status {
-    with_me(Api::Fmi3, c, Call::GetNumberOf, |me| {
+    let f = if states { "fmi3GetNumberOfContinuousStates" } else { "fmi3GetNumberOfEventIndicators" };
+    with_api_as(Api::Fmi3, c, Call::GetNumberOf, f, true, |inst| {
+        let Some(me) = inst.model_exchange() else {
+            return inst.fail(Status::Error, f, "a Model Exchange function; this is a co-simulation instance");
+        };
         if n.is_null() {
-            return me.fail(Status::Error, Call::GetNumberOf.name_in(Api::Fmi3), "argument n is NULL");
+            return me.fail(Status::Error, f, "argument n is NULL");
         }
         *n = if states { me.n_states() } else { me.n_event_indicators() };
         Status::Ok

@@ -304,7 +304,8 @@ calls! {
     EnterConfigurationMode = "", "fmi3EnterConfigurationMode": [0, 0, I | SC | EM, I | EM],
     ExitConfigurationMode = "", "fmi3ExitConfigurationMode": [0, 0, 0, 0],
     // Initialization Mode lists fmi3Get/SetShift and fmi3Get/SetInterval, Event Mode fmi3GetInterval.
-    ClockIntervals = "", "fmi3<Get|Set><Interval|Shift><Decimal|Fraction>": [0, 0, IM | EM, IM | EM],
+    GetInterval = "", "fmi3GetInterval<Decimal|Fraction>": [0, 0, IM | EM, IM | EM],
+    ClockIntervals = "", "fmi3<GetShift|SetShift|SetInterval><Decimal|Fraction>": [0, 0, IM, IM],
     ActivateModelPartition = "", "fmi3ActivateModelPartition": [0, 0, 0, 0],
 }
 

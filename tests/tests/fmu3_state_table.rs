@@ -1,9 +1,17 @@
-//! Every FMI 3.0 function in every state of all six FMUs against the state masks of the FMI 3.0
-//! reference implementation (modelica/Reference-FMUs, src/fmi3Functions.c, `MASK_fmi3*`),
-//! restricted to the states a co-simulation FMU without event mode can be in. The cells where this
-//! FMU's table differs from the reference are listed below with the reason (docs/fmi.md); every
-//! other cell must agree, and a refused call must return fmi3Error with a message naming the
-//! function and the state.
+//! Every FMI 3.0 function in every state of all six co-simulation FMUs and of the two Model
+//! Exchange interfaces, against the "Allowed Function Calls" lists of the FMI 3.0 standard
+//! (v3.0.2: section 2.3, the super states FMUStateSettable and Initialized and the states
+//! Instantiated, Initialization Mode, Event Mode and Terminated; section 3.2.1, Continuous-Time
+//! Mode; section 4.2.1, Step Mode), transcribed here independently of the FMU's own table
+//! (`fivebar_fmi2::state_table`). For every cell:
+//! * a call the lists allow is not refused by the state table; it returns fmi3OK, or, where it
+//!   needs a capability these FMUs do not have (clocks, structural parameters, event mode in
+//!   co-simulation, adjoint derivatives, ...), fmi3Error naming that capability (`capability`);
+//! * a call the lists do not allow returns fmi3Error with a message naming the function and the
+//!   state;
+//! * after every fmi3Error the instance is in Terminated ("If any function called in super state
+//!   FMUStateSettable returns fmi3Error, the FMU enters state Terminated", section 2.3.1), which
+//!   the probe of `assert_terminated` checks.
 
 use std::ffi::c_int;
 use std::ptr;
@@ -16,9 +24,9 @@ enum S {
     Instantiated,
     InitializationMode,
     StepMode,
-    StepDiscarded,
+    EventMode,
+    ContinuousTimeMode,
     Terminated,
-    Error,
 }
 
 impl S {
@@ -27,17 +35,33 @@ impl S {
             S::Instantiated => "instantiated",
             S::InitializationMode => "initializationMode",
             S::StepMode => "stepMode",
-            S::StepDiscarded => "stepDiscarded",
+            S::EventMode => "eventMode",
+            S::ContinuousTimeMode => "continuousTimeMode",
             S::Terminated => "terminated",
-            S::Error => "error",
         }
     }
 }
 
-/// The Reference-FMUs' masks for these states.
-fn reference(call: &str, s: S) -> bool {
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum If {
+    Cs,
+    Me,
+}
+
+/// The states a co-simulation instance without event mode and a Model Exchange instance go
+/// through.
+const CS_STATES: [S; 4] = [S::Instantiated, S::InitializationMode, S::StepMode, S::Terminated];
+const ME_STATES: [S; 5] = [S::Instantiated, S::InitializationMode, S::EventMode, S::ContinuousTimeMode, S::Terminated];
+
+/// The standard's lists: whether `call` is allowed in state `s` of an instance of `interface`.
+fn standard(call: &str, interface: If, s: S) -> bool {
     use S::*;
+    let me = interface == If::Me;
+    let cs = !me;
+    // The super state Initialized: Step Mode, Event Mode, Continuous-Time Mode.
+    let initialized = matches!(s, StepMode | EventMode | ContinuousTimeMode);
     match call {
+        // FMUStateSettable: every state.
         "fmi3SetDebugLogging"
         | "fmi3Reset"
         | "fmi3GetFMUState"
@@ -45,102 +69,182 @@ fn reference(call: &str, s: S) -> bool {
         | "fmi3FreeFMUState"
         | "fmi3SerializedFMUStateSize"
         | "fmi3SerializeFMUState"
-        | "fmi3DeserializeFMUState"
-        | "fmi3GetClock" => true,
+        | "fmi3DeserializeFMUState" => true,
+        // Placed in no state's list: answered everywhere (see `capability`).
+        "fmi3GetNumberOfVariableDependencies" => true,
         "fmi3EnterInitializationMode" => s == Instantiated,
         "fmi3ExitInitializationMode" => s == InitializationMode,
-        "fmi3EnterEventMode" => s == StepMode,
-        "fmi3Terminate" => matches!(s, StepMode | StepDiscarded),
-        // MASK_fmi3GetFloat32 (all getters)
-        "fmi3GetFloat64" | "fmi3GetInt64" | "fmi3GetBoolean" | "fmi3GetUInt16" => {
-            matches!(s, Instantiated | InitializationMode | StepMode | Terminated)
+        "fmi3Terminate" => initialized,
+        // Instantiated (its table of equations: "Get variable start values"), Initialization
+        // Mode, Event Mode, Continuous-Time Mode, Step Mode, Terminated.
+        "fmi3GetFloat64" | "fmi3GetInt64" | "fmi3GetBoolean" | "fmi3GetUInt16" => true,
+        // All but Terminated (whose list has no fmi3Set{VariableType}).
+        "fmi3SetFloat64" | "fmi3SetInt64" | "fmi3SetBoolean" => s != Terminated,
+        "fmi3GetClock" | "fmi3SetClock" => s == EventMode,
+        "fmi3GetDirectionalDerivative" | "fmi3GetAdjointDerivative" => s != Instantiated,
+        "fmi3GetOutputDerivatives" => cs && matches!(s, StepMode | Terminated),
+        "fmi3DoStep" => cs && s == StepMode,
+        // Step Mode lists fmi3EnterEventMode (must not be called with eventModeUsed = false),
+        // Continuous-Time Mode lists it for Model Exchange; Event Mode does not.
+        "fmi3EnterEventMode" => (cs && s == StepMode) || (me && s == ContinuousTimeMode),
+        "fmi3EnterStepMode" => cs && s == EventMode,
+        "fmi3EnterConfigurationMode" => matches!(s, Instantiated | StepMode | EventMode),
+        "fmi3ExitConfigurationMode" => false,
+        "fmi3EvaluateDiscreteStates" | "fmi3UpdateDiscreteStates" => s == EventMode,
+        // Initialization Mode lists fmi3Get/SetInterval, Event Mode fmi3GetInterval.
+        "fmi3GetIntervalDecimal" => matches!(s, InitializationMode | EventMode),
+        "fmi3SetIntervalDecimal" => s == InitializationMode,
+        "fmi3ActivateModelPartition" => false,
+        // Model Exchange only ("Not allowed in Co-Simulation").
+        "fmi3EnterContinuousTimeMode" => me && s == EventMode,
+        "fmi3CompletedIntegratorStep" | "fmi3SetTime" | "fmi3SetContinuousStates" => me && s == ContinuousTimeMode,
+        "fmi3GetContinuousStateDerivatives" | "fmi3GetContinuousStates" | "fmi3GetEventIndicators" => {
+            me && s != Instantiated
         }
-        // MASK_fmi3SetFloat32 / MASK_fmi3SetInt8
-        "fmi3SetFloat64" | "fmi3SetInt64" | "fmi3SetBoolean" => {
-            matches!(s, Instantiated | InitializationMode | StepMode | Terminated)
-        }
-        "fmi3GetDirectionalDerivative" => matches!(s, InitializationMode | StepMode | Terminated),
-        "fmi3EnterConfigurationMode" => matches!(s, Instantiated | StepMode),
-        "fmi3EnterStepMode" => s == InitializationMode,
-        "fmi3SetTime" => false,
-        "fmi3DoStep" => s == StepMode,
+        "fmi3GetNominalsOfContinuousStates" => me && s != Instantiated,
+        "fmi3GetNumberOfContinuousStates" | "fmi3GetNumberOfEventIndicators" => me && matches!(s, Instantiated | EventMode),
         _ => panic!("unknown call {call}"),
     }
 }
 
-/// Where this FMU's table differs from the reference, and why (docs/fmi.md, section FMI 3.0).
-fn deviation(call: &str, s: S) -> Option<&'static str> {
-    use S::*;
-    match (call, s) {
-        ("fmi3EnterEventMode", StepMode) => Some("hasEventMode=\"false\": there is no event mode to enter"),
-        ("fmi3EnterConfigurationMode", Instantiated | StepMode) => Some("no structural parameters"),
-        ("fmi3EnterStepMode", InitializationMode) => Some("no event mode: exit initialization goes to step mode"),
-        ("fmi3SetFloat64" | "fmi3SetInt64" | "fmi3SetBoolean", Terminated) => {
-            Some("the FMI 2.0 rule: nothing is set after Terminate (fmi3Reset first)")
-        }
-        ("fmi3GetFloat64" | "fmi3GetInt64" | "fmi3GetBoolean" | "fmi3GetUInt16", StepDiscarded | Error) => {
-            Some("values stay readable for diagnosis after a discarded or failed computation")
-        }
-        ("fmi3GetDirectionalDerivative", StepDiscarded | Error) => Some("the FMI 2.0 row (the call is unsupported)"),
+/// A call the standard allows that needs a capability these FMUs do not have: words of the
+/// reason it is refused with.
+fn capability(call: &str, interface: If) -> Option<&'static str> {
+    match (call, interface) {
+        ("fmi3EnterEventMode", If::Cs) => Some("hasEventMode=\"false\""),
+        ("fmi3GetDirectionalDerivative", If::Cs) => Some("providesDirectionalDerivatives=\"false\""),
+        ("fmi3GetAdjointDerivative", _) => Some("providesAdjointDerivatives=\"false\""),
+        ("fmi3GetOutputDerivatives", _) => Some("maxOutputDerivativeOrder=\"0\""),
+        ("fmi3EnterConfigurationMode", _) => Some("no structural parameters"),
+        ("fmi3EvaluateDiscreteStates", _) => Some("providesEvaluateDiscreteStates=\"false\""),
+        ("fmi3GetIntervalDecimal" | "fmi3SetIntervalDecimal", _) => Some("no clocks"),
+        ("fmi3GetNumberOfVariableDependencies", _) => Some("providesPerElementDependencies=\"false\""),
         _ => None,
     }
 }
 
-fn failing_init(model: &str) -> (&'static str, f64) {
-    match model {
-        "ParallelRobot" => ("c", 2.0),
-        "DCMotors" => ("v_minus1", 1.0),
-        _ => ("circle_r", 0.6),
+const CALLS: [&str; 37] = [
+    "fmi3SetDebugLogging",
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3EnterEventMode",
+    "fmi3Terminate",
+    "fmi3Reset",
+    "fmi3GetFloat64",
+    "fmi3GetInt64",
+    "fmi3GetBoolean",
+    "fmi3GetUInt16",
+    "fmi3GetClock",
+    "fmi3SetClock",
+    "fmi3SetFloat64",
+    "fmi3SetInt64",
+    "fmi3SetBoolean",
+    "fmi3GetFMUState",
+    "fmi3SetFMUState",
+    "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState",
+    "fmi3DeserializeFMUState",
+    "fmi3GetDirectionalDerivative",
+    "fmi3GetAdjointDerivative",
+    "fmi3GetOutputDerivatives",
+    "fmi3GetNumberOfVariableDependencies",
+    "fmi3EnterConfigurationMode",
+    "fmi3ExitConfigurationMode",
+    "fmi3EnterStepMode",
+    "fmi3EvaluateDiscreteStates",
+    "fmi3UpdateDiscreteStates",
+    "fmi3GetIntervalDecimal",
+    "fmi3SetIntervalDecimal",
+    "fmi3ActivateModelPartition",
+    "fmi3EnterContinuousTimeMode",
+    "fmi3CompletedIntegratorStep",
+    "fmi3SetTime",
+    "fmi3DoStep",
+];
+
+/// The Model Exchange calls (the continuous states and event indicators), checked on both kinds
+/// of instance.
+const ME_CALLS: [&str; 6] = [
+    "fmi3SetContinuousStates",
+    "fmi3GetContinuousStates",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfContinuousStates",
+];
+
+/// The parameters a Model Exchange instance needs (the plant's reduced ODE, the motors with L > 0).
+fn me_setup(i: &Instance3) {
+    if i.model == "ParallelRobot" {
+        assert_eq!(i.set_enum("formulation", 3), OK, "{}", i.log.all());
+    } else {
+        assert_eq!(i.set_real("L", 1e-3), OK, "{}", i.log.all());
     }
 }
 
-/// A plant in stepDiscarded: the reduced ODE with its singularity threshold just below the
-/// starting measure, pushed by a torque until a step is discarded.
-fn plant_step_discarded() -> Instance3 {
-    for tau in [5.0, -5.0] {
-        let p = Instance3::new("ParallelRobot", "sd");
-        assert_eq!(p.set_enum("formulation", 3), OK);
-        assert_eq!(p.enter_init(0.0), OK);
-        let s0 = p.real("singularity").abs();
-        assert_eq!(p.set_real("singularity_threshold", s0 * (1.0 - 1e-9)), OK);
-        assert_eq!(p.exit_init(), OK, "{}", p.log.all());
-        assert_eq!(p.set_reals(&["tau1", "tau2"], &[tau, -tau]), OK);
-        for k in 0..50 {
-            match p.step(k as f64 * 1e-3, 1e-3) {
-                OK => continue,
-                DISCARD => return p,
-                st => panic!("status {st}: {}", p.log.all()),
+fn new(model: &str, interface: If) -> Instance3 {
+    match interface {
+        If::Cs => Instance3::new(model, "table"),
+        If::Me => {
+            let (c, log) = Instance3::try_model_exchange(model);
+            assert!(!c.is_null(), "{}", log.all());
+            Instance3 { model: model.to_string(), api: api3(model), c, log }
+        }
+    }
+}
+
+fn in_state(model: &str, interface: If, s: S) -> Instance3 {
+    let i = new(model, interface);
+    let reach = |target: S| match target {
+        S::Instantiated => {}
+        S::InitializationMode => {
+            assert_eq!(i.enter_init(0.0), OK);
+            if interface == If::Me {
+                me_setup(&i);
+            }
+        }
+        _ => unreachable!(),
+    };
+    match s {
+        S::Instantiated | S::InitializationMode => reach(s),
+        S::StepMode | S::EventMode => {
+            reach(S::InitializationMode);
+            assert_eq!(i.exit_init(), OK, "{}", i.log.all());
+        }
+        S::ContinuousTimeMode | S::Terminated => {
+            reach(S::InitializationMode);
+            assert_eq!(i.exit_init(), OK, "{}", i.log.all());
+            if interface == If::Me {
+                assert_eq!(update(&i), OK, "{}", i.log.all());
+                assert_eq!(unsafe { (i.api.enter_continuous_time_mode)(i.c) }, OK, "{}", i.log.all());
+            }
+            if s == S::Terminated {
+                assert_eq!(i.terminate(), OK, "{}", i.log.all());
             }
         }
     }
-    panic!("no torque drove the plant towards the singular set");
-}
-
-fn in_state(model: &str, s: S) -> Option<Instance3> {
-    let i = Instance3::new(model, "table");
-    match s {
-        S::Instantiated => {}
-        S::InitializationMode => assert_eq!(i.enter_init(0.0), OK),
-        S::StepMode => i.init(),
-        S::Terminated => {
-            i.init();
-            assert_eq!(i.terminate(), OK);
-        }
-        S::Error => {
-            let (name, x) = failing_init(model);
-            assert_eq!(i.set_real(name, x), OK);
-            assert_eq!(i.enter_init(0.0), OK);
-            assert!(i.exit_init() >= ERROR);
-        }
-        S::StepDiscarded => return (model == "ParallelRobot").then(plant_step_discarded),
-    }
     i.log.clear();
-    Some(i)
+    i
 }
 
-/// Calls `call` on `i` with well-formed arguments (value reference 0: the first input of every
-/// FMU; zero-length arrays for the types it does not have); returns the status.
-fn call(i: &Instance3, call: &str) -> c_int {
+fn update(i: &Instance3) -> c_int {
+    let (mut a, mut b, mut c, mut d, mut e, mut t) = (false, false, false, false, false, 0.0);
+    unsafe { (i.api.update_discrete_states)(i.c, &mut a, &mut b, &mut c, &mut d, &mut e, &mut t) }
+}
+
+/// The numbers of continuous states and event indicators, and a (derivative, state) pair of
+/// value references for the directional derivative.
+fn me_sizes(model: &str) -> (usize, usize, [u32; 2]) {
+    match model {
+        "ParallelRobot" => (4, 1, [vr3(model, "der(q1)"), vr3(model, "q1")]),
+        "DCMotors" => (2, 0, [vr3(model, "der(i1)"), vr3(model, "i1")]),
+        _ => (0, 0, [0, 0]),
+    }
+}
+
+/// Calls `call` on `i` (in state `s`) with well-formed arguments; returns the status.
+fn call(i: &Instance3, s: S, call: &str) -> c_int {
     let a = i.api;
     let c = i.c;
     let vr = [0u32];
@@ -148,9 +252,12 @@ fn call(i: &Instance3, call: &str) -> c_int {
     let mut n = [0i64];
     let mut b = [false];
     let mut u = [0u16];
+    let (nx, nz, [der, state]) = me_sizes(&i.model);
+    let mut x = vec![0.0; nx.max(1)];
+    let mut z = vec![0.0; nz.max(1)];
     unsafe {
         match call {
-            "fmi3SetDebugLogging" => (a.set_debug_logging)(c, false, 0, ptr::null()),
+            "fmi3SetDebugLogging" => (a.set_debug_logging)(c, true, 0, ptr::null()),
             "fmi3Reset" => (a.reset)(c),
             "fmi3GetFMUState" => {
                 let (st, mut p) = i.get_state();
@@ -185,7 +292,6 @@ fn call(i: &Instance3, call: &str) -> c_int {
                 i.free_state(&mut p);
                 st
             }
-            "fmi3GetClock" => (a.get_clock)(c, vr.as_ptr(), 0, b.as_mut_ptr()),
             "fmi3EnterInitializationMode" => i.enter_init(0.0),
             "fmi3ExitInitializationMode" => i.exit_init(),
             "fmi3EnterEventMode" => (a.enter_event_mode)(c),
@@ -194,88 +300,124 @@ fn call(i: &Instance3, call: &str) -> c_int {
             "fmi3GetInt64" => (a.get_int64)(c, vr.as_ptr(), 0, n.as_mut_ptr(), 0),
             "fmi3GetBoolean" => (a.get_boolean)(c, vr.as_ptr(), 0, b.as_mut_ptr(), 0),
             "fmi3GetUInt16" => (a.get_uint16)(c, vr.as_ptr(), 0, u.as_mut_ptr(), 0),
+            "fmi3GetClock" => (a.get_clock)(c, vr.as_ptr(), 0, b.as_mut_ptr()),
+            "fmi3SetClock" => (a.set_clock)(c, vr.as_ptr(), 0, b.as_ptr()),
+            // vr 0 is the first input of every FMU (continuous), settable wherever Set is allowed.
             "fmi3SetFloat64" => (a.set_float64)(c, vr.as_ptr(), 1, &0.0, 1),
             "fmi3SetInt64" => (a.set_int64)(c, vr.as_ptr(), 0, n.as_ptr(), 0),
             "fmi3SetBoolean" => (a.set_boolean)(c, vr.as_ptr(), 0, b.as_ptr(), 0),
-            "fmi3GetDirectionalDerivative" => {
-                (a.get_directional_derivative)(c, vr.as_ptr(), 1, vr.as_ptr(), 1, r.as_ptr(), 1, r.as_mut_ptr(), 1)
+            "fmi3GetDirectionalDerivative" | "fmi3GetAdjointDerivative" => {
+                let (unk, kn) = if nx > 0 { ([der], [state]) } else { (vr, vr) };
+                let f = if call == "fmi3GetDirectionalDerivative" {
+                    a.get_directional_derivative
+                } else {
+                    a.get_adjoint_derivative
+                };
+                f(c, unk.as_ptr(), 1, kn.as_ptr(), 1, [1.0].as_ptr(), 1, r.as_mut_ptr(), 1)
+            }
+            "fmi3GetOutputDerivatives" => (a.get_output_derivatives)(c, vr.as_ptr(), 1, [1].as_ptr(), r.as_mut_ptr(), 1),
+            "fmi3GetNumberOfVariableDependencies" => {
+                let mut k = 0usize;
+                (a.get_number_of_variable_dependencies)(c, 0, &mut k)
             }
             "fmi3EnterConfigurationMode" => (a.enter_configuration_mode)(c),
+            "fmi3ExitConfigurationMode" => (a.exit_configuration_mode)(c),
             "fmi3EnterStepMode" => (a.enter_step_mode)(c),
+            "fmi3EvaluateDiscreteStates" => (a.evaluate_discrete_states)(c),
+            "fmi3UpdateDiscreteStates" => update(i),
+            "fmi3GetIntervalDecimal" => {
+                let mut q = 0 as c_int;
+                (a.get_interval_decimal)(c, vr.as_ptr(), 0, r.as_mut_ptr(), &mut q)
+            }
+            "fmi3SetIntervalDecimal" => (a.set_interval_decimal)(c, vr.as_ptr(), 0, r.as_ptr()),
+            "fmi3ActivateModelPartition" => (a.activate_model_partition)(c, 0, 0.0),
+            "fmi3EnterContinuousTimeMode" => (a.enter_continuous_time_mode)(c),
+            "fmi3CompletedIntegratorStep" => {
+                let (mut e, mut t) = (false, false);
+                (a.completed_integrator_step)(c, true, &mut e, &mut t)
+            }
+            // Every state reached through initialization is at t = 0.
             "fmi3SetTime" => (a.set_time)(c, 0.0),
-            "fmi3DoStep" => {
-                let (_, t) = i.get_vrs(&[40_000]);
-                i.step(t[0], 1e-3)
+            "fmi3DoStep" => i.step(0.0, 1e-3),
+            "fmi3SetContinuousStates" => {
+                // The current states where they can be read (continuous-time mode).
+                if s == S::ContinuousTimeMode {
+                    assert_eq!((a.get_continuous_states)(c, x.as_mut_ptr(), nx), OK, "{}", i.log.all());
+                }
+                (a.set_continuous_states)(c, x.as_ptr(), nx)
+            }
+            "fmi3GetContinuousStates" => (a.get_continuous_states)(c, x.as_mut_ptr(), nx),
+            "fmi3GetContinuousStateDerivatives" => (a.get_continuous_state_derivatives)(c, x.as_mut_ptr(), nx),
+            "fmi3GetEventIndicators" => (a.get_event_indicators)(c, z.as_mut_ptr(), nz),
+            "fmi3GetNominalsOfContinuousStates" => (a.get_nominals_of_continuous_states)(c, x.as_mut_ptr(), nx),
+            "fmi3GetNumberOfContinuousStates" => {
+                let mut k = 0usize;
+                let st = (a.get_number_of_continuous_states)(c, &mut k);
+                assert!(st != OK || k == nx, "{k} states");
+                st
             }
             _ => panic!("unknown call {call}"),
         }
     }
 }
 
-const CALLS: [&str; 28] = [
-    "fmi3SetDebugLogging",
-    "fmi3EnterInitializationMode",
-    "fmi3ExitInitializationMode",
-    "fmi3EnterEventMode",
-    "fmi3Terminate",
-    "fmi3Reset",
-    "fmi3GetFloat64",
-    "fmi3GetInt64",
-    "fmi3GetBoolean",
-    "fmi3GetUInt16",
-    "fmi3GetClock",
-    "fmi3SetFloat64",
-    "fmi3SetInt64",
-    "fmi3SetBoolean",
-    "fmi3GetFMUState",
-    "fmi3SetFMUState",
-    "fmi3FreeFMUState",
-    "fmi3SerializedFMUStateSize",
-    "fmi3SerializeFMUState",
-    "fmi3DeserializeFMUState",
-    "fmi3GetDirectionalDerivative",
-    "fmi3EnterConfigurationMode",
-    "fmi3EnterStepMode",
-    "fmi3SetTime",
-    "fmi3DoStep",
-    // repeated last: each call runs on a fresh instance in the state, so order does not matter
-    "fmi3GetFloat64",
-    "fmi3Terminate",
-    "fmi3Reset",
-];
+/// Checks one cell: the call on a fresh instance in `s`.
+fn check_cell(model: &str, interface: If, s: S, name: &str) -> bool {
+    let i = in_state(model, interface, s);
+    let st = call(&i, s, name);
+    let log = i.log.all();
+    let refused = log.contains("not allowed in state");
+    let allowed = standard(name, interface, s);
+    let cell = format!("{model} {interface:?} {name} in {}", s.name());
+    match (allowed, capability(name, interface)) {
+        (true, None) => assert_eq!(st, OK, "{cell}: allowed, status {st}\n{log}"),
+        (true, Some(words)) => {
+            assert_eq!(st, ERROR, "{cell}: allowed, but the capability is missing: status {st}\n{log}");
+            assert!(!refused && log.contains("not supported") && log.contains(words), "{cell}: {words:?}\n{log}");
+        }
+        (false, _) => {
+            assert_eq!(st, ERROR, "{cell}: not allowed, status {st}\n{log}");
+            let named = log.contains(&format!("{name}: not allowed in state {}", s.name()))
+                || (name.starts_with("fmi3Set") && log.contains(&format!("in state {}", s.name())));
+            assert!(named, "{cell}: no refusal naming the state\n{log}");
+        }
+    }
+    if st == ERROR {
+        assert_terminated(&i);
+    }
+    assert!(!log.contains("fmi2"), "{cell}: an FMI 2.0 name in\n{log}");
+    assert!(!log.contains("panic"), "{cell}: a caught panic\n{log}");
+    allowed
+}
 
 #[test]
-fn every_fmi3_call_in_every_state_follows_the_reference_masks_for_all_six_fmus() {
-    let states = [S::Instantiated, S::InitializationMode, S::StepMode, S::StepDiscarded, S::Terminated, S::Error];
-    let mut checked = 0;
-    let mut deviations = 0;
+fn every_fmi3_co_simulation_call_in_every_state_follows_the_standards_lists_for_all_six_fmus() {
+    let (mut checked, mut allowed) = (0, 0);
     for model in all3() {
-        for s in states {
-            for name in CALLS {
-                let Some(i) = in_state(model, s) else { continue };
-                let st = call(&i, name);
-                let log = i.log.all();
-                let refused = log.contains("not allowed in state");
-                let expected = reference(name, s) != deviation(name, s).is_some();
-                let why = deviation(name, s).map(|w| format!(" (differs from the reference: {w})")).unwrap_or_default();
-                deviations += usize::from(!why.is_empty());
-                if expected {
-                    assert!(!refused, "{model} {name} in {}{why}: refused\n{log}", s.name());
-                } else {
-                    assert_eq!(st, ERROR, "{model} {name} in {}{why}: status {st}\n{log}", s.name());
-                    let named = log.contains(&format!("{name}: not allowed in state {}", s.name()))
-                        || (name.starts_with("fmi3Set") && log.contains(&format!("in state {}", s.name())));
-                    assert!(named, "{model} {name} in {}{why}: no refusal naming the state\n{log}", s.name());
-                }
-                assert!(!log.contains("fmi2"), "{model} {name}: an FMI 2.0 name in\n{log}");
-                assert!(!log.contains("panic"), "{model} {name}: a caught panic\n{log}");
+        for s in CS_STATES {
+            for name in CALLS.iter().chain(&ME_CALLS) {
+                allowed += usize::from(check_cell(model, If::Cs, s, name));
                 checked += 1;
             }
         }
     }
-    // 6 FMUs x 5 states x 28 calls, plus stepDiscarded for the plant.
-    assert_eq!(checked, 6 * 5 * 28 + 28);
-    assert!(deviations > 0);
+    assert_eq!(checked, 6 * 4 * (CALLS.len() + ME_CALLS.len()));
+    assert!(allowed > 0 && allowed < checked);
+}
+
+#[test]
+fn every_fmi3_model_exchange_call_in_every_state_follows_the_standards_lists() {
+    let (mut checked, mut allowed) = (0, 0);
+    for model in ["ParallelRobot", "DCMotors"] {
+        for s in ME_STATES {
+            for name in CALLS.iter().chain(&ME_CALLS) {
+                allowed += usize::from(check_cell(model, If::Me, s, name));
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 2 * 5 * (CALLS.len() + ME_CALLS.len()));
+    assert!(allowed > 0 && allowed < checked);
 }
 
 #[test]
