@@ -439,7 +439,8 @@ impl<M: Model> ErasedMe for Instance<M> {
             (r.event_time, "the time of the last event mode"),
             (r.completed[1].unwrap_or(f64::NEG_INFINITY), "the time of the second last completed integrator step"),
         ];
-        if let Some((floor, what)) = bounds.iter().filter(|(b, _)| t < *b).max_by(|a, b| a.0.total_cmp(&b.0)) {
+        // The tightest bound (the first named of equal ones).
+        if let Some((floor, what)) = bounds.iter().rev().filter(|(b, _)| t < *b).max_by(|a, b| a.0.total_cmp(&b.0)) {
             let msg = format!(
                 "time = {t} is before {what} ({floor}): the time may go back over the last completed integrator step only, never before an event; restore an FMU state to go back further"
             );

@@ -516,3 +516,48 @@ fn debug_logging_reaches_the_instance_environment_and_unknown_categories_are_ref
     let v = unsafe { std::ffi::CStr::from_ptr((i.api.get_version)()) };
     assert_eq!(v.to_str().unwrap(), "3.0");
 }
+
+/// Finding 6 of issue 23, FMI 3.0: "The argument instanceName must be a non empty string (in
+/// other words, must have at least one character that is not a white space)" (section 2.3.1),
+/// for both instantiation functions.
+#[test]
+fn fmi3_an_empty_or_blank_instance_name_is_refused() {
+    for name in ["", "  "] {
+        let log = Instance3::try_new("PD", name, token("PD"), false, false).err().expect("blank name accepted");
+        assert!(log.all().contains("instanceName") && log.all().contains("white space"), "{}", log.all());
+        let api = api3("DCMotors");
+        let log = Box::<integration_tests::fmu::Log>::default();
+        let (n, t) = (std::ffi::CString::new(name).unwrap(), std::ffi::CString::new(token("DCMotors")).unwrap());
+        let env = &*log as *const _ as *mut c_void;
+        let c = unsafe { (api.instantiate_me)(n.as_ptr(), t.as_ptr(), std::ptr::null(), false, false, env, Some(record3)) };
+        assert!(c.is_null());
+        assert!(log.all().contains("white space"), "{}", log.all());
+    }
+}
+
+/// Finding 6, FMI 3.0: an Enumeration value that is none of its items (the controllers'
+/// direction: items 1 and -1, min/max -1..1) is refused; repeated value references and log
+/// categories are accepted.
+#[test]
+fn fmi3_enumeration_items_are_enforced_and_repeated_value_references_are_accepted() {
+    for model in controllers() {
+        let c = Instance3::new(model, "c");
+        assert_fails3(&c, c.set_enum("direction", 0), &["value 0 of variable direction is not an item", "Direction"]);
+        let c = Instance3::new(model, "c");
+        assert_eq!(c.set_enum("direction", -1), OK);
+        c.init();
+    }
+    let c = Instance3::new("PD", "c");
+    c.init();
+    let floats = float64_vrs("PD");
+    let vrs: Vec<u32> = (0..1_000_000).map(|k| floats[k % floats.len()]).chain([40_000]).collect();
+    let (st, v) = c.get_vrs(&vrs);
+    assert_eq!(st, OK, "{}", c.log.all());
+    let once = c.all_real_bits();
+    assert!(v[..floats.len()].iter().zip(&once).all(|(x, &b)| x.to_bits() == b));
+    let six = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logAll"];
+    let names: Vec<std::ffi::CString> = six.iter().chain(&six).map(|n| std::ffi::CString::new(*n).unwrap()).collect();
+    let p: Vec<*const std::ffi::c_char> = names.iter().map(|s| s.as_ptr()).collect();
+    assert_eq!(unsafe { (c.api.set_debug_logging)(c.c, false, p.len(), p.as_ptr()) }, OK);
+    assert_eq!(c.step(0.0, 0.8e-3), OK, "{}", c.log.all());
+}

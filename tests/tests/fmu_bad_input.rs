@@ -441,3 +441,59 @@ fn corrupt_or_foreign_serialized_states_are_rejected() {
     assert_eq!(m.free_state(ms), OK);
     assert_eq!(p.free_state(ps), OK);
 }
+
+// ---- finding 6 of issue 23 ------------------------------------------------------------------------
+
+/// "this string must be non-empty (in other words, must have at least one character that is no
+/// white space)" (FMI 2.0 section 2.1.5, fmi2Instantiate): "" and blanks are refused, for
+/// co-simulation and Model Exchange.
+#[test]
+fn an_empty_or_blank_instance_name_is_refused() {
+    for name in ["", " ", "\t \n"] {
+        for (model, kind) in [("PD", CO_SIMULATION), ("ParallelRobot", CO_SIMULATION), ("DCMotors", MODEL_EXCHANGE)] {
+            let Err((log, ())) = Instance::try_new(model, name, guid(model), kind, false) else {
+                panic!("{model}: instance name {name:?} accepted")
+            };
+            assert!(log.all().contains("instanceName") && log.all().contains("white space"), "{}", log.all());
+        }
+    }
+}
+
+/// An enumeration's code must be one of its items: the controllers' `direction` has the items
+/// 1 and -1 within min/max [-1, 1], so 0 passes the range and is refused as no item.
+#[test]
+fn an_enumeration_code_that_is_no_item_is_refused_when_it_is_set() {
+    for model in controllers() {
+        let c = Instance::new(model, "c");
+        assert_fails(&c, c.set_integer("direction", 0), &["value 0 of variable direction is not an item", "1 = ", "-1 = "]);
+        let c = Instance::new(model, "c");
+        assert_eq!(c.set_integer("direction", -1), OK, "{}", c.log.all());
+        c.init();
+    }
+}
+
+/// Neither standard forbids repeated value references or log categories: a call with more of
+/// them than the model has variables or categories is accepted (the reproducers: 1 000 000
+/// references of PD's Reals, fmi2SetDebugLogging with the six categories each twice); the bound
+/// is on the work of one call (2^24 elements), not on the number of variables.
+#[test]
+fn repeated_value_references_and_log_categories_are_accepted() {
+    let c = initialized("PD");
+    let n = 1_000_000;
+    let reals = n_reals("PD");
+    let vrs: Vec<u32> = (0..n).map(|k| (k % reals) as u32).collect();
+    let mut v = vec![f64::NAN; n];
+    assert_eq!(unsafe { (c.api.get_real)(c.c, vrs.as_ptr(), n, v.as_mut_ptr()) }, OK, "{}", c.log.all());
+    let once = c.all_real_bits();
+    assert!(v.iter().zip(&vrs).all(|(x, &r)| x.to_bits() == once[r as usize]));
+    // The same input set twice in one call: the last value is taken.
+    let q1 = c.vr("q1");
+    assert_eq!(unsafe { (c.api.set_real)(c.c, [q1, q1].as_ptr(), 2, [1.0, 1.25].as_ptr()) }, OK, "{}", c.log.all());
+    assert_eq!(c.real("q1"), 1.25);
+    let six = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logAll"];
+    let names: Vec<CString> = six.iter().chain(&six).map(|n| CString::new(*n).unwrap()).collect();
+    let p: Vec<*const c_char> = names.iter().map(|s| s.as_ptr()).collect();
+    assert_eq!(p.len(), 12);
+    assert_eq!(unsafe { (c.api.set_debug_logging)(c.c, 0, p.len(), p.as_ptr()) }, OK, "{}", c.log.all());
+    assert_eq!(c.step(0.0, 0.8e-3), OK);
+}

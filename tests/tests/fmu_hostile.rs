@@ -877,6 +877,19 @@ fn allowed(call: &str, s: &str) -> bool {
     }
 }
 
+/// The functions the table allows that these FMUs do not provide (or whose status they cannot
+/// give): the status and words of the reason.
+fn capability(call: &str) -> Option<(c_int, &'static str)> {
+    match call {
+        "fmi2GetDirectionalDerivative" => Some((ERROR, "providesDirectionalDerivative=\"false\"")),
+        "fmi2SetRealInputDerivatives" => Some((ERROR, "canInterpolateInputs=\"false\"")),
+        "fmi2GetRealOutputDerivatives" => Some((ERROR, "maxOutputDerivativeOrder=\"0\"")),
+        "fmi2GetIntegerStatus" => Some((DISCARD, "FMI 2.0 defines no integer status")),
+        "fmi2GetStringStatus" => Some((DISCARD, "there is no string status")),
+        _ => None,
+    }
+}
+
 /// Calls `call` on `i` with well-formed arguments; returns the status.
 fn call(i: &Instance, call: &str) -> c_int {
     let a = i.api;
@@ -1006,11 +1019,23 @@ fn every_call_in_every_state_follows_the_fmi2_table_for_all_six_fmus() {
                 let log = i.log.all();
                 if allowed(name, s) {
                     assert!(!log.contains("not allowed in state"), "{model} {name} in {s}: refused\n{log}");
+                    // Allowed: fmi2OK, or the status of a function these FMUs do not provide.
+                    match capability(name) {
+                        None => assert_eq!(st, OK, "{model} {name} in {s}: allowed, status {st}\n{log}"),
+                        Some((want, words)) => {
+                            assert_eq!(st, want, "{model} {name} in {s}\n{log}");
+                            assert!(log.contains(words), "{model} {name} in {s}: {words:?}\n{log}");
+                        }
+                    }
                 } else {
                     assert_eq!(st, ERROR, "{model} {name} in {s}: status {st}\n{log}");
                     let named = log.contains(&refusal)
                         || (name.starts_with("fmi2Set") && log.contains(&format!("in state {s}")));
                     assert!(named, "{model} {name} in {s}: no refusal naming the state\n{log}");
+                }
+                // Every fmi2Error leaves the instance in the error state.
+                if st == ERROR {
+                    assert_error_state(&i);
                 }
                 no_panic(&i);
                 checked += 1;

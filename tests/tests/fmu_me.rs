@@ -31,6 +31,10 @@ struct MeFns {
         unsafe extern "C" fn(Component, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
     >,
     n_states3: Option<unsafe extern "C" fn(Component, *mut usize) -> c_int>,
+    // fmi2CompletedIntegratorStep(c, noSetFMUStatePriorToCurrentPoint, *enterEventMode,
+    // *terminateSimulation) with fmi2Boolean (int) pointers; FMI 3.0 with bool pointers.
+    completed2: Option<unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int>,
+    completed3: Option<unsafe extern "C" fn(Component, bool, *mut bool, *mut bool) -> c_int>,
 }
 
 #[repr(C)]
@@ -66,6 +70,8 @@ impl MeFns {
                     update2: Some(sym!(b"fmi2NewDiscreteStates")),
                     update3: None,
                     n_states3: None,
+                    completed2: Some(sym!(b"fmi2CompletedIntegratorStep")),
+                    completed3: None,
                     _lib: lib,
                 }
             } else {
@@ -81,6 +87,8 @@ impl MeFns {
                     update2: None,
                     update3: Some(sym!(b"fmi3UpdateDiscreteStates")),
                     n_states3: Some(sym!(b"fmi3GetNumberOfContinuousStates")),
+                    completed2: None,
+                    completed3: Some(sym!(b"fmi3CompletedIntegratorStep")),
                     _lib: lib,
                 }
             }
@@ -229,6 +237,27 @@ impl Me {
                 let st = (self.f.update3.unwrap())(self.c(), &mut a, &mut t, &mut b, &mut d, &mut e, &mut x);
                 (st, t)
             }
+        }
+    }
+    /// fmi2/3CompletedIntegratorStep: (status, enterEventMode, terminateSimulation).
+    fn completed(&self) -> (c_int, bool, bool) {
+        unsafe {
+            if let Some(f) = self.f.completed2 {
+                let (mut e, mut t) = (0, 0);
+                let st = f(self.c(), 1, &mut e, &mut t);
+                (st, e != 0, t != 0)
+            } else {
+                let (mut e, mut t) = (false, false);
+                let st = (self.f.completed3.unwrap())(self.c(), true, &mut e, &mut t);
+                (st, e, t)
+            }
+        }
+    }
+    /// The messages logged with status Warning or worse.
+    fn problems(&self) -> String {
+        match &self.inst {
+            Inst::V2(i) => i.problems(),
+            Inst::V3(i) => i.problems(),
         }
     }
     fn enter_ct(&self) -> c_int {
@@ -566,4 +595,158 @@ fn the_me_description_lists_the_reduced_states_and_the_event_indicator() {
     let xml3 = &texts3_of("ParallelRobot").xml;
     let margin = vr3("ParallelRobot", "singularity_margin");
     assert!(xml3.contains(&format!("<EventIndicator valueReference=\"{margin}\"/>")));
+}
+
+/// FMI 3.0 Model Exchange, the table of section 3.2 (finding 3 of issue 23): fmi3EnterEventMode
+/// only in Continuous-Time Mode (not in Event Mode), fmi3GetNominalsOfContinuousStates in
+/// Initialization Mode (and after) but not in Instantiated. FMI 2.0 allows both where its table
+/// does (fmi2EnterEventMode in event mode, the nominals in instantiated).
+#[test]
+fn fmi3_enter_event_mode_only_from_continuous_time_mode_and_the_nominals_from_initialization_mode() {
+    for model in ["ParallelRobot", "DCMotors"] {
+        let n = if model == "ParallelRobot" { 4 } else { 2 };
+        let m = Me::at(model, 3, "eventMode");
+        refused(&m, m.enter_event(), &["fmi3EnterEventMode: not allowed in state eventMode (allowed in: continuousTimeMode)"]);
+        let m = Me::at(model, 3, "instantiated");
+        refused(&m, m.vector(m.f.nominals, n).0, &["fmi3GetNominalsOfContinuousStates: not allowed in state instantiated"]);
+        let m = Me::at(model, 3, "initializationMode");
+        assert_eq!(m.vector(m.f.nominals, n), (OK, vec![1.0; n]), "{}", m.log());
+        let m = Me::at(model, 2, "eventMode");
+        assert_eq!(m.enter_event(), OK, "{}", m.log());
+        let m = Me::at(model, 2, "instantiated");
+        assert_eq!(m.vector(m.f.nominals, n), (OK, vec![1.0; n]), "{}", m.log());
+        let m = Me::at(model, 2, "initializationMode");
+        assert_eq!(m.vector(m.f.nominals, n), (OK, vec![1.0; n]), "{}", m.log());
+    }
+}
+
+/// fmi2SetTime / fmi3SetTime never go back before the start, the last event mode or the second
+/// last completed integrator step (FMI 3.0 section 3.2.1; FMI 2.0 section 3.2.2) (finding 3).
+#[test]
+fn set_time_never_goes_back_before_an_event_or_the_second_last_completed_step() {
+    for v in [2u8, 3] {
+        let m = Me::ready("ParallelRobot", v);
+        refused(&m, m.set_time(-1.0), &["time = -1 is before the start time (0)"]);
+        // Back over the last completed step is allowed, over the second last is not.
+        let m = Me::ready("ParallelRobot", v);
+        for t in [0.1, 0.2, 0.3] {
+            assert_eq!(m.set_time(t), OK);
+            assert_eq!(m.completed().0, OK, "{}", m.log());
+        }
+        assert_eq!(m.set_time(0.25), OK, "{}", m.log());
+        assert_eq!(m.set_time(0.2), OK, "the second last completed step at t = 0.2: {}", m.log());
+        refused(&m, m.set_time(0.15), &["time = 0.15 is before the time of the second last completed integrator step (0.2)"]);
+        // Not before the last event mode.
+        let m = Me::ready("ParallelRobot", v);
+        assert_eq!(m.set_time(0.4), OK);
+        assert_eq!(m.enter_event(), OK);
+        assert_eq!(m.update(), (OK, false));
+        assert_eq!(m.enter_ct(), OK);
+        refused(&m, m.set_time(0.3), &["is before the time of the last event mode (0.4)"]);
+    }
+}
+
+/// A continuous-time state is set with fmi2SetReal / fmi3SetFloat64 in continuous-time mode
+/// (FMI 2.0 footnote 5 of the table of section 3.2.3; FMI 3.0 section 3.2.1: "continuous-time
+/// states"), and in FMI 3.0 also in Event Mode ("continuous-time states with reinit = false")
+/// (findings 3 and 8 of issue 23): the state vector, the outputs and the derivatives follow.
+#[test]
+fn a_continuous_state_is_set_with_set_real_in_continuous_time_mode_and_in_fmi3_event_mode() {
+    for v in [2u8, 3] {
+        let m = Me::ready("ParallelRobot", v);
+        let x = [1.7, 1.45, 0.6, -0.9];
+        assert_eq!(m.set_x(&x), OK);
+        let dx0 = m.dx(4).1;
+        assert_eq!(m.set_real("q2", 1.5), OK, "FMI {v}.0: {}", m.log());
+        assert_eq!(m.set_real("dq1", 0.2), OK, "FMI {v}.0: {}", m.log());
+        assert_eq!(m.x(4).1, [1.7, 1.5, 0.2, -0.9]);
+        assert_eq!(m.reals(&["q2", "dq1"]), [1.5, 0.2]);
+        let (st, dx) = m.dx(4);
+        assert_eq!(st, OK);
+        assert_eq!(dx[0], 0.2, "der(q1) = dq1");
+        assert_ne!(dx, dx0);
+        // The same derivatives as through fmi2SetContinuousStates.
+        let other = Me::ready("ParallelRobot", v);
+        assert_eq!(other.set_x(&[1.7, 1.5, 0.2, -0.9]), OK);
+        assert_eq!(other.dx(4).1.iter().map(|d| d.to_bits()).collect::<Vec<_>>(), dx.iter().map(|d| d.to_bits()).collect::<Vec<_>>());
+        // Event mode: FMI 3.0 sets states there, FMI 2.0 does not (its footnote 4).
+        let m = Me::at("ParallelRobot", v, "eventMode");
+        let st = m.set_real("q1", 1.6);
+        if v == 3 {
+            assert_eq!(st, OK, "{}", m.log());
+            assert_eq!(m.x(4).1[0], 1.6);
+        } else {
+            refused(&m, st, &["cannot set variable q1", "in state eventMode"]);
+        }
+        // A non-finite state is refused as fmi2SetContinuousStates refuses it.
+        let m = Me::ready("DCMotors", v);
+        refused(&m, m.set_real("i1", f64::NAN), &["i1", "not a finite number"]);
+    }
+}
+
+/// Every call that returns a Warning logs its reason, also when it repeats one (FMI 3.0 section
+/// 2.3.1: "If a function does not return fmi3OK, it must provide the reason by calling
+/// logMessage at least once with this status") (findings 5 and 10 of issue 23): the reproducer,
+/// fmi3CompletedIntegratorStep twice after the states [pi/2, 1e30, 0, 0], and
+/// fmi2NewDiscreteStates after terminateSimulation.
+#[test]
+fn a_repeated_warning_logs_its_reason_every_time() {
+    for v in [2u8, 3] {
+        let m = Me::ready("ParallelRobot", v);
+        assert_eq!(m.set_x(&[std::f64::consts::FRAC_PI_2, 1e30, 0.0, 0.0]), OK);
+        for k in 0..3 {
+            m.clear();
+            let (st, _, terminate) = m.completed();
+            assert!(st == WARNING && terminate, "FMI {v}.0 call {k}: {st}: {}", m.log());
+            assert!(m.problems().contains("terminateSimulation = true"), "FMI {v}.0 call {k}: {}", m.log());
+        }
+        let m = Me::ready("ParallelRobot", v);
+        assert_eq!(m.set_x(&[2.1402, 1.0014, 1.0, -1.0]), OK);
+        assert_eq!(m.enter_event(), OK);
+        for k in 0..3 {
+            m.clear();
+            let (st, terminate) = m.update();
+            assert!(st == WARNING && terminate, "FMI {v}.0 call {k}: {st}: {}", m.log());
+            assert!(m.problems().contains("terminateSimulation = true"), "FMI {v}.0 call {k}: {}", m.log());
+        }
+    }
+}
+
+/// fmi2GetDerivatives and fmi2GetNominalsOfContinuousStates in initialization mode: allowed by
+/// the table of FMI 2.0 section 3.2.3 ("the function fmi2GetDerivatives may be called in
+/// initializationMode", the FMI 2.0.1 clarification) (finding 7 of issue 23).
+#[test]
+fn fmi2_derivatives_and_nominals_are_read_in_initialization_mode() {
+    for model in ["ParallelRobot", "DCMotors"] {
+        let n = if model == "ParallelRobot" { 4 } else { 2 };
+        let m = Me::at(model, 2, "initializationMode");
+        let (st, dx) = m.dx(n);
+        assert_eq!(st, OK, "{model}: {}", m.log());
+        assert!(dx.iter().all(|d| d.is_finite()));
+        assert_eq!(m.vector(m.f.nominals, n), (OK, vec![1.0; n]), "{}", m.log());
+        // The same derivatives in event mode right after initialization.
+        assert_eq!(m.exit_init(), OK);
+        assert_eq!(m.dx(n).1, dx);
+    }
+}
+
+/// fmi2GetStatus and the other status functions are co-simulation functions (FMI 2.0 section
+/// 4.2.4): refused on a Model Exchange instance in every state, terminated included (finding 9
+/// of issue 23).
+#[test]
+fn fmi2_status_functions_are_refused_on_a_model_exchange_instance() {
+    for model in ["ParallelRobot", "DCMotors"] {
+        for state in STATES {
+            let m = Me::at(model, 2, state);
+            let Inst::V2(i) = &m.inst else { unreachable!() };
+            let mut k = 0 as c_int;
+            let st = unsafe { (i.api.get_status)(i.c, 0, &mut k) };
+            refused(&m, st, &[&format!("fmi2GetStatus: not allowed in state {state}"), "a co-simulation function"]);
+            let m = Me::at(model, 2, state);
+            let Inst::V2(i) = &m.inst else { unreachable!() };
+            let mut t = 0.0;
+            let st = unsafe { (i.api.get_real_status)(i.c, 2, &mut t) };
+            refused(&m, st, &[&format!("fmi2GetRealStatus: not allowed in state {state}")]);
+        }
+    }
 }
