@@ -311,7 +311,8 @@ pub fn last_message_of(path: &std::path::Path, symbol: &[u8], c: *mut c_void) ->
         match libs.iter().find(|(p, _)| p == path) {
             Some((_, l)) => *l,
             None => {
-                let l: &'static libloading::Library = Box::leak(Box::new(unsafe { libloading::Library::new(path).unwrap() }));
+                let l: &'static libloading::Library =
+                    Box::leak(Box::new(unsafe { libloading::Library::new(path).unwrap() }));
                 libs.push((path.to_path_buf(), l));
                 l
             }

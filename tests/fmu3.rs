@@ -303,8 +303,9 @@ impl Instance3 {
         let n = CString::new("me").unwrap();
         let t = CString::new(token(model)).unwrap();
         let env = &*log as *const Log as *mut c_void;
-        let c =
-            unsafe { (api.instantiate_me)(n.as_ptr(), t.as_ptr(), std::ptr::null(), false, logging_on, env, Some(record3)) };
+        let c = unsafe {
+            (api.instantiate_me)(n.as_ptr(), t.as_ptr(), std::ptr::null(), false, logging_on, env, Some(record3))
+        };
         (c, log)
     }
 

@@ -86,7 +86,14 @@ where
 
 /// [`with_api`] for `function`, one of several functions sharing the row `call` (the messages
 /// name `function`).
-pub(crate) unsafe fn with_api_as<F>(api: Api, c: *mut c_void, call: Call, function: &str, check: bool, body: F) -> Status
+pub(crate) unsafe fn with_api_as<F>(
+    api: Api,
+    c: *mut c_void,
+    call: Call,
+    function: &str,
+    check: bool,
+    body: F,
+) -> Status
 where
     F: FnOnce(&mut dyn Erased) -> Status,
 {

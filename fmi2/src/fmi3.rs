@@ -29,8 +29,8 @@ use std::sync::OnceLock;
 use model_description::fmi3::{self as map, Fmi3Type};
 
 use crate::ffi::{
-    check_instance_name, cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, model_text_of, null_arg, panic_text,
-    plain_calls, select_model, serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in,
+    check_instance_name, cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, model_text_of, null_arg,
+    panic_text, plain_calls, select_model, serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in,
     set_fmu_state_in, slice, unsupported_in, with_api, with_api_as, Component, ValuesArg,
 };
 use crate::instance::{Erased, ModelEntry};
@@ -432,7 +432,11 @@ pub unsafe fn set<T: Value3>(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *co
     access::<T, _>(c, T::SET, vr, nvr, v, nv, |inst, f, vr, refs, v| {
         let mut vals = Vec::new();
         if vals.try_reserve_exact(v.len()).is_err() {
-            return inst.fail(Status::Error, f, &format!("cannot allocate the {} values of this call; split the call", v.len()));
+            return inst.fail(
+                Status::Error,
+                f,
+                &format!("cannot allocate the {} values of this call; split the call", v.len()),
+            );
         }
         for (k, &x) in v.iter().enumerate() {
             match T::to_layer(x) {
@@ -479,7 +483,9 @@ pub unsafe fn unsupported(c: Fmi3Instance, call: Call, why: &str) -> Status {
 
 /// [`unsupported`] for `function`, one of several functions sharing the row `call`.
 pub unsafe fn unsupported_as(c: Fmi3Instance, call: Call, function: &str, why: &str) -> Status {
-    with_api_as(API, c, call, function, true, |inst| inst.fail(Status::Error, function, &format!("not supported: {why}")))
+    with_api_as(API, c, call, function, true, |inst| {
+        inst.fail(Status::Error, function, &format!("not supported: {why}"))
+    })
 }
 
 pub unsafe fn do_step(

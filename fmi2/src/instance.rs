@@ -778,10 +778,8 @@ impl<M: Model> Instance<M> {
             _ => Err("the model keeps no snapshot of the step's start".to_string()),
         };
         if let Err(why) = restored {
-            return self.model_failed(
-                f,
-                ModelError::error(format!("{}; the step could not be undone ({why})", e.message)),
-            );
+            return self
+                .model_failed(f, ModelError::error(format!("{}; the step could not be undone ({why})", e.message)));
         }
         self.run.terminate_requested = true;
         self.run.last_status = Status::Discard;

@@ -386,8 +386,7 @@ impl Call {
     /// The message of a call refused in `state` of an instance of `api` and `interface`: the
     /// function, the state, where it is allowed, and what to do instead.
     pub fn refusal_for(self, api: Api, interface: Interface, state: FmuState) -> String {
-        let allowed: Vec<&str> =
-            self.allowed_states_for(api, interface).iter().map(|s| s.name_in(api)).collect();
+        let allowed: Vec<&str> = self.allowed_states_for(api, interface).iter().map(|s| s.name_in(api)).collect();
         let other = self.mask(api, interface.other()) != 0;
         let allowed = if !allowed.is_empty() {
             format!("in: {}", allowed.join(", "))

@@ -111,7 +111,8 @@ fn instance() -> Fmi2Component {
             std::ptr::null(),
             cb,
             0,
-            0,
+            // loggingOn: with logging off the logger is never called
+            1,
         )
     };
     assert!(!c.is_null(), "{}", logged());

@@ -14,7 +14,8 @@ use std::ptr;
 
 use integration_tests::fmu::*;
 
-const STATES: [&str; 6] = ["instantiated", "initializationMode", "eventMode", "continuousTimeMode", "terminated", "error"];
+const STATES: [&str; 6] =
+    ["instantiated", "initializationMode", "eventMode", "continuousTimeMode", "terminated", "error"];
 
 /// The table of section 3.2.3: whether `call` is allowed in `s`. Footnotes: 1-4 are the
 /// per-variable rules of fmi2SetXXX (the call here sets the first input, which every rule
@@ -211,9 +212,15 @@ fn call(i: &Instance, s: &str, call: &str) -> c_int {
             "fmi2SetInteger" => (a.set_integer)(c, vr.as_ptr(), 0, n.as_ptr()),
             "fmi2SetBoolean" => (a.set_boolean)(c, vr.as_ptr(), 0, n.as_ptr()),
             "fmi2SetString" => (a.set_string)(c, vr.as_ptr(), 0, &st),
-            "fmi2GetDirectionalDerivative" => {
-                (a.get_directional_derivative)(c, [der].as_ptr(), 1, [state].as_ptr(), 1, [1.0].as_ptr(), r.as_mut_ptr())
-            }
+            "fmi2GetDirectionalDerivative" => (a.get_directional_derivative)(
+                c,
+                [der].as_ptr(),
+                1,
+                [state].as_ptr(),
+                1,
+                [1.0].as_ptr(),
+                r.as_mut_ptr(),
+            ),
             "fmi2EnterEventMode" => (a.enter_event_mode)(c),
             "fmi2NewDiscreteStates" => {
                 let mut e = EventInfo2::default();

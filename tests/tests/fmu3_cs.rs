@@ -371,7 +371,13 @@ fn an_fmi3_error_ends_the_instance_in_terminated_for_all_six_fmus() {
         let i = Instance3::new(model, "x");
         assert_fails3(&i, i.exit_init(), &["fmi3ExitInitializationMode: not allowed in state instantiated"]);
         assert_fails3(&i, i.enter_init(0.0), &["fmi3EnterInitializationMode: not allowed in state terminated"]);
-        let input = if model == "ParallelRobot" { "tau1" } else if model == "DCMotors" { "Va1" } else { "q1" };
+        let input = if model == "ParallelRobot" {
+            "tau1"
+        } else if model == "DCMotors" {
+            "Va1"
+        } else {
+            "q1"
+        };
         assert_fails3(&i, i.set_real(input, 0.0), &["in state terminated"]);
         assert_fails3(&i, i.step(0.0, 1e-3), &["fmi3DoStep: not allowed in state terminated"]);
         // Reading (start values) and fmi3Reset stay allowed.
@@ -529,7 +535,8 @@ fn fmi3_an_empty_or_blank_instance_name_is_refused() {
         let log = Box::<integration_tests::fmu::Log>::default();
         let (n, t) = (std::ffi::CString::new(name).unwrap(), std::ffi::CString::new(token("DCMotors")).unwrap());
         let env = &*log as *const _ as *mut c_void;
-        let c = unsafe { (api.instantiate_me)(n.as_ptr(), t.as_ptr(), std::ptr::null(), false, false, env, Some(record3)) };
+        let c =
+            unsafe { (api.instantiate_me)(n.as_ptr(), t.as_ptr(), std::ptr::null(), false, false, env, Some(record3)) };
         assert!(c.is_null());
         assert!(log.all().contains("white space"), "{}", log.all());
     }

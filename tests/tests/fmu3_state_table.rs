@@ -102,7 +102,9 @@ fn standard(call: &str, interface: If, s: S) -> bool {
             me && s != Instantiated
         }
         "fmi3GetNominalsOfContinuousStates" => me && s != Instantiated,
-        "fmi3GetNumberOfContinuousStates" | "fmi3GetNumberOfEventIndicators" => me && matches!(s, Instantiated | EventMode),
+        "fmi3GetNumberOfContinuousStates" | "fmi3GetNumberOfEventIndicators" => {
+            me && matches!(s, Instantiated | EventMode)
+        }
         _ => panic!("unknown call {call}"),
     }
 }
@@ -315,7 +317,9 @@ fn call(i: &Instance3, s: S, call: &str) -> c_int {
                 };
                 f(c, unk.as_ptr(), 1, kn.as_ptr(), 1, [1.0].as_ptr(), 1, r.as_mut_ptr(), 1)
             }
-            "fmi3GetOutputDerivatives" => (a.get_output_derivatives)(c, vr.as_ptr(), 1, [1].as_ptr(), r.as_mut_ptr(), 1),
+            "fmi3GetOutputDerivatives" => {
+                (a.get_output_derivatives)(c, vr.as_ptr(), 1, [1].as_ptr(), r.as_mut_ptr(), 1)
+            }
             "fmi3GetNumberOfVariableDependencies" => {
                 let mut k = 0usize;
                 (a.get_number_of_variable_dependencies)(c, 0, &mut k)

@@ -465,7 +465,11 @@ fn an_empty_or_blank_instance_name_is_refused() {
 fn an_enumeration_code_that_is_no_item_is_refused_when_it_is_set() {
     for model in controllers() {
         let c = Instance::new(model, "c");
-        assert_fails(&c, c.set_integer("direction", 0), &["value 0 of variable direction is not an item", "1 = ", "-1 = "]);
+        assert_fails(
+            &c,
+            c.set_integer("direction", 0),
+            &["value 0 of variable direction is not an item", "1 = ", "-1 = "],
+        );
         let c = Instance::new(model, "c");
         assert_eq!(c.set_integer("direction", -1), OK, "{}", c.log.all());
         c.init();

@@ -89,12 +89,21 @@ fn logging_on_at_instantiation_logs_events_and_percent_signs_survive() {
 /// A sequence of calls that fail on a fresh instance of `model`, each refused or failed for
 /// another reason: out of order, a bad value, a failed initialization. Returns the statuses.
 fn failing_calls2(model: &str, logging_on: bool) -> Vec<(c_int, Instance)> {
-    let new = || Instance::try_new_logging(model, "off", guid(model), CO_SIMULATION, logging_on).unwrap_or_else(|_| panic!("instantiate"));
+    let new = || {
+        Instance::try_new_logging(model, "off", guid(model), CO_SIMULATION, logging_on)
+            .unwrap_or_else(|_| panic!("instantiate"))
+    };
     let mut out = Vec::new();
     let i = new();
     out.push((i.step(0.0, 1e-3), i));
     let i = new();
-    let input = if model == "ParallelRobot" { "tau1" } else if model == "DCMotors" { "Va1" } else { "q1" };
+    let input = if model == "ParallelRobot" {
+        "tau1"
+    } else if model == "DCMotors" {
+        "Va1"
+    } else {
+        "q1"
+    };
     out.push((i.set_real(input, f64::NAN), i));
     let i = new();
     let (name, x) = match model {
@@ -113,12 +122,21 @@ fn failing_calls2(model: &str, logging_on: bool) -> Vec<(c_int, Instance)> {
 }
 
 fn failing_calls3(model: &str, logging_on: bool) -> Vec<(c_int, Instance3)> {
-    let new = || Instance3::try_new_logging(model, "off", token(model), logging_on, false).unwrap_or_else(|_| panic!("instantiate"));
+    let new = || {
+        Instance3::try_new_logging(model, "off", token(model), logging_on, false)
+            .unwrap_or_else(|_| panic!("instantiate"))
+    };
     let mut out = Vec::new();
     let i = new();
     out.push((i.step(0.0, 1e-3), i));
     let i = new();
-    let input = if model == "ParallelRobot" { "tau1" } else if model == "DCMotors" { "Va1" } else { "q1" };
+    let input = if model == "ParallelRobot" {
+        "tau1"
+    } else if model == "DCMotors" {
+        "Va1"
+    } else {
+        "q1"
+    };
     out.push((i.set_real(input, f64::NAN), i));
     let i = new();
     let (name, x) = match model {
@@ -160,7 +178,8 @@ fn logging_off_calls_no_callback_in_any_refused_or_failed_call_for_every_fmu_and
             assert!(m.starts_with("fmi3"), "{model}: {m}");
         }
         // Logging on at instantiation, then off with fmi3SetDebugLogging(false, 0, NULL).
-        let i = Instance3::try_new_logging(model, "on-off", token(model), true, false).unwrap_or_else(|_| panic!("instantiate"));
+        let i = Instance3::try_new_logging(model, "on-off", token(model), true, false)
+            .unwrap_or_else(|_| panic!("instantiate"));
         assert_eq!(set_logging3(&i, false, &[]), OK);
         i.log.clear();
         assert_eq!(i.step(0.0, 1e-3), ERROR);
@@ -169,7 +188,8 @@ fn logging_off_calls_no_callback_in_any_refused_or_failed_call_for_every_fmu_and
     }
     // Model Exchange, both versions: a refused solver call with logging off.
     for model in ["ParallelRobot", "DCMotors"] {
-        let i = Instance::try_new_logging(model, "me", guid(model), MODEL_EXCHANGE, false).unwrap_or_else(|_| panic!("instantiate"));
+        let i = Instance::try_new_logging(model, "me", guid(model), MODEL_EXCHANGE, false)
+            .unwrap_or_else(|_| panic!("instantiate"));
         assert_eq!(i.exit_init(), ERROR);
         assert!(i.log.is_empty(), "{}", i.log.all());
         let (c, log) = Instance3::try_model_exchange_logging(model, false);

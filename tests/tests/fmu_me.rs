@@ -606,9 +606,17 @@ fn fmi3_enter_event_mode_only_from_continuous_time_mode_and_the_nominals_from_in
     for model in ["ParallelRobot", "DCMotors"] {
         let n = if model == "ParallelRobot" { 4 } else { 2 };
         let m = Me::at(model, 3, "eventMode");
-        refused(&m, m.enter_event(), &["fmi3EnterEventMode: not allowed in state eventMode (allowed in: continuousTimeMode)"]);
+        refused(
+            &m,
+            m.enter_event(),
+            &["fmi3EnterEventMode: not allowed in state eventMode (allowed in: continuousTimeMode)"],
+        );
         let m = Me::at(model, 3, "instantiated");
-        refused(&m, m.vector(m.f.nominals, n).0, &["fmi3GetNominalsOfContinuousStates: not allowed in state instantiated"]);
+        refused(
+            &m,
+            m.vector(m.f.nominals, n).0,
+            &["fmi3GetNominalsOfContinuousStates: not allowed in state instantiated"],
+        );
         let m = Me::at(model, 3, "initializationMode");
         assert_eq!(m.vector(m.f.nominals, n), (OK, vec![1.0; n]), "{}", m.log());
         let m = Me::at(model, 2, "eventMode");
@@ -635,7 +643,11 @@ fn set_time_never_goes_back_before_an_event_or_the_second_last_completed_step() 
         }
         assert_eq!(m.set_time(0.25), OK, "{}", m.log());
         assert_eq!(m.set_time(0.2), OK, "the second last completed step at t = 0.2: {}", m.log());
-        refused(&m, m.set_time(0.15), &["time = 0.15 is before the time of the second last completed integrator step (0.2)"]);
+        refused(
+            &m,
+            m.set_time(0.15),
+            &["time = 0.15 is before the time of the second last completed integrator step (0.2)"],
+        );
         // Not before the last event mode.
         let m = Me::ready("ParallelRobot", v);
         assert_eq!(m.set_time(0.4), OK);
@@ -668,7 +680,10 @@ fn a_continuous_state_is_set_with_set_real_in_continuous_time_mode_and_in_fmi3_e
         // The same derivatives as through fmi2SetContinuousStates.
         let other = Me::ready("ParallelRobot", v);
         assert_eq!(other.set_x(&[1.7, 1.5, 0.2, -0.9]), OK);
-        assert_eq!(other.dx(4).1.iter().map(|d| d.to_bits()).collect::<Vec<_>>(), dx.iter().map(|d| d.to_bits()).collect::<Vec<_>>());
+        assert_eq!(
+            other.dx(4).1.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+            dx.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+        );
         // Event mode: FMI 3.0 sets states there, FMI 2.0 does not (its footnote 4).
         let m = Me::at("ParallelRobot", v, "eventMode");
         let st = m.set_real("q1", 1.6);
