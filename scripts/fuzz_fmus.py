@@ -15,8 +15,19 @@ when
 * the process crashes (signal or non-zero exit) or exceeds its timeout (a hang),
 * fmi2GetReal / fmi3GetFloat64 returns OK with a NaN or infinite value (fmi3DoStep: OK with a
   non-finite lastSuccessfulTime),
-* a call returns Warning, Discard, Error or Fatal without logging a message with that status (or
-  returns a status that is none of these), or a refused instantiation logs nothing,
+* a call returns Warning, Discard, Error or Fatal without logging a message with that status while
+  that status's log category is on (or returns a status that is none of these), or the FMU's last
+  message (fivebar_fmi2_last_message / fivebar_fmi3_last_message) does not give that status and a
+  reason, or a refused instantiation logs nothing,
+* a message reaches the logger in a log category that is off (the instance is instantiated with
+  loggingOn = true or false at random and its categories switched by fmiXSetDebugLogging; with
+  logging off the logger must never be called),
+* the call breaks the standard's state machine, followed state by state in a shadow of the
+  instance's state (the tables of FMI 2.0 sections 3.2.3 and 4.2.4 and the FMI 3.0 lists of
+  sections 2.3, 3.2 and 4.2, transcribed here in STATE_TABLES): a call the table does not allow
+  in the shadow state returns anything but Error or its refusal does not name that state, a call
+  it allows is refused by the state table, or after an Error the instance is not in the error
+  state (FMI 2.0) / Terminated (FMI 3.0),
 * a wrong instantiation gives an instance,
 * a corrupted serialized state is accepted by fmi2DeSerializeFMUstate / fmi3DeserializeFMUState,
 * a logged message reports a caught panic ("internal error (panic)").
@@ -56,6 +67,92 @@ OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 def models_for(fmi: int) -> list[str]:
     """The FMUs of the manifest built for FMI version `fmi`."""
     return [e.name for e in MANIFEST.entries if fmi in e.fmi]
+
+# ---------------------------------------------------------------------------------------------
+# The standards' state tables, transcribed independently of the FMUs (docs/fmi.md, "State machine")
+# ---------------------------------------------------------------------------------------------
+
+I, IM, SC, SF, T, E, EM, CT = ("instantiated", "initializationMode", "stepComplete", "stepFailed", "terminated",
+                               "error", "eventMode", "continuousTimeMode")
+ALL_STATES = {I, IM, SC, SF, T, E, EM, CT}
+# FMI 3.0 names stepComplete stepMode; it has no stepFailed and no error state.
+NAMES3 = {SC: "stepMode"}
+OTHER3 = ["Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "UInt64", "Binary"]
+
+
+def _table2(me: bool) -> dict[str, set]:
+    """FMI 2.0: section 4.2.4 (co-simulation) or 3.2.3 (Model Exchange)."""
+    if not me:
+        get, set_ = {IM, SC, SF, T, E}, {I, IM, SC}
+        t = {"fmi2SetupExperiment": {I}, "fmi2EnterInitializationMode": {I}, "fmi2ExitInitializationMode": {IM},
+             "fmi2Terminate": {SC, SF}, "fmi2DoStep": {SC}, "fmi2CancelStep": set(),
+             "fmi2SetRealInputDerivatives": {I, IM, SC}, "fmi2GetRealOutputDerivatives": {SC, SF, T, E},
+             "fmi2GetDirectionalDerivative": get}
+        for f in ["fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
+                  "fmi2GetStringStatus"]:
+            t[f] = {SC, SF, T}
+        for f in ["fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString"]:
+            t[f] = set_
+    else:
+        get = {IM, EM, CT, T, E}
+        t = {"fmi2SetupExperiment": {I}, "fmi2EnterInitializationMode": {I}, "fmi2ExitInitializationMode": {IM},
+             "fmi2Terminate": {EM, CT}, "fmi2SetReal": {I, IM, EM, CT}, "fmi2GetDirectionalDerivative": get,
+             "fmi2EnterEventMode": {EM, CT}, "fmi2NewDiscreteStates": {EM}, "fmi2EnterContinuousTimeMode": {EM},
+             "fmi2CompletedIntegratorStep": {CT}, "fmi2SetTime": {CT}, "fmi2SetContinuousStates": {CT},
+             "fmi2GetEventIndicators": get, "fmi2GetContinuousStates": get, "fmi2GetDerivatives": get,
+             "fmi2GetNominalsOfContinuousStates": {I} | get}
+        for f in ["fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString"]:
+            t[f] = {I, IM, EM}
+        for f in ["fmi2DoStep", "fmi2CancelStep", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
+                  "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
+                  "fmi2GetStringStatus"]:
+            t[f] = set()
+    for f in ["fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString"]:
+        t[f] = get
+    for f in ["fmi2SetDebugLogging", "fmi2Reset", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+              "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate"]:
+        t[f] = ALL_STATES
+    return t
+
+
+def _table3(me: bool) -> dict[str, set]:
+    """FMI 3.0: the "Allowed Function Calls" lists (FMUStateSettable, Initialized, and the states)."""
+    initialized = {SC, EM, CT}
+    get = {I, IM, T} | initialized
+    set_ = {I, IM} | initialized
+    t = {"fmi3EnterInitializationMode": {I}, "fmi3ExitInitializationMode": {IM}, "fmi3Terminate": initialized,
+         "fmi3GetClock": {EM}, "fmi3SetClock": {EM}, "fmi3GetDirectionalDerivative": {IM, T} | initialized,
+         "fmi3GetAdjointDerivative": {IM, T} | initialized,
+         "fmi3GetOutputDerivatives": set() if me else {SC, T}, "fmi3DoStep": set() if me else {SC},
+         "fmi3EnterEventMode": {CT} if me else {SC}, "fmi3EnterStepMode": set() if me else {EM},
+         "fmi3EnterConfigurationMode": {I, SC, EM}, "fmi3ExitConfigurationMode": set(),
+         "fmi3EvaluateDiscreteStates": {EM}, "fmi3UpdateDiscreteStates": {EM},
+         "fmi3GetIntervalDecimal": {IM, EM}, "fmi3SetIntervalDecimal": {IM}, "fmi3ActivateModelPartition": set()}
+    me_only = {"fmi3EnterContinuousTimeMode": {EM}, "fmi3CompletedIntegratorStep": {CT}, "fmi3SetTime": {CT},
+               "fmi3SetContinuousStates": {CT}, "fmi3GetContinuousStateDerivatives": {IM, EM, CT, T},
+               "fmi3GetContinuousStates": {IM, EM, CT, T}, "fmi3GetEventIndicators": {IM, EM, CT, T},
+               "fmi3GetNominalsOfContinuousStates": {IM, EM, CT, T},
+               "fmi3GetNumberOfContinuousStates": {I, EM}, "fmi3GetNumberOfEventIndicators": {I, EM}}
+    for f, states in me_only.items():
+        t[f] = states if me else set()
+    for ty in ["Float64", "Int32", "Int64", "Boolean", "String"] + OTHER3:
+        t[f"fmi3Get{ty}"] = get
+        t[f"fmi3Set{ty}"] = set_
+    for f in ["fmi3SetDebugLogging", "fmi3Reset", "fmi3GetFMUState", "fmi3SetFMUState", "fmi3FreeFMUState",
+              "fmi3SerializedFMUStateSize", "fmi3SerializeFMUState", "fmi3DeserializeFMUState"]:
+        t[f] = ALL_STATES
+    return t
+
+
+# The functions that set variable values (their refusal names the variable, or the value reference
+# that is wrong, rather than the state).
+VALUE_SETTERS = {f"fmi2Set{t}" for t in ["Real", "Integer", "Boolean", "String"]} | {
+    f"fmi3Set{t}" for t in ["Float64", "Int32", "Int64", "Boolean", "String"] + OTHER3}
+STATE_TABLES = {(2, False): _table2(False), (2, True): _table2(True), (3, False): _table3(False),
+                (3, True): _table3(True)}
+# The log category of a status's messages; the debug categories.
+STATUS_CATEGORY = {1: "logStatusWarning", 2: "logStatusDiscard", 3: "logStatusError", 4: "logStatusFatal"}
+CATEGORIES = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logAll"]
 
 # ---------------------------------------------------------------------------------------------
 # One FMU through ctypes
@@ -139,10 +236,14 @@ def unpack3(fmu_dir: Path, cache: Path, model: str) -> tuple[Path, dict]:
 class Fmu:
     def __init__(self, so: Path, guid: str):
         self.lib = C.CDLL(str(so))
-        self.messages: list[tuple[int, str]] = []
-        self._cb = LOGGER(lambda env, name, status, cat, msg: self.messages.append((status, msg.decode(errors="replace"))))
+        self.messages: list[tuple[int, str, str]] = []
+        self._cb = LOGGER(lambda env, name, status, cat, msg: self.messages.append(
+            (status, (cat or b"").decode(), msg.decode(errors="replace"))))
         self.callbacks = Callbacks(self._cb, None, None, None, None)
+        self.logging_on = True
         L = self.lib
+        L.fivebar_fmi2_last_message.restype = C.c_char_p
+        L.fivebar_fmi2_last_message.argtypes = [C.c_void_p, C.POINTER(C.c_int)]
         L.fmi2Instantiate.restype = C.c_void_p
         L.fmi2Instantiate.argtypes = [C.c_char_p, C.c_int, C.c_char_p, C.c_char_p, C.POINTER(Callbacks), C.c_int, C.c_int]
         L.fmi2FreeInstance.argtypes = [C.c_void_p]
@@ -170,8 +271,13 @@ class Fmu:
 
     def instantiate(self, guid: str | None = None) -> bool:
         self.c = self.lib.fmi2Instantiate(b"fuzz", 1, (guid or self.guid).encode(), None,
-                                          C.byref(self.callbacks), 0, 0)
+                                          C.byref(self.callbacks), 0, int(self.logging_on))
         return bool(self.c)
+
+    def last_message(self) -> tuple[int, str]:
+        st = C.c_int(-1)
+        m = self.lib.fivebar_fmi2_last_message(self.c, C.byref(st))
+        return st.value, (m or b"").decode(errors="replace")
 
 
 class Base:
@@ -182,14 +288,75 @@ class Base:
     # The version's functions of the FMU state calls: get, size, serialize, free, deserialize.
     STATE_NAMES: dict[str, str] = {}
 
+    # The FMI version and interface of the case (the column of STATE_TABLES).
+    FMI = 2
+    ME = False
+
     def __init__(self, fmu, info: dict, seed: int, steps: int):
         self.f, self.info, self.rng, self.steps = fmu, info, random.Random(seed), steps
         self.t = 0.0
         self.states: list[C.c_void_p] = []
         self.blobs: list[bytes] = []
+        # The shadow phase each saved state and serialized blob was taken in.
+        self.phases: list[str | None] = []
+        self.blob_phases: list[str | None] = []
         self.failures: list[str] = []
         self.calls = 0
         self.mark = 0
+        # Logging: loggingOn at random (mostly on, so that the messages are checked), the
+        # categories as fmiXSetDebugLogging switches them.
+        fmu.logging_on = self.rng.random() < 0.75
+        self.enabled = {c: fmu.logging_on for c in CATEGORIES}
+        # The shadow of the instance's state; None once it cannot be known (a corrupted state
+        # accepted, which is a failure of its own).
+        self.shadow: str | None = I
+        self.table = STATE_TABLES[(self.FMI, self.ME)]
+
+    # -- the shadow state machine ------------------------------------------------------------
+    def state_name(self, state: str) -> str:
+        return NAMES3.get(state, state) if self.FMI == 3 else state
+
+    def after_error(self) -> str:
+        return E if self.FMI == 2 else T
+
+    def category_on(self, category: str) -> bool:
+        return self.enabled.get(category, False) or self.enabled["logAll"]
+
+    def transition(self, function: str, status: int):
+        """The shadow state after `function` returned `status` (the generic transitions; saved
+        states are restored by the calls that restore them)."""
+        if self.shadow is None:
+            return
+        if status >= ERROR:
+            self.shadow = self.after_error()
+            return
+        name = function[4:]
+        if status == DISCARD:
+            if name == "DoStep" and self.FMI == 2:
+                self.shadow = SF
+            return
+        nxt = {"EnterInitializationMode": IM, "ExitInitializationMode": EM if self.ME else SC, "Terminate": T,
+               "Reset": I, "EnterEventMode": EM, "EnterContinuousTimeMode": CT}.get(name)
+        if nxt is not None:
+            self.shadow = nxt
+
+    def check_table(self, function: str, status: int, new: list, last: str | None):
+        """The call against the standard's table in the shadow state."""
+        if self.shadow is None or function not in self.table:
+            return
+        allowed = self.shadow in self.table[function]
+        texts = [m for _, _, m in new] + ([last] if last else [])
+        state = self.state_name(self.shadow)
+        if allowed:
+            if any(f"{function}: not allowed in state" in m for m in texts):
+                self.failures.append(f"{function} is allowed in {state} but was refused: {texts[:2]}")
+        else:
+            if status != ERROR:
+                self.failures.append(f"{function} is not allowed in {state} but returned {status}")
+            # The value setters check the value references first; the others name the state.
+            elif function not in VALUE_SETTERS and not any(f"{function}: not allowed in state {state}" in m
+                                                           for m in texts):
+                self.failures.append(f"{function} refused in {state} without naming the state: {texts[:2]}")
 
     # -- argument generators --------------------------------------------------------------
     def value(self, v: dict | None) -> float:
@@ -210,19 +377,42 @@ class Base:
 
     # -- checks -----------------------------------------------------------------------------
     def st(self, function: str, status: int) -> int:
-        """Checks the status of one call against the messages logged since the previous one: a
-        known status, and a message of that status for every status but OK."""
+        """Checks one call: the messages logged since the previous call (in enabled categories
+        only), a known status, the reason of a status other than OK (logged where its category is
+        on, and the instance's last message in any case), the standard's state table in the
+        shadow state; then moves the shadow."""
         new = self.f.messages[self.mark:]
         self.mark = len(self.f.messages)
+        for s, cat, m in new:
+            if not self.category_on(cat):
+                self.failures.append(f"{function} logged in the category {cat}, which is off: {m[:120]}")
+            if "without logging its reason" in m:
+                self.failures.append(f"{function}: {m[:200]}")
+        last = None
         if status not in (OK, WARNING, DISCARD, ERROR, FATAL):
             self.failures.append(f"{function} returned the unknown status {status}")
-        elif status != OK and not any(s == status for s, _ in new):
-            got = "; ".join(m for _, m in new)[:200] or "nothing"
-            self.failures.append(f"{function} returned status {status} without a message of that status (logged: {got})")
+        elif status != OK:
+            if self.category_on(STATUS_CATEGORY[status]) and not any(s == status for s, _, _ in new):
+                got = "; ".join(m for _, _, m in new)[:200] or "nothing"
+                self.failures.append(f"{function} returned status {status} without a message of that status (logged: {got})")
+            lst, last = self.f.last_message()
+            if lst != status or not last:
+                self.failures.append(f"{function} returned {status}, the last message has status {lst}: {last[:120]!r}")
+        self.check_table(function, status, new, last)
+        self.transition(function, status)
         return status
 
+    def set_debug_logging(self, function: str, on: bool, n: int, category: bytes | None, status: int):
+        """The categories after a successful fmiXSetDebugLogging(on, n, [category])."""
+        if status != OK:
+            return
+        if n == 0:
+            self.enabled = {c: on for c in CATEGORIES}
+        elif category is not None and category.decode() in self.enabled:
+            self.enabled[category.decode()] = on
+
     def check_messages(self):
-        for st, m in self.f.messages:
+        for st, _, m in self.f.messages:
             if "internal error (panic)" in m:
                 self.failures.append(f"panic caught: {m}")
         self.f.messages.clear()
@@ -268,29 +458,62 @@ class Base:
         """Gets the FMU state and, when that works, its serialized bytes."""
         get, size_of, serialize = (self.STATE_NAMES[k] for k in ("get", "size", "serialize"))
         s = C.c_void_p()
+        phase = self.shadow
         if self.call(get, C.byref(s)) == OK:
             self.states.append(s)
+            self.phases.append(phase)
             size = C.c_size_t()
             if self.call(size_of, s, C.byref(size)) == OK:
                 b = C.create_string_buffer(size.value)
                 if self.call(serialize, s, b, size.value) == OK:
                     self.blobs.append(b.raw)
+                    self.blob_phases.append(phase)
 
     def free_state(self):
-        s = self.states.pop(self.rng.randrange(len(self.states)))
+        k = self.rng.randrange(len(self.states))
+        s = self.states.pop(k)
+        self.phases.pop(k)
         self.call(self.STATE_NAMES["free"], C.byref(s))
+
+    def set_state(self, function: str, k: int | None):
+        """Restores saved state k (None: a NULL state); the shadow takes its phase."""
+        s = self.states[k] if k is not None else None
+        if self.call(function, s) == OK and self.shadow is not None:
+            self.shadow = self.phases[k] if k is not None else None
 
     def deserialize(self):
         """Restores saved bytes, mostly mutated (mutate): a corrupted state must be refused."""
-        b = self.rng.choice(self.blobs)
+        k = self.rng.randrange(len(self.blobs))
+        b = self.blobs[k]
         corrupt = self.rng.random() < 0.7
         if corrupt:
             b = self.mutate(b)
         s = C.c_void_p()
         if self.call(self.STATE_NAMES["deserialize"], b, len(b), C.byref(s)) == OK:
-            if corrupt:
+            if corrupt and b != self.blobs[k]:
                 self.failures.append(f"a corrupted serialized state ({len(b)} bytes) was accepted")
+                self.shadow = None
             self.states.append(s)
+            self.phases.append(self.blob_phases[k])
+
+    # The states the case drives the instance back into after an error ends it, so that every
+    # state of the table is visited (state by state), and the calls that get there.
+    TARGETS = [I, IM, SC, SC, SC, T]
+
+    def goto(self, target: str):
+        """From wherever the instance is: reset, then into `target` through the standard's
+        sequence (each call checked like every other)."""
+        self.g_reset()
+        if target == I:
+            return
+        self.g_enter()
+        if target == IM:
+            return
+        self.g_exit()
+        if target == CT:
+            self.g_ct()
+        if target == T:
+            self.g_terminate()
 
     def run(self) -> dict:
         if not self.start():
@@ -298,6 +521,9 @@ class Base:
         names, w = list(self.WEIGHTS), list(self.WEIGHTS.values())
         for _ in range(self.steps):
             self.mark = len(self.f.messages)
+            if self.shadow in (E, T) and self.rng.random() < 0.6:
+                self.goto(self.rng.choice(self.TARGETS))
+                self.check_messages()
             self.do(self.rng.choices(names, w)[0])
             self.check_messages()
         self.check_reals()
@@ -309,6 +535,7 @@ class Base:
 class Case2(Base):
     """One seeded FMI 2.0 call sequence on one FMU."""
 
+    FMI, ME = 2, False
     WEIGHTS = {"setReal": 10, "setInteger": 2, "setBoolean": 1, "setString": 1, "setDebugLogging": 1,
                "setup": 2, "enter": 4, "exit": 4, "terminate": 1, "reset": 1, "cancel": 1, "step": 14,
                "getReal": 8, "getState": 3, "setState": 3, "freeState": 1, "deserialize": 4, "status": 2}
@@ -357,8 +584,10 @@ class Case2(Base):
         elif name == "setString":
             st("fmi2SetString", L.fmi2SetString(c, (C.c_uint * 1)(0), rng.choice([1, 2 ** 40]), (C.c_char_p * 1)(b"x")))
         elif name == "setDebugLogging":
-            cats = (C.c_char_p * 1)(rng.choice([b"logAll", b"logEvents", b"nonsense"]))
-            st("fmi2SetDebugLogging", L.fmi2SetDebugLogging(c, rng.choice([0, 1]), rng.choice([0, 1, 2 ** 40]), cats))
+            cat = rng.choice([b"logAll", b"logEvents", b"logStatusError", b"logStatusWarning", b"nonsense"])
+            on, n = rng.choice([0, 1, 1]), rng.choice([0, 1, 1, 2 ** 40])
+            s = st("fmi2SetDebugLogging", L.fmi2SetDebugLogging(c, on, n, (C.c_char_p * 1)(cat)))
+            self.set_debug_logging("fmi2SetDebugLogging", bool(on), n, cat, s)
         elif name == "setup":
             st("fmi2SetupExperiment", L.fmi2SetupExperiment(c, 0, 0.0, rng.choice([0.0, 0.0, 1.0, float("nan")]),
                                                             rng.choice([0, 1]), rng.choice([10.0, 0.5, -1.0])))
@@ -376,7 +605,7 @@ class Case2(Base):
         elif name == "getState":
             self.get_state()
         elif name == "setState" and self.states:
-            st("fmi2SetFMUstate", L.fmi2SetFMUstate(c, rng.choice(self.states)))
+            self.set_state("fmi2SetFMUstate", rng.randrange(len(self.states)))
         elif name == "freeState" and self.states:
             self.free_state()
         elif name == "deserialize" and self.blobs:
@@ -393,6 +622,21 @@ class Case2(Base):
             self.failures.append("fmi2Instantiate returned NULL with the model's own GUID")
             return False
         return True
+
+    # -- the calls of goto --------------------------------------------------------------------
+    def g_reset(self):
+        self.call("fmi2Reset")
+        self.t = 0.0
+
+    def g_enter(self):
+        self.call("fmi2SetupExperiment", 0, 0.0, 0.0, 0, 0.0)
+        self.call("fmi2EnterInitializationMode")
+
+    def g_exit(self):
+        self.call("fmi2ExitInitializationMode")
+
+    def g_terminate(self):
+        self.call("fmi2Terminate")
 
     def finish(self):
         for s in self.states:
@@ -464,8 +708,12 @@ for _f in PLAIN3:
 class Fmu3:
     def __init__(self, so: Path, token: str):
         self.lib = C.CDLL(str(so))
-        self.messages: list[tuple[int, str]] = []
-        self._cb = LOG3(lambda env, status, cat, msg: self.messages.append((status, msg.decode(errors="replace"))))
+        self.messages: list[tuple[int, str, str]] = []
+        self._cb = LOG3(lambda env, status, cat, msg: self.messages.append(
+            (status, (cat or b"").decode(), msg.decode(errors="replace"))))
+        self.logging_on = True
+        self.lib.fivebar_fmi3_last_message.restype = C.c_char_p
+        self.lib.fivebar_fmi3_last_message.argtypes = [C.c_void_p, C.POINTER(C.c_int)]
         for f, args in ARGTYPES3.items():
             fn = getattr(self.lib, f)
             fn.argtypes = args
@@ -477,13 +725,19 @@ class Fmu3:
     def instantiate(self, token: str | None = None, name: bytes | None = b"fuzz", event_mode: bool = False,
                     n_required: int = 0) -> int | None:
         required = (C.c_uint * 1)(0)
-        return self.lib.fmi3InstantiateCoSimulation(name, (token or self.token).encode(), None, False, False, event_mode,
-                                                    False, required, n_required, None, self._cb, None)
+        return self.lib.fmi3InstantiateCoSimulation(name, (token or self.token).encode(), None, False, self.logging_on,
+                                                    event_mode, False, required, n_required, None, self._cb, None)
+
+    def last_message(self) -> tuple[int, str]:
+        st = C.c_int(-1)
+        m = self.lib.fivebar_fmi3_last_message(self.c, C.byref(st))
+        return st.value, (m or b"").decode(errors="replace")
 
 
 class Case3(Base):
     """One seeded FMI 3.0 call sequence on one FMU."""
 
+    FMI, ME = 3, False
     WEIGHTS = {"setFloat64": 10, "getFloat64": 8, "setInt64": 2, "getInt64": 1, "int32": 1, "setBoolean": 1,
                "getBoolean": 1, "string": 1, "otherType": 2, "setDebugLogging": 1, "enter": 4, "exit": 4,
                "terminate": 1, "reset": 1, "step": 14, "getState": 3, "setState": 3, "freeState": 1,
@@ -522,7 +776,8 @@ class Case3(Base):
         mismatch or a huge count (which the FMU must refuse before it reads)."""
         r = self.rng.random()
         if r < 0.03:
-            big = self.rng.choice([self.n_vars + 2, 2 ** 40, 2 ** 63, 2 ** 64 - 1])
+            # beyond the bound of one call (2^24 elements): refused before the arrays are read
+            big = self.rng.choice([2 ** 24 + 1, 2 ** 40, 2 ** 63, 2 ** 64 - 1])
             return big, self.rng.choice([n, big])
         if r < 0.06:
             return n, n + self.rng.choice([1, -1 if n > 0 else 2])
@@ -612,9 +867,10 @@ class Case3(Base):
                 f = f"fmi3{d}Clock"
                 st(f, getattr(L, f)(c, vr, nvr, (C.c_uint8 * 1)()))
         elif name == "setDebugLogging":
-            cats = (C.c_char_p * 1)(rng.choice([b"logAll", b"logEvents", b"logStatusError", b"nonsense", None]))
-            st("fmi3SetDebugLogging", L.fmi3SetDebugLogging(c, rng.choice([False, True]), rng.choice([0, 1, 2 ** 40]),
-                                                            cats))
+            cat = rng.choice([b"logAll", b"logEvents", b"logStatusError", b"logStatusWarning", b"nonsense", None])
+            on, n = rng.choice([False, True, True]), rng.choice([0, 1, 1, 2 ** 40])
+            s = st("fmi3SetDebugLogging", L.fmi3SetDebugLogging(c, on, n, (C.c_char_p * 1)(cat)))
+            self.set_debug_logging("fmi3SetDebugLogging", on, n, cat, s)
         elif name == "enter":
             tol = rng.choice([1e-6, 0.0, -1.0, float("nan")])
             stop = rng.choice([10.0, 0.5, -1.0, float("nan"), float("inf")])
@@ -649,7 +905,8 @@ class Case3(Base):
                 b = C.create_string_buffer(short + 1)
                 st("fmi3SerializeFMUState", L.fmi3SerializeFMUState(c, s, b, short))
         elif name == "setState" and self.states:
-            st("fmi3SetFMUState", L.fmi3SetFMUState(c, rng.choice(self.states + [None])))
+            k = rng.randrange(len(self.states) + 1)
+            self.set_state("fmi3SetFMUState", k if k < len(self.states) else None)
         elif name == "freeState" and self.states:
             self.free_state()
         elif name == "deserialize" and self.blobs:
@@ -679,6 +936,7 @@ class Case3(Base):
                             "fmi3SerializeFMUState", "fmi3DeserializeFMUState", "fmi3GetFloat64", "fmi3SetFloat64",
                             "fmi3SetDebugLogging", "fmi3GetInt64"])
             if f in ("fmi3GetFMUState", "fmi3FreeFMUState"):
+                # (fmi3FreeFMUState of a NULL pointer to a state is refused, of a NULL state ignored)
                 st(f, getattr(L, f)(c, None))
             elif f == "fmi3SerializedFMUStateSize":
                 st(f, L.fmi3SerializedFMUStateSize(c, s0, None))
@@ -689,6 +947,7 @@ class Case3(Base):
                 if st(f, L.fmi3DeserializeFMUState(c, None, rng.choice([0, 16]), rng.choice([C.byref(out), None]))) == OK:
                     self.failures.append("fmi3DeserializeFMUState accepted NULL bytes")
                     self.states.append(out)
+                    self.phases.append(None)
             elif f in ("fmi3GetFloat64", "fmi3SetFloat64"):
                 vr = (C.c_uint * 1)(0)
                 st(f, getattr(L, f)(c, rng.choice([vr, None]), 1, None, 1))
@@ -712,7 +971,7 @@ class Case3(Base):
             seed = (C.c_double * 2)(*[self.value(None) for _ in range(2)])
             sens = (C.c_double * 2)()
             if rng.random() < 0.1:
-                nu = rng.choice([self.n_vars + 2, 2 ** 40])
+                nu = rng.choice([2 ** 24 + 1, 2 ** 40])
             f = rng.choice(["fmi3GetDirectionalDerivative", "fmi3GetAdjointDerivative"])
             n_seed, n_sens = (nk, nu) if f == "fmi3GetDirectionalDerivative" else (nu, nk)
             st(f, getattr(L, f)(c, unk, nu, kn, nk, seed, min(n_seed, 2), sens, min(n_sens, 2)))
@@ -769,6 +1028,20 @@ class Case3(Base):
             self.f.lib.fmi3FreeFMUState(self.f.c, C.byref(s))
         self.f.lib.fmi3FreeInstance(self.f.c)
 
+    # -- the calls of goto --------------------------------------------------------------------
+    def g_reset(self):
+        self.call("fmi3Reset")
+        self.t = 0.0
+
+    def g_enter(self):
+        self.call("fmi3EnterInitializationMode", False, 0.0, 0.0, False, 0.0)
+
+    def g_exit(self):
+        self.call("fmi3ExitInitializationMode")
+
+    def g_terminate(self):
+        self.call("fmi3Terminate")
+
 
 class MeCase:
     """The Model Exchange part of a case, for both versions (mixed into Case2Me and Case3Me, which
@@ -791,6 +1064,15 @@ class MeCase:
     # nValues argument of its setters (FMI 3.0 only); me_instantiate, me_enter_init, me_number_of,
     # me_update and me_directional, the calls whose arguments differ between the versions.
     ME_NAMES: dict[str, str] = {}
+    TARGETS = [I, IM, EM, EM, CT, CT, CT, T]
+
+    def g_enter(self):
+        super().g_enter()
+        self.me_setup()
+
+    def g_ct(self):
+        self.me_update(None)
+        self.me_enter_ct()
 
     def __init__(self, fmu, info: dict, seed: int, steps: int, model: str = ""):
         super().__init__(fmu, info, seed, steps)
@@ -916,7 +1198,7 @@ class MeCase:
             n_u, n_s = nu, nk
             r = rng.random()
             if r < 0.05:
-                n_u = rng.choice([len(info["variables"]) + 1, 2 ** 40, 2 ** 64 - 1])
+                n_u = rng.choice([2 ** 24 + 1, 2 ** 40, 2 ** 64 - 1])
             elif r < 0.1:
                 n_s = nk + 1
             out = (C.c_double * max(nu, 1))()
@@ -950,6 +1232,7 @@ class Case3Me(MeCase, Case3):
     """One seeded FMI 3.0 call sequence on a Model Exchange instance (the FMUs whose description
     has <ModelExchange>)."""
 
+    FMI, ME = 3, True
     WEIGHTS = {**Case3.WEIGHTS, **MeCase.ME_WEIGHTS}
     ME_NAMES = {"set": "fmi3SetContinuousStates", "der": "fmi3GetContinuousStateDerivatives",
                 "z": "fmi3GetEventIndicators", "x": "fmi3GetContinuousStates",
@@ -962,7 +1245,8 @@ class Case3Me(MeCase, Case3):
 
     # -- the calls of FMI 3.0 --------------------------------------------------------------------
     def me_instantiate(self, token: str):
-        return self.f.lib.fmi3InstantiateModelExchange(b"fuzz", token.encode(), None, False, False, None, self.f._cb)
+        return self.f.lib.fmi3InstantiateModelExchange(b"fuzz", token.encode(), None, False, self.f.logging_on, None,
+                                                       self.f._cb)
 
     def me_enter_init(self):
         return self.st("fmi3EnterInitializationMode",
@@ -1013,6 +1297,7 @@ class Case2Me(MeCase, Case2):
     """One seeded FMI 2.0 call sequence on a Model Exchange instance (fmi2Instantiate with
     fmi2ModelExchange) of the FMUs whose description has <ModelExchange>."""
 
+    FMI, ME = 2, True
     WEIGHTS = {**Case2.WEIGHTS, **MeCase.ME_WEIGHTS}
     ME_NAMES = {"set": "fmi2SetContinuousStates", "der": "fmi2GetDerivatives", "z": "fmi2GetEventIndicators",
                 "x": "fmi2GetContinuousStates", "nominal": "fmi2GetNominalsOfContinuousStates",
@@ -1030,7 +1315,8 @@ class Case2Me(MeCase, Case2):
 
     # -- the calls of FMI 2.0 ----------------------------------------------------------------------
     def me_instantiate(self, guid: str):
-        return self.f.lib.fmi2Instantiate(b"fuzz", 0, guid.encode(), None, C.byref(self.f.callbacks), 0, 0)
+        return self.f.lib.fmi2Instantiate(b"fuzz", 0, guid.encode(), None, C.byref(self.f.callbacks), 0,
+                                          int(self.f.logging_on))
 
     def me_enter_init(self):
         L, c = self.f.lib, self.f.c

@@ -14,6 +14,11 @@
 //! Instantiation's loggingOn switches all six categories, fmiXSetDebugLogging the named ones (all
 //! when nCategories = 0).
 //!
+//! One exception, outside the standard and off unless asked for: with the environment variable
+//! [`LOG_STATUS_ENV`] = `1` at instantiation, the status categories (logStatusWarning, -Discard,
+//! -Error, -Fatal) start on even with loggingOn = false, for masters that instantiate with logging
+//! off and do not check the statuses either (Ecos; `fivebar.ssp` sets it around an Ecos run).
+//!
 //! Whatever the categories, the reason of every call that does not return OK is kept: the last
 //! message of the returned status logged (or suppressed) during the call becomes the instance's
 //! last message ([`Logger::last_message`], exported as the non-FMI functions
@@ -48,6 +53,10 @@ impl Callback {
 
 /// Index of `logAll` in [`LOG_CATEGORIES`] (every message).
 const LOG_ALL: usize = 5;
+
+/// With this environment variable = `1` at instantiation, the status categories start on even
+/// with loggingOn = false (not FMI: for masters that neither log nor check statuses).
+pub const LOG_STATUS_ENV: &str = "FIVEBAR_FMU_LOG_STATUS";
 
 /// The slot of a non-OK status in the per-call record (Warning, Discard, Error, Fatal).
 fn slot(status: Status) -> Option<usize> {
@@ -87,18 +96,23 @@ impl Logger {
     }
 
     /// A logger calling `callback` with `env` (the FMI 2.0 componentEnvironment or the FMI 3.0
-    /// instanceEnvironment); `logging_on` enables all categories or none.
+    /// instanceEnvironment); `logging_on` enables all categories or none (but see
+    /// [`LOG_STATUS_ENV`]).
     pub fn with_callback(
         callback: Callback,
         env: *mut std::ffi::c_void,
         instance_name: &str,
         logging_on: bool,
     ) -> Self {
+        let mut enabled = [logging_on; 6];
+        if !logging_on && std::env::var_os(LOG_STATUS_ENV).is_some_and(|v| v == "1") {
+            enabled[1..5].fill(true);
+        }
         Logger {
             callback,
             env,
             instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
-            enabled: [logging_on; 6],
+            enabled,
             call: RefCell::new(Default::default()),
             last: RefCell::new((Status::Ok, CString::default())),
         }

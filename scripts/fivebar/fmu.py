@@ -188,6 +188,33 @@ def _shared_callbacks():
     return _CALLBACKS
 
 
+# The FMUs call the logger only for the log categories that are on: with loggingOn = False none
+# (FMI 3.0 section 2.3.1, FMI 2.0 section 2.1.5). An instance is therefore instantiated with
+# logging on and its debug categories switched off, so that the reasons of warnings and errors
+# reach the logger and the per-step debug output does not.
+DEBUG_CATEGORIES = ["logEvents", "logAll"]
+
+
+def quiet_debug(slave) -> None:
+    """Switches off the debug log categories of an instance instantiated with loggingOn = True
+    (its warnings and errors stay logged)."""
+    slave.setDebugLogging(False, DEBUG_CATEGORIES)
+
+
+def last_message(slave, fmi: int) -> tuple[int, str] | None:
+    """The status and reason of the last call on the instance that did not return OK, whatever
+    its log categories (the non-FMI function fivebar_fmi2_last_message / fivebar_fmi3_last_message
+    of this project's FMUs); None for an FMU without it."""
+    f = getattr(slave.dll, f"fivebar_fmi{fmi}_last_message", None)
+    if f is None:
+        return None
+    f.restype = ctypes.c_char_p
+    f.argtypes = [_VP, ctypes.POINTER(ctypes.c_int)]
+    st = ctypes.c_int(0)
+    m = f(slave.component, ctypes.byref(st))
+    return (st.value, (m or b"").decode(errors="replace")) if m is not None else None
+
+
 def _bound(v, key: str) -> float | None:
     """min or max of a scalar variable (its own, else its declared type's), as a float."""
     b = getattr(v, key, None)
@@ -265,9 +292,10 @@ class FMU:
                            instanceName=instance_name or name)
         if fmi == 2:
             self._callbacks = _shared_callbacks()
-            self.slave.instantiate(loggingOn=False, callbacks=self._callbacks)
+            self.slave.instantiate(loggingOn=True, callbacks=self._callbacks)
         else:
-            self.slave.instantiate(loggingOn=False, logMessage=_log_message3(_LOG, self.slave.instanceName))
+            self.slave.instantiate(loggingOn=True, logMessage=_log_message3(_LOG, self.slave.instanceName))
+        quiet_debug(self.slave)
         lib = self.slave.dll
         self._f = {}
         for fname, (res, args) in (_PROTO if fmi == 2 else _PROTO3).items():
@@ -399,8 +427,14 @@ class FMU:
             self.state = "freed"
 
     def last_messages(self, n=5) -> str:
-        """This instance's last n log messages (the logger callback is shared by all instances)."""
+        """This instance's last n log messages (the logger callback is shared by all instances);
+        when none was logged, the reason of its last call that did not return OK."""
         mine = [m for m in _LOG if f"] {self.slave.instanceName}:" in m]
+        if not mine:
+            last = last_message(self.slave, self.fmi)
+            if last and last[1]:
+                lab = _LABEL[last[0]] if 0 <= last[0] < len(_LABEL) else str(last[0])
+                mine = [f"[{lab}] {self.slave.instanceName}: {last[1]}"]
         return " | ".join(mine[-n:])
 
     # ---- fast path ------------------------------------------------------------------

@@ -23,7 +23,7 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 from fmpy.sundials import CVodeSolver
 
-from .fmu import FMU, FMU_DIR, FMUError
+from .fmu import FMU, FMU_DIR, FMUError, quiet_debug
 
 
 class SingularStop(RuntimeError):
@@ -62,12 +62,14 @@ class MePlant:
         self.fmu = cls(guid=self.md.guid, unzipDirectory=extract(p),
                        modelIdentifier=self.md.modelExchange.modelIdentifier, instanceName=instance_name)
         if version == 2:
-            self.fmu.instantiate(callbacks=None)
+            self.fmu.instantiate(callbacks=None, loggingOn=True)
+            quiet_debug(self.fmu)
             self.fmu.setupExperiment(startTime=0.0)
             self.fmu.enterInitializationMode()
             self.fmu.setInteger([self.vr["formulation"]], [3])
         else:
-            self.fmu.instantiate(logMessage=self._log3)
+            self.fmu.instantiate(logMessage=self._log3, loggingOn=True)
+            quiet_debug(self.fmu)
             self.fmu.enterInitializationMode(startTime=0.0)
             self.fmu.setInt64([self.vr["formulation"]], [3])
         for k, v in (params or {}).items():

@@ -280,13 +280,18 @@ class _EcosLog:
     """Ecos (ecospy 0.7.2) passes no FMI status on: it ignores what fmi2SetReal, fmi2DoStep, ...
     return and writes the FMUs' messages into its log at debug level only (to file descriptor 1).
     So around a run the log is set to debug and captured, and check() refuses the run when an FMU
-    reported an error, and when the named parameter set did not reach all three components."""
+    reported an error, and when the named parameter set did not reach all three components. Ecos
+    instantiates with loggingOn = false, with which the FMUs log nothing (the standard's rule), so
+    the FMUs' status categories are switched on for the run by FIVEBAR_FMU_LOG_STATUS=1 (read at
+    instantiation; docs/fmi.md, "Logging")."""
 
     def __init__(self, EcosLib):
         self.lib = EcosLib
         self.lines: list[str] = []
 
     def __enter__(self):
+        self.env = os.environ.get("FIVEBAR_FMU_LOG_STATUS")
+        os.environ["FIVEBAR_FMU_LOG_STATUS"] = "1"
         sys.stdout.flush()
         self.file = tempfile.TemporaryFile()
         self.saved = os.dup(1)
@@ -298,6 +303,10 @@ class _EcosLog:
         import ctypes
         ctypes.CDLL(None).fflush(None)
         self.lib.set_log_level("warn")
+        if self.env is None:
+            os.environ.pop("FIVEBAR_FMU_LOG_STATUS", None)
+        else:
+            os.environ["FIVEBAR_FMU_LOG_STATUS"] = self.env
         os.dup2(self.saved, 1)
         os.close(self.saved)
         self.file.seek(0)

@@ -228,7 +228,9 @@ def test_free_fall_event_stops_where_the_co_simulation_ode_refuses(version):
     # run, and the next FMI 2.0 FMU of the process calls the freed thunk (measured: SIGILL in
     # fmpy/logging's logMessage). tests/tests/fmu_me.rs checks the message of both versions.
     kw = {"logger": lambda env, status, category, m: messages.append(m.decode())} if version == 3 else {}
-    res = me_simulate(version, 2.0, debug_logging=False, **kw)
+    # fmpy's debug_logging is fmi3InstantiateModelExchange's loggingOn: with it off the FMU logs
+    # nothing (FMI 3.0 section 2.3.1).
+    res = me_simulate(version, 2.0, debug_logging=version == 3, **kw)
     t_me = res["time"][-1]
     print(f"FMI {version}.0: Model Exchange stops at t = {t_me:.9f} s, the co-simulation ODE refuses at {t_cs:.9f} s")
     assert abs(t_me - t_cs) <= 1e-6
