@@ -26,7 +26,7 @@
 //! logging off can still ask why a call failed. A call that returns a status without having given
 //! its reason gets a message saying so ([`Logger::end_call`]): the standards require one.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::ffi::{c_int, CString};
 
 use model_description::LOG_CATEGORIES;
@@ -77,6 +77,8 @@ pub struct Logger {
     enabled: [bool; 6],
     /// During a call: the last message of each non-OK status, logged or not.
     call: RefCell<[Option<String>; 4]>,
+    /// Whether `call` holds a message (most calls log none: nothing to forget then).
+    recorded: Cell<bool>,
     /// The reason of the last call that did not return OK: its status and message.
     last: RefCell<(Status, CString)>,
 }
@@ -114,6 +116,7 @@ impl Logger {
             instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
             enabled,
             call: RefCell::new(Default::default()),
+            recorded: Cell::new(false),
             last: RefCell::new((Status::Ok, CString::default())),
         }
     }
@@ -167,6 +170,7 @@ impl Logger {
     pub fn log(&self, status: Status, message: &str) {
         if let Some(k) = slot(status) {
             self.call.borrow_mut()[k] = Some(message.to_string());
+            self.recorded.set(true);
         }
         let category = status.category();
         if self.debug_enabled(category) {
@@ -183,7 +187,9 @@ impl Logger {
 
     /// The start of a call on the instance: forgets the messages of the previous call.
     pub fn begin_call(&self) {
-        *self.call.borrow_mut() = Default::default();
+        if self.recorded.replace(false) {
+            *self.call.borrow_mut() = Default::default();
+        }
     }
 
     /// The end of a call of `function` that returns `status`: a non-OK status makes the last

@@ -219,9 +219,10 @@ macro_rules! calls {
                     Api::Fmi3 => match self { $(Call::$call => $name3),* },
                 }
             }
-            /// The row: the states of each column.
+            /// The row: the states of each column (the table, indexed by the call).
             fn masks(self) -> [u8; 4] {
-                match self { $(Call::$call => [$cs2, $me2, $cs3, $me3]),* }
+                const ROWS: &[[u8; 4]] = &[$([$cs2, $me2, $cs3, $me3]),*];
+                ROWS[self as usize]
             }
         }
     };
