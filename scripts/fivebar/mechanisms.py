@@ -27,6 +27,8 @@ FREQS = (0.05, 0.1, 0.2)
 RADII = (0.05, 0.1, 0.15)   # r = 0.2 m passes near the singular set, where the reduced ODE stops
 LOADS = (0, 261)
 LAW = "ABS"
+#: the radii of the reference rates (docs/model_selection.md's L of every circle table's cells)
+RATE_RADII = (0.05, 0.1, 0.15, 0.2)
 
 
 @dataclass(frozen=True)
@@ -87,8 +89,10 @@ def rms_rates_deg() -> dict:
     from .runner import run_case
     out = {}
     for f in FREQS:
-        for r in RADII:
-            res = run_case(cell_case("rates", f, r, 0, []), keep=True)["result"]
+        for r in RATE_RADII:
+            c = cell_case("rates", f, r, 0, [])
+            c["formulation"] = "ggl"   # r = 0.2 m passes near the singular set
+            res = run_case(c, keep=True)["result"]
             out[(f, r)] = [float(np.sqrt(np.mean((res.col(f"controller.dq{j}d") * 180.0 / math.pi) ** 2)))
                            for j in (1, 2)]
     return out

@@ -50,6 +50,30 @@ def test_fit_recovers_known_parameters_within_its_intervals():
     assert 2 in res["delay"]["ci"], res["delay"]
 
 
+def test_fit_recovers_the_clock_with_friction_within_their_intervals():
+    """The twin's new mechanism (docs/mechanisms.md): synthetic norms of a robot whose controller code
+    assumes Ts_code = 0.5 ms on the 0.8 ms loop (Ts/Ts_code = 1.6), with Coulomb friction on joint 1,
+    a delay of one sample, another noise realisation and a 3 % scatter; the fit recovers both inside
+    their 95 % intervals, and the intervals are narrow."""
+    require_fmus()
+    plant = ClosedLoop("ABS").plant
+    where = "plant" if plant.has("friction_coulomb1") else "motor"
+    params = K.params_by_keys(["clock_slow", f"coulomb1@{where}"])
+    truth_by_key = {"clock_slow": 5.0e-4, "coulomb1": 1.5}
+    truth = {p: truth_by_key[p.key] for p in params}
+    cells = K.table_cells("5-5", laws=["ABS"], radii=[0.05, 0.15], loads=[0])
+    gen = K.Evaluator(params, seed=5, serial=True, progress=False, log=lambda *_: None)
+    meas = K.synthetic_values(gen, cells, truth, 1, 0.03, seed=6)
+    ev = K.Evaluator(params, seed=4, serial=True, progress=False, log=lambda *_: None)
+    res = K.fit(ev, cells, meas, n_screen=8, n_starts=1, max_nfev=6, delays=(1,), n_boot=50,
+                log=lambda *_: None)
+    for p in res["params"]:
+        lo, hi = p["ci_jacobian"]
+        t = truth_by_key[p["key"]]
+        assert lo <= t <= hi, f"{p['key']}: true {t} outside the fitted interval [{lo}, {hi}] (fit {p['value']})"
+        assert hi / lo < 5.0, f"{p['key']}: interval [{lo}, {hi}] too wide to test anything"
+
+
 @pytest.mark.parametrize("stem", ["calibration", "calibration_wide"])
 def test_document_is_the_rendering_of_the_committed_json(tmp_path, stem):
     """docs/calibration.md (the plausible-bounds fit, the twin) and docs/calibration_wide.md (the
