@@ -1,7 +1,11 @@
 """Running many cases: serially in this process, or as independent tasks on Dask
 (a LocalCluster of worker processes by default, or an existing scheduler). Each
 worker process keeps its extracted FMUs and FMU instances between tasks (the
-module-level pool in fivebar.fmu; fmi2Reset between runs)."""
+module-level pool in fivebar.fmu; fmi2Reset between runs).
+
+run_cases(cases, cache=RunCache(...)) looks every case up in the persistent run cache
+(fivebar.runcache) first, runs only the others, and stores each result the moment its run
+completes: a batch that is killed and started again recomputes none of the finished runs."""
 
 from __future__ import annotations
 
@@ -24,15 +28,40 @@ def _bar(total, desc):
     return tqdm(total=total, desc=desc, unit="run", mininterval=0.5, file=sys.stderr)
 
 
-def run_serial(cases, progress=True, desc="runs"):
+class _Done:
+    """Per completed run: the caller's callback and the batch's progress bar on stderr (runs
+    done/total, how many of them came from the cache, tqdm's rate and ETA)."""
+
+    def __init__(self, total, progress, desc, on_result=None):
+        self.bar = _bar(total, desc) if progress else None
+        self.on_result, self.hits = on_result, 0
+
+    def __call__(self, i, result, hit=False):
+        if hit:
+            self.hits += 1
+        if self.bar:
+            if self.hits:
+                self.bar.set_postfix_str(f"{self.hits} from the cache", refresh=False)
+            self.bar.update(1)
+        if self.on_result:
+            self.on_result(i, result, hit)
+
+    def close(self):
+        if self.bar:
+            self.bar.close()
+
+
+def run_serial(cases, progress=True, desc="runs", done=None):
+    """done(i, result): called as each run completes (default: a progress bar)."""
+    own = done is None
+    if own:
+        done = _Done(len(cases), progress, desc)
     out = []
-    bar = _bar(len(cases), desc) if progress else None
-    for c in cases:
+    for i, c in enumerate(cases):
         out.append(run_case(c))
-        if bar:
-            bar.update(1)
-    if bar:
-        bar.close()
+        done(i, out[-1])
+    if own:
+        done.close()
     return out
 
 
@@ -46,9 +75,11 @@ def _package_zip() -> str:
     return shutil.make_archive(base, "zip", root_dir=d, base_dir="fivebar")
 
 
-def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=True, desc="runs", client=None):
+def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=True, desc="runs", client=None,
+             done=None):
     """Returns (results in the order of cases, info dict). client: an open dask.distributed Client
-    to reuse (many batches on one cluster, e.g. an optimizer's evaluations); it stays open."""
+    to reuse (many batches on one cluster, e.g. an optimizer's evaluations); it stays open.
+    done(i, result): called in this process as each run completes (default: a progress bar)."""
     # the worker processes of a LocalCluster run this interpreter, which has this package
     # installed (scripts/setup); remote workers get it uploaded (_package_zip)
     from dask.distributed import Client, LocalCluster, as_completed
@@ -67,18 +98,22 @@ def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=Tru
     t_start = time.perf_counter() - t0
     from . import fmu
     cases = [dict(c, fmu_dir=str(fmu.FMU_DIR)) for c in cases]
+    own_done = done is None
+    if own_done:
+        done = _Done(len(cases), progress, desc)
     try:
-        futs = client.map(run_case, cases, pure=False)
-        index = {f.key: i for i, f in enumerate(futs)}
         results = [None] * len(cases)
-        bar = _bar(len(cases), desc) if progress else None
-        for fut in as_completed(futs):
-            results[index[fut.key]] = fut.result()
-            if bar:
-                bar.update(1)
-        if bar:
-            bar.close()
-        nworkers = len(client.scheduler_info().get("workers", {}))
+        nworkers = 0
+        if cases:
+            futs = client.map(run_case, cases, pure=False)
+            index = {f.key: i for i, f in enumerate(futs)}
+            for fut in as_completed(futs):
+                i = index[fut.key]
+                results[i] = fut.result()
+                done(i, results[i])
+            nworkers = len(client.scheduler_info().get("workers", {}))
+        if own_done:
+            done.close()
     finally:
         if cluster is not None:
             # quiet shutdown: workers first, then the scheduler (no heartbeat errors)
@@ -95,10 +130,69 @@ def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=Tru
     return results, info
 
 
-def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, desc="runs", client=None):
-    if serial:
-        t0 = time.perf_counter()
-        res = run_serial(cases, progress, desc)
-        return res, {"wall_s": time.perf_counter() - t0, "workers": 1, "scheduler": "serial (this process)",
-                     "pids": [os.getpid()]}
-    return run_dask(cases, scheduler, workers, progress, desc, client)
+def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, desc="runs", client=None,
+              cache=None, on_result=None):
+    """Results of fivebar.runner.run_case for `cases`, in their order, and an info dict.
+
+    cache: a fivebar.runcache.RunCache, or None (no cache). The cases found in it are not run
+    (their results carry "cached": True); every computed result is written to it as soon as its
+    run completes; cases with the same key in the batch run once. info["cache"]: the batch's hits
+    (not run) and misses (run).
+    on_result(i, result, hit): called in this process for every case as its result is known
+    (the cache's hits first), e.g. for the progress display of a whole calibration."""
+    t0 = time.perf_counter()
+    n = len(cases)
+    done = _Done(n, progress, desc, on_result)
+    results = [None] * n
+    keys = [None] * n
+    todo = []          # indices of the cases to run
+    owner = {}         # key -> the index whose result serves it
+    dups = {}          # key -> indices of the same key after the first
+    for i, c in enumerate(cases):
+        if cache is None:
+            todo.append(i)
+            continue
+        k = keys[i] = cache.key(c)
+        if k in owner:
+            dups.setdefault(k, []).append(i)
+            continue
+        owner[k] = i
+        hit = cache.get(c, k)
+        if hit is None:
+            todo.append(i)
+        else:
+            results[i] = hit
+            done(i, hit, True)
+
+    def copy_dups(i):
+        for d in dups.get(keys[i], ()):
+            results[d] = dict(results[i], id=cases[d].get("id"), case=cases[d], cached=True)
+            done(d, results[d], True)
+
+    for i in list(owner.values()):
+        if results[i] is not None:
+            copy_dups(i)
+
+    def finished(j, r):
+        i = todo[j]
+        results[i] = r
+        if cache is not None:
+            cache.put(cases[i], r, keys[i])
+        done(i, r)
+        copy_dups(i)
+
+    sub = [cases[i] for i in todo]
+    try:
+        if serial:
+            run_serial(sub, done=finished)
+            info = {"workers": 1, "scheduler": "serial (this process)"}
+        elif sub or cache is None:
+            _, info = run_dask(sub, scheduler, workers, client=client, done=finished)
+        else:
+            info = {"workers": 0, "scheduler": "none (every run from the cache)"}
+    finally:
+        done.close()
+    info["wall_s"] = time.perf_counter() - t0
+    info["pids"] = sorted({r["pid"] for r in results})
+    info["cache"] = {"hits": n - len(todo), "misses": len(todo), "dir": str(cache.dir) if cache is not None else None}
+    return results, info
