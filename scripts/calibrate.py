@@ -8,8 +8,14 @@ and 5-9 (line, square) without refitting. The method is in fivebar/calibration.p
 to docs/calibration.json (everything the document needs) and are rendered into docs/calibration.md
 and docs/figures/calibration/*.png.
 
+Every closed-loop run goes through the persistent run cache (fivebar.runcache; default
+out/run-cache, --cache DIR, --no-cache): a calibration that is killed and restarted with the same
+arguments recomputes none of the runs it had completed, and the JSON's "cache" entry counts the
+hits and misses. Progress (runs done of planned, cache hits, best cost, ETA) goes to stderr.
+
   .venv/bin/python scripts/calibrate.py                    # full calibration on 2 Dask workers
   .venv/bin/python scripts/calibrate.py --quick --serial   # a reduced grid, a few minutes
+  .venv/bin/python scripts/calibrate.py --smoke --serial   # the smallest grid (tests): every step, under a minute
   .venv/bin/python scripts/calibrate.py --render           # docs/calibration.md from the JSON only
   .venv/bin/python scripts/calibrate.py --synthetic coulomb1=0.5,coulomb2=1.0,noise=1e-4 --quick --serial
                                                            # recovery of known parameters
@@ -35,6 +41,10 @@ FIGS = ROOT / "docs" / "figures" / "calibration"
 
 QUICK = {"laws": ["ABS", "PD"], "radii": [0.05, 0.2], "loads": [0, 261], "n_screen": 4, "n_starts": 1,
          "max_nfev": 5, "delays": [1, 2], "n_boot": 100}
+# the smallest grid that runs every step (screening, optimizer, delay profile, intervals, predictions of
+# every table, baseline, GGL check): one law, one radius, two loads, two parameters, one delay; for tests
+SMOKE = {"laws": ["ABS"], "radii": [0.05], "loads": [0, 261], "n_screen": 2, "n_starts": 1, "max_nfev": 2,
+         "delays": [1], "n_boot": 50, "params": "coulomb1@plant,noise"}
 FULL = {"laws": C.LAWS, "fit_laws": ["ABS", "PD"], "radii": C.RADII, "loads": C.LOADS, "n_screen": 8, "n_starts": 3,
         "max_nfev": 10,
         "delays": list(K.DELAYS), "n_boot": 400}
@@ -62,7 +72,8 @@ def parse_synthetic(text: str, params: list[K.Param]) -> tuple[dict, int]:
 def calibrate(a, log=print) -> dict:
     """The whole calibration in one dict (the JSON): fit, predictions, baseline, statistics."""
     from fivebar.loop import ClosedLoop
-    grid = dict(QUICK if a.quick else FULL)
+    from fivebar.runcache import RunCache
+    grid = dict(SMOKE if a.smoke else QUICK if a.quick else FULL)
     if a.starts:
         grid["n_starts"] = a.starts
     if a.max_nfev:
@@ -71,7 +82,9 @@ def calibrate(a, log=print) -> dict:
         grid["delays"] = [int(x) for x in a.delays.split(",")]
     t_all = time.perf_counter()
     plant = ClosedLoop("ABS").plant
-    params = K.params_by_keys(a.params.split(",")) if a.params else K.default_param_set(plant)
+    grid_params = grid.pop("params", None)
+    keys = a.params or grid_params
+    params = K.params_by_keys(keys.split(",")) if keys else K.default_param_set(plant)
     if a.bounds == "plausible":
         params = [K.plausible_bounds(p) for p in params]
         lo, hi = K.DELAY_PLAUSIBLE
@@ -88,18 +101,31 @@ def calibrate(a, log=print) -> dict:
     else:
         held_fit = []
     held = held_fit + [c for t in K.HELD_OUT for c in K.table_cells(t, **g)]
+    cache = None if a.no_cache else RunCache(a.cache)
+    pr = K.Progress(not a.no_progress)
+    if log is print:
+        log = pr.write
+    if cache is not None:
+        log(f"[calibrate] run cache {cache.dir} ({len(cache.entries())} runs in it)")
     ctx = K.local_client(a.workers, a.scheduler) if not a.serial else _null()
     with ctx as client:
         ev = K.Evaluator(params, formulation=a.formulation, seed=a.seed, serial=a.serial, client=client,
-                         progress=not a.no_progress, log=log)
+                         progress=pr, log=log, cache=cache)
+        # the plan of the phases after the fit (their run counts are known; the GGL reruns of the
+        # runs the reduced ODE stops are added when they happen)
+        n_pred = len({K.run_id(c) for c in fit_cells + held})
+        sub = [c for c in fit_cells if c.law in ("ABS", "PD") and c.radius in (0.05, 0.2) and c.load in (0, 261)]
+        with_probe = plant.has("backlash1") and not (a.quick or a.smoke)
+        pr.expect(prediction=n_pred, baseline=n_pred, GGL_check=len(sub), probe=len(K.PROBE) if with_probe else 0)
         synthetic = None
         if a.synthetic:
             truth, d_true = parse_synthetic(a.synthetic, params)
             # the "measured" tables of a robot with known parameters; its noise realisation is another
             # one than the fit's (seed + 1), as the real robot's would be
             gen = K.Evaluator(params, formulation=a.formulation, seed=a.seed + 1, serial=a.serial, client=client,
-                              progress=not a.no_progress, log=log)
-            meas = K.synthetic_values(gen, fit_cells + held, truth, d_true, a.scatter, a.seed + 2)
+                              progress=pr, log=log, cache=cache)
+            with pr.phase("synthetic tables", len({K.run_id(c) for c in fit_cells + held})):
+                meas = K.synthetic_values(gen, fit_cells + held, truth, d_true, a.scatter, a.seed + 2)
             synthetic = {"truth": {p.key: v for p, v in truth.items()}, "delay": d_true, "seed": a.seed + 1,
                          "scatter": a.scatter}
         else:
@@ -114,14 +140,21 @@ def calibrate(a, log=print) -> dict:
         values = {p: q["value"] for p, q in zip(params, res["params"])}
         delay = res["delay"]["value"]
         runs_fit, sim_fit = ev.runs, ev.sim_s
-        pred = K.predictions(ev, fit_cells + held, values, delay, meas, desc="prediction")
-        base = K.predictions(ev, fit_cells + held, {}, K.DELAY_START, meas, desc="baseline")
+        with pr.phase("prediction"):
+            pred = K.predictions(ev, fit_cells + held, values, delay, meas, desc="prediction")
+        with pr.phase("baseline"):
+            base = K.predictions(ev, fit_cells + held, {}, K.DELAY_START, meas, desc="baseline")
         # the plant formulation: the same optimum with the GGL DAE on a corner subset of the fit table
-        sub = [c for c in fit_cells if c.law in ("ABS", "PD") and c.radius in (0.05, 0.2) and c.load in (0, 261)]
         ev.formulation = "ggl"
-        ggl = K.predictions(ev, sub, values, delay, meas, desc="GGL check")[K.FIT_TABLE]
+        with pr.phase("GGL check"):
+            ggl = K.predictions(ev, sub, values, delay, meas, desc="GGL check")[K.FIT_TABLE] if sub else {}
         ev.formulation = a.formulation
-        probe = K.stability_probe(ev) if plant.has("backlash1") and not a.quick else None
+        probe = K.stability_probe(ev) if with_probe else None
+    pr.close()
+    cstats = dict(cache.stats(), computed=cache.misses) if cache is not None else None
+    if cache is not None:
+        log(f"[calibrate] {pr.done} runs: {cache.hits} from the run cache {cache.dir}, {cache.misses} computed "
+            f"({cache.writes} written)")
     rel = []
     for cid, v in ggl.items():
         o = pred[K.FIT_TABLE][cid]["ours"]
@@ -131,7 +164,7 @@ def calibrate(a, log=print) -> dict:
     tables = [K.FIT_TABLE] + list(K.HELD_OUT)
     out = {
         "provenance": K.provenance(),
-        "settings": {"quick": bool(a.quick), "formulation": a.formulation, "seed": a.seed,
+        "settings": {"quick": bool(a.quick), "smoke": bool(a.smoke), "formulation": a.formulation, "seed": a.seed,
                      "workers": 1 if a.serial else a.workers, "serial": bool(a.serial), **grid,
                      "fit_table": K.FIT_TABLE, "held_out": list(K.HELD_OUT), "fd_step": 0.05,
                      "noise_seed": K.noise_seed(a.seed), "bounds": a.bounds,
@@ -146,7 +179,9 @@ def calibrate(a, log=print) -> dict:
                               "median_rel": (sorted(rel)[len(rel) // 2] if rel else None),
                               "max_rel": (max(rel) if rel else None)},
         "timing": {"fit_wall_s": fit_wall, "total_wall_s": time.perf_counter() - t_all, "runs_fit": runs_fit,
-                   "sim_s_fit": sim_fit, "runs_total": ev.runs, "sim_s_total": ev.sim_s},
+                   "sim_s_fit": sim_fit, "runs_total": ev.runs, "sim_s_total": ev.sim_s,
+                   "runs_computed": ev.computed},
+        "cache": cstats,
         "failures": ev.failures[:50],
         "probe": probe,
         "twin": twin_preset(params, res, a),
@@ -175,7 +210,14 @@ class _null:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="reduced grid and optimizer budget (tests, smoke runs)")
+    ap.add_argument("--quick", action="store_true", help="reduced grid and optimizer budget (a few minutes)")
+    ap.add_argument("--smoke", action="store_true",
+                    help="the smallest grid that runs every step: ABS, r = 0.05 m, 0 and 261 g, the Coulomb friction of "
+                         "joint 1 and the encoder noise, delay 1, 2 evaluations (tests; well under a minute)")
+    ap.add_argument("--cache", default=None, metavar="DIR",
+                    help="folder of the persistent run cache (default out/run-cache, or $FIVEBAR_RUN_CACHE): completed "
+                         "runs are read from it and not run again, so a killed calibration resumes")
+    ap.add_argument("--no-cache", action="store_true", help="run every closed loop, read and write no cache")
     ap.add_argument("--serial", action="store_true", help="run in this process without Dask")
     ap.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
     ap.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
@@ -199,7 +241,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scatter", type=float, default=0.05,
                     help="--synthetic: log-normal scatter of the generated values (trial-to-trial, default 0.05)")
     ap.add_argument("--json", default=None, help=f"output JSON (default {JSON.relative_to(ROOT)}; quick and "
-                                                 f"synthetic runs: out/calibration_quick.json)")
+                                                 f"synthetic runs: out/calibration_quick.json; smoke: out/calibration_smoke.json)")
     ap.add_argument("--doc", default=None, help=f"output document (default {DOC.relative_to(ROOT)} for a full fit "
                                                 f"against the thesis, else next to the JSON)")
     ap.add_argument("--render", action="store_true", help="only render the document from the JSON")
@@ -207,22 +249,25 @@ def main(argv=None) -> int:
                     help="run the gear-play stability probe, add it to the JSON and render")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
-    official = not (a.quick or a.synthetic)
-    jpath = Path(a.json).resolve() if a.json else (JSON if official else ROOT / "out" / "calibration_quick.json")
+    official = not (a.quick or a.smoke or a.synthetic)
+    jpath = Path(a.json).resolve() if a.json else (JSON if official else ROOT / "out" / (
+        "calibration_smoke.json" if a.smoke else "calibration_quick.json"))
     doc = Path(a.doc).resolve() if a.doc else (DOC if official else jpath.with_suffix(".md"))
     # another document in docs/ (the wide-bounds fit) gets docs/figures/<its stem>/
     figs = FIGS if doc == DOC else (FIGS.parent / doc.stem if doc.parent == DOC.parent
                                     else doc.parent / (doc.stem + "_figures"))
     if a.add_probe:
         data = json.loads(jpath.read_text())
+        from fivebar.runcache import RunCache
         ev = K.Evaluator([], formulation=data["settings"]["formulation"], seed=data["settings"]["seed"],
-                         serial=a.serial, progress=not a.no_progress)
+                         serial=a.serial, progress=not a.no_progress, cache=None if a.no_cache else RunCache(a.cache))
         if a.serial:
             data["probe"] = K.stability_probe(ev)
         else:
             with K.local_client(a.workers, a.scheduler) as client:
                 ev.client = client
                 data["probe"] = K.stability_probe(ev)
+        ev.progress.close()
         jpath.write_text(json.dumps(data, indent=1, sort_keys=True, default=_json_default) + "\n")
     elif not a.render:
         data = calibrate(a)

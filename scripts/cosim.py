@@ -2,9 +2,18 @@
 """Closed-loop co-simulation controller -> DCMotors -> ParallelRobot through the
 FMUs in target/fmu, with fmpy at the 0.8 ms communication step.
 
-Example:
-  .venv/bin/python scripts/cosim.py --controller ABS --task circle --radius 0.15 \
-      --frequency 0.1 --load 100 --out out/
+The defaults are the README case: ABS, circle r = 0.15 m, f = 0.1 Hz, 100 g load.
+
+Examples:
+  .venv/bin/python scripts/cosim.py --out out/              # the README case
+  .venv/bin/python scripts/cosim.py --controller PD --task circle --radius 0.2 --frequency 0.2 --load 0
+  .venv/bin/python scripts/cosim.py --twin --radius 0.2 --frequency 0.2   # the calibrated robot
+
+With --twin the plant formulation is the calibration's (the reduced ODE); where the reduced ODE
+stops near the singular set (the r = 0.2 m circles pass close to it) the run is repeated with the
+GGL DAE, which passes through it, and the output says so: the rule of the calibration's own
+predictions, so --twin reproduces every cell of docs/calibration.md. An explicit --formulation is
+run as given.
 
 Writes <out>/<stem>.csv (all signals), <stem>_path.png, <stem>_signals.png,
 <stem>_errors.png and prints the thesis's error norms and the time breakdown.
@@ -15,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -23,17 +33,23 @@ from fivebar.fmu import CONTROLLERS, FMUError
 from fivebar.loop import H, ORDERS, ClosedLoop, time_breakdown_text
 from fivebar.metrics import norms_text, thesis_norms
 
+# The README case (README.md, scripts/run): the defaults of the task options.
+README_CASE = {"controller": "ABS", "task": "circle", "radius": 0.15, "frequency": 0.1, "load": 100.0}
+
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--controller", choices=list(CONTROLLERS), default="ABS")
-    ap.add_argument("--task", choices=list(TASKS), default="circle")
-    ap.add_argument("--radius", type=float, default=None, help="circle radius r (m); FMU default if omitted")
-    ap.add_argument("--frequency", type=float, default=None, help="circle frequency f (Hz); FMU default if omitted")
-    ap.add_argument("--load", type=float, default=0.0, help="load at the end effector (g)")
+    ap.add_argument("--controller", choices=list(CONTROLLERS), default=README_CASE["controller"])
+    ap.add_argument("--task", choices=list(TASKS), default=README_CASE["task"])
+    ap.add_argument("--radius", type=float, default=None,
+                    help=f"circle radius r (m); default {README_CASE['radius']} (the README case)")
+    ap.add_argument("--frequency", type=float, default=None,
+                    help=f"circle frequency f (Hz); default {README_CASE['frequency']} (the README case)")
+    ap.add_argument("--load", type=float, default=README_CASE["load"],
+                    help=f"load at the end effector (g); default {README_CASE['load']:g} (the README case)")
     ap.add_argument("--formulation", choices=list(FORMULATIONS), default=None,
                     help="plant formulation: GGL DAE, index-1 DAE, reduced ODE (default ggl; with --twin the "
-                         "calibration's)")
+                         "calibration's, with the GGL DAE where the reduced ODE stops near the singular set)")
     ap.add_argument("--duration", type=float, default=None,
                     help="simulated time (s); default one period of the task (circle 1/f, line 6 s, square 8 s)")
     ap.add_argument("--step", type=float, default=H, help="communication step (s), default 0.8 ms")
@@ -87,10 +103,36 @@ def thesis_cell(args) -> str | None:
             f"||q1d - q1|| = {row[i]:.4f} deg, ||q2d - q2|| = {row[4 + i]:.4f} deg")
 
 
+def ode_stop(err: Exception) -> float | None:
+    """The time at which the reduced ODE stopped near the singular set, from the FMU's error (None
+    for any other error)."""
+    m = re.search(r"reduced ODE stopped at t = ([0-9.eE+-]+) s", str(err))
+    return float(m.group(1)) if m else None
+
+
 def run(args) -> dict:
+    if args.task == "circle":
+        # the README case's circle unless given
+        args.radius = README_CASE["radius"] if args.radius is None else args.radius
+        args.frequency = README_CASE["frequency"] if args.frequency is None else args.frequency
+    fallback = False
     if args.formulation is None:
         from fivebar.twin import formulation as twin_formulation
         args.formulation = twin_formulation() if args.twin else "ggl"
+        fallback = args.twin and args.formulation != "ggl"
+    try:
+        return run_formulation(args)
+    except FMUError as e:
+        t_stop = ode_stop(e)
+        if not fallback or t_stop is None:
+            raise
+    print(f"[cosim] the reduced ODE stopped at t = {t_stop:g} s near the singular set; running the case again "
+          f"with the GGL DAE, which passes through it (the calibration's predictions do the same)")
+    args.formulation = "ggl"
+    return run_formulation(args, ode_stopped_at=t_stop)
+
+
+def run_formulation(args, ode_stopped_at: float | None = None) -> dict:
     loop = ClosedLoop(args.controller, fmi=args.fmi)
     params = base_params(loop, task=args.task, radius=args.radius, frequency=args.frequency,
                          load_g=args.load, formulation=args.formulation)
@@ -124,6 +166,8 @@ def run(args) -> dict:
         f = float(params["controller"].get(nf, loop.ctrl.start_value(nf)))
         desc += f" r={r:g} m f={f:g} Hz"
     desc += f", load {args.load:g} g, plant {args.formulation}" + (", motor dead zone" if args.deadzone else "")
+    if ode_stopped_at is not None:
+        desc += f" (the reduced ODE stopped at t = {ode_stopped_at:g} s)"
     if args.twin:
         desc += ", calibrated twin (docs/calibration.md)"
     # the timing mode (docs/control.md section 8a): the values the FMUs ran with
@@ -168,7 +212,8 @@ def run(args) -> dict:
     print(time_breakdown_text(res.timing))
     print(f"[cosim] wrote {csv}" + (f" and {', '.join(str(f) for f in figs)}" if figs else ""))
     summary = {"norms": nm, "timing": res.timing, "csv": str(csv), "figures": [str(f) for f in figs],
-               "params": params, "duration": res.meta["duration"]}
+               "params": params, "duration": res.meta["duration"], "formulation": args.formulation,
+               "ode_stopped_at": ode_stopped_at}
     if args.json:
         print(json.dumps(summary, indent=1, default=str))
     return summary

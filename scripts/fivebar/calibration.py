@@ -225,16 +225,118 @@ def values_of(cell: Cell, result: dict) -> list[float] | None:
 
 # -- the model evaluations ------------------------------------------------------------------------
 
+class Progress:
+    """One progress line for a whole calibration, on stderr (tqdm): runs done of the runs planned,
+    how many came from the run cache, the current phase, the best cost so far and an ETA.
+
+    The plan is an upper bound per phase (the optimizer may stop before its budget); when a phase
+    ends its plan becomes what it ran, so the total shrinks towards the truth. The ETA is the
+    planned runs left times the wall time per computed run so far (cache hits cost nothing, so it
+    is pessimistic while a resumed calibration is still reading its cache)."""
+
+    def __init__(self, enabled: bool = True, desc: str = "calibration"):
+        self.enabled, self.desc = enabled, desc
+        self.bar = None
+        self.plan: dict[str, int] = {}
+        self.ran: dict[str, int] = {}
+        self.phase_name = "setup"
+        self.done = self.hits = 0
+        self.best = None
+        self.t0 = time.perf_counter()
+
+    @contextlib.contextmanager
+    def phase(self, name: str, planned: int | None = None):
+        """Runs inside count to phase `name`; planned: its planned runs (an upper bound)."""
+        prev = self.phase_name
+        self.phase_name = name
+        if planned is not None:
+            self.plan[name] = self.plan.get(name, 0) + int(planned)
+        self._show()
+        try:
+            yield
+        finally:
+            self.plan[name] = self.ran.get(name, 0)
+            self.phase_name = prev
+            self._show()
+
+    def expect(self, **planned):
+        """Plans later phases: expect(predictions=36, baseline=36)."""
+        for k, v in planned.items():
+            self.plan[k.replace("_", " ")] = int(v)
+        self._show()
+
+    def tick(self, _i=None, _result=None, hit=False):
+        """fivebar.dist.run_cases' on_result: one run done."""
+        self.done += 1
+        self.hits += bool(hit)
+        self.ran[self.phase_name] = self.ran.get(self.phase_name, 0) + 1
+        self._show()
+
+    def cost(self, c: float):
+        if self.best is None or c < self.best:
+            self.best = float(c)
+
+    def total(self) -> int:
+        names = set(self.plan) | set(self.ran)
+        return sum(max(self.plan.get(n, 0), self.ran.get(n, 0)) for n in names)
+
+    def eta_s(self) -> float | None:
+        computed = self.done - self.hits
+        if computed <= 0:
+            return None
+        return max(self.total() - self.done, 0) * (time.perf_counter() - self.t0) / computed
+
+    def text(self) -> str:
+        eta = self.eta_s()
+        parts = [self.phase_name, f"{self.hits} from the cache"]
+        if self.best is not None:
+            parts.append(f"best cost {self.best:.4g}")
+        parts.append("ETA " + ("?" if eta is None else f"{eta / 60:.1f} min" if eta >= 60 else f"{eta:.0f} s"))
+        return ", ".join(parts)
+
+    def _show(self):
+        if not self.enabled:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(total=self.total(), desc=self.desc, unit="run", file=sys.stderr, mininterval=0.5,
+                            bar_format="{desc}: {n}/{total} runs |{bar:24}| {elapsed} elapsed{postfix}")
+        self.bar.total = max(self.total(), self.done)
+        self.bar.set_postfix_str(self.text(), refresh=False)
+        self.bar.n = self.done
+        self.bar.refresh() if self.bar.n == self.bar.total else self.bar.update(0)
+
+    def write(self, *args):
+        """print() that keeps the bar intact (the log of a calibration goes to stdout)."""
+        text = " ".join(str(a) for a in args)
+        if self.bar is not None:
+            from tqdm import tqdm
+            tqdm.write(text, file=sys.stdout)
+        else:
+            print(text, flush=True)
+
+    def close(self):
+        if self.bar is not None:
+            self._show()
+            self.bar.close()
+            self.bar = None
+
+
 class Evaluator:
     """Runs batches of (cells, parameter values, delay) through fivebar.dist.run_cases and keeps
     count of runs, simulated seconds and wall time."""
 
     def __init__(self, params: list[Param], formulation="ode", seed=0, serial=False, client=None,
-                 progress=True, log=print, fixed=()):
-        """fixed: "role.variable=value" items set in every run (parameters held, not fitted)."""
+                 progress=True, log=print, fixed=(), cache=None):
+        """fixed: "role.variable=value" items set in every run (parameters held, not fitted).
+        progress: a Progress shared by the calibration's evaluators, or a bool (a Progress of
+        this evaluator's own, or none). cache: a fivebar.runcache.RunCache (None: every run is
+        computed)."""
         self.params, self.formulation, self.seed, self.fixed = params, formulation, seed, list(fixed)
-        self.serial, self.client, self.progress, self.log = serial, client, progress, log
+        self.serial, self.client, self.log, self.cache = serial, client, log, cache
+        self.progress = progress if isinstance(progress, Progress) else Progress(bool(progress))
         self.runs = 0
+        self.computed = 0
         self.sim_s = 0.0
         self.wall_s = 0.0
         self.failures = []
@@ -245,7 +347,6 @@ class Evaluator:
     def batch(self, jobs: list[tuple[list[Cell], dict, int]], desc="runs", formulation: str | None = None) -> list[dict]:
         """jobs: [(cells, {Param: value}, delay)] -> per job {cell id: [our values] or None}, in the
         evaluator's plant formulation or `formulation`."""
-        from .dist import run_cases
         cases, index = [], []
         for j, (cells, vals, delay) in enumerate(jobs):
             seen = {}
@@ -256,11 +357,7 @@ class Evaluator:
                     cases.append(dict(case_for(c, vals, delay, self.seed, formulation or self.formulation, self.fixed),
                                       id=f"{j}:{rid}"))
                 index.append((j, c, seen[rid]))
-        t0 = time.perf_counter()
-        results, _info = run_cases(cases, serial=self.serial, progress=self.progress, desc=desc, client=self.client)
-        self.wall_s += time.perf_counter() - t0
-        self.runs += len(cases)
-        self.sim_s += sum(r["duration"] for r in results)
+        results = self.run(cases, desc)
         out = [dict() for _ in jobs]
         for j, c, k in index:
             v = values_of(c, results[k])
@@ -268,6 +365,20 @@ class Evaluator:
                 self.failures.append(f"{c.id} ({results[k]['error'][:300]})")
             out[j][c.id] = v
         return out
+
+    def run(self, cases: list[dict], desc="runs", count=True) -> list[dict]:
+        """Results of fivebar.dist.run_cases for case dicts, through the evaluator's cache, shown in
+        its progress and (count) counted in its runs, simulated and wall time."""
+        from .dist import run_cases
+        t0 = time.perf_counter()
+        results, info = run_cases(cases, serial=self.serial, progress=False, desc=desc, client=self.client,
+                                  cache=self.cache, on_result=self.progress.tick)
+        if count:
+            self.wall_s += time.perf_counter() - t0
+            self.runs += len(cases)
+            self.computed += info["cache"]["misses"]
+            self.sim_s += sum(r["duration"] for r in results)
+        return results
 
 
 # A failed run (the robot driven into a singularity by an unstable parameter set) is a residual of
@@ -336,6 +447,7 @@ class Objective:
 
     def fun(self, x):
         r = self.many([x], desc="f")[0]
+        self.ev.progress.cost(0.5 * r @ r)
         self.log(f"[calibrate]   d = {self.delay}, cost {0.5 * r @ r:.4f}, rms log error {np.sqrt(np.mean(r * r)):.4f}: "
                  + ", ".join(f"{p.key} {math.exp(v):.4g}" for p, v in zip(self.ev.params, x)))
         return r
@@ -373,13 +485,39 @@ class Objective:
 
 def covariance(J: np.ndarray, r: np.ndarray, n_params: int):
     """s^2 (J^T J)^-1 with s^2 = |r|^2 / (m - n); the pseudo-inverse with the directions the data
-    do not determine (singular values below 1e-8 of the largest) reported."""
+    do not determine (singular values below 1e-8 of the largest) left out. Returns (cov, s^2,
+    singular values, number of such directions, a mask of the parameters that have a share of at
+    least NULL_SHARE in one of them: their variance is unbounded, which the pseudo-inverse hides)."""
     m = len(r)
     s2 = float(r @ r) / max(m - n_params, 1)
     U, sv, Vt = np.linalg.svd(J, full_matrices=False)
     keep = sv > 1e-8 * sv.max() if sv.size and sv.max() > 0 else np.zeros_like(sv, dtype=bool)
     inv = (Vt[keep].T / sv[keep] ** 2) @ Vt[keep]
-    return s2 * inv, s2, [float(s) for s in sv], int((~keep).sum())
+    # the null directions: those of the dropped singular values and, when J has fewer rows than
+    # columns, the ones the SVD does not return
+    null = np.ones(J.shape[1], dtype=bool) if not keep.any() else None
+    if null is None:
+        P = np.eye(J.shape[1]) - Vt[keep].T @ Vt[keep]     # projector on the null space
+        null = np.sqrt(np.clip(np.diag(P), 0.0, None)) >= NULL_SHARE
+    return s2 * inv, s2, [float(s) for s in sv], int(J.shape[1] - keep.sum()), null
+
+
+# A parameter whose unit vector has at least this share (the norm of its projection) in the null
+# space of the Jacobian is not determined by the data.
+NULL_SHARE = 1e-3
+Z95 = 1.959964
+
+
+def log_interval(lo_log: float, hi_log: float, box: tuple[float, float]) -> tuple[list, bool]:
+    """A 95 % interval [lo_log, hi_log] of ln p as ([lo, hi] in p, identified). A parameter is
+    identified when the interval is finite and narrower (in ln p) than the fit bounds `box` (in p):
+    otherwise the data determine it less than its bounds do, and the interval is reported unbounded,
+    [0.0, None] (p > 0: ln p from -inf to +inf). Every exp is of a value within the fit box's
+    width of ln p, so it cannot overflow."""
+    width = math.log(box[1]) - math.log(box[0])
+    if not (math.isfinite(lo_log) and math.isfinite(hi_log)) or hi_log - lo_log > width:
+        return [0.0, None], False
+    return [math.exp(lo_log), math.exp(hi_log)], True
 
 
 def linearised_bootstrap(J: np.ndarray, r: np.ndarray, rows_per_cell: int, n_boot: int, seed: int):
@@ -447,7 +585,15 @@ def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2,
     xs = [x_doc] + [obj.lo + u * (obj.hi - obj.lo) for u in sob[:n_screen]]
     log(f"[calibrate] screening {len(xs)} points at delays {list(objs)} ({len(xs) * len(objs) * len(cells)} values)")
     points = [(x, d) for d in objs for x in xs]
-    costs = [float(0.5 * r @ r) for d in objs for r in objs[d].many(xs, desc=f"screening d = {d}")]
+    # the plan of the progress display: every phase's runs (upper bounds for the optimizer's)
+    R = len({run_id(c) for c in cells})
+    budget = R * (max_nfev + -(-max_nfev // 3) * n)    # f evaluations + a fresh Jacobian every 3rd J
+    pr = ev.progress
+    pr.expect(optimizer=min(n_starts, len(points)) * budget, delay_profile=len(delays) * R, intervals=(n + 1) * R)
+    with pr.phase("screening", len(points) * R):
+        costs = [float(0.5 * r @ r) for d in objs for r in objs[d].many(xs, desc=f"screening d = {d}")]
+    for c in costs:
+        pr.cost(c)
     order = list(np.argsort(costs))
     screening = [{"x": [float(v) for v in x], "delay": int(d), "cost": c} for (x, d), c in zip(points, costs)]
     runs = []
@@ -455,8 +601,11 @@ def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2,
         x0, d0 = points[i]
         log(f"[calibrate] start {k + 1}/{n_starts} at delay {d0} (screening cost {costs[i]:.4f})")
         o = objs[d0]
-        res = least_squares(o.fun, x0, jac=o.jac, bounds=(o.lo, o.hi), method="trf", x_scale=1.0,
-                            max_nfev=max_nfev, xtol=1e-3, ftol=1e-4, gtol=1e-6)
+        with pr.phase("optimizer"):
+            res = least_squares(o.fun, x0, jac=o.jac, bounds=(o.lo, o.hi), method="trf", x_scale=1.0,
+                                max_nfev=max_nfev, xtol=1e-3, ftol=1e-4, gtol=1e-6)
+        # the budget of the starts not yet run stays planned
+        pr.plan["optimizer"] = pr.ran.get("optimizer", 0) + (min(n_starts, len(points)) - k - 1) * budget
         runs.append({"start": [float(v) for v in x0], "x": [float(v) for v in res.x], "cost": float(res.cost),
                      "nfev": int(res.nfev), "njev": int(res.njev or 0), "status": int(res.status),
                      "message": str(res.message), "delay": int(d0)})
@@ -466,35 +615,48 @@ def fit(ev: Evaluator, cells: list[Cell], meas: dict, *, n_screen=8, n_starts=2,
     obj = objs[d_best]
     # the delay profile at the continuous optimum
     log(f"[calibrate] delay profile d = {list(delays)} at the optimum")
-    prof_out = ev.batch([(cells, ev.values(x_best), d) for d in delays], desc="delay profile")
+    with pr.phase("delay profile"):
+        prof_out = ev.batch([(cells, ev.values(x_best), d) for d in delays], desc="delay profile")
     profile = {int(d): float(0.5 * np.sum(residuals(cells, o, meas) ** 2)) for d, o in zip(delays, prof_out)}
+    for v in profile.values():
+        pr.cost(v)
     d_min = min(profile, key=profile.get)
     if d_min != d_best and profile[d_min] < best["cost"] - 1e-9:
         log(f"[calibrate] delay {d_min} fits better ({profile[d_min]:.4f} < {best['cost']:.4f}): refit there")
         obj2 = Objective(ev, cells, meas, d_min, fd_step, log)
-        res = least_squares(obj2.fun, x_best, jac=obj2.jac, bounds=(obj2.lo, obj2.hi), method="trf", x_scale=1.0,
-                            max_nfev=max(3, max_nfev // 2), xtol=1e-3, ftol=1e-4, gtol=1e-6)
+        nf = max(3, max_nfev // 2)
+        with pr.phase("refit", R * (nf + -(-nf // 3) * n)):
+            res = least_squares(obj2.fun, x_best, jac=obj2.jac, bounds=(obj2.lo, obj2.hi), method="trf",
+                                x_scale=1.0, max_nfev=nf, xtol=1e-3, ftol=1e-4, gtol=1e-6)
         runs.append({"start": [float(v) for v in x_best], "x": [float(v) for v in res.x], "cost": float(res.cost),
                      "nfev": int(res.nfev), "njev": int(res.njev or 0), "status": int(res.status),
                      "message": str(res.message), "delay": d_min})
         if res.cost < best["cost"]:
             best, x_best, d_best, obj = runs[-1], np.array(res.x), d_min, obj2
     # intervals at the optimum
-    r = obj.many([x_best])[0]
-    J = obj.fd_jac(x_best)
-    cov, s2, sv, n_null = covariance(J, r, n)
+    with pr.phase("intervals"):
+        r = obj.many([x_best])[0]
+        J = obj.fd_jac(x_best)
+    cov, s2, sv, n_null, null = covariance(J, r, n)
     sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    sd[null] = np.inf
     boot = linearised_bootstrap(J, r, 2, n_boot, ev.seed)
-    z = 1.959964
+    z = Z95
     fitted = []
     for i, p in enumerate(params):
         b = x_best[i] + boot[:, i]
         at_bound = bool(x_best[i] <= obj.lo[i] + 1e-3 or x_best[i] >= obj.hi[i] - 1e-3)
+        ci_j, ok_j = log_interval(x_best[i] - z * sd[i], x_best[i] + z * sd[i], (p.lo, p.hi))
+        ci_b, ok_b = log_interval(float(np.percentile(b, 2.5)), float(np.percentile(b, 97.5)), (p.lo, p.hi))
+        if null[i]:
+            # the linearised bootstrap's least-squares steps have no component along a null
+            # direction (minimum norm): their spread says nothing about it
+            ci_b, ok_b = [0.0, None], False
         fitted.append({
             "key": p.key, "role": p.role, "var": p.var, "unit": p.unit, "value": float(math.exp(x_best[i])),
-            "ci_jacobian": [float(math.exp(x_best[i] - z * sd[i])), float(math.exp(x_best[i] + z * sd[i]))],
-            "sd_log": float(sd[i]),
-            "ci_bootstrap": [float(math.exp(np.percentile(b, 2.5))), float(math.exp(np.percentile(b, 97.5)))],
+            "ci_jacobian": ci_j, "identified_jacobian": ok_j,
+            "sd_log": float(sd[i]) if math.isfinite(sd[i]) else None,
+            "ci_bootstrap": ci_b, "identified_bootstrap": ok_b,
             "bounds": [p.lo, p.hi], "plausible": list(p.plausible), "start": p.start, "source": p.source,
             "at_bound": at_bound,
             "plausible_ok": bool(p.plausible[0] <= math.exp(x_best[i]) <= p.plausible[1]),
@@ -646,7 +808,6 @@ PROBE = [  # (row, play (rad), gear_damping (N.m.s/rad), Coulomb friction (N.m))
 def stability_probe(ev: Evaluator) -> list[dict]:
     """The closed loop with gear play (both joints) at the probe's dampings and frictions: norms, or
     the failure and its time. Needs the plant's drive train."""
-    from .dist import run_cases
     cases = []
     for k, (row, play, damp, fc) in enumerate(PROBE):
         r, load = row.split("/")
@@ -654,7 +815,8 @@ def stability_probe(ev: Evaluator) -> list[dict]:
         extra = [f"plant.backlash{i}={play!r}" for i in (1, 2)] + [f"plant.friction_coulomb{i}={fc!r}" for i in (1, 2)]
         extra.append(f"plant.gear_damping={damp!r}")
         cases.append(dict(case_for(cell, {}, DELAY_START, ev.seed, ev.formulation, extra), id=f"probe{k}"))
-    results, _ = run_cases(cases, serial=ev.serial, progress=ev.progress, desc="probe", client=ev.client)
+    with ev.progress.phase("probe", len(cases)):
+        results = ev.run(cases, desc="probe", count=False)
     out = []
     for (row, play, damp, fc), r in zip(PROBE, results):
         o = {"row": row, "play": play, "damping": damp, "coulomb": fc}

@@ -32,6 +32,26 @@ def _pct(x, nd=1):
     return f"{100 * x:.{nd}f} %"
 
 
+def identified(p: dict, which: str) -> bool:
+    """Whether the data identify fitted parameter p by its interval `which` ("jacobian" or
+    "bootstrap"): the JSON's flag (fivebar.calibration.log_interval), or for a JSON written before
+    the flag, the same rule applied to the interval it stores."""
+    ok = p.get(f"identified_{which}")
+    if ok is not None:
+        return bool(ok)
+    ci = p.get(f"ci_{which}")
+    if not ci or ci[0] is None or ci[1] is None or not (ci[0] > 0 and math.isfinite(ci[1])):
+        return False
+    return K.log_interval(math.log(ci[0]), math.log(ci[1]), tuple(p["bounds"]))[1]
+
+
+def _interval(p: dict, which: str) -> str:
+    if not identified(p, which):
+        return "unbounded"
+    lo, hi = p[f"ci_{which}"]
+    return f"{_g(lo, 3)} – {_g(hi, 3)}"
+
+
 def figures(data: dict, figs: Path, rel_to: Path) -> list[str]:
     """Predicted-vs-measured scatter per table (calibrated and uncalibrated); returns the markdown
     image links relative to the document's folder."""
@@ -176,9 +196,8 @@ def render(data: dict, doc: Path, figs: Path) -> str:
       "plausible range | in it |")
     w("|---|---|---|---|---|---|---|---|")
     for p in fit["params"]:
-        cj, cb = p["ci_jacobian"], p["ci_bootstrap"]
         w(f"| {p['key']} | {p['role']}.{p['var']} | {_g(p['value'])} {p['unit']}{' (at bound)' if p['at_bound'] else ''} | "
-          f"{_g(cj[0], 3)} – {_g(cj[1], 3)} | {_g(cb[0], 3)} – {_g(cb[1], 3)} | {_g(p['bounds'][0], 2)} – "
+          f"{_interval(p, 'jacobian')} | {_interval(p, 'bootstrap')} | {_g(p['bounds'][0], 2)} – "
           f"{_g(p['bounds'][1], 2)} | {_g(p['plausible'][0], 2)} – {_g(p['plausible'][1], 2)} | "
           f"{'yes' if p['plausible_ok'] else '**no**'} |")
     d = fit["delay"]
@@ -196,7 +215,11 @@ def render(data: dict, doc: Path, figs: Path) -> str:
       f"{unident}. "
       f"Residual variance s² = {_g(fit['s2'], 3)} (of ln(ours/thesis)). The Jacobian interval is exp(ln p ± 1.96 σ) "
       f"with σ² from s² (JᵀJ)⁻¹; the bootstrap resamples the fit table's cells {s['n_boot']} times (one "
-      f"Gauss-Newton step from the optimum per resample), so it also sees how unevenly the cells pull.\n")
+      f"Gauss-Newton step from the optimum per resample), so it also sees how unevenly the cells pull. An interval "
+      f"wider in ln p than the parameter's fit bounds, or one along a direction the Jacobian does not determine, "
+      f"is reported as unbounded: the data do not identify that parameter within its bounds"
+      + (f" ({', '.join(un)})" if (un := [p['key'] for p in fit['params'] if not identified(p, 'jacobian')]) else "")
+      + ".\n")
     w("Sources of the plausible ranges:\n")
     seen = set()
     for p in fit["params"]:
@@ -262,11 +285,17 @@ def render(data: dict, doc: Path, figs: Path) -> str:
     # -- twin
     tw = data["twin"]
     w("## The twin: the calibrated robot as a preset\n")
+    ode = tw["formulation"] != "ggl"
     w(f"`scripts/cosim.py --twin` runs the README loop (ABS, circle r = 0.15 m, f = 0.1 Hz, 100 g) as the calibrated "
       f"robot; `--twin` with other options runs any task with it. The preset is these start values on top of the "
-      f"chapter-5 virtual experiment ({tw['settings']}), plant formulation `{tw['formulation']}`, Gauss-Seidel order "
+      f"chapter-5 virtual experiment ({tw['settings']}), plant formulation `{tw['formulation']}`"
+      + (" (where the reduced ODE stops near the singular set, `--twin` runs the cell again with the GGL DAE and "
+         "says so, as the predictions above do: † cells)" if ode else "")
+      + f", Gauss-Seidel order "
       f"and the direct motor (output_mode 1) as in the calibration. The same values are the SSP parameter set "
-      f"`ssp/parameters/twin.*.ssv` (`scripts/ssp.py run --case twin`; in libcosim's Jacobi master the torque "
+      f"`ssp/parameters/twin.*.ssv` (`scripts/ssp.py run --case twin`"
+      + ("; its plant is the GGL DAE, which an SSP master can run through every cell" if ode else "")
+      + "; in libcosim's Jacobi master the torque "
       f"reaches the plant one step later than in the calibration). Python: `fivebar.twin.preset_param_args()`.\n")
     w("| FMU | variable | start value |")
     w("|---|---|---|")
@@ -393,8 +422,12 @@ def _synthetic(w, data):
     w("|---|---|---|---|---|")
     for p in data["fit"]["params"]:
         t = sy["truth"][p["key"]]
-        lo, hi = p["ci_jacobian"]
-        w(f"| {p['key']} | {_g(t)} | {_g(p['value'])} | {_g(lo, 3)} – {_g(hi, 3)} | {'yes' if lo <= t <= hi else 'no'} |")
+        if identified(p, "jacobian"):
+            lo, hi = p["ci_jacobian"]
+            inside = "yes" if lo <= t <= hi else "no"
+        else:
+            inside = "— (not identified)"
+        w(f"| {p['key']} | {_g(t)} | {_g(p['value'])} | {_interval(p, 'jacobian')} | {inside} |")
     w(f"| delay | {sy['delay']} | {data['fit']['delay']['value']} | {data['fit']['delay']['ci']} | "
       f"{'yes' if sy['delay'] in data['fit']['delay']['ci'] else 'no'} |")
     w("")

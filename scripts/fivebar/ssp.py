@@ -51,7 +51,12 @@ def ssp_cases() -> dict:
     output_mode = 2) except ch4_circle_case1, the idealised chapter-4 simulation (tau = 0, no
     voltage limit), which diverges with any computation delay and so keeps the thesis's zero
     delay and the direct motor: it is correct only in a Gauss-Seidel master; and twin, the calibrated
-    robot of docs/calibration.md (fivebar.twin), which keeps the calibration's direct motor."""
+    robot of docs/calibration.md (fivebar.twin), which keeps the calibration's direct motor.
+
+    The twin set's plant is the GGL DAE, not the calibration's reduced ODE: the reduced ODE stops
+    near the singular set (the r = 0.2 m circles pass close to it), and an SSP master cannot repeat
+    such a run with another formulation as scripts/cosim.py --twin does, while the GGL DAE runs
+    every cell of Tables 5-1 to 5-10 (its cost: docs/performance.md, "The twin's formulation")."""
     both_exp = dict(C.TRACKING_EXP, **C.MASTER_INDEPENDENT)
     out = {
         "readme": C.case("readme", "ABS", "circle", 0.15, 0.1, 100, settings=both_exp),
@@ -78,7 +83,7 @@ def ssp_cases() -> dict:
     from .twin import twin_case
     tw = twin_case()
     if tw is not None:
-        out["twin"] = tw
+        out["twin"] = dict(tw, formulation="ggl")
     return out
 
 
