@@ -247,8 +247,13 @@ def main(argv=None) -> int:
     ap.add_argument("--render", action="store_true", help="only render the document from the JSON")
     ap.add_argument("--add-probe", action="store_true",
                     help="run the gear-play stability probe, add it to the JSON and render")
+    ap.add_argument("--twin-cells", action="store_true",
+                    help="run every cell of Tables 5-1 to 5-10 with the committed twin preset in the reduced ODE and "
+                         "in the GGL DAE: which runs reach their end and the wall time per run (out/twin_cells.json)")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
+    if a.twin_cells:
+        return twin_cells_main(a)
     official = not (a.quick or a.smoke or a.synthetic)
     jpath = Path(a.json).resolve() if a.json else (JSON if official else ROOT / "out" / (
         "calibration_smoke.json" if a.smoke else "calibration_quick.json"))
@@ -283,6 +288,37 @@ def main(argv=None) -> int:
     doc.write_text(text)
     print(f"[calibrate] wrote {doc} and the figures in {figs}")
     return 0
+
+
+def twin_cells_main(a) -> int:
+    from fivebar.runcache import RunCache
+    out = Path(a.json).resolve() if a.json else ROOT / "out" / "twin_cells.json"
+    pr = K.Progress(not a.no_progress, desc="twin cells")
+    ev = K.Evaluator([], serial=a.serial, progress=pr, log=pr.write, cache=None if a.no_cache else RunCache(a.cache))
+    t0 = time.perf_counter()
+    if a.serial:
+        res = K.twin_cells(ev)
+    else:
+        with K.local_client(a.workers, a.scheduler) as client:
+            ev.client = client
+            res = K.twin_cells(ev)
+    pr.close()
+    res.update(wall_s=time.perf_counter() - t0, workers=1 if a.serial else a.workers, provenance=K.provenance())
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=1, sort_keys=True, default=_json_default) + "\n")
+    for form in ("ode", "ggl"):
+        r = res[form]
+        print(f"[calibrate] twin, {form}: {r['completed']} of {res['runs']} runs to the end, "
+              f"{len(r['stopped'])} stopped; {r['wall_s_per_run']:.3f} s wall per completed run "
+              f"({r['wall_per_sim_s']:.4f} s per simulated s)")
+    if "ode_then_ggl" in res:
+        r, g = res["ode_then_ggl"], res["ggl_over_ode"]
+        print(f"[calibrate] twin, reduced ODE and the GGL DAE where it stops: {r['completed']} of {res['runs']} runs to "
+              f"the end ({r['rerun_with_ggl']} rerun), {r['wall_s']:.0f} s of run time against "
+              f"{res['ggl']['wall_s']:.0f} s for the GGL DAE alone; GGL/ODE wall per run (median) "
+              f"{g['median_wall_ratio']:.2f}, norms differ by {g['median_rel_norm_difference']:.2g} (median)")
+    print(f"[calibrate] wrote {out}")
+    return 0 if all(res[f]["completed"] == res["runs"] for f in ("ggl",)) else 1
 
 
 def _json_default(o):

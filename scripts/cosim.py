@@ -104,10 +104,11 @@ def thesis_cell(args) -> str | None:
 
 
 def ode_stop(err: Exception) -> float | None:
-    """The time at which the reduced ODE stopped near the singular set, from the FMU's error (None
-    for any other error)."""
-    m = re.search(r"reduced ODE stopped at t = ([0-9.eE+-]+) s", str(err))
-    return float(m.group(1)) if m else None
+    """The communication point at which the reduced ODE stopped near the singular set, from the
+    loop's error (None for any other error)."""
+    text = str(err)
+    m = re.search(r"failed at step \d+ \(t = ([0-9.eE+-]+) s\)", text)
+    return float(m.group(1)) if m and "reduced ODE stopped" in text else None
 
 
 def run(args) -> dict:

@@ -831,6 +831,76 @@ def stability_probe(ev: Evaluator) -> list[dict]:
     return out
 
 
+TWIN_TABLES = ("5-1", "5-3", "5-5", "5-7", "5-9")  # the per-joint tables; 5-2 ... 5-10 average the same runs
+
+
+def twin_cells(ev: Evaluator, formulations=("ode", "ggl"), tables=TWIN_TABLES, laws=C.LAWS, preset=None) -> dict:
+    """Every run behind Tables 5-1 to 5-10 with the committed twin preset (fivebar.twin), in each
+    plant formulation: which runs reach their end, where the reduced ODE stops, and the wall time
+    per run (the worker's, from the result; a run from the run cache reports the wall time it had
+    when it was computed). "ode_then_ggl" is the rule of scripts/cosim.py --twin and of
+    predictions(): the reduced ODE, and the GGL DAE where it stopped (the stopped run's time
+    counts too)."""
+    import re
+    from .twin import twin_case
+    cells = [c for t in tables for c in table_cells(t, laws=laws)]
+    runs = {}
+    for c in cells:
+        runs.setdefault(run_id(c), c)
+    out = {"runs": len(runs), "cells": len(cells), "tables": list(tables), "laws": list(laws)}
+    by_form = {}
+    for form in formulations:
+        cases = []
+        for rid, c in runs.items():
+            case = twin_case(rid, c.law, c.task, c.radius, c.frequency, c.load, path=preset)
+            if case is None:
+                raise FileNotFoundError("no committed twin preset (docs/calibration.json)")
+            cases.append(dict(case, formulation=form))
+        with ev.progress.phase(f"twin cells, {form}", len(cases)):
+            res = ev.run(cases, desc=f"twin cells ({form})", count=False)
+        by_form[form] = {r["id"]: r for r in res}
+        ok = [r for r in res if "error" not in r]
+        stopped = {}
+        for r in res:
+            if "error" in r:
+                # the step at which the loop failed (the FMU messages the error quotes can include an
+                # earlier run's of the same instance)
+                m = re.search(r"failed at step \d+ \(t = ([0-9.eE+-]+) s\)", r["error"])
+                stopped[r["id"]] = (float(m.group(1)) if m and "reduced ODE stopped" in r["error"]
+                                    else r["error"][:200])
+        out[form] = {"completed": len(ok), "stopped": stopped,
+                     "wall_s": sum(r["wall_s"] for r in res),
+                     "wall_s_per_run": sum(r["wall_s"] for r in ok) / len(ok) if ok else None,
+                     "sim_s": sum(r["duration"] for r in ok),
+                     "wall_per_sim_s": (sum(r["wall_s"] for r in ok) / sum(r["duration"] for r in ok)) if ok else None}
+    if "ode" in by_form and "ggl" in by_form:
+        stopped = list(out["ode"]["stopped"])
+        both = [k for k in by_form["ode"] if k not in stopped]
+        out["ode_then_ggl"] = {
+            "completed": len(both) + sum("error" not in by_form["ggl"][k] for k in stopped),
+            "rerun_with_ggl": len(stopped),
+            "wall_s": out["ode"]["wall_s"] + sum(by_form["ggl"][k]["wall_s"] for k in stopped)}
+        # the same runs in both formulations: the cost ratio per run, and how far the norms differ
+        ratio = [by_form["ggl"][k]["wall_s"] / by_form["ode"][k]["wall_s"] for k in both
+                 if "error" not in by_form["ggl"][k]]
+        rel = []
+        for k in both:
+            a, b = by_form["ode"][k], by_form["ggl"][k]
+            if "error" in b:
+                continue
+            if "steady" in a:
+                pairs = [(x, y) for mv in ("D", "U") for x, y in zip(a["steady"][mv], b["steady"][mv])]
+            else:
+                pairs = [(a["norms"][n], b["norms"][n]) for n in ("norm_q1_deg", "norm_q2_deg")]
+            rel += [abs(x / y - 1.0) for x, y in pairs if y]
+        ratio.sort()
+        rel.sort()
+        out["ggl_over_ode"] = {"runs": len(ratio), "median_wall_ratio": ratio[len(ratio) // 2] if ratio else None,
+                               "median_rel_norm_difference": rel[len(rel) // 2] if rel else None,
+                               "max_rel_norm_difference": rel[-1] if rel else None}
+    return out
+
+
 def provenance() -> dict:
     import platform
     import subprocess

@@ -99,9 +99,14 @@ def test_twin_preset_reproduces_the_documented_cells(tmp_path, table, law, row):
 
 
 def test_twin_parameter_set_carries_the_fitted_values():
-    """ssp/parameters/twin.*.ssv hold the preset's values (test_ssp checks they are regenerated)."""
+    """ssp/parameters/twin.*.ssv hold the preset's values, with the GGL DAE as the plant (test_ssp checks
+    they are regenerated)."""
+    from fivebar.config import FORMULATIONS
     from fivebar.ssp import SSP_SRC, _ssv_values
     data = json.loads(JSON.read_text())
+    # the set's plant is the GGL DAE, which runs every cell (an SSP master cannot rerun a cell the
+    # reduced ODE stops)
+    assert int(_ssv_values(SSP_SRC / "parameters" / "twin.robot.ssv")["formulation"]) == FORMULATIONS["ggl"]
     files = {"plant": "twin.robot.ssv", "motor": "twin.motor.ssv", "controller": "twin.controller_ABS.ssv"}
     for role, vals in data["twin"]["values"].items():
         got = _ssv_values(SSP_SRC / "parameters" / files[role]) if vals else {}
