@@ -176,7 +176,10 @@ def render(data: dict, doc: Path, figs: Path) -> str:
     w(f"* Calibration wall time: {tm['fit_wall_s'] / 60:.1f} min for the fit ({tm['runs_fit']} closed-loop runs, "
       f"{tm['sim_s_fit']:.0f} s simulated, {s['workers']} {'process' if s['workers'] == 1 else 'Dask worker processes'} "
       f"on {pv['machine']}); {tm['total_wall_s'] / 60:.1f} min with the predictions, the uncalibrated baseline and "
-      f"the GGL check ({tm['runs_total']} runs).")
+      f"the GGL check ({tm['runs_total']} runs)"
+      + (f"; {data['cache']['hits']} of them came from the run cache (requests for runs computed before, by an earlier "
+         f"session or earlier in this one), {data['cache']['misses']} were computed in this session"
+         if (data.get("cache") or {}).get("hits") else "") + ".")
     w("")
     if data.get("synthetic"):
         _synthetic(w, data)
