@@ -110,7 +110,7 @@ def calibrate(a, log=print) -> dict:
     ctx = K.local_client(a.workers, a.scheduler) if not a.serial else _null()
     with ctx as client:
         ev = K.Evaluator(params, formulation=a.formulation, seed=a.seed, serial=a.serial, client=client,
-                         progress=pr, log=log, cache=cache)
+                         progress=pr, log=log, cache=cache, ggl_where_ode_stops=a.ggl_where_ode_stops)
         # the plan of the phases after the fit (their run counts are known; the GGL reruns of the
         # runs the reduced ODE stops are added when they happen)
         n_pred = len({K.run_id(c) for c in fit_cells + held})
@@ -123,7 +123,7 @@ def calibrate(a, log=print) -> dict:
             # the "measured" tables of a robot with known parameters; its noise realisation is another
             # one than the fit's (seed + 1), as the real robot's would be
             gen = K.Evaluator(params, formulation=a.formulation, seed=a.seed + 1, serial=a.serial, client=client,
-                              progress=pr, log=log, cache=cache)
+                              progress=pr, log=log, cache=cache, ggl_where_ode_stops=a.ggl_where_ode_stops)
             with pr.phase("synthetic tables", len({K.run_id(c) for c in fit_cells + held})):
                 meas = K.synthetic_values(gen, fit_cells + held, truth, d_true, a.scatter, a.seed + 2)
             synthetic = {"truth": {p.key: v for p, v in truth.items()}, "delay": d_true, "seed": a.seed + 1,
@@ -168,6 +168,7 @@ def calibrate(a, log=print) -> dict:
                      "workers": 1 if a.serial else a.workers, "serial": bool(a.serial), **grid,
                      "fit_table": K.FIT_TABLE, "held_out": list(K.HELD_OUT), "fd_step": 0.05,
                      "noise_seed": K.noise_seed(a.seed), "bounds": a.bounds,
+                     "ggl_where_ode_stops": bool(a.ggl_where_ode_stops),
                      "sensors": "motor side" if plant.has("motor_angle1") else "link side"},
         "synthetic": synthetic,
         "fit": res,
@@ -224,6 +225,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1, help="seed of the Sobol screening, the bootstrap and the noise")
     ap.add_argument("--formulation", choices=["ggl", "index1", "ode"], default="ode",
                     help="plant formulation of the fit (default the reduced ODE, about 8x cheaper than the DAE)")
+    ap.add_argument("--ggl-where-ode-stops", action="store_true",
+                    help="in the fit too, run a case the reduced ODE stops near the singular set again with the GGL "
+                         "DAE (as the predictions and cosim.py --twin do) instead of counting it as a factor-20 error "
+                         "(the r = 0.2 m circles; default off: the committed fit counts them as failed)")
     ap.add_argument("--params", default=None,
                     help=f"comma-separated fitted parameters (default: the plant's drive train if it has one); "
                          f"known: {', '.join(K.ALL_PARAMS)}")

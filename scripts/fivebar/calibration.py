@@ -327,13 +327,17 @@ class Evaluator:
     count of runs, simulated seconds and wall time."""
 
     def __init__(self, params: list[Param], formulation="ode", seed=0, serial=False, client=None,
-                 progress=True, log=print, fixed=(), cache=None):
+                 progress=True, log=print, fixed=(), cache=None, ggl_where_ode_stops=False):
         """fixed: "role.variable=value" items set in every run (parameters held, not fitted).
         progress: a Progress shared by the calibration's evaluators, or a bool (a Progress of
         this evaluator's own, or none). cache: a fivebar.runcache.RunCache (None: every run is
-        computed)."""
+        computed). ggl_where_ode_stops: a run the reduced ODE stops near the singular set is run
+        again with the GGL DAE, in every batch (the fit too), instead of counting as failed
+        (FAILED_RESIDUAL) there; predictions() does this for its cells in any case."""
         self.params, self.formulation, self.seed, self.fixed = params, formulation, seed, list(fixed)
         self.serial, self.client, self.log, self.cache = serial, client, log, cache
+        self.ggl_where_ode_stops = ggl_where_ode_stops
+        self.last_ggl: list[set] = []   # per job of the last batch: the cells the GGL DAE computed
         self.progress = progress if isinstance(progress, Progress) else Progress(bool(progress))
         self.runs = 0
         self.computed = 0
@@ -358,11 +362,22 @@ class Evaluator:
                                       id=f"{j}:{rid}"))
                 index.append((j, c, seen[rid]))
         results = self.run(cases, desc)
+        ggl = set()
+        if self.ggl_where_ode_stops and (formulation or self.formulation) != "ggl":
+            redo = [k for k, r in enumerate(results) if "error" in r and "reduced ODE stopped" in r["error"]]
+            if redo:
+                again = self.run([dict(cases[k], formulation="ggl") for k in redo], desc + " (GGL DAE)")
+                for k, r in zip(redo, again):
+                    results[k] = r
+                ggl = set(redo)
         out = [dict() for _ in jobs]
+        self.last_ggl = [set() for _ in jobs]
         for j, c, k in index:
             v = values_of(c, results[k])
             if v is None:
                 self.failures.append(f"{c.id} ({results[k]['error'][:300]})")
+            elif k in ggl:
+                self.last_ggl[j].add(c.id)
             out[j][c.id] = v
         return out
 
@@ -683,6 +698,7 @@ def predictions(ev: Evaluator, cells: list[Cell], values: dict, delay: int, meas
     "measured" values, default the thesis's)."""
     meas = meas or thesis_values(cells)
     out = ev.batch([(cells, values, delay)], desc=desc)[0]
+    by_ggl = set(ev.last_ggl[0]) if ev.last_ggl else set()
     # a cell whose run fails in the reduced ODE (it stops near the singular set, where the DAE passes
     # through) is predicted by the GGL DAE, and marked so
     failed = [c for c in cells if out[c.id] is None]
@@ -694,6 +710,8 @@ def predictions(ev: Evaluator, cells: list[Cell], values: dict, delay: int, meas
         v = {"row": c.row, "law": c.law, "ours": out[c.id], "thesis": meas[c.id]}
         if out[c.id] is None and dae.get(c.id) is not None:
             v.update(ours=dae[c.id], formulation="ggl")
+        elif c.id in by_ggl:
+            v.update(formulation="ggl")
         res.setdefault(c.table, {})[c.id] = v
     return res
 

@@ -263,7 +263,13 @@ def render(data: dict, doc: Path, figs: Path) -> str:
       f"values of {fc['cells']} cells of Table {s['fit_table']} (r = 0.05 and 0.2 m, 0 and 261 g, ABS and PD), "
       f"against the fit's residual scatter s = {math.sqrt(fit['s2']):.2f} in ln(ours/thesis). The difference comes from the encoder "
       f"quantization, which turns last-bit differences between the integrators into one-count differences of a "
-      f"measurement, and the play's limit cycle, which grows them.\n")
+      f"measurement, and the play's limit cycle, which grows them. "
+      + ("Where the reduced ODE stops near the singular set (the r = 0.2 m circles), the fit's runs too are run "
+         "again with the GGL DAE (`--ggl-where-ode-stops`)." if s.get("ggl_where_ode_stops") else
+         "Where the reduced ODE stops near the singular set (the r = 0.2 m circles), a run of the fit counts as "
+         "failed (a factor-20 error per value); the predictions run such cells with the GGL DAE († below; "
+         "`--ggl-where-ode-stops` does it in the fit too).")
+      + "\n")
     # -- per-table values
     w("## The cells\n")
     for t in [s["fit_table"]] + held:

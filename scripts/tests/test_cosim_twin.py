@@ -50,3 +50,21 @@ def test_twin_runs_the_circle_near_the_singular_set_to_the_end(tmp_path):
     assert cell["formulation"] == "ggl"
     n = thesis_norms(res)
     assert [n["norm_q1_deg"], n["norm_q2_deg"]] == cell["ours"]
+
+
+def test_fit_evaluator_runs_the_ggl_dae_where_the_reduced_ode_stops():
+    """calibrate.py --ggl-where-ode-stops: the evaluator of the fit runs the cell again with the GGL
+    DAE instead of counting it as failed, and gets the calibration's documented prediction."""
+    require_fmus()
+    from fivebar import calibration as K
+    data = json.loads((ROOT / "docs" / "calibration.json").read_text())
+    values = {K.ALL_PARAMS["noise" if p["key"] == "noise" else f"{p['key']}@{p['role']}"]: p["value"]
+              for p in data["fit"]["params"]}
+    cell = next(c for c in K.table_cells("5-7", laws=["ABS"], radii=[0.2], loads=[100]))
+    kw = dict(formulation="ode", seed=data["settings"]["seed"], serial=True, progress=False, log=lambda *_: None)
+    plain = K.Evaluator(list(values), **kw)
+    assert plain.batch([([cell], values, data["fit"]["delay"]["value"])])[0][cell.id] is None
+    ev = K.Evaluator(list(values), ggl_where_ode_stops=True, **kw)
+    got = ev.batch([([cell], values, data["fit"]["delay"]["value"])])[0][cell.id]
+    assert ev.last_ggl == [{cell.id}]
+    assert got == data["predictions"]["5-7"][cell.id]["ours"]
