@@ -246,11 +246,12 @@ class Progress:
 
     @contextlib.contextmanager
     def phase(self, name: str, planned: int | None = None):
-        """Runs inside count to phase `name`; planned: its planned runs (an upper bound)."""
+        """Runs inside count to phase `name`; planned: its planned runs (an upper bound; replaces
+        what expect() planned for it)."""
         prev = self.phase_name
         self.phase_name = name
         if planned is not None:
-            self.plan[name] = self.plan.get(name, 0) + int(planned)
+            self.plan[name] = int(planned)
         self._show()
         try:
             yield
