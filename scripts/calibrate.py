@@ -224,7 +224,8 @@ def main(argv=None) -> int:
     ap.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     ap.add_argument("--seed", type=int, default=1, help="seed of the Sobol screening, the bootstrap and the noise")
     ap.add_argument("--formulation", choices=["ggl", "index1", "ode"], default="ode",
-                    help="plant formulation of the fit (default the reduced ODE, about 8x cheaper than the DAE)")
+                    help="plant formulation of the fit (default the reduced ODE: about 8x cheaper per plant step than the "
+                         "GGL DAE, 2.3-2.7x per closed-loop run, docs/performance.md)")
     ap.add_argument("--ggl-where-ode-stops", action="store_true",
                     help="in the fit too, run a case the reduced ODE stops near the singular set again with the GGL "
                          "DAE (as the predictions and cosim.py --twin do) instead of counting it as a factor-20 error "
@@ -257,6 +258,10 @@ def main(argv=None) -> int:
                          "in the GGL DAE: which runs reach their end and the wall time per run (out/twin_cells.json)")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
+    if a.cache is not None and a.no_cache:
+        ap.error(f"--cache {a.cache} and --no-cache exclude each other: give one of them")
+    if a.quick and a.smoke:
+        ap.error("--quick and --smoke are two grids: give one of them")
     if a.twin_cells:
         return twin_cells_main(a)
     official = not (a.quick or a.smoke or a.synthetic)
@@ -323,7 +328,7 @@ def twin_cells_main(a) -> int:
               f"{res['ggl']['wall_s']:.0f} s for the GGL DAE alone; GGL/ODE wall per run (median) "
               f"{g['median_wall_ratio']:.2f}, norms differ by {g['median_rel_norm_difference']:.2g} (median)")
     print(f"[calibrate] wrote {out}")
-    return 0 if all(res[f]["completed"] == res["runs"] for f in ("ggl",)) else 1
+    return 0 if res["ggl"]["completed"] == res["runs"] else 1
 
 
 def _json_default(o):
