@@ -43,6 +43,7 @@ def test_fit_recovers_known_parameters_within_its_intervals():
                 log=lambda *_: None)
     assert res["cost"] < min(x["cost"] for x in res["screening"]), "the optimizer did not improve on the screening"
     for p in res["params"]:
+        assert p["identified_jacobian"], f"{p['key']}: the data do not identify it (interval {p['ci_jacobian']})"
         lo, hi = p["ci_jacobian"]
         t = truth_by_key[p["key"]]
         assert lo <= t <= hi, f"{p['key']}: true {t} outside the fitted interval [{lo}, {hi}] (fit {p['value']})"
