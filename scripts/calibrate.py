@@ -213,8 +213,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="reduced grid and optimizer budget (a few minutes)")
     ap.add_argument("--smoke", action="store_true",
-                    help="the smallest grid that runs every step: ABS, r = 0.05 m, 0 and 261 g, the Coulomb friction of "
-                         "joint 1 and the encoder noise, delay 1, 2 evaluations (tests; well under a minute)")
+                    help="the smallest grid that runs every step: ABS, r = 0.05 m, 0 and 261 g, the Coulomb "
+                         "friction of joint 1 and the encoder noise, delay 1, 2 evaluations (tests; under a minute)")
     ap.add_argument("--cache", default=None, metavar="DIR",
                     help="folder of the persistent run cache (default out/run-cache, or $FIVEBAR_RUN_CACHE): completed "
                          "runs are read from it and not run again, so a killed calibration resumes")
@@ -224,8 +224,8 @@ def main(argv=None) -> int:
     ap.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     ap.add_argument("--seed", type=int, default=1, help="seed of the Sobol screening, the bootstrap and the noise")
     ap.add_argument("--formulation", choices=["ggl", "index1", "ode"], default="ode",
-                    help="plant formulation of the fit (default the reduced ODE: about 8x cheaper per plant step than the "
-                         "GGL DAE, 2.3-2.7x per closed-loop run, docs/performance.md)")
+                    help="plant formulation of the fit (default the reduced ODE: about 8x cheaper per plant step "
+                         "than the GGL DAE, 2.3-2.7x per closed-loop run, docs/performance.md)")
     ap.add_argument("--ggl-where-ode-stops", action="store_true",
                     help="in the fit too, run a case the reduced ODE stops near the singular set again with the GGL "
                          "DAE (as the predictions and cosim.py --twin do) instead of counting it as a factor-20 error "
@@ -247,7 +247,8 @@ def main(argv=None) -> int:
     ap.add_argument("--scatter", type=float, default=0.05,
                     help="--synthetic: log-normal scatter of the generated values (trial-to-trial, default 0.05)")
     ap.add_argument("--json", default=None, help=f"output JSON (default {JSON.relative_to(ROOT)}; quick and "
-                                                 f"synthetic runs: out/calibration_quick.json; smoke: out/calibration_smoke.json)")
+                                                 f"synthetic runs: out/calibration_quick.json; smoke: "
+                                                 f"out/calibration_smoke.json)")
     ap.add_argument("--doc", default=None, help=f"output document (default {DOC.relative_to(ROOT)} for a full fit "
                                                 f"against the thesis, else next to the JSON)")
     ap.add_argument("--render", action="store_true", help="only render the document from the JSON")
@@ -323,8 +324,8 @@ def twin_cells_main(a) -> int:
               f"({r['wall_per_sim_s']:.4f} s per simulated s)")
     if "ode_then_ggl" in res:
         r, g = res["ode_then_ggl"], res["ggl_over_ode"]
-        print(f"[calibrate] twin, reduced ODE and the GGL DAE where it stops: {r['completed']} of {res['runs']} runs to "
-              f"the end ({r['rerun_with_ggl']} rerun), {r['wall_s']:.0f} s of run time against "
+        print(f"[calibrate] twin, reduced ODE and the GGL DAE where it stops: {r['completed']} of {res['runs']} "
+              f"runs to the end ({r['rerun_with_ggl']} rerun), {r['wall_s']:.0f} s of run time against "
               f"{res['ggl']['wall_s']:.0f} s for the GGL DAE alone; GGL/ODE wall per run (median) "
               f"{g['median_wall_ratio']:.2f}, norms differ by {g['median_rel_norm_difference']:.2g} (median)")
     print(f"[calibrate] wrote {out}")

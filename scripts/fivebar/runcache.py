@@ -31,7 +31,7 @@ writing never leave a partial entry. Each file holds the key material (readable:
 and the result without its "case" (the caller's case is put back on a hit). Results are stored as
 JSON: the doubles of the norms round-trip exactly (repr), so a hit is bit-identical to the run.
 
-Default folder: DEFAULT_DIR = <repository>/out/run-cache (or $FIVEBAR_RUN_CACHE). Remove the folder
+Default folder (default_dir()): <repository>/out/run-cache, or $FIVEBAR_RUN_CACHE. Remove the folder
 to empty the cache; entries of older FMUs or code are never hit again and can go with it.
 """
 
