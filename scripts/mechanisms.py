@@ -15,6 +15,7 @@ import json
 from fivebar import mechanisms as M
 from fivebar.dist import run_cases
 from fivebar.fmu import ROOT
+from fivebar.runcache import RunCache
 
 JSON = ROOT / "docs" / "mechanisms.json"
 DOC = ROOT / "docs" / "mechanisms.md"
@@ -25,12 +26,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--serial", action="store_true", help="run in this process without Dask")
     ap.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes")
+    ap.add_argument("--cache", default=None, help="the run cache's folder (default: fivebar.runcache's, out/run-cache)")
+    ap.add_argument("--no-cache", action="store_true", help="run every case, neither reading nor writing the run cache")
     ap.add_argument("--render", action="store_true", help="only render the page and the figure from the JSON")
     ap.add_argument("--json", default=str(JSON), help=f"the JSON (default {JSON.relative_to(ROOT)})")
     ap.add_argument("--doc", default=str(DOC), help=f"the page (default {DOC.relative_to(ROOT)})")
     a = ap.parse_args(argv)
     if not a.render:
-        data = M.sweep(lambda cases: run_cases(cases, workers=a.workers, serial=a.serial, desc="mechanisms")[0])
+        cache = None if a.no_cache else RunCache(a.cache)
+        data = M.sweep(lambda cases: run_cases(cases, workers=a.workers, serial=a.serial, desc="mechanisms",
+                                               cache=cache)[0])
         with open(a.json, "w") as fh:
             json.dump(data, fh, indent=1)
         print(f"[mechanisms] wrote {a.json}")

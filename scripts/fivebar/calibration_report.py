@@ -108,6 +108,29 @@ def _relpath(f: Path, base: Path) -> str:
     return os.path.relpath(f, base)
 
 
+def _lag(w, data: dict, figs: Path, rel_to: Path) -> None:
+    """The equivalent lag L = ||e|| / (sqrt(N) RMS(q̇_d)) of the thesis, the uncalibrated model and
+    the calibrated one against f, per joint and load (the reference rates of docs/mechanisms.json)."""
+    import json
+    import os
+    from . import selection
+    from .fmu import ROOT
+    path = ROOT / "docs" / "mechanisms.json"
+    if not path.exists():
+        return
+    rates = json.loads(path.read_text())["rms_rates_deg_s"]
+    fig = figs / "lag_vs_f.png"
+    selection.lag_figure(data, rates, fig)
+    w("## The error against the joint rate\n")
+    w("The equivalent lag L = ||e|| / (sqrt(N) RMS(q̇_d)) of each ABS circle cell (N samples of 0.8 ms in one "
+      "period, q̇_d the reference joint rate): the lag for which the error would be e ≈ L q̇_d. The thesis's L is "
+      "nearly flat in f, an error proportional to the joint rate; docs/mechanisms.md finds the mechanism. Median "
+      "over the radii r = 0.05 ... 0.2 m:\n")
+    for line in selection.lag_table(data, rates):
+        w(line)
+    w(f"\n![L against f]({os.path.relpath(fig, rel_to)})\n")
+
+
 def render(data: dict, doc: Path, figs: Path) -> str:
     links = figures(data, figs, doc.parent)
     fit, pv, tm, s = data["fit"], data["provenance"], data["timing"], data["settings"]
@@ -191,6 +214,7 @@ def render(data: dict, doc: Path, figs: Path) -> str:
           "`scripts/calibrate.py --bounds wide --json docs/calibration_wide.json --doc docs/calibration_wide.md`, "
           "[calibration_wide.md](calibration_wide.md).")
     w("")
+    _lag(w, data, figs, doc.parent)
     if data.get("probe"):
         _probe(w, data["probe"], s.get("sensors", "link side"))
     # -- parameters
