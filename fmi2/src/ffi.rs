@@ -237,6 +237,26 @@ pub unsafe fn instantiate(
     }
 }
 
+/// An FMI 2.0 co-simulation instance of `entry` for an importer in this process: the instance
+/// fmi2Instantiate creates, logging through `log` (e.g. a [`Callback::InProcess`] logger), to be
+/// driven through the functions of this module (the bodies of the exported fmi2* functions) and
+/// freed with [`free_instance`]. NULL if the model's table cannot be built (a panic, reported on
+/// stderr).
+pub fn instantiate_in_process(entry: &ModelEntry, log: Logger) -> Fmi2Component {
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let spec = (entry.spec)();
+        log.debug("logEvents", &format!("fmi2Instantiate: {} (GUID {})", spec.info.model_identifier, spec.guid));
+        Component::into_raw((entry.create)(log, spec))
+    }));
+    match r {
+        Ok(c) => c,
+        Err(p) => {
+            eprintln!("fmi2Instantiate: internal error (panic): {}", panic_text(p.as_ref()));
+            std::ptr::null_mut()
+        }
+    }
+}
+
 /// The model of `models` whose GUID is `guid` (`what` names the argument in messages: fmuGUID,
 /// instantiationToken), or why there is none.
 pub(crate) fn select_model<'a>(models: &'a [ModelEntry], guid: &str, what: &str) -> Result<&'a ModelEntry, String> {

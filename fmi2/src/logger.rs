@@ -21,12 +21,19 @@ use crate::types3::Fmi3LogMessageCallback;
 pub enum Callback {
     Fmi2(Fmi2CallbackLogger),
     Fmi3(Fmi3LogMessageCallback),
+    /// An importer in the same process that drives the instances through the FMI 2.0 functions of
+    /// [`crate::ffi`] from Rust ([`crate::ffi::instantiate_in_process`]): it receives the message
+    /// as text, with the environment pointer given to the logger.
+    InProcess(InProcessLogger),
 }
+
+/// The logger of an in-process importer: `(env, instance name, status, category, message)`.
+pub type InProcessLogger = fn(*mut std::ffi::c_void, &str, Status, &str, &str);
 
 impl Callback {
     pub fn api(self) -> Api {
         match self {
-            Callback::Fmi2(_) => Api::Fmi2,
+            Callback::Fmi2(_) | Callback::InProcess(_) => Api::Fmi2,
             Callback::Fmi3(_) => Api::Fmi3,
         }
     }
@@ -153,6 +160,7 @@ pub(crate) fn emit_raw(
             let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
             unsafe { f(env, status as c_int, cat.as_ptr(), msg.as_ptr()) }
         }
+        Callback::InProcess(f) => f(env, &instance_name.to_string_lossy(), status, category, message),
         Callback::Fmi2(None) | Callback::Fmi3(None) => eprintln!(
             "[{}] {} {}: {}",
             instance_name.to_string_lossy(),
