@@ -1,5 +1,10 @@
 """Run one case (see cases.py) in this process, reusing the process's FMU instances
-(FMUPool: instantiate once, fmi2Reset between runs). This is the Dask task."""
+(FMUPool: instantiate once, fmi2Reset between runs). This is the Dask task.
+
+The engine of a run: "fmu" (the ctypes loop over the FMU binaries, fivebar.loop; the default) or
+"native" (the same loop in Rust over the same models, fivebar.native: the same signals bit for
+bit), chosen by run_case's `engine` argument or the case's "engine" key. run_batch runs a list of
+cases in one call (one Dask task for many short runs)."""
 
 from __future__ import annotations
 
@@ -33,8 +38,23 @@ def case_params(loop, c: dict) -> dict:
     return p
 
 
-def run_case(c: dict, keep=False, h: float = H) -> dict:
-    """Returns {"id", "case", "norms" or "steady", "timing", "pid", "wall_s"} (and "result" if keep)."""
+ENGINES = ("fmu", "native")
+
+
+def engine_of(c: dict, engine: str | None = None) -> str:
+    """The engine of case `c`: `engine`, else c["engine"], else "fmu"."""
+    e = engine or c.get("engine") or "fmu"
+    if e not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {e!r}")
+    return e
+
+
+def run_case(c: dict, keep=False, h: float = H, engine: str | None = None) -> dict:
+    """Returns {"id", "case", "norms" or "steady", "timing", "pid", "wall_s"} (and "result" if keep).
+    engine: "fmu" or "native" (default: the case's "engine" key, else "fmu")."""
+    if engine_of(c, engine) == "native":
+        from . import native
+        return native.run_case(c, keep=keep, h=h)
     t0 = time.perf_counter()
     d = c.get("fmu_dir")
     if d and fmu.FMU_DIR != Path(d) and Path(d).is_dir() and not os.environ.get("FIVEBAR_FMU_DIR"):
@@ -61,3 +81,13 @@ def run_case(c: dict, keep=False, h: float = H) -> dict:
     if keep:
         out["result"] = res
     return out
+
+
+def run_batch(cases: list[dict], keep=False, h: float = H, engine: str | None = None, threads: int | None = 1) -> list[dict]:
+    """run_case of each case, in order. With the native engine (`engine`, or every case's "engine"
+    key) all runs are one call of the engine on `threads` threads (1: the Dask worker's core);
+    with the FMU engine they run one after the other."""
+    if cases and all(engine_of(c, engine) == "native" for c in cases):
+        from . import native
+        return native.run_case_batch(cases, keep=keep, h=h, threads=threads)
+    return [run_case(c, keep=keep, h=h, engine=engine) for c in cases]
