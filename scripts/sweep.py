@@ -9,6 +9,10 @@ process extracts each FMU once and reuses its instances (fmi2Reset between runs)
   .venv/bin/python scripts/sweep.py --workers 1
   .venv/bin/python scripts/sweep.py --scheduler tcp://10.0.0.5:8786
   .venv/bin/python scripts/sweep.py --serial --limit 4   # no Dask, first 4 runs
+  .venv/bin/python scripts/sweep.py --engine fmu         # the ctypes loop over the FMU binaries
+
+--engine native (the default) runs the same closed loop over the same models in Rust (fivebar.native:
+the FMU loop's signals bit for bit, scripts/tests/test_native.py), many runs per Dask task (--chunk).
 
 Prints the tables 5-3..5-10 (ours (thesis)), the wall time and writes JSON
 (--json, default out/sweep.json).
@@ -22,7 +26,7 @@ import sys
 from pathlib import Path
 
 from fivebar.cases import FREQS, chapter5_grid
-from fivebar.dist import run_cases
+from fivebar.native import engine_arg, run_cases_with
 from fivebar import tables
 
 
@@ -39,17 +43,22 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default="out/sweep.json")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--quiet", action="store_true", help="do not print the tables")
+    engine_arg(ap)
+    ap.add_argument("--chunk", type=int, default=None,
+                    help="native engine: runs per Dask task (default: about four tasks per worker)")
     a = ap.parse_args(argv)
     cases = chapter5_grid()
     if a.limit:
         cases = cases[: a.limit]
-    results, info = run_cases(cases, scheduler=a.scheduler, workers=a.workers, serial=a.serial,
-                              progress=not a.no_progress, desc="chapter-5 grid")
+    extra = {"chunk": a.chunk} if a.engine == "native" else {}
+    results, info = run_cases_with(a.engine, cases, scheduler=a.scheduler, workers=a.workers, serial=a.serial,
+                                   progress=not a.no_progress, desc="chapter-5 grid", **extra)
     res = {r["id"]: r for r in results}
     sim = sum(r["duration"] for r in results)
     steps = sum(r["timing"]["steps"] for r in results)
     print(f"[sweep] {len(results)} runs, {sim:.0f} s simulated ({steps} steps of 0.8 ms) in {info['wall_s']:.1f} s wall "
-          f"on {info['scheduler']} ({info['workers']} workers, cluster start {info.get('startup_s', 0):.1f} s); "
+          f"on {info['scheduler']} ({info['workers']} workers, cluster start {info.get('startup_s', 0):.1f} s, "
+          f"engine {a.engine}); "
           f"worker processes {info['pids']}")
     for f in tables.failures(res):
         print(f"[sweep] failed: {f}")

@@ -507,7 +507,7 @@ fn sensor_column(columns: &[&str], which: &str) -> R<usize> {
 /// Python's `round` (half to even), as loop.py computes the number of steps.
 fn steps_of(duration: f64, h: f64) -> R<usize> {
     let n = (duration / h).round_ties_even();
-    if !(n >= 1.0) {
+    if n.is_nan() || n < 1.0 {
         return Err("duration shorter than one step".into());
     }
     if !n.is_finite() || n > 1e12 {
