@@ -83,6 +83,22 @@ pub fn models() -> Vec<ModelEntry> {
     v
 }
 
+/// The models that declare the interface of `role` (what [`INTERFACE`] asks of it), in the
+/// order of [`models`].
+pub fn models_for(role: Role) -> Vec<ModelEntry> {
+    let (ins, outs) = interface(role);
+    let real = |spec: &ModelSpec, n: &str, c: Causality| {
+        spec.info.by_name(n).is_some_and(|v| v.causality == c && v.ty == VarType::Real)
+    };
+    models()
+        .into_iter()
+        .filter(|m| {
+            let spec = (m.spec)();
+            ins.iter().all(|n| real(spec, n, Causality::Input)) && outs.iter().all(|n| real(spec, n, Causality::Output))
+        })
+        .collect()
+}
+
 /// The model with this modelIdentifier, or an error naming the ones there are.
 pub fn model(identifier: &str) -> Result<ModelEntry, String> {
     let all = models();

@@ -1,7 +1,13 @@
 use super::*;
 
+/// The modelIdentifier of the one model of `role` (the plant, the motor) or of the `k`-th
+/// controller, found by the interface they declare (not by name).
+fn id(role: Role, k: usize) -> &'static str {
+    (models_for(role)[k].spec)().info.model_identifier
+}
+
 fn job(controller: &str, formulation: i64, duration: f64) -> Job {
-    let mut j = Job::new("ParallelRobot", "DCMotors", controller);
+    let mut j = Job::new(id(Role::Plant, 0), id(Role::Motor, 0), controller);
     j.duration = duration;
     j.params.plant.push(("formulation".into(), Value::Integer(formulation)));
     j.params.controller.push(("task".into(), Value::Integer(2)));
@@ -10,7 +16,7 @@ fn job(controller: &str, formulation: i64, duration: f64) -> Job {
 
 #[test]
 fn the_record_starts_with_the_interface_columns_and_is_finite() {
-    let out = run(&job("AdaptiveBackstepping", 3, 0.02)).unwrap();
+    let out = run(&job(id(Role::Controller, 0), 3, 0.02)).unwrap();
     assert_eq!(out.steps, 25);
     assert_eq!(&out.columns[..4], ["plant.q1", "plant.q2", "plant.dq1", "plant.dq2"]);
     let c = out.columns.iter().position(|c| c == "controller.Va1").unwrap();
@@ -26,8 +32,8 @@ fn the_record_starts_with_the_interface_columns_and_is_finite() {
 
 #[test]
 fn kept_columns_are_the_same_numbers_as_in_the_full_record() {
-    let full = run(&job("PD", 1, 0.02)).unwrap();
-    let mut j = job("PD", 1, 0.02);
+    let full = run(&job(id(Role::Controller, 3), 1, 0.02)).unwrap();
+    let mut j = job(id(Role::Controller, 3), 1, 0.02);
     let keep = vec!["controller.q1d".to_string(), "plant.q2".to_string()];
     j.keep = Some(keep.clone());
     let part = run(&j).unwrap();
@@ -42,11 +48,12 @@ fn kept_columns_are_the_same_numbers_as_in_the_full_record() {
 
 #[test]
 fn a_batch_gives_each_job_the_result_of_a_single_run_whatever_the_threads() {
-    let jobs: Vec<Job> = [("AdaptiveBackstepping", 3), ("Backstepping", 2), ("AdaptivePD", 1), ("PD", 3)]
-        .iter()
-        .map(|&(c, f)| job(c, f, 0.016))
+    let laws = models_for(Role::Controller).len();
+    assert_eq!(laws, 4);
+    let jobs: Vec<Job> = (0..laws)
+        .map(|k| job(id(Role::Controller, k), [3, 2, 1, 3][k], 0.016))
         .chain(std::iter::once({
-            let mut j = job("PD", 3, 0.016);
+            let mut j = job(id(Role::Controller, 3), 3, 0.016);
             j.order = Order::Jacobi;
             j
         }))
@@ -65,22 +72,23 @@ fn a_batch_gives_each_job_the_result_of_a_single_run_whatever_the_threads() {
 
 #[test]
 fn a_parameter_out_of_range_fails_with_the_fmu_message() {
-    let mut j = job("AdaptiveBackstepping", 3, 0.01);
+    let mut j = job(id(Role::Controller, 0), 3, 0.01);
     j.params.plant.push(("load_mass".into(), Value::Real(-1.0)));
     let e = run(&j).unwrap_err();
     assert!(e.contains("load_mass"), "{e}");
     assert!(e.contains("value -1 of variable load_mass is below its min"), "{e}");
     assert!(e.contains("allowed range"), "{e}");
-    assert!(e.contains("[Error] ParallelRobot: fmi2SetReal"), "{e}");
+    assert!(e.contains(&format!("[Error] {}: fmi2SetReal", id(Role::Plant, 0))), "{e}");
 }
 
 #[test]
 fn an_unknown_name_fails_listing_the_declared_parameters() {
-    let mut j = job("AdaptiveBackstepping", 3, 0.01);
+    let mut j = job(id(Role::Controller, 0), 3, 0.01);
     j.params.motor.push(("no_such".into(), Value::Real(1.0)));
     let e = run(&j).unwrap_err();
-    assert!(e.starts_with("DCMotors declares no variable 'no_such' (parameters: "), "{e}");
-    let spec = (model("DCMotors").unwrap().spec)();
+    let motor = id(Role::Motor, 0);
+    assert!(e.starts_with(&format!("{motor} declares no variable 'no_such' (parameters: ")), "{e}");
+    let spec = (model(motor).unwrap().spec)();
     for v in spec.info.variables.iter().filter(|v| v.causality == Causality::Parameter) {
         assert!(e.contains(&v.name), "{} missing from {e}", v.name);
     }
@@ -88,14 +96,23 @@ fn an_unknown_name_fails_listing_the_declared_parameters() {
 
 #[test]
 fn a_wrongly_typed_value_and_a_bad_order_are_refused() {
-    let mut j = job("PD", 3, 0.01);
+    let mut j = job(id(Role::Controller, 3), 3, 0.01);
     j.params.plant.push(("formulation".into(), Value::Real(1.5)));
-    assert!(run(&j).unwrap_err().contains("ParallelRobot.formulation is Integer, got 1.5"));
+    let e = run(&j).unwrap_err();
+    assert!(e.contains(&format!("{}.formulation is Integer, got 1.5", id(Role::Plant, 0))), "{e}");
     assert!(Order::parse("sideways").is_err());
-    let mut j = job("PD", 3, 0.0001);
+    let mut j = job(id(Role::Controller, 3), 3, 0.0001);
     j.duration = 0.0001;
     assert_eq!(run(&j).unwrap_err(), "duration shorter than one step");
-    assert!(model("Nope").err().unwrap().contains("ParallelRobot"));
+    assert!(model("Nope").err().unwrap().contains(id(Role::Plant, 0)));
+}
+
+#[test]
+fn each_role_is_served_by_the_models_that_declare_its_interface() {
+    assert_eq!(models_for(Role::Plant).len(), 1);
+    assert_eq!(models_for(Role::Motor).len(), 1);
+    let n = models_for(Role::Plant).len() + models_for(Role::Motor).len() + models_for(Role::Controller).len();
+    assert_eq!(n, models().len());
 }
 
 #[test]

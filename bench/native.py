@@ -1,0 +1,298 @@
+"""The native engine's figures (issue 22), measured side by side in one run and written into
+docs/performance.md between the markers of this script (the rest of the file is kept):
+
+* runs per second per core of each engine and plant formulation (20 s of ABS circle tracking, one
+  run at a time in this process, median of --repeat);
+* the native reduced-ODE loop's time per run against the Rust example core/examples/closed_loop.rs
+  (the same 20 s, the same controller, motors and plant, its own master);
+* the overhead of the Python boundary per run (Python wall time of a call minus the engine's own
+  time for it), for one run, a run in a batch and a case with its norms;
+* the chapter-5 grid (208 runs) on 2 Dask workers with each engine, and one evaluation of the
+  calibration's fit table (its cells at the twin's values);
+* the peak memory of a 1000-run batch of short runs, with every column and with the norms'
+  columns only, against the bytes of the signals kept.
+
+  FIVEBAR_ROOT=. .venv/bin/python bench/native.py [--repeat 3] [--quick] [--no-write]
+
+The machine's 2 cores are shared: compare the figures within one run of this script.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PY = sys.executable
+DOC = ROOT / "docs" / "performance.md"
+BEGIN, END = "<!-- BEGIN GENERATED (bench/native.py) -->", "<!-- END GENERATED (bench/native.py) -->"
+FORMS = {"ggl": 1, "index1": 2, "ode": 3}
+
+
+def median_time(f, repeat):
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def readme_params(form):
+    """The Rust example's run: ABS, circle r = 0.2 m, f = 0.2 Hz, no load, the FMUs' defaults
+    (the chapter-5 interface: quantization, filter (5.1), backlash compensation, 15 V)."""
+    return {"plant": {"formulation": FORMS[form], "load_mass": 0.0},
+            "controller": {"task": 2, "circle_r": 0.2, "circle_f": 0.2}}
+
+
+def engines_section(out, repeat, duration):
+    from fivebar import native
+    from fivebar.loop import ClosedLoop
+    fl, nl = ClosedLoop("ABS"), native.NativeLoop("ABS")
+    rows = {}
+    for form in FORMS:
+        p = readme_params(form)
+        nl.run(p, duration=0.1)  # the first run builds the models' tables
+        t_fmu = median_time(lambda: fl.run(p, duration=duration), repeat)
+        t_nat = median_time(lambda: nl.run(p, duration=duration), repeat)
+        a, b = fl.run(p, duration=1.0), nl.run(p, duration=1.0)
+        same = a.columns == b.columns and (a.data.view("u8") == b.data.view("u8")).all()
+        rows[form] = (t_fmu, t_nat, same)
+    out.append(f"### Runs per second per core, {duration:g} s of ABS circle tracking per run\n")
+    out.append(f"One run at a time in this process (one core), median of {repeat}; ABS on the circle r = 0.2 m, "
+               "f = 0.2 Hz, no load, the FMUs' defaults (the Rust example's run). *fmu*: the ctypes master "
+               "`fivebar.loop.ClosedLoop` over the FMU binaries; *native*: `fivebar.native`. \"Same signals\": "
+               "the record of a 1 s run compared bit for bit.\n")
+    out.append("| plant | fmu: wall per run | fmu: runs/s/core | native: wall per run | native: runs/s/core | speed-up | same signals |")
+    out.append("|---|---|---|---|---|---|---|")
+    for form, (tf, tn, same) in rows.items():
+        out.append(f"| {form} | {tf:.3f} s | {1 / tf:.2f} | {tn:.3f} s | {1 / tn:.2f} | {tf / tn:.1f}× | "
+                   f"{'yes' if same else 'NO'} |")
+    out.append("")
+    return rows
+
+
+def rust_example_section(out, repeat, duration, rows):
+    from fivebar import native
+    exe = ROOT / "target" / "release" / "examples" / "closed_loop"
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "fivebar-core", "--example", "closed_loop"],
+                   cwd=ROOT, check=True)
+    nl = native.NativeLoop("ABS")
+    out.append(f"### The native loop against the Rust example, {duration:g} s per run\n")
+    out.append(f"`target/release/examples/closed_loop --formulation F --duration {duration:g} --repeat {repeat}` "
+               "(core/examples/closed_loop.rs: the same controller, motors and plant called directly, its "
+               "own master, no FMI layer) against `fivebar.native` on the same run, both median of "
+               f"{repeat}, in this run. Target (reduced ODE): native ≤ 1.5× the example.\n")
+    out.append("| plant | Rust example | native: Python wall | native: engine (init + loop) | native / example |")
+    out.append("|---|---|---|---|---|")
+    for form in FORMS:
+        txt = subprocess.run([str(exe), "--formulation", form, "--duration", f"{duration:g}", "--repeat", str(repeat)],
+                             cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        t_ex = float(re.search(r": ([0-9.]+) s wall", txt).group(1))
+        p = readme_params(form)
+        engine = []
+        t_nat = median_time(lambda: engine.append(nl.run(p, duration=duration).timing), repeat)
+        t_eng = statistics.median(t["init_s"] + t["loop_wall_s"] for t in engine)
+        out.append(f"| {form} | {t_ex:.3f} s | {t_nat:.3f} s | {t_eng:.3f} s | {t_nat / t_ex:.2f}× |")
+    out.append("")
+
+
+def boundary_section(out, repeat):
+    """Python wall of a call minus the engine's own init + loop time, per run."""
+    from fivebar import cases as C
+    from fivebar import native
+    nl = native.NativeLoop("ABS")
+    p = readme_params("ode")
+    reps = max(20, 10 * repeat)
+
+    def single(duration):
+        over = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            r = nl.run(p, duration=duration)
+            over.append(time.perf_counter() - t0 - r.timing["init_s"] - r.timing["loop_wall_s"])
+        return statistics.median(over)
+
+    def batch(n, duration):
+        runs = [{"controller": "ABS", "params": p, "duration": duration} for _ in range(n)]
+        t0 = time.perf_counter()
+        rs = native.run_batch(runs, threads=1)
+        wall = time.perf_counter() - t0
+        return (wall - sum(r.timing["init_s"] + r.timing["loop_wall_s"] for r in rs)) / n
+
+    def cases(n):
+        c = C.case("b", "ABS", "circle", 0.2, 0.2, 0, settings=C.TRACKING_EXP, formulation="ode", duration=0.1)
+        cs = [dict(c, id=f"b{i}") for i in range(n)]
+        t0 = time.perf_counter()
+        rs = native.run_case_batch(cs, threads=1)
+        wall = time.perf_counter() - t0
+        return (wall - sum(r["timing"]["init_s"] + r["timing"]["loop_wall_s"] for r in rs)) / n
+
+    rows = [("`NativeLoop.run`, 1 step (0.8 ms)", single(0.0008)),
+            ("`NativeLoop.run`, 0.1 s (125 steps)", single(0.1)),
+            ("`NativeLoop.run`, 20 s (25,000 steps, 44 columns: the record's array)", single(20.0)),
+            ("`run_batch` of 100 runs of 0.1 s, per run", batch(100, 0.1)),
+            ("`run_case_batch` of 100 chapter-5 cases of 0.1 s, per run (parameter mapping, norms)", cases(100))]
+    out.append("### The Python boundary per run\n")
+    out.append("The Python wall time of the call minus the engine's own time for the run (its initialization "
+               "and loop, measured in Rust): the job's construction from the parameter dict, the conversion "
+               f"in and out, the Result (median of {reps} calls where single).\n")
+    out.append("| call | overhead per run |")
+    out.append("|---|---|")
+    for name, x in rows:
+        out.append(f"| {name} | {x * 1e6:.0f} µs |")
+    out.append("")
+
+
+def grid_section(out, quick):
+    from fivebar import calibration as K
+    from fivebar import native, twin
+    from fivebar.cases import chapter5_grid
+    from fivebar.dist import run_cases as fmu_run_cases
+    grid = chapter5_grid()
+    if quick:
+        grid = grid[::13]
+    res = {}
+    for engine in ("fmu", "native"):
+        f = fmu_run_cases if engine == "fmu" else native.run_cases
+        t0 = time.perf_counter()
+        r, info = f(grid, workers=2, progress=False)
+        res[engine] = (time.perf_counter() - t0, info, r)
+    same = all(a["norms"] == b["norms"] for a, b in zip(res["fmu"][2], res["native"][2]))
+    out.append(f"### Chapter-5 grid ({len(grid)} runs) on 2 Dask workers\n")
+    out.append("`scripts/sweep.py --engine fmu|native` (`fivebar.dist.run_cases` and `fivebar.native.run_cases`): "
+               "a LocalCluster of 2 worker processes, wall time including the cluster's start. The native "
+               "engine sends the runs in chunks (about four tasks per worker, each one call of the engine). "
+               "Target: ≤ 10 s.\n")
+    out.append("| engine | wall | cluster start | tasks | same norms |")
+    out.append("|---|---|---|---|---|")
+    for engine, (wall, info, _) in res.items():
+        tasks = info.get("chunks", len(grid))
+        out.append(f"| {engine} | {wall:.1f} s | {info.get('startup_s', 0):.1f} s | {tasks} | "
+                   f"{'yes' if same else 'NO'} |")
+    out.append("")
+    # one evaluation of the calibration (its fit table's cells at the twin's values)
+    settings = json.loads((ROOT / "docs" / "calibration.json").read_text())["settings"]
+    cells = K.table_cells(settings["fit_table"], laws=settings["fit_laws"])
+    if quick:
+        cells = cells[::8]
+    base = twin.preset_param_args()
+    cases = [dict(K.case_for(c, {}, 1, settings["seed"], settings["formulation"], base), id=c.id) for c in cells]
+    ev = {}
+    for engine in ("fmu", "native"):
+        f = fmu_run_cases if engine == "fmu" else native.run_cases
+        t0 = time.perf_counter()
+        r, info = f(cases, workers=2, progress=False)
+        ev[engine] = (time.perf_counter() - t0, info, r)
+    same = all(a.get("norms") == b.get("norms") and ("error" in a) == ("error" in b)
+               for a, b in zip(ev["fmu"][2], ev["native"][2]))
+    sim = sum(r["duration"] for r in ev["fmu"][2])
+    timing = json.loads((ROOT / "docs" / "calibration.json").read_text())["timing"]
+    out.append(f"### One evaluation of the calibration: table {settings['fit_table']}, laws "
+               f"{', '.join(settings['fit_laws'])} ({len(cases)} runs, {sim:.0f} s simulated) at the twin's values\n")
+    out.append("The runs of one objective evaluation of `scripts/calibrate.py` (its cells through "
+               "`fivebar.calibration.case_for`, formulation "
+               f"{settings['formulation']}), on 2 Dask workers with each engine, cluster start included. The "
+               f"committed fit made {timing['runs_fit']} runs in {timing['fit_wall_s'] / 60:.1f} min with the "
+               "FMU engine; the last column scales this evaluation's time per run to that count (the cluster "
+               "is started once per fit).\n")
+    out.append("| engine | wall | cluster start | per run (without the start) | the fit's runs at that rate | same norms |")
+    out.append("|---|---|---|---|---|---|")
+    for engine, (wall, info, r) in ev.items():
+        per = (wall - info.get("startup_s", 0)) / len(cases)
+        out.append(f"| {engine} | {wall:.1f} s | {info.get('startup_s', 0):.1f} s | {per * 1e3:.0f} ms | "
+                   f"{per * timing['runs_fit'] / 60:.1f} min | {'yes' if same else 'NO'} |")
+    out.append("")
+
+
+MEMORY_CHILD = r"""
+import json, resource, sys, time
+from fivebar import native
+from fivebar.native import NativeLoop, norm_columns
+keep = sys.argv[1] == "norms"
+lp = NativeLoop("ABS")
+p = {"plant": {"formulation": 3}, "controller": {"task": 2, "circle_r": 0.2, "circle_f": 0.2}}
+native.run("ABS", p, duration=0.1)
+rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+runs = [dict(controller="ABS", params=p, duration=float(sys.argv[2]), keep=norm_columns(lp) if keep else None)
+        for _ in range(int(sys.argv[3]))]
+t0 = time.perf_counter()
+rs = native.run_batch(runs, threads=2)
+wall = time.perf_counter() - t0
+rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+print(json.dumps({"rss0": rss0, "rss1": rss1, "kept": sum(r.data.nbytes for r in rs), "cols": rs[0].data.shape[1],
+                  "steps": rs[0].data.shape[0], "wall": wall}))
+"""
+
+
+def memory_section(out, n=1000, duration=0.4):
+    rows = []
+    for what in ("all", "norms"):
+        txt = subprocess.run([PY, "-c", MEMORY_CHILD, what, str(duration), str(n)], cwd=ROOT,
+                             capture_output=True, text=True, check=True).stdout
+        rows.append((what, json.loads(txt.strip().splitlines()[-1])))
+    out.append(f"### Peak memory of a batch of {n} runs of {duration:g} s\n")
+    out.append(f"`fivebar.native.run_batch` of {n} runs (reduced ODE, 2 threads) in a fresh process: the peak "
+               "resident set (getrusage) before and after the batch against the bytes of the records it "
+               "returns. The records are float64 arrays that own the engine's buffers; the loop keeps one "
+               "row of every column per thread while it runs; there are no per-step Python objects.\n")
+    out.append("| columns kept | steps × columns per run | records returned | peak RSS before | peak RSS after | growth | growth / records | wall |")
+    out.append("|---|---|---|---|---|---|---|---|")
+    mb = 1 / 2 ** 20
+    for what, d in rows:
+        g = d["rss1"] - d["rss0"]
+        out.append(f"| {'all' if what == 'all' else 'the norms' + chr(39) + ' 5'} | {d['steps']} × {d['cols']} | "
+                   f"{d['kept'] * mb:.1f} MiB | {d['rss0'] * mb:.0f} MiB | {d['rss1'] * mb:.0f} MiB | {g * mb:.1f} MiB | "
+                   f"{g / d['kept']:.2f} | {d['wall']:.2f} s |")
+    out.append("")
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="short runs, a sample of the grid (a smoke test)")
+    ap.add_argument("--no-write", action="store_true", help="print the section, do not write the document")
+    a = ap.parse_args()
+    duration = 2.0 if a.quick else 20.0
+    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    out = [BEGIN, ""]
+    out.append(f"Measured by `bench/native.py` (commit {rev}, {time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, "
+               f"{os.cpu_count()} cores of an {cpu_model()}, shared with other work: compare within a table).\n")
+    rows = engines_section(out, a.repeat, duration)
+    rust_example_section(out, a.repeat, duration, rows)
+    boundary_section(out, a.repeat)
+    grid_section(out, a.quick)
+    memory_section(out, n=100 if a.quick else 1000)
+    out.append(END)
+    text = "\n".join(out)
+    print(text)
+    if not a.no_write:
+        doc = DOC.read_text()
+        if BEGIN in doc:
+            i, j = doc.index(BEGIN), doc.index(END) + len(END)
+            doc = doc[:i] + text + doc[j:]
+        else:
+            doc = doc.rstrip("\n") + "\n\n## Native engine (issue 22)\n\n" + text + "\n"
+        DOC.write_text(doc)
+        print(f"[bench] wrote {DOC}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
