@@ -79,28 +79,48 @@ def engines_section(out, repeat, duration):
     return rows
 
 
+def callgrind_per_step(cmd_of) -> float:
+    """Instructions per communication step of a run: the difference of two durations (0.2 s and
+    0.6 s, 500 steps apart) under callgrind, so that start-up and initialization cancel."""
+    counts = []
+    for d in (0.2, 0.6):
+        out = ROOT / "out" / f"callgrind.native.{os.getpid()}"
+        p = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}"] + cmd_of(d), cwd=ROOT,
+                           capture_output=True, text=True, check=True)
+        counts.append(int(re.search(r"refs:\s+([\d,]+)", p.stderr).group(1).replace(",", "")))
+        out.unlink(missing_ok=True)
+    return (counts[1] - counts[0]) / 500
+
+
 def rust_example_section(out, repeat, duration, rows):
     from fivebar import native
     exe = ROOT / "target" / "release" / "examples" / "closed_loop"
-    subprocess.run(["cargo", "build", "--release", "-q", "-p", "fivebar-core", "--example", "closed_loop"],
-                   cwd=ROOT, check=True)
+    nat = ROOT / "target" / "release" / "examples" / "native_loop"
+    for pkg, ex in (("fivebar-core", "closed_loop"), ("fivebar-native", "native_loop")):
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", pkg, "--example", ex], cwd=ROOT, check=True)
+    (ROOT / "out").mkdir(exist_ok=True)
     nl = native.NativeLoop("ABS")
     out.append(f"### The native loop against the Rust example, {duration:g} s per run\n")
     out.append(f"`target/release/examples/closed_loop --formulation F --duration {duration:g} --repeat {repeat}` "
-               "(core/examples/closed_loop.rs: the same controller, motors and plant called directly, its "
-               "own master, no FMI layer) against `fivebar.native` on the same run, both median of "
-               f"{repeat}, in this run. Target (reduced ODE): native ≤ 1.5× the example.\n")
-    out.append("| plant | Rust example | native: Python wall | native: engine (init + loop) | native / example |")
-    out.append("|---|---|---|---|---|")
+               "(core/examples/closed_loop.rs: the same controller, motors and plant code called directly by its "
+               "own master, no FMI layer) against the native engine on the same run: from Rust "
+               "(native/examples/native_loop.rs, no Python) and from Python (`fivebar.native`), median of "
+               f"{repeat} each, in this run. Instructions per communication step by callgrind (load-independent: "
+               "the difference of a 0.6 s and a 0.2 s run). Target (reduced ODE): native ≤ 1.5× the example.\n")
+    out.append("| plant | Rust example | native from Rust | native from Python | Python / example | instructions per step: example | native | native / example |")
+    out.append("|---|---|---|---|---|---|---|---|")
     for form in FORMS:
-        txt = subprocess.run([str(exe), "--formulation", form, "--duration", f"{duration:g}", "--repeat", str(repeat)],
-                             cwd=ROOT, capture_output=True, text=True, check=True).stdout
-        t_ex = float(re.search(r": ([0-9.]+) s wall", txt).group(1))
+        def wall(cmd):
+            txt = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
+            return float(re.search(r": ([0-9.]+) s wall", txt).group(1))
+        args = ["--formulation", form, "--duration", f"{duration:g}", "--repeat", str(repeat)]
+        t_ex, t_nr = wall([str(exe)] + args), wall([str(nat)] + args)
         p = readme_params(form)
-        engine = []
-        t_nat = median_time(lambda: engine.append(nl.run(p, duration=duration).timing), repeat)
-        t_eng = statistics.median(t["init_s"] + t["loop_wall_s"] for t in engine)
-        out.append(f"| {form} | {t_ex:.3f} s | {t_nat:.3f} s | {t_eng:.3f} s | {t_nat / t_ex:.2f}× |")
+        t_nat = median_time(lambda: nl.run(p, duration=duration), repeat)
+        i_ex = callgrind_per_step(lambda d: [str(exe), "--formulation", form, "--duration", str(d)])
+        i_nat = callgrind_per_step(lambda d: [str(nat), "--formulation", form, "--duration", str(d)])
+        out.append(f"| {form} | {t_ex:.3f} s | {t_nr:.3f} s | {t_nat:.3f} s | {t_nat / t_ex:.2f}× | "
+                   f"{i_ex / 1e3:.1f} k | {i_nat / 1e3:.1f} k | {i_nat / i_ex:.2f}× |")
     out.append("")
 
 
@@ -213,22 +233,31 @@ def grid_section(out, quick):
 
 
 MEMORY_CHILD = r"""
-import json, resource, sys, time
+import json, sys, time
 from fivebar import native
 from fivebar.native import NativeLoop, norm_columns
+
+
+def status(key):
+    for line in open("/proc/self/status"):
+        if line.startswith(key + ":"):
+            return int(line.split()[1]) * 1024
+
+
 keep = sys.argv[1] == "norms"
 lp = NativeLoop("ABS")
 p = {"plant": {"formulation": 3}, "controller": {"task": 2, "circle_r": 0.2, "circle_f": 0.2}}
 native.run("ABS", p, duration=0.1)
-rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 runs = [dict(controller="ABS", params=p, duration=float(sys.argv[2]), keep=norm_columns(lp) if keep else None)
         for _ in range(int(sys.argv[3]))]
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")  # the peak resident set (VmHWM) starts again from the current one
+rss0 = status("VmRSS")
 t0 = time.perf_counter()
 rs = native.run_batch(runs, threads=2)
 wall = time.perf_counter() - t0
-rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(json.dumps({"rss0": rss0, "rss1": rss1, "kept": sum(r.data.nbytes for r in rs), "cols": rs[0].data.shape[1],
-                  "steps": rs[0].data.shape[0], "wall": wall}))
+print(json.dumps({"rss0": rss0, "rss1": status("VmHWM"), "kept": sum(r.data.nbytes for r in rs),
+                  "cols": rs[0].data.shape[1], "steps": rs[0].data.shape[0], "wall": wall}))
 """
 
 
@@ -239,11 +268,11 @@ def memory_section(out, n=1000, duration=0.4):
                              capture_output=True, text=True, check=True).stdout
         rows.append((what, json.loads(txt.strip().splitlines()[-1])))
     out.append(f"### Peak memory of a batch of {n} runs of {duration:g} s\n")
-    out.append(f"`fivebar.native.run_batch` of {n} runs (reduced ODE, 2 threads) in a fresh process: the peak "
-               "resident set (getrusage) before and after the batch against the bytes of the records it "
-               "returns. The records are float64 arrays that own the engine's buffers; the loop keeps one "
+    out.append(f"`fivebar.native.run_batch` of {n} runs (reduced ODE, 2 threads) in a fresh process: the "
+               "resident set before the batch and its peak during it (VmRSS, and VmHWM after resetting it "
+               "through /proc/self/clear_refs) against the bytes of the records it returns. The records are float64 arrays that own the engine's buffers; the loop keeps one "
                "row of every column per thread while it runs; there are no per-step Python objects.\n")
-    out.append("| columns kept | steps × columns per run | records returned | peak RSS before | peak RSS after | growth | growth / records | wall |")
+    out.append("| columns kept | steps × columns per run | records returned | RSS before | peak RSS during | growth | growth / records | wall |")
     out.append("|---|---|---|---|---|---|---|---|")
     mb = 1 / 2 ** 20
     for what, d in rows:
