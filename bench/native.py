@@ -186,17 +186,21 @@ def grid_section(out, quick):
         r, info = f(grid, workers=2, progress=False)
         res[engine] = (time.perf_counter() - t0, info, r)
     same = all(a["norms"] == b["norms"] for a, b in zip(res["fmu"][2], res["native"][2]))
+    # the same grid with the reduced ODE plant (the calibration's formulation), natively
+    t0 = time.perf_counter()
+    r, info = native.run_cases([dict(c, formulation="ode") for c in grid], workers=2, progress=False)
+    res["native, reduced ODE plant"] = (time.perf_counter() - t0, info, r)
     out.append(f"### Chapter-5 grid ({len(grid)} runs) on 2 Dask workers\n")
     out.append("`scripts/sweep.py --engine fmu|native` (`fivebar.dist.run_cases` and `fivebar.native.run_cases`): "
                "a LocalCluster of 2 worker processes, wall time including the cluster's start. The native "
-               "engine sends the runs in chunks (about four tasks per worker, each one call of the engine). "
-               "Target: ≤ 10 s.\n")
+               "engine sends the runs in chunks (about four tasks per worker, each one call of the engine). The "
+               "grid's plant is the GGL DAE; the last row runs it with the reduced ODE. Target: ≤ 10 s.\n")
     out.append("| engine | wall | cluster start | tasks | same norms |")
     out.append("|---|---|---|---|---|")
     for engine, (wall, info, _) in res.items():
         tasks = info.get("chunks", len(grid))
         out.append(f"| {engine} | {wall:.1f} s | {info.get('startup_s', 0):.1f} s | {tasks} | "
-                   f"{'yes' if same else 'NO'} |")
+                   f"{('yes' if same else 'NO') if engine in ('fmu', 'native') else '(another plant)'} |")
     out.append("")
     # one evaluation of the calibration (its fit table's cells at the twin's values)
     settings = json.loads((ROOT / "docs" / "calibration.json").read_text())["settings"]
@@ -208,26 +212,32 @@ def grid_section(out, quick):
     ev = {}
     for engine in ("fmu", "native"):
         f = fmu_run_cases if engine == "fmu" else native.run_cases
-        t0 = time.perf_counter()
-        r, info = f(cases, workers=2, progress=False)
-        ev[engine] = (time.perf_counter() - t0, info, r)
+        # as the fit does: one client for all evaluations; the first evaluation also starts the
+        # workers' engines (imports, FMU extraction or the models' tables)
+        with K.local_client(2) as client:
+            walls = []
+            for _ in range(2):
+                t0 = time.perf_counter()
+                r, info = f(cases, progress=False, client=client)
+                walls.append(time.perf_counter() - t0)
+        ev[engine] = (walls, r)
     same = all(a.get("norms") == b.get("norms") and ("error" in a) == ("error" in b)
-               for a, b in zip(ev["fmu"][2], ev["native"][2]))
-    sim = sum(r["duration"] for r in ev["fmu"][2])
+               for a, b in zip(ev["fmu"][1], ev["native"][1]))
+    sim = sum(r["duration"] for r in ev["fmu"][1])
     timing = json.loads((ROOT / "docs" / "calibration.json").read_text())["timing"]
     out.append(f"### One evaluation of the calibration: table {settings['fit_table']}, laws "
                f"{', '.join(settings['fit_laws'])} ({len(cases)} runs, {sim:.0f} s simulated) at the twin's values\n")
     out.append("The runs of one objective evaluation of `scripts/calibrate.py` (its cells through "
-               "`fivebar.calibration.case_for`, formulation "
-               f"{settings['formulation']}), on 2 Dask workers with each engine, cluster start included. The "
-               f"committed fit made {timing['runs_fit']} runs in {timing['fit_wall_s'] / 60:.1f} min with the "
-               "FMU engine; the last column scales this evaluation's time per run to that count (the cluster "
-               "is started once per fit).\n")
-    out.append("| engine | wall | cluster start | per run (without the start) | the fit's runs at that rate | same norms |")
+               f"`fivebar.calibration.case_for`, formulation {settings['formulation']}) on one 2-worker LocalCluster "
+               "per engine kept open, as the fit keeps it (`fivebar.calibration.local_client`): the first "
+               "evaluation, and the second with the workers warm. The committed fit made "
+               f"{timing['runs_fit']} runs in {timing['fit_wall_s'] / 60:.1f} min with the FMU engine; the last "
+               "column is the warm evaluation's time per run times that count.\n")
+    out.append("| engine | first evaluation | warm evaluation | per run (warm) | the fit's runs at that rate | same norms |")
     out.append("|---|---|---|---|---|---|")
-    for engine, (wall, info, r) in ev.items():
-        per = (wall - info.get("startup_s", 0)) / len(cases)
-        out.append(f"| {engine} | {wall:.1f} s | {info.get('startup_s', 0):.1f} s | {per * 1e3:.0f} ms | "
+    for engine, (walls, r) in ev.items():
+        per = walls[1] / len(cases)
+        out.append(f"| {engine} | {walls[0]:.1f} s | {walls[1]:.1f} s | {per * 1e3:.0f} ms | "
                    f"{per * timing['runs_fit'] / 60:.1f} min | {'yes' if same else 'NO'} |")
     out.append("")
 

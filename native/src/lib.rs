@@ -752,18 +752,16 @@ fn run_inner(job: &Job) -> R<Output> {
                 }
             }
         }
+        // The FMI layer hands out no NaN under fmi2OK; the record is checked all the same, so
+        // that a run never succeeds with a non-finite signal.
+        if let Some(i) = out.iter().position(|x| !x.is_finite()) {
+            return Err(format!(
+                "internal error: {} = {} at step {k} (t = {t:.6} s) of a run whose FMI calls all succeeded",
+                columns[i], out[i]
+            ));
+        }
     }
     let loop_wall_s = t0.elapsed().as_secs_f64();
-    // The FMI layer hands out no NaN under fmi2OK; the record is checked all the same, so that a
-    // run never succeeds with a non-finite signal.
-    if let Some(i) = data.iter().position(|x| !x.is_finite()) {
-        return Err(format!(
-            "internal error: {} = {} at step {} of a run whose FMI calls all succeeded",
-            columns[i % width],
-            data[i],
-            i / width
-        ));
-    }
     let timing = Timing {
         init_s,
         loop_wall_s,
