@@ -112,7 +112,7 @@ def calibrate(a, log=print) -> dict:
     ctx = K.local_client(a.workers, a.scheduler) if not a.serial else _null()
     with ctx as client:
         ev = K.Evaluator(params, formulation=a.formulation, seed=a.seed, serial=a.serial, client=client,
-                         progress=pr, log=log, cache=cache, ggl_where_ode_stops=a.ggl_where_ode_stops)
+                         progress=pr, log=log, cache=cache, ggl_where_ode_stops=a.ggl_where_ode_stops, engine=a.engine)
         # the plan of the phases after the fit (their run counts are known; the GGL reruns of the
         # runs the reduced ODE stops are added when they happen)
         n_pred = len({K.run_id(c) for c in fit_cells + held})
@@ -125,7 +125,7 @@ def calibrate(a, log=print) -> dict:
             # the "measured" tables of a robot with known parameters; its noise realisation is another
             # one than the fit's (seed + 1), as the real robot's would be
             gen = K.Evaluator(params, formulation=a.formulation, seed=a.seed + 1, serial=a.serial, client=client,
-                              progress=pr, log=log, cache=cache, ggl_where_ode_stops=a.ggl_where_ode_stops)
+                              progress=pr, log=log, cache=cache, ggl_where_ode_stops=a.ggl_where_ode_stops, engine=a.engine)
             with pr.phase("synthetic tables", len({K.run_id(c) for c in fit_cells + held})):
                 meas = K.synthetic_values(gen, fit_cells + held, truth, d_true, a.scatter, a.seed + 2)
             synthetic = {"truth": {p.key: v for p, v in truth.items()}, "delay": d_true, "seed": a.seed + 1,
@@ -168,7 +168,7 @@ def calibrate(a, log=print) -> dict:
         "provenance": K.provenance(),
         "settings": {"quick": bool(a.quick), "smoke": bool(a.smoke), "formulation": a.formulation, "seed": a.seed,
                      "workers": 1 if a.serial else a.workers, "serial": bool(a.serial), **grid,
-                     "fit_table": fit_table, "held_out": held_out, "fd_step": 0.05,
+                     "fit_table": fit_table, "held_out": held_out, "engine": a.engine, "fd_step": 0.05,
                      "noise_seed": K.noise_seed(a.seed), "bounds": a.bounds,
                      "ggl_where_ode_stops": bool(a.ggl_where_ode_stops),
                      "sensors": "motor side" if plant.has("motor_angle1") else "link side"},
@@ -222,6 +222,8 @@ def main(argv=None) -> int:
                          "runs are read from it and not run again, so a killed calibration resumes")
     ap.add_argument("--no-cache", action="store_true", help="run every closed loop, read and write no cache")
     ap.add_argument("--serial", action="store_true", help="run in this process without Dask")
+    from fivebar.native import engine_arg
+    engine_arg(ap)
     ap.add_argument("--fit-table", choices=["5-3", "5-5", "5-7"], default=K.FIT_TABLE,
                     help="the circle table fitted (default 5-5, f = 0.1 Hz); the others are predicted "
                          "(cross-validation: fit one table, predict the rest)")

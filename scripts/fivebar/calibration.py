@@ -344,7 +344,7 @@ class Evaluator:
     count of runs, simulated seconds and wall time."""
 
     def __init__(self, params: list[Param], formulation="ode", seed=0, serial=False, client=None,
-                 progress=True, log=print, fixed=(), cache=None, ggl_where_ode_stops=False):
+                 progress=True, log=print, fixed=(), cache=None, ggl_where_ode_stops=False, engine="fmu"):
         """fixed: "role.variable=value" items set in every run (parameters held, not fitted).
         progress: a Progress shared by the calibration's evaluators, or a bool (a Progress of
         this evaluator's own, or none). cache: a fivebar.runcache.RunCache (None: every run is
@@ -354,6 +354,8 @@ class Evaluator:
         self.params, self.formulation, self.seed, self.fixed = params, formulation, seed, list(fixed)
         self.serial, self.client, self.log, self.cache = serial, client, log, cache
         self.ggl_where_ode_stops = ggl_where_ode_stops
+        # "native" (fivebar.native: the FMU loop's signals bit for bit, in Rust) or "fmu"
+        self.engine = engine
         self.last_ggl: list[set] = []   # per job of the last batch: the cells the GGL DAE computed
         self.progress = progress if isinstance(progress, Progress) else Progress(bool(progress))
         self.runs = 0
@@ -403,6 +405,7 @@ class Evaluator:
         its progress and (count) counted in its runs, simulated and wall time."""
         from .dist import run_cases
         t0 = time.perf_counter()
+        cases = [dict(c, engine=self.engine) for c in cases]
         results, info = run_cases(cases, serial=self.serial, progress=False, desc=desc, client=self.client,
                                   cache=self.cache, on_result=self.progress.tick)
         if count:

@@ -183,7 +183,15 @@ def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, des
 
     sub = [cases[i] for i in todo]
     try:
-        if serial:
+        if sub and all(c.get("engine") == "native" for c in sub):
+            # the native engine: many runs per Dask task (fivebar.native), its results handed on
+            # as they come back
+            from . import native
+            res, info = native.run_cases(sub, scheduler, workers, serial=serial, progress=False, desc=desc,
+                                         client=client)
+            for j, r in enumerate(res):
+                finished(j, r)
+        elif serial:
             run_serial(sub, done=finished)
             info = {"workers": 1, "scheduler": "serial (this process)"}
         elif sub or cache is None:
