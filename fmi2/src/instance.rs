@@ -639,7 +639,7 @@ impl<M: Model> Instance<M> {
             check_values(self.api(), spec, init, |v| importer_set(v) || v.initial == Some(Initial::Exact))?;
         }
         if let (Some(snap), Some(init)) = (&s.model, &r.init_values) {
-            M::validate(init, snap).map_err(|e| e.message)?;
+            M::validate_in(init, snap, self.me).map_err(|e| e.message)?;
         }
         Ok(())
     }
@@ -764,6 +764,9 @@ impl<M: Model> Erased for Instance<M> {
         let warning = self.model.as_ref().and_then(|m| m.init_warning());
         if let Some(w) = &warning {
             self.log.log(Status::Warning, &format!("{f}: {w}"));
+        }
+        if let Some(i) = self.model.as_ref().and_then(|m| m.init_info()) {
+            self.log.debug("logEvents", &format!("{f}: {i}"));
         }
         let status = if warning.is_some() { Status::Warning } else { Status::Ok };
         let r = &mut self.run;

@@ -231,6 +231,20 @@ pub trait Model: Sized + Send + 'static {
         None
     }
 
+    /// An information message to log at the end of initialization (status OK, category
+    /// logEvents: passed when debug logging is on), e.g. which equations a Model Exchange instance
+    /// hands the importer. The default has none.
+    fn init_info(&self) -> Option<String> {
+        None
+    }
+
+    /// [`Model::validate`] for an instance of the given interface (`model_exchange`); a model
+    /// whose variants keep different snapshots of the same type ([`CsOrMe`]) checks each against
+    /// its own variant. The default is [`Model::validate`].
+    fn validate_in(init: &Values, snapshot: &Self::Snapshot, _model_exchange: bool) -> Result<(), ModelError> {
+        Self::validate(init, snapshot)
+    }
+
     /// The Model Exchange view of a model initialised for a Model Exchange instance
     /// ([`Experiment::model_exchange`]); `None` (the default) for a co-simulation-only model.
     fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {

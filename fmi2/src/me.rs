@@ -50,6 +50,13 @@ pub trait ContinuousModel {
     fn event_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
         EventUpdate::default()
     }
+    /// In event mode only (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, where FMI allows
+    /// the FMU to change its continuous states): re-initializes x from the inputs in `values`
+    /// and returns whether it changed (valuesOfContinuousStatesChanged). By default x is the
+    /// importer's alone.
+    fn update_states_at_event(&mut self, _values: &Values, _t: f64) -> bool {
+        false
+    }
     /// `d.out[i]` = Σ_j ∂unknown_i/∂known_j `d.seed[j]` from the analytic Jacobian at `t`, the
     /// current x and the inputs in `values` (usually through [`contract`]). An unknown or known
     /// the model has no derivative for is an error naming it.
@@ -128,8 +135,17 @@ pub trait MeModel: ContinuousModel + Sized + Send + 'static {
     /// The outputs and locals at `t`, the current x and the inputs in `values`.
     fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError>;
     fn snapshot(&self) -> <Self::Cs as Model>::Snapshot;
-    /// Restores a snapshot that [`Model::validate`] of [`MeModel::Cs`] has accepted.
+    /// Restores a snapshot that [`MeModel::validate`] has accepted.
     fn restore(&mut self, s: &<Self::Cs as Model>::Snapshot) -> Result<(), ModelError>;
+    /// Checks a snapshot of a Model Exchange instance before it is restored (as
+    /// [`Model::validate`]); by default the co-simulation variant's check.
+    fn validate(init: &Values, s: &<Self::Cs as Model>::Snapshot) -> Result<(), ModelError> {
+        <Self::Cs as Model>::validate(init, s)
+    }
+    /// As [`Model::init_info`]; by default none.
+    fn init_info(&self) -> Option<String> {
+        None
+    }
 }
 
 /// A model with a co-simulation variant `C` and a Model Exchange variant `E`: the instance holds
@@ -188,6 +204,20 @@ impl<C: Model, E: MeModel<Cs = C>> Model for CsOrMe<C, E> {
 
     fn validate(init: &Values, s: &C::Snapshot) -> Result<(), ModelError> {
         C::validate(init, s)
+    }
+
+    fn validate_in(init: &Values, s: &C::Snapshot, model_exchange: bool) -> Result<(), ModelError> {
+        match model_exchange {
+            true => <E as MeModel>::validate(init, s),
+            false => C::validate(init, s),
+        }
+    }
+
+    fn init_info(&self) -> Option<String> {
+        match self {
+            CsOrMe::Cs(c) => c.init_info(),
+            CsOrMe::Me(e) => e.init_info(),
+        }
     }
 
     fn step_warning(&self, t: f64, h: f64) -> Option<String> {
@@ -367,6 +397,15 @@ impl<M: Model> ErasedMe for Instance<M> {
 
     fn new_discrete_states(&mut self, info: &mut EventInfo) -> Status {
         *info = EventInfo::default();
+        match self.with_continuous(Call::UpdateDiscreteStates, true, |m, v, t| Ok(m.update_states_at_event(v, t))) {
+            Ok(changed) => {
+                if changed {
+                    info.values_changed = true;
+                    self.run.dirty = true;
+                }
+            }
+            Err(s) => return s,
+        }
         match self.event(Call::UpdateDiscreteStates) {
             Ok(terminate) => {
                 info.terminate_simulation = terminate || self.run.terminate_requested;

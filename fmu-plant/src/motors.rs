@@ -1,6 +1,6 @@
 //! The `DCMotors` FMU: the DC gear-motor pair of section 5.1, eq. (5.2), from
 //! `fivebar_core::plant::motor`, with its optional inductance, friction and backlash dead zone:
-//! [`MotorsCs`] for co-simulation, [`MotorsMe`] (in `me.rs`, L > 0) for Model Exchange.
+//! [`MotorsCs`] for co-simulation, [`MotorsMe`] (in `me.rs`, any L) for Model Exchange.
 
 mod me;
 mod variables;

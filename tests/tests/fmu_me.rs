@@ -1,8 +1,9 @@
 //! Model Exchange of ParallelRobot and DCMotors through the raw C API of both FMI versions: the
 //! state machine of the one table, the states round trip and their derivatives (the reduced ODE
 //! of fivebar-core, computed here independently), the event indicator's sign change at the
-//! singularity threshold, the refusals (DAE formulations, L = 0, co-simulation instances, FMU
-//! states of the other interface), bit-identical FMU state save/restore and serialization.
+//! singularity threshold, the defaults (the plant on the reduced ODE whatever `formulation` says,
+//! the motors with L = 0 giving (5.2)), the refusals (co-simulation instances, FMU states of the
+//! other interface), bit-identical FMU state save/restore and serialization.
 
 use std::ffi::{c_int, c_void};
 
@@ -219,15 +220,20 @@ impl Me {
     }
     /// The event iteration: (status, terminateSimulation).
     fn update(&self) -> (c_int, bool) {
+        let (st, t, _) = self.update_changed();
+        (st, t)
+    }
+    /// The event iteration: (status, terminateSimulation, valuesOfContinuousStatesChanged).
+    fn update_changed(&self) -> (c_int, bool, bool) {
         unsafe {
             if let Some(u) = self.f.update2 {
                 let mut e = EventInfo2::default();
                 let st = u(self.c(), &mut e);
-                (st, e.terminate_simulation != 0)
+                (st, e.terminate_simulation != 0, e.values_changed != 0)
             } else {
                 let (mut a, mut t, mut b, mut d, mut e, mut x) = (false, false, false, false, false, 0.0);
                 let st = (self.f.update3.unwrap())(self.c(), &mut a, &mut t, &mut b, &mut d, &mut e, &mut x);
-                (st, t)
+                (st, t, d)
             }
         }
     }
@@ -424,20 +430,106 @@ fn at_the_singular_set_the_event_terminates_with_the_reason() {
     }
 }
 
-#[test]
-fn dae_formulations_and_motors_without_inductance_are_refused_with_the_reason() {
-    for v in [2u8, 3] {
-        for f in [1, 2] {
-            let m = Me::new("ParallelRobot", v);
-            assert_eq!(m.enter_init(), OK);
-            assert_eq!(m.set_formulation(f), OK);
-            let st = m.exit_init();
-            refused(&m, st, &["is co-simulation only", "set formulation = 3", "Model Exchange"]);
+/// Debug logging on (every category), so that the status-OK message of initialization reaches
+/// the test's logger.
+fn logging_on(m: &Me) {
+    let st = unsafe {
+        match &m.inst {
+            Inst::V2(i) => (i.api.set_debug_logging)(i.c, 1, 0, std::ptr::null()),
+            Inst::V3(i) => (i.api.set_debug_logging)(i.c, true, 0, std::ptr::null()),
         }
+    };
+    assert_eq!(st, OK, "{}", m.log());
+}
+
+#[test]
+fn with_the_defaults_the_plant_integrates_the_reduced_ode_whatever_the_formulation_says() {
+    for v in [2u8, 3] {
+        // formulation 1 is the default (no call); 2 and 3 set.
+        for f in [None, Some(2), Some(3)] {
+            let m = Me::new("ParallelRobot", v);
+            logging_on(&m);
+            assert_eq!(m.enter_init(), OK);
+            if let Some(f) = f {
+                assert_eq!(m.set_formulation(f), OK);
+            }
+            assert_eq!(m.exit_init(), OK, "FMI {v}.0, formulation {f:?}: {}", m.log());
+            let log = m.log();
+            let code = f.unwrap_or(1);
+            assert!(
+                log.contains("Model Exchange integrates the reduced ODE (2.8)-(2.10)")
+                    && log.contains(&format!("formulation = {code} ("))
+                    && log.contains("chooses the co-simulation integrator"),
+                "FMI {v}.0: {log}"
+            );
+            assert_eq!(m.update(), (OK, false), "{}", m.log());
+            assert_eq!(m.enter_ct(), OK);
+            let x = [1.7, 1.45, 0.6, -0.9];
+            let u = Vec2::new(0.7, -0.4);
+            assert_eq!(m.set_real("tau1", u[0]) | m.set_real("tau2", u[1]) | m.set_x(&x), OK);
+            let (st, dx) = m.dx(4);
+            assert_eq!(st, OK, "{}", m.log());
+            let want = equations(u).derivative(&x).unwrap();
+            assert_eq!(dx.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want.map(f64::to_bits));
+            // An FMU state of this instance restores, whatever the formulation parameter.
+            let s = m.get_state();
+            assert_eq!(m.set_x(&[1.6, 1.5, 0.0, 0.0]), OK);
+            assert_eq!(m.set_state(s), OK, "{}", m.log());
+            assert_eq!(m.x(4).1, x);
+        }
+    }
+}
+
+#[test]
+fn with_the_defaults_the_motors_give_the_algebraic_torque_of_5_2_with_held_current_states() {
+    let (r, kt, ke, g) = (0.640, 0.02282, 0.02282, 99.0);
+    // (5.2) computed here: i = (Va - Ke G w)/R, tau = G Kt i.
+    let current = |va: f64, w: f64| (va - ke * g * w) / r;
+    for v in [2u8, 3] {
         let m = Me::new("DCMotors", v);
+        logging_on(&m);
         assert_eq!(m.enter_init(), OK);
-        let st = m.exit_init();
-        refused(&m, st, &["L = 0 H", "Model Exchange needs L > 0", "instantiate as co-simulation"]);
+        assert_eq!(m.set_real("Va1", 2.0) | m.set_real("w1", 0.3) | m.set_real("Va2", -1.0), OK);
+        assert_eq!(m.exit_init(), OK, "FMI {v}.0: {}", m.log());
+        assert!(m.log().contains("L = 0 H (the algebraic motor (5.2))"), "{}", m.log());
+        // Initialization: the states are the (5.2) currents of the initial inputs.
+        let i0 = [current(2.0, 0.3), current(-1.0, 0.0)];
+        let (_, x) = m.x(2);
+        assert!((x[0] - i0[0]).abs() < 1e-12 * i0[0].abs() && (x[1] - i0[1]).abs() < 1e-12 * i0[1].abs(), "{x:?}");
+        assert_eq!(m.update(), (OK, false), "{}", m.log());
+        assert_eq!(m.enter_ct(), OK);
+        // Continuous time: new inputs; the torque follows them at once, the states are held.
+        assert_eq!(
+            m.set_real("Va1", 5.0) | m.set_real("w1", -0.7) | m.set_real("Va2", 3.0) | m.set_real("w2", 0.2),
+            OK
+        );
+        let (st, dx) = m.dx(2);
+        assert_eq!((st, dx), (OK, vec![0.0, 0.0]));
+        let tau = m.reals(&["tau1", "tau2"]);
+        for (k, (va, w)) in [(5.0, -0.7), (3.0, 0.2)].into_iter().enumerate() {
+            let want = g * kt * current(va, w);
+            assert!((tau[k] - want).abs() <= 1e-12 * want.abs(), "tau{} = {} != (5.2) {want}", k + 1, tau[k]);
+        }
+        assert_eq!(m.reals(&["i1", "i2"]), m.x(2).1, "the outputs i are the states");
+        // At an event the states become the (5.2) currents of the present inputs.
+        assert_eq!(m.enter_event(), OK);
+        let (st, terminate, changed) = m.update_changed();
+        assert_eq!((st, terminate, changed), (OK, false, true), "{}", m.log());
+        let (_, x) = m.x(2);
+        let want = [current(5.0, -0.7), current(3.0, 0.2)];
+        for k in 0..2 {
+            assert!((x[k] - want[k]).abs() <= 1e-12 * want[k].abs(), "{x:?} {want:?}");
+        }
+        // Nothing changed since: a second event iteration reports no change.
+        assert_eq!(m.update_changed(), (OK, false, false));
+        assert_eq!(m.enter_ct(), OK);
+        assert_eq!(m.terminate(), OK);
+    }
+}
+
+#[test]
+fn with_inductance_the_motor_currents_follow_the_armature_circuit() {
+    for v in [2u8, 3] {
         // With L > 0 the currents are the states and their derivative is L di/dt = Va - R i - Ke G w.
         let m = Me::ready("DCMotors", v);
         assert_eq!(m.set_real("Va1", 3.0) | m.set_real("w2", 0.5), OK);
@@ -448,6 +540,10 @@ fn dae_formulations_and_motors_without_inductance_are_refused_with_the_reason() 
         assert!((dx[0] - (3.0 - r * 1.0) / l).abs() < 1e-9 * dx[0].abs(), "{dx:?}");
         assert!((dx[1] - (0.0 - r * -2.0 - ke * g * 0.5) / l).abs() < 1e-9 * dx[1].abs(), "{dx:?}");
         assert_eq!(m.reals(&["i1", "der(i2)"]), [1.0, dx[1]]);
+        // An event leaves the states of L > 0 to the importer.
+        assert_eq!(m.enter_event(), OK);
+        assert_eq!(m.update_changed(), (OK, false, false));
+        assert_eq!(m.x(2).1, [1.0, -2.0]);
     }
 }
 

@@ -55,12 +55,12 @@ fn declare() -> Decl {
     d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V").range(-1e9, 1e9);
     d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s").range(-1e3, 1e3);
     d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).initial_depends_on(TAU_INITIAL);
-    d.output("i{i}", 2, "Armature current of motor {i} (for L > 0: the mean over the next output_step)", |y, i| y.i[i]).unit("A").depends_on(OUTPUT_DEPS).initial_depends_on(I_INITIAL);
+    d.output("i{i}", 2, "Armature current of motor {i} (co-simulation with L > 0: the mean over the next output_step; Model Exchange: the continuous state, for L = 0 the (5.2) current of the inputs at the last event)", |y, i| y.i[i]).unit("A").depends_on(OUTPUT_DEPS).initial_depends_on(I_INITIAL);
     d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").range(0.0, 1e4);
     d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").range(0.0, 10.0);
     d.param("Ke", 1, "Back-EMF constant (section 5.1)", |c, _| &mut c.constants.ke).unit("V/(rad/s)").range(0.0, 10.0);
     d.param("R", 1, "Armature resistance (section 5.1)", |c, _| &mut c.constants.r).unit("Ohm").range(0.0, 1e3);
-    d.param("L", 1, "Armature inductance; 0 = the algebraic model (5.2) of the thesis", |c, _| &mut c.inductance).unit("H").range(0.0, 10.0);
+    d.param("L", 1, "Armature inductance; 0 = the algebraic model (5.2) of the thesis (Model Exchange: tau is then (5.2) of the present inputs and the states i1, i2 are held between events)", |c, _| &mut c.inductance).unit("H").range(0.0, 10.0);
     d.param("Vmax", 1, "Driver voltage limit (section 5.1: 15 V)", |c, _| &mut c.constants.vmax).unit("V").range(0.0, 1e9);
     d.param("output_step", 1, "For L > 0: the interval over which the output current is averaged (the communication step)", |c, _| &mut c.output_step).unit("s").range(0.0, 10.0);
     d.param("b{i}", 2, "Viscous friction of joint {i} (not in the thesis; 0 = off)", |c, i| &mut c.viscous[i]).unit("N.m.s/rad").range(0.0, 1e3);

@@ -86,7 +86,7 @@ fn declare() -> Decl {
     d.local("mu{i}", 2, "GGL stabilisation multiplier {i} (formulation 1 only; 0 on the exact solution)", |y, i| y.mu[i]);
     d.local("phi_dot_norm", 1, "Velocity-constraint residual |Phi_q' dq'|", |y, _| y.phi_dot_norm).unit("m/s");
     d.local("plant_time", 1, "The integrator's own time (starts at 0 at initialization)", |y, _| y.t).unit("s");
-    d.param_enum("formulation", "Model Exchange integrates the reduced ODE: it needs formulation = 3; the DAE formulations 1 and 2 are co-simulation only", |c| &mut c.plant.formulation, FORMULATIONS);
+    d.param_enum("formulation", "The integrator of a co-simulation instance; a Model Exchange instance integrates the reduced ODE (2.8)-(2.10) with the importer's solver whatever this says (logged at initialization)", |c| &mut c.plant.formulation, FORMULATIONS);
     d.param("friction_coulomb{i}", 4, "Coulomb friction torque of joint {i} (1, 2: at the gear output shaft; 3, 4: elbow bearings, on the relative angle); 0 = off", |c, i| &mut c.plant.drive.friction.coulomb[i]).unit("N.m").range(0.0, 100.0);
     d.param("friction_viscous{i}", 4, "Viscous friction coefficient of joint {i}; 0 = off", |c, i| &mut c.plant.drive.friction.viscous[i]).unit("N.m.s/rad").range(0.0, 100.0);
     d.param("friction_stribeck{i}", 4, "Stribeck (static excess) friction torque of joint {i}: breakaway torque = friction_coulomb{i} + friction_stribeck{i}; 0 = off", |c, i| &mut c.plant.drive.friction.stribeck[i]).unit("N.m").range(0.0, 100.0);
