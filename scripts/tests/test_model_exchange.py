@@ -11,7 +11,10 @@ co-simulation FMUs:
   the time the co-simulation ODE refuses to pass (found by bisection on the step size);
 * the directional derivatives (fmpy's getDirectionalDerivative) match central finite
   differences of the FMU's own derivatives and outputs to 1e-6 relative;
-* fmpy validates both FMUs of both versions with both interfaces without a problem.
+* fmpy validates both FMUs of both versions with both interfaces without a problem;
+* with no start values (what a Modelica tool or a checker does) Model Exchange runs: the plant
+  integrates the reduced ODE whatever `formulation` says and logs so, the motors with L = 0 give
+  (5.2) of the present inputs with the currents held between events.
 """
 
 from ctypes import c_double
@@ -363,24 +366,237 @@ def test_fmpy_validates_both_interfaces(name, version):
 
 
 @pytest.mark.parametrize("version", [2, 3])
-def test_dae_formulations_and_motors_without_inductance_are_refused_in_model_exchange(version):
-    with pytest.raises(Exception):
-        simulate_fmu(path("ParallelRobot", version), fmi_type="ModelExchange", stop_time=0.01,
-                     start_values={"formulation": 1})
-    with pytest.raises(Exception):
-        simulate_fmu(path("DCMotors", version), fmi_type="ModelExchange", stop_time=0.01)
-    # With L > 0 the currents are integrated: a 3 V step at t0 = 0.01 s at rest relaxes as
-    # i(t) = i_inf (1 - exp(-R (t - t0) / L)), i_inf = 3 V / R, the solution of L di/dt = Va - R i.
-    L, t0 = 1e-3, 0.01
-    sig = np.array([(0.0, 0.0), (t0, 0.0), (t0, 3.0), (0.03, 3.0)], dtype=[("time", np.float64), ("Va1", np.float64)])
-    res = simulate_fmu(path("DCMotors", version), fmi_type="ModelExchange", stop_time=0.03, relative_tolerance=1e-10,
-                       output_interval=1e-4, start_values={"L": L}, input=sig, output=["i1", "tau1"])
-    i_inf = 3.0 / R
-    after = res["time"] > t0 + 1e-9
-    exact = i_inf * (1.0 - np.exp(-R * (res["time"][after] - t0) / L))
-    assert np.abs(res["i1"][after] - exact).max() < 1e-6 * i_inf
-    assert np.abs(res["tau1"][after] - G * KT * res["i1"][after]).max() < 1e-9
-    assert res["i1"][after][-1] > 0.999 * i_inf
+@pytest.mark.parametrize("name", ["ParallelRobot", "DCMotors"])
+def test_simulate_fmu_model_exchange_runs_with_no_start_values(name, version):
+    """What a Modelica tool or a checker does: import as Model Exchange and run, changing nothing."""
+    res = simulate_fmu(path(name, version), fmi_type="ModelExchange", stop_time=1.0)
+    if name == "ParallelRobot":
+        # free fall from Configuration 1 until the reduced ODE reaches the singular set (0.4394 s)
+        assert 0.43 < res["time"][-1] < 0.45 and res["q1"][-1] > 2.0, res[-1]
+    else:
+        # no inputs: Va = w = 0, the (5.2) current and torque are 0 throughout
+        assert res["time"][-1] == 1.0 and not np.any(res["tau1"]) and not np.any(res["i1"])
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_model_exchange_with_the_default_formulation_follows_the_co_simulation_reduced_ode(version):
+    """formulation keeps its default 1 (the co-simulation GGL DAE); Model Exchange integrates the
+    reduced ODE all the same and follows the co-simulation reduced ODE to <= 1e-8 rad."""
+    duration = 0.4
+    n = int(round(duration / H))
+    _, q_cs = cs_run("d", duration)
+    res = simulate_fmu(path("ParallelRobot", version), fmi_type="ModelExchange", solver="CVode",
+                       relative_tolerance=1e-10, stop_time=duration, output_interval=H, output=["q1", "q2"])
+    q_me = at_grid(res, n)
+    assert not np.isnan(q_me).any()
+    diff = np.abs(q_me - q_cs).max()
+    print(f"FMI {version}.0, formulation 1 (default): max |q_ME - q_CS| = {diff:.2e} rad over {duration} s")
+    assert np.abs(q_cs - q_cs[0]).max() > 0.05 and diff <= 1e-8
+
+
+# The FMI 2.0 logger of the hand-driven instances: fmpy's native proxy (fmpy.logging) formats the
+# message's varargs and calls this thunk; the proxy keeps the thunk in a global, so thunk and
+# callbacks live as long as the process (a freed thunk crashes the next FMI 2.0 FMU that logs,
+# docs/fmi.md).
+_MESSAGES: list[str] = []
+
+
+def _log2(env, name, status, category, message):
+    _MESSAGES.append(message.decode() if isinstance(message, bytes) else str(message))
+
+
+_CALLBACKS2 = None
+
+
+def callbacks2():
+    global _CALLBACKS2
+    if _CALLBACKS2 is None:
+        from ctypes import byref
+        from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+        from fmpy.logging import addLoggerProxy
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(_log2)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(cb))
+        _CALLBACKS2 = cb
+    return _CALLBACKS2
+
+
+def me_logged(name, version):
+    """A Model Exchange instance with debug logging on and its messages in _MESSAGES, in
+    initialization mode with no start value set."""
+    p = path(name, version)
+    md = read_model_description(p)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    cls = FMU2Model if version == 2 else FMU3Model
+    fmu = cls(guid=md.guid, unzipDirectory=extract(p), modelIdentifier=md.modelExchange.modelIdentifier,
+              instanceName=f"defaults{version}")
+    if version == 2:
+        fmu.instantiate(callbacks=callbacks2(), loggingOn=True)
+        fmu.setupExperiment(startTime=0.0)
+    else:
+        fmu.instantiate(loggingOn=True, logMessage=lambda env, status, cat, m: _log2(env, None, status, cat, m))
+    fmu.setDebugLogging(True, [])
+    if version == 2:
+        fmu.enterInitializationMode()
+    else:
+        fmu.enterInitializationMode(startTime=0.0)
+    return fmu, md, vr
+
+
+def event_iteration(fmu, version):
+    """(terminateSimulation, valuesOfContinuousStatesChanged) of one NewDiscreteStates call."""
+    if version == 2:
+        r = fmu.newDiscreteStates()
+        return bool(r[1]), bool(r[3])
+    r = fmu.updateDiscreteStates()
+    return bool(r[1]), bool(r[3])
+
+
+def vector(fmu, f, n, x=None):
+    buf = (c_double * n)(*(x or []))
+    f(buf, n)
+    return list(buf)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_hand_driven_plant_with_defaults_logs_its_formulation_and_gives_the_co_simulation_ode(version):
+    """The plant with no start value set, driven by hand: the initialization logs that Model
+    Exchange integrates the reduced ODE and that formulation = 1 is the co-simulation integrator;
+    the derivatives at states and torques reached by the co-simulation reduced ODE equal that
+    FMU's own der(q), der(dq) there; the event indicator is |singularity| - threshold and is
+    positive along the way."""
+    # the co-simulation reduced ODE over 0.2 s of sine voltages; after a step it reports as
+    # der(q), der(dq) the derivative f(x, tau) at the state x the step started from and the torque
+    # tau held over it (core/src/plant/ode.rs, OdePlant::step)
+    cs = CsPlant()
+    va = voltages("b", 250)
+    for k in range(250):
+        x_cs = cs.get("q1", "q2", "dq1", "dq2")
+        sing_cs = cs.get("singularity")[0]
+        tau = torque(va[k], x_cs[2:])
+        assert cs.step(tau) == 0
+        cs.t += H
+    ders = ["der(q1)", "der(q2)", "der(dq1)", "der(dq2)"]
+    dx_cs = cs.get(*ders)
+    cs.free()
+
+    _MESSAGES.clear()
+    fmu, md, vr = me_logged("ParallelRobot", version)
+    fmu.exitInitializationMode()
+    text = " ".join(_MESSAGES)
+    assert "Model Exchange integrates the reduced ODE (2.8)-(2.10)" in text, text
+    assert "formulation = 1 (GGL stabilised index-2 DAE) chooses the co-simulation integrator" in text, text
+    assert event_iteration(fmu, version) == (False, False)
+    fmu.enterContinuousTimeMode()
+    set_real = fmu.setReal if version == 2 else fmu.setFloat64
+    get_real = fmu.getReal if version == 2 else fmu.getFloat64
+    get_dx = fmu.getDerivatives if version == 2 else fmu.getContinuousStateDerivatives
+    set_real([vr["tau1"], vr["tau2"]], list(tau))
+    fmu.setTime(0.2)
+    fmu.setContinuousStates((c_double * 4)(*x_cs), 4)
+    dx = vector(fmu, get_dx, 4)
+    # der(q) = dq of the state; der(dq) the reduced ODE's acceleration, which the co-simulation
+    # FMU reports for the start of its last step (its der(q) are the rates at the step's end)
+    assert dx[:2] == list(x_cs[2:])
+    rel = max(abs(a - b) / max(abs(b), 1e-300) for a, b in zip(dx[2:], dx_cs[2:]))
+    print(f"FMI {version}.0: der(dq) against the co-simulation ODE's: max relative difference {rel:.1e}")
+    assert rel <= 1e-12, (dx, dx_cs)
+    z = vector(fmu, fmu.getEventIndicators, 1)
+    thr = get_real([vr["singularity_threshold"]])[0]
+    assert z[0] == pytest.approx(abs(sing_cs) - thr, rel=1e-12, abs=1e-14) and z[0] > 0
+    assert get_real([vr["singularity_margin"]])[0] == z[0]
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_hand_driven_motors_with_defaults_give_5_2_and_refresh_the_currents_at_events(version):
+    """DCMotors with no start value set (L = 0): tau is (5.2) of the present inputs at every
+    instant, bit for bit the co-simulation default's torque; der(i) = 0; the states i become the
+    (5.2) current of the inputs at each event and report it (valuesOfContinuousStatesChanged)."""
+    _MESSAGES.clear()
+    fmu, md, vr = me_logged("DCMotors", version)
+    fmu.exitInitializationMode()
+    assert "L = 0 H (the algebraic motor (5.2))" in " ".join(_MESSAGES), _MESSAGES
+    assert event_iteration(fmu, version) == (False, False)
+    fmu.enterContinuousTimeMode()
+    set_real = fmu.setReal if version == 2 else fmu.setFloat64
+    get_real = fmu.getReal if version == 2 else fmu.getFloat64
+    get_dx = fmu.getDerivatives if version == 2 else fmu.getContinuousStateDerivatives
+    assert md.numberOfEventIndicators == 0
+    # the co-simulation DCMotors with its defaults, for the same inputs
+    p = path("DCMotors", version)
+    cs_cls = FMU2Slave if version == 2 else __import__("fmpy.fmi3", fromlist=["FMU3Slave"]).FMU3Slave
+    cs = cs_cls(guid=md.guid, unzipDirectory=extract(p), modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName="cs_motors")
+    cs.instantiate()
+    if version == 2:
+        cs.setupExperiment(startTime=0.0)
+        cs.enterInitializationMode()
+    else:
+        cs.enterInitializationMode(startTime=0.0)
+    cs.exitInitializationMode()
+    cs_set = cs.setReal if version == 2 else cs.setFloat64
+    cs_get = cs.getReal if version == 2 else cs.getFloat64
+    names = ["Va1", "Va2", "w1", "w2"]
+    for t, u in ((0.1, [4.0, -2.5, 0.8, -0.3]), (0.2, [-16.0, 7.0, -1.2, 2.0])):
+        fmu.setTime(t)
+        set_real([vr[n] for n in names], u)
+        tau = get_real([vr["tau1"], vr["tau2"]])
+        want = torque(np.minimum(np.maximum(u[:2], -15.0), 15.0), u[2:])
+        assert np.allclose(tau, want, rtol=1e-12, atol=0), (tau, want)
+        cs_set([vr[n] for n in names], u)
+        assert tau == cs_get([vr["tau1"], vr["tau2"]]), "the torque differs from the co-simulation default's"
+        assert vector(fmu, get_dx, 2) == [0.0, 0.0]
+        fmu.enterEventMode()
+        assert event_iteration(fmu, version) == (False, True)
+        i = vector(fmu, fmu.getContinuousStates, 2)
+        assert np.allclose(i, want / (G * KT), rtol=1e-12, atol=0) and i == get_real([vr["i1"], vr["i2"]])
+        fmu.enterContinuousTimeMode()
+    cs.terminate()
+    cs.freeInstance()
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_simulate_fmu_motors_with_defaults_follow_input_steps_with_5_2(version):
+    """fmpy's own Model Exchange loop with an input table and no start values: at every output
+    point tau is (5.2) of the input there, and after each input event the current state is the
+    (5.2) current (fmpy enters event mode at input events)."""
+    sig = np.array([(0.0, 0.0, 0.0), (0.01, 0.0, 0.0), (0.01, 3.0, 0.5), (0.02, 3.0, 0.5), (0.02, -2.0, -1.0),
+                    (0.03, -2.0, -1.0)], dtype=[("time", np.float64), ("Va1", np.float64), ("w1", np.float64)])
+    res = simulate_fmu(path("DCMotors", version), fmi_type="ModelExchange", stop_time=0.03, output_interval=1e-3,
+                       input=sig, output=["tau1", "i1"])
+    # fmpy records an event time twice, before and after the event: the last row of a time is
+    # the value after it
+    last = {}
+    for row in res:
+        last[round(row["time"], 12)] = row
+    assert len(last) == 31 and {0.01, 0.02} <= set(last)
+    for t, row in last.items():
+        va, w = (0.0, 0.0) if t < 0.01 else (3.0, 0.5) if t < 0.02 else (-2.0, -1.0)
+        assert row["tau1"] == pytest.approx(torque(va, w), rel=1e-12, abs=1e-12), row
+        assert row["i1"] == pytest.approx(torque(va, w) / (G * KT), rel=1e-12, abs=1e-12), row
+
+
+def test_motors_with_inductance_integrate_the_armature_circuit():
+    """With L > 0 the currents are integrated: a 3 V step at t0 = 0.01 s at rest relaxes as
+    i(t) = i_inf (1 - exp(-R (t - t0) / L)), i_inf = 3 V / R, the solution of L di/dt = Va - R i."""
+    for version in (2, 3):
+        L, t0 = 1e-3, 0.01
+        sig = np.array([(0.0, 0.0), (t0, 0.0), (t0, 3.0), (0.03, 3.0)], dtype=[("time", np.float64), ("Va1", np.float64)])
+        res = simulate_fmu(path("DCMotors", version), fmi_type="ModelExchange", stop_time=0.03, relative_tolerance=1e-10,
+                           output_interval=1e-4, start_values={"L": L}, input=sig, output=["i1", "tau1"])
+        i_inf = 3.0 / R
+        after = res["time"] > t0 + 1e-9
+        exact = i_inf * (1.0 - np.exp(-R * (res["time"][after] - t0) / L))
+        assert np.abs(res["i1"][after] - exact).max() < 1e-6 * i_inf
+        assert np.abs(res["tau1"][after] - G * KT * res["i1"][after]).max() < 1e-9
+        assert res["i1"][after][-1] > 0.999 * i_inf
 
 
 def detected_dependencies(fmu, version, md, vr, unknowns, x0, inputs):
