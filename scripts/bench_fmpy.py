@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """Benchmark of the fmpy closed loop: 20 s simulated = 25,000 communication steps of
 0.8 ms through the three FMUs (ABS, circle r = 0.2 m, f = 0.2 Hz, the chapter-5 interface),
 median of --repeat runs, with the breakdown of the loop's wall time: inside each FMU's doStep,

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """Calibrates the virtual robot against the thesis's measured tables and predicts the held-out ones.
 
 Fits at most 8 global parameters (drive-train friction and play per joint, the encoder noise, the

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """Closed-loop co-simulation controller -> DCMotors -> ParallelRobot through the
 FMUs in target/fmu, with fmpy at the 0.8 ms communication step.
 

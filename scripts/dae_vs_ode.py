@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """The same closed loop (controller -> DCMotors -> ParallelRobot through the
 FMUs) with the plant's three formulations: GGL index-2 DAE (IDA), index-1 DAE
 (IDA) and the reduced ODE (ARKODE), and fourth the reduced ODE through Model

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """Seeded call-sequence fuzzer of the FMUs in target/fmu, FMI 2.0 (target/fmu/<Name>.fmu) and FMI 3.0
 (target/fmu/fmi3/<Name>.fmu), through ctypes; the list of FMUs and their versions from the manifest
 fmus.toml.

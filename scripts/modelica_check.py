@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv-modelica/bin/python" "$0" "$@"'
 """The Modelica library `modelica/FiveBar` checked by Modelica tools against the Rust plant.
 
 Run by `scripts/test` with the interpreter of `.venv-modelica` (Python >= 3.12, made by

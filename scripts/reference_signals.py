@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """Bit-level fingerprint of the closed loops through the FMUs (fivebar.fingerprint).
 
   .venv/bin/python scripts/reference_signals.py --write tests/reference/closed_loop_bits.csv.gz

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """Thesis reproduction through the FMUs (fmpy closed loop, runs distributed with Dask):
 chapter 3 set point (Table 3-1), chapter 4 circle Cases 1-3 (Table 4-1), line and square,
 chapter 5 virtual experiment (Tables 5-1 .. 5-10). Writes docs/results_fmu.md, each table

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """The closed loop as an SSP 1.0 package: the command line of fivebar.ssp (build, run, list).
 
   .venv/bin/python scripts/ssp.py build

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """The chapter-5 virtual experiment grid on Dask: 4 laws x 4 loads x 4 radii x 3
 frequencies (192 circles, one period each) plus line and square with 0 and 100 g
 (16 runs), as independent tasks. A LocalCluster with --workers processes (default

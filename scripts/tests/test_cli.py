@@ -72,3 +72,23 @@ def test_an_unknown_command_is_refused_with_the_valid_choices():
     # an unknown option of a command is its script's argparse error, which names the command
     r = run(["sweep", "--limits", "4"])
     assert r.returncode == 2 and "fivebar sweep" in r.stderr and "--limits" in r.stderr
+
+
+def test_every_script_runs_from_the_shell_with_its_venv():
+    """Every scripts/*.py is executable and starts the project's venv itself (the shebang runs
+    ../.venv/bin/python, the Modelica check ../.venv-modelica/bin/python), so `scripts/X.py` works
+    from any folder as `.venv/bin/python scripts/X.py` does."""
+    import os
+    import tempfile
+    for script in sorted((ROOT / "scripts").glob("*.py")):
+        first = script.read_text().splitlines()[0]
+        venv = ".venv-modelica" if script.name == "modelica_check.py" else ".venv"
+        assert first == f"#!/usr/bin/env -S sh -c 'exec \"$(dirname \"$0\")/../{venv}/bin/python\" \"$0\" \"$@\"'", \
+            (script.name, first)
+        assert os.access(script, os.X_OK), f"{script.name} is not executable"
+        if not (ROOT / venv / "bin" / "python").exists():
+            assert venv == ".venv-modelica", f"{ROOT / venv} is missing: run scripts/setup"
+            continue  # no Python >= 3.12 here: scripts/setup made no .venv-modelica
+        with tempfile.TemporaryDirectory() as elsewhere:
+            r = subprocess.run([str(script), "--help"], cwd=elsewhere, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0 and "usage:" in r.stdout, (script.name, r.stderr[-500:])
