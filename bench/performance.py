@@ -93,12 +93,12 @@ def instructions_section(out: list[str]):
     out.append("|---|---|")
     for form in ("ggl", "index1", "ode"):
         for which in ("moderate", "fast"):
-            a = callgrind_ir([ex / "step_cost", form, 1000, which])
-            b = callgrind_ir([ex / "step_cost", form, 3000, which])
+            a = callgrind_ir([ex / "step_cost", "--formulation", form, "--steps", 1000, "--state", which])
+            b = callgrind_ir([ex / "step_cost", "--formulation", form, "--steps", 3000, "--state", which])
             out.append(f"| plant step 0.8 ms, {form}, {which} | {(b - a) / 2000:,.0f} |")
     for law in ("ABS", "BS", "APD", "PD"):
-        a = callgrind_ir([ex / "controller_sample_count", law, 2000])
-        b = callgrind_ir([ex / "controller_sample_count", law, 12000])
+        a = callgrind_ir([ex / "controller_sample_count", "--law", law, "--samples", 2000])
+        b = callgrind_ir([ex / "controller_sample_count", "--law", law, "--samples", 12000])
         out.append(f"| controller sample, {law} tracking | {(b - a) / 10000:,.0f} |")
     out.append("")
 

@@ -4,7 +4,7 @@
 //! ```text
 //! cargo run --release -p fivebar-core --example closed_loop -- \
 //!     [--law abs|bs|apd|pd] [--task setpoint|circle|line|square] [--radius 0.2] [--frequency 0.2]
-//!     [--load 0.0] [--formulation ggl|index1|ode] [--duration 20] [--counts 99000] [--repeat 1]
+//!     [--load 0 (g)] [--formulation ggl|index1|ode] [--duration 20] [--counts 99000] [--repeat 1]
 //!     [--csv out.csv] [--rtol 1e-8] [--atol 1e-10]
 //! ```
 //! Prints the wall time per run (median of `--repeat` runs), µs per sample, the thesis's error
@@ -20,6 +20,9 @@ use fivebar_core::plant::motor::{DcMotors, MotorConfig};
 use fivebar_core::plant::{new_plant, Formulation, PlantConfig};
 use fivebar_core::sim::closed_loop::run_sampled;
 
+#[path = "common/args.rs"]
+mod args;
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("error: {e}");
@@ -27,50 +30,67 @@ fn main() {
     }
 }
 
+const OPTS: &[args::Opt] = &[
+    args::opt("--law", "abs|bs|apd|pd", "control law (default abs)"),
+    args::opt("--task", "setpoint|circle|line|square", "task (default circle)"),
+    args::opt("--radius", "M", "circle radius r (m, default 0.2)"),
+    args::opt("--frequency", "HZ", "circle frequency f (Hz, default 0.2)"),
+    args::opt("--load", "G", "load at the end effector (g, as every other tool; default 0)"),
+    args::opt("--formulation", "ggl|index1|ode", "plant formulation (default ggl; also 1, 2, 3)"),
+    args::opt("--duration", "S", "simulated time (s, default 20)"),
+    args::opt("--counts", "N", "encoder counts per link revolution (default 99000; 0 = no quantization)"),
+    args::opt("--repeat", "N", "runs; the wall time is their median (default 1)"),
+    args::opt("--csv", "FILE", "write the run's samples as CSV"),
+    args::opt("--rtol", "R", "plant relative tolerance (default the FMU's, 1e-8)"),
+    args::opt("--atol", "A", "plant absolute tolerance (default the FMU's, 1e-10)"),
+];
+
 fn run() -> Result<(), Box<dyn std::error::Error>> {
-    let mut law = LawKind::AdaptiveBackstepping;
-    let mut task = "circle".to_string();
-    let (mut r, mut f, mut load, mut duration, mut counts) = (0.2, 0.2, 0.0, 20.0, 99_000.0);
-    let mut formulation = Formulation::Ggl;
-    let mut repeat = 1usize;
-    let mut csv: Option<String> = None;
-    let (mut rtol, mut atol) = (PlantConfig::default().rtol, PlantConfig::default().atol);
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut i = 0;
-    while i < args.len() {
-        let val = || args.get(i + 1).cloned().ok_or_else(|| format!("{} needs a value", args[i]));
-        match args[i].as_str() {
-            "--law" => {
-                law = match val()?.to_lowercase().as_str() {
-                    "abs" => LawKind::AdaptiveBackstepping,
-                    "bs" => LawKind::Backstepping,
-                    "apd" => LawKind::AdaptivePd,
-                    "pd" => LawKind::Pd,
-                    other => return Err(format!("unknown law {other} (abs, bs, apd, pd)").into()),
-                }
-            }
-            "--task" => task = val()?,
-            "--radius" => r = val()?.parse()?,
-            "--frequency" => f = val()?.parse()?,
-            "--load" => load = val()?.parse()?,
-            "--duration" => duration = val()?.parse()?,
-            "--counts" => counts = val()?.parse()?,
-            "--repeat" => repeat = val()?.parse()?,
-            "--csv" => csv = Some(val()?),
-            "--rtol" => rtol = val()?.parse()?,
-            "--atol" => atol = val()?.parse()?,
-            "--formulation" => {
-                formulation = match val()?.as_str() {
-                    "ggl" | "1" => Formulation::Ggl,
-                    "index1" | "2" => Formulation::Index1,
-                    "ode" | "3" => Formulation::ReducedOde,
-                    other => return Err(format!("unknown formulation {other} (ggl, index1, ode)").into()),
-                }
-            }
-            other => return Err(format!("unknown option {other}").into()),
-        }
-        i += 2;
+    let cli = args::parse(
+        "closed_loop",
+        "The sampled closed loop in Rust (controller -> DC motors -> plant at Ts = 0.8 ms): wall time, norms, solver statistics.",
+        OPTS,
+    );
+    let law = cli
+        .choice(
+            "--law",
+            &[
+                ("abs", LawKind::AdaptiveBackstepping),
+                ("bs", LawKind::Backstepping),
+                ("apd", LawKind::AdaptivePd),
+                ("pd", LawKind::Pd),
+            ],
+        )
+        .unwrap_or(LawKind::AdaptiveBackstepping);
+    let task = cli
+        .choice("--task", &[("setpoint", "setpoint"), ("circle", "circle"), ("line", "line"), ("square", "square")])
+        .unwrap_or("circle")
+        .to_string();
+    let (r, f): (f64, f64) = (cli.get_or("--radius", 0.2), cli.get_or("--frequency", 0.2));
+    let load_g: f64 = cli.get_or("--load", 0.0);
+    let duration: f64 = cli.get_or("--duration", 20.0);
+    let counts: f64 = cli.get_or("--counts", 99_000.0);
+    let repeat: usize = cli.get_or("--repeat", 1);
+    let csv: Option<String> = cli.str("--csv").map(str::to_string);
+    let rtol: f64 = cli.get_or("--rtol", PlantConfig::default().rtol);
+    let atol: f64 = cli.get_or("--atol", PlantConfig::default().atol);
+    let formulation = cli
+        .choice(
+            "--formulation",
+            &[
+                ("ggl", Formulation::Ggl),
+                ("1", Formulation::Ggl),
+                ("index1", Formulation::Index1),
+                ("2", Formulation::Index1),
+                ("ode", Formulation::ReducedOde),
+                ("3", Formulation::ReducedOde),
+            ],
+        )
+        .unwrap_or(Formulation::Ggl);
+    if !(load_g >= 0.0 && load_g.is_finite() && duration > 0.0 && duration.is_finite()) {
+        cli.fail(&format!("--load {load_g} g must be >= 0 and --duration {duration} s positive"));
     }
+    let load = load_g * 1e-3;
     let trajectory = match task.as_str() {
         "setpoint" => Trajectory::set_point_1_2_1(duration / 2.0),
         "circle" => Trajectory::circle(r, f),

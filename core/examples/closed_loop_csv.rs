@@ -21,33 +21,43 @@ use fivebar_core::plant::motor::{DcMotors, MotorConfig, MotorOutputMode};
 use fivebar_core::plant::{new_plant, Formulation, PlantConfig};
 use fivebar_core::sim::closed_loop::run_sampled;
 
+#[path = "common/args.rs"]
+mod args;
+
+const OPTS: &[args::Opt] = &[
+    args::opt("--law", "ABS|BS|APD|PD", "control law (default ABS)"),
+    args::opt("--task", "circle|line|square|setpoint", "task (default circle)"),
+    args::opt("--radius", "M", "circle radius r (m, default 0.15)"),
+    args::opt("--frequency", "HZ", "circle frequency f (Hz, default 0.1)"),
+    args::opt("--load", "G", "load at the end effector (g, default 100)"),
+    args::opt("--formulation", "1|2|3", "plant formulation: 1 GGL DAE, 2 index-1 DAE, 3 reduced ODE (default 1)"),
+    args::opt("--duration", "S", "simulated time (s, default one period of the task)"),
+    args::flag("--deadzone", "the motor's backlash voltage dead zone (the compensation of section 5.1 inverts it)"),
+    args::opt("--delay", "D", "the controller's computation_delay (samples; default the controller's, 1)"),
+    args::flag("--motor-state", "the motor's state output mode (MotorOutputMode::State)"),
+    args::opt("--out", "FILE", "the CSV (default stdout)"),
+];
+
 fn main() {
-    let (mut law, mut task, mut r, mut f, mut load_g) =
-        (LawKind::AdaptiveBackstepping, "circle".to_string(), 0.15, 0.1, 100.0);
-    let (mut formulation, mut duration, mut deadzone, mut out): (i32, Option<f64>, bool, Option<String>) =
-        (1, None, false, None);
-    let (mut delay, mut motor_state): (Option<i32>, bool) = (None, false);
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
-        match a.as_str() {
-            "--law" => {
-                let v = val();
-                law = *LawKind::ALL.iter().find(|k| k.short() == v).unwrap_or_else(|| panic!("unknown law {v}"));
-            }
-            "--task" => task = val(),
-            "--radius" => r = val().parse().expect("radius"),
-            "--frequency" => f = val().parse().expect("frequency"),
-            "--load" => load_g = val().parse().expect("load"),
-            "--formulation" => formulation = val().parse().expect("formulation"),
-            "--duration" => duration = Some(val().parse().expect("duration")),
-            "--deadzone" => deadzone = true,
-            "--delay" => delay = Some(val().parse().expect("delay")),
-            "--motor-state" => motor_state = true,
-            "--out" => out = Some(val()),
-            other => panic!("unknown argument {other}"),
-        }
-    }
+    let cli = args::parse(
+        "closed_loop_csv",
+        "The Rust twin of the fmpy closed loop (scripts/cosim.py), written as CSV.",
+        OPTS,
+    );
+    let laws: Vec<(&str, LawKind)> = LawKind::ALL.iter().map(|k| (k.short(), *k)).collect();
+    let law = cli.choice("--law", &laws).unwrap_or(LawKind::AdaptiveBackstepping);
+    let task = cli
+        .choice("--task", &[("circle", "circle"), ("line", "line"), ("square", "square"), ("setpoint", "setpoint")])
+        .unwrap_or("circle")
+        .to_string();
+    let (r, f, load_g): (f64, f64, f64) =
+        (cli.get_or("--radius", 0.15), cli.get_or("--frequency", 0.1), cli.get_or("--load", 100.0));
+    let formulation: i32 = cli.choice("--formulation", &[("1", 1), ("2", 2), ("3", 3)]).unwrap_or(1);
+    let duration: Option<f64> = cli.get("--duration");
+    let deadzone = cli.flag("--deadzone");
+    let delay: Option<i32> = cli.get("--delay");
+    let motor_state = cli.flag("--motor-state");
+    let out: Option<String> = cli.str("--out").map(str::to_string);
     let traj = match task.as_str() {
         "circle" => Trajectory::circle(r, f),
         "line" => Trajectory::thesis_line(),

@@ -3,18 +3,28 @@
 //!
 //! * Instructions: run under `valgrind --tool=callgrind` with two sample counts and divide the
 //!   difference in instructions by the difference in samples (this removes the set-up cost):
-//!   `controller_sample_count ABS 2000` and `... ABS 12000`.
-//! * CPU time: `controller_sample_count --time [N]` prints, for every law, the median over 31
+//!   `controller_sample_count --law ABS --samples 2000` and `... --samples 12000`.
+//! * CPU time: `controller_sample_count --time [--samples N]` prints, for every law, the median over 31
 //!   batches of N samples (default 20 000) of the thread CPU time per sample (CLOCK_THREAD_CPUTIME_ID,
 //!   which does not count time the thread is descheduled on a loaded machine, unlike criterion's
 //!   wall clock), for the fast path (`sample`) and the reference path (`sample_reference`).
 //!
-//! `cargo run --release -p fivebar-core --example controller_sample_count -- ABS 10000`
+//! `cargo run --release -p fivebar-core --example controller_sample_count -- --law ABS --samples 10000`
 use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::Trajectory;
 use fivebar_core::physics::Vec2;
 use std::hint::black_box;
+
+#[path = "common/args.rs"]
+mod args;
+
+const OPTS: &[args::Opt] = &[
+    args::opt("--law", "ABS|BS|APD|PD", "the law of the instruction count (default ABS)"),
+    args::opt("--samples", "N", "samples (default 10000; with --time the batch size, default 20000)"),
+    args::flag("--reference", "the reference path (sample_reference) instead of the fast path"),
+    args::flag("--time", "thread CPU time per sample of every law, fast and reference path"),
+];
 
 #[repr(C)]
 struct Timespec {
@@ -57,9 +67,9 @@ fn run(ctl: &mut SampledController, q0: Vec2, n: u64, reference: bool) -> f64 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if args.get(1).map(|a| a == "--time").unwrap_or(false) {
-        let n: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(20_000);
+    let cli = args::parse("controller_sample_count", "Load-independent cost of one controller sample.", OPTS);
+    if cli.flag("--time") {
+        let n: u64 = cli.get_or("--samples", 20_000);
         println!("thread CPU time per sample, median of 31 batches of {n} samples (ns)");
         println!("law  fast  reference");
         for law in LawKind::ALL {
@@ -81,12 +91,10 @@ fn main() {
         }
         return;
     }
-    let law = LawKind::ALL
-        .into_iter()
-        .find(|l| args.get(1).map(|a| a.eq_ignore_ascii_case(l.short())).unwrap_or(false))
-        .unwrap_or(LawKind::AdaptiveBackstepping);
-    let n: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10_000);
-    let reference = args.get(3).map(|a| a == "reference").unwrap_or(false);
+    let laws: Vec<(&str, LawKind)> = LawKind::ALL.iter().map(|k| (k.short(), *k)).collect();
+    let law = cli.choice("--law", &laws).unwrap_or(LawKind::AdaptiveBackstepping);
+    let n: u64 = cli.get_or("--samples", 10_000);
+    let reference = cli.flag("--reference");
     let (mut ctl, q0) = controller(law);
     let acc = run(&mut ctl, q0, n, reference);
     println!(

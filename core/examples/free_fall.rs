@@ -4,16 +4,40 @@
 //! the ODE refuses to go on near the singular set sin(q1+q3-q2-q4) = 0; the DAE then falls on
 //! through it.
 //!
-//! Usage: `cargo run --release --example free_fall [rtol] [atol]` (default 1e-10, 1e-12).
+//! Usage: `cargo run --release -p fivebar-core --example free_fall -- [--rtol 1e-10] [--atol 1e-12]
+//! [--duration 1]` (`--help` lists the options).
 use fivebar_core::physics::{RobotParams, Vec2, CONFIG1_Q};
 use fivebar_core::plant::{new_plant, Formulation, PlantConfig, PlantError};
 
+#[path = "common/args.rs"]
+mod args;
+
 const H: f64 = 0.8e-3;
 
+const OPTS: &[args::Opt] = &[
+    args::opt("--rtol", "R", "relative tolerance of IDA and ARKODE (default 1e-10)"),
+    args::opt("--atol", "A", "absolute tolerance (default 1e-12)"),
+    args::opt(
+        "--duration",
+        "S",
+        "simulated time of the DAE's fall (s, default 1; the ODE stops at the singular set, 0.44 s)",
+    ),
+];
+
 fn main() {
-    let args: Vec<f64> = std::env::args().skip(1).filter_map(|s| s.parse().ok()).collect();
-    let rtol = args.first().copied().unwrap_or(1e-10);
-    let atol = args.get(1).copied().unwrap_or(1e-12);
+    let cli = args::parse(
+        "free_fall",
+        "The five-bar falling from Configuration 1: GGL index-2 DAE (IDA) vs reduced ODE (ARKODE) in 0.8 ms steps.",
+        OPTS,
+    );
+    let rtol = cli.get_or("--rtol", 1e-10);
+    let atol = cli.get_or("--atol", 1e-12);
+    let duration: f64 = cli.get_or("--duration", 1.0);
+    if !(rtol > 0.0 && rtol < 1.0 && atol > 0.0 && duration > 0.0 && duration.is_finite()) {
+        cli.fail(&format!(
+            "--rtol {rtol} must lie in (0, 1), --atol {atol} and --duration {duration} must be positive"
+        ));
+    }
     let cfg =
         |formulation| PlantConfig { params: RobotParams::thesis(), formulation, rtol, atol, ..PlantConfig::default() };
     let q0 = Vec2::new(CONFIG1_Q[0], CONFIG1_Q[1]);
@@ -57,16 +81,20 @@ fn main() {
                 diff, a.phi_norm, a.singularity, a.energy, b.energy
             );
         }
+        if a.t >= duration - 1e-9 {
+            break None;
+        }
         if let Err(e) = ode.step(Vec2::zeros(), H) {
-            break e;
+            break Some(e);
         }
         dae.step(Vec2::zeros(), H).expect("the DAE must not fail");
         k += 1;
     };
     let a = dae.output();
     match &stop {
-        PlantError::Singular { .. } => println!("\n{stop}"),
-        e => println!("\nODE failed unexpectedly: {e}"),
+        Some(PlantError::Singular { .. }) => println!("\n{}", stop.as_ref().unwrap()),
+        Some(e) => println!("\nODE failed unexpectedly: {e}"),
+        None => println!("\nthe ODE did not reach the singular set by t = {duration} s"),
     }
     println!(
         "max |q_DAE - q_ODE| up to there: {max_diff:.2e} rad (DAE at t = {:.4} s, |sin(q1+q3-q2-q4)| = {:.3})",
@@ -78,7 +106,7 @@ fn main() {
     let mut max_phi: f64 = a.phi_norm;
     let mut drift: f64 = (a.energy - e0).abs();
     let s0 = a.singularity;
-    while dae.output().t < 1.0 - 1e-9 {
+    while dae.output().t < duration - 1e-9 {
         dae.step(Vec2::zeros(), H).expect("the DAE must not fail");
         let o = dae.output();
         max_phi = max_phi.max(o.phi_norm);

@@ -39,7 +39,24 @@ fn number(flag: &str, value: &str) -> Result<f64, String> {
     }
 }
 
-fn parse_args(args: &[String]) -> Result<Options, String> {
+#[path = "common/args.rs"]
+mod args;
+
+const OPTS: &[args::Opt] = &[
+    args::opt("--scenario", "free-fall|short-circuit|sine", "the scenario (required)"),
+    args::opt("--formulation", "ggl|index1|ode", "plant formulation (default ggl)"),
+    args::opt("--rtol", "R", "relative tolerance (default 1e-12)"),
+    args::opt("--atol", "A", "absolute tolerance (default 1e-14)"),
+    args::opt("--t-end", "T", "simulated time (s, default 2)"),
+    args::opt("--stop-measure", "S", "stop when |sin(q1+q3-q2-q4)| falls below S (default 0: never)"),
+    args::opt("--out", "FILE", "the CSV (default stdout)"),
+];
+
+const ABOUT: &str = "The Rust plant on a scenario of the Modelica check (scripts/modelica_check.py), as CSV.";
+
+/// `Ok(None)` for `--help`.
+fn parse_args(argv: &[String]) -> Result<Option<Options>, String> {
+    let Some(a) = args::try_parse("modelica_reference", ABOUT, OPTS, argv)? else { return Ok(None) };
     let mut o = Options {
         scenario: Scenario::FreeFall,
         formulation: Formulation::Ggl,
@@ -47,49 +64,35 @@ fn parse_args(args: &[String]) -> Result<Options, String> {
         atol: 1e-14,
         t_end: 2.0,
         stop_measure: 0.0,
-        out: None,
+        out: a.str("--out").map(str::to_string),
     };
-    let mut scenario_given = false;
-    let mut i = 0;
-    while i < args.len() {
-        let flag = args[i].as_str();
-        let value = args.get(i + 1).ok_or_else(|| format!("{flag} needs a value; {USAGE}"))?;
-        match flag {
-            "--scenario" => {
-                o.scenario = match value.as_str() {
-                    "free-fall" => Scenario::FreeFall,
-                    "short-circuit" => Scenario::ShortCircuit,
-                    "sine" => Scenario::Sine,
-                    other => {
-                        return Err(format!("--scenario = {other:?} is not one of free-fall, short-circuit, sine"))
-                    }
-                };
-                scenario_given = true;
-            }
-            "--formulation" => {
-                o.formulation = match value.as_str() {
-                    "ggl" => Formulation::Ggl,
-                    "index1" => Formulation::Index1,
-                    "ode" => Formulation::ReducedOde,
-                    other => return Err(format!("--formulation = {other:?} is not one of ggl, index1, ode")),
-                }
-            }
-            "--rtol" => o.rtol = number(flag, value)?,
-            "--atol" => o.atol = number(flag, value)?,
-            "--t-end" => o.t_end = number(flag, value)?,
-            "--stop-measure" => o.stop_measure = number(flag, value)?,
-            "--out" => o.out = Some(value.clone()),
-            other => return Err(format!("unknown option {other:?}; {USAGE}")),
+    o.scenario = match a.str("--scenario") {
+        Some("free-fall") => Scenario::FreeFall,
+        Some("short-circuit") => Scenario::ShortCircuit,
+        Some("sine") => Scenario::Sine,
+        Some(other) => return Err(format!("--scenario = {other:?} is not one of free-fall, short-circuit, sine")),
+        None => return Err(format!("--scenario is required; {USAGE}")),
+    };
+    o.formulation = match a.str("--formulation") {
+        None | Some("ggl") => Formulation::Ggl,
+        Some("index1") => Formulation::Index1,
+        Some("ode") => Formulation::ReducedOde,
+        Some(other) => return Err(format!("--formulation = {other:?} is not one of ggl, index1, ode")),
+    };
+    for (flag, slot) in [
+        ("--rtol", &mut o.rtol),
+        ("--atol", &mut o.atol),
+        ("--t-end", &mut o.t_end),
+        ("--stop-measure", &mut o.stop_measure),
+    ] {
+        if let Some(v) = a.str(flag) {
+            *slot = number(flag, v)?;
         }
-        i += 2;
-    }
-    if !scenario_given {
-        return Err(format!("--scenario is required; {USAGE}"));
     }
     if o.t_end <= 0.0 {
         return Err(format!("--t-end = {} must be positive", o.t_end));
     }
-    Ok(o)
+    Ok(Some(o))
 }
 
 fn run(o: &Options) -> Result<(), String> {
@@ -133,8 +136,16 @@ fn run(o: &Options) -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match parse_args(&args).and_then(|o| run(&o)) {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let parsed = match parse_args(&argv) {
+        Ok(None) => {
+            print!("{}", args::usage("modelica_reference", ABOUT, OPTS));
+            return ExitCode::SUCCESS;
+        }
+        Ok(Some(o)) => Ok(o),
+        Err(e) => Err(e),
+    };
+    match parsed.and_then(|o| run(&o)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("modelica_reference: {e}");

@@ -11,17 +11,18 @@ use std::time::Instant;
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
 use fivebar_core::plant::{new_plant, Formulation, PlantConfig};
 
+#[path = "common/args.rs"]
+mod args;
+
+const OPTS: &[args::Opt] = &[
+    args::opt("--duration", "S", "simulated time per run (s, default 2)"),
+    args::opt("--repeat", "N", "runs per cell; the wall time is their median (default 5)"),
+];
+
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let get = |name: &str, default: f64| -> f64 {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(default)
-    };
-    let duration = get("--duration", 2.0);
-    let repeat = get("--repeat", 5.0) as usize;
+    let cli = args::parse("plant_cost", "How the plant's cost grows with the communication step.", OPTS);
+    let duration: f64 = cli.get_or("--duration", 2.0);
+    let repeat: usize = cli.get_or("--repeat", 5);
     let (g, kt, ke, r) = (99.0, 0.02282, 0.02282, 0.640);
     println!("formulation,h_ms,wall_s_per_sim_s,steps_per_sim_s,residuals_per_sim_s,jacobians_per_sim_s");
     for formulation in [Formulation::Ggl, Formulation::Index1, Formulation::ReducedOde] {

@@ -1,5 +1,6 @@
-//! Fixed-work driver for profiling (callgrind, perf): `step_cost <ggl|index1|ode> <iterations>
-//! [moderate|fast] [rigid|friction|backlash|both] [ω_s]` performs that many restore + 0.8 ms steps with
+//! Fixed-work driver for profiling (callgrind, perf): `step_cost --formulation ggl|index1|ode
+//! --steps N [--state moderate|fast] [--drive rigid|friction|backlash|both] [--velocity-scale ω_s]`
+//! performs that many restore + 0.8 ms steps with
 //! constant torque from the state of the benchmark (benches/plant_step.rs) and prints the
 //! integrator work per step. The drive train (docs/model.md, "Drive train"): friction on all
 //! four joints (Coulomb 0.1 / 0.01 N·m, viscous 0.05 / 0.001 N·m·s/rad, Stribeck 0.05 N·m on
@@ -7,6 +8,17 @@
 //! default stiffness, damping and motor inertias.
 use fivebar_core::physics::{DriveTrain, Vec2, CONFIG1_Q};
 use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig};
+
+#[path = "common/args.rs"]
+mod args;
+
+const OPTS: &[args::Opt] = &[
+    args::opt("--formulation", "ggl|index1|ode", "plant formulation (default ggl)"),
+    args::opt("--steps", "N", "restore + step iterations (default 20000)"),
+    args::opt("--state", "moderate|fast", "the benchmark state (default moderate)"),
+    args::opt("--drive", "rigid|friction|backlash|both", "drive-train options (default rigid)"),
+    args::opt("--velocity-scale", "W", "friction regularisation width w_s (rad/s, default 0.01)"),
+];
 
 const H: f64 = 0.8e-3;
 
@@ -35,16 +47,19 @@ pub fn bench_state(p: &mut dyn Plant, which: &str) -> Vec2 {
 }
 
 fn main() {
-    let a: Vec<String> = std::env::args().collect();
-    let f = match a.get(1).map(|s| s.as_str()).unwrap_or("ggl") {
-        "index1" => Formulation::Index1,
-        "ode" => Formulation::ReducedOde,
-        _ => Formulation::Ggl,
-    };
-    let n: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(20000);
-    let which = a.get(3).map(|s| s.as_str()).unwrap_or("moderate");
+    let cli = args::parse("step_cost", "Fixed-work driver for profiling the plant step (callgrind, perf).", OPTS);
+    let f = cli
+        .choice(
+            "--formulation",
+            &[("ggl", Formulation::Ggl), ("index1", Formulation::Index1), ("ode", Formulation::ReducedOde)],
+        )
+        .unwrap_or(Formulation::Ggl);
+    let n: usize = cli.get_or("--steps", 20000);
+    let which = cli.choice("--state", &[("moderate", "moderate"), ("fast", "fast")]).unwrap_or("moderate");
     let mut drive = DriveTrain::default();
-    let which_drive = a.get(4).map(|s| s.as_str()).unwrap_or("rigid");
+    let which_drive = cli
+        .choice("--drive", &[("rigid", "rigid"), ("friction", "friction"), ("backlash", "backlash"), ("both", "both")])
+        .unwrap_or("rigid");
     if matches!(which_drive, "friction" | "both") {
         let fr = &mut drive.friction;
         fr.coulomb = [0.1, 0.1, 0.01, 0.01];
@@ -54,7 +69,7 @@ fn main() {
     if matches!(which_drive, "backlash" | "both") {
         drive.gear.backlash = [1.5f64.to_radians(), 1.0f64.to_radians()];
     }
-    if let Some(ws) = a.get(5).and_then(|s| s.parse().ok()) {
+    if let Some(ws) = cli.get("--velocity-scale") {
         drive.friction.velocity_scale = ws;
     }
     let cfg = PlantConfig { formulation: f, drive, ..PlantConfig::default() };

@@ -158,23 +158,32 @@ fn write_tables(
     }
 }
 
+#[path = "../common/args.rs"]
+mod args;
+
+const OPTS: &[args::Opt] = &[
+    args::flag("--full", "also the circles at f = 0.05 and 0.1 Hz (Tables 5-3 to 5-6)"),
+    args::opt("--out", "FILE", "write the markdown section into FILE (docs/results.md)"),
+    args::flag("--no-deadzone", "the motor without the voltage dead zone"),
+    args::opt("--csv-dir", "DIR", "write each run's samples as CSV into DIR"),
+    args::opt("--plant", "ggl|ode|rk4", "the plant (default ggl)"),
+];
+
 fn main() {
-    let mut o = Opts { full: false, out: None, deadzone: true, csv_dir: None, plant: PlantKind::Ggl };
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--full" => o.full = true,
-            "--out" => o.out = args.next(),
-            "--no-deadzone" => o.deadzone = false,
-            "--csv-dir" => o.csv_dir = args.next(),
-            "--plant" => o.plant = PlantKind::parse(&args.next().expect("--plant needs ggl, ode or rk4")),
-            "-h" | "--help" => {
-                println!("reproduce_ch5 [--full] [--out docs/results.md] [--no-deadzone] [--csv-dir DIR] [--plant ggl|ode|rk4]");
-                return;
+    let cli =
+        args::parse("reproduce_ch5", "Chapter-5 error-norm tables (Tables 5-1 to 5-10) by the Rust closed loop.", OPTS);
+    let o = Opts {
+        full: cli.flag("--full"),
+        out: cli.str("--out").map(str::to_string),
+        deadzone: !cli.flag("--no-deadzone"),
+        csv_dir: cli.str("--csv-dir").map(str::to_string),
+        plant: cli.str("--plant").map_or(PlantKind::Ggl, |p| {
+            if !matches!(p, "ggl" | "ode" | "rk4") {
+                cli.fail(&format!("option --plant = {p:?} is not one of ggl, ode, rk4"));
             }
-            other => panic!("unknown argument {other}"),
-        }
-    }
+            PlantKind::parse(p)
+        }),
+    };
     let start = std::time::Instant::now();
     let mut md = String::new();
     let _ = writeln!(md, "{BEGIN}\n## Chapter 5 in simulation (`reproduce_ch5`)\n");
