@@ -461,6 +461,13 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         self.each(|v, i| v.depends_on(&expand_all(names, i).iter().map(String::as_str).collect::<Vec<_>>()))
     }
 
+    /// The parameters the output or state derivative depends on after initialization (the FMI
+    /// 3.0 knowns of Output and ContinuousStateDerivative; by default those of
+    /// `initial_depends_on`).
+    pub fn param_depends_on(self, names: &[&str]) -> Self {
+        self.each(|v, i| v.param_depends_on(&expand_all(names, i).iter().map(String::as_str).collect::<Vec<_>>()))
+    }
+
     /// Dependencies of the initial unknown on the knowns of initialization mode.
     pub fn initial_depends_on(self, names: &[&str]) -> Self {
         self.each(|v, i| v.initial_depends_on(&expand_all(names, i).iter().map(String::as_str).collect::<Vec<_>>()))

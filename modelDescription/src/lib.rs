@@ -131,6 +131,12 @@ pub struct Variable {
     /// ModelStructure/InitialUnknowns dependencies (names of parameters, inputs and exact start
     /// values). `None` omits the attribute (= depends on every known).
     pub initial_depends_on: Option<Vec<String>>,
+    /// The parameters an output or a state derivative depends on after initialization: FMI 3.0
+    /// counts them among the knowns of Output and ContinuousStateDerivative (section 2.4.8),
+    /// FMI 2.0 does not (section 2.2.8). `None`: the parameters of `initial_depends_on` (an
+    /// output that is a function of states, inputs and parameters depends on the same parameters
+    /// at initialization and after); see [`ModelInfo::runtime_parameters`].
+    pub param_depends_on: Option<Vec<String>>,
     /// For an Integer that selects one of a fixed set of variants: the FMI 3.0 enumeration type
     /// it is declared as (FMI 2.0 keeps it an Integer with min/max; not part of the GUID).
     pub enumeration: Option<Enumeration>,
@@ -168,6 +174,7 @@ impl Variable {
             derivative_of: None,
             depends_on: None,
             initial_depends_on: None,
+            param_depends_on: None,
             enumeration: None,
         }
     }
@@ -251,6 +258,11 @@ impl Variable {
         self
     }
     /// Dependencies of an initial unknown on the knowns of initialization mode.
+    /// The parameters the output or state derivative depends on after initialization (FMI 3.0).
+    pub fn param_depends_on(mut self, names: &[&str]) -> Self {
+        self.param_depends_on = Some(names.iter().map(|s| s.to_string()).collect());
+        self
+    }
     pub fn initial_depends_on(mut self, names: &[&str]) -> Self {
         self.initial_depends_on = Some(names.iter().map(|s| s.to_string()).collect());
         self
@@ -632,7 +644,45 @@ impl ModelInfo {
                 }
             }
         }
+        // FMI 3.0's parameter knowns: every name a parameter; a Model Exchange FMU says which
+        // parameters each output and state derivative depends on (explicitly or through its
+        // initial_depends_on), so that no FMI 3.0 list omits one.
+        for v in &self.variables {
+            for d in v.param_depends_on.iter().flatten() {
+                if !self.by_name(d).is_some_and(|k| k.causality == Causality::Parameter) {
+                    return Err(format!("{}: param_depends_on names {d}, which is no parameter", v.name));
+                }
+            }
+            let unknown = v.causality == Causality::Output || v.derivative_of.is_some();
+            if self.model_exchange.is_some()
+                && unknown
+                && v.param_depends_on.is_none()
+                && v.initial_depends_on.is_none()
+            {
+                return Err(format!(
+                    "{}: a Model Exchange FMU's output or state derivative needs param_depends_on (the parameters it \
+                     depends on, FMI 3.0 knowns) or initial_depends_on",
+                    v.name
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// The parameters `v` depends on after initialization, the FMI 3.0 knowns of its Output or
+    /// ContinuousStateDerivative element: [`Variable::param_depends_on`], else the parameters of
+    /// its `initial_depends_on`, else none (a co-simulation output that reports an internal state
+    /// at a communication point, such as a controller's held sample).
+    pub fn runtime_parameters<'a>(&'a self, v: &'a Variable) -> Vec<&'a str> {
+        match (&v.param_depends_on, &v.initial_depends_on) {
+            (Some(p), _) => p.iter().map(String::as_str).collect(),
+            (None, Some(init)) => init
+                .iter()
+                .filter(|d| self.by_name(d).is_some_and(|k| k.causality == Causality::Parameter))
+                .map(String::as_str)
+                .collect(),
+            (None, None) => Vec::new(),
+        }
     }
 
     /// The modelDescription.xml text (FMI 2.0 co-simulation).
@@ -919,6 +969,36 @@ mod tests {
             model_exchange: None,
             documentation_html: String::new(),
         }
+    }
+
+    #[test]
+    fn fmi3_lists_the_parameters_among_the_knowns_of_outputs_and_derivatives_and_fmi2_does_not() {
+        let mut a = info();
+        a.model_exchange = Some(ModelExchange {
+            states: vec!["x".into()],
+            event_indicators: vec![],
+            provides_directional_derivative: false,
+        });
+        // a Model Exchange description must say which parameters its derivative depends on
+        a.variables[2] = a.variables[2].clone().depends_on(&["x", "u"]);
+        a.variables[1] = a.variables[1].clone().depends_on(&["x"]);
+        let e = a.check().unwrap_err();
+        assert!(e.contains("x: a Model Exchange FMU's output or state derivative needs param_depends_on"), "{e}");
+        a.variables[1] = a.variables[1].clone().param_depends_on(&[]);
+        a.variables[2] = a.variables[2].clone().param_depends_on(&["k"]);
+        a.check().unwrap();
+        // y takes its parameter k from initial_depends_on
+        assert_eq!(a.runtime_parameters(&a.variables[3]), ["k"]);
+        let x3 = a.to_xml3().unwrap();
+        // FMI 3.0 value references: u 0, x 1, der(x) 2, y 3, k 4
+        assert!(x3.contains(r#"<ContinuousStateDerivative valueReference="2" dependencies="0 1 4"/>"#), "{x3}");
+        assert!(x3.contains(r#"<Output valueReference="3" dependencies="0 4"/>"#), "{x3}");
+        assert!(x3.contains(r#"<Output valueReference="1" dependencies="1"/>"#), "{x3}");
+        let x2 = a.to_xml().unwrap();
+        assert!(x2.contains(r#"<Unknown index="4" dependencies="1"/>"#), "FMI 2.0 lists no parameter: {x2}");
+        let mut bad = a.clone();
+        bad.variables[3] = bad.variables[3].clone().param_depends_on(&["u"]);
+        assert!(bad.check().unwrap_err().contains("y: param_depends_on names u, which is no parameter"));
     }
 
     #[test]

@@ -11,7 +11,7 @@ use crate::fmi3::{self, Fmi3Type};
 use crate::xml_common::{
     default_experiment, dependency_list, log_categories, to_xml, units, DefExp, LogCategories, Units,
 };
-use crate::{fmt_real, Causality, Initial, ModelInfo, Start};
+use crate::{fmt_real, Causality, Initial, ModelInfo, Start, Variable};
 
 #[derive(Serialize)]
 #[serde(rename = "fmiModelDescription")]
@@ -345,14 +345,24 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
     let mut derivatives = Vec::new();
     let mut initial = Vec::new();
     // In state-vector order; with Model Exchange each lists the states and inputs it depends on.
+    // FMI 3.0 adds the parameters to the knowns of Output and ContinuousStateDerivative (section
+    // 2.4.8): each lists the parameters it depends on ([`ModelInfo::runtime_parameters`]) beside
+    // its states and inputs.
+    let runtime = |v: &Variable| {
+        v.depends_on.as_ref().map(|d| {
+            let mut all = d.clone();
+            all.extend(info.runtime_parameters(v).into_iter().map(str::to_string));
+            all
+        })
+    };
     for (d, _) in info.state_derivatives() {
-        let dependencies = if info.model_exchange.is_some() { deps(info, &d.depends_on) } else { None };
+        let dependencies = if info.model_exchange.is_some() { deps(info, &runtime(d)) } else { None };
         derivatives.push(Element::ContinuousStateDerivative(UnknownAttrs { vr: fmi3::vr(d), dependencies }));
     }
     for v in &info.variables {
         let vr = fmi3::vr(v);
         if v.causality == Causality::Output {
-            outputs.push(Element::Output(UnknownAttrs { vr, dependencies: deps(info, &v.depends_on) }));
+            outputs.push(Element::Output(UnknownAttrs { vr, dependencies: deps(info, &runtime(v)) }));
         }
         let calc = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
         let is_state_or_der = info.is_state_or_derivative(v);

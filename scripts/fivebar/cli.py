@@ -56,7 +56,7 @@ COMMANDS: tuple[Command, ...] = (
             ("--workers 2", "--serial --limit 4", "--scheduler tcp://127.0.0.1:8786")),
     Command("calibrate", "calibrate.py", "friction, play, encoder noise and delay fitted to Table 5-5 on Dask "
             "(docs/calibration.md)",
-            ("--quick", "--render")),
+            ("--render", "--quick --serial", "--workers 2")),
     Command("reproduce", "reproduce.py", "chapters 3, 4, 5 through the FMUs on Dask into docs/results_fmu.md",
             ("--only ch3 --serial --out out/results_ch3.md --json out/reproduce_ch3.json", "--workers 2")),
     Command("animate", "fivebar.animate", "a GIF of the linkage of a run drawn from its CSV: base, links, joints, "

@@ -642,10 +642,12 @@ def detected_dependencies(fmu, version, md, vr, unknowns, x0, inputs):
 
 
 def declared_dependencies(md):
+    """The states and inputs each output and state derivative lists (FMI 3.0 lists parameters as
+    well: test_fmi3_dependencies_list_every_parameter_that_moves_an_output_or_derivative)."""
     out = {}
     for u in list(md.outputs) + list(md.derivatives):
         assert u.dependencies is not None, f"{u.variable.name} declares no dependencies"
-        out[u.variable.name] = {d.name for d in u.dependencies}
+        out[u.variable.name] = {d.name for d in u.dependencies if d.causality != "parameter"}
     return out
 
 
@@ -686,3 +688,76 @@ def test_model_structure_lists_the_states_and_inputs_the_outputs_depend_on(versi
     for i in (1, 2):
         assert found[f"tau{i}"] == {f"i{i}", f"w{i}"} and found[f"i{i}"] == {f"i{i}"}
         assert declared[f"tau{i}"] == declared[f"i{i}"] == {f"i{i}", f"Va{i}", f"w{i}"}
+
+
+def me3_values(name, params, x, inputs, unknowns):
+    """The unknowns (state derivatives by name, then outputs) of a fresh FMI 3.0 Model Exchange
+    instance with the Float64 parameters `params` set, at states x and inputs."""
+    p = path(name, 3)
+    md = read_model_description(p)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU3Model(guid=md.guid, unzipDirectory=extract(p), modelIdentifier=md.modelExchange.modelIdentifier,
+                    instanceName="param_deps")
+    fmu.instantiate()
+    fmu.enterInitializationMode(startTime=0.0)
+    if params:
+        fmu.setFloat64([vr[k] for k in params], list(params.values()))
+    to_ct(fmu, 3)
+    nx = md.numberOfContinuousStates
+    fmu.setContinuousStates((c_double * nx)(*x), nx)
+    fmu.setFloat64([vr[k] for k in inputs], list(inputs.values()))
+    ders = [d.variable.name for d in md.derivatives]
+    dx = dict(zip(ders, vector(fmu, fmu.getContinuousStateDerivatives, nx)))
+    others = [n for n in unknowns if n not in dx]
+    dx.update(zip(others, fmu.getFloat64([vr[n] for n in others])))
+    fmu.terminate()
+    fmu.freeInstance()
+    return np.array([dx[n] for n in unknowns])
+
+
+@pytest.mark.parametrize("name", ["ParallelRobot", "DCMotors"])
+def test_fmi3_dependencies_list_every_parameter_that_moves_an_output_or_derivative(name):
+    """FMI 3.0 counts the parameters among the knowns of Output and ContinuousStateDerivative
+    (section 2.4.8: a known that is not listed has an identically zero partial derivative). Each
+    Float64 parameter is moved by 1e-6 (relative) in a fresh instance: every output and state
+    derivative it moves lists it. (Enumeration and Boolean parameters, formulation, output_mode,
+    backlash, are not moved, nor the plant's gear play backlash1, backlash2, which Model Exchange
+    refuses.)"""
+    md = read_model_description(path(name, 3))
+    by_vr = {v.valueReference: v.name for v in md.modelVariables}
+    declared = {u.variable.name: {by_vr[d.valueReference] for d in u.dependencies}
+                for u in list(md.outputs) + list(md.derivatives)}
+    unknowns = list(declared)
+    if name == "ParallelRobot":
+        base = dict(FRICTION)
+        x, inputs = [1.7, 1.45, 0.6, -0.9], {"tau1": 0.7, "tau2": -0.4}
+    else:
+        base = {"L": 2e-3, "b1": 0.05, "b2": 0.04, "Fc1": 0.2, "Fc2": 0.1, "w_c": 0.5}
+        x, inputs = [1.5, -2.0], {"Va1": 4.0, "Va2": -3.0, "w1": 0.3, "w2": -0.2}
+    params = [v for v in md.modelVariables if v.causality == "parameter" and v.type in ("Real", "Float64")]
+    start = {v.name: float(v.start) for v in params}
+    start.update(base)
+    y0 = me3_values(name, base, x, inputs, unknowns)
+    found = {n: set() for n in unknowns}
+    for v in params:
+        if v.name in ("backlash1", "backlash2"):
+            continue  # gear play is co-simulation only: Model Exchange refuses backlash > 0
+        p0 = start[v.name]
+        moved = dict(base)
+        moved[v.name] = p0 * (1 + 1e-6) if p0 != 0 else 1e-6
+        y = me3_values(name, moved, x, inputs, unknowns)
+        for n, a, b in zip(unknowns, y, y0):
+            if abs(a - b) > max(1e-12 * abs(b), 1e-15):
+                found[n].add(v.name)
+    for n in unknowns:
+        missing = found[n] - declared[n]
+        assert not missing, f"{n} moves with {sorted(missing)}, which its FMI 3.0 dependencies do not list"
+    if name == "ParallelRobot":
+        geometry = {"a1", "a2", "a3", "a4", "c"}
+        assert found["q3"] == geometry and {p for p in declared["q3"] if p in start} == geometry
+        masses = {f"{k}{i}" for k in ("m", "I", "l") for i in (1, 2, 3, 4)} | {"g", "load_mass"}
+        assert masses <= found["energy"] and masses <= found["der(dq1)"]
+        assert {"friction_coulomb1", "friction_viscous1"} <= found["der(dq1)"]
+        assert not found["q1"] and not found["der(q1)"]
+    else:
+        assert {"G", "Kt", "b1", "Fc1", "w_c"} <= found["tau1"] and {"G", "Ke", "R", "L"} <= found["der(i1)"]

@@ -42,6 +42,29 @@ const TAU_INITIAL: &[&str] = &[
 /// both interfaces and the Model Exchange knowns include the continuous states (FMI 2.0 section
 /// 2.2.8, FMI 3.0 section 2.4.8), so the list is the union.
 const OUTPUT_DEPS: &[&str] = &["i{i}", "Va{i}", "w{i}"];
+/// The parameters tau{i}, i{i} and der(i{i}) depend on after initialization (the FMI 3.0 knowns of
+/// Output and ContinuousStateDerivative), the union over the interfaces as OUTPUT_DEPS: (5.2) with
+/// saturation and dead zone, the inductance and its averaging step, friction, and the output mode
+/// of co-simulation.
+const TAU_PARAMS: &[&str] = &[
+    "G",
+    "Kt",
+    "Ke",
+    "R",
+    "L",
+    "Vmax",
+    "output_step",
+    "b{i}",
+    "Fc{i}",
+    "w_c",
+    "backlash",
+    "v_plus{i}",
+    "v_minus{i}",
+    "output_mode",
+];
+const I_PARAMS: &[&str] =
+    &["G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus{i}", "v_minus{i}", "output_mode"];
+const DIDT_PARAMS: &[&str] = &["G", "Ke", "R", "L", "Vmax", "backlash", "v_plus{i}", "v_minus{i}"];
 const OUTPUT_MODES: &[(i32, MotorOutputMode, &str)] = &[
     (1, MotorOutputMode::Direct, "direct: from the inputs Va, w present at the communication point (direct feedthrough; eq. (5.2) for L = 0)"),
     (2, MotorOutputMode::State, "state: the armature current at the communication point (no direct feedthrough; for L = 0 the (5.2) current of the inputs held over the previous step)"),
@@ -54,8 +77,8 @@ fn declare() -> Decl {
     let mut d: Decl = Declaration::new(MotorConfig::default(), MotorInputs::default());
     d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V").range(-1e9, 1e9);
     d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s").range(-1e3, 1e3);
-    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).initial_depends_on(TAU_INITIAL);
-    d.output("i{i}", 2, "Armature current of motor {i} (co-simulation with L > 0: the mean over the next output_step; Model Exchange: the continuous state, for L = 0 the (5.2) current of the inputs at the last event)", |y, i| y.i[i]).unit("A").depends_on(OUTPUT_DEPS).initial_depends_on(I_INITIAL);
+    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).param_depends_on(TAU_PARAMS).initial_depends_on(TAU_INITIAL);
+    d.output("i{i}", 2, "Armature current of motor {i} (co-simulation with L > 0: the mean over the next output_step; Model Exchange: the continuous state, for L = 0 the (5.2) current of the inputs at the last event)", |y, i| y.i[i]).unit("A").depends_on(OUTPUT_DEPS).param_depends_on(I_PARAMS).initial_depends_on(I_INITIAL);
     d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").range(0.0, 1e4);
     d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").range(0.0, 10.0);
     d.param("Ke", 1, "Back-EMF constant (section 5.1)", |c, _| &mut c.constants.ke).unit("V/(rad/s)").range(0.0, 10.0);
@@ -72,7 +95,7 @@ fn declare() -> Decl {
     d.local("Va_eff{i}", 2, "Voltage reaching armature {i} after saturation and the dead zone", |y, i| y.va_effective[i]).unit("V");
     d.param("backlash", 1, "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)", |c, _| &mut c.backlash);
     d.param_enum("output_mode", "What tau and i report at a communication point (ModelStructure declares the dependencies of mode 1)", |c| &mut c.output_mode, OUTPUT_MODES);
-    d.local("der(i{i})", 2, "Time derivative of the armature current i{i}, (Va_eff{i} - R i{i} - Ke G w{i})/L (0 for L = 0): the state derivative of Model Exchange", |y, i| y.extra[i]).unit("A/s").derivative_of("i{i}").depends_on(&["i{i}", "Va{i}", "w{i}"]);
+    d.local("der(i{i})", 2, "Time derivative of the armature current i{i}, (Va_eff{i} - R i{i} - Ke G w{i})/L (0 for L = 0): the state derivative of Model Exchange", |y, i| y.extra[i]).unit("A/s").derivative_of("i{i}").depends_on(&["i{i}", "Va{i}", "w{i}"]).param_depends_on(DIDT_PARAMS);
     d
 }
 

@@ -48,22 +48,82 @@ const DERIVATIVE_DEPS: &[&str] = &["q1", "q2", "dq1", "dq2", "tau1", "tau2"];
 /// 2.4.8); one ModelStructure serves both interfaces, so every output names the states it is a
 /// function of (itself, for a state) and no input: none is direct feedthrough.
 const ANGLES: &[&str] = &["q1", "q2"];
+/// The parameters of the dynamics (2.1)-(2.14) with joint friction (DT.1): those of the energy
+/// and of the reduced ODE's accelerations, the FMI 3.0 knowns of energy and der(dq1), der(dq2).
+/// The tolerances, the singularity threshold and the gear-play parameters (co-simulation only)
+/// are not among them.
+const MASS_GEOMETRY: &[&str] = &[
+    "m1",
+    "m2",
+    "m3",
+    "m4",
+    "a1",
+    "a2",
+    "a3",
+    "a4",
+    "l1",
+    "l2",
+    "l3",
+    "l4",
+    "I1",
+    "I2",
+    "I3",
+    "I4",
+    "c",
+    "g",
+    "load_mass",
+];
+const DYNAMICS: &[&str] = &[
+    "m1",
+    "m2",
+    "m3",
+    "m4",
+    "a1",
+    "a2",
+    "a3",
+    "a4",
+    "l1",
+    "l2",
+    "l3",
+    "l4",
+    "I1",
+    "I2",
+    "I3",
+    "I4",
+    "c",
+    "g",
+    "load_mass",
+    "friction_coulomb1",
+    "friction_coulomb2",
+    "friction_coulomb3",
+    "friction_coulomb4",
+    "friction_viscous1",
+    "friction_viscous2",
+    "friction_viscous3",
+    "friction_viscous4",
+    "friction_stribeck1",
+    "friction_stribeck2",
+    "friction_stribeck3",
+    "friction_stribeck4",
+    "friction_stribeck_velocity",
+    "friction_velocity_scale",
+];
 
 #[rustfmt::skip]
 fn declare() -> Decl {
     let start = RobotStart { plant: PlantConfig::default(), q0: Vec2::new(FRAC_PI_2, FRAC_PI_2), qd0: Vec2::zeros() };
     let mut d: Decl = Declaration::new(start, Torques::default());
     d.input("tau{i}", 2, "Joint torque of motor {i} on link {i}, held over the step (N.m)", |u, i| &mut u.tau[i]).unit("N.m").range(-1e9, 1e9);
-    d.output("q{i}", 2, "Angle of link {i} from the x axis; its start value is the initial angle (Configuration 1: pi/2)", |y, i| y.q[i]).exact(|c, i| &mut c.q0[i]).unit("rad").range(-1e3, 1e3).depends_on(&["q{i}"]);
+    d.output("q{i}", 2, "Angle of link {i} from the x axis; its start value is the initial angle (Configuration 1: pi/2)", |y, i| y.q[i]).exact(|c, i| &mut c.q0[i]).unit("rad").range(-1e3, 1e3).depends_on(&["q{i}"]).param_depends_on(&[]);
     d.output("q3", 1, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[2]).unit("rad").depends_on(ANGLES).initial_depends_on(GEOMETRY);
     d.output("q4", 1, "Angle of link 4 relative to link 2 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[3]).unit("rad").depends_on(ANGLES).initial_depends_on(GEOMETRY);
-    d.output("dq{i}", 2, "Angular velocity of link {i}; its start value is the initial rate", |y, i| y.qd[i]).exact(|c, i| &mut c.qd0[i]).unit("rad/s").range(-1e3, 1e3).depends_on(&["dq{i}"]);
+    d.output("dq{i}", 2, "Angular velocity of link {i}; its start value is the initial rate", |y, i| y.qd[i]).exact(|c, i| &mut c.qd0[i]).unit("rad/s").range(-1e3, 1e3).depends_on(&["dq{i}"]).param_depends_on(&[]);
     d.output("dq3", 1, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)", |y, _| y.qd[2]).unit("rad/s").depends_on(&STATES).initial_depends_on(VELOCITY);
     d.output("dq4", 1, "Relative angular velocity of link 4 (initially rho * dq, eq. 2.14)", |y, _| y.qd[3]).unit("rad/s").depends_on(&STATES).initial_depends_on(VELOCITY);
     d.output("x", 1, "End-effector x (tip of link 3; base joints at (-c/2, 0) and (c/2, 0))", |y, _| y.ee[0]).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
     d.output("y", 1, "End-effector y (up, against gravity)", |y, _| y.ee[1]).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
     d.output("phi_norm", 1, "Constraint residual |phi(q')| of the loop-closure equations (2.6)", |y, _| y.phi_norm).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
-    d.output("energy", 1, "Mechanical energy T + V", |y, _| y.energy).unit("J").depends_on(&STATES);
+    d.output("energy", 1, "Mechanical energy T + V", |y, _| y.energy).unit("J").depends_on(&STATES).param_depends_on(MASS_GEOMETRY);
     d.output("singularity", 1, "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)", |y, _| y.singularity).unit("1").depends_on(ANGLES).initial_depends_on(GEOMETRY);
     d.param("m{i}", 4, "Mass of link {i} (Table 2-1)", |c, i| &mut c.plant.params.m[i]).unit("kg").range(0.0, 100.0);
     d.param("a{i}", 4, "Length of link {i} (Table 2-1)", |c, i| &mut c.plant.params.a[i]).unit("m").range(0.0, 10.0);
@@ -77,9 +137,9 @@ fn declare() -> Decl {
     d.param("singularity_threshold", 1, "The reduced ODE (formulation 3) stops with fmi2Discard when |sin(q1+q3-q2-q4)| falls below this", |c, _| &mut c.plant.singularity_threshold).unit("1").range(0.0, 1.0);
     // The derivatives of the Model Exchange states carry the derivative attribute; those of the
     // passive joints (functions of the states, not states) are plain locals.
-    d.local("der(q{i})", 1..=2, "Time derivative of q{i} (a state derivative of Model Exchange)", |y, i| y.der_q[i]).unit("rad/s").derivative_of("q{i}").depends_on(&["dq{i}"]);
+    d.local("der(q{i})", 1..=2, "Time derivative of q{i} (a state derivative of Model Exchange)", |y, i| y.der_q[i]).unit("rad/s").derivative_of("q{i}").depends_on(&["dq{i}"]).param_depends_on(&[]);
     d.local("der(q{i})", 3..=4, "Time derivative of q{i}", |y, i| y.der_q[i]).unit("rad/s");
-    d.local("der(dq{i})", 1..=2, "Angular acceleration of joint {i} (time derivative of dq{i}; a state derivative of Model Exchange)", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}").depends_on(DERIVATIVE_DEPS);
+    d.local("der(dq{i})", 1..=2, "Angular acceleration of joint {i} (time derivative of dq{i}; a state derivative of Model Exchange)", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}").depends_on(DERIVATIVE_DEPS).param_depends_on(DYNAMICS);
     d.local("der(dq{i})", 3..=4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2");
     d.local("lambda1", 1, "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[0]).unit("N");
     d.local("lambda2", 1, "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[1]).unit("N");
