@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import inspect
 import runpy
 import sys
 from dataclasses import dataclass, field
@@ -118,12 +119,9 @@ def run_command(c: Command, argv: list[str]) -> int:
         if main is None:
             runpy.run_path(str(path), run_name="__main__")
             return 0
-        try:
+        if inspect.signature(main).parameters:
             return int(main(argv) or 0)
-        except TypeError as e:
-            if "positional argument" not in str(e):
-                raise
-            return int(main() or 0)  # a main() that reads sys.argv itself
+        return int(main() or 0)  # a main() that reads sys.argv itself (set above)
     except SystemExit as e:
         return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
     finally:
