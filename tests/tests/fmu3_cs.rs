@@ -172,23 +172,23 @@ fn units_type_definitions_log_categories_and_model_structure_are_declared() {
     // the knowns of Model Exchange, which include the continuous states (FMI 3.0 section 2.4.8:
     // "Knowns ... in Event Mode and Continuous-Time Mode (ME) and at communication points (CS
     // and SE) for Output and ContinuousStateDerivative elements are: inputs, continuous states
-    // ...", and a known not listed has an identically zero partial derivative): the state q1 is
-    // its own dependency, q3 = sigma(q1, q2) (2.10) depends on q1 and q2.
+    // ..., parameters ...", and a known not listed has an identically zero partial derivative):
+    // the state q1 is its own dependency, q3 = sigma(q1, q2) (2.10) depends on q1, q2 and the
+    // geometry a1..a4, c.
     let ms = &xml[xml.find("<ModelStructure>").unwrap()..];
     let q1 = vr3("ParallelRobot", "q1");
     let q2 = vr3("ParallelRobot", "q2");
     let q3 = vr3("ParallelRobot", "q3");
     assert!(ms.contains(&format!("<Output valueReference=\"{q1}\" dependencies=\"{q1}\"/>")), "{ms}");
-    let (lo, hi) = (q1.min(q2), q1.max(q2));
-    assert!(ms.contains(&format!("<Output valueReference=\"{q3}\" dependencies=\"{lo} {hi}\"/>")), "{ms}");
     assert!(!ms.contains(&format!("<InitialUnknown valueReference=\"{q1}\"")));
     let c = vr3("ParallelRobot", "c");
     let a1 = vr3("ParallelRobot", "a1");
     let want = {
-        let mut d = [q1, vr3("ParallelRobot", "q2"), a1, a1 + 1, a1 + 2, a1 + 3, c];
+        let mut d = [q1, q2, a1, a1 + 1, a1 + 2, a1 + 3, c];
         d.sort_unstable();
         d.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ")
     };
+    assert!(ms.contains(&format!("<Output valueReference=\"{q3}\" dependencies=\"{want}\"/>")), "{ms}");
     assert!(ms.contains(&format!("<InitialUnknown valueReference=\"{q3}\" dependencies=\"{want}\"/>")), "{ms}");
     // The controllers' outputs depend directly on q1, q2 (the controller samples them).
     let cx = &texts3_of("PD").xml;
