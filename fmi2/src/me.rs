@@ -15,7 +15,7 @@ use crate::{Experiment, Model, ModelError, ModelSpec, Status, Values};
 
 /// What happens at an event (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, and
 /// fmi2CompletedIntegratorStep): these models have no discrete states; an event can only end the
-/// simulation.
+/// simulation (and, in event mode, re-initialize x: [`ContinuousModel::update_states_at_event`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct EventUpdate {
     /// `Some(reason)`: the simulation cannot go on (terminateSimulation = true, the reason logged).
@@ -45,9 +45,17 @@ pub trait ContinuousModel {
     fn event_indicators(&mut self, _values: &Values, _t: f64, _z: &mut [f64]) -> Result<(), ModelError> {
         Ok(())
     }
-    /// At an event, or after an accepted integrator step: whether the simulation can go on; by
-    /// default it always can (a model without events).
+    /// At an event: whether the simulation can go on; by default it always can (a model without
+    /// events).
     fn event_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
+        EventUpdate::default()
+    }
+    /// After an accepted integrator step (fmi2CompletedIntegratorStep /
+    /// fmi3CompletedIntegratorStep, before the importer reads the outputs there): whether the
+    /// simulation can go on at the step's state; by default it always can. A model whose state
+    /// can leave its domain within one fixed step (past an event an adaptive solver would have
+    /// located) ends the run here, where the outputs cannot be computed.
+    fn step_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
         EventUpdate::default()
     }
     /// In event mode only (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, where FMI allows
@@ -372,7 +380,9 @@ impl<M: Model> Instance<M> {
     }
 
     fn event(&mut self, call: Call) -> Result<bool, Status> {
-        let update = self.with_continuous(call, true, |m, v, t| Ok(m.event_update(v, t)))?;
+        let update = self.with_continuous(call, true, |m, v, t| {
+            Ok(if call == Call::CompletedIntegratorStep { m.step_update(v, t) } else { m.event_update(v, t) })
+        })?;
         if let Some(why) = &update.terminate {
             self.request_termination(call, why);
         }

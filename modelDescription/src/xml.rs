@@ -265,7 +265,11 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
         naming: "structured",
         n_event_indicators: info.number_of_event_indicators() as u32,
         model_exchange: info.model_exchange.as_ref().map(|me| {
-            Interface::new(info, me.provides_directional_derivative, MeOwn { completed_step_not_needed: true })
+            Interface::new(
+                info,
+                me.provides_directional_derivative,
+                MeOwn { completed_step_not_needed: me.event_indicators.is_empty() },
+            )
         }),
         cosim: Interface::new(
             info,

@@ -392,7 +392,13 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
         generation_tool: info.generation_tool.clone(),
         naming: "structured",
         model_exchange: info.model_exchange.as_ref().map(|me| {
-            let own = MeOwn { per_element: false, needs_completed_step: false, evaluate_discrete: false };
+            // A model with event indicators ends a run that a fixed step carried past its
+            // domain in fmi3CompletedIntegratorStep ([`crate::ModelExchange`]).
+            let own = MeOwn {
+                per_element: false,
+                needs_completed_step: !me.event_indicators.is_empty(),
+                evaluate_discrete: false,
+            };
             Interface::new(info, me.provides_directional_derivative, own)
         }),
         cosim: Interface::new(

@@ -32,6 +32,9 @@ struct MeFns {
         unsafe extern "C" fn(Component, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
     >,
     n_states3: Option<unsafe extern "C" fn(Component, *mut usize) -> c_int>,
+    // fmi2CompletedIntegratorStep(c, noSetFMUStatePriorToCurrentPoint, enterEventMode*, terminate*)
+    completed2: Option<unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int>,
+    completed3: Option<unsafe extern "C" fn(Component, bool, *mut bool, *mut bool) -> c_int>,
 }
 
 #[repr(C)]
@@ -67,6 +70,8 @@ impl MeFns {
                     update2: Some(sym!(b"fmi2NewDiscreteStates")),
                     update3: None,
                     n_states3: None,
+                    completed2: Some(sym!(b"fmi2CompletedIntegratorStep")),
+                    completed3: None,
                     _lib: lib,
                 }
             } else {
@@ -82,6 +87,8 @@ impl MeFns {
                     update2: None,
                     update3: Some(sym!(b"fmi3UpdateDiscreteStates")),
                     n_states3: Some(sym!(b"fmi3GetNumberOfContinuousStates")),
+                    completed2: None,
+                    completed3: Some(sym!(b"fmi3CompletedIntegratorStep")),
                     _lib: lib,
                 }
             }
@@ -234,6 +241,20 @@ impl Me {
                 let (mut a, mut t, mut b, mut d, mut e, mut x) = (false, false, false, false, false, 0.0);
                 let st = (self.f.update3.unwrap())(self.c(), &mut a, &mut t, &mut b, &mut d, &mut e, &mut x);
                 (st, t, d)
+            }
+        }
+    }
+    /// fmi2/3CompletedIntegratorStep: (status, terminateSimulation).
+    fn completed(&self) -> (c_int, bool) {
+        unsafe {
+            if let Some(f) = self.f.completed2 {
+                let (mut e, mut t) = (0, 0);
+                let st = f(self.c(), 1, &mut e, &mut t);
+                (st, t != 0)
+            } else {
+                let (mut e, mut t) = (false, false);
+                let st = (self.f.completed3.unwrap())(self.c(), true, &mut e, &mut t);
+                (st, t)
             }
         }
     }
@@ -622,4 +643,48 @@ fn the_me_description_lists_the_reduced_states_and_the_event_indicator() {
     let xml3 = &texts3_of("ParallelRobot").xml;
     let margin = vr3("ParallelRobot", "singularity_margin");
     assert!(xml3.contains(&format!("<EventIndicator valueReference=\"{margin}\"/>")));
+}
+
+#[test]
+fn beyond_the_workspace_the_event_indicator_stays_continuous_and_a_completed_step_ends_the_run() {
+    // Free fall from Configuration 1 crosses the boundary of the workspace near q1 = 2.1402,
+    // q2 = 1.0014 (the singular set, where links 3 and 4 align); a fixed step can land beyond it
+    // (fmusim's Euler at 0.8 ms does: q1 = 2.14024157040454, q2 = 1.0013510831852546).
+    let geom = RobotParams::thesis().geometry();
+    let (inside, beyond) = ([2.13, 1.011], [2.14024157040454, 1.0013510831852546]);
+    assert!(geom.sigma(&Vec2::new(inside[0], inside[1])).is_ok());
+    assert!(geom.sigma(&Vec2::new(beyond[0], beyond[1])).is_err(), "the test's far state must not close");
+    for v in [2u8, 3] {
+        let m = Me::ready("ParallelRobot", v);
+        let n = 4000;
+        let (mut z, mut closes) = (Vec::new(), Vec::new());
+        for k in 0..=n {
+            let s = k as f64 / n as f64;
+            let q = [inside[0] + s * (beyond[0] - inside[0]), inside[1] + s * (beyond[1] - inside[1])];
+            assert_eq!(m.set_x(&[q[0], q[1], 0.05, -0.05]), OK);
+            let (st, zk) = m.z(1);
+            assert_eq!(st, OK, "FMI {v}.0 at q = {q:?}: {}", m.log());
+            z.push(zk[0]);
+            closes.push(geom.sigma(&Vec2::new(q[0], q[1])).is_ok());
+        }
+        let edge = closes.iter().position(|c| !c).expect("the segment leaves the workspace");
+        assert!(closes[..edge].iter().all(|&c| c) && closes[edge..].iter().all(|&c| !c));
+        // positive inside, one sign change before the boundary, negative beyond, and no jump at it
+        let changes = z.windows(2).filter(|w| (w[0] > 0.0) != (w[1] > 0.0)).count();
+        assert!(z[0] > 0.0 && z[n] < -1e-2 && changes == 1, "FMI {v}.0");
+        assert!(z[edge..].iter().all(|&x| x < -1e-2));
+        assert!((z[edge] - z[edge - 1]).abs() < 2e-2, "jump {} -> {} at the boundary", z[edge - 1], z[edge]);
+        // a completed step inside goes on; beyond the boundary it ends the run with the reason
+        assert_eq!(m.set_x(&[inside[0], inside[1], 0.05, -0.05]), OK);
+        assert_eq!(m.completed(), (OK, false), "{}", m.log());
+        assert_eq!(m.set_x(&[beyond[0], beyond[1], 0.05, -0.05]), OK);
+        let (st, terminate) = m.completed();
+        assert!(terminate && st == WARNING, "FMI {v}.0: {st} {terminate}");
+        let log = m.log();
+        assert!(log.contains("beyond the boundary of the workspace") && log.contains("(no q3, q4)"), "{log}");
+    }
+    // the descriptions ask for the call: the plant has an event indicator, the motors none
+    let xml = &texts_of("ParallelRobot").xml;
+    assert!(xml.contains("completedIntegratorStepNotNeeded=\"false\""), "{}", &xml[..800]);
+    assert!(texts_of("DCMotors").xml.contains("completedIntegratorStepNotNeeded=\"true\""));
 }

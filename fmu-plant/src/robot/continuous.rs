@@ -26,11 +26,26 @@ impl ContinuousRobot {
         Ok(d)
     }
 
-    /// |sin(q1+q3-q2-q4)| at x, or the reason it does not exist.
+    /// |sin(q1+q3-q2-q4)| at x; where the loop cannot close (the elbows farther apart than
+    /// a3 + a4, or nearer than |a3 - a4|) its continuous extension through the boundary, minus the
+    /// relative distance of the elbows beyond it. At the boundary links 3 and 4 are collinear, so
+    /// |sin| is 0 there from inside, and the extension makes the event indicator continuous and
+    /// negative beyond: an importer's solver whose step overshoots the singular set (as fmusim's
+    /// CVODE at its default tolerance does in free fall) still finds the zero, inside.
     fn measure(&self) -> Result<f64, ModelError> {
         let (geom, q) = (&self.eq.geom, Vec2::new(self.x[0], self.x[1]));
-        let qp = geom.sigma(&q).map_err(|e| ModelError::error(format!("at q1 = {}, q2 = {} rad: {e}", q[0], q[1])))?;
-        Ok(geom.singularity(&qp).abs())
+        if !(q[0].is_finite() && q[1].is_finite()) {
+            return Err(ModelError::error(format!("at q1 = {}, q2 = {} rad: the angles are not finite", q[0], q[1])));
+        }
+        if let Ok(qp) = geom.sigma(&q) {
+            return Ok(geom.singularity(&qp).abs());
+        }
+        let [a1, a2, a3, a4] = geom.a;
+        let e1 = Vec2::new(-0.5 * geom.c + a1 * q[0].cos(), a1 * q[0].sin());
+        let e2 = Vec2::new(0.5 * geom.c + a2 * q[1].cos(), a2 * q[1].sin());
+        let d = (e1 - e2).norm();
+        let beyond = (d - (a3 + a4)).max((a3 - a4).abs() - d).max(0.0);
+        Ok(-beyond / (a3 + a4))
     }
 }
 
@@ -53,15 +68,36 @@ impl ContinuousModel for ContinuousRobot {
     fn event_update(&mut self, _values: &Values, t: f64) -> EventUpdate {
         let (measure, why) = match self.measure() {
             Ok(m) if m - self.eq.threshold > EVENT_SLACK => return EventUpdate::default(),
+            Ok(m) if m < 0.0 => {
+                (0.0, " (the state is beyond the boundary of the workspace: the loop cannot close)".to_string())
+            }
             Ok(m) => (m, String::new()),
             Err(e) => (f64::NAN, format!(" ({})", e.message)),
         };
-        let q = self.eq.geom.sigma(&Vec2::new(self.x[0], self.x[1])).unwrap_or_default().map(f64::to_degrees);
+        let q = Vec2::new(self.x[0], self.x[1]);
+        let config = match self.eq.geom.sigma(&q) {
+            Ok(qp) => {
+                let d = qp.map(f64::to_degrees);
+                format!("q' = ({:.3}°, {:.3}°, {:.3}°, {:.3}°)", d[0], d[1], d[2], d[3])
+            }
+            Err(_) => format!("q1 = {:.3}°, q2 = {:.3}° (no q3, q4)", q[0].to_degrees(), q[1].to_degrees()),
+        };
         EventUpdate {
             terminate: Some(format!(
-                "the reduced ODE reached the singular set of the five-bar at t = {t} s: q' = ({:.3}°, {:.3}°, {:.3}°, {:.3}°), |sin(q1+q3-q2-q4)| = {measure:.3e} <= singularity_threshold = {:.1e}{why}; rho (2.14) does not exist there, so the reduced ODE of Model Exchange cannot go on. Only the DAE formulations (formulation = 1 or 2, co-simulation) can pass through the singular set",
-                q[0], q[1], q[2], q[3], self.eq.threshold
+                "the reduced ODE reached the singular set of the five-bar at t = {t} s: {config}, |sin(q1+q3-q2-q4)| = {measure:.3e} <= singularity_threshold = {:.1e}{why}; rho (2.14) does not exist there, so the reduced ODE of Model Exchange cannot go on. Only the DAE formulations (formulation = 1 or 2, co-simulation) can pass through the singular set",
+                self.eq.threshold
             )),
+        }
+    }
+
+    /// After an accepted step: only a state beyond the workspace boundary ends the run here (a
+    /// fixed-step solver such as fmusim's or the compliance checker's Euler can step past the
+    /// singular set before it sees the event, and there the outputs q3, q4, ... do not exist);
+    /// the singular set itself is the event's (an adaptive solver locates it inside).
+    fn step_update(&mut self, values: &Values, t: f64) -> EventUpdate {
+        match self.measure() {
+            Ok(m) if m >= 0.0 => EventUpdate::default(),
+            _ => self.event_update(values, t),
         }
     }
 
