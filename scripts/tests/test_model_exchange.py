@@ -394,10 +394,11 @@ def test_model_exchange_with_the_default_formulation_follows_the_co_simulation_r
     assert np.abs(q_cs - q_cs[0]).max() > 0.05 and diff <= 1e-8
 
 
-# The FMI 2.0 logger of the hand-driven instances: fmpy's native proxy (fmpy.logging) formats the
-# message's varargs and calls this thunk; the proxy keeps the thunk in a global, so thunk and
-# callbacks live as long as the process (a freed thunk crashes the next FMI 2.0 FMU that logs,
-# docs/fmi.md).
+# The FMI 2.0 logger of the hand-driven instances: the process's one callbacks struct of
+# fivebar.fmu (its messages in fivebar.fmu._LOG). fmpy's native proxy (fmpy.logging) formats the
+# message's varargs and calls the thunk of the last struct it wrapped, for every FMI 2.0 instance
+# of the process; a second struct would take the messages of every other instance (and, freed,
+# crash them), so the tests use the shared one.
 _MESSAGES: list[str] = []
 
 
@@ -405,23 +406,22 @@ def _log2(env, name, status, category, message):
     _MESSAGES.append(message.decode() if isinstance(message, bytes) else str(message))
 
 
-_CALLBACKS2 = None
-
-
 def callbacks2():
-    global _CALLBACKS2
-    if _CALLBACKS2 is None:
-        from ctypes import byref
-        from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
-        from fmpy.logging import addLoggerProxy
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(_log2)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(cb))
-        _CALLBACKS2 = cb
-    return _CALLBACKS2
+    from fivebar.fmu import _shared_callbacks
+    return _shared_callbacks()
+
+
+def messages():
+    """The messages since the last clear_messages(): FMI 3.0 ones in _MESSAGES, FMI 2.0 ones in
+    fivebar.fmu's log."""
+    from fivebar.fmu import _LOG
+    return " ".join(_MESSAGES) + " " + " ".join(_LOG)
+
+
+def clear_messages():
+    from fivebar.fmu import _LOG
+    _MESSAGES.clear()
+    _LOG.clear()
 
 
 def me_logged(name, version):
@@ -483,10 +483,10 @@ def test_hand_driven_plant_with_defaults_logs_its_formulation_and_gives_the_co_s
     dx_cs = cs.get(*ders)
     cs.free()
 
-    _MESSAGES.clear()
+    clear_messages()
     fmu, md, vr = me_logged("ParallelRobot", version)
     fmu.exitInitializationMode()
-    text = " ".join(_MESSAGES)
+    text = messages()
     assert "Model Exchange integrates the reduced ODE (2.8)-(2.10)" in text, text
     assert "formulation = 1 (GGL stabilised index-2 DAE) chooses the co-simulation integrator" in text, text
     assert event_iteration(fmu, version) == (False, False)
@@ -517,10 +517,10 @@ def test_hand_driven_motors_with_defaults_give_5_2_and_refresh_the_currents_at_e
     """DCMotors with no start value set (L = 0): tau is (5.2) of the present inputs at every
     instant, bit for bit the co-simulation default's torque; der(i) = 0; the states i become the
     (5.2) current of the inputs at each event and report it (valuesOfContinuousStatesChanged)."""
-    _MESSAGES.clear()
+    clear_messages()
     fmu, md, vr = me_logged("DCMotors", version)
     fmu.exitInitializationMode()
-    assert "L = 0 H (the algebraic motor (5.2))" in " ".join(_MESSAGES), _MESSAGES
+    assert "L = 0 H (the algebraic motor (5.2))" in messages(), messages()
     assert event_iteration(fmu, version) == (False, False)
     fmu.enterContinuousTimeMode()
     set_real = fmu.setReal if version == 2 else fmu.setFloat64
