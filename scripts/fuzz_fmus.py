@@ -781,9 +781,10 @@ class MeCase:
     ME_WEIGHTS = {"step": 1, "recover": 3, "setTime": 6, "setStates": 8, "getDerivatives": 8,
                   "getEventIndicators": 4, "getStates": 2, "getNominals": 1, "getNumberOf": 1, "completedStep": 3,
                   "enterEventMode": 2, "updateDiscrete": 2, "enterContinuous": 4, "directional": 6}
-    # Parameters without which the default model has no continuous states (the plant's DAE
-    # formulations are co-simulation only, the motors with L = 0 have no states): set after
-    # instantiation and after reset, so that most sequences reach continuousTimeMode.
+    # Set after instantiation and after reset: the defaults run too (the plant's Model Exchange
+    # integrates the reduced ODE whatever formulation says, the motors with L = 0 hold their
+    # currents between events: tests/tests/fmu_me.rs), and these make the sequences exercise the
+    # armature dynamics of L > 0 and the formulation the plant's description logs.
     ME_SETUP = {"ParallelRobot": [("formulation", 3)], "DCMotors": [("L", 2e-3)]}
 
     # Supplied by Case2Me and Case3Me: ME_NAMES, the version's function of each call below;
