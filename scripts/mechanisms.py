@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """Sweeps the candidate mechanisms of the speed-proportional error (fivebar.mechanisms) and writes
 docs/mechanisms.json, docs/mechanisms.md and docs/figures/calibration/mechanisms_L.png.
 

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/env -S sh -c 'exec "$(dirname "$0")/../.venv/bin/python" "$0" "$@"'
 """Writes docs/model_selection.md: the calibrations of the candidate sets side by side, the
 cross-validation of the selected one, and the equivalent lag of the twin against f
 (fivebar.selection). Reads calibration JSONs only.
