@@ -40,12 +40,19 @@ use crate::types3::Fmi3LogMessageCallback;
 pub enum Callback {
     Fmi2(Fmi2CallbackLogger),
     Fmi3(Fmi3LogMessageCallback),
+    /// An importer in the same process that drives the instances through the FMI 2.0 functions of
+    /// [`crate::ffi`] from Rust ([`crate::ffi::instantiate_in_process`]): it receives the message
+    /// as text, with the environment pointer given to the logger.
+    InProcess(InProcessLogger),
 }
+
+/// The logger of an in-process importer: `(env, instance name, status, category, message)`.
+pub type InProcessLogger = fn(*mut std::ffi::c_void, &str, Status, &str, &str);
 
 impl Callback {
     pub fn api(self) -> Api {
         match self {
-            Callback::Fmi2(_) => Api::Fmi2,
+            Callback::Fmi2(_) | Callback::InProcess(_) => Api::Fmi2,
             Callback::Fmi3(_) => Api::Fmi3,
         }
     }
@@ -245,8 +252,13 @@ pub(crate) fn emit_raw(
     category: &str,
     message: &str,
 ) {
+    let plain = message.replace('\0', " ");
+    // An importer in this process takes the plain text (no variable references to expand).
+    if let Callback::InProcess(f) = callback {
+        return f(env, &instance_name.to_string_lossy(), status, category, &plain);
+    }
     let cat = CString::new(category).unwrap_or_default();
-    let message = message.replace('\0', " ").replace('#', "##");
+    let message = plain.replace('#', "##");
     match callback {
         Callback::Fmi2(Some(f)) => {
             let msg = CString::new(message.replace('%', "%%")).unwrap_or_default();
@@ -256,6 +268,7 @@ pub(crate) fn emit_raw(
             let msg = CString::new(message).unwrap_or_default();
             unsafe { f(env, status as c_int, cat.as_ptr(), msg.as_ptr()) }
         }
+        Callback::InProcess(_) => {}
         Callback::Fmi2(None) | Callback::Fmi3(None) => eprintln!(
             "[{}] {} {}: {}",
             instance_name.to_string_lossy(),

@@ -43,11 +43,36 @@ def test_fit_recovers_known_parameters_within_its_intervals():
                 log=lambda *_: None)
     assert res["cost"] < min(x["cost"] for x in res["screening"]), "the optimizer did not improve on the screening"
     for p in res["params"]:
+        assert p["identified_jacobian"], f"{p['key']}: the data do not identify it (interval {p['ci_jacobian']})"
         lo, hi = p["ci_jacobian"]
         t = truth_by_key[p["key"]]
         assert lo <= t <= hi, f"{p['key']}: true {t} outside the fitted interval [{lo}, {hi}] (fit {p['value']})"
         assert hi / lo < 5.0, f"{p['key']}: interval [{lo}, {hi}] too wide to test anything"
     assert 2 in res["delay"]["ci"], res["delay"]
+
+
+def test_fit_recovers_the_clock_with_friction_within_their_intervals():
+    """The twin's new mechanism (docs/mechanisms.md): synthetic norms of a robot whose controller code
+    assumes Ts_code = 0.5 ms on the 0.8 ms loop (Ts/Ts_code = 1.6), with Coulomb friction on joint 1,
+    a delay of one sample, another noise realisation and a 3 % scatter; the fit recovers both inside
+    their 95 % intervals, and the intervals are narrow."""
+    require_fmus()
+    plant = ClosedLoop("ABS").plant
+    where = "plant" if plant.has("friction_coulomb1") else "motor"
+    params = K.params_by_keys(["clock_slow", f"coulomb1@{where}"])
+    truth_by_key = {"clock_slow": 5.0e-4, "coulomb1": 1.5}
+    truth = {p: truth_by_key[p.key] for p in params}
+    cells = K.table_cells("5-5", laws=["ABS"], radii=[0.05, 0.15], loads=[0])
+    gen = K.Evaluator(params, seed=5, serial=True, progress=False, log=lambda *_: None)
+    meas = K.synthetic_values(gen, cells, truth, 1, 0.03, seed=6)
+    ev = K.Evaluator(params, seed=4, serial=True, progress=False, log=lambda *_: None)
+    res = K.fit(ev, cells, meas, n_screen=8, n_starts=1, max_nfev=6, delays=(1,), n_boot=50,
+                log=lambda *_: None)
+    for p in res["params"]:
+        lo, hi = p["ci_jacobian"]
+        t = truth_by_key[p["key"]]
+        assert lo <= t <= hi, f"{p['key']}: true {t} outside the fitted interval [{lo}, {hi}] (fit {p['value']})"
+        assert hi / lo < 5.0, f"{p['key']}: interval [{lo}, {hi}] too wide to test anything"
 
 
 @pytest.mark.parametrize("stem", ["calibration", "calibration_wide"])
@@ -99,9 +124,14 @@ def test_twin_preset_reproduces_the_documented_cells(tmp_path, table, law, row):
 
 
 def test_twin_parameter_set_carries_the_fitted_values():
-    """ssp/parameters/twin.*.ssv hold the preset's values (test_ssp checks they are regenerated)."""
+    """ssp/parameters/twin.*.ssv hold the preset's values, with the GGL DAE as the plant (test_ssp checks
+    they are regenerated)."""
+    from fivebar.config import FORMULATIONS
     from fivebar.ssp import SSP_SRC, _ssv_values
     data = json.loads(JSON.read_text())
+    # the set's plant is the GGL DAE, which runs every cell (an SSP master cannot rerun a cell the
+    # reduced ODE stops)
+    assert int(_ssv_values(SSP_SRC / "parameters" / "twin.robot.ssv")["formulation"]) == FORMULATIONS["ggl"]
     files = {"plant": "twin.robot.ssv", "motor": "twin.motor.ssv", "controller": "twin.controller_ABS.ssv"}
     for role, vals in data["twin"]["values"].items():
         got = _ssv_values(SSP_SRC / "parameters" / files[role]) if vals else {}
