@@ -399,18 +399,20 @@ class FMU:
 
     # ---- life cycle -------------------------------------------------------------
     def reset(self) -> None:
-        """Back to the instantiated state with the default start values."""
-        if self.state != "instantiated":
-            if self.state == "running":
-                from fmpy.fmi1 import FMICallException
-                try:
-                    self.slave.terminate()
-                except FMICallException:
-                    # an instance whose step failed is in FMI's error state, where fmi2Terminate is
-                    # not allowed and fmi2Reset is (a failed run is followed by the next one)
-                    pass
-            self.slave.reset()
-            self.state = "instantiated"
+        """Back to the instantiated state with the default start values. fmi2Reset / fmi3Reset is
+        called from every state, "instantiated" included: a call the FMU refused there (a value out
+        of range) ended the instance in FMI's error state / Terminated (docs/fmi.md, "An error ends
+        the instance"), which only a reset leaves."""
+        if self.state == "running":
+            from fmpy.fmi1 import FMICallException
+            try:
+                self.slave.terminate()
+            except FMICallException:
+                # an instance whose step failed is in FMI's error state, where fmi2Terminate is
+                # not allowed and fmi2Reset is (a failed run is followed by the next one)
+                pass
+        self.slave.reset()
+        self.state = "instantiated"
 
     def initialize(self, params: dict, start: float, stop: float | None, tolerance: float | None = None):
         for k, val in params.items():
