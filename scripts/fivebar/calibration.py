@@ -138,6 +138,14 @@ def plausible_bounds(p: Param) -> Param:
     return replace(p, lo=max(p.lo, p.plausible[0]), hi=min(p.hi, p.plausible[1]))
 
 
+def param_of(fitted: dict) -> Param:
+    """The Param of a fitted parameter of a calibration JSON (its key, role and FMU variable)."""
+    for p in ALL_PARAMS.values():
+        if (p.key, p.role, p.var) == (fitted["key"], fitted["role"], fitted["var"]):
+            return p
+    raise KeyError(f"no parameter {fitted['key']} ({fitted['role']}.{fitted['var']}) in ALL_PARAMS")
+
+
 def params_by_keys(keys: list[str]) -> list[Param]:
     out = []
     for k in keys:

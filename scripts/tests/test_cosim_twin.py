@@ -58,8 +58,7 @@ def test_fit_evaluator_runs_the_ggl_dae_where_the_reduced_ode_stops():
     require_fmus()
     from fivebar import calibration as K
     data = json.loads((ROOT / "docs" / "calibration.json").read_text())
-    values = {K.ALL_PARAMS["noise" if p["key"] == "noise" else f"{p['key']}@{p['role']}"]: p["value"]
-              for p in data["fit"]["params"]}
+    values = {K.param_of(p): p["value"] for p in data["fit"]["params"]}
     cell = next(c for c in K.table_cells("5-7", laws=["ABS"], radii=[0.2], loads=[100]))
     kw = dict(formulation="ode", seed=data["settings"]["seed"], serial=True, progress=False, log=lambda *_: None)
     plain = K.Evaluator(list(values), **kw)
