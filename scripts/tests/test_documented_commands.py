@@ -25,6 +25,7 @@ EXCLUDED = [
     ("scripts/setup", "run by scripts/test before everything else"),
     ("scripts/build-fmus", "run by scripts/test before pytest"),
     ("scripts/bench", "regenerates docs/performance.md: an hour of benchmarks"),
+    (".venv/bin/python bench/native.py", "the native engine's benchmarks for docs/performance.md: minutes of timed runs"),
     ("scripts/valgrind-fmus", "run by scripts/test (100 cycles) after pytest"),
     (".venv/bin/python -m pytest", "this test suite"),
     (".venv-modelica/bin/python scripts/modelica_check.py", "run by scripts/test after pytest"),
