@@ -259,6 +259,22 @@ impl Me {
             }
         }
     }
+    fn model(&self) -> &str {
+        match &self.inst {
+            Inst::V2(i) => &i.model,
+            Inst::V3(i) => &i.model,
+        }
+    }
+    /// fmi2GetReal / fmi3GetFloat64 of value reference `vr`: the status.
+    fn get_vr(&self, vr: u32) -> c_int {
+        let mut x = 0.0;
+        unsafe {
+            match &self.inst {
+                Inst::V2(i) => (i.api.get_real)(i.c, &vr, 1, &mut x),
+                Inst::V3(i) => (i.api.get_float64)(i.c, &vr, 1, &mut x, 1),
+            }
+        }
+    }
     /// The messages logged with status Warning or worse.
     fn problems(&self) -> String {
         match &self.inst {
@@ -906,4 +922,51 @@ fn beyond_the_workspace_the_event_indicator_stays_continuous_and_a_completed_ste
     let xml = &texts_of("ParallelRobot").xml;
     assert!(xml.contains("completedIntegratorStepNotNeeded=\"false\""), "{}", &xml[..800]);
     assert!(texts_of("DCMotors").xml.contains("completedIntegratorStepNotNeeded=\"true\""));
+}
+
+/// The bad-input suite of Model Exchange, state by state and in both versions: a NaN input, an
+/// unknown value reference, a derivative array of the wrong length and a non-finite time, each in
+/// every state of the instance. Where the table allows the call, it is refused for its argument
+/// with the reason; elsewhere by the table naming the state; and after each refusal the instance
+/// is in the error state (FMI 2.0) / Terminated (FMI 3.0).
+#[test]
+fn bad_input_in_every_model_exchange_state_is_refused_with_its_reason_and_ends_the_instance() {
+    type Case = (&'static str, fn(&Me, usize) -> c_int, &'static str);
+    let cases: [Case; 4] = [
+        (
+            "SetReal",
+            |m, _| m.set_real(if m.model() == "ParallelRobot" { "tau1" } else { "Va1" }, f64::NAN),
+            "is not a finite number",
+        ),
+        ("GetReal", |m, _| m.get_vr(9999), "valueReference 9999 is not a"),
+        ("GetDerivatives", |m, n| m.dx(n + 1).0, "array length"),
+        ("SetTime", |m, _| m.set_time(f64::NAN), "time = NaN is not finite"),
+    ];
+    let allowed = |v: u8, call: &str, s: &str| match call {
+        "SetReal" => s != "terminated",
+        "GetReal" => v == 3 || s != "instantiated",
+        "GetDerivatives" => s != "instantiated",
+        _ => s == "continuousTimeMode",
+    };
+    for v in [2u8, 3] {
+        for model in ["ParallelRobot", "DCMotors"] {
+            let n = if model == "ParallelRobot" { 4 } else { 2 };
+            for state in STATES {
+                for (call, f, reason) in cases {
+                    let m = Me::at(model, v, state);
+                    m.clear();
+                    let st = f(&m, n);
+                    let cell = format!("FMI {v}.0 {model} {call} in {state}");
+                    assert_eq!(st, ERROR, "{cell}: {}", m.log());
+                    let log = m.log();
+                    let want = if allowed(v, call, state) { reason.to_string() } else { format!("in state {state}") };
+                    assert!(log.contains(&want), "{cell}: no {want:?} in\n{log}");
+                    match &m.inst {
+                        Inst::V2(i) => assert_error_state(i),
+                        Inst::V3(i) => assert_terminated(i),
+                    }
+                }
+            }
+        }
+    }
 }
