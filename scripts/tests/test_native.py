@@ -145,16 +145,16 @@ def test_run_case_is_the_same_with_either_engine(loops):
 
 
 def test_a_run_that_fails_fails_in_both_engines_at_the_same_step_with_the_same_message(loops):
-    # the twin's play drives the reduced ODE into the singular configuration near the circle of
-    # radius 0.2 m (docs/calibration.json, "failures"), here after 2.2 s
+    # the twin drives the reduced ODE into the singular configuration near the circle of radius
+    # 0.2 m at f = 0.1 Hz (docs/calibration.json, "failures": 5-5/PD/0.2/0, before t = 5 s)
     fl, nl = loops["PD"]
-    c = twin.twin_case("sing", law="PD", radius=0.2, frequency=0.2, load=0)
+    c = twin.twin_case("sing", law="PD", radius=0.2, frequency=0.1, load=0)
     assert c["formulation"] == "ode"
     p = case_params(fl, c)
     with pytest.raises(FMUError) as a:
-        fl.run(p, duration=3.0)
+        fl.run(p, duration=6.0)
     with pytest.raises(native.NativeError) as b:
-        nl.run(p, duration=3.0)
+        nl.run(p, duration=6.0)
     fmu_error, native_error = str(a.value), str(b.value)
     step = fmu_error.split(": ")[0]
     assert step.startswith("an FMI call failed at step ") and native_error.startswith(step + ": ")
