@@ -1,4 +1,4 @@
-"""The native engine's figures (issue 22), measured side by side in one run and written into
+"""The native engine's figures, measured side by side in one run and written into
 docs/performance.md between the markers of this script (the rest of the file is kept):
 
 * runs per second per core of each engine and plant formulation (20 s of ABS circle tracking, one
@@ -328,7 +328,7 @@ def main():
             i, j = doc.index(BEGIN), doc.index(END) + len(END)
             doc = doc[:i] + text + doc[j:]
         else:
-            doc = doc.rstrip("\n") + "\n\n## Native engine (issue 22)\n\n" + text + "\n"
+            doc = doc.rstrip("\n") + "\n\n## Native engine\n\n" + text + "\n"
         DOC.write_text(doc)
         print(f"[bench] wrote {DOC}", file=sys.stderr)
 

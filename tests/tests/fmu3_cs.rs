@@ -363,7 +363,7 @@ fn calls_in_the_wrong_state_are_refused_with_the_state_and_the_remedy() {
 }
 
 /// FMI 3.0 section 2.3.1: "If any function called in super state FMUStateSettable returns
-/// fmi3Error, the FMU enters state Terminated" (finding 1 of issue 23): the reproducer, a wrong
+/// fmi3Error, the FMU enters state Terminated": the reproducer, a wrong
 /// call in instantiated, then the calls that used to succeed.
 #[test]
 fn an_fmi3_error_ends_the_instance_in_terminated_for_all_six_fmus() {
@@ -454,8 +454,8 @@ fn nan_inputs_and_bad_value_references_are_refused_naming_them() {
 
 /// FMI 3.0 has no stepDiscarded state: fmi3Discard means "the FMU is in the same state as before
 /// the call ... the computation may continue" (section 2.2.3; fmi3DoStep, section 4.2.1: "the
-/// function can return with fmi3Discard, if the FMU is in the same state as before the call")
-/// (finding 4 of issue 23). The reproducer: fmi3DoStep discarded, then fmi3DoStep and
+/// function can return with fmi3Discard, if the FMU is in the same state as before the call").
+/// The reproducer: fmi3DoStep discarded, then fmi3DoStep and
 /// fmi3SetFloat64, which used to be refused in "stepDiscarded".
 #[test]
 fn after_fmi3_discard_the_fmu_is_as_before_the_call_and_stays_in_step_mode() {
@@ -523,7 +523,7 @@ fn debug_logging_reaches_the_instance_environment_and_unknown_categories_are_ref
     assert_eq!(v.to_str().unwrap(), "3.0");
 }
 
-/// Finding 6 of issue 23, FMI 3.0: "The argument instanceName must be a non empty string (in
+/// FMI 3.0: "The argument instanceName must be a non empty string (in
 /// other words, must have at least one character that is not a white space)" (section 2.3.1),
 /// for both instantiation functions.
 #[test]

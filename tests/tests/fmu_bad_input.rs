@@ -442,7 +442,7 @@ fn corrupt_or_foreign_serialized_states_are_rejected() {
     assert_eq!(p.free_state(ps), OK);
 }
 
-// ---- finding 6 of issue 23 ------------------------------------------------------------------------
+// ---- names, enumeration items, repeated references ------------------------------------------------------------------------
 
 /// "this string must be non-empty (in other words, must have at least one character that is no
 /// white space)" (FMI 2.0 section 2.1.5, fmi2Instantiate): "" and blanks are refused, for

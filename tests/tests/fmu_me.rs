@@ -501,7 +501,7 @@ fn at_the_singular_set_the_event_terminates_with_the_reason() {
         assert!(terminate && st == WARNING, "FMI {v}.0: {st} {terminate}: {}", m.log());
         let log = m.log();
         assert!(log.contains("terminateSimulation = true") && log.contains("Only the DAE formulations"), "{log}");
-        // Asked again, the request and its reason are logged again (finding 10 of issue 23).
+        // Asked again, the request and its reason are logged again.
         m.clear();
         let (st, terminate) = m.update();
         assert!(terminate && st == WARNING && m.log().contains("terminateSimulation = true"), "{}", m.log());
@@ -709,7 +709,7 @@ fn the_me_description_lists_the_reduced_states_and_the_event_indicator() {
     assert!(xml3.contains(&format!("<EventIndicator valueReference=\"{margin}\"/>")));
 }
 
-/// FMI 3.0 Model Exchange, the table of section 3.2 (finding 3 of issue 23): fmi3EnterEventMode
+/// FMI 3.0 Model Exchange, the table of section 3.2: fmi3EnterEventMode
 /// only in Continuous-Time Mode (not in Event Mode), fmi3GetNominalsOfContinuousStates in
 /// Initialization Mode (and after) but not in Instantiated. FMI 2.0 allows both where its table
 /// does (fmi2EnterEventMode in event mode, the nominals in instantiated).
@@ -772,8 +772,8 @@ fn set_time_never_goes_back_before_an_event_or_the_second_last_completed_step() 
 
 /// A continuous-time state is set with fmi2SetReal / fmi3SetFloat64 in continuous-time mode
 /// (FMI 2.0 footnote 5 of the table of section 3.2.3; FMI 3.0 section 3.2.1: "continuous-time
-/// states"), and in FMI 3.0 also in Event Mode ("continuous-time states with reinit = false")
-/// (findings 3 and 8 of issue 23): the state vector, the outputs and the derivatives follow.
+/// states"), and in FMI 3.0 also in Event Mode ("continuous-time states with reinit = false").
+/// The state vector, the outputs and the derivatives follow.
 #[test]
 fn a_continuous_state_is_set_with_set_real_in_continuous_time_mode_and_in_fmi3_event_mode() {
     for v in [2u8, 3] {
@@ -813,7 +813,7 @@ fn a_continuous_state_is_set_with_set_real_in_continuous_time_mode_and_in_fmi3_e
 
 /// Every call that returns a Warning logs its reason, also when it repeats one (FMI 3.0 section
 /// 2.3.1: "If a function does not return fmi3OK, it must provide the reason by calling
-/// logMessage at least once with this status") (findings 5 and 10 of issue 23): a repeated
+/// logMessage at least once with this status"): a repeated
 /// fmi3CompletedIntegratorStep that ends the run, and fmi2NewDiscreteStates after
 /// terminateSimulation.
 #[test]
@@ -843,7 +843,7 @@ fn a_repeated_warning_logs_its_reason_every_time() {
 
 /// fmi2GetDerivatives and fmi2GetNominalsOfContinuousStates in initialization mode: allowed by
 /// the table of FMI 2.0 section 3.2.3 ("the function fmi2GetDerivatives may be called in
-/// initializationMode", the FMI 2.0.1 clarification) (finding 7 of issue 23).
+/// initializationMode", the FMI 2.0.1 clarification).
 #[test]
 fn fmi2_derivatives_and_nominals_are_read_in_initialization_mode() {
     for model in ["ParallelRobot", "DCMotors"] {
@@ -860,8 +860,7 @@ fn fmi2_derivatives_and_nominals_are_read_in_initialization_mode() {
 }
 
 /// fmi2GetStatus and the other status functions are co-simulation functions (FMI 2.0 section
-/// 4.2.4): refused on a Model Exchange instance in every state, terminated included (finding 9
-/// of issue 23).
+/// 4.2.4): refused on a Model Exchange instance in every state, terminated included.
 #[test]
 fn fmi2_status_functions_are_refused_on_a_model_exchange_instance() {
     for model in ["ParallelRobot", "DCMotors"] {
