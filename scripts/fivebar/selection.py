@@ -9,16 +9,15 @@ nothing here runs a simulation.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 
 from . import cases as C
 from .calibration import CIRCLE_TABLE
+from .mechanisms import TS, lag
 
 TABLES = ("5-1", "5-3", "5-5", "5-7", "5-9")
-TS = 0.8e-3
 
 
 def held_out_medians(data: dict) -> dict:
@@ -79,8 +78,8 @@ def lags_of(data: dict, rates: dict, which: str = "predictions") -> dict:
                 continue
             key = (cell["law"], f, float(r), int(load))
             if cell["ours"] is not None:
-                ours[key] = [x / (math.sqrt(n) * wj) for x, wj in zip(cell["ours"], w)]
-            thesis[key] = [x / (math.sqrt(n) * wj) for x, wj in zip(cell["thesis"], w)]
+                ours[key] = lag(cell["ours"], n, w)
+            thesis[key] = lag(cell["thesis"], n, w)
     return {"ours": ours, "thesis": thesis}
 
 
