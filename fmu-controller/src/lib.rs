@@ -9,8 +9,8 @@ use std::sync::OnceLock;
 
 use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
-use fivebar_fmi2::declare::Header;
-use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi::declare::Header;
+use fivebar_fmi::{Experiment, Model, ModelError, ModelSpec, Values};
 
 pub mod variables;
 pub use variables::{Decl, Measured, GAIN_BOUND, THETA_BOUND};
@@ -48,7 +48,7 @@ laws! {
 fn finish(kind: LawKind, id: &'static str, description: &str, law: &str) -> (Decl, ModelSpec) {
     let step_size = ControllerConfig::default().ts;
     let doc = include_str!("doc.html").trim_end().replace("{LAW}", law);
-    variables::declare(kind).finish(Header { stop_time: 5.0, step_size, ..fivebar_fmi2::header!(id, description, doc) })
+    variables::declare(kind).finish(Header { stop_time: 5.0, step_size, ..fivebar_fmi::header!(id, description, doc) })
 }
 
 /// One controller FMU instance.
@@ -128,5 +128,5 @@ pub type Backstepping = ControllerFmu<Bs>;
 pub type AdaptivePD = ControllerFmu<Apd>;
 pub type PD = ControllerFmu<Pd>;
 
-fivebar_fmi2::export_fmi2!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
-fivebar_fmi2::export_fmi3!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
+fivebar_fmi::export_fmi2!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
+fivebar_fmi::export_fmi3!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);

@@ -6,7 +6,7 @@ use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::sampled::{ControllerConfig, ControllerOutput, Task, MAX_COMPUTATION_DELAY};
 use fivebar_core::control::trajectory::Direction;
 use fivebar_core::physics::{Vec2, CONFIG1_Q};
-use fivebar_fmi2::declare::Declaration;
+use fivebar_fmi::declare::Declaration;
 
 /// |gain| bound of c, kp, kv, gamma, gamma_pd (section 5.3 uses at most 1600).
 pub const GAIN_BOUND: f64 = 1e6;
@@ -129,7 +129,7 @@ pub fn declare(kind: LawKind) -> Decl {
 mod tests {
     use super::*;
     use crate::{Abs, Apd, Bs, Law, Pd};
-    use fivebar_fmi2::Values;
+    use fivebar_fmi::Values;
 
     /// The typed configuration of the FMU of `kind` from variable values.
     fn config_from(kind: LawKind, v: &Values) -> ControllerConfig {

@@ -7,8 +7,8 @@ mod variables;
 
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorSensitivity};
-use fivebar_fmi2::declare::Report;
-use fivebar_fmi2::{CsOrMe, Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi::declare::Report;
+use fivebar_fmi::{CsOrMe, Experiment, Model, ModelError, ModelSpec, Values};
 
 pub use me::MotorsMe;
 pub use variables::{config_from, spec, MotorInputs, MotorReport};

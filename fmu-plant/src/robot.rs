@@ -9,7 +9,7 @@ mod me;
 mod variables;
 
 use fivebar_core::plant::{new_plant, Plant, PlantError, PlantSnapshot};
-use fivebar_fmi2::{CsOrMe, Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi::{CsOrMe, Experiment, Model, ModelError, ModelSpec, Values};
 
 pub use me::ContinuousRobot;
 pub use variables::{config_from, spec, RobotReport, RobotStart, Torques, STATES};

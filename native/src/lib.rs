@@ -28,10 +28,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use fivebar_fmi2::logger::{Callback, Logger};
-use fivebar_fmi2::md::{self, Causality, VarType};
-use fivebar_fmi2::types::{Fmi2Component, Fmi2String, FMI2_FALSE, FMI2_TRUE};
-use fivebar_fmi2::{ffi, ModelEntry, ModelSpec, Status};
+use fivebar_fmi::logger::{Callback, Logger};
+use fivebar_fmi::md::{self, Causality, VarType};
+use fivebar_fmi::types::{Fmi2Component, Fmi2String, FMI2_FALSE, FMI2_TRUE};
+use fivebar_fmi::{ffi, ModelEntry, ModelSpec, Status};
 
 /// The communication step of the loop: the thesis's sampling period T_s = 0.8 ms (loop.py `H`).
 pub const H: f64 = 0.0008;

@@ -1,7 +1,7 @@
 //! Every FMI 2.0 function in every state of the Model Exchange interfaces of ParallelRobot and
 //! DCMotors, against the table of FMI 2.0 section 3.2.3 ("State Machine of Calling Sequence",
 //! v2.0.5) with its footnotes, transcribed here independently of the FMU's own table
-//! (`fivebar_fmi2::state_table`). For every cell:
+//! (`fivebar_fmi::state_table`). For every cell:
 //! * a call the table allows is not refused by the state table and returns fmi2OK;
 //! * a call the table does not allow returns fmi2Error with a message naming the function and the
 //!   state (the co-simulation functions too: fmi2DoStep, fmi2GetStatus, ... are no functions of

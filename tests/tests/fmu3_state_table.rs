@@ -3,7 +3,7 @@
 //! (v3.0.2: section 2.3, the super states FMUStateSettable and Initialized and the states
 //! Instantiated, Initialization Mode, Event Mode and Terminated; section 3.2.1, Continuous-Time
 //! Mode; section 4.2.1, Step Mode), transcribed here independently of the FMU's own table
-//! (`fivebar_fmi2::state_table`). For every cell:
+//! (`fivebar_fmi::state_table`). For every cell:
 //! * a call the lists allow is not refused by the state table; it returns fmi3OK, or, where it
 //!   needs a capability these FMUs do not have (clocks, structural parameters, event mode in
 //!   co-simulation, adjoint derivatives, ...), fmi3Error naming that capability (`capability`);

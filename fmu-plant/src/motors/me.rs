@@ -12,7 +12,7 @@
 
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorOutput};
-use fivebar_fmi2::{ContinuousModel, Directional, Experiment, Known, MeModel, ModelError, Values};
+use fivebar_fmi::{ContinuousModel, Directional, Experiment, Known, MeModel, ModelError, Values};
 
 use super::{config_from, inputs, spec, start, write_outputs, MotorsCs};
 
@@ -93,7 +93,7 @@ impl ContinuousModel for MotorsMe {
     fn directional_derivative(&mut self, values: &Values, _t: f64, d: Directional) -> Result<(), ModelError> {
         let u = inputs(values);
         let s = self.0.sensitivity(u.va, u.w);
-        fivebar_fmi2::contract(spec(), d, |(un, m), kn| {
+        fivebar_fmi::contract(spec(), d, |(un, m), kn| {
             let p = match un {
                 "der(i{i})" => &s.d_didt,
                 "tau{i}" => &s.d_tau,

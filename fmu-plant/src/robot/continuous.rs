@@ -3,7 +3,7 @@
 
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::ode::ReducedSensitivity;
-use fivebar_fmi2::{ContinuousModel, Directional, EventUpdate, Known, ModelError, Values};
+use fivebar_fmi::{ContinuousModel, Directional, EventUpdate, Known, ModelError, Values};
 
 use super::{spec, torques, ContinuousRobot};
 
@@ -116,7 +116,7 @@ impl ContinuousModel for ContinuousRobot {
             ))
         })?;
         let margin_sign = sens.outputs[7].signum();
-        fivebar_fmi2::contract(spec(), d, |un, kn| {
+        fivebar_fmi::contract(spec(), d, |un, kn| {
             let by_state = |row: &[f64; 4]| if let Known::State(c) = kn { row[c] } else { 0.0 };
             let xdot = |r: usize| match kn {
                 Known::State(c) => sens.dxdot_dx[r][c],

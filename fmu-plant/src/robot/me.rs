@@ -1,7 +1,7 @@
 //! The `ParallelRobot` of a Model Exchange instance: the reduced ODE (2.8)-(2.10) in
 //! x = (q1, q2, q̇1, q̇2) ([`OdeEquations::derivative`]) integrated by the importer's solver, the
 //! event indicator |sin(q1+q3-q2-q4)| - singularity_threshold, and the analytic Jacobian (the
-//! solver's view, [`fivebar_fmi2::ContinuousModel`], is `continuous.rs`).
+//! solver's view, [`fivebar_fmi::ContinuousModel`], is `continuous.rs`).
 //!
 //! Only the reduced ODE has an explicit state-space form ẋ = f(x, u); the DAE formulations 1
 //! and 2 (index-2 GGL and index-1, with the Lagrange multipliers as algebraic unknowns) have
@@ -10,7 +10,7 @@
 //! initialization (status OK, category logEvents).
 
 use fivebar_core::plant::{validate_config, Formulation, OdeEquations, PlantError, PlantSnapshot, MAX_UNKNOWNS};
-use fivebar_fmi2::{Experiment, MeModel, ModelError, Values};
+use fivebar_fmi::{Experiment, MeModel, ModelError, Values};
 
 use super::{config_from, init_failed, start, torques, write_report, RobotCs};
 

@@ -6,8 +6,8 @@ use std::sync::LazyLock;
 
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::{Formulation, PlantConfig, PlantOutput};
-use fivebar_fmi2::declare::{Declaration, Report};
-use fivebar_fmi2::{ModelError, ModelSpec, Values};
+use fivebar_fmi::declare::{Declaration, Report};
+use fivebar_fmi::{ModelError, ModelSpec, Values};
 
 /// What the importer configures: the plant and its initial actuated state.
 #[derive(Clone, Debug, PartialEq)]
@@ -167,7 +167,7 @@ const DESCRIPTION: &str = "Planar five-bar parallel robot (2 actuated, 2 passive
                           (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta).";
 
 static DECLARED: LazyLock<(Decl, ModelSpec)> = LazyLock::new(|| {
-    let h = fivebar_fmi2::header!("ParallelRobot", DESCRIPTION, include_str!("../robot_doc.html").trim_end());
+    let h = fivebar_fmi::header!("ParallelRobot", DESCRIPTION, include_str!("../robot_doc.html").trim_end());
     declare().finish(h.with_model_exchange(&STATES, &["singularity_margin"]))
 });
 

@@ -10,7 +10,7 @@
 //! "start_on_trajectory", "record_locals", "order" ("gauss-seidel" | "jacobi"), "keep" (None or
 //! column names), "profile"}. A result: {"columns", "data", "steps", "timing"} or {"error": text}.
 
-use fivebar_fmi2::md::{self, Start};
+use fivebar_fmi::md::{self, Start};
 use fivebar_native::{Job, Order, Output, Params, Role, Value};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};

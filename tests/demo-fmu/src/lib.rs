@@ -6,8 +6,8 @@
 
 use std::sync::OnceLock;
 
-use fivebar_fmi2::declare::Declaration;
-use fivebar_fmi2::{Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi::declare::Declaration;
+use fivebar_fmi::{Experiment, Model, ModelError, ModelSpec, Values};
 
 /// The typed configuration.
 #[derive(Clone, Debug)]
@@ -40,7 +40,7 @@ fn declare() -> Decl {
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| declare().finish(fivebar_fmi2::header!("Demo", "y = gain u + offset (test-only)", "")))
+    D.get_or_init(|| declare().finish(fivebar_fmi::header!("Demo", "y = gain u + offset (test-only)", "")))
 }
 
 pub struct Demo {
@@ -84,4 +84,4 @@ impl Model for Demo {
     }
 }
 
-fivebar_fmi2::export_fmi2!(Demo);
+fivebar_fmi::export_fmi2!(Demo);

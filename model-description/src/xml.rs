@@ -95,7 +95,7 @@ struct CoSimOwn {
     asynchronous: bool,
 }
 
-/// The flag of the Model Exchange interface of `fivebar-fmi2` that co-simulation does not have.
+/// The flag of the Model Exchange interface of `fivebar-fmi` that co-simulation does not have.
 #[derive(Serialize)]
 struct MeOwn {
     #[serde(rename = "@completedIntegratorStepNotNeeded")]

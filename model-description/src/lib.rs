@@ -1,6 +1,6 @@
 //! The one source of truth of every FMU's interface: its variable table ([`ModelInfo`]), declared
 //! once in Rust and used by
-//! * the FMI 2.0 C layer (`fivebar-fmi2`: value references, causality/variability rules, start
+//! * the FMI 2.0 C layer (`fivebar-fmi`: value references, causality/variability rules, start
 //!   values, min/max checks, the GUID checked by `fmi2Instantiate`), and
 //! * the `modelDescription.xml` writer ([`ModelInfo::to_xml`], serde + quick-xml) and the HTML
 //!   documentation ([`ModelInfo::to_html`]) written by the packaging tool.
@@ -305,7 +305,10 @@ pub struct DefaultExperiment {
     pub step_size: f64,
 }
 
-/// The CoSimulation capability flags, true to the implementation of `fivebar-fmi2`.
+/// The fixed start of [`ModelInfo::canonical_text`].
+pub const GUID_PREFIX: &str = "fivebar-fmi2|";
+
+/// The CoSimulation capability flags, true to the implementation of `fivebar-fmi`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CoSimFlags {
     pub can_handle_variable_communication_step_size: bool,
@@ -320,7 +323,7 @@ pub struct CoSimFlags {
 }
 
 impl Default for CoSimFlags {
-    /// What the `fivebar-fmi2` layer implements: variable step sizes, FMU state get/set and
+    /// What the `fivebar-fmi` layer implements: variable step sizes, FMU state get/set and
     /// serialization, several instances per process, Rust's allocator (the importer's memory
     /// callbacks are never used); no input interpolation, no output derivatives, no asynchronous
     /// steps, no directional derivatives.
@@ -484,9 +487,12 @@ impl ModelInfo {
         self.variables.iter().position(|v| v.name == name).map(|i| i + 1)
     }
 
-    /// The text the GUID is a hash of: model identifier, version and every attribute of every variable.
+    /// The text the GUID is a hash of: model identifier, version and every attribute of every
+    /// variable, after the fixed prefix `fivebar-fmi2|`. The prefix is part of the GUID rule (it
+    /// names the layer as it was first published), so it stays whatever the crate is called: the
+    /// same table keeps the same GUID.
     pub fn canonical_text(&self) -> String {
-        let mut s = format!("fivebar-fmi2|{}|{}|", self.model_identifier, self.version);
+        let mut s = format!("{GUID_PREFIX}{}|{}|", self.model_identifier, self.version);
         for v in &self.variables {
             let _ = write!(
                 s,

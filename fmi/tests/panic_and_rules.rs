@@ -6,9 +6,9 @@
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::{Mutex, OnceLock};
 
-use fivebar_fmi2::md::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variable};
-use fivebar_fmi2::types::*;
-use fivebar_fmi2::{entry, ffi, Experiment, Model, ModelError, ModelSpec, Status, Values};
+use fivebar_fmi::md::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variable};
+use fivebar_fmi::types::*;
+use fivebar_fmi::{entry, ffi, Experiment, Model, ModelError, ModelSpec, Status, Values};
 
 /// y = k * u (direct feedthrough), x' = u (integrated by do_step); panics when u > 100.
 struct Gain {

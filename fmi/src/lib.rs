@@ -271,7 +271,7 @@ pub fn entry<M: Model>() -> ModelEntry {
 /// the model by GUID.
 ///
 /// ```ignore
-/// fivebar_fmi2::export_fmi2!(ParallelRobot, DcMotors);
+/// fivebar_fmi::export_fmi2!(ParallelRobot, DcMotors);
 /// ```
 #[macro_export]
 macro_rules! export_fmi2 {
@@ -348,7 +348,7 @@ macro_rules! export_fmi2 {
 /// versions share the models, the instances and the state table.
 ///
 /// ```ignore
-/// fivebar_fmi2::export_fmi3!(ParallelRobot, DcMotors);
+/// fivebar_fmi::export_fmi3!(ParallelRobot, DcMotors);
 /// ```
 #[macro_export]
 macro_rules! export_fmi3 {
