@@ -32,8 +32,8 @@ use std::ffi::{c_int, CString};
 use model_description::LOG_CATEGORIES;
 
 use crate::state_table::Api;
+use crate::types::fmi3::Fmi3LogMessageCallback;
 use crate::types::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Status};
-use crate::types3::Fmi3LogMessageCallback;
 
 /// The importer's logger of either version.
 #[derive(Clone, Copy)]

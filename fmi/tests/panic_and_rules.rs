@@ -6,9 +6,10 @@
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::{Mutex, OnceLock};
 
+use fivebar_fmi::abi::{common, fmi2};
 use fivebar_fmi::md::{CoSimFlags, DefaultExperiment, ModelInfo, Start, Variable};
 use fivebar_fmi::types::*;
-use fivebar_fmi::{entry, ffi, Experiment, Model, ModelError, ModelSpec, Status, Values};
+use fivebar_fmi::{entry, Experiment, Model, ModelError, ModelSpec, Status, Values};
 
 /// y = k * u (direct feedthrough), x' = u (integrated by do_step); panics when u > 100.
 struct Gain {
@@ -103,7 +104,7 @@ fn instance() -> Fmi2Component {
     let name = CString::new("gain").unwrap();
     let guid = CString::new(spec().guid.clone()).unwrap();
     let c = unsafe {
-        ffi::instantiate(
+        fmi2::instantiate(
             &[entry::<Gain>()],
             name.as_ptr(),
             FMI2_CO_SIMULATION,
@@ -120,18 +121,18 @@ fn instance() -> Fmi2Component {
 }
 
 unsafe fn init(c: Fmi2Component) {
-    assert_eq!(ffi::setup_experiment(c, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
-    assert_eq!(ffi::enter_initialization_mode(c), Status::Ok);
-    assert_eq!(ffi::exit_initialization_mode(c), Status::Ok);
+    assert_eq!(fmi2::setup_experiment(c, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
+    assert_eq!(fmi2::enter_initialization_mode(c), Status::Ok);
+    assert_eq!(fmi2::exit_initialization_mode(c), Status::Ok);
 }
 
 unsafe fn set(c: Fmi2Component, vr: u32, v: f64) -> Status {
-    ffi::set_real(c, &vr, 1, &v)
+    fmi2::set_real(c, &vr, 1, &v)
 }
 
 unsafe fn get(c: Fmi2Component, vr: u32) -> f64 {
     let mut v = f64::NAN;
-    assert_eq!(ffi::get_real(c, &vr, 1, &mut v), Status::Ok, "{}", logged());
+    assert_eq!(fmi2::get_real(c, &vr, 1, &mut v), Status::Ok, "{}", logged());
     v
 }
 
@@ -141,19 +142,19 @@ fn a_panicking_model_returns_error_logs_it_and_recovers_after_reset() {
         let c = instance();
         init(c);
         assert_eq!(set(c, 0, 1.0), Status::Ok);
-        assert_eq!(ffi::do_step(c, 0.0, 0.5, 1), Status::Ok);
+        assert_eq!(fmi2::do_step(c, 0.0, 0.5, 1), Status::Ok);
         assert_eq!(get(c, 2), 0.5);
         assert_eq!(set(c, 0, 1000.0), Status::Ok);
-        assert_eq!(ffi::do_step(c, 0.5, 0.5, 1), Status::Error);
+        assert_eq!(fmi2::do_step(c, 0.5, 0.5, 1), Status::Error);
         let log = logged();
         assert!(log.contains("fmi2DoStep: internal error (panic): test model asked to panic at u = 1000"), "{log}");
         // The instance is in the error state, still answers, and fmi2Reset recovers it.
-        assert_eq!(ffi::do_step(c, 0.5, 0.5, 1), Status::Error);
+        assert_eq!(fmi2::do_step(c, 0.5, 0.5, 1), Status::Error);
         assert!(logged().contains("not allowed in state error"), "{}", logged());
-        assert_eq!(ffi::reset(c), Status::Ok);
+        assert_eq!(fmi2::reset(c), Status::Ok);
         init(c);
-        assert_eq!(ffi::do_step(c, 0.0, 0.5, 1), Status::Ok);
-        ffi::free_instance(c);
+        assert_eq!(fmi2::do_step(c, 0.0, 0.5, 1), Status::Ok);
+        common::free_instance(c);
     }
 }
 
@@ -167,11 +168,11 @@ fn direct_feedthrough_is_recomputed_after_an_input_changes() {
         assert_eq!(get(c, 1), 6.0, "y = k u right after setting u, without a step");
         // k is a fixed parameter with max = 10: refused after initialization.
         assert_eq!(set(c, 3, 5.0), Status::Error);
-        ffi::free_instance(c);
+        common::free_instance(c);
         // Before initialization, k above its max is refused naming the bound.
         let c = instance();
         assert_eq!(set(c, 3, 11.0), Status::Error);
         assert!(logged().contains("value 11 of variable k is above its max = 10"), "{}", logged());
-        ffi::free_instance(c);
+        common::free_instance(c);
     }
 }

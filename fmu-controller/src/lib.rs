@@ -128,5 +128,4 @@ pub type Backstepping = ControllerFmu<Bs>;
 pub type AdaptivePD = ControllerFmu<Apd>;
 pub type PD = ControllerFmu<Pd>;
 
-fivebar_fmi::export_fmi2!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
-fivebar_fmi::export_fmi3!(AdaptiveBackstepping, Backstepping, AdaptivePD, PD);
+fivebar_fmi::export!(fmi2, fmi3: AdaptiveBackstepping, Backstepping, AdaptivePD, PD);

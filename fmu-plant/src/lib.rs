@@ -9,8 +9,7 @@ pub mod robot;
 pub use motors::DcMotorsFmu;
 pub use robot::ParallelRobot;
 
-fivebar_fmi::export_fmi2!(ParallelRobot, DcMotorsFmu);
-fivebar_fmi::export_fmi3!(ParallelRobot, DcMotorsFmu);
+fivebar_fmi::export!(fmi2, fmi3: ParallelRobot, DcMotorsFmu);
 
 #[cfg(test)]
 mod tests {

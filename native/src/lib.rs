@@ -4,9 +4,9 @@
 //!
 //! It is the master of `scripts/fivebar/loop.py` (`ClosedLoop.run`) written in Rust, not a second
 //! model of the loop: each of the three roles is an FMI 2.0 co-simulation instance of the model
-//! the FMU binary serves (`fmu_plant::fmi2_models()`, `fmu_controller::fmi2_models()`), created by
-//! [`ffi::instantiate_in_process`] and driven through the bodies of the exported fmi2* functions
-//! ([`ffi::get_real`], [`ffi::set_real`], [`ffi::do_step`], ...) with the same calls in the same
+//! the FMU binary serves (`fmu_plant::served_models()`, `fmu_controller::served_models()`), created by
+//! [`fmi2::instantiate_in_process`] and driven through the bodies of the exported fmi2* functions
+//! ([`fmi2::get_real`], [`fmi2::set_real`], [`fmi2::do_step`], ...) with the same calls in the same
 //! order as the ctypes master makes through the shared library. The signals are therefore the FMU
 //! loop's bit for bit (scripts/tests/test_native.py checks it); what is saved is the per-call cost
 //! of Python and ctypes.
@@ -28,10 +28,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
+use fivebar_fmi::abi::{common, fmi2};
 use fivebar_fmi::logger::{Callback, Logger};
 use fivebar_fmi::md::{self, Causality, VarType};
 use fivebar_fmi::types::{Fmi2Component, Fmi2String, FMI2_FALSE, FMI2_TRUE};
-use fivebar_fmi::{ffi, ModelEntry, ModelSpec, Status};
+use fivebar_fmi::{ModelEntry, ModelSpec, Status};
 
 /// The communication step of the loop: the thesis's sampling period T_s = 0.8 ms (loop.py `H`).
 pub const H: f64 = 0.0008;
@@ -78,8 +79,8 @@ fn interface(role: Role) -> (&'static [&'static str], &'static [&'static str]) {
 
 /// Every model the workspace's FMU libraries serve (the plant side's, then the controllers').
 pub fn models() -> Vec<ModelEntry> {
-    let mut v = fmu_plant::fmi2_models();
-    v.extend(fmu_controller::fmi2_models());
+    let mut v = fmu_plant::served_models();
+    v.extend(fmu_controller::served_models());
     v
 }
 
@@ -292,7 +293,7 @@ unsafe impl Send for Fmu {}
 
 impl Drop for Fmu {
     fn drop(&mut self) {
-        unsafe { ffi::free_instance(self.c) };
+        unsafe { common::free_instance(self.c) };
     }
 }
 
@@ -310,7 +311,7 @@ impl Fmu {
         // reasons of warnings and errors, not the per-step debug output.
         let mut log = Logger::with_callback(Callback::InProcess(record_message), env, spec.info.model_identifier, true);
         log.set_categories(false, [true, false, false, false, false, true]);
-        let c = ffi::instantiate_in_process(entry, log);
+        let c = fmi2::instantiate_in_process(entry, log);
         if c.is_null() {
             return Err(format!("{}: the instance could not be created", spec.info.model_identifier));
         }
@@ -368,16 +369,16 @@ impl Fmu {
 
     fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
         debug_assert_eq!(vr.len(), out.len());
-        unsafe { ffi::get_real(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        unsafe { fmi2::get_real(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
     }
 
     fn set_real(&mut self, vr: &[u32], v: &[f64]) -> Status {
         debug_assert_eq!(vr.len(), v.len());
-        unsafe { ffi::set_real(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
+        unsafe { fmi2::set_real(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Status {
-        unsafe { ffi::do_step(self.c, t, h, FMI2_TRUE) }
+        unsafe { fmi2::do_step(self.c, t, h, FMI2_TRUE) }
     }
 
     fn get_reals(&mut self, names: &[&str]) -> R<Vec<f64>> {
@@ -413,7 +414,7 @@ impl Fmu {
                 };
                 let i = i32::try_from(i)
                     .map_err(|_| format!("{}.{name} = {i} does not fit an fmi2Integer", self.name()))?;
-                unsafe { ffi::set_integer(self.c, vr.as_ptr(), 1, &i) }
+                unsafe { fmi2::set_integer(self.c, vr.as_ptr(), 1, &i) }
             }
             VarType::Boolean => {
                 let b = match *value {
@@ -422,13 +423,13 @@ impl Fmu {
                     _ => return Err(wrong()),
                 };
                 let b = if b { FMI2_TRUE } else { FMI2_FALSE };
-                unsafe { ffi::set_boolean(self.c, vr.as_ptr(), 1, &b) }
+                unsafe { fmi2::set_boolean(self.c, vr.as_ptr(), 1, &b) }
             }
             VarType::String => {
                 let Value::String(s) = value else { return Err(wrong()) };
                 let cs = CString::new(s.replace('\0', "")).unwrap_or_default();
                 let p: Fmi2String = cs.as_ptr();
-                unsafe { ffi::set_string(self.c, vr.as_ptr(), 1, &p) }
+                unsafe { fmi2::set_string(self.c, vr.as_ptr(), 1, &p) }
             }
         };
         self.check(s, &format!("setting {name} = {value}"))
@@ -441,14 +442,14 @@ impl Fmu {
             Some(t) => (FMI2_TRUE, t),
             None => (FMI2_FALSE, 0.0),
         };
-        let s = unsafe { ffi::setup_experiment(self.c, td, tol, start, FMI2_TRUE, stop) };
+        let s = unsafe { fmi2::setup_experiment(self.c, td, tol, start, FMI2_TRUE, stop) };
         self.check(s, "fmi2SetupExperiment")?;
-        let s = unsafe { ffi::enter_initialization_mode(self.c) };
+        let s = unsafe { fmi2::enter_initialization_mode(self.c) };
         self.check(s, "fmi2EnterInitializationMode")
     }
 
     fn exit_initialization(&mut self) -> R<()> {
-        let s = unsafe { ffi::exit_initialization_mode(self.c) };
+        let s = unsafe { fmi2::exit_initialization_mode(self.c) };
         self.check(s, "fmi2ExitInitializationMode")
     }
 

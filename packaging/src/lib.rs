@@ -6,8 +6,7 @@
 //! `modelDescription.xml` and `documentation/index.html`.
 //!
 //! The XML and the HTML are asked from the very library that goes into the FMU
-//! (`fivebar_fmi2_model_text`, `fivebar_fmi3_model_text`, generated from the variable table the
-//! FMI functions use), so the GUID in modelDescription.xml is by construction the one the binary
+//! (`fivebar_model_text`, generated from the variable table the FMI functions use), so the GUID in modelDescription.xml is by construction the one the binary
 //! checks.
 //! `scripts/build-fmus` builds the libraries in release mode and calls the binary.
 
@@ -32,46 +31,41 @@ pub struct ModelTexts {
     pub markdown: String,
 }
 
-/// The models a library serves through FMI 2.0, with their texts (from `fivebar_fmi2_model_text`).
-pub fn models_of(lib: &Path) -> Result<Vec<ModelTexts>, String> {
-    models_of_version(lib, 2)
-}
-
-/// The models a library serves through FMI `fmi` (2 or 3), with their texts (from
-/// `fivebar_fmi<fmi>_model_text`).
+/// The models a library serves through FMI `fmi` (2 or 3), with their texts, from its
+/// `fivebar_model_text` (models 0, 1, ... until the first without a modelIdentifier). A library
+/// that does not export version `fmi` serves no model through it.
 pub fn models_of_version(lib: &Path, fmi: u8) -> Result<Vec<ModelTexts>, String> {
-    let (count_sym, text_sym): (&[u8], &[u8]) = match fmi {
-        2 => (b"fivebar_fmi2_model_count", b"fivebar_fmi2_model_text"),
-        3 => (b"fivebar_fmi3_model_count", b"fivebar_fmi3_model_text"),
-        v => return Err(format!("FMI version {v} is not built; use 2 or 3")),
-    };
+    if !matches!(fmi, 2 | 3) {
+        return Err(format!("FMI version {fmi} is not built; use 2 or 3"));
+    }
     unsafe {
         let l = libloading::Library::new(lib).map_err(|e| format!("cannot load {}: {e}", lib.display()))?;
-        let count: libloading::Symbol<unsafe extern "C" fn() -> c_int> =
-            l.get(count_sym).map_err(|e| format!("{}: {e}", lib.display()))?;
-        let text: libloading::Symbol<unsafe extern "C" fn(c_int, c_int) -> *const c_char> =
-            l.get(text_sym).map_err(|e| format!("{}: {e}", lib.display()))?;
-        let get = |i: c_int, w: c_int| -> Result<String, String> {
-            let p = text(i, w);
-            if p.is_null() {
-                return Err(format!("{}: model {i} has no text {w}", lib.display()));
-            }
-            Ok(CStr::from_ptr(p).to_string_lossy().into_owned())
+        type Text = unsafe extern "C" fn(c_int, c_int, *const c_char) -> *const c_char;
+        let text: libloading::Symbol<Text> = l
+            .get(b"fivebar_model_text")
+            .map_err(|e| format!("{}: {e}; the library was not built with fivebar_fmi::export!", lib.display()))?;
+        let get = |i: c_int, key: &CStr| -> Option<String> {
+            let p = text(fmi as c_int, i, key.as_ptr());
+            (!p.is_null()).then(|| CStr::from_ptr(p).to_string_lossy().into_owned())
+        };
+        let need = |i: c_int, key: &CStr| -> Result<String, String> {
+            get(i, key).ok_or_else(|| format!("{}: model {i} has no text {}", lib.display(), key.to_string_lossy()))
         };
         let mut out = Vec::new();
-        for i in 0..count() {
-            let xml = get(i, 2)?;
+        for i in 0.. {
+            let Some(identifier) = get(i, c"modelIdentifier") else { break };
+            let xml = need(i, c"modelDescription.xml")?;
             if xml.starts_with("<!--") {
                 return Err(format!("{}: model {i}: {xml}", lib.display()));
             }
             out.push(ModelTexts {
                 fmi,
-                identifier: get(i, 0)?,
-                guid: get(i, 1)?,
+                identifier,
+                guid: need(i, c"guid")?,
                 xml,
-                html: get(i, 3)?,
+                html: need(i, c"documentation/index.html")?,
                 // The variable table of docs/fmi.md is the FMI 2.0 one.
-                markdown: if fmi == 2 { get(i, 4)? } else { String::new() },
+                markdown: if fmi == 2 { need(i, c"variables.md")? } else { String::new() },
             });
         }
         Ok(out)

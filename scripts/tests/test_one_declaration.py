@@ -28,8 +28,9 @@ TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 if not TARGET.is_absolute():
     TARGET = ROOT / TARGET
 
-XML_OF = ("import ctypes, sys; so = ctypes.CDLL(sys.argv[1]); f = so.fivebar_fmi2_model_text; "
-          "f.restype = ctypes.c_char_p; sys.stdout.write(f(0, 2).decode())")
+XML_OF = ("import ctypes, sys; so = ctypes.CDLL(sys.argv[1]); f = so.fivebar_model_text; "
+          "f.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_char_p]; f.restype = ctypes.c_char_p; "
+          "sys.stdout.write(f(2, 0, b'modelDescription.xml').decode())")
 
 
 def build_demo(tmp: Path, extra: bool) -> Path:

@@ -84,4 +84,4 @@ impl Model for Demo {
     }
 }
 
-fivebar_fmi::export_fmi2!(Demo);
+fivebar_fmi::export!(fmi2: Demo);

@@ -22,22 +22,21 @@
 
 use std::borrow::Cow;
 use std::convert::identity;
-use std::ffi::{c_char, c_int, CString};
+use std::ffi::{c_char, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::OnceLock;
 
 use model_description::fmi3::{self as map, Fmi3Type};
 
-use crate::ffi::{
-    check_instance_name, cstr, deserialize_fmu_state_in, free_fmu_state_in, get_fmu_state_in, model_text_of, null_arg,
-    panic_text, plain_calls, select_model, serialize_fmu_state_in, serialized_fmu_state_size_in, set_debug_logging_in,
-    set_fmu_state_in, slice, unsupported_in, with_api, with_api_as, Component, ValuesArg,
+use super::common::{
+    check_instance_name, cstr, null_arg, panic_text, plain_calls, select_model, slice, with_api, with_api_as,
+    Component, ValuesArg,
 };
+use super::me::{select_me, update_discrete_states, with_me};
 use crate::instance::{Erased, ModelEntry};
 use crate::logger::{emit_raw, Callback, Logger};
 use crate::state_table::{Api, Call};
-use crate::types3::*;
-use crate::Status;
+use crate::types::fmi3::*;
+use crate::types::Status;
 
 const API: Api = Api::Fmi3;
 
@@ -131,14 +130,6 @@ pub unsafe fn instantiate_refused(
         );
     }));
     std::ptr::null_mut()
-}
-
-pub unsafe fn free_instance(c: Fmi3Instance) {
-    crate::ffi::free_instance(c)
-}
-
-pub unsafe fn set_debug_logging(c: Fmi3Instance, on: Fmi3Boolean, n: usize, cats: *const Fmi3String) -> Status {
-    set_debug_logging_in(API, c, on, n, cats)
 }
 
 pub unsafe fn enter_initialization_mode(
@@ -452,35 +443,6 @@ pub unsafe fn set<T: Value3>(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *co
     })
 }
 
-pub unsafe fn get_fmu_state(c: Fmi3Instance, s: *mut Fmi3FmuState) -> Status {
-    get_fmu_state_in(API, c, s)
-}
-
-pub unsafe fn set_fmu_state(c: Fmi3Instance, s: Fmi3FmuState) -> Status {
-    set_fmu_state_in(API, c, s)
-}
-
-pub unsafe fn free_fmu_state(c: Fmi3Instance, s: *mut Fmi3FmuState) -> Status {
-    free_fmu_state_in(API, c, s)
-}
-
-pub unsafe fn serialized_fmu_state_size(c: Fmi3Instance, s: Fmi3FmuState, size: *mut usize) -> Status {
-    serialized_fmu_state_size_in(API, c, s, size)
-}
-
-pub unsafe fn serialize_fmu_state(c: Fmi3Instance, s: Fmi3FmuState, bytes: *mut u8, size: usize) -> Status {
-    serialize_fmu_state_in(API, c, s, bytes, size)
-}
-
-pub unsafe fn deserialize_fmu_state(c: Fmi3Instance, bytes: *const u8, size: usize, s: *mut Fmi3FmuState) -> Status {
-    deserialize_fmu_state_in(API, c, bytes, size, s)
-}
-
-/// A function whose row allows it, but which these FMUs do not provide: fmi3Error with the reason.
-pub unsafe fn unsupported(c: Fmi3Instance, call: Call, why: &str) -> Status {
-    unsupported_in(API, c, call, why)
-}
-
 /// [`unsupported`] for `function`, one of several functions sharing the row `call`.
 pub unsafe fn unsupported_as(c: Fmi3Instance, call: Call, function: &str, why: &str) -> Status {
     with_api_as(API, c, call, function, true, |inst| {
@@ -519,13 +481,76 @@ pub unsafe fn do_step(
     })
 }
 
-/// Texts of the models served by this library (for `fivebar_fmi3_model_text`): 0 the model
-/// identifier, 1 the instantiation token, 2 the FMI 3.0 modelDescription.xml, 3 the
-/// documentation/index.html of the FMI 3.0 FMU.
-pub fn model_text(models: &[ModelEntry], index: c_int, what: c_int) -> *const c_char {
-    static TEXTS: OnceLock<Vec<Vec<CString>>> = OnceLock::new();
-    model_text_of(&TEXTS, models, index, what, |s| {
-        let xml = s.info.to_xml3().unwrap_or_else(|e| format!("<!-- {e} -->"));
-        vec![s.info.model_identifier.to_string(), s.guid.clone(), xml, s.info.to_html_for(3)]
+pub unsafe fn update_discrete_states3(
+    c: *mut c_void,
+    need_update: *mut bool,
+    terminate: *mut bool,
+    nominals_changed: *mut bool,
+    values_changed: *mut bool,
+    next_defined: *mut bool,
+    next_time: *mut f64,
+) -> Status {
+    let f = "fmi3UpdateDiscreteStates";
+    let ptrs = [
+        (need_update.is_null(), "discreteStatesNeedUpdate"),
+        (terminate.is_null(), "terminateSimulation"),
+        (nominals_changed.is_null(), "nominalsOfContinuousStatesChanged"),
+        (values_changed.is_null(), "valuesOfContinuousStatesChanged"),
+        (next_defined.is_null(), "nextEventTimeDefined"),
+        (next_time.is_null(), "nextEventTime"),
+    ];
+    if let Some((_, what)) = ptrs.iter().find(|(null, _)| *null) {
+        return with_me(Api::Fmi3, c, Call::UpdateDiscreteStates, |me| {
+            me.fail(Status::Error, f, &format!("argument {what} is NULL"))
+        });
+    }
+    update_discrete_states(Api::Fmi3, c, |e| {
+        *need_update = e.new_discrete_states_needed;
+        *terminate = e.terminate_simulation;
+        *nominals_changed = e.nominals_changed;
+        *values_changed = e.values_changed;
+        *next_defined = e.next_event_time.is_some();
+        *next_time = e.next_event_time.unwrap_or(0.0);
+    })
+}
+
+/// fmi3InstantiateModelExchange: the model of `token` if its description has `<ModelExchange>`.
+pub unsafe fn instantiate_model_exchange3(
+    models: &[ModelEntry],
+    name: Fmi3String,
+    token: Fmi3String,
+    logging_on: bool,
+    env: Fmi3InstanceEnvironment,
+    log_message: Fmi3LogMessageCallback,
+) -> *mut c_void {
+    const F: &str = "fmi3InstantiateModelExchange";
+    let r = catch_unwind(AssertUnwindSafe(|| -> *mut c_void {
+        let instance_name = cstr(name);
+        let iname = CString::new(instance_name.clone().unwrap_or_default()).unwrap_or_default();
+        let fail = |msg: &str| -> *mut c_void {
+            emit_raw(Callback::Fmi3(log_message), env, &iname, Status::Error, "logStatusError", &format!("{F}: {msg}"));
+            std::ptr::null_mut()
+        };
+        let (Some(instance_name), Some(token)) = (instance_name, cstr(token)) else {
+            return fail("instanceName or instantiationToken is NULL");
+        };
+        if let Err(msg) = check_instance_name(&instance_name) {
+            return fail(&msg);
+        }
+        let entry = match select_me(models, &token, "instantiationToken", "fmi3InstantiateCoSimulation") {
+            Ok(e) => e,
+            Err(msg) => return fail(&msg),
+        };
+        let spec = (entry.spec)();
+        let log = Logger::with_callback(Callback::Fmi3(log_message), env, &instance_name, logging_on);
+        log.debug(
+            "logEvents",
+            &format!("{F}: {} (Model Exchange, instantiationToken {})", spec.info.model_identifier, spec.guid),
+        );
+        Component::into_raw((entry.create_me)(log, spec))
+    }));
+    r.unwrap_or_else(|p| {
+        eprintln!("{F}: internal error (panic): {}", panic_text(p.as_ref()));
+        std::ptr::null_mut()
     })
 }

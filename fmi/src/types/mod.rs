@@ -1,5 +1,7 @@
 //! The FMI 2.0 C types (fmi2TypesPlatform.h, fmi2FunctionTypes.h), declared by hand.
 
+pub mod fmi3;
+
 use std::ffi::{c_char, c_int, c_uint, c_void};
 
 pub type Fmi2Component = *mut c_void;

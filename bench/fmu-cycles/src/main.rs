@@ -49,21 +49,14 @@ unsafe extern "C" fn logger(
 }
 
 /// The library at `path` and its models' (identifier, GUID, modelDescription.xml) of FMI
-/// version `fmi`, from `fivebar_fmi<fmi>_model_text`.
+/// version `fmi`, from the texts packaging reads ([`fmu_packaging::models_of_version`]).
 ///
 /// # Safety
 /// Loads and calls into the library.
 unsafe fn load(path: &std::path::Path, fmi: u8) -> (libloading::Library, Vec<(String, String, String)>) {
     let l = libloading::Library::new(path).expect("load");
-    let (count_sym, text_sym) = match fmi {
-        2 => (&b"fivebar_fmi2_model_count"[..], &b"fivebar_fmi2_model_text"[..]),
-        _ => (&b"fivebar_fmi3_model_count"[..], &b"fivebar_fmi3_model_text"[..]),
-    };
-    let count = *l.get::<unsafe extern "C" fn() -> c_int>(count_sym).expect("count");
-    let text = *l.get::<unsafe extern "C" fn(c_int, c_int) -> *const c_char>(text_sym).expect("text");
-    let get = |i: c_int, w: c_int| CStr::from_ptr(text(i, w)).to_string_lossy().into_owned();
-    let models = (0..count()).map(|i| (get(i, 0), get(i, 1), get(i, 2))).collect();
-    (l, models)
+    let texts = fmu_packaging::models_of_version(path, fmi).expect("model texts");
+    (l, texts.into_iter().map(|m| (m.identifier, m.guid, m.xml)).collect())
 }
 
 /// The value references of the outputs of a modelDescription.xml (of either version: the

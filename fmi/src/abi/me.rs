@@ -9,23 +9,16 @@
 //! time. NULL and foreign instances are detected and refused.
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use std::ffi::{c_int, c_void, CString};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ffi::c_void;
 
-use crate::ffi::{
-    check_instance_name, cstr, null_arg, panic_text, select_model, slice, slice_mut, with_api, with_api_as, Component,
-};
-use crate::instance::{ModelEntry, MAX_COUNT};
-use crate::logger::{emit_raw, Callback, Logger};
-use crate::me::{ErasedMe, EventInfo};
+use super::common::{null_arg, select_model, slice, slice_mut, with_api, with_api_as};
+use crate::instance::{ErasedMe, EventInfo, ModelEntry, MAX_COUNT};
 use crate::state_table::{Api, Call};
-use crate::types::Fmi2Boolean;
-use crate::types3::{Fmi3InstanceEnvironment, Fmi3LogMessageCallback, Fmi3String};
-use crate::Status;
+use crate::types::Status;
 
 /// Runs `body` on the Model Exchange view of the instance behind `c` after the state table
 /// allowed `call`; a co-simulation instance is refused with the remedy.
-unsafe fn with_me<F>(api: Api, c: *mut c_void, call: Call, body: F) -> Status
+pub(crate) unsafe fn with_me<F>(api: Api, c: *mut c_void, call: Call, body: F) -> Status
 where
     F: FnOnce(&mut dyn ErasedMe) -> Status,
 {
@@ -77,68 +70,6 @@ pub unsafe fn update_discrete_states(api: Api, c: *mut c_void, out: impl FnOnce(
             out(&info);
         }
         st
-    })
-}
-
-/// The fmi2EventInfo struct of fmi2NewDiscreteStates.
-#[repr(C)]
-pub struct Fmi2EventInfo {
-    pub new_discrete_states_needed: Fmi2Boolean,
-    pub terminate_simulation: Fmi2Boolean,
-    pub nominals_of_continuous_states_changed: Fmi2Boolean,
-    pub values_of_continuous_states_changed: Fmi2Boolean,
-    pub next_event_time_defined: Fmi2Boolean,
-    pub next_event_time: f64,
-}
-
-pub unsafe fn new_discrete_states2(c: *mut c_void, info: *mut Fmi2EventInfo) -> Status {
-    if info.is_null() {
-        return with_me(Api::Fmi2, c, Call::UpdateDiscreteStates, |me| {
-            me.fail(Status::Error, "fmi2NewDiscreteStates", "argument fmi2EventInfo* is NULL")
-        });
-    }
-    update_discrete_states(Api::Fmi2, c, |e| {
-        *info = Fmi2EventInfo {
-            new_discrete_states_needed: e.new_discrete_states_needed as Fmi2Boolean,
-            terminate_simulation: e.terminate_simulation as Fmi2Boolean,
-            nominals_of_continuous_states_changed: e.nominals_changed as Fmi2Boolean,
-            values_of_continuous_states_changed: e.values_changed as Fmi2Boolean,
-            next_event_time_defined: e.next_event_time.is_some() as Fmi2Boolean,
-            next_event_time: e.next_event_time.unwrap_or(0.0),
-        }
-    })
-}
-
-pub unsafe fn update_discrete_states3(
-    c: *mut c_void,
-    need_update: *mut bool,
-    terminate: *mut bool,
-    nominals_changed: *mut bool,
-    values_changed: *mut bool,
-    next_defined: *mut bool,
-    next_time: *mut f64,
-) -> Status {
-    let f = "fmi3UpdateDiscreteStates";
-    let ptrs = [
-        (need_update.is_null(), "discreteStatesNeedUpdate"),
-        (terminate.is_null(), "terminateSimulation"),
-        (nominals_changed.is_null(), "nominalsOfContinuousStatesChanged"),
-        (values_changed.is_null(), "valuesOfContinuousStatesChanged"),
-        (next_defined.is_null(), "nextEventTimeDefined"),
-        (next_time.is_null(), "nextEventTime"),
-    ];
-    if let Some((_, what)) = ptrs.iter().find(|(null, _)| *null) {
-        return with_me(Api::Fmi3, c, Call::UpdateDiscreteStates, |me| {
-            me.fail(Status::Error, f, &format!("argument {what} is NULL"))
-        });
-    }
-    update_discrete_states(Api::Fmi3, c, |e| {
-        *need_update = e.new_discrete_states_needed;
-        *terminate = e.terminate_simulation;
-        *nominals_changed = e.nominals_changed;
-        *values_changed = e.values_changed;
-        *next_defined = e.next_event_time.is_some();
-        *next_time = e.next_event_time.unwrap_or(0.0);
     })
 }
 
@@ -281,47 +212,6 @@ pub unsafe fn directional_derivative(
     })
 }
 
-/// fmi3InstantiateModelExchange: the model of `token` if its description has `<ModelExchange>`.
-pub unsafe fn instantiate_model_exchange3(
-    models: &[ModelEntry],
-    name: Fmi3String,
-    token: Fmi3String,
-    logging_on: bool,
-    env: Fmi3InstanceEnvironment,
-    log_message: Fmi3LogMessageCallback,
-) -> *mut c_void {
-    const F: &str = "fmi3InstantiateModelExchange";
-    let r = catch_unwind(AssertUnwindSafe(|| -> *mut c_void {
-        let instance_name = cstr(name);
-        let iname = CString::new(instance_name.clone().unwrap_or_default()).unwrap_or_default();
-        let fail = |msg: &str| -> *mut c_void {
-            emit_raw(Callback::Fmi3(log_message), env, &iname, Status::Error, "logStatusError", &format!("{F}: {msg}"));
-            std::ptr::null_mut()
-        };
-        let (Some(instance_name), Some(token)) = (instance_name, cstr(token)) else {
-            return fail("instanceName or instantiationToken is NULL");
-        };
-        if let Err(msg) = check_instance_name(&instance_name) {
-            return fail(&msg);
-        }
-        let entry = match select_me(models, &token, "instantiationToken", "fmi3InstantiateCoSimulation") {
-            Ok(e) => e,
-            Err(msg) => return fail(&msg),
-        };
-        let spec = (entry.spec)();
-        let log = Logger::with_callback(Callback::Fmi3(log_message), env, &instance_name, logging_on);
-        log.debug(
-            "logEvents",
-            &format!("{F}: {} (Model Exchange, instantiationToken {})", spec.info.model_identifier, spec.guid),
-        );
-        Component::into_raw((entry.create_me)(log, spec))
-    }));
-    r.unwrap_or_else(|p| {
-        eprintln!("{F}: internal error (panic): {}", panic_text(p.as_ref()));
-        std::ptr::null_mut()
-    })
-}
-
 /// The model of `guid` for a Model Exchange instance, or why it cannot be one (`cs` names the
 /// co-simulation instantiation to use instead).
 pub(crate) fn select_me<'a>(
@@ -339,14 +229,4 @@ pub(crate) fn select_me<'a>(
         ));
     }
     Ok(entry)
-}
-
-/// Whether fmi2Instantiate's fmuType asks for Model Exchange (0) or co-simulation (1); `Err`
-/// names a value that is neither.
-pub fn fmi2_interface(fmu_type: c_int) -> Result<bool, String> {
-    match fmu_type {
-        crate::types::FMI2_MODEL_EXCHANGE => Ok(true),
-        crate::types::FMI2_CO_SIMULATION => Ok(false),
-        t => Err(format!("fmuType = {t} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)")),
-    }
 }

@@ -1,0 +1,256 @@
+//! Model Exchange, written once for FMI 2.0 and FMI 3.0: the model side ([`ContinuousModel`]) and
+//! the instance side ([`ErasedMe`], implemented by every [`Instance`] created as a Model Exchange
+//! one). The C entry points are [`crate::me_ffi`].
+//!
+//! The importer's solver owns the continuous states x and the time t: it sets them
+//! (fmi2SetTime/fmi2SetContinuousStates), reads ẋ (fmi2GetDerivatives) and the event indicators
+//! z, and calls event mode at each zero crossing of z. The FMU keeps x and t in its model, so FMU
+//! states (get/set/serialize, the co-simulation machinery) save and restore them bit-identically.
+//! Which call is allowed in which state is the one table of [`crate::state_table`]: eventMode and
+//! continuousTimeMode are rows of it like stepComplete.
+
+use super::{Experiment, Model, ModelError, ModelSpec, Values};
+
+/// What happens at an event (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, and
+/// fmi2CompletedIntegratorStep): these models have no discrete states; an event can only end the
+/// simulation (and, in event mode, re-initialize x: [`ContinuousModel::update_states_at_event`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// `Some(reason)`: the simulation cannot go on (terminateSimulation = true, the reason logged).
+    pub terminate: Option<String>,
+}
+
+/// The Model Exchange extension of a [`Model`]: the continuous states, their derivatives, the
+/// event indicators and the Jacobian. Implemented by the Model Exchange variant ([`MeModel`]) of
+/// the models whose description has a `<ModelExchange>` ([`crate::declare::Header::model_exchange`]);
+/// [`Model::continuous`] of [`CsOrMe`] returns it for a Model Exchange instance
+/// ([`crate::Experiment::model_exchange`]). The layer has checked the lengths (the number of
+/// states and event indicators of the description), the finiteness of x and t, and the state
+/// machine. Outputs and locals at (t, x, inputs) are [`MeModel::calculate`].
+pub trait ContinuousModel {
+    /// x, in the order of the description's states: the layer reads it and writes the
+    /// importer's x into it (of the description's length, finite).
+    fn states(&mut self) -> &mut [f64];
+    /// Nominal magnitudes of the states (for the importer's error weights); by default 1 for
+    /// every state (states of order one in their units).
+    fn nominals(&self, nominals: &mut [f64]) {
+        nominals.fill(1.0);
+    }
+    /// ẋ at time `t`, the current x and the inputs in `values`.
+    fn derivatives(&mut self, values: &Values, t: f64, dx: &mut [f64]) -> Result<(), ModelError>;
+    /// The event indicators z at `t`, x, the inputs in `values`; by default none (a model without
+    /// event indicators in its description).
+    fn event_indicators(&mut self, _values: &Values, _t: f64, _z: &mut [f64]) -> Result<(), ModelError> {
+        Ok(())
+    }
+    /// At an event: whether the simulation can go on; by default it always can (a model without
+    /// events).
+    fn event_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
+        EventUpdate::default()
+    }
+    /// After an accepted integrator step (fmi2CompletedIntegratorStep /
+    /// fmi3CompletedIntegratorStep, before the importer reads the outputs there): whether the
+    /// simulation can go on at the step's state; by default it always can. A model whose state
+    /// can leave its domain within one fixed step (past an event an adaptive solver would have
+    /// located) ends the run here, where the outputs cannot be computed.
+    fn step_update(&mut self, _values: &Values, _t: f64) -> EventUpdate {
+        EventUpdate::default()
+    }
+    /// In event mode only (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, where FMI allows
+    /// the FMU to change its continuous states): re-initializes x from the inputs in `values`
+    /// and returns whether it changed (valuesOfContinuousStatesChanged). By default x is the
+    /// importer's alone.
+    fn update_states_at_event(&mut self, _values: &Values, _t: f64) -> bool {
+        false
+    }
+    /// `d.out[i]` = Σ_j ∂unknown_i/∂known_j `d.seed[j]` from the analytic Jacobian at `t`, the
+    /// current x and the inputs in `values` (usually through [`contract`]). An unknown or known
+    /// the model has no derivative for is an error naming it.
+    fn directional_derivative(&mut self, values: &Values, t: f64, d: Directional) -> Result<(), ModelError>;
+}
+
+/// The arguments of a directional derivative: the unknowns and knowns as Real value references
+/// (state derivatives and outputs; states and inputs), one seed per known, one result per unknown.
+pub struct Directional<'a> {
+    pub unknowns: &'a [u32],
+    pub knowns: &'a [u32],
+    pub seed: &'a [f64],
+    pub out: &'a mut [f64],
+}
+
+/// A known of a directional derivative: a continuous state (its index in x) or an input (its
+/// declared family and 0-based index, [`ModelSpec::member`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Known<'a> {
+    State(usize),
+    Input(&'a str, usize),
+}
+
+/// A directional derivative from a model's partial derivatives: `out[i]` = Σ_j
+/// partial(unknown_i, known_j) seed_j, the unknown given as its declared family and 0-based
+/// index ([`ModelSpec::member`], e.g. `("der(i{i})", 0)` for der(i1)). The rows of the unknowns
+/// that are continuous states are the layer's (∂x_i/∂x_j = δ_ij, ∂x/∂u = 0); `partial` gives the
+/// others, and `None` for a pair the model has no analytic derivative for, as a known that is
+/// neither a state nor an input has none: the error names it. For
+/// [`ContinuousModel::directional_derivative`].
+pub fn contract(
+    spec: &ModelSpec,
+    d: Directional,
+    partial: impl Fn((&str, usize), Known) -> Option<f64>,
+) -> Result<(), ModelError> {
+    let real = model_description::VarType::Real;
+    let name = |vr: u32| spec.variable(real, vr).map_or("?", |v| v.name.as_str());
+    let member = |vr: u32| spec.member(real, vr).unwrap_or(("?", 0));
+    let states = spec.info.model_exchange.as_ref().map_or(&[][..], |m| &m.states[..]);
+    let state = |vr: u32| states.iter().position(|s| s == name(vr));
+    let input = |vr: u32| spec.variable(real, vr).is_some_and(|v| v.causality == model_description::Causality::Input);
+    let known = |vr: u32| match (state(vr), member(vr)) {
+        (Some(j), _) => Some(Known::State(j)),
+        (None, (family, i)) if input(vr) => Some(Known::Input(family, i)),
+        _ => None,
+    };
+    for (o, &u) in d.out.iter_mut().zip(d.unknowns) {
+        let mut sum = 0.0;
+        for (&k, &s) in d.knowns.iter().zip(d.seed) {
+            let (un, kn) = (name(u), name(k));
+            let p = match (known(k), state(u)) {
+                (None, _) => None,
+                (Some(kn), Some(i)) => Some(if kn == Known::State(i) { 1.0 } else { 0.0 }),
+                (Some(kn), None) => partial(member(u), kn),
+            };
+            match p {
+                Some(d) => sum += d * s,
+                None => {
+                    return Err(ModelError::error(format!(
+                        "no analytic derivative of {un} (valueReference {u}) with respect to {kn} (valueReference {k}): the knowns are the continuous states and the inputs, the unknowns the state derivatives and the outputs (docs/fmi.md lists them)"
+                    )))
+                }
+            }
+        }
+        *o = sum;
+    }
+    Ok(())
+}
+
+/// The Model Exchange variant of a model whose co-simulation variant is [`MeModel::Cs`]: the two
+/// share the variable table, the snapshot type and its validation, and [`CsOrMe`] serves both.
+pub trait MeModel: ContinuousModel + Sized + Send + 'static {
+    type Cs: Model;
+    /// As [`Model::initialize`], for a Model Exchange instance.
+    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError>;
+    /// The outputs and locals at `t`, the current x and the inputs in `values`.
+    fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError>;
+    fn snapshot(&self) -> <Self::Cs as Model>::Snapshot;
+    /// Restores a snapshot that [`MeModel::validate`] has accepted.
+    fn restore(&mut self, s: &<Self::Cs as Model>::Snapshot) -> Result<(), ModelError>;
+    /// Checks a snapshot of a Model Exchange instance before it is restored (as
+    /// [`Model::validate`]); by default the co-simulation variant's check.
+    fn validate(init: &Values, s: &<Self::Cs as Model>::Snapshot) -> Result<(), ModelError> {
+        <Self::Cs as Model>::validate(init, s)
+    }
+    /// As [`Model::init_info`]; by default none.
+    fn init_info(&self) -> Option<String> {
+        None
+    }
+}
+
+/// A model with a co-simulation variant `C` and a Model Exchange variant `E`: the instance holds
+/// the one of the interface it was instantiated with ([`Experiment::model_exchange`]), so neither
+/// variant handles the other's calls.
+pub enum CsOrMe<C, E> {
+    Cs(C),
+    Me(E),
+}
+
+impl<C: Model, E: MeModel<Cs = C>> Model for CsOrMe<C, E> {
+    type Snapshot = C::Snapshot;
+
+    fn spec() -> &'static ModelSpec {
+        C::spec()
+    }
+
+    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
+        match exp.model_exchange {
+            true => E::initialize(values, exp).map(CsOrMe::Me),
+            false => C::initialize(values, exp).map(CsOrMe::Cs),
+        }
+    }
+
+    fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
+        match self {
+            CsOrMe::Cs(c) => c.calculate(values, t),
+            CsOrMe::Me(e) => e.calculate(values, t),
+        }
+    }
+
+    /// A Model Exchange instance never reaches stepComplete, the only state the state table
+    /// allows fmi2DoStep/fmi3DoStep in; refused all the same, never a panic.
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
+        match self {
+            CsOrMe::Cs(c) => c.do_step(values, t, h),
+            CsOrMe::Me(_) => {
+                Err(ModelError::error("a Model Exchange instance does not step: the importer integrates its states"))
+            }
+        }
+    }
+
+    fn may_discard(&self) -> bool {
+        match self {
+            CsOrMe::Cs(c) => c.may_discard(),
+            CsOrMe::Me(_) => false,
+        }
+    }
+
+    fn snapshot(&self) -> C::Snapshot {
+        match self {
+            CsOrMe::Cs(c) => c.snapshot(),
+            CsOrMe::Me(e) => e.snapshot(),
+        }
+    }
+
+    fn restore(&mut self, s: &C::Snapshot) -> Result<(), ModelError> {
+        match self {
+            CsOrMe::Cs(c) => c.restore(s),
+            CsOrMe::Me(e) => e.restore(s),
+        }
+    }
+
+    fn validate(init: &Values, s: &C::Snapshot) -> Result<(), ModelError> {
+        C::validate(init, s)
+    }
+
+    fn validate_in(init: &Values, s: &C::Snapshot, model_exchange: bool) -> Result<(), ModelError> {
+        match model_exchange {
+            true => <E as MeModel>::validate(init, s),
+            false => C::validate(init, s),
+        }
+    }
+
+    fn init_info(&self) -> Option<String> {
+        match self {
+            CsOrMe::Cs(c) => c.init_info(),
+            CsOrMe::Me(e) => e.init_info(),
+        }
+    }
+
+    fn step_warning(&self, t: f64, h: f64) -> Option<String> {
+        match self {
+            CsOrMe::Cs(c) => c.step_warning(t, h),
+            CsOrMe::Me(_) => None,
+        }
+    }
+
+    fn init_warning(&self) -> Option<String> {
+        match self {
+            CsOrMe::Cs(c) => c.init_warning(),
+            CsOrMe::Me(_) => None,
+        }
+    }
+
+    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
+        match self {
+            CsOrMe::Cs(_) => None,
+            CsOrMe::Me(e) => Some(e),
+        }
+    }
+}
