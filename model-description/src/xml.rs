@@ -191,7 +191,15 @@ fn some_if_nonempty(v: Vec<Unknown>) -> Option<Unknowns> {
     }
 }
 
-pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
+impl ModelInfo {
+    /// The modelDescription.xml text (FMI 2.0 co-simulation).
+    pub fn to_xml(&self) -> Result<String, String> {
+        self.check()?;
+        write(self)
+    }
+}
+
+fn write(info: &ModelInfo) -> Result<String, String> {
     let c = info.cosim;
     let vars = info
         .variables
@@ -292,4 +300,41 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
         },
     };
     to_xml(&doc)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::test_info::info;
+
+    #[test]
+    fn xml_has_the_structure_fmi2_requires() {
+        let i = info();
+        let x = i.to_xml().unwrap();
+        assert!(x.starts_with("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\""));
+        assert!(x.contains(&format!("guid=\"{}\"", i.guid())));
+        // Element order of the schema.
+        let pos = |s: &str| x.find(s).unwrap_or_else(|| panic!("{s} missing"));
+        assert!(pos("<CoSimulation") < pos("<UnitDefinitions") && pos("<UnitDefinitions") < pos("<LogCategories"));
+        assert!(
+            pos("<LogCategories") < pos("<DefaultExperiment") && pos("<DefaultExperiment") < pos("<ModelVariables")
+        );
+        assert!(pos("<ModelVariables") < pos("<ModelStructure"));
+        // N.m = kg m2 s-2; only used units are defined.
+        assert!(x.contains("<Unit name=\"N.m\">") && x.contains("<BaseUnit kg=\"1\" m=\"2\" s=\"-2\"/>"));
+        assert!(!x.contains("name=\"Ohm\""));
+        // der(x) (index 3) is the derivative of x (index 2).
+        assert!(x.contains("derivative=\"2\""));
+        // Outputs: x (2) with no dependencies, y (4) depending on u (1).
+        assert!(x.contains("<Unknown index=\"2\" dependencies=\"\"/>"));
+        assert!(x.contains("<Unknown index=\"4\" dependencies=\"1\"/>"));
+        // Initial unknowns: der(x) (3, calculated derivative) and y (4, calculated output) but not x (exact).
+        let iu = &x[pos("<InitialUnknowns>")..];
+        assert!(iu.contains("index=\"3\"") && iu.contains("<Unknown index=\"4\" dependencies=\"1 5\"/>"));
+        assert!(!iu.contains("index=\"2\""));
+        // Integer min/max written as integers, inputs without initial.
+        assert!(x.contains("<Integer start=\"1\" min=\"1\" max=\"3\"/>"));
+        let u = &x[pos("name=\"u\"")..];
+        assert!(!u[..u.find('>').unwrap()].contains("initial="));
+        assert!(x.contains("canGetAndSetFMUstate=\"true\"") && x.contains("providesDirectionalDerivative=\"false\""));
+    }
 }

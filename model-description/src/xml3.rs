@@ -245,15 +245,22 @@ fn deps(info: &ModelInfo, names: &Option<Vec<String>>) -> Option<String> {
     dependency_list(names, |s| info.by_name(s).map(fmi3::vr))
 }
 
-pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
+impl ModelInfo {
+    /// The FMI 3.0 co-simulation modelDescription.xml text of the same table (value references
+    /// mapped by [`fmi3`]). Checks in addition that every type fits its value-reference block and
+    /// that each enumeration lists its start value.
+    pub fn to_xml3(&self) -> Result<String, String> {
+        self.check_fmi3()?;
+        write(self)
+    }
+}
+
+fn write(info: &ModelInfo) -> Result<String, String> {
     let c = info.cosim;
     let mut types: Vec<TypeDef> = info
         .used_units()
         .iter()
-        .map(|u| {
-            let (name, quantity) = fmi3::float64_type(u.name);
-            TypeDef::Float64Type(Float64Type { name, quantity, unit: u.name })
-        })
+        .map(|u| TypeDef::Float64Type(Float64Type { name: u.type_name, quantity: u.quantity, unit: u.name }))
         .collect();
     let mut enums_seen: Vec<&str> = Vec::new();
     for e in info.variables.iter().filter_map(|v| v.enumeration.as_ref()) {
@@ -422,4 +429,40 @@ pub(crate) fn write(info: &ModelInfo) -> Result<String, String> {
         model_structure: ModelStructure { unknowns },
     };
     to_xml(&doc)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::test_info::info;
+    use crate::ModelExchange;
+
+    #[test]
+    fn fmi3_lists_the_parameters_among_the_knowns_of_outputs_and_derivatives_and_fmi2_does_not() {
+        let mut a = info();
+        a.model_exchange = Some(ModelExchange {
+            states: vec!["x".into()],
+            event_indicators: vec![],
+            provides_directional_derivative: false,
+        });
+        // a Model Exchange description must say which parameters its derivative depends on
+        a.variables[2] = a.variables[2].clone().depends_on(&["x", "u"]);
+        a.variables[1] = a.variables[1].clone().depends_on(&["x"]);
+        let e = a.check().unwrap_err();
+        assert!(e.contains("x: a Model Exchange FMU's output or state derivative needs param_depends_on"), "{e}");
+        a.variables[1] = a.variables[1].clone().param_depends_on(&[]);
+        a.variables[2] = a.variables[2].clone().param_depends_on(&["k"]);
+        a.check().unwrap();
+        // y takes its parameter k from initial_depends_on
+        assert_eq!(a.runtime_parameters(&a.variables[3]), ["k"]);
+        let x3 = a.to_xml3().unwrap();
+        // FMI 3.0 value references: u 0, x 1, der(x) 2, y 3, k 4
+        assert!(x3.contains(r#"<ContinuousStateDerivative valueReference="2" dependencies="0 1 4"/>"#), "{x3}");
+        assert!(x3.contains(r#"<Output valueReference="3" dependencies="0 4"/>"#), "{x3}");
+        assert!(x3.contains(r#"<Output valueReference="1" dependencies="1"/>"#), "{x3}");
+        let x2 = a.to_xml().unwrap();
+        assert!(x2.contains(r#"<Unknown index="4" dependencies="1"/>"#), "FMI 2.0 lists no parameter: {x2}");
+        let mut bad = a.clone();
+        bad.variables[3] = bad.variables[3].clone().param_depends_on(&["u"]);
+        assert!(bad.check().unwrap_err().contains("y: param_depends_on names u, which is no parameter"));
+    }
 }
