@@ -1,9 +1,11 @@
 //! The one source of truth of every FMU's interface: its variable table ([`ModelInfo`]), declared
 //! once in Rust and used by
-//! * the FMI 2.0 C layer (`fivebar-fmi`: value references, causality/variability rules, start
-//!   values, min/max checks, the GUID checked by `fmi2Instantiate`), and
-//! * the `modelDescription.xml` writer ([`ModelInfo::to_xml`], serde + quick-xml) and the HTML
-//!   documentation ([`ModelInfo::to_html`]) written by the packaging tool.
+//! * the FMI 2.0 and 3.0 C layer (`fivebar-fmi`: value references, causality/variability rules,
+//!   start values, min/max checks, the GUID that `fmi2Instantiate` and, as the instantiation
+//!   token, `fmi3Instantiate*` check), and
+//! * the `modelDescription.xml` writers ([`ModelInfo::to_xml`] for FMI 2.0, [`ModelInfo::to_xml3`]
+//!   for FMI 3.0; serde + quick-xml) and the HTML documentation ([`ModelInfo::to_html_for`])
+//!   written by the packaging tool.
 //!
 //! The GUID is a deterministic hash of the model name, the crate version and the whole variable
 //! table ([`ModelInfo::guid`]): any change of the interface or a new version gives a new GUID, and
