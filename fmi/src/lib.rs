@@ -1,21 +1,32 @@
-//! One generic co-simulation layer for FMI 2.0 and FMI 3.0 (the Reference-FMUs idea: the API once,
-//! each model small). [`export_fmi2!`] emits the FMI 2.0 functions, [`export_fmi3!`] the FMI 3.0
-//! ones ([`fmi3`]); both drive the same [`Model`] implementations through the same instance, state
-//! table, checks and FMU states, and differ only in signatures and names ([`Api`]).
+//! The FMI layer of the five-bar FMUs, written once (the Reference-FMUs idea: the API once, each
+//! model small): FMI 2.0 and FMI 3.0, co-simulation and Model Exchange, driving the same [`Model`]
+//! implementations through the same instance, state table, checks and FMU states. The versions
+//! differ only in signatures and names ([`Api`]).
 //!
-//! A model implements [`Model`]: its variable table ([`ModelSpec`], from the `model-description`
-//! crate, the same table the modelDescription.xml is written from), how it initialises from the
-//! variable values, how it advances one communication step, and its serialisable internal state.
-//! A cdylib crate then calls [`export_fmi2!`] with one or more models: the macro emits every FMI 2.0
-//! co-simulation function as `#[no_mangle] extern "C"`, and `fmi2Instantiate` picks the model by
-//! GUID. A model with a Model Exchange variant ([`MeModel`] and [`ContinuousModel`], declared by
-//! [`declare::Header::with_model_exchange`]) is exported as [`CsOrMe`] of its two variants and
-//! served through Model Exchange too, by the same instances and state table ([`me`], [`me_ffi`]).
+//! The modules are floors, each using only the ones below it (`tests/floors.rs` checks it):
+//! * [`state_table`]: the versions, interfaces and states, and the one table of allowed calls;
+//! * [`types`]: the C types of FMI 2.0 and 3.0 and the status;
+//! * [`model`]: what a model implements ([`Model`], and [`ContinuousModel`] / [`MeModel`] for Model
+//!   Exchange), its variable table ([`ModelSpec`], from the `model-description` crate that writes
+//!   modelDescription.xml from the same table) and the one declaration of each variable
+//!   ([`declare`]);
+//! * [`logger`]: the importer's callback and the log categories;
+//! * [`instance`]: the generic instance, by concern (checks, lifecycle, access, FMU states, Model
+//!   Exchange);
+//! * [`abi`]: the C functions per version and interface on top, what they share in
+//!   [`abi::common`], and the one export macro [`export!`].
+//!
+//! A model crate declares its variables ([`declare::Declaration`]: one line each), implements
+//! [`Model`] (how it initialises from the variable values, how it advances one communication step,
+//! its serialisable internal state) and calls [`export!`] with the FMI versions and its models;
+//! the macro emits every C function as `#[no_mangle] extern "C"`, and instantiation picks the model
+//! by GUID. A model whose header declares a Model Exchange interface
+//! ([`declare::Header::with_model_exchange`]) is served through it too, by the same instances and
+//! state table. docs/architecture.md is the map.
 //!
 //! The layer owns everything FMI-specific, so no model repeats it:
-//! * the state machine (instantiated, initializationMode, stepComplete, stepFailed, terminated,
-//!   error) as one table of allowed calls ([`state_table`]) with a logged reason for every call
-//!   out of order;
+//! * the state machines as one table of allowed calls ([`state_table`]) with a logged reason for
+//!   every call out of order;
 //! * value-reference, type, causality/variability and min/max checks, NaN/Inf rejection, each
 //!   error message naming the variable;
 //! * logging through the importer's callback ([`logger`]);
@@ -25,7 +36,7 @@
 //! * the check that no output or local Real is NaN or infinite after a computation;
 //! * FMU state get/set/free and serialisation (serde + postcard, with a header, the GUID, the
 //!   body length and a checksum), every state validated before it is used;
-//! * `catch_unwind` around every exported function: a panic becomes fmi2Error with a logged message.
+//! * `catch_unwind` around every exported function: a panic becomes an error with a logged message.
 
 pub use model_description::{self as md, ModelInfo, VarType};
 

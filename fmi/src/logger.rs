@@ -41,7 +41,7 @@ pub enum Callback {
     Fmi2(Fmi2CallbackLogger),
     Fmi3(Fmi3LogMessageCallback),
     /// An importer in the same process that drives the instances through the FMI 2.0 functions of
-    /// [`crate::ffi`] from Rust ([`crate::ffi::instantiate_in_process`]): it receives the message
+    /// [`crate::abi::fmi2`] from Rust ([`crate::abi::fmi2::instantiate_in_process`]): it receives the message
     /// as text, with the environment pointer given to the logger.
     InProcess(InProcessLogger),
 }

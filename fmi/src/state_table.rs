@@ -138,48 +138,55 @@ impl FmuState {
         }
     }
 
-    /// What the importer can do in this state, in the function names of `api`.
-    pub fn hint_in(self, api: Api) -> &'static str {
-        match api {
-            Api::Fmi2 => self.hint(),
-            Api::Fmi3 => match self {
-                FmuState::Instantiated => "call fmi3EnterInitializationMode and fmi3ExitInitializationMode first",
-                FmuState::InitializationMode => "call fmi3ExitInitializationMode first",
-                FmuState::StepComplete => "initialization is over; call fmi3Reset to start a new run",
-                FmuState::StepFailed => {
-                    "the last step was discarded; restore a state with fmi3SetFMUState, or call fmi3Terminate or fmi3Reset"
-                }
-                FmuState::Terminated => {
-                    "the instance is terminated (by fmi3Terminate, or by a call that returned fmi3Error); call fmi3Reset to simulate again, or restore a state saved earlier with fmi3SetFMUState"
-                }
-                FmuState::Error => {
-                    "the instance is in the error state; call fmi3Reset, restore a state saved earlier with fmi3SetFMUState, or fmi3FreeInstance"
-                }
-                FmuState::EventMode => "in event mode call fmi3UpdateDiscreteStates, then fmi3EnterContinuousTimeMode",
-                FmuState::ContinuousTimeMode => {
-                    "in continuous-time mode call fmi3SetTime, fmi3SetContinuousStates, fmi3GetContinuousStateDerivatives, fmi3GetEventIndicators, fmi3CompletedIntegratorStep, or fmi3EnterEventMode"
-                }
-            },
-        }
-    }
-
-    /// What the importer can do in this state (appended to a refused call's message).
-    pub fn hint(self) -> &'static str {
+    /// What the importer can do in this state, in the function names of `api` (appended to a
+    /// refused call's message). The versions differ in their names, in what a discarded step and
+    /// an error lead to (FMI 3.0: Terminated, section 2.3.1), and nowhere else.
+    pub fn hint_in(self, api: Api) -> String {
+        let f = |call: Call| call.name_in(api);
+        let fmi2 = api == Api::Fmi2;
         match self {
-            FmuState::Instantiated => "call fmi2EnterInitializationMode and fmi2ExitInitializationMode first",
-            FmuState::InitializationMode => "call fmi2ExitInitializationMode first",
-            FmuState::StepComplete => "initialization is over; call fmi2Reset to start a new run",
-            FmuState::StepFailed => {
-                "the last step failed; restore a state with fmi2SetFMUstate, or call fmi2Terminate or fmi2Reset"
+            FmuState::Instantiated => {
+                format!("call {} and {} first", f(Call::EnterInitializationMode), f(Call::ExitInitializationMode))
             }
-            FmuState::Terminated => "the instance is terminated; call fmi2Reset to simulate again",
-            FmuState::Error => {
-                "the instance is in the error state after a call returned fmi2Error; call fmi2Reset, restore a state saved earlier with fmi2SetFMUstate, or fmi2FreeInstance"
+            FmuState::InitializationMode => format!("call {} first", f(Call::ExitInitializationMode)),
+            FmuState::StepComplete => format!("initialization is over; call {} to start a new run", f(Call::Reset)),
+            FmuState::StepFailed => format!(
+                "the last step {}; restore a state with {}, or call {} or {}",
+                if fmi2 { "failed" } else { "was discarded" },
+                f(Call::SetFmuState),
+                f(Call::Terminate),
+                f(Call::Reset)
+            ),
+            FmuState::Terminated if fmi2 => {
+                format!("the instance is terminated; call {} to simulate again", f(Call::Reset))
             }
-            FmuState::EventMode => "in event mode call fmi2NewDiscreteStates, then fmi2EnterContinuousTimeMode",
-            FmuState::ContinuousTimeMode => {
-                "in continuous-time mode call fmi2SetTime, fmi2SetContinuousStates, fmi2GetDerivatives, fmi2GetEventIndicators, fmi2CompletedIntegratorStep, or fmi2EnterEventMode"
-            }
+            FmuState::Terminated => format!(
+                "the instance is terminated (by {}, or by a call that returned fmi3Error); call {} to simulate again, or restore a state saved earlier with {}",
+                f(Call::Terminate),
+                f(Call::Reset),
+                f(Call::SetFmuState)
+            ),
+            FmuState::Error => format!(
+                "the instance is in the error state{}; call {}, restore a state saved earlier with {}, or {}",
+                if fmi2 { " after a call returned fmi2Error" } else { "" },
+                f(Call::Reset),
+                f(Call::SetFmuState),
+                f(Call::FreeInstance)
+            ),
+            FmuState::EventMode => format!(
+                "in event mode call {}, then {}",
+                f(Call::UpdateDiscreteStates),
+                f(Call::EnterContinuousTimeMode)
+            ),
+            FmuState::ContinuousTimeMode => format!(
+                "in continuous-time mode call {}, {}, {}, {}, {}, or {}",
+                f(Call::SetTime),
+                f(Call::SetContinuousStates),
+                f(Call::GetDerivatives),
+                f(Call::GetEventIndicators),
+                f(Call::CompletedIntegratorStep),
+                f(Call::EnterEventMode)
+            ),
         }
     }
 }
@@ -373,17 +380,6 @@ impl Call {
         FmuState::ALL.iter().copied().filter(|&s| self.allowed(api, interface, s)).collect()
     }
 
-    /// The message of a call refused in `state` (FMI 2.0 co-simulation).
-    pub fn refusal(self, state: FmuState) -> String {
-        self.refusal_for(Api::Fmi2, Interface::CoSimulation, state)
-    }
-
-    /// [`Call::refusal`] in the names of `api` (co-simulation, or Model Exchange for its states).
-    pub fn refusal_in(self, api: Api, state: FmuState) -> String {
-        let interface = if state.is_model_exchange() { Interface::ModelExchange } else { Interface::CoSimulation };
-        self.refusal_for(api, interface, state)
-    }
-
     /// The message of a call refused in `state` of an instance of `api` and `interface`: the
     /// function, the state, where it is allowed, and what to do instead.
     pub fn refusal_for(self, api: Api, interface: Interface, state: FmuState) -> String {
@@ -485,13 +481,13 @@ mod tests {
     fn fmi3_rows_name_fmi3_functions_and_states() {
         assert_eq!(Call::GetReal.name_in(Api::Fmi3), "fmi3GetFloat64");
         assert_eq!(FmuState::StepComplete.name_in(Api::Fmi3), "stepMode");
-        let m = Call::DoStep.refusal_in(Api::Fmi3, FmuState::Instantiated);
+        let m = Call::DoStep.refusal_for(Api::Fmi3, Interface::CoSimulation, FmuState::Instantiated);
         assert!(m.starts_with("fmi3DoStep: not allowed in state instantiated (allowed in: stepMode)"), "{m}");
         assert!(!m.contains("fmi2"), "{m}");
         // FMI 3.0 reads start values in instantiated, FMI 2.0 does not.
         assert!(Call::GetReal.allowed_in_api(Api::Fmi3, FmuState::Instantiated));
         assert!(!Call::GetReal.allowed_in(FmuState::Instantiated));
-        let e = Call::EnterEventMode.refusal_in(Api::Fmi2, FmuState::StepComplete);
+        let e = Call::EnterEventMode.refusal_for(Api::Fmi2, Interface::CoSimulation, FmuState::StepComplete);
         assert!(e.contains("hasEventMode"), "{e}");
         // Every FMI 3.0 name is an FMI 3.0 function, every FMI 2.0 name an FMI 2.0 one.
         for c in Call::ALL {

@@ -9,7 +9,6 @@ use std::sync::OnceLock;
 
 use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
-use fivebar_fmi::declare::Header;
 use fivebar_fmi::{Experiment, Model, ModelError, ModelSpec, Values};
 
 pub mod variables;
@@ -48,7 +47,7 @@ laws! {
 fn finish(kind: LawKind, id: &'static str, description: &str, law: &str) -> (Decl, ModelSpec) {
     let step_size = ControllerConfig::default().ts;
     let doc = include_str!("doc.html").trim_end().replace("{LAW}", law);
-    variables::declare(kind).finish(Header { stop_time: 5.0, step_size, ..fivebar_fmi::header!(id, description, doc) })
+    variables::declare(kind).finish(fivebar_fmi::header!(id, description, doc, 5.0, step_size))
 }
 
 /// One controller FMU instance.

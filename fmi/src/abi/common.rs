@@ -1,5 +1,5 @@
 //! What the C functions of both FMI versions and both interfaces share: the component behind the
-//! C pointer ([`Component`]), the one entry of every call ([`with_api`]: the pointer check,
+//! C pointer (`Component`), the one entry of every call (`with_api`: the pointer check,
 //! `catch_unwind`, the state table, the end of the instance after an error), the argument
 //! views, the model selection by GUID / instantiation token, and the bodies that differ between
 //! the versions only in their names (debug logging, FMU states, the unsupported functions).
@@ -46,6 +46,7 @@ pub(crate) fn panic_text(p: &(dyn Any + Send)) -> String {
     }
 }
 
+#[inline]
 pub(crate) unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
     if c.is_null() {
         return None;
@@ -58,6 +59,7 @@ pub(crate) unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component
 }
 
 /// [`with_checked`] for the functions of `api` (the name in the messages without an instance).
+#[inline]
 pub(crate) unsafe fn with_api<F>(api: Api, c: *mut c_void, call: Call, check: bool, body: F) -> Status
 where
     F: FnOnce(&mut dyn Erased) -> Status,
@@ -67,6 +69,7 @@ where
 
 /// [`with_api`] for `function`, one of several functions sharing the row `call` (the messages
 /// name `function`).
+#[inline]
 pub(crate) unsafe fn with_api_as<F>(
     api: Api,
     c: *mut c_void,
@@ -109,6 +112,7 @@ where
 /// After a call of `function` that returns `status`: an error ends the instance (FMI 2.0 section
 /// 2.1.3, the error state; FMI 3.0 section 2.3.1, Terminated), and the reason of a non-OK status
 /// becomes the instance's last message.
+#[inline]
 fn end_call(inst: &mut dyn Erased, function: &str, status: Status) {
     if status >= Status::Error {
         inst.poison();

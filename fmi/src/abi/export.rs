@@ -203,7 +203,7 @@ macro_rules! __export_version {
     };
 }
 
-/// The fmi3Get/SetXXX functions of the types no variable has (one line each in [`export_fmi3!`]).
+/// The fmi3Get/SetXXX functions of the types no variable has (one line each in the FMI 3.0 functions of [`export!`]).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __fmi3_no_such_type {

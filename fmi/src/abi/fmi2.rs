@@ -131,7 +131,7 @@ pub unsafe fn instantiate(
 /// An FMI 2.0 co-simulation instance of `entry` for an importer in this process: the instance
 /// fmi2Instantiate creates, logging through `log` (e.g. a [`Callback::InProcess`] logger), to be
 /// driven through the functions of this module (the bodies of the exported fmi2* functions) and
-/// freed with [`free_instance`]. NULL if the model's table cannot be built (a panic, reported on
+/// freed with [`super::common::free_instance`]. NULL if the model's table cannot be built (a panic, reported on
 /// stderr).
 pub fn instantiate_in_process(entry: &ModelEntry, log: Logger) -> Fmi2Component {
     let r = catch_unwind(AssertUnwindSafe(|| {

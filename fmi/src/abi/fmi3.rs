@@ -1,6 +1,6 @@
 //! The bodies of the exported fmi3* functions (FMI 3.0 co-simulation): the same instances, state
 //! table, checks, FMU states and logging as FMI 2.0, reached through the FMI 3.0 signatures.
-//! [`crate::export_fmi3!`] wraps each in a `#[no_mangle] extern "C"` function.
+//! [`crate::export!`] wraps each in a `#[no_mangle] extern "C"` function.
 //!
 //! What differs from FMI 2.0 is only the interface:
 //! * one value-reference space ([`model_description::fmi3`]): a Float64 value reference is the
@@ -12,7 +12,7 @@
 //!   lastSuccessfulTime through pointers instead of fmi2GetStatus;
 //! * the logger is fmi3LogMessageCallback with the instanceEnvironment of fmi3Instantiate*;
 //! * the functions of configuration mode and clocks are refused by the state table with the
-//!   reason; those of Model Exchange are [`crate::me_ffi`]'s, shared with FMI 2.0.
+//!   reason; those of Model Exchange are [`super::me`]'s, shared with FMI 2.0.
 //!
 //! # Safety
 //! Every `unsafe fn` here has the contract of the FMI 3.0 function of the same name: pointer
@@ -108,7 +108,8 @@ pub unsafe fn instantiate_co_simulation(
     })
 }
 
-/// fmi3InstantiateModelExchange / fmi3InstantiateScheduledExecution: refused with the reason.
+/// fmi3InstantiateScheduledExecution: refused with the reason (no model of this layer has
+/// Scheduled Execution; Model Exchange is [`instantiate_model_exchange3`]).
 pub unsafe fn instantiate_refused(
     function: &str,
     interface: &str,
@@ -443,7 +444,7 @@ pub unsafe fn set<T: Value3>(c: Fmi3Instance, vr: *const u32, nvr: usize, v: *co
     })
 }
 
-/// [`unsupported`] for `function`, one of several functions sharing the row `call`.
+/// [`super::common::unsupported`] for `function`, one of several functions sharing the row `call`.
 pub unsafe fn unsupported_as(c: Fmi3Instance, call: Call, function: &str, why: &str) -> Status {
     with_api_as(API, c, call, function, true, |inst| {
         inst.fail(Status::Error, function, &format!("not supported: {why}"))

@@ -1,6 +1,6 @@
 //! The bodies of the exported Model Exchange functions of FMI 2.0 and FMI 3.0: pointer checks,
-//! `catch_unwind` and the state table (through [`crate::ffi::with_api`]), dispatch to the
-//! instance's [`ErasedMe`]. [`crate::export_fmi2!`] and [`crate::export_fmi3!`] wrap each in a
+//! `catch_unwind` and the state table (through `with_api`), dispatch to the
+//! instance's [`ErasedMe`]. [`crate::export!`] wraps each in a
 //! `#[no_mangle] extern "C"` function; the two versions differ only in names and pointer types.
 //!
 //! # Safety

@@ -171,17 +171,15 @@ impl<M: Model> Instance<M> {
         }
         let why = match self.run.state {
             FmuState::Instantiated | FmuState::InitializationMode => {
-                "only inputs, parameters and variables with initial=\"exact\" may be set before initialization ends"
+                "only inputs, parameters and variables with initial=\"exact\" may be set before initialization ends".to_string()
             }
             FmuState::ContinuousTimeMode => {
-                "in continuous-time mode only continuous inputs and continuous-time states may be set; tunable parameters in event mode"
+                "in continuous-time mode only continuous inputs and continuous-time states may be set; tunable parameters in event mode".to_string()
             }
-            FmuState::StepComplete | FmuState::EventMode => {
-                match self.api() {
-                    Api::Fmi2 => "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need fmi2Reset",
-                    Api::Fmi3 => "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need fmi3Reset",
-                }
-            }
+            FmuState::StepComplete | FmuState::EventMode => format!(
+                "after initialization only inputs and tunable parameters may be set; fixed parameters and start values need {}",
+                self.name(Call::Reset)
+            ),
             s => s.hint_in(self.api()),
         };
         Err(self.fail(

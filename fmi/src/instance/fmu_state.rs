@@ -1,5 +1,5 @@
-//! FMU states: what one holds ([`Saved`]: the run and the model's snapshot), the in-memory
-//! handle with its header ([`StateBox`]), the serialized layout with its checksum, and the
+//! FMU states: what one holds (`Saved`: the run and the model's snapshot), the in-memory
+//! handle with its header (`StateBox`), the serialized layout with its checksum, and the
 //! validation of every state before it is used.
 
 use std::ffi::c_void;
@@ -36,14 +36,10 @@ pub(crate) struct StateBox<S> {
     saved: Saved<S>,
 }
 
-/// FNV-1a 64-bit hash (GUID tag of in-memory states, checksum of serialized ones).
+/// FNV-1a 64-bit hash (GUID tag of in-memory states, checksum of serialized ones): the
+/// description's hash with its standard offset basis.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+    model_description::fnv1a64(bytes, model_description::FNV1A64_OFFSET_BASIS)
 }
 
 impl<M: Model> Instance<M> {

@@ -1,5 +1,5 @@
 //! The generic FMU instance, one per fmi2Instantiate / fmi3Instantiate*: the variable values and
-//! the run ([`Run`]: state, time bookkeeping), the model, and the rules every call is checked
+//! the run (`Run`: state, time bookkeeping), the model, and the rules every call is checked
 //! against before the model sees it. The C ABI ([`crate::abi`]) drives it through the
 //! object-safe traits of [`erased`]; which call is allowed in which state is the table of
 //! [`crate::state_table`].
@@ -49,7 +49,7 @@ pub(crate) fn create_me<M: Model>(log: Logger, spec: &'static ModelSpec) -> Box<
     Box::new(i)
 }
 
-/// The `ModelEntry` of a model type, for [`export_fmi2!`].
+/// The `ModelEntry` of a model type, for [`crate::export!`].
 pub fn entry<M: Model>() -> ModelEntry {
     ModelEntry { spec: M::spec, create: create::<M>, create_me: create_me::<M> }
 }

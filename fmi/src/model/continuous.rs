@@ -1,13 +1,6 @@
-//! Model Exchange, written once for FMI 2.0 and FMI 3.0: the model side ([`ContinuousModel`]) and
-//! the instance side ([`ErasedMe`], implemented by every [`Instance`] created as a Model Exchange
-//! one). The C entry points are [`crate::me_ffi`].
-//!
-//! The importer's solver owns the continuous states x and the time t: it sets them
-//! (fmi2SetTime/fmi2SetContinuousStates), reads ẋ (fmi2GetDerivatives) and the event indicators
-//! z, and calls event mode at each zero crossing of z. The FMU keeps x and t in its model, so FMU
-//! states (get/set/serialize, the co-simulation machinery) save and restore them bit-identically.
-//! Which call is allowed in which state is the one table of [`crate::state_table`]: eventMode and
-//! continuousTimeMode are rows of it like stepComplete.
+//! The Model Exchange extension of a model ([`ContinuousModel`], [`MeModel`]): its continuous
+//! states, derivatives, event indicators and analytic Jacobian. The instance side is
+//! [`crate::instance::me`], the C entry points [`crate::abi::me`].
 
 use super::{Experiment, Model, ModelError, ModelSpec, Values};
 

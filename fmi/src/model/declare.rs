@@ -20,7 +20,7 @@ use model_description::{
     CoSimFlags, DefaultExperiment, EnumItem, Enumeration, ModelExchange, ModelInfo, Start, VarType, Variable,
 };
 
-use crate::{ModelError, ModelSpec, Values};
+use super::{ModelError, ModelSpec, Values};
 
 /// A Rust scalar type that is an FMI 2.0 base type.
 pub trait Scalar: Copy + Send + Sync + 'static {
@@ -51,19 +51,18 @@ scalar!(f64, Real, Real, r);
 scalar!(i32, Integer, Integer, i);
 scalar!(bool, Boolean, Boolean, b);
 
-/// A [`Header`] for the calling model crate (its name and version) with the default experiment
-/// of 10 s at the 0.8 ms sampling period of section 5.1:
-/// `header!("ParallelRobot", DESCRIPTION, DOC)`.
+/// A [`Header`] for the calling model crate (its name and version) with the model's default
+/// experiment (stopTime and stepSize in s): `header!("ParallelRobot", DESCRIPTION, DOC, 10.0, 0.8e-3)`.
 #[macro_export]
 macro_rules! header {
-    ($id:expr, $description:expr, $doc:expr) => {
-        $crate::declare::Header {
+    ($id:expr, $description:expr, $doc:expr, $stop_time:expr, $step_size:expr) => {
+        $crate::model::declare::Header {
             model_identifier: $id,
             description: ::std::string::String::from($description),
             crate_name: env!("CARGO_PKG_NAME"),
             version: env!("CARGO_PKG_VERSION"),
-            stop_time: 10.0,
-            step_size: 0.8e-3,
+            stop_time: $stop_time,
+            step_size: $step_size,
             documentation_html: ::std::string::String::from($doc),
             model_exchange: None,
         }
@@ -592,7 +591,7 @@ mod tests {
         d.output("y{i}", 2..=2, "second", |y, i| y.y[i]);
         d.output("y{i}", 1..=1, "first", |y, i| y.y[i]);
         assert_eq!(d.members, [("y{i}".to_string(), 1), ("y{i}".to_string(), 0)]);
-        let (_, spec) = d.finish(crate::header!("T", "test", "<p>test</p>"));
+        let (_, spec) = d.finish(crate::header!("T", "test", "<p>test</p>", 1.0, 0.1));
         assert_eq!(spec.member(VarType::Real, 0), Some(("y{i}", 1)));
         assert_eq!(spec.member(VarType::Real, 1), Some(("y{i}", 0)));
         assert_eq!(spec.member(VarType::Real, 2), None);

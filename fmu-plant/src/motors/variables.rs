@@ -6,6 +6,8 @@ use std::sync::LazyLock;
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{MotorConfig, MotorOutput, MotorOutputMode};
 use fivebar_fmi::declare::{Declaration, Report};
+
+use crate::{STOP_TIME, TS};
 use fivebar_fmi::{ModelError, ModelSpec, Values};
 
 /// The inputs held over a communication step: armature voltage commands (V) and link speeds (rad/s).
@@ -103,7 +105,7 @@ const DESCRIPTION: &str =
     "The two DC gear-head motors of section 5.1: armature voltage and link speed to joint torque, eq. (5.2)";
 
 static DECLARED: LazyLock<(Decl, ModelSpec)> = LazyLock::new(|| {
-    let h = fivebar_fmi::header!("DCMotors", DESCRIPTION, include_str!("../motors_doc.html").trim_end());
+    let h = fivebar_fmi::header!("DCMotors", DESCRIPTION, include_str!("../motors_doc.html").trim_end(), STOP_TIME, TS);
     declare().finish(h.with_model_exchange(&["i1", "i2"], &[]))
 });
 

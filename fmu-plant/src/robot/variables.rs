@@ -7,6 +7,8 @@ use std::sync::LazyLock;
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::{Formulation, PlantConfig, PlantOutput};
 use fivebar_fmi::declare::{Declaration, Report};
+
+use crate::{STOP_TIME, TS};
 use fivebar_fmi::{ModelError, ModelSpec, Values};
 
 /// What the importer configures: the plant and its initial actuated state.
@@ -167,7 +169,8 @@ const DESCRIPTION: &str = "Planar five-bar parallel robot (2 actuated, 2 passive
                           (GGL or index 1) or reduced to the ODE (2.8)-(2.10) and solved by ARKODE (explicit Runge-Kutta).";
 
 static DECLARED: LazyLock<(Decl, ModelSpec)> = LazyLock::new(|| {
-    let h = fivebar_fmi::header!("ParallelRobot", DESCRIPTION, include_str!("../robot_doc.html").trim_end());
+    let h =
+        fivebar_fmi::header!("ParallelRobot", DESCRIPTION, include_str!("../robot_doc.html").trim_end(), STOP_TIME, TS);
     declare().finish(h.with_model_exchange(&STATES, &["singularity_margin"]))
 });
 

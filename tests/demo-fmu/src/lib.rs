@@ -40,7 +40,9 @@ fn declare() -> Decl {
 
 fn declared() -> &'static (Decl, ModelSpec) {
     static D: OnceLock<(Decl, ModelSpec)> = OnceLock::new();
-    D.get_or_init(|| declare().finish(fivebar_fmi::header!("Demo", "y = gain u + offset (test-only)", "")))
+    D.get_or_init(|| {
+        declare().finish(fivebar_fmi::header!("Demo", "y = gain u + offset (test-only)", "", 10.0, 0.8e-3))
+    })
 }
 
 pub struct Demo {
