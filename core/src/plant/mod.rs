@@ -326,7 +326,7 @@ pub mod rk4;
 
 pub use block_lu::{BlockLu, GearBlockLu, GglBlockLu, GglGearLu, Index1BlockLu, Index1GearLu};
 pub use dae::{DaeEquations, DaeForm, DaePlant, GglPlant, Index1Plant};
-pub use ode::{OdeEquations, OdePlant, ReducedSensitivity};
+pub use ode::{OdeEquations, OdeOutput, OdePlant, ReducedSensitivity};
 pub use rk4::Rk4ReducedPlant;
 
 /// Checks the parameters (RobotParams::validate, DriveTrain::validate), the tolerances and the
