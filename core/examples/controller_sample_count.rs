@@ -14,6 +14,7 @@ use fivebar_core::control::laws::LawKind;
 use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::Trajectory;
 use fivebar_core::physics::Vec2;
+use fivebar_core_oracles::SampledReference;
 use std::hint::black_box;
 
 #[path = "common/args.rs"]

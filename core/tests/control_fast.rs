@@ -10,6 +10,7 @@ use fivebar_core::control::sampled::{ControllerConfig, SampledController};
 use fivebar_core::control::trajectory::Trajectory;
 use fivebar_core::physics::fast::{self as physics_fast, LinkTrig};
 use fivebar_core::physics::{Geometry, KinematicsError, Regressor, RobotParams, Theta, Vec2, Vec4, WorkingMode};
+use fivebar_core_oracles::SampledReference;
 
 /// xorshift64*: deterministic, no dependency.
 struct Rng(u64);

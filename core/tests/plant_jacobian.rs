@@ -5,6 +5,7 @@ mod plant_common;
 use fivebar_core::physics::{DriveTrain, Friction, Gear, RobotParams, Vec2};
 use fivebar_core::plant::{DaeEquations, DaeForm};
 use fivebar_core::sundials::DenseMut;
+use fivebar_core_oracles::{DaeReference, OdeReference};
 use plant_common::Lcg;
 
 fn check(form: DaeForm, params: RobotParams) -> f64 {

@@ -7,6 +7,7 @@ mod plant_common;
 
 use fivebar_core::physics::{DriveTrain, Friction, RobotParams, Vec2, CONFIG1_Q, CONFIG2_Q};
 use fivebar_core::plant::{Formulation, OdeEquations, OdePlant, Plant, PlantConfig, ReducedSensitivity};
+use fivebar_core_oracles::OdeReference;
 use plant_common::Lcg;
 
 const TOL: f64 = 1e-6;

@@ -10,8 +10,8 @@
 //!   Φ̇_q', D'(q') w + C'(q', v) v + g'(q') of (2.1), (2.3)-(2.5), their partial derivatives,
 //!   and q̈ of the reduced model (2.8)-(2.16). [`super::dynamics`] and [`super::kinematics`]
 //!   recompute the sines and cosines in each term; they are the reference these are tested
-//!   against (`DaeEquations::residual_reference`, `OdeEquations::derivative_reference`,
-//!   core/tests/control_fast.rs).
+//!   against (the reference residual, derivative and control law of the test oracles in the
+//!   crate fivebar-core-oracles, core/oracles/).
 
 use super::drivetrain::Friction;
 use super::kinematics::{Assembly, Geometry, KinematicsError};

@@ -27,9 +27,12 @@
 //! [`SampledController::ideal`] is the continuous-time law on exact states (torque output).
 //!
 //! Steps 3-5 run on the fast path of [`super::fast`] (link trigonometry from σ's construction,
-//! per-arm regressor factors, no 2×2×10 regressor); [`SampledController::sample_reference`] and
-//! [`SampledController::law_at_reference`] are the reference path it is tested against
-//! (core/tests/control_fast.rs).
+//! per-arm regressor factors, no 2×2×10 regressor). The reference path it is tested against
+//! (core/tests/control_fast.rs) is a test oracle outside the library, in the crate
+//! fivebar-core-oracles: IK through [`Geometry::inverse_kinematics_motion`], σ through
+//! arctangents and the full regressor [`Regressor::new`](crate::physics::Regressor::new), as a
+//! [`SamplePath`] for [`SampledController::sample_with`], the laws through
+//! [`SampledController::law_with`].
 //!
 //! The configuration ([`ControllerConfig`]) is in `config`, the sampling schedule under
 //! communication steps ([`SampledController::advance`]) in `schedule`.
@@ -41,7 +44,7 @@ use super::laws::{self, LawInput, LawKind, LawOutput, RegressorOps};
 use super::noise::NoiseState;
 use super::trajectory::{Reference, Trajectory};
 use crate::physics::fast::LinkTrig;
-use crate::physics::{KinematicsError, Regressor, Theta, Vec2, Vec4, CONFIG1_Q};
+use crate::physics::{Geometry, KinematicsError, Theta, Vec2, Vec4, CONFIG1_Q};
 
 mod config;
 mod schedule;
@@ -153,6 +156,64 @@ pub struct LawEval {
     pub reference: Reference,
 }
 
+/// Steps 3-5 of a sample: the reference at t_k and the law at the measurement. The controller
+/// samples on [`FastPath`]; the test oracles supply the reference path through
+/// [`SampledController::sample_with`].
+#[doc(hidden)]
+pub trait SamplePath {
+    /// The reference q_d, q̇_d, q̈_d at `t` (step 3).
+    fn reference(&self, trajectory: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference, KinematicsError>;
+    /// σ at the measurement `p` (if it fails, σ at the last measurement `q_valid` where it
+    /// succeeded, and as a last resort the reference pose), ρ, the regressor and the law there
+    /// with the velocity estimate `v` and the controller's Θ̂ (steps 4-5); and whether σ succeeded
+    /// at `p`.
+    fn law(
+        &self,
+        ctl: &SampledController,
+        geom: &Geometry,
+        p: &Vec2,
+        q_valid: &Vec2,
+        v: &Vec2,
+        r: &Reference,
+    ) -> (LawOutput, bool);
+}
+
+/// The controller's own steps 3-5: the reference of [`fast::reference`], σ by
+/// [`LinkTrig::sigma`] and the law on the per-arm regressor factors
+/// ([`SampledController::law_at_trig`]).
+struct FastPath;
+
+impl SamplePath for FastPath {
+    #[inline]
+    fn reference(&self, trajectory: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference, KinematicsError> {
+        fast::reference(trajectory, geom, t)
+    }
+
+    #[inline]
+    fn law(
+        &self,
+        ctl: &SampledController,
+        geom: &Geometry,
+        p: &Vec2,
+        q_valid: &Vec2,
+        v: &Vec2,
+        r: &Reference,
+    ) -> (LawOutput, bool) {
+        let mut ok = true;
+        let (trig, q_used) = match LinkTrig::sigma(geom, p) {
+            Ok(trig) => (trig, *p),
+            Err(_) => {
+                ok = false;
+                match LinkTrig::sigma(geom, q_valid) {
+                    Ok(trig) => (trig, *q_valid),
+                    Err(_) => (LinkTrig::from_angles(&r.qp), Vec2::new(r.qp[0], r.qp[1])),
+                }
+            }
+        };
+        (ctl.law_at_trig(&trig, &q_used, v, r, &ctl.theta_hat), ok)
+    }
+}
+
 impl SampledController {
     /// Validates the configuration and the trajectory (workspace and singularity margins).
     pub fn new(config: ControllerConfig) -> Result<Self, ControllerError> {
@@ -246,14 +307,12 @@ impl SampledController {
         (Vec2::new(q[0] + n.std * z1, q[1] + n.std * z2), noise)
     }
 
-    /// The reference at `t` and whether it is valid (else it is the fallback: the last valid one
-    /// held at rest).
+    /// The reference at `t` on `path` and whether it is valid (else it is the fallback: the last
+    /// valid one held at rest).
     #[inline]
-    fn reference(&self, t: f64, fast_path: bool) -> (Reference, bool) {
+    fn reference<P: SamplePath>(&self, t: f64, path: &P) -> (Reference, bool) {
         let geom = self.config.geometry();
-        let r =
-            if fast_path { fast::reference(&self.trajectory, &geom, t) } else { self.trajectory.reference(&geom, t) };
-        match r {
+        match path.reference(&self.trajectory, &geom, t) {
             Ok(r) => (r, true),
             Err(_) => {
                 let a = self.last_ref.unwrap_or([0.0; 12]);
@@ -282,8 +341,19 @@ impl SampledController {
         self.law_with(&red, q, qdot, r, theta_hat)
     }
 
+    /// The law of the configuration on the regressor `reg` at the independent joints `q`, rates
+    /// `qdot`, reference `r` and estimate Θ̂. Public (hidden) for the reference path of the test
+    /// oracles, which runs the laws on the full regressor.
+    #[doc(hidden)]
     #[inline]
-    fn law_with<R: RegressorOps>(&self, reg: &R, q: &Vec2, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
+    pub fn law_with<R: RegressorOps>(
+        &self,
+        reg: &R,
+        q: &Vec2,
+        qdot: &Vec2,
+        r: &Reference,
+        theta_hat: &Theta,
+    ) -> LawOutput {
         let c = &self.config;
         let theta_ref = c.theta_lyapunov;
         let x = LawInput {
@@ -308,27 +378,6 @@ impl SampledController {
             LawKind::Pd if set_point => laws::pd_set_point(pd, &x, None),
             LawKind::Pd => laws::pd_tracking(pd, &x, None),
         }
-    }
-
-    /// The reference path of [`SampledController::law_at`]: ρ, ρ̇ from Φ_q', the full regressor
-    /// [`Regressor::new`] and the laws on it.
-    #[inline]
-    pub fn law_at_reference(&self, qp: &Vec4, qdot: &Vec2, r: &Reference, theta_hat: &Theta) -> LawOutput {
-        let geom = self.config.geometry();
-        // ρ (2.14) and ρ̇ (2.16) from one evaluation of Φ_q' = [A B]: ρ = [I; -B⁻¹A],
-        // ρ̇ = [0; -B⁻¹ Φ̇_q' ρ] (same formulas as Geometry::rho_and_rho_dot, without
-        // recomputing Φ_q' for q̇' = ρ q̇).
-        let pq = geom.phi_q(qp);
-        let (b11, b12, b21, b22) = (pq[(0, 2)], pq[(0, 3)], pq[(1, 2)], pq[(1, 3)]);
-        let binv = nalgebra::Matrix2::new(b22, -b12, -b21, b11) / (b11 * b22 - b12 * b21);
-        let low = -(binv * pq.fixed_view::<2, 2>(0, 0));
-        let rho = nalgebra::Matrix4x2::new(1.0, 0.0, 0.0, 1.0, low[(0, 0)], low[(0, 1)], low[(1, 0)], low[(1, 1)]);
-        let qpd = rho * qdot;
-        let lowd = -(binv * (geom.phi_q_dot(qp, &qpd) * rho));
-        let rho_dot =
-            nalgebra::Matrix4x2::new(0.0, 0.0, 0.0, 0.0, lowd[(0, 0)], lowd[(0, 1)], lowd[(1, 0)], lowd[(1, 1)]);
-        let reg = Regressor::new(qp, &qpd, &rho, &rho_dot);
-        self.law_with(&reg, &Vec2::new(qp[0], qp[1]), qdot, r, theta_hat)
     }
 
     /// Continuous-time ideal mode: the law on the exact state (q' from σ(q), exact q̇), torque
@@ -398,18 +447,15 @@ impl SampledController {
     /// One sample at t_k = k T_s with the measured link angles (q1, q2).
     #[inline]
     pub fn sample(&mut self, q_meas: Vec2) -> ControllerOutput {
-        self.sample_impl(q_meas, true)
+        self.sample_with(q_meas, &FastPath)
     }
 
-    /// [`SampledController::sample`] on the reference path (IK through
-    /// [`Geometry::inverse_kinematics_motion`](crate::physics::Geometry::inverse_kinematics_motion), σ through arctangents, full regressor), for tests.
-    pub fn sample_reference(&mut self, q_meas: Vec2) -> ControllerOutput {
-        self.sample_impl(q_meas, false)
-    }
-
+    /// [`SampledController::sample`] with steps 3-5 evaluated on `path`. Public (hidden) for the
+    /// reference path of the test oracles.
+    #[doc(hidden)]
     #[inline]
-    fn sample_impl(&mut self, q_meas: Vec2, fast_path: bool) -> ControllerOutput {
-        let s = self.compute(q_meas, fast_path);
+    pub fn sample_with<P: SamplePath>(&mut self, q_meas: Vec2, path: &P) -> ControllerOutput {
+        let s = self.compute(q_meas, path);
         self.commit(&s);
         s.applied
     }
@@ -417,7 +463,7 @@ impl SampledController {
     /// Sample k's outputs and the state change it makes, from the state alone (the controller
     /// is not changed: [`SampledController::preview`] uses this without a copy of the controller).
     #[inline]
-    fn compute(&self, q_meas: Vec2, fast_path: bool) -> SampleStep {
+    fn compute<P: SamplePath>(&self, q_meas: Vec2, path: &P) -> SampleStep {
         let c = &self.config;
         let imp = &c.implementation;
         // the real sample time t_k = k T_s, and the period T_code the code divides by
@@ -430,33 +476,9 @@ impl SampledController {
         let (q_noisy, noise) = self.add_noise(y);
         let p = self.quantize2(q_noisy);
         let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + t_code) };
-        let (r, reference_valid) = self.reference(t_ref, fast_path);
+        let (r, reference_valid) = self.reference(t_ref, path);
         let geom = self.config.geometry();
-        // σ at the measurement; if it fails, σ at the last measurement where it succeeded (the
-        // initial one is the reference's start point), and as a last resort the reference pose.
-        let mut ok = true;
-        let out = if fast_path {
-            let (trig, q_used) = match LinkTrig::sigma(&geom, &p) {
-                Ok(trig) => (trig, p),
-                Err(_) => {
-                    ok = false;
-                    match LinkTrig::sigma(&geom, &self.q_valid) {
-                        Ok(trig) => (trig, self.q_valid),
-                        Err(_) => (LinkTrig::from_angles(&r.qp), Vec2::new(r.qp[0], r.qp[1])),
-                    }
-                }
-            };
-            self.law_at_trig(&trig, &q_used, &v, &r, &self.theta_hat)
-        } else {
-            let qp = match geom.sigma(&p) {
-                Ok(qp) => qp,
-                Err(_) => {
-                    ok = false;
-                    geom.sigma(&self.q_valid).unwrap_or(r.qp)
-                }
-            };
-            self.law_at_reference(&qp, &v, &r, &self.theta_hat)
-        };
+        let (out, ok) = path.law(self, &geom, &p, &self.q_valid, &v, &r);
         let m = &self.config.motor;
         let va = Vec2::new(
             self.shape_voltage(m.voltage_for_torque(out.u[0], v[0]), 0),

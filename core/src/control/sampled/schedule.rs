@@ -4,7 +4,7 @@
 
 use crate::physics::Vec2;
 
-use super::{ControllerConfig, ControllerOutput, SampledController};
+use super::{ControllerConfig, ControllerOutput, FastPath, SampledController};
 
 /// Most samples one step of [`SampledController::advance`] may take.
 pub const MAX_SAMPLES_PER_STEP: f64 = 1e7;
@@ -77,7 +77,7 @@ impl SampledController {
     /// changing the controller (those [`SampledController::sample`] would return).
     #[inline]
     pub fn preview(&self, t: f64, q: Vec2) -> Option<ControllerOutput> {
-        ((self.sample_time(self.k) - t).abs() <= self.tolerance(t)).then(|| self.compute(q, true).applied)
+        ((self.sample_time(self.k) - t).abs() <= self.tolerance(t)).then(|| self.compute(q, &FastPath).applied)
     }
     /// The step from `t` to `t + h` with the measurement `q` held: commits every sample with t_k in
     /// [t, t + h), each passed to `commit`.

@@ -1,7 +1,6 @@
 //! The equations of both DAE forms: the residual F(y, ẏ) (2.1)-(2.2) with the drive train
 //! (DT.1)-(DT.6), its analytic Jacobian ∂F/∂y + c_j ∂F/∂ẏ and the consistent initial values.
 
-use crate::physics::dynamics::{c_prime, d_prime, g_prime};
 use crate::physics::fast::{
     accel_constraint_dq, constraint_hessian, constraint_jacobian_rate, constraints, dynamics, dynamics_partials,
     inertia, LinkTrig,
@@ -163,30 +162,6 @@ impl DaeEquations {
             DaeForm::Index1 => {
                 put4(r, 0, &(qd - v));
                 put2(r, 8, &(pq * vd + constraint_jacobian_rate(&self.geom, &tr, &v) * v));
-            }
-        }
-    }
-
-    /// The same residual assembled from the physics module's D', C', g', φ, Φ_q', Φ̇_q'
-    /// (a cross-check of the fused evaluation in [`DaeEquations::residual`]).
-    pub fn residual_reference(&self, y: &[f64], yp: &[f64], r: &mut [f64]) {
-        let Unknowns { q, v, lam, qd, vd } = Unknowns::of(y, yp);
-        let pq = self.geom.phi_q(&q);
-        let f2 = d_prime(&self.theta, &q) * vd + c_prime(&self.theta, &q, &v) * v + g_prime(&self.theta, &q)
-            - self.input_forces(y, &v)
-            - pq.transpose() * lam;
-        put4(r, 4, &f2);
-        self.motor_residual(y, yp, r);
-        match self.form {
-            DaeForm::Ggl => {
-                let mu = v2(y, 10);
-                put4(r, 0, &(qd - v - pq.transpose() * mu));
-                put2(r, 8, &(pq * v));
-                put2(r, 10, &self.geom.phi(&q));
-            }
-            DaeForm::Index1 => {
-                put4(r, 0, &(qd - v));
-                put2(r, 8, &(pq * vd + self.geom.phi_q_dot(&q, &v) * v));
             }
         }
     }

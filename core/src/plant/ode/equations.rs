@@ -2,7 +2,7 @@
 //! q̈ = D⁻¹ (u - C q̇ - g) (2.11)-(2.13), the drive train (DT.2), (DT.5)-(DT.6), and the plant's
 //! outputs at a state.
 
-use crate::physics::dynamics::{mechanical_energy, reduced, reduced_acceleration};
+use crate::physics::dynamics::mechanical_energy;
 use crate::physics::fast::{LinkTrig, ReducedModel};
 use crate::physics::kinematics::Geometry;
 use crate::physics::{DriveTrain, Friction, Gear, KinematicsError, RobotParams, Theta, Vec2, Vec4};
@@ -132,24 +132,6 @@ impl OdeEquations {
     fn link_derivative(&self, x: &[f64], u: &Vec2) -> Result<[f64; 4], KinematicsError> {
         let (qd, tr) = self.regular_trig(x)?;
         let (qdd, _) = self.model().acceleration(&tr, &qd, u);
-        Ok([qd[0], qd[1], qdd[0], qdd[1]])
-    }
-
-    /// The same derivative through the physics module (σ, then `dynamics::reduced`, the
-    /// friction as ρᵀQ'(ρ q̇)), a cross-check of the fused evaluation in
-    /// [`OdeEquations::derivative`].
-    pub fn derivative_reference(&self, x: &[f64]) -> Result<[f64; 4], KinematicsError> {
-        let q = Vec2::new(x[0], x[1]);
-        let qd = Vec2::new(x[2], x[3]);
-        let qp = self.geom.sigma(&q)?;
-        self.geom.check_regular(&qp, RHS_MIN_MEASURE)?;
-        let r = reduced(&self.geom, &self.theta, &qp, &qd);
-        let mut u = self.u;
-        if let Some(fr) = &self.friction {
-            let rho = self.geom.rho(&qp);
-            u += rho.transpose() * fr.generalized_force(&(rho * qd)).0;
-        }
-        let qdd = reduced_acceleration(&r, &qd, &u);
         Ok([qd[0], qd[1], qdd[0], qdd[1]])
     }
 
