@@ -1,12 +1,12 @@
 //! The analytic sensitivities of the reduced ODE (`OdeEquations::sensitivity`): the values agree
-//! with `derivative`, `derivative_reference` and `OdePlant::output`, and every Jacobian entry
+//! with `derivative`, `derivative_reference` (of the oracles) and `OdePlant::output`, and every Jacobian entry
 //! agrees with central finite differences (Richardson-extrapolated) of the same equations, at
 //! regular configurations, near (not at) the singular set and with an end-effector load. A
 //! deliberately wrong entry makes the comparison fail.
 mod plant_common;
 
 use fivebar_core::physics::{DriveTrain, Friction, RobotParams, Vec2, CONFIG1_Q, CONFIG2_Q};
-use fivebar_core::plant::{Formulation, OdeEquations, OdePlant, Plant, PlantConfig, ReducedSensitivity};
+use fivebar_core::plant::{Formulation, OdeEquations, OdeOutput, OdePlant, Plant, PlantConfig, ReducedSensitivity};
 use fivebar_core_oracles::OdeReference;
 use plant_common::Lcg;
 
@@ -154,7 +154,7 @@ fn values_agree_with_derivative_and_plant_output() {
             // is of order measure², so ρ = -B⁻¹A, with B of order measure, carries relative
             // rounding errors of order ε/measure²).
             let r = eq.derivative_reference(&x).unwrap();
-            let measure = s.outputs[ReducedSensitivity::output_index("singularity").unwrap()].abs();
+            let measure = s.outputs[OdeOutput::Singularity as usize].abs();
             let scale = r.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             for (i, (a, b)) in s.xdot.iter().zip(&r).enumerate() {
                 let rel = (a - b).abs() / scale;
@@ -171,9 +171,9 @@ fn values_agree_with_derivative_and_plant_output() {
             let plant = OdePlant::new(cfg, Vec2::new(x[0], x[1]), Vec2::new(x[2], x[3])).unwrap();
             let o = plant.output();
             let expected = [o.q[2], o.q[3], o.qd[2], o.qd[3], o.ee[0], o.ee[1], o.energy, o.singularity];
-            for (k, n) in ReducedSensitivity::OUTPUTS.iter().enumerate() {
-                assert_eq!(s.outputs[k], expected[k], "{name}: output {n} at {x:?}");
-                assert_eq!(ReducedSensitivity::output_index(n), Some(k));
+            for (k, o) in OdeOutput::ALL.iter().enumerate() {
+                assert_eq!(s.outputs[k], expected[k], "{name}: output {o:?} at {x:?}");
+                assert_eq!(*o as usize, k);
             }
             assert!(o.phi_norm < 1e-12, "phi_norm is zero on the reduced model: {}", o.phi_norm);
         }

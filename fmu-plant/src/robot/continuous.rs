@@ -2,7 +2,7 @@
 //! ([`ContinuousRobot`]): x, ẋ, the event indicator and its event, the analytic Jacobian.
 
 use fivebar_core::physics::Vec2;
-use fivebar_core::plant::ode::ReducedSensitivity;
+use fivebar_core::plant::ode::OdeOutput;
 use fivebar_fmi::{ContinuousModel, Directional, EventUpdate, Known, ModelError, Values};
 
 use super::{spec, torques, ContinuousRobot};
@@ -10,6 +10,21 @@ use super::{spec, torques, ContinuousRobot};
 /// |sin(q1+q3-q2-q4)| - threshold at or below which an event ends the simulation: the importer's
 /// root finder stops within its time tolerance of the zero, which moves the measure by far less.
 const EVENT_SLACK: f64 = 1e-8;
+
+/// The output of the reduced ODE's sensitivity ([`OdeOutput`]) that the FMU output `name` is.
+fn ode_output(name: &str) -> Option<OdeOutput> {
+    Some(match name {
+        "q3" => OdeOutput::Q3,
+        "q4" => OdeOutput::Q4,
+        "dq3" => OdeOutput::Dq3,
+        "dq4" => OdeOutput::Dq4,
+        "x" => OdeOutput::X,
+        "y" => OdeOutput::Y,
+        "energy" => OdeOutput::Energy,
+        "singularity" => OdeOutput::Singularity,
+        _ => return None,
+    })
+}
 
 impl ContinuousRobot {
     /// ẋ at t with the torques of the inputs in `values`, kept as the FMU state's ẏ.
@@ -125,11 +140,11 @@ impl ContinuousModel for ContinuousRobot {
             match un {
                 ("der(q{i})", r @ 0..2) => Some(xdot(r)),
                 ("der(dq{i})", r @ 0..2) => Some(xdot(2 + r)),
-                // der(q3), der(q4) are the outputs dq3, dq4 (2 and 3 of ReducedSensitivity::OUTPUTS).
+                // der(q3), der(q4) are the outputs dq3, dq4 (OdeOutput::Dq3, Dq4 = 2, 3).
                 ("der(q{i})", r) => Some(by_state(&sens.doutputs_dx[r])),
                 ("singularity_margin", _) => Some(margin_sign * by_state(&sens.doutputs_dx[7])),
                 ("lambda1" | "lambda2" | "mu{i}" | "phi_norm" | "phi_dot_norm" | "plant_time", _) => Some(0.0),
-                (name, _) => ReducedSensitivity::output_index(name).map(|k| by_state(&sens.doutputs_dx[k])),
+                (name, _) => ode_output(name).map(|o| by_state(&sens.doutputs_dx[o as usize])),
             }
         })
     }

@@ -57,18 +57,6 @@ pub struct ReducedSensitivity {
     pub doutputs_dx: [[f64; 4]; 8],
 }
 
-impl ReducedSensitivity {
-    /// The FMU names of `outputs`, in order: q3, q4 = σ(q) (2.10); dq3, dq4 = rows 3, 4 of ρ q̇
-    /// (2.14); the end effector x, y (2.19)-(2.20); the mechanical energy T + V; the singularity
-    /// measure sin(q1+q3-q2-q4).
-    pub const OUTPUTS: [&'static str; 8] = ["q3", "q4", "dq3", "dq4", "x", "y", "energy", "singularity"];
-
-    /// The index in `outputs` of the output named `name`.
-    pub fn output_index(name: &str) -> Option<usize> {
-        Self::OUTPUTS.iter().position(|n| *n == name)
-    }
-}
-
 impl OdeEquations {
     /// ẋ at x for the torque `self.u` with the exact Jacobians of ẋ and of the plant's outputs
     /// (see [`ReducedSensitivity`] for the layout and
