@@ -3,8 +3,10 @@
 //!
 //! 1. `sundials` (the SUNDIALS layer, numerics only),
 //! 2. `physics` (parameters, kinematics, dynamics, the fast trigonometry),
-//! 3. `plant` (the DAE, ODE and RK4 plants, the DC motors),
-//! 4. `control` (laws, trajectories, the sampled controller),
+//! 3. `plant` (the DAE and ODE plants, each its equations and its solver in plant/dae/ and
+//!    plant/ode/, the RK4 plant, the DC motors),
+//! 4. `control` (laws, trajectories, the sampled controller with its configuration and sampling
+//!    schedule in control/sampled/),
 //! 5. `sim` (the closed loops).
 //!
 //! The test reads the paths in the code of every file under core/src (`crate::floor::...`, and
@@ -183,4 +185,15 @@ fn the_check_detects_arrows_running_up() {
     // `super::` from a floor's mod.rs leaves the floor: super::sim from plant/mod.rs is upward.
     assert_eq!(violations(&file("plant/mod.rs", "use super::sim::closed_loop;")).len(), 1);
     assert_eq!(violations(&file("plant/mod.rs", "use super::physics::Vec2;")).len(), 0);
+    // Modules nested in a floor's folder (plant/dae/, plant/ode/, control/sampled/): their
+    // `super::` paths resolve inside the floor, and one `super::` per level leaves it.
+    assert_eq!(module_path("plant/dae/solver.rs"), ["plant", "dae", "solver"]);
+    assert_eq!(module_path("control/sampled/mod.rs"), ["control", "sampled"]);
+    let inside = "use super::super::block_lu::GglBlockLu;\nuse super::{put4, DaeEquations};\n\
+                  use super::super::super::physics::Vec2;\n";
+    assert!(violations(&file("plant/dae/solver.rs", inside)).is_empty());
+    assert_eq!(violations(&file("plant/dae/solver.rs", "use super::super::super::sim::Series;")).len(), 1);
+    assert_eq!(violations(&file("control/sampled/config.rs", "let x = crate::sim::closed_loop::run(1);")).len(), 1);
+    assert_eq!(violations(&file("control/sampled/mod.rs", "use super::super::sim::closed_loop;")).len(), 1);
+    assert!(violations(&file("control/sampled/mod.rs", "use super::super::plant::motor::MotorConstants;")).is_empty());
 }
