@@ -10,7 +10,7 @@
 //!    estimate ([`FilterStart`]): by default the reference's q̇_d(0) (0 for the set point), so that
 //!    a robot started on a moving trajectory is not commanded against a zero velocity estimate;
 //! 3. reference q_d(t_k), q̇_d(t_k), q̈_d(t_k) ([`Trajectory::reference`]);
-//! 4. q' = σ(p_k), q̇' = ρ v_k, ρ̇, regressor D_o, C_o, g_o ([`Regressor::new`]);
+//! 4. q' = σ(p_k), q̇' = ρ v_k, ρ̇, regressor D_o, C_o, g_o ([`Regressor::new`](crate::physics::Regressor::new));
 //! 5. law → u_k, V_k, Θ̂̇_k (uses Θ̂_k);
 //! 6. Va_k = R u_k/(G K_t) + K_e G v_k, + backlash compensation, clamp to ±V_max;
 //! 7. Θ̂_{k+1} = Θ̂_k + T_s Θ̂̇_k (explicit Euler, i.e. the update law integrated over the ZOH interval
