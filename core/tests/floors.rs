@@ -3,12 +3,13 @@
 //!
 //! 1. `sundials` (the SUNDIALS layer, numerics only),
 //! 2. `physics` (parameters, kinematics, dynamics, the fast trigonometry),
-//! 3. `plant` (the DAE, ODE and RK4 plants, the DC motors),
-//! 4. `control` (laws, trajectories, the sampled controller),
+//! 3. `plant` (the DAE and ODE plants, each its equations and its solver in plant/dae/ and
+//!    plant/ode/, the RK4 plant, the DC motors),
+//! 4. `control` (laws, trajectories, the sampled controller with its configuration and sampling
+//!    schedule in control/sampled/),
 //! 5. `sim` (the closed loops).
 //!
-//! The test reads the paths in the code of every file under core/src (`crate::floor::...`, and
-//! `super::...` resolved against the file's module), so an arrow running back up fails it.
+//! The check itself is the crate fivebar-floors (tests/floors), shared with the FMI layer.
 
 use std::path::Path;
 

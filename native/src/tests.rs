@@ -1,4 +1,5 @@
 use super::*;
+use crate::run::steps_of;
 
 /// The modelIdentifier of the one model of `role` (the plant, the motor) or of the `k`-th
 /// controller, found by the interface they declare (not by name).

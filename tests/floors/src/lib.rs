@@ -186,5 +186,20 @@ mod tests {
         // `super::` from a floor's mod.rs leaves the floor: super::sim from plant/mod.rs is upward.
         assert_eq!(violations(&CORE, &file("plant/mod.rs", "use super::sim::closed_loop;")).len(), 1);
         assert_eq!(violations(&CORE, &file("plant/mod.rs", "use super::physics::Vec2;")).len(), 0);
+        // Modules nested in a floor's folder (plant/dae/, plant/ode/, control/sampled/): their
+        // `super::` paths resolve inside the floor, and one `super::` per level leaves it.
+        assert_eq!(module_path("plant/dae/solver.rs"), ["plant", "dae", "solver"]);
+        assert_eq!(module_path("control/sampled/mod.rs"), ["control", "sampled"]);
+        let inside = "use super::super::block_lu::GglBlockLu;\nuse super::{put4, DaeEquations};\n\
+                      use super::super::super::physics::Vec2;\n";
+        assert!(violations(&CORE, &file("plant/dae/solver.rs", inside)).is_empty());
+        assert_eq!(violations(&CORE, &file("plant/dae/solver.rs", "use super::super::super::sim::Series;")).len(), 1);
+        assert_eq!(
+            violations(&CORE, &file("control/sampled/config.rs", "let x = crate::sim::closed_loop::run(1);")).len(),
+            1
+        );
+        assert_eq!(violations(&CORE, &file("control/sampled/mod.rs", "use super::super::sim::closed_loop;")).len(), 1);
+        assert!(violations(&CORE, &file("control/sampled/mod.rs", "use super::super::plant::motor::MotorConstants;"))
+            .is_empty());
     }
 }
