@@ -142,54 +142,53 @@ impl FmuState {
     /// refused call's message). The versions differ in their names, in what a discarded step and
     /// an error lead to (FMI 3.0: Terminated, section 2.3.1), and nowhere else.
     pub fn hint_in(self, api: Api) -> String {
-        let f = |call: Call| call.name_in(api);
         let fmi2 = api == Api::Fmi2;
-        match self {
-            FmuState::Instantiated => {
-                format!("call {} and {} first", f(Call::EnterInitializationMode), f(Call::ExitInitializationMode))
+        let text = match self {
+            FmuState::Instantiated => "call {EnterInitializationMode} and {ExitInitializationMode} first",
+            FmuState::InitializationMode => "call {ExitInitializationMode} first",
+            FmuState::StepComplete => "initialization is over; call {Reset} to start a new run",
+            FmuState::StepFailed if fmi2 => {
+                "the last step failed; restore a state with {SetFmuState}, or call {Terminate} or {Reset}"
             }
-            FmuState::InitializationMode => format!("call {} first", f(Call::ExitInitializationMode)),
-            FmuState::StepComplete => format!("initialization is over; call {} to start a new run", f(Call::Reset)),
-            FmuState::StepFailed => format!(
-                "the last step {}; restore a state with {}, or call {} or {}",
-                if fmi2 { "failed" } else { "was discarded" },
-                f(Call::SetFmuState),
-                f(Call::Terminate),
-                f(Call::Reset)
-            ),
-            FmuState::Terminated if fmi2 => {
-                format!("the instance is terminated; call {} to simulate again", f(Call::Reset))
+            FmuState::StepFailed => {
+                "the last step was discarded; restore a state with {SetFmuState}, or call {Terminate} or {Reset}"
             }
-            FmuState::Terminated => format!(
-                "the instance is terminated (by {}, or by a call that returned fmi3Error); call {} to simulate again, or restore a state saved earlier with {}",
-                f(Call::Terminate),
-                f(Call::Reset),
-                f(Call::SetFmuState)
-            ),
-            FmuState::Error => format!(
-                "the instance is in the error state{}; call {}, restore a state saved earlier with {}, or {}",
-                if fmi2 { " after a call returned fmi2Error" } else { "" },
-                f(Call::Reset),
-                f(Call::SetFmuState),
-                f(Call::FreeInstance)
-            ),
-            FmuState::EventMode => format!(
-                "in event mode call {}, then {}",
-                f(Call::UpdateDiscreteStates),
-                f(Call::EnterContinuousTimeMode)
-            ),
-            FmuState::ContinuousTimeMode => format!(
-                "in continuous-time mode call {}, {}, {}, {}, {}, or {}",
-                f(Call::SetTime),
-                f(Call::SetContinuousStates),
-                f(Call::GetDerivatives),
-                f(Call::GetEventIndicators),
-                f(Call::CompletedIntegratorStep),
-                f(Call::EnterEventMode)
-            ),
-        }
+            FmuState::Terminated if fmi2 => "the instance is terminated; call {Reset} to simulate again",
+            FmuState::Terminated => {
+                "the instance is terminated (by {Terminate}, or by a call that returned fmi3Error); call {Reset} to simulate again, or restore a state saved earlier with {SetFmuState}"
+            }
+            FmuState::Error if fmi2 => {
+                "the instance is in the error state after a call returned fmi2Error; call {Reset}, restore a state saved earlier with {SetFmuState}, or {FreeInstance}"
+            }
+            FmuState::Error => {
+                "the instance is in the error state; call {Reset}, restore a state saved earlier with {SetFmuState}, or {FreeInstance}"
+            }
+            FmuState::EventMode => "in event mode call {UpdateDiscreteStates}, then {EnterContinuousTimeMode}",
+            FmuState::ContinuousTimeMode => {
+                "in continuous-time mode call {SetTime}, {SetContinuousStates}, {GetDerivatives}, {GetEventIndicators}, {CompletedIntegratorStep}, or {EnterEventMode}"
+            }
+        };
+        HINT_CALLS.iter().fold(text.to_string(), |t, (key, call)| t.replace(key, call.name_in(api)))
     }
 }
+
+/// The functions [`FmuState::hint_in`] names, by their placeholder in its texts.
+const HINT_CALLS: [(&str, Call); 14] = [
+    ("{EnterInitializationMode}", Call::EnterInitializationMode),
+    ("{ExitInitializationMode}", Call::ExitInitializationMode),
+    ("{Reset}", Call::Reset),
+    ("{SetFmuState}", Call::SetFmuState),
+    ("{Terminate}", Call::Terminate),
+    ("{FreeInstance}", Call::FreeInstance),
+    ("{UpdateDiscreteStates}", Call::UpdateDiscreteStates),
+    ("{EnterContinuousTimeMode}", Call::EnterContinuousTimeMode),
+    ("{SetTime}", Call::SetTime),
+    ("{SetContinuousStates}", Call::SetContinuousStates),
+    ("{GetDerivatives}", Call::GetDerivatives),
+    ("{GetEventIndicators}", Call::GetEventIndicators),
+    ("{CompletedIntegratorStep}", Call::CompletedIntegratorStep),
+    ("{EnterEventMode}", Call::EnterEventMode),
+];
 
 const I: u8 = FmuState::Instantiated.bit();
 const IM: u8 = FmuState::InitializationMode.bit();
@@ -424,6 +423,18 @@ impl Call {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_hint_names_its_functions_in_the_version_of_the_message() {
+        for api in [Api::Fmi2, Api::Fmi3] {
+            let (own, other) = if api == Api::Fmi2 { ("fmi2", "fmi3") } else { ("fmi3", "fmi2") };
+            for s in FmuState::ALL {
+                let h = s.hint_in(api);
+                assert!(!h.contains('{'), "{}: a placeholder is left in {h}", s.name());
+                assert!(h.contains(own) && !h.contains(other), "{}: {h}", s.name());
+            }
+        }
+    }
 
     #[test]
     fn error_state_allows_only_reading_restoring_reset_and_free() {
