@@ -22,23 +22,12 @@ pub struct MotorInputs {
 pub type MotorReport = Report<MotorOutput, Vec2>;
 type Decl = Declaration<MotorConfig, MotorInputs, MotorReport>;
 
-const TAU_INITIAL: &[&str] = &[
-    "Va{i}",
-    "w{i}",
-    "G",
-    "Kt",
-    "Ke",
-    "R",
-    "L",
-    "Vmax",
-    "output_step",
-    "b{i}",
-    "Fc{i}",
-    "w_c",
-    "backlash",
-    "v_plus{i}",
-    "v_minus{i}",
-];
+/// The parameters of tau{i}: (5.2) with saturation and dead zone, the inductance and its
+/// averaging step, friction and gear play.
+const TAU_MODEL: &[&str] =
+    &["G", "Kt", "Ke", "R", "L", "Vmax", "output_step", "b{i}", "Fc{i}", "w_c", "backlash", "v_plus{i}", "v_minus{i}"];
+/// The initial unknowns tau{i} depend on: the inputs and [`TAU_MODEL`].
+static TAU_INITIAL: LazyLock<Vec<&'static str>> = LazyLock::new(|| [&["Va{i}", "w{i}"][..], TAU_MODEL].concat());
 /// The knowns tau{i} and i{i} depend on: the inputs (co-simulation, and (5.2) for L = 0) and,
 /// for Model Exchange, the state i{i} (tau = G Kt i - friction(w)). One ModelStructure serves
 /// both interfaces and the Model Exchange knowns include the continuous states (FMI 2.0 section
@@ -48,22 +37,7 @@ const OUTPUT_DEPS: &[&str] = &["i{i}", "Va{i}", "w{i}"];
 /// Output and ContinuousStateDerivative), the union over the interfaces as OUTPUT_DEPS: (5.2) with
 /// saturation and dead zone, the inductance and its averaging step, friction, and the output mode
 /// of co-simulation.
-const TAU_PARAMS: &[&str] = &[
-    "G",
-    "Kt",
-    "Ke",
-    "R",
-    "L",
-    "Vmax",
-    "output_step",
-    "b{i}",
-    "Fc{i}",
-    "w_c",
-    "backlash",
-    "v_plus{i}",
-    "v_minus{i}",
-    "output_mode",
-];
+static TAU_PARAMS: LazyLock<Vec<&'static str>> = LazyLock::new(|| [TAU_MODEL, &["output_mode"]].concat());
 const I_PARAMS: &[&str] =
     &["G", "Ke", "R", "L", "Vmax", "output_step", "backlash", "v_plus{i}", "v_minus{i}", "output_mode"];
 const DIDT_PARAMS: &[&str] = &["G", "Ke", "R", "L", "Vmax", "backlash", "v_plus{i}", "v_minus{i}"];
@@ -79,7 +53,7 @@ fn declare() -> Decl {
     let mut d: Decl = Declaration::new(MotorConfig::default(), MotorInputs::default());
     d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V").range(-1e9, 1e9);
     d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s").range(-1e3, 1e3);
-    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).param_depends_on(TAU_PARAMS).initial_depends_on(TAU_INITIAL);
+    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).param_depends_on(&TAU_PARAMS).initial_depends_on(&TAU_INITIAL);
     d.output("i{i}", 2, "Armature current of motor {i} (co-simulation with L > 0: the mean over the next output_step; Model Exchange: the continuous state, for L = 0 the (5.2) current of the inputs at the last event)", |y, i| y.i[i]).unit("A").depends_on(OUTPUT_DEPS).param_depends_on(I_PARAMS).initial_depends_on(I_INITIAL);
     d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").range(0.0, 1e4);
     d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").range(0.0, 10.0);

@@ -50,10 +50,10 @@ const DERIVATIVE_DEPS: &[&str] = &["q1", "q2", "dq1", "dq2", "tau1", "tau2"];
 /// 2.4.8); one ModelStructure serves both interfaces, so every output names the states it is a
 /// function of (itself, for a state) and no input: none is direct feedthrough.
 const ANGLES: &[&str] = &["q1", "q2"];
-/// The parameters of the dynamics (2.1)-(2.14) with joint friction (DT.1): those of the energy
-/// and of the reduced ODE's accelerations, the FMI 3.0 knowns of energy and der(dq1), der(dq2).
-/// The tolerances, the singularity threshold and the gear-play parameters (co-simulation only)
-/// are not among them.
+/// The parameters of the mechanical energy and of the reduced ODE's accelerations without
+/// friction: the masses, geometry and inertias of Table 2-1, the base distance, gravity and the
+/// load (the FMI 3.0 knowns of energy). The tolerances, the singularity threshold and the
+/// gear-play parameters (co-simulation only) are not among them.
 const MASS_GEOMETRY: &[&str] = &[
     "m1",
     "m2",
@@ -75,26 +75,8 @@ const MASS_GEOMETRY: &[&str] = &[
     "g",
     "load_mass",
 ];
-const DYNAMICS: &[&str] = &[
-    "m1",
-    "m2",
-    "m3",
-    "m4",
-    "a1",
-    "a2",
-    "a3",
-    "a4",
-    "l1",
-    "l2",
-    "l3",
-    "l4",
-    "I1",
-    "I2",
-    "I3",
-    "I4",
-    "c",
-    "g",
-    "load_mass",
+/// The joint friction parameters (DT.1).
+const FRICTION: &[&str] = &[
     "friction_coulomb1",
     "friction_coulomb2",
     "friction_coulomb3",
@@ -110,6 +92,9 @@ const DYNAMICS: &[&str] = &[
     "friction_stribeck_velocity",
     "friction_velocity_scale",
 ];
+/// The parameters of the dynamics (2.1)-(2.14) with joint friction (DT.1): the FMI 3.0 knowns of
+/// der(dq1), der(dq2).
+static DYNAMICS: LazyLock<Vec<&'static str>> = LazyLock::new(|| [MASS_GEOMETRY, FRICTION].concat());
 
 #[rustfmt::skip]
 fn declare() -> Decl {
@@ -141,7 +126,7 @@ fn declare() -> Decl {
     // passive joints (functions of the states, not states) are plain locals.
     d.local("der(q{i})", 1..=2, "Time derivative of q{i} (a state derivative of Model Exchange)", |y, i| y.der_q[i]).unit("rad/s").derivative_of("q{i}").depends_on(&["dq{i}"]).param_depends_on(&[]);
     d.local("der(q{i})", 3..=4, "Time derivative of q{i}", |y, i| y.der_q[i]).unit("rad/s");
-    d.local("der(dq{i})", 1..=2, "Angular acceleration of joint {i} (time derivative of dq{i}; a state derivative of Model Exchange)", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}").depends_on(DERIVATIVE_DEPS).param_depends_on(DYNAMICS);
+    d.local("der(dq{i})", 1..=2, "Angular acceleration of joint {i} (time derivative of dq{i}; a state derivative of Model Exchange)", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}").depends_on(DERIVATIVE_DEPS).param_depends_on(&DYNAMICS);
     d.local("der(dq{i})", 3..=4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2");
     d.local("lambda1", 1, "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[0]).unit("N");
     d.local("lambda2", 1, "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[1]).unit("N");
