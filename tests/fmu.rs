@@ -11,7 +11,7 @@
 // The helpers pass FMU state pointers through to the FMU, which checks them.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
@@ -78,12 +78,18 @@ pub fn lib_path(model: &str) -> PathBuf {
     lib_dir().join(lib_of(model))
 }
 
-fn texts() -> &'static HashMap<String, ModelTexts> {
-    static T: OnceLock<HashMap<String, ModelTexts>> = OnceLock::new();
-    T.get_or_init(|| {
+/// The texts of the models built for FMI version `fmi` (2 or 3), by model identifier, asked from
+/// their libraries as packaging does (once per process and version).
+pub(crate) fn texts_for(fmi: u8) -> &'static HashMap<String, ModelTexts> {
+    static T: [OnceLock<HashMap<String, ModelTexts>>; 2] = [OnceLock::new(), OnceLock::new()];
+    T[usize::from(fmi - 2)].get_or_init(|| {
         let mut m = HashMap::new();
         for (lib, names) in manifest().libraries() {
-            for t in fmu_packaging::models_as_listed(&lib_dir().join(lib), &names).unwrap_or_else(|e| panic!("{e}")) {
+            let names: Vec<&str> =
+                names.into_iter().filter(|n| manifest().get(n).is_some_and(|f| f.has_fmi(fmi))).collect();
+            for t in
+                fmu_packaging::models_as_listed_for(&lib_dir().join(lib), &names, fmi).unwrap_or_else(|e| panic!("{e}"))
+            {
                 m.insert(t.identifier.clone(), t);
             }
         }
@@ -93,20 +99,25 @@ fn texts() -> &'static HashMap<String, ModelTexts> {
 
 /// modelIdentifier, GUID, modelDescription.xml and documentation of a model, asked from its library.
 pub fn texts_of(model: &str) -> &'static ModelTexts {
-    texts().get(model).unwrap_or_else(|| panic!("no model {model}"))
+    texts_for(2).get(model).unwrap_or_else(|| panic!("no model {model}"))
 }
 
 pub fn guid(model: &str) -> &'static str {
     &texts_of(model).guid
 }
 
-/// The value reference of variable `name` of `model`, read from its modelDescription.xml.
-pub fn vr(model: &str, name: &str) -> u32 {
-    let xml = &texts_of(model).xml;
+/// The value reference of variable `name` in `xml`, the modelDescription.xml (either version) of
+/// `model`.
+pub(crate) fn vr_in(model: &str, xml: &str, name: &str) -> u32 {
     let key = format!("name=\"{}\" valueReference=\"", name.replace('&', "&amp;"));
     let i = xml.find(&key).unwrap_or_else(|| panic!("{model} has no variable {name}")) + key.len();
     let j = xml[i..].find('"').unwrap() + i;
     xml[i..j].parse().unwrap()
+}
+
+/// The value reference of variable `name` of `model`, read from its modelDescription.xml.
+pub fn vr(model: &str, name: &str) -> u32 {
+    vr_in(model, &texts_of(model).xml, name)
 }
 
 /// Number of Real variables of a model (their value references are 0..n).
@@ -117,20 +128,20 @@ pub fn n_reals(model: &str) -> usize {
 /// The .fmu file of a model for importers, written once per test process into
 /// `<temp dir>/fivebar-fmu-test-<pid>/`.
 pub fn fmu_file(model: &str) -> PathBuf {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    static LOCK: Mutex<()> = Mutex::new(());
-    let dir = DIR.get_or_init(|| {
-        let d = std::env::temp_dir().join(format!("fivebar-fmu-test-{}", std::process::id()));
-        std::fs::create_dir_all(&d).expect("create fmu-test dir");
-        d
-    });
-    let _g = LOCK.lock().unwrap();
-    let path = dir.join(format!("{model}.fmu"));
-    if !path.exists() {
+    fmu_file_of(model, texts_of(model))
+}
+
+/// The .fmu file of `model` with the texts `texts` (either FMI version), written once per test
+/// process into `<temp dir>/fivebar-fmu-test-<pid>/` in packaging's layout (FMI 3.0 in `fmi3/`).
+pub(crate) fn fmu_file_of(model: &str, texts: &ModelTexts) -> PathBuf {
+    static WRITTEN: Mutex<BTreeMap<(u8, String), PathBuf>> = Mutex::new(BTreeMap::new());
+    let mut written = WRITTEN.lock().unwrap();
+    let path = written.entry((texts.fmi, model.to_string())).or_insert_with(|| {
+        let dir = std::env::temp_dir().join(format!("fivebar-fmu-test-{}", std::process::id()));
         let so = std::fs::read(lib_path(model)).expect("read library");
-        fmu_packaging::write_fmu(dir, &so, texts_of(model)).expect("write fmu");
-    }
-    path
+        fmu_packaging::write_fmu(&dir, &so, texts).expect("write fmu")
+    });
+    path.clone()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -168,14 +179,16 @@ pub struct Log {
 }
 
 impl Log {
+    /// Every entry as "[status category] message", one a line.
     pub fn all(&self) -> String {
-        self.entries
-            .lock()
-            .unwrap()
-            .iter()
-            .map(|e| format!("[{} {}] {}", e.status, e.category, e.message))
-            .collect::<Vec<_>>()
-            .join("\n")
+        self.lines(|_| true, |e| format!("[{} {}] {}", e.status, e.category, e.message))
+    }
+    /// The entries logged with status Warning or worse, each as `show` writes it, one a line.
+    pub fn problems(&self, show: impl Fn(&Entry) -> String) -> String {
+        self.lines(|e| e.status >= WARNING, show)
+    }
+    fn lines(&self, keep: impl Fn(&Entry) -> bool, show: impl Fn(&Entry) -> String) -> String {
+        self.entries.lock().unwrap().iter().filter(|e| keep(e)).map(show).collect::<Vec<_>>().join("\n")
     }
     pub fn len(&self) -> usize {
         self.entries.lock().unwrap().len()
@@ -222,72 +235,78 @@ pub fn recording_logger() -> LoggerFn {
     }
 }
 
-macro_rules! api {
-    ($($field:ident : $sym:literal : $ty:ty),* $(,)?) => {
-        /// The fmi2* functions of one library.
-        pub struct Api {
+/// Declares the struct `$api` of the functions `$field` (symbol `$sym`, type `$ty`) of one library,
+/// with `load`, which looks them all up (the raw bindings of both FMI versions).
+macro_rules! raw_api {
+    ($(#[$doc:meta])* $api:ident { $($field:ident : $sym:literal : $ty:ty),* $(,)? }) => {
+        $(#[$doc])*
+        pub struct $api {
             _lib: libloading::Library,
             $(pub $field: $ty,)*
         }
-        impl Api {
-            /// Loads the fmi2* functions of the library at `path`.
-            pub fn load(path: &std::path::Path) -> Api {
+        impl $api {
+            /// Loads the functions of the library at `path`.
+            pub fn load(path: &std::path::Path) -> $api {
                 unsafe {
                     let lib = libloading::Library::new(path).unwrap_or_else(|e| panic!("load {}: {e}", path.display()));
                     $(let $field: $ty = *lib.get::<$ty>($sym).unwrap_or_else(|e| panic!("{}: {e}", stringify!($sym)));)*
-                    Api { _lib: lib, $($field,)* }
+                    $api { _lib: lib, $($field,)* }
                 }
             }
         }
     };
 }
+pub(crate) use raw_api;
 
 type Vr = c_uint;
-api! {
-    get_types_platform: b"fmi2GetTypesPlatform": unsafe extern "C" fn() -> *const c_char,
-    get_version: b"fmi2GetVersion": unsafe extern "C" fn() -> *const c_char,
-    set_debug_logging: b"fmi2SetDebugLogging": unsafe extern "C" fn(Component, c_int, usize, *const *const c_char) -> c_int,
-    instantiate: b"fmi2Instantiate": unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component,
-    free_instance: b"fmi2FreeInstance": unsafe extern "C" fn(Component),
-    setup_experiment: b"fmi2SetupExperiment": unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> c_int,
-    enter_initialization_mode: b"fmi2EnterInitializationMode": unsafe extern "C" fn(Component) -> c_int,
-    exit_initialization_mode: b"fmi2ExitInitializationMode": unsafe extern "C" fn(Component) -> c_int,
-    terminate: b"fmi2Terminate": unsafe extern "C" fn(Component) -> c_int,
-    reset: b"fmi2Reset": unsafe extern "C" fn(Component) -> c_int,
-    get_real: b"fmi2GetReal": unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> c_int,
-    get_integer: b"fmi2GetInteger": unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> c_int,
-    get_boolean: b"fmi2GetBoolean": unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> c_int,
-    get_string: b"fmi2GetString": unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> c_int,
-    set_real: b"fmi2SetReal": unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> c_int,
-    set_integer: b"fmi2SetInteger": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> c_int,
-    set_boolean: b"fmi2SetBoolean": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> c_int,
-    set_string: b"fmi2SetString": unsafe extern "C" fn(Component, *const Vr, usize, *const *const c_char) -> c_int,
-    get_fmu_state: b"fmi2GetFMUstate": unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
-    set_fmu_state: b"fmi2SetFMUstate": unsafe extern "C" fn(Component, *mut c_void) -> c_int,
-    free_fmu_state: b"fmi2FreeFMUstate": unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
-    serialized_fmu_state_size: b"fmi2SerializedFMUstateSize": unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> c_int,
-    serialize_fmu_state: b"fmi2SerializeFMUstate": unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> c_int,
-    deserialize_fmu_state: b"fmi2DeSerializeFMUstate": unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> c_int,
-    get_directional_derivative: b"fmi2GetDirectionalDerivative": unsafe extern "C" fn(Component, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> c_int,
-    set_real_input_derivatives: b"fmi2SetRealInputDerivatives": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *const f64) -> c_int,
-    get_real_output_derivatives: b"fmi2GetRealOutputDerivatives": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *mut f64) -> c_int,
-    do_step: b"fmi2DoStep": unsafe extern "C" fn(Component, f64, f64, c_int) -> c_int,
-    cancel_step: b"fmi2CancelStep": unsafe extern "C" fn(Component) -> c_int,
-    get_status: b"fmi2GetStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
-    get_real_status: b"fmi2GetRealStatus": unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int,
-    get_integer_status: b"fmi2GetIntegerStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
-    get_boolean_status: b"fmi2GetBooleanStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
-    get_string_status: b"fmi2GetStringStatus": unsafe extern "C" fn(Component, c_int, *mut *const c_char) -> c_int,
-    enter_event_mode: b"fmi2EnterEventMode": unsafe extern "C" fn(Component) -> c_int,
-    new_discrete_states: b"fmi2NewDiscreteStates": unsafe extern "C" fn(Component, *mut EventInfo2) -> c_int,
-    enter_continuous_time_mode: b"fmi2EnterContinuousTimeMode": unsafe extern "C" fn(Component) -> c_int,
-    completed_integrator_step: b"fmi2CompletedIntegratorStep": unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int,
-    set_time: b"fmi2SetTime": unsafe extern "C" fn(Component, f64) -> c_int,
-    set_continuous_states: b"fmi2SetContinuousStates": unsafe extern "C" fn(Component, *const f64, usize) -> c_int,
-    get_derivatives: b"fmi2GetDerivatives": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
-    get_event_indicators: b"fmi2GetEventIndicators": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
-    get_continuous_states: b"fmi2GetContinuousStates": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
-    get_nominals_of_continuous_states: b"fmi2GetNominalsOfContinuousStates": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+raw_api! {
+    /// The fmi2* functions of one library.
+    Api {
+        get_types_platform: b"fmi2GetTypesPlatform": unsafe extern "C" fn() -> *const c_char,
+        get_version: b"fmi2GetVersion": unsafe extern "C" fn() -> *const c_char,
+        set_debug_logging: b"fmi2SetDebugLogging": unsafe extern "C" fn(Component, c_int, usize, *const *const c_char) -> c_int,
+        instantiate: b"fmi2Instantiate": unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component,
+        free_instance: b"fmi2FreeInstance": unsafe extern "C" fn(Component),
+        setup_experiment: b"fmi2SetupExperiment": unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> c_int,
+        enter_initialization_mode: b"fmi2EnterInitializationMode": unsafe extern "C" fn(Component) -> c_int,
+        exit_initialization_mode: b"fmi2ExitInitializationMode": unsafe extern "C" fn(Component) -> c_int,
+        terminate: b"fmi2Terminate": unsafe extern "C" fn(Component) -> c_int,
+        reset: b"fmi2Reset": unsafe extern "C" fn(Component) -> c_int,
+        get_real: b"fmi2GetReal": unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> c_int,
+        get_integer: b"fmi2GetInteger": unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> c_int,
+        get_boolean: b"fmi2GetBoolean": unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> c_int,
+        get_string: b"fmi2GetString": unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> c_int,
+        set_real: b"fmi2SetReal": unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> c_int,
+        set_integer: b"fmi2SetInteger": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> c_int,
+        set_boolean: b"fmi2SetBoolean": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> c_int,
+        set_string: b"fmi2SetString": unsafe extern "C" fn(Component, *const Vr, usize, *const *const c_char) -> c_int,
+        get_fmu_state: b"fmi2GetFMUstate": unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
+        set_fmu_state: b"fmi2SetFMUstate": unsafe extern "C" fn(Component, *mut c_void) -> c_int,
+        free_fmu_state: b"fmi2FreeFMUstate": unsafe extern "C" fn(Component, *mut *mut c_void) -> c_int,
+        serialized_fmu_state_size: b"fmi2SerializedFMUstateSize": unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> c_int,
+        serialize_fmu_state: b"fmi2SerializeFMUstate": unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> c_int,
+        deserialize_fmu_state: b"fmi2DeSerializeFMUstate": unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> c_int,
+        get_directional_derivative: b"fmi2GetDirectionalDerivative": unsafe extern "C" fn(Component, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> c_int,
+        set_real_input_derivatives: b"fmi2SetRealInputDerivatives": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *const f64) -> c_int,
+        get_real_output_derivatives: b"fmi2GetRealOutputDerivatives": unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *mut f64) -> c_int,
+        do_step: b"fmi2DoStep": unsafe extern "C" fn(Component, f64, f64, c_int) -> c_int,
+        cancel_step: b"fmi2CancelStep": unsafe extern "C" fn(Component) -> c_int,
+        get_status: b"fmi2GetStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+        get_real_status: b"fmi2GetRealStatus": unsafe extern "C" fn(Component, c_int, *mut f64) -> c_int,
+        get_integer_status: b"fmi2GetIntegerStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+        get_boolean_status: b"fmi2GetBooleanStatus": unsafe extern "C" fn(Component, c_int, *mut c_int) -> c_int,
+        get_string_status: b"fmi2GetStringStatus": unsafe extern "C" fn(Component, c_int, *mut *const c_char) -> c_int,
+        enter_event_mode: b"fmi2EnterEventMode": unsafe extern "C" fn(Component) -> c_int,
+        new_discrete_states: b"fmi2NewDiscreteStates": unsafe extern "C" fn(Component, *mut EventInfo2) -> c_int,
+        enter_continuous_time_mode: b"fmi2EnterContinuousTimeMode": unsafe extern "C" fn(Component) -> c_int,
+        completed_integrator_step: b"fmi2CompletedIntegratorStep": unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int,
+        set_time: b"fmi2SetTime": unsafe extern "C" fn(Component, f64) -> c_int,
+        set_continuous_states: b"fmi2SetContinuousStates": unsafe extern "C" fn(Component, *const f64, usize) -> c_int,
+        get_derivatives: b"fmi2GetDerivatives": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+        get_event_indicators: b"fmi2GetEventIndicators": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+        get_continuous_states: b"fmi2GetContinuousStates": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+        get_nominals_of_continuous_states: b"fmi2GetNominalsOfContinuousStates": unsafe extern "C" fn(Component, *mut f64, usize) -> c_int,
+    }
 }
 
 /// fmi2EventInfo.
@@ -503,15 +522,7 @@ impl Instance {
     }
     /// The messages logged with status >= fmi2Warning.
     pub fn problems(&self) -> String {
-        self.log
-            .entries
-            .lock()
-            .unwrap()
-            .iter()
-            .filter(|e| e.status >= WARNING)
-            .map(|e| format!("[{}] {}", e.category, e.message))
-            .collect::<Vec<_>>()
-            .join("\n")
+        self.log.problems(|e| format!("[{}] {}", e.category, e.message))
     }
 }
 
@@ -546,12 +557,22 @@ pub fn assert_fails(inst: &Instance, status: c_int, words: &[&str]) {
 /// from the log.
 #[track_caller]
 pub fn assert_error_state(inst: &Instance) {
-    let n = inst.log.len();
-    let st = inst.enter_init();
-    let log = inst.log.all();
-    inst.log.entries.lock().unwrap().truncate(n);
-    assert!(
-        st == ERROR && log.contains("fmi2EnterInitializationMode: not allowed in state error"),
-        "after fmi2Error the instance is not in the error state (probe: status {st}):\n{log}"
+    assert_probe_refused(
+        &inst.log,
+        || inst.enter_init(),
+        "fmi2EnterInitializationMode: not allowed in state error",
+        "after fmi2Error the instance is not in the error state",
     );
+}
+
+/// Asserts that `probe`, a call into the instance logging into `log`, returns the error status
+/// (fmi2Error = fmi3Error) with a logged `refusal`; else panics with `failure`, the probe's status
+/// and the log. The probe's messages are removed from the log.
+#[track_caller]
+pub(crate) fn assert_probe_refused(log: &Log, probe: impl FnOnce() -> c_int, refusal: &str, failure: &str) {
+    let n = log.len();
+    let st = probe();
+    let all = log.all();
+    log.entries.lock().unwrap().truncate(n);
+    assert!(st == ERROR && all.contains(refusal), "{failure} (probe: status {st}):\n{all}");
 }

@@ -8,35 +8,21 @@
 use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::PathBuf;
-use std::sync::{Mutex, OnceLock};
+use std::sync::OnceLock;
 
-use crate::fmu::{lib_dir, lib_of, lib_path, manifest, Log, ModelTexts, OK};
+use crate::fmu::{
+    assert_probe_refused, fmu_file_of, lib_dir, lib_of, lib_path, manifest, raw_api, texts_for, vr_in, Log, ModelTexts,
+    OK,
+};
 
 /// The models built for FMI 3.0, in manifest order.
 pub fn all3() -> Vec<&'static str> {
     manifest().names_for(3)
 }
 
-fn texts3() -> &'static HashMap<String, ModelTexts> {
-    static T: OnceLock<HashMap<String, ModelTexts>> = OnceLock::new();
-    T.get_or_init(|| {
-        let mut m = HashMap::new();
-        for (lib, names) in manifest().libraries() {
-            let names: Vec<&str> =
-                names.into_iter().filter(|n| manifest().get(n).is_some_and(|f| f.has_fmi(3))).collect();
-            for t in
-                fmu_packaging::models_as_listed_for(&lib_dir().join(lib), &names, 3).unwrap_or_else(|e| panic!("{e}"))
-            {
-                m.insert(t.identifier.clone(), t);
-            }
-        }
-        m
-    })
-}
-
 /// The FMI 3.0 texts of a model (modelDescription.xml, instantiation token, documentation).
 pub fn texts3_of(model: &str) -> &'static ModelTexts {
-    texts3().get(model).unwrap_or_else(|| panic!("no FMI 3.0 model {model}"))
+    texts_for(3).get(model).unwrap_or_else(|| panic!("no FMI 3.0 model {model}"))
 }
 
 pub fn token(model: &str) -> &'static str {
@@ -45,11 +31,7 @@ pub fn token(model: &str) -> &'static str {
 
 /// The FMI 3.0 value reference of variable `name`, read from the FMI 3.0 modelDescription.xml.
 pub fn vr3(model: &str, name: &str) -> u32 {
-    let xml = &texts3_of(model).xml;
-    let key = format!("name=\"{}\" valueReference=\"", name.replace('&', "&amp;"));
-    let i = xml.find(&key).unwrap_or_else(|| panic!("{model} has no variable {name}")) + key.len();
-    let j = xml[i..].find('"').unwrap() + i;
-    xml[i..j].parse().unwrap()
+    vr_in(model, &texts3_of(model).xml, name)
 }
 
 /// The value references of the `<Float64>` variables of a model other than `time`, in order.
@@ -69,22 +51,9 @@ pub fn float64_vrs(model: &str) -> Vec<u32> {
 }
 
 /// The FMI 3.0 .fmu of a model, written once per test process into
-/// `<temp dir>/fivebar-fmu3-test-<pid>/fmi3/`.
+/// `<temp dir>/fivebar-fmu-test-<pid>/fmi3/`.
 pub fn fmu3_file(model: &str) -> PathBuf {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    static LOCK: Mutex<()> = Mutex::new(());
-    let dir = DIR.get_or_init(|| {
-        let d = std::env::temp_dir().join(format!("fivebar-fmu3-test-{}", std::process::id()));
-        std::fs::create_dir_all(&d).expect("create fmu3-test dir");
-        d
-    });
-    let _g = LOCK.lock().unwrap();
-    let path = dir.join("fmi3").join(format!("{model}.fmu"));
-    if !path.exists() {
-        let so = std::fs::read(lib_path(model)).expect("read library");
-        fmu_packaging::write_fmu(dir, &so, texts3_of(model)).expect("write fmu");
-    }
-    path
+    fmu_file_of(model, texts3_of(model))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -115,78 +84,62 @@ pub unsafe extern "C" fn record3(env: *mut c_void, status: c_int, category: *con
     });
 }
 
-macro_rules! api3 {
-    ($($field:ident : $sym:literal : $ty:ty),* $(,)?) => {
-        /// The fmi3* functions of one library.
-        pub struct Api3 {
-            _lib: libloading::Library,
-            $(pub $field: $ty,)*
-        }
-        impl Api3 {
-            pub fn load(path: &std::path::Path) -> Api3 {
-                unsafe {
-                    let lib = libloading::Library::new(path).unwrap_or_else(|e| panic!("load {}: {e}", path.display()));
-                    $(let $field: $ty = *lib.get::<$ty>($sym).unwrap_or_else(|e| panic!("{}: {e}", stringify!($sym)));)*
-                    Api3 { _lib: lib, $($field,)* }
-                }
-            }
-        }
-    };
-}
-
 type Vr = u32;
-api3! {
-    get_version: b"fmi3GetVersion": unsafe extern "C" fn() -> *const c_char,
-    set_debug_logging: b"fmi3SetDebugLogging": unsafe extern "C" fn(Inst, bool, usize, *const *const c_char) -> c_int,
-    instantiate_me: b"fmi3InstantiateModelExchange": unsafe extern "C" fn(*const c_char, *const c_char, *const c_char, bool, bool, *mut c_void, Option<LogFn>) -> Inst,
-    instantiate_cs: b"fmi3InstantiateCoSimulation": unsafe extern "C" fn(*const c_char, *const c_char, *const c_char, bool, bool, bool, bool, *const Vr, usize, *mut c_void, Option<LogFn>, *const c_void) -> Inst,
-    free_instance: b"fmi3FreeInstance": unsafe extern "C" fn(Inst),
-    enter_initialization_mode: b"fmi3EnterInitializationMode": unsafe extern "C" fn(Inst, bool, f64, f64, bool, f64) -> c_int,
-    exit_initialization_mode: b"fmi3ExitInitializationMode": unsafe extern "C" fn(Inst) -> c_int,
-    enter_event_mode: b"fmi3EnterEventMode": unsafe extern "C" fn(Inst) -> c_int,
-    enter_step_mode: b"fmi3EnterStepMode": unsafe extern "C" fn(Inst) -> c_int,
-    enter_configuration_mode: b"fmi3EnterConfigurationMode": unsafe extern "C" fn(Inst) -> c_int,
-    get_directional_derivative: b"fmi3GetDirectionalDerivative": unsafe extern "C" fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> c_int,
-    terminate: b"fmi3Terminate": unsafe extern "C" fn(Inst) -> c_int,
-    reset: b"fmi3Reset": unsafe extern "C" fn(Inst) -> c_int,
-    get_float64: b"fmi3GetFloat64": unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64, usize) -> c_int,
-    set_float64: b"fmi3SetFloat64": unsafe extern "C" fn(Inst, *const Vr, usize, *const f64, usize) -> c_int,
-    get_int32: b"fmi3GetInt32": unsafe extern "C" fn(Inst, *const Vr, usize, *mut i32, usize) -> c_int,
-    get_int64: b"fmi3GetInt64": unsafe extern "C" fn(Inst, *const Vr, usize, *mut i64, usize) -> c_int,
-    set_int64: b"fmi3SetInt64": unsafe extern "C" fn(Inst, *const Vr, usize, *const i64, usize) -> c_int,
-    get_boolean: b"fmi3GetBoolean": unsafe extern "C" fn(Inst, *const Vr, usize, *mut bool, usize) -> c_int,
-    set_boolean: b"fmi3SetBoolean": unsafe extern "C" fn(Inst, *const Vr, usize, *const bool, usize) -> c_int,
-    get_uint16: b"fmi3GetUInt16": unsafe extern "C" fn(Inst, *const Vr, usize, *mut u16, usize) -> c_int,
-    get_fmu_state: b"fmi3GetFMUState": unsafe extern "C" fn(Inst, *mut *mut c_void) -> c_int,
-    set_fmu_state: b"fmi3SetFMUState": unsafe extern "C" fn(Inst, *mut c_void) -> c_int,
-    free_fmu_state: b"fmi3FreeFMUState": unsafe extern "C" fn(Inst, *mut *mut c_void) -> c_int,
-    serialized_fmu_state_size: b"fmi3SerializedFMUStateSize": unsafe extern "C" fn(Inst, *mut c_void, *mut usize) -> c_int,
-    serialize_fmu_state: b"fmi3SerializeFMUState": unsafe extern "C" fn(Inst, *mut c_void, *mut u8, usize) -> c_int,
-    deserialize_fmu_state: b"fmi3DeserializeFMUState": unsafe extern "C" fn(Inst, *const u8, usize, *mut *mut c_void) -> c_int,
-    do_step: b"fmi3DoStep": unsafe extern "C" fn(Inst, f64, f64, bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
-    set_time: b"fmi3SetTime": unsafe extern "C" fn(Inst, f64) -> c_int,
-    get_clock: b"fmi3GetClock": unsafe extern "C" fn(Inst, *const Vr, usize, *mut bool) -> c_int,
-    set_string: b"fmi3SetString": unsafe extern "C" fn(Inst, *const Vr, usize, *const *const c_char, usize) -> c_int,
-    get_binary: b"fmi3GetBinary": unsafe extern "C" fn(Inst, *const Vr, usize, *mut usize, *mut *const u8, usize) -> c_int,
-    set_clock: b"fmi3SetClock": unsafe extern "C" fn(Inst, *const Vr, usize, *const bool) -> c_int,
-    get_adjoint_derivative: b"fmi3GetAdjointDerivative": unsafe extern "C" fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> c_int,
-    get_output_derivatives: b"fmi3GetOutputDerivatives": unsafe extern "C" fn(Inst, *const Vr, usize, *const i32, *mut f64, usize) -> c_int,
-    get_number_of_variable_dependencies: b"fmi3GetNumberOfVariableDependencies": unsafe extern "C" fn(Inst, Vr, *mut usize) -> c_int,
-    exit_configuration_mode: b"fmi3ExitConfigurationMode": unsafe extern "C" fn(Inst) -> c_int,
-    evaluate_discrete_states: b"fmi3EvaluateDiscreteStates": unsafe extern "C" fn(Inst) -> c_int,
-    get_interval_decimal: b"fmi3GetIntervalDecimal": unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64, *mut c_int) -> c_int,
-    set_interval_decimal: b"fmi3SetIntervalDecimal": unsafe extern "C" fn(Inst, *const Vr, usize, *const f64) -> c_int,
-    activate_model_partition: b"fmi3ActivateModelPartition": unsafe extern "C" fn(Inst, Vr, f64) -> c_int,
-    update_discrete_states: b"fmi3UpdateDiscreteStates": unsafe extern "C" fn(Inst, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
-    enter_continuous_time_mode: b"fmi3EnterContinuousTimeMode": unsafe extern "C" fn(Inst) -> c_int,
-    completed_integrator_step: b"fmi3CompletedIntegratorStep": unsafe extern "C" fn(Inst, bool, *mut bool, *mut bool) -> c_int,
-    set_continuous_states: b"fmi3SetContinuousStates": unsafe extern "C" fn(Inst, *const f64, usize) -> c_int,
-    get_continuous_states: b"fmi3GetContinuousStates": unsafe extern "C" fn(Inst, *mut f64, usize) -> c_int,
-    get_continuous_state_derivatives: b"fmi3GetContinuousStateDerivatives": unsafe extern "C" fn(Inst, *mut f64, usize) -> c_int,
-    get_event_indicators: b"fmi3GetEventIndicators": unsafe extern "C" fn(Inst, *mut f64, usize) -> c_int,
-    get_nominals_of_continuous_states: b"fmi3GetNominalsOfContinuousStates": unsafe extern "C" fn(Inst, *mut f64, usize) -> c_int,
-    get_number_of_continuous_states: b"fmi3GetNumberOfContinuousStates": unsafe extern "C" fn(Inst, *mut usize) -> c_int,
-    get_number_of_event_indicators: b"fmi3GetNumberOfEventIndicators": unsafe extern "C" fn(Inst, *mut usize) -> c_int,
+raw_api! {
+    /// The fmi3* functions of one library.
+    Api3 {
+        get_version: b"fmi3GetVersion": unsafe extern "C" fn() -> *const c_char,
+        set_debug_logging: b"fmi3SetDebugLogging": unsafe extern "C" fn(Inst, bool, usize, *const *const c_char) -> c_int,
+        instantiate_me: b"fmi3InstantiateModelExchange": unsafe extern "C" fn(*const c_char, *const c_char, *const c_char, bool, bool, *mut c_void, Option<LogFn>) -> Inst,
+        instantiate_cs: b"fmi3InstantiateCoSimulation": unsafe extern "C" fn(*const c_char, *const c_char, *const c_char, bool, bool, bool, bool, *const Vr, usize, *mut c_void, Option<LogFn>, *const c_void) -> Inst,
+        free_instance: b"fmi3FreeInstance": unsafe extern "C" fn(Inst),
+        enter_initialization_mode: b"fmi3EnterInitializationMode": unsafe extern "C" fn(Inst, bool, f64, f64, bool, f64) -> c_int,
+        exit_initialization_mode: b"fmi3ExitInitializationMode": unsafe extern "C" fn(Inst) -> c_int,
+        enter_event_mode: b"fmi3EnterEventMode": unsafe extern "C" fn(Inst) -> c_int,
+        enter_step_mode: b"fmi3EnterStepMode": unsafe extern "C" fn(Inst) -> c_int,
+        enter_configuration_mode: b"fmi3EnterConfigurationMode": unsafe extern "C" fn(Inst) -> c_int,
+        get_directional_derivative: b"fmi3GetDirectionalDerivative": unsafe extern "C" fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> c_int,
+        terminate: b"fmi3Terminate": unsafe extern "C" fn(Inst) -> c_int,
+        reset: b"fmi3Reset": unsafe extern "C" fn(Inst) -> c_int,
+        get_float64: b"fmi3GetFloat64": unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64, usize) -> c_int,
+        set_float64: b"fmi3SetFloat64": unsafe extern "C" fn(Inst, *const Vr, usize, *const f64, usize) -> c_int,
+        get_int32: b"fmi3GetInt32": unsafe extern "C" fn(Inst, *const Vr, usize, *mut i32, usize) -> c_int,
+        get_int64: b"fmi3GetInt64": unsafe extern "C" fn(Inst, *const Vr, usize, *mut i64, usize) -> c_int,
+        set_int64: b"fmi3SetInt64": unsafe extern "C" fn(Inst, *const Vr, usize, *const i64, usize) -> c_int,
+        get_boolean: b"fmi3GetBoolean": unsafe extern "C" fn(Inst, *const Vr, usize, *mut bool, usize) -> c_int,
+        set_boolean: b"fmi3SetBoolean": unsafe extern "C" fn(Inst, *const Vr, usize, *const bool, usize) -> c_int,
+        get_uint16: b"fmi3GetUInt16": unsafe extern "C" fn(Inst, *const Vr, usize, *mut u16, usize) -> c_int,
+        get_fmu_state: b"fmi3GetFMUState": unsafe extern "C" fn(Inst, *mut *mut c_void) -> c_int,
+        set_fmu_state: b"fmi3SetFMUState": unsafe extern "C" fn(Inst, *mut c_void) -> c_int,
+        free_fmu_state: b"fmi3FreeFMUState": unsafe extern "C" fn(Inst, *mut *mut c_void) -> c_int,
+        serialized_fmu_state_size: b"fmi3SerializedFMUStateSize": unsafe extern "C" fn(Inst, *mut c_void, *mut usize) -> c_int,
+        serialize_fmu_state: b"fmi3SerializeFMUState": unsafe extern "C" fn(Inst, *mut c_void, *mut u8, usize) -> c_int,
+        deserialize_fmu_state: b"fmi3DeserializeFMUState": unsafe extern "C" fn(Inst, *const u8, usize, *mut *mut c_void) -> c_int,
+        do_step: b"fmi3DoStep": unsafe extern "C" fn(Inst, f64, f64, bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
+        set_time: b"fmi3SetTime": unsafe extern "C" fn(Inst, f64) -> c_int,
+        get_clock: b"fmi3GetClock": unsafe extern "C" fn(Inst, *const Vr, usize, *mut bool) -> c_int,
+        set_string: b"fmi3SetString": unsafe extern "C" fn(Inst, *const Vr, usize, *const *const c_char, usize) -> c_int,
+        get_binary: b"fmi3GetBinary": unsafe extern "C" fn(Inst, *const Vr, usize, *mut usize, *mut *const u8, usize) -> c_int,
+        set_clock: b"fmi3SetClock": unsafe extern "C" fn(Inst, *const Vr, usize, *const bool) -> c_int,
+        get_adjoint_derivative: b"fmi3GetAdjointDerivative": unsafe extern "C" fn(Inst, *const Vr, usize, *const Vr, usize, *const f64, usize, *mut f64, usize) -> c_int,
+        get_output_derivatives: b"fmi3GetOutputDerivatives": unsafe extern "C" fn(Inst, *const Vr, usize, *const i32, *mut f64, usize) -> c_int,
+        get_number_of_variable_dependencies: b"fmi3GetNumberOfVariableDependencies": unsafe extern "C" fn(Inst, Vr, *mut usize) -> c_int,
+        exit_configuration_mode: b"fmi3ExitConfigurationMode": unsafe extern "C" fn(Inst) -> c_int,
+        evaluate_discrete_states: b"fmi3EvaluateDiscreteStates": unsafe extern "C" fn(Inst) -> c_int,
+        get_interval_decimal: b"fmi3GetIntervalDecimal": unsafe extern "C" fn(Inst, *const Vr, usize, *mut f64, *mut c_int) -> c_int,
+        set_interval_decimal: b"fmi3SetIntervalDecimal": unsafe extern "C" fn(Inst, *const Vr, usize, *const f64) -> c_int,
+        activate_model_partition: b"fmi3ActivateModelPartition": unsafe extern "C" fn(Inst, Vr, f64) -> c_int,
+        update_discrete_states: b"fmi3UpdateDiscreteStates": unsafe extern "C" fn(Inst, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
+        enter_continuous_time_mode: b"fmi3EnterContinuousTimeMode": unsafe extern "C" fn(Inst) -> c_int,
+        completed_integrator_step: b"fmi3CompletedIntegratorStep": unsafe extern "C" fn(Inst, bool, *mut bool, *mut bool) -> c_int,
+        set_continuous_states: b"fmi3SetContinuousStates": unsafe extern "C" fn(Inst, *const f64, usize) -> c_int,
+        get_continuous_states: b"fmi3GetContinuousStates": unsafe extern "C" fn(Inst, *mut f64, usize) -> c_int,
+        get_continuous_state_derivatives: b"fmi3GetContinuousStateDerivatives": unsafe extern "C" fn(Inst, *mut f64, usize) -> c_int,
+        get_event_indicators: b"fmi3GetEventIndicators": unsafe extern "C" fn(Inst, *mut f64, usize) -> c_int,
+        get_nominals_of_continuous_states: b"fmi3GetNominalsOfContinuousStates": unsafe extern "C" fn(Inst, *mut f64, usize) -> c_int,
+        get_number_of_continuous_states: b"fmi3GetNumberOfContinuousStates": unsafe extern "C" fn(Inst, *mut usize) -> c_int,
+        get_number_of_event_indicators: b"fmi3GetNumberOfEventIndicators": unsafe extern "C" fn(Inst, *mut usize) -> c_int,
+    }
 }
 
 /// The raw FMI 3.0 API of the library serving `model` (each library loaded once per process).
@@ -421,15 +374,7 @@ impl Instance3 {
     }
     /// The messages logged with status Warning or worse.
     pub fn problems(&self) -> String {
-        self.log
-            .entries
-            .lock()
-            .unwrap()
-            .iter()
-            .filter(|e| e.status > OK)
-            .map(|e| e.message.clone())
-            .collect::<Vec<_>>()
-            .join("\n")
+        self.log.problems(|e| e.message.clone())
     }
 }
 
@@ -458,12 +403,10 @@ pub fn assert_fails3(i: &Instance3, status: c_int, words: &[&str]) {
 /// The probe's messages are removed from the log.
 #[track_caller]
 pub fn assert_terminated(i: &Instance3) {
-    let n = i.log.len();
-    let st = i.exit_init();
-    let log = i.log.all();
-    i.log.entries.lock().unwrap().truncate(n);
-    assert!(
-        st == crate::fmu::ERROR && log.contains("fmi3ExitInitializationMode: not allowed in state terminated"),
-        "after fmi3Error the instance is not in Terminated (probe: status {st}):\n{log}"
+    assert_probe_refused(
+        &i.log,
+        || i.exit_init(),
+        "fmi3ExitInitializationMode: not allowed in state terminated",
+        "after fmi3Error the instance is not in Terminated",
     );
 }
