@@ -532,6 +532,145 @@ impl Drop for Instance {
     }
 }
 
+/// The FMI 2.0 functions of both interface types (FMI 2.0 section 2.1), in the standard's order.
+pub const FMI2_CALLS_OF_BOTH_TYPES: [&str; 21] = [
+    "fmi2SetDebugLogging",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+];
+
+/// The FMI 2.0 functions of co-simulation only (FMI 2.0 section 4.2), in the standard's order.
+pub const FMI2_CO_SIMULATION_CALLS: [&str; 9] = [
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// Whether `call` is allowed in every state by the tables of both interface types (FMI 2.0
+/// sections 3.2.3 and 4.2.4): fmi2SetDebugLogging, fmi2Reset and the FMU state functions.
+pub fn fmi2_allowed_in_every_state(call: &str) -> bool {
+    matches!(
+        call,
+        "fmi2SetDebugLogging"
+            | "fmi2Reset"
+            | "fmi2GetFMUstate"
+            | "fmi2SetFMUstate"
+            | "fmi2FreeFMUstate"
+            | "fmi2SerializedFMUstateSize"
+            | "fmi2SerializeFMUstate"
+            | "fmi2DeSerializeFMUstate"
+    )
+}
+
+/// Calls the FMI 2.0 function named `call` on `i` with well-formed arguments whatever the
+/// interface type (the state tables' probe): arrays of one element at value reference 0, the
+/// first input of every FMU (continuous, so settable wherever fmi2SetReal is allowed); the FMU
+/// state functions on a state of the instance taken in the state it is in. Returns the status, or
+/// None for a function these arguments do not cover (fmi2SetDebugLogging,
+/// fmi2GetDirectionalDerivative and the Model Exchange functions, which the tables call their own
+/// way).
+pub fn call_fmi2(i: &Instance, call: &str) -> Option<c_int> {
+    let a = i.api;
+    let c = i.c;
+    let vr = [0u32];
+    let mut r = [0.0f64];
+    let mut n = [0 as c_int];
+    let mut s: *const c_char = std::ptr::null();
+    let mut k = 0 as c_int;
+    let st = unsafe {
+        match call {
+            "fmi2Reset" => (a.reset)(c),
+            "fmi2GetFMUstate" => {
+                let mut p = std::ptr::null_mut();
+                let r = (a.get_fmu_state)(c, &mut p);
+                if !p.is_null() {
+                    (a.free_fmu_state)(c, &mut p);
+                }
+                r
+            }
+            "fmi2SetFMUstate" => {
+                let mut p = std::ptr::null_mut();
+                (a.get_fmu_state)(c, &mut p);
+                let r = (a.set_fmu_state)(c, p);
+                (a.free_fmu_state)(c, &mut p);
+                r
+            }
+            "fmi2FreeFMUstate" => {
+                let mut p = std::ptr::null_mut();
+                (a.get_fmu_state)(c, &mut p);
+                (a.free_fmu_state)(c, &mut p)
+            }
+            "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => {
+                let mut p = std::ptr::null_mut();
+                (a.get_fmu_state)(c, &mut p);
+                let mut size = 0usize;
+                let mut r = (a.serialized_fmu_state_size)(c, p, &mut size);
+                if call != "fmi2SerializedFMUstateSize" {
+                    let mut b = vec![0 as c_char; size];
+                    r = (a.serialize_fmu_state)(c, p, b.as_mut_ptr(), size);
+                    if call == "fmi2DeSerializeFMUstate" {
+                        let mut q = std::ptr::null_mut();
+                        r = (a.deserialize_fmu_state)(c, b.as_ptr(), size, &mut q);
+                        (a.free_fmu_state)(c, &mut q);
+                    }
+                }
+                (a.free_fmu_state)(c, &mut p);
+                r
+            }
+            "fmi2SetupExperiment" => (a.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
+            "fmi2EnterInitializationMode" => (a.enter_initialization_mode)(c),
+            "fmi2ExitInitializationMode" => (a.exit_initialization_mode)(c),
+            "fmi2Terminate" => (a.terminate)(c),
+            "fmi2GetReal" => (a.get_real)(c, vr.as_ptr(), 1, r.as_mut_ptr()),
+            "fmi2GetInteger" => (a.get_integer)(c, vr.as_ptr(), 0, n.as_mut_ptr()),
+            "fmi2GetBoolean" => (a.get_boolean)(c, vr.as_ptr(), 0, n.as_mut_ptr()),
+            "fmi2GetString" => (a.get_string)(c, vr.as_ptr(), 0, &mut s),
+            "fmi2SetReal" => (a.set_real)(c, vr.as_ptr(), 1, &0.0),
+            "fmi2SetInteger" => (a.set_integer)(c, vr.as_ptr(), 0, n.as_ptr()),
+            "fmi2SetBoolean" => (a.set_boolean)(c, vr.as_ptr(), 0, n.as_ptr()),
+            "fmi2SetString" => (a.set_string)(c, vr.as_ptr(), 0, &s),
+            "fmi2SetRealInputDerivatives" => (a.set_real_input_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_ptr()),
+            "fmi2GetRealOutputDerivatives" => {
+                (a.get_real_output_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_mut_ptr())
+            }
+            // Every state reached through initialization is at t = 0.
+            "fmi2DoStep" => (a.do_step)(c, 0.0, 1e-3, 1),
+            "fmi2CancelStep" => (a.cancel_step)(c),
+            "fmi2GetStatus" => (a.get_status)(c, 0, &mut k),
+            "fmi2GetRealStatus" => (a.get_real_status)(c, 2, r.as_mut_ptr()),
+            "fmi2GetIntegerStatus" => (a.get_integer_status)(c, 0, n.as_mut_ptr()),
+            "fmi2GetBooleanStatus" => (a.get_boolean_status)(c, 3, n.as_mut_ptr()),
+            "fmi2GetStringStatus" => (a.get_string_status)(c, 1, &mut s),
+            _ => return None,
+        }
+    };
+    Some(st)
+}
+
 /// Asserts that `status` is fmi2Error or fmi2Discard and that a message logged at >= fmi2Warning
 /// contains every one of `words`.
 #[track_caller]

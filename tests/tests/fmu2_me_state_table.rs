@@ -9,7 +9,7 @@
 //! * after every fmi2Error the instance is in the error state (section 2.1.3), which the probe of
 //!   `assert_error_state` checks.
 
-use std::ffi::{c_char, c_int};
+use std::ffi::c_int;
 use std::ptr;
 
 use integration_tests::fmu::*;
@@ -25,13 +25,7 @@ const STATES: [&str; 6] =
 fn table(call: &str, s: &str) -> bool {
     let any = true;
     match call {
-        "fmi2SetDebugLogging" | "fmi2Reset" => any,
-        "fmi2GetFMUstate"
-        | "fmi2SetFMUstate"
-        | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate"
-        | "fmi2DeSerializeFMUstate" => any,
+        c if fmi2_allowed_in_every_state(c) => any,
         "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == "instantiated",
         "fmi2ExitInitializationMode" => s == "initializationMode",
         "fmi2Terminate" => matches!(s, "eventMode" | "continuousTimeMode"),
@@ -60,28 +54,8 @@ fn table(call: &str, s: &str) -> bool {
     }
 }
 
-const CALLS: [&str; 40] = [
-    "fmi2SetDebugLogging",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
+/// The Model Exchange functions (FMI 2.0 section 3.2), in the standard's order.
+const ME_CALLS: [&str; 10] = [
     "fmi2EnterEventMode",
     "fmi2NewDiscreteStates",
     "fmi2EnterContinuousTimeMode",
@@ -92,15 +66,6 @@ const CALLS: [&str; 40] = [
     "fmi2GetContinuousStates",
     "fmi2GetDerivatives",
     "fmi2GetNominalsOfContinuousStates",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
 ];
 
 /// (number of states, number of event indicators, a state derivative and its state).
@@ -148,70 +113,18 @@ fn in_state(model: &str, s: &str) -> Instance {
 }
 
 fn call(i: &Instance, s: &str, call: &str) -> c_int {
+    if let Some(st) = call_fmi2(i, call) {
+        return st;
+    }
     let a = i.api;
     let c = i.c;
-    let vr = [0u32];
     let mut r = [0.0f64];
-    let mut n = [0 as c_int];
-    let mut st: *const c_char = ptr::null();
-    let mut k = 0 as c_int;
     let (nx, nz, [der, state]) = sizes(&i.model);
     let mut x = vec![0.0; nx];
     let mut z = vec![0.0; nz.max(1)];
     unsafe {
         match call {
             "fmi2SetDebugLogging" => (a.set_debug_logging)(c, 1, 0, ptr::null()),
-            "fmi2Reset" => (a.reset)(c),
-            "fmi2GetFMUstate" => {
-                let mut p = ptr::null_mut();
-                let r = (a.get_fmu_state)(c, &mut p);
-                if !p.is_null() {
-                    (a.free_fmu_state)(c, &mut p);
-                }
-                r
-            }
-            "fmi2SetFMUstate" => {
-                let mut p = ptr::null_mut();
-                (a.get_fmu_state)(c, &mut p);
-                let r = (a.set_fmu_state)(c, p);
-                (a.free_fmu_state)(c, &mut p);
-                r
-            }
-            "fmi2FreeFMUstate" => {
-                let mut p = ptr::null_mut();
-                (a.get_fmu_state)(c, &mut p);
-                (a.free_fmu_state)(c, &mut p)
-            }
-            "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => {
-                let mut p = ptr::null_mut();
-                (a.get_fmu_state)(c, &mut p);
-                let mut size = 0usize;
-                let mut r = (a.serialized_fmu_state_size)(c, p, &mut size);
-                if call != "fmi2SerializedFMUstateSize" {
-                    let mut b = vec![0 as c_char; size];
-                    r = (a.serialize_fmu_state)(c, p, b.as_mut_ptr(), size);
-                    if call == "fmi2DeSerializeFMUstate" {
-                        let mut q = ptr::null_mut();
-                        r = (a.deserialize_fmu_state)(c, b.as_ptr(), size, &mut q);
-                        (a.free_fmu_state)(c, &mut q);
-                    }
-                }
-                (a.free_fmu_state)(c, &mut p);
-                r
-            }
-            "fmi2SetupExperiment" => (a.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
-            "fmi2EnterInitializationMode" => (a.enter_initialization_mode)(c),
-            "fmi2ExitInitializationMode" => (a.exit_initialization_mode)(c),
-            "fmi2Terminate" => (a.terminate)(c),
-            "fmi2GetReal" => (a.get_real)(c, vr.as_ptr(), 1, r.as_mut_ptr()),
-            "fmi2GetInteger" => (a.get_integer)(c, vr.as_ptr(), 0, n.as_mut_ptr()),
-            "fmi2GetBoolean" => (a.get_boolean)(c, vr.as_ptr(), 0, n.as_mut_ptr()),
-            "fmi2GetString" => (a.get_string)(c, vr.as_ptr(), 0, &mut st),
-            // vr 0: the first input (continuous), settable wherever fmi2SetReal is allowed.
-            "fmi2SetReal" => (a.set_real)(c, vr.as_ptr(), 1, &0.0),
-            "fmi2SetInteger" => (a.set_integer)(c, vr.as_ptr(), 0, n.as_ptr()),
-            "fmi2SetBoolean" => (a.set_boolean)(c, vr.as_ptr(), 0, n.as_ptr()),
-            "fmi2SetString" => (a.set_string)(c, vr.as_ptr(), 0, &st),
             "fmi2GetDirectionalDerivative" => (a.get_directional_derivative)(
                 c,
                 [der].as_ptr(),
@@ -243,17 +156,6 @@ fn call(i: &Instance, s: &str, call: &str) -> c_int {
             "fmi2GetContinuousStates" => (a.get_continuous_states)(c, x.as_mut_ptr(), nx),
             "fmi2GetDerivatives" => (a.get_derivatives)(c, x.as_mut_ptr(), nx),
             "fmi2GetNominalsOfContinuousStates" => (a.get_nominals_of_continuous_states)(c, x.as_mut_ptr(), nx),
-            "fmi2SetRealInputDerivatives" => (a.set_real_input_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_ptr()),
-            "fmi2GetRealOutputDerivatives" => {
-                (a.get_real_output_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_mut_ptr())
-            }
-            "fmi2DoStep" => (a.do_step)(c, 0.0, 1e-3, 1),
-            "fmi2CancelStep" => (a.cancel_step)(c),
-            "fmi2GetStatus" => (a.get_status)(c, 0, &mut k),
-            "fmi2GetRealStatus" => (a.get_real_status)(c, 2, r.as_mut_ptr()),
-            "fmi2GetIntegerStatus" => (a.get_integer_status)(c, 0, n.as_mut_ptr()),
-            "fmi2GetBooleanStatus" => (a.get_boolean_status)(c, 3, n.as_mut_ptr()),
-            "fmi2GetStringStatus" => (a.get_string_status)(c, 1, &mut st),
             _ => panic!("unknown call {call}"),
         }
     }
@@ -261,10 +163,12 @@ fn call(i: &Instance, s: &str, call: &str) -> c_int {
 
 #[test]
 fn every_fmi2_model_exchange_call_in_every_state_follows_the_fmi2_table() {
+    // Every FMI 2.0 function, the co-simulation ones too.
+    let calls = [&FMI2_CALLS_OF_BOTH_TYPES[..], &ME_CALLS, &FMI2_CO_SIMULATION_CALLS].concat();
     let (mut checked, mut allowed) = (0, 0);
     for model in ["ParallelRobot", "DCMotors"] {
         for s in STATES {
-            for name in CALLS {
+            for &name in &calls {
                 let i = in_state(model, s);
                 let st = call(&i, s, name);
                 let log = i.log.all();
@@ -284,6 +188,6 @@ fn every_fmi2_model_exchange_call_in_every_state_follows_the_fmi2_table() {
             }
         }
     }
-    assert_eq!(checked, 2 * STATES.len() * CALLS.len());
+    assert_eq!(checked, 2 * STATES.len() * calls.len());
     assert!(allowed > 0 && allowed < checked);
 }

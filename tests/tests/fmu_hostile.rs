@@ -850,14 +850,7 @@ fn in_state(model: &str, s: &str) -> Option<Instance> {
 fn allowed(call: &str, s: &str) -> bool {
     let get = s != "instantiated";
     match call {
-        "fmi2SetDebugLogging"
-        | "fmi2Reset"
-        | "fmi2GetFMUstate"
-        | "fmi2SetFMUstate"
-        | "fmi2FreeFMUstate"
-        | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate"
-        | "fmi2DeSerializeFMUstate" => true,
+        c if fmi2_allowed_in_every_state(c) => true,
         "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == "instantiated",
         "fmi2ExitInitializationMode" => s == "initializationMode",
         "fmi2Terminate" => matches!(s, "stepComplete" | "stepFailed"),
@@ -890,129 +883,34 @@ fn capability(call: &str) -> Option<(c_int, &'static str)> {
     }
 }
 
-/// Calls `call` on `i` with well-formed arguments; returns the status.
+/// Calls `call` on `i` with well-formed arguments ([`call_fmi2`], vr 0 for the directional
+/// derivative); returns the status.
 fn call(i: &Instance, call: &str) -> c_int {
+    if let Some(st) = call_fmi2(i, call) {
+        return st;
+    }
     let a = i.api;
     let c = i.c;
-    // A variable every state-independent rule allows to set: the first input (vr 0 of every FMU).
     let vr = [0u32];
     let mut r = [0.0f64];
-    let mut n = [0 as c_int];
-    let mut s: *const c_char = ptr::null();
-    let mut k = 0 as c_int;
     unsafe {
         match call {
             "fmi2SetDebugLogging" => (a.set_debug_logging)(c, 0, 0, ptr::null()),
-            "fmi2Reset" => (a.reset)(c),
-            "fmi2GetFMUstate" => {
-                let mut p = ptr::null_mut();
-                let r = (a.get_fmu_state)(c, &mut p);
-                if !p.is_null() {
-                    (a.free_fmu_state)(c, &mut p);
-                }
-                r
-            }
-            "fmi2SetFMUstate" => {
-                // A state of this instance taken in the same state.
-                let mut p = ptr::null_mut();
-                (a.get_fmu_state)(c, &mut p);
-                let r = (a.set_fmu_state)(c, p);
-                (a.free_fmu_state)(c, &mut p);
-                r
-            }
-            "fmi2FreeFMUstate" => {
-                let mut p = ptr::null_mut();
-                (a.get_fmu_state)(c, &mut p);
-                (a.free_fmu_state)(c, &mut p)
-            }
-            "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => {
-                let mut p = ptr::null_mut();
-                (a.get_fmu_state)(c, &mut p);
-                let mut size = 0usize;
-                let mut r = (a.serialized_fmu_state_size)(c, p, &mut size);
-                if call != "fmi2SerializedFMUstateSize" {
-                    let mut b = vec![0 as c_char; size];
-                    r = (a.serialize_fmu_state)(c, p, b.as_mut_ptr(), size);
-                    if call == "fmi2DeSerializeFMUstate" {
-                        let mut q = ptr::null_mut();
-                        r = (a.deserialize_fmu_state)(c, b.as_ptr(), size, &mut q);
-                        (a.free_fmu_state)(c, &mut q);
-                    }
-                }
-                (a.free_fmu_state)(c, &mut p);
-                r
-            }
-            "fmi2SetupExperiment" => (a.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0),
-            "fmi2EnterInitializationMode" => (a.enter_initialization_mode)(c),
-            "fmi2ExitInitializationMode" => (a.exit_initialization_mode)(c),
-            "fmi2Terminate" => (a.terminate)(c),
-            "fmi2GetReal" => (a.get_real)(c, vr.as_ptr(), 1, r.as_mut_ptr()),
-            "fmi2GetInteger" => (a.get_integer)(c, vr.as_ptr(), 0, n.as_mut_ptr()),
-            "fmi2GetBoolean" => (a.get_boolean)(c, vr.as_ptr(), 0, n.as_mut_ptr()),
-            "fmi2GetString" => (a.get_string)(c, vr.as_ptr(), 0, &mut s),
-            "fmi2SetReal" => (a.set_real)(c, vr.as_ptr(), 1, &0.0),
-            "fmi2SetInteger" => (a.set_integer)(c, vr.as_ptr(), 0, n.as_ptr()),
-            "fmi2SetBoolean" => (a.set_boolean)(c, vr.as_ptr(), 0, n.as_ptr()),
-            "fmi2SetString" => (a.set_string)(c, vr.as_ptr(), 0, &s),
             "fmi2GetDirectionalDerivative" => {
                 (a.get_directional_derivative)(c, vr.as_ptr(), 1, vr.as_ptr(), 1, r.as_ptr(), r.as_mut_ptr())
             }
-            "fmi2SetRealInputDerivatives" => (a.set_real_input_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_ptr()),
-            "fmi2GetRealOutputDerivatives" => {
-                (a.get_real_output_derivatives)(c, vr.as_ptr(), 1, n.as_ptr(), r.as_mut_ptr())
-            }
-            // Every state reached through initialization is at t = 0.
-            "fmi2DoStep" => (a.do_step)(c, 0.0, 1e-3, 1),
-            "fmi2CancelStep" => (a.cancel_step)(c),
-            "fmi2GetStatus" => (a.get_status)(c, 0, &mut k),
-            "fmi2GetRealStatus" => (a.get_real_status)(c, 2, r.as_mut_ptr()),
-            "fmi2GetIntegerStatus" => (a.get_integer_status)(c, 0, n.as_mut_ptr()),
-            "fmi2GetBooleanStatus" => (a.get_boolean_status)(c, 3, n.as_mut_ptr()),
-            "fmi2GetStringStatus" => (a.get_string_status)(c, 1, &mut s),
             _ => panic!("unknown call {call}"),
         }
     }
 }
 
-const CALLS: [&str; 30] = [
-    "fmi2SetDebugLogging",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
 #[test]
 fn every_call_in_every_state_follows_the_fmi2_table_for_all_six_fmus() {
+    let calls = [&FMI2_CALLS_OF_BOTH_TYPES[..], &FMI2_CO_SIMULATION_CALLS].concat();
     let mut checked = 0;
     for model in all() {
         for s in STATES {
-            for name in CALLS {
+            for &name in &calls {
                 let Some(i) = in_state(model, s) else { continue };
                 let st = call(&i, name);
                 let refusal = format!("{name}: not allowed in state {s}");
