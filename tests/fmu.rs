@@ -125,6 +125,25 @@ pub fn n_reals(model: &str) -> usize {
     texts_of(model).xml.matches("<Real").count()
 }
 
+/// The first input of a model: the plant's tau1, the motors' Va1, a controller's q1.
+pub fn first_input(model: &str) -> &'static str {
+    match model {
+        "ParallelRobot" => "tau1",
+        "DCMotors" => "Va1",
+        _ => "q1",
+    }
+}
+
+/// Parameter values within their ranges that make initialization fail (the way into the error
+/// state).
+pub fn failing_init(model: &str) -> (&'static str, f64) {
+    match model {
+        "ParallelRobot" => ("c", 2.0),
+        "DCMotors" => ("v_minus1", 1.0),
+        _ => ("circle_r", 0.6),
+    }
+}
+
 /// The .fmu file of a model for importers, written once per test process into
 /// `<temp dir>/fivebar-fmu-test-<pid>/`.
 pub fn fmu_file(model: &str) -> PathBuf {

@@ -371,14 +371,7 @@ fn an_fmi3_error_ends_the_instance_in_terminated_for_all_six_fmus() {
         let i = Instance3::new(model, "x");
         assert_fails3(&i, i.exit_init(), &["fmi3ExitInitializationMode: not allowed in state instantiated"]);
         assert_fails3(&i, i.enter_init(0.0), &["fmi3EnterInitializationMode: not allowed in state terminated"]);
-        let input = if model == "ParallelRobot" {
-            "tau1"
-        } else if model == "DCMotors" {
-            "Va1"
-        } else {
-            "q1"
-        };
-        assert_fails3(&i, i.set_real(input, 0.0), &["in state terminated"]);
+        assert_fails3(&i, i.set_real(first_input(model), 0.0), &["in state terminated"]);
         assert_fails3(&i, i.step(0.0, 1e-3), &["fmi3DoStep: not allowed in state terminated"]);
         // Reading (start values) and fmi3Reset stay allowed.
         assert_eq!(i.get_vrs(&[40_000]).0, OK, "{}", i.log.all());
@@ -387,11 +380,7 @@ fn an_fmi3_error_ends_the_instance_in_terminated_for_all_six_fmus() {
         assert_eq!(i.step(0.0, 1e-3), OK, "{model}: {}", i.log.all());
         // A failed computation ends it too (an initialization the model refuses).
         let i = Instance3::new(model, "x");
-        let (name, x) = match model {
-            "ParallelRobot" => ("c", 2.0),
-            "DCMotors" => ("v_minus1", 1.0),
-            _ => ("circle_r", 0.6),
-        };
+        let (name, x) = failing_init(model);
         assert_eq!(i.set_real(name, x), OK);
         assert_eq!(i.enter_init(0.0), OK);
         assert_fails3(&i, i.exit_init(), &[]);

@@ -787,15 +787,6 @@ both_versions! {
 /// which are also the names the refusals give.
 const STATES: [&str; 6] = ["instantiated", "initializationMode", "stepComplete", "stepFailed", "terminated", "error"];
 
-/// Parameter values within their ranges that make initialization fail (the way into the error state).
-fn failing_init(model: &str) -> (&'static str, f64) {
-    match model {
-        "ParallelRobot" => ("c", 2.0),
-        "DCMotors" => ("v_minus1", 1.0),
-        _ => ("circle_r", 0.6),
-    }
-}
-
 /// A plant in stepFailed: the reduced ODE with its singularity threshold just below the starting
 /// measure, pushed by a torque until a step is discarded.
 fn plant_step_failed() -> Instance {

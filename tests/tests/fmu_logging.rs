@@ -86,39 +86,48 @@ fn logging_on_at_instantiation_logs_events_and_percent_signs_survive() {
     assert_eq!(i.log.entries.lock().unwrap()[0].instance, "100% loud");
 }
 
-/// A sequence of calls that fail on a fresh instance of `model`, each refused or failed for
-/// another reason: out of order, a bad value, a failed initialization. Returns the statuses.
+/// Calls that fail on a fresh instance of `model` (from `new`), each refused or failed for
+/// another reason: out of order (a step in instantiated), a bad value (a NaN input), a failed
+/// initialization (parameter values the model refuses, then `init`: into initialization mode and
+/// out), an unknown debug category (`bad_category`). `step` and `set_real` are the version's calls.
+/// Returns the statuses with their instances.
+fn failing_calls<I>(
+    model: &str,
+    new: impl Fn() -> I,
+    step: fn(&I, f64, f64) -> c_int,
+    set_real: fn(&I, &str, f64) -> c_int,
+    init: fn(&I) -> c_int,
+    bad_category: fn(&I) -> c_int,
+) -> Vec<(c_int, I)> {
+    let mut out = Vec::new();
+    let i = new();
+    out.push((step(&i, 0.0, 1e-3), i));
+    let i = new();
+    out.push((set_real(&i, first_input(model), f64::NAN), i));
+    let i = new();
+    let (name, x) = failing_init(model);
+    assert_eq!(set_real(&i, name, x), OK);
+    out.push((init(&i), i));
+    let i = new();
+    out.push((bad_category(&i), i));
+    out
+}
+
 fn failing_calls2(model: &str, logging_on: bool) -> Vec<(c_int, Instance)> {
     let new = || {
         Instance::try_new_logging(model, "off", guid(model), CO_SIMULATION, logging_on)
             .unwrap_or_else(|_| panic!("instantiate"))
     };
-    let mut out = Vec::new();
-    let i = new();
-    out.push((i.step(0.0, 1e-3), i));
-    let i = new();
-    let input = if model == "ParallelRobot" {
-        "tau1"
-    } else if model == "DCMotors" {
-        "Va1"
-    } else {
-        "q1"
+    let init = |i: &Instance| {
+        i.setup(0.0);
+        i.enter_init();
+        i.exit_init()
     };
-    out.push((i.set_real(input, f64::NAN), i));
-    let i = new();
-    let (name, x) = match model {
-        "ParallelRobot" => ("c", 2.0),
-        "DCMotors" => ("v_minus1", 1.0),
-        _ => ("circle_r", 0.6),
+    let bad_category = |i: &Instance| {
+        let cat = CString::new("#nonsense").unwrap_or_else(|_| panic!("instantiate"));
+        unsafe { (i.api.set_debug_logging)(i.c, 1, 1, [cat.as_ptr()].as_ptr()) }
     };
-    assert_eq!(i.set_real(name, x), OK);
-    i.setup(0.0);
-    i.enter_init();
-    out.push((i.exit_init(), i));
-    let i = new();
-    let cat = CString::new("#nonsense").unwrap_or_else(|_| panic!("instantiate"));
-    out.push((unsafe { (i.api.set_debug_logging)(i.c, 1, 1, [cat.as_ptr()].as_ptr()) }, i));
-    out
+    failing_calls(model, new, Instance::step, Instance::set_real, init, bad_category)
 }
 
 fn failing_calls3(model: &str, logging_on: bool) -> Vec<(c_int, Instance3)> {
@@ -126,30 +135,11 @@ fn failing_calls3(model: &str, logging_on: bool) -> Vec<(c_int, Instance3)> {
         Instance3::try_new_logging(model, "off", token(model), logging_on, false)
             .unwrap_or_else(|_| panic!("instantiate"))
     };
-    let mut out = Vec::new();
-    let i = new();
-    out.push((i.step(0.0, 1e-3), i));
-    let i = new();
-    let input = if model == "ParallelRobot" {
-        "tau1"
-    } else if model == "DCMotors" {
-        "Va1"
-    } else {
-        "q1"
+    let init = |i: &Instance3| {
+        i.enter_init(0.0);
+        i.exit_init()
     };
-    out.push((i.set_real(input, f64::NAN), i));
-    let i = new();
-    let (name, x) = match model {
-        "ParallelRobot" => ("c", 2.0),
-        "DCMotors" => ("v_minus1", 1.0),
-        _ => ("circle_r", 0.6),
-    };
-    assert_eq!(i.set_real(name, x), OK);
-    i.enter_init(0.0);
-    out.push((i.exit_init(), i));
-    let i = new();
-    out.push((set_logging3(&i, true, &["#nonsense"]), i));
-    out
+    failing_calls(model, new, Instance3::step, Instance3::set_real, init, |i| set_logging3(i, true, &["#nonsense"]))
 }
 
 #[test]
