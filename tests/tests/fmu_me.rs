@@ -15,9 +15,9 @@ use integration_tests::fmu3::*;
 type F2Vec = unsafe extern "C" fn(Component, *mut f64, usize) -> c_int;
 type F2Set = unsafe extern "C" fn(Component, *const f64, usize) -> c_int;
 
-/// The Model Exchange functions, loaded from the model's library.
+/// The Model Exchange functions of one version that have the same signature in both, taken from
+/// the shared raw bindings (`Api`, `Api3`).
 struct MeFns {
-    _lib: libloading::Library,
     enter_event: unsafe extern "C" fn(Component) -> c_int,
     enter_ct: unsafe extern "C" fn(Component) -> c_int,
     set_time: unsafe extern "C" fn(Component, f64) -> c_int,
@@ -26,73 +26,32 @@ struct MeFns {
     get_dx: F2Vec,
     get_z: F2Vec,
     nominals: F2Vec,
-    // FMI 2.0: fmi2NewDiscreteStates(c, fmi2EventInfo*); FMI 3.0: six pointers.
-    update2: Option<unsafe extern "C" fn(Component, *mut EventInfo2) -> c_int>,
-    update3: Option<
-        unsafe extern "C" fn(Component, *mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) -> c_int,
-    >,
-    n_states3: Option<unsafe extern "C" fn(Component, *mut usize) -> c_int>,
-    // fmi2CompletedIntegratorStep(c, noSetFMUStatePriorToCurrentPoint, *enterEventMode,
-    // *terminateSimulation) with fmi2Boolean (int) pointers; FMI 3.0 with bool pointers.
-    completed2: Option<unsafe extern "C" fn(Component, c_int, *mut c_int, *mut c_int) -> c_int>,
-    completed3: Option<unsafe extern "C" fn(Component, bool, *mut bool, *mut bool) -> c_int>,
 }
 
-#[repr(C)]
-#[derive(Default)]
-struct EventInfo2 {
-    new_discrete_states_needed: c_int,
-    terminate_simulation: c_int,
-    nominals_changed: c_int,
-    values_changed: c_int,
-    next_event_time_defined: c_int,
-    next_event_time: f64,
+/// The `MeFns` of a raw binding of either version: the fields have the same names in both, but for
+/// the state derivatives (`$get_dx`).
+macro_rules! me_fns {
+    ($api:expr, $get_dx:ident) => {{
+        let a = $api;
+        MeFns {
+            enter_event: a.enter_event_mode,
+            enter_ct: a.enter_continuous_time_mode,
+            set_time: a.set_time,
+            set_x: a.set_continuous_states,
+            get_x: a.get_continuous_states,
+            get_dx: a.$get_dx,
+            get_z: a.get_event_indicators,
+            nominals: a.get_nominals_of_continuous_states,
+        }
+    }};
 }
 
 impl MeFns {
-    fn load(model: &str, version: u8) -> MeFns {
-        unsafe {
-            let lib = libloading::Library::new(lib_dir().join(lib_of(model))).expect("library");
-            macro_rules! sym {
-                ($n:literal) => {
-                    *lib.get($n).unwrap_or_else(|e| panic!("{}: {e}", String::from_utf8_lossy($n)))
-                };
-            }
-            if version == 2 {
-                MeFns {
-                    enter_event: sym!(b"fmi2EnterEventMode"),
-                    enter_ct: sym!(b"fmi2EnterContinuousTimeMode"),
-                    set_time: sym!(b"fmi2SetTime"),
-                    set_x: sym!(b"fmi2SetContinuousStates"),
-                    get_x: sym!(b"fmi2GetContinuousStates"),
-                    get_dx: sym!(b"fmi2GetDerivatives"),
-                    get_z: sym!(b"fmi2GetEventIndicators"),
-                    nominals: sym!(b"fmi2GetNominalsOfContinuousStates"),
-                    update2: Some(sym!(b"fmi2NewDiscreteStates")),
-                    update3: None,
-                    n_states3: None,
-                    completed2: Some(sym!(b"fmi2CompletedIntegratorStep")),
-                    completed3: None,
-                    _lib: lib,
-                }
-            } else {
-                MeFns {
-                    enter_event: sym!(b"fmi3EnterEventMode"),
-                    enter_ct: sym!(b"fmi3EnterContinuousTimeMode"),
-                    set_time: sym!(b"fmi3SetTime"),
-                    set_x: sym!(b"fmi3SetContinuousStates"),
-                    get_x: sym!(b"fmi3GetContinuousStates"),
-                    get_dx: sym!(b"fmi3GetContinuousStateDerivatives"),
-                    get_z: sym!(b"fmi3GetEventIndicators"),
-                    nominals: sym!(b"fmi3GetNominalsOfContinuousStates"),
-                    update2: None,
-                    update3: Some(sym!(b"fmi3UpdateDiscreteStates")),
-                    n_states3: Some(sym!(b"fmi3GetNumberOfContinuousStates")),
-                    completed2: None,
-                    completed3: Some(sym!(b"fmi3CompletedIntegratorStep")),
-                    _lib: lib,
-                }
-            }
+    fn of(model: &str, version: u8) -> MeFns {
+        if version == 2 {
+            me_fns!(api(model), get_derivatives)
+        } else {
+            me_fns!(api3(model), get_continuous_state_derivatives)
         }
     }
 }
@@ -121,7 +80,7 @@ impl Me {
             assert!(!c.is_null(), "fmi3InstantiateModelExchange {model}: {}", log.all());
             Inst::V3(Instance3 { model: model.to_string(), api: api3(model), c, log })
         };
-        Me { inst, f: MeFns::load(model, version), version }
+        Me { inst, f: MeFns::of(model, version), version }
     }
     fn c(&self) -> Component {
         match &self.inst {
@@ -234,28 +193,37 @@ impl Me {
     /// The event iteration: (status, terminateSimulation, valuesOfContinuousStatesChanged).
     fn update_changed(&self) -> (c_int, bool, bool) {
         unsafe {
-            if let Some(u) = self.f.update2 {
-                let mut e = EventInfo2::default();
-                let st = u(self.c(), &mut e);
-                (st, e.terminate_simulation != 0, e.values_changed != 0)
-            } else {
-                let (mut a, mut t, mut b, mut d, mut e, mut x) = (false, false, false, false, false, 0.0);
-                let st = (self.f.update3.unwrap())(self.c(), &mut a, &mut t, &mut b, &mut d, &mut e, &mut x);
-                (st, t, d)
+            match &self.inst {
+                // FMI 2.0: fmi2NewDiscreteStates(c, fmi2EventInfo*); FMI 3.0: six pointers.
+                Inst::V2(i) => {
+                    let mut e = EventInfo2::default();
+                    let st = (i.api.new_discrete_states)(i.c, &mut e);
+                    (st, e.terminate_simulation != 0, e.values_of_continuous_states_changed != 0)
+                }
+                Inst::V3(i) => {
+                    let (mut a, mut t, mut b, mut d, mut e, mut x) = (false, false, false, false, false, 0.0);
+                    let st = (i.api.update_discrete_states)(i.c, &mut a, &mut t, &mut b, &mut d, &mut e, &mut x);
+                    (st, t, d)
+                }
             }
         }
     }
     /// fmi2/3CompletedIntegratorStep: (status, terminateSimulation).
     fn completed(&self) -> (c_int, bool) {
+        // fmi2CompletedIntegratorStep(c, noSetFMUStatePriorToCurrentPoint, *enterEventMode,
+        // *terminateSimulation) with fmi2Boolean (int) pointers; FMI 3.0 with bool pointers.
         unsafe {
-            if let Some(f) = self.f.completed2 {
-                let (mut e, mut t) = (0, 0);
-                let st = f(self.c(), 1, &mut e, &mut t);
-                (st, t != 0)
-            } else {
-                let (mut e, mut t) = (false, false);
-                let st = (self.f.completed3.unwrap())(self.c(), true, &mut e, &mut t);
-                (st, t)
+            match &self.inst {
+                Inst::V2(i) => {
+                    let (mut e, mut t) = (0, 0);
+                    let st = (i.api.completed_integrator_step)(i.c, 1, &mut e, &mut t);
+                    (st, t != 0)
+                }
+                Inst::V3(i) => {
+                    let (mut e, mut t) = (false, false);
+                    let st = (i.api.completed_integrator_step)(i.c, true, &mut e, &mut t);
+                    (st, t)
+                }
             }
         }
     }
@@ -416,9 +384,9 @@ fn the_state_machine_of_model_exchange_is_the_table_in_both_versions() {
         let m = Me::ready("ParallelRobot", v);
         refused(&m, m.set_x(&[1.0, f64::NAN, 0.0, 0.0]), &["x[1] = NaN is not a finite number"]);
         let m = Me::at("ParallelRobot", v, "eventMode");
-        if let Some(n) = m.f.n_states3 {
+        if let Inst::V3(i) = &m.inst {
             let mut k = 0usize;
-            assert_eq!(unsafe { n(m.c(), &mut k) }, OK);
+            assert_eq!(unsafe { (i.api.get_number_of_continuous_states)(i.c, &mut k) }, OK);
             assert_eq!(k, 4);
         }
     }
@@ -637,9 +605,8 @@ fn co_simulation_instances_refuse_model_exchange_calls_and_controllers_refuse_mo
     let i = Instance::new("ParallelRobot", "cs");
     assert_eq!(i.setup(0.0), OK);
     assert_eq!(i.enter_init(), OK);
-    let f = MeFns::load("ParallelRobot", 2);
     let mut x = [0.0; 4];
-    let st = unsafe { (f.get_x)(i.c, x.as_mut_ptr(), 4) };
+    let st = unsafe { (i.api.get_continuous_states)(i.c, x.as_mut_ptr(), 4) };
     assert_fails(&i, st, &["fmi2GetContinuousStates", "a Model Exchange function; this is a co-simulation instance"]);
     let r = Instance::try_new("AdaptiveBackstepping", "x", guid("AdaptiveBackstepping"), MODEL_EXCHANGE, false);
     let Err((log, ())) = r else { panic!("a controller instantiated as Model Exchange") };
