@@ -62,6 +62,17 @@ enum Inst {
     V3(Instance3),
 }
 
+/// `$body` with `$i` the instance of either version, for the calls both types have under the same
+/// name and signature.
+macro_rules! either {
+    ($me:expr, $i:ident => $body:expr) => {
+        match &$me.inst {
+            Inst::V2($i) => $body,
+            Inst::V3($i) => $body,
+        }
+    };
+}
+
 struct Me {
     inst: Inst,
     f: MeFns,
@@ -83,28 +94,16 @@ impl Me {
         Me { inst, f: MeFns::of(model, version), version }
     }
     fn c(&self) -> Component {
-        match &self.inst {
-            Inst::V2(i) => i.c,
-            Inst::V3(i) => i.c,
-        }
+        either!(self, i => i.c)
     }
     fn log(&self) -> String {
-        match &self.inst {
-            Inst::V2(i) => i.log.all(),
-            Inst::V3(i) => i.log.all(),
-        }
+        either!(self, i => i.log.all())
     }
     fn clear(&self) {
-        match &self.inst {
-            Inst::V2(i) => i.log.clear(),
-            Inst::V3(i) => i.log.clear(),
-        }
+        either!(self, i => i.log.clear())
     }
     fn set_real(&self, name: &str, v: f64) -> c_int {
-        match &self.inst {
-            Inst::V2(i) => i.set_real(name, v),
-            Inst::V3(i) => i.set_real(name, v),
-        }
+        either!(self, i => i.set_real(name, v))
     }
     fn set_formulation(&self, v: i32) -> c_int {
         match &self.inst {
@@ -122,34 +121,19 @@ impl Me {
         }
     }
     fn exit_init(&self) -> c_int {
-        match &self.inst {
-            Inst::V2(i) => i.exit_init(),
-            Inst::V3(i) => i.exit_init(),
-        }
+        either!(self, i => i.exit_init())
     }
     fn reals(&self, names: &[&str]) -> Vec<f64> {
-        match &self.inst {
-            Inst::V2(i) => i.reals(names),
-            Inst::V3(i) => i.reals(names),
-        }
+        either!(self, i => i.reals(names))
     }
     fn all_real_bits(&self) -> Vec<u64> {
-        match &self.inst {
-            Inst::V2(i) => i.all_real_bits(),
-            Inst::V3(i) => i.all_real_bits(),
-        }
+        either!(self, i => i.all_real_bits())
     }
     fn terminate(&self) -> c_int {
-        match &self.inst {
-            Inst::V2(i) => i.terminate(),
-            Inst::V3(i) => i.terminate(),
-        }
+        either!(self, i => i.terminate())
     }
     fn do_step(&self) -> c_int {
-        match &self.inst {
-            Inst::V2(i) => i.step(0.0, 1e-3),
-            Inst::V3(i) => i.step(0.0, 1e-3),
-        }
+        either!(self, i => i.step(0.0, 1e-3))
     }
     fn get_state(&self) -> *mut c_void {
         match &self.inst {
@@ -162,16 +146,10 @@ impl Me {
         }
     }
     fn set_state(&self, s: *mut c_void) -> c_int {
-        match &self.inst {
-            Inst::V2(i) => i.set_state(s),
-            Inst::V3(i) => i.set_state(s),
-        }
+        either!(self, i => i.set_state(s))
     }
     fn serialize(&self, s: *mut c_void) -> Vec<u8> {
-        match &self.inst {
-            Inst::V2(i) => i.serialize(s),
-            Inst::V3(i) => i.serialize(s),
-        }
+        either!(self, i => i.serialize(s))
     }
     fn deserialize(&self, b: &[u8]) -> (c_int, *mut c_void) {
         match &self.inst {
@@ -228,10 +206,7 @@ impl Me {
         }
     }
     fn model(&self) -> &str {
-        match &self.inst {
-            Inst::V2(i) => &i.model,
-            Inst::V3(i) => &i.model,
-        }
+        either!(self, i => &i.model)
     }
     /// fmi2GetReal / fmi3GetFloat64 of value reference `vr`: the status.
     fn get_vr(&self, vr: u32) -> c_int {
@@ -245,10 +220,7 @@ impl Me {
     }
     /// The messages logged with status Warning or worse.
     fn problems(&self) -> String {
-        match &self.inst {
-            Inst::V2(i) => i.problems(),
-            Inst::V3(i) => i.problems(),
-        }
+        either!(self, i => i.problems())
     }
     fn enter_ct(&self) -> c_int {
         unsafe { (self.f.enter_ct)(self.c()) }
@@ -309,16 +281,9 @@ impl Me {
         }
     }
 
-    /// Initialized (plant: formulation 3) and in continuous-time mode.
+    /// Initialized (plant: formulation 3, motors: L > 0, as [`Me::at`]) and in continuous-time mode.
     fn ready(model: &str, version: u8) -> Me {
-        let m = Me::new(model, version);
-        assert_eq!(m.enter_init(), OK);
-        if model == "ParallelRobot" {
-            assert_eq!(m.set_formulation(3), OK, "{}", m.log());
-        } else {
-            assert_eq!(m.set_real("L", 1e-3), OK);
-        }
-        assert_eq!(m.exit_init(), OK, "{}", m.log());
+        let m = Me::at(model, version, "eventMode");
         assert_eq!(m.update(), (OK, false), "{}", m.log());
         assert_eq!(m.enter_ct(), OK, "{}", m.log());
         m
