@@ -4,83 +4,78 @@
 //! fmi3Error with a logged reason that names FMI 3.0 functions only, delivered to the logger with
 //! the instanceEnvironment given at instantiation.
 
-use std::ffi::c_void;
+use std::ffi::{c_int, c_void};
 
 use integration_tests::fmu::*;
 use integration_tests::fmu3::*;
 
-/// Configures `task`/`formulation` through each interface's own call, then steps the closed loop
-/// controller -> DCMotors -> ParallelRobot at Ts = 0.8 ms; per step every Real of the three FMUs,
-/// as bits.
-fn loop2(controller: &str, task: i32, formulation: i32, load: f64, steps: usize) -> Vec<Vec<u64>> {
-    let ctl = Instance::new(controller, "controller");
-    let mot = Instance::new("DCMotors", "motor");
-    let pla = Instance::new("ParallelRobot", "plant");
-    assert_eq!(ctl.set_integer("task", task), OK, "{}", ctl.log.all());
-    assert_eq!(pla.set_integer("formulation", formulation), OK);
-    assert_eq!(pla.set_real("load_mass", load), OK);
-    for i in [&ctl, &mot, &pla] {
-        assert_eq!(i.setup(0.0), OK);
-        assert_eq!(i.enter_init(), OK);
-    }
-    let q0 = ctl.reals(&["q1d", "q2d"]);
-    assert_eq!(pla.set_reals(&["q1", "q2"], &q0), OK);
-    for i in [&ctl, &mot, &pla] {
-        assert_eq!(i.exit_init(), OK, "{}", i.log.all());
-    }
-    let ts = 0.8e-3;
-    let mut rows = Vec::with_capacity(steps);
-    for k in 0..steps {
-        let t = k as f64 * ts;
-        let y = pla.reals(&["q1", "q2", "dq1", "dq2"]);
-        assert_eq!(ctl.set_reals(&["q1", "q2"], &y[0..2]), OK);
-        let va = ctl.reals(&["Va1", "Va2"]);
-        assert_eq!(mot.set_reals(&["Va1", "Va2", "w1", "w2"], &[va[0], va[1], y[2], y[3]]), OK);
-        let tau = mot.reals(&["tau1", "tau2"]);
-        assert_eq!(pla.set_reals(&["tau1", "tau2"], &tau), OK);
-        for i in [&ctl, &mot, &pla] {
-            assert_eq!(i.step(t, ts), OK, "{} at t = {t}: {}", i.model, i.log.all());
+/// Defines `$name`, which configures `task`/`formulation` through the interface's own call
+/// (`$set_enum`), then steps the closed loop controller -> DCMotors -> ParallelRobot at
+/// Ts = 0.8 ms through `$t` (into initialization mode by `$enter`, each step by `$step`); per step
+/// every Real of the three FMUs, as bits.
+macro_rules! closed_loop {
+    ($name:ident, $t:ty, set_enum: $set_enum:expr, enter: $enter:expr, step: $step:expr) => {
+        fn $name(controller: &str, task: i32, formulation: i32, load: f64, steps: usize) -> Vec<Vec<u64>> {
+            let set_enum: fn(&$t, &str, i32) -> c_int = $set_enum;
+            let enter: fn(&$t) = $enter;
+            let step: fn(&$t, f64, f64) = $step;
+            let ctl = <$t>::new(controller, "controller");
+            let mot = <$t>::new("DCMotors", "motor");
+            let pla = <$t>::new("ParallelRobot", "plant");
+            assert_eq!(set_enum(&ctl, "task", task), OK, "{}", ctl.log.all());
+            assert_eq!(set_enum(&pla, "formulation", formulation), OK);
+            assert_eq!(pla.set_real("load_mass", load), OK);
+            for i in [&ctl, &mot, &pla] {
+                enter(i);
+            }
+            let q0 = ctl.reals(&["q1d", "q2d"]);
+            assert_eq!(pla.set_reals(&["q1", "q2"], &q0), OK);
+            for i in [&ctl, &mot, &pla] {
+                assert_eq!(i.exit_init(), OK, "{}", i.log.all());
+            }
+            let ts = 0.8e-3;
+            let mut rows = Vec::with_capacity(steps);
+            for k in 0..steps {
+                let t = k as f64 * ts;
+                let y = pla.reals(&["q1", "q2", "dq1", "dq2"]);
+                assert_eq!(ctl.set_reals(&["q1", "q2"], &y[0..2]), OK);
+                let va = ctl.reals(&["Va1", "Va2"]);
+                assert_eq!(mot.set_reals(&["Va1", "Va2", "w1", "w2"], &[va[0], va[1], y[2], y[3]]), OK);
+                let tau = mot.reals(&["tau1", "tau2"]);
+                assert_eq!(pla.set_reals(&["tau1", "tau2"], &tau), OK);
+                for i in [&ctl, &mot, &pla] {
+                    step(i, t, ts);
+                }
+                rows.push([&ctl, &mot, &pla].iter().flat_map(|i| i.all_real_bits()).collect());
+            }
+            rows
         }
-        rows.push([&ctl, &mot, &pla].iter().flat_map(|i| i.all_real_bits()).collect());
-    }
-    rows
+    };
 }
 
-fn loop3(controller: &str, task: i32, formulation: i32, load: f64, steps: usize) -> Vec<Vec<u64>> {
-    let ctl = Instance3::new(controller, "controller");
-    let mot = Instance3::new("DCMotors", "motor");
-    let pla = Instance3::new("ParallelRobot", "plant");
-    assert_eq!(ctl.set_enum("task", task as i64), OK, "{}", ctl.log.all());
-    assert_eq!(pla.set_enum("formulation", formulation as i64), OK);
-    assert_eq!(pla.set_real("load_mass", load), OK);
-    for i in [&ctl, &mot, &pla] {
-        assert_eq!(i.enter_init(0.0), OK, "{}", i.log.all());
+closed_loop!(
+    loop2,
+    Instance,
+    set_enum: |i, name, v| i.set_integer(name, v),
+    enter: |i| {
+        assert_eq!(i.setup(0.0), OK);
+        assert_eq!(i.enter_init(), OK);
+    },
+    step: |i, t, ts| assert_eq!(i.step(t, ts), OK, "{} at t = {t}: {}", i.model, i.log.all())
+);
+
+closed_loop!(
+    loop3,
+    Instance3,
+    set_enum: |i, name, v| i.set_enum(name, v as i64),
+    enter: |i| assert_eq!(i.enter_init(0.0), OK, "{}", i.log.all()),
+    step: |i, t, ts| {
+        let (s, info) = i.step_info(t, ts);
+        assert_eq!(s, OK, "{} at t = {t}: {}", i.model, i.log.all());
+        assert!(!info.event_handling_needed && !info.early_return && !info.terminate_simulation);
+        assert_eq!(info.last_successful_time, t + ts);
     }
-    let q0 = ctl.reals(&["q1d", "q2d"]);
-    assert_eq!(pla.set_reals(&["q1", "q2"], &q0), OK);
-    for i in [&ctl, &mot, &pla] {
-        assert_eq!(i.exit_init(), OK, "{}", i.log.all());
-    }
-    let ts = 0.8e-3;
-    let mut rows = Vec::with_capacity(steps);
-    for k in 0..steps {
-        let t = k as f64 * ts;
-        let y = pla.reals(&["q1", "q2", "dq1", "dq2"]);
-        assert_eq!(ctl.set_reals(&["q1", "q2"], &y[0..2]), OK);
-        let va = ctl.reals(&["Va1", "Va2"]);
-        assert_eq!(mot.set_reals(&["Va1", "Va2", "w1", "w2"], &[va[0], va[1], y[2], y[3]]), OK);
-        let tau = mot.reals(&["tau1", "tau2"]);
-        assert_eq!(pla.set_reals(&["tau1", "tau2"], &tau), OK);
-        for i in [&ctl, &mot, &pla] {
-            let (s, info) = i.step_info(t, ts);
-            assert_eq!(s, OK, "{} at t = {t}: {}", i.model, i.log.all());
-            assert!(!info.event_handling_needed && !info.early_return && !info.terminate_simulation);
-            assert_eq!(info.last_successful_time, t + ts);
-        }
-        rows.push([&ctl, &mot, &pla].iter().flat_map(|i| i.all_real_bits()).collect());
-    }
-    rows
-}
+);
 
 #[test]
 fn closed_loop_through_fmi3_is_bit_identical_to_fmi2_for_every_controller() {
@@ -210,27 +205,25 @@ fn drive_inputs(model: &str, k: usize) -> (&'static [&'static str], [f64; 2]) {
     }
 }
 
-fn drive3(i: &Instance3, k0: usize, k1: usize) -> Vec<Vec<u64>> {
-    (k0..k1)
-        .map(|k| {
-            let (names, v) = drive_inputs(&i.model, k);
-            assert_eq!(i.set_reals(names, &v), OK, "{}", i.log.all());
-            assert_eq!(i.step(k as f64 * 0.8e-3, 0.8e-3), OK, "{}: {}", i.model, i.log.all());
-            i.all_real_bits()
-        })
-        .collect()
+/// Defines `$name`, which drives `i` (a `$t`) from step `k0` to `k1` with [`drive_inputs`]: every
+/// Real after each step, as bits.
+macro_rules! drive {
+    ($name:ident, $t:ty) => {
+        fn $name(i: &$t, k0: usize, k1: usize) -> Vec<Vec<u64>> {
+            (k0..k1)
+                .map(|k| {
+                    let (names, v) = drive_inputs(&i.model, k);
+                    assert_eq!(i.set_reals(names, &v), OK, "{}", i.log.all());
+                    assert_eq!(i.step(k as f64 * 0.8e-3, 0.8e-3), OK, "{}: {}", i.model, i.log.all());
+                    i.all_real_bits()
+                })
+                .collect()
+        }
+    };
 }
 
-fn drive2(i: &Instance, k0: usize, k1: usize) -> Vec<Vec<u64>> {
-    (k0..k1)
-        .map(|k| {
-            let (names, v) = drive_inputs(&i.model, k);
-            assert_eq!(i.set_reals(names, &v), OK, "{}", i.log.all());
-            assert_eq!(i.step(k as f64 * 0.8e-3, 0.8e-3), OK, "{}: {}", i.model, i.log.all());
-            i.all_real_bits()
-        })
-        .collect()
-}
+drive!(drive2, Instance);
+drive!(drive3, Instance3);
 
 #[test]
 fn fmu_state_get_set_serialize_is_bit_identical_and_the_bytes_are_those_of_fmi2() {
