@@ -82,30 +82,41 @@ fn first_input(xml: &str) -> Option<u32> {
     xml[i..j].parse().ok()
 }
 
-/// The FMI 2.0 functions both cycles (co-simulation and Model Exchange) call.
-#[derive(Clone, Copy)]
-struct Fmi2 {
-    inst: unsafe extern "C" fn(
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const Callbacks,
-        c_int,
-        c_int,
-    ) -> Comp,
-    free: unsafe extern "C" fn(Comp),
-    setup: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int,
-    enter: unsafe extern "C" fn(Comp) -> c_int,
-    exit: unsafe extern "C" fn(Comp) -> c_int,
-    term: unsafe extern "C" fn(Comp) -> c_int,
-    set_real: unsafe extern "C" fn(Comp, *const c_uint, usize, *const f64) -> c_int,
-    get_state: unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int,
-    set_state: unsafe extern "C" fn(Comp, *mut c_void) -> c_int,
-    free_state: unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int,
-    ser_size: unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int,
-    ser: unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int,
-    deser: unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int,
+/// Declares `Fmi2`, the functions `$field` (symbol `$sym`, type `$ty`) of one library, and
+/// `Fmi2::load`, which looks them all up.
+macro_rules! fmi2_functions {
+    ($($field:ident: $sym:literal: $ty:ty),* $(,)?) => {
+        /// The FMI 2.0 functions both cycles (co-simulation and Model Exchange) call, in the order
+        /// a cycle calls them.
+        #[derive(Clone, Copy)]
+        struct Fmi2 {
+            $($field: $ty,)*
+        }
+
+        impl Fmi2 {
+            /// # Safety
+            /// The symbols must have the declared types (the FMI 2.0 functions do).
+            unsafe fn load(l: &libloading::Library) -> Fmi2 {
+                Fmi2 { $($field: *l.get::<$ty>($sym).expect(stringify!($sym)),)* }
+            }
+        }
+    };
+}
+
+fmi2_functions! {
+    inst: b"fmi2Instantiate": unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp,
+    setup: b"fmi2SetupExperiment": unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int,
+    enter: b"fmi2EnterInitializationMode": unsafe extern "C" fn(Comp) -> c_int,
+    exit: b"fmi2ExitInitializationMode": unsafe extern "C" fn(Comp) -> c_int,
+    set_real: b"fmi2SetReal": unsafe extern "C" fn(Comp, *const c_uint, usize, *const f64) -> c_int,
+    get_state: b"fmi2GetFMUstate": unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int,
+    ser_size: b"fmi2SerializedFMUstateSize": unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> c_int,
+    ser: b"fmi2SerializeFMUstate": unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> c_int,
+    deser: b"fmi2DeSerializeFMUstate": unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> c_int,
+    set_state: b"fmi2SetFMUstate": unsafe extern "C" fn(Comp, *mut c_void) -> c_int,
+    free_state: b"fmi2FreeFMUstate": unsafe extern "C" fn(Comp, *mut *mut c_void) -> c_int,
+    term: b"fmi2Terminate": unsafe extern "C" fn(Comp) -> c_int,
+    free: b"fmi2FreeInstance": unsafe extern "C" fn(Comp),
 }
 
 impl Fmi2 {
@@ -120,29 +131,6 @@ impl Fmi2 {
         st |= (self.ser)(c, s, b.as_mut_ptr(), n);
         let mut s2 = std::ptr::null_mut();
         st | (self.deser)(c, b.as_ptr(), n, &mut s2) | (self.set_state)(c, s2) | (self.free_state)(c, &mut s)
-    }
-
-    unsafe fn load(l: &libloading::Library) -> Fmi2 {
-        macro_rules! f {
-            ($n:literal) => {
-                *l.get($n).expect(stringify!($n))
-            };
-        }
-        Fmi2 {
-            inst: f!(b"fmi2Instantiate"),
-            free: f!(b"fmi2FreeInstance"),
-            setup: f!(b"fmi2SetupExperiment"),
-            enter: f!(b"fmi2EnterInitializationMode"),
-            exit: f!(b"fmi2ExitInitializationMode"),
-            term: f!(b"fmi2Terminate"),
-            set_real: f!(b"fmi2SetReal"),
-            get_state: f!(b"fmi2GetFMUstate"),
-            set_state: f!(b"fmi2SetFMUstate"),
-            free_state: f!(b"fmi2FreeFMUstate"),
-            ser_size: f!(b"fmi2SerializedFMUstateSize"),
-            ser: f!(b"fmi2SerializeFMUstate"),
-            deser: f!(b"fmi2DeSerializeFMUstate"),
-        }
     }
 }
 
