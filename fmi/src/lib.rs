@@ -9,7 +9,7 @@
 //! * [`model`]: what a model implements ([`Model`], and [`ContinuousModel`] / [`MeModel`] for Model
 //!   Exchange), its variable table ([`ModelSpec`], from the `model-description` crate that writes
 //!   modelDescription.xml from the same table) and the one declaration of each variable
-//!   ([`declare`]);
+//!   ([`declare`]) with the typed keys of its families ([`model::key`]);
 //! * [`logger`]: the importer's callback and the log categories;
 //! * [`instance`]: the generic instance, by concern (checks, lifecycle, access, FMU states, Model
 //!   Exchange);
@@ -51,7 +51,7 @@ pub use instance::{Instance, ModelEntry, MAX_COUNT};
 pub use model::declare;
 pub use model::{
     contract, ContinuousModel, CsOrMe, Directional, EventUpdate, Experiment, Known, MeModel, Model, ModelError,
-    ModelSpec, Values,
+    ModelSpec, Values, VariableKey,
 };
 pub use state_table::{Api, Call, FmuState, Interface};
 pub use types::Status;

@@ -11,7 +11,7 @@ use fivebar_fmi::declare::Report;
 use fivebar_fmi::{CsOrMe, Experiment, Model, ModelError, ModelSpec, Values};
 
 pub use me::MotorsMe;
-pub use variables::{config_from, spec, MotorInputs, MotorReport};
+pub use variables::{config_from, spec, MotorInputs, MotorKey, MotorReport};
 use variables::{inputs, write};
 
 /// The FMU: the co-simulation or the Model Exchange variant, chosen at instantiation.

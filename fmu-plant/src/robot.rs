@@ -12,7 +12,7 @@ use fivebar_core::plant::{new_plant, Plant, PlantError, PlantSnapshot};
 use fivebar_fmi::{CsOrMe, Experiment, Model, ModelError, ModelSpec, Values};
 
 pub use me::ContinuousRobot;
-pub use variables::{config_from, spec, RobotReport, RobotStart, Torques, STATES};
+pub use variables::{config_from, spec, RobotKey, RobotReport, RobotStart, Torques, STATES};
 use variables::{torques, write_report};
 
 /// The FMU: the co-simulation or the Model Exchange variant, chosen at instantiation.

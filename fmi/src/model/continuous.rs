@@ -2,7 +2,7 @@
 //! states, derivatives, event indicators and analytic Jacobian. The instance side is
 //! [`crate::instance::me`], the C entry points [`crate::abi::me`].
 
-use super::{Experiment, Model, ModelError, ModelSpec, Values};
+use super::{Experiment, Model, ModelError, ModelSpec, Values, VariableKey};
 
 /// What happens at an event (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, and
 /// fmi2CompletedIntegratorStep): these models have no discrete states; an event can only end the
@@ -72,34 +72,34 @@ pub struct Directional<'a> {
 }
 
 /// A known of a directional derivative: a continuous state (its index in x) or an input (its
-/// declared family and 0-based index, [`ModelSpec::member`]).
+/// family's key `K` and 0-based index, [`ModelSpec::member`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Known<'a> {
+pub enum Known<K> {
     State(usize),
-    Input(&'a str, usize),
+    Input(K, usize),
 }
 
 /// A directional derivative from a model's partial derivatives: `out[i]` = Σ_j
-/// partial(unknown_i, known_j) seed_j, the unknown given as its declared family and 0-based
-/// index ([`ModelSpec::member`], e.g. `("der(i{i})", 0)` for der(i1)). The rows of the unknowns
-/// that are continuous states are the layer's (∂x_i/∂x_j = δ_ij, ∂x/∂u = 0); `partial` gives the
-/// others, and `None` for a pair the model has no analytic derivative for, as a known that is
-/// neither a state nor an input has none: the error names it. For
-/// [`ContinuousModel::directional_derivative`].
-pub fn contract(
+/// partial(unknown_i, known_j) seed_j, the unknown given as its family's key and 0-based index
+/// ([`ModelSpec::member`], e.g. `(MotorKey::DerI, 0)` for der(i1)). The rows of the unknowns that
+/// are continuous states are the layer's (∂x_i/∂x_j = δ_ij, ∂x/∂u = 0); `partial` gives the
+/// others, and `None` for a pair the model has no analytic derivative for, as an unknown declared
+/// without a key and a known that is neither a state nor an input with a key have none: the
+/// error names it. For [`ContinuousModel::directional_derivative`].
+pub fn contract<K: VariableKey>(
     spec: &ModelSpec,
     d: Directional,
-    partial: impl Fn((&str, usize), Known) -> Option<f64>,
+    partial: impl Fn((K, usize), Known<K>) -> Option<f64>,
 ) -> Result<(), ModelError> {
     let real = model_description::VarType::Real;
     let name = |vr: u32| spec.variable(real, vr).map_or("?", |v| v.name.as_str());
-    let member = |vr: u32| spec.member(real, vr).unwrap_or(("?", 0));
+    let member = |vr: u32| spec.member::<K>(real, vr);
     let states = spec.info.model_exchange.as_ref().map_or(&[][..], |m| &m.states[..]);
     let state = |vr: u32| states.iter().position(|s| s == name(vr));
     let input = |vr: u32| spec.variable(real, vr).is_some_and(|v| v.causality == model_description::Causality::Input);
     let known = |vr: u32| match (state(vr), member(vr)) {
         (Some(j), _) => Some(Known::State(j)),
-        (None, (family, i)) if input(vr) => Some(Known::Input(family, i)),
+        (None, Some((key, i))) if input(vr) => Some(Known::Input(key, i)),
         _ => None,
     };
     for (o, &u) in d.out.iter_mut().zip(d.unknowns) {
@@ -109,7 +109,7 @@ pub fn contract(
             let p = match (known(k), state(u)) {
                 (None, _) => None,
                 (Some(kn), Some(i)) => Some(if kn == Known::State(i) { 1.0 } else { 0.0 }),
-                (Some(kn), None) => partial(member(u), kn),
+                (Some(kn), None) => member(u).and_then(|un| partial(un, kn)),
             };
             match p {
                 Some(d) => sum += d * s,

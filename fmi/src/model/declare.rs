@@ -15,11 +15,18 @@
 //!
 //! In names, descriptions, dependency lists and `derivative_of`, `{i}` stands for the 1-based
 //! index of the family member; accessors get the 0-based index.
+//!
+//! A line whose variables a model tells apart by family (the unknowns and knowns of its analytic
+//! Jacobian) names the family's typed key ([`Vars::key`], a [`VariableKey`]); the table gives it
+//! back with the 0-based index ([`ModelSpec::member`]).
 
 use model_description::{
     CoSimFlags, DefaultExperiment, EnumItem, Enumeration, ModelExchange, ModelInfo, Start, VarType, Variable,
 };
 
+use std::any::TypeId;
+
+use super::key::VariableKey;
 use super::{ModelError, ModelSpec, Values};
 
 /// A Rust scalar type that is an FMI 2.0 base type.
@@ -151,8 +158,11 @@ pub struct Declaration<C, U, Y> {
     defaults: C,
     input_defaults: U,
     variables: Vec<Variable>,
-    /// Per variable: its family's name (with `{i}`) and its 0-based index ([`ModelSpec::member`]).
-    members: Vec<(String, usize)>,
+    /// Per variable: its family's key id (`None` until [`Vars::key`] names one) and its 0-based
+    /// index ([`ModelSpec::member`]).
+    members: Vec<(Option<u32>, usize)>,
+    /// The type of the keys named so far (one key type per model).
+    key_type: Option<TypeId>,
     next_vr: [u32; 4],
     cfg_ops: Vec<ApplyCfg<C>>,
     in_ops: Vec<ApplyIn<U>>,
@@ -181,6 +191,7 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
             input_defaults,
             variables: Vec::new(),
             members: Vec::new(),
+            key_type: None,
             next_vr: [0; 4],
             cfg_ops: Vec::new(),
             in_ops: Vec::new(),
@@ -194,13 +205,13 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         let (base, count) = n.span();
         let idx: Vec<usize> = (base..base + count).collect();
         let names: Vec<(String, String)> = idx.iter().map(|&i| (expand(name, i), expand(description, i))).collect();
-        let (first, vr0) = self.push_named::<T>(&names, Some((name, base)));
+        let (first, vr0) = self.push_named::<T>(&names, base);
         (first, vr0, idx)
     }
 
-    /// Appends one variable of type `T` per (name, description), the members from the 0-based
-    /// index `base` on of the family `family` (`None`: each its own); returns (first index, first vr).
-    fn push_named<T: Scalar>(&mut self, names: &[(String, String)], family: Option<(&str, usize)>) -> (usize, u32) {
+    /// Appends one variable of type `T` per (name, description), the members of one family from
+    /// the 0-based index `base` on; returns (first index, first vr).
+    fn push_named<T: Scalar>(&mut self, names: &[(String, String)], base: usize) -> (usize, u32) {
         let first = self.variables.len();
         let t = type_index(T::TYPE);
         let vr0 = self.next_vr[t];
@@ -213,7 +224,7 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
                 VarType::Boolean => Variable::boolean(nm, vr, desc),
                 VarType::String => Variable::string(nm, vr, desc),
             });
-            self.members.push(family.map_or((nm.clone(), 0), |(f, base)| (f.to_string(), base + i)));
+            self.members.push((None, base + i));
         }
         self.next_vr[t] += n as u32;
         (first, vr0)
@@ -234,7 +245,7 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
     /// names or descriptions do not follow one `{i}` pattern; returns what [`Self::push`] does.
     fn push_list<T: Scalar>(&mut self, names: &[(&str, &str)]) -> (usize, u32, Vec<usize>) {
         let owned: Vec<(String, String)> = names.iter().map(|(n, d)| (n.to_string(), d.to_string())).collect();
-        let (first, vr0) = self.push_named::<T>(&owned, None);
+        let (first, vr0) = self.push_named::<T>(&owned, 0);
         (first, vr0, (0..names.len()).collect())
     }
 
@@ -386,6 +397,7 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         };
         let mut spec = ModelSpec::new(info);
         spec.members = self.members.clone();
+        spec.key_type = self.key_type;
         (self, spec)
     }
 
@@ -472,6 +484,18 @@ impl<C: Clone + Send + Sync + 'static, U: Clone + Send + Sync + 'static, Y: 'sta
         self.each(|v, i| v.initial_depends_on(&expand_all(names, i).iter().map(String::as_str).collect::<Vec<_>>()))
     }
 
+    /// The typed key of the family these variables are members of (what
+    /// [`ModelSpec::member`] gives back with the 0-based index). A model keys all its families
+    /// with one [`VariableKey`] type.
+    pub fn key<K: VariableKey>(self, key: K) -> Self {
+        let ty = *self.d.key_type.get_or_insert(TypeId::of::<K>());
+        assert!(ty == TypeId::of::<K>(), "the families of one model are keyed with one key type");
+        for k in 0..self.idx.len() {
+            self.d.members[self.first + k].0 = Some(key.id());
+        }
+        self
+    }
+
     pub fn derivative_of(self, state: &str) -> Self {
         self.each(|v, i| v.derivative_of(&expand(state, i)))
     }
@@ -530,13 +554,17 @@ mod tests {
         x: f64,
     }
 
+    crate::variable_keys! {
+        enum Key { U, Y, K }
+    }
+
     fn decl() -> Declaration<Cfg, In, Out> {
         let mut d: Declaration<Cfg, In, Out> =
             Declaration::new(Cfg { k: [2.0, 3.0], on: true, mode: Mode::B, x0: 0.5 }, In { u: 1.5 });
-        d.input("u", 1, "input", |u, _| &mut u.u).unit("N.m");
-        d.output("y{i}", 2, "output {i}", |y, i| y.y[i]).depends_on(&["u"]);
+        d.input("u", 1, "input", |u, _| &mut u.u).unit("N.m").key(Key::U);
+        d.output("y{i}", 2, "output {i}", |y, i| y.y[i]).depends_on(&["u"]).key(Key::Y);
         d.output("x", 1, "state", |y, _| y.x).exact(|c, _| &mut c.x0).depends_on(&[]);
-        d.param("k{i}", 2, "gain {i}", |c, i| &mut c.k[i]).range(0.0, 10.0);
+        d.param("k{i}", 2, "gain {i}", |c, i| &mut c.k[i]).range(0.0, 10.0).key(Key::K);
         d.param("on", 1, "switch", |c, _| &mut c.on);
         d.param_enum("mode", "mode", |c| &mut c.mode, &[(1, Mode::A, "first"), (2, Mode::B, "second")]);
         d
@@ -577,26 +605,30 @@ mod tests {
         let items: Vec<(&str, i32, &str)> =
             e.items.iter().map(|i| (i.name.as_str(), i.value, i.description.as_str())).collect();
         assert_eq!(items, [("A", 1, "first"), ("B", 2, "second")]);
-        // Each variable's family and 0-based index in it (what ModelSpec::member returns).
-        let members: Vec<(&str, usize)> = d.members.iter().map(|(f, i)| (f.as_str(), *i)).collect();
-        assert_eq!(
-            members,
-            [("u", 0), ("y{i}", 0), ("y{i}", 1), ("x", 0), ("k{i}", 0), ("k{i}", 1), ("on", 0), ("mode", 0)]
-        );
+        // Each variable's family key and 0-based index in it (what ModelSpec::member returns).
+        let members: Vec<(Option<Key>, usize)> =
+            d.members.iter().map(|&(k, i)| (k.and_then(Key::from_id), i)).collect();
+        let (u, y, k) = (Some(Key::U), Some(Key::Y), Some(Key::K));
+        assert_eq!(members, [(u, 0), (y, 0), (y, 1), (None, 0), (k, 0), (k, 1), (None, 0), (None, 0)]);
     }
 
     #[test]
     fn a_family_of_a_range_keeps_its_indices_and_the_spec_gives_them_by_value_reference() {
         let mut d: Declaration<Cfg, In, Out> = Declaration::new(Cfg::default(), In::default());
-        d.output("y{i}", 2..=2, "second", |y, i| y.y[i]);
-        d.output("y{i}", 1..=1, "first", |y, i| y.y[i]);
-        assert_eq!(d.members, [("y{i}".to_string(), 1), ("y{i}".to_string(), 0)]);
+        d.output("y{i}", 2..=2, "second", |y, i| y.y[i]).key(Key::Y);
+        d.output("y{i}", 1..=1, "first", |y, i| y.y[i]).key(Key::Y);
+        d.output("x", 1, "unkeyed", |y, _| y.x);
         let (_, spec) = d.finish(crate::header!("T", "test", "<p>test</p>", 1.0, 0.1));
-        assert_eq!(spec.member(VarType::Real, 0), Some(("y{i}", 1)));
-        assert_eq!(spec.member(VarType::Real, 1), Some(("y{i}", 0)));
-        assert_eq!(spec.member(VarType::Real, 2), None);
+        assert_eq!(spec.member(VarType::Real, 0), Some((Key::Y, 1)));
+        assert_eq!(spec.member(VarType::Real, 1), Some((Key::Y, 0)));
+        assert_eq!(spec.member::<Key>(VarType::Real, 2), None, "declared without a key");
+        assert_eq!(spec.member::<Key>(VarType::Real, 3), None, "no such value reference");
+        crate::variable_keys! {
+            enum Other { Y }
+        }
+        assert_eq!(spec.member::<Other>(VarType::Real, 0), None, "keys of another type");
         let plain = ModelSpec::new(spec.info.clone());
-        assert_eq!(plain.member(VarType::Real, 0), Some(("y2", 0)), "a table not declared here: the name");
+        assert_eq!(plain.member::<Key>(VarType::Real, 0), None, "a table not declared here has no keys");
     }
 
     #[test]

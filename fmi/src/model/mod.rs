@@ -1,7 +1,8 @@
 //! What a model implements and what it is given: the [`Model`] trait, the variable values
 //! ([`Values`]), the experiment ([`Experiment`]) and the failures ([`ModelError`]); the variable
-//! table ([`spec`]), the one declaration of each variable ([`declare`]) and the Model Exchange
-//! extension ([`continuous`]). Nothing here knows the C ABI or the instance.
+//! table ([`spec`]), the one declaration of each variable ([`declare`]) with the typed keys of its
+//! families ([`key`]) and the Model Exchange extension ([`continuous`]). Nothing here knows the
+//! C ABI or the instance.
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
@@ -9,9 +10,11 @@ use crate::types::Status;
 
 pub mod continuous;
 pub mod declare;
+pub mod key;
 pub mod spec;
 
 pub use continuous::{contract, ContinuousModel, CsOrMe, Directional, EventUpdate, Known, MeModel};
+pub use key::VariableKey;
 pub use spec::ModelSpec;
 
 /// The values of all variables, per type, indexed by value reference.

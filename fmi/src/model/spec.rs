@@ -1,8 +1,11 @@
 //! [`ModelSpec`]: a model's variable table with its GUID and the lookups every call needs,
 //! computed once.
 
+use std::any::TypeId;
+
 use model_description::{self as md, ModelInfo, VarType};
 
+use super::key::VariableKey;
 use super::Values;
 
 /// A model's variable table plus its GUID and the lookups the C layer needs at every call,
@@ -15,9 +18,12 @@ pub struct ModelSpec {
     by_vr: [Vec<usize>; 4],
     /// The value references of the Real outputs and locals (checked finite after each computation).
     computed_reals: Vec<u32>,
-    /// Per index in `info.variables`: the declared family name (with `{i}`) and the member's
-    /// 0-based index ([`declare::Declaration`]; the name and 0 for a table not declared there).
-    pub(crate) members: Vec<(String, usize)>,
+    /// Per index in `info.variables`: the [`VariableKey::id`] of its family's key (`None`: declared
+    /// without one, or a table not declared by [`super::declare::Declaration`]) and its 0-based
+    /// index in the family.
+    pub(crate) members: Vec<(Option<u32>, usize)>,
+    /// The type of the keys, if any variable has one (one key type per model).
+    pub(crate) key_type: Option<TypeId>,
 }
 
 fn type_slot(ty: VarType) -> usize {
@@ -50,8 +56,8 @@ impl ModelSpec {
             .filter(|v| v.ty == VarType::Real && matches!(v.causality, md::Causality::Output | md::Causality::Local))
             .map(|v| v.vr)
             .collect();
-        let members = info.variables.iter().map(|v| (v.name.clone(), 0)).collect();
-        ModelSpec { info, guid, by_vr, computed_reals, members }
+        let members = vec![(None, 0); info.variables.len()];
+        ModelSpec { info, guid, by_vr, computed_reals, members, key_type: None }
     }
 
     /// The variable of type `ty` with value reference `vr` (constant time).
@@ -59,10 +65,16 @@ impl ModelSpec {
         self.by_vr[type_slot(ty)].get(vr as usize).map(|&k| &self.info.variables[k])
     }
 
-    /// The declared family (its name with `{i}`, e.g. `"tau{i}"`) and the 0-based index in it of
-    /// the variable of type `ty` with value reference `vr`: what a model matches instead of names.
-    pub fn member(&self, ty: VarType, vr: u32) -> Option<(&str, usize)> {
-        self.by_vr[type_slot(ty)].get(vr as usize).map(|&k| (self.members[k].0.as_str(), self.members[k].1))
+    /// The key of the declared family (e.g. `MotorKey::Tau` for tau1, tau2) and the 0-based index
+    /// in it of the variable of type `ty` with value reference `vr`: what a model matches instead
+    /// of names. `None` for a variable declared without a key, or keys of another type than `K`.
+    pub fn member<K: VariableKey>(&self, ty: VarType, vr: u32) -> Option<(K, usize)> {
+        if self.key_type != Some(TypeId::of::<K>()) {
+            return None;
+        }
+        let &k = self.by_vr[type_slot(ty)].get(vr as usize)?;
+        let (id, i) = self.members[k];
+        Some((K::from_id(id?)?, i))
     }
 
     /// Number of variables of type `ty`.

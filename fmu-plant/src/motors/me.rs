@@ -14,7 +14,7 @@ use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorOutput};
 use fivebar_fmi::{ContinuousModel, Directional, Experiment, Known, MeModel, ModelError, Values};
 
-use super::{config_from, inputs, spec, start, write_outputs, MotorsCs};
+use super::{config_from, inputs, spec, start, write_outputs, MotorKey, MotorsCs};
 
 /// The motors with the importer's currents.
 pub struct MotorsMe(Motors);
@@ -95,14 +95,15 @@ impl ContinuousModel for MotorsMe {
         let s = self.0.sensitivity(u.va, u.w);
         fivebar_fmi::contract(spec(), d, |(un, m), kn| {
             let p = match un {
-                "der(i{i})" => &s.d_didt,
-                "tau{i}" => &s.d_tau,
-                _ => return None,
+                MotorKey::DerI => &s.d_didt,
+                MotorKey::Tau => &s.d_tau,
+                MotorKey::Va | MotorKey::W => return None,
             };
             let (d, n) = match kn {
                 Known::State(n) => (p.di[m], n),
-                Known::Input("Va{i}", n) => (p.dva[m], n),
-                Known::Input(_, n) => (p.dw[m], n), // w{i}, the other input
+                Known::Input(MotorKey::Va, n) => (p.dva[m], n),
+                Known::Input(MotorKey::W, n) => (p.dw[m], n),
+                Known::Input(MotorKey::Tau | MotorKey::DerI, _) => return None,
             };
             Some(if m == n { d } else { 0.0 })
         })

@@ -17,6 +17,12 @@ pub struct MotorInputs {
     pub w: Vec2,
 }
 
+fivebar_fmi::variable_keys! {
+    /// The families the Jacobian of the Model Exchange motors tells apart: its knowns (the inputs
+    /// Va{i}, w{i}) and unknowns (tau{i}, der(i{i})).
+    pub enum MotorKey { Va, W, Tau, DerI }
+}
+
 /// The motor outputs and, as `extra`, di/dt (A/s) at the current state and inputs (0 for L = 0):
 /// the state derivatives of Model Exchange.
 pub type MotorReport = Report<MotorOutput, Vec2>;
@@ -77,9 +83,9 @@ const I_INITIAL: &[&str] =
 #[rustfmt::skip]
 fn declare() -> Decl {
     let mut d: Decl = Declaration::new(MotorConfig::default(), MotorInputs::default());
-    d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V").range(-1e9, 1e9);
-    d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s").range(-1e3, 1e3);
-    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).param_depends_on(TAU_PARAMS).initial_depends_on(TAU_INITIAL);
+    d.input("Va{i}", 2, "Armature voltage command of motor {i} (saturated at +-Vmax inside)", |u, i| &mut u.va[i]).unit("V").range(-1e9, 1e9).key(MotorKey::Va);
+    d.input("w{i}", 2, "Angular velocity of link {i} (the gear output shaft)", |u, i| &mut u.w[i]).unit("rad/s").range(-1e3, 1e3).key(MotorKey::W);
+    d.output("tau{i}", 2, "Joint torque of motor {i}, eq. (5.2): G Kt/R (Va{i} - Ke G w{i}) (minus friction)", |y, i| y.tau[i]).unit("N.m").depends_on(OUTPUT_DEPS).param_depends_on(TAU_PARAMS).initial_depends_on(TAU_INITIAL).key(MotorKey::Tau);
     d.output("i{i}", 2, "Armature current of motor {i} (co-simulation with L > 0: the mean over the next output_step; Model Exchange: the continuous state, for L = 0 the (5.2) current of the inputs at the last event)", |y, i| y.i[i]).unit("A").depends_on(OUTPUT_DEPS).param_depends_on(I_PARAMS).initial_depends_on(I_INITIAL);
     d.param("G", 1, "Gear ratio (section 5.1: 99)", |c, _| &mut c.constants.g).unit("1").range(0.0, 1e4);
     d.param("Kt", 1, "Torque constant (section 5.1)", |c, _| &mut c.constants.kt).unit("N.m/A").range(0.0, 10.0);
@@ -97,7 +103,7 @@ fn declare() -> Decl {
     d.local("Va_eff{i}", 2, "Voltage reaching armature {i} after saturation and the dead zone", |y, i| y.va_effective[i]).unit("V");
     d.param("backlash", 1, "Gear backlash modelled as a voltage dead zone [v_minus, v_plus] (off = the thesis's model)", |c, _| &mut c.backlash);
     d.param_enum("output_mode", "What tau and i report at a communication point (ModelStructure declares the dependencies of mode 1)", |c| &mut c.output_mode, OUTPUT_MODES);
-    d.local("der(i{i})", 2, "Time derivative of the armature current i{i}, (Va_eff{i} - R i{i} - Ke G w{i})/L (0 for L = 0): the state derivative of Model Exchange", |y, i| y.extra[i]).unit("A/s").derivative_of("i{i}").depends_on(&["i{i}", "Va{i}", "w{i}"]).param_depends_on(DIDT_PARAMS);
+    d.local("der(i{i})", 2, "Time derivative of the armature current i{i}, (Va_eff{i} - R i{i} - Ke G w{i})/L (0 for L = 0): the state derivative of Model Exchange", |y, i| y.extra[i]).unit("A/s").derivative_of("i{i}").depends_on(&["i{i}", "Va{i}", "w{i}"]).param_depends_on(DIDT_PARAMS).key(MotorKey::DerI);
     d
 }
 

@@ -5,7 +5,7 @@ use fivebar_core::physics::Vec2;
 use fivebar_core::plant::ode::ReducedSensitivity;
 use fivebar_fmi::{ContinuousModel, Directional, EventUpdate, Known, ModelError, Values};
 
-use super::{spec, torques, ContinuousRobot};
+use super::{spec, torques, ContinuousRobot, RobotKey};
 
 /// |sin(q1+q3-q2-q4)| - threshold at or below which an event ends the simulation: the importer's
 /// root finder stops within its time tolerance of the zero, which moves the measure by far less.
@@ -122,15 +122,34 @@ impl ContinuousModel for ContinuousRobot {
                 Known::State(c) => sens.dxdot_dx[r][c],
                 Known::Input(_, j) => sens.dxdot_du[r][j],
             };
+            use RobotKey::*;
             match un {
-                ("der(q{i})", r @ 0..2) => Some(xdot(r)),
-                ("der(dq{i})", r @ 0..2) => Some(xdot(2 + r)),
+                (DerQ, r @ 0..2) => Some(xdot(r)),
+                (DerDq, r @ 0..2) => Some(xdot(2 + r)),
                 // der(q3), der(q4) are the outputs dq3, dq4 (2 and 3 of ReducedSensitivity::OUTPUTS).
-                ("der(q{i})", r) => Some(by_state(&sens.doutputs_dx[r])),
-                ("singularity_margin", _) => Some(margin_sign * by_state(&sens.doutputs_dx[7])),
-                ("lambda1" | "lambda2" | "mu{i}" | "phi_norm" | "phi_dot_norm" | "plant_time", _) => Some(0.0),
-                (name, _) => ReducedSensitivity::output_index(name).map(|k| by_state(&sens.doutputs_dx[k])),
+                (DerQ, r) => Some(by_state(&sens.doutputs_dx[r])),
+                (SingularityMargin, _) => Some(margin_sign * by_state(&sens.doutputs_dx[7])),
+                (Lambda1 | Lambda2 | Mu | PhiNorm | PhiDotNorm | PlantTime, _) => Some(0.0),
+                (key, _) => sensitivity_output(key).map(|k| by_state(&sens.doutputs_dx[k])),
             }
         })
     }
+}
+
+/// The row of the output of `key` in [`ReducedSensitivity`]'s outputs, by core's name of it
+/// ([`ReducedSensitivity::output_index`]); `None` for a family that is none of them (der(dq3),
+/// der(dq4) and the input).
+fn sensitivity_output(key: RobotKey) -> Option<usize> {
+    let name = match key {
+        RobotKey::Q3 => "q3",
+        RobotKey::Q4 => "q4",
+        RobotKey::Dq3 => "dq3",
+        RobotKey::Dq4 => "dq4",
+        RobotKey::X => "x",
+        RobotKey::Y => "y",
+        RobotKey::Energy => "energy",
+        RobotKey::Singularity => "singularity",
+        _ => return None,
+    };
+    ReducedSensitivity::output_index(name)
 }

@@ -26,6 +26,17 @@ pub struct Torques {
     pub tau: Vec2,
 }
 
+fivebar_fmi::variable_keys! {
+    /// The families the Jacobian of the Model Exchange robot tells apart: its known input tau{i}
+    /// and the unknowns it has a derivative for (the state derivatives, the outputs of the reduced
+    /// ODE's sensitivity, the event indicator, and the outputs identically zero or time alone on
+    /// the reduced model).
+    pub enum RobotKey {
+        Tau, DerQ, DerDq, Q3, Q4, Dq3, Dq4, X, Y, Energy, Singularity, SingularityMargin,
+        PhiNorm, Lambda1, Lambda2, Mu, PhiDotNorm, PlantTime,
+    }
+}
+
 /// The plant's outputs and, as `extra`, the event indicator of Model Exchange
 /// |sin(q1+q3-q2-q4)| - singularity_threshold (zero at the set where the reduced ODE stops).
 pub type RobotReport = Report<PlantOutput, f64>;
@@ -115,18 +126,18 @@ const DYNAMICS: &[&str] = &[
 fn declare() -> Decl {
     let start = RobotStart { plant: PlantConfig::default(), q0: Vec2::new(FRAC_PI_2, FRAC_PI_2), qd0: Vec2::zeros() };
     let mut d: Decl = Declaration::new(start, Torques::default());
-    d.input("tau{i}", 2, "Joint torque of motor {i} on link {i}, held over the step (N.m)", |u, i| &mut u.tau[i]).unit("N.m").range(-1e9, 1e9);
+    d.input("tau{i}", 2, "Joint torque of motor {i} on link {i}, held over the step (N.m)", |u, i| &mut u.tau[i]).unit("N.m").range(-1e9, 1e9).key(RobotKey::Tau);
     d.output("q{i}", 2, "Angle of link {i} from the x axis; its start value is the initial angle (Configuration 1: pi/2)", |y, i| y.q[i]).exact(|c, i| &mut c.q0[i]).unit("rad").range(-1e3, 1e3).depends_on(&["q{i}"]).param_depends_on(&[]);
-    d.output("q3", 1, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[2]).unit("rad").depends_on(ANGLES).initial_depends_on(GEOMETRY);
-    d.output("q4", 1, "Angle of link 4 relative to link 2 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[3]).unit("rad").depends_on(ANGLES).initial_depends_on(GEOMETRY);
+    d.output("q3", 1, "Angle of link 3 relative to link 1 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[2]).unit("rad").depends_on(ANGLES).initial_depends_on(GEOMETRY).key(RobotKey::Q3);
+    d.output("q4", 1, "Angle of link 4 relative to link 2 (passive; initially sigma(q1, q2), eq. 2.10)", |y, _| y.q[3]).unit("rad").depends_on(ANGLES).initial_depends_on(GEOMETRY).key(RobotKey::Q4);
     d.output("dq{i}", 2, "Angular velocity of link {i}; its start value is the initial rate", |y, i| y.qd[i]).exact(|c, i| &mut c.qd0[i]).unit("rad/s").range(-1e3, 1e3).depends_on(&["dq{i}"]).param_depends_on(&[]);
-    d.output("dq3", 1, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)", |y, _| y.qd[2]).unit("rad/s").depends_on(&STATES).initial_depends_on(VELOCITY);
-    d.output("dq4", 1, "Relative angular velocity of link 4 (initially rho * dq, eq. 2.14)", |y, _| y.qd[3]).unit("rad/s").depends_on(&STATES).initial_depends_on(VELOCITY);
-    d.output("x", 1, "End-effector x (tip of link 3; base joints at (-c/2, 0) and (c/2, 0))", |y, _| y.ee[0]).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
-    d.output("y", 1, "End-effector y (up, against gravity)", |y, _| y.ee[1]).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
-    d.output("phi_norm", 1, "Constraint residual |phi(q')| of the loop-closure equations (2.6)", |y, _| y.phi_norm).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY);
-    d.output("energy", 1, "Mechanical energy T + V", |y, _| y.energy).unit("J").depends_on(&STATES).param_depends_on(MASS_GEOMETRY);
-    d.output("singularity", 1, "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)", |y, _| y.singularity).unit("1").depends_on(ANGLES).initial_depends_on(GEOMETRY);
+    d.output("dq3", 1, "Relative angular velocity of link 3 (initially rho * dq, eq. 2.14)", |y, _| y.qd[2]).unit("rad/s").depends_on(&STATES).initial_depends_on(VELOCITY).key(RobotKey::Dq3);
+    d.output("dq4", 1, "Relative angular velocity of link 4 (initially rho * dq, eq. 2.14)", |y, _| y.qd[3]).unit("rad/s").depends_on(&STATES).initial_depends_on(VELOCITY).key(RobotKey::Dq4);
+    d.output("x", 1, "End-effector x (tip of link 3; base joints at (-c/2, 0) and (c/2, 0))", |y, _| y.ee[0]).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY).key(RobotKey::X);
+    d.output("y", 1, "End-effector y (up, against gravity)", |y, _| y.ee[1]).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY).key(RobotKey::Y);
+    d.output("phi_norm", 1, "Constraint residual |phi(q')| of the loop-closure equations (2.6)", |y, _| y.phi_norm).unit("m").depends_on(ANGLES).initial_depends_on(GEOMETRY).key(RobotKey::PhiNorm);
+    d.output("energy", 1, "Mechanical energy T + V", |y, _| y.energy).unit("J").depends_on(&STATES).param_depends_on(MASS_GEOMETRY).key(RobotKey::Energy);
+    d.output("singularity", 1, "Singularity measure sin(q1+q3-q2-q4) (0 on the singular set of the reduced model)", |y, _| y.singularity).unit("1").depends_on(ANGLES).initial_depends_on(GEOMETRY).key(RobotKey::Singularity);
     d.param("m{i}", 4, "Mass of link {i} (Table 2-1)", |c, i| &mut c.plant.params.m[i]).unit("kg").range(0.0, 100.0);
     d.param("a{i}", 4, "Length of link {i} (Table 2-1)", |c, i| &mut c.plant.params.a[i]).unit("m").range(0.0, 10.0);
     d.param("l{i}", 4, "Distance from the lower joint of link {i} to its centre of mass (Table 2-1)", |c, i| &mut c.plant.params.l[i]).unit("m").range(0.0, 10.0);
@@ -139,15 +150,15 @@ fn declare() -> Decl {
     d.param("singularity_threshold", 1, "The reduced ODE (formulation 3) stops with fmi2Discard when |sin(q1+q3-q2-q4)| falls below this", |c, _| &mut c.plant.singularity_threshold).unit("1").range(0.0, 1.0);
     // The derivatives of the Model Exchange states carry the derivative attribute; those of the
     // passive joints (functions of the states, not states) are plain locals.
-    d.local("der(q{i})", 1..=2, "Time derivative of q{i} (a state derivative of Model Exchange)", |y, i| y.der_q[i]).unit("rad/s").derivative_of("q{i}").depends_on(&["dq{i}"]).param_depends_on(&[]);
-    d.local("der(q{i})", 3..=4, "Time derivative of q{i}", |y, i| y.der_q[i]).unit("rad/s");
-    d.local("der(dq{i})", 1..=2, "Angular acceleration of joint {i} (time derivative of dq{i}; a state derivative of Model Exchange)", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}").depends_on(DERIVATIVE_DEPS).param_depends_on(DYNAMICS);
-    d.local("der(dq{i})", 3..=4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2");
-    d.local("lambda1", 1, "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[0]).unit("N");
-    d.local("lambda2", 1, "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[1]).unit("N");
-    d.local("mu{i}", 2, "GGL stabilisation multiplier {i} (formulation 1 only; 0 on the exact solution)", |y, i| y.mu[i]);
-    d.local("phi_dot_norm", 1, "Velocity-constraint residual |Phi_q' dq'|", |y, _| y.phi_dot_norm).unit("m/s");
-    d.local("plant_time", 1, "The integrator's own time (starts at 0 at initialization)", |y, _| y.t).unit("s");
+    d.local("der(q{i})", 1..=2, "Time derivative of q{i} (a state derivative of Model Exchange)", |y, i| y.der_q[i]).unit("rad/s").derivative_of("q{i}").depends_on(&["dq{i}"]).param_depends_on(&[]).key(RobotKey::DerQ);
+    d.local("der(q{i})", 3..=4, "Time derivative of q{i}", |y, i| y.der_q[i]).unit("rad/s").key(RobotKey::DerQ);
+    d.local("der(dq{i})", 1..=2, "Angular acceleration of joint {i} (time derivative of dq{i}; a state derivative of Model Exchange)", |y, i| y.qdd[i]).unit("rad/s2").derivative_of("dq{i}").depends_on(DERIVATIVE_DEPS).param_depends_on(DYNAMICS).key(RobotKey::DerDq);
+    d.local("der(dq{i})", 3..=4, "Angular acceleration of joint {i} (time derivative of dq{i})", |y, i| y.qdd[i]).unit("rad/s2").key(RobotKey::DerDq);
+    d.local("lambda1", 1, "Lagrange multiplier of the x loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[0]).unit("N").key(RobotKey::Lambda1);
+    d.local("lambda2", 1, "Lagrange multiplier of the y loop-closure constraint (DAE formulations; 0 for the reduced ODE)", |y, _| y.lambda[1]).unit("N").key(RobotKey::Lambda2);
+    d.local("mu{i}", 2, "GGL stabilisation multiplier {i} (formulation 1 only; 0 on the exact solution)", |y, i| y.mu[i]).key(RobotKey::Mu);
+    d.local("phi_dot_norm", 1, "Velocity-constraint residual |Phi_q' dq'|", |y, _| y.phi_dot_norm).unit("m/s").key(RobotKey::PhiDotNorm);
+    d.local("plant_time", 1, "The integrator's own time (starts at 0 at initialization)", |y, _| y.t).unit("s").key(RobotKey::PlantTime);
     d.param_enum("formulation", "The integrator of a co-simulation instance; a Model Exchange instance integrates the reduced ODE (2.8)-(2.10) with the importer's solver whatever this says (logged at initialization)", |c| &mut c.plant.formulation, FORMULATIONS);
     d.param("friction_coulomb{i}", 4, "Coulomb friction torque of joint {i} (1, 2: at the gear output shaft; 3, 4: elbow bearings, on the relative angle); 0 = off", |c, i| &mut c.plant.drive.friction.coulomb[i]).unit("N.m").range(0.0, 100.0);
     d.param("friction_viscous{i}", 4, "Viscous friction coefficient of joint {i}; 0 = off", |c, i| &mut c.plant.drive.friction.viscous[i]).unit("N.m.s/rad").range(0.0, 100.0);
@@ -160,7 +171,7 @@ fn declare() -> Decl {
     d.param("motor_inertia{i}", 2, "Motor-side inertia of drive {i} reflected to the link side, G^2 J_rotor (used when a backlash is > 0)", |c, i| &mut c.plant.drive.gear.motor_inertia[i]).unit("kg.m2").range(0.0, 100.0);
     d.output("motor_angle{i}", 2, "Motor-side angle of drive {i} at the link side, what a motor-shaft encoder measures (the link angle q{i} without backlash)", |y, i| y.motor_q[i]).unit("rad").depends_on(&["q{i}"]).initial_depends_on(&["q{i}"]);
     d.output("motor_rate{i}", 2, "Motor-side angular velocity of drive {i} at the link side, the rate of the back EMF (5.2) (dq{i} without backlash)", |y, i| y.motor_qd[i]).unit("rad/s").depends_on(&["dq{i}"]).initial_depends_on(&["dq{i}"]);
-    d.local("singularity_margin", 1, "|sin(q1+q3-q2-q4)| - singularity_threshold: the event indicator of Model Exchange (the reduced ODE stops where it reaches 0)", |y, _| y.extra).unit("1");
+    d.local("singularity_margin", 1, "|sin(q1+q3-q2-q4)| - singularity_threshold: the event indicator of Model Exchange (the reduced ODE stops where it reaches 0)", |y, _| y.extra).unit("1").key(RobotKey::SingularityMargin);
     d
 }
 
