@@ -21,8 +21,10 @@
 //! its serialisable internal state) and calls [`export!`] with the FMI versions and its models;
 //! the macro emits every C function as `#[no_mangle] extern "C"`, and instantiation picks the model
 //! by GUID. A model whose header declares a Model Exchange interface
-//! ([`declare::Header::with_model_exchange`]) is served through it too, by the same instances and
-//! state table. docs/architecture.md is the map.
+//! ([`declare::Header::with_model_exchange`]) also implements its Model Exchange model
+//! ([`MeModel`]) and is exported as the pair `Cs + Me` ([`entry_me`]): a Model Exchange instance
+//! holds the [`MeModel`], a co-simulation one the [`Model`], with the same instance code and state
+//! table. docs/architecture.md is the map.
 //!
 //! The layer owns everything FMI-specific, so no model repeats it:
 //! * the state machines as one table of allowed calls ([`state_table`]) with a logged reason for
@@ -50,10 +52,10 @@ pub mod types;
 pub use instance::{Instance, ModelEntry, MAX_COUNT};
 pub use model::declare;
 pub use model::{
-    contract, ContinuousModel, CsOrMe, Directional, EventUpdate, Experiment, Known, MeModel, Model, ModelError,
-    ModelSpec, Values, VariableKey,
+    contract, ContinuousModel, Directional, EventUpdate, Experiment, Known, MeModel, Model, ModelError, ModelSpec,
+    Values, VariableKey,
 };
 pub use state_table::{Api, Call, FmuState, Interface};
 pub use types::Status;
 
-pub use instance::entry;
+pub use instance::{entry, entry_me};

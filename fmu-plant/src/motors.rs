@@ -8,14 +8,11 @@ mod variables;
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors as Motors, MotorConfig, MotorOutput, MotorSensitivity};
 use fivebar_fmi::declare::Report;
-use fivebar_fmi::{CsOrMe, Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi::{Experiment, Model, ModelError, ModelSpec, Values};
 
 pub use me::MotorsMe;
 pub use variables::{config_from, spec, MotorInputs, MotorKey, MotorReport};
 use variables::{inputs, write};
-
-/// The FMU: the co-simulation or the Model Exchange variant, chosen at instantiation.
-pub type DcMotorsFmu = CsOrMe<MotorsCs, MotorsMe>;
 
 /// Co-simulation: the outputs of the output mode at each communication point.
 pub struct MotorsCs(Motors);

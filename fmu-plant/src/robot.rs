@@ -9,14 +9,11 @@ mod me;
 mod variables;
 
 use fivebar_core::plant::{new_plant, Plant, PlantError, PlantSnapshot};
-use fivebar_fmi::{CsOrMe, Experiment, Model, ModelError, ModelSpec, Values};
+use fivebar_fmi::{Experiment, Model, ModelError, ModelSpec, Values};
 
 pub use me::ContinuousRobot;
 pub use variables::{config_from, spec, RobotKey, RobotReport, RobotStart, Torques, STATES};
 use variables::{torques, write_report};
-
-/// The FMU: the co-simulation or the Model Exchange variant, chosen at instantiation.
-pub type ParallelRobot = CsOrMe<RobotCs, ContinuousRobot>;
 
 /// The plant of a co-simulation instance: any formulation, on its own integrator.
 pub struct RobotCs(Box<dyn Plant>);

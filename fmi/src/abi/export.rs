@@ -1,23 +1,25 @@
 //! The export macro: the one place the C symbols of a library are written. [`crate::export!`]
-//! takes the FMI versions and the models; each model's interfaces (co-simulation, and Model
-//! Exchange when its header declares it) come from its declaration.
+//! takes the FMI versions and the models, each a co-simulation model or a pair of the
+//! co-simulation and the Model Exchange model (`Cs + Me`).
 
 /// Emits the C functions of the given FMI versions (`fmi2`, `fmi3`, or both) for the given
 /// models, and the non-FMI entry point `fivebar_model_text` that packaging asks for each model's
-/// texts. Instantiation picks the model by GUID (FMI 2.0) or instantiation token (FMI 3.0); a
-/// model whose declaration has a Model Exchange interface is served through it too, the others
-/// refuse Model Exchange instantiation with the reason. Both versions share the models, the
-/// instances and the state table.
+/// texts. Each model is a co-simulation [`crate::Model`] (`Cs`, [`crate::entry`]) or, for a model
+/// whose declaration has a Model Exchange interface, the pair `Cs + Me` of it and its
+/// [`crate::MeModel`] ([`crate::entry_me`]); the models are named by identifiers in scope.
+/// Instantiation picks the model by GUID (FMI 2.0) or instantiation token (FMI 3.0); a model
+/// without a Model Exchange model refuses Model Exchange instantiation with the reason. Both
+/// versions share the models, the instances and the state table.
 ///
 /// ```ignore
-/// fivebar_fmi::export!(fmi2, fmi3: ParallelRobot, DcMotorsFmu);
+/// fivebar_fmi::export!(fmi2, fmi3: RobotCs + ContinuousRobot, MotorsCs + MotorsMe);
 /// ```
 #[macro_export]
 macro_rules! export {
-    ($($version:ident),+ : $($model:ty),+ $(,)?) => {
+    ($($version:ident),+ : $($model:ident $(+ $me:ident)?),+ $(,)?) => {
         /// The models this library serves (selected by GUID or instantiation token).
         pub fn served_models() -> ::std::vec::Vec<$crate::ModelEntry> {
-            ::std::vec![$($crate::entry::<$model>()),+]
+            ::std::vec![$($crate::__entry!($model $(+ $me)?)),+]
         }
         $($crate::__export_version!($version);)+
         /// Not FMI: the text `key` of model `index` in FMI version `fmi` (keys: modelIdentifier,
@@ -32,6 +34,18 @@ macro_rules! export {
         ) -> *const ::std::ffi::c_char {
             $crate::abi::common::model_text(&[$($crate::__version_number!($version)),+], &served_models(), fmi, index, key)
         }
+    };
+}
+
+/// The [`crate::ModelEntry`] of a model of [`export!`]: `Cs` or `Cs + Me`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __entry {
+    ($model:ident) => {
+        $crate::entry::<$model>()
+    };
+    ($model:ident + $me:ident) => {
+        $crate::entry_me::<$model, $me>()
     };
 }
 

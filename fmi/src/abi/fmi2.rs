@@ -107,17 +107,16 @@ pub unsafe fn instantiate(
             select_me(models, &guid, "fmuGUID", "fmuType = fmi2CoSimulation")
                 .map_err(|m| format!("fmuType = fmi2ModelExchange: {m}"))
         } else {
-            select_model(models, &guid, "fmuGUID")
+            select_model(models, &guid, "fmuGUID").map(|e| (e, e.create))
         };
-        let entry = match entry {
+        let (entry, create) = match entry {
             Ok(e) => e,
             Err(msg) => return fail(&msg),
         };
         let spec = (entry.spec)();
         let log = Logger::new(f.logger, f.component_environment, &instance_name, logging_on != 0);
         log.debug("logEvents", &format!("{F}: {} (GUID {})", spec.info.model_identifier, spec.guid));
-        let inner = if me { (entry.create_me)(log, spec) } else { (entry.create)(log, spec) };
-        Component::into_raw(inner)
+        Component::into_raw(create(log, spec))
     }));
     match r {
         Ok(c) => c,

@@ -538,7 +538,7 @@ pub unsafe fn instantiate_model_exchange3(
         if let Err(msg) = check_instance_name(&instance_name) {
             return fail(&msg);
         }
-        let entry = match select_me(models, &token, "instantiationToken", "fmi3InstantiateCoSimulation") {
+        let (entry, create) = match select_me(models, &token, "instantiationToken", "fmi3InstantiateCoSimulation") {
             Ok(e) => e,
             Err(msg) => return fail(&msg),
         };
@@ -548,7 +548,7 @@ pub unsafe fn instantiate_model_exchange3(
             "logEvents",
             &format!("{F}: {} (Model Exchange, instantiationToken {})", spec.info.model_identifier, spec.guid),
         );
-        Component::into_raw((entry.create_me)(log, spec))
+        Component::into_raw(create(log, spec))
     }));
     r.unwrap_or_else(|p| {
         eprintln!("{F}: internal error (panic): {}", panic_text(p.as_ref()));

@@ -12,7 +12,7 @@
 use std::ffi::c_void;
 
 use super::common::{null_arg, select_model, slice, slice_mut, with_api, with_api_as};
-use crate::instance::{ErasedMe, EventInfo, ModelEntry, MAX_COUNT};
+use crate::instance::{Create, ErasedMe, EventInfo, ModelEntry, MAX_COUNT};
 use crate::state_table::{Api, Call};
 use crate::types::Status;
 
@@ -212,21 +212,21 @@ pub unsafe fn directional_derivative(
     })
 }
 
-/// The model of `guid` for a Model Exchange instance, or why it cannot be one (`cs` names the
-/// co-simulation instantiation to use instead).
+/// The model of `guid` and the constructor of its Model Exchange instances, or why it cannot
+/// have one (`cs` names the co-simulation instantiation to use instead).
 pub(crate) fn select_me<'a>(
     models: &'a [ModelEntry],
     guid: &str,
     what: &str,
     cs: &str,
-) -> Result<&'a ModelEntry, String> {
+) -> Result<(&'a ModelEntry, Create), String> {
     let entry = select_model(models, guid, what)?;
     let spec = (entry.spec)();
-    if spec.info.model_exchange.is_none() {
-        return Err(format!(
+    match entry.create_me {
+        Some(create) if spec.info.model_exchange.is_some() => Ok((entry, create)),
+        _ => Err(format!(
             "{} implements Co-Simulation only (its modelDescription.xml has no <ModelExchange>); use {cs}",
             spec.info.model_identifier
-        ));
+        )),
     }
-    Ok(entry)
 }

@@ -6,12 +6,11 @@ use std::ffi::CString;
 use model_description::{VarType, Variable};
 
 use super::checks::api_vr;
-use super::{Access, Erased, Instance};
-use crate::model::Model;
+use super::{Access, Erased, Instance, Served};
 use crate::state_table::{Call, FmuState};
 use crate::types::Status;
 
-impl<M: Model> Access for Instance<M> {
+impl<S: Served> Access for Instance<S> {
     fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
         if let Err(s) = self.prepare_get(Call::GetReal, VarType::Real, vr) {
             return s;
@@ -100,11 +99,11 @@ impl<M: Model> Access for Instance<M> {
         }
         // Model Exchange after initialization: a state is set in the model's state vector (the
         // importer's x), from which the outputs are computed.
-        if self.me && matches!(self.run.state, FmuState::EventMode | FmuState::ContinuousTimeMode) {
+        if Self::ME && matches!(self.run.state, FmuState::EventMode | FmuState::ContinuousTimeMode) {
             for (k, &r) in vr.iter().enumerate() {
                 let j = self.spec.variable(VarType::Real, r).and_then(|var| self.state_index(var));
-                if let (Some(j), Some(cm)) = (j, self.model.as_mut().and_then(|m| m.continuous())) {
-                    cm.states()[j] = v[k];
+                if let (Some(j), Some(x)) = (j, self.model.as_mut().and_then(S::states)) {
+                    x[j] = v[k];
                 }
             }
         }

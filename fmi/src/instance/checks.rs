@@ -4,8 +4,8 @@
 
 use model_description::{Causality, Initial, VarType, Variability, Variable};
 
-use super::{Erased, Instance};
-use crate::model::{Model, ModelSpec, Values};
+use super::{Erased, Instance, Served};
+use crate::model::{ModelSpec, Values};
 use crate::state_table::{Api, Call, FmuState};
 use crate::types::Status;
 
@@ -114,7 +114,7 @@ pub(super) fn same_shape(spec: &ModelSpec, v: &Values) -> bool {
         && v.s.len() == spec.count(VarType::String)
 }
 
-impl<M: Model> Instance<M> {
+impl<S: Served> Instance<S> {
     pub(super) fn lookup(&self, function: &str, ty: VarType, vr: u32) -> Result<&'static Variable, Status> {
         match self.spec.variable(ty, vr) {
             Some(v) => Ok(v),
@@ -146,7 +146,7 @@ impl<M: Model> Instance<M> {
     /// Exchange instance: in continuous-time mode in both versions (FMI 2.0 footnote 5), in event
     /// mode in FMI 3.0 ("continuous-time states with reinit = false": these FMUs declare no reinit).
     pub(super) fn check_settable(&self, function: &str, v: &Variable) -> Result<(), Status> {
-        let state_var = self.me && self.state_index(v).is_some();
+        let state_var = Self::ME && self.state_index(v).is_some();
         let ok = match self.run.state {
             FmuState::Instantiated => {
                 v.variability != Variability::Constant

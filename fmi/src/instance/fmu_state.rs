@@ -8,8 +8,7 @@ use model_description::{Initial, VarType};
 use serde::{Deserialize, Serialize};
 
 use super::checks::{check_values, importer_set, same_shape};
-use super::{Erased, FmuStates, Instance, Run};
-use crate::model::Model;
+use super::{Erased, FmuStates, Instance, Run, Served};
 use crate::state_table::{reachable, Api, Call, FmuState};
 use crate::types::Status;
 
@@ -42,21 +41,21 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     model_description::fnv1a64(bytes, model_description::FNV1A64_OFFSET_BASIS)
 }
 
-impl<M: Model> Instance<M> {
-    pub(super) fn to_box(&self) -> Box<StateBox<M::Snapshot>> {
+impl<S: Served> Instance<S> {
+    pub(super) fn to_box(&self) -> Box<StateBox<S::Snapshot>> {
         Box::new(StateBox {
             magic: STATE_MAGIC,
             guid_hash: fnv1a(self.spec.guid.as_bytes()),
-            saved: Saved { run: self.run.clone(), model: self.model.as_ref().map(|m| m.snapshot()) },
+            saved: Saved { run: self.run.clone(), model: self.model.as_ref().map(S::snapshot) },
         })
     }
 
     /// Checks that `p` is a live FMU state of this instance.
-    pub(super) fn check_state_ptr(&self, function: &str, p: *mut c_void) -> Result<*mut StateBox<M::Snapshot>, Status> {
+    pub(super) fn check_state_ptr(&self, function: &str, p: *mut c_void) -> Result<*mut StateBox<S::Snapshot>, Status> {
         if p.is_null() {
             return Err(self.fail(Status::Error, function, "the FMU state pointer is NULL"));
         }
-        let sp = p as *mut StateBox<M::Snapshot>;
+        let sp = p as *mut StateBox<S::Snapshot>;
         if !self.live_states.contains(&sp) {
             return Err(self.fail(
                 Status::Error,
@@ -78,7 +77,7 @@ impl<M: Model> Instance<M> {
     /// Everything a saved state must satisfy before it is used: shapes of the value vectors,
     /// finite values, parameters and inputs within their ranges, a phase consistent with the
     /// presence of a model, a finite time bookkeeping, and the model's own checks.
-    pub(super) fn validate_saved(&self, s: &Saved<M::Snapshot>) -> Result<(), String> {
+    pub(super) fn validate_saved(&self, s: &Saved<S::Snapshot>) -> Result<(), String> {
         let r = &s.run;
         let spec = self.spec;
         if !same_shape(spec, &r.values) || !r.init_values.as_ref().is_none_or(|v| same_shape(spec, v)) {
@@ -143,14 +142,14 @@ impl<M: Model> Instance<M> {
             check_values(self.api(), spec, init, |v| importer_set(v) || v.initial == Some(Initial::Exact))?;
         }
         if let (Some(snap), Some(init)) = (&s.model, &r.init_values) {
-            M::validate_in(init, snap, self.me).map_err(|e| e.message)?;
+            S::validate(init, snap).map_err(|e| e.message)?;
         }
         Ok(())
     }
 
     /// Restores `s`; a state that fails validation, or whose model cannot be rebuilt or restored,
     /// is refused with the instance left exactly as it was.
-    pub(super) fn apply_saved(&mut self, s: &Saved<M::Snapshot>) -> Status {
+    pub(super) fn apply_saved(&mut self, s: &Saved<S::Snapshot>) -> Status {
         let f = self.name(Call::SetFmuState);
         if let Err(e) = self.validate_saved(s) {
             return self.fail(Status::Error, f, &format!("the FMU state is refused: {e}"));
@@ -162,7 +161,7 @@ impl<M: Model> Instance<M> {
                 let mut fresh = None;
                 if !same {
                     let mut vals = init.clone();
-                    match M::initialize(&mut vals, &s.run.experiment(self.me)) {
+                    match S::initialize(&mut vals, &s.run.experiment()) {
                         Ok(m) => fresh = Some(m),
                         Err(e) => {
                             return self.fail(
@@ -177,11 +176,11 @@ impl<M: Model> Instance<M> {
                     Some(m) => m,
                     None => self.model.as_mut().expect("same initial values imply a model"),
                 };
-                let backup = target.snapshot();
-                if let Err(e) = target.restore(snap) {
+                let backup = S::snapshot(target);
+                if let Err(e) = S::restore(target, snap) {
                     // Restores validate before they change anything; put back the old snapshot
                     // anyway so a refused state leaves the instance as it was.
-                    let _ = target.restore(&backup);
+                    let _ = S::restore(target, &backup);
                     return self.fail(Status::Error, f, &format!("cannot restore the saved state: {}", e.message));
                 }
                 fresh.or_else(|| self.model.take())
@@ -197,12 +196,12 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    pub(super) fn decode(&self, b: &[u8]) -> Result<Saved<M::Snapshot>, String> {
+    pub(super) fn decode(&self, b: &[u8]) -> Result<Saved<S::Snapshot>, String> {
         decode(&self.spec.guid, self.spec.info.model_identifier, b)
     }
 }
 
-impl<M: Model> FmuStates for Instance<M> {
+impl<S: Served> FmuStates for Instance<S> {
     fn get_fmu_state(&mut self, state: &mut *mut c_void) -> Status {
         let f = self.name(Call::GetFmuState);
         if !state.is_null() {

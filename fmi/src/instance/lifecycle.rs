@@ -1,13 +1,13 @@
 //! The life of an instance: the experiment, initialization, the communication steps (with the
 //! time bookkeeping and the FMI 3.0 discard), termination and reset.
 
-use super::{Erased, ErasedMe, Instance, Run};
+use super::{Cs, Erased, ErasedMe, Instance, Run, Served};
 use crate::logger::Logger;
 use crate::model::{Model, ModelError, ModelSpec};
 use crate::state_table::{Api, Call, FmuState, Interface};
 use crate::types::Status;
 
-impl<M: Model> Instance<M> {
+impl<M: Model> Instance<Cs<M>> {
     /// An FMI 3.0 step the model discarded: the model is put back to `before` (its snapshot at
     /// the start of the step), the values and the time were not changed, the instance stays in
     /// stepMode and reports terminateSimulation (the reduced ODE cannot pass the singular set
@@ -33,111 +33,10 @@ impl<M: Model> Instance<M> {
         );
         Status::Discard
     }
-}
 
-impl<M: Model> Erased for Instance<M> {
-    fn logger(&self) -> &Logger {
-        &self.log
-    }
-    fn spec(&self) -> &'static ModelSpec {
-        self.spec
-    }
-    fn state(&self) -> FmuState {
-        self.run.state
-    }
-    fn interface(&self) -> Interface {
-        self.iface()
-    }
-    fn poison(&mut self) {
-        self.run.state = FmuState::after_error(self.api());
-    }
-
-    fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
-        match self.log.set_debug_logging(on, categories) {
-            Ok(()) => Status::Ok,
-            Err(e) => self.fail(Status::Error, self.name(Call::SetDebugLogging), &e),
-        }
-    }
-
-    fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
-        let f = self.name(Call::SetupExperiment);
-        if !start.is_finite() {
-            return self.fail(Status::Error, f, &format!("startTime = {start} is not finite"));
-        }
-        if let Some(s) = stop {
-            if !s.is_finite() || s < start {
-                return self.fail(
-                    Status::Error,
-                    f,
-                    &format!("stopTime = {s} must be finite and >= startTime = {start}"),
-                );
-            }
-        }
-        if let Some(t) = tolerance {
-            if !(t.is_finite() && t > 0.0) {
-                return self.fail(Status::Error, f, &format!("tolerance = {t} must be finite and > 0"));
-            }
-        }
-        self.run.tolerance = tolerance;
-        self.run.start_time = start;
-        self.run.stop_time = stop;
-        self.run.time = start;
-        self.log
-            .debug("logEvents", &format!("{f}: startTime = {start}, stopTime = {stop:?}, tolerance = {tolerance:?}"));
-        Status::Ok
-    }
-
-    fn enter_initialization_mode(&mut self) -> Status {
-        self.run.state = FmuState::InitializationMode;
-        self.run.time = self.run.start_time;
-        self.run.dirty = true;
-        self.log.debug("logEvents", self.name(Call::EnterInitializationMode));
-        Status::Ok
-    }
-
-    fn exit_initialization_mode(&mut self) -> Status {
-        let f = self.name(Call::ExitInitializationMode);
-        let st = self.ensure_initialized(f);
-        if st != Status::Ok {
-            return st;
-        }
-        let warning = self.model.as_ref().and_then(|m| m.init_warning());
-        if let Some(w) = &warning {
-            self.log.log(Status::Warning, &format!("{f}: {w}"));
-        }
-        if let Some(i) = self.model.as_ref().and_then(|m| m.init_info()) {
-            self.log.debug("logEvents", &format!("{f}: {i}"));
-        }
-        let status = if warning.is_some() { Status::Warning } else { Status::Ok };
-        let r = &mut self.run;
-        // Model Exchange leaves initialization into event mode (FMI 2.0 section 3.2.3).
-        r.state = if self.me { FmuState::EventMode } else { FmuState::StepComplete };
-        r.time = r.start_time;
-        r.last_successful_time = r.start_time;
-        r.last_status = Status::Ok;
-        r.event_time = r.start_time;
-        r.completed = [None, None];
-        self.log.debug("logEvents", &format!("{f}: initialized at t = {}", self.run.time));
-        status
-    }
-
-    fn terminate(&mut self) -> Status {
-        self.run.state = FmuState::Terminated;
-        self.log.debug("logEvents", self.name(Call::Terminate));
-        Status::Ok
-    }
-
-    fn reset(&mut self) -> Status {
-        self.run = Run::start(self.spec);
-        self.model = None;
-        self.log.debug(
-            "logEvents",
-            &format!("{}: back to the instantiated state with start values", self.name(Call::Reset)),
-        );
-        Status::Ok
-    }
-
-    fn do_step(&mut self, t: f64, h: f64) -> Status {
+    /// fmi2DoStep / fmi3DoStep of a co-simulation instance: the time bookkeeping, the step, the
+    /// check of its outputs and the FMI 3.0 discard.
+    pub(super) fn step(&mut self, t: f64, h: f64) -> Status {
         let f = self.name(Call::DoStep);
         if !t.is_finite() {
             return self.fail(Status::Error, f, &format!("currentCommunicationPoint = {t} is not finite"));
@@ -222,6 +121,114 @@ impl<M: Model> Erased for Instance<M> {
             }
         }
     }
+}
+
+impl<S: Served> Erased for Instance<S> {
+    fn logger(&self) -> &Logger {
+        &self.log
+    }
+    fn spec(&self) -> &'static ModelSpec {
+        self.spec
+    }
+    fn state(&self) -> FmuState {
+        self.run.state
+    }
+    fn interface(&self) -> Interface {
+        self.iface()
+    }
+    fn poison(&mut self) {
+        self.run.state = FmuState::after_error(self.api());
+    }
+
+    fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
+        match self.log.set_debug_logging(on, categories) {
+            Ok(()) => Status::Ok,
+            Err(e) => self.fail(Status::Error, self.name(Call::SetDebugLogging), &e),
+        }
+    }
+
+    fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
+        let f = self.name(Call::SetupExperiment);
+        if !start.is_finite() {
+            return self.fail(Status::Error, f, &format!("startTime = {start} is not finite"));
+        }
+        if let Some(s) = stop {
+            if !s.is_finite() || s < start {
+                return self.fail(
+                    Status::Error,
+                    f,
+                    &format!("stopTime = {s} must be finite and >= startTime = {start}"),
+                );
+            }
+        }
+        if let Some(t) = tolerance {
+            if !(t.is_finite() && t > 0.0) {
+                return self.fail(Status::Error, f, &format!("tolerance = {t} must be finite and > 0"));
+            }
+        }
+        self.run.tolerance = tolerance;
+        self.run.start_time = start;
+        self.run.stop_time = stop;
+        self.run.time = start;
+        self.log
+            .debug("logEvents", &format!("{f}: startTime = {start}, stopTime = {stop:?}, tolerance = {tolerance:?}"));
+        Status::Ok
+    }
+
+    fn enter_initialization_mode(&mut self) -> Status {
+        self.run.state = FmuState::InitializationMode;
+        self.run.time = self.run.start_time;
+        self.run.dirty = true;
+        self.log.debug("logEvents", self.name(Call::EnterInitializationMode));
+        Status::Ok
+    }
+
+    fn exit_initialization_mode(&mut self) -> Status {
+        let f = self.name(Call::ExitInitializationMode);
+        let st = self.ensure_initialized(f);
+        if st != Status::Ok {
+            return st;
+        }
+        let warning = self.model.as_ref().and_then(S::init_warning);
+        if let Some(w) = &warning {
+            self.log.log(Status::Warning, &format!("{f}: {w}"));
+        }
+        if let Some(i) = self.model.as_ref().and_then(S::init_info) {
+            self.log.debug("logEvents", &format!("{f}: {i}"));
+        }
+        let status = if warning.is_some() { Status::Warning } else { Status::Ok };
+        let r = &mut self.run;
+        // Model Exchange leaves initialization into event mode (FMI 2.0 section 3.2.3).
+        r.state = if Self::ME { FmuState::EventMode } else { FmuState::StepComplete };
+        r.time = r.start_time;
+        r.last_successful_time = r.start_time;
+        r.last_status = Status::Ok;
+        r.event_time = r.start_time;
+        r.completed = [None, None];
+        self.log.debug("logEvents", &format!("{f}: initialized at t = {}", self.run.time));
+        status
+    }
+
+    fn terminate(&mut self) -> Status {
+        self.run.state = FmuState::Terminated;
+        self.log.debug("logEvents", self.name(Call::Terminate));
+        Status::Ok
+    }
+
+    fn reset(&mut self) -> Status {
+        self.run = Run::start(self.spec);
+        self.model = None;
+        self.log.debug(
+            "logEvents",
+            &format!("{}: back to the instantiated state with start values", self.name(Call::Reset)),
+        );
+        Status::Ok
+    }
+
+    #[inline]
+    fn do_step(&mut self, t: f64, h: f64) -> Status {
+        S::do_step(self, t, h)
+    }
 
     fn last_step_status(&self) -> Status {
         self.run.last_status
@@ -236,10 +243,6 @@ impl<M: Model> Erased for Instance<M> {
         self.run.terminate_requested
     }
     fn model_exchange(&mut self) -> Option<&mut dyn ErasedMe> {
-        if self.me {
-            Some(self)
-        } else {
-            None
-        }
+        S::model_exchange(self)
     }
 }

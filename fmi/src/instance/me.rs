@@ -1,4 +1,4 @@
-//! Model Exchange on an instance created as a Model Exchange one: the event and continuous-time
+//! Model Exchange on an instance of a Model Exchange model ([`super::Me`]): the event and continuous-time
 //! modes, the states, derivatives, event indicators and directional derivatives, written once for
 //! FMI 2.0 and FMI 3.0 ([`super::ErasedMe`]).
 //!
@@ -9,12 +9,12 @@
 //! Which call is allowed in which state is the one table of [`crate::state_table`]: eventMode and
 //! continuousTimeMode are rows of it like stepComplete.
 
-use super::{Erased, ErasedMe, EventInfo, Instance};
-use crate::model::{Directional, Model, ModelError, Values};
+use super::{Erased, ErasedMe, EventInfo, Instance, Me};
+use crate::model::{Directional, MeModel, ModelError, Values};
 use crate::state_table::{Call, FmuState};
 use crate::types::Status;
 
-impl<M: Model> Instance<M> {
+impl<E: MeModel> Instance<Me<E>> {
     fn fname(&self, call: Call) -> &'static str {
         call.name_in(self.log.api())
     }
@@ -39,7 +39,7 @@ impl<M: Model> Instance<M> {
         ))
     }
 
-    /// Checks that the model has a Model Exchange view, building it in initialization mode first.
+    /// Checks that the instance has its model, building it in initialization mode first.
     fn continuous_model(&mut self, call: Call) -> Result<(), Status> {
         let f = self.fname(call);
         // In initialization mode the model is built from the values set so far; afterwards the
@@ -50,8 +50,7 @@ impl<M: Model> Instance<M> {
                 return Err(st);
             }
         }
-        let ok = self.model.as_mut().is_some_and(|m| m.continuous().is_some());
-        if ok {
+        if self.model.is_some() {
             return Ok(());
         }
         Err(self.fail(
@@ -65,18 +64,18 @@ impl<M: Model> Instance<M> {
         ))
     }
 
-    /// Runs `body` on the model's Model Exchange view with the current values and time. A failed
+    /// Runs `body` on the model with the current values and time. A failed
     /// computation puts the instance into the error state (`computation`), a refused argument
     /// does not; both log the message.
     fn with_continuous<T>(
         &mut self,
         call: Call,
         computation: bool,
-        body: impl FnOnce(&mut dyn crate::ContinuousModel, &Values, f64) -> Result<T, ModelError>,
+        body: impl FnOnce(&mut E, &Values, f64) -> Result<T, ModelError>,
     ) -> Result<T, Status> {
         self.continuous_model(call)?;
         let t = self.run.time;
-        let Some(cm) = self.model.as_mut().and_then(|m| m.continuous()) else { return Err(Status::Error) };
+        let Some(cm) = self.model.as_mut() else { return Err(Status::Error) };
         match body(cm, &self.run.values, t) {
             Ok(v) => Ok(v),
             Err(e) if computation => Err(self.model_failed(self.fname(call), e)),
@@ -97,12 +96,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// A per-state read (the states, the nominals) of `x.len()` values.
-    fn read_states(
-        &mut self,
-        call: Call,
-        x: &mut [f64],
-        read: impl FnOnce(&mut dyn crate::ContinuousModel, &mut [f64]),
-    ) -> Status {
+    fn read_states(&mut self, call: Call, x: &mut [f64], read: impl FnOnce(&mut E, &mut [f64])) -> Status {
         if let Err(s) = self.check_len(call, "continuous states", x.len(), self.n_states()) {
             return s;
         }
@@ -126,7 +120,7 @@ impl<M: Model> Instance<M> {
     }
 }
 
-impl<M: Model> ErasedMe for Instance<M> {
+impl<E: MeModel> ErasedMe for Instance<Me<E>> {
     fn n_states(&self) -> usize {
         self.me_counts().0
     }

@@ -4,6 +4,10 @@
 //! object-safe traits of [`erased`]; which call is allowed in which state is the table of
 //! [`crate::state_table`].
 //!
+//! An instance serves one interface ([`served`]): a co-simulation instance holds the
+//! co-simulation [`Model`], a Model Exchange one the [`MeModel`]; the interface is part of the
+//! instance's type.
+//!
 //! By concern: [`checks`] (value references, causality/variability, ranges, the messages naming
 //! the variable), [`lifecycle`] (experiment, initialization, steps, reset), [`access`] (the
 //! getters and setters), [`fmu_state`] (FMU states: get/set/free, serialization, validation) and
@@ -15,7 +19,7 @@ use model_description::VarType;
 use serde::{Deserialize, Serialize};
 
 use crate::logger::Logger;
-use crate::model::{Experiment, Model, ModelError, ModelSpec, Values};
+use crate::model::{Experiment, MeModel, Model, ModelError, ModelSpec, Values};
 use crate::state_table::{Api, Call, FmuState, Interface};
 use crate::types::Status;
 
@@ -25,33 +29,39 @@ pub mod erased;
 pub mod fmu_state;
 pub mod lifecycle;
 pub mod me;
+pub mod served;
 
 use checks::unit_suffix;
 pub use erased::{Access, Erased, ErasedMe, EventInfo, FmuStates};
 use fmu_state::StateBox;
+pub use served::{Cs, Me, Served};
 
-/// A model a library serves: its table and a constructor of type-erased instances.
+/// A constructor of type-erased instances of one interface of a model.
+pub type Create = fn(Logger, &'static ModelSpec) -> Box<dyn Erased>;
+
+/// A model a library serves: its table and the constructors of its instances, per interface.
 #[derive(Clone, Copy)]
 pub struct ModelEntry {
     pub spec: fn() -> &'static ModelSpec,
-    pub create: fn(Logger, &'static ModelSpec) -> Box<dyn Erased>,
-    /// A Model Exchange instance (only for a model whose description has `<ModelExchange>`).
-    pub create_me: fn(Logger, &'static ModelSpec) -> Box<dyn Erased>,
+    /// A co-simulation instance.
+    pub create: Create,
+    /// A Model Exchange instance; `None` for a co-simulation-only model.
+    pub create_me: Option<Create>,
 }
 
-pub(crate) fn create<M: Model>(log: Logger, spec: &'static ModelSpec) -> Box<dyn Erased> {
-    Box::new(Instance::<M>::new(log, spec))
+fn create<S: Served>(log: Logger, spec: &'static ModelSpec) -> Box<dyn Erased> {
+    Box::new(Instance::<S>::new(log, spec))
 }
 
-pub(crate) fn create_me<M: Model>(log: Logger, spec: &'static ModelSpec) -> Box<dyn Erased> {
-    let mut i = Instance::<M>::new(log, spec);
-    i.me = true;
-    Box::new(i)
-}
-
-/// The `ModelEntry` of a model type, for [`crate::export!`].
+/// The `ModelEntry` of a co-simulation-only model, for [`crate::export!`].
 pub fn entry<M: Model>() -> ModelEntry {
-    ModelEntry { spec: M::spec, create: create::<M>, create_me: create_me::<M> }
+    ModelEntry { spec: M::spec, create: create::<Cs<M>>, create_me: None }
+}
+
+/// The `ModelEntry` of a model with a co-simulation model `C` and a Model Exchange model `E`
+/// (whose description declares `<ModelExchange>`), for [`crate::export!`].
+pub fn entry_me<C: Model, E: MeModel<Cs = C>>() -> ModelEntry {
+    ModelEntry { spec: C::spec, create: create::<Cs<C>>, create_me: Some(create::<Me<E>>) }
 }
 
 /// The most elements (value references, values, log categories, the products of directional
@@ -109,28 +119,27 @@ impl Run {
         }
     }
 
-    pub(super) fn experiment(&self, model_exchange: bool) -> Experiment {
-        Experiment { start_time: self.start_time, stop_time: self.stop_time, tolerance: self.tolerance, model_exchange }
+    pub(super) fn experiment(&self) -> Experiment {
+        Experiment { start_time: self.start_time, stop_time: self.stop_time, tolerance: self.tolerance }
     }
 }
 
-pub struct Instance<M: Model> {
+/// An instance of the interface `S` ([`Cs`] or [`Me`]) of a model: it holds that interface's
+/// model.
+pub struct Instance<S: Served> {
     pub(crate) spec: &'static ModelSpec,
     pub(crate) log: Logger,
     pub(crate) run: Run,
-    pub(crate) model: Option<M>,
-    /// A Model Exchange instance (its states after initialization are eventMode and
-    /// continuousTimeMode instead of stepComplete).
-    pub(crate) me: bool,
+    pub(crate) model: Option<S::Model>,
     string_cache: Vec<CString>,
     /// FMU states handed out and not yet freed (freed with the instance).
-    live_states: Vec<*mut StateBox<M::Snapshot>>,
+    live_states: Vec<*mut StateBox<S::Snapshot>>,
 }
 
 // The raw pointers in `live_states` are owned by this instance.
-unsafe impl<M: Model> Send for Instance<M> {}
+unsafe impl<S: Served> Send for Instance<S> {}
 
-impl<M: Model> Drop for Instance<M> {
+impl<S: Served> Drop for Instance<S> {
     fn drop(&mut self) {
         for p in self.live_states.drain(..) {
             unsafe { drop(Box::from_raw(p)) };
@@ -138,17 +147,13 @@ impl<M: Model> Drop for Instance<M> {
     }
 }
 
-impl<M: Model> Instance<M> {
+impl<S: Served> Instance<S> {
+    /// A Model Exchange instance (its states after initialization are eventMode and
+    /// continuousTimeMode instead of stepComplete): a constant of the instance's type.
+    pub(crate) const ME: bool = matches!(S::INTERFACE, Interface::ModelExchange);
+
     pub fn new(log: Logger, spec: &'static ModelSpec) -> Self {
-        Instance {
-            spec,
-            log,
-            run: Run::start(spec),
-            model: None,
-            me: false,
-            string_cache: Vec::new(),
-            live_states: Vec::new(),
-        }
+        Instance { spec, log, run: Run::start(spec), model: None, string_cache: Vec::new(), live_states: Vec::new() }
     }
 
     /// The C name of `call` in the FMI version of this instance.
@@ -158,11 +163,7 @@ impl<M: Model> Instance<M> {
 
     /// The interface of this instance.
     pub(crate) fn iface(&self) -> Interface {
-        if self.me {
-            Interface::ModelExchange
-        } else {
-            Interface::CoSimulation
-        }
+        S::INTERFACE
     }
 
     /// A failed computation: logged, and the state it leaves. fmi2Discard of an FMI 2.0
@@ -173,7 +174,7 @@ impl<M: Model> Instance<M> {
     pub(crate) fn model_failed(&mut self, function: &str, e: ModelError) -> Status {
         let status = if e.status <= Status::Warning { Status::Error } else { e.status };
         match status {
-            Status::Discard if self.api() == Api::Fmi2 && !self.me => self.run.state = FmuState::StepFailed,
+            Status::Discard if self.api() == Api::Fmi2 && !Self::ME => self.run.state = FmuState::StepFailed,
             Status::Discard => {}
             _ => self.run.state = FmuState::after_error(self.api()),
         }
@@ -206,7 +207,7 @@ impl<M: Model> Instance<M> {
         }
         let mut vals = self.run.values.clone();
         let init_snapshot = self.run.values.clone();
-        match M::initialize(&mut vals, &self.run.experiment(self.me)) {
+        match S::initialize(&mut vals, &self.run.experiment()) {
             Ok(m) => {
                 self.model = Some(m);
                 self.run.values = vals;
@@ -232,7 +233,7 @@ impl<M: Model> Instance<M> {
             FmuState::StepComplete | FmuState::EventMode | FmuState::ContinuousTimeMode if self.run.dirty => {
                 let t = self.run.time;
                 if let Some(m) = self.model.as_mut() {
-                    if let Err(e) = m.calculate(&mut self.run.values, t) {
+                    if let Err(e) = S::calculate(m, &mut self.run.values, t) {
                         return self.model_failed(function, e);
                     }
                 }

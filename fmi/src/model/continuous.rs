@@ -14,10 +14,9 @@ pub struct EventUpdate {
 }
 
 /// The Model Exchange extension of a [`Model`]: the continuous states, their derivatives, the
-/// event indicators and the Jacobian. Implemented by the Model Exchange variant ([`MeModel`]) of
-/// the models whose description has a `<ModelExchange>` ([`crate::declare::Header::model_exchange`]);
-/// [`Model::continuous`] of [`CsOrMe`] returns it for a Model Exchange instance
-/// ([`crate::Experiment::model_exchange`]). The layer has checked the lengths (the number of
+/// event indicators and the Jacobian. Implemented by the Model Exchange model ([`MeModel`]) of
+/// the models whose description has a `<ModelExchange>` ([`crate::declare::Header::model_exchange`]),
+/// which a Model Exchange instance holds. The layer has checked the lengths (the number of
 /// states and event indicators of the description), the finiteness of x and t, and the state
 /// machine. Outputs and locals at (t, x, inputs) are [`MeModel::calculate`].
 pub trait ContinuousModel {
@@ -125,8 +124,10 @@ pub fn contract<K: VariableKey>(
     Ok(())
 }
 
-/// The Model Exchange variant of a model whose co-simulation variant is [`MeModel::Cs`]: the two
-/// share the variable table, the snapshot type and its validation, and [`CsOrMe`] serves both.
+/// The Model Exchange model of a model whose co-simulation model is [`MeModel::Cs`]: the two share
+/// the variable table, the snapshot type and (by default) its validation. A Model Exchange
+/// instance holds it ([`crate::instance::Me`]); the model registers both with
+/// [`crate::entry_me`] (in [`crate::export!`]: `Cs + Me`).
 pub trait MeModel: ContinuousModel + Sized + Send + 'static {
     type Cs: Model;
     /// As [`Model::initialize`], for a Model Exchange instance.
@@ -144,106 +145,5 @@ pub trait MeModel: ContinuousModel + Sized + Send + 'static {
     /// As [`Model::init_info`]; by default none.
     fn init_info(&self) -> Option<String> {
         None
-    }
-}
-
-/// A model with a co-simulation variant `C` and a Model Exchange variant `E`: the instance holds
-/// the one of the interface it was instantiated with ([`Experiment::model_exchange`]), so neither
-/// variant handles the other's calls.
-pub enum CsOrMe<C, E> {
-    Cs(C),
-    Me(E),
-}
-
-impl<C: Model, E: MeModel<Cs = C>> Model for CsOrMe<C, E> {
-    type Snapshot = C::Snapshot;
-
-    fn spec() -> &'static ModelSpec {
-        C::spec()
-    }
-
-    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
-        match exp.model_exchange {
-            true => E::initialize(values, exp).map(CsOrMe::Me),
-            false => C::initialize(values, exp).map(CsOrMe::Cs),
-        }
-    }
-
-    fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
-        match self {
-            CsOrMe::Cs(c) => c.calculate(values, t),
-            CsOrMe::Me(e) => e.calculate(values, t),
-        }
-    }
-
-    /// A Model Exchange instance never reaches stepComplete, the only state the state table
-    /// allows fmi2DoStep/fmi3DoStep in; refused all the same, never a panic.
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        match self {
-            CsOrMe::Cs(c) => c.do_step(values, t, h),
-            CsOrMe::Me(_) => {
-                Err(ModelError::error("a Model Exchange instance does not step: the importer integrates its states"))
-            }
-        }
-    }
-
-    fn may_discard(&self) -> bool {
-        match self {
-            CsOrMe::Cs(c) => c.may_discard(),
-            CsOrMe::Me(_) => false,
-        }
-    }
-
-    fn snapshot(&self) -> C::Snapshot {
-        match self {
-            CsOrMe::Cs(c) => c.snapshot(),
-            CsOrMe::Me(e) => e.snapshot(),
-        }
-    }
-
-    fn restore(&mut self, s: &C::Snapshot) -> Result<(), ModelError> {
-        match self {
-            CsOrMe::Cs(c) => c.restore(s),
-            CsOrMe::Me(e) => e.restore(s),
-        }
-    }
-
-    fn validate(init: &Values, s: &C::Snapshot) -> Result<(), ModelError> {
-        C::validate(init, s)
-    }
-
-    fn validate_in(init: &Values, s: &C::Snapshot, model_exchange: bool) -> Result<(), ModelError> {
-        match model_exchange {
-            true => <E as MeModel>::validate(init, s),
-            false => C::validate(init, s),
-        }
-    }
-
-    fn init_info(&self) -> Option<String> {
-        match self {
-            CsOrMe::Cs(c) => c.init_info(),
-            CsOrMe::Me(e) => e.init_info(),
-        }
-    }
-
-    fn step_warning(&self, t: f64, h: f64) -> Option<String> {
-        match self {
-            CsOrMe::Cs(c) => c.step_warning(t, h),
-            CsOrMe::Me(_) => None,
-        }
-    }
-
-    fn init_warning(&self) -> Option<String> {
-        match self {
-            CsOrMe::Cs(c) => c.init_warning(),
-            CsOrMe::Me(_) => None,
-        }
-    }
-
-    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
-        match self {
-            CsOrMe::Cs(_) => None,
-            CsOrMe::Me(e) => Some(e),
-        }
     }
 }

@@ -13,7 +13,7 @@ pub mod declare;
 pub mod key;
 pub mod spec;
 
-pub use continuous::{contract, ContinuousModel, CsOrMe, Directional, EventUpdate, Known, MeModel};
+pub use continuous::{contract, ContinuousModel, Directional, EventUpdate, Known, MeModel};
 pub use key::VariableKey;
 pub use spec::ModelSpec;
 
@@ -51,10 +51,6 @@ pub struct Experiment {
     pub start_time: f64,
     pub stop_time: Option<f64>,
     pub tolerance: Option<f64>,
-    /// The instance is a Model Exchange one (fmi2Instantiate with fmi2ModelExchange,
-    /// fmi3InstantiateModelExchange): the model must be one whose [`Model::continuous`] is `Some`
-    /// ([`CsOrMe`] builds its Model Exchange variant then), or refuse with the reason.
-    pub model_exchange: bool,
 }
 
 /// One FMU model. The layer has already checked every value a model reads: value references,
@@ -122,19 +118,6 @@ pub trait Model: Sized + Send + 'static {
     /// logEvents: passed when debug logging is on), e.g. which equations a Model Exchange instance
     /// hands the importer. The default has none.
     fn init_info(&self) -> Option<String> {
-        None
-    }
-
-    /// [`Model::validate`] for an instance of the given interface (`model_exchange`); a model
-    /// whose variants keep different snapshots of the same type ([`CsOrMe`]) checks each against
-    /// its own variant. The default is [`Model::validate`].
-    fn validate_in(init: &Values, snapshot: &Self::Snapshot, _model_exchange: bool) -> Result<(), ModelError> {
-        Self::validate(init, snapshot)
-    }
-
-    /// The Model Exchange view of a model initialised for a Model Exchange instance
-    /// ([`Experiment::model_exchange`]); `None` (the default) for a co-simulation-only model.
-    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
         None
     }
 }
