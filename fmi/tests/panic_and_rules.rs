@@ -88,6 +88,13 @@ fn logged() -> String {
 }
 
 fn instance() -> Fmi2Component {
+    let c = instantiate(FMI2_CO_SIMULATION);
+    assert!(!c.is_null(), "{}", logged());
+    c
+}
+
+/// fmi2Instantiate of the test model with `fmu_type`, logging into [`LOG`].
+fn instantiate(fmu_type: c_int) -> Fmi2Component {
     let logger: Fmi2CallbackLogger = Some(unsafe {
         std::mem::transmute::<
             unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char),
@@ -103,11 +110,11 @@ fn instance() -> Fmi2Component {
     }));
     let name = CString::new("gain").unwrap();
     let guid = CString::new(spec().guid.clone()).unwrap();
-    let c = unsafe {
+    unsafe {
         fmi2::instantiate(
             &[entry::<Gain>()],
             name.as_ptr(),
-            FMI2_CO_SIMULATION,
+            fmu_type,
             guid.as_ptr(),
             std::ptr::null(),
             cb,
@@ -115,9 +122,7 @@ fn instance() -> Fmi2Component {
             // loggingOn: with logging off the logger is never called
             1,
         )
-    };
-    assert!(!c.is_null(), "{}", logged());
-    c
+    }
 }
 
 unsafe fn init(c: Fmi2Component) {
@@ -175,4 +180,11 @@ fn direct_feedthrough_is_recomputed_after_an_input_changes() {
         assert!(logged().contains("value 11 of variable k is above its max = 10"), "{}", logged());
         common::free_instance(c);
     }
+}
+
+#[test]
+fn a_model_registered_without_a_model_exchange_model_refuses_model_exchange_with_the_reason() {
+    assert!(instantiate(FMI2_MODEL_EXCHANGE).is_null());
+    let want = "fmi2Instantiate: fmuType = fmi2ModelExchange: Gain implements Co-Simulation only (its modelDescription.xml has no <ModelExchange>); use fmuType = fmi2CoSimulation";
+    assert!(logged().contains(want), "{}", logged());
 }
