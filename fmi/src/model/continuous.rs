@@ -2,7 +2,7 @@
 //! states, derivatives, event indicators and analytic Jacobian. The instance side is
 //! [`crate::instance::me`], the C entry points [`crate::abi::me`].
 
-use super::{Experiment, Model, ModelError, ModelSpec, Values};
+use super::{Experiment, Model, ModelError, ModelSpec, Values, VariableKey};
 
 /// What happens at an event (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates, and
 /// fmi2CompletedIntegratorStep): these models have no discrete states; an event can only end the
@@ -14,10 +14,9 @@ pub struct EventUpdate {
 }
 
 /// The Model Exchange extension of a [`Model`]: the continuous states, their derivatives, the
-/// event indicators and the Jacobian. Implemented by the Model Exchange variant ([`MeModel`]) of
-/// the models whose description has a `<ModelExchange>` ([`crate::declare::Header::model_exchange`]);
-/// [`Model::continuous`] of [`CsOrMe`] returns it for a Model Exchange instance
-/// ([`crate::Experiment::model_exchange`]). The layer has checked the lengths (the number of
+/// event indicators and the Jacobian. Implemented by the Model Exchange model ([`MeModel`]) of
+/// the models whose description has a `<ModelExchange>` ([`crate::declare::Header::model_exchange`]),
+/// which a Model Exchange instance holds. The layer has checked the lengths (the number of
 /// states and event indicators of the description), the finiteness of x and t, and the state
 /// machine. Outputs and locals at (t, x, inputs) are [`MeModel::calculate`].
 pub trait ContinuousModel {
@@ -72,34 +71,34 @@ pub struct Directional<'a> {
 }
 
 /// A known of a directional derivative: a continuous state (its index in x) or an input (its
-/// declared family and 0-based index, [`ModelSpec::member`]).
+/// family's key `K` and 0-based index, [`ModelSpec::member`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Known<'a> {
+pub enum Known<K> {
     State(usize),
-    Input(&'a str, usize),
+    Input(K, usize),
 }
 
 /// A directional derivative from a model's partial derivatives: `out[i]` = Σ_j
-/// partial(unknown_i, known_j) seed_j, the unknown given as its declared family and 0-based
-/// index ([`ModelSpec::member`], e.g. `("der(i{i})", 0)` for der(i1)). The rows of the unknowns
-/// that are continuous states are the layer's (∂x_i/∂x_j = δ_ij, ∂x/∂u = 0); `partial` gives the
-/// others, and `None` for a pair the model has no analytic derivative for, as a known that is
-/// neither a state nor an input has none: the error names it. For
-/// [`ContinuousModel::directional_derivative`].
-pub fn contract(
+/// partial(unknown_i, known_j) seed_j, the unknown given as its family's key and 0-based index
+/// ([`ModelSpec::member`], e.g. `(MotorKey::DerI, 0)` for der(i1)). The rows of the unknowns that
+/// are continuous states are the layer's (∂x_i/∂x_j = δ_ij, ∂x/∂u = 0); `partial` gives the
+/// others, and `None` for a pair the model has no analytic derivative for, as an unknown declared
+/// without a key and a known that is neither a state nor an input with a key have none: the
+/// error names it. For [`ContinuousModel::directional_derivative`].
+pub fn contract<K: VariableKey>(
     spec: &ModelSpec,
     d: Directional,
-    partial: impl Fn((&str, usize), Known) -> Option<f64>,
+    partial: impl Fn((K, usize), Known<K>) -> Option<f64>,
 ) -> Result<(), ModelError> {
     let real = model_description::VarType::Real;
     let name = |vr: u32| spec.variable(real, vr).map_or("?", |v| v.name.as_str());
-    let member = |vr: u32| spec.member(real, vr).unwrap_or(("?", 0));
+    let member = |vr: u32| spec.member::<K>(real, vr);
     let states = spec.info.model_exchange.as_ref().map_or(&[][..], |m| &m.states[..]);
     let state = |vr: u32| states.iter().position(|s| s == name(vr));
     let input = |vr: u32| spec.variable(real, vr).is_some_and(|v| v.causality == model_description::Causality::Input);
     let known = |vr: u32| match (state(vr), member(vr)) {
         (Some(j), _) => Some(Known::State(j)),
-        (None, (family, i)) if input(vr) => Some(Known::Input(family, i)),
+        (None, Some((key, i))) if input(vr) => Some(Known::Input(key, i)),
         _ => None,
     };
     for (o, &u) in d.out.iter_mut().zip(d.unknowns) {
@@ -109,7 +108,7 @@ pub fn contract(
             let p = match (known(k), state(u)) {
                 (None, _) => None,
                 (Some(kn), Some(i)) => Some(if kn == Known::State(i) { 1.0 } else { 0.0 }),
-                (Some(kn), None) => partial(member(u), kn),
+                (Some(kn), None) => member(u).and_then(|un| partial(un, kn)),
             };
             match p {
                 Some(d) => sum += d * s,
@@ -125,8 +124,10 @@ pub fn contract(
     Ok(())
 }
 
-/// The Model Exchange variant of a model whose co-simulation variant is [`MeModel::Cs`]: the two
-/// share the variable table, the snapshot type and its validation, and [`CsOrMe`] serves both.
+/// The Model Exchange model of a model whose co-simulation model is [`MeModel::Cs`]: the two share
+/// the variable table, the snapshot type and (by default) its validation. A Model Exchange
+/// instance holds it ([`crate::instance::Me`]); the model registers both with
+/// [`crate::entry_me`] (in [`crate::export!`]: `Cs + Me`).
 pub trait MeModel: ContinuousModel + Sized + Send + 'static {
     type Cs: Model;
     /// As [`Model::initialize`], for a Model Exchange instance.
@@ -144,106 +145,5 @@ pub trait MeModel: ContinuousModel + Sized + Send + 'static {
     /// As [`Model::init_info`]; by default none.
     fn init_info(&self) -> Option<String> {
         None
-    }
-}
-
-/// A model with a co-simulation variant `C` and a Model Exchange variant `E`: the instance holds
-/// the one of the interface it was instantiated with ([`Experiment::model_exchange`]), so neither
-/// variant handles the other's calls.
-pub enum CsOrMe<C, E> {
-    Cs(C),
-    Me(E),
-}
-
-impl<C: Model, E: MeModel<Cs = C>> Model for CsOrMe<C, E> {
-    type Snapshot = C::Snapshot;
-
-    fn spec() -> &'static ModelSpec {
-        C::spec()
-    }
-
-    fn initialize(values: &mut Values, exp: &Experiment) -> Result<Self, ModelError> {
-        match exp.model_exchange {
-            true => E::initialize(values, exp).map(CsOrMe::Me),
-            false => C::initialize(values, exp).map(CsOrMe::Cs),
-        }
-    }
-
-    fn calculate(&mut self, values: &mut Values, t: f64) -> Result<(), ModelError> {
-        match self {
-            CsOrMe::Cs(c) => c.calculate(values, t),
-            CsOrMe::Me(e) => e.calculate(values, t),
-        }
-    }
-
-    /// A Model Exchange instance never reaches stepComplete, the only state the state table
-    /// allows fmi2DoStep/fmi3DoStep in; refused all the same, never a panic.
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), ModelError> {
-        match self {
-            CsOrMe::Cs(c) => c.do_step(values, t, h),
-            CsOrMe::Me(_) => {
-                Err(ModelError::error("a Model Exchange instance does not step: the importer integrates its states"))
-            }
-        }
-    }
-
-    fn may_discard(&self) -> bool {
-        match self {
-            CsOrMe::Cs(c) => c.may_discard(),
-            CsOrMe::Me(_) => false,
-        }
-    }
-
-    fn snapshot(&self) -> C::Snapshot {
-        match self {
-            CsOrMe::Cs(c) => c.snapshot(),
-            CsOrMe::Me(e) => e.snapshot(),
-        }
-    }
-
-    fn restore(&mut self, s: &C::Snapshot) -> Result<(), ModelError> {
-        match self {
-            CsOrMe::Cs(c) => c.restore(s),
-            CsOrMe::Me(e) => e.restore(s),
-        }
-    }
-
-    fn validate(init: &Values, s: &C::Snapshot) -> Result<(), ModelError> {
-        C::validate(init, s)
-    }
-
-    fn validate_in(init: &Values, s: &C::Snapshot, model_exchange: bool) -> Result<(), ModelError> {
-        match model_exchange {
-            true => <E as MeModel>::validate(init, s),
-            false => C::validate(init, s),
-        }
-    }
-
-    fn init_info(&self) -> Option<String> {
-        match self {
-            CsOrMe::Cs(c) => c.init_info(),
-            CsOrMe::Me(e) => e.init_info(),
-        }
-    }
-
-    fn step_warning(&self, t: f64, h: f64) -> Option<String> {
-        match self {
-            CsOrMe::Cs(c) => c.step_warning(t, h),
-            CsOrMe::Me(_) => None,
-        }
-    }
-
-    fn init_warning(&self) -> Option<String> {
-        match self {
-            CsOrMe::Cs(c) => c.init_warning(),
-            CsOrMe::Me(_) => None,
-        }
-    }
-
-    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
-        match self {
-            CsOrMe::Cs(_) => None,
-            CsOrMe::Me(e) => Some(e),
-        }
     }
 }

@@ -1,7 +1,8 @@
 //! What a model implements and what it is given: the [`Model`] trait, the variable values
 //! ([`Values`]), the experiment ([`Experiment`]) and the failures ([`ModelError`]); the variable
-//! table ([`spec`]), the one declaration of each variable ([`declare`]) and the Model Exchange
-//! extension ([`continuous`]). Nothing here knows the C ABI or the instance.
+//! table ([`spec`]), the one declaration of each variable ([`declare`]) with the typed keys of its
+//! families ([`key`]) and the Model Exchange extension ([`continuous`]). Nothing here knows the
+//! C ABI or the instance.
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
@@ -9,9 +10,11 @@ use crate::types::Status;
 
 pub mod continuous;
 pub mod declare;
+pub mod key;
 pub mod spec;
 
-pub use continuous::{contract, ContinuousModel, CsOrMe, Directional, EventUpdate, Known, MeModel};
+pub use continuous::{contract, ContinuousModel, Directional, EventUpdate, Known, MeModel};
+pub use key::VariableKey;
 pub use spec::ModelSpec;
 
 /// The values of all variables, per type, indexed by value reference.
@@ -48,10 +51,6 @@ pub struct Experiment {
     pub start_time: f64,
     pub stop_time: Option<f64>,
     pub tolerance: Option<f64>,
-    /// The instance is a Model Exchange one (fmi2Instantiate with fmi2ModelExchange,
-    /// fmi3InstantiateModelExchange): the model must be one whose [`Model::continuous`] is `Some`
-    /// ([`CsOrMe`] builds its Model Exchange variant then), or refuse with the reason.
-    pub model_exchange: bool,
 }
 
 /// One FMU model. The layer has already checked every value a model reads: value references,
@@ -119,19 +118,6 @@ pub trait Model: Sized + Send + 'static {
     /// logEvents: passed when debug logging is on), e.g. which equations a Model Exchange instance
     /// hands the importer. The default has none.
     fn init_info(&self) -> Option<String> {
-        None
-    }
-
-    /// [`Model::validate`] for an instance of the given interface (`model_exchange`); a model
-    /// whose variants keep different snapshots of the same type ([`CsOrMe`]) checks each against
-    /// its own variant. The default is [`Model::validate`].
-    fn validate_in(init: &Values, snapshot: &Self::Snapshot, _model_exchange: bool) -> Result<(), ModelError> {
-        Self::validate(init, snapshot)
-    }
-
-    /// The Model Exchange view of a model initialised for a Model Exchange instance
-    /// ([`Experiment::model_exchange`]); `None` (the default) for a co-simulation-only model.
-    fn continuous(&mut self) -> Option<&mut dyn ContinuousModel> {
         None
     }
 }
