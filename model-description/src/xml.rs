@@ -3,55 +3,45 @@
 use serde::Serialize;
 
 use crate::xml_common::{
-    default_experiment, dependency_list, log_categories, to_xml, units, DefExp, LogCategories, Units,
+    dependency_list, is_initial_unknown, start, to_xml, Interface, ModelDescription, Standard, VariableHead,
 };
-use crate::{fmt_real, Causality, Initial, ModelInfo, Start, VarType};
+use crate::{fmt_real, Causality, ModelInfo, VarType};
 
-#[derive(Serialize)]
-#[serde(rename = "fmiModelDescription")]
-struct Fmd {
-    #[serde(rename = "@fmiVersion")]
-    fmi_version: &'static str,
-    #[serde(rename = "@modelName")]
-    model_name: String,
-    #[serde(rename = "@guid")]
-    guid: String,
-    #[serde(rename = "@description")]
-    description: String,
-    #[serde(rename = "@version")]
-    version: String,
-    #[serde(rename = "@license")]
-    license: &'static str,
-    #[serde(rename = "@generationTool")]
-    generation_tool: String,
-    #[serde(rename = "@variableNamingConvention")]
-    naming: &'static str,
-    #[serde(rename = "@numberOfEventIndicators")]
-    n_event_indicators: u32,
-    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
-    model_exchange: Option<Interface<MeOwn>>,
-    #[serde(rename = "CoSimulation")]
-    cosim: Interface<CoSimOwn>,
-    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
-    units: Option<Units>,
-    #[serde(rename = "LogCategories")]
-    log_categories: LogCategories,
-    #[serde(rename = "DefaultExperiment")]
-    default_experiment: DefExp,
-    #[serde(rename = "ModelVariables")]
-    model_variables: ModelVariables,
-    #[serde(rename = "ModelStructure")]
-    model_structure: ModelStructure,
+/// FMI 2.0's own parts of `<fmiModelDescription>`.
+struct Fmi2;
+
+impl Standard for Fmi2 {
+    const FMI_VERSION: &'static str = "2.0";
+    type Token = Guid;
+    type Attributes = EventIndicators;
+    type ModelExchange = Interface<Capabilities<MeOwn>>;
+    type CoSimulation = Interface<Capabilities<CoSimOwn>>;
+    /// None: the FMI 2.0 description declares its units on the variables.
+    type TypeDefinitions = ();
+    type ModelVariables = ModelVariables;
+    type ModelStructure = ModelStructure;
+    fn token(guid: String) -> Guid {
+        Guid { guid }
+    }
 }
 
-/// `<ModelExchange>` or `<CoSimulation>`: modelIdentifier and needsExecutionTool, `own`, the flags
-/// of the interface (`MeOwn`, `CoSimOwn`), then the capability flags both have.
 #[derive(Serialize)]
-struct Interface<T> {
-    #[serde(rename = "@modelIdentifier")]
-    model_identifier: String,
-    #[serde(rename = "@needsExecutionTool")]
-    needs_execution_tool: bool,
+struct Guid {
+    #[serde(rename = "@guid")]
+    guid: String,
+}
+
+#[derive(Serialize)]
+struct EventIndicators {
+    #[serde(rename = "@numberOfEventIndicators")]
+    n_event_indicators: u32,
+}
+
+/// The flags of `<ModelExchange>` or `<CoSimulation>` after modelIdentifier and
+/// needsExecutionTool: `own`, the flags of the interface (`MeOwn`, `CoSimOwn`), then the
+/// capability flags both have.
+#[derive(Serialize)]
+struct Capabilities<T> {
     #[serde(flatten)]
     own: T,
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
@@ -66,21 +56,20 @@ struct Interface<T> {
     dir_der: bool,
 }
 
-impl<T> Interface<T> {
-    /// The interface of `info` with its capabilities, directional derivatives as `dir_der`.
-    fn new(info: &ModelInfo, dir_der: bool, own: T) -> Self {
-        let c = info.cosim;
-        Interface {
-            model_identifier: info.model_identifier.to_string(),
-            needs_execution_tool: false,
+/// The interface of `info` with its capabilities, directional derivatives as `dir_der`.
+fn interface<T>(info: &ModelInfo, dir_der: bool, own: T) -> Interface<Capabilities<T>> {
+    let c = info.cosim;
+    Interface::new(
+        info,
+        Capabilities {
             own,
             once: c.can_be_instantiated_only_once_per_process,
             no_mem: c.can_not_use_memory_management_functions,
             get_set: c.can_get_and_set_fmu_state,
             serialize: c.can_serialize_fmu_state,
             dir_der,
-        }
-    }
+        },
+    )
 }
 
 #[derive(Serialize)]
@@ -110,18 +99,8 @@ struct ModelVariables {
 
 #[derive(Serialize)]
 struct ScalarVariable {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "@valueReference")]
-    vr: u32,
-    #[serde(rename = "@description")]
-    description: String,
-    #[serde(rename = "@causality")]
-    causality: &'static str,
-    #[serde(rename = "@variability")]
-    variability: &'static str,
-    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
-    initial: Option<&'static str>,
+    #[serde(flatten)]
+    head: VariableHead,
     #[serde(rename = "$value")]
     ty: TypeElem,
 }
@@ -129,26 +108,25 @@ struct ScalarVariable {
 #[derive(Serialize)]
 enum TypeElem {
     Real(RealAttrs),
-    Integer(OtherAttrs),
-    Boolean(OtherAttrs),
-    String(OtherAttrs),
+    Integer(Values),
+    Boolean(Values),
+    String(Values),
 }
 
+/// `<Real>`: the unit, the values of every type and the index of the variable it is the
+/// derivative of.
 #[derive(Serialize)]
 struct RealAttrs {
     #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
     unit: Option<&'static str>,
-    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
-    start: Option<String>,
-    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
-    min: Option<String>,
-    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
-    max: Option<String>,
+    #[serde(flatten)]
+    values: Values,
     #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
     derivative: Option<usize>,
 }
+/// The start, min and max of a type element.
 #[derive(Serialize)]
-struct OtherAttrs {
+struct Values {
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
     start: Option<String>,
     #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
@@ -205,37 +183,22 @@ fn write(info: &ModelInfo) -> Result<String, String> {
         .variables
         .iter()
         .map(|v| {
-            let start = v.start.as_ref().map(|s| match s {
-                Start::Real(x) => fmt_real(*x),
-                Start::Integer(x) => x.to_string(),
-                Start::Boolean(x) => x.to_string(),
-                Start::String(x) => x.clone(),
-            });
+            let start = start(v);
             let ty = match v.ty {
                 VarType::Real => TypeElem::Real(RealAttrs {
                     unit: v.unit,
-                    start,
-                    min: v.min.map(fmt_real),
-                    max: v.max.map(fmt_real),
+                    values: Values { start, min: v.min.map(fmt_real), max: v.max.map(fmt_real) },
                     derivative: v.derivative_of.as_ref().and_then(|s| info.index_of(s)),
                 }),
-                VarType::Integer => TypeElem::Integer(OtherAttrs {
+                VarType::Integer => TypeElem::Integer(Values {
                     start,
                     min: v.min.map(|x| (x as i64).to_string()),
                     max: v.max.map(|x| (x as i64).to_string()),
                 }),
-                VarType::Boolean => TypeElem::Boolean(OtherAttrs { start, min: None, max: None }),
-                VarType::String => TypeElem::String(OtherAttrs { start, min: None, max: None }),
+                VarType::Boolean => TypeElem::Boolean(Values { start, min: None, max: None }),
+                VarType::String => TypeElem::String(Values { start, min: None, max: None }),
             };
-            ScalarVariable {
-                name: v.name.clone(),
-                vr: v.vr,
-                description: v.description.clone(),
-                causality: v.causality.as_str(),
-                variability: v.variability.as_str(),
-                initial: v.initial.map(Initial::as_str),
-                ty,
-            }
+            ScalarVariable { head: VariableHead::of(v, v.vr), ty }
         })
         .collect();
 
@@ -252,53 +215,42 @@ fn write(info: &ModelInfo) -> Result<String, String> {
         if v.causality == Causality::Output {
             outputs.push(Unknown { index, dependencies: deps(info, &v.depends_on) });
         }
-        let calc = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
-        let is_state_or_der = info.is_state_or_derivative(v);
-        if (v.causality == Causality::Output && calc)
-            || v.causality == Causality::CalculatedParameter
-            || (is_state_or_der && calc)
-        {
+        if is_initial_unknown(info, v) {
             initial.push(Unknown { index, dependencies: deps(info, &v.initial_depends_on) });
         }
     }
 
-    let doc = Fmd {
-        fmi_version: "2.0",
-        model_name: info.model_identifier.to_string(),
-        guid: info.guid(),
-        description: info.description.clone(),
-        version: info.version.to_string(),
-        license: "MIT OR Apache-2.0",
-        generation_tool: info.generation_tool.clone(),
-        naming: "structured",
-        n_event_indicators: info.number_of_event_indicators() as u32,
-        model_exchange: info.model_exchange.as_ref().map(|me| {
-            Interface::new(
-                info,
-                me.provides_directional_derivative,
-                MeOwn { completed_step_not_needed: me.event_indicators.is_empty() },
-            )
-        }),
-        cosim: Interface::new(
+    let model_exchange = info.model_exchange.as_ref().map(|me| {
+        interface(
             info,
-            c.provides_directional_derivative,
-            CoSimOwn {
-                variable_step: c.can_handle_variable_communication_step_size,
-                interpolate: c.can_interpolate_inputs,
-                max_der: c.max_output_derivative_order,
-                asynchronous: c.can_run_asynchronuously,
-            },
-        ),
-        units: units(info),
-        log_categories: log_categories(),
-        default_experiment: default_experiment(info),
-        model_variables: ModelVariables { vars },
-        model_structure: ModelStructure {
-            outputs: some_if_nonempty(outputs),
-            derivatives: some_if_nonempty(derivatives),
-            initial_unknowns: some_if_nonempty(initial),
+            me.provides_directional_derivative,
+            MeOwn { completed_step_not_needed: me.event_indicators.is_empty() },
+        )
+    });
+    let cosim = interface(
+        info,
+        c.provides_directional_derivative,
+        CoSimOwn {
+            variable_step: c.can_handle_variable_communication_step_size,
+            interpolate: c.can_interpolate_inputs,
+            max_der: c.max_output_derivative_order,
+            asynchronous: c.can_run_asynchronuously,
         },
+    );
+    let structure = ModelStructure {
+        outputs: some_if_nonempty(outputs),
+        derivatives: some_if_nonempty(derivatives),
+        initial_unknowns: some_if_nonempty(initial),
     };
+    let doc = ModelDescription::<Fmi2>::new(
+        info,
+        EventIndicators { n_event_indicators: info.number_of_event_indicators() as u32 },
+        model_exchange,
+        cosim,
+        None,
+        ModelVariables { vars },
+        structure,
+    );
     to_xml(&doc)
 }
 

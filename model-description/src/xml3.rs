@@ -9,55 +9,39 @@ use serde::Serialize;
 
 use crate::fmi3::{self, Fmi3Type};
 use crate::xml_common::{
-    default_experiment, dependency_list, log_categories, to_xml, units, DefExp, LogCategories, Units,
+    dependency_list, is_initial_unknown, start, to_xml, Interface, ModelDescription, Standard, VariableHead,
 };
-use crate::{fmt_real, Causality, Initial, ModelInfo, Start, Variable};
+use crate::{fmt_real, Causality, ModelInfo, Variable};
 
-#[derive(Serialize)]
-#[serde(rename = "fmiModelDescription")]
-struct Fmd {
-    #[serde(rename = "@fmiVersion")]
-    fmi_version: &'static str,
-    #[serde(rename = "@modelName")]
-    model_name: String,
-    #[serde(rename = "@instantiationToken")]
-    token: String,
-    #[serde(rename = "@description")]
-    description: String,
-    #[serde(rename = "@version")]
-    version: String,
-    #[serde(rename = "@license")]
-    license: &'static str,
-    #[serde(rename = "@generationTool")]
-    generation_tool: String,
-    #[serde(rename = "@variableNamingConvention")]
-    naming: &'static str,
-    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
-    model_exchange: Option<Interface<MeOwn>>,
-    #[serde(rename = "CoSimulation")]
-    cosim: Interface<CoSimOwn>,
-    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
-    units: Option<Units>,
-    #[serde(rename = "TypeDefinitions", skip_serializing_if = "Option::is_none")]
-    types: Option<TypeDefinitions>,
-    #[serde(rename = "LogCategories")]
-    log_categories: LogCategories,
-    #[serde(rename = "DefaultExperiment")]
-    default_experiment: DefExp,
-    #[serde(rename = "ModelVariables")]
-    model_variables: ModelVariables,
-    #[serde(rename = "ModelStructure")]
-    model_structure: ModelStructure,
+/// FMI 3.0's own parts of `<fmiModelDescription>`.
+struct Fmi3;
+
+impl Standard for Fmi3 {
+    const FMI_VERSION: &'static str = "3.0";
+    type Token = InstantiationToken;
+    /// None: numberOfEventIndicators is gone from FMI 3.0 (the event indicators are elements of
+    /// ModelStructure).
+    type Attributes = ();
+    type ModelExchange = Interface<Capabilities<MeOwn>>;
+    type CoSimulation = Interface<Capabilities<CoSimOwn>>;
+    type TypeDefinitions = TypeDefinitions;
+    type ModelVariables = ModelVariables;
+    type ModelStructure = ModelStructure;
+    fn token(guid: String) -> InstantiationToken {
+        InstantiationToken { token: guid }
+    }
 }
 
-/// `<ModelExchange>` or `<CoSimulation>` of FMI 3.0: the attributes both have, then `own`, those of
-/// the interface (`MeOwn`, `CoSimOwn`).
 #[derive(Serialize)]
-struct Interface<T> {
-    #[serde(rename = "@modelIdentifier")]
-    model_identifier: String,
-    #[serde(rename = "@needsExecutionTool")]
-    needs_execution_tool: bool,
+struct InstantiationToken {
+    #[serde(rename = "@instantiationToken")]
+    token: String,
+}
+
+/// The flags of `<ModelExchange>` or `<CoSimulation>` of FMI 3.0 after modelIdentifier and
+/// needsExecutionTool: those both have, then `own`, those of the interface (`MeOwn`, `CoSimOwn`).
+#[derive(Serialize)]
+struct Capabilities<T> {
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
     once: bool,
     #[serde(rename = "@canGetAndSetFMUState")]
@@ -72,21 +56,20 @@ struct Interface<T> {
     own: T,
 }
 
-impl<T> Interface<T> {
-    /// The interface of `info` with its capabilities, directional derivatives as `dir_der`.
-    fn new(info: &ModelInfo, dir_der: bool, own: T) -> Self {
-        let c = info.cosim;
-        Interface {
-            model_identifier: info.model_identifier.to_string(),
-            needs_execution_tool: false,
+/// The interface of `info` with its capabilities, directional derivatives as `dir_der`.
+fn interface<T>(info: &ModelInfo, dir_der: bool, own: T) -> Interface<Capabilities<T>> {
+    let c = info.cosim;
+    Interface::new(
+        info,
+        Capabilities {
             once: c.can_be_instantiated_only_once_per_process,
             get_set: c.can_get_and_set_fmu_state,
             serialize: c.can_serialize_fmu_state,
             dir_der,
             adj_der: false,
             own,
-        }
-    }
+        },
+    )
 }
 
 #[derive(Serialize)]
@@ -171,18 +154,8 @@ enum Var {
 /// The attributes of a typed variable element (FMI 3.0 puts them all on the element).
 #[derive(Serialize)]
 struct Attrs {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "@valueReference")]
-    vr: u32,
-    #[serde(rename = "@description", skip_serializing_if = "Option::is_none")]
-    description: Option<String>,
-    #[serde(rename = "@causality")]
-    causality: &'static str,
-    #[serde(rename = "@variability")]
-    variability: &'static str,
-    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
-    initial: Option<&'static str>,
+    #[serde(flatten)]
+    head: VariableHead,
     #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none")]
     declared_type: Option<String>,
     #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
@@ -199,18 +172,8 @@ struct Attrs {
 
 #[derive(Serialize)]
 struct StringVar {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "@valueReference")]
-    vr: u32,
-    #[serde(rename = "@description")]
-    description: String,
-    #[serde(rename = "@causality")]
-    causality: &'static str,
-    #[serde(rename = "@variability")]
-    variability: &'static str,
-    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
-    initial: Option<&'static str>,
+    #[serde(flatten)]
+    head: VariableHead,
     #[serde(rename = "Start", skip_serializing_if = "Option::is_none")]
     start: Option<StringStart>,
 }
@@ -279,12 +242,14 @@ fn write(info: &ModelInfo) -> Result<String, String> {
     }
 
     let mut vars = vec![Var::Float64(Attrs {
-        name: "time".into(),
-        vr: fmi3::TIME_VR,
-        description: Some("Simulation time".into()),
-        causality: "independent",
-        variability: "continuous",
-        initial: None,
+        head: VariableHead {
+            name: "time".into(),
+            vr: fmi3::TIME_VR,
+            description: Some("Simulation time".into()),
+            causality: "independent",
+            variability: "continuous",
+            initial: None,
+        },
         declared_type: None,
         unit: None,
         min: None,
@@ -293,21 +258,11 @@ fn write(info: &ModelInfo) -> Result<String, String> {
         derivative: None,
     })];
     for v in &info.variables {
-        let start = v.start.as_ref().map(|s| match s {
-            Start::Real(x) => fmt_real(*x),
-            Start::Integer(x) => x.to_string(),
-            Start::Boolean(x) => x.to_string(),
-            Start::String(x) => x.clone(),
-        });
+        let start = start(v);
         let ty = fmi3::type_of(v);
         if ty == Fmi3Type::String {
             vars.push(Var::String(StringVar {
-                name: v.name.clone(),
-                vr: fmi3::vr(v),
-                description: v.description.clone(),
-                causality: v.causality.as_str(),
-                variability: v.variability.as_str(),
-                initial: v.initial.map(Initial::as_str),
+                head: VariableHead::of(v, fmi3::vr(v)),
                 start: start.map(|value| StringStart { value }),
             }));
             continue;
@@ -323,12 +278,7 @@ fn write(info: &ModelInfo) -> Result<String, String> {
             _ => (None, v.min.map(integer), v.max.map(integer)),
         };
         let a = Attrs {
-            name: v.name.clone(),
-            vr: fmi3::vr(v),
-            description: Some(v.description.clone()),
-            causality: v.causality.as_str(),
-            variability: v.variability.as_str(),
-            initial: v.initial.map(Initial::as_str),
+            head: VariableHead::of(v, fmi3::vr(v)),
             declared_type,
             // The unit comes with the declared type (its Float64Type): FMI 3.0 inherits it.
             unit: None,
@@ -346,8 +296,7 @@ fn write(info: &ModelInfo) -> Result<String, String> {
         });
     }
 
-    // The order of the schema: Output*, ContinuousStateDerivative*, InitialUnknown*. The rules of
-    // membership are those of FMI 2.0 (section 2.2.8), which FMI 3.0 (section 2.4.8) keeps.
+    // The order of the schema: Output*, ContinuousStateDerivative*, InitialUnknown*.
     let mut outputs = Vec::new();
     let mut derivatives = Vec::new();
     let mut initial = Vec::new();
@@ -371,12 +320,7 @@ fn write(info: &ModelInfo) -> Result<String, String> {
         if v.causality == Causality::Output {
             outputs.push(Element::Output(UnknownAttrs { vr, dependencies: deps(info, &runtime(v)) }));
         }
-        let calc = matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
-        let is_state_or_der = info.is_state_or_derivative(v);
-        if (v.causality == Causality::Output && calc)
-            || v.causality == Causality::CalculatedParameter
-            || (is_state_or_der && calc)
-        {
+        if is_initial_unknown(info, v) {
             initial.push(Element::InitialUnknown(UnknownAttrs { vr, dependencies: deps(info, &v.initial_depends_on) }));
         }
     }
@@ -389,45 +333,39 @@ fn write(info: &ModelInfo) -> Result<String, String> {
         }
     }
 
-    let doc = Fmd {
-        fmi_version: "3.0",
-        model_name: info.model_identifier.to_string(),
-        token: info.guid(),
-        description: info.description.clone(),
-        version: info.version.to_string(),
-        license: "MIT OR Apache-2.0",
-        generation_tool: info.generation_tool.clone(),
-        naming: "structured",
-        model_exchange: info.model_exchange.as_ref().map(|me| {
-            // A model with event indicators ends a run that a fixed step carried past its
-            // domain in fmi3CompletedIntegratorStep ([`crate::ModelExchange`]).
-            let own = MeOwn {
-                per_element: false,
-                needs_completed_step: !me.event_indicators.is_empty(),
-                evaluate_discrete: false,
-            };
-            Interface::new(info, me.provides_directional_derivative, own)
-        }),
-        cosim: Interface::new(
-            info,
-            c.provides_directional_derivative,
-            CoSimOwn {
-                variable_step: c.can_handle_variable_communication_step_size,
-                max_der: c.max_output_derivative_order,
-                intermediate_update: false,
-                might_return_early: false,
-                return_early: false,
-                event_mode: false,
-                evaluate_discrete: false,
-            },
-        ),
-        units: units(info),
-        types: if types.is_empty() { None } else { Some(TypeDefinitions { types }) },
-        log_categories: log_categories(),
-        default_experiment: default_experiment(info),
-        model_variables: ModelVariables { vars },
-        model_structure: ModelStructure { unknowns },
-    };
+    let model_exchange = info.model_exchange.as_ref().map(|me| {
+        // A model with event indicators ends a run that a fixed step carried past its
+        // domain in fmi3CompletedIntegratorStep ([`crate::ModelExchange`]).
+        let own = MeOwn {
+            per_element: false,
+            needs_completed_step: !me.event_indicators.is_empty(),
+            evaluate_discrete: false,
+        };
+        interface(info, me.provides_directional_derivative, own)
+    });
+    let cosim = interface(
+        info,
+        c.provides_directional_derivative,
+        CoSimOwn {
+            variable_step: c.can_handle_variable_communication_step_size,
+            max_der: c.max_output_derivative_order,
+            intermediate_update: false,
+            might_return_early: false,
+            return_early: false,
+            event_mode: false,
+            evaluate_discrete: false,
+        },
+    );
+    let types = if types.is_empty() { None } else { Some(TypeDefinitions { types }) };
+    let doc = ModelDescription::<Fmi3>::new(
+        info,
+        (),
+        model_exchange,
+        cosim,
+        types,
+        ModelVariables { vars },
+        ModelStructure { unknowns },
+    );
     to_xml(&doc)
 }
 
