@@ -33,6 +33,18 @@ impl Spelling {
     }
 }
 
+/// The start value of `v` as the documentation shows it: a number or flag as displayed, a string
+/// through `text` (the page's escaping); empty without a start.
+fn shown_start(v: &Variable, text: impl Fn(&str) -> String) -> String {
+    match &v.start {
+        None => String::new(),
+        Some(Start::Real(x)) => format!("{x}"),
+        Some(Start::Integer(x)) => format!("{x}"),
+        Some(Start::Boolean(x)) => format!("{x}"),
+        Some(Start::String(x)) => text(x),
+    }
+}
+
 impl ModelInfo {
     /// documentation/index.html: the description, the equations' sources and the variable table.
     pub fn to_html(&self) -> String {
@@ -64,13 +76,7 @@ impl ModelInfo {
             )
         );
         for v in &self.variables {
-            let start = match &v.start {
-                None => String::new(),
-                Some(Start::Real(x)) => format!("{x}"),
-                Some(Start::Integer(x)) => format!("{x}"),
-                Some(Start::Boolean(x)) => format!("{x}"),
-                Some(Start::String(x)) => esc(x),
-            };
+            let start = shown_start(v, esc);
             let _ = writeln!(
                 h,
                 "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
@@ -98,13 +104,7 @@ impl ModelInfo {
             self.model_identifier, self.description
         );
         for v in &self.variables {
-            let start = match &v.start {
-                None => String::new(),
-                Some(Start::Real(x)) => format!("{x}"),
-                Some(Start::Integer(x)) => format!("{x}"),
-                Some(Start::Boolean(x)) => format!("{x}"),
-                Some(Start::String(x)) => x.clone(),
-            };
+            let start = shown_start(v, str::to_string);
             let _ = writeln!(
                 m,
                 "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} |",
