@@ -46,27 +46,21 @@ impl SampledReference for SampledController {
 struct ReferencePath;
 
 impl SamplePath for ReferencePath {
+    type Pose = Vec4;
+
     fn reference(&self, trajectory: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference, KinematicsError> {
         trajectory.reference(geom, t)
     }
 
-    fn law(
-        &self,
-        ctl: &SampledController,
-        geom: &Geometry,
-        p: &Vec2,
-        q_valid: &Vec2,
-        v: &Vec2,
-        r: &Reference,
-    ) -> (LawOutput, bool) {
-        let mut ok = true;
-        let qp = match geom.sigma(p) {
-            Ok(qp) => qp,
-            Err(_) => {
-                ok = false;
-                geom.sigma(q_valid).unwrap_or(r.qp)
-            }
-        };
-        (ctl.law_at_reference(&qp, v, r, ctl.theta_hat()), ok)
+    fn sigma(&self, geom: &Geometry, q: &Vec2) -> Result<Vec4, KinematicsError> {
+        geom.sigma(q)
+    }
+
+    fn pose(&self, qp: &Vec4) -> Vec4 {
+        *qp
+    }
+
+    fn law(&self, ctl: &SampledController, qp: &Vec4, v: &Vec2, r: &Reference) -> LawOutput {
+        ctl.law_at_reference(qp, v, r, ctl.theta_hat())
     }
 }

@@ -156,26 +156,25 @@ pub struct LawEval {
     pub reference: Reference,
 }
 
-/// Steps 3-5 of a sample: the reference at t_k and the law at the measurement. The controller
+/// Steps 3-5 of a sample: the reference at t_k, σ, and the law at a configuration. The controller
 /// samples on [`FastPath`]; the test oracles supply the reference path through
-/// [`SampledController::sample_with`].
+/// [`SampledController::sample_with`]. Where σ is evaluated (the measurement, else the last
+/// measurement where it succeeded, else the reference pose) the sample decides, the same on both
+/// paths ([`SampledController::law_at_measurement`]).
 #[doc(hidden)]
 pub trait SamplePath {
+    /// A configuration as the path computes σ: the fast path's link trigonometry with the
+    /// independent joints, the reference path's q'.
+    type Pose;
     /// The reference q_d, q̇_d, q̈_d at `t` (step 3).
     fn reference(&self, trajectory: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference, KinematicsError>;
-    /// σ at the measurement `p` (if it fails, σ at the last measurement `q_valid` where it
-    /// succeeded, and as a last resort the reference pose), ρ, the regressor and the law there
-    /// with the velocity estimate `v` and the controller's Θ̂ (steps 4-5); and whether σ succeeded
-    /// at `p`.
-    fn law(
-        &self,
-        ctl: &SampledController,
-        geom: &Geometry,
-        p: &Vec2,
-        q_valid: &Vec2,
-        v: &Vec2,
-        r: &Reference,
-    ) -> (LawOutput, bool);
+    /// σ at the independent joints `q` (step 4).
+    fn sigma(&self, geom: &Geometry, q: &Vec2) -> Result<Self::Pose, KinematicsError>;
+    /// The configuration q' itself (the reference pose, where σ fails at both measurements).
+    fn pose(&self, qp: &Vec4) -> Self::Pose;
+    /// ρ, the regressor and the law at `pose` with the velocity estimate `v`, the reference `r`
+    /// and the controller's Θ̂ (steps 4-5).
+    fn law(&self, ctl: &SampledController, pose: &Self::Pose, v: &Vec2, r: &Reference) -> LawOutput;
 }
 
 /// The controller's own steps 3-5: the reference of [`fast::reference`], σ by
@@ -184,33 +183,26 @@ pub trait SamplePath {
 struct FastPath;
 
 impl SamplePath for FastPath {
+    type Pose = (LinkTrig, Vec2);
+
     #[inline]
     fn reference(&self, trajectory: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference, KinematicsError> {
         fast::reference(trajectory, geom, t)
     }
 
     #[inline]
-    fn law(
-        &self,
-        ctl: &SampledController,
-        geom: &Geometry,
-        p: &Vec2,
-        q_valid: &Vec2,
-        v: &Vec2,
-        r: &Reference,
-    ) -> (LawOutput, bool) {
-        let mut ok = true;
-        let (trig, q_used) = match LinkTrig::sigma(geom, p) {
-            Ok(trig) => (trig, *p),
-            Err(_) => {
-                ok = false;
-                match LinkTrig::sigma(geom, q_valid) {
-                    Ok(trig) => (trig, *q_valid),
-                    Err(_) => (LinkTrig::from_angles(&r.qp), Vec2::new(r.qp[0], r.qp[1])),
-                }
-            }
-        };
-        (ctl.law_at_trig(&trig, &q_used, v, r, &ctl.theta_hat), ok)
+    fn sigma(&self, geom: &Geometry, q: &Vec2) -> Result<(LinkTrig, Vec2), KinematicsError> {
+        LinkTrig::sigma(geom, q).map(|trig| (trig, *q))
+    }
+
+    #[inline]
+    fn pose(&self, qp: &Vec4) -> (LinkTrig, Vec2) {
+        (LinkTrig::from_angles(qp), Vec2::new(qp[0], qp[1]))
+    }
+
+    #[inline]
+    fn law(&self, ctl: &SampledController, (trig, q): &(LinkTrig, Vec2), v: &Vec2, r: &Reference) -> LawOutput {
+        ctl.law_at_trig(trig, q, v, r, &ctl.theta_hat)
     }
 }
 
@@ -326,6 +318,25 @@ impl SampledController {
                 (r, false)
             }
         }
+    }
+
+    /// σ at the measurement `p` on `path` (if it fails, σ at the last measurement where it
+    /// succeeded, and as a last resort the reference pose) and the law there with the velocity
+    /// estimate `v` (steps 4-5); and whether σ succeeded at `p`.
+    #[inline]
+    fn law_at_measurement<P: SamplePath>(
+        &self,
+        path: &P,
+        geom: &Geometry,
+        p: &Vec2,
+        v: &Vec2,
+        r: &Reference,
+    ) -> (LawOutput, bool) {
+        let (pose, ok) = match path.sigma(geom, p) {
+            Ok(pose) => (pose, true),
+            Err(_) => (path.sigma(geom, &self.q_valid).unwrap_or_else(|_| path.pose(&r.qp)), false),
+        };
+        (path.law(self, &pose, v, r), ok)
     }
 
     /// The law at state (q', q̇) with reference `r` and estimate Θ̂ (fast path).
@@ -478,7 +489,7 @@ impl SampledController {
         let v = if self.k == 0 { self.v_init } else { (p - self.p_prev + self.v_prev * tau) / (tau + t_code) };
         let (r, reference_valid) = self.reference(t_ref, path);
         let geom = self.config.geometry();
-        let (out, ok) = path.law(self, &geom, &p, &self.q_valid, &v, &r);
+        let (out, ok) = self.law_at_measurement(path, &geom, &p, &v, &r);
         let m = &self.config.motor;
         let va = Vec2::new(
             self.shape_voltage(m.voltage_for_torque(out.u[0], v[0]), 0),
