@@ -5,9 +5,13 @@
 //! Configuration 1; and one `DcMotors::sensitivity` with inductance, friction and backlash.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fivebar_core::physics::{RobotParams, Vec2, CONFIG1_Q};
-use fivebar_core::plant::motor::{DcMotors, MotorConfig};
+use fivebar_core::plant::motor::DcMotors;
 use fivebar_core::plant::OdeEquations;
 use std::time::Duration;
+
+#[path = "../tests/plant_common/mod.rs"]
+mod plant_common;
+use plant_common::motors_with_inductance_friction_and_backlash;
 
 fn bench(c: &mut Criterion) {
     let mut eq = OdeEquations::new(&RobotParams::thesis().with_load(0.161), 0.01, 1e-8, 1e-10);
@@ -39,15 +43,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
-    let cfg = MotorConfig {
-        inductance: 5e-4,
-        viscous: [0.02, 0.03],
-        coulomb: [0.1, 0.05],
-        coulomb_smoothing: 0.5,
-        backlash: true,
-        ..MotorConfig::default()
-    };
-    let m = DcMotors::new(cfg);
+    let m = DcMotors::new(motors_with_inductance_friction_and_backlash());
     let mut g = c.benchmark_group("motor_sensitivity");
     g.sample_size(50).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     g.bench_function("sensitivity", |b| {

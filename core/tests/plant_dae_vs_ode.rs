@@ -14,7 +14,7 @@
 //! DAE's own error, so the DAE gets the tolerance at which it is within the bound.
 mod plant_common;
 
-use fivebar_core::physics::{DriveTrain, Friction, Gear, RobotParams, Vec2};
+use fivebar_core::physics::{DriveTrain, Friction, RobotParams, Vec2};
 use fivebar_core::plant::{Formulation, PlantConfig};
 use plant_common::*;
 
@@ -129,13 +129,8 @@ fn drive_train_keeps_dae_and_ode_in_agreement() {
         stribeck_velocity: 0.1,
         velocity_scale: 0.01,
     };
-    let gear = Gear { backlash: [0.03, 0.02], stiffness: 2000.0, damping: 5.0, motor_inertia: [0.05, 0.04] };
-    let cases = [
-        ("friction", DriveTrain { friction, ..DriveTrain::default() }),
-        ("gear play", DriveTrain { gear, ..DriveTrain::default() }),
-        ("both", DriveTrain { friction, gear }),
-    ];
-    for (name, drive) in cases {
+    let gear = gear_play([0.03, 0.02]);
+    for (name, drive) in drive_train_cases(friction, gear) {
         for s in ALL {
             let (dq, ds, n, dae, _) = compare_with(RobotParams::thesis(), drive, s, 1.5, 0.2);
             let rigid = run(config(Formulation::Ggl, RobotParams::thesis(), DAE_RTOL, DAE_ATOL), s, 1.5, 0.2);

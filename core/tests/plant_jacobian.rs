@@ -2,11 +2,11 @@
 //! differences of the residual, at random (not necessarily consistent) states.
 mod plant_common;
 
-use fivebar_core::physics::{DriveTrain, Friction, Gear, RobotParams, Vec2};
+use fivebar_core::physics::{DriveTrain, Friction, RobotParams, Vec2};
 use fivebar_core::plant::{DaeEquations, DaeForm};
 use fivebar_core::sundials::DenseMut;
 use fivebar_core_oracles::{DaeReference, OdeReference};
-use plant_common::Lcg;
+use plant_common::{drive_train_cases, gear_play, Lcg};
 
 fn check(form: DaeForm, params: RobotParams) -> f64 {
     check_with(form, params, DriveTrain::default())
@@ -79,13 +79,9 @@ fn drive_train_jacobians_match_finite_differences() {
         stribeck_velocity: 0.5,
         velocity_scale: 0.2,
     };
-    let gear = Gear { backlash: [1.0, 0.6], stiffness: 2000.0, damping: 5.0, motor_inertia: [0.05, 0.04] };
+    let gear = gear_play([1.0, 0.6]);
     for form in [DaeForm::Ggl, DaeForm::Index1] {
-        for (name, drive) in [
-            ("friction", DriveTrain { friction, ..DriveTrain::default() }),
-            ("gear play", DriveTrain { gear, ..DriveTrain::default() }),
-            ("both", DriveTrain { friction, gear }),
-        ] {
+        for (name, drive) in drive_train_cases(friction, gear) {
             let w = check_with(form, RobotParams::thesis(), drive);
             println!("{form:?} with {name}: worst relative difference {w:.2e}");
         }
@@ -220,7 +216,7 @@ fn block_solvers_match_dense_lu_on_dae_jacobians() {
 #[test]
 fn gear_block_solvers_match_dense_lu_on_dae_jacobians() {
     use fivebar_core::plant::{GglGearLu, Index1GearLu};
-    let gear = Gear { backlash: [0.03, 0.02], stiffness: 2000.0, damping: 5.0, motor_inertia: [0.05, 0.04] };
+    let gear = gear_play([0.03, 0.02]);
     let drive = DriveTrain { gear, ..DriveTrain::default() };
     let mut rng = Lcg(5);
     let (mut g, mut i) = (GglGearLu::default(), Index1GearLu::default());

@@ -6,19 +6,12 @@ mod plant_common;
 
 use fivebar_core::physics::Vec2;
 use fivebar_core::plant::motor::{DcMotors, MotorConfig, MotorOutputMode, MotorSensitivity};
-use plant_common::Lcg;
+use plant_common::{motors_with_inductance_friction_and_backlash, Lcg};
 
 fn configs() -> Vec<(&'static str, MotorConfig)> {
     let thesis = MotorConfig::default();
     let inductive = MotorConfig { inductance: 2e-3, ..thesis };
-    let full = MotorConfig {
-        inductance: 5e-4,
-        viscous: [0.02, 0.03],
-        coulomb: [0.1, 0.05],
-        coulomb_smoothing: 0.5,
-        backlash: true,
-        ..thesis
-    };
+    let full = motors_with_inductance_friction_and_backlash();
     let algebraic_full = MotorConfig { inductance: 0.0, ..full };
     vec![
         ("thesis (L = 0)", thesis),

@@ -1,8 +1,11 @@
 //! Shared scenarios (a)-(d) of the plant tests: motor model (5.2), input sequences, a runner
-//! that records the trajectory, the work done by the motors and the constraint residuals.
+//! that records the trajectory, the work done by the motors and the constraint residuals; the
+//! drive-train cases and the motor configuration with every term on that several tests (and the
+//! sensitivity benchmark) use.
 #![allow(dead_code)]
 
-use fivebar_core::physics::{RobotParams, Vec2, Vec4, CONFIG1_Q};
+use fivebar_core::physics::{DriveTrain, Friction, Gear, RobotParams, Vec2, Vec4, CONFIG1_Q};
+use fivebar_core::plant::motor::MotorConfig;
 use fivebar_core::plant::{new_plant, Formulation, Plant, PlantConfig, PlantError, PlantOutput};
 
 /// Sampling period of the experiments (section 5.1): 0.8 ms.
@@ -21,6 +24,35 @@ pub fn short_circuit_damping() -> f64 {
 /// (5.2): joint torque from armature voltage and joint (gear shaft) rate.
 pub fn motor_torque(va: Vec2, omega: Vec2) -> Vec2 {
     (va - omega * (KE * GEAR)) * (GEAR * KT / R)
+}
+
+/// The drive train with `friction` alone, with the gear play `gear` alone, and with both, each
+/// with its name.
+pub fn drive_train_cases(friction: Friction, gear: Gear) -> [(&'static str, DriveTrain); 3] {
+    [
+        ("friction", DriveTrain { friction, ..DriveTrain::default() }),
+        ("gear play", DriveTrain { gear, ..DriveTrain::default() }),
+        ("both", DriveTrain { friction, gear }),
+    ]
+}
+
+/// The gear play of the drive-train tests: total play `backlash` (rad) at links 1, 2, contact
+/// stiffness k = 2000 N·m/rad, damping d = 5 N·m·s/rad, motor-side inertias J_m = 0.05, 0.04 kg·m².
+pub fn gear_play(backlash: [f64; 2]) -> Gear {
+    Gear { backlash, stiffness: 2000.0, damping: 5.0, motor_inertia: [0.05, 0.04] }
+}
+
+/// The DC motors of the thesis (5.2) with every term of the motor model on: armature inductance
+/// 0.5 mH, viscous and (smoothed) Coulomb friction, backlash.
+pub fn motors_with_inductance_friction_and_backlash() -> MotorConfig {
+    MotorConfig {
+        inductance: 5e-4,
+        viscous: [0.02, 0.03],
+        coulomb: [0.1, 0.05],
+        coulomb_smoothing: 0.5,
+        backlash: true,
+        ..MotorConfig::default()
+    }
 }
 
 /// Deterministic 64-bit LCG (Knuth's MMIX constants).
