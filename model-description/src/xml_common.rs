@@ -29,13 +29,14 @@ pub(crate) trait Standard {
     type ModelVariables: Serialize;
     /// The content of `<ModelStructure>`.
     type ModelStructure: Serialize;
-    /// The token attribute of the GUID `guid`.
+    /// The token attribute that carries `guid`.
     fn token(guid: String) -> Self::Token;
 }
 
-/// `<fmiModelDescription>`: its attributes and elements in the order both schemas give them, those
-/// one standard writes in its own way of the types of `S`. Serialised by [`to_xml`], which names
-/// the element (a struct with flattened fields serialises as a map, without its name).
+/// `<fmiModelDescription>`: its attributes and elements in the order both schemas give them, the
+/// parts one standard writes in its own way of the types of its [`Standard`] `S`. Serialised by
+/// [`to_xml`], which names the element (a struct with flattened fields serialises as a map, which
+/// has no name).
 #[derive(Serialize)]
 #[serde(bound = "")]
 pub(crate) struct ModelDescription<S: Standard> {

@@ -160,7 +160,7 @@ pub struct LawEval {
 /// samples on [`FastPath`]; the test oracles supply the reference path through
 /// [`SampledController::sample_with`]. Where σ is evaluated (the measurement, else the last
 /// measurement where it succeeded, else the reference pose) the sample decides, the same on both
-/// paths ([`SampledController::law_at_measurement`]).
+/// paths (`SampledController::law_at_measurement`).
 #[doc(hidden)]
 pub trait SamplePath {
     /// A configuration as the path computes σ: the fast path's link trigonometry with the
