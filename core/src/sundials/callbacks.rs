@@ -56,7 +56,7 @@ pub(crate) struct Shared<S> {
 
 /// What the IDA and ARKODE owners share: the integrator memory, the system the callbacks reach
 /// through `user_data`, the state vector y and the context. Dropping it frees the integrator
-/// memory first (its free function does not call back), then the system. [`Ida`] and
+/// memory first (its free function does not call back), then the system. [`super::ida::Ida`] and
 /// `arkode::Erk` dereference to it for [`SolverCore::system`], [`SolverCore::y`] and the rest.
 pub struct SolverCore<S> {
     pub(crate) mem: *mut c_void,
