@@ -200,7 +200,7 @@ def peer_section(out: list[str], fmpy_wall: float | None, duration: float):
     out.append("`bench/python_peer.py` (`fivebar.peer`): reduced ODE by RK45 over each 0.8 ms hold interval (rtol 1e-8, "
                "atol 1e-10), the same chapter-5 ABS controller and motors, written independently from the "
                "thesis (it agrees with the Rust GGL loop to 2e-10 rad at tight tolerances: "
-               "`scripts/tests/test_python_peer.py`).\n")
+               "`python/tests/test_python_peer.py`).\n")
     out.append(f"* {len(rows)} samples ({duration:g} s simulated) in {wall:.2f} s wall: "
                f"{wall / len(rows) * 1e6:.0f} µs per sample, {per20:.1f} s per 20 s simulated.")
     if fmpy_wall:

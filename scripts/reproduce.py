@@ -10,7 +10,7 @@ cell "ours (thesis)", with the figures of a few runs in docs/figures/fmu/.
   .venv/bin/python scripts/reproduce.py --engine fmu     # the ctypes loop over the FMU binaries
 
 --engine native (the default) runs the same closed loop over the same models in Rust (fivebar.native:
-the FMU loop's signals bit for bit, scripts/tests/test_native.py), many runs per Dask task.
+the FMU loop's signals bit for bit, python/tests/test_native.py), many runs per Dask task.
 """
 
 from __future__ import annotations
@@ -213,7 +213,7 @@ def main(argv=None) -> int:
               f"{sim:.0f} s simulated in {info['wall_s']:.0f} s wall on {info['scheduler']} "
               f"({'the native engine: the same loop over the same models in Rust, the FMU loop bit for bit' if info.get('engine') == 'native' else 'the ctypes loop over the FMU binaries'}). "
               "Every cell is **ours (thesis)**; the thesis's numbers are copied from its tables "
-              "(checked against thesis.md by scripts/tests/test_thesis_tables.py). Norms are the thesis's: "
+              "(checked against thesis.md by python/tests/test_thesis_tables.py). Norms are the thesis's: "
               "the 2-norm of the sampled joint-error sequence q_d - q in degrees over one run "
               "(circle: one period 1/f; line 6 s; square 8 s), and the average of q1 and q2. "
               "The Rust reproduction of the same tables is in docs/results.md. "

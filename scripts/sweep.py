@@ -12,7 +12,7 @@ process extracts each FMU once and reuses its instances (fmi2Reset between runs)
   .venv/bin/python scripts/sweep.py --engine fmu         # the ctypes loop over the FMU binaries
 
 --engine native (the default) runs the same closed loop over the same models in Rust (fivebar.native:
-the FMU loop's signals bit for bit, scripts/tests/test_native.py), many runs per Dask task (--chunk).
+the FMU loop's signals bit for bit, python/tests/test_native.py), many runs per Dask task (--chunk).
 
 Prints the tables 5-3..5-10 (ours (thesis)), the wall time and writes JSON
 (--json, default out/sweep.json).

@@ -1,6 +1,6 @@
 //! The Rust twin of the fmpy closed loop (scripts/cosim.py): the sampled chapter-5 controller,
 //! the DC motors and the SUNDIALS plant (the same code the FMUs wrap) in
-//! `closed_loop::run_sampled`, written as CSV. scripts/tests/test_rust_twin.py runs the same case
+//! `closed_loop::run_sampled`, written as CSV. python/tests/test_rust_twin.py runs the same case
 //! through the FMUs and compares the two trajectories to 1e-9.
 //!
 //! Usage: cargo run --release -p fivebar-core --example closed_loop_csv -- [--law ABS|BS|APD|PD]

@@ -1,14 +1,14 @@
 //! The sampled closed loop controller → motor → plant (docs/control.md), run in this process over
 //! the FMUs' own models and FMI layer: the engine of the Python module `fivebar._native`
-//! (scripts/fivebar/native.py, docs/python.md).
+//! (python/fivebar/native.py, docs/python.md).
 //!
-//! It is the master of `scripts/fivebar/loop.py` (`ClosedLoop.run`) written in Rust, not a second
+//! It is the master of `python/fivebar/loop.py` (`ClosedLoop.run`) written in Rust, not a second
 //! model of the loop: each of the three roles is an FMI 2.0 co-simulation instance of the model
 //! the FMU binary serves (`fmu_plant::fmi2_models()`, `fmu_controller::fmi2_models()`), created by
 //! [`ffi::instantiate_in_process`] and driven through the bodies of the exported fmi2* functions
 //! ([`ffi::get_real`], [`ffi::set_real`], [`ffi::do_step`], ...) with the same calls in the same
 //! order as the ctypes master makes through the shared library. The signals are therefore the FMU
-//! loop's bit for bit (scripts/tests/test_native.py checks it); what is saved is the per-call cost
+//! loop's bit for bit (python/tests/test_native.py checks it); what is saved is the per-call cost
 //! of Python and ctypes.
 //!
 //! The order of calls (module documentation of loop.py): initialization of the plant, then of the

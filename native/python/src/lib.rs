@@ -1,5 +1,5 @@
 //! The Python module `fivebar._native`: the native closed loop of [`fivebar_native`] behind
-//! PyO3. The Python API is scripts/fivebar/native.py, which builds the job dictionaries from
+//! PyO3. The Python API is python/fivebar/native.py, which builds the job dictionaries from
 //! fivebar's parameter mapping and turns the results into `fivebar.loop.Result`; this module only
 //! converts. Each run's record comes back as one float64 array (steps x kept columns) that owns
 //! the engine's buffer: no per-step Python objects. The runs execute with the interpreter released

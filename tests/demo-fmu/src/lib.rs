@@ -1,7 +1,7 @@
 //! `Demo`, a test-only FMU: y = gain u + offset, held over each step. It exists to show that a
 //! variable is declared in one place: with the feature `extra` its declaration has one more line,
 //! the parameter `gain` (without it, `gain` keeps its default 1 and is not an FMU variable).
-//! scripts/tests/test_one_declaration.py builds both and follows that line into
+//! python/tests/test_one_declaration.py builds both and follows that line into
 //! modelDescription.xml, the setter, the Python options and the SSP parameter set.
 
 use std::sync::OnceLock;

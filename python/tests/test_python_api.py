@@ -133,7 +133,7 @@ def test_no_script_edits_the_import_path():
     PYTHONPATH to find it."""
     root = manifest.workspace_root()
     edit = re.compile(r"sys\.path\.(insert|append|extend)|sys\.path\s*\+?=|PYTHONPATH")
-    files = sorted(root.glob("scripts/**/*.py")) + sorted(root.glob("bench/*.py"))
+    files = sorted(root.glob("scripts/**/*.py")) + sorted(root.glob("python/**/*.py")) + sorted(root.glob("bench/*.py"))
     assert len(files) > 20
     this = Path(__file__).resolve()  # holds the pattern itself
     bad = [str(p.relative_to(root)) for p in files if p.resolve() != this and edit.search(p.read_text())]

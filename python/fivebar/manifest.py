@@ -163,6 +163,12 @@ def workspace_root() -> Path | None:
     return None
 
 
+def scripts_dir() -> Path:
+    """The repository's command-line scripts (scripts/*.py): in the workspace, else next to the
+    folder python/ that holds this package."""
+    return (workspace_root() or Path(__file__).resolve().parents[2]) / "scripts"
+
+
 def manifest_path() -> Path:
     """The workspace's fmus.toml (ManifestError outside of a workspace)."""
     root = workspace_root()

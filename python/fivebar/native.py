@@ -5,7 +5,7 @@ It is the same loop, not a model of it: the Rust master (native/src/lib.rs) crea
 instances of the very models the FMU binaries serve, through the FMU's own FMI layer (fmi2/), and
 makes the calls of ClosedLoop.run in the same order (initialization of plant, controller, motor;
 Gauss-Seidel or Jacobi at each communication point; doStep controller, motor, plant). The signals
-are the FMU loop's bit for bit (scripts/tests/test_native.py); what goes is the cost of a ctypes
+are the FMU loop's bit for bit (python/tests/test_native.py); what goes is the cost of a ctypes
 call and of the Python loop per FMI call. The FMU loop stays the reference (scripts/cosim.py runs
 it); docs/python.md, "Native engine", and docs/performance.md have the details and the figures.
 

@@ -25,7 +25,10 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-SCRIPTS = Path(__file__).resolve().parents[1]
+from .manifest import scripts_dir
+
+# the command-line scripts of the repository (scripts/*.py) that the subcommands run
+SCRIPTS = scripts_dir()
 
 
 @dataclass(frozen=True)

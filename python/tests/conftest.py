@@ -1,13 +1,13 @@
 """Shared fixtures. The FMUs must exist (scripts/test builds them first with scripts/build-fmus):
 a missing FMU fails the tests that need it with a clear message, it never skips them."""
 
-from pathlib import Path
-
 import pytest
 
 from fivebar.fmu import ALL_FMUS, FMU_DIR
+from fivebar.manifest import scripts_dir
 
-SCRIPTS = Path(__file__).resolve().parents[1]
+# the command-line scripts (scripts/*.py) that tests run as subprocesses
+SCRIPTS = scripts_dir()
 
 
 def require_fmus(names=ALL_FMUS):

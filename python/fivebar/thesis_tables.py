@@ -1,5 +1,5 @@
-"""The thesis's numbers (copied from thesis.md by scripts/fivebar/thesis.py's parser and
-checked against it by scripts/tests/test_thesis_tables.py).
+"""The thesis's numbers (copied from thesis.md by python/fivebar/thesis.py's parser and
+checked against it by python/tests/test_thesis_tables.py).
 
 Layout: TABLES["3-1"][(movement, case)] = [q1 ABS, q1 APD, q2 ABS, q2 APD] (degrees, signed
 steady-state errors, simulation, chapter 3);

@@ -30,8 +30,9 @@ from pathlib import Path
 import numpy as np
 
 from .formulations import compare
+from .manifest import scripts_dir
 
-SCRIPTS = Path(__file__).resolve().parents[1]
+SCRIPTS = scripts_dir()
 
 ROLES = ("plant", "controller", "motor")
 # The fingerprint checks the behaviour it was made from: the controller without computation delay

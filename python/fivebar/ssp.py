@@ -11,7 +11,7 @@ Jacobi master (run_fmpy; fmpy's simulate_ssp starts every connection at 0).
 
 Package layout: SystemStructure.ssd (AdaptiveBackstepping), ClosedLoop_{BS,APD,PD}.ssd
 (the other laws), resources/*.fmu, parameters/<case>.{controller_<LAW>,motor,robot}.ssv.
-The parameter sets are written from the case definitions (scripts/fivebar/cases.py) with the
+The parameter sets are written from the case definitions (python/fivebar/cases.py) with the
 parameter names that the FMUs declare; for a tracking case the robot's start values q1, q2 are
 q_d(0) read from the controller FMU. Every set is named after its case (name="<case>", the same
 in the case's three files), and each SSD binds to each component one set, the README case's:
