@@ -1,5 +1,6 @@
-"""fivebar: closed-loop co-simulation of FMI 2.0 FMUs through fast ctypes calls, with the
-workspace's FMU list (fmus.toml), option mapping, norms, figures and Dask runs. The API
+"""fivebar: closed-loop simulation of the workspace's FMUs (FMI 2.0 and 3.0; co-simulation, and
+Model Exchange for the plant and the motors) through fast ctypes calls, with the workspace's FMU
+list (fmus.toml), option mapping, norms, figures and Dask runs. The API
 (fivebar.fmu.FMU, fivebar.loop.ClosedLoop, fivebar.manifest) is described in docs/python.md."""
 
 import os

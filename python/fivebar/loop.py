@@ -1,6 +1,6 @@
 """The closed loop controller -> motor -> plant through three co-simulation FMUs, driven by
 raw ctypes calls (fivebar.fmu's fast path). The FMUs are the workspace's (ClosedLoop(law key),
-from fmus.toml) or any FMI 2.0 co-simulation FMUs with the interface INTERFACE
+from fmus.toml) or any FMI 2.0 or 3.0 co-simulation FMUs with the interface INTERFACE
 (ClosedLoop.from_fmus); docs/python.md describes the API.
 
 Order of calls at each communication point t_k = k*h (k = 0..N-1), the same
