@@ -21,13 +21,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import re
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+# this folder's bench/performance.py (the folder of the script run is on the import path)
+from performance import cpu_model
 
 ROOT = Path(__file__).resolve().parents[1]
 PY = sys.executable
@@ -293,16 +295,6 @@ def memory_section(out, n=1000, duration=0.4):
     out.append("")
 
 
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "?"
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3)
@@ -313,7 +305,7 @@ def main():
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
     out = [BEGIN, ""]
     out.append(f"Measured by `bench/native.py` (commit {rev}, {time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, "
-               f"{os.cpu_count()} cores of an {cpu_model()}, shared with other work: compare within a table).\n")
+               f"{os.cpu_count()} cores of an {cpu_model(unknown='?')}, shared with other work: compare within a table).\n")
     rows = engines_section(out, a.repeat, duration)
     rust_example_section(out, a.repeat, duration, rows)
     boundary_section(out, a.repeat)

@@ -129,14 +129,16 @@ def fmu_step_section(out: list[str]):
     out.append("")
 
 
-def cpu_model() -> str:
+def cpu_model(unknown: str | None = None) -> str:
+    """The processor's model name (/proc/cpuinfo), else the platform's processor name, else
+    `unknown` (default: the machine type)."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
                 return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return platform.processor() or platform.machine()
+    return platform.processor() or (platform.machine() if unknown is None else unknown)
 
 
 def rust_loop_section(out: list[str], repeat: int):

@@ -15,6 +15,7 @@ import shutil
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from . import manifest
@@ -75,33 +76,55 @@ def _package_zip() -> str:
     return shutil.make_archive(base, "zip", root_dir=d, base_dir="fivebar")
 
 
+@contextmanager
+def dask_client(scheduler: str | None = None, workers: int = 2, client=None):
+    """The dask.distributed Client of one batch, with the batch's description of it, as
+    (client, where): `client` itself when given (left open; where is its scheduler's address);
+    else a Client of `scheduler`, whose workers get this package uploaded (_package_zip: the
+    modules, the built extension and the manifest; the FMUs must be at the same path on them, or
+    FIVEBAR_FMU_DIR set there); else a LocalCluster of `workers` single-threaded processes, which
+    run this interpreter with this package installed (scripts/setup). What is opened here is closed
+    at the end, a LocalCluster quietly (workers first, then the scheduler: no heartbeat errors)."""
+    from dask.distributed import Client, LocalCluster
+
+    cluster = None
+    own = client is None
+    if own and scheduler:
+        client = Client(scheduler)
+        client.upload_file(_package_zip())
+    elif own:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+        client = Client(cluster)
+    where = scheduler or (f"LocalCluster({workers} processes)" if own else str(client.scheduler.address))
+    try:
+        yield client, where
+    finally:
+        if cluster is not None:
+            for name in list(logging.root.manager.loggerDict):
+                if name.startswith("distributed"):
+                    logging.getLogger(name).setLevel(logging.CRITICAL)
+            client.close()
+            cluster.close()
+        elif own:
+            client.close()
+
+
 def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=True, desc="runs", client=None,
              done=None):
     """Returns (results in the order of cases, info dict). client: an open dask.distributed Client
     to reuse (many batches on one cluster, e.g. an optimizer's evaluations); it stays open.
     done(i, result): called in this process as each run completes (default: a progress bar)."""
-    # the worker processes of a LocalCluster run this interpreter, which has this package
-    # installed (scripts/setup); remote workers get it uploaded (_package_zip)
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
 
     t0 = time.perf_counter()
-    cluster = None
-    own = client is None
-    if own and scheduler:
-        client = Client(scheduler)
-        client.upload_file(_package_zip())  # the workers get this package; the FMUs must be at
-        # the same path on them (or FIVEBAR_FMU_DIR set there)
-    elif own:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.CRITICAL)
-        client = Client(cluster)
-    t_start = time.perf_counter() - t0
-    from . import fmu
-    cases = [dict(c, fmu_dir=str(fmu.FMU_DIR)) for c in cases]
-    own_done = done is None
-    if own_done:
-        done = _Done(len(cases), progress, desc)
-    try:
+    with dask_client(scheduler, workers, client) as (client, where):
+        t_start = time.perf_counter() - t0
+        from . import fmu
+        cases = [dict(c, fmu_dir=str(fmu.FMU_DIR)) for c in cases]
+        own_done = done is None
+        if own_done:
+            done = _Done(len(cases), progress, desc)
         results = [None] * len(cases)
         nworkers = 0
         if cases:
@@ -114,19 +137,8 @@ def run_dask(cases, scheduler: str | None = None, workers: int = 2, progress=Tru
             nworkers = len(client.scheduler_info().get("workers", {}))
         if own_done:
             done.close()
-    finally:
-        if cluster is not None:
-            # quiet shutdown: workers first, then the scheduler (no heartbeat errors)
-            for name in list(logging.root.manager.loggerDict):
-                if name.startswith("distributed"):
-                    logging.getLogger(name).setLevel(logging.CRITICAL)
-            client.close()
-            cluster.close()
-        elif own:
-            client.close()
     info = {"wall_s": time.perf_counter() - t0, "startup_s": t_start, "workers": nworkers,
-            "scheduler": scheduler or (f"LocalCluster({workers} processes)" if own else str(client.scheduler.address)),
-            "pids": sorted({r["pid"] for r in results})}
+            "scheduler": where, "pids": sorted({r["pid"] for r in results})}
     return results, info
 
 

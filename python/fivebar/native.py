@@ -299,7 +299,7 @@ def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, des
     cases go in chunks of `chunk` runs, one Dask task per chunk, each one call of the engine on
     the worker's core; serially, all in one call on `threads` threads (default: this process's
     cores). The progress bar counts runs as their chunks finish."""
-    from .dist import _bar, _package_zip
+    from .dist import _bar, dask_client
 
     cases = list(cases)
     t0 = time.perf_counter()
@@ -315,20 +315,10 @@ def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, des
         return results, {"wall_s": time.perf_counter() - t0, "workers": 1, "engine": "native",
                          "scheduler": "serial (this process)", "pids": [os.getpid()],
                          "threads": threads or default_threads()}
-    import logging
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
 
-    cluster = None
-    own = client is None
-    if own and scheduler:
-        client = Client(scheduler)
-        client.upload_file(_package_zip())  # this package, with its built extension
-    elif own:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.CRITICAL)
-        client = Client(cluster)
-    t_start = time.perf_counter() - t0
-    try:
+    with dask_client(scheduler, workers, client) as (client, where):
+        t_start = time.perf_counter() - t0
         nw = len(client.scheduler_info().get("workers", {})) or workers
         parts = chunks_of(cases, chunk, nw)
         futs = client.map(_chunk_task, parts, pure=False)
@@ -343,20 +333,10 @@ def run_cases(cases, scheduler=None, workers=2, serial=False, progress=True, des
         if bar:
             bar.close()
         nworkers = len(client.scheduler_info().get("workers", {}))
-    finally:
-        if cluster is not None:
-            for name in list(logging.root.manager.loggerDict):
-                if name.startswith("distributed"):
-                    logging.getLogger(name).setLevel(logging.CRITICAL)
-            client.close()
-            cluster.close()
-        elif own:
-            client.close()
     results = [r for part in done for r in part]
     info = {"wall_s": time.perf_counter() - t0, "startup_s": t_start, "workers": nworkers, "engine": "native",
             "chunks": len(parts), "chunk": len(parts[0]) if parts else 0,
-            "scheduler": scheduler or (f"LocalCluster({workers} processes)" if own else str(client.scheduler.address)),
-            "pids": sorted({r["pid"] for r in results})}
+            "scheduler": where, "pids": sorted({r["pid"] for r in results})}
     return results, info
 
 
