@@ -1,9 +1,17 @@
 //! The `fmu-packaging` command: see the library documentation.
+//!
+//! `--list --json` prints the checked manifest's entries as JSON (every key, the defaults
+//! resolved) without reading any library: the Python package's reading of `fmus.toml`
+//! (`fivebar.manifest`), so that the manifest is parsed and checked here only. `--manifest FILE`
+//! reads FILE instead of the `fmus.toml` compiled in.
 
+use std::borrow::Cow;
 use std::fs;
 use std::path::PathBuf;
 
 use fmu_packaging::{models_as_listed_for, write_fmu, Manifest};
+
+const USAGE: &str = "usage: fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list [--json]] [--markdown] [--manifest FILE]";
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -11,7 +19,9 @@ fn main() {
     let mut out = PathBuf::from("target/fmu");
     let mut only: Option<Vec<String>> = None;
     let mut list = false;
+    let mut json = false;
     let mut markdown = false;
+    let mut manifest_file: Option<PathBuf> = None;
     let mut i = 1;
     while i < args.len() {
         match args[i].as_str() {
@@ -27,14 +37,23 @@ fn main() {
                 only = Some(args[i + 1].split(',').map(str::to_string).collect());
                 i += 1;
             }
+            "--manifest" if i + 1 < args.len() => {
+                manifest_file = Some(PathBuf::from(&args[i + 1]));
+                i += 1;
+            }
             "--list" => list = true,
+            "--json" => json = true,
             "--markdown" => markdown = true,
             a => {
-                eprintln!("usage: fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list] [--markdown] (unknown argument {a})");
+                eprintln!("{USAGE} (unknown argument {a})");
                 std::process::exit(2);
             }
         }
         i += 1;
+    }
+    if json && !list {
+        eprintln!("{USAGE} (--json goes with --list)");
+        std::process::exit(2);
     }
     if !list && !markdown {
         if let Err(e) = fs::create_dir_all(&out) {
@@ -42,13 +61,25 @@ fn main() {
             std::process::exit(1);
         }
     }
-    let manifest = match Manifest::workspace() {
+    let read = match &manifest_file {
+        Some(path) => match fs::read_to_string(path) {
+            Ok(text) => Manifest::parse(&text).map(Cow::Owned),
+            Err(e) => Err(format!("cannot read {}: {e}", path.display())),
+        },
+        None => Manifest::workspace().map(Cow::Borrowed),
+    };
+    let manifest = match read {
         Ok(m) => m,
         Err(e) => {
             eprintln!("[build-fmus] {e}");
             std::process::exit(1);
         }
     };
+    // the manifest's entries alone: no library is read, so this works before the crates are built
+    if json {
+        print!("{}", manifest.to_json());
+        return;
+    }
     if let Some(o) = &only {
         if let Some(bad) = o.iter().find(|n| manifest.get(n).is_none()) {
             eprintln!("[build-fmus] --only {bad}: no such FMU in fmus.toml (have {:?})", manifest.names());

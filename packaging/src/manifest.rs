@@ -19,6 +19,17 @@ pub enum Role {
     Controller,
 }
 
+impl Role {
+    /// The role's key in `fmus.toml` (`role = "plant"`).
+    pub fn key(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Motor => "motor",
+            Role::Controller => "controller",
+        }
+    }
+}
+
 /// One `[[fmu]]` entry.
 #[derive(Clone, Debug, PartialEq, Eq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -211,6 +222,52 @@ impl Manifest {
     }
 }
 
+/// `s` as a JSON string literal.
+fn json_string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+impl FmuEntry {
+    /// The entry as a JSON object with every key resolved (the defaults of `fmi` and
+    /// `interfaces` filled in, `law` null where there is none).
+    pub fn to_json(&self) -> String {
+        let list = |items: Vec<String>| format!("[{}]", items.join(", "));
+        format!(
+            "{{\"name\": {}, \"crate\": {}, \"library\": {}, \"role\": {}, \"law\": {}, \"fmi\": {}, \"interfaces\": {}}}",
+            json_string(&self.name),
+            json_string(&self.krate),
+            json_string(&self.library),
+            json_string(self.role.key()),
+            self.law.as_deref().map_or_else(|| "null".to_string(), json_string),
+            list(self.fmi.iter().map(u8::to_string).collect()),
+            list(self.interfaces.iter().map(|i| json_string(i.element())).collect()),
+        )
+    }
+}
+
+impl Manifest {
+    /// The checked manifest as JSON, `{"fmu": [entry, ...]}` in manifest order, one entry a line
+    /// (`fmu-packaging --list --json`: how the Python package reads the manifest).
+    pub fn to_json(&self) -> String {
+        let entries: Vec<String> = self.fmu.iter().map(|f| format!("  {}", f.to_json())).collect();
+        format!("{{\"fmu\": [\n{}\n]}}\n", entries.join(",\n"))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -247,5 +304,21 @@ mod tests {
             .unwrap_err()
             .contains("fmus.toml"));
         assert!(Manifest::parse(&format!("{ONE}colour = 1\n")).is_err());
+    }
+
+    #[test]
+    fn the_json_carries_every_key_with_the_defaults_resolved() {
+        let ctrl = "[[fmu]]\nname = \"C\"\ncrate = \"b\"\nlibrary = \"libb.so\"\nrole = \"controller\"\nlaw = \"X\"\n\
+                    fmi = [2, 3]\ninterfaces = [\"CoSimulation\", \"ModelExchange\"]\n";
+        let m = Manifest::parse(&format!("{ONE}{ctrl}")).unwrap();
+        assert_eq!(
+            m.to_json(),
+            "{\"fmu\": [\n\
+             \x20 {\"name\": \"P\", \"crate\": \"a\", \"library\": \"liba.so\", \"role\": \"plant\", \"law\": null, \"fmi\": [2], \"interfaces\": [\"CoSimulation\"]},\n\
+             \x20 {\"name\": \"M\", \"crate\": \"a\", \"library\": \"liba.so\", \"role\": \"motor\", \"law\": null, \"fmi\": [2], \"interfaces\": [\"CoSimulation\"]},\n\
+             \x20 {\"name\": \"C\", \"crate\": \"b\", \"library\": \"libb.so\", \"role\": \"controller\", \"law\": \"X\", \"fmi\": [2, 3], \"interfaces\": [\"CoSimulation\", \"ModelExchange\"]}\n\
+             ]}\n"
+        );
+        assert_eq!(json_string("a\"b\\c\nd\u{1}"), "\"a\\\"b\\\\c\\nd\\u0001\"");
     }
 }

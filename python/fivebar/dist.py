@@ -67,11 +67,12 @@ def run_serial(cases, progress=True, desc="runs", done=None):
 
 
 def _package_zip() -> str:
-    """This package as a zip for remote workers, with a copy of the workspace's fmus.toml inside
-    (where fivebar.manifest looks when the package is not in the repository)."""
+    """This package as a zip for remote workers, with the workspace manifest's entries inside as
+    the packaging tool gives them (fivebar.manifest.SHIPPED, where fivebar.manifest looks when the
+    package is not in the repository)."""
     d = tempfile.mkdtemp(prefix="fivebar-pkg-")
     shutil.copytree(PACKAGE, os.path.join(d, "fivebar"), ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copyfile(manifest.manifest_path(), os.path.join(d, "fivebar", "fmus.toml"))
+    Path(d, "fivebar", manifest.SHIPPED).write_text(manifest.to_json(manifest.load()))
     base = os.path.join(d, "fivebar")
     return shutil.make_archive(base, "zip", root_dir=d, base_dir="fivebar")
 

@@ -35,14 +35,7 @@ from . import manifest as _manifest
 ROOT = _manifest.workspace_root() or Path.cwd()
 
 
-def _target_dir() -> Path:
-    t = os.environ.get("CARGO_TARGET_DIR")
-    if not t:
-        return ROOT / "target"
-    return Path(t) if os.path.isabs(t) else ROOT / t
-
-
-TARGET = _target_dir()
+TARGET = _manifest.target_dir(ROOT)
 # where scripts/build-fmus writes the FMUs: target/fmu of the repository whatever the cargo
 # target directory (the contract of scripts/build-fmus); FIVEBAR_FMU_DIR overrides
 FMU_DIR = Path(os.environ.get("FIVEBAR_FMU_DIR", ROOT / "target" / "fmu"))

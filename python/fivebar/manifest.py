@@ -1,15 +1,22 @@
 """The workspace's FMU manifest ``fmus.toml``: the one list of the FMUs this repository builds.
 
 Each ``[[fmu]]`` entry names a model (its FMI modelIdentifier), the cargo crate and cdylib that
-serve it, its role in the closed loop (``plant``, ``motor`` or ``controller``) and, for a
-controller, the law key used on the command lines (``ABS``, ...). Everything else about a model
-(variables, types, units, start values, ranges, value references) is read from its
-modelDescription.xml (``fivebar.fmu.FMU``), never from here.
+serve it, its role in the closed loop (``plant``, ``motor`` or ``controller``), for a controller
+the law key used on the command lines (``ABS``, ...), the FMI versions it is built for and its
+FMI interfaces. Everything else about a model (variables, types, units, start values, ranges,
+value references) is read from its modelDescription.xml (``fivebar.fmu.FMU``), never from here.
+
+The manifest is parsed and checked once, by the packaging tool (packaging/src/manifest.rs): this
+module reads the entries it prints, ``fmu-packaging --list --json --manifest <root>/fmus.toml``,
+with the defaults resolved. The tool is ``<cargo target>/release/fmu-packaging``, which
+``scripts/build-fmus`` builds; when it is missing (or too old to know ``--json``) it is built
+here with ``cargo build --release -p fmu-packaging``. The package zip that ``fivebar.dist``
+uploads to remote Dask workers carries those entries as ``manifest.json``, which is read where
+there is no workspace.
 
 The workspace root is ``$FIVEBAR_ROOT`` when set, else the nearest folder above this package that
 holds ``fmus.toml`` and ``Cargo.toml`` (the repository, for the editable install that
-``scripts/setup`` makes), else this package's own folder when a copy of ``fmus.toml`` ships in it
-(the package zip that ``fivebar.dist`` uploads to remote Dask workers).
+``scripts/setup`` makes).
 
 Command line (for the shell scripts)::
 
@@ -20,17 +27,17 @@ Command line (for the shell scripts)::
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
 import sys
-import tomllib
 from importlib import resources
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import lru_cache
 from pathlib import Path
 
-ROLES = ("plant", "motor", "controller")
-_KEYS = {"name", "crate", "library", "role", "law", "fmi", "interfaces"}
-INTERFACES = ("CoSimulation", "ModelExchange")
+#: the file name of the entries shipped inside the package zip for remote workers
+SHIPPED = "manifest.json"
 
 
 class ManifestError(RuntimeError):
@@ -39,15 +46,19 @@ class ManifestError(RuntimeError):
 
 @dataclass(frozen=True)
 class Entry:
+    """One [[fmu]] entry, every key as the packaging tool resolves it."""
+
     name: str
     crate: str
     library: str
+    #: "plant", "motor" or "controller"
     role: str
-    law: str | None = None
+    #: the controller's law key; None for the plant and the motor
+    law: str | None
     #: the FMI versions the FMU is built for (target/fmu/<name>.fmu for 2, target/fmu/fmi3/ for 3)
-    fmi: tuple[int, ...] = (2,)
+    fmi: tuple[int, ...]
     #: the FMI interfaces: ("CoSimulation",) or ("CoSimulation", "ModelExchange")
-    interfaces: tuple[str, ...] = ("CoSimulation",)
+    interfaces: tuple[str, ...]
 
     @property
     def model_exchange(self) -> bool:
@@ -98,59 +109,6 @@ class Manifest:
         return [e.name for e in self.entries if e.model_exchange]
 
 
-def parse(text: str, path: Path = Path("fmus.toml")) -> Manifest:
-    """Parses and checks a manifest; the checks are those of packaging's Rust reader
-    (packaging/src/manifest.rs): unique names and law keys, a law for each controller and for
-    nothing else, one library per crate, exactly one plant and one motor."""
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ManifestError(f"{path}: {e}") from None
-    extra = set(doc) - {"fmu"}
-    if extra:
-        raise ManifestError(f"{path}: unknown top-level keys {sorted(extra)}; only [[fmu]] tables belong here")
-    entries = []
-    for i, t in enumerate(doc.get("fmu", [])):
-        unknown = set(t) - _KEYS
-        missing = {"name", "crate", "library", "role"} - set(t)
-        if unknown or missing:
-            raise ManifestError(f"{path}: [[fmu]] #{i + 1} ({t.get('name', '?')}): unknown keys {sorted(unknown)}, "
-                                f"missing keys {sorted(missing)}; the keys are {sorted(_KEYS)}")
-        if t["role"] not in ROLES:
-            raise ManifestError(f"{path}: {t['name']}: role = {t['role']!r}; use one of {list(ROLES)}")
-        if (t["role"] == "controller") != ("law" in t):
-            raise ManifestError(f"{path}: {t['name']}: role {t['role']} "
-                                f"{'needs a law key' if t['role'] == 'controller' else 'has a law key'}; "
-                                "exactly the controllers have law = \"...\"")
-        fmi = t.get("fmi", [2])
-        if (not isinstance(fmi, list) or not fmi or len(set(fmi)) != len(fmi)
-                or any(v not in (2, 3) for v in fmi)):
-            raise ManifestError(f"{path}: {t['name']}: fmi = {fmi!r}; use [2], [3] or [2, 3] "
-                                "(the FMI versions to build it for)")
-        interfaces = t.get("interfaces", ["CoSimulation"])
-        if (not isinstance(interfaces, list) or "CoSimulation" not in interfaces
-                or len(set(interfaces)) != len(interfaces) or any(i not in INTERFACES for i in interfaces)):
-            raise ManifestError(f"{path}: {t['name']}: interfaces = {interfaces!r}; use [\"CoSimulation\"] or "
-                                "[\"CoSimulation\", \"ModelExchange\"]")
-        entries.append(Entry(t["name"], t["crate"], t["library"], t["role"], t.get("law"), tuple(fmi),
-                             tuple(interfaces)))
-    for attr in ("name", "law"):
-        vals = [getattr(e, attr) for e in entries if getattr(e, attr) is not None]
-        dup = sorted({v for v in vals if vals.count(v) > 1})
-        if dup:
-            raise ManifestError(f"{path}: {attr} {dup} listed more than once; list each FMU once")
-    for e in entries:
-        other = next((o for o in entries if o.crate == e.crate and o.library != e.library), None)
-        if other:
-            raise ManifestError(f"{path}: crate {e.crate} has library {e.library} for {e.name} and {other.library} "
-                                f"for {other.name}; a crate builds one cdylib")
-    for role in ("plant", "motor"):
-        n = sum(e.role == role for e in entries)
-        if n != 1:
-            raise ManifestError(f"{path}: {n} FMUs with role {role}; the closed loop needs exactly one")
-    return Manifest(path, tuple(entries))
-
-
 def workspace_root() -> Path | None:
     """The fivebar workspace (see the module documentation), None outside of one."""
     env = os.environ.get("FIVEBAR_ROOT")
@@ -178,22 +136,81 @@ def manifest_path() -> Path:
     return root / "fmus.toml"
 
 
+def target_dir(root: Path) -> Path:
+    """The cargo target directory of the workspace at `root`: $CARGO_TARGET_DIR (relative to
+    root when relative), else root/target."""
+    t = os.environ.get("CARGO_TARGET_DIR")
+    if not t:
+        return root / "target"
+    return Path(t) if os.path.isabs(t) else root / t
+
+
+def from_json(text: str, path: Path) -> Manifest:
+    """The manifest of the packaging tool's JSON (``fmu-packaging --list --json``)."""
+    try:
+        doc = json.loads(text)
+        entries = tuple(Entry(f["name"], f["crate"], f["library"], f["role"], f["law"], tuple(f["fmi"]),
+                              tuple(f["interfaces"])) for f in doc["fmu"])
+    except (ValueError, KeyError, TypeError) as e:
+        raise ManifestError(f"{path}: not the JSON of fmu-packaging --list --json ({e!r}); "
+                            "rebuild the tool with scripts/build-fmus") from None
+    return Manifest(path, entries)
+
+
+def _run_tool(tool: Path, path: Path) -> subprocess.CompletedProcess | None:
+    """The tool's reading of the manifest at `path`; None when the tool is missing or does not
+    know --json (a build older than the option)."""
+    if not tool.is_file():
+        return None
+    r = subprocess.run([str(tool), "--list", "--json", "--manifest", str(path)], capture_output=True, text=True)
+    return None if r.returncode == 2 else r
+
+
+def read(path: Path, root: Path) -> Manifest:
+    """The manifest file `path` as the packaging tool of the workspace at `root` reads and checks
+    it (ManifestError with the tool's reason: the entry, the key and the remedy)."""
+    tool = target_dir(root) / "release" / "fmu-packaging"
+    r = _run_tool(tool, path)
+    if r is None:
+        print(f"[manifest] building the packaging tool that reads {path.name} "
+              "(cargo build --release -p fmu-packaging)", file=sys.stderr)
+        try:
+            b = subprocess.run(["cargo", "build", "--release", "-q", "-p", "fmu-packaging"], cwd=root,
+                               capture_output=True, text=True)
+        except OSError as e:
+            raise ManifestError(f"cannot run cargo to build {tool} ({e}); build it with scripts/build-fmus") from None
+        if b.returncode != 0:
+            raise ManifestError(f"cargo build --release -p fmu-packaging failed:\n{b.stderr.strip()}")
+        r = _run_tool(tool, path)
+        if r is None:
+            raise ManifestError(f"{tool} does not read {path} with --list --json after cargo build; "
+                                "run scripts/build-fmus")
+    if r.returncode != 0:
+        reason = r.stderr.strip().removeprefix("[build-fmus] ").removeprefix("fmus.toml: ")
+        raise ManifestError(f"{path}: {reason}")
+    return from_json(r.stdout, path)
+
+
+def to_json(m: Manifest) -> str:
+    """`m` as the packaging tool's JSON (what the package zip ships as manifest.json)."""
+    entries = [json.dumps(dict(asdict(e), fmi=list(e.fmi), interfaces=list(e.interfaces))) for e in m.entries]
+    return '{"fmu": [\n' + ",\n".join(f"  {e}" for e in entries) + "\n]}\n"
+
+
 @lru_cache(maxsize=None)
 def load() -> Manifest:
-    """The workspace's manifest, read once per process: the repository's fmus.toml, else the copy
-    shipped inside this package (see the module documentation)."""
+    """The workspace's manifest, read once per process: the repository's fmus.toml through the
+    packaging tool, else the entries shipped inside this package (see the module documentation)."""
     try:
         path = manifest_path()
     except ManifestError:
-        shipped = resources.files(__package__).joinpath("fmus.toml")
+        shipped = resources.files(__package__).joinpath(SHIPPED)
         if not shipped.is_file():
             raise
-        return parse(shipped.read_text(), Path(str(shipped)))
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise ManifestError(f"cannot read {path}: {e}") from None
-    return parse(text, path)
+        return from_json(shipped.read_text(), Path(str(shipped)))
+    if not path.is_file():
+        raise ManifestError(f"cannot read {path}: no such file")
+    return read(path, path.parent)
 
 
 def main(argv: list[str] | None = None) -> int:

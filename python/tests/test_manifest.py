@@ -1,6 +1,8 @@
-"""fmus.toml is the one list of the FMUs: the package reads it, the built FMUs are exactly its
-entries, and no .py, .rs or bash file of the repository hard-codes the list again."""
+"""fmus.toml is the one list of the FMUs: the package reads it through the packaging tool, the
+built FMUs are exactly its entries, and no .py, .rs or bash file of the repository hard-codes the
+list again."""
 
+import os
 import re
 import subprocess
 import sys
@@ -102,6 +104,31 @@ def test_the_shell_scripts_read_the_manifest():
     assert r.returncode == 2 and "usage" in r.stderr
 
 
+def test_the_package_reads_the_packaging_tools_entries():
+    """The entries are the packaging tool's JSON, every key resolved, and the package writes
+    them back byte for byte (the copy its zip ships to remote Dask workers)."""
+    tool = manifest.target_dir(ROOT) / "release" / "fmu-packaging"
+    r = subprocess.run([str(tool), "--list", "--json"], capture_output=True, text=True, check=True)
+    assert manifest.to_json(M) == r.stdout
+    assert manifest.from_json(r.stdout, M.path) == M
+    assert all(e.fmi and "CoSimulation" in e.interfaces for e in M.entries)
+    assert [e.law is None for e in M.entries] == [e.role != "controller" for e in M.entries]
+
+
+def test_the_package_zip_carries_the_manifest_for_remote_workers(tmp_path):
+    """Outside of a workspace (a remote worker with the uploaded zip on its path) the package
+    reads the entries shipped in the zip."""
+    from fivebar.dist import _package_zip
+    env = {k: v for k, v in os.environ.items() if k not in ("FIVEBAR_ROOT", "PYTHONPATH")}
+    env["PYTHONPATH"] = _package_zip()
+    code = ("import fivebar.manifest as m, sys; M = m.load(); print(m.workspace_root()); "
+            "print(' '.join(M.names())); print(M.path)")
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    root, names, path = r.stdout.splitlines()
+    assert root == "None" and names.split() == M.names() and path.endswith(manifest.SHIPPED), r.stdout
+
+
 GOOD = """
 [[fmu]]
 name = "P"
@@ -117,15 +144,25 @@ role = "motor"
 
 
 @pytest.mark.parametrize("extra, message", [
-    ('[[fmu]]\nname = "P"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\n', "more than once"),
-    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\n', "needs a law key"),
-    ('[[fmu]]\nname = "C"\ncrate = "a"\nlibrary = "libz.so"\nrole = "controller"\nlaw = "X"\n', "one cdylib"),
-    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "observer"\n', "role = 'observer'"),
+    ('[[fmu]]\nname = "P"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\n', 'FMU "P" is listed twice'),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\n', 'controller "C" has no law key'),
+    ('[[fmu]]\nname = "C"\ncrate = "a"\nlibrary = "libz.so"\nrole = "controller"\nlaw = "X"\n', "a crate builds one cdylib"),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "observer"\n',
+     "unknown variant `observer`, expected one of `plant`, `motor`, `controller`"),
     ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\ncolour = 1\n',
-     "unknown keys ['colour']"),
+     "unknown field `colour`"),
     ('[[fmu]]\nname = "M2"\ncrate = "a"\nlibrary = "liba.so"\nrole = "motor"\n', "exactly one"),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\nfmi = [4]\n',
+     '"C" has fmi = [4]; use [2], [3] or [2, 3]'),
 ])
-def test_a_bad_manifest_is_refused_with_the_reason(extra, message):
-    assert manifest.parse(GOOD).names() == ["P", "M"]
-    with pytest.raises(manifest.ManifestError, match=re.escape(message)):
-        manifest.parse(GOOD + extra)
+def test_a_bad_manifest_is_refused_with_the_reason(tmp_path, extra, message):
+    """The packaging tool's checks are the package's: the reason names the file, the entry or
+    the key, and the remedy."""
+    good, bad = tmp_path / "good.toml", tmp_path / "bad.toml"
+    good.write_text(GOOD)
+    bad.write_text(GOOD + extra)
+    m = manifest.read(good, ROOT)
+    assert m.names() == ["P", "M"] and m.entry("P").fmi == (2,) and m.entry("P").interfaces == ("CoSimulation",)
+    with pytest.raises(manifest.ManifestError, match=re.escape(message)) as e:
+        manifest.read(bad, ROOT)
+    assert str(e.value).startswith(f"{bad}: ")
