@@ -119,14 +119,21 @@ def test_the_package_zip_carries_the_manifest_for_remote_workers(tmp_path):
     """Outside of a workspace (a remote worker with the uploaded zip on its path) the package
     reads the entries shipped in the zip."""
     from fivebar.dist import _package_zip
-    env = {k: v for k, v in os.environ.items() if k not in ("FIVEBAR_ROOT", "PYTHONPATH")}
-    env["PYTHONPATH"] = _package_zip()
-    code = ("import fivebar.manifest as m, sys; M = m.load(); print(m.workspace_root()); "
-            "print(' '.join(M.names())); print(M.path)")
-    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
+    env = {k: v for k, v in os.environ.items() if k != "FIVEBAR_ROOT"}
+    # an isolated interpreter that imports the package from the zip alone, as a worker does
+    code = ("import importlib.util, sys, zipimport\n"
+            "spec = zipimport.zipimporter(sys.argv[1]).find_spec('fivebar')\n"
+            "sys.modules['fivebar'] = pkg = importlib.util.module_from_spec(spec)\n"
+            "spec.loader.exec_module(pkg)\n"
+            "import fivebar.manifest as m\n"
+            "M = m.load()\n"
+            "print(m.__file__); print(m.workspace_root()); print(' '.join(M.names())); print(M.path)\n")
+    r = subprocess.run([sys.executable, "-I", "-c", code, _package_zip()], cwd=tmp_path, env=env,
+                       capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    root, names, path = r.stdout.splitlines()
-    assert root == "None" and names.split() == M.names() and path.endswith(manifest.SHIPPED), r.stdout
+    module, root, names, path = r.stdout.splitlines()
+    assert ".zip" in module and root == "None", r.stdout
+    assert names.split() == M.names() and path.endswith(manifest.SHIPPED), r.stdout
 
 
 GOOD = """
