@@ -1,0 +1,232 @@
+"""The workspace's FMU manifest ``fmus.toml``: the one list of the FMUs this repository builds.
+
+Each ``[[fmu]]`` entry names a model (its FMI modelIdentifier), the cargo crate and cdylib that
+serve it, its role in the closed loop (``plant``, ``motor`` or ``controller``), for a controller
+the law key used on the command lines (``ABS``, ...), the FMI versions it is built for and its
+FMI interfaces. Everything else about a model (variables, types, units, start values, ranges,
+value references) is read from its modelDescription.xml (``fivebar.fmu.FMU``), never from here.
+
+The manifest is parsed and checked once, by the packaging tool (packaging/src/manifest.rs): this
+module reads the entries it prints, ``fmu-packaging --list --json --manifest <root>/fmus.toml``,
+with the defaults resolved. The tool is ``<cargo target>/release/fmu-packaging``, which
+``scripts/build-fmus`` builds; when it is missing (or too old to know ``--json``) it is built
+here with ``cargo build --release -p fmu-packaging``. The package zip that ``fivebar.dist``
+uploads to remote Dask workers carries those entries as ``manifest.json``, which is read where
+there is no workspace.
+
+The workspace root is ``$FIVEBAR_ROOT`` when set, else the nearest folder above this package that
+holds ``fmus.toml`` and ``Cargo.toml`` (the repository, for the editable install that
+``scripts/setup`` makes).
+
+Command line (for the shell scripts)::
+
+    python -m fivebar.manifest names        # the model identifiers, one a line
+    python -m fivebar.manifest crates       # the cargo crates, each once
+    python -m fivebar.manifest libraries    # the cdylib file names, each once
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from importlib import resources
+from dataclasses import asdict, dataclass
+from functools import lru_cache
+from pathlib import Path
+
+#: the file name of the entries shipped inside the package zip for remote workers
+SHIPPED = "manifest.json"
+
+
+class ManifestError(RuntimeError):
+    pass
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One [[fmu]] entry, every key as the packaging tool resolves it."""
+
+    name: str
+    crate: str
+    library: str
+    #: "plant", "motor" or "controller"
+    role: str
+    #: the controller's law key; None for the plant and the motor
+    law: str | None
+    #: the FMI versions the FMU is built for (target/fmu/<name>.fmu for 2, target/fmu/fmi3/ for 3)
+    fmi: tuple[int, ...]
+    #: the FMI interfaces: ("CoSimulation",) or ("CoSimulation", "ModelExchange")
+    interfaces: tuple[str, ...]
+
+    @property
+    def model_exchange(self) -> bool:
+        return "ModelExchange" in self.interfaces
+
+
+@dataclass(frozen=True)
+class Manifest:
+    path: Path
+    entries: tuple[Entry, ...]
+
+    def names(self) -> list[str]:
+        return [e.name for e in self.entries]
+
+    def with_role(self, role: str) -> list[Entry]:
+        return [e for e in self.entries if e.role == role]
+
+    @property
+    def plant(self) -> str:
+        return self.with_role("plant")[0].name
+
+    @property
+    def motor(self) -> str:
+        return self.with_role("motor")[0].name
+
+    @property
+    def controllers(self) -> dict[str, str]:
+        """Law key -> model identifier, in manifest order."""
+        return {e.law: e.name for e in self.with_role("controller")}
+
+    def crates(self) -> list[str]:
+        return list(dict.fromkeys(e.crate for e in self.entries))
+
+    def libraries(self) -> list[str]:
+        return list(dict.fromkeys(e.library for e in self.entries))
+
+    def entry(self, name: str) -> Entry:
+        for e in self.entries:
+            if e.name == name:
+                return e
+        raise ManifestError(f"{name} is not listed in {self.path} (have {self.names()})")
+
+    def role_of(self, name: str) -> str:
+        return self.entry(name).role
+
+    def model_exchange(self) -> list[str]:
+        """The FMUs that also have the Model Exchange interface, in manifest order."""
+        return [e.name for e in self.entries if e.model_exchange]
+
+
+def workspace_root() -> Path | None:
+    """The fivebar workspace (see the module documentation), None outside of one."""
+    env = os.environ.get("FIVEBAR_ROOT")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve().parent
+    for d in here.parents:
+        if (d / "fmus.toml").is_file() and (d / "Cargo.toml").is_file():
+            return d
+    return None
+
+
+def scripts_dir() -> Path:
+    """The repository's command-line scripts (scripts/*.py): in the workspace, else next to the
+    folder python/ that holds this package."""
+    return (workspace_root() or Path(__file__).resolve().parents[2]) / "scripts"
+
+
+def manifest_path() -> Path:
+    """The workspace's fmus.toml (ManifestError outside of a workspace)."""
+    root = workspace_root()
+    if root is None:
+        raise ManifestError(f"fmus.toml not found above {Path(__file__).resolve().parent}: use the package from "
+                            "the fivebar repository (scripts/setup installs it editable) or set FIVEBAR_ROOT to it")
+    return root / "fmus.toml"
+
+
+def target_dir(root: Path) -> Path:
+    """The cargo target directory of the workspace at `root`: $CARGO_TARGET_DIR (relative to
+    root when relative), else root/target."""
+    t = os.environ.get("CARGO_TARGET_DIR")
+    if not t:
+        return root / "target"
+    return Path(t) if os.path.isabs(t) else root / t
+
+
+def from_json(text: str, path: Path) -> Manifest:
+    """The manifest of the packaging tool's JSON (``fmu-packaging --list --json``)."""
+    try:
+        doc = json.loads(text)
+        entries = tuple(Entry(f["name"], f["crate"], f["library"], f["role"], f["law"], tuple(f["fmi"]),
+                              tuple(f["interfaces"])) for f in doc["fmu"])
+    except (ValueError, KeyError, TypeError) as e:
+        raise ManifestError(f"{path}: not the JSON of fmu-packaging --list --json ({e!r}); "
+                            "rebuild the tool with scripts/build-fmus") from None
+    return Manifest(path, entries)
+
+
+def _run_tool(tool: Path, path: Path) -> subprocess.CompletedProcess | None:
+    """The tool's reading of the manifest at `path`; None when the tool is missing or does not
+    know --json (a build older than the option)."""
+    if not tool.is_file():
+        return None
+    r = subprocess.run([str(tool), "--list", "--json", "--manifest", str(path)], capture_output=True, text=True)
+    return None if r.returncode == 2 else r
+
+
+def read(path: Path, root: Path) -> Manifest:
+    """The manifest file `path` as the packaging tool of the workspace at `root` reads and checks
+    it (ManifestError with the tool's reason: the entry, the key and the remedy)."""
+    tool = target_dir(root) / "release" / "fmu-packaging"
+    r = _run_tool(tool, path)
+    if r is None:
+        print(f"[manifest] building the packaging tool that reads {path.name} "
+              "(cargo build --release -p fmu-packaging)", file=sys.stderr)
+        try:
+            b = subprocess.run(["cargo", "build", "--release", "-q", "-p", "fmu-packaging"], cwd=root,
+                               capture_output=True, text=True)
+        except OSError as e:
+            raise ManifestError(f"cannot run cargo to build {tool} ({e}); build it with scripts/build-fmus") from None
+        if b.returncode != 0:
+            raise ManifestError(f"cargo build --release -p fmu-packaging failed:\n{b.stderr.strip()}")
+        r = _run_tool(tool, path)
+        if r is None:
+            raise ManifestError(f"{tool} does not read {path} with --list --json after cargo build; "
+                                "run scripts/build-fmus")
+    if r.returncode != 0:
+        reason = r.stderr.strip().removeprefix("[build-fmus] ").removeprefix("fmus.toml: ")
+        raise ManifestError(f"{path}: {reason}")
+    return from_json(r.stdout, path)
+
+
+def to_json(m: Manifest) -> str:
+    """`m` as the packaging tool's JSON (what the package zip ships as manifest.json)."""
+    entries = [json.dumps(dict(asdict(e), fmi=list(e.fmi), interfaces=list(e.interfaces))) for e in m.entries]
+    return '{"fmu": [\n' + ",\n".join(f"  {e}" for e in entries) + "\n]}\n"
+
+
+@lru_cache(maxsize=None)
+def load() -> Manifest:
+    """The workspace's manifest, read once per process: the repository's fmus.toml through the
+    packaging tool, else the entries shipped inside this package (see the module documentation)."""
+    try:
+        path = manifest_path()
+    except ManifestError:
+        shipped = resources.files(__package__).joinpath(SHIPPED)
+        if not shipped.is_file():
+            raise
+        return from_json(shipped.read_text(), Path(str(shipped)))
+    if not path.is_file():
+        raise ManifestError(f"cannot read {path}: no such file")
+    return read(path, path.parent)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    what = {"names": Manifest.names, "crates": Manifest.crates, "libraries": Manifest.libraries}
+    if len(argv) != 1 or argv[0] not in what:
+        print(f"usage: python -m fivebar.manifest {{{'|'.join(what)}}}", file=sys.stderr)
+        return 2
+    try:
+        m = load()
+    except ManifestError as e:
+        print(f"[manifest] {e}", file=sys.stderr)
+        return 1
+    print("\n".join(what[argv[0]](m)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
