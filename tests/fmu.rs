@@ -85,8 +85,6 @@ pub(crate) fn texts_for(fmi: u8) -> &'static HashMap<String, ModelTexts> {
     T[usize::from(fmi - 2)].get_or_init(|| {
         let mut m = HashMap::new();
         for (lib, names) in manifest().libraries() {
-            let names: Vec<&str> =
-                names.into_iter().filter(|n| manifest().get(n).is_some_and(|f| f.has_fmi(fmi))).collect();
             for t in
                 fmu_packaging::models_as_listed_for(&lib_dir().join(lib), &names, fmi).unwrap_or_else(|e| panic!("{e}"))
             {

@@ -15,9 +15,10 @@ use crate::fmu::{
     OK,
 };
 
-/// The models built for FMI 3.0, in manifest order.
+/// The models built for FMI 3.0 (their crates' `export!` lines name it), in manifest order.
 pub fn all3() -> Vec<&'static str> {
-    manifest().names_for(3)
+    let served = fmu_packaging::served(manifest(), &lib_dir()).unwrap_or_else(|e| panic!("{e}"));
+    manifest().names().into_iter().filter(|n| served.iter().any(|(m, s)| m == n && s.has_fmi(3))).collect()
 }
 
 /// The FMI 3.0 texts of a model (modelDescription.xml, instantiation token, documentation).

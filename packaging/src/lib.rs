@@ -19,7 +19,7 @@ use zip::write::SimpleFileOptions;
 
 pub mod manifest;
 
-pub use manifest::{FmuEntry, Interface, Manifest, Role};
+pub use manifest::{FmuEntry, Interface, Manifest, Role, Served};
 
 pub struct ModelTexts {
     /// The FMI version (2 or 3) of the texts.
@@ -79,12 +79,18 @@ pub fn models_as_listed(lib: &Path, expected: &[&str]) -> Result<Vec<ModelTexts>
     models_as_listed_for(lib, expected, 2)
 }
 
-/// [`models_as_listed`] for FMI version `fmi`. An empty `expected` asks nothing of the library.
+/// [`models_as_listed`] for FMI version `fmi`: a library that exports the version must serve
+/// exactly `expected` through it; one that does not export it (its crate's `export!` line does
+/// not name the version) serves nothing through it, and the answer is empty. An empty `expected`
+/// asks nothing of the library.
 pub fn models_as_listed_for(lib: &Path, expected: &[&str], fmi: u8) -> Result<Vec<ModelTexts>, String> {
     if expected.is_empty() {
         return Ok(Vec::new());
     }
     let mut served = models_of_version(lib, fmi)?;
+    if served.is_empty() {
+        return Ok(served);
+    }
     let mut have: Vec<String> = served.iter().map(|m| m.identifier.clone()).collect();
     let mut want: Vec<String> = expected.iter().map(|s| s.to_string()).collect();
     have.sort();
@@ -101,6 +107,39 @@ pub fn models_as_listed_for(lib: &Path, expected: &[&str], fmi: u8) -> Result<Ve
         out.push(served.swap_remove(i));
     }
     Ok(out)
+}
+
+/// What the libraries in `lib_dir` serve of each model of `manifest`, in manifest order: the FMI
+/// versions its library exports it for and its interfaces (Model Exchange when its description
+/// has `<ModelExchange>`). A model its library serves in no version is an error naming the remedy.
+pub fn served(manifest: &Manifest, lib_dir: &Path) -> Result<Vec<(String, Served)>, String> {
+    let mut by_name = Vec::new();
+    for (lib, names) in manifest.libraries() {
+        let path = lib_dir.join(lib);
+        let texts = [2u8, 3].map(|v| models_as_listed_for(&path, &names, v));
+        let [t2, t3] = texts;
+        let (t2, t3) = (t2?, t3?);
+        for name in names {
+            let of =
+                |t: &[ModelTexts]| t.iter().find(|m| m.identifier == name).map(|m| m.xml.contains("<ModelExchange "));
+            let (m2, m3) = (of(&t2), of(&t3));
+            let fmi: Vec<u8> = [(2, m2), (3, m3)].into_iter().filter(|(_, m)| m.is_some()).map(|(v, _)| v).collect();
+            if fmi.is_empty() {
+                return Err(format!(
+                    "{}: fmus.toml lists {name} for crate {}, but {} serves it through no FMI version; add it to the crate's fivebar_fmi::export! line",
+                    path.display(),
+                    manifest.get(name).map_or("?", |f| f.krate.as_str()),
+                    lib
+                ));
+            }
+            let mut interfaces = vec![Interface::CoSimulation];
+            if m2.or(m3).unwrap_or(false) {
+                interfaces.push(Interface::ModelExchange);
+            }
+            by_name.push((name.to_string(), Served { fmi, interfaces }));
+        }
+    }
+    Ok(manifest.names().into_iter().filter_map(|n| by_name.iter().find(|(m, _)| m == n).cloned()).collect())
 }
 
 /// Writes `<out>/<identifier>.fmu` (FMI 2.0) or `<out>/fmi3/<identifier>.fmu` (FMI 3.0) with the

@@ -1,17 +1,18 @@
 //! The `fmu-packaging` command: see the library documentation.
 //!
-//! `--list --json` prints the checked manifest's entries as JSON (every key, the defaults
-//! resolved) without reading any library: the Python package's reading of `fmus.toml`
-//! (`fivebar.manifest`), so that the manifest is parsed and checked here only. `--manifest FILE`
-//! reads FILE instead of the `fmus.toml` compiled in.
+//! `--list --json` prints the checked manifest's entries as JSON without reading any library:
+//! the Python package's reading of `fmus.toml` (`fivebar.manifest`), so that the manifest is
+//! parsed and checked here only. With `--resolve` each entry also carries the FMI versions and
+//! interfaces its library in `--lib-dir` serves it in ([`fmu_packaging::served`]), which the
+//! manifest does not repeat. `--manifest FILE` reads FILE instead of the `fmus.toml` compiled in.
 
 use std::borrow::Cow;
 use std::fs;
 use std::path::PathBuf;
 
-use fmu_packaging::{models_as_listed_for, write_fmu, Manifest};
+use fmu_packaging::{models_as_listed_for, served, write_fmu, Manifest};
 
-const USAGE: &str = "usage: fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list [--json]] [--markdown] [--manifest FILE]";
+const USAGE: &str = "usage: fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list [--json [--resolve]]] [--markdown] [--manifest FILE]";
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -20,6 +21,7 @@ fn main() {
     let mut only: Option<Vec<String>> = None;
     let mut list = false;
     let mut json = false;
+    let mut resolve = false;
     let mut markdown = false;
     let mut manifest_file: Option<PathBuf> = None;
     let mut i = 1;
@@ -43,6 +45,7 @@ fn main() {
             }
             "--list" => list = true,
             "--json" => json = true,
+            "--resolve" => resolve = true,
             "--markdown" => markdown = true,
             a => {
                 eprintln!("{USAGE} (unknown argument {a})");
@@ -51,8 +54,8 @@ fn main() {
         }
         i += 1;
     }
-    if json && !list {
-        eprintln!("{USAGE} (--json goes with --list)");
+    if (json && !list) || (resolve && !json) {
+        eprintln!("{USAGE} (--json goes with --list, --resolve with --json)");
         std::process::exit(2);
     }
     if !list && !markdown {
@@ -76,8 +79,18 @@ fn main() {
         }
     };
     // the manifest's entries alone: no library is read, so this works before the crates are built
+    if json && !resolve {
+        print!("{}", manifest.to_json(None));
+        return;
+    }
     if json {
-        print!("{}", manifest.to_json());
+        match served(&manifest, &lib_dir) {
+            Ok(s) => print!("{}", manifest.to_json(Some(&s))),
+            Err(e) => {
+                eprintln!("[build-fmus] {e}; build the libraries with scripts/build-fmus");
+                std::process::exit(1);
+            }
+        }
         return;
     }
     if let Some(o) = &only {
@@ -91,18 +104,25 @@ fn main() {
         let lib_path = lib_dir.join(lib);
         let mut models = Vec::new();
         for fmi in [2u8, 3] {
-            let listed: Vec<&str> =
-                names.iter().copied().filter(|n| manifest.get(n).is_some_and(|f| f.has_fmi(fmi))).collect();
             // --list and --markdown describe the FMI 2.0 interface (the GUIDs are the same in both).
             if (list || markdown) && fmi == 3 {
                 continue;
             }
-            match models_as_listed_for(&lib_path, &listed, fmi) {
+            match models_as_listed_for(&lib_path, &names, fmi) {
                 Ok(m) => models.extend(m),
                 Err(e) => {
                     eprintln!("[build-fmus] {e}");
                     failed = true;
                 }
+            }
+        }
+        if let Some(missing) = names.iter().find(|n| !models.iter().any(|m| m.identifier == **n)) {
+            if !(list || markdown) && !failed {
+                eprintln!(
+                    "[build-fmus] {}: fmus.toml lists {missing}, but the library serves it through no FMI version; add it to its crate's fivebar_fmi::export! line",
+                    lib_path.display()
+                );
+                failed = true;
             }
         }
         let so = match fs::read(&lib_path) {
@@ -126,11 +146,6 @@ fn main() {
                 if !o.contains(&m.identifier) {
                     continue;
                 }
-            }
-            if let Err(e) = manifest.get(&m.identifier).map_or(Ok(()), |f| f.check_interfaces(&m.xml)) {
-                eprintln!("[build-fmus] {e}");
-                failed = true;
-                continue;
             }
             match write_fmu(&out, &so, &m) {
                 Ok(p) => println!(

@@ -1,6 +1,8 @@
-//! The FMU manifest `fmus.toml` at the workspace root: the one list of the workspace's FMUs (model
-//! identifier, the crate and cdylib that serve it, its role in the closed loop and, for
-//! controllers, the law key). The text is compiled in, so a change to the file rebuilds its users.
+//! The FMU manifest `fmus.toml` at the workspace root: the one list of the workspace's FMUs, with
+//! what the code cannot say (model identifier, the crate that serves it, its role in the closed
+//! loop and, for controllers, the law key). The FMI versions and interfaces of each model are the
+//! library's own ([`crate::served`]: its `export!` line and its model's header). The text is
+//! compiled in, so a change to the file rebuilds its users.
 
 use std::collections::BTreeSet;
 use std::sync::OnceLock;
@@ -39,19 +41,14 @@ pub struct FmuEntry {
     /// The cargo package whose cdylib serves the model.
     #[serde(rename = "crate")]
     pub krate: String,
-    /// The cdylib's file name in `target/<profile>/`.
+    /// The cdylib's file name in `target/<profile>/`, as cargo names it after the crate
+    /// (`lib<crate with _ for ->.so`).
+    #[serde(skip)]
     pub library: String,
     pub role: Role,
     /// The control-law key (`--controller`), controllers only.
     #[serde(default)]
     pub law: Option<String>,
-    /// The FMI versions the FMU is built for (2, 3 or both; default FMI 2.0 only).
-    #[serde(default = "fmi2_only")]
-    pub fmi: Vec<u8>,
-    /// The FMI interfaces (default co-simulation only); the modelDescription.xml the library
-    /// reports must have exactly these.
-    #[serde(default = "co_simulation_only")]
-    pub interfaces: Vec<Interface>,
 }
 
 /// An FMI interface of an FMU (the element of modelDescription.xml that declares it).
@@ -71,38 +68,9 @@ impl Interface {
     }
 }
 
-fn fmi2_only() -> Vec<u8> {
-    vec![2]
-}
-
-fn co_simulation_only() -> Vec<Interface> {
-    vec![Interface::CoSimulation]
-}
-
-impl FmuEntry {
-    /// Whether the FMU is built for FMI version `v` (2 or 3).
-    pub fn has_fmi(&self, v: u8) -> bool {
-        self.fmi.contains(&v)
-    }
-
-    /// Checks that a modelDescription.xml declares exactly this entry's interfaces.
-    pub fn check_interfaces(&self, xml: &str) -> Result<(), String> {
-        for i in [Interface::CoSimulation, Interface::ModelExchange] {
-            let listed = self.interfaces.contains(&i);
-            let has = xml.contains(&format!("<{} ", i.element()));
-            if listed != has {
-                return Err(format!(
-                    "{}: fmus.toml {} {} in interfaces, but the library's modelDescription.xml {} <{}>; make fmus.toml and the model agree",
-                    self.name,
-                    if listed { "lists" } else { "does not list" },
-                    i.element(),
-                    if has { "has" } else { "has no" },
-                    i.element()
-                ));
-            }
-        }
-        Ok(())
-    }
+/// The cdylib file name cargo builds for `krate` on Linux.
+pub fn library_of(krate: &str) -> String {
+    format!("lib{}.so", krate.replace('-', "_"))
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -113,9 +81,12 @@ pub struct Manifest {
 
 impl Manifest {
     /// Parses and checks a manifest: unique names and law keys, a law for every controller and
-    /// for nothing else, one library per crate, exactly one plant and one motor.
+    /// for nothing else, exactly one plant and one motor.
     pub fn parse(text: &str) -> Result<Manifest, String> {
-        let m: Manifest = toml::from_str(text).map_err(|e| format!("fmus.toml: {e}"))?;
+        let mut m: Manifest = toml::from_str(text).map_err(|e| format!("fmus.toml: {e}"))?;
+        for f in &mut m.fmu {
+            f.library = library_of(&f.krate);
+        }
         let mut names = BTreeSet::new();
         let mut laws = BTreeSet::new();
         for f in &m.fmu {
@@ -125,23 +96,6 @@ impl Manifest {
                 return Err(format!(
                     "fmus.toml: name = \"{}\" is not a C identifier (letters, digits, _), which a modelIdentifier must be",
                     f.name
-                ));
-            }
-            let mut versions = f.fmi.clone();
-            versions.sort_unstable();
-            versions.dedup();
-            if versions.is_empty() || versions.len() != f.fmi.len() || versions.iter().any(|v| !matches!(v, 2 | 3)) {
-                return Err(format!(
-                    "fmus.toml: \"{}\" has fmi = {:?}; use [2], [3] or [2, 3] (the FMI versions to build it for)",
-                    f.name, f.fmi
-                ));
-            }
-            if !f.interfaces.contains(&Interface::CoSimulation)
-                || (f.interfaces.len() == 2 && f.interfaces[0] == f.interfaces[1])
-            {
-                return Err(format!(
-                    "fmus.toml: \"{}\" has interfaces = {:?}; use [\"CoSimulation\"] or [\"CoSimulation\", \"ModelExchange\"]",
-                    f.name, f.interfaces
                 ));
             }
             if !names.insert(f.name.as_str()) {
@@ -167,12 +121,6 @@ impl Manifest {
                 }
                 (_, None) => {}
             }
-            if let Some(o) = m.fmu.iter().find(|o| o.krate == f.krate && o.library != f.library) {
-                return Err(format!(
-                    "fmus.toml: crate \"{}\" has library \"{}\" for \"{}\" and \"{}\" for \"{}\"; a crate builds one cdylib",
-                    f.krate, f.library, f.name, o.library, o.name
-                ));
-            }
         }
         for role in [Role::Plant, Role::Motor] {
             let n = m.fmu.iter().filter(|f| f.role == role).count();
@@ -187,11 +135,6 @@ impl Manifest {
     pub fn workspace() -> Result<&'static Manifest, String> {
         static M: OnceLock<Result<Manifest, String>> = OnceLock::new();
         M.get_or_init(|| Manifest::parse(WORKSPACE_MANIFEST)).as_ref().map_err(Clone::clone)
-    }
-
-    /// The model identifiers built for FMI version `v`, in manifest order.
-    pub fn names_for(&self, v: u8) -> Vec<&str> {
-        self.fmu.iter().filter(|f| f.has_fmi(v)).map(|f| f.name.as_str()).collect()
     }
 
     /// The model identifiers in manifest order.
@@ -242,28 +185,53 @@ fn json_string(s: &str) -> String {
 }
 
 impl FmuEntry {
-    /// The entry as a JSON object with every key resolved (the defaults of `fmi` and
-    /// `interfaces` filled in, `law` null where there is none).
-    pub fn to_json(&self) -> String {
+    /// The entry as a JSON object (`law` null where there is none), with the FMI versions and
+    /// interfaces its library serves it in when `served` is given.
+    pub fn to_json(&self, served: Option<&Served>) -> String {
         let list = |items: Vec<String>| format!("[{}]", items.join(", "));
+        let resolved = served.map_or_else(String::new, |s| {
+            format!(
+                ", \"fmi\": {}, \"interfaces\": {}",
+                list(s.fmi.iter().map(u8::to_string).collect()),
+                list(s.interfaces.iter().map(|i| json_string(i.element())).collect())
+            )
+        });
         format!(
-            "{{\"name\": {}, \"crate\": {}, \"library\": {}, \"role\": {}, \"law\": {}, \"fmi\": {}, \"interfaces\": {}}}",
+            "{{\"name\": {}, \"crate\": {}, \"library\": {}, \"role\": {}, \"law\": {}{resolved}}}",
             json_string(&self.name),
             json_string(&self.krate),
             json_string(&self.library),
             json_string(self.role.key()),
             self.law.as_deref().map_or_else(|| "null".to_string(), json_string),
-            list(self.fmi.iter().map(u8::to_string).collect()),
-            list(self.interfaces.iter().map(|i| json_string(i.element())).collect()),
         )
+    }
+}
+
+/// What a model's library says of it: the FMI versions it is exported for (its crate's `export!`
+/// line) and its interfaces (co-simulation, and Model Exchange when its description has it).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Served {
+    pub fmi: Vec<u8>,
+    pub interfaces: Vec<Interface>,
+}
+
+impl Served {
+    pub fn has_fmi(&self, v: u8) -> bool {
+        self.fmi.contains(&v)
+    }
+    pub fn model_exchange(&self) -> bool {
+        self.interfaces.contains(&Interface::ModelExchange)
     }
 }
 
 impl Manifest {
     /// The checked manifest as JSON, `{"fmu": [entry, ...]}` in manifest order, one entry a line
     /// (`fmu-packaging --list --json`: how the Python package reads the manifest).
-    pub fn to_json(&self) -> String {
-        let entries: Vec<String> = self.fmu.iter().map(|f| format!("  {}", f.to_json())).collect();
+    /// With `served` (by model, [`crate::served`]), each entry carries its FMI versions and
+    /// interfaces (`--list --json --resolve`).
+    pub fn to_json(&self, served: Option<&[(String, Served)]>) -> String {
+        let of = |name: &str| served.and_then(|s| s.iter().find(|(n, _)| n == name).map(|(_, s)| s));
+        let entries: Vec<String> = self.fmu.iter().map(|f| format!("  {}", f.to_json(of(&f.name)))).collect();
         format!("{{\"fmu\": [\n{}\n]}}\n", entries.join(",\n"))
     }
 }
@@ -272,8 +240,8 @@ impl Manifest {
 mod tests {
     use super::*;
 
-    const ONE: &str = "[[fmu]]\nname = \"P\"\ncrate = \"a\"\nlibrary = \"liba.so\"\nrole = \"plant\"\n\
-                       [[fmu]]\nname = \"M\"\ncrate = \"a\"\nlibrary = \"liba.so\"\nrole = \"motor\"\n";
+    const ONE: &str = "[[fmu]]\nname = \"P\"\ncrate = \"a\"\nrole = \"plant\"\n\
+                       [[fmu]]\nname = \"M\"\ncrate = \"a\"\nrole = \"motor\"\n";
 
     #[test]
     fn the_workspace_manifest_parses() {
@@ -285,17 +253,10 @@ mod tests {
     #[test]
     fn bad_manifests_are_refused_with_the_reason() {
         assert!(Manifest::parse(ONE).is_ok());
-        let twice = format!(
-            "{ONE}[[fmu]]\nname = \"P\"\ncrate = \"b\"\nlibrary = \"libb.so\"\nrole = \"controller\"\nlaw = \"X\"\n"
-        );
+        let twice = format!("{ONE}[[fmu]]\nname = \"P\"\ncrate = \"b\"\nrole = \"controller\"\nlaw = \"X\"\n");
         assert!(Manifest::parse(&twice).unwrap_err().contains("listed twice"));
-        let no_law =
-            format!("{ONE}[[fmu]]\nname = \"C\"\ncrate = \"b\"\nlibrary = \"libb.so\"\nrole = \"controller\"\n");
+        let no_law = format!("{ONE}[[fmu]]\nname = \"C\"\ncrate = \"b\"\nrole = \"controller\"\n");
         assert!(Manifest::parse(&no_law).unwrap_err().contains("no law key"));
-        let two_libs = format!(
-            "{ONE}[[fmu]]\nname = \"C\"\ncrate = \"a\"\nlibrary = \"libz.so\"\nrole = \"controller\"\nlaw = \"X\"\n"
-        );
-        assert!(Manifest::parse(&two_libs).unwrap_err().contains("one cdylib"));
         let plant_law = ONE.replace("role = \"plant\"\n", "role = \"plant\"\nlaw = \"X\"\n");
         assert!(Manifest::parse(&plant_law).unwrap_err().contains("only controllers"));
         assert!(Manifest::parse(&ONE.replace("\"motor\"", "\"plant\"")).unwrap_err().contains("exactly one"));
@@ -304,20 +265,38 @@ mod tests {
             .unwrap_err()
             .contains("fmus.toml"));
         assert!(Manifest::parse(&format!("{ONE}colour = 1\n")).is_err());
+        // What the code says is not repeated here: the library, the versions, the interfaces.
+        for key in ["library = \"liba.so\"", "fmi = [2, 3]", "interfaces = [\"CoSimulation\"]"] {
+            let e =
+                Manifest::parse(&ONE.replace("role = \"plant\"\n", &format!("role = \"plant\"\n{key}\n"))).unwrap_err();
+            assert!(e.contains("unknown field"), "{key}: {e}");
+        }
     }
 
     #[test]
-    fn the_json_carries_every_key_with_the_defaults_resolved() {
-        let ctrl = "[[fmu]]\nname = \"C\"\ncrate = \"b\"\nlibrary = \"libb.so\"\nrole = \"controller\"\nlaw = \"X\"\n\
-                    fmi = [2, 3]\ninterfaces = [\"CoSimulation\", \"ModelExchange\"]\n";
+    fn the_library_is_cargo_s_name_of_the_crate() {
+        let m = Manifest::parse(&ONE.replace("crate = \"a\"", "crate = \"fmu-plant\"")).unwrap();
+        assert!(m.fmu.iter().all(|f| f.library == "libfmu_plant.so"));
+    }
+
+    #[test]
+    fn the_json_carries_every_key_and_what_the_library_serves_when_resolved() {
+        let ctrl = "[[fmu]]\nname = \"C\"\ncrate = \"b-c\"\nrole = \"controller\"\nlaw = \"X\"\n";
         let m = Manifest::parse(&format!("{ONE}{ctrl}")).unwrap();
         assert_eq!(
-            m.to_json(),
+            m.to_json(None),
             "{\"fmu\": [\n\
-             \x20 {\"name\": \"P\", \"crate\": \"a\", \"library\": \"liba.so\", \"role\": \"plant\", \"law\": null, \"fmi\": [2], \"interfaces\": [\"CoSimulation\"]},\n\
-             \x20 {\"name\": \"M\", \"crate\": \"a\", \"library\": \"liba.so\", \"role\": \"motor\", \"law\": null, \"fmi\": [2], \"interfaces\": [\"CoSimulation\"]},\n\
-             \x20 {\"name\": \"C\", \"crate\": \"b\", \"library\": \"libb.so\", \"role\": \"controller\", \"law\": \"X\", \"fmi\": [2, 3], \"interfaces\": [\"CoSimulation\", \"ModelExchange\"]}\n\
+             \x20 {\"name\": \"P\", \"crate\": \"a\", \"library\": \"liba.so\", \"role\": \"plant\", \"law\": null},\n\
+             \x20 {\"name\": \"M\", \"crate\": \"a\", \"library\": \"liba.so\", \"role\": \"motor\", \"law\": null},\n\
+             \x20 {\"name\": \"C\", \"crate\": \"b-c\", \"library\": \"libb_c.so\", \"role\": \"controller\", \"law\": \"X\"}\n\
              ]}\n"
+        );
+        let both = Served { fmi: vec![2, 3], interfaces: vec![Interface::CoSimulation, Interface::ModelExchange] };
+        let served = vec![("C".to_string(), both)];
+        let line = m.to_json(Some(&served)).lines().nth(3).unwrap().to_string();
+        assert_eq!(
+            line,
+            "  {\"name\": \"C\", \"crate\": \"b-c\", \"library\": \"libb_c.so\", \"role\": \"controller\", \"law\": \"X\", \"fmi\": [2, 3], \"interfaces\": [\"CoSimulation\", \"ModelExchange\"]}"
         );
         assert_eq!(json_string("a\"b\\c\nd\u{1}"), "\"a\\\"b\\\\c\\nd\\u0001\"");
     }

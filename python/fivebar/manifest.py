@@ -1,14 +1,17 @@
 """The workspace's FMU manifest ``fmus.toml``: the one list of the FMUs this repository builds.
 
-Each ``[[fmu]]`` entry names a model (its FMI modelIdentifier), the cargo crate and cdylib that
-serve it, its role in the closed loop (``plant``, ``motor`` or ``controller``), for a controller
-the law key used on the command lines (``ABS``, ...), the FMI versions it is built for and its
-FMI interfaces. Everything else about a model (variables, types, units, start values, ranges,
-value references) is read from its modelDescription.xml (``fivebar.fmu.FMU``), never from here.
+Each ``[[fmu]]`` entry names a model (its FMI modelIdentifier), the cargo crate that serves it
+(the cdylib is cargo's name for it), its role in the closed loop (``plant``, ``motor`` or
+``controller``) and, for a controller, the law key used on the command lines (``ABS``, ...): what
+the code cannot say. The FMI versions it is built for and its FMI interfaces are the library's
+own (``Entry.fmi``, ``Entry.interfaces``: what the built libraries serve, None before they are
+built). Everything else about a model (variables, types, units, start values, ranges, value
+references) is read from its modelDescription.xml (``fivebar.fmu.FMU``), never from here.
 
 The manifest is parsed and checked once, by the packaging tool (packaging/src/manifest.rs): this
 module reads the entries it prints, ``fmu-packaging --list --json --manifest <root>/fmus.toml``,
-with the defaults resolved. The tool is ``<cargo target>/release/fmu-packaging``, which
+and, when the libraries are built, ``--resolve --lib-dir <target>/release`` for the versions and
+interfaces they serve. The tool is ``<cargo target>/release/fmu-packaging``, which
 ``scripts/build-fmus`` builds; when it is missing (or too old to know ``--json``) it is built
 here with ``cargo build --release -p fmu-packaging``. The package zip that ``fivebar.dist``
 uploads to remote Dask workers carries those entries as ``manifest.json``, which is read where
@@ -46,7 +49,7 @@ class ManifestError(RuntimeError):
 
 @dataclass(frozen=True)
 class Entry:
-    """One [[fmu]] entry, every key as the packaging tool resolves it."""
+    """One [[fmu]] entry as the packaging tool reads it, with what its library serves."""
 
     name: str
     crate: str
@@ -55,13 +58,18 @@ class Entry:
     role: str
     #: the controller's law key; None for the plant and the motor
     law: str | None
-    #: the FMI versions the FMU is built for (target/fmu/<name>.fmu for 2, target/fmu/fmi3/ for 3)
-    fmi: tuple[int, ...]
-    #: the FMI interfaces: ("CoSimulation",) or ("CoSimulation", "ModelExchange")
-    interfaces: tuple[str, ...]
+    #: the FMI versions its library serves it in (target/fmu/<name>.fmu for 2, target/fmu/fmi3/ for
+    #: 3); None when the libraries are not built
+    fmi: tuple[int, ...] | None = None
+    #: the FMI interfaces its library serves: ("CoSimulation",) or ("CoSimulation", "ModelExchange");
+    #: None when the libraries are not built
+    interfaces: tuple[str, ...] | None = None
 
     @property
     def model_exchange(self) -> bool:
+        if self.interfaces is None:
+            raise ManifestError(f"the interfaces of {self.name} are its library's, which is not built: "
+                                "run scripts/build-fmus")
         return "ModelExchange" in self.interfaces
 
 
@@ -149,20 +157,24 @@ def from_json(text: str, path: Path) -> Manifest:
     """The manifest of the packaging tool's JSON (``fmu-packaging --list --json``)."""
     try:
         doc = json.loads(text)
-        entries = tuple(Entry(f["name"], f["crate"], f["library"], f["role"], f["law"], tuple(f["fmi"]),
-                              tuple(f["interfaces"])) for f in doc["fmu"])
+        def served(f, key):
+            return tuple(f[key]) if key in f else None
+        entries = tuple(Entry(f["name"], f["crate"], f["library"], f["role"], f["law"], served(f, "fmi"),
+                              served(f, "interfaces")) for f in doc["fmu"])
     except (ValueError, KeyError, TypeError) as e:
         raise ManifestError(f"{path}: not the JSON of fmu-packaging --list --json ({e!r}); "
                             "rebuild the tool with scripts/build-fmus") from None
     return Manifest(path, entries)
 
 
-def _run_tool(tool: Path, path: Path) -> subprocess.CompletedProcess | None:
-    """The tool's reading of the manifest at `path`; None when the tool is missing or does not
-    know --json (a build older than the option)."""
+def _run_tool(tool: Path, path: Path, lib_dir: Path | None = None) -> subprocess.CompletedProcess | None:
+    """The tool's reading of the manifest at `path` (with what the libraries in `lib_dir` serve,
+    when given); None when the tool is missing or does not know the options (an older build)."""
     if not tool.is_file():
         return None
-    r = subprocess.run([str(tool), "--list", "--json", "--manifest", str(path)], capture_output=True, text=True)
+    resolve = [] if lib_dir is None else ["--resolve", "--lib-dir", str(lib_dir)]
+    r = subprocess.run([str(tool), "--list", "--json", *resolve, "--manifest", str(path)], capture_output=True,
+                       text=True)
     return None if r.returncode == 2 else r
 
 
@@ -188,12 +200,23 @@ def read(path: Path, root: Path) -> Manifest:
     if r.returncode != 0:
         reason = r.stderr.strip().removeprefix("[build-fmus] ").removeprefix("fmus.toml: ")
         raise ManifestError(f"{path}: {reason}")
+    m = from_json(r.stdout, path)
+    lib_dir = target_dir(root) / "release"
+    if not all((lib_dir / lib).is_file() for lib in m.libraries()):
+        return m
+    r = _run_tool(tool, path, lib_dir)
+    if r is None or r.returncode != 0:
+        reason = "an older packaging tool" if r is None else r.stderr.strip().removeprefix("[build-fmus] ")
+        raise ManifestError(f"{path}: what the libraries in {lib_dir} serve cannot be read: {reason}")
     return from_json(r.stdout, path)
 
 
 def to_json(m: Manifest) -> str:
     """`m` as the packaging tool's JSON (what the package zip ships as manifest.json)."""
-    entries = [json.dumps(dict(asdict(e), fmi=list(e.fmi), interfaces=list(e.interfaces))) for e in m.entries]
+    def served(e):
+        return {} if e.fmi is None else {"fmi": list(e.fmi), "interfaces": list(e.interfaces)}
+    entries = [json.dumps(dict({k: v for k, v in asdict(e).items() if k not in ("fmi", "interfaces")}, **served(e)))
+               for e in m.entries]
     return '{"fmu": [\n' + ",\n".join(f"  {e}" for e in entries) + "\n]}\n"
 
 

@@ -104,14 +104,25 @@ def test_the_shell_scripts_read_the_manifest():
     assert r.returncode == 2 and "usage" in r.stderr
 
 
-def test_the_package_reads_the_packaging_tools_entries():
-    """The entries are the packaging tool's JSON, every key resolved, and the package writes
-    them back byte for byte (the copy its zip ships to remote Dask workers)."""
-    tool = manifest.target_dir(ROOT) / "release" / "fmu-packaging"
-    r = subprocess.run([str(tool), "--list", "--json"], capture_output=True, text=True, check=True)
+def test_the_package_reads_the_packaging_tools_entries(fmus):
+    """The entries are the packaging tool's JSON with what the built libraries serve, and the
+    package writes them back byte for byte (the copy its zip ships to remote Dask workers); the
+    versions and interfaces are those of the built FMUs."""
+    lib_dir = manifest.target_dir(ROOT) / "release"
+    tool = lib_dir / "fmu-packaging"
+    r = subprocess.run([str(tool), "--list", "--json", "--resolve", "--lib-dir", str(lib_dir)], capture_output=True,
+                       text=True, check=True)
     assert manifest.to_json(M) == r.stdout
     assert manifest.from_json(r.stdout, M.path) == M
-    assert all(e.fmi and "CoSimulation" in e.interfaces for e in M.entries)
+    plain = subprocess.run([str(tool), "--list", "--json"], capture_output=True, text=True, check=True).stdout
+    assert all(e.fmi is None and e.interfaces is None for e in manifest.from_json(plain, M.path).entries)
+    for e in M.entries:
+        assert e.fmi == tuple(v for v in (2, 3) if (FMU_DIR / ("" if v == 2 else "fmi3") / f"{e.name}.fmu").is_file())
+        has_me = FMU(e.name, e.role, instance_name=f"manifest-me-{e.name}")
+        try:
+            assert e.model_exchange == (has_me.md.modelExchange is not None)
+        finally:
+            has_me.free()
     assert [e.law is None for e in M.entries] == [e.role != "controller" for e in M.entries]
 
 
@@ -140,27 +151,26 @@ GOOD = """
 [[fmu]]
 name = "P"
 crate = "a"
-library = "liba.so"
 role = "plant"
 [[fmu]]
 name = "M"
 crate = "a"
-library = "liba.so"
 role = "motor"
 """
 
 
 @pytest.mark.parametrize("extra, message", [
-    ('[[fmu]]\nname = "P"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\n', 'FMU "P" is listed twice'),
-    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\n', 'controller "C" has no law key'),
-    ('[[fmu]]\nname = "C"\ncrate = "a"\nlibrary = "libz.so"\nrole = "controller"\nlaw = "X"\n', "a crate builds one cdylib"),
-    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "observer"\n',
+    ('[[fmu]]\nname = "P"\ncrate = "b"\nrole = "controller"\nlaw = "X"\n', 'FMU "P" is listed twice'),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nrole = "controller"\n', 'controller "C" has no law key'),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nrole = "observer"\n',
      "unknown variant `observer`, expected one of `plant`, `motor`, `controller`"),
-    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\ncolour = 1\n',
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nrole = "controller"\nlaw = "X"\ncolour = 1\n',
      "unknown field `colour`"),
-    ('[[fmu]]\nname = "M2"\ncrate = "a"\nlibrary = "liba.so"\nrole = "motor"\n', "exactly one"),
-    ('[[fmu]]\nname = "C"\ncrate = "b"\nlibrary = "libb.so"\nrole = "controller"\nlaw = "X"\nfmi = [4]\n',
-     '"C" has fmi = [4]; use [2], [3] or [2, 3]'),
+    ('[[fmu]]\nname = "M2"\ncrate = "a"\nrole = "motor"\n', "exactly one"),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nrole = "controller"\nlaw = "X"\nfmi = [2, 3]\n',
+     "unknown field `fmi`"),
+    ('[[fmu]]\nname = "C"\ncrate = "b"\nrole = "controller"\nlaw = "X"\nlibrary = "libb.so"\n',
+     "unknown field `library`"),
 ])
 def test_a_bad_manifest_is_refused_with_the_reason(tmp_path, extra, message):
     """The packaging tool's checks are the package's: the reason names the file, the entry or
@@ -169,7 +179,10 @@ def test_a_bad_manifest_is_refused_with_the_reason(tmp_path, extra, message):
     good.write_text(GOOD)
     bad.write_text(GOOD + extra)
     m = manifest.read(good, ROOT)
-    assert m.names() == ["P", "M"] and m.entry("P").fmi == (2,) and m.entry("P").interfaces == ("CoSimulation",)
+    # no library of crate "a" is built: the versions and interfaces are unknown, and say so
+    assert m.names() == ["P", "M"] and m.entry("P").fmi is None and m.entry("P").library == "liba.so"
+    with pytest.raises(manifest.ManifestError, match="not built"):
+        m.entry("P").model_exchange
     with pytest.raises(manifest.ManifestError, match=re.escape(message)) as e:
         manifest.read(bad, ROOT)
     assert str(e.value).startswith(f"{bad}: ")
