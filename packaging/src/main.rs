@@ -117,7 +117,7 @@ fn main() {
             }
         }
         if let Some(missing) = names.iter().find(|n| !models.iter().any(|m| m.identifier == **n)) {
-            if !(list || markdown) && !failed {
+            if !(list || markdown || failed) {
                 eprintln!(
                     "[build-fmus] {}: fmus.toml lists {missing}, but the library serves it through no FMI version; add it to its crate's fivebar_fmi::export! line",
                     lib_path.display()
