@@ -30,7 +30,8 @@ pub fn run(lib_dir: &Path, cycles: usize, only: Option<&[String]>, steps: Option
     };
     let mut failures = 0usize;
     for (lib, names) in manifest.libraries() {
-        if !names.iter().any(|n| manifest.get(n).is_some_and(|f| f.has_fmi(3))) {
+        // a library whose crate does not export FMI 3.0 serves no model through it
+        if fmu_packaging::models_of_version(&lib_dir.join(lib), 3).map_or(true, |m| m.is_empty()) {
             continue;
         }
         let path = lib_dir.join(lib);
@@ -81,9 +82,7 @@ pub fn run(lib_dir: &Path, cycles: usize, only: Option<&[String]>, steps: Option
             let deser =
                 f!(b"fmi3DeserializeFMUState", unsafe extern "C" fn(Inst, *const u8, usize, *mut *mut c_void) -> c_int);
             for (identifier, token, xml) in &models {
-                if only.is_some_and(|o| !o.contains(identifier))
-                    || !manifest.get(identifier).is_some_and(|f| f.has_fmi(3))
-                {
+                if only.is_some_and(|o| !o.contains(identifier)) || !names.contains(&identifier.as_str()) {
                     continue;
                 }
                 let input = [first_input(xml).expect("an input")];
