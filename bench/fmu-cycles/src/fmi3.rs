@@ -30,14 +30,17 @@ pub fn run(lib_dir: &Path, cycles: usize, only: Option<&[String]>, steps: Option
     };
     let mut failures = 0usize;
     for (lib, names) in manifest.libraries() {
-        // a library whose crate does not export FMI 3.0 serves no model through it
-        if fmu_packaging::models_of_version(&lib_dir.join(lib), 3).map_or(true, |m| m.is_empty()) {
-            continue;
-        }
         let path = lib_dir.join(lib);
         unsafe {
-            // Loaded once and never unloaded (see main.rs).
+            // Loaded once and never unloaded (see main.rs), before its texts are asked: a library
+            // loaded and closed only for its texts would take its statics with it, which valgrind
+            // counts as lost.
             let (l, models) = load(&path, 3);
+            // a library whose crate does not export FMI 3.0 serves no model through it
+            if models.is_empty() {
+                std::mem::forget(l);
+                continue;
+            }
             macro_rules! f {
                 ($n:literal, $t:ty) => {
                     *l.get::<$t>($n).expect(stringify!($n))

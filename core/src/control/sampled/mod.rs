@@ -185,22 +185,22 @@ struct FastPath;
 impl SamplePath for FastPath {
     type Pose = (LinkTrig, Vec2);
 
-    #[inline]
+    #[inline(always)]
     fn reference(&self, trajectory: &Trajectory, geom: &Geometry, t: f64) -> Result<Reference, KinematicsError> {
         fast::reference(trajectory, geom, t)
     }
 
-    #[inline]
+    #[inline(always)]
     fn sigma(&self, geom: &Geometry, q: &Vec2) -> Result<(LinkTrig, Vec2), KinematicsError> {
         LinkTrig::sigma(geom, q).map(|trig| (trig, *q))
     }
 
-    #[inline]
+    #[inline(always)]
     fn pose(&self, qp: &Vec4) -> (LinkTrig, Vec2) {
         (LinkTrig::from_angles(qp), Vec2::new(qp[0], qp[1]))
     }
 
-    #[inline]
+    #[inline(always)]
     fn law(&self, ctl: &SampledController, (trig, q): &(LinkTrig, Vec2), v: &Vec2, r: &Reference) -> LawOutput {
         ctl.law_at_trig(trig, q, v, r, &ctl.theta_hat)
     }
@@ -323,7 +323,7 @@ impl SampledController {
     /// σ at the measurement `p` on `path` (if it fails, σ at the last measurement where it
     /// succeeded, and as a last resort the reference pose) and the law there with the velocity
     /// estimate `v` (steps 4-5); and whether σ succeeded at `p`.
-    #[inline]
+    #[inline(always)]
     fn law_at_measurement<P: SamplePath>(
         &self,
         path: &P,
