@@ -17,8 +17,7 @@ use crate::fmu::{
 
 /// The models built for FMI 3.0 (their crates' `export!` lines name it), in manifest order.
 pub fn all3() -> Vec<&'static str> {
-    let served = fmu_packaging::served(manifest(), &lib_dir()).unwrap_or_else(|e| panic!("{e}"));
-    manifest().names().into_iter().filter(|n| served.iter().any(|(m, s)| m == n && s.has_fmi(3))).collect()
+    manifest().names().into_iter().filter(|n| texts_for(3).contains_key(*n)).collect()
 }
 
 /// The FMI 3.0 texts of a model (modelDescription.xml, instantiation token, documentation).

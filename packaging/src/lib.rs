@@ -109,31 +109,33 @@ pub fn models_as_listed_for(lib: &Path, expected: &[&str], fmi: u8) -> Result<Ve
     Ok(out)
 }
 
+/// The texts of the models `names` (its manifest entries) in every FMI version library `lib`
+/// exports, FMI 2.0 first: each version it exports must serve exactly these models
+/// ([`models_as_listed_for`]), and a model served through no version is an error naming the remedy.
+pub fn models_of_library(lib: &Path, names: &[&str]) -> Result<Vec<ModelTexts>, String> {
+    let mut texts = models_as_listed_for(lib, names, 2)?;
+    texts.extend(models_as_listed_for(lib, names, 3)?);
+    if let Some(missing) = names.iter().find(|n| !texts.iter().any(|m| m.identifier == **n)) {
+        return Err(format!(
+            "{}: fmus.toml lists {missing}, but the library serves it through no FMI version; add it to its crate's fivebar_fmi::export! line",
+            lib.display()
+        ));
+    }
+    Ok(texts)
+}
+
 /// What the libraries in `lib_dir` serve of each model of `manifest`, in manifest order: the FMI
 /// versions its library exports it for and its interfaces (Model Exchange when its description
-/// has `<ModelExchange>`). A model its library serves in no version is an error naming the remedy.
+/// has `<ModelExchange>`), from [`models_of_library`].
 pub fn served(manifest: &Manifest, lib_dir: &Path) -> Result<Vec<(String, Served)>, String> {
     let mut by_name = Vec::new();
     for (lib, names) in manifest.libraries() {
-        let path = lib_dir.join(lib);
-        let texts = [2u8, 3].map(|v| models_as_listed_for(&path, &names, v));
-        let [t2, t3] = texts;
-        let (t2, t3) = (t2?, t3?);
+        let texts = models_of_library(&lib_dir.join(lib), &names)?;
         for name in names {
-            let of =
-                |t: &[ModelTexts]| t.iter().find(|m| m.identifier == name).map(|m| m.xml.contains("<ModelExchange "));
-            let (m2, m3) = (of(&t2), of(&t3));
-            let fmi: Vec<u8> = [(2, m2), (3, m3)].into_iter().filter(|(_, m)| m.is_some()).map(|(v, _)| v).collect();
-            if fmi.is_empty() {
-                return Err(format!(
-                    "{}: fmus.toml lists {name} for crate {}, but {} serves it through no FMI version; add it to the crate's fivebar_fmi::export! line",
-                    path.display(),
-                    manifest.get(name).map_or("?", |f| f.krate.as_str()),
-                    lib
-                ));
-            }
+            let of = texts.iter().filter(|m| m.identifier == name);
+            let fmi = of.clone().map(|m| m.fmi).collect();
             let mut interfaces = vec![Interface::CoSimulation];
-            if m2.or(m3).unwrap_or(false) {
+            if of.clone().any(|m| m.xml.contains("<ModelExchange ")) {
                 interfaces.push(Interface::ModelExchange);
             }
             by_name.push((name.to_string(), Served { fmi, interfaces }));

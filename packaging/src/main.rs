@@ -10,7 +10,7 @@ use std::borrow::Cow;
 use std::fs;
 use std::path::PathBuf;
 
-use fmu_packaging::{models_as_listed_for, served, write_fmu, Manifest};
+use fmu_packaging::{models_of_library, served, write_fmu, Manifest};
 
 const USAGE: &str = "usage: fmu-packaging [--lib-dir DIR] [--out DIR] [--only NAME,...] [--list [--json [--resolve]]] [--markdown] [--manifest FILE]";
 
@@ -102,29 +102,15 @@ fn main() {
     let mut failed = false;
     for (lib, names) in manifest.libraries() {
         let lib_path = lib_dir.join(lib);
-        let mut models = Vec::new();
-        for fmi in [2u8, 3] {
+        let models = match models_of_library(&lib_path, &names) {
             // --list and --markdown describe the FMI 2.0 interface (the GUIDs are the same in both).
-            if (list || markdown) && fmi == 3 {
-                continue;
-            }
-            match models_as_listed_for(&lib_path, &names, fmi) {
-                Ok(m) => models.extend(m),
-                Err(e) => {
-                    eprintln!("[build-fmus] {e}");
-                    failed = true;
-                }
-            }
-        }
-        if let Some(missing) = names.iter().find(|n| !models.iter().any(|m| m.identifier == **n)) {
-            if !(list || markdown || failed) {
-                eprintln!(
-                    "[build-fmus] {}: fmus.toml lists {missing}, but the library serves it through no FMI version; add it to its crate's fivebar_fmi::export! line",
-                    lib_path.display()
-                );
+            Ok(m) => m.into_iter().filter(|m| !(list || markdown) || m.fmi == 2).collect(),
+            Err(e) => {
+                eprintln!("[build-fmus] {e}");
                 failed = true;
+                Vec::new()
             }
-        }
+        };
         let so = match fs::read(&lib_path) {
             Ok(b) => b,
             Err(e) => {

@@ -35,7 +35,7 @@ import os
 import subprocess
 import sys
 from importlib import resources
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -77,6 +77,8 @@ class Entry:
 class Manifest:
     path: Path
     entries: tuple[Entry, ...]
+    #: the packaging tool's JSON the entries were read from (what the package zip ships)
+    json: str = ""
 
     def names(self) -> list[str]:
         return [e.name for e in self.entries]
@@ -164,7 +166,7 @@ def from_json(text: str, path: Path) -> Manifest:
     except (ValueError, KeyError, TypeError) as e:
         raise ManifestError(f"{path}: not the JSON of fmu-packaging --list --json ({e!r}); "
                             "rebuild the tool with scripts/build-fmus") from None
-    return Manifest(path, entries)
+    return Manifest(path, entries, text)
 
 
 def _run_tool(tool: Path, path: Path, lib_dir: Path | None = None) -> subprocess.CompletedProcess | None:
@@ -212,12 +214,9 @@ def read(path: Path, root: Path) -> Manifest:
 
 
 def to_json(m: Manifest) -> str:
-    """`m` as the packaging tool's JSON (what the package zip ships as manifest.json)."""
-    def served(e):
-        return {} if e.fmi is None else {"fmi": list(e.fmi), "interfaces": list(e.interfaces)}
-    entries = [json.dumps(dict({k: v for k, v in asdict(e).items() if k not in ("fmi", "interfaces")}, **served(e)))
-               for e in m.entries]
-    return '{"fmu": [\n' + ",\n".join(f"  {e}" for e in entries) + "\n]}\n"
+    """`m` as the packaging tool's JSON (what the package zip ships as manifest.json): the text
+    the tool printed, kept as read."""
+    return m.json
 
 
 @lru_cache(maxsize=None)
